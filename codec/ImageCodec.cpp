@@ -1,0 +1,179 @@
+#include "codec/ImageCodec.h"
+
+#include <turbojpeg.h>
+
+#include <ImfArray.h>
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfIO.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <memory>
+
+#include <stb/stb_image.h>
+#include <stb/stb_image_write.h>
+
+namespace bodhi::codec {
+namespace {
+
+struct TjDeleter {
+    void operator()(void* h) const { tjDestroy(h); }
+};
+using TjHandle = std::unique_ptr<void, TjDeleter>;
+
+void* threadCompressor() {
+    thread_local TjHandle handle(tjInitCompress());
+    if (!handle) throw CodecError("tjInitCompress failed");
+    return handle.get();
+}
+
+void checkSize(std::size_t have, int width, int height, int channels) {
+    if (width <= 0 || height <= 0 ||
+        have != static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * channels)
+        throw CodecError("image buffer does not match " + std::to_string(width) + "x" +
+                         std::to_string(height));
+}
+
+// OpenEXR reads and writes through these streams so EXR never touches the file system.
+class MemOStream : public Imf::OStream {
+public:
+    MemOStream() : Imf::OStream("memory") {}
+    void write(const char c[], int n) override {
+        if (mPos + n > mData.size()) mData.resize(mPos + n);
+        std::memcpy(mData.data() + mPos, c, n);
+        mPos += n;
+    }
+    uint64_t tellp() override { return mPos; }
+    void seekp(uint64_t pos) override { mPos = pos; }
+    std::vector<std::uint8_t> mData;
+    std::size_t mPos = 0;
+};
+
+class MemIStream : public Imf::IStream {
+public:
+    explicit MemIStream(std::span<const std::uint8_t> d) : Imf::IStream("memory"), mData(d) {}
+    bool read(char c[], int n) override {
+        if (n < 0 || mPos + n > mData.size()) throw CodecError("EXR data truncated");
+        std::memcpy(c, mData.data() + mPos, n);
+        mPos += n;
+        return mPos < mData.size();
+    }
+    uint64_t tellg() override { return mPos; }
+    void seekg(uint64_t pos) override { mPos = pos; }
+    void clear() override {}
+
+private:
+    std::span<const std::uint8_t> mData;
+    std::size_t mPos = 0;
+};
+
+}  // namespace
+
+std::vector<std::uint8_t> encodeJpeg(std::span<const std::uint8_t> rgba, int width, int height,
+                                     int quality) {
+    checkSize(rgba.size(), width, height, 4);
+    unsigned char* out = nullptr;
+    unsigned long size = 0;
+    int q = std::clamp(quality, 1, 100);
+    if (tjCompress2(threadCompressor(), rgba.data(), width, 0, height, TJPF_RGBA, &out, &size,
+                    TJSAMP_420, q, TJFLAG_FASTDCT) != 0) {
+        std::string msg = tjGetErrorStr2(threadCompressor());
+        tjFree(out);
+        throw CodecError("JPEG encode failed: " + msg);
+    }
+    std::vector<std::uint8_t> bytes(out, out + size);
+    tjFree(out);
+    return bytes;
+}
+
+std::vector<std::uint8_t> encodePng(std::span<const std::uint8_t> rgba, int width, int height) {
+    checkSize(rgba.size(), width, height, 4);
+    std::vector<std::uint8_t> bytes;
+    auto sink = [](void* ctx, void* data, int size) {
+        auto* v = static_cast<std::vector<std::uint8_t>*>(ctx);
+        auto* p = static_cast<std::uint8_t*>(data);
+        v->insert(v->end(), p, p + size);
+    };
+    if (!stbi_write_png_to_func(sink, &bytes, width, height, 4, rgba.data(), width * 4))
+        throw CodecError("PNG encode failed");
+    return bytes;
+}
+
+std::vector<std::uint8_t> encodeExr(std::span<const float> rgba, int width, int height) {
+    checkSize(rgba.size(), width, height, 4);
+    Imf::Header header(width, height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    const char* names[4] = {"R", "G", "B", "A"};
+    Imf::FrameBuffer fb;
+    const std::size_t xs = 4 * sizeof(float), ys = xs * static_cast<std::size_t>(width);
+    for (int c = 0; c < 4; ++c) {
+        header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
+        fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(rgba.data() + c), xs, ys));
+    }
+    MemOStream os;
+    {
+        Imf::OutputFile file(os, header);
+        file.setFrameBuffer(fb);
+        file.writePixels(height);
+    }
+    return std::move(os.mData);
+}
+
+DecodedImage decodeJpeg(std::span<const std::uint8_t> bytes) {
+    TjHandle h(tjInitDecompress());
+    int w = 0, hgt = 0, sub = 0, cs = 0;
+    if (tjDecompressHeader3(h.get(), bytes.data(), bytes.size(), &w, &hgt, &sub, &cs) != 0)
+        throw CodecError("not a JPEG: " + std::string(tjGetErrorStr2(h.get())));
+    DecodedImage img{w, hgt, std::vector<std::uint8_t>(std::size_t(w) * hgt * 4), {}};
+    if (tjDecompress2(h.get(), bytes.data(), bytes.size(), img.rgba8.data(), w, 0, hgt, TJPF_RGBA,
+                      0) != 0)
+        throw CodecError("JPEG decode failed");
+    return img;
+}
+
+DecodedImage decodePng(std::span<const std::uint8_t> bytes) {
+    int w = 0, h = 0, n = 0;
+    stbi_uc* p = stbi_load_from_memory(bytes.data(), static_cast<int>(bytes.size()), &w, &h, &n, 4);
+    if (!p) throw CodecError("not a PNG: " + std::string(stbi_failure_reason()));
+    DecodedImage img{w, h, std::vector<std::uint8_t>(p, p + std::size_t(w) * h * 4), {}};
+    stbi_image_free(p);
+    return img;
+}
+
+DecodedImage decodeExr(std::span<const std::uint8_t> bytes) {
+    MemIStream is(bytes);
+    Imf::InputFile file(is);
+    auto dw = file.header().dataWindow();
+    int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+    DecodedImage img{w, h, {}, std::vector<float>(std::size_t(w) * h * 4, 0.0f)};
+    const char* names[4] = {"R", "G", "B", "A"};
+    Imf::FrameBuffer fb;
+    const std::size_t xs = 4 * sizeof(float), ys = xs * static_cast<std::size_t>(w);
+    char* base = reinterpret_cast<char*>(img.rgba32f.data()) -
+                 (static_cast<std::ptrdiff_t>(dw.min.x) * xs + static_cast<std::ptrdiff_t>(dw.min.y) * ys);
+    for (int c = 0; c < 4; ++c)
+        fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1,
+                                       c == 3 ? 1.0 : 0.0));
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    return img;
+}
+
+void writeFile(const std::string& path, std::span<const std::uint8_t> bytes) {
+    std::ofstream f(path, std::ios::binary);
+    if (!f) throw CodecError("cannot open " + path + " for writing");
+    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!f) throw CodecError("write to " + path + " failed");
+}
+
+std::vector<std::uint8_t> readFile(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw CodecError("cannot open " + path);
+    return {std::istreambuf_iterator<char>(f), {}};
+}
+
+}  // namespace bodhi::codec

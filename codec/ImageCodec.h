@@ -1,0 +1,38 @@
+#pragma once
+// Encoders for what leaves the process (JPEG through TurboJPEG, PNG through stb_image_write, EXR
+// through OpenEXR) and decoders the tests use to check it. No GL, no HTTP.
+#include <cstdint>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace bodhi::codec {
+
+struct CodecError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+/// RGBA8 rows top to bottom -> baseline JPEG, 4:2:0. Thread-safe (one TurboJPEG handle a thread).
+std::vector<std::uint8_t> encodeJpeg(std::span<const std::uint8_t> rgba, int width, int height,
+                                     int quality);
+/// RGBA8 rows top to bottom -> PNG (RGBA).
+std::vector<std::uint8_t> encodePng(std::span<const std::uint8_t> rgba, int width, int height);
+/// Linear float RGBA rows top to bottom -> OpenEXR (half channels would lose data: stored as FLOAT,
+/// ZIP compressed).
+std::vector<std::uint8_t> encodeExr(std::span<const float> rgba, int width, int height);
+
+struct DecodedImage {
+    int width = 0;
+    int height = 0;
+    std::vector<std::uint8_t> rgba8;  ///< for JPEG/PNG
+    std::vector<float> rgba32f;       ///< for EXR
+};
+DecodedImage decodeJpeg(std::span<const std::uint8_t> bytes);
+DecodedImage decodePng(std::span<const std::uint8_t> bytes);
+DecodedImage decodeExr(std::span<const std::uint8_t> bytes);
+
+void writeFile(const std::string& path, std::span<const std::uint8_t> bytes);
+std::vector<std::uint8_t> readFile(const std::string& path);
+
+}  // namespace bodhi::codec

@@ -1,0 +1,1 @@
+# server: REST (cpp-httplib) + WebSocket (Boost.Beast). Never includes GL.

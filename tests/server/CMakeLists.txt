@@ -1,0 +1,1 @@
+# Server tests are added by the server work (see server/).

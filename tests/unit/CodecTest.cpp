@@ -1,0 +1,57 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "codec/ImageCodec.h"
+
+using namespace bodhi::codec;
+
+TEST(Codec, ExrRoundTripOfFloatBufferIsExact) {
+    const int w = 37, h = 11;
+    std::vector<float> px(std::size_t(w) * h * 4);
+    for (std::size_t i = 0; i < px.size(); ++i)
+        px[i] = std::ldexp(static_cast<float>(i % 97) - 40.0f, static_cast<int>(i % 23) - 11) + 1e-7f * i;
+    px[5] = 65504.0f * 3.0f;  // beyond fp16: must survive because EXR stores FLOAT
+    px[9] = -0.0f;
+    auto bytes = encodeExr(px, w, h);
+    auto back = decodeExr(bytes);
+    ASSERT_EQ(back.width, w);
+    ASSERT_EQ(back.height, h);
+    ASSERT_EQ(back.rgba32f.size(), px.size());
+    for (std::size_t i = 0; i < px.size(); ++i) ASSERT_EQ(back.rgba32f[i], px[i]) << "index " << i;
+}
+
+TEST(Codec, PngRoundTripIsLossless) {
+    const int w = 13, h = 7;
+    std::vector<std::uint8_t> px(std::size_t(w) * h * 4);
+    for (std::size_t i = 0; i < px.size(); ++i) px[i] = static_cast<std::uint8_t>(i * 31u);
+    auto back = decodePng(encodePng(px, w, h));
+    ASSERT_EQ(back.width, w);
+    EXPECT_EQ(back.rgba8, px);
+}
+
+TEST(Codec, JpegDecodesToSameSizeAndCloseColour) {
+    const int w = 64, h = 32;
+    std::vector<std::uint8_t> px(std::size_t(w) * h * 4);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            auto* p = &px[(std::size_t(y) * w + x) * 4];
+            p[0] = static_cast<std::uint8_t>(x * 4);
+            p[1] = static_cast<std::uint8_t>(y * 8);
+            p[2] = 128;
+            p[3] = 255;
+        }
+    auto back = decodeJpeg(encodeJpeg(px, w, h, 95));
+    ASSERT_EQ(back.width, w);
+    ASSERT_EQ(back.height, h);
+    double err = 0;
+    for (std::size_t i = 0; i < px.size(); i += 4)
+        for (int c = 0; c < 3; ++c) err += std::abs(int(back.rgba8[i + c]) - int(px[i + c]));
+    EXPECT_LT(err / (w * h * 3), 3.0);
+}
+
+TEST(Codec, MismatchedBufferIsRejected) {
+    std::vector<std::uint8_t> px(10);
+    EXPECT_THROW(encodeJpeg(px, 4, 4, 80), CodecError);
+    EXPECT_THROW(decodeJpeg(px), CodecError);
+}
