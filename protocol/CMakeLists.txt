@@ -1,3 +1,5 @@
-# protocol: the FrameDesc / FrameImage schema and its validation. Links neither GL nor HTTP.
-add_library(bodhi_protocol INTERFACE)
-target_include_directories(bodhi_protocol INTERFACE ${CMAKE_SOURCE_DIR})
+# protocol: the FrameDesc / FrameImage schema, its JSON form and validation, and the WebSocket
+# stream messages. Links neither GL nor HTTP: only nlohmann_json.
+add_library(bodhi_protocol STATIC Json.cpp Stream.cpp)
+target_include_directories(bodhi_protocol PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(bodhi_protocol PUBLIC nlohmann_json::nlohmann_json PRIVATE bodhi_warnings)

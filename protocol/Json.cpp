@@ -1,0 +1,420 @@
+#include "protocol/Json.h"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace bodhi::protocol {
+namespace {
+
+using nlohmann::json;
+
+std::string join(std::string_view path, std::string_view key) {
+    if (path.empty()) return std::string(key);
+    std::string s(path);
+    s += '.';
+    s += key;
+    return s;
+}
+
+[[noreturn]] void fail(std::string_view path, const std::string& msg) {
+    throw ValidationError(std::string(path), msg);
+}
+
+// --- type readers: JSON -> C++ value, type checks only (ranges are validate()'s job) ---------
+
+void requireObject(const json& j, std::string_view path) {
+    if (!j.is_object()) fail(path, "must be an object");
+}
+
+// Rejects keys outside `known`, so a typo ("fov" for "fov_deg") is an error, not a silent default.
+void checkKeys(const json& j, std::string_view path, std::initializer_list<std::string_view> known) {
+    for (const auto& [key, value] : j.items()) {
+        bool found = false;
+        for (auto k : known) found = found || k == key;
+        if (!found) fail(join(path, key), "unknown field");
+    }
+}
+
+float readFloat(const json& j, std::string_view path) {
+    if (!j.is_number()) fail(path, "must be a number");
+    const double d = j.get<double>();
+    // Finite as a double can still overflow float (1e300): check after narrowing too.
+    if (!std::isfinite(d) || !std::isfinite(static_cast<float>(d)))
+        fail(path, "must be a finite number");
+    return static_cast<float>(d);
+}
+
+int readInt(const json& j, std::string_view path) {
+    if (!j.is_number_integer()) fail(path, "must be an integer");
+    if (j.is_number_unsigned()) {
+        const auto u = j.get<std::uint64_t>();
+        if (u > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
+            fail(path, "integer out of range");
+        return static_cast<int>(u);
+    }
+    const auto v = j.get<std::int64_t>();
+    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+        fail(path, "integer out of range");
+    return static_cast<int>(v);
+}
+
+bool readBool(const json& j, std::string_view path) {
+    if (!j.is_boolean()) fail(path, "must be true or false");
+    return j.get<bool>();
+}
+
+std::string readString(const json& j, std::string_view path) {
+    if (!j.is_string()) fail(path, "must be a string");
+    return j.get<std::string>();
+}
+
+Vec3 readVec3(const json& j, std::string_view path) {
+    if (!j.is_array() || j.size() != 3) fail(path, "must be an array of 3 numbers");
+    Vec3 v{};
+    for (std::size_t i = 0; i < 3; ++i)
+        v[i] = readFloat(j[i], std::string(path) + "[" + std::to_string(i) + "]");
+    return v;
+}
+
+Stage readStage(const json& j, std::string_view path) {
+    const std::string name = readString(j, path);
+    auto s = stageFromName(name);
+    if (!s) {
+        // Clip what we echo back: the name came from an untrusted client.
+        throw ValidationError(std::string(path), "unknown stage '" + name.substr(0, 64) + "'",
+                              ValidationError::Kind::UnknownStage);
+    }
+    return *s;
+}
+
+ImageFormat readFormat(const json& j, std::string_view path) {
+    const std::string s = readString(j, path);
+    if (s == "jpeg" || s == "jpg") return ImageFormat::Jpeg;
+    if (s == "png") return ImageFormat::Png;
+    if (s == "exr") return ImageFormat::Exr;
+    fail(path, "must be one of jpeg, png, exr");
+}
+
+// Each helper: if `key` is present in object `j`, read it into `out`.
+template <class F>
+void field(const json& j, std::string_view path, std::string_view key, F&& read) {
+    auto it = j.find(std::string(key));
+    if (it != j.end()) read(*it, join(path, key));
+}
+
+void readCamera(const json& j, const std::string& path, Camera& c) {
+    requireObject(j, path);
+    checkKeys(j, path, {"eye", "target", "up", "fov_deg", "near", "far"});
+    field(j, path, "eye", [&](const json& v, const std::string& p) { c.eye = readVec3(v, p); });
+    field(j, path, "target",
+          [&](const json& v, const std::string& p) { c.target = readVec3(v, p); });
+    field(j, path, "up", [&](const json& v, const std::string& p) { c.up = readVec3(v, p); });
+    field(j, path, "fov_deg",
+          [&](const json& v, const std::string& p) { c.fovDeg = readFloat(v, p); });
+    field(j, path, "near",
+          [&](const json& v, const std::string& p) { c.nearPlane = readFloat(v, p); });
+    field(j, path, "far",
+          [&](const json& v, const std::string& p) { c.farPlane = readFloat(v, p); });
+}
+
+void readLight(const json& j, const std::string& path, DirectionalLight& l) {
+    requireObject(j, path);
+    checkKeys(j, path, {"direction", "color", "intensity"});
+    field(j, path, "direction",
+          [&](const json& v, const std::string& p) { l.direction = readVec3(v, p); });
+    field(j, path, "color", [&](const json& v, const std::string& p) { l.color = readVec3(v, p); });
+    field(j, path, "intensity",
+          [&](const json& v, const std::string& p) { l.intensity = readFloat(v, p); });
+}
+
+void readPointLights(const json& j, const std::string& path, PointLights& l) {
+    requireObject(j, path);
+    checkKeys(j, path, {"count", "intensity", "radius"});
+    field(j, path, "count", [&](const json& v, const std::string& p) { l.count = readInt(v, p); });
+    field(j, path, "intensity",
+          [&](const json& v, const std::string& p) { l.intensity = readFloat(v, p); });
+    field(j, path, "radius",
+          [&](const json& v, const std::string& p) { l.radius = readFloat(v, p); });
+}
+
+void readQuality(const json& j, const std::string& path, Quality& q) {
+    requireObject(j, path);
+    checkKeys(j, path,
+              {"shadow_map_size", "poisson_taps", "poisson_radius", "bleed_reduction",
+               "min_variance", "ssao_samples", "ssao_radius", "ssao_blur_taps", "edge_blur",
+               "parallax", "parallax_scale", "compute_passes"});
+    auto i = [&](std::string_view key, int& out) {
+        field(j, path, key, [&](const json& v, const std::string& p) { out = readInt(v, p); });
+    };
+    auto f = [&](std::string_view key, float& out) {
+        field(j, path, key, [&](const json& v, const std::string& p) { out = readFloat(v, p); });
+    };
+    auto b = [&](std::string_view key, bool& out) {
+        field(j, path, key, [&](const json& v, const std::string& p) { out = readBool(v, p); });
+    };
+    i("shadow_map_size", q.shadowMapSize);
+    i("poisson_taps", q.poissonTaps);
+    f("poisson_radius", q.poissonRadius);
+    f("bleed_reduction", q.bleedReduction);
+    f("min_variance", q.minVariance);
+    i("ssao_samples", q.ssaoSamples);
+    f("ssao_radius", q.ssaoRadius);
+    i("ssao_blur_taps", q.ssaoBlurTaps);
+    b("edge_blur", q.edgeBlur);
+    b("parallax", q.parallax);
+    f("parallax_scale", q.parallaxScale);
+    b("compute_passes", q.computePasses);
+}
+
+// Reads every present field of `j` onto `d` (types only).
+void readDesc(const json& j, FrameDesc& d) {
+    requireObject(j, "");
+    checkKeys(j, "",
+              {"width", "height", "stage", "stages", "scene", "camera", "light", "point_lights",
+               "exposure", "sky", "quality", "format", "jpeg_quality"});
+    if (j.contains("stage") && j.contains("stages"))
+        fail("stages", "give either 'stage' or 'stages', not both");
+    field(j, "", "width", [&](const json& v, const std::string& p) { d.width = readInt(v, p); });
+    field(j, "", "height", [&](const json& v, const std::string& p) { d.height = readInt(v, p); });
+    field(j, "", "stage",
+          [&](const json& v, const std::string& p) { d.stages = {readStage(v, p)}; });
+    field(j, "", "stages", [&](const json& v, const std::string& p) {
+        if (!v.is_array()) fail(p, "must be an array of stage names");
+        if (v.size() > kStageCount) fail(p, "more entries than there are stages");
+        std::vector<Stage> stages;
+        for (std::size_t k = 0; k < v.size(); ++k)
+            stages.push_back(readStage(v[k], p + "[" + std::to_string(k) + "]"));
+        d.stages = std::move(stages);
+    });
+    field(j, "", "scene", [&](const json& v, const std::string& p) { d.scene = readString(v, p); });
+    field(j, "", "camera", [&](const json& v, const std::string& p) {
+        if (v.is_null()) {
+            d.camera.reset();
+            return;
+        }
+        Camera c = d.camera.value_or(Camera{});
+        readCamera(v, p, c);
+        d.camera = c;
+    });
+    field(j, "", "light", [&](const json& v, const std::string& p) { readLight(v, p, d.light); });
+    field(j, "", "point_lights",
+          [&](const json& v, const std::string& p) { readPointLights(v, p, d.pointLights); });
+    field(j, "", "exposure",
+          [&](const json& v, const std::string& p) { d.exposure = readFloat(v, p); });
+    field(j, "", "sky", [&](const json& v, const std::string& p) { d.sky = readString(v, p); });
+    field(j, "", "quality",
+          [&](const json& v, const std::string& p) { readQuality(v, p, d.quality); });
+    field(j, "", "format",
+          [&](const json& v, const std::string& p) { d.format = readFormat(v, p); });
+    field(j, "", "jpeg_quality",
+          [&](const json& v, const std::string& p) { d.jpegQuality = readInt(v, p); });
+}
+
+// --- range checks ------------------------------------------------------------------------------
+
+void finite(const std::string& path, float v) {
+    if (!std::isfinite(v)) fail(path, "must be a finite number");
+}
+
+// Closed or open bounds: `loOpen` means v must be strictly greater than lo.
+void range(const std::string& path, float v, float lo, float hi, bool loOpen = false,
+           bool hiOpen = false) {
+    finite(path, v);
+    const bool below = loOpen ? !(v > lo) : !(v >= lo);
+    const bool above = hiOpen ? !(v < hi) : !(v <= hi);
+    if (below || above) {
+        char buf[128];
+        std::snprintf(buf, sizeof buf, "must be in %c%g, %g%c", loOpen ? '(' : '[', double(lo),
+                      double(hi), hiOpen ? ')' : ']');
+        fail(path, buf);
+    }
+}
+
+void rangeInt(const std::string& path, int v, int lo, int hi) {
+    if (v < lo || v > hi)
+        fail(path, "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                       "]");
+}
+
+// Positions farther than this lose all depth precision in float; reject rather than render noise.
+constexpr float kMaxCoordinate = 1e6f;
+
+void vec3InBox(const std::string& path, const Vec3& v) {
+    for (std::size_t i = 0; i < 3; ++i)
+        range(path + "[" + std::to_string(i) + "]", v[i], -kMaxCoordinate, kMaxCoordinate);
+}
+
+double length2(const Vec3& v) {
+    return double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2];
+}
+
+void nameOk(const std::string& path, const std::string& s) {
+    // Names reach file lookups in the renderer: keep them to a safe alphabet, no path separators.
+    if (s.empty() || s.size() > 128) fail(path, "must be 1 to 128 characters");
+    for (char c : s) {
+        const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                        (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.';
+        if (!ok) fail(path, "may contain only letters, digits, '_', '-' and '.'");
+    }
+    if (s.find("..") != std::string::npos) fail(path, "may not contain '..'");
+}
+
+// FNV-1a: tiny, deterministic across platforms and runs (std::hash is neither guaranteed).
+std::uint64_t fnv1a(std::string_view s) {
+    std::uint64_t h = 0xcbf29ce484222325ull;
+    for (unsigned char c : s) {
+        h ^= c;
+        h *= 0x100000001b3ull;
+    }
+    return h;
+}
+
+}  // namespace
+
+void validate(const FrameDesc& d) {
+    rangeInt("width", d.width, 16, kMaxImageSide);
+    rangeInt("height", d.height, 16, kMaxImageSide);
+    if (d.stages.empty()) fail("stages", "must name at least one stage");
+    if (d.stages.size() > kStageCount) fail("stages", "more entries than there are stages");
+    for (std::size_t i = 0; i < d.stages.size(); ++i) {
+        if (static_cast<std::size_t>(d.stages[i]) >= kStageCount)
+            throw ValidationError("stages[" + std::to_string(i) + "]", "unknown stage",
+                                  ValidationError::Kind::UnknownStage);
+        for (std::size_t k = 0; k < i; ++k)
+            if (d.stages[k] == d.stages[i])
+                fail("stages[" + std::to_string(i) + "]", "stage listed twice");
+    }
+    nameOk("scene", d.scene);
+    if (d.camera) {
+        const Camera& c = *d.camera;
+        vec3InBox("camera.eye", c.eye);
+        vec3InBox("camera.target", c.target);
+        vec3InBox("camera.up", c.up);
+        range("camera.fov_deg", c.fovDeg, 1.0f, 170.0f, true, true);
+        range("camera.near", c.nearPlane, 0.0f, kMaxCoordinate, true);
+        range("camera.far", c.farPlane, 0.0f, kMaxCoordinate, true);
+        if (!(c.farPlane > c.nearPlane)) fail("camera.far", "must be greater than camera.near");
+        const Vec3 dir{c.target[0] - c.eye[0], c.target[1] - c.eye[1], c.target[2] - c.eye[2]};
+        if (length2(dir) < 1e-12) fail("camera.target", "must differ from camera.eye");
+        if (length2(c.up) < 1e-12) fail("camera.up", "must not be the zero vector");
+        // A look-at with up parallel to the view direction has no defined basis (NaN matrix).
+        const Vec3 cr{dir[1] * c.up[2] - dir[2] * c.up[1], dir[2] * c.up[0] - dir[0] * c.up[2],
+                      dir[0] * c.up[1] - dir[1] * c.up[0]};
+        if (length2(cr) < 1e-12 * length2(dir) * length2(c.up))
+            fail("camera.up", "must not be parallel to the view direction");
+    }
+    vec3InBox("light.direction", d.light.direction);
+    if (length2(d.light.direction) < 1e-12) fail("light.direction", "must not be the zero vector");
+    for (std::size_t i = 0; i < 3; ++i)
+        range("light.color[" + std::to_string(i) + "]", d.light.color[i], 0.0f, 1000.0f);
+    range("light.intensity", d.light.intensity, 0.0f, 1000.0f);
+    rangeInt("point_lights.count", d.pointLights.count, 0, kMaxPointLights);
+    range("point_lights.intensity", d.pointLights.intensity, 0.0f, 1000.0f);
+    range("point_lights.radius", d.pointLights.radius, 0.0f, 1000.0f, true);
+    range("exposure", d.exposure, 0.0f, 1000.0f, true);
+    nameOk("sky", d.sky);
+    const Quality& q = d.quality;
+    rangeInt("quality.shadow_map_size", q.shadowMapSize, 64, 8192);
+    rangeInt("quality.poisson_taps", q.poissonTaps, 1, 32);
+    range("quality.poisson_radius", q.poissonRadius, 0.0f, 16.0f);
+    range("quality.bleed_reduction", q.bleedReduction, 0.0f, 0.99f);
+    range("quality.min_variance", q.minVariance, 0.0f, 0.01f);
+    rangeInt("quality.ssao_samples", q.ssaoSamples, 1, 64);
+    range("quality.ssao_radius", q.ssaoRadius, 0.0f, 10.0f, true);
+    rangeInt("quality.ssao_blur_taps", q.ssaoBlurTaps, 0, 64);
+    range("quality.parallax_scale", q.parallaxScale, 0.0f, 0.2f);
+    if (static_cast<int>(d.format) > static_cast<int>(ImageFormat::Exr))
+        fail("format", "must be one of jpeg, png, exr");
+    rangeInt("jpeg_quality", d.jpegQuality, 1, 100);
+}
+
+nlohmann::json parseJson(std::string_view text) {
+    try {
+        return json::parse(text.begin(), text.end());
+    } catch (const json::exception& e) {
+        throw ValidationError("", std::string("malformed JSON: ") + e.what());
+    }
+}
+
+FrameDesc frameDescFromJson(const nlohmann::json& j) {
+    FrameDesc d;
+    applyPatch(d, j);
+    return d;
+}
+
+FrameDesc frameDescFromJson(std::string_view text) { return frameDescFromJson(parseJson(text)); }
+
+void applyPatch(FrameDesc& desc, const nlohmann::json& patch) {
+    FrameDesc next = desc;
+    readDesc(patch, next);
+    validate(next);
+    desc = std::move(next);
+}
+
+nlohmann::json toJson(const FrameDesc& d) {
+    json j;
+    j["width"] = d.width;
+    j["height"] = d.height;
+    json stages = json::array();
+    for (Stage s : d.stages) stages.push_back(std::string(stageName(s)));
+    j["stages"] = std::move(stages);
+    j["scene"] = d.scene;
+    if (d.camera) {
+        const Camera& c = *d.camera;
+        j["camera"] = {{"eye", c.eye},          {"target", c.target},   {"up", c.up},
+                       {"fov_deg", c.fovDeg},   {"near", c.nearPlane},  {"far", c.farPlane}};
+    } else {
+        j["camera"] = nullptr;
+    }
+    j["light"] = {{"direction", d.light.direction},
+                  {"color", d.light.color},
+                  {"intensity", d.light.intensity}};
+    j["point_lights"] = {{"count", d.pointLights.count},
+                         {"intensity", d.pointLights.intensity},
+                         {"radius", d.pointLights.radius}};
+    j["exposure"] = d.exposure;
+    j["sky"] = d.sky;
+    const Quality& q = d.quality;
+    j["quality"] = {{"shadow_map_size", q.shadowMapSize}, {"poisson_taps", q.poissonTaps},
+                    {"poisson_radius", q.poissonRadius},  {"bleed_reduction", q.bleedReduction},
+                    {"min_variance", q.minVariance},      {"ssao_samples", q.ssaoSamples},
+                    {"ssao_radius", q.ssaoRadius},        {"ssao_blur_taps", q.ssaoBlurTaps},
+                    {"edge_blur", q.edgeBlur},            {"parallax", q.parallax},
+                    {"parallax_scale", q.parallaxScale},  {"compute_passes", q.computePasses}};
+    j["format"] = std::string(formatName(d.format));
+    j["jpeg_quality"] = d.jpegQuality;
+    return j;
+}
+
+std::uint64_t frameDescHash(const FrameDesc& desc) {
+    // nlohmann's object keys are sorted and floats print round-trip exact, so dump() is canonical.
+    return fnv1a(toJson(desc).dump());
+}
+
+std::string frameDescHashHex(const FrameDesc& desc) {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx",
+                  static_cast<unsigned long long>(frameDescHash(desc)));
+    return buf;
+}
+
+std::string_view formatName(ImageFormat f) {
+    switch (f) {
+        case ImageFormat::Jpeg: return "jpeg";
+        case ImageFormat::Png: return "png";
+        case ImageFormat::Exr: return "exr";
+    }
+    return "jpeg";
+}
+
+std::string_view formatMime(ImageFormat f) {
+    switch (f) {
+        case ImageFormat::Jpeg: return "image/jpeg";
+        case ImageFormat::Png: return "image/png";
+        case ImageFormat::Exr: return "image/x-exr";
+    }
+    return "application/octet-stream";
+}
+
+}  // namespace bodhi::protocol

@@ -1,0 +1,168 @@
+#include "protocol/Stream.h"
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "protocol/Json.h"
+
+namespace bodhi::protocol {
+namespace {
+
+// Explicit byte-by-byte little-endian writes: the layout is the documented one whatever the host.
+class Writer {
+public:
+    explicit Writer(std::array<std::uint8_t, kFrameHeaderSize>& out) : mOut(out) {}
+    template <class T>
+    void put(std::size_t offset, T value) {
+        using U = std::conditional_t<sizeof(T) == 8, std::uint64_t,
+                                     std::conditional_t<sizeof(T) == 4, std::uint32_t,
+                                                        std::conditional_t<sizeof(T) == 2,
+                                                                           std::uint16_t,
+                                                                           std::uint8_t>>>;
+        const U u = std::bit_cast<U>(value);
+        for (std::size_t i = 0; i < sizeof(T); ++i)
+            mOut[offset + i] = static_cast<std::uint8_t>(u >> (8 * i));
+    }
+
+private:
+    std::array<std::uint8_t, kFrameHeaderSize>& mOut;
+};
+
+template <class T>
+T get(std::span<const std::uint8_t> in, std::size_t offset) {
+    using U = std::conditional_t<
+        sizeof(T) == 8, std::uint64_t,
+        std::conditional_t<sizeof(T) == 4, std::uint32_t,
+                           std::conditional_t<sizeof(T) == 2, std::uint16_t, std::uint8_t>>>;
+    U u = 0;
+    for (std::size_t i = 0; i < sizeof(T); ++i) u |= static_cast<U>(U(in[offset + i]) << (8 * i));
+    return std::bit_cast<T>(u);
+}
+
+[[noreturn]] void fail(std::string path, const std::string& msg) {
+    throw ValidationError(std::move(path), msg);
+}
+
+struct TypeInfo {
+    std::string_view name;
+    ClientMessageType type;
+    std::vector<std::string_view> keys;  ///< patch keys the type may carry
+};
+
+const TypeInfo kTypes[] = {
+    {"camera", ClientMessageType::Camera, {"camera"}},
+    {"light", ClientMessageType::Light, {"light", "point_lights", "exposure", "sky"}},
+    {"quality", ClientMessageType::Quality, {"quality", "jpeg_quality"}},
+    {"stages", ClientMessageType::Stages, {"stages", "stage"}},
+    {"resize", ClientMessageType::Resize, {"width", "height"}},
+    {"patch", ClientMessageType::Patch,
+     {"width", "height", "stage", "stages", "scene", "camera", "light", "point_lights",
+      "exposure", "sky", "quality", "format", "jpeg_quality"}},
+    {"stream", ClientMessageType::Stream, {}},
+    {"stats", ClientMessageType::Stats, {}},
+};
+
+}  // namespace
+
+std::array<std::uint8_t, kFrameHeaderSize> encodeFrameHeader(const FrameHeader& h) {
+    std::array<std::uint8_t, kFrameHeaderSize> out{};
+    Writer w(out);
+    for (std::size_t i = 0; i < 4; ++i) out[i] = static_cast<std::uint8_t>(kFrameMagic[i]);
+    w.put<std::uint16_t>(4, h.version);
+    w.put<std::uint16_t>(6, static_cast<std::uint16_t>(kFrameHeaderSize));
+    w.put<std::uint64_t>(8, h.frameId);
+    w.put<std::uint64_t>(16, h.inputSeq);
+    w.put<std::uint8_t>(24, static_cast<std::uint8_t>(h.stage));
+    w.put<std::uint8_t>(25, static_cast<std::uint8_t>(h.format));
+    w.put<std::uint16_t>(26, h.stageCount);
+    w.put<std::uint32_t>(28, h.width);
+    w.put<std::uint32_t>(32, h.height);
+    w.put<float>(36, h.gpuMs);
+    w.put<float>(40, h.readbackMs);
+    w.put<float>(44, h.encodeMs);
+    w.put<float>(48, h.renderCpuMs);
+    w.put<std::uint32_t>(52, h.payloadSize);
+    w.put<std::uint64_t>(56, h.serverTimeUs);
+    return out;
+}
+
+std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> in) {
+    if (in.size() < kFrameHeaderSize) return std::nullopt;
+    if (std::memcmp(in.data(), kFrameMagic.data(), 4) != 0) return std::nullopt;
+    FrameHeader h;
+    h.version = get<std::uint16_t>(in, 4);
+    const auto headerSize = get<std::uint16_t>(in, 6);
+    // A newer version may grow the header; it keeps these fields where they are.
+    if (headerSize < kFrameHeaderSize || headerSize > in.size()) return std::nullopt;
+    h.frameId = get<std::uint64_t>(in, 8);
+    h.inputSeq = get<std::uint64_t>(in, 16);
+    const auto stage = get<std::uint8_t>(in, 24);
+    const auto format = get<std::uint8_t>(in, 25);
+    if (stage >= kStageCount || format > static_cast<std::uint8_t>(ImageFormat::Exr))
+        return std::nullopt;
+    h.stage = static_cast<Stage>(stage);
+    h.format = static_cast<ImageFormat>(format);
+    h.stageCount = get<std::uint16_t>(in, 26);
+    h.width = get<std::uint32_t>(in, 28);
+    h.height = get<std::uint32_t>(in, 32);
+    h.gpuMs = get<float>(in, 36);
+    h.readbackMs = get<float>(in, 40);
+    h.encodeMs = get<float>(in, 44);
+    h.renderCpuMs = get<float>(in, 48);
+    h.payloadSize = get<std::uint32_t>(in, 52);
+    h.serverTimeUs = get<std::uint64_t>(in, 56);
+    if (h.payloadSize != in.size() - headerSize) return std::nullopt;
+    return h;
+}
+
+ClientMessage parseClientMessage(std::string_view text) {
+    const nlohmann::json j = parseJson(text);
+    if (!j.is_object()) fail("", "a message must be a JSON object");
+    auto typeIt = j.find("type");
+    if (typeIt == j.end()) fail("type", "missing");
+    if (!typeIt->is_string()) fail("type", "must be a string");
+    const std::string typeName = typeIt->get<std::string>();
+    const TypeInfo* info = nullptr;
+    for (const auto& t : kTypes)
+        if (t.name == typeName) info = &t;
+    if (!info) fail("type", "unknown message type '" + typeName.substr(0, 32) + "'");
+
+    ClientMessage m;
+    m.type = info->type;
+    for (const auto& [key, value] : j.items()) {
+        if (key == "type") continue;
+        if (key == "seq") {
+            if (!value.is_number_unsigned()) fail("seq", "must be an unsigned integer");
+            m.seq = value.get<std::uint64_t>();
+            m.hasSeq = true;
+            continue;
+        }
+        if (key == "fps" && m.type == ClientMessageType::Stream) {
+            if (!value.is_number()) fail("fps", "must be a number");
+            const double fps = value.get<double>();
+            if (!std::isfinite(fps) || fps < 0.0 || fps > kMaxStreamFps)
+                fail("fps", "must be in [0, 240]");
+            m.fps = fps;
+            continue;
+        }
+        bool allowed = false;
+        for (auto k : info->keys) allowed = allowed || k == key;
+        if (!allowed) fail(key, "not allowed in a '" + typeName + "' message");
+        m.patch[key] = value;
+    }
+    if (m.type == ClientMessageType::Stream && !j.contains("fps")) fail("fps", "missing");
+    if (m.type != ClientMessageType::Stream && m.type != ClientMessageType::Stats &&
+        m.patch.empty())
+        fail("", "a '" + typeName + "' message changes nothing");
+    return m;
+}
+
+std::string_view clientMessageTypeName(ClientMessageType t) {
+    for (const auto& i : kTypes)
+        if (i.type == t) return i.name;
+    return "patch";
+}
+
+}  // namespace bodhi::protocol

@@ -1,0 +1,78 @@
+#pragma once
+// The WebSocket stream protocol (/api/v1/stream): JSON text messages from the client, binary
+// frames (a fixed little-endian header + the encoded image) and JSON text messages from the server.
+// PROTOCOL.md documents the same layout for client authors.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "protocol/FrameDesc.h"
+
+namespace bodhi::protocol {
+
+inline constexpr std::uint16_t kStreamVersion = 1;
+inline constexpr std::size_t kFrameHeaderSize = 64;
+inline constexpr std::array<char, 4> kFrameMagic{'B', 'O', 'D', 'H'};
+
+/// Header of every binary WebSocket message. On the wire (all little-endian):
+///   0 magic "BODH"   4 u16 version     6 u16 header size (64)  8 u64 frame id
+///  16 u64 input seq 24 u8 stage       25 u8 format            26 u16 stage count of the frame
+///  28 u32 width     32 u32 height     36 f32 gpu ms           40 f32 readback ms
+///  44 f32 encode ms 48 f32 render cpu ms  52 u32 payload bytes 56 u64 server time (us, steady)
+struct FrameHeader {
+    std::uint16_t version = kStreamVersion;
+    std::uint64_t frameId = 0;
+    std::uint64_t inputSeq = 0;  ///< the newest client message sequence this frame reflects
+    Stage stage = Stage::Final;
+    ImageFormat format = ImageFormat::Jpeg;
+    std::uint16_t stageCount = 1;  ///< how many stage messages share this frame id
+    std::uint32_t width = 0;
+    std::uint32_t height = 0;
+    float gpuMs = 0.0f;       ///< sum of the frame's pass timings
+    float readbackMs = 0.0f;  ///< GPU -> CPU pixel transfer
+    float encodeMs = 0.0f;    ///< this stage's encode
+    float renderCpuMs = 0.0f; ///< wall time of the whole render call
+    std::uint32_t payloadSize = 0;
+    std::uint64_t serverTimeUs = 0;
+};
+
+std::array<std::uint8_t, kFrameHeaderSize> encodeFrameHeader(const FrameHeader& h);
+/// nullopt when the bytes are too short, the magic is wrong or a field is out of range.
+std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> bytes);
+
+/// What a client text message asks for. Every message is a JSON object with "type" and an optional
+/// "seq" (unsigned); the remaining keys depend on the type.
+enum class ClientMessageType : std::uint8_t {
+    Camera,   ///< {"camera": {...}}
+    Light,    ///< any of {"light", "point_lights", "exposure", "sky"}
+    Quality,  ///< any of {"quality", "jpeg_quality"}
+    Stages,   ///< {"stages": [...]} or {"stage": "..."}
+    Resize,   ///< any of {"width", "height"}
+    Patch,    ///< any FrameDesc field
+    Stream,   ///< {"fps": n}: 0 = render on change only, else continuously at n (<= 240)
+    Stats,    ///< no fields: the server answers with a stats message
+};
+
+struct ClientMessage {
+    ClientMessageType type = ClientMessageType::Patch;
+    std::uint64_t seq = 0;
+    bool hasSeq = false;
+    nlohmann::json patch = nlohmann::json::object();  ///< partial FrameDesc for applyPatch()
+    double fps = 0.0;                                 ///< Stream only
+};
+
+/// Parses and checks the envelope (type, seq, allowed keys). The patch's own fields are checked
+/// when it is applied (applyPatch), with paths relative to the message, e.g. "camera.fov_deg".
+/// Throws ValidationError.
+ClientMessage parseClientMessage(std::string_view text);
+
+inline constexpr double kMaxStreamFps = 240.0;
+
+std::string_view clientMessageTypeName(ClientMessageType t);
+
+}  // namespace bodhi::protocol
