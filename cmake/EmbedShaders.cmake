@@ -11,9 +11,11 @@ function(bodhi_embed_shaders)
     get_filename_component(a "${s}" ABSOLUTE)
     list(APPEND abs "${a}")
   endforeach()
-  string(REPLACE ";" "|" absJoined "${abs}")
+  # The file list travels in a file: a separator on the command line would meet the shell.
+  set(listFile "${CMAKE_CURRENT_BINARY_DIR}/${ARG_TARGET}_shaders.list")
+  file(WRITE "${listFile}" "${abs}")
   add_custom_command(OUTPUT "${out}"
-    COMMAND ${CMAKE_COMMAND} "-DOUT=${out}" "-DNS=${ARG_NAMESPACE}" "-DFILES=${absJoined}"
+    COMMAND ${CMAKE_COMMAND} "-DOUT=${out}" "-DNS=${ARG_NAMESPACE}" "-DLIST=${listFile}"
             -P "${_BODHI_EMBED_SCRIPT}"
     DEPENDS ${abs} "${_BODHI_EMBED_SCRIPT}"
     COMMENT "Embedding shaders into ${ARG_TARGET}")

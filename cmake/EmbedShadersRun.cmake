@@ -1,5 +1,5 @@
 # Build-time half of EmbedShaders.cmake: writes one .cpp holding every file as a raw string.
-string(REPLACE "|" ";" files "${FILES}")
+file(READ "${LIST}" files)
 set(body "")
 set(table "")
 foreach(f ${files})

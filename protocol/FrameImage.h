@@ -15,8 +15,11 @@ struct StageImage {
     int height = 0;
     /// Display view of the stage, sRGB-encoded RGBA8, rows top to bottom. Always filled.
     std::vector<std::uint8_t> rgba8;
-    /// Raw stage data, linear RGBA float, rows top to bottom. Filled only when the desc asks for EXR.
+    /// Raw stage data, linear RGBA float, rows top to bottom, rawWidth x rawHeight (the frame size
+    /// for every stage but shadow_moments, which keeps its shadow-map size). Filled only for EXR.
     std::vector<float> rgba32f;
+    int rawWidth = 0;
+    int rawHeight = 0;
 };
 
 struct PassTiming {

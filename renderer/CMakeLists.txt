@@ -1,0 +1,22 @@
+# renderer: EGL + OpenGL 4.5 deferred pipeline. Never links HTTP.
+set(BODHI_SHADERS
+    shaders/Shared.h shaders/ShadingMath.h shaders/common.glsl
+    passes/gbuffer.vert passes/gbuffer.frag passes/shadow_moments.vert passes/shadow_moments.frag
+    passes/fullscreen.vert passes/shadow.glsl passes/diffuse.glsl passes/specular.glsl
+    passes/reflection.glsl passes/light_cull.comp passes/composite.glsl passes/ssao.glsl
+    passes/ssao_blur.glsl passes/post_grade.glsl passes/post_edge.glsl passes/view.glsl)
+
+# Scene loading and environment maths need no GL: a separate library the tests use directly.
+add_library(bodhi_scene STATIC scene/GltfLoader.cpp scene/Environment.cpp)
+target_include_directories(bodhi_scene PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(bodhi_scene PUBLIC glm::glm PRIVATE bodhi_warnings TinyGLTF::TinyGLTF OpenEXR::OpenEXR)
+
+add_library(bodhi_renderer STATIC
+    gl/EglContext.cpp gl/Gl.cpp
+    SceneGpu.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp
+    passes/ScreenPass.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/LightCullPass.cpp)
+bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SHADERS})
+target_include_directories(bodhi_renderer PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_definitions(bodhi_renderer PRIVATE BODHI_ASSET_DIR="${BODHI_ASSET_DIR}")
+target_link_libraries(bodhi_renderer PUBLIC bodhi_protocol bodhi_scene glm::glm
+    PRIVATE bodhi_warnings OpenGL::OpenGL OpenGL::EGL)

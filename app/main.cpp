@@ -1,0 +1,40 @@
+// bodhi: one binary, subcommands. `render` draws frames to files; `serve` runs the service.
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+#include "app/RenderCommand.h"
+#include "renderer/Renderer.h"
+#ifdef BODHI_HAVE_SERVER
+#include "server/Serve.h"
+#endif
+
+namespace {
+const char* kUsage =
+    "usage: bodhi <command> [options]\n"
+    "  render   render frames to PNG/JPEG/EXR (bodhi render --help)\n"
+    "  serve    run the REST + WebSocket render service (bodhi serve --help)\n";
+}
+
+int main(int argc, char** argv) {
+    if (argc < 2) {
+        std::fputs(kUsage, stderr);
+        return 2;
+    }
+    if (!std::strcmp(argv[1], "render")) return bodhi::app::renderCommand(argc - 1, argv + 1);
+#ifdef BODHI_HAVE_SERVER
+    if (!std::strcmp(argv[1], "serve"))
+        return bodhi::server::serveCommand(argc - 1, argv + 1, [](int gpu, const std::string& scene) {
+            bodhi::render::RendererOptions o;
+            o.gpuIndex = gpu;
+            o.scenePath = scene;
+            return std::unique_ptr<bodhi::protocol::FrameRenderer>(std::make_unique<bodhi::render::Renderer>(o));
+        });
+#endif
+    if (!std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+        std::fputs(kUsage, stdout);
+        return 0;
+    }
+    std::fprintf(stderr, "bodhi: unknown command '%s'\n%s", argv[1], kUsage);
+    return 2;
+}

@@ -1,0 +1,34 @@
+#pragma once
+// FrameDesc + scene + environment -> the per-frame uniform block and point lights. GL-free, so the
+// camera, light fitting and sample kernels are unit-tested without a GPU.
+#include <array>
+#include <vector>
+
+#include "protocol/FrameDesc.h"
+#include "renderer/scene/Scene.h"
+#include "renderer/shaders/Shared.h"
+
+namespace bodhi::render {
+
+struct FrameSetup {
+    gpu::FrameUniforms uniforms{};
+    std::vector<gpu::PointLight> lights;
+    protocol::Camera camera;  ///< the camera actually used (the desc's or the framing one)
+};
+
+/// The camera that frames `focus` (the model) when the desc gives none.
+protocol::Camera framingCamera(const scene::Bounds& focus);
+
+FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
+                          const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
+                          float shadowMapSize);
+
+/// Progressive Poisson disk (best-candidate, fixed seed): every prefix of n taps is itself well
+/// spread, so the tap count can be a knob. All taps lie inside the unit disk.
+const std::array<glm::vec2, gpu::kMaxPoissonTaps>& poissonDisk();
+/// Hemisphere kernel (z up), |s| <= 1, denser near the origin (Chapman's scale), fixed seed.
+std::vector<glm::vec3> ssaoKernel(int samples);
+/// 4x4 rotation noise (xy unit vectors in the tangent plane), fixed seed.
+std::vector<glm::vec2> ssaoNoise();
+
+}  // namespace bodhi::render

@@ -1,0 +1,48 @@
+#pragma once
+// The frame, in the order of PIPELINE.md's table. Runs only the passes the asked stages need.
+#include <bitset>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "protocol/Stage.h"
+#include "renderer/FrameSetup.h"
+#include "renderer/SceneGpu.h"
+#include "renderer/gl/Gl.h"
+#include "renderer/passes/GBufferPass.h"
+#include "renderer/passes/LightCullPass.h"
+#include "renderer/passes/ScreenPass.h"
+#include "renderer/passes/ShadowMomentsPass.h"
+
+namespace bodhi::render {
+
+using StageSet = std::bitset<protocol::kStageCount>;
+
+/// Adds every stage the given stages are computed from.
+StageSet withDependencies(StageSet wanted);
+
+class Pipeline {
+public:
+    Pipeline();
+    /// Renders the stages in `wanted` (and their dependencies) into the pipeline's targets.
+    void execute(const FrameSetup& setup, const SceneGpu& scene, const gl::Texture& skyCube,
+                 int width, int height, int shadowMapSize, bool computePasses, StageSet wanted,
+                 gl::GpuTimer& timer);
+    /// The 8-bit, top-down display view of a stage (runs the view pass unless it is `final`).
+    const gl::Texture& displayView(protocol::Stage stage, bool computePasses, gl::GpuTimer& timer);
+    /// The raw buffer behind a stage (depth: the D24S8 texture).
+    const gl::Texture& stageBuffer(protocol::Stage stage) const;
+
+private:
+    void bindInputs(const gl::Texture& skyCube);
+
+    gl::Buffer mFrameUbo;
+    gl::Texture mNoise;
+    GBufferPass mGBuffer;
+    ShadowMomentsPass mMoments;
+    LightCullPass mLightCull;
+    ScreenPass mShadow, mDiffuse, mSpecular, mReflection, mComposite, mSsaoRaw, mSsao, mGrade,
+        mFinal, mView;
+};
+
+}  // namespace bodhi::render

@@ -1,0 +1,236 @@
+#include "renderer/Renderer.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+#include "renderer/Pipeline.h"
+#include "renderer/gl/EglContext.h"
+#include "renderer/scene/Environment.h"
+
+#ifndef BODHI_ASSET_DIR
+#define BODHI_ASSET_DIR ""
+#endif
+
+namespace bodhi::render {
+namespace fs = std::filesystem;
+using protocol::Stage;
+
+std::string resolveAssetDir(const std::string& fromOptions) {
+    if (!fromOptions.empty()) return fromOptions;
+    if (const char* env = std::getenv("BODHI_ASSETS"); env && *env) return env;
+    return BODHI_ASSET_DIR;
+}
+
+namespace {
+
+struct SkyGpu {
+    gl::Texture cube{gl::NoCreate};
+    std::array<glm::vec3, 9> sh{};
+};
+
+constexpr int kCubeSize = 256;
+
+SkyGpu uploadSky(const scene::LatLong& env) {
+    SkyGpu sky;
+    sky.sh = scene::projectIrradianceSH(env);
+    auto faces = scene::latLongToCube(env, kCubeSize);
+    int levels = 1 + static_cast<int>(std::log2(kCubeSize));
+    sky.cube = gl::Texture::createCube(GL_RGBA16F, kCubeSize, levels);
+    for (int f = 0; f < 6; ++f)
+        glTextureSubImage3D(sky.cube.get(), 0, 0, 0, f, kCubeSize, kCubeSize, 1, GL_RGBA, GL_FLOAT,
+                            faces.faces[f].data());
+    glGenerateTextureMipmap(sky.cube.get());
+    glTextureParameteri(sky.cube.get(), GL_TEXTURE_CUBE_MAP_SEAMLESS, GL_TRUE);
+    return sky;
+}
+
+bool finite3(const protocol::Vec3& v) {
+    return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
+}
+
+// Defence in depth: protocol/ validates for users; the renderer still refuses what would break it.
+std::string sanityError(const protocol::FrameDesc& d) {
+    if (d.width < 16 || d.height < 16 || d.width > protocol::kMaxImageSide || d.height > protocol::kMaxImageSide)
+        return "image size must be 16.." + std::to_string(protocol::kMaxImageSide) + " per side";
+    if (d.stages.empty()) return "no stage asked";
+    if (d.camera) {
+        const auto& c = *d.camera;
+        if (!finite3(c.eye) || !finite3(c.target) || !finite3(c.up) || !std::isfinite(c.fovDeg) ||
+            c.fovDeg <= 1 || c.fovDeg >= 170 || !(c.nearPlane > 0) || !(c.farPlane > c.nearPlane) ||
+            !std::isfinite(c.farPlane))
+            return "camera is degenerate or not finite";
+        protocol::Vec3 dv{c.target[0] - c.eye[0], c.target[1] - c.eye[1], c.target[2] - c.eye[2]};
+        if (std::abs(dv[0]) + std::abs(dv[1]) + std::abs(dv[2]) < 1e-7f) return "camera eye equals target";
+    }
+    if (!finite3(d.light.direction) || !finite3(d.light.color) || !std::isfinite(d.light.intensity) ||
+        !std::isfinite(d.exposure) || !(d.exposure > 0))
+        return "light or exposure is not finite";
+    const auto& q = d.quality;
+    if (q.shadowMapSize < 16 || q.shadowMapSize > 8192) return "quality.shadow_map_size out of range";
+    return {};
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+    RendererOptions options;
+    std::string assetDir;
+    gl::EglContext context;
+    std::unique_ptr<Pipeline> pipeline;
+    std::map<std::string, std::unique_ptr<SceneGpu>> scenes;
+    std::map<std::string, std::string> scenePaths;
+    std::map<std::string, SkyGpu> skies;
+    std::map<std::string, std::string> skyPaths;
+    gl::GpuTimer timer;
+    std::uint64_t frames = 0;
+    protocol::RendererInfo info;
+
+    explicit Impl(const RendererOptions& o)
+        : options(o), assetDir(resolveAssetDir(o.assetDir)), context(o.gpuIndex) {
+        info.glRenderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+        info.glVendor = reinterpret_cast<const char*>(glGetString(GL_VENDOR));
+        info.glVersion = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+        info.device = context.describe();
+        if (o.log) {
+            std::fprintf(stderr, "bodhi: GL_RENDERER %s\nbodhi: GL_VENDOR %s\nbodhi: GL_VERSION %s\nbodhi: %s\n",
+                         info.glRenderer.c_str(), info.glVendor.c_str(), info.glVersion.c_str(),
+                         info.device.c_str());
+            gl::installDebugLog();
+        }
+        scenePaths["default"] = o.scenePath.empty() ? assetDir + "/default.glb" : o.scenePath;
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(assetDir + "/skies", ec))
+            if (e.path().extension() == ".exr") skyPaths[e.path().stem().string()] = e.path().string();
+        if (skyPaths.count(o.defaultSky)) skyPaths["default"] = skyPaths[o.defaultSky];
+        else if (!skyPaths.empty()) skyPaths["default"] = skyPaths.begin()->second;
+        for (const auto& [name, path] : scenePaths) info.scenes.push_back(name);
+        for (const auto& [name, path] : skyPaths) info.skies.push_back(name);
+        pipeline = std::make_unique<Pipeline>();
+        // Load the default scene and sky now: a broken asset is a start-up error, not a frame error.
+        scene("default");
+        sky("default");
+    }
+
+    SceneGpu& scene(const std::string& name) {
+        auto it = scenes.find(name);
+        if (it != scenes.end()) return *it->second;
+        auto p = scenePaths.find(name);
+        if (p == scenePaths.end()) throw scene::SceneError("unknown scene '" + name + "'");
+        auto cpu = scene::loadGltf(p->second);
+        auto& slot = scenes[name];
+        slot = std::make_unique<SceneGpu>(cpu);
+        if (options.log)
+            std::fprintf(stderr, "bodhi: scene '%s' from %s: %zu triangles\n", name.c_str(),
+                         p->second.c_str(), slot->triangles());
+        return *slot;
+    }
+
+    SkyGpu& sky(const std::string& name) {
+        auto it = skies.find(name);
+        if (it != skies.end()) return it->second;
+        auto p = skyPaths.find(name);
+        if (p == skyPaths.end()) {
+            if (skyPaths.empty() && name == "default") {
+                // No sky installed: a uniform grey environment keeps the renderer usable.
+                return skies[name] = uploadSky(scene::constantLatLong(glm::vec3(0.5f)));
+            }
+            throw scene::SceneError("unknown sky '" + name + "'");
+        }
+        auto env = scene::loadLatLongExr(p->second);
+        if (options.log && env.clampedTexels)
+            std::fprintf(stderr, "bodhi: sky '%s': %d texels clamped (negative, non-finite or > fp16)\n",
+                         name.c_str(), env.clampedTexels);
+        return skies[name] = uploadSky(env);
+    }
+};
+
+Renderer::Renderer(const RendererOptions& options) : mImpl(std::make_unique<Impl>(options)) {}
+Renderer::~Renderer() = default;
+
+protocol::RendererInfo Renderer::info() const { return mImpl->info; }
+
+protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
+    auto t0 = std::chrono::steady_clock::now();
+    protocol::FrameImage out;
+    out.frameId = ++mImpl->frames;
+    if (auto err = sanityError(desc); !err.empty()) {
+        out.error = err;
+        return out;
+    }
+    try {
+        SceneGpu& sc = mImpl->scene(desc.scene);
+        SkyGpu& sk = mImpl->sky(desc.sky);
+        const int smSize = desc.quality.shadowMapSize;
+        FrameSetup setup = makeFrameSetup(desc, sc.bounds(), sc.focusBounds(), sk.sh, float(smSize));
+        StageSet wanted;
+        for (Stage s : desc.stages) wanted.set(static_cast<std::size_t>(s));
+        const bool compute = desc.quality.computePasses;
+        mImpl->pipeline->execute(setup, sc, sk.cube, desc.width, desc.height, smSize, compute, wanted,
+                                 mImpl->timer);
+        const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
+        double readMs = 0;
+        for (Stage s : desc.stages) {
+            protocol::StageImage img;
+            img.stage = s;
+            const gl::Texture& view = mImpl->pipeline->displayView(s, compute, mImpl->timer);
+            img.width = view.width();
+            img.height = view.height();
+            auto r0 = std::chrono::steady_clock::now();
+            img.rgba8.resize(std::size_t(img.width) * img.height * 4);
+            glGetTextureImage(view.get(), 0, GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(img.rgba8.size()),
+                              img.rgba8.data());
+            if (wantFloat) {
+                const gl::Texture& raw = mImpl->pipeline->stageBuffer(s);
+                int w = raw.width(), h = raw.height();
+                std::vector<float> buf(std::size_t(w) * h * 4, 0.0f);
+                if (s == Stage::Depth) {
+                    // z/w in R, linear view depth in G: the raw depth and what SSAO uses.
+                    std::vector<float> d(std::size_t(w) * h);
+                    glGetTextureImage(raw.get(), 0, GL_DEPTH_COMPONENT, GL_FLOAT, GLsizei(d.size() * 4), d.data());
+                    float n = setup.camera.nearPlane, f = setup.camera.farPlane;
+                    for (std::size_t i = 0; i < d.size(); ++i) {
+                        float z = d[i] * 2 - 1;
+                        buf[i * 4] = d[i];
+                        buf[i * 4 + 1] = d[i] >= 1.0f ? f : 2 * n * f / (f + n - z * (f - n));
+                        buf[i * 4 + 3] = 1;
+                    }
+                } else if (s == Stage::Final) {
+                    for (std::size_t i = 0; i < img.rgba8.size(); ++i) buf[i] = img.rgba8[i] / 255.0f;
+                } else {
+                    glGetTextureImage(raw.get(), 0, GL_RGBA, GL_FLOAT, GLsizei(buf.size() * 4), buf.data());
+                }
+                if (s != Stage::Final) {  // GL rows are bottom-up; the display view was flipped already
+                    std::vector<float> row(std::size_t(w) * 4);
+                    for (int y = 0; y < h / 2; ++y) {
+                        float* a = &buf[std::size_t(y) * w * 4];
+                        float* b = &buf[std::size_t(h - 1 - y) * w * 4];
+                        std::copy(a, a + w * 4, row.data());
+                        std::copy(b, b + w * 4, a);
+                        std::copy(row.data(), row.data() + w * 4, b);
+                    }
+                }
+                img.rgba32f = std::move(buf);
+                img.rawWidth = w;
+                img.rawHeight = h;
+            }
+            readMs += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0).count();
+            out.stages.push_back(std::move(img));
+        }
+        out.readbackMs = readMs;
+        for (auto& [name, ms] : mImpl->timer.collect()) {
+            out.passes.push_back({name, ms});
+            out.gpuTotalMs += ms;
+        }
+    } catch (const std::exception& e) {
+        mImpl->timer.collect();
+        out.stages.clear();
+        out.error = e.what();
+    }
+    out.cpuMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+}
+
+}  // namespace bodhi::render

@@ -1,0 +1,35 @@
+#pragma once
+// The scene on the GPU: one interleaved vertex buffer, one index buffer, per-material textures and
+// uniform blocks. draw() issues one call per mesh; the caller has bound the program.
+#include <vector>
+
+#include "renderer/gl/Gl.h"
+#include "renderer/scene/Scene.h"
+
+namespace bodhi::render {
+
+class SceneGpu {
+public:
+    explicit SceneGpu(const scene::Scene& scene);
+    /// withMaterials = false: positions only (shadow pass), no texture or UBO binds.
+    void draw(bool withMaterials) const;
+    const scene::Bounds& bounds() const { return mBounds; }
+    const scene::Bounds& focusBounds() const { return mFocus; }
+    std::size_t triangles() const { return mTriangles; }
+
+private:
+    struct MaterialGpu {
+        gl::Buffer ubo{gl::NoCreate};
+        GLuint albedo = 0, normal = 0, height = 0;  // views into mTextures (owned there)
+    };
+    gl::VertexArray mVao{gl::NoCreate};
+    gl::Buffer mVbo{gl::NoCreate}, mIbo{gl::NoCreate};
+    std::vector<gl::Texture> mTextures;
+    gl::Texture mWhite{gl::NoCreate}, mFlatNormal{gl::NoCreate};
+    std::vector<MaterialGpu> mMaterials;
+    std::vector<scene::Mesh> mMeshes;
+    scene::Bounds mBounds, mFocus;
+    std::size_t mTriangles = 0;
+};
+
+}  // namespace bodhi::render

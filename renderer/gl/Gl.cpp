@@ -1,0 +1,241 @@
+#include "renderer/gl/Gl.h"
+
+#include <cstdio>
+
+namespace bodhi::gl {
+
+Buffer Buffer::create(std::size_t bytes, const void* data, GLbitfield flags) {
+    GLuint id = 0;
+    glCreateBuffers(1, &id);
+    glNamedBufferStorage(id, static_cast<GLsizeiptr>(bytes ? bytes : 4), data, flags);
+    Buffer b = Buffer(NoCreate);
+    b.mId = id;
+    b.mSize = bytes;
+    return b;
+}
+
+void Buffer::upload(const void* data, std::size_t bytes, std::size_t offset) {
+    if (offset + bytes > mSize) throw GlError("buffer upload past its end");
+    glNamedBufferSubData(mId, static_cast<GLintptr>(offset), static_cast<GLsizeiptr>(bytes), data);
+}
+
+Texture Texture::create2D(GLenum internalFormat, int width, int height, int levels) {
+    GLuint id = 0;
+    glCreateTextures(GL_TEXTURE_2D, 1, &id);
+    glTextureStorage2D(id, levels, internalFormat, width, height);
+    Texture t(NoCreate);
+    t.mId = id;
+    t.mWidth = width;
+    t.mHeight = height;
+    t.mFormat = internalFormat;
+    t.setFilter(levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR, GL_LINEAR);
+    t.setWrap(GL_CLAMP_TO_EDGE);
+    return t;
+}
+
+Texture Texture::createCube(GLenum internalFormat, int size, int levels) {
+    GLuint id = 0;
+    glCreateTextures(GL_TEXTURE_CUBE_MAP, 1, &id);
+    glTextureStorage2D(id, levels, internalFormat, size, size);
+    Texture t(NoCreate);
+    t.mId = id;
+    t.mWidth = t.mHeight = size;
+    t.mFormat = internalFormat;
+    t.setFilter(levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR, GL_LINEAR);
+    t.setWrap(GL_CLAMP_TO_EDGE);
+    return t;
+}
+
+void Texture::setFilter(GLenum minFilter, GLenum magFilter) {
+    glTextureParameteri(mId, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(minFilter));
+    glTextureParameteri(mId, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(magFilter));
+}
+
+void Texture::setWrap(GLenum wrap) {
+    glTextureParameteri(mId, GL_TEXTURE_WRAP_S, static_cast<GLint>(wrap));
+    glTextureParameteri(mId, GL_TEXTURE_WRAP_T, static_cast<GLint>(wrap));
+    glTextureParameteri(mId, GL_TEXTURE_WRAP_R, static_cast<GLint>(wrap));
+}
+
+Framebuffer Framebuffer::create() {
+    GLuint id = 0;
+    glCreateFramebuffers(1, &id);
+    Framebuffer f(NoCreate);
+    f.mId = id;
+    return f;
+}
+
+void Framebuffer::attach(GLenum attachment, const Texture& tex, int level) {
+    glNamedFramebufferTexture(mId, attachment, tex.get(), level);
+}
+
+void Framebuffer::finish(int colorAttachments, std::string_view what) {
+    std::vector<GLenum> bufs;
+    for (int i = 0; i < colorAttachments; ++i) bufs.push_back(GL_COLOR_ATTACHMENT0 + i);
+    if (bufs.empty())
+        glNamedFramebufferDrawBuffer(mId, GL_NONE);
+    else
+        glNamedFramebufferDrawBuffers(mId, static_cast<GLsizei>(bufs.size()), bufs.data());
+    GLenum st = glCheckNamedFramebufferStatus(mId, GL_FRAMEBUFFER);
+    if (st != GL_FRAMEBUFFER_COMPLETE)
+        throw GlError("framebuffer '" + std::string(what) + "' incomplete: 0x" +
+                      std::to_string(st));
+}
+
+VertexArray VertexArray::create() {
+    GLuint id = 0;
+    glCreateVertexArrays(1, &id);
+    VertexArray v(NoCreate);
+    v.mId = id;
+    return v;
+}
+
+Sampler Sampler::create(GLenum minFilter, GLenum magFilter, GLenum wrap) {
+    GLuint id = 0;
+    glCreateSamplers(1, &id);
+    glSamplerParameteri(id, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(minFilter));
+    glSamplerParameteri(id, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(magFilter));
+    for (GLenum p : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+        glSamplerParameteri(id, p, static_cast<GLint>(wrap));
+    Sampler s(NoCreate);
+    s.mId = id;
+    return s;
+}
+
+namespace {
+
+std::string assemble(std::string_view file, std::string_view defines) {
+    std::string_view body = shaderSource(file);
+    if (body.empty()) throw GlError("shader '" + std::string(file) + "' is not embedded");
+    std::string src = "#version 450 core\n";
+    src += defines;
+    src += "\n#line 1 1\n";
+    src += shaderSource("Shared.h");
+    src += "\n#line 1 3\n";
+    src += shaderSource("ShadingMath.h");
+    src += "\n#line 1 2\n";
+    src += shaderSource("common.glsl");
+    src += "\n#line 1 0\n";
+    src += body;
+    return src;
+}
+
+GLuint compileStage(GLenum type, std::string_view file, std::string_view defines) {
+    std::string src = assemble(file, defines);
+    GLuint sh = glCreateShader(type);
+    const char* p = src.c_str();
+    glShaderSource(sh, 1, &p, nullptr);
+    glCompileShader(sh);
+    GLint ok = 0;
+    glGetShaderiv(sh, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        GLint len = 0;
+        glGetShaderiv(sh, GL_INFO_LOG_LENGTH, &len);
+        std::string log(static_cast<std::size_t>(len > 1 ? len : 1), '\0');
+        glGetShaderInfoLog(sh, len, nullptr, log.data());
+        glDeleteShader(sh);
+        throw GlError("compiling " + std::string(file) +
+                      " failed (source 0=this file, 1=Shared.h, 2=common.glsl, 3=ShadingMath.h):\n" + log);
+    }
+    return sh;
+}
+
+GLuint link(std::initializer_list<GLuint> shaders, std::string_view what) {
+    GLuint prog = glCreateProgram();
+    for (GLuint s : shaders) glAttachShader(prog, s);
+    glLinkProgram(prog);
+    for (GLuint s : shaders) glDeleteShader(s);
+    GLint ok = 0;
+    glGetProgramiv(prog, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        GLint len = 0;
+        glGetProgramiv(prog, GL_INFO_LOG_LENGTH, &len);
+        std::string log(static_cast<std::size_t>(len > 1 ? len : 1), '\0');
+        glGetProgramInfoLog(prog, len, nullptr, log.data());
+        glDeleteProgram(prog);
+        throw GlError("linking " + std::string(what) + " failed:\n" + log);
+    }
+    return prog;
+}
+
+}  // namespace
+
+Program Program::compute(std::string_view file, std::string_view defines) {
+    GLuint cs = compileStage(GL_COMPUTE_SHADER, file, defines);
+    Program p(NoCreate);
+    p.mId = link({cs}, file);
+    return p;
+}
+
+Program Program::graphics(std::string_view vertexFile, std::string_view fragmentFile,
+                          std::string_view defines) {
+    GLuint vs = compileStage(GL_VERTEX_SHADER, vertexFile, defines);
+    GLuint fs = 0;
+    try {
+        fs = compileStage(GL_FRAGMENT_SHADER, fragmentFile, defines);
+    } catch (...) {
+        glDeleteShader(vs);
+        throw;
+    }
+    Program p(NoCreate);
+    p.mId = link({vs, fs}, std::string(vertexFile) + "+" + std::string(fragmentFile));
+    return p;
+}
+
+GpuTimer::~GpuTimer() {
+    for (auto& s : mSpans) {
+        mFree.push_back(s.start);
+        mFree.push_back(s.stop);
+    }
+    if (!mFree.empty()) glDeleteQueries(static_cast<GLsizei>(mFree.size()), mFree.data());
+}
+
+GLuint GpuTimer::take() {
+    if (mFree.empty()) {
+        GLuint ids[16];
+        glCreateQueries(GL_TIMESTAMP, 16, ids);
+        mFree.insert(mFree.end(), ids, ids + 16);
+    }
+    GLuint id = mFree.back();
+    mFree.pop_back();
+    return id;
+}
+
+void GpuTimer::begin(std::string name) {
+    Span s{std::move(name), take(), take()};
+    glQueryCounter(s.start, GL_TIMESTAMP);
+    mSpans.push_back(std::move(s));
+}
+
+void GpuTimer::end() { glQueryCounter(mSpans.back().stop, GL_TIMESTAMP); }
+
+std::vector<std::pair<std::string, double>> GpuTimer::collect() {
+    std::vector<std::pair<std::string, double>> out;
+    for (auto& s : mSpans) {
+        GLuint64 a = 0, b = 0;
+        glGetQueryObjectui64v(s.start, GL_QUERY_RESULT, &a);
+        glGetQueryObjectui64v(s.stop, GL_QUERY_RESULT, &b);
+        out.emplace_back(s.name, b > a ? static_cast<double>(b - a) * 1e-6 : 0.0);
+        mFree.push_back(s.start);
+        mFree.push_back(s.stop);
+    }
+    mSpans.clear();
+    return out;
+}
+
+namespace {
+void APIENTRY debugCallback(GLenum, GLenum type, GLuint id, GLenum severity, GLsizei,
+                              const GLchar* message, const void*) {
+    if (severity == GL_DEBUG_SEVERITY_NOTIFICATION) return;
+    std::fprintf(stderr, "[gl] %s (type 0x%x id %u): %s\n",
+                 severity == GL_DEBUG_SEVERITY_HIGH ? "error" : "warning", type, id, message);
+}
+}  // namespace
+
+void installDebugLog() {
+    glEnable(GL_DEBUG_OUTPUT);
+    glEnable(GL_DEBUG_OUTPUT_SYNCHRONOUS);
+    glDebugMessageCallback(debugCallback, nullptr);
+}
+
+}  // namespace bodhi::gl

@@ -1,0 +1,34 @@
+#include "renderer/passes/LightCullPass.h"
+
+namespace bodhi::render {
+
+LightCullPass::LightCullPass() : mProgram(gl::Program::compute("light_cull.comp")) {}
+
+void LightCullPass::resize(int width, int height) {
+    int tx = (width + gpu::kTileSize - 1) / gpu::kTileSize;
+    int ty = (height + gpu::kTileSize - 1) / gpu::kTileSize;
+    if (tx == mTilesX && ty == mTilesY && mTiles) return;
+    mTilesX = tx;
+    mTilesY = ty;
+    mTiles = gl::Buffer::create(std::size_t(tx) * ty * (gpu::kMaxLightsPerTile + 1) * 4, nullptr, 0);
+}
+
+void LightCullPass::upload(const std::vector<gpu::PointLight>& lights) {
+    std::size_t bytes = std::max<std::size_t>(lights.size(), 1) * sizeof(gpu::PointLight);
+    if (!mLights || mLights.size() < bytes) mLights = gl::Buffer::create(bytes);
+    if (!lights.empty()) mLights.upload(lights.data(), lights.size() * sizeof(gpu::PointLight));
+}
+
+void LightCullPass::bindBuffers() const {
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboLights, mLights.get());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboTiles, mTiles.get());
+}
+
+void LightCullPass::execute() {
+    bindBuffers();
+    mProgram.use();
+    glDispatchCompute(static_cast<GLuint>(mTilesX), static_cast<GLuint>(mTilesY), 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+}
+
+}  // namespace bodhi::render

@@ -1,0 +1,28 @@
+#pragma once
+// Tiled light culling (compute): per 16x16 tile, the point lights whose spheres reach the tile's
+// depth range, so composite's cost follows the lights that matter, not the light count.
+#include <vector>
+
+#include "renderer/gl/Gl.h"
+#include "renderer/shaders/Shared.h"
+
+namespace bodhi::render {
+
+class LightCullPass {
+public:
+    LightCullPass();
+    void resize(int width, int height);
+    void upload(const std::vector<gpu::PointLight>& lights);
+    void execute();
+    int tilesX() const { return mTilesX; }
+    int tilesY() const { return mTilesY; }
+    /// Binds the light and tile buffers for passes that read them.
+    void bindBuffers() const;
+
+private:
+    gl::Program mProgram;
+    gl::Buffer mLights{gl::NoCreate}, mTiles{gl::NoCreate};
+    int mTilesX = 0, mTilesY = 0;
+};
+
+}  // namespace bodhi::render

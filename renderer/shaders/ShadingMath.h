@@ -1,0 +1,99 @@
+// Shading maths compiled both as GLSL (prepended to every shader) and as C++ (glm), so the unit
+// tests check the very functions the GPU runs. Only the common subset of GLSL and glm is used.
+#ifdef __cplusplus
+#pragma once
+#include <glm/glm.hpp>
+#include "renderer/shaders/Shared.h"
+namespace bodhi::gpu {
+using namespace glm;
+#define BODHI_FN inline
+#else
+#define BODHI_FN
+#endif
+
+BODHI_CONST(float, kPi, 3.14159265358979f)
+BODHI_CONST(float, kMinRoughness, 0.045f)  // Filament's floor: below it fp16 overflows the peak
+BODHI_CONST(float, kMinNdotV, 1e-5f)
+BODHI_CONST(float, kMinParallaxViewZ, 0.3f)  // offset limiting: |offset| <= scale / 0.3f
+
+// Spherical-harmonic irradiance (Ramamoorthi & Hanrahan 2001). sh[] already holds A_l * L_lm.
+BODHI_FN vec3 shIrradiance(vec4 sh[9], vec3 n) {
+    vec3 e = vec3(sh[0]) * 0.282095f;
+    e += vec3(sh[1]) * (0.488603f * n.y) + vec3(sh[2]) * (0.488603f * n.z) + vec3(sh[3]) * (0.488603f * n.x);
+    e += vec3(sh[4]) * (1.092548f * n.x * n.y) + vec3(sh[5]) * (1.092548f * n.y * n.z);
+    e += vec3(sh[6]) * (0.315392f * (3.0f * n.z * n.z - 1.0f));
+    e += vec3(sh[7]) * (1.092548f * n.x * n.z) + vec3(sh[8]) * (0.546274f * (n.x * n.x - n.y * n.y));
+    return max(e, vec3(0.0f));
+}
+
+// VSM: Chebyshev's one-sided upper bound on P(depth >= t) from the moments (mean, mean^2),
+// with the min-variance clamp against acne and linstep light-bleeding reduction.
+BODHI_FN float linstep(float lo, float hi, float v) { return clamp((v - lo) / max(hi - lo, 1e-6f), 0.0f, 1.0f); }
+
+BODHI_FN float chebyshevUpperBound(vec2 moments, float t, float minVariance, float bleed) {
+    if (t <= moments.x) return 1.0f;
+    float variance = max(moments.y - moments.x * moments.x, minVariance);
+    float d = t - moments.x;
+    float pMax = variance / (variance + d * d);
+    return linstep(bleed, 1.0f, pMax);
+}
+
+// Cook-Torrance with Beckmann D, Schlick F and the Cook-Torrance geometric term, guarded as
+// PIPELINE.md asks: clamped dots, N.V = |n.v| + 1e-5f, roughness >= 0.045f, result <= fp16 max.
+BODHI_FN float beckmannD(float NdotH, float roughness) {
+    float m2 = roughness * roughness;
+    float c2 = max(NdotH * NdotH, 1e-4f);  // 0/0 at N.H = 0 avoided: exp term underflows to 0
+    float tan2 = (1.0f - c2) / c2;
+    return exp(-tan2 / m2) / (kPi * m2 * c2 * c2);
+}
+
+BODHI_FN vec3 fresnelSchlick(vec3 f0, float VdotH) {
+    float f = pow(1.0f - clamp(VdotH, 0.0f, 1.0f), 5.0f);
+    return f0 + (vec3(1.0f) - f0) * f;
+}
+
+BODHI_FN float cookTorranceG(float NdotH, float NdotV, float NdotL, float VdotH) {
+    float k = 2.0f * NdotH / max(VdotH, 1e-4f);
+    return min(1.0f, min(k * NdotV, k * NdotL));
+}
+
+// Returns the specular BRDF times N.L (the cosine is folded in so callers multiply by radiance).
+BODHI_FN vec3 cookTorrance(vec3 n, vec3 v, vec3 l, float roughness, vec3 f0) {
+    float r = max(roughness, kMinRoughness);
+    vec3 h = normalize(v + l);
+    float NdotL = clamp(dot(n, l), 0.0f, 1.0f);
+    float NdotV = abs(dot(n, v)) + kMinNdotV;
+    float NdotH = clamp(dot(n, h), 0.0f, 1.0f);
+    float VdotH = clamp(dot(v, h), 0.0f, 1.0f);
+    float D = beckmannD(NdotH, r);
+    float G = cookTorranceG(NdotH, NdotV, NdotL, VdotH);
+    vec3 F = fresnelSchlick(f0, VdotH);
+    vec3 spec = F * (D * G / (4.0f * NdotV));  // the 1/N.L cancels against the folded-in N.L
+    return min(spec, vec3(kHalfMax));
+}
+
+// Parallax offset limiting: the UV step h * V.xy / V.z diverges as V.z -> 0 (grazing). Dividing by
+// max(V.z, kMinParallaxViewZ) bounds the ray's UV extent to scale / kMinParallaxViewZ.
+BODHI_FN vec2 parallaxRayUv(vec3 viewTs, float scale) {
+    return vec2(viewTs) / max(viewTs.z, kMinParallaxViewZ) * scale;
+}
+
+// Smooth inverse-square falloff windowed to zero at the light's range (Karis 2013).
+BODHI_FN float pointLightFalloff(float dist, float range) {
+    float x = dist / range;
+    float w = clamp(1.0f - x * x * x * x, 0.0f, 1.0f);
+    return w * w / (dist * dist + 0.01f);
+}
+
+BODHI_FN vec3 acesFilm(vec3 x) {
+    // Narkowicz's fit of the ACES reference rendering transform.
+    return clamp((x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f), 0.0f, 1.0f);
+}
+
+BODHI_FN float linearToSrgb(float c) {
+    return c <= 0.0031308f ? 12.92f * c : 1.055f * pow(c, 1.0f / 2.4f) - 0.055f;
+}
+
+#ifdef __cplusplus
+}  // namespace bodhi::gpu
+#endif

@@ -1,0 +1,108 @@
+// Shared by C++ and GLSL: bindings, limits and the std140 layout of the per-frame uniform block.
+// Compiled as C++ (glm types) by the renderer and prepended verbatim to every shader, so a binding
+// or struct layout exists exactly once. Keep to vec4/mat4/ivec4 members: std140 then matches C++.
+#ifdef __cplusplus
+#pragma once
+#include <cstdint>
+#include <glm/glm.hpp>
+namespace bodhi::gpu {
+using vec2 = glm::vec2;
+using vec3 = glm::vec3;
+using vec4 = glm::vec4;
+using ivec4 = glm::ivec4;
+using mat4 = glm::mat4;
+#define BODHI_CONST(type, name, value) inline constexpr type name = value;
+#else
+#define BODHI_CONST(type, name, value) const type name = value;
+#endif
+
+// Texture units (sampler bindings).
+BODHI_CONST(int, kTexDepth, 0)
+BODHI_CONST(int, kTexNormals, 1)
+BODHI_CONST(int, kTexAlbedo, 2)
+BODHI_CONST(int, kTexShadowMoments, 3)
+BODHI_CONST(int, kTexShadow, 4)
+BODHI_CONST(int, kTexSky, 5)
+BODHI_CONST(int, kTexSsao, 6)
+BODHI_CONST(int, kTexDiffuse, 7)
+BODHI_CONST(int, kTexSpecular, 8)
+BODHI_CONST(int, kTexReflection, 9)
+BODHI_CONST(int, kTexComposite, 10)
+BODHI_CONST(int, kTexNoise, 11)
+BODHI_CONST(int, kTexMatAlbedo, 12)
+BODHI_CONST(int, kTexMatNormal, 13)
+BODHI_CONST(int, kTexMatHeight, 14)
+BODHI_CONST(int, kTexInput, 15)  // generic input of post/view passes
+
+// Image, uniform and storage buffer bindings.
+BODHI_CONST(int, kImgOut, 0)
+BODHI_CONST(int, kUboFrame, 0)
+BODHI_CONST(int, kUboMaterial, 1)
+BODHI_CONST(int, kSsboLights, 0)
+BODHI_CONST(int, kSsboTiles, 1)
+
+// Vertex attribute locations.
+BODHI_CONST(int, kAttrPosition, 0)
+BODHI_CONST(int, kAttrNormal, 1)
+BODHI_CONST(int, kAttrUv, 2)
+BODHI_CONST(int, kAttrTangent, 3)
+
+// Compute tiling. Light culling works on kTileSize² pixel tiles.
+BODHI_CONST(int, kGroupSize, 8)
+BODHI_CONST(int, kTileSize, 16)
+BODHI_CONST(int, kMaxLightsPerTile, 255)
+BODHI_CONST(int, kMaxPoissonTaps, 32)
+BODHI_CONST(int, kMaxSsaoSamples, 64)
+BODHI_CONST(int, kNoiseSize, 4)
+
+// Stage view modes for the 8-bit display view (view.glsl).
+BODHI_CONST(int, kViewLinearDepth, 0)
+BODHI_CONST(int, kViewNormals, 1)
+BODHI_CONST(int, kViewMomentsMean, 2)
+BODHI_CONST(int, kViewScalar, 3)
+BODHI_CONST(int, kViewHdr, 4)
+
+// fp16 limit: every HDR value is clamped to this before it is stored in an RGBA16F target.
+BODHI_CONST(float, kHalfMax, 65504.0)
+
+struct FrameUniforms {
+    mat4 view;
+    mat4 proj;
+    mat4 viewProj;
+    mat4 invViewProj;
+    mat4 invProj;
+    mat4 lightViewProj;  // world -> light clip (orthographic, fitted to the scene bounds)
+    mat4 lightView;      // world -> light view (for linear light depth)
+    vec4 eyePos;         // xyz world
+    vec4 sunDir;         // xyz: unit vector towards the sun; w: unused
+    vec4 sunRadiance;    // rgb: colour * intensity (pre-exposed: linear, before exposure)
+    vec4 sh[9];          // SH9 irradiance coefficients (rgb), convolution already folded in
+    vec4 viewport;       // width, height, 1/width, 1/height
+    vec4 clip;           // near, far, exposure, sky intensity
+    vec4 shadowParams;   // min variance, bleed reduction, Poisson radius (uv), tap count
+    vec4 lightDepth;     // light-space linear depth: near, 1/(far-near), shadow texel size, unused
+    vec4 ssaoParams;     // radius (view units), sample count, blur taps, strength
+    vec4 postParams;     // edge blur on, parallax on, parallax scale, unused
+    ivec4 lightInfo;     // point light count, tiles x, tiles y, max lights per tile
+    vec4 poisson[32];    // xy: Poisson disk taps in the unit disk
+    vec4 ssaoKernel[64]; // xyz: hemisphere samples (z up), |s| <= 1
+};
+
+struct MaterialUniforms {
+    vec4 baseColor;  // rgb linear albedo factor
+    vec4 params;     // roughness, has albedo tex, has normal tex, has height tex
+    vec4 params2;    // uv scale (x), height-to-roughness amount (y), F0 (z), unused
+};
+
+struct PointLight {
+    vec4 positionRadius;  // xyz world, w range
+    vec4 color;           // rgb radiant intensity (already tinted by the environment)
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(FrameUniforms) == 7 * 64 + 10 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
+              "FrameUniforms must match std140");
+static_assert(sizeof(MaterialUniforms) == 48);
+static_assert(sizeof(PointLight) == 32);
+}  // namespace bodhi::gpu
+#endif

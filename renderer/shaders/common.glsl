@@ -1,0 +1,79 @@
+// GLSL-only helpers prepended (after Shared.h and ShadingMath.h) to every shader.
+layout(std140, binding = kUboFrame) uniform FrameBlock { FrameUniforms u; };
+
+// Screen passes are written once as `vec4 shade(ivec2 px)` and built either as a compute shader
+// (BODHI_COMPUTE) or as a full-screen fragment shader, so the two can be timed against each other.
+// BODHI_FLIP_OUT writes rows top-down (what encoders want) so readback needs no CPU flip.
+#ifdef BODHI_COMPUTE
+layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
+layout(binding = kImgOut, BODHI_OUT_FORMAT) uniform writeonly image2D uOut;
+#define BODHI_PASS_MAIN(fn)                                                    \
+    void main() {                                                              \
+        ivec2 px = ivec2(gl_GlobalInvocationID.xy);                            \
+        ivec2 size = imageSize(uOut);                                          \
+        if (px.x >= size.x || px.y >= size.y) return;                          \
+        ivec2 dst = px;                                                        \
+        BODHI_FLIP_DST                                                         \
+        imageStore(uOut, dst, fn(px));                                         \
+    }
+#ifdef BODHI_FLIP_OUT
+#define BODHI_FLIP_DST dst.y = size.y - 1 - px.y;
+#else
+#define BODHI_FLIP_DST
+#endif
+#elif defined(BODHI_FRAGMENT)
+layout(location = 0) out vec4 oColor;
+#define BODHI_PASS_MAIN(fn)                                                    \
+    void main() {                                                              \
+        ivec2 px = ivec2(gl_FragCoord.xy);                                     \
+        BODHI_FLIP_SRC                                                         \
+        oColor = fn(px);                                                       \
+    }
+#ifdef BODHI_FLIP_OUT
+#define BODHI_FLIP_SRC px.y = int(u.viewport.y) - 1 - px.y;
+#else
+#define BODHI_FLIP_SRC
+#endif
+#endif
+
+vec3 worldFromDepth(ivec2 px, float depth) {
+    vec2 ndc = (vec2(px) + 0.5) * u.viewport.zw * 2.0 - 1.0;
+    vec4 w = u.invViewProj * vec4(ndc, depth * 2.0 - 1.0, 1.0);
+    return w.xyz / w.w;
+}
+
+vec3 viewFromDepth(vec2 uv, float depth) {
+    vec4 v = u.invProj * vec4(uv * 2.0 - 1.0, depth * 2.0 - 1.0, 1.0);
+    return v.xyz / v.w;
+}
+
+float linearViewDepth(float depth) {
+    float n = u.clip.x, f = u.clip.y;
+    float z = depth * 2.0 - 1.0;
+    return 2.0 * n * f / (f + n - z * (f - n));
+}
+
+// NaN/Inf never leave a pass: one NaN would spread through every later kernel.
+vec3 scrub(vec3 c) {
+    bvec3 bad = bvec3(isnan(c.x) || isinf(c.x), isnan(c.y) || isinf(c.y), isnan(c.z) || isinf(c.z));
+    return clamp(mix(c, vec3(0.0), bad), vec3(0.0), vec3(kHalfMax));
+}
+
+bool isSky(float depth) { return depth >= 1.0; }
+
+// Every buffer a pass may read, at a fixed unit from Shared.h (unused ones cost nothing).
+layout(binding = kTexDepth) uniform sampler2D tDepth;
+layout(binding = kTexNormals) uniform sampler2D tNormals;
+layout(binding = kTexAlbedo) uniform sampler2D tAlbedo;
+layout(binding = kTexShadowMoments) uniform sampler2D tMoments;
+layout(binding = kTexShadow) uniform sampler2D tShadow;
+layout(binding = kTexSky) uniform samplerCube tSky;
+layout(binding = kTexSsao) uniform sampler2D tSsao;
+layout(binding = kTexDiffuse) uniform sampler2D tDiffuse;
+layout(binding = kTexSpecular) uniform sampler2D tSpecular;
+layout(binding = kTexReflection) uniform sampler2D tReflection;
+layout(binding = kTexComposite) uniform sampler2D tComposite;
+layout(binding = kTexNoise) uniform sampler2D tNoise;
+layout(binding = kTexInput) uniform sampler2D tInput;
+
+vec3 skyRadiance(vec3 dir, float lod) { return textureLod(tSky, dir, lod).rgb * u.clip.w; }
