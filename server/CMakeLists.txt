@@ -1,1 +1,18 @@
-# server: REST (cpp-httplib) + WebSocket (Boost.Beast). Never includes GL.
+# server: `bodhi serve`. Boost.Beast owns the port (HTTP + WebSocket); REST routes are plain
+# functions over transport-neutral Request/Response (Api.cpp). Never includes GL or renderer/.
+add_library(bodhi_server STATIC
+  Api.cpp
+  EncodePool.cpp
+  Http.cpp
+  Metrics.cpp
+  Net.cpp
+  RenderService.cpp
+  Serve.cpp
+  ServerConfig.cpp)
+target_include_directories(bodhi_server PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_definitions(bodhi_server PRIVATE
+  BODHI_DEFAULT_WEB_ROOT="${CMAKE_SOURCE_DIR}/web-client/dist"
+  BOOST_BEAST_USE_STD_STRING_VIEW)
+target_link_libraries(bodhi_server
+  PUBLIC bodhi_protocol
+  PRIVATE bodhi_codec Boost::headers Threads::Threads bodhi_warnings)

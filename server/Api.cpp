@@ -1,0 +1,365 @@
+#include "server/Api.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "protocol/Json.h"
+#include "protocol/Stream.h"
+
+namespace bodhi::server {
+
+using protocol::FrameDesc;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kVersion = "0.1.0";
+
+std::string ms(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3f", v);
+    return buf;
+}
+
+/// True when an If-None-Match header names `etag` (or is "*"). Weak validators compare equal:
+/// the image for a desc hash is the same bytes or an equivalent re-render.
+bool etagMatches(std::string_view header, std::string_view etag) {
+    while (!header.empty()) {
+        const auto comma = header.find(',');
+        std::string_view t = header.substr(0, comma);
+        header = comma == std::string_view::npos ? std::string_view{} : header.substr(comma + 1);
+        while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.remove_prefix(1);
+        while (!t.empty() && (t.back() == ' ' || t.back() == '\t')) t.remove_suffix(1);
+        if (t.starts_with("W/")) t.remove_prefix(2);
+        if (t == "*" || t == etag) return true;
+    }
+    return false;
+}
+
+ApiError methodNotAllowed(const std::string& allow) {
+    return ApiError(405, "method_not_allowed", "allowed: " + allow);
+}
+
+std::string mimeFor(const fs::path& p) {
+    const std::string e = p.extension().string();
+    if (e == ".html" || e == ".htm") return "text/html; charset=utf-8";
+    if (e == ".js" || e == ".mjs") return "text/javascript; charset=utf-8";
+    if (e == ".css") return "text/css; charset=utf-8";
+    if (e == ".json" || e == ".map") return "application/json";
+    if (e == ".svg") return "image/svg+xml";
+    if (e == ".png") return "image/png";
+    if (e == ".jpg" || e == ".jpeg") return "image/jpeg";
+    if (e == ".ico") return "image/x-icon";
+    if (e == ".wasm") return "application/wasm";
+    if (e == ".txt") return "text/plain; charset=utf-8";
+    return "application/octet-stream";
+}
+
+const nlohmann::json* bodyMember(const nlohmann::json& j, const char* key, const char* path) {
+    auto it = j.find(key);
+    if (it == j.end()) return nullptr;
+    if (!it->is_object()) throw ApiError(400, "invalid_field", "must be an object", path);
+    return &*it;
+}
+
+std::optional<double> bodyFps(const nlohmann::json& j) {
+    auto it = j.find("fps");
+    if (it == j.end()) return std::nullopt;
+    if (!it->is_number()) throw ApiError(400, "invalid_field", "must be a number", "fps");
+    const double fps = it->get<double>();
+    if (!(fps >= 0.0 && fps <= protocol::kMaxStreamFps))
+        throw ApiError(400, "invalid_field", "must be in [0, 240]", "fps");
+    return fps;
+}
+
+nlohmann::json parseBodyObject(const std::string& body) {
+    if (body.empty()) return nlohmann::json::object();
+    nlohmann::json j = protocol::parseJson(body);
+    if (!j.is_object()) throw ApiError(400, "bad_request", "body must be a JSON object");
+    return j;
+}
+
+}  // namespace
+
+Response jsonResponse(const nlohmann::json& j, int status) {
+    Response r;
+    r.status = status;
+    r.body = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    return r;
+}
+
+Api::Api(const ServerConfig& config, RenderService& service, EncodePool& pool, Metrics& metrics)
+    : mConfig(config),
+      mService(service),
+      mPool(pool),
+      mMetrics(metrics),
+      mCache(static_cast<std::size_t>(config.cacheFrames), config.cacheBytes) {}
+
+void Api::handle(Request req, Responder done) {
+    ++mMetrics.httpRequests;
+    // Count errors on the way out, whichever thread answers.
+    Responder counted = [this, done = std::move(done)](Response r) {
+        if (r.status >= 400) ++mMetrics.httpErrors;
+        done(std::move(r));
+    };
+    try {
+        route(req, counted);
+    } catch (...) {
+        counted(errorResponse(toApiError(std::current_exception())));
+    }
+}
+
+void Api::route(Request& req, const Responder& done) {
+    const std::string& p = req.path;
+    const bool get = req.method == "GET" || req.method == "HEAD";
+    if (p == "/metrics") {
+        if (!get) throw methodNotAllowed("GET");
+        Response r;
+        r.contentType = "text/plain; version=0.0.4";
+        r.body = mMetrics.prometheus(mService.sessionCount());
+        return done(std::move(r));
+    }
+    if (!p.starts_with("/api/")) {
+        if (!get) throw methodNotAllowed("GET");
+        return done(staticFile(req));
+    }
+    constexpr std::string_view kBase = "/api/v1";
+    if (!p.starts_with(kBase)) throw ApiError(404, "not_found", "no such endpoint");
+    const std::string rest = p.substr(kBase.size());
+    if (rest == "/render") {
+        if (req.method != "POST") throw methodNotAllowed("POST");
+        return render(req, done);
+    }
+    if (rest == "/sessions" || rest.starts_with("/sessions/")) return sessions(req, rest, done);
+    if (rest == "/health" || rest == "/info" || rest == "/stages" || rest == "/scenes") {
+        if (!get) throw methodNotAllowed("GET");
+    }
+    if (rest == "/health") {
+        const bool ok = mService.running();
+        return done(jsonResponse({{"status", ok ? "ok" : "down"}}, ok ? 200 : 503));
+    }
+    if (rest == "/info") return done(info());
+    if (rest == "/stages") {
+        nlohmann::json arr = nlohmann::json::array();
+        for (std::size_t i = 0; i < protocol::kStageCount; ++i)
+            arr.push_back({{"index", i},
+                           {"name", protocol::kStageNames[i]},
+                           {"description", protocol::kStageDescriptions[i]}});
+        return done(jsonResponse({{"stages", arr}}));
+    }
+    if (rest == "/scenes") {
+        const auto& i = mService.info();
+        return done(jsonResponse({{"scenes", i.scenes}, {"skies", i.skies},
+                                  {"loaded", mConfig.scene}}));
+    }
+    if (rest == "/stream")
+        throw ApiError(400, "upgrade_required", "/api/v1/stream is a WebSocket endpoint");
+    throw ApiError(404, "not_found", "no such endpoint");
+}
+
+Response Api::info() const {
+    const auto& i = mService.info();
+    nlohmann::json j = {
+        {"name", "bodhi"},
+        {"version", kVersion},
+        {"protocol_version", protocol::kStreamVersion},
+        {"gl_renderer", i.glRenderer},
+        {"gl_vendor", i.glVendor},
+        {"gl_version", i.glVersion},
+        {"device", i.device},
+        {"gpu", mConfig.gpu},
+        {"scene", mConfig.scene},
+        {"http_port", mHttpPort},
+        {"ws_port", mWsPort},
+        {"ws_path", "/api/v1/stream"},
+        {"limits",
+         {{"max_image_side", std::min(mConfig.maxSize, i.maxImageSide)},
+          {"max_sessions", mConfig.maxSessions},
+          {"max_body_bytes", mConfig.maxBodyBytes},
+          {"max_point_lights", protocol::kMaxPointLights},
+          {"max_stream_fps", protocol::kMaxStreamFps}}},
+    };
+    return jsonResponse(j);
+}
+
+void Api::render(const Request& req, const Responder& done) {
+    FrameDesc desc = req.body.empty() ? FrameDesc{} : protocol::parseFrameDesc(req.body);
+    if (desc.stages.size() != 1)
+        throw ApiError(400, "invalid_field",
+                       "POST /render returns one image: name one stage (a session streams several)",
+                       "stages");
+    mService.checkLimits(desc);
+    const std::uint64_t key = protocol::frameDescHash(desc);
+    const std::string etag = "\"" + protocol::frameDescHashHex(desc) + "\"";
+
+    if (etagMatches(req.header("if-none-match"), etag)) {
+        ++mMetrics.notModified;
+        Response r;
+        r.status = 304;
+        r.contentType.clear();
+        r.headers = {{"ETag", etag}};
+        return done(std::move(r));
+    }
+    if (auto hit = mCache.find(key)) {
+        ++mMetrics.cacheHits;
+        mMetrics.bytesSent += hit->body.size();
+        Response r;
+        r.contentType = hit->contentType;
+        r.body = hit->body;
+        r.headers = hit->headers;
+        r.headers.emplace_back("ETag", etag);
+        r.headers.emplace_back("X-Bodhi-Cache", "hit");
+        return done(std::move(r));
+    }
+    const protocol::Stage stage = desc.stages.front();
+    const protocol::ImageFormat format = desc.format;
+    const int quality = desc.jpegQuality;
+    const int w = desc.width, h = desc.height;
+    // `done` is copied, not moved: if renderOnce throws, handle() still answers through it.
+    mService.renderOnce(std::move(desc), [=, this](
+                                             std::shared_ptr<protocol::FrameImage> image) {
+        // Encoding runs on the pool: the render thread goes straight back to the GPU.
+        mPool.post([=, this, image = std::move(image)] {
+            try {
+                if (!image->ok())
+                    throw ApiError(500, "render_failed", image->error.substr(0, 512));
+                const protocol::StageImage* st = nullptr;
+                for (const auto& s : image->stages)
+                    if (s.stage == stage) st = &s;
+                if (!st || st->width != w || st->height != h)
+                    throw ApiError(500, "render_failed", "renderer did not produce the stage");
+                const auto t0 = std::chrono::steady_clock::now();
+                const auto bytes = encodeStage(*st, format, quality);
+                const double encodeMs = std::chrono::duration<double, std::milli>(
+                                            std::chrono::steady_clock::now() - t0).count();
+                mMetrics.addEncode(encodeMs);
+                auto cached = std::make_shared<CachedFrame>();
+                cached->contentType = std::string(protocol::formatMime(format));
+                cached->body.assign(bytes.begin(), bytes.end());
+                std::string passes;
+                for (const auto& p : image->passes) {
+                    if (!passes.empty()) passes += ',';
+                    passes += p.name + "=" + ms(p.gpuMs);
+                }
+                cached->headers = {{"X-Bodhi-Gpu-Ms", passes},
+                                   {"X-Bodhi-Gpu-Total-Ms", ms(image->gpuTotalMs)},
+                                   {"X-Bodhi-Readback-Ms", ms(image->readbackMs)},
+                                   {"X-Bodhi-Render-Ms", ms(image->cpuMs)},
+                                   {"X-Bodhi-Encode-Ms", ms(encodeMs)},
+                                   {"X-Bodhi-Frame-Id", std::to_string(image->frameId)},
+                                   {"X-Bodhi-Stage", std::string(protocol::stageName(stage))}};
+                mCache.put(key, cached);
+                Response r;
+                r.contentType = cached->contentType;
+                r.body = cached->body;
+                r.headers = cached->headers;
+                r.headers.emplace_back("ETag", etag);
+                r.headers.emplace_back("X-Bodhi-Cache", "miss");
+                mMetrics.bytesSent += r.body.size();
+                done(std::move(r));
+            } catch (...) {
+                done(errorResponse(toApiError(std::current_exception())));
+            }
+        });
+    });
+}
+
+void Api::sessions(const Request& req, const std::string& rest, const Responder& done) {
+    if (rest == "/sessions") {
+        if (req.method == "GET") {
+            nlohmann::json arr = nlohmann::json::array();
+            for (const auto& s : mService.sessions()) arr.push_back(toJson(s));
+            return done(jsonResponse({{"sessions", arr}}));
+        }
+        if (req.method != "POST") throw methodNotAllowed("GET, POST");
+        const nlohmann::json body = parseBodyObject(req.body);
+        for (const auto& [k, v] : body.items())
+            if (k != "desc" && k != "fps")
+                throw ApiError(400, "invalid_field", "unknown field", k);
+        const auto fps = bodyFps(body);
+        const auto s = mService.createSession(bodyMember(body, "desc", "desc"), fps.value_or(0.0));
+        Response r = jsonResponse(toJson(s), 201);
+        r.headers.emplace_back("Location", "/api/v1/sessions/" + s.id);
+        return done(std::move(r));
+    }
+    const std::string id = rest.substr(std::string_view("/sessions/").size());
+    if (id.empty() || id.find('/') != std::string::npos)
+        throw ApiError(404, "not_found", "no such endpoint");
+    if (req.method == "GET") {
+        auto s = mService.session(id);
+        if (!s) throw ApiError(404, "unknown_session", "no session '" + id.substr(0, 64) + "'");
+        return done(jsonResponse(toJson(*s)));
+    }
+    if (req.method == "DELETE") {
+        if (!mService.deleteSession(id))
+            throw ApiError(404, "unknown_session", "no session '" + id.substr(0, 64) + "'");
+        Response r;
+        r.status = 204;
+        r.contentType.clear();
+        return done(std::move(r));
+    }
+    if (req.method == "PATCH") {
+        const nlohmann::json body = parseBodyObject(req.body);
+        std::optional<std::uint64_t> seq;
+        for (const auto& [k, v] : body.items()) {
+            if (k == "seq") {
+                if (!v.is_number_unsigned())
+                    throw ApiError(400, "invalid_field", "must be an unsigned integer", "seq");
+                seq = v.get<std::uint64_t>();
+            } else if (k != "desc" && k != "fps") {
+                throw ApiError(400, "invalid_field", "unknown field", k);
+            }
+        }
+        const auto fps = bodyFps(body);
+        const nlohmann::json* patch = bodyMember(body, "desc", "desc");
+        try {
+            return done(jsonResponse(toJson(mService.updateSession(id, patch, fps, seq))));
+        } catch (const protocol::ValidationError& e) {
+            // Paths inside the body are under "desc".
+            ApiError a = fromValidation(e);
+            a.field = a.field.empty() ? "desc" : "desc." + a.field;
+            throw a;
+        }
+    }
+    throw methodNotAllowed("GET, PATCH, DELETE");
+}
+
+Response Api::staticFile(const Request& req) const {
+    std::error_code ec;
+    const fs::path root = fs::weakly_canonical(mConfig.webRoot, ec);
+    if (ec || !fs::is_directory(root, ec)) {
+        if (req.path == "/" || req.path == "/index.html") {
+            Response r;
+            r.contentType = "text/html; charset=utf-8";
+            r.body =
+                "<!doctype html><title>Bodhi</title><h1>Bodhi render server</h1>"
+                "<p>The web client is not built (no " + mConfig.webRoot +
+                "). The API is at <a href=\"/api/v1/info\">/api/v1/info</a>.</p>";
+            return r;
+        }
+        throw ApiError(404, "not_found", "no such file");
+    }
+    std::string rel = req.path;
+    if (rel.empty() || rel.back() == '/') rel += "index.html";
+    // Refuse anything that could step outside the root before touching the file system.
+    if (rel.find('\0') != std::string::npos || rel.find('\\') != std::string::npos ||
+        rel.find("/../") != std::string::npos || rel.ends_with("/.."))
+        throw ApiError(404, "not_found", "no such file");
+    const fs::path file = fs::weakly_canonical(root / fs::path(rel).relative_path(), ec);
+    const auto rootStr = root.string();
+    if (ec || file.string().compare(0, rootStr.size(), rootStr) != 0 ||
+        !fs::is_regular_file(file, ec))
+        throw ApiError(404, "not_found", "no such file");
+    std::ifstream in(file, std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    Response r;
+    r.contentType = mimeFor(file);
+    r.body = ss.str();
+    return r;
+}
+
+}  // namespace bodhi::server

@@ -1,0 +1,459 @@
+#include "server/RenderService.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <future>
+#include <random>
+
+#include "protocol/Json.h"
+#include "protocol/Stream.h"
+#include "server/Http.h"
+
+namespace bodhi::server {
+
+using protocol::FrameDesc;
+using protocol::FrameImage;
+
+namespace {
+
+// Frames of one session may be encoding at once; more would only queue behind the encoder.
+constexpr int kMaxEncodesPerSession = 2;
+
+double msSince(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+        .count();
+}
+
+std::string errorText(const ApiError& e) {
+    nlohmann::json j = nlohmann::json::parse(errorJson(e));
+    j["type"] = "error";
+    return j.dump();
+}
+
+}  // namespace
+
+nlohmann::json toJson(const SessionInfo& s) {
+    return {{"id", s.id},
+            {"desc", protocol::toJson(s.desc)},
+            {"fps", s.fps},
+            {"input_seq", s.inputSeq},
+            {"frames_rendered", s.framesRendered},
+            {"watchers", s.watchers},
+            {"owned_by_socket", s.ownedBySocket}};
+}
+
+RenderService::RenderService(const ServerConfig& config, RendererFactory factory,
+                             Metrics& metrics, EncodePool& pool)
+    : mConfig(config), mFactory(std::move(factory)), mMetrics(metrics), mPool(pool) {
+    std::random_device rd;
+    mIdSalt = (std::uint64_t(rd()) << 32) ^ rd();
+}
+
+RenderService::~RenderService() { stop(); }
+
+void RenderService::start() {
+    std::promise<void> ready;
+    auto started = ready.get_future();
+    mThread = std::thread([this, &ready] {
+        // The GL context belongs to the thread that creates it: the factory runs here, and so
+        // does every render() and the renderer's destruction.
+        try {
+            mRenderer = mFactory(mConfig.gpu, mConfig.scene);
+            if (!mRenderer) throw std::runtime_error("renderer factory returned null");
+            mInfo = mRenderer->info();
+        } catch (...) {
+            mRenderer.reset();
+            ready.set_exception(std::current_exception());
+            return;
+        }
+        {
+            std::lock_guard lock(mMutex);
+            mRunning = true;
+        }
+        ready.set_value();
+        loop();
+        mRenderer.reset();
+    });
+    try {
+        started.get();
+    } catch (...) {
+        mThread.join();
+        throw;
+    }
+}
+
+void RenderService::stop() {
+    std::vector<std::shared_ptr<FrameSink>> ended;
+    {
+        std::lock_guard lock(mMutex);
+        mStop = true;
+        for (auto& [id, s] : mSessions)
+            for (auto& w : s->sinks)
+                if (auto sink = w.lock()) ended.push_back(std::move(sink));
+        mSessions.clear();
+    }
+    mCv.notify_all();
+    if (mThread.joinable()) mThread.join();
+    std::deque<Job> dropped;
+    {
+        std::lock_guard lock(mMutex);
+        dropped.swap(mJobs);
+        mRunning = false;
+    }
+    for (auto& sink : ended) sink->sessionEnded();
+}
+
+bool RenderService::running() const {
+    std::lock_guard lock(mMutex);
+    return mRunning && !mStop;
+}
+
+void RenderService::checkLimits(const FrameDesc& d) const {
+    const int maxSide = std::min(mConfig.maxSize, mInfo.maxImageSide);
+    if (d.width > maxSide)
+        throw ApiError(413, "too_large", "width over this server's limit of " +
+                                             std::to_string(maxSide), "width");
+    if (d.height > maxSide)
+        throw ApiError(413, "too_large", "height over this server's limit of " +
+                                             std::to_string(maxSide), "height");
+    // Every stage is a full-size readback: bound the pixels one frame may pull off the GPU.
+    const double pixels = double(d.width) * d.height * double(d.stages.size());
+    if (pixels > double(maxSide) * maxSide * 2.0)
+        throw ApiError(413, "too_large", "too many stages at this size", "stages");
+    auto known = [](const std::vector<std::string>& names, const std::string& n) {
+        return n == "default" || names.empty() ||
+               std::find(names.begin(), names.end(), n) != names.end();
+    };
+    if (!known(mInfo.scenes, d.scene))
+        throw ApiError(404, "unknown_scene", "unknown scene '" + d.scene + "'", "scene");
+    if (!known(mInfo.skies, d.sky))
+        throw ApiError(404, "unknown_sky", "unknown sky '" + d.sky + "'", "sky");
+}
+
+void RenderService::renderOnce(FrameDesc desc, RenderDone done) {
+    {
+        std::lock_guard lock(mMutex);
+        if (mStop || !mRunning) throw ApiError(503, "unavailable", "renderer not running", {}, 1);
+        if (mJobs.size() >= static_cast<std::size_t>(mConfig.maxRenderQueue))
+            throw ApiError(503, "busy", "render queue full", {}, 1);
+        mJobs.push_back({std::move(desc), std::move(done)});
+    }
+    mCv.notify_all();
+}
+
+std::string RenderService::newId() {
+    // Unguessable enough that one client cannot stumble onto another's session by counting.
+    std::mt19937_64 rng(mIdSalt ^ (++mIdCounter * 0x9e3779b97f4a7c15ull) ^
+                        static_cast<std::uint64_t>(Clock::now().time_since_epoch().count()));
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(rng()));
+    return buf;
+}
+
+SessionInfo RenderService::createSession(const nlohmann::json* descPatch, double fps,
+                                         const FrameSink* owner) {
+    FrameDesc desc;
+    if (descPatch) protocol::applyPatch(desc, *descPatch);
+    checkLimits(desc);
+    std::lock_guard lock(mMutex);
+    if (mSessions.size() >= static_cast<std::size_t>(mConfig.maxSessions))
+        throw ApiError(503, "too_many_sessions",
+                       "session limit of " + std::to_string(mConfig.maxSessions) + " reached", {},
+                       5);
+    auto s = std::make_shared<Session>();
+    s->id = newId();
+    s->desc = std::move(desc);
+    s->fps = fps;
+    s->owner = owner;
+    s->lastActive = Clock::now();
+    mSessions[s->id] = s;
+    return snapshot(*s);
+}
+
+SessionInfo RenderService::snapshot(const Session& s) const {
+    SessionInfo i;
+    i.id = s.id;
+    i.desc = s.desc;
+    i.fps = s.fps;
+    i.inputSeq = s.inputSeq;
+    i.framesRendered = s.framesRendered;
+    for (const auto& w : s.sinks) i.watchers += w.expired() ? 0 : 1;
+    i.ownedBySocket = s.owner != nullptr;
+    return i;
+}
+
+std::optional<SessionInfo> RenderService::session(const std::string& id) const {
+    std::lock_guard lock(mMutex);
+    auto it = mSessions.find(id);
+    if (it == mSessions.end()) return std::nullopt;
+    return snapshot(*it->second);
+}
+
+std::vector<SessionInfo> RenderService::sessions() const {
+    std::lock_guard lock(mMutex);
+    std::vector<SessionInfo> out;
+    for (const auto& [id, s] : mSessions) out.push_back(snapshot(*s));
+    return out;
+}
+
+std::size_t RenderService::sessionCount() const {
+    std::lock_guard lock(mMutex);
+    return mSessions.size();
+}
+
+SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::json* descPatch,
+                                         std::optional<double> fps,
+                                         std::optional<std::uint64_t> seq) {
+    if (fps && !(*fps >= 0.0 && *fps <= protocol::kMaxStreamFps))
+        throw ApiError(400, "invalid_field", "must be in [0, 240]", "fps");
+    std::unique_lock lock(mMutex);
+    auto it = mSessions.find(id);
+    if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
+    Session& s = *it->second;
+    FrameDesc next = s.desc;
+    if (descPatch) {
+        // Validation is pure CPU work on a small document: fine under the lock, and it keeps
+        // two concurrent patches from both starting from the same old desc.
+        protocol::applyPatch(next, *descPatch);
+        checkLimits(next);
+    }
+    s.desc = std::move(next);
+    if (fps) s.fps = *fps;
+    if (seq) s.inputSeq = std::max(s.inputSeq, *seq);
+    ++s.version;
+    s.lastActive = Clock::now();
+    SessionInfo info = snapshot(s);
+    lock.unlock();
+    mCv.notify_all();
+    return info;
+}
+
+bool RenderService::deleteSession(const std::string& id) {
+    std::vector<std::shared_ptr<FrameSink>> ended;
+    {
+        std::lock_guard lock(mMutex);
+        auto it = mSessions.find(id);
+        if (it == mSessions.end()) return false;
+        for (auto& w : it->second->sinks)
+            if (auto sink = w.lock()) ended.push_back(std::move(sink));
+        mSessions.erase(it);
+    }
+    for (auto& sink : ended) sink->sessionEnded();
+    return true;
+}
+
+void RenderService::attach(const std::string& id, std::weak_ptr<FrameSink> sink) {
+    {
+        std::lock_guard lock(mMutex);
+        auto it = mSessions.find(id);
+        if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
+        it->second->sinks.push_back(std::move(sink));
+        // The newcomer has nothing on screen yet: make the session due.
+        ++it->second->version;
+        it->second->lastActive = Clock::now();
+    }
+    mCv.notify_all();
+}
+
+void RenderService::detach(const std::string& id, const FrameSink* sink) {
+    bool ownerLeft = false;
+    {
+        std::lock_guard lock(mMutex);
+        auto it = mSessions.find(id);
+        if (it == mSessions.end()) return;
+        auto& sinks = it->second->sinks;
+        std::erase_if(sinks, [&](const std::weak_ptr<FrameSink>& w) {
+            auto p = w.lock();
+            return !p || p.get() == sink;
+        });
+        it->second->lastActive = Clock::now();
+        ownerLeft = it->second->owner == sink;
+    }
+    if (ownerLeft) deleteSession(id);
+}
+
+void RenderService::wake() { mCv.notify_all(); }
+
+std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::time_point now,
+                                                                      Clock::time_point& wake) {
+    if (mSessions.empty()) return nullptr;
+    // Round robin from the session after the last one rendered, so one busy session cannot
+    // starve the others.
+    auto start = mSessions.upper_bound(mLastSession);
+    auto it = start;
+    for (std::size_t n = 0; n < mSessions.size(); ++n) {
+        if (it == mSessions.end()) it = mSessions.begin();
+        Session& s = *it->second;
+        bool room = false;
+        for (const auto& w : s.sinks)
+            if (auto sink = w.lock(); sink && sink->wantsFrame()) room = true;
+        if (room && s.encodesInFlight < kMaxEncodesPerSession) {
+            const bool changed = s.version != s.renderedVersion;
+            if (changed || (s.fps > 0.0 && now >= s.nextDue)) return it->second;
+            if (s.fps > 0.0) wake = std::min(wake, s.nextDue);
+        }
+        ++it;
+    }
+    return nullptr;
+}
+
+void RenderService::loop() {
+    std::unique_lock lock(mMutex);
+    auto nextExpiry = Clock::now();
+    while (!mStop) {
+        const auto now = Clock::now();
+        if (now >= nextExpiry) {
+            std::vector<std::shared_ptr<FrameSink>> ended;
+            expireIdle(now, ended);
+            nextExpiry = now + std::chrono::seconds(1);
+        }
+        auto wakeAt = nextExpiry;
+        std::shared_ptr<Session> due;
+        // Alternate between stateless jobs and sessions so neither kind starves the other.
+        if (mJobs.empty() || !mPreferJob) due = pickDueSession(now, wakeAt);
+        if (!due && !mJobs.empty()) {
+            Job job = std::move(mJobs.front());
+            mJobs.pop_front();
+            mPreferJob = false;
+            lock.unlock();
+            auto image = std::make_shared<FrameImage>(mRenderer->render(job.desc));
+            image->frameId = mNextFrameId++;  // only this thread touches the counter
+            ++mMetrics.framesRendered;
+            if (!image->ok()) ++mMetrics.renderErrors;
+            mMetrics.addFrame(*image);
+            try {
+                job.done(std::move(image));
+            } catch (...) {
+                // A completion must not take down the render thread; it reports its own errors.
+            }
+            job = {};  // release captures (connections) outside the lock
+            lock.lock();
+            continue;
+        }
+        if (due) {
+            mPreferJob = true;
+            renderSession(due, lock);
+            continue;
+        }
+        mCv.wait_until(lock, wakeAt);
+    }
+}
+
+void RenderService::renderSession(const std::shared_ptr<Session>& s,
+                                  std::unique_lock<std::mutex>& lock) {
+    mLastSession = s->id;
+    s->renderedVersion = s->version;
+    const auto now = Clock::now();
+    if (s->fps > 0.0) {
+        const auto period = std::chrono::duration_cast<Clock::duration>(
+            std::chrono::duration<double>(1.0 / s->fps));
+        // Keep the cadence, but never try to catch up on frames that were skipped.
+        s->nextDue = std::max(s->nextDue + period, now);
+    }
+    const FrameDesc desc = s->desc;
+    const std::uint64_t seq = s->inputSeq;
+    const std::string id = s->id;
+    std::vector<std::shared_ptr<FrameSink>> sinks;
+    for (const auto& w : s->sinks)
+        if (auto sink = w.lock()) sinks.push_back(std::move(sink));
+    ++s->encodesInFlight;
+    ++s->framesRendered;
+    lock.unlock();
+
+    auto image = std::make_shared<FrameImage>(mRenderer->render(desc));
+    image->frameId = mNextFrameId++;
+    ++mMetrics.framesRendered;
+    mMetrics.addFrame(*image);
+    if (!image->ok()) {
+        ++mMetrics.renderErrors;
+        const std::string text =
+            errorText(ApiError(500, "render_failed", image->error.substr(0, 512)));
+        for (auto& sink : sinks) sink->sendText(text);
+        lock.lock();
+        --s->encodesInFlight;
+        return;
+    }
+    mPool.post([this, id, image, fmt = desc.format, q = desc.jpegQuality, seq,
+                sinks = std::move(sinks)]() mutable {
+        encodeAndDeliver(id, std::move(image), fmt, q, seq, std::move(sinks));
+    });
+    lock.lock();
+}
+
+void RenderService::encodeAndDeliver(std::string sessionId,
+                                     std::shared_ptr<protocol::FrameImage> image,
+                                     protocol::ImageFormat format, int jpegQuality,
+                                     std::uint64_t inputSeq,
+                                     std::vector<std::shared_ptr<FrameSink>> sinks) {
+    auto frame = std::make_shared<EncodedFrame>();
+    frame->frameId = image->frameId;
+    frame->inputSeq = inputSeq;
+    std::string failure;
+    const auto serverUs = static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::microseconds>(
+            Clock::now().time_since_epoch()).count());
+    try {
+        for (const auto& st : image->stages) {
+            const auto t0 = Clock::now();
+            std::vector<std::uint8_t> payload = encodeStage(st, format, jpegQuality);
+            const double encodeMs = msSince(t0);
+            mMetrics.addEncode(encodeMs);
+            protocol::FrameHeader h;
+            h.frameId = image->frameId;
+            h.inputSeq = inputSeq;
+            h.stage = st.stage;
+            h.format = format;
+            h.stageCount = static_cast<std::uint16_t>(image->stages.size());
+            h.width = static_cast<std::uint32_t>(st.width);
+            h.height = static_cast<std::uint32_t>(st.height);
+            h.gpuMs = static_cast<float>(image->gpuTotalMs);
+            h.readbackMs = static_cast<float>(image->readbackMs);
+            h.encodeMs = static_cast<float>(encodeMs);
+            h.renderCpuMs = static_cast<float>(image->cpuMs);
+            h.payloadSize = static_cast<std::uint32_t>(payload.size());
+            h.serverTimeUs = serverUs;
+            const auto header = protocol::encodeFrameHeader(h);
+            // Sized up front and filled with memcpy (GCC 12 misreports reserve+insert).
+            auto msg = std::make_shared<std::vector<std::uint8_t>>(header.size() + payload.size());
+            std::memcpy(msg->data(), header.data(), header.size());
+            if (!payload.empty())
+                std::memcpy(msg->data() + header.size(), payload.data(), payload.size());
+            frame->bytes += msg->size();
+            frame->messages.push_back(std::move(msg));
+        }
+    } catch (const std::exception& e) {
+        failure = e.what();
+    }
+    image.reset();  // the raw pixels are the big part: free them before the sockets take over
+    {
+        std::lock_guard lock(mMutex);
+        if (auto it = mSessions.find(sessionId); it != mSessions.end())
+            --it->second->encodesInFlight;
+    }
+    mCv.notify_all();
+    if (!failure.empty()) {
+        const std::string text = errorText(ApiError(500, "encode_failed", failure));
+        for (auto& sink : sinks) sink->sendText(text);
+        return;
+    }
+    for (auto& sink : sinks) sink->deliver(frame);
+}
+
+void RenderService::expireIdle(Clock::time_point now,
+                               std::vector<std::shared_ptr<FrameSink>>& ended) {
+    const auto idle = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(mConfig.sessionIdleS));
+    for (auto it = mSessions.begin(); it != mSessions.end();) {
+        Session& s = *it->second;
+        const bool watched = std::any_of(s.sinks.begin(), s.sinks.end(),
+                                         [](const auto& w) { return !w.expired(); });
+        if (!watched && now - s.lastActive > idle)
+            it = mSessions.erase(it);
+        else
+            ++it;
+    }
+    (void)ended;
+}
+
+}  // namespace bodhi::server

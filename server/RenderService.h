@@ -1,0 +1,157 @@
+#pragma once
+// The one render thread and the sessions it serves. Latest wins: a session holds only its newest
+// FrameDesc and is rendered when that changed (or at its target fps), and only while one of its
+// sockets has room in its one-frame mailbox, so a slow client costs no GPU time and queues nothing.
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <exception>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "protocol/FrameRenderer.h"
+#include "server/EncodePool.h"
+#include "server/Metrics.h"
+#include "server/Serve.h"
+#include "server/ServerConfig.h"
+
+namespace bodhi::server {
+
+/// One rendered frame, encoded once and shared by every socket that watches its session: one
+/// binary WebSocket message (frame header + image) per subscribed stage.
+struct EncodedFrame {
+    std::uint64_t frameId = 0;
+    std::uint64_t inputSeq = 0;
+    std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages;
+    std::size_t bytes = 0;
+};
+
+/// What a session streams to (a WebSocket connection). All methods are called from the render or
+/// encoder threads and must be thread-safe and non-blocking.
+class FrameSink {
+public:
+    virtual ~FrameSink() = default;
+    /// True while the sink's mailbox is empty: rendering for a full mailbox would be wasted.
+    virtual bool wantsFrame() const = 0;
+    virtual void deliver(std::shared_ptr<const EncodedFrame> frame) = 0;
+    virtual void sendText(std::string text) = 0;
+    /// The session was deleted (REST DELETE, expiry, shutdown).
+    virtual void sessionEnded() = 0;
+};
+
+struct SessionInfo {
+    std::string id;
+    protocol::FrameDesc desc;
+    double fps = 0.0;
+    std::uint64_t inputSeq = 0;
+    std::uint64_t framesRendered = 0;
+    std::size_t watchers = 0;
+    bool ownedBySocket = false;
+};
+nlohmann::json toJson(const SessionInfo& s);
+
+class RenderService {
+public:
+    using RenderDone = std::function<void(std::shared_ptr<protocol::FrameImage>)>;
+
+    RenderService(const ServerConfig& config, RendererFactory factory, Metrics& metrics,
+                  EncodePool& pool);
+    ~RenderService();
+    RenderService(const RenderService&) = delete;
+    RenderService& operator=(const RenderService&) = delete;
+
+    /// Starts the render thread, which calls the factory; rethrows what the factory threw.
+    void start();
+    void stop();
+    const protocol::RendererInfo& info() const { return mInfo; }
+    bool running() const;
+    std::thread::id renderThreadId() const { return mThread.get_id(); }
+
+    /// Limits the server adds to protocol::validate(): image size (413), scene and sky names
+    /// the renderer knows (404). Throws ApiError.
+    void checkLimits(const protocol::FrameDesc& desc) const;
+
+    /// Queues a stateless render; `done` runs on the render thread. Throws ApiError 503 when the
+    /// queue is full.
+    void renderOnce(protocol::FrameDesc desc, RenderDone done);
+
+    /// `descPatch` may be null (defaults). Throws ApiError 503 over the session limit.
+    SessionInfo createSession(const nlohmann::json* descPatch, double fps,
+                              const FrameSink* owner = nullptr);
+    std::optional<SessionInfo> session(const std::string& id) const;
+    std::vector<SessionInfo> sessions() const;
+    std::size_t sessionCount() const;
+    /// Latest wins: applies the patch (all or nothing), sets fps and the input sequence.
+    /// Throws ApiError 404 for an unknown id, ValidationError/ApiError for a bad patch.
+    SessionInfo updateSession(const std::string& id, const nlohmann::json* descPatch,
+                              std::optional<double> fps, std::optional<std::uint64_t> seq);
+    bool deleteSession(const std::string& id);
+    /// Throws ApiError 404 for an unknown id. A new watcher gets a frame at once.
+    void attach(const std::string& id, std::weak_ptr<FrameSink> sink);
+    /// A socket-created session ends when its creating socket leaves.
+    void detach(const std::string& id, const FrameSink* sink);
+    /// A sink's mailbox emptied: a session waiting for room may render now.
+    void wake();
+
+private:
+    using Clock = std::chrono::steady_clock;
+    struct Session {
+        std::string id;
+        protocol::FrameDesc desc;
+        double fps = 0.0;
+        std::uint64_t inputSeq = 0;
+        std::uint64_t version = 1;
+        std::uint64_t renderedVersion = 0;
+        Clock::time_point nextDue{};
+        Clock::time_point lastActive{};
+        int encodesInFlight = 0;
+        std::uint64_t framesRendered = 0;
+        std::vector<std::weak_ptr<FrameSink>> sinks;
+        const FrameSink* owner = nullptr;
+    };
+    struct Job {
+        protocol::FrameDesc desc;
+        RenderDone done;
+    };
+
+    void loop();
+    std::shared_ptr<Session> pickDueSession(Clock::time_point now, Clock::time_point& wake);
+    void renderSession(const std::shared_ptr<Session>& s, std::unique_lock<std::mutex>& lock);
+    void encodeAndDeliver(std::string sessionId, std::shared_ptr<protocol::FrameImage> image,
+                          protocol::ImageFormat format, int jpegQuality, std::uint64_t inputSeq,
+                          std::vector<std::shared_ptr<FrameSink>> sinks);
+    void expireIdle(Clock::time_point now, std::vector<std::shared_ptr<FrameSink>>& ended);
+    SessionInfo snapshot(const Session& s) const;
+    std::string newId();
+
+    const ServerConfig& mConfig;
+    RendererFactory mFactory;
+    Metrics& mMetrics;
+    EncodePool& mPool;
+    protocol::RendererInfo mInfo;
+
+    mutable std::mutex mMutex;
+    std::condition_variable mCv;
+    std::map<std::string, std::shared_ptr<Session>> mSessions;
+    std::deque<Job> mJobs;
+    std::string mLastSession;  ///< round-robin cursor
+    bool mPreferJob = false;
+    bool mStop = false;
+    bool mRunning = false;
+    std::uint64_t mNextFrameId = 1;
+    std::uint64_t mIdCounter = 0;
+    std::uint64_t mIdSalt = 0;
+    std::unique_ptr<protocol::FrameRenderer> mRenderer;  ///< owned and used by mThread only
+    std::thread mThread;
+};
+
+}  // namespace bodhi::server

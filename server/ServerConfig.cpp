@@ -1,0 +1,172 @@
+#include "server/ServerConfig.h"
+
+#include <charconv>
+#include <cstdlib>
+#include <functional>
+#include <string_view>
+#include <vector>
+
+#ifndef BODHI_DEFAULT_WEB_ROOT
+#define BODHI_DEFAULT_WEB_ROOT "web-client/dist"
+#endif
+
+namespace bodhi::server {
+namespace {
+
+bool toInt(std::string_view s, int lo, int hi, int& out) {
+    int v = 0;
+    auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc() || p != s.data() + s.size() || v < lo || v > hi) return false;
+    out = v;
+    return true;
+}
+
+bool toDouble(std::string_view s, double lo, double hi, double& out) {
+    try {
+        std::size_t used = 0;
+        const double v = std::stod(std::string(s), &used);
+        if (used != s.size() || !(v >= lo && v <= hi)) return false;
+        out = v;
+        return true;
+    } catch (const std::exception&) {
+        return false;
+    }
+}
+
+struct Option {
+    std::string_view flag;
+    std::string_view env;
+    std::string_view help;
+    std::function<bool(ServerConfig&, std::string_view)> set;
+};
+
+std::function<bool(ServerConfig&, std::string_view)> intField(int ServerConfig::*m, int lo,
+                                                              int hi) {
+    return [=](ServerConfig& c, std::string_view v) { return toInt(v, lo, hi, c.*m); };
+}
+
+std::function<bool(ServerConfig&, std::string_view)> sizeField(std::size_t ServerConfig::*m,
+                                                               int lo, int hi) {
+    return [=](ServerConfig& c, std::string_view v) {
+        int i = 0;
+        if (!toInt(v, lo, hi, i)) return false;
+        c.*m = static_cast<std::size_t>(i);
+        return true;
+    };
+}
+
+std::function<bool(ServerConfig&, std::string_view)> stringField(std::string ServerConfig::*m) {
+    return [=](ServerConfig& c, std::string_view v) {
+        if (v.empty()) return false;
+        c.*m = std::string(v);
+        return true;
+    };
+}
+
+const std::vector<Option>& options() {
+    static const std::vector<Option> kOptions = {
+        {"--host", "BODHI_HOST", "address to listen on (127.0.0.1)", stringField(&ServerConfig::host)},
+        {"--port", "BODHI_PORT", "HTTP + WebSocket port, 0 = any (8080)",
+         intField(&ServerConfig::port, 0, 65535)},
+        {"--ws-port", "BODHI_WS_PORT", "extra WebSocket port; 0 = same as --port (0)",
+         intField(&ServerConfig::wsPort, 0, 65535)},
+        {"--gpu", "BODHI_GPU", "EGL device index (0)", intField(&ServerConfig::gpu, 0, 1024)},
+        {"--scene", "BODHI_SCENE", "scene to load (default)", stringField(&ServerConfig::scene)},
+        {"--max-sessions", "BODHI_MAX_SESSIONS", "concurrent sessions (16)",
+         intField(&ServerConfig::maxSessions, 1, 100000)},
+        {"--max-size", "BODHI_MAX_SIZE", "largest image side a client may ask for (4096)",
+         intField(&ServerConfig::maxSize, 16, 8192)},
+        {"--max-body", "BODHI_MAX_BODY", "request body / WebSocket message bytes (65536)",
+         sizeField(&ServerConfig::maxBodyBytes, 1024, 64 << 20)},
+        {"--web-root", "BODHI_WEB_ROOT", "web client directory (compiled-in web-client/dist)",
+         stringField(&ServerConfig::webRoot)},
+        {"--io-threads", "BODHI_IO_THREADS", "network threads (2)",
+         intField(&ServerConfig::ioThreads, 1, 64)},
+        {"--encode-threads", "BODHI_ENCODE_THREADS", "image encoder threads (2)",
+         intField(&ServerConfig::encodeThreads, 1, 64)},
+        {"--cache-frames", "BODHI_CACHE_FRAMES", "encoded REST frames kept for reuse (64)",
+         intField(&ServerConfig::cacheFrames, 0, 100000)},
+        {"--session-idle", "BODHI_SESSION_IDLE", "seconds before an unwatched session expires (600)",
+         [](ServerConfig& c, std::string_view v) {
+             return toDouble(v, 1.0, 1e7, c.sessionIdleS);
+         }},
+    };
+    return kOptions;
+}
+
+}  // namespace
+
+std::string defaultWebRoot() { return BODHI_DEFAULT_WEB_ROOT; }
+
+bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& error,
+                    bool& helpAsked) {
+    helpAsked = false;
+    for (const auto& o : options()) {
+        const char* v = std::getenv(std::string(o.env).c_str());
+        if (v && !o.set(config, v)) {
+            error = "bad value '" + std::string(v) + "' for " + std::string(o.env);
+            return false;
+        }
+    }
+    for (int i = 1; i < argc; ++i) {
+        std::string_view arg = argv[i];
+        if (arg == "--help" || arg == "-h") {
+            helpAsked = true;
+            return true;
+        }
+        std::string_view value;
+        bool hasValue = false;
+        if (auto eq = arg.find('='); eq != std::string_view::npos) {
+            value = arg.substr(eq + 1);
+            arg = arg.substr(0, eq);
+            hasValue = true;
+        }
+        const Option* opt = nullptr;
+        for (const auto& o : options())
+            if (o.flag == arg) opt = &o;
+        if (!opt) {
+            error = "unknown flag '" + std::string(arg) + "'";
+            return false;
+        }
+        if (!hasValue) {
+            if (i + 1 >= argc) {
+                error = std::string(arg) + " needs a value";
+                return false;
+            }
+            value = argv[++i];
+        }
+        if (!opt->set(config, value)) {
+            error = "bad value '" + std::string(value) + "' for " + std::string(arg);
+            return false;
+        }
+    }
+    if (config.webRoot.empty()) config.webRoot = defaultWebRoot();
+    return true;
+}
+
+void printUsage(std::ostream& os) {
+    os << "usage: bodhi serve [flags]\n"
+          "  Renders for many clients over REST (/api/v1) and WebSocket (/api/v1/stream).\n"
+          "  Every flag can also be set by the environment variable shown; flags win.\n";
+    for (const auto& o : options()) {
+        std::string f(o.flag);
+        f += " V";
+        f.resize(std::max<std::size_t>(f.size(), 20), ' ');
+        std::string e(o.env);
+        e.resize(std::max<std::size_t>(e.size(), 22), ' ');
+        os << "  " << f << e << o.help << "\n";
+    }
+}
+
+void printConfig(std::ostream& os, const ServerConfig& c) {
+    os << "  host " << c.host << "  port " << c.port << "  ws-port "
+       << (c.wsPort ? std::to_string(c.wsPort) : std::string("(same)")) << "\n"
+       << "  gpu " << c.gpu << "  scene " << c.scene << "\n"
+       << "  max-sessions " << c.maxSessions << "  max-size " << c.maxSize << "  max-body "
+       << c.maxBodyBytes << "\n"
+       << "  io-threads " << c.ioThreads << "  encode-threads " << c.encodeThreads
+       << "  cache-frames " << c.cacheFrames << "  session-idle " << c.sessionIdleS << "s\n"
+       << "  web-root " << c.webRoot << "\n";
+}
+
+}  // namespace bodhi::server

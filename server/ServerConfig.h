@@ -1,0 +1,37 @@
+#pragma once
+// Process-wide settings of `bodhi serve`: defaults here, overridden by BODHI_* environment
+// variables, overridden in turn by command-line flags. Printed at start-up.
+#include <cstddef>
+#include <ostream>
+#include <string>
+
+namespace bodhi::server {
+
+struct ServerConfig {
+    std::string host = "127.0.0.1";
+    int port = 8080;        ///< 0 = any free port (tests)
+    int wsPort = 0;         ///< 0 = WebSocket on `port` too; else an extra listener for it
+    int gpu = 0;            ///< EGL device index handed to the renderer factory
+    std::string scene = "default";
+    int maxSessions = 16;
+    int maxSize = 4096;     ///< largest width or height a client may ask for (413 beyond)
+    std::size_t maxBodyBytes = 64 * 1024;  ///< HTTP request body and WebSocket message limit
+    std::string webRoot;    ///< static web-client files; empty = the compiled-in default
+    int ioThreads = 2;
+    int encodeThreads = 2;
+    int cacheFrames = 64;   ///< LRU of encoded REST frames
+    std::size_t cacheBytes = 64u << 20;
+    double sessionIdleS = 600.0;  ///< REST-created sessions nobody watches or touches expire
+    int maxRenderQueue = 64;      ///< stateless renders waiting for the GPU (503 beyond)
+};
+
+/// Applies BODHI_* variables, then argv[1..] flags. argv[0] is the command name ("serve").
+/// On a bad flag or value returns false with `error` set; `helpAsked` set on --help.
+bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& error,
+                    bool& helpAsked);
+void printUsage(std::ostream& os);
+void printConfig(std::ostream& os, const ServerConfig& config);
+/// The directory compiled in as the web client's build output.
+std::string defaultWebRoot();
+
+}  // namespace bodhi::server

@@ -1,0 +1,107 @@
+#pragma once
+// A FrameRenderer for server tests: no GPU, deterministic pixels that depend on the whole desc
+// (so a camera change changes the image), optional noise (large JPEGs) and a simulated cost.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "protocol/FrameRenderer.h"
+#include "protocol/Json.h"
+
+namespace bodhi::test {
+
+struct FakeRendererProbe {
+    std::atomic<int> created{0};
+    std::atomic<int> renders{0};
+    std::mutex mutex;
+    std::set<std::thread::id> threads;  ///< every thread that created or rendered
+    void note() {
+        std::lock_guard lock(mutex);
+        threads.insert(std::this_thread::get_id());
+    }
+};
+
+class FakeRenderer : public protocol::FrameRenderer {
+public:
+    struct Options {
+        int sleepMs = 0;
+        bool noise = false;  ///< incompressible pixels: big JPEGs for back-pressure tests
+        std::shared_ptr<FakeRendererProbe> probe;
+    };
+    explicit FakeRenderer(Options o) : mO(std::move(o)) {
+        if (mO.probe) {
+            ++mO.probe->created;
+            mO.probe->note();
+        }
+    }
+
+    protocol::FrameImage render(const protocol::FrameDesc& d) override {
+        if (mO.probe) {
+            ++mO.probe->renders;
+            mO.probe->note();
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        if (mO.sleepMs > 0) std::this_thread::sleep_for(std::chrono::milliseconds(mO.sleepMs));
+        protocol::FrameImage img;
+        const std::uint64_t h = protocol::frameDescHash(d);
+        for (auto stage : d.stages) {
+            protocol::StageImage s;
+            s.stage = stage;
+            s.width = d.width;
+            s.height = d.height;
+            const std::size_t n = std::size_t(d.width) * d.height;
+            s.rgba8.resize(n * 4);
+            std::uint64_t rng = h ^ (static_cast<std::uint64_t>(stage) * 0x9e3779b97f4a7c15ull);
+            // Base colour from the desc hash and the stage: smooth, so JPEG keeps it.
+            const auto base = static_cast<std::uint8_t>((h >> (8 * static_cast<int>(stage) % 56)));
+            for (int y = 0; y < d.height; ++y)
+                for (int x = 0; x < d.width; ++x) {
+                    std::uint8_t* p = &s.rgba8[(std::size_t(y) * d.width + x) * 4];
+                    if (mO.noise) {
+                        rng = rng * 6364136223846793005ull + 1442695040888963407ull;
+                        p[0] = static_cast<std::uint8_t>(rng >> 56);
+                        p[1] = static_cast<std::uint8_t>(rng >> 48);
+                        p[2] = static_cast<std::uint8_t>(rng >> 40);
+                    } else {
+                        p[0] = base;
+                        p[1] = static_cast<std::uint8_t>(x * 255 / d.width);
+                        p[2] = static_cast<std::uint8_t>(40 * static_cast<int>(stage));
+                    }
+                    p[3] = 255;
+                }
+            if (d.format == protocol::ImageFormat::Exr) {
+                s.rgba32f.resize(n * 4);
+                for (std::size_t i = 0; i < s.rgba32f.size(); ++i)
+                    s.rgba32f[i] = s.rgba8[i] / 255.0f * 4.0f;  // HDR: beyond 1
+            }
+            img.stages.push_back(std::move(s));
+            img.passes.push_back({std::string(protocol::stageName(stage)),
+                                  0.1 * (static_cast<int>(stage) + 1)});
+            img.gpuTotalMs += 0.1 * (static_cast<int>(stage) + 1);
+        }
+        img.readbackMs = 0.05;
+        img.cpuMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
+                                                              t0).count();
+        return img;
+    }
+
+    protocol::RendererInfo info() const override {
+        protocol::RendererInfo i;
+        i.glRenderer = "fake";
+        i.glVendor = "bodhi tests";
+        i.glVersion = "none";
+        i.device = "no device";
+        i.scenes = {"default", "sponza"};
+        i.skies = {"default", "sunset"};
+        return i;
+    }
+
+private:
+    Options mO;
+};
+
+}  // namespace bodhi::test

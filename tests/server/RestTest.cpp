@@ -1,0 +1,366 @@
+#include <gtest/gtest.h>
+
+#include <httplib.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "codec/ImageCodec.h"
+#include "protocol/Json.h"
+#include "server/ServerConfig.h"
+#include "tests/server/TestServer.h"
+
+using namespace bodhi;
+using nlohmann::json;
+
+namespace {
+
+class Rest : public ::testing::Test {
+protected:
+    void SetUp() override {
+        srv = std::make_unique<test::TestServer>();
+        cli = std::make_unique<httplib::Client>("127.0.0.1", srv->port());
+        cli->set_read_timeout(10, 0);
+    }
+    httplib::Result render(const std::string& body, httplib::Headers h = {}) {
+        return cli->Post("/api/v1/render", h, body, "application/json");
+    }
+    // Asserts the one error shape and returns the error object.
+    static json errorOf(const httplib::Result& r, int status) {
+        EXPECT_TRUE(r);
+        if (!r) return {};
+        EXPECT_EQ(r->status, status) << r->body;
+        EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
+        json j = json::parse(r->body, nullptr, false);
+        EXPECT_TRUE(j.is_object() && j.contains("error")) << r->body;
+        if (!j.is_object() || !j.contains("error")) return {};
+        const json& e = j["error"];
+        EXPECT_TRUE(e["code"].is_string());
+        EXPECT_TRUE(e["message"].is_string());
+        EXPECT_TRUE(e["field"].is_string());
+        return e;
+    }
+    static std::span<const std::uint8_t> bytes(const std::string& s) {
+        return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+    }
+
+    std::unique_ptr<test::TestServer> srv;
+    std::unique_ptr<httplib::Client> cli;
+};
+
+}  // namespace
+
+TEST_F(Rest, RenderReturnsADecodableJpegOfTheAskedSize) {
+    auto r = render(R"({"width": 96, "height": 48})");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "image/jpeg");
+    const auto img = codec::decodeJpeg(bytes(r->body));
+    EXPECT_EQ(img.width, 96);
+    EXPECT_EQ(img.height, 48);
+}
+
+TEST_F(Rest, RenderWithAnEmptyBodyUsesTheDefaults) {
+    auto r = cli->Post("/api/v1/render", "", "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    const auto img = codec::decodeJpeg(bytes(r->body));
+    EXPECT_EQ(img.width, 1280);
+    EXPECT_EQ(img.height, 720);
+}
+
+TEST_F(Rest, RenderReturnsPngAndExr) {
+    auto png = render(R"({"width": 40, "height": 30, "format": "png"})");
+    ASSERT_TRUE(png);
+    ASSERT_EQ(png->status, 200);
+    EXPECT_EQ(png->get_header_value("Content-Type"), "image/png");
+    EXPECT_EQ(codec::decodePng(bytes(png->body)).width, 40);
+
+    auto exr = render(R"({"width": 40, "height": 30, "format": "exr"})");
+    ASSERT_TRUE(exr);
+    ASSERT_EQ(exr->status, 200);
+    EXPECT_EQ(exr->get_header_value("Content-Type"), "image/x-exr");
+    const auto img = codec::decodeExr(bytes(exr->body));
+    EXPECT_EQ(img.height, 30);
+    ASSERT_FALSE(img.rgba32f.empty());
+    float maxV = 0;
+    for (float v : img.rgba32f) maxV = std::max(maxV, v);
+    EXPECT_GT(maxV, 1.0f) << "EXR keeps values above 1";
+}
+
+TEST_F(Rest, EveryStageRendersByName) {
+    std::set<std::string> distinct;
+    for (auto name : protocol::kStageNames) {
+        const std::string body = R"({"width": 32, "height": 16, "format": "png", "stage": ")" +
+                                 std::string(name) + "\"}";
+        auto r = render(body);
+        ASSERT_TRUE(r);
+        ASSERT_EQ(r->status, 200) << name << ": " << r->body;
+        EXPECT_EQ(r->get_header_value("X-Bodhi-Stage"), name);
+        const auto img = codec::decodePng(bytes(r->body));
+        EXPECT_EQ(img.width, 32);
+        distinct.insert(std::string(img.rgba8.begin(), img.rgba8.end()));
+    }
+    EXPECT_EQ(distinct.size(), protocol::kStageCount) << "each stage is its own image";
+}
+
+TEST_F(Rest, ImageHeadersCarryPerPassGpuTimes) {
+    auto r = render(R"({"width": 32, "height": 32, "stage": "depth"})");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->get_header_value("X-Bodhi-Gpu-Ms"), "depth=0.100");
+    EXPECT_EQ(r->get_header_value("X-Bodhi-Gpu-Total-Ms"), "0.100");
+    EXPECT_FALSE(r->get_header_value("X-Bodhi-Encode-Ms").empty());
+    EXPECT_FALSE(r->get_header_value("X-Bodhi-Readback-Ms").empty());
+}
+
+TEST_F(Rest, EtagComesFromTheDescAndIfNoneMatchGives304) {
+    const std::string body = R"({"width": 64, "height": 64, "camera": {"eye": [3, 1, 2]}})";
+    auto first = render(body);
+    ASSERT_TRUE(first);
+    const std::string etag = first->get_header_value("ETag");
+    EXPECT_EQ(etag, "\"" + protocol::frameDescHashHex(protocol::parseFrameDesc(body)) + "\"");
+    EXPECT_EQ(first->get_header_value("X-Bodhi-Cache"), "miss");
+
+    // Same desc written differently: same hash, served from the cache without a render.
+    const int rendersBefore = srv->probe->renders;
+    auto again = render(R"({"camera": {"eye": [3, 1, 2]}, "height": 64, "width": 64})");
+    ASSERT_TRUE(again);
+    EXPECT_EQ(again->get_header_value("ETag"), etag);
+    EXPECT_EQ(again->get_header_value("X-Bodhi-Cache"), "hit");
+    EXPECT_EQ(again->body, first->body);
+    EXPECT_EQ(srv->probe->renders, rendersBefore);
+
+    auto nm = render(body, {{"If-None-Match", etag}});
+    ASSERT_TRUE(nm);
+    EXPECT_EQ(nm->status, 304);
+    EXPECT_TRUE(nm->body.empty());
+    EXPECT_EQ(nm->get_header_value("ETag"), etag);
+
+    auto other = render(R"({"width": 64, "height": 64, "camera": {"eye": [3, 1, 2.5]}})",
+                        {{"If-None-Match", etag}});
+    ASSERT_TRUE(other);
+    EXPECT_EQ(other->status, 200);
+    EXPECT_NE(other->get_header_value("ETag"), etag);
+    const auto a = codec::decodeJpeg(bytes(first->body));
+    const auto b = codec::decodeJpeg(bytes(other->body));
+    EXPECT_NE(a.rgba8, b.rgba8) << "a camera change changes the pixels";
+}
+
+TEST_F(Rest, BadInputGets400NamingTheField) {
+    auto e = errorOf(render(R"({"camera": {"fov_deg": 400}})"), 400);
+    EXPECT_EQ(e["field"], "camera.fov_deg");
+    EXPECT_EQ(e["code"], "invalid_field");
+    EXPECT_EQ(errorOf(render(R"({"width": "big"})"), 400)["field"], "width");
+    EXPECT_EQ(errorOf(render(R"({"zoom": 2})"), 400)["field"], "zoom");
+    EXPECT_EQ(errorOf(render(R"({"light": {"intensity": -1}})"), 400)["field"], "light.intensity");
+    EXPECT_EQ(errorOf(render(R"({"width": 64)"), 400)["code"], "bad_request");
+    EXPECT_EQ(errorOf(render("\xff\xfe garbage"), 400)["field"], "");
+    EXPECT_EQ(errorOf(render(R"({"stages": ["depth", "final"]})"), 400)["field"], "stages");
+}
+
+TEST_F(Rest, UnknownStageSceneOrSkyIs404) {
+    auto e = errorOf(render(R"({"stage": "bloom"})"), 404);
+    EXPECT_EQ(e["code"], "unknown_stage");
+    EXPECT_EQ(e["field"], "stage");
+    EXPECT_EQ(errorOf(render(R"({"scene": "atlantis"})"), 404)["code"], "unknown_scene");
+    EXPECT_EQ(errorOf(render(R"({"sky": "mars"})"), 404)["code"], "unknown_sky");
+    auto ok = render(R"({"scene": "sponza", "sky": "sunset", "width": 16, "height": 16})");
+    ASSERT_TRUE(ok);
+    EXPECT_EQ(ok->status, 200);
+}
+
+TEST_F(Rest, OverTheLimitsIs413) {
+    // Valid per protocol (<= 8192) but over this server's --max-size of 2048.
+    EXPECT_EQ(errorOf(render(R"({"width": 4096, "height": 64})"), 413)["field"], "width");
+    EXPECT_EQ(errorOf(render(R"({"width": 64, "height": 3000})"), 413)["field"], "height");
+    std::string big = R"({"scene": "default", "pad": ")" + std::string(70 * 1024, 'x') + "\"}";
+    auto e = errorOf(render(big), 413);
+    EXPECT_EQ(e["code"], "too_large");
+}
+
+TEST_F(Rest, UnknownEndpointsAndMethods) {
+    EXPECT_EQ(errorOf(cli->Get("/api/v1/nothing"), 404)["code"], "not_found");
+    EXPECT_EQ(errorOf(cli->Get("/api/v2/info"), 404)["code"], "not_found");
+    EXPECT_EQ(errorOf(cli->Get("/api/v1/render"), 405)["code"], "method_not_allowed");
+    EXPECT_EQ(errorOf(cli->Post("/api/v1/info", "", "text/plain"), 405)["code"],
+              "method_not_allowed");
+}
+
+TEST_F(Rest, DiscoveryEndpoints) {
+    auto stages = cli->Get("/api/v1/stages");
+    ASSERT_TRUE(stages);
+    const json s = json::parse(stages->body);
+    ASSERT_EQ(s["stages"].size(), protocol::kStageCount);
+    EXPECT_EQ(s["stages"][9]["name"], "final");
+
+    const json scenes = json::parse(cli->Get("/api/v1/scenes")->body);
+    EXPECT_EQ(scenes["scenes"], json({"default", "sponza"}));
+    EXPECT_EQ(scenes["skies"], json({"default", "sunset"}));
+
+    const json info = json::parse(cli->Get("/api/v1/info")->body);
+    EXPECT_EQ(info["gl_renderer"], "fake");
+    EXPECT_EQ(info["ws_port"], srv->port());
+    EXPECT_EQ(info["ws_path"], "/api/v1/stream");
+    EXPECT_EQ(info["limits"]["max_image_side"], 2048);
+    EXPECT_EQ(info["limits"]["max_sessions"], 8);
+
+    auto health = cli->Get("/api/v1/health");
+    ASSERT_TRUE(health);
+    EXPECT_EQ(health->status, 200);
+    EXPECT_EQ(json::parse(health->body)["status"], "ok");
+}
+
+TEST_F(Rest, MetricsArePrometheusText) {
+    ASSERT_EQ(render(R"({"width": 32, "height": 32, "stage": "normals"})")->status, 200);
+    auto m = cli->Get("/metrics");
+    ASSERT_TRUE(m);
+    EXPECT_EQ(m->status, 200);
+    EXPECT_NE(m->get_header_value("Content-Type").find("text/plain"), std::string::npos);
+    for (const char* name :
+         {"# TYPE bodhi_frames_rendered_total counter", "bodhi_frames_rendered_total 1",
+          "bodhi_pass_gpu_ms_sum{pass=\"normals\"}", "bodhi_encode_ms_count 1",
+          "bodhi_readback_ms_sum", "bodhi_bytes_sent_total", "bodhi_sessions 0",
+          "bodhi_frames_dropped_total", "bodhi_frames_sent_total"})
+        EXPECT_NE(m->body.find(name), std::string::npos) << name << "\n" << m->body;
+}
+
+TEST_F(Rest, SessionsCreateReadPatchDelete) {
+    auto created = cli->Post("/api/v1/sessions",
+                             R"({"desc": {"width": 320, "height": 240}, "fps": 0})",
+                             "application/json");
+    ASSERT_TRUE(created);
+    ASSERT_EQ(created->status, 201) << created->body;
+    const json c = json::parse(created->body);
+    const std::string id = c["id"];
+    EXPECT_EQ(created->get_header_value("Location"), "/api/v1/sessions/" + id);
+    EXPECT_EQ(c["desc"]["width"], 320);
+
+    auto got = cli->Get("/api/v1/sessions/" + id);
+    ASSERT_TRUE(got);
+    EXPECT_EQ(got->status, 200);
+    EXPECT_EQ(json::parse(got->body)["id"], id);
+
+    auto patched = cli->Patch("/api/v1/sessions/" + id,
+                              R"({"seq": 4, "desc": {"camera": {"fov_deg": 25}}})",
+                              "application/json");
+    ASSERT_TRUE(patched);
+    ASSERT_EQ(patched->status, 200) << patched->body;
+    const json p = json::parse(patched->body);
+    EXPECT_EQ(p["desc"]["camera"]["fov_deg"], 25.0);
+    EXPECT_EQ(p["desc"]["width"], 320) << "PATCH keeps what it does not name";
+    EXPECT_EQ(p["input_seq"], 4);
+
+    auto bad = cli->Patch("/api/v1/sessions/" + id, R"({"desc": {"camera": {"fov_deg": -5}}})",
+                          "application/json");
+    EXPECT_EQ(errorOf(bad, 400)["field"], "desc.camera.fov_deg");
+    EXPECT_EQ(errorOf(cli->Patch("/api/v1/sessions/" + id, R"({"zoom": 1})", "application/json"),
+                      400)["field"],
+              "zoom");
+
+    const json list = json::parse(cli->Get("/api/v1/sessions")->body);
+    EXPECT_EQ(list["sessions"].size(), 1u);
+
+    auto del = cli->Delete("/api/v1/sessions/" + id);
+    ASSERT_TRUE(del);
+    EXPECT_EQ(del->status, 204);
+    EXPECT_EQ(errorOf(cli->Get("/api/v1/sessions/" + id), 404)["code"], "unknown_session");
+    EXPECT_EQ(errorOf(cli->Delete("/api/v1/sessions/" + id), 404)["code"], "unknown_session");
+    EXPECT_EQ(errorOf(cli->Patch("/api/v1/sessions/nope", "{}", "application/json"), 404)["code"],
+              "unknown_session");
+}
+
+TEST_F(Rest, OverTheSessionLimitIs503WithRetryAfter) {
+    for (int i = 0; i < 8; ++i) ASSERT_EQ(cli->Post("/api/v1/sessions", "", "")->status, 201);
+    auto r = cli->Post("/api/v1/sessions", "", "");
+    EXPECT_EQ(errorOf(r, 503)["code"], "too_many_sessions");
+    EXPECT_FALSE(r->get_header_value("Retry-After").empty());
+}
+
+TEST_F(Rest, TheFactoryAndEveryRenderRunOnTheOneRenderThread) {
+    for (int i = 0; i < 3; ++i)
+        ASSERT_EQ(render(R"({"width": 16, "height": 16, "exposure": )" + std::to_string(i + 1) +
+                         "}")->status,
+                  200);
+    EXPECT_EQ(srv->probe->created, 1);
+    std::lock_guard lock(srv->probe->mutex);
+    EXPECT_EQ(srv->probe->threads, std::set<std::thread::id>{srv->server->renderThreadId()});
+}
+
+TEST_F(Rest, WithoutAWebClientTheIndexSaysSo) {
+    auto r = cli->Get("/");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
+    EXPECT_NE(r->body.find("not built"), std::string::npos);
+    EXPECT_EQ(cli->Get("/app.js")->status, 404);
+}
+
+TEST(RestStatic, ServesTheWebRootAndRefusesTraversal) {
+    namespace fs = std::filesystem;
+    const fs::path root = fs::temp_directory_path() / ("bodhi-web-" + std::to_string(::getpid()));
+    fs::create_directories(root / "js");
+    std::ofstream(root / "index.html") << "<h1>client</h1>";
+    std::ofstream(root / "js" / "app.js") << "console.log(1)";
+    std::ofstream(root.parent_path() / "bodhi-secret.txt") << "secret";
+    auto cfg = test::testConfig();
+    cfg.webRoot = root.string();
+    test::TestServer srv(cfg);
+    httplib::Client cli("127.0.0.1", srv.port());
+    auto index = cli.Get("/");
+    ASSERT_TRUE(index);
+    EXPECT_EQ(index->body, "<h1>client</h1>");
+    EXPECT_NE(index->get_header_value("Content-Type").find("text/html"), std::string::npos);
+    auto js = cli.Get("/js/app.js");
+    ASSERT_TRUE(js);
+    EXPECT_EQ(js->status, 200);
+    EXPECT_NE(js->get_header_value("Content-Type").find("javascript"), std::string::npos);
+    for (const char* p : {"/../bodhi-secret.txt", "/js/../../bodhi-secret.txt",
+                          "/%2e%2e/bodhi-secret.txt", "/js/..%2f..%2fbodhi-secret.txt"}) {
+        auto r = cli.Get(p);
+        ASSERT_TRUE(r) << p;
+        EXPECT_EQ(r->status, 404) << p;
+        EXPECT_EQ(r->body.find("secret"), std::string::npos) << p;
+    }
+    fs::remove_all(root);
+    fs::remove(root.parent_path() / "bodhi-secret.txt");
+}
+
+TEST(ServeConfig, FlagsOverrideEnvironmentAndBadFlagsFail) {
+    ::setenv("BODHI_PORT", "9001", 1);
+    ::setenv("BODHI_MAX_SESSIONS", "3", 1);
+    std::string error;
+    bool help = false;
+    {
+        server::ServerConfig c;
+        const char* argv[] = {"serve", "--port", "9002", "--gpu=1", "--scene", "sponza"};
+        ASSERT_TRUE(server::parseServeArgs(6, const_cast<char**>(argv), c, error, help)) << error;
+        EXPECT_EQ(c.port, 9002) << "flag beats environment";
+        EXPECT_EQ(c.maxSessions, 3) << "environment beats default";
+        EXPECT_EQ(c.gpu, 1);
+        EXPECT_EQ(c.scene, "sponza");
+        EXPECT_EQ(c.webRoot, server::defaultWebRoot());
+    }
+    ::unsetenv("BODHI_PORT");
+    ::unsetenv("BODHI_MAX_SESSIONS");
+    for (std::vector<const char*> argv :
+         {std::vector<const char*>{"serve", "--bogus"}, {"serve", "--port"},
+          {"serve", "--port", "70000"}, {"serve", "--max-size", "abc"}}) {
+        server::ServerConfig c;
+        EXPECT_FALSE(server::parseServeArgs(static_cast<int>(argv.size()),
+                                            const_cast<char**>(argv.data()), c, error, help));
+        EXPECT_FALSE(error.empty());
+    }
+    const char* bad[] = {"serve", "--nope"};
+    testing::internal::CaptureStderr();
+    EXPECT_EQ(server::serveCommand(2, const_cast<char**>(bad), nullptr), 2);
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_NE(err.find("usage"), std::string::npos);
+}
+
+TEST(ServeStart, AFactoryThatThrowsFailsStart) {
+    auto cfg = test::testConfig();
+    server::Server s(cfg, [](int, const std::string&) -> std::unique_ptr<protocol::FrameRenderer> {
+        throw std::runtime_error("no EGL device");
+    });
+    EXPECT_THROW(s.start(), std::runtime_error);
+}

@@ -1,0 +1,438 @@
+#include <gtest/gtest.h>
+
+#include <httplib.h>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+
+#include <chrono>
+#include <thread>
+
+#include "codec/ImageCodec.h"
+#include "protocol/Stream.h"
+#include "tests/server/TestServer.h"
+
+using namespace bodhi;
+using nlohmann::json;
+namespace net = boost::asio;
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+using tcp = net::ip::tcp;
+using namespace std::chrono_literals;
+
+namespace {
+
+struct Message {
+    bool binary = false;
+    std::string data;
+    protocol::FrameHeader header;  ///< binary only
+    std::span<const std::uint8_t> payload() const {
+        return {reinterpret_cast<const std::uint8_t*>(data.data()) + protocol::kFrameHeaderSize,
+                data.size() - protocol::kFrameHeaderSize};
+    }
+};
+
+// A Beast WebSocket client with read timeouts (async read + run_for on a private io_context).
+class WsClient {
+public:
+    /// Connects and upgrades; returns the HTTP status of the handshake (101 on success).
+    int connect(int port, const std::string& target, int receiveBuffer = 0) {
+        tcp::socket& sock = beast::get_lowest_layer(mWs).socket();
+        sock.open(tcp::v4());
+        if (receiveBuffer > 0) sock.set_option(net::socket_base::receive_buffer_size(receiveBuffer));
+        sock.connect({net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
+        websocket::response_type res;
+        beast::error_code ec;
+        mWs.handshake(res, "127.0.0.1:" + std::to_string(port), target, ec);
+        mHandshakeBody = res.body();
+
+        return static_cast<int>(res.result_int());
+    }
+    const std::string& handshakeBody() const { return mHandshakeBody; }
+
+    void send(const std::string& text) {
+        mWs.text(true);
+        mWs.write(net::buffer(text));
+    }
+    void sendBinary(const std::string& data) {
+        mWs.binary(true);
+        mWs.write(net::buffer(data));
+    }
+
+    std::optional<Message> read(std::chrono::milliseconds timeout = 5000ms) {
+        bool done = false;
+        beast::error_code ec;
+        mWs.async_read(mBuf, [&](beast::error_code e, std::size_t) {
+            ec = e;
+            done = true;
+        });
+        mIoc.restart();
+        mIoc.run_for(timeout);
+        if (!done) {
+            beast::get_lowest_layer(mWs).cancel();
+            mIoc.restart();
+            mIoc.run();
+            mBroken = true;
+            return std::nullopt;
+        }
+        if (ec) return std::nullopt;
+        Message m;
+        m.binary = mWs.got_binary();
+        m.data = beast::buffers_to_string(mBuf.data());
+        mBuf.consume(mBuf.size());
+        if (m.binary) {
+            auto h = protocol::decodeFrameHeader(
+                {reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size()});
+            EXPECT_TRUE(h) << "binary message without a valid BODH header";
+            if (h) m.header = *h;
+        }
+        return m;
+    }
+
+    /// Next binary frame; text messages on the way are collected in texts.
+    std::optional<Message> frame(std::chrono::milliseconds timeout = 5000ms) {
+        const auto end = std::chrono::steady_clock::now() + timeout;
+        while (std::chrono::steady_clock::now() < end) {
+            auto m = read(std::chrono::duration_cast<std::chrono::milliseconds>(
+                end - std::chrono::steady_clock::now()));
+            if (!m) return std::nullopt;
+            if (m->binary) return m;
+            texts.push_back(json::parse(m->data));
+        }
+        return std::nullopt;
+    }
+
+    /// Next text message of `type` (binary frames on the way are skipped).
+    std::optional<json> text(const std::string& type, std::chrono::milliseconds timeout = 5000ms) {
+        for (auto it = texts.begin(); it != texts.end(); ++it)
+            if ((*it)["type"] == type) {
+                json j = *it;
+                texts.erase(it);
+                return j;
+            }
+        const auto end = std::chrono::steady_clock::now() + timeout;
+        while (std::chrono::steady_clock::now() < end) {
+            auto m = read(std::chrono::duration_cast<std::chrono::milliseconds>(
+                end - std::chrono::steady_clock::now()));
+            if (!m) return std::nullopt;
+            if (m->binary) continue;
+            json j = json::parse(m->data);
+            if (j["type"] == type) return j;
+            texts.push_back(j);
+        }
+        return std::nullopt;
+    }
+
+    std::vector<json> texts;
+
+private:
+    net::io_context mIoc;
+    websocket::stream<beast::tcp_stream> mWs{mIoc};
+    beast::flat_buffer mBuf;
+    std::string mHandshakeBody;
+    bool mBroken = false;
+};
+
+// Beast's client does not hand back a declined handshake's response: send the upgrade by hand.
+std::pair<int, std::string> rawUpgrade(int port, const std::string& target) {
+    namespace http = beast::http;
+    net::io_context ioc;
+    tcp::socket sock(ioc);
+    sock.connect({net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
+    http::request<http::empty_body> req(http::verb::get, target, 11);
+    req.set(http::field::host, "127.0.0.1");
+    req.set(http::field::upgrade, "websocket");
+    req.set(http::field::connection, "Upgrade");
+    req.set(http::field::sec_websocket_key, "dGhlIHNhbXBsZSBub25jZQ==");
+    req.set(http::field::sec_websocket_version, "13");
+    http::write(sock, req);
+    beast::flat_buffer buf;
+    http::response<http::string_body> res;
+    http::read(sock, buf, res);
+    return {static_cast<int>(res.result_int()), res.body()};
+}
+
+codec::DecodedImage decode(const Message& m) { return codec::decodeJpeg(m.payload()); }
+
+class Stream : public ::testing::Test {
+protected:
+    void SetUp() override { srv = std::make_unique<test::TestServer>(); }
+    std::unique_ptr<test::TestServer> srv;
+};
+
+}  // namespace
+
+TEST_F(Stream, ConnectingCreatesASessionSaysHelloAndSendsAFrame) {
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    auto hello = ws.text("hello");
+    ASSERT_TRUE(hello);
+    EXPECT_TRUE((*hello)["created"].get<bool>());
+    EXPECT_EQ((*hello)["protocol_version"], protocol::kStreamVersion);
+    EXPECT_EQ(srv->server->stats().sessions, 1u);
+
+    ws.send(R"({"type": "resize", "seq": 1, "width": 160, "height": 90})");
+    std::optional<Message> f;
+    do f = ws.frame();
+    while (f && f->header.inputSeq < 1);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->header.version, protocol::kStreamVersion);
+    EXPECT_EQ(f->header.stage, protocol::Stage::Final);
+    EXPECT_EQ(f->header.format, protocol::ImageFormat::Jpeg);
+    EXPECT_EQ(f->header.width, 160u);
+    EXPECT_EQ(f->header.height, 90u);
+    EXPECT_EQ(f->header.payloadSize, f->data.size() - protocol::kFrameHeaderSize);
+    const auto img = decode(*f);
+    EXPECT_EQ(img.width, 160);
+    EXPECT_EQ(img.height, 90);
+}
+
+TEST_F(Stream, AfterACameraMessageTheNextFrameEchoesItsSeqAndDiffers) {
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 64})");
+    std::optional<Message> before;
+    do before = ws.frame();
+    while (before && before->header.inputSeq < 1);
+    ASSERT_TRUE(before);
+    for (std::uint64_t seq = 2; seq < 6; ++seq) {
+        ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) +
+                R"(, "camera": {"eye": [)" + std::to_string(seq) + ", 1, 2]}}");
+        auto next = ws.frame();
+        ASSERT_TRUE(next) << "no frame after input " << seq;
+        EXPECT_EQ(next->header.inputSeq, seq) << "on-change mode: the next frame is this input's";
+        EXPECT_GT(next->header.frameId, before->header.frameId);
+        EXPECT_NE(decode(*next).rgba8, decode(*before).rgba8);
+        before = next;
+    }
+}
+
+TEST_F(Stream, SeveralStagesOfOneFrameArriveTogether) {
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "patch", "seq": 9, "width": 48, "height": 32, "format": "png",
+                "stages": ["depth", "normals", "final"]})");
+    std::optional<Message> f;
+    do f = ws.frame();
+    while (f && f->header.inputSeq < 9);
+    ASSERT_TRUE(f);
+    std::vector<protocol::Stage> got{f->header.stage};
+    for (int i = 1; i < 3; ++i) {
+        auto g = ws.frame();
+        ASSERT_TRUE(g);
+        EXPECT_EQ(g->header.frameId, f->header.frameId);
+        EXPECT_EQ(g->header.stageCount, 3);
+        EXPECT_EQ(g->header.format, protocol::ImageFormat::Png);
+        EXPECT_EQ(codec::decodePng(g->payload()).width, 48);
+        got.push_back(g->header.stage);
+    }
+    EXPECT_EQ(got, (std::vector<protocol::Stage>{protocol::Stage::Depth, protocol::Stage::Normals,
+                                                 protocol::Stage::Final}));
+}
+
+TEST_F(Stream, TwoSocketsOnOneSessionGetTheSameFrameEncodedOnce) {
+    WsClient a, b;
+    ASSERT_EQ(a.connect(srv->port(), "/api/v1/stream"), 101);
+    auto hello = a.text("hello");
+    ASSERT_TRUE(hello);
+    const std::string id = (*hello)["session"];
+    ASSERT_EQ(b.connect(srv->port(), "/api/v1/stream?session=" + id), 101);
+    auto helloB = b.text("hello");
+    ASSERT_TRUE(helloB);
+    EXPECT_FALSE((*helloB)["created"].get<bool>());
+    EXPECT_EQ((*helloB)["session"], id);
+
+    httplib::Client cli("127.0.0.1", srv->port());
+    const auto encodesOf = [&] {
+        const std::string m = cli.Get("/metrics")->body;
+        const auto p = m.find("bodhi_encode_ms_count ");
+        return std::stoi(m.substr(p + 22));
+    };
+    // Let the join frames settle, then one input must cost exactly one encode for both.
+    a.send(R"({"type": "resize", "seq": 1, "width": 32, "height": 32})");
+    std::optional<Message> fa, fb;
+    do fa = a.frame();
+    while (fa && fa->header.inputSeq < 1);
+    do fb = b.frame();
+    while (fb && fb->header.inputSeq < 1);
+    ASSERT_TRUE(fa && fb);
+    std::this_thread::sleep_for(100ms);
+    const int encodes = encodesOf();
+    a.send(R"({"type": "camera", "seq": 2, "camera": {"eye": [4, 4, 4]}})");
+    fa = a.frame();
+    fb = b.frame();
+    ASSERT_TRUE(fa && fb);
+    EXPECT_EQ(fa->header.inputSeq, 2u);
+    EXPECT_EQ(fa->header.frameId, fb->header.frameId);
+    EXPECT_EQ(fa->data, fb->data);
+    EXPECT_EQ(encodesOf(), encodes + 1);
+}
+
+TEST_F(Stream, ABadMessageGetsAnErrorAndTheConnectionKeepsWorking) {
+    WsClient ws, other;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    ASSERT_EQ(other.connect(srv->port(), "/api/v1/stream"), 101);
+    ASSERT_TRUE(ws.frame());
+    ASSERT_TRUE(other.frame());
+    const std::pair<std::string, std::string> bad[] = {
+        {"{not json", ""},
+        {R"({"type": "warp"})", "type"},
+        {R"({"type": "camera", "seq": 3, "camera": {"fov_deg": 1000}})", "camera.fov_deg"},
+        {R"({"type": "stages", "stages": ["bloom"]})", "stages[0]"},
+        {R"({"type": "resize", "width": 100000})", "width"},
+        {R"({"type": "resize", "width": 4096})", "width"},
+        {R"([])", ""},
+        {std::string("\x00\x01 \xc3\xbc", 5), ""},  // valid UTF-8, not JSON
+    };
+    for (const auto& [text, field] : bad) {
+        ws.send(text);
+        auto e = ws.text("error");
+        ASSERT_TRUE(e) << text;
+        EXPECT_EQ((*e)["error"]["field"], field) << text;
+        EXPECT_TRUE((*e)["error"]["code"].is_string());
+    }
+    auto withSeq = ws.texts;  // nothing pending
+    ws.send(R"({"type": "camera", "seq": 3, "camera": {"fov_deg": 1000}})");
+    auto e = ws.text("error");
+    ASSERT_TRUE(e);
+    EXPECT_EQ((*e)["seq"], 3) << "errors echo the message's seq";
+    ws.sendBinary("BODH");
+    auto be = ws.text("error");
+    ASSERT_TRUE(be);
+    EXPECT_EQ((*be)["error"]["code"], "bad_message");
+
+    ws.send(R"({"type": "camera", "seq": 11, "camera": {"eye": [1, 1, 9]}})");
+    std::optional<Message> f;
+    do f = ws.frame();
+    while (f && f->header.inputSeq < 11);
+    ASSERT_TRUE(f) << "the connection still works";
+    other.send(R"({"type": "camera", "seq": 1, "camera": {"eye": [2, 1, 9]}})");
+    do f = other.frame();
+    while (f && f->header.inputSeq < 1);
+    ASSERT_TRUE(f) << "other sessions still work";
+
+    ws.send(R"({"type": "stats"})");
+    auto stats = ws.text("stats");
+    ASSERT_TRUE(stats);
+    EXPECT_EQ((*stats)["input_seq"], 11);
+}
+
+TEST_F(Stream, JoiningAnUnknownSessionIs404AndOverTheLimitIs503) {
+    auto [status, body] = rawUpgrade(srv->port(), "/api/v1/stream?session=deadbeef");
+    EXPECT_EQ(status, 404);
+    EXPECT_EQ(json::parse(body)["error"]["code"], "unknown_session");
+    EXPECT_EQ(rawUpgrade(srv->port(), "/api/v1/elsewhere").first, 404);
+    WsClient declined;
+    EXPECT_NE(declined.connect(srv->port(), "/api/v1/stream?session=deadbeef"), 101);
+
+    httplib::Client cli("127.0.0.1", srv->port());
+    for (int i = 0; i < 8; ++i) ASSERT_EQ(cli.Post("/api/v1/sessions", "", "")->status, 201);
+    auto [fullStatus, fullBody] = rawUpgrade(srv->port(), "/api/v1/stream");
+    EXPECT_EQ(fullStatus, 503);
+    EXPECT_EQ(json::parse(fullBody)["error"]["code"], "too_many_sessions");
+}
+
+TEST_F(Stream, ARestSessionCanBeDrivenOverRestWhileWatchedOverWebSocket) {
+    httplib::Client cli("127.0.0.1", srv->port());
+    auto created = cli.Post("/api/v1/sessions", R"({"desc": {"width": 40, "height": 40}})",
+                            "application/json");
+    const std::string id = json::parse(created->body)["id"];
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream?session=" + id), 101);
+    auto first = ws.frame();
+    ASSERT_TRUE(first);
+    EXPECT_EQ(first->header.width, 40u);
+    ASSERT_EQ(cli.Patch("/api/v1/sessions/" + id,
+                        R"({"seq": 77, "desc": {"camera": {"eye": [0, 3, 3]}}})",
+                        "application/json")->status,
+              200);
+    auto next = ws.frame();
+    ASSERT_TRUE(next);
+    EXPECT_EQ(next->header.inputSeq, 77u);
+    EXPECT_NE(decode(*next).rgba8, decode(*first).rgba8);
+
+    ASSERT_EQ(cli.Delete("/api/v1/sessions/" + id)->status, 204);
+    EXPECT_TRUE(ws.text("session_ended"));
+}
+
+TEST_F(Stream, ASocketCreatedSessionEndsWithItsSocket) {
+    {
+        WsClient ws;
+        ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+        ASSERT_TRUE(ws.frame());
+        EXPECT_EQ(srv->server->stats().sessions, 1u);
+    }
+    for (int i = 0; i < 100 && srv->server->stats().sessions != 0; ++i)
+        std::this_thread::sleep_for(10ms);
+    EXPECT_EQ(srv->server->stats().sessions, 0u);
+    EXPECT_EQ(srv->server->stats().wsConnections, 0);
+}
+
+TEST_F(Stream, ContinuousModeStreamsAtTheTargetRate) {
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "resize", "width": 32, "height": 32})");
+    ws.send(R"({"type": "stream", "fps": 40})");
+    ASSERT_TRUE(ws.frame());
+    const auto t0 = std::chrono::steady_clock::now();
+    int frames = 0;
+    while (std::chrono::steady_clock::now() - t0 < 1s && ws.frame(1000ms)) ++frames;
+    EXPECT_GE(frames, 28);
+    EXPECT_LE(frames, 46);
+}
+
+// The serving model's central promise: a client that stops reading costs a bounded amount of
+// memory (its one-frame mailbox plus the frame being written) and does not slow anyone else.
+TEST(StreamBackPressure, ANonReadingClientIsBoundedAndDoesNotSlowOthers) {
+    test::FakeRenderer::Options opts;
+    opts.noise = true;  // ~100 KB JPEGs: the stalled socket's kernel buffers fill quickly
+    opts.sleepMs = 2;
+    test::TestServer srv(test::testConfig(), opts);
+
+    auto measure = [&](WsClient& reader) {
+        const auto t0 = std::chrono::steady_clock::now();
+        int frames = 0;
+        while (std::chrono::steady_clock::now() - t0 < 1500ms && reader.frame(1000ms)) ++frames;
+        return frames;
+    };
+    WsClient reader;
+    ASSERT_EQ(reader.connect(srv.port(), "/api/v1/stream"), 101);
+    reader.send(R"({"type": "resize", "width": 64, "height": 64})");
+    reader.send(R"({"type": "stream", "fps": 30})");
+    ASSERT_TRUE(reader.frame());
+    const int alone = measure(reader);
+
+    // The stalled client: tiny receive buffer, big frames at a high rate, and it never reads.
+    WsClient stalled;
+    ASSERT_EQ(stalled.connect(srv.port(), "/api/v1/stream", 4096), 101);
+    stalled.send(R"({"type": "patch", "width": 256, "height": 256, "stages": ["final", "depth"]})");
+    stalled.send(R"({"type": "stream", "fps": 120})");
+    std::int64_t maxPendingFrames = 0, maxPendingBytes = 0;
+    std::atomic<bool> sampling{true};
+    std::thread sampler([&] {
+        while (sampling) {
+            const auto s = srv.server->stats();
+            maxPendingFrames = std::max(maxPendingFrames, s.pendingFrames);
+            maxPendingBytes = std::max(maxPendingBytes, s.pendingBytes);
+            std::this_thread::sleep_for(2ms);
+        }
+    });
+    std::this_thread::sleep_for(500ms);  // let the stalled socket fill up
+    const auto renderedMid = srv.server->stats().framesRendered;
+    const int withStalled = measure(reader);
+    const auto renderedEnd = srv.server->stats().framesRendered;
+    sampling = false;
+    sampler.join();
+
+    // Each socket holds at most its mailbox frame plus the one being written.
+    EXPECT_LE(maxPendingFrames, 4);
+    EXPECT_LE(maxPendingBytes, 4 * 2 * (256 * 256 * 4 + 1024));
+    EXPECT_GE(withStalled, alone * 8 / 10) << "alone " << alone << ", with stalled " << withStalled;
+    EXPECT_GE(alone, 35);  // 30 fps for 1.5 s, with slack for a loaded 2-core machine
+    // Renders stop for the stalled socket once its mailbox is full: during the 1.5 s only the
+    // reader's ~45 frames (and a handful for the stalled one) are rendered, not 180 more.
+    EXPECT_LT(renderedEnd - renderedMid, static_cast<std::uint64_t>(withStalled + 20));
+}
