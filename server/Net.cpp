@@ -182,13 +182,15 @@ private:
     }
 
     void onDeliver(std::shared_ptr<const EncodedFrame> frame) {
-        if (mClosed || mSessionGone) {
-            mMailboxFull = false;
-            return;
-        }
+        if (mClosed || mSessionGone) return;
         // Encoders can finish out of order: never replace a newer frame with an older one.
         if (frame->frameId <= mLastFrameId) {
-            mMailboxFull = mMailbox != nullptr;
+            if (!mMailbox) {
+                // deliver() marked the mailbox full for this frame; it is not: let the session
+                // render again (the render thread may be waiting for exactly this).
+                mMailboxFull = false;
+                mS.service.wake();
+            }
             return;
         }
         mLastFrameId = frame->frameId;

@@ -273,7 +273,12 @@ void RenderService::detach(const std::string& id, const FrameSink* sink) {
     if (ownerLeft) deleteSession(id);
 }
 
-void RenderService::wake() { mCv.notify_all(); }
+void RenderService::wake() {
+    // The mailbox flag is not guarded by mMutex: taking the lock orders this notify after the
+    // render thread's check-then-wait, so the wakeup cannot fall between the two and be lost.
+    { std::lock_guard lock(mMutex); }
+    mCv.notify_all();
+}
 
 std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::time_point now,
                                                                       Clock::time_point& wake) {

@@ -1,11 +1,17 @@
 # Server tests: protocol parsing (with a fuzz-style test), REST and WebSocket over loopback with
 # real clients (httplib::Client, a Beast WebSocket client) against a FakeRenderer. No GPU.
-add_executable(bodhi_server_tests
-  ProtocolTest.cpp
-  RestTest.cpp
-  StreamTest.cpp)
-target_link_libraries(bodhi_server_tests PRIVATE
+set(BODHI_SERVER_TEST_LIBS
   bodhi_server bodhi_protocol bodhi_codec PkgConfig::HTTPLIB Boost::headers Threads::Threads
   bodhi_warnings GTest::gtest_main)
+
+add_executable(bodhi_server_tests ProtocolTest.cpp RestTest.cpp StreamTest.cpp)
+target_link_libraries(bodhi_server_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
+# Frame-rate comparisons: run alone (RUN_SERIAL) so a parallel ctest cannot skew them.
+add_executable(bodhi_server_timing_tests BackPressureTest.cpp)
+target_link_libraries(bodhi_server_timing_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
+target_compile_definitions(bodhi_server_timing_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
+gtest_discover_tests(bodhi_server_timing_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE LABELS timing)
