@@ -1,0 +1,272 @@
+openapi: 3.0.3
+info:
+  title: Bodhi render server
+  version: 0.1.0
+  description: >
+    Headless GPU remote rendering. REST under /api/v1; frames stream over the WebSocket at
+    /api/v1/stream (see PROTOCOL.md for its messages and the binary frame header). Field ranges
+    are documented in PROTOCOL.md and enforced by protocol/Json.cpp.
+servers:
+  - url: http://127.0.0.1:8080
+paths:
+  /api/v1/render:
+    post:
+      summary: Render one frame (stateless)
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/FrameDesc'}
+            example: {width: 640, height: 360, stage: final, camera: {eye: [2, 1.2, 2.5], fov_deg: 40}}
+      parameters:
+        - {name: If-None-Match, in: header, required: false, schema: {type: string}}
+      responses:
+        '200':
+          description: The image of the one asked stage
+          headers:
+            ETag: {schema: {type: string}, description: quoted 16-hex-digit desc hash}
+            X-Bodhi-Gpu-Ms: {schema: {type: string}, description: 'per pass, e.g. depth=0.100,normals=0.200'}
+            X-Bodhi-Gpu-Total-Ms: {schema: {type: string}}
+            X-Bodhi-Readback-Ms: {schema: {type: string}}
+            X-Bodhi-Render-Ms: {schema: {type: string}}
+            X-Bodhi-Encode-Ms: {schema: {type: string}}
+            X-Bodhi-Frame-Id: {schema: {type: string}}
+            X-Bodhi-Stage: {schema: {type: string}}
+            X-Bodhi-Cache: {schema: {type: string, enum: [hit, miss]}}
+          content:
+            image/jpeg: {schema: {type: string, format: binary}}
+            image/png: {schema: {type: string, format: binary}}
+            image/x-exr: {schema: {type: string, format: binary}}
+        '304': {description: The ETag matched If-None-Match}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '413': {$ref: '#/components/responses/Error'}
+        '503': {$ref: '#/components/responses/Busy'}
+  /api/v1/stages:
+    get:
+      summary: The ten buffer stages in pipeline order
+      responses:
+        '200':
+          description: stages
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  stages:
+                    type: array
+                    items:
+                      type: object
+                      properties:
+                        index: {type: integer}
+                        name: {$ref: '#/components/schemas/StageName'}
+                        description: {type: string}
+  /api/v1/scenes:
+    get:
+      summary: Scenes and skies the renderer knows
+      responses:
+        '200':
+          description: names
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  scenes: {type: array, items: {type: string}}
+                  skies: {type: array, items: {type: string}}
+                  loaded: {type: string}
+  /api/v1/info:
+    get:
+      summary: Version, GL renderer, device and limits
+      responses:
+        '200':
+          description: info
+          content:
+            application/json:
+              schema:
+                type: object
+                properties:
+                  name: {type: string}
+                  version: {type: string}
+                  protocol_version: {type: integer}
+                  gl_renderer: {type: string}
+                  gl_vendor: {type: string}
+                  gl_version: {type: string}
+                  device: {type: string}
+                  gpu: {type: integer}
+                  scene: {type: string}
+                  http_port: {type: integer}
+                  ws_port: {type: integer}
+                  ws_path: {type: string}
+                  limits:
+                    type: object
+                    properties:
+                      max_image_side: {type: integer}
+                      max_sessions: {type: integer}
+                      max_body_bytes: {type: integer}
+                      max_point_lights: {type: integer}
+                      max_stream_fps: {type: number}
+  /api/v1/health:
+    get:
+      summary: Liveness of the render thread
+      responses:
+        '200': {description: ok, content: {application/json: {schema: {type: object, properties: {status: {type: string}}}}}}
+        '503': {description: down}
+  /metrics:
+    get:
+      summary: Prometheus text exposition
+      responses:
+        '200': {description: metrics, content: {text/plain: {schema: {type: string}}}}
+  /api/v1/sessions:
+    get:
+      summary: List sessions
+      responses:
+        '200':
+          description: sessions
+          content:
+            application/json:
+              schema: {type: object, properties: {sessions: {type: array, items: {$ref: '#/components/schemas/Session'}}}}
+    post:
+      summary: Create a session (watch it at /api/v1/stream?session=ID)
+      requestBody:
+        required: false
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                desc: {$ref: '#/components/schemas/FrameDesc'}
+                fps: {type: number, minimum: 0, maximum: 240}
+      responses:
+        '201':
+          description: created
+          headers: {Location: {schema: {type: string}}}
+          content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '503': {$ref: '#/components/responses/Busy'}
+  /api/v1/sessions/{id}:
+    parameters:
+      - {name: id, in: path, required: true, schema: {type: string}}
+    get:
+      responses:
+        '200': {description: session, content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}}
+        '404': {$ref: '#/components/responses/Error'}
+    patch:
+      summary: Latest wins; partial desc merged all-or-nothing
+      requestBody:
+        content:
+          application/json:
+            schema:
+              type: object
+              additionalProperties: false
+              properties:
+                desc: {$ref: '#/components/schemas/FrameDesc'}
+                fps: {type: number, minimum: 0, maximum: 240}
+                seq: {type: integer, minimum: 0}
+      responses:
+        '200': {description: updated, content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}}
+        '400': {$ref: '#/components/responses/Error'}
+        '404': {$ref: '#/components/responses/Error'}
+        '413': {$ref: '#/components/responses/Error'}
+    delete:
+      responses:
+        '204': {description: deleted; watching sockets get session_ended}
+        '404': {$ref: '#/components/responses/Error'}
+  /api/v1/stream:
+    get:
+      summary: WebSocket upgrade (see PROTOCOL.md)
+      parameters:
+        - {name: session, in: query, required: false, schema: {type: string}}
+      responses:
+        '101': {description: Switching Protocols}
+        '404': {$ref: '#/components/responses/Error'}
+        '503': {$ref: '#/components/responses/Busy'}
+components:
+  responses:
+    Error:
+      description: '{"error":{"code","message","field"}}'
+      content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
+    Busy:
+      description: Over a limit; retry later
+      headers: {Retry-After: {schema: {type: integer}}}
+      content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
+  schemas:
+    Error:
+      type: object
+      properties:
+        error:
+          type: object
+          required: [code, message, field]
+          properties:
+            code: {type: string}
+            message: {type: string}
+            field: {type: string, description: 'JSON path, e.g. camera.fov_deg; empty for the whole document'}
+    StageName:
+      type: string
+      enum: [depth, normals, shadow_moments, shadow, diffuse, specular, reflection, composite, ssao, final]
+    Vec3: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+    FrameDesc:
+      type: object
+      additionalProperties: false
+      properties:
+        width: {type: integer, minimum: 16, maximum: 8192, default: 1280}
+        height: {type: integer, minimum: 16, maximum: 8192, default: 720}
+        stage: {$ref: '#/components/schemas/StageName'}
+        stages: {type: array, items: {$ref: '#/components/schemas/StageName'}, minItems: 1, maxItems: 10, uniqueItems: true, default: [final]}
+        scene: {type: string, pattern: '^[A-Za-z0-9_.-]{1,128}$', default: default}
+        sky: {type: string, pattern: '^[A-Za-z0-9_.-]{1,128}$', default: default}
+        camera:
+          type: object
+          nullable: true
+          additionalProperties: false
+          properties:
+            eye: {$ref: '#/components/schemas/Vec3'}
+            target: {$ref: '#/components/schemas/Vec3'}
+            up: {$ref: '#/components/schemas/Vec3'}
+            fov_deg: {type: number, exclusiveMinimum: true, minimum: 1, exclusiveMaximum: true, maximum: 170, default: 40}
+            near: {type: number, exclusiveMinimum: true, minimum: 0, default: 0.05}
+            far: {type: number, exclusiveMinimum: true, minimum: 0, default: 100}
+        light:
+          type: object
+          additionalProperties: false
+          properties:
+            direction: {$ref: '#/components/schemas/Vec3'}
+            color: {$ref: '#/components/schemas/Vec3'}
+            intensity: {type: number, minimum: 0, maximum: 1000, default: 3}
+        point_lights:
+          type: object
+          additionalProperties: false
+          properties:
+            count: {type: integer, minimum: 0, maximum: 4096, default: 12}
+            intensity: {type: number, minimum: 0, maximum: 1000, default: 1.5}
+            radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 1.6}
+        exposure: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 1}
+        quality:
+          type: object
+          additionalProperties: false
+          properties:
+            shadow_map_size: {type: integer, minimum: 64, maximum: 8192, default: 4096}
+            poisson_taps: {type: integer, minimum: 1, maximum: 32, default: 12}
+            poisson_radius: {type: number, minimum: 0, maximum: 16, default: 1.5}
+            bleed_reduction: {type: number, minimum: 0, maximum: 0.99, default: 0.3}
+            min_variance: {type: number, minimum: 0, maximum: 0.01, default: 0.00002}
+            ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 10}
+            ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35}
+            ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16}
+            edge_blur: {type: boolean, default: true}
+            parallax: {type: boolean, default: true}
+            parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04}
+            compute_passes: {type: boolean, default: true}
+        format: {type: string, enum: [jpeg, png, exr], default: jpeg}
+        jpeg_quality: {type: integer, minimum: 1, maximum: 100, default: 85}
+    Session:
+      type: object
+      properties:
+        id: {type: string}
+        desc: {$ref: '#/components/schemas/FrameDesc'}
+        fps: {type: number}
+        input_seq: {type: integer}
+        frames_rendered: {type: integer}
+        watchers: {type: integer}
+        owned_by_socket: {type: boolean}
