@@ -13,7 +13,7 @@ target_link_libraries(bodhi_scene PUBLIC glm::glm PRIVATE bodhi_warnings TinyGLT
 
 add_library(bodhi_renderer STATIC
     gl/EglContext.cpp gl/Gl.cpp
-    SceneGpu.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp
+    SceneGpu.cpp SkyGpu.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp
     passes/ScreenPass.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/LightCullPass.cpp)
 bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SHADERS})
 target_include_directories(bodhi_renderer PUBLIC ${CMAKE_SOURCE_DIR})

@@ -8,6 +8,7 @@
 
 #include "renderer/Pipeline.h"
 #include "renderer/gl/EglContext.h"
+#include "renderer/SkyGpu.h"
 #include "renderer/scene/Environment.h"
 
 #ifndef BODHI_ASSET_DIR
@@ -25,27 +26,6 @@ std::string resolveAssetDir(const std::string& fromOptions) {
 }
 
 namespace {
-
-struct SkyGpu {
-    gl::Texture cube{gl::NoCreate};
-    std::array<glm::vec3, 9> sh{};
-};
-
-constexpr int kCubeSize = 256;
-
-SkyGpu uploadSky(const scene::LatLong& env) {
-    SkyGpu sky;
-    sky.sh = scene::projectIrradianceSH(env);
-    auto faces = scene::latLongToCube(env, kCubeSize);
-    int levels = 1 + static_cast<int>(std::log2(kCubeSize));
-    sky.cube = gl::Texture::createCube(GL_RGBA16F, kCubeSize, levels);
-    for (int f = 0; f < 6; ++f)
-        glTextureSubImage3D(sky.cube.get(), 0, 0, 0, f, kCubeSize, kCubeSize, 1, GL_RGBA, GL_FLOAT,
-                            faces.faces[f].data());
-    glGenerateTextureMipmap(sky.cube.get());
-    glTextureParameteri(sky.cube.get(), GL_TEXTURE_CUBE_MAP_SEAMLESS, GL_TRUE);
-    return sky;
-}
 
 bool finite3(const protocol::Vec3& v) {
     return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
@@ -151,6 +131,20 @@ Renderer::Renderer(const RendererOptions& options) : mImpl(std::make_unique<Impl
 Renderer::~Renderer() = default;
 
 protocol::RendererInfo Renderer::info() const { return mImpl->info; }
+
+void Renderer::registerScene(const std::string& name, const std::string& path) {
+    mImpl->scenes.erase(name);
+    mImpl->scenePaths[name] = path;
+    mImpl->info.scenes.clear();
+    for (const auto& [n, p] : mImpl->scenePaths) mImpl->info.scenes.push_back(n);
+}
+
+void Renderer::registerSky(const std::string& name, const std::string& path) {
+    mImpl->skies.erase(name);
+    mImpl->skyPaths[name] = path;
+    mImpl->info.skies.clear();
+    for (const auto& [n, p] : mImpl->skyPaths) mImpl->info.skies.push_back(n);
+}
 
 protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
     auto t0 = std::chrono::steady_clock::now();

@@ -26,6 +26,10 @@ public:
     ~Renderer() override;
     protocol::FrameImage render(const protocol::FrameDesc& desc) override;
     protocol::RendererInfo info() const override;
+    /// Makes a glTF file available as FrameDesc::scene `name` (loaded on first use).
+    void registerScene(const std::string& name, const std::string& path);
+    /// Makes an EXR lat-long file available as FrameDesc::sky `name` (loaded on first use).
+    void registerSky(const std::string& name, const std::string& path);
 
 private:
     struct Impl;

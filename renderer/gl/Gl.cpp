@@ -104,8 +104,8 @@ Sampler Sampler::create(GLenum minFilter, GLenum magFilter, GLenum wrap) {
 
 namespace {
 
-std::string assemble(std::string_view file, std::string_view defines) {
-    std::string_view body = shaderSource(file);
+std::string assemble(std::string_view file, std::string_view defines, std::string_view text = {}) {
+    std::string_view body = text.empty() ? shaderSource(file) : text;
     if (body.empty()) throw GlError("shader '" + std::string(file) + "' is not embedded");
     std::string src = "#version 450 core\n";
     src += defines;
@@ -120,8 +120,9 @@ std::string assemble(std::string_view file, std::string_view defines) {
     return src;
 }
 
-GLuint compileStage(GLenum type, std::string_view file, std::string_view defines) {
-    std::string src = assemble(file, defines);
+GLuint compileStage(GLenum type, std::string_view file, std::string_view defines,
+                    std::string_view text = {}) {
+    std::string src = assemble(file, defines, text);
     GLuint sh = glCreateShader(type);
     const char* p = src.c_str();
     glShaderSource(sh, 1, &p, nullptr);
@@ -164,6 +165,13 @@ Program Program::compute(std::string_view file, std::string_view defines) {
     GLuint cs = compileStage(GL_COMPUTE_SHADER, file, defines);
     Program p(NoCreate);
     p.mId = link({cs}, file);
+    return p;
+}
+
+Program Program::computeFromText(std::string_view name, std::string_view body) {
+    GLuint cs = compileStage(GL_COMPUTE_SHADER, name, "", body);
+    Program p(NoCreate);
+    p.mId = link({cs}, name);
     return p;
 }
 

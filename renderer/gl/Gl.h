@@ -124,6 +124,8 @@ public:
     static Program compute(std::string_view file, std::string_view defines = {});
     static Program graphics(std::string_view vertexFile, std::string_view fragmentFile,
                             std::string_view defines = {});
+    /// A compute program from GLSL text (tests): the shared header and common.glsl still precede it.
+    static Program computeFromText(std::string_view name, std::string_view body);
     void use() const { glUseProgram(mId); }
 };
 

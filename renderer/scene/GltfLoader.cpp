@@ -24,6 +24,7 @@ namespace {
 // "../../etc/passwd" or "/etc/shadow" is refused instead of followed.
 struct Sandbox {
     fs::path root;
+    std::string refused;  // the first path refused, for the error message
     bool inside(const std::string& p) const {
         std::error_code ec;
         fs::path c = fs::weakly_canonical(fs::path(p), ec);
@@ -35,7 +36,11 @@ struct Sandbox {
 
 bool sandboxExists(const std::string& p, void* ud) {
     auto* s = static_cast<Sandbox*>(ud);
-    return s->inside(p) && fs::is_regular_file(p);
+    if (!s->inside(p)) {
+        if (s->refused.empty()) s->refused = p;
+        return false;
+    }
+    return fs::is_regular_file(p);
 }
 std::string sandboxExpand(const std::string& p, void*) { return p; }
 bool sandboxRead(std::vector<unsigned char>* out, std::string* err, const std::string& p, void* ud) {
@@ -168,7 +173,7 @@ int textureImage(const tinygltf::Model& m, int texture, const std::string& path)
 Scene loadGltf(const std::string& path) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) fail(path, "no such file");
-    Sandbox sandbox{fs::weakly_canonical(fs::absolute(path)).parent_path()};
+    Sandbox sandbox{fs::weakly_canonical(fs::absolute(path)).parent_path(), {}};
     tinygltf::TinyGLTF loader;
     loader.SetFsCallbacks({sandboxExists, sandboxExpand, sandboxRead, sandboxWrite, &sandbox});
     tinygltf::Model model;
@@ -176,6 +181,8 @@ Scene loadGltf(const std::string& path) {
     bool binary = fs::path(path).extension() == ".glb";
     bool ok = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, path)
                      : loader.LoadASCIIFromFile(&model, &err, &warn, path);
+    if (!ok && !sandbox.refused.empty())
+        fail(path, "refused to read '" + sandbox.refused + "': outside the scene folder");
     if (!ok) {
         while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
         fail(path, "not a loadable glTF 2.0 file: " + (err.empty() ? warn : err));

@@ -1,0 +1,18 @@
+# Renderer tests. CPU-only maths and loading first; then GL tests on the machine's EGL device.
+add_library(bodhi_test_scenes STATIC TestScenes.cpp)
+target_link_libraries(bodhi_test_scenes PUBLIC bodhi_renderer GTest::gtest PRIVATE TinyGLTF::TinyGLTF bodhi_warnings)
+
+add_executable(bodhi_renderer_cpu_tests ShadingMathTest.cpp EnvironmentTest.cpp SceneLoaderTest.cpp)
+target_link_libraries(bodhi_renderer_cpu_tests PRIVATE bodhi_test_scenes bodhi_codec nlohmann_json::nlohmann_json
+    bodhi_warnings GTest::gtest_main)
+gtest_discover_tests(bodhi_renderer_cpu_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(bodhi_renderer_gl_tests GlTest.cpp GuardTest.cpp)
+target_link_libraries(bodhi_renderer_gl_tests PRIVATE bodhi_test_scenes bodhi_codec OpenGL::OpenGL bodhi_warnings
+    GTest::gtest_main)
+gtest_discover_tests(bodhi_renderer_gl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_executable(bodhi_golden_tests GoldenTest.cpp)
+target_compile_definitions(bodhi_golden_tests PRIVATE BODHI_GOLDEN_DIR="${CMAKE_SOURCE_DIR}/tests/golden")
+target_link_libraries(bodhi_golden_tests PRIVATE bodhi_renderer bodhi_codec bodhi_warnings GTest::gtest_main)
+gtest_discover_tests(bodhi_golden_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

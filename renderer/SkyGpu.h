@@ -1,0 +1,20 @@
+#pragma once
+// The environment on the GPU: an RGBA16F cube map with mips (roughness picks the level) and the
+// SH9 irradiance coefficients projected once per environment.
+#include <array>
+
+#include "renderer/gl/Gl.h"
+#include "renderer/scene/Environment.h"
+
+namespace bodhi::render {
+
+struct SkyGpu {
+    gl::Texture cube{gl::NoCreate};
+    std::array<glm::vec3, 9> sh{};
+};
+
+inline constexpr int kSkyCubeSize = 256;
+
+SkyGpu uploadSky(const scene::LatLong& env, int cubeSize = kSkyCubeSize);
+
+}  // namespace bodhi::render

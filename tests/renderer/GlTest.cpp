@@ -1,0 +1,265 @@
+// GPU behaviour on whatever EGL device the machine has (llvmpipe here and in CI), at small sizes.
+// Each test renders scenes it builds itself and asserts on the raw float buffers (EXR path).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "codec/ImageCodec.h"
+#include "renderer/Renderer.h"
+#include "renderer/SkyGpu.h"
+#include "renderer/gl/EglContext.h"
+#include "renderer/gl/Gl.h"
+#include "renderer/shaders/Shared.h"
+#include "tests/renderer/TestScenes.h"
+
+using namespace bodhi;
+using protocol::Stage;
+
+namespace {
+
+// A tiny default scene so no test pays for loading the dragon unless it asks for it.
+render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vector<test::TestMesh>& meshes,
+                              const std::string& assetDir = {}) {
+    render::RendererOptions o;
+    o.scenePath = test::writeScene(dir, "scene", meshes);
+    o.assetDir = assetDir.empty() ? dir.string() : assetDir;  // no skies there: uniform grey sky
+    o.log = false;
+    return render::Renderer(o);
+}
+
+protocol::FrameDesc lookAt(glm::vec3 eye, glm::vec3 target, int w, int h, float fov = 40.0f) {
+    protocol::FrameDesc d;
+    d.width = w;
+    d.height = h;
+    protocol::Camera c;
+    c.eye = {eye.x, eye.y, eye.z};
+    c.target = {target.x, target.y, target.z};
+    c.fovDeg = fov;
+    c.nearPlane = 0.1f;
+    c.farPlane = 50.0f;
+    d.camera = c;
+    d.format = protocol::ImageFormat::Exr;
+    d.quality.shadowMapSize = 512;
+    return d;
+}
+
+void expectAllFinite(const protocol::FrameImage& f, const std::string& what) {
+    ASSERT_TRUE(f.ok()) << f.error;
+    for (const auto& s : f.stages) {
+        ASSERT_FALSE(s.rgba32f.empty());
+        std::size_t bad = 0;
+        for (float v : s.rgba32f) bad += !std::isfinite(v);
+        EXPECT_EQ(bad, 0u) << what << ": stage " << protocol::stageName(s.stage);
+    }
+}
+
+std::vector<Stage> allStages() {
+    std::vector<Stage> v;
+    for (std::size_t i = 0; i < protocol::kStageCount; ++i) v.push_back(Stage(i));
+    return v;
+}
+
+}  // namespace
+
+TEST(EglContext, CreatesA45CoreContextAndReportsTheDevice) {
+    gl::EglContext ctx;
+    GLint major = 0, minor = 0, mask = 0;
+    glGetIntegerv(GL_MAJOR_VERSION, &major);
+    glGetIntegerv(GL_MINOR_VERSION, &minor);
+    glGetIntegerv(GL_CONTEXT_PROFILE_MASK, &mask);
+    EXPECT_GE(major * 10 + minor, 45);
+    EXPECT_TRUE(mask & GL_CONTEXT_CORE_PROFILE_BIT);
+    EXPECT_FALSE(ctx.describe().empty());
+    EXPECT_FALSE(gl::EglContext::listDevices().empty());
+}
+
+TEST(EglContext, OutOfRangeGpuIndexSaysWhatExists) {
+    try {
+        gl::EglContext ctx(999);
+        FAIL() << "expected an error";
+    } catch (const gl::EglError& e) {
+        EXPECT_NE(std::string(e.what()).find("--gpu 999"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("device(s) exist"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Render, DepthIsInRangeAndANearerObjectHasSmallerDepth) {
+    auto dir = test::tempDir("depth");
+    // Near quad over the left half, far wall behind everything.
+    auto r = makeRenderer(dir, {test::quad(2, -3.0f, {-5, -5}, {0, 5}), test::quad(2, -6.0f, {-20, -20}, {20, 20})});
+    auto d = lookAt({0, 0, 0}, {0, 0, -1}, 64, 64);
+    d.stages = {Stage::Depth};
+    auto f = r.render(d);
+    ASSERT_TRUE(f.ok()) << f.error;
+    const auto& depth = test::stageOf(f, Stage::Depth);
+    for (float v : depth.rgba32f) ASSERT_TRUE(std::isfinite(v));
+    float left = test::rawAt(depth, 10, 32, 0), right = test::rawAt(depth, 54, 32, 0);
+    EXPECT_GT(left, 0.0f);
+    EXPECT_LT(right, 1.0f);
+    EXPECT_LT(left, right);
+    // Linear view depth (G) matches the geometry.
+    EXPECT_NEAR(test::rawAt(depth, 10, 32, 1), 3.0f, 0.01f);
+    EXPECT_NEAR(test::rawAt(depth, 54, 32, 1), 6.0f, 0.02f);
+}
+
+TEST(Render, UnitSphereCoversTheExpectedPixelCount) {
+    auto dir = test::tempDir("sphere");
+    auto r = makeRenderer(dir, {test::uvSphere({0, 0, 0}, 1.0f)});
+    const float dist = 5.0f, fov = 40.0f;
+    const int n = 256;
+    auto d = lookAt({0, 0, dist}, {0, 0, 0}, n, n, fov);
+    d.stages = {Stage::Depth};
+    auto f = r.render(d);
+    ASSERT_TRUE(f.ok()) << f.error;
+    const auto& depth = test::stageOf(f, Stage::Depth);
+    std::size_t covered = 0;
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) covered += test::rawAt(depth, x, y, 0) < 1.0f;
+    // The silhouette is a cone of half-angle asin(r/d); its image is a disk of radius
+    // tan(asin(r/d)) / tan(fov/2) half-heights.
+    double a = std::asin(1.0 / dist);
+    double rad = std::tan(a) / std::tan(glm::radians(fov / 2)) * (n / 2.0);
+    double expected = 3.14159265 * rad * rad;
+    EXPECT_NEAR(double(covered), expected, 0.02 * expected) << covered << " vs " << expected;
+}
+
+TEST(Render, NormalsAreUnitLengthAndFinite) {
+    auto dir = test::tempDir("normals");
+    auto r = makeRenderer(dir, {test::uvSphere({0, 0, 0}, 1.0f, 48, 24), test::quad(1, -1.0f, {-4, -4}, {4, 4})});
+    auto d = lookAt({2.5f, 1.5f, 3.0f}, {0, 0, 0}, 96, 64);
+    d.stages = {Stage::Depth, Stage::Normals};
+    auto f = r.render(d);
+    ASSERT_TRUE(f.ok()) << f.error;
+    const auto& depth = test::stageOf(f, Stage::Depth);
+    const auto& nrm = test::stageOf(f, Stage::Normals);
+    int geometry = 0;
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 96; ++x) {
+            if (test::rawAt(depth, x, y, 0) >= 1.0f) continue;
+            ++geometry;
+            glm::vec3 n(test::rawAt(nrm, x, y, 0), test::rawAt(nrm, x, y, 1), test::rawAt(nrm, x, y, 2));
+            ASSERT_TRUE(std::isfinite(n.x) && std::isfinite(n.y) && std::isfinite(n.z));
+            ASSERT_NEAR(glm::length(n), 1.0f, 2e-3f) << x << "," << y;  // fp16 storage
+        }
+    EXPECT_GT(geometry, 2000);
+}
+
+TEST(Render, ComputeAndFragmentVariantsAgree) {
+    auto dir = test::tempDir("variants");
+    auto r = makeRenderer(dir, {test::uvSphere({0, 0.5f, 0}, 0.5f, 48, 24), test::quad(1, 0.0f, {-3, -3}, {3, 3})});
+    auto d = lookAt({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 80, 48);
+    d.stages = allStages();
+    d.format = protocol::ImageFormat::Png;
+    auto a = r.render(d);
+    d.quality.computePasses = false;
+    auto b = r.render(d);
+    ASSERT_TRUE(a.ok() && b.ok()) << a.error << b.error;
+    for (std::size_t s = 0; s < a.stages.size(); ++s) {
+        double diff = 0;
+        for (std::size_t i = 0; i < a.stages[s].rgba8.size(); ++i)
+            diff += std::abs(int(a.stages[s].rgba8[i]) - int(b.stages[s].rgba8[i]));
+        EXPECT_LT(diff / a.stages[s].rgba8.size(), 0.5) << protocol::stageName(a.stages[s].stage);
+    }
+}
+
+TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
+    // Round trip through the GPU pins the orientation: a lat-long map whose colour encodes its own
+    // direction, turned into a cube map, sampled by a shader at known directions.
+    gl::EglContext ctx;
+    scene::LatLong env = scene::constantLatLong(glm::vec3(0), 256, 128);
+    for (int y = 0; y < env.height; ++y)
+        for (int x = 0; x < env.width; ++x) {
+            glm::vec3 d = scene::latLongUvToDir({(x + 0.5f) / env.width, (y + 0.5f) / env.height});
+            env.texels[std::size_t(y) * env.width + x] = d * 0.5f + 0.5f;
+        }
+    auto sky = render::uploadSky(env, 64);
+    std::vector<glm::vec4> dirs;
+    for (int i = 0; i < 64; ++i) {
+        float z = 1.0f - 2.0f * (i + 0.5f) / 64, rr = std::sqrt(1 - z * z), a = i * 2.39996f;
+        dirs.emplace_back(rr * std::cos(a), z, rr * std::sin(a), 0);
+    }
+    auto buf = gl::Buffer::create(dirs.size() * 16, dirs.data());
+    auto prog = gl::Program::computeFromText("cube_probe", R"(
+        layout(local_size_x = 64) in;
+        layout(std430, binding = 0) buffer Dirs { vec4 d[]; };
+        void main() { d[gl_GlobalInvocationID.x].rgb = textureLod(tSky, d[gl_GlobalInvocationID.x].xyz, 0.0).rgb; }
+    )");
+    prog.use();
+    glBindTextureUnit(gpu::kTexSky, sky.cube.get());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, buf.get());
+    glDispatchCompute(1, 1, 1);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    std::vector<glm::vec4> got(dirs.size());
+    glGetNamedBufferSubData(buf.get(), 0, GLsizeiptr(got.size() * 16), got.data());
+    for (std::size_t i = 0; i < dirs.size(); ++i) {
+        glm::vec3 want = glm::vec3(dirs[i]) * 0.5f + 0.5f;
+        EXPECT_LT(glm::length(glm::vec3(got[i]) - want), 0.03f) << "direction " << i;
+    }
+}
+
+TEST(Stability, NoNanOrInfInAnyStageOverTheGuardSweep) {
+    auto dir = test::tempDir("stability");
+    std::filesystem::create_directories(dir / "skies");
+    // A hostile sky: fp16-limit values, negative and non-finite texels.
+    const int w = 64, h = 32;
+    std::vector<float> px(w * h * 4);
+    for (int i = 0; i < w * h; ++i) {
+        float v = (i % 7 == 0) ? 65504.0f : (i % 11 == 0) ? -100.0f : (i % 13 == 0) ? 1e20f : 0.5f;
+        px[i * 4] = px[i * 4 + 1] = px[i * 4 + 2] = v;
+        px[i * 4 + 3] = 1;
+    }
+    codec::writeFile((dir / "skies" / "hostile.exr").string(), codec::encodeExr(px, w, h));
+    std::vector<test::TestMesh> meshes;
+    float x = -1.5f;
+    for (float rough : {0.0f, 0.001f, 0.045f, 0.3f, 1.0f}) {
+        auto s = test::uvSphere({x, 0.35f, 0}, 0.3f, 32, 16);
+        s.roughness = rough;
+        meshes.push_back(s);
+        x += 0.75f;
+    }
+    meshes.push_back(test::quad(1, 0.0f, {-4, -4}, {4, 4}));
+    auto r = makeRenderer(dir, meshes);
+    struct Case {
+        glm::vec3 eye, light;
+        float exposure;
+    };
+    const Case cases[] = {
+        {{0, 1.5f, 4}, {0.3f, -1, -0.2f}, 1.0f},
+        {{0, 0.02f, 5}, {0, -0.01f, -1}, 1.0f},      // grazing view and grazing light
+        {{0, 6, 0.01f}, {0, -1, 0}, 1000.0f},        // straight down, huge exposure
+        {{3, 0.4f, 0}, {1, -0.2f, 0}, 1e-3f},
+    };
+    for (const auto& c : cases) {
+        auto d = lookAt(c.eye, {0, 0.3f, 0}, 64, 40);
+        d.sky = "hostile";
+        d.light.direction = {c.light.x, c.light.y, c.light.z};
+        d.light.intensity = 1000.0f;
+        d.exposure = c.exposure;
+        d.pointLights.intensity = 1000.0f;
+        d.stages = allStages();
+        expectAllFinite(r.render(d), "case eye.y=" + std::to_string(c.eye.y));
+        d.quality.computePasses = false;
+        expectAllFinite(r.render(d), "fragment variant");
+    }
+}
+
+TEST(Stability, BadFrameInputIsReportedNotThrown) {
+    auto dir = test::tempDir("badinput");
+    auto r = makeRenderer(dir, {test::quad(1, 0.0f, {-1, -1}, {1, 1})});
+    auto d = lookAt({0, 1, 2}, {0, 0, 0}, 32, 32);
+    d.sky = "no-such-sky";
+    auto f = r.render(d);
+    EXPECT_FALSE(f.ok());
+    EXPECT_NE(f.error.find("no-such-sky"), std::string::npos);
+    d = lookAt({0, 1, 2}, {0, 1, 2}, 32, 32);  // eye == target
+    EXPECT_FALSE(r.render(d).ok());
+    d = lookAt({0, 1, 2}, {0, 0, 0}, 32, 32);
+    d.width = 100000;
+    EXPECT_FALSE(r.render(d).ok());
+    d = lookAt({0, 1, 2}, {0, 0, 0}, 32, 32);
+    d.scene = "missing";
+    EXPECT_FALSE(r.render(d).ok());
+    // And the renderer still works afterwards.
+    d = lookAt({0, 1, 2}, {0, 0, 0}, 32, 32);
+    EXPECT_TRUE(r.render(d).ok());
+}

@@ -1,0 +1,186 @@
+// Each malformed-asset path gives a clear error naming the file and the problem (never a crash or
+// an Inf in a vertex buffer); repairable input (bad normals, no tangents) is repaired.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+#include "renderer/scene/Scene.h"
+#include "tests/renderer/TestScenes.h"
+
+using namespace bodhi;
+using nlohmann::json;
+
+namespace {
+
+std::string base64(const std::vector<unsigned char>& in) {
+    static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    std::size_t i = 0;
+    for (; i + 2 < in.size(); i += 3) {
+        unsigned v = in[i] << 16 | in[i + 1] << 8 | in[i + 2];
+        for (int k = 3; k >= 0; --k) out += t[(v >> (6 * k)) & 63];
+    }
+    if (i < in.size()) {
+        unsigned v = in[i] << 16 | (i + 1 < in.size() ? in[i + 1] << 8 : 0);
+        out += t[(v >> 18) & 63];
+        out += t[(v >> 12) & 63];
+        out += i + 1 < in.size() ? t[(v >> 6) & 63] : '=';
+        out += '=';
+    }
+    return out;
+}
+
+// One triangle: positions (3 x vec3), normals (3 x vec3), indices (3 x u16), in one buffer.
+struct Tri {
+    float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    float nrm[9] = {0, 0, 1, 0, 0, 1, 0, 0, 1};
+    uint16_t idx[3] = {0, 1, 2};
+    std::vector<unsigned char> bytes() const {
+        std::vector<unsigned char> b(sizeof(pos) + sizeof(nrm) + 8, 0);
+        std::memcpy(b.data(), pos, sizeof(pos));
+        std::memcpy(b.data() + 36, nrm, sizeof(nrm));
+        std::memcpy(b.data() + 72, idx, sizeof(idx));
+        return b;
+    }
+};
+
+json gltfFor(const Tri& t) {
+    auto b = t.bytes();
+    return json{{"asset", {{"version", "2.0"}}},
+                {"scene", 0},
+                {"scenes", {{{"nodes", {0}}}}},
+                {"nodes", {{{"mesh", 0}}}},
+                {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}, {"indices", 2}}}}}}},
+                {"buffers", {{{"byteLength", b.size()}, {"uri", "data:application/octet-stream;base64," + base64(b)}}}},
+                {"bufferViews",
+                 {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+                  {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 36}},
+                  {{"buffer", 0}, {"byteOffset", 72}, {"byteLength", 6}}}},
+                {"accessors",
+                 {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}, {"min", {0, 0, 0}}, {"max", {1, 1, 0}}},
+                  {{"bufferView", 1}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}},
+                  {{"bufferView", 2}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}}}};
+}
+
+std::string write(const std::filesystem::path& dir, const std::string& name, const std::string& text) {
+    auto p = (dir / name).string();
+    std::ofstream(p) << text;
+    return p;
+}
+
+// Loads and returns the error message ("" when it loaded).
+std::string loadError(const std::string& path) {
+    try {
+        scene::loadGltf(path);
+        return "";
+    } catch (const scene::SceneError& e) {
+        return e.what();
+    }
+}
+
+void expectError(const std::string& path, const std::string& fragment) {
+    std::string err = loadError(path);
+    ASSERT_FALSE(err.empty()) << "expected an error for " << path;
+    EXPECT_NE(err.find(path), std::string::npos) << err;  // names the file
+    EXPECT_NE(err.find(fragment), std::string::npos) << err;
+}
+
+}  // namespace
+
+TEST(SceneLoader, ValidTriangleLoadsWithTangents) {
+    auto dir = test::tempDir("gltf");
+    auto s = scene::loadGltf(write(dir, "ok.gltf", gltfFor(Tri{}).dump()));
+    ASSERT_EQ(s.triangleCount(), 1u);
+    for (const auto& v : s.vertices) {
+        EXPECT_NEAR(glm::length(glm::vec3(v.tangent)), 1.0f, 1e-5f);
+        EXPECT_NEAR(glm::dot(glm::vec3(v.tangent), v.normal), 0.0f, 1e-5f);
+    }
+}
+
+TEST(SceneLoader, DracoIsRefused) {
+    auto dir = test::tempDir("gltf");
+    json j = gltfFor(Tri{});
+    j["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+    j["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+    expectError(write(dir, "draco.gltf", j.dump()), "KHR_draco_mesh_compression");
+}
+
+TEST(SceneLoader, OutOfRangeIndexIsRefused) {
+    auto dir = test::tempDir("gltf");
+    Tri t;
+    t.idx[2] = 7;
+    expectError(write(dir, "index.gltf", gltfFor(t).dump()), "out of range");
+}
+
+TEST(SceneLoader, InfinitePositionIsRefused) {
+    auto dir = test::tempDir("gltf");
+    Tri t;
+    t.pos[4] = std::numeric_limits<float>::infinity();
+    expectError(write(dir, "inf.gltf", gltfFor(t).dump()), "non-finite position");
+}
+
+TEST(SceneLoader, BadNormalsAreRepairedNotPropagated) {
+    auto dir = test::tempDir("gltf");
+    Tri t;
+    for (float& n : t.nrm) n = 0;
+    t.nrm[4] = std::numeric_limits<float>::quiet_NaN();
+    auto s = scene::loadGltf(write(dir, "badnormals.gltf", gltfFor(t).dump()));
+    for (const auto& v : s.vertices) {
+        EXPECT_NEAR(glm::length(v.normal), 1.0f, 1e-5f);
+        EXPECT_NEAR(std::abs(v.normal.z), 1.0f, 1e-5f);  // regenerated from the triangle
+    }
+}
+
+TEST(SceneLoader, UriOutsideTheSceneFolderIsRefused) {
+    auto dir = test::tempDir("gltf");
+    std::filesystem::create_directories(dir / "scene");
+    auto b = Tri{}.bytes();
+    std::ofstream(dir / "secret.bin", std::ios::binary).write(reinterpret_cast<const char*>(b.data()), long(b.size()));
+    json j = gltfFor(Tri{});
+    j["buffers"][0]["uri"] = "../secret.bin";  // exists, but outside: must not be read
+    std::string err = loadError(write(dir / "scene", "escape.gltf", j.dump()));
+    EXPECT_NE(err.find("outside the scene folder"), std::string::npos) << err;
+    j["buffers"][0]["uri"] = "/etc/passwd";
+    err = loadError(write(dir / "scene", "absolute.gltf", j.dump()));
+    EXPECT_FALSE(err.empty());
+}
+
+TEST(SceneLoader, MissingTextureIsAClearError) {
+    auto dir = test::tempDir("gltf");
+    json j = gltfFor(Tri{});
+    j["images"] = {{{"uri", "missing.png"}}};
+    j["textures"] = {{{"source", 0}}};
+    j["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}};
+    j["meshes"][0]["primitives"][0]["material"] = 0;
+    std::string err = loadError(write(dir, "tex.gltf", j.dump()));
+    EXPECT_NE(err.find("tex.gltf"), std::string::npos) << err;
+    EXPECT_NE(err.find("missing.png"), std::string::npos) << err;
+}
+
+TEST(SceneLoader, AccessorPastItsBufferIsRefused) {
+    auto dir = test::tempDir("gltf");
+    json j = gltfFor(Tri{});
+    j["accessors"][0]["count"] = 300;
+    std::string err = loadError(write(dir, "past.gltf", j.dump()));
+    EXPECT_FALSE(err.empty());
+    EXPECT_NE(err.find("past.gltf"), std::string::npos) << err;
+}
+
+TEST(SceneLoader, NotGltfAndMissingFileAreClearErrors) {
+    auto dir = test::tempDir("gltf");
+    expectError(write(dir, "garbage.gltf", "{ this is not json"), "not a loadable glTF");
+    expectError((dir / "nothing.glb").string(), "no such file");
+    expectError(write(dir, "truncated.glb", "glTF\x02\0\0\0"), "not a loadable glTF");
+}
+
+TEST(SceneLoader, SceneWithoutTrianglesIsRefused) {
+    auto dir = test::tempDir("gltf");
+    json j = gltfFor(Tri{});
+    j["meshes"][0]["primitives"][0]["mode"] = 1;  // lines only
+    expectError(write(dir, "lines.gltf", j.dump()), "no triangles");
+}

@@ -1,0 +1,148 @@
+// CPU checks of the shading maths the GPU runs (renderer/shaders/ShadingMath.h is compiled both as
+// GLSL and as this C++), and of the sample kernels uploaded with every frame.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "renderer/FrameSetup.h"
+#include "renderer/shaders/ShadingMath.h"
+
+using namespace bodhi;
+using gpu::vec2;
+using gpu::vec3;
+
+TEST(Chebyshev, MatchesHandValues) {
+    // mean 0.5, E[x^2] = 0.26 -> variance 0.01; t = 0.6 -> p = 0.01 / (0.01 + 0.01) = 0.5
+    EXPECT_NEAR(gpu::chebyshevUpperBound(vec2(0.5f, 0.26f), 0.6f, 0.0f, 0.0f), 0.5f, 1e-5f);
+    // t = 0.7 -> 0.01 / (0.01 + 0.04) = 0.2
+    EXPECT_NEAR(gpu::chebyshevUpperBound(vec2(0.5f, 0.26f), 0.7f, 0.0f, 0.0f), 0.2f, 1e-5f);
+    // In front of the mean: fully lit whatever the variance.
+    EXPECT_EQ(gpu::chebyshevUpperBound(vec2(0.5f, 0.26f), 0.4f, 0.0f, 0.0f), 1.0f);
+    // Light-bleeding reduction maps [bleed, 1] to [0, 1]: 0.5 -> (0.5 - 0.3) / 0.7
+    EXPECT_NEAR(gpu::chebyshevUpperBound(vec2(0.5f, 0.26f), 0.6f, 0.0f, 0.3f), 0.2f / 0.7f, 1e-5f);
+    EXPECT_EQ(gpu::chebyshevUpperBound(vec2(0.5f, 0.26f), 0.7f, 0.0f, 0.3f), 0.0f);
+}
+
+TEST(Chebyshev, MinVarianceClampKeepsAFlatSurfaceLit) {
+    // A flat receiver is its own occluder: variance 0 and t a rounding step behind the mean.
+    // Without the clamp p collapses to 0 (acne); with the default clamp it stays lit.
+    float mean = 0.5f, t = 0.5f + 1e-4f;
+    vec2 m(mean, mean * mean);
+    EXPECT_LT(gpu::chebyshevUpperBound(m, t, 0.0f, 0.0f), 0.01f);
+    EXPECT_GT(gpu::chebyshevUpperBound(m, t, protocol::Quality{}.minVariance, 0.0f), 0.6f);
+}
+
+TEST(Poisson, AllTapsInsideUnitDiskAndWellSpread) {
+    const auto& d = render::poissonDisk();
+    for (auto p : d) EXPECT_LE(glm::length(p), 1.0f);
+    // Best-candidate sampling: the first 12 taps keep a minimum spacing (no clumps).
+    float minDist = 10;
+    for (int i = 0; i < 12; ++i)
+        for (int j = 0; j < i; ++j) minDist = std::min(minDist, glm::length(d[i] - d[j]));
+    EXPECT_GT(minDist, 0.25f);
+}
+
+TEST(SsaoKernel, InsideUnitHemisphereAndDeterministic) {
+    auto k = render::ssaoKernel(10);
+    ASSERT_EQ(k.size(), 10u);
+    for (auto s : k) {
+        EXPECT_LE(glm::length(s), 1.0f + 1e-6f);
+        EXPECT_GE(s.z, 0.0f);
+    }
+    EXPECT_EQ(render::ssaoKernel(10), k);
+}
+
+TEST(CookTorrance, FiniteAndNonNegativeOverRoughnessAndGrazingSweep) {
+    vec3 n(0, 0, 1);
+    int checked = 0;
+    for (float rough : {0.0f, 1e-6f, 1e-3f, 0.01f, 0.045f, 0.1f, 0.5f, 1.0f})
+        for (float thetaV = 0.0f; thetaV <= 90.0f; thetaV += 7.5f)
+            for (float thetaL = 0.0f; thetaL <= 90.0f; thetaL += 7.5f)
+                for (float phi : {0.0f, 90.0f, 180.0f}) {
+                    float tv = glm::radians(thetaV), tl = glm::radians(thetaL), ph = glm::radians(phi);
+                    vec3 v(std::sin(tv), 0, std::cos(tv));
+                    vec3 l(std::sin(tl) * std::cos(ph), std::sin(tl) * std::sin(ph), std::cos(tl));
+                    vec3 s = gpu::cookTorrance(n, v, l, rough, vec3(0.04f));
+                    for (int c = 0; c < 3; ++c) {
+                        ASSERT_TRUE(std::isfinite(s[c])) << rough << " " << thetaV << " " << thetaL;
+                        ASSERT_GE(s[c], 0.0f);
+                        ASSERT_LE(s[c], gpu::kHalfMax);
+                    }
+                    ++checked;
+                }
+    EXPECT_GT(checked, 500);
+}
+
+TEST(CookTorrance, MirrorPeakIsClampedToHalfMaxNotInfinite) {
+    vec3 n(0, 0, 1);
+    vec3 s = gpu::cookTorrance(n, n, n, 0.0f, vec3(1.0f));
+    EXPECT_TRUE(std::isfinite(s.x));
+    EXPECT_GT(s.x, 10.0f);  // a real peak, not a zeroed-out guard
+    // Sun radiance times the peak is also guarded in the shader by scrub(); here: no overflow.
+    EXPECT_LE(s.x, gpu::kHalfMax);
+}
+
+TEST(Beckmann, NormalisedOverTheHemisphere) {
+    // integral of D(h) (n.h) dw_h = 1 for a normalised NDF.
+    for (float m : {0.2f, 0.5f}) {
+        double sum = 0;
+        const int N = 2000;
+        for (int i = 0; i < N; ++i) {
+            double th = (i + 0.5) / N * 1.5707963;
+            double c = std::cos(th);
+            sum += gpu::beckmannD(float(c), m) * c * std::sin(th) * (1.5707963 / N) * 6.2831853;
+        }
+        EXPECT_NEAR(sum, 1.0, 0.01) << m;
+    }
+}
+
+TEST(Parallax, OffsetStaysBoundedUpTo89Degrees) {
+    const float scale = protocol::Quality{}.parallaxScale;
+    float bound = scale / gpu::kMinParallaxViewZ;
+    for (float deg = 0; deg <= 89.0f; deg += 1.0f) {
+        float t = glm::radians(deg);
+        vec3 v(std::sin(t), 0, std::cos(t));
+        vec2 uv = gpu::parallaxRayUv(v, scale);
+        ASSERT_TRUE(std::isfinite(uv.x));
+        ASSERT_LE(glm::length(uv), bound + 1e-6f) << deg;
+    }
+    // And the naive h * V.xy / V.z it replaces would have run away at 89 degrees:
+    float t = glm::radians(89.0f);
+    EXPECT_GT(std::sin(t) / std::cos(t) * scale, 10 * bound);
+}
+
+TEST(PointLight, FalloffReachesZeroAtRange) {
+    EXPECT_EQ(gpu::pointLightFalloff(2.0f, 2.0f), 0.0f);
+    EXPECT_GT(gpu::pointLightFalloff(0.5f, 2.0f), gpu::pointLightFalloff(1.0f, 2.0f));
+    EXPECT_TRUE(std::isfinite(gpu::pointLightFalloff(0.0f, 2.0f)));
+}
+
+TEST(FrameSetup, LightProjectionContainsTheWholeScene) {
+    scene::Bounds b;
+    b.add({-3, 0, -3});
+    b.add({3, 1.2f, 3});
+    protocol::FrameDesc d;
+    auto fs = render::makeFrameSetup(d, b, b, {}, 4096);
+    for (int i = 0; i < 8; ++i) {
+        glm::vec3 p(i & 1 ? b.max.x : b.min.x, i & 2 ? b.max.y : b.min.y, i & 4 ? b.max.z : b.min.z);
+        glm::vec4 c = fs.uniforms.lightViewProj * glm::vec4(p, 1);
+        EXPECT_LE(std::abs(c.x / c.w), 1.0f);
+        EXPECT_LE(std::abs(c.y / c.w), 1.0f);
+        float t = (-(fs.uniforms.lightView * glm::vec4(p, 1)).z - fs.uniforms.lightDepth.x) * fs.uniforms.lightDepth.y;
+        EXPECT_GE(t, 0.0f);
+        EXPECT_LE(t, 1.0f);
+    }
+}
+
+TEST(FrameSetup, PointLightCountIsAParameter) {
+    scene::Bounds b;
+    b.add({-1, 0, -1});
+    b.add({1, 1, 1});
+    protocol::FrameDesc d;
+    for (int n : {0, 12, 1000}) {
+        d.pointLights.count = n;
+        auto fs = render::makeFrameSetup(d, b, b, {}, 1024);
+        EXPECT_EQ(int(fs.lights.size()), n);
+        EXPECT_EQ(fs.uniforms.lightInfo.x, n);
+    }
+}

@@ -1,0 +1,135 @@
+#include "tests/renderer/TestScenes.h"
+
+#include <tiny_gltf.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "renderer/FrameSetup.h"
+
+namespace bodhi::test {
+
+TestMesh uvSphere(glm::vec3 c, float r, int seg, int rings) {
+    TestMesh m;
+    for (int j = 0; j <= rings; ++j)
+        for (int i = 0; i <= seg; ++i) {
+            float th = 3.14159265f * j / rings, ph = 6.2831853f * i / seg;
+            m.positions.push_back(c + r * glm::vec3(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph)));
+        }
+    for (int j = 0; j < rings; ++j)
+        for (int i = 0; i < seg; ++i) {
+            std::uint32_t a = j * (seg + 1) + i, b = a + seg + 1;
+            m.indices.insert(m.indices.end(), {a, a + 1, b, a + 1, b + 1, b});
+        }
+    return m;
+}
+
+TestMesh quad(int axis, float offset, glm::vec2 lo, glm::vec2 hi) {
+    TestMesh m;
+    int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    if (u > v) std::swap(u, v);
+    glm::vec2 corners[4] = {{lo.x, lo.y}, {hi.x, lo.y}, {hi.x, hi.y}, {lo.x, hi.y}};
+    for (auto& c : corners) {
+        glm::vec3 p(0);
+        p[axis] = offset;
+        p[u] = c.x;
+        p[v] = c.y;
+        m.positions.push_back(p);
+    }
+    m.indices = {0, 1, 2, 0, 2, 3};
+    return m;
+}
+
+std::string writeScene(const std::filesystem::path& dir, const std::string& name, const std::vector<TestMesh>& meshes) {
+    tinygltf::Model model;
+    model.asset.version = "2.0";
+    model.buffers.resize(1);
+    model.scenes.resize(1);
+    model.defaultScene = 0;
+    auto& buf = model.buffers[0].data;
+    auto add = [&](const void* data, std::size_t bytes) {
+        while (buf.size() % 4) buf.push_back(0);
+        tinygltf::BufferView bv;
+        bv.buffer = 0;
+        bv.byteOffset = buf.size();
+        bv.byteLength = bytes;
+        buf.insert(buf.end(), static_cast<const unsigned char*>(data), static_cast<const unsigned char*>(data) + bytes);
+        model.bufferViews.push_back(bv);
+        return int(model.bufferViews.size() - 1);
+    };
+    for (const auto& m : meshes) {
+        tinygltf::Material mat;
+        mat.pbrMetallicRoughness.baseColorFactor = {m.color.r, m.color.g, m.color.b, 1.0};
+        mat.pbrMetallicRoughness.roughnessFactor = m.roughness;
+        model.materials.push_back(mat);
+        tinygltf::Accessor pos;
+        pos.bufferView = add(m.positions.data(), m.positions.size() * 12);
+        pos.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+        pos.type = TINYGLTF_TYPE_VEC3;
+        pos.count = m.positions.size();
+        glm::vec3 lo(1e30f), hi(-1e30f);
+        for (auto p : m.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+        pos.minValues = {lo.x, lo.y, lo.z};
+        pos.maxValues = {hi.x, hi.y, hi.z};
+        model.accessors.push_back(pos);
+        tinygltf::Accessor idx;
+        idx.bufferView = add(m.indices.data(), m.indices.size() * 4);
+        idx.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+        idx.type = TINYGLTF_TYPE_SCALAR;
+        idx.count = m.indices.size();
+        model.accessors.push_back(idx);
+        tinygltf::Primitive prim;
+        prim.attributes["POSITION"] = int(model.accessors.size() - 2);
+        prim.indices = int(model.accessors.size() - 1);
+        prim.material = int(model.materials.size() - 1);
+        prim.mode = TINYGLTF_MODE_TRIANGLES;
+        tinygltf::Mesh mesh;
+        mesh.primitives.push_back(prim);
+        model.meshes.push_back(mesh);
+        tinygltf::Node node;
+        node.mesh = int(model.meshes.size() - 1);
+        model.nodes.push_back(node);
+        model.scenes[0].nodes.push_back(int(model.nodes.size() - 1));
+    }
+    std::string path = (dir / (name + ".gltf")).string();
+    tinygltf::TinyGLTF w;
+    if (!w.WriteGltfSceneToFile(&model, path, true, true, true, false))
+        throw std::runtime_error("cannot write " + path);
+    return path;
+}
+
+std::filesystem::path tempDir(const std::string& tag) {
+    static std::atomic<int> n{0};
+    auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = tag + "_" + (info ? std::string(info->name()) : "x") + "_" + std::to_string(::getpid()) + "_" +
+                       std::to_string(n++);
+    auto p = std::filesystem::temp_directory_path() / "bodhi-tests" / name;
+    std::filesystem::remove_all(p);
+    std::filesystem::create_directories(p);
+    return p;
+}
+
+const protocol::StageImage& stageOf(const protocol::FrameImage& f, protocol::Stage s) {
+    for (const auto& i : f.stages)
+        if (i.stage == s) return i;
+    throw std::runtime_error("stage not in frame");
+}
+
+glm::vec3 worldAt(const protocol::FrameDesc& desc, const protocol::StageImage& depth, int x, int y) {
+    scene::Bounds b;
+    b.add(glm::vec3(-1));
+    b.add(glm::vec3(1));
+    auto setup = render::makeFrameSetup(desc, b, b, {}, 1024.0f);
+    float d = rawAt(depth, x, y, 0);
+    int glRow = depth.rawHeight - 1 - y;
+    glm::vec4 ndc((x + 0.5f) / depth.rawWidth * 2 - 1, (glRow + 0.5f) / depth.rawHeight * 2 - 1, d * 2 - 1, 1);
+    glm::vec4 w = setup.uniforms.invViewProj * ndc;
+    return glm::vec3(w) / w.w;
+}
+
+}  // namespace bodhi::test

@@ -1,0 +1,42 @@
+#pragma once
+// Small scenes written as glTF files for the tests, so every test states its own geometry.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "protocol/FrameDesc.h"
+#include "protocol/FrameImage.h"
+
+namespace bodhi::test {
+
+struct TestMesh {
+    std::vector<glm::vec3> positions;
+    std::vector<std::uint32_t> indices;
+    float roughness = 0.5f;
+    glm::vec3 color{0.7f};
+};
+
+TestMesh uvSphere(glm::vec3 centre, float radius, int segments = 128, int rings = 64);
+/// Axis-aligned quad: `normalAxis` 0/1/2 = x/y/z, at `offset` on that axis, spanning [lo, hi] on the
+/// other two axes (in x,y,z order).
+TestMesh quad(int normalAxis, float offset, glm::vec2 lo, glm::vec2 hi);
+
+/// Writes the meshes (one material each) as a .gltf with embedded base64 buffers; returns the path.
+std::string writeScene(const std::filesystem::path& dir, const std::string& name,
+                       const std::vector<TestMesh>& meshes);
+
+/// A fresh temp directory per test.
+std::filesystem::path tempDir(const std::string& tag);
+
+/// Raw float stage data (rows top-down) at pixel (x, y), channel c.
+inline float rawAt(const protocol::StageImage& s, int x, int y, int c) {
+    return s.rgba32f[(std::size_t(y) * s.rawWidth + x) * 4 + c];
+}
+const protocol::StageImage& stageOf(const protocol::FrameImage& f, protocol::Stage s);
+
+/// World position of pixel (x, y) (rows top-down) from the depth stage's z/w and the desc's camera.
+glm::vec3 worldAt(const protocol::FrameDesc& desc, const protocol::StageImage& depth, int x, int y);
+
+}  // namespace bodhi::test

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Bundles the built `bodhi` binary with the shared libraries a bare Ubuntu 24.04 GPU image lacks,
+# plus the default assets, into dist/ (run it there as dist/run.sh render ...).
+# GL, EGL and glvnd are left out on purpose: the GPU machine's NVIDIA driver provides them.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD=${BODHI_BUILD_DIR:-build}
+OUT=${1:-dist}
+rm -rf "$OUT"
+mkdir -p "$OUT/lib" "$OUT/assets"
+cp "$BUILD/app/bodhi" "$OUT/"
+strip --strip-debug "$OUT/bodhi"  # debug info is most of its size; 64 MiB may travel
+[ -d web-client/dist ] && cp -r web-client/dist "$OUT/web"
+# Everything ldd resolves, minus the C runtime, the compiler runtime and the GL stack.
+ldd "$BUILD/app/bodhi" | awk '/=> \//{print $3}' | while read -r lib; do
+  case "$(basename "$lib")" in
+    libc.so*|libm.so*|libpthread.so*|libdl.so*|librt.so*|ld-linux*|libstdc++.so*|libgcc_s.so*) ;;
+    libGL*|libEGL*|libOpenGL*|libGLX*|libGLdispatch*|libgbm*|libdrm*|libX*|libxcb*|libwayland*) ;;
+    *) cp -L "$lib" "$OUT/lib/" ;;
+  esac
+done
+for extra in ${BODHI_BUNDLE_EXTRA:-}; do cp -L "$extra" "$OUT/lib/"; done
+cp -r "${BODHI_ASSETS:-build-assets}/." "$OUT/assets/"
+cat > "$OUT/run.sh" <<'RUN'
+#!/usr/bin/env bash
+here=$(cd "$(dirname "$0")" && pwd)
+export LD_LIBRARY_PATH="$here/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+export BODHI_ASSETS="${BODHI_ASSETS:-$here/assets}"
+exec "$here/bodhi" "$@"
+RUN
+chmod +x "$OUT/run.sh"
+du -sh "$OUT"
