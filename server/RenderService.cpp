@@ -309,8 +309,7 @@ void RenderService::loop() {
     while (!mStop) {
         const auto now = Clock::now();
         if (now >= nextExpiry) {
-            std::vector<std::shared_ptr<FrameSink>> ended;
-            expireIdle(now, ended);
+            expireIdle(now);
             nextExpiry = now + std::chrono::seconds(1);
         }
         auto wakeAt = nextExpiry;
@@ -445,8 +444,8 @@ void RenderService::encodeAndDeliver(std::string sessionId,
     for (auto& sink : sinks) sink->deliver(frame);
 }
 
-void RenderService::expireIdle(Clock::time_point now,
-                               std::vector<std::shared_ptr<FrameSink>>& ended) {
+void RenderService::expireIdle(Clock::time_point now) {
+    // Only unwatched sessions expire, so there is no sink to tell.
     const auto idle = std::chrono::duration_cast<Clock::duration>(
         std::chrono::duration<double>(mConfig.sessionIdleS));
     for (auto it = mSessions.begin(); it != mSessions.end();) {
@@ -458,7 +457,6 @@ void RenderService::expireIdle(Clock::time_point now,
         else
             ++it;
     }
-    (void)ended;
 }
 
 }  // namespace bodhi::server

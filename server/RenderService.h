@@ -129,7 +129,7 @@ private:
     void encodeAndDeliver(std::string sessionId, std::shared_ptr<protocol::FrameImage> image,
                           protocol::ImageFormat format, int jpegQuality, std::uint64_t inputSeq,
                           std::vector<std::shared_ptr<FrameSink>> sinks);
-    void expireIdle(Clock::time_point now, std::vector<std::shared_ptr<FrameSink>>& ended);
+    void expireIdle(Clock::time_point now);
     SessionInfo snapshot(const Session& s) const;
     std::string newId();
 

@@ -54,8 +54,8 @@ TEST_F(Stream, AfterACameraMessageTheNextFrameEchoesItsSeqAndDiffers) {
     while (before && before->header.inputSeq < 1);
     ASSERT_TRUE(before);
     for (std::uint64_t seq = 2; seq < 6; ++seq) {
-        ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) +
-                R"(, "camera": {"eye": [)" + std::to_string(seq) + ", 1, 2]}}");
+        ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) + R"(, "camera": {"eye": [)" +
+                std::to_string(seq) + ", 1, 2]}}");
         auto next = ws.frame();
         ASSERT_TRUE(next) << "no frame after input " << seq;
         EXPECT_EQ(next->header.inputSeq, seq) << "on-change mode: the next frame is this input's";
@@ -200,10 +200,11 @@ TEST_F(Stream, ARestSessionCanBeDrivenOverRestWhileWatchedOverWebSocket) {
     auto first = ws.frame();
     ASSERT_TRUE(first);
     EXPECT_EQ(first->header.width, 40u);
-    ASSERT_EQ(cli.Patch("/api/v1/sessions/" + id,
-                        R"({"seq": 77, "desc": {"camera": {"eye": [0, 3, 3]}}})",
-                        "application/json")->status,
-              200);
+    ASSERT_EQ(
+        cli.Patch("/api/v1/sessions/" + id,
+                  R"({"seq": 77, "desc": {"camera": {"eye": [0, 3, 3]}}})", "application/json")
+            ->status,
+        200);
     auto next = ws.frame();
     ASSERT_TRUE(next);
     EXPECT_EQ(next->header.inputSeq, 77u);
@@ -224,4 +225,30 @@ TEST_F(Stream, ASocketCreatedSessionEndsWithItsSocket) {
         std::this_thread::sleep_for(10ms);
     EXPECT_EQ(srv->server->stats().sessions, 0u);
     EXPECT_EQ(srv->server->stats().wsConnections, 0);
+}
+
+TEST_F(Stream, GarbageHttpGets400AndTheServerCarriesOn) {
+    for (const std::string& junk :
+         {std::string("GARBAGE\r\n\r\n"), std::string("\x16\x03\x01\x02", 4),
+          std::string("GET / HTTP/1.1\r\nContent-Length: -5\r\n\r\n")}) {
+        net::io_context ioc;
+        tcp::socket sock(ioc);
+        sock.connect(
+            {net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(srv->port())});
+        net::write(sock, net::buffer(junk));
+        sock.shutdown(tcp::socket::shutdown_send);
+        std::string reply;
+        beast::error_code ec;
+        char buf[4096];
+        for (;;) {
+            const std::size_t n = sock.read_some(net::buffer(buf), ec);
+            if (ec) break;
+            reply.append(buf, n);
+        }
+        EXPECT_TRUE(reply.empty() || reply.starts_with("HTTP/1.1 400")) << reply;
+    }
+    httplib::Client cli("127.0.0.1", srv->port());
+    auto r = cli.Get("/api/v1/health");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
 }
