@@ -343,7 +343,7 @@ FrameDesc frameDescFromJson(const nlohmann::json& j) {
     return d;
 }
 
-FrameDesc frameDescFromJson(std::string_view text) { return frameDescFromJson(parseJson(text)); }
+FrameDesc parseFrameDesc(std::string_view text) { return frameDescFromJson(parseJson(text)); }
 
 void applyPatch(FrameDesc& desc, const nlohmann::json& patch) {
     FrameDesc next = desc;

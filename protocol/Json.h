@@ -35,7 +35,7 @@ nlohmann::json parseJson(std::string_view text);
 
 /// A complete FrameDesc from JSON: every field optional, defaults from FrameDesc.h.
 FrameDesc frameDescFromJson(const nlohmann::json& j);
-FrameDesc frameDescFromJson(std::string_view text);
+FrameDesc parseFrameDesc(std::string_view text);
 
 /// Applies a partial FrameDesc JSON onto `desc`. All or nothing: on ValidationError `desc` is
 /// unchanged. Objects merge field by field ("camera": {"fov_deg": 30} keeps the eye); arrays and
