@@ -3,6 +3,7 @@
 #include <cstring>
 #include <memory>
 
+#include "accuracy/Commands.h"
 #include "app/RenderCommand.h"
 #include "renderer/Renderer.h"
 #ifdef BODHI_HAVE_SERVER
@@ -22,6 +23,8 @@ int main(int argc, char** argv) {
         return 2;
     }
     if (!std::strcmp(argv[1], "render")) return bodhi::app::renderCommand(argc - 1, argv + 1);
+    if (!std::strcmp(argv[1], "reference")) return bodhi::accuracy::referenceCommand(argc - 1, argv + 1);
+    if (!std::strcmp(argv[1], "quality")) return bodhi::accuracy::qualityCommand(argc - 1, argv + 1);
 #ifdef BODHI_HAVE_SERVER
     if (!std::strcmp(argv[1], "serve"))
         return bodhi::server::serveCommand(argc - 1, argv + 1, [](int gpu, const std::string& scene) {

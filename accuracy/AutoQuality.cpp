@@ -1,0 +1,79 @@
+#include "accuracy/AutoQuality.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+namespace bodhi::accuracy {
+
+bool meets(const TermErrors& e, const ErrorTarget& t) {
+    auto under = [](double v, double bound) { return bound < 0 || !std::isfinite(v) || v <= bound; };
+    auto over = [](double v, double bound) { return bound < 0 || v >= bound; };
+    return under(e.shadowMae, t.shadowMae) && under(e.shadowDarkButLit, t.shadowDarkButLit) &&
+           under(e.aoMae, t.aoMae) && under(e.diffuseRelMae, t.diffuseRelMae) &&
+           over(e.finalPsnr, t.finalMinPsnr) && over(e.finalSsim, t.finalMinSsim);
+}
+
+AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& all,
+                       const std::string& scene) {
+    std::vector<const SweepRow*> rows;
+    const SweepRow* base = nullptr;
+    for (const auto& r : all) {
+        if (!scene.empty() && r.scene != scene) continue;
+        rows.push_back(&r);
+        if (r.knob == "default") base = &r;
+    }
+    if (!base) throw std::invalid_argument("autoQuality: no 'default' row for the scene");
+    AutoChoice c;
+    c.quality = base->quality;
+    c.jpegQuality = base->jpegQuality;
+    c.resolutionScale = base->resolutionScale;
+    c.predictedCostMs = base->costMs;
+    std::vector<std::string> knobs;
+    for (const SweepRow* r : rows)
+        if (r->knob != "default" && std::find(knobs.begin(), knobs.end(), r->knob) == knobs.end())
+            knobs.push_back(r->knob);
+    for (const auto& knob : knobs) {
+        if (knob == "ssaoRadius") {
+            // The radius defines what the AO looks like (its truth changes with it), so auto
+            // does not trade it for speed.
+            c.notes.push_back("ssaoRadius: kept (it sets the look, not the accuracy)");
+            continue;
+        }
+        const SweepRow* best = nullptr;
+        for (const SweepRow* r : rows) {
+            if (r->knob != knob || !meets(r->errors, target)) continue;
+            // The cost ranks first; among equal costs (timer noise on small passes) the value
+            // with the better error is kept, which for these knobs is the higher setting.
+            if (!best || r->costMs < best->costMs - 1e-9 ||
+                (std::abs(r->costMs - best->costMs) <= 1e-9 && r->value > best->value))
+                best = r;
+        }
+        char note[256];
+        if (!best) {
+            c.metAll = false;
+            std::snprintf(note, sizeof note, "%s: no swept value meets the target; kept the start",
+                          knob.c_str());
+            c.notes.push_back(note);
+            continue;
+        }
+        double v = best->value;
+        if (knob == "shadowMapSize") c.quality.shadowMapSize = int(v);
+        else if (knob == "poissonTaps") c.quality.poissonTaps = int(v);
+        else if (knob == "bleedReduction") c.quality.bleedReduction = float(v);
+        else if (knob == "ssaoSamples") c.quality.ssaoSamples = int(v);
+        else if (knob == "ssaoRadius") c.quality.ssaoRadius = float(v);
+        else if (knob == "ssaoBlurTaps") c.quality.ssaoBlurTaps = int(v);
+        else if (knob == "jpegQuality") c.jpegQuality = int(v);
+        else if (knob == "resolutionScale") c.resolutionScale = v;
+        c.predictedCostMs -= base->costMs - best->costMs;
+        std::snprintf(note, sizeof note, "%s = %g (%.1f ms against %.1f ms at the start)",
+                      knob.c_str(), v, best->costMs, base->costMs);
+        c.notes.push_back(note);
+    }
+    return c;
+}
+
+}  // namespace bodhi::accuracy

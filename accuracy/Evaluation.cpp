@@ -1,0 +1,132 @@
+#include "accuracy/Evaluation.h"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "renderer/FrameSetup.h"
+
+namespace bodhi::accuracy {
+using protocol::Stage;
+
+std::vector<Stage> evaluationStages() {
+    return {Stage::Depth, Stage::Normals, Stage::Shadow, Stage::Diffuse, Stage::Ssao, Stage::Final};
+}
+
+protocol::Quality topQuality(const protocol::Quality& base) {
+    protocol::Quality q = base;
+    q.shadowMapSize = 4096;
+    q.poissonTaps = 32;
+    q.ssaoSamples = 64;
+    q.ssaoBlurTaps = 16;
+    return q;
+}
+
+std::string defaultScenePath(const std::string& assetDir) { return assetDir + "/default.glb"; }
+
+std::string skyPath(const std::string& assetDir, const std::string& sky) {
+    // Mirrors the renderer: "default" is RendererOptions::defaultSky.
+    return assetDir + "/skies/" + (sky == "default" ? render::RendererOptions{}.defaultSky : sky) +
+           ".exr";
+}
+
+Image rgb8ToImage(const std::vector<std::uint8_t>& rgba8, int width, int height) {
+    Image img(width, height, 3);
+    for (std::size_t p = 0; p < img.pixels(); ++p)
+        for (int c = 0; c < 3; ++c) img.data[p * 3 + c] = rgba8[p * 4 + c] / 255.0f;
+    return img;
+}
+
+Image finalRgb(const protocol::FrameImage& frame) {
+    for (const auto& s : frame.stages)
+        if (s.stage == Stage::Final) return rgb8ToImage(s.rgba8, s.width, s.height);
+    throw std::runtime_error("frame has no final stage");
+}
+
+Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std::string& assetDir,
+                     const ReferenceOptions& options)
+    : mRenderer(renderer), mCase(sc), mOptions(options) {
+    std::string scenePath = sc.scenePath.empty() ? defaultScenePath(assetDir) : sc.scenePath;
+    scene::Scene cpu = scene::loadGltf(scenePath);
+    scene::LatLong env = scene::loadLatLongExr(skyPath(assetDir, sc.desc.sky));
+    mSh = scene::projectIrradianceSH(env);
+    // The same matrices the renderer builds for this desc (shadow-map size does not enter them).
+    render::FrameSetup setup = render::makeFrameSetup(sc.desc, cpu.bounds, focusBounds(cpu), mSh,
+                                                      float(sc.desc.quality.shadowMapSize));
+    std::fprintf(stderr, "reference '%s': %zu triangles, sky %dx%d\n", sc.name.c_str(),
+                 cpu.triangleCount(), env.width, env.height);
+    mRays = std::make_unique<RayScene>(cpu, options.threads);
+    protocol::FrameImage frame = render(sc.desc);
+    mGBuffer = gbufferFromFrame(frame, setup.uniforms.invViewProj);
+    IrradianceTable table(env);
+    mReference = traceReference(*mRays, mGBuffer, glm::vec3(setup.uniforms.sunDir), &table, options);
+    mAoByRadius[options.aoRadius] = mReference.ao;
+    protocol::FrameDesc top = sc.desc;
+    top.quality = topQuality(sc.desc.quality);
+    mReferenceFinal = finalRgb(render(top));
+}
+
+Evaluator::~Evaluator() = default;
+
+protocol::FrameImage Evaluator::render(protocol::FrameDesc desc) const {
+    desc.stages = evaluationStages();
+    desc.format = protocol::ImageFormat::Exr;
+    protocol::FrameImage frame = mRenderer.render(desc);
+    if (!frame.ok()) throw std::runtime_error("render failed: " + frame.error);
+    return frame;
+}
+
+const Image& Evaluator::aoTruth(float radius) const {
+    auto it = mAoByRadius.find(radius);
+    if (it != mAoByRadius.end()) return it->second;
+    ReferenceOptions o = mOptions;
+    o.aoRadius = radius;
+    return mAoByRadius[radius] = traceAo(*mRays, mGBuffer, o);
+}
+
+void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
+    Image img = rgb;
+    if (img.width != mReferenceFinal.width || img.height != mReferenceFinal.height)
+        img = resizeBilinear(img, mReferenceFinal.width, mReferenceFinal.height);
+    e.finalPsnr = psnr(mReferenceFinal, img, 1.0);
+    e.finalSsim = ssim(mReferenceFinal, img, 1.0);
+}
+
+TermErrors Evaluator::score(const protocol::FrameImage& frame, float ssaoRadius) const {
+    const int w = mGBuffer.width, h = mGBuffer.height;
+    auto fullSize = [&](Image img) {
+        return img.width == w && img.height == h ? img : resizeBilinear(img, w, h);
+    };
+    const Mask& m = mGBuffer.geometry;
+    TermErrors e;
+    Image shadow = fullSize(stageImage(frame, Stage::Shadow, 1));
+    e.shadowMae = mae(mReference.shadow, shadow, m);
+    ShadowCounts counts = shadowMisclassification(mReference.shadow, shadow, 0.5f, m);
+    e.shadowLitButDark = counts.litButDarkFraction();
+    e.shadowDarkButLit = counts.darkButLitFraction();
+    Image ao = fullSize(stageImage(frame, Stage::Ssao, 1));
+    const Image& aoRef = aoTruth(ssaoRadius);
+    e.aoMae = mae(aoRef, ao, m);
+    e.aoRmse = rmse(aoRef, ao, m);
+    // The diffuse truth is built from this frame's own diffuse (it carries the albedo), so a
+    // scaled frame is compared at its own size: its error is then the SH error alone.
+    Image diffuse = stageImage(frame, Stage::Diffuse, 3);
+    if (diffuse.width == w && diffuse.height == h) {
+        Image truth = diffuseTruth(diffuse, mGBuffer, mSh, mReference.irradiance);
+        double num = 0, den = 0;
+        for (std::size_t p = 0; p < truth.pixels(); ++p) {
+            if (!m[p]) continue;
+            for (int c = 0; c < 3; ++c) {
+                num += std::abs(double(diffuse.data[p * 3 + c]) - truth.data[p * 3 + c]);
+                den += std::abs(double(truth.data[p * 3 + c]));
+            }
+        }
+        e.diffuseRelMae = den > 0 ? num / den : 0.0;
+    } else {
+        e.diffuseRelMae = std::nan("");
+    }
+    scoreFinal(finalRgb(frame), e);
+    return e;
+}
+
+}  // namespace bodhi::accuracy

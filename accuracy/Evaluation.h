@@ -1,0 +1,78 @@
+#pragma once
+// One scene against its reference: renders the G-buffer once, traces the Embree reference from
+// it, renders a top-quality frame as the reference for `final`, then scores any frame of the
+// same scene term by term.
+#include <map>
+#include <memory>
+#include <string>
+
+#include "accuracy/Reference.h"
+#include "protocol/FrameDesc.h"
+#include "renderer/Renderer.h"
+
+namespace bodhi::accuracy {
+
+/// Error of one frame, per approximated term. Shadow, ssao and diffuse are against the Embree
+/// reference over surface pixels; final is against the renderer's own top-quality frame.
+struct TermErrors {
+    double shadowMae = 0;         ///< |VSM visibility - ray-traced visibility|
+    double shadowLitButDark = 0;  ///< fraction of surface pixels, at threshold 0.5
+    double shadowDarkButLit = 0;  ///< fraction of surface pixels: light bleeding
+    double aoMae = 0;             ///< |SSAO (blurred) - ray-traced AO of the same radius|
+    double aoRmse = 0;
+    double diffuseRelMae = 0;     ///< sum |diffuse - truth| / sum |truth| over RGB
+    double finalPsnr = 0;         ///< dB, sRGB 8-bit RGB
+    double finalSsim = 0;         ///< mean over R, G, B
+};
+
+struct SceneCase {
+    std::string name;
+    std::string scenePath;    ///< glTF; empty = the renderer's default scene
+    protocol::FrameDesc desc;  ///< size, camera, light; quality is the sweep's starting point
+};
+
+/// The stages every scored frame needs (all from one render).
+std::vector<protocol::Stage> evaluationStages();
+/// The quality the `final` reference is rendered at: every cost knob at its top value.
+protocol::Quality topQuality(const protocol::Quality& base);
+/// The asset paths the renderer resolves for "default" scene and sky.
+std::string defaultScenePath(const std::string& assetDir);
+std::string skyPath(const std::string& assetDir, const std::string& sky);
+
+class Evaluator {
+public:
+    Evaluator(render::Renderer& renderer, const SceneCase& sceneCase, const std::string& assetDir,
+              const ReferenceOptions& options);
+    ~Evaluator();
+
+    /// Renders `desc` (stages and format are overridden for scoring) and scores it.
+    protocol::FrameImage render(protocol::FrameDesc desc) const;
+    TermErrors score(const protocol::FrameImage& frame, float ssaoRadius) const;
+    /// Scores an 8-bit final image (e.g. a decoded JPEG) of the full frame size.
+    void scoreFinal(const Image& finalRgb, TermErrors& errors) const;
+
+    const Reference& reference() const { return mReference; }
+    const GBuffer& gbuffer() const { return mGBuffer; }
+    const Image& referenceFinal() const { return mReferenceFinal; }
+    const SceneCase& sceneCase() const { return mCase; }
+    const std::array<glm::vec3, 9>& sh() const { return mSh; }
+    /// AO truth at another radius (traced on first use, then cached).
+    const Image& aoTruth(float radius) const;
+
+private:
+    render::Renderer& mRenderer;
+    SceneCase mCase;
+    ReferenceOptions mOptions;
+    std::unique_ptr<RayScene> mRays;
+    GBuffer mGBuffer;
+    Reference mReference;
+    std::array<glm::vec3, 9> mSh{};
+    Image mReferenceFinal;
+    mutable std::map<float, Image> mAoByRadius;
+};
+
+/// RGB of the final stage, 0..1 (from its sRGB 8-bit display data).
+Image finalRgb(const protocol::FrameImage& frame);
+Image rgb8ToImage(const std::vector<std::uint8_t>& rgba8, int width, int height);
+
+}  // namespace bodhi::accuracy

@@ -1,0 +1,62 @@
+#pragma once
+// Image error metrics for the accuracy work: MAE, RMSE, PSNR, SSIM and shadow misclassification.
+// Plain float images, no GL, so the metrics are tested against an independent implementation
+// (scikit-image, see tools/accuracy_expected.py) on fixed image pairs.
+#include <cstdint>
+#include <vector>
+
+namespace bodhi::accuracy {
+
+/// Interleaved float image, rows top to bottom.
+struct Image {
+    int width = 0;
+    int height = 0;
+    int channels = 1;
+    std::vector<float> data;
+
+    Image() = default;
+    Image(int w, int h, int c, float fill = 0.0f)
+        : width(w), height(h), channels(c), data(std::size_t(w) * h * c, fill) {}
+    float& at(int x, int y, int c = 0) { return data[(std::size_t(y) * width + x) * channels + c]; }
+    float at(int x, int y, int c = 0) const {
+        return data[(std::size_t(y) * width + x) * channels + c];
+    }
+    std::size_t pixels() const { return std::size_t(width) * height; }
+};
+
+/// Per-pixel mask: non-zero = the pixel counts. An empty mask counts every pixel.
+using Mask = std::vector<std::uint8_t>;
+
+/// Mean absolute error over every channel of the counted pixels.
+double mae(const Image& a, const Image& b, const Mask& mask = {});
+/// Root mean square error over every channel of the counted pixels.
+double rmse(const Image& a, const Image& b, const Mask& mask = {});
+/// 10 log10(peak^2 / MSE) over every channel (as skimage's peak_signal_noise_ratio with
+/// data_range = peak). Identical images give +infinity.
+double psnr(const Image& a, const Image& b, double peak = 1.0);
+
+/// SSIM after Wang et al. 2004: 11x11 Gaussian window, sigma 1.5, K1 = 0.01, K2 = 0.03,
+/// population (not sample) covariances. Computed per channel and averaged over channels; the
+/// mean is taken over the pixels whose window lies inside the image (skimage crops the same
+/// 5-pixel border), so border handling does not enter. Images must be at least 11x11.
+double ssim(const Image& a, const Image& b, double dataRange = 1.0);
+
+struct ShadowCounts {
+    std::size_t counted = 0;
+    std::size_t litButDark = 0;  ///< truth >= threshold, estimate < threshold (over-darkening)
+    std::size_t darkButLit = 0;  ///< truth < threshold, estimate >= threshold (light bleeding)
+    double litButDarkFraction() const { return counted ? double(litButDark) / counted : 0.0; }
+    double darkButLitFraction() const { return counted ? double(darkButLit) / counted : 0.0; }
+};
+/// Classifies channel 0 of both images as lit/dark at `threshold` and counts disagreements.
+ShadowCounts shadowMisclassification(const Image& truth, const Image& estimate,
+                                     float threshold = 0.5f, const Mask& mask = {});
+
+/// Bilinear resample (pixel centres aligned), used to compare a scaled render with full size.
+Image resizeBilinear(const Image& src, int width, int height);
+/// Keeps the first `channels` channels.
+Image firstChannels(const Image& src, int channels);
+/// Display luminance (Rec. 709 weights) of an RGB(A) image: a one-channel image.
+Image luminance(const Image& src);
+
+}  // namespace bodhi::accuracy

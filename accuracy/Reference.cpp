@@ -1,0 +1,376 @@
+#include "accuracy/Reference.h"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <thread>
+
+#include "renderer/shaders/ShadingMath.h"
+
+namespace bodhi::accuracy {
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+// SplitMix64: tiny state, so every pixel gets its own stream from (seed, pixel) and the result
+// does not depend on how rows are spread over threads.
+struct Rng {
+    std::uint64_t state;
+    explicit Rng(std::uint64_t seed) : state(seed) {}
+    std::uint64_t next() {
+        std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        return z ^ (z >> 31);
+    }
+    float uniform() { return float(next() >> 40) * (1.0f / 16777216.0f); }
+};
+
+void orthonormalBasis(glm::vec3 n, glm::vec3& t, glm::vec3& b) {
+    // Duff et al. 2017: branchless and continuous except at n.z = -1 exactly.
+    float sign = std::copysign(1.0f, n.z);
+    float a = -1.0f / (sign + n.z);
+    float c = n.x * n.y * a;
+    t = {1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x};
+    b = {c, sign + n.y * n.y * a, -n.y};
+}
+
+// Ray origins are pushed off the surface by a distance that grows with view depth: the 24-bit
+// depth buffer's reconstruction error grows with depth squared over near, this covers it at the
+// default framing with margin, and stays far below the SSAO radius.
+float surfaceOffset(float viewDepth) { return 1e-4f + 1e-3f * viewDepth; }
+
+}  // namespace
+
+GBuffer gbufferFromFrame(const protocol::FrameImage& frame, const glm::mat4& invViewProj) {
+    const protocol::StageImage* depth = nullptr;
+    const protocol::StageImage* normals = nullptr;
+    for (const auto& s : frame.stages) {
+        if (s.stage == protocol::Stage::Depth) depth = &s;
+        if (s.stage == protocol::Stage::Normals) normals = &s;
+    }
+    if (!depth || !normals || depth->rgba32f.empty() || normals->rgba32f.empty())
+        throw std::runtime_error("reference: the frame lacks EXR depth and normals stages");
+    GBuffer g;
+    g.width = depth->rawWidth;
+    g.height = depth->rawHeight;
+    std::size_t n = std::size_t(g.width) * g.height;
+    g.position.resize(n);
+    g.normal.resize(n);
+    g.viewDepth.resize(n);
+    g.geometry.assign(n, 0);
+    for (int y = 0; y < g.height; ++y)
+        for (int x = 0; x < g.width; ++x) {
+            std::size_t i = std::size_t(y) * g.width + x;
+            float z = depth->rgba32f[i * 4];
+            g.viewDepth[i] = depth->rgba32f[i * 4 + 1];
+            if (z >= 1.0f) continue;  // sky
+            // FrameImage rows are top-down; GL's window y (and so NDC y) counts bottom-up.
+            int glRow = g.height - 1 - y;
+            glm::vec4 ndc((x + 0.5f) / g.width * 2.0f - 1.0f, (glRow + 0.5f) / g.height * 2.0f - 1.0f,
+                          z * 2.0f - 1.0f, 1.0f);
+            glm::vec4 w = invViewProj * ndc;
+            g.position[i] = glm::vec3(w) / w.w;
+            glm::vec3 nn(normals->rgba32f[i * 4], normals->rgba32f[i * 4 + 1],
+                         normals->rgba32f[i * 4 + 2]);
+            float len = glm::length(nn);
+            if (!(len > 1e-6f)) continue;
+            g.normal[i] = nn / len;
+            g.geometry[i] = 1;
+        }
+    return g;
+}
+
+Image stageImage(const protocol::FrameImage& frame, protocol::Stage stage, int channels) {
+    for (const auto& s : frame.stages) {
+        if (s.stage != stage) continue;
+        if (s.rgba32f.empty())
+            throw std::runtime_error("stage '" + std::string(protocol::stageName(stage)) +
+                                     "' has no float data (render with ImageFormat::Exr)");
+        Image img(s.rawWidth, s.rawHeight, channels);
+        for (std::size_t p = 0; p < img.pixels(); ++p)
+            for (int c = 0; c < channels; ++c) img.data[p * channels + c] = s.rgba32f[p * 4 + c];
+        return img;
+    }
+    throw std::runtime_error("stage '" + std::string(protocol::stageName(stage)) + "' not in frame");
+}
+
+scene::Bounds focusBounds(const scene::Scene& s) {
+    scene::Bounds focus;
+    std::uint32_t best = 0;
+    for (const auto& mesh : s.meshes)
+        if (mesh.indexCount > best) {
+            best = mesh.indexCount;
+            focus = {};
+            for (std::uint32_t i = 0; i < mesh.indexCount; ++i)
+                focus.add(s.vertices[s.indices[mesh.firstIndex + i]].position);
+        }
+    return focus;
+}
+
+struct RayScene::Impl {
+    RTCDevice device = nullptr;
+    RTCScene scene = nullptr;
+    std::vector<glm::vec4> vertices;  // padded: Embree reads 16 bytes for the last vertex
+    ~Impl() {
+        if (scene) rtcReleaseScene(scene);
+        if (device) rtcReleaseDevice(device);
+    }
+};
+
+RayScene::RayScene(const scene::Scene& s, int threads) : mImpl(std::make_unique<Impl>()) {
+    std::string config = "threads=" + std::to_string(std::max(threads, 1));
+    mImpl->device = rtcNewDevice(config.c_str());
+    if (!mImpl->device) throw std::runtime_error("reference: rtcNewDevice failed");
+    mImpl->scene = rtcNewScene(mImpl->device);
+    rtcSetSceneBuildQuality(mImpl->scene, RTC_BUILD_QUALITY_HIGH);
+    for (const auto& v : s.vertices) mImpl->vertices.emplace_back(v.position, 0.0f);
+    RTCGeometry geom = rtcNewGeometry(mImpl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                               mImpl->vertices.data(), 0, sizeof(glm::vec4), mImpl->vertices.size());
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, s.indices.data(), 0,
+                               3 * sizeof(std::uint32_t), s.indices.size() / 3);
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(mImpl->scene, geom);
+    rtcReleaseGeometry(geom);
+    rtcCommitScene(mImpl->scene);
+    if (rtcGetDeviceError(mImpl->device) != RTC_ERROR_NONE)
+        throw std::runtime_error("reference: Embree could not build the scene");
+}
+
+RayScene::~RayScene() = default;
+
+namespace {
+RTCRay makeRay(glm::vec3 o, glm::vec3 d, float tFar) {
+    RTCRay r{};
+    r.org_x = o.x, r.org_y = o.y, r.org_z = o.z;
+    r.dir_x = d.x, r.dir_y = d.y, r.dir_z = d.z;
+    r.tnear = 0.0f;
+    r.tfar = tFar;
+    r.mask = 0xFFFFFFFFu;
+    r.flags = 0;
+    return r;
+}
+}  // namespace
+
+bool RayScene::occluded(glm::vec3 origin, glm::vec3 dir, float tFar) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRay ray = makeRay(origin, dir, tFar);
+    rtcOccluded1(mImpl->scene, &ctx, &ray);
+    return ray.tfar < 0.0f;  // Embree marks an occluded ray with tfar = -inf
+}
+
+float RayScene::hitDistance(glm::vec3 origin, glm::vec3 dir, float tFar) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRayHit rh{};
+    rh.ray = makeRay(origin, dir, tFar);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(mImpl->scene, &ctx, &rh);
+    return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? std::numeric_limits<float>::infinity()
+                                                    : rh.ray.tfar;
+}
+
+float ssaoFalloff(float x) {
+    // P(u * m(t) > x) = integral over t of max(0, 1 - x / m(t)), m(t) = 0.1 + 0.9 t^2.
+    // Tabulated once with the midpoint rule (2048 steps: error far below the AO's noise).
+    static const auto table = [] {
+        constexpr int kEntries = 1024, kSteps = 2048;
+        std::vector<float> t(kEntries + 1);
+        for (int i = 0; i <= kEntries; ++i) {
+            double xi = double(i) / kEntries, sum = 0.0;
+            for (int k = 0; k < kSteps; ++k) {
+                double tt = (k + 0.5) / kSteps, m = 0.1 + 0.9 * tt * tt;
+                sum += std::max(0.0, 1.0 - xi / m);
+            }
+            t[i] = float(sum / kSteps);
+        }
+        return t;
+    }();
+    if (!(x > 0.0f)) return 1.0f;
+    if (x >= 1.0f) return 0.0f;
+    float f = x * (table.size() - 1);
+    std::size_t i = std::size_t(f);
+    float a = f - float(i);
+    return table[i] * (1 - a) + table[std::min(i + 1, table.size() - 1)] * a;
+}
+
+IrradianceTable::IrradianceTable(const scene::LatLong& env, int width, int height)
+    : mWidth(width), mHeight(height), mTable(std::size_t(width) * height) {
+    // Brute force on a box-filtered copy (each texel weighted by its solid angle): the cosine
+    // lobe is so smooth that this changes E by far less than the table interpolation does, and
+    // the error check below compares against the full-resolution integral anyway.
+    int factor = 1;
+    while (env.width / factor > 512) factor *= 2;
+    scene::LatLong small;
+    small.width = env.width / factor;
+    small.height = std::max(env.height / factor, 1);
+    small.texels.resize(std::size_t(small.width) * small.height);
+    for (int y = 0; y < small.height; ++y)
+        for (int x = 0; x < small.width; ++x) {
+            glm::dvec3 sum(0.0);
+            double wsum = 0.0;
+            for (int dy = 0; dy < factor; ++dy) {
+                int sy = std::min(y * factor + dy, env.height - 1);
+                double w = std::sin(kPi * (sy + 0.5) / env.height);
+                for (int dx = 0; dx < factor; ++dx) {
+                    sum += glm::dvec3(env.texels[std::size_t(sy) * env.width + x * factor + dx]) * w;
+                    wsum += w;
+                }
+            }
+            small.texels[std::size_t(y) * small.width + x] = glm::vec3(sum / std::max(wsum, 1e-12));
+        }
+    parallelFor(height, 2, "", [&](int y) {
+        for (int x = 0; x < width; ++x)
+            mTable[std::size_t(y) * width + x] = scene::bruteForceIrradiance(
+                small, scene::latLongUvToDir({(x + 0.5f) / width, (y + 0.5f) / height}));
+    });
+    Rng rng(12345);
+    for (int i = 0; i < 48; ++i) {
+        float z = 2.0f * rng.uniform() - 1.0f, phi = 2.0f * kPi * rng.uniform();
+        float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+        glm::vec3 n(r * std::cos(phi), r * std::sin(phi), z);
+        glm::vec3 exact = scene::bruteForceIrradiance(env, n), approx = (*this)(n);
+        for (int c = 0; c < 3; ++c)
+            if (exact[c] > 1e-6f)
+                mMaxRelError = std::max(mMaxRelError, double(std::abs(approx[c] - exact[c]) / exact[c]));
+    }
+}
+
+glm::vec3 IrradianceTable::operator()(glm::vec3 n) const {
+    glm::vec2 uv = scene::dirToLatLongUv(n);
+    float fx = uv.x * mWidth - 0.5f, fy = std::clamp(uv.y * mHeight - 0.5f, 0.0f, mHeight - 1.0f);
+    int x0 = int(std::floor(fx)), y0 = int(fy);
+    float tx = fx - float(x0), ty = fy - float(y0);
+    auto at = [&](int x, int y) {
+        x = ((x % mWidth) + mWidth) % mWidth;
+        y = std::clamp(y, 0, mHeight - 1);
+        return mTable[std::size_t(y) * mWidth + x];
+    };
+    return glm::mix(glm::mix(at(x0, y0), at(x0 + 1, y0), tx),
+                    glm::mix(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx), ty);
+}
+
+void parallelFor(int count, int threads, const std::string& label,
+                 const std::function<void(int)>& fn) {
+    std::atomic<int> next{0}, done{0};
+    auto start = std::chrono::steady_clock::now();
+    auto worker = [&](bool reports) {
+        int lastPercent = -1;
+        for (int i; (i = next.fetch_add(1)) < count;) {
+            fn(i);
+            int d = done.fetch_add(1) + 1;
+            if (!reports || label.empty()) continue;
+            int percent = int(100.0 * d / count);
+            if (percent / 10 != lastPercent / 10) {
+                double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+                std::fprintf(stderr, "  %s: %3d%% (%.1f s)\n", label.c_str(), percent, s);
+                lastPercent = percent;
+            }
+        }
+    };
+    std::vector<std::jthread> pool;
+    for (int t = 1; t < std::max(threads, 1); ++t) pool.emplace_back(worker, false);
+    worker(true);
+}
+
+Image traceAo(const RayScene& rays, const GBuffer& g, const ReferenceOptions& o,
+              double* stdErrMean) {
+    Image ao(g.width, g.height, 1, 1.0f);
+    std::vector<double> stdErr(g.position.size(), 0.0);
+    const int side = std::max(1, int(std::lround(std::sqrt(double(o.aoRays)))));
+    const int n = side * side;
+    parallelFor(g.height, o.threads, o.progress ? "reference ao" : "", [&](int y) {
+        for (int x = 0; x < g.width; ++x) {
+            std::size_t i = std::size_t(y) * g.width + x;
+            if (!g.geometry[i]) continue;
+            Rng rng(o.seed * 0x100000001B3ull + i);
+            glm::vec3 nrm = g.normal[i], t, b;
+            orthonormalBasis(nrm, t, b);
+            glm::vec3 origin = g.position[i] + nrm * surfaceOffset(g.viewDepth[i]);
+            double sum = 0.0, sum2 = 0.0;
+            for (int k = 0; k < n; ++k) {
+                // Jittered strata over the unit square, mapped to cosine-weighted directions.
+                float u1 = (float(k % side) + rng.uniform()) / side;
+                float u2 = (float(k / side) + rng.uniform()) / side;
+                float r = std::sqrt(u2), phi = 2.0f * kPi * u1;
+                glm::vec3 d = t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
+                              nrm * std::sqrt(std::max(0.0f, 1.0f - u2));
+                float hit = rays.hitDistance(origin, d, o.aoRadius);
+                double occ = std::isfinite(hit) ? ssaoFalloff(hit / o.aoRadius) : 0.0;
+                sum += occ;
+                sum2 += occ * occ;
+            }
+            double mean = sum / n, var = std::max(0.0, sum2 / n - mean * mean);
+            ao.data[i] = float(1.0 - mean);
+            stdErr[i] = std::sqrt(var / std::max(n - 1, 1));
+        }
+    });
+    if (stdErrMean) {
+        double s = 0.0;
+        std::size_t c = 0;
+        for (std::size_t i = 0; i < stdErr.size(); ++i)
+            if (g.geometry[i]) s += stdErr[i], ++c;
+        *stdErrMean = c ? s / c : 0.0;
+    }
+    return ao;
+}
+
+Reference traceReference(const RayScene& rays, const GBuffer& g, glm::vec3 sunDir,
+                         const IrradianceTable* env, const ReferenceOptions& o) {
+    auto t0 = std::chrono::steady_clock::now();
+    Reference ref;
+    ref.geometry = g.geometry;
+    ref.shadow = Image(g.width, g.height, 1, 1.0f);
+    ref.irradiance = Image(g.width, g.height, 3, 0.0f);
+    sunDir = glm::normalize(sunDir);
+    parallelFor(g.height, o.threads, o.progress ? "reference shadow+sky" : "", [&](int y) {
+        for (int x = 0; x < g.width; ++x) {
+            std::size_t i = std::size_t(y) * g.width + x;
+            if (!g.geometry[i]) continue;
+            glm::vec3 origin = g.position[i] + g.normal[i] * surfaceOffset(g.viewDepth[i]);
+            // A directional light has one direction: a single ray is the exact visibility of
+            // the pixel centre, so this term of the reference has no noise.
+            bool blocked = rays.occluded(origin, sunDir, std::numeric_limits<float>::infinity());
+            ref.shadow.data[i] = blocked ? 0.0f : 1.0f;
+            if (env) {
+                glm::vec3 e = (*env)(g.normal[i]);
+                for (int c = 0; c < 3; ++c) ref.irradiance.data[i * 3 + c] = e[c];
+            }
+        }
+    });
+    ref.ao = traceAo(rays, g, o, &ref.aoStdErrMean);
+    // Per-pixel worst case of the AO estimate's standard error: a Bernoulli-like variable in
+    // [0, 1] has variance <= 1/4.
+    ref.aoStdErrMax = 0.5 / std::sqrt(double(std::max(o.aoRays - 1, 1)));
+    ref.irradianceMaxRelError = env ? env->maxRelativeError() : 0.0;
+    ref.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return ref;
+}
+
+Image diffuseTruth(const Image& gpuDiffuse, const GBuffer& g, const std::array<glm::vec3, 9>& sh,
+                   const Image& irradiance) {
+    gpu::vec4 shArr[9];
+    for (int i = 0; i < 9; ++i) shArr[i] = gpu::vec4(sh[i], 0.0f);
+    Image out(gpuDiffuse.width, gpuDiffuse.height, 3, 0.0f);
+    for (std::size_t i = 0; i < out.pixels(); ++i) {
+        if (!g.geometry[i]) continue;
+        glm::vec3 eSh = gpu::shIrradiance(shArr, g.normal[i]);
+        for (int c = 0; c < 3; ++c) {
+            // Where SH irradiance rings to ~0 the albedo cannot be recovered; such pixels keep
+            // the renderer's value (they are rare and dark; counted as zero error).
+            float d = gpuDiffuse.data[i * gpuDiffuse.channels + c];
+            out.data[i * 3 + c] = eSh[c] > 1e-4f ? d * irradiance.data[i * 3 + c] / eSh[c] : d;
+        }
+    }
+    return out;
+}
+
+}  // namespace bodhi::accuracy

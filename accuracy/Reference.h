@@ -1,0 +1,118 @@
+#pragma once
+// The CPU reference (Embree 3): ground truth for the three approximations the renderer makes.
+//   shadow  <- binary visibility of the sun along one ray per pixel (exact for a directional light)
+//   ssao    <- cosine-weighted hemisphere rays of length R with the SSAO kernel's falloff
+//   diffuse <- SH9 irradiance replaced by brute-force integration of the sky
+// It starts from the renderer's own G-buffer (depth + normals read back as EXR) so that both
+// sides shade exactly the same surface points with the same normals.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <glm/glm.hpp>
+
+#include "accuracy/Metrics.h"
+#include "protocol/FrameImage.h"
+#include "renderer/scene/Environment.h"
+#include "renderer/scene/Scene.h"
+
+namespace bodhi::accuracy {
+
+/// World-space surface points of the rasterised frame, rows top to bottom.
+struct GBuffer {
+    int width = 0;
+    int height = 0;
+    std::vector<glm::vec3> position;
+    std::vector<glm::vec3> normal;  ///< world, unit (after normal mapping)
+    std::vector<float> viewDepth;   ///< linear view depth
+    Mask geometry;                  ///< 1 = a surface, 0 = sky
+};
+
+/// The depth and normals stages of `frame` (rendered with ImageFormat::Exr) turned back into
+/// world positions with the frame's inverse view-projection. Throws if a stage is missing.
+GBuffer gbufferFromFrame(const protocol::FrameImage& frame, const glm::mat4& invViewProj);
+
+/// One channel of a stage's raw float data (rows top to bottom), or all of RGB (channels = 3).
+Image stageImage(const protocol::FrameImage& frame, protocol::Stage stage, int channels = 1);
+
+/// The focus bounds the renderer frames the camera on (its largest mesh), computed on the CPU
+/// scene the same way SceneGpu does.
+scene::Bounds focusBounds(const scene::Scene& scene);
+
+/// Embree device + scene over the same world-space triangles the renderer draws.
+class RayScene {
+public:
+    explicit RayScene(const scene::Scene& scene, int threads = 2);
+    ~RayScene();
+    RayScene(const RayScene&) = delete;
+    RayScene& operator=(const RayScene&) = delete;
+    bool occluded(glm::vec3 origin, glm::vec3 dir, float tFar) const;
+    /// Distance to the nearest hit within tFar, or +infinity.
+    float hitDistance(glm::vec3 origin, glm::vec3 dir, float tFar) const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> mImpl;
+};
+
+/// Expected occlusion of one SSAO sample against an occluder at d / R along its direction: the
+/// probability that a kernel sample lies beyond the hit, for the kernel of ssaoKernel() in the
+/// limit of many samples (|s| = u * mix(0.1, 1, t^2), u and t uniform). 1 at 0, 0 at 1.
+float ssaoFalloff(float distanceOverRadius);
+
+/// Sky irradiance E(n) by brute force (scene::bruteForceIrradiance) tabulated over directions
+/// and interpolated bilinearly: the integral is smooth in n, so a table of a few thousand
+/// normals replaces millions of per-pixel integrals. maxRelativeError() states what the table
+/// costs in accuracy, measured against direct brute force at fixed random normals.
+class IrradianceTable {
+public:
+    explicit IrradianceTable(const scene::LatLong& env, int width = 128, int height = 64);
+    glm::vec3 operator()(glm::vec3 n) const;
+    double maxRelativeError() const { return mMaxRelError; }
+
+private:
+    int mWidth, mHeight;
+    std::vector<glm::vec3> mTable;
+    double mMaxRelError = 0.0;
+};
+
+struct ReferenceOptions {
+    int aoRays = 256;         ///< per pixel, rounded to a square for jittered strata
+    float aoRadius = 0.35f;   ///< view units (the SSAO radius it is the truth for)
+    int threads = 2;
+    std::uint64_t seed = 7;
+    bool progress = true;     ///< progress lines on stderr
+};
+
+struct Reference {
+    Image shadow;      ///< 1 = sun visible
+    Image ao;          ///< ambient visibility, 1 = open (what the ssao stage holds)
+    Image irradiance;  ///< RGB, brute-force sky irradiance at the pixel's normal
+    Mask geometry;
+    double aoStdErrMean = 0.0;  ///< mean per-pixel standard error of `ao` (strata ignored: upper bound)
+    double aoStdErrMax = 0.0;
+    double irradianceMaxRelError = 0.0;
+    double seconds = 0.0;
+};
+
+/// Traces the reference for every geometry pixel of `gbuffer`. `sunDir` points towards the sun.
+/// `env` may be null when only shadow and AO are wanted.
+Reference traceReference(const RayScene& rays, const GBuffer& gbuffer, glm::vec3 sunDir,
+                         const IrradianceTable* env, const ReferenceOptions& options);
+/// Only the AO (for the radius sweep, where the shadow and sky truth do not change).
+Image traceAo(const RayScene& rays, const GBuffer& gbuffer, const ReferenceOptions& options,
+              double* stdErrMean = nullptr);
+
+/// The truth for the diffuse stage: the renderer's diffuse (albedo x E_sh / pi) with E_sh
+/// replaced by the brute-force irradiance, i.e. diffuse * E_ref / E_sh per channel.
+Image diffuseTruth(const Image& gpuDiffuse, const GBuffer& gbuffer,
+                   const std::array<glm::vec3, 9>& sh, const Image& irradiance);
+
+/// Runs fn(i) for i in [0, count) on `threads` threads (work taken row by row from a counter);
+/// thread 0 prints `label` progress on stderr when label is non-empty.
+void parallelFor(int count, int threads, const std::string& label,
+                 const std::function<void(int)>& fn);
+
+}  // namespace bodhi::accuracy

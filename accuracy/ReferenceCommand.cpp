@@ -1,0 +1,146 @@
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "accuracy/CommandArgs.h"
+#include "accuracy/Commands.h"
+#include "accuracy/Evaluation.h"
+#include "accuracy/JsonOut.h"
+#include "accuracy/StressScenes.h"
+#include "codec/ImageCodec.h"
+
+namespace bodhi::accuracy {
+namespace {
+
+const char* kUsage = R"(usage: bodhi reference [options]
+  --scene PATH            glTF scene (default: the built-in dragon scene)
+  --stress NAME           a generated stress scene instead: stacked, thin or grazing
+  --size WxH              frame size (default 320x180)
+  --sky NAME              environment (default: the renderer's default sky)
+  --light-dir x,y,z       direction the sun's light travels
+  --ao-rays N             AO rays per pixel, rounded to a square (default 256)
+  --threads N             tracing threads (default 2)
+  --shadow-map-size N --poisson-taps N --bleed X --ssao-samples N --ssao-radius X
+  --ssao-blur-taps N      the renderer's quality to score against the reference
+  -o, --output PREFIX     writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of
+                          shadow and ao, and PREFIX_errors.json
+)";
+
+void writeExr(const std::string& path, const Image& img) {
+    std::vector<float> rgba(img.pixels() * 4, 1.0f);
+    for (std::size_t p = 0; p < img.pixels(); ++p)
+        for (int c = 0; c < 3; ++c)
+            rgba[p * 4 + c] = img.data[p * img.channels + (img.channels == 1 ? 0 : c)];
+    codec::writeFile(path, codec::encodeExr(rgba, img.width, img.height));
+}
+
+// An 8-bit view for looking at: scalar truth as grey, clamped to [0, 1].
+void writePng(const std::string& path, const Image& img) {
+    std::vector<std::uint8_t> rgba(img.pixels() * 4, 255);
+    for (std::size_t p = 0; p < img.pixels(); ++p)
+        for (int c = 0; c < 3; ++c) {
+            float v = std::clamp(img.data[p * img.channels + (img.channels == 1 ? 0 : c)], 0.0f, 1.0f);
+            rgba[p * 4 + c] = std::uint8_t(std::lround(v * 255.0f));
+        }
+    codec::writeFile(path, codec::encodePng(rgba, img.width, img.height));
+}
+
+}  // namespace
+
+int referenceCommand(int argc, char** argv) {
+    SceneCase sc;
+    sc.name = "default";
+    sc.desc.width = 320;
+    sc.desc.height = 180;
+    std::string output, stress;
+    ReferenceOptions ro;
+    try {
+        std::vector<std::string> args(argv + 1, argv + argc);
+        for (std::size_t i = 0; i < args.size(); ++i) {
+            const std::string& a = args[i];
+            auto val = [&]() -> const std::string& {
+                if (i + 1 >= args.size()) throw cli::UsageError(a + " needs a value");
+                return args[++i];
+            };
+            if (a == "--help" || a == "-h") {
+                std::fputs(kUsage, stdout);
+                return 0;
+            } else if (a == "--scene") sc.scenePath = val(), sc.name = "scene";
+            else if (a == "--stress") stress = val();
+            else if (a == "--size") cli::size(val(), sc.desc);
+            else if (a == "--sky") sc.desc.sky = val();
+            else if (a == "--light-dir") sc.desc.light.direction = cli::vec3(a, val());
+            else if (a == "--ao-rays") ro.aoRays = int(cli::number(a, val(), 1, 65536));
+            else if (a == "--threads") ro.threads = int(cli::number(a, val(), 1, 256));
+            else if (a == "-o" || a == "--output") output = val();
+            else if (!cli::qualityFlag(a, i + 1 < args.size() ? args[i + 1] : "", sc.desc.quality))
+                throw cli::UsageError("unknown option '" + a + "'");
+            else ++i;
+        }
+    } catch (const cli::UsageError& e) {
+        std::fprintf(stderr, "bodhi reference: %s\n%s", e.what(), kUsage);
+        return 2;
+    }
+    try {
+        std::string assetDir = render::resolveAssetDir("");
+        if (!stress.empty()) {
+            std::string dir = std::filesystem::temp_directory_path() / "bodhi-stress";
+            std::filesystem::create_directories(dir);
+            std::string path = dir + "/" + stress + ".glb";
+            writeStressScene(stress, path);
+            sc = stressSceneCase(stress, path, sc.desc);
+        }
+        ro.aoRadius = sc.desc.quality.ssaoRadius;
+        render::RendererOptions opts;
+        opts.scenePath = sc.scenePath;
+        opts.log = false;
+        render::Renderer renderer(opts);
+        Evaluator ev(renderer, sc, assetDir, ro);
+        const Reference& ref = ev.reference();
+        auto frame = ev.render(sc.desc);
+        TermErrors e = ev.score(frame, sc.desc.quality.ssaoRadius);
+        int side = int(std::lround(std::sqrt(double(ro.aoRays))));
+        std::printf("reference of '%s' at %dx%d: %.1f s on %d threads\n", sc.name.c_str(),
+                    sc.desc.width, sc.desc.height, ref.seconds, ro.threads);
+        std::printf("  its own noise: shadow exact (one ray to a directional light); ao %d rays, "
+                    "mean standard error %.4f (worst pixel <= %.4f); irradiance table max "
+                    "relative error %.2e\n",
+                    side * side, ref.aoStdErrMean, ref.aoStdErrMax, ref.irradianceMaxRelError);
+        std::printf("  shadow   MAE %.4f, lit-but-dark %.2f%%, dark-but-lit (bleeding) %.2f%%\n",
+                    e.shadowMae, 100 * e.shadowLitButDark, 100 * e.shadowDarkButLit);
+        std::printf("  ssao     MAE %.4f, RMSE %.4f\n", e.aoMae, e.aoRmse);
+        std::printf("  diffuse  relative MAE %.4f (SH9 against brute force)\n", e.diffuseRelMae);
+        std::printf("  final    PSNR %.2f dB, SSIM %.4f (against the top-quality render)\n",
+                    e.finalPsnr, e.finalSsim);
+        if (!output.empty()) {
+            writeExr(output + "_shadow.exr", ref.shadow);
+            writeExr(output + "_ao.exr", ref.ao);
+            writePng(output + "_shadow.png", ref.shadow);
+            writePng(output + "_ao.png", ref.ao);
+            writeExr(output + "_diffuse.exr",
+                     diffuseTruth(stageImage(frame, protocol::Stage::Diffuse, 3), ev.gbuffer(), ev.sh(),
+                                  ref.irradiance));
+            nlohmann::json j = {{"scene", sc.name},
+                                {"width", sc.desc.width},
+                                {"height", sc.desc.height},
+                                {"quality", toJson(sc.desc.quality)},
+                                {"errors", toJson(e)},
+                                {"aoRays", side * side},
+                                {"aoStdErrMean", ref.aoStdErrMean},
+                                {"irradianceMaxRelError", ref.irradianceMaxRelError},
+                                {"seconds", ref.seconds}};
+            std::ofstream(output + "_errors.json") << j.dump(2) << "\n";
+            std::printf("wrote %s_{shadow,ao,diffuse}.exr and %s_errors.json\n", output.c_str(),
+                        output.c_str());
+        }
+    } catch (const std::exception& ex) {
+        std::fprintf(stderr, "bodhi reference: %s\n", ex.what());
+        return 1;
+    }
+    return 0;
+}
+
+}  // namespace bodhi::accuracy

@@ -1,0 +1,207 @@
+#include "accuracy/Sweep.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "accuracy/JsonOut.h"
+#include "codec/ImageCodec.h"
+
+namespace bodhi::accuracy {
+namespace {
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+double frameGpuMs(const protocol::FrameImage& f) {
+    double ms = 0;
+    for (const auto& p : f.passes)
+        if (p.name != "view") ms += p.gpuMs;  // the 8-bit display views exist only for readback
+    return ms;
+}
+
+void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpeg, double& scale) {
+    if (knob == "shadowMapSize") q.shadowMapSize = int(v);
+    else if (knob == "poissonTaps") q.poissonTaps = int(v);
+    else if (knob == "bleedReduction") q.bleedReduction = float(v);
+    else if (knob == "ssaoSamples") q.ssaoSamples = int(v);
+    else if (knob == "ssaoRadius") q.ssaoRadius = float(v);
+    else if (knob == "ssaoBlurTaps") q.ssaoBlurTaps = int(v);
+    else if (knob == "jpegQuality") jpeg = int(v);
+    else if (knob == "resolutionScale") scale = v;
+    else if (knob != "default") throw std::invalid_argument("unknown knob " + knob);
+}
+
+}  // namespace
+
+const std::vector<std::string>& knobNames() {
+    static const std::vector<std::string> names = {
+        "shadowMapSize", "poissonTaps",  "bleedReduction", "ssaoSamples",
+        "ssaoRadius",    "ssaoBlurTaps", "jpegQuality",    "resolutionScale"};
+    return names;
+}
+
+std::vector<double> knobValues(const std::string& knob) {
+    if (knob == "shadowMapSize") return {256, 512, 1024, 2048, 4096};
+    if (knob == "poissonTaps") return {1, 4, 8, 12, 16, 24, 32};
+    if (knob == "bleedReduction") return {0.0, 0.1, 0.2, 0.3, 0.5, 0.7};
+    if (knob == "ssaoSamples") return {4, 8, 10, 16, 32, 64};
+    if (knob == "ssaoRadius") return {0.15, 0.25, 0.35, 0.5, 0.75};
+    if (knob == "ssaoBlurTaps") return {0, 4, 9, 16, 25};
+    if (knob == "jpegQuality") return {40, 60, 75, 85, 95};
+    if (knob == "resolutionScale") return {0.5, 0.75, 1.0};
+    throw std::invalid_argument("unknown knob " + knob);
+}
+
+std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
+    const SceneCase& sc = ev.sceneCase();
+    std::vector<std::pair<std::string, double>> settings{{"default", 0}};
+    for (const auto& k : knobNames())
+        for (double v : knobValues(k)) settings.emplace_back(k, v);
+    std::vector<SweepRow> rows;
+    auto t0 = std::chrono::steady_clock::now();
+    for (std::size_t s = 0; s < settings.size(); ++s) {
+        const auto& [knob, value] = settings[s];
+        SweepRow row;
+        row.scene = sc.name;
+        row.knob = knob;
+        row.value = value;
+        row.quality = sc.desc.quality;
+        row.jpegQuality = sc.desc.jpegQuality;
+        applyKnob(knob, value, row.quality, row.jpegQuality, row.resolutionScale);
+        protocol::FrameDesc d = sc.desc;
+        d.quality = row.quality;
+        d.width = std::max(16, int(std::lround(sc.desc.width * row.resolutionScale)));
+        d.height = std::max(16, int(std::lround(sc.desc.height * row.resolutionScale)));
+        std::vector<double> ms;
+        protocol::FrameImage frame;
+        for (int r = 0; r < std::max(o.repeats, 1); ++r) {
+            frame = ev.render(d);
+            ms.push_back(frameGpuMs(frame));
+        }
+        row.gpuMs = median(ms);
+        row.costMs = row.gpuMs;
+        row.errors = ev.score(frame, row.quality.ssaoRadius);
+        if (knob == "jpegQuality") {
+            // JPEG is CPU work after readback: its cost is the encoder's wall time.
+            const protocol::StageImage* fin = nullptr;
+            for (const auto& st : frame.stages)
+                if (st.stage == protocol::Stage::Final) fin = &st;
+            std::vector<double> enc;
+            std::vector<std::uint8_t> bytes;
+            for (int r = 0; r < 5; ++r) {
+                auto e0 = std::chrono::steady_clock::now();
+                bytes = codec::encodeJpeg(fin->rgba8, fin->width, fin->height, row.jpegQuality);
+                enc.push_back(std::chrono::duration<double, std::milli>(
+                                  std::chrono::steady_clock::now() - e0).count());
+            }
+            row.costMs += median(enc);
+            auto decoded = codec::decodeJpeg(bytes);
+            ev.scoreFinal(rgb8ToImage(decoded.rgba8, decoded.width, decoded.height), row.errors);
+        }
+        rows.push_back(row);
+        if (o.progress) {
+            double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            std::fprintf(stderr,
+                         "  sweep %s [%zu/%zu] %s=%g: %.1f ms, shadow %.4f, ao %.4f, diffuse %.4f, "
+                         "final %.2f dB / %.4f (%.0f s)\n",
+                         sc.name.c_str(), s + 1, settings.size(), knob.c_str(), value, row.costMs,
+                         row.errors.shadowMae, row.errors.aoMae, row.errors.diffuseRelMae,
+                         row.errors.finalPsnr, row.errors.finalSsim, el);
+        }
+    }
+    return rows;
+}
+
+namespace {
+const char* kCsvHeader =
+    "scene,knob,value,shadowMapSize,poissonTaps,bleedReduction,ssaoSamples,ssaoRadius,"
+    "ssaoBlurTaps,jpegQuality,resolutionScale,gpuMs,costMs,shadowMae,shadowLitButDark,"
+    "shadowDarkButLit,aoMae,aoRmse,diffuseRelMae,finalPsnr,finalSsim";
+}
+
+void writeCsv(const std::string& path, const std::vector<SweepRow>& rows) {
+    std::ofstream out(path);
+    if (!out) throw std::runtime_error("cannot write " + path);
+    out << kCsvHeader << "\n";
+    char buf[512];
+    for (const auto& r : rows) {
+        const auto& q = r.quality;
+        const auto& e = r.errors;
+        std::snprintf(buf, sizeof buf,
+                      "%s,%s,%g,%d,%d,%g,%d,%g,%d,%d,%g,%.3f,%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
+                      "%.3f,%.6f\n",
+                      r.scene.c_str(), r.knob.c_str(), r.value, q.shadowMapSize, q.poissonTaps,
+                      q.bleedReduction, q.ssaoSamples, q.ssaoRadius, q.ssaoBlurTaps, r.jpegQuality,
+                      r.resolutionScale, r.gpuMs, r.costMs, e.shadowMae, e.shadowLitButDark,
+                      e.shadowDarkButLit, e.aoMae, e.aoRmse, e.diffuseRelMae, e.finalPsnr, e.finalSsim);
+        out << buf;
+    }
+}
+
+std::vector<SweepRow> readCsv(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot read " + path);
+    std::string line;
+    std::getline(in, line);
+    if (line != kCsvHeader) throw std::runtime_error(path + ": not a bodhi quality CSV");
+    std::vector<SweepRow> rows;
+    while (std::getline(in, line)) {
+        if (line.empty()) continue;
+        std::vector<std::string> f;
+        std::stringstream ss(line);
+        for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+        if (f.size() != 21) throw std::runtime_error(path + ": bad row '" + line + "'");
+        SweepRow r;
+        r.scene = f[0];
+        r.knob = f[1];
+        r.value = std::stod(f[2]);
+        r.quality.shadowMapSize = std::stoi(f[3]);
+        r.quality.poissonTaps = std::stoi(f[4]);
+        r.quality.bleedReduction = std::stof(f[5]);
+        r.quality.ssaoSamples = std::stoi(f[6]);
+        r.quality.ssaoRadius = std::stof(f[7]);
+        r.quality.ssaoBlurTaps = std::stoi(f[8]);
+        r.jpegQuality = std::stoi(f[9]);
+        r.resolutionScale = std::stod(f[10]);
+        r.gpuMs = std::stod(f[11]);
+        r.costMs = std::stod(f[12]);
+        auto& e = r.errors;
+        e.shadowMae = std::stod(f[13]);
+        e.shadowLitButDark = std::stod(f[14]);
+        e.shadowDarkButLit = std::stod(f[15]);
+        e.aoMae = std::stod(f[16]);
+        e.aoRmse = std::stod(f[17]);
+        e.diffuseRelMae = std::stod(f[18]);
+        e.finalPsnr = std::stod(f[19]);
+        e.finalSsim = std::stod(f[20]);
+        rows.push_back(r);
+    }
+    return rows;
+}
+
+void writeJson(const std::string& path, const std::vector<SweepRow>& rows) {
+    nlohmann::json arr = nlohmann::json::array();
+    for (const auto& r : rows)
+        arr.push_back({{"scene", r.scene},
+                       {"knob", r.knob},
+                       {"value", r.value},
+                       {"quality", toJson(r.quality)},
+                       {"jpegQuality", r.jpegQuality},
+                       {"resolutionScale", r.resolutionScale},
+                       {"gpuMs", r.gpuMs},
+                       {"costMs", r.costMs},
+                       {"errors", toJson(r.errors)}});
+    std::ofstream out(path);
+    if (!out) throw std::runtime_error("cannot write " + path);
+    out << arr.dump(2) << "\n";
+}
+
+}  // namespace bodhi::accuracy
