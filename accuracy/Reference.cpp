@@ -42,9 +42,10 @@ void orthonormalBasis(glm::vec3 n, glm::vec3& t, glm::vec3& b) {
 }
 
 // Ray origins are pushed off the surface by a distance that grows with view depth: the 24-bit
-// depth buffer's reconstruction error grows with depth squared over near, this covers it at the
-// default framing with margin, and stays far below the SSAO radius.
-float surfaceOffset(float viewDepth) { return 1e-4f + 1e-3f * viewDepth; }
+// depth buffer's reconstruction error grows with depth squared over near (about 1e-5 at depth 3
+// with the framing camera's near plane); 2e-4 per unit of depth covers it 20-fold while staying
+// near 0.2% of the default SSAO radius, so the offset barely biases the AO's hit distances.
+float surfaceOffset(float viewDepth) { return 1e-5f + 2e-4f * viewDepth; }
 
 }  // namespace
 

@@ -3,4 +3,5 @@
 include(GoogleTest)
 add_subdirectory(unit)
 add_subdirectory(renderer)
+add_subdirectory(accuracy)
 add_subdirectory(server)

@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""Speed-against-accuracy chart of a `bodhi quality` sweep (matplotlib).
+
+usage: plot_quality.py quality.csv OUTDIR
+Writes OUTDIR/quality_<scene>.svg and .png: one panel per term, milliseconds per frame on x,
+error on y, one marker colour per knob, the Pareto front (no other setting is both cheaper and
+more accurate) drawn as a step line, the starting (default) setting ringed.
+"""
+import csv
+import os
+import sys
+from collections import defaultdict
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+TERMS = [
+    ("shadowMae", "shadow: MAE vs ray-traced visibility"),
+    ("aoMae", "ssao: MAE vs ray-traced AO"),
+    ("diffuseRelMae", "diffuse: relative MAE vs brute-force sky"),
+    ("finalDssim", "final: 1 - SSIM vs top-quality frame"),
+]
+
+
+def pareto(points):
+    """Indices of points not dominated in (cost, error), sorted by cost."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], float("inf")
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def main():
+    path, outdir = sys.argv[1], sys.argv[2]
+    rows = defaultdict(list)
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            r["finalDssim"] = str(1.0 - float(r["finalSsim"]))
+            rows[r["scene"]].append(r)
+    for scene, rs in rows.items():
+        knobs = sorted({r["knob"] for r in rs if r["knob"] != "default"})
+        colours = {k: plt.cm.tab10(i) for i, k in enumerate(knobs)}
+        fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+        for ax, (term, title) in zip(axes.flat, TERMS):
+            pts = [(float(r["costMs"]), float(r[term]), r) for r in rs
+                   if r[term] not in ("", "nan")]
+            for k in knobs:
+                kp = [(c, e) for c, e, r in pts if r["knob"] == k]
+                ax.scatter([p[0] for p in kp], [p[1] for p in kp], s=22, color=colours[k],
+                           label=k, zorder=3)
+            for c, e, r in pts:
+                if r["knob"] == "default":
+                    ax.scatter([c], [e], s=90, facecolors="none", edgecolors="black",
+                               label="default", zorder=4)
+            front = pareto([(c, e) for c, e, _ in pts])
+            fx = [pts[i][0] for i in front]
+            fy = [pts[i][1] for i in front]
+            ax.step(fx, fy, where="post", color="black", lw=1.2, alpha=0.7,
+                    label="Pareto front", zorder=2)
+            ax.set_title(title, fontsize=10)
+            ax.set_xlabel("ms per frame (llvmpipe: CPU time)")
+            ax.set_ylabel("error")
+            ax.grid(alpha=0.3)
+        handles, labels = axes.flat[0].get_legend_handles_labels()
+        seen = {}
+        for h, lab in zip(handles, labels):
+            seen.setdefault(lab, h)
+        fig.legend(seen.values(), seen.keys(), loc="lower center", ncol=5, fontsize=9)
+        fig.suptitle(f"bodhi quality sweep, scene '{scene}'")
+        fig.tight_layout(rect=(0, 0.07, 1, 0.96))
+        for ext in ("svg", "png"):
+            out = os.path.join(outdir, f"quality_{scene}.{ext}")
+            fig.savefig(out, dpi=80)
+            print("wrote", out)
+        plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
