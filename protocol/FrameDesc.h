@@ -27,7 +27,7 @@ struct Camera {
 struct DirectionalLight {
     Vec3 direction{0.5f, -0.72f, -0.48f};  ///< direction the light travels (towards the scene)
     Vec3 color{1.0f, 0.95f, 0.88f};        ///< linear RGB, each in [0, 1000]
-    float intensity = 4.0f;                ///< [0, 1000]
+    float intensity = 12.0f;               ///< [0, 1000]
 };
 
 /// Point lights placed on a ring around the directional light's axis (as in the original demo);
@@ -61,7 +61,7 @@ struct FrameDesc {
     std::optional<Camera> camera;  ///< absent: the scene's own framing camera
     DirectionalLight light;
     PointLights pointLights;
-    float exposure = 0.8f;       ///< linear multiplier, (0, 1000]
+    float exposure = 0.42f;      ///< linear multiplier, (0, 1000]
     std::string sky = "default";  ///< environment name (GET /api/v1/scenes lists them)
     Quality quality;
     ImageFormat format = ImageFormat::Jpeg;

@@ -233,7 +233,7 @@ components:
           properties:
             direction: {$ref: '#/components/schemas/Vec3'}
             color: {$ref: '#/components/schemas/Vec3'}
-            intensity: {type: number, minimum: 0, maximum: 1000, default: 3}
+            intensity: {type: number, minimum: 0, maximum: 1000, default: 12}
         point_lights:
           type: object
           additionalProperties: false
@@ -241,7 +241,7 @@ components:
             count: {type: integer, minimum: 0, maximum: 4096, default: 12}
             intensity: {type: number, minimum: 0, maximum: 1000, default: 1.5}
             radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 1.6}
-        exposure: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 1}
+        exposure: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 0.42}
         quality:
           type: object
           additionalProperties: false

@@ -70,7 +70,7 @@ const std::vector<Option>& options() {
          intField(&ServerConfig::port, 0, 65535)},
         {"--ws-port", "BODHI_WS_PORT", "extra WebSocket port; 0 = same as --port (0)",
          intField(&ServerConfig::wsPort, 0, 65535)},
-        {"--gpu", "BODHI_GPU", "EGL device index (0)", intField(&ServerConfig::gpu, 0, 1024)},
+        {"--gpu", "BODHI_GPU", "EGL device index (-1: first hardware device, else software)", intField(&ServerConfig::gpu, -1, 1024)},
         {"--scene", "BODHI_SCENE", "scene to load (default)", stringField(&ServerConfig::scene)},
         {"--max-sessions", "BODHI_MAX_SESSIONS", "concurrent sessions (16)",
          intField(&ServerConfig::maxSessions, 1, 100000)},

@@ -11,7 +11,7 @@ struct ServerConfig {
     std::string host = "127.0.0.1";
     int port = 8080;        ///< 0 = any free port (tests)
     int wsPort = 0;         ///< 0 = WebSocket on `port` too; else an extra listener for it
-    int gpu = 0;            ///< EGL device index handed to the renderer factory
+    int gpu = -1;           ///< EGL device index for the renderer; -1: first hardware, else software
     std::string scene = "default";
     int maxSessions = 16;
     int maxSize = 4096;     ///< largest width or height a client may ask for (413 beyond)
