@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
         return bodhi::server::serveCommand(argc - 1, argv + 1, [](int gpu, const std::string& scene) {
             bodhi::render::RendererOptions o;
             o.gpuIndex = gpu;
-            o.scenePath = scene;
+            o.scenePath = scene == "default" ? std::string() : scene;  // "default": the built dragon scene
             return std::unique_ptr<bodhi::protocol::FrameRenderer>(std::make_unique<bodhi::render::Renderer>(o));
         });
 #endif
