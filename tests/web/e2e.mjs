@@ -1,0 +1,243 @@
+// End-to-end test of the web client in a real browser against a real `bodhi serve`.
+//   node tests/web/e2e.mjs [path/to/bodhi]        (or BODHI_BIN=...)
+// Needs Debian's chromium (/usr/bin/chromium, or CHROMIUM=...) and web-client's npm packages
+// (playwright-core); builds web-client/dist first if it is missing. Writes docs/images/client.png
+// (BODHI_SCREENSHOT=path to write elsewhere, =0 for none). Prints one line per check and a summary.
+import { spawn, execFileSync } from 'node:child_process';
+import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const root = resolve(dirname(fileURLToPath(import.meta.url)), '../..');
+const webDir = join(root, 'web-client');
+const dist = join(webDir, 'dist');
+const bodhi = process.argv[2] ?? process.env.BODHI_BIN ?? join(root, 'build/app/bodhi');
+const chromium = process.env.CHROMIUM ?? '/usr/bin/chromium';
+const shotPath = process.env.BODHI_SCREENSHOT ?? join(root, 'docs/images/client.png');
+const TOTAL_MS = Number(process.env.BODHI_E2E_TIMEOUT_MS ?? 85000);
+const t0 = Date.now();
+const results = [];
+let server = null;
+let browser = null;
+let userDir = null;
+
+const log = (...a) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1)}s]`, ...a);
+function check(name, ok, detail = '') {
+  results.push({ name, ok, detail });
+  log(`${ok ? 'PASS' : 'FAIL'} ${name}${detail ? ` — ${detail}` : ''}`);
+  if (!ok) throw new Error(`check failed: ${name}`);
+}
+
+function killServer() {
+  if (server && server.exitCode === null && server.signalCode === null) {
+    try { server.kill('SIGKILL'); } catch { /* gone */ }
+  }
+}
+function cleanup() {
+  killServer();
+  if (userDir) try { rmSync(userDir, { recursive: true, force: true }); } catch { /* ignore */ }
+}
+process.on('exit', cleanup);
+for (const sig of ['SIGINT', 'SIGTERM', 'SIGHUP']) process.on(sig, () => { cleanup(); process.exit(1); });
+
+/** Starts `bodhi serve` on an ephemeral (or given) port; resolves with {proc, port}. */
+function startServer(port = 0) {
+  return new Promise((resolveP, reject) => {
+    const proc = spawn(bodhi, ['serve', '--port', String(port), '--web-root', dist, '--session-idle', '30'],
+      { stdio: ['ignore', 'pipe', 'pipe'] });
+    let out = '';
+    const timer = setTimeout(() => reject(new Error(`server did not start in 30 s:\n${out}`)), 30000);
+    const onData = (d) => {
+      out += d;
+      const m = out.match(/listening on http:\/\/[^:]+:(\d+)/);
+      if (m) { clearTimeout(timer); resolveP({ proc, port: Number(m[1]) }); }
+    };
+    proc.stdout.on('data', onData);
+    proc.stderr.on('data', onData);
+    proc.on('exit', (code) => { clearTimeout(timer); reject(new Error(`server exited (${code}):\n${out}`)); });
+    proc.on('error', (e) => { clearTimeout(timer); reject(e); });
+  });
+}
+
+async function waitFor(page, fn, arg, timeout, what) {
+  try {
+    await page.waitForFunction(fn, arg, { timeout, polling: 50 });
+    return true;
+  } catch {
+    log(`timed out (${timeout} ms) waiting for ${what}`);
+    return false;
+  }
+}
+
+/** A 48×27 RGB thumbnail of a canvas (the single view, or one grid cell). */
+const thumb = (page, sel) => page.evaluate((s) => {
+  const c = document.querySelector(s);
+  const t = document.createElement('canvas');
+  t.width = 48; t.height = 27;
+  const g = t.getContext('2d');
+  g.drawImage(c, 0, 0, 48, 27);
+  return Array.from(g.getImageData(0, 0, 48, 27).data).filter((_, i) => i % 4 !== 3);
+}, sel);
+const meanAbsDiff = (a, b) => a.reduce((s, v, i) => s + Math.abs(v - b[i]), 0) / a.length;
+const greyness = (a) => { // mean |r-g| + |g-b| over pixels
+  let s = 0;
+  for (let i = 0; i < a.length; i += 3) s += Math.abs(a[i] - a[i + 1]) + Math.abs(a[i + 1] - a[i + 2]);
+  return s / (a.length / 3);
+};
+const spread = (a) => Math.max(...a) - Math.min(...a);
+
+async function main() {
+  if (!existsSync(bodhi)) throw new Error(`no bodhi binary at ${bodhi} (pass it as the first argument or BODHI_BIN)`);
+  if (!existsSync(chromium)) throw new Error(`no chromium at ${chromium} (apt-get install chromium)`);
+  if (!existsSync(join(webDir, 'node_modules/playwright-core'))) {
+    log('web-client: npm ci');
+    execFileSync('npm', ['ci', '--no-audit', '--no-fund'], { cwd: webDir, stdio: 'inherit' });
+  }
+  if (!existsSync(join(dist, 'index.html'))) {
+    log('web-client: npm run build');
+    execFileSync('npm', ['run', 'build'], { cwd: webDir, stdio: 'inherit' });
+  }
+  const { chromium: pw } = createRequire(join(webDir, 'package.json'))('playwright-core');
+
+  let port;
+  ({ proc: server, port } = await startServer());
+  log(`bodhi serve on port ${port} (pid ${server.pid})`);
+
+  userDir = mkdtempSync(join(tmpdir(), 'bodhi-e2e-'));
+  // A fresh profile every run (playwright wants it as launchPersistentContext's argument).
+  browser = await pw.launchPersistentContext(userDir, {
+    executablePath: chromium,
+    headless: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+    viewport: { width: 1100, height: 620 },
+    deviceScaleFactor: 1,
+  });
+  const page = browser.pages()[0] ?? await browser.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+
+  // Small images and a small shadow map: llvmpipe renders on the CPU.
+  const patch = encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 512, ssao_samples: 8 } }));
+  const url = `http://127.0.0.1:${port}/?max=320&stats=1&patch=${patch}`;
+  let t = Date.now();
+  await page.goto(url, { waitUntil: 'load' });
+  check('page loads', (await page.title()).includes('Bodhi'), `${Date.now() - t} ms`);
+
+  const firstOk = await waitFor(page, () => window.bodhi?.drawn.count >= 1, null, 20000, 'a first frame');
+  const firstMs = Date.now() - t;
+  check('first frame shown', firstOk, `${firstMs} ms after navigation`);
+  // Wait for the frame with our size/quality (the session starts at the server's default desc).
+  await waitFor(page, () => window.bodhi.drawn.width <= 320 && window.bodhi.drawn.width > 0, null, 15000, 'the resized frame');
+  const before = await thumb(page, '#canvas');
+  check('frame is not blank', spread(before) > 40, `value spread ${spread(before)}`);
+
+  // Drag: orbit the camera; a new frame must differ from the old one.
+  const box = await page.locator('#canvas').boundingBox();
+  const cx = box.x + box.width / 2;
+  const cy = box.y + box.height / 2;
+  const idBefore = await page.evaluate(() => window.bodhi.drawn.frameId);
+  t = Date.now();
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  for (let i = 1; i <= 12; i++) {
+    await page.mouse.move(cx + i * 15, cy + i * 3);
+    await page.waitForTimeout(60);
+  }
+  await page.mouse.up();
+  const dragFrame = await waitFor(page, (id) => window.bodhi.drawn.frameId > id && window.bodhi.drawn.latency != null,
+    idBefore, 15000, 'a frame after the drag');
+  const dragMs = Date.now() - t;
+  const fpsText = await page.locator('#stat-fps td').textContent();
+  const after = await thumb(page, '#canvas');
+  const diff = meanAbsDiff(before, after);
+  check('drag changes the image', dragFrame && diff > 3, `mean abs diff ${diff.toFixed(1)}/255, ${dragMs} ms`);
+  const fps = parseFloat(fpsText);
+  check('stats show non-zero fps', fps > 0, `fps "${fpsText}", latency "${await page.locator('#stat-latency td').textContent()}"`);
+
+  // Let the still (full quality) frame arrive, then pick the depth stage.
+  await page.waitForTimeout(500);
+  t = Date.now();
+  await page.selectOption('#stage', 'depth');
+  const depthOk = await waitFor(page, () => document.querySelector('#canvas').dataset.stage === 'depth', null, 15000, 'the depth stage');
+  const depth = depthOk ? await thumb(page, '#canvas') : after;
+  check('depth stage shown', depthOk && greyness(depth) < 6 && spread(depth) > 20,
+    `${Date.now() - t} ms, grey deviation ${greyness(depth).toFixed(1)}, spread ${spread(depth)}`);
+
+  // Stage grid: several stages of one frame id side by side.
+  t = Date.now();
+  await page.check('#grid-on');
+  const gridOk = await waitFor(page, () => {
+    const figs = [...document.querySelectorAll('#grid figure')];
+    const ids = new Set(figs.map((f) => f.dataset.frameId));
+    return figs.length >= 4 && !ids.has(undefined) && ids.size === 1;
+  }, null, 20000, 'a full stage grid');
+  const cells = await page.evaluate(() => [...document.querySelectorAll('#grid figure')].map((f) => `${f.dataset.stage}#${f.dataset.frameId}`));
+  const thumbs = [];
+  for (let i = 1; i <= Math.min(cells.length, 8); i++) thumbs.push(await thumb(page, `#grid figure:nth-child(${i}) canvas`));
+  const distinct = thumbs.filter((a, i) => thumbs.every((b, j) => j >= i || meanAbsDiff(a, b) > 2)).length;
+  check('grid shows several stages of one frame', gridOk && distinct >= 4,
+    `${Date.now() - t} ms, ${cells.join(' ')}, ${distinct} distinct images`);
+
+  // Screenshot for the README: grid + stats overlay with a few chart points.
+  await waitFor(page, () => (window.bodhi.stats.series?.[0]?.length ?? 0) >= 2, null, 8000, 'chart points');
+  // A little more motion so the chart and fps have something to show.
+  const gbox = await page.locator('#grid').boundingBox();
+  await page.mouse.move(gbox.x + gbox.width / 2, gbox.y + gbox.height / 2);
+  await page.mouse.down();
+  for (let i = 1; i <= 6; i++) { await page.mouse.move(gbox.x + gbox.width / 2 - i * 12, gbox.y + gbox.height / 2); await page.waitForTimeout(80); }
+  await page.mouse.up();
+  await page.waitForTimeout(1500);
+  if (shotPath !== '0') {
+    mkdirSync(dirname(shotPath), { recursive: true });
+    await page.screenshot({ path: shotPath });
+    log(`screenshot ${shotPath}`);
+  }
+  check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
+
+  // Server gone: the page must say so.
+  t = Date.now();
+  server.removeAllListeners('exit');
+  server.kill('SIGTERM');
+  const discOk = await waitFor(page, () => document.body.dataset.conn === 'disconnected'
+    && getComputedStyle(document.querySelector('#conn-banner')).display !== 'none', null, 10000, 'the disconnected state');
+  const banner = await page.locator('#conn-text').textContent();
+  check('server stop shows the disconnected state', discOk && /disconnected/i.test(banner), `${Date.now() - t} ms: "${banner}"`);
+
+  // And it comes back by itself when a server listens again on that port.
+  if (process.env.BODHI_E2E_RECONNECT !== '0') {
+    await new Promise((r) => (server.exitCode !== null || server.signalCode !== null ? r() : server.once('exit', r)));
+    t = Date.now();
+    ({ proc: server } = await startServer(port));
+    const countBefore = await page.evaluate(() => window.bodhi.drawn.count);
+    const back = await waitFor(page, (n) => document.body.dataset.conn === 'live' && window.bodhi.drawn.count > n,
+      countBefore, 25000, 'reconnect and a new frame');
+    check('reconnects after a restart', back, `${Date.now() - t} ms including server start`);
+  }
+}
+
+const watchdog = setTimeout(() => {
+  log(`FAIL: the whole test ran over ${TOTAL_MS} ms`);
+  cleanup();
+  process.exit(1);
+}, TOTAL_MS);
+
+let failed = false;
+try {
+  await main();
+} catch (e) {
+  failed = true;
+  log(`ERROR ${e.message}`);
+} finally {
+  try { await browser?.close(); } catch { /* ignore */ }
+  killServer();
+  clearTimeout(watchdog);
+}
+const passed = results.filter((r) => r.ok).length;
+failed ||= results.some((r) => !r.ok);
+console.log(`\nweb_client_e2e: ${failed ? 'FAILED' : 'PASSED'} — ${passed}/${results.length} checks passed in ${((Date.now() - t0) / 1000).toFixed(1)} s`);
+cleanup();
+process.exit(failed ? 1 : 0);

@@ -1,0 +1,625 @@
+// Bodhi web client: wires the stream, the camera, the controls, the stage grid and the stats.
+import './app.css';
+import { Connection } from './connection.js';
+import { FrameAssembler } from './protocol.js';
+import { OrbitCamera } from './camera.js';
+import { AdaptiveQuality } from './adaptive.js';
+import { Stats } from './stats.js';
+
+const FALLBACK_STAGES = ['depth', 'normals', 'shadow_moments', 'shadow', 'diffuse', 'specular',
+  'reflection', 'composite', 'ssao', 'final'];
+const DEFAULT_GRID = ['depth', 'normals', 'shadow', 'diffuse', 'specular', 'composite', 'ssao', 'final'];
+const INPUT_HZ = 30;          // camera/light/quality messages per second at most
+const RESIZE_MIN_MS = 150;    // resize messages at most this often
+const ORBIT_PER_PX = 0.008;   // radians per CSS pixel of drag
+const KEY_ORBIT = (5 * Math.PI) / 180;
+
+const $ = (id) => document.getElementById(id);
+const params = new URLSearchParams(location.search);
+const num = (k, d) => (params.has(k) && Number.isFinite(+params.get(k)) ? +params.get(k) : d);
+const wsUrl = params.get('ws') ?? `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/api/v1/stream`;
+
+// ---- state -----------------------------------------------------------------------------------
+const state = {
+  stageNames: FALLBACK_STAGES,
+  stage: params.get('stage') ?? 'final',
+  grid: params.get('grid') === '1',
+  gridStages: params.get('gridstages')?.split(',') ?? DEFAULT_GRID,
+  // The FrameDesc fields the controls own; filled from the server's hello, re-sent on reconnect.
+  desc: null,
+  userJpeg: 85,
+  resScale: num('scale', 1),
+  maxSide: num('max', 4096),   // cap on the longer side we ask for (tests, slow servers)
+  streamFps: num('fps', 0),
+  helloSeen: false,
+};
+let urlPatch = {};
+try { urlPatch = params.has('patch') ? JSON.parse(params.get('patch')) : {}; } catch { /* ignored */ }
+
+const camera = new OrbitCamera();
+const adaptive = new AdaptiveQuality({ targetFps: num('target', 20) });
+adaptive.enabled = params.get('adaptive') !== '0';
+adaptive.userJpeg = urlPatch.jpeg_quality ?? 85;
+const stats = new Stats($('stats'));
+const conn = new Connection(wsUrl);
+// The desc a new session starts with (before the first hello the controls hold nothing yet).
+conn.makeSession = () => {
+  const t = adaptive.target(performance.now());
+  const d = state.desc ? { ...lightBody(), quality: state.desc.quality, camera: camera.toDesc() } : { ...urlPatch };
+  const desc = { ...d, stages: subscribed(), jpeg_quality: t.jpeg, ...wantedSize(t.scale) };
+  Object.keys(dirty).forEach((k) => { dirty[k] = false; }); // all of it is in the new desc
+  return { desc, fps: state.streamFps };
+};
+addEventListener('pagehide', () => conn.endSession());
+const dirty = { camera: false, light: false, quality: false, stages: false };
+const sent = { width: 0, height: 0, jpeg: -1, sizeAt: 0 };
+let lastInputSend = 0;
+
+// ---- views -----------------------------------------------------------------------------------
+const canvas = $('canvas');
+const ctx = canvas.getContext('2d');
+const grid = $('grid');
+let gridCells = new Map(); // stage name -> {fig, canvas, ctx, cap}
+let gridCols = 1;
+const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
+window.bodhi = { state, drawn, conn, stats, adaptive, camera }; // for tests and the console
+
+function stageIndex(name) { return state.stageNames.indexOf(name); }
+function subscribed() { return state.grid ? state.gridStages.filter((s) => state.stageNames.includes(s)) : [state.stage]; }
+
+function layoutGrid() {
+  const names = subscribed();
+  const r = $('view').getBoundingClientRect();
+  let best = 1;
+  let bestArea = 0;
+  for (let c = 1; c <= names.length; c++) {
+    const rows = Math.ceil(names.length / c);
+    const w = r.width / c;
+    const h = r.height / rows;
+    const fit = Math.min(w, h * (16 / 9));
+    if (fit > bestArea) { bestArea = fit; best = c; }
+  }
+  gridCols = best;
+  grid.style.gridTemplateColumns = `repeat(${best}, 1fr)`;
+  if ([...gridCells.keys()].join() !== names.join()) {
+    gridCells = new Map();
+    grid.replaceChildren(...names.map((name) => {
+      const fig = document.createElement('figure');
+      fig.dataset.stage = name;
+      const c = document.createElement('canvas');
+      const cap = document.createElement('figcaption');
+      cap.textContent = name;
+      fig.append(c, cap);
+      gridCells.set(name, { fig, canvas: c, ctx: c.getContext('2d'), cap });
+      return fig;
+    }));
+  }
+}
+
+/** The CSS-pixel size of one rendered image (the view, or one grid cell). */
+function viewCssSize() {
+  const r = $('view').getBoundingClientRect();
+  if (!state.grid) return { w: r.width, h: r.height };
+  const n = subscribed().length;
+  const rows = Math.ceil(n / gridCols);
+  return { w: (r.width - 4 * (gridCols + 1)) / gridCols, h: (r.height - 4 * (rows + 1)) / rows };
+}
+
+/** The image size to ask for: view × devicePixelRatio × user scale × adaptive scale, clamped. */
+function wantedSize(adaptiveScale) {
+  const { w, h } = viewCssSize();
+  const dpr = window.devicePixelRatio || 1;
+  let s = dpr * state.resScale * adaptiveScale;
+  const longest = Math.max(w, h) * s;
+  if (longest > state.maxSide) s *= state.maxSide / longest;
+  const clamp = (v) => Math.max(16, Math.min(state.maxSide, Math.round(v)));
+  return { width: clamp(w * s), height: clamp(h * s) };
+}
+
+function sizeCanvases() {
+  const dpr = window.devicePixelRatio || 1;
+  const r = canvas.getBoundingClientRect();
+  canvas.width = Math.max(1, Math.round(r.width * dpr));
+  canvas.height = Math.max(1, Math.round(r.height * dpr));
+  if (state.grid) {
+    layoutGrid();
+    for (const cell of gridCells.values()) {
+      const cr = cell.canvas.getBoundingClientRect();
+      cell.canvas.width = Math.max(1, Math.round(cr.width * dpr));
+      cell.canvas.height = Math.max(1, Math.round(cr.height * dpr));
+    }
+  }
+}
+
+function drawFit(c, g, bmp) {
+  const s = Math.min(c.width / bmp.width, c.height / bmp.height);
+  const w = bmp.width * s;
+  const h = bmp.height * s;
+  g.fillStyle = '#000';
+  g.fillRect(0, 0, c.width, c.height);
+  g.imageSmoothingQuality = 'high';
+  g.drawImage(bmp, (c.width - w) / 2, (c.height - h) / 2, w, h);
+}
+
+// ---- frames: assemble all stages of one frame id, decode off the main thread, draw together ---
+let pendingGroup = null;
+let decoding = false;
+const assembler = new FrameAssembler((group) => {
+  pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
+  if (!decoding) decodeNext();
+});
+
+async function decodeNext() {
+  decoding = true;
+  while (pendingGroup) {
+    const group = pendingGroup;
+    pendingGroup = null;
+    let bitmaps;
+    try {
+      bitmaps = await Promise.all([...group.stages.values()].map(async (f) =>
+        [f, await createImageBitmap(new Blob([f.payload], { type: f.mime }))]));
+    } catch (e) {
+      toast(`decode failed: ${e.message}`);
+      continue;
+    }
+    if (group.frameId > drawn.frameId) drawGroup(group, bitmaps);
+    for (const [, b] of bitmaps) b.close();
+  }
+  decoding = false;
+}
+
+function drawGroup(group, bitmaps) {
+  const now = performance.now();
+  const first = group.stages.values().next().value;
+  const latency = first.sentAt != null ? now - first.sentAt : null;
+  const names = [];
+  for (const [f, bmp] of bitmaps) {
+    const name = state.stageNames[f.stageIndex] ?? `stage ${f.stageIndex}`;
+    names.push(name);
+    const cell = gridCells.get(name);
+    if (state.grid && cell) {
+      drawFit(cell.canvas, cell.ctx, bmp);
+      cell.fig.dataset.frameId = String(group.frameId);
+      cell.cap.textContent = `${name} · #${group.frameId}`;
+    } else if (!state.grid) {
+      drawFit(canvas, ctx, bmp);
+      canvas.dataset.stage = name;
+      canvas.dataset.frameId = String(group.frameId);
+      $('stage-label').textContent = `${name} · ${f.width}×${f.height} · #${group.frameId}`;
+    }
+  }
+  Object.assign(drawn, { frameId: group.frameId, count: drawn.count + 1, stages: names,
+    width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single' });
+  stats.frame(now, group, latency);
+  adaptive.frame(now, latency, first.renderMs + first.encodeMs);
+}
+
+// ---- sending: bounded rate, everything coalesced (the server merges too: latest wins) -----------
+function lightBody() {
+  const d = state.desc;
+  return { light: d.light, point_lights: d.point_lights, exposure: d.exposure, sky: d.sky };
+}
+
+function pump() {
+  if (conn.state !== 'live' || !state.desc) return;
+  const now = performance.now();
+  if (now - lastInputSend < 1000 / INPUT_HZ) return;
+  const t = adaptive.target(now);
+  let any = false;
+  if (dirty.camera) { conn.send('camera', { camera: camera.toDesc() }); dirty.camera = false; any = true; }
+  if (dirty.light) { conn.send('light', lightBody()); dirty.light = false; any = true; }
+  if (dirty.quality || t.jpeg !== sent.jpeg) {
+    conn.send('quality', { quality: state.desc.quality, jpeg_quality: t.jpeg });
+    sent.jpeg = t.jpeg;
+    dirty.quality = false;
+    any = true;
+  }
+  if (dirty.stages) { conn.send('stages', { stages: subscribed() }); dirty.stages = false; any = true; }
+  const size = wantedSize(t.scale);
+  if ((size.width !== sent.width || size.height !== sent.height) && now - sent.sizeAt >= RESIZE_MIN_MS) {
+    conn.send('resize', size);
+    Object.assign(sent, size, { sizeAt: now });
+    any = true;
+  }
+  if (any) lastInputSend = now;
+  stats.extra.quality = `${t.still ? 'still' : 'drag'} · scale ${(t.scale * 100).toFixed(0)}% · jpeg ${t.jpeg}`;
+}
+setInterval(pump, 1000 / INPUT_HZ / 2);
+
+function cameraChanged() {
+  dirty.camera = true;
+  adaptive.input(performance.now());
+}
+
+// ---- connection ------------------------------------------------------------------------------
+conn.addEventListener('frame', (e) => assembler.push(e.detail));
+conn.addEventListener('state', (e) => {
+  document.body.dataset.conn = e.detail.state;
+  updateBanner();
+});
+conn.addEventListener('closed', () => {
+  assembler.reset();
+  pendingGroup = null;
+  drawn.frameId = -1; // a restarted server counts frame ids from the start again
+});
+conn.addEventListener('message', (e) => {
+  const m = e.detail;
+  if (m.type === 'hello') onHello(m);
+  else if (m.type === 'error') toast(`server: ${m.error?.field ? `${m.error.field}: ` : ''}${m.error?.message ?? 'error'}`);
+  else if (m.type === 'stats') stats.extra.dropped = `${m.frames_dropped} of ${m.frames_sent + m.frames_dropped} (rendered ${m.frames_rendered})`;
+  else if (m.type === 'session_ended') toast('session ended by the server');
+});
+
+function merge(a, b) {
+  for (const [k, v] of Object.entries(b ?? {})) {
+    if (v === undefined) continue;
+    if (v && typeof v === 'object' && !Array.isArray(v) && a[k] && typeof a[k] === 'object') merge(a[k], v);
+    else a[k] = v;
+  }
+  return a;
+}
+
+function onHello(m) {
+  if (!state.helloSeen) {
+    const d = m.desc ?? {};
+    state.desc = merge({
+      light: d.light ?? { direction: [-0.45, -0.8, -0.4], color: [1, 0.95, 0.88], intensity: 3 },
+      point_lights: d.point_lights ?? { count: 12, intensity: 1.5, radius: 1.6 },
+      exposure: d.exposure ?? 1,
+      sky: d.sky ?? 'default',
+      quality: d.quality ?? {},
+    }, { light: urlPatch.light, point_lights: urlPatch.point_lights, quality: urlPatch.quality });
+    if (urlPatch.exposure != null) state.desc.exposure = urlPatch.exposure;
+    if (urlPatch.sky != null) state.desc.sky = urlPatch.sky;
+    state.userJpeg = urlPatch.jpeg_quality ?? d.jpeg_quality ?? 85;
+    adaptive.userJpeg = state.userJpeg;
+    if (d.camera) camera.setHome(d.camera);
+    camera.reset();
+    state.helloSeen = true;
+    syncControls();
+  }
+  // The session was created (or last updated) with this client's state, so nothing needs
+  // re-sending: remember what it holds; the pump sends whatever changed while we were away.
+  const d = m.desc ?? {};
+  Object.assign(sent, { width: d.width ?? 0, height: d.height ?? 0, jpeg: d.jpeg_quality ?? -1, sizeAt: performance.now() });
+  if (state.streamFps && !m.created) conn.sendRaw({ type: 'stream', fps: state.streamFps });
+}
+
+function updateBanner() {
+  const text = $('conn-text');
+  $('conn-retry').hidden = conn.state !== 'disconnected';
+  if (conn.state === 'connecting') text.textContent = 'Connecting…';
+  else if (conn.state === 'disconnected') {
+    const s = Math.max(0, Math.ceil((conn.retryAt - performance.now()) / 1000));
+    text.textContent = `Disconnected from the server — reconnecting in ${s} s`;
+  }
+}
+setInterval(updateBanner, 250);
+$('conn-retry').addEventListener('click', () => conn.retryNow());
+
+// ---- camera input: pointer events cover mouse, touch and pen -------------------------------------
+const pointers = new Map(); // id -> {x, y}
+let pinch = null;
+
+function onPointerDown(e) {
+  if (e.button !== undefined && e.button > 2) return;
+  e.currentTarget.setPointerCapture(e.pointerId);
+  pointers.set(e.pointerId, { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.button === 1 || e.shiftKey });
+  adaptive.held = true;
+  adaptive.input(performance.now());
+  pinch = null;
+  canvas.focus({ preventScroll: true });
+}
+function onPointerMove(e) {
+  const p = pointers.get(e.pointerId);
+  if (!p) return;
+  const dx = e.clientX - p.x;
+  const dy = e.clientY - p.y;
+  const h = e.currentTarget.getBoundingClientRect().height || 1;
+  if (pointers.size === 1) {
+    if (p.pan || e.shiftKey) camera.pan(dx / h, dy / h);
+    else camera.orbit(-dx * ORBIT_PER_PX, dy * ORBIT_PER_PX);
+  }
+  p.x = e.clientX;
+  p.y = e.clientY;
+  if (pointers.size === 2) {
+    // Two fingers: pinch zooms, the midpoint pans.
+    const [a, b] = [...pointers.values()];
+    const dist = Math.hypot(a.x - b.x, a.y - b.y);
+    const mid = { x: (a.x + b.x) / 2, y: (a.y + b.y) / 2 };
+    if (pinch) {
+      camera.zoom(pinch.dist / Math.max(1, dist));
+      camera.pan((mid.x - pinch.mid.x) / h, (mid.y - pinch.mid.y) / h);
+    }
+    pinch = { dist, mid };
+  }
+  cameraChanged();
+}
+function onPointerUp(e) {
+  pointers.delete(e.pointerId);
+  pinch = null;
+  adaptive.held = pointers.size > 0;
+  adaptive.input(performance.now());
+}
+function onWheel(e) {
+  e.preventDefault();
+  const dy = e.deltaMode === 1 ? e.deltaY * 16 : e.deltaY;
+  camera.zoom(Math.exp(dy * 0.001));
+  cameraChanged();
+}
+for (const el of [canvas, grid]) {
+  el.addEventListener('pointerdown', onPointerDown);
+  el.addEventListener('pointermove', onPointerMove);
+  el.addEventListener('pointerup', onPointerUp);
+  el.addEventListener('pointercancel', onPointerUp);
+  el.addEventListener('wheel', onWheel, { passive: false });
+  el.addEventListener('contextmenu', (e) => e.preventDefault());
+}
+
+canvas.addEventListener('keydown', (e) => {
+  const k = e.key;
+  const pan = e.shiftKey;
+  const step = 0.05;
+  if (k === 'ArrowLeft') pan ? camera.pan(-step, 0) : camera.orbit(KEY_ORBIT, 0);
+  else if (k === 'ArrowRight') pan ? camera.pan(step, 0) : camera.orbit(-KEY_ORBIT, 0);
+  else if (k === 'ArrowUp') pan ? camera.pan(0, -step) : camera.orbit(0, KEY_ORBIT);
+  else if (k === 'ArrowDown') pan ? camera.pan(0, step) : camera.orbit(0, -KEY_ORBIT);
+  else if (k === '+' || k === '=' || k === 'PageUp') camera.zoom(1 / 1.1);
+  else if (k === '-' || k === '_' || k === 'PageDown') camera.zoom(1.1);
+  else return;
+  e.preventDefault();
+  cameraChanged();
+});
+
+function resetCamera() {
+  camera.reset();
+  cameraChanged();
+}
+
+// Global shortcuts (not while typing in a form control).
+document.addEventListener('keydown', (e) => {
+  const t = e.target;
+  if (e.ctrlKey || e.metaKey || e.altKey) return;
+  if (t instanceof HTMLElement && t.closest('input, select, textarea, button, summary, #gizmo')) return;
+  const k = e.key.toLowerCase();
+  if (k === 's') toggleStats();
+  else if (k === 'g') setGrid(!state.grid);
+  else if (k === 'r' || k === 'home') resetCamera();
+  else if (k === 'p') savePng();
+  else if (/^[0-9]$/.test(k)) {
+    const i = k === '0' ? 9 : +k - 1;
+    if (state.stageNames[i]) setStage(state.stageNames[i]);
+  } else return;
+  e.preventDefault();
+});
+
+// ---- controls --------------------------------------------------------------------------------
+function setStage(name) {
+  state.stage = name;
+  $('stage').value = name;
+  if (state.grid) setGrid(false);
+  dirty.stages = true;
+}
+function setGrid(on) {
+  state.grid = on;
+  $('grid-on').checked = on;
+  document.body.dataset.mode = on ? 'grid' : 'single';
+  grid.hidden = !on;
+  sizeCanvases();
+  dirty.stages = true;
+}
+function toggleStats(force) {
+  const el = $('stats');
+  el.hidden = force === undefined ? !el.hidden : !force;
+  $('stats-on').checked = !el.hidden;
+  if (!el.hidden) stats.shown();
+}
+
+function bindRange(id, read, write, fmt = (v) => String(v)) {
+  const el = $(id);
+  const out = $(`${id}-out`);
+  const show = () => { if (out) out.textContent = fmt(+el.value); };
+  el.addEventListener('input', () => { write(+el.value); show(); });
+  return () => { el.value = read(); show(); };
+}
+
+const syncers = [];
+function syncControls() {
+  const d = state.desc;
+  for (const s of syncers) s();
+  $('light-color').value = rgbToHex(d.light.color);
+  $('sky').value = d.sky;
+  $('q-shadow_map_size').value = String(d.quality.shadow_map_size);
+  for (const k of ['edge_blur', 'parallax', 'compute_passes']) $(`q-${k}`).checked = !!d.quality[k];
+  updateGizmo();
+}
+
+function sunAngles() {
+  const [x, y, z] = state.desc.light.direction.map((v) => -v);
+  const l = Math.hypot(x, y, z) || 1;
+  return { az: (Math.atan2(x, z) * 180) / Math.PI, el: (Math.asin(y / l) * 180) / Math.PI };
+}
+function setSun(az, el) {
+  const a = (az * Math.PI) / 180;
+  const e = (Math.max(1, Math.min(90, el)) * Math.PI) / 180;
+  const r = (v) => Math.round(v * 1e4) / 1e4;
+  state.desc.light.direction = [r(-Math.cos(e) * Math.sin(a)), r(-Math.sin(e)), r(-Math.cos(e) * Math.cos(a))];
+  dirty.light = true;
+  updateGizmo();
+}
+function updateGizmo() {
+  const { az, el } = sunAngles();
+  const rad = 46 * (1 - el / 90);
+  const a = (az * Math.PI) / 180;
+  $('gizmo-sun').setAttribute('cx', (Math.sin(a) * rad).toFixed(1));
+  $('gizmo-sun').setAttribute('cy', (Math.cos(a) * rad).toFixed(1));
+  $('azimuth').value = Math.round(az);
+  $('elevation').value = Math.round(el);
+  $('azimuth-out').textContent = `${Math.round(az)}°`;
+  $('elevation-out').textContent = `${Math.round(el)}°`;
+}
+function gizmoPoint(e) {
+  const r = $('gizmo').getBoundingClientRect();
+  const x = ((e.clientX - r.left) / r.width) * 100 - 50;
+  const y = ((e.clientY - r.top) / r.height) * 100 - 50;
+  setSun((Math.atan2(x, y) * 180) / Math.PI, 90 * (1 - Math.min(1, Math.hypot(x, y) / 46)));
+}
+const gz = $('gizmo');
+gz.setAttribute('tabindex', '0');
+gz.addEventListener('pointerdown', (e) => { gz.setPointerCapture(e.pointerId); gizmoPoint(e); });
+gz.addEventListener('pointermove', (e) => { if (gz.hasPointerCapture(e.pointerId)) gizmoPoint(e); });
+gz.addEventListener('keydown', (e) => {
+  const { az, el } = sunAngles();
+  const m = { ArrowLeft: [-5, 0], ArrowRight: [5, 0], ArrowUp: [0, 5], ArrowDown: [0, -5] }[e.key];
+  if (!m) return;
+  e.preventDefault();
+  setSun(az + m[0], el + m[1]);
+});
+
+syncers.push(
+  () => updateGizmo(),
+  bindRange('light-intensity', () => state.desc.light.intensity, (v) => { state.desc.light.intensity = v; dirty.light = true; }, (v) => v.toFixed(1)),
+  bindRange('pl-count', () => state.desc.point_lights.count, (v) => { state.desc.point_lights.count = v; dirty.light = true; }),
+  bindRange('pl-intensity', () => state.desc.point_lights.intensity, (v) => { state.desc.point_lights.intensity = v; dirty.light = true; }, (v) => v.toFixed(1)),
+  bindRange('exposure', () => state.desc.exposure, (v) => { state.desc.exposure = v; dirty.light = true; }, (v) => v.toFixed(2)),
+  bindRange('jpeg', () => state.userJpeg, (v) => { state.userJpeg = v; adaptive.userJpeg = v; }),
+  bindRange('target-fps', () => adaptive.o.targetFps, (v) => { adaptive.o.targetFps = v; }),
+);
+for (const [k, fmt] of [['poisson_taps'], ['poisson_radius', 1], ['bleed_reduction', 2], ['ssao_samples'],
+  ['ssao_radius', 2], ['ssao_blur_taps'], ['parallax_scale', 3]]) {
+  const int = fmt === undefined;
+  syncers.push(bindRange(`q-${k}`, () => state.desc.quality[k], (v) => { state.desc.quality[k] = int ? Math.round(v) : v; dirty.quality = true; },
+    (v) => (int ? String(v) : v.toFixed(fmt))));
+}
+$('azimuth').addEventListener('input', (e) => setSun(+e.target.value, sunAngles().el));
+$('elevation').addEventListener('input', (e) => setSun(sunAngles().az, +e.target.value));
+$('light-color').addEventListener('input', (e) => { state.desc.light.color = hexToRgb(e.target.value); dirty.light = true; });
+$('sky').addEventListener('change', (e) => { state.desc.sky = e.target.value; dirty.light = true; });
+$('q-shadow_map_size').addEventListener('change', (e) => { state.desc.quality.shadow_map_size = +e.target.value; dirty.quality = true; });
+for (const k of ['edge_blur', 'parallax', 'compute_passes']) {
+  $(`q-${k}`).addEventListener('change', (e) => { state.desc.quality[k] = e.target.checked; dirty.quality = true; });
+}
+$('stage').addEventListener('change', (e) => setStage(e.target.value));
+$('grid-on').addEventListener('change', (e) => setGrid(e.target.checked));
+$('stats-on').addEventListener('change', (e) => toggleStats(e.target.checked));
+$('reset-camera').addEventListener('click', resetCamera);
+$('adaptive').checked = adaptive.enabled;
+$('adaptive').addEventListener('change', (e) => { adaptive.enabled = e.target.checked; });
+$('res-scale').value = String(state.resScale);
+$('res-scale').addEventListener('change', (e) => { state.resScale = +e.target.value; });
+$('stream-fps').value = String(state.streamFps);
+$('stream-fps').addEventListener('change', (e) => {
+  state.streamFps = +e.target.value;
+  conn.sendRaw({ type: 'stream', fps: state.streamFps });
+});
+$('save-png').addEventListener('click', () => savePng());
+$('save-exr').addEventListener('click', () => saveStage($('exr-stage').value, 'exr'));
+
+function rgbToHex(c) {
+  const h = (v) => Math.round(Math.max(0, Math.min(1, v)) * 255).toString(16).padStart(2, '0');
+  return `#${h(c[0])}${h(c[1])}${h(c[2])}`;
+}
+function hexToRgb(s) {
+  return [1, 3, 5].map((i) => Math.round((parseInt(s.slice(i, i + 2), 16) / 255) * 1000) / 1000);
+}
+
+function fillStageLists() {
+  const opts = (sel) => sel.replaceChildren(...state.stageNames.map((n, i) => {
+    const o = document.createElement('option');
+    o.value = n;
+    o.textContent = `${n} (key ${(i + 1) % 10})`;
+    return o;
+  }));
+  opts($('stage'));
+  opts($('exr-stage'));
+  $('stage').value = state.stage;
+  $('exr-stage').value = state.stage;
+  const fs = $('grid-stages');
+  fs.replaceChildren(fs.querySelector('legend') ?? document.createElement('legend'), ...state.stageNames.map((n) => {
+    const l = document.createElement('label');
+    const c = document.createElement('input');
+    c.type = 'checkbox';
+    c.value = n;
+    c.checked = state.gridStages.includes(n);
+    c.addEventListener('change', () => {
+      state.gridStages = [...fs.querySelectorAll('input:checked')].map((x) => x.value);
+      if (!state.gridStages.length) { c.checked = true; state.gridStages = [n]; }
+      sizeCanvases();
+      dirty.stages = true;
+    });
+    l.append(c, ` ${n}`);
+    return l;
+  }));
+  fs.querySelector('legend').textContent = 'Grid stages';
+}
+
+// ---- save (REST: POST /api/v1/render with the session's current desc) -------------------------
+async function saveStage(stage, format) {
+  if (!conn.session) { toast('not connected'); return; }
+  toast(`rendering ${stage} as ${format.toUpperCase()}…`, 60000);
+  try {
+    const r = await fetch(`/api/v1/sessions/${encodeURIComponent(conn.session)}`);
+    if (!r.ok) throw new Error(`session: HTTP ${r.status}`);
+    const { desc } = await r.json();
+    delete desc.stage;
+    const g = state.grid;
+    state.grid = false;
+    const full = wantedSize(1); // full quality: the single view's size, not the adaptive one
+    state.grid = g;
+    const body = { ...desc, stages: [stage], format, ...full };
+    const res = await fetch('/api/v1/render', { method: 'POST', body: JSON.stringify(body),
+      headers: { 'Content-Type': 'application/json' } });
+    if (!res.ok) {
+      const err = await res.json().catch(() => ({}));
+      throw new Error(err.error?.message ?? `HTTP ${res.status}`);
+    }
+    const blob = await res.blob();
+    const a = document.createElement('a');
+    a.href = URL.createObjectURL(blob);
+    a.download = `bodhi-${stage}-${res.headers.get('X-Bodhi-Frame-Id') ?? ''}.${format}`;
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+    toast(`saved ${a.download} (${full.width}×${full.height}, ${(blob.size / 1024).toFixed(0)} kB)`);
+  } catch (e) {
+    toast(`save failed: ${e.message}`);
+  }
+}
+function savePng() { saveStage(state.grid ? 'final' : state.stage, 'png'); }
+
+let toastTimer = 0;
+function toast(msg, ms = 4000) {
+  const t = $('toast');
+  t.textContent = msg;
+  t.classList.add('show');
+  clearTimeout(toastTimer);
+  toastTimer = setTimeout(() => t.classList.remove('show'), ms);
+}
+
+// ---- start -----------------------------------------------------------------------------------
+async function loadServerLists() {
+  try {
+    const [st, sc, info] = await Promise.all(['/api/v1/stages', '/api/v1/scenes', '/api/v1/info']
+      .map((p) => fetch(p).then((r) => (r.ok ? r.json() : null)).catch(() => null)));
+    if (st?.stages?.length) state.stageNames = [...st.stages].sort((a, b) => a.index - b.index).map((s) => s.name);
+    const skies = sc?.skies ?? ['default'];
+    $('sky').replaceChildren(...skies.map((s) => Object.assign(document.createElement('option'), { value: s, textContent: s })));
+    if (info) {
+      state.maxSide = Math.min(state.maxSide, info.limits?.max_image_side ?? 4096);
+      $('server-info').textContent = `${info.name} ${info.version} · ${info.gl_renderer ?? ''} · scene ${info.scene}`;
+    }
+  } catch { /* the stream still works with the fallbacks */ }
+  fillStageLists();
+  if (state.desc) syncControls();
+}
+
+new ResizeObserver(() => sizeCanvases()).observe($('view'));
+matchMedia(`(resolution: ${window.devicePixelRatio}dppx)`).addEventListener?.('change', sizeCanvases);
+setInterval(() => { stats.render(); }, 250);
+setInterval(() => { stats.pollMetrics(''); conn.sendRaw({ type: 'stats' }); }, 1000);
+
+fillStageLists();
+setGrid(state.grid);
+toggleStats(params.get('stats') === '1');
+loadServerLists().then(() => conn.connect());

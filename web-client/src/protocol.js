@@ -1,0 +1,81 @@
+// The Bodhi stream protocol as the client sees it (protocol/PROTOCOL.md is the reference):
+// the 64-byte little-endian "BODH" header of every binary frame, and the JSON text messages.
+
+export const HEADER_MIN = 64;
+export const FORMATS = ['jpeg', 'png', 'exr'];
+const MIME = { jpeg: 'image/jpeg', png: 'image/png', exr: 'image/x-exr' };
+
+/** Parses the header of one binary WebSocket message; throws on a malformed one. */
+export function parseFrame(buf) {
+  if (buf.byteLength < HEADER_MIN) throw new Error(`frame too short (${buf.byteLength} bytes)`);
+  const v = new DataView(buf);
+  const magic = String.fromCharCode(v.getUint8(0), v.getUint8(1), v.getUint8(2), v.getUint8(3));
+  if (magic !== 'BODH') throw new Error(`bad frame magic ${JSON.stringify(magic)}`);
+  const headerSize = v.getUint16(6, true);
+  if (headerSize < HEADER_MIN || headerSize > buf.byteLength) throw new Error(`bad header size ${headerSize}`);
+  const payloadBytes = v.getUint32(52, true);
+  const format = FORMATS[v.getUint8(25)] ?? 'jpeg';
+  return {
+    version: v.getUint16(4, true),
+    headerSize,
+    // u64 fields: frame ids and sequence numbers stay far below 2^53 in practice.
+    frameId: Number(v.getBigUint64(8, true)),
+    inputSeq: Number(v.getBigUint64(16, true)),
+    stageIndex: v.getUint8(24),
+    format,
+    mime: MIME[format],
+    stageCount: v.getUint16(26, true),
+    width: v.getUint32(28, true),
+    height: v.getUint32(32, true),
+    gpuMs: v.getFloat32(36, true),
+    readbackMs: v.getFloat32(40, true),
+    encodeMs: v.getFloat32(44, true),
+    renderMs: v.getFloat32(48, true),
+    payloadBytes,
+    serverTimeUs: Number(v.getBigUint64(56, true)),
+    payload: new Uint8Array(buf, headerSize, Math.min(payloadBytes, buf.byteLength - headerSize)),
+  };
+}
+
+/**
+ * Groups the per-stage messages of one frame id. A frame is complete when `stageCount` stages
+ * arrived; a newer frame id abandons an incomplete older one (the server's mailbox is latest-wins).
+ */
+export class FrameAssembler {
+  constructor(onFrame) {
+    this.onFrame = onFrame;
+    this.current = null;
+    this.lastCompleted = -1;
+    this.abandoned = 0;
+  }
+  push(f) {
+    if (f.frameId <= this.lastCompleted) return;
+    if (!this.current || this.current.frameId !== f.frameId) {
+      if (this.current && f.frameId < this.current.frameId) return;
+      if (this.current) this.abandoned++;
+      this.current = { frameId: f.frameId, stageCount: f.stageCount, stages: new Map() };
+    }
+    this.current.stages.set(f.stageIndex, f);
+    if (this.current.stages.size >= this.current.stageCount) {
+      const done = this.current;
+      this.current = null;
+      this.lastCompleted = done.frameId;
+      this.onFrame(done);
+    }
+  }
+  reset() {
+    this.current = null;
+    this.lastCompleted = -1;
+  }
+}
+
+/** Prometheus text -> {pass: {sum, count}} for bodhi_pass_gpu_ms (GET /metrics). */
+export function parsePassMetrics(text) {
+  const out = {};
+  const re = /^bodhi_pass_gpu_ms_(sum|count)\{pass="([^"]+)"\}\s+([0-9.eE+-]+)/gm;
+  for (let m; (m = re.exec(text));) {
+    const p = (out[m[2]] ??= { sum: 0, count: 0 });
+    p[m[1]] = Number(m[3]);
+  }
+  return out;
+}
