@@ -16,7 +16,7 @@ PACKAGES=(
   libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri mesa-utils-bin
   libglm-dev libopenexr-dev libturbojpeg0-dev libstb-dev libtinygltf-dev nlohmann-json3-dev
   libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev
-  nodejs npm blender-data libirrlicht-doc
+  nodejs npm blender-data libirrlicht-doc chromium
 )
 
 deps() {
@@ -37,6 +37,7 @@ build() {
   cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DBODHI_WERROR=${BODHI_WERROR:-ON} -DBODHI_ASSET_DIR="$ASSETS" >/dev/null
   cmake --build "$BUILD" -j "$JOBS"
+  (cd web-client && npm ci --no-audit --no-fund && npm run build)
 }
 
 assets() {

@@ -4,7 +4,7 @@
 // (playwright-core); builds web-client/dist first if it is missing. Writes docs/images/client.png
 // (BODHI_SCREENSHOT=path to write elsewhere, =0 for none). Prints one line per check and a summary.
 import { spawn, execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readdirSync, rmSync, statSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -95,8 +95,12 @@ async function main() {
     log('web-client: npm ci');
     execFileSync('npm', ['ci', '--no-audit', '--no-fund'], { cwd: webDir, stdio: 'inherit' });
   }
-  if (!existsSync(join(dist, 'index.html'))) {
-    log('web-client: npm run build');
+  const mtime = (p) => (existsSync(p) ? statSync(p).mtimeMs : 0);
+  const built = Math.min(mtime(join(dist, 'index.html')), mtime(join(dist, 'app.js')));
+  const sources = [join(webDir, 'index.html'), join(webDir, 'build.mjs'), join(webDir, 'package-lock.json'),
+    ...readdirSync(join(webDir, 'src')).map((f) => join(webDir, 'src', f))];
+  if (!built || sources.some((p) => mtime(p) > built)) {
+    log('web-client: dist missing or older than its sources: npm run build');
     execFileSync('npm', ['run', 'build'], { cwd: webDir, stdio: 'inherit' });
   }
   const { chromium: pw } = createRequire(join(webDir, 'package.json'))('playwright-core');
@@ -148,13 +152,16 @@ async function main() {
     await page.waitForTimeout(60);
   }
   await page.mouse.up();
-  const dragFrame = await waitFor(page, (id) => window.bodhi.drawn.frameId > id && window.bodhi.drawn.latency != null,
-    idBefore, 15000, 'a frame after the drag');
+  await page.waitForTimeout(100); // the last camera message leaves within 1/30 s
+  const lastSeq = await page.evaluate(() => window.bodhi.conn.seq);
+  const dragFrame = await waitFor(page, ([id, seq]) => window.bodhi.drawn.frameId > id && window.bodhi.drawn.inputSeq >= seq,
+    [idBefore, lastSeq], 15000, 'the frame of the whole drag');
   const dragMs = Date.now() - t;
+  await waitFor(page, () => parseFloat(document.querySelector('#stat-fps td')?.textContent) > 0, null, 2000, 'fps > 0');
   const fpsText = await page.locator('#stat-fps td').textContent();
   const after = await thumb(page, '#canvas');
   const diff = meanAbsDiff(before, after);
-  check('drag changes the image', dragFrame && diff > 3, `mean abs diff ${diff.toFixed(1)}/255, ${dragMs} ms`);
+  check('drag changes the image', dragFrame && diff > 8, `mean abs diff ${diff.toFixed(1)}/255, ${dragMs} ms`);
   const fps = parseFloat(fpsText);
   check('stats show non-zero fps', fps > 0, `fps "${fpsText}", latency "${await page.locator('#stat-latency td').textContent()}"`);
 

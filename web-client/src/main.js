@@ -188,7 +188,7 @@ function drawGroup(group, bitmaps) {
       $('stage-label').textContent = `${name} · ${f.width}×${f.height} · #${group.frameId}`;
     }
   }
-  Object.assign(drawn, { frameId: group.frameId, count: drawn.count + 1, stages: names,
+  Object.assign(drawn, { frameId: group.frameId, inputSeq: first.inputSeq, count: drawn.count + 1, stages: names,
     width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single' });
   stats.frame(now, group, latency);
   adaptive.frame(now, latency, first.renderMs + first.encodeMs);

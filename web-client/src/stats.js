@@ -5,6 +5,7 @@ import 'uplot/dist/uPlot.min.css';
 import { parsePassMetrics } from './protocol.js';
 
 const WINDOW_MS = 2000;
+const LONG_WINDOW_MS = 5000;
 const POINTS = 60;
 const PALETTE = ['#e6194b', '#3cb44b', '#ffe119', '#4363d8', '#f58231', '#911eb4', '#46f0f0',
   '#f032e6', '#bcf60c', '#fabebe', '#008080', '#e6beff', '#9a6324', '#aaffc3', '#808000'];
@@ -40,13 +41,17 @@ export class Stats {
     this.last.frameBytes = bytes;
   }
 
+  /** Frames received in the last 2 s; over the last 5 s when that holds fewer than 3 (slow renderers). */
   fps(now = performance.now()) {
     this.trim(now);
-    return this.frames.length / (WINDOW_MS / 1000);
+    const recent = this.frames.filter((f) => f.t >= now - WINDOW_MS).length;
+    return recent >= 3 ? recent / (WINDOW_MS / 1000) : this.frames.length / (LONG_WINDOW_MS / 1000);
   }
   bytesPerSec(now = performance.now()) {
     this.trim(now);
-    return this.frames.reduce((s, f) => s + f.bytes, 0) / (WINDOW_MS / 1000);
+    const recent = this.frames.filter((f) => f.t >= now - WINDOW_MS);
+    const [list, w] = recent.length >= 3 ? [recent, WINDOW_MS] : [this.frames, LONG_WINDOW_MS];
+    return list.reduce((s, f) => s + f.bytes, 0) / (w / 1000);
   }
   latencyMedian() {
     if (!this.latencies.length) return null;
@@ -54,7 +59,7 @@ export class Stats {
     return s[s.length >> 1];
   }
   trim(now) {
-    while (this.frames.length && this.frames[0].t < now - WINDOW_MS) this.frames.shift();
+    while (this.frames.length && this.frames[0].t < now - LONG_WINDOW_MS) this.frames.shift();
   }
 
   /** Polls /metrics; each poll adds one point per pass: mean GPU ms over the frames since the last. */
@@ -86,7 +91,13 @@ export class Stats {
     ys.forEach((y, i) => this.series[i + 1].push(y));
     if (this.series[0].length > POINTS) this.series.forEach((s) => s.shift());
     this.lastPasses = Object.fromEntries(this.passNames.map((n, i) => [n, ys[i]]));
-    if (this.visible()) this.plot.setData(this.series);
+    if (this.visible()) this.redraw();
+  }
+
+  /** New data; the legend shows the newest point unless the mouse is over the chart. */
+  redraw() {
+    this.plot.setData(this.series);
+    if (this.plot.cursor.left == null || this.plot.cursor.left < 0) this.plot.setLegend({ idx: this.series[0].length - 1 });
   }
 
   makePlot(names) {
@@ -142,6 +153,6 @@ export class Stats {
 
   /** Re-fits the chart after the overlay was shown (uPlot does not draw while hidden). */
   shown() {
-    if (this.plot && this.series) this.plot.setData(this.series);
+    if (this.plot && this.series) this.redraw();
   }
 }
