@@ -7,3 +7,7 @@ set_tests_properties(web_client_e2e PROPERTIES
   TIMEOUT 150
   RUN_SERIAL TRUE
   ENVIRONMENT "BODHI_SCREENSHOT=${CMAKE_CURRENT_BINARY_DIR}/client.png")
+
+# The client's pure modules (header parsing, frame assembly, camera, adaptive rule): no browser.
+add_test(NAME web_client_unit COMMAND node --test ${CMAKE_SOURCE_DIR}/tests/web/unit.mjs)
+set_tests_properties(web_client_unit PROPERTIES TIMEOUT 30)

@@ -1,0 +1,80 @@
+// Unit tests of the web client's pure modules (no browser): frame header parsing, frame assembly,
+// /metrics parsing, the orbit camera and the adaptive-quality rule.   node tests/web/unit.mjs
+import assert from 'node:assert/strict';
+import { test } from 'node:test';
+import { parseFrame, FrameAssembler, parsePassMetrics } from '../../web-client/src/protocol.js';
+import { OrbitCamera } from '../../web-client/src/camera.js';
+import { AdaptiveQuality } from '../../web-client/src/adaptive.js';
+
+function frame({ id = 7, seq = 3, stage = 9, count = 1, w = 320, h = 180, payload = [1, 2, 3] } = {}) {
+  const buf = new ArrayBuffer(64 + payload.length);
+  const v = new DataView(buf);
+  [..."BODH"].forEach((c, i) => v.setUint8(i, c.charCodeAt(0)));
+  v.setUint16(4, 1, true); v.setUint16(6, 64, true);
+  v.setBigUint64(8, BigInt(id), true); v.setBigUint64(16, BigInt(seq), true);
+  v.setUint8(24, stage); v.setUint8(25, 0); v.setUint16(26, count, true);
+  v.setUint32(28, w, true); v.setUint32(32, h, true);
+  v.setFloat32(36, 12.5, true); v.setFloat32(48, 20, true);
+  v.setUint32(52, payload.length, true);
+  new Uint8Array(buf, 64).set(payload);
+  return buf;
+}
+
+test('header fields decode little-endian', () => {
+  const f = parseFrame(frame());
+  assert.equal(f.frameId, 7); assert.equal(f.inputSeq, 3); assert.equal(f.stageIndex, 9);
+  assert.equal(f.width, 320); assert.equal(f.height, 180); assert.equal(f.gpuMs, 12.5);
+  assert.equal(f.mime, 'image/jpeg'); assert.deepEqual([...f.payload], [1, 2, 3]);
+});
+test('bad magic and short frames are refused', () => {
+  const b = frame(); new DataView(b).setUint8(0, 0x58);
+  assert.throws(() => parseFrame(b), /magic/);
+  assert.throws(() => parseFrame(new ArrayBuffer(10)), /short/);
+});
+test('assembler emits a frame when all its stages arrived, drops stale ones', () => {
+  const out = [];
+  const a = new FrameAssembler((g) => out.push(g));
+  a.push(parseFrame(frame({ id: 1, stage: 0, count: 2 })));
+  a.push(parseFrame(frame({ id: 2, stage: 0, count: 2 }))); // 1 abandoned
+  a.push(parseFrame(frame({ id: 1, stage: 9, count: 2 }))); // stale
+  a.push(parseFrame(frame({ id: 2, stage: 9, count: 2 })));
+  assert.equal(out.length, 1); assert.equal(out[0].frameId, 2); assert.equal(out[0].stages.size, 2);
+  assert.equal(a.abandoned, 1);
+});
+test('pass metrics parse', () => {
+  const m = parsePassMetrics('bodhi_pass_gpu_ms_sum{pass="ssao"} 27.5\nbodhi_pass_gpu_ms_count{pass="ssao"} 2\nbodhi_gpu_ms_sum 9\n');
+  assert.deepEqual(m, { ssao: { sum: 27.5, count: 2 } });
+});
+test('camera reset reproduces the home eye; orbit keeps the distance', () => {
+  const c = new OrbitCamera({ eye: [2.2, 1.3, 2.6], target: [0, 0.45, 0], fov_deg: 40 });
+  c.toDesc().eye.forEach((x, i) => assert.ok(Math.abs(x - [2.2, 1.3, 2.6][i]) < 1e-4));
+  const d0 = c.distance;
+  c.orbit(0.5, 0.2); c.orbit(0, 10); // pitch clamps below the pole
+  assert.ok(Math.abs(Math.hypot(...c.eye().map((x, i) => x - c.target[i])) - d0) < 1e-9);
+  assert.ok(c.pitch < Math.PI / 2);
+  c.reset(); assert.ok(Math.abs(c.toDesc().eye[0] - 2.2) < 1e-4);
+});
+test('adaptive: slow drag lowers the scale, still returns to full quality', () => {
+  const a = new AdaptiveQuality({ targetFps: 20 });
+  a.userJpeg = 90;
+  let t = 0;
+  a.held = true;
+  for (let i = 0; i < 20; i++) { t += 200; a.input(t); a.frame(t, 400, 150); }
+  const drag = a.target(t);
+  assert.ok(drag.scale < 0.6, `scale ${drag.scale}`); assert.ok(drag.scale >= 0.25);
+  assert.ok(drag.jpeg <= 65); assert.equal(drag.still, false);
+  a.held = false;
+  const still = a.target(t + 1000);
+  assert.deepEqual(still, { scale: 1, jpeg: 90, still: true });
+});
+test('adaptive: fast frames grow the scale back, network-bound drags lower JPEG more', () => {
+  const a = new AdaptiveQuality({ targetFps: 10 });
+  a.dragScale = 0.5; a.held = true;
+  let t = 0;
+  for (let i = 0; i < 30; i++) { t += 40; a.input(t); a.frame(t, 30, 10); }
+  assert.ok(a.target(t).scale > 0.5);
+  const b = new AdaptiveQuality({ targetFps: 20 });
+  b.held = true; t = 0;
+  for (let i = 0; i < 10; i++) { t += 300; b.input(t); b.frame(t, 300, 20); }
+  assert.equal(b.target(t).jpeg, 40);
+});
