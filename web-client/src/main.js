@@ -615,7 +615,10 @@ async function loadServerLists() {
 }
 
 new ResizeObserver(() => sizeCanvases()).observe($('view'));
-matchMedia(`(resolution: ${window.devicePixelRatio}dppx)`).addEventListener?.('change', sizeCanvases);
+// devicePixelRatio changes (zoom, another monitor): a media query for the current ratio fires once.
+(function watchDpr() {
+  matchMedia(`(resolution: ${window.devicePixelRatio}dppx)`).addEventListener('change', () => { sizeCanvases(); watchDpr(); }, { once: true });
+}());
 setInterval(() => { stats.render(); }, 250);
 setInterval(() => { stats.pollMetrics(''); conn.sendRaw({ type: 'stats' }); }, 1000);
 

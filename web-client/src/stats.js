@@ -115,7 +115,7 @@ export class Stats {
       ],
       legend: { show: true, live: true },
       cursor: { show: true, points: { show: false } },
-      series: [{ label: 's' }, ...names.map((n, i) => ({
+      series: [{ label: 't', value: (u, v) => (v == null ? '–' : `${v.toFixed(0)} s`) }, ...names.map((n, i) => ({
         label: n, stroke: PALETTE[i % PALETTE.length], width: 1.5, spanGaps: false,
         value: (u, v) => (v == null ? '–' : v.toFixed(1)),
       }))],
