@@ -7,6 +7,21 @@
 #include <stdexcept>
 
 namespace bodhi::accuracy {
+namespace {
+// The value a knob has in a row (as the sweep writes it into SweepRow::value).
+double knobValue(const std::string& knob, const SweepRow& r) {
+    const auto& q = r.quality;
+    if (knob == "shadowMapSize") return q.shadowMapSize;
+    if (knob == "poissonTaps") return q.poissonTaps;
+    if (knob == "bleedReduction") return double(float(q.bleedReduction));
+    if (knob == "ssaoSamples") return q.ssaoSamples;
+    if (knob == "ssaoRadius") return double(float(q.ssaoRadius));
+    if (knob == "ssaoBlurTaps") return q.ssaoBlurTaps;
+    if (knob == "jpegQuality") return r.jpegQuality;
+    if (knob == "resolutionScale") return r.resolutionScale;
+    return 0.0;
+}
+}  // namespace
 
 bool meets(const TermErrors& e, const ErrorTarget& t) {
     auto under = [](double v, double bound) { return bound < 0 || !std::isfinite(v) || v <= bound; };
@@ -68,9 +83,15 @@ AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& a
         else if (knob == "ssaoBlurTaps") c.quality.ssaoBlurTaps = int(v);
         else if (knob == "jpegQuality") c.jpegQuality = int(v);
         else if (knob == "resolutionScale") c.resolutionScale = v;
-        c.predictedCostMs -= base->costMs - best->costMs;
-        std::snprintf(note, sizeof note, "%s = %g (%.1f ms against %.1f ms at the start)",
-                      knob.c_str(), v, best->costMs, base->costMs);
+        // The saving is against this knob's own row at its starting value when the sweep has
+        // one (the same setting as the start, timed again): it cancels timer drift between rows.
+        double startCost = base->costMs;
+        for (const SweepRow* r : rows)
+            if (r->knob == knob && std::abs(knobValue(knob, *base) - r->value) <= 1e-6 * std::max(1.0, r->value))
+                startCost = r->costMs;
+        c.predictedCostMs -= std::max(0.0, startCost - best->costMs);
+        std::snprintf(note, sizeof note, "%s = %g (%.1f ms against %.1f ms at the start value)",
+                      knob.c_str(), v, best->costMs, startCost);
         c.notes.push_back(note);
     }
     return c;

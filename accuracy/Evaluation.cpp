@@ -1,5 +1,6 @@
 #include "accuracy/Evaluation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -61,6 +62,10 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     IrradianceTable table(env);
     mReference = traceReference(*mRays, mGBuffer, glm::vec3(setup.uniforms.sunDir), &table, options);
     mAoByRadius[options.aoRadius] = mReference.ao;
+    mSunWeight = Image(mGBuffer.width, mGBuffer.height, 1, 0.0f);
+    glm::vec3 sun(setup.uniforms.sunDir);
+    for (std::size_t i = 0; i < mSunWeight.pixels(); ++i)
+        if (mGBuffer.geometry[i]) mSunWeight.data[i] = std::max(0.0f, glm::dot(mGBuffer.normal[i], sun));
     protocol::FrameDesc top = sc.desc;
     top.quality = topQuality(sc.desc.quality);
     mReferenceFinal = finalRgb(render(top));
@@ -100,7 +105,12 @@ TermErrors Evaluator::score(const protocol::FrameImage& frame, float ssaoRadius)
     const Mask& m = mGBuffer.geometry;
     TermErrors e;
     Image shadow = fullSize(stageImage(frame, Stage::Shadow, 1));
-    e.shadowMae = mae(mReference.shadow, shadow, m);
+    double num = 0, den = 0;
+    for (std::size_t p = 0; p < shadow.pixels(); ++p) {
+        num += mSunWeight.data[p] * std::abs(double(shadow.data[p]) - mReference.shadow.data[p]);
+        den += mSunWeight.data[p];
+    }
+    e.shadowMae = den > 0 ? num / den : 0.0;
     ShadowCounts counts = shadowMisclassification(mReference.shadow, shadow, 0.5f, m);
     e.shadowLitButDark = counts.litButDarkFraction();
     e.shadowDarkButLit = counts.darkButLitFraction();
@@ -113,7 +123,7 @@ TermErrors Evaluator::score(const protocol::FrameImage& frame, float ssaoRadius)
     Image diffuse = stageImage(frame, Stage::Diffuse, 3);
     if (diffuse.width == w && diffuse.height == h) {
         Image truth = diffuseTruth(diffuse, mGBuffer, mSh, mReference.irradiance);
-        double num = 0, den = 0;
+        num = 0, den = 0;
         for (std::size_t p = 0; p < truth.pixels(); ++p) {
             if (!m[p]) continue;
             for (int c = 0; c < 3; ++c) {

@@ -15,7 +15,10 @@ namespace bodhi::accuracy {
 /// Error of one frame, per approximated term. Shadow, ssao and diffuse are against the Embree
 /// reference over surface pixels; final is against the renderer's own top-quality frame.
 struct TermErrors {
-    double shadowMae = 0;         ///< |VSM visibility - ray-traced visibility|
+    /// |VSM visibility - ray-traced visibility| weighted by max(0, N.L): the error in the sun's
+    /// direct light relative to its mean, so micro self-shadowing at grazing sun (where N.L is
+    /// ~0 and nothing shows) does not swamp what the knobs change.
+    double shadowMae = 0;
     double shadowLitButDark = 0;  ///< fraction of surface pixels, at threshold 0.5
     double shadowDarkButLit = 0;  ///< fraction of surface pixels: light bleeding
     double aoMae = 0;             ///< |SSAO (blurred) - ray-traced AO of the same radius|
@@ -69,6 +72,7 @@ private:
     std::array<glm::vec3, 9> mSh{};
     Image mReferenceFinal;
     mutable std::map<float, Image> mAoByRadius;
+    Image mSunWeight;  ///< max(0, N.L) per pixel
 };
 
 /// RGB of the final stage, 0..1 (from its sRGB 8-bit display data).

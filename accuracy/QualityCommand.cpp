@@ -23,7 +23,7 @@ namespace {
 const char* kUsage = R"(usage: bodhi quality [options]
   --scenes LIST           comma-separated: default, stacked, thin, grazing (default: all four)
   --size WxH              frame size (default 320x180)
-  --repeats N             renders per setting; the median GPU time is kept (default 3)
+  --repeats N             renders per setting; the fastest is kept (default 3)
   --ao-rays N             reference AO rays per pixel (default 256)
   --threads N             reference tracing threads (default 2)
   --target-shadow X --target-bleed X --target-ao X --target-diffuse X
@@ -31,6 +31,8 @@ const char* kUsage = R"(usage: bodhi quality [options]
                           the error target quality=auto meets (see accuracy/AutoQuality.h)
   --out DIR               output folder (default quality-out): quality.csv, quality.json,
                           auto_<scene>.json, quality_<scene>.svg/.png
+  --cost gpu|cpu          what a setting costs: summed GPU timer queries (default), or the
+                          process CPU time of the frame (llvmpipe on a shared machine)
   --no-plot               skip the chart (it runs tools/plot_quality.py with python3)
 )";
 
@@ -59,7 +61,7 @@ nlohmann::json autoJson(const std::string& scene, const std::string& label, cons
 }
 
 // Renders the auto choice once (JPEG and resolution scale included) to check the combination.
-SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, int repeats) {
+SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, int repeats, bool costFromCpu) {
     SceneCase sc = ev.sceneCase();
     sc.desc.quality = c.quality;
     sc.desc.jpegQuality = c.jpegQuality;
@@ -73,18 +75,11 @@ SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, int repeats) {
     protocol::FrameDesc d = sc.desc;
     d.width = std::max(16, int(std::lround(sc.desc.width * c.resolutionScale)));
     d.height = std::max(16, int(std::lround(sc.desc.height * c.resolutionScale)));
-    std::vector<double> ms;
-    protocol::FrameImage frame;
-    for (int r = 0; r < std::max(repeats, 1); ++r) {
-        frame = ev.render(d);
-        double t = 0;
-        for (const auto& p : frame.passes)
-            if (p.name != "view") t += p.gpuMs;
-        ms.push_back(t);
-    }
-    std::sort(ms.begin(), ms.end());
-    row.gpuMs = row.costMs = ms[ms.size() / 2];
+    protocol::FrameImage frame = timedRender(ev, d, repeats, row.gpuMs, row.cpuMs);
+    row.costMs = costFromCpu ? row.cpuMs : row.gpuMs;
     row.errors = ev.score(frame, c.quality.ssaoRadius);
+    // Checked as it would be sent: the final term after the chosen JPEG quality.
+    row.costMs += scoreJpeg(ev, frame, c.jpegQuality, row.errors);
     return row;
 }
 
@@ -124,6 +119,11 @@ int qualityCommand(int argc, char** argv) {
             else if (a == "--target-ssim") target.finalMinSsim = cli::number(a, val(), -1, 1);
             else if (a == "--out") outDir = val();
             else if (a == "--no-plot") plot = false;
+            else if (a == "--cost") {
+                std::string v = val();
+                if (v != "gpu" && v != "cpu") throw cli::UsageError("--cost takes gpu or cpu");
+                so.costFromCpu = v == "cpu";
+            }
             else throw cli::UsageError("unknown option '" + a + "'");
         }
         for (const auto& s : scenes)
@@ -172,7 +172,7 @@ int qualityCommand(int argc, char** argv) {
             for (const auto& [label, t] : {std::pair<std::string, ErrorTarget>{"asked", target},
                                            std::pair<std::string, ErrorTarget>{"as-default", same}}) {
                 AutoChoice c = autoQuality(t, rows, sc.name);
-                SweepRow m = measureChoice(ev, c, so.repeats);
+                SweepRow m = measureChoice(ev, c, so.repeats, so.costFromCpu);
                 choices.push_back(autoJson(sc.name, label, t, c, start, &m));
                 std::fprintf(stderr, "  auto (%s): %.1f ms (start %.1f ms), meets target: %s\n",
                              label.c_str(), m.costMs, start.costMs,

@@ -109,7 +109,7 @@ int referenceCommand(int argc, char** argv) {
                     "mean standard error %.4f (worst pixel <= %.4f); irradiance table max "
                     "relative error %.2e\n",
                     side * side, ref.aoStdErrMean, ref.aoStdErrMax, ref.irradianceMaxRelError);
-        std::printf("  shadow   MAE %.4f, lit-but-dark %.2f%%, dark-but-lit (bleeding) %.2f%%\n",
+        std::printf("  shadow   MAE (N.L-weighted) %.4f, lit-but-dark %.2f%%, dark-but-lit (bleeding) %.2f%%\n",
                     e.shadowMae, 100 * e.shadowLitButDark, 100 * e.shadowDarkButLit);
         std::printf("  ssao     MAE %.4f, RMSE %.4f\n", e.aoMae, e.aoRmse);
         std::printf("  diffuse  relative MAE %.4f (SH9 against brute force)\n", e.diffuseRelMae);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
+#include <ctime>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -60,6 +62,40 @@ std::vector<double> knobValues(const std::string& knob) {
     throw std::invalid_argument("unknown knob " + knob);
 }
 
+protocol::FrameImage timedRender(const Evaluator& ev, const protocol::FrameDesc& d, int repeats,
+                                 double& gpuMs, double& cpuMs) {
+    protocol::FrameImage frame;
+    gpuMs = cpuMs = std::numeric_limits<double>::infinity();
+    for (int r = 0; r < std::max(repeats, 1); ++r) {
+        timespec c0{}, c1{};
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
+        frame = ev.render(d);
+        clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
+        cpuMs = std::min(cpuMs, (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6);
+        gpuMs = std::min(gpuMs, frameGpuMs(frame));
+    }
+    return frame;
+}
+
+double scoreJpeg(const Evaluator& ev, const protocol::FrameImage& frame, int quality,
+                 TermErrors& errors) {
+    const protocol::StageImage* fin = nullptr;
+    for (const auto& st : frame.stages)
+        if (st.stage == protocol::Stage::Final) fin = &st;
+    if (!fin) throw std::runtime_error("scoreJpeg: the frame has no final stage");
+    std::vector<double> enc;
+    std::vector<std::uint8_t> bytes;
+    for (int r = 0; r < 5; ++r) {
+        auto e0 = std::chrono::steady_clock::now();
+        bytes = codec::encodeJpeg(fin->rgba8, fin->width, fin->height, quality);
+        enc.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - e0).count());
+    }
+    auto decoded = codec::decodeJpeg(bytes);
+    ev.scoreFinal(rgb8ToImage(decoded.rgba8, decoded.width, decoded.height), errors);
+    return median(enc);
+}
+
 std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
     const SceneCase& sc = ev.sceneCase();
     std::vector<std::pair<std::string, double>> settings{{"default", 0}};
@@ -80,32 +116,11 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         d.quality = row.quality;
         d.width = std::max(16, int(std::lround(sc.desc.width * row.resolutionScale)));
         d.height = std::max(16, int(std::lround(sc.desc.height * row.resolutionScale)));
-        std::vector<double> ms;
-        protocol::FrameImage frame;
-        for (int r = 0; r < std::max(o.repeats, 1); ++r) {
-            frame = ev.render(d);
-            ms.push_back(frameGpuMs(frame));
-        }
-        row.gpuMs = median(ms);
-        row.costMs = row.gpuMs;
+        protocol::FrameImage frame = timedRender(ev, d, o.repeats, row.gpuMs, row.cpuMs);
+        row.costMs = o.costFromCpu ? row.cpuMs : row.gpuMs;
         row.errors = ev.score(frame, row.quality.ssaoRadius);
-        if (knob == "jpegQuality") {
-            // JPEG is CPU work after readback: its cost is the encoder's wall time.
-            const protocol::StageImage* fin = nullptr;
-            for (const auto& st : frame.stages)
-                if (st.stage == protocol::Stage::Final) fin = &st;
-            std::vector<double> enc;
-            std::vector<std::uint8_t> bytes;
-            for (int r = 0; r < 5; ++r) {
-                auto e0 = std::chrono::steady_clock::now();
-                bytes = codec::encodeJpeg(fin->rgba8, fin->width, fin->height, row.jpegQuality);
-                enc.push_back(std::chrono::duration<double, std::milli>(
-                                  std::chrono::steady_clock::now() - e0).count());
-            }
-            row.costMs += median(enc);
-            auto decoded = codec::decodeJpeg(bytes);
-            ev.scoreFinal(rgb8ToImage(decoded.rgba8, decoded.width, decoded.height), row.errors);
-        }
+        // JPEG is CPU work after readback: its cost is the encoder's wall time.
+        if (knob == "jpegQuality") row.costMs += scoreJpeg(ev, frame, row.jpegQuality, row.errors);
         rows.push_back(row);
         if (o.progress) {
             double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -123,7 +138,7 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
 namespace {
 const char* kCsvHeader =
     "scene,knob,value,shadowMapSize,poissonTaps,bleedReduction,ssaoSamples,ssaoRadius,"
-    "ssaoBlurTaps,jpegQuality,resolutionScale,gpuMs,costMs,shadowMae,shadowLitButDark,"
+    "ssaoBlurTaps,jpegQuality,resolutionScale,gpuMs,cpuMs,costMs,shadowMae,shadowLitButDark,"
     "shadowDarkButLit,aoMae,aoRmse,diffuseRelMae,finalPsnr,finalSsim";
 }
 
@@ -136,11 +151,11 @@ void writeCsv(const std::string& path, const std::vector<SweepRow>& rows) {
         const auto& q = r.quality;
         const auto& e = r.errors;
         std::snprintf(buf, sizeof buf,
-                      "%s,%s,%g,%d,%d,%g,%d,%g,%d,%d,%g,%.3f,%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
+                      "%s,%s,%g,%d,%d,%g,%d,%g,%d,%d,%g,%.3f,%.3f,%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
                       "%.3f,%.6f\n",
                       r.scene.c_str(), r.knob.c_str(), r.value, q.shadowMapSize, q.poissonTaps,
                       q.bleedReduction, q.ssaoSamples, q.ssaoRadius, q.ssaoBlurTaps, r.jpegQuality,
-                      r.resolutionScale, r.gpuMs, r.costMs, e.shadowMae, e.shadowLitButDark,
+                      r.resolutionScale, r.gpuMs, r.cpuMs, r.costMs, e.shadowMae, e.shadowLitButDark,
                       e.shadowDarkButLit, e.aoMae, e.aoRmse, e.diffuseRelMae, e.finalPsnr, e.finalSsim);
         out << buf;
     }
@@ -158,7 +173,7 @@ std::vector<SweepRow> readCsv(const std::string& path) {
         std::vector<std::string> f;
         std::stringstream ss(line);
         for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
-        if (f.size() != 21) throw std::runtime_error(path + ": bad row '" + line + "'");
+        if (f.size() != 22) throw std::runtime_error(path + ": bad row '" + line + "'");
         SweepRow r;
         r.scene = f[0];
         r.knob = f[1];
@@ -172,16 +187,17 @@ std::vector<SweepRow> readCsv(const std::string& path) {
         r.jpegQuality = std::stoi(f[9]);
         r.resolutionScale = std::stod(f[10]);
         r.gpuMs = std::stod(f[11]);
-        r.costMs = std::stod(f[12]);
+        r.cpuMs = std::stod(f[12]);
+        r.costMs = std::stod(f[13]);
         auto& e = r.errors;
-        e.shadowMae = std::stod(f[13]);
-        e.shadowLitButDark = std::stod(f[14]);
-        e.shadowDarkButLit = std::stod(f[15]);
-        e.aoMae = std::stod(f[16]);
-        e.aoRmse = std::stod(f[17]);
-        e.diffuseRelMae = std::stod(f[18]);
-        e.finalPsnr = std::stod(f[19]);
-        e.finalSsim = std::stod(f[20]);
+        e.shadowMae = std::stod(f[14]);
+        e.shadowLitButDark = std::stod(f[15]);
+        e.shadowDarkButLit = std::stod(f[16]);
+        e.aoMae = std::stod(f[17]);
+        e.aoRmse = std::stod(f[18]);
+        e.diffuseRelMae = std::stod(f[19]);
+        e.finalPsnr = std::stod(f[20]);
+        e.finalSsim = std::stod(f[21]);
         rows.push_back(r);
     }
     return rows;
@@ -197,6 +213,7 @@ void writeJson(const std::string& path, const std::vector<SweepRow>& rows) {
                        {"jpegQuality", r.jpegQuality},
                        {"resolutionScale", r.resolutionScale},
                        {"gpuMs", r.gpuMs},
+                       {"cpuMs", r.cpuMs},
                        {"costMs", r.costMs},
                        {"errors", toJson(r.errors)}});
     std::ofstream out(path);

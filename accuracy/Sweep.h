@@ -16,18 +16,33 @@ struct SweepRow {
     int jpegQuality = 85;
     double resolutionScale = 1.0;
     double gpuMs = 0;   ///< summed pass times of the frame (display-view passes excluded)
-    double costMs = 0;  ///< gpuMs, plus the JPEG encode wall time for jpegQuality rows
+    double cpuMs = 0;   ///< process CPU time of the render call (on llvmpipe: the "GPU" work)
+    double costMs = 0;  ///< gpuMs or cpuMs (SweepOptions), plus JPEG encode time for JPEG rows
     TermErrors errors;
 };
 
 struct SweepOptions {
     int repeats = 3;
+    /// Cost from process CPU time instead of timer queries: on llvmpipe the GPU is the CPU, and
+    /// on a shared machine wall-clock timers also count other processes' load; CPU time does
+    /// not (it includes readback and the CPU side of each frame, a near-constant offset).
+    bool costFromCpu = false;
     bool progress = true;
 };
 
 /// The values each knob takes in the sweep (the defaults are among them).
 std::vector<double> knobValues(const std::string& knob);
 const std::vector<std::string>& knobNames();
+
+/// Encodes the frame's final stage as JPEG at `quality`, decodes it and scores the decoded image
+/// as the final term of `errors`. Returns the encoder's wall time in ms (median of 5).
+/// Renders `desc` `repeats` times; the fastest repeat's GPU and CPU ms (the minimum is the
+/// least disturbed by other load) and the last frame.
+protocol::FrameImage timedRender(const Evaluator& evaluator, const protocol::FrameDesc& desc,
+                                 int repeats, double& gpuMs, double& cpuMs);
+
+double scoreJpeg(const Evaluator& evaluator, const protocol::FrameImage& frame, int quality,
+                 TermErrors& errors);
 
 std::vector<SweepRow> runSweep(const Evaluator& evaluator, const SweepOptions& options);
 

@@ -17,7 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 TERMS = [
-    ("shadowMae", "shadow: MAE vs ray-traced visibility"),
+    ("shadowMae", "shadow: N.L-weighted MAE vs ray-traced visibility"),
     ("aoMae", "ssao: MAE vs ray-traced AO"),
     ("diffuseRelMae", "diffuse: relative MAE vs brute-force sky"),
     ("finalDssim", "final: 1 - SSIM vs top-quality frame"),
@@ -43,6 +43,9 @@ def main():
             r["finalDssim"] = str(1.0 - float(r["finalSsim"]))
             rows[r["scene"]].append(r)
     for scene, rs in rows.items():
+        cpu = all(r["costMs"] == r["cpuMs"] for r in rs if r["knob"] not in ("jpegQuality",))
+        xlabel = ("ms per frame, process CPU time (llvmpipe: the GPU is the CPU)" if cpu
+                  else "ms per frame, GPU timer queries")
         knobs = sorted({r["knob"] for r in rs if r["knob"] != "default"})
         colours = {k: plt.cm.tab10(i) for i, k in enumerate(knobs)}
         fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
@@ -63,7 +66,7 @@ def main():
             ax.step(fx, fy, where="post", color="black", lw=1.2, alpha=0.7,
                     label="Pareto front", zorder=2)
             ax.set_title(title, fontsize=10)
-            ax.set_xlabel("ms per frame (llvmpipe: CPU time)")
+            ax.set_xlabel(xlabel, fontsize=9)
             ax.set_ylabel("error")
             ax.grid(alpha=0.3)
         handles, labels = axes.flat[0].get_legend_handles_labels()

@@ -1,0 +1,85 @@
+// quality=auto's rule on a hand-made sweep, and the CSV round trip it can be fed from.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "accuracy/AutoQuality.h"
+
+namespace bodhi::accuracy {
+namespace {
+
+SweepRow row(const std::string& knob, double value, double ms, double shadowMae, double aoMae) {
+    SweepRow r;
+    r.scene = "s";
+    r.knob = knob;
+    r.value = value;
+    if (knob == "shadowMapSize") r.quality.shadowMapSize = int(value);
+    if (knob == "ssaoSamples") r.quality.ssaoSamples = int(value);
+    if (knob == "ssaoRadius") r.quality.ssaoRadius = float(value);
+    r.costMs = r.gpuMs = ms;
+    r.errors.shadowMae = shadowMae;
+    r.errors.aoMae = aoMae;
+    r.errors.finalPsnr = 40;
+    r.errors.finalSsim = 0.99;
+    return r;
+}
+
+std::vector<SweepRow> sweep() {
+    return {row("default", 0, 100, 0.01, 0.05),
+            row("shadowMapSize", 512, 60, 0.08, 0.05),   // cheapest, too inaccurate
+            row("shadowMapSize", 1024, 70, 0.03, 0.05),  // cheapest that passes
+            row("shadowMapSize", 4096, 100, 0.01, 0.05),
+            row("ssaoSamples", 4, 90, 0.01, 0.2),
+            row("ssaoSamples", 10, 100, 0.01, 0.05),
+            row("ssaoRadius", 0.15, 80, 0.01, 0.01)};  // cheaper and better, but changes the look
+}
+
+TEST(AutoQuality, PicksTheCheapestPassingValueOfEachKnob) {
+    ErrorTarget t;
+    t.shadowMae = 0.05;
+    t.aoMae = 0.08;
+    AutoChoice c = autoQuality(t, sweep());
+    EXPECT_TRUE(c.metAll);
+    EXPECT_EQ(c.quality.shadowMapSize, 1024);
+    EXPECT_EQ(c.quality.ssaoSamples, 10);
+    EXPECT_FLOAT_EQ(c.quality.ssaoRadius, protocol::Quality{}.ssaoRadius);  // never traded
+    EXPECT_NEAR(c.predictedCostMs, 70.0, 1e-9);  // 100 - (100 - 70) saved on the shadow map
+}
+
+TEST(AutoQuality, FlagsAKnobWithNoPassingValue) {
+    ErrorTarget t;
+    t.shadowMae = 0.001;  // nothing reaches it
+    AutoChoice c = autoQuality(t, sweep());
+    EXPECT_FALSE(c.metAll);
+    EXPECT_EQ(c.quality.shadowMapSize, protocol::Quality{}.shadowMapSize);  // kept the start
+}
+
+TEST(AutoQuality, LooserTargetsNeverCostMore) {
+    ErrorTarget tight, loose;
+    tight.shadowMae = 0.02;
+    loose.shadowMae = 0.1;
+    loose.aoMae = tight.aoMae = 0.3;
+    EXPECT_LE(autoQuality(loose, sweep()).predictedCostMs, autoQuality(tight, sweep()).predictedCostMs);
+}
+
+TEST(AutoQuality, CsvRoundTripKeepsEveryField) {
+    auto rows = sweep();
+    rows[1].errors.diffuseRelMae = 0.0125;
+    rows[1].cpuMs = 12.5;
+    rows[1].jpegQuality = 60;
+    auto path = (std::filesystem::temp_directory_path() / "bodhi_auto_test.csv").string();
+    writeCsv(path, rows);
+    auto back = readCsv(path);
+    std::remove(path.c_str());
+    ASSERT_EQ(back.size(), rows.size());
+    EXPECT_EQ(back[1].knob, "shadowMapSize");
+    EXPECT_EQ(back[1].quality.shadowMapSize, 512);
+    EXPECT_EQ(back[1].jpegQuality, 60);
+    EXPECT_NEAR(back[1].cpuMs, 12.5, 1e-3);
+    EXPECT_NEAR(back[1].errors.diffuseRelMae, 0.0125, 1e-6);
+    EXPECT_NEAR(back[6].quality.ssaoRadius, 0.15f, 1e-6);
+}
+
+}  // namespace
+}  // namespace bodhi::accuracy
