@@ -116,7 +116,7 @@ async function main() {
     headless: true,
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
       '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-    viewport: { width: 1100, height: 620 },
+    viewport: { width: 1280, height: 720 },
     deviceScaleFactor: 1,
   });
   const page = browser.pages()[0] ?? await browser.newPage();
@@ -144,6 +144,7 @@ async function main() {
   const cx = box.x + box.width / 2;
   const cy = box.y + box.height / 2;
   const idBefore = await page.evaluate(() => window.bodhi.drawn.frameId);
+  const seqBefore = await page.evaluate(() => window.bodhi.conn.seq);
   t = Date.now();
   await page.mouse.move(cx, cy);
   await page.mouse.down();
@@ -152,8 +153,12 @@ async function main() {
     await page.waitForTimeout(60);
   }
   await page.mouse.up();
+  const dragDuration = Date.now() - t;
   await page.waitForTimeout(100); // the last camera message leaves within 1/30 s
   const lastSeq = await page.evaluate(() => window.bodhi.conn.seq);
+  // 12 pointer moves (plus adaptive resize/quality messages) at most 30 messages/s.
+  check('input is rate-bounded and sequenced', lastSeq > seqBefore && lastSeq - seqBefore <= Math.ceil(((dragDuration + 100) / 1000) * 30) + 1,
+    `${lastSeq - seqBefore} messages in ${dragDuration + 100} ms`);
   const dragFrame = await waitFor(page, ([id, seq]) => window.bodhi.drawn.frameId > id && window.bodhi.drawn.inputSeq >= seq,
     [idBefore, lastSeq], 15000, 'the frame of the whole drag');
   const dragMs = Date.now() - t;
@@ -164,6 +169,18 @@ async function main() {
   check('drag changes the image', dragFrame && diff > 8, `mean abs diff ${diff.toFixed(1)}/255, ${dragMs} ms`);
   const fps = parseFloat(fpsText);
   check('stats show non-zero fps', fps > 0, `fps "${fpsText}", latency "${await page.locator('#stat-latency td').textContent()}"`);
+
+  // Stats overlay toggles with S; every control has a label and can take keyboard focus.
+  await page.focus('#canvas');
+  await page.keyboard.press('s');
+  const hiddenAfterS = await page.evaluate(() => document.querySelector('#stats').hidden);
+  await page.keyboard.press('s');
+  const shownAgain = await page.evaluate(() => !document.querySelector('#stats').hidden);
+  check('S toggles the stats overlay', hiddenAfterS && shownAgain);
+  const unlabelled = await page.evaluate(() => [...document.querySelectorAll('#panel input, #panel select, #panel button')]
+    .filter((el) => !(el.closest('label') || el.labels?.length || el.getAttribute('aria-label') || (el.tagName === 'BUTTON' && el.textContent.trim()))
+      || el.tabIndex < 0 || el.disabled).map((el) => el.id || el.outerHTML.slice(0, 60)));
+  check('controls are labelled and keyboard-reachable', unlabelled.length === 0, unlabelled.join(', '));
 
   // Let the still (full quality) frame arrive, then pick the depth stage.
   await page.waitForTimeout(500);
