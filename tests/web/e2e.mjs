@@ -214,7 +214,10 @@ async function main() {
   await page.mouse.down();
   for (let i = 1; i <= 6; i++) { await page.mouse.move(gbox.x + gbox.width / 2 - i * 12, gbox.y + gbox.height / 2); await page.waitForTimeout(80); }
   await page.mouse.up();
-  await page.waitForTimeout(1500);
+  // The still (full-quality) frame that reflects every message sent, and the overlay updated.
+  await waitFor(page, () => window.bodhi.stats.extra.quality?.startsWith('still') && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq,
+    null, 10000, 'the still frame');
+  await page.waitForTimeout(1200);
   if (shotPath !== '0') {
     mkdirSync(dirname(shotPath), { recursive: true });
     await page.screenshot({ path: shotPath });

@@ -106,7 +106,7 @@ export class Stats {
     if (this.plot) this.plot.destroy();
     const opts = {
       width: 300,
-      height: 150,
+      height: 120,
       title: 'GPU ms per pass',
       scales: { x: { time: false } },
       axes: [
