@@ -4,7 +4,7 @@
 // (playwright-core); builds web-client/dist first if it is missing. Writes docs/images/client.png
 // (BODHI_SCREENSHOT=path to write elsewhere, =0 for none). Prints one line per check and a summary.
 import { spawn, execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readdirSync, rmSync, statSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -222,6 +222,16 @@ async function main() {
     mkdirSync(dirname(shotPath), { recursive: true });
     await page.screenshot({ path: shotPath });
     log(`screenshot ${shotPath}`);
+  }
+  // Save: the view as PNG and a stage as EXR, both through POST /api/v1/render.
+  for (const [button, stage, magic, name] of [['#save-png', null, '89504e47', 'PNG'], ['#save-exr', 'ssao', '762f3101', 'EXR']]) {
+    if (stage) await page.selectOption('#exr-stage', stage);
+    t = Date.now();
+    const [dl] = await Promise.all([page.waitForEvent('download', { timeout: 20000 }), page.click(button)]);
+    const file = join(userDir, dl.suggestedFilename());
+    await dl.saveAs(file);
+    const head = readFileSync(file).subarray(0, 4).toString('hex');
+    check(`save ${name}`, head === magic, `${dl.suggestedFilename()}, ${statSync(file).size} bytes, ${Date.now() - t} ms`);
   }
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
 

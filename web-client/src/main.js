@@ -116,19 +116,25 @@ function wantedSize(adaptiveScale) {
   return { width: clamp(w * s), height: clamp(h * s) };
 }
 
+function setBacking(c, dpr) {
+  const r = c.getBoundingClientRect();
+  const w = Math.max(1, Math.round(r.width * dpr));
+  const h = Math.max(1, Math.round(r.height * dpr));
+  if (c.width === w && c.height === h) return false; // assigning clears the canvas: only on change
+  c.width = w;
+  c.height = h;
+  return true;
+}
+
 function sizeCanvases() {
   const dpr = window.devicePixelRatio || 1;
-  const r = canvas.getBoundingClientRect();
-  canvas.width = Math.max(1, Math.round(r.width * dpr));
-  canvas.height = Math.max(1, Math.round(r.height * dpr));
+  let changed = setBacking(canvas, dpr);
   if (state.grid) {
     layoutGrid();
-    for (const cell of gridCells.values()) {
-      const cr = cell.canvas.getBoundingClientRect();
-      cell.canvas.width = Math.max(1, Math.round(cr.width * dpr));
-      cell.canvas.height = Math.max(1, Math.round(cr.height * dpr));
-    }
+    for (const cell of gridCells.values()) changed = setBacking(cell.canvas, dpr) || changed;
   }
+  // Until the frame of the new size arrives, show the last one stretched to fit.
+  if (changed && shown) paint(shown.group, shown.bitmaps);
 }
 
 function drawFit(c, g, bmp) {
@@ -144,6 +150,7 @@ function drawFit(c, g, bmp) {
 // ---- frames: assemble all stages of one frame id, decode off the main thread, draw together ---
 let pendingGroup = null;
 let decoding = false;
+let shown = null; // {group, bitmaps} on screen
 const assembler = new FrameAssembler((group) => {
   pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
   if (!decoding) decodeNext();
@@ -162,17 +169,21 @@ async function decodeNext() {
       toast(`decode failed: ${e.message}`);
       continue;
     }
-    if (group.frameId > drawn.frameId) drawGroup(group, bitmaps);
-    for (const [, b] of bitmaps) b.close();
+    if (group.frameId > drawn.frameId) {
+      drawGroup(group, bitmaps);
+      if (shown) for (const [, b] of shown.bitmaps) b.close();
+      shown = { group, bitmaps }; // kept to repaint after a resize
+    } else {
+      for (const [, b] of bitmaps) b.close();
+    }
   }
   decoding = false;
 }
 
-function drawGroup(group, bitmaps) {
-  const now = performance.now();
-  const first = group.stages.values().next().value;
-  const latency = first.sentAt != null ? now - first.sentAt : null;
+/** Draws a decoded frame: every subscribed stage into its grid cell, or the picked stage. */
+function paint(group, bitmaps) {
   const names = [];
+  const single = bitmaps.find(([f]) => state.stageNames[f.stageIndex] === state.stage) ?? bitmaps[bitmaps.length - 1];
   for (const [f, bmp] of bitmaps) {
     const name = state.stageNames[f.stageIndex] ?? `stage ${f.stageIndex}`;
     names.push(name);
@@ -181,13 +192,21 @@ function drawGroup(group, bitmaps) {
       drawFit(cell.canvas, cell.ctx, bmp);
       cell.fig.dataset.frameId = String(group.frameId);
       cell.cap.textContent = `${name} · #${group.frameId}`;
-    } else if (!state.grid) {
+    } else if (!state.grid && f === single[0]) {
       drawFit(canvas, ctx, bmp);
       canvas.dataset.stage = name;
       canvas.dataset.frameId = String(group.frameId);
       $('stage-label').textContent = `${name} · ${f.width}×${f.height} · #${group.frameId}`;
     }
   }
+  return names;
+}
+
+function drawGroup(group, bitmaps) {
+  const now = performance.now();
+  const first = group.stages.values().next().value;
+  const latency = first.sentAt != null ? now - first.sentAt : null;
+  const names = paint(group, bitmaps);
   Object.assign(drawn, { frameId: group.frameId, inputSeq: first.inputSeq, count: drawn.count + 1, stages: names,
     width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single' });
   stats.frame(now, group, latency);
@@ -444,8 +463,13 @@ function setSun(az, el) {
   const e = (Math.max(1, Math.min(90, el)) * Math.PI) / 180;
   const r = (v) => Math.round(v * 1e4) / 1e4;
   state.desc.light.direction = [r(-Math.cos(e) * Math.sin(a)), r(-Math.sin(e)), r(-Math.cos(e) * Math.cos(a))];
-  dirty.light = true;
+  lightChanged();
   updateGizmo();
+}
+/** Light sliders and the gizmo are drags too: adaptive quality treats them like camera input. */
+function lightChanged() {
+  dirty.light = true;
+  adaptive.input(performance.now());
 }
 function updateGizmo() {
   const { az, el } = sunAngles();
@@ -478,10 +502,10 @@ gz.addEventListener('keydown', (e) => {
 
 syncers.push(
   () => updateGizmo(),
-  bindRange('light-intensity', () => state.desc.light.intensity, (v) => { state.desc.light.intensity = v; dirty.light = true; }, (v) => v.toFixed(1)),
-  bindRange('pl-count', () => state.desc.point_lights.count, (v) => { state.desc.point_lights.count = v; dirty.light = true; }),
-  bindRange('pl-intensity', () => state.desc.point_lights.intensity, (v) => { state.desc.point_lights.intensity = v; dirty.light = true; }, (v) => v.toFixed(1)),
-  bindRange('exposure', () => state.desc.exposure, (v) => { state.desc.exposure = v; dirty.light = true; }, (v) => v.toFixed(2)),
+  bindRange('light-intensity', () => state.desc.light.intensity, (v) => { state.desc.light.intensity = v; lightChanged(); }, (v) => v.toFixed(1)),
+  bindRange('pl-count', () => state.desc.point_lights.count, (v) => { state.desc.point_lights.count = v; lightChanged(); }),
+  bindRange('pl-intensity', () => state.desc.point_lights.intensity, (v) => { state.desc.point_lights.intensity = v; lightChanged(); }, (v) => v.toFixed(1)),
+  bindRange('exposure', () => state.desc.exposure, (v) => { state.desc.exposure = v; lightChanged(); }, (v) => v.toFixed(2)),
   bindRange('jpeg', () => state.userJpeg, (v) => { state.userJpeg = v; adaptive.userJpeg = v; }),
   bindRange('target-fps', () => adaptive.o.targetFps, (v) => { adaptive.o.targetFps = v; }),
 );
@@ -493,7 +517,7 @@ for (const [k, fmt] of [['poisson_taps'], ['poisson_radius', 1], ['bleed_reducti
 }
 $('azimuth').addEventListener('input', (e) => setSun(+e.target.value, sunAngles().el));
 $('elevation').addEventListener('input', (e) => setSun(sunAngles().az, +e.target.value));
-$('light-color').addEventListener('input', (e) => { state.desc.light.color = hexToRgb(e.target.value); dirty.light = true; });
+$('light-color').addEventListener('input', (e) => { state.desc.light.color = hexToRgb(e.target.value); lightChanged(); });
 $('sky').addEventListener('change', (e) => { state.desc.sky = e.target.value; dirty.light = true; });
 $('q-shadow_map_size').addEventListener('change', (e) => { state.desc.quality.shadow_map_size = +e.target.value; dirty.quality = true; });
 for (const k of ['edge_blur', 'parallax', 'compute_passes']) {
