@@ -37,6 +37,7 @@ add_subdirectory(codec)
 add_subdirectory(renderer)
 add_subdirectory(accuracy)
 add_subdirectory(server)
+add_subdirectory(loadtest)
 add_subdirectory(tools)
 add_subdirectory(app)
 

@@ -5,6 +5,7 @@
 
 #include "accuracy/Commands.h"
 #include "app/RenderCommand.h"
+#include "loadtest/Loadtest.h"
 #include "renderer/Renderer.h"
 #ifdef BODHI_HAVE_SERVER
 #include "server/Serve.h"
@@ -14,7 +15,8 @@ namespace {
 const char* kUsage =
     "usage: bodhi <command> [options]\n"
     "  render   render frames to PNG/JPEG/EXR (bodhi render --help)\n"
-    "  serve    run the REST + WebSocket render service (bodhi serve --help)\n";
+    "  serve    run the REST + WebSocket render service (bodhi serve --help)\n"
+    "  loadtest drive a server with WebSocket sessions / REST renders (bodhi loadtest --help)\n";
 }
 
 int main(int argc, char** argv) {
@@ -22,6 +24,7 @@ int main(int argc, char** argv) {
         std::fputs(kUsage, stderr);
         return 2;
     }
+    if (!std::strcmp(argv[1], "loadtest")) return bodhi::loadtest::loadtestCommand(argc - 1, argv + 1);
     if (!std::strcmp(argv[1], "render")) return bodhi::app::renderCommand(argc - 1, argv + 1);
     if (!std::strcmp(argv[1], "reference")) return bodhi::accuracy::referenceCommand(argc - 1, argv + 1);
     if (!std::strcmp(argv[1], "quality")) return bodhi::accuracy::qualityCommand(argc - 1, argv + 1);

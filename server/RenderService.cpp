@@ -148,7 +148,7 @@ std::string RenderService::newId() {
                         static_cast<std::uint64_t>(Clock::now().time_since_epoch().count()));
     char buf[17];
     std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(rng()));
-    return buf;
+    return mConfig.sessionPrefix.empty() ? std::string(buf) : mConfig.sessionPrefix + "-" + buf;
 }
 
 SessionInfo RenderService::createSession(const nlohmann::json* descPatch, double fps,

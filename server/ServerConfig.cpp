@@ -90,6 +90,15 @@ const std::vector<Option>& options() {
          [](ServerConfig& c, std::string_view v) {
              return toDouble(v, 1.0, 1e7, c.sessionIdleS);
          }},
+        {"--session-prefix", "BODHI_SESSION_PREFIX",
+         "backend tag for session ids, <tag>-<hex> (none)",
+         [](ServerConfig& c, std::string_view v) {
+             const bool ok = !v.empty() && v.size() <= 32 &&
+                             v.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                                 "0123456789_") == std::string_view::npos;
+             if (ok) c.sessionPrefix = std::string(v);
+             return ok;
+         }},
     };
     return kOptions;
 }
@@ -167,6 +176,7 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << "  io-threads " << c.ioThreads << "  encode-threads " << c.encodeThreads
        << "  cache-frames " << c.cacheFrames << "  session-idle " << c.sessionIdleS << "s\n"
        << "  web-root " << c.webRoot << "\n";
+    if (!c.sessionPrefix.empty()) os << "  session-prefix " << c.sessionPrefix << "\n";
 }
 
 }  // namespace bodhi::server

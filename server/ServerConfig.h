@@ -23,6 +23,9 @@ struct ServerConfig {
     std::size_t cacheBytes = 64u << 20;
     double sessionIdleS = 600.0;  ///< REST-created sessions nobody watches or touches expire
     int maxRenderQueue = 64;      ///< stateless renders waiting for the GPU (503 beyond)
+    /// Session ids become "<prefix>-<hex>" so a load balancer can route a session to the backend
+    /// that holds it by its id alone (deploy/nginx). [A-Za-z0-9_]{1,32}; empty: bare hex ids.
+    std::string sessionPrefix;
 };
 
 /// Applies BODHI_* variables, then argv[1..] flags. argv[0] is the command name ("serve").

@@ -1,0 +1,117 @@
+#pragma once
+// `bodhi loadtest`: N WebSocket sessions orbiting the camera at a set input rate and/or a REST
+// render hammer at a set concurrency, against one server or a load balancer in front of several.
+// Latency is input-to-frame: the client stamps each camera message with a seq and the server
+// echoes the newest seq a frame reflects in its BODH header (protocol/PROTOCOL.md).
+#include <cstdint>
+#include <iosfwd>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace bodhi::loadtest {
+
+// Hard bounds: a load test is a tool pointed at our own servers, never an open-ended flood.
+inline constexpr int kMaxSessions = 512;
+inline constexpr int kMaxRestConcurrency = 256;
+inline constexpr double kMaxDurationS = 3600.0;
+inline constexpr double kMaxInputHz = 240.0;
+inline constexpr int kMaxThreads = 32;
+
+struct Options {
+    std::string url = "http://127.0.0.1:8080";
+    std::vector<std::string> allowHosts;  ///< hosts besides loopback the run may target
+    int sessions = 1;                     ///< WebSocket sessions
+    double inputHz = 30.0;                ///< camera messages per second per session
+    double streamFps = 0.0;               ///< 0: render on change (each input); else continuous
+    int width = 640;
+    int height = 360;
+    nlohmann::json desc = nlohmann::json::object();  ///< extra FrameDesc patch for every frame
+    double orbitDegPerS = 45.0;
+    int restConcurrency = 0;  ///< REST POST /api/v1/render loops
+    double durationS = 10.0;  ///< measured window, after ramp and warm-up
+    double rampS = 0.0;       ///< sessions and REST workers start evenly spread over this
+    double warmupS = 1.0;     ///< after the ramp, before measuring (first frames, shader caches)
+    int threads = 2;          ///< client I/O threads
+    double minFps = -1.0;     ///< < 0: unchecked. Each session's fps (REST-only: aggregate req/s)
+    double maxP99Ms = -1.0;   ///< < 0: unchecked. Aggregate p99 of sessions and of REST
+    long maxErrors = -1;      ///< < 0: unchecked
+    std::string jsonPath;
+    std::string csvPath;
+    bool progress = true;  ///< a line a second on stderr
+};
+
+struct Percentiles {
+    std::size_t count = 0;
+    double p50 = 0, p95 = 0, p99 = 0, max = 0, mean = 0;
+};
+/// Nearest-rank percentiles (so p50 <= p95 <= p99 <= max always holds). Sorts `v`.
+Percentiles percentiles(std::vector<float>& v);
+
+/// One WebSocket session or one REST worker. Figures count the measured window only.
+struct WorkerResult {
+    bool rest = false;
+    int index = 0;
+    std::string sessionId;  ///< WebSocket: from the server's hello
+    bool connected = false;
+    double windowS = 0;     ///< seconds of the window this worker was running
+    std::uint64_t frames = 0;  ///< distinct frames (WS) or 200 responses (REST) in the window
+    std::uint64_t bytes = 0;
+    std::uint64_t inputsSent = 0;    ///< camera messages (WS) or requests (REST) in the window
+    std::uint64_t inputsEchoed = 0;  ///< distinct seqs a frame came back with (the rest merged)
+    std::int64_t serverDropped = -1; ///< from the session's stats reply; -1 when none came
+    std::uint64_t busy = 0;          ///< REST 503s
+    std::uint64_t errors = 0;
+    std::string lastError;
+    std::vector<float> latencyMs;  ///< window samples
+    Percentiles latency;
+    double fps() const { return windowS > 0 ? static_cast<double>(frames) / windowS : 0.0; }
+};
+
+struct TimelinePoint {
+    double t = 0;  ///< seconds since the start of the run
+    double fps = 0, mbps = 0, restRps = 0;
+    int connected = 0;
+    std::uint64_t errors = 0;
+    double p50 = 0, p99 = 0;  ///< latency of WS frames that arrived in this second
+};
+
+struct Report {
+    Options options;
+    std::string serverInfo;  ///< GET /api/v1/info's gl_renderer and device, when reachable
+    double windowS = 0;
+    std::vector<WorkerResult> workers;
+    std::vector<TimelinePoint> timeline;
+    // Aggregates over the window.
+    Percentiles wsLatency, restLatency;
+    std::uint64_t wsFrames = 0, wsBytes = 0, restOk = 0, restBytes = 0, restBusy = 0;
+    std::uint64_t errors = 0, inputsSent = 0, inputsEchoed = 0;
+    std::int64_t serverDroppedStats = 0;    ///< sum of the sessions' stats replies
+    std::int64_t serverDroppedMetrics = -1; ///< bodhi_frames_dropped_total delta; -1 unreadable
+    double minSessionFps = 0, meanSessionFps = 0, maxSessionFps = 0;
+    std::map<int, std::uint64_t> restStatus;  ///< HTTP status -> count (0: transport error)
+    std::vector<std::string> failures;        ///< threshold failures, empty = pass
+    bool nothingWorked = false;               ///< no frame and no 200 at all
+};
+
+/// Applies argv[1..] (argv[0] is "loadtest"). false with `error` on a bad flag; `helpAsked`.
+bool parseLoadtestArgs(int argc, char** argv, Options& o, std::string& error, bool& helpAsked);
+void printUsage(std::ostream& os);
+/// Loopback, or a host listed in allowHosts: the only targets a run may have. Sets `error`.
+bool hostAllowed(const Options& o, std::string& error);
+
+/// Runs the load and returns the figures; throws std::runtime_error on a refused host or URL.
+/// Takes at most ramp + warm-up + duration + a few seconds of grace, whatever the server does.
+Report run(const Options& o);
+
+void printTable(std::ostream& os, const Report& r);
+nlohmann::json toJson(const Report& r);
+void writeCsv(std::ostream& os, const Report& r);
+
+/// `bodhi loadtest`: 0 when every asked threshold holds, 1 when one fails, 2 on bad flags or a
+/// refused host, 3 when nothing worked (no frame, no successful request).
+int loadtestCommand(int argc, char** argv);
+
+}  // namespace bodhi::loadtest

@@ -1,0 +1,17 @@
+// `bodhi serve` with FakeRenderer instead of the GPU renderer: real processes for the nginx
+// deployment test and deploy/run-local.sh dry runs, starting in milliseconds. BODHI_FAKE_SLEEP_MS
+// sets the simulated render cost.
+#include <cstdlib>
+#include <memory>
+
+#include "server/Serve.h"
+#include "tests/server/FakeRenderer.h"
+
+int main(int argc, char** argv) {
+    bodhi::test::FakeRenderer::Options options;
+    if (const char* ms = std::getenv("BODHI_FAKE_SLEEP_MS")) options.sleepMs = std::atoi(ms);
+    // argv[1] is "serve", as for the real binary, so scripts can swap one for the other.
+    return bodhi::server::serveCommand(argc - 1, argv + 1, [options](int, const std::string&) {
+        return std::make_unique<bodhi::test::FakeRenderer>(options);
+    });
+}
