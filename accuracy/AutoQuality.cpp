@@ -24,7 +24,9 @@ double knobValue(const std::string& knob, const SweepRow& r) {
 }  // namespace
 
 bool meets(const TermErrors& e, const ErrorTarget& t) {
-    auto under = [](double v, double bound) { return bound < 0 || !std::isfinite(v) || v <= bound; };
+    auto under = [](double v, double bound) {
+        return bound < 0 || !std::isfinite(v) || v <= bound;
+    };
     auto over = [](double v, double bound) { return bound < 0 || v >= bound; };
     return under(e.shadowMae, t.shadowMae) && under(e.shadowDarkButLit, t.shadowDarkButLit) &&
            under(e.aoMae, t.aoMae) && under(e.diffuseRelMae, t.diffuseRelMae) &&
@@ -75,19 +77,28 @@ AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& a
             continue;
         }
         double v = best->value;
-        if (knob == "shadowMapSize") c.quality.shadowMapSize = int(v);
-        else if (knob == "poissonTaps") c.quality.poissonTaps = int(v);
-        else if (knob == "bleedReduction") c.quality.bleedReduction = float(v);
-        else if (knob == "ssaoSamples") c.quality.ssaoSamples = int(v);
-        else if (knob == "ssaoRadius") c.quality.ssaoRadius = float(v);
-        else if (knob == "ssaoBlurTaps") c.quality.ssaoBlurTaps = int(v);
-        else if (knob == "jpegQuality") c.jpegQuality = int(v);
-        else if (knob == "resolutionScale") c.resolutionScale = v;
+        if (knob == "shadowMapSize")
+            c.quality.shadowMapSize = int(v);
+        else if (knob == "poissonTaps")
+            c.quality.poissonTaps = int(v);
+        else if (knob == "bleedReduction")
+            c.quality.bleedReduction = float(v);
+        else if (knob == "ssaoSamples")
+            c.quality.ssaoSamples = int(v);
+        else if (knob == "ssaoRadius")
+            c.quality.ssaoRadius = float(v);
+        else if (knob == "ssaoBlurTaps")
+            c.quality.ssaoBlurTaps = int(v);
+        else if (knob == "jpegQuality")
+            c.jpegQuality = int(v);
+        else if (knob == "resolutionScale")
+            c.resolutionScale = v;
         // The saving is against this knob's own row at its starting value when the sweep has
         // one (the same setting as the start, timed again): it cancels timer drift between rows.
         double startCost = base->costMs;
         for (const SweepRow* r : rows)
-            if (r->knob == knob && std::abs(knobValue(knob, *base) - r->value) <= 1e-6 * std::max(1.0, r->value))
+            if (r->knob == knob &&
+                std::abs(knobValue(knob, *base) - r->value) <= 1e-6 * std::max(1.0, r->value))
                 startCost = r->costMs;
         c.predictedCostMs -= std::max(0.0, startCost - best->costMs);
         std::snprintf(note, sizeof note, "%s = %g (%.1f ms against %.1f ms at the start value)",

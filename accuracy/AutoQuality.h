@@ -24,7 +24,8 @@ struct ErrorTarget {
     double aoMae = 0.08;
     double diffuseRelMae = 0.05;
     double finalMinPsnr = 30.0;  ///< dB; a lower bound (negative = unchecked)
-    double finalMinSsim = 0.95;  ///< a lower bound (negative = unchecked)
+    double finalMinSsim =
+        0.90;  ///< a lower bound (negative = unchecked); JPEG q85 at 320x180 is ~0.93
 };
 
 bool meets(const TermErrors& e, const ErrorTarget& t);
@@ -33,8 +34,8 @@ struct AutoChoice {
     protocol::Quality quality;
     int jpegQuality = 85;
     double resolutionScale = 1.0;
-    bool metAll = true;          ///< every knob found a passing value
-    double predictedCostMs = 0;  ///< the default row's cost minus each knob's saving
+    bool metAll = true;              ///< every knob found a passing value
+    double predictedCostMs = 0;      ///< the default row's cost minus each knob's saving
     std::vector<std::string> notes;  ///< per knob: what was chosen and why
 };
 

@@ -49,13 +49,20 @@ inline void size(const std::string& v, protocol::FrameDesc& d) {
 
 /// Parses one quality flag into `q`; false if `flag` is not one.
 inline bool qualityFlag(const std::string& flag, const std::string& v, protocol::Quality& q) {
-    if (flag == "--shadow-map-size") q.shadowMapSize = int(number(flag, v, 64, 8192));
-    else if (flag == "--poisson-taps") q.poissonTaps = int(number(flag, v, 1, 32));
-    else if (flag == "--bleed") q.bleedReduction = float(number(flag, v, 0, 0.99));
-    else if (flag == "--ssao-samples") q.ssaoSamples = int(number(flag, v, 1, 64));
-    else if (flag == "--ssao-radius") q.ssaoRadius = float(number(flag, v, 1e-4, 10));
-    else if (flag == "--ssao-blur-taps") q.ssaoBlurTaps = int(number(flag, v, 0, 64));
-    else return false;
+    if (flag == "--shadow-map-size")
+        q.shadowMapSize = int(number(flag, v, 64, 8192));
+    else if (flag == "--poisson-taps")
+        q.poissonTaps = int(number(flag, v, 1, 32));
+    else if (flag == "--bleed")
+        q.bleedReduction = float(number(flag, v, 0, 0.99));
+    else if (flag == "--ssao-samples")
+        q.ssaoSamples = int(number(flag, v, 1, 64));
+    else if (flag == "--ssao-radius")
+        q.ssaoRadius = float(number(flag, v, 1e-4, 10));
+    else if (flag == "--ssao-blur-taps")
+        q.ssaoBlurTaps = int(number(flag, v, 0, 64));
+    else
+        return false;
     return true;
 }
 

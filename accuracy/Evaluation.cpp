@@ -9,6 +9,12 @@
 
 namespace bodhi::accuracy {
 using protocol::Stage;
+namespace {
+// Misclassification is counted where the sun visibly lights the surface: below this N.L its
+// direct light is under a tenth of full and a wrong lit/dark call does not show (and at the
+// terminator the ray-traced mesh shadows itself where smooth shading says "lit").
+constexpr float kLitNdotL = 0.1f;
+}  // namespace
 
 std::vector<Stage> evaluationStages() {
     return {Stage::Depth, Stage::Normals, Stage::Shadow, Stage::Diffuse, Stage::Ssao, Stage::Final};
@@ -23,7 +29,9 @@ protocol::Quality topQuality(const protocol::Quality& base) {
     return q;
 }
 
-std::string defaultScenePath(const std::string& assetDir) { return assetDir + "/default.glb"; }
+std::string defaultScenePath(const std::string& assetDir) {
+    return assetDir + "/default.glb";
+}
 
 std::string skyPath(const std::string& assetDir, const std::string& sky) {
     // Mirrors the renderer: "default" is RendererOptions::defaultSky.
@@ -60,12 +68,16 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     protocol::FrameImage frame = render(sc.desc);
     mGBuffer = gbufferFromFrame(frame, setup.uniforms.invViewProj);
     IrradianceTable table(env);
-    mReference = traceReference(*mRays, mGBuffer, glm::vec3(setup.uniforms.sunDir), &table, options);
+    mReference =
+        traceReference(*mRays, mGBuffer, glm::vec3(setup.uniforms.sunDir), &table, options);
     mAoByRadius[options.aoRadius] = mReference.ao;
     mSunWeight = Image(mGBuffer.width, mGBuffer.height, 1, 0.0f);
     glm::vec3 sun(setup.uniforms.sunDir);
     for (std::size_t i = 0; i < mSunWeight.pixels(); ++i)
-        if (mGBuffer.geometry[i]) mSunWeight.data[i] = std::max(0.0f, glm::dot(mGBuffer.normal[i], sun));
+        if (mGBuffer.geometry[i])
+            mSunWeight.data[i] = std::max(0.0f, glm::dot(mGBuffer.normal[i], sun));
+    mSunLit.resize(mSunWeight.pixels());
+    for (std::size_t i = 0; i < mSunLit.size(); ++i) mSunLit[i] = mSunWeight.data[i] > kLitNdotL;
     protocol::FrameDesc top = sc.desc;
     top.quality = topQuality(sc.desc.quality);
     mReferenceFinal = finalRgb(render(top));
@@ -111,7 +123,7 @@ TermErrors Evaluator::score(const protocol::FrameImage& frame, float ssaoRadius)
         den += mSunWeight.data[p];
     }
     e.shadowMae = den > 0 ? num / den : 0.0;
-    ShadowCounts counts = shadowMisclassification(mReference.shadow, shadow, 0.5f, m);
+    ShadowCounts counts = shadowMisclassification(mReference.shadow, shadow, 0.5f, mSunLit);
     e.shadowLitButDark = counts.litButDarkFraction();
     e.shadowDarkButLit = counts.darkButLitFraction();
     Image ao = fullSize(stageImage(frame, Stage::Ssao, 1));

@@ -19,18 +19,18 @@ struct TermErrors {
     /// direct light relative to its mean, so micro self-shadowing at grazing sun (where N.L is
     /// ~0 and nothing shows) does not swamp what the knobs change.
     double shadowMae = 0;
-    double shadowLitButDark = 0;  ///< fraction of surface pixels, at threshold 0.5
-    double shadowDarkButLit = 0;  ///< fraction of surface pixels: light bleeding
+    double shadowLitButDark = 0;  ///< fraction of sun-facing pixels (N.L > 0.1), threshold 0.5
+    double shadowDarkButLit = 0;  ///< the same fraction, dark in truth but lit: light bleeding
     double aoMae = 0;             ///< |SSAO (blurred) - ray-traced AO of the same radius|
     double aoRmse = 0;
-    double diffuseRelMae = 0;     ///< sum |diffuse - truth| / sum |truth| over RGB
-    double finalPsnr = 0;         ///< dB, sRGB 8-bit RGB
-    double finalSsim = 0;         ///< mean over R, G, B
+    double diffuseRelMae = 0;  ///< sum |diffuse - truth| / sum |truth| over RGB
+    double finalPsnr = 0;      ///< dB, sRGB 8-bit RGB
+    double finalSsim = 0;      ///< mean over R, G, B
 };
 
 struct SceneCase {
     std::string name;
-    std::string scenePath;    ///< glTF; empty = the renderer's default scene
+    std::string scenePath;     ///< glTF; empty = the renderer's default scene
     protocol::FrameDesc desc;  ///< size, camera, light; quality is the sweep's starting point
 };
 
@@ -73,6 +73,7 @@ private:
     Image mReferenceFinal;
     mutable std::map<float, Image> mAoByRadius;
     Image mSunWeight;  ///< max(0, N.L) per pixel
+    Mask mSunLit;      ///< N.L > 0.1: where shadow misclassification is counted
 };
 
 /// RGB of the final stage, 0..1 (from its sRGB 8-bit display data).

@@ -14,7 +14,7 @@ inline nlohmann::json finiteOrNull(double v) {
 }
 
 inline nlohmann::json toJson(const protocol::Quality& q) {
-    return {{"shadowMapSize", q.shadowMapSize}, {"poissonTaps", q.poissonTaps},
+    return {{"shadowMapSize", q.shadowMapSize},   {"poissonTaps", q.poissonTaps},
             {"bleedReduction", q.bleedReduction}, {"ssaoSamples", q.ssaoSamples},
             {"ssaoRadius", q.ssaoRadius},         {"ssaoBlurTaps", q.ssaoBlurTaps}};
 }

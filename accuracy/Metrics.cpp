@@ -58,7 +58,8 @@ std::vector<double> blurValid(const std::vector<double>& src, int w, int h) {
     for (int y = 0; y < vh; ++y)
         for (int x = 0; x < vw; ++x) {
             double s = 0.0;
-            for (int k = 0; k <= 2 * kSsimRadius; ++k) s += g[k] * rows[std::size_t(y + k) * vw + x];
+            for (int k = 0; k <= 2 * kSsimRadius; ++k)
+                s += g[k] * rows[std::size_t(y + k) * vw + x];
             out[std::size_t(y) * vw + x] = s;
         }
     return out;

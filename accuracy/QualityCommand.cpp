@@ -38,21 +38,23 @@ const char* kUsage = R"(usage: bodhi quality [options]
 
 nlohmann::json autoJson(const std::string& scene, const std::string& label, const ErrorTarget& t,
                         const AutoChoice& c, const SweepRow& start, const SweepRow* measured) {
-    nlohmann::json j = {
-        {"scene", scene},
-        {"target", label},
-        {"bounds",
-         {{"shadowMae", t.shadowMae}, {"shadowDarkButLit", t.shadowDarkButLit},
-          {"aoMae", t.aoMae}, {"diffuseRelMae", t.diffuseRelMae},
-          {"finalMinPsnr", t.finalMinPsnr}, {"finalMinSsim", t.finalMinSsim}}},
-        {"quality", toJson(c.quality)},
-        {"jpegQuality", c.jpegQuality},
-        {"resolutionScale", c.resolutionScale},
-        {"metAll", c.metAll},
-        {"predictedCostMs", c.predictedCostMs},
-        {"startCostMs", start.costMs},
-        {"startErrors", toJson(start.errors)},
-        {"notes", c.notes}};
+    nlohmann::json j = {{"scene", scene},
+                        {"target", label},
+                        {"bounds",
+                         {{"shadowMae", t.shadowMae},
+                          {"shadowDarkButLit", t.shadowDarkButLit},
+                          {"aoMae", t.aoMae},
+                          {"diffuseRelMae", t.diffuseRelMae},
+                          {"finalMinPsnr", t.finalMinPsnr},
+                          {"finalMinSsim", t.finalMinSsim}}},
+                        {"quality", toJson(c.quality)},
+                        {"jpegQuality", c.jpegQuality},
+                        {"resolutionScale", c.resolutionScale},
+                        {"metAll", c.metAll},
+                        {"predictedCostMs", c.predictedCostMs},
+                        {"startCostMs", start.costMs},
+                        {"startErrors", toJson(start.errors)},
+                        {"notes", c.notes}};
     if (measured)
         j["measured"] = {{"costMs", measured->costMs},
                          {"errors", toJson(measured->errors)},
@@ -106,29 +108,42 @@ int qualityCommand(int argc, char** argv) {
             if (a == "--help" || a == "-h") {
                 std::fputs(kUsage, stdout);
                 return 0;
-            } else if (a == "--scenes") scenes = cli::split(val());
-            else if (a == "--size") cli::size(val(), base);
-            else if (a == "--repeats") so.repeats = int(cli::number(a, val(), 1, 100));
-            else if (a == "--ao-rays") ro.aoRays = int(cli::number(a, val(), 1, 65536));
-            else if (a == "--threads") ro.threads = int(cli::number(a, val(), 1, 256));
-            else if (a == "--target-shadow") target.shadowMae = cli::number(a, val(), -1, 1);
-            else if (a == "--target-bleed") target.shadowDarkButLit = cli::number(a, val(), -1, 1);
-            else if (a == "--target-ao") target.aoMae = cli::number(a, val(), -1, 1);
-            else if (a == "--target-diffuse") target.diffuseRelMae = cli::number(a, val(), -1, 10);
-            else if (a == "--target-psnr") target.finalMinPsnr = cli::number(a, val(), -1, 200);
-            else if (a == "--target-ssim") target.finalMinSsim = cli::number(a, val(), -1, 1);
-            else if (a == "--out") outDir = val();
-            else if (a == "--no-plot") plot = false;
+            } else if (a == "--scenes")
+                scenes = cli::split(val());
+            else if (a == "--size")
+                cli::size(val(), base);
+            else if (a == "--repeats")
+                so.repeats = int(cli::number(a, val(), 1, 100));
+            else if (a == "--ao-rays")
+                ro.aoRays = int(cli::number(a, val(), 1, 65536));
+            else if (a == "--threads")
+                ro.threads = int(cli::number(a, val(), 1, 256));
+            else if (a == "--target-shadow")
+                target.shadowMae = cli::number(a, val(), -1, 1);
+            else if (a == "--target-bleed")
+                target.shadowDarkButLit = cli::number(a, val(), -1, 1);
+            else if (a == "--target-ao")
+                target.aoMae = cli::number(a, val(), -1, 1);
+            else if (a == "--target-diffuse")
+                target.diffuseRelMae = cli::number(a, val(), -1, 10);
+            else if (a == "--target-psnr")
+                target.finalMinPsnr = cli::number(a, val(), -1, 200);
+            else if (a == "--target-ssim")
+                target.finalMinSsim = cli::number(a, val(), -1, 1);
+            else if (a == "--out")
+                outDir = val();
+            else if (a == "--no-plot")
+                plot = false;
             else if (a == "--cost") {
                 std::string v = val();
                 if (v != "gpu" && v != "cpu") throw cli::UsageError("--cost takes gpu or cpu");
                 so.costFromCpu = v == "cpu";
-            }
-            else throw cli::UsageError("unknown option '" + a + "'");
+            } else
+                throw cli::UsageError("unknown option '" + a + "'");
         }
         for (const auto& s : scenes)
-            if (s != "default" && std::find(stressSceneNames().begin(), stressSceneNames().end(), s) ==
-                                      stressSceneNames().end())
+            if (s != "default" && std::find(stressSceneNames().begin(), stressSceneNames().end(),
+                                            s) == stressSceneNames().end())
                 throw cli::UsageError("unknown scene '" + s + "'");
     } catch (const cli::UsageError& e) {
         std::fprintf(stderr, "bodhi quality: %s\n%s", e.what(), kUsage);
@@ -169,8 +184,9 @@ int qualityCommand(int argc, char** argv) {
             same.finalMinPsnr = start.errors.finalPsnr - 0.5;
             same.finalMinSsim = start.errors.finalSsim - 0.002;
             nlohmann::json choices = nlohmann::json::array();
-            for (const auto& [label, t] : {std::pair<std::string, ErrorTarget>{"asked", target},
-                                           std::pair<std::string, ErrorTarget>{"as-default", same}}) {
+            for (const auto& [label, t] :
+                 {std::pair<std::string, ErrorTarget>{"asked", target},
+                  std::pair<std::string, ErrorTarget>{"as-default", same}}) {
                 AutoChoice c = autoQuality(t, rows, sc.name);
                 SweepRow m = measureChoice(ev, c, so.repeats, so.costFromCpu);
                 choices.push_back(autoJson(sc.name, label, t, c, start, &m));
@@ -187,14 +203,16 @@ int qualityCommand(int argc, char** argv) {
         if (plot) {
             // Debian's python3 has python3-matplotlib; a pyenv shim earlier on PATH may not.
             const char* env = std::getenv("BODHI_PYTHON");
-            std::string py = env && *env ? env
+            std::string py = env && *env                                   ? env
                              : std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3"
-                                                                            : "python3";
+                                                                           : "python3";
             std::string cmd = py + " '" + std::string(BODHI_SOURCE_DIR) +
-                              "/tools/plot_quality.py' '" + outDir + "/quality.csv' '" + outDir + "'";
+                              "/tools/plot_quality.py' '" + outDir + "/quality.csv' '" + outDir +
+                              "'";
             if (std::system(cmd.c_str()) != 0)
-                std::fprintf(stderr, "bodhi quality: the chart failed (is python3-matplotlib "
-                                     "installed?); the CSV is complete\n");
+                std::fprintf(stderr,
+                             "bodhi quality: the chart failed (is python3-matplotlib "
+                             "installed?); the CSV is complete\n");
         }
     } catch (const std::exception& e) {
         std::fprintf(stderr, "bodhi quality: %s\n", e.what());

@@ -45,7 +45,9 @@ void orthonormalBasis(glm::vec3 n, glm::vec3& t, glm::vec3& b) {
 // depth buffer's reconstruction error grows with depth squared over near (about 1e-5 at depth 3
 // with the framing camera's near plane); 2e-4 per unit of depth covers it 20-fold while staying
 // near 0.2% of the default SSAO radius, so the offset barely biases the AO's hit distances.
-float surfaceOffset(float viewDepth) { return 1e-5f + 2e-4f * viewDepth; }
+float surfaceOffset(float viewDepth) {
+    return 1e-5f + 2e-4f * viewDepth;
+}
 
 }  // namespace
 
@@ -74,8 +76,8 @@ GBuffer gbufferFromFrame(const protocol::FrameImage& frame, const glm::mat4& inv
             if (z >= 1.0f) continue;  // sky
             // FrameImage rows are top-down; GL's window y (and so NDC y) counts bottom-up.
             int glRow = g.height - 1 - y;
-            glm::vec4 ndc((x + 0.5f) / g.width * 2.0f - 1.0f, (glRow + 0.5f) / g.height * 2.0f - 1.0f,
-                          z * 2.0f - 1.0f, 1.0f);
+            glm::vec4 ndc((x + 0.5f) / g.width * 2.0f - 1.0f,
+                          (glRow + 0.5f) / g.height * 2.0f - 1.0f, z * 2.0f - 1.0f, 1.0f);
             glm::vec4 w = invViewProj * ndc;
             g.position[i] = glm::vec3(w) / w.w;
             glm::vec3 nn(normals->rgba32f[i * 4], normals->rgba32f[i * 4 + 1],
@@ -99,7 +101,8 @@ Image stageImage(const protocol::FrameImage& frame, protocol::Stage stage, int c
             for (int c = 0; c < channels; ++c) img.data[p * channels + c] = s.rgba32f[p * 4 + c];
         return img;
     }
-    throw std::runtime_error("stage '" + std::string(protocol::stageName(stage)) + "' not in frame");
+    throw std::runtime_error("stage '" + std::string(protocol::stageName(stage)) +
+                             "' not in frame");
 }
 
 scene::Bounds focusBounds(const scene::Scene& s) {
@@ -134,9 +137,10 @@ RayScene::RayScene(const scene::Scene& s, int threads) : mImpl(std::make_unique<
     for (const auto& v : s.vertices) mImpl->vertices.emplace_back(v.position, 0.0f);
     RTCGeometry geom = rtcNewGeometry(mImpl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
     rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                               mImpl->vertices.data(), 0, sizeof(glm::vec4), mImpl->vertices.size());
-    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, s.indices.data(), 0,
-                               3 * sizeof(std::uint32_t), s.indices.size() / 3);
+                               mImpl->vertices.data(), 0, sizeof(glm::vec4),
+                               mImpl->vertices.size());
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, s.indices.data(),
+                               0, 3 * sizeof(std::uint32_t), s.indices.size() / 3);
     rtcCommitGeometry(geom);
     rtcAttachGeometry(mImpl->scene, geom);
     rtcReleaseGeometry(geom);
@@ -222,7 +226,8 @@ IrradianceTable::IrradianceTable(const scene::LatLong& env, int width, int heigh
                 int sy = std::min(y * factor + dy, env.height - 1);
                 double w = std::sin(kPi * (sy + 0.5) / env.height);
                 for (int dx = 0; dx < factor; ++dx) {
-                    sum += glm::dvec3(env.texels[std::size_t(sy) * env.width + x * factor + dx]) * w;
+                    sum +=
+                        glm::dvec3(env.texels[std::size_t(sy) * env.width + x * factor + dx]) * w;
                     wsum += w;
                 }
             }
@@ -241,7 +246,8 @@ IrradianceTable::IrradianceTable(const scene::LatLong& env, int width, int heigh
         glm::vec3 exact = scene::bruteForceIrradiance(env, n), approx = (*this)(n);
         for (int c = 0; c < 3; ++c)
             if (exact[c] > 1e-6f)
-                mMaxRelError = std::max(mMaxRelError, double(std::abs(approx[c] - exact[c]) / exact[c]));
+                mMaxRelError =
+                    std::max(mMaxRelError, double(std::abs(approx[c] - exact[c]) / exact[c]));
     }
 }
 
@@ -271,7 +277,8 @@ void parallelFor(int count, int threads, const std::string& label,
             if (!reports || label.empty()) continue;
             int percent = int(100.0 * d / count);
             if (percent / 10 != lastPercent / 10) {
-                double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+                double s =
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
                 std::fprintf(stderr, "  %s: %3d%% (%.1f s)\n", label.c_str(), percent, s);
                 lastPercent = percent;
             }

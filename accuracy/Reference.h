@@ -79,11 +79,11 @@ private:
 };
 
 struct ReferenceOptions {
-    int aoRays = 256;         ///< per pixel, rounded to a square for jittered strata
-    float aoRadius = 0.35f;   ///< view units (the SSAO radius it is the truth for)
+    int aoRays = 256;        ///< per pixel, rounded to a square for jittered strata
+    float aoRadius = 0.35f;  ///< view units (the SSAO radius it is the truth for)
     int threads = 2;
     std::uint64_t seed = 7;
-    bool progress = true;     ///< progress lines on stderr
+    bool progress = true;  ///< progress lines on stderr
 };
 
 struct Reference {
@@ -91,7 +91,8 @@ struct Reference {
     Image ao;          ///< ambient visibility, 1 = open (what the ssao stage holds)
     Image irradiance;  ///< RGB, brute-force sky irradiance at the pixel's normal
     Mask geometry;
-    double aoStdErrMean = 0.0;  ///< mean per-pixel standard error of `ao` (strata ignored: upper bound)
+    double aoStdErrMean =
+        0.0;  ///< mean per-pixel standard error of `ao` (strata ignored: upper bound)
     double aoStdErrMax = 0.0;
     double irradianceMaxRelError = 0.0;
     double seconds = 0.0;

@@ -42,7 +42,8 @@ void writePng(const std::string& path, const Image& img) {
     std::vector<std::uint8_t> rgba(img.pixels() * 4, 255);
     for (std::size_t p = 0; p < img.pixels(); ++p)
         for (int c = 0; c < 3; ++c) {
-            float v = std::clamp(img.data[p * img.channels + (img.channels == 1 ? 0 : c)], 0.0f, 1.0f);
+            float v =
+                std::clamp(img.data[p * img.channels + (img.channels == 1 ? 0 : c)], 0.0f, 1.0f);
             rgba[p * 4 + c] = std::uint8_t(std::lround(v * 255.0f));
         }
     codec::writeFile(path, codec::encodePng(rgba, img.width, img.height));
@@ -68,17 +69,26 @@ int referenceCommand(int argc, char** argv) {
             if (a == "--help" || a == "-h") {
                 std::fputs(kUsage, stdout);
                 return 0;
-            } else if (a == "--scene") sc.scenePath = val(), sc.name = "scene";
-            else if (a == "--stress") stress = val();
-            else if (a == "--size") cli::size(val(), sc.desc);
-            else if (a == "--sky") sc.desc.sky = val();
-            else if (a == "--light-dir") sc.desc.light.direction = cli::vec3(a, val());
-            else if (a == "--ao-rays") ro.aoRays = int(cli::number(a, val(), 1, 65536));
-            else if (a == "--threads") ro.threads = int(cli::number(a, val(), 1, 256));
-            else if (a == "-o" || a == "--output") output = val();
+            } else if (a == "--scene")
+                sc.scenePath = val(), sc.name = "scene";
+            else if (a == "--stress")
+                stress = val();
+            else if (a == "--size")
+                cli::size(val(), sc.desc);
+            else if (a == "--sky")
+                sc.desc.sky = val();
+            else if (a == "--light-dir")
+                sc.desc.light.direction = cli::vec3(a, val());
+            else if (a == "--ao-rays")
+                ro.aoRays = int(cli::number(a, val(), 1, 65536));
+            else if (a == "--threads")
+                ro.threads = int(cli::number(a, val(), 1, 256));
+            else if (a == "-o" || a == "--output")
+                output = val();
             else if (!cli::qualityFlag(a, i + 1 < args.size() ? args[i + 1] : "", sc.desc.quality))
                 throw cli::UsageError("unknown option '" + a + "'");
-            else ++i;
+            else
+                ++i;
         }
     } catch (const cli::UsageError& e) {
         std::fprintf(stderr, "bodhi reference: %s\n%s", e.what(), kUsage);
@@ -105,12 +115,15 @@ int referenceCommand(int argc, char** argv) {
         int side = int(std::lround(std::sqrt(double(ro.aoRays))));
         std::printf("reference of '%s' at %dx%d: %.1f s on %d threads\n", sc.name.c_str(),
                     sc.desc.width, sc.desc.height, ref.seconds, ro.threads);
-        std::printf("  its own noise: shadow exact (one ray to a directional light); ao %d rays, "
-                    "mean standard error %.4f (worst pixel <= %.4f); irradiance table max "
-                    "relative error %.2e\n",
-                    side * side, ref.aoStdErrMean, ref.aoStdErrMax, ref.irradianceMaxRelError);
-        std::printf("  shadow   MAE (N.L-weighted) %.4f, lit-but-dark %.2f%%, dark-but-lit (bleeding) %.2f%%\n",
-                    e.shadowMae, 100 * e.shadowLitButDark, 100 * e.shadowDarkButLit);
+        std::printf(
+            "  its own noise: shadow exact (one ray to a directional light); ao %d rays, "
+            "mean standard error %.4f (worst pixel <= %.4f); irradiance table max "
+            "relative error %.2e\n",
+            side * side, ref.aoStdErrMean, ref.aoStdErrMax, ref.irradianceMaxRelError);
+        std::printf(
+            "  shadow   MAE (N.L-weighted) %.4f, lit-but-dark %.2f%%, dark-but-lit (bleeding) "
+            "%.2f%%\n",
+            e.shadowMae, 100 * e.shadowLitButDark, 100 * e.shadowDarkButLit);
         std::printf("  ssao     MAE %.4f, RMSE %.4f\n", e.aoMae, e.aoRmse);
         std::printf("  diffuse  relative MAE %.4f (SH9 against brute force)\n", e.diffuseRelMae);
         std::printf("  final    PSNR %.2f dB, SSIM %.4f (against the top-quality render)\n",
@@ -121,8 +134,8 @@ int referenceCommand(int argc, char** argv) {
             writePng(output + "_shadow.png", ref.shadow);
             writePng(output + "_ao.png", ref.ao);
             writeExr(output + "_diffuse.exr",
-                     diffuseTruth(stageImage(frame, protocol::Stage::Diffuse, 3), ev.gbuffer(), ev.sh(),
-                                  ref.irradiance));
+                     diffuseTruth(stageImage(frame, protocol::Stage::Diffuse, 3), ev.gbuffer(),
+                                  ev.sh(), ref.irradiance));
             nlohmann::json j = {{"scene", sc.name},
                                 {"width", sc.desc.width},
                                 {"height", sc.desc.height},

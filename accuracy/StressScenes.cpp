@@ -32,12 +32,12 @@ struct MeshData {
     void box(glm::vec3 mn, glm::vec3 mx) {
         glm::vec3 s = mx - mn;
         glm::vec3 x(s.x, 0, 0), y(0, s.y, 0), z(0, 0, s.z);
-        quad(mn, z, y);                      // -X
-        quad(mn + x, y, z);                  // +X
-        quad(mn, x, z);                      // -Y
-        quad(mn + y, z, x);                  // +Y
-        quad(mn, y, x);                      // -Z
-        quad(mn + z, x, y);                  // +Z
+        quad(mn, z, y);      // -X
+        quad(mn + x, y, z);  // +X
+        quad(mn, x, z);      // -Y
+        quad(mn + y, z, x);  // +Y
+        quad(mn, y, x);      // -Z
+        quad(mn + z, x, y);  // +Z
     }
 };
 
@@ -80,9 +80,9 @@ void addMesh(tinygltf::Model& m, const MeshData& d, int material, const std::str
     p.attributes["NORMAL"] = addAccessor(
         m, addView(m, d.normals.data(), d.normals.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
         TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
-    p.attributes["TEXCOORD_0"] = addAccessor(
-        m, addView(m, d.uvs.data(), d.uvs.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, n);
+    p.attributes["TEXCOORD_0"] =
+        addAccessor(m, addView(m, d.uvs.data(), d.uvs.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                    TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, n);
     p.indices = addAccessor(
         m, addView(m, d.indices.data(), d.indices.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
         TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, d.indices.size());
@@ -138,7 +138,7 @@ void writeStressScene(const std::string& name, const std::string& path) {
             props.box({x - 0.005f, 0.0f, -0.005f}, {x + 0.005f, 0.8f, 0.005f});
         }
         props.box({-0.85f, 0.8f, -0.01f}, {0.85f, 0.82f, 0.01f});
-        props.box({-0.5f, 0.0f, 0.4f}, {0.5f, 0.02f, 0.42f});  // a thin plank on the ground
+        props.box({-0.5f, 0.0f, 0.4f}, {0.5f, 0.02f, 0.42f});   // a thin plank on the ground
         props.box({-0.02f, 0.0f, -0.6f}, {0.02f, 0.5f, 0.6f});  // a thin wall: AO halo test
     } else if (name == "grazing") {
         props.box({-0.7f, 0.0f, -0.3f}, {-0.3f, 0.4f, 0.1f});

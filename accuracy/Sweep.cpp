@@ -4,9 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <limits>
-#include <ctime>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -30,15 +30,24 @@ double frameGpuMs(const protocol::FrameImage& f) {
 }
 
 void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpeg, double& scale) {
-    if (knob == "shadowMapSize") q.shadowMapSize = int(v);
-    else if (knob == "poissonTaps") q.poissonTaps = int(v);
-    else if (knob == "bleedReduction") q.bleedReduction = float(v);
-    else if (knob == "ssaoSamples") q.ssaoSamples = int(v);
-    else if (knob == "ssaoRadius") q.ssaoRadius = float(v);
-    else if (knob == "ssaoBlurTaps") q.ssaoBlurTaps = int(v);
-    else if (knob == "jpegQuality") jpeg = int(v);
-    else if (knob == "resolutionScale") scale = v;
-    else if (knob != "default") throw std::invalid_argument("unknown knob " + knob);
+    if (knob == "shadowMapSize")
+        q.shadowMapSize = int(v);
+    else if (knob == "poissonTaps")
+        q.poissonTaps = int(v);
+    else if (knob == "bleedReduction")
+        q.bleedReduction = float(v);
+    else if (knob == "ssaoSamples")
+        q.ssaoSamples = int(v);
+    else if (knob == "ssaoRadius")
+        q.ssaoRadius = float(v);
+    else if (knob == "ssaoBlurTaps")
+        q.ssaoBlurTaps = int(v);
+    else if (knob == "jpegQuality")
+        jpeg = int(v);
+    else if (knob == "resolutionScale")
+        scale = v;
+    else if (knob != "default")
+        throw std::invalid_argument("unknown knob " + knob);
 }
 
 }  // namespace
@@ -89,7 +98,8 @@ double scoreJpeg(const Evaluator& ev, const protocol::FrameImage& frame, int qua
         auto e0 = std::chrono::steady_clock::now();
         bytes = codec::encodeJpeg(fin->rgba8, fin->width, fin->height, quality);
         enc.push_back(
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - e0).count());
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - e0)
+                .count());
     }
     auto decoded = codec::decodeJpeg(bytes);
     ev.scoreFinal(rgb8ToImage(decoded.rgba8, decoded.width, decoded.height), errors);
@@ -123,7 +133,8 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         if (knob == "jpegQuality") row.costMs += scoreJpeg(ev, frame, row.jpegQuality, row.errors);
         rows.push_back(row);
         if (o.progress) {
-            double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            double el =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             std::fprintf(stderr,
                          "  sweep %s [%zu/%zu] %s=%g: %.1f ms, shadow %.4f, ao %.4f, diffuse %.4f, "
                          "final %.2f dB / %.4f (%.0f s)\n",
@@ -150,13 +161,14 @@ void writeCsv(const std::string& path, const std::vector<SweepRow>& rows) {
     for (const auto& r : rows) {
         const auto& q = r.quality;
         const auto& e = r.errors;
-        std::snprintf(buf, sizeof buf,
-                      "%s,%s,%g,%d,%d,%g,%d,%g,%d,%d,%g,%.3f,%.3f,%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
-                      "%.3f,%.6f\n",
-                      r.scene.c_str(), r.knob.c_str(), r.value, q.shadowMapSize, q.poissonTaps,
-                      q.bleedReduction, q.ssaoSamples, q.ssaoRadius, q.ssaoBlurTaps, r.jpegQuality,
-                      r.resolutionScale, r.gpuMs, r.cpuMs, r.costMs, e.shadowMae, e.shadowLitButDark,
-                      e.shadowDarkButLit, e.aoMae, e.aoRmse, e.diffuseRelMae, e.finalPsnr, e.finalSsim);
+        std::snprintf(
+            buf, sizeof buf,
+            "%s,%s,%g,%d,%d,%g,%d,%g,%d,%d,%g,%.3f,%.3f,%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
+            "%.3f,%.6f\n",
+            r.scene.c_str(), r.knob.c_str(), r.value, q.shadowMapSize, q.poissonTaps,
+            q.bleedReduction, q.ssaoSamples, q.ssaoRadius, q.ssaoBlurTaps, r.jpegQuality,
+            r.resolutionScale, r.gpuMs, r.cpuMs, r.costMs, e.shadowMae, e.shadowLitButDark,
+            e.shadowDarkButLit, e.aoMae, e.aoRmse, e.diffuseRelMae, e.finalPsnr, e.finalSsim);
         out << buf;
     }
 }

@@ -60,7 +60,8 @@ TEST(AutoQuality, LooserTargetsNeverCostMore) {
     tight.shadowMae = 0.02;
     loose.shadowMae = 0.1;
     loose.aoMae = tight.aoMae = 0.3;
-    EXPECT_LE(autoQuality(loose, sweep()).predictedCostMs, autoQuality(tight, sweep()).predictedCostMs);
+    EXPECT_LE(autoQuality(loose, sweep()).predictedCostMs,
+              autoQuality(tight, sweep()).predictedCostMs);
 }
 
 TEST(AutoQuality, CsvRoundTripKeepsEveryField) {

@@ -58,8 +58,8 @@ TEST(Reference, PointUnderALargeOccluderIsFullyShadowed) {
     addSquare(s, 1.0f, 5.0f);  // the occluder, 1 unit above the ground
     RayScene rays(s);
     GBuffer g = pointsOnGround({{0, 0, 0}, {4, 0, 4}, {20, 0, 0}});
-    Reference ref = traceReference(rays, g, glm::normalize(glm::vec3(0.2f, 1.0f, 0.1f)), nullptr,
-                                   quiet());
+    Reference ref =
+        traceReference(rays, g, glm::normalize(glm::vec3(0.2f, 1.0f, 0.1f)), nullptr, quiet());
     EXPECT_EQ(ref.shadow.data[0], 0.0f);
     EXPECT_EQ(ref.shadow.data[1], 0.0f);
     EXPECT_EQ(ref.shadow.data[2], 1.0f);  // out in the open
