@@ -179,6 +179,8 @@ void printUsage(std::ostream& os) {
           "  --sessions N       WebSocket sessions, 0.." << kMaxSessions << " (1)\n"
           "  --rate HZ          camera inputs per second per session, <= 240 (30)\n"
           "  --stream-fps F     ask for continuous frames at F; 0 = a frame per input (0)\n"
+          "  --socket-sessions  let each socket create its session (starts at the default\n"
+          "                     desc) instead of POST /api/v1/sessions + join + DELETE\n"
           "  --size WxH         frame size (640x360)\n"
           "  --desc JSON        extra FrameDesc fields, e.g. '{\"quality\":{\"shadow_map_size\":256}}'\n"
           "  --orbit-deg-s D    camera orbit speed (45)\n"
@@ -248,6 +250,10 @@ bool parseLoadtestArgs(int argc, char** argv, Options& o, std::string& error, bo
         }
         if (arg == "--quiet") {
             o.progress = false;
+            continue;
+        }
+        if (arg == "--socket-sessions") {
+            o.socketSessions = true;
             continue;
         }
         std::string value;
@@ -511,6 +517,7 @@ nlohmann::json toJson(const Report& r) {
           {"sessions", o.sessions},
           {"rate_hz", o.inputHz},
           {"stream_fps", o.streamFps},
+          {"socket_sessions", o.socketSessions},
           {"width", o.width},
           {"height", o.height},
           {"desc", o.desc},

@@ -26,6 +26,9 @@ struct Options {
     int sessions = 1;                     ///< WebSocket sessions
     double inputHz = 30.0;                ///< camera messages per second per session
     double streamFps = 0.0;               ///< 0: render on change (each input); else continuous
+    /// false: POST /api/v1/sessions with the desc, join it, DELETE it at the end. true: let the
+    /// socket create its session (it starts at the default desc; ends with the socket).
+    bool socketSessions = false;
     int width = 640;
     int height = 360;
     nlohmann::json desc = nlohmann::json::object();  ///< extra FrameDesc patch for every frame

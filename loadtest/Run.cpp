@@ -87,6 +87,50 @@ nlohmann::json orbitCamera(const Options& o, int index, double tS) {
     return {{"eye", {3.4 * std::cos(a), 1.3, 3.4 * std::sin(a)}}, {"target", {0.0, 0.45, 0.0}}};
 }
 
+struct HttpResult {
+    int status = 0;  ///< 0: no response
+    std::string body;
+    std::string error;
+};
+
+/// One request on its own connection, for the rare calls around a session (create, delete).
+net::awaitable<HttpResult> httpCall(const Target& t, http::verb verb, std::string path,
+                                    std::string body) {
+    const auto ex = co_await net::this_coro::executor;
+    HttpResult out;
+    beast::tcp_stream stream(ex);
+    beast::error_code ec;
+    tcp::resolver resolver(ex);
+    const auto eps = co_await resolver.async_resolve(t.host, t.port,
+                                                     net::redirect_error(use_awaitable, ec));
+    if (!ec) {
+        stream.expires_after(kConnectTimeout);
+        co_await stream.async_connect(eps, net::redirect_error(use_awaitable, ec));
+    }
+    if (ec) {
+        out.error = "connect: " + ec.message();
+        co_return out;
+    }
+    http::request<http::string_body> req{verb, path, 11};
+    req.set(http::field::host, t.host + ":" + t.port);
+    if (!body.empty()) req.set(http::field::content_type, "application/json");
+    req.body() = std::move(body);
+    req.prepare_payload();
+    stream.expires_after(10s);
+    co_await http::async_write(stream, req, net::redirect_error(use_awaitable, ec));
+    beast::flat_buffer buf;
+    http::response<http::string_body> res;
+    if (!ec) co_await http::async_read(stream, buf, res, net::redirect_error(use_awaitable, ec));
+    if (ec) {
+        out.error = ec.message();
+        co_return out;
+    }
+    out.status = static_cast<int>(res.result_int());
+    out.body = std::move(res.body());
+    stream.socket().shutdown(tcp::socket::shutdown_both, ec);
+    co_return out;
+}
+
 // ---------------------------------------------------------------------------------------------
 // WebSocket session
 
@@ -109,6 +153,9 @@ std::string describe(const beast::error_code& ec, const websocket::stream<beast:
         return "closed by server (code " + std::to_string(reason.code) +
                (reason.reason.empty() ? std::string() : ", " + std::string(reason.reason)) + ")";
     }
+    if (ec == net::error::eof || ec == net::error::connection_reset)
+        return "connection lost without a close frame (" + ec.message() +
+               "): the server or the proxy's backend went away";
     return ec.message();
 }
 
@@ -187,7 +234,19 @@ net::awaitable<void> waitFor(WsState& st, Clock::time_point deadline, Pred done)
     }
 }
 
-net::awaitable<void> wsSession(RunCtx& run, Worker& w, Clock::time_point startAt) {
+/// A REST-created session outlives its socket: delete it, or it holds a slot until it idles out.
+net::awaitable<void> deleteSession(RunCtx& run, Worker& w, const std::string& id, bool quiet) {
+    if (id.empty()) co_return;
+    const std::string path = "/api/v1/sessions/" + id;
+    const std::string none;
+    const HttpResult res = co_await httpCall(run.target, http::verb::delete_, path, none);
+    if (res.status != 204 && !quiet)  // after a broken stream the backend may be gone: known
+        run.fail(w, "delete session: " + (res.status ? "HTTP " + std::to_string(res.status)
+                                                     : res.error));
+}
+
+net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point startAt,
+                                   std::string& createdId, bool& broken) {
     const auto ex = co_await net::this_coro::executor;
     const Options& o = run.o;
     {
@@ -196,6 +255,28 @@ net::awaitable<void> wsSession(RunCtx& run, Worker& w, Clock::time_point startAt
     }
     auto st = std::make_shared<WsState>(ex);
     auto& tcpLayer = beast::get_lowest_layer(st->ws);
+    std::string streamPath = "/api/v1/stream";
+    if (!o.socketSessions) {
+        // Created with its desc, then joined: the server's first frame already has the asked
+        // size and quality (a socket-created session first renders the default 1280x720 desc,
+        // which on a slow device costs seconds before the load even starts).
+        nlohmann::json desc = o.desc;
+        desc["width"] = o.width;
+        desc["height"] = o.height;
+        desc["camera"] = orbitCamera(o, w.r.index, run.since(Clock::now()));
+        const std::string path = "/api/v1/sessions";
+        const std::string body = nlohmann::json{{"desc", desc}}.dump();
+        const HttpResult res = co_await httpCall(run.target, http::verb::post, path, body);
+        const auto j = nlohmann::json::parse(res.body, nullptr, false);
+        if (res.status != 201 || !j.is_object() || !j.contains("id") || !j["id"].is_string()) {
+            run.fail(w, "create session: " + (res.status ? "HTTP " + std::to_string(res.status) +
+                                                               " " + res.body.substr(0, 160)
+                                                         : res.error));
+            co_return;
+        }
+        createdId = j["id"].get<std::string>();
+        streamPath += "?session=" + createdId;
+    }
     try {
         tcp::resolver resolver(ex);
         const auto eps = co_await resolver.async_resolve(run.target.host, run.target.port,
@@ -212,7 +293,7 @@ net::awaitable<void> wsSession(RunCtx& run, Worker& w, Clock::time_point startAt
         websocket::response_type res;
         beast::error_code ec;
         co_await st->ws.async_handshake(res, run.target.host + ":" + run.target.port,
-                                        "/api/v1/stream", net::redirect_error(use_awaitable, ec));
+                                        streamPath, net::redirect_error(use_awaitable, ec));
         if (ec) {
             std::string why = "handshake: " + ec.message();
             if (res.result_int() != 0)
@@ -269,11 +350,9 @@ net::awaitable<void> wsSession(RunCtx& run, Worker& w, Clock::time_point startAt
         while (!st->broken) {
             next += period;
             if (next >= run.windowEnd) break;
-            st->wake.expires_at(next);
-            beast::error_code ec;
-            co_await st->wake.async_wait(net::redirect_error(use_awaitable, ec));
+            // The reader cancels the timer when the stream breaks; otherwise keep the pace.
+            co_await waitFor(*st, next, [&] { return st->broken; });
             if (st->broken) break;
-            if (Clock::now() < next) continue;  // woken early by the reader: keep the pace
             nlohmann::json camera = {{"type", "camera"},
                                      {"camera", orbitCamera(o, w.r.index, run.since(Clock::now()))}};
             co_await send(std::move(camera));
@@ -305,6 +384,14 @@ net::awaitable<void> wsSession(RunCtx& run, Worker& w, Clock::time_point startAt
         co_await waitFor(*st, Clock::now() + 1s, [&] { return st->readerDone; });
     }
     --run.live.connected;
+    broken = st->broken;
+}
+
+net::awaitable<void> wsSession(RunCtx& run, Worker& w, Clock::time_point startAt) {
+    std::string createdId;
+    bool broken = false;
+    co_await wsSessionBody(run, w, startAt, createdId, broken);
+    co_await deleteSession(run, w, createdId, broken || !w.r.connected);
 }
 
 // ---------------------------------------------------------------------------------------------

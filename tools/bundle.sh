@@ -20,6 +20,15 @@ ldd "$BUILD/app/bodhi" | awk '/=> \//{print $3}' | while read -r lib; do
   esac
 done
 for extra in ${BODHI_BUNDLE_EXTRA:-}; do cp -L "$extra" "$OUT/lib/"; done
+# BODHI_BUNDLE_NGINX=1: nginx (bin/nginx) and its libraries, plus deploy/, for
+# deploy/run-local.sh on an image without nginx: BODHI_NGINX=dist/bin/nginx, LD_LIBRARY_PATH=dist/lib.
+if [ -n "${BODHI_BUNDLE_NGINX:-}" ]; then
+  mkdir -p "$OUT/bin" && cp -L "$(command -v nginx || echo /usr/sbin/nginx)" "$OUT/bin/nginx"
+  ldd "$OUT/bin/nginx" | awk '/=> \//{print $3}' | while read -r lib; do
+    case "$(basename "$lib")" in libc.so*|libm.so*|libpthread.so*|libdl.so*|ld-linux*) ;; *) cp -Ln "$lib" "$OUT/lib/" ;; esac
+  done
+  cp -r deploy "$OUT/deploy"
+fi
 cp -r "${BODHI_ASSETS:-build-assets}/." "$OUT/assets/"
 cat > "$OUT/run.sh" <<'RUN'
 #!/usr/bin/env bash

@@ -16,7 +16,7 @@ PACKAGES=(
   libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri mesa-utils-bin
   libglm-dev libopenexr-dev libturbojpeg0-dev libstb-dev libtinygltf-dev nlohmann-json3-dev
   libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev
-  nodejs npm blender-data libirrlicht-doc chromium
+  nodejs npm blender-data libirrlicht-doc chromium nginx-light
 )
 
 deps() {

@@ -95,6 +95,11 @@ TEST(Loadtest, SessionsReportSaneFigures) {
         EXPECT_LE(w.latency.p50, w.latency.p99);
     }
     EXPECT_GE(r.timeline.size(), 2u);
+    httplib::Client http("127.0.0.1", s.port());
+    const auto left = http.Get("/api/v1/sessions");
+    ASSERT_TRUE(left);
+    EXPECT_EQ(nlohmann::json::parse(left->body)["sessions"].size(), 0u)
+        << "the sessions it created were deleted";
     const auto j = lt::toJson(r);
     EXPECT_EQ(j["sessions"].size(), 3u);
     EXPECT_EQ(j["aggregate"]["ws"]["frames"], r.wsFrames);
@@ -230,6 +235,7 @@ TEST(SessionPrefix, IdsCarryTheBackendTag) {
     EXPECT_EQ(http.Get("/api/v1/sessions/" + id)->status, 200);
     // And sockets that create their own session.
     auto o = quick(s.port());
+    o.socketSessions = true;
     const auto r = lt::run(o);
     ASSERT_EQ(r.workers.size(), 1u);
     EXPECT_EQ(r.workers[0].sessionId.rfind("b7-", 0), 0u) << r.workers[0].sessionId;

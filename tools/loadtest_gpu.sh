@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# On the GPU machine: how many sessions one `bodhi serve` sustains at 30 frames/s at 720p and at
+# 1080p (default quality), with their p99 input-to-frame latency and the aggregate frames/s.
+# Each session sends 30 camera inputs/s (render on change, as an interactive client does); a step
+# passes when every session gets >= 28.5 frames/s. Steps grow until one fails.
+#   tools/loadtest_gpu.sh OUTDIR      (expects dist/ from tools/bundle.sh, like gpu_bench.sh)
+# Writes OUTDIR/lt-<res>-<n>.json per step, OUTDIR/lt-<res>-<n>.svg for the last passing and
+# the first failing one when matplotlib is there, and OUTDIR/loadtest.md: the table for
+# docs/benchmarks.md.
+set -uo pipefail
+OUT=${1:-out}
+mkdir -p "$OUT"
+if [ -d .gl ] && ls .gl/*.deb > /dev/null 2>&1; then
+    for f in .gl/*.deb; do dpkg -x "$f" /; done
+    ldconfig
+fi
+export __EGL_VENDOR_LIBRARY_FILENAMES=${__EGL_VENDOR_LIBRARY_FILENAMES:-/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json}
+[ -f "$__EGL_VENDOR_LIBRARY_FILENAMES" ] || unset __EGL_VENDOR_LIBRARY_FILENAMES
+R=${BODHI_RUN:-dist/run.sh}
+PORT=${BODHI_PORT:-18080}
+STEPS=${BODHI_LT_STEPS:-"1 2 4 6 8 12 16 24 32 48 64"}
+DURATION=${BODHI_LT_DURATION:-10}
+gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | head -1)
+
+"$R" serve --port "$PORT" --max-sessions 128 --encode-threads "${BODHI_ENCODE_THREADS:-8}" \
+    --io-threads 4 > "$OUT/serve.log" 2>&1 &
+server=$!
+trap 'kill -TERM $server 2>/dev/null; wait $server 2>/dev/null' EXIT
+for _ in $(seq 300); do
+    curl -sf -o /dev/null "http://127.0.0.1:$PORT/api/v1/health" && break
+    kill -0 $server 2>/dev/null || { cat "$OUT/serve.log"; exit 1; }
+    sleep 0.2
+done
+curl -s "http://127.0.0.1:$PORT/api/v1/info" > "$OUT/info.json"
+
+plot() { /usr/bin/python3 tools/plot_loadtest.py "$1" > /dev/null 2>&1 || true; }
+{
+    echo "GPU: ${gpu:-unknown}; server: $(head -c 300 "$OUT/info.json")"
+    echo
+    echo "| size | sessions | every session >= 28.5 fps | min / mean session fps | aggregate fps | p50 ms | p99 ms | MB/s | errors |"
+    echo "|---|---|---|---|---|---|---|---|---|"
+} > "$OUT/loadtest.md"
+for res in 1280x720 1920x1080; do
+    last=
+    for n in $STEPS; do
+        j="$OUT/lt-$res-$n.json"
+        "$R" loadtest --url "http://127.0.0.1:$PORT" --sessions "$n" --rate 30 --size "$res" \
+            --ramp 1 --warmup 2 --duration "$DURATION" --threads 4 --min-fps 28.5 --quiet \
+            --json "$j" | tee "$OUT/lt-$res-$n.txt" | tail -8
+        rc=${PIPESTATUS[0]}
+        python3 - "$j" "$res" "$n" "$rc" >> "$OUT/loadtest.md" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1])); ws = r["aggregate"]["ws"]; l = ws["latency_ms"]
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {'yes' if sys.argv[4] == '0' else 'no'} | "
+      f"{ws['session_fps']['min']:.1f} / {ws['session_fps']['mean']:.1f} | {ws['fps']:.0f} | "
+      f"{l['p50']:.1f} | {l['p99']:.1f} | {ws['bytes_per_s'] / 1e6:.1f} | {r['aggregate']['errors']} |")
+PY
+        if [ "$rc" -ne 0 ]; then
+            [ -n "$last" ] && plot "$last"
+            plot "$j"
+            break
+        fi
+        last=$j
+    done
+done
+cat "$OUT/loadtest.md"
