@@ -29,6 +29,7 @@ if [ -n "${BODHI_BUNDLE_NGINX:-}" ]; then
   done
   cp -r deploy "$OUT/deploy"
 fi
+strip --strip-unneeded "$OUT"/lib/*.so* 2>/dev/null || true
 cp -r "${BODHI_ASSETS:-build-assets}/." "$OUT/assets/"
 cat > "$OUT/run.sh" <<'RUN'
 #!/usr/bin/env bash
