@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 namespace bodhi::accuracy {
@@ -20,6 +21,33 @@ double knobValue(const std::string& knob, const SweepRow& r) {
     if (knob == "jpegQuality") return r.jpegQuality;
     if (knob == "resolutionScale") return r.resolutionScale;
     return 0.0;
+}
+
+double knobValueOfChoice(const std::string& knob, const AutoChoice& c) {
+    SweepRow r;
+    r.quality = c.quality;
+    r.jpegQuality = c.jpegQuality;
+    r.resolutionScale = c.resolutionScale;
+    return knobValue(knob, r);
+}
+
+void setKnob(const std::string& knob, double v, AutoChoice& c) {
+    if (knob == "shadowMapSize")
+        c.quality.shadowMapSize = int(v);
+    else if (knob == "poissonTaps")
+        c.quality.poissonTaps = int(v);
+    else if (knob == "bleedReduction")
+        c.quality.bleedReduction = float(v);
+    else if (knob == "ssaoSamples")
+        c.quality.ssaoSamples = int(v);
+    else if (knob == "ssaoRadius")
+        c.quality.ssaoRadius = float(v);
+    else if (knob == "ssaoBlurTaps")
+        c.quality.ssaoBlurTaps = int(v);
+    else if (knob == "jpegQuality")
+        c.jpegQuality = int(v);
+    else if (knob == "resolutionScale")
+        c.resolutionScale = v;
 }
 }  // namespace
 
@@ -105,7 +133,85 @@ AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& a
                       knob.c_str(), v, best->costMs, startCost);
         c.notes.push_back(note);
     }
+    // Savings are summed as if independent; resolution scale overlaps every other saving, so
+    // the prediction is only a guide and is kept above the cheapest measured row.
+    double cheapest = base->costMs;
+    for (const SweepRow* r : rows) cheapest = std::min(cheapest, r->costMs);
+    c.predictedCostMs = std::max(c.predictedCostMs, cheapest);
     return c;
+}
+
+namespace {
+// Each term as "larger is worse", with its bound in the same units (nullopt = unchecked).
+using Bound = std::optional<double>;
+struct Term {
+    const char* name;
+    double (*worse)(const TermErrors&);
+    Bound (*bound)(const ErrorTarget&);
+};
+Bound upper(double b) {
+    return b < 0 ? Bound{} : Bound{b};
+}
+Bound lower(double b) {
+    return b < 0 ? Bound{} : Bound{-b};
+}
+double finiteOr0(double v) {
+    return std::isfinite(v) ? v : 0.0;
+}
+const Term kTerms[] = {
+    {"shadowMae", [](const TermErrors& e) { return e.shadowMae; },
+     [](const ErrorTarget& t) { return upper(t.shadowMae); }},
+    {"shadowDarkButLit", [](const TermErrors& e) { return e.shadowDarkButLit; },
+     [](const ErrorTarget& t) { return upper(t.shadowDarkButLit); }},
+    {"aoMae", [](const TermErrors& e) { return e.aoMae; },
+     [](const ErrorTarget& t) { return upper(t.aoMae); }},
+    {"diffuseRelMae", [](const TermErrors& e) { return finiteOr0(e.diffuseRelMae); },
+     [](const ErrorTarget& t) { return upper(t.diffuseRelMae); }},
+    {"finalPsnr", [](const TermErrors& e) { return -e.finalPsnr; },
+     [](const ErrorTarget& t) { return lower(t.finalMinPsnr); }},
+    {"finalSsim", [](const TermErrors& e) { return -e.finalSsim; },
+     [](const ErrorTarget& t) { return lower(t.finalMinSsim); }},
+};
+}  // namespace
+
+AutoChoice autoQualityChecked(const ErrorTarget& target, const std::vector<SweepRow>& rows,
+                              const std::string& scene,
+                              const std::function<SweepRow(const AutoChoice&)>& measure,
+                              SweepRow& measured) {
+    AutoChoice c = autoQuality(target, rows, scene);
+    const SweepRow* base = nullptr;
+    for (const auto& r : rows)
+        if ((scene.empty() || r.scene == scene) && r.knob == "default") base = &r;
+    for (;;) {
+        measured = measure(c);
+        if (meets(measured.errors, target)) return c;
+        const Term* failing = nullptr;
+        for (const Term& term : kTerms)
+            if (Bound b = term.bound(target); b && term.worse(measured.errors) > *b) {
+                failing = &term;
+                break;
+            }
+        // The changed knobs and their rows; pick the one worst on the failing term.
+        const SweepRow* worst = nullptr;
+        for (const auto& r : rows) {
+            if ((!scene.empty() && r.scene != scene) || r.knob == "default") continue;
+            bool chosen = std::abs(r.value - knobValueOfChoice(r.knob, c)) <=
+                          1e-6 * std::max(1.0, std::abs(r.value));
+            bool changed = std::abs(knobValueOfChoice(r.knob, c) - knobValue(r.knob, *base)) >
+                           1e-6 * std::max(1.0, std::abs(r.value));
+            if (!chosen || !changed) continue;
+            if (!worst || (failing && failing->worse(r.errors) > failing->worse(worst->errors)))
+                worst = &r;
+        }
+        if (!worst) {
+            c.metAll = false;
+            c.notes.push_back("checked: the target is missed even with every knob at its start");
+            return c;
+        }
+        setKnob(worst->knob, knobValue(worst->knob, *base), c);
+        c.notes.push_back("checked: " + worst->knob + " back to its start (" +
+                          (failing ? failing->name : "target") + " missed in combination)");
+    }
 }
 
 }  // namespace bodhi::accuracy

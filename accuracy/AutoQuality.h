@@ -10,6 +10,7 @@
 // unmet. ssaoRadius is never changed: it defines the AO's look (its truth moves with it).
 // Because the chosen knobs combine, the caller should render the combination once and
 // check it (bodhi quality does and reports both).
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -42,5 +43,15 @@ struct AutoChoice {
 /// Applies the rule above to one scene's rows (those of `scene`; all rows if it is empty).
 AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& rows,
                        const std::string& scene = {});
+
+/// autoQuality, then checked: `measure` renders a choice and scores it. While the combination
+/// misses the target, the changed knob whose own sweep row is worst on the first failing term
+/// goes back to its starting value (errors of knobs that share a term, above all the final
+/// image's, add up; one-at-a-time rows cannot see that). Ends when the target is met or no knob
+/// is left changed; `measured` gets the last measurement.
+AutoChoice autoQualityChecked(const ErrorTarget& target, const std::vector<SweepRow>& rows,
+                              const std::string& scene,
+                              const std::function<SweepRow(const AutoChoice&)>& measure,
+                              SweepRow& measured);
 
 }  // namespace bodhi::accuracy

@@ -181,14 +181,25 @@ int qualityCommand(int argc, char** argv) {
             same.shadowDarkButLit = start.errors.shadowDarkButLit * 1.05 + 1e-4;
             same.aoMae = start.errors.aoMae * 1.05;
             same.diffuseRelMae = start.errors.diffuseRelMae * 1.05;
-            same.finalMinPsnr = start.errors.finalPsnr - 0.5;
-            same.finalMinSsim = start.errors.finalSsim - 0.002;
+            // The final image is checked as sent, after JPEG: its bounds come from the sweep's
+            // JPEG row at the starting JPEG quality.
+            TermErrors sent = start.errors;
+            for (const auto& row : rows)
+                if (row.knob == "jpegQuality" && int(row.value) == start.jpegQuality)
+                    sent = row.errors;
+            same.finalMinPsnr = sent.finalPsnr - 0.5;
+            same.finalMinSsim = sent.finalSsim - 0.002;
             nlohmann::json choices = nlohmann::json::array();
             for (const auto& [label, t] :
                  {std::pair<std::string, ErrorTarget>{"asked", target},
                   std::pair<std::string, ErrorTarget>{"as-default", same}}) {
-                AutoChoice c = autoQuality(t, rows, sc.name);
-                SweepRow m = measureChoice(ev, c, so.repeats, so.costFromCpu);
+                SweepRow m;
+                AutoChoice c = autoQualityChecked(
+                    t, rows, sc.name,
+                    [&](const AutoChoice& ch) {
+                        return measureChoice(ev, ch, so.repeats, so.costFromCpu);
+                    },
+                    m);
                 choices.push_back(autoJson(sc.name, label, t, c, start, &m));
                 std::fprintf(stderr, "  auto (%s): %.1f ms (start %.1f ms), meets target: %s\n",
                              label.c_str(), m.costMs, start.costMs,

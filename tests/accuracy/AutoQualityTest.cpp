@@ -84,3 +84,33 @@ TEST(AutoQuality, CsvRoundTripKeepsEveryField) {
 
 }  // namespace
 }  // namespace bodhi::accuracy
+
+namespace bodhi::accuracy {
+namespace {
+
+TEST(AutoQuality, CheckedChoiceRevertsTheWorstKnobWhenTheCombinationMisses) {
+    // Alone, each cheap setting passes; together (as the fake measurement says) the shadow
+    // term misses until the shadow map goes back to its start.
+    ErrorTarget t;
+    t.shadowMae = 0.05;
+    t.aoMae = 0.08;
+    int calls = 0;
+    SweepRow measured;
+    AutoChoice c = autoQualityChecked(
+        t, sweep(), "s",
+        [&](const AutoChoice& ch) {
+            ++calls;
+            SweepRow r;
+            r.errors.finalPsnr = 40;
+            r.errors.finalSsim = 0.99;
+            r.errors.shadowMae = ch.quality.shadowMapSize < 4096 ? 0.06 : 0.01;
+            return r;
+        },
+        measured);
+    EXPECT_EQ(calls, 2);
+    EXPECT_EQ(c.quality.shadowMapSize, protocol::Quality{}.shadowMapSize);
+    EXPECT_TRUE(meets(measured.errors, t));
+}
+
+}  // namespace
+}  // namespace bodhi::accuracy
