@@ -284,6 +284,9 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
         tcpLayer.expires_after(kConnectTimeout);
         co_await tcpLayer.async_connect(eps, use_awaitable);
         tcpLayer.expires_never();
+        // Inputs are small and latency-critical: Nagle would hold one back until the previous
+        // one is acknowledged.
+        tcpLayer.socket().set_option(tcp::no_delay(true));
         websocket::stream_base::timeout to{};
         to.handshake_timeout = kConnectTimeout;
         to.idle_timeout = 10s;  // a silent peer (host gone, not reset) ends the session
@@ -427,6 +430,7 @@ net::awaitable<void> restWorker(RunCtx& run, Worker& w, Clock::time_point startA
                 continue;
             }
             open = true;
+            stream.socket().set_option(tcp::no_delay(true), ec);
             if (!w.r.connected) ++run.live.connected;
             w.r.connected = true;
         }

@@ -491,6 +491,11 @@ void Listener::accept() {
                 });
                 return;
             }
+            // Frames are latency-critical: without this, Nagle holds a frame's last segment until
+            // the client ACKs the previous one, which delayed ACK turns into one client input
+            // period (or 40 ms) of added input-to-frame latency.
+            beast::error_code nd;
+            socket.set_option(tcp::no_delay(true), nd);
             std::make_shared<HttpConnection>(std::move(socket), self->mServices)->run();
             self->accept();
         });

@@ -106,6 +106,20 @@ TEST(Loadtest, SessionsReportSaneFigures) {
     EXPECT_TRUE(j["pass"].get<bool>());
 }
 
+TEST(Loadtest, InputToFrameLatencyIsNotOneInputPeriod) {
+    // With Nagle on the server's sockets a frame's tail waited for the client's next input (or
+    // its 40 ms delayed ACK) to carry an ACK: p50 was one input period (33 ms at 30 Hz) even
+    // for a 0 ms render. TCP_NODELAY on accepted sockets (server/Net.cpp) removes that.
+    TestServer s;
+    auto o = quick(s.port());
+    o.inputHz = 30;
+    o.width = 640;  // frames of ~10 KB: tiny ones slipped through Nagle and hid the delay
+    o.height = 360;
+    const auto r = lt::run(o);
+    ASSERT_GT(r.wsLatency.count, 5u);
+    EXPECT_LT(r.wsLatency.p50, 15.0) << "was 33.6 ms before TCP_NODELAY";
+}
+
 TEST(Loadtest, ContinuousStreamAndRestHammer) {
     TestServer s(testConfig(), slowish());
     auto o = quick(s.port());
