@@ -22,16 +22,22 @@ STEPS=${BODHI_LT_STEPS:-"1 2 4 6 8 12 16 24 32 48 64"}
 DURATION=${BODHI_LT_DURATION:-10}
 gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | head -1)
 
+# A bare GPU image may lack curl: fall back to python3.
+get() {
+    if command -v curl > /dev/null; then curl -sf --max-time 3 "$1"
+    else python3 -c 'import sys, urllib.request; sys.stdout.write(urllib.request.urlopen(sys.argv[1], timeout=3).read().decode())' "$1" 2> /dev/null
+    fi
+}
 "$R" serve --port "$PORT" --max-sessions 128 --encode-threads "${BODHI_ENCODE_THREADS:-8}" \
     --io-threads 4 > "$OUT/serve.log" 2>&1 &
 server=$!
 trap 'kill -TERM $server 2>/dev/null; wait $server 2>/dev/null' EXIT
 for _ in $(seq 300); do
-    curl -sf -o /dev/null "http://127.0.0.1:$PORT/api/v1/health" && break
+    get "http://127.0.0.1:$PORT/api/v1/health" > /dev/null && break
     kill -0 $server 2>/dev/null || { cat "$OUT/serve.log"; exit 1; }
     sleep 0.2
 done
-curl -s "http://127.0.0.1:$PORT/api/v1/info" > "$OUT/info.json"
+get "http://127.0.0.1:$PORT/api/v1/info" > "$OUT/info.json"
 
 plot() { /usr/bin/python3 tools/plot_loadtest.py "$1" > /dev/null 2>&1 || true; }
 {

@@ -36,6 +36,7 @@ def main():
     if o["rest"]:
         ax1.plot(t, [p["rest_rps"] for p in tl], label="REST responses/s")
     ax1.set_ylabel("per second")
+    ax1.set_ylim(bottom=0)
     ax1b = ax1.twinx()
     ax1b.step(t, [p["connected"] for p in tl], where="post", color="grey", alpha=0.6,
               label="connected")
@@ -54,6 +55,7 @@ def main():
     if o.get("max_p99_ms", -1) >= 0:
         ax2.axhline(o["max_p99_ms"], color="red", linestyle="--", label="--max-p99-ms")
     ax2.set_ylabel("ms")
+    ax2.set_ylim(bottom=0)
     ax2.set_xlabel("s")
     ax2.legend(fontsize=8)
 
