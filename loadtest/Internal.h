@@ -18,7 +18,7 @@ struct Target {
 Target parseUrl(const std::string& url);
 
 struct RawRun {
-    std::vector<WorkerResult> workers;  ///< latencyMs holds the window's samples, unsorted
+    std::vector<WorkerResult> workers;    ///< latencyMs holds the window's samples, unsorted
     std::vector<TimelinePoint> timeline;  ///< without the latency columns
     std::vector<std::tuple<float, bool, float>> timedSamples;  ///< (t s, rest?, ms), whole run
     std::map<int, std::uint64_t> restStatus;

@@ -62,8 +62,8 @@ std::string fmt(const char* f, double v) {
 }
 
 nlohmann::json percentilesJson(const Percentiles& p) {
-    return {{"count", p.count}, {"p50", p.p50}, {"p95", p.p95}, {"p99", p.p99},
-            {"max", p.max},     {"mean", p.mean}};
+    return {{"count", p.count}, {"p50", p.p50}, {"p95", p.p95},
+            {"p99", p.p99},     {"max", p.max}, {"mean", p.mean}};
 }
 
 std::int64_t droppedFromMetrics(const std::string& text) {
@@ -176,15 +176,19 @@ void printUsage(std::ostream& os) {
           "  orbiting the camera and/or a REST render hammer, for a fixed duration.\n"
           "  --url U            server, http://host:port (http://127.0.0.1:8080)\n"
           "  --allow-host H     allow this non-loopback host (repeatable); others are refused\n"
-          "  --sessions N       WebSocket sessions, 0.." << kMaxSessions << " (1)\n"
+          "  --sessions N       WebSocket sessions, 0.."
+       << kMaxSessions
+       << " (1)\n"
           "  --rate HZ          camera inputs per second per session, <= 240 (30)\n"
           "  --stream-fps F     ask for continuous frames at F; 0 = a frame per input (0)\n"
           "  --socket-sessions  let each socket create its session (starts at the default\n"
           "                     desc) instead of POST /api/v1/sessions + join + DELETE\n"
           "  --size WxH         frame size (640x360)\n"
-          "  --desc JSON        extra FrameDesc fields, e.g. '{\"quality\":{\"shadow_map_size\":256}}'\n"
+          "  --desc JSON        extra FrameDesc fields, e.g. "
+          "'{\"quality\":{\"shadow_map_size\":256}}'\n"
           "  --orbit-deg-s D    camera orbit speed (45)\n"
-          "  --rest C           REST POST /api/v1/render workers, 0.." << kMaxRestConcurrency
+          "  --rest C           REST POST /api/v1/render workers, 0.."
+       << kMaxRestConcurrency
        << " (0)\n"
           "  --duration S       measured seconds, <= 3600 (10)\n"
           "  --ramp S           start sessions/workers evenly over S seconds first (0)\n"
@@ -204,10 +208,20 @@ bool parseLoadtestArgs(int argc, char** argv, Options& o, std::string& error, bo
     using Setter = std::function<bool(const std::string&)>;
     long n = 0;
     const std::vector<std::pair<std::string, Setter>> flags = {
-        {"--url", [&](const std::string& v) { o.url = v; return true; }},
-        {"--allow-host", [&](const std::string& v) { o.allowHosts.push_back(v); return true; }},
+        {"--url",
+         [&](const std::string& v) {
+             o.url = v;
+             return true;
+         }},
+        {"--allow-host",
+         [&](const std::string& v) {
+             o.allowHosts.push_back(v);
+             return true;
+         }},
         {"--sessions",
-         [&](const std::string& v) { return toInt(v, 0, kMaxSessions, n) && (o.sessions = int(n), true); }},
+         [&](const std::string& v) {
+             return toInt(v, 0, kMaxSessions, n) && (o.sessions = int(n), true);
+         }},
         {"--rate", [&](const std::string& v) { return toDouble(v, 0.1, kMaxInputHz, o.inputHz); }},
         {"--stream-fps", [&](const std::string& v) { return toDouble(v, 0, 240, o.streamFps); }},
         {"--size",
@@ -226,21 +240,33 @@ bool parseLoadtestArgs(int argc, char** argv, Options& o, std::string& error, bo
              o.desc = nlohmann::json::parse(v, nullptr, false);
              return o.desc.is_object();
          }},
-        {"--orbit-deg-s", [&](const std::string& v) { return toDouble(v, -3600, 3600, o.orbitDegPerS); }},
+        {"--orbit-deg-s",
+         [&](const std::string& v) { return toDouble(v, -3600, 3600, o.orbitDegPerS); }},
         {"--rest",
          [&](const std::string& v) {
              return toInt(v, 0, kMaxRestConcurrency, n) && (o.restConcurrency = int(n), true);
          }},
-        {"--duration", [&](const std::string& v) { return toDouble(v, 0.1, kMaxDurationS, o.durationS); }},
+        {"--duration",
+         [&](const std::string& v) { return toDouble(v, 0.1, kMaxDurationS, o.durationS); }},
         {"--ramp", [&](const std::string& v) { return toDouble(v, 0, 600, o.rampS); }},
         {"--warmup", [&](const std::string& v) { return toDouble(v, 0, 60, o.warmupS); }},
         {"--threads",
-         [&](const std::string& v) { return toInt(v, 1, kMaxThreads, n) && (o.threads = int(n), true); }},
+         [&](const std::string& v) {
+             return toInt(v, 1, kMaxThreads, n) && (o.threads = int(n), true);
+         }},
         {"--min-fps", [&](const std::string& v) { return toDouble(v, 0, 1e6, o.minFps); }},
         {"--max-p99-ms", [&](const std::string& v) { return toDouble(v, 0, 1e7, o.maxP99Ms); }},
         {"--max-errors", [&](const std::string& v) { return toInt(v, 0, 1L << 40, o.maxErrors); }},
-        {"--json", [&](const std::string& v) { o.jsonPath = v; return !v.empty(); }},
-        {"--csv", [&](const std::string& v) { o.csvPath = v; return !v.empty(); }},
+        {"--json",
+         [&](const std::string& v) {
+             o.jsonPath = v;
+             return !v.empty();
+         }},
+        {"--csv",
+         [&](const std::string& v) {
+             o.csvPath = v;
+             return !v.empty();
+         }},
     };
     for (int i = 1; i < argc; ++i) {
         std::string arg = argv[i];
@@ -263,8 +289,8 @@ bool parseLoadtestArgs(int argc, char** argv, Options& o, std::string& error, bo
             arg = arg.substr(0, eq);
             hasValue = true;
         }
-        const auto it = std::find_if(flags.begin(), flags.end(),
-                                     [&](const auto& f) { return f.first == arg; });
+        const auto it =
+            std::find_if(flags.begin(), flags.end(), [&](const auto& f) { return f.first == arg; });
         if (it == flags.end()) {
             error = "unknown flag '" + arg + "'";
             return false;
@@ -328,8 +354,8 @@ Report run(const Options& o) {
     int nSessions = 0;
     for (auto& w : raw.workers) {
         w.windowS = r.windowS;
-        (w.rest ? rest : ws).insert((w.rest ? rest : ws).end(), w.latencyMs.begin(),
-                                    w.latencyMs.end());
+        (w.rest ? rest : ws)
+            .insert((w.rest ? rest : ws).end(), w.latencyMs.begin(), w.latencyMs.end());
         w.latency = percentiles(w.latencyMs);
         r.errors += w.errors;
         if (w.rest) {
@@ -403,8 +429,8 @@ Report run(const Options& o) {
 void printTable(std::ostream& os, const Report& r) {
     const auto& o = r.options;
     char line[512];
-    os << "bodhi loadtest  " << o.url << "  " << (r.serverInfo.empty() ? "(no /api/v1/info)" : r.serverInfo)
-       << "\n";
+    os << "bodhi loadtest  " << o.url << "  "
+       << (r.serverInfo.empty() ? "(no /api/v1/info)" : r.serverInfo) << "\n";
     std::snprintf(line, sizeof line,
                   "  %d sessions %dx%d, inputs %.4g/s%s, REST workers %d, window %.4g s "
                   "(ramp %.4g s, warm-up %.4g s)\n",
@@ -417,14 +443,15 @@ void printTable(std::ostream& os, const Report& r) {
               "  in/echo   drop  err  last error\n";
         for (const auto& w : r.workers) {
             if (w.rest) continue;
-            std::snprintf(line, sizeof line,
-                          "  ws   %3d %-26.26s %8.2f %7.1f %7.1f %7.1f %7.1f %4llu/%-4llu %5lld %4llu  %s\n",
-                          w.index, w.sessionId.empty() ? "-" : w.sessionId.c_str(), w.fps(),
-                          w.latency.p50, w.latency.p95, w.latency.p99, w.bytes / r.windowS / 1e3,
-                          static_cast<unsigned long long>(w.inputsSent),
-                          static_cast<unsigned long long>(w.inputsEchoed),
-                          static_cast<long long>(w.serverDropped),
-                          static_cast<unsigned long long>(w.errors), w.lastError.substr(0, 60).c_str());
+            std::snprintf(
+                line, sizeof line,
+                "  ws   %3d %-26.26s %8.2f %7.1f %7.1f %7.1f %7.1f %4llu/%-4llu %5lld %4llu  %s\n",
+                w.index, w.sessionId.empty() ? "-" : w.sessionId.c_str(), w.fps(), w.latency.p50,
+                w.latency.p95, w.latency.p99, w.bytes / r.windowS / 1e3,
+                static_cast<unsigned long long>(w.inputsSent),
+                static_cast<unsigned long long>(w.inputsEchoed),
+                static_cast<long long>(w.serverDropped), static_cast<unsigned long long>(w.errors),
+                w.lastError.substr(0, 60).c_str());
             os << line;
         }
     }
@@ -434,8 +461,8 @@ void printTable(std::ostream& os, const Report& r) {
         for (const auto& w : r.workers) {
             if (!w.rest) continue;
             std::snprintf(line, sizeof line,
-                          "  rest %3d %26s %8.2f %10.1f %7.1f %7.1f %7.1f %6llu %4llu  %s\n", w.index,
-                          "", w.fps(), w.latency.p50, w.latency.p95, w.latency.p99,
+                          "  rest %3d %26s %8.2f %10.1f %7.1f %7.1f %7.1f %6llu %4llu  %s\n",
+                          w.index, "", w.fps(), w.latency.p50, w.latency.p95, w.latency.p99,
                           w.bytes / r.windowS / 1e3, static_cast<unsigned long long>(w.busy),
                           static_cast<unsigned long long>(w.errors),
                           w.lastError.substr(0, 60).c_str());
@@ -444,20 +471,20 @@ void printTable(std::ostream& os, const Report& r) {
     }
     os << "\n  aggregate\n";
     if (o.sessions > 0) {
-        std::snprintf(line, sizeof line,
-                      "    WebSocket: %.1f frames/s (%llu frames), per session min %.2f mean %.2f "
-                      "max %.2f, %.2f MB/s\n"
-                      "    input-to-frame latency ms: p50 %.1f  p95 %.1f  p99 %.1f  max %.1f  "
-                      "(%zu samples; %llu of %llu inputs merged into later frames)\n"
-                      "    dropped by the server: %lld (session stats), %s (/metrics delta)\n",
-                      r.wsFrames / r.windowS, static_cast<unsigned long long>(r.wsFrames),
-                      r.minSessionFps, r.meanSessionFps, r.maxSessionFps, r.wsBytes / r.windowS / 1e6,
-                      r.wsLatency.p50, r.wsLatency.p95, r.wsLatency.p99, r.wsLatency.max,
-                      r.wsLatency.count,
-                      static_cast<unsigned long long>(r.inputsSent - std::min(r.inputsSent, r.inputsEchoed)),
-                      static_cast<unsigned long long>(r.inputsSent),
-                      static_cast<long long>(r.serverDroppedStats),
-                      r.serverDroppedMetrics < 0 ? "n/a" : std::to_string(r.serverDroppedMetrics).c_str());
+        std::snprintf(
+            line, sizeof line,
+            "    WebSocket: %.1f frames/s (%llu frames), per session min %.2f mean %.2f "
+            "max %.2f, %.2f MB/s\n"
+            "    input-to-frame latency ms: p50 %.1f  p95 %.1f  p99 %.1f  max %.1f  "
+            "(%zu samples; %llu of %llu inputs merged into later frames)\n"
+            "    dropped by the server: %lld (session stats), %s (/metrics delta)\n",
+            r.wsFrames / r.windowS, static_cast<unsigned long long>(r.wsFrames), r.minSessionFps,
+            r.meanSessionFps, r.maxSessionFps, r.wsBytes / r.windowS / 1e6, r.wsLatency.p50,
+            r.wsLatency.p95, r.wsLatency.p99, r.wsLatency.max, r.wsLatency.count,
+            static_cast<unsigned long long>(r.inputsSent - std::min(r.inputsSent, r.inputsEchoed)),
+            static_cast<unsigned long long>(r.inputsSent),
+            static_cast<long long>(r.serverDroppedStats),
+            r.serverDroppedMetrics < 0 ? "n/a" : std::to_string(r.serverDroppedMetrics).c_str());
         os << line;
     }
     if (o.restConcurrency > 0) {
@@ -465,11 +492,12 @@ void printTable(std::ostream& os, const Report& r) {
         for (const auto& [s, n] : r.restStatus)
             status += " " + (s == 0 ? std::string("transport") : std::to_string(s)) + ":" +
                       std::to_string(n);
-        std::snprintf(line, sizeof line,
-                      "    REST: %.1f req/s ok, %.2f MB/s, latency ms p50 %.1f  p95 %.1f  p99 %.1f  "
-                      "max %.1f; status%s\n",
-                      r.restOk / r.windowS, r.restBytes / r.windowS / 1e6, r.restLatency.p50,
-                      r.restLatency.p95, r.restLatency.p99, r.restLatency.max, status.c_str());
+        std::snprintf(
+            line, sizeof line,
+            "    REST: %.1f req/s ok, %.2f MB/s, latency ms p50 %.1f  p95 %.1f  p99 %.1f  "
+            "max %.1f; status%s\n",
+            r.restOk / r.windowS, r.restBytes / r.windowS / 1e6, r.restLatency.p50,
+            r.restLatency.p95, r.restLatency.p99, r.restLatency.max, status.c_str());
         os << line;
     }
     os << "    errors: " << r.errors << "\n";
@@ -482,11 +510,15 @@ nlohmann::json toJson(const Report& r) {
     const auto& o = r.options;
     nlohmann::json sessions = nlohmann::json::array(), rest = nlohmann::json::array();
     for (const auto& w : r.workers) {
-        nlohmann::json j = {{"index", w.index},          {"connected", w.connected},
-                            {"fps", w.fps()},            {"frames", w.frames},
-                            {"bytes", w.bytes},          {"bytes_per_s", w.bytes / r.windowS},
+        nlohmann::json j = {{"index", w.index},
+                            {"connected", w.connected},
+                            {"fps", w.fps()},
+                            {"frames", w.frames},
+                            {"bytes", w.bytes},
+                            {"bytes_per_s", w.bytes / r.windowS},
                             {"latency_ms", percentilesJson(w.latency)},
-                            {"errors", w.errors},        {"last_error", w.lastError}};
+                            {"errors", w.errors},
+                            {"last_error", w.lastError}};
         if (w.rest) {
             j["requests"] = w.inputsSent;
             j["busy"] = w.busy;
@@ -534,7 +566,8 @@ nlohmann::json toJson(const Report& r) {
          {{"ws",
            {{"frames", r.wsFrames},
             {"fps", r.wsFrames / r.windowS},
-            {"session_fps", {{"min", r.minSessionFps}, {"mean", r.meanSessionFps}, {"max", r.maxSessionFps}}},
+            {"session_fps",
+             {{"min", r.minSessionFps}, {"mean", r.meanSessionFps}, {"max", r.maxSessionFps}}},
             {"bytes_per_s", r.wsBytes / r.windowS},
             {"latency_ms", percentilesJson(r.wsLatency)},
             {"inputs_sent", r.inputsSent},
@@ -564,9 +597,9 @@ void writeCsv(std::ostream& os, const Report& r) {
     for (const auto& w : r.workers)
         os << (w.rest ? "rest" : "ws") << ',' << w.index << ',' << w.sessionId << ',' << w.fps()
            << ',' << w.frames << ',' << w.bytes / r.windowS << ',' << w.latency.p50 << ','
-           << w.latency.p95 << ',' << w.latency.p99 << ',' << w.latency.max << ','
-           << w.inputsSent << ',' << w.inputsEchoed << ',' << w.serverDropped << ',' << w.busy
-           << ',' << w.errors << '\n';
+           << w.latency.p95 << ',' << w.latency.p99 << ',' << w.latency.max << ',' << w.inputsSent
+           << ',' << w.inputsEchoed << ',' << w.serverDropped << ',' << w.busy << ',' << w.errors
+           << '\n';
 }
 
 int loadtestCommand(int argc, char** argv) {

@@ -59,13 +59,13 @@ struct WorkerResult {
     int index = 0;
     std::string sessionId;  ///< WebSocket: from the server's hello
     bool connected = false;
-    double windowS = 0;     ///< seconds of the window this worker was running
+    double windowS = 0;        ///< seconds of the window this worker was running
     std::uint64_t frames = 0;  ///< distinct frames (WS) or 200 responses (REST) in the window
     std::uint64_t bytes = 0;
-    std::uint64_t inputsSent = 0;    ///< camera messages (WS) or requests (REST) in the window
-    std::uint64_t inputsEchoed = 0;  ///< distinct seqs a frame came back with (the rest merged)
-    std::int64_t serverDropped = -1; ///< from the session's stats reply; -1 when none came
-    std::uint64_t busy = 0;          ///< REST 503s
+    std::uint64_t inputsSent = 0;     ///< camera messages (WS) or requests (REST) in the window
+    std::uint64_t inputsEchoed = 0;   ///< distinct seqs a frame came back with (the rest merged)
+    std::int64_t serverDropped = -1;  ///< from the session's stats reply; -1 when none came
+    std::uint64_t busy = 0;           ///< REST 503s
     std::uint64_t errors = 0;
     std::string lastError;
     std::vector<float> latencyMs;  ///< window samples
@@ -91,8 +91,8 @@ struct Report {
     Percentiles wsLatency, restLatency;
     std::uint64_t wsFrames = 0, wsBytes = 0, restOk = 0, restBytes = 0, restBusy = 0;
     std::uint64_t errors = 0, inputsSent = 0, inputsEchoed = 0;
-    std::int64_t serverDroppedStats = 0;    ///< sum of the sessions' stats replies
-    std::int64_t serverDroppedMetrics = -1; ///< bodhi_frames_dropped_total delta; -1 unreadable
+    std::int64_t serverDroppedStats = 0;     ///< sum of the sessions' stats replies
+    std::int64_t serverDroppedMetrics = -1;  ///< bodhi_frames_dropped_total delta; -1 unreadable
     double minSessionFps = 0, meanSessionFps = 0, maxSessionFps = 0;
     std::map<int, std::uint64_t> restStatus;  ///< HTTP status -> count (0: transport error)
     std::vector<std::string> failures;        ///< threshold failures, empty = pass

@@ -24,8 +24,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "loadtest/Loadtest.h"
 #include "loadtest/Internal.h"
+#include "loadtest/Loadtest.h"
 #include "protocol/Stream.h"
 
 namespace bodhi::loadtest {
@@ -53,7 +53,7 @@ struct Live {
 struct Worker {
     WorkerResult r;
     std::vector<std::pair<float, float>> samples;  ///< (seconds since t0, latency ms), all run
-    std::map<int, std::uint64_t> status;            ///< REST only
+    std::map<int, std::uint64_t> status;           ///< REST only
 };
 
 struct RunCtx {
@@ -63,16 +63,15 @@ struct RunCtx {
     Live live;
 
     bool inWindow(Clock::time_point t) const { return t >= windowStart && t < windowEnd; }
-    float since(Clock::time_point t) const {
-        return std::chrono::duration<float>(t - t0).count();
-    }
+    float since(Clock::time_point t) const { return std::chrono::duration<float>(t - t0).count(); }
     void fail(Worker& w, std::string message) {
         ++w.r.errors;
         w.r.lastError = std::move(message);
         ++live.errors;
     }
     void sample(Worker& w, Clock::time_point at, double ms) {
-        if (w.samples.size() < kMaxSamples) w.samples.emplace_back(since(at), static_cast<float>(ms));
+        if (w.samples.size() < kMaxSamples)
+            w.samples.emplace_back(since(at), static_cast<float>(ms));
     }
 };
 
@@ -101,8 +100,8 @@ net::awaitable<HttpResult> httpCall(const Target& t, http::verb verb, std::strin
     beast::tcp_stream stream(ex);
     beast::error_code ec;
     tcp::resolver resolver(ex);
-    const auto eps = co_await resolver.async_resolve(t.host, t.port,
-                                                     net::redirect_error(use_awaitable, ec));
+    const auto eps =
+        co_await resolver.async_resolve(t.host, t.port, net::redirect_error(use_awaitable, ec));
     if (!ec) {
         stream.expires_after(kConnectTimeout);
         co_await stream.async_connect(eps, net::redirect_error(use_awaitable, ec));
@@ -208,7 +207,8 @@ net::awaitable<void> wsReader(RunCtx& run, Worker& w, std::shared_ptr<WsState> s
                 st->wake.cancel();
             } else if (type == "error") {
                 const auto& e = j["error"];
-                run.fail(w, "server error: " + e.value("code", "?") + ": " + e.value("message", ""));
+                run.fail(w,
+                         "server error: " + e.value("code", "?") + ": " + e.value("message", ""));
             } else if (type == "session_ended") {
                 run.fail(w, "session ended by the server");
             }
@@ -241,8 +241,8 @@ net::awaitable<void> deleteSession(RunCtx& run, Worker& w, const std::string& id
     const std::string none;
     const HttpResult res = co_await httpCall(run.target, http::verb::delete_, path, none);
     if (res.status != 204 && !quiet)  // after a broken stream the backend may be gone: known
-        run.fail(w, "delete session: " + (res.status ? "HTTP " + std::to_string(res.status)
-                                                     : res.error));
+        run.fail(w, "delete session: " +
+                        (res.status ? "HTTP " + std::to_string(res.status) : res.error));
 }
 
 net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point startAt,
@@ -279,8 +279,8 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
     }
     try {
         tcp::resolver resolver(ex);
-        const auto eps = co_await resolver.async_resolve(run.target.host, run.target.port,
-                                                         use_awaitable);
+        const auto eps =
+            co_await resolver.async_resolve(run.target.host, run.target.port, use_awaitable);
         tcpLayer.expires_after(kConnectTimeout);
         co_await tcpLayer.async_connect(eps, use_awaitable);
         tcpLayer.expires_never();
@@ -295,20 +295,20 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
         st->ws.read_message_max(256u << 20);
         websocket::response_type res;
         beast::error_code ec;
-        co_await st->ws.async_handshake(res, run.target.host + ":" + run.target.port,
-                                        streamPath, net::redirect_error(use_awaitable, ec));
+        co_await st->ws.async_handshake(res, run.target.host + ":" + run.target.port, streamPath,
+                                        net::redirect_error(use_awaitable, ec));
         if (ec) {
             std::string why = "handshake: " + ec.message();
             if (res.result_int() != 0)
-                why += " (HTTP " + std::to_string(res.result_int()) + " " + res.body().substr(0, 160) +
-                       ")";
+                why += " (HTTP " + std::to_string(res.result_int()) + " " +
+                       res.body().substr(0, 160) + ")";
             run.fail(w, why);
             co_return;
         }
         beast::flat_buffer hello;
         co_await st->ws.async_read(hello, use_awaitable);
-        const auto j = nlohmann::json::parse(beast::buffers_to_string(hello.cdata()), nullptr,
-                                             false);
+        const auto j =
+            nlohmann::json::parse(beast::buffers_to_string(hello.cdata()), nullptr, false);
         if (!j.is_object() || j.value("type", "") != "hello") {
             run.fail(w, "expected a hello message first");
             co_return;
@@ -335,7 +335,8 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
         co_await sendText(*st, msg.dump());
     };
     try {
-        // The size, the extra desc and the first camera in one patch: the first frame is a real one.
+        // The size, the extra desc and the first camera in one patch: the first frame is a real
+        // one.
         nlohmann::json first = o.desc;
         first["type"] = "patch";
         first["width"] = o.width;
@@ -343,7 +344,8 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
         first["camera"] = orbitCamera(o, w.r.index, run.since(Clock::now()));
         co_await send(std::move(first));
         if (o.streamFps > 0) {
-            const std::string stream = nlohmann::json{{"type", "stream"}, {"fps", o.streamFps}}.dump();
+            const std::string stream =
+                nlohmann::json{{"type", "stream"}, {"fps", o.streamFps}}.dump();
             co_await sendText(*st, stream);
         }
 
@@ -356,8 +358,8 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
             // The reader cancels the timer when the stream breaks; otherwise keep the pace.
             co_await waitFor(*st, next, [&] { return st->broken; });
             if (st->broken) break;
-            nlohmann::json camera = {{"type", "camera"},
-                                     {"camera", orbitCamera(o, w.r.index, run.since(Clock::now()))}};
+            nlohmann::json camera = {
+                {"type", "camera"}, {"camera", orbitCamera(o, w.r.index, run.since(Clock::now()))}};
             co_await send(std::move(camera));
             // A stalled server would queue our inputs without bound: skip ticks we missed.
             next = std::max(next, Clock::now() - period);
@@ -450,7 +452,8 @@ net::awaitable<void> restWorker(RunCtx& run, Worker& w, Clock::time_point startA
         co_await http::async_write(stream, req, net::redirect_error(use_awaitable, ec));
         http::response_parser<http::string_body> parser;
         parser.body_limit(256u << 20);
-        if (!ec) co_await http::async_read(stream, buf, parser, net::redirect_error(use_awaitable, ec));
+        if (!ec)
+            co_await http::async_read(stream, buf, parser, net::redirect_error(use_awaitable, ec));
         const auto now = Clock::now();
         if (ec) {
             ++w.status[0];
@@ -545,8 +548,7 @@ RawRun runWorkers(const Options& o, const Target& target) {
     auto tick = run.t0;
     while (finished.load() < nThreads && Clock::now() < hardStop) {
         tick += 1s;
-        while (Clock::now() < tick && finished.load() < nThreads)
-            std::this_thread::sleep_for(20ms);
+        while (Clock::now() < tick && finished.load() < nThreads) std::this_thread::sleep_for(20ms);
         const double dt = std::chrono::duration<double>(Clock::now() - (tick - 1s)).count();
         TimelinePoint p;
         p.t = run.since(tick);

@@ -141,19 +141,20 @@ TEST(Loadtest, ContinuousStreamAndRestHammer) {
 TEST(Loadtest, ThresholdsDecideTheExitCode) {
     TestServer s(testConfig(), slowish());
     const std::string url = "http://127.0.0.1:" + std::to_string(s.port());
-    const std::vector<std::string> base = {"--url",      url,    "--sessions", "2", "--size",
-                                           "64x36",      "--duration", "1", "--warmup", "0.2",
-                                           "--quiet"};
+    const std::vector<std::string> base = {"--url",    url,     "--sessions", "2",
+                                           "--size",   "64x36", "--duration", "1",
+                                           "--warmup", "0.2",   "--quiet"};
     auto with = [&](std::vector<std::string> extra) {
         auto a = base;
         a.insert(a.end(), extra.begin(), extra.end());
         return a;
     };
-    const auto dir = std::filesystem::temp_directory_path() / ("bodhi-lt-" + std::to_string(::getpid()));
+    const auto dir =
+        std::filesystem::temp_directory_path() / ("bodhi-lt-" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
     const auto json = (dir / "r.json").string(), csv = (dir / "r.csv").string();
-    EXPECT_EQ(command(with({"--min-fps", "1", "--max-p99-ms", "5000", "--max-errors", "0",
-                            "--json", json, "--csv", csv})),
+    EXPECT_EQ(command(with({"--min-fps", "1", "--max-p99-ms", "5000", "--max-errors", "0", "--json",
+                            json, "--csv", csv})),
               0);
     std::ifstream jf(json);
     const auto j = nlohmann::json::parse(jf);
@@ -169,9 +170,9 @@ TEST(Loadtest, ThresholdsDecideTheExitCode) {
     EXPECT_EQ(rows, 2);
     EXPECT_EQ(command(with({"--min-fps", "100000"})), 1);
     EXPECT_EQ(command(with({"--max-p99-ms", "0.0001"})), 1);
-    const std::vector<std::string> restOnly = {"--url",  url,     "--rest",    "1",     "--duration",
-                                               "1",      "--warmup", "0",       "--quiet",
-                                               "--min-fps", "100000"};
+    const std::vector<std::string> restOnly = {"--url",      url,         "--rest",   "1",
+                                               "--duration", "1",         "--warmup", "0",
+                                               "--quiet",    "--min-fps", "100000"};
     EXPECT_EQ(command(restOnly), 1) << "REST only: --min-fps is on req/s";
     std::filesystem::remove_all(dir);
 }
