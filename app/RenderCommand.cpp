@@ -220,7 +220,14 @@ int renderCommand(int argc, char** argv) {
         std::printf("  %-16s %9s\n", "pass", "GPU ms");
         order.push_back("(total)");
         order.push_back("(readback)");
-        for (auto& n : order) std::printf("  %-16s %9.3f\n", n.c_str(), median(samples[n]));
+        for (auto& n : order) {
+            std::size_t ran = samples[n].size();
+            std::printf("  %-16s %9.3f%s\n", n.c_str(), median(samples[n]),
+                        ran < std::size_t(repeat) && n[0] != '('
+                            ? ("   (ran in " + std::to_string(ran) + " of " + std::to_string(repeat) +
+                               " frames: reused while the light is unchanged)").c_str()
+                            : "");
+        }
         for (const auto& img : frame.stages) {
             if (output.empty()) break;
             std::string path = withStage(output, img.stage, frame.stages.size() > 1 && sheet.empty());

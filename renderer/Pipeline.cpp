@@ -76,7 +76,16 @@ void Pipeline::execute(const FrameSetup& setup, const SceneGpu& scene, const gl:
         timer.end();
     };
     if (need[idx(Stage::Depth)]) run("gbuffer", [&] { mGBuffer.execute(scene); });
-    if (need[idx(Stage::ShadowMoments)]) run("shadow_moments", [&] { mMoments.execute(scene); });
+    mMomentsReused = false;
+    if (need[idx(Stage::ShadowMoments)]) {
+        MomentsKey key{scene.generation(), shadowMapSize, setup.uniforms.lightViewProj};
+        if (key == mMomentsKey) {
+            mMomentsReused = true;
+        } else {
+            run("shadow_moments", [&] { mMoments.execute(scene); });
+            mMomentsKey = key;
+        }
+    }
     if (need[idx(Stage::Shadow)]) run("shadow", [&] { mShadow.execute(compute); });
     if (need[idx(Stage::Diffuse)]) run("diffuse", [&] { mDiffuse.execute(compute); });
     if (need[idx(Stage::Specular)]) run("specular", [&] { mSpecular.execute(compute); });

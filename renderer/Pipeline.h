@@ -32,9 +32,21 @@ public:
     const gl::Texture& displayView(protocol::Stage stage, bool computePasses, gl::GpuTimer& timer);
     /// The raw buffer behind a stage (depth: the D24S8 texture).
     const gl::Texture& stageBuffer(protocol::Stage stage) const;
+    /// Whether the last execute() reused the cached shadow moments.
+    bool momentsReused() const { return mMomentsReused; }
 
 private:
     void bindInputs(const gl::Texture& skyCube);
+
+    /// The shadow moments depend on the scene, the light and the map size, not on the camera: a
+    /// frame that changes only the camera (every orbiting client) reuses them.
+    struct MomentsKey {
+        std::uint64_t scene = 0;
+        int size = 0;
+        glm::mat4 lightViewProj{0.0f};
+        bool operator==(const MomentsKey&) const = default;
+    };
+    MomentsKey mMomentsKey;
 
     gl::Buffer mFrameUbo;
     gl::Texture mNoise;
@@ -43,6 +55,7 @@ private:
     LightCullPass mLightCull;
     ScreenPass mShadow, mDiffuse, mSpecular, mReflection, mComposite, mSsaoRaw, mSsao, mGrade,
         mFinal, mView;
+    bool mMomentsReused = false;
 };
 
 }  // namespace bodhi::render

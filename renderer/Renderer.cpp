@@ -65,6 +65,7 @@ struct Renderer::Impl {
     std::map<std::string, SkyGpu> skies;
     std::map<std::string, std::string> skyPaths;
     gl::GpuTimer timer;
+    gl::Framebuffer readFbo{gl::NoCreate};
     std::uint64_t frames = 0;
     protocol::RendererInfo info;
 
@@ -165,17 +166,29 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
         mImpl->pipeline->execute(setup, sc, sk.cube, desc.width, desc.height, smSize, compute, wanted,
                                  mImpl->timer);
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
+        // Wait for the GPU first, so readbackMs measures the transfers (and the tiny view passes)
+        // rather than the frame, whose GPU time is in passes; the readback would wait anyway.
+        glFinish();
+        if (!mImpl->readFbo) mImpl->readFbo = gl::Framebuffer::create();
         double readMs = 0;
         for (Stage s : desc.stages) {
             protocol::StageImage img;
             img.stage = s;
+            // One view target serves every non-final stage: each view runs right before its copy
+            // (~0.03 ms at 1080p on an H100).
             const gl::Texture& view = mImpl->pipeline->displayView(s, compute, mImpl->timer);
             img.width = view.width();
             img.height = view.height();
             auto r0 = std::chrono::steady_clock::now();
             img.rgba8.resize(std::size_t(img.width) * img.height * 4);
-            glGetTextureImage(view.get(), 0, GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(img.rgba8.size()),
-                              img.rgba8.data());
+            // glReadPixels from an RGBA8 attachment is the driver's fast path (PIPELINE.md).
+            mImpl->readFbo.attach(GL_COLOR_ATTACHMENT0, view);
+            glNamedFramebufferReadBuffer(mImpl->readFbo.get(), GL_COLOR_ATTACHMENT0);
+            glBindFramebuffer(GL_READ_FRAMEBUFFER, mImpl->readFbo.get());
+            glPixelStorei(GL_PACK_ALIGNMENT, 4);
+            glReadnPixels(0, 0, img.width, img.height, GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(img.rgba8.size()),
+                          img.rgba8.data());
+            glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
             if (wantFloat) {
                 const gl::Texture& raw = mImpl->pipeline->stageBuffer(s);
                 int w = raw.width(), h = raw.height();

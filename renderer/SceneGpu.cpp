@@ -27,6 +27,8 @@ gl::Texture solid(std::uint8_t r, std::uint8_t g, std::uint8_t b) {
 }  // namespace
 
 SceneGpu::SceneGpu(const scene::Scene& s) : mMeshes(s.meshes), mBounds(s.bounds) {
+    static std::uint64_t counter = 0;
+    mGeneration = ++counter;
     mTriangles = s.triangleCount();
     mVbo = gl::Buffer::create(s.vertices.size() * sizeof(scene::Vertex), s.vertices.data(), 0);
     mIbo = gl::Buffer::create(s.indices.size() * sizeof(std::uint32_t), s.indices.data(), 0);

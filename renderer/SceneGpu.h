@@ -16,6 +16,8 @@ public:
     const scene::Bounds& bounds() const { return mBounds; }
     const scene::Bounds& focusBounds() const { return mFocus; }
     std::size_t triangles() const { return mTriangles; }
+    /// Unique per upload (never reused, unlike an address): keys caches of scene-derived buffers.
+    std::uint64_t generation() const { return mGeneration; }
 
 private:
     struct MaterialGpu {
@@ -30,6 +32,7 @@ private:
     std::vector<scene::Mesh> mMeshes;
     scene::Bounds mBounds, mFocus;
     std::size_t mTriangles = 0;
+    std::uint64_t mGeneration = 0;
 };
 
 }  // namespace bodhi::render

@@ -162,6 +162,33 @@ TEST(Render, ComputeAndFragmentVariantsAgree) {
     }
 }
 
+TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) {
+    auto dir = test::tempDir("moments");
+    std::vector<test::TestMesh> meshes = {test::uvSphere({0, 0.5f, 0}, 0.5f, 32, 16), test::quad(1, 0.0f, {-3, -3}, {3, 3})};
+    auto r = makeRenderer(dir, meshes);
+    auto ran = [](const protocol::FrameImage& f, const std::string& pass) {
+        for (const auto& p : f.passes)
+            if (p.name == pass) return true;
+        return false;
+    };
+    auto a = lookAt({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 64, 40);
+    a.stages = {Stage::Shadow};
+    auto b = a;
+    b.camera->eye = {-2.5f, 1.0f, 2.0f};
+    ASSERT_TRUE(ran(r.render(a), "shadow_moments"));
+    auto fb = r.render(b);
+    EXPECT_FALSE(ran(fb, "shadow_moments")) << "a camera move must not redraw the shadow map";
+    // The reused map gives exactly what a fresh renderer computes for that frame.
+    auto fresh = makeRenderer(test::tempDir("moments2"), meshes);
+    auto fb2 = fresh.render(b);
+    ASSERT_TRUE(fb.ok() && fb2.ok());
+    EXPECT_EQ(fb.stages[0].rgba32f, fb2.stages[0].rgba32f);
+    b.light.direction = {0.2f, -1.0f, 0.1f};
+    EXPECT_TRUE(ran(r.render(b), "shadow_moments")) << "a light move must redraw it";
+    b.quality.shadowMapSize = 256;
+    EXPECT_TRUE(ran(r.render(b), "shadow_moments")) << "a size change must redraw it";
+}
+
 TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
     // Round trip through the GPU pins the orientation: a lat-long map whose colour encodes its own
     // direction, turned into a cube map, sampled by a shader at known directions.
