@@ -7,3 +7,8 @@ mkdir -p "$OUT"
 bash tools/gpu_bench.sh "$OUT" 2>&1 | grep -v '^\[gl\]'
 BODHI_LT_STEPS=${BODHI_LT_STEPS:-"1 2 4 8 12 16 24"} BODHI_LT_DURATION=${BODHI_LT_DURATION:-6} \
     bash tools/loadtest_gpu.sh "$OUT/loadtest" 2>&1 | grep -v '^\[gl\]' | tail -40
+# The accuracy sweep with GPU timer costs (the reference is traced on the CPUs there).
+if [ -z "${BODHI_SKIP_QUALITY:-}" ]; then
+    timeout "${BODHI_QUALITY_TIMEOUT:-170}" dist/run.sh quality --scenes default --size 640x360 \
+        --threads "$(nproc)" --cost gpu --out "$OUT/quality" 2>&1 | grep -v '^\[gl\]\|^bodhi:' | tail -40
+fi
