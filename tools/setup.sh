@@ -13,10 +13,10 @@ JOBS=${BODHI_JOBS:-$(nproc)}
 # Every Debian package the build, the assets and the tests need (README lists them with reasons).
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
-  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri mesa-utils-bin
+  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   libglm-dev libopenexr-dev libturbojpeg0-dev libstb-dev libtinygltf-dev nlohmann-json3-dev
   libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev
-  nodejs npm blender-data libirrlicht-doc chromium nginx-light
+  blender-data libirrlicht-doc chromium nginx-light
 )
 
 deps() {
@@ -24,6 +24,8 @@ deps() {
   for p in "${PACKAGES[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing+=("$p")
   done
+  # Node.js may come from elsewhere than Debian (a newer one is fine): only install it if absent.
+  command -v npm >/dev/null 2>&1 || missing+=(nodejs npm)
   if [ ${#missing[@]} -gt 0 ]; then
     echo "setup: installing ${missing[*]}"
     local sudo=""
