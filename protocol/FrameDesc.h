@@ -63,6 +63,10 @@ struct FrameDesc {
     PointLights pointLights;
     float exposure = 0.42f;      ///< linear multiplier, (0, 1000]
     std::string sky = "default";  ///< environment name (GET /api/v1/scenes lists them)
+    /// quality=auto (JSON `"quality": "auto"`): `quality` and `jpegQuality` are replaced, right
+    /// before rendering, by the settings `bodhi quality` chose for this scene
+    /// (protocol/AutoQualityTable.h). While unapplied, `quality` holds the defaults.
+    bool autoQuality = false;
     Quality quality;
     ImageFormat format = ImageFormat::Jpeg;
     int jpegQuality = 85;  ///< [1, 100]

@@ -203,8 +203,18 @@ void readDesc(const json& j, FrameDesc& d) {
     field(j, "", "exposure",
           [&](const json& v, const std::string& p) { d.exposure = readFloat(v, p); });
     field(j, "", "sky", [&](const json& v, const std::string& p) { d.sky = readString(v, p); });
-    field(j, "", "quality",
-          [&](const json& v, const std::string& p) { readQuality(v, p, d.quality); });
+    field(j, "", "quality", [&](const json& v, const std::string& p) {
+        // "auto" starts from the defaults, so the canonical form ("quality": "auto") round-trips.
+        if (v.is_string()) {
+            if (v.get<std::string>() != "auto") fail(p, "must be an object or \"auto\"");
+            d.autoQuality = true;
+            d.quality = Quality{};
+            return;
+        }
+        if (!v.is_object()) fail(p, "must be an object or \"auto\"");
+        d.autoQuality = false;
+        readQuality(v, p, d.quality);
+    });
     field(j, "", "format",
           [&](const json& v, const std::string& p) { d.format = readFormat(v, p); });
     field(j, "", "jpeg_quality",
@@ -352,6 +362,15 @@ void applyPatch(FrameDesc& desc, const nlohmann::json& patch) {
     desc = std::move(next);
 }
 
+nlohmann::json qualityToJson(const Quality& q) {
+    return {{"shadow_map_size", q.shadowMapSize}, {"poisson_taps", q.poissonTaps},
+            {"poisson_radius", q.poissonRadius},  {"bleed_reduction", q.bleedReduction},
+            {"min_variance", q.minVariance},      {"ssao_samples", q.ssaoSamples},
+            {"ssao_radius", q.ssaoRadius},        {"ssao_blur_taps", q.ssaoBlurTaps},
+            {"edge_blur", q.edgeBlur},            {"parallax", q.parallax},
+            {"parallax_scale", q.parallaxScale},  {"compute_passes", q.computePasses}};
+}
+
 nlohmann::json toJson(const FrameDesc& d) {
     json j;
     j["width"] = d.width;
@@ -375,13 +394,7 @@ nlohmann::json toJson(const FrameDesc& d) {
                          {"radius", d.pointLights.radius}};
     j["exposure"] = d.exposure;
     j["sky"] = d.sky;
-    const Quality& q = d.quality;
-    j["quality"] = {{"shadow_map_size", q.shadowMapSize}, {"poisson_taps", q.poissonTaps},
-                    {"poisson_radius", q.poissonRadius},  {"bleed_reduction", q.bleedReduction},
-                    {"min_variance", q.minVariance},      {"ssao_samples", q.ssaoSamples},
-                    {"ssao_radius", q.ssaoRadius},        {"ssao_blur_taps", q.ssaoBlurTaps},
-                    {"edge_blur", q.edgeBlur},            {"parallax", q.parallax},
-                    {"parallax_scale", q.parallaxScale},  {"compute_passes", q.computePasses}};
+    j["quality"] = d.autoQuality ? json("auto") : qualityToJson(d.quality);
     j["format"] = std::string(formatName(d.format));
     j["jpeg_quality"] = d.jpegQuality;
     return j;
@@ -389,7 +402,10 @@ nlohmann::json toJson(const FrameDesc& d) {
 
 std::uint64_t frameDescHash(const FrameDesc& desc) {
     // nlohmann's object keys are sorted and floats print round-trip exact, so dump() is canonical.
-    return fnv1a(toJson(desc).dump());
+    json j = toJson(desc);
+    // An auto desc's knobs are hidden in toJson but decide the image once applied: hash them.
+    if (desc.autoQuality) j["auto_applied"] = qualityToJson(desc.quality);
+    return fnv1a(j.dump());
 }
 
 std::string frameDescHashHex(const FrameDesc& desc) {

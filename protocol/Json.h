@@ -39,14 +39,19 @@ FrameDesc parseFrameDesc(std::string_view text);
 
 /// Applies a partial FrameDesc JSON onto `desc`. All or nothing: on ValidationError `desc` is
 /// unchanged. Objects merge field by field ("camera": {"fov_deg": 30} keeps the eye); arrays and
-/// scalars replace; "camera": null returns to the scene's own framing camera.
+/// scalars replace; "camera": null returns to the scene's own framing camera; "quality": "auto"
+/// turns quality=auto on (knobs back to defaults) and a "quality" object turns it off.
 void applyPatch(FrameDesc& desc, const nlohmann::json& patch);
 
-/// The full desc, every field present (the canonical form: hashing and GET use it).
+/// The full desc, every field present (the canonical form: hashing and GET use it). An auto desc
+/// writes "quality": "auto" in place of the knobs.
 nlohmann::json toJson(const FrameDesc& desc);
+/// The quality object alone, every knob present (wire names).
+nlohmann::json qualityToJson(const Quality& quality);
 
 /// 64-bit FNV-1a of the canonical JSON: stable across runs and builds with the same schema, so it
-/// can serve as an HTTP ETag and a cache key.
+/// can serve as an HTTP ETag and a cache key. For an auto desc the (applied) knobs are hashed too,
+/// so the key changes with the quality=auto table, and never equals a non-auto desc's.
 std::uint64_t frameDescHash(const FrameDesc& desc);
 /// The hash as 16 lowercase hex digits.
 std::string frameDescHashHex(const FrameDesc& desc);

@@ -197,6 +197,37 @@ TEST(ProtocolJson, HashIsStableAndSensitive) {
     EXPECT_NE(frameDescHash(a), frameDescHash(b)) << "explicit default camera != scene camera";
 }
 
+TEST(ProtocolJson, QualityAutoParsesPatchesAndHashes) {
+    FrameDesc a = parseFrameDesc(R"({"quality": "auto"})");
+    EXPECT_TRUE(a.autoQuality);
+    EXPECT_FALSE(FrameDesc{}.autoQuality);
+    EXPECT_EQ(toJson(a)["quality"], "auto");
+    EXPECT_EQ(frameDescHash(frameDescFromJson(toJson(a))), frameDescHash(a)) << "round trip";
+    EXPECT_NE(frameDescHash(a), frameDescHash(FrameDesc{})) << "auto is not the defaults";
+    FrameDesc applied = a;
+    applied.quality.shadowMapSize = 1024;
+    EXPECT_NE(frameDescHash(applied), frameDescHash(a)) << "applied knobs are in the hash";
+
+    // "auto" starts from the defaults; an object turns auto off and merges onto the knobs.
+    FrameDesc d = parseFrameDesc(R"({"quality": {"ssao_samples": 4}})");
+    applyPatch(d, json::parse(R"({"quality": "auto"})"));
+    EXPECT_TRUE(d.autoQuality);
+    EXPECT_EQ(d.quality.ssaoSamples, Quality{}.ssaoSamples);
+    applyPatch(d, json::parse(R"({"quality": {"shadow_map_size": 512}})"));
+    EXPECT_FALSE(d.autoQuality);
+    EXPECT_EQ(d.quality.shadowMapSize, 512);
+    EXPECT_TRUE(toJson(d)["quality"].is_object());
+
+    EXPECT_EQ(failingField(R"({"quality": "best"})"), "quality");
+    EXPECT_EQ(failingField(R"({"quality": 3})"), "quality");
+    EXPECT_EQ(failingField(R"({"quality": null})"), "quality");
+    const auto before = frameDescHash(d);
+    EXPECT_THROW(applyPatch(d, json::parse(R"({"quality": "auto", "width": 1})")),
+                 ValidationError);
+    EXPECT_FALSE(d.autoQuality) << "all or nothing";
+    EXPECT_EQ(frameDescHash(d), before);
+}
+
 TEST(ProtocolStream, FrameHeaderRoundTripsLittleEndian) {
     FrameHeader h;
     h.frameId = 0x0102030405060708ull;

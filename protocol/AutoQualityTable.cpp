@@ -1,0 +1,184 @@
+#include "protocol/AutoQualityTable.h"
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "protocol/Json.h"
+
+#ifndef BODHI_DEFAULT_AUTO_QUALITY
+#define BODHI_DEFAULT_AUTO_QUALITY "accuracy/auto_default.json"
+#endif
+
+namespace bodhi::protocol {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void bad(const std::string& what) {
+    throw std::runtime_error(what);
+}
+
+int intOf(const json& v, const std::string& what) {
+    if (!v.is_number_integer()) bad(what + " must be an integer");
+    const auto i = v.get<std::int64_t>();
+    if (i < -1000000 || i > 1000000) bad(what + " is out of range");
+    return static_cast<int>(i);
+}
+
+float floatOf(const json& v, const std::string& what) {
+    if (!v.is_number() || !std::isfinite(v.get<double>())) bad(what + " must be a number");
+    return static_cast<float>(v.get<double>());
+}
+
+bool boolOf(const json& v, const std::string& what) {
+    if (!v.is_boolean()) bad(what + " must be true or false");
+    return v.get<bool>();
+}
+
+// The accuracy files' camelCase knob names (accuracy/JsonOut.h) onto a Quality.
+Quality readQuality(const json& j, const std::string& what) {
+    if (!j.is_object()) bad(what + " must be an object");
+    Quality q;
+    for (const auto& [k, v] : j.items()) {
+        const std::string w = what + "." + k;
+        if (k == "shadowMapSize")
+            q.shadowMapSize = intOf(v, w);
+        else if (k == "poissonTaps")
+            q.poissonTaps = intOf(v, w);
+        else if (k == "poissonRadius")
+            q.poissonRadius = floatOf(v, w);
+        else if (k == "bleedReduction")
+            q.bleedReduction = floatOf(v, w);
+        else if (k == "minVariance")
+            q.minVariance = floatOf(v, w);
+        else if (k == "ssaoSamples")
+            q.ssaoSamples = intOf(v, w);
+        else if (k == "ssaoRadius")
+            q.ssaoRadius = floatOf(v, w);
+        else if (k == "ssaoBlurTaps")
+            q.ssaoBlurTaps = intOf(v, w);
+        else if (k == "edgeBlur")
+            q.edgeBlur = boolOf(v, w);
+        else if (k == "parallax")
+            q.parallax = boolOf(v, w);
+        else if (k == "parallaxScale")
+            q.parallaxScale = floatOf(v, w);
+        else if (k == "computePasses")
+            q.computePasses = boolOf(v, w);
+        else
+            bad(w + ": unknown knob");
+    }
+    return q;
+}
+
+AutoQualityEntry readEntry(const json& j, const std::string& what) {
+    if (!j.is_object()) bad(what + " must be an object");
+    AutoQualityEntry e;
+    auto scene = j.find("scene");
+    if (scene == j.end() || !scene->is_string()) bad(what + ".scene must be a string");
+    e.scene = scene->get<std::string>();
+    if (auto t = j.find("target"); t != j.end() && t->is_string()) e.target = t->get<std::string>();
+    auto q = j.find("quality");
+    if (q == j.end()) bad(what + ".quality is missing");
+    e.quality = readQuality(*q, what + ".quality");
+    if (auto v = j.find("jpegQuality"); v != j.end())
+        e.jpegQuality = intOf(*v, what + ".jpegQuality");
+    if (auto v = j.find("resolutionScale"); v != j.end())
+        e.resolutionScale = floatOf(*v, what + ".resolutionScale");
+    if (auto v = j.find("metAll"); v != j.end()) e.metAll = boolOf(*v, what + ".metAll");
+    // The same ranges as any client's desc: a table cannot smuggle in what a request may not.
+    FrameDesc probe;
+    probe.scene = e.scene;
+    probe.quality = e.quality;
+    probe.jpegQuality = e.jpegQuality;
+    try {
+        validate(probe);
+    } catch (const ValidationError& v) {
+        bad(what + ": " + v.field + " " + v.what());
+    }
+    return e;
+}
+
+std::string num(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
+}  // namespace
+
+AutoQualityTable AutoQualityTable::fromJson(const json& doc, std::string source) {
+    AutoQualityTable t;
+    t.mSource = std::move(source);
+    const json list = doc.is_array() ? doc : json::array({doc});
+    for (std::size_t i = 0; i < list.size(); ++i)
+        t.mEntries.push_back(readEntry(list[i], "entry " + std::to_string(i)));
+    if (t.mEntries.empty()) bad("no entries");
+    t.mError.clear();
+    return t;
+}
+
+AutoQualityTable AutoQualityTable::load(const std::string& path) {
+    AutoQualityTable t;
+    t.mSource = path;
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        t.mError = "quality=auto table " + path + " cannot be read; run bodhi quality";
+        return t;
+    }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    try {
+        return fromJson(json::parse(ss.str()), path);
+    } catch (const std::exception& e) {
+        t.mError = "quality=auto table " + path + " is not valid: " + e.what();
+        return t;
+    }
+}
+
+const AutoQualityEntry* AutoQualityTable::find(const std::string& scene) const {
+    const AutoQualityEntry* first = nullptr;
+    for (const auto& e : mEntries) {
+        if (e.scene != scene) continue;
+        if (e.target == "asked") return &e;
+        if (!first) first = &e;
+    }
+    return first;
+}
+
+void AutoQualityTable::check(const FrameDesc& desc) const {
+    if (!desc.autoQuality) return;
+    if (!loaded()) throw AutoQualityUnavailable(mError);
+    if (!find(desc.scene))
+        throw ValidationError("quality", "no quality=auto table for scene '" +
+                                             desc.scene.substr(0, 64) +
+                                             "'; run bodhi quality on it");
+}
+
+const AutoQualityEntry* AutoQualityTable::apply(FrameDesc& desc) const {
+    check(desc);
+    if (!desc.autoQuality) return nullptr;
+    const AutoQualityEntry* e = find(desc.scene);
+    desc.quality = e->quality;
+    desc.jpegQuality = e->jpegQuality;
+    return e;
+}
+
+std::string defaultAutoQualityPath() {
+    return BODHI_DEFAULT_AUTO_QUALITY;
+}
+
+std::string describeQuality(const FrameDesc& d) {
+    const Quality& q = d.quality;
+    return "shadow_map_size=" + std::to_string(q.shadowMapSize) +
+           ",poisson_taps=" + std::to_string(q.poissonTaps) +
+           ",bleed_reduction=" + num(q.bleedReduction) +
+           ",ssao_samples=" + std::to_string(q.ssaoSamples) + ",ssao_radius=" + num(q.ssaoRadius) +
+           ",ssao_blur_taps=" + std::to_string(q.ssaoBlurTaps) +
+           ",jpeg_quality=" + std::to_string(d.jpegQuality);
+}
+
+}  // namespace bodhi::protocol

@@ -1,0 +1,75 @@
+#pragma once
+// quality=auto at serving time: the settings `bodhi quality` chose per scene, loaded from its
+// auto_<scene>.json (accuracy/auto_default.json is the default scene's) and applied to a
+// FrameDesc that asks for "quality": "auto". No GL, no HTTP: the server and `bodhi render` share
+// it.
+//
+// The file is an array of choices (or one choice object), each
+//   {"scene": "default", "target": "asked", "quality": {"shadowMapSize": 1024, ...},
+//    "jpegQuality": 95, "resolutionScale": 1.0, "metAll": true, ...}
+// (other keys are ignored). Per scene the entry whose target is "asked" (the documented default
+// ErrorTarget of accuracy/AutoQuality.h) is used, else the scene's first entry. Knobs the entry
+// does not name keep FrameDesc.h's defaults. resolutionScale is reported but not applied: the
+// caller asked for a size and gets it (the shipped choices are all 1.0).
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "protocol/FrameDesc.h"
+
+namespace bodhi::protocol {
+
+/// The table could not be loaded, so no quality=auto request can be served (HTTP 503).
+struct AutoQualityUnavailable : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+struct AutoQualityEntry {
+    std::string scene;
+    std::string target;  ///< "asked", "as-default", ...
+    Quality quality;
+    int jpegQuality = 85;
+    double resolutionScale = 1.0;
+    bool metAll = true;  ///< every knob found a passing value when it was chosen
+};
+
+class AutoQualityTable {
+public:
+    AutoQualityTable() = default;  ///< not loaded: every auto request is unavailable
+
+    /// Reads `path`. Never throws: a missing or bad file gives a table whose error() says why.
+    static AutoQualityTable load(const std::string& path);
+    /// Parses the document; throws std::runtime_error on a bad one.
+    static AutoQualityTable fromJson(const nlohmann::json& doc, std::string source);
+
+    bool loaded() const { return mError.empty(); }
+    const std::string& error() const { return mError; }
+    const std::string& source() const { return mSource; }
+    const std::vector<AutoQualityEntry>& entries() const { return mEntries; }
+    /// The entry used for `scene`, or null.
+    const AutoQualityEntry* find(const std::string& scene) const;
+
+    /// No-op unless desc.autoQuality. Throws AutoQualityUnavailable when the table is not loaded
+    /// and ValidationError (field "quality") when it has no entry for desc.scene.
+    void check(const FrameDesc& desc) const;
+    /// check(), then replaces desc.quality and desc.jpegQuality with the scene's choice;
+    /// desc.autoQuality stays true (idempotent). Returns the entry, or null for a non-auto desc.
+    const AutoQualityEntry* apply(FrameDesc& desc) const;
+
+private:
+    std::string mSource;
+    std::string mError = "no quality=auto table loaded";
+    std::vector<AutoQualityEntry> mEntries;
+};
+
+/// The compiled-in table: ${CMAKE_SOURCE_DIR}/accuracy/auto_default.json.
+std::string defaultAutoQualityPath();
+
+/// The applied settings in one line for a header or a log, e.g.
+/// "shadow_map_size=1024,poisson_taps=16,bleed_reduction=0.1,ssao_samples=8,ssao_blur_taps=4,
+/// jpeg_quality=95".
+std::string describeQuality(const FrameDesc& desc);
+
+}  // namespace bodhi::protocol
