@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "protocol/AutoQualityTable.h"
 #include "protocol/Json.h"
 #include "protocol/Stream.h"
 
@@ -182,6 +183,14 @@ Response Api::info() const {
           {"max_point_lights", protocol::kMaxPointLights},
           {"max_stream_fps", protocol::kMaxStreamFps}}},
     };
+    const auto& table = mService.autoQuality();
+    nlohmann::json scenes = nlohmann::json::array();
+    for (const auto& e : table.entries())
+        if (table.find(e.scene) == &e) scenes.push_back(e.scene);
+    j["auto_quality"] = {{"loaded", table.loaded()},
+                         {"source", table.source()},
+                         {"scenes", scenes},
+                         {"error", table.loaded() ? std::string() : table.error()}};
     return jsonResponse(j);
 }
 
@@ -192,6 +201,8 @@ void Api::render(const Request& req, const Responder& done) {
                        "POST /render returns one image: name one stage (a session streams several)",
                        "stages");
     mService.checkLimits(desc);
+    // Applied before hashing: the ETag and cache key follow the knobs the table chose.
+    mService.applyAutoQuality(desc);
     const std::uint64_t key = protocol::frameDescHash(desc);
     const std::string etag = "\"" + protocol::frameDescHashHex(desc) + "\"";
 
@@ -218,6 +229,8 @@ void Api::render(const Request& req, const Responder& done) {
     const protocol::ImageFormat format = desc.format;
     const int quality = desc.jpegQuality;
     const int w = desc.width, h = desc.height;
+    const std::string qualityMode = desc.autoQuality ? "auto" : "request";
+    const std::string settings = protocol::describeQuality(desc);
     // `done` is copied, not moved: if renderOnce throws, handle() still answers through it.
     mService.renderOnce(std::move(desc), [=, this](
                                              std::shared_ptr<protocol::FrameImage> image) {
@@ -250,7 +263,9 @@ void Api::render(const Request& req, const Responder& done) {
                                    {"X-Bodhi-Render-Ms", ms(image->cpuMs)},
                                    {"X-Bodhi-Encode-Ms", ms(encodeMs)},
                                    {"X-Bodhi-Frame-Id", std::to_string(image->frameId)},
-                                   {"X-Bodhi-Stage", std::string(protocol::stageName(stage))}};
+                                   {"X-Bodhi-Stage", std::string(protocol::stageName(stage))},
+                                   {"X-Bodhi-Quality", qualityMode},
+                                   {"X-Bodhi-Quality-Settings", settings}};
                 mCache.put(key, cached);
                 Response r;
                 r.contentType = cached->contentType;

@@ -45,7 +45,16 @@ nlohmann::json toJson(const SessionInfo& s) {
 
 RenderService::RenderService(const ServerConfig& config, RendererFactory factory,
                              Metrics& metrics, EncodePool& pool)
-    : mConfig(config), mFactory(std::move(factory)), mMetrics(metrics), mPool(pool) {
+    : mConfig(config),
+      mFactory(std::move(factory)),
+      mMetrics(metrics),
+      mPool(pool),
+      mAutoQuality(protocol::AutoQualityTable::load(config.autoQualityFile.empty()
+                                                        ? protocol::defaultAutoQualityPath()
+                                                        : config.autoQualityFile)) {
+    if (!mAutoQuality.loaded())
+        std::fprintf(stderr, "bodhi serve: quality=auto disabled: %s\n",
+                     mAutoQuality.error().c_str());
     std::random_device rd;
     mIdSalt = (std::uint64_t(rd()) << 32) ^ rd();
 }
@@ -129,6 +138,19 @@ void RenderService::checkLimits(const FrameDesc& d) const {
         throw ApiError(404, "unknown_scene", "unknown scene '" + d.scene + "'", "scene");
     if (!known(mInfo.skies, d.sky))
         throw ApiError(404, "unknown_sky", "unknown sky '" + d.sky + "'", "sky");
+    try {
+        mAutoQuality.check(d);
+    } catch (const protocol::AutoQualityUnavailable& e) {
+        throw ApiError(503, "auto_quality_unavailable", e.what(), "quality");
+    }
+}
+
+void RenderService::applyAutoQuality(FrameDesc& desc) const {
+    try {
+        mAutoQuality.apply(desc);
+    } catch (const protocol::AutoQualityUnavailable& e) {
+        throw ApiError(503, "auto_quality_unavailable", e.what(), "quality");
+    }
 }
 
 void RenderService::renderOnce(FrameDesc desc, RenderDone done) {
@@ -355,7 +377,7 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
         // Keep the cadence, but never try to catch up on frames that were skipped.
         s->nextDue = std::max(s->nextDue + period, now);
     }
-    const FrameDesc desc = s->desc;
+    FrameDesc desc = s->desc;
     const std::uint64_t seq = s->inputSeq;
     const std::string id = s->id;
     std::vector<std::shared_ptr<FrameSink>> sinks;
@@ -365,7 +387,16 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
     ++s->framesRendered;
     lock.unlock();
 
-    auto image = std::make_shared<FrameImage>(mRenderer->render(desc));
+    std::shared_ptr<FrameImage> image;
+    try {
+        // Checked when the desc was accepted, and the table never changes: this cannot throw,
+        // but a render thread must not die of it if it ever did.
+        applyAutoQuality(desc);
+        image = std::make_shared<FrameImage>(mRenderer->render(desc));
+    } catch (const std::exception& e) {
+        image = std::make_shared<FrameImage>();
+        image->error = e.what();
+    }
     image->frameId = mNextFrameId++;
     ++mMetrics.framesRendered;
     mMetrics.addFrame(*image);

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "protocol/AutoQualityTable.h"
 #include "protocol/FrameRenderer.h"
 #include "server/EncodePool.h"
 #include "server/Metrics.h"
@@ -77,8 +78,14 @@ public:
     std::thread::id renderThreadId() const { return mThread.get_id(); }
 
     /// Limits the server adds to protocol::validate(): image size (413), scene and sky names
-    /// the renderer knows (404). Throws ApiError.
+    /// the renderer knows (404), and for quality=auto a table entry for the scene (400) and a
+    /// loaded table (503). Throws ApiError or ValidationError.
     void checkLimits(const protocol::FrameDesc& desc) const;
+    /// The quality=auto table (ServerConfig::autoQualityFile), loaded once at construction.
+    const protocol::AutoQualityTable& autoQuality() const { return mAutoQuality; }
+    /// Applies quality=auto to `desc` (no-op for other descs); throws as checkLimits does.
+    /// Sessions keep "quality": "auto" and are applied at each render, so a GET shows "auto".
+    void applyAutoQuality(protocol::FrameDesc& desc) const;
 
     /// Queues a stateless render; `done` runs on the render thread. Throws ApiError 503 when the
     /// queue is full.
@@ -138,6 +145,7 @@ private:
     Metrics& mMetrics;
     EncodePool& mPool;
     protocol::RendererInfo mInfo;
+    const protocol::AutoQualityTable mAutoQuality;  ///< immutable: read from any thread
 
     mutable std::mutex mMutex;
     std::condition_variable mCv;

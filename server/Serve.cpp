@@ -10,6 +10,7 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/executor_work_guard.hpp>
 
+#include "protocol/AutoQualityTable.h"
 #include "server/Api.h"
 #include "server/EncodePool.h"
 #include "server/Metrics.h"
@@ -49,6 +50,8 @@ struct Server::Impl {
 Server::Server(ServerConfig config, RendererFactory factory)
     : mImpl(std::make_unique<Impl>(std::move(config), std::move(factory))) {
     if (mImpl->config.webRoot.empty()) mImpl->config.webRoot = defaultWebRoot();
+    if (mImpl->config.autoQualityFile.empty())
+        mImpl->config.autoQualityFile = protocol::defaultAutoQualityPath();
 }
 
 Server::~Server() { stop(); }

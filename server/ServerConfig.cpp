@@ -6,6 +6,8 @@
 #include <string_view>
 #include <vector>
 
+#include "protocol/AutoQualityTable.h"
+
 #ifndef BODHI_DEFAULT_WEB_ROOT
 #define BODHI_DEFAULT_WEB_ROOT "web-client/dist"
 #endif
@@ -80,6 +82,9 @@ const std::vector<Option>& options() {
          sizeField(&ServerConfig::maxBodyBytes, 1024, 64 << 20)},
         {"--web-root", "BODHI_WEB_ROOT", "web client directory (compiled-in web-client/dist)",
          stringField(&ServerConfig::webRoot)},
+        {"--auto-quality", "BODHI_AUTO_QUALITY",
+         "quality=auto table (compiled-in accuracy/auto_default.json)",
+         stringField(&ServerConfig::autoQualityFile)},
         {"--io-threads", "BODHI_IO_THREADS", "network threads (2)",
          intField(&ServerConfig::ioThreads, 1, 64)},
         {"--encode-threads", "BODHI_ENCODE_THREADS", "image encoder threads (2)",
@@ -150,6 +155,7 @@ bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& er
         }
     }
     if (config.webRoot.empty()) config.webRoot = defaultWebRoot();
+    if (config.autoQualityFile.empty()) config.autoQualityFile = protocol::defaultAutoQualityPath();
     return true;
 }
 
@@ -175,7 +181,8 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << c.maxBodyBytes << "\n"
        << "  io-threads " << c.ioThreads << "  encode-threads " << c.encodeThreads
        << "  cache-frames " << c.cacheFrames << "  session-idle " << c.sessionIdleS << "s\n"
-       << "  web-root " << c.webRoot << "\n";
+       << "  web-root " << c.webRoot << "\n"
+       << "  auto-quality " << c.autoQualityFile << "\n";
     if (!c.sessionPrefix.empty()) os << "  session-prefix " << c.sessionPrefix << "\n";
 }
 

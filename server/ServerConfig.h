@@ -17,6 +17,9 @@ struct ServerConfig {
     int maxSize = 4096;     ///< largest width or height a client may ask for (413 beyond)
     std::size_t maxBodyBytes = 64 * 1024;  ///< HTTP request body and WebSocket message limit
     std::string webRoot;    ///< static web-client files; empty = the compiled-in default
+    /// quality=auto table (`bodhi quality`'s auto_<scene>.json); empty = the compiled-in
+    /// accuracy/auto_default.json. A missing file only disables quality=auto (503).
+    std::string autoQualityFile;
     int ioThreads = 2;
     int encodeThreads = 2;
     int cacheFrames = 64;   ///< LRU of encoded REST frames

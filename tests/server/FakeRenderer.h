@@ -19,9 +19,14 @@ struct FakeRendererProbe {
     std::atomic<int> renders{0};
     std::mutex mutex;
     std::set<std::thread::id> threads;  ///< every thread that created or rendered
+    protocol::FrameDesc lastDesc;       ///< what the last render() was given
     void note() {
         std::lock_guard lock(mutex);
         threads.insert(std::this_thread::get_id());
+    }
+    protocol::FrameDesc last() {
+        std::lock_guard lock(mutex);
+        return lastDesc;
     }
 };
 
@@ -41,6 +46,10 @@ public:
 
     protocol::FrameImage render(const protocol::FrameDesc& d) override {
         if (mO.probe) {
+            {
+                std::lock_guard lock(mO.probe->mutex);
+                mO.probe->lastDesc = d;
+            }
             ++mO.probe->renders;
             mO.probe->note();
         }

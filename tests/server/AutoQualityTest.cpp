@@ -1,0 +1,257 @@
+// quality=auto: the table (protocol/AutoQualityTable.h) and its use through REST and the stream,
+// against a FakeRenderer that records the desc it was given.
+#include <gtest/gtest.h>
+
+#include <httplib.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "protocol/AutoQualityTable.h"
+#include "protocol/Json.h"
+#include "tests/server/TestServer.h"
+#include "tests/server/WsClient.h"
+
+using namespace bodhi;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+// The shape `bodhi quality` writes. The "as-default" entry comes first to show that "asked" wins.
+const char* kTable = R"([
+  {"scene": "default", "target": "as-default", "jpegQuality": 90, "resolutionScale": 1.0,
+   "quality": {"shadowMapSize": 4096, "poissonTaps": 16, "bleedReduction": 0.5,
+               "ssaoSamples": 32, "ssaoRadius": 0.35, "ssaoBlurTaps": 4}},
+  {"scene": "default", "target": "asked", "jpegQuality": 77, "resolutionScale": 1.0,
+   "metAll": true, "notes": ["ignored"],
+   "quality": {"shadowMapSize": 1024, "poissonTaps": 16, "bleedReduction": 0.1,
+               "ssaoSamples": 8, "ssaoRadius": 0.35, "ssaoBlurTaps": 4}}
+])";
+
+fs::path writeTable(const std::string& name, const std::string& text) {
+    const fs::path p =
+        fs::temp_directory_path() / ("bodhi-auto-" + std::to_string(::getpid()) + "-" + name);
+    std::ofstream(p) << text;
+    return p;
+}
+
+server::ServerConfig configWith(const std::string& table) {
+    auto c = test::testConfig();
+    c.autoQualityFile = table;
+    return c;
+}
+
+class AutoQualityRest : public ::testing::Test {
+protected:
+    void SetUp() override {
+        table = writeTable("table.json", kTable);
+        srv = std::make_unique<test::TestServer>(configWith(table.string()));
+        cli = std::make_unique<httplib::Client>("127.0.0.1", srv->port());
+        cli->set_read_timeout(10, 0);
+    }
+    void TearDown() override { fs::remove(table); }
+    httplib::Result render(const std::string& body) {
+        return cli->Post("/api/v1/render", body, "application/json");
+    }
+    static json errorOf(const httplib::Result& r, int status) {
+        EXPECT_TRUE(r);
+        if (!r) return {};
+        EXPECT_EQ(r->status, status) << r->body;
+        const json j = json::parse(r->body, nullptr, false);
+        EXPECT_TRUE(j.is_object() && j.contains("error")) << r->body;
+        return j.is_object() && j.contains("error") ? j["error"] : json{};
+    }
+
+    fs::path table;
+    std::unique_ptr<test::TestServer> srv;
+    std::unique_ptr<httplib::Client> cli;
+};
+
+}  // namespace
+
+TEST(AutoQualityTable, PicksTheAskedEntryAndAppliesItsKnobs) {
+    const auto t = protocol::AutoQualityTable::fromJson(json::parse(kTable), "test");
+    ASSERT_TRUE(t.loaded());
+    ASSERT_EQ(t.entries().size(), 2u);
+    const auto* e = t.find("default");
+    ASSERT_TRUE(e);
+    EXPECT_EQ(e->target, "asked");
+    EXPECT_EQ(t.find("sponza"), nullptr);
+
+    protocol::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto", "width": 64})");
+    EXPECT_EQ(t.apply(d), e);
+    EXPECT_TRUE(d.autoQuality);
+    EXPECT_EQ(d.quality.shadowMapSize, 1024);
+    EXPECT_EQ(d.quality.ssaoSamples, 8);
+    EXPECT_EQ(d.quality.ssaoBlurTaps, 4);
+    EXPECT_FLOAT_EQ(d.quality.bleedReduction, 0.1f);
+    EXPECT_EQ(d.quality.poissonRadius, protocol::Quality{}.poissonRadius) << "unnamed knob";
+    EXPECT_EQ(d.jpegQuality, 77);
+    EXPECT_EQ(d.width, 64) << "only quality and jpeg_quality change";
+
+    protocol::FrameDesc plain;
+    plain.quality.shadowMapSize = 512;
+    EXPECT_EQ(t.apply(plain), nullptr);
+    EXPECT_EQ(plain.quality.shadowMapSize, 512) << "a non-auto desc is left alone";
+
+    protocol::FrameDesc other = protocol::parseFrameDesc(R"({"quality": "auto"})");
+    other.scene = "sponza";
+    try {
+        t.apply(other);
+        FAIL();
+    } catch (const protocol::ValidationError& v) {
+        EXPECT_EQ(v.field, "quality");
+        EXPECT_NE(std::string(v.what()).find("bodhi quality"), std::string::npos) << v.what();
+    }
+}
+
+TEST(AutoQualityTable, BadOrMissingFilesAreNotLoadedAndSayWhy) {
+    const auto missing = protocol::AutoQualityTable::load("/nonexistent/bodhi-auto.json");
+    EXPECT_FALSE(missing.loaded());
+    EXPECT_NE(missing.error().find("/nonexistent/bodhi-auto.json"), std::string::npos);
+    protocol::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto"})");
+    EXPECT_THROW(missing.check(d), protocol::AutoQualityUnavailable);
+    EXPECT_NO_THROW(missing.check(protocol::FrameDesc{})) << "non-auto descs need no table";
+
+    for (const char* text :
+         {R"([{"scene": "default", "quality": {"shadowMapSize": 10}}])",  // out of range
+          R"([{"scene": "default", "quality": {"turbo": 1}}])",           // unknown knob
+          R"([{"quality": {}}])",                                         // no scene
+          R"([{"scene": "default"}])",                                    // no quality
+          R"([])", R"({"scene": )"}) {
+        const auto p = writeTable("bad.json", text);
+        const auto t = protocol::AutoQualityTable::load(p.string());
+        EXPECT_FALSE(t.loaded()) << text;
+        EXPECT_FALSE(t.error().empty()) << text;
+        fs::remove(p);
+    }
+}
+
+TEST(AutoQualityTable, TheCompiledInDefaultTableCoversTheDefaultScene) {
+    // accuracy/auto_default.json as `bodhi quality` wrote it: its values may change on a rerun.
+    const auto t = protocol::AutoQualityTable::load(protocol::defaultAutoQualityPath());
+    ASSERT_TRUE(t.loaded()) << t.error();
+    const auto* e = t.find("default");
+    ASSERT_TRUE(e);
+    EXPECT_EQ(e->target, "asked");
+}
+
+TEST_F(AutoQualityRest, RenderAppliesTheTableAndSaysSoInHeaders) {
+    auto r = render(R"({"width": 64, "height": 32, "quality": "auto"})");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(r->get_header_value("X-Bodhi-Quality"), "auto");
+    const std::string settings = r->get_header_value("X-Bodhi-Quality-Settings");
+    EXPECT_NE(settings.find("shadow_map_size=1024"), std::string::npos) << settings;
+    EXPECT_NE(settings.find("ssao_samples=8"), std::string::npos) << settings;
+    EXPECT_NE(settings.find("jpeg_quality=77"), std::string::npos) << settings;
+
+    const protocol::FrameDesc got = srv->probe->last();
+    EXPECT_TRUE(got.autoQuality);
+    EXPECT_EQ(got.quality.shadowMapSize, 1024);
+    EXPECT_EQ(got.quality.poissonTaps, 16);
+    EXPECT_EQ(got.quality.ssaoSamples, 8);
+    EXPECT_EQ(got.quality.ssaoBlurTaps, 4);
+    EXPECT_EQ(got.jpegQuality, 77);
+
+    // The same knobs asked for explicitly: a different desc, so a different ETag.
+    auto x = render(R"({"width": 64, "height": 32, "jpeg_quality": 77, "quality":
+        {"shadow_map_size": 1024, "poisson_taps": 16, "bleed_reduction": 0.1,
+         "ssao_samples": 8, "ssao_blur_taps": 4}})");
+    ASSERT_TRUE(x);
+    ASSERT_EQ(x->status, 200) << x->body;
+    EXPECT_EQ(x->get_header_value("X-Bodhi-Quality"), "request");
+    EXPECT_NE(x->get_header_value("ETag"), r->get_header_value("ETag"));
+
+    // Repeated: a cache hit that still says what it was rendered with.
+    auto again = render(R"({"width": 64, "height": 32, "quality": "auto"})");
+    ASSERT_TRUE(again);
+    EXPECT_EQ(again->get_header_value("X-Bodhi-Cache"), "hit");
+    EXPECT_EQ(again->get_header_value("ETag"), r->get_header_value("ETag"));
+    EXPECT_EQ(again->get_header_value("X-Bodhi-Quality-Settings"), settings);
+}
+
+TEST_F(AutoQualityRest, ASceneWithoutATableEntryIs400) {
+    const json e = errorOf(render(R"({"scene": "sponza", "quality": "auto"})"), 400);
+    EXPECT_EQ(e["field"], "quality");
+    EXPECT_NE(e["message"].get<std::string>().find("sponza"), std::string::npos);
+    EXPECT_EQ(errorOf(render(R"({"quality": "best"})"), 400)["field"], "quality");
+    EXPECT_EQ(render(R"({"scene": "sponza", "width": 32, "height": 32})")->status, 200);
+}
+
+TEST_F(AutoQualityRest, SessionsKeepAutoAndRenderWithTheTable) {
+    auto created =
+        cli->Post("/api/v1/sessions", R"({"desc": {"quality": "auto"}})", "application/json");
+    ASSERT_TRUE(created);
+    ASSERT_EQ(created->status, 201) << created->body;
+    const json c = json::parse(created->body);
+    EXPECT_EQ(c["desc"]["quality"], "auto");
+    const std::string id = c["id"];
+
+    auto bad = cli->Patch("/api/v1/sessions/" + id, R"({"desc": {"scene": "sponza"}})",
+                          "application/json");
+    EXPECT_EQ(errorOf(bad, 400)["field"], "desc.quality");
+
+    // A watcher makes the session render: the renderer gets the table's knobs.
+    test::WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream?session=" + id), 101);
+    ws.send(R"({"type": "resize", "seq": 1, "width": 48, "height": 32})");
+    std::optional<test::Message> f;
+    do f = ws.frame();
+    while (f && f->header.inputSeq < 1);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(srv->probe->last().quality.shadowMapSize, 1024);
+    EXPECT_EQ(srv->probe->last().jpegQuality, 77);
+
+    // A quality object turns auto off again; the stored desc says so.
+    ws.send(R"({"type": "quality", "seq": 2, "quality": {"shadow_map_size": 256}})");
+    do f = ws.frame();
+    while (f && f->header.inputSeq < 2);
+    ASSERT_TRUE(f);
+    EXPECT_FALSE(srv->probe->last().autoQuality);
+    EXPECT_EQ(srv->probe->last().quality.shadowMapSize, 256);
+    const json s = json::parse(cli->Get("/api/v1/sessions/" + id)->body);
+    EXPECT_EQ(s["desc"]["quality"]["shadow_map_size"], 256);
+}
+
+TEST(AutoQualityServe, WithoutATableTheServerStartsAndAutoIs503) {
+    test::TestServer srv(configWith("/nonexistent/bodhi-auto.json"));
+    httplib::Client cli("127.0.0.1", srv.port());
+    auto r = cli.Post("/api/v1/render", R"({"quality": "auto"})", "application/json");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 503) << r->body;
+    const json e = json::parse(r->body)["error"];
+    EXPECT_EQ(e["code"], "auto_quality_unavailable");
+    EXPECT_EQ(e["field"], "quality");
+    EXPECT_NE(e["message"].get<std::string>().find("bodhi quality"), std::string::npos);
+    EXPECT_EQ(
+        cli.Post("/api/v1/render", R"({"width": 32, "height": 32})", "application/json")->status,
+        200);
+    const json info = json::parse(cli.Get("/api/v1/info")->body);
+    EXPECT_FALSE(info["auto_quality"]["loaded"].get<bool>());
+}
+
+TEST(AutoQualityServe, InfoListsTheTableAndTheFlagSetsIt) {
+    const auto table = writeTable("info.json", kTable);
+    {
+        test::TestServer srv(configWith(table.string()));
+        httplib::Client cli("127.0.0.1", srv.port());
+        const json info = json::parse(cli.Get("/api/v1/info")->body);
+        EXPECT_TRUE(info["auto_quality"]["loaded"].get<bool>());
+        EXPECT_EQ(info["auto_quality"]["scenes"], json::array({"default"}));
+        EXPECT_EQ(info["auto_quality"]["source"], table.string());
+    }
+    fs::remove(table);
+
+    std::string error;
+    bool help = false;
+    server::ServerConfig c;
+    const char* argv[] = {"serve", "--auto-quality", "/tmp/x.json"};
+    ASSERT_TRUE(server::parseServeArgs(3, const_cast<char**>(argv), c, error, help)) << error;
+    EXPECT_EQ(c.autoQualityFile, "/tmp/x.json");
+    server::ServerConfig d;
+    ASSERT_TRUE(server::parseServeArgs(1, const_cast<char**>(argv), d, error, help)) << error;
+    EXPECT_EQ(d.autoQualityFile, protocol::defaultAutoQualityPath());
+}
