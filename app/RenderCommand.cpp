@@ -4,12 +4,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "codec/ImageCodec.h"
+#include "protocol/AutoQualityTable.h"
 #include "renderer/Renderer.h"
 
 namespace bodhi::app {
@@ -37,6 +39,10 @@ const char* kUsage = R"(usage: bodhi render [options]
   --ssao-blur-taps N --no-edge-blur --no-parallax
   --fragment              run screen passes as fragment shaders instead of compute
   --jpeg-quality Q        1..100 (default 90)
+  --quality auto          quality=auto: the knobs and JPEG quality `bodhi quality` chose for the
+                          scene (by name: 'default', or the --scene file's stem); overrides the
+                          knob flags above
+  --auto-quality FILE     its table (default: the compiled-in accuracy/auto_default.json)
   --repeat N              render N times and report the median GPU time per pass
   --gpu N                 EGL device index (default: first hardware device, else software)
   --list-stages           print the stage names and what each shows
@@ -108,6 +114,7 @@ int renderCommand(int argc, char** argv) {
     render::RendererOptions opts;
     std::string output, sheet;
     int repeat = 1;
+    std::string autoTable = protocol::defaultAutoQualityPath();
     protocol::Camera cam;
     bool haveCam = false;
     try {
@@ -174,6 +181,10 @@ int renderCommand(int argc, char** argv) {
             else if (a == "--no-parallax") desc.quality.parallax = false;
             else if (a == "--fragment") desc.quality.computePasses = false;
             else if (a == "--jpeg-quality") desc.jpegQuality = parseInt(a, val(), 1, 100);
+            else if (a == "--quality") {
+                if (val() != "auto") throw UsageError("--quality takes 'auto'");
+                desc.autoQuality = true;
+            } else if (a == "--auto-quality") autoTable = val();
             else if (a == "--repeat") repeat = parseInt(a, val(), 1, 10000);
             else if (a == "--gpu") opts.gpuIndex = parseInt(a, val(), 0, 64);
             else throw UsageError("unknown option '" + a + "'");
@@ -188,6 +199,24 @@ int renderCommand(int argc, char** argv) {
         return 2;
     }
     if (haveCam) desc.camera = cam;
+    if (desc.autoQuality) {
+        // The table is keyed by scene name; a --scene file is looked up by its stem.
+        protocol::FrameDesc probe = desc;
+        if (!opts.scenePath.empty())
+            probe.scene = std::filesystem::path(opts.scenePath).stem().string();
+        try {
+            const auto table = protocol::AutoQualityTable::load(autoTable);
+            if (!table.loaded()) throw std::runtime_error(table.error());
+            table.apply(probe);
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "bodhi render: --quality auto: %s\n", e.what());
+            return 2;
+        }
+        desc.quality = probe.quality;
+        desc.jpegQuality = probe.jpegQuality;
+        std::printf("quality=auto (%s, scene %s): %s\n", autoTable.c_str(), probe.scene.c_str(),
+                    protocol::describeQuality(desc).c_str());
+    }
     if (!sheet.empty()) {
         desc.stages.clear();
         for (std::size_t s = 0; s < protocol::kStageCount; ++s) desc.stages.push_back(Stage(s));
