@@ -33,6 +33,8 @@ paths:
             X-Bodhi-Frame-Id: {schema: {type: string}}
             X-Bodhi-Stage: {schema: {type: string}}
             X-Bodhi-Cache: {schema: {type: string, enum: [hit, miss]}}
+            X-Bodhi-Quality: {schema: {type: string, enum: [auto, request]}, description: 'auto: the knobs came from the quality=auto table'}
+            X-Bodhi-Quality-Settings: {schema: {type: string}, description: 'the knobs rendered with, e.g. shadow_map_size=1024,poisson_taps=16,bleed_reduction=0.1,ssao_samples=8,ssao_radius=0.35,ssao_blur_taps=4,jpeg_quality=95'}
           content:
             image/jpeg: {schema: {type: string, format: binary}}
             image/png: {schema: {type: string, format: binary}}
@@ -42,6 +44,10 @@ paths:
         '404': {$ref: '#/components/responses/Error'}
         '413': {$ref: '#/components/responses/Error'}
         '503': {$ref: '#/components/responses/Busy'}
+      description: >
+        "quality": "auto" renders with the knobs and JPEG quality `bodhi quality` chose for the
+        scene (the server's --auto-quality table); 400 (field quality) when the table has no entry
+        for the scene, 503 auto_quality_unavailable when no table is loaded.
   /api/v1/stages:
     get:
       summary: The ten buffer stages in pipeline order
@@ -106,6 +112,14 @@ paths:
                       max_body_bytes: {type: integer}
                       max_point_lights: {type: integer}
                       max_stream_fps: {type: number}
+                  auto_quality:
+                    type: object
+                    description: the quality=auto table (--auto-quality)
+                    properties:
+                      loaded: {type: boolean}
+                      source: {type: string}
+                      scenes: {type: array, items: {type: string}}
+                      error: {type: string, description: why it is not loaded; empty when loaded}
   /api/v1/health:
     get:
       summary: Liveness of the render thread
@@ -243,23 +257,30 @@ components:
             radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 1.6}
         exposure: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000, default: 0.42}
         quality:
-          type: object
-          additionalProperties: false
-          properties:
-            shadow_map_size: {type: integer, minimum: 64, maximum: 8192, default: 4096}
-            poisson_taps: {type: integer, minimum: 1, maximum: 32, default: 12}
-            poisson_radius: {type: number, minimum: 0, maximum: 16, default: 1.5}
-            bleed_reduction: {type: number, minimum: 0, maximum: 0.99, default: 0.3}
-            min_variance: {type: number, minimum: 0, maximum: 0.01, default: 0.00002}
-            ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 10}
-            ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35}
-            ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16}
-            edge_blur: {type: boolean, default: true}
-            parallax: {type: boolean, default: true}
-            parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04}
-            compute_passes: {type: boolean, default: true}
+          description: >
+            The knobs, or the string "auto": the scene's choice from the server's quality=auto
+            table, which also sets jpeg_quality (an object turns auto off again).
+          oneOf:
+            - {type: string, enum: [auto]}
+            - {$ref: '#/components/schemas/Quality'}
         format: {type: string, enum: [jpeg, png, exr], default: jpeg}
         jpeg_quality: {type: integer, minimum: 1, maximum: 100, default: 85}
+    Quality:
+      type: object
+      additionalProperties: false
+      properties:
+        shadow_map_size: {type: integer, minimum: 64, maximum: 8192, default: 4096}
+        poisson_taps: {type: integer, minimum: 1, maximum: 32, default: 12}
+        poisson_radius: {type: number, minimum: 0, maximum: 16, default: 1.5}
+        bleed_reduction: {type: number, minimum: 0, maximum: 0.99, default: 0.3}
+        min_variance: {type: number, minimum: 0, maximum: 0.01, default: 0.00002}
+        ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 10}
+        ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35}
+        ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16}
+        edge_blur: {type: boolean, default: true}
+        parallax: {type: boolean, default: true}
+        parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04}
+        compute_passes: {type: boolean, default: true}
     Session:
       type: object
       properties:
