@@ -16,7 +16,9 @@ const char* kUsage =
     "usage: bodhi <command> [options]\n"
     "  render   render frames to PNG/JPEG/EXR (bodhi render --help)\n"
     "  serve    run the REST + WebSocket render service (bodhi serve --help)\n"
-    "  loadtest drive a server with WebSocket sessions / REST renders (bodhi loadtest --help)\n";
+    "  loadtest drive a server with WebSocket sessions / REST renders (bodhi loadtest --help)\n"
+    "  reference  ray-trace the truth for shadow, SSAO and sky irradiance (bodhi reference --help)\n"
+    "  quality  sweep the quality knobs against the reference, chart, quality=auto table\n";
 }
 
 int main(int argc, char** argv) {
