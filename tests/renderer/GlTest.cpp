@@ -17,15 +17,7 @@ using protocol::Stage;
 
 namespace {
 
-// A tiny default scene so no test pays for loading the dragon unless it asks for it.
-render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vector<test::TestMesh>& meshes,
-                              const std::string& assetDir = {}) {
-    render::RendererOptions o;
-    o.scenePath = test::writeScene(dir, "scene", meshes);
-    o.assetDir = assetDir.empty() ? dir.string() : assetDir;  // no skies there: uniform grey sky
-    o.log = false;
-    return render::Renderer(o);
-}
+using test::makeRenderer;
 
 protocol::FrameDesc lookAt(glm::vec3 eye, glm::vec3 target, int w, int h, float fov = 40.0f) {
     protocol::FrameDesc d;

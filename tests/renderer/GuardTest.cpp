@@ -13,13 +13,7 @@ using protocol::Stage;
 
 namespace {
 
-render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vector<test::TestMesh>& meshes) {
-    render::RendererOptions o;
-    o.scenePath = test::writeScene(dir, "scene", meshes);
-    o.assetDir = dir.string();
-    o.log = false;
-    return render::Renderer(o);
-}
+using test::makeRenderer;
 
 protocol::FrameDesc view(glm::vec3 eye, glm::vec3 target, int w, int h) {
     protocol::FrameDesc d;

@@ -103,6 +103,14 @@ std::string writeScene(const std::filesystem::path& dir, const std::string& name
     return path;
 }
 
+render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vector<TestMesh>& meshes) {
+    render::RendererOptions o;
+    o.scenePath = writeScene(dir, "scene", meshes);
+    o.assetDir = dir.string();
+    o.log = false;
+    return render::Renderer(o);
+}
+
 std::filesystem::path tempDir(const std::string& tag) {
     static std::atomic<int> n{0};
     auto* info = ::testing::UnitTest::GetInstance()->current_test_info();

@@ -8,6 +8,7 @@
 
 #include "protocol/FrameDesc.h"
 #include "protocol/FrameImage.h"
+#include "renderer/Renderer.h"
 
 namespace bodhi::test {
 
@@ -26,6 +27,10 @@ TestMesh quad(int normalAxis, float offset, glm::vec2 lo, glm::vec2 hi);
 /// Writes the meshes (one material each) as a .gltf with embedded base64 buffers; returns the path.
 std::string writeScene(const std::filesystem::path& dir, const std::string& name,
                        const std::vector<TestMesh>& meshes);
+
+/// A renderer whose "default" scene is `meshes` (written to `dir`) and whose asset folder is `dir`
+/// (no skies there: a uniform grey sky), so no test pays for loading the dragon.
+render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vector<TestMesh>& meshes);
 
 /// A fresh temp directory per test.
 std::filesystem::path tempDir(const std::string& tag);
