@@ -233,6 +233,22 @@ async function main() {
     const head = readFileSync(file).subarray(0, 4).toString('hex');
     check(`save ${name}`, head === magic, `${dl.suggestedFilename()}, ${statSync(file).size} bytes, ${Date.now() - t} ms`);
   }
+  // quality=auto for still frames (off here: ?patch= set knobs): on, the next still frame is an
+  // auto one and the overlay says so; a knob edited by hand turns auto off and the knobs win.
+  t = Date.now();
+  await page.check('#auto-quality');
+  const autoOk = await waitFor(page, () => window.bodhi.drawn.qualityMode === 'auto' && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq
+    && document.querySelector('#stat-last-frame td')?.textContent.startsWith('quality=auto'), null, 20000, 'a quality=auto frame');
+  check('still frame uses quality=auto', autoOk, `${Date.now() - t} ms`);
+  t = Date.now();
+  await page.evaluate(() => {
+    const el = document.querySelector('#q-ssao_samples');
+    el.value = '6';
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+  });
+  const offOk = await waitFor(page, () => !document.querySelector('#auto-quality').checked && window.bodhi.drawn.qualityMode === 'knobs'
+    && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq, null, 20000, 'a knobs frame after a hand edit');
+  check('a hand-edited knob turns auto off', offOk, `${Date.now() - t} ms`);
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
 
   // Server gone: the page must say so.

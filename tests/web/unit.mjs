@@ -1,10 +1,11 @@
 // Unit tests of the web client's pure modules (no browser): frame header parsing, frame assembly,
-// /metrics parsing, the orbit camera and the adaptive-quality rule.   node tests/web/unit.mjs
+// /metrics parsing, the orbit camera, the adaptive-quality rule and quality=auto for still frames.   node tests/web/unit.mjs
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { parseFrame, FrameAssembler, parsePassMetrics } from '../../web-client/src/protocol.js';
 import { OrbitCamera } from '../../web-client/src/camera.js';
 import { AdaptiveQuality } from '../../web-client/src/adaptive.js';
+import { qualityRequest, heldKey, isAutoError, QualityModeLog } from '../../web-client/src/quality.js';
 
 function frame({ id = 7, seq = 3, stage = 9, count = 1, w = 320, h = 180, payload = [1, 2, 3] } = {}) {
   const buf = new ArrayBuffer(64 + payload.length);
@@ -77,4 +78,52 @@ test('adaptive: fast frames grow the scale back, network-bound drags lower JPEG 
   b.held = true; t = 0;
   for (let i = 0; i < 10; i++) { t += 300; b.input(t); b.frame(t, 300, 20); }
   assert.equal(b.target(t).jpeg, 40);
+});
+test('quality=auto: still asks for auto, drags and auto-off send the knobs', () => {
+  const a = new AdaptiveQuality({ targetFps: 20 });
+  a.userJpeg = 90;
+  const knobs = { shadow_map_size: 512, ssao_samples: 8 };
+  let t = 0;
+  a.held = true;
+  for (let i = 0; i < 20; i++) { t += 200; a.input(t); a.frame(t, 400, 150); }
+  const drag = a.target(t);
+  a.held = false;
+  const still = a.target(t + 1000);
+  assert.equal(drag.still, false); assert.equal(still.still, true);
+  // Dragging: explicit knobs and the adaptive (capped) JPEG quality, with auto on or off.
+  for (const autoStill of [true, false]) {
+    const q = qualityRequest(drag, { autoStill, knobs });
+    assert.equal(q.mode, 'knobs');
+    assert.deepEqual(q.body, { quality: knobs, jpeg_quality: drag.jpeg });
+    assert.ok(drag.jpeg <= 65);
+  }
+  // Still with auto on: the string "auto" and no jpeg_quality (the server picks both).
+  const sa = qualityRequest(still, { autoStill: true, knobs });
+  assert.deepEqual(sa, { mode: 'auto', key: 'auto', body: { quality: 'auto' } });
+  // Still with auto off (a knob edited by hand): the user's knobs and JPEG quality.
+  const so = qualityRequest(still, { autoStill: false, knobs });
+  assert.deepEqual(so.body, { quality: knobs, jpeg_quality: 90 });
+  // The key changes between drag, still and auto, so the pump re-sends on each switch.
+  assert.equal(new Set([qualityRequest(drag, { autoStill: true, knobs }).key, sa.key, so.key]).size, 3);
+  // Adaptive off means every frame is "still": auto on asks for auto throughout.
+  a.enabled = false;
+  assert.equal(qualityRequest(a.target(t), { autoStill: true, knobs }).mode, 'auto');
+  // What a session holds (its hello desc) compares with the request's key.
+  assert.equal(heldKey({ quality: 'auto', jpeg_quality: 85 }), sa.key);
+  assert.equal(heldKey({ quality: knobs, jpeg_quality: 90 }), so.key);
+  assert.ok(isAutoError({ code: 'auto_quality_unavailable' }));
+  assert.ok(isAutoError({ code: 'invalid_field', field: 'quality' }));
+  assert.ok(!isAutoError({ code: 'invalid_field', field: 'camera.fov_deg' }));
+});
+test('quality=auto: each frame reports the mode of the newest quality message it reflects', () => {
+  const log = new QualityModeLog();
+  log.reset('auto'); // session created with quality=auto
+  log.sent(3, 'knobs'); // drag
+  log.sent(9, 'auto'); // still again
+  log.sent(0, 'knobs'); // not connected: nothing was sent
+  assert.equal(log.modeAt(0), 'auto');
+  assert.equal(log.modeAt(2), 'auto');
+  assert.equal(log.modeAt(3), 'knobs');
+  assert.equal(log.modeAt(8), 'knobs');
+  assert.equal(log.modeAt(12), 'auto');
 });

@@ -41,7 +41,11 @@ export class Connection extends EventTarget {
           method: 'POST', headers: { 'Content-Type': 'application/json' },
           body: JSON.stringify(this.makeSession?.() ?? {}),
         });
-        if (!r.ok) throw new Error(`POST /sessions: HTTP ${r.status}`);
+        if (!r.ok) {
+          const err = await r.json().catch(() => null);
+          this.emit('session_error', err?.error ?? { code: `http_${r.status}` });
+          throw new Error(`POST /sessions: HTTP ${r.status}`);
+        }
         id = (await r.json()).id;
       }
     } catch (e) {

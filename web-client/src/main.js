@@ -5,6 +5,7 @@ import { FrameAssembler } from './protocol.js';
 import { OrbitCamera } from './camera.js';
 import { AdaptiveQuality } from './adaptive.js';
 import { Stats } from './stats.js';
+import { DEFAULT_QUALITY, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
 
 const FALLBACK_STAGES = ['depth', 'normals', 'shadow_moments', 'shadow', 'diffuse', 'specular',
   'reflection', 'composite', 'ssao', 'final'];
@@ -32,9 +33,13 @@ const state = {
   maxSide: num('max', 4096),   // cap on the longer side we ask for (tests, slow servers)
   streamFps: num('fps', 0),
   helloSeen: false,
+  autoStill: true, // still frames ask for quality=auto; a hand-edited knob turns it off
 };
 let urlPatch = {};
 try { urlPatch = params.has('patch') ? JSON.parse(params.get('patch')) : {}; } catch { /* ignored */ }
+// Knobs given in ?patch= are a choice too: they win over auto unless ?auto=1 says otherwise.
+state.autoStill = params.has('auto') ? params.get('auto') !== '0' : !(urlPatch.quality && typeof urlPatch.quality === 'object');
+const qlog = new QualityModeLog();
 
 const camera = new OrbitCamera();
 const adaptive = new AdaptiveQuality({ targetFps: num('target', 20) });
@@ -46,13 +51,15 @@ const conn = new Connection(wsUrl);
 conn.makeSession = () => {
   const t = adaptive.target(performance.now());
   const d = state.desc ? { ...lightBody(), quality: state.desc.quality, camera: camera.toDesc() } : { ...urlPatch };
-  const desc = { ...d, stages: subscribed(), jpeg_quality: t.jpeg, ...wantedSize(t.scale) };
+  const q = qualityRequest(t, { autoStill: state.autoStill, knobs: d.quality ?? {} });
+  if (q.mode === 'knobs' && !d.quality) delete q.body.quality; // no knobs yet: the server's defaults
+  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(t.scale) };
   Object.keys(dirty).forEach((k) => { dirty[k] = false; }); // all of it is in the new desc
   return { desc, fps: state.streamFps };
 };
 addEventListener('pagehide', () => conn.endSession());
 const dirty = { camera: false, light: false, quality: false, stages: false };
-const sent = { width: 0, height: 0, jpeg: -1, sizeAt: 0 };
+const sent = { width: 0, height: 0, qkey: '', sizeAt: 0 };
 let lastInputSend = 0;
 
 // ---- views -----------------------------------------------------------------------------------
@@ -62,7 +69,7 @@ const grid = $('grid');
 let gridCells = new Map(); // stage name -> {fig, canvas, ctx, cap}
 let gridCols = 1;
 const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
-window.bodhi = { state, drawn, conn, stats, adaptive, camera }; // for tests and the console
+window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog }; // for tests and the console
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
 function subscribed() { return state.grid ? state.gridStages.filter((s) => state.stageNames.includes(s)) : [state.stage]; }
@@ -208,7 +215,9 @@ function drawGroup(group, bitmaps) {
   const latency = first.sentAt != null ? now - first.sentAt : null;
   const names = paint(group, bitmaps);
   Object.assign(drawn, { frameId: group.frameId, inputSeq: first.inputSeq, count: drawn.count + 1, stages: names,
-    width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single' });
+    width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single', qualityMode: qlog.modeAt(first.inputSeq) });
+  stats.extra['last frame'] = drawn.qualityMode === 'auto' ? 'quality=auto (server-chosen knobs)'
+    : drawn.qualityMode === 'knobs' ? 'explicit knobs' : '–';
   stats.frame(now, group, latency);
   adaptive.frame(now, latency, first.renderMs + first.encodeMs);
 }
@@ -227,9 +236,10 @@ function pump() {
   let any = false;
   if (dirty.camera) { conn.send('camera', { camera: camera.toDesc() }); dirty.camera = false; any = true; }
   if (dirty.light) { conn.send('light', lightBody()); dirty.light = false; any = true; }
-  if (dirty.quality || t.jpeg !== sent.jpeg) {
-    conn.send('quality', { quality: state.desc.quality, jpeg_quality: t.jpeg });
-    sent.jpeg = t.jpeg;
+  const q = qualityRequest(t, { autoStill: state.autoStill, knobs: state.desc.quality });
+  if (dirty.quality || q.key !== sent.qkey) {
+    qlog.sent(conn.send('quality', q.body), q.mode);
+    sent.qkey = q.key;
     dirty.quality = false;
     any = true;
   }
@@ -241,7 +251,7 @@ function pump() {
     any = true;
   }
   if (any) lastInputSend = now;
-  stats.extra.quality = `${t.still ? 'still' : 'drag'} · scale ${(t.scale * 100).toFixed(0)}% · jpeg ${t.jpeg}`;
+  stats.extra.quality = `${t.still ? 'still' : 'drag'} · scale ${(t.scale * 100).toFixed(0)}% · ${q.mode === 'auto' ? 'quality=auto' : `jpeg ${t.jpeg}`}`;
 }
 setInterval(pump, 1000 / INPUT_HZ / 2);
 
@@ -264,6 +274,7 @@ conn.addEventListener('closed', () => {
 conn.addEventListener('message', (e) => {
   const m = e.detail;
   if (m.type === 'hello') onHello(m);
+  else if (m.type === 'error' && isAutoError(m.error)) autoUnavailable(m.error);
   else if (m.type === 'error') toast(`server: ${m.error?.field ? `${m.error.field}: ` : ''}${m.error?.message ?? 'error'}`);
   else if (m.type === 'stats') stats.extra.dropped = `${m.frames_dropped} of ${m.frames_sent + m.frames_dropped} (rendered ${m.frames_rendered})`;
   else if (m.type === 'session_ended') toast('session ended by the server');
@@ -286,7 +297,7 @@ function onHello(m) {
       point_lights: d.point_lights ?? { count: 12, intensity: 1.5, radius: 1.6 },
       exposure: d.exposure ?? 1,
       sky: d.sky ?? 'default',
-      quality: d.quality ?? {},
+      quality: d.quality && typeof d.quality === 'object' ? d.quality : { ...DEFAULT_QUALITY },
     }, { light: urlPatch.light, point_lights: urlPatch.point_lights, quality: urlPatch.quality });
     if (urlPatch.exposure != null) state.desc.exposure = urlPatch.exposure;
     if (urlPatch.sky != null) state.desc.sky = urlPatch.sky;
@@ -300,8 +311,20 @@ function onHello(m) {
   // The session was created (or last updated) with this client's state, so nothing needs
   // re-sending: remember what it holds; the pump sends whatever changed while we were away.
   const d = m.desc ?? {};
-  Object.assign(sent, { width: d.width ?? 0, height: d.height ?? 0, jpeg: d.jpeg_quality ?? -1, sizeAt: performance.now() });
+  Object.assign(sent, { width: d.width ?? 0, height: d.height ?? 0, qkey: heldKey(d), sizeAt: performance.now() });
+  qlog.reset(d.quality === 'auto' ? 'auto' : d.quality ? 'knobs' : null);
   if (state.streamFps && !m.created) conn.sendRaw({ type: 'stream', fps: state.streamFps });
+}
+
+/** The server has no quality=auto for this scene (or no table): knobs from now on. */
+function autoUnavailable(err) {
+  if (state.autoStill) setAutoStill(false);
+  toast(`quality=auto unavailable, using the knobs: ${err?.message ?? err?.code ?? 'error'}`);
+}
+conn.addEventListener('session_error', (e) => { if (isAutoError(e.detail)) autoUnavailable(e.detail); });
+function setAutoStill(on) {
+  state.autoStill = on;
+  $('auto-quality').checked = on;
 }
 
 function updateBanner() {
@@ -512,21 +535,28 @@ syncers.push(
 for (const [k, fmt] of [['poisson_taps'], ['poisson_radius', 1], ['bleed_reduction', 2], ['ssao_samples'],
   ['ssao_radius', 2], ['ssao_blur_taps'], ['parallax_scale', 3]]) {
   const int = fmt === undefined;
-  syncers.push(bindRange(`q-${k}`, () => state.desc.quality[k], (v) => { state.desc.quality[k] = int ? Math.round(v) : v; dirty.quality = true; },
+  syncers.push(bindRange(`q-${k}`, () => state.desc.quality[k], (v) => { state.desc.quality[k] = int ? Math.round(v) : v; knobEdited(); },
     (v) => (int ? String(v) : v.toFixed(fmt))));
 }
 $('azimuth').addEventListener('input', (e) => setSun(+e.target.value, sunAngles().el));
 $('elevation').addEventListener('input', (e) => setSun(sunAngles().az, +e.target.value));
 $('light-color').addEventListener('input', (e) => { state.desc.light.color = hexToRgb(e.target.value); lightChanged(); });
 $('sky').addEventListener('change', (e) => { state.desc.sky = e.target.value; dirty.light = true; });
-$('q-shadow_map_size').addEventListener('change', (e) => { state.desc.quality.shadow_map_size = +e.target.value; dirty.quality = true; });
+$('q-shadow_map_size').addEventListener('change', (e) => { state.desc.quality.shadow_map_size = +e.target.value; knobEdited(); });
 for (const k of ['edge_blur', 'parallax', 'compute_passes']) {
-  $(`q-${k}`).addEventListener('change', (e) => { state.desc.quality[k] = e.target.checked; dirty.quality = true; });
+  $(`q-${k}`).addEventListener('change', (e) => { state.desc.quality[k] = e.target.checked; knobEdited(); });
 }
 $('stage').addEventListener('change', (e) => setStage(e.target.value));
 $('grid-on').addEventListener('change', (e) => setGrid(e.target.checked));
 $('stats-on').addEventListener('change', (e) => toggleStats(e.target.checked));
 $('reset-camera').addEventListener('click', resetCamera);
+/** A knob edited by hand: the user's choice wins over quality=auto. */
+function knobEdited() {
+  dirty.quality = true;
+  if (state.autoStill) setAutoStill(false);
+}
+$('auto-quality').checked = state.autoStill;
+$('auto-quality').addEventListener('change', (e) => { state.autoStill = e.target.checked; });
 $('adaptive').checked = adaptive.enabled;
 $('adaptive').addEventListener('change', (e) => { adaptive.enabled = e.target.checked; });
 $('res-scale').value = String(state.resScale);

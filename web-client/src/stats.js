@@ -137,7 +137,7 @@ export class Stats {
       ['bytes/s', `${kb(this.bytesPerSec(now))}/s`, 'stat-bps'],
       ['frame', f ? `#${f.frameId} · ${f.width}×${f.height} · ${kb(f.frameBytes)}` : '–', 'stat-frame'],
       ['server', f ? `gpu ${ms(f.gpuMs)} · render ${ms(f.renderMs)} · encode ${ms(f.encodeMs)}` : '–', 'stat-server'],
-      ...Object.entries(this.extra).map(([k, v]) => [k, v, `stat-${k}`]),
+      ...Object.entries(this.extra).map(([k, v]) => [k, v, `stat-${k.replace(/\W+/g, '-')}`]),
     ];
     this.text.replaceChildren(...rows.map(([k, v, id]) => {
       const tr = document.createElement('tr');
