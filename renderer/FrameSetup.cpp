@@ -126,11 +126,10 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.postParams = {q.edgeBlur ? 1.0f : 0.0f, q.parallax ? 1.0f : 0.0f, q.parallaxScale, 0};
     const auto& disk = poissonDisk();
     for (int i = 0; i < gpu::kMaxPoissonTaps; ++i) u.poisson[i] = glm::vec4(disk[i], 0, 0);
-    auto kernel = ssaoKernel(gpu::kMaxSsaoSamples);
-    // Use the first n of a kernel generated for n, so each count keeps its near-origin density.
+    // A kernel generated for n samples (each count keeps its near-origin density); the shader
+    // reads only the first n, so the rest of the array stays zero.
     auto k = ssaoKernel(int(u.ssaoParams.y));
-    for (int i = 0; i < gpu::kMaxSsaoSamples; ++i)
-        u.ssaoKernel[i] = glm::vec4(i < int(k.size()) ? k[i] : kernel[i], 0);
+    for (std::size_t i = 0; i < k.size(); ++i) u.ssaoKernel[i] = glm::vec4(k[i], 0);
 
     // Point lights: a ring around the sun's axis through the model (as in the original demo),
     // or a sunflower disk when there are many. Each colour is tinted by the environment: the SH

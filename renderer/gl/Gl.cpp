@@ -104,6 +104,16 @@ Sampler Sampler::create(GLenum minFilter, GLenum magFilter, GLenum wrap) {
 
 namespace {
 
+// The driver's info log of a shader or program (getiv/getLog: the matching pair of GL calls).
+template <typename GetIv, typename GetLog>
+std::string infoLog(GLuint id, GetIv getiv, GetLog getLog) {
+    GLint len = 0;
+    getiv(id, GL_INFO_LOG_LENGTH, &len);
+    std::string log(static_cast<std::size_t>(len > 1 ? len : 1), '\0');
+    getLog(id, len, nullptr, log.data());
+    return log;
+}
+
 std::string assemble(std::string_view file, std::string_view defines, std::string_view text = {}) {
     std::string_view body = text.empty() ? shaderSource(file) : text;
     if (body.empty()) throw GlError("shader '" + std::string(file) + "' is not embedded");
@@ -130,10 +140,7 @@ GLuint compileStage(GLenum type, std::string_view file, std::string_view defines
     GLint ok = 0;
     glGetShaderiv(sh, GL_COMPILE_STATUS, &ok);
     if (!ok) {
-        GLint len = 0;
-        glGetShaderiv(sh, GL_INFO_LOG_LENGTH, &len);
-        std::string log(static_cast<std::size_t>(len > 1 ? len : 1), '\0');
-        glGetShaderInfoLog(sh, len, nullptr, log.data());
+        std::string log = infoLog(sh, glGetShaderiv, glGetShaderInfoLog);
         glDeleteShader(sh);
         throw GlError("compiling " + std::string(file) +
                       " failed (source 0=this file, 1=Shared.h, 2=common.glsl, 3=ShadingMath.h):\n" + log);
@@ -149,10 +156,7 @@ GLuint link(std::initializer_list<GLuint> shaders, std::string_view what) {
     GLint ok = 0;
     glGetProgramiv(prog, GL_LINK_STATUS, &ok);
     if (!ok) {
-        GLint len = 0;
-        glGetProgramiv(prog, GL_INFO_LOG_LENGTH, &len);
-        std::string log(static_cast<std::size_t>(len > 1 ? len : 1), '\0');
-        glGetProgramInfoLog(prog, len, nullptr, log.data());
+        std::string log = infoLog(prog, glGetProgramiv, glGetProgramInfoLog);
         glDeleteProgram(prog);
         throw GlError("linking " + std::string(what) + " failed:\n" + log);
     }
@@ -162,16 +166,14 @@ GLuint link(std::initializer_list<GLuint> shaders, std::string_view what) {
 }  // namespace
 
 Program Program::compute(std::string_view file, std::string_view defines) {
-    GLuint cs = compileStage(GL_COMPUTE_SHADER, file, defines);
     Program p(NoCreate);
-    p.mId = link({cs}, file);
+    p.mId = link({compileStage(GL_COMPUTE_SHADER, file, defines)}, file);
     return p;
 }
 
 Program Program::computeFromText(std::string_view name, std::string_view body) {
-    GLuint cs = compileStage(GL_COMPUTE_SHADER, name, "", body);
     Program p(NoCreate);
-    p.mId = link({cs}, name);
+    p.mId = link({compileStage(GL_COMPUTE_SHADER, name, "", body)}, name);
     return p;
 }
 

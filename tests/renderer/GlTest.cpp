@@ -19,22 +19,6 @@ namespace {
 
 using test::makeRenderer;
 
-protocol::FrameDesc lookAt(glm::vec3 eye, glm::vec3 target, int w, int h, float fov = 40.0f) {
-    protocol::FrameDesc d;
-    d.width = w;
-    d.height = h;
-    protocol::Camera c;
-    c.eye = {eye.x, eye.y, eye.z};
-    c.target = {target.x, target.y, target.z};
-    c.fovDeg = fov;
-    c.nearPlane = 0.1f;
-    c.farPlane = 50.0f;
-    d.camera = c;
-    d.format = protocol::ImageFormat::Exr;
-    d.quality.shadowMapSize = 512;
-    return d;
-}
-
 void expectAllFinite(const protocol::FrameImage& f, const std::string& what) {
     ASSERT_TRUE(f.ok()) << f.error;
     for (const auto& s : f.stages) {
@@ -79,7 +63,7 @@ TEST(Render, DepthIsInRangeAndANearerObjectHasSmallerDepth) {
     auto dir = test::tempDir("depth");
     // Near quad over the left half, far wall behind everything.
     auto r = makeRenderer(dir, {test::quad(2, -3.0f, {-5, -5}, {0, 5}), test::quad(2, -6.0f, {-20, -20}, {20, 20})});
-    auto d = lookAt({0, 0, 0}, {0, 0, -1}, 64, 64);
+    auto d = test::cameraDesc({0, 0, 0}, {0, 0, -1}, 64, 64);
     d.stages = {Stage::Depth};
     auto f = r.render(d);
     ASSERT_TRUE(f.ok()) << f.error;
@@ -99,7 +83,7 @@ TEST(Render, UnitSphereCoversTheExpectedPixelCount) {
     auto r = makeRenderer(dir, {test::uvSphere({0, 0, 0}, 1.0f)});
     const float dist = 5.0f, fov = 40.0f;
     const int n = 256;
-    auto d = lookAt({0, 0, dist}, {0, 0, 0}, n, n, fov);
+    auto d = test::cameraDesc({0, 0, dist}, {0, 0, 0}, n, n, fov);
     d.stages = {Stage::Depth};
     auto f = r.render(d);
     ASSERT_TRUE(f.ok()) << f.error;
@@ -118,7 +102,7 @@ TEST(Render, UnitSphereCoversTheExpectedPixelCount) {
 TEST(Render, NormalsAreUnitLengthAndFinite) {
     auto dir = test::tempDir("normals");
     auto r = makeRenderer(dir, {test::uvSphere({0, 0, 0}, 1.0f, 48, 24), test::quad(1, -1.0f, {-4, -4}, {4, 4})});
-    auto d = lookAt({2.5f, 1.5f, 3.0f}, {0, 0, 0}, 96, 64);
+    auto d = test::cameraDesc({2.5f, 1.5f, 3.0f}, {0, 0, 0}, 96, 64);
     d.stages = {Stage::Depth, Stage::Normals};
     auto f = r.render(d);
     ASSERT_TRUE(f.ok()) << f.error;
@@ -139,7 +123,7 @@ TEST(Render, NormalsAreUnitLengthAndFinite) {
 TEST(Render, ComputeAndFragmentVariantsAgree) {
     auto dir = test::tempDir("variants");
     auto r = makeRenderer(dir, {test::uvSphere({0, 0.5f, 0}, 0.5f, 48, 24), test::quad(1, 0.0f, {-3, -3}, {3, 3})});
-    auto d = lookAt({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 80, 48);
+    auto d = test::cameraDesc({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 80, 48);
     d.stages = allStages();
     d.format = protocol::ImageFormat::Png;
     auto a = r.render(d);
@@ -163,7 +147,7 @@ TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) 
             if (p.name == pass) return true;
         return false;
     };
-    auto a = lookAt({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 64, 40);
+    auto a = test::cameraDesc({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 64, 40);
     a.stages = {Stage::Shadow};
     auto b = a;
     b.camera->eye = {-2.5f, 1.0f, 2.0f};
@@ -179,6 +163,30 @@ TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) 
     EXPECT_TRUE(ran(r.render(b), "shadow_moments")) << "a light move must redraw it";
     b.quality.shadowMapSize = 256;
     EXPECT_TRUE(ran(r.render(b), "shadow_moments")) << "a size change must redraw it";
+}
+
+TEST(Render, PointLightsThroughTiledCullingLightTheComposite) {
+    // The light count is a GPU-side parameter: 0 -> 12 -> 1000 lights must add light (a culling
+    // bug that drops every light, or a stale count, would leave the composite unchanged).
+    auto dir = test::tempDir("lights");
+    auto r = makeRenderer(dir, {test::uvSphere({0, 0.5f, 0}, 0.5f, 32, 16), test::quad(1, 0.0f, {-3, -3}, {3, 3})});
+    auto mean = [&](int count) {
+        auto d = test::cameraDesc({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 80, 48);
+        d.stages = {Stage::Composite};
+        d.light.intensity = 0.0f;  // isolate the point lights from the sun
+        d.pointLights.count = count;
+        auto f = r.render(d);
+        EXPECT_TRUE(f.ok()) << f.error;
+        double sum = 0;
+        for (float v : f.stages[0].rgba32f) {
+            EXPECT_TRUE(std::isfinite(v));
+            sum += v;
+        }
+        return sum / double(f.stages[0].rgba32f.size());
+    };
+    double none = mean(0), twelve = mean(12), many = mean(1000);
+    EXPECT_GT(twelve, none * 1.05) << none << " " << twelve;
+    EXPECT_GT(many, twelve) << twelve << " " << many;
 }
 
 TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
@@ -249,7 +257,7 @@ TEST(Stability, NoNanOrInfInAnyStageOverTheGuardSweep) {
         {{3, 0.4f, 0}, {1, -0.2f, 0}, 1e-3f},
     };
     for (const auto& c : cases) {
-        auto d = lookAt(c.eye, {0, 0.3f, 0}, 64, 40);
+        auto d = test::cameraDesc(c.eye, {0, 0.3f, 0}, 64, 40);
         d.sky = "hostile";
         d.light.direction = {c.light.x, c.light.y, c.light.z};
         d.light.intensity = 1000.0f;
@@ -265,20 +273,20 @@ TEST(Stability, NoNanOrInfInAnyStageOverTheGuardSweep) {
 TEST(Stability, BadFrameInputIsReportedNotThrown) {
     auto dir = test::tempDir("badinput");
     auto r = makeRenderer(dir, {test::quad(1, 0.0f, {-1, -1}, {1, 1})});
-    auto d = lookAt({0, 1, 2}, {0, 0, 0}, 32, 32);
+    auto d = test::cameraDesc({0, 1, 2}, {0, 0, 0}, 32, 32);
     d.sky = "no-such-sky";
     auto f = r.render(d);
     EXPECT_FALSE(f.ok());
     EXPECT_NE(f.error.find("no-such-sky"), std::string::npos);
-    d = lookAt({0, 1, 2}, {0, 1, 2}, 32, 32);  // eye == target
+    d = test::cameraDesc({0, 1, 2}, {0, 1, 2}, 32, 32);  // eye == target
     EXPECT_FALSE(r.render(d).ok());
-    d = lookAt({0, 1, 2}, {0, 0, 0}, 32, 32);
+    d = test::cameraDesc({0, 1, 2}, {0, 0, 0}, 32, 32);
     d.width = 100000;
     EXPECT_FALSE(r.render(d).ok());
-    d = lookAt({0, 1, 2}, {0, 0, 0}, 32, 32);
+    d = test::cameraDesc({0, 1, 2}, {0, 0, 0}, 32, 32);
     d.scene = "missing";
     EXPECT_FALSE(r.render(d).ok());
     // And the renderer still works afterwards.
-    d = lookAt({0, 1, 2}, {0, 0, 0}, 32, 32);
+    d = test::cameraDesc({0, 1, 2}, {0, 0, 0}, 32, 32);
     EXPECT_TRUE(r.render(d).ok());
 }

@@ -16,17 +16,8 @@ namespace {
 using test::makeRenderer;
 
 protocol::FrameDesc view(glm::vec3 eye, glm::vec3 target, int w, int h) {
-    protocol::FrameDesc d;
-    d.width = w;
-    d.height = h;
-    protocol::Camera c;
-    c.eye = {eye.x, eye.y, eye.z};
-    c.target = {target.x, target.y, target.z};
-    c.nearPlane = 0.05f;
-    c.farPlane = 60.0f;
-    d.camera = c;
-    d.format = protocol::ImageFormat::Exr;
-    d.pointLights.count = 0;
+    auto d = test::cameraDesc(eye, target, w, h);
+    d.pointLights.count = 0;  // the guards study the sun's shadow and the AO alone
     return d;
 }
 

@@ -111,6 +111,22 @@ render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vecto
     return render::Renderer(o);
 }
 
+protocol::FrameDesc cameraDesc(glm::vec3 eye, glm::vec3 target, int width, int height, float fovDeg) {
+    protocol::FrameDesc d;
+    d.width = width;
+    d.height = height;
+    protocol::Camera c;
+    c.eye = {eye.x, eye.y, eye.z};
+    c.target = {target.x, target.y, target.z};
+    c.fovDeg = fovDeg;
+    c.nearPlane = 0.05f;
+    c.farPlane = 60.0f;
+    d.camera = c;
+    d.format = protocol::ImageFormat::Exr;
+    d.quality.shadowMapSize = 512;
+    return d;
+}
+
 std::filesystem::path tempDir(const std::string& tag) {
     static std::atomic<int> n{0};
     auto* info = ::testing::UnitTest::GetInstance()->current_test_info();

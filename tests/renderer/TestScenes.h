@@ -32,6 +32,10 @@ std::string writeScene(const std::filesystem::path& dir, const std::string& name
 /// (no skies there: a uniform grey sky), so no test pays for loading the dragon.
 render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vector<TestMesh>& meshes);
 
+/// A desc looking from `eye` at `target` (near 0.05, far 60), raw float output (EXR) and a
+/// 512² shadow map so llvmpipe stays quick; tests change what they study.
+protocol::FrameDesc cameraDesc(glm::vec3 eye, glm::vec3 target, int width, int height, float fovDeg = 40.0f);
+
 /// A fresh temp directory per test.
 std::filesystem::path tempDir(const std::string& tag);
 
