@@ -1,6 +1,6 @@
 #include "accuracy/StressScenes.h"
 
-#include <tiny_gltf.h>
+#include "renderer/scene/GltfWriter.h"
 
 #include <stdexcept>
 
@@ -41,70 +41,28 @@ struct MeshData {
     }
 };
 
-int addView(tinygltf::Model& m, const void* data, std::size_t bytes, int target) {
-    auto& buf = m.buffers[0].data;
-    while (buf.size() % 4) buf.push_back(0);
-    tinygltf::BufferView bv;
-    bv.buffer = 0;
-    bv.byteOffset = buf.size();
-    bv.byteLength = bytes;
-    bv.target = target;
-    const auto* p = static_cast<const unsigned char*>(data);
-    buf.insert(buf.end(), p, p + bytes);
-    m.bufferViews.push_back(bv);
-    return int(m.bufferViews.size() - 1);
-}
-
-int addAccessor(tinygltf::Model& m, int view, int compType, int type, std::size_t count,
-                std::vector<double> mn = {}, std::vector<double> mx = {}) {
-    tinygltf::Accessor a;
-    a.bufferView = view;
-    a.componentType = compType;
-    a.type = type;
-    a.count = count;
-    a.minValues = std::move(mn);
-    a.maxValues = std::move(mx);
-    m.accessors.push_back(a);
-    return int(m.accessors.size() - 1);
-}
-
-void addMesh(tinygltf::Model& m, const MeshData& d, int material, const std::string& name) {
-    tinygltf::Primitive p;
-    p.mode = TINYGLTF_MODE_TRIANGLES;
-    p.material = material;
-    std::size_t n = d.positions.size() / 3;
-    p.attributes["POSITION"] = addAccessor(
-        m, addView(m, d.positions.data(), d.positions.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n, {d.lo.x, d.lo.y, d.lo.z},
-        {d.hi.x, d.hi.y, d.hi.z});
-    p.attributes["NORMAL"] = addAccessor(
-        m, addView(m, d.normals.data(), d.normals.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
-    p.attributes["TEXCOORD_0"] =
-        addAccessor(m, addView(m, d.uvs.data(), d.uvs.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-                    TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, n);
-    p.indices = addAccessor(
-        m, addView(m, d.indices.data(), d.indices.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
-        TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, d.indices.size());
-    tinygltf::Mesh mesh;
-    mesh.name = name;
-    mesh.primitives.push_back(p);
-    m.meshes.push_back(mesh);
-    tinygltf::Node node;
-    node.name = name;
-    node.mesh = int(m.meshes.size() - 1);
-    m.nodes.push_back(node);
-    m.scenes[0].nodes.push_back(int(m.nodes.size() - 1));
-}
-
-int addMaterial(tinygltf::Model& m, const std::string& name, glm::vec3 color, double roughness) {
-    tinygltf::Material mat;
+// Appends a mesh to the scene with its own material (scene::saveGltf writes it).
+void append(scene::Scene& sc, const MeshData& d, const std::string& name, glm::vec3 color,
+            float roughness) {
+    scene::Mesh mesh;
+    mesh.firstIndex = std::uint32_t(sc.indices.size());
+    mesh.indexCount = std::uint32_t(d.indices.size());
+    mesh.material = int(sc.materials.size());
+    scene::Material mat;
     mat.name = name;
-    mat.pbrMetallicRoughness.baseColorFactor = {color.r, color.g, color.b, 1.0};
-    mat.pbrMetallicRoughness.metallicFactor = 0.0;
-    mat.pbrMetallicRoughness.roughnessFactor = roughness;
-    m.materials.push_back(mat);
-    return int(m.materials.size() - 1);
+    mat.baseColor = glm::vec4(color, 1.0f);
+    mat.roughness = roughness;
+    sc.materials.push_back(mat);
+    auto base = std::uint32_t(sc.vertices.size());
+    for (std::size_t i = 0; i < d.positions.size() / 3; ++i) {
+        scene::Vertex v{};
+        v.position = {d.positions[3 * i], d.positions[3 * i + 1], d.positions[3 * i + 2]};
+        v.normal = {d.normals[3 * i], d.normals[3 * i + 1], d.normals[3 * i + 2]};
+        v.uv = {d.uvs[2 * i], d.uvs[2 * i + 1]};
+        sc.vertices.push_back(v);
+    }
+    for (auto i : d.indices) sc.indices.push_back(base + i);
+    sc.meshes.push_back(mesh);
 }
 
 }  // namespace
@@ -115,14 +73,6 @@ const std::vector<std::string>& stressSceneNames() {
 }
 
 void writeStressScene(const std::string& name, const std::string& path) {
-    tinygltf::Model m;
-    m.asset.version = "2.0";
-    m.asset.generator = "bodhi accuracy stress scenes";
-    m.buffers.resize(1);
-    m.scenes.resize(1);
-    m.defaultScene = 0;
-    int grey = addMaterial(m, "ground", {0.6f, 0.6f, 0.58f}, 0.7);
-    int clay = addMaterial(m, "occluders", {0.7f, 0.45f, 0.3f}, 0.4);
     MeshData ground, props;
     ground.quad({-2, 0, -2}, {0, 0, 4}, {4, 0, 0});  // +Y facing, 4 x 4 at y = 0
     if (name == "stacked") {
@@ -149,11 +99,10 @@ void writeStressScene(const std::string& name, const std::string& path) {
     } else {
         throw std::invalid_argument("unknown stress scene '" + name + "'");
     }
-    addMesh(m, ground, grey, "ground");
-    addMesh(m, props, clay, name);  // more triangles than the ground: the camera frames it
-    tinygltf::TinyGLTF writer;
-    if (!writer.WriteGltfSceneToFile(&m, path, false, false, false, true))
-        throw std::runtime_error("cannot write " + path);
+    scene::Scene sc;
+    append(sc, ground, "ground", {0.6f, 0.6f, 0.58f}, 0.7f);
+    append(sc, props, "occluders", {0.7f, 0.45f, 0.3f}, 0.4f);  // more triangles: the camera frames it
+    scene::saveGltf(sc, path);
 }
 
 SceneCase stressSceneCase(const std::string& name, const std::string& path,

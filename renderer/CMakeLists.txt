@@ -7,9 +7,9 @@ set(BODHI_SHADERS
     passes/ssao_blur.glsl passes/post_grade.glsl passes/post_edge.glsl passes/view.glsl)
 
 # Scene loading and environment maths need no GL: a separate library the tests use directly.
-add_library(bodhi_scene STATIC scene/GltfLoader.cpp scene/Environment.cpp)
+add_library(bodhi_scene STATIC scene/GltfLoader.cpp scene/GltfWriter.cpp scene/Environment.cpp)
 target_include_directories(bodhi_scene PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(bodhi_scene PUBLIC glm::glm PRIVATE bodhi_warnings TinyGLTF::TinyGLTF OpenEXR::OpenEXR)
+target_link_libraries(bodhi_scene PUBLIC glm::glm PRIVATE bodhi_warnings TinyGLTF::TinyGLTF OpenEXR::OpenEXR stb)
 
 add_library(bodhi_renderer STATIC
     gl/EglContext.cpp gl/Gl.cpp

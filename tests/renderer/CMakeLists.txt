@@ -1,6 +1,6 @@
 # Renderer tests. CPU-only maths and loading first; then GL tests on the machine's EGL device.
 add_library(bodhi_test_scenes STATIC TestScenes.cpp)
-target_link_libraries(bodhi_test_scenes PUBLIC bodhi_renderer GTest::gtest PRIVATE TinyGLTF::TinyGLTF bodhi_warnings)
+target_link_libraries(bodhi_test_scenes PUBLIC bodhi_renderer GTest::gtest PRIVATE bodhi_warnings)
 
 add_executable(bodhi_renderer_cpu_tests ShadingMathTest.cpp EnvironmentTest.cpp SceneLoaderTest.cpp)
 target_link_libraries(bodhi_renderer_cpu_tests PRIVATE bodhi_test_scenes bodhi_codec nlohmann_json::nlohmann_json

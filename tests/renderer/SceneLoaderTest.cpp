@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "renderer/scene/GltfWriter.h"
 #include "renderer/scene/Scene.h"
 #include "tests/renderer/TestScenes.h"
 
@@ -183,4 +184,34 @@ TEST(SceneLoader, SceneWithoutTrianglesIsRefused) {
     json j = gltfFor(Tri{});
     j["meshes"][0]["primitives"][0]["mode"] = 1;  // lines only
     expectError(write(dir, "lines.gltf", j.dump()), "no triangles");
+}
+
+TEST(SceneWriter, SaveThenLoadKeepsGeometryMaterialsImagesAndExtras) {
+    auto dir = test::tempDir("writer");
+    scene::Scene s;
+    s.images.push_back({2, 2, std::vector<std::uint8_t>(16, 200), true});
+    s.images.push_back({2, 2, std::vector<std::uint8_t>(16, 90), false});
+    scene::Material stone;
+    stone.roughness = 0.25f;
+    stone.albedoImage = 0;
+    stone.heightImage = 1;
+    stone.uvScale = 3.0f;
+    stone.heightToRoughness = 0.4f;
+    scene::addMesh(s, "quad", {{0, 0, 0}, {1, 0, 0}, {1, 0, 1}, {0, 0, 1}}, {0, 2, 1, 0, 3, 2}, stone);
+    for (const char* ext : {".glb", ".gltf"}) {
+        std::string path = (dir / (std::string("rt") + ext)).string();
+        scene::saveGltf(s, path);
+        auto back = scene::loadGltf(path);
+        ASSERT_EQ(back.triangleCount(), 2u) << ext;
+        EXPECT_EQ(back.bounds.max, glm::vec3(1, 0, 1));
+        const auto& m = back.materials[back.meshes[0].material];
+        EXPECT_FLOAT_EQ(m.roughness, 0.25f);
+        EXPECT_FLOAT_EQ(m.uvScale, 3.0f);
+        EXPECT_FLOAT_EQ(m.heightToRoughness, 0.4f);
+        ASSERT_GE(m.albedoImage, 0);
+        ASSERT_GE(m.heightImage, 0);
+        EXPECT_EQ(back.images[m.albedoImage].rgba8, s.images[0].rgba8);  // PNG: lossless
+        EXPECT_EQ(back.images[m.heightImage].rgba8, s.images[1].rgba8);
+        EXPECT_TRUE(back.images[m.albedoImage].srgb);
+    }
 }

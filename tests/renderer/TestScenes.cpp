@@ -1,7 +1,5 @@
 #include "tests/renderer/TestScenes.h"
 
-#include <tiny_gltf.h>
-
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -11,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "renderer/FrameSetup.h"
+#include "renderer/scene/GltfWriter.h"
 
 namespace bodhi::test {
 
@@ -46,60 +45,15 @@ TestMesh quad(int axis, float offset, glm::vec2 lo, glm::vec2 hi) {
 }
 
 std::string writeScene(const std::filesystem::path& dir, const std::string& name, const std::vector<TestMesh>& meshes) {
-    tinygltf::Model model;
-    model.asset.version = "2.0";
-    model.buffers.resize(1);
-    model.scenes.resize(1);
-    model.defaultScene = 0;
-    auto& buf = model.buffers[0].data;
-    auto add = [&](const void* data, std::size_t bytes) {
-        while (buf.size() % 4) buf.push_back(0);
-        tinygltf::BufferView bv;
-        bv.buffer = 0;
-        bv.byteOffset = buf.size();
-        bv.byteLength = bytes;
-        buf.insert(buf.end(), static_cast<const unsigned char*>(data), static_cast<const unsigned char*>(data) + bytes);
-        model.bufferViews.push_back(bv);
-        return int(model.bufferViews.size() - 1);
-    };
+    scene::Scene s;
     for (const auto& m : meshes) {
-        tinygltf::Material mat;
-        mat.pbrMetallicRoughness.baseColorFactor = {m.color.r, m.color.g, m.color.b, 1.0};
-        mat.pbrMetallicRoughness.roughnessFactor = m.roughness;
-        model.materials.push_back(mat);
-        tinygltf::Accessor pos;
-        pos.bufferView = add(m.positions.data(), m.positions.size() * 12);
-        pos.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-        pos.type = TINYGLTF_TYPE_VEC3;
-        pos.count = m.positions.size();
-        glm::vec3 lo(1e30f), hi(-1e30f);
-        for (auto p : m.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
-        pos.minValues = {lo.x, lo.y, lo.z};
-        pos.maxValues = {hi.x, hi.y, hi.z};
-        model.accessors.push_back(pos);
-        tinygltf::Accessor idx;
-        idx.bufferView = add(m.indices.data(), m.indices.size() * 4);
-        idx.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-        idx.type = TINYGLTF_TYPE_SCALAR;
-        idx.count = m.indices.size();
-        model.accessors.push_back(idx);
-        tinygltf::Primitive prim;
-        prim.attributes["POSITION"] = int(model.accessors.size() - 2);
-        prim.indices = int(model.accessors.size() - 1);
-        prim.material = int(model.materials.size() - 1);
-        prim.mode = TINYGLTF_MODE_TRIANGLES;
-        tinygltf::Mesh mesh;
-        mesh.primitives.push_back(prim);
-        model.meshes.push_back(mesh);
-        tinygltf::Node node;
-        node.mesh = int(model.meshes.size() - 1);
-        model.nodes.push_back(node);
-        model.scenes[0].nodes.push_back(int(model.nodes.size() - 1));
+        scene::Material mat;
+        mat.baseColor = glm::vec4(m.color, 1.0f);
+        mat.roughness = m.roughness;
+        scene::addMesh(s, name, m.positions, m.indices, mat);
     }
     std::string path = (dir / (name + ".gltf")).string();
-    tinygltf::TinyGLTF w;
-    if (!w.WriteGltfSceneToFile(&model, path, true, true, true, false))
-        throw std::runtime_error("cannot write " + path);
+    scene::saveGltf(s, path);
     return path;
 }
 

@@ -1,0 +1,160 @@
+#include "renderer/scene/GltfWriter.h"
+
+#include <tiny_gltf.h>
+
+#include <stb/stb_image_write.h>
+
+namespace bodhi::scene {
+namespace {
+
+int addView(tinygltf::Model& m, const void* data, std::size_t bytes, int target) {
+    auto& buf = m.buffers[0].data;
+    while (buf.size() % 4) buf.push_back(0);
+    tinygltf::BufferView bv;
+    bv.buffer = 0;
+    bv.byteOffset = buf.size();
+    bv.byteLength = bytes;
+    bv.target = target;
+    const auto* p = static_cast<const unsigned char*>(data);
+    buf.insert(buf.end(), p, p + bytes);
+    m.bufferViews.push_back(bv);
+    return int(m.bufferViews.size() - 1);
+}
+
+template <typename T>
+int addAccessor(tinygltf::Model& m, const std::vector<T>& data, int compType, int type, int target,
+                std::vector<double> mn = {}, std::vector<double> mx = {}) {
+    tinygltf::Accessor a;
+    a.bufferView = addView(m, data.data(), data.size() * sizeof(T), target);
+    a.componentType = compType;
+    a.type = type;
+    // Every component written here is 4 bytes (float or uint32).
+    a.count = data.size() * sizeof(T) /
+              (4 * std::size_t(tinygltf::GetNumComponentsInType(static_cast<uint32_t>(type))));
+    a.minValues = std::move(mn);
+    a.maxValues = std::move(mx);
+    m.accessors.push_back(a);
+    return int(m.accessors.size() - 1);
+}
+
+int addTexture(tinygltf::Model& m, const Image& img) {
+    std::vector<unsigned char> png;
+    auto sink = [](void* ctx, void* data, int size) {
+        auto* v = static_cast<std::vector<unsigned char>*>(ctx);
+        v->insert(v->end(), static_cast<unsigned char*>(data), static_cast<unsigned char*>(data) + size);
+    };
+    stbi_write_png_to_func(sink, &png, img.width, img.height, 4, img.rgba8.data(), img.width * 4);
+    tinygltf::Image gi;
+    gi.mimeType = "image/png";
+    gi.bufferView = addView(m, png.data(), png.size(), 0);
+    m.images.push_back(gi);
+    tinygltf::Texture t;
+    t.source = int(m.images.size() - 1);
+    t.sampler = 0;
+    m.textures.push_back(t);
+    return int(m.textures.size() - 1);
+}
+
+}  // namespace
+
+void saveGltf(const Scene& scene, const std::string& path) {
+    tinygltf::Model m;
+    m.asset.version = "2.0";
+    m.asset.generator = "bodhi";
+    m.buffers.resize(1);
+    m.scenes.resize(1);
+    m.defaultScene = 0;
+    tinygltf::Sampler smp;
+    smp.wrapS = smp.wrapT = TINYGLTF_TEXTURE_WRAP_REPEAT;
+    smp.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+    smp.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+    m.samplers.push_back(smp);
+    std::vector<int> texOf(scene.images.size(), -1);
+    auto texture = [&](int image) {
+        if (image < 0) return -1;
+        if (texOf[image] < 0) texOf[image] = addTexture(m, scene.images[image]);
+        return texOf[image];
+    };
+    for (const auto& mat : scene.materials) {
+        tinygltf::Material gm;
+        gm.name = mat.name;
+        gm.pbrMetallicRoughness.baseColorFactor = {mat.baseColor.r, mat.baseColor.g, mat.baseColor.b,
+                                                   mat.baseColor.a};
+        gm.pbrMetallicRoughness.metallicFactor = 0.0;
+        gm.pbrMetallicRoughness.roughnessFactor = mat.roughness;
+        gm.pbrMetallicRoughness.baseColorTexture.index = texture(mat.albedoImage);
+        gm.normalTexture.index = texture(mat.normalImage);
+        tinygltf::Value::Object extras{{"bodhi_uv_scale", tinygltf::Value(double(mat.uvScale))},
+                                       {"bodhi_height_to_roughness", tinygltf::Value(double(mat.heightToRoughness))}};
+        if (mat.heightImage >= 0) extras["bodhi_height_texture"] = tinygltf::Value(texture(mat.heightImage));
+        gm.extras = tinygltf::Value(extras);
+        m.materials.push_back(gm);
+    }
+    for (std::size_t mi = 0; mi < scene.meshes.size(); ++mi) {
+        const Mesh& mesh = scene.meshes[mi];
+        // Re-index the mesh's vertices compactly so each primitive owns its attributes.
+        std::vector<std::uint32_t> remap(scene.vertices.size(), UINT32_MAX), idx;
+        std::vector<glm::vec3> pos, nrm;
+        std::vector<glm::vec2> uv;
+        glm::vec3 lo(1e30f), hi(-1e30f);
+        for (std::uint32_t i = 0; i < mesh.indexCount; ++i) {
+            std::uint32_t v = scene.indices[mesh.firstIndex + i];
+            if (remap[v] == UINT32_MAX) {
+                remap[v] = std::uint32_t(pos.size());
+                pos.push_back(scene.vertices[v].position);
+                nrm.push_back(scene.vertices[v].normal);
+                uv.push_back(scene.vertices[v].uv);
+                lo = glm::min(lo, pos.back());
+                hi = glm::max(hi, pos.back());
+            }
+            idx.push_back(remap[v]);
+        }
+        tinygltf::Primitive p;
+        p.mode = TINYGLTF_MODE_TRIANGLES;
+        p.material = mesh.material;
+        p.attributes["POSITION"] = addAccessor(m, pos, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
+                                               TINYGLTF_TARGET_ARRAY_BUFFER, {lo.x, lo.y, lo.z}, {hi.x, hi.y, hi.z});
+        p.attributes["NORMAL"] = addAccessor(m, nrm, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
+                                             TINYGLTF_TARGET_ARRAY_BUFFER);
+        p.attributes["TEXCOORD_0"] = addAccessor(m, uv, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2,
+                                                 TINYGLTF_TARGET_ARRAY_BUFFER);
+        p.indices = addAccessor(m, idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
+                                TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+        tinygltf::Mesh gmesh;
+        gmesh.name = "mesh" + std::to_string(mi);
+        gmesh.primitives.push_back(p);
+        m.meshes.push_back(gmesh);
+        tinygltf::Node node;
+        node.name = gmesh.name;
+        node.mesh = int(m.meshes.size() - 1);
+        m.nodes.push_back(node);
+        m.scenes[0].nodes.push_back(int(m.nodes.size() - 1));
+    }
+    bool binary = path.size() > 4 && path.substr(path.size() - 4) == ".glb";
+    tinygltf::TinyGLTF writer;
+    if (!writer.WriteGltfSceneToFile(&m, path, true, true, !binary, binary))
+        throw SceneError(path + ": cannot write glTF");
+}
+
+void addMesh(Scene& scene, const std::string& name, const std::vector<glm::vec3>& positions,
+             const std::vector<std::uint32_t>& indices, const Material& material) {
+    Mesh mesh;
+    mesh.firstIndex = std::uint32_t(scene.indices.size());
+    mesh.indexCount = std::uint32_t(indices.size());
+    mesh.material = int(scene.materials.size());
+    Material m = material;
+    if (m.name.empty()) m.name = name;
+    scene.materials.push_back(m);
+    std::vector<Vertex> verts(positions.size());
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+        verts[i].position = positions[i];
+        scene.bounds.add(positions[i]);
+    }
+    generateNormals(verts, indices);
+    auto base = std::uint32_t(scene.vertices.size());
+    scene.vertices.insert(scene.vertices.end(), verts.begin(), verts.end());
+    for (auto i : indices) scene.indices.push_back(base + i);
+    scene.meshes.push_back(mesh);
+}
+
+}  // namespace bodhi::scene
