@@ -41,8 +41,9 @@ TEST_P(Golden, DefaultSceneStageMatchesGolden) {
     auto golden = codec::decodePng(codec::readFile(path));
     ASSERT_EQ(golden.width, img.width);
     ASSERT_EQ(golden.height, img.height);
-    // Tolerance: mean |diff| under 2 levels and under 1% of pixels off by more than 24 levels, so
-    // driver-level rounding passes and a broken pass (a shift, a missing term) fails.
+    // Tolerance: mean |diff| under 0.5 levels and under 0.5% of pixels off by more than 8 levels.
+    // The renderer is deterministic on one driver; this is tight enough that a 15% albedo change on
+    // the model alone fails (a looser bound once let exactly that through).
     double sum = 0;
     std::size_t big = 0;
     for (std::size_t i = 0; i < img.rgba8.size(); i += 4) {
@@ -52,11 +53,11 @@ TEST_P(Golden, DefaultSceneStageMatchesGolden) {
             sum += dd;
             m = std::max(m, dd);
         }
-        big += m > 24;
+        big += m > 8;
     }
     std::size_t pixels = img.rgba8.size() / 4;
-    EXPECT_LT(sum / (pixels * 3), 2.0) << protocol::stageName(stage);
-    EXPECT_LT(double(big) / pixels, 0.01) << protocol::stageName(stage);
+    EXPECT_LT(sum / (pixels * 3), 0.5) << protocol::stageName(stage);
+    EXPECT_LT(double(big) / pixels, 0.005) << protocol::stageName(stage);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllStages, Golden, ::testing::Range(0, int(protocol::kStageCount)),
