@@ -38,6 +38,9 @@ const char* kUsage = R"(usage: bodhi render [options]
   --shadow-map-size N --poisson-taps N --bleed X --ssao-samples N --ssao-radius X
   --ssao-blur-taps N --no-edge-blur --no-parallax
   --fragment              run screen passes as fragment shaders instead of compute
+  --raster auto|compute|hardware
+                          who rasterises the G-buffer and shadow map (auto: compute where
+                          the GPU has 64-bit atomics, else the raster units)
   --jpeg-quality Q        1..100 (default 90)
   --quality auto          quality=auto: the knobs and JPEG quality `bodhi quality` chose for the
                           scene (by name: 'default', or the --scene file's stem); overrides the
@@ -180,6 +183,13 @@ int renderCommand(int argc, char** argv) {
             else if (a == "--no-edge-blur") desc.quality.edgeBlur = false;
             else if (a == "--no-parallax") desc.quality.parallax = false;
             else if (a == "--fragment") desc.quality.computePasses = false;
+            else if (a == "--raster") {
+                std::string r = val();
+                if (r == "auto") desc.quality.raster = protocol::Raster::Auto;
+                else if (r == "compute") desc.quality.raster = protocol::Raster::Compute;
+                else if (r == "hardware") desc.quality.raster = protocol::Raster::Hardware;
+                else throw UsageError("--raster takes auto, compute or hardware");
+            }
             else if (a == "--jpeg-quality") desc.jpegQuality = parseInt(a, val(), 1, 100);
             else if (a == "--quality") {
                 if (val() != "auto") throw UsageError("--quality takes 'auto'");

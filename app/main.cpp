@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "accuracy/Commands.h"
+#include "app/BenchCommand.h"
 #include "app/RenderCommand.h"
 #include "loadtest/Loadtest.h"
 #include "renderer/Renderer.h"
@@ -15,6 +16,7 @@ namespace {
 const char* kUsage =
     "usage: bodhi <command> [options]\n"
     "  render   render frames to PNG/JPEG/EXR (bodhi render --help)\n"
+    "  bench    baseline vs fast path: per-pass GPU ms, readback, encode (bodhi bench --help)\n"
     "  serve    run the REST + WebSocket render service (bodhi serve --help)\n"
     "  loadtest drive a server with WebSocket sessions / REST renders (bodhi loadtest --help)\n"
     "  reference  ray-trace the truth for shadow, SSAO and sky irradiance (bodhi reference --help)\n"
@@ -28,6 +30,7 @@ int main(int argc, char** argv) {
     }
     if (!std::strcmp(argv[1], "loadtest")) return bodhi::loadtest::loadtestCommand(argc - 1, argv + 1);
     if (!std::strcmp(argv[1], "render")) return bodhi::app::renderCommand(argc - 1, argv + 1);
+    if (!std::strcmp(argv[1], "bench")) return bodhi::app::benchCommand(argc - 1, argv + 1);
     if (!std::strcmp(argv[1], "reference")) return bodhi::accuracy::referenceCommand(argc - 1, argv + 1);
     if (!std::strcmp(argv[1], "quality")) return bodhi::accuracy::qualityCommand(argc - 1, argv + 1);
 #ifdef BODHI_HAVE_SERVER

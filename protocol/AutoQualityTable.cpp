@@ -68,6 +68,14 @@ Quality readQuality(const json& j, const std::string& what) {
             q.parallaxScale = floatOf(v, w);
         else if (k == "computePasses")
             q.computePasses = boolOf(v, w);
+        else if (k == "raster") {
+            if (!v.is_string()) bad(w + ": must be a string");
+            std::string s = v.get<std::string>();
+            if (s == "compute") q.raster = Raster::Compute;
+            else if (s == "hardware") q.raster = Raster::Hardware;
+            else if (s == "auto") q.raster = Raster::Auto;
+            else bad(w + ": must be auto, compute or hardware");
+        }
         else
             bad(w + ": unknown knob");
     }

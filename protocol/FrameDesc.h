@@ -15,6 +15,12 @@ using Vec3 = std::array<float, 3>;
 
 enum class ImageFormat : std::uint8_t { Jpeg, Png, Exr };
 
+/// Who rasterises the G-buffer and the shadow map: compute shaders (a visibility buffer; far
+/// faster on compute-class GPUs with few raster units) or the GPU's raster units. Auto takes
+/// compute where the GPU has 64-bit atomics (one pass) and the raster units elsewhere (e.g. Mesa
+/// llvmpipe, where the portable two-pass compute path is slower than its raster).
+enum class Raster : std::uint8_t { Auto, Compute, Hardware };
+
 struct Camera {
     Vec3 eye{2.2f, 1.3f, 2.6f};
     Vec3 target{0.0f, 0.45f, 0.0f};
@@ -51,6 +57,7 @@ struct Quality {
     bool parallax = true;          ///< relief mapping from the height map
     float parallaxScale = 0.04f;   ///< height-map depth in UV units, [0, 0.2]
     bool computePasses = true;     ///< screen-space passes as compute (false: fragment shaders)
+    Raster raster = Raster::Auto;  ///< who rasterises the G-buffer and the shadow map
 };
 
 struct FrameDesc {

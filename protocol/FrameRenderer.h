@@ -15,6 +15,7 @@ struct RendererInfo {
     std::string glVersion;
     std::string device;  ///< EGL device description (index and extensions)
     int maxImageSide = kMaxImageSide;
+    std::string rasterAuto;  ///< what quality.raster=auto runs on this GPU: "compute" or "hardware"
     std::vector<std::string> scenes;
     std::vector<std::string> skies;
 };

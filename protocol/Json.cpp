@@ -96,6 +96,13 @@ ImageFormat readFormat(const json& j, std::string_view path) {
     fail(path, "must be one of jpeg, png, exr");
 }
 
+Raster readRaster(const json& j, std::string_view path) {
+    const std::string s = readString(j, path);
+    for (Raster r : {Raster::Auto, Raster::Compute, Raster::Hardware})
+        if (s == rasterName(r)) return r;
+    fail(path, "must be one of auto, compute, hardware");
+}
+
 // Each helper: if `key` is present in object `j`, read it into `out`.
 template <class F>
 void field(const json& j, std::string_view path, std::string_view key, F&& read) {
@@ -143,7 +150,7 @@ void readQuality(const json& j, const std::string& path, Quality& q) {
     checkKeys(j, path,
               {"shadow_map_size", "poisson_taps", "poisson_radius", "bleed_reduction",
                "min_variance", "ssao_samples", "ssao_radius", "ssao_blur_taps", "edge_blur",
-               "parallax", "parallax_scale", "compute_passes"});
+               "parallax", "parallax_scale", "compute_passes", "raster"});
     auto i = [&](std::string_view key, int& out) {
         field(j, path, key, [&](const json& v, const std::string& p) { out = readInt(v, p); });
     };
@@ -165,6 +172,7 @@ void readQuality(const json& j, const std::string& path, Quality& q) {
     b("parallax", q.parallax);
     f("parallax_scale", q.parallaxScale);
     b("compute_passes", q.computePasses);
+    field(j, path, "raster", [&](const json& v, const std::string& p) { q.raster = readRaster(v, p); });
 }
 
 // Reads every present field of `j` onto `d` (types only).
@@ -368,7 +376,8 @@ nlohmann::json qualityToJson(const Quality& q) {
             {"min_variance", q.minVariance},      {"ssao_samples", q.ssaoSamples},
             {"ssao_radius", q.ssaoRadius},        {"ssao_blur_taps", q.ssaoBlurTaps},
             {"edge_blur", q.edgeBlur},            {"parallax", q.parallax},
-            {"parallax_scale", q.parallaxScale},  {"compute_passes", q.computePasses}};
+            {"parallax_scale", q.parallaxScale},  {"compute_passes", q.computePasses},
+            {"raster", std::string(rasterName(q.raster))}};
 }
 
 nlohmann::json toJson(const FrameDesc& d) {
@@ -413,6 +422,15 @@ std::string frameDescHashHex(const FrameDesc& desc) {
     std::snprintf(buf, sizeof buf, "%016llx",
                   static_cast<unsigned long long>(frameDescHash(desc)));
     return buf;
+}
+
+std::string_view rasterName(Raster r) {
+    switch (r) {
+        case Raster::Auto: return "auto";
+        case Raster::Compute: return "compute";
+        case Raster::Hardware: return "hardware";
+    }
+    return "auto";
 }
 
 std::string_view formatName(ImageFormat f) {

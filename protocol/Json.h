@@ -57,6 +57,8 @@ std::uint64_t frameDescHash(const FrameDesc& desc);
 std::string frameDescHashHex(const FrameDesc& desc);
 
 std::string_view formatName(ImageFormat f);
+/// "auto", "compute" or "hardware".
+std::string_view rasterName(Raster r);
 /// MIME type of an encoded image of this format.
 std::string_view formatMime(ImageFormat f);
 

@@ -281,6 +281,7 @@ components:
         parallax: {type: boolean, default: true}
         parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04}
         compute_passes: {type: boolean, default: true}
+        raster: {type: string, enum: [auto, compute, hardware], default: auto}
     Session:
       type: object
       properties:

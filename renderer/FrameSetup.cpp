@@ -108,7 +108,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     float R = sceneBounds.valid() ? std::max(sceneBounds.radius(), 1e-3f) : 1.0f;
     glm::vec3 lightUp = std::abs(sunDir.y) < 0.99f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
     u.lightView = glm::lookAt(c + sunDir * (2.0f * R), c, lightUp);
-    glm::mat4 lightProj = glm::ortho(-R, R, -R, R, 0.5f * R, 3.5f * R);
+    const float ln = 0.5f * R, lf = 3.5f * R;
+    glm::mat4 lightProj = glm::ortho(-R, R, -R, R, ln, lf);
     u.lightViewProj = lightProj * u.lightView;
     u.sunDir = glm::vec4(sunDir, 0);
     u.sunRadiance = glm::vec4(v3(desc.light.color) * desc.light.intensity, 0);
@@ -121,6 +122,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
                       float(std::clamp(q.poissonTaps, 1, gpu::kMaxPoissonTaps))};
     // Linear light depth spans [R, 3R] from the light's eye (the sphere's near and far side).
     u.lightDepth = {R, 1.0f / (2.0f * R), 2.0f * R / shadowMapSize, 0};
+    // ndc z = (2 dist - (f + n)) / (f - n) along the light; linear = (dist - R) / (2R).
+    fs.shadowDepthMap = {0.5f * (lf - ln) * u.lightDepth.y, (0.5f * (lf + ln) - u.lightDepth.x) * u.lightDepth.y};
     u.ssaoParams = {q.ssaoRadius, float(std::clamp(q.ssaoSamples, 1, gpu::kMaxSsaoSamples)),
                     float(std::clamp(q.ssaoBlurTaps, 0, 64)), 1.0f};
     u.postParams = {q.edgeBlur ? 1.0f : 0.0f, q.parallax ? 1.0f : 0.0f, q.parallaxScale, 0};

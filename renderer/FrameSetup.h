@@ -14,6 +14,8 @@ struct FrameSetup {
     gpu::FrameUniforms uniforms{};
     std::vector<gpu::PointLight> lights;
     protocol::Camera camera;  ///< the camera actually used (the desc's or the framing one)
+    /// Maps the light's ndc z to the linear light depth the moments store: z * x + y.
+    glm::vec2 shadowDepthMap{1.0f, 0.0f};
 };
 
 /// The camera that frames `focus` (the model) when the desc gives none.

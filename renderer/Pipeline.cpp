@@ -4,14 +4,19 @@ namespace bodhi::render {
 using protocol::Stage;
 
 namespace {
-constexpr std::size_t idx(Stage s) { return static_cast<std::size_t>(s); }
+constexpr std::size_t idx(Stage s) {
+    return static_cast<std::size_t>(s);
+}
 }  // namespace
 
 StageSet withDependencies(StageSet w) {
     // Walk from the last stage back: each stage adds what it reads.
     if (w[idx(Stage::Final)]) w.set(idx(Stage::Composite)).set(idx(Stage::Ssao));
     if (w[idx(Stage::Composite)])
-        w.set(idx(Stage::Diffuse)).set(idx(Stage::Specular)).set(idx(Stage::Reflection)).set(idx(Stage::Shadow));
+        w.set(idx(Stage::Diffuse))
+            .set(idx(Stage::Specular))
+            .set(idx(Stage::Reflection))
+            .set(idx(Stage::Shadow));
     if (w[idx(Stage::Specular)]) w.set(idx(Stage::Shadow));
     if (w[idx(Stage::Shadow)]) w.set(idx(Stage::ShadowMoments));
     if ((w & ~StageSet().set(idx(Stage::ShadowMoments))).any())
@@ -55,14 +60,14 @@ void Pipeline::bindInputs(const gl::Texture& skyCube) {
 }
 
 void Pipeline::execute(const FrameSetup& setup, const SceneGpu& scene, const gl::Texture& skyCube,
-                       int width, int height, int shadowMapSize, bool compute, StageSet wanted,
-                       gl::GpuTimer& timer) {
+                       int width, int height, int shadowMapSize, bool compute, bool computeRaster,
+                       StageSet wanted, gl::GpuTimer& timer) {
     StageSet need = withDependencies(wanted);
     mGBuffer.resize(width, height);
     mMoments.resize(shadowMapSize);
     mLightCull.resize(width, height);
-    for (ScreenPass* p : {&mShadow, &mDiffuse, &mSpecular, &mReflection, &mComposite, &mSsaoRaw, &mSsao,
-                          &mGrade, &mFinal, &mView})
+    for (ScreenPass* p : {&mShadow, &mDiffuse, &mSpecular, &mReflection, &mComposite, &mSsaoRaw,
+                          &mSsao, &mGrade, &mFinal, &mView})
         p->resize(width, height);
     gpu::FrameUniforms u = setup.uniforms;
     u.lightInfo.y = mLightCull.tilesX();
@@ -75,14 +80,30 @@ void Pipeline::execute(const FrameSetup& setup, const SceneGpu& scene, const gl:
         fn();
         timer.end();
     };
-    if (need[idx(Stage::Depth)]) run("gbuffer", [&] { mGBuffer.execute(scene); });
+    if (need[idx(Stage::Depth)]) {
+        run("gbuffer", [&] {
+            if (computeRaster)
+                mGBuffer.executeCompute(scene, setup.uniforms.viewProj, mRaster);
+            else
+                mGBuffer.execute(scene);
+        });
+        // The depth target differs between the paths: later passes read the one just written.
+        glBindTextureUnit(gpu::kTexDepth, mGBuffer.depth().get());
+    }
     mMomentsReused = false;
     if (need[idx(Stage::ShadowMoments)]) {
-        MomentsKey key{scene.generation(), shadowMapSize, setup.uniforms.lightViewProj};
-        if (key == mMomentsKey) {
+        MomentsKey key{scene.generation(), shadowMapSize, setup.uniforms.lightViewProj,
+                       computeRaster};
+        if (mCacheMoments && key == mMomentsKey) {
             mMomentsReused = true;
         } else {
-            run("shadow_moments", [&] { mMoments.execute(scene); });
+            run("shadow_moments", [&] {
+                if (computeRaster)
+                    mMoments.executeCompute(scene, setup.uniforms.lightViewProj,
+                                            setup.shadowDepthMap, mRaster);
+                else
+                    mMoments.execute(scene);
+            });
             mMomentsKey = key;
         }
     }
@@ -110,16 +131,26 @@ void Pipeline::execute(const FrameSetup& setup, const SceneGpu& scene, const gl:
 
 const gl::Texture& Pipeline::stageBuffer(Stage s) const {
     switch (s) {
-        case Stage::Depth: return mGBuffer.depth();
-        case Stage::Normals: return mGBuffer.normals();
-        case Stage::ShadowMoments: return mMoments.moments();
-        case Stage::Shadow: return mShadow.output();
-        case Stage::Diffuse: return mDiffuse.output();
-        case Stage::Specular: return mSpecular.output();
-        case Stage::Reflection: return mReflection.output();
-        case Stage::Composite: return mComposite.output();
-        case Stage::Ssao: return mSsao.output();
-        case Stage::Final: return mFinal.output();
+        case Stage::Depth:
+            return mGBuffer.depth();
+        case Stage::Normals:
+            return mGBuffer.normals();
+        case Stage::ShadowMoments:
+            return mMoments.moments();
+        case Stage::Shadow:
+            return mShadow.output();
+        case Stage::Diffuse:
+            return mDiffuse.output();
+        case Stage::Specular:
+            return mSpecular.output();
+        case Stage::Reflection:
+            return mReflection.output();
+        case Stage::Composite:
+            return mComposite.output();
+        case Stage::Ssao:
+            return mSsao.output();
+        case Stage::Final:
+            return mFinal.output();
     }
     return mFinal.output();
 }
@@ -128,12 +159,21 @@ const gl::Texture& Pipeline::displayView(Stage s, bool compute, gl::GpuTimer& ti
     if (s == Stage::Final) return mFinal.output();
     int mode = gpu::kViewHdr;
     switch (s) {
-        case Stage::Depth: mode = gpu::kViewLinearDepth; break;
-        case Stage::Normals: mode = gpu::kViewNormals; break;
-        case Stage::ShadowMoments: mode = gpu::kViewMomentsMean; break;
+        case Stage::Depth:
+            mode = gpu::kViewLinearDepth;
+            break;
+        case Stage::Normals:
+            mode = gpu::kViewNormals;
+            break;
+        case Stage::ShadowMoments:
+            mode = gpu::kViewMomentsMean;
+            break;
         case Stage::Shadow:
-        case Stage::Ssao: mode = gpu::kViewScalar; break;
-        default: break;
+        case Stage::Ssao:
+            mode = gpu::kViewScalar;
+            break;
+        default:
+            break;
     }
     glBindTextureUnit(gpu::kTexInput, stageBuffer(s).get());
     timer.begin("view");

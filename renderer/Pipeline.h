@@ -9,6 +9,7 @@
 #include "renderer/FrameSetup.h"
 #include "renderer/SceneGpu.h"
 #include "renderer/gl/Gl.h"
+#include "renderer/passes/ComputeRaster.h"
 #include "renderer/passes/GBufferPass.h"
 #include "renderer/passes/LightCullPass.h"
 #include "renderer/passes/ScreenPass.h"
@@ -25,13 +26,18 @@ class Pipeline {
 public:
     Pipeline();
     /// Renders the stages in `wanted` (and their dependencies) into the pipeline's targets.
+    /// computeRaster: the G-buffer and the shadow map through the compute rasteriser.
     void execute(const FrameSetup& setup, const SceneGpu& scene, const gl::Texture& skyCube,
-                 int width, int height, int shadowMapSize, bool computePasses, StageSet wanted,
-                 gl::GpuTimer& timer);
+                 int width, int height, int shadowMapSize, bool computePasses, bool computeRaster,
+                 StageSet wanted, gl::GpuTimer& timer);
+    /// Off: shadow moments are redrawn every frame (benchmarks of the seed's cost).
+    void setMomentsCache(bool on) { mCacheMoments = on; }
     /// The 8-bit, top-down display view of a stage (runs the view pass unless it is `final`).
     const gl::Texture& displayView(protocol::Stage stage, bool computePasses, gl::GpuTimer& timer);
     /// The raw buffer behind a stage (depth: the D24S8 texture).
     const gl::Texture& stageBuffer(protocol::Stage stage) const;
+    /// Whether the compute raster runs its one-pass 64-bit-atomic path on this GPU.
+    bool rasterAtomic64() const { return mRaster.atomic64(); }
     /// Whether the last execute() reused the cached shadow moments.
     bool momentsReused() const { return mMomentsReused; }
 
@@ -44,18 +50,21 @@ private:
         std::uint64_t scene = 0;
         int size = 0;
         glm::mat4 lightViewProj{0.0f};
+        bool computeRaster = false;
         bool operator==(const MomentsKey&) const = default;
     };
     MomentsKey mMomentsKey;
 
     gl::Buffer mFrameUbo;
     gl::Texture mNoise;
+    ComputeRaster mRaster;
     GBufferPass mGBuffer;
     ShadowMomentsPass mMoments;
     LightCullPass mLightCull;
     ScreenPass mShadow, mDiffuse, mSpecular, mReflection, mComposite, mSsaoRaw, mSsao, mGrade,
         mFinal, mView;
     bool mMomentsReused = false;
+    bool mCacheMoments = true;
 };
 
 }  // namespace bodhi::render

@@ -7,8 +7,8 @@
 #include <filesystem>
 
 #include "renderer/Pipeline.h"
-#include "renderer/gl/EglContext.h"
 #include "renderer/SkyGpu.h"
+#include "renderer/gl/EglContext.h"
 #include "renderer/scene/Environment.h"
 
 #ifndef BODHI_ASSET_DIR
@@ -33,7 +33,8 @@ bool finite3(const protocol::Vec3& v) {
 
 // Defence in depth: protocol/ validates for users; the renderer still refuses what would break it.
 std::string sanityError(const protocol::FrameDesc& d) {
-    if (d.width < 16 || d.height < 16 || d.width > protocol::kMaxImageSide || d.height > protocol::kMaxImageSide)
+    if (d.width < 16 || d.height < 16 || d.width > protocol::kMaxImageSide ||
+        d.height > protocol::kMaxImageSide)
         return "image size must be 16.." + std::to_string(protocol::kMaxImageSide) + " per side";
     if (d.stages.empty()) return "no stage asked";
     if (d.camera) {
@@ -43,13 +44,15 @@ std::string sanityError(const protocol::FrameDesc& d) {
             !std::isfinite(c.farPlane))
             return "camera is degenerate or not finite";
         protocol::Vec3 dv{c.target[0] - c.eye[0], c.target[1] - c.eye[1], c.target[2] - c.eye[2]};
-        if (std::abs(dv[0]) + std::abs(dv[1]) + std::abs(dv[2]) < 1e-7f) return "camera eye equals target";
+        if (std::abs(dv[0]) + std::abs(dv[1]) + std::abs(dv[2]) < 1e-7f)
+            return "camera eye equals target";
     }
-    if (!finite3(d.light.direction) || !finite3(d.light.color) || !std::isfinite(d.light.intensity) ||
-        !std::isfinite(d.exposure) || !(d.exposure > 0))
+    if (!finite3(d.light.direction) || !finite3(d.light.color) ||
+        !std::isfinite(d.light.intensity) || !std::isfinite(d.exposure) || !(d.exposure > 0))
         return "light or exposure is not finite";
     const auto& q = d.quality;
-    if (q.shadowMapSize < 16 || q.shadowMapSize > 8192) return "quality.shadow_map_size out of range";
+    if (q.shadowMapSize < 16 || q.shadowMapSize > 8192)
+        return "quality.shadow_map_size out of range";
     return {};
 }
 
@@ -76,23 +79,40 @@ struct Renderer::Impl {
         info.glVersion = reinterpret_cast<const char*>(glGetString(GL_VERSION));
         info.device = context.describe();
         if (o.log) {
-            std::fprintf(stderr, "bodhi: GL_RENDERER %s\nbodhi: GL_VENDOR %s\nbodhi: GL_VERSION %s\nbodhi: %s\n",
-                         info.glRenderer.c_str(), info.glVendor.c_str(), info.glVersion.c_str(),
-                         info.device.c_str());
+            std::fprintf(
+                stderr,
+                "bodhi: GL_RENDERER %s\nbodhi: GL_VENDOR %s\nbodhi: GL_VERSION %s\nbodhi: %s\n",
+                info.glRenderer.c_str(), info.glVendor.c_str(), info.glVersion.c_str(),
+                info.device.c_str());
             gl::installDebugLog();
         }
         scenePaths["default"] = o.scenePath.empty() ? assetDir + "/default.glb" : o.scenePath;
         std::error_code ec;
         for (const auto& e : fs::directory_iterator(assetDir + "/skies", ec))
-            if (e.path().extension() == ".exr") skyPaths[e.path().stem().string()] = e.path().string();
-        if (skyPaths.count(o.defaultSky)) skyPaths["default"] = skyPaths[o.defaultSky];
-        else if (!skyPaths.empty()) skyPaths["default"] = skyPaths.begin()->second;
+            if (e.path().extension() == ".exr")
+                skyPaths[e.path().stem().string()] = e.path().string();
+        if (skyPaths.count(o.defaultSky))
+            skyPaths["default"] = skyPaths[o.defaultSky];
+        else if (!skyPaths.empty())
+            skyPaths["default"] = skyPaths.begin()->second;
         for (const auto& [name, path] : scenePaths) info.scenes.push_back(name);
         for (const auto& [name, path] : skyPaths) info.skies.push_back(name);
         pipeline = std::make_unique<Pipeline>();
-        // Load the default scene and sky now: a broken asset is a start-up error, not a frame error.
+        info.rasterAuto = pipeline->rasterAtomic64() ? "compute" : "hardware";
+        if (o.log)
+            std::fprintf(stderr, "bodhi: raster=auto is %s here (%s)\n", info.rasterAuto.c_str(),
+                         pipeline->rasterAtomic64()
+                             ? "64-bit atomics: one compute pass"
+                             : "no 64-bit atomics: compute would take two passes");
+        // Load the default scene and sky now: a broken asset is a start-up error, not a frame
+        // error.
         scene("default");
         sky("default");
+    }
+
+    bool useComputeRaster(protocol::Raster r) const {
+        return r == protocol::Raster::Compute ||
+               (r == protocol::Raster::Auto && pipeline->rasterAtomic64());
     }
 
     SceneGpu& scene(const std::string& name) {
@@ -102,7 +122,7 @@ struct Renderer::Impl {
         if (p == scenePaths.end()) throw scene::SceneError("unknown scene '" + name + "'");
         auto cpu = scene::loadGltf(p->second);
         auto& slot = scenes[name];
-        slot = std::make_unique<SceneGpu>(cpu);
+        slot = std::make_unique<SceneGpu>(cpu, options.maxAnisotropy);
         if (options.log)
             std::fprintf(stderr, "bodhi: scene '%s' from %s: %zu triangles\n", name.c_str(),
                          p->second.c_str(), slot->triangles());
@@ -122,7 +142,8 @@ struct Renderer::Impl {
         }
         auto env = scene::loadLatLongExr(p->second);
         if (options.log && env.clampedTexels)
-            std::fprintf(stderr, "bodhi: sky '%s': %d texels clamped (negative, non-finite or > fp16)\n",
+            std::fprintf(stderr,
+                         "bodhi: sky '%s': %d texels clamped (negative, non-finite or > fp16)\n",
                          name.c_str(), env.clampedTexels);
         return skies[name] = uploadSky(env);
     }
@@ -131,7 +152,9 @@ struct Renderer::Impl {
 Renderer::Renderer(const RendererOptions& options) : mImpl(std::make_unique<Impl>(options)) {}
 Renderer::~Renderer() = default;
 
-protocol::RendererInfo Renderer::info() const { return mImpl->info; }
+protocol::RendererInfo Renderer::info() const {
+    return mImpl->info;
+}
 
 void Renderer::registerScene(const std::string& name, const std::string& path) {
     mImpl->scenes.erase(name);
@@ -147,6 +170,14 @@ void Renderer::registerSky(const std::string& name, const std::string& path) {
     for (const auto& [n, p] : mImpl->skyPaths) mImpl->info.skies.push_back(n);
 }
 
+protocol::Camera Renderer::framingCamera(const std::string& scene) {
+    return render::framingCamera(mImpl->scene(scene).focusBounds());
+}
+
+void Renderer::setShadowCache(bool on) {
+    mImpl->pipeline->setMomentsCache(on);
+}
+
 protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
     auto t0 = std::chrono::steady_clock::now();
     protocol::FrameImage out;
@@ -159,11 +190,13 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
         SceneGpu& sc = mImpl->scene(desc.scene);
         SkyGpu& sk = mImpl->sky(desc.sky);
         const int smSize = desc.quality.shadowMapSize;
-        FrameSetup setup = makeFrameSetup(desc, sc.bounds(), sc.focusBounds(), sk.sh, float(smSize));
+        FrameSetup setup =
+            makeFrameSetup(desc, sc.bounds(), sc.focusBounds(), sk.sh, float(smSize));
         StageSet wanted;
         for (Stage s : desc.stages) wanted.set(static_cast<std::size_t>(s));
         const bool compute = desc.quality.computePasses;
-        mImpl->pipeline->execute(setup, sc, sk.cube, desc.width, desc.height, smSize, compute, wanted,
+        mImpl->pipeline->execute(setup, sc, sk.cube, desc.width, desc.height, smSize, compute,
+                                 mImpl->useComputeRaster(desc.quality.raster), wanted,
                                  mImpl->timer);
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         // Wait for the GPU first, so readbackMs measures the transfers (and the tiny view passes)
@@ -186,8 +219,8 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
             glNamedFramebufferReadBuffer(mImpl->readFbo.get(), GL_COLOR_ATTACHMENT0);
             glBindFramebuffer(GL_READ_FRAMEBUFFER, mImpl->readFbo.get());
             glPixelStorei(GL_PACK_ALIGNMENT, 4);
-            glReadnPixels(0, 0, img.width, img.height, GL_RGBA, GL_UNSIGNED_BYTE, GLsizei(img.rgba8.size()),
-                          img.rgba8.data());
+            glReadnPixels(0, 0, img.width, img.height, GL_RGBA, GL_UNSIGNED_BYTE,
+                          GLsizei(img.rgba8.size()), img.rgba8.data());
             glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
             if (wantFloat) {
                 const gl::Texture& raw = mImpl->pipeline->stageBuffer(s);
@@ -196,7 +229,9 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
                 if (s == Stage::Depth) {
                     // z/w in R, linear view depth in G: the raw depth and what SSAO uses.
                     std::vector<float> d(std::size_t(w) * h);
-                    glGetTextureImage(raw.get(), 0, GL_DEPTH_COMPONENT, GL_FLOAT, GLsizei(d.size() * 4), d.data());
+                    // D24S8 on the hardware path, R32F on the compute path.
+                    GLenum fmt = raw.format() == GL_R32F ? GL_RED : GL_DEPTH_COMPONENT;
+                    glGetTextureImage(raw.get(), 0, fmt, GL_FLOAT, GLsizei(d.size() * 4), d.data());
                     float n = setup.camera.nearPlane, f = setup.camera.farPlane;
                     for (std::size_t i = 0; i < d.size(); ++i) {
                         float z = d[i] * 2 - 1;
@@ -205,11 +240,14 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
                         buf[i * 4 + 3] = 1;
                     }
                 } else if (s == Stage::Final) {
-                    for (std::size_t i = 0; i < img.rgba8.size(); ++i) buf[i] = img.rgba8[i] / 255.0f;
+                    for (std::size_t i = 0; i < img.rgba8.size(); ++i)
+                        buf[i] = img.rgba8[i] / 255.0f;
                 } else {
-                    glGetTextureImage(raw.get(), 0, GL_RGBA, GL_FLOAT, GLsizei(buf.size() * 4), buf.data());
+                    glGetTextureImage(raw.get(), 0, GL_RGBA, GL_FLOAT, GLsizei(buf.size() * 4),
+                                      buf.data());
                 }
-                if (s != Stage::Final) {  // GL rows are bottom-up; the display view was flipped already
+                if (s !=
+                    Stage::Final) {  // GL rows are bottom-up; the display view was flipped already
                     std::vector<float> row(std::size_t(w) * 4);
                     for (int y = 0; y < h / 2; ++y) {
                         float* a = &buf[std::size_t(y) * w * 4];
@@ -223,7 +261,9 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
                 img.rawWidth = w;
                 img.rawHeight = h;
             }
-            readMs += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0).count();
+            readMs +=
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0)
+                    .count();
             out.stages.push_back(std::move(img));
         }
         out.readbackMs = readMs;
@@ -236,7 +276,8 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
         out.stages.clear();
         out.error = e.what();
     }
-    out.cpuMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    out.cpuMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }
 

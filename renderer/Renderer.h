@@ -10,11 +10,14 @@
 namespace bodhi::render {
 
 struct RendererOptions {
-    int gpuIndex = -1;         ///< EGL device index; -1: first hardware device, else software
-    std::string scenePath;     ///< glTF served as scene "default"; empty: the built default scene
-    std::string assetDir;      ///< empty: $BODHI_ASSETS, else the build's asset folder
+    int gpuIndex = -1;      ///< EGL device index; -1: first hardware device, else software
+    std::string scenePath;  ///< glTF served as scene "default"; empty: the built default scene
+    std::string assetDir;   ///< empty: $BODHI_ASSETS, else the build's asset folder
     std::string defaultSky = "forest";
-    bool log = true;           ///< print GL/EGL information at start
+    bool log = true;  ///< print GL/EGL information at start
+    /// Anisotropic filtering limit of material textures (1 = off). Tests comparing raster paths
+    /// on llvmpipe set 1: its anisotropic sampler differs between fragment and compute shaders.
+    float maxAnisotropy = 8.0f;
 };
 
 /// Where the default scene and skies are: options, then $BODHI_ASSETS, then the build's folder.
@@ -30,6 +33,11 @@ public:
     void registerScene(const std::string& name, const std::string& path);
     /// Makes an EXR lat-long file available as FrameDesc::sky `name` (loaded on first use).
     void registerSky(const std::string& name, const std::string& path);
+    /// The camera a desc without one gets for `scene` (loads the scene; throws SceneError).
+    protocol::Camera framingCamera(const std::string& scene);
+    /// Whether shadow moments are reused while scene, light and map size hold (default on);
+    /// off, every frame pays for them, as the seed did (benchmarks).
+    void setShadowCache(bool on);
 
 private:
     struct Impl;

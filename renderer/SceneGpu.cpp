@@ -1,5 +1,6 @@
 #include "renderer/SceneGpu.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "renderer/shaders/Shared.h"
@@ -7,26 +8,28 @@
 namespace bodhi::render {
 namespace {
 
-gl::Texture uploadImage(const scene::Image& img) {
+gl::Texture uploadImage(const scene::Image& img, float maxAnisotropy) {
     int levels = 1 + static_cast<int>(std::floor(std::log2(std::max(img.width, img.height))));
-    auto t = gl::Texture::create2D(img.srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8, img.width, img.height, levels);
+    auto t =
+        gl::Texture::create2D(img.srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8, img.width, img.height, levels);
     glTextureSubImage2D(t.get(), 0, 0, 0, img.width, img.height, GL_RGBA, GL_UNSIGNED_BYTE,
                         img.rgba8.data());
     glGenerateTextureMipmap(t.get());
     t.setWrap(GL_REPEAT);
     t.setFilter(GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR);
-    glTextureParameterf(t.get(), GL_TEXTURE_MAX_ANISOTROPY, 8.0f);
+    glTextureParameterf(t.get(), GL_TEXTURE_MAX_ANISOTROPY, maxAnisotropy);
     return t;
 }
 
 gl::Texture solid(std::uint8_t r, std::uint8_t g, std::uint8_t b) {
     scene::Image img{1, 1, {r, g, b, 255}, false};
-    return uploadImage(img);
+    return uploadImage(img, 1.0f);
 }
 
 }  // namespace
 
-SceneGpu::SceneGpu(const scene::Scene& s) : mMeshes(s.meshes), mBounds(s.bounds) {
+SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
+    : mMeshes(s.meshes), mBounds(s.bounds) {
     static std::uint64_t counter = 0;
     mGeneration = ++counter;
     mTriangles = s.triangleCount();
@@ -47,7 +50,14 @@ SceneGpu::SceneGpu(const scene::Scene& s) : mMeshes(s.meshes), mBounds(s.bounds)
     attr(gpu::kAttrUv, 2, offsetof(scene::Vertex, uv));
     attr(gpu::kAttrTangent, 4, offsetof(scene::Vertex, tangent));
 
-    for (const auto& img : s.images) mTextures.push_back(uploadImage(img));
+    std::vector<std::uint32_t> triMaterial(mTriangles, 0);
+    for (const auto& mesh : s.meshes)
+        for (std::uint32_t i = mesh.firstIndex / 3;
+             i < (mesh.firstIndex + mesh.indexCount) / 3 && i < mTriangles; ++i)
+            triMaterial[i] = static_cast<std::uint32_t>(std::max(mesh.material, 0));
+    mTriMaterial = gl::Buffer::create(triMaterial.size() * 4, triMaterial.data(), 0);
+
+    for (const auto& img : s.images) mTextures.push_back(uploadImage(img, maxAnisotropy));
     mWhite = solid(255, 255, 255);
     mFlatNormal = solid(128, 128, 255);
     for (const auto& m : s.materials) {
@@ -74,16 +84,18 @@ SceneGpu::SceneGpu(const scene::Scene& s) : mMeshes(s.meshes), mBounds(s.bounds)
         }
 }
 
+void SceneGpu::bindMaterial(std::size_t i) const {
+    const auto& m = mMaterials[i];
+    glBindBufferBase(GL_UNIFORM_BUFFER, gpu::kUboMaterial, m.ubo.get());
+    glBindTextureUnit(gpu::kTexMatAlbedo, m.albedo);
+    glBindTextureUnit(gpu::kTexMatNormal, m.normal);
+    glBindTextureUnit(gpu::kTexMatHeight, m.height);
+}
+
 void SceneGpu::draw(bool withMaterials) const {
     glBindVertexArray(mVao.get());
     for (const auto& mesh : mMeshes) {
-        if (withMaterials) {
-            const auto& m = mMaterials[static_cast<std::size_t>(mesh.material)];
-            glBindBufferBase(GL_UNIFORM_BUFFER, gpu::kUboMaterial, m.ubo.get());
-            glBindTextureUnit(gpu::kTexMatAlbedo, m.albedo);
-            glBindTextureUnit(gpu::kTexMatNormal, m.normal);
-            glBindTextureUnit(gpu::kTexMatHeight, m.height);
-        }
+        if (withMaterials) bindMaterial(static_cast<std::size_t>(mesh.material));
         glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(mesh.indexCount), GL_UNSIGNED_INT,
                        reinterpret_cast<const void*>(std::uintptr_t(mesh.firstIndex) * 4));
     }

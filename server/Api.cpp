@@ -171,6 +171,7 @@ Response Api::info() const {
         {"gl_vendor", i.glVendor},
         {"gl_version", i.glVersion},
         {"device", i.device},
+        {"raster_auto", i.rasterAuto},
         {"gpu", mConfig.gpu},
         {"scene", mConfig.scene},
         {"http_port", mHttpPort},

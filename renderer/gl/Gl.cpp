@@ -114,6 +114,37 @@ std::string infoLog(GLuint id, GetIv getiv, GetLog getLog) {
     return log;
 }
 
+// `#include "file"` lines of a shader are replaced by that embedded file (source string 4 onward
+// in the driver's messages), so code shared by two shaders lives once.
+std::string expandIncludes(std::string_view body, int depth) {
+    if (depth > 4) throw GlError("shader #include nested too deeply");
+    std::string out;
+    int line = 0, fileNo = 4 + depth;
+    std::size_t pos = 0;
+    while (pos < body.size()) {
+        std::size_t end = body.find('\n', pos);
+        if (end == std::string_view::npos) end = body.size();
+        std::string_view l = body.substr(pos, end - pos);
+        ++line;
+        constexpr std::string_view kInc = "#include \"";
+        if (l.substr(0, kInc.size()) == kInc) {
+            std::size_t close = l.find('"', kInc.size());
+            std::string name(l.substr(kInc.size(), close - kInc.size()));
+            std::string_view inc = shaderSource(name);
+            if (inc.empty()) throw GlError("shader include '" + name + "' is not embedded");
+            out += "#line 1 " + std::to_string(fileNo) + "\n";
+            out += expandIncludes(inc, depth + 1);
+            out += "\n#line " + std::to_string(line + 1) + " " +
+                   std::to_string(depth == 0 ? 0 : fileNo - 1) + "\n";
+        } else {
+            out += l;
+            out += '\n';
+        }
+        pos = end + 1;
+    }
+    return out;
+}
+
 std::string assemble(std::string_view file, std::string_view defines, std::string_view text = {}) {
     std::string_view body = text.empty() ? shaderSource(file) : text;
     if (body.empty()) throw GlError("shader '" + std::string(file) + "' is not embedded");
@@ -126,7 +157,7 @@ std::string assemble(std::string_view file, std::string_view defines, std::strin
     src += "\n#line 1 2\n";
     src += shaderSource("common.glsl");
     src += "\n#line 1 0\n";
-    src += body;
+    src += expandIncludes(body, 0);
     return src;
 }
 
@@ -143,7 +174,9 @@ GLuint compileStage(GLenum type, std::string_view file, std::string_view defines
         std::string log = infoLog(sh, glGetShaderiv, glGetShaderInfoLog);
         glDeleteShader(sh);
         throw GlError("compiling " + std::string(file) +
-                      " failed (source 0=this file, 1=Shared.h, 2=common.glsl, 3=ShadingMath.h):\n" + log);
+                      " failed (source 0=this file, 1=Shared.h, 2=common.glsl, 3=ShadingMath.h, "
+                      "4+=#includes):\n" +
+                      log);
     }
     return sh;
 }
@@ -192,6 +225,74 @@ Program Program::graphics(std::string_view vertexFile, std::string_view fragment
     return p;
 }
 
+GLint Program::location(const std::string& name) {
+    auto it = mLocations.find(name);
+    if (it != mLocations.end()) return it->second;
+    GLint loc = glGetUniformLocation(mId, name.c_str());
+    mLocations.emplace(name, loc);
+    return loc;
+}
+
+void Program::setUint(const std::string& name, GLuint value) {
+    glProgramUniform1ui(mId, location(name), value);
+}
+
+void Program::setInt(const std::string& name, GLint value) {
+    glProgramUniform1i(mId, location(name), value);
+}
+
+void bindStorage(int binding, const Buffer& buffer) {
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, static_cast<GLuint>(binding), buffer.get());
+}
+
+void bindUniformBlock(int binding, const Buffer& buffer) {
+    glBindBufferBase(GL_UNIFORM_BUFFER, static_cast<GLuint>(binding), buffer.get());
+}
+
+void bindTexture(int unit, const Texture& texture) {
+    glBindTextureUnit(static_cast<GLuint>(unit), texture.get());
+}
+
+void bindImage(int unit, const Texture& texture, GLenum access) {
+    glBindImageTexture(static_cast<GLuint>(unit), texture.get(), 0, GL_FALSE, 0, access,
+                       texture.format());
+}
+
+namespace {
+// Compute results feed storage reads, texture fetches, images and indirect dispatches alike.
+constexpr GLbitfield kComputeBarrier = GL_SHADER_STORAGE_BARRIER_BIT |
+                                       GL_TEXTURE_FETCH_BARRIER_BIT |
+                                       GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_COMMAND_BARRIER_BIT |
+                                       GL_TEXTURE_UPDATE_BARRIER_BIT | GL_FRAMEBUFFER_BARRIER_BIT;
+}  // namespace
+
+void dispatch(Program& program, int groupsX, int groupsY, int groupsZ) {
+    if (groupsX <= 0 || groupsY <= 0 || groupsZ <= 0) return;
+    program.use();
+    glDispatchCompute(static_cast<GLuint>(groupsX), static_cast<GLuint>(groupsY),
+                      static_cast<GLuint>(groupsZ));
+    glMemoryBarrier(kComputeBarrier);
+}
+
+void dispatchIndirect(Program& program, const Buffer& args, std::size_t offset) {
+    program.use();
+    glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, args.get());
+    glDispatchComputeIndirect(static_cast<GLintptr>(offset));
+    glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, 0);
+    glMemoryBarrier(kComputeBarrier);
+}
+
+bool hasExtension(std::string_view name) {
+    GLint n = 0;
+    glGetIntegerv(GL_NUM_EXTENSIONS, &n);
+    for (GLint i = 0; i < n; ++i) {
+        const char* e =
+            reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, static_cast<GLuint>(i)));
+        if (e && name == e) return true;
+    }
+    return false;
+}
+
 GpuTimer::~GpuTimer() {
     for (auto& s : mSpans) {
         mFree.push_back(s.start);
@@ -217,7 +318,9 @@ void GpuTimer::begin(std::string name) {
     mSpans.push_back(std::move(s));
 }
 
-void GpuTimer::end() { glQueryCounter(mSpans.back().stop, GL_TIMESTAMP); }
+void GpuTimer::end() {
+    glQueryCounter(mSpans.back().stop, GL_TIMESTAMP);
+}
 
 std::vector<std::pair<std::string, double>> GpuTimer::collect() {
     std::vector<std::pair<std::string, double>> out;
@@ -235,7 +338,7 @@ std::vector<std::pair<std::string, double>> GpuTimer::collect() {
 
 namespace {
 void APIENTRY debugCallback(GLenum, GLenum type, GLuint id, GLenum severity, GLsizei,
-                              const GLchar* message, const void*) {
+                            const GLchar* message, const void*) {
     if (severity == GL_DEBUG_SEVERITY_NOTIFICATION) return;
     std::fprintf(stderr, "[gl] %s (type 0x%x id %u): %s\n",
                  severity == GL_DEBUG_SEVERITY_HIGH ? "error" : "warning", type, id, message);

@@ -6,6 +6,7 @@
 #endif
 #include <GL/glcorearb.h>
 
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -57,13 +58,27 @@ protected:
 };
 
 namespace detail {
-inline void deleteBuffer(GLuint id) { glDeleteBuffers(1, &id); }
-inline void deleteTexture(GLuint id) { glDeleteTextures(1, &id); }
-inline void deleteFramebuffer(GLuint id) { glDeleteFramebuffers(1, &id); }
-inline void deleteVertexArray(GLuint id) { glDeleteVertexArrays(1, &id); }
-inline void deleteProgram(GLuint id) { glDeleteProgram(id); }
-inline void deleteQuery(GLuint id) { glDeleteQueries(1, &id); }
-inline void deleteSampler(GLuint id) { glDeleteSamplers(1, &id); }
+inline void deleteBuffer(GLuint id) {
+    glDeleteBuffers(1, &id);
+}
+inline void deleteTexture(GLuint id) {
+    glDeleteTextures(1, &id);
+}
+inline void deleteFramebuffer(GLuint id) {
+    glDeleteFramebuffers(1, &id);
+}
+inline void deleteVertexArray(GLuint id) {
+    glDeleteVertexArrays(1, &id);
+}
+inline void deleteProgram(GLuint id) {
+    glDeleteProgram(id);
+}
+inline void deleteQuery(GLuint id) {
+    glDeleteQueries(1, &id);
+}
+inline void deleteSampler(GLuint id) {
+    glDeleteSamplers(1, &id);
+}
 }  // namespace detail
 
 class Buffer : public Object<detail::deleteBuffer> {
@@ -119,15 +134,36 @@ public:
 class Program : public Object<detail::deleteProgram> {
 public:
     using Object::Object;
-    /// Compiles embedded shader files (by file name) with the shared header prepended. Throws GlError
-    /// naming the file and carrying the driver's info log.
+    /// Compiles embedded shader files (by file name) with the shared header prepended. Throws
+    /// GlError naming the file and carrying the driver's info log.
     static Program compute(std::string_view file, std::string_view defines = {});
     static Program graphics(std::string_view vertexFile, std::string_view fragmentFile,
                             std::string_view defines = {});
-    /// A compute program from GLSL text (tests): the shared header and common.glsl still precede it.
+    /// A compute program from GLSL text (tests): the shared header and common.glsl still precede
+    /// it.
     static Program computeFromText(std::string_view name, std::string_view body);
     void use() const { glUseProgram(mId); }
+    /// Sets a uint/int uniform by name (its location looked up once, then cached).
+    void setUint(const std::string& name, GLuint value);
+    void setInt(const std::string& name, GLint value);
+
+private:
+    GLint location(const std::string& name);
+    std::map<std::string, GLint> mLocations;
 };
+
+// Compute work: the few calls the passes need, so that binds and dispatches read as what they do.
+void bindStorage(int binding, const Buffer& buffer);
+void bindUniformBlock(int binding, const Buffer& buffer);
+void bindTexture(int unit, const Texture& texture);
+/// Binds level 0 of `texture` as image `unit` (format: the texture's own).
+void bindImage(int unit, const Texture& texture, GLenum access);
+/// Runs `program` over groups (x, y, z), then makes its writes visible to every later read.
+void dispatch(Program& program, int groupsX, int groupsY = 1, int groupsZ = 1);
+/// As dispatch(), with the group counts read from `args` at `offset` (three uints).
+void dispatchIndirect(Program& program, const Buffer& args, std::size_t offset = 0);
+/// Whether the context offers an extension (e.g. "GL_NV_shader_atomic_int64").
+bool hasExtension(std::string_view name);
 
 /// Timestamp queries around passes; results gathered once per frame (the frame already syncs on
 /// readback, so reading them costs no extra stall).

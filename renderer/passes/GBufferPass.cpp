@@ -1,13 +1,21 @@
 #include "renderer/passes/GBufferPass.h"
 
+#include <algorithm>
+
+#include "renderer/shaders/Shared.h"
+
 namespace bodhi::render {
 
-GBufferPass::GBufferPass() : mProgram(gl::Program::graphics("gbuffer.vert", "gbuffer.frag")) {}
+GBufferPass::GBufferPass()
+    : mProgram(gl::Program::graphics("gbuffer.vert", "gbuffer.frag")),
+      mResolve(gl::Program::compute("gbuffer_resolve.comp", "#define BODHI_COMPUTE_RESOLVE\n")) {}
 
 void GBufferPass::resize(int width, int height) {
     if (mDepth && mDepth.width() == width && mDepth.height() == height) return;
     mDepth = gl::Texture::create2D(GL_DEPTH24_STENCIL8, width, height);
     mDepth.setFilter(GL_NEAREST, GL_NEAREST);
+    mDepthR32 = gl::Texture::create2D(GL_R32F, width, height);
+    mDepthR32.setFilter(GL_NEAREST, GL_NEAREST);
     mNormals = gl::Texture::create2D(GL_RGBA16F, width, height);
     mAlbedo = gl::Texture::create2D(GL_RGBA16F, width, height);
     mFbo = gl::Framebuffer::create();
@@ -18,6 +26,7 @@ void GBufferPass::resize(int width, int height) {
 }
 
 void GBufferPass::execute(const SceneGpu& scene) {
+    mComputeLast = false;
     glBindFramebuffer(GL_FRAMEBUFFER, mFbo.get());
     glViewport(0, 0, mDepth.width(), mDepth.height());
     const float zero[4] = {0, 0, 0, 0};
@@ -30,6 +39,32 @@ void GBufferPass::execute(const SceneGpu& scene) {
     mProgram.use();
     scene.draw(true);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+void GBufferPass::executeCompute(const SceneGpu& scene, const glm::mat4& viewProj,
+                                 ComputeRaster& raster) {
+    mComputeLast = true;
+    const int w = mDepth.width(), h = mDepth.height();
+    // Window depth, as the hardware path's D24S8 holds it; no culling, as there.
+    raster.rasterize(scene, viewProj, w, h, ComputeRaster::Target::Visibility, {0.5f, 0.5f}, false,
+                     mVis);
+    gl::bindStorage(gpu::kSsboVis, mVis);
+    gl::bindStorage(gpu::kSsboVertices, scene.vertexBuffer());
+    gl::bindStorage(gpu::kSsboIndices, scene.indexBuffer());
+    gl::bindStorage(gpu::kSsboTriMaterial, scene.triangleMaterials());
+    gl::bindImage(gpu::kImgDepth, mDepthR32, GL_WRITE_ONLY);
+    gl::bindImage(gpu::kImgNormals, mNormals, GL_WRITE_ONLY);
+    gl::bindImage(gpu::kImgAlbedo, mAlbedo, GL_WRITE_ONLY);
+    const int gx = (w + gpu::kGroupSize - 1) / gpu::kGroupSize;
+    const int gy = (h + gpu::kGroupSize - 1) / gpu::kGroupSize;
+    // One dispatch per material: GL 4.5 cannot index samplers by a per-pixel value. The first
+    // also writes the empty pixels.
+    const std::size_t materials = std::max<std::size_t>(scene.materialCount(), 1);
+    for (std::size_t m = 0; m < materials; ++m) {
+        if (m < scene.materialCount()) scene.bindMaterial(m);
+        mResolve.setUint("uMaterial", static_cast<GLuint>(m));
+        gl::dispatch(mResolve, gx, gy);
+    }
 }
 
 }  // namespace bodhi::render

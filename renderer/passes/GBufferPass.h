@@ -1,8 +1,17 @@
 #pragma once
-// Stages 1-2: the G-buffer. Writes depth (D24S8: z/w, as the original demo), normals (RGBA16F:
-// world normal after normal + relief mapping, w roughness) and albedo (RGBA16F: rgb, a F0).
+// Stages 1-2: the G-buffer. Writes depth (window z/w: D24S8 on the hardware path as the original
+// demo, R32F on the compute path), normals (RGBA16F: world normal after normal + relief mapping,
+// w roughness) and albedo (RGBA16F: rgb, a F0).
+//
+// Two paths write the same targets from the same material code (gbuffer_surface.glsl):
+//  - hardware: gbuffer.vert/.frag through the raster units;
+//  - compute: ComputeRaster fills a visibility buffer, gbuffer_resolve.comp reconstructs each
+//    pixel's attributes from its triangle, one dispatch per material.
+#include <glm/glm.hpp>
+
 #include "renderer/SceneGpu.h"
 #include "renderer/gl/Gl.h"
+#include "renderer/passes/ComputeRaster.h"
 
 namespace bodhi::render {
 
@@ -11,14 +20,21 @@ public:
     GBufferPass();
     void resize(int width, int height);
     void execute(const SceneGpu& scene);
-    const gl::Texture& depth() const { return mDepth; }
+    /// The compute path: `viewProj` as in the frame block (bound by the caller).
+    void executeCompute(const SceneGpu& scene, const glm::mat4& viewProj, ComputeRaster& raster);
+    /// The depth target the last execute wrote.
+    const gl::Texture& depth() const { return mComputeLast ? mDepthR32 : mDepth; }
     const gl::Texture& normals() const { return mNormals; }
     const gl::Texture& albedo() const { return mAlbedo; }
 
 private:
     gl::Program mProgram;
-    gl::Texture mDepth{gl::NoCreate}, mNormals{gl::NoCreate}, mAlbedo{gl::NoCreate};
+    gl::Program mResolve;
+    gl::Texture mDepth{gl::NoCreate}, mDepthR32{gl::NoCreate}, mNormals{gl::NoCreate},
+        mAlbedo{gl::NoCreate};
     gl::Framebuffer mFbo{gl::NoCreate};
+    gl::Buffer mVis{gl::NoCreate};
+    bool mComputeLast = false;
 };
 
 }  // namespace bodhi::render

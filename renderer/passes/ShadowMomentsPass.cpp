@@ -1,9 +1,12 @@
 #include "renderer/passes/ShadowMomentsPass.h"
 
+#include "renderer/shaders/Shared.h"
+
 namespace bodhi::render {
 
 ShadowMomentsPass::ShadowMomentsPass()
-    : mProgram(gl::Program::graphics("shadow_moments.vert", "shadow_moments.frag")) {}
+    : mProgram(gl::Program::graphics("shadow_moments.vert", "shadow_moments.frag")),
+      mResolve(gl::Program::compute("shadow_moments_resolve.comp")) {}
 
 void ShadowMomentsPass::resize(int size) {
     if (mMoments && mMoments.width() == size) return;
@@ -28,6 +31,17 @@ void ShadowMomentsPass::execute(const SceneGpu& scene) {
     mProgram.use();
     scene.draw(false);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+void ShadowMomentsPass::executeCompute(const SceneGpu& scene, const glm::mat4& lightViewProj,
+                                       glm::vec2 ndcToLinearDepth, ComputeRaster& raster) {
+    const int n = mMoments.width();
+    raster.rasterize(scene, lightViewProj, n, n, ComputeRaster::Target::Depth, ndcToLinearDepth,
+                     false, mDepthBits);
+    gl::bindStorage(gpu::kSsboVis, mDepthBits);
+    gl::bindImage(gpu::kImgOut, mMoments, GL_WRITE_ONLY);
+    gl::dispatch(mResolve, (n + gpu::kGroupSize - 1) / gpu::kGroupSize,
+                 (n + gpu::kGroupSize - 1) / gpu::kGroupSize);
 }
 
 }  // namespace bodhi::render

@@ -1,8 +1,14 @@
 #pragma once
 // Stage 3: variance shadow map moments in light space, RG32F (fp16 would leave a variance bias
-// of ~2e-4, PIPELINE.md), at a square size that is a quality knob.
+// of ~2e-4), at a square size that is a quality knob. Two paths write the same moments:
+//  - hardware: shadow_moments.vert/.frag through the raster units, derivatives from dFdx/dFdy;
+//  - compute: ComputeRaster writes the nearest linear light depth per texel, then
+//    shadow_moments_resolve.comp turns depth into moments, derivatives from neighbouring texels.
+#include <glm/glm.hpp>
+
 #include "renderer/SceneGpu.h"
 #include "renderer/gl/Gl.h"
+#include "renderer/passes/ComputeRaster.h"
 
 namespace bodhi::render {
 
@@ -11,13 +17,19 @@ public:
     ShadowMomentsPass();
     void resize(int size);
     void execute(const SceneGpu& scene);
+    /// lightViewProj and the linear-depth mapping as in the frame block (lightDepth.xy) and the
+    /// light's orthographic near/far, from which ndc z maps to the stored linear depth.
+    void executeCompute(const SceneGpu& scene, const glm::mat4& lightViewProj,
+                        glm::vec2 ndcToLinearDepth, ComputeRaster& raster);
     const gl::Texture& moments() const { return mMoments; }
     int size() const { return mMoments ? mMoments.width() : 0; }
 
 private:
     gl::Program mProgram;
+    gl::Program mResolve;
     gl::Texture mMoments{gl::NoCreate}, mDepth{gl::NoCreate};
     gl::Framebuffer mFbo{gl::NoCreate};
+    gl::Buffer mDepthBits{gl::NoCreate};
 };
 
 }  // namespace bodhi::render

@@ -11,6 +11,7 @@ using vec3 = glm::vec3;
 using vec4 = glm::vec4;
 using ivec4 = glm::ivec4;
 using mat4 = glm::mat4;
+using uint = std::uint32_t;
 #define BODHI_CONST(type, name, value) inline constexpr type name = value;
 #else
 #define BODHI_CONST(type, name, value) const type name = value;
@@ -40,6 +41,18 @@ BODHI_CONST(int, kUboFrame, 0)
 BODHI_CONST(int, kUboMaterial, 1)
 BODHI_CONST(int, kSsboLights, 0)
 BODHI_CONST(int, kSsboTiles, 1)
+// Compute rasteriser (renderer/passes/ComputeRaster.*): the scene's buffers read as storage,
+// the visibility/depth target, the list of triangles too large for one thread, material ids.
+BODHI_CONST(int, kSsboVertices, 2)
+BODHI_CONST(int, kSsboIndices, 3)
+BODHI_CONST(int, kSsboVis, 4)
+BODHI_CONST(int, kSsboBigTris, 5)
+BODHI_CONST(int, kSsboTriMaterial, 6)
+BODHI_CONST(int, kUboRaster, 2)
+// Resolve outputs (image units).
+BODHI_CONST(int, kImgDepth, 1)
+BODHI_CONST(int, kImgNormals, 2)
+BODHI_CONST(int, kImgAlbedo, 3)
 
 // Vertex attribute locations.
 BODHI_CONST(int, kAttrPosition, 0)
@@ -54,6 +67,20 @@ BODHI_CONST(int, kMaxLightsPerTile, 255)
 BODHI_CONST(int, kMaxPoissonTaps, 32)
 BODHI_CONST(int, kMaxSsaoSamples, 64)
 BODHI_CONST(int, kNoiseSize, 4)
+// Compute raster: a triangle whose pixel bounding box is at most kRasterSmallMax on each side is
+// covered by one thread; larger ones go to a list that workgroups of kRasterTile² threads cover
+// tile by tile, kRasterSlices workgroups per triangle.
+BODHI_CONST(int, kRasterGroup, 64)
+BODHI_CONST(int, kRasterSmallMax, 16)
+BODHI_CONST(int, kRasterTile, 16)
+BODHI_CONST(int, kRasterSlices, 16)
+BODHI_CONST(int, kFloatsPerVertex, 12)  // scene::Vertex: position 3, normal 3, uv 2, tangent 4
+// Raster modes (RasterUniforms::mode.x).
+BODHI_CONST(int, kRasterVis64, 0)      // one pass: 64-bit atomicMin of depth << 32 | triangle id
+BODHI_CONST(int, kRasterVisDepth, 1)   // portable pass 1: 32-bit atomicMin of the depth
+BODHI_CONST(int, kRasterVisId, 2)      // portable pass 2: the id where the depth matches
+BODHI_CONST(int, kRasterDepthOnly, 3)  // shadow map: depth alone
+BODHI_CONST(uint, kVisEmpty, 0xFFFFFFFFu)
 
 // Stage view modes for the 8-bit display view (view.glsl).
 BODHI_CONST(int, kViewLinearDepth, 0)
@@ -94,6 +121,14 @@ struct MaterialUniforms {
     vec4 params2;    // uv scale (x), height-to-roughness amount (y), F0 (z), unused
 };
 
+// One compute-raster dispatch: whose view, into what size, and how depth is stored.
+struct RasterUniforms {
+    mat4 viewProj;   // world -> clip
+    ivec4 target;    // width, height, triangle count, cull (0 none, 1 back faces)
+    ivec4 mode;      // x: kRaster* mode
+    vec4 depthMap;   // stored depth = ndc z * x + y (window depth, or linear light depth)
+};
+
 struct PointLight {
     vec4 positionRadius;  // xyz world, w range
     vec4 color;           // rgb radiant intensity (already tinted by the environment)
@@ -104,5 +139,6 @@ static_assert(sizeof(FrameUniforms) == 7 * 64 + 10 * 16 + 9 * 16 + 32 * 16 + 64 
               "FrameUniforms must match std140");
 static_assert(sizeof(MaterialUniforms) == 48);
 static_assert(sizeof(PointLight) == 32);
+static_assert(sizeof(RasterUniforms) == 64 + 3 * 16, "RasterUniforms must match std140");
 }  // namespace bodhi::gpu
 #endif

@@ -1,0 +1,428 @@
+// bodhi bench: the same scripted frames through the seed-style baseline and the default fast
+// path, in one process on one GPU, so the two are compared as a ratio taken in one run.
+//
+//   baseline: hardware raster G-buffer and shadow map every frame, fragment-shader screen passes,
+//             synchronous readback, JPEG on one core;
+//   fast:     the defaults (quality.raster=auto, compute screen passes, shadow moments reused
+//             while the light holds still).
+// Two scenarios per scene and size: an orbiting camera under a fixed light, and the light moving
+// every frame. Per pass: GPU ms (timer queries) median and p95; readback, encode, frame-to-JPEG.
+#include "app/BenchCommand.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "codec/ImageCodec.h"
+#include "renderer/Renderer.h"
+
+namespace bodhi::app {
+namespace {
+
+const char* kUsage = R"(usage: bodhi bench [options]
+  --sizes WxH[,WxH..]     image sizes (default 1280x720,1920x1080,3840x2160)
+  --scenes NAME[,NAME..]  'default' and/or glTF files; 'dragon_full' is the asset folder's
+                          full-resolution dragon (871k triangles) when set-up built it
+                          (default: default,dragon_full)
+  --frames N              measured frames per run (default 60; 5 more warm up first)
+  --paths baseline,fast   which paths to run (default both)
+  --out DIR               writes DIR/bench.json and DIR/bench.svg (default: bench-out)
+  --gpu N                 EGL device index (default: first hardware device, else software)
+Prints one table per scene, size and scenario, and the ratio baseline / fast.
+)";
+
+struct UsageError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+std::vector<std::string> splitList(const std::string& v) {
+    std::vector<std::string> out;
+    std::stringstream s(v);
+    std::string part;
+    while (std::getline(s, part, ','))
+        if (!part.empty()) out.push_back(part);
+    return out;
+}
+
+std::pair<int, int> parseSize(const std::string& v) {
+    int w = 0, h = 0;
+    char x = 0, extra = 0;
+    std::istringstream s(v);
+    if (!(s >> w >> x >> h) || x != 'x' || (s >> extra) || w < 16 || h < 16 ||
+        w > protocol::kMaxImageSide || h > protocol::kMaxImageSide)
+        throw UsageError("--sizes: '" + v + "' is not WxH within 16.." +
+                         std::to_string(protocol::kMaxImageSide));
+    return {w, h};
+}
+
+struct Stats {
+    double median = 0, p95 = 0;
+    std::size_t n = 0;
+};
+
+Stats stats(std::vector<double> v) {
+    Stats s;
+    s.n = v.size();
+    if (v.empty()) return s;
+    std::sort(v.begin(), v.end());
+    s.median = v[v.size() / 2];
+    s.p95 = v[std::min(v.size() - 1, std::size_t(std::ceil(0.95 * double(v.size()))) - 1)];
+    return s;
+}
+
+enum class Path { Baseline, Fast };
+const char* pathName(Path p) {
+    return p == Path::Baseline ? "baseline" : "fast";
+}
+
+struct Run {
+    std::string scene, scenario;
+    int width = 0, height = 0;
+    Path path = Path::Fast;
+    std::vector<std::string> passOrder;
+    std::map<std::string, std::vector<double>> passMs;  // only frames where the pass ran
+    std::vector<double> gpu, readback, encode, frameToJpeg;
+    std::size_t jpegBytes = 0;
+    int frames = 0;
+};
+
+// The camera on a circle around the framing camera's target, at its distance and height.
+protocol::Camera orbit(const protocol::Camera& base, int i, int n) {
+    protocol::Camera c = base;
+    float dx = base.eye[0] - base.target[0], dz = base.eye[2] - base.target[2];
+    float r = std::sqrt(dx * dx + dz * dz), a0 = std::atan2(dz, dx);
+    float a = a0 + 6.2831853f * float(i) / float(std::max(n, 1)) * 0.25f;  // a quarter turn
+    c.eye = {base.target[0] + r * std::cos(a), base.eye[1], base.target[2] + r * std::sin(a)};
+    return c;
+}
+
+protocol::Vec3 sweepLight(const protocol::Vec3& base, int i) {
+    float a = 0.05f * float(i + 1);  // a new direction every frame
+    float ca = std::cos(a), sa = std::sin(a);
+    return {base[0] * ca - base[2] * sa, base[1], base[0] * sa + base[2] * ca};
+}
+
+Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path path,
+           const std::string& scenario, int frames) {
+    Run run;
+    run.scene = scene;
+    run.scenario = scenario;
+    run.width = w;
+    run.height = h;
+    run.path = path;
+    run.frames = frames;
+    protocol::FrameDesc d;
+    d.scene = scene;
+    d.width = w;
+    d.height = h;
+    if (path == Path::Baseline) {
+        d.quality.raster = protocol::Raster::Hardware;
+        d.quality.computePasses = false;
+    }
+    r.setShadowCache(path == Path::Fast);
+    const protocol::Camera base = r.framingCamera(scene);
+    const protocol::Vec3 light0 = d.light.direction;
+    constexpr int kWarm = 5;
+    for (int i = -kWarm; i < frames; ++i) {
+        d.camera = orbit(base, std::max(i, 0), frames);
+        if (scenario == "light") d.light.direction = sweepLight(light0, i + kWarm);
+        auto t0 = std::chrono::steady_clock::now();
+        auto f = r.render(d);
+        if (!f.ok()) throw std::runtime_error(scene + ": " + f.error);
+        const auto& img = f.stages.at(0);
+        auto e0 = std::chrono::steady_clock::now();
+        auto jpeg = codec::encodeJpeg(img.rgba8, img.width, img.height, d.jpegQuality);
+        auto t1 = std::chrono::steady_clock::now();
+        if (i < 0) continue;
+        if (run.passOrder.empty())
+            for (const auto& p : f.passes) run.passOrder.push_back(p.name);
+        for (const auto& p : f.passes) {
+            if (std::find(run.passOrder.begin(), run.passOrder.end(), p.name) ==
+                run.passOrder.end())
+                run.passOrder.push_back(p.name);
+            run.passMs[p.name].push_back(p.gpuMs);
+        }
+        run.gpu.push_back(f.gpuTotalMs);
+        run.readback.push_back(f.readbackMs);
+        run.encode.push_back(std::chrono::duration<double, std::milli>(t1 - e0).count());
+        run.frameToJpeg.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+        run.jpegBytes = jpeg.size();
+    }
+    return run;
+}
+
+void printRun(const Run& base, const Run* fast) {
+    std::printf(
+        "\n%s %dx%d, %s: GPU ms median / p95 per pass (%d frames)\n", base.scene.c_str(),
+        base.width, base.height,
+        base.scenario == "orbit" ? "orbiting camera, fixed light" : "light moving every frame",
+        base.frames);
+    std::printf("  %-18s %18s %18s\n", "", "baseline", fast ? "fast" : "");
+    std::vector<std::string> names = base.passOrder;
+    if (fast)
+        for (const auto& n : fast->passOrder)
+            if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+    auto cell = [](const Run* r, const std::vector<double>* v) {
+        char buf[64];
+        if (!r || !v || v->empty()) return std::string("-");
+        Stats s = stats(*v);
+        if (s.n < std::size_t(r->frames))
+            std::snprintf(buf, sizeof buf, "%.3f/%.3f (%zu/%d)", s.median, s.p95, s.n, r->frames);
+        else
+            std::snprintf(buf, sizeof buf, "%.3f / %.3f", s.median, s.p95);
+        return std::string(buf);
+    };
+    auto find = [](const Run* r, const std::string& n) -> const std::vector<double>* {
+        if (!r) return nullptr;
+        auto it = r->passMs.find(n);
+        return it == r->passMs.end() ? nullptr : &it->second;
+    };
+    for (const auto& n : names)
+        std::printf("  %-18s %18s %18s\n", n.c_str(), cell(&base, find(&base, n)).c_str(),
+                    cell(fast, find(fast, n)).c_str());
+    auto row = [&](const char* label, const std::vector<double>& a, const std::vector<double>* b) {
+        std::printf("  %-18s %18s %18s\n", label, cell(&base, &a).c_str(), cell(fast, b).c_str());
+    };
+    row("(GPU total)", base.gpu, fast ? &fast->gpu : nullptr);
+    row("(readback)", base.readback, fast ? &fast->readback : nullptr);
+    row("(encode)", base.encode, fast ? &fast->encode : nullptr);
+    row("(frame to JPEG)", base.frameToJpeg, fast ? &fast->frameToJpeg : nullptr);
+    if (fast) {
+        double g = stats(base.gpu).median / std::max(stats(fast->gpu).median, 1e-9);
+        double j = stats(base.frameToJpeg).median / std::max(stats(fast->frameToJpeg).median, 1e-9);
+        std::printf("  baseline / fast: GPU %.1fx, frame to JPEG %.1fx\n", g, j);
+    }
+}
+
+nlohmann::json toJson(const Run& r) {
+    auto js = [](const std::vector<double>& v) {
+        Stats s = stats(v);
+        return nlohmann::json{{"median_ms", s.median}, {"p95_ms", s.p95}, {"frames", s.n}};
+    };
+    nlohmann::json passes = nlohmann::json::array();
+    for (const auto& n : r.passOrder) passes.push_back({{"name", n}, {"gpu", js(r.passMs.at(n))}});
+    return {{"scene", r.scene},
+            {"scenario", r.scenario},
+            {"width", r.width},
+            {"height", r.height},
+            {"path", pathName(r.path)},
+            {"frames", r.frames},
+            {"passes", passes},
+            {"gpu_total", js(r.gpu)},
+            {"readback", js(r.readback)},
+            {"encode", js(r.encode)},
+            {"frame_to_jpeg", js(r.frameToJpeg)},
+            {"jpeg_bytes", r.jpegBytes}};
+}
+
+// One horizontal stacked bar per run: each pass's median GPU ms (a pass that ran in k of n
+// frames counts k/n of its median), then readback and encode; one scale for every bar.
+std::string chart(const std::vector<Run>& runs, const std::string& title) {
+    std::vector<std::string> names;
+    for (const auto& r : runs)
+        for (const auto& n : r.passOrder)
+            if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+    names.push_back("readback");
+    names.push_back("encode (CPU)");
+    static const char* kColours[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f",
+                                     "#edc948", "#b07aa1", "#ff9da7", "#9c755f", "#bab0ac",
+                                     "#1f77b4", "#aec7e8", "#2ca02c", "#98df8a", "#d62728",
+                                     "#ff9896", "#9467bd"};
+    auto colour = [&](std::size_t i) { return kColours[i % (sizeof kColours / sizeof *kColours)]; };
+    auto segments = [&](const Run& r) {
+        std::vector<double> v(names.size(), 0.0);
+        for (std::size_t i = 0; i + 2 < names.size(); ++i) {
+            auto it = r.passMs.find(names[i]);
+            if (it != r.passMs.end())
+                v[i] = stats(it->second).median * double(it->second.size()) / std::max(r.frames, 1);
+        }
+        v[names.size() - 2] = stats(r.readback).median;
+        v[names.size() - 1] = stats(r.encode).median;
+        return v;
+    };
+    double maxMs = 1e-6;
+    for (const auto& r : runs) {
+        double t = 0;
+        for (double x : segments(r)) t += x;
+        maxMs = std::max(maxMs, t);
+    }
+    const int left = 300, width = 620, barH = 16, gap = 6, top = 40;
+    const int legendTop = top + int(runs.size()) * (barH + gap) + 30;
+    const int height = legendTop + int((names.size() + 3) / 4) * 18 + 20;
+    std::ostringstream s;
+    s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << left + width + 40 << "' height='"
+      << height
+      << "' font-family='sans-serif' font-size='11'>\n<rect width='100%' height='100%' "
+         "fill='white'/>\n"
+      << "<text x='10' y='20' font-size='14'>" << title << "</text>\n";
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+        const Run& r = runs[k];
+        int y = top + int(k) * (barH + gap);
+        s << "<text x='10' y='" << y + 12 << "'>" << r.scene << " " << r.width << "x" << r.height
+          << " " << r.scenario << " " << pathName(r.path) << "</text>\n";
+        double x = left, total = 0;
+        auto seg = segments(r);
+        for (std::size_t i = 0; i < seg.size(); ++i) {
+            double wpx = seg[i] / maxMs * width;
+            total += seg[i];
+            if (wpx > 0.05)
+                s << "<rect x='" << x << "' y='" << y << "' width='" << wpx << "' height='" << barH
+                  << "' fill='" << colour(i) << "'><title>" << names[i] << " " << seg[i]
+                  << " ms</title></rect>\n";
+            x += wpx;
+        }
+        s << "<text x='" << x + 4 << "' y='" << y + 12 << "'>" << std::round(total * 100) / 100
+          << " ms</text>\n";
+    }
+    for (int t = 0; t <= 4; ++t) {
+        double ms = maxMs * t / 4;
+        int x = left + width * t / 4;
+        s << "<line x1='" << x << "' x2='" << x << "' y1='" << top - 6 << "' y2='" << legendTop - 24
+          << "' stroke='#ccc'/><text x='" << x << "' y='" << legendTop - 12
+          << "' text-anchor='middle'>" << std::round(ms * 100) / 100 << " ms</text>\n";
+    }
+    for (std::size_t i = 0; i < names.size(); ++i) {
+        int x = 10 + int(i % 4) * 230, y = legendTop + int(i / 4) * 18;
+        s << "<rect x='" << x << "' y='" << y << "' width='12' height='12' fill='" << colour(i)
+          << "'/><text x='" << x + 16 << "' y='" << y + 10 << "'>" << names[i] << "</text>\n";
+    }
+    s << "</svg>\n";
+    return s.str();
+}
+
+}  // namespace
+
+int benchCommand(int argc, char** argv) {
+    std::vector<std::pair<int, int>> sizes = {{1280, 720}, {1920, 1080}, {3840, 2160}};
+    std::vector<std::string> scenes = {"default", "dragon_full"};
+    std::vector<Path> paths = {Path::Baseline, Path::Fast};
+    int frames = 60;
+    std::string out = "bench-out";
+    render::RendererOptions opts;
+    opts.log = false;
+    try {
+        for (int i = 1; i < argc; ++i) {
+            std::string a = argv[i];
+            std::string inlineVal;
+            if (auto eq = a.find('='); a.rfind("--", 0) == 0 && eq != std::string::npos) {
+                inlineVal = a.substr(eq + 1);
+                a = a.substr(0, eq);
+            }
+            bool hasInline = !inlineVal.empty();
+            auto val = [&]() -> std::string {
+                if (hasInline) return inlineVal;
+                if (i + 1 >= argc) throw UsageError(a + " needs a value");
+                return argv[++i];
+            };
+            if (a == "--help" || a == "-h") {
+                std::fputs(kUsage, stdout);
+                return 0;
+            } else if (a == "--sizes") {
+                sizes.clear();
+                for (const auto& s : splitList(val())) sizes.push_back(parseSize(s));
+            } else if (a == "--scenes") {
+                scenes = splitList(val());
+            } else if (a == "--frames") {
+                std::string v = val();
+                char* end = nullptr;
+                long n = std::strtol(v.c_str(), &end, 10);
+                if (v.empty() || *end || n < 1 || n > 100000)
+                    throw UsageError("--frames takes 1..100000");
+                frames = int(n);
+            } else if (a == "--paths") {
+                paths.clear();
+                for (const auto& p : splitList(val())) {
+                    if (p == "baseline")
+                        paths.push_back(Path::Baseline);
+                    else if (p == "fast")
+                        paths.push_back(Path::Fast);
+                    else
+                        throw UsageError("--paths takes baseline and/or fast");
+                }
+            } else if (a == "--out") {
+                out = val();
+            } else if (a == "--gpu") {
+                std::string v = val();
+                char* end = nullptr;
+                long n = std::strtol(v.c_str(), &end, 10);
+                if (v.empty() || *end || n < 0 || n > 64) throw UsageError("--gpu takes 0..64");
+                opts.gpuIndex = int(n);
+            } else {
+                throw UsageError("unknown option '" + a + "'");
+            }
+        }
+        if (sizes.empty() || scenes.empty() || paths.empty()) throw UsageError("nothing to run");
+    } catch (const UsageError& e) {
+        std::fprintf(stderr, "bodhi bench: %s\n%s", e.what(), kUsage);
+        return 2;
+    }
+    try {
+        render::Renderer r(opts);
+        const auto info = r.info();
+        const std::string assets = render::resolveAssetDir(opts.assetDir);
+        std::vector<std::string> names;
+        for (const auto& s : scenes) {
+            if (s == "default") {
+                names.push_back(s);
+            } else if (s == "dragon_full") {
+                std::string p = assets + "/dragon_full.glb";
+                if (!std::filesystem::exists(p)) {
+                    std::printf(
+                        "bench: skipping dragon_full: %s not built (tools/setup.sh assets)\n",
+                        p.c_str());
+                    continue;
+                }
+                r.registerScene(s, p);
+                names.push_back(s);
+            } else {
+                std::string n = std::filesystem::path(s).stem().string();
+                r.registerScene(n, s);
+                names.push_back(n);
+            }
+        }
+        std::printf("bodhi bench on %s (%s), raster=auto is %s\n", info.glRenderer.c_str(),
+                    info.glVersion.c_str(), info.rasterAuto.c_str());
+        std::vector<Run> runs;
+        for (const auto& scene : names)
+            for (auto [w, h] : sizes)
+                for (const char* scenario : {"orbit", "light"}) {
+                    std::optional<Run> base, fast;
+                    for (Path p : paths) {
+                        Run run = runOne(r, scene, w, h, p, scenario, frames);
+                        (p == Path::Baseline ? base : fast) = run;
+                        runs.push_back(std::move(run));
+                    }
+                    printRun(base ? *base : *fast, base && fast ? &*fast : nullptr);
+                    std::fflush(stdout);
+                }
+        std::filesystem::create_directories(out);
+        nlohmann::json j = {{"gl_renderer", info.glRenderer},
+                            {"gl_version", info.glVersion},
+                            {"device", info.device},
+                            {"raster_auto", info.rasterAuto},
+                            {"frames", frames},
+                            {"runs", nlohmann::json::array()}};
+        for (const auto& run : runs) j["runs"].push_back(toJson(run));
+        std::ofstream(out + "/bench.json") << j.dump(2) << "\n";
+        std::ofstream(out + "/bench.svg")
+            << chart(runs, "bodhi bench: median ms per frame on " + info.glRenderer);
+        std::printf("\nwrote %s/bench.json and %s/bench.svg\n", out.c_str(), out.c_str());
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "bodhi bench: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}
+
+}  // namespace bodhi::app

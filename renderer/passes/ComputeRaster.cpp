@@ -1,0 +1,88 @@
+#include "renderer/passes/ComputeRaster.h"
+
+#include <algorithm>
+
+#include "renderer/shaders/Shared.h"
+
+namespace bodhi::render {
+namespace {
+
+constexpr const char* kInt64 =
+    "#extension GL_ARB_gpu_shader_int64 : require\n"
+    "#extension GL_NV_shader_atomic_int64 : require\n"
+    "#define BODHI_ATOMIC64\n";
+
+gl::Program rasterProgram(bool small, const std::string& defines) {
+    return gl::Program::compute(
+        "vis_raster.comp",
+        defines + (small ? "#define BODHI_RASTER_SMALL\n" : "#define BODHI_RASTER_BIG\n"));
+}
+
+int groups(std::size_t n, int size) {
+    return static_cast<int>((n + std::size_t(size) - 1) / std::size_t(size));
+}
+
+}  // namespace
+
+ComputeRaster::ComputeRaster(bool allow64)
+    : mClear(gl::Program::compute("vis_clear.comp")),
+      mUbo(gl::Buffer::create(sizeof(gpu::RasterUniforms))) {
+    mAtomic64 = allow64 && gl::hasExtension("GL_NV_shader_atomic_int64") &&
+                gl::hasExtension("GL_ARB_gpu_shader_int64");
+    if (mAtomic64) {
+        mVis64 = {rasterProgram(true, kInt64), rasterProgram(false, kInt64)};
+    } else {
+        mVis32 = {rasterProgram(true, ""), rasterProgram(false, "")};
+    }
+    mDepth = {rasterProgram(true, "#define BODHI_DEPTH_ONLY\n"),
+              rasterProgram(false, "#define BODHI_DEPTH_ONLY\n")};
+}
+
+std::size_t ComputeRaster::bytesFor(Target target, int width, int height) {
+    std::size_t n = std::size_t(width) * std::size_t(height);
+    n = target == Target::Visibility ? n * 8 : n * 4;
+    return (n + 15) / 16 * 16;  // the clear writes uvec4s
+}
+
+void ComputeRaster::run(Variant& v, const SceneGpu& scene) {
+    gl::dispatch(v.small, groups(scene.triangles(), gpu::kRasterGroup));
+    gl::dispatchIndirect(v.big, mBigTris);  // header: (listed triangles, kRasterSlices, 1)
+}
+
+void ComputeRaster::rasterize(const SceneGpu& scene, const glm::mat4& viewProj, int width,
+                              int height, Target target, glm::vec2 depthMap, bool cullBack,
+                              gl::Buffer& buffer) {
+    const std::size_t bytes = bytesFor(target, width, height);
+    if (buffer.size() < bytes) buffer = gl::Buffer::create(bytes, nullptr, 0);
+    const std::size_t listBytes = 16 + 4 * std::max<std::size_t>(scene.triangles(), 1);
+    if (mBigTris.size() < listBytes) mBigTris = gl::Buffer::create(listBytes, nullptr, 0);
+
+    gpu::RasterUniforms u{};
+    u.viewProj = viewProj;
+    u.target = {width, height, static_cast<int>(scene.triangles()), cullBack ? 1 : 0};
+    u.depthMap = {depthMap.x, depthMap.y, 0, 0};
+    gl::bindUniformBlock(gpu::kUboRaster, mUbo);
+    gl::bindStorage(gpu::kSsboVis, buffer);
+    gl::bindStorage(gpu::kSsboBigTris, mBigTris);
+    gl::bindStorage(gpu::kSsboVertices, scene.vertexBuffer());
+    gl::bindStorage(gpu::kSsboIndices, scene.indexBuffer());
+
+    mClear.setUint("uCount", static_cast<GLuint>(bytes / 16));
+    gl::dispatch(mClear, groups(bytes / 16, 256));
+
+    auto pass = [&](int mode, Variant& v) {
+        u.mode = {mode, 0, 0, 0};
+        mUbo.upload(&u, sizeof(u));
+        run(v, scene);
+    };
+    if (target == Target::Depth) {
+        pass(gpu::kRasterDepthOnly, mDepth);
+    } else if (mAtomic64) {
+        pass(gpu::kRasterVis64, mVis64);
+    } else {
+        pass(gpu::kRasterVisDepth, mVis32);
+        pass(gpu::kRasterVisId, mVis32);
+    }
+}
+
+}  // namespace bodhi::render
