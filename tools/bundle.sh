@@ -40,3 +40,9 @@ exec "$here/bodhi" "$@"
 RUN
 chmod +x "$OUT/run.sh"
 du -sh "$OUT"
+# BODHI_BUNDLE_TAR=1: also dist.tgz beside it (the device machine takes at most 64 MiB of files;
+# the bundle with both dragon scenes is larger unpacked). There: tar xzf dist.tgz.
+if [ -n "${BODHI_BUNDLE_TAR:-}" ]; then
+  tar czf "$OUT.tgz" "$OUT"
+  du -sh "$OUT.tgz"
+fi

@@ -5,6 +5,9 @@ set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"
 bash tools/gpu_bench.sh "$OUT" 2>&1 | grep -v '^\[gl\]'
+# Baseline vs fast path on both dragons at three sizes (docs/benchmarks.md is made from this).
+timeout "${BODHI_BENCH_TIMEOUT:-240}" dist/run.sh bench --frames "${BODHI_BENCH_FRAMES:-40}" --out "$OUT" 2>&1 \
+    | grep -v '^\[gl\]' | tee "$OUT/bench.txt"
 BODHI_LT_STEPS=${BODHI_LT_STEPS:-"1 2 4 8 12 16 24"} BODHI_LT_DURATION=${BODHI_LT_DURATION:-6} \
     bash tools/loadtest_gpu.sh "$OUT/loadtest" 2>&1 | grep -v '^\[gl\]' | tail -40
 # The accuracy sweep with GPU timer costs (the reference is traced on the CPUs there).

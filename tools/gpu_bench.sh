@@ -13,6 +13,7 @@ nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$OUT
 R=dist/run.sh
 run() { echo "== $*" | tee -a "$OUT/bench.txt"; "$R" "$@" 2>&1 | tee -a "$OUT/bench.txt"; }
 run render --size 1920x1080 --repeat 30 -o "$OUT/final_1080p.png"
+run render --size 1920x1080 --repeat 30 --raster hardware -o "$OUT/final_1080p_hardware.png"
 run render --size 1920x1080 --repeat 30 --fragment
 run render --size 1920x1080 --repeat 30 --point-lights 0
 run render --size 1920x1080 --repeat 30 --point-lights 1000

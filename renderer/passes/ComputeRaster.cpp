@@ -1,6 +1,7 @@
 #include "renderer/passes/ComputeRaster.h"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "renderer/shaders/Shared.h"
 
@@ -30,10 +31,15 @@ ComputeRaster::ComputeRaster(bool allow64)
     mAtomic64 = allow64 && gl::hasExtension("GL_NV_shader_atomic_int64") &&
                 gl::hasExtension("GL_ARB_gpu_shader_int64");
     if (mAtomic64) {
-        mVis64 = {rasterProgram(true, kInt64), rasterProgram(false, kInt64)};
-    } else {
-        mVis32 = {rasterProgram(true, ""), rasterProgram(false, "")};
+        try {
+            mVis64 = {rasterProgram(true, kInt64), rasterProgram(false, kInt64)};
+        } catch (const gl::GlError& e) {
+            // A driver that lists the extensions but cannot build the shader keeps the portable path.
+            std::fprintf(stderr, "bodhi: 64-bit atomic raster unavailable, using two passes: %s\n", e.what());
+            mAtomic64 = false;
+        }
     }
+    if (!mAtomic64) mVis32 = {rasterProgram(true, ""), rasterProgram(false, "")};
     mDepth = {rasterProgram(true, "#define BODHI_DEPTH_ONLY\n"),
               rasterProgram(false, "#define BODHI_DEPTH_ONLY\n")};
 }
