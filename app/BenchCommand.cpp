@@ -94,6 +94,7 @@ struct Run {
     std::map<std::string, std::vector<double>> passMs;  // only frames where the pass ran
     std::vector<double> gpu, readback, encode, frameToJpeg;
     std::size_t jpegBytes = 0;
+    std::uint64_t triangles = 0;  // drawn in the last frame (levels of detail applied)
     int frames = 0;
 };
 
@@ -158,6 +159,7 @@ Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path pat
         run.encode.push_back(std::chrono::duration<double, std::milli>(t1 - e0).count());
         run.frameToJpeg.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
         run.jpegBytes = jpeg.size();
+        run.triangles = f.triangles;
     }
     return run;
 }
@@ -198,6 +200,9 @@ void printRun(const Run& base, const Run* fast) {
     row("(readback)", base.readback, fast ? &fast->readback : nullptr);
     row("(encode)", base.encode, fast ? &fast->encode : nullptr);
     row("(frame to JPEG)", base.frameToJpeg, fast ? &fast->frameToJpeg : nullptr);
+    std::printf("  %-18s %18llu %18s\n", "(triangles drawn)",
+                static_cast<unsigned long long>(base.triangles),
+                fast ? std::to_string(fast->triangles).c_str() : "");
     if (fast) {
         double g = stats(base.gpu).median / std::max(stats(fast->gpu).median, 1e-9);
         double j = stats(base.frameToJpeg).median / std::max(stats(fast->frameToJpeg).median, 1e-9);
@@ -223,7 +228,8 @@ nlohmann::json toJson(const Run& r) {
             {"readback", js(r.readback)},
             {"encode", js(r.encode)},
             {"frame_to_jpeg", js(r.frameToJpeg)},
-            {"jpeg_bytes", r.jpegBytes}};
+            {"jpeg_bytes", r.jpegBytes},
+            {"triangles_drawn", r.triangles}};
 }
 
 // One horizontal stacked bar per run: each pass's median GPU ms (a pass that ran in k of n

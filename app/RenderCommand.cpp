@@ -38,6 +38,7 @@ const char* kUsage = R"(usage: bodhi render [options]
   --shadow-map-size N --poisson-taps N --bleed X --ssao-samples N --ssao-radius X
   --ssao-blur-taps N --no-edge-blur --no-parallax
   --fragment              run screen passes as fragment shaders instead of compute
+  --lod-pixels X          level of detail: target triangle area in pixels (default 1, 0 = full)
   --raster auto|compute|hardware
                           who rasterises the G-buffer and shadow map (auto: compute where
                           the GPU has 64-bit atomics, else the raster units)
@@ -183,6 +184,7 @@ int renderCommand(int argc, char** argv) {
             else if (a == "--no-edge-blur") desc.quality.edgeBlur = false;
             else if (a == "--no-parallax") desc.quality.parallax = false;
             else if (a == "--fragment") desc.quality.computePasses = false;
+            else if (a == "--lod-pixels") desc.quality.lodPixels = parseFloat(a, val(), 0.0f, 64.0f);
             else if (a == "--raster") {
                 std::string r = val();
                 if (r == "auto") desc.quality.raster = protocol::Raster::Auto;
@@ -254,8 +256,9 @@ int renderCommand(int argc, char** argv) {
             std::sort(v.begin(), v.end());
             return v[v.size() / 2];
         };
-        std::printf("%dx%d, %s passes, median of %d frame(s):\n", desc.width, desc.height,
-                    desc.quality.computePasses ? "compute" : "fragment", repeat);
+        std::printf("%dx%d, %s passes, %llu triangles drawn, median of %d frame(s):\n", desc.width,
+                    desc.height, desc.quality.computePasses ? "compute" : "fragment",
+                    static_cast<unsigned long long>(frame.triangles), repeat);
         std::printf("  %-16s %9s\n", "pass", "GPU ms");
         order.push_back("(total)");
         order.push_back("(readback)");

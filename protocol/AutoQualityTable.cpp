@@ -68,6 +68,8 @@ Quality readQuality(const json& j, const std::string& what) {
             q.parallaxScale = floatOf(v, w);
         else if (k == "computePasses")
             q.computePasses = boolOf(v, w);
+        else if (k == "lodPixels")
+            q.lodPixels = floatOf(v, w);
         else if (k == "raster") {
             if (!v.is_string()) bad(w + ": must be a string");
             std::string s = v.get<std::string>();

@@ -58,6 +58,9 @@ struct Quality {
     float parallaxScale = 0.04f;   ///< height-map depth in UV units, [0, 0.2]
     bool computePasses = true;     ///< screen-space passes as compute (false: fragment shaders)
     Raster raster = Raster::Auto;  ///< who rasterises the G-buffer and the shadow map
+    /// Level of detail: each mesh drawn at the coarsest level whose triangles average at most
+    /// this many pixels (and whose error stays under half a pixel), [0, 64]; 0 = full detail.
+    float lodPixels = 1.0f;
 };
 
 struct FrameDesc {

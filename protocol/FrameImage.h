@@ -32,6 +32,7 @@ struct FrameImage {
     std::vector<StageImage> stages;
     std::vector<PassTiming> passes;  ///< in execution order
     double gpuTotalMs = 0.0;
+    std::uint64_t triangles = 0;  ///< triangles the G-buffer pass drew (levels of detail applied)
     double readbackMs = 0.0;  ///< wall time of pixel transfers to the CPU
     double cpuMs = 0.0;       ///< wall time of the whole render() call
     std::string error;        ///< empty on success; the per-frame path reports, never throws

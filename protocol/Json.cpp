@@ -150,7 +150,7 @@ void readQuality(const json& j, const std::string& path, Quality& q) {
     checkKeys(j, path,
               {"shadow_map_size", "poisson_taps", "poisson_radius", "bleed_reduction",
                "min_variance", "ssao_samples", "ssao_radius", "ssao_blur_taps", "edge_blur",
-               "parallax", "parallax_scale", "compute_passes", "raster"});
+               "parallax", "parallax_scale", "compute_passes", "raster", "lod_pixels"});
     auto i = [&](std::string_view key, int& out) {
         field(j, path, key, [&](const json& v, const std::string& p) { out = readInt(v, p); });
     };
@@ -171,6 +171,7 @@ void readQuality(const json& j, const std::string& path, Quality& q) {
     b("edge_blur", q.edgeBlur);
     b("parallax", q.parallax);
     f("parallax_scale", q.parallaxScale);
+    f("lod_pixels", q.lodPixels);
     b("compute_passes", q.computePasses);
     field(j, path, "raster", [&](const json& v, const std::string& p) { q.raster = readRaster(v, p); });
 }
@@ -342,6 +343,7 @@ void validate(const FrameDesc& d) {
     range("quality.ssao_radius", q.ssaoRadius, 0.0f, 10.0f, true);
     rangeInt("quality.ssao_blur_taps", q.ssaoBlurTaps, 0, 64);
     range("quality.parallax_scale", q.parallaxScale, 0.0f, 0.2f);
+    range("quality.lod_pixels", q.lodPixels, 0.0f, 64.0f);
     if (static_cast<int>(d.format) > static_cast<int>(ImageFormat::Exr))
         fail("format", "must be one of jpeg, png, exr");
     rangeInt("jpeg_quality", d.jpegQuality, 1, 100);
@@ -377,7 +379,7 @@ nlohmann::json qualityToJson(const Quality& q) {
             {"ssao_radius", q.ssaoRadius},        {"ssao_blur_taps", q.ssaoBlurTaps},
             {"edge_blur", q.edgeBlur},            {"parallax", q.parallax},
             {"parallax_scale", q.parallaxScale},  {"compute_passes", q.computePasses},
-            {"raster", std::string(rasterName(q.raster))}};
+            {"raster", std::string(rasterName(q.raster))}, {"lod_pixels", q.lodPixels}};
 }
 
 nlohmann::json toJson(const FrameDesc& d) {

@@ -100,6 +100,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.invViewProj = glm::inverse(u.viewProj);
     u.invProj = glm::inverse(u.proj);
     u.eyePos = glm::vec4(eye, 1);
+    fs.cameraLod = {eye, 0.5f * float(desc.height) / std::tan(glm::radians(cam.fovDeg) * 0.5f), false};
 
     // The sun: an orthographic projection fitted to the scene's bounding sphere.
     glm::vec3 travel = v3(desc.light.direction);
@@ -111,6 +112,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     const float ln = 0.5f * R, lf = 3.5f * R;
     glm::mat4 lightProj = glm::ortho(-R, R, -R, R, ln, lf);
     u.lightViewProj = lightProj * u.lightView;
+    fs.lightLod = {c, shadowMapSize / (2.0f * R), true};
     u.sunDir = glm::vec4(sunDir, 0);
     u.sunRadiance = glm::vec4(v3(desc.light.color) * desc.light.intensity, 0);
     for (int i = 0; i < 9; ++i) u.sh[i] = glm::vec4(sh[i], 0);
@@ -118,6 +120,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.viewport = {float(desc.width), float(desc.height), 1.0f / desc.width, 1.0f / desc.height};
     u.clip = {cam.nearPlane, cam.farPlane, desc.exposure, 1.0f};
     const auto& q = desc.quality;
+    fs.lodPixels = q.lodPixels;
     u.shadowParams = {q.minVariance, q.bleedReduction, q.poissonRadius / shadowMapSize,
                       float(std::clamp(q.poissonTaps, 1, gpu::kMaxPoissonTaps))};
     // Linear light depth spans [R, 3R] from the light's eye (the sphere's near and far side).

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "protocol/FrameDesc.h"
+#include "renderer/scene/Lod.h"
 #include "renderer/scene/Scene.h"
 #include "renderer/shaders/Shared.h"
 
@@ -16,6 +17,9 @@ struct FrameSetup {
     protocol::Camera camera;  ///< the camera actually used (the desc's or the framing one)
     /// Maps the light's ndc z to the linear light depth the moments store: z * x + y.
     glm::vec2 shadowDepthMap{1.0f, 0.0f};
+    /// How the camera and the shadow map turn scene units into pixels (level-of-detail choice).
+    scene::LodView cameraLod, lightLod;
+    float lodPixels = 0.0f;  ///< quality.lod_pixels: target triangle area in pixels (0: full detail)
 };
 
 /// The camera that frames `focus` (the model) when the desc gives none.

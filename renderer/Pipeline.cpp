@@ -80,12 +80,17 @@ void Pipeline::execute(const FrameSetup& setup, const SceneGpu& scene, const gl:
         fn();
         timer.end();
     };
+    // Levels of detail: triangles near the target area in pixels, for the camera and the map.
+    const std::vector<int> cameraLevels = scene.lodLevels(setup.cameraLod, setup.lodPixels);
+    const std::vector<int> lightLevels = scene.lodLevels(setup.lightLod, setup.lodPixels);
+    mTrianglesDrawn = 0;
+    for (const auto& r : scene.ranges(cameraLevels)) mTrianglesDrawn += r.count;
     if (need[idx(Stage::Depth)]) {
         run("gbuffer", [&] {
             if (computeRaster)
-                mGBuffer.executeCompute(scene, setup.uniforms.viewProj, mRaster);
+                mGBuffer.executeCompute(scene, cameraLevels, setup.uniforms.viewProj, mRaster);
             else
-                mGBuffer.execute(scene);
+                mGBuffer.execute(scene, cameraLevels);
         });
         // The depth target differs between the paths: later passes read the one just written.
         glBindTextureUnit(gpu::kTexDepth, mGBuffer.depth().get());
@@ -93,16 +98,16 @@ void Pipeline::execute(const FrameSetup& setup, const SceneGpu& scene, const gl:
     mMomentsReused = false;
     if (need[idx(Stage::ShadowMoments)]) {
         MomentsKey key{scene.generation(), shadowMapSize, setup.uniforms.lightViewProj,
-                       computeRaster};
+                       computeRaster, lightLevels};
         if (mCacheMoments && key == mMomentsKey) {
             mMomentsReused = true;
         } else {
             run("shadow_moments", [&] {
                 if (computeRaster)
-                    mMoments.executeCompute(scene, setup.uniforms.lightViewProj,
+                    mMoments.executeCompute(scene, lightLevels, setup.uniforms.lightViewProj,
                                             setup.shadowDepthMap, mRaster);
                 else
-                    mMoments.execute(scene);
+                    mMoments.execute(scene, lightLevels);
             });
             mMomentsKey = key;
         }

@@ -38,6 +38,8 @@ public:
     const gl::Texture& stageBuffer(protocol::Stage stage) const;
     /// Whether the compute raster runs its one-pass 64-bit-atomic path on this GPU.
     bool rasterAtomic64() const { return mRaster.atomic64(); }
+    /// Triangles the last execute()'s G-buffer drew.
+    std::uint64_t trianglesDrawn() const { return mTrianglesDrawn; }
     /// Whether the last execute() reused the cached shadow moments.
     bool momentsReused() const { return mMomentsReused; }
 
@@ -51,6 +53,7 @@ private:
         int size = 0;
         glm::mat4 lightViewProj{0.0f};
         bool computeRaster = false;
+        std::vector<int> levels;
         bool operator==(const MomentsKey&) const = default;
     };
     MomentsKey mMomentsKey;
@@ -65,6 +68,7 @@ private:
         mFinal, mView;
     bool mMomentsReused = false;
     bool mCacheMoments = true;
+    std::uint64_t mTrianglesDrawn = 0;
 };
 
 }  // namespace bodhi::render

@@ -121,6 +121,7 @@ struct Renderer::Impl {
         auto p = scenePaths.find(name);
         if (p == scenePaths.end()) throw scene::SceneError("unknown scene '" + name + "'");
         auto cpu = scene::loadGltf(p->second);
+        scene::buildLods(cpu);
         auto& slot = scenes[name];
         slot = std::make_unique<SceneGpu>(cpu, options.maxAnisotropy);
         if (options.log)
@@ -267,6 +268,7 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
             out.stages.push_back(std::move(img));
         }
         out.readbackMs = readMs;
+        out.triangles = mImpl->pipeline->trianglesDrawn();
         for (auto& [name, ms] : mImpl->timer.collect()) {
             out.passes.push_back({name, ms});
             out.gpuTotalMs += ms;

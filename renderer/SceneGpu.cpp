@@ -32,7 +32,7 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
     : mMeshes(s.meshes), mBounds(s.bounds) {
     static std::uint64_t counter = 0;
     mGeneration = ++counter;
-    mTriangles = s.triangleCount();
+    for (const auto& m : s.meshes) mTriangles += m.indexCount / 3;
     mVbo = gl::Buffer::create(s.vertices.size() * sizeof(scene::Vertex), s.vertices.data(), 0);
     mIbo = gl::Buffer::create(s.indices.size() * sizeof(std::uint32_t), s.indices.data(), 0);
     mVao = gl::VertexArray::create();
@@ -50,11 +50,20 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
     attr(gpu::kAttrUv, 2, offsetof(scene::Vertex, uv));
     attr(gpu::kAttrTangent, 4, offsetof(scene::Vertex, tangent));
 
-    std::vector<std::uint32_t> triMaterial(mTriangles, 0);
-    for (const auto& mesh : s.meshes)
-        for (std::uint32_t i = mesh.firstIndex / 3;
-             i < (mesh.firstIndex + mesh.indexCount) / 3 && i < mTriangles; ++i)
-            triMaterial[i] = static_cast<std::uint32_t>(std::max(mesh.material, 0));
+    mIndexedTriangles = s.indices.size() / 3;
+    std::vector<std::uint32_t> triMaterial(mIndexedTriangles, 0);
+    for (auto& mesh : mMeshes) {
+        if (mesh.lods.empty()) mesh.lods.push_back({mesh.firstIndex, mesh.indexCount, 0.0f});
+        for (const auto& lod : mesh.lods)
+            for (std::uint32_t i = lod.firstIndex / 3;
+                 i < (lod.firstIndex + lod.indexCount) / 3 && i < mIndexedTriangles; ++i)
+                triMaterial[i] = static_cast<std::uint32_t>(std::max(mesh.material, 0));
+        scene::Bounds b;
+        for (std::uint32_t i = 0; i < mesh.indexCount; ++i)
+            b.add(s.vertices[s.indices[mesh.firstIndex + i]].position);
+        mMeshBounds.push_back(
+            {b.valid() ? b.center() : glm::vec3(0), b.valid() ? b.radius() : 0.0f});
+    }
     mTriMaterial = gl::Buffer::create(triMaterial.size() * 4, triMaterial.data(), 0);
 
     for (const auto& img : s.images) mTextures.push_back(uploadImage(img, maxAnisotropy));
@@ -92,12 +101,31 @@ void SceneGpu::bindMaterial(std::size_t i) const {
     glBindTextureUnit(gpu::kTexMatHeight, m.height);
 }
 
-void SceneGpu::draw(bool withMaterials) const {
+std::vector<int> SceneGpu::lodLevels(const scene::LodView& view, float targetPixels) const {
+    std::vector<int> levels(mMeshes.size(), 0);
+    for (std::size_t i = 0; i < mMeshes.size(); ++i)
+        levels[i] = scene::chooseLod(mMeshes[i], mMeshBounds[i].centre, mMeshBounds[i].radius, view,
+                                     targetPixels);
+    return levels;
+}
+
+std::vector<TriangleRange> SceneGpu::ranges(const std::vector<int>& levels) const {
+    std::vector<TriangleRange> out;
+    for (std::size_t i = 0; i < mMeshes.size(); ++i) {
+        const auto& lod = mMeshes[i].lods[i < levels.size() ? std::size_t(levels[i]) : 0];
+        out.push_back({lod.firstIndex / 3, lod.indexCount / 3});
+    }
+    return out;
+}
+
+void SceneGpu::draw(bool withMaterials, const std::vector<int>& levels) const {
     glBindVertexArray(mVao.get());
-    for (const auto& mesh : mMeshes) {
+    for (std::size_t i = 0; i < mMeshes.size(); ++i) {
+        const auto& mesh = mMeshes[i];
         if (withMaterials) bindMaterial(static_cast<std::size_t>(mesh.material));
-        glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(mesh.indexCount), GL_UNSIGNED_INT,
-                       reinterpret_cast<const void*>(std::uintptr_t(mesh.firstIndex) * 4));
+        const auto& lod = mesh.lods[i < levels.size() ? std::size_t(levels[i]) : 0];
+        glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(lod.indexCount), GL_UNSIGNED_INT,
+                       reinterpret_cast<const void*>(std::uintptr_t(lod.firstIndex) * 4));
     }
     glBindVertexArray(0);
 }

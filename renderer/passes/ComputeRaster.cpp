@@ -34,8 +34,10 @@ ComputeRaster::ComputeRaster(bool allow64)
         try {
             mVis64 = {rasterProgram(true, kInt64), rasterProgram(false, kInt64)};
         } catch (const gl::GlError& e) {
-            // A driver that lists the extensions but cannot build the shader keeps the portable path.
-            std::fprintf(stderr, "bodhi: 64-bit atomic raster unavailable, using two passes: %s\n", e.what());
+            // A driver that lists the extensions but cannot build the shader keeps the portable
+            // path.
+            std::fprintf(stderr, "bodhi: 64-bit atomic raster unavailable, using two passes: %s\n",
+                         e.what());
             mAtomic64 = false;
         }
     }
@@ -50,22 +52,32 @@ std::size_t ComputeRaster::bytesFor(Target target, int width, int height) {
     return (n + 15) / 16 * 16;  // the clear writes uvec4s
 }
 
-void ComputeRaster::run(Variant& v, const SceneGpu& scene) {
-    gl::dispatch(v.small, groups(scene.triangles(), gpu::kRasterGroup));
+void ComputeRaster::run(Variant& v, const std::vector<TriangleRange>& ranges,
+                        gpu::RasterUniforms& u) {
+    // One small-triangle dispatch per range; each lists its large triangles, covered at once after.
+    for (const auto& range : ranges) {
+        if (range.count == 0) continue;
+        u.target.z = static_cast<int>(range.count);
+        u.mode.y = static_cast<int>(range.first);
+        mUbo.upload(&u, sizeof(u));
+        gl::dispatch(v.small, groups(range.count, gpu::kRasterGroup));
+    }
     gl::dispatchIndirect(v.big, mBigTris);  // header: (listed triangles, kRasterSlices, 1)
 }
 
-void ComputeRaster::rasterize(const SceneGpu& scene, const glm::mat4& viewProj, int width,
-                              int height, Target target, glm::vec2 depthMap, bool cullBack,
-                              gl::Buffer& buffer) {
+void ComputeRaster::rasterize(const SceneGpu& scene, const std::vector<TriangleRange>& ranges,
+                              const glm::mat4& viewProj, int width, int height, Target target,
+                              glm::vec2 depthMap, bool cullBack, gl::Buffer& buffer) {
     const std::size_t bytes = bytesFor(target, width, height);
     if (buffer.size() < bytes) buffer = gl::Buffer::create(bytes, nullptr, 0);
-    const std::size_t listBytes = 16 + 4 * std::max<std::size_t>(scene.triangles(), 1);
+    std::size_t listed = 0;
+    for (const auto& range : ranges) listed += range.count;
+    const std::size_t listBytes = 16 + 4 * std::max<std::size_t>(listed, 1);
     if (mBigTris.size() < listBytes) mBigTris = gl::Buffer::create(listBytes, nullptr, 0);
 
     gpu::RasterUniforms u{};
     u.viewProj = viewProj;
-    u.target = {width, height, static_cast<int>(scene.triangles()), cullBack ? 1 : 0};
+    u.target = {width, height, 0, cullBack ? 1 : 0};
     u.depthMap = {depthMap.x, depthMap.y, 0, 0};
     gl::bindUniformBlock(gpu::kUboRaster, mUbo);
     gl::bindStorage(gpu::kSsboVis, buffer);
@@ -78,8 +90,7 @@ void ComputeRaster::rasterize(const SceneGpu& scene, const glm::mat4& viewProj, 
 
     auto pass = [&](int mode, Variant& v) {
         u.mode = {mode, 0, 0, 0};
-        mUbo.upload(&u, sizeof(u));
-        run(v, scene);
+        run(v, ranges, u);
     };
     if (target == Target::Depth) {
         pass(gpu::kRasterDepthOnly, mDepth);

@@ -15,6 +15,7 @@
 
 #include "renderer/SceneGpu.h"
 #include "renderer/gl/Gl.h"
+#include "renderer/shaders/Shared.h"
 
 namespace bodhi::render {
 
@@ -27,16 +28,18 @@ public:
     bool atomic64() const { return mAtomic64; }
     static std::size_t bytesFor(Target target, int width, int height);
 
-    /// Clears `buffer` and rasterises every triangle of `scene` seen through `viewProj` into it.
-    /// Stored depth = ndc z * depthMap.x + depthMap.y. cullBack drops back faces as GL_CULL_FACE.
-    void rasterize(const SceneGpu& scene, const glm::mat4& viewProj, int width, int height,
-                   Target target, glm::vec2 depthMap, bool cullBack, gl::Buffer& buffer);
+    /// Clears `buffer` and rasterises the triangles `ranges` of `scene` seen through `viewProj`
+    /// into it. Stored depth = ndc z * depthMap.x + depthMap.y. cullBack drops back faces as
+    /// GL_CULL_FACE does.
+    void rasterize(const SceneGpu& scene, const std::vector<TriangleRange>& ranges,
+                   const glm::mat4& viewProj, int width, int height, Target target,
+                   glm::vec2 depthMap, bool cullBack, gl::Buffer& buffer);
 
 private:
     struct Variant {
         gl::Program small, big;
     };
-    void run(Variant& v, const SceneGpu& scene);
+    void run(Variant& v, const std::vector<TriangleRange>& ranges, gpu::RasterUniforms& u);
 
     bool mAtomic64 = false;
     gl::Program mClear;

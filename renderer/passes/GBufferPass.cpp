@@ -25,7 +25,7 @@ void GBufferPass::resize(int width, int height) {
     mFbo.finish(2, "gbuffer");
 }
 
-void GBufferPass::execute(const SceneGpu& scene) {
+void GBufferPass::execute(const SceneGpu& scene, const std::vector<int>& levels) {
     mComputeLast = false;
     glBindFramebuffer(GL_FRAMEBUFFER, mFbo.get());
     glViewport(0, 0, mDepth.width(), mDepth.height());
@@ -37,17 +37,17 @@ void GBufferPass::execute(const SceneGpu& scene) {
     glDepthFunc(GL_LESS);
     glDisable(GL_CULL_FACE);  // scanned meshes are not reliably closed or consistently wound
     mProgram.use();
-    scene.draw(true);
+    scene.draw(true, levels);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }
 
-void GBufferPass::executeCompute(const SceneGpu& scene, const glm::mat4& viewProj,
-                                 ComputeRaster& raster) {
+void GBufferPass::executeCompute(const SceneGpu& scene, const std::vector<int>& levels,
+                                 const glm::mat4& viewProj, ComputeRaster& raster) {
     mComputeLast = true;
     const int w = mDepth.width(), h = mDepth.height();
     // Window depth, as the hardware path's D24S8 holds it; no culling, as there.
-    raster.rasterize(scene, viewProj, w, h, ComputeRaster::Target::Visibility, {0.5f, 0.5f}, false,
-                     mVis);
+    raster.rasterize(scene, scene.ranges(levels), viewProj, w, h, ComputeRaster::Target::Visibility,
+                     {0.5f, 0.5f}, false, mVis);
     gl::bindStorage(gpu::kSsboVis, mVis);
     gl::bindStorage(gpu::kSsboVertices, scene.vertexBuffer());
     gl::bindStorage(gpu::kSsboIndices, scene.indexBuffer());

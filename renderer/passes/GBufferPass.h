@@ -19,9 +19,11 @@ class GBufferPass {
 public:
     GBufferPass();
     void resize(int width, int height);
-    void execute(const SceneGpu& scene);
+    /// `levels`: the level of detail of each mesh (SceneGpu::lodLevels).
+    void execute(const SceneGpu& scene, const std::vector<int>& levels);
     /// The compute path: `viewProj` as in the frame block (bound by the caller).
-    void executeCompute(const SceneGpu& scene, const glm::mat4& viewProj, ComputeRaster& raster);
+    void executeCompute(const SceneGpu& scene, const std::vector<int>& levels,
+                        const glm::mat4& viewProj, ComputeRaster& raster);
     /// The depth target the last execute wrote.
     const gl::Texture& depth() const { return mComputeLast ? mDepthR32 : mDepth; }
     const gl::Texture& normals() const { return mNormals; }

@@ -19,7 +19,7 @@ void ShadowMomentsPass::resize(int size) {
     mFbo.finish(1, "shadow_moments");
 }
 
-void ShadowMomentsPass::execute(const SceneGpu& scene) {
+void ShadowMomentsPass::execute(const SceneGpu& scene, const std::vector<int>& levels) {
     glBindFramebuffer(GL_FRAMEBUFFER, mFbo.get());
     glViewport(0, 0, mMoments.width(), mMoments.height());
     const float far[4] = {1, 1, 0, 0};  // empty texels: an occluder at the far end, fully lit
@@ -29,15 +29,16 @@ void ShadowMomentsPass::execute(const SceneGpu& scene) {
     glDepthFunc(GL_LESS);
     glDisable(GL_CULL_FACE);
     mProgram.use();
-    scene.draw(false);
+    scene.draw(false, levels);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }
 
-void ShadowMomentsPass::executeCompute(const SceneGpu& scene, const glm::mat4& lightViewProj,
-                                       glm::vec2 ndcToLinearDepth, ComputeRaster& raster) {
+void ShadowMomentsPass::executeCompute(const SceneGpu& scene, const std::vector<int>& levels,
+                                       const glm::mat4& lightViewProj, glm::vec2 ndcToLinearDepth,
+                                       ComputeRaster& raster) {
     const int n = mMoments.width();
-    raster.rasterize(scene, lightViewProj, n, n, ComputeRaster::Target::Depth, ndcToLinearDepth,
-                     false, mDepthBits);
+    raster.rasterize(scene, scene.ranges(levels), lightViewProj, n, n, ComputeRaster::Target::Depth,
+                     ndcToLinearDepth, false, mDepthBits);
     gl::bindStorage(gpu::kSsboVis, mDepthBits);
     gl::bindImage(gpu::kImgOut, mMoments, GL_WRITE_ONLY);
     gl::dispatch(mResolve, (n + gpu::kGroupSize - 1) / gpu::kGroupSize,

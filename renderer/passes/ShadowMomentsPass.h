@@ -16,11 +16,12 @@ class ShadowMomentsPass {
 public:
     ShadowMomentsPass();
     void resize(int size);
-    void execute(const SceneGpu& scene);
+    void execute(const SceneGpu& scene, const std::vector<int>& levels);
     /// lightViewProj and the linear-depth mapping as in the frame block (lightDepth.xy) and the
     /// light's orthographic near/far, from which ndc z maps to the stored linear depth.
-    void executeCompute(const SceneGpu& scene, const glm::mat4& lightViewProj,
-                        glm::vec2 ndcToLinearDepth, ComputeRaster& raster);
+    void executeCompute(const SceneGpu& scene, const std::vector<int>& levels,
+                        const glm::mat4& lightViewProj, glm::vec2 ndcToLinearDepth,
+                        ComputeRaster& raster);
     const gl::Texture& moments() const { return mMoments; }
     int size() const { return mMoments ? mMoments.width() : 0; }
 

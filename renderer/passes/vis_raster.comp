@@ -149,8 +149,8 @@ int setupTriangle(uint triId, out Tri tris[2]) {
 
 #ifdef BODHI_RASTER_SMALL
 void main() {
-    uint triId = gl_GlobalInvocationID.x;
-    if (triId >= uint(r.target.z)) return;
+    if (gl_GlobalInvocationID.x >= uint(r.target.z)) return;
+    uint triId = uint(r.mode.y) + gl_GlobalInvocationID.x;
     Tri tris[2];
     int n = setupTriangle(triId, tris);
     if (n == 0) return;

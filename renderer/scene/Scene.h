@@ -41,10 +41,19 @@ struct Material {
     int heightImage = -1;
 };
 
+/// One level of detail of a mesh: its own index range in Scene::indices.
+struct MeshLod {
+    std::uint32_t firstIndex = 0;
+    std::uint32_t indexCount = 0;
+    float error = 0.0f;  ///< simplification error in scene units (0 for the mesh itself)
+};
+
 struct Mesh {
     std::uint32_t firstIndex = 0;
     std::uint32_t indexCount = 0;
     int material = 0;
+    /// Levels of detail from buildLods() (Lod.h): [0] is the mesh itself, then coarser ones.
+    std::vector<MeshLod> lods;
 };
 
 struct Bounds {

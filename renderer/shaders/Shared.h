@@ -124,8 +124,8 @@ struct MaterialUniforms {
 // One compute-raster dispatch: whose view, into what size, and how depth is stored.
 struct RasterUniforms {
     mat4 viewProj;   // world -> clip
-    ivec4 target;    // width, height, triangle count, cull (0 none, 1 back faces)
-    ivec4 mode;      // x: kRaster* mode
+    ivec4 target;    // width, height, triangle count of this dispatch, cull (0 none, 1 back faces)
+    ivec4 mode;      // x: kRaster* mode, y: first triangle id of this dispatch
     vec4 depthMap;   // stored depth = ndc z * x + y (window depth, or linear light depth)
 };
 

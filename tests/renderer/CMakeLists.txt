@@ -2,7 +2,7 @@
 add_library(bodhi_test_scenes STATIC TestScenes.cpp)
 target_link_libraries(bodhi_test_scenes PUBLIC bodhi_renderer GTest::gtest PRIVATE bodhi_warnings)
 
-add_executable(bodhi_renderer_cpu_tests ShadingMathTest.cpp EnvironmentTest.cpp SceneLoaderTest.cpp)
+add_executable(bodhi_renderer_cpu_tests ShadingMathTest.cpp EnvironmentTest.cpp SceneLoaderTest.cpp LodTest.cpp)
 target_link_libraries(bodhi_renderer_cpu_tests PRIVATE bodhi_test_scenes bodhi_codec nlohmann_json::nlohmann_json
     bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_renderer_cpu_tests DISCOVERY_TIMEOUT 60)

@@ -211,3 +211,33 @@ TEST(ComputeRaster, AutoPicksTheHardwareRasterWithout64BitAtomics) {
         EXPECT_EQ(info.rasterAuto, "hardware");
     }
 }
+
+TEST(LevelOfDetail, AFarDenseMeshDrawsFewerTrianglesAndLooksTheSame) {
+    auto dir = test::tempDir("lod_far");
+    auto r = test::makeRenderer(dir, {test::quad(1, -1.0f, {-40, -40}, {40, 40}),
+                                      test::uvSphere({0, 0, -25}, 1.0f, 256, 128)});
+    auto d = test::cameraDesc({0, 0.5f, 0}, {0, 0, -25}, 128, 96);
+    d.stages = {Stage::Normals, Stage::Final};
+    d.quality.raster = Raster::Compute;
+    d.quality.lodPixels = 0.0f;
+    auto full = r.render(d);
+    d.quality.lodPixels = 1.0f;
+    auto lod = r.render(d);
+    ASSERT_TRUE(full.ok() && lod.ok()) << full.error << lod.error;
+    EXPECT_LT(lod.triangles * 4, full.triangles) << "the far sphere should drop to a coarse level";
+    // Where both show the sphere, its normals agree: the coarse level is under half a pixel off.
+    const auto& a = test::stageOf(full, Stage::Normals);
+    const auto& b = test::stageOf(lod, Stage::Normals);
+    double sum = 0;
+    std::size_t n = 0;
+    for (int y = 0; y < a.rawHeight; ++y)
+        for (int x = 0; x < a.rawWidth; ++x) {
+            float la = std::abs(test::rawAt(a, x, y, 0)) + std::abs(test::rawAt(a, x, y, 1));
+            if (la == 0.0f) continue;
+            for (int c = 0; c < 3; ++c)
+                sum += std::abs(test::rawAt(a, x, y, c) - test::rawAt(b, x, y, c));
+            n += 3;
+        }
+    ASSERT_GT(n, 0u);
+    EXPECT_LT(sum / double(n), 0.02);
+}
