@@ -15,7 +15,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   libglm-dev libopenexr-dev libturbojpeg0-dev libstb-dev libtinygltf-dev nlohmann-json3-dev
-  libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev
+  libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev libmeshoptimizer-dev
   blender-data libirrlicht-doc chromium nginx-light
 )
 
