@@ -2,3 +2,8 @@
 add_library(bodhi_codec STATIC ImageCodec.cpp)
 target_include_directories(bodhi_codec PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(bodhi_codec PRIVATE bodhi_warnings libjpeg-turbo::turbojpeg OpenEXR::OpenEXR stb)
+# The pixel-independent parts of a JPEG stream (tables, header), shared by the GPU encoder and
+# the tests: no dependencies at all.
+add_library(bodhi_jpeg_stream STATIC JpegStream.cpp)
+target_include_directories(bodhi_jpeg_stream PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(bodhi_jpeg_stream PRIVATE bodhi_warnings)

@@ -130,8 +130,8 @@ DecodedImage decodeJpeg(std::span<const std::uint8_t> bytes) {
         throw CodecError("not a JPEG: " + std::string(tjGetErrorStr2(h.get())));
     DecodedImage img{w, hgt, std::vector<std::uint8_t>(std::size_t(w) * hgt * 4), {}};
     if (tjDecompress2(h.get(), bytes.data(), bytes.size(), img.rgba8.data(), w, 0, hgt, TJPF_RGBA,
-                      0) != 0)
-        throw CodecError("JPEG decode failed");
+                      TJFLAG_STOPONWARNING) != 0)
+        throw CodecError("JPEG decode failed: " + std::string(tjGetErrorStr2(h.get())));
     return img;
 }
 

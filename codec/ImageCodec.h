@@ -28,6 +28,8 @@ struct DecodedImage {
     std::vector<std::uint8_t> rgba8;  ///< for JPEG/PNG
     std::vector<float> rgba32f;       ///< for EXR
 };
+/// Any libjpeg warning (corrupt data, a missing restart marker, extraneous bytes) is an error too,
+/// so a test can tell a valid stream from one the decoder merely survived.
 DecodedImage decodeJpeg(std::span<const std::uint8_t> bytes);
 DecodedImage decodePng(std::span<const std::uint8_t> bytes);
 DecodedImage decodeExr(std::span<const std::uint8_t> bytes);

@@ -1,20 +1,35 @@
 #pragma once
 // FrameImage: what the renderer hands back for one FrameDesc. Pixels of each asked stage plus the
 // GPU time of every pass (timer queries), so each layer above can report where time went.
+#include <array>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "protocol/Stage.h"
 
 namespace bodhi::protocol {
 
+/// What turned a stage into the bytes a client got: the renderer's GPU JPEG encoder, or one of
+/// the server's CPU encoders.
+enum class Encoder : std::uint8_t { GpuJpeg, TurboJpeg, Png, Exr };
+inline constexpr std::array<std::string_view, 4> kEncoderNames = {"gpu_jpeg", "turbojpeg", "png",
+                                                                  "exr"};
+constexpr std::string_view encoderName(Encoder e) {
+    return kEncoderNames[static_cast<std::size_t>(e)];
+}
+
 struct StageImage {
     Stage stage = Stage::Final;
     int width = 0;
     int height = 0;
-    /// Display view of the stage, sRGB-encoded RGBA8, rows top to bottom. Always filled.
+    /// Display view of the stage, sRGB-encoded RGBA8, rows top to bottom. Filled unless the
+    /// renderer encoded the stage itself (then `jpeg` holds the file).
     std::vector<std::uint8_t> rgba8;
+    /// A complete JPEG file from the renderer's GPU encoder at FrameDesc::jpegQuality (only for
+    /// the final stage of JPEG frames, when FrameRenderer::setGpuJpeg(true) took effect).
+    std::vector<std::uint8_t> jpeg;
     /// Raw stage data, linear RGBA float, rows top to bottom, rawWidth x rawHeight (the frame size
     /// for every stage but shadow_moments, which keeps its shadow-map size). Filled only for EXR.
     std::vector<float> rgba32f;
@@ -32,8 +47,13 @@ struct FrameImage {
     std::vector<StageImage> stages;
     std::vector<PassTiming> passes;  ///< in execution order
     double gpuTotalMs = 0.0;
-    double readbackMs = 0.0;  ///< wall time of pixel transfers to the CPU
-    double cpuMs = 0.0;       ///< wall time of the whole render() call
+    /// Render-thread wall time spent moving finished pixels (or JPEG bytes) out of the mapped
+    /// readback buffers; the GPU-side transfer overlaps the next frame and is not in it.
+    double readbackMs = 0.0;
+    /// Render-thread wall time of the frame: recording it (submit) plus completing it (poll).
+    double cpuMs = 0.0;
+    /// Wall time from submit to completion: GPU work, transfers and the wait for poll().
+    double latencyMs = 0.0;
     std::string error;        ///< empty on success; the per-frame path reports, never throws
 
     bool ok() const { return error.empty(); }

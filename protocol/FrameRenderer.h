@@ -1,6 +1,8 @@
 #pragma once
 // The seam between the server and the renderer. The server holds a FrameRenderer and calls it from
 // its one render thread; tests substitute a fake. Nothing here includes GL.
+#include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -18,15 +20,45 @@ struct RendererInfo {
     std::string rasterAuto;  ///< what quality.raster=auto runs on this GPU: "compute" or "hardware"
     std::vector<std::string> scenes;
     std::vector<std::string> skies;
+    /// Whether the renderer can JPEG-encode the final stage itself (GPU), and if not, why.
+    bool gpuJpeg = false;
+    std::string gpuJpegNote;
 };
 
+/// Every method must be called from the thread that created the renderer (it owns the GL
+/// context). None throws for bad per-frame input: the FrameImage's error says what was wrong.
+///
+/// Two ways to use it: render() returns the finished frame (the CLI, tests); submit() starts a
+/// frame and returns at once, and a later poll() hands each finished frame to its callback, so
+/// the caller records the next frame while the GPU still works on (and transfers) this one.
 class FrameRenderer {
 public:
+    using FrameDone = std::function<void(FrameImage)>;
     virtual ~FrameRenderer() = default;
-    /// Renders one frame. Must be called from the thread that created the renderer. Never throws
-    /// for bad per-frame input: it returns a FrameImage whose error says what was wrong.
+
+    /// Renders one frame and waits for it.
     virtual FrameImage render(const FrameDesc& desc) = 0;
     virtual RendererInfo info() const = 0;
+
+    /// Starts a frame. `done` runs on this thread, inside a later poll() (or inside submit() for
+    /// a frame refused at once). When maxFramesInFlight() frames are already in flight, submit()
+    /// first waits for the oldest. Default: renders synchronously and calls `done` at once.
+    virtual void submit(const FrameDesc& desc, FrameDone done) { done(render(desc)); }
+    /// Completes every frame the GPU has finished, running their callbacks in submit order.
+    /// With `block`, first waits for the oldest frame if none is finished. Returns how many.
+    virtual std::size_t poll(bool block = false) {
+        (void)block;
+        return 0;
+    }
+    virtual std::size_t framesInFlight() const { return 0; }
+    virtual std::size_t maxFramesInFlight() const { return 1; }
+    /// Asks for the final stage of JPEG frames to be encoded by the renderer (StageImage::jpeg)
+    /// instead of read back as RGBA8. Returns whether it will (false: no GPU encoder here, see
+    /// RendererInfo::gpuJpegNote). Frames whose size or format it cannot do still come as RGBA8.
+    virtual bool setGpuJpeg(bool on) {
+        (void)on;
+        return false;
+    }
 };
 
 }  // namespace bodhi::protocol

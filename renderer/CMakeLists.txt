@@ -6,7 +6,8 @@ set(BODHI_SHADERS
     passes/reflection.glsl passes/light_cull.comp passes/composite.glsl passes/ssao.glsl
     passes/ssao_blur.glsl passes/post_grade.glsl passes/post_edge.glsl passes/view.glsl
     passes/gbuffer_surface.glsl passes/gbuffer_resolve.comp passes/vis_raster.comp passes/vis_clear.comp
-    passes/shadow_moments_resolve.comp)
+    passes/shadow_moments_resolve.comp
+    jpeg/jpeg_dct.comp jpeg/jpeg_huffman.comp jpeg/jpeg_scan.comp jpeg/jpeg_gather.comp)
 
 # Scene loading and environment maths need no GL: a separate library the tests use directly.
 add_library(bodhi_scene STATIC scene/GltfLoader.cpp scene/GltfWriter.cpp scene/Environment.cpp)
@@ -16,9 +17,10 @@ target_link_libraries(bodhi_scene PUBLIC glm::glm PRIVATE bodhi_warnings TinyGLT
 add_library(bodhi_renderer STATIC
     gl/EglContext.cpp gl/Gl.cpp
     SceneGpu.cpp SkyGpu.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp
-    passes/ScreenPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/LightCullPass.cpp)
+    passes/ScreenPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/LightCullPass.cpp
+    jpeg/JpegEncoder.cpp)
 bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SHADERS})
 target_include_directories(bodhi_renderer PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bodhi_renderer PRIVATE BODHI_ASSET_DIR="${BODHI_ASSET_DIR}")
 target_link_libraries(bodhi_renderer PUBLIC bodhi_protocol bodhi_scene glm::glm
-    PRIVATE bodhi_warnings OpenGL::OpenGL OpenGL::EGL)
+    PRIVATE bodhi_warnings bodhi_jpeg_stream OpenGL::OpenGL OpenGL::EGL)

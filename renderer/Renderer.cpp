@@ -1,14 +1,17 @@
 #include "renderer/Renderer.h"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <deque>
 #include <filesystem>
 
 #include "renderer/Pipeline.h"
 #include "renderer/SkyGpu.h"
 #include "renderer/gl/EglContext.h"
+#include "renderer/jpeg/JpegEncoder.h"
 #include "renderer/scene/Environment.h"
 
 #ifndef BODHI_ASSET_DIR
@@ -59,6 +62,21 @@ std::string sanityError(const protocol::FrameDesc& d) {
 }  // namespace
 
 struct Renderer::Impl {
+    static constexpr std::size_t kGpuJpeg = ~std::size_t(0);  ///< Slot::offsets: GPU-encoded
+    /// One frame in flight: its readback buffers stay untouched until its fence signals.
+    struct Slot {
+        gl::Fence fence;
+        gl::ReadbackBuffer pixels;  ///< RGBA8 of every stage read back, back to back
+        gl::ReadbackBuffer jpeg;    ///< the GPU encoder's output
+        std::vector<gl::GpuTimer::Span> spans;
+        std::vector<std::size_t> offsets;  ///< per stage: where in `pixels`, or kGpuJpeg
+        int jpegQuality = 0;
+        protocol::FrameImage image;
+        FrameDone done;
+        std::chrono::steady_clock::time_point submitted;
+        bool busy = false;
+    };
+
     RendererOptions options;
     std::string assetDir;
     gl::EglContext context;
@@ -71,6 +89,21 @@ struct Renderer::Impl {
     gl::Framebuffer readFbo{gl::NoCreate};
     std::uint64_t frames = 0;
     protocol::RendererInfo info;
+    std::unique_ptr<JpegEncoder> jpeg;  ///< null: its shaders did not build here
+    bool gpuJpegOn = false;
+    std::array<Slot, kFramesInFlight> slots;
+    std::deque<Slot*> inFlight;  ///< oldest first
+
+    void submit(const protocol::FrameDesc& desc, FrameDone done);
+    std::size_t poll(bool block);
+    void complete(Slot& slot);
+    void readRaw(Stage s, const FrameSetup& setup, protocol::StageImage& img);
+
+    ~Impl() {
+        // Finish what is in flight (its callbacks still run), before the context goes.
+        while (!inFlight.empty()) poll(true);
+    }
+
 
     explicit Impl(const RendererOptions& o)
         : options(o), assetDir(resolveAssetDir(o.assetDir)), context(o.gpuIndex) {
@@ -98,6 +131,19 @@ struct Renderer::Impl {
         for (const auto& [name, path] : scenePaths) info.scenes.push_back(name);
         for (const auto& [name, path] : skyPaths) info.skies.push_back(name);
         pipeline = std::make_unique<Pipeline>();
+        if (o.gpuJpeg) {
+            try {
+                jpeg = std::make_unique<JpegEncoder>();
+                info.gpuJpeg = true;
+                info.gpuJpegNote = "GL compute JPEG encoder ready";
+            } catch (const std::exception& e) {
+                // The CPU encoder takes over: a driver without the encoder is still a renderer.
+                info.gpuJpegNote = std::string("GPU JPEG encoder unavailable: ") + e.what();
+                if (o.log) std::fprintf(stderr, "bodhi: %s\n", info.gpuJpegNote.c_str());
+            }
+        } else {
+            info.gpuJpegNote = "GPU JPEG encoder disabled";
+        }
         info.rasterAuto = pipeline->rasterAtomic64() ? "compute" : "hardware";
         if (o.log)
             std::fprintf(stderr, "bodhi: raster=auto is %s here (%s)\n", info.rasterAuto.c_str(),
@@ -178,107 +224,202 @@ void Renderer::setShadowCache(bool on) {
     mImpl->pipeline->setMomentsCache(on);
 }
 
-protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
-    auto t0 = std::chrono::steady_clock::now();
-    protocol::FrameImage out;
-    out.frameId = ++mImpl->frames;
-    if (auto err = sanityError(desc); !err.empty()) {
-        out.error = err;
-        return out;
+namespace {
+
+double msBetween(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+void flipRows(std::vector<float>& buf, int w, int h) {
+    std::vector<float> row(std::size_t(w) * 4);
+    for (int y = 0; y < h / 2; ++y) {
+        float* a = &buf[std::size_t(y) * w * 4];
+        float* b = &buf[std::size_t(h - 1 - y) * w * 4];
+        std::copy(a, a + w * 4, row.data());
+        std::copy(b, b + w * 4, a);
+        std::copy(row.data(), row.data() + w * 4, b);
     }
+}
+
+}  // namespace
+
+void Renderer::Impl::readRaw(Stage s, const FrameSetup& setup, protocol::StageImage& img) {
+    // EXR only (inspection, not streaming): the raw floats are read synchronously.
+    const gl::Texture& raw = pipeline->stageBuffer(s);
+    int w = raw.width(), h = raw.height();
+    std::vector<float> buf(std::size_t(w) * h * 4, 0.0f);
+    if (s == Stage::Depth) {
+        // z/w in R, linear view depth in G: the raw depth and what SSAO uses.
+        std::vector<float> d(std::size_t(w) * h);
+        // D24S8 on the hardware path, R32F on the compute path.
+        GLenum fmt = raw.format() == GL_R32F ? GL_RED : GL_DEPTH_COMPONENT;
+        glGetTextureImage(raw.get(), 0, fmt, GL_FLOAT, GLsizei(d.size() * 4), d.data());
+        float n = setup.camera.nearPlane, f = setup.camera.farPlane;
+        for (std::size_t i = 0; i < d.size(); ++i) {
+            float z = d[i] * 2 - 1;
+            buf[i * 4] = d[i];
+            buf[i * 4 + 1] = d[i] >= 1.0f ? f : 2 * n * f / (f + n - z * (f - n));
+            buf[i * 4 + 3] = 1;
+        }
+    } else if (s == Stage::Final) {
+        // Filled from the 8-bit view once it is back (complete()).
+    } else {
+        glGetTextureImage(raw.get(), 0, GL_RGBA, GL_FLOAT, GLsizei(buf.size() * 4), buf.data());
+    }
+    if (s != Stage::Final) flipRows(buf, w, h);  // GL rows are bottom-up
+    img.rgba32f = std::move(buf);
+    img.rawWidth = w;
+    img.rawHeight = h;
+}
+
+void Renderer::Impl::complete(Slot& slot) {
+    const auto t0 = std::chrono::steady_clock::now();
+    protocol::FrameImage& out = slot.image;
+    for (std::size_t i = 0; i < out.stages.size(); ++i) {
+        protocol::StageImage& img = out.stages[i];
+        const std::size_t bytes = std::size_t(img.width) * img.height * 4;
+        if (slot.offsets[i] == kGpuJpeg) {
+            std::string err;
+            if (!JpegEncoder::finish(slot.jpeg, img.width, img.height, slot.jpegQuality, img.jpeg, err))
+                out.error = err;
+            continue;
+        }
+        const std::uint8_t* p = slot.pixels.data() + slot.offsets[i];
+        img.rgba8.assign(p, p + bytes);
+        if (img.stage == Stage::Final && !img.rgba32f.empty())
+            for (std::size_t k = 0; k < img.rgba8.size(); ++k) img.rgba32f[k] = img.rgba8[k] / 255.0f;
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    for (auto& [name, ms] : timer.collect(slot.spans)) {
+        out.passes.push_back({name, ms});
+        out.gpuTotalMs += ms;
+    }
+    if (!out.ok()) out.stages.clear();
+    out.readbackMs = msBetween(t0, t1);
+    const auto t2 = std::chrono::steady_clock::now();
+    out.cpuMs += msBetween(t0, t2);
+    out.latencyMs = msBetween(slot.submitted, t2);
+    slot.fence.reset();
+    slot.busy = false;
+    auto done = std::move(slot.done);
+    slot.done = nullptr;
+    protocol::FrameImage image = std::move(slot.image);
+    slot.image = {};
+    if (done) done(std::move(image));
+}
+
+std::size_t Renderer::Impl::poll(bool block) {
+    std::size_t n = 0;
+    while (!inFlight.empty()) {
+        Slot& slot = *inFlight.front();
+        // Only the first wait of a blocking poll may sleep; the rest just look.
+        const std::uint64_t timeout = block && n == 0 ? std::uint64_t(10'000'000'000) : 0;
+        if (!slot.fence.wait(timeout)) break;
+        inFlight.pop_front();
+        complete(slot);
+        ++n;
+    }
+    return n;
+}
+
+void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
+    const auto t0 = std::chrono::steady_clock::now();
+    protocol::FrameImage out;
+    out.frameId = ++frames;
+    auto failNow = [&](std::string error) {
+        timer.collect();
+        out.stages.clear();
+        out.error = std::move(error);
+        out.cpuMs = out.latencyMs = msBetween(t0, std::chrono::steady_clock::now());
+        if (done) done(std::move(out));
+    };
+    if (auto err = sanityError(desc); !err.empty()) return failNow(err);
+    // A free slot: the ring is full only when the caller submits faster than the GPU finishes.
+    while (inFlight.size() >= slots.size()) poll(true);
+    Slot* slot = nullptr;
+    for (auto& s : slots)
+        if (!s.busy) slot = &s;
     try {
-        SceneGpu& sc = mImpl->scene(desc.scene);
-        SkyGpu& sk = mImpl->sky(desc.sky);
+        SceneGpu& sc = scene(desc.scene);
+        SkyGpu& sk = sky(desc.sky);
         const int smSize = desc.quality.shadowMapSize;
-        FrameSetup setup =
-            makeFrameSetup(desc, sc.bounds(), sc.focusBounds(), sk.sh, float(smSize));
+        FrameSetup setup = makeFrameSetup(desc, sc.bounds(), sc.focusBounds(), sk.sh, float(smSize));
         StageSet wanted;
         for (Stage s : desc.stages) wanted.set(static_cast<std::size_t>(s));
         const bool compute = desc.quality.computePasses;
-        mImpl->pipeline->execute(setup, sc, sk.cube, desc.width, desc.height, smSize, compute,
-                                 mImpl->useComputeRaster(desc.quality.raster), wanted,
-                                 mImpl->timer);
+        pipeline->execute(setup, sc, sk.cube, desc.width, desc.height, smSize, compute,
+                          useComputeRaster(desc.quality.raster), wanted, timer);
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
-        // Wait for the GPU first, so readbackMs measures the transfers (and the tiny view passes)
-        // rather than the frame, whose GPU time is in passes; the readback would wait anyway.
-        glFinish();
-        if (!mImpl->readFbo) mImpl->readFbo = gl::Framebuffer::create();
-        double readMs = 0;
-        for (Stage s : desc.stages) {
+        const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&
+                               JpegEncoder::fits(desc.width, desc.height);
+        // Every 8-bit view has the frame's size: one buffer holds all the stages read back.
+        const std::size_t stageBytes = std::size_t(desc.width) * desc.height * 4;
+        const std::size_t pixelBytes = stageBytes * desc.stages.size();
+        if (slot->pixels.size() < pixelBytes) {
+            slot->pixels = {};
+            slot->pixels = gl::ReadbackBuffer::create(pixelBytes);
+        }
+        if (gpuEncode && slot->jpeg.size() < JpegEncoder::outputBytes(desc.width, desc.height)) {
+            slot->jpeg = {};
+            slot->jpeg = gl::ReadbackBuffer::create(JpegEncoder::outputBytes(desc.width, desc.height));
+        }
+        if (!readFbo) readFbo = gl::Framebuffer::create();
+        slot->offsets.clear();
+        for (std::size_t i = 0; i < desc.stages.size(); ++i) {
+            const Stage s = desc.stages[i];
             protocol::StageImage img;
             img.stage = s;
-            // One view target serves every non-final stage: each view runs right before its copy
-            // (~0.03 ms at 1080p on an H100).
-            const gl::Texture& view = mImpl->pipeline->displayView(s, compute, mImpl->timer);
+            // One view target serves every non-final stage: each view runs right before its
+            // copy is queued, and GL keeps the two in order.
+            const gl::Texture& view = pipeline->displayView(s, compute, timer);
             img.width = view.width();
             img.height = view.height();
-            auto r0 = std::chrono::steady_clock::now();
-            img.rgba8.resize(std::size_t(img.width) * img.height * 4);
-            // glReadPixels from an RGBA8 attachment is the driver's fast path (PIPELINE.md).
-            mImpl->readFbo.attach(GL_COLOR_ATTACHMENT0, view);
-            glNamedFramebufferReadBuffer(mImpl->readFbo.get(), GL_COLOR_ATTACHMENT0);
-            glBindFramebuffer(GL_READ_FRAMEBUFFER, mImpl->readFbo.get());
-            glPixelStorei(GL_PACK_ALIGNMENT, 4);
-            glReadnPixels(0, 0, img.width, img.height, GL_RGBA, GL_UNSIGNED_BYTE,
-                          GLsizei(img.rgba8.size()), img.rgba8.data());
-            glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
-            if (wantFloat) {
-                const gl::Texture& raw = mImpl->pipeline->stageBuffer(s);
-                int w = raw.width(), h = raw.height();
-                std::vector<float> buf(std::size_t(w) * h * 4, 0.0f);
-                if (s == Stage::Depth) {
-                    // z/w in R, linear view depth in G: the raw depth and what SSAO uses.
-                    std::vector<float> d(std::size_t(w) * h);
-                    // D24S8 on the hardware path, R32F on the compute path.
-                    GLenum fmt = raw.format() == GL_R32F ? GL_RED : GL_DEPTH_COMPONENT;
-                    glGetTextureImage(raw.get(), 0, fmt, GL_FLOAT, GLsizei(d.size() * 4), d.data());
-                    float n = setup.camera.nearPlane, f = setup.camera.farPlane;
-                    for (std::size_t i = 0; i < d.size(); ++i) {
-                        float z = d[i] * 2 - 1;
-                        buf[i * 4] = d[i];
-                        buf[i * 4 + 1] = d[i] >= 1.0f ? f : 2 * n * f / (f + n - z * (f - n));
-                        buf[i * 4 + 3] = 1;
-                    }
-                } else if (s == Stage::Final) {
-                    for (std::size_t i = 0; i < img.rgba8.size(); ++i)
-                        buf[i] = img.rgba8[i] / 255.0f;
-                } else {
-                    glGetTextureImage(raw.get(), 0, GL_RGBA, GL_FLOAT, GLsizei(buf.size() * 4),
-                                      buf.data());
-                }
-                if (s !=
-                    Stage::Final) {  // GL rows are bottom-up; the display view was flipped already
-                    std::vector<float> row(std::size_t(w) * 4);
-                    for (int y = 0; y < h / 2; ++y) {
-                        float* a = &buf[std::size_t(y) * w * 4];
-                        float* b = &buf[std::size_t(h - 1 - y) * w * 4];
-                        std::copy(a, a + w * 4, row.data());
-                        std::copy(b, b + w * 4, a);
-                        std::copy(row.data(), row.data() + w * 4, b);
-                    }
-                }
-                img.rgba32f = std::move(buf);
-                img.rawWidth = w;
-                img.rawHeight = h;
+            if (s == Stage::Final && gpuEncode) {
+                jpeg->encode(view, desc.jpegQuality, slot->jpeg, timer);
+                slot->offsets.push_back(kGpuJpeg);
+            } else {
+                gl::readPixelsAsync(readFbo, view, slot->pixels, i * stageBytes);
+                slot->offsets.push_back(i * stageBytes);
             }
-            readMs +=
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - r0)
-                    .count();
+            if (wantFloat) readRaw(s, setup, img);
             out.stages.push_back(std::move(img));
         }
-        out.readbackMs = readMs;
-        for (auto& [name, ms] : mImpl->timer.collect()) {
-            out.passes.push_back({name, ms});
-            out.gpuTotalMs += ms;
-        }
+        slot->fence = gl::Fence::insert();
+        slot->spans = timer.detach();
+        slot->jpegQuality = desc.jpegQuality;
     } catch (const std::exception& e) {
-        mImpl->timer.collect();
-        out.stages.clear();
-        out.error = e.what();
+        return failNow(e.what());
     }
-    out.cpuMs =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    return out;
+    slot->busy = true;
+    slot->submitted = t0;
+    out.cpuMs = msBetween(t0, std::chrono::steady_clock::now());
+    slot->image = std::move(out);
+    slot->done = std::move(done);
+    inFlight.push_back(slot);
+}
+
+void Renderer::submit(const protocol::FrameDesc& desc, FrameDone done) {
+    mImpl->submit(desc, std::move(done));
+}
+
+std::size_t Renderer::poll(bool block) { return mImpl->poll(block); }
+std::size_t Renderer::framesInFlight() const { return mImpl->inFlight.size(); }
+std::size_t Renderer::maxFramesInFlight() const { return mImpl->slots.size(); }
+
+bool Renderer::setGpuJpeg(bool on) {
+    mImpl->gpuJpegOn = on && mImpl->jpeg != nullptr;
+    return mImpl->gpuJpegOn;
+}
+
+protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
+    protocol::FrameImage result;
+    bool finished = false;
+    submit(desc, [&](protocol::FrameImage img) {
+        result = std::move(img);
+        finished = true;
+    });
+    while (!finished) mImpl->poll(true);
+    return result;
 }
 
 }  // namespace bodhi::render

@@ -18,7 +18,13 @@ struct RendererOptions {
     /// Anisotropic filtering limit of material textures (1 = off). Tests comparing raster paths
     /// on llvmpipe set 1: its anisotropic sampler differs between fragment and compute shaders.
     float maxAnisotropy = 8.0f;
+    /// Build the GPU JPEG encoder (setGpuJpeg still decides per renderer whether it is used).
+    /// A shader that fails to compile only disables it: frames then come back as RGBA8.
+    bool gpuJpeg = true;
 };
+
+/// Frames a Renderer keeps in flight (each with its own readback buffers and fence).
+inline constexpr std::size_t kFramesInFlight = 3;
 
 /// Where the default scene and skies are: options, then $BODHI_ASSETS, then the build's folder.
 std::string resolveAssetDir(const std::string& fromOptions);
@@ -29,6 +35,11 @@ public:
     ~Renderer() override;
     protocol::FrameImage render(const protocol::FrameDesc& desc) override;
     protocol::RendererInfo info() const override;
+    void submit(const protocol::FrameDesc& desc, FrameDone done) override;
+    std::size_t poll(bool block = false) override;
+    std::size_t framesInFlight() const override;
+    std::size_t maxFramesInFlight() const override;
+    bool setGpuJpeg(bool on) override;
     /// Makes a glTF file available as FrameDesc::scene `name` (loaded on first use).
     void registerScene(const std::string& name, const std::string& path);
     /// Makes an EXR lat-long file available as FrameDesc::sky `name` (loaded on first use).

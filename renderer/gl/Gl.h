@@ -6,6 +6,7 @@
 #endif
 #include <GL/glcorearb.h>
 
+#include <cstdint>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -94,6 +95,49 @@ private:
     std::size_t mSize = 0;
 };
 
+/// A buffer the CPU reads while the GPU keeps running: immutable storage, persistently and
+/// coherently mapped for reading, in host memory where the driver allows (CLIENT_STORAGE).
+/// Read data() only after a Fence issued behind the GPU's writes has signalled.
+class ReadbackBuffer {
+public:
+    ReadbackBuffer() = default;
+    static ReadbackBuffer create(std::size_t bytes);
+    GLuint get() const { return mBuffer.get(); }
+    std::size_t size() const { return mBuffer.size(); }
+    const std::uint8_t* data() const { return mData; }
+    explicit operator bool() const { return static_cast<bool>(mBuffer); }
+
+private:
+    Buffer mBuffer{NoCreate};
+    const std::uint8_t* mData = nullptr;  ///< unmapped when the buffer is deleted
+};
+
+/// A GL fence sync object (move-only).
+class Fence {
+public:
+    Fence() = default;
+    /// Inserts a fence behind every command issued so far and flushes it to the GPU.
+    static Fence insert();
+    ~Fence() { reset(); }
+    Fence(Fence&& o) noexcept : mSync(std::exchange(o.mSync, nullptr)) {}
+    Fence& operator=(Fence&& o) noexcept {
+        if (this != &o) {
+            reset();
+            mSync = std::exchange(o.mSync, nullptr);
+        }
+        return *this;
+    }
+    Fence(const Fence&) = delete;
+    Fence& operator=(const Fence&) = delete;
+    /// Whether the GPU passed the fence, waiting at most `timeoutNs` (0: just look).
+    bool wait(std::uint64_t timeoutNs = 0) const;
+    void reset();
+    explicit operator bool() const { return mSync != nullptr; }
+
+private:
+    GLsync mSync = nullptr;
+};
+
 class Texture : public Object<detail::deleteTexture> {
 public:
     using Object::Object;
@@ -118,6 +162,11 @@ public:
     /// Sets draw buffers to GL_COLOR_ATTACHMENT0..n-1 and checks completeness (throws).
     void finish(int colorAttachments, std::string_view what);
 };
+
+/// Queues a copy of an RGBA8 texture (level 0) into `dst` at `offset` (tightly packed rows, as
+/// stored): the transfer runs on the GPU's timeline, nothing waits for it here.
+void readPixelsAsync(const Framebuffer& fbo, const Texture& tex, const ReadbackBuffer& dst,
+                     std::size_t offset);
 
 class VertexArray : public Object<detail::deleteVertexArray> {
 public:
@@ -178,11 +227,16 @@ public:
     /// (name, ms) in the order begun. Blocks until the GPU has written the queries.
     std::vector<std::pair<std::string, double>> collect();
 
-private:
     struct Span {
         std::string name;
         GLuint start = 0, stop = 0;
     };
+    /// Hands over the spans begun so far, so a frame still on the GPU keeps its own queries
+    /// while the next frame begins new ones; collect(spans) once the frame's fence signalled.
+    std::vector<Span> detach() { return std::exchange(mSpans, {}); }
+    std::vector<std::pair<std::string, double>> collect(std::vector<Span>& spans);
+
+private:
     std::vector<Span> mSpans;
     std::vector<GLuint> mFree;
     GLuint take();

@@ -53,6 +53,16 @@ BODHI_CONST(int, kUboRaster, 2)
 BODHI_CONST(int, kImgDepth, 1)
 BODHI_CONST(int, kImgNormals, 2)
 BODHI_CONST(int, kImgAlbedo, 3)
+// GPU JPEG encoder (renderer/jpeg/): quantised coefficients, Huffman/zig-zag tables, per-interval
+// scratch, interval sizes (then offsets), the host-visible output, and its parameter block. The
+// storage bindings are shared with the compute raster (GL guarantees only 8): each pass binds
+// its buffers right before it dispatches, so neither sees the other's.
+BODHI_CONST(int, kSsboJpegCoef, 2)
+BODHI_CONST(int, kSsboJpegTables, 3)
+BODHI_CONST(int, kSsboJpegScratch, 4)
+BODHI_CONST(int, kSsboJpegSizes, 5)
+BODHI_CONST(int, kSsboJpegOut, 6)
+BODHI_CONST(int, kUboJpeg, 3)
 
 // Vertex attribute locations.
 BODHI_CONST(int, kAttrPosition, 0)
@@ -81,6 +91,18 @@ BODHI_CONST(int, kRasterVisDepth, 1)   // portable pass 1: 32-bit atomicMin of t
 BODHI_CONST(int, kRasterVisId, 2)      // portable pass 2: the id where the depth matches
 BODHI_CONST(int, kRasterDepthOnly, 3)  // shadow map: depth alone
 BODHI_CONST(uint, kVisEmpty, 0xFFFFFFFFu)
+
+// GPU JPEG: MCUs per restart interval (one Huffman invocation each: more intervals, more
+// parallelism, ~2.5 bytes of RST marker and padding each); words of the output buffer before the
+// entropy-coded bytes (word 0: their byte count); threads of the one-group prefix sum.
+BODHI_CONST(int, kJpegRestartMcus, 4)
+BODHI_CONST(int, kJpegOutHeaderWords, 4)
+BODHI_CONST(int, kJpegScanThreads, 256)
+BODHI_CONST(int, kJpegHuffmanGroup, 64)
+BODHI_CONST(int, kJpegGatherGroup, 256)
+// Sizes buffer layout: word 0 total bytes, words 1..3 the gather's indirect dispatch, then one
+// word per interval (its byte count from the Huffman pass, its offset after the prefix sum).
+BODHI_CONST(int, kJpegSizesHeaderWords, 4)
 
 // Stage view modes for the 8-bit display view (view.glsl).
 BODHI_CONST(int, kViewLinearDepth, 0)
@@ -129,6 +151,13 @@ struct RasterUniforms {
     vec4 depthMap;   // stored depth = ndc z * x + y (window depth, or linear light depth)
 };
 
+// std140 parameter block of the JPEG passes.
+struct JpegParams {
+    ivec4 size;      // width, height, MCUs across, MCUs down
+    ivec4 coding;    // MCUs per restart interval, interval count, scratch words per interval, MCUs
+    vec4 quant[32];  // 1 / divisor in natural order: luma [0, 64) then chroma [64, 128), 4 a vec4
+};
+
 struct PointLight {
     vec4 positionRadius;  // xyz world, w range
     vec4 color;           // rgb radiant intensity (already tinted by the environment)
@@ -140,5 +169,6 @@ static_assert(sizeof(FrameUniforms) == 7 * 64 + 10 * 16 + 9 * 16 + 32 * 16 + 64 
 static_assert(sizeof(MaterialUniforms) == 48);
 static_assert(sizeof(PointLight) == 32);
 static_assert(sizeof(RasterUniforms) == 64 + 3 * 16, "RasterUniforms must match std140");
+static_assert(sizeof(JpegParams) == 2 * 16 + 32 * 16, "JpegParams must match std140");
 }  // namespace bodhi::gpu
 #endif

@@ -1,0 +1,126 @@
+#include "renderer/jpeg/JpegEncoder.h"
+
+#include <cstring>
+
+#include "codec/JpegStream.h"
+#include "renderer/shaders/Shared.h"
+
+namespace bodhi::render {
+namespace {
+
+namespace jpeg = codec::jpeg;
+
+int mcus(int pixels) { return (pixels + 15) / 16; }
+
+int intervalsFor(int mcuCount) {
+    return (mcuCount + gpu::kJpegRestartMcus - 1) / gpu::kJpegRestartMcus;
+}
+
+// Scratch words one interval may need: its MCUs at their worst case and the RST marker.
+constexpr int kScratchWords = (gpu::kJpegRestartMcus * jpeg::kMaxMcuBytes + 2 + 3) / 4;
+
+std::vector<std::uint32_t> tableWords() {
+    std::vector<std::uint32_t> w;
+    for (const auto* spec : {&jpeg::dcLumaSpec(), &jpeg::acLumaSpec(), &jpeg::dcChromaSpec(),
+                             &jpeg::acChromaSpec()}) {
+        const auto codes = jpeg::huffmanCodes(*spec);
+        w.insert(w.end(), codes.begin(), codes.end());
+    }
+    w.insert(w.end(), jpeg::kZigZag.begin(), jpeg::kZigZag.end());
+    return w;
+}
+
+}  // namespace
+
+JpegEncoder::JpegEncoder()
+    : mDct(gl::Program::compute("jpeg_dct.comp")),
+      mHuffman(gl::Program::compute("jpeg_huffman.comp")),
+      mScan(gl::Program::compute("jpeg_scan.comp")),
+      mGather(gl::Program::compute("jpeg_gather.comp")),
+      mParams(gl::Buffer::create(sizeof(gpu::JpegParams))) {
+    const auto words = tableWords();
+    mTables = gl::Buffer::create(words.size() * 4, words.data(), 0);
+}
+
+std::size_t JpegEncoder::outputBytes(int width, int height) {
+    const std::size_t intervals = static_cast<std::size_t>(intervalsFor(mcus(width) * mcus(height)));
+    return (gpu::kJpegOutHeaderWords + intervals * kScratchWords) * 4;
+}
+
+void JpegEncoder::resize(int width, int height) {
+    if (width == mWidth && height == mHeight) return;
+    mWidth = width;
+    mHeight = height;
+    mMcusX = mcus(width);
+    mMcusY = mcus(height);
+    const std::size_t mcuCount = std::size_t(mMcusX) * mMcusY;
+    mIntervals = intervalsFor(static_cast<int>(mcuCount));
+    mCoef = gl::Buffer::create(mcuCount * 384 * 4, nullptr, 0);
+    mScratch = gl::Buffer::create(std::size_t(mIntervals) * kScratchWords * 4, nullptr, 0);
+    mSizes = gl::Buffer::create((gpu::kJpegSizesHeaderWords + std::size_t(mIntervals)) * 4,
+                                nullptr, 0);
+    mQuality = -1;
+}
+
+void JpegEncoder::encode(const gl::Texture& source, int quality, const gl::ReadbackBuffer& out,
+                         gl::GpuTimer& timer) {
+    const int w = source.width(), h = source.height();
+    if (out.size() < outputBytes(w, h)) throw gl::GlError("JPEG output buffer too small");
+    const bool resized = w != mWidth || h != mHeight;
+    resize(w, h);
+    if (resized || quality != mQuality) {
+        gpu::JpegParams p{};
+        p.size = {w, h, mMcusX, mMcusY};
+        p.coding = {gpu::kJpegRestartMcus, mIntervals, kScratchWords, mMcusX * mMcusY};
+        const auto lq = jpeg::lumaQuant(quality), cq = jpeg::chromaQuant(quality);
+        for (int i = 0; i < 128; ++i)
+            p.quant[i / 4][i % 4] = 1.0f / float(i < 64 ? lq[i] : cq[i - 64]);
+        mParams.upload(&p, sizeof p);
+        mQuality = quality;
+    }
+    timer.begin("jpeg");
+    glBindBufferBase(GL_UNIFORM_BUFFER, gpu::kUboJpeg, mParams.get());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegCoef, mCoef.get());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegTables, mTables.get());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegScratch, mScratch.get());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegSizes, mSizes.get());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegOut, out.get());
+    glBindTextureUnit(gpu::kTexInput, source.get());
+    mDct.use();
+    glDispatchCompute(GLuint(mMcusX), GLuint(mMcusY), 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    mHuffman.use();
+    glDispatchCompute(GLuint((mIntervals + gpu::kJpegHuffmanGroup - 1) / gpu::kJpegHuffmanGroup),
+                      1, 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    mScan.use();
+    glDispatchCompute(1, 1, 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_COMMAND_BARRIER_BIT);
+    mGather.use();
+    glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, mSizes.get());
+    glDispatchComputeIndirect(4);  // words 1..3 of the sizes buffer
+    glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, 0);
+    // The CPU reads the mapped buffer once the frame's fence signals.
+    glMemoryBarrier(GL_CLIENT_MAPPED_BUFFER_BARRIER_BIT);
+    timer.end();
+}
+
+bool JpegEncoder::finish(const gl::ReadbackBuffer& out, int width, int height, int quality,
+                         std::vector<std::uint8_t>& jpeg, std::string& error) {
+    std::uint32_t total = 0;
+    std::memcpy(&total, out.data(), 4);
+    const std::size_t dataOffset = std::size_t(gpu::kJpegOutHeaderWords) * 4;
+    if (total == 0 || total > out.size() - dataOffset) {
+        error = "GPU JPEG encoder produced " + std::to_string(total) + " bytes";
+        return false;
+    }
+    jpeg::writeHeader(jpeg, width, height, quality, gpu::kJpegRestartMcus);
+    const std::size_t head = jpeg.size();
+    jpeg.resize(head + total + 2);
+    std::memcpy(jpeg.data() + head, out.data() + dataOffset, total);
+    jpeg[head + total] = 0xFF;
+    jpeg[head + total + 1] = 0xD9;  // EOI
+    return true;
+}
+
+}  // namespace bodhi::render
