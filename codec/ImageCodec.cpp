@@ -73,21 +73,27 @@ private:
 
 }  // namespace
 
+std::span<const std::uint8_t> encodeJpegView(std::span<const std::uint8_t> rgba, int width,
+                                             int height, int quality) {
+    checkSize(rgba.size(), width, height, 4);
+    // TurboJPEG's own worst-case bound, so it never reallocates (TJFLAG_NOREALLOC).
+    thread_local std::vector<unsigned char> buffer;
+    const unsigned long bound = tjBufSize(width, height, TJSAMP_420);
+    if (bound == static_cast<unsigned long>(-1)) throw CodecError("JPEG size out of range");
+    if (buffer.size() < bound) buffer.resize(bound);
+    unsigned char* out = buffer.data();
+    unsigned long size = bound;
+    const int q = std::clamp(quality, 1, 100);
+    if (tjCompress2(threadCompressor(), rgba.data(), width, 0, height, TJPF_RGBA, &out, &size,
+                    TJSAMP_420, q, TJFLAG_FASTDCT | TJFLAG_NOREALLOC) != 0)
+        throw CodecError("JPEG encode failed: " + std::string(tjGetErrorStr2(threadCompressor())));
+    return {buffer.data(), size};
+}
+
 std::vector<std::uint8_t> encodeJpeg(std::span<const std::uint8_t> rgba, int width, int height,
                                      int quality) {
-    checkSize(rgba.size(), width, height, 4);
-    unsigned char* out = nullptr;
-    unsigned long size = 0;
-    int q = std::clamp(quality, 1, 100);
-    if (tjCompress2(threadCompressor(), rgba.data(), width, 0, height, TJPF_RGBA, &out, &size,
-                    TJSAMP_420, q, TJFLAG_FASTDCT) != 0) {
-        std::string msg = tjGetErrorStr2(threadCompressor());
-        tjFree(out);
-        throw CodecError("JPEG encode failed: " + msg);
-    }
-    std::vector<std::uint8_t> bytes(out, out + size);
-    tjFree(out);
-    return bytes;
+    const auto view = encodeJpegView(rgba, width, height, quality);
+    return {view.begin(), view.end()};
 }
 
 std::vector<std::uint8_t> encodePng(std::span<const std::uint8_t> rgba, int width, int height) {

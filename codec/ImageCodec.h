@@ -16,6 +16,10 @@ struct CodecError : std::runtime_error {
 /// RGBA8 rows top to bottom -> baseline JPEG, 4:2:0. Thread-safe (one TurboJPEG handle a thread).
 std::vector<std::uint8_t> encodeJpeg(std::span<const std::uint8_t> rgba, int width, int height,
                                      int quality);
+/// The same into this thread's reused buffer: the view stays valid until the thread's next
+/// encodeJpegView(). No allocation once the buffer has grown to the largest frame.
+std::span<const std::uint8_t> encodeJpegView(std::span<const std::uint8_t> rgba, int width,
+                                             int height, int quality);
 /// RGBA8 rows top to bottom -> PNG (RGBA).
 std::vector<std::uint8_t> encodePng(std::span<const std::uint8_t> rgba, int width, int height);
 /// Linear float RGBA rows top to bottom -> OpenEXR (half channels would lose data: stored as FLOAT,

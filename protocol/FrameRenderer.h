@@ -45,9 +45,9 @@ public:
     /// first waits for the oldest. Default: renders synchronously and calls `done` at once.
     virtual void submit(const FrameDesc& desc, FrameDone done) { done(render(desc)); }
     /// Completes every frame the GPU has finished, running their callbacks in submit order.
-    /// With `block`, first waits for the oldest frame if none is finished. Returns how many.
-    virtual std::size_t poll(bool block = false) {
-        (void)block;
+    /// If none is finished, first waits up to `waitMs` for the oldest. Returns how many.
+    virtual std::size_t poll(double waitMs = 0.0) {
+        (void)waitMs;
         return 0;
     }
     virtual std::size_t framesInFlight() const { return 0; }

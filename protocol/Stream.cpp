@@ -88,6 +88,16 @@ std::array<std::uint8_t, kFrameHeaderSize> encodeFrameHeader(const FrameHeader& 
     return out;
 }
 
+std::vector<std::uint8_t> frameMessage(FrameHeader h, std::span<const std::uint8_t> payload) {
+    h.payloadSize = static_cast<std::uint32_t>(payload.size());
+    const auto header = encodeFrameHeader(h);
+    // Sized up front and filled with memcpy (GCC 12 misreports reserve+insert).
+    std::vector<std::uint8_t> msg(header.size() + payload.size());
+    std::memcpy(msg.data(), header.data(), header.size());
+    if (!payload.empty()) std::memcpy(msg.data() + header.size(), payload.data(), payload.size());
+    return msg;
+}
+
 std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> in) {
     if (in.size() < kFrameHeaderSize) return std::nullopt;
     if (std::memcmp(in.data(), kFrameMagic.data(), 4) != 0) return std::nullopt;

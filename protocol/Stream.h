@@ -8,6 +8,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -42,6 +43,8 @@ struct FrameHeader {
 };
 
 std::array<std::uint8_t, kFrameHeaderSize> encodeFrameHeader(const FrameHeader& h);
+/// One binary WebSocket message: the header (payloadSize set from `payload`) then the payload.
+std::vector<std::uint8_t> frameMessage(FrameHeader h, std::span<const std::uint8_t> payload);
 /// nullopt when the bytes are too short, the magic is wrong or a field is out of range.
 std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> bytes);
 

@@ -62,7 +62,8 @@ std::string sanityError(const protocol::FrameDesc& d) {
 }  // namespace
 
 struct Renderer::Impl {
-    static constexpr std::size_t kGpuJpeg = ~std::size_t(0);  ///< Slot::offsets: GPU-encoded
+    static constexpr std::size_t kGpuJpeg = ~std::size_t(0);
+    static constexpr double kWaitMs = 10'000.0;  ///< a wait that must end: a lost GPU, not a slow one  ///< Slot::offsets: GPU-encoded
     /// One frame in flight: its readback buffers stay untouched until its fence signals.
     struct Slot {
         gl::Fence fence;
@@ -95,13 +96,13 @@ struct Renderer::Impl {
     std::deque<Slot*> inFlight;  ///< oldest first
 
     void submit(const protocol::FrameDesc& desc, FrameDone done);
-    std::size_t poll(bool block);
+    std::size_t poll(double waitMs);
     void complete(Slot& slot);
     void readRaw(Stage s, const FrameSetup& setup, protocol::StageImage& img);
 
     ~Impl() {
         // Finish what is in flight (its callbacks still run), before the context goes.
-        while (!inFlight.empty()) poll(true);
+        while (!inFlight.empty()) poll(kWaitMs);
     }
 
 
@@ -308,12 +309,12 @@ void Renderer::Impl::complete(Slot& slot) {
     if (done) done(std::move(image));
 }
 
-std::size_t Renderer::Impl::poll(bool block) {
+std::size_t Renderer::Impl::poll(double waitMs) {
     std::size_t n = 0;
     while (!inFlight.empty()) {
         Slot& slot = *inFlight.front();
-        // Only the first wait of a blocking poll may sleep; the rest just look.
-        const std::uint64_t timeout = block && n == 0 ? std::uint64_t(10'000'000'000) : 0;
+        // Only the first wait may sleep; the rest just look.
+        const std::uint64_t timeout = n == 0 && waitMs > 0 ? std::uint64_t(waitMs * 1e6) : 0;
         if (!slot.fence.wait(timeout)) break;
         inFlight.pop_front();
         complete(slot);
@@ -335,7 +336,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
     };
     if (auto err = sanityError(desc); !err.empty()) return failNow(err);
     // A free slot: the ring is full only when the caller submits faster than the GPU finishes.
-    while (inFlight.size() >= slots.size()) poll(true);
+    while (inFlight.size() >= slots.size()) poll(kWaitMs);
     Slot* slot = nullptr;
     for (auto& s : slots)
         if (!s.busy) slot = &s;
@@ -402,7 +403,7 @@ void Renderer::submit(const protocol::FrameDesc& desc, FrameDone done) {
     mImpl->submit(desc, std::move(done));
 }
 
-std::size_t Renderer::poll(bool block) { return mImpl->poll(block); }
+std::size_t Renderer::poll(double waitMs) { return mImpl->poll(waitMs); }
 std::size_t Renderer::framesInFlight() const { return mImpl->inFlight.size(); }
 std::size_t Renderer::maxFramesInFlight() const { return mImpl->slots.size(); }
 
@@ -418,7 +419,7 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
         result = std::move(img);
         finished = true;
     });
-    while (!finished) mImpl->poll(true);
+    while (!finished) mImpl->poll(kWaitMs);
     return result;
 }
 

@@ -36,7 +36,7 @@ public:
     protocol::FrameImage render(const protocol::FrameDesc& desc) override;
     protocol::RendererInfo info() const override;
     void submit(const protocol::FrameDesc& desc, FrameDone done) override;
-    std::size_t poll(bool block = false) override;
+    std::size_t poll(double waitMs = 0.0) override;
     std::size_t framesInFlight() const override;
     std::size_t maxFramesInFlight() const override;
     bool setGpuJpeg(bool on) override;

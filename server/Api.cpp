@@ -188,6 +188,17 @@ Response Api::info() const {
     nlohmann::json scenes = nlohmann::json::array();
     for (const auto& e : table.entries())
         if (table.find(e.scene) == &e) scenes.push_back(e.scene);
+    // Which encoder makes the frames: the GPU one for JPEG finals when the renderer has it.
+    nlohmann::json counts = nlohmann::json::object();
+    for (std::size_t e = 0; e < protocol::kEncoderNames.size(); ++e)
+        counts[std::string(protocol::kEncoderNames[e])] =
+            mMetrics.encoded(static_cast<protocol::Encoder>(e));
+    j["encoder"] = {{"jpeg", mService.gpuJpeg() ? "gpu_jpeg" : "turbojpeg"},
+                    {"gpu_jpeg_available", i.gpuJpeg},
+                    {"gpu_jpeg_note", i.gpuJpegNote},
+                    {"last_frame", protocol::encoderName(mMetrics.lastEncoder())},
+                    {"stages_encoded", counts},
+                    {"cpu_threads", mPool.threads()}};
     j["auto_quality"] = {{"loaded", table.loaded()},
                          {"source", table.source()},
                          {"scenes", scenes},
@@ -228,58 +239,46 @@ void Api::render(const Request& req, const Responder& done) {
     }
     const protocol::Stage stage = desc.stages.front();
     const protocol::ImageFormat format = desc.format;
-    const int quality = desc.jpegQuality;
-    const int w = desc.width, h = desc.height;
     const std::string qualityMode = desc.autoQuality ? "auto" : "request";
     const std::string settings = protocol::describeQuality(desc);
     // `done` is copied, not moved: if renderOnce throws, handle() still answers through it.
-    mService.renderOnce(std::move(desc), [=, this](
-                                             std::shared_ptr<protocol::FrameImage> image) {
-        // Encoding runs on the pool: the render thread goes straight back to the GPU.
-        mPool.post([=, this, image = std::move(image)] {
-            try {
-                if (!image->ok())
-                    throw ApiError(500, "render_failed", image->error.substr(0, 512));
-                const protocol::StageImage* st = nullptr;
-                for (const auto& s : image->stages)
-                    if (s.stage == stage) st = &s;
-                if (!st || st->width != w || st->height != h)
-                    throw ApiError(500, "render_failed", "renderer did not produce the stage");
-                const auto t0 = std::chrono::steady_clock::now();
-                const auto bytes = encodeStage(*st, format, quality);
-                const double encodeMs = std::chrono::duration<double, std::milli>(
-                                            std::chrono::steady_clock::now() - t0).count();
-                mMetrics.addEncode(encodeMs);
-                auto cached = std::make_shared<CachedFrame>();
-                cached->contentType = std::string(protocol::formatMime(format));
-                cached->body.assign(bytes.begin(), bytes.end());
-                std::string passes;
-                for (const auto& p : image->passes) {
-                    if (!passes.empty()) passes += ',';
-                    passes += p.name + "=" + ms(p.gpuMs);
-                }
-                cached->headers = {{"X-Bodhi-Gpu-Ms", passes},
-                                   {"X-Bodhi-Gpu-Total-Ms", ms(image->gpuTotalMs)},
-                                   {"X-Bodhi-Readback-Ms", ms(image->readbackMs)},
-                                   {"X-Bodhi-Render-Ms", ms(image->cpuMs)},
-                                   {"X-Bodhi-Encode-Ms", ms(encodeMs)},
-                                   {"X-Bodhi-Frame-Id", std::to_string(image->frameId)},
-                                   {"X-Bodhi-Stage", std::string(protocol::stageName(stage))},
-                                   {"X-Bodhi-Quality", qualityMode},
-                                   {"X-Bodhi-Quality-Settings", settings}};
-                mCache.put(key, cached);
-                Response r;
-                r.contentType = cached->contentType;
-                r.body = cached->body;
-                r.headers = cached->headers;
-                r.headers.emplace_back("ETag", etag);
-                r.headers.emplace_back("X-Bodhi-Cache", "miss");
-                mMetrics.bytesSent += r.body.size();
-                done(std::move(r));
-            } catch (...) {
-                done(errorResponse(toApiError(std::current_exception())));
+    // The render thread renders; an encode thread encodes (FrameEncoder) and answers here.
+    mService.renderOnce(std::move(desc), [=, this](RenderResult result) {
+        try {
+            if (result.error) std::rethrow_exception(result.error);
+            const protocol::FrameImage& image = *result.image;
+            auto cached = std::make_shared<CachedFrame>();
+            cached->contentType = std::string(protocol::formatMime(format));
+            cached->body = std::move(result.bytes);
+            std::string passes;
+            for (const auto& p : image.passes) {
+                if (!passes.empty()) passes += ',';
+                passes += p.name + "=" + ms(p.gpuMs);
             }
-        });
+            cached->headers = {{"X-Bodhi-Gpu-Ms", passes},
+                               {"X-Bodhi-Gpu-Total-Ms", ms(image.gpuTotalMs)},
+                               {"X-Bodhi-Readback-Ms", ms(image.readbackMs)},
+                               {"X-Bodhi-Render-Ms", ms(image.cpuMs)},
+                               {"X-Bodhi-Frame-Latency-Ms", ms(image.latencyMs)},
+                               {"X-Bodhi-Encode-Ms", ms(result.encoded.encodeMs)},
+                               {"X-Bodhi-Encoder",
+                                std::string(protocol::encoderName(result.encoded.encoder))},
+                               {"X-Bodhi-Frame-Id", std::to_string(image.frameId)},
+                               {"X-Bodhi-Stage", std::string(protocol::stageName(stage))},
+                               {"X-Bodhi-Quality", qualityMode},
+                               {"X-Bodhi-Quality-Settings", settings}};
+            mCache.put(key, cached);
+            Response r;
+            r.contentType = cached->contentType;
+            r.body = cached->body;
+            r.headers = cached->headers;
+            r.headers.emplace_back("ETag", etag);
+            r.headers.emplace_back("X-Bodhi-Cache", "miss");
+            mMetrics.bytesSent += r.body.size();
+            done(std::move(r));
+        } catch (...) {
+            done(errorResponse(toApiError(std::current_exception())));
+        }
     });
 }
 

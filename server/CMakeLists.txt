@@ -3,6 +3,7 @@
 add_library(bodhi_server STATIC
   Api.cpp
   EncodePool.cpp
+  FrameEncoder.cpp
   Http.cpp
   Metrics.cpp
   Net.cpp

@@ -1,30 +1,31 @@
 #include "server/EncodePool.h"
 
-#include "codec/ImageCodec.h"
+#include <algorithm>
 
 namespace bodhi::server {
 
 EncodePool::EncodePool(int threads) {
-    for (int i = 0; i < threads; ++i) mThreads.emplace_back([this] { run(); });
+    for (int i = 0; i < std::max(1, threads); ++i) mThreads.emplace_back([this] { run(); });
 }
 
 EncodePool::~EncodePool() { stop(); }
 
-void EncodePool::post(std::function<void()> job) {
+bool EncodePool::post(EncodeLane lane, std::function<void()> job) {
     {
         std::lock_guard lock(mMutex);
-        if (mStop) return;
-        mJobs.push_back(std::move(job));
+        if (mStop) return false;  // `job` dies with this frame, outside the lock
+        mLanes[static_cast<std::size_t>(lane)].push_back(std::move(job));
     }
     mCv.notify_one();
+    return true;
 }
 
 void EncodePool::stop() {
-    std::deque<std::function<void()>> dropped;
+    std::array<std::deque<std::function<void()>>, 2> dropped;
     {
         std::lock_guard lock(mMutex);
         mStop = true;
-        dropped.swap(mJobs);
+        dropped.swap(mLanes);
     }
     mCv.notify_all();
     for (auto& t : mThreads)
@@ -34,7 +35,12 @@ void EncodePool::stop() {
 
 std::size_t EncodePool::queued() const {
     std::lock_guard lock(mMutex);
-    return mJobs.size();
+    return mLanes[0].size() + mLanes[1].size();
+}
+
+std::uint64_t EncodePool::jobsThrown() const {
+    std::lock_guard lock(mMutex);
+    return mThrown;
 }
 
 void EncodePool::run() {
@@ -42,24 +48,28 @@ void EncodePool::run() {
         std::function<void()> job;
         {
             std::unique_lock lock(mMutex);
-            mCv.wait(lock, [&] { return mStop || !mJobs.empty(); });
+            mCv.wait(lock, [&] { return mStop || !mLanes[0].empty() || !mLanes[1].empty(); });
             if (mStop) return;
-            job = std::move(mJobs.front());
-            mJobs.pop_front();
+            // Alternate: take from the lane whose turn it is if it has work, else the other.
+            std::size_t lane = mNextLane;
+            if (mLanes[lane].empty()) lane = 1 - lane;
+            job = std::move(mLanes[lane].front());
+            mLanes[lane].pop_front();
+            mNextLane = 1 - lane;
         }
-        job();  // jobs catch their own errors: a throw here would end the process
+        try {
+            job();
+        } catch (...) {
+            std::lock_guard lock(mMutex);
+            ++mThrown;
+        }
+        job = nullptr;  // captures (connections, frames) released before the next wait
     }
 }
 
-std::vector<std::uint8_t> encodeStage(const protocol::StageImage& s, protocol::ImageFormat format,
-                                      int jpegQuality) {
-    using protocol::ImageFormat;
-    switch (format) {
-        case ImageFormat::Png: return codec::encodePng(s.rgba8, s.width, s.height);
-        case ImageFormat::Exr: return codec::encodeExr(s.rgba32f, s.width, s.height);
-        case ImageFormat::Jpeg: break;
-    }
-    return codec::encodeJpeg(s.rgba8, s.width, s.height, jpegQuality);
+int defaultEncodeThreads(int ioThreads) {
+    const int hw = static_cast<int>(std::thread::hardware_concurrency());
+    return std::max(1, hw - 1 - std::max(0, ioThreads));
 }
 
 }  // namespace bodhi::server

@@ -17,12 +17,24 @@ void Metrics::addFrame(const protocol::FrameImage& f) {
     ++mRenderCpuMs.count;
     mGpuTotalMs.total += f.gpuTotalMs;
     ++mGpuTotalMs.count;
+    mLatencyMs.total += f.latencyMs;
+    ++mLatencyMs.count;
 }
 
-void Metrics::addEncode(double ms) {
+void Metrics::addEncode(protocol::Encoder encoder, double ms, std::size_t bytes) {
+    const auto i = static_cast<std::size_t>(encoder);
+    mLastEncoder = encoder;
     std::lock_guard lock(mMutex);
     mEncodeMs.total += ms;
     ++mEncodeMs.count;
+    mEncoderMs[i].total += ms;
+    ++mEncoderMs[i].count;
+    mEncoderBytes[i] += bytes;
+}
+
+std::uint64_t Metrics::encoded(protocol::Encoder e) const {
+    std::lock_guard lock(mMutex);
+    return mEncoderMs[static_cast<std::size_t>(e)].count;
 }
 
 std::string Metrics::prometheus(std::size_t sessions) const {
@@ -69,6 +81,26 @@ std::string Metrics::prometheus(std::size_t sessions) const {
     summary("bodhi_readback_ms", "pixel readback milliseconds per frame", mReadbackMs);
     summary("bodhi_render_cpu_ms", "wall milliseconds of the render call", mRenderCpuMs);
     summary("bodhi_encode_ms", "milliseconds per encoded stage image", mEncodeMs);
+    summary("bodhi_frame_latency_ms", "milliseconds from submit to the frame back on the CPU",
+            mLatencyMs);
+    o << "# HELP bodhi_encoded_total stage images encoded, by encoder\n"
+         "# TYPE bodhi_encoded_total counter\n";
+    for (std::size_t i = 0; i < mEncoderMs.size(); ++i)
+        o << "bodhi_encoded_total{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
+          << mEncoderMs[i].count << '\n';
+    o << "# HELP bodhi_encoded_bytes_total encoded bytes, by encoder\n"
+         "# TYPE bodhi_encoded_bytes_total counter\n";
+    for (std::size_t i = 0; i < mEncoderBytes.size(); ++i)
+        o << "bodhi_encoded_bytes_total{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
+          << mEncoderBytes[i] << '\n';
+    o << "# HELP bodhi_encoder_ms milliseconds per stage image, by encoder\n"
+         "# TYPE bodhi_encoder_ms summary\n";
+    for (std::size_t i = 0; i < mEncoderMs.size(); ++i) {
+        o << "bodhi_encoder_ms_sum{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
+          << mEncoderMs[i].total << '\n';
+        o << "bodhi_encoder_ms_count{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
+          << mEncoderMs[i].count << '\n';
+    }
     return o.str();
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // Counters for GET /metrics (Prometheus text format). Updated from any thread: plain atomics for
 // counters, a mutex only around the per-pass timing map.
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <map>
@@ -29,7 +30,11 @@ public:
     std::atomic<std::int64_t> pendingBytes{0};   ///< their bytes: bounded by 2 frames a socket
 
     void addFrame(const protocol::FrameImage& f);
-    void addEncode(double ms);
+    /// One stage image encoded by `encoder` in `ms`, `bytes` long.
+    void addEncode(protocol::Encoder encoder, double ms, std::size_t bytes);
+    /// Encoder of the most recent stage encoded, and how many stages each encoder made.
+    protocol::Encoder lastEncoder() const { return mLastEncoder.load(); }
+    std::uint64_t encoded(protocol::Encoder e) const;
     std::string prometheus(std::size_t sessions) const;
 
 private:
@@ -39,7 +44,10 @@ private:
     };
     mutable std::mutex mMutex;
     std::map<std::string, Sum> mPassGpuMs;
-    Sum mReadbackMs, mRenderCpuMs, mEncodeMs, mGpuTotalMs;
+    Sum mReadbackMs, mRenderCpuMs, mEncodeMs, mGpuTotalMs, mLatencyMs;
+    std::array<Sum, protocol::kEncoderNames.size()> mEncoderMs{};
+    std::array<std::uint64_t, protocol::kEncoderNames.size()> mEncoderBytes{};
+    std::atomic<protocol::Encoder> mLastEncoder{protocol::Encoder::TurboJpeg};
 };
 
 }  // namespace bodhi::server

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <cstring>
 #include <future>
 #include <random>
 
@@ -17,13 +16,8 @@ using protocol::FrameImage;
 
 namespace {
 
-// Frames of one session may be encoding at once; more would only queue behind the encoder.
+// Frames of one session in flight at once (on the GPU or encoding); more would only queue.
 constexpr int kMaxEncodesPerSession = 2;
-
-double msSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-        .count();
-}
 
 std::string errorText(const ApiError& e) {
     nlohmann::json j = nlohmann::json::parse(errorJson(e));
@@ -49,6 +43,7 @@ RenderService::RenderService(const ServerConfig& config, RendererFactory factory
       mFactory(std::move(factory)),
       mMetrics(metrics),
       mPool(pool),
+      mEncoder(metrics),
       mAutoQuality(protocol::AutoQualityTable::load(config.autoQualityFile.empty()
                                                         ? protocol::defaultAutoQualityPath()
                                                         : config.autoQualityFile)) {
@@ -70,6 +65,7 @@ void RenderService::start() {
         try {
             mRenderer = mFactory(mConfig.gpu, mConfig.scene);
             if (!mRenderer) throw std::runtime_error("renderer factory returned null");
+            mGpuJpeg = mConfig.gpuJpeg && mRenderer->setGpuJpeg(true);
             mInfo = mRenderer->info();
         } catch (...) {
             mRenderer.reset();
@@ -325,45 +321,112 @@ std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::tim
     return nullptr;
 }
 
+namespace {
+// With frames on the GPU and nothing to submit, the render thread sleeps in the fence wait this
+// long at a time, so new input is picked up within it.
+constexpr double kPollWaitMs = 0.5;
+}  // namespace
+
 void RenderService::loop() {
     std::unique_lock lock(mMutex);
     auto nextExpiry = Clock::now();
     while (!mStop) {
+        // Finished frames first: their callbacks take mMutex themselves.
+        lock.unlock();
+        mRenderer->poll(0.0);
+        lock.lock();
+        if (mStop) break;
         const auto now = Clock::now();
         if (now >= nextExpiry) {
             expireIdle(now);
             nextExpiry = now + std::chrono::seconds(1);
         }
         auto wakeAt = nextExpiry;
-        std::shared_ptr<Session> due;
-        // Alternate between stateless jobs and sessions so neither kind starves the other.
-        if (mJobs.empty() || !mPreferJob) due = pickDueSession(now, wakeAt);
-        if (!due && !mJobs.empty()) {
-            Job job = std::move(mJobs.front());
-            mJobs.pop_front();
-            mPreferJob = false;
-            lock.unlock();
-            auto image = std::make_shared<FrameImage>(mRenderer->render(job.desc));
-            image->frameId = mNextFrameId++;  // only this thread touches the counter
-            ++mMetrics.framesRendered;
-            if (!image->ok()) ++mMetrics.renderErrors;
-            mMetrics.addFrame(*image);
-            try {
-                job.done(std::move(image));
-            } catch (...) {
-                // A completion must not take down the render thread; it reports its own errors.
+        const std::size_t inFlight = mRenderer->framesInFlight();
+        if (inFlight < mRenderer->maxFramesInFlight()) {
+            std::shared_ptr<Session> due;
+            // Alternate between stateless jobs and sessions so neither kind starves the other.
+            if (mJobs.empty() || !mPreferJob) due = pickDueSession(now, wakeAt);
+            if (!due && !mJobs.empty()) {
+                Job job = std::move(mJobs.front());
+                mJobs.pop_front();
+                mPreferJob = false;
+                lock.unlock();
+                submitJob(std::move(job));
+                lock.lock();
+                continue;
             }
-            job = {};  // release captures (connections) outside the lock
-            lock.lock();
-            continue;
+            if (due) {
+                mPreferJob = true;
+                renderSession(due, lock);
+                continue;
+            }
         }
-        if (due) {
-            mPreferJob = true;
-            renderSession(due, lock);
+        if (inFlight > 0) {
+            lock.unlock();
+            mRenderer->poll(kPollWaitMs);
+            lock.lock();
             continue;
         }
         mCv.wait_until(lock, wakeAt);
     }
+    lock.unlock();
+    // Frames still on the GPU complete (their encodes are dropped by the stopping pool).
+    while (mRenderer->framesInFlight() > 0) mRenderer->poll(1000.0);
+    lock.lock();
+}
+
+std::shared_ptr<FrameImage> RenderService::account(FrameImage frame) {
+    auto image = std::make_shared<FrameImage>(std::move(frame));
+    image->frameId = mNextFrameId++;  // only the render thread touches the counter
+    ++mMetrics.framesRendered;
+    if (!image->ok()) ++mMetrics.renderErrors;
+    mMetrics.addFrame(*image);
+    return image;
+}
+
+void RenderService::submitJob(Job job) {
+    const protocol::ImageFormat format = job.desc.format;
+    const int quality = job.desc.jpegQuality;
+    const protocol::Stage stage = job.desc.stages.empty() ? protocol::Stage::Final
+                                                          : job.desc.stages.front();
+    const int w = job.desc.width, h = job.desc.height;
+    auto done = std::make_shared<RenderDone>(std::move(job.done));
+    mRenderer->submit(job.desc, [=, this](FrameImage frame) {
+        auto image = account(std::move(frame));
+        // Encoding runs on the pool: the render thread goes straight back to the GPU.
+        const bool queued = mPool.post(EncodeLane::Rest, [=, this] {
+            RenderResult r;
+            try {
+                if (!image->ok())
+                    throw ApiError(500, "render_failed", image->error.substr(0, 512));
+                const protocol::StageImage* st = nullptr;
+                for (const auto& s : image->stages)
+                    if (s.stage == stage) st = &s;
+                if (!st || st->width != w || st->height != h)
+                    throw ApiError(500, "render_failed", "renderer did not produce the stage");
+                try {
+                    r.encoded = mEncoder.encode(*st, format, quality, [&](auto bytes) {
+                        r.bytes.assign(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+                    });
+                } catch (const std::exception& e) {
+                    throw ApiError(500, "encode_failed", e.what());
+                }
+                image->stages.clear();  // the pixels are the big part: free them now
+            } catch (...) {
+                r.error = std::current_exception();
+            }
+            r.image = image;
+            (*done)(std::move(r));
+        });
+        if (!queued) {
+            RenderResult r;
+            r.image = image;
+            r.error = std::make_exception_ptr(
+                ApiError(503, "unavailable", "server stopping", {}, 1));
+            (*done)(std::move(r));
+        }
+    });
 }
 
 void RenderService::renderSession(const std::shared_ptr<Session>& s,
@@ -387,33 +450,43 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
     ++s->framesRendered;
     lock.unlock();
 
-    std::shared_ptr<FrameImage> image;
+    auto onFrame = [this, id, seq, fmt = desc.format, q = desc.jpegQuality,
+                    sinks](FrameImage frame) mutable {
+        auto image = account(std::move(frame));
+        if (!image->ok()) {
+            const std::string text =
+                errorText(ApiError(500, "render_failed", image->error.substr(0, 512)));
+            for (auto& sink : sinks) sink->sendText(text);
+            sessionFrameDone(id);
+            return;
+        }
+        if (!mPool.post(EncodeLane::Session, [this, id, image, fmt, q, seq, sinks]() mutable {
+                encodeAndDeliver(id, std::move(image), fmt, q, seq, std::move(sinks));
+            }))
+            sessionFrameDone(id);
+    };
     try {
         // Checked when the desc was accepted, and the table never changes: this cannot throw,
         // but a render thread must not die of it if it ever did.
         applyAutoQuality(desc);
-        image = std::make_shared<FrameImage>(mRenderer->render(desc));
     } catch (const std::exception& e) {
-        image = std::make_shared<FrameImage>();
-        image->error = e.what();
-    }
-    image->frameId = mNextFrameId++;
-    ++mMetrics.framesRendered;
-    mMetrics.addFrame(*image);
-    if (!image->ok()) {
-        ++mMetrics.renderErrors;
-        const std::string text =
-            errorText(ApiError(500, "render_failed", image->error.substr(0, 512)));
-        for (auto& sink : sinks) sink->sendText(text);
+        FrameImage failed;
+        failed.error = e.what();
+        onFrame(std::move(failed));
         lock.lock();
-        --s->encodesInFlight;
         return;
     }
-    mPool.post([this, id, image, fmt = desc.format, q = desc.jpegQuality, seq,
-                sinks = std::move(sinks)]() mutable {
-        encodeAndDeliver(id, std::move(image), fmt, q, seq, std::move(sinks));
-    });
+    mRenderer->submit(desc, std::move(onFrame));
     lock.lock();
+}
+
+void RenderService::sessionFrameDone(const std::string& sessionId) {
+    {
+        std::lock_guard lock(mMutex);
+        if (auto it = mSessions.find(sessionId); it != mSessions.end())
+            --it->second->encodesInFlight;
+    }
+    mCv.notify_all();
 }
 
 void RenderService::encodeAndDeliver(std::string sessionId,
@@ -425,48 +498,22 @@ void RenderService::encodeAndDeliver(std::string sessionId,
     frame->frameId = image->frameId;
     frame->inputSeq = inputSeq;
     std::string failure;
-    const auto serverUs = static_cast<std::uint64_t>(
+    protocol::FrameHeader base;
+    base.frameId = image->frameId;
+    base.inputSeq = inputSeq;
+    base.gpuMs = static_cast<float>(image->gpuTotalMs);
+    base.readbackMs = static_cast<float>(image->readbackMs);
+    base.renderCpuMs = static_cast<float>(image->cpuMs);
+    base.serverTimeUs = static_cast<std::uint64_t>(
         std::chrono::duration_cast<std::chrono::microseconds>(
             Clock::now().time_since_epoch()).count());
     try {
-        for (const auto& st : image->stages) {
-            const auto t0 = Clock::now();
-            std::vector<std::uint8_t> payload = encodeStage(st, format, jpegQuality);
-            const double encodeMs = msSince(t0);
-            mMetrics.addEncode(encodeMs);
-            protocol::FrameHeader h;
-            h.frameId = image->frameId;
-            h.inputSeq = inputSeq;
-            h.stage = st.stage;
-            h.format = format;
-            h.stageCount = static_cast<std::uint16_t>(image->stages.size());
-            h.width = static_cast<std::uint32_t>(st.width);
-            h.height = static_cast<std::uint32_t>(st.height);
-            h.gpuMs = static_cast<float>(image->gpuTotalMs);
-            h.readbackMs = static_cast<float>(image->readbackMs);
-            h.encodeMs = static_cast<float>(encodeMs);
-            h.renderCpuMs = static_cast<float>(image->cpuMs);
-            h.payloadSize = static_cast<std::uint32_t>(payload.size());
-            h.serverTimeUs = serverUs;
-            const auto header = protocol::encodeFrameHeader(h);
-            // Sized up front and filled with memcpy (GCC 12 misreports reserve+insert).
-            auto msg = std::make_shared<std::vector<std::uint8_t>>(header.size() + payload.size());
-            std::memcpy(msg->data(), header.data(), header.size());
-            if (!payload.empty())
-                std::memcpy(msg->data() + header.size(), payload.data(), payload.size());
-            frame->bytes += msg->size();
-            frame->messages.push_back(std::move(msg));
-        }
+        frame->messages = mEncoder.messages(*image, format, jpegQuality, base, frame->bytes);
     } catch (const std::exception& e) {
         failure = e.what();
     }
     image.reset();  // the raw pixels are the big part: free them before the sockets take over
-    {
-        std::lock_guard lock(mMutex);
-        if (auto it = mSessions.find(sessionId); it != mSessions.end())
-            --it->second->encodesInFlight;
-    }
-    mCv.notify_all();
+    sessionFrameDone(sessionId);
     if (!failure.empty()) {
         const std::string text = errorText(ApiError(500, "encode_failed", failure));
         for (auto& sink : sinks) sink->sendText(text);

@@ -21,6 +21,7 @@
 #include "protocol/AutoQualityTable.h"
 #include "protocol/FrameRenderer.h"
 #include "server/EncodePool.h"
+#include "server/FrameEncoder.h"
 #include "server/Metrics.h"
 #include "server/Serve.h"
 #include "server/ServerConfig.h"
@@ -60,9 +61,18 @@ struct SessionInfo {
 };
 nlohmann::json toJson(const SessionInfo& s);
 
+/// What a stateless (REST) render hands back, on an encode thread.
+struct RenderResult {
+    /// Timings, passes and frame id; its pixels are already released.
+    std::shared_ptr<const protocol::FrameImage> image;
+    EncodedStage encoded;    ///< the desc's one stage
+    std::string bytes;       ///< its encoded file
+    std::exception_ptr error;  ///< set (an ApiError) when the render or the encode failed
+};
+
 class RenderService {
 public:
-    using RenderDone = std::function<void(std::shared_ptr<protocol::FrameImage>)>;
+    using RenderDone = std::function<void(RenderResult)>;
 
     RenderService(const ServerConfig& config, RendererFactory factory, Metrics& metrics,
                   EncodePool& pool);
@@ -87,9 +97,12 @@ public:
     /// Sessions keep "quality": "auto" and are applied at each render, so a GET shows "auto".
     void applyAutoQuality(protocol::FrameDesc& desc) const;
 
-    /// Queues a stateless render; `done` runs on the render thread. Throws ApiError 503 when the
-    /// queue is full.
+    /// Queues a stateless render of the desc's one stage; `done` runs on an encode thread (or,
+    /// when the server is stopping, wherever the frame was dropped). Throws ApiError 503 when
+    /// the queue is full.
     void renderOnce(protocol::FrameDesc desc, RenderDone done);
+    /// Whether JPEG frames' final stage is encoded by the renderer's GPU encoder.
+    bool gpuJpeg() const { return mGpuJpeg; }
 
     /// `descPatch` may be null (defaults). Throws ApiError 503 over the session limit.
     SessionInfo createSession(const nlohmann::json* descPatch, double fps,
@@ -133,9 +146,13 @@ private:
     void loop();
     std::shared_ptr<Session> pickDueSession(Clock::time_point now, Clock::time_point& wake);
     void renderSession(const std::shared_ptr<Session>& s, std::unique_lock<std::mutex>& lock);
+    void submitJob(Job job);
+    /// Every finished frame, REST or session, passes here first (render thread).
+    std::shared_ptr<protocol::FrameImage> account(protocol::FrameImage image);
     void encodeAndDeliver(std::string sessionId, std::shared_ptr<protocol::FrameImage> image,
                           protocol::ImageFormat format, int jpegQuality, std::uint64_t inputSeq,
                           std::vector<std::shared_ptr<FrameSink>> sinks);
+    void sessionFrameDone(const std::string& sessionId);
     void expireIdle(Clock::time_point now);
     SessionInfo snapshot(const Session& s) const;
     std::string newId();
@@ -144,7 +161,9 @@ private:
     RendererFactory mFactory;
     Metrics& mMetrics;
     EncodePool& mPool;
+    FrameEncoder mEncoder;
     protocol::RendererInfo mInfo;
+    bool mGpuJpeg = false;
     const protocol::AutoQualityTable mAutoQuality;  ///< immutable: read from any thread
 
     mutable std::mutex mMutex;

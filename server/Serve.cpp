@@ -25,7 +25,8 @@ namespace net = boost::asio;
 struct Server::Impl {
     Impl(ServerConfig c, RendererFactory f)
         : config(std::move(c)),
-          pool(config.encodeThreads),
+          pool(config.encodeThreads > 0 ? config.encodeThreads
+                                        : defaultEncodeThreads(config.ioThreads)),
           service(config, std::move(f), metrics, pool),
           api(config, service, pool, metrics),
           services{config, api, service, metrics},

@@ -87,8 +87,15 @@ const std::vector<Option>& options() {
          stringField(&ServerConfig::autoQualityFile)},
         {"--io-threads", "BODHI_IO_THREADS", "network threads (2)",
          intField(&ServerConfig::ioThreads, 1, 64)},
-        {"--encode-threads", "BODHI_ENCODE_THREADS", "image encoder threads (2)",
-         intField(&ServerConfig::encodeThreads, 1, 64)},
+        {"--encode-threads", "BODHI_ENCODE_THREADS",
+         "CPU image encoder threads, 0 = hardware threads less render and I/O (0)",
+         intField(&ServerConfig::encodeThreads, 0, 256)},
+        {"--encoder", "BODHI_ENCODER", "JPEG encoder: auto (GPU if the renderer has one) or cpu",
+         [](ServerConfig& c, std::string_view v) {
+             if (v != "auto" && v != "cpu") return false;
+             c.gpuJpeg = v == "auto";
+             return true;
+         }},
         {"--cache-frames", "BODHI_CACHE_FRAMES", "encoded REST frames kept for reuse (64)",
          intField(&ServerConfig::cacheFrames, 0, 100000)},
         {"--session-idle", "BODHI_SESSION_IDLE", "seconds before an unwatched session expires (600)",
@@ -179,7 +186,9 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << "  gpu " << c.gpu << "  scene " << c.scene << "\n"
        << "  max-sessions " << c.maxSessions << "  max-size " << c.maxSize << "  max-body "
        << c.maxBodyBytes << "\n"
-       << "  io-threads " << c.ioThreads << "  encode-threads " << c.encodeThreads
+       << "  io-threads " << c.ioThreads << "  encode-threads "
+       << (c.encodeThreads ? std::to_string(c.encodeThreads) : std::string("auto"))
+       << "  encoder " << (c.gpuJpeg ? "auto" : "cpu")
        << "  cache-frames " << c.cacheFrames << "  session-idle " << c.sessionIdleS << "s\n"
        << "  web-root " << c.webRoot << "\n"
        << "  auto-quality " << c.autoQualityFile << "\n";

@@ -21,7 +21,11 @@ struct ServerConfig {
     /// accuracy/auto_default.json. A missing file only disables quality=auto (503).
     std::string autoQualityFile;
     int ioThreads = 2;
-    int encodeThreads = 2;
+    /// 0: defaultEncodeThreads(ioThreads), the hardware threads less the render and I/O threads.
+    int encodeThreads = 0;
+    /// JPEG encoder for the final stage: true = the renderer's GPU encoder where it has one
+    /// (TurboJPEG otherwise, automatically), false = always TurboJPEG ("--encoder cpu").
+    bool gpuJpeg = true;
     int cacheFrames = 64;   ///< LRU of encoded REST frames
     std::size_t cacheBytes = 64u << 20;
     double sessionIdleS = 600.0;  ///< REST-created sessions nobody watches or touches expire

@@ -8,7 +8,7 @@ target_link_libraries(bodhi_loadtest_tests PRIVATE bodhi_loadtest bodhi_server b
 gtest_discover_tests(bodhi_loadtest_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
 add_executable(bodhi_fake_serve FakeServe.cpp)
-target_link_libraries(bodhi_fake_serve PRIVATE bodhi_server bodhi_protocol Threads::Threads
+target_link_libraries(bodhi_fake_serve PRIVATE bodhi_server bodhi_protocol bodhi_codec Threads::Threads
   bodhi_warnings)
 
 add_test(NAME loadtest_real_renderer

@@ -233,7 +233,7 @@ TEST(AsyncRenderer, FramesInFlightCompleteInOrderWithGpuJpegAndStages) {
             got.push_back(std::move(f));
         });
     EXPECT_LE(r.framesInFlight(), r.maxFramesInFlight());
-    while (r.framesInFlight() > 0) r.poll(true);
+    while (r.framesInFlight() > 0) r.poll(1000.0);
     ASSERT_EQ(got.size(), 5u);
     EXPECT_TRUE(std::is_sorted(order.begin(), order.end()));
     for (const auto& f : got) {

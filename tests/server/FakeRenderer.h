@@ -9,6 +9,7 @@
 #include <set>
 #include <thread>
 
+#include "codec/ImageCodec.h"
 #include "protocol/FrameRenderer.h"
 #include "protocol/Json.h"
 
@@ -35,6 +36,9 @@ public:
     struct Options {
         int sleepMs = 0;
         bool noise = false;  ///< incompressible pixels: big JPEGs for back-pressure tests
+        /// Offers a "GPU" JPEG encoder: once setGpuJpeg(true), JPEG frames' final stage comes as
+        /// StageImage::jpeg (TurboJPEG here) with no RGBA8, as the real renderer's does.
+        bool gpuJpeg = false;
         std::shared_ptr<FakeRendererProbe> probe;
     };
     explicit FakeRenderer(Options o) : mO(std::move(o)) {
@@ -82,6 +86,11 @@ public:
                     }
                     p[3] = 255;
                 }
+            if (mGpuJpegOn && stage == protocol::Stage::Final &&
+                d.format == protocol::ImageFormat::Jpeg) {
+                s.jpeg = codec::encodeJpeg(s.rgba8, s.width, s.height, d.jpegQuality);
+                s.rgba8.clear();
+            }
             if (d.format == protocol::ImageFormat::Exr) {
                 s.rgba32f.resize(n * 4);
                 for (std::size_t i = 0; i < s.rgba32f.size(); ++i)
@@ -98,6 +107,11 @@ public:
         return img;
     }
 
+    bool setGpuJpeg(bool on) override {
+        mGpuJpegOn = on && mO.gpuJpeg;
+        return mGpuJpegOn;
+    }
+
     protocol::RendererInfo info() const override {
         protocol::RendererInfo i;
         i.glRenderer = "fake";
@@ -106,11 +120,13 @@ public:
         i.device = "no device";
         i.scenes = {"default", "sponza"};
         i.skies = {"default", "sunset"};
+        i.gpuJpeg = mO.gpuJpeg;
         return i;
     }
 
 private:
     Options mO;
+    bool mGpuJpegOn = false;
 };
 
 }  // namespace bodhi::test

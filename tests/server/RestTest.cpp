@@ -364,3 +364,44 @@ TEST(ServeStart, AFactoryThatThrowsFailsStart) {
     });
     EXPECT_THROW(s.start(), std::runtime_error);
 }
+
+TEST(RestEncoder, GpuJpegBytesAreServedAsTheyAreAndEveryLayerSaysSo) {
+    test::FakeRenderer::Options o;
+    o.gpuJpeg = true;
+    test::TestServer srv(test::testConfig(), o);
+    httplib::Client cli("127.0.0.1", srv.port());
+    auto r = cli.Post("/api/v1/render", R"({"width": 64, "height": 32})", "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(r->get_header_value("X-Bodhi-Encoder"), "gpu_jpeg");
+    EXPECT_EQ(codec::decodeJpeg({reinterpret_cast<const std::uint8_t*>(r->body.data()),
+                                 r->body.size()}).width, 64);
+    // A non-final stage has no GPU encoding: the CPU encoder takes it.
+    auto depth = cli.Post("/api/v1/render", R"({"width": 64, "height": 32, "stage": "depth"})",
+                          "application/json");
+    ASSERT_TRUE(depth);
+    EXPECT_EQ(depth->get_header_value("X-Bodhi-Encoder"), "turbojpeg");
+    const json info = json::parse(cli.Get("/api/v1/info")->body);
+    EXPECT_EQ(info["encoder"]["jpeg"], "gpu_jpeg");
+    EXPECT_EQ(info["encoder"]["stages_encoded"]["gpu_jpeg"], 1);
+    EXPECT_EQ(info["encoder"]["stages_encoded"]["turbojpeg"], 1);
+    const std::string m = cli.Get("/metrics")->body;
+    EXPECT_NE(m.find("bodhi_encoded_total{encoder=\"gpu_jpeg\"} 1"), std::string::npos) << m;
+    EXPECT_NE(m.find("bodhi_encoded_total{encoder=\"turbojpeg\"} 1"), std::string::npos) << m;
+}
+
+TEST(RestEncoder, EncoderCpuKeepsTurboJpegEvenWhenTheRendererOffersTheGpu) {
+    test::FakeRenderer::Options o;
+    o.gpuJpeg = true;
+    auto config = test::testConfig();
+    config.gpuJpeg = false;
+    test::TestServer srv(config, o);
+    httplib::Client cli("127.0.0.1", srv.port());
+    auto r = cli.Post("/api/v1/render", R"({"width": 64, "height": 32})", "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(r->get_header_value("X-Bodhi-Encoder"), "turbojpeg");
+    const json info = json::parse(cli.Get("/api/v1/info")->body);
+    EXPECT_EQ(info["encoder"]["jpeg"], "turbojpeg");
+    EXPECT_TRUE(info["encoder"]["gpu_jpeg_available"].get<bool>());
+}

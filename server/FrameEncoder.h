@@ -1,0 +1,54 @@
+#pragma once
+// The one frame encoder behind REST renders and session streams: turns a rendered frame's
+// stages into the bytes a client gets, taking the renderer's GPU JPEG as it is and encoding the
+// rest on the calling (pool) thread with TurboJPEG, PNG or EXR. Times and counts each stage by
+// the encoder that made it (Metrics), so /metrics and /api/v1/info tell which one each frame used.
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "protocol/FrameDesc.h"
+#include "protocol/FrameImage.h"
+#include "protocol/Stream.h"
+#include "server/Metrics.h"
+
+namespace bodhi::server {
+
+struct EncodedStage {
+    protocol::Stage stage = protocol::Stage::Final;
+    protocol::Encoder encoder = protocol::Encoder::TurboJpeg;
+    int width = 0;
+    int height = 0;
+    double encodeMs = 0.0;
+};
+
+class FrameEncoder {
+public:
+    explicit FrameEncoder(Metrics& metrics) : mMetrics(metrics) {}
+
+    /// Encodes `stage` in `format`; `sink(bytes)` receives a view valid only during the call
+    /// (it points into this thread's reused buffer or into the stage). Throws codec::CodecError.
+    template <class Sink>
+    EncodedStage encode(const protocol::StageImage& stage, protocol::ImageFormat format,
+                        int jpegQuality, Sink&& sink) {
+        EncodedStage e;
+        const auto bytes = encodeView(stage, format, jpegQuality, e);
+        sink(bytes);
+        return e;
+    }
+
+    /// One binary WebSocket message per stage of `image`: the frame header (protocol/Stream.h)
+    /// from `base` (frame id, input sequence, timings) and the encoded stage.
+    std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages(
+        const protocol::FrameImage& image, protocol::ImageFormat format, int jpegQuality,
+        const protocol::FrameHeader& base, std::size_t& bytes);
+
+private:
+    std::span<const std::uint8_t> encodeView(const protocol::StageImage& stage,
+                                             protocol::ImageFormat format, int jpegQuality,
+                                             EncodedStage& e);
+    Metrics& mMetrics;
+};
+
+}  // namespace bodhi::server
