@@ -1,7 +1,9 @@
 #include "app/RenderCommand.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <span>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -11,6 +13,7 @@
 #include <vector>
 
 #include "codec/ImageCodec.h"
+#include "accuracy/Metrics.h"
 #include "protocol/AutoQualityTable.h"
 #include "renderer/Renderer.h"
 
@@ -42,6 +45,9 @@ const char* kUsage = R"(usage: bodhi render [options]
                           who rasterises the G-buffer and shadow map (auto: compute where
                           the GPU has 64-bit atomics, else the raster units)
   --jpeg-quality Q        1..100 (default 90)
+  --encoder gpu|cpu       JPEG encoder of the final stage: the GL compute encoder (only the
+                          JPEG bytes are read back) or TurboJPEG on the CPU (default cpu); also
+                          prints both encoders' ms, bytes, PSNR and SSIM against the RGBA8 frame
   --quality auto          quality=auto: the knobs and JPEG quality `bodhi quality` chose for the
                           scene (by name: 'default', or the --scene file's stem); overrides the
                           knob flags above
@@ -103,10 +109,77 @@ std::string extension(const std::string& path) {
 void writeImage(const std::string& path, const protocol::StageImage& img, int jpegQuality) {
     std::string e = extension(path);
     std::vector<std::uint8_t> bytes;
-    if (e == "png") bytes = codec::encodePng(img.rgba8, img.width, img.height);
+    if ((e == "jpg" || e == "jpeg") && !img.jpeg.empty()) bytes = img.jpeg;  // the GPU's file
+    else if (e == "png") bytes = codec::encodePng(img.rgba8, img.width, img.height);
     else if (e == "jpg" || e == "jpeg") bytes = codec::encodeJpeg(img.rgba8, img.width, img.height, jpegQuality);
     else bytes = codec::encodeExr(img.rgba32f, img.rawWidth, img.rawHeight);
     codec::writeFile(path, bytes);
+}
+
+accuracy::Image toImage(std::span<const std::uint8_t> rgba, int w, int h) {
+    accuracy::Image im(w, h, 3);
+    for (std::size_t i = 0, n = std::size_t(w) * h; i < n; ++i)
+        for (int c = 0; c < 3; ++c) im.data[i * 3 + c] = rgba[i * 4 + c] / 255.0f;
+    return im;
+}
+
+double medianOf(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+/// The final stage through both JPEG encoders against its RGBA8 (read back with the GPU encoder
+/// off): milliseconds, bytes, PSNR and SSIM. `gpuFrame`: the last frame rendered with the GPU
+/// encoder (its "jpeg" pass time and readback are in it), null when it was off.
+void compareEncoders(render::Renderer& renderer, const protocol::FrameDesc& desc,
+                     const protocol::FrameImage* gpuFrame, int repeat) {
+    protocol::FrameDesc one = desc;
+    one.stages = {Stage::Final};
+    const bool gpuOn = gpuFrame != nullptr;
+    renderer.setGpuJpeg(false);
+    const protocol::FrameImage ref = renderer.render(one);
+    if (!ref.ok() || ref.stages.empty()) return;
+    const auto& src = ref.stages[0];
+    const auto reference = toImage(src.rgba8, src.width, src.height);
+    auto quality = [&](const std::vector<std::uint8_t>& jpeg, double& p, double& s) {
+        const auto d = codec::decodeJpeg(jpeg);
+        const auto im = toImage(d.rgba8, d.width, d.height);
+        p = accuracy::psnr(reference, im);
+        s = accuracy::ssim(reference, im);
+    };
+    std::printf("JPEG encoders, final stage %dx%d, quality %d (median of %d):\n", src.width,
+                src.height, desc.jpegQuality, repeat);
+    std::printf("  %-10s %10s %10s %10s %9s %7s\n", "encoder", "GPU ms", "CPU ms", "bytes",
+                "PSNR dB", "SSIM");
+    std::vector<double> cpuMs;
+    std::vector<std::uint8_t> cpuJpeg;
+    for (int r = 0; r < repeat; ++r) {
+        const auto t0 = std::chrono::steady_clock::now();
+        cpuJpeg = codec::encodeJpeg(src.rgba8, src.width, src.height, desc.jpegQuality);
+        cpuMs.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    double p = 0, s = 0;
+    quality(cpuJpeg, p, s);
+    std::printf("  %-10s %10s %10.3f %10zu %9.2f %7.4f\n", "turbojpeg", "-", medianOf(cpuMs),
+                cpuJpeg.size(), p, s);
+    if (!renderer.setGpuJpeg(true)) {
+        std::printf("  %-10s %s\n", "gpu_jpeg", renderer.info().gpuJpegNote.c_str());
+        return;
+    }
+    std::vector<double> gpuMs, wrapMs;
+    std::vector<std::uint8_t> gpuJpeg;
+    for (int r = 0; r < repeat; ++r) {
+        const auto f = renderer.render(one);
+        if (!f.ok() || f.stages.empty() || f.stages[0].jpeg.empty()) return;
+        for (const auto& pass : f.passes)
+            if (pass.name == "jpeg") gpuMs.push_back(pass.gpuMs);
+        wrapMs.push_back(f.readbackMs);
+        gpuJpeg = f.stages[0].jpeg;
+    }
+    quality(gpuJpeg, p, s);
+    std::printf("  %-10s %10.3f %10.3f %10zu %9.2f %7.4f   (CPU: bytes out of the mapped buffer + header)\n",
+                "gpu_jpeg", medianOf(gpuMs), medianOf(wrapMs), gpuJpeg.size(), p, s);
+    renderer.setGpuJpeg(gpuOn);
 }
 
 }  // namespace
@@ -117,6 +190,7 @@ int renderCommand(int argc, char** argv) {
     render::RendererOptions opts;
     std::string output, sheet;
     int repeat = 1;
+    bool gpuEncoder = false, encoderAsked = false;
     std::string autoTable = protocol::defaultAutoQualityPath();
     protocol::Camera cam;
     bool haveCam = false;
@@ -196,6 +270,12 @@ int renderCommand(int argc, char** argv) {
                 desc.autoQuality = true;
             } else if (a == "--auto-quality") autoTable = val();
             else if (a == "--repeat") repeat = parseInt(a, val(), 1, 10000);
+            else if (a == "--encoder") {
+                const std::string& v = val();
+                if (v != "gpu" && v != "cpu") throw UsageError("--encoder takes gpu or cpu");
+                gpuEncoder = v == "gpu";
+                encoderAsked = true;
+            }
             else if (a == "--gpu") opts.gpuIndex = parseInt(a, val(), 0, 64);
             else throw UsageError("unknown option '" + a + "'");
         }
@@ -232,9 +312,14 @@ int renderCommand(int argc, char** argv) {
         for (std::size_t s = 0; s < protocol::kStageCount; ++s) desc.stages.push_back(Stage(s));
     }
     if (extension(output) == "exr") desc.format = protocol::ImageFormat::Exr;
+    if (extension(output) == "png" || !sheet.empty()) desc.format = protocol::ImageFormat::Png;
 
     try {
         render::Renderer renderer(opts);
+        if (gpuEncoder && !renderer.setGpuJpeg(true)) {
+            std::fprintf(stderr, "bodhi render: --encoder gpu: %s\n", renderer.info().gpuJpegNote.c_str());
+            return 1;
+        }
         protocol::FrameImage frame;
         std::map<std::string, std::vector<double>> samples;
         std::vector<std::string> order;
@@ -249,6 +334,8 @@ int renderCommand(int argc, char** argv) {
             for (auto& p : frame.passes) samples[p.name].push_back(p.gpuMs);
             samples["(total)"].push_back(frame.gpuTotalMs);
             samples["(readback)"].push_back(frame.readbackMs);
+            samples["(render cpu)"].push_back(frame.cpuMs);
+            samples["(latency)"].push_back(frame.latencyMs);
         }
         auto median = [](std::vector<double> v) {
             std::sort(v.begin(), v.end());
@@ -258,7 +345,9 @@ int renderCommand(int argc, char** argv) {
                     desc.quality.computePasses ? "compute" : "fragment", repeat);
         std::printf("  %-16s %9s\n", "pass", "GPU ms");
         order.push_back("(total)");
-        order.push_back("(readback)");
+        order.push_back("(readback)");    // render-thread ms copying out of mapped buffers
+        order.push_back("(render cpu)");  // render-thread ms: recording + completing the frame
+        order.push_back("(latency)");     // wall ms from submit until the frame is back
         for (auto& n : order) {
             std::size_t ran = samples[n].size();
             std::printf("  %-16s %9.3f%s\n", n.c_str(), median(samples[n]),
@@ -267,6 +356,9 @@ int renderCommand(int argc, char** argv) {
                                " frames: reused while the light is unchanged)").c_str()
                             : "");
         }
+        if (encoderAsked && desc.format == protocol::ImageFormat::Jpeg &&
+            std::find(desc.stages.begin(), desc.stages.end(), Stage::Final) != desc.stages.end())
+            compareEncoders(renderer, desc, gpuEncoder ? &frame : nullptr, repeat);
         for (const auto& img : frame.stages) {
             if (output.empty()) break;
             std::string path = withStage(output, img.stage, frame.stages.size() > 1 && sheet.empty());

@@ -54,7 +54,7 @@ struct FrameImage {
     double cpuMs = 0.0;
     /// Wall time from submit to completion: GPU work, transfers and the wait for poll().
     double latencyMs = 0.0;
-    std::string error;        ///< empty on success; the per-frame path reports, never throws
+    std::string error;  ///< empty on success; the per-frame path reports, never throws
 
     bool ok() const { return error.empty(); }
 };

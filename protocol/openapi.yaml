@@ -30,6 +30,8 @@ paths:
             X-Bodhi-Readback-Ms: {schema: {type: string}}
             X-Bodhi-Render-Ms: {schema: {type: string}}
             X-Bodhi-Encode-Ms: {schema: {type: string}}
+            X-Bodhi-Encoder: {schema: {type: string, enum: [gpu_jpeg, turbojpeg, png, exr]}, description: 'what encoded this image'}
+            X-Bodhi-Frame-Latency-Ms: {schema: {type: string}, description: 'submit to frame back on the CPU (GPU work and transfer)'}
             X-Bodhi-Frame-Id: {schema: {type: string}}
             X-Bodhi-Stage: {schema: {type: string}}
             X-Bodhi-Cache: {schema: {type: string, enum: [hit, miss]}}
@@ -120,6 +122,16 @@ paths:
                       source: {type: string}
                       scenes: {type: array, items: {type: string}}
                       error: {type: string, description: why it is not loaded; empty when loaded}
+                  encoder:
+                    type: object
+                    description: which encoder makes the frames (--encoder auto|cpu)
+                    properties:
+                      jpeg: {type: string, enum: [gpu_jpeg, turbojpeg], description: encoder of JPEG frames' final stage}
+                      gpu_jpeg_available: {type: boolean}
+                      gpu_jpeg_note: {type: string, description: why the GPU encoder is or is not there}
+                      last_frame: {type: string, enum: [gpu_jpeg, turbojpeg, png, exr], description: encoder of the last stage encoded}
+                      stages_encoded: {type: object, additionalProperties: {type: integer}, description: stage images encoded, by encoder}
+                      cpu_threads: {type: integer, description: CPU encode threads}
   /api/v1/health:
     get:
       summary: Liveness of the render thread

@@ -353,9 +353,12 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&
                                JpegEncoder::fits(desc.width, desc.height);
-        // Every 8-bit view has the frame's size: one buffer holds all the stages read back.
+        // Every 8-bit view has the frame's size: one buffer holds all the stages read back
+        // (a GPU-encoded final takes no room in it).
         const std::size_t stageBytes = std::size_t(desc.width) * desc.height * 4;
-        const std::size_t pixelBytes = stageBytes * desc.stages.size();
+        std::size_t readStages = 0;
+        for (Stage s : desc.stages) readStages += !(s == Stage::Final && gpuEncode);
+        const std::size_t pixelBytes = stageBytes * readStages;
         if (slot->pixels.size() < pixelBytes) {
             slot->pixels = {};
             slot->pixels = gl::ReadbackBuffer::create(pixelBytes);
@@ -366,6 +369,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         }
         if (!readFbo) readFbo = gl::Framebuffer::create();
         slot->offsets.clear();
+        std::size_t nextOffset = 0;
         for (std::size_t i = 0; i < desc.stages.size(); ++i) {
             const Stage s = desc.stages[i];
             protocol::StageImage img;
@@ -379,8 +383,9 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
                 jpeg->encode(view, desc.jpegQuality, slot->jpeg, timer);
                 slot->offsets.push_back(kGpuJpeg);
             } else {
-                gl::readPixelsAsync(readFbo, view, slot->pixels, i * stageBytes);
-                slot->offsets.push_back(i * stageBytes);
+                gl::readPixelsAsync(readFbo, view, slot->pixels, nextOffset);
+                slot->offsets.push_back(nextOffset);
+                nextOffset += stageBytes;
             }
             if (wantFloat) readRaw(s, setup, img);
             out.stages.push_back(std::move(img));
@@ -419,7 +424,7 @@ protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
         result = std::move(img);
         finished = true;
     });
-    while (!finished) mImpl->poll(kWaitMs);
+    while (!finished) mImpl->poll(Impl::kWaitMs);
     return result;
 }
 

@@ -8,7 +8,9 @@ EncodePool::EncodePool(int threads) {
     for (int i = 0; i < std::max(1, threads); ++i) mThreads.emplace_back([this] { run(); });
 }
 
-EncodePool::~EncodePool() { stop(); }
+EncodePool::~EncodePool() {
+    stop();
+}
 
 bool EncodePool::post(EncodeLane lane, std::function<void()> job) {
     {

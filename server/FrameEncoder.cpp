@@ -36,8 +36,8 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
         e.encoder = Encoder::TurboJpeg;
         bytes = codec::encodeJpegView(s.rgba8, s.width, s.height, jpegQuality);
     }
-    e.encodeMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                     .count();
+    e.encodeMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     mMetrics.addEncode(e.encoder, e.encodeMs, bytes.size());
     return bytes;
 }
@@ -58,7 +58,8 @@ std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> FrameEncoder::mess
         h.width = static_cast<std::uint32_t>(st.width);
         h.height = static_cast<std::uint32_t>(st.height);
         h.encodeMs = static_cast<float>(e.encodeMs);
-        auto msg = std::make_shared<const std::vector<std::uint8_t>>(protocol::frameMessage(h, bytes));
+        auto msg =
+            std::make_shared<const std::vector<std::uint8_t>>(protocol::frameMessage(h, bytes));
         total += msg->size();
         out.push_back(std::move(msg));
     }

@@ -65,8 +65,8 @@ nlohmann::json toJson(const SessionInfo& s);
 struct RenderResult {
     /// Timings, passes and frame id; its pixels are already released.
     std::shared_ptr<const protocol::FrameImage> image;
-    EncodedStage encoded;    ///< the desc's one stage
-    std::string bytes;       ///< its encoded file
+    EncodedStage encoded;      ///< the desc's one stage
+    std::string bytes;         ///< its encoded file
     std::exception_ptr error;  ///< set (an ApiError) when the render or the encode failed
 };
 

@@ -5,7 +5,10 @@ set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"
 bash tools/gpu_bench.sh "$OUT" 2>&1 | grep -v '^\[gl\]'
-BODHI_LT_STEPS=${BODHI_LT_STEPS:-"1 2 4 8 12 16 24"} BODHI_LT_DURATION=${BODHI_LT_DURATION:-6} \
+# The GPU JPEG encoder against TurboJPEG on the 1080p frame (tools/gpu_deliver.sh does more).
+timeout 60 dist/run.sh render --size 1920x1080 --repeat 30 --encoder gpu 2>&1 | grep -v '^\[gl\]' \
+    | tee "$OUT/encoders.txt" | tail -6
+BODHI_LT_STEPS=${BODHI_LT_STEPS:-"1 4 8 16 24 32 48"} BODHI_LT_DURATION=${BODHI_LT_DURATION:-6} \
     bash tools/loadtest_gpu.sh "$OUT/loadtest" 2>&1 | grep -v '^\[gl\]' | tail -40
 # The accuracy sweep with GPU timer costs (the reference is traced on the CPUs there).
 if [ -z "${BODHI_SKIP_QUALITY:-}" ]; then

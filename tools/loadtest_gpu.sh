@@ -6,7 +6,9 @@
 #   tools/loadtest_gpu.sh OUTDIR      (expects dist/ from tools/bundle.sh, like gpu_bench.sh)
 # Writes OUTDIR/lt-<res>-<n>.json per step, OUTDIR/lt-<res>-<n>.svg for the last passing and
 # the first failing one when matplotlib is there, and OUTDIR/loadtest.md: the table for
-# docs/benchmarks.md.
+# docs/benchmarks.md, with the encoder the server used, the CPU cores it kept busy per step
+# (from /proc/<pid>/stat) and, unless BODHI_LT_REST=0, a REST hammer line (1080p, default quality).
+# BODHI_ENCODER=auto|cpu picks the server's JPEG encoder; BODHI_LT_SIZES the resolutions.
 set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"
@@ -28,8 +30,8 @@ get() {
     else python3 -c 'import sys, urllib.request; sys.stdout.write(urllib.request.urlopen(sys.argv[1], timeout=3).read().decode())' "$1" 2> /dev/null
     fi
 }
-"$R" serve --port "$PORT" --max-sessions 128 --encode-threads "${BODHI_ENCODE_THREADS:-8}" \
-    --io-threads 4 > "$OUT/serve.log" 2>&1 &
+"$R" serve --port "$PORT" --max-sessions 128 --encode-threads "${BODHI_ENCODE_THREADS:-0}" \
+    --io-threads 4 --encoder "${BODHI_ENCODER:-auto}" > "$OUT/serve.log" 2>&1 &
 server=$!
 trap 'kill -TERM $server 2>/dev/null; wait $server 2>/dev/null' EXIT
 for _ in $(seq 300); do
@@ -40,26 +42,32 @@ done
 get "http://127.0.0.1:$PORT/api/v1/info" > "$OUT/info.json"
 
 plot() { /usr/bin/python3 tools/plot_loadtest.py "$1" > /dev/null 2>&1 || true; }
+# CPU seconds (user + system) the server process has used so far.
+cpu_s() { awk -v hz="$(getconf CLK_TCK)" '{ print ($14 + $15) / hz }' "/proc/$server/stat"; }
+encoder=$(python3 -c 'import json,sys; e=json.load(open(sys.argv[1])).get("encoder",{}); print(e.get("jpeg","?"), "-", e.get("gpu_jpeg_note",""), "-", e.get("cpu_threads","?"), "encode threads")' "$OUT/info.json" 2>/dev/null)
 {
-    echo "GPU: ${gpu:-unknown}; server: $(head -c 300 "$OUT/info.json")"
+    echo "GPU: ${gpu:-unknown}; encoder: ${encoder:-unknown}"
     echo
-    echo "| size | sessions | every session >= 28.5 fps | min / mean session fps | aggregate fps | p50 ms | p99 ms | MB/s | errors |"
-    echo "|---|---|---|---|---|---|---|---|---|"
+    echo "| size | sessions | every session >= 28.5 fps | min / mean session fps | aggregate fps | p50 ms | p99 ms | MB/s | server cores busy | errors |"
+    echo "|---|---|---|---|---|---|---|---|---|---|"
 } > "$OUT/loadtest.md"
-for res in 1280x720 1920x1080; do
+for res in ${BODHI_LT_SIZES:-1280x720 1920x1080}; do
     last=
     for n in $STEPS; do
         j="$OUT/lt-$res-$n.json"
+        c0=$(cpu_s); t0=$(date +%s.%N)
         "$R" loadtest --url "http://127.0.0.1:$PORT" --sessions "$n" --rate 30 --size "$res" \
             --ramp 1 --warmup 2 --duration "$DURATION" --threads 4 --min-fps 28.5 --quiet \
             --json "$j" | tee "$OUT/lt-$res-$n.txt" | tail -8
         rc=${PIPESTATUS[0]}
-        python3 - "$j" "$res" "$n" "$rc" >> "$OUT/loadtest.md" <<'PY'
+        cores=$(python3 -c 'import sys; print(f"{(float(sys.argv[2]) - float(sys.argv[1])) / (float(sys.argv[4]) - float(sys.argv[3])):.1f}")' "$c0" "$(cpu_s)" "$t0" "$(date +%s.%N)")
+        python3 - "$j" "$res" "$n" "$rc" "$cores" >> "$OUT/loadtest.md" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1])); ws = r["aggregate"]["ws"]; l = ws["latency_ms"]
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {'yes' if sys.argv[4] == '0' else 'no'} | "
       f"{ws['session_fps']['min']:.1f} / {ws['session_fps']['mean']:.1f} | {ws['fps']:.0f} | "
-      f"{l['p50']:.1f} | {l['p99']:.1f} | {ws['bytes_per_s'] / 1e6:.1f} | {r['aggregate']['errors']} |")
+      f"{l['p50']:.1f} | {l['p99']:.1f} | {ws['bytes_per_s'] / 1e6:.1f} | {sys.argv[5]} | "
+      f"{r['aggregate']['errors']} |")
 PY
         if [ "$rc" -ne 0 ]; then
             [ -n "$last" ] && plot "$last"
@@ -69,4 +77,21 @@ PY
         last=$j
     done
 done
+# REST throughput of the same server: 1080p, default quality, a new camera per request.
+if [ "${BODHI_LT_REST:-32}" != 0 ]; then
+    c0=$(cpu_s); t0=$(date +%s.%N)
+    "$R" loadtest --url "http://127.0.0.1:$PORT" --rest "${BODHI_LT_REST:-32}" --size 1920x1080 \
+        --ramp 1 --warmup 2 --duration "$DURATION" --threads 4 --quiet --json "$OUT/rest.json" \
+        > "$OUT/rest.txt" 2>&1
+    cores=$(python3 -c 'import sys; print(f"{(float(sys.argv[2]) - float(sys.argv[1])) / (float(sys.argv[4]) - float(sys.argv[3])):.1f}")' "$c0" "$(cpu_s)" "$t0" "$(date +%s.%N)")
+    python3 - "$OUT/rest.json" "$cores" >> "$OUT/loadtest.md" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))["aggregate"]["rest"]; l = r["latency_ms"]
+print(f"\nREST hammer, 1920x1080, default quality: {r['rps']:.0f} frames/s, p50 {l['p50']:.1f} ms, "
+      f"p99 {l['p99']:.1f} ms, {r['bytes_per_s'] / 1e6:.1f} MB/s, {r['busy']} busy, "
+      f"server cores busy {sys.argv[2]}")
+PY
+fi
+get "http://127.0.0.1:$PORT/metrics" | grep '^bodhi_encoded_total\|^bodhi_encoder_ms\|^bodhi_frame_latency' > "$OUT/metrics_encoders.txt"
+cat "$OUT/metrics_encoders.txt" >> "$OUT/loadtest.md"
 cat "$OUT/loadtest.md"

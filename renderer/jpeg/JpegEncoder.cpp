@@ -10,7 +10,9 @@ namespace {
 
 namespace jpeg = codec::jpeg;
 
-int mcus(int pixels) { return (pixels + 15) / 16; }
+int mcus(int pixels) {
+    return (pixels + 15) / 16;
+}
 
 int intervalsFor(int mcuCount) {
     return (mcuCount + gpu::kJpegRestartMcus - 1) / gpu::kJpegRestartMcus;
@@ -21,8 +23,8 @@ constexpr int kScratchWords = (gpu::kJpegRestartMcus * jpeg::kMaxMcuBytes + 2 + 
 
 std::vector<std::uint32_t> tableWords() {
     std::vector<std::uint32_t> w;
-    for (const auto* spec : {&jpeg::dcLumaSpec(), &jpeg::acLumaSpec(), &jpeg::dcChromaSpec(),
-                             &jpeg::acChromaSpec()}) {
+    for (const auto* spec :
+         {&jpeg::dcLumaSpec(), &jpeg::acLumaSpec(), &jpeg::dcChromaSpec(), &jpeg::acChromaSpec()}) {
         const auto codes = jpeg::huffmanCodes(*spec);
         w.insert(w.end(), codes.begin(), codes.end());
     }
@@ -43,7 +45,8 @@ JpegEncoder::JpegEncoder()
 }
 
 std::size_t JpegEncoder::outputBytes(int width, int height) {
-    const std::size_t intervals = static_cast<std::size_t>(intervalsFor(mcus(width) * mcus(height)));
+    const std::size_t intervals =
+        static_cast<std::size_t>(intervalsFor(mcus(width) * mcus(height)));
     return (gpu::kJpegOutHeaderWords + intervals * kScratchWords) * 4;
 }
 
@@ -57,8 +60,8 @@ void JpegEncoder::resize(int width, int height) {
     mIntervals = intervalsFor(static_cast<int>(mcuCount));
     mCoef = gl::Buffer::create(mcuCount * 384 * 4, nullptr, 0);
     mScratch = gl::Buffer::create(std::size_t(mIntervals) * kScratchWords * 4, nullptr, 0);
-    mSizes = gl::Buffer::create((gpu::kJpegSizesHeaderWords + std::size_t(mIntervals)) * 4,
-                                nullptr, 0);
+    mSizes =
+        gl::Buffer::create((gpu::kJpegSizesHeaderWords + std::size_t(mIntervals)) * 4, nullptr, 0);
     mQuality = -1;
 }
 
@@ -90,8 +93,8 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, const gl::Readb
     glDispatchCompute(GLuint(mMcusX), GLuint(mMcusY), 1);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     mHuffman.use();
-    glDispatchCompute(GLuint((mIntervals + gpu::kJpegHuffmanGroup - 1) / gpu::kJpegHuffmanGroup),
-                      1, 1);
+    glDispatchCompute(GLuint((mIntervals + gpu::kJpegHuffmanGroup - 1) / gpu::kJpegHuffmanGroup), 1,
+                      1);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     mScan.use();
     glDispatchCompute(1, 1, 1);

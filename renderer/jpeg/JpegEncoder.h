@@ -25,7 +25,9 @@ public:
     /// Images larger than this (in output bytes) go to the CPU encoder instead: the worst-case
     /// buffers would cost more host memory than the frame is worth.
     static constexpr std::size_t kMaxOutputBytes = std::size_t(160) << 20;
-    static bool fits(int width, int height) { return outputBytes(width, height) <= kMaxOutputBytes; }
+    static bool fits(int width, int height) {
+        return outputBytes(width, height) <= kMaxOutputBytes;
+    }
 
     /// Queues the encode of `source` (RGBA8, top-down) at `quality` into `out` (at least
     /// outputBytes()). Nothing waits: read `out` after a fence behind this has signalled.

@@ -6,8 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -215,8 +215,8 @@ TEST_F(GpuJpeg, StreamHasRestartMarkersInSequenceAndStuffedBytes) {
 
 TEST(AsyncRenderer, FramesInFlightCompleteInOrderWithGpuJpegAndStages) {
     const auto dir = test::tempDir("async");
-    auto r = test::makeRenderer(dir, {test::quad(1, 0.0f, {-2, -2}, {2, 2}),
-                                      test::uvSphere({0, 0.5f, 0}, 0.5f, 24, 12)});
+    auto r = test::makeRenderer(
+        dir, {test::quad(1, 0.0f, {-2, -2}, {2, 2}), test::uvSphere({0, 0.5f, 0}, 0.5f, 24, 12)});
     ASSERT_TRUE(r.info().gpuJpeg) << r.info().gpuJpegNote;
     protocol::FrameDesc d = test::cameraDesc({2, 1.5f, 2}, {0, 0.4f, 0}, 72, 40);
     d.format = protocol::ImageFormat::Jpeg;
@@ -241,7 +241,8 @@ TEST(AsyncRenderer, FramesInFlightCompleteInOrderWithGpuJpegAndStages) {
         const auto& fin = test::stageOf(f, protocol::Stage::Final);
         EXPECT_TRUE(fin.rgba8.empty());  // only the JPEG bytes came back
         const auto dec = codec::decodeJpeg(fin.jpeg);
-        Image src{cpu.stages[1].width, cpu.stages[1].height, test::stageOf(cpu, protocol::Stage::Final).rgba8};
+        Image src{cpu.stages[1].width, cpu.stages[1].height,
+                  test::stageOf(cpu, protocol::Stage::Final).rgba8};
         EXPECT_GE(psnr(src, dec.rgba8), 30.0);
         EXPECT_EQ(test::stageOf(f, protocol::Stage::Normals).rgba8,
                   test::stageOf(cpu, protocol::Stage::Normals).rgba8);
