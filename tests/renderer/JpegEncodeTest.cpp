@@ -256,3 +256,23 @@ TEST(AsyncRenderer, FramesInFlightCompleteInOrderWithGpuJpegAndStages) {
     EXPECT_EQ(test::stageOf(png, protocol::Stage::Final).rgba8,
               test::stageOf(cpu, protocol::Stage::Final).rgba8);
 }
+
+TEST(AsyncRenderer, WithoutTheGpuEncoderJpegFramesComeBackAsPixels) {
+    const auto dir = test::tempDir("nogpujpeg");
+    render::RendererOptions o;
+    o.scenePath = test::writeScene(dir, "scene", {test::quad(1, 0.0f, {-2, -2}, {2, 2})});
+    o.assetDir = dir.string();
+    o.log = false;
+    o.gpuJpeg = false;  // as when its shaders do not build on a driver
+    render::Renderer r(o);
+    EXPECT_FALSE(r.info().gpuJpeg);
+    EXPECT_FALSE(r.info().gpuJpegNote.empty());
+    EXPECT_FALSE(r.setGpuJpeg(true));
+    protocol::FrameDesc d = test::cameraDesc({2, 1.5f, 2}, {0, 0, 0}, 40, 24);
+    d.format = protocol::ImageFormat::Jpeg;
+    d.stages = {protocol::Stage::Final};
+    const auto f = r.render(d);
+    ASSERT_TRUE(f.ok()) << f.error;
+    EXPECT_TRUE(f.stages[0].jpeg.empty());
+    EXPECT_EQ(f.stages[0].rgba8.size(), std::size_t(40) * 24 * 4);
+}

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -39,6 +40,9 @@ public:
         /// Offers a "GPU" JPEG encoder: once setGpuJpeg(true), JPEG frames' final stage comes as
         /// StageImage::jpeg (TurboJPEG here) with no RGBA8, as the real renderer's does.
         bool gpuJpeg = false;
+        /// Like the GL renderer: submit() renders but keeps the frame "in flight" (up to 3),
+        /// and a later poll() completes it, so the server's submit/poll path is exercised.
+        bool async = false;
         std::shared_ptr<FakeRendererProbe> probe;
     };
     explicit FakeRenderer(Options o) : mO(std::move(o)) {
@@ -107,6 +111,24 @@ public:
         return img;
     }
 
+    void submit(const protocol::FrameDesc& d, FrameDone done) override {
+        if (!mO.async) return done(render(d));
+        if (mPending.size() >= kInFlight) poll(0.0);  // the ring is full: the oldest completes
+        mPending.push_back({render(d), std::move(done)});
+    }
+    std::size_t poll(double) override {
+        std::size_t n = 0;
+        while (!mPending.empty()) {
+            auto p = std::move(mPending.front());
+            mPending.pop_front();
+            p.second(std::move(p.first));
+            ++n;
+        }
+        return n;
+    }
+    std::size_t framesInFlight() const override { return mPending.size(); }
+    std::size_t maxFramesInFlight() const override { return mO.async ? kInFlight : 1; }
+
     bool setGpuJpeg(bool on) override {
         mGpuJpegOn = on && mO.gpuJpeg;
         return mGpuJpegOn;
@@ -125,8 +147,10 @@ public:
     }
 
 private:
+    static constexpr std::size_t kInFlight = 3;
     Options mO;
     bool mGpuJpegOn = false;
+    std::deque<std::pair<protocol::FrameImage, FrameDone>> mPending;
 };
 
 }  // namespace bodhi::test

@@ -405,3 +405,16 @@ TEST(RestEncoder, EncoderCpuKeepsTurboJpegEvenWhenTheRendererOffersTheGpu) {
     EXPECT_EQ(info["encoder"]["jpeg"], "turbojpeg");
     EXPECT_TRUE(info["encoder"]["gpu_jpeg_available"].get<bool>());
 }
+
+TEST(RestEncoder, ARendererWithoutAGpuEncoderFallsBackToTurboJpeg) {
+    test::TestServer srv;  // FakeRenderer offers no GPU encoder by default
+    httplib::Client cli("127.0.0.1", srv.port());
+    auto r = cli.Post("/api/v1/render", R"({"width": 48, "height": 32})", "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(r->get_header_value("X-Bodhi-Encoder"), "turbojpeg");
+    const json info = json::parse(cli.Get("/api/v1/info")->body);
+    EXPECT_EQ(info["encoder"]["jpeg"], "turbojpeg");
+    EXPECT_FALSE(info["encoder"]["gpu_jpeg_available"].get<bool>());
+    EXPECT_EQ(info["encoder"]["last_frame"], "turbojpeg");
+}

@@ -252,3 +252,34 @@ TEST_F(Stream, GarbageHttpGets400AndTheServerCarriesOn) {
     ASSERT_TRUE(r);
     EXPECT_EQ(r->status, 200);
 }
+
+TEST(StreamAsync, FramesCompletedByALaterPollReachSocketsAndRestWithTheGpuEncoder) {
+    FakeRenderer::Options o;
+    o.async = true;
+    o.gpuJpeg = true;
+    TestServer srv(testConfig(), o);
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 48})");
+    std::optional<Message> f;
+    do f = ws.frame();
+    while (f && f->header.inputSeq < 1);
+    ASSERT_TRUE(f);
+    for (std::uint64_t seq = 2; seq < 6; ++seq) {
+        ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) + R"(, "camera": {"eye": [)" +
+                std::to_string(seq) + ", 1, 2]}}");
+        do f = ws.frame();
+        while (f && f->header.inputSeq < seq);
+        ASSERT_TRUE(f) << "no frame after input " << seq;
+        EXPECT_EQ(f->header.inputSeq, seq);
+        EXPECT_EQ(decode(*f).width, 64);
+    }
+    httplib::Client cli("127.0.0.1", srv.port());
+    auto r = cli.Post("/api/v1/render", R"({"width": 32, "height": 16})", "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+    EXPECT_EQ(r->get_header_value("X-Bodhi-Encoder"), "gpu_jpeg");
+    // Renders, completions and the factory all ran on the one render thread.
+    std::lock_guard lock(srv.probe->mutex);
+    EXPECT_EQ(srv.probe->threads.size(), 1u);
+}
