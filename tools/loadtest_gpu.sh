@@ -80,14 +80,14 @@ done
 # REST throughput of the same server: 1080p, default quality, a new camera per request.
 if [ "${BODHI_LT_REST:-32}" != 0 ]; then
     c0=$(cpu_s); t0=$(date +%s.%N)
-    "$R" loadtest --url "http://127.0.0.1:$PORT" --rest "${BODHI_LT_REST:-32}" --size 1920x1080 \
+    "$R" loadtest --url "http://127.0.0.1:$PORT" --rest "${BODHI_LT_REST:-32}" --size "${BODHI_LT_REST_SIZE:-1920x1080}" \
         --ramp 1 --warmup 2 --duration "$DURATION" --threads 4 --quiet --json "$OUT/rest.json" \
         > "$OUT/rest.txt" 2>&1
     cores=$(python3 -c 'import sys; print(f"{(float(sys.argv[2]) - float(sys.argv[1])) / (float(sys.argv[4]) - float(sys.argv[3])):.1f}")' "$c0" "$(cpu_s)" "$t0" "$(date +%s.%N)")
-    python3 - "$OUT/rest.json" "$cores" >> "$OUT/loadtest.md" <<'PY'
+    python3 - "$OUT/rest.json" "$cores" "${BODHI_LT_REST_SIZE:-1920x1080}" >> "$OUT/loadtest.md" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))["aggregate"]["rest"]; l = r["latency_ms"]
-print(f"\nREST hammer, 1920x1080, default quality: {r['rps']:.0f} frames/s, p50 {l['p50']:.1f} ms, "
+print(f"\nREST hammer, {sys.argv[3]}, default quality: {r['rps']:.0f} frames/s, p50 {l['p50']:.1f} ms, "
       f"p99 {l['p99']:.1f} ms, {r['bytes_per_s'] / 1e6:.1f} MB/s, {r['busy']} busy, "
       f"server cores busy {sys.argv[2]}")
 PY
