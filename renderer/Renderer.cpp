@@ -62,8 +62,9 @@ std::string sanityError(const protocol::FrameDesc& d) {
 }  // namespace
 
 struct Renderer::Impl {
-    static constexpr std::size_t kGpuJpeg = ~std::size_t(0);
-    static constexpr double kWaitMs = 10'000.0;  ///< a wait that must end: a lost GPU, not a slow one  ///< Slot::offsets: GPU-encoded
+    static constexpr std::size_t kGpuJpeg = ~std::size_t(0);  ///< Slot::offsets: GPU-encoded
+    /// Blocking waits (render(), a full ring) give up on a fence after this and look again.
+    static constexpr double kWaitMs = 10'000.0;
     /// One frame in flight: its readback buffers stay untouched until its fence signals.
     struct Slot {
         gl::Fence fence;

@@ -377,6 +377,7 @@ Fence Fence::insert() {
 bool Fence::wait(std::uint64_t timeoutNs) const {
     if (!mSync) return true;
     const GLenum r = glClientWaitSync(mSync, 0, timeoutNs);
+    // GL_WAIT_FAILED (a lost context) counts as passed: no caller may wait on it forever.
     return r == GL_ALREADY_SIGNALED || r == GL_CONDITION_SATISFIED || r == GL_WAIT_FAILED;
 }
 
