@@ -23,4 +23,4 @@ bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SH
 target_include_directories(bodhi_renderer PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bodhi_renderer PRIVATE BODHI_ASSET_DIR="${BODHI_ASSET_DIR}")
 target_link_libraries(bodhi_renderer PUBLIC bodhi_protocol bodhi_scene glm::glm
-    PRIVATE bodhi_warnings bodhi_jpeg_stream OpenGL::OpenGL OpenGL::EGL)
+    PRIVATE bodhi_warnings bodhi_jpeg_stream Threads::Threads OpenGL::OpenGL OpenGL::EGL)

@@ -7,6 +7,9 @@
 #include <cstdlib>
 #include <deque>
 #include <filesystem>
+#include <functional>
+#include <future>
+#include <system_error>
 
 #include "renderer/Pipeline.h"
 #include "renderer/SkyGpu.h"
@@ -65,6 +68,8 @@ struct Renderer::Impl {
     static constexpr std::size_t kGpuJpeg = ~std::size_t(0);  ///< Slot::offsets: GPU-encoded
     /// Blocking waits (render(), a full ring) give up on a fence after this and look again.
     static constexpr double kWaitMs = 10'000.0;
+    /// Above this many bytes of stages to copy out, complete() copies them in parallel.
+    static constexpr std::size_t kParallelCopyBytes = std::size_t(16) << 20;
     /// One frame in flight: its readback buffers stay untouched until its fence signals.
     struct Slot {
         gl::Fence fence;
@@ -277,20 +282,41 @@ void Renderer::Impl::readRaw(Stage s, const FrameSetup& setup, protocol::StageIm
 void Renderer::Impl::complete(Slot& slot) {
     const auto t0 = std::chrono::steady_clock::now();
     protocol::FrameImage& out = slot.image;
+    auto copyOut = [&slot](protocol::StageImage& img, std::size_t offset) {
+        const std::uint8_t* p = slot.pixels.data() + offset;
+        img.rgba8.assign(p, p + std::size_t(img.width) * img.height * 4);
+        if (img.stage == Stage::Final && !img.rgba32f.empty())
+            for (std::size_t k = 0; k < img.rgba8.size(); ++k) img.rgba32f[k] = img.rgba8[k] / 255.0f;
+    };
+    // Many large stages (all ten at 1080p: 83 MB) copy in parallel: one core's memcpy would
+    // hold the render thread for several ms, memory bandwidth allows a few at once.
+    std::size_t copyBytes = 0;
+    for (std::size_t i = 0; i < out.stages.size(); ++i)
+        if (slot.offsets[i] != kGpuJpeg)
+            copyBytes += std::size_t(out.stages[i].width) * out.stages[i].height * 4;
+    const bool parallel = copyBytes >= kParallelCopyBytes;
+    // Storage is taken here, from this thread's heap, so the copies only fill it.
+    for (std::size_t i = 0; i < out.stages.size(); ++i)
+        if (slot.offsets[i] != kGpuJpeg)
+            out.stages[i].rgba8.reserve(std::size_t(out.stages[i].width) * out.stages[i].height * 4);
+    std::vector<std::future<void>> copies;
     for (std::size_t i = 0; i < out.stages.size(); ++i) {
         protocol::StageImage& img = out.stages[i];
-        const std::size_t bytes = std::size_t(img.width) * img.height * 4;
         if (slot.offsets[i] == kGpuJpeg) {
             std::string err;
             if (!JpegEncoder::finish(slot.jpeg, img.width, img.height, slot.jpegQuality, img.jpeg, err))
                 out.error = err;
-            continue;
+        } else if (parallel && i + 1 < out.stages.size()) {
+            try {
+                copies.push_back(std::async(std::launch::async, copyOut, std::ref(img), slot.offsets[i]));
+            } catch (const std::system_error&) {
+                copyOut(img, slot.offsets[i]);  // no thread to be had: copy here
+            }
+        } else {
+            copyOut(img, slot.offsets[i]);
         }
-        const std::uint8_t* p = slot.pixels.data() + slot.offsets[i];
-        img.rgba8.assign(p, p + bytes);
-        if (img.stage == Stage::Final && !img.rgba32f.empty())
-            for (std::size_t k = 0; k < img.rgba8.size(); ++k) img.rgba32f[k] = img.rgba8[k] / 255.0f;
     }
+    for (auto& c : copies) c.get();
     const auto t1 = std::chrono::steady_clock::now();
     for (auto& [name, ms] : timer.collect(slot.spans)) {
         out.passes.push_back({name, ms});
