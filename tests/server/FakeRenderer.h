@@ -4,11 +4,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <set>
 #include <thread>
 
+#include "codec/ImageCodec.h"
 #include "protocol/FrameRenderer.h"
 #include "protocol/Json.h"
 
@@ -35,6 +37,12 @@ public:
     struct Options {
         int sleepMs = 0;
         bool noise = false;  ///< incompressible pixels: big JPEGs for back-pressure tests
+        /// Offers a "GPU" JPEG encoder: once setGpuJpeg(true), JPEG frames' final stage comes as
+        /// StageImage::jpeg (TurboJPEG here) with no RGBA8, as the real renderer's does.
+        bool gpuJpeg = false;
+        /// Like the GL renderer: submit() renders but keeps the frame "in flight" (up to 3),
+        /// and a later poll() completes it, so the server's submit/poll path is exercised.
+        bool async = false;
         std::shared_ptr<FakeRendererProbe> probe;
     };
     explicit FakeRenderer(Options o) : mO(std::move(o)) {
@@ -82,6 +90,11 @@ public:
                     }
                     p[3] = 255;
                 }
+            if (mGpuJpegOn && stage == protocol::Stage::Final &&
+                d.format == protocol::ImageFormat::Jpeg) {
+                s.jpeg = codec::encodeJpeg(s.rgba8, s.width, s.height, d.jpegQuality);
+                s.rgba8.clear();
+            }
             if (d.format == protocol::ImageFormat::Exr) {
                 s.rgba32f.resize(n * 4);
                 for (std::size_t i = 0; i < s.rgba32f.size(); ++i)
@@ -98,6 +111,29 @@ public:
         return img;
     }
 
+    void submit(const protocol::FrameDesc& d, FrameDone done) override {
+        if (!mO.async) return done(render(d));
+        if (mPending.size() >= kInFlight) poll(0.0);  // the ring is full: the oldest completes
+        mPending.push_back({render(d), std::move(done)});
+    }
+    std::size_t poll(double) override {
+        std::size_t n = 0;
+        while (!mPending.empty()) {
+            auto p = std::move(mPending.front());
+            mPending.pop_front();
+            p.second(std::move(p.first));
+            ++n;
+        }
+        return n;
+    }
+    std::size_t framesInFlight() const override { return mPending.size(); }
+    std::size_t maxFramesInFlight() const override { return mO.async ? kInFlight : 1; }
+
+    bool setGpuJpeg(bool on) override {
+        mGpuJpegOn = on && mO.gpuJpeg;
+        return mGpuJpegOn;
+    }
+
     protocol::RendererInfo info() const override {
         protocol::RendererInfo i;
         i.glRenderer = "fake";
@@ -106,11 +142,15 @@ public:
         i.device = "no device";
         i.scenes = {"default", "sponza"};
         i.skies = {"default", "sunset"};
+        i.gpuJpeg = mO.gpuJpeg;
         return i;
     }
 
 private:
+    static constexpr std::size_t kInFlight = 3;
     Options mO;
+    bool mGpuJpegOn = false;
+    std::deque<std::pair<protocol::FrameImage, FrameDone>> mPending;
 };
 
 }  // namespace bodhi::test
