@@ -11,12 +11,20 @@ endif()
 
 option(BODHI_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(BODHI_BUILD_TESTS "Build the test suite" ON)
+option(BODHI_FUZZ "Build the libFuzzer targets in fuzz/ (clang; ASan + UBSan everywhere)" OFF)
 set(BODHI_ASSET_DIR "${CMAKE_SOURCE_DIR}/build-assets" CACHE PATH
     "Where tools/setup.sh put the default scene and skies (overridable at run time by BODHI_ASSETS)")
 
 add_library(bodhi_warnings INTERFACE)
 target_compile_options(bodhi_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 $<$<BOOL:${BODHI_WERROR}>:-Werror>)
+
+if(BODHI_FUZZ)
+  # Every library the fuzzers link is instrumented too, so an overrun inside them is caught.
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
@@ -40,6 +48,9 @@ add_subdirectory(server)
 add_subdirectory(loadtest)
 add_subdirectory(tools)
 add_subdirectory(app)
+if(BODHI_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(BODHI_BUILD_TESTS)
   enable_testing()

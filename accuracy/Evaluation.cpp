@@ -60,8 +60,8 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     scene::LatLong env = scene::loadLatLongExr(skyPath(assetDir, sc.desc.sky));
     mSh = scene::projectIrradianceSH(env);
     // The same matrices the renderer builds for this desc (shadow-map size does not enter them).
-    render::FrameSetup setup = render::makeFrameSetup(sc.desc, cpu.bounds, focusBounds(cpu), mSh,
-                                                      float(sc.desc.quality.shadowMapSize));
+    render::FrameSetup setup = render::makeFrameSetup(sc.desc, cpu.bounds, scene::focusBounds(cpu),
+                                                      mSh, float(sc.desc.quality.shadowMapSize));
     std::fprintf(stderr, "reference '%s': %zu triangles, sky %dx%d\n", sc.name.c_str(),
                  cpu.triangleCount(), env.width, env.height);
     mRays = std::make_unique<RayScene>(cpu, options.threads);

@@ -105,19 +105,6 @@ Image stageImage(const protocol::FrameImage& frame, protocol::Stage stage, int c
                              "' not in frame");
 }
 
-scene::Bounds focusBounds(const scene::Scene& s) {
-    scene::Bounds focus;
-    std::uint32_t best = 0;
-    for (const auto& mesh : s.meshes)
-        if (mesh.indexCount > best) {
-            best = mesh.indexCount;
-            focus = {};
-            for (std::uint32_t i = 0; i < mesh.indexCount; ++i)
-                focus.add(s.vertices[s.indices[mesh.firstIndex + i]].position);
-        }
-    return focus;
-}
-
 struct RayScene::Impl {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;

@@ -37,10 +37,6 @@ GBuffer gbufferFromFrame(const protocol::FrameImage& frame, const glm::mat4& inv
 /// One channel of a stage's raw float data (rows top to bottom), or all of RGB (channels = 3).
 Image stageImage(const protocol::FrameImage& frame, protocol::Stage stage, int channels = 1);
 
-/// The focus bounds the renderer frames the camera on (its largest mesh), computed on the CPU
-/// scene the same way SceneGpu does.
-scene::Bounds focusBounds(const scene::Scene& scene);
-
 /// Embree device + scene over the same world-space triangles the renderer draws.
 class RayScene {
 public:

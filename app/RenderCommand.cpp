@@ -49,7 +49,10 @@ const char* kUsage = R"(usage: bodhi render [options]
   --repeat N              render N times and report the median GPU time per pass
   --gpu N                 EGL device index (default: first hardware device, else software)
   --list-stages           print the stage names and what each shows
+ what a scene file may cost (the loader refuses past these):
 )";
+
+std::string usage() { return kUsage + protocol::sceneLimitsHelp(); }
 
 std::vector<float> parseFloats(const std::string& flag, const std::string& v, std::size_t n) {
     std::vector<float> out;
@@ -129,7 +132,7 @@ int renderCommand(int argc, char** argv) {
                 return args[++i];
             };
             if (a == "--help" || a == "-h") {
-                std::fputs(kUsage, stdout);
+                std::fputs(usage().c_str(), stdout);
                 return 0;
             } else if (a == "--list-stages") {
                 for (std::size_t s = 0; s < protocol::kStageCount; ++s)
@@ -197,7 +200,10 @@ int renderCommand(int argc, char** argv) {
             } else if (a == "--auto-quality") autoTable = val();
             else if (a == "--repeat") repeat = parseInt(a, val(), 1, 10000);
             else if (a == "--gpu") opts.gpuIndex = parseInt(a, val(), 0, 64);
-            else throw UsageError("unknown option '" + a + "'");
+            else if (const auto* limit = protocol::findSceneLimitFlag(a)) {
+                if (!protocol::setSceneLimit(opts.sceneLimits, *limit, val()))
+                    throw UsageError(a + " takes a whole number from 1 to 2^62");
+            } else throw UsageError("unknown option '" + a + "'");
         }
         if (!output.empty() && extension(output) != "png" && extension(output) != "jpg" &&
             extension(output) != "jpeg" && extension(output) != "exr")
@@ -205,7 +211,7 @@ int renderCommand(int argc, char** argv) {
         if (!sheet.empty() && extension(sheet) == "exr") throw UsageError("--contact-sheet writes PNG or JPEG");
         if (haveCam && !(cam.farPlane > cam.nearPlane)) throw UsageError("--far must be greater than --near");
     } catch (const UsageError& e) {
-        std::fprintf(stderr, "bodhi render: %s\n%s", e.what(), kUsage);
+        std::fprintf(stderr, "bodhi render: %s\n%s", e.what(), usage().c_str());
         return 2;
     }
     if (haveCam) desc.camera = cam;
@@ -214,16 +220,20 @@ int renderCommand(int argc, char** argv) {
         protocol::FrameDesc probe = desc;
         if (!opts.scenePath.empty())
             probe.scene = std::filesystem::path(opts.scenePath).stem().string();
+        std::string note;
         try {
             const auto table = protocol::AutoQualityTable::load(autoTable);
             if (!table.loaded()) throw std::runtime_error(table.error());
             table.apply(probe);
+            note = table.fallbackNote(probe.scene);
         } catch (const std::exception& e) {
             std::fprintf(stderr, "bodhi render: --quality auto: %s\n", e.what());
             return 2;
         }
         desc.quality = probe.quality;
         desc.jpegQuality = probe.jpegQuality;
+        // Same rule as the server: a scene without its own entry gets the default scene's.
+        if (!note.empty()) std::fprintf(stderr, "bodhi render: quality=auto: %s\n", note.c_str());
         std::printf("quality=auto (%s, scene %s): %s\n", autoTable.c_str(), probe.scene.c_str(),
                     protocol::describeQuality(desc).c_str());
     }

@@ -35,12 +35,18 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[1], "quality")) return bodhi::accuracy::qualityCommand(argc - 1, argv + 1);
 #ifdef BODHI_HAVE_SERVER
     if (!std::strcmp(argv[1], "serve"))
-        return bodhi::server::serveCommand(argc - 1, argv + 1, [](int gpu, const std::string& scene) {
-            bodhi::render::RendererOptions o;
-            o.gpuIndex = gpu;
-            o.scenePath = scene == "default" ? std::string() : scene;  // "default": the built dragon scene
-            return std::unique_ptr<bodhi::protocol::FrameRenderer>(std::make_unique<bodhi::render::Renderer>(o));
-        });
+        return bodhi::server::serveCommand(
+            argc - 1, argv + 1, [](const bodhi::server::ServerConfig& c) {
+                bodhi::render::RendererOptions o;
+                o.gpuIndex = c.gpu;
+                o.scenePath = c.scene == "default" ? std::string()
+                                                   : c.scene;  // "default": the built dragon scene
+                o.scenesDir = c.scenesDir;
+                o.sceneLimits = c.sceneLimits;
+                o.sceneCacheBytes = c.sceneCacheBytes;
+                return std::unique_ptr<bodhi::protocol::FrameRenderer>(
+                    std::make_unique<bodhi::render::Renderer>(o));
+            });
 #endif
     if (!std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
         std::fputs(kUsage, stdout);

@@ -157,10 +157,21 @@ const AutoQualityEntry* AutoQualityTable::find(const std::string& scene) const {
     return first;
 }
 
+const AutoQualityEntry* AutoQualityTable::entryFor(const std::string& scene) const {
+    if (const auto* e = find(scene)) return e;
+    return find("default");
+}
+
+std::string AutoQualityTable::fallbackNote(const std::string& scene) const {
+    if (find(scene) || !find("default")) return {};
+    return "no quality=auto table for scene '" + scene.substr(0, 64) +
+           "': using the default scene's (run bodhi quality on it for its own)";
+}
+
 void AutoQualityTable::check(const FrameDesc& desc) const {
     if (!desc.autoQuality) return;
     if (!loaded()) throw AutoQualityUnavailable(mError);
-    if (!find(desc.scene))
+    if (!entryFor(desc.scene))
         throw ValidationError("quality", "no quality=auto table for scene '" +
                                              desc.scene.substr(0, 64) +
                                              "'; run bodhi quality on it");
@@ -169,7 +180,7 @@ void AutoQualityTable::check(const FrameDesc& desc) const {
 const AutoQualityEntry* AutoQualityTable::apply(FrameDesc& desc) const {
     check(desc);
     if (!desc.autoQuality) return nullptr;
-    const AutoQualityEntry* e = find(desc.scene);
+    const AutoQualityEntry* e = entryFor(desc.scene);
     desc.quality = e->quality;
     desc.jpegQuality = e->jpegQuality;
     return e;

@@ -48,14 +48,20 @@ public:
     const std::string& error() const { return mError; }
     const std::string& source() const { return mSource; }
     const std::vector<AutoQualityEntry>& entries() const { return mEntries; }
-    /// The entry used for `scene`, or null.
+    /// The entry for exactly `scene`, or null.
     const AutoQualityEntry* find(const std::string& scene) const;
+    /// The entry quality=auto uses for `scene`: its own, else the "default" scene's (a scene
+    /// nobody swept gets the default scene's choice; fallbackNote() says so), else null.
+    const AutoQualityEntry* entryFor(const std::string& scene) const;
+    /// "" when `scene` has its own entry; else one line saying the default scene's is used.
+    std::string fallbackNote(const std::string& scene) const;
 
     /// No-op unless desc.autoQuality. Throws AutoQualityUnavailable when the table is not loaded
-    /// and ValidationError (field "quality") when it has no entry for desc.scene.
+    /// and ValidationError (field "quality") when entryFor(desc.scene) is null.
     void check(const FrameDesc& desc) const;
-    /// check(), then replaces desc.quality and desc.jpegQuality with the scene's choice;
-    /// desc.autoQuality stays true (idempotent). Returns the entry, or null for a non-auto desc.
+    /// check(), then replaces desc.quality and desc.jpegQuality with entryFor(desc.scene)'s
+    /// choice; desc.autoQuality stays true (idempotent). Returns the entry, or null for a
+    /// non-auto desc.
     const AutoQualityEntry* apply(FrameDesc& desc) const;
 
 private:

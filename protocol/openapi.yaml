@@ -35,6 +35,7 @@ paths:
             X-Bodhi-Cache: {schema: {type: string, enum: [hit, miss]}}
             X-Bodhi-Quality: {schema: {type: string, enum: [auto, request]}, description: 'auto: the knobs came from the quality=auto table'}
             X-Bodhi-Quality-Settings: {schema: {type: string}, description: 'the knobs rendered with, e.g. shadow_map_size=1024,poisson_taps=16,bleed_reduction=0.1,ssao_samples=8,ssao_radius=0.35,ssao_blur_taps=4,jpeg_quality=95'}
+            X-Bodhi-Quality-Note: {schema: {type: string}, description: 'quality=auto only, when the scene has no table entry of its own: says the default scene''s was used'}
           content:
             image/jpeg: {schema: {type: string, format: binary}}
             image/png: {schema: {type: string, format: binary}}
@@ -81,6 +82,23 @@ paths:
                   scenes: {type: array, items: {type: string}}
                   skies: {type: array, items: {type: string}}
                   loaded: {type: string}
+                  details:
+                    type: array
+                    description: every scene (--scene, --scenes DIR) with what the loader found
+                    items:
+                      type: object
+                      properties:
+                        name: {type: string}
+                        state: {type: string, enum: [loading, ready, refused]}
+                        triangles: {type: integer, description: when ready}
+                        bounds:
+                          type: object
+                          description: of every drawn instance, scene units (when ready)
+                          properties:
+                            min: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+                            max: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+                        bytes: {type: integer, description: memory of the parsed scene}
+                        error: {type: string, description: the loader's refusal}
   /api/v1/info:
     get:
       summary: Version, GL renderer, device and limits
@@ -112,6 +130,15 @@ paths:
                       max_body_bytes: {type: integer}
                       max_point_lights: {type: integer}
                       max_stream_fps: {type: number}
+                  scene_limits:
+                    type: object
+                    description: what a scene file may cost (PROTOCOL.md, flags --max-*)
+                    properties:
+                      max_file_bytes: {type: integer}
+                      max_triangles: {type: integer}
+                      max_node_instances: {type: integer}
+                      max_image_pixels: {type: integer}
+                      max_texture_pixels: {type: integer}
                   auto_quality:
                     type: object
                     description: the quality=auto table (--auto-quality)

@@ -9,9 +9,9 @@ set(BODHI_SHADERS
     passes/shadow_moments_resolve.comp)
 
 # Scene loading and environment maths need no GL: a separate library the tests use directly.
-add_library(bodhi_scene STATIC scene/GltfLoader.cpp scene/GltfWriter.cpp scene/Environment.cpp)
+add_library(bodhi_scene STATIC scene/GltfLoader.cpp scene/GltfWriter.cpp scene/Environment.cpp scene/Focus.cpp scene/SceneLibrary.cpp)
 target_include_directories(bodhi_scene PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(bodhi_scene PUBLIC glm::glm PRIVATE bodhi_warnings TinyGLTF::TinyGLTF OpenEXR::OpenEXR stb)
+target_link_libraries(bodhi_scene PUBLIC glm::glm bodhi_protocol Threads::Threads PRIVATE bodhi_warnings TinyGLTF::TinyGLTF OpenEXR::OpenEXR stb)
 
 add_library(bodhi_renderer STATIC
     gl/EglContext.cpp gl/Gl.cpp

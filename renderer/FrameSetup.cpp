@@ -16,14 +16,14 @@ glm::vec3 v3(const protocol::Vec3& a) { return {a[0], a[1], a[2]}; }
 protocol::Camera framingCamera(const scene::Bounds& focus) {
     protocol::Camera cam;
     glm::vec3 c = focus.valid() ? focus.center() : glm::vec3(0);
-    float r = focus.valid() ? std::max(focus.radius(), 1e-3f) : 1.0f;
+    float r = focus.valid() ? std::max(focus.radius(), 1e-6f) : 1.0f;
     float fov = glm::radians(cam.fovDeg);
     glm::vec3 dir = glm::normalize(glm::vec3(0.62f, 0.32f, 0.72f));
     float dist = r / std::sin(fov * 0.5f) * 0.95f;
     glm::vec3 eye = c + dir * dist;
     cam.eye = {eye.x, eye.y, eye.z};
     cam.target = {c.x, c.y, c.z};
-    cam.nearPlane = std::max(dist * 0.02f, 1e-3f);
+    cam.nearPlane = std::max(dist * 0.02f, 1e-7f);  // relative: 1 mm and 1 km models alike
     cam.farPlane = dist * 40.0f;
     return cam;
 }
@@ -83,6 +83,12 @@ std::vector<glm::vec2> ssaoNoise() {
     return n;
 }
 
+float sceneScale(const scene::Bounds& focus) {
+    if (!focus.valid()) return 1.0f;
+    const float r = std::max(focus.radius(), 1e-6f);
+    return std::pow(10.0f, std::round(std::log10(r)));
+}
+
 FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
                           float shadowMapSize) {
@@ -105,7 +111,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     glm::vec3 travel = v3(desc.light.direction);
     glm::vec3 sunDir = glm::length(travel) > 1e-6f ? -glm::normalize(travel) : glm::vec3(0, 1, 0);
     glm::vec3 c = sceneBounds.valid() ? sceneBounds.center() : glm::vec3(0);
-    float R = sceneBounds.valid() ? std::max(sceneBounds.radius(), 1e-3f) : 1.0f;
+    float R = sceneBounds.valid() ? std::max(sceneBounds.radius(), 1e-6f) : 1.0f;
     glm::vec3 lightUp = std::abs(sunDir.y) < 0.99f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
     u.lightView = glm::lookAt(c + sunDir * (2.0f * R), c, lightUp);
     const float ln = 0.5f * R, lf = 3.5f * R;
@@ -124,7 +130,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.lightDepth = {R, 1.0f / (2.0f * R), 2.0f * R / shadowMapSize, 0};
     // ndc z = (2 dist - (f + n)) / (f - n) along the light; linear = (dist - R) / (2R).
     fs.shadowDepthMap = {0.5f * (lf - ln) * u.lightDepth.y, (0.5f * (lf + ln) - u.lightDepth.x) * u.lightDepth.y};
-    u.ssaoParams = {q.ssaoRadius, float(std::clamp(q.ssaoSamples, 1, gpu::kMaxSsaoSamples)),
+    u.ssaoParams = {q.ssaoRadius * sceneScale(focus.valid() ? focus : sceneBounds), float(std::clamp(q.ssaoSamples, 1, gpu::kMaxSsaoSamples)),
                     float(std::clamp(q.ssaoBlurTaps, 0, 64)), 1.0f};
     u.postParams = {q.edgeBlur ? 1.0f : 0.0f, q.parallax ? 1.0f : 0.0f, q.parallaxScale, 0};
     const auto& disk = poissonDisk();
@@ -139,7 +145,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     // irradiance in the light's direction, normalised by the irradiance from straight up.
     int n = std::clamp(desc.pointLights.count, 0, protocol::kMaxPointLights);
     glm::vec3 fc = focus.valid() ? focus.center() : c;
-    float fr = focus.valid() ? std::max(focus.radius(), 1e-3f) : R;
+    float fr = focus.valid() ? std::max(focus.radius(), 1e-6f) : R;
     glm::vec3 ax = glm::normalize(glm::cross(sunDir, lightUp));
     glm::vec3 ay = glm::cross(ax, sunDir);
     gpu::vec4 shArr[9];
@@ -158,7 +164,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
         glm::vec3 p = fc + sunDir * (0.5f * fr) + (ax * std::cos(a) + ay * std::sin(a)) * r;
         glm::vec3 tint = gpu::shIrradiance(shArr, glm::normalize(p - fc)) / norm;
         gpu::PointLight L;
-        L.positionRadius = glm::vec4(p, desc.pointLights.radius);
+        L.positionRadius =
+            glm::vec4(p, desc.pointLights.radius * sceneScale(focus.valid() ? focus : sceneBounds));
         L.color = glm::vec4(glm::min(tint, glm::vec3(4.0f)) * desc.pointLights.intensity, 1);
         fs.lights.push_back(L);
     }

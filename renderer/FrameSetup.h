@@ -21,6 +21,11 @@ struct FrameSetup {
 /// The camera that frames `focus` (the model) when the desc gives none.
 protocol::Camera framingCamera(const scene::Bounds& focus);
 
+/// The power of ten nearest the focus radius (1 for a model about a unit in size): lengths the
+/// quality knobs give in view units (SSAO radius) are scaled by it, so a 1 mm model and a 1 km
+/// model get the same look as the default scene. Steps by decades so the default is untouched.
+float sceneScale(const scene::Bounds& focus);
+
 FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
                           float shadowMapSize);

@@ -10,6 +10,7 @@
 #include "renderer/SkyGpu.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/scene/Environment.h"
+#include "renderer/scene/SceneLibrary.h"
 
 #ifndef BODHI_ASSET_DIR
 #define BODHI_ASSET_DIR ""
@@ -63,8 +64,15 @@ struct Renderer::Impl {
     std::string assetDir;
     gl::EglContext context;
     std::unique_ptr<Pipeline> pipeline;
-    std::map<std::string, std::unique_ptr<SceneGpu>> scenes;
-    std::map<std::string, std::string> scenePaths;
+    // Parsed on the library's worker; uploaded here (the render thread) on first use and kept
+    // within options.sceneCacheBytes, least recently drawn evicted first ("default" stays).
+    std::shared_ptr<scene::SceneLibrary> library;
+    struct Uploaded {
+        std::unique_ptr<SceneGpu> gpu;
+        std::uint64_t bytes = 0, lastUse = 0;
+    };
+    std::map<std::string, Uploaded> scenes;
+    std::uint64_t useClock = 0;
     std::map<std::string, SkyGpu> skies;
     std::map<std::string, std::string> skyPaths;
     gl::GpuTimer timer;
@@ -73,7 +81,10 @@ struct Renderer::Impl {
     protocol::RendererInfo info;
 
     explicit Impl(const RendererOptions& o)
-        : options(o), assetDir(resolveAssetDir(o.assetDir)), context(o.gpuIndex) {
+        : options(o),
+          assetDir(resolveAssetDir(o.assetDir)),
+          context(o.gpuIndex),
+          library(std::make_shared<scene::SceneLibrary>(o.sceneLimits, o.sceneCacheBytes)) {
         info.glRenderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
         info.glVendor = reinterpret_cast<const char*>(glGetString(GL_VENDOR));
         info.glVersion = reinterpret_cast<const char*>(glGetString(GL_VERSION));
@@ -86,7 +97,21 @@ struct Renderer::Impl {
                 info.device.c_str());
             gl::installDebugLog();
         }
-        scenePaths["default"] = o.scenePath.empty() ? assetDir + "/default.glb" : o.scenePath;
+        library->add("default", o.scenePath.empty() ? assetDir + "/default.glb" : o.scenePath);
+        if (!o.scenesDir.empty()) {
+            std::vector<std::string> skipped;
+            for (const auto& [name, path] : scene::scenesInFolder(o.scenesDir, &skipped))
+                if (name != "default") library->add(name, path);
+            for (const auto& s : skipped)
+                std::fprintf(stderr, "bodhi: %s not served: another file has the same name\n",
+                             s.c_str());
+        }
+        info.sceneLimits = o.sceneLimits;
+        std::weak_ptr<scene::SceneLibrary> weak = library;
+        info.sceneList = [weak] {
+            auto lib = weak.lock();
+            return lib ? lib->list() : std::vector<protocol::SceneEntry>{};
+        };
         std::error_code ec;
         for (const auto& e : fs::directory_iterator(assetDir + "/skies", ec))
             if (e.path().extension() == ".exr")
@@ -95,7 +120,7 @@ struct Renderer::Impl {
             skyPaths["default"] = skyPaths[o.defaultSky];
         else if (!skyPaths.empty())
             skyPaths["default"] = skyPaths.begin()->second;
-        for (const auto& [name, path] : scenePaths) info.scenes.push_back(name);
+        for (const auto& e : library->list()) info.scenes.push_back(e.name);
         for (const auto& [name, path] : skyPaths) info.skies.push_back(name);
         pipeline = std::make_unique<Pipeline>();
         info.rasterAuto = pipeline->rasterAtomic64() ? "compute" : "hardware";
@@ -117,16 +142,38 @@ struct Renderer::Impl {
 
     SceneGpu& scene(const std::string& name) {
         auto it = scenes.find(name);
-        if (it != scenes.end()) return *it->second;
-        auto p = scenePaths.find(name);
-        if (p == scenePaths.end()) throw scene::SceneError("unknown scene '" + name + "'");
-        auto cpu = scene::loadGltf(p->second);
-        auto& slot = scenes[name];
-        slot = std::make_unique<SceneGpu>(cpu, options.maxAnisotropy);
+        if (it != scenes.end()) {
+            it->second.lastUse = ++useClock;
+            return *it->second.gpu;
+        }
+        // Waits only if the worker has not finished parsing it yet.
+        auto cpu = library->get(name);
+        Uploaded up;
+        up.gpu = std::make_unique<SceneGpu>(*cpu, options.maxAnisotropy);
+        up.bytes = scene::sceneBytes(*cpu);
+        up.lastUse = ++useClock;
+        library->release(name);  // the GPU holds it now
         if (options.log)
             std::fprintf(stderr, "bodhi: scene '%s' from %s: %zu triangles\n", name.c_str(),
-                         p->second.c_str(), slot->triangles());
-        return *slot;
+                         cpu->sourcePath.c_str(), up.gpu->triangles());
+        auto& slot = scenes[name] = std::move(up);
+        evictScenes(name);
+        return *slot.gpu;
+    }
+
+    void evictScenes(const std::string& keep) {
+        for (;;) {
+            std::uint64_t held = 0;
+            auto oldest = scenes.end();
+            for (auto i = scenes.begin(); i != scenes.end(); ++i) {
+                held += i->second.bytes;
+                if (i->first != keep && i->first != "default" &&
+                    (oldest == scenes.end() || i->second.lastUse < oldest->second.lastUse))
+                    oldest = i;
+            }
+            if (held <= options.sceneCacheBytes || oldest == scenes.end()) return;
+            scenes.erase(oldest);
+        }
     }
 
     SkyGpu& sky(const std::string& name) {
@@ -158,9 +205,9 @@ protocol::RendererInfo Renderer::info() const {
 
 void Renderer::registerScene(const std::string& name, const std::string& path) {
     mImpl->scenes.erase(name);
-    mImpl->scenePaths[name] = path;
+    mImpl->library->add(name, path);
     mImpl->info.scenes.clear();
-    for (const auto& [n, p] : mImpl->scenePaths) mImpl->info.scenes.push_back(n);
+    for (const auto& e : mImpl->library->list()) mImpl->info.scenes.push_back(e.name);
 }
 
 void Renderer::registerSky(const std::string& name, const std::string& path) {

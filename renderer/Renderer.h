@@ -18,6 +18,10 @@ struct RendererOptions {
     /// Anisotropic filtering limit of material textures (1 = off). Tests comparing raster paths
     /// on llvmpipe set 1: its anisotropic sampler differs between fragment and compute shaders.
     float maxAnisotropy = 8.0f;
+    protocol::SceneLimits sceneLimits;  ///< what each scene file may cost
+    std::string scenesDir;              ///< every .gltf/.glb here is served by its file stem
+    /// Memory for parsed scenes waiting to be uploaded, and for scenes on the GPU (each).
+    std::uint64_t sceneCacheBytes = 2ull << 30;
 };
 
 /// Where the default scene and skies are: options, then $BODHI_ASSETS, then the build's folder.
@@ -29,7 +33,8 @@ public:
     ~Renderer() override;
     protocol::FrameImage render(const protocol::FrameDesc& desc) override;
     protocol::RendererInfo info() const override;
-    /// Makes a glTF file available as FrameDesc::scene `name` (loaded on first use).
+    /// Makes a glTF file available as FrameDesc::scene `name` (parsed now on a worker thread,
+    /// uploaded on first use).
     void registerScene(const std::string& name, const std::string& path);
     /// Makes an EXR lat-long file available as FrameDesc::sky `name` (loaded on first use).
     void registerSky(const std::string& name, const std::string& path);

@@ -62,9 +62,14 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
     mFlatNormal = solid(128, 128, 255);
     for (const auto& m : s.materials) {
         gpu::MaterialUniforms mu{};
-        mu.baseColor = m.baseColor;
+        // Until the G-buffer reads metallic itself: a metal's base colour is its F0 and it has no
+        // diffuse, so fold metallicFactor into the albedo and the scalar F0 the shader has.
+        const glm::vec3 base(m.baseColor);
+        const float baseF0 = std::max({base.r, base.g, base.b});
+        mu.baseColor = glm::vec4(base * (1.0f - m.metallic), m.baseColor.a);
+        const float f0 = m.f0 + (baseF0 - m.f0) * m.metallic;
         mu.params = {m.roughness, m.albedoImage >= 0, m.normalImage >= 0, m.heightImage >= 0};
-        mu.params2 = {m.uvScale, m.heightToRoughness, m.f0, 0.0f};
+        mu.params2 = {m.uvScale, m.heightToRoughness, f0, 0.0f};
         MaterialGpu g;
         g.ubo = gl::Buffer::create(sizeof(mu), &mu, 0);
         g.albedo = m.albedoImage >= 0 ? mTextures[m.albedoImage].get() : mWhite.get();
@@ -72,16 +77,7 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
         g.height = m.heightImage >= 0 ? mTextures[m.heightImage].get() : mWhite.get();
         mMaterials.push_back(std::move(g));
     }
-    // The focus is the mesh with the most triangles (the model, not the ground it stands on):
-    // the default camera and the point lights are placed around it.
-    std::size_t best = 0;
-    for (const auto& mesh : s.meshes)
-        if (mesh.indexCount > best) {
-            best = mesh.indexCount;
-            mFocus = {};
-            for (std::uint32_t i = 0; i < mesh.indexCount; ++i)
-                mFocus.add(s.vertices[s.indices[mesh.firstIndex + i]].position);
-        }
+    mFocus = scene::focusBounds(s);
 }
 
 void SceneGpu::bindMaterial(std::size_t i) const {

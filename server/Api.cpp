@@ -153,8 +153,21 @@ void Api::route(Request& req, const Responder& done) {
     }
     if (rest == "/scenes") {
         const auto& i = mService.info();
-        return done(jsonResponse({{"scenes", i.scenes}, {"skies", i.skies},
-                                  {"loaded", mConfig.scene}}));
+        nlohmann::json details = nlohmann::json::array();
+        if (i.sceneList)
+            for (const auto& e : i.sceneList()) {
+                nlohmann::json d = {{"name", e.name}, {"state", e.state}};
+                if (e.state == "ready")
+                    d.update({{"triangles", e.triangles},
+                              {"bounds", {{"min", e.boundsMin}, {"max", e.boundsMax}}},
+                              {"bytes", e.bytes}});
+                if (!e.error.empty()) d["error"] = e.error;
+                details.push_back(d);
+            }
+        return done(jsonResponse({{"scenes", i.scenes},
+                                  {"skies", i.skies},
+                                  {"loaded", mConfig.scene},
+                                  {"details", details}}));
     }
     if (rest == "/stream")
         throw ApiError(400, "upgrade_required", "/api/v1/stream is a WebSocket endpoint");
@@ -184,6 +197,10 @@ Response Api::info() const {
           {"max_point_lights", protocol::kMaxPointLights},
           {"max_stream_fps", protocol::kMaxStreamFps}}},
     };
+    nlohmann::json sceneLimits = nlohmann::json::object();
+    for (const auto& f : protocol::kSceneLimitFields)
+        sceneLimits[std::string(f.key)] = i.sceneLimits.*f.member;
+    j["scene_limits"] = sceneLimits;
     const auto& table = mService.autoQuality();
     nlohmann::json scenes = nlohmann::json::array();
     for (const auto& e : table.entries())
@@ -231,6 +248,8 @@ void Api::render(const Request& req, const Responder& done) {
     const int quality = desc.jpegQuality;
     const int w = desc.width, h = desc.height;
     const std::string qualityMode = desc.autoQuality ? "auto" : "request";
+    const std::string tableNote =
+        desc.autoQuality ? mService.autoQuality().fallbackNote(desc.scene) : std::string();
     const std::string settings = protocol::describeQuality(desc);
     // `done` is copied, not moved: if renderOnce throws, handle() still answers through it.
     mService.renderOnce(std::move(desc), [=, this](
@@ -267,6 +286,8 @@ void Api::render(const Request& req, const Responder& done) {
                                    {"X-Bodhi-Stage", std::string(protocol::stageName(stage))},
                                    {"X-Bodhi-Quality", qualityMode},
                                    {"X-Bodhi-Quality-Settings", settings}};
+                if (!tableNote.empty())
+                    cached->headers.push_back({"X-Bodhi-Quality-Note", tableNote});
                 mCache.put(key, cached);
                 Response r;
                 r.contentType = cached->contentType;

@@ -68,7 +68,7 @@ void RenderService::start() {
         // The GL context belongs to the thread that creates it: the factory runs here, and so
         // does every render() and the renderer's destruction.
         try {
-            mRenderer = mFactory(mConfig.gpu, mConfig.scene);
+            mRenderer = mFactory(mConfig);
             if (!mRenderer) throw std::runtime_error("renderer factory returned null");
             mInfo = mRenderer->info();
         } catch (...) {

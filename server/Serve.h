@@ -13,10 +13,11 @@
 
 namespace bodhi::server {
 
-/// Creates the renderer. Called exactly once, on the render thread, which then owns it (and its
-/// GL context) and is the only thread that calls render(). May throw: start() rethrows.
-using RendererFactory = std::function<std::unique_ptr<bodhi::protocol::FrameRenderer>(
-    int gpuIndex, const std::string& scenePath)>;
+/// Creates the renderer from the server's settings (GPU, scenes, scene limits). Called exactly
+/// once, on the render thread, which then owns it (and its GL context) and is the only thread
+/// that calls render(). May throw: start() rethrows.
+using RendererFactory =
+    std::function<std::unique_ptr<bodhi::protocol::FrameRenderer>(const ServerConfig& config)>;
 
 /// Entry point of `bodhi serve`; argv[0] is "serve". Runs until SIGINT/SIGTERM. Returns 0 on a
 /// clean stop, 1 if the server could not start, 2 on bad flags (usage on stderr).

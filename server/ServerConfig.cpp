@@ -1,7 +1,9 @@
 #include "server/ServerConfig.h"
 
+#include <cctype>
 #include <charconv>
 #include <cstdlib>
+#include <deque>
 #include <functional>
 #include <string_view>
 #include <vector>
@@ -65,46 +67,83 @@ std::function<bool(ServerConfig&, std::string_view)> stringField(std::string Ser
     };
 }
 
+// --max-triangles etc.: one flag per protocol::kSceneLimitFields entry, env BODHI_MAX_TRIANGLES.
+void addSceneLimitOptions(std::vector<Option>& out) {
+    static std::deque<std::string> text;  // the string_views below point here
+    const protocol::SceneLimits defaults;
+    for (const auto& f : protocol::kSceneLimitFields) {
+        std::string env = "BODHI_" + std::string(f.flag.substr(2));
+        for (char& c : env) c = c == '-' ? '_' : static_cast<char>(std::toupper(c));
+        text.push_back(env);
+        std::string_view envView = text.back();
+        text.push_back(std::string(f.help) + " (" + std::to_string(defaults.*f.member) + ")");
+        std::string_view helpView = text.back();
+        out.push_back({f.flag, envView, helpView, [&f](ServerConfig& c, std::string_view v) {
+                           return protocol::setSceneLimit(c.sceneLimits, f, v);
+                       }});
+    }
+}
+
 const std::vector<Option>& options() {
-    static const std::vector<Option> kOptions = {
-        {"--host", "BODHI_HOST", "address to listen on (127.0.0.1)", stringField(&ServerConfig::host)},
-        {"--port", "BODHI_PORT", "HTTP + WebSocket port, 0 = any (8080)",
-         intField(&ServerConfig::port, 0, 65535)},
-        {"--ws-port", "BODHI_WS_PORT", "extra WebSocket port; 0 = same as --port (0)",
-         intField(&ServerConfig::wsPort, 0, 65535)},
-        {"--gpu", "BODHI_GPU", "EGL device index (-1: first hardware device, else software)", intField(&ServerConfig::gpu, -1, 1024)},
-        {"--scene", "BODHI_SCENE", "scene to load (default)", stringField(&ServerConfig::scene)},
-        {"--max-sessions", "BODHI_MAX_SESSIONS", "concurrent sessions (16)",
-         intField(&ServerConfig::maxSessions, 1, 100000)},
-        {"--max-size", "BODHI_MAX_SIZE", "largest image side a client may ask for (4096)",
-         intField(&ServerConfig::maxSize, 16, 8192)},
-        {"--max-body", "BODHI_MAX_BODY", "request body / WebSocket message bytes (65536)",
-         sizeField(&ServerConfig::maxBodyBytes, 1024, 64 << 20)},
-        {"--web-root", "BODHI_WEB_ROOT", "web client directory (compiled-in web-client/dist)",
-         stringField(&ServerConfig::webRoot)},
-        {"--auto-quality", "BODHI_AUTO_QUALITY",
-         "quality=auto table (compiled-in accuracy/auto_default.json)",
-         stringField(&ServerConfig::autoQualityFile)},
-        {"--io-threads", "BODHI_IO_THREADS", "network threads (2)",
-         intField(&ServerConfig::ioThreads, 1, 64)},
-        {"--encode-threads", "BODHI_ENCODE_THREADS", "image encoder threads (2)",
-         intField(&ServerConfig::encodeThreads, 1, 64)},
-        {"--cache-frames", "BODHI_CACHE_FRAMES", "encoded REST frames kept for reuse (64)",
-         intField(&ServerConfig::cacheFrames, 0, 100000)},
-        {"--session-idle", "BODHI_SESSION_IDLE", "seconds before an unwatched session expires (600)",
-         [](ServerConfig& c, std::string_view v) {
-             return toDouble(v, 1.0, 1e7, c.sessionIdleS);
-         }},
-        {"--session-prefix", "BODHI_SESSION_PREFIX",
-         "backend tag for session ids, <tag>-<hex> (none)",
-         [](ServerConfig& c, std::string_view v) {
-             const bool ok = !v.empty() && v.size() <= 32 &&
-                             v.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
-                                                 "0123456789_") == std::string_view::npos;
-             if (ok) c.sessionPrefix = std::string(v);
-             return ok;
-         }},
-    };
+    static const std::vector<Option> kOptions = [] {
+        std::vector<Option> o = {
+            {"--host", "BODHI_HOST", "address to listen on (127.0.0.1)",
+             stringField(&ServerConfig::host)},
+            {"--port", "BODHI_PORT", "HTTP + WebSocket port, 0 = any (8080)",
+             intField(&ServerConfig::port, 0, 65535)},
+            {"--ws-port", "BODHI_WS_PORT", "extra WebSocket port; 0 = same as --port (0)",
+             intField(&ServerConfig::wsPort, 0, 65535)},
+            {"--gpu", "BODHI_GPU", "EGL device index (-1: first hardware device, else software)",
+             intField(&ServerConfig::gpu, -1, 1024)},
+            {"--scene", "BODHI_SCENE", "scene to load (default)",
+             stringField(&ServerConfig::scene)},
+            {"--max-sessions", "BODHI_MAX_SESSIONS", "concurrent sessions (16)",
+             intField(&ServerConfig::maxSessions, 1, 100000)},
+            {"--max-size", "BODHI_MAX_SIZE", "largest image side a client may ask for (4096)",
+             intField(&ServerConfig::maxSize, 16, 8192)},
+            {"--max-body", "BODHI_MAX_BODY", "request body / WebSocket message bytes (65536)",
+             sizeField(&ServerConfig::maxBodyBytes, 1024, 64 << 20)},
+            {"--web-root", "BODHI_WEB_ROOT", "web client directory (compiled-in web-client/dist)",
+             stringField(&ServerConfig::webRoot)},
+            {"--auto-quality", "BODHI_AUTO_QUALITY",
+             "quality=auto table (compiled-in accuracy/auto_default.json)",
+             stringField(&ServerConfig::autoQualityFile)},
+            {"--io-threads", "BODHI_IO_THREADS", "network threads (2)",
+             intField(&ServerConfig::ioThreads, 1, 64)},
+            {"--encode-threads", "BODHI_ENCODE_THREADS", "image encoder threads (2)",
+             intField(&ServerConfig::encodeThreads, 1, 64)},
+            {"--cache-frames", "BODHI_CACHE_FRAMES", "encoded REST frames kept for reuse (64)",
+             intField(&ServerConfig::cacheFrames, 0, 100000)},
+            {"--session-idle", "BODHI_SESSION_IDLE",
+             "seconds before an unwatched session expires (600)",
+             [](ServerConfig& c, std::string_view v) {
+                 return toDouble(v, 1.0, 1e7, c.sessionIdleS);
+             }},
+            {"--session-prefix", "BODHI_SESSION_PREFIX",
+             "backend tag for session ids, <tag>-<hex> (none)",
+             [](ServerConfig& c, std::string_view v) {
+                 const bool ok = !v.empty() && v.size() <= 32 &&
+                                 v.find_first_not_of(
+                                     "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                     "0123456789_") == std::string_view::npos;
+                 if (ok) c.sessionPrefix = std::string(v);
+                 return ok;
+             }},
+            {"--scenes", "BODHI_SCENES", "folder whose .gltf/.glb files are served by name (none)",
+             stringField(&ServerConfig::scenesDir)},
+            {"--scene-cache-bytes", "BODHI_SCENE_CACHE_BYTES",
+             "memory for parsed scenes, and for scenes on the GPU (2147483648)",
+             [](ServerConfig& c, std::string_view v) {
+                 std::uint64_t x = 0;
+                 auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+                 if (ec != std::errc() || p != v.data() + v.size() || x < (1u << 20)) return false;
+                 c.sceneCacheBytes = x;
+                 return true;
+             }},
+        };
+        addSceneLimitOptions(o);
+        return o;
+    }();
     return kOptions;
 }
 
@@ -183,6 +222,7 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << "  cache-frames " << c.cacheFrames << "  session-idle " << c.sessionIdleS << "s\n"
        << "  web-root " << c.webRoot << "\n"
        << "  auto-quality " << c.autoQualityFile << "\n";
+    if (!c.scenesDir.empty()) os << "  scenes " << c.scenesDir << "\n";
     if (!c.sessionPrefix.empty()) os << "  session-prefix " << c.sessionPrefix << "\n";
 }
 

@@ -2,8 +2,11 @@
 // Process-wide settings of `bodhi serve`: defaults here, overridden by BODHI_* environment
 // variables, overridden in turn by command-line flags. Printed at start-up.
 #include <cstddef>
+#include <cstdint>
 #include <ostream>
 #include <string>
+
+#include "protocol/SceneLimits.h"
 
 namespace bodhi::server {
 
@@ -13,6 +16,9 @@ struct ServerConfig {
     int wsPort = 0;         ///< 0 = WebSocket on `port` too; else an extra listener for it
     int gpu = -1;           ///< EGL device index for the renderer; -1: first hardware, else software
     std::string scene = "default";
+    std::string scenesDir;              ///< every .gltf/.glb here is served by its file stem
+    protocol::SceneLimits sceneLimits;  ///< what a scene file may cost (--max-triangles ...)
+    std::uint64_t sceneCacheBytes = 2ull << 30;
     int maxSessions = 16;
     int maxSize = 4096;     ///< largest width or height a client may ask for (413 beyond)
     std::size_t maxBodyBytes = 64 * 1024;  ///< HTTP request body and WebSocket message limit

@@ -1,6 +1,7 @@
 #pragma once
 // CPU-side scene: world-space triangles (node transforms already applied), materials and their
-// images. Produced by loadGltf(), uploaded by SceneGpu. No GL here, so loading is testable anywhere.
+// images. Produced by loadGltf(), uploaded by SceneGpu. No GL here, so loading is testable
+// anywhere.
 #include <array>
 #include <cstdint>
 #include <stdexcept>
@@ -8,6 +9,8 @@
 #include <vector>
 
 #include <glm/glm.hpp>
+
+#include "protocol/SceneLimits.h"
 
 namespace bodhi::scene {
 
@@ -29,16 +32,43 @@ struct Image {
     bool srgb = false;  // colour data (albedo) vs. linear data (normals, height)
 };
 
+/// KHR_texture_transform of one texture reference: uv' = offset + R(rotation) * (scale * uv).
+struct UvTransform {
+    glm::vec2 offset{0.0f};
+    glm::vec2 scale{1.0f};
+    float rotation = 0.0f;  // radians, counter-clockwise in uv space
+    int texCoord = 0;       // which TEXCOORD_n the texture reads (only 0 is loaded today)
+    /// The 3x3 matrix the shader multiplies (uv, 1) by, as in the extension's specification.
+    glm::mat3 matrix() const;
+    bool identity() const {
+        return offset == glm::vec2(0) && scale == glm::vec2(1) && rotation == 0;
+    }
+};
+
+enum class AlphaMode { Opaque, Mask, Blend };
+
+/// glTF 2.0 metallic-roughness parameters, plus Bodhi's height-map roughness (extras).
 struct Material {
     std::string name;
     glm::vec4 baseColor{0.8f, 0.8f, 0.8f, 1.0f};
     float roughness = 0.5f;
+    float metallic = 0.0f;
     float f0 = 0.04f;               // dielectric reflectance at normal incidence
     float heightToRoughness = 0.0;  // how much the height/cavity map roughens (0..1)
     float uvScale = 1.0f;
     int albedoImage = -1;  // indices into Scene::images, -1 = none
     int normalImage = -1;
     int heightImage = -1;
+    int metallicRoughnessImage = -1;  // glTF: roughness in G, metallic in B (linear)
+    int occlusionImage = -1;          // glTF: occlusion in R (linear)
+    int emissiveImage = -1;           // sRGB
+    float normalScale = 1.0f;
+    float occlusionStrength = 1.0f;
+    glm::vec3 emissive{0.0f};  // emissiveFactor (x KHR_materials_emissive_strength)
+    AlphaMode alphaMode = AlphaMode::Opaque;
+    float alphaCutoff = 0.5f;
+    bool doubleSided = true;  // Bodhi's own scenes draw both faces; glTF files say what they want
+    UvTransform albedoUv, normalUv, metallicRoughnessUv, occlusionUv, emissiveUv;
 };
 
 struct Mesh {
@@ -59,6 +89,14 @@ struct Bounds {
     bool valid() const { return min.x <= max.x; }
 };
 
+/// Sizes (largest bounds extent, in scene units) the loader accepts: smaller or larger scenes are
+/// refused with a message, as depth precision and the framing maths would not hold.
+constexpr float kMinSceneSize = 1e-4f;
+constexpr float kMaxSceneSize = 1e6f;
+/// A scene farther from the origin than this many times its size is re-centred (Scene::origin)
+/// so float positions keep their precision.
+constexpr double kRecentreRatio = 1e3;
+
 struct Scene {
     std::string name;
     std::string sourcePath;
@@ -67,15 +105,28 @@ struct Scene {
     std::vector<Mesh> meshes;
     std::vector<Material> materials;
     std::vector<Image> images;
-    Bounds bounds;
+    /// COLOR_0 per vertex (linear RGBA), parallel to `vertices`; empty when no primitive has it
+    /// (vertices of primitives without it get white).
+    std::vector<glm::vec4> colors;
+    Bounds bounds;  // of every drawn instance
+    /// File coordinates = scene coordinates + origin (non-zero only for a scene far from the
+    /// file's origin, re-centred for float precision).
+    glm::dvec3 origin{0.0};
     std::size_t triangleCount() const { return indices.size() / 3; }
 };
 
-/// Loads a glTF 2.0 file (.gltf or .glb). Throws SceneError naming the file and the problem for
-/// malformed or unsupported input: Draco, out-of-range indices, non-finite positions, external URIs
-/// outside the scene's folder, missing buffers. Missing normals/tangents are generated; bad normals
-/// are repaired; a missing texture falls back to the material's factors.
-Scene loadGltf(const std::string& path);
+/// Loads a glTF 2.0 file (.gltf or .glb) within `limits`. Throws SceneError, one line naming the
+/// file, the element (`accessors[3]`) and the rule broken, for malformed, unsupported or too
+/// costly input: schema type errors, required extensions Bodhi lacks (Draco by name), accessors
+/// past their buffers (checked arithmetic), out-of-range indices, non-finite positions, node
+/// cycles, missing files, URIs outside the scene's folder, and every SceneLimits bound (image
+/// sizes are read from headers before decoding). Triangle strips and fans become lists; sparse
+/// accessors are applied; missing normals/tangents are generated and bad ones repaired.
+Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits = {});
+
+/// The bounds the default camera frames: every drawn instance, except a backdrop (a flat mesh
+/// whose footprint holds all the others, i.e. a ground plane).
+Bounds focusBounds(const Scene& scene);
 
 /// Fills per-vertex tangents from UVs (Lengyel's method); vertices without usable UVs get any
 /// tangent orthogonal to the normal.

@@ -11,7 +11,8 @@ int main(int argc, char** argv) {
     bodhi::test::FakeRenderer::Options options;
     if (const char* ms = std::getenv("BODHI_FAKE_SLEEP_MS")) options.sleepMs = std::atoi(ms);
     // argv[1] is "serve", as for the real binary, so scripts can swap one for the other.
-    return bodhi::server::serveCommand(argc - 1, argv + 1, [options](int, const std::string&) {
-        return std::make_unique<bodhi::test::FakeRenderer>(options);
-    });
+    return bodhi::server::serveCommand(
+        argc - 1, argv + 1, [options](const bodhi::server::ServerConfig&) {
+            return std::make_unique<bodhi::test::FakeRenderer>(options);
+        });
 }

@@ -2,7 +2,7 @@
 add_library(bodhi_test_scenes STATIC TestScenes.cpp)
 target_link_libraries(bodhi_test_scenes PUBLIC bodhi_renderer GTest::gtest PRIVATE bodhi_warnings)
 
-add_executable(bodhi_renderer_cpu_tests ShadingMathTest.cpp EnvironmentTest.cpp SceneLoaderTest.cpp)
+add_executable(bodhi_renderer_cpu_tests ShadingMathTest.cpp EnvironmentTest.cpp SceneLoaderTest.cpp GltfLimitsTest.cpp SceneLibraryTest.cpp)
 target_link_libraries(bodhi_renderer_cpu_tests PRIVATE bodhi_test_scenes bodhi_codec nlohmann_json::nlohmann_json
     bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_renderer_cpu_tests DISCOVERY_TIMEOUT 60)
@@ -16,3 +16,16 @@ add_executable(bodhi_golden_tests GoldenTest.cpp)
 target_compile_definitions(bodhi_golden_tests PRIVATE BODHI_GOLDEN_DIR="${CMAKE_SOURCE_DIR}/tests/golden")
 target_link_libraries(bodhi_golden_tests PRIVATE bodhi_renderer bodhi_codec bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_golden_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The loader's libFuzzer target (fuzz/gltf_fuzz.cpp), built by clang with ASan + UBSan in its own
+# folder and run for 30 s over the seed corpus; skipped (77) where clang/libFuzzer are missing.
+add_test(NAME GltfFuzz.TheLoaderSurvivesThirtySecondsOfLibFuzzer
+         COMMAND ${CMAKE_SOURCE_DIR}/tools/fuzz.sh 30 fuzz_gltf)
+set_tests_properties(GltfFuzz.TheLoaderSurvivesThirtySecondsOfLibFuzzer PROPERTIES
+    SKIP_RETURN_CODE 77 TIMEOUT 600
+    ENVIRONMENT "BODHI_FUZZ_BUILD_DIR=${CMAKE_BINARY_DIR}/fuzz-build")
+
+# The assimp-testmodels glTF2 corpus: each model renders (64x48) or is refused as the table says.
+add_executable(bodhi_gltf_corpus_tests GltfCorpusTest.cpp)
+target_link_libraries(bodhi_gltf_corpus_tests PRIVATE bodhi_test_scenes bodhi_warnings GTest::gtest_main)
+gtest_discover_tests(bodhi_gltf_corpus_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -18,24 +18,6 @@ using nlohmann::json;
 
 namespace {
 
-std::string base64(const std::vector<unsigned char>& in) {
-    static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    std::size_t i = 0;
-    for (; i + 2 < in.size(); i += 3) {
-        unsigned v = in[i] << 16 | in[i + 1] << 8 | in[i + 2];
-        for (int k = 3; k >= 0; --k) out += t[(v >> (6 * k)) & 63];
-    }
-    if (i < in.size()) {
-        unsigned v = in[i] << 16 | (i + 1 < in.size() ? in[i + 1] << 8 : 0);
-        out += t[(v >> 18) & 63];
-        out += t[(v >> 12) & 63];
-        out += i + 1 < in.size() ? t[(v >> 6) & 63] : '=';
-        out += '=';
-    }
-    return out;
-}
-
 // One triangle: positions (3 x vec3), normals (3 x vec3), indices (3 x u16), in one buffer.
 struct Tri {
     float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
@@ -57,7 +39,7 @@ json gltfFor(const Tri& t) {
                 {"scenes", {{{"nodes", {0}}}}},
                 {"nodes", {{{"mesh", 0}}}},
                 {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}, {"indices", 2}}}}}}},
-                {"buffers", {{{"byteLength", b.size()}, {"uri", "data:application/octet-stream;base64," + base64(b)}}}},
+                {"buffers", {{{"byteLength", b.size()}, {"uri", "data:application/octet-stream;base64," + test::base64(b)}}}},
                 {"bufferViews",
                  {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
                   {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 36}},

@@ -81,6 +81,24 @@ protocol::FrameDesc cameraDesc(glm::vec3 eye, glm::vec3 target, int width, int h
     return d;
 }
 
+std::string base64(const std::vector<unsigned char>& in) {
+    static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    std::size_t i = 0;
+    for (; i + 2 < in.size(); i += 3) {
+        unsigned v = in[i] << 16 | in[i + 1] << 8 | in[i + 2];
+        for (int k = 3; k >= 0; --k) out += t[(v >> (6 * k)) & 63];
+    }
+    if (i < in.size()) {
+        unsigned v = in[i] << 16 | (i + 1 < in.size() ? in[i + 1] << 8 : 0);
+        out += t[(v >> 18) & 63];
+        out += t[(v >> 12) & 63];
+        out += i + 1 < in.size() ? t[(v >> 6) & 63] : '=';
+        out += '=';
+    }
+    return out;
+}
+
 std::filesystem::path tempDir(const std::string& tag) {
     static std::atomic<int> n{0};
     auto* info = ::testing::UnitTest::GetInstance()->current_test_info();

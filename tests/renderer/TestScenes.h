@@ -36,6 +36,9 @@ render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vecto
 /// 512² shadow map so llvmpipe stays quick; tests change what they study.
 protocol::FrameDesc cameraDesc(glm::vec3 eye, glm::vec3 target, int width, int height, float fovDeg = 40.0f);
 
+/// Standard base64 (for data: URIs in hand-made glTF files).
+std::string base64(const std::vector<unsigned char>& bytes);
+
 /// A fresh temp directory per test.
 std::filesystem::path tempDir(const std::string& tag);
 

@@ -96,10 +96,20 @@ TEST(AutoQualityTable, PicksTheAskedEntryAndAppliesItsKnobs) {
     EXPECT_EQ(t.apply(plain), nullptr);
     EXPECT_EQ(plain.quality.shadowMapSize, 512) << "a non-auto desc is left alone";
 
+    // A scene without its own entry gets the default scene's, and the note says so.
     protocol::FrameDesc other = protocol::parseFrameDesc(R"({"quality": "auto"})");
     other.scene = "sponza";
+    EXPECT_EQ(t.apply(other), e);
+    EXPECT_EQ(other.quality.shadowMapSize, 1024);
+    EXPECT_NE(t.fallbackNote("sponza").find("sponza"), std::string::npos);
+    EXPECT_EQ(t.fallbackNote("default"), "");
+
+    // A table without a default entry still refuses a scene it lacks.
+    const auto onlySponza = protocol::AutoQualityTable::fromJson(
+        json::parse(R"([{"scene": "sponza", "quality": {"shadowMapSize": 512}}])"), "test");
+    protocol::FrameDesc d2 = protocol::parseFrameDesc(R"({"quality": "auto"})");
     try {
-        t.apply(other);
+        onlySponza.apply(d2);
         FAIL();
     } catch (const protocol::ValidationError& v) {
         EXPECT_EQ(v.field, "quality");
@@ -173,10 +183,17 @@ TEST_F(AutoQualityRest, RenderAppliesTheTableAndSaysSoInHeaders) {
     EXPECT_EQ(again->get_header_value("X-Bodhi-Quality-Settings"), settings);
 }
 
-TEST_F(AutoQualityRest, ASceneWithoutATableEntryIs400) {
-    const json e = errorOf(render(R"({"scene": "sponza", "quality": "auto"})"), 400);
-    EXPECT_EQ(e["field"], "quality");
-    EXPECT_NE(e["message"].get<std::string>().find("sponza"), std::string::npos);
+TEST_F(AutoQualityRest, ASceneWithoutATableEntryFallsBackToTheDefaultScenesAndSaysSo) {
+    auto r = render(R"({"scene": "sponza", "quality": "auto", "width": 32, "height": 32})");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
+    EXPECT_EQ(r->get_header_value("X-Bodhi-Quality"), "auto");
+    EXPECT_NE(r->get_header_value("X-Bodhi-Quality-Note").find("sponza"), std::string::npos);
+    EXPECT_NE(r->get_header_value("X-Bodhi-Quality-Settings").find("shadow_map_size=1024"),
+              std::string::npos)
+        << "the default scene's entry";
+    auto own = render(R"({"quality": "auto", "width": 32, "height": 32})");
+    EXPECT_EQ(own->get_header_value("X-Bodhi-Quality-Note"), "");
     EXPECT_EQ(errorOf(render(R"({"quality": "best"})"), 400)["field"], "quality");
     EXPECT_EQ(render(R"({"scene": "sponza", "width": 32, "height": 32})")->status, 200);
 }
@@ -190,9 +207,11 @@ TEST_F(AutoQualityRest, SessionsKeepAutoAndRenderWithTheTable) {
     EXPECT_EQ(c["desc"]["quality"], "auto");
     const std::string id = c["id"];
 
-    auto bad = cli->Patch("/api/v1/sessions/" + id, R"({"desc": {"scene": "sponza"}})",
-                          "application/json");
-    EXPECT_EQ(errorOf(bad, 400)["field"], "desc.quality");
+    // A scene without its own entry keeps auto, with the default scene's choice.
+    auto moved = cli->Patch("/api/v1/sessions/" + id, R"({"desc": {"scene": "sponza"}})",
+                            "application/json");
+    ASSERT_TRUE(moved);
+    EXPECT_EQ(moved->status, 200) << moved->body;
 
     // A watcher makes the session render: the renderer gets the table's knobs.
     test::WsClient ws;

@@ -359,8 +359,9 @@ TEST(ServeConfig, FlagsOverrideEnvironmentAndBadFlagsFail) {
 
 TEST(ServeStart, AFactoryThatThrowsFailsStart) {
     auto cfg = test::testConfig();
-    server::Server s(cfg, [](int, const std::string&) -> std::unique_ptr<protocol::FrameRenderer> {
-        throw std::runtime_error("no EGL device");
-    });
+    server::Server s(cfg,
+                     [](const server::ServerConfig&) -> std::unique_ptr<protocol::FrameRenderer> {
+                         throw std::runtime_error("no EGL device");
+                     });
     EXPECT_THROW(s.start(), std::runtime_error);
 }

@@ -24,10 +24,9 @@ public:
                         FakeRenderer::Options options = {})
         : probe(std::make_shared<FakeRendererProbe>()) {
         options.probe = probe;
-        server = std::make_unique<server::Server>(
-            config, [options](int, const std::string&) {
-                return std::make_unique<FakeRenderer>(options);
-            });
+        server = std::make_unique<server::Server>(config, [options](const server::ServerConfig&) {
+            return std::make_unique<FakeRenderer>(options);
+        });
         server->start();
     }
     int port() const { return server->port(); }

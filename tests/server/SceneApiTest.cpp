@@ -1,0 +1,88 @@
+// Scene limits and the scene list through the server: flags set the limits the renderer gets,
+// /api/v1/info reports them, /api/v1/scenes lists what the renderer's library knows.
+#include <gtest/gtest.h>
+
+#include <httplib.h>
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "server/ServerConfig.h"
+#include "tests/server/TestServer.h"
+
+using namespace bodhi;
+using nlohmann::json;
+
+namespace {
+
+// Reports the limits it was created with and a fixed scene list.
+class ListingRenderer final : public protocol::FrameRenderer {
+public:
+    explicit ListingRenderer(protocol::SceneLimits l) : mLimits(l) {}
+    protocol::FrameImage render(const protocol::FrameDesc&) override {
+        protocol::FrameImage f;
+        f.error = "not drawing";
+        return f;
+    }
+    protocol::RendererInfo info() const override {
+        protocol::RendererInfo i;
+        i.scenes = {"default", "engine", "broken"};
+        i.skies = {"default"};
+        i.sceneLimits = mLimits;
+        i.sceneList = [] {
+            protocol::SceneEntry ready{"engine", "ready", 42, {-1, 0, -2}, {1, 3, 2}, 1000, ""};
+            protocol::SceneEntry refused{"broken", "refused", 0, {}, {}, 0, "broken.gltf: no"};
+            return std::vector<protocol::SceneEntry>{ready, refused};
+        };
+        return i;
+    }
+
+private:
+    protocol::SceneLimits mLimits;
+};
+
+}  // namespace
+
+TEST(SceneLimitFlags, SetTheLimitsAndAppearInTheHelpWithTheirDefaults) {
+    server::ServerConfig c;
+    std::string err;
+    bool help = false;
+    const char* argv[] = {"serve", "--max-triangles", "5", "--max-image-pixels=77", "--scenes", "/tmp"};
+    ASSERT_TRUE(server::parseServeArgs(6, const_cast<char**>(argv), c, err, help)) << err;
+    EXPECT_EQ(c.sceneLimits.triangles, 5u);
+    EXPECT_EQ(c.sceneLimits.imagePixels, 77u);
+    EXPECT_EQ(c.sceneLimits.nodeInstances, protocol::SceneLimits{}.nodeInstances);
+    EXPECT_EQ(c.scenesDir, "/tmp");
+    const char* bad[] = {"serve", "--max-triangles", "-3"};
+    server::ServerConfig c2;
+    EXPECT_FALSE(server::parseServeArgs(3, const_cast<char**>(bad), c2, err, help));
+    std::ostringstream usage;
+    server::printUsage(usage);
+    for (const auto& f : protocol::kSceneLimitFields)
+        EXPECT_NE(usage.str().find(std::string(f.flag)), std::string::npos) << f.flag;
+    EXPECT_NE(usage.str().find("BODHI_MAX_NODE_INSTANCES"), std::string::npos);
+    EXPECT_NE(usage.str().find("(100000)"), std::string::npos) << "the default, from SceneLimits";
+}
+
+TEST(SceneApi, InfoReportsTheSceneLimitsAndScenesListsTheLibrary) {
+    auto cfg = test::testConfig();
+    cfg.sceneLimits.triangles = 123;
+    server::Server s(cfg, [](const server::ServerConfig& c) {
+        return std::make_unique<ListingRenderer>(c.sceneLimits);
+    });
+    s.start();
+    httplib::Client cli("127.0.0.1", s.port());
+    const json info = json::parse(cli.Get("/api/v1/info")->body);
+    EXPECT_EQ(info["scene_limits"]["max_triangles"], 123);
+    EXPECT_EQ(info["scene_limits"]["max_node_instances"], protocol::SceneLimits{}.nodeInstances);
+    EXPECT_EQ(info["scene_limits"].size(), protocol::kSceneLimitFields.size());
+    const json scenes = json::parse(cli.Get("/api/v1/scenes")->body);
+    EXPECT_EQ(scenes["scenes"], json({"default", "engine", "broken"}));
+    ASSERT_EQ(scenes["details"].size(), 2u);
+    EXPECT_EQ(scenes["details"][0]["name"], "engine");
+    EXPECT_EQ(scenes["details"][0]["triangles"], 42);
+    EXPECT_EQ(scenes["details"][0]["bounds"]["max"], json({1, 3, 2}));
+    EXPECT_EQ(scenes["details"][1]["state"], "refused");
+    EXPECT_EQ(scenes["details"][1]["error"], "broken.gltf: no");
+    EXPECT_FALSE(scenes["details"][1].contains("triangles"));
+}
