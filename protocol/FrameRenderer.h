@@ -2,14 +2,27 @@
 // The seam between the server and the renderer. The server holds a FrameRenderer and calls it from
 // its one render thread; tests substitute a fake. Nothing here includes GL.
 #include <cstddef>
+#include <array>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "protocol/FrameDesc.h"
 #include "protocol/FrameImage.h"
+#include "protocol/SceneLimits.h"
 
 namespace bodhi::protocol {
+
+/// One servable scene as GET /api/v1/scenes lists it.
+struct SceneEntry {
+    std::string name;
+    std::string state;  ///< "loading" (being parsed), "ready", or "refused" (error says why)
+    std::uint64_t triangles = 0;
+    std::array<float, 3> boundsMin{}, boundsMax{};  ///< of every drawn instance, scene units
+    std::uint64_t bytes = 0;                        ///< memory the parsed scene takes
+    std::string error;
+};
 
 struct RendererInfo {
     std::string glRenderer;
@@ -23,6 +36,9 @@ struct RendererInfo {
     /// Whether the renderer can JPEG-encode the final stage itself (GPU), and if not, why.
     bool gpuJpeg = false;
     std::string gpuJpegNote;
+    SceneLimits sceneLimits;  ///< what a scene file may cost (the loader refuses past it)
+    /// Scene metadata, callable from any thread (empty: only `scenes` is known).
+    std::function<std::vector<SceneEntry>()> sceneList;
 };
 
 /// Every method must be called from the thread that created the renderer (it owns the GL

@@ -21,6 +21,10 @@ struct RendererOptions {
     /// Build the GPU JPEG encoder (setGpuJpeg still decides per renderer whether it is used).
     /// A shader that fails to compile only disables it: frames then come back as RGBA8.
     bool gpuJpeg = true;
+    protocol::SceneLimits sceneLimits;  ///< what each scene file may cost
+    std::string scenesDir;              ///< every .gltf/.glb here is served by its file stem
+    /// Memory for parsed scenes waiting to be uploaded, and for scenes on the GPU (each).
+    std::uint64_t sceneCacheBytes = 2ull << 30;
 };
 
 /// Frames a Renderer keeps in flight (each with its own readback buffers and fence).
@@ -40,7 +44,8 @@ public:
     std::size_t framesInFlight() const override;
     std::size_t maxFramesInFlight() const override;
     bool setGpuJpeg(bool on) override;
-    /// Makes a glTF file available as FrameDesc::scene `name` (loaded on first use).
+    /// Makes a glTF file available as FrameDesc::scene `name` (parsed now on a worker thread,
+    /// uploaded on first use).
     void registerScene(const std::string& name, const std::string& path);
     /// Makes an EXR lat-long file available as FrameDesc::sky `name` (loaded on first use).
     void registerSky(const std::string& name, const std::string& path);

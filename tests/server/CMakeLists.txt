@@ -5,7 +5,7 @@ set(BODHI_SERVER_TEST_LIBS
   bodhi_warnings GTest::gtest_main)
 
 add_executable(bodhi_server_tests AutoQualityTest.cpp EncodePoolTest.cpp ProtocolTest.cpp RestTest.cpp
-  StreamTest.cpp)
+  SceneApiTest.cpp StreamTest.cpp)
 target_link_libraries(bodhi_server_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
