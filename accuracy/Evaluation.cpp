@@ -56,12 +56,15 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
                      const ReferenceOptions& options)
     : mRenderer(renderer), mCase(sc), mOptions(options) {
     std::string scenePath = sc.scenePath.empty() ? defaultScenePath(assetDir) : sc.scenePath;
-    scene::Scene cpu = scene::loadGltf(scenePath);
-    scene::LatLong env = scene::loadLatLongExr(skyPath(assetDir, sc.desc.sky));
+    mScene = scene::loadGltf(scenePath);
+    mSky = scene::loadLatLongExr(skyPath(assetDir, sc.desc.sky));
+    const scene::Scene& cpu = mScene;
+    const scene::LatLong& env = mSky;
     mSh = scene::projectIrradianceSH(env);
     // The same matrices the renderer builds for this desc (shadow-map size does not enter them).
-    render::FrameSetup setup = render::makeFrameSetup(sc.desc, cpu.bounds, focusBounds(cpu), mSh,
-                                                      float(sc.desc.quality.shadowMapSize));
+    mSetup = render::makeFrameSetup(sc.desc, cpu.bounds, focusBounds(cpu), mSh,
+                                    float(sc.desc.quality.shadowMapSize));
+    const render::FrameSetup& setup = mSetup;
     std::fprintf(stderr, "reference '%s': %zu triangles, sky %dx%d\n", sc.name.c_str(),
                  cpu.triangleCount(), env.width, env.height);
     mRays = std::make_unique<RayScene>(cpu, options.threads);

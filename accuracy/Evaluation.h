@@ -8,7 +8,10 @@
 
 #include "accuracy/Reference.h"
 #include "protocol/FrameDesc.h"
+#include "renderer/FrameSetup.h"
 #include "renderer/Renderer.h"
+#include "renderer/scene/Environment.h"
+#include "renderer/scene/Scene.h"
 
 namespace bodhi::accuracy {
 
@@ -59,6 +62,11 @@ public:
     const Image& referenceFinal() const { return mReferenceFinal; }
     const SceneCase& sceneCase() const { return mCase; }
     const std::array<glm::vec3, 9>& sh() const { return mSh; }
+    /// What the reference traced: the CPU scene, its rays, the sky, the frame's matrices/lights.
+    const scene::Scene& cpuScene() const { return mScene; }
+    const RayScene& rays() const { return *mRays; }
+    const scene::LatLong& sky() const { return mSky; }
+    const render::FrameSetup& setup() const { return mSetup; }
     /// AO truth at another radius (traced on first use, then cached).
     const Image& aoTruth(float radius) const;
 
@@ -66,6 +74,9 @@ private:
     render::Renderer& mRenderer;
     SceneCase mCase;
     ReferenceOptions mOptions;
+    scene::Scene mScene;
+    scene::LatLong mSky;
+    render::FrameSetup mSetup;
     std::unique_ptr<RayScene> mRays;
     GBuffer mGBuffer;
     Reference mReference;

@@ -18,29 +18,6 @@ namespace {
 
 constexpr float kPi = 3.14159265358979f;
 
-// SplitMix64: tiny state, so every pixel gets its own stream from (seed, pixel) and the result
-// does not depend on how rows are spread over threads.
-struct Rng {
-    std::uint64_t state;
-    explicit Rng(std::uint64_t seed) : state(seed) {}
-    std::uint64_t next() {
-        std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        return z ^ (z >> 31);
-    }
-    float uniform() { return float(next() >> 40) * (1.0f / 16777216.0f); }
-};
-
-void orthonormalBasis(glm::vec3 n, glm::vec3& t, glm::vec3& b) {
-    // Duff et al. 2017: branchless and continuous except at n.z = -1 exactly.
-    float sign = std::copysign(1.0f, n.z);
-    float a = -1.0f / (sign + n.z);
-    float c = n.x * n.y * a;
-    t = {1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x};
-    b = {c, sign + n.y * n.y * a, -n.y};
-}
-
 // Ray origins are pushed off the surface by a distance that grows with view depth: the 24-bit
 // depth buffer's reconstruction error grows with depth squared over near (about 1e-5 at depth 3
 // with the framing camera's near plane); 2e-4 per unit of depth covers it 20-fold while staying
@@ -181,6 +158,21 @@ float RayScene::hitDistance(glm::vec3 origin, glm::vec3 dir, float tFar) const {
     rtcIntersect1(mImpl->scene, &ctx, &rh);
     return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? std::numeric_limits<float>::infinity()
                                                     : rh.ray.tfar;
+}
+
+bool RayScene::intersect(glm::vec3 origin, glm::vec3 dir, float tFar, Hit& hit) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRayHit rh{};
+    rh.ray = makeRay(origin, dir, tFar);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(mImpl->scene, &ctx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    hit.t = rh.ray.tfar;
+    hit.triangle = rh.hit.primID;
+    hit.u = rh.hit.u;
+    hit.v = rh.hit.v;
+    return true;
 }
 
 float ssaoFalloff(float x) {

@@ -6,6 +6,7 @@
 // It starts from the renderer's own G-buffer (depth + normals read back as EXR) so that both
 // sides shade exactly the same surface points with the same normals.
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -19,6 +20,30 @@
 #include "renderer/scene/Scene.h"
 
 namespace bodhi::accuracy {
+
+/// SplitMix64: tiny state, so every pixel gets its own stream from (seed, pixel) and results do
+/// not depend on how rows are spread over threads.
+struct Rng {
+    std::uint64_t state;
+    explicit Rng(std::uint64_t seed) : state(seed) {}
+    std::uint64_t next() {
+        std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        return z ^ (z >> 31);
+    }
+    float uniform() { return float(next() >> 40) * (1.0f / 16777216.0f); }  ///< [0, 1)
+};
+
+/// Tangent t and bitangent b completing unit n (Duff et al. 2017: branchless, continuous except
+/// at n.z = -1 exactly).
+inline void orthonormalBasis(glm::vec3 n, glm::vec3& t, glm::vec3& b) {
+    float sign = std::copysign(1.0f, n.z);
+    float a = -1.0f / (sign + n.z);
+    float c = n.x * n.y * a;
+    t = {1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x};
+    b = {c, sign + n.y * n.y * a, -n.y};
+}
 
 /// World-space surface points of the rasterised frame, rows top to bottom.
 struct GBuffer {
@@ -51,6 +76,13 @@ public:
     bool occluded(glm::vec3 origin, glm::vec3 dir, float tFar) const;
     /// Distance to the nearest hit within tFar, or +infinity.
     float hitDistance(glm::vec3 origin, glm::vec3 dir, float tFar) const;
+    struct Hit {
+        float t = 0.0f;
+        std::uint32_t triangle = 0;  ///< index into Scene::indices / 3
+        float u = 0.0f, v = 0.0f;    ///< barycentrics of vertices 1 and 2
+    };
+    /// The nearest hit within tFar; false on a miss.
+    bool intersect(glm::vec3 origin, glm::vec3 dir, float tFar, Hit& hit) const;
 
 private:
     struct Impl;

@@ -9,6 +9,7 @@
 #include "accuracy/Commands.h"
 #include "accuracy/Evaluation.h"
 #include "accuracy/JsonOut.h"
+#include "accuracy/PathTracer.h"
 #include "accuracy/StressScenes.h"
 #include "codec/ImageCodec.h"
 
@@ -23,10 +24,15 @@ const char* kUsage = R"(usage: bodhi reference [options]
   --light-dir x,y,z       direction the sun's light travels
   --ao-rays N             AO rays per pixel, rounded to a square (default 256)
   --threads N             tracing threads (default 2)
+  --spp N                 path-traced final truth: samples per pixel (default 64; 0 = none)
+  --bounces N             path vertices of the full truth (default 4: 3 interreflections);
+                          the direct-lighting truth (1) is always traced beside it
   --shadow-map-size N --poisson-taps N --bleed X --ssao-samples N --ssao-radius X
   --ssao-blur-taps N      the renderer's quality to score against the reference
   -o, --output PREFIX     writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of
-                          shadow and ao, and PREFIX_errors.json
+                          shadow and ao, PREFIX_truth_{direct,full}.{exr,png} (path-traced
+                          final: linear radiance, display image), PREFIX_final.png (the
+                          renderer's) and PREFIX_errors.json
 )";
 
 void writeExr(const std::string& path, const Image& img) {
@@ -58,6 +64,8 @@ int referenceCommand(int argc, char** argv) {
     sc.desc.height = 180;
     std::string output, stress;
     ReferenceOptions ro;
+    PathOptions po;
+    po.bounces = 4;
     try {
         std::vector<std::string> args(argv + 1, argv + argc);
         for (std::size_t i = 0; i < args.size(); ++i) {
@@ -83,6 +91,10 @@ int referenceCommand(int argc, char** argv) {
                 ro.aoRays = int(cli::number(a, val(), 1, 65536));
             else if (a == "--threads")
                 ro.threads = int(cli::number(a, val(), 1, 256));
+            else if (a == "--spp")
+                po.samplesPerPixel = int(cli::number(a, val(), 0, 1 << 16));
+            else if (a == "--bounces")
+                po.bounces = int(cli::number(a, val(), 1, 64));
             else if (a == "-o" || a == "--output")
                 output = val();
             else if (!cli::qualityFlag(a, i + 1 < args.size() ? args[i + 1] : "", sc.desc.quality))
@@ -128,6 +140,53 @@ int referenceCommand(int argc, char** argv) {
         std::printf("  diffuse  relative MAE %.4f (SH9 against brute force)\n", e.diffuseRelMae);
         std::printf("  final    PSNR %.2f dB, SSIM %.4f (against the top-quality render)\n",
                     e.finalPsnr, e.finalSsim);
+        nlohmann::json truthJson = nlohmann::json::object();
+        po.threads = ro.threads;
+        if (po.samplesPerPixel > 0) {
+            PathTracer tracer(ev.cpuScene(), ev.rays(), ev.sky());
+            const float exposure = sc.desc.exposure;
+            Image lossless = finalRgb(frame);
+            Image jpeg = [&] {
+                const protocol::StageImage* fin = nullptr;
+                for (const auto& st : frame.stages)
+                    if (st.stage == protocol::Stage::Final) fin = &st;
+                auto d = codec::decodeJpeg(
+                    codec::encodeJpeg(fin->rgba8, fin->width, fin->height, sc.desc.jpegQuality));
+                return rgb8ToImage(d.rgba8, d.width, d.height);
+            }();
+            if (!output.empty()) writePng(output + "_final.png", lossless);
+            const int bounces = po.bounces;
+            for (int pass = 0; pass < (bounces > 1 ? 2 : 1); ++pass) {
+                PathOptions p = po;
+                p.bounces = pass == 0 ? 1 : bounces;
+                const char* name = pass == 0 ? "direct" : "full";
+                PathImage img = tracer.render(ev.setup(), p);
+                Image truth = displayImage(img.radiance, exposure);
+                double noise = halfPsnr(img, exposure);
+                double pl = psnr(truth, lossless), sl = ssim(truth, lossless);
+                double pj = psnr(truth, jpeg), sj = ssim(truth, jpeg);
+                std::printf(
+                    "  final vs path-traced %s truth (%d spp, %d bounce%s, %.1f s, half-vs-half "
+                    "%.1f dB, %zu dropped): lossless %.2f dB / SSIM %.4f; JPEG %d %.2f dB / "
+                    "SSIM %.4f\n",
+                    name, p.samplesPerPixel, p.bounces, p.bounces > 1 ? "s" : "", img.seconds,
+                    noise, img.droppedSamples, pl, sl, sc.desc.jpegQuality, pj, sj);
+                truthJson[name] = {{"samplesPerPixel", p.samplesPerPixel},
+                                   {"bounces", p.bounces},
+                                   {"seconds", img.seconds},
+                                   {"halfVsHalfPsnr", noise},
+                                   {"droppedSamples", img.droppedSamples},
+                                   {"losslessPsnr", pl},
+                                   {"losslessSsim", sl},
+                                   {"jpegQuality", sc.desc.jpegQuality},
+                                   {"jpegPsnr", pj},
+                                   {"jpegSsim", sj}};
+                if (!output.empty()) {
+                    writeExr(output + "_truth_" + name + ".exr", img.radiance);
+                    writePng(output + "_truth_" + name + ".png", truth);
+                }
+            }
+        }
         if (!output.empty()) {
             writeExr(output + "_shadow.exr", ref.shadow);
             writeExr(output + "_ao.exr", ref.ao);
@@ -144,7 +203,8 @@ int referenceCommand(int argc, char** argv) {
                                 {"aoRays", side * side},
                                 {"aoStdErrMean", ref.aoStdErrMean},
                                 {"irradianceMaxRelError", ref.irradianceMaxRelError},
-                                {"seconds", ref.seconds}};
+                                {"seconds", ref.seconds},
+                                {"pathTraced", truthJson}};
             std::ofstream(output + "_errors.json") << j.dump(2) << "\n";
             std::printf("wrote %s_{shadow,ao,diffuse}.exr and %s_errors.json\n", output.c_str(),
                         output.c_str());

@@ -9,10 +9,6 @@ vec4 shade(ivec2 px) {
         vec3 ambient = texelFetch(tDiffuse, px, 0).rgb + texelFetch(tReflection, px, 0).rgb;
         c -= ambient * (1.0 - ao);
     }
-    c = acesFilm(max(c, vec3(0.0)) * u.clip.z);
-    float l = dot(c, vec3(0.2126, 0.7152, 0.0722));
-    c = mix(vec3(l), c, 1.08);                          // saturation
-    c = clamp((c - 0.5) * 1.05 + 0.5, 0.0, 1.0);        // contrast
-    return vec4(c, 1.0);
+    return vec4(toneMapGrade(c, u.clip.z), 1.0);
 }
 BODHI_PASS_MAIN(shade)

@@ -17,11 +17,11 @@ vec4 shade(ivec2 px) {
     float angle = 6.2831853 * interleavedGradientNoise(vec2(px));
     mat2 rot = mat2(cos(angle), sin(angle), -sin(angle), cos(angle));
     int taps = int(u.shadowParams.w);
-    vec2 m = vec2(0.0);
+    vec4 m = vec4(0.0);
     for (int i = 0; i < taps; ++i)
-        m += textureLod(tMoments, uv + rot * u.poisson[i].xy * u.shadowParams.z, 0.0).rg;
+        m += textureLod(tMoments, uv + rot * u.poisson[i].xy * u.shadowParams.z, 0.0);
     m /= float(max(taps, 1));
-    float vis = chebyshevUpperBound(m, t, u.shadowParams.x, u.shadowParams.y);
+    float vis = shadowVisibility(m, t, u.shadowParams);
     return vec4(vis, vis, vis, 1.0);
 }
 BODHI_PASS_MAIN(shade)

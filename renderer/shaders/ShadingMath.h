@@ -38,6 +38,20 @@ BODHI_FN float chebyshevUpperBound(vec2 moments, float t, float minVariance, flo
     return linstep(bleed, 1.0f, pMax);
 }
 
+// The shadow-map moments of one texel from its normalised linear light depth d and the depth's
+// screen derivatives (one function, whichever pass rasterises the depth): VSM's (d, d^2 + the
+// variance of a plane over the texel footprint, 0.25 (dx^2 + dy^2); Donnelly & Lauritzen).
+// z and w are reserved for a 4-moment filter and are 0 for VSM.
+BODHI_FN vec4 shadowMomentsFromDepth(float d, float dx, float dy) {
+    return vec4(d, d * d + 0.25f * (dx * dx + dy * dy), 0.0f, 0.0f);
+}
+
+// Sun visibility at normalised light depth t from filtered moments; params = u.shadowParams
+// (x min variance, y bleeding reduction).
+BODHI_FN float shadowVisibility(vec4 moments, float t, vec4 params) {
+    return chebyshevUpperBound(vec2(moments), t, params.x, params.y);
+}
+
 // Cook-Torrance with Beckmann D, Schlick F and the Cook-Torrance geometric term, guarded as
 // PIPELINE.md asks: clamped dots, N.V = |n.v| + 1e-5f, roughness >= 0.045f, result <= fp16 max.
 BODHI_FN float beckmannD(float NdotH, float roughness) {
@@ -88,6 +102,15 @@ BODHI_FN float pointLightFalloff(float dist, float range) {
 BODHI_FN vec3 acesFilm(vec3 x) {
     // Narkowicz's fit of the ACES reference rendering transform.
     return clamp((x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f), 0.0f, 1.0f);
+}
+
+// The display transform of the final image (post_grade.glsl, and the path-traced truth): exposure,
+// ACES, then a mild grade (saturation 1.08, contrast 1.05 about mid-grey). Output linear 0..1.
+BODHI_FN vec3 toneMapGrade(vec3 hdr, float exposure) {
+    vec3 c = acesFilm(max(hdr, vec3(0.0f)) * exposure);
+    float l = dot(c, vec3(0.2126f, 0.7152f, 0.0722f));
+    c = mix(vec3(l), c, 1.08f);
+    return clamp((c - 0.5f) * 1.05f + 0.5f, 0.0f, 1.0f);
 }
 
 BODHI_FN float linearToSrgb(float c) {

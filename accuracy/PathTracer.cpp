@@ -1,0 +1,401 @@
+#include "accuracy/PathTracer.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "renderer/shaders/ShadingMath.h"
+
+namespace bodhi::accuracy {
+namespace {
+
+constexpr float kPi = gpu::kPi;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+float luminance(glm::vec3 c) {
+    return glm::dot(c, glm::vec3(0.2126f, 0.7152f, 0.0722f));
+}
+
+float srgbToLinear(float c) {
+    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+// A material image decoded once to linear floats (sRGB colour decoded before filtering, as
+// GL's sRGB textures do), sampled bilinearly with GL_REPEAT at full resolution.
+struct Texture {
+    int width = 0, height = 0;
+    std::vector<glm::vec4> texels;
+    explicit Texture(const scene::Image& img) : width(img.width), height(img.height) {
+        texels.resize(std::size_t(width) * height);
+        for (std::size_t i = 0; i < texels.size(); ++i)
+            for (int c = 0; c < 4; ++c) {
+                float v = img.rgba8[i * 4 + c] / 255.0f;
+                texels[i][c] = img.srgb && c < 3 ? srgbToLinear(v) : v;
+            }
+    }
+    glm::vec4 sample(glm::vec2 uv) const {
+        float fx = uv.x * width - 0.5f, fy = uv.y * height - 0.5f;
+        float x0f = std::floor(fx), y0f = std::floor(fy);
+        float tx = fx - x0f, ty = fy - y0f;
+        auto wrap = [](long v, int n) { return int(((v % n) + n) % n); };
+        long x0 = long(x0f), y0 = long(y0f);
+        auto at = [&](long x, long y) {
+            return texels[std::size_t(wrap(y, height)) * width + wrap(x, width)];
+        };
+        return glm::mix(glm::mix(at(x0, y0), at(x0 + 1, y0), tx),
+                        glm::mix(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx), ty);
+    }
+};
+
+// What the G-buffer pass writes for a surface point, computed the same way (gbuffer.frag).
+struct Surface {
+    glm::vec3 position, normal, geomNormal;  // geomNormal faces the incoming ray
+    glm::vec3 albedo;
+    float roughness = 0.5f, f0 = 0.04f;
+};
+
+// Lambert + Cook-Torrance times N.L, the renderer's BRDF for every light.
+glm::vec3 brdfCos(const Surface& s, glm::vec3 v, glm::vec3 l, bool specular) {
+    float ndl = std::clamp(glm::dot(s.normal, l), 0.0f, 1.0f);
+    if (ndl <= 0.0f) return glm::vec3(0.0f);
+    glm::vec3 f = s.albedo / kPi * ndl;
+    if (specular) f += gpu::cookTorrance(s.normal, v, l, s.roughness, glm::vec3(s.f0));
+    return f;
+}
+
+float specularProbability(const Surface& s, glm::vec3 v, bool specular) {
+    if (!specular) return 0.0f;
+    float f = gpu::fresnelSchlick(glm::vec3(s.f0), std::abs(glm::dot(s.normal, v))).x;
+    return std::clamp(f / (f + luminance(s.albedo) + 1e-6f), 0.1f, 0.9f);
+}
+
+// Density (solid angle) of sampleBrdf's mixture of cosine and Beckmann-half-vector lobes.
+float brdfPdf(const Surface& s, glm::vec3 v, glm::vec3 l, float ps) {
+    float ndl = glm::dot(s.normal, l);
+    if (ndl <= 0.0f) return 0.0f;
+    float pdf = (1.0f - ps) * ndl / kPi;
+    if (ps > 0.0f) {
+        glm::vec3 h = glm::normalize(v + l);
+        float ndh = std::clamp(glm::dot(s.normal, h), 0.0f, 1.0f);
+        float vdh = glm::dot(v, h);
+        float r = std::max(s.roughness, gpu::kMinRoughness);
+        if (vdh > 0.0f) pdf += ps * gpu::beckmannD(ndh, r) * ndh / (4.0f * vdh);
+    }
+    return pdf;
+}
+
+glm::vec3 sampleBrdf(const Surface& s, glm::vec3 v, float ps, Rng& rng) {
+    glm::vec3 t, b;
+    orthonormalBasis(s.normal, t, b);
+    float u0 = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
+    float phi = 2.0f * kPi * u2;
+    if (u0 < ps) {
+        // Beckmann: tan^2(theta_h) = -m^2 ln(1 - u), density D(h) cos(theta_h) over h.
+        float r = std::max(s.roughness, gpu::kMinRoughness);
+        float tan2 = -r * r * std::log(1.0f - u1);
+        float cosT = 1.0f / std::sqrt(1.0f + tan2),
+              sinT = std::sqrt(std::max(0.0f, 1 - cosT * cosT));
+        glm::vec3 h = t * (sinT * std::cos(phi)) + b * (sinT * std::sin(phi)) + s.normal * cosT;
+        return glm::reflect(-v, h);
+    }
+    float rr = std::sqrt(u1);
+    return t * (rr * std::cos(phi)) + b * (rr * std::sin(phi)) +
+           s.normal * std::sqrt(std::max(0.0f, 1.0f - u1));
+}
+
+float powerHeuristic(float a, float b) {
+    float a2 = a * a, b2 = b * b;
+    return a2 + b2 > 0.0f ? a2 / (a2 + b2) : 0.0f;
+}
+
+bool finite(glm::vec3 c) {
+    return std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z);
+}
+
+}  // namespace
+
+SkySampler::SkySampler(const scene::LatLong& sky) : mSky(sky) {
+    const int w = sky.width, h = sky.height;
+    mWeight.resize(std::size_t(w) * h);
+    mColCdf.assign(std::size_t(h) * (w + 1), 0.0);
+    mRowCdf.assign(std::size_t(h) + 1, 0.0);
+    for (int y = 0; y < h; ++y) {
+        float sinT = std::sin(kPi * (y + 0.5f) / h);
+        double* cdf = &mColCdf[std::size_t(y) * (w + 1)];
+        for (int x = 0; x < w; ++x) {
+            float wgt = std::max(luminance(sky.texels[std::size_t(y) * w + x]), 0.0f) * sinT;
+            mWeight[std::size_t(y) * w + x] = wgt;
+            cdf[x + 1] = cdf[x] + wgt;
+        }
+        mRowCdf[y + 1] = mRowCdf[y] + cdf[w];
+    }
+    mTotal = mRowCdf[h];
+}
+
+glm::vec3 SkySampler::radiance(glm::vec3 dir) const {
+    glm::vec2 uv = scene::dirToLatLongUv(dir);
+    int x = std::clamp(int(uv.x * mSky.width), 0, mSky.width - 1);
+    int y = std::clamp(int(uv.y * mSky.height), 0, mSky.height - 1);
+    return mSky.texels[std::size_t(y) * mSky.width + x];
+}
+
+float SkySampler::pdf(glm::vec3 dir) const {
+    if (black()) return 0.0f;
+    glm::vec2 uv = scene::dirToLatLongUv(dir);
+    int x = std::clamp(int(uv.x * mSky.width), 0, mSky.width - 1);
+    int y = std::clamp(int(uv.y * mSky.height), 0, mSky.height - 1);
+    float sinT = std::sqrt(std::max(0.0f, 1.0f - dir.y * dir.y));
+    if (sinT <= 1e-6f) return 0.0f;
+    // p(texel) / (solid angle per unit uv): d(omega) = 2 pi^2 sin(theta) du dv.
+    double p = mWeight[std::size_t(y) * mSky.width + x] / mTotal * mSky.width * mSky.height;
+    return float(p / (2.0 * kPi * kPi * sinT));
+}
+
+glm::vec3 SkySampler::sample(float u1, float u2, float& pdfOut) const {
+    pdfOut = 0.0f;
+    if (black()) return glm::vec3(0, 1, 0);
+    const int w = mSky.width, h = mSky.height;
+    auto pick = [](const double* cdf, int n, double target, float& frac) {
+        int i = int(std::upper_bound(cdf, cdf + n + 1, target) - cdf) - 1;
+        i = std::clamp(i, 0, n - 1);
+        while (i < n - 1 && cdf[i + 1] <= cdf[i]) ++i;  // skip empty cells
+        double span = cdf[i + 1] - cdf[i];
+        frac = span > 0 ? float(std::clamp((target - cdf[i]) / span, 0.0, 0.999999)) : 0.5f;
+        return i;
+    };
+    float fy, fx;
+    int y = pick(mRowCdf.data(), h, u1 * mTotal, fy);
+    const double* col = &mColCdf[std::size_t(y) * (w + 1)];
+    int x = pick(col, w, u2 * col[w], fx);
+    glm::vec3 dir = scene::latLongUvToDir({(x + fx) / w, (y + fy) / h});
+    pdfOut = pdf(dir);
+    return dir;
+}
+
+struct PathTracer::Impl {
+    const scene::Scene& scene;
+    const RayScene& rays;
+    const scene::LatLong& sky;
+    SkySampler skySampler;
+    std::vector<Texture> textures;
+    std::vector<int> triangleMaterial;
+
+    Impl(const scene::Scene& s, const RayScene& r, const scene::LatLong& env)
+        : scene(s), rays(r), sky(env), skySampler(env) {
+        for (const auto& img : s.images) textures.emplace_back(img);
+        triangleMaterial.assign(s.indices.size() / 3, 0);
+        for (const auto& m : s.meshes)
+            for (std::uint32_t t = m.firstIndex / 3; t < (m.firstIndex + m.indexCount) / 3; ++t)
+                triangleMaterial[t] = m.material;
+    }
+
+    const Texture* texture(int index) const {
+        return index >= 0 && index < int(textures.size()) ? &textures[index] : nullptr;
+    }
+
+    // gbuffer.frag on the CPU: relief UV, albedo, normal map, roughness from height.
+    Surface surface(const RayScene::Hit& hit, glm::vec3 dir, const gpu::FrameUniforms& u) const {
+        const std::uint32_t* idx = &scene.indices[std::size_t(hit.triangle) * 3];
+        const scene::Vertex &a = scene.vertices[idx[0]], &b = scene.vertices[idx[1]],
+                            &c = scene.vertices[idx[2]];
+        float w0 = 1.0f - hit.u - hit.v;
+        Surface s;
+        s.position = a.position * w0 + b.position * hit.u + c.position * hit.v;
+        glm::vec3 ng = glm::cross(b.position - a.position, c.position - a.position);
+        float ngLen = glm::length(ng);
+        ng = ngLen > 0.0f ? ng / ngLen : -dir;
+        bool front = glm::dot(ng, dir) < 0.0f;
+        s.geomNormal = front ? ng : -ng;
+        glm::vec3 n = glm::normalize(a.normal * w0 + b.normal * hit.u + c.normal * hit.v);
+        if (!(glm::dot(n, n) > 0.5f)) n = ng;
+        glm::vec4 tan4 = a.tangent * w0 + b.tangent * hit.u + c.tangent * hit.v;
+        glm::vec3 t = glm::vec3(tan4) - n * glm::dot(n, glm::vec3(tan4));
+        t = glm::dot(t, t) > 1e-12f ? glm::normalize(t) : glm::vec3(1, 0, 0);
+        glm::vec3 bt = glm::cross(n, t) * (tan4.w < 0.0f ? -1.0f : 1.0f);
+        const int mi = triangleMaterial[hit.triangle];
+        const scene::Material& m = scene.materials[std::size_t(std::max(mi, 0))];
+        glm::vec2 uv = (a.uv * w0 + b.uv * hit.u + c.uv * hit.v) * m.uvScale;
+        float height = 1.0f;
+        if (const Texture* ht = texture(m.heightImage)) {
+            if (u.postParams.y > 0.5f) {
+                glm::vec3 v = -dir;
+                glm::vec3 viewTs(glm::dot(t, v), glm::dot(bt, v), glm::dot(n, v));
+                uv = reliefUv(*ht, uv, glm::normalize(viewTs), u.postParams.z);
+            }
+            height = ht->sample(uv).r;
+        }
+        s.albedo = glm::vec3(m.baseColor);
+        if (const Texture* at = texture(m.albedoImage)) s.albedo *= glm::vec3(at->sample(uv));
+        s.albedo = glm::clamp(s.albedo, 0.0f, 1.0f);
+        glm::vec3 nw = n;
+        if (const Texture* nt = texture(m.normalImage)) {
+            glm::vec3 tn = glm::vec3(nt->sample(uv)) * 2.0f - 1.0f;
+            nw = glm::normalize(t * tn.x + bt * tn.y + n * tn.z);
+        }
+        if (!front) nw = -nw;
+        s.normal = nw;
+        s.roughness = std::clamp(m.roughness + m.heightToRoughness * (1.0f - height),
+                                 gpu::kMinRoughness, 1.0f);
+        s.f0 = m.f0;
+        return s;
+    }
+
+    static glm::vec2 reliefUv(const Texture& ht, glm::vec2 uv, glm::vec3 viewTs, float scale) {
+        glm::vec2 ray = gpu::parallaxRayUv(viewTs, scale);
+        const int kLinear = 16;
+        float step = 1.0f / kLinear, d = 0.0f;
+        for (int i = 0; i < kLinear; ++i) {
+            float h = 1.0f - ht.sample(uv - ray * d).r;
+            if (d >= h) break;
+            d += step;
+        }
+        float lo = std::max(d - step, 0.0f), hi = d;
+        for (int i = 0; i < 6; ++i) {
+            float mid = 0.5f * (lo + hi);
+            float h = 1.0f - ht.sample(uv - ray * mid).r;
+            (mid >= h ? hi : lo) = mid;
+        }
+        return uv - ray * hi;
+    }
+
+    // Offsets along the geometric normal to the side the new ray leaves from, scaled with the
+    // distance from the origin (float spacing grows with magnitude).
+    static glm::vec3 offsetOrigin(const Surface& s, glm::vec3 dir) {
+        float eps = 1e-4f * (1.0f + glm::length(s.position));
+        return s.position + s.geomNormal * (glm::dot(dir, s.geomNormal) >= 0.0f ? eps : -eps);
+    }
+
+    // Sun, point lights and one sky sample (MIS-weighted against BRDF sampling).
+    glm::vec3 direct(const Surface& s, glm::vec3 v, const render::FrameSetup& fs, float ps,
+                     bool specular, Rng& rng) const {
+        const auto& u = fs.uniforms;
+        glm::vec3 sum(0.0f);
+        glm::vec3 sunDir(u.sunDir), sunRad(u.sunRadiance);
+        if (luminance(sunRad) > 0.0f) {
+            glm::vec3 f = brdfCos(s, v, sunDir, specular);
+            if (luminance(f) > 0.0f && !rays.occluded(offsetOrigin(s, sunDir), sunDir, kInf))
+                sum += f * sunRad;
+        }
+        for (const auto& L : fs.lights) {
+            glm::vec3 d = glm::vec3(L.positionRadius) - s.position;
+            float dist = glm::length(d);
+            if (dist >= L.positionRadius.w || dist <= 0.0f) continue;
+            glm::vec3 l = d / dist;
+            glm::vec3 f = brdfCos(s, v, l, specular);
+            if (luminance(f) <= 0.0f) continue;
+            glm::vec3 o = offsetOrigin(s, l);
+            float reach = glm::length(glm::vec3(L.positionRadius) - o) * 0.9999f;
+            if (!rays.occluded(o, l, reach))
+                sum += f * glm::vec3(L.color) * gpu::pointLightFalloff(dist, L.positionRadius.w);
+        }
+        float pdfL;
+        glm::vec3 l = skySampler.sample(rng.uniform(), rng.uniform(), pdfL);
+        if (pdfL > 0.0f) {
+            glm::vec3 f = brdfCos(s, v, l, specular);
+            if (luminance(f) > 0.0f && !rays.occluded(offsetOrigin(s, l), l, kInf)) {
+                float w = powerHeuristic(pdfL, brdfPdf(s, v, l, ps));
+                sum += f * skySampler.radiance(l) * u.clip.w * (w / pdfL);
+            }
+        }
+        return sum;
+    }
+
+    glm::vec3 tracePath(glm::vec3 origin, glm::vec3 dir, const render::FrameSetup& fs,
+                        const PathOptions& o, Rng& rng) const {
+        const auto& u = fs.uniforms;
+        RayScene::Hit hit;
+        if (!rays.intersect(origin, dir, kInf, hit)) return sky.sample(dir) * u.clip.w;
+        glm::vec3 radiance(0.0f), beta(1.0f);
+        for (int depth = 0; depth < o.bounces; ++depth) {
+            Surface s = surface(hit, dir, u);
+            glm::vec3 v = -dir;
+            float ps = specularProbability(s, v, o.specular);
+            radiance += beta * direct(s, v, fs, ps, o.specular, rng);
+            // One BRDF sample: it carries the sky's MIS partner and, if bounces remain, the path.
+            glm::vec3 l = sampleBrdf(s, v, ps, rng);
+            float pdf = brdfPdf(s, v, l, ps);
+            if (!(pdf > 0.0f)) break;
+            glm::vec3 f = brdfCos(s, v, l, o.specular);
+            if (luminance(f) <= 0.0f) break;
+            glm::vec3 next = beta * f / pdf;
+            glm::vec3 o2 = offsetOrigin(s, l);
+            if (!rays.intersect(o2, l, kInf, hit)) {
+                float w = powerHeuristic(pdf, skySampler.pdf(l));
+                radiance += next * skySampler.radiance(l) * u.clip.w * w;
+                break;
+            }
+            beta = next;
+            dir = l;
+        }
+        return radiance;
+    }
+};
+
+PathTracer::PathTracer(const scene::Scene& scene, const RayScene& rays, const scene::LatLong& sky)
+    : mImpl(std::make_unique<Impl>(scene, rays, sky)) {}
+PathTracer::~PathTracer() = default;
+
+PathImage PathTracer::render(const render::FrameSetup& fs, const PathOptions& o) const {
+    auto t0 = std::chrono::steady_clock::now();
+    const auto& u = fs.uniforms;
+    const int w = int(u.viewport.x), h = int(u.viewport.y);
+    PathImage out;
+    out.radiance = Image(w, h, 3, 0.0f);
+    out.evenHalf = Image(w, h, 3, 0.0f);
+    out.oddHalf = Image(w, h, 3, 0.0f);
+    const int spp = std::max(o.samplesPerPixel, 1);
+    std::atomic<std::size_t> dropped{0};
+    parallelFor(h, o.threads, o.progress ? "path tracing" : "", [&](int y) {
+        for (int x = 0; x < w; ++x) {
+            std::size_t i = std::size_t(y) * w + x;
+            Rng rng(o.seed * 0x9E3779B97F4A7C15ull + i * 0x100000001B3ull + 1);
+            glm::dvec3 sum[2] = {glm::dvec3(0.0), glm::dvec3(0.0)};
+            int count[2] = {0, 0};
+            const int glRow = h - 1 - y;  // FrameImage rows are top-down, NDC y bottom-up
+            for (int k = 0; k < spp; ++k) {
+                glm::vec2 ndc((x + rng.uniform()) / w * 2.0f - 1.0f,
+                              (glRow + rng.uniform()) / h * 2.0f - 1.0f);
+                glm::vec4 nearP = u.invViewProj * glm::vec4(ndc, -1.0f, 1.0f);
+                glm::vec4 farP = u.invViewProj * glm::vec4(ndc, 1.0f, 1.0f);
+                glm::vec3 a = glm::vec3(nearP) / nearP.w, b = glm::vec3(farP) / farP.w;
+                glm::vec3 c = mImpl->tracePath(a, glm::normalize(b - a), fs, o, rng);
+                if (!finite(c)) {
+                    dropped.fetch_add(1);
+                    continue;
+                }
+                sum[k & 1] += glm::dvec3(glm::min(c, glm::vec3(gpu::kHalfMax)));
+                ++count[k & 1];
+            }
+            for (int ch = 0; ch < 3; ++ch) {
+                double e = count[0] ? sum[0][ch] / count[0] : 0.0;
+                double d = count[1] ? sum[1][ch] / count[1] : e;
+                int n = count[0] + count[1];
+                out.radiance.data[i * 3 + ch] = n ? float((sum[0][ch] + sum[1][ch]) / n) : 0.0f;
+                out.evenHalf.data[i * 3 + ch] = float(e);
+                out.oddHalf.data[i * 3 + ch] = float(d);
+            }
+        }
+    });
+    out.droppedSamples = dropped.load();
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+}
+
+Image displayImage(const Image& radiance, float exposure) {
+    Image out(radiance.width, radiance.height, 3, 0.0f);
+    for (std::size_t p = 0; p < radiance.pixels(); ++p) {
+        const float* c = &radiance.data[p * radiance.channels];
+        glm::vec3 g = gpu::toneMapGrade(glm::vec3(c[0], c[1], c[2]), exposure);
+        for (int ch = 0; ch < 3; ++ch)
+            out.data[p * 3 + ch] = std::round(gpu::linearToSrgb(g[ch]) * 255.0f) / 255.0f;
+    }
+    return out;
+}
+
+double halfPsnr(const PathImage& image, float exposure) {
+    return psnr(displayImage(image.evenHalf, exposure), displayImage(image.oddHalf, exposure), 1.0);
+}
+
+}  // namespace bodhi::accuracy

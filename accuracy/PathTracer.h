@@ -1,0 +1,88 @@
+#pragma once
+// The path-traced ground truth of the final image (Embree 3). Same scene, camera, sun, point
+// lights, sky and display transform as the renderer, and the same material model evaluated with
+// the very functions the GPU runs (ShadingMath.h: Lambert + Cook-Torrance with Beckmann D, Schlick
+// F and the CT geometric term; roughness from the height map; normal and relief mapping with the
+// textures sampled bilinearly at full resolution). What differs is only the light transport:
+//   sun          one shadow ray per sample (a directional light, as in the renderer)
+//   point lights a shadow ray to each light in range (the renderer stylises them through the
+//                sun's visibility instead)
+//   sky          importance-sampled from a 2D CDF over the lat-long EXR, combined with BRDF
+//                sampling by multiple importance sampling (power heuristic), with visibility
+//   pixels       jittered samples over the pixel footprint (the truth is anti-aliased)
+//   bounces      1 = direct lighting only (what the renderer models); n > 1 adds n - 1 bounces
+//                of interreflection.
+#include <cstdint>
+#include <memory>
+
+#include "accuracy/Metrics.h"
+#include "accuracy/Reference.h"
+#include "renderer/FrameSetup.h"
+#include "renderer/scene/Environment.h"
+#include "renderer/scene/Scene.h"
+
+namespace bodhi::accuracy {
+
+struct PathOptions {
+    int samplesPerPixel = 64;
+    int bounces = 1;  ///< path vertices that gather light; 1 = direct lighting only
+    int threads = 2;
+    std::uint64_t seed = 11;
+    bool specular = true;  ///< false: Lambert only (the furnace and irradiance tests)
+    bool progress = true;  ///< progress lines on stderr
+};
+
+struct PathImage {
+    Image radiance;  ///< linear HDR RGB before exposure, rows top to bottom
+    /// The same estimate from the even and the odd samples apart: their difference measures the
+    /// truth's own noise (see halfPsnr()).
+    Image evenHalf, oddHalf;
+    double seconds = 0.0;
+    std::size_t droppedSamples = 0;  ///< non-finite samples discarded (should be 0)
+};
+
+/// Importance sampling of a lat-long sky: a 2D piecewise-constant CDF over texels weighted by
+/// luminance x sin(theta), so the sampled density is proportional to the radiance per solid
+/// angle. The radiance it integrates is the piecewise-constant texel value (radiance()).
+class SkySampler {
+public:
+    explicit SkySampler(const scene::LatLong& sky);
+    /// A direction for uniforms (u1, u2) in [0, 1); pdf in solid angle (0 if the sky is black).
+    glm::vec3 sample(float u1, float u2, float& pdf) const;
+    float pdf(glm::vec3 dir) const;
+    glm::vec3 radiance(glm::vec3 dir) const;
+    bool black() const { return mTotal <= 0.0; }
+
+private:
+    const scene::LatLong& mSky;
+    std::vector<double> mRowCdf;  ///< height + 1 entries
+    std::vector<double> mColCdf;  ///< height x (width + 1)
+    std::vector<float> mWeight;   ///< luminance x sin(theta) per texel
+    double mTotal = 0.0;
+};
+
+class PathTracer {
+public:
+    /// `rays` must trace the same `scene`; both and `sky` must outlive the tracer.
+    PathTracer(const scene::Scene& scene, const RayScene& rays, const scene::LatLong& sky);
+    ~PathTracer();
+    PathTracer(const PathTracer&) = delete;
+    PathTracer& operator=(const PathTracer&) = delete;
+
+    /// Renders the frame `setup` describes (viewport, camera, sun, point lights, parallax).
+    PathImage render(const render::FrameSetup& setup, const PathOptions& options) const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> mImpl;
+};
+
+/// The renderer's display transform (toneMapGrade, sRGB) of a linear HDR image, quantised to 8
+/// bits like the final stage: RGB in 0..1.
+Image displayImage(const Image& radiance, float exposure);
+/// PSNR between the display images of the two halves: the truth's noise. The full average's
+/// own noise is about 6 dB lower than the halves' difference (half the variance of each, and
+/// the difference has twice the variance of one half).
+double halfPsnr(const PathImage& image, float exposure);
+
+}  // namespace bodhi::accuracy

@@ -1,0 +1,203 @@
+// The path-traced final truth on scenes whose answer is known: furnace tests (a white Lambert
+// surface in a uniform sky returns the sky), the specular lobe's directional albedo from
+// quadrature of the shared Cook-Torrance, a peaked sky against brute-force irradiance, and the
+// sky sampler's density. Tiny images and few samples: seconds on the CPU.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "accuracy/PathTracer.h"
+#include "renderer/shaders/ShadingMath.h"
+
+namespace bodhi::accuracy {
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+void addQuad(scene::Scene& s, glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 d) {
+    auto base = std::uint32_t(s.vertices.size());
+    glm::vec3 n = glm::normalize(glm::cross(b - a, c - a));
+    for (glm::vec3 p : {a, b, c, d}) {
+        scene::Vertex v{};
+        v.position = p;
+        v.normal = n;
+        v.tangent = {1, 0, 0, 1};
+        s.vertices.push_back(v);
+        s.bounds.add(p);
+    }
+    s.indices.insert(s.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+}
+
+scene::Scene withMaterial(scene::Scene s, float roughness, float f0) {
+    scene::Material m;
+    m.baseColor = {1, 1, 1, 1};
+    m.roughness = roughness;
+    m.f0 = f0;
+    s.materials.push_back(m);
+    s.meshes.push_back({0, std::uint32_t(s.indices.size()), 0});
+    return s;
+}
+
+// The ground y = 0, facing +Y, 100 units wide.
+scene::Scene ground(float roughness = 0.5f, float f0 = 0.04f) {
+    scene::Scene s;
+    addQuad(s, {-50, 0, -50}, {-50, 0, 50}, {50, 0, 50}, {50, 0, -50});
+    return withMaterial(s, roughness, f0);
+}
+
+// A narrow camera (10 degrees, 12x12) so every pixel sees nearly the same point and direction.
+render::FrameSetup camera(glm::vec3 eye, glm::vec3 target, glm::vec3 up = {0, 1, 0}) {
+    render::FrameSetup fs;
+    auto& u = fs.uniforms;
+    u.view = glm::lookAt(eye, target, up);
+    u.proj = glm::perspective(glm::radians(10.0f), 1.0f, 0.1f, 100.0f);
+    u.viewProj = u.proj * u.view;
+    u.invViewProj = glm::inverse(u.viewProj);
+    u.eyePos = glm::vec4(eye, 1);
+    u.sunDir = {0, 1, 0, 0};
+    u.sunRadiance = {0, 0, 0, 0};
+    u.viewport = {12, 12, 1.0f / 12, 1.0f / 12};
+    u.clip = {0.1f, 100.0f, 1.0f, 1.0f};
+    u.postParams = {0, 0, 0, 0};
+    return fs;
+}
+
+PathOptions options(int spp, int bounces, bool specular) {
+    PathOptions o;
+    o.samplesPerPixel = spp;
+    o.bounces = bounces;
+    o.specular = specular;
+    o.progress = false;
+    return o;
+}
+
+glm::dvec3 meanRadiance(const Image& img) {
+    glm::dvec3 sum(0.0);
+    for (std::size_t p = 0; p < img.pixels(); ++p)
+        for (int c = 0; c < 3; ++c) sum[c] += img.data[p * 3 + c];
+    return sum / double(img.pixels());
+}
+
+void expectRelNear(glm::dvec3 got, glm::dvec3 want, double rel) {
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[c], rel * want[c]) << "channel " << c;
+}
+
+TEST(PathTracer, WhiteLambertGroundInAUniformSkyReturnsTheSky) {
+    scene::Scene s = ground();
+    RayScene rays(s);
+    const glm::vec3 L(0.5f, 1.0f, 2.0f);
+    scene::LatLong sky = scene::constantLatLong(L);
+    PathTracer pt(s, rays, sky);
+    PathImage img = pt.render(camera({0, 3, 3}, {0, 0, 0}), options(32, 1, false));
+    EXPECT_EQ(img.droppedSamples, 0u);
+    expectRelNear(meanRadiance(img.radiance), glm::dvec3(L), 0.01);
+}
+
+TEST(PathTracer, SpecularLobeAddsTheDirectionalAlbedoOfTheSharedCookTorrance) {
+    const float roughness = 0.3f, f0 = 0.04f;
+    scene::Scene s = ground(roughness, f0);
+    RayScene rays(s);
+    const glm::vec3 L(1.0f);
+    scene::LatLong sky = scene::constantLatLong(L);
+    PathTracer pt(s, rays, sky);
+    PathImage img = pt.render(camera({0, 3, 3}, {0, 0, 0}), options(64, 1, true));
+    // Directional albedo of the specular lobe at the view direction, by midpoint quadrature in
+    // (cos theta, phi), of the very function the shader runs.
+    const glm::vec3 n(0, 1, 0), v = glm::normalize(glm::vec3(0, 1, 1));
+    double spec = 0.0;
+    const int nt = 600, np = 1200;
+    for (int i = 0; i < nt; ++i)
+        for (int j = 0; j < np; ++j) {
+            float ct = (i + 0.5f) / nt, st = std::sqrt(1 - ct * ct), ph = 2 * kPi * (j + 0.5f) / np;
+            glm::vec3 l(st * std::cos(ph), ct, st * std::sin(ph));
+            spec += gpu::cookTorrance(n, v, l, roughness, glm::vec3(f0)).x;
+        }
+    spec *= (1.0 / nt) * (2 * kPi / np);
+    ASSERT_GT(spec, 0.02);  // big enough that a missing lobe fails the 1% check below
+    expectRelNear(meanRadiance(img.radiance), glm::dvec3(1.0 + spec), 0.01);
+}
+
+TEST(PathTracer, LambertGroundUnderAPeakedSkyMatchesBruteForceIrradiance) {
+    scene::Scene s = ground();
+    RayScene rays(s);
+    // A dim gradient plus a small sun-like blob 3000x brighter: only importance sampling of
+    // the sky keeps the noise of 32 samples small here.
+    scene::LatLong sky;
+    sky.width = 128;
+    sky.height = 64;
+    for (int y = 0; y < sky.height; ++y)
+        for (int x = 0; x < sky.width; ++x) {
+            glm::vec3 c(0.1f + 0.2f * y / sky.height, 0.2f, 0.3f);
+            if (std::abs(x - 40) <= 1 && std::abs(y - 18) <= 1)
+                c = glm::vec3(300.0f, 250.0f, 200.0f);
+            sky.texels.push_back(c);
+        }
+    PathTracer pt(s, rays, sky);
+    PathImage img = pt.render(camera({0, 3, 3}, {0, 0, 0}), options(32, 1, false));
+    glm::dvec3 want = glm::dvec3(scene::bruteForceIrradiance(sky, {0, 1, 0})) / double(kPi);
+    expectRelNear(meanRadiance(img.radiance), want, 0.02);
+}
+
+TEST(PathTracer, WhiteLambertGrooveReturnsTheSkyOnlyWithInterreflection) {
+    // A 90-degree V groove along x: each face sees the other over a large part of its sky.
+    scene::Scene g;
+    addQuad(g, {-50, 0, 0}, {50, 0, 0}, {50, 5, -5}, {-50, 5, -5});
+    addQuad(g, {-50, 0, 0}, {-50, 5, 5}, {50, 5, 5}, {50, 0, 0});
+    scene::Scene s = withMaterial(g, 0.5f, 0.04f);
+    RayScene rays(s);
+    const glm::vec3 L(1.0f);
+    scene::LatLong sky = scene::constantLatLong(L);
+    PathTracer pt(s, rays, sky);
+    render::FrameSetup fs = camera({0, 8, 0.001f}, {0, 0, 0}, {0, 0, 1});
+    double direct = meanRadiance(pt.render(fs, options(16, 1, false)).radiance).y;
+    double full = meanRadiance(pt.render(fs, options(16, 16, false)).radiance).y;
+    EXPECT_LT(direct, 0.85);       // the groove hides part of the sky from direct lighting
+    EXPECT_NEAR(full, 1.0, 0.02);  // white and lossless: every path ends in the sky
+}
+
+TEST(PathTracer, SkySamplerDensityIntegratesToOneAndIsUnbiased) {
+    scene::LatLong sky;
+    sky.width = 64;
+    sky.height = 32;
+    for (int y = 0; y < sky.height; ++y)
+        for (int x = 0; x < sky.width; ++x)
+            sky.texels.push_back(glm::vec3(x == 10 && y == 5 ? 100.0f : 0.01f * (1 + x % 7)));
+    SkySampler sampler(sky);
+    double integral = 0.0, truth = 0.0;
+    const int nt = 256, np = 512;
+    for (int i = 0; i < nt; ++i)
+        for (int j = 0; j < np; ++j) {
+            glm::vec3 d = scene::latLongUvToDir({(j + 0.5f) / np, (i + 0.5f) / nt});
+            double dw = 2.0 * kPi * kPi * std::sin(kPi * (i + 0.5) / nt) / (double(nt) * np);
+            integral += sampler.pdf(d) * dw;
+            truth += sampler.radiance(d).x * dw;
+        }
+    EXPECT_NEAR(integral, 1.0, 0.01);
+    Rng rng(3);
+    double est = 0.0;
+    const int n = 20000;
+    for (int k = 0; k < n; ++k) {
+        float pdf;
+        glm::vec3 d = sampler.sample(rng.uniform(), rng.uniform(), pdf);
+        ASSERT_GT(pdf, 0.0f);
+        est += sampler.radiance(d).x / pdf;
+    }
+    EXPECT_NEAR(est / n, truth, 0.01 * truth);
+}
+
+TEST(PathTracer, DisplayImageIsTheRenderersToneMapQuantisedToEightBits) {
+    Image hdr(2, 1, 3, 0.0f);
+    for (int c = 0; c < 3; ++c) hdr.data[3 + c] = 1.0f + c;
+    Image d = displayImage(hdr, 0.42f);
+    glm::vec3 g = gpu::toneMapGrade(glm::vec3(1, 2, 3), 0.42f);
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(d.data[3 + c], gpu::linearToSrgb(g[c]), 0.5 / 255 + 1e-6);
+        EXPECT_FLOAT_EQ(d.data[3 + c] * 255.0f, std::round(d.data[3 + c] * 255.0f));
+    }
+    EXPECT_NEAR(d.data[0], gpu::linearToSrgb(gpu::toneMapGrade(glm::vec3(0), 0.42f).x), 1e-6);
+}
+
+}  // namespace
+}  // namespace bodhi::accuracy
