@@ -9,45 +9,16 @@
 
 namespace bodhi::accuracy {
 namespace {
-// The value a knob has in a row (as the sweep writes it into SweepRow::value).
 double knobValue(const std::string& knob, const SweepRow& r) {
-    const auto& q = r.quality;
-    if (knob == "shadowMapSize") return q.shadowMapSize;
-    if (knob == "poissonTaps") return q.poissonTaps;
-    if (knob == "bleedReduction") return double(float(q.bleedReduction));
-    if (knob == "ssaoSamples") return q.ssaoSamples;
-    if (knob == "ssaoRadius") return double(float(q.ssaoRadius));
-    if (knob == "ssaoBlurTaps") return q.ssaoBlurTaps;
-    if (knob == "jpegQuality") return r.jpegQuality;
-    if (knob == "resolutionScale") return r.resolutionScale;
-    return 0.0;
+    return accuracy::knobValue(knob, r.quality, r.jpegQuality, r.resolutionScale);
 }
 
 double knobValueOfChoice(const std::string& knob, const AutoChoice& c) {
-    SweepRow r;
-    r.quality = c.quality;
-    r.jpegQuality = c.jpegQuality;
-    r.resolutionScale = c.resolutionScale;
-    return knobValue(knob, r);
+    return accuracy::knobValue(knob, c.quality, c.jpegQuality, c.resolutionScale);
 }
 
 void setKnob(const std::string& knob, double v, AutoChoice& c) {
-    if (knob == "shadowMapSize")
-        c.quality.shadowMapSize = int(v);
-    else if (knob == "poissonTaps")
-        c.quality.poissonTaps = int(v);
-    else if (knob == "bleedReduction")
-        c.quality.bleedReduction = float(v);
-    else if (knob == "ssaoSamples")
-        c.quality.ssaoSamples = int(v);
-    else if (knob == "ssaoRadius")
-        c.quality.ssaoRadius = float(v);
-    else if (knob == "ssaoBlurTaps")
-        c.quality.ssaoBlurTaps = int(v);
-    else if (knob == "jpegQuality")
-        c.jpegQuality = int(v);
-    else if (knob == "resolutionScale")
-        c.resolutionScale = v;
+    applyKnob(knob, v, c.quality, c.jpegQuality, c.resolutionScale);
 }
 }  // namespace
 
@@ -105,22 +76,7 @@ AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& a
             continue;
         }
         double v = best->value;
-        if (knob == "shadowMapSize")
-            c.quality.shadowMapSize = int(v);
-        else if (knob == "poissonTaps")
-            c.quality.poissonTaps = int(v);
-        else if (knob == "bleedReduction")
-            c.quality.bleedReduction = float(v);
-        else if (knob == "ssaoSamples")
-            c.quality.ssaoSamples = int(v);
-        else if (knob == "ssaoRadius")
-            c.quality.ssaoRadius = float(v);
-        else if (knob == "ssaoBlurTaps")
-            c.quality.ssaoBlurTaps = int(v);
-        else if (knob == "jpegQuality")
-            c.jpegQuality = int(v);
-        else if (knob == "resolutionScale")
-            c.resolutionScale = v;
+        setKnob(knob, v, c);
         // The saving is against this knob's own row at its starting value when the sweep has
         // one (the same setting as the start, timed again): it cancels timer drift between rows.
         double startCost = base->costMs;

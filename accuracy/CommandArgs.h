@@ -47,6 +47,18 @@ inline void size(const std::string& v, protocol::FrameDesc& d) {
     d.height = int(number("--size", v.substr(x + 1), 16, protocol::kMaxImageSide));
 }
 
+template <std::size_t N>
+int named(const std::string& flag, const std::string& v,
+          const std::array<std::string_view, N>& names) {
+    int i = protocol::enumIndex(names, v);
+    if (i < 0) {
+        std::string list;
+        for (auto n : names) list += (list.empty() ? "" : ", ") + std::string(n);
+        throw UsageError(flag + " takes one of " + list);
+    }
+    return i;
+}
+
 /// Parses one quality flag into `q`; false if `flag` is not one.
 inline bool qualityFlag(const std::string& flag, const std::string& v, protocol::Quality& q) {
     if (flag == "--shadow-map-size")
@@ -61,6 +73,8 @@ inline bool qualityFlag(const std::string& flag, const std::string& v, protocol:
         q.ssaoRadius = float(number(flag, v, 1e-4, 10));
     else if (flag == "--ssao-blur-taps")
         q.ssaoBlurTaps = int(number(flag, v, 0, 64));
+    else if (flag == "--ssao-method")
+        q.ssaoMethod = protocol::SsaoMethod(named(flag, v, protocol::kSsaoMethodNames));
     else
         return false;
     return true;

@@ -14,9 +14,13 @@ inline nlohmann::json finiteOrNull(double v) {
 }
 
 inline nlohmann::json toJson(const protocol::Quality& q) {
-    return {{"shadowMapSize", q.shadowMapSize},   {"poissonTaps", q.poissonTaps},
-            {"bleedReduction", q.bleedReduction}, {"ssaoSamples", q.ssaoSamples},
-            {"ssaoRadius", q.ssaoRadius},         {"ssaoBlurTaps", q.ssaoBlurTaps}};
+    return {{"shadowMapSize", q.shadowMapSize},
+            {"poissonTaps", q.poissonTaps},
+            {"bleedReduction", q.bleedReduction},
+            {"ssaoSamples", q.ssaoSamples},
+            {"ssaoRadius", q.ssaoRadius},
+            {"ssaoBlurTaps", q.ssaoBlurTaps},
+            {"ssaoMethod", protocol::kSsaoMethodNames[int(q.ssaoMethod)]}};
 }
 
 inline nlohmann::json toJson(const TermErrors& e) {

@@ -176,27 +176,7 @@ bool RayScene::intersect(glm::vec3 origin, glm::vec3 dir, float tFar, Hit& hit) 
 }
 
 float ssaoFalloff(float x) {
-    // P(u * m(t) > x) = integral over t of max(0, 1 - x / m(t)), m(t) = 0.1 + 0.9 t^2.
-    // Tabulated once with the midpoint rule (2048 steps: error far below the AO's noise).
-    static const auto table = [] {
-        constexpr int kEntries = 1024, kSteps = 2048;
-        std::vector<float> t(kEntries + 1);
-        for (int i = 0; i <= kEntries; ++i) {
-            double xi = double(i) / kEntries, sum = 0.0;
-            for (int k = 0; k < kSteps; ++k) {
-                double tt = (k + 0.5) / kSteps, m = 0.1 + 0.9 * tt * tt;
-                sum += std::max(0.0, 1.0 - xi / m);
-            }
-            t[i] = float(sum / kSteps);
-        }
-        return t;
-    }();
-    if (!(x > 0.0f)) return 1.0f;
-    if (x >= 1.0f) return 0.0f;
-    float f = x * (table.size() - 1);
-    std::size_t i = std::size_t(f);
-    float a = f - float(i);
-    return table[i] * (1 - a) + table[std::min(i + 1, table.size() - 1)] * a;
+    return gpu::ssaoKernelFalloff(x);
 }
 
 IrradianceTable::IrradianceTable(const scene::LatLong& env, int width, int height)

@@ -28,7 +28,8 @@ const char* kUsage = R"(usage: bodhi reference [options]
   --bounces N             path vertices of the full truth (default 4: 3 interreflections);
                           the direct-lighting truth (1) is always traced beside it
   --shadow-map-size N --poisson-taps N --bleed X --ssao-samples N --ssao-radius X
-  --ssao-blur-taps N      the renderer's quality to score against the reference
+  --ssao-blur-taps N --ssao-method crytek|gtao
+                          the renderer's quality to score against the reference
   -o, --output PREFIX     writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of
                           shadow and ao, PREFIX_truth_{direct,full}.{exr,png} (path-traced
                           final: linear radiance, display image), PREFIX_final.png (the

@@ -29,6 +29,8 @@ double frameGpuMs(const protocol::FrameImage& f) {
     return ms;
 }
 
+}  // namespace
+
 void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpeg, double& scale) {
     if (knob == "shadowMapSize")
         q.shadowMapSize = int(v);
@@ -42,6 +44,8 @@ void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpe
         q.ssaoRadius = float(v);
     else if (knob == "ssaoBlurTaps")
         q.ssaoBlurTaps = int(v);
+    else if (knob == "ssaoMethod")
+        q.ssaoMethod = protocol::SsaoMethod(int(v));
     else if (knob == "jpegQuality")
         jpeg = int(v);
     else if (knob == "resolutionScale")
@@ -50,12 +54,23 @@ void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpe
         throw std::invalid_argument("unknown knob " + knob);
 }
 
-}  // namespace
+double knobValue(const std::string& knob, const protocol::Quality& q, int jpeg, double scale) {
+    if (knob == "shadowMapSize") return q.shadowMapSize;
+    if (knob == "poissonTaps") return q.poissonTaps;
+    if (knob == "bleedReduction") return double(float(q.bleedReduction));
+    if (knob == "ssaoSamples") return q.ssaoSamples;
+    if (knob == "ssaoRadius") return double(float(q.ssaoRadius));
+    if (knob == "ssaoBlurTaps") return q.ssaoBlurTaps;
+    if (knob == "ssaoMethod") return int(q.ssaoMethod);
+    if (knob == "jpegQuality") return jpeg;
+    if (knob == "resolutionScale") return scale;
+    return 0.0;
+}
 
 const std::vector<std::string>& knobNames() {
     static const std::vector<std::string> names = {
-        "shadowMapSize", "poissonTaps",  "bleedReduction", "ssaoSamples",
-        "ssaoRadius",    "ssaoBlurTaps", "jpegQuality",    "resolutionScale"};
+        "shadowMapSize", "poissonTaps", "bleedReduction", "ssaoSamples",    "ssaoRadius",
+        "ssaoBlurTaps",  "ssaoMethod",  "jpegQuality",    "resolutionScale"};
     return names;
 }
 
@@ -66,6 +81,7 @@ std::vector<double> knobValues(const std::string& knob) {
     if (knob == "ssaoSamples") return {4, 8, 10, 16, 32, 64};
     if (knob == "ssaoRadius") return {0.15, 0.25, 0.35, 0.5, 0.75};
     if (knob == "ssaoBlurTaps") return {0, 4, 9, 16, 25};
+    if (knob == "ssaoMethod") return {0, 1};  // its index in protocol::kSsaoMethodNames
     if (knob == "jpegQuality") return {40, 60, 75, 85, 95};
     if (knob == "resolutionScale") return {0.5, 0.75, 1.0};
     throw std::invalid_argument("unknown knob " + knob);
@@ -150,7 +166,7 @@ namespace {
 const char* kCsvHeader =
     "scene,knob,value,shadowMapSize,poissonTaps,bleedReduction,ssaoSamples,ssaoRadius,"
     "ssaoBlurTaps,jpegQuality,resolutionScale,gpuMs,cpuMs,costMs,shadowMae,shadowLitButDark,"
-    "shadowDarkButLit,aoMae,aoRmse,diffuseRelMae,finalPsnr,finalSsim";
+    "shadowDarkButLit,aoMae,aoRmse,diffuseRelMae,finalPsnr,finalSsim,ssaoMethod";
 }
 
 void writeCsv(const std::string& path, const std::vector<SweepRow>& rows) {
@@ -164,11 +180,12 @@ void writeCsv(const std::string& path, const std::vector<SweepRow>& rows) {
         std::snprintf(
             buf, sizeof buf,
             "%s,%s,%g,%d,%d,%g,%d,%g,%d,%d,%g,%.3f,%.3f,%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
-            "%.3f,%.6f\n",
+            "%.3f,%.6f,%s\n",
             r.scene.c_str(), r.knob.c_str(), r.value, q.shadowMapSize, q.poissonTaps,
             q.bleedReduction, q.ssaoSamples, q.ssaoRadius, q.ssaoBlurTaps, r.jpegQuality,
             r.resolutionScale, r.gpuMs, r.cpuMs, r.costMs, e.shadowMae, e.shadowLitButDark,
-            e.shadowDarkButLit, e.aoMae, e.aoRmse, e.diffuseRelMae, e.finalPsnr, e.finalSsim);
+            e.shadowDarkButLit, e.aoMae, e.aoRmse, e.diffuseRelMae, e.finalPsnr, e.finalSsim,
+            std::string(protocol::kSsaoMethodNames[int(q.ssaoMethod)]).c_str());
         out << buf;
     }
 }
@@ -185,7 +202,7 @@ std::vector<SweepRow> readCsv(const std::string& path) {
         std::vector<std::string> f;
         std::stringstream ss(line);
         for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
-        if (f.size() != 22) throw std::runtime_error(path + ": bad row '" + line + "'");
+        if (f.size() != 23) throw std::runtime_error(path + ": bad row '" + line + "'");
         SweepRow r;
         r.scene = f[0];
         r.knob = f[1];
@@ -210,6 +227,9 @@ std::vector<SweepRow> readCsv(const std::string& path) {
         e.diffuseRelMae = std::stod(f[19]);
         e.finalPsnr = std::stod(f[20]);
         e.finalSsim = std::stod(f[21]);
+        int method = protocol::enumIndex(protocol::kSsaoMethodNames, f[22]);
+        if (method < 0) throw std::runtime_error(path + ": bad row '" + line + "'");
+        r.quality.ssaoMethod = protocol::SsaoMethod(method);
         rows.push_back(r);
     }
     return rows;

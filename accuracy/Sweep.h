@@ -33,6 +33,11 @@ struct SweepOptions {
 /// The values each knob takes in the sweep (the defaults are among them).
 std::vector<double> knobValues(const std::string& knob);
 const std::vector<std::string>& knobNames();
+/// Sets knob `knob` (a knobNames() entry, or "default" for none) to v; enum knobs take their
+/// index. The one place a knob name maps onto the settings.
+void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpeg, double& scale);
+/// The value of `knob` in these settings (the inverse of applyKnob).
+double knobValue(const std::string& knob, const protocol::Quality& q, int jpeg, double scale);
 
 /// Encodes the frame's final stage as JPEG at `quality`, decodes it and scores the decoded image
 /// as the final term of `errors`. Returns the encoder's wall time in ms (median of 5).

@@ -37,6 +37,7 @@ const char* kUsage = R"(usage: bodhi render [options]
   --point-lights N        number of point lights (default 12)
   --shadow-map-size N --poisson-taps N --bleed X --ssao-samples N --ssao-radius X
   --ssao-blur-taps N --no-edge-blur --no-parallax
+  --ssao-method crytek|gtao
   --fragment              run screen passes as fragment shaders instead of compute
   --raster auto|compute|hardware
                           who rasterises the G-buffer and shadow map (auto: compute where
@@ -180,7 +181,11 @@ int renderCommand(int argc, char** argv) {
             else if (a == "--ssao-samples") desc.quality.ssaoSamples = parseInt(a, val(), 1, 64);
             else if (a == "--ssao-radius") desc.quality.ssaoRadius = parseFloat(a, val(), 1e-4f, 10.0f);
             else if (a == "--ssao-blur-taps") desc.quality.ssaoBlurTaps = parseInt(a, val(), 0, 64);
-            else if (a == "--no-edge-blur") desc.quality.edgeBlur = false;
+            else if (a == "--ssao-method") {
+                int m = protocol::enumIndex(protocol::kSsaoMethodNames, val());
+                if (m < 0) throw UsageError("--ssao-method takes crytek or gtao");
+                desc.quality.ssaoMethod = protocol::SsaoMethod(m);
+            } else if (a == "--no-edge-blur") desc.quality.edgeBlur = false;
             else if (a == "--no-parallax") desc.quality.parallax = false;
             else if (a == "--fragment") desc.quality.computePasses = false;
             else if (a == "--raster") {

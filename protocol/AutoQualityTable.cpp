@@ -38,6 +38,13 @@ bool boolOf(const json& v, const std::string& what) {
     return v.get<bool>();
 }
 
+template <std::size_t N>
+int enumOf(const json& v, const std::string& what, const std::array<std::string_view, N>& names) {
+    int i = v.is_string() ? enumIndex(names, v.get<std::string>()) : -1;
+    if (i < 0) bad(what + " must name one of its values (" + std::string(names[0]) + ", ...)");
+    return i;
+}
+
 // The accuracy files' camelCase knob names (accuracy/JsonOut.h) onto a Quality.
 Quality readQuality(const json& j, const std::string& what) {
     if (!j.is_object()) bad(what + " must be an object");
@@ -76,6 +83,8 @@ Quality readQuality(const json& j, const std::string& what) {
             else if (s == "auto") q.raster = Raster::Auto;
             else bad(w + ": must be auto, compute or hardware");
         }
+        else if (k == "ssaoMethod")
+            q.ssaoMethod = static_cast<SsaoMethod>(enumOf(v, w, kSsaoMethodNames));
         else
             bad(w + ": unknown knob");
     }
@@ -186,6 +195,7 @@ std::string describeQuality(const FrameDesc& d) {
            ",bleed_reduction=" + num(q.bleedReduction) +
            ",ssao_samples=" + std::to_string(q.ssaoSamples) + ",ssao_radius=" + num(q.ssaoRadius) +
            ",ssao_blur_taps=" + std::to_string(q.ssaoBlurTaps) +
+           ",ssao_method=" + std::string(kSsaoMethodNames[int(q.ssaoMethod)]) +
            ",jpeg_quality=" + std::to_string(d.jpegQuality);
 }
 

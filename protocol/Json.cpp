@@ -28,7 +28,8 @@ void requireObject(const json& j, std::string_view path) {
 }
 
 // Rejects keys outside `known`, so a typo ("fov" for "fov_deg") is an error, not a silent default.
-void checkKeys(const json& j, std::string_view path, std::initializer_list<std::string_view> known) {
+void checkKeys(const json& j, std::string_view path,
+               std::initializer_list<std::string_view> known) {
     for (const auto& [key, value] : j.items()) {
         bool found = false;
         for (auto k : known) found = found || k == key;
@@ -103,6 +104,18 @@ Raster readRaster(const json& j, std::string_view path) {
     fail(path, "must be one of auto, compute, hardware");
 }
 
+template <class E, std::size_t N>
+E readEnum(const json& j, std::string_view path, const std::array<std::string_view, N>& names) {
+    const std::string s = readString(j, path);
+    int i = enumIndex(names, s);
+    if (i < 0) {
+        std::string list;
+        for (auto n : names) list += (list.empty() ? "" : ", ") + std::string(n);
+        fail(path, "must be one of " + list);
+    }
+    return static_cast<E>(i);
+}
+
 // Each helper: if `key` is present in object `j`, read it into `out`.
 template <class F>
 void field(const json& j, std::string_view path, std::string_view key, F&& read) {
@@ -150,7 +163,7 @@ void readQuality(const json& j, const std::string& path, Quality& q) {
     checkKeys(j, path,
               {"shadow_map_size", "poisson_taps", "poisson_radius", "bleed_reduction",
                "min_variance", "ssao_samples", "ssao_radius", "ssao_blur_taps", "edge_blur",
-               "parallax", "parallax_scale", "compute_passes", "raster"});
+               "parallax", "parallax_scale", "compute_passes", "raster", "ssao_method"});
     auto i = [&](std::string_view key, int& out) {
         field(j, path, key, [&](const json& v, const std::string& p) { out = readInt(v, p); });
     };
@@ -173,6 +186,9 @@ void readQuality(const json& j, const std::string& path, Quality& q) {
     f("parallax_scale", q.parallaxScale);
     b("compute_passes", q.computePasses);
     field(j, path, "raster", [&](const json& v, const std::string& p) { q.raster = readRaster(v, p); });
+    field(j, path, "ssao_method", [&](const json& v, const std::string& p) {
+        q.ssaoMethod = readEnum<SsaoMethod>(v, p, kSsaoMethodNames);
+    });
 }
 
 // Reads every present field of `j` onto `d` (types only).
@@ -251,8 +267,8 @@ void range(const std::string& path, float v, float lo, float hi, bool loOpen = f
 
 void rangeInt(const std::string& path, int v, int lo, int hi) {
     if (v < lo || v > hi)
-        fail(path, "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                       "]");
+        fail(path,
+             "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
 }
 
 // Positions farther than this lose all depth precision in float; reject rather than render noise.
@@ -361,7 +377,9 @@ FrameDesc frameDescFromJson(const nlohmann::json& j) {
     return d;
 }
 
-FrameDesc parseFrameDesc(std::string_view text) { return frameDescFromJson(parseJson(text)); }
+FrameDesc parseFrameDesc(std::string_view text) {
+    return frameDescFromJson(parseJson(text));
+}
 
 void applyPatch(FrameDesc& desc, const nlohmann::json& patch) {
     FrameDesc next = desc;
@@ -371,13 +389,20 @@ void applyPatch(FrameDesc& desc, const nlohmann::json& patch) {
 }
 
 nlohmann::json qualityToJson(const Quality& q) {
-    return {{"shadow_map_size", q.shadowMapSize}, {"poisson_taps", q.poissonTaps},
-            {"poisson_radius", q.poissonRadius},  {"bleed_reduction", q.bleedReduction},
-            {"min_variance", q.minVariance},      {"ssao_samples", q.ssaoSamples},
-            {"ssao_radius", q.ssaoRadius},        {"ssao_blur_taps", q.ssaoBlurTaps},
-            {"edge_blur", q.edgeBlur},            {"parallax", q.parallax},
-            {"parallax_scale", q.parallaxScale},  {"compute_passes", q.computePasses},
-            {"raster", std::string(rasterName(q.raster))}};
+    return {{"shadow_map_size", q.shadowMapSize},
+            {"poisson_taps", q.poissonTaps},
+            {"poisson_radius", q.poissonRadius},
+            {"bleed_reduction", q.bleedReduction},
+            {"min_variance", q.minVariance},
+            {"ssao_samples", q.ssaoSamples},
+            {"ssao_radius", q.ssaoRadius},
+            {"ssao_blur_taps", q.ssaoBlurTaps},
+            {"edge_blur", q.edgeBlur},
+            {"parallax", q.parallax},
+            {"parallax_scale", q.parallaxScale},
+            {"compute_passes", q.computePasses},
+            {"raster", std::string(rasterName(q.raster))},
+            {"ssao_method", kSsaoMethodNames[int(q.ssaoMethod)]}};
 }
 
 nlohmann::json toJson(const FrameDesc& d) {
@@ -390,8 +415,8 @@ nlohmann::json toJson(const FrameDesc& d) {
     j["scene"] = d.scene;
     if (d.camera) {
         const Camera& c = *d.camera;
-        j["camera"] = {{"eye", c.eye},          {"target", c.target},   {"up", c.up},
-                       {"fov_deg", c.fovDeg},   {"near", c.nearPlane},  {"far", c.farPlane}};
+        j["camera"] = {{"eye", c.eye},        {"target", c.target},  {"up", c.up},
+                       {"fov_deg", c.fovDeg}, {"near", c.nearPlane}, {"far", c.farPlane}};
     } else {
         j["camera"] = nullptr;
     }
@@ -419,8 +444,7 @@ std::uint64_t frameDescHash(const FrameDesc& desc) {
 
 std::string frameDescHashHex(const FrameDesc& desc) {
     char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx",
-                  static_cast<unsigned long long>(frameDescHash(desc)));
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(frameDescHash(desc)));
     return buf;
 }
 
@@ -435,18 +459,24 @@ std::string_view rasterName(Raster r) {
 
 std::string_view formatName(ImageFormat f) {
     switch (f) {
-        case ImageFormat::Jpeg: return "jpeg";
-        case ImageFormat::Png: return "png";
-        case ImageFormat::Exr: return "exr";
+        case ImageFormat::Jpeg:
+            return "jpeg";
+        case ImageFormat::Png:
+            return "png";
+        case ImageFormat::Exr:
+            return "exr";
     }
     return "jpeg";
 }
 
 std::string_view formatMime(ImageFormat f) {
     switch (f) {
-        case ImageFormat::Jpeg: return "image/jpeg";
-        case ImageFormat::Png: return "image/png";
-        case ImageFormat::Exr: return "image/x-exr";
+        case ImageFormat::Jpeg:
+            return "image/jpeg";
+        case ImageFormat::Png:
+            return "image/png";
+        case ImageFormat::Exr:
+            return "image/x-exr";
     }
     return "application/octet-stream";
 }

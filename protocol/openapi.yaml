@@ -274,7 +274,7 @@ components:
         poisson_radius: {type: number, minimum: 0, maximum: 16, default: 1.5}
         bleed_reduction: {type: number, minimum: 0, maximum: 0.99, default: 0.3}
         min_variance: {type: number, minimum: 0, maximum: 0.01, default: 0.00002}
-        ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 10}
+        ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 16}
         ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35}
         ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16}
         edge_blur: {type: boolean, default: true}
@@ -282,6 +282,7 @@ components:
         parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04}
         compute_passes: {type: boolean, default: true}
         raster: {type: string, enum: [auto, compute, hardware], default: auto}
+        ssao_method: {type: string, enum: [gtao, crytek], default: gtao}
     Session:
       type: object
       properties:

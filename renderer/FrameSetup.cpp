@@ -1,7 +1,7 @@
 #include "renderer/FrameSetup.h"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -10,7 +10,9 @@
 
 namespace bodhi::render {
 namespace {
-glm::vec3 v3(const protocol::Vec3& a) { return {a[0], a[1], a[2]}; }
+glm::vec3 v3(const protocol::Vec3& a) {
+    return {a[0], a[1], a[2]};
+}
 }  // namespace
 
 protocol::Camera framingCamera(const scene::Bounds& focus) {
@@ -92,7 +94,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     const auto& cam = fs.camera;
     glm::vec3 eye = v3(cam.eye), target = v3(cam.target), up = v3(cam.up);
     if (glm::length(glm::cross(glm::normalize(target - eye), glm::normalize(up))) < 1e-4f)
-        up = std::abs(glm::normalize(target - eye).y) < 0.99f ? glm::vec3(0, 1, 0) : glm::vec3(0, 0, 1);
+        up = std::abs(glm::normalize(target - eye).y) < 0.99f ? glm::vec3(0, 1, 0)
+                                                              : glm::vec3(0, 0, 1);
     float aspect = float(desc.width) / float(desc.height);
     u.view = glm::lookAt(eye, target, up);
     u.proj = glm::perspective(glm::radians(cam.fovDeg), aspect, cam.nearPlane, cam.farPlane);
@@ -126,7 +129,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     fs.shadowDepthMap = {0.5f * (lf - ln) * u.lightDepth.y, (0.5f * (lf + ln) - u.lightDepth.x) * u.lightDepth.y};
     u.ssaoParams = {q.ssaoRadius, float(std::clamp(q.ssaoSamples, 1, gpu::kMaxSsaoSamples)),
                     float(std::clamp(q.ssaoBlurTaps, 0, 64)), 1.0f};
-    u.postParams = {q.edgeBlur ? 1.0f : 0.0f, q.parallax ? 1.0f : 0.0f, q.parallaxScale, 0};
+    u.postParams = {q.edgeBlur ? 1.0f : 0.0f, q.parallax ? 1.0f : 0.0f, q.parallaxScale,
+                    float(int(q.ssaoMethod))};
     const auto& disk = poissonDisk();
     for (int i = 0; i < gpu::kMaxPoissonTaps; ++i) u.poisson[i] = glm::vec4(disk[i], 0, 0);
     // A kernel generated for n samples (each count keeps its near-origin density); the shader

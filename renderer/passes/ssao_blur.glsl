@@ -3,7 +3,7 @@
 vec4 shade(ivec2 px) {
     int taps = int(u.ssaoParams.z);
     float centre = texelFetch(tInput, px, 0).r;
-    if (taps <= 1) return vec4(vec3(centre), 1.0);
+    if (taps <= 1) return vec4(vec3(min(centre, 1.0)), 1.0);
     int side = int(floor(sqrt(float(taps)) + 0.5));
     float z0 = linearViewDepth(texelFetch(tDepth, px, 0).r);
     ivec2 size = ivec2(u.viewport.xy);
@@ -16,7 +16,8 @@ vec4 shade(ivec2 px) {
             sum += texelFetch(tInput, q, 0).r * w;
             wsum += w;
         }
-    float ao = wsum > 0.0 ? sum / wsum : centre;
+    // Clamped after averaging: a GTAO slice alone may exceed 1 (see ssao.glsl).
+    float ao = min(wsum > 0.0 ? sum / wsum : centre, 1.0);
     return vec4(ao, ao, ao, 1.0);
 }
 BODHI_PASS_MAIN(shade)

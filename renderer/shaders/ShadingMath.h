@@ -92,6 +92,29 @@ BODHI_FN vec2 parallaxRayUv(vec3 viewTs, float scale) {
     return vec2(viewTs) / max(viewTs.z, kMinParallaxViewZ) * scale;
 }
 
+// Expected occlusion of one SSAO kernel sample against an occluder at x = distance / radius: the
+// probability that a sample of ssaoKernel() (length u * (0.1 + 0.9 t^2), u and t uniform) lies
+// beyond it, P = integral over t of max(0, 1 - x / (0.1 + 0.9 t^2)), in closed form. 1 at 0, 0
+// at 1. The ray-traced AO truth weights its hits by it, and GTAO weights its horizons by it.
+BODHI_FN float ssaoKernelFalloff(float x) {
+    if (x <= 0.0f) return 1.0f;
+    if (x >= 1.0f) return 0.0f;
+    float t0 = x <= 0.1f ? 0.0f : sqrt((x - 0.1f) / 0.9f);
+    return max((1.0f - t0) - x * (10.0f / 3.0f) * (atan(3.0f) - atan(3.0f * t0)), 0.0f);
+}
+
+// GTAO's visibility of one slice (Jimenez et al. 2016, eq. 10): the cosine-weighted integral
+// over the arc between horizon angles h0 <= h1 (from the view vector) for a normal at angle n
+// in the slice plane, times the projected normal's length.
+BODHI_FN float gtaoSliceVisibility(float h0, float h1, float n, float projectedNormalLength) {
+    float cosN = cos(n), sinN = sin(n);
+    h0 = n + clamp(h0 - n, -0.5f * kPi, 0.5f * kPi);
+    h1 = n + clamp(h1 - n, -0.5f * kPi, 0.5f * kPi);
+    float a0 = (cosN + 2.0f * h0 * sinN - cos(2.0f * h0 - n)) * 0.25f;
+    float a1 = (cosN + 2.0f * h1 * sinN - cos(2.0f * h1 - n)) * 0.25f;
+    return projectedNormalLength * (a0 + a1);
+}
+
 // Smooth inverse-square falloff windowed to zero at the light's range (Karis 2013).
 BODHI_FN float pointLightFalloff(float dist, float range) {
     float x = dist / range;

@@ -109,7 +109,7 @@ struct FrameUniforms {
     vec4 shadowParams;   // min variance, bleed reduction, Poisson radius (uv), tap count
     vec4 lightDepth;     // light-space linear depth: near, 1/(far-near), shadow texel size, unused
     vec4 ssaoParams;     // radius (view units), sample count, blur taps, strength
-    vec4 postParams;     // edge blur on, parallax on, parallax scale, unused
+    vec4 postParams;     // edge blur on, parallax on, parallax scale, SSAO method (0 crytek, 1 gtao)
     ivec4 lightInfo;     // point light count, tiles x, tiles y, max lights per tile
     vec4 poisson[32];    // xy: Poisson disk taps in the unit disk
     vec4 ssaoKernel[64]; // xyz: hemisphere samples (z up), |s| <= 1

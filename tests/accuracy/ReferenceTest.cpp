@@ -102,6 +102,22 @@ TEST(Reference, SsaoFalloffGoesFromOneToZeroMonotonically) {
     }
 }
 
+TEST(Reference, SsaoFalloffIsTheFractionOfKernelSamplesBeyondTheHit) {
+    // Monte Carlo over the kernel's own construction (|s| = u * (0.1 + 0.9 t^2)).
+    Rng rng(5);
+    const int n = 200000;
+    std::vector<float> lengths(n);
+    for (float& l : lengths) {
+        float u = rng.uniform(), t = rng.uniform();
+        l = u * (0.1f + 0.9f * t * t);
+    }
+    for (float x : {0.02f, 0.05f, 0.1f, 0.2f, 0.4f, 0.7f, 0.95f}) {
+        int beyond = 0;
+        for (float l : lengths) beyond += l > x;
+        EXPECT_NEAR(ssaoFalloff(x), double(beyond) / n, 0.004) << "x = " << x;
+    }
+}
+
 TEST(Reference, ShIrradianceOfAConstantSkyMatchesBruteForce) {
     const glm::vec3 radiance(0.7f, 0.5f, 0.25f);
     scene::LatLong sky = scene::constantLatLong(radiance, 128, 64);

@@ -18,7 +18,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     sc.desc.width = 160;
     sc.desc.height = 90;
     ReferenceOptions ro;
-    ro.aoRays = 36;
+    ro.aoRays = 144;  // its noise must stay under a quarter of GTAO's ~0.03 error
     ro.progress = false;
     Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
     TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality.ssaoRadius);
@@ -26,7 +26,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     EXPECT_LT(e.shadowMae, 0.02);
     EXPECT_LT(e.shadowLitButDark, 0.01);
     EXPECT_LT(e.shadowDarkButLit, 0.02);  // light bleeding
-    EXPECT_LT(e.aoMae, 0.10);
+    EXPECT_LT(e.aoMae, 0.05);             // GTAO (Crytek SSAO measured 0.066 here)
     EXPECT_LT(e.diffuseRelMae, 0.03);
     EXPECT_GT(e.finalPsnr, 38.0);
     EXPECT_GT(e.finalSsim, 0.99);

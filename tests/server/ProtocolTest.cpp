@@ -131,6 +131,16 @@ TEST(ProtocolJson, ErrorsNameTheFieldByJsonPath) {
     for (const auto& [text, field] : cases) EXPECT_EQ(failingField(text), field) << text;
 }
 
+TEST(ProtocolJson, SsaoMethodIsReadByNameAndRoundTrips) {
+    EXPECT_EQ(parseFrameDesc("{}").quality.ssaoMethod, SsaoMethod::Gtao);
+    FrameDesc d = parseFrameDesc(R"({"quality": {"ssao_method": "crytek"}})");
+    EXPECT_EQ(d.quality.ssaoMethod, SsaoMethod::Crytek);
+    EXPECT_EQ(toJson(d)["quality"]["ssao_method"], "crytek");
+    EXPECT_EQ(frameDescFromJson(toJson(d)).quality.ssaoMethod, SsaoMethod::Crytek);
+    EXPECT_EQ(failingField(R"({"quality": {"ssao_method": "hbao"}})"), "quality.ssao_method");
+    EXPECT_EQ(failingField(R"({"quality": {"ssao_method": 1}})"), "quality.ssao_method");
+}
+
 TEST(ProtocolJson, UnknownStageIsNotFoundNotInvalid) {
     try {
         parseFrameDesc(R"({"stage": "bloom"})");
@@ -222,8 +232,7 @@ TEST(ProtocolJson, QualityAutoParsesPatchesAndHashes) {
     EXPECT_EQ(failingField(R"({"quality": 3})"), "quality");
     EXPECT_EQ(failingField(R"({"quality": null})"), "quality");
     const auto before = frameDescHash(d);
-    EXPECT_THROW(applyPatch(d, json::parse(R"({"quality": "auto", "width": 1})")),
-                 ValidationError);
+    EXPECT_THROW(applyPatch(d, json::parse(R"({"quality": "auto", "width": 1})")), ValidationError);
     EXPECT_FALSE(d.autoQuality) << "all or nothing";
     EXPECT_EQ(frameDescHash(d), before);
 }
@@ -327,9 +336,15 @@ TEST(ProtocolFuzz, HostileJsonOnlyEverThrowsValidationError) {
         for (int k = 0; k < edits; ++k) {
             const std::size_t pos = rng() % t.size();
             switch (rng() % 3) {
-                case 0: t[pos] = alphabet[rng() % alphabet.size()]; break;
-                case 1: t.erase(pos, 1 + rng() % 8); break;
-                default: t.insert(pos, 1, alphabet[rng() % alphabet.size()]); break;
+                case 0:
+                    t[pos] = alphabet[rng() % alphabet.size()];
+                    break;
+                case 1:
+                    t.erase(pos, 1 + rng() % 8);
+                    break;
+                default:
+                    t.insert(pos, 1, alphabet[rng() % alphabet.size()]);
+                    break;
             }
             if (t.empty()) t = "{";
         }

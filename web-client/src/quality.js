@@ -5,7 +5,7 @@
  * on "auto" (its desc then says only "auto", not the knobs the server applies). */
 export const DEFAULT_QUALITY = {
   shadow_map_size: 4096, poisson_taps: 12, poisson_radius: 1.5, bleed_reduction: 0.3, min_variance: 2e-5,
-  ssao_samples: 10, ssao_radius: 0.35, ssao_blur_taps: 16, edge_blur: true, parallax: true,
+  ssao_samples: 16, ssao_radius: 0.35, ssao_blur_taps: 16, edge_blur: true, parallax: true,
   compute_passes: true, parallax_scale: 0.04,
 };
 
