@@ -49,7 +49,8 @@ struct Texture {
     }
 };
 
-// What the G-buffer pass writes for a surface point, computed the same way (gbuffer.frag).
+// What the G-buffer pass writes for a surface point, computed the same way (shadeSurface in
+// gbuffer_surface.glsl).
 struct Surface {
     glm::vec3 position, normal, geomNormal;  // geomNormal faces the incoming ray
     glm::vec3 albedo;
@@ -195,7 +196,7 @@ struct PathTracer::Impl {
         return index >= 0 && index < int(textures.size()) ? &textures[index] : nullptr;
     }
 
-    // gbuffer.frag on the CPU: relief UV, albedo, normal map, roughness from height.
+    // shadeSurface() on the CPU: relief UV, albedo, normal map, roughness from height.
     Surface surface(const RayScene::Hit& hit, glm::vec3 dir, const gpu::FrameUniforms& u) const {
         const std::uint32_t* idx = &scene.indices[std::size_t(hit.triangle) * 3];
         const scene::Vertex &a = scene.vertices[idx[0]], &b = scene.vertices[idx[1]],

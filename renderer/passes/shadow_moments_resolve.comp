@@ -1,6 +1,6 @@
 // VSM moments from the compute-rasterised light depth (ShadowMomentsPass, compute path). Reads:
-// the depth buffer (ordered linear light depth per texel). Writes: RG32F moments, as
-// shadow_moments.frag writes them: (d, d^2 + 0.25 (ddx(d)^2 + ddy(d)^2)), (1, 1) where empty.
+// the depth buffer (ordered linear light depth per texel). Writes: RG32F moments by the same
+// shadowMomentsFromDepth() (ShadingMath.h) shadow_moments.frag calls, (1, 1) where empty.
 // The derivatives come from the neighbouring texels, on the side whose depth is closer: across a
 // silhouette the other side belongs to another surface and would fake a huge variance.
 layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
@@ -39,5 +39,5 @@ void main() {
         return;
     }
     float dx = slope(d, p, ivec2(1, 0), size), dy = slope(d, p, ivec2(0, 1), size);
-    imageStore(oMoments, p, vec4(d, d * d + 0.25 * (dx * dx + dy * dy), 0.0, 0.0));
+    imageStore(oMoments, p, shadowMomentsFromDepth(d, dx, dy));
 }

@@ -18,7 +18,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     sc.desc.width = 160;
     sc.desc.height = 90;
     ReferenceOptions ro;
-    ro.aoRays = 144;  // its noise must stay under a quarter of GTAO's ~0.03 error
+    ro.aoRays = 256;  // its noise must stay under a quarter of GTAO's ~0.027 error here
     ro.progress = false;
     Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
     TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality.ssaoRadius);
