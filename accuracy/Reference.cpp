@@ -18,29 +18,6 @@ namespace {
 
 constexpr float kPi = 3.14159265358979f;
 
-// SplitMix64: tiny state, so every pixel gets its own stream from (seed, pixel) and the result
-// does not depend on how rows are spread over threads.
-struct Rng {
-    std::uint64_t state;
-    explicit Rng(std::uint64_t seed) : state(seed) {}
-    std::uint64_t next() {
-        std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        return z ^ (z >> 31);
-    }
-    float uniform() { return float(next() >> 40) * (1.0f / 16777216.0f); }
-};
-
-void orthonormalBasis(glm::vec3 n, glm::vec3& t, glm::vec3& b) {
-    // Duff et al. 2017: branchless and continuous except at n.z = -1 exactly.
-    float sign = std::copysign(1.0f, n.z);
-    float a = -1.0f / (sign + n.z);
-    float c = n.x * n.y * a;
-    t = {1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x};
-    b = {c, sign + n.y * n.y * a, -n.y};
-}
-
 // Ray origins are pushed off the surface by a distance that grows with view depth: the 24-bit
 // depth buffer's reconstruction error grows with depth squared over near (about 1e-5 at depth 3
 // with the framing camera's near plane); 2e-4 per unit of depth covers it 20-fold while staying
@@ -170,28 +147,23 @@ float RayScene::hitDistance(glm::vec3 origin, glm::vec3 dir, float tFar) const {
                                                     : rh.ray.tfar;
 }
 
+bool RayScene::intersect(glm::vec3 origin, glm::vec3 dir, float tFar, Hit& hit) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRayHit rh{};
+    rh.ray = makeRay(origin, dir, tFar);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(mImpl->scene, &ctx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    hit.t = rh.ray.tfar;
+    hit.triangle = rh.hit.primID;
+    hit.u = rh.hit.u;
+    hit.v = rh.hit.v;
+    return true;
+}
+
 float ssaoFalloff(float x) {
-    // P(u * m(t) > x) = integral over t of max(0, 1 - x / m(t)), m(t) = 0.1 + 0.9 t^2.
-    // Tabulated once with the midpoint rule (2048 steps: error far below the AO's noise).
-    static const auto table = [] {
-        constexpr int kEntries = 1024, kSteps = 2048;
-        std::vector<float> t(kEntries + 1);
-        for (int i = 0; i <= kEntries; ++i) {
-            double xi = double(i) / kEntries, sum = 0.0;
-            for (int k = 0; k < kSteps; ++k) {
-                double tt = (k + 0.5) / kSteps, m = 0.1 + 0.9 * tt * tt;
-                sum += std::max(0.0, 1.0 - xi / m);
-            }
-            t[i] = float(sum / kSteps);
-        }
-        return t;
-    }();
-    if (!(x > 0.0f)) return 1.0f;
-    if (x >= 1.0f) return 0.0f;
-    float f = x * (table.size() - 1);
-    std::size_t i = std::size_t(f);
-    float a = f - float(i);
-    return table[i] * (1 - a) + table[std::min(i + 1, table.size() - 1)] * a;
+    return gpu::ssaoKernelFalloff(x);
 }
 
 IrradianceTable::IrradianceTable(const scene::LatLong& env, int width, int height)

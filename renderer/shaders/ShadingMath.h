@@ -38,6 +38,20 @@ BODHI_FN float chebyshevUpperBound(vec2 moments, float t, float minVariance, flo
     return linstep(bleed, 1.0f, pMax);
 }
 
+// The shadow-map moments of one texel from its normalised linear light depth d and the depth's
+// screen derivatives (one function, whichever pass rasterises the depth): VSM's (d, d^2 + the
+// variance of a plane over the texel footprint, 0.25 (dx^2 + dy^2); Donnelly & Lauritzen).
+// z and w are reserved for a 4-moment filter and are 0 for VSM.
+BODHI_FN vec4 shadowMomentsFromDepth(float d, float dx, float dy) {
+    return vec4(d, d * d + 0.25f * (dx * dx + dy * dy), 0.0f, 0.0f);
+}
+
+// Sun visibility at normalised light depth t from filtered moments; params = u.shadowParams
+// (x min variance, y bleeding reduction).
+BODHI_FN float shadowVisibility(vec4 moments, float t, vec4 params) {
+    return chebyshevUpperBound(vec2(moments), t, params.x, params.y);
+}
+
 // Cook-Torrance with Beckmann D, Schlick F and the Cook-Torrance geometric term, guarded as
 // PIPELINE.md asks: clamped dots, N.V = |n.v| + 1e-5f, roughness >= 0.045f, result <= fp16 max.
 BODHI_FN float beckmannD(float NdotH, float roughness) {
@@ -78,6 +92,29 @@ BODHI_FN vec2 parallaxRayUv(vec3 viewTs, float scale) {
     return vec2(viewTs) / max(viewTs.z, kMinParallaxViewZ) * scale;
 }
 
+// Expected occlusion of one SSAO kernel sample against an occluder at x = distance / radius: the
+// probability that a sample of ssaoKernel() (length u * (0.1 + 0.9 t^2), u and t uniform) lies
+// beyond it, P = integral over t of max(0, 1 - x / (0.1 + 0.9 t^2)), in closed form. 1 at 0, 0
+// at 1. The ray-traced AO truth weights its hits by it, and GTAO weights its horizons by it.
+BODHI_FN float ssaoKernelFalloff(float x) {
+    if (x <= 0.0f) return 1.0f;
+    if (x >= 1.0f) return 0.0f;
+    float t0 = x <= 0.1f ? 0.0f : sqrt((x - 0.1f) / 0.9f);
+    return max((1.0f - t0) - x * (10.0f / 3.0f) * (atan(3.0f) - atan(3.0f * t0)), 0.0f);
+}
+
+// GTAO's visibility of one slice (Jimenez et al. 2016, eq. 10): the cosine-weighted integral
+// over the arc between horizon angles h0 <= h1 (from the view vector) for a normal at angle n
+// in the slice plane, times the projected normal's length.
+BODHI_FN float gtaoSliceVisibility(float h0, float h1, float n, float projectedNormalLength) {
+    float cosN = cos(n), sinN = sin(n);
+    h0 = n + clamp(h0 - n, -0.5f * kPi, 0.5f * kPi);
+    h1 = n + clamp(h1 - n, -0.5f * kPi, 0.5f * kPi);
+    float a0 = (cosN + 2.0f * h0 * sinN - cos(2.0f * h0 - n)) * 0.25f;
+    float a1 = (cosN + 2.0f * h1 * sinN - cos(2.0f * h1 - n)) * 0.25f;
+    return projectedNormalLength * (a0 + a1);
+}
+
 // Smooth inverse-square falloff windowed to zero at the light's range (Karis 2013).
 BODHI_FN float pointLightFalloff(float dist, float range) {
     float x = dist / range;
@@ -88,6 +125,15 @@ BODHI_FN float pointLightFalloff(float dist, float range) {
 BODHI_FN vec3 acesFilm(vec3 x) {
     // Narkowicz's fit of the ACES reference rendering transform.
     return clamp((x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f), 0.0f, 1.0f);
+}
+
+// The display transform of the final image (post_grade.glsl, and the path-traced truth): exposure,
+// ACES, then a mild grade (saturation 1.08, contrast 1.05 about mid-grey). Output linear 0..1.
+BODHI_FN vec3 toneMapGrade(vec3 hdr, float exposure) {
+    vec3 c = acesFilm(max(hdr, vec3(0.0f)) * exposure);
+    float l = dot(c, vec3(0.2126f, 0.7152f, 0.0722f));
+    c = mix(vec3(l), c, 1.08f);
+    return clamp((c - 0.5f) * 1.05f + 0.5f, 0.0f, 1.0f);
 }
 
 BODHI_FN float linearToSrgb(float c) {
