@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "protocol/AutoQualityTable.h"
@@ -76,6 +77,25 @@ std::optional<double> bodyFps(const nlohmann::json& j) {
     return fps;
 }
 
+bool isStateChanging(const std::string& method) {
+    return method != "GET" && method != "HEAD" && method != "OPTIONS";
+}
+
+ApiError unknownSession(const std::string& id) {
+    return ApiError(404, "unknown_session", "no session '" + id.substr(0, 64) + "'");
+}
+
+/// True when `file` is `root` or lies under it, compared by whole path components, so that a
+/// sibling folder whose name starts with the root's ("web" and "web-evil") is outside.
+bool isUnder(const fs::path& file, const fs::path& root) {
+    auto f = file.begin();
+    for (auto r = root.begin(); r != root.end(); ++r, ++f) {
+        if (r->empty() && std::next(r) == root.end()) break;  // a trailing separator
+        if (f == file.end() || *f != *r) return false;
+    }
+    return true;
+}
+
 nlohmann::json parseBodyObject(const std::string& body) {
     if (body.empty()) return nlohmann::json::object();
     nlohmann::json j = protocol::parseJson(body);
@@ -94,6 +114,7 @@ Response jsonResponse(const nlohmann::json& j, int status) {
 
 Api::Api(const ServerConfig& config, RenderService& service, EncodePool& pool, Metrics& metrics)
     : mConfig(config),
+      mAccess(config),
       mService(service),
       mPool(pool),
       mMetrics(metrics),
@@ -102,11 +123,20 @@ Api::Api(const ServerConfig& config, RenderService& service, EncodePool& pool, M
 void Api::handle(Request req, Responder done) {
     ++mMetrics.httpRequests;
     // Count errors on the way out, whichever thread answers.
-    Responder counted = [this, done = std::move(done)](Response r) {
+    // CORS headers go on every answer to an allowed other origin, errors included, so its page
+    // can read why a request failed.
+    Responder counted = [this, done = std::move(done),
+                         cors = mAccess.corsHeaders(req)](Response r) {
         if (r.status >= 400) ++mMetrics.httpErrors;
+        for (const auto& h : cors) r.headers.push_back(h);
         done(std::move(r));
     };
     try {
+        mAccess.checkHost(req);
+        if (req.method == "OPTIONS") return counted(mAccess.preflight(req));
+        // Before authentication: a cross-site page must not even learn whether it has a token.
+        if (isStateChanging(req.method)) mAccess.checkOrigin(req);
+        if (!mAccess.isPublic(req)) req.owner = mAccess.authenticate(req, false);
         route(req, counted);
     } catch (...) {
         counted(errorResponse(toApiError(std::current_exception())));
@@ -139,8 +169,13 @@ void Api::route(Request& req, const Responder& done) {
         if (!get) throw methodNotAllowed("GET");
     }
     if (rest == "/health") {
-        const bool ok = mService.running();
-        return done(jsonResponse({{"status", ok ? "ok" : "down"}}, ok ? 200 : 503));
+        // Draining turns health to 503 first, so a load balancer stops sending work here.
+        const bool draining = mService.draining();
+        const bool ok = mService.running() && !draining;
+        return done(jsonResponse({{"status", ok         ? "ok"
+                                             : draining ? "draining"
+                                                        : "down"}},
+                                 ok ? 200 : 503));
     }
     if (rest == "/info") return done(info());
     if (rest == "/stages") {
@@ -153,8 +188,8 @@ void Api::route(Request& req, const Responder& done) {
     }
     if (rest == "/scenes") {
         const auto& i = mService.info();
-        return done(jsonResponse({{"scenes", i.scenes}, {"skies", i.skies},
-                                  {"loaded", mConfig.scene}}));
+        return done(
+            jsonResponse({{"scenes", i.scenes}, {"skies", i.skies}, {"loaded", mConfig.scene}}));
     }
     if (rest == "/stream")
         throw ApiError(400, "upgrade_required", "/api/v1/stream is a WebSocket endpoint");
@@ -182,7 +217,22 @@ Response Api::info() const {
           {"max_sessions", mConfig.maxSessions},
           {"max_body_bytes", mConfig.maxBodyBytes},
           {"max_point_lights", protocol::kMaxPointLights},
-          {"max_stream_fps", protocol::kMaxStreamFps}}},
+          {"max_stream_fps", protocol::kMaxStreamFps},
+          {"max_render_queue", mConfig.maxRenderQueue},
+          {"max_render_cost", mConfig.maxRenderCost},
+          {"max_connections", mConfig.maxConnections},
+          {"max_connections_per_client", mConfig.maxConnectionsPerClient},
+          {"header_timeout_s", mConfig.headerTimeoutS},
+          {"idle_timeout_s", mConfig.idleTimeoutS},
+          {"max_input_rate", mConfig.maxInputRate},
+          {"max_sessions_per_token", mConfig.maxSessionsPerToken},
+          {"max_bytes_in_flight", mConfig.maxBytesInFlight},
+          {"drain_seconds", mConfig.drainSeconds}}},
+        {"auth",
+         {{"required", mAccess.authRequired()},
+          {"scheme", mAccess.authRequired() ? "bearer" : "none"},
+          {"ws_subprotocol", std::string(kWsSubprotocol)},
+          {"ws_bearer_prefix", std::string(kWsBearerPrefix)}}},
     };
     const auto& table = mService.autoQuality();
     nlohmann::json scenes = nlohmann::json::array();
@@ -233,13 +283,16 @@ void Api::render(const Request& req, const Responder& done) {
     const std::string qualityMode = desc.autoQuality ? "auto" : "request";
     const std::string settings = protocol::describeQuality(desc);
     // `done` is copied, not moved: if renderOnce throws, handle() still answers through it.
-    mService.renderOnce(std::move(desc), [=, this](
-                                             std::shared_ptr<protocol::FrameImage> image) {
+    mService.renderOnce(std::move(desc), [=, this](std::shared_ptr<protocol::FrameImage> image) {
+        if (!image) {
+            // Still queued when the server stopped (drain deadline): answered, not dropped.
+            return done(errorResponse(
+                ApiError(503, "shutting_down", "the server stopped before rendering this", {}, 5)));
+        }
         // Encoding runs on the pool: the render thread goes straight back to the GPU.
         mPool.post([=, this, image = std::move(image)] {
             try {
-                if (!image->ok())
-                    throw ApiError(500, "render_failed", image->error.substr(0, 512));
+                if (!image->ok()) throw ApiError(500, "render_failed", image->error.substr(0, 512));
                 const protocol::StageImage* st = nullptr;
                 for (const auto& s : image->stages)
                     if (s.stage == stage) st = &s;
@@ -247,8 +300,9 @@ void Api::render(const Request& req, const Responder& done) {
                     throw ApiError(500, "render_failed", "renderer did not produce the stage");
                 const auto t0 = std::chrono::steady_clock::now();
                 const auto bytes = encodeStage(*st, format, quality);
-                const double encodeMs = std::chrono::duration<double, std::milli>(
-                                            std::chrono::steady_clock::now() - t0).count();
+                const double encodeMs =
+                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                        .count();
                 mMetrics.addEncode(encodeMs);
                 auto cached = std::make_shared<CachedFrame>();
                 cached->contentType = std::string(protocol::formatMime(format));
@@ -286,17 +340,19 @@ void Api::render(const Request& req, const Responder& done) {
 void Api::sessions(const Request& req, const std::string& rest, const Responder& done) {
     if (rest == "/sessions") {
         if (req.method == "GET") {
+            // Only the caller's own: other tokens' session ids are capabilities to them.
             nlohmann::json arr = nlohmann::json::array();
-            for (const auto& s : mService.sessions()) arr.push_back(toJson(s));
+            for (const auto& s : mService.sessions())
+                if (s.ownerId == req.owner) arr.push_back(toJson(s));
             return done(jsonResponse({{"sessions", arr}}));
         }
         if (req.method != "POST") throw methodNotAllowed("GET, POST");
         const nlohmann::json body = parseBodyObject(req.body);
         for (const auto& [k, v] : body.items())
-            if (k != "desc" && k != "fps")
-                throw ApiError(400, "invalid_field", "unknown field", k);
+            if (k != "desc" && k != "fps") throw ApiError(400, "invalid_field", "unknown field", k);
         const auto fps = bodyFps(body);
-        const auto s = mService.createSession(bodyMember(body, "desc", "desc"), fps.value_or(0.0));
+        const auto s = mService.createSession(bodyMember(body, "desc", "desc"), fps.value_or(0.0),
+                                              nullptr, req.owner);
         Response r = jsonResponse(toJson(s), 201);
         r.headers.emplace_back("Location", "/api/v1/sessions/" + s.id);
         return done(std::move(r));
@@ -304,14 +360,13 @@ void Api::sessions(const Request& req, const std::string& rest, const Responder&
     const std::string id = rest.substr(std::string_view("/sessions/").size());
     if (id.empty() || id.find('/') != std::string::npos)
         throw ApiError(404, "not_found", "no such endpoint");
-    if (req.method == "GET") {
-        auto s = mService.session(id);
-        if (!s) throw ApiError(404, "unknown_session", "no session '" + id.substr(0, 64) + "'");
-        return done(jsonResponse(toJson(*s)));
-    }
+    // Another owner's session answers exactly like a missing one (404, not 403): its id must not
+    // be confirmed to someone who guessed it. Owners never change, so checking first is enough.
+    auto s = mService.session(id);
+    if (!s || s->ownerId != req.owner) throw unknownSession(id);
+    if (req.method == "GET") return done(jsonResponse(toJson(*s)));
     if (req.method == "DELETE") {
-        if (!mService.deleteSession(id))
-            throw ApiError(404, "unknown_session", "no session '" + id.substr(0, 64) + "'");
+        if (!mService.deleteSession(id)) throw unknownSession(id);
         Response r;
         r.status = 204;
         r.contentType.clear();
@@ -352,22 +407,24 @@ Response Api::staticFile(const Request& req) const {
             r.contentType = "text/html; charset=utf-8";
             r.body =
                 "<!doctype html><title>Bodhi</title><h1>Bodhi render server</h1>"
-                "<p>The web client is not built (no " + mConfig.webRoot +
-                "). The API is at <a href=\"/api/v1/info\">/api/v1/info</a>.</p>";
+                "<p>The web client is not built (no " +
+                mConfig.webRoot + "). The API is at <a href=\"/api/v1/info\">/api/v1/info</a>.</p>";
             return r;
         }
         throw ApiError(404, "not_found", "no such file");
     }
     std::string rel = req.path;
-    if (rel.empty() || rel.back() == '/') rel += "index.html";
-    // Refuse anything that could step outside the root before touching the file system.
-    if (rel.find('\0') != std::string::npos || rel.find('\\') != std::string::npos ||
-        rel.find("/../") != std::string::npos || rel.ends_with("/.."))
+    // Origin-form targets only ("/..."): "../x" or "x" is no path of ours.
+    if (!rel.starts_with('/')) throw ApiError(404, "not_found", "no such file");
+    if (rel.back() == '/') rel += "index.html";
+    // Refuse anything that could step outside the root before touching the file system...
+    if (rel.find('\0') != std::string::npos || rel.find('\\') != std::string::npos)
         throw ApiError(404, "not_found", "no such file");
-    const fs::path file = fs::weakly_canonical(root / fs::path(rel).relative_path(), ec);
-    const auto rootStr = root.string();
-    if (ec || file.string().compare(0, rootStr.size(), rootStr) != 0 ||
-        !fs::is_regular_file(file, ec))
+    for (const auto& part : fs::path(rel))
+        if (part == "..") throw ApiError(404, "not_found", "no such file");
+    // ...and check where it resolved to (symbolic links included), by whole path components.
+    const fs::path file = fs::canonical(root / fs::path(rel).relative_path(), ec);
+    if (ec || !isUnder(file, root) || !fs::is_regular_file(file, ec))
         throw ApiError(404, "not_found", "no such file");
     std::ifstream in(file, std::ios::binary);
     std::ostringstream ss;

@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "server/Access.h"
 #include "server/EncodePool.h"
 #include "server/FrameCache.h"
 #include "server/Http.h"
@@ -21,6 +22,8 @@ public:
     /// Answers `req` through `done`, now or later from another thread (renders). Never throws.
     void handle(Request req, Responder done);
 
+    const Access& access() const { return mAccess; }
+
     /// Port the WebSocket listens on, as GET /api/v1/info reports it.
     void setPorts(int httpPort, int wsPort) {
         mHttpPort = httpPort;
@@ -35,6 +38,7 @@ private:
     Response staticFile(const Request& req) const;
 
     const ServerConfig& mConfig;
+    Access mAccess;
     RenderService& mService;
     EncodePool& mPool;
     Metrics& mMetrics;

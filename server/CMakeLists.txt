@@ -1,6 +1,7 @@
 # server: `bodhi serve`. Boost.Beast owns the port (HTTP + WebSocket); REST routes are plain
 # functions over transport-neutral Request/Response (Api.cpp). Never includes GL or renderer/.
 add_library(bodhi_server STATIC
+  Access.cpp
   Api.cpp
   EncodePool.cpp
   Http.cpp

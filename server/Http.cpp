@@ -46,6 +46,7 @@ Response errorResponse(const ApiError& e) {
     r.status = e.status;
     r.body = errorJson(e);
     if (e.retryAfterS > 0) r.headers.emplace_back("Retry-After", std::to_string(e.retryAfterS));
+    if (e.status == 401) r.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"bodhi\"");
     return r;
 }
 

@@ -21,6 +21,9 @@ struct Request {
     std::map<std::string, std::string> query;
     std::vector<std::pair<std::string, std::string>> headers;  ///< names lower-cased
     std::string body;
+    /// Set by the server after authentication (Access::authenticate): the owner id sessions
+    /// are filed under. "" without auth.
+    std::string owner;
 
     /// Empty when absent.
     std::string_view header(std::string_view lowerName) const;

@@ -48,11 +48,18 @@ std::string Metrics::prometheus(std::size_t sessions) const {
     counter("bodhi_bytes_sent_total", "encoded image bytes sent (REST and WebSocket)", bytesSent);
     counter("bodhi_http_requests_total", "HTTP requests handled", httpRequests);
     counter("bodhi_http_errors_total", "HTTP requests answered with an error", httpErrors);
-    counter("bodhi_render_cache_hits_total", "REST renders served from the frame cache",
-            cacheHits);
+    counter("bodhi_render_cache_hits_total", "REST renders served from the frame cache", cacheHits);
     counter("bodhi_not_modified_total", "REST renders answered 304", notModified);
     counter("bodhi_ws_messages_total", "WebSocket client messages received", wsMessagesIn);
     counter("bodhi_ws_errors_total", "WebSocket client messages rejected", wsErrors);
+    counter("bodhi_ws_messages_coalesced_total",
+            "WebSocket messages over --max-input-rate replaced by a newer one of their type",
+            wsCoalesced);
+    counter("bodhi_ws_flight_pauses_total",
+            "times a socket's next frame waited for its bytes in flight to drain", wsFlightPauses);
+    counter("bodhi_connections_refused_total", "connections answered 503 over a limit",
+            connectionsRefused);
+    gauge("bodhi_connections", "open TCP connections", connections);
     gauge("bodhi_sessions", "live sessions", static_cast<std::int64_t>(sessions));
     gauge("bodhi_ws_connections", "open WebSocket connections", wsConnections);
     gauge("bodhi_ws_pending_frames", "frames waiting in socket mailboxes or being written",

@@ -24,6 +24,11 @@ public:
     std::atomic<std::uint64_t> notModified{0};
     std::atomic<std::uint64_t> wsMessagesIn{0};
     std::atomic<std::uint64_t> wsErrors{0};
+    std::atomic<std::uint64_t> wsCoalesced{0};     ///< over --max-input-rate: replaced unapplied
+    std::atomic<std::uint64_t> wsFlightPauses{0};  ///< frames held back by --max-bytes-in-flight
+    std::atomic<std::uint64_t> connectionsRefused{0};  ///< over a connection limit
+    std::atomic<std::int64_t> connections{0};          ///< open TCP connections, all kinds
+    std::atomic<std::int64_t> httpInFlight{0};  ///< requests read whose answer is not written
     std::atomic<std::int64_t> wsConnections{0};
     std::atomic<std::int64_t> pendingFrames{0};  ///< frames in mailboxes or being written
     std::atomic<std::int64_t> pendingBytes{0};   ///< their bytes: bounded by 2 frames a socket

@@ -1,6 +1,11 @@
 #include "server/Net.h"
 
+#include <linux/sockios.h>
+#include <sys/ioctl.h>
+
+#include <array>
 #include <atomic>
+#include <cmath>
 #include <deque>
 #include <iostream>
 #include <optional>
@@ -25,9 +30,39 @@ using tcp = net::ip::tcp;
 
 namespace {
 
-constexpr auto kHttpTimeout = std::chrono::seconds(30);
 constexpr std::size_t kMaxQueuedTexts = 64;
 constexpr std::uint32_t kHeaderLimit = 16 * 1024;
+/// A connection over a limit gets this long to send its one request.
+constexpr auto kProbationTimeout = std::chrono::seconds(1);
+/// How often a socket over --max-bytes-in-flight looks again whether its bytes drained.
+constexpr auto kFlightPoll = std::chrono::milliseconds(5);
+
+std::chrono::steady_clock::duration seconds(double s) {
+    return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(s));
+}
+
+/// The transport-neutral request the REST router and Access see.
+Request toRequest(const http::request<http::string_body>& req, std::string path,
+                  const std::string& query) {
+    Request r;
+    r.method = std::string(req.method_string());
+    r.path = std::move(path);
+    r.query = parseQuery(query);
+    for (const auto& f : req) {
+        std::string name(f.name_string());
+        for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        r.headers.emplace_back(std::move(name), std::string(f.value()));
+    }
+    return r;
+}
+
+/// Bytes the kernel holds for this socket, sent but not acknowledged or not sent yet.
+std::size_t kernelOutQueue(int fd) {
+    int n = 0;
+    if (::ioctl(fd, SIOCOUTQ, &n) != 0 || n < 0) return 0;
+    return static_cast<std::size_t>(n);
+}
 
 std::string errorText(const ApiError& e, const std::optional<std::uint64_t>& seq) {
     nlohmann::json j = nlohmann::json::parse(errorJson(e));
@@ -45,19 +80,28 @@ public:
     ~WsConnection() override = default;
 
     void start(beast::tcp_stream&& stream, http::request<http::string_body> req,
-               std::string sessionId, bool created) {
+               std::string sessionId, bool created, std::string subprotocol,
+               std::shared_ptr<ConnectionSlot> slot) {
         mWs.emplace(std::move(stream));
+        mRateTimer.emplace(mWs->get_executor());
+        mFlightTimer.emplace(mWs->get_executor());
+        mSlot = std::move(slot);
         mSessionId = std::move(sessionId);
         mCreated = created;
+        mTokens = mS.config.maxInputRate;
+        mLastRefill = std::chrono::steady_clock::now();
         beast::get_lowest_layer(*mWs).expires_never();  // the websocket keeps its own timeouts
         mWs->set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
         mWs->read_message_max(mS.config.maxBodyBytes);
-        mWs->set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
-            res.set(http::field::server, "bodhi");
-        }));
+        mWs->set_option(websocket::stream_base::decorator(
+            [subprotocol = std::move(subprotocol)](websocket::response_type& res) {
+                res.set(http::field::server, "bodhi");
+                // Only ever "bodhi": the token a browser offered beside it is never echoed.
+                if (!subprotocol.empty()) res.set(http::field::sec_websocket_protocol, subprotocol);
+            }));
         ++mS.metrics.wsConnections;
-        mWs->async_accept(req, beast::bind_front_handler(&WsConnection::onAccept,
-                                                         shared_from_this()));
+        mWs->async_accept(req,
+                          beast::bind_front_handler(&WsConnection::onAccept, shared_from_this()));
     }
 
     // FrameSink: called from render/encoder threads; everything hops onto the strand.
@@ -127,9 +171,82 @@ private:
     }
 
     void onMessage(const std::string& text) {
+        protocol::ClientMessage m;
+        try {
+            m = protocol::parseClientMessage(text);
+        } catch (...) {
+            ++mS.metrics.wsErrors;
+            queueText(errorText(toApiError(std::current_exception()), seqOf(text)));
+            return;
+        }
+        refill();
+        if (mTokens >= 1.0 && mDeferredCount == 0) {
+            mTokens -= 1.0;
+            apply(m);
+            return;
+        }
+        // Over the rate: keep only the newest message of each type, applied as tokens come back
+        // (latest wins, as it does for the session itself). The replaced ones are counted.
+        auto& slot = mDeferred[static_cast<std::size_t>(m.type)];
+        if (slot) {
+            ++mS.metrics.wsCoalesced;
+            ++mCoalesced;
+        } else {
+            ++mDeferredCount;
+        }
+        slot = Deferred{std::move(m), ++mArrival};
+        armRateTimer();
+    }
+
+    static std::optional<std::uint64_t> seqOf(const std::string& text) {
+        // Echo the seq of a message that failed later than its envelope, if it had one.
+        auto j = nlohmann::json::parse(text, nullptr, false);
+        if (j.is_object() && j.contains("seq") && j["seq"].is_number_unsigned())
+            return j["seq"].get<std::uint64_t>();
+        return std::nullopt;
+    }
+
+    void refill() {
+        const auto now = std::chrono::steady_clock::now();
+        const double dt = std::chrono::duration<double>(now - mLastRefill).count();
+        mLastRefill = now;
+        const double rate = mS.config.maxInputRate;
+        mTokens = std::min(rate, mTokens + dt * rate);  // a burst of one second's worth
+    }
+
+    void armRateTimer() {
+        if (mRateArmed || mClosed) return;
+        mRateArmed = true;
+        const double wait = std::max(0.0, (1.0 - mTokens) / mS.config.maxInputRate);
+        mRateTimer->expires_after(seconds(wait));
+        mRateTimer->async_wait([self = shared_from_this()](beast::error_code ec) {
+            self->mRateArmed = false;
+            if (!ec) self->applyDeferred();
+        });
+    }
+
+    void applyDeferred() {
+        if (mClosed) return;
+        refill();
+        while (mDeferredCount > 0 && mTokens >= 1.0) {
+            // Oldest first, so the order of the kept messages is the order they came in.
+            std::size_t pick = mDeferred.size();
+            for (std::size_t i = 0; i < mDeferred.size(); ++i)
+                if (mDeferred[i] &&
+                    (pick == mDeferred.size() || mDeferred[i]->arrival < mDeferred[pick]->arrival))
+                    pick = i;
+            protocol::ClientMessage m = std::move(mDeferred[pick]->message);
+            mDeferred[pick].reset();
+            --mDeferredCount;
+            mTokens -= 1.0;
+            apply(m);
+        }
+        if (mDeferredCount > 0) armRateTimer();
+    }
+
+    void apply(const protocol::ClientMessage& m) {
         std::optional<std::uint64_t> seq;
         try {
-            const protocol::ClientMessage m = protocol::parseClientMessage(text);
             if (m.hasSeq) seq = m.seq;
             using T = protocol::ClientMessageType;
             if (m.type == T::Stats) {
@@ -141,12 +258,6 @@ private:
             }
         } catch (...) {
             ++mS.metrics.wsErrors;
-            if (!seq) {
-                // Echo the seq of a message that failed later than its envelope, if it had one.
-                auto j = nlohmann::json::parse(text, nullptr, false);
-                if (j.is_object() && j.contains("seq") && j["seq"].is_number_unsigned())
-                    seq = j["seq"].get<std::uint64_t>();
-            }
             queueText(errorText(toApiError(std::current_exception()), seq));
         }
     }
@@ -156,7 +267,9 @@ private:
                             {"session", mSessionId},
                             {"frames_sent", mFramesSent},
                             {"frames_dropped", mFramesDropped},
-                            {"pending_bytes", mPendingBytes}};
+                            {"pending_bytes", mPendingBytes},
+                            {"messages_coalesced", mCoalesced},
+                            {"flight_pauses", mFlightPauses}};
         if (auto s = mS.service.session(mSessionId)) {
             j["input_seq"] = s->inputSeq;
             j["frames_rendered"] = s->framesRendered;
@@ -213,20 +326,36 @@ private:
             mTexts.pop_front();
             mWriting = true;
             mWs->text(true);
-            mWs->async_write(net::buffer(mWritingText),
-                             beast::bind_front_handler(&WsConnection::onWrite, shared_from_this(),
-                                                       false));
+            mWs->async_write(
+                net::buffer(mWritingText),
+                beast::bind_front_handler(&WsConnection::onWrite, shared_from_this(), false));
             return;
         }
         if (mCloseRequested) {
             mWriting = true;
-            mWs->async_close(websocket::close_code::normal,
-                             [self = shared_from_this()](beast::error_code) {
-                                 self->mWriting = false;
-                             });
+            mWs->async_close(
+                websocket::close_code::normal,
+                [self = shared_from_this()](beast::error_code) { self->mWriting = false; });
             return;
         }
         if (!mCurrent && mMailbox) {
+            // A client that does not read must not get more than --max-bytes-in-flight queued
+            // in the kernel: look at what the socket still holds before writing the next frame.
+            // The mailbox stays full meanwhile, so the session is not rendered for this socket.
+            const int fd = beast::get_lowest_layer(*mWs).socket().native_handle();
+            if (kernelOutQueue(fd) > mS.config.maxBytesInFlight) {
+                if (!mFlightArmed) {
+                    ++mFlightPauses;
+                    ++mS.metrics.wsFlightPauses;
+                    mFlightArmed = true;
+                    mFlightTimer->expires_after(kFlightPoll);
+                    mFlightTimer->async_wait([self = shared_from_this()](beast::error_code) {
+                        self->mFlightArmed = false;
+                        self->pump();
+                    });
+                }
+                return;
+            }
             mCurrent = std::move(mMailbox);
             mCurrentIndex = 0;
             mMailboxFull = false;
@@ -235,9 +364,9 @@ private:
         if (mCurrent && mCurrentIndex < mCurrent->messages.size()) {
             mWriting = true;
             mWs->binary(true);
-            mWs->async_write(net::buffer(*mCurrent->messages[mCurrentIndex]),
-                             beast::bind_front_handler(&WsConnection::onWrite, shared_from_this(),
-                                                       true));
+            mWs->async_write(
+                net::buffer(*mCurrent->messages[mCurrentIndex]),
+                beast::bind_front_handler(&WsConnection::onWrite, shared_from_this(), true));
         }
     }
 
@@ -269,15 +398,39 @@ private:
         mMailbox.reset();
         mCurrent.reset();
         mTexts.clear();
+        for (auto& d : mDeferred) d.reset();
+        mDeferredCount = 0;
+        if (mRateTimer) mRateTimer->cancel();
+        if (mFlightTimer) mFlightTimer->cancel();
         --mS.metrics.wsConnections;
         mS.service.detach(mSessionId, this);
     }
 
+    struct Deferred {
+        protocol::ClientMessage message;
+        std::uint64_t arrival = 0;
+    };
+
     NetServices& mS;
     std::optional<websocket::stream<beast::tcp_stream>> mWs;
+    std::optional<net::steady_timer> mRateTimer;
+    std::optional<net::steady_timer> mFlightTimer;
+    std::shared_ptr<ConnectionSlot> mSlot;
     beast::flat_buffer mReadBuf;
     std::string mSessionId;
     bool mCreated = false;
+
+    // Input rate limit (strand-only): a token bucket and one deferred message per type.
+    double mTokens = 0.0;
+    std::chrono::steady_clock::time_point mLastRefill;
+    static_assert(static_cast<int>(protocol::ClientMessageType::Stats) == 7, "one slot a type");
+    std::array<std::optional<Deferred>, 8> mDeferred;
+    std::size_t mDeferredCount = 0;
+    std::uint64_t mArrival = 0;
+    std::uint64_t mCoalesced = 0;
+    bool mRateArmed = false;
+    bool mFlightArmed = false;
+    std::uint64_t mFlightPauses = 0;
 
     // Strand-only state.
     std::deque<std::string> mTexts;
@@ -297,11 +450,12 @@ private:
     std::atomic<bool> mMailboxFull{false};  ///< read by the render thread
 };
 
-// --- HTTP -----------------------------------------------------------------------------------
+// --- HTTP ---------------------------------------------------------------------------------
 
 class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
 public:
-    HttpConnection(tcp::socket&& socket, NetServices& s) : mStream(std::move(socket)), mS(s) {}
+    HttpConnection(tcp::socket&& socket, NetServices& s, std::shared_ptr<ConnectionSlot> slot)
+        : mStream(std::move(socket)), mS(s), mSlot(std::move(slot)) {}
 
     void run() {
         net::dispatch(mStream.get_executor(),
@@ -309,60 +463,80 @@ public:
     }
 
 private:
+    bool onProbation() const { return mSlot->admission == ConnectionTracker::Admission::Probation; }
+
     void read() {
         mParser.emplace();
         mParser->body_limit(mS.config.maxBodyBytes);
         mParser->header_limit(kHeaderLimit);
-        mStream.expires_after(kHttpTimeout);
+        // Headers must come quickly on a new connection (slow-header clients hold a slot for at
+        // most this), a kept-alive one may idle longer; over a limit, one second.
+        if (onProbation())
+            mStream.expires_after(kProbationTimeout);
+        else
+            mStream.expires_after(
+                seconds(mRequests == 0 ? mS.config.headerTimeoutS : mS.config.idleTimeoutS));
+        http::async_read_header(
+            mStream, mBuffer, *mParser,
+            beast::bind_front_handler(&HttpConnection::onHeader, shared_from_this()));
+    }
+
+    void onHeader(beast::error_code ec, std::size_t) {
+        if (ec) return onRead(ec, 0);
+        if (!onProbation()) mStream.expires_after(seconds(mS.config.idleTimeoutS));
         http::async_read(mStream, mBuffer, *mParser,
                          beast::bind_front_handler(&HttpConnection::onRead, shared_from_this()));
     }
 
+    void fail(const ApiError& e) {
+        ++mS.metrics.httpRequests;
+        ++mS.metrics.httpErrors;
+        writeResponse(errorResponse(e), false, 11, false);
+    }
+
     void onRead(beast::error_code ec, std::size_t) {
         if (ec == http::error::end_of_stream) return shutdown();
-        if (ec == http::error::body_limit || ec == http::error::header_limit) {
-            ++mS.metrics.httpRequests;
-            ++mS.metrics.httpErrors;
-            return writeResponse(errorResponse(ApiError(413, "too_large",
-                                                        "request over the size limit of " +
-                                                            std::to_string(mS.config.maxBodyBytes) +
-                                                            " bytes")),
-                                 false, 11, false);
-        }
+        if (ec == http::error::header_limit)
+            return fail(ApiError(
+                431, "header_too_large",
+                "request headers over the limit of " + std::to_string(kHeaderLimit) + " bytes"));
+        if (ec == http::error::body_limit)
+            return fail(ApiError(413, "too_large",
+                                 "request over the size limit of " +
+                                     std::to_string(mS.config.maxBodyBytes) + " bytes"));
         if (ec == beast::error::timeout || ec == net::error::operation_aborted ||
             ec == net::error::connection_reset || ec == net::error::eof)
             return shutdown();
         if (ec) {
             // Anything else is a malformed request: say so once, then drop the connection.
-            ++mS.metrics.httpRequests;
-            ++mS.metrics.httpErrors;
-            return writeResponse(errorResponse(ApiError(400, "bad_request",
-                                                        "malformed HTTP: " + ec.message())),
-                                 false, 11, false);
+            return fail(ApiError(400, "bad_request", "malformed HTTP: " + ec.message()));
         }
+        ++mRequests;
         http::request<http::string_body> req = mParser->release();
         const std::string_view target(req.target().data(), req.target().size());
         const auto qpos = target.find('?');
-        const std::string path = percentDecode(target.substr(0, qpos));
+        std::string path = percentDecode(target.substr(0, qpos));
         const std::string query =
             qpos == std::string_view::npos ? std::string() : std::string(target.substr(qpos + 1));
 
-        if (websocket::is_upgrade(req)) return upgrade(std::move(req), path, query);
-
-        Request r;
-        r.method = std::string(req.method_string());
-        r.path = path;
-        r.query = parseQuery(query);
-        for (const auto& f : req) {
-            std::string name(f.name_string());
-            for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-            r.headers.emplace_back(std::move(name), std::string(f.value()));
+        if (onProbation() && !(req.method() == http::verb::get && path == "/api/v1/health")) {
+            // Over a connection limit only health checks are answered (see ConnectionTracker).
+            ++mS.metrics.connectionsRefused;
+            return fail(ApiError(503, "too_many_connections",
+                                 "connection limit reached (--max-connections, "
+                                 "--max-connections-per-client)",
+                                 {}, 1));
         }
+        if (websocket::is_upgrade(req)) return upgrade(std::move(req), std::move(path), query);
+
+        Request r = toRequest(req, std::move(path), query);
         r.body = std::move(req.body());
-        const bool keepAlive = req.keep_alive();
+        const bool keepAlive = req.keep_alive() && !onProbation();
         const unsigned version = req.version();
         const bool head = req.method() == http::verb::head;
         auto self = shared_from_this();
+        ++mS.metrics.httpInFlight;
+        mInFlight = true;
         mS.api.handle(std::move(r), [self, keepAlive, version, head](Response res) {
             // Answers may come from the encoder pool: hop back onto this connection's strand.
             net::post(self->mStream.get_executor(),
@@ -372,32 +546,45 @@ private:
         });
     }
 
-    void upgrade(http::request<http::string_body> req, const std::string& path,
-                 const std::string& query) {
+    void upgrade(http::request<http::string_body> req, std::string path, const std::string& query) {
         ++mS.metrics.httpRequests;
         auto conn = std::make_shared<WsConnection>(mS);
         std::string id;
         bool created = false;
+        const Request r = toRequest(req, std::move(path), query);
+        std::string subprotocol;
         try {
-            if (path != "/api/v1/stream")
+            if (r.path != "/api/v1/stream")
                 throw ApiError(404, "not_found", "WebSocket is served at /api/v1/stream");
-            const auto q = parseQuery(query);
-            if (auto it = q.find("session"); it != q.end()) {
+            const Access& access = mS.api.access();
+            access.checkHost(r);
+            // Browsers send Origin on every WebSocket: the check that stops a page on another
+            // site from opening a stream with the user's cookies, address or network position.
+            access.checkOrigin(r);
+            const std::string owner = access.authenticate(r, true);
+            subprotocol = Access::subprotocol(r);
+            if (mS.service.draining())
+                throw ApiError(503, "shutting_down", "the server is shutting down", {}, 5);
+            if (auto it = r.query.find("session"); it != r.query.end()) {
                 id = it->second;
-                if (!mS.service.session(id))
-                    throw ApiError(404, "unknown_session",
-                                   "no session '" + id.substr(0, 64) + "'", "session");
+                // Another owner's session is indistinguishable from a missing one.
+                auto s = mS.service.session(id);
+                if (!s || s->ownerId != owner)
+                    throw ApiError(404, "unknown_session", "no session '" + id.substr(0, 64) + "'",
+                                   "session");
             } else {
-                id = mS.service.createSession(nullptr, 0.0, conn.get()).id;
+                id = mS.service.createSession(nullptr, 0.0, conn.get(), owner).id;
                 created = true;
             }
         } catch (...) {
             ++mS.metrics.httpErrors;
-            return writeResponse(errorResponse(toApiError(std::current_exception())), false,
-                                 req.version(), false);
+            Response res = errorResponse(toApiError(std::current_exception()));
+            for (const auto& h : mS.api.access().corsHeaders(r)) res.headers.push_back(h);
+            return writeResponse(std::move(res), false, req.version(), false);
         }
         mStream.expires_never();
-        conn->start(std::move(mStream), std::move(req), std::move(id), created);
+        conn->start(std::move(mStream), std::move(req), std::move(id), created,
+                    std::move(subprotocol), mSlot);
     }
 
     // After an error that ends the connection the client may still be sending (a body over the
@@ -423,7 +610,9 @@ private:
             static_cast<http::status>(r.status), version);
         res->set(http::field::server, "bodhi");
         if (!r.contentType.empty()) res->set(http::field::content_type, r.contentType);
-        for (const auto& [k, v] : r.headers) res->set(k, v);
+        for (const auto& [k, v] : r.headers) res->insert(k, v);
+        // A draining server closes kept-alive connections after their answer.
+        if (mS.service.draining()) keepAlive = false;
         res->keep_alive(keepAlive);
         const std::size_t n = r.body.size();
         res->body() = std::move(r.body);
@@ -432,14 +621,18 @@ private:
             res->body().clear();
             res->content_length(n);
         }
-        mStream.expires_after(kHttpTimeout);
-        http::async_write(mStream, *res,
-                          [self = shared_from_this(), res, keepAlive](beast::error_code ec,
-                                                                      std::size_t) {
-                              if (ec) return self->shutdown();
-                              if (!keepAlive) return self->drain();
-                              self->read();
-                          });
+        mStream.expires_after(seconds(mS.config.idleTimeoutS));
+        http::async_write(
+            mStream, *res,
+            [self = shared_from_this(), res, keepAlive](beast::error_code ec, std::size_t) {
+                if (self->mInFlight) {
+                    self->mInFlight = false;
+                    --self->mS.metrics.httpInFlight;
+                }
+                if (ec) return self->shutdown();
+                if (!keepAlive) return self->drain();
+                self->read();
+            });
     }
 
     void shutdown() {
@@ -451,11 +644,58 @@ private:
     beast::flat_buffer mBuffer;
     std::optional<http::request_parser<http::string_body>> mParser;
     NetServices& mS;
+    std::shared_ptr<ConnectionSlot> mSlot;
     std::vector<char> mDrainBuf;
     std::size_t mDrained = 0;
+    std::uint64_t mRequests = 0;
+    bool mInFlight = false;
 };
 
+/// Over every limit, reserve included: answered without reading, so it costs one accept.
+void refuse(tcp::socket& socket) {
+    const std::string body =
+        errorJson(ApiError(503, "too_many_connections", "connection limit reached", {}, 1));
+    const std::string res =
+        "HTTP/1.1 503 Service Unavailable\r\nServer: bodhi\r\n"
+        "Content-Type: application/json\r\nRetry-After: 1\r\n"
+        "Connection: close\r\nContent-Length: " +
+        std::to_string(body.size()) + "\r\n\r\n" + body;
+    beast::error_code ec;
+    socket.non_blocking(true, ec);
+    socket.write_some(net::buffer(res), ec);  // a fresh socket's send buffer is empty
+    socket.shutdown(tcp::socket::shutdown_both, ec);
+    socket.close(ec);
+}
+
 }  // namespace
+
+ConnectionTracker::Admission ConnectionTracker::admit(const std::string& address) {
+    std::lock_guard lock(mMutex);
+    int& mine = mPerClient[address];
+    if (mRegular < mConfig.maxConnections && mine < mConfig.maxConnectionsPerClient) {
+        ++mRegular;
+        ++mine;
+        return Admission::Regular;
+    }
+    if (mine == 0) mPerClient.erase(address);
+    if (mProbation < kProbationSlots) {
+        ++mProbation;
+        return Admission::Probation;
+    }
+    return Admission::Refused;
+}
+
+void ConnectionTracker::release(const std::string& address, Admission a) {
+    std::lock_guard lock(mMutex);
+    if (a == Admission::Probation) {
+        --mProbation;
+        return;
+    }
+    if (a != Admission::Regular) return;
+    --mRegular;
+    auto it = mPerClient.find(address);
+    if (it != mPerClient.end() && --it->second <= 0) mPerClient.erase(it);
+}
 
 Listener::Listener(net::io_context& ioc, const std::string& host, int port, NetServices& s)
     : mIoc(ioc), mAcceptor(net::make_strand(ioc)), mBackoff(ioc), mServices(s) {
@@ -467,7 +707,9 @@ Listener::Listener(net::io_context& ioc, const std::string& host, int port, NetS
     mPort = mAcceptor.local_endpoint().port();
 }
 
-void Listener::run() { accept(); }
+void Listener::run() {
+    accept();
+}
 
 void Listener::close() {
     net::post(mAcceptor.get_executor(), [self = shared_from_this()] {
@@ -478,27 +720,37 @@ void Listener::close() {
 }
 
 void Listener::accept() {
-    mAcceptor.async_accept(
-        net::make_strand(mIoc), [self = shared_from_this()](beast::error_code ec,
-                                                            tcp::socket socket) {
-            if (!self->mAcceptor.is_open()) return;
-            if (ec) {
-                // E.g. out of file descriptors: back off instead of spinning on the error.
-                if (ec == net::error::operation_aborted) return;
-                self->mBackoff.expires_after(std::chrono::milliseconds(50));
-                self->mBackoff.async_wait([self](beast::error_code e) {
-                    if (!e) self->accept();
-                });
-                return;
-            }
-            // Frames are latency-critical: without this, Nagle holds a frame's last segment until
-            // the client ACKs the previous one, which delayed ACK turns into one client input
-            // period (or 40 ms) of added input-to-frame latency.
-            beast::error_code nd;
-            socket.set_option(tcp::no_delay(true), nd);
-            std::make_shared<HttpConnection>(std::move(socket), self->mServices)->run();
-            self->accept();
-        });
+    mAcceptor.async_accept(net::make_strand(mIoc), [self = shared_from_this()](beast::error_code ec,
+                                                                               tcp::socket socket) {
+        if (!self->mAcceptor.is_open()) return;
+        if (ec) {
+            // E.g. out of file descriptors: back off instead of spinning on the error.
+            if (ec == net::error::operation_aborted) return;
+            self->mBackoff.expires_after(std::chrono::milliseconds(50));
+            self->mBackoff.async_wait([self](beast::error_code e) {
+                if (!e) self->accept();
+            });
+            return;
+        }
+        NetServices& s = self->mServices;
+        beast::error_code addrEc;
+        const auto remote = socket.remote_endpoint(addrEc);
+        const std::string address = addrEc ? std::string("?") : remote.address().to_string();
+        const auto admission = s.connections.admit(address);
+        if (admission == ConnectionTracker::Admission::Refused) {
+            ++s.metrics.connectionsRefused;
+            refuse(socket);
+            return self->accept();
+        }
+        auto slot = std::make_shared<ConnectionSlot>(s.connections, address, admission, s.metrics);
+        // Frames are latency-critical: without this, Nagle holds a frame's last segment until
+        // the client ACKs the previous one, which delayed ACK turns into one client input
+        // period (or 40 ms) of added input-to-frame latency.
+        beast::error_code nd;
+        socket.set_option(tcp::no_delay(true), nd);
+        std::make_shared<HttpConnection>(std::move(socket), s, std::move(slot))->run();
+        self->accept();
+    });
 }
 
 }  // namespace bodhi::server

@@ -1,7 +1,10 @@
 #pragma once
 // Boost.Beast owns the listening sockets. Each connection reads HTTP requests; a WebSocket upgrade
 // on /api/v1/stream becomes a WsConnection, every other request goes to the REST router (Api).
+// Connection limits are enforced here, at accept, before a request is read.
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include <boost/asio/io_context.hpp>
@@ -15,11 +18,54 @@
 
 namespace bodhi::server {
 
+/// Counts open connections, in total and per client address, against ServerConfig's limits.
+/// A connection over a limit is not refused at once: a small reserve of "probation" slots lets
+/// it send one request with a short deadline, and only GET /api/v1/health is answered there, so
+/// health checks keep working while idle connections fill the regular slots. Beyond the reserve,
+/// connections get a canned 503 and are closed.
+class ConnectionTracker {
+public:
+    enum class Admission { Regular, Probation, Refused };
+    static constexpr int kProbationSlots = 256;
+
+    explicit ConnectionTracker(const ServerConfig& c) : mConfig(c) {}
+    Admission admit(const std::string& address);
+    void release(const std::string& address, Admission a);
+
+private:
+    const ServerConfig& mConfig;
+    std::mutex mMutex;
+    std::map<std::string, int> mPerClient;
+    int mRegular = 0;
+    int mProbation = 0;
+};
+
+/// One admitted connection's place in the tracker; gives it back when the last owner (the HTTP
+/// connection, then the WebSocket it became) lets go.
+struct ConnectionSlot {
+    ConnectionSlot(ConnectionTracker& t, std::string addr, ConnectionTracker::Admission a,
+                   Metrics& m)
+        : tracker(t), address(std::move(addr)), admission(a), metrics(m) {
+        ++metrics.connections;
+    }
+    ~ConnectionSlot() {
+        tracker.release(address, admission);
+        --metrics.connections;
+    }
+    ConnectionSlot(const ConnectionSlot&) = delete;
+    ConnectionSlot& operator=(const ConnectionSlot&) = delete;
+    ConnectionTracker& tracker;
+    const std::string address;
+    const ConnectionTracker::Admission admission;
+    Metrics& metrics;
+};
+
 struct NetServices {
     const ServerConfig& config;
     Api& api;
     RenderService& service;
     Metrics& metrics;
+    ConnectionTracker& connections;
 };
 
 class Listener : public std::enable_shared_from_this<Listener> {

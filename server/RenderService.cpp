@@ -21,8 +21,7 @@ namespace {
 constexpr int kMaxEncodesPerSession = 2;
 
 double msSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-        .count();
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::string errorText(const ApiError& e) {
@@ -43,8 +42,8 @@ nlohmann::json toJson(const SessionInfo& s) {
             {"owned_by_socket", s.ownedBySocket}};
 }
 
-RenderService::RenderService(const ServerConfig& config, RendererFactory factory,
-                             Metrics& metrics, EncodePool& pool)
+RenderService::RenderService(const ServerConfig& config, RendererFactory factory, Metrics& metrics,
+                             EncodePool& pool)
     : mConfig(config),
       mFactory(std::move(factory)),
       mMetrics(metrics),
@@ -59,7 +58,9 @@ RenderService::RenderService(const ServerConfig& config, RendererFactory factory
     mIdSalt = (std::uint64_t(rd()) << 32) ^ rd();
 }
 
-RenderService::~RenderService() { stop(); }
+RenderService::~RenderService() {
+    stop();
+}
 
 void RenderService::start() {
     std::promise<void> ready;
@@ -110,7 +111,29 @@ void RenderService::stop() {
         dropped.swap(mJobs);
         mRunning = false;
     }
+    // Every accepted render gets an answer: null says "not rendered" (503).
+    for (auto& job : dropped) {
+        try {
+            job.done(nullptr);
+        } catch (...) {
+        }
+    }
     for (auto& sink : ended) sink->sessionEnded();
+}
+
+void RenderService::beginDrain() {
+    std::lock_guard lock(mMutex);
+    mDraining = true;
+}
+
+bool RenderService::draining() const {
+    std::lock_guard lock(mMutex);
+    return mDraining;
+}
+
+bool RenderService::jobsIdle() const {
+    std::lock_guard lock(mMutex);
+    return mJobs.empty() && !mJobRunning;
 }
 
 bool RenderService::running() const {
@@ -121,11 +144,11 @@ bool RenderService::running() const {
 void RenderService::checkLimits(const FrameDesc& d) const {
     const int maxSide = std::min(mConfig.maxSize, mInfo.maxImageSide);
     if (d.width > maxSide)
-        throw ApiError(413, "too_large", "width over this server's limit of " +
-                                             std::to_string(maxSide), "width");
+        throw ApiError(413, "too_large",
+                       "width over this server's limit of " + std::to_string(maxSide), "width");
     if (d.height > maxSide)
-        throw ApiError(413, "too_large", "height over this server's limit of " +
-                                             std::to_string(maxSide), "height");
+        throw ApiError(413, "too_large",
+                       "height over this server's limit of " + std::to_string(maxSide), "height");
     // Every stage is a full-size readback: bound the pixels one frame may pull off the GPU.
     const double pixels = double(d.width) * d.height * double(d.stages.size());
     if (pixels > double(maxSide) * maxSide * 2.0)
@@ -138,10 +161,24 @@ void RenderService::checkLimits(const FrameDesc& d) const {
         throw ApiError(404, "unknown_scene", "unknown scene '" + d.scene + "'", "scene");
     if (!known(mInfo.skies, d.sky))
         throw ApiError(404, "unknown_sky", "unknown sky '" + d.sky + "'", "sky");
+    FrameDesc applied = d;
     try {
         mAutoQuality.check(d);
+        mAutoQuality.apply(applied);
     } catch (const protocol::AutoQualityUnavailable& e) {
         throw ApiError(503, "auto_quality_unavailable", e.what(), "quality");
+    }
+    // One request must not hold the render thread for seconds while cheap ones wait behind it.
+    const double cost =
+        renderCost({applied.width, applied.height, static_cast<int>(applied.stages.size()),
+                    applied.quality.shadowMapSize, applied.pointLights.count});
+    if (cost > mConfig.maxRenderCost) {
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "render cost %.0f over this server's budget of %.0f (megapixels x "
+                      "(shadow_map_size/1024)^2 x (point lights + 1))",
+                      cost, mConfig.maxRenderCost);
+        throw ApiError(413, "too_costly", buf);
     }
 }
 
@@ -157,6 +194,7 @@ void RenderService::renderOnce(FrameDesc desc, RenderDone done) {
     {
         std::lock_guard lock(mMutex);
         if (mStop || !mRunning) throw ApiError(503, "unavailable", "renderer not running", {}, 1);
+        if (mDraining) throw ApiError(503, "shutting_down", "the server is shutting down", {}, 5);
         if (mJobs.size() >= static_cast<std::size_t>(mConfig.maxRenderQueue))
             throw ApiError(503, "busy", "render queue full", {}, 1);
         mJobs.push_back({std::move(desc), std::move(done)});
@@ -174,20 +212,33 @@ std::string RenderService::newId() {
 }
 
 SessionInfo RenderService::createSession(const nlohmann::json* descPatch, double fps,
-                                         const FrameSink* owner) {
+                                         const FrameSink* owner, const std::string& ownerId) {
     FrameDesc desc;
     if (descPatch) protocol::applyPatch(desc, *descPatch);
     checkLimits(desc);
     std::lock_guard lock(mMutex);
+    if (mDraining) throw ApiError(503, "shutting_down", "the server is shutting down", {}, 5);
     if (mSessions.size() >= static_cast<std::size_t>(mConfig.maxSessions))
         throw ApiError(503, "too_many_sessions",
                        "session limit of " + std::to_string(mConfig.maxSessions) + " reached", {},
                        5);
+    if (!mConfig.tokens.empty()) {
+        // One token cannot take every session of the server.
+        const auto mine = std::count_if(mSessions.begin(), mSessions.end(), [&](const auto& kv) {
+            return kv.second->ownerId == ownerId;
+        });
+        if (mine >= mConfig.maxSessionsPerToken)
+            throw ApiError(429, "too_many_sessions",
+                           "this token already holds " + std::to_string(mine) +
+                               " sessions, the limit (--max-sessions-per-token)",
+                           {}, 5);
+    }
     auto s = std::make_shared<Session>();
     s->id = newId();
     s->desc = std::move(desc);
     s->fps = fps;
     s->owner = owner;
+    s->ownerId = ownerId;
     s->lastActive = Clock::now();
     mSessions[s->id] = s;
     return snapshot(*s);
@@ -202,6 +253,7 @@ SessionInfo RenderService::snapshot(const Session& s) const {
     i.framesRendered = s.framesRendered;
     for (const auto& w : s.sinks) i.watchers += w.expired() ? 0 : 1;
     i.ownedBySocket = s.owner != nullptr;
+    i.ownerId = s.ownerId;
     return i;
 }
 
@@ -269,7 +321,8 @@ void RenderService::attach(const std::string& id, std::weak_ptr<FrameSink> sink)
     {
         std::lock_guard lock(mMutex);
         auto it = mSessions.find(id);
-        if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
+        if (it == mSessions.end())
+            throw ApiError(404, "unknown_session", "no session '" + id + "'");
         it->second->sinks.push_back(std::move(sink));
         // The newcomer has nothing on screen yet: make the session due.
         ++it->second->version;
@@ -342,8 +395,19 @@ void RenderService::loop() {
             Job job = std::move(mJobs.front());
             mJobs.pop_front();
             mPreferJob = false;
+            mJobRunning = true;
             lock.unlock();
-            auto image = std::make_shared<FrameImage>(mRenderer->render(job.desc));
+            std::shared_ptr<FrameImage> image;
+            try {
+                image = std::make_shared<FrameImage>(mRenderer->render(job.desc));
+            } catch (const std::exception& e) {
+                // render() reports in FrameImage.error; a throw must still fail only this job.
+                image = std::make_shared<FrameImage>();
+                image->error = e.what();
+            } catch (...) {
+                image = std::make_shared<FrameImage>();
+                image->error = "renderer threw";
+            }
             image->frameId = mNextFrameId++;  // only this thread touches the counter
             ++mMetrics.framesRendered;
             if (!image->ok()) ++mMetrics.renderErrors;
@@ -355,6 +419,7 @@ void RenderService::loop() {
             }
             job = {};  // release captures (connections) outside the lock
             lock.lock();
+            mJobRunning = false;
             continue;
         }
         if (due) {
@@ -396,6 +461,9 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
     } catch (const std::exception& e) {
         image = std::make_shared<FrameImage>();
         image->error = e.what();
+    } catch (...) {
+        image = std::make_shared<FrameImage>();
+        image->error = "renderer threw";
     }
     image->frameId = mNextFrameId++;
     ++mMetrics.framesRendered;
@@ -426,8 +494,8 @@ void RenderService::encodeAndDeliver(std::string sessionId,
     frame->inputSeq = inputSeq;
     std::string failure;
     const auto serverUs = static_cast<std::uint64_t>(
-        std::chrono::duration_cast<std::chrono::microseconds>(
-            Clock::now().time_since_epoch()).count());
+        std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
+            .count());
     try {
         for (const auto& st : image->stages) {
             const auto t0 = Clock::now();
@@ -481,8 +549,8 @@ void RenderService::expireIdle(Clock::time_point now) {
         std::chrono::duration<double>(mConfig.sessionIdleS));
     for (auto it = mSessions.begin(); it != mSessions.end();) {
         Session& s = *it->second;
-        const bool watched = std::any_of(s.sinks.begin(), s.sinks.end(),
-                                         [](const auto& w) { return !w.expired(); });
+        const bool watched =
+            std::any_of(s.sinks.begin(), s.sinks.end(), [](const auto& w) { return !w.expired(); });
         if (!watched && now - s.lastActive > idle)
             it = mSessions.erase(it);
         else

@@ -57,6 +57,7 @@ struct SessionInfo {
     std::uint64_t framesRendered = 0;
     std::size_t watchers = 0;
     bool ownedBySocket = false;
+    std::string ownerId;  ///< Request::owner of its creator; not in the JSON
 };
 nlohmann::json toJson(const SessionInfo& s);
 
@@ -88,12 +89,19 @@ public:
     void applyAutoQuality(protocol::FrameDesc& desc) const;
 
     /// Queues a stateless render; `done` runs on the render thread. Throws ApiError 503 when the
-    /// queue is full.
+    /// queue is full or the server is draining. A job still queued at stop() gets done(nullptr).
     void renderOnce(protocol::FrameDesc desc, RenderDone done);
 
-    /// `descPatch` may be null (defaults). Throws ApiError 503 over the session limit.
+    /// SIGTERM: new renders and sessions get 503 from now on; queued work carries on.
+    void beginDrain();
+    bool draining() const;
+    /// No stateless render queued or running.
+    bool jobsIdle() const;
+
+    /// `descPatch` may be null (defaults). Throws ApiError 503 over the session limit (of all,
+    /// or, with tokens configured, of `ownerId`'s).
     SessionInfo createSession(const nlohmann::json* descPatch, double fps,
-                              const FrameSink* owner = nullptr);
+                              const FrameSink* owner = nullptr, const std::string& ownerId = {});
     std::optional<SessionInfo> session(const std::string& id) const;
     std::vector<SessionInfo> sessions() const;
     std::size_t sessionCount() const;
@@ -124,6 +132,7 @@ private:
         std::uint64_t framesRendered = 0;
         std::vector<std::weak_ptr<FrameSink>> sinks;
         const FrameSink* owner = nullptr;
+        std::string ownerId;
     };
     struct Job {
         protocol::FrameDesc desc;
@@ -153,6 +162,8 @@ private:
     std::deque<Job> mJobs;
     std::string mLastSession;  ///< round-robin cursor
     bool mPreferJob = false;
+    bool mJobRunning = false;
+    bool mDraining = false;
     bool mStop = false;
     bool mRunning = false;
     std::uint64_t mNextFrameId = 1;

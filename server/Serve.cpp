@@ -2,13 +2,17 @@
 
 #include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
 #include <iostream>
 #include <thread>
 #include <vector>
 
-#include <boost/asio/io_context.hpp>
 #include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
 
 #include "protocol/AutoQualityTable.h"
 #include "server/Api.h"
@@ -28,7 +32,8 @@ struct Server::Impl {
           pool(config.encodeThreads),
           service(config, std::move(f), metrics, pool),
           api(config, service, pool, metrics),
-          services{config, api, service, metrics},
+          connections(config),
+          services{config, api, service, metrics, connections},
           work(net::make_work_guard(ioc)) {}
 
     ServerConfig config;
@@ -36,6 +41,7 @@ struct Server::Impl {
     EncodePool pool;
     RenderService service;
     Api api;
+    ConnectionTracker connections;
     NetServices services;
     net::io_context ioc;
     net::executor_work_guard<net::io_context::executor_type> work;
@@ -54,11 +60,21 @@ Server::Server(ServerConfig config, RendererFactory factory)
         mImpl->config.autoQualityFile = protocol::defaultAutoQualityPath();
 }
 
-Server::~Server() { stop(); }
+Server::~Server() {
+    stop();
+}
 
 void Server::start() {
     Impl& m = *mImpl;
     if (m.started) return;
+    if (m.config.tokens.empty() && !m.config.tokenFile.empty())
+        m.config.tokens = loadTokens(m.config.tokenFile);
+    // Without tokens anyone who can reach the port drives the GPU and every session: only the
+    // local machine may, unless the operator says otherwise in so many words.
+    if (m.config.tokens.empty() && !isLoopbackHost(m.config.host) && !m.config.insecureNoAuth)
+        throw std::runtime_error("refusing to listen on " + m.config.host +
+                                 " without --token-file (no authentication); give tokens, bind "
+                                 "127.0.0.1, or pass --insecure-no-auth");
     m.service.start();  // throws what the factory threw
     try {
         auto main = std::make_shared<Listener>(m.ioc, m.config.host, m.config.port, m.services);
@@ -67,8 +83,7 @@ void Server::start() {
         m.wsPort = m.port;
         if (m.config.wsPort != 0 && m.config.wsPort != m.config.port) {
             // Same handlers on both: the extra port exists for proxies that split the traffic.
-            auto ws = std::make_shared<Listener>(m.ioc, m.config.host, m.config.wsPort,
-                                                 m.services);
+            auto ws = std::make_shared<Listener>(m.ioc, m.config.host, m.config.wsPort, m.services);
             m.listeners.push_back(ws);
             m.wsPort = ws->port();
         }
@@ -82,14 +97,47 @@ void Server::start() {
     m.started = true;
 }
 
+namespace {
+/// Waits until `done()` or the deadline; true when done.
+template <class F>
+bool waitUntil(std::chrono::steady_clock::time_point deadline, F done) {
+    while (!done()) {
+        if (std::chrono::steady_clock::now() >= deadline) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return true;
+}
+}  // namespace
+
+bool Server::drain(double seconds) {
+    Impl& m = *mImpl;
+    if (!m.started || m.stopped) return true;
+    // Health turns 503 and new work is refused first, then the port closes: a load balancer
+    // polling health sees the server leave before connections are refused.
+    m.service.beginDrain();
+    for (auto& l : m.listeners) l->close();
+    const auto deadline = std::chrono::steady_clock::now() +
+                          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(seconds));
+    const bool finished = waitUntil(
+        deadline, [&] { return m.service.jobsIdle() && m.metrics.httpInFlight.load() == 0; });
+    stop();  // what is still queued is answered 503 there
+    return finished;
+}
+
 void Server::stop() {
     Impl& m = *mImpl;
     if (!m.started || m.stopped) return;
     m.stopped = true;
     for (auto& l : m.listeners) l->close();
-    // Render thread first (no new frames), then the encoders (no new deliveries), then the
-    // network: connections die with the io_context's pending handlers.
+    // Render thread first (no new frames; queued renders are answered 503), then the encoders
+    // (no new deliveries), then the network: connections die with the io_context's pending
+    // handlers, so first let the answers already on their way reach their sockets.
     m.service.stop();
+    waitUntil(std::chrono::steady_clock::now() + std::chrono::seconds(2),
+              [&] { return m.metrics.httpInFlight.load() == 0; });
+    waitUntil(std::chrono::steady_clock::now() + std::chrono::milliseconds(500),
+              [&] { return m.metrics.wsConnections.load() == 0; });
     m.pool.stop();
     m.work.reset();
     m.ioc.stop();
@@ -97,8 +145,12 @@ void Server::stop() {
     m.ioThreads.clear();
 }
 
-int Server::port() const { return mImpl->port; }
-int Server::wsPort() const { return mImpl->wsPort; }
+int Server::port() const {
+    return mImpl->port;
+}
+int Server::wsPort() const {
+    return mImpl->wsPort;
+}
 
 std::string Server::url() const {
     return "http://" + mImpl->config.host + ":" + std::to_string(mImpl->port);
@@ -117,8 +169,12 @@ ServerStats Server::stats() const {
     return s;
 }
 
-std::thread::id Server::renderThreadId() const { return mImpl->service.renderThreadId(); }
-const ServerConfig& Server::config() const { return mImpl->config; }
+std::thread::id Server::renderThreadId() const {
+    return mImpl->service.renderThreadId();
+}
+const ServerConfig& Server::config() const {
+    return mImpl->config;
+}
 
 int serveCommand(int argc, char** argv, RendererFactory factory) {
     ServerConfig config;
@@ -141,6 +197,12 @@ int serveCommand(int argc, char** argv, RendererFactory factory) {
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
     // A client vanishing mid-write must be an error code, not a process kill.
     signal(SIGPIPE, SIG_IGN);
+    // Every connection is a descriptor: allow as many as the hard limit (the connection limits
+    // stay below it, see --max-connections).
+    if (rlimit rl{}; getrlimit(RLIMIT_NOFILE, &rl) == 0 && rl.rlim_cur < rl.rlim_max) {
+        rl.rlim_cur = rl.rlim_max;
+        setrlimit(RLIMIT_NOFILE, &rl);
+    }
 
     Server server(config, std::move(factory));
     try {
@@ -157,8 +219,26 @@ int serveCommand(int argc, char** argv, RendererFactory factory) {
               << std::flush;
     int sig = 0;
     sigwait(&signals, &sig);
-    std::cout << "bodhi serve: signal " << sig << ", stopping\n";
-    server.stop();
+    std::cout << "bodhi serve: signal " << sig << ", draining (up to " << config.drainSeconds
+              << " s; a second signal stops at once)\n"
+              << std::flush;
+    // A second SIGINT/SIGTERM during the drain cuts it short.
+    std::atomic<bool> drained{false};
+    std::thread second([&] {
+        int again = 0;
+        sigwait(&signals, &again);
+        if (!drained) {
+            std::cout << "bodhi serve: signal " << again << " again, exiting now\n" << std::flush;
+            std::_Exit(1);
+        }
+    });
+    const bool finished = server.drain(config.drainSeconds);
+    drained = true;
+    std::cout << "bodhi serve: " << (finished ? "drained" : "drain deadline reached")
+              << ", stopped\n"
+              << std::flush;
+    pthread_kill(second.native_handle(), SIGTERM);  // wake the waiter; it sees drained
+    second.join();
     return 0;
 }
 

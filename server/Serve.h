@@ -18,8 +18,9 @@ namespace bodhi::server {
 using RendererFactory = std::function<std::unique_ptr<bodhi::protocol::FrameRenderer>(
     int gpuIndex, const std::string& scenePath)>;
 
-/// Entry point of `bodhi serve`; argv[0] is "serve". Runs until SIGINT/SIGTERM. Returns 0 on a
-/// clean stop, 1 if the server could not start, 2 on bad flags (usage on stderr).
+/// Entry point of `bodhi serve`; argv[0] is "serve". Runs until SIGINT/SIGTERM, then drains
+/// (Server::drain, --drain-seconds). Returns 0 on a clean stop, 1 if the server could not start,
+/// 2 on bad flags (usage on stderr).
 int serveCommand(int argc, char** argv, RendererFactory factory);
 
 struct ServerStats {
@@ -45,6 +46,10 @@ public:
     void start();
     /// Stops accepting, ends the sessions, joins every thread. Idempotent.
     void stop();
+    /// Graceful stop (SIGTERM): health turns 503, new work gets 503, the ports close, queued
+    /// renders finish for up to `seconds`; then stop(), which answers what is left with 503.
+    /// True when everything finished in time.
+    bool drain(double seconds);
 
     int port() const;    ///< the bound HTTP (and, by default, WebSocket) port
     int wsPort() const;  ///< equals port() unless ServerConfig::wsPort asked for another

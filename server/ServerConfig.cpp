@@ -1,8 +1,11 @@
 #include "server/ServerConfig.h"
 
 #include <charconv>
+#include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <functional>
+#include <stdexcept>
 #include <string_view>
 #include <vector>
 
@@ -40,6 +43,7 @@ struct Option {
     std::string_view env;
     std::string_view help;
     std::function<bool(ServerConfig&, std::string_view)> set;
+    bool takesValue = true;  ///< false: a switch (`--insecure-no-auth`; env "1" turns it on)
 };
 
 std::function<bool(ServerConfig&, std::string_view)> intField(int ServerConfig::*m, int lo,
@@ -47,8 +51,8 @@ std::function<bool(ServerConfig&, std::string_view)> intField(int ServerConfig::
     return [=](ServerConfig& c, std::string_view v) { return toInt(v, lo, hi, c.*m); };
 }
 
-std::function<bool(ServerConfig&, std::string_view)> sizeField(std::size_t ServerConfig::*m,
-                                                               int lo, int hi) {
+std::function<bool(ServerConfig&, std::string_view)> sizeField(std::size_t ServerConfig::*m, int lo,
+                                                               int hi) {
     return [=](ServerConfig& c, std::string_view v) {
         int i = 0;
         if (!toInt(v, lo, hi, i)) return false;
@@ -65,14 +69,47 @@ std::function<bool(ServerConfig&, std::string_view)> stringField(std::string Ser
     };
 }
 
+std::function<bool(ServerConfig&, std::string_view)> doubleField(double ServerConfig::*m, double lo,
+                                                                 double hi) {
+    return [=](ServerConfig& c, std::string_view v) { return toDouble(v, lo, hi, c.*m); };
+}
+
+std::function<bool(ServerConfig&, std::string_view)> boolField(bool ServerConfig::*m) {
+    return [=](ServerConfig& c, std::string_view v) {
+        const bool on = v == "1" || v == "true" || v == "yes";
+        const bool off = v == "0" || v == "false" || v == "no";
+        if (on || off) c.*m = on;
+        return on || off;
+    };
+}
+
+/// Comma-separated; repeating the flag adds more.
+std::function<bool(ServerConfig&, std::string_view)> listField(
+    std::vector<std::string> ServerConfig::*m) {
+    return [=](ServerConfig& c, std::string_view v) {
+        while (!v.empty()) {
+            const auto comma = v.find(',');
+            std::string_view item = v.substr(0, comma);
+            v = comma == std::string_view::npos ? std::string_view{} : v.substr(comma + 1);
+            while (!item.empty() && item.front() == ' ') item.remove_prefix(1);
+            while (!item.empty() && item.back() == ' ') item.remove_suffix(1);
+            if (item.empty()) return false;
+            (c.*m).emplace_back(item);
+        }
+        return true;
+    };
+}
+
 const std::vector<Option>& options() {
     static const std::vector<Option> kOptions = {
-        {"--host", "BODHI_HOST", "address to listen on (127.0.0.1)", stringField(&ServerConfig::host)},
+        {"--host", "BODHI_HOST", "address to listen on (127.0.0.1)",
+         stringField(&ServerConfig::host)},
         {"--port", "BODHI_PORT", "HTTP + WebSocket port, 0 = any (8080)",
          intField(&ServerConfig::port, 0, 65535)},
         {"--ws-port", "BODHI_WS_PORT", "extra WebSocket port; 0 = same as --port (0)",
          intField(&ServerConfig::wsPort, 0, 65535)},
-        {"--gpu", "BODHI_GPU", "EGL device index (-1: first hardware device, else software)", intField(&ServerConfig::gpu, -1, 1024)},
+        {"--gpu", "BODHI_GPU", "EGL device index (-1: first hardware device, else software)",
+         intField(&ServerConfig::gpu, -1, 1024)},
         {"--scene", "BODHI_SCENE", "scene to load (default)", stringField(&ServerConfig::scene)},
         {"--max-sessions", "BODHI_MAX_SESSIONS", "concurrent sessions (16)",
          intField(&ServerConfig::maxSessions, 1, 100000)},
@@ -91,26 +128,106 @@ const std::vector<Option>& options() {
          intField(&ServerConfig::encodeThreads, 1, 64)},
         {"--cache-frames", "BODHI_CACHE_FRAMES", "encoded REST frames kept for reuse (64)",
          intField(&ServerConfig::cacheFrames, 0, 100000)},
-        {"--session-idle", "BODHI_SESSION_IDLE", "seconds before an unwatched session expires (600)",
-         [](ServerConfig& c, std::string_view v) {
-             return toDouble(v, 1.0, 1e7, c.sessionIdleS);
-         }},
+        {"--session-idle", "BODHI_SESSION_IDLE",
+         "seconds before an unwatched session expires (600)",
+         [](ServerConfig& c, std::string_view v) { return toDouble(v, 1.0, 1e7, c.sessionIdleS); }},
         {"--session-prefix", "BODHI_SESSION_PREFIX",
          "backend tag for session ids, <tag>-<hex> (none)",
          [](ServerConfig& c, std::string_view v) {
              const bool ok = !v.empty() && v.size() <= 32 &&
-                             v.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
-                                                 "0123456789_") == std::string_view::npos;
+                             v.find_first_not_of(
+                                 "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                 "0123456789_") == std::string_view::npos;
              if (ok) c.sessionPrefix = std::string(v);
              return ok;
          }},
+        {"--token-file", "BODHI_TOKEN_FILE",
+         "bearer tokens, one a line; none: no auth, loopback only",
+         stringField(&ServerConfig::tokenFile)},
+        {"--insecure-no-auth", "BODHI_INSECURE_NO_AUTH",
+         "allow a non-loopback --host without tokens (switch)",
+         [](ServerConfig& c, std::string_view v) {
+             c.insecureNoAuth = v != "0";
+             return true;
+         },
+         false},
+        {"--public-health", "BODHI_PUBLIC_HEALTH", "/api/v1/health without a token, 0|1 (1)",
+         boolField(&ServerConfig::publicHealth)},
+        {"--public-metrics", "BODHI_PUBLIC_METRICS", "/metrics without a token, 0|1 (0)",
+         boolField(&ServerConfig::publicMetrics)},
+        {"--allow-origin", "BODHI_ALLOW_ORIGIN",
+         "extra allowed Origins, comma-separated, * = any (same origin only)",
+         listField(&ServerConfig::allowOrigins)},
+        {"--allow-host", "BODHI_ALLOW_HOST",
+         "extra Host names accepted on loopback, comma-separated (none)",
+         listField(&ServerConfig::allowHosts)},
+        {"--max-connections", "BODHI_MAX_CONNECTIONS", "open connections, all clients (2048)",
+         intField(&ServerConfig::maxConnections, 1, 1000000)},
+        {"--max-connections-per-client", "BODHI_MAX_CONNECTIONS_PER_CLIENT",
+         "open connections per client address (64)",
+         intField(&ServerConfig::maxConnectionsPerClient, 1, 1000000)},
+        {"--header-timeout", "BODHI_HEADER_TIMEOUT", "seconds for a request's headers (10)",
+         doubleField(&ServerConfig::headerTimeoutS, 0.1, 3600)},
+        {"--idle-timeout", "BODHI_IDLE_TIMEOUT", "seconds a keep-alive connection may idle (30)",
+         doubleField(&ServerConfig::idleTimeoutS, 0.1, 3600)},
+        {"--max-input-rate", "BODHI_MAX_INPUT_RATE",
+         "WebSocket messages per second per socket (120)",
+         intField(&ServerConfig::maxInputRate, 1, 100000)},
+        {"--max-sessions-per-token", "BODHI_MAX_SESSIONS_PER_TOKEN",
+         "sessions one token may hold (8)",
+         intField(&ServerConfig::maxSessionsPerToken, 1, 100000)},
+        {"--max-render-cost", "BODHI_MAX_RENDER_COST",
+         "per-frame budget: MP x (shadow/1024)^2 x (lights+1) (100000)",
+         doubleField(&ServerConfig::maxRenderCost, 1, 1e12)},
+        {"--max-bytes-in-flight", "BODHI_MAX_BYTES_IN_FLIGHT",
+         "a socket's unsent + unacknowledged bytes before its frames pause (1048576)",
+         sizeField(&ServerConfig::maxBytesInFlight, 16 * 1024, 1 << 30)},
+        {"--drain-seconds", "BODHI_DRAIN_SECONDS", "SIGTERM: seconds to finish queued work (10)",
+         doubleField(&ServerConfig::drainSeconds, 0, 3600)},
     };
     return kOptions;
 }
 
 }  // namespace
 
-std::string defaultWebRoot() { return BODHI_DEFAULT_WEB_ROOT; }
+std::string defaultWebRoot() {
+    return BODHI_DEFAULT_WEB_ROOT;
+}
+
+double renderCost(const RenderCostInputs& in) {
+    const double mp = double(in.width) * in.height * std::max(1, in.stages) / double(1 << 20);
+    const double shadow = double(in.shadowMapSize) / 1024.0;
+    return mp * shadow * shadow * (std::max(0, in.pointLights) + 1.0);
+}
+
+std::vector<std::string> loadTokens(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot read token file '" + path + "'");
+    std::vector<std::string> out;
+    std::string line;
+    int lineNo = 0;
+    while (std::getline(in, line)) {
+        ++lineNo;
+        const auto b = line.find_first_not_of(" \t\r");
+        if (b == std::string::npos || line[b] == '#') continue;
+        const auto e = line.find_last_not_of(" \t\r");
+        std::string t = line.substr(b, e - b + 1);
+        // The token travels in a WebSocket subprotocol, which must be an HTTP token.
+        const bool charsOk = t.find_first_not_of(
+                                 "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuv"
+                                 "wxyz0123456789._~+-") == std::string::npos;
+        if (t.size() < 16 || !charsOk)
+            throw std::runtime_error("token file '" + path + "' line " + std::to_string(lineNo) +
+                                     ": a token needs 16 or more of [A-Za-z0-9._~+-]");
+        out.push_back(std::move(t));
+    }
+    if (out.empty()) throw std::runtime_error("token file '" + path + "' holds no token");
+    return out;
+}
+
+bool isLoopbackHost(const std::string& host) {
+    return host == "localhost" || host == "::1" || host == "[::1]" || host.starts_with("127.");
+}
 
 bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& error,
                     bool& helpAsked) {
@@ -142,6 +259,13 @@ bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& er
             error = "unknown flag '" + std::string(arg) + "'";
             return false;
         }
+        if (!opt->takesValue) {
+            if (!opt->set(config, hasValue ? value : "1")) {
+                error = "bad value for " + std::string(arg);
+                return false;
+            }
+            continue;
+        }
         if (!hasValue) {
             if (i + 1 >= argc) {
                 error = std::string(arg) + " needs a value";
@@ -156,6 +280,14 @@ bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& er
     }
     if (config.webRoot.empty()) config.webRoot = defaultWebRoot();
     if (config.autoQualityFile.empty()) config.autoQualityFile = protocol::defaultAutoQualityPath();
+    if (!config.tokenFile.empty()) {
+        try {
+            config.tokens = loadTokens(config.tokenFile);
+        } catch (const std::exception& e) {
+            error = e.what();
+            return false;
+        }
+    }
     return true;
 }
 
@@ -165,7 +297,7 @@ void printUsage(std::ostream& os) {
           "  Every flag can also be set by the environment variable shown; flags win.\n";
     for (const auto& o : options()) {
         std::string f(o.flag);
-        f += " V";
+        if (o.takesValue) f += " V";
         f.resize(std::max<std::size_t>(f.size(), 20), ' ');
         std::string e(o.env);
         e.resize(std::max<std::size_t>(e.size(), 22), ' ');
@@ -184,6 +316,20 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << "  web-root " << c.webRoot << "\n"
        << "  auto-quality " << c.autoQualityFile << "\n";
     if (!c.sessionPrefix.empty()) os << "  session-prefix " << c.sessionPrefix << "\n";
+    // Never the tokens themselves: only how many.
+    if (c.tokens.empty())
+        os << "  auth: none" << (c.insecureNoAuth ? " (--insecure-no-auth)" : ", loopback only")
+           << "\n";
+    else
+        os << "  auth: " << c.tokens.size() << " bearer token(s) from " << c.tokenFile
+           << "; public: " << (c.publicHealth ? "health " : "")
+           << (c.publicMetrics ? "metrics" : "") << "\n";
+    os << "  origins: same origin";
+    for (const auto& o : c.allowOrigins) os << ", " << o;
+    os << "\n  limits: connections " << c.maxConnections << " (" << c.maxConnectionsPerClient
+       << " per client)  input " << c.maxInputRate << "/s  sessions/token " << c.maxSessionsPerToken
+       << "  render cost " << c.maxRenderCost << "  bytes in flight " << c.maxBytesInFlight
+       << "  drain " << c.drainSeconds << "s\n";
 }
 
 }  // namespace bodhi::server

@@ -4,32 +4,71 @@
 #include <cstddef>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace bodhi::server {
 
 struct ServerConfig {
     std::string host = "127.0.0.1";
-    int port = 8080;        ///< 0 = any free port (tests)
-    int wsPort = 0;         ///< 0 = WebSocket on `port` too; else an extra listener for it
-    int gpu = -1;           ///< EGL device index for the renderer; -1: first hardware, else software
+    int port = 8080;  ///< 0 = any free port (tests)
+    int wsPort = 0;   ///< 0 = WebSocket on `port` too; else an extra listener for it
+    int gpu = -1;     ///< EGL device index for the renderer; -1: first hardware, else software
     std::string scene = "default";
     int maxSessions = 16;
-    int maxSize = 4096;     ///< largest width or height a client may ask for (413 beyond)
+    int maxSize = 4096;  ///< largest width or height a client may ask for (413 beyond)
     std::size_t maxBodyBytes = 64 * 1024;  ///< HTTP request body and WebSocket message limit
-    std::string webRoot;    ///< static web-client files; empty = the compiled-in default
+    std::string webRoot;  ///< static web-client files; empty = the compiled-in default
     /// quality=auto table (`bodhi quality`'s auto_<scene>.json); empty = the compiled-in
     /// accuracy/auto_default.json. A missing file only disables quality=auto (503).
     std::string autoQualityFile;
     int ioThreads = 2;
     int encodeThreads = 2;
-    int cacheFrames = 64;   ///< LRU of encoded REST frames
+    int cacheFrames = 64;  ///< LRU of encoded REST frames
     std::size_t cacheBytes = 64u << 20;
     double sessionIdleS = 600.0;  ///< REST-created sessions nobody watches or touches expire
     int maxRenderQueue = 64;      ///< stateless renders waiting for the GPU (503 beyond)
     /// Session ids become "<prefix>-<hex>" so a load balancer can route a session to the backend
     /// that holds it by its id alone (deploy/nginx). [A-Za-z0-9_]{1,32}; empty: bare hex ids.
     std::string sessionPrefix;
+
+    // --- Access (server/Access.h) ---
+    std::string tokenFile;            ///< bearer tokens, one a line; empty: no auth (loopback only)
+    std::vector<std::string> tokens;  ///< read from tokenFile by parseServeArgs / loadTokens
+    bool insecureNoAuth = false;      ///< allow a non-loopback --host without tokens
+    bool publicHealth = true;         ///< GET /api/v1/health without a token
+    bool publicMetrics = false;       ///< GET /metrics without a token
+    /// Origins (scheme://host[:port]) allowed besides the page's own; "*" allows any.
+    std::vector<std::string> allowOrigins;
+    /// Host header names accepted when bound to loopback, besides localhost/127.0.0.1/[::1].
+    std::vector<std::string> allowHosts;
+
+    // --- Limits: each defined here once; /api/v1/info and PROTOCOL.md report them ---
+    int maxConnections = 2048;         ///< open TCP connections (HTTP + WebSocket), all clients
+    int maxConnectionsPerClient = 64;  ///< per client address
+    double headerTimeoutS = 10.0;      ///< a request's headers must arrive within this
+    double idleTimeoutS = 30.0;        ///< keep-alive connections idle longer are closed
+    int maxInputRate = 120;            ///< WebSocket client messages per second per socket
+    int maxSessionsPerToken = 8;       ///< when tokens are configured
+    /// Render cost budget of one frame, in megapixels (all stages) x (shadow map side / 1024)^2
+    /// x (point lights + 1): the default frame costs 183, 1080p with 1000 lights 31,700.
+    double maxRenderCost = 100000.0;
+    std::size_t maxBytesInFlight = 1u << 20;  ///< a socket's unsent + unacknowledged bytes
+    double drainSeconds = 10.0;  ///< SIGTERM: time to finish queued work before exiting
 };
+
+/// Megapixels x (shadow side / 1024)^2 x (point lights + 1) of one frame: the unit of
+/// ServerConfig::maxRenderCost.
+struct RenderCostInputs {
+    int width = 0, height = 0, stages = 1, shadowMapSize = 0, pointLights = 0;
+};
+double renderCost(const RenderCostInputs& in);
+
+/// Reads bearer tokens: one a line, blank lines and lines starting with '#' skipped, surrounding
+/// white space trimmed. Throws std::runtime_error (without the token text) on a missing file,
+/// no tokens, or a token shorter than 16 characters or outside [A-Za-z0-9._~+-].
+std::vector<std::string> loadTokens(const std::string& path);
+/// True for 127.0.0.0/8, ::1 and "localhost".
+bool isLoopbackHost(const std::string& host);
 
 /// Applies BODHI_* variables, then argv[1..] flags. argv[0] is the command name ("serve").
 /// On a bad flag or value returns false with `error` set; `helpAsked` set on --help.
