@@ -85,3 +85,32 @@ TEST(StreamTiming, ANonReadingClientIsBoundedAndDoesNotSlowOthers) {
     // reader's ~45 frames (and a handful for the stalled one) are rendered, not 180 more.
     EXPECT_LT(renderedEnd - renderedMid, static_cast<std::uint64_t>(withStalled + 20));
 }
+
+// A client that stops reading holds at most --max-bytes-in-flight in the kernel before its
+// session stops rendering for it, however large the kernel's buffers would grow.
+TEST(StreamTiming, ANonReaderStopsRenderingAfterItsBytesInFlight) {
+    test::FakeRenderer::Options opts;
+    opts.noise = true;  // 256x256 noise: ~150 KB a frame
+    auto cfg = test::testConfig();
+    cfg.maxBytesInFlight = 64 * 1024;
+    test::TestServer srv(cfg, opts);
+    WsClient stalled;  // default (autotuned, megabytes) receive buffer; never reads after hello
+    ASSERT_EQ(stalled.connect(srv.port(), "/api/v1/stream"), 101);
+    auto hello = stalled.text("hello");
+    ASSERT_TRUE(hello);
+    stalled.send(R"({"type": "patch", "width": 256, "height": 256})");
+    stalled.send(R"({"type": "stream", "fps": 60})");
+    std::this_thread::sleep_for(1500ms);
+    httplib::Client cli("127.0.0.1", srv.port());
+    const auto s = nlohmann::json::parse(
+        cli.Get("/api/v1/sessions/" + (*hello)["session"].get<std::string>())->body);
+    const int rendered = s["frames_rendered"];
+    RecordProperty("rendered", rendered);
+    // The first frames fill the allowance (one may exceed it on its own), one waits in the
+    // mailbox, one may be encoding: without the bound, ~90 frames render in 1.5 s at 60 fps,
+    // and the kernel takes a dozen or more before it pushes back.
+    EXPECT_LE(rendered, 6);
+    EXPECT_GE(rendered, 1);
+    const std::string metrics = cli.Get("/metrics")->body;
+    EXPECT_EQ(metrics.find("bodhi_ws_flight_pauses_total 0"), std::string::npos) << metrics;
+}

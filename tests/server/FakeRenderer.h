@@ -7,6 +7,7 @@
 #include <memory>
 #include <mutex>
 #include <set>
+#include <stdexcept>
 #include <thread>
 
 #include "protocol/FrameRenderer.h"
@@ -36,6 +37,10 @@ public:
         int sleepMs = 0;
         bool noise = false;  ///< incompressible pixels: big JPEGs for back-pressure tests
         std::shared_ptr<FakeRendererProbe> probe;
+        /// Fault injection: a desc with this exposure fails, as a lost GL context would: render()
+        /// throws (failThrows) or reports FrameImage::error.
+        float failExposure = -1.0f;
+        bool failThrows = true;
     };
     explicit FakeRenderer(Options o) : mO(std::move(o)) {
         if (mO.probe) {
@@ -54,6 +59,12 @@ public:
             mO.probe->note();
         }
         const auto t0 = std::chrono::steady_clock::now();
+        if (d.exposure == mO.failExposure) {
+            if (mO.failThrows) throw std::runtime_error("forced GL error: context lost");
+            protocol::FrameImage failed;
+            failed.error = "forced GL error: GL_OUT_OF_MEMORY";
+            return failed;
+        }
         if (mO.sleepMs > 0) std::this_thread::sleep_for(std::chrono::milliseconds(mO.sleepMs));
         protocol::FrameImage img;
         const std::uint64_t h = protocol::frameDescHash(d);
@@ -88,13 +99,13 @@ public:
                     s.rgba32f[i] = s.rgba8[i] / 255.0f * 4.0f;  // HDR: beyond 1
             }
             img.stages.push_back(std::move(s));
-            img.passes.push_back({std::string(protocol::stageName(stage)),
-                                  0.1 * (static_cast<int>(stage) + 1)});
+            img.passes.push_back(
+                {std::string(protocol::stageName(stage)), 0.1 * (static_cast<int>(stage) + 1)});
             img.gpuTotalMs += 0.1 * (static_cast<int>(stage) + 1);
         }
         img.readbackMs = 0.05;
-        img.cpuMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
-                                                              t0).count();
+        img.cpuMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                        .count();
         return img;
     }
 

@@ -28,7 +28,6 @@ using tcp = net::ip::tcp;
 using nlohmann::json;
 using namespace std::chrono_literals;
 
-
 struct Message {
     bool binary = false;
     std::string data;
@@ -46,16 +45,26 @@ public:
     int connect(int port, const std::string& target, int receiveBuffer = 0) {
         tcp::socket& sock = beast::get_lowest_layer(mWs).socket();
         sock.open(tcp::v4());
-        if (receiveBuffer > 0) sock.set_option(net::socket_base::receive_buffer_size(receiveBuffer));
+        if (receiveBuffer > 0)
+            sock.set_option(net::socket_base::receive_buffer_size(receiveBuffer));
         sock.connect({net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
         websocket::response_type res;
         beast::error_code ec;
+        mWs.set_option(
+            websocket::stream_base::decorator([h = headers](websocket::request_type& req) {
+                for (const auto& [k, v] : h) req.set(k, v);
+            }));
         mWs.handshake(res, "127.0.0.1:" + std::to_string(port), target, ec);
         mHandshakeBody = res.body();
+        mSubprotocol = std::string(res[beast::http::field::sec_websocket_protocol]);
 
         return static_cast<int>(res.result_int());
     }
     const std::string& handshakeBody() const { return mHandshakeBody; }
+    /// The Sec-WebSocket-Protocol the server answered with.
+    const std::string& subprotocol() const { return mSubprotocol; }
+    /// Sent with the upgrade request (set before connect()).
+    std::vector<std::pair<std::string, std::string>> headers;
 
     void send(const std::string& text) {
         mWs.text(true);
@@ -137,11 +146,14 @@ private:
     websocket::stream<beast::tcp_stream> mWs{mIoc};
     beast::flat_buffer mBuf;
     std::string mHandshakeBody;
+    std::string mSubprotocol;
     bool mBroken = false;
 };
 
 // Beast's client does not hand back a declined handshake's response: send the upgrade by hand.
-inline std::pair<int, std::string> rawUpgrade(int port, const std::string& target) {
+inline std::pair<int, std::string> rawUpgrade(
+    int port, const std::string& target,
+    const std::vector<std::pair<std::string, std::string>>& headers = {}) {
     namespace http = beast::http;
     net::io_context ioc;
     tcp::socket sock(ioc);
@@ -152,6 +164,7 @@ inline std::pair<int, std::string> rawUpgrade(int port, const std::string& targe
     req.set(http::field::connection, "Upgrade");
     req.set(http::field::sec_websocket_key, "dGhlIHNhbXBsZSBub25jZQ==");
     req.set(http::field::sec_websocket_version, "13");
+    for (const auto& [k, v] : headers) req.set(k, v);
     http::write(sock, req);
     beast::flat_buffer buf;
     http::response<http::string_body> res;
@@ -159,6 +172,8 @@ inline std::pair<int, std::string> rawUpgrade(int port, const std::string& targe
     return {static_cast<int>(res.result_int()), res.body()};
 }
 
-inline codec::DecodedImage decode(const Message& m) { return codec::decodeJpeg(m.payload()); }
+inline codec::DecodedImage decode(const Message& m) {
+    return codec::decodeJpeg(m.payload());
+}
 
 }  // namespace bodhi::test

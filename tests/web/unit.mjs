@@ -127,3 +127,29 @@ test('quality=auto: each frame reports the mode of the newest quality message it
   assert.equal(log.modeAt(8), 'knobs');
   assert.equal(log.modeAt(12), 'auto');
 });
+
+test('auth: the token is asked on 401, kept for the tab, sent as header and subprotocol', async () => {
+  const mem = new Map();
+  globalThis.sessionStorage = { getItem: (k) => mem.get(k) ?? null, setItem: (k, v) => mem.set(k, v), removeItem: (k) => mem.delete(k) };
+  const { authFetch, wsProtocols, token } = await import('../../web-client/src/auth.js');
+  const seen = [];
+  globalThis.fetch = async (url, opts) => {
+    seen.push(opts.headers.Authorization ?? '');
+    return { status: opts.headers.Authorization === 'Bearer good-token-0123456789' ? 200 : 401 };
+  };
+  assert.deepEqual(wsProtocols(), ['bodhi']);
+  let asked = 0;
+  const r = await authFetch('/api/v1/info', {}, () => { asked++; return 'good-token-0123456789'; });
+  assert.equal(r.status, 200);
+  assert.equal(asked, 1);
+  assert.deepEqual(seen, ['', 'Bearer good-token-0123456789']);
+  assert.equal(token(), 'good-token-0123456789');
+  assert.deepEqual(wsProtocols(), ['bodhi', 'bodhi.bearer.good-token-0123456789']);
+  // Once known it is sent at once, without asking again.
+  assert.equal((await authFetch('/api/v1/info', {}, () => { asked++; return ''; })).status, 200);
+  assert.equal(asked, 1);
+  // A refused token is forgotten; cancelling the prompt gives the 401 back.
+  mem.set('bodhi.token', 'stale-token-0123456789');
+  assert.equal((await authFetch('/api/v1/info', {}, () => null)).status, 401);
+  assert.equal(token(), '');
+});

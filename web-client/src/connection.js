@@ -1,6 +1,7 @@
 // The WebSocket to /api/v1/stream: sequence numbers on every message, send times for the
 // input-to-frame latency, and reconnect with capped exponential backoff.
 import { parseFrame } from './protocol.js';
+import { authFetch, authHeaders, wsProtocols } from './auth.js';
 
 export class Connection extends EventTarget {
   constructor(url, base = '') {
@@ -33,11 +34,11 @@ export class Connection extends EventTarget {
     let id = this.sessionId;
     try {
       if (id) {
-        const r = await fetch(`${this.base}/api/v1/sessions/${encodeURIComponent(id)}`, { cache: 'no-store' });
+        const r = await authFetch(`${this.base}/api/v1/sessions/${encodeURIComponent(id)}`, { cache: 'no-store' });
         if (!r.ok) id = null;
       }
       if (!id) {
-        const r = await fetch(`${this.base}/api/v1/sessions`, {
+        const r = await authFetch(`${this.base}/api/v1/sessions`, {
           method: 'POST', headers: { 'Content-Type': 'application/json' },
           body: JSON.stringify(this.makeSession?.() ?? {}),
         });
@@ -56,7 +57,7 @@ export class Connection extends EventTarget {
     this.sessionId = id;
     let ws;
     try {
-      ws = new WebSocket(`${this.url}?session=${encodeURIComponent(id)}`);
+      ws = new WebSocket(`${this.url}?session=${encodeURIComponent(id)}`, wsProtocols());
     } catch (e) {
       this.scheduleRetry();
       return;
@@ -107,7 +108,7 @@ export class Connection extends EventTarget {
   /** Ends the REST session (page closing); the server's --session-idle would expire it anyway. */
   endSession() {
     if (!this.sessionId) return;
-    fetch(`${this.base}/api/v1/sessions/${encodeURIComponent(this.sessionId)}`, { method: 'DELETE', keepalive: true }).catch(() => {});
+    fetch(`${this.base}/api/v1/sessions/${encodeURIComponent(this.sessionId)}`, { method: 'DELETE', keepalive: true, headers: authHeaders() }).catch(() => {});
     this.sessionId = null;
   }
 

@@ -5,6 +5,7 @@ import { FrameAssembler } from './protocol.js';
 import { OrbitCamera } from './camera.js';
 import { AdaptiveQuality } from './adaptive.js';
 import { Stats } from './stats.js';
+import { authFetch } from './auth.js';
 import { DEFAULT_QUALITY, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
 
 const FALLBACK_STAGES = ['depth', 'normals', 'shadow_moments', 'shadow', 'diffuse', 'specular',
@@ -612,7 +613,7 @@ async function saveStage(stage, format) {
   if (!conn.session) { toast('not connected'); return; }
   toast(`rendering ${stage} as ${format.toUpperCase()}…`, 60000);
   try {
-    const r = await fetch(`/api/v1/sessions/${encodeURIComponent(conn.session)}`);
+    const r = await authFetch(`/api/v1/sessions/${encodeURIComponent(conn.session)}`);
     if (!r.ok) throw new Error(`session: HTTP ${r.status}`);
     const { desc } = await r.json();
     delete desc.stage;
@@ -621,7 +622,7 @@ async function saveStage(stage, format) {
     const full = wantedSize(1); // full quality: the single view's size, not the adaptive one
     state.grid = g;
     const body = { ...desc, stages: [stage], format, ...full };
-    const res = await fetch('/api/v1/render', { method: 'POST', body: JSON.stringify(body),
+    const res = await authFetch('/api/v1/render', { method: 'POST', body: JSON.stringify(body),
       headers: { 'Content-Type': 'application/json' } });
     if (!res.ok) {
       const err = await res.json().catch(() => ({}));
@@ -655,7 +656,7 @@ function toast(msg, ms = 4000) {
 async function loadServerLists() {
   try {
     const [st, sc, info] = await Promise.all(['/api/v1/stages', '/api/v1/scenes', '/api/v1/info']
-      .map((p) => fetch(p).then((r) => (r.ok ? r.json() : null)).catch(() => null)));
+      .map((p) => authFetch(p).then((r) => (r.ok ? r.json() : null)).catch(() => null)));
     if (st?.stages?.length) state.stageNames = [...st.stages].sort((a, b) => a.index - b.index).map((s) => s.name);
     const skies = sc?.skies ?? ['default'];
     $('sky').replaceChildren(...skies.map((s) => Object.assign(document.createElement('option'), { value: s, textContent: s })));

@@ -1,6 +1,7 @@
 // Stats overlay: fps, input-to-frame latency, bytes/s, server timings, and a live uPlot chart of
 // per-pass GPU milliseconds (from GET /metrics: bodhi_pass_gpu_ms_sum/count deltas per poll).
 import uPlot from 'uplot';
+import { authHeaders } from './auth.js';
 import 'uplot/dist/uPlot.min.css';
 import { parsePassMetrics } from './protocol.js';
 
@@ -66,7 +67,8 @@ export class Stats {
   async pollMetrics(base) {
     let text;
     try {
-      const r = await fetch(`${base}/metrics`, { cache: 'no-store' });
+      // Never prompts: the overlay is optional, and a server may keep /metrics private.
+      const r = await fetch(`${base}/metrics`, { cache: 'no-store', headers: authHeaders() });
       if (!r.ok) return;
       text = await r.text();
     } catch { return; }

@@ -1,0 +1,610 @@
+// Issue 15, "safe to expose": tokens and session ownership, Origin/Host checks and CORS, static
+// file containment, connection/input/cost limits, faults and graceful drain. Each test is what a
+// hostile client would try, against the in-process server with FakeRenderer.
+#include <gtest/gtest.h>
+
+#include <httplib.h>
+#include <sys/socket.h>
+
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <sstream>
+#include <thread>
+
+#include "server/Access.h"
+#include "server/ServerConfig.h"
+#include "tests/server/TestServer.h"
+#include "tests/server/WsClient.h"
+
+using namespace bodhi;
+using namespace bodhi::test;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kTokenA = "alpha-token-0123456789";
+const std::string kTokenB = "bravo-token-0123456789";
+
+server::ServerConfig authConfig() {
+    auto c = testConfig();
+    c.tokens = {kTokenA, kTokenB};
+    return c;
+}
+
+httplib::Headers bearer(const std::string& t) {
+    return {{"Authorization", "Bearer " + t}};
+}
+
+/// Sends raw bytes on a new connection and returns everything read until the server closes or
+/// `timeout` passes: for requests httplib will not send (no leading '/', huge headers).
+std::string rawHttp(int port, const std::string& bytes, std::chrono::milliseconds timeout = 3s) {
+    net::io_context ioc;
+    tcp::socket sock(ioc);
+    sock.connect({net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
+    net::write(sock, net::buffer(bytes));
+    std::string out;
+    std::array<char, 4096> buf{};
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    timeval tv{0, 100000};
+    ::setsockopt(sock.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    while (std::chrono::steady_clock::now() < end) {
+        beast::error_code ec;
+        const std::size_t n = sock.read_some(net::buffer(buf), ec);
+        out.append(buf.data(), n);
+        if (ec && ec != net::error::would_block && ec != net::error::try_again) break;
+        if (out.find("\r\n\r\n") != std::string::npos) {
+            // Stop once the body named by Content-Length is in.
+            const auto cl = out.find("Content-Length: ");
+            const auto head = out.find("\r\n\r\n") + 4;
+            if (cl != std::string::npos && out.size() >= head + std::stoul(out.substr(cl + 16)))
+                break;
+        }
+    }
+    return out;
+}
+
+int statusOf(const std::string& raw) {
+    return raw.size() > 12 ? std::atoi(raw.substr(9, 3).c_str()) : 0;
+}
+
+std::string errorCode(const httplib::Result& r) {
+    if (!r) return "(no response)";
+    auto j = json::parse(r->body, nullptr, false);
+    return j.is_object() && j.contains("error") ? j["error"]["code"].get<std::string>() : r->body;
+}
+
+}  // namespace
+
+// --- 1. tokens and ownership ------------------------------------------------------------------
+
+TEST(Auth, RestNeedsAValidBearerTokenAndHealthStaysPublic) {
+    TestServer srv(authConfig());
+    httplib::Client cli("127.0.0.1", srv.port());
+    const std::string body = R"({"width": 32, "height": 32})";
+    auto none = cli.Post("/api/v1/render", body, "application/json");
+    ASSERT_TRUE(none);
+    EXPECT_EQ(none->status, 401);
+    EXPECT_EQ(errorCode(none), "unauthorized");
+    EXPECT_NE(none->get_header_value("WWW-Authenticate").find("Bearer"), std::string::npos);
+    auto wrong =
+        cli.Post("/api/v1/render", bearer("alpha-token-0123456788"), body, "application/json");
+    EXPECT_EQ(wrong->status, 401);
+    EXPECT_EQ(wrong->body, none->body) << "a wrong token and no token look the same";
+    EXPECT_EQ(cli.Post("/api/v1/render", bearer(kTokenB), body, "application/json")->status, 200);
+    EXPECT_EQ(srv.probe->renders, 1) << "only the authenticated request rendered";
+
+    EXPECT_EQ(cli.Get("/api/v1/info")->status, 401);
+    EXPECT_EQ(cli.Get("/api/v1/sessions")->status, 401);
+    EXPECT_EQ(cli.Get("/metrics")->status, 401) << "metrics are private by default";
+    EXPECT_EQ(cli.Get("/metrics", bearer(kTokenA))->status, 200);
+    EXPECT_EQ(cli.Get("/api/v1/health")->status, 200) << "health is public by default";
+    EXPECT_EQ(cli.Get("/")->status, 200) << "the page that asks for the token loads";
+}
+
+TEST(Auth, HealthAndMetricsVisibilityAreSeparateFlags) {
+    auto c = authConfig();
+    c.publicHealth = false;
+    c.publicMetrics = true;
+    TestServer srv(c);
+    httplib::Client cli("127.0.0.1", srv.port());
+    EXPECT_EQ(cli.Get("/api/v1/health")->status, 401);
+    EXPECT_EQ(cli.Get("/api/v1/health", bearer(kTokenA))->status, 200);
+    EXPECT_EQ(cli.Get("/metrics")->status, 200);
+}
+
+TEST(Auth, SessionsAreInvisibleAndImmutableToOtherTokens) {
+    TestServer srv(authConfig());
+    httplib::Client cli("127.0.0.1", srv.port());
+    auto created = cli.Post("/api/v1/sessions", bearer(kTokenA), "", "application/json");
+    ASSERT_EQ(created->status, 201);
+    const std::string id = json::parse(created->body)["id"];
+    const std::string path = "/api/v1/sessions/" + id;
+
+    // Token B: exactly what a session that does not exist gets.
+    auto missing = cli.Get("/api/v1/sessions/0123456789abcdef", bearer(kTokenB));
+    auto other = cli.Get(path, bearer(kTokenB));
+    EXPECT_EQ(other->status, 404);
+    EXPECT_EQ(errorCode(other), "unknown_session");
+    EXPECT_EQ(cli.Patch(path, bearer(kTokenB), R"({"fps": 5})", "application/json")->status, 404);
+    EXPECT_EQ(cli.Delete(path, bearer(kTokenB))->status, 404);
+    EXPECT_EQ(json::parse(cli.Get("/api/v1/sessions", bearer(kTokenB))->body)["sessions"].size(),
+              0u);
+    EXPECT_EQ(missing->status, other->status);
+    WsClient join;
+    join.headers = {{"Authorization", "Bearer " + kTokenB}};
+    EXPECT_NE(join.connect(srv.port(), "/api/v1/stream?session=" + id), 101);
+    EXPECT_EQ(rawUpgrade(srv.port(), "/api/v1/stream?session=" + id,
+                         {{"Authorization", "Bearer " + kTokenB}})
+                  .first,
+              404);
+
+    // Token A still owns it, unchanged.
+    auto mine = cli.Get(path, bearer(kTokenA));
+    ASSERT_EQ(mine->status, 200);
+    EXPECT_EQ(json::parse(mine->body)["fps"], 0.0);
+    EXPECT_FALSE(json::parse(mine->body).contains("owner")) << "the owner is not published";
+    EXPECT_EQ(json::parse(cli.Get("/api/v1/sessions", bearer(kTokenA))->body)["sessions"].size(),
+              1u);
+    EXPECT_EQ(cli.Delete(path, bearer(kTokenA))->status, 204);
+}
+
+TEST(Auth, WebSocketTakesTheTokenAsASubprotocolAndNeverEchoesIt) {
+    TestServer srv(authConfig());
+    EXPECT_EQ(rawUpgrade(srv.port(), "/api/v1/stream").first, 401);
+    EXPECT_EQ(rawUpgrade(srv.port(), "/api/v1/stream",
+                         {{"Sec-WebSocket-Protocol", "bodhi, bodhi.bearer.not-a-valid-token-xx"}})
+                  .first,
+              401);
+    EXPECT_EQ(srv.server->stats().sessions, 0u);
+
+    WsClient ws;
+    ws.headers = {{"Sec-WebSocket-Protocol", "bodhi, bodhi.bearer." + kTokenA}};
+    ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
+    EXPECT_EQ(ws.subprotocol(), "bodhi");
+    auto hello = ws.text("hello");
+    ASSERT_TRUE(hello);
+    ws.send(R"({"type": "resize", "width": 32, "height": 32})");
+    EXPECT_TRUE(ws.frame());
+
+    // The socket's session belongs to token A: B cannot see it, A can.
+    httplib::Client cli("127.0.0.1", srv.port());
+    const std::string id = (*hello)["session"];
+    EXPECT_EQ(cli.Get("/api/v1/sessions/" + id, bearer(kTokenB))->status, 404);
+    EXPECT_EQ(cli.Get("/api/v1/sessions/" + id, bearer(kTokenA))->status, 200);
+
+    WsClient header;  // non-browser clients may use the Authorization header instead
+    header.headers = {{"Authorization", "Bearer " + kTokenB}};
+    EXPECT_EQ(header.connect(srv.port(), "/api/v1/stream"), 101);
+}
+
+TEST(Auth, SessionsPerTokenAreLimited) {
+    auto c = authConfig();
+    c.maxSessionsPerToken = 2;
+    TestServer srv(c);
+    httplib::Client cli("127.0.0.1", srv.port());
+    for (int i = 0; i < 2; ++i)
+        ASSERT_EQ(cli.Post("/api/v1/sessions", bearer(kTokenA), "", "application/json")->status,
+                  201);
+    auto third = cli.Post("/api/v1/sessions", bearer(kTokenA), "", "application/json");
+    EXPECT_EQ(third->status, 429);
+    EXPECT_EQ(errorCode(third), "too_many_sessions");
+    EXPECT_EQ(
+        rawUpgrade(srv.port(), "/api/v1/stream", {{"Authorization", "Bearer " + kTokenA}}).first,
+        429);
+    EXPECT_EQ(cli.Post("/api/v1/sessions", bearer(kTokenB), "", "application/json")->status, 201)
+        << "another token is not affected";
+}
+
+TEST(Auth, WithoutTokensTheServerRefusesANonLoopbackAddress) {
+    auto c = testConfig();
+    c.host = "0.0.0.0";
+    server::Server open(c, [](int, const std::string&) {
+        return std::make_unique<FakeRenderer>(FakeRenderer::Options{});
+    });
+    try {
+        open.start();
+        ADD_FAILURE() << "started on 0.0.0.0 without tokens";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("--insecure-no-auth"), std::string::npos);
+    }
+    c.insecureNoAuth = true;
+    TestServer allowed(c);
+    EXPECT_GT(allowed.port(), 0);
+    auto t = authConfig();
+    t.host = "0.0.0.0";
+    TestServer withTokens(t);
+    EXPECT_GT(withTokens.port(), 0);
+}
+
+TEST(Auth, TokenFilesSkipCommentsRejectWeakTokensAndAreNeverPrinted) {
+    const fs::path dir = fs::temp_directory_path() / ("bodhi-tok-" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    std::ofstream(dir / "ok") << "# ops team\n  " << kTokenA << "  \n\n" << kTokenB << "\r\n";
+    std::ofstream(dir / "short") << "tiny\n";
+    std::ofstream(dir / "spaces") << "a token with spaces in it\n";
+    std::ofstream(dir / "empty") << "# nothing\n";
+    EXPECT_EQ(server::loadTokens((dir / "ok").string()),
+              (std::vector<std::string>{kTokenA, kTokenB}));
+    for (const char* bad : {"short", "spaces", "empty", "missing"}) {
+        try {
+            server::loadTokens((dir / bad).string());
+            ADD_FAILURE() << bad;
+        } catch (const std::runtime_error& e) {
+            EXPECT_EQ(std::string(e.what()).find("tiny"), std::string::npos) << e.what();
+        }
+    }
+    ::setenv("BODHI_TOKEN_FILE", (dir / "ok").c_str(), 1);
+    server::ServerConfig c;
+    std::string error;
+    bool help = false;
+    const char* argv[] = {"serve"};
+    ASSERT_TRUE(server::parseServeArgs(1, const_cast<char**>(argv), c, error, help)) << error;
+    ::unsetenv("BODHI_TOKEN_FILE");
+    EXPECT_EQ(c.tokens.size(), 2u);
+    std::ostringstream printed;
+    server::printConfig(printed, c);
+    EXPECT_EQ(printed.str().find(kTokenA), std::string::npos) << printed.str();
+    EXPECT_NE(printed.str().find("2 bearer token"), std::string::npos) << printed.str();
+    fs::remove_all(dir);
+}
+
+TEST(Auth, TokenComparisonIsExact) {
+    using server::constantTimeEquals;
+    EXPECT_TRUE(constantTimeEquals(kTokenA, kTokenA));
+    EXPECT_FALSE(constantTimeEquals(kTokenA + "x", kTokenA));
+    EXPECT_FALSE(constantTimeEquals(kTokenA.substr(1), kTokenA));
+    EXPECT_FALSE(constantTimeEquals("", kTokenA));
+    EXPECT_FALSE(constantTimeEquals("", ""));
+    // Same length, differing only in the last byte, or a repetition of a shorter token.
+    std::string last = kTokenA;
+    last.back() ^= 1;
+    EXPECT_FALSE(constantTimeEquals(last, kTokenA));
+    EXPECT_FALSE(constantTimeEquals("abcabc", "abc"));
+}
+
+// --- 2. Origin, CORS and Host -----------------------------------------------------------------
+
+TEST(Origin, CrossSitePostsAndUpgradesAreRefusedBeforeTheyRender) {
+    TestServer srv;
+    httplib::Client cli("127.0.0.1", srv.port());
+    const httplib::Headers evil = {{"Origin", "http://evil.example"}};
+    // The "simple" request a page can send without a preflight.
+    auto plain = cli.Post("/api/v1/render", evil, R"({"width": 32, "height": 32})", "text/plain");
+    ASSERT_TRUE(plain);
+    EXPECT_EQ(plain->status, 403);
+    EXPECT_EQ(errorCode(plain), "forbidden_origin");
+    EXPECT_TRUE(plain->get_header_value("Access-Control-Allow-Origin").empty());
+    EXPECT_EQ(cli.Post("/api/v1/sessions", evil, "", "text/plain")->status, 403);
+    EXPECT_EQ(cli.Delete("/api/v1/sessions/x", evil)->status, 403);
+    EXPECT_EQ(cli.Post("/api/v1/render", {{"Origin", "null"}}, "{}", "text/plain")->status, 403);
+    EXPECT_EQ(srv.probe->renders, 0);
+    EXPECT_EQ(srv.server->stats().sessions, 0u);
+    auto [status, body] =
+        rawUpgrade(srv.port(), "/api/v1/stream", {{"Origin", "http://evil.example"}});
+    EXPECT_EQ(status, 403);
+    EXPECT_EQ(json::parse(body)["error"]["code"], "forbidden_origin");
+    EXPECT_EQ(srv.server->stats().sessions, 0u);
+
+    // The page's own origin (what the web client sends) is fine, as is no Origin (curl).
+    const std::string self = "http://127.0.0.1:" + std::to_string(srv.port());
+    auto same = cli.Post("/api/v1/render", {{"Origin", self}}, R"({"width": 32, "height": 32})",
+                         "application/json");
+    EXPECT_EQ(same->status, 200) << same->body;
+    EXPECT_EQ(rawUpgrade(srv.port(), "/api/v1/stream",
+                         {{"Origin", self}, {"Host", "127.0.0.1:" + std::to_string(srv.port())}})
+                  .first,
+              101);
+}
+
+TEST(Origin, AllowedOriginsGetCorsAnswersAndPreflightsOthersGetNothing) {
+    auto c = testConfig();
+    c.allowOrigins = {"https://app.example"};
+    TestServer srv(c);
+    httplib::Client cli("127.0.0.1", srv.port());
+    const httplib::Headers pre = {
+        {"Origin", "https://app.example"},
+        {"Access-Control-Request-Method", "POST"},
+        {"Access-Control-Request-Headers", "authorization, content-type"}};
+    auto ok = cli.Options("/api/v1/render", pre);
+    ASSERT_TRUE(ok);
+    EXPECT_EQ(ok->status, 204);
+    EXPECT_EQ(ok->get_header_value("Access-Control-Allow-Origin"), "https://app.example");
+    EXPECT_NE(ok->get_header_value("Access-Control-Allow-Methods").find("POST"), std::string::npos);
+    EXPECT_NE(ok->get_header_value("Access-Control-Allow-Headers").find("Authorization"),
+              std::string::npos);
+    auto render = cli.Post("/api/v1/render", {{"Origin", "https://app.example"}},
+                           R"({"width": 32, "height": 32})", "application/json");
+    EXPECT_EQ(render->status, 200);
+    EXPECT_EQ(render->get_header_value("Access-Control-Allow-Origin"), "https://app.example");
+    EXPECT_NE(render->get_header_value("Access-Control-Expose-Headers").find("ETag"),
+              std::string::npos);
+
+    auto other = cli.Options("/api/v1/render", {{"Origin", "https://evil.example"},
+                                                {"Access-Control-Request-Method", "POST"}});
+    EXPECT_EQ(other->status, 403);
+    EXPECT_TRUE(other->get_header_value("Access-Control-Allow-Origin").empty());
+    auto get = cli.Get("/api/v1/info", {{"Origin", "https://evil.example"}});
+    EXPECT_EQ(get->status, 200) << "a GET is answered, but without CORS the page cannot read it";
+    EXPECT_TRUE(get->get_header_value("Access-Control-Allow-Origin").empty());
+}
+
+TEST(Origin, OnLoopbackOnlyLocalHostNamesAreAccepted) {
+    auto c = testConfig();
+    c.allowHosts = {"bodhi.internal"};
+    TestServer srv(c);
+    const std::string port = std::to_string(srv.port());
+    auto get = [&](const std::string& host) {
+        return statusOf(rawHttp(srv.port(), "GET /api/v1/info HTTP/1.1\r\nHost: " + host +
+                                                "\r\nConnection: close\r\n\r\n"));
+    };
+    // A DNS-rebinding page reaches 127.0.0.1 under its own name.
+    EXPECT_EQ(get("rebind.evil.example:" + port), 403);
+    EXPECT_EQ(get("localhost:" + port), 200);
+    EXPECT_EQ(get("127.0.0.1:" + port), 200);
+    EXPECT_EQ(get("bodhi.internal"), 200);
+    auto [status, body] =
+        rawUpgrade(srv.port(), "/api/v1/stream", {{"Host", "rebind.evil.example"}});
+    EXPECT_EQ(status, 403);
+    EXPECT_EQ(json::parse(body)["error"]["code"], "forbidden_host");
+}
+
+// --- 3. static files --------------------------------------------------------------------------
+
+TEST(Static, ASiblingFolderWithTheRootsNamePrefixIsOutside) {
+    const fs::path base =
+        fs::temp_directory_path() / ("bodhi-static-" + std::to_string(::getpid()));
+    fs::create_directories(base / "web");
+    fs::create_directories(base / "web-evil");
+    std::ofstream(base / "web" / "index.html") << "<h1>client</h1>";
+    std::ofstream(base / "web-evil" / "secret.txt") << "secret";
+    auto c = testConfig();
+    c.webRoot = (base / "web").string();
+    TestServer srv(c);
+    for (const std::string target :
+         {"../web-evil/secret.txt", "web-evil/secret.txt", "/../web-evil/secret.txt",
+          "..%2fweb-evil%2fsecret.txt", "/%2e%2e/web-evil/secret.txt", "%2e%2e/web-evil/secret.txt",
+          "/./../web-evil/secret.txt"}) {
+        const std::string raw =
+            rawHttp(srv.port(),
+                    "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+        EXPECT_EQ(raw.find("secret"), std::string::npos) << target << "\n" << raw;
+        EXPECT_NE(statusOf(raw), 200) << target;
+    }
+    EXPECT_NE(rawHttp(srv.port(), "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
+                  .find("<h1>client</h1>"),
+              std::string::npos);
+    fs::remove_all(base);
+}
+
+// --- 4. limits --------------------------------------------------------------------------------
+
+TEST(Limits, HeaderOverflowIs431) {
+    TestServer srv;
+    const std::string raw =
+        rawHttp(srv.port(), "GET /api/v1/info HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Pad: " +
+                                std::string(20 * 1024, 'a') + "\r\n\r\n");
+    EXPECT_EQ(statusOf(raw), 431) << raw.substr(0, 200);
+    EXPECT_NE(raw.find("header_too_large"), std::string::npos);
+}
+
+TEST(Limits, IdleConnectionsCannotStopHealthChecks) {
+    auto c = testConfig();
+    c.maxConnections = 20;
+    c.maxConnectionsPerClient = 10;
+    TestServer srv(c);
+    net::io_context ioc;
+    std::vector<tcp::socket> idle;
+    for (int i = 0; i < 60; ++i) {
+        idle.emplace_back(ioc);
+        idle.back().connect(
+            {net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(srv.port())});
+    }
+    std::this_thread::sleep_for(200ms);
+    httplib::Client cli("127.0.0.1", srv.port());
+    cli.set_keep_alive(false);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto health = cli.Get("/api/v1/health");
+    ASSERT_TRUE(health);
+    EXPECT_EQ(health->status, 200);
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
+    auto render = cli.Post("/api/v1/render", R"({"width": 16, "height": 16})", "application/json");
+    ASSERT_TRUE(render);
+    EXPECT_EQ(render->status, 503);
+    EXPECT_EQ(errorCode(render), "too_many_connections");
+    EXPECT_FALSE(render->get_header_value("Retry-After").empty());
+    idle.clear();
+    std::this_thread::sleep_for(200ms);
+    EXPECT_EQ(
+        cli.Post("/api/v1/render", R"({"width": 16, "height": 16})", "application/json")->status,
+        200)
+        << "the slots come back when the idle connections go";
+}
+
+TEST(Limits, SlowHeaderConnectionsAreClosedAfterTheHeaderTimeout) {
+    auto c = testConfig();
+    c.headerTimeoutS = 0.3;
+    TestServer srv(c);
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string raw = rawHttp(srv.port(), "GET /api/v1/info HTTP/1.1\r\nHost: 1", 5s);
+    const auto took = std::chrono::steady_clock::now() - t0;
+    EXPECT_EQ(statusOf(raw), 0) << "closed without an answer";
+    EXPECT_LT(took, 2s);
+    EXPECT_GE(took, 250ms);
+}
+
+TEST(Limits, OneCostlyRenderIs413WithItsCost) {
+    TestServer srv;
+    httplib::Client cli("127.0.0.1", srv.port());
+    auto r = cli.Post("/api/v1/render",
+                      R"({"width": 1024, "height": 1024, "quality": {"shadow_map_size": 8192},
+                          "point_lights": {"count": 4096}})",
+                      "application/json");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 413);
+    EXPECT_EQ(errorCode(r), "too_costly");
+    // 1 megapixel x 8^2 x 4097 = 262208
+    EXPECT_NE(json::parse(r->body)["error"]["message"].get<std::string>().find("262208"),
+              std::string::npos)
+        << r->body;
+    EXPECT_EQ(srv.probe->renders, 0);
+    // Sessions and patches are held to the same budget.
+    auto s = cli.Post("/api/v1/sessions", "", "application/json");
+    const std::string id = json::parse(s->body)["id"];
+    EXPECT_EQ(cli.Patch("/api/v1/sessions/" + id,
+                        R"({"desc": {"width": 1024, "height": 1024, "point_lights": {"count": 4096},
+                                     "quality": {"shadow_map_size": 8192}}})",
+                        "application/json")
+                  ->status,
+              413);
+    const json info = json::parse(cli.Get("/api/v1/info")->body);
+    EXPECT_EQ(info["limits"]["max_render_cost"], 100000.0);
+    for (const char* k :
+         {"max_connections", "max_connections_per_client", "max_input_rate",
+          "max_sessions_per_token", "max_bytes_in_flight", "drain_seconds", "header_timeout_s"})
+        EXPECT_TRUE(info["limits"].contains(k)) << k;
+    EXPECT_EQ(info["auth"]["required"], false);
+}
+
+TEST(Limits, AnInputFloodIsCoalescedAndItsLastMessageStillWins) {
+    auto c = testConfig();
+    c.maxInputRate = 20;
+    TestServer srv(c);
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
+    ASSERT_TRUE(ws.text("hello"));
+    ws.send(R"({"type": "resize", "width": 16, "height": 16})");
+    const int kFlood = 400;
+    for (int i = 1; i <= kFlood; ++i)
+        ws.send(R"({"type": "camera", "seq": )" + std::to_string(i) +
+                R"(, "camera": {"fov_deg": )" + std::to_string(20 + i % 100) + "}}");
+    // The newest camera message is applied once the rate allows: its seq comes back.
+    std::optional<Message> f;
+    const auto end = std::chrono::steady_clock::now() + 5s;
+    do f = ws.frame(2s);
+    while (f && f->header.inputSeq < kFlood && std::chrono::steady_clock::now() < end);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->header.inputSeq, static_cast<std::uint64_t>(kFlood));
+    ws.send(R"({"type": "stats"})");
+    auto stats = ws.text("stats", 3s);
+    ASSERT_TRUE(stats);
+    // At most one second's burst of 20 went straight through; the rest were coalesced.
+    EXPECT_GE((*stats)["messages_coalesced"].get<int>(), kFlood - 2 * 20) << stats->dump();
+    httplib::Client cli("127.0.0.1", srv.port());
+    const std::string metrics = cli.Get("/metrics")->body;
+    EXPECT_NE(metrics.find("bodhi_ws_messages_coalesced_total"), std::string::npos);
+}
+
+// --- 7. faults --------------------------------------------------------------------------------
+
+TEST(Fault, AFailingRenderEndsOnlyItsOwnRequestWith500) {
+    for (const bool throws : {true, false}) {
+        FakeRenderer::Options o;
+        o.failExposure = 13.0f;
+        o.failThrows = throws;
+        o.sleepMs = 5;
+        TestServer srv(testConfig(), o);
+        WsClient ws;
+        ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
+        ws.send(R"({"type": "resize", "width": 16, "height": 16})");
+        ws.send(R"({"type": "stream", "fps": 30})");
+        ASSERT_TRUE(ws.frame());
+        std::vector<std::future<int>> ok;
+        std::vector<std::future<httplib::Result>> bad;
+        for (int i = 0; i < 4; ++i) {
+            ok.push_back(std::async(std::launch::async, [&, i] {
+                httplib::Client c("127.0.0.1", srv.port());
+                auto r = c.Post(
+                    "/api/v1/render",
+                    R"({"width": 16, "height": 16, "exposure": )" + std::to_string(i + 1) + "}",
+                    "application/json");
+                return r ? r->status : 0;
+            }));
+            bad.push_back(std::async(std::launch::async, [&] {
+                httplib::Client c("127.0.0.1", srv.port());
+                return c.Post("/api/v1/render", R"({"width": 16, "height": 16, "exposure": 13})",
+                              "application/json");
+            }));
+        }
+        for (auto& f : ok) EXPECT_EQ(f.get(), 200) << "throws=" << throws;
+        for (auto& f : bad) {
+            auto r = f.get();
+            ASSERT_TRUE(r);
+            EXPECT_EQ(r->status, 500);
+            EXPECT_EQ(errorCode(r), "render_failed");
+            EXPECT_NE(r->body.find("forced GL error"), std::string::npos);
+        }
+        // A session that hits it gets an error message and keeps streaming afterwards.
+        ws.send(R"({"type": "light", "exposure": 13})");
+        auto err = ws.text("error", 3s);
+        ASSERT_TRUE(err);
+        EXPECT_EQ((*err)["error"]["code"], "render_failed");
+        ws.send(R"({"type": "light", "exposure": 2})");
+        EXPECT_TRUE(ws.frame());
+        httplib::Client c("127.0.0.1", srv.port());
+        EXPECT_EQ(c.Get("/api/v1/health")->status, 200);
+    }
+}
+
+// --- 5. drain ---------------------------------------------------------------------------------
+
+TEST(Drain, QueuedRendersAreAllAnsweredAndHealthTurns503First) {
+    FakeRenderer::Options o;
+    o.sleepMs = 60;
+    TestServer srv(testConfig(), o);
+    httplib::Client probe("127.0.0.1", srv.port());  // kept alive across the drain
+    probe.set_keep_alive(true);
+    ASSERT_EQ(probe.Get("/api/v1/health")->status, 200);
+    std::vector<std::future<int>> renders;
+    for (int i = 0; i < 10; ++i)
+        renders.push_back(std::async(std::launch::async, [&, i] {
+            httplib::Client c("127.0.0.1", srv.port());
+            c.set_read_timeout(20, 0);
+            auto r =
+                c.Post("/api/v1/render",
+                       R"({"width": 16, "height": 16, "exposure": )" + std::to_string(i + 1) + "}",
+                       "application/json");
+            return r ? r->status : 0;
+        }));
+    while (srv.probe->renders < 1) std::this_thread::sleep_for(1ms);
+    std::this_thread::sleep_for(50ms);  // all ten queued
+    auto drained = std::async(std::launch::async, [&] { return srv.server->drain(10.0); });
+    std::this_thread::sleep_for(20ms);
+    auto health = probe.Get("/api/v1/health");
+    ASSERT_TRUE(health);
+    EXPECT_EQ(health->status, 503);
+    EXPECT_EQ(json::parse(health->body)["status"], "draining");
+    EXPECT_TRUE(drained.get()) << "finished within the deadline";
+    for (auto& r : renders) EXPECT_EQ(r.get(), 200);
+    EXPECT_EQ(srv.probe->renders, 10);
+}
+
+TEST(Drain, PastTheDeadlineWhatIsLeftIsAnswered503) {
+    FakeRenderer::Options o;
+    o.sleepMs = 150;
+    TestServer srv(testConfig(), o);
+    std::vector<std::future<int>> renders;
+    for (int i = 0; i < 10; ++i)
+        renders.push_back(std::async(std::launch::async, [&, i] {
+            httplib::Client c("127.0.0.1", srv.port());
+            c.set_read_timeout(20, 0);
+            auto r =
+                c.Post("/api/v1/render",
+                       R"({"width": 16, "height": 16, "exposure": )" + std::to_string(i + 1) + "}",
+                       "application/json");
+            return r ? r->status : 0;
+        }));
+    while (srv.probe->renders < 1) std::this_thread::sleep_for(1ms);
+    std::this_thread::sleep_for(50ms);
+    EXPECT_FALSE(srv.server->drain(0.3));
+    int ok = 0, unavailable = 0;
+    for (auto& r : renders) {
+        const int s = r.get();
+        ok += s == 200;
+        unavailable += s == 503;
+    }
+    EXPECT_EQ(ok + unavailable, 10) << "every accepted request got an answer";
+    EXPECT_GE(ok, 1);
+    EXPECT_GE(unavailable, 1);
+}
