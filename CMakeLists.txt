@@ -11,12 +11,28 @@ endif()
 
 option(BODHI_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(BODHI_BUILD_TESTS "Build the test suite" ON)
+option(BODHI_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(BODHI_FUZZ "Build the libFuzzer targets in fuzz/ (clang; tools/fuzz.sh)" OFF)
 set(BODHI_ASSET_DIR "${CMAKE_SOURCE_DIR}/build-assets" CACHE PATH
     "Where tools/setup.sh put the default scene and skies (overridable at run time by BODHI_ASSETS)")
 
 add_library(bodhi_warnings INTERFACE)
 target_compile_options(bodhi_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 $<$<BOOL:${BODHI_WERROR}>:-Werror>)
+
+if(BODHI_SANITIZE)
+  # Any UB report fails the run instead of printing and carrying on.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(BODHI_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "BODHI_FUZZ needs clang (tools/fuzz.sh sets CC/CXX to clang-14)")
+  endif()
+  # Coverage for libFuzzer in every library the fuzzers link; the runtime only in fuzz_* targets.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
@@ -40,6 +56,10 @@ add_subdirectory(server)
 add_subdirectory(loadtest)
 add_subdirectory(tools)
 add_subdirectory(app)
+
+if(BODHI_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(BODHI_BUILD_TESTS)
   enable_testing()

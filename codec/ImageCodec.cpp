@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <memory>
 
 #include <stb/stb_image.h>
@@ -123,11 +124,20 @@ std::vector<std::uint8_t> encodeExr(std::span<const float> rgba, int width, int 
     return std::move(os.mData);
 }
 
+namespace {
+void checkDecodeSize(std::int64_t w, std::int64_t h, const char* what) {
+    if (w < 1 || h < 1 || w > kMaxDecodeSide || h > kMaxDecodeSide || w * h > kMaxDecodePixels)
+        throw CodecError(std::string(what) + " of " + std::to_string(w) + "x" + std::to_string(h) +
+                         " is outside the decoder's limits");
+}
+}  // namespace
+
 DecodedImage decodeJpeg(std::span<const std::uint8_t> bytes) {
     TjHandle h(tjInitDecompress());
     int w = 0, hgt = 0, sub = 0, cs = 0;
     if (tjDecompressHeader3(h.get(), bytes.data(), bytes.size(), &w, &hgt, &sub, &cs) != 0)
         throw CodecError("not a JPEG: " + std::string(tjGetErrorStr2(h.get())));
+    checkDecodeSize(w, hgt, "JPEG");
     DecodedImage img{w, hgt, std::vector<std::uint8_t>(std::size_t(w) * hgt * 4), {}};
     if (tjDecompress2(h.get(), bytes.data(), bytes.size(), img.rgba8.data(), w, 0, hgt, TJPF_RGBA,
                       0) != 0)
@@ -137,6 +147,11 @@ DecodedImage decodeJpeg(std::span<const std::uint8_t> bytes) {
 
 DecodedImage decodePng(std::span<const std::uint8_t> bytes) {
     int w = 0, h = 0, n = 0;
+    if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+        throw CodecError("PNG too large");
+    if (!stbi_info_from_memory(bytes.data(), static_cast<int>(bytes.size()), &w, &h, &n))
+        throw CodecError("not a PNG: " + std::string(stbi_failure_reason()));
+    checkDecodeSize(w, h, "PNG");
     stbi_uc* p = stbi_load_from_memory(bytes.data(), static_cast<int>(bytes.size()), &w, &h, &n, 4);
     if (!p) throw CodecError("not a PNG: " + std::string(stbi_failure_reason()));
     DecodedImage img{w, h, std::vector<std::uint8_t>(p, p + std::size_t(w) * h * 4), {}};
@@ -148,13 +163,17 @@ DecodedImage decodeExr(std::span<const std::uint8_t> bytes) {
     MemIStream is(bytes);
     Imf::InputFile file(is);
     auto dw = file.header().dataWindow();
-    int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+    const std::int64_t w64 = std::int64_t(dw.max.x) - dw.min.x + 1;
+    const std::int64_t h64 = std::int64_t(dw.max.y) - dw.min.y + 1;
+    checkDecodeSize(w64, h64, "EXR");
+    const int w = static_cast<int>(w64), h = static_cast<int>(h64);
     DecodedImage img{w, h, {}, std::vector<float>(std::size_t(w) * h * 4, 0.0f)};
     const char* names[4] = {"R", "G", "B", "A"};
     Imf::FrameBuffer fb;
     const std::size_t xs = 4 * sizeof(float), ys = xs * static_cast<std::size_t>(w);
-    char* base = reinterpret_cast<char*>(img.rgba32f.data()) -
-                 (static_cast<std::ptrdiff_t>(dw.min.x) * xs + static_cast<std::ptrdiff_t>(dw.min.y) * ys);
+    char* base =
+        reinterpret_cast<char*>(img.rgba32f.data()) -
+        (static_cast<std::ptrdiff_t>(dw.min.x) * xs + static_cast<std::ptrdiff_t>(dw.min.y) * ys);
     for (int c = 0; c < 4; ++c)
         fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1,
                                        c == 3 ? 1.0 : 0.0));
@@ -166,7 +185,8 @@ DecodedImage decodeExr(std::span<const std::uint8_t> bytes) {
 void writeFile(const std::string& path, std::span<const std::uint8_t> bytes) {
     std::ofstream f(path, std::ios::binary);
     if (!f) throw CodecError("cannot open " + path + " for writing");
-    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    f.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
     if (!f) throw CodecError("write to " + path + " failed");
 }
 

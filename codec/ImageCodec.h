@@ -28,6 +28,10 @@ struct DecodedImage {
     std::vector<std::uint8_t> rgba8;  ///< for JPEG/PNG
     std::vector<float> rgba32f;       ///< for EXR
 };
+/// Decoders refuse (CodecError) images with a side outside [1, kMaxDecodeSide] or more than
+/// kMaxDecodePixels pixels before allocating: a 30-byte header must not ask for gigabytes.
+inline constexpr int kMaxDecodeSide = 16384;
+inline constexpr std::int64_t kMaxDecodePixels = std::int64_t(8192) * 8192;
 DecodedImage decodeJpeg(std::span<const std::uint8_t> bytes);
 DecodedImage decodePng(std::span<const std::uint8_t> bytes);
 DecodedImage decodeExr(std::span<const std::uint8_t> bytes);

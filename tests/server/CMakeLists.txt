@@ -16,3 +16,8 @@ target_link_libraries(bodhi_server_timing_tests PRIVATE ${BODHI_SERVER_TEST_LIBS
 target_compile_definitions(bodhi_server_timing_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_timing_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE LABELS timing)
+
+# SIGTERM drain of a real serve process (bodhi_fake_serve, from tests/loadtest).
+add_test(NAME server_sigterm_drain
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/drain_test.py $<TARGET_FILE:bodhi_fake_serve>)
+set_tests_properties(server_sigterm_drain PROPERTIES TIMEOUT 60)

@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# Fuzzing and sanitizers in one clang build (build-fuzz/: ASan + UBSan + libFuzzer coverage).
+#   tools/fuzz.sh fuzz [seconds]   build fuzz/ and run every fuzz_* target for `seconds` (20) each,
+#                                  starting from fuzz/corpus/<name>/; crashes land in
+#                                  build-fuzz/crashes/<name>/ and fail the run
+#   tools/fuzz.sh tests            build the unit + protocol + server tests under the sanitizers and
+#                                  run them through ctest (not the GL tests: see docs/security.md)
+#   tools/fuzz.sh all [seconds]    both (what .ci/run does)
+# Needs clang-14 and libclang-rt-14-dev (Debian; tools/setup.sh installs them).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+BUILD=${BODHI_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}
+JOBS=${BODHI_JOBS:-$(nproc)}
+cmd=${1:-all}
+SECONDS_EACH=${2:-${BODHI_FUZZ_SECONDS:-20}}
+
+configure() {
+  CC=clang-14 CXX=clang++-14 cmake -S "$ROOT" -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DBODHI_SANITIZE=ON -DBODHI_FUZZ=ON -DBODHI_WERROR=OFF \
+    -DBODHI_ASSET_DIR="${BODHI_ASSETS:-$ROOT/build-assets}" >/dev/null
+}
+
+# Leaks are reported at exit; UB aborts; a report is a failure.
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+
+fuzz() {
+  configure
+  local targets
+  targets=$(sed -n 's/^add_fuzzer(\([A-Za-z0-9_]*\).*/fuzz_\1/p' fuzz/CMakeLists.txt)
+  cmake --build "$BUILD" -j "$JOBS" --target $targets
+  local failed=0
+  for t in $targets; do
+    local name=${t#fuzz_}
+    local corpus="$BUILD/corpus/$name" crashes="$BUILD/crashes/$name"
+    mkdir -p "$corpus" "$crashes"
+    # New inputs go to the build tree; the checked-in seeds are read only.
+    echo "fuzz: $t for ${SECONDS_EACH}s"
+    if ! "$BUILD/fuzz/$t" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=3072 \
+        -max_len=65536 -print_final_stats=1 -artifact_prefix="$crashes/" \
+        "$corpus" "fuzz/corpus/$name" >"$BUILD/fuzz-$name.log" 2>&1; then
+      echo "fuzz: $t FAILED (log: $BUILD/fuzz-$name.log, inputs: $crashes)"
+      tail -40 "$BUILD/fuzz-$name.log"
+      failed=1
+    else
+      grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "$BUILD/fuzz-$name.log" | tr '\n' ' '
+      echo
+    fi
+  done
+  return $failed
+}
+
+tests() {
+  configure
+  cmake --build "$BUILD" -j "$JOBS" --target bodhi_unit_tests bodhi_server_tests \
+    bodhi_server_timing_tests bodhi_loadtest_tests
+  # Timing tests compare frame rates: sanitizers slow everything, so they are left out here.
+  (cd "$BUILD" && ctest --output-on-failure -j "${BODHI_TEST_JOBS:-2}" -LE timing \
+    -R '^(Codec|Protocol|Rest|Stream|Serve|AutoQuality|Auth|Origin|Static|Limits|Fault|Drain|Loadtest|SessionPrefix)')
+}
+
+case "$cmd" in
+  fuzz) fuzz ;;
+  tests) tests ;;
+  all) tests; fuzz ;;
+  *) echo "usage: tools/fuzz.sh fuzz|tests|all [seconds]" >&2; exit 2 ;;
+esac
