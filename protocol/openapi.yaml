@@ -6,8 +6,15 @@ info:
     Headless GPU remote rendering. REST under /api/v1; frames stream over the WebSocket at
     /api/v1/stream (see PROTOCOL.md for its messages and the binary frame header). Field ranges
     are documented in PROTOCOL.md and enforced by protocol/Json.cpp.
+    A server started with --token-file wants a bearer token on every /api/v1 route except
+    /api/v1/health (public unless --public-health 0); /metrics needs one unless --public-metrics 1;
+    the web client's static files are public. Without --token-file the server listens on loopback
+    only and no token is asked. Every request is also checked for its Host (on loopback) and,
+    when state-changing or a WebSocket upgrade, for its Origin (403).
 servers:
   - url: http://127.0.0.1:8080
+security:
+  - bearer: []
 paths:
   /api/v1/render:
     post:
@@ -41,8 +48,12 @@ paths:
             image/x-exr: {schema: {type: string, format: binary}}
         '304': {description: The ETag matched If-None-Match}
         '400': {$ref: '#/components/responses/Error'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/Error'}
-        '413': {$ref: '#/components/responses/Error'}
+        '413': {description: 'too_large (size, body) or too_costly (render cost over --max-render-cost; the message gives the figure)', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+        '431': {description: header_too_large, content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+        '500': {description: 'render_failed / encode_failed: this request only', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '503': {$ref: '#/components/responses/Busy'}
       description: >
         "quality": "auto" renders with the knobs and JPEG quality `bodhi quality` chose for the
@@ -112,6 +123,23 @@ paths:
                       max_body_bytes: {type: integer}
                       max_point_lights: {type: integer}
                       max_stream_fps: {type: number}
+                      max_render_queue: {type: integer}
+                      max_render_cost: {type: number, description: 'megapixels x (shadow_map_size/1024)^2 x (point lights + 1)'}
+                      max_connections: {type: integer}
+                      max_connections_per_client: {type: integer}
+                      header_timeout_s: {type: number}
+                      idle_timeout_s: {type: number}
+                      max_input_rate: {type: integer, description: WebSocket messages per second per socket}
+                      max_sessions_per_token: {type: integer}
+                      max_bytes_in_flight: {type: integer}
+                      drain_seconds: {type: number}
+                  auth:
+                    type: object
+                    properties:
+                      required: {type: boolean}
+                      scheme: {type: string, enum: [bearer, none]}
+                      ws_subprotocol: {type: string, example: bodhi}
+                      ws_bearer_prefix: {type: string, example: bodhi.bearer.}
                   auto_quality:
                     type: object
                     description: the quality=auto table (--auto-quality)
@@ -123,14 +151,18 @@ paths:
   /api/v1/health:
     get:
       summary: Liveness of the render thread
+      security: [{}, {bearer: []}]
+      description: Public unless --public-health 0. Answered even over the connection limits.
       responses:
-        '200': {description: ok, content: {application/json: {schema: {type: object, properties: {status: {type: string}}}}}}
-        '503': {description: down}
+        '200': {description: ok, content: {application/json: {schema: {type: object, properties: {status: {type: string, enum: [ok]}}}}}}
+        '503': {description: 'status "draining" (SIGTERM received) or "down" (no render thread)'}
   /metrics:
     get:
       summary: Prometheus text exposition
+      description: Needs the token unless --public-metrics 1.
       responses:
         '200': {description: metrics, content: {text/plain: {schema: {type: string}}}}
+        '401': {$ref: '#/components/responses/Unauthorized'}
   /api/v1/sessions:
     get:
       summary: List sessions
@@ -158,6 +190,8 @@ paths:
           headers: {Location: {schema: {type: string}}}
           content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}
         '400': {$ref: '#/components/responses/Error'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '429': {$ref: '#/components/responses/Busy'}
         '503': {$ref: '#/components/responses/Busy'}
   /api/v1/sessions/{id}:
     parameters:
@@ -190,19 +224,39 @@ paths:
   /api/v1/stream:
     get:
       summary: WebSocket upgrade (see PROTOCOL.md)
+      description: >
+        Browsers pass the token as a second subprotocol, `Sec-WebSocket-Protocol: bodhi,
+        bodhi.bearer.<token>`; the server answers `bodhi` (never the token). Other clients may send
+        `Authorization: Bearer <token>`. Another token's session is 404.
       parameters:
         - {name: session, in: query, required: false, schema: {type: string}}
+        - {name: Sec-WebSocket-Protocol, in: header, required: false, schema: {type: string}}
       responses:
         '101': {description: Switching Protocols}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/Error'}
+        '429': {$ref: '#/components/responses/Busy'}
         '503': {$ref: '#/components/responses/Busy'}
 components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: One of the tokens in the server's --token-file (BODHI_TOKEN_FILE).
   responses:
+    Unauthorized:
+      description: unauthorized (no token, or not one of the server's)
+      headers: {WWW-Authenticate: {schema: {type: string, example: Bearer realm="bodhi"}}}
+      content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
+    Forbidden:
+      description: forbidden_origin (Origin neither the page's own nor --allow-origin) or forbidden_host (Host not a name of this loopback server)
+      content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
     Error:
       description: '{"error":{"code","message","field"}}'
       content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
     Busy:
-      description: Over a limit; retry later
+      description: "Over a limit, retry later: busy, too_many_sessions (503 server-wide, 429 per token), too_many_connections, shutting_down"
       headers: {Retry-After: {schema: {type: integer}}}
       content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
   schemas:

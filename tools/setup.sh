@@ -17,6 +17,7 @@ PACKAGES=(
   libglm-dev libopenexr-dev libturbojpeg0-dev libstb-dev libtinygltf-dev nlohmann-json3-dev
   libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev
   blender-data libirrlicht-doc chromium nginx-light
+  clang-14 libclang-rt-14-dev
 )
 
 deps() {

@@ -21,3 +21,11 @@ gtest_discover_tests(bodhi_server_timing_tests DISCOVERY_TIMEOUT 60
 add_test(NAME server_sigterm_drain
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/drain_test.py $<TARGET_FILE:bodhi_fake_serve>)
 set_tests_properties(server_sigterm_drain PROPERTIES TIMEOUT 60)
+
+# The short soak (tools/soak.py; the 10-minute one is in docs/security.md): 64 clients mixing
+# streams, REST renders, joins, resizes and abrupt disconnects; memory growth, errors, leaked fds.
+add_test(NAME server_soak_short
+  COMMAND python3 ${CMAKE_SOURCE_DIR}/tools/soak.py
+    --serve "$<TARGET_FILE:bodhi_fake_serve> serve" --clients 64 --duration 25
+    --max-rss-growth 0.10)
+set_tests_properties(server_soak_short PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
