@@ -651,17 +651,31 @@ private:
     bool mInFlight = false;
 };
 
-/// Over every limit, reserve included: answered without reading, so it costs one accept.
-void refuse(tcp::socket& socket) {
-    const std::string body =
-        errorJson(ApiError(503, "too_many_connections", "connection limit reached", {}, 1));
-    const std::string res =
-        "HTTP/1.1 503 Service Unavailable\r\nServer: bodhi\r\n"
-        "Content-Type: application/json\r\nRetry-After: 1\r\n"
-        "Connection: close\r\nContent-Length: " +
-        std::to_string(body.size()) + "\r\n\r\n" + body;
+/// Over every limit, reserve included: answered without waiting, so it costs one accept. A
+/// health check's request is usually in the socket by the time it is accepted (it waited in the
+/// backlog): that one is still answered.
+void refuse(tcp::socket& socket, bool healthy) {
     beast::error_code ec;
     socket.non_blocking(true, ec);
+    std::array<char, 64> peek{};
+    const std::size_t n = socket.read_some(net::buffer(peek), ec);
+    const bool health = std::string_view(peek.data(), n).starts_with("GET /api/v1/health ");
+    std::string res;
+    if (health) {
+        const std::string body = healthy ? R"({"status":"ok"})" : R"({"status":"draining"})";
+        res = std::string(healthy ? "HTTP/1.1 200 OK" : "HTTP/1.1 503 Service Unavailable") +
+              "\r\nServer: bodhi\r\nContent-Type: application/json\r\nConnection: close\r\n"
+              "Content-Length: " +
+              std::to_string(body.size()) + "\r\n\r\n" + body;
+    } else {
+        const std::string body =
+            errorJson(ApiError(503, "too_many_connections", "connection limit reached", {}, 1));
+        res =
+            "HTTP/1.1 503 Service Unavailable\r\nServer: bodhi\r\n"
+            "Content-Type: application/json\r\nRetry-After: 1\r\n"
+            "Connection: close\r\nContent-Length: " +
+            std::to_string(body.size()) + "\r\n\r\n" + body;
+    }
     socket.write_some(net::buffer(res), ec);  // a fresh socket's send buffer is empty
     socket.shutdown(tcp::socket::shutdown_both, ec);
     socket.close(ec);
@@ -739,7 +753,7 @@ void Listener::accept() {
         const auto admission = s.connections.admit(address);
         if (admission == ConnectionTracker::Admission::Refused) {
             ++s.metrics.connectionsRefused;
-            refuse(socket);
+            refuse(socket, s.service.running() && !s.service.draining());
             return self->accept();
         }
         auto slot = std::make_shared<ConnectionSlot>(s.connections, address, admission, s.metrics);

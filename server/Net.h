@@ -22,11 +22,12 @@ namespace bodhi::server {
 /// A connection over a limit is not refused at once: a small reserve of "probation" slots lets
 /// it send one request with a short deadline, and only GET /api/v1/health is answered there, so
 /// health checks keep working while idle connections fill the regular slots. Beyond the reserve,
-/// connections get a canned 503 and are closed.
+/// connections are answered at once from what they already sent (a health check: its status;
+/// anything else: 503) and closed.
 class ConnectionTracker {
 public:
     enum class Admission { Regular, Probation, Refused };
-    static constexpr int kProbationSlots = 256;
+    static constexpr int kProbationSlots = 1024;
 
     explicit ConnectionTracker(const ServerConfig& c) : mConfig(c) {}
     Admission admit(const std::string& address);
