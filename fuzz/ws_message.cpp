@@ -13,7 +13,9 @@ using namespace bodhi;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     auto& fs = fuzz::fuzzServer();
-    static const std::string id = fs.service->createSession(nullptr, 0.0).id;
+    // Small, so that the server's limits (FuzzServer: 64 px) accept it.
+    static const nlohmann::json small = {{"width", 32}, {"height", 32}};
+    static const std::string id = fs.service->createSession(&small, 0.0).id;
     const std::string_view text(reinterpret_cast<const char*>(data), size);
     const auto before = fs.service->session(id);
     if (!before) std::abort();

@@ -54,7 +54,7 @@ fuzz() {
 tests() {
   configure
   cmake --build "$BUILD" -j "$JOBS" --target bodhi_unit_tests bodhi_server_tests \
-    bodhi_server_timing_tests bodhi_loadtest_tests
+    bodhi_loadtest_tests
   # Timing tests compare frame rates: sanitizers slow everything, so they are left out here.
   (cd "$BUILD" && ctest --output-on-failure -j "${BODHI_TEST_JOBS:-2}" -LE timing \
     -R '^(Codec|Protocol|Rest|Stream|Serve|AutoQuality|Auth|Origin|Static|Limits|Fault|Drain|Loadtest|SessionPrefix)')
