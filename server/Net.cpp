@@ -35,7 +35,10 @@ constexpr std::uint32_t kHeaderLimit = 16 * 1024;
 /// A connection over a limit gets this long to send its one request.
 constexpr auto kProbationTimeout = std::chrono::seconds(1);
 /// How often a socket over --max-bytes-in-flight looks again whether its bytes drained.
+/// Doubling up to kFlightPollMax while it stays stalled: a thousand stalled sockets must not
+/// cost 200 thousand wake-ups a second.
 constexpr auto kFlightPoll = std::chrono::milliseconds(5);
+constexpr auto kFlightPollMax = std::chrono::milliseconds(200);
 
 std::chrono::steady_clock::duration seconds(double s) {
     return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -345,10 +348,13 @@ private:
             const int fd = beast::get_lowest_layer(*mWs).socket().native_handle();
             if (kernelOutQueue(fd) > mS.config.maxBytesInFlight) {
                 if (!mFlightArmed) {
-                    ++mFlightPauses;
-                    ++mS.metrics.wsFlightPauses;
+                    if (mFlightWait == kFlightPoll) {  // counted once a pause, not once a poll
+                        ++mFlightPauses;
+                        ++mS.metrics.wsFlightPauses;
+                    }
                     mFlightArmed = true;
-                    mFlightTimer->expires_after(kFlightPoll);
+                    mFlightTimer->expires_after(mFlightWait);
+                    mFlightWait = std::min(mFlightWait * 2, kFlightPollMax);
                     mFlightTimer->async_wait([self = shared_from_this()](beast::error_code) {
                         self->mFlightArmed = false;
                         self->pump();
@@ -356,6 +362,7 @@ private:
                 }
                 return;
             }
+            mFlightWait = kFlightPoll;
             mCurrent = std::move(mMailbox);
             mCurrentIndex = 0;
             mMailboxFull = false;
@@ -430,6 +437,7 @@ private:
     std::uint64_t mCoalesced = 0;
     bool mRateArmed = false;
     bool mFlightArmed = false;
+    std::chrono::milliseconds mFlightWait = kFlightPoll;
     std::uint64_t mFlightPauses = 0;
 
     // Strand-only state.
