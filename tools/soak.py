@@ -10,7 +10,7 @@ server's memory (RSS) growth, its open descriptors before and after, and every u
 The server is started by the script (on a free port, with limits raised for 64 local clients) so
 that its /proc entries can be read. Exit status 1 when a threshold is missed:
   --max-errors (0): answers other than the expected ones (2xx, 404 after a delete, 429/503 limits)
-  --max-rss-growth (0.05): RSS at the end vs after the warm-up third, as a fraction
+  --max-rss-growth (0.05): RSS at the end vs after the warm-up (--warmup-fraction), as a fraction
   --max-leaked-fds (0): open descriptors after every client left vs before the first came
 Standard library only (a minimal WebSocket client is below)."""
 import argparse
@@ -35,6 +35,8 @@ ap.add_argument("--duration", type=float, default=30)
 ap.add_argument("--max-errors", type=int, default=0)
 ap.add_argument("--max-rss-growth", type=float, default=0.05)
 ap.add_argument("--max-leaked-fds", type=int, default=0)
+ap.add_argument("--warmup-fraction", type=float, default=1 / 3,
+                help="RSS growth is measured from this fraction of the run to its end")
 ap.add_argument("--size", type=int, default=64, help="largest image side the clients ask for")
 ap.add_argument("--json", help="write the figures here")
 args = ap.parse_args()
@@ -266,7 +268,7 @@ rss_warm = None
 while time.time() - t0 < args.duration:
     time.sleep(min(1.0, args.duration / 30))
     samples.append((round(time.time() - t0, 1), rss_kb(), fds()))
-    if rss_warm is None and time.time() - t0 >= args.duration / 3:
+    if rss_warm is None and time.time() - t0 >= args.duration * args.warmup_fraction:
         rss_warm = rss_kb()
 stop.set()
 for t in threads:
