@@ -11,7 +11,8 @@ endif()
 
 option(BODHI_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(BODHI_BUILD_TESTS "Build the test suite" ON)
-option(BODHI_FUZZ "Build the libFuzzer targets in fuzz/ (clang; ASan + UBSan everywhere)" OFF)
+option(BODHI_SANITIZE "Build everything with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(BODHI_FUZZ "Build the libFuzzer targets in fuzz/ (clang; implies ASan + UBSan)" OFF)
 set(BODHI_ASSET_DIR "${CMAKE_SOURCE_DIR}/build-assets" CACHE PATH
     "Where tools/setup.sh put the default scene and skies (overridable at run time by BODHI_ASSETS)")
 
@@ -19,11 +20,19 @@ add_library(bodhi_warnings INTERFACE)
 target_compile_options(bodhi_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
 $<$<BOOL:${BODHI_WERROR}>:-Werror>)
 
-if(BODHI_FUZZ)
-  # Every library the fuzzers link is instrumented too, so an overrun inside them is caught.
-  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
+if(BODHI_SANITIZE OR BODHI_FUZZ)
+  # Any UB report fails the run instead of printing and carrying on. Fuzzers always get both:
+  # every library they link is instrumented too, so an overrun inside them is caught.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(BODHI_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "BODHI_FUZZ needs clang (tools/fuzz.sh sets CC/CXX to clang)")
+  endif()
+  # Coverage for libFuzzer in every library the fuzzers link; the runtime only in fuzz_* targets.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Threads REQUIRED)

@@ -32,6 +32,10 @@ struct DecodedImage {
     std::vector<std::uint8_t> rgba8;  ///< for JPEG/PNG
     std::vector<float> rgba32f;       ///< for EXR
 };
+/// Decoders refuse (CodecError) images with a side outside [1, kMaxDecodeSide] or more than
+/// kMaxDecodePixels pixels before allocating: a 30-byte header must not ask for gigabytes.
+inline constexpr int kMaxDecodeSide = 16384;
+inline constexpr std::int64_t kMaxDecodePixels = std::int64_t(8192) * 8192;
 /// Any libjpeg warning (corrupt data, a missing restart marker, extraneous bytes) is an error too,
 /// so a test can tell a valid stream from one the decoder merely survived.
 DecodedImage decodeJpeg(std::span<const std::uint8_t> bytes);

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <future>
 #include <random>
+#include <stdexcept>
+#include <utility>
 
 #include "protocol/Json.h"
 #include "protocol/Stream.h"
@@ -25,6 +27,19 @@ std::string errorText(const ApiError& e) {
     return j.dump();
 }
 
+/// What a renderer that threw instead of reporting in FrameImage.error is answered with.
+FrameImage failedFrame(std::exception_ptr e) {
+    FrameImage failed;
+    try {
+        std::rethrow_exception(e);
+    } catch (const std::exception& ex) {
+        failed.error = ex.what();
+    } catch (...) {
+        failed.error = "renderer threw";
+    }
+    return failed;
+}
+
 }  // namespace
 
 nlohmann::json toJson(const SessionInfo& s) {
@@ -37,8 +52,8 @@ nlohmann::json toJson(const SessionInfo& s) {
             {"owned_by_socket", s.ownedBySocket}};
 }
 
-RenderService::RenderService(const ServerConfig& config, RendererFactory factory,
-                             Metrics& metrics, EncodePool& pool)
+RenderService::RenderService(const ServerConfig& config, RendererFactory factory, Metrics& metrics,
+                             EncodePool& pool)
     : mConfig(config),
       mFactory(std::move(factory)),
       mMetrics(metrics),
@@ -54,7 +69,9 @@ RenderService::RenderService(const ServerConfig& config, RendererFactory factory
     mIdSalt = (std::uint64_t(rd()) << 32) ^ rd();
 }
 
-RenderService::~RenderService() { stop(); }
+RenderService::~RenderService() {
+    stop();
+}
 
 void RenderService::start() {
     std::promise<void> ready;
@@ -106,7 +123,32 @@ void RenderService::stop() {
         dropped.swap(mJobs);
         mRunning = false;
     }
+    // Every accepted render gets an answer: still queued means "not rendered" (503).
+    for (auto& job : dropped) {
+        RenderResult r;
+        r.error = std::make_exception_ptr(
+            ApiError(503, "shutting_down", "the server stopped before rendering this", {}, 5));
+        try {
+            job.done(std::move(r));
+        } catch (...) {
+        }
+    }
     for (auto& sink : ended) sink->sessionEnded();
+}
+
+void RenderService::beginDrain() {
+    std::lock_guard lock(mMutex);
+    mDraining = true;
+}
+
+bool RenderService::draining() const {
+    std::lock_guard lock(mMutex);
+    return mDraining;
+}
+
+bool RenderService::jobsIdle() const {
+    std::lock_guard lock(mMutex);
+    return mJobs.empty() && mJobsInFlight == 0;
 }
 
 bool RenderService::running() const {
@@ -117,11 +159,11 @@ bool RenderService::running() const {
 void RenderService::checkLimits(const FrameDesc& d) const {
     const int maxSide = std::min(mConfig.maxSize, mInfo.maxImageSide);
     if (d.width > maxSide)
-        throw ApiError(413, "too_large", "width over this server's limit of " +
-                                             std::to_string(maxSide), "width");
+        throw ApiError(413, "too_large",
+                       "width over this server's limit of " + std::to_string(maxSide), "width");
     if (d.height > maxSide)
-        throw ApiError(413, "too_large", "height over this server's limit of " +
-                                             std::to_string(maxSide), "height");
+        throw ApiError(413, "too_large",
+                       "height over this server's limit of " + std::to_string(maxSide), "height");
     // Every stage is a full-size readback: bound the pixels one frame may pull off the GPU.
     const double pixels = double(d.width) * d.height * double(d.stages.size());
     if (pixels > double(maxSide) * maxSide * 2.0)
@@ -134,10 +176,24 @@ void RenderService::checkLimits(const FrameDesc& d) const {
         throw ApiError(404, "unknown_scene", "unknown scene '" + d.scene + "'", "scene");
     if (!known(mInfo.skies, d.sky))
         throw ApiError(404, "unknown_sky", "unknown sky '" + d.sky + "'", "sky");
+    FrameDesc applied = d;
     try {
         mAutoQuality.check(d);
+        mAutoQuality.apply(applied);
     } catch (const protocol::AutoQualityUnavailable& e) {
         throw ApiError(503, "auto_quality_unavailable", e.what(), "quality");
+    }
+    // One request must not hold the render thread for seconds while cheap ones wait behind it.
+    const double cost =
+        renderCost({applied.width, applied.height, static_cast<int>(applied.stages.size()),
+                    applied.quality.shadowMapSize, applied.pointLights.count});
+    if (cost > mConfig.maxRenderCost) {
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "render cost %.0f over this server's budget of %.0f (megapixels x "
+                      "(shadow_map_size/1024)^2 x (point lights + 1))",
+                      cost, mConfig.maxRenderCost);
+        throw ApiError(413, "too_costly", buf);
     }
 }
 
@@ -153,6 +209,7 @@ void RenderService::renderOnce(FrameDesc desc, RenderDone done) {
     {
         std::lock_guard lock(mMutex);
         if (mStop || !mRunning) throw ApiError(503, "unavailable", "renderer not running", {}, 1);
+        if (mDraining) throw ApiError(503, "shutting_down", "the server is shutting down", {}, 5);
         if (mJobs.size() >= static_cast<std::size_t>(mConfig.maxRenderQueue))
             throw ApiError(503, "busy", "render queue full", {}, 1);
         mJobs.push_back({std::move(desc), std::move(done)});
@@ -170,20 +227,33 @@ std::string RenderService::newId() {
 }
 
 SessionInfo RenderService::createSession(const nlohmann::json* descPatch, double fps,
-                                         const FrameSink* owner) {
+                                         const FrameSink* owner, const std::string& ownerId) {
     FrameDesc desc;
     if (descPatch) protocol::applyPatch(desc, *descPatch);
     checkLimits(desc);
     std::lock_guard lock(mMutex);
+    if (mDraining) throw ApiError(503, "shutting_down", "the server is shutting down", {}, 5);
     if (mSessions.size() >= static_cast<std::size_t>(mConfig.maxSessions))
         throw ApiError(503, "too_many_sessions",
                        "session limit of " + std::to_string(mConfig.maxSessions) + " reached", {},
                        5);
+    if (!mConfig.tokens.empty()) {
+        // One token cannot take every session of the server.
+        const auto mine = std::count_if(mSessions.begin(), mSessions.end(), [&](const auto& kv) {
+            return kv.second->ownerId == ownerId;
+        });
+        if (mine >= mConfig.maxSessionsPerToken)
+            throw ApiError(429, "too_many_sessions",
+                           "this token already holds " + std::to_string(mine) +
+                               " sessions, the limit (--max-sessions-per-token)",
+                           {}, 5);
+    }
     auto s = std::make_shared<Session>();
     s->id = newId();
     s->desc = std::move(desc);
     s->fps = fps;
     s->owner = owner;
+    s->ownerId = ownerId;
     s->lastActive = Clock::now();
     mSessions[s->id] = s;
     return snapshot(*s);
@@ -198,6 +268,7 @@ SessionInfo RenderService::snapshot(const Session& s) const {
     i.framesRendered = s.framesRendered;
     for (const auto& w : s.sinks) i.watchers += w.expired() ? 0 : 1;
     i.ownedBySocket = s.owner != nullptr;
+    i.ownerId = s.ownerId;
     return i;
 }
 
@@ -265,7 +336,8 @@ void RenderService::attach(const std::string& id, std::weak_ptr<FrameSink> sink)
     {
         std::lock_guard lock(mMutex);
         auto it = mSessions.find(id);
-        if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
+        if (it == mSessions.end())
+            throw ApiError(404, "unknown_session", "no session '" + id + "'");
         it->second->sinks.push_back(std::move(sink));
         // The newcomer has nothing on screen yet: make the session due.
         ++it->second->version;
@@ -388,18 +460,37 @@ std::shared_ptr<FrameImage> RenderService::account(FrameImage frame) {
 void RenderService::submitJob(Job job) {
     const protocol::ImageFormat format = job.desc.format;
     const int quality = job.desc.jpegQuality;
-    const protocol::Stage stage = job.desc.stages.empty() ? protocol::Stage::Final
-                                                          : job.desc.stages.front();
+    const protocol::Stage stage =
+        job.desc.stages.empty() ? protocol::Stage::Final : job.desc.stages.front();
     const int w = job.desc.width, h = job.desc.height;
-    auto done = std::make_shared<RenderDone>(std::move(job.done));
-    mRenderer->submit(job.desc, [=, this](FrameImage frame) {
+    // Counted until answered, so a drain waits for the response and not just the render.
+    {
+        std::lock_guard lock(mMutex);
+        ++mJobsInFlight;
+    }
+    auto finish = [this, done = std::make_shared<RenderDone>(std::move(job.done))](RenderResult r) {
+        try {
+            (*done)(std::move(r));
+        } catch (...) {
+            // A completion must not take down the thread it runs on; it reports its own errors.
+        }
+        {
+            std::lock_guard lock(mMutex);
+            --mJobsInFlight;
+        }
+        mCv.notify_all();
+    };
+    // The renderer calls this once; `fired` keeps a submit() that throws after taking the frame
+    // from answering it twice.
+    auto fired = std::make_shared<bool>(false);
+    auto onFrame = [=, this](FrameImage frame) {
+        if (std::exchange(*fired, true)) return;
         auto image = account(std::move(frame));
         // Encoding runs on the pool: the render thread goes straight back to the GPU.
         const bool queued = mPool.post(EncodeLane::Rest, [=, this] {
             RenderResult r;
             try {
-                if (!image->ok())
-                    throw ApiError(500, "render_failed", image->error.substr(0, 512));
+                if (!image->ok()) throw ApiError(500, "render_failed", image->error.substr(0, 512));
                 const protocol::StageImage* st = nullptr;
                 for (const auto& s : image->stages)
                     if (s.stage == stage) st = &s;
@@ -417,16 +508,23 @@ void RenderService::submitJob(Job job) {
                 r.error = std::current_exception();
             }
             r.image = image;
-            (*done)(std::move(r));
+            finish(std::move(r));
         });
         if (!queued) {
             RenderResult r;
             r.image = image;
-            r.error = std::make_exception_ptr(
-                ApiError(503, "unavailable", "server stopping", {}, 1));
-            (*done)(std::move(r));
+            r.error =
+                std::make_exception_ptr(ApiError(503, "unavailable", "server stopping", {}, 1));
+            finish(std::move(r));
         }
-    });
+    };
+    try {
+        mRenderer->submit(job.desc, onFrame);
+    } catch (...) {
+        // submit() reports in FrameImage.error; a throw (a lost context) must still fail only
+        // this request, with a 500, and leave the render thread serving the others.
+        onFrame(failedFrame(std::current_exception()));
+    }
 }
 
 void RenderService::renderSession(const std::shared_ptr<Session>& s,
@@ -469,14 +567,20 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
         // Checked when the desc was accepted, and the table never changes: this cannot throw,
         // but a render thread must not die of it if it ever did.
         applyAutoQuality(desc);
-    } catch (const std::exception& e) {
-        FrameImage failed;
-        failed.error = e.what();
-        onFrame(std::move(failed));
+    } catch (...) {
+        onFrame(failedFrame(std::current_exception()));
         lock.lock();
         return;
     }
-    mRenderer->submit(desc, std::move(onFrame));
+    // As for stateless jobs: a throwing submit() fails this frame only, and exactly once.
+    auto fired = std::make_shared<bool>(false);
+    try {
+        mRenderer->submit(desc, [fired, onFrame](FrameImage frame) mutable {
+            if (!std::exchange(*fired, true)) onFrame(std::move(frame));
+        });
+    } catch (...) {
+        if (!std::exchange(*fired, true)) onFrame(failedFrame(std::current_exception()));
+    }
     lock.lock();
 }
 
@@ -505,8 +609,8 @@ void RenderService::encodeAndDeliver(std::string sessionId,
     base.readbackMs = static_cast<float>(image->readbackMs);
     base.renderCpuMs = static_cast<float>(image->cpuMs);
     base.serverTimeUs = static_cast<std::uint64_t>(
-        std::chrono::duration_cast<std::chrono::microseconds>(
-            Clock::now().time_since_epoch()).count());
+        std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
+            .count());
     try {
         frame->messages = mEncoder.messages(*image, format, jpegQuality, base, frame->bytes);
     } catch (const std::exception& e) {
@@ -528,8 +632,8 @@ void RenderService::expireIdle(Clock::time_point now) {
         std::chrono::duration<double>(mConfig.sessionIdleS));
     for (auto it = mSessions.begin(); it != mSessions.end();) {
         Session& s = *it->second;
-        const bool watched = std::any_of(s.sinks.begin(), s.sinks.end(),
-                                         [](const auto& w) { return !w.expired(); });
+        const bool watched =
+            std::any_of(s.sinks.begin(), s.sinks.end(), [](const auto& w) { return !w.expired(); });
         if (!watched && now - s.lastActive > idle)
             it = mSessions.erase(it);
         else

@@ -58,6 +58,7 @@ struct SessionInfo {
     std::uint64_t framesRendered = 0;
     std::size_t watchers = 0;
     bool ownedBySocket = false;
+    std::string ownerId;  ///< Request::owner of its creator; not in the JSON
 };
 nlohmann::json toJson(const SessionInfo& s);
 
@@ -99,14 +100,22 @@ public:
 
     /// Queues a stateless render of the desc's one stage; `done` runs on an encode thread (or,
     /// when the server is stopping, wherever the frame was dropped). Throws ApiError 503 when
-    /// the queue is full.
+    /// the queue is full or the server is draining. A job still queued at stop() gets a result
+    /// whose error is a 503: every accepted render is answered.
     void renderOnce(protocol::FrameDesc desc, RenderDone done);
     /// Whether JPEG frames' final stage is encoded by the renderer's GPU encoder.
     bool gpuJpeg() const { return mGpuJpeg; }
 
-    /// `descPatch` may be null (defaults). Throws ApiError 503 over the session limit.
+    /// SIGTERM: new renders and sessions get 503 from now on; queued work carries on.
+    void beginDrain();
+    bool draining() const;
+    /// No stateless render queued or running.
+    bool jobsIdle() const;
+
+    /// `descPatch` may be null (defaults). Throws ApiError 503 over the session limit (of all,
+    /// or, with tokens configured, of `ownerId`'s).
     SessionInfo createSession(const nlohmann::json* descPatch, double fps,
-                              const FrameSink* owner = nullptr);
+                              const FrameSink* owner = nullptr, const std::string& ownerId = {});
     std::optional<SessionInfo> session(const std::string& id) const;
     std::vector<SessionInfo> sessions() const;
     std::size_t sessionCount() const;
@@ -137,6 +146,7 @@ private:
         std::uint64_t framesRendered = 0;
         std::vector<std::weak_ptr<FrameSink>> sinks;
         const FrameSink* owner = nullptr;
+        std::string ownerId;
     };
     struct Job {
         protocol::FrameDesc desc;
@@ -172,6 +182,8 @@ private:
     std::deque<Job> mJobs;
     std::string mLastSession;  ///< round-robin cursor
     bool mPreferJob = false;
+    int mJobsInFlight = 0;  ///< stateless renders submitted and not yet answered
+    bool mDraining = false;
     bool mStop = false;
     bool mRunning = false;
     std::uint64_t mNextFrameId = 1;

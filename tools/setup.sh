@@ -17,7 +17,7 @@ PACKAGES=(
   libglm-dev libopenexr-dev libturbojpeg0-dev libstb-dev libtinygltf-dev nlohmann-json3-dev
   libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev libmeshoptimizer-dev
   blender-data libirrlicht-doc chromium nginx-light
-  assimp-testmodels clang libclang-rt-14-dev
+  assimp-testmodels clang clang-14 libclang-rt-14-dev
 )
 
 deps() {

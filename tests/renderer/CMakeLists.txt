@@ -21,7 +21,7 @@ gtest_discover_tests(bodhi_golden_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 
 # The loader's libFuzzer target (fuzz/gltf_fuzz.cpp), built by clang with ASan + UBSan in its own
 # folder and run for 30 s over the seed corpus; skipped (77) where clang/libFuzzer are missing.
 add_test(NAME GltfFuzz.TheLoaderSurvivesThirtySecondsOfLibFuzzer
-         COMMAND ${CMAKE_SOURCE_DIR}/tools/fuzz.sh 30 fuzz_gltf)
+         COMMAND ${CMAKE_SOURCE_DIR}/tools/fuzz.sh fuzz 30 fuzz_gltf)
 set_tests_properties(GltfFuzz.TheLoaderSurvivesThirtySecondsOfLibFuzzer PROPERTIES
     SKIP_RETURN_CODE 77 TIMEOUT 600
     ENVIRONMENT "BODHI_FUZZ_BUILD_DIR=${CMAKE_BINARY_DIR}/fuzz-build")

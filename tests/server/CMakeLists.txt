@@ -4,8 +4,8 @@ set(BODHI_SERVER_TEST_LIBS
   bodhi_server bodhi_protocol bodhi_codec PkgConfig::HTTPLIB Boost::headers Threads::Threads
   bodhi_warnings GTest::gtest_main)
 
-add_executable(bodhi_server_tests AutoQualityTest.cpp EncodePoolTest.cpp ProtocolTest.cpp RestTest.cpp
-  SceneApiTest.cpp StreamTest.cpp)
+add_executable(bodhi_server_tests AutoQualityTest.cpp EncodePoolTest.cpp ProtocolTest.cpp
+  RestTest.cpp SceneApiTest.cpp SecurityTest.cpp StreamTest.cpp)
 target_link_libraries(bodhi_server_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
@@ -16,3 +16,18 @@ target_link_libraries(bodhi_server_timing_tests PRIVATE ${BODHI_SERVER_TEST_LIBS
 target_compile_definitions(bodhi_server_timing_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_timing_tests DISCOVERY_TIMEOUT 60
   PROPERTIES TIMEOUT 60 RUN_SERIAL TRUE LABELS timing)
+
+# SIGTERM drain of a real serve process (bodhi_fake_serve, from tests/loadtest).
+add_test(NAME server_sigterm_drain
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/drain_test.py $<TARGET_FILE:bodhi_fake_serve>)
+set_tests_properties(server_sigterm_drain PROPERTIES TIMEOUT 60)
+
+# The short soak (tools/soak.py; the 10-minute one is in docs/security.md): 64 clients mixing
+# streams, REST renders, joins, resizes and abrupt disconnects; errors, leaked fds, sessions left.
+# 25 s on a loaded 2-core machine is still allocator warm-up (RSS doubled once with load 12, grew
+# 0.45 % with less), so here RSS only catches gross leaks; the 10-minute run holds it to 5 %.
+add_test(NAME server_soak_short
+  COMMAND python3 ${CMAKE_SOURCE_DIR}/tools/soak.py
+    --serve "$<TARGET_FILE:bodhi_fake_serve> serve" --clients 64 --duration 25
+    --warmup-fraction 0.5 --max-rss-growth 1.0)
+set_tests_properties(server_soak_short PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
