@@ -141,7 +141,7 @@ int main(int argc, char** argv) try {
     stone.heightToRoughness = 0.35f;
     sc.materials = {dragonMat, stone};
     auto add = [&](const std::vector<Vertex>& v, const std::vector<uint32_t>& idx, int material) {
-        bodhi::scene::Mesh mesh{uint32_t(sc.indices.size()), uint32_t(idx.size()), material};
+        bodhi::scene::Mesh mesh{uint32_t(sc.indices.size()), uint32_t(idx.size()), material, {}};
         auto base = uint32_t(sc.vertices.size());
         sc.vertices.insert(sc.vertices.end(), v.begin(), v.end());
         for (auto i : idx) sc.indices.push_back(base + i);

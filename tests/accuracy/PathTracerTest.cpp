@@ -36,7 +36,7 @@ scene::Scene withMaterial(scene::Scene s, float roughness, float f0) {
     m.roughness = roughness;
     m.f0 = f0;
     s.materials.push_back(m);
-    s.meshes.push_back({0, std::uint32_t(s.indices.size()), 0});
+    s.meshes.push_back({0, std::uint32_t(s.indices.size()), 0, {}});
     return s;
 }
 
