@@ -42,7 +42,7 @@ const char* kUsage = R"(usage: bodhi render [options]
   --ssao-blur-taps N --no-edge-blur --no-parallax
   --ssao-method crytek|gtao
   --fragment              run screen passes as fragment shaders instead of compute
-  --lod-pixels X          level of detail: target triangle area in pixels (default 1, 0 = full)
+  --lod-pixels X          level of detail: target triangle area in pixels (default 0 = full)
   --raster auto|compute|hardware
                           who rasterises the G-buffer and shadow map (auto: compute where
                           the GPU has 64-bit atomics, else the raster units)

@@ -76,7 +76,10 @@ struct Quality {
     Raster raster = Raster::Auto;  ///< who rasterises the G-buffer and the shadow map
     /// Level of detail: each mesh drawn at the coarsest level whose triangles average at most
     /// this many pixels (and whose error stays under half a pixel), [0, 64]; 0 = full detail.
-    float lodPixels = 1.0f;
+    /// Off by default: at 1 px the position error is bounded but the interpolated normals of
+    /// the coarser levels moved the AO and shadow guards past their bounds (0.106 / 0.050 MAE
+    /// at 256x144); a default waits for its accuracy sweep against the reference.
+    float lodPixels = 0.0f;
 };
 
 struct FrameDesc {

@@ -375,7 +375,7 @@ components:
         parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04}
         compute_passes: {type: boolean, default: true}
         raster: {type: string, enum: [auto, compute, hardware], default: auto}
-        lod_pixels: {type: number, minimum: 0, maximum: 64, default: 1}
+        lod_pixels: {type: number, minimum: 0, maximum: 64, default: 0}
         ssao_method: {type: string, enum: [gtao, crytek], default: gtao}
     Session:
       type: object
