@@ -89,11 +89,12 @@ fuzz() {
 
 tests() {
   configure
-  cmake --build "$BUILD" -j "$JOBS" --target bodhi_unit_tests bodhi_server_tests \
-    bodhi_loadtest_tests
+  # Not the load tester: its client is C++20 coroutines over Boost.Asio, which clang 14 cannot
+  # build against Debian 12's libstdc++ (no std::coroutine_traits for it); GCC builds it as usual.
+  cmake --build "$BUILD" -j "$JOBS" --target bodhi_unit_tests bodhi_server_tests
   # Timing tests compare frame rates: sanitizers slow everything, so they are left out here.
   local suites='Codec|Protocol|Rest|Stream|Serve|AutoQuality|EncodePool|SceneApi|SceneLimitFlags'
-  suites+='|Auth|Origin|Static|Limits|Fault|Drain|Loadtest|SessionPrefix'
+  suites+='|Auth|Origin|Static|Limits|Fault|Drain|SessionPrefix'
   (cd "$BUILD" && ctest --output-on-failure -j "${BODHI_TEST_JOBS:-2}" -LE timing -R "^($suites)")
 }
 
