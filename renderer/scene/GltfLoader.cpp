@@ -262,6 +262,66 @@ bool insideFolder(const fs::path& root, const fs::path& p) {
 
 // Checks what tinygltf would otherwise discover late or report misleadingly; returns the bytes of
 // external files the scene will read.
+// Bytes a buffer really holds (not what it declares): the GLB's BIN chunk, a data: URI's payload
+// or the file beside the scene. -1: unknown here (tinygltf then checks it).
+std::int64_t bufferBytes(const json& b, std::size_t index, const std::vector<char>* glb,
+                         const fs::path& root) {
+    if (!b.contains("uri")) {
+        if (index != 0 || !glb || glb->size() < 20) return 0;
+        std::uint32_t jsonLen = 0, binLen = 0;
+        std::memcpy(&jsonLen, glb->data() + 12, 4);
+        std::uint64_t at = 20 + std::uint64_t(jsonLen);
+        if (at + 8 > glb->size()) return 0;
+        std::memcpy(&binLen, glb->data() + at, 4);
+        return std::int64_t(std::min<std::uint64_t>(binLen, glb->size() - at - 8));
+    }
+    const std::string uri = b["uri"];
+    if (uri.rfind("data:", 0) == 0) {
+        std::size_t comma = uri.find(',');
+        return comma == std::string::npos ? 0 : std::int64_t((uri.size() - comma - 1) / 4 * 3);
+    }
+    std::error_code ec;
+    auto n = fs::file_size(root / fs::path(uriDecode(uri)), ec);
+    return ec ? -1 : std::int64_t(n);
+}
+
+// Images in a bufferView reach the image decoder inside tinygltf, before the accessor checks: their
+// ranges are checked here against what the buffer really holds (a fuzzer found a PNG in a
+// bufferView that claimed more bytes than its GLB chunk had: the decoder read past the end).
+void checkImageViews(const std::string& path, const json& j, const std::vector<char>* glb,
+                     const fs::path& root) {
+    if (!j.contains("images")) return;
+    const json empty = json::array();
+    const json& views = j.contains("bufferViews") ? j["bufferViews"] : empty;
+    const json& buffers = j.contains("buffers") ? j["buffers"] : empty;
+    for (std::size_t i = 0; i < j["images"].size(); ++i) {
+        const auto& img = j["images"][i];
+        if (!img.is_object() || !img.contains("bufferView")) continue;
+        const std::string el = "images[" + std::to_string(i) + "]";
+        const auto bvIndex = img["bufferView"].get<std::int64_t>();
+        if (bvIndex < 0 || bvIndex >= std::int64_t(views.size()))
+            fail(path, el + " names a missing bufferView");
+        const auto& bv = views[std::size_t(bvIndex)];
+        const std::string bvName = "bufferViews[" + std::to_string(bvIndex) + "]";
+        const auto bIndex = bv.value("buffer", std::int64_t(-1));
+        if (bIndex < 0 || bIndex >= std::int64_t(buffers.size()))
+            fail(path, bvName + " names a missing buffer");
+        const std::uint64_t off = bv.value("byteOffset", std::uint64_t(0));
+        const std::uint64_t len = bv.value("byteLength", std::uint64_t(0));
+        const auto& buf = buffers[std::size_t(bIndex)];
+        std::uint64_t end = 0;
+        const std::uint64_t declared = buf.value("byteLength", std::uint64_t(0));
+        const std::int64_t held = bufferBytes(buf, std::size_t(bIndex), glb, root);
+        if (__builtin_add_overflow(off, len, &end) || end > declared ||
+            (held >= 0 && end > std::uint64_t(held)))
+            fail(path, el + " lies in " + bvName + " (offset " + std::to_string(off) + ", " +
+                           std::to_string(len) + " bytes), past the end of buffers[" +
+                           std::to_string(bIndex) + "] (" +
+                           std::to_string(held >= 0 ? std::min<std::uint64_t>(declared, std::uint64_t(held)) : declared) +
+                           " bytes)");
+    }
+}
+
 std::uint64_t preflight(const std::string& path, const json& j, const fs::path& root) {
     if (!j.is_object()) fail(path, "not a loadable glTF 2.0 file: the top level is not an object");
     // Required extensions first: a file for another renderer is refused by what it needs.
@@ -688,6 +748,7 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
     std::uint64_t external = 0;
     try {
         external = preflight(path, j, root);
+        checkImageViews(path, j, binary ? &bytes : nullptr, root);
     } catch (const json::exception& e) {  // a shape checkTypes does not cover
         fail(path, std::string("not a loadable glTF 2.0 file: ") + e.what());
     }

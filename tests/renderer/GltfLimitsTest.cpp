@@ -444,3 +444,10 @@ TEST(GltfLimits, TextureTransformFollowsTheExtensionsMatrix) {
     EXPECT_NEAR(uv.y, -2.0f, 1e-5f);
     EXPECT_TRUE(scene::UvTransform{}.identity());
 }
+
+// Found by fuzz_gltf under ASan: a GLB whose image bufferView claims more bytes than the BIN chunk
+// holds made the PNG decoder (inside tinygltf's image callback) read past the buffer.
+TEST(GltfLimits, AnImageBufferViewPastTheBinChunkIsRefusedBeforeDecoding) {
+    const std::string path = std::string(BODHI_TEST_DATA_DIR) + "/fuzz_image_view_past_bin.glb";
+    expectRefused(path, {"images[0]", "past the end of buffers[0]"});
+}
