@@ -107,9 +107,10 @@ TEST(StreamTiming, ANonReaderStopsRenderingAfterItsBytesInFlight) {
     const int rendered = s["frames_rendered"];
     RecordProperty("rendered", rendered);
     // The first frames fill the allowance (one may exceed it on its own), one waits in the
-    // mailbox, one may be encoding: without the bound, ~90 frames render in 1.5 s at 60 fps,
-    // and the kernel takes a dozen or more before it pushes back.
-    EXPECT_LE(rendered, 6);
+    // mailbox, one may be encoding, and with frames in flight in the renderer (submit/poll) a
+    // few already submitted when the bound trips still complete: without the bound, ~90 frames
+    // render in 1.5 s at 60 fps (82 measured), and the kernel takes a dozen or more first.
+    EXPECT_LE(rendered, 10);
     EXPECT_GE(rendered, 1);
     const std::string metrics = cli.Get("/metrics")->body;
     EXPECT_EQ(metrics.find("bodhi_ws_flight_pauses_total 0"), std::string::npos) << metrics;
