@@ -1,5 +1,5 @@
 #pragma once
-// Small glTF scenes built where each approximation is known to break (PIPELINE.md, "Where the
+// Small glTF scenes built where each approximation is known to break (docs/accuracy.md, "Where the
 // methods fail"), written as .glb so the renderer and the reference load them like any scene.
 #include <string>
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-// The ten buffer stages of ../shared/docs/PIPELINE.md, in pipeline order. Shared by every layer:
+// The ten buffer stages (docs/stages.md), in pipeline order. Shared by every layer:
 // a client names a stage, the server routes it, the renderer produces it.
 #include <array>
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// The frame, in the order of PIPELINE.md's table. Runs only the passes the asked stages need.
+// The frame, in the order of the stage table (docs/stages.md). Runs only the passes the asked stages need.
 #include <bitset>
 #include <memory>
 #include <string>

@@ -1,7 +1,7 @@
 #pragma once
 // A full-screen pass written once in GLSL as `vec4 shade(ivec2)` and run either as a compute
 // shader or as a fragment shader over one triangle, so the two can be timed against each other
-// (PIPELINE.md: compute was ~27x faster on an H100). Owns its output target.
+// (docs/benchmarks.md: compute was 10-24x faster per pass on an H100). Owns its output target.
 #include <map>
 #include <string>
 #include <string_view>

@@ -53,7 +53,7 @@ BODHI_FN float shadowVisibility(vec4 moments, float t, vec4 params) {
 }
 
 // Cook-Torrance with Beckmann D, Schlick F and the Cook-Torrance geometric term, guarded as
-// PIPELINE.md asks: clamped dots, N.V = |n.v| + 1e-5f, roughness >= 0.045f, result <= fp16 max.
+// Guards (as Filament uses them): clamped dots, N.V = |n.v| + 1e-5f, roughness >= 0.045f, result <= fp16 max.
 BODHI_FN float beckmannD(float NdotH, float roughness) {
     float m2 = roughness * roughness;
     float c2 = max(NdotH * NdotH, 1e-4f);  // 0/0 at N.H = 0 avoided: exp term underflows to 0

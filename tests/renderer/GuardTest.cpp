@@ -1,4 +1,4 @@
-// Where the methods are known to fail (PIPELINE.md), measured: VSM light bleeding under stacked
+// Where the methods are known to fail (docs/accuracy.md), measured: VSM light bleeding under stacked
 // occluders, SSAO halos at depth discontinuities and self-occlusion on flat surfaces.
 #include <gtest/gtest.h>
 
