@@ -3,134 +3,168 @@
 namespace bodhi::render {
 using protocol::Stage;
 
-namespace {
-constexpr std::size_t idx(Stage s) {
-    return static_cast<std::size_t>(s);
-}
-}  // namespace
-
-StageSet withDependencies(StageSet w) {
-    // Walk from the last stage back: each stage adds what it reads.
-    if (w[idx(Stage::Final)]) w.set(idx(Stage::Composite)).set(idx(Stage::Ssao));
-    if (w[idx(Stage::Composite)])
-        w.set(idx(Stage::Diffuse))
-            .set(idx(Stage::Specular))
-            .set(idx(Stage::Reflection))
-            .set(idx(Stage::Shadow));
-    if (w[idx(Stage::Specular)]) w.set(idx(Stage::Shadow));
-    if (w[idx(Stage::Shadow)]) w.set(idx(Stage::ShadowMoments));
-    if ((w & ~StageSet().set(idx(Stage::ShadowMoments))).any())
-        w.set(idx(Stage::Depth)).set(idx(Stage::Normals));
-    return w;
-}
-
 Pipeline::Pipeline()
     : mFrameUbo(gl::Buffer::create(sizeof(gpu::FrameUniforms))),
-      mShadow("shadow", "shadow.glsl", GL_RGBA16F),
-      mDiffuse("diffuse", "diffuse.glsl", GL_RGBA16F),
-      mSpecular("specular", "specular.glsl", GL_RGBA16F),
-      mReflection("reflection", "reflection.glsl", GL_RGBA16F),
-      mComposite("composite", "composite.glsl", GL_RGBA16F),
-      mSsaoRaw("ssao", "ssao.glsl", GL_RGBA16F),
-      mSsao("ssao_blur", "ssao_blur.glsl", GL_RGBA16F),
-      mGrade("post_grade", "post_grade.glsl", GL_RGBA16F),
-      mFinal("final", "post_edge.glsl", GL_RGBA8, true),
+      mShadow(passInfo(PassId::Shadow), GL_RGBA16F),
+      mDiffuse(passInfo(PassId::Diffuse), GL_RGBA16F),
+      mSpecular(passInfo(PassId::Specular), GL_RGBA16F),
+      mReflection(passInfo(PassId::Reflection), GL_RGBA16F),
+      mComposite(passInfo(PassId::Composite), GL_RGBA16F),
+      mSsaoRaw(passInfo(PassId::SsaoRaw), GL_RGBA16F),
+      mSsao(passInfo(PassId::Ssao), GL_RGBA16F),
+      mGrade(passInfo(PassId::PostGrade), GL_RGBA16F),
+      mFinal(passInfo(PassId::Final), GL_RGBA8, true),
       mView("view", "view.glsl", GL_RGBA8, true) {
     auto noise = ssaoNoise();
     mNoise = gl::Texture::create2D(GL_RG16F, gpu::kNoiseSize, gpu::kNoiseSize);
     mNoise.setFilter(GL_NEAREST, GL_NEAREST);
-    glTextureSubImage2D(mNoise.get(), 0, 0, 0, gpu::kNoiseSize, gpu::kNoiseSize, GL_RG, GL_FLOAT,
-                        noise.data());
+    mNoise.upload(noise.data(), GL_RG, GL_FLOAT);
 }
 
-void Pipeline::bindInputs(const gl::Texture& skyCube) {
-    glBindBufferBase(GL_UNIFORM_BUFFER, gpu::kUboFrame, mFrameUbo.get());
-    glBindTextureUnit(gpu::kTexDepth, mGBuffer.depth().get());
-    glBindTextureUnit(gpu::kTexNormals, mGBuffer.normals().get());
-    glBindTextureUnit(gpu::kTexAlbedo, mGBuffer.albedo().get());
-    glBindTextureUnit(gpu::kTexShadowMoments, mMoments.moments().get());
-    glBindTextureUnit(gpu::kTexShadow, mShadow.output().get());
-    glBindTextureUnit(gpu::kTexSky, skyCube.get());
-    glBindTextureUnit(gpu::kTexSsao, mSsao.output().get());
-    glBindTextureUnit(gpu::kTexDiffuse, mDiffuse.output().get());
-    glBindTextureUnit(gpu::kTexSpecular, mSpecular.output().get());
-    glBindTextureUnit(gpu::kTexReflection, mReflection.output().get());
-    glBindTextureUnit(gpu::kTexComposite, mComposite.output().get());
-    glBindTextureUnit(gpu::kTexNoise, mNoise.get());
+const gl::Texture& Pipeline::texture(Resource r, const gl::Texture& skyCube) const {
+    switch (r) {
+        case Resource::Depth:
+            return mGBuffer.depth();
+        case Resource::Normals:
+            return mGBuffer.normals();
+        case Resource::Albedo:
+            return mGBuffer.albedo();
+        case Resource::ShadowMoments:
+            return mMoments.moments();
+        case Resource::Shadow:
+            return mShadow.output();
+        case Resource::Diffuse:
+            return mDiffuse.output();
+        case Resource::Specular:
+            return mSpecular.output();
+        case Resource::Reflection:
+            return mReflection.output();
+        case Resource::Composite:
+            return mComposite.output();
+        case Resource::SsaoRaw:
+            return mSsaoRaw.output();
+        case Resource::Ssao:
+            return mSsao.output();
+        case Resource::Graded:
+            return mGrade.output();
+        case Resource::Final:
+            return mFinal.output();
+        case Resource::Sky:
+            return skyCube;
+        case Resource::Noise:
+            return mNoise;
+        case Resource::LightTiles:
+            break;  // storage buffers, bound by bindReads
+    }
+    return mFinal.output();
 }
 
-void Pipeline::execute(const FrameSetup& setup, const SceneGpu& scene, const gl::Texture& skyCube,
-                       int width, int height, int shadowMapSize, bool compute, bool computeRaster,
-                       StageSet wanted, gl::GpuTimer& timer) {
-    StageSet need = withDependencies(wanted);
-    mGBuffer.resize(width, height);
-    mMoments.resize(shadowMapSize);
-    mLightCull.resize(width, height);
+void Pipeline::bindReads(Resources reads, const gl::Texture& skyCube) {
+    for (std::size_t i = 0; i < kResourceCount; ++i) {
+        const auto r = static_cast<Resource>(i);
+        if (!reads.has(r)) continue;
+        if (r == Resource::LightTiles)
+            mLightCull.bindBuffers();
+        else
+            gl::bindTexture(textureUnit(r), texture(r, skyCube));
+    }
+}
+
+void Pipeline::resize(const FrameContext& f) {
+    mGBuffer.resize(f.width, f.height);
+    mMoments.resize(f.shadowMapSize);
+    mLightCull.resize(f.width, f.height);
     for (ScreenPass* p : {&mShadow, &mDiffuse, &mSpecular, &mReflection, &mComposite, &mSsaoRaw,
                           &mSsao, &mGrade, &mFinal, &mView})
-        p->resize(width, height);
-    gpu::FrameUniforms u = setup.uniforms;
+        p->resize(f.width, f.height);
+}
+
+bool Pipeline::momentsCurrent(const FrameContext& f, const std::vector<int>& lightLevels) {
+    MomentsKey key{f.scene.generation(), f.shadowMapSize, f.setup.uniforms.lightViewProj,
+                   f.computeRaster, lightLevels};
+    const bool current = mCacheMoments && key == mMomentsKey;
+    mMomentsKey = std::move(key);
+    return current;
+}
+
+void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& cameraLevels,
+                   const std::vector<int>& lightLevels) {
+    const bool compute = f.computePasses;
+    switch (pass) {
+        case PassId::GBuffer:
+            if (f.computeRaster)
+                mGBuffer.executeCompute(f.scene, cameraLevels, f.setup.uniforms.viewProj, mRaster);
+            else
+                mGBuffer.execute(f.scene, cameraLevels);
+            break;
+        case PassId::ShadowMoments:
+            if (f.computeRaster)
+                mMoments.executeCompute(f.scene, lightLevels, f.setup.uniforms.lightViewProj,
+                                        f.setup.shadowDepthMap, mRaster);
+            else
+                mMoments.execute(f.scene, lightLevels);
+            break;
+        case PassId::LightCull:
+            mLightCull.upload(f.setup.lights);
+            mLightCull.execute();
+            break;
+        case PassId::Shadow:
+            mShadow.execute(compute);
+            break;
+        case PassId::Diffuse:
+            mDiffuse.execute(compute);
+            break;
+        case PassId::Specular:
+            mSpecular.execute(compute);
+            break;
+        case PassId::Reflection:
+            mReflection.execute(compute);
+            break;
+        case PassId::Composite:
+            mComposite.execute(compute);
+            break;
+        case PassId::SsaoRaw:
+            mSsaoRaw.execute(compute);
+            break;
+        case PassId::Ssao:
+            mSsao.execute(compute);
+            break;
+        case PassId::PostGrade:
+            mGrade.execute(compute);
+            break;
+        case PassId::Final:
+            mFinal.execute(compute);
+            break;
+    }
+}
+
+void Pipeline::execute(const FrameContext& f) {
+    const PassSet passes = passesFor(f.wanted);
+    resize(f);
+    gpu::FrameUniforms u = f.setup.uniforms;
     u.lightInfo.y = mLightCull.tilesX();
     u.lightInfo.z = mLightCull.tilesY();
     mFrameUbo.upload(&u, sizeof(u));
-    bindInputs(skyCube);
+    gl::bindUniformBlock(gpu::kUboFrame, mFrameUbo);
 
-    auto run = [&](const char* name, auto&& fn) {
-        timer.begin(name);
-        fn();
-        timer.end();
-    };
     // Levels of detail: triangles near the target area in pixels, for the camera and the map.
-    const std::vector<int> cameraLevels = scene.lodLevels(setup.cameraLod, setup.lodPixels);
-    const std::vector<int> lightLevels = scene.lodLevels(setup.lightLod, setup.lodPixels);
+    const std::vector<int> cameraLevels = f.scene.lodLevels(f.setup.cameraLod, f.setup.lodPixels);
+    const std::vector<int> lightLevels = f.scene.lodLevels(f.setup.lightLod, f.setup.lodPixels);
     mTrianglesDrawn = 0;
-    for (const auto& r : scene.ranges(cameraLevels)) mTrianglesDrawn += r.count;
-    if (need[idx(Stage::Depth)]) {
-        run("gbuffer", [&] {
-            if (computeRaster)
-                mGBuffer.executeCompute(scene, cameraLevels, setup.uniforms.viewProj, mRaster);
-            else
-                mGBuffer.execute(scene, cameraLevels);
-        });
-        // The depth target differs between the paths: later passes read the one just written.
-        glBindTextureUnit(gpu::kTexDepth, mGBuffer.depth().get());
-    }
+    if (passes[static_cast<std::size_t>(PassId::GBuffer)])
+        for (const auto& r : f.scene.ranges(cameraLevels)) mTrianglesDrawn += r.count;
     mMomentsReused = false;
-    if (need[idx(Stage::ShadowMoments)]) {
-        MomentsKey key{scene.generation(), shadowMapSize, setup.uniforms.lightViewProj,
-                       computeRaster, lightLevels};
-        if (mCacheMoments && key == mMomentsKey) {
+    for (const PassInfo& p : kPasses) {
+        if (!passes[static_cast<std::size_t>(p.id)]) continue;
+        // The shadow moments depend on the scene, the light and the map size, not the camera.
+        if (p.id == PassId::ShadowMoments && momentsCurrent(f, lightLevels)) {
             mMomentsReused = true;
-        } else {
-            run("shadow_moments", [&] {
-                if (computeRaster)
-                    mMoments.executeCompute(scene, lightLevels, setup.uniforms.lightViewProj,
-                                            setup.shadowDepthMap, mRaster);
-                else
-                    mMoments.execute(scene, lightLevels);
-            });
-            mMomentsKey = key;
+            continue;
         }
-    }
-    if (need[idx(Stage::Shadow)]) run("shadow", [&] { mShadow.execute(compute); });
-    if (need[idx(Stage::Diffuse)]) run("diffuse", [&] { mDiffuse.execute(compute); });
-    if (need[idx(Stage::Specular)]) run("specular", [&] { mSpecular.execute(compute); });
-    if (need[idx(Stage::Reflection)]) run("reflection", [&] { mReflection.execute(compute); });
-    if (need[idx(Stage::Composite)]) {
-        mLightCull.upload(setup.lights);
-        run("light_cull", [&] { mLightCull.execute(); });
-        mLightCull.bindBuffers();
-        run("composite", [&] { mComposite.execute(compute); });
-    }
-    if (need[idx(Stage::Ssao)]) {
-        run("ssao", [&] { mSsaoRaw.execute(compute); });
-        glBindTextureUnit(gpu::kTexInput, mSsaoRaw.output().get());
-        run("ssao_blur", [&] { mSsao.execute(compute); });
-    }
-    if (need[idx(Stage::Final)]) {
-        run("post_grade", [&] { mGrade.execute(compute); });
-        glBindTextureUnit(gpu::kTexInput, mGrade.output().get());
-        run("final", [&] { mFinal.execute(compute); });
+        bindReads(p.reads, f.skyCube);
+        f.timer.begin(std::string(p.name));
+        run(p.id, f, cameraLevels, lightLevels);
+        f.timer.end();
     }
 }
 
@@ -180,7 +214,9 @@ const gl::Texture& Pipeline::displayView(Stage s, bool compute, gl::GpuTimer& ti
         default:
             break;
     }
-    glBindTextureUnit(gpu::kTexInput, stageBuffer(s).get());
+    // The view reads the stage at its generic input and the depth (to tell sky from surface).
+    bindReads({Resource::Depth}, mNoise);
+    gl::bindTexture(gpu::kTexInput, stageBuffer(s));
     timer.begin("view");
     mView.setInt("uMode", mode);
     mView.execute(compute);

@@ -1,11 +1,12 @@
 #pragma once
-// The frame, in the order of the stage table (docs/stages.md). Runs only the passes the asked stages need.
-#include <bitset>
+// The frame: runs the rows of the pass table (FrameGraph.h) that the asked stages need, in order,
+// binding to each pass exactly what its row says it reads.
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "protocol/Stage.h"
+#include "renderer/FrameGraph.h"
 #include "renderer/FrameSetup.h"
 #include "renderer/SceneGpu.h"
 #include "renderer/gl/Gl.h"
@@ -17,19 +18,23 @@
 
 namespace bodhi::render {
 
-using StageSet = std::bitset<protocol::kStageCount>;
-
-/// Adds every stage the given stages are computed from.
-StageSet withDependencies(StageSet wanted);
+/// Everything one frame's passes need.
+struct FrameContext {
+    const FrameSetup& setup;
+    const SceneGpu& scene;
+    const gl::Texture& skyCube;
+    int width = 0, height = 0, shadowMapSize = 0;
+    bool computePasses = true;   ///< screen passes as compute (else fragment) shaders
+    bool computeRaster = false;  ///< the G-buffer and shadow map through the compute rasteriser
+    StageSet wanted;
+    gl::GpuTimer& timer;
+};
 
 class Pipeline {
 public:
     Pipeline();
-    /// Renders the stages in `wanted` (and their dependencies) into the pipeline's targets.
-    /// computeRaster: the G-buffer and the shadow map through the compute rasteriser.
-    void execute(const FrameSetup& setup, const SceneGpu& scene, const gl::Texture& skyCube,
-                 int width, int height, int shadowMapSize, bool computePasses, bool computeRaster,
-                 StageSet wanted, gl::GpuTimer& timer);
+    /// Renders the stages in `frame.wanted` (and what they are computed from).
+    void execute(const FrameContext& frame);
     /// Off: shadow moments are redrawn every frame (benchmarks of the seed's cost).
     void setMomentsCache(bool on) { mCacheMoments = on; }
     /// The 8-bit, top-down display view of a stage (runs the view pass unless it is `final`).
@@ -44,7 +49,14 @@ public:
     bool momentsReused() const { return mMomentsReused; }
 
 private:
-    void bindInputs(const gl::Texture& skyCube);
+    void resize(const FrameContext& frame);
+    /// Binds the resources a pass's row reads at their units.
+    void bindReads(Resources reads, const gl::Texture& skyCube);
+    const gl::Texture& texture(Resource r, const gl::Texture& skyCube) const;
+    /// Whether the cached shadow moments already hold this frame's (and records the key).
+    bool momentsCurrent(const FrameContext& frame, const std::vector<int>& lightLevels);
+    void run(PassId pass, const FrameContext& frame, const std::vector<int>& cameraLevels,
+             const std::vector<int>& lightLevels);
 
     /// The shadow moments depend on the scene, the light and the map size, not on the camera: a
     /// frame that changes only the camera (every orbiting client) reuses them.
@@ -65,7 +77,8 @@ private:
     ShadowMomentsPass mMoments;
     LightCullPass mLightCull;
     ScreenPass mShadow, mDiffuse, mSpecular, mReflection, mComposite, mSsaoRaw, mSsao, mGrade,
-        mFinal, mView;
+        mFinal;
+    ScreenPass mView;  ///< the 8-bit display view of a stage (not a row: runs per stage read back)
     bool mMomentsReused = false;
     bool mCacheMoments = true;
     std::uint64_t mTrianglesDrawn = 0;

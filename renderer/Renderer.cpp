@@ -13,6 +13,7 @@
 
 #include "renderer/Pipeline.h"
 #include "renderer/SkyGpu.h"
+#include "renderer/StageReadback.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/jpeg/JpegEncoder.h"
 #include "renderer/scene/Environment.h"
@@ -101,7 +102,7 @@ struct Renderer::Impl {
     std::map<std::string, SkyGpu> skies;
     std::map<std::string, std::string> skyPaths;
     gl::GpuTimer timer;
-    gl::Framebuffer readFbo{gl::NoCreate};
+    gl::Framebuffer readFbo{};
     std::uint64_t frames = 0;
     protocol::RendererInfo info;
     std::unique_ptr<JpegEncoder> jpeg;  ///< null: its shaders did not build here
@@ -125,9 +126,10 @@ struct Renderer::Impl {
           assetDir(resolveAssetDir(o.assetDir)),
           context(o.gpuIndex),
           library(std::make_shared<scene::SceneLibrary>(o.sceneLimits, o.sceneCacheBytes)) {
-        info.glRenderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-        info.glVendor = reinterpret_cast<const char*>(glGetString(GL_VENDOR));
-        info.glVersion = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+        const gl::ContextInfo ctx = gl::contextInfo();
+        info.glRenderer = ctx.renderer;
+        info.glVendor = ctx.vendor;
+        info.glVersion = ctx.version;
         info.device = context.describe();
         if (o.log) {
             std::fprintf(
@@ -284,46 +286,18 @@ double msBetween(std::chrono::steady_clock::time_point a, std::chrono::steady_cl
     return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-void flipRows(std::vector<float>& buf, int w, int h) {
-    std::vector<float> row(std::size_t(w) * 4);
-    for (int y = 0; y < h / 2; ++y) {
-        float* a = &buf[std::size_t(y) * w * 4];
-        float* b = &buf[std::size_t(h - 1 - y) * w * 4];
-        std::copy(a, a + w * 4, row.data());
-        std::copy(b, b + w * 4, a);
-        std::copy(row.data(), row.data() + w * 4, b);
-    }
-}
-
 }  // namespace
 
 void Renderer::Impl::readRaw(Stage s, const FrameSetup& setup, protocol::StageImage& img) {
-    // EXR only (inspection, not streaming): the raw floats are read synchronously.
-    const gl::Texture& raw = pipeline->stageBuffer(s);
-    int w = raw.width(), h = raw.height();
-    std::vector<float> buf(std::size_t(w) * h * 4, 0.0f);
-    if (s == Stage::Depth) {
-        // z/w in R, linear view depth in G: the raw depth and what SSAO uses.
-        std::vector<float> d(std::size_t(w) * h);
-        // D24S8 on the hardware path, R32F on the compute path.
-        GLenum fmt = raw.format() == GL_R32F ? GL_RED : GL_DEPTH_COMPONENT;
-        glGetTextureImage(raw.get(), 0, fmt, GL_FLOAT, GLsizei(d.size() * 4), d.data());
-        float n = setup.camera.nearPlane, f = setup.camera.farPlane;
-        for (std::size_t i = 0; i < d.size(); ++i) {
-            float z = d[i] * 2 - 1;
-            buf[i * 4] = d[i];
-            buf[i * 4 + 1] = d[i] >= 1.0f ? f : 2 * n * f / (f + n - z * (f - n));
-            buf[i * 4 + 3] = 1;
-        }
-    } else if (s == Stage::Final) {
+    if (s == Stage::Final) {
         // Filled from the 8-bit view once it is back (complete()).
-    } else {
-        glGetTextureImage(raw.get(), 0, GL_RGBA, GL_FLOAT, GLsizei(buf.size() * 4), buf.data());
+        const gl::Texture& raw = pipeline->stageBuffer(s);
+        img.rgba32f.assign(std::size_t(raw.width()) * raw.height() * 4, 0.0f);
+        img.rawWidth = raw.width();
+        img.rawHeight = raw.height();
+        return;
     }
-    if (s != Stage::Final) flipRows(buf, w, h);  // GL rows are bottom-up
-    img.rgba32f = std::move(buf);
-    img.rawWidth = w;
-    img.rawHeight = h;
+    readRawStage(pipeline->stageBuffer(s), s, setup.camera.nearPlane, setup.camera.farPlane, img);
 }
 
 void Renderer::Impl::complete(Slot& slot) {
@@ -422,8 +396,8 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         StageSet wanted;
         for (Stage s : desc.stages) wanted.set(static_cast<std::size_t>(s));
         const bool compute = desc.quality.computePasses;
-        pipeline->execute(setup, sc, sk.cube, desc.width, desc.height, smSize, compute,
-                          useComputeRaster(desc.quality.raster), wanted, timer);
+        pipeline->execute({setup, sc, sk.cube, desc.width, desc.height, smSize, compute,
+                           useComputeRaster(desc.quality.raster), wanted, timer});
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&
                                JpegEncoder::fits(desc.width, desc.height);

@@ -44,13 +44,13 @@ public:
 
 private:
     struct MaterialGpu {
-        gl::Buffer ubo{gl::NoCreate};
+        gl::Buffer ubo{};
         GLuint albedo = 0, normal = 0, height = 0;  // views into mTextures (owned there)
     };
-    gl::VertexArray mVao{gl::NoCreate};
-    gl::Buffer mVbo{gl::NoCreate}, mIbo{gl::NoCreate}, mTriMaterial{gl::NoCreate};
+    gl::VertexArray mVao{};
+    gl::Buffer mVbo{}, mIbo{}, mTriMaterial{};
     std::vector<gl::Texture> mTextures;
-    gl::Texture mWhite{gl::NoCreate}, mFlatNormal{gl::NoCreate};
+    gl::Texture mWhite{}, mFlatNormal{};
     std::vector<MaterialGpu> mMaterials;
     std::vector<scene::Mesh> mMeshes;
     scene::Bounds mBounds, mFocus;

@@ -10,11 +10,9 @@ SkyGpu uploadSky(const scene::LatLong& env, int cubeSize) {
     auto faces = scene::latLongToCube(env, cubeSize);
     int levels = 1 + static_cast<int>(std::log2(cubeSize));
     sky.cube = gl::Texture::createCube(GL_RGBA16F, cubeSize, levels);
-    for (int f = 0; f < 6; ++f)
-        glTextureSubImage3D(sky.cube.get(), 0, 0, 0, f, cubeSize, cubeSize, 1, GL_RGBA, GL_FLOAT,
-                            faces.faces[f].data());
-    glGenerateTextureMipmap(sky.cube.get());
-    glTextureParameteri(sky.cube.get(), GL_TEXTURE_CUBE_MAP_SEAMLESS, GL_TRUE);
+    for (int f = 0; f < 6; ++f) sky.cube.uploadFace(f, faces.faces[f].data(), GL_RGBA, GL_FLOAT);
+    sky.cube.generateMipmaps();
+    sky.cube.setSeamless();
     return sky;
 }
 

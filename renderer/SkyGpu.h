@@ -9,7 +9,7 @@
 namespace bodhi::render {
 
 struct SkyGpu {
-    gl::Texture cube{gl::NoCreate};
+    gl::Texture cube{};
     std::array<glm::vec3, 9> sh{};
 };
 

@@ -17,7 +17,8 @@ F loadProc(const char* name) {
 }
 
 struct DeviceApi {
-    PFNEGLQUERYDEVICESEXTPROC queryDevices = loadProc<PFNEGLQUERYDEVICESEXTPROC>("eglQueryDevicesEXT");
+    PFNEGLQUERYDEVICESEXTPROC queryDevices =
+        loadProc<PFNEGLQUERYDEVICESEXTPROC>("eglQueryDevicesEXT");
     PFNEGLQUERYDEVICESTRINGEXTPROC queryDeviceString =
         loadProc<PFNEGLQUERYDEVICESTRINGEXTPROC>("eglQueryDeviceStringEXT");
     PFNEGLGETPLATFORMDISPLAYEXTPROC getPlatformDisplay =
@@ -47,8 +48,29 @@ EglDeviceInfo describeDevice(const DeviceApi& api, EGLDeviceEXT dev, int index) 
 }
 
 std::string eglErrorName(EGLint e) {
+    switch (e) {
+#define BODHI_EGL_ERROR(name) \
+    case name:                \
+        return #name;
+        BODHI_EGL_ERROR(EGL_SUCCESS)
+        BODHI_EGL_ERROR(EGL_NOT_INITIALIZED)
+        BODHI_EGL_ERROR(EGL_BAD_ACCESS)
+        BODHI_EGL_ERROR(EGL_BAD_ALLOC)
+        BODHI_EGL_ERROR(EGL_BAD_ATTRIBUTE)
+        BODHI_EGL_ERROR(EGL_BAD_CONFIG)
+        BODHI_EGL_ERROR(EGL_BAD_CONTEXT)
+        BODHI_EGL_ERROR(EGL_BAD_CURRENT_SURFACE)
+        BODHI_EGL_ERROR(EGL_BAD_DISPLAY)
+        BODHI_EGL_ERROR(EGL_BAD_MATCH)
+        BODHI_EGL_ERROR(EGL_BAD_NATIVE_PIXMAP)
+        BODHI_EGL_ERROR(EGL_BAD_NATIVE_WINDOW)
+        BODHI_EGL_ERROR(EGL_BAD_PARAMETER)
+        BODHI_EGL_ERROR(EGL_BAD_SURFACE)
+        BODHI_EGL_ERROR(EGL_CONTEXT_LOST)
+#undef BODHI_EGL_ERROR
+    }
     std::ostringstream s;
-    s << "0x" << std::hex << e;
+    s << "EGL error 0x" << std::hex << e;
     return s.str();
 }
 
@@ -103,7 +125,8 @@ EglContext::EglContext(int gpuIndex, bool debug) : mImpl(std::make_unique<Impl>(
             eglTerminate(dpy);
             continue;
         }
-        const EGLint cfgAttr[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, 0, EGL_NONE};
+        const EGLint cfgAttr[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, 0,
+                                  EGL_NONE};
         EGLConfig cfg = nullptr;
         EGLint numCfg = 0;
         const bool haveCfg = eglChooseConfig(dpy, cfgAttr, &cfg, 1, &numCfg) && numCfg > 0;
@@ -117,8 +140,8 @@ EglContext::EglContext(int gpuIndex, bool debug) : mImpl(std::make_unique<Impl>(
                                   debug ? EGL_TRUE : EGL_FALSE,
                                   EGL_NONE};
         // Without a config, EGL_KHR_no_config_context lets the context exist anyway.
-        EGLContext ctx = eglCreateContext(dpy, haveCfg ? cfg : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT,
-                                          ctxAttr);
+        EGLContext ctx =
+            eglCreateContext(dpy, haveCfg ? cfg : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, ctxAttr);
         if (ctx == EGL_NO_CONTEXT) {
             tried += (tried.empty() ? "" : "; ") + what + ": no OpenGL 4.5 core context (" +
                      eglErrorName(eglGetError()) + ")";

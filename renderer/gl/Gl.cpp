@@ -1,5 +1,6 @@
 #include "renderer/gl/Gl.h"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace bodhi::gl {
@@ -8,7 +9,7 @@ Buffer Buffer::create(std::size_t bytes, const void* data, GLbitfield flags) {
     GLuint id = 0;
     glCreateBuffers(1, &id);
     glNamedBufferStorage(id, static_cast<GLsizeiptr>(bytes ? bytes : 4), data, flags);
-    Buffer b = Buffer(NoCreate);
+    Buffer b;
     b.mId = id;
     b.mSize = bytes;
     return b;
@@ -23,7 +24,7 @@ Texture Texture::create2D(GLenum internalFormat, int width, int height, int leve
     GLuint id = 0;
     glCreateTextures(GL_TEXTURE_2D, 1, &id);
     glTextureStorage2D(id, levels, internalFormat, width, height);
-    Texture t(NoCreate);
+    Texture t;
     t.mId = id;
     t.mWidth = width;
     t.mHeight = height;
@@ -37,7 +38,7 @@ Texture Texture::createCube(GLenum internalFormat, int size, int levels) {
     GLuint id = 0;
     glCreateTextures(GL_TEXTURE_CUBE_MAP, 1, &id);
     glTextureStorage2D(id, levels, internalFormat, size, size);
-    Texture t(NoCreate);
+    Texture t;
     t.mId = id;
     t.mWidth = t.mHeight = size;
     t.mFormat = internalFormat;
@@ -57,10 +58,31 @@ void Texture::setWrap(GLenum wrap) {
     glTextureParameteri(mId, GL_TEXTURE_WRAP_R, static_cast<GLint>(wrap));
 }
 
+void Texture::upload(const void* pixels, GLenum format, GLenum type, int level) {
+    const int w = std::max(1, mWidth >> level), h = std::max(1, mHeight >> level);
+    glTextureSubImage2D(mId, level, 0, 0, w, h, format, type, pixels);
+}
+
+void Texture::uploadFace(int face, const void* pixels, GLenum format, GLenum type) {
+    glTextureSubImage3D(mId, 0, 0, 0, face, mWidth, mHeight, 1, format, type, pixels);
+}
+
+void Texture::generateMipmaps() {
+    glGenerateTextureMipmap(mId);
+}
+
+void Texture::setMaxAnisotropy(float samples) {
+    glTextureParameterf(mId, GL_TEXTURE_MAX_ANISOTROPY, samples);
+}
+
+void Texture::setSeamless() {
+    glTextureParameteri(mId, GL_TEXTURE_CUBE_MAP_SEAMLESS, GL_TRUE);
+}
+
 Framebuffer Framebuffer::create() {
     GLuint id = 0;
     glCreateFramebuffers(1, &id);
-    Framebuffer f(NoCreate);
+    Framebuffer f;
     f.mId = id;
     return f;
 }
@@ -85,21 +107,9 @@ void Framebuffer::finish(int colorAttachments, std::string_view what) {
 VertexArray VertexArray::create() {
     GLuint id = 0;
     glCreateVertexArrays(1, &id);
-    VertexArray v(NoCreate);
+    VertexArray v;
     v.mId = id;
     return v;
-}
-
-Sampler Sampler::create(GLenum minFilter, GLenum magFilter, GLenum wrap) {
-    GLuint id = 0;
-    glCreateSamplers(1, &id);
-    glSamplerParameteri(id, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(minFilter));
-    glSamplerParameteri(id, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(magFilter));
-    for (GLenum p : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-        glSamplerParameteri(id, p, static_cast<GLint>(wrap));
-    Sampler s(NoCreate);
-    s.mId = id;
-    return s;
 }
 
 namespace {
@@ -199,13 +209,13 @@ GLuint link(std::initializer_list<GLuint> shaders, std::string_view what) {
 }  // namespace
 
 Program Program::compute(std::string_view file, std::string_view defines) {
-    Program p(NoCreate);
+    Program p;
     p.mId = link({compileStage(GL_COMPUTE_SHADER, file, defines)}, file);
     return p;
 }
 
 Program Program::computeFromText(std::string_view name, std::string_view body) {
-    Program p(NoCreate);
+    Program p;
     p.mId = link({compileStage(GL_COMPUTE_SHADER, name, "", body)}, name);
     return p;
 }
@@ -220,7 +230,7 @@ Program Program::graphics(std::string_view vertexFile, std::string_view fragment
         glDeleteShader(vs);
         throw;
     }
-    Program p(NoCreate);
+    Program p;
     p.mId = link({vs, fs}, std::string(vertexFile) + "+" + std::string(fragmentFile));
     return p;
 }
@@ -282,6 +292,26 @@ void dispatchIndirect(Program& program, const Buffer& args, std::size_t offset) 
     glMemoryBarrier(kComputeBarrier);
 }
 
+void drawFullScreenTriangle(Program& program, const Framebuffer& fbo, const VertexArray& vao,
+                            int width, int height) {
+    program.use();
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo.get());
+    glViewport(0, 0, width, height);
+    glDisable(GL_DEPTH_TEST);
+    glBindVertexArray(vao.get());
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindVertexArray(0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+ContextInfo contextInfo() {
+    auto str = [](GLenum e) {
+        const auto* s = reinterpret_cast<const char*>(glGetString(e));
+        return std::string(s ? s : "");
+    };
+    return {str(GL_RENDERER), str(GL_VENDOR), str(GL_VERSION)};
+}
+
 bool hasExtension(std::string_view name) {
     GLint n = 0;
     glGetIntegerv(GL_NUM_EXTENSIONS, &n);
@@ -322,7 +352,9 @@ void GpuTimer::end() {
     glQueryCounter(mSpans.back().stop, GL_TIMESTAMP);
 }
 
-std::vector<std::pair<std::string, double>> GpuTimer::collect() { return collect(mSpans); }
+std::vector<std::pair<std::string, double>> GpuTimer::collect() {
+    return collect(mSpans);
+}
 
 std::vector<std::pair<std::string, double>> GpuTimer::collect(std::vector<Span>& spans) {
     std::vector<std::pair<std::string, double>> out;
@@ -351,55 +383,6 @@ void installDebugLog() {
     glEnable(GL_DEBUG_OUTPUT);
     glEnable(GL_DEBUG_OUTPUT_SYNCHRONOUS);
     glDebugMessageCallback(debugCallback, nullptr);
-}
-
-}  // namespace bodhi::gl
-
-namespace bodhi::gl {
-
-ReadbackBuffer ReadbackBuffer::create(std::size_t bytes) {
-    constexpr GLbitfield kMap = GL_MAP_READ_BIT | GL_MAP_PERSISTENT_BIT | GL_MAP_COHERENT_BIT;
-    ReadbackBuffer r;
-    r.mBuffer = Buffer::create(bytes, nullptr, kMap | GL_CLIENT_STORAGE_BIT);
-    r.mData = static_cast<const std::uint8_t*>(
-        glMapNamedBufferRange(r.mBuffer.get(), 0, static_cast<GLsizeiptr>(bytes ? bytes : 4), kMap));
-    if (!r.mData) throw GlError("mapping a " + std::to_string(bytes) + "-byte readback buffer failed");
-    return r;
-}
-
-Fence Fence::insert() {
-    Fence f;
-    f.mSync = glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
-    glFlush();  // the fence must reach the GPU, or a later wait could wait forever
-    return f;
-}
-
-bool Fence::wait(std::uint64_t timeoutNs) const {
-    if (!mSync) return true;
-    const GLenum r = glClientWaitSync(mSync, 0, timeoutNs);
-    // GL_WAIT_FAILED (a lost context) counts as passed: no caller may wait on it forever.
-    return r == GL_ALREADY_SIGNALED || r == GL_CONDITION_SATISFIED || r == GL_WAIT_FAILED;
-}
-
-void Fence::reset() {
-    if (mSync) glDeleteSync(mSync);
-    mSync = nullptr;
-}
-
-void readPixelsAsync(const Framebuffer& fbo, const Texture& tex, const ReadbackBuffer& dst,
-                     std::size_t offset) {
-    const std::size_t bytes = std::size_t(tex.width()) * tex.height() * 4;
-    if (offset + bytes > dst.size()) throw GlError("readback past the end of its buffer");
-    glNamedFramebufferTexture(fbo.get(), GL_COLOR_ATTACHMENT0, tex.get(), 0);
-    glNamedFramebufferReadBuffer(fbo.get(), GL_COLOR_ATTACHMENT0);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo.get());
-    glBindBuffer(GL_PIXEL_PACK_BUFFER, dst.get());
-    glPixelStorei(GL_PACK_ALIGNMENT, 4);
-    // With a pack buffer bound the pointer is an offset into it: the copy is queued, not waited.
-    glReadPixels(0, 0, tex.width(), tex.height(), GL_RGBA, GL_UNSIGNED_BYTE,
-                 reinterpret_cast<void*>(offset));
-    glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
 }
 
 }  // namespace bodhi::gl

@@ -1,6 +1,6 @@
 #pragma once
 // OpenGL 4.5 core entry points (linked directly from glvnd's libOpenGL) and move-only RAII owners
-// for GL names. No raw GLuint escapes renderer/gl except through get()/release().
+// for GL names. No raw GLuint escapes renderer/gl except through get().
 #ifndef GL_GLEXT_PROTOTYPES
 #define GL_GLEXT_PROTOTYPES 1
 #endif
@@ -20,20 +20,11 @@ struct GlError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-/// Tag for objects created later (magnum's NoCreate): holds no GL name yet.
-struct NoCreateT {};
-inline constexpr NoCreateT NoCreate{};
-
 template <void (*Delete)(GLuint)>
 class Object {
 public:
+    /// Holds no GL name: the static create() functions make the objects.
     Object() = default;
-    explicit Object(NoCreateT) {}
-    static Object wrap(GLuint id) {
-        Object o;
-        o.mId = id;
-        return o;
-    }
     ~Object() { reset(); }
     Object(Object&& o) noexcept : mId(std::exchange(o.mId, 0)) {}
     Object& operator=(Object&& o) noexcept {
@@ -47,7 +38,6 @@ public:
     Object& operator=(const Object&) = delete;
 
     GLuint get() const { return mId; }
-    GLuint release() { return std::exchange(mId, 0); }
     explicit operator bool() const { return mId != 0; }
     void reset() {
         if (mId) Delete(mId);
@@ -77,9 +67,6 @@ inline void deleteProgram(GLuint id) {
 inline void deleteQuery(GLuint id) {
     glDeleteQueries(1, &id);
 }
-inline void deleteSampler(GLuint id) {
-    glDeleteSamplers(1, &id);
-}
 }  // namespace detail
 
 class Buffer : public Object<detail::deleteBuffer> {
@@ -95,49 +82,6 @@ private:
     std::size_t mSize = 0;
 };
 
-/// A buffer the CPU reads while the GPU keeps running: immutable storage, persistently and
-/// coherently mapped for reading, in host memory where the driver allows (CLIENT_STORAGE).
-/// Read data() only after a Fence issued behind the GPU's writes has signalled.
-class ReadbackBuffer {
-public:
-    ReadbackBuffer() = default;
-    static ReadbackBuffer create(std::size_t bytes);
-    GLuint get() const { return mBuffer.get(); }
-    std::size_t size() const { return mBuffer.size(); }
-    const std::uint8_t* data() const { return mData; }
-    explicit operator bool() const { return static_cast<bool>(mBuffer); }
-
-private:
-    Buffer mBuffer{NoCreate};
-    const std::uint8_t* mData = nullptr;  ///< unmapped when the buffer is deleted
-};
-
-/// A GL fence sync object (move-only).
-class Fence {
-public:
-    Fence() = default;
-    /// Inserts a fence behind every command issued so far and flushes it to the GPU.
-    static Fence insert();
-    ~Fence() { reset(); }
-    Fence(Fence&& o) noexcept : mSync(std::exchange(o.mSync, nullptr)) {}
-    Fence& operator=(Fence&& o) noexcept {
-        if (this != &o) {
-            reset();
-            mSync = std::exchange(o.mSync, nullptr);
-        }
-        return *this;
-    }
-    Fence(const Fence&) = delete;
-    Fence& operator=(const Fence&) = delete;
-    /// Whether the GPU passed the fence, waiting at most `timeoutNs` (0: just look).
-    bool wait(std::uint64_t timeoutNs = 0) const;
-    void reset();
-    explicit operator bool() const { return mSync != nullptr; }
-
-private:
-    GLsync mSync = nullptr;
-};
-
 class Texture : public Object<detail::deleteTexture> {
 public:
     using Object::Object;
@@ -148,6 +92,15 @@ public:
     GLenum format() const { return mFormat; }
     void setFilter(GLenum minFilter, GLenum magFilter);
     void setWrap(GLenum wrap);
+    /// Replaces a whole level of a 2D texture from tightly packed `format`/`type` pixels.
+    void upload(const void* pixels, GLenum format, GLenum type, int level = 0);
+    /// Replaces level 0 of one face (0..5: +x -x +y -y +z -z) of a cube texture.
+    void uploadFace(int face, const void* pixels, GLenum format, GLenum type);
+    /// Fills the smaller levels from level 0.
+    void generateMipmaps();
+    void setMaxAnisotropy(float samples);
+    /// Cube maps: filter across face edges.
+    void setSeamless();
 
 private:
     int mWidth = 0, mHeight = 0;
@@ -163,22 +116,17 @@ public:
     void finish(int colorAttachments, std::string_view what);
 };
 
-/// Queues a copy of an RGBA8 texture (level 0) into `dst` at `offset` (tightly packed rows, as
-/// stored): the transfer runs on the GPU's timeline, nothing waits for it here.
-void readPixelsAsync(const Framebuffer& fbo, const Texture& tex, const ReadbackBuffer& dst,
-                     std::size_t offset);
-
 class VertexArray : public Object<detail::deleteVertexArray> {
 public:
     using Object::Object;
     static VertexArray create();
 };
 
-class Sampler : public Object<detail::deleteSampler> {
-public:
-    using Object::Object;
-    static Sampler create(GLenum minFilter, GLenum magFilter, GLenum wrap);
-};
+class Program;
+/// Runs `program`'s fragment shader over `fbo` (viewport w x h, no depth test) with one
+/// full-screen triangle generated in the vertex shader (`vao` holds no attributes).
+void drawFullScreenTriangle(Program& program, const Framebuffer& fbo, const VertexArray& vao,
+                            int width, int height);
 
 class Program : public Object<detail::deleteProgram> {
 public:
@@ -213,6 +161,12 @@ void dispatch(Program& program, int groupsX, int groupsY = 1, int groupsZ = 1);
 void dispatchIndirect(Program& program, const Buffer& args, std::size_t offset = 0);
 /// Whether the context offers an extension (e.g. "GL_NV_shader_atomic_int64").
 bool hasExtension(std::string_view name);
+
+/// What the current context says it is.
+struct ContextInfo {
+    std::string renderer, vendor, version;
+};
+ContextInfo contextInfo();
 
 /// Timestamp queries around passes; results gathered once per frame (the frame already syncs on
 /// readback, so reading them costs no extra stall).

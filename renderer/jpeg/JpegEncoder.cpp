@@ -82,29 +82,19 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, const gl::Readb
         mQuality = quality;
     }
     timer.begin("jpeg");
-    glBindBufferBase(GL_UNIFORM_BUFFER, gpu::kUboJpeg, mParams.get());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegCoef, mCoef.get());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegTables, mTables.get());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegScratch, mScratch.get());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegSizes, mSizes.get());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboJpegOut, out.get());
-    glBindTextureUnit(gpu::kTexInput, source.get());
-    mDct.use();
-    glDispatchCompute(GLuint(mMcusX), GLuint(mMcusY), 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
-    mHuffman.use();
-    glDispatchCompute(GLuint((mIntervals + gpu::kJpegHuffmanGroup - 1) / gpu::kJpegHuffmanGroup), 1,
-                      1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
-    mScan.use();
-    glDispatchCompute(1, 1, 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_COMMAND_BARRIER_BIT);
-    mGather.use();
-    glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, mSizes.get());
-    glDispatchComputeIndirect(4);  // words 1..3 of the sizes buffer
-    glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, 0);
+    gl::bindUniformBlock(gpu::kUboJpeg, mParams);
+    gl::bindStorage(gpu::kSsboJpegCoef, mCoef);
+    gl::bindStorage(gpu::kSsboJpegTables, mTables);
+    gl::bindStorage(gpu::kSsboJpegScratch, mScratch);
+    gl::bindStorage(gpu::kSsboJpegSizes, mSizes);
+    gl::bindStorage(gpu::kSsboJpegOut, out);
+    gl::bindTexture(gpu::kTexInput, source);
+    gl::dispatch(mDct, mMcusX, mMcusY);
+    gl::dispatch(mHuffman, (mIntervals + gpu::kJpegHuffmanGroup - 1) / gpu::kJpegHuffmanGroup);
+    gl::dispatch(mScan, 1);
+    gl::dispatchIndirect(mGather, mSizes, 4);  // words 1..3 of the sizes buffer
     // The CPU reads the mapped buffer once the frame's fence signals.
-    glMemoryBarrier(GL_CLIENT_MAPPED_BUFFER_BARRIER_BIT);
+    gl::barrierForMappedReads();
     timer.end();
 }
 

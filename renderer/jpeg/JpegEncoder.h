@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "renderer/gl/Gl.h"
+#include "renderer/gl/Readback.h"
 
 namespace bodhi::render {
 
@@ -43,7 +43,7 @@ private:
     void resize(int width, int height);
 
     gl::Program mDct, mHuffman, mScan, mGather;
-    gl::Buffer mParams, mTables, mCoef{gl::NoCreate}, mScratch{gl::NoCreate}, mSizes{gl::NoCreate};
+    gl::Buffer mParams, mTables, mCoef{}, mScratch{}, mSizes{};
     int mWidth = 0, mHeight = 0, mMcusX = 0, mMcusY = 0, mIntervals = 0, mQuality = -1;
 };
 

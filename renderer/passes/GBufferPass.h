@@ -32,10 +32,10 @@ public:
 private:
     gl::Program mProgram;
     gl::Program mResolve;
-    gl::Texture mDepth{gl::NoCreate}, mDepthR32{gl::NoCreate}, mNormals{gl::NoCreate},
-        mAlbedo{gl::NoCreate};
-    gl::Framebuffer mFbo{gl::NoCreate};
-    gl::Buffer mVis{gl::NoCreate};
+    gl::Texture mDepth{}, mDepthR32{}, mNormals{},
+        mAlbedo{};
+    gl::Framebuffer mFbo{};
+    gl::Buffer mVis{};
     bool mComputeLast = false;
 };
 

@@ -10,7 +10,8 @@ void LightCullPass::resize(int width, int height) {
     if (tx == mTilesX && ty == mTilesY && mTiles) return;
     mTilesX = tx;
     mTilesY = ty;
-    mTiles = gl::Buffer::create(std::size_t(tx) * ty * (gpu::kMaxLightsPerTile + 1) * 4, nullptr, 0);
+    mTiles =
+        gl::Buffer::create(std::size_t(tx) * ty * (gpu::kMaxLightsPerTile + 1) * 4, nullptr, 0);
 }
 
 void LightCullPass::upload(const std::vector<gpu::PointLight>& lights) {
@@ -20,15 +21,13 @@ void LightCullPass::upload(const std::vector<gpu::PointLight>& lights) {
 }
 
 void LightCullPass::bindBuffers() const {
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboLights, mLights.get());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, gpu::kSsboTiles, mTiles.get());
+    gl::bindStorage(gpu::kSsboLights, mLights);
+    gl::bindStorage(gpu::kSsboTiles, mTiles);
 }
 
 void LightCullPass::execute() {
     bindBuffers();
-    mProgram.use();
-    glDispatchCompute(static_cast<GLuint>(mTilesX), static_cast<GLuint>(mTilesY), 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    gl::dispatch(mProgram, mTilesX, mTilesY);
 }
 
 }  // namespace bodhi::render

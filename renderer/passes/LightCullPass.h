@@ -21,7 +21,7 @@ public:
 
 private:
     gl::Program mProgram;
-    gl::Buffer mLights{gl::NoCreate}, mTiles{gl::NoCreate};
+    gl::Buffer mLights{}, mTiles{};
     int mTilesX = 0, mTilesY = 0;
 };
 

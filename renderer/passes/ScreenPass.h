@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "renderer/FrameGraph.h"
 #include "renderer/gl/Gl.h"
 
 namespace bodhi::render {
@@ -14,6 +15,9 @@ class ScreenPass {
 public:
     /// outFormat: GL_RGBA16F or GL_RGBA8. flipOut: write rows top-down (for readback).
     ScreenPass(std::string name, std::string file, GLenum outFormat, bool flipOut = false);
+    /// A row of the pass table: its name and shader.
+    ScreenPass(const PassInfo& row, GLenum outFormat, bool flipOut = false)
+        : ScreenPass(std::string(row.name), std::string(row.shader), outFormat, flipOut) {}
     void resize(int width, int height);
     /// Runs the pass over the whole output. Inputs must already be bound at their units.
     void execute(bool compute);
@@ -28,10 +32,10 @@ private:
     std::string mName, mFile;
     GLenum mFormat;
     bool mFlip;
-    gl::Program mCompute{gl::NoCreate}, mFragment{gl::NoCreate};
-    gl::Texture mOut{gl::NoCreate};
-    gl::Framebuffer mFbo{gl::NoCreate};
-    gl::VertexArray mVao{gl::NoCreate};
+    gl::Program mCompute{}, mFragment{};
+    gl::Texture mOut{};
+    gl::Framebuffer mFbo{};
+    gl::VertexArray mVao{};
     std::map<std::string, int> mInts;
 };
 

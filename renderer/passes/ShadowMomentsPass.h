@@ -28,9 +28,9 @@ public:
 private:
     gl::Program mProgram;
     gl::Program mResolve;
-    gl::Texture mMoments{gl::NoCreate}, mDepth{gl::NoCreate};
-    gl::Framebuffer mFbo{gl::NoCreate};
-    gl::Buffer mDepthBits{gl::NoCreate};
+    gl::Texture mMoments{}, mDepth{};
+    gl::Framebuffer mFbo{};
+    gl::Buffer mDepthBits{};
 };
 
 }  // namespace bodhi::render

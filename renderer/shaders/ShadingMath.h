@@ -16,6 +16,13 @@ BODHI_CONST(float, kMinRoughness, 0.045f)  // Filament's floor: below it fp16 ov
 BODHI_CONST(float, kMinNdotV, 1e-5f)
 BODHI_CONST(float, kMinParallaxViewZ, 0.3f)  // offset limiting: |offset| <= scale / 0.3f
 
+// Linear view depth from window depth (0..1, standard GL depth range) of a perspective camera
+// with near plane n and far plane f. The depth stage's EXR and the passes both use it.
+BODHI_FN float linearDepthFromWindow(float depth, float n, float f) {
+    float z = depth * 2.0f - 1.0f;
+    return 2.0f * n * f / (f + n - z * (f - n));
+}
+
 // Spherical-harmonic irradiance (Ramamoorthi & Hanrahan 2001). sh[] already holds A_l * L_lm.
 BODHI_FN vec3 shIrradiance(vec4 sh[9], vec3 n) {
     vec3 e = vec3(sh[0]) * 0.282095f;

@@ -47,11 +47,7 @@ vec3 viewFromDepth(vec2 uv, float depth) {
     return v.xyz / v.w;
 }
 
-float linearViewDepth(float depth) {
-    float n = u.clip.x, f = u.clip.y;
-    float z = depth * 2.0 - 1.0;
-    return 2.0 * n * f / (f + n - z * (f - n));
-}
+float linearViewDepth(float depth) { return linearDepthFromWindow(depth, u.clip.x, u.clip.y); }
 
 // NaN/Inf never leave a pass: one NaN would spread through every later kernel.
 vec3 scrub(vec3 c) {

@@ -1,0 +1,243 @@
+#pragma once
+// The frame as a table: every pass, in the order it runs, with what it reads, what it writes and
+// the shader it runs. The passes a request needs and the textures each one binds are derived from
+// this table alone (Pipeline), and a test checks each row against the samplers its shader really
+// uses, so a pass cannot read something it does not declare. GL-free: unit-tested without a GPU.
+#include <array>
+#include <bitset>
+#include <cstdint>
+#include <optional>
+#include <string_view>
+
+#include "protocol/Stage.h"
+#include "renderer/shaders/Shared.h"
+
+namespace bodhi::render {
+
+/// What passes read and write: the ten stages' buffers, the targets between them, and the two
+/// inputs no pass writes (the sky cube and the SSAO rotation noise).
+enum class Resource : std::uint8_t {
+    Depth,
+    Normals,
+    Albedo,  ///< G-buffer rgb albedo, a F0: no stage of its own
+    ShadowMoments,
+    Shadow,
+    Diffuse,
+    Specular,
+    Reflection,
+    LightTiles,  ///< the point lights and each tile's list (storage buffers)
+    Composite,
+    SsaoRaw,  ///< occlusion before the depth-aware blur
+    Ssao,
+    Graded,  ///< exposed, tone-mapped and graded colour before the edge blur
+    Final,
+    Sky,
+    Noise,
+};
+inline constexpr std::size_t kResourceCount = 16;
+
+/// A set of resources (bit i: Resource i).
+class Resources {
+public:
+    constexpr Resources() = default;
+    constexpr Resources(std::initializer_list<Resource> list) {
+        for (Resource r : list) mBits |= bit(r);
+    }
+    constexpr bool has(Resource r) const { return (mBits & bit(r)) != 0; }
+    constexpr void add(Resource r) { mBits |= bit(r); }
+    constexpr void add(Resources o) { mBits |= o.mBits; }
+    constexpr bool any() const { return mBits != 0; }
+    constexpr bool operator==(const Resources&) const = default;
+
+private:
+    static constexpr std::uint32_t bit(Resource r) { return 1u << static_cast<unsigned>(r); }
+    std::uint32_t mBits = 0;
+};
+
+/// The texture unit a resource is read from (Shared.h), or -1 for the light buffers, which the
+/// light-culling pass binds as storage. The two intermediate targets that only a pass's generic
+/// input reads (SsaoRaw, Graded) use kTexInput.
+constexpr int textureUnit(Resource r) {
+    switch (r) {
+        case Resource::Depth:
+            return gpu::kTexDepth;
+        case Resource::Normals:
+            return gpu::kTexNormals;
+        case Resource::Albedo:
+            return gpu::kTexAlbedo;
+        case Resource::ShadowMoments:
+            return gpu::kTexShadowMoments;
+        case Resource::Shadow:
+            return gpu::kTexShadow;
+        case Resource::Diffuse:
+            return gpu::kTexDiffuse;
+        case Resource::Specular:
+            return gpu::kTexSpecular;
+        case Resource::Reflection:
+            return gpu::kTexReflection;
+        case Resource::LightTiles:
+            return -1;
+        case Resource::Composite:
+            return gpu::kTexComposite;
+        case Resource::SsaoRaw:
+            return gpu::kTexInput;
+        case Resource::Ssao:
+            return gpu::kTexSsao;
+        case Resource::Graded:
+            return gpu::kTexInput;
+        case Resource::Final:
+            return gpu::kTexInput;
+        case Resource::Sky:
+            return gpu::kTexSky;
+        case Resource::Noise:
+            return gpu::kTexNoise;
+    }
+    return -1;
+}
+
+/// The resource that holds a stage's buffer.
+constexpr Resource stageResource(protocol::Stage s) {
+    using protocol::Stage;
+    switch (s) {
+        case Stage::Depth:
+            return Resource::Depth;
+        case Stage::Normals:
+            return Resource::Normals;
+        case Stage::ShadowMoments:
+            return Resource::ShadowMoments;
+        case Stage::Shadow:
+            return Resource::Shadow;
+        case Stage::Diffuse:
+            return Resource::Diffuse;
+        case Stage::Specular:
+            return Resource::Specular;
+        case Stage::Reflection:
+            return Resource::Reflection;
+        case Stage::Composite:
+            return Resource::Composite;
+        case Stage::Ssao:
+            return Resource::Ssao;
+        case Stage::Final:
+            return Resource::Final;
+    }
+    return Resource::Final;
+}
+
+enum class PassId : std::uint8_t {
+    GBuffer,
+    ShadowMoments,
+    Shadow,
+    Diffuse,
+    Specular,
+    Reflection,
+    LightCull,
+    Composite,
+    SsaoRaw,
+    Ssao,
+    PostGrade,
+    Final,
+};
+inline constexpr std::size_t kPassCount = 12;
+
+struct PassInfo {
+    PassId id;
+    /// The pass's name in timings, headers and metrics: the stage's name where it writes one.
+    std::string_view name;
+    /// The GLSL file it runs (screen passes: the `shade()` body; empty: several programs).
+    std::string_view shader;
+    Resources reads;
+    Resources writes;
+};
+
+// One row per pass, in the order they run. A pass's reads are written by rows above it.
+inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
+    {PassId::GBuffer, "gbuffer", "", {}, {Resource::Depth, Resource::Normals, Resource::Albedo}},
+    {PassId::ShadowMoments, "shadow_moments", "", {}, {Resource::ShadowMoments}},
+    {PassId::Shadow,
+     "shadow",
+     "shadow.glsl",
+     {Resource::Depth, Resource::Normals, Resource::ShadowMoments},
+     {Resource::Shadow}},
+    {PassId::Diffuse,
+     "diffuse",
+     "diffuse.glsl",
+     {Resource::Depth, Resource::Normals, Resource::Albedo},
+     {Resource::Diffuse}},
+    {PassId::Specular,
+     "specular",
+     "specular.glsl",
+     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Shadow},
+     {Resource::Specular}},
+    {PassId::Reflection,
+     "reflection",
+     "reflection.glsl",
+     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Sky},
+     {Resource::Reflection}},
+    {PassId::LightCull, "light_cull", "light_cull.comp", {Resource::Depth}, {Resource::LightTiles}},
+    {PassId::Composite,
+     "composite",
+     "composite.glsl",
+     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Shadow, Resource::Diffuse,
+      Resource::Specular, Resource::Reflection, Resource::LightTiles},
+     {Resource::Composite}},
+    {PassId::SsaoRaw,
+     "ssao_raw",
+     "ssao.glsl",
+     {Resource::Depth, Resource::Normals, Resource::Noise},
+     {Resource::SsaoRaw}},
+    {PassId::Ssao,
+     "ssao",
+     "ssao_blur.glsl",
+     {Resource::Depth, Resource::SsaoRaw},
+     {Resource::Ssao}},
+    {PassId::PostGrade,
+     "post_grade",
+     "post_grade.glsl",
+     {Resource::Depth, Resource::Composite, Resource::Diffuse, Resource::Reflection,
+      Resource::Ssao},
+     {Resource::Graded}},
+    {PassId::Final,
+     "final",
+     "post_edge.glsl",
+     {Resource::Depth, Resource::Graded},
+     {Resource::Final}},
+}};
+
+constexpr const PassInfo& passInfo(PassId id) {
+    return kPasses[static_cast<std::size_t>(id)];
+}
+
+using StageSet = std::bitset<protocol::kStageCount>;
+using PassSet = std::bitset<kPassCount>;
+
+/// The passes that must run for the given stages: each stage's writer, then, walking the table
+/// backwards, the writer of everything a needed pass reads.
+constexpr PassSet passesFor(StageSet wanted) {
+    Resources need;
+    for (std::size_t s = 0; s < protocol::kStageCount; ++s)
+        if (wanted[s]) need.add(stageResource(static_cast<protocol::Stage>(s)));
+    PassSet run;
+    for (std::size_t i = kPassCount; i-- > 0;) {
+        const PassInfo& p = kPasses[i];
+        bool writesNeeded = false;
+        for (std::size_t r = 0; r < kResourceCount; ++r)
+            writesNeeded |= p.writes.has(Resource(r)) && need.has(Resource(r));
+        if (!writesNeeded) continue;
+        run.set(i);
+        need.add(p.reads);
+    }
+    return run;
+}
+
+/// The stages whose buffers the passes for `wanted` write (wanted plus what it is computed from).
+constexpr StageSet withDependencies(StageSet wanted) {
+    const PassSet run = passesFor(wanted);
+    StageSet out;
+    for (std::size_t s = 0; s < protocol::kStageCount; ++s)
+        for (std::size_t i = 0; i < kPassCount; ++i)
+            if (run[i] && kPasses[i].writes.has(stageResource(static_cast<protocol::Stage>(s))))
+                out.set(s);
+    return out;
+}
+
+}  // namespace bodhi::render

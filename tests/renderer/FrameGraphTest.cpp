@@ -1,0 +1,122 @@
+// The pass table (renderer/FrameGraph.h): the passes a request runs follow from what each row
+// reads, and each row's reads are exactly the samplers its shader uses.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <regex>
+#include <set>
+#include <string>
+
+#include "renderer/FrameGraph.h"
+#include "renderer/gl/Gl.h"
+
+namespace bodhi::render {
+namespace {
+
+using protocol::Stage;
+
+StageSet stages(std::initializer_list<Stage> list) {
+    StageSet s;
+    for (Stage st : list) s.set(static_cast<std::size_t>(st));
+    return s;
+}
+
+std::set<std::string> names(PassSet run) {
+    std::set<std::string> out;
+    for (const PassInfo& p : kPasses)
+        if (run[static_cast<std::size_t>(p.id)]) out.insert(std::string(p.name));
+    return out;
+}
+
+TEST(FrameGraph, RowsAreInTheirIdOrderAndEveryReadIsWrittenAboveOrIsAnInput) {
+    Resources written{Resource::Sky, Resource::Noise};  // the two inputs no pass writes
+    for (std::size_t i = 0; i < kPassCount; ++i) {
+        const PassInfo& p = kPasses[i];
+        EXPECT_EQ(static_cast<std::size_t>(p.id), i) << p.name;
+        for (std::size_t r = 0; r < kResourceCount; ++r)
+            if (p.reads.has(Resource(r))) {
+                EXPECT_TRUE(written.has(Resource(r)))
+                    << p.name << " reads resource " << r << " before any row writes it";
+            }
+        written.add(p.writes);
+    }
+}
+
+TEST(FrameGraph, EachStageIsWrittenByExactlyOnePassNamedAfterItWhereItWritesOneStage) {
+    for (std::size_t s = 0; s < protocol::kStageCount; ++s) {
+        const Stage stage = static_cast<Stage>(s);
+        int writers = 0;
+        for (const PassInfo& p : kPasses) {
+            if (!p.writes.has(stageResource(stage))) continue;
+            ++writers;
+            int stagesWritten = 0;
+            for (std::size_t t = 0; t < protocol::kStageCount; ++t)
+                stagesWritten += p.writes.has(stageResource(static_cast<Stage>(t)));
+            if (stagesWritten == 1) {
+                EXPECT_EQ(p.name, protocol::stageName(stage));
+            }
+        }
+        EXPECT_EQ(writers, 1) << protocol::stageName(stage);
+    }
+}
+
+TEST(FrameGraph, AStageRunsOnlyThePassesItIsComputedFrom) {
+    EXPECT_EQ(names(passesFor(stages({Stage::Depth}))), std::set<std::string>{"gbuffer"});
+    EXPECT_EQ(names(passesFor(stages({Stage::ShadowMoments}))),
+              std::set<std::string>{"shadow_moments"});
+    EXPECT_EQ(names(passesFor(stages({Stage::Ssao}))),
+              (std::set<std::string>{"gbuffer", "ssao_raw", "ssao"}));
+    EXPECT_EQ(names(passesFor(stages({Stage::Specular}))),
+              (std::set<std::string>{"gbuffer", "shadow_moments", "shadow", "specular"}));
+    EXPECT_EQ(names(passesFor(stages({Stage::Reflection}))),
+              (std::set<std::string>{"gbuffer", "reflection"}));
+    // The final image reads every stage's work, directly or not: every pass runs.
+    EXPECT_EQ(passesFor(stages({Stage::Final})).count(), kPassCount);
+    // post_grade reads diffuse and reflection itself (not only through composite).
+    EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Diffuse));
+    EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Reflection));
+}
+
+TEST(FrameGraph, WithDependenciesAddsTheStagesAStageIsComputedFrom) {
+    EXPECT_EQ(withDependencies(stages({Stage::Shadow})),
+              stages({Stage::Depth, Stage::Normals, Stage::ShadowMoments, Stage::Shadow}));
+    EXPECT_EQ(withDependencies(stages({Stage::ShadowMoments})), stages({Stage::ShadowMoments}));
+}
+
+// The samplers common.glsl declares, by the texture unit each is bound to.
+int unitOfSampler(const std::string& name) {
+    static const std::map<std::string, int> units = {
+        {"tDepth", gpu::kTexDepth},         {"tNormals", gpu::kTexNormals},
+        {"tAlbedo", gpu::kTexAlbedo},       {"tMoments", gpu::kTexShadowMoments},
+        {"tShadow", gpu::kTexShadow},       {"tSky", gpu::kTexSky},
+        {"tSsao", gpu::kTexSsao},           {"tDiffuse", gpu::kTexDiffuse},
+        {"tSpecular", gpu::kTexSpecular},   {"tReflection", gpu::kTexReflection},
+        {"tComposite", gpu::kTexComposite}, {"tNoise", gpu::kTexNoise},
+        {"tInput", gpu::kTexInput},
+    };
+    auto it = units.find(name);
+    return it == units.end() ? -1 : it->second;
+}
+
+TEST(FrameGraph, EachRowReadsExactlyTheSamplersItsShaderUses) {
+    const std::regex sampler(
+        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input)\b)");
+    int checked = 0;
+    for (const PassInfo& p : kPasses) {
+        if (p.shader.empty()) continue;
+        const std::string src(gl::shaderSource(p.shader));
+        ASSERT_FALSE(src.empty()) << p.shader << " is not embedded";
+        std::set<int> used, declared;
+        for (std::sregex_iterator it(src.begin(), src.end(), sampler), end; it != end; ++it)
+            used.insert(unitOfSampler(it->str()));
+        for (std::size_t r = 0; r < kResourceCount; ++r)
+            if (p.reads.has(Resource(r)) && textureUnit(Resource(r)) >= 0)
+                declared.insert(textureUnit(Resource(r)));
+        EXPECT_EQ(used, declared) << p.name << " (" << p.shader << ")";
+        ++checked;
+    }
+    EXPECT_GE(checked, 10);
+}
+
+}  // namespace
+}  // namespace bodhi::render
