@@ -94,6 +94,7 @@ struct Run {
     std::map<std::string, std::vector<double>> passMs;  // only frames where the pass ran
     std::vector<double> gpu, readback, encode, frameToJpeg;
     std::size_t jpegBytes = 0;
+    std::string encoder;  ///< "gpu" (the renderer's compute encoder) or "cpu" (TurboJPEG)
     std::uint64_t triangles = 0;  // drawn in the last frame (levels of detail applied)
     int frames = 0;
 };
@@ -132,6 +133,10 @@ Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path pat
         d.quality.computePasses = false;
     }
     r.setShadowCache(path == Path::Fast);
+    // The fast path encodes on the GPU where the renderer can (its "jpeg" pass; the CPU then
+    // only joins the intervals); the baseline encodes on one core, as the seed did.
+    const bool gpuJpeg = r.setGpuJpeg(path == Path::Fast) && path == Path::Fast;
+    run.encoder = gpuJpeg ? "gpu" : "cpu";
     const protocol::Camera base = r.framingCamera(scene);
     const protocol::Vec3 light0 = d.light.direction;
     constexpr int kWarm = 5;
@@ -143,7 +148,8 @@ Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path pat
         if (!f.ok()) throw std::runtime_error(scene + ": " + f.error);
         const auto& img = f.stages.at(0);
         auto e0 = std::chrono::steady_clock::now();
-        auto jpeg = codec::encodeJpeg(img.rgba8, img.width, img.height, d.jpegQuality);
+        auto jpeg = img.jpeg.empty() ? codec::encodeJpeg(img.rgba8, img.width, img.height, d.jpegQuality)
+                                     : img.jpeg;
         auto t1 = std::chrono::steady_clock::now();
         if (i < 0) continue;
         if (run.passOrder.empty())
@@ -198,7 +204,11 @@ void printRun(const Run& base, const Run* fast) {
     };
     row("(GPU total)", base.gpu, fast ? &fast->gpu : nullptr);
     row("(readback)", base.readback, fast ? &fast->readback : nullptr);
-    row("(encode)", base.encode, fast ? &fast->encode : nullptr);
+    // CPU time spent encoding (a GPU-encoded frame: joining its intervals; its GPU time is the
+    // "jpeg" pass above).
+    const std::string encodeLabel =
+        "(encode " + base.encoder + (fast ? "/" + fast->encoder : std::string()) + ")";
+    row(encodeLabel.c_str(), base.encode, fast ? &fast->encode : nullptr);
     row("(frame to JPEG)", base.frameToJpeg, fast ? &fast->frameToJpeg : nullptr);
     std::printf("  %-18s %18llu %18s\n", "(triangles drawn)",
                 static_cast<unsigned long long>(base.triangles),
@@ -229,6 +239,7 @@ nlohmann::json toJson(const Run& r) {
             {"encode", js(r.encode)},
             {"frame_to_jpeg", js(r.frameToJpeg)},
             {"jpeg_bytes", r.jpegBytes},
+            {"encoder", r.encoder},
             {"triangles_drawn", r.triangles}};
 }
 
@@ -240,7 +251,7 @@ std::string chart(const std::vector<Run>& runs, const std::string& title) {
         for (const auto& n : r.passOrder)
             if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
     names.push_back("readback");
-    names.push_back("encode (CPU)");
+    names.push_back("encode (CPU side)");
     static const char* kColours[] = {"#4e79a7", "#f28e2b", "#e15759", "#76b7b2", "#59a14f",
                                      "#edc948", "#b07aa1", "#ff9da7", "#9c755f", "#bab0ac",
                                      "#1f77b4", "#aec7e8", "#2ca02c", "#98df8a", "#d62728",
