@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The short GPU run for a lease with little device time left (~5 min): the 1080p frame through
+# both rasterisers (images kept for comparison), `bodhi bench` at 1080p and 2160p, the GPU JPEG
+# encoder against TurboJPEG, and the 1080p serving steps. tools/gpu_all.sh is the full run.
+# Usage there: tools/gpu_quick.sh OUTDIR   (expects dist/ from tools/bundle.sh and .gl/ debs)
+set -uo pipefail
+OUT=${1:-out}
+mkdir -p "$OUT"
+for f in .gl/*.deb; do dpkg -x "$f" /; done
+ldconfig
+export __EGL_VENDOR_LIBRARY_FILENAMES=${__EGL_VENDOR_LIBRARY_FILENAMES:-/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json}
+[ -f "$__EGL_VENDOR_LIBRARY_FILENAMES" ] || unset __EGL_VENDOR_LIBRARY_FILENAMES
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$OUT/gpu.txt"
+R=dist/run.sh
+step() { echo "== $*"; timeout "$1" "${@:2}" 2>&1 | grep -v '^\[gl\]'; }
+step 40 "$R" render --size 1920x1080 --repeat 20 -o "$OUT/final_1080p.png"
+step 40 "$R" render --size 1920x1080 --repeat 20 --raster hardware -o "$OUT/final_1080p_hardware.png"
+step 150 "$R" bench --frames "${BODHI_BENCH_FRAMES:-20}" --sizes 1920x1080,3840x2160 --out "$OUT"
+step 40 "$R" render --size 1920x1080 --repeat 30 --encoder gpu
+step 40 "$R" render --size 1920x1080 --repeat 30 --encoder cpu
+BODHI_LT_SIZES=1920x1080 BODHI_LT_STEPS=${BODHI_LT_STEPS:-"16 32"} BODHI_LT_DURATION=5 BODHI_LT_REST=0 \
+    timeout 120 bash tools/loadtest_gpu.sh "$OUT/loadtest" 2>&1 | grep -v '^\[gl\]' | tail -20
+cat "$OUT/loadtest/loadtest.md" 2>/dev/null
