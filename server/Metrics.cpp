@@ -1,57 +1,178 @@
 #include "server/Metrics.h"
 
+#include <dirent.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <iterator>
 #include <sstream>
+
+#ifndef BODHI_VERSION
+#define BODHI_VERSION "unknown"
+#endif
 
 namespace bodhi::server {
 
+namespace {
+
+constexpr std::string_view kRoutes[] = {"/metrics",       "/api/v1/render", "/api/v1/sessions",
+                                        "/api/v1/health", "/api/v1/info",   "/api/v1/stages",
+                                        "/api/v1/scenes", "/api/v1/stream", "/api/v1/openapi.yaml"};
+
+std::string_view methodLabel(std::string_view m) {
+    for (std::string_view k : {"GET", "HEAD", "POST", "PATCH", "DELETE", "OPTIONS", "PUT"})
+        if (m == k) return k;
+    return "other";
+}
+
+std::string num(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.9g", v);
+    return buf;
+}
+
+void header(std::ostream& o, std::string_view name, std::string_view type, std::string_view help) {
+    o << "# HELP " << name << ' ' << help << "\n# TYPE " << name << ' ' << type << '\n';
+}
+
+/// `labels` is "" or `k="v",...` without braces.
+void writeHistogram(std::ostream& o, std::string_view name, const std::string& labels,
+                    const Histogram& h) {
+    const std::string sep = labels.empty() ? "" : ",";
+    std::uint64_t cumulative = 0;
+    for (std::size_t i = 0; i < kDurationBuckets.size(); ++i) {
+        cumulative += h.counts[i];
+        o << name << "_bucket{" << labels << sep << "le=\"" << num(kDurationBuckets[i]) << "\"} "
+          << cumulative << '\n';
+    }
+    o << name << "_bucket{" << labels << sep << "le=\"+Inf\"} " << h.count << '\n';
+    const std::string braced = labels.empty() ? "" : "{" + labels + "}";
+    o << name << "_sum" << braced << ' ' << num(h.sum) << '\n';
+    o << name << "_count" << braced << ' ' << h.count << '\n';
+}
+
+/// Linux /proc figures of this process, as the Prometheus client libraries name them.
+void writeProcess(std::ostream& o) {
+    rusage u{};
+    if (getrusage(RUSAGE_SELF, &u) == 0) {
+        const double cpu = double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+                           double(u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
+        header(o, "process_cpu_seconds_total", "counter", "user and system CPU time spent");
+        o << "process_cpu_seconds_total " << num(cpu) << '\n';
+    }
+    std::ifstream statm("/proc/self/statm");
+    long pages = 0, resident = 0;
+    if (statm >> pages >> resident) {
+        const double page = double(sysconf(_SC_PAGESIZE));
+        header(o, "process_virtual_memory_bytes", "gauge", "virtual memory size");
+        o << "process_virtual_memory_bytes " << num(pages * page) << '\n';
+        header(o, "process_resident_memory_bytes", "gauge", "resident memory size");
+        o << "process_resident_memory_bytes " << num(resident * page) << '\n';
+    }
+    if (DIR* d = opendir("/proc/self/fd")) {
+        long fds = -1;  // the directory's own descriptor is in the listing
+        while (dirent* e = readdir(d))
+            if (e->d_name[0] != '.') ++fds;
+        closedir(d);
+        header(o, "process_open_fds", "gauge", "open file descriptors");
+        o << "process_open_fds " << fds << '\n';
+    }
+    rlimit lim{};
+    if (getrlimit(RLIMIT_NOFILE, &lim) == 0) {
+        header(o, "process_max_fds", "gauge", "limit on open file descriptors");
+        o << "process_max_fds " << num(double(lim.rlim_cur)) << '\n';
+    }
+    // Field 22 of /proc/self/stat: start time in clock ticks after boot.
+    std::ifstream statIn("/proc/self/stat");
+    std::ifstream uptimeIn("/proc/uptime");
+    std::string stat((std::istreambuf_iterator<char>(statIn)), std::istreambuf_iterator<char>());
+    double uptime = 0.0;
+    const auto close = stat.rfind(')');
+    if (close != std::string::npos && (uptimeIn >> uptime)) {
+        std::istringstream rest(stat.substr(close + 2));
+        std::string field;
+        for (int i = 3; i <= 22 && rest >> field; ++i) {
+            if (i != 22) continue;
+            const double ticks = double(sysconf(_SC_CLK_TCK));
+            const double bootEpoch = double(std::time(nullptr)) - uptime;
+            header(o, "process_start_time_seconds", "gauge",
+                   "start time of the process since the Unix epoch");
+            o << "process_start_time_seconds " << num(bootEpoch + std::stod(field) / ticks) << '\n';
+        }
+    }
+}
+
+}  // namespace
+
+void Histogram::observe(double seconds) {
+    ++count;
+    sum += seconds;
+    for (std::size_t i = 0; i < kDurationBuckets.size(); ++i)
+        if (seconds <= kDurationBuckets[i]) {
+            ++counts[i];
+            return;
+        }
+}
+
+std::string_view routeLabel(std::string_view path) {
+    for (std::string_view r : kRoutes)
+        if (path == r) return r;
+    if (path.starts_with("/api/v1/sessions/")) return "/api/v1/sessions/{id}";
+    if (path.starts_with("/api/")) return "unknown_api";
+    return "static";
+}
+
 void Metrics::addFrame(const protocol::FrameImage& f) {
     std::lock_guard lock(mMutex);
-    for (const auto& p : f.passes) {
-        auto& s = mPassGpuMs[p.name];
-        s.total += p.gpuMs;
-        ++s.count;
-    }
-    mReadbackMs.total += f.readbackMs;
-    ++mReadbackMs.count;
-    mRenderCpuMs.total += f.cpuMs;
-    ++mRenderCpuMs.count;
-    mGpuTotalMs.total += f.gpuTotalMs;
-    ++mGpuTotalMs.count;
-    mLatencyMs.total += f.latencyMs;
-    ++mLatencyMs.count;
+    for (const auto& p : f.passes) mPassGpu[p.name].observe(p.gpuMs / 1000.0);
+    mReadback.observe(f.readbackMs / 1000.0);
+    mRenderCpu.observe(f.cpuMs / 1000.0);
+    mGpuTotal.observe(f.gpuTotalMs / 1000.0);
+    mLatency.observe(f.latencyMs / 1000.0);
 }
 
 void Metrics::addEncode(protocol::Encoder encoder, double ms, std::size_t bytes) {
     const auto i = static_cast<std::size_t>(encoder);
     mLastEncoder = encoder;
     std::lock_guard lock(mMutex);
-    mEncodeMs.total += ms;
-    ++mEncodeMs.count;
-    mEncoderMs[i].total += ms;
-    ++mEncoderMs[i].count;
+    mEncode[i].observe(ms / 1000.0);
     mEncoderBytes[i] += bytes;
+}
+
+void Metrics::addInputToFrame(double seconds) {
+    std::lock_guard lock(mMutex);
+    mInputToFrame.observe(seconds);
+}
+
+void Metrics::addHttp(std::string_view route, std::string_view method, int status, double seconds) {
+    std::lock_guard lock(mMutex);
+    mHttp[{std::string(route), std::string(methodLabel(method)), status}].observe(seconds);
 }
 
 std::uint64_t Metrics::encoded(protocol::Encoder e) const {
     std::lock_guard lock(mMutex);
-    return mEncoderMs[static_cast<std::size_t>(e)].count;
+    return mEncode[static_cast<std::size_t>(e)].count;
 }
 
 std::string Metrics::prometheus(std::size_t sessions) const {
     std::ostringstream o;
     auto counter = [&](const char* name, const char* help, std::uint64_t v) {
-        o << "# HELP " << name << ' ' << help << "\n# TYPE " << name << " counter\n"
-          << name << ' ' << v << '\n';
+        header(o, name, "counter", help);
+        o << name << ' ' << v << '\n';
     };
     auto gauge = [&](const char* name, const char* help, std::int64_t v) {
-        o << "# HELP " << name << ' ' << help << "\n# TYPE " << name << " gauge\n"
-          << name << ' ' << v << '\n';
+        header(o, name, "gauge", help);
+        o << name << ' ' << v << '\n';
     };
-    auto summary = [&](const char* name, const char* help, const Sum& s) {
-        o << "# HELP " << name << ' ' << help << "\n# TYPE " << name << " summary\n"
-          << name << "_sum " << s.total << '\n'
-          << name << "_count " << s.count << '\n';
+    auto histogram = [&](const char* name, const char* help, const Histogram& h) {
+        header(o, name, "histogram", help);
+        writeHistogram(o, name, "", h);
     };
+    header(o, "bodhi_build_info", "gauge", "always 1; the version of the running server");
+    o << "bodhi_build_info{version=\"" << BODHI_VERSION << "\"} 1\n";
     counter("bodhi_frames_rendered_total", "frames rendered", framesRendered);
     counter("bodhi_render_errors_total", "frames whose render reported an error", renderErrors);
     counter("bodhi_frames_sent_total", "WebSocket frames written to a client", framesSent);
@@ -77,37 +198,45 @@ std::string Metrics::prometheus(std::size_t sessions) const {
     gauge("bodhi_ws_pending_frames", "frames waiting in socket mailboxes or being written",
           pendingFrames);
     gauge("bodhi_ws_pending_bytes", "bytes of those frames", pendingBytes);
+    gauge("bodhi_http_in_flight_requests", "HTTP requests read whose answer is not yet written",
+          httpInFlight);
     std::lock_guard lock(mMutex);
-    o << "# HELP bodhi_pass_gpu_ms GPU milliseconds per render pass\n"
-         "# TYPE bodhi_pass_gpu_ms summary\n";
-    for (const auto& [name, s] : mPassGpuMs) {
-        o << "bodhi_pass_gpu_ms_sum{pass=\"" << name << "\"} " << s.total << '\n';
-        o << "bodhi_pass_gpu_ms_count{pass=\"" << name << "\"} " << s.count << '\n';
-    }
-    summary("bodhi_gpu_ms", "GPU milliseconds per frame", mGpuTotalMs);
-    summary("bodhi_readback_ms", "pixel readback milliseconds per frame", mReadbackMs);
-    summary("bodhi_render_cpu_ms", "wall milliseconds of the render call", mRenderCpuMs);
-    summary("bodhi_encode_ms", "milliseconds per encoded stage image", mEncodeMs);
-    summary("bodhi_frame_latency_ms", "milliseconds from submit to the frame back on the CPU",
-            mLatencyMs);
-    o << "# HELP bodhi_encoded_total stage images encoded, by encoder\n"
-         "# TYPE bodhi_encoded_total counter\n";
-    for (std::size_t i = 0; i < mEncoderMs.size(); ++i)
+    header(o, "bodhi_pass_gpu_seconds", "histogram", "GPU time per render pass");
+    for (const auto& [name, h] : mPassGpu)
+        writeHistogram(o, "bodhi_pass_gpu_seconds", "pass=\"" + name + "\"", h);
+    histogram("bodhi_frame_gpu_seconds", "GPU time of a frame, all passes", mGpuTotal);
+    histogram("bodhi_frame_readback_seconds",
+              "render-thread time copying a frame's pixels out of the readback buffers", mReadback);
+    histogram("bodhi_frame_render_thread_seconds",
+              "render-thread time of a frame: recording it plus completing it (not GPU time)",
+              mRenderCpu);
+    histogram("bodhi_frame_latency_seconds",
+              "time from a frame's submit to its pixels back on the CPU", mLatency);
+    histogram("bodhi_input_to_frame_seconds",
+              "time from a session input applied to the first frame with it encoded, ready to send",
+              mInputToFrame);
+    header(o, "bodhi_encode_seconds", "histogram", "time to encode one stage image, by encoder");
+    for (std::size_t i = 0; i < mEncode.size(); ++i)
+        writeHistogram(o, "bodhi_encode_seconds",
+                       "encoder=\"" + std::string(protocol::kEncoderNames[i]) + "\"", mEncode[i]);
+    header(o, "bodhi_encoded_total", "counter", "stage images encoded, by encoder");
+    for (std::size_t i = 0; i < mEncode.size(); ++i)
         o << "bodhi_encoded_total{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
-          << mEncoderMs[i].count << '\n';
-    o << "# HELP bodhi_encoded_bytes_total encoded bytes, by encoder\n"
-         "# TYPE bodhi_encoded_bytes_total counter\n";
+          << mEncode[i].count << '\n';
+    header(o, "bodhi_encoded_bytes_total", "counter", "encoded bytes, by encoder");
     for (std::size_t i = 0; i < mEncoderBytes.size(); ++i)
         o << "bodhi_encoded_bytes_total{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
           << mEncoderBytes[i] << '\n';
-    o << "# HELP bodhi_encoder_ms milliseconds per stage image, by encoder\n"
-         "# TYPE bodhi_encoder_ms summary\n";
-    for (std::size_t i = 0; i < mEncoderMs.size(); ++i) {
-        o << "bodhi_encoder_ms_sum{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
-          << mEncoderMs[i].total << '\n';
-        o << "bodhi_encoder_ms_count{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
-          << mEncoderMs[i].count << '\n';
+    header(o, "bodhi_http_request_duration_seconds", "histogram",
+           "time from an HTTP request read to its answer written, by route, method and status");
+    for (const auto& [key, h] : mHttp) {
+        const auto& [route, method, status] = key;
+        writeHistogram(o, "bodhi_http_request_duration_seconds",
+                       "route=\"" + route + "\",method=\"" + method + "\",code=\"" +
+                           std::to_string(status) + "\"",
+                       h);
     }
+    writeProcess(o);
     return o.str();
 }
 

@@ -1,16 +1,40 @@
 #pragma once
-// Counters for GET /metrics (Prometheus text format). Updated from any thread: plain atomics for
-// counters, a mutex only around the per-pass timing map.
+// Counters and histograms for GET /metrics, in the Prometheus text format by its naming rules
+// (base units: seconds and bytes; counters end in _total). Written by hand rather than with
+// prometheus-cpp: the exposition is ~150 lines here, and prometheus-cpp would bring its own
+// registry, HTTP server and CMake packages for a page Beast already serves (README).
+// Updated from any thread: plain atomics for counters, a mutex around the histograms.
 #include <array>
 #include <atomic>
 #include <cstdint>
 #include <map>
 #include <mutex>
 #include <string>
+#include <string_view>
+#include <tuple>
+#include <utility>
+#include <vector>
 
 #include "protocol/FrameImage.h"
 
 namespace bodhi::server {
+
+/// Upper bounds (seconds) of every duration histogram: 0.5 ms to 10 s, roughly ×2 apart, so both
+/// an H100's 1 ms passes and llvmpipe's seconds-long frames land inside the range.
+inline constexpr std::array<double, 15> kDurationBuckets = {
+    0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 30.0};
+
+/// A cumulative histogram with kDurationBuckets (not thread-safe: Metrics locks around it).
+struct Histogram {
+    std::array<std::uint64_t, kDurationBuckets.size()> counts{};  ///< per bucket, not cumulative
+    std::uint64_t count = 0;
+    double sum = 0.0;
+    void observe(double seconds);
+};
+
+/// The route label of an HTTP request: a fixed set, so a client cannot mint label values
+/// (session ids become "{id}", every static file "static").
+std::string_view routeLabel(std::string_view path);
 
 class Metrics {
 public:
@@ -37,21 +61,23 @@ public:
     void addFrame(const protocol::FrameImage& f);
     /// One stage image encoded by `encoder` in `ms`, `bytes` long.
     void addEncode(protocol::Encoder encoder, double ms, std::size_t bytes);
+    /// From a session's input applied to the first frame rendered with it, encoded.
+    void addInputToFrame(double seconds);
+    /// One HTTP answer written: `route` from routeLabel(), `seconds` from request read to written.
+    void addHttp(std::string_view route, std::string_view method, int status, double seconds);
     /// Encoder of the most recent stage encoded, and how many stages each encoder made.
     protocol::Encoder lastEncoder() const { return mLastEncoder.load(); }
     std::uint64_t encoded(protocol::Encoder e) const;
     std::string prometheus(std::size_t sessions) const;
 
 private:
-    struct Sum {
-        double total = 0.0;
-        std::uint64_t count = 0;
-    };
     mutable std::mutex mMutex;
-    std::map<std::string, Sum> mPassGpuMs;
-    Sum mReadbackMs, mRenderCpuMs, mEncodeMs, mGpuTotalMs, mLatencyMs;
-    std::array<Sum, protocol::kEncoderNames.size()> mEncoderMs{};
+    std::map<std::string, Histogram> mPassGpu;
+    Histogram mReadback, mRenderCpu, mGpuTotal, mLatency, mInputToFrame;
+    std::array<Histogram, protocol::kEncoderNames.size()> mEncode{};
     std::array<std::uint64_t, protocol::kEncoderNames.size()> mEncoderBytes{};
+    /// (route, method, status) -> duration histogram.
+    std::map<std::tuple<std::string, std::string, int>, Histogram> mHttp;
     std::atomic<protocol::Encoder> mLastEncoder{protocol::Encoder::TurboJpeg};
 };
 

@@ -310,6 +310,7 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
     s.desc = std::move(next);
     if (fps) s.fps = *fps;
     if (seq) s.inputSeq = std::max(s.inputSeq, *seq);
+    if (descPatch && !s.inputAt) s.inputAt = Clock::now();
     ++s.version;
     s.lastActive = Clock::now();
     SessionInfo info = snapshot(s);
@@ -540,6 +541,7 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
     }
     FrameDesc desc = s->desc;
     const std::uint64_t seq = s->inputSeq;
+    const auto inputAt = std::exchange(s->inputAt, std::nullopt);
     const std::string id = s->id;
     std::vector<std::shared_ptr<FrameSink>> sinks;
     for (const auto& w : s->sinks)
@@ -548,7 +550,7 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
     ++s->framesRendered;
     lock.unlock();
 
-    auto onFrame = [this, id, seq, fmt = desc.format, q = desc.jpegQuality,
+    auto onFrame = [this, id, seq, inputAt, fmt = desc.format, q = desc.jpegQuality,
                     sinks](FrameImage frame) mutable {
         auto image = account(std::move(frame));
         if (!image->ok()) {
@@ -558,9 +560,10 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
             sessionFrameDone(id);
             return;
         }
-        if (!mPool.post(EncodeLane::Session, [this, id, image, fmt, q, seq, sinks]() mutable {
-                encodeAndDeliver(id, std::move(image), fmt, q, seq, std::move(sinks));
-            }))
+        if (!mPool.post(
+                EncodeLane::Session, [this, id, image, fmt, q, seq, inputAt, sinks]() mutable {
+                    encodeAndDeliver(id, std::move(image), fmt, q, seq, inputAt, std::move(sinks));
+                }))
             sessionFrameDone(id);
     };
     try {
@@ -597,6 +600,7 @@ void RenderService::encodeAndDeliver(std::string sessionId,
                                      std::shared_ptr<protocol::FrameImage> image,
                                      protocol::ImageFormat format, int jpegQuality,
                                      std::uint64_t inputSeq,
+                                     std::optional<Clock::time_point> inputAt,
                                      std::vector<std::shared_ptr<FrameSink>> sinks) {
     auto frame = std::make_shared<EncodedFrame>();
     frame->frameId = image->frameId;
@@ -623,6 +627,8 @@ void RenderService::encodeAndDeliver(std::string sessionId,
         for (auto& sink : sinks) sink->sendText(text);
         return;
     }
+    if (inputAt)
+        mMetrics.addInputToFrame(std::chrono::duration<double>(Clock::now() - *inputAt).count());
     for (auto& sink : sinks) sink->deliver(frame);
 }
 

@@ -144,6 +144,8 @@ private:
         Clock::time_point lastActive{};
         int encodesInFlight = 0;
         std::uint64_t framesRendered = 0;
+        /// When the oldest input not yet in a rendered frame arrived (input-to-frame metric).
+        std::optional<Clock::time_point> inputAt;
         std::vector<std::weak_ptr<FrameSink>> sinks;
         const FrameSink* owner = nullptr;
         std::string ownerId;
@@ -161,6 +163,7 @@ private:
     std::shared_ptr<protocol::FrameImage> account(protocol::FrameImage image);
     void encodeAndDeliver(std::string sessionId, std::shared_ptr<protocol::FrameImage> image,
                           protocol::ImageFormat format, int jpegQuality, std::uint64_t inputSeq,
+                          std::optional<Clock::time_point> inputAt,
                           std::vector<std::shared_ptr<FrameSink>> sinks);
     void sessionFrameDone(const std::string& sessionId);
     void expireIdle(Clock::time_point now);

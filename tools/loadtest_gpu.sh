@@ -92,6 +92,6 @@ print(f"\nREST hammer, {sys.argv[3]}, default quality: {r['rps']:.0f} frames/s, 
       f"server cores busy {sys.argv[2]}")
 PY
 fi
-get "http://127.0.0.1:$PORT/metrics" | grep '^bodhi_encoded_total\|^bodhi_encoder_ms\|^bodhi_frame_latency' > "$OUT/metrics_encoders.txt"
+get "http://127.0.0.1:$PORT/metrics" | grep '^bodhi_encoded_total\|^bodhi_encode_seconds\|^bodhi_frame_latency_seconds\|^bodhi_input_to_frame' > "$OUT/metrics_encoders.txt"
 cat "$OUT/metrics_encoders.txt" >> "$OUT/loadtest.md"
 cat "$OUT/loadtest.md"

@@ -219,9 +219,13 @@ TEST_F(Rest, MetricsArePrometheusText) {
     EXPECT_NE(m->get_header_value("Content-Type").find("text/plain"), std::string::npos);
     for (const char* name :
          {"# TYPE bodhi_frames_rendered_total counter", "bodhi_frames_rendered_total 1",
-          "bodhi_pass_gpu_ms_sum{pass=\"normals\"}", "bodhi_encode_ms_count 1",
-          "bodhi_readback_ms_sum", "bodhi_bytes_sent_total", "bodhi_sessions 0",
-          "bodhi_frames_dropped_total", "bodhi_frames_sent_total"})
+          "bodhi_pass_gpu_seconds_sum{pass=\"normals\"}",
+          "# TYPE bodhi_frame_gpu_seconds histogram",
+          "bodhi_frame_gpu_seconds_bucket{le=\"+Inf\"} 1",
+          "bodhi_encode_seconds_count{encoder=\"turbojpeg\"} 1", "bodhi_frame_readback_seconds_sum",
+          "bodhi_bytes_sent_total", "bodhi_sessions 0", "bodhi_frames_dropped_total",
+          "bodhi_frames_sent_total", "bodhi_build_info{version=", "process_resident_memory_bytes",
+          "# TYPE bodhi_http_request_duration_seconds histogram"})
         EXPECT_NE(m->body.find(name), std::string::npos) << name << "\n" << m->body;
 }
 

@@ -102,9 +102,13 @@ TEST_F(Stream, TwoSocketsOnOneSessionGetTheSameFrameEncodedOnce) {
 
     httplib::Client cli("127.0.0.1", srv->port());
     const auto encodesOf = [&] {
+        // Every encoder's count: bodhi_encode_seconds_count{encoder="..."} N.
         const std::string m = cli.Get("/metrics")->body;
-        const auto p = m.find("bodhi_encode_ms_count ");
-        return std::stoi(m.substr(p + 22));
+        int n = 0;
+        for (auto p = m.find("bodhi_encode_seconds_count{"); p != std::string::npos;
+             p = m.find("bodhi_encode_seconds_count{", p + 1))
+            n += std::stoi(m.substr(m.find("} ", p) + 2));
+        return n;
     };
     // Let the join frames settle, then one input must cost exactly one encode for both.
     a.send(R"({"type": "resize", "seq": 1, "width": 32, "height": 32})");

@@ -4,6 +4,7 @@ import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { parseFrame, FrameAssembler, parsePassMetrics } from '../../web-client/src/protocol.js';
 import { OrbitCamera } from '../../web-client/src/camera.js';
+import { tickLabels, decimalsFor } from '../../web-client/src/chartfmt.js';
 import { AdaptiveQuality } from '../../web-client/src/adaptive.js';
 import { qualityRequest, heldKey, isAutoError, QualityModeLog } from '../../web-client/src/quality.js';
 
@@ -43,8 +44,8 @@ test('assembler emits a frame when all its stages arrived, drops stale ones', ()
   assert.equal(a.abandoned, 1);
 });
 test('pass metrics parse', () => {
-  const m = parsePassMetrics('bodhi_pass_gpu_ms_sum{pass="ssao"} 27.5\nbodhi_pass_gpu_ms_count{pass="ssao"} 2\nbodhi_gpu_ms_sum 9\n');
-  assert.deepEqual(m, { ssao: { sum: 27.5, count: 2 } });
+  const m = parsePassMetrics('bodhi_pass_gpu_seconds_bucket{pass="ssao",le="0.05"} 2\nbodhi_pass_gpu_seconds_sum{pass="ssao"} 0.0275\nbodhi_pass_gpu_seconds_count{pass="ssao"} 2\nbodhi_frame_gpu_seconds_sum 9\n');
+  assert.deepEqual(m, { ssao: { sum: 27.5, count: 2 } }, 'sums in milliseconds');
 });
 test('camera reset reproduces the home eye; orbit keeps the distance', () => {
   const c = new OrbitCamera({ eye: [2.2, 1.3, 2.6], target: [0, 0.45, 0], fov_deg: 40 });
@@ -152,4 +153,16 @@ test('auth: the token is asked on 401, kept for the tab, sent as header and subp
   mem.set('bodhi.token', 'stale-token-0123456789');
   assert.equal((await authFetch('/api/v1/info', {}, () => null)).status, 401);
   assert.equal(token(), '');
+});
+test('chart ticks never repeat a label: decimals follow the tick step', () => {
+  assert.deepEqual(tickLabels([0, 0.5, 1, 1.5, 2], 0.5, 's'), ['0.0s', '0.5s', '1.0s', '1.5s', '2.0s']);
+  assert.deepEqual(tickLabels([10, 20, 30], 10), ['10', '20', '30']);
+  assert.deepEqual(tickLabels([0.05, 0.1, 0.15], 0.05), ['0.05', '0.10', '0.15']);
+  assert.deepEqual(tickLabels([1000, 1500, 2000], 500), ['1.0k', '1.5k', '2.0k']);
+  for (const incr of [0.001, 0.02, 0.25, 0.5, 2, 50, 250]) {
+    const splits = [0, 1, 2, 3, 4].map((i) => 1 + i * incr);
+    const labels = tickLabels(splits, incr);
+    assert.equal(new Set(labels).size, labels.length, `incr ${incr}: ${labels}`);
+  }
+  assert.equal(decimalsFor(1), 0);
 });

@@ -69,13 +69,13 @@ export class FrameAssembler {
   }
 }
 
-/** Prometheus text -> {pass: {sum, count}} for bodhi_pass_gpu_ms (GET /metrics). */
+/** Prometheus text -> {pass: {sum (ms), count}} for bodhi_pass_gpu_seconds (GET /metrics). */
 export function parsePassMetrics(text) {
   const out = {};
-  const re = /^bodhi_pass_gpu_ms_(sum|count)\{pass="([^"]+)"\}\s+([0-9.eE+-]+)/gm;
+  const re = /^bodhi_pass_gpu_seconds_(sum|count)\{pass="([^"]+)"\}\s+([0-9.eE+-]+)/gm;
   for (let m; (m = re.exec(text));) {
     const p = (out[m[2]] ??= { sum: 0, count: 0 });
-    p[m[1]] = Number(m[3]);
+    p[m[1]] = m[1] === 'sum' ? Number(m[3]) * 1000 : Number(m[3]);
   }
   return out;
 }

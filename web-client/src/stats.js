@@ -1,9 +1,10 @@
 // Stats overlay: fps, input-to-frame latency, bytes/s, server timings, and a live uPlot chart of
-// per-pass GPU milliseconds (from GET /metrics: bodhi_pass_gpu_ms_sum/count deltas per poll).
+// per-pass GPU milliseconds (from GET /metrics: bodhi_pass_gpu_seconds_sum/count deltas per poll).
 import uPlot from 'uplot';
 import { authHeaders } from './auth.js';
 import 'uplot/dist/uPlot.min.css';
 import { parsePassMetrics } from './protocol.js';
+import { tickLabels } from './chartfmt.js';
 
 const WINDOW_MS = 2000;
 const LONG_WINDOW_MS = 5000;
@@ -112,14 +113,16 @@ export class Stats {
       title: 'GPU ms per pass',
       scales: { x: { time: false } },
       axes: [
-        { stroke: '#aaa', grid: { stroke: '#333' }, size: 28, values: (u, v) => v.map((s) => `${Math.round(s)}s`) },
-        { stroke: '#aaa', grid: { stroke: '#333' }, size: 44, values: (u, v) => v.map((x) => (x >= 1000 ? `${(x / 1000).toFixed(1)}k` : `${+x.toFixed(1)}`)) },
+        { stroke: '#aaa', grid: { stroke: '#333' }, size: 28, values: (u, v, a, space, incr) => tickLabels(v, incr, 's') },
+        { stroke: '#aaa', grid: { stroke: '#333' }, size: 44, values: (u, v, a, space, incr) => tickLabels(v, incr) },
       ],
       legend: { show: true, live: true },
       cursor: { show: true, points: { show: false } },
-      series: [{ label: 't', value: (u, v) => (v == null ? '–' : `${v.toFixed(0)} s`) }, ...names.map((n, i) => ({
+      // The time series stays out of the legend (CSS): the legend names the passes only, with
+      // no placeholder where a pass has no value yet.
+      series: [{ label: 'time', value: (u, v) => (v == null ? '' : `${v.toFixed(0)} s`) }, ...names.map((n, i) => ({
         label: n, stroke: PALETTE[i % PALETTE.length], width: 1.5, spanGaps: false,
-        value: (u, v) => (v == null ? '–' : v.toFixed(1)),
+        value: (u, v) => (v == null ? '' : `${v.toFixed(1)} ms`),
       }))],
     };
     this.plot = new uPlot(opts, this.series, this.chartEl);
