@@ -46,6 +46,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Boost 1.74 REQUIRED)
 find_package(embree 3 REQUIRED)
+find_package(spdlog REQUIRED)
 
 include(cmake/EmbedShaders.cmake)
 
@@ -60,6 +61,8 @@ add_subdirectory(app)
 if(BODHI_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+include(cmake/Package.cmake)
 
 if(BODHI_BUILD_TESTS)
   enable_testing()

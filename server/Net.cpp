@@ -19,6 +19,7 @@
 
 #include "protocol/Json.h"
 #include "protocol/Stream.h"
+#include "server/Log.h"
 
 namespace bodhi::server {
 
@@ -91,6 +92,7 @@ public:
         mSlot = std::move(slot);
         mSessionId = std::move(sessionId);
         mCreated = created;
+        mOpened = std::chrono::steady_clock::now();
         mTokens = mS.config.maxInputRate;
         mLastRefill = std::chrono::steady_clock::now();
         beast::get_lowest_layer(*mWs).expires_never();  // the websocket keeps its own timeouts
@@ -162,6 +164,7 @@ private:
     void onRead(beast::error_code ec, std::size_t) {
         if (ec) return finish();  // closed, reset, or over read_message_max (Beast sends 1009)
         ++mS.metrics.wsMessagesIn;
+        ++mMessagesIn;
         if (!mWs->got_text()) {
             ++mS.metrics.wsErrors;
             queueText(errorText(ApiError(400, "bad_message", "binary messages are not accepted"),
@@ -410,6 +413,18 @@ private:
         if (mRateTimer) mRateTimer->cancel();
         if (mFlightTimer) mFlightTimer->cancel();
         --mS.metrics.wsConnections;
+        // One access-log line per WebSocket session, when it ends.
+        log::info(
+            "ws",
+            {{"remote", mSlot ? mSlot->address : std::string("?")},
+             {"session", mSessionId},
+             {"created", mCreated},
+             {"seconds",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - mOpened).count()},
+             {"messages_in", mMessagesIn},
+             {"frames_sent", mFramesSent},
+             {"frames_dropped", mFramesDropped},
+             {"messages_coalesced", mCoalesced}});
         mS.service.detach(mSessionId, this);
     }
 
@@ -426,6 +441,8 @@ private:
     beast::flat_buffer mReadBuf;
     std::string mSessionId;
     bool mCreated = false;
+    std::chrono::steady_clock::time_point mOpened;
+    std::uint64_t mMessagesIn = 0;
 
     // Input rate limit (strand-only): a token bucket and one deferred message per type.
     double mTokens = 0.0;
@@ -497,6 +514,10 @@ private:
     }
 
     void fail(const ApiError& e) {
+        mStarted = std::chrono::steady_clock::now();
+        mMethod = "-";
+        mPath = "-";
+        mRoute = "malformed";
         ++mS.metrics.httpRequests;
         ++mS.metrics.httpErrors;
         writeResponse(errorResponse(e), false, 11, false);
@@ -524,6 +545,12 @@ private:
         const std::string_view target(req.target().data(), req.target().size());
         const auto qpos = target.find('?');
         std::string path = percentDecode(target.substr(0, qpos));
+        // For the access log and the duration histogram: the query is not logged (it can carry
+        // a session id to join), nor any header (Authorization, the WebSocket token).
+        mStarted = std::chrono::steady_clock::now();
+        mMethod = std::string(req.method_string().substr(0, 16));
+        mPath = path.substr(0, 256);
+        mRoute = std::string(routeLabel(path));
         const std::string query =
             qpos == std::string_view::npos ? std::string() : std::string(target.substr(qpos + 1));
 
@@ -614,6 +641,7 @@ private:
     }
 
     void writeResponse(Response r, bool keepAlive, unsigned version, bool head) {
+        const int status = r.status;
         auto res = std::make_shared<http::response<http::string_body>>(
             static_cast<http::status>(r.status), version);
         res->set(http::field::server, "bodhi");
@@ -630,22 +658,35 @@ private:
             res->content_length(n);
         }
         mStream.expires_after(seconds(mS.config.idleTimeoutS));
-        http::async_write(
-            mStream, *res,
-            [self = shared_from_this(), res, keepAlive](beast::error_code ec, std::size_t) {
-                if (self->mInFlight) {
-                    self->mInFlight = false;
-                    --self->mS.metrics.httpInFlight;
-                }
-                if (ec) return self->shutdown();
-                if (!keepAlive) return self->drain();
-                self->read();
-            });
+        http::async_write(mStream, *res,
+                          [self = shared_from_this(), res, keepAlive, status](beast::error_code ec,
+                                                                              std::size_t written) {
+                              self->accessLog(status, written, ec);
+                              if (self->mInFlight) {
+                                  self->mInFlight = false;
+                                  --self->mS.metrics.httpInFlight;
+                              }
+                              if (ec) return self->shutdown();
+                              if (!keepAlive) return self->drain();
+                              self->read();
+                          });
     }
 
     void shutdown() {
         beast::error_code ec;
         mStream.socket().shutdown(tcp::socket::shutdown_send, ec);
+    }
+
+    /// One line and one histogram sample per HTTP answer written (or failed to write).
+    void accessLog(int status, std::size_t bytes, beast::error_code ec) {
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - mStarted).count();
+        mS.metrics.addHttp(mRoute, mMethod, status, s);
+        if (!log::enabled(log::Level::Info)) return;
+        nlohmann::json f = {{"remote", mSlot->address}, {"method", mMethod}, {"path", mPath},
+                            {"status", status},         {"bytes", bytes},    {"seconds", s}};
+        if (ec) f["write_error"] = ec.message();
+        log::info("http", f);
     }
 
     beast::tcp_stream mStream;
@@ -657,6 +698,8 @@ private:
     std::size_t mDrained = 0;
     std::uint64_t mRequests = 0;
     bool mInFlight = false;
+    std::chrono::steady_clock::time_point mStarted;
+    std::string mMethod, mPath, mRoute;
 };
 
 /// Over every limit, reserve included: answered without waiting, so it costs one accept. A

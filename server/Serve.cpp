@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "protocol/AutoQualityTable.h"
 #include "server/Api.h"
 #include "server/EncodePool.h"
+#include "server/Log.h"
 #include "server/Metrics.h"
 #include "server/Net.h"
 #include "server/RenderService.h"
@@ -177,6 +179,17 @@ const ServerConfig& Server::config() const {
     return mImpl->config;
 }
 
+namespace {
+/// Start-up and shutdown lines: as they are in the text log format, one "serve" event with them
+/// as its message in the JSON one (so every stdout line parses as JSON).
+void say(const ServerConfig& c, const std::string& text) {
+    if (c.logFormat == "json")
+        log::notice("serve", {{"message", text}});
+    else
+        std::cout << text << std::flush;
+}
+}  // namespace
+
 int serveCommand(int argc, char** argv, RendererFactory factory) {
     ServerConfig config;
     std::string error;
@@ -189,6 +202,13 @@ int serveCommand(int argc, char** argv, RendererFactory factory) {
     if (help) {
         printUsage(std::cout);
         return 0;
+    }
+    {
+        log::Level level = log::Level::Info;
+        log::Format format = log::Format::Text;
+        log::parseLevel(config.logLevel, level);  // both checked by parseServeArgs
+        log::parseFormat(config.logFormat, format);
+        log::configure(level, format);
     }
     // Block the stop signals in every thread we start; this one waits for them with sigwait.
     sigset_t signals;
@@ -212,32 +232,33 @@ int serveCommand(int argc, char** argv, RendererFactory factory) {
         std::cerr << "bodhi serve: cannot start: " << e.what() << "\n";
         return 1;
     }
-    std::cout << "bodhi serve: listening on " << server.url() << "\n";
-    printConfig(std::cout, server.config());
-    std::cout << "  try: curl -o frame.jpg -d '{\"width\":640,\"height\":360}' " << server.url()
-              << "/api/v1/render\n"
-              << "  stream: ws://" << config.host << ":" << server.wsPort() << "/api/v1/stream\n"
-              << std::flush;
+    {
+        std::ostringstream banner;
+        banner << "bodhi serve: listening on " << server.url() << "\n";
+        printConfig(banner, server.config());
+        banner << "  try: curl -o frame.jpg -d '{\"width\":640,\"height\":360}' " << server.url()
+               << "/api/v1/render\n"
+               << "  stream: ws://" << config.host << ":" << server.wsPort() << "/api/v1/stream\n";
+        say(config, banner.str());
+    }
     int sig = 0;
     sigwait(&signals, &sig);
-    std::cout << "bodhi serve: signal " << sig << ", draining (up to " << config.drainSeconds
-              << " s; a second signal stops at once)\n"
-              << std::flush;
+    say(config, "bodhi serve: signal " + std::to_string(sig) + ", draining (up to " +
+                    std::to_string(config.drainSeconds) + " s; a second signal stops at once)\n");
     // A second SIGINT/SIGTERM during the drain cuts it short.
     std::atomic<bool> drained{false};
     std::thread second([&] {
         int again = 0;
         sigwait(&signals, &again);
         if (!drained) {
-            std::cout << "bodhi serve: signal " << again << " again, exiting now\n" << std::flush;
+            say(config, "bodhi serve: signal " + std::to_string(again) + " again, exiting now\n");
             std::_Exit(1);
         }
     });
     const bool finished = server.drain(config.drainSeconds);
     drained = true;
-    std::cout << "bodhi serve: " << (finished ? "drained" : "drain deadline reached")
-              << ", stopped\n"
-              << std::flush;
+    say(config, std::string("bodhi serve: ") + (finished ? "drained" : "drain deadline reached") +
+                    ", stopped\n");
     pthread_kill(second.native_handle(), SIGTERM);  // wake the waiter; it sees drained
     second.join();
     return 0;

@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "protocol/AutoQualityTable.h"
+#include "protocol/Paths.h"
+#include "server/Log.h"
 
 #ifndef BODHI_DEFAULT_WEB_ROOT
 #define BODHI_DEFAULT_WEB_ROOT "web-client/dist"
@@ -138,6 +140,9 @@ const std::vector<Option>& options() {
              intField(&ServerConfig::maxSize, 16, 8192)},
             {"--max-body", "BODHI_MAX_BODY", "request body / WebSocket message bytes (65536)",
              sizeField(&ServerConfig::maxBodyBytes, 1024, 64 << 20)},
+            {"--data-dir", "BODHI_DATA_DIR",
+             "data folder: assets/, web/, auto_default.json (<exe>/../share/bodhi if there)",
+             stringField(&ServerConfig::dataDir)},
             {"--web-root", "BODHI_WEB_ROOT", "web client directory (compiled-in web-client/dist)",
              stringField(&ServerConfig::webRoot)},
             {"--auto-quality", "BODHI_AUTO_QUALITY",
@@ -225,6 +230,21 @@ const std::vector<Option>& options() {
             {"--max-bytes-in-flight", "BODHI_MAX_BYTES_IN_FLIGHT",
              "a socket's unsent + unacknowledged bytes before its frames pause (1048576)",
              sizeField(&ServerConfig::maxBytesInFlight, 16 * 1024, 1 << 30)},
+            {"--log-level", "BODHI_LOG_LEVEL",
+             "debug|info|warn|error|off; info logs every request and WebSocket session (info)",
+             [](ServerConfig& c, std::string_view v) {
+                 log::Level l;
+                 if (!log::parseLevel(v, l)) return false;
+                 c.logLevel = std::string(v);
+                 return true;
+             }},
+            {"--log-format", "BODHI_LOG_FORMAT", "log lines as text or json (text)",
+             [](ServerConfig& c, std::string_view v) {
+                 log::Format f;
+                 if (!log::parseFormat(v, f)) return false;
+                 c.logFormat = std::string(v);
+                 return true;
+             }},
             {"--drain-seconds", "BODHI_DRAIN_SECONDS",
              "SIGTERM: seconds to finish queued work (10)",
              doubleField(&ServerConfig::drainSeconds, 0, 3600)},
@@ -238,7 +258,7 @@ const std::vector<Option>& options() {
 }  // namespace
 
 std::string defaultWebRoot() {
-    return BODHI_DEFAULT_WEB_ROOT;
+    return protocol::dataPath("web", BODHI_DEFAULT_WEB_ROOT);
 }
 
 double renderCost(const RenderCostInputs& in) {
@@ -325,6 +345,8 @@ bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& er
             return false;
         }
     }
+    // Before the defaults below (and the renderer's assets) are resolved from it.
+    if (!config.dataDir.empty()) protocol::setDataDir(config.dataDir);
     if (config.webRoot.empty()) config.webRoot = defaultWebRoot();
     if (config.autoQualityFile.empty()) config.autoQualityFile = protocol::defaultAutoQualityPath();
     if (!config.tokenFile.empty()) {

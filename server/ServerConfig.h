@@ -23,7 +23,10 @@ struct ServerConfig {
     int maxSessions = 16;
     int maxSize = 4096;  ///< largest width or height a client may ask for (413 beyond)
     std::size_t maxBodyBytes = 64 * 1024;  ///< HTTP request body and WebSocket message limit
-    std::string webRoot;  ///< static web-client files; empty = the compiled-in default
+    /// Data folder (protocol/Paths.h): where the defaults of the next two and the assets come
+    /// from; empty = <exe>/../share/bodhi when installed, else the build-tree paths.
+    std::string dataDir;
+    std::string webRoot;  ///< static web-client files; empty = <data>/web
     /// quality=auto table (`bodhi quality`'s auto_<scene>.json); empty = the compiled-in
     /// accuracy/auto_default.json. A missing file only disables quality=auto (503).
     std::string autoQualityFile;
@@ -40,6 +43,10 @@ struct ServerConfig {
     /// Session ids become "<prefix>-<hex>" so a load balancer can route a session to the backend
     /// that holds it by its id alone (deploy/nginx). [A-Za-z0-9_]{1,32}; empty: bare hex ids.
     std::string sessionPrefix;
+    /// Log level (debug|info|warn|error|off; info writes one access-log line per request and
+    /// per WebSocket session) and line format (text|json), server/Log.h.
+    std::string logLevel = "info";
+    std::string logFormat = "text";
 
     // --- Access (server/Access.h) ---
     std::string tokenFile;            ///< bearer tokens, one a line; empty: no auth (loopback only)
