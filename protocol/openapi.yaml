@@ -11,6 +11,9 @@ info:
     the web client's static files are public. Without --token-file the server listens on loopback
     only and no token is asked. Every request is also checked for its Host (on loopback) and,
     when state-changing or a WebSocket upgrade, for its Origin (403).
+    A method a path does not have is answered 405 with an `Allow` header listing the ones it has
+    (the MethodNotAllowed response); an unexpected failure is 500 internal, in the same error
+    shape. The running server serves this file at /api/v1/openapi.yaml.
 servers:
   - url: http://127.0.0.1:8080
 security:
@@ -18,6 +21,7 @@ security:
 paths:
   /api/v1/render:
     post:
+      operationId: render
       summary: Render one frame (stateless)
       requestBody:
         required: false
@@ -56,7 +60,7 @@ paths:
         '404': {$ref: '#/components/responses/Error'}
         '413': {description: 'too_large (size, body) or too_costly (render cost over --max-render-cost; the message gives the figure)', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '431': {description: header_too_large, content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
-        '500': {description: 'render_failed / encode_failed: this request only', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+        '500': {description: 'render_failed / encode_failed (this request only), or internal', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '503': {$ref: '#/components/responses/Busy'}
       description: >
         "quality": "auto" renders with the knobs and JPEG quality `bodhi quality` chose for the
@@ -64,8 +68,12 @@ paths:
         for the scene, 503 auto_quality_unavailable when no table is loaded.
   /api/v1/stages:
     get:
+      operationId: listStages
       summary: The ten buffer stages in pipeline order
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
         '200':
           description: stages
           content:
@@ -83,8 +91,12 @@ paths:
                         description: {type: string}
   /api/v1/scenes:
     get:
+      operationId: listScenes
       summary: Scenes and skies the renderer knows
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
         '200':
           description: names
           content:
@@ -114,8 +126,12 @@ paths:
                         error: {type: string, description: the loader's refusal}
   /api/v1/info:
     get:
+      operationId: getInfo
       summary: Version, GL renderer, device and limits
       responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
         '200':
           description: info
           content:
@@ -130,6 +146,7 @@ paths:
                   gl_vendor: {type: string}
                   gl_version: {type: string}
                   device: {type: string}
+                  raster_auto: {type: string, description: 'what quality.raster=auto picks on this device (compute or hardware)'}
                   gpu: {type: integer}
                   scene: {type: string}
                   http_port: {type: integer}
@@ -185,33 +202,55 @@ paths:
                       gpu_jpeg_available: {type: boolean}
                       gpu_jpeg_note: {type: string, description: why the GPU encoder is or is not there}
                       last_frame: {type: string, enum: [gpu_jpeg, turbojpeg, png, exr], description: encoder of the last stage encoded}
-                      stages_encoded: {type: object, additionalProperties: {type: integer}, description: stage images encoded, by encoder}
+                      stages_encoded: {type: object, additionalProperties: {type: integer}, description: 'stage images encoded, by encoder'}
                       cpu_threads: {type: integer, description: CPU encode threads}
   /api/v1/health:
     get:
+      operationId: getHealth
       summary: Liveness of the render thread
       security: [{}, {bearer: []}]
       description: Public unless --public-health 0. Answered even over the connection limits.
       responses:
-        '200': {description: ok, content: {application/json: {schema: {type: object, properties: {status: {type: string, enum: [ok]}}}}}}
-        '503': {description: 'status "draining" (SIGTERM received) or "down" (no render thread)'}
+        '200': {description: ok, content: {application/json: {schema: {$ref: '#/components/schemas/Health'}}}}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '503': {description: 'status "draining" (SIGTERM received) or "down" (no render thread)', content: {application/json: {schema: {$ref: '#/components/schemas/Health'}}}}
+  /api/v1/openapi.yaml:
+    get:
+      operationId: getOpenApi
+      summary: This document, as built into the server
+      security: [{}]
+      responses:
+        '200': {description: the OpenAPI description, content: {application/yaml: {schema: {type: string}}}}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
   /metrics:
     get:
+      operationId: getMetrics
       summary: Prometheus text exposition
-      description: Needs the token unless --public-metrics 1.
+      description: >
+        Needs the token unless --public-metrics 1. Names, units and labels: docs/operations.md.
       responses:
         '200': {description: metrics, content: {text/plain: {schema: {type: string}}}}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
   /api/v1/sessions:
     get:
-      summary: List sessions
+      operationId: listSessions
+      summary: List the caller's sessions
       responses:
         '200':
           description: sessions
           content:
             application/json:
               schema: {type: object, properties: {sessions: {type: array, items: {$ref: '#/components/schemas/Session'}}}}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
     post:
+      operationId: createSession
       summary: Create a session (watch it at /api/v1/stream?session=ID)
       requestBody:
         required: false
@@ -230,16 +269,26 @@ paths:
           content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}
         '400': {$ref: '#/components/responses/Error'}
         '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '404': {$ref: '#/components/responses/Error'}
+        '413': {$ref: '#/components/responses/Error'}
         '429': {$ref: '#/components/responses/Busy'}
         '503': {$ref: '#/components/responses/Busy'}
   /api/v1/sessions/{id}:
     parameters:
       - {name: id, in: path, required: true, schema: {type: string}}
     get:
+      operationId: getSession
+      summary: One session's state
       responses:
         '200': {description: session, content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
         '404': {$ref: '#/components/responses/Error'}
     patch:
+      operationId: updateSession
       summary: Latest wins; partial desc merged all-or-nothing
       requestBody:
         content:
@@ -254,14 +303,23 @@ paths:
       responses:
         '200': {description: updated, content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}}
         '400': {$ref: '#/components/responses/Error'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
         '404': {$ref: '#/components/responses/Error'}
         '413': {$ref: '#/components/responses/Error'}
     delete:
+      operationId: deleteSession
+      summary: End a session
       responses:
-        '204': {description: deleted; watching sockets get session_ended}
+        '204': {description: 'deleted; watching sockets get session_ended'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
         '404': {$ref: '#/components/responses/Error'}
   /api/v1/stream:
     get:
+      operationId: openStream
       summary: WebSocket upgrade (see PROTOCOL.md)
       description: >
         Browsers pass the token as a second subprotocol, `Sec-WebSocket-Protocol: bodhi,
@@ -275,6 +333,11 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/Error'}
+        '426':
+          description: upgrade_required (a plain GET, not a WebSocket upgrade)
+          headers: {Upgrade: {schema: {type: string, enum: [websocket]}}}
+          content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
+        '500': {$ref: '#/components/responses/Internal'}
         '429': {$ref: '#/components/responses/Busy'}
         '503': {$ref: '#/components/responses/Busy'}
 components:
@@ -294,11 +357,23 @@ components:
     Error:
       description: '{"error":{"code","message","field"}}'
       content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
+    MethodNotAllowed:
+      description: method_not_allowed (a method the path does not have)
+      headers: {Allow: {required: true, schema: {type: string, example: 'GET, PATCH, DELETE'}}}
+      content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
+    Internal:
+      description: internal (an unexpected failure; the message says what)
+      content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
     Busy:
       description: "Over a limit, retry later: busy, too_many_sessions (503 server-wide, 429 per token), too_many_connections, shutting_down"
       headers: {Retry-After: {schema: {type: integer}}}
       content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}
   schemas:
+    Health:
+      type: object
+      required: [status]
+      properties:
+        status: {type: string, enum: [ok, draining, down]}
     Error:
       type: object
       properties:
@@ -316,6 +391,8 @@ components:
     FrameDesc:
       type: object
       additionalProperties: false
+      description: '`stage` and `stages` are two spellings of one field: a desc may use one, not both.'
+      not: {required: [stage, stages], properties: {stage: {}, stages: {}}}
       properties:
         width: {type: integer, minimum: 16, maximum: 8192, default: 1280}
         height: {type: integer, minimum: 16, maximum: 8192, default: 720}

@@ -83,6 +83,7 @@ std::string Access::authenticate(const Request& r, bool upgrade) const {
 bool Access::isPublic(const Request& r) const {
     if (r.path == "/api/v1/health") return mConfig.publicHealth;
     if (r.path == "/metrics") return mConfig.publicMetrics;
+    if (r.path == "/api/v1/openapi.yaml") return true;  // the API's description, no data
     // The web client's own files: the page must load to ask for the token.
     return !r.path.starts_with("/api/");
 }

@@ -12,13 +12,19 @@
 #include "protocol/Stream.h"
 
 namespace bodhi::server {
+namespace embedded {
+std::string_view shaderSource(std::string_view fileName);  // cmake/EmbedShaders.cmake
+}
 
 using protocol::FrameDesc;
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kVersion = "0.1.0";
+#ifndef BODHI_VERSION
+#define BODHI_VERSION "unknown"
+#endif
+constexpr const char* kVersion = BODHI_VERSION;
 
 std::string ms(double v) {
     char buf[32];
@@ -42,7 +48,9 @@ bool etagMatches(std::string_view header, std::string_view etag) {
 }
 
 ApiError methodNotAllowed(const std::string& allow) {
-    return ApiError(405, "method_not_allowed", "allowed: " + allow);
+    ApiError e(405, "method_not_allowed", "allowed: " + allow);
+    e.allow = allow;  // errorResponse sends it as the Allow header HTTP asks for
+    return e;
 }
 
 std::string mimeFor(const fs::path& p) {
@@ -165,7 +173,8 @@ void Api::route(Request& req, const Responder& done) {
         return render(req, done);
     }
     if (rest == "/sessions" || rest.starts_with("/sessions/")) return sessions(req, rest, done);
-    if (rest == "/health" || rest == "/info" || rest == "/stages" || rest == "/scenes") {
+    if (rest == "/health" || rest == "/info" || rest == "/stages" || rest == "/scenes" ||
+        rest == "/openapi.yaml") {
         if (!get) throw methodNotAllowed("GET");
     }
     if (rest == "/health") {
@@ -178,6 +187,13 @@ void Api::route(Request& req, const Responder& done) {
                                  ok ? 200 : 503));
     }
     if (rest == "/info") return done(info());
+    if (rest == "/openapi.yaml") {
+        // protocol/openapi.yaml, embedded at build time: the spec of this very binary.
+        Response r;
+        r.contentType = "application/yaml";
+        r.body = std::string(embedded::shaderSource("openapi.yaml"));
+        return done(std::move(r));
+    }
     if (rest == "/stages") {
         nlohmann::json arr = nlohmann::json::array();
         for (std::size_t i = 0; i < protocol::kStageCount; ++i)
@@ -205,7 +221,7 @@ void Api::route(Request& req, const Responder& done) {
                                   {"details", details}}));
     }
     if (rest == "/stream")
-        throw ApiError(400, "upgrade_required", "/api/v1/stream is a WebSocket endpoint");
+        throw ApiError(426, "upgrade_required", "/api/v1/stream is a WebSocket endpoint");
     throw ApiError(404, "not_found", "no such endpoint");
 }
 

@@ -6,6 +6,7 @@ add_library(bodhi_server STATIC
   EncodePool.cpp
   FrameEncoder.cpp
   Http.cpp
+  Log.cpp
   Metrics.cpp
   Net.cpp
   RenderService.cpp
@@ -13,8 +14,12 @@ add_library(bodhi_server STATIC
   ServerConfig.cpp)
 target_include_directories(bodhi_server PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bodhi_server PRIVATE
+  BODHI_VERSION="${PROJECT_VERSION}"
   BODHI_DEFAULT_WEB_ROOT="${CMAKE_SOURCE_DIR}/web-client/dist"
   BOOST_BEAST_USE_STD_STRING_VIEW)
 target_link_libraries(bodhi_server
   PUBLIC bodhi_protocol
-  PRIVATE bodhi_codec Boost::headers Threads::Threads bodhi_warnings)
+  PRIVATE bodhi_codec spdlog::spdlog Boost::headers Threads::Threads bodhi_warnings)
+# The OpenAPI spec, served at /api/v1/openapi.yaml: embedded, so the binary serves its own.
+bodhi_embed_shaders(TARGET bodhi_server NAMESPACE bodhi::server::embedded
+  SOURCES ${CMAKE_SOURCE_DIR}/protocol/openapi.yaml)

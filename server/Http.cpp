@@ -46,6 +46,9 @@ Response errorResponse(const ApiError& e) {
     r.status = e.status;
     r.body = errorJson(e);
     if (e.retryAfterS > 0) r.headers.emplace_back("Retry-After", std::to_string(e.retryAfterS));
+    if (e.status == 405 && !e.allow.empty()) r.headers.emplace_back("Allow", e.allow);
+    // 426 names the protocol to upgrade to (RFC 9110 15.5.22).
+    if (e.status == 426) r.headers.emplace_back("Upgrade", "websocket");
     if (e.status == 401) r.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"bodhi\"");
     return r;
 }

@@ -51,6 +51,7 @@ struct ApiError : std::runtime_error {
     std::string code;
     std::string field;
     int retryAfterS;
+    std::string allow;  ///< 405: the methods the resource has (the Allow header)
 };
 
 // The one place errors are formatted: {"error":{"code","message","field"}}.

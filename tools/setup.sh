@@ -18,6 +18,7 @@ PACKAGES=(
   libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev libmeshoptimizer-dev
   blender-data libirrlicht-doc chromium nginx-light
   assimp-testmodels clang clang-14 libclang-rt-14-dev
+  libspdlog-dev prometheus python3-yaml python3-jsonschema python3-matplotlib
 )
 
 deps() {
@@ -41,6 +42,8 @@ build() {
     -DBODHI_WERROR=${BODHI_WERROR:-ON} -DBODHI_ASSET_DIR="$ASSETS" >/dev/null
   cmake --build "$BUILD" -j "$JOBS"
   (cd web-client && npm ci --no-audit --no-fund && npm run build)
+  # The OpenAPI linter (tests/server/ops_test.py lint).
+  (cd tools/openapi && npm ci --no-audit --no-fund --ignore-scripts)
 }
 
 assets() {

@@ -31,3 +31,19 @@ add_test(NAME server_soak_short
     --serve "$<TARGET_FILE:bodhi_fake_serve> serve" --clients 64 --duration 25
     --warmup-fraction 0.5 --max-rss-growth 1.0)
 set_tests_properties(server_soak_short PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+
+# Operations (tests/server/ops_test.py, Debian's python3 for python3-yaml and python3-jsonschema):
+# the OpenAPI lint, live answers against the spec, promtool on /metrics and the Grafana
+# dashboard's queries, the JSON access log. A few seconds in all.
+find_program(BODHI_PROMTOOL promtool)
+set(BODHI_OPS_TEST /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ops_test.py)
+add_test(NAME openapi_lint_is_clean COMMAND ${BODHI_OPS_TEST} lint)
+add_test(NAME openapi_live_answers_match_the_spec
+  COMMAND ${BODHI_OPS_TEST} openapi $<TARGET_FILE:bodhi_fake_serve>)
+add_test(NAME metrics_pass_promtool_and_feed_the_dashboard
+  COMMAND ${BODHI_OPS_TEST} metrics $<TARGET_FILE:bodhi_fake_serve> ${BODHI_PROMTOOL})
+add_test(NAME logs_json_access_lines_without_secrets
+  COMMAND ${BODHI_OPS_TEST} logs $<TARGET_FILE:bodhi_fake_serve>)
+set_tests_properties(openapi_lint_is_clean openapi_live_answers_match_the_spec
+  metrics_pass_promtool_and_feed_the_dashboard logs_json_access_lines_without_secrets
+  PROPERTIES TIMEOUT 90)
