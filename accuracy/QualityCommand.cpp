@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 #include "accuracy/JsonOut.h"
 #include "accuracy/StressScenes.h"
 #include "accuracy/Sweep.h"
+#include "protocol/Paths.h"
 
 #ifndef BODHI_SOURCE_DIR
 #define BODHI_SOURCE_DIR "."
@@ -34,6 +36,8 @@ const char* kUsage = R"(usage: bodhi quality [options]
   --cost gpu|cpu          what a setting costs: summed GPU timer queries (default), or the
                           process CPU time of the frame (llvmpipe on a shared machine)
   --no-plot               skip the chart (it runs tools/plot_quality.py with python3)
+  --progress              progress counters on stderr even when it is not a terminal
+                          (on a terminal they are always shown, redrawn in place)
 )";
 
 nlohmann::json autoJson(const std::string& scene, const std::string& label, const ErrorTarget& t,
@@ -134,6 +138,8 @@ int qualityCommand(int argc, char** argv) {
                 outDir = val();
             else if (a == "--no-plot")
                 plot = false;
+            else if (a == "--progress")
+                setProgressMode(ProgressMode::Always);
             else if (a == "--cost") {
                 std::string v = val();
                 if (v != "gpu" && v != "cpu") throw cli::UsageError("--cost takes gpu or cpu");
@@ -149,6 +155,8 @@ int qualityCommand(int argc, char** argv) {
         std::fprintf(stderr, "bodhi quality: %s\n%s", e.what(), kUsage);
         return 2;
     }
+    std::setvbuf(stdout, nullptr, _IOLBF, 0);
+    const auto wall0 = std::chrono::steady_clock::now();
     try {
         std::filesystem::create_directories(outDir + "/scenes");
         std::string assetDir = render::resolveAssetDir("");
@@ -209,17 +217,20 @@ int qualityCommand(int argc, char** argv) {
             writeCsv(outDir + "/quality.csv", all);  // after each scene: a long run keeps its data
         }
         writeJson(outDir + "/quality.json", all);
-        std::printf("wrote %s/quality.csv, %s/quality.json and auto_<scene>.json\n", outDir.c_str(),
-                    outDir.c_str());
+        std::printf(
+            "wrote %s/quality.csv, %s/quality.json and auto_<scene>.json (%.1f s wall)\n",
+            outDir.c_str(), outDir.c_str(),
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
         if (plot) {
             // Debian's python3 has python3-matplotlib; a pyenv shim earlier on PATH may not.
             const char* env = std::getenv("BODHI_PYTHON");
             std::string py = env && *env                                   ? env
                              : std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3"
                                                                            : "python3";
-            std::string cmd = py + " '" + std::string(BODHI_SOURCE_DIR) +
-                              "/tools/plot_quality.py' '" + outDir + "/quality.csv' '" + outDir +
-                              "'";
+            const std::string script = protocol::dataPath(
+                "plot_quality.py", std::string(BODHI_SOURCE_DIR) + "/tools/plot_quality.py");
+            std::string cmd =
+                py + " '" + script + "' '" + outDir + "/quality.csv' '" + outDir + "'";
             if (std::system(cmd.c_str()) != 0)
                 std::fprintf(stderr,
                              "bodhi quality: the chart failed (is python3-matplotlib "

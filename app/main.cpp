@@ -20,7 +20,8 @@ const char* kUsage =
     "  serve    run the REST + WebSocket render service (bodhi serve --help)\n"
     "  loadtest drive a server with WebSocket sessions / REST renders (bodhi loadtest --help)\n"
     "  reference  ray-trace the truth for shadow, SSAO and sky irradiance (bodhi reference --help)\n"
-    "  quality  sweep the quality knobs against the reference, chart, quality=auto table\n";
+    "  quality  sweep the quality knobs against the reference, chart, quality=auto table\n"
+    "  --version  print the version\n";
 }
 
 int main(int argc, char** argv) {
@@ -48,6 +49,10 @@ int main(int argc, char** argv) {
                     std::make_unique<bodhi::render::Renderer>(o));
             });
 #endif
+    if (!std::strcmp(argv[1], "--version")) {
+        std::printf("bodhi %s\n", BODHI_VERSION);
+        return 0;
+    }
     if (!std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
         std::fputs(kUsage, stdout);
         return 0;

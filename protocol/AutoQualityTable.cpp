@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "protocol/Json.h"
+#include "protocol/Paths.h"
 
 #ifndef BODHI_DEFAULT_AUTO_QUALITY
 #define BODHI_DEFAULT_AUTO_QUALITY "accuracy/auto_default.json"
@@ -198,7 +199,7 @@ const AutoQualityEntry* AutoQualityTable::apply(FrameDesc& desc) const {
 }
 
 std::string defaultAutoQualityPath() {
-    return BODHI_DEFAULT_AUTO_QUALITY;
+    return dataPath("auto_default.json", BODHI_DEFAULT_AUTO_QUALITY);
 }
 
 std::string describeQuality(const FrameDesc& d) {

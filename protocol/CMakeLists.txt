@@ -1,6 +1,6 @@
 # protocol: the FrameDesc / FrameImage schema, its JSON form and validation, and the WebSocket
 # stream messages. Links neither GL nor HTTP: only nlohmann_json.
-add_library(bodhi_protocol STATIC AutoQualityTable.cpp Json.cpp SceneLimits.cpp Stream.cpp)
+add_library(bodhi_protocol STATIC AutoQualityTable.cpp Json.cpp Paths.cpp SceneLimits.cpp Stream.cpp)
 target_include_directories(bodhi_protocol PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(bodhi_protocol PUBLIC nlohmann_json::nlohmann_json PRIVATE bodhi_warnings)
 # quality=auto's table when no --auto-quality is given (written by `bodhi quality`).

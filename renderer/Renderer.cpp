@@ -12,6 +12,7 @@
 #include <system_error>
 
 #include "renderer/Pipeline.h"
+#include "protocol/Paths.h"
 #include "renderer/SkyGpu.h"
 #include "renderer/StageReadback.h"
 #include "renderer/gl/EglContext.h"
@@ -30,7 +31,7 @@ using protocol::Stage;
 std::string resolveAssetDir(const std::string& fromOptions) {
     if (!fromOptions.empty()) return fromOptions;
     if (const char* env = std::getenv("BODHI_ASSETS"); env && *env) return env;
-    return BODHI_ASSET_DIR;
+    return protocol::dataPath("assets", BODHI_ASSET_DIR);
 }
 
 namespace {

@@ -7,3 +7,13 @@ add_subdirectory(accuracy)
 add_subdirectory(server)
 add_subdirectory(loadtest)
 add_subdirectory(web)
+
+# Packaging and deployment files: the .deb installed into a scratch root and run from there
+# (tests/package_test.sh; packs the built tree, never rebuilds), the Kubernetes manifest against
+# a schema of its fields (tests/deploy_check.py).
+add_test(NAME package_installs_and_runs_from_its_prefix
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tests/package_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(package_installs_and_runs_from_its_prefix PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+add_test(NAME kubernetes_manifest_matches_its_schema
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/deploy_check.py)
+set_tests_properties(kubernetes_manifest_matches_its_schema PROPERTIES TIMEOUT 30)

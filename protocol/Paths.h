@@ -1,0 +1,19 @@
+#pragma once
+// Where the data files a `bodhi` binary needs live (the default scene and skies, the web client,
+// the quality=auto table, the chart script). An installed binary, <prefix>/bin/bodhi, reads them
+// from <prefix>/share/bodhi (CMake install(), the .deb); a binary in a build tree falls back to
+// the build-tree paths compiled in. BODHI_DATA_DIR (or `bodhi serve --data-dir`) overrides the
+// folder; the per-file flags (--web-root, --auto-quality, BODHI_ASSETS) still win over both.
+#include <string>
+#include <string_view>
+
+namespace bodhi::protocol {
+
+/// The data folder: the override if set, else <exe>/../share/bodhi if it exists, else "".
+std::string dataDir();
+/// Overrides dataDir() for this process (serve's --data-dir); "" clears the override.
+void setDataDir(std::string dir);
+/// dataDir()/`relative` when dataDir() is set, else `buildTreePath`.
+std::string dataPath(std::string_view relative, std::string_view buildTreePath);
+
+}  // namespace bodhi::protocol
