@@ -11,6 +11,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <unistd.h>
+
 #include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::accuracy {
@@ -224,28 +226,51 @@ glm::vec3 IrradianceTable::operator()(glm::vec3 n) const {
                     glm::mix(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx), ty);
 }
 
+namespace {
+std::atomic<ProgressMode> gProgressMode{ProgressMode::Auto};
+}
+
+void setProgressMode(ProgressMode mode) {
+    gProgressMode = mode;
+}
+
 void parallelFor(int count, int threads, const std::string& label,
                  const std::function<void(int)>& fn) {
     std::atomic<int> next{0}, done{0};
-    auto start = std::chrono::steady_clock::now();
+    using Clock = std::chrono::steady_clock;
+    const auto start = Clock::now();
+    const bool tty = isatty(fileno(stderr)) != 0;
+    const bool report = !label.empty() && (tty || gProgressMode == ProgressMode::Always);
     auto worker = [&](bool reports) {
-        int lastPercent = -1;
+        int lastTenth = 0;
+        auto lastDraw = start;
         for (int i; (i = next.fetch_add(1)) < count;) {
             fn(i);
-            int d = done.fetch_add(1) + 1;
-            if (!reports || label.empty()) continue;
-            int percent = int(100.0 * d / count);
-            if (percent / 10 != lastPercent / 10) {
-                double s =
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-                std::fprintf(stderr, "  %s: %3d%% (%.1f s)\n", label.c_str(), percent, s);
-                lastPercent = percent;
-            }
+            const int d = done.fetch_add(1) + 1;
+            if (!reports || !report || d == count) continue;  // the last line comes after join
+            const auto now = Clock::now();
+            const int tenth = 10 * d / count;
+            // A terminal gets the line redrawn in place at most 5 times a second; a pipe or a
+            // file one line per tenth, so a log stays short.
+            if (tty ? now - lastDraw < std::chrono::milliseconds(200) : tenth == lastTenth)
+                continue;
+            lastDraw = now;
+            lastTenth = tenth;
+            const double s = std::chrono::duration<double>(now - start).count();
+            const double eta = s / d * (count - d);
+            std::fprintf(stderr, "%s  %s: %d/%d (%3d%%) %.1f s, ETA %.1f s%s", tty ? "\r" : "",
+                         label.c_str(), d, count, 100 * d / count, s, eta, tty ? "\033[K" : "\n");
         }
     };
-    std::vector<std::jthread> pool;
-    for (int t = 1; t < std::max(threads, 1); ++t) pool.emplace_back(worker, false);
-    worker(true);
+    {
+        std::vector<std::jthread> pool;
+        for (int t = 1; t < std::max(threads, 1); ++t) pool.emplace_back(worker, false);
+        worker(true);
+    }
+    if (report)
+        std::fprintf(stderr, "%s  %s: %d/%d (100%%) %.1f s%s\n", tty ? "\r" : "", label.c_str(),
+                     count, count, std::chrono::duration<double>(Clock::now() - start).count(),
+                     tty ? "\033[K" : "");
 }
 
 Image traceAo(const RayScene& rays, const GBuffer& g, const ReferenceOptions& o,

@@ -140,8 +140,15 @@ Image diffuseTruth(const Image& gpuDiffuse, const GBuffer& gbuffer,
                    const std::array<glm::vec3, 9>& sh, const Image& irradiance);
 
 /// Runs fn(i) for i in [0, count) on `threads` threads (work taken row by row from a counter);
-/// thread 0 prints `label` progress on stderr when label is non-empty.
+/// thread 0 reports `label` progress on stderr when label is non-empty (see ProgressMode).
 void parallelFor(int count, int threads, const std::string& label,
                  const std::function<void(int)>& fn);
+
+/// How long CPU work reports progress on stderr: a counter with elapsed time and ETA.
+/// Auto (default): a live line redrawn in place when stderr is a terminal, nothing otherwise
+/// (logs and CI stay clean). Always (`--progress`): the live line on a terminal, else one line
+/// per tenth of the work.
+enum class ProgressMode { Auto, Always };
+void setProgressMode(ProgressMode mode);
 
 }  // namespace bodhi::accuracy

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -30,6 +31,8 @@ const char* kUsage = R"(usage: bodhi reference [options]
   --shadow-map-size N --poisson-taps N --bleed X --ssao-samples N --ssao-radius X
   --ssao-blur-taps N --ssao-method crytek|gtao
                           the renderer's quality to score against the reference
+  --progress              progress counters on stderr even when it is not a terminal
+                          (on a terminal they are always shown, redrawn in place)
   -o, --output PREFIX     writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of
                           shadow and ao, PREFIX_truth_{direct,full}.{exr,png} (path-traced
                           final: linear radiance, display image), PREFIX_final.png (the
@@ -98,6 +101,8 @@ int referenceCommand(int argc, char** argv) {
                 po.bounces = int(cli::number(a, val(), 1, 64));
             else if (a == "-o" || a == "--output")
                 output = val();
+            else if (a == "--progress")
+                setProgressMode(ProgressMode::Always);
             else if (!cli::qualityFlag(a, i + 1 < args.size() ? args[i + 1] : "", sc.desc.quality))
                 throw cli::UsageError("unknown option '" + a + "'");
             else
@@ -107,6 +112,12 @@ int referenceCommand(int argc, char** argv) {
         std::fprintf(stderr, "bodhi reference: %s\n%s", e.what(), kUsage);
         return 2;
     }
+    // Results as they come, not all at once at exit when stdout is a pipe.
+    std::setvbuf(stdout, nullptr, _IOLBF, 0);
+    const auto wall0 = std::chrono::steady_clock::now();
+    const auto wall = [&] {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    };
     try {
         std::string assetDir = render::resolveAssetDir("");
         if (!stress.empty()) {
@@ -126,8 +137,10 @@ int referenceCommand(int argc, char** argv) {
         auto frame = ev.render(sc.desc);
         TermErrors e = ev.score(frame, sc.desc.quality.ssaoRadius);
         int side = int(std::lround(std::sqrt(double(ro.aoRays))));
-        std::printf("reference of '%s' at %dx%d: %.1f s on %d threads\n", sc.name.c_str(),
-                    sc.desc.width, sc.desc.height, ref.seconds, ro.threads);
+        std::printf(
+            "reference of '%s' at %dx%d: %.1f s wall so far (ray-traced truth %.1f s of it) on "
+            "%d threads\n",
+            sc.name.c_str(), sc.desc.width, sc.desc.height, wall(), ref.seconds, ro.threads);
         std::printf(
             "  its own noise: shadow exact (one ray to a directional light); ao %d rays, "
             "mean standard error %.4f (worst pixel <= %.4f); irradiance table max "
@@ -205,11 +218,13 @@ int referenceCommand(int argc, char** argv) {
                                 {"aoStdErrMean", ref.aoStdErrMean},
                                 {"irradianceMaxRelError", ref.irradianceMaxRelError},
                                 {"seconds", ref.seconds},
+                                {"wallSeconds", wall()},
                                 {"pathTraced", truthJson}};
             std::ofstream(output + "_errors.json") << j.dump(2) << "\n";
             std::printf("wrote %s_{shadow,ao,diffuse}.exr and %s_errors.json\n", output.c_str(),
                         output.c_str());
         }
+        std::printf("done in %.1f s wall\n", wall());
     } catch (const std::exception& ex) {
         std::fprintf(stderr, "bodhi reference: %s\n", ex.what());
         return 1;

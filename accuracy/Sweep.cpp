@@ -151,12 +151,17 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         if (o.progress) {
             double el =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            // A scaled frame has no diffuse score (its truth is full-size): said, not "nan".
+            char diffuse[32] = "n/a (scaled)";
+            if (std::isfinite(row.errors.diffuseRelMae))
+                std::snprintf(diffuse, sizeof diffuse, "%.4f", row.errors.diffuseRelMae);
+            const double eta = el / double(s + 1) * double(settings.size() - s - 1);
             std::fprintf(stderr,
-                         "  sweep %s [%zu/%zu] %s=%g: %.1f ms, shadow %.4f, ao %.4f, diffuse %.4f, "
-                         "final %.2f dB / %.4f (%.0f s)\n",
+                         "  sweep %s [%zu/%zu] %s=%g: %.1f ms, shadow %.4f, ao %.4f, diffuse %s, "
+                         "final %.2f dB / %.4f (%.0f s, ETA %.0f s)\n",
                          sc.name.c_str(), s + 1, settings.size(), knob.c_str(), value, row.costMs,
-                         row.errors.shadowMae, row.errors.aoMae, row.errors.diffuseRelMae,
-                         row.errors.finalPsnr, row.errors.finalSsim, el);
+                         row.errors.shadowMae, row.errors.aoMae, diffuse, row.errors.finalPsnr,
+                         row.errors.finalSsim, el, eta);
         }
     }
     return rows;
@@ -177,15 +182,19 @@ void writeCsv(const std::string& path, const std::vector<SweepRow>& rows) {
     for (const auto& r : rows) {
         const auto& q = r.quality;
         const auto& e = r.errors;
-        std::snprintf(
-            buf, sizeof buf,
-            "%s,%s,%g,%d,%d,%g,%d,%g,%d,%d,%g,%.3f,%.3f,%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
-            "%.3f,%.6f,%s\n",
-            r.scene.c_str(), r.knob.c_str(), r.value, q.shadowMapSize, q.poissonTaps,
-            q.bleedReduction, q.ssaoSamples, q.ssaoRadius, q.ssaoBlurTaps, r.jpegQuality,
-            r.resolutionScale, r.gpuMs, r.cpuMs, r.costMs, e.shadowMae, e.shadowLitButDark,
-            e.shadowDarkButLit, e.aoMae, e.aoRmse, e.diffuseRelMae, e.finalPsnr, e.finalSsim,
-            std::string(protocol::kSsaoMethodNames[int(q.ssaoMethod)]).c_str());
+        // A term that does not apply (diffuse of a scaled frame) is left empty, never "nan".
+        char diffuse[32] = "";
+        if (std::isfinite(e.diffuseRelMae))
+            std::snprintf(diffuse, sizeof diffuse, "%.6f", e.diffuseRelMae);
+        std::snprintf(buf, sizeof buf,
+                      "%s,%s,%g,%d,%d,%g,%d,%g,%d,%d,%g,%.3f,%.3f,%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%s,"
+                      "%.3f,%.6f,%s\n",
+                      r.scene.c_str(), r.knob.c_str(), r.value, q.shadowMapSize, q.poissonTaps,
+                      q.bleedReduction, q.ssaoSamples, q.ssaoRadius, q.ssaoBlurTaps, r.jpegQuality,
+                      r.resolutionScale, r.gpuMs, r.cpuMs, r.costMs, e.shadowMae,
+                      e.shadowLitButDark, e.shadowDarkButLit, e.aoMae, e.aoRmse, diffuse,
+                      e.finalPsnr, e.finalSsim,
+                      std::string(protocol::kSsaoMethodNames[int(q.ssaoMethod)]).c_str());
         out << buf;
     }
 }
@@ -224,7 +233,7 @@ std::vector<SweepRow> readCsv(const std::string& path) {
         e.shadowDarkButLit = std::stod(f[16]);
         e.aoMae = std::stod(f[17]);
         e.aoRmse = std::stod(f[18]);
-        e.diffuseRelMae = std::stod(f[19]);
+        e.diffuseRelMae = f[19].empty() || f[19] == "nan" ? std::nan("") : std::stod(f[19]);
         e.finalPsnr = std::stod(f[20]);
         e.finalSsim = std::stod(f[21]);
         int method = protocol::enumIndex(protocol::kSsaoMethodNames, f[22]);
