@@ -16,7 +16,7 @@ const dist = join(webDir, 'dist');
 const bodhi = process.argv[2] ?? process.env.BODHI_BIN ?? join(root, 'build/app/bodhi');
 const chromium = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const shotPath = process.env.BODHI_SCREENSHOT ?? join(root, 'docs/images/client.png');
-const TOTAL_MS = Number(process.env.BODHI_E2E_TIMEOUT_MS ?? 85000);
+const TOTAL_MS = Number(process.env.BODHI_E2E_TIMEOUT_MS ?? 110000);
 const t0 = Date.now();
 const results = [];
 let server = null;
@@ -71,6 +71,16 @@ async function waitFor(page, fn, arg, timeout, what) {
   }
 }
 
+/** True when two DOMRect-likes share any area. */
+const overlaps = (a, b) => a.x < b.x + b.width && b.x < a.x + a.width && a.y < b.y + b.height && b.y < a.y + a.height;
+/** Rects of the stats overlay and of every visible image (the view or the grid cells). */
+const statsAndViews = (page) => page.evaluate(() => {
+  const box = (e) => { const r = e.getBoundingClientRect(); return { x: r.x, y: r.y, width: r.width, height: r.height }; };
+  const shown = (e) => getComputedStyle(e).display !== 'none' && e.getBoundingClientRect().width > 0;
+  const views = [document.querySelector('#canvas'), ...document.querySelectorAll('#grid:not([hidden]) figure')].filter(shown);
+  return { stats: box(document.querySelector('#stats')), views: views.map(box) };
+});
+
 /** A 48×27 RGB thumbnail of a canvas (the single view, or one grid cell). */
 const thumb = (page, sel) => page.evaluate((s) => {
   const c = document.querySelector(s);
@@ -119,6 +129,16 @@ async function main() {
     viewport: { width: 1280, height: 720 },
     deviceScaleFactor: 1,
   });
+  // Records whether "rendering…" was on screen before the first frame (it may be brief).
+  await browser.addInitScript(() => {
+    window.__e2e = { pendingBeforeFirst: false };
+    const poll = setInterval(() => {
+      const el = document.getElementById('pending');
+      if (!el || !window.bodhi) return;
+      if (window.bodhi.drawn.count > 0) { clearInterval(poll); return; }
+      if (!el.hidden && /rendering/i.test(el.textContent) && el.getBoundingClientRect().height > 0) window.__e2e.pendingBeforeFirst = true;
+    }, 20);
+  });
   const page = browser.pages()[0] ?? await browser.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
@@ -134,6 +154,7 @@ async function main() {
   const firstOk = await waitFor(page, () => window.bodhi?.drawn.count >= 1, null, 20000, 'a first frame');
   const firstMs = Date.now() - t;
   check('first frame shown', firstOk, `${firstMs} ms after navigation`);
+  check('"rendering…" shows before the first frame', await page.evaluate(() => window.__e2e.pendingBeforeFirst));
   // Wait for the frame with our size/quality (the session starts at the server's default desc).
   await waitFor(page, () => window.bodhi.drawn.width <= 320 && window.bodhi.drawn.width > 0, null, 15000, 'the resized frame');
   const before = await thumb(page, '#canvas');
@@ -181,12 +202,46 @@ async function main() {
     .filter((el) => !(el.closest('label') || el.labels?.length || el.getAttribute('aria-label') || (el.tagName === 'BUTTON' && el.textContent.trim()))
       || el.tabIndex < 0 || el.disabled).map((el) => el.id || el.outerHTML.slice(0, 60)));
   check('controls are labelled and keyboard-reachable', unlabelled.length === 0, unlabelled.join(', '));
+  // The accessibility tree as a screen reader gets it: every control named, no two alike.
+  const cdp = await browser.newCDPSession(page);
+  const { nodes } = await cdp.send('Accessibility.getFullAXTree');
+  const roles = new Set(['slider', 'combobox', 'checkbox', 'button', 'spinbutton', 'textbox', 'ColorWell', 'radio', 'switch']);
+  const ctrls = nodes.filter((n) => !n.ignored && roles.has(n.role?.value));
+  const nameOf = (n) => (n.name?.value ?? '').trim();
+  const nameless = ctrls.filter((n) => !nameOf(n)).map((n) => n.role.value);
+  const seen = new Map();
+  for (const n of ctrls.filter((c) => ['slider', 'combobox'].includes(c.role.value))) {
+    const k = nameOf(n).replace(/\s*[-\d.,]+$/, ''); // a slider's name ends with its value
+    seen.set(k, (seen.get(k) ?? 0) + 1);
+  }
+  const dupes = [...seen].filter(([, c]) => c > 1).map(([k]) => k);
+  check('every control has a distinct accessible name (accessibility tree)', ctrls.length >= 20 && !nameless.length && !dupes.length,
+    `${ctrls.length} controls; nameless: ${nameless.join(', ') || 'none'}; repeated: ${dupes.join(', ') || 'none'}`);
+  await cdp.detach();
+
+  // The stats overlay sits beside the view, never over it, wide or narrow.
+  let sv = await statsAndViews(page);
+  const wideOk = sv.views.length > 0 && sv.views.every((v) => !overlaps(sv.stats, v));
+  await page.setViewportSize({ width: 600, height: 900 });
+  await page.waitForTimeout(300);
+  sv = await statsAndViews(page);
+  const narrowOk = sv.views.length > 0 && sv.views.every((v) => !overlaps(sv.stats, v) && v.width > 100 && v.height > 100);
+  await page.setViewportSize({ width: 1280, height: 720 });
+  check('the stats overlay never covers the view', wideOk && narrowOk, JSON.stringify(sv));
+
+
 
   // Let the still (full quality) frame arrive, then pick the depth stage.
   await page.waitForTimeout(500);
   t = Date.now();
   await page.selectOption('#stage', 'depth');
+  // The change shows "rendering…" until the frame that has it arrives.
+  const pendingOn = await waitFor(page, () => !document.querySelector('#pending').hidden
+    && /rendering/i.test(document.querySelector('#pending').textContent), null, 1000, '"rendering…" after a change');
   const depthOk = await waitFor(page, () => document.querySelector('#canvas').dataset.stage === 'depth', null, 15000, 'the depth stage');
+  const pendingOff = await waitFor(page, () => document.querySelector('#pending').hidden
+    && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq, null, 15000, 'every input drawn');
+  check('a change shows "rendering…" until its frame arrives', pendingOn && pendingOff);
   const depth = depthOk ? await thumb(page, '#canvas') : after;
   check('depth stage shown', depthOk && greyness(depth) < 6 && spread(depth) > 20,
     `${Date.now() - t} ms, grey deviation ${greyness(depth).toFixed(1)}, spread ${spread(depth)}`);
@@ -206,8 +261,20 @@ async function main() {
   check('grid shows several stages of one frame', gridOk && distinct >= 4,
     `${Date.now() - t} ms, ${cells.join(' ')}, ${distinct} distinct images`);
 
+  sv = await statsAndViews(page);
+  check('the stats overlay covers no grid cell', sv.views.length >= 4 && sv.views.every((v) => !overlaps(sv.stats, v)), `${sv.views.length} cells`);
+
   // Screenshot for the README: grid + stats overlay with a few chart points.
   await waitFor(page, () => (window.bodhi.stats.series?.[0]?.length ?? 0) >= 2, null, 8000, 'chart points');
+  const chart = await page.evaluate(() => ({
+    labels: [...document.querySelectorAll('#stats .u-legend .u-series')]
+      .filter((e) => getComputedStyle(e).display !== 'none').map((e) => e.querySelector('.u-label')?.textContent ?? ''),
+    passes: window.bodhi.stats.passNames,
+    ticks: window.bodhi.stats.plot.axes.map((a) => a._values ?? []),
+  }));
+  check('chart legend names the passes, axis ticks are distinct',
+    chart.passes.length > 0 && JSON.stringify(chart.labels) === JSON.stringify(chart.passes)
+      && chart.ticks.every((t) => t.length > 0 && new Set(t).size === t.length), JSON.stringify(chart));
   // A little more motion so the chart and fps have something to show.
   const gbox = await page.locator('#grid').boundingBox();
   await page.mouse.move(gbox.x + gbox.width / 2, gbox.y + gbox.height / 2);
@@ -233,6 +300,14 @@ async function main() {
     const head = readFileSync(file).subarray(0, 4).toString('hex');
     check(`save ${name}`, head === magic, `${dl.suggestedFilename()}, ${statSync(file).size} bytes, ${Date.now() - t} ms`);
   }
+  // Grid off: the grid disappears and the single view is back with a new frame.
+  const gridFrame = await page.evaluate(() => window.bodhi.drawn.frameId);
+  await page.uncheck('#grid-on');
+  const gridGone = await page.evaluate(() => getComputedStyle(document.querySelector('#grid')).display === 'none');
+  const singleBack = await waitFor(page, (id) => Number(document.querySelector('#canvas').dataset.frameId) > id
+    && getComputedStyle(document.querySelector('#canvas')).display !== 'none', gridFrame, 15000, 'the single view again');
+  check('turning the grid off hides it and shows the view', gridGone && singleBack);
+
   // quality=auto for still frames (off here: ?patch= set knobs): on, the next still frame is an
   // auto one and the overlay says so; a knob edited by hand turns auto off and the knobs win.
   t = Date.now();
@@ -259,6 +334,16 @@ async function main() {
     && getComputedStyle(document.querySelector('#conn-banner')).display !== 'none', null, 10000, 'the disconnected state');
   const banner = await page.locator('#conn-text').textContent();
   check('server stop shows the disconnected state', discOk && /disconnected/i.test(banner), `${Date.now() - t} ms: "${banner}"`);
+  // A toast while the banner is up (narrow, where they used to collide): stacked, not overlapped.
+  await page.setViewportSize({ width: 600, height: 900 });
+  await page.evaluate(() => window.bodhi.toast('session ended by the server'));
+  const boxes = await page.evaluate(() => ['#conn-banner', '#toast'].map((s) => {
+    const e = document.querySelector(s);
+    const r = e.getBoundingClientRect();
+    return { x: r.x, y: r.y, width: r.width, height: r.height, shown: getComputedStyle(e).display !== 'none' && r.width > 0 };
+  }));
+  check('toast and disconnect banner are stacked', boxes.every((b) => b.shown) && !overlaps(boxes[0], boxes[1]), JSON.stringify(boxes));
+  await page.setViewportSize({ width: 1280, height: 720 });
 
   // And it comes back by itself when a server listens again on that port.
   if (process.env.BODHI_E2E_RECONNECT !== '0') {

@@ -70,14 +70,14 @@ const grid = $('grid');
 let gridCells = new Map(); // stage name -> {fig, canvas, ctx, cap}
 let gridCols = 1;
 const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
-window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog }; // for tests and the console
+window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m) }; // tests, console
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
 function subscribed() { return state.grid ? state.gridStages.filter((s) => state.stageNames.includes(s)) : [state.stage]; }
 
 function layoutGrid() {
   const names = subscribed();
-  const r = $('view').getBoundingClientRect();
+  const r = $('stage-area').getBoundingClientRect();
   let best = 1;
   let bestArea = 0;
   for (let c = 1; c <= names.length; c++) {
@@ -106,7 +106,7 @@ function layoutGrid() {
 
 /** The CSS-pixel size of one rendered image (the view, or one grid cell). */
 function viewCssSize() {
-  const r = $('view').getBoundingClientRect();
+  const r = $('stage-area').getBoundingClientRect();
   if (!state.grid) return { w: r.width, h: r.height };
   const n = subscribed().length;
   const rows = Math.ceil(n / gridCols);
@@ -221,7 +221,22 @@ function drawGroup(group, bitmaps) {
     : drawn.qualityMode === 'knobs' ? 'explicit knobs' : '–';
   stats.frame(now, group, latency);
   adaptive.frame(now, latency, first.renderMs + first.encodeMs);
+  updatePending();
 }
+
+/** "Rendering…" while live and the view does not show every input yet: before the first frame,
+ *  with input not sent yet, or sent and its frame not back. */
+function updatePending() {
+  const el = $('pending');
+  const first = drawn.count === 0;
+  const waiting = conn.state === 'live'
+    && (first || Object.values(dirty).some(Boolean) || (drawn.inputSeq ?? 0) < conn.seq);
+  if (el.hidden === waiting) el.hidden = !waiting;
+  const text = first ? 'Rendering the first frame…' : 'Rendering…';
+  if (waiting && el.textContent !== text) el.textContent = text;
+  document.body.dataset.pending = waiting ? '1' : '0';
+}
+setInterval(updatePending, 50);
 
 // ---- sending: bounded rate, everything coalesced (the server merges too: latest wins) -----------
 function lightBody() {
@@ -669,7 +684,7 @@ async function loadServerLists() {
   if (state.desc) syncControls();
 }
 
-new ResizeObserver(() => sizeCanvases()).observe($('view'));
+new ResizeObserver(() => sizeCanvases()).observe($('stage-area'));
 // devicePixelRatio changes (zoom, another monitor): a media query for the current ratio fires once.
 (function watchDpr() {
   matchMedia(`(resolution: ${window.devicePixelRatio}dppx)`).addEventListener('change', () => { sizeCanvases(); watchDpr(); }, { once: true });
