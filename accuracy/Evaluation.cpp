@@ -1,6 +1,7 @@
 #include "accuracy/Evaluation.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -67,8 +68,18 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     const render::FrameSetup& setup = mSetup;
     std::fprintf(stderr, "reference '%s': %zu triangles, sky %dx%d\n", sc.name.c_str(),
                  cpu.triangleCount(), env.width, env.height);
+    // Each step says when it starts: the renders and the ray scene take seconds on llvmpipe.
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto step = [&](const char* what) {
+        std::fprintf(stderr, "  [%.1f s] %s\n",
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                     what);
+    };
+    step("building the ray scene");
     mRays = std::make_unique<RayScene>(cpu, options.threads);
+    step("rendering the G-buffer to trace from");
     protocol::FrameImage frame = render(sc.desc);
+    step("tracing the reference");
     mGBuffer = gbufferFromFrame(frame, setup.uniforms.invViewProj);
     IrradianceTable table(env);
     mReference =
@@ -83,7 +94,9 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     for (std::size_t i = 0; i < mSunLit.size(); ++i) mSunLit[i] = mSunWeight.data[i] > kLitNdotL;
     protocol::FrameDesc top = sc.desc;
     top.quality = topQuality(sc.desc.quality);
+    step("rendering the top-quality final to score against");
     mReferenceFinal = finalRgb(render(top));
+    step("reference ready");
 }
 
 Evaluator::~Evaluator() = default;

@@ -98,11 +98,10 @@ void notice(std::string_view event, const nlohmann::json& fields) {
 std::string formatLine(std::string_view event, const nlohmann::json& fields) {
     std::string line;
     if (gFormat == Format::Json) {
-        // The pattern opened the object; this closes it: "event":..., then the fields.
+        // The pattern opens and closes the object around this: "event":..., then the fields.
         line = "\"event\":" + nlohmann::json(event).dump();
         for (const auto& [k, v] : fields.items())
             line += "," + nlohmann::json(k).dump() + ":" + v.dump(-1, ' ', false, kReplace);
-        line += "}";
     } else {
         line = std::string(event);
         for (const auto& [k, v] : fields.items()) {

@@ -243,8 +243,12 @@ int serveCommand(int argc, char** argv, RendererFactory factory) {
     }
     int sig = 0;
     sigwait(&signals, &sig);
-    say(config, "bodhi serve: signal " + std::to_string(sig) + ", draining (up to " +
-                    std::to_string(config.drainSeconds) + " s; a second signal stops at once)\n");
+    {
+        std::ostringstream line;
+        line << "bodhi serve: signal " << sig << ", draining (up to " << config.drainSeconds
+             << " s; a second signal stops at once)\n";
+        say(config, line.str());
+    }
     // A second SIGINT/SIGTERM during the drain cuts it short.
     std::atomic<bool> drained{false};
     std::thread second([&] {

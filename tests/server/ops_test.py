@@ -327,7 +327,7 @@ def run_logs(fake):
             parsed.append(json.loads(l))
         except ValueError:
             check(False, f"log line is JSON: {l!r}")
-    check(all({"ts", "level", "event"} <= set(p) for p in parsed),
+    check(parsed and all({"ts", "level", "event"} <= set(p) for p in parsed),
           "every log line has ts, level and event")
     http_lines = [p for p in parsed if p["event"] == "http"]
     check(len(http_lines) == 3, f"one access line per HTTP request ({len(http_lines)} of 3)")
