@@ -19,6 +19,7 @@ PACKAGES=(
   blender-data libirrlicht-doc chromium nginx-light
   assimp-testmodels clang clang-14 libclang-rt-14-dev
   libspdlog-dev prometheus python3-yaml python3-jsonschema python3-matplotlib
+  systemd curl dpkg-dev
 )
 
 deps() {
