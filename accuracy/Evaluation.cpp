@@ -79,9 +79,10 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     mRays = std::make_unique<RayScene>(cpu, options.threads);
     step("rendering the G-buffer to trace from");
     protocol::FrameImage frame = render(sc.desc);
-    step("tracing the reference");
     mGBuffer = gbufferFromFrame(frame, setup.uniforms.invViewProj);
+    step("tabulating the sky's irradiance");
     IrradianceTable table(env);
+    step("tracing the reference");
     mReference =
         traceReference(*mRays, mGBuffer, glm::vec3(setup.uniforms.sunDir), &table, options);
     mAoByRadius[options.aoRadius] = mReference.ao;

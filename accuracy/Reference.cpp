@@ -194,7 +194,8 @@ IrradianceTable::IrradianceTable(const scene::LatLong& env, int width, int heigh
             }
             small.texels[std::size_t(y) * small.width + x] = glm::vec3(sum / std::max(wsum, 1e-12));
         }
-    parallelFor(height, 2, "", [&](int y) {
+    // The slow part of a small reference (~1 min on 2 cores): it says how far it is.
+    parallelFor(height, 2, "sky irradiance table (brute force)", [&](int y) {
         for (int x = 0; x < width; ++x)
             mTable[std::size_t(y) * width + x] = scene::bruteForceIrradiance(
                 small, scene::latLongUvToDir({(x + 0.5f) / width, (y + 0.5f) / height}));
