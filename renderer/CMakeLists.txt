@@ -5,7 +5,7 @@ set(BODHI_SHADERS
     passes/fullscreen.vert passes/shadow.glsl passes/diffuse.glsl passes/specular.glsl
     passes/reflection.glsl passes/light_cull.comp passes/composite.glsl passes/ssao.glsl
     passes/ssao_blur.glsl passes/post_grade.glsl passes/post_edge.glsl passes/view.glsl
-    passes/gbuffer_surface.glsl passes/gbuffer_resolve.comp passes/vis_raster.comp passes/vis_clear.comp
+    passes/gbuffer_surface.glsl passes/vertex_fetch.glsl passes/gbuffer_resolve.comp passes/vis_raster.comp passes/vis_clear.comp
     passes/shadow_moments_resolve.comp
     jpeg/jpeg_dct.comp jpeg/jpeg_huffman.comp jpeg/jpeg_scan.comp jpeg/jpeg_gather.comp)
 

@@ -19,7 +19,8 @@ namespace bodhi::render {
 enum class Resource : std::uint8_t {
     Depth,
     Normals,
-    Albedo,  ///< G-buffer rgb albedo, a F0: no stage of its own
+    Albedo,  ///< G-buffer rgb base colour, a metallic and F0 (encodeSpecular): no stage of its own
+    Emissive,  ///< G-buffer rgb emission, a material occlusion (written for scenes that have them)
     ShadowMoments,
     Shadow,
     Diffuse,
@@ -34,7 +35,7 @@ enum class Resource : std::uint8_t {
     Sky,
     Noise,
 };
-inline constexpr std::size_t kResourceCount = 16;
+inline constexpr std::size_t kResourceCount = 17;
 
 /// A set of resources (bit i: Resource i).
 class Resources {
@@ -65,6 +66,8 @@ constexpr int textureUnit(Resource r) {
             return gpu::kTexNormals;
         case Resource::Albedo:
             return gpu::kTexAlbedo;
+        case Resource::Emissive:
+            return gpu::kTexEmissive;
         case Resource::ShadowMoments:
             return gpu::kTexShadowMoments;
         case Resource::Shadow:
@@ -151,7 +154,11 @@ struct PassInfo {
 
 // One row per pass, in the order they run. A pass's reads are written by rows above it.
 inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
-    {PassId::GBuffer, "gbuffer", "", {}, {Resource::Depth, Resource::Normals, Resource::Albedo}},
+    {PassId::GBuffer,
+     "gbuffer",
+     "",
+     {},
+     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Emissive}},
     {PassId::ShadowMoments, "shadow_moments", "", {}, {Resource::ShadowMoments}},
     {PassId::Shadow,
      "shadow",
@@ -177,8 +184,8 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
     {PassId::Composite,
      "composite",
      "composite.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Shadow, Resource::Diffuse,
-      Resource::Specular, Resource::Reflection, Resource::LightTiles},
+     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Emissive, Resource::Shadow,
+      Resource::Diffuse, Resource::Specular, Resource::Reflection, Resource::LightTiles},
      {Resource::Composite}},
     {PassId::SsaoRaw,
      "ssao_raw",
@@ -193,8 +200,8 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
     {PassId::PostGrade,
      "post_grade",
      "post_grade.glsl",
-     {Resource::Depth, Resource::Composite, Resource::Diffuse, Resource::Reflection,
-      Resource::Ssao},
+     {Resource::Depth, Resource::Emissive, Resource::Composite, Resource::Diffuse,
+      Resource::Reflection, Resource::Ssao},
      {Resource::Graded}},
     {PassId::Final,
      "final",

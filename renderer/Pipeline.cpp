@@ -29,6 +29,8 @@ const gl::Texture& Pipeline::texture(Resource r, const gl::Texture& skyCube) con
             return mGBuffer.normals();
         case Resource::Albedo:
             return mGBuffer.albedo();
+        case Resource::Emissive:
+            return mGBuffer.emissive();
         case Resource::ShadowMoments:
             return mMoments.moments();
         case Resource::Shadow:
@@ -144,6 +146,7 @@ void Pipeline::execute(const FrameContext& f) {
     gpu::FrameUniforms u = f.setup.uniforms;
     u.lightInfo.y = mLightCull.tilesX();
     u.lightInfo.z = mLightCull.tilesY();
+    u.material.x = f.scene.hasEmissiveOrOcclusion() ? 1.0f : 0.0f;
     mFrameUbo.upload(&u, sizeof(u));
     gl::bindUniformBlock(gpu::kUboFrame, mFrameUbo);
 

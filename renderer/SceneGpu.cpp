@@ -50,6 +50,24 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
     attr(gpu::kAttrUv, 2, offsetof(scene::Vertex, uv));
     attr(gpu::kAttrTangent, 4, offsetof(scene::Vertex, tangent));
 
+    // COLOR_0 as RGBA16 unorm (8 bytes a vertex, only for scenes that have it): linear colour
+    // needs more than 8 bits in the darks. Without it the attribute stays disabled and the
+    // material block tells the shaders not to read it.
+    std::vector<std::uint16_t> colors;
+    for (const auto& c : s.colors)
+        for (int k = 0; k < 4; ++k)
+            colors.push_back(
+                static_cast<std::uint16_t>(std::lround(std::clamp(c[k], 0.0f, 1.0f) * 65535.0f)));
+    const bool hasColors = !colors.empty() && s.colors.size() == s.vertices.size();
+    if (!hasColors) colors.assign(4, 65535);
+    mColors = gl::Buffer::create(colors.size() * 2, colors.data(), 0);
+    if (hasColors) {
+        glVertexArrayVertexBuffer(vao, 1, mColors.get(), 0, 8);
+        glEnableVertexArrayAttrib(vao, gpu::kAttrColor);
+        glVertexArrayAttribFormat(vao, gpu::kAttrColor, 4, GL_UNSIGNED_SHORT, GL_TRUE, 0);
+        glVertexArrayAttribBinding(vao, gpu::kAttrColor, 1);
+    }
+
     mIndexedTriangles = s.indices.size() / 3;
     std::vector<std::uint32_t> triMaterial(mIndexedTriangles, 0);
     for (auto& mesh : mMeshes) {
@@ -69,21 +87,44 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
     for (const auto& img : s.images) mTextures.push_back(uploadImage(img, maxAnisotropy));
     mWhite = solid(255, 255, 255);
     mFlatNormal = solid(128, 128, 255);
+    auto view = [&](int image, const gl::Texture& fallback) {
+        return image >= 0 ? mTextures[std::size_t(image)].get() : fallback.get();
+    };
+    auto uvRows = [](const scene::UvTransform& t, glm::vec4* rows) {
+        const glm::mat3 a = t.matrix();  // column-major: a[col][row]
+        rows[0] = {a[0][0], a[1][0], a[2][0], 0.0f};
+        rows[1] = {a[0][1], a[1][1], a[2][1], 0.0f};
+    };
     for (const auto& m : s.materials) {
         gpu::MaterialUniforms mu{};
-        // Until the G-buffer reads metallic itself: a metal's base colour is its F0 and it has no
-        // diffuse, so fold metallicFactor into the albedo and the scalar F0 the shader has.
-        const glm::vec3 base(m.baseColor);
-        const float baseF0 = std::max({base.r, base.g, base.b});
-        mu.baseColor = glm::vec4(base * (1.0f - m.metallic), m.baseColor.a);
-        const float f0 = m.f0 + (baseF0 - m.f0) * m.metallic;
+        mu.baseColor = m.baseColor;
         mu.params = {m.roughness, m.albedoImage >= 0, m.normalImage >= 0, m.heightImage >= 0};
-        mu.params2 = {m.uvScale, m.heightToRoughness, f0, 0.0f};
+        mu.params2 = {m.uvScale, m.heightToRoughness, m.f0, m.normalScale};
+        mu.metal = {m.metallic, m.metallicRoughnessImage >= 0, m.occlusionImage >= 0,
+                    m.occlusionStrength};
+        mu.emissive = {m.emissive, m.emissiveImage >= 0};
+        const int mode = m.alphaMode == scene::AlphaMode::Mask    ? gpu::kAlphaMask
+                         : m.alphaMode == scene::AlphaMode::Blend ? gpu::kAlphaBlend
+                                                                  : gpu::kAlphaOpaque;
+        mu.alpha = {float(mode), m.alphaCutoff, hasColors ? 1.0f : 0.0f,
+                    m.perceptualRoughness ? 1.0f : 0.0f};
+        uvRows(m.albedoUv, &mu.uvTransform[0]);
+        uvRows(m.normalUv, &mu.uvTransform[2]);
+        uvRows(m.metallicRoughnessUv, &mu.uvTransform[4]);
+        uvRows(m.occlusionUv, &mu.uvTransform[6]);
+        uvRows(m.emissiveUv, &mu.uvTransform[8]);
+        if (m.emissive != glm::vec3(0.0f) || m.occlusionImage >= 0) mEmissiveOrOcclusion = true;
         MaterialGpu g;
         g.ubo = gl::Buffer::create(sizeof(mu), &mu, 0);
-        g.albedo = m.albedoImage >= 0 ? mTextures[m.albedoImage].get() : mWhite.get();
-        g.normal = m.normalImage >= 0 ? mTextures[m.normalImage].get() : mFlatNormal.get();
-        g.height = m.heightImage >= 0 ? mTextures[m.heightImage].get() : mWhite.get();
+        g.albedo = view(m.albedoImage, mWhite);
+        g.normal = view(m.normalImage, mFlatNormal);
+        g.height = view(m.heightImage, mWhite);
+        g.metalRough = view(m.metallicRoughnessImage, mWhite);
+        g.occlusion = view(m.occlusionImage, mWhite);
+        g.emissive = view(m.emissiveImage, mWhite);
+        g.singleSided = !m.doubleSided;
+        g.alphaTested = mode != gpu::kAlphaOpaque;
+        mAlphaTested = mAlphaTested || g.alphaTested;
         mMaterials.push_back(std::move(g));
     }
     mFocus = scene::focusBounds(s);
@@ -95,6 +136,9 @@ void SceneGpu::bindMaterial(std::size_t i) const {
     glBindTextureUnit(gpu::kTexMatAlbedo, m.albedo);
     glBindTextureUnit(gpu::kTexMatNormal, m.normal);
     glBindTextureUnit(gpu::kTexMatHeight, m.height);
+    glBindTextureUnit(gpu::kTexMatMetalRough, m.metalRough);
+    glBindTextureUnit(gpu::kTexMatOcclusion, m.occlusion);
+    glBindTextureUnit(gpu::kTexMatEmissive, m.emissive);
 }
 
 std::vector<int> SceneGpu::lodLevels(const scene::LodView& view, float targetPixels) const {
@@ -109,20 +153,32 @@ std::vector<TriangleRange> SceneGpu::ranges(const std::vector<int>& levels) cons
     std::vector<TriangleRange> out;
     for (std::size_t i = 0; i < mMeshes.size(); ++i) {
         const auto& lod = mMeshes[i].lods[i < levels.size() ? std::size_t(levels[i]) : 0];
-        out.push_back({lod.firstIndex / 3, lod.indexCount / 3});
+        const auto material = static_cast<std::size_t>(std::max(mMeshes[i].material, 0));
+        const bool known = material < mMaterials.size();
+        out.push_back({lod.firstIndex / 3, lod.indexCount / 3, material,
+                       known && mMaterials[material].singleSided,
+                       known && mMaterials[material].alphaTested});
     }
     return out;
 }
 
-void SceneGpu::draw(bool withMaterials, const std::vector<int>& levels) const {
+void SceneGpu::draw(DrawPass pass, DrawSet set, const std::vector<int>& levels) const {
     glBindVertexArray(mVao.get());
     for (std::size_t i = 0; i < mMeshes.size(); ++i) {
         const auto& mesh = mMeshes[i];
-        if (withMaterials) bindMaterial(static_cast<std::size_t>(mesh.material));
+        const auto material = static_cast<std::size_t>(mesh.material);
+        if (mMaterials[material].alphaTested != (set == DrawSet::AlphaTested)) continue;
+        bindMaterial(material);
+        // Culling follows glTF's doubleSided; the shadow map keeps both faces of every mesh.
+        if (pass == DrawPass::GBuffer && mMaterials[material].singleSided)
+            glEnable(GL_CULL_FACE);
+        else
+            glDisable(GL_CULL_FACE);
         const auto& lod = mesh.lods[i < levels.size() ? std::size_t(levels[i]) : 0];
         glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(lod.indexCount), GL_UNSIGNED_INT,
                        reinterpret_cast<const void*>(std::uintptr_t(lod.firstIndex) * 4));
     }
+    glDisable(GL_CULL_FACE);
     glBindVertexArray(0);
 }
 

@@ -9,18 +9,30 @@
 
 namespace bodhi::render {
 
-/// A run of triangles in the index buffer (triangle ids first .. first + count - 1).
+/// A run of triangles in the index buffer (triangle ids first .. first + count - 1), all of one
+/// material: whether its back faces are culled (glTF doubleSided false) and whether it needs the
+/// alpha test (MASK, BLEND).
 struct TriangleRange {
     std::uint32_t first = 0, count = 0;
+    std::size_t material = 0;
+    bool singleSided = false, alphaTested = false;
 };
+
+/// What a draw() is for: the G-buffer (materials, back faces of single-sided meshes culled) or the
+/// shadow map (materials for the alpha test only, no culling: a single-sided wall still casts).
+enum class DrawPass { GBuffer, Shadow };
+/// Which meshes a draw() covers: the opaque ones or the alpha-tested ones (each set has its own
+/// program: only the second may discard).
+enum class DrawSet { Opaque, AlphaTested };
 
 class SceneGpu {
 public:
     /// maxAnisotropy: the material textures' anisotropic filtering limit (1: off).
     explicit SceneGpu(const scene::Scene& scene, float maxAnisotropy = 8.0f);
-    /// withMaterials = false: positions only (shadow pass), no texture or UBO binds. `levels`:
-    /// one level of detail per mesh (from lodLevels); empty: full detail.
-    void draw(bool withMaterials, const std::vector<int>& levels = {}) const;
+    /// One draw call per mesh with its material bound. `levels`: one level of detail per mesh
+    /// (from lodLevels); empty: full detail.
+    void draw(DrawPass pass, DrawSet set, const std::vector<int>& levels = {}) const;
+    bool hasAlphaTested() const { return mAlphaTested; }
     /// Per mesh, the level of detail for `view` (targetPixels <= 0: all full detail).
     std::vector<int> lodLevels(const scene::LodView& view, float targetPixels) const;
     /// The triangles `levels` selects, one range per mesh.
@@ -28,6 +40,11 @@ public:
     /// Binds material `i`'s block and textures at the units gbuffer_surface.glsl reads.
     void bindMaterial(std::size_t i) const;
     std::size_t materialCount() const { return mMaterials.size(); }
+    /// Whether any material is emissive or has an occlusion texture: only then does the G-buffer
+    /// write (and the composite read) its emissive/occlusion target.
+    bool hasEmissiveOrOcclusion() const { return mEmissiveOrOcclusion; }
+    /// COLOR_0, RGBA16 unorm per vertex, for the compute paths (a one-vertex dummy without).
+    const gl::Buffer& colorBuffer() const { return mColors; }
     /// The buffers the compute raster reads as storage: vertices (scene::Vertex, 12 floats),
     /// indices (3 per triangle) and one material index per triangle.
     const gl::Buffer& vertexBuffer() const { return mVbo; }
@@ -45,10 +62,14 @@ public:
 private:
     struct MaterialGpu {
         gl::Buffer ubo{};
-        GLuint albedo = 0, normal = 0, height = 0;  // views into mTextures (owned there)
+        // Views into mTextures (owned there) or the 1x1 defaults.
+        GLuint albedo = 0, normal = 0, height = 0, metalRough = 0, occlusion = 0, emissive = 0;
+        bool singleSided = false, alphaTested = false;
     };
     gl::VertexArray mVao{};
-    gl::Buffer mVbo{}, mIbo{}, mTriMaterial{};
+    gl::Buffer mVbo{}, mIbo{}, mTriMaterial{},
+        mColors{};
+    bool mEmissiveOrOcclusion = false, mAlphaTested = false;
     std::vector<gl::Texture> mTextures;
     gl::Texture mWhite{}, mFlatNormal{};
     std::vector<MaterialGpu> mMaterials;

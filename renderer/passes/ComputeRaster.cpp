@@ -52,22 +52,46 @@ std::size_t ComputeRaster::bytesFor(Target target, int width, int height) {
     return (n + 15) / 16 * 16;  // the clear writes uvec4s
 }
 
-void ComputeRaster::run(Variant& v, const std::vector<TriangleRange>& ranges,
-                        gpu::RasterUniforms& u) {
-    // One small-triangle dispatch per range; each lists its large triangles, covered at once after.
-    for (const auto& range : ranges) {
-        if (range.count == 0) continue;
-        u.target.z = static_cast<int>(range.count);
-        u.mode.y = static_cast<int>(range.first);
+void ComputeRaster::batch(Variant& v, const std::vector<const TriangleRange*>& ranges, bool cull,
+                          gpu::RasterUniforms& u) {
+    if (ranges.empty()) return;
+    // Resets the big-triangle list (no pixels: uCount 0), so each batch covers its own.
+    mClear.setUint("uCount", 0);
+    gl::dispatch(mClear, 1);
+    u.target.w = cull ? 1 : 0;
+    for (const TriangleRange* range : ranges) {
+        if (range->count == 0) continue;
+        u.target.z = static_cast<int>(range->count);
+        u.mode.y = static_cast<int>(range->first);
         mUbo.upload(&u, sizeof(u));
-        gl::dispatch(v.small, groups(range.count, gpu::kRasterGroup));
+        gl::dispatch(v.small, groups(range->count, gpu::kRasterGroup));
     }
     gl::dispatchIndirect(v.big, mBigTris);  // header: (listed triangles, kRasterSlices, 1)
 }
 
+void ComputeRaster::run(Variant& v, const SceneGpu& scene, const std::vector<TriangleRange>& ranges,
+                        bool cullSingleSided, gpu::RasterUniforms& u) {
+    // Opaque ranges in (at most) two batches, culled or not, as the big pass reads one cull
+    // flag; each alpha-tested range alone, with its material bound for the cut-out.
+    std::vector<const TriangleRange*> culled, unculled;
+    for (const auto& range : ranges)
+        if (!range.alphaTested)
+            (cullSingleSided && range.singleSided ? culled : unculled).push_back(&range);
+    u.mode.z = 0;
+    batch(v, unculled, false, u);
+    batch(v, culled, true, u);
+    u.mode.z = 1;
+    for (const auto& range : ranges) {
+        if (!range.alphaTested || range.count == 0) continue;
+        scene.bindMaterial(range.material);
+        batch(v, {&range}, cullSingleSided && range.singleSided, u);
+    }
+    u.mode.z = 0;
+}
+
 void ComputeRaster::rasterize(const SceneGpu& scene, const std::vector<TriangleRange>& ranges,
                               const glm::mat4& viewProj, int width, int height, Target target,
-                              glm::vec2 depthMap, bool cullBack, gl::Buffer& buffer) {
+                              glm::vec2 depthMap, bool cullSingleSided, gl::Buffer& buffer) {
     const std::size_t bytes = bytesFor(target, width, height);
     if (buffer.size() < bytes) buffer = gl::Buffer::create(bytes, nullptr, 0);
     std::size_t listed = 0;
@@ -77,20 +101,22 @@ void ComputeRaster::rasterize(const SceneGpu& scene, const std::vector<TriangleR
 
     gpu::RasterUniforms u{};
     u.viewProj = viewProj;
-    u.target = {width, height, 0, cullBack ? 1 : 0};
+    u.invViewProj = glm::inverse(viewProj);
+    u.target = {width, height, 0, 0};
     u.depthMap = {depthMap.x, depthMap.y, 0, 0};
     gl::bindUniformBlock(gpu::kUboRaster, mUbo);
     gl::bindStorage(gpu::kSsboVis, buffer);
     gl::bindStorage(gpu::kSsboBigTris, mBigTris);
     gl::bindStorage(gpu::kSsboVertices, scene.vertexBuffer());
     gl::bindStorage(gpu::kSsboIndices, scene.indexBuffer());
+    gl::bindStorage(gpu::kSsboColors, scene.colorBuffer());
 
     mClear.setUint("uCount", static_cast<GLuint>(bytes / 16));
     gl::dispatch(mClear, groups(bytes / 16, 256));
 
     auto pass = [&](int mode, Variant& v) {
         u.mode = {mode, 0, 0, 0};
-        run(v, ranges, u);
+        run(v, scene, ranges, cullSingleSided, u);
     };
     if (target == Target::Depth) {
         pass(gpu::kRasterDepthOnly, mDepth);

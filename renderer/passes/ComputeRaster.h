@@ -29,17 +29,22 @@ public:
     static std::size_t bytesFor(Target target, int width, int height);
 
     /// Clears `buffer` and rasterises the triangles `ranges` of `scene` seen through `viewProj`
-    /// into it. Stored depth = ndc z * depthMap.x + depthMap.y. cullBack drops back faces as
-    /// GL_CULL_FACE does.
+    /// into it. Stored depth = ndc z * depthMap.x + depthMap.y. cullSingleSided drops the back
+    /// faces of single-sided ranges as GL_CULL_FACE does. Alpha-tested ranges run one at a time
+    /// with their material bound (the cut-out needs its texture).
     void rasterize(const SceneGpu& scene, const std::vector<TriangleRange>& ranges,
                    const glm::mat4& viewProj, int width, int height, Target target,
-                   glm::vec2 depthMap, bool cullBack, gl::Buffer& buffer);
+                   glm::vec2 depthMap, bool cullSingleSided, gl::Buffer& buffer);
 
 private:
     struct Variant {
         gl::Program small, big;
     };
-    void run(Variant& v, const std::vector<TriangleRange>& ranges, gpu::RasterUniforms& u);
+    void run(Variant& v, const SceneGpu& scene, const std::vector<TriangleRange>& ranges,
+             bool cullSingleSided, gpu::RasterUniforms& u);
+    /// Small-triangle dispatches of `ranges` (one each), then the big ones they listed.
+    void batch(Variant& v, const std::vector<const TriangleRange*>& ranges, bool cull,
+               gpu::RasterUniforms& u);
 
     bool mAtomic64 = false;
     gl::Program mClear;

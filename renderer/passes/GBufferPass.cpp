@@ -8,6 +8,8 @@ namespace bodhi::render {
 
 GBufferPass::GBufferPass()
     : mProgram(gl::Program::graphics("gbuffer.vert", "gbuffer.frag")),
+      mProgramAlpha(
+          gl::Program::graphics("gbuffer.vert", "gbuffer.frag", "#define BODHI_ALPHA_TEST\n")),
       mResolve(gl::Program::compute("gbuffer_resolve.comp", "#define BODHI_COMPUTE_RESOLVE\n")) {}
 
 void GBufferPass::resize(int width, int height) {
@@ -18,26 +20,40 @@ void GBufferPass::resize(int width, int height) {
     mDepthR32.setFilter(GL_NEAREST, GL_NEAREST);
     mNormals = gl::Texture::create2D(GL_RGBA16F, width, height);
     mAlbedo = gl::Texture::create2D(GL_RGBA16F, width, height);
+    mEmissive = gl::Texture::create2D(GL_RGBA16F, width, height);
     mFbo = gl::Framebuffer::create();
     mFbo.attach(GL_COLOR_ATTACHMENT0, mNormals);
     mFbo.attach(GL_COLOR_ATTACHMENT1, mAlbedo);
+    mFbo.attach(GL_COLOR_ATTACHMENT2, mEmissive);
     mFbo.attach(GL_DEPTH_STENCIL_ATTACHMENT, mDepth);
-    mFbo.finish(2, "gbuffer");
+    mFbo.finish(3, "gbuffer");
 }
 
 void GBufferPass::execute(const SceneGpu& scene, const std::vector<int>& levels) {
     mComputeLast = false;
     glBindFramebuffer(GL_FRAMEBUFFER, mFbo.get());
     glViewport(0, 0, mDepth.width(), mDepth.height());
+    // The emissive target costs bandwidth only for scenes that use it: otherwise it is no draw
+    // buffer (its writes are dropped) and the composite does not read it.
+    const bool emissive = scene.hasEmissiveOrOcclusion();
+    const GLenum bufs[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1,
+                            emissive ? GLenum(GL_COLOR_ATTACHMENT2) : GLenum(GL_NONE)};
+    glNamedFramebufferDrawBuffers(mFbo.get(), 3, bufs);
     const float zero[4] = {0, 0, 0, 0};
     glClearNamedFramebufferfv(mFbo.get(), GL_COLOR, 0, zero);
     glClearNamedFramebufferfv(mFbo.get(), GL_COLOR, 1, zero);
+    if (emissive) glClearNamedFramebufferfv(mFbo.get(), GL_COLOR, 2, zero);
     glClearNamedFramebufferfi(mFbo.get(), GL_DEPTH_STENCIL, 0, 1.0f, 0);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
-    glDisable(GL_CULL_FACE);  // scanned meshes are not reliably closed or consistently wound
+    // Culling per mesh (draw()): glTF's doubleSided; Bodhi's scans (not reliably closed or
+    // consistently wound) are double-sided.
     mProgram.use();
-    scene.draw(true, levels);
+    scene.draw(DrawPass::GBuffer, DrawSet::Opaque, levels);
+    if (scene.hasAlphaTested()) {
+        mProgramAlpha.use();
+        scene.draw(DrawPass::GBuffer, DrawSet::AlphaTested, levels);
+    }
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }
 
@@ -45,16 +61,18 @@ void GBufferPass::executeCompute(const SceneGpu& scene, const std::vector<int>& 
                                  const glm::mat4& viewProj, ComputeRaster& raster) {
     mComputeLast = true;
     const int w = mDepth.width(), h = mDepth.height();
-    // Window depth, as the hardware path's D24S8 holds it; no culling, as there.
+    // Window depth, as the hardware path's D24S8 holds it; single-sided meshes culled, as there.
     raster.rasterize(scene, scene.ranges(levels), viewProj, w, h, ComputeRaster::Target::Visibility,
-                     {0.5f, 0.5f}, false, mVis);
+                     {0.5f, 0.5f}, true, mVis);
     gl::bindStorage(gpu::kSsboVis, mVis);
     gl::bindStorage(gpu::kSsboVertices, scene.vertexBuffer());
     gl::bindStorage(gpu::kSsboIndices, scene.indexBuffer());
     gl::bindStorage(gpu::kSsboTriMaterial, scene.triangleMaterials());
+    gl::bindStorage(gpu::kSsboColors, scene.colorBuffer());
     gl::bindImage(gpu::kImgDepth, mDepthR32, GL_WRITE_ONLY);
     gl::bindImage(gpu::kImgNormals, mNormals, GL_WRITE_ONLY);
     gl::bindImage(gpu::kImgAlbedo, mAlbedo, GL_WRITE_ONLY);
+    gl::bindImage(gpu::kImgEmissive, mEmissive, GL_WRITE_ONLY);
     const int gx = (w + gpu::kGroupSize - 1) / gpu::kGroupSize;
     const int gy = (h + gpu::kGroupSize - 1) / gpu::kGroupSize;
     // One dispatch per material: GL 4.5 cannot index samplers by a per-pixel value. The first

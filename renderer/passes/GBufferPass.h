@@ -1,7 +1,10 @@
 #pragma once
 // Stages 1-2: the G-buffer. Writes depth (window z/w: D24S8 on the hardware path as the original
 // demo, R32F on the compute path), normals (RGBA16F: world normal after normal + relief mapping,
-// w roughness) and albedo (RGBA16F: rgb, a F0).
+// w roughness), albedo (RGBA16F: rgb base colour, a metallic and F0 in one value,
+// encodeSpecular()) and, only for scenes with emissive or occlusion, emissive (RGBA16F: rgb
+// emitted radiance, a material occlusion): 20 bytes a pixel as before for the rest.
+// Back faces of single-sided (glTF) meshes are culled; alpha-tested ones are cut out.
 //
 // Two paths write the same targets from the same material code (gbuffer_surface.glsl):
 //  - hardware: gbuffer.vert/.frag through the raster units;
@@ -28,12 +31,13 @@ public:
     const gl::Texture& depth() const { return mComputeLast ? mDepthR32 : mDepth; }
     const gl::Texture& normals() const { return mNormals; }
     const gl::Texture& albedo() const { return mAlbedo; }
+    const gl::Texture& emissive() const { return mEmissive; }
 
 private:
-    gl::Program mProgram;
+    gl::Program mProgram, mProgramAlpha;
     gl::Program mResolve;
     gl::Texture mDepth{}, mDepthR32{}, mNormals{},
-        mAlbedo{};
+        mAlbedo{}, mEmissive{};
     gl::Framebuffer mFbo{};
     gl::Buffer mVis{};
     bool mComputeLast = false;

@@ -6,6 +6,8 @@ namespace bodhi::render {
 
 ShadowMomentsPass::ShadowMomentsPass()
     : mProgram(gl::Program::graphics("shadow_moments.vert", "shadow_moments.frag")),
+      mProgramAlpha(gl::Program::graphics("shadow_moments.vert", "shadow_moments.frag",
+                                          "#define BODHI_ALPHA_TEST\n")),
       mResolve(gl::Program::compute("shadow_moments_resolve.comp")) {}
 
 void ShadowMomentsPass::resize(int size) {
@@ -27,9 +29,12 @@ void ShadowMomentsPass::execute(const SceneGpu& scene, const std::vector<int>& l
     glClearNamedFramebufferfv(mFbo.get(), GL_DEPTH, 0, far);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
-    glDisable(GL_CULL_FACE);
     mProgram.use();
-    scene.draw(false, levels);
+    scene.draw(DrawPass::Shadow, DrawSet::Opaque, levels);
+    if (scene.hasAlphaTested()) {
+        mProgramAlpha.use();
+        scene.draw(DrawPass::Shadow, DrawSet::AlphaTested, levels);
+    }
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }
 

@@ -26,7 +26,7 @@ public:
     int size() const { return mMoments ? mMoments.width() : 0; }
 
 private:
-    gl::Program mProgram;
+    gl::Program mProgram, mProgramAlpha;
     gl::Program mResolve;
     gl::Texture mMoments{}, mDepth{};
     gl::Framebuffer mFbo{};

@@ -1,5 +1,6 @@
-// Stage 8, composite. Reads: depth, normals, albedo, shadow, diffuse, specular, reflection, the
-// culled point lights. Writes: the lit HDR frame (linear, before exposure), sky where no geometry.
+// Stage 8, composite. Reads: depth, normals, albedo, emissive (when the scene has it), shadow,
+// diffuse, specular, reflection, the culled point lights. Writes: the lit HDR frame (linear,
+// before exposure), sky where no geometry. Emitted radiance is added here, lit by nothing.
 layout(std430, binding = kSsboLights) readonly buffer Lights { PointLight lights[]; };
 layout(std430, binding = kSsboTiles) readonly buffer Tiles { uint tiles[]; };
 
@@ -11,13 +12,14 @@ vec4 shade(ivec2 px) {
         return vec4(scrub(skyRadiance(dir, 0.0)), 1.0);
     }
     vec4 nr = texelFetch(tNormals, px, 0);
-    vec4 alb = texelFetch(tAlbedo, px, 0);
+    vec3 albedo, f0;
+    gbufferAlbedo(tAlbedo, px, albedo, f0);
     vec3 n = nr.xyz, v = normalize(u.eyePos.xyz - world);
     float vis = texelFetch(tShadow, px, 0).r;
     vec3 c = texelFetch(tDiffuse, px, 0).rgb + texelFetch(tReflection, px, 0).rgb +
-             texelFetch(tSpecular, px, 0).rgb;
+             texelFetch(tSpecular, px, 0).rgb + gbufferEmissive(tEmissive, px).rgb;
     // Sun, Lambert diffuse (the specular term is its own stage).
-    c += alb.rgb / kPi * clamp(dot(n, u.sunDir.xyz), 0.0, 1.0) * u.sunRadiance.rgb * vis;
+    c += albedo / kPi * clamp(dot(n, u.sunDir.xyz), 0.0, 1.0) * u.sunRadiance.rgb * vis;
     // Point lights of this pixel's tile. As in the original demo, each is shadowed through the
     // sun's VSM visibility (a stylised approximation, measured in docs/accuracy.md).
     ivec2 tile = px / kTileSize;
@@ -32,7 +34,7 @@ vec4 shade(ivec2 px) {
         vec3 l = d / max(dist, 1e-4);
         vec3 radiance = L.color.rgb * pointLightFalloff(dist, L.positionRadius.w) * lightVis;
         float ndl = clamp(dot(n, l), 0.0, 1.0);
-        c += (alb.rgb / kPi * ndl + cookTorrance(n, v, l, nr.w, vec3(alb.a))) * radiance;
+        c += (albedo / kPi * ndl + cookTorrance(n, v, l, nr.w, f0)) * radiance;
     }
     return vec4(scrub(c), 1.0);
 }

@@ -1,12 +1,25 @@
 // The G-buffer's material evaluation, shared by the hardware path (gbuffer.frag, derivatives from
 // dFdx/dFdy) and the compute resolve (gbuffer_resolve.comp, analytic derivatives), so that both
-// write the same G-buffer. Reads the material block and textures bound by SceneGpu::bindMaterial.
-// Writes: normals (xyz world normal after normal + relief mapping, w roughness) and albedo (rgb
-// linear albedo, a F0).
+// write the same G-buffer; the alpha test (surfaceAlpha, alphaCovers) is shared by those and by
+// both shadow-map paths. Reads the material block and textures bound by SceneGpu::bindMaterial.
+// Writes: normals (xyz world normal after normal + relief mapping, w roughness), albedo (rgb base
+// colour, a encodeSpecular(metallic, F0)) and, where the scene has any, emissive (rgb radiance,
+// a the material's ambient occlusion).
+//
+// glTF 2.0 metallic-roughness beside Bodhi's height-map roughness: base colour factor x texture x
+// COLOR_0; roughness factor x texture G and metallic factor x texture B; normal texture with its
+// scale; occlusion (R) with its strength; emissive factor x texture; KHR_texture_transform per
+// texture (applied after Bodhi's uv scale and relief shift).
 layout(std140, binding = kUboMaterial) uniform MaterialBlock { MaterialUniforms m; };
 layout(binding = kTexMatAlbedo) uniform sampler2D tMatAlbedo;
 layout(binding = kTexMatNormal) uniform sampler2D tMatNormal;
 layout(binding = kTexMatHeight) uniform sampler2D tMatHeight;
+layout(binding = kTexMatMetalRough) uniform sampler2D tMatMetalRough;
+layout(binding = kTexMatOcclusion) uniform sampler2D tMatOcclusion;
+layout(binding = kTexMatEmissive) uniform sampler2D tMatEmissive;
+
+// Rows of MaterialUniforms::uvTransform, per texture.
+const int kUvAlbedo = 0, kUvNormal = 1, kUvMetalRough = 2, kUvOcclusion = 3, kUvEmissive = 4;
 
 struct SurfaceIn {
     vec3 world;    // position
@@ -16,15 +29,52 @@ struct SurfaceIn {
     vec2 duvdx;    // its screen-space derivatives (per pixel)
     vec2 duvdy;
     bool front;    // seen from its front side
+    vec4 color;    // interpolated COLOR_0 (white without)
 };
+
+vec2 texUv(int t, vec2 uv) {
+    vec3 h = vec3(uv, 1.0);
+    return vec2(dot(m.uvTransform[2 * t].xyz, h), dot(m.uvTransform[2 * t + 1].xyz, h));
+}
+vec2 texDuv(int t, vec2 d) {
+    return vec2(dot(m.uvTransform[2 * t].xy, d), dot(m.uvTransform[2 * t + 1].xy, d));
+}
 
 // Lookups after relief mapping: the fragment path keeps the hardware's implicit derivatives of the
 // shifted UV (as the seed did); compute has none, so it passes the surface's own derivatives.
 #ifdef BODHI_COMPUTE_RESOLVE
-#define SURFACE_TEXTURE(t, uv) textureGrad(t, uv, dx, dy)
+#define SURFACE_TEXTURE(tex, t, uv) textureGrad(tex, texUv(t, uv), texDuv(t, dx), texDuv(t, dy))
 #else
-#define SURFACE_TEXTURE(t, uv) texture(t, uv)
+#define SURFACE_TEXTURE(tex, t, uv) texture(tex, texUv(t, uv))
 #endif
+
+// Coverage opacity at (unscaled) `uv`: base colour factor x texture alpha x COLOR_0 alpha. Explicit
+// derivatives in every path (no relief shift: glTF materials have no height map), so the
+// fragment, compute and shadow paths cut out the same texels.
+float surfaceAlpha(vec2 uv, vec2 duvdx, vec2 duvdy, vec4 color) {
+    float a = m.baseColor.a * (m.alpha.z > 0.5 ? color.a : 1.0);
+    if (m.params.y > 0.5) {
+        float s = m.params2.x;
+        a *= textureGrad(tMatAlbedo, texUv(kUvAlbedo, uv * s), texDuv(kUvAlbedo, duvdx * s),
+                         texDuv(kUvAlbedo, duvdy * s)).a;
+    }
+    return a;
+}
+
+// Whether a pixel of opacity `alpha` is drawn: MASK cuts at alphaCutoff; BLEND is approximated
+// by ordered-dither coverage (a 4x4 Bayer threshold per pixel; see README): a deferred G-buffer
+// holds one surface a pixel, and the shadow map's filtering turns the dither into a partial
+// shadow.
+bool alphaCovers(float alpha, ivec2 px) {
+    int mode = int(m.alpha.x);
+    if (mode == kAlphaMask) return alpha >= m.alpha.y;
+    if (mode == kAlphaBlend) {
+        const int bayer[16] = int[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
+        ivec2 q = px & 3;
+        return alpha > (float(bayer[q.y * 4 + q.x]) + 0.5) / 16.0;
+    }
+    return true;
+}
 
 // Relief mapping: linear search along the view ray in tangent space, then binary refinement.
 // The ray's UV extent is bounded by parallaxRayUv() (offset limiting), so grazing views stay sane.
@@ -47,7 +97,7 @@ vec2 reliefUv(vec2 uv, vec3 viewTs, vec2 dx, vec2 dy) {
     return uv - ray * hi;
 }
 
-void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo) {
+void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo, out vec4 oEmissive) {
     vec3 n = normalize(s.normal);
     vec3 t = s.tangent.xyz - n * dot(n, s.tangent.xyz);
     t = dot(t, t) > 1e-12 ? normalize(t) : vec3(1.0, 0.0, 0.0);
@@ -63,18 +113,36 @@ void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo) {
             vec3 viewTs = normalize(transpose(tbn) * (u.eyePos.xyz - s.world));
             uv = reliefUv(uv, viewTs, dx, dy);
         }
-        height = SURFACE_TEXTURE(tMatHeight, uv).r;
+        height = SURFACE_TEXTURE(tMatHeight, kUvAlbedo, uv).r;
     }
-    vec3 albedo = m.baseColor.rgb;
-    if (m.params.y > 0.5) albedo *= SURFACE_TEXTURE(tMatAlbedo, uv).rgb;  // sRGB: linear here
+    vec3 base = m.baseColor.rgb;
+    if (m.params.y > 0.5) base *= SURFACE_TEXTURE(tMatAlbedo, kUvAlbedo, uv).rgb;  // sRGB: linear
+    if (m.alpha.z > 0.5) base *= s.color.rgb;
     vec3 nw = n;
     if (m.params.z > 0.5) {
-        vec3 nt = SURFACE_TEXTURE(tMatNormal, uv).xyz * 2.0 - 1.0;
+        vec3 nt = SURFACE_TEXTURE(tMatNormal, kUvNormal, uv).xyz * 2.0 - 1.0;
+        nt.xy *= m.params2.w;  // glTF normalTexture.scale
         nw = normalize(tbn * nt);
     }
+    // A back face seen (double-sided, or Bodhi's scans) shades with the normal towards the eye.
     if (!s.front) nw = -nw;
+    float rough = m.params.x, metallic = m.metal.x;
+    if (m.metal.y > 0.5) {
+        vec4 mr = SURFACE_TEXTURE(tMatMetalRough, kUvMetalRough, uv);
+        rough *= mr.g;
+        metallic *= mr.b;
+    }
+    // glTF's roughness is perceptual (GGX alpha = r^2, close to Beckmann's slope); Bodhi's own
+    // materials give the slope itself.
+    if (m.alpha.w > 0.5) rough *= rough;
     // Roughness from the height/cavity map: crevices (low height) are rougher.
-    float rough = clamp(m.params.x + m.params2.y * (1.0 - height), kMinRoughness, 1.0);
+    rough = clamp(rough + m.params2.y * (1.0 - height), kMinRoughness, 1.0);
     oNormal = vec4(nw, rough);
-    oAlbedo = vec4(clamp(albedo, 0.0, 1.0), m.params2.z);
+    oAlbedo = vec4(clamp(base, 0.0, 1.0), encodeSpecular(metallic, m.params2.z));
+    float occlusion = 1.0;
+    if (m.metal.z > 0.5)
+        occlusion = 1.0 + m.metal.w * (SURFACE_TEXTURE(tMatOcclusion, kUvOcclusion, uv).r - 1.0);
+    vec3 emissive = m.emissive.rgb;
+    if (m.emissive.w > 0.5) emissive *= SURFACE_TEXTURE(tMatEmissive, kUvEmissive, uv).rgb;
+    oEmissive = vec4(min(emissive, vec3(kHalfMax)), occlusion);
 }

@@ -1,4 +1,4 @@
-// Stage 7, reflection. Reads: depth, normals, albedo (a = F0), sky cube. Writes: the sky reflected
+// Stage 7, reflection. Reads: depth, normals, albedo (F0 from decodeSpecular), sky cube. Writes: the sky reflected
 // about the normal, blurred by roughness (cube mip), weighted by Schlick Fresnel.
 vec4 shade(ivec2 px) {
     float depth = texelFetch(tDepth, px, 0).r;
@@ -9,7 +9,9 @@ vec4 shade(ivec2 px) {
     vec3 r = reflect(-v, nr.xyz);
     float levels = float(textureQueryLevels(tSky));
     vec3 env = skyRadiance(r, nr.w * (levels - 1.0));
-    vec3 f = fresnelSchlick(vec3(texelFetch(tAlbedo, px, 0).a), abs(dot(nr.xyz, v)));
+    vec3 diffuse, f0;
+    gbufferAlbedo(tAlbedo, px, diffuse, f0);
+    vec3 f = fresnelSchlick(f0, abs(dot(nr.xyz, v)));
     // Rough surfaces reflect less sharply and less strongly (a cheap split-sum stand-in).
     f *= (1.0 - nr.w) * (1.0 - nr.w);
     return vec4(scrub(env * f), 1.0);

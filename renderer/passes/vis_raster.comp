@@ -9,6 +9,12 @@
 //
 // Coverage follows the hardware's rules: vertices snapped to 1/256 pixel, pixel centres sampled,
 // a top-left tie rule, near-plane clipping in clip space, depth clipped to [-1, 1] per pixel.
+// Alpha-tested materials (glTF MASK and BLEND's dither) are dispatched one mesh at a time with
+// their material bound (RasterUniforms::mode.z): each covered pixel then reconstructs its UV by
+// the resolve's ray-plane intersection and runs the G-buffer's own alphaCovers(), so the cut-out
+// is the same in the G-buffer, the shadow map and the hardware path.
+#include "gbuffer_surface.glsl"
+#include "vertex_fetch.glsl"
 #if defined(BODHI_DEPTH_ONLY)
 layout(std430, binding = kSsboVis) buffer Vis { uint vis[]; };
 #elif defined(BODHI_ATOMIC64)
@@ -16,8 +22,6 @@ layout(std430, binding = kSsboVis) buffer Vis { uint64_t vis[]; };
 #else
 layout(std430, binding = kSsboVis) buffer Vis { uvec2 vis[]; };  // x: triangle id, y: depth
 #endif
-layout(std430, binding = kSsboVertices) readonly buffer Vertices { float vtx[]; };
-layout(std430, binding = kSsboIndices) readonly buffer Indices { uint idx[]; };
 // header: the indirect dispatch of the big pass (x = listed triangles, y = slices, z = 1).
 layout(std430, binding = kSsboBigTris) buffer BigTris { uvec4 bigHeader; uint bigTris[]; };
 layout(std140, binding = kUboRaster) uniform RasterBlock { RasterUniforms r; };
@@ -106,6 +110,10 @@ void samplePixel(Tri t, ivec2 px, uint triId) {
         return;
     float z = (w0 * t.z.x + w1 * t.z.y + w2 * t.z.z) / t.area;
     if (z < -1.0 || z > 1.0) return;  // outside the near/far planes
+    if (r.mode.z != 0) {
+        PixelAttribs a = pixelAttribs(triId, p, vec2(r.target.xy), r.invViewProj, m.alpha.z > 0.5);
+        if (!alphaCovers(surfaceAlpha(a.uv, a.duvdx, a.duvdy, a.color), px)) return;
+    }
     writeSample(px, z, triId);
 }
 
@@ -160,8 +168,7 @@ void main() {
         hi = max(hi, tris[1].hi);
     }
     if (hi.x - lo.x >= kRasterSmallMax || hi.y - lo.y >= kRasterSmallMax) {
-        // The second portable pass reuses the list the first one built.
-        if (r.mode.x != kRasterVisId) bigTris[atomicAdd(bigHeader.x, 1u)] = triId;
+        bigTris[atomicAdd(bigHeader.x, 1u)] = triId;
         return;
     }
     for (int k = 0; k < n; ++k)

@@ -859,6 +859,7 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
             out.heightToRoughness =
                 clamp01(num(mat.extras.Get("bodhi_height_to_roughness"), 0.0), 0.0);
         if (!std::isfinite(out.uvScale) || out.uvScale <= 0) out.uvScale = 1.0f;
+        out.perceptualRoughness = !mat.extras.Has("bodhi_uv_scale");
         scene.materials.push_back(out);
     }
     const int defaultMaterial = static_cast<int>(scene.materials.size());

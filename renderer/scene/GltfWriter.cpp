@@ -75,27 +75,65 @@ void saveGltf(const Scene& scene, const std::string& path) {
         if (texOf[image] < 0) texOf[image] = addTexture(m, scene.images[image]);
         return texOf[image];
     };
+    bool usesTransform = false;
+    // A texture reference with its KHR_texture_transform (written only when not the identity).
+    auto textureInfo = [&](auto& info, int image, const UvTransform& t) {
+        info.index = texture(image);
+        info.texCoord = t.texCoord;
+        if (info.index < 0 || t.identity()) return;
+        usesTransform = true;
+        tinygltf::Value::Object x{
+            {"offset",
+             tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(double(t.offset.x)),
+                                                    tinygltf::Value(double(t.offset.y))})},
+            {"scale", tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(double(t.scale.x)),
+                                                             tinygltf::Value(double(t.scale.y))})},
+            {"rotation", tinygltf::Value(double(t.rotation))}};
+        info.extensions["KHR_texture_transform"] = tinygltf::Value(x);
+    };
     for (const auto& mat : scene.materials) {
         tinygltf::Material gm;
         gm.name = mat.name;
-        gm.pbrMetallicRoughness.baseColorFactor = {mat.baseColor.r, mat.baseColor.g, mat.baseColor.b,
-                                                   mat.baseColor.a};
-        gm.pbrMetallicRoughness.metallicFactor = 0.0;
-        gm.pbrMetallicRoughness.roughnessFactor = mat.roughness;
-        gm.pbrMetallicRoughness.baseColorTexture.index = texture(mat.albedoImage);
-        gm.normalTexture.index = texture(mat.normalImage);
-        tinygltf::Value::Object extras{{"bodhi_uv_scale", tinygltf::Value(double(mat.uvScale))},
-                                       {"bodhi_height_to_roughness", tinygltf::Value(double(mat.heightToRoughness))}};
-        if (mat.heightImage >= 0) extras["bodhi_height_texture"] = tinygltf::Value(texture(mat.heightImage));
-        gm.extras = tinygltf::Value(extras);
+        auto& pbr = gm.pbrMetallicRoughness;
+        pbr.baseColorFactor = {mat.baseColor.r, mat.baseColor.g, mat.baseColor.b, mat.baseColor.a};
+        pbr.metallicFactor = mat.metallic;
+        pbr.roughnessFactor = mat.roughness;
+        textureInfo(pbr.baseColorTexture, mat.albedoImage, mat.albedoUv);
+        textureInfo(pbr.metallicRoughnessTexture, mat.metallicRoughnessImage,
+                    mat.metallicRoughnessUv);
+        textureInfo(gm.normalTexture, mat.normalImage, mat.normalUv);
+        gm.normalTexture.scale = mat.normalScale;
+        textureInfo(gm.occlusionTexture, mat.occlusionImage, mat.occlusionUv);
+        gm.occlusionTexture.strength = mat.occlusionStrength;
+        textureInfo(gm.emissiveTexture, mat.emissiveImage, mat.emissiveUv);
+        gm.emissiveFactor = {mat.emissive.r, mat.emissive.g, mat.emissive.b};
+        gm.alphaMode = mat.alphaMode == AlphaMode::Mask    ? "MASK"
+                       : mat.alphaMode == AlphaMode::Blend ? "BLEND"
+                                                           : "OPAQUE";
+        gm.alphaCutoff = mat.alphaCutoff;
+        gm.doubleSided = mat.doubleSided;
+        // Bodhi's own materials (roughness as the Beckmann slope, height map) carry extras; a
+        // plain glTF material (perceptual roughness) has none, so it loads back as one.
+        if (!mat.perceptualRoughness) {
+            tinygltf::Value::Object extras{
+                {"bodhi_uv_scale", tinygltf::Value(double(mat.uvScale))},
+                {"bodhi_height_to_roughness", tinygltf::Value(double(mat.heightToRoughness))}};
+            if (mat.heightImage >= 0)
+                extras["bodhi_height_texture"] = tinygltf::Value(texture(mat.heightImage));
+            gm.extras = tinygltf::Value(extras);
+        }
         m.materials.push_back(gm);
     }
+    if (usesTransform) m.extensionsUsed.push_back("KHR_texture_transform");
     for (std::size_t mi = 0; mi < scene.meshes.size(); ++mi) {
         const Mesh& mesh = scene.meshes[mi];
         // Re-index the mesh's vertices compactly so each primitive owns its attributes.
         std::vector<std::uint32_t> remap(scene.vertices.size(), UINT32_MAX), idx;
         std::vector<glm::vec3> pos, nrm;
         std::vector<glm::vec2> uv;
+        std::vector<glm::vec4> col;
+        const bool hasColors =
+            scene.colors.size() == scene.vertices.size() && !scene.colors.empty();
         glm::vec3 lo(1e30f), hi(-1e30f);
         for (std::uint32_t i = 0; i < mesh.indexCount; ++i) {
             std::uint32_t v = scene.indices[mesh.firstIndex + i];
@@ -104,6 +142,7 @@ void saveGltf(const Scene& scene, const std::string& path) {
                 pos.push_back(scene.vertices[v].position);
                 nrm.push_back(scene.vertices[v].normal);
                 uv.push_back(scene.vertices[v].uv);
+                if (hasColors) col.push_back(scene.colors[v]);
                 lo = glm::min(lo, pos.back());
                 hi = glm::max(hi, pos.back());
             }
@@ -118,6 +157,9 @@ void saveGltf(const Scene& scene, const std::string& path) {
                                              TINYGLTF_TARGET_ARRAY_BUFFER);
         p.attributes["TEXCOORD_0"] = addAccessor(m, uv, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2,
                                                  TINYGLTF_TARGET_ARRAY_BUFFER);
+        if (hasColors)
+            p.attributes["COLOR_0"] = addAccessor(m, col, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                                  TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
         p.indices = addAccessor(m, idx, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
                                 TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
         tinygltf::Mesh gmesh;

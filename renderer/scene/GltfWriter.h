@@ -8,8 +8,10 @@
 
 namespace bodhi::scene {
 
-/// One mesh per Scene::Mesh (positions, normals, UVs; tangents are regenerated on load), one
-/// material per Scene::Material (with Bodhi's height/uv-scale extras), images as PNG. The
+/// One mesh per Scene::Mesh (positions, normals, UVs, COLOR_0; tangents are regenerated on
+/// load), one material per Scene::Material (the glTF metallic-roughness fields, alpha mode,
+/// doubleSided, KHR_texture_transform; Bodhi's height/uv-scale extras unless the material has
+/// perceptual (glTF) roughness), images as PNG. The
 /// binary form is chosen by the extension (.glb). Throws SceneError naming the path.
 void saveGltf(const Scene& scene, const std::string& path);
 

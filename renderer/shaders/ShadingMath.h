@@ -7,8 +7,10 @@
 namespace bodhi::gpu {
 using namespace glm;
 #define BODHI_FN inline
+#define BODHI_OUT(T) T&
 #else
 #define BODHI_FN
+#define BODHI_OUT(T) out T
 #endif
 
 BODHI_CONST(float, kPi, 3.14159265358979f)
@@ -21,6 +23,23 @@ BODHI_CONST(float, kMinParallaxViewZ, 0.3f)  // offset limiting: |offset| <= sca
 BODHI_FN float linearDepthFromWindow(float depth, float n, float f) {
     float z = depth * 2.0f - 1.0f;
     return 2.0f * n * f / (f + n - z * (f - n));
+}
+
+// The albedo target's alpha: the specular parameters of metallic-roughness in one fp16 value, so
+// the G-buffer needs no extra channel for metallic. A non-metal stores its dielectric F0 (< 1,
+// Bodhi's own materials keep theirs exactly); a pixel with metallic m > 0 stores 1 + m, its
+// non-metal part having glTF's kDielectricF0. fp16 resolves m to 1/1024 above 1.
+BODHI_FN float encodeSpecular(float metallic, float dielectricF0) {
+    return metallic > 0.0f ? 1.0f + min(metallic, 1.0f) : clamp(dielectricF0, 0.0f, 0.99f);
+}
+// Diffuse albedo and F0 from base colour and encodeSpecular(): F0 = mix(F0d, base, metallic),
+// diffuse = base (1 - metallic).
+BODHI_FN void decodeSpecular(vec3 base, float encoded, BODHI_OUT(vec3) diffuse,
+                             BODHI_OUT(vec3) f0) {
+    float metallic = encoded >= 1.0f ? min(encoded - 1.0f, 1.0f) : 0.0f;
+    float f0d = encoded >= 1.0f ? kDielectricF0 : encoded;
+    diffuse = base * (1.0f - metallic);
+    f0 = mix(vec3(f0d), base, metallic);
 }
 
 // Spherical-harmonic irradiance (Ramamoorthi & Hanrahan 2001). sh[] already holds A_l * L_lm.

@@ -34,6 +34,12 @@ BODHI_CONST(int, kTexMatAlbedo, 12)
 BODHI_CONST(int, kTexMatNormal, 13)
 BODHI_CONST(int, kTexMatHeight, 14)
 BODHI_CONST(int, kTexInput, 15)  // generic input of post/view passes
+// glTF metallic-roughness textures (unit numbers past 15 are fine: no shader samples more than
+// 16 at once) and the G-buffer's emissive/occlusion target.
+BODHI_CONST(int, kTexMatMetalRough, 16)
+BODHI_CONST(int, kTexMatOcclusion, 17)
+BODHI_CONST(int, kTexMatEmissive, 18)
+BODHI_CONST(int, kTexEmissive, 19)
 
 // Image, uniform and storage buffer bindings.
 BODHI_CONST(int, kImgOut, 0)
@@ -48,11 +54,13 @@ BODHI_CONST(int, kSsboIndices, 3)
 BODHI_CONST(int, kSsboVis, 4)
 BODHI_CONST(int, kSsboBigTris, 5)
 BODHI_CONST(int, kSsboTriMaterial, 6)
+BODHI_CONST(int, kSsboColors, 7)  // COLOR_0 per vertex, RGBA16 unorm (two uints)
 BODHI_CONST(int, kUboRaster, 2)
 // Resolve outputs (image units).
 BODHI_CONST(int, kImgDepth, 1)
 BODHI_CONST(int, kImgNormals, 2)
 BODHI_CONST(int, kImgAlbedo, 3)
+BODHI_CONST(int, kImgEmissive, 4)
 // GPU JPEG encoder (renderer/jpeg/): quantised coefficients, Huffman/zig-zag tables, per-interval
 // scratch, interval sizes (then offsets), the host-visible output, and its parameter block. The
 // storage bindings are shared with the compute raster (GL guarantees only 8): each pass binds
@@ -69,6 +77,14 @@ BODHI_CONST(int, kAttrPosition, 0)
 BODHI_CONST(int, kAttrNormal, 1)
 BODHI_CONST(int, kAttrUv, 2)
 BODHI_CONST(int, kAttrTangent, 3)
+BODHI_CONST(int, kAttrColor, 4)
+
+// Material alpha modes (MaterialUniforms::alpha.x), as glTF's alphaMode.
+BODHI_CONST(int, kAlphaOpaque, 0)
+BODHI_CONST(int, kAlphaMask, 1)
+BODHI_CONST(int, kAlphaBlend, 2)
+// glTF's dielectric reflectance at normal incidence: the F0 a metallic pixel's non-metal part has.
+BODHI_CONST(float, kDielectricF0, 0.04)
 
 // Compute tiling. Light culling works on kTileSize² pixel tiles.
 BODHI_CONST(int, kGroupSize, 8)
@@ -133,21 +149,29 @@ struct FrameUniforms {
     vec4 ssaoParams;     // radius (view units), sample count, blur taps, strength
     vec4 postParams;     // edge blur on, parallax on, parallax scale, SSAO method (0 crytek, 1 gtao)
     ivec4 lightInfo;     // point light count, tiles x, tiles y, max lights per tile
+    vec4 material;       // x: the scene has emissive or occlusion (the G-buffer's third target)
     vec4 poisson[32];    // xy: Poisson disk taps in the unit disk
     vec4 ssaoKernel[64]; // xyz: hemisphere samples (z up), |s| <= 1
 };
 
 struct MaterialUniforms {
-    vec4 baseColor;  // rgb linear albedo factor
+    vec4 baseColor;  // rgba linear base colour factor
     vec4 params;     // roughness, has albedo tex, has normal tex, has height tex
-    vec4 params2;    // uv scale (x), height-to-roughness amount (y), F0 (z), unused
+    vec4 params2;    // uv scale, height-to-roughness amount, dielectric F0, normal scale
+    vec4 metal;      // metallic, has metallic-roughness tex, has occlusion tex, occlusion strength
+    vec4 emissive;   // rgb emissive factor (x strength), w has emissive tex
+    vec4 alpha;      // kAlpha* mode, cutoff, reads COLOR_0, perceptual roughness (1: square)
+    // KHR_texture_transform per texture, as two rows of the 2x3 affine map applied to
+    // (uv, 1): albedo, normal, metallic-roughness, occlusion, emissive.
+    vec4 uvTransform[10];
 };
 
 // One compute-raster dispatch: whose view, into what size, and how depth is stored.
 struct RasterUniforms {
     mat4 viewProj;   // world -> clip
+    mat4 invViewProj;  // clip -> world (the alpha test's pixel rays)
     ivec4 target;    // width, height, triangle count of this dispatch, cull (0 none, 1 back faces)
-    ivec4 mode;      // x: kRaster* mode, y: first triangle id of this dispatch
+    ivec4 mode;      // x: kRaster* mode, y: first triangle id of this dispatch, z: alpha-tested
     vec4 depthMap;   // stored depth = ndc z * x + y (window depth, or linear light depth)
 };
 
@@ -164,11 +188,11 @@ struct PointLight {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(FrameUniforms) == 7 * 64 + 10 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
+static_assert(sizeof(FrameUniforms) == 7 * 64 + 11 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
               "FrameUniforms must match std140");
-static_assert(sizeof(MaterialUniforms) == 48);
+static_assert(sizeof(MaterialUniforms) == 16 * 16);
 static_assert(sizeof(PointLight) == 32);
-static_assert(sizeof(RasterUniforms) == 64 + 3 * 16, "RasterUniforms must match std140");
+static_assert(sizeof(RasterUniforms) == 2 * 64 + 3 * 16, "RasterUniforms must match std140");
 static_assert(sizeof(JpegParams) == 2 * 16 + 32 * 16, "JpegParams must match std140");
 }  // namespace bodhi::gpu
 #endif

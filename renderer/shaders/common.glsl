@@ -71,5 +71,18 @@ layout(binding = kTexReflection) uniform sampler2D tReflection;
 layout(binding = kTexComposite) uniform sampler2D tComposite;
 layout(binding = kTexNoise) uniform sampler2D tNoise;
 layout(binding = kTexInput) uniform sampler2D tInput;
+layout(binding = kTexEmissive) uniform sampler2D tEmissive;
+
+// The G-buffer's albedo target as shading wants it: diffuse albedo and F0 (decodeSpecular()).
+// The sampler is an argument so each pass names what it reads (tests/renderer/FrameGraphTest).
+void gbufferAlbedo(sampler2D albedo, ivec2 px, out vec3 diffuse, out vec3 f0) {
+    vec4 a = texelFetch(albedo, px, 0);
+    decodeSpecular(a.rgb, a.a, diffuse, f0);
+}
+// Emitted radiance (rgb) and material occlusion (a) of a pixel: (0, 1) for a scene without them,
+// whose G-buffer has no such target (FrameUniforms::material.x).
+vec4 gbufferEmissive(sampler2D emissive, ivec2 px) {
+    return u.material.x > 0.5 ? texelFetch(emissive, px, 0) : vec4(0.0, 0.0, 0.0, 1.0);
+}
 
 vec3 skyRadiance(vec3 dir, float lod) { return textureLod(tSky, dir, lod).rgb * u.clip.w; }

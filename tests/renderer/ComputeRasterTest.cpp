@@ -1,7 +1,9 @@
 // The compute rasteriser (quality.raster = compute) against the GPU's raster units on the same
 // frames: coverage, depth, normals and the shadow, on scenes built for its known failure modes
 // (triangles across the near plane, screen-filling triangles, sub-pixel triangles, back faces),
-// and the final image of the default scene. On llvmpipe this runs the portable two-pass path.
+// glTF materials the rasteriser itself must know (alpha MASK/BLEND cut-outs, single-sided
+// culling; metallic for the composite) and the final image of the default scene. On llvmpipe
+// this runs the portable two-pass path.
 //
 // Tolerances, and why:
 //  - coverage: the paths sample pixel centres of the same snapped (1/256 px) vertices with a
@@ -17,6 +19,7 @@
 #include <cmath>
 
 #include "renderer/Renderer.h"
+#include "renderer/scene/Scene.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
@@ -146,6 +149,61 @@ TEST(ComputeRaster, ShadowMatchesTheHardwareShadowMap) {
     EXPECT_GT(shadowed, n / 50) << "the sphere should cast a shadow on the floor";
     EXPECT_GT(lit, n / 4);
     EXPECT_LE(double(differ), 0.01 * n) << "lit/shadowed disagree on " << differ << " of " << n;
+}
+
+TEST(ComputeRaster, MatchesTheHardwareOnMaskedBlendedSingleSidedAndMetallicMaterials) {
+    auto dir = test::tempDir("craster_materials");
+    scene::Scene s;
+    // A floor; above it a MASK quad cut by a checker of 4x4 texels (its own alpha test in the
+    // compute rasteriser, in the G-buffer and the shadow map), a BLEND quad at alpha 0.5 (the
+    // dither), and a metallic single-sided wall with a back-facing twin just behind it.
+    test::addQuad(s, {-4, 0, 4}, {8, 0, 0}, {0, 0, -8},
+                  test::gltfMaterial({0.8f, 0.8f, 0.8f, 1}, 0, 1));
+    auto mask = test::gltfMaterial({0.3f, 0.7f, 0.3f, 1}, 0, 0.6f);
+    mask.alphaMode = scene::AlphaMode::Mask;
+    mask.albedoImage = test::addImage(
+        s, 4, 4, [](int x, int y) { return glm::u8vec4(255, 255, 255, (x + y) % 2 ? 255 : 0); });
+    test::addQuad(s, {-2.5f, 0.8f, 1}, {2, 0, 0}, {0, 0, -2}, mask);
+    auto blend = test::gltfMaterial({0.7f, 0.3f, 0.3f, 0.5f}, 0, 0.6f);
+    blend.alphaMode = scene::AlphaMode::Blend;
+    test::addQuad(s, {0.5f, 0.8f, 1}, {2, 0, 0}, {0, 0, -2}, blend);
+    // Rough enough that the point lights' highlights do not turn the paths' fp16 normal and
+    // depth differences into large relative ones.
+    auto metal = test::gltfMaterial({0.9f, 0.6f, 0.2f, 1}, 1, 0.7f);
+    metal.doubleSided = false;
+    test::addQuad(s, {-1, 0.1f, -1.5f}, {2, 0, 0}, {0, 1.5f, 0}, metal);
+    test::addQuad(s, {1, 0.1f, -1.6f}, {-2, 0, 0}, {0, 1.5f, 0}, metal);
+    auto r = test::rendererFor(dir, s);
+    auto d = gbufferDesc({0.4f, 3.5f, 4.0f}, {0, 0.3f, -0.3f}, 96, 64);
+    d.stages = {Stage::Depth, Stage::Normals, Stage::Shadow, Stage::Composite};
+    auto p = renderBoth(r, d);
+    expectSameGBuffer(p, "materials");
+    const auto& sc = test::stageOf(p.compute, Stage::Shadow);
+    const auto& sh = test::stageOf(p.hardware, Stage::Shadow);
+    const auto& cc = test::stageOf(p.compute, Stage::Composite);
+    const auto& ch = test::stageOf(p.hardware, Stage::Composite);
+    const auto& depth = test::stageOf(p.hardware, Stage::Depth);
+    const glm::vec3 sun =
+        glm::normalize(glm::vec3(d.light.direction[0], d.light.direction[1], d.light.direction[2]));
+    std::size_t n = std::size_t(sc.rawWidth) * sc.rawHeight, shadowDiffer = 0, colourDiffer = 0;
+    for (int y = 0; y < sc.rawHeight; ++y)
+        for (int x = 0; x < sc.rawWidth; ++x) {
+            // The BLEND quad's dithered shadow is all edges, and each path's VSM derivative rule
+            // (2x2 quads with discarded lanes, or the nearer neighbour texel) gives it another
+            // variance: the compute path lets about twice the light through (README). Points
+            // whose way to the sun crosses that quad are left out.
+            const glm::vec3 w = test::worldAt(d, depth, x, y);
+            const glm::vec3 q = w - sun * ((0.8f - w.y) / -sun.y);
+            if (w.y < 0.8f && q.x > 0.4f && q.x < 2.6f && q.z > -1.1f && q.z < 1.1f) continue;
+            shadowDiffer += (test::rawAt(sc, x, y, 0) > 0.5f) != (test::rawAt(sh, x, y, 0) > 0.5f);
+            float m = 0;
+            for (int c = 0; c < 3; ++c)
+                m = std::max(m, std::abs(test::rawAt(cc, x, y, c) - test::rawAt(ch, x, y, c)) /
+                                    (0.05f + std::abs(test::rawAt(ch, x, y, c))));
+            colourDiffer += m > 0.1f;  // a metal's tinted specular or the wrong albedo show here
+        }
+    EXPECT_LE(double(shadowDiffer), 0.01 * n) << "lit/shadowed disagree on " << shadowDiffer;
+    EXPECT_LE(double(colourDiffer), 0.01 * n) << "composite differs by > 10 % on " << colourDiffer;
 }
 
 namespace {

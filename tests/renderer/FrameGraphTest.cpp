@@ -92,7 +92,7 @@ int unitOfSampler(const std::string& name) {
         {"tSsao", gpu::kTexSsao},           {"tDiffuse", gpu::kTexDiffuse},
         {"tSpecular", gpu::kTexSpecular},   {"tReflection", gpu::kTexReflection},
         {"tComposite", gpu::kTexComposite}, {"tNoise", gpu::kTexNoise},
-        {"tInput", gpu::kTexInput},
+        {"tInput", gpu::kTexInput},         {"tEmissive", gpu::kTexEmissive},
     };
     auto it = units.find(name);
     return it == units.end() ? -1 : it->second;
@@ -100,7 +100,7 @@ int unitOfSampler(const std::string& name) {
 
 TEST(FrameGraph, EachRowReadsExactlyTheSamplersItsShaderUses) {
     const std::regex sampler(
-        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input)\b)");
+        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive)\b)");
     int checked = 0;
     for (const PassInfo& p : kPasses) {
         if (p.shader.empty()) continue;

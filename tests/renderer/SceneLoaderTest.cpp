@@ -197,3 +197,56 @@ TEST(SceneWriter, SaveThenLoadKeepsGeometryMaterialsImagesAndExtras) {
         EXPECT_TRUE(back.images[m.albedoImage].srgb);
     }
 }
+
+TEST(SceneWriter, SaveThenLoadKeepsTheGltfMaterialModelColoursAndTransforms) {
+    auto dir = test::tempDir("writer_pbr");
+    scene::Scene s;
+    for (int i = 0; i < 4; ++i)
+        s.images.push_back({2, 2, std::vector<std::uint8_t>(16, 40 * i), false});
+    auto m = test::gltfMaterial({0.5f, 0.25f, 1.0f, 0.75f}, 0.6f, 0.3f);
+    m.albedoImage = 0;
+    m.metallicRoughnessImage = 1;
+    m.occlusionImage = 2;
+    m.occlusionStrength = 0.5f;
+    m.emissiveImage = 3;
+    m.emissive = {1.0f, 0.5f, 0.0f};
+    m.normalImage = 1;
+    m.normalScale = 0.3f;
+    m.alphaMode = scene::AlphaMode::Mask;
+    m.alphaCutoff = 0.3f;
+    m.doubleSided = false;
+    m.albedoUv.offset = {0.5f, 0.25f};
+    m.albedoUv.scale = {2.0f, 3.0f};
+    m.albedoUv.rotation = 0.5f;
+    const glm::vec4 red(1, 0, 0, 1);
+    test::addQuad(s, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}, m, {red, red, red, red});
+    const auto path = (dir / "pbr.glb").string();
+    scene::saveGltf(s, path);
+    auto back = scene::loadGltf(path);
+    const auto& b = back.materials[back.meshes[0].material];
+    EXPECT_TRUE(b.perceptualRoughness) << "no Bodhi extras: glTF's perceptual roughness";
+    EXPECT_EQ(b.baseColor, m.baseColor);
+    EXPECT_FLOAT_EQ(b.metallic, 0.6f);
+    EXPECT_FLOAT_EQ(b.roughness, 0.3f);
+    EXPECT_GE(b.metallicRoughnessImage, 0);
+    EXPECT_GE(b.occlusionImage, 0);
+    EXPECT_FLOAT_EQ(b.occlusionStrength, 0.5f);
+    EXPECT_GE(b.emissiveImage, 0);
+    EXPECT_EQ(b.emissive, m.emissive);
+    EXPECT_FLOAT_EQ(b.normalScale, 0.3f);
+    EXPECT_EQ(b.alphaMode, scene::AlphaMode::Mask);
+    EXPECT_FLOAT_EQ(b.alphaCutoff, 0.3f);
+    EXPECT_FALSE(b.doubleSided);
+    EXPECT_EQ(b.albedoUv.offset, m.albedoUv.offset);
+    EXPECT_EQ(b.albedoUv.scale, m.albedoUv.scale);
+    EXPECT_FLOAT_EQ(b.albedoUv.rotation, 0.5f);
+    ASSERT_EQ(back.colors.size(), back.vertices.size());
+    EXPECT_EQ(back.colors[0], red);
+    // A Bodhi material (the default Material) keeps its slope roughness and both faces.
+    scene::Scene own;
+    scene::addMesh(own, "tri", {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {0, 1, 2}, scene::Material{});
+    scene::saveGltf(own, (dir / "own.gltf").string());
+    auto ownBack = scene::loadGltf((dir / "own.gltf").string());
+    EXPECT_FALSE(ownBack.materials[0].perceptualRoughness);
+    EXPECT_TRUE(ownBack.materials[0].doubleSided);
+}

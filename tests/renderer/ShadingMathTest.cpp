@@ -146,3 +146,24 @@ TEST(FrameSetup, PointLightCountIsAParameter) {
         EXPECT_EQ(fs.uniforms.lightInfo.x, n);
     }
 }
+
+TEST(SpecularEncoding, KeepsADielectricsF0ExactlyAndAMetalsColourAsF0) {
+    glm::vec3 diffuse, f0;
+    const glm::vec3 base(0.9f, 0.5f, 0.1f);
+    // Bodhi's own materials (metallic 0) store their F0 unchanged: their G-buffer is as before.
+    gpu::decodeSpecular(base, gpu::encodeSpecular(0.0f, 0.06f), diffuse, f0);
+    EXPECT_EQ(diffuse, base);
+    EXPECT_EQ(f0, glm::vec3(0.06f));
+    gpu::decodeSpecular(base, gpu::encodeSpecular(1.0f, 0.06f), diffuse, f0);
+    EXPECT_EQ(diffuse, glm::vec3(0.0f));
+    EXPECT_EQ(f0, base);
+    gpu::decodeSpecular(base, gpu::encodeSpecular(0.5f, 0.06f), diffuse, f0);
+    EXPECT_EQ(diffuse, base * 0.5f);
+    EXPECT_NEAR(f0.r, 0.5f * (gpu::kDielectricF0 + base.r), 1e-6f);
+    // A tiny metallic that fp16 rounds down to exactly 1 decodes as metallic 0 with glTF's F0,
+    // never as a dielectric of F0 1; a dielectric's F0 stays below 1.
+    gpu::decodeSpecular(base, 1.0f, diffuse, f0);
+    EXPECT_EQ(diffuse, base);
+    EXPECT_EQ(f0, glm::vec3(gpu::kDielectricF0));
+    EXPECT_LT(gpu::encodeSpecular(0.0f, 1.0f), 1.0f);
+}

@@ -65,6 +65,52 @@ render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vecto
     return render::Renderer(o);
 }
 
+// A quad from `origin` spanning `ex` and `ey`, UV (0,0)..(1,1), facing ex x ey (counter-clockwise
+// seen from that side), with its own material; optional COLOR_0 for its four corners.
+void addQuad(scene::Scene& s, glm::vec3 origin, glm::vec3 ex, glm::vec3 ey,
+             const scene::Material& mat, const std::vector<glm::vec4>& colors) {
+    const glm::vec3 n = glm::normalize(glm::cross(ex, ey));
+    const auto base = std::uint32_t(s.vertices.size());
+    const glm::vec2 uv[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    const glm::vec3 p[4] = {origin, origin + ex, origin + ex + ey, origin + ey};
+    for (int i = 0; i < 4; ++i) {
+        s.vertices.push_back({p[i], n, uv[i], glm::vec4(glm::normalize(ex), 1.0f)});
+        s.bounds.add(p[i]);
+    }
+    if (!colors.empty() || !s.colors.empty()) {
+        s.colors.resize(base, glm::vec4(1.0f));
+        for (int i = 0; i < 4; ++i) s.colors.push_back(colors.empty() ? glm::vec4(1) : colors[i]);
+    }
+    scene::Mesh mesh;
+    mesh.firstIndex = std::uint32_t(s.indices.size());
+    mesh.indexCount = 6;
+    mesh.material = int(s.materials.size());
+    for (std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) s.indices.push_back(base + i);
+    s.meshes.push_back(mesh);
+    s.materials.push_back(mat);
+}
+
+// A glTF material (perceptual roughness, no Bodhi extras).
+scene::Material gltfMaterial(glm::vec4 base, float metallic, float roughness) {
+    scene::Material m;
+    m.baseColor = base;
+    m.metallic = metallic;
+    m.roughness = roughness;
+    m.perceptualRoughness = true;
+    return m;
+}
+
+render::Renderer rendererFor(const std::filesystem::path& dir, const scene::Scene& s) {
+    const auto path = (dir / "scene.gltf").string();
+    scene::saveGltf(s, path);
+    render::RendererOptions o;
+    o.scenePath = path;
+    o.assetDir = dir.string();
+    o.log = false;
+    o.maxAnisotropy = 1.0f;  // the paths' samplers differ on llvmpipe with it (ComputeRasterTest)
+    return render::Renderer(o);
+}
+
 protocol::FrameDesc cameraDesc(glm::vec3 eye, glm::vec3 target, int width, int height, float fovDeg) {
     protocol::FrameDesc d;
     d.width = width;

@@ -9,6 +9,7 @@
 #include "protocol/FrameDesc.h"
 #include "protocol/FrameImage.h"
 #include "renderer/Renderer.h"
+#include "renderer/scene/Scene.h"
 
 namespace bodhi::test {
 
@@ -31,6 +32,28 @@ std::string writeScene(const std::filesystem::path& dir, const std::string& name
 /// A renderer whose "default" scene is `meshes` (written to `dir`) and whose asset folder is `dir`
 /// (no skies there: a uniform grey sky), so no test pays for loading the dragon.
 render::Renderer makeRenderer(const std::filesystem::path& dir, const std::vector<TestMesh>& meshes);
+
+/// Appends a quad from `origin` spanning `ex` and `ey`, UV (0,0)..(1,1), facing ex x ey
+/// (counter-clockwise seen from that side), with its own material; optional COLOR_0 per corner.
+void addQuad(scene::Scene& s, glm::vec3 origin, glm::vec3 ex, glm::vec3 ey,
+             const scene::Material& mat, const std::vector<glm::vec4>& colors = {});
+/// A glTF material (perceptual roughness, no Bodhi extras).
+scene::Material gltfMaterial(glm::vec4 base, float metallic, float roughness);
+/// Appends a w x h image whose texel (x, y) is texel(x, y); returns its index.
+template <typename F>
+int addImage(scene::Scene& s, int w, int h, F texel) {
+    scene::Image img{w, h, {}, false};
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            glm::u8vec4 c = texel(x, y);
+            img.rgba8.insert(img.rgba8.end(), {c.r, c.g, c.b, c.a});
+        }
+    s.images.push_back(img);
+    return int(s.images.size() - 1);
+}
+/// A renderer whose default scene is `s` (written as glTF to `dir`, loaded back), isotropic
+/// texture filtering (the raster paths' anisotropic samplers differ on llvmpipe).
+render::Renderer rendererFor(const std::filesystem::path& dir, const scene::Scene& s);
 
 /// A desc looking from `eye` at `target` (near 0.05, far 60), raw float output (EXR) and a
 /// 512² shadow map so llvmpipe stays quick; tests change what they study.
