@@ -33,3 +33,9 @@ set_tests_properties(GltfFuzz.TheLoaderSurvivesThirtySecondsOfLibFuzzer PROPERTI
 add_executable(bodhi_gltf_corpus_tests GltfCorpusTest.cpp)
 target_link_libraries(bodhi_gltf_corpus_tests PRIVATE bodhi_test_scenes bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_gltf_corpus_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# quality=auto on the CLI for a scene without a table entry falls back like the server does.
+add_test(NAME cli_auto_quality_falls_back_like_the_server
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_auto_quality.py $<TARGET_FILE:bodhi>
+    /usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf)
+set_tests_properties(cli_auto_quality_falls_back_like_the_server PROPERTIES TIMEOUT 240)
