@@ -67,8 +67,7 @@ private:
         bool singleSided = false, alphaTested = false;
     };
     gl::VertexArray mVao{};
-    gl::Buffer mVbo{}, mIbo{}, mTriMaterial{},
-        mColors{};
+    gl::Buffer mVbo{}, mIbo{}, mTriMaterial{}, mColors{};
     bool mEmissiveOrOcclusion = false, mAlphaTested = false;
     std::vector<gl::Texture> mTextures;
     gl::Texture mWhite{}, mFlatNormal{};

@@ -36,8 +36,7 @@ public:
 private:
     gl::Program mProgram, mProgramAlpha;
     gl::Program mResolve;
-    gl::Texture mDepth{}, mDepthR32{}, mNormals{},
-        mAlbedo{}, mEmissive{};
+    gl::Texture mDepth{}, mDepthR32{}, mNormals{}, mAlbedo{}, mEmissive{};
     gl::Framebuffer mFbo{};
     gl::Buffer mVis{};
     bool mComputeLast = false;
