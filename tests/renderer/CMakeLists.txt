@@ -10,7 +10,8 @@ target_link_libraries(bodhi_renderer_cpu_tests PRIVATE bodhi_test_scenes bodhi_c
     bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_renderer_cpu_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(bodhi_renderer_gl_tests GlTest.cpp GuardTest.cpp ComputeRasterTest.cpp JpegEncodeTest.cpp)
+add_executable(bodhi_renderer_gl_tests GlTest.cpp GuardTest.cpp ComputeRasterTest.cpp JpegEncodeTest.cpp
+    MaterialTest.cpp)
 target_link_libraries(bodhi_renderer_gl_tests PRIVATE bodhi_test_scenes bodhi_codec bodhi_jpeg_stream OpenGL::OpenGL bodhi_warnings
     GTest::gtest_main)
 gtest_discover_tests(bodhi_renderer_gl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -32,3 +33,9 @@ set_tests_properties(GltfFuzz.TheLoaderSurvivesThirtySecondsOfLibFuzzer PROPERTI
 add_executable(bodhi_gltf_corpus_tests GltfCorpusTest.cpp)
 target_link_libraries(bodhi_gltf_corpus_tests PRIVATE bodhi_test_scenes bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_gltf_corpus_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# quality=auto on the CLI for a scene without a table entry falls back like the server does.
+add_test(NAME cli_auto_quality_falls_back_like_the_server
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_auto_quality.py $<TARGET_FILE:bodhi>
+    /usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf)
+set_tests_properties(cli_auto_quality_falls_back_like_the_server PROPERTIES TIMEOUT 240)
