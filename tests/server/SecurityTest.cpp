@@ -498,11 +498,17 @@ TEST(Limits, AnInputFloodIsCoalescedAndItsLastMessageStillWins) {
 
 // --- 7. faults --------------------------------------------------------------------------------
 
+// A lost context (submit throws) or a GL error (FrameImage.error), with one frame at a time and
+// with frames in flight as the GL renderer keeps them (submit/poll): only the failing requests.
 TEST(Fault, AFailingRenderEndsOnlyItsOwnRequestWith500) {
-    for (const bool throws : {true, false}) {
+    for (const auto& [throws, async] : {std::pair{true, false}, std::pair{false, false},
+                                        std::pair{true, true}, std::pair{false, true}}) {
+        SCOPED_TRACE(std::string("throws=") + (throws ? "1" : "0") +
+                     " async=" + (async ? "1" : "0"));
         FakeRenderer::Options o;
         o.failExposure = 13.0f;
         o.failThrows = throws;
+        o.async = async;
         o.sleepMs = 5;
         TestServer srv(testConfig(), o);
         WsClient ws;
@@ -527,7 +533,7 @@ TEST(Fault, AFailingRenderEndsOnlyItsOwnRequestWith500) {
                               "application/json");
             }));
         }
-        for (auto& f : ok) EXPECT_EQ(f.get(), 200) << "throws=" << throws;
+        for (auto& f : ok) EXPECT_EQ(f.get(), 200);
         for (auto& f : bad) {
             auto r = f.get();
             ASSERT_TRUE(r);
