@@ -4,13 +4,15 @@ clients do: WebSocket streams with camera input, REST renders, REST sessions joi
 WebSocket and patched, resizes, and abrupt disconnects (no close frame, mid-frame). Measures the
 server's memory (RSS) growth, its open descriptors before and after, and every unexpected answer.
 
-  tools/soak.py --serve 'build/tests/loadtest/bodhi_fake_serve serve' --duration 30   # CI (ctest)
-  tools/soak.py --serve 'build/app/bodhi serve --gpu 0' --duration 600                # the long one
+  tools/soak.py --serve 'build/tests/loadtest/bodhi_fake_serve serve' --duration 25  # CI (ctest)
+  tools/soak.py --serve 'build/app/bodhi serve' --desc small --duration 30           # CI (ctest)
+  tools/soak.py --serve 'build/app/bodhi serve' --desc small --duration 600          # the long one
 
 The server is started by the script (on a free port, with limits raised for 64 local clients) so
 that its /proc entries can be read. Exit status 1 when a threshold is missed:
   --max-errors (0): answers other than the expected ones (2xx, 404 after a delete, 429/503 limits)
-  --max-rss-growth (0.05): RSS at the end vs after the warm-up (--warmup-fraction), as a fraction
+  --max-rss-growth (0.05): RSS once the clients left vs its floor just after the warm-up
+                           (--warmup-fraction of the run), as a fraction
   --max-leaked-fds (0): open descriptors after every client left vs before the first came
 Standard library only (a minimal WebSocket client is below)."""
 import argparse
@@ -38,14 +40,25 @@ ap.add_argument("--max-leaked-fds", type=int, default=0)
 ap.add_argument("--warmup-fraction", type=float, default=1 / 3,
                 help="RSS growth is measured from this fraction of the run to its end")
 ap.add_argument("--size", type=int, default=64, help="largest image side the clients ask for")
+# Small frames a software renderer (llvmpipe, 2 cores) draws ~100 a second of for 64 clients.
+SMALL_DESC = {"quality": {"shadow_map_size": 256, "ssao_samples": 4, "lod_pixels": 16},
+              "point_lights": {"count": 2}}
+ap.add_argument("--desc", default="{}",
+                help="FrameDesc fields (a JSON object) every render, session and stream asks for, "
+                     f"or 'small': {json.dumps(SMALL_DESC)}")
+ap.add_argument("--timeout", type=float, default=30,
+                help="seconds a client waits for an answer or a frame before it counts an error")
 ap.add_argument("--json", help="write the figures here")
 args = ap.parse_args()
+desc = SMALL_DESC if args.desc == "small" else json.loads(args.desc)
+if not isinstance(desc, dict) or {"width", "height"} & desc.keys():
+    sys.exit("soak: --desc must be a JSON object without width/height (the clients pick sizes)")
 
 
 # --- a minimal WebSocket client (RFC 6455, client side) -----------------------------------------
 class Ws:
     def __init__(self, port, target):
-        self.s = socket.create_connection(("127.0.0.1", port), timeout=10)
+        self.s = socket.create_connection(("127.0.0.1", port), timeout=args.timeout)
         key = base64.b64encode(os.urandom(16)).decode()
         self.s.sendall((f"GET {target} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
                         f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
@@ -154,7 +167,7 @@ def error(what):
 
 
 def rest(method, path, body=None):
-    c = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+    c = http.client.HTTPConnection("127.0.0.1", port, timeout=args.timeout)
     try:
         c.request(method, path, json.dumps(body) if body is not None else None,
                   {"Content-Type": "application/json"})
@@ -189,7 +202,8 @@ def stream(rng, target="/api/v1/stream", frames=None):
         return
     note("streams")
     w, h = size()
-    ws.send({"type": "resize", "seq": 1, "width": w, "height": h})
+    # Size and desc in one message, so no frame renders at the default (costly) quality first.
+    ws.send({"type": "patch", "seq": 1, "width": w, "height": h, **desc})
     if rng.random() < 0.5:
         ws.send({"type": "stream", "fps": rng.choice([10, 30, 60])})
     if rng.random() < 0.3:
@@ -227,31 +241,45 @@ def stream(rng, target="/api/v1/stream", frames=None):
         ws.close()
 
 
+def joined_stream(rng, **kw):
+    """A session made over REST with the desc, streamed over a WebSocket that joins it, deleted."""
+    w, h = size()
+    st, body = rest("POST", "/api/v1/sessions", {"desc": {**desc, "width": w, "height": h}})
+    if not expect(st, body, (201,), "create session"):
+        return
+    sid = json.loads(body)["id"]
+    if kw.pop("patch", False):
+        st, body = rest("PATCH", f"/api/v1/sessions/{sid}", {"desc": {"exposure": 1.0}})
+        expect(st, body, (200,), "patch")
+    stream(rng, f"/api/v1/stream?session={sid}", **kw)
+    st, body = rest("DELETE", f"/api/v1/sessions/{sid}")
+    expect(st, body, (204,), "delete")
+
+
 def client(i, stop):
     rng = random.Random(i)
     while not stop.is_set():
         try:
             r = rng.random()
             if r < 0.4:
-                stream(rng)
+                # A stream that makes its own session renders it at the server's default desc
+                # (1280x720, full quality) before the client's first message can arrive, and the
+                # renderer keeps render targets of the largest frames it drew: with a --desc
+                # (a software renderer) streams join a session made with it instead, so every
+                # frame is small and RSS measures leaks, not which frame sizes came last.
+                if desc:
+                    joined_stream(rng)
+                else:
+                    stream(rng)
             elif r < 0.7:
                 w, h = size()
-                st, body = rest("POST", "/api/v1/render", {"width": w, "height": h,
+                st, body = rest("POST", "/api/v1/render", {**desc, "width": w, "height": h,
                                                             "exposure": rng.uniform(0.1, 2)})
                 if expect(st, body, (200,), "render"):
                     note("renders")
             else:
-                w, h = size()
-                st, body = rest("POST", "/api/v1/sessions", {"desc": {"width": w, "height": h}})
-                if not expect(st, body, (201,), "create session"):
-                    continue
-                sid = json.loads(body)["id"]
                 note("joins")
-                st, body = rest("PATCH", f"/api/v1/sessions/{sid}", {"desc": {"exposure": 1.0}})
-                expect(st, body, (200,), "patch")
-                stream(rng, f"/api/v1/stream?session={sid}", frames=rng.randint(2, 6))
-                st, body = rest("DELETE", f"/api/v1/sessions/{sid}")
-                expect(st, body, (204,), "delete")
+                joined_stream(rng, patch=True, frames=rng.randint(2, 6))
         except (ConnectionError, socket.timeout, OSError) as e:
             error(f"client {i}: {e!r}")
 
@@ -264,12 +292,15 @@ t0 = time.time()
 for t in threads:
     t.start()
 samples = []
-rss_warm = None
 while time.time() - t0 < args.duration:
     time.sleep(min(1.0, args.duration / 30))
     samples.append((round(time.time() - t0, 1), rss_kb(), fds()))
-    if rss_warm is None and time.time() - t0 >= args.duration * args.warmup_fraction:
-        rss_warm = rss_kb()
+# Under load RSS jumps by whole render targets for a moment (a frame at a new size or stage set),
+# so the warm figure is the floor of a window after the warm-up, not one sample that may be a
+# peak and hide a leak; the end figure is taken once the clients have left and the load is gone.
+t_warm = args.duration * args.warmup_fraction
+window = [r for t, r, _ in samples if t_warm <= t <= t_warm + max(3.0, args.duration / 10)]
+rss_warm = min(window) if window else None
 stop.set()
 for t in threads:
     t.join(timeout=60)

@@ -32,6 +32,14 @@ add_test(NAME server_soak_short
     --warmup-fraction 0.5 --max-rss-growth 1.0)
 set_tests_properties(server_soak_short PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 
+# The same mix on the real renderer (llvmpipe in CI) with small frames (--desc small), 30 s:
+# RSS once the clients left within 5 % of its floor after the first third, 0 descriptors left,
+# 0 unexpected answers, 0 sessions left. The 10-minute run: docs/security.md.
+add_test(NAME server_soak_real_renderer
+  COMMAND python3 ${CMAKE_SOURCE_DIR}/tools/soak.py
+    --serve "$<TARGET_FILE:bodhi> serve" --desc small --clients 64 --duration 30)
+set_tests_properties(server_soak_real_renderer PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+
 # Operations (tests/server/ops_test.py, Debian's python3 for python3-yaml and python3-jsonschema):
 # the OpenAPI lint, live answers against the spec, promtool on /metrics and the Grafana
 # dashboard's queries, the JSON access log. A few seconds in all.
