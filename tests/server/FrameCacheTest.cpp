@@ -99,7 +99,8 @@ TEST(FrameCache, AnEvictedFrameStaysValidForAReaderThatHoldsIt) {
     EXPECT_EQ(held->body, std::string(10, 'a'));
 }
 
-// Several REST handlers hit the cache at once (the sanitizer build checks the locking).
+// Several REST handlers hit the cache at once; under ASan (tools/fuzz.sh tests) a frame freed
+// while still listed, or a list and index out of step, shows up here.
 TEST(FrameCache, ConcurrentPutsAndFindsReturnTheRightFramesWithinTheEntryBound) {
     constexpr std::size_t kEntries = 8;
     FrameCache cache(kEntries, 1 << 20);
