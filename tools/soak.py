@@ -241,13 +241,15 @@ def stream(rng, target="/api/v1/stream", frames=None):
         ws.close()
 
 
-def joined_stream(rng, **kw):
+def joined_stream(rng, count=None, **kw):
     """A session made over REST with the desc, streamed over a WebSocket that joins it, deleted."""
     w, h = size()
     st, body = rest("POST", "/api/v1/sessions", {"desc": {**desc, "width": w, "height": h}})
     if not expect(st, body, (201,), "create session"):
         return
     sid = json.loads(body)["id"]
+    if count:
+        note(count)
     if kw.pop("patch", False):
         st, body = rest("PATCH", f"/api/v1/sessions/{sid}", {"desc": {"exposure": 1.0}})
         expect(st, body, (200,), "patch")
@@ -278,8 +280,7 @@ def client(i, stop):
                 if expect(st, body, (200,), "render"):
                     note("renders")
             else:
-                note("joins")
-                joined_stream(rng, patch=True, frames=rng.randint(2, 6))
+                joined_stream(rng, count="joins", patch=True, frames=rng.randint(2, 6))
         except (ConnectionError, socket.timeout, OSError) as e:
             error(f"client {i}: {e!r}")
 
