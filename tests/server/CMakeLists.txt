@@ -4,14 +4,14 @@ set(BODHI_SERVER_TEST_LIBS
   bodhi_server bodhi_protocol bodhi_codec PkgConfig::HTTPLIB Boost::headers Threads::Threads
   bodhi_warnings GTest::gtest_main)
 
-add_executable(bodhi_server_tests AutoQualityTest.cpp EncodePoolTest.cpp ProtocolTest.cpp
-  RestTest.cpp SceneApiTest.cpp SecurityTest.cpp StreamTest.cpp)
+add_executable(bodhi_server_tests AutoQualityTest.cpp EncodePoolTest.cpp FrameCacheTest.cpp
+  ProtocolTest.cpp RestTest.cpp SceneApiTest.cpp SecurityTest.cpp StreamTest.cpp)
 target_link_libraries(bodhi_server_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
 # Frame-rate comparisons: run alone (RUN_SERIAL) so a parallel ctest cannot skew them.
-add_executable(bodhi_server_timing_tests BackPressureTest.cpp)
+add_executable(bodhi_server_timing_tests BackPressureTest.cpp FairnessTest.cpp)
 target_link_libraries(bodhi_server_timing_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_timing_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_timing_tests DISCOVERY_TIMEOUT 60
@@ -31,6 +31,14 @@ add_test(NAME server_soak_short
     --serve "$<TARGET_FILE:bodhi_fake_serve> serve" --clients 64 --duration 25
     --warmup-fraction 0.5 --max-rss-growth 1.0)
 set_tests_properties(server_soak_short PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+
+# The same mix on the real renderer (llvmpipe in CI) with small frames (--desc small), 30 s:
+# RSS once the clients left within 5 % of its floor after the first third, 0 descriptors left,
+# 0 unexpected answers, 0 sessions left. The 10-minute run: docs/security.md.
+add_test(NAME server_soak_real_renderer
+  COMMAND python3 ${CMAKE_SOURCE_DIR}/tools/soak.py
+    --serve "$<TARGET_FILE:bodhi> serve" --desc small --clients 64 --duration 30)
+set_tests_properties(server_soak_real_renderer PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 
 # Operations (tests/server/ops_test.py, Debian's python3 for python3-yaml and python3-jsonschema):
 # the OpenAPI lint, live answers against the spec, promtool on /metrics and the Grafana
