@@ -12,12 +12,11 @@ gl::Texture uploadImage(const scene::Image& img, float maxAnisotropy) {
     int levels = 1 + static_cast<int>(std::floor(std::log2(std::max(img.width, img.height))));
     auto t =
         gl::Texture::create2D(img.srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8, img.width, img.height, levels);
-    glTextureSubImage2D(t.get(), 0, 0, 0, img.width, img.height, GL_RGBA, GL_UNSIGNED_BYTE,
-                        img.rgba8.data());
-    glGenerateTextureMipmap(t.get());
+    t.upload(img.rgba8.data(), GL_RGBA, GL_UNSIGNED_BYTE);
+    t.generateMipmaps();
     t.setWrap(GL_REPEAT);
     t.setFilter(GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR);
-    glTextureParameterf(t.get(), GL_TEXTURE_MAX_ANISOTROPY, maxAnisotropy);
+    t.setMaxAnisotropy(maxAnisotropy);
     return t;
 }
 
@@ -36,14 +35,10 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
     mVbo = gl::Buffer::create(s.vertices.size() * sizeof(scene::Vertex), s.vertices.data(), 0);
     mIbo = gl::Buffer::create(s.indices.size() * sizeof(std::uint32_t), s.indices.data(), 0);
     mVao = gl::VertexArray::create();
-    GLuint vao = mVao.get();
-    glVertexArrayVertexBuffer(vao, 0, mVbo.get(), 0, sizeof(scene::Vertex));
-    glVertexArrayElementBuffer(vao, mIbo.get());
+    mVao.setVertexBuffer(0, mVbo, sizeof(scene::Vertex));
+    mVao.setIndexBuffer(mIbo);
     auto attr = [&](int loc, int comps, std::size_t offset) {
-        glEnableVertexArrayAttrib(vao, static_cast<GLuint>(loc));
-        glVertexArrayAttribFormat(vao, static_cast<GLuint>(loc), comps, GL_FLOAT, GL_FALSE,
-                                  static_cast<GLuint>(offset));
-        glVertexArrayAttribBinding(vao, static_cast<GLuint>(loc), 0);
+        mVao.setAttribute(loc, 0, comps, GL_FLOAT, false, offset);
     };
     attr(gpu::kAttrPosition, 3, offsetof(scene::Vertex, position));
     attr(gpu::kAttrNormal, 3, offsetof(scene::Vertex, normal));
@@ -62,10 +57,8 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
     if (!hasColors) colors.assign(4, 65535);
     mColors = gl::Buffer::create(colors.size() * 2, colors.data(), 0);
     if (hasColors) {
-        glVertexArrayVertexBuffer(vao, 1, mColors.get(), 0, 8);
-        glEnableVertexArrayAttrib(vao, gpu::kAttrColor);
-        glVertexArrayAttribFormat(vao, gpu::kAttrColor, 4, GL_UNSIGNED_SHORT, GL_TRUE, 0);
-        glVertexArrayAttribBinding(vao, gpu::kAttrColor, 1);
+        mVao.setVertexBuffer(1, mColors, 8);
+        mVao.setAttribute(gpu::kAttrColor, 1, 4, GL_UNSIGNED_SHORT, true, 0);
     }
 
     mIndexedTriangles = s.indices.size() / 3;
@@ -85,10 +78,13 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
     mTriMaterial = gl::Buffer::create(triMaterial.size() * 4, triMaterial.data(), 0);
 
     for (const auto& img : s.images) mTextures.push_back(uploadImage(img, maxAnisotropy));
-    mWhite = solid(255, 255, 255);
-    mFlatNormal = solid(128, 128, 255);
-    auto view = [&](int image, const gl::Texture& fallback) {
-        return image >= 0 ? mTextures[std::size_t(image)].get() : fallback.get();
+    // The 1x1 defaults sit behind the scene's own images, so a material names any texture by
+    // index (stable when the scene moves).
+    const std::size_t white = mTextures.size(), flatNormal = white + 1;
+    mTextures.push_back(solid(255, 255, 255));
+    mTextures.push_back(solid(128, 128, 255));
+    auto view = [&](int image, std::size_t fallback) {
+        return image >= 0 ? std::size_t(image) : fallback;
     };
     auto uvRows = [](const scene::UvTransform& t, glm::vec4* rows) {
         const glm::mat3 a = t.matrix();  // column-major: a[col][row]
@@ -116,12 +112,12 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
         if (m.emissive != glm::vec3(0.0f) || m.occlusionImage >= 0) mEmissiveOrOcclusion = true;
         MaterialGpu g;
         g.ubo = gl::Buffer::create(sizeof(mu), &mu, 0);
-        g.albedo = view(m.albedoImage, mWhite);
-        g.normal = view(m.normalImage, mFlatNormal);
-        g.height = view(m.heightImage, mWhite);
-        g.metalRough = view(m.metallicRoughnessImage, mWhite);
-        g.occlusion = view(m.occlusionImage, mWhite);
-        g.emissive = view(m.emissiveImage, mWhite);
+        g.albedo = view(m.albedoImage, white);
+        g.normal = view(m.normalImage, flatNormal);
+        g.height = view(m.heightImage, white);
+        g.metalRough = view(m.metallicRoughnessImage, white);
+        g.occlusion = view(m.occlusionImage, white);
+        g.emissive = view(m.emissiveImage, white);
         g.singleSided = !m.doubleSided;
         g.alphaTested = mode != gpu::kAlphaOpaque;
         mAlphaTested = mAlphaTested || g.alphaTested;
@@ -132,13 +128,13 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
 
 void SceneGpu::bindMaterial(std::size_t i) const {
     const auto& m = mMaterials[i];
-    glBindBufferBase(GL_UNIFORM_BUFFER, gpu::kUboMaterial, m.ubo.get());
-    glBindTextureUnit(gpu::kTexMatAlbedo, m.albedo);
-    glBindTextureUnit(gpu::kTexMatNormal, m.normal);
-    glBindTextureUnit(gpu::kTexMatHeight, m.height);
-    glBindTextureUnit(gpu::kTexMatMetalRough, m.metalRough);
-    glBindTextureUnit(gpu::kTexMatOcclusion, m.occlusion);
-    glBindTextureUnit(gpu::kTexMatEmissive, m.emissive);
+    gl::bindUniformBlock(gpu::kUboMaterial, m.ubo);
+    gl::bindTexture(gpu::kTexMatAlbedo, mTextures[m.albedo]);
+    gl::bindTexture(gpu::kTexMatNormal, mTextures[m.normal]);
+    gl::bindTexture(gpu::kTexMatHeight, mTextures[m.height]);
+    gl::bindTexture(gpu::kTexMatMetalRough, mTextures[m.metalRough]);
+    gl::bindTexture(gpu::kTexMatOcclusion, mTextures[m.occlusion]);
+    gl::bindTexture(gpu::kTexMatEmissive, mTextures[m.emissive]);
 }
 
 std::vector<int> SceneGpu::lodLevels(const scene::LodView& view, float targetPixels) const {
@@ -163,23 +159,17 @@ std::vector<TriangleRange> SceneGpu::ranges(const std::vector<int>& levels) cons
 }
 
 void SceneGpu::draw(DrawPass pass, DrawSet set, const std::vector<int>& levels) const {
-    glBindVertexArray(mVao.get());
+    gl::DrawTriangles draws(mVao);
     for (std::size_t i = 0; i < mMeshes.size(); ++i) {
         const auto& mesh = mMeshes[i];
         const auto material = static_cast<std::size_t>(mesh.material);
         if (mMaterials[material].alphaTested != (set == DrawSet::AlphaTested)) continue;
         bindMaterial(material);
         // Culling follows glTF's doubleSided; the shadow map keeps both faces of every mesh.
-        if (pass == DrawPass::GBuffer && mMaterials[material].singleSided)
-            glEnable(GL_CULL_FACE);
-        else
-            glDisable(GL_CULL_FACE);
+        draws.setCulling(pass == DrawPass::GBuffer && mMaterials[material].singleSided);
         const auto& lod = mesh.lods[i < levels.size() ? std::size_t(levels[i]) : 0];
-        glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(lod.indexCount), GL_UNSIGNED_INT,
-                       reinterpret_cast<const void*>(std::uintptr_t(lod.firstIndex) * 4));
+        draws.draw(lod.indexCount, lod.firstIndex);
     }
-    glDisable(GL_CULL_FACE);
-    glBindVertexArray(0);
 }
 
 }  // namespace bodhi::render

@@ -62,15 +62,14 @@ public:
 private:
     struct MaterialGpu {
         gl::Buffer ubo{};
-        // Views into mTextures (owned there) or the 1x1 defaults.
-        GLuint albedo = 0, normal = 0, height = 0, metalRough = 0, occlusion = 0, emissive = 0;
+        // Indices into mTextures (the scene's images, then the 1x1 defaults).
+        std::size_t albedo = 0, normal = 0, height = 0, metalRough = 0, occlusion = 0, emissive = 0;
         bool singleSided = false, alphaTested = false;
     };
     gl::VertexArray mVao{};
     gl::Buffer mVbo{}, mIbo{}, mTriMaterial{}, mColors{};
     bool mEmissiveOrOcclusion = false, mAlphaTested = false;
     std::vector<gl::Texture> mTextures;
-    gl::Texture mWhite{}, mFlatNormal{};
     std::vector<MaterialGpu> mMaterials;
     std::vector<scene::Mesh> mMeshes;
     scene::Bounds mBounds, mFocus;

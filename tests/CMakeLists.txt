@@ -17,3 +17,8 @@ set_tests_properties(package_installs_and_runs_from_its_prefix PROPERTIES TIMEOU
 add_test(NAME kubernetes_manifest_matches_its_schema
   COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/deploy_check.py)
 set_tests_properties(kubernetes_manifest_matches_its_schema PROPERTIES TIMEOUT 30)
+
+# The layering rules (tests/layers_check.sh): raw GL only in renderer/gl/, no GL in the server,
+# protocol or load tester, no HTTP in the renderer or protocol.
+add_test(NAME layers_gl_calls_stay_in_renderer_gl COMMAND bash ${CMAKE_SOURCE_DIR}/tests/layers_check.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(layers_gl_calls_stay_in_renderer_gl PROPERTIES TIMEOUT 30)

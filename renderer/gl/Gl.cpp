@@ -104,6 +104,78 @@ void Framebuffer::finish(int colorAttachments, std::string_view what) {
                       std::to_string(st));
 }
 
+void Framebuffer::setDrawBuffers(std::initializer_list<bool> enabled) {
+    GLenum bufs[8];
+    GLsizei n = 0;
+    for (bool on : enabled) {
+        bufs[n] = on ? GLenum(GL_COLOR_ATTACHMENT0 + n) : GLenum(GL_NONE);
+        if (++n == 8) break;
+    }
+    glNamedFramebufferDrawBuffers(mId, n, bufs);
+}
+
+void Framebuffer::clearColor(int attachment, const float rgba[4]) {
+    glClearNamedFramebufferfv(mId, GL_COLOR, attachment, rgba);
+}
+
+void Framebuffer::clearDepth(float depth) {
+    glClearNamedFramebufferfv(mId, GL_DEPTH, 0, &depth);
+}
+
+void Framebuffer::clearDepthStencil(float depth, int stencil) {
+    glClearNamedFramebufferfi(mId, GL_DEPTH_STENCIL, 0, depth, stencil);
+}
+
+void beginDraw(const Framebuffer& fbo, int width, int height) {
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo.get());
+    glViewport(0, 0, width, height);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+}
+
+void endDraw() {
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+void VertexArray::setVertexBuffer(int binding, const Buffer& buffer, std::size_t stride) {
+    glVertexArrayVertexBuffer(mId, static_cast<GLuint>(binding), buffer.get(), 0,
+                              static_cast<GLsizei>(stride));
+}
+
+void VertexArray::setIndexBuffer(const Buffer& buffer) {
+    glVertexArrayElementBuffer(mId, buffer.get());
+}
+
+void VertexArray::setAttribute(int location, int binding, int components, GLenum type,
+                               bool normalized, std::size_t offset) {
+    const auto loc = static_cast<GLuint>(location);
+    glEnableVertexArrayAttrib(mId, loc);
+    glVertexArrayAttribFormat(mId, loc, components, type, normalized ? GL_TRUE : GL_FALSE,
+                              static_cast<GLuint>(offset));
+    glVertexArrayAttribBinding(mId, loc, static_cast<GLuint>(binding));
+}
+
+DrawTriangles::DrawTriangles(const VertexArray& vao) {
+    glBindVertexArray(vao.get());
+}
+
+DrawTriangles::~DrawTriangles() {
+    glDisable(GL_CULL_FACE);
+    glBindVertexArray(0);
+}
+
+void DrawTriangles::setCulling(bool cullBackFaces) {
+    if (cullBackFaces)
+        glEnable(GL_CULL_FACE);
+    else
+        glDisable(GL_CULL_FACE);
+}
+
+void DrawTriangles::draw(std::uint32_t indexCount, std::uint32_t firstIndex) {
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(indexCount), GL_UNSIGNED_INT,
+                   reinterpret_cast<const void*>(std::uintptr_t(firstIndex) * 4));
+}
+
 VertexArray VertexArray::create() {
     GLuint id = 0;
     glCreateVertexArrays(1, &id);

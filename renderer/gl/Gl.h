@@ -7,6 +7,7 @@
 #include <GL/glcorearb.h>
 
 #include <cstdint>
+#include <initializer_list>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -114,12 +115,41 @@ public:
     void attach(GLenum attachment, const Texture& tex, int level = 0);
     /// Sets draw buffers to GL_COLOR_ATTACHMENT0..n-1 and checks completeness (throws).
     void finish(int colorAttachments, std::string_view what);
+    /// Which of the first n colour attachments draws write (a disabled one drops its writes).
+    void setDrawBuffers(std::initializer_list<bool> enabled);
+    void clearColor(int attachment, const float rgba[4]);
+    void clearDepth(float depth);
+    void clearDepthStencil(float depth, int stencil);
 };
+
+/// Draws into `fbo` over w x h with the depth test (less) on, until endDraw().
+void beginDraw(const Framebuffer& fbo, int width, int height);
+void endDraw();
 
 class VertexArray : public Object<detail::deleteVertexArray> {
 public:
     using Object::Object;
     static VertexArray create();
+    /// Vertex buffer binding point `binding` reads `buffer` with `stride` bytes a vertex.
+    void setVertexBuffer(int binding, const Buffer& buffer, std::size_t stride);
+    /// 32-bit indices.
+    void setIndexBuffer(const Buffer& buffer);
+    /// Attribute `location`: `components` of `type` at `offset` in binding's vertices
+    /// (normalized: integer types read as 0..1).
+    void setAttribute(int location, int binding, int components, GLenum type, bool normalized,
+                      std::size_t offset);
+};
+
+/// Indexed triangle draws from a vertex array (its 32-bit index buffer).
+class DrawTriangles {
+public:
+    explicit DrawTriangles(const VertexArray& vao);
+    ~DrawTriangles();
+    DrawTriangles(const DrawTriangles&) = delete;
+    DrawTriangles& operator=(const DrawTriangles&) = delete;
+    /// Back faces (counter-clockwise front) culled or drawn.
+    void setCulling(bool cullBackFaces);
+    void draw(std::uint32_t indexCount, std::uint32_t firstIndex);
 };
 
 class Program;

@@ -31,21 +31,16 @@ void GBufferPass::resize(int width, int height) {
 
 void GBufferPass::execute(const SceneGpu& scene, const std::vector<int>& levels) {
     mComputeLast = false;
-    glBindFramebuffer(GL_FRAMEBUFFER, mFbo.get());
-    glViewport(0, 0, mDepth.width(), mDepth.height());
+    gl::beginDraw(mFbo, mDepth.width(), mDepth.height());
     // The emissive target costs bandwidth only for scenes that use it: otherwise it is no draw
     // buffer (its writes are dropped) and the composite does not read it.
     const bool emissive = scene.hasEmissiveOrOcclusion();
-    const GLenum bufs[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1,
-                            emissive ? GLenum(GL_COLOR_ATTACHMENT2) : GLenum(GL_NONE)};
-    glNamedFramebufferDrawBuffers(mFbo.get(), 3, bufs);
+    mFbo.setDrawBuffers({true, true, emissive});
     const float zero[4] = {0, 0, 0, 0};
-    glClearNamedFramebufferfv(mFbo.get(), GL_COLOR, 0, zero);
-    glClearNamedFramebufferfv(mFbo.get(), GL_COLOR, 1, zero);
-    if (emissive) glClearNamedFramebufferfv(mFbo.get(), GL_COLOR, 2, zero);
-    glClearNamedFramebufferfi(mFbo.get(), GL_DEPTH_STENCIL, 0, 1.0f, 0);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
+    mFbo.clearColor(0, zero);
+    mFbo.clearColor(1, zero);
+    if (emissive) mFbo.clearColor(2, zero);
+    mFbo.clearDepthStencil(1.0f, 0);
     // Culling per mesh (draw()): glTF's doubleSided; Bodhi's scans (not reliably closed or
     // consistently wound) are double-sided.
     mProgram.use();
@@ -54,7 +49,7 @@ void GBufferPass::execute(const SceneGpu& scene, const std::vector<int>& levels)
         mProgramAlpha.use();
         scene.draw(DrawPass::GBuffer, DrawSet::AlphaTested, levels);
     }
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    gl::endDraw();
 }
 
 void GBufferPass::executeCompute(const SceneGpu& scene, const std::vector<int>& levels,

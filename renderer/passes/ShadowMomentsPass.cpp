@@ -22,20 +22,17 @@ void ShadowMomentsPass::resize(int size) {
 }
 
 void ShadowMomentsPass::execute(const SceneGpu& scene, const std::vector<int>& levels) {
-    glBindFramebuffer(GL_FRAMEBUFFER, mFbo.get());
-    glViewport(0, 0, mMoments.width(), mMoments.height());
+    gl::beginDraw(mFbo, mMoments.width(), mMoments.height());
     const float far[4] = {1, 1, 0, 0};  // empty texels: an occluder at the far end, fully lit
-    glClearNamedFramebufferfv(mFbo.get(), GL_COLOR, 0, far);
-    glClearNamedFramebufferfv(mFbo.get(), GL_DEPTH, 0, far);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
+    mFbo.clearColor(0, far);
+    mFbo.clearDepth(1.0f);
     mProgram.use();
     scene.draw(DrawPass::Shadow, DrawSet::Opaque, levels);
     if (scene.hasAlphaTested()) {
         mProgramAlpha.use();
         scene.draw(DrawPass::Shadow, DrawSet::AlphaTested, levels);
     }
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    gl::endDraw();
 }
 
 void ShadowMomentsPass::executeCompute(const SceneGpu& scene, const std::vector<int>& levels,
