@@ -220,10 +220,10 @@ struct PathTracer::Impl {
         glm::vec2 uv = (a.uv * w0 + b.uv * hit.u + c.uv * hit.v) * m.uvScale;
         float height = 1.0f;
         if (const Texture* ht = texture(m.heightImage)) {
-            if (u.postParams.y > 0.5f) {
+            if (u.parallaxOn > 0.5f) {
                 glm::vec3 v = -dir;
                 glm::vec3 viewTs(glm::dot(t, v), glm::dot(bt, v), glm::dot(n, v));
-                uv = reliefUv(*ht, uv, glm::normalize(viewTs), u.postParams.z);
+                uv = reliefUv(*ht, uv, glm::normalize(viewTs), u.parallaxScale);
             }
             height = ht->sample(uv).r;
         }
@@ -297,7 +297,7 @@ struct PathTracer::Impl {
             glm::vec3 f = brdfCos(s, v, l, specular);
             if (luminance(f) > 0.0f && !rays.occluded(offsetOrigin(s, l), l, kInf)) {
                 float w = powerHeuristic(pdfL, brdfPdf(s, v, l, ps));
-                sum += f * skySampler.radiance(l) * u.clip.w * (w / pdfL);
+                sum += f * skySampler.radiance(l) * u.skyIntensity * (w / pdfL);
             }
         }
         return sum;
@@ -307,7 +307,7 @@ struct PathTracer::Impl {
                         const PathOptions& o, Rng& rng) const {
         const auto& u = fs.uniforms;
         RayScene::Hit hit;
-        if (!rays.intersect(origin, dir, kInf, hit)) return sky.sample(dir) * u.clip.w;
+        if (!rays.intersect(origin, dir, kInf, hit)) return sky.sample(dir) * u.skyIntensity;
         glm::vec3 radiance(0.0f), beta(1.0f);
         for (int depth = 0; depth < o.bounces; ++depth) {
             Surface s = surface(hit, dir, u);
@@ -324,7 +324,7 @@ struct PathTracer::Impl {
             glm::vec3 o2 = offsetOrigin(s, l);
             if (!rays.intersect(o2, l, kInf, hit)) {
                 float w = powerHeuristic(pdf, skySampler.pdf(l));
-                radiance += next * skySampler.radiance(l) * u.clip.w * w;
+                radiance += next * skySampler.radiance(l) * u.skyIntensity * w;
                 break;
             }
             beta = next;

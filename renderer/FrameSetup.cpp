@@ -109,7 +109,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.invViewProj = glm::inverse(u.viewProj);
     u.invProj = glm::inverse(u.proj);
     u.eyePos = glm::vec4(eye, 1);
-    fs.cameraLod = {eye, 0.5f * float(desc.height) / std::tan(glm::radians(cam.fovDeg) * 0.5f), false};
+    fs.cameraLod = {eye, 0.5f * float(desc.height) / std::tan(glm::radians(cam.fovDeg) * 0.5f),
+                    false};
 
     // The sun: an orthographic projection fitted to the scene's bounding sphere.
     glm::vec3 travel = v3(desc.light.direction);
@@ -127,24 +128,36 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     for (int i = 0; i < 9; ++i) u.sh[i] = glm::vec4(sh[i], 0);
 
     u.viewport = {float(desc.width), float(desc.height), 1.0f / desc.width, 1.0f / desc.height};
-    u.clip = {cam.nearPlane, cam.farPlane, desc.exposure, 1.0f};
+    u.nearPlane = cam.nearPlane;
+    u.farPlane = cam.farPlane;
+    u.exposure = desc.exposure;
+    u.skyIntensity = 1.0f;
     const auto& q = desc.quality;
     fs.lodPixels = q.lodPixels;
-    u.shadowParams = {q.minVariance, q.bleedReduction, q.poissonRadius / shadowMapSize,
-                      float(std::clamp(q.poissonTaps, 1, gpu::kMaxPoissonTaps))};
+    u.minVariance = q.minVariance;
+    u.bleedReduction = q.bleedReduction;
+    u.poissonRadiusUv = q.poissonRadius / shadowMapSize;
+    u.poissonTaps = float(std::clamp(q.poissonTaps, 1, gpu::kMaxPoissonTaps));
     // Linear light depth spans [R, 3R] from the light's eye (the sphere's near and far side).
-    u.lightDepth = {R, 1.0f / (2.0f * R), 2.0f * R / shadowMapSize, 0};
+    u.lightNear = R;
+    u.lightInvRange = 1.0f / (2.0f * R);
+    u.shadowTexel = 2.0f * R / shadowMapSize;
     // ndc z = (2 dist - (f + n)) / (f - n) along the light; linear = (dist - R) / (2R).
-    fs.shadowDepthMap = {0.5f * (lf - ln) * u.lightDepth.y, (0.5f * (lf + ln) - u.lightDepth.x) * u.lightDepth.y};
-    u.ssaoParams = {q.ssaoRadius * sceneScale(focus.valid() ? focus : sceneBounds), float(std::clamp(q.ssaoSamples, 1, gpu::kMaxSsaoSamples)),
-                    float(std::clamp(q.ssaoBlurTaps, 0, 64)), 1.0f};
-    u.postParams = {q.edgeBlur ? 1.0f : 0.0f, q.parallax ? 1.0f : 0.0f, q.parallaxScale,
-                    float(int(q.ssaoMethod))};
+    fs.shadowDepthMap = {0.5f * (lf - ln) * u.lightInvRange,
+                         (0.5f * (lf + ln) - u.lightNear) * u.lightInvRange};
+    u.ssaoRadius = q.ssaoRadius * sceneScale(focus.valid() ? focus : sceneBounds);
+    u.ssaoSamples = float(std::clamp(q.ssaoSamples, 1, gpu::kMaxSsaoSamples));
+    u.ssaoBlurTaps = float(std::clamp(q.ssaoBlurTaps, 0, 64));
+    u.ssaoStrength = 1.0f;
+    u.edgeBlur = q.edgeBlur ? 1.0f : 0.0f;
+    u.parallaxOn = q.parallax ? 1.0f : 0.0f;
+    u.parallaxScale = q.parallaxScale;
+    u.ssaoMethod = float(int(q.ssaoMethod));
     const auto& disk = poissonDisk();
     for (int i = 0; i < gpu::kMaxPoissonTaps; ++i) u.poisson[i] = glm::vec4(disk[i], 0, 0);
     // A kernel generated for n samples (each count keeps its near-origin density); the shader
     // reads only the first n, so the rest of the array stays zero.
-    auto k = ssaoKernel(int(u.ssaoParams.y));
+    auto k = ssaoKernel(int(u.ssaoSamples));
     for (std::size_t i = 0; i < k.size(); ++i) u.ssaoKernel[i] = glm::vec4(k[i], 0);
 
     // Point lights: a ring around the sun's axis through the model (as in the original demo),
@@ -176,7 +189,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
         L.color = glm::vec4(glm::min(tint, glm::vec3(4.0f)) * desc.pointLights.intensity, 1);
         fs.lights.push_back(L);
     }
-    u.lightInfo = {n, 0, 0, gpu::kMaxLightsPerTile};
+    u.pointLightCount = n;
+    u.maxLightsPerTile = gpu::kMaxLightsPerTile;
     return fs;
 }
 

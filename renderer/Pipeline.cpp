@@ -144,8 +144,8 @@ void Pipeline::execute(const FrameContext& f) {
     const PassSet passes = passesFor(f.wanted);
     resize(f);
     gpu::FrameUniforms u = f.setup.uniforms;
-    u.lightInfo.y = mLightCull.tilesX();
-    u.lightInfo.z = mLightCull.tilesY();
+    u.tilesX = mLightCull.tilesX();
+    u.tilesY = mLightCull.tilesY();
     u.material.x = f.scene.hasEmissiveOrOcclusion() ? 1.0f : 0.0f;
     mFrameUbo.upload(&u, sizeof(u));
     gl::bindUniformBlock(gpu::kUboFrame, mFrameUbo);

@@ -23,7 +23,7 @@ vec4 shade(ivec2 px) {
     // Point lights of this pixel's tile. As in the original demo, each is shadowed through the
     // sun's VSM visibility (a stylised approximation, measured in docs/accuracy.md).
     ivec2 tile = px / kTileSize;
-    uint base = uint(tile.y * u.lightInfo.y + tile.x) * uint(kMaxLightsPerTile + 1);
+    uint base = uint(tile.y * u.tilesX + tile.x) * uint(kMaxLightsPerTile + 1);
     uint count = tiles[base];
     float lightVis = mix(1.0, vis, 0.75);
     for (uint i = 0u; i < count; ++i) {

@@ -9,7 +9,7 @@ vec4 shade(ivec2 px) {
     gbufferAlbedo(tAlbedo, px, albedo, f0);
     vec4 sh[9];
     for (int i = 0; i < 9; ++i) sh[i] = u.sh[i];
-    vec3 e = shIrradiance(sh, n) * u.clip.w;
+    vec3 e = shIrradiance(sh, n) * u.skyIntensity;
     return vec4(scrub(albedo * e / kPi), 1.0);
 }
 BODHI_PASS_MAIN(shade)

@@ -37,7 +37,7 @@ void main() {
     // Side planes through the eye: normals of the planes x = k z (view looks down -z).
     vec3 planes[4] = vec3[4](normalize(vec3(1.0, 0.0, t0.x * px2v)), normalize(vec3(-1.0, 0.0, -t1.x * px2v)),
                              normalize(vec3(0.0, 1.0, t0.y * py2v)), normalize(vec3(0.0, -1.0, -t1.y * py2v)));
-    int count = u.lightInfo.x;
+    int count = u.pointLightCount;
     if (!empty) {
         for (int i = int(li); i < count; i += kTileSize * kTileSize) {
             vec4 pr = lights[i].positionRadius;
@@ -52,7 +52,7 @@ void main() {
         }
     }
     barrier();
-    uint tile = gl_WorkGroupID.y * uint(u.lightInfo.y) + gl_WorkGroupID.x;
+    uint tile = gl_WorkGroupID.y * uint(u.tilesX) + gl_WorkGroupID.x;
     uint base = tile * uint(kMaxLightsPerTile + 1);
     uint n = min(sCount, uint(kMaxLightsPerTile));
     if (li == 0u) tiles[base] = n;

@@ -4,7 +4,7 @@
 vec4 shade(ivec2 px) {
     ivec2 size = ivec2(u.viewport.xy);
     vec3 c = texelFetch(tInput, px, 0).rgb;
-    if (u.postParams.x > 0.5) {
+    if (u.edgeBlur > 0.5) {
         float z[9];
         vec3 sum = vec3(0.0);
         for (int i = 0; i < 9; ++i) {

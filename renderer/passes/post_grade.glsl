@@ -6,10 +6,10 @@ vec4 shade(ivec2 px) {
     vec3 c = texelFetch(tComposite, px, 0).rgb;
     float depth = texelFetch(tDepth, px, 0).r;
     if (!isSky(depth)) {
-        float ao = mix(1.0, texelFetch(tSsao, px, 0).r, u.ssaoParams.w) * gbufferEmissive(tEmissive, px).a;
+        float ao = mix(1.0, texelFetch(tSsao, px, 0).r, u.ssaoStrength) * gbufferEmissive(tEmissive, px).a;
         vec3 ambient = texelFetch(tDiffuse, px, 0).rgb + texelFetch(tReflection, px, 0).rgb;
         c -= ambient * (1.0 - ao);
     }
-    return vec4(toneMapGrade(c, u.clip.z), 1.0);
+    return vec4(toneMapGrade(c, u.exposure), 1.0);
 }
 BODHI_PASS_MAIN(shade)

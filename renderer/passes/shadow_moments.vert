@@ -8,7 +8,7 @@ out vec4 vColor;
 void main() {
     vec4 lv = u.lightView * vec4(aPosition, 1.0);
     // Linear light depth normalised to [0,1] over the scene's extent along the light.
-    vLightDepth = (-lv.z - u.lightDepth.x) * u.lightDepth.y;
+    vLightDepth = (-lv.z - u.lightNear) * u.lightInvRange;
     vUv = aUv;
     vColor = aColor;
     gl_Position = u.lightViewProj * vec4(aPosition, 1.0);

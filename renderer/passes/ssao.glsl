@@ -1,6 +1,6 @@
 // Stage 9 (raw), screen-space AO. Reads: depth, normals, the 4x4 rotation noise. Writes: ambient
-// visibility (1 = open). Two methods, chosen per frame by u.postParams.w (quality.ssao_method):
-// crytek  after Crytek/Chapman: samples in a normal-oriented hemisphere of radius u.ssaoParams.x
+// visibility (1 = open). Two methods, chosen per frame by u.ssaoMethod (quality.ssao_method):
+// crytek  after Crytek/Chapman: samples in a normal-oriented hemisphere of radius u.ssaoRadius
 //         view units; the range check fades occluders far behind the sample, which is what keeps
 //         halos off silhouettes in front of distant walls.
 // gtao    ground-truth AO (Jimenez et al. 2016): per slice direction the two horizons are
@@ -16,8 +16,8 @@ vec4 shadeCrytek(ivec2 px) {
     vec3 t = rnd - n * dot(rnd, n);
     t = dot(t, t) > 1e-8 ? normalize(t) : normalize(cross(n, abs(n.y) < 0.9 ? vec3(0, 1, 0) : vec3(1, 0, 0)));
     mat3 tbn = mat3(t, cross(n, t), n);
-    float radius = u.ssaoParams.x;
-    int samples = int(u.ssaoParams.y);
+    float radius = u.ssaoRadius;
+    int samples = int(u.ssaoSamples);
     float occlusion = 0.0;
     for (int i = 0; i < samples; ++i) {
         vec3 s = p + tbn * u.ssaoKernel[i].xyz * radius;
@@ -35,7 +35,7 @@ vec4 shadeCrytek(ivec2 px) {
     return vec4(ao, ao, ao, 1.0);
 }
 
-// GTAO: u.ssaoParams.y depth taps in slices of 2 sides x kGtaoSteps. A horizon sample at distance
+// GTAO: u.ssaoSamples depth taps in slices of 2 sides x kGtaoSteps. A horizon sample at distance
 // d counts by ssaoKernelFalloff(d / radius) (the truth's weighting): the horizon is lerped from
 // the tangent plane towards it, as XeGTAO does with its falloff.
 const int kGtaoSteps = 4;
@@ -46,18 +46,18 @@ vec4 shadeGtao(ivec2 px) {
     vec3 p = viewFromDepth(uv, depth);
     vec3 n = normalize(mat3(u.view) * texelFetch(tNormals, px, 0).xyz);
     vec3 v = normalize(-p);
-    float radius = u.ssaoParams.x;
+    float radius = u.ssaoRadius;
     // The radius in pixels at this depth (proj[1][1] = cot(fov / 2)).
     float radiusPx = radius / max(-p.z, 1e-4) * u.proj[1][1] * 0.5 * u.viewport.y;
     if (radiusPx < 1.0) return vec4(1.0);
     radiusPx = min(radiusPx, 0.25 * u.viewport.y);
-    int slices = max(int(u.ssaoParams.y) / (2 * kGtaoSteps), 1);
+    int slices = max(int(u.ssaoSamples) / (2 * kGtaoSteps), 1);
     // Stratified over the 4x4 tile the blur averages: the 16 pixels of a tile take 16 evenly
     // spaced slice angles (a Bayer order spreads neighbours apart) and 16 step offsets, so the
     // blurred result integrates the directions evenly (random rotations cluster and bias it).
     const int kBayer[16] = int[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
     int cell = kBayer[(px.y % 4) * 4 + (px.x % 4)];
-    float baseAngle = kPi * (float(cell) + 0.5) / (16.0 * float(max(int(u.ssaoParams.y) / (2 * kGtaoSteps), 1)));
+    float baseAngle = kPi * (float(cell) + 0.5) / (16.0 * float(max(int(u.ssaoSamples) / (2 * kGtaoSteps), 1)));
     float jitter = (float((cell * 7) % 16) + 0.5) / 16.0;
     ivec2 size = ivec2(u.viewport.xy);
     float visibility = 0.0;
@@ -102,5 +102,5 @@ vec4 shadeGtao(ivec2 px) {
     return vec4(ao, ao, ao, 1.0);
 }
 
-vec4 shade(ivec2 px) { return u.postParams.w > 0.5 ? shadeGtao(px) : shadeCrytek(px); }
+vec4 shade(ivec2 px) { return u.ssaoMethod > 0.5 ? shadeGtao(px) : shadeCrytek(px); }
 BODHI_PASS_MAIN(shade)

@@ -1,7 +1,7 @@
 // Stage 9 (blurred), the SSAO blur: an n x n box (16 taps = 4x4 covering the noise tile) that
 // skips taps across depth discontinuities. Reads: raw SSAO (tInput), depth. Writes: SSAO.
 vec4 shade(ivec2 px) {
-    int taps = int(u.ssaoParams.z);
+    int taps = int(u.ssaoBlurTaps);
     float centre = texelFetch(tInput, px, 0).r;
     if (taps <= 1) return vec4(vec3(min(centre, 1.0)), 1.0);
     int side = int(floor(sqrt(float(taps)) + 0.5));

@@ -7,7 +7,7 @@ vec4 shade(ivec2 px) {
         float d = texelFetch(tDepth, px, 0).r;
         // Linear view depth over [near, far] on a log scale so both near and far detail show.
         float z = linearViewDepth(d);
-        c = vec3(isSky(d) ? 1.0 : clamp(log(z / u.clip.x) / log(u.clip.y / u.clip.x), 0.0, 1.0));
+        c = vec3(isSky(d) ? 1.0 : clamp(log(z / u.nearPlane) / log(u.farPlane / u.nearPlane), 0.0, 1.0));
         return vec4(c, 1.0);
     }
     // The moments map has its own (square) resolution: sample it by normalised coordinates.
@@ -19,7 +19,7 @@ vec4 shade(ivec2 px) {
     }
     if (uMode == kViewMomentsMean) return vec4(vec3(s.r), 1.0);
     if (uMode == kViewScalar) c = vec3(s.r);
-    else c = acesFilm(max(s.rgb, vec3(0.0)) * u.clip.z);
+    else c = acesFilm(max(s.rgb, vec3(0.0)) * u.exposure);
     return vec4(linearToSrgb(c.r), linearToSrgb(c.g), linearToSrgb(c.b), 1.0);
 }
 BODHI_PASS_MAIN(shade)

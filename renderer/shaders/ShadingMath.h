@@ -72,10 +72,10 @@ BODHI_FN vec4 shadowMomentsFromDepth(float d, float dx, float dy) {
     return vec4(d, d * d + 0.25f * (dx * dx + dy * dy), 0.0f, 0.0f);
 }
 
-// Sun visibility at normalised light depth t from filtered moments; params = u.shadowParams
-// (x min variance, y bleeding reduction).
-BODHI_FN float shadowVisibility(vec4 moments, float t, vec4 params) {
-    return chebyshevUpperBound(vec2(moments), t, params.x, params.y);
+// Sun visibility at normalised light depth t from filtered moments (the frame block's
+// minVariance and bleedReduction).
+BODHI_FN float shadowVisibility(vec4 moments, float t, float minVariance, float bleedReduction) {
+    return chebyshevUpperBound(vec2(moments), t, minVariance, bleedReduction);
 }
 
 // Cook-Torrance with Beckmann D, Schlick F and the Cook-Torrance geometric term, guarded as

@@ -3,6 +3,7 @@
 // or struct layout exists exactly once. Keep to vec4/mat4/ivec4 members: std140 then matches C++.
 #ifdef __cplusplus
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <glm/glm.hpp>
 namespace bodhi::gpu {
@@ -143,15 +144,20 @@ struct FrameUniforms {
     vec4 sunRadiance;    // rgb: colour * intensity (pre-exposed: linear, before exposure)
     vec4 sh[9];          // SH9 irradiance coefficients (rgb), convolution already folded in
     vec4 viewport;       // width, height, 1/width, 1/height
-    vec4 clip;           // near, far, exposure, sky intensity
-    vec4 shadowParams;   // min variance, bleed reduction, Poisson radius (uv), tap count
-    vec4 lightDepth;     // light-space linear depth: near, 1/(far-near), shadow texel size, unused
-    vec4 ssaoParams;     // radius (view units), sample count, blur taps, strength
-    vec4 postParams;     // edge blur on, parallax on, parallax scale, SSAO method (0 crytek, 1 gtao)
-    ivec4 lightInfo;     // point light count, tiles x, tiles y, max lights per tile
-    vec4 material;       // x: the scene has emissive or occlusion (the G-buffer's third target)
-    vec4 poisson[32];    // xy: Poisson disk taps in the unit disk
-    vec4 ssaoKernel[64]; // xyz: hemisphere samples (z up), |s| <= 1
+    // Scalars four to a 16-byte row (std140 packs consecutive scalars, as C++ does): each row
+    // is checked by a static_assert below.
+    float nearPlane, farPlane, exposure, skyIntensity;  // camera clip planes; exposure; sky gain
+    float minVariance, bleedReduction;   // VSM: variance floor, light-bleeding reduction
+    float poissonRadiusUv, poissonTaps;  // shadow filter radius (shadow-map uv), tap count
+    float lightNear, lightInvRange;      // light-space linear depth: near, 1 / (far - near)
+    float shadowTexel, lightDepthPad;    // shadow-map texel size in light units; unused
+    float ssaoRadius, ssaoSamples;       // view units (scene-scaled), sample count
+    float ssaoBlurTaps, ssaoStrength;
+    float edgeBlur, parallaxOn, parallaxScale, ssaoMethod;  // 0/1, 0/1, scale, 0 crytek 1 gtao
+    int pointLightCount, tilesX, tilesY, maxLightsPerTile;
+    vec4 material;        // x: the scene has emissive or occlusion (the G-buffer's third target)
+    vec4 poisson[32];     // xy: Poisson disk taps in the unit disk
+    vec4 ssaoKernel[64];  // xyz: hemisphere samples (z up), |s| <= 1
 };
 
 struct MaterialUniforms {
@@ -168,11 +174,11 @@ struct MaterialUniforms {
 
 // One compute-raster dispatch: whose view, into what size, and how depth is stored.
 struct RasterUniforms {
-    mat4 viewProj;   // world -> clip
+    mat4 viewProj;     // world -> clip
     mat4 invViewProj;  // clip -> world (the alpha test's pixel rays)
-    ivec4 target;    // width, height, triangle count of this dispatch, cull (0 none, 1 back faces)
-    ivec4 mode;      // x: kRaster* mode, y: first triangle id of this dispatch, z: alpha-tested
-    vec4 depthMap;   // stored depth = ndc z * x + y (window depth, or linear light depth)
+    ivec4 target;   // width, height, triangle count of this dispatch, cull (0 none, 1 back faces)
+    ivec4 mode;     // x: kRaster* mode, y: first triangle id of this dispatch, z: alpha-tested
+    vec4 depthMap;  // stored depth = ndc z * x + y (window depth, or linear light depth)
 };
 
 // std140 parameter block of the JPEG passes.

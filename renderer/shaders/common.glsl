@@ -47,7 +47,7 @@ vec3 viewFromDepth(vec2 uv, float depth) {
     return v.xyz / v.w;
 }
 
-float linearViewDepth(float depth) { return linearDepthFromWindow(depth, u.clip.x, u.clip.y); }
+float linearViewDepth(float depth) { return linearDepthFromWindow(depth, u.nearPlane, u.farPlane); }
 
 // NaN/Inf never leave a pass: one NaN would spread through every later kernel.
 vec3 scrub(vec3 c) {
@@ -85,4 +85,4 @@ vec4 gbufferEmissive(sampler2D emissive, ivec2 px) {
     return u.material.x > 0.5 ? texelFetch(emissive, px, 0) : vec4(0.0, 0.0, 0.0, 1.0);
 }
 
-vec3 skyRadiance(vec3 dir, float lod) { return textureLod(tSky, dir, lod).rgb * u.clip.w; }
+vec3 skyRadiance(vec3 dir, float lod) { return textureLod(tSky, dir, lod).rgb * u.skyIntensity; }

@@ -59,8 +59,10 @@ render::FrameSetup camera(glm::vec3 eye, glm::vec3 target, glm::vec3 up = {0, 1,
     u.sunDir = {0, 1, 0, 0};
     u.sunRadiance = {0, 0, 0, 0};
     u.viewport = {12, 12, 1.0f / 12, 1.0f / 12};
-    u.clip = {0.1f, 100.0f, 1.0f, 1.0f};
-    u.postParams = {0, 0, 0, 0};
+    u.nearPlane = 0.1f;
+    u.farPlane = 100.0f;
+    u.exposure = 1.0f;
+    u.skyIntensity = 1.0f;
     return fs;
 }
 

@@ -128,7 +128,7 @@ TEST(FrameSetup, LightProjectionContainsTheWholeScene) {
         glm::vec4 c = fs.uniforms.lightViewProj * glm::vec4(p, 1);
         EXPECT_LE(std::abs(c.x / c.w), 1.0f);
         EXPECT_LE(std::abs(c.y / c.w), 1.0f);
-        float t = (-(fs.uniforms.lightView * glm::vec4(p, 1)).z - fs.uniforms.lightDepth.x) * fs.uniforms.lightDepth.y;
+        float t = (-(fs.uniforms.lightView * glm::vec4(p, 1)).z - fs.uniforms.lightNear) * fs.uniforms.lightInvRange;
         EXPECT_GE(t, 0.0f);
         EXPECT_LE(t, 1.0f);
     }
@@ -143,7 +143,7 @@ TEST(FrameSetup, PointLightCountIsAParameter) {
         d.pointLights.count = n;
         auto fs = render::makeFrameSetup(d, b, b, {}, 1024);
         EXPECT_EQ(int(fs.lights.size()), n);
-        EXPECT_EQ(fs.uniforms.lightInfo.x, n);
+        EXPECT_EQ(fs.uniforms.pointLightCount, n);
     }
 }
 
