@@ -52,10 +52,10 @@ AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& a
         if (r->knob != "default" && std::find(knobs.begin(), knobs.end(), r->knob) == knobs.end())
             knobs.push_back(r->knob);
     for (const auto& knob : knobs) {
-        if (knob == "ssaoRadius") {
+        if (knob == "ssao_radius") {
             // The radius defines what the AO looks like (its truth changes with it), so auto
             // does not trade it for speed.
-            c.notes.push_back("ssaoRadius: kept (it sets the look, not the accuracy)");
+            c.notes.push_back("ssao_radius: kept (it sets the look, not the accuracy)");
             continue;
         }
         const SweepRow* best = nullptr;
@@ -115,17 +115,17 @@ double finiteOr0(double v) {
     return std::isfinite(v) ? v : 0.0;
 }
 const Term kTerms[] = {
-    {"shadowMae", [](const TermErrors& e) { return e.shadowMae; },
+    {"shadow_mae", [](const TermErrors& e) { return e.shadowMae; },
      [](const ErrorTarget& t) { return upper(t.shadowMae); }},
-    {"shadowDarkButLit", [](const TermErrors& e) { return e.shadowDarkButLit; },
+    {"shadow_dark_but_lit", [](const TermErrors& e) { return e.shadowDarkButLit; },
      [](const ErrorTarget& t) { return upper(t.shadowDarkButLit); }},
-    {"aoMae", [](const TermErrors& e) { return e.aoMae; },
+    {"ao_mae", [](const TermErrors& e) { return e.aoMae; },
      [](const ErrorTarget& t) { return upper(t.aoMae); }},
-    {"diffuseRelMae", [](const TermErrors& e) { return finiteOr0(e.diffuseRelMae); },
+    {"diffuse_rel_mae", [](const TermErrors& e) { return finiteOr0(e.diffuseRelMae); },
      [](const ErrorTarget& t) { return upper(t.diffuseRelMae); }},
-    {"finalPsnr", [](const TermErrors& e) { return -e.finalPsnr; },
+    {"final_psnr", [](const TermErrors& e) { return -e.finalPsnr; },
      [](const ErrorTarget& t) { return lower(t.finalMinPsnr); }},
-    {"finalSsim", [](const TermErrors& e) { return -e.finalSsim; },
+    {"final_ssim", [](const TermErrors& e) { return -e.finalSsim; },
      [](const ErrorTarget& t) { return lower(t.finalMinSsim); }},
 };
 }  // namespace

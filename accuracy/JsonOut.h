@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "accuracy/Evaluation.h"
+#include "protocol/Json.h"
 
 namespace bodhi::accuracy {
 
@@ -13,25 +14,25 @@ inline nlohmann::json finiteOrNull(double v) {
     return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
 }
 
-inline nlohmann::json toJson(const protocol::Quality& q) {
-    return {{"shadowMapSize", q.shadowMapSize},
-            {"poissonTaps", q.poissonTaps},
-            {"bleedReduction", q.bleedReduction},
-            {"ssaoSamples", q.ssaoSamples},
-            {"ssaoRadius", q.ssaoRadius},
-            {"ssaoBlurTaps", q.ssaoBlurTaps},
-            {"ssaoMethod", protocol::kSsaoMethodNames[int(q.ssaoMethod)]}};
+/// The settings of a sweep row or an auto choice, merged into `j`: the knobs, the JPEG quality
+/// and the resolution scale under their wire names.
+inline nlohmann::json withSettings(nlohmann::json j, const protocol::Quality& q, int jpegQuality,
+                                   double resolutionScale) {
+    j["quality"] = protocol::qualityToJson(q);
+    j["jpeg_quality"] = jpegQuality;
+    j["resolution_scale"] = resolutionScale;
+    return j;
 }
 
 inline nlohmann::json toJson(const TermErrors& e) {
-    return {{"shadowMae", e.shadowMae},
-            {"shadowLitButDark", e.shadowLitButDark},
-            {"shadowDarkButLit", e.shadowDarkButLit},
-            {"aoMae", e.aoMae},
-            {"aoRmse", e.aoRmse},
-            {"diffuseRelMae", finiteOrNull(e.diffuseRelMae)},
-            {"finalPsnr", finiteOrNull(e.finalPsnr)},
-            {"finalSsim", e.finalSsim}};
+    return {{"shadow_mae", e.shadowMae},
+            {"shadow_lit_but_dark", e.shadowLitButDark},
+            {"shadow_dark_but_lit", e.shadowDarkButLit},
+            {"ao_mae", e.aoMae},
+            {"ao_rmse", e.aoRmse},
+            {"diffuse_rel_mae", finiteOrNull(e.diffuseRelMae)},
+            {"final_psnr", finiteOrNull(e.finalPsnr)},
+            {"final_ssim", e.finalSsim}};
 }
 
 }  // namespace bodhi::accuracy

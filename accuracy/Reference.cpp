@@ -138,24 +138,26 @@ bool RayScene::occluded(glm::vec3 origin, glm::vec3 dir, float tFar) const {
     return ray.tfar < 0.0f;  // Embree marks an occluded ray with tfar = -inf
 }
 
-float RayScene::hitDistance(glm::vec3 origin, glm::vec3 dir, float tFar) const {
+namespace {
+RTCRayHit closestHit(RTCScene scene, glm::vec3 origin, glm::vec3 dir, float tFar) {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRayHit rh{};
     rh.ray = makeRay(origin, dir, tFar);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(mImpl->scene, &ctx, &rh);
+    rtcIntersect1(scene, &ctx, &rh);
+    return rh;
+}
+}  // namespace
+
+float RayScene::hitDistance(glm::vec3 origin, glm::vec3 dir, float tFar) const {
+    const RTCRayHit rh = closestHit(mImpl->scene, origin, dir, tFar);
     return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? std::numeric_limits<float>::infinity()
                                                     : rh.ray.tfar;
 }
 
 bool RayScene::intersect(glm::vec3 origin, glm::vec3 dir, float tFar, Hit& hit) const {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    RTCRayHit rh{};
-    rh.ray = makeRay(origin, dir, tFar);
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(mImpl->scene, &ctx, &rh);
+    const RTCRayHit rh = closestHit(mImpl->scene, origin, dir, tFar);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
     hit.t = rh.ray.tfar;
     hit.triangle = rh.hit.primID;

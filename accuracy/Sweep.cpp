@@ -13,6 +13,8 @@
 
 #include "accuracy/JsonOut.h"
 #include "codec/ImageCodec.h"
+#include "protocol/Json.h"
+#include "protocol/Knobs.h"
 
 namespace bodhi::accuracy {
 namespace {
@@ -31,59 +33,46 @@ double frameGpuMs(const protocol::FrameImage& f) {
 
 }  // namespace
 
+// The swept knobs: those of protocol::kQualityKnobs with sweep values, then the two that are
+// not quality knobs.
+constexpr std::array<double, 5> kJpegSweep{40, 60, 75, 85, 95};
+constexpr std::array<double, 3> kScaleSweep{0.5, 0.75, 1.0};
+
 void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpeg, double& scale) {
-    if (knob == "shadowMapSize")
-        q.shadowMapSize = int(v);
-    else if (knob == "poissonTaps")
-        q.poissonTaps = int(v);
-    else if (knob == "bleedReduction")
-        q.bleedReduction = float(v);
-    else if (knob == "ssaoSamples")
-        q.ssaoSamples = int(v);
-    else if (knob == "ssaoRadius")
-        q.ssaoRadius = float(v);
-    else if (knob == "ssaoBlurTaps")
-        q.ssaoBlurTaps = int(v);
-    else if (knob == "ssaoMethod")
-        q.ssaoMethod = protocol::SsaoMethod(int(v));
-    else if (knob == "jpegQuality")
+    if (const auto* k = protocol::findKnob(knob); k && !k->sweep.empty())
+        k->set(q, v);
+    else if (knob == "jpeg_quality")
         jpeg = int(v);
-    else if (knob == "resolutionScale")
+    else if (knob == "resolution_scale")
         scale = v;
     else if (knob != "default")
         throw std::invalid_argument("unknown knob " + knob);
 }
 
 double knobValue(const std::string& knob, const protocol::Quality& q, int jpeg, double scale) {
-    if (knob == "shadowMapSize") return q.shadowMapSize;
-    if (knob == "poissonTaps") return q.poissonTaps;
-    if (knob == "bleedReduction") return double(float(q.bleedReduction));
-    if (knob == "ssaoSamples") return q.ssaoSamples;
-    if (knob == "ssaoRadius") return double(float(q.ssaoRadius));
-    if (knob == "ssaoBlurTaps") return q.ssaoBlurTaps;
-    if (knob == "ssaoMethod") return int(q.ssaoMethod);
-    if (knob == "jpegQuality") return jpeg;
-    if (knob == "resolutionScale") return scale;
+    if (const auto* k = protocol::findKnob(knob)) return k->get(q);
+    if (knob == "jpeg_quality") return jpeg;
+    if (knob == "resolution_scale") return scale;
     return 0.0;
 }
 
 const std::vector<std::string>& knobNames() {
-    static const std::vector<std::string> names = {
-        "shadowMapSize", "poissonTaps", "bleedReduction", "ssaoSamples",    "ssaoRadius",
-        "ssaoBlurTaps",  "ssaoMethod",  "jpegQuality",    "resolutionScale"};
+    static const std::vector<std::string> names = [] {
+        std::vector<std::string> n;
+        for (const auto& k : protocol::kQualityKnobs)
+            if (!k.sweep.empty()) n.emplace_back(k.wire);
+        n.emplace_back("jpeg_quality");
+        n.emplace_back("resolution_scale");
+        return n;
+    }();
     return names;
 }
 
 std::vector<double> knobValues(const std::string& knob) {
-    if (knob == "shadowMapSize") return {256, 512, 1024, 2048, 4096};
-    if (knob == "poissonTaps") return {1, 4, 8, 12, 16, 24, 32};
-    if (knob == "bleedReduction") return {0.0, 0.1, 0.2, 0.3, 0.5, 0.7};
-    if (knob == "ssaoSamples") return {4, 8, 10, 16, 32, 64};
-    if (knob == "ssaoRadius") return {0.15, 0.25, 0.35, 0.5, 0.75};
-    if (knob == "ssaoBlurTaps") return {0, 4, 9, 16, 25};
-    if (knob == "ssaoMethod") return {0, 1};  // its index in protocol::kSsaoMethodNames
-    if (knob == "jpegQuality") return {40, 60, 75, 85, 95};
-    if (knob == "resolutionScale") return {0.5, 0.75, 1.0};
+    if (const auto* k = protocol::findKnob(knob); k && !k->sweep.empty())
+        return {k->sweep.begin(), k->sweep.end()};
+    if (knob == "jpeg_quality") return {kJpegSweep.begin(), kJpegSweep.end()};
+    if (knob == "resolution_scale") return {kScaleSweep.begin(), kScaleSweep.end()};
     throw std::invalid_argument("unknown knob " + knob);
 }
 
@@ -146,7 +135,7 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         row.costMs = o.costFromCpu ? row.cpuMs : row.gpuMs;
         row.errors = ev.score(frame, row.quality.ssaoRadius);
         // JPEG is CPU work after readback: its cost is the encoder's wall time.
-        if (knob == "jpegQuality") row.costMs += scoreJpeg(ev, frame, row.jpegQuality, row.errors);
+        if (knob == "jpeg_quality") row.costMs += scoreJpeg(ev, frame, row.jpegQuality, row.errors);
         rows.push_back(row);
         if (o.progress) {
             double el =
@@ -168,34 +157,79 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
 }
 
 namespace {
-const char* kCsvHeader =
-    "scene,knob,value,shadowMapSize,poissonTaps,bleedReduction,ssaoSamples,ssaoRadius,"
-    "ssaoBlurTaps,jpegQuality,resolutionScale,gpuMs,cpuMs,costMs,shadowMae,shadowLitButDark,"
-    "shadowDarkButLit,aoMae,aoRmse,diffuseRelMae,finalPsnr,finalSsim,ssaoMethod";
+// CSV columns: scene, knob, value, every swept setting (knobNames(), wire names; enums by name),
+// then the costs and errors.
+constexpr std::array<std::string_view, 11> kResultColumns{"gpu_ms",
+                                                          "cpu_ms",
+                                                          "cost_ms",
+                                                          "shadow_mae",
+                                                          "shadow_lit_but_dark",
+                                                          "shadow_dark_but_lit",
+                                                          "ao_mae",
+                                                          "ao_rmse",
+                                                          "diffuse_rel_mae",
+                                                          "final_psnr",
+                                                          "final_ssim"};
+
+std::string csvHeader() {
+    std::string h = "scene,knob,value";
+    for (const auto& k : knobNames()) h += "," + k;
+    for (auto c : kResultColumns) h += "," + std::string(c);
+    return h;
 }
+
+std::string fmt(const char* f, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+}
+
+// A setting's cell: enums by name, numbers %g.
+std::string settingCell(const std::string& knob, const SweepRow& r) {
+    const auto* k = protocol::findKnob(knob);
+    if (k && k->kind() == protocol::QualityKnob::Kind::Enum)
+        return std::string(k->name(int(k->get(r.quality))));
+    return fmt("%g", knobValue(knob, r.quality, r.jpegQuality, r.resolutionScale));
+}
+
+double settingValue(const std::string& knob, const std::string& cell) {
+    const auto* k = protocol::findKnob(knob);
+    if (k && k->kind() == protocol::QualityKnob::Kind::Enum) {
+        int i = protocol::enumIndex(k->names, cell);
+        if (i < 0) throw std::invalid_argument(cell);
+        return i;
+    }
+    return std::stod(cell);
+}
+
+std::array<double*, 11> resultFields(SweepRow& r) {
+    auto& e = r.errors;
+    return {&r.gpuMs,
+            &r.cpuMs,
+            &r.costMs,
+            &e.shadowMae,
+            &e.shadowLitButDark,
+            &e.shadowDarkButLit,
+            &e.aoMae,
+            &e.aoRmse,
+            &e.diffuseRelMae,
+            &e.finalPsnr,
+            &e.finalSsim};
+}
+}  // namespace
 
 void writeCsv(const std::string& path, const std::vector<SweepRow>& rows) {
     std::ofstream out(path);
     if (!out) throw std::runtime_error("cannot write " + path);
-    out << kCsvHeader << "\n";
-    char buf[512];
-    for (const auto& r : rows) {
-        const auto& q = r.quality;
-        const auto& e = r.errors;
+    out << csvHeader() << "\n";
+    for (auto r : rows) {
+        out << r.scene << ',' << r.knob << ',' << fmt("%g", r.value);
+        for (const auto& k : knobNames()) out << ',' << settingCell(k, r);
+        std::size_t i = 0;
         // A term that does not apply (diffuse of a scaled frame) is left empty, never "nan".
-        char diffuse[32] = "";
-        if (std::isfinite(e.diffuseRelMae))
-            std::snprintf(diffuse, sizeof diffuse, "%.6f", e.diffuseRelMae);
-        std::snprintf(buf, sizeof buf,
-                      "%s,%s,%g,%d,%d,%g,%d,%g,%d,%d,%g,%.3f,%.3f,%.3f,%.6f,%.6f,%.6f,%.6f,%.6f,%s,"
-                      "%.3f,%.6f,%s\n",
-                      r.scene.c_str(), r.knob.c_str(), r.value, q.shadowMapSize, q.poissonTaps,
-                      q.bleedReduction, q.ssaoSamples, q.ssaoRadius, q.ssaoBlurTaps, r.jpegQuality,
-                      r.resolutionScale, r.gpuMs, r.cpuMs, r.costMs, e.shadowMae,
-                      e.shadowLitButDark, e.shadowDarkButLit, e.aoMae, e.aoRmse, diffuse,
-                      e.finalPsnr, e.finalSsim,
-                      std::string(protocol::kSsaoMethodNames[int(q.ssaoMethod)]).c_str());
-        out << buf;
+        for (double* v : resultFields(r))
+            out << ',' << (std::isfinite(*v) ? fmt(i++ < 3 ? "%.3f" : "%.6f", *v) : (++i, ""));
+        out << "\n";
     }
 }
 
@@ -204,41 +238,31 @@ std::vector<SweepRow> readCsv(const std::string& path) {
     if (!in) throw std::runtime_error("cannot read " + path);
     std::string line;
     std::getline(in, line);
-    if (line != kCsvHeader) throw std::runtime_error(path + ": not a bodhi quality CSV");
+    if (line != csvHeader()) throw std::runtime_error(path + ": not a bodhi quality CSV");
+    const auto& knobs = knobNames();
     std::vector<SweepRow> rows;
     while (std::getline(in, line)) {
         if (line.empty()) continue;
         std::vector<std::string> f;
         std::stringstream ss(line);
         for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
-        if (f.size() != 23) throw std::runtime_error(path + ": bad row '" + line + "'");
+        if (f.size() != 3 + knobs.size() + kResultColumns.size())
+            throw std::runtime_error(path + ": bad row '" + line + "'");
         SweepRow r;
         r.scene = f[0];
         r.knob = f[1];
-        r.value = std::stod(f[2]);
-        r.quality.shadowMapSize = std::stoi(f[3]);
-        r.quality.poissonTaps = std::stoi(f[4]);
-        r.quality.bleedReduction = std::stof(f[5]);
-        r.quality.ssaoSamples = std::stoi(f[6]);
-        r.quality.ssaoRadius = std::stof(f[7]);
-        r.quality.ssaoBlurTaps = std::stoi(f[8]);
-        r.jpegQuality = std::stoi(f[9]);
-        r.resolutionScale = std::stod(f[10]);
-        r.gpuMs = std::stod(f[11]);
-        r.cpuMs = std::stod(f[12]);
-        r.costMs = std::stod(f[13]);
-        auto& e = r.errors;
-        e.shadowMae = std::stod(f[14]);
-        e.shadowLitButDark = std::stod(f[15]);
-        e.shadowDarkButLit = std::stod(f[16]);
-        e.aoMae = std::stod(f[17]);
-        e.aoRmse = std::stod(f[18]);
-        e.diffuseRelMae = f[19].empty() || f[19] == "nan" ? std::nan("") : std::stod(f[19]);
-        e.finalPsnr = std::stod(f[20]);
-        e.finalSsim = std::stod(f[21]);
-        int method = protocol::enumIndex(protocol::kSsaoMethodNames, f[22]);
-        if (method < 0) throw std::runtime_error(path + ": bad row '" + line + "'");
-        r.quality.ssaoMethod = protocol::SsaoMethod(method);
+        try {
+            r.value = std::stod(f[2]);
+            std::size_t c = 3;
+            for (const auto& k : knobs)
+                applyKnob(k, settingValue(k, f[c++]), r.quality, r.jpegQuality, r.resolutionScale);
+            for (double* v : resultFields(r)) {
+                const std::string& cell = f[c++];
+                *v = cell.empty() || cell == "nan" ? std::nan("") : std::stod(cell);
+            }
+        } catch (const std::invalid_argument&) {
+            throw std::runtime_error(path + ": bad row '" + line + "'");
+        }
         rows.push_back(r);
     }
     return rows;
@@ -247,16 +271,14 @@ std::vector<SweepRow> readCsv(const std::string& path) {
 void writeJson(const std::string& path, const std::vector<SweepRow>& rows) {
     nlohmann::json arr = nlohmann::json::array();
     for (const auto& r : rows)
-        arr.push_back({{"scene", r.scene},
-                       {"knob", r.knob},
-                       {"value", r.value},
-                       {"quality", toJson(r.quality)},
-                       {"jpegQuality", r.jpegQuality},
-                       {"resolutionScale", r.resolutionScale},
-                       {"gpuMs", r.gpuMs},
-                       {"cpuMs", r.cpuMs},
-                       {"costMs", r.costMs},
-                       {"errors", toJson(r.errors)}});
+        arr.push_back(withSettings({{"scene", r.scene},
+                                    {"knob", r.knob},
+                                    {"value", r.value},
+                                    {"gpu_ms", r.gpuMs},
+                                    {"cpu_ms", r.cpuMs},
+                                    {"cost_ms", r.costMs},
+                                    {"errors", toJson(r.errors)}},
+                                   r.quality, r.jpegQuality, r.resolutionScale));
     std::ofstream out(path);
     if (!out) throw std::runtime_error("cannot write " + path);
     out << arr.dump(2) << "\n";

@@ -10,7 +10,7 @@ namespace bodhi::accuracy {
 
 struct SweepRow {
     std::string scene;
-    std::string knob;  ///< "default", "shadowMapSize", ..., "jpegQuality", "resolutionScale"
+    std::string knob;  ///< "default", "shadow_map_size", ..., "jpeg_quality", "resolution_scale"
     double value = 0;
     protocol::Quality quality;
     int jpegQuality = 85;

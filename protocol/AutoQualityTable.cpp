@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "protocol/Json.h"
+#include "protocol/Knobs.h"
 #include "protocol/Paths.h"
 
 #ifndef BODHI_DEFAULT_AUTO_QUALITY
@@ -39,61 +40,6 @@ bool boolOf(const json& v, const std::string& what) {
     return v.get<bool>();
 }
 
-template <std::size_t N>
-int enumOf(const json& v, const std::string& what, const std::array<std::string_view, N>& names) {
-    int i = v.is_string() ? enumIndex(names, v.get<std::string>()) : -1;
-    if (i < 0) bad(what + " must name one of its values (" + std::string(names[0]) + ", ...)");
-    return i;
-}
-
-// The accuracy files' camelCase knob names (accuracy/JsonOut.h) onto a Quality.
-Quality readQuality(const json& j, const std::string& what) {
-    if (!j.is_object()) bad(what + " must be an object");
-    Quality q;
-    for (const auto& [k, v] : j.items()) {
-        const std::string w = what + "." + k;
-        if (k == "shadowMapSize")
-            q.shadowMapSize = intOf(v, w);
-        else if (k == "poissonTaps")
-            q.poissonTaps = intOf(v, w);
-        else if (k == "poissonRadius")
-            q.poissonRadius = floatOf(v, w);
-        else if (k == "bleedReduction")
-            q.bleedReduction = floatOf(v, w);
-        else if (k == "minVariance")
-            q.minVariance = floatOf(v, w);
-        else if (k == "ssaoSamples")
-            q.ssaoSamples = intOf(v, w);
-        else if (k == "ssaoRadius")
-            q.ssaoRadius = floatOf(v, w);
-        else if (k == "ssaoBlurTaps")
-            q.ssaoBlurTaps = intOf(v, w);
-        else if (k == "edgeBlur")
-            q.edgeBlur = boolOf(v, w);
-        else if (k == "parallax")
-            q.parallax = boolOf(v, w);
-        else if (k == "parallaxScale")
-            q.parallaxScale = floatOf(v, w);
-        else if (k == "computePasses")
-            q.computePasses = boolOf(v, w);
-        else if (k == "lodPixels")
-            q.lodPixels = floatOf(v, w);
-        else if (k == "raster") {
-            if (!v.is_string()) bad(w + ": must be a string");
-            std::string s = v.get<std::string>();
-            if (s == "compute") q.raster = Raster::Compute;
-            else if (s == "hardware") q.raster = Raster::Hardware;
-            else if (s == "auto") q.raster = Raster::Auto;
-            else bad(w + ": must be auto, compute or hardware");
-        }
-        else if (k == "ssaoMethod")
-            q.ssaoMethod = static_cast<SsaoMethod>(enumOf(v, w, kSsaoMethodNames));
-        else
-            bad(w + ": unknown knob");
-    }
-    return q;
-}
-
 AutoQualityEntry readEntry(const json& j, const std::string& what) {
     if (!j.is_object()) bad(what + " must be an object");
     AutoQualityEntry e;
@@ -103,12 +49,19 @@ AutoQualityEntry readEntry(const json& j, const std::string& what) {
     if (auto t = j.find("target"); t != j.end() && t->is_string()) e.target = t->get<std::string>();
     auto q = j.find("quality");
     if (q == j.end()) bad(what + ".quality is missing");
-    e.quality = readQuality(*q, what + ".quality");
-    if (auto v = j.find("jpegQuality"); v != j.end())
-        e.jpegQuality = intOf(*v, what + ".jpegQuality");
-    if (auto v = j.find("resolutionScale"); v != j.end())
-        e.resolutionScale = floatOf(*v, what + ".resolutionScale");
-    if (auto v = j.find("metAll"); v != j.end()) e.metAll = boolOf(*v, what + ".metAll");
+    try {
+        e.quality = qualityFromJson(*q);
+    } catch (const ValidationError& v) {
+        bad(what + ": " + v.field + " " + v.what());
+    }
+    // Files from before the knob table spelled these in camelCase: refuse rather than ignore.
+    for (const char* old : {"jpegQuality", "resolutionScale", "metAll"})
+        if (j.contains(old)) bad(what + "." + old + ": renamed to its snake_case form");
+    if (auto v = j.find("jpeg_quality"); v != j.end())
+        e.jpegQuality = intOf(*v, what + ".jpeg_quality");
+    if (auto v = j.find("resolution_scale"); v != j.end())
+        e.resolutionScale = floatOf(*v, what + ".resolution_scale");
+    if (auto v = j.find("met_all"); v != j.end()) e.metAll = boolOf(*v, what + ".met_all");
     // The same ranges as any client's desc: a table cannot smuggle in what a request may not.
     FrameDesc probe;
     probe.scene = e.scene;
@@ -120,12 +73,6 @@ AutoQualityEntry readEntry(const json& j, const std::string& what) {
         bad(what + ": " + v.field + " " + v.what());
     }
     return e;
-}
-
-std::string num(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
 }
 
 }  // namespace
@@ -203,14 +150,13 @@ std::string defaultAutoQualityPath() {
 }
 
 std::string describeQuality(const FrameDesc& d) {
-    const Quality& q = d.quality;
-    return "shadow_map_size=" + std::to_string(q.shadowMapSize) +
-           ",poisson_taps=" + std::to_string(q.poissonTaps) +
-           ",bleed_reduction=" + num(q.bleedReduction) +
-           ",ssao_samples=" + std::to_string(q.ssaoSamples) + ",ssao_radius=" + num(q.ssaoRadius) +
-           ",ssao_blur_taps=" + std::to_string(q.ssaoBlurTaps) +
-           ",ssao_method=" + std::string(kSsaoMethodNames[int(q.ssaoMethod)]) +
-           ",jpeg_quality=" + std::to_string(d.jpegQuality);
+    // The knobs quality=auto chooses (those `bodhi quality` sweeps), then the JPEG quality.
+    std::string s;
+    for (const auto& k : kQualityKnobs) {
+        if (k.sweep.empty()) continue;
+        s += std::string(k.wire) + "=" + knobText(k, d.quality) + ",";
+    }
+    return s + "jpeg_quality=" + std::to_string(d.jpegQuality);
 }
 
 }  // namespace bodhi::protocol

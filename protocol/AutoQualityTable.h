@@ -5,11 +5,11 @@
 // it.
 //
 // The file is an array of choices (or one choice object), each
-//   {"scene": "default", "target": "asked", "quality": {"shadowMapSize": 1024, ...},
-//    "jpegQuality": 95, "resolutionScale": 1.0, "metAll": true, ...}
+//   {"scene": "default", "target": "asked", "quality": {"shadow_map_size": 1024, ...},
+//    "jpeg_quality": 95, "resolution_scale": 1.0, "met_all": true, ...}
 // (other keys are ignored). Per scene the entry whose target is "asked" (the documented default
 // ErrorTarget of accuracy/AutoQuality.h) is used, else the scene's first entry. Knobs the entry
-// does not name keep FrameDesc.h's defaults. resolutionScale is reported but not applied: the
+// does not name keep FrameDesc.h's defaults. resolution_scale is reported but not applied: the
 // caller asked for a size and gets it (the shipped choices are all 1.0).
 #include <stdexcept>
 #include <string>
@@ -73,9 +73,8 @@ private:
 /// The compiled-in table: ${CMAKE_SOURCE_DIR}/accuracy/auto_default.json.
 std::string defaultAutoQualityPath();
 
-/// The applied settings in one line for a header or a log, e.g.
-/// "shadow_map_size=1024,poisson_taps=16,bleed_reduction=0.1,ssao_samples=8,ssao_blur_taps=4,
-/// jpeg_quality=95".
+/// The applied settings in one line for a header or a log: each swept knob (kQualityKnobs) as
+/// wire_name=value, then jpeg_quality.
 std::string describeQuality(const FrameDesc& desc);
 
 }  // namespace bodhi::protocol

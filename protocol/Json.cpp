@@ -1,5 +1,7 @@
 #include "protocol/Json.h"
 
+#include "protocol/Knobs.h"
+
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -89,21 +91,6 @@ Stage readStage(const json& j, std::string_view path) {
     return *s;
 }
 
-ImageFormat readFormat(const json& j, std::string_view path) {
-    const std::string s = readString(j, path);
-    if (s == "jpeg" || s == "jpg") return ImageFormat::Jpeg;
-    if (s == "png") return ImageFormat::Png;
-    if (s == "exr") return ImageFormat::Exr;
-    fail(path, "must be one of jpeg, png, exr");
-}
-
-Raster readRaster(const json& j, std::string_view path) {
-    const std::string s = readString(j, path);
-    for (Raster r : {Raster::Auto, Raster::Compute, Raster::Hardware})
-        if (s == rasterName(r)) return r;
-    fail(path, "must be one of auto, compute, hardware");
-}
-
 template <class E, std::size_t N>
 E readEnum(const json& j, std::string_view path, const std::array<std::string_view, N>& names) {
     const std::string s = readString(j, path);
@@ -116,6 +103,11 @@ E readEnum(const json& j, std::string_view path, const std::array<std::string_vi
     return static_cast<E>(i);
 }
 
+ImageFormat readFormat(const json& j, std::string_view path) {
+    if (j.is_string() && j.get<std::string>() == "jpg") return ImageFormat::Jpeg;
+    return readEnum<ImageFormat>(j, path, kImageFormatNames);
+}
+
 // Each helper: if `key` is present in object `j`, read it into `out`.
 template <class F>
 void field(const json& j, std::string_view path, std::string_view key, F&& read) {
@@ -123,73 +115,65 @@ void field(const json& j, std::string_view path, std::string_view key, F&& read)
     if (it != j.end()) read(*it, join(path, key));
 }
 
+// Reads `key` of object `j` into `out` when present (type checks only).
+void get(const json& j, std::string_view path, std::string_view key, float& out) {
+    field(j, path, key, [&](const json& v, const std::string& p) { out = readFloat(v, p); });
+}
+void get(const json& j, std::string_view path, std::string_view key, int& out) {
+    field(j, path, key, [&](const json& v, const std::string& p) { out = readInt(v, p); });
+}
+void get(const json& j, std::string_view path, std::string_view key, Vec3& out) {
+    field(j, path, key, [&](const json& v, const std::string& p) { out = readVec3(v, p); });
+}
+
 void readCamera(const json& j, const std::string& path, Camera& c) {
     requireObject(j, path);
     checkKeys(j, path, {"eye", "target", "up", "fov_deg", "near", "far"});
-    field(j, path, "eye", [&](const json& v, const std::string& p) { c.eye = readVec3(v, p); });
-    field(j, path, "target",
-          [&](const json& v, const std::string& p) { c.target = readVec3(v, p); });
-    field(j, path, "up", [&](const json& v, const std::string& p) { c.up = readVec3(v, p); });
-    field(j, path, "fov_deg",
-          [&](const json& v, const std::string& p) { c.fovDeg = readFloat(v, p); });
-    field(j, path, "near",
-          [&](const json& v, const std::string& p) { c.nearPlane = readFloat(v, p); });
-    field(j, path, "far",
-          [&](const json& v, const std::string& p) { c.farPlane = readFloat(v, p); });
+    get(j, path, "eye", c.eye), get(j, path, "target", c.target), get(j, path, "up", c.up);
+    get(j, path, "fov_deg", c.fovDeg), get(j, path, "near", c.nearPlane);
+    get(j, path, "far", c.farPlane);
 }
 
 void readLight(const json& j, const std::string& path, DirectionalLight& l) {
     requireObject(j, path);
     checkKeys(j, path, {"direction", "color", "intensity"});
-    field(j, path, "direction",
-          [&](const json& v, const std::string& p) { l.direction = readVec3(v, p); });
-    field(j, path, "color", [&](const json& v, const std::string& p) { l.color = readVec3(v, p); });
-    field(j, path, "intensity",
-          [&](const json& v, const std::string& p) { l.intensity = readFloat(v, p); });
+    get(j, path, "direction", l.direction), get(j, path, "color", l.color);
+    get(j, path, "intensity", l.intensity);
 }
 
 void readPointLights(const json& j, const std::string& path, PointLights& l) {
     requireObject(j, path);
     checkKeys(j, path, {"count", "intensity", "radius"});
-    field(j, path, "count", [&](const json& v, const std::string& p) { l.count = readInt(v, p); });
-    field(j, path, "intensity",
-          [&](const json& v, const std::string& p) { l.intensity = readFloat(v, p); });
-    field(j, path, "radius",
-          [&](const json& v, const std::string& p) { l.radius = readFloat(v, p); });
+    get(j, path, "count", l.count), get(j, path, "intensity", l.intensity);
+    get(j, path, "radius", l.radius);
 }
 
+// The knobs by their wire names (kQualityKnobs); an unknown key is an error.
 void readQuality(const json& j, const std::string& path, Quality& q) {
     requireObject(j, path);
-    checkKeys(j, path,
-              {"shadow_map_size", "poisson_taps", "poisson_radius", "bleed_reduction",
-               "min_variance", "ssao_samples", "ssao_radius", "ssao_blur_taps", "edge_blur",
-               "parallax", "parallax_scale", "compute_passes", "raster", "lod_pixels", "ssao_method"});
-    auto i = [&](std::string_view key, int& out) {
-        field(j, path, key, [&](const json& v, const std::string& p) { out = readInt(v, p); });
-    };
-    auto f = [&](std::string_view key, float& out) {
-        field(j, path, key, [&](const json& v, const std::string& p) { out = readFloat(v, p); });
-    };
-    auto b = [&](std::string_view key, bool& out) {
-        field(j, path, key, [&](const json& v, const std::string& p) { out = readBool(v, p); });
-    };
-    i("shadow_map_size", q.shadowMapSize);
-    i("poisson_taps", q.poissonTaps);
-    f("poisson_radius", q.poissonRadius);
-    f("bleed_reduction", q.bleedReduction);
-    f("min_variance", q.minVariance);
-    i("ssao_samples", q.ssaoSamples);
-    f("ssao_radius", q.ssaoRadius);
-    i("ssao_blur_taps", q.ssaoBlurTaps);
-    b("edge_blur", q.edgeBlur);
-    b("parallax", q.parallax);
-    f("parallax_scale", q.parallaxScale);
-    f("lod_pixels", q.lodPixels);
-    b("compute_passes", q.computePasses);
-    field(j, path, "raster", [&](const json& v, const std::string& p) { q.raster = readRaster(v, p); });
-    field(j, path, "ssao_method", [&](const json& v, const std::string& p) {
-        q.ssaoMethod = readEnum<SsaoMethod>(v, p, kSsaoMethodNames);
-    });
+    for (const auto& [key, v] : j.items()) {
+        const std::string p = join(path, key);
+        const QualityKnob* k = findKnob(key);
+        if (!k) fail(p, "unknown field");
+        switch (k->kind()) {
+            case QualityKnob::Kind::Int:
+                k->set(q, readInt(v, p));
+                break;
+            case QualityKnob::Kind::Float:
+                k->set(q, readFloat(v, p));
+                break;
+            case QualityKnob::Kind::Bool:
+                k->set(q, readBool(v, p));
+                break;
+            case QualityKnob::Kind::Enum: {
+                const std::string s = readString(v, p);
+                int i = enumIndex(k->names, s);
+                if (i < 0) fail(p, "must be one of " + describeValues(*k));
+                k->set(q, i);
+                break;
+            }
+        }
+    }
 }
 
 // Reads every present field of `j` onto `d` (types only).
@@ -266,18 +250,22 @@ void range(const std::string& path, float v, float lo, float hi, bool loOpen = f
     }
 }
 
-void rangeInt(const std::string& path, int v, int lo, int hi) {
-    if (v < lo || v > hi)
-        fail(path,
-             "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+void check(const std::string& path, double v, const Range& r, bool integer) {
+    if (integer) {
+        if (!r.contains(v)) fail(path, "must be an integer in " + describe(r));
+        return;
+    }
+    range(path, float(v), float(r.lo), float(r.hi), r.loOpen, r.hiOpen);
 }
 
-// Positions farther than this lose all depth precision in float; reject rather than render noise.
-constexpr float kMaxCoordinate = 1e6f;
+// A field by its own path (kFieldRanges).
+void check(const FieldRange& f, double v) {
+    check(std::string(f.path), v, f.range, f.integer);
+}
 
-void vec3InBox(const std::string& path, const Vec3& v) {
+void vec3InBox(const std::string& path, const Vec3& v, const FieldRange& f = field::kCoordinate) {
     for (std::size_t i = 0; i < 3; ++i)
-        range(path + "[" + std::to_string(i) + "]", v[i], -kMaxCoordinate, kMaxCoordinate);
+        check(path + "[" + std::to_string(i) + "]", v[i], f.range, false);
 }
 
 double length2(const Vec3& v) {
@@ -308,8 +296,8 @@ std::uint64_t fnv1a(std::string_view s) {
 }  // namespace
 
 void validate(const FrameDesc& d) {
-    rangeInt("width", d.width, 16, kMaxImageSide);
-    rangeInt("height", d.height, 16, kMaxImageSide);
+    check(field::kWidth, d.width);
+    check(field::kHeight, d.height);
     if (d.stages.empty()) fail("stages", "must name at least one stage");
     if (d.stages.size() > kStageCount) fail("stages", "more entries than there are stages");
     for (std::size_t i = 0; i < d.stages.size(); ++i) {
@@ -326,9 +314,9 @@ void validate(const FrameDesc& d) {
         vec3InBox("camera.eye", c.eye);
         vec3InBox("camera.target", c.target);
         vec3InBox("camera.up", c.up);
-        range("camera.fov_deg", c.fovDeg, 1.0f, 170.0f, true, true);
-        range("camera.near", c.nearPlane, 0.0f, kMaxCoordinate, true);
-        range("camera.far", c.farPlane, 0.0f, kMaxCoordinate, true);
+        check(field::kFovDeg, c.fovDeg);
+        check(field::kNear, c.nearPlane);
+        check(field::kFar, c.farPlane);
         if (!(c.farPlane > c.nearPlane)) fail("camera.far", "must be greater than camera.near");
         const Vec3 dir{c.target[0] - c.eye[0], c.target[1] - c.eye[1], c.target[2] - c.eye[2]};
         if (length2(dir) < 1e-12) fail("camera.target", "must differ from camera.eye");
@@ -341,28 +329,24 @@ void validate(const FrameDesc& d) {
     }
     vec3InBox("light.direction", d.light.direction);
     if (length2(d.light.direction) < 1e-12) fail("light.direction", "must not be the zero vector");
-    for (std::size_t i = 0; i < 3; ++i)
-        range("light.color[" + std::to_string(i) + "]", d.light.color[i], 0.0f, 1000.0f);
-    range("light.intensity", d.light.intensity, 0.0f, 1000.0f);
-    rangeInt("point_lights.count", d.pointLights.count, 0, kMaxPointLights);
-    range("point_lights.intensity", d.pointLights.intensity, 0.0f, 1000.0f);
-    range("point_lights.radius", d.pointLights.radius, 0.0f, 1000.0f, true);
-    range("exposure", d.exposure, 0.0f, 1000.0f, true);
+    vec3InBox("light.color", d.light.color, field::kLightColor);
+    check(field::kLightIntensity, d.light.intensity);
+    check(field::kPointLightCount, d.pointLights.count);
+    check(field::kPointLightIntensity, d.pointLights.intensity);
+    check(field::kPointLightRadius, d.pointLights.radius);
+    check(field::kExposure, d.exposure);
     nameOk("sky", d.sky);
-    const Quality& q = d.quality;
-    rangeInt("quality.shadow_map_size", q.shadowMapSize, 64, 8192);
-    rangeInt("quality.poisson_taps", q.poissonTaps, 1, 32);
-    range("quality.poisson_radius", q.poissonRadius, 0.0f, 16.0f);
-    range("quality.bleed_reduction", q.bleedReduction, 0.0f, 0.99f);
-    range("quality.min_variance", q.minVariance, 0.0f, 0.01f);
-    rangeInt("quality.ssao_samples", q.ssaoSamples, 1, 64);
-    range("quality.ssao_radius", q.ssaoRadius, 0.0f, 10.0f, true);
-    rangeInt("quality.ssao_blur_taps", q.ssaoBlurTaps, 0, 64);
-    range("quality.parallax_scale", q.parallaxScale, 0.0f, 0.2f);
-    range("quality.lod_pixels", q.lodPixels, 0.0f, 64.0f);
+    for (const auto& k : kQualityKnobs) {
+        const double v = k.get(d.quality);
+        const std::string path = "quality." + std::string(k.wire);
+        if (k.kind() == QualityKnob::Kind::Enum && !k.range.contains(v))
+            fail(path, "must be one of " + describeValues(k));
+        if (k.kind() == QualityKnob::Kind::Int || k.kind() == QualityKnob::Kind::Float)
+            check(path, v, k.range, k.kind() == QualityKnob::Kind::Int);
+    }
     if (static_cast<int>(d.format) > static_cast<int>(ImageFormat::Exr))
         fail("format", "must be one of jpeg, png, exr");
-    rangeInt("jpeg_quality", d.jpegQuality, 1, 100);
+    check(field::kJpegQuality, d.jpegQuality);
 }
 
 nlohmann::json parseJson(std::string_view text) {
@@ -390,22 +374,15 @@ void applyPatch(FrameDesc& desc, const nlohmann::json& patch) {
     desc = std::move(next);
 }
 
+Quality qualityFromJson(const nlohmann::json& j, Quality base, const std::string& path) {
+    readQuality(j, path, base);
+    return base;
+}
+
 nlohmann::json qualityToJson(const Quality& q) {
-    return {{"shadow_map_size", q.shadowMapSize},
-            {"poisson_taps", q.poissonTaps},
-            {"poisson_radius", q.poissonRadius},
-            {"bleed_reduction", q.bleedReduction},
-            {"min_variance", q.minVariance},
-            {"ssao_samples", q.ssaoSamples},
-            {"ssao_radius", q.ssaoRadius},
-            {"ssao_blur_taps", q.ssaoBlurTaps},
-            {"edge_blur", q.edgeBlur},
-            {"parallax", q.parallax},
-            {"parallax_scale", q.parallaxScale},
-            {"compute_passes", q.computePasses},
-            {"raster", std::string(rasterName(q.raster))},
-            {"ssao_method", kSsaoMethodNames[int(q.ssaoMethod)]},
-            {"lod_pixels", q.lodPixels}};
+    json j = json::object();
+    for (const auto& k : kQualityKnobs) j[std::string(k.wire)] = knobToJson(k, q);
+    return j;
 }
 
 nlohmann::json toJson(const FrameDesc& d) {
@@ -452,36 +429,16 @@ std::string frameDescHashHex(const FrameDesc& desc) {
 }
 
 std::string_view rasterName(Raster r) {
-    switch (r) {
-        case Raster::Auto: return "auto";
-        case Raster::Compute: return "compute";
-        case Raster::Hardware: return "hardware";
-    }
-    return "auto";
+    return kRasterNames[std::size_t(r) < kRasterNames.size() ? std::size_t(r) : 0];
 }
 
 std::string_view formatName(ImageFormat f) {
-    switch (f) {
-        case ImageFormat::Jpeg:
-            return "jpeg";
-        case ImageFormat::Png:
-            return "png";
-        case ImageFormat::Exr:
-            return "exr";
-    }
-    return "jpeg";
+    return kImageFormatNames[std::size_t(f) < kImageFormatNames.size() ? std::size_t(f) : 0];
 }
 
 std::string_view formatMime(ImageFormat f) {
-    switch (f) {
-        case ImageFormat::Jpeg:
-            return "image/jpeg";
-        case ImageFormat::Png:
-            return "image/png";
-        case ImageFormat::Exr:
-            return "image/x-exr";
-    }
-    return "application/octet-stream";
+    constexpr std::array<std::string_view, 3> kMime{"image/jpeg", "image/png", "image/x-exr"};
+    return std::size_t(f) < kMime.size() ? kMime[std::size_t(f)] : "application/octet-stream";
 }
 
 }  // namespace bodhi::protocol

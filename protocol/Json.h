@@ -46,6 +46,9 @@ void applyPatch(FrameDesc& desc, const nlohmann::json& patch);
 /// The full desc, every field present (the canonical form: hashing and GET use it). An auto desc
 /// writes "quality": "auto" in place of the knobs.
 nlohmann::json toJson(const FrameDesc& desc);
+/// A quality object (wire names, kQualityKnobs) read onto `base`: types only (validate() checks
+/// the ranges); throws ValidationError with paths under `path`.
+Quality qualityFromJson(const nlohmann::json& j, Quality base = {}, const std::string& path = "quality");
 /// The quality object alone, every knob present (wire names).
 nlohmann::json qualityToJson(const Quality& quality);
 

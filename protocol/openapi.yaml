@@ -36,7 +36,7 @@ paths:
           description: The image of the one asked stage
           headers:
             ETag: {schema: {type: string}, description: quoted 16-hex-digit desc hash}
-            X-Bodhi-Gpu-Ms: {schema: {type: string}, description: 'per pass, e.g. depth=0.100,normals=0.200'}
+            X-Bodhi-Gpu-Ms: {schema: {type: string}, description: 'per pass in execution order (docs/pipeline.md), e.g. gbuffer=0.412,shadow_moments=0.950,shadow=0.120,diffuse=0.060,specular=0.080,reflection=0.070,light_cull=0.030,composite=0.150,ssao=0.210,ssao_blur=0.090,post_grade=0.050,final=0.060'}
             X-Bodhi-Gpu-Total-Ms: {schema: {type: string}}
             X-Bodhi-Readback-Ms: {schema: {type: string}}
             X-Bodhi-Render-Ms: {schema: {type: string}}
@@ -409,8 +409,8 @@ components:
             target: {$ref: '#/components/schemas/Vec3'}
             up: {$ref: '#/components/schemas/Vec3'}
             fov_deg: {type: number, exclusiveMinimum: true, minimum: 1, exclusiveMaximum: true, maximum: 170, default: 40}
-            near: {type: number, exclusiveMinimum: true, minimum: 0, default: 0.05}
-            far: {type: number, exclusiveMinimum: true, minimum: 0, default: 100}
+            near: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000000, default: 0.05}
+            far: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 1000000, default: 100}
         light:
           type: object
           additionalProperties: false
@@ -439,21 +439,23 @@ components:
       type: object
       additionalProperties: false
       properties:
-        shadow_map_size: {type: integer, minimum: 64, maximum: 8192, default: 4096}
-        poisson_taps: {type: integer, minimum: 1, maximum: 32, default: 12}
-        poisson_radius: {type: number, minimum: 0, maximum: 16, default: 1.5}
-        bleed_reduction: {type: number, minimum: 0, maximum: 0.99, default: 0.3}
-        min_variance: {type: number, minimum: 0, maximum: 0.01, default: 0.00002}
-        ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 16}
-        ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35}
-        ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16}
-        edge_blur: {type: boolean, default: true}
-        parallax: {type: boolean, default: true}
-        parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04}
-        compute_passes: {type: boolean, default: true}
-        raster: {type: string, enum: [auto, compute, hardware], default: auto}
-        lod_pixels: {type: number, minimum: 0, maximum: 64, default: 0}
-        ssao_method: {type: string, enum: [gtao, crytek], default: gtao}
+        # generated:quality begin (protocol/Knobs.h; tests/protocol/KnobsTest.cpp, BODHI_BLESS=1)
+        shadow_map_size: {type: integer, minimum: 64, maximum: 8192, default: 4096, description: 'VSM resolution (square)'}
+        poisson_taps: {type: integer, minimum: 1, maximum: 32, default: 12, description: 'Poisson filter taps on the VSM'}
+        poisson_radius: {type: number, minimum: 0, maximum: 16, default: 1.5, description: 'Poisson kernel radius in shadow-map texels'}
+        bleed_reduction: {type: number, minimum: 0, maximum: 0.99, default: 0.3, description: 'linstep amount against VSM light bleeding'}
+        min_variance: {type: number, minimum: 0, maximum: 0.01, default: 2e-05, description: 'Chebyshev min-variance clamp'}
+        ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 16, description: 'SSAO depth taps (GTAO: floor(n / 8) slices, at least 1)'}
+        ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35, description: 'SSAO radius in view units'}
+        ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16, description: 'depth-aware SSAO blur taps; 0 = no blur'}
+        ssao_method: {type: string, enum: [crytek, gtao], default: gtao, description: 'screen-space AO method'}
+        edge_blur: {type: boolean, default: true, description: 'Sobel-driven edge blur in post'}
+        parallax: {type: boolean, default: true, description: 'relief mapping from the height map'}
+        parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04, description: 'height-map depth in UV units'}
+        compute_passes: {type: boolean, default: true, description: 'screen-space passes as compute shaders (false: fragment shaders)'}
+        raster: {type: string, enum: [auto, compute, hardware], default: auto, description: 'who rasterises the G-buffer and the shadow map (auto: compute where the GPU has 64-bit atomics, else the raster units)'}
+        lod_pixels: {type: number, minimum: 0, maximum: 64, default: 0, description: 'level of detail: coarsest level whose triangles average at most this many pixels; 0 = full detail'}
+        # generated:quality end
     Session:
       type: object
       properties:

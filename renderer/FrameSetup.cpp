@@ -6,7 +6,13 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "protocol/Knobs.h"
 #include "renderer/shaders/ShadingMath.h"
+
+// The knobs arrive validated (protocol::validate, which the renderer also runs); their ranges
+// must fit the shaders' fixed arrays.
+static_assert(bodhi::protocol::knobNamed("poisson_taps").range.hi <= bodhi::gpu::kMaxPoissonTaps);
+static_assert(bodhi::protocol::knobNamed("ssao_samples").range.hi <= bodhi::gpu::kMaxSsaoSamples);
 
 namespace bodhi::render {
 namespace {
@@ -131,13 +137,13 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     const auto& q = desc.quality;
     fs.lodPixels = q.lodPixels;
     u.shadowParams = {q.minVariance, q.bleedReduction, q.poissonRadius / shadowMapSize,
-                      float(std::clamp(q.poissonTaps, 1, gpu::kMaxPoissonTaps))};
+                      float(q.poissonTaps)};
     // Linear light depth spans [R, 3R] from the light's eye (the sphere's near and far side).
     u.lightDepth = {R, 1.0f / (2.0f * R), 2.0f * R / shadowMapSize, 0};
     // ndc z = (2 dist - (f + n)) / (f - n) along the light; linear = (dist - R) / (2R).
     fs.shadowDepthMap = {0.5f * (lf - ln) * u.lightDepth.y, (0.5f * (lf + ln) - u.lightDepth.x) * u.lightDepth.y};
-    u.ssaoParams = {q.ssaoRadius * sceneScale(focus.valid() ? focus : sceneBounds), float(std::clamp(q.ssaoSamples, 1, gpu::kMaxSsaoSamples)),
-                    float(std::clamp(q.ssaoBlurTaps, 0, 64)), 1.0f};
+    u.ssaoParams = {q.ssaoRadius * sceneScale(focus.valid() ? focus : sceneBounds), float(q.ssaoSamples),
+                    float(q.ssaoBlurTaps), 1.0f};
     u.postParams = {q.edgeBlur ? 1.0f : 0.0f, q.parallax ? 1.0f : 0.0f, q.parallaxScale,
                     float(int(q.ssaoMethod))};
     const auto& disk = poissonDisk();

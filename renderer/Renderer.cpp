@@ -11,6 +11,7 @@
 #include <future>
 #include <system_error>
 
+#include "protocol/Json.h"
 #include "renderer/Pipeline.h"
 #include "protocol/Paths.h"
 #include "renderer/SkyGpu.h"
@@ -36,32 +37,14 @@ std::string resolveAssetDir(const std::string& fromOptions) {
 
 namespace {
 
-bool finite3(const protocol::Vec3& v) {
-    return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
-}
-
-// Defence in depth: protocol/ validates for users; the renderer still refuses what would break it.
+// Defence in depth: every entry point validates, and so does the renderer, through the same
+// protocol::validate (protocol/Knobs.h holds the ranges), without throwing on the frame path.
 std::string sanityError(const protocol::FrameDesc& d) {
-    if (d.width < 16 || d.height < 16 || d.width > protocol::kMaxImageSide ||
-        d.height > protocol::kMaxImageSide)
-        return "image size must be 16.." + std::to_string(protocol::kMaxImageSide) + " per side";
-    if (d.stages.empty()) return "no stage asked";
-    if (d.camera) {
-        const auto& c = *d.camera;
-        if (!finite3(c.eye) || !finite3(c.target) || !finite3(c.up) || !std::isfinite(c.fovDeg) ||
-            c.fovDeg <= 1 || c.fovDeg >= 170 || !(c.nearPlane > 0) || !(c.farPlane > c.nearPlane) ||
-            !std::isfinite(c.farPlane))
-            return "camera is degenerate or not finite";
-        protocol::Vec3 dv{c.target[0] - c.eye[0], c.target[1] - c.eye[1], c.target[2] - c.eye[2]};
-        if (std::abs(dv[0]) + std::abs(dv[1]) + std::abs(dv[2]) < 1e-7f)
-            return "camera eye equals target";
+    try {
+        protocol::validate(d);
+    } catch (const protocol::ValidationError& e) {
+        return e.field + ": " + e.what();
     }
-    if (!finite3(d.light.direction) || !finite3(d.light.color) ||
-        !std::isfinite(d.light.intensity) || !std::isfinite(d.exposure) || !(d.exposure > 0))
-        return "light or exposure is not finite";
-    const auto& q = d.quality;
-    if (q.shadowMapSize < 16 || q.shadowMapSize > 8192)
-        return "quality.shadow_map_size out of range";
     return {};
 }
 

@@ -9,7 +9,10 @@
 
 #include "protocol/AutoQualityTable.h"
 #include "protocol/Json.h"
+#include "protocol/Knobs.h"
+#include "protocol/PassTimes.h"
 #include "protocol/Stream.h"
+#include "protocol/Version.h"
 
 namespace bodhi::server {
 namespace embedded {
@@ -20,11 +23,6 @@ using protocol::FrameDesc;
 namespace fs = std::filesystem;
 
 namespace {
-
-#ifndef BODHI_VERSION
-#define BODHI_VERSION "unknown"
-#endif
-constexpr const char* kVersion = BODHI_VERSION;
 
 std::string ms(double v) {
     char buf[32];
@@ -174,7 +172,7 @@ void Api::route(Request& req, const Responder& done) {
     }
     if (rest == "/sessions" || rest.starts_with("/sessions/")) return sessions(req, rest, done);
     if (rest == "/health" || rest == "/info" || rest == "/stages" || rest == "/scenes" ||
-        rest == "/openapi.yaml") {
+        rest == "/openapi.yaml" || rest == "/schema") {
         if (!get) throw methodNotAllowed("GET");
     }
     if (rest == "/health") {
@@ -194,6 +192,8 @@ void Api::route(Request& req, const Responder& done) {
         r.body = std::string(embedded::shaderSource("openapi.yaml"));
         return done(std::move(r));
     }
+    // The knobs and ranges from their one definition (protocol/Knobs.h): clients keep no copy.
+    if (rest == "/schema") return done(jsonResponse(protocol::schemaJson()));
     if (rest == "/stages") {
         nlohmann::json arr = nlohmann::json::array();
         for (std::size_t i = 0; i < protocol::kStageCount; ++i)
@@ -335,13 +335,8 @@ void Api::render(const Request& req, const Responder& done) {
             auto cached = std::make_shared<CachedFrame>();
             cached->contentType = std::string(protocol::formatMime(format));
             cached->body = std::move(result.bytes);
-            std::string passes;
-            for (const auto& p : image.passes) {
-                if (!passes.empty()) passes += ',';
-                passes += p.name + "=" + ms(p.gpuMs);
-            }
             cached->headers = {
-                {"X-Bodhi-Gpu-Ms", passes},
+                {"X-Bodhi-Gpu-Ms", protocol::passTimesHeader(image)},
                 {"X-Bodhi-Gpu-Total-Ms", ms(image.gpuTotalMs)},
                 {"X-Bodhi-Readback-Ms", ms(image.readbackMs)},
                 {"X-Bodhi-Render-Ms", ms(image.cpuMs)},

@@ -2,6 +2,8 @@
 # the machine has (llvmpipe here and in CI) at small sizes.
 include(GoogleTest)
 add_subdirectory(unit)
+add_subdirectory(protocol)
+add_subdirectory(app)
 add_subdirectory(renderer)
 add_subdirectory(accuracy)
 add_subdirectory(server)

@@ -17,10 +17,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 TERMS = [
-    ("shadowMae", "shadow: N.L-weighted MAE vs ray-traced visibility"),
-    ("aoMae", "ssao: MAE vs ray-traced AO"),
-    ("diffuseRelMae", "diffuse: relative MAE vs brute-force sky"),
-    ("finalDssim", "final: 1 - SSIM vs top-quality frame"),
+    ("shadow_mae", "shadow: N.L-weighted MAE vs ray-traced visibility"),
+    ("ao_mae", "ssao: MAE vs ray-traced AO"),
+    ("diffuse_rel_mae", "diffuse: relative MAE vs brute-force sky"),
+    ("final_dssim", "final: 1 - SSIM vs top-quality frame"),
 ]
 
 
@@ -40,17 +40,17 @@ def main():
     rows = defaultdict(list)
     with open(path) as f:
         for r in csv.DictReader(f):
-            r["finalDssim"] = str(1.0 - float(r["finalSsim"]))
+            r["final_dssim"] = str(1.0 - float(r["final_ssim"]))
             rows[r["scene"]].append(r)
     for scene, rs in rows.items():
-        cpu = all(r["costMs"] == r["cpuMs"] for r in rs if r["knob"] not in ("jpegQuality",))
+        cpu = all(r["cost_ms"] == r["cpu_ms"] for r in rs if r["knob"] not in ("jpeg_quality",))
         xlabel = ("ms per frame, process CPU time (llvmpipe: the GPU is the CPU)" if cpu
                   else "ms per frame, GPU timer queries")
         knobs = sorted({r["knob"] for r in rs if r["knob"] != "default"})
         colours = {k: plt.cm.tab10(i) for i, k in enumerate(knobs)}
         fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
         for ax, (term, title) in zip(axes.flat, TERMS):
-            pts = [(float(r["costMs"]), float(r[term]), r) for r in rs
+            pts = [(float(r["cost_ms"]), float(r[term]), r) for r in rs
                    if r[term] not in ("", "nan")]
             for k in knobs:
                 kp = [(c, e) for c, e, r in pts if r["knob"] == k]

@@ -14,9 +14,9 @@ SweepRow row(const std::string& knob, double value, double ms, double shadowMae,
     r.scene = "s";
     r.knob = knob;
     r.value = value;
-    if (knob == "shadowMapSize") r.quality.shadowMapSize = int(value);
-    if (knob == "ssaoSamples") r.quality.ssaoSamples = int(value);
-    if (knob == "ssaoRadius") r.quality.ssaoRadius = float(value);
+    if (knob == "shadow_map_size") r.quality.shadowMapSize = int(value);
+    if (knob == "ssao_samples") r.quality.ssaoSamples = int(value);
+    if (knob == "ssao_radius") r.quality.ssaoRadius = float(value);
     r.costMs = r.gpuMs = ms;
     r.errors.shadowMae = shadowMae;
     r.errors.aoMae = aoMae;
@@ -27,12 +27,12 @@ SweepRow row(const std::string& knob, double value, double ms, double shadowMae,
 
 std::vector<SweepRow> sweep() {
     return {row("default", 0, 100, 0.01, 0.05),
-            row("shadowMapSize", 512, 60, 0.08, 0.05),   // cheapest, too inaccurate
-            row("shadowMapSize", 1024, 70, 0.03, 0.05),  // cheapest that passes
-            row("shadowMapSize", 4096, 100, 0.01, 0.05),
-            row("ssaoSamples", 4, 90, 0.01, 0.2),
-            row("ssaoSamples", 10, 100, 0.01, 0.05),
-            row("ssaoRadius", 0.15, 80, 0.01, 0.01)};  // cheaper and better, but changes the look
+            row("shadow_map_size", 512, 60, 0.08, 0.05),   // cheapest, too inaccurate
+            row("shadow_map_size", 1024, 70, 0.03, 0.05),  // cheapest that passes
+            row("shadow_map_size", 4096, 100, 0.01, 0.05),
+            row("ssao_samples", 4, 90, 0.01, 0.2),
+            row("ssao_samples", 10, 100, 0.01, 0.05),
+            row("ssao_radius", 0.15, 80, 0.01, 0.01)};  // cheaper and better, but changes the look
 }
 
 TEST(AutoQuality, PicksTheCheapestPassingValueOfEachKnob) {
@@ -74,7 +74,7 @@ TEST(AutoQuality, CsvRoundTripKeepsEveryField) {
     auto back = readCsv(path);
     std::remove(path.c_str());
     ASSERT_EQ(back.size(), rows.size());
-    EXPECT_EQ(back[1].knob, "shadowMapSize");
+    EXPECT_EQ(back[1].knob, "shadow_map_size");
     EXPECT_EQ(back[1].quality.shadowMapSize, 512);
     EXPECT_EQ(back[1].jpegQuality, 60);
     EXPECT_NEAR(back[1].cpuMs, 12.5, 1e-3);

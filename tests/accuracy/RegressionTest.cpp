@@ -22,7 +22,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     ro.progress = false;
     Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
     TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality.ssaoRadius);
-    RecordProperty("shadowMae", std::to_string(e.shadowMae));
+    RecordProperty("shadow_mae", std::to_string(e.shadowMae));
     EXPECT_LT(e.shadowMae, 0.02);
     EXPECT_LT(e.shadowLitButDark, 0.01);
     EXPECT_LT(e.shadowDarkButLit, 0.02);  // light bleeding

@@ -6,7 +6,7 @@ import { parseFrame, FrameAssembler, parsePassMetrics } from '../../web-client/s
 import { OrbitCamera } from '../../web-client/src/camera.js';
 import { tickLabels, decimalsFor } from '../../web-client/src/chartfmt.js';
 import { AdaptiveQuality } from '../../web-client/src/adaptive.js';
-import { qualityRequest, heldKey, isAutoError, QualityModeLog } from '../../web-client/src/quality.js';
+import { qualityRequest, heldKey, isAutoError, QualityModeLog, qualityDefaults, knobBounds } from '../../web-client/src/quality.js';
 
 function frame({ id = 7, seq = 3, stage = 9, count = 1, w = 320, h = 180, payload = [1, 2, 3] } = {}) {
   const buf = new ArrayBuffer(64 + payload.length);
@@ -165,4 +165,18 @@ test('chart ticks never repeat a label: decimals follow the tick step', () => {
     assert.equal(new Set(labels).size, labels.length, `incr ${incr}: ${labels}`);
   }
   assert.equal(decimalsFor(1), 0);
+});
+
+test('quality defaults and slider bounds come from the server schema, not a copy', () => {
+  const schema = { quality: [
+    { name: 'shadow_map_size', type: 'integer', default: 4096, range: { min: 64, max: 8192, min_open: false, max_open: false } },
+    { name: 'ssao_radius', type: 'number', default: 0.35, range: { min: 0, max: 10, min_open: true, max_open: false } },
+    { name: 'edge_blur', type: 'boolean', default: true },
+  ] };
+  assert.deepEqual(qualityDefaults(schema), { shadow_map_size: 4096, ssao_radius: 0.35, edge_blur: true });
+  assert.deepEqual(qualityDefaults(null), {});
+  const b = knobBounds(schema, { ssao_radius: 0.01 });
+  assert.deepEqual(b.shadow_map_size, { min: 64, max: 8192 });
+  assert.equal(b.ssao_radius.min, 0.01, 'an open lower bound starts one step above it');
+  assert.equal(b.edge_blur, undefined);
 });

@@ -6,7 +6,7 @@ import { OrbitCamera } from './camera.js';
 import { AdaptiveQuality } from './adaptive.js';
 import { Stats } from './stats.js';
 import { authFetch } from './auth.js';
-import { DEFAULT_QUALITY, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
+import { qualityDefaults, knobBounds, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
 
 const FALLBACK_STAGES = ['depth', 'normals', 'shadow_moments', 'shadow', 'diffuse', 'specular',
   'reflection', 'composite', 'ssao', 'final'];
@@ -313,7 +313,7 @@ function onHello(m) {
       point_lights: d.point_lights ?? { count: 12, intensity: 1.5, radius: 1.6 },
       exposure: d.exposure ?? 1,
       sky: d.sky ?? 'default',
-      quality: d.quality && typeof d.quality === 'object' ? d.quality : { ...DEFAULT_QUALITY },
+      quality: d.quality && typeof d.quality === 'object' ? d.quality : qualityDefaults(state.schema),
     }, { light: urlPatch.light, point_lights: urlPatch.point_lights, quality: urlPatch.quality });
     if (urlPatch.exposure != null) state.desc.exposure = urlPatch.exposure;
     if (urlPatch.sky != null) state.desc.sky = urlPatch.sky;
@@ -670,8 +670,16 @@ function toast(msg, ms = 4000) {
 // ---- start -----------------------------------------------------------------------------------
 async function loadServerLists() {
   try {
-    const [st, sc, info] = await Promise.all(['/api/v1/stages', '/api/v1/scenes', '/api/v1/info']
+    const [st, sc, info, schema] = await Promise.all(['/api/v1/stages', '/api/v1/scenes', '/api/v1/info', '/api/v1/schema']
       .map((p) => authFetch(p).then((r) => (r.ok ? r.json() : null)).catch(() => null)));
+    if (schema) {
+      state.schema = schema;
+      // Slider bounds come from the server's one definition of the ranges.
+      for (const [name, b] of Object.entries(knobBounds(schema))) {
+        const el = document.getElementById(`q-${name}`);
+        if (el?.type === 'range') Object.assign(el, { min: String(b.min), max: String(b.max) });
+      }
+    }
     if (st?.stages?.length) state.stageNames = [...st.stages].sort((a, b) => a.index - b.index).map((s) => s.name);
     const skies = sc?.skies ?? ['default'];
     $('sky').replaceChildren(...skies.map((s) => Object.assign(document.createElement('option'), { value: s, textContent: s })));

@@ -1,13 +1,26 @@
 // quality=auto for still frames: which quality the client asks for, and which one a frame used.
 // Pure logic (no DOM) so the rule is easy to read and to test; README.md documents it.
 
-/** The server's default knobs (protocol/PROTOCOL.md): what the controls show while a session is
- * on "auto" (its desc then says only "auto", not the knobs the server applies). */
-export const DEFAULT_QUALITY = {
-  shadow_map_size: 4096, poisson_taps: 12, poisson_radius: 1.5, bleed_reduction: 0.3, min_variance: 2e-5,
-  ssao_samples: 16, ssao_radius: 0.35, ssao_blur_taps: 16, edge_blur: true, parallax: true,
-  compute_passes: true, parallax_scale: 0.04,
-};
+/** The server's default knobs from GET /api/v1/schema (protocol/Knobs.h defines them; the
+ * client keeps no copy): what the controls show while a session is on "auto" (its desc then says
+ * only "auto", not the knobs the server applies). {} without a schema. */
+export function qualityDefaults(schema) {
+  const out = {};
+  for (const k of schema?.quality ?? []) out[k.name] = k.default;
+  return out;
+}
+
+/** The slider bounds of each numeric knob from the schema: {name: {min, max}}; an open lower
+ * bound (e.g. ssao_radius > 0) starts one step above it. */
+export function knobBounds(schema, steps = {}) {
+  const out = {};
+  for (const k of schema?.quality ?? []) {
+    if (!k.range) continue;
+    const step = steps[k.name] ?? (k.type === 'integer' ? 1 : 0.01);
+    out[k.name] = { min: k.range.min_open ? k.range.min + step : k.range.min, max: k.range.max };
+  }
+  return out;
+}
 
 /**
  * The quality part of the desc/message for the adaptive target t ({still, jpeg}):

@@ -1,0 +1,216 @@
+#include "protocol/Knobs.h"
+
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+namespace bodhi::protocol {
+namespace {
+
+std::string num(double v) {
+    char buf[32];
+    // Whole numbers in full (1000000, not 1e+06); the rest shortest.
+    std::snprintf(buf, sizeof buf, v == double(long(v)) ? "%.0f" : "%g", v);
+    return buf;
+}
+
+std::string list(std::span<const std::string_view> names, std::string_view sep) {
+    std::string s;
+    for (auto n : names) s += (s.empty() ? "" : std::string(sep)) + std::string(n);
+    return s;
+}
+
+const char* typeName(const QualityKnob& k) {
+    switch (k.kind()) {
+        case QualityKnob::Kind::Int:
+            return "integer";
+        case QualityKnob::Kind::Float:
+            return "number";
+        case QualityKnob::Kind::Bool:
+            return "boolean";
+        case QualityKnob::Kind::Enum:
+            return "string";
+    }
+    return "string";
+}
+
+// "type: number, exclusiveMinimum: true, minimum: 0, maximum: 10" (OpenAPI 3.0 bounds).
+std::string openApiBounds(const char* type, const Range& r) {
+    std::string s = std::string("type: ") + type;
+    if (r.loOpen) s += ", exclusiveMinimum: true";
+    s += ", minimum: " + num(r.lo);
+    if (r.hiOpen) s += ", exclusiveMaximum: true";
+    s += ", maximum: " + num(r.hi);
+    return s;
+}
+
+nlohmann::json rangeJson(const Range& r) {
+    return {{"min", r.lo}, {"max", r.hi}, {"min_open", r.loOpen}, {"max_open", r.hiOpen}};
+}
+
+// The defaults of the field ranges, from FrameDesc{} (not copied).
+double fieldDefault(const FieldRange& f) {
+    const FrameDesc d;
+    const Camera c;
+    if (&f == &field::kWidth) return d.width;
+    if (&f == &field::kHeight) return d.height;
+    if (&f == &field::kFovDeg) return c.fovDeg;
+    if (&f == &field::kNear) return c.nearPlane;
+    if (&f == &field::kFar) return c.farPlane;
+    if (&f == &field::kLightIntensity) return d.light.intensity;
+    if (&f == &field::kPointLightCount) return d.pointLights.count;
+    if (&f == &field::kPointLightIntensity) return d.pointLights.intensity;
+    if (&f == &field::kPointLightRadius) return d.pointLights.radius;
+    if (&f == &field::kExposure) return d.exposure;
+    if (&f == &field::kJpegQuality) return d.jpegQuality;
+    return 0;
+}
+
+bool hasScalarDefault(const FieldRange& f) {
+    return &f != &field::kCoordinate && &f != &field::kLightColor;
+}
+
+// Float knobs hold floats: print the float's shortest form (2e-05, not 1.99999994e-05).
+std::string defaultText(double v) {
+    return num(double(float(v)));
+}
+
+}  // namespace
+
+std::string describe(const Range& r) {
+    return std::string(r.loOpen ? "(" : "[") + num(r.lo) + ", " + num(r.hi) +
+           (r.hiOpen ? ")" : "]");
+}
+
+const QualityKnob* findKnob(std::string_view wire) {
+    for (const auto& k : kQualityKnobs)
+        if (k.wire == wire) return &k;
+    return nullptr;
+}
+
+const QualityKnob* findKnobByFlag(std::string_view flag) {
+    for (const auto& k : kQualityKnobs)
+        if (k.flag == flag) return &k;
+    return nullptr;
+}
+
+nlohmann::json knobToJson(const QualityKnob& k, const Quality& q) {
+    const double v = k.get(q);
+    switch (k.kind()) {
+        case QualityKnob::Kind::Int:
+            return int(v);
+        case QualityKnob::Kind::Float:
+            return float(v);
+        case QualityKnob::Kind::Bool:
+            return v != 0;
+        case QualityKnob::Kind::Enum:
+            return std::string(k.name(int(v)));
+    }
+    return nullptr;
+}
+
+std::string describeValues(const QualityKnob& k) {
+    switch (k.kind()) {
+        case QualityKnob::Kind::Bool:
+            return "true, false";
+        case QualityKnob::Kind::Enum:
+            return list(k.names, ", ");
+        default:
+            return describe(k.range);
+    }
+}
+
+std::string describeDefault(const QualityKnob& k) {
+    return knobText(k, Quality{});
+}
+
+std::string knobText(const QualityKnob& k, const Quality& q) {
+    const double v = k.get(q);
+    switch (k.kind()) {
+        case QualityKnob::Kind::Bool:
+            return v != 0 ? "true" : "false";
+        case QualityKnob::Kind::Enum:
+            return std::string(k.name(int(v)));
+        default:
+            return defaultText(v);
+    }
+}
+
+nlohmann::json schemaJson() {
+    nlohmann::json knobs = nlohmann::json::array();
+    for (const auto& k : kQualityKnobs) {
+        nlohmann::json j = {{"name", k.wire},
+                            {"type", typeName(k)},
+                            {"default", knobToJson(k, Quality{})},
+                            {"flag", k.flag},
+                            {"description", k.description}};
+        if (k.kind() == QualityKnob::Kind::Enum)
+            j["values"] = std::vector<std::string>(k.names.begin(), k.names.end());
+        else if (k.kind() != QualityKnob::Kind::Bool)
+            j["range"] = rangeJson(k.range);
+        knobs.push_back(std::move(j));
+    }
+    nlohmann::json fields = nlohmann::json::array();
+    for (const FieldRange* f : kFieldRanges) {
+        nlohmann::json j = {{"path", f->path},
+                            {"flag", f->flag},
+                            {"type", f->integer ? "integer" : "number"},
+                            {"range", rangeJson(f->range)},
+                            {"description", f->description}};
+        if (hasScalarDefault(*f))
+            j["default"] = f->integer ? nlohmann::json(int(fieldDefault(*f)))
+                                      : nlohmann::json(fieldDefault(*f));
+        fields.push_back(std::move(j));
+    }
+    return {{"quality", std::move(knobs)}, {"fields", std::move(fields)}};
+}
+
+std::string fieldTableMarkdown() {
+    std::string s =
+        "| field | type | default | valid | CLI flag | what |\n|---|---|---|---|---|---|\n";
+    for (const FieldRange* f : kFieldRanges) {
+        std::string path(f->path);
+        if (f == &field::kCoordinate) path = "camera.eye`, `camera.target`, `camera.up";
+        s += "| `" + path + "` | " + (f->integer ? "integer" : "number") + " | " +
+             (hasScalarDefault(*f) ? defaultText(fieldDefault(*f)) : "") + " | " +
+             describe(f->range) + " | " +
+             (f->flag.empty() ? "" : "`" + std::string(f->flag) + "`") + " | " +
+             std::string(f->description) + " |\n";
+    }
+    for (const auto& k : kQualityKnobs) {
+        s += "| `quality." + std::string(k.wire) + "` | " + typeName(k) + " | " +
+             describeDefault(k) + " | " + describeValues(k) + " | `" + std::string(k.flag) +
+             (k.metavar.empty() ? "" : " " + std::string(k.metavar)) + "` | " +
+             std::string(k.description) + " |\n";
+    }
+    return s;
+}
+
+std::string qualityOpenApiYaml(std::string_view indent) {
+    std::string s;
+    for (const auto& k : kQualityKnobs) {
+        s += std::string(indent) + std::string(k.wire) + ": {";
+        switch (k.kind()) {
+            case QualityKnob::Kind::Bool:
+                s += "type: boolean";
+                break;
+            case QualityKnob::Kind::Enum:
+                s += "type: string, enum: [" + list(k.names, ", ") + "]";
+                break;
+            default:
+                s += openApiBounds(typeName(k), k.range);
+        }
+        std::string d;  // YAML single quotes: ' is written twice
+        for (char c : k.description) d += c == '\'' ? std::string("''") : std::string(1, c);
+        s += ", default: " + describeDefault(k) + ", description: '" + d + "'}\n";
+    }
+    return s;
+}
+
+std::string openApiProperty(const FieldRange& f) {
+    std::string s = "{" + openApiBounds(f.integer ? "integer" : "number", f.range);
+    if (hasScalarDefault(f)) s += ", default: " + defaultText(fieldDefault(f));
+    return s + "}";
+}
+
+}  // namespace bodhi::protocol

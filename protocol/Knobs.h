@@ -1,0 +1,320 @@
+#pragma once
+// The one definition of what a FrameDesc may hold: the quality knobs (member, wire name, CLI
+// flag, range, description, sweep values) and the ranges of every other field. Defaults are the
+// member initialisers of FrameDesc.h, read here through Quality{} / FrameDesc{}. Everything else
+// derives from these tables: JSON read/write/validate (Json.cpp), the quality=auto table
+// (AutoQualityTable.cpp), the `bodhi` flags and their --help (app/), the sweep CSV (accuracy/),
+// GET /api/v1/schema (the web client's defaults and ranges), the field table in
+// protocol/PROTOCOL.md and the schema in protocol/openapi.yaml (tests/protocol/KnobsTest.cpp
+// checks both, BODHI_BLESS=1 rewrites them).
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <variant>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "protocol/FrameDesc.h"
+
+namespace bodhi::protocol {
+
+/// Valid values: [lo, hi], with either end open.
+struct Range {
+    double lo = 0, hi = 0;
+    bool loOpen = false, hiOpen = false;
+    constexpr bool contains(double v) const {
+        return (loOpen ? v > lo : v >= lo) && (hiOpen ? v < hi : v <= hi);
+    }
+};
+/// "[64, 8192]", "(0, 10]".
+std::string describe(const Range& r);
+
+/// Positions farther than this lose all depth precision in float; rejected rather than rendered
+/// as noise.
+inline constexpr double kMaxCoordinate = 1e6;
+
+/// A FrameDesc field outside `quality`: its JSON path, its range, whether it is an integer.
+struct FieldRange {
+    std::string_view path;
+    std::string_view flag;  ///< the `bodhi render` flag that sets it ("" when none)
+    Range range;
+    bool integer = false;
+    std::string_view description;
+};
+
+namespace field {
+inline constexpr FieldRange kWidth{
+    "width", "--size", {16, kMaxImageSide}, true, "image width in pixels"};
+inline constexpr FieldRange kHeight{
+    "height", "--size", {16, kMaxImageSide}, true, "image height in pixels"};
+inline constexpr FieldRange kCoordinate{"camera.eye",
+                                        "--eye",
+                                        {-kMaxCoordinate, kMaxCoordinate},
+                                        false,
+                                        "each coordinate of a position"};
+inline constexpr FieldRange kFovDeg{
+    "camera.fov_deg", "--fov", {1, 170, true, true}, false, "vertical field of view in degrees"};
+inline constexpr FieldRange kNear{
+    "camera.near", "--near", {0, kMaxCoordinate, true}, false, "near plane, view units"};
+inline constexpr FieldRange kFar{
+    "camera.far", "--far", {0, kMaxCoordinate, true}, false, "far plane, view units, > near"};
+inline constexpr FieldRange kLightColor{
+    "light.color", "--light-color", {0, 1000}, false, "linear RGB of the sun, each channel"};
+inline constexpr FieldRange kLightIntensity{
+    "light.intensity", "--light-intensity", {0, 1000}, false, "the sun's intensity"};
+inline constexpr FieldRange kPointLightCount{"point_lights.count",
+                                             "--point-lights",
+                                             {0, kMaxPointLights},
+                                             true,
+                                             "point lights on a ring around the sun axis"};
+inline constexpr FieldRange kPointLightIntensity{
+    "point_lights.intensity", "", {0, 1000}, false, "each point light's intensity"};
+inline constexpr FieldRange kPointLightRadius{
+    "point_lights.radius", "", {0, 1000, true}, false, "each point light's range, view units"};
+inline constexpr FieldRange kExposure{"exposure",
+                                      "--exposure",
+                                      {0, 1000, true},
+                                      false,
+                                      "linear exposure multiplier before tone mapping"};
+inline constexpr FieldRange kJpegQuality{
+    "jpeg_quality", "--jpeg-quality", {1, 100}, true, "JPEG quality"};
+}  // namespace field
+
+/// Every FieldRange, in document order.
+inline constexpr std::array<const FieldRange*, 13> kFieldRanges{&field::kWidth,
+                                                                &field::kHeight,
+                                                                &field::kCoordinate,
+                                                                &field::kFovDeg,
+                                                                &field::kNear,
+                                                                &field::kFar,
+                                                                &field::kLightColor,
+                                                                &field::kLightIntensity,
+                                                                &field::kPointLightCount,
+                                                                &field::kPointLightIntensity,
+                                                                &field::kPointLightRadius,
+                                                                &field::kExposure,
+                                                                &field::kJpegQuality};
+
+/// One quality knob. Enums are read and written by name and valued by their index.
+struct QualityKnob {
+    using Member = std::variant<int Quality::*, float Quality::*, bool Quality::*,
+                                SsaoMethod Quality::*, Raster Quality::*>;
+    std::string_view wire;  ///< JSON key in "quality", the sweep CSV column, the knob's name
+    /// Command-line flag. A bool's flag sets it to the opposite of its default (--no-parallax).
+    std::string_view flag;
+    std::string_view metavar;  ///< the flag's value in --help ("N", "X"); empty for bools
+    Member member;
+    Range range;                                ///< int and float knobs
+    std::span<const std::string_view> names{};  ///< enum knobs: the names, by index
+    std::string_view description;
+    std::span<const double> sweep{};  ///< values `bodhi quality` sweeps (empty: not swept)
+
+    enum class Kind : std::uint8_t { Int, Float, Bool, Enum };
+    constexpr Kind kind() const {
+        switch (member.index()) {
+            case 0:
+                return Kind::Int;
+            case 1:
+                return Kind::Float;
+            case 2:
+                return Kind::Bool;
+            default:
+                return Kind::Enum;
+        }
+    }
+    /// The knob's value in `q` (enums: their index, bools: 0 or 1).
+    constexpr double get(const Quality& q) const {
+        return std::visit([&](auto m) { return toDouble(q.*m); }, member);
+    }
+    /// Sets it from a value in its range (enums: an index, bools: 0 or 1).
+    constexpr void set(Quality& q, double v) const {
+        std::visit(
+            [&](auto m) {
+                using T = std::remove_reference_t<decltype(q.*m)>;
+                if constexpr (std::is_same_v<T, float>)
+                    q.*m = float(v);
+                else if constexpr (std::is_same_v<T, bool>)
+                    q.*m = v != 0;
+                else
+                    q.*m = T(int(v));
+            },
+            member);
+    }
+    constexpr double defaultValue() const { return get(Quality{}); }
+    /// The name of enum value `i` ("" out of range or not an enum).
+    constexpr std::string_view name(int i) const {
+        return i >= 0 && std::size_t(i) < names.size() ? names[std::size_t(i)] : "";
+    }
+
+private:
+    template <class T>
+    static constexpr double toDouble(T v) {
+        if constexpr (std::is_enum_v<T>)
+            return double(int(v));
+        else
+            return double(v);
+    }
+};
+
+namespace detail {
+inline constexpr std::array<double, 5> kSweepShadowMap{256, 512, 1024, 2048, 4096};
+inline constexpr std::array<double, 7> kSweepPoissonTaps{1, 4, 8, 12, 16, 24, 32};
+inline constexpr std::array<double, 6> kSweepBleed{0.0, 0.1, 0.2, 0.3, 0.5, 0.7};
+inline constexpr std::array<double, 6> kSweepSsaoSamples{4, 8, 10, 16, 32, 64};
+inline constexpr std::array<double, 5> kSweepSsaoRadius{0.15, 0.25, 0.35, 0.5, 0.75};
+inline constexpr std::array<double, 5> kSweepSsaoBlur{0, 4, 9, 16, 25};
+inline constexpr std::array<double, 2> kSweepSsaoMethod{0, 1};
+}  // namespace detail
+
+inline constexpr std::array<QualityKnob, 15> kQualityKnobs{{
+    {"shadow_map_size",
+     "--shadow-map-size",
+     "N",
+     &Quality::shadowMapSize,
+     {64, 8192},
+     {},
+     "VSM resolution (square)",
+     detail::kSweepShadowMap},
+    {"poisson_taps",
+     "--poisson-taps",
+     "N",
+     &Quality::poissonTaps,
+     {1, 32},
+     {},
+     "Poisson filter taps on the VSM",
+     detail::kSweepPoissonTaps},
+    {"poisson_radius",
+     "--poisson-radius",
+     "X",
+     &Quality::poissonRadius,
+     {0, 16},
+     {},
+     "Poisson kernel radius in shadow-map texels"},
+    {"bleed_reduction",
+     "--bleed",
+     "X",
+     &Quality::bleedReduction,
+     {0, 0.99},
+     {},
+     "linstep amount against VSM light bleeding",
+     detail::kSweepBleed},
+    {"min_variance",
+     "--min-variance",
+     "X",
+     &Quality::minVariance,
+     {0, 0.01},
+     {},
+     "Chebyshev min-variance clamp"},
+    {"ssao_samples",
+     "--ssao-samples",
+     "N",
+     &Quality::ssaoSamples,
+     {1, 64},
+     {},
+     "SSAO depth taps (GTAO: floor(n / 8) slices, at least 1)",
+     detail::kSweepSsaoSamples},
+    {"ssao_radius",
+     "--ssao-radius",
+     "X",
+     &Quality::ssaoRadius,
+     {0, 10, true},
+     {},
+     "SSAO radius in view units",
+     detail::kSweepSsaoRadius},
+    {"ssao_blur_taps",
+     "--ssao-blur-taps",
+     "N",
+     &Quality::ssaoBlurTaps,
+     {0, 64},
+     {},
+     "depth-aware SSAO blur taps; 0 = no blur",
+     detail::kSweepSsaoBlur},
+    {"ssao_method",
+     "--ssao-method",
+     "NAME",
+     &Quality::ssaoMethod,
+     {0, kSsaoMethodNames.size() - 1},
+     kSsaoMethodNames,
+     "screen-space AO method",
+     detail::kSweepSsaoMethod},
+    {"edge_blur",
+     "--no-edge-blur",
+     "",
+     &Quality::edgeBlur,
+     {0, 1},
+     {},
+     "Sobel-driven edge blur in post"},
+    {"parallax",
+     "--no-parallax",
+     "",
+     &Quality::parallax,
+     {0, 1},
+     {},
+     "relief mapping from the height map"},
+    {"parallax_scale",
+     "--parallax-scale",
+     "X",
+     &Quality::parallaxScale,
+     {0, 0.2},
+     {},
+     "height-map depth in UV units"},
+    {"compute_passes",
+     "--fragment",
+     "",
+     &Quality::computePasses,
+     {0, 1},
+     {},
+     "screen-space passes as compute shaders (false: fragment shaders)"},
+    {"raster",
+     "--raster",
+     "NAME",
+     &Quality::raster,
+     {0, kRasterNames.size() - 1},
+     kRasterNames,
+     "who rasterises the G-buffer and the shadow map (auto: compute where the GPU has 64-bit "
+     "atomics, else the raster units)"},
+    {"lod_pixels",
+     "--lod-pixels",
+     "X",
+     &Quality::lodPixels,
+     {0, 64},
+     {},
+     "level of detail: coarsest level whose triangles average at most this many pixels; "
+     "0 = full detail"},
+}};
+
+/// The knob named `wire`, at compile time (static_asserts on a knob's range).
+consteval const QualityKnob& knobNamed(std::string_view wire) {
+    for (const auto& k : kQualityKnobs)
+        if (k.wire == wire) return k;
+    throw "no such quality knob";
+}
+
+/// The knob whose wire name (or flag) is `s`, or null.
+const QualityKnob* findKnob(std::string_view wire);
+const QualityKnob* findKnobByFlag(std::string_view flag);
+
+/// The knob's value as its wire form (number, bool or enum name).
+nlohmann::json knobToJson(const QualityKnob& k, const Quality& q);
+/// "[64, 8192]" for numbers, "crytek, gtao" for enums, "true, false" for bools.
+std::string describeValues(const QualityKnob& k);
+/// The knob's value as text: "4096", "0.35", "gtao", "true".
+std::string knobText(const QualityKnob& k, const Quality& q);
+/// knobText of the default.
+std::string describeDefault(const QualityKnob& k);
+
+/// GET /api/v1/schema: every knob (name, type, default, min/max or values, description) and
+/// every field range, so clients take them from the server instead of keeping a copy.
+nlohmann::json schemaJson();
+
+/// The markdown table of the fields and knobs in PROTOCOL.md, and the quality schema in
+/// openapi.yaml, both generated from the tables above.
+std::string fieldTableMarkdown();
+std::string qualityOpenApiYaml(std::string_view indent);
+/// A field's OpenAPI property: "{type: number, exclusiveMinimum: true, minimum: 0, ...}".
+std::string openApiProperty(const FieldRange& f);
+
+}  // namespace bodhi::protocol
