@@ -1,10 +1,39 @@
 #pragma once
-// Subcommands implemented in accuracy/, dispatched from app/main.cpp.
+// What `bodhi reference` and `bodhi quality` run once app/ has parsed their flags
+// (app/ReferenceCommand.cpp, app/QualityCommand.cpp).
+#include <string>
+#include <vector>
+
+#include "accuracy/AutoQuality.h"
+#include "accuracy/Evaluation.h"
+#include "accuracy/PathTracer.h"
+#include "accuracy/Reference.h"
+#include "accuracy/Sweep.h"
+
 namespace bodhi::accuracy {
-/// `bodhi reference`: trace the Embree reference of one frame, write the truth images as EXR and
-/// print each term's error at the given quality.
-int referenceCommand(int argc, char** argv);
-/// `bodhi quality`: the knob sweep on the default and stress scenes, CSV/JSON, the chart and
-/// the quality=auto choice.
-int qualityCommand(int argc, char** argv);
+
+struct ReferenceRun {
+    SceneCase scene;     ///< name "default" or "scene" (a --scene file); desc holds the quality
+    std::string stress;  ///< a generated stress scene instead (stressSceneNames())
+    std::string output;  ///< file prefix; empty: print only
+    ReferenceOptions reference;
+    PathOptions path;
+};
+/// Traces the Embree reference of one frame, prints each term's error at the given quality and
+/// writes the truth images. Returns the exit status (1 on a failure).
+int runReference(ReferenceRun run);
+
+struct QualityRun {
+    protocol::FrameDesc base;  ///< size and starting quality of every scene
+    std::vector<std::string> scenes = {"default", "stacked", "thin", "grazing"};
+    std::string outDir = "quality-out";
+    SweepOptions sweep;
+    ReferenceOptions reference;
+    ErrorTarget target;
+    bool plot = true;
+};
+/// The knob sweep on the default and stress scenes, CSV/JSON, the chart and the quality=auto
+/// choice. Returns the exit status.
+int runQuality(const QualityRun& run);
+
 }  // namespace bodhi::accuracy

@@ -8,7 +8,6 @@
 #include <string>
 
 #include "accuracy/AutoQuality.h"
-#include "accuracy/CommandArgs.h"
 #include "accuracy/Commands.h"
 #include "accuracy/JsonOut.h"
 #include "accuracy/StressScenes.h"
@@ -22,47 +21,27 @@
 namespace bodhi::accuracy {
 namespace {
 
-const char* kUsage = R"(usage: bodhi quality [options]
-  --scenes LIST           comma-separated: default, stacked, thin, grazing (default: all four)
-  --size WxH              frame size (default 320x180)
-  --repeats N             renders per setting; the fastest is kept (default 3)
-  --ao-rays N             reference AO rays per pixel (default 256)
-  --threads N             reference tracing threads (default 2)
-  --target-shadow X --target-bleed X --target-ao X --target-diffuse X
-  --target-psnr DB --target-ssim X
-                          the error target quality=auto meets (see accuracy/AutoQuality.h)
-  --out DIR               output folder (default quality-out): quality.csv, quality.json,
-                          auto_<scene>.json, quality_<scene>.svg/.png
-  --cost gpu|cpu          what a setting costs: summed GPU timer queries (default), or the
-                          process CPU time of the frame (llvmpipe on a shared machine)
-  --no-plot               skip the chart (it runs tools/plot_quality.py with python3)
-  --progress              progress counters on stderr even when it is not a terminal
-                          (on a terminal they are always shown, redrawn in place)
-)";
-
 nlohmann::json autoJson(const std::string& scene, const std::string& label, const ErrorTarget& t,
                         const AutoChoice& c, const SweepRow& start, const SweepRow* measured) {
     nlohmann::json j = {{"scene", scene},
                         {"target", label},
                         {"bounds",
-                         {{"shadowMae", t.shadowMae},
-                          {"shadowDarkButLit", t.shadowDarkButLit},
-                          {"aoMae", t.aoMae},
-                          {"diffuseRelMae", t.diffuseRelMae},
-                          {"finalMinPsnr", t.finalMinPsnr},
-                          {"finalMinSsim", t.finalMinSsim}}},
-                        {"quality", toJson(c.quality)},
-                        {"jpegQuality", c.jpegQuality},
-                        {"resolutionScale", c.resolutionScale},
-                        {"metAll", c.metAll},
-                        {"predictedCostMs", c.predictedCostMs},
-                        {"startCostMs", start.costMs},
-                        {"startErrors", toJson(start.errors)},
+                         {{"shadow_mae", t.shadowMae},
+                          {"shadow_dark_but_lit", t.shadowDarkButLit},
+                          {"ao_mae", t.aoMae},
+                          {"diffuse_rel_mae", t.diffuseRelMae},
+                          {"final_min_psnr", t.finalMinPsnr},
+                          {"final_min_ssim", t.finalMinSsim}}},
+                        {"met_all", c.metAll},
+                        {"predicted_cost_ms", c.predictedCostMs},
+                        {"start_cost_ms", start.costMs},
+                        {"start_errors", toJson(start.errors)},
                         {"notes", c.notes}};
+    j = withSettings(std::move(j), c.quality, c.jpegQuality, c.resolutionScale);
     if (measured)
-        j["measured"] = {{"costMs", measured->costMs},
+        j["measured"] = {{"cost_ms", measured->costMs},
                          {"errors", toJson(measured->errors)},
-                         {"meetsTarget", meets(measured->errors, t)}};
+                         {"meets_target", meets(measured->errors, t)}};
     return j;
 }
 
@@ -91,77 +70,25 @@ SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, int repeats, bo
 
 }  // namespace
 
-int qualityCommand(int argc, char** argv) {
-    protocol::FrameDesc base;
-    base.width = 320;
-    base.height = 180;
-    std::vector<std::string> scenes = {"default", "stacked", "thin", "grazing"};
-    std::string outDir = "quality-out";
-    SweepOptions so;
-    ReferenceOptions ro;
-    ErrorTarget target;
-    bool plot = true;
-    try {
-        std::vector<std::string> args(argv + 1, argv + argc);
-        for (std::size_t i = 0; i < args.size(); ++i) {
-            const std::string& a = args[i];
-            auto val = [&]() -> const std::string& {
-                if (i + 1 >= args.size()) throw cli::UsageError(a + " needs a value");
-                return args[++i];
-            };
-            if (a == "--help" || a == "-h") {
-                std::fputs(kUsage, stdout);
-                return 0;
-            } else if (a == "--scenes")
-                scenes = cli::split(val());
-            else if (a == "--size")
-                cli::size(val(), base);
-            else if (a == "--repeats")
-                so.repeats = int(cli::number(a, val(), 1, 100));
-            else if (a == "--ao-rays")
-                ro.aoRays = int(cli::number(a, val(), 1, 65536));
-            else if (a == "--threads")
-                ro.threads = int(cli::number(a, val(), 1, 256));
-            else if (a == "--target-shadow")
-                target.shadowMae = cli::number(a, val(), -1, 1);
-            else if (a == "--target-bleed")
-                target.shadowDarkButLit = cli::number(a, val(), -1, 1);
-            else if (a == "--target-ao")
-                target.aoMae = cli::number(a, val(), -1, 1);
-            else if (a == "--target-diffuse")
-                target.diffuseRelMae = cli::number(a, val(), -1, 10);
-            else if (a == "--target-psnr")
-                target.finalMinPsnr = cli::number(a, val(), -1, 200);
-            else if (a == "--target-ssim")
-                target.finalMinSsim = cli::number(a, val(), -1, 1);
-            else if (a == "--out")
-                outDir = val();
-            else if (a == "--no-plot")
-                plot = false;
-            else if (a == "--progress")
-                setProgressMode(ProgressMode::Always);
-            else if (a == "--cost") {
-                std::string v = val();
-                if (v != "gpu" && v != "cpu") throw cli::UsageError("--cost takes gpu or cpu");
-                so.costFromCpu = v == "cpu";
-            } else
-                throw cli::UsageError("unknown option '" + a + "'");
+int runQuality(const QualityRun& run) {
+    const protocol::FrameDesc& base = run.base;
+    const std::string& outDir = run.outDir;
+    const SweepOptions& so = run.sweep;
+    const ReferenceOptions& ro = run.reference;
+    const ErrorTarget& target = run.target;
+    for (const auto& s : run.scenes)
+        if (s != "default" && std::find(stressSceneNames().begin(), stressSceneNames().end(), s) ==
+                                  stressSceneNames().end()) {
+            std::fprintf(stderr, "bodhi quality: unknown scene '%s'\n", s.c_str());
+            return 2;
         }
-        for (const auto& s : scenes)
-            if (s != "default" && std::find(stressSceneNames().begin(), stressSceneNames().end(),
-                                            s) == stressSceneNames().end())
-                throw cli::UsageError("unknown scene '" + s + "'");
-    } catch (const cli::UsageError& e) {
-        std::fprintf(stderr, "bodhi quality: %s\n%s", e.what(), kUsage);
-        return 2;
-    }
     std::setvbuf(stdout, nullptr, _IOLBF, 0);
     const auto wall0 = std::chrono::steady_clock::now();
     try {
         std::filesystem::create_directories(outDir + "/scenes");
         std::string assetDir = render::resolveAssetDir("");
         std::vector<SweepRow> all;
-        for (const auto& name : scenes) {
+        for (const auto& name : run.scenes) {
             SceneCase sc;
             if (name == "default") {
                 sc.name = "default";
@@ -193,7 +120,7 @@ int qualityCommand(int argc, char** argv) {
             // JPEG row at the starting JPEG quality.
             TermErrors sent = start.errors;
             for (const auto& row : rows)
-                if (row.knob == "jpegQuality" && int(row.value) == start.jpegQuality)
+                if (row.knob == "jpeg_quality" && int(row.value) == start.jpegQuality)
                     sent = row.errors;
             same.finalMinPsnr = sent.finalPsnr - 0.5;
             same.finalMinSsim = sent.finalSsim - 0.002;
@@ -221,7 +148,7 @@ int qualityCommand(int argc, char** argv) {
             "wrote %s/quality.csv, %s/quality.json and auto_<scene>.json (%.1f s wall)\n",
             outDir.c_str(), outDir.c_str(),
             std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
-        if (plot) {
+        if (run.plot) {
             // Debian's python3 has python3-matplotlib; a pyenv shim earlier on PATH may not.
             const char* env = std::getenv("BODHI_PYTHON");
             std::string py = env && *env                                   ? env

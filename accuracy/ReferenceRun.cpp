@@ -6,7 +6,6 @@
 #include <fstream>
 #include <string>
 
-#include "accuracy/CommandArgs.h"
 #include "accuracy/Commands.h"
 #include "accuracy/Evaluation.h"
 #include "accuracy/JsonOut.h"
@@ -16,28 +15,6 @@
 
 namespace bodhi::accuracy {
 namespace {
-
-const char* kUsage = R"(usage: bodhi reference [options]
-  --scene PATH            glTF scene (default: the built-in dragon scene)
-  --stress NAME           a generated stress scene instead: stacked, thin or grazing
-  --size WxH              frame size (default 320x180)
-  --sky NAME              environment (default: the renderer's default sky)
-  --light-dir x,y,z       direction the sun's light travels
-  --ao-rays N             AO rays per pixel, rounded to a square (default 256)
-  --threads N             tracing threads (default 2)
-  --spp N                 path-traced final truth: samples per pixel (default 64; 0 = none)
-  --bounces N             path vertices of the full truth (default 4: 3 interreflections);
-                          the direct-lighting truth (1) is always traced beside it
-  --shadow-map-size N --poisson-taps N --bleed X --ssao-samples N --ssao-radius X
-  --ssao-blur-taps N --ssao-method crytek|gtao
-                          the renderer's quality to score against the reference
-  --progress              progress counters on stderr even when it is not a terminal
-                          (on a terminal they are always shown, redrawn in place)
-  -o, --output PREFIX     writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of
-                          shadow and ao, PREFIX_truth_{direct,full}.{exr,png} (path-traced
-                          final: linear radiance, display image), PREFIX_final.png (the
-                          renderer's) and PREFIX_errors.json
-)";
 
 void writeExr(const std::string& path, const Image& img) {
     std::vector<float> rgba(img.pixels() * 4, 1.0f);
@@ -61,57 +38,12 @@ void writePng(const std::string& path, const Image& img) {
 
 }  // namespace
 
-int referenceCommand(int argc, char** argv) {
-    SceneCase sc;
-    sc.name = "default";
-    sc.desc.width = 320;
-    sc.desc.height = 180;
-    std::string output, stress;
-    ReferenceOptions ro;
-    PathOptions po;
-    po.bounces = 4;
-    try {
-        std::vector<std::string> args(argv + 1, argv + argc);
-        for (std::size_t i = 0; i < args.size(); ++i) {
-            const std::string& a = args[i];
-            auto val = [&]() -> const std::string& {
-                if (i + 1 >= args.size()) throw cli::UsageError(a + " needs a value");
-                return args[++i];
-            };
-            if (a == "--help" || a == "-h") {
-                std::fputs(kUsage, stdout);
-                return 0;
-            } else if (a == "--scene")
-                sc.scenePath = val(), sc.name = "scene";
-            else if (a == "--stress")
-                stress = val();
-            else if (a == "--size")
-                cli::size(val(), sc.desc);
-            else if (a == "--sky")
-                sc.desc.sky = val();
-            else if (a == "--light-dir")
-                sc.desc.light.direction = cli::vec3(a, val());
-            else if (a == "--ao-rays")
-                ro.aoRays = int(cli::number(a, val(), 1, 65536));
-            else if (a == "--threads")
-                ro.threads = int(cli::number(a, val(), 1, 256));
-            else if (a == "--spp")
-                po.samplesPerPixel = int(cli::number(a, val(), 0, 1 << 16));
-            else if (a == "--bounces")
-                po.bounces = int(cli::number(a, val(), 1, 64));
-            else if (a == "-o" || a == "--output")
-                output = val();
-            else if (a == "--progress")
-                setProgressMode(ProgressMode::Always);
-            else if (!cli::qualityFlag(a, i + 1 < args.size() ? args[i + 1] : "", sc.desc.quality))
-                throw cli::UsageError("unknown option '" + a + "'");
-            else
-                ++i;
-        }
-    } catch (const cli::UsageError& e) {
-        std::fprintf(stderr, "bodhi reference: %s\n%s", e.what(), kUsage);
-        return 2;
-    }
+int runReference(ReferenceRun run) {
+    SceneCase& sc = run.scene;
+    const std::string& output = run.output;
+    const std::string& stress = run.stress;
+    ReferenceOptions& ro = run.reference;
+    PathOptions& po = run.path;
     // Results as they come, not all at once at exit when stdout is a pipe.
     std::setvbuf(stdout, nullptr, _IOLBF, 0);
     const auto wall0 = std::chrono::steady_clock::now();
@@ -185,16 +117,16 @@ int referenceCommand(int argc, char** argv) {
                     "SSIM %.4f\n",
                     name, p.samplesPerPixel, p.bounces, p.bounces > 1 ? "s" : "", img.seconds,
                     noise, img.droppedSamples, pl, sl, sc.desc.jpegQuality, pj, sj);
-                truthJson[name] = {{"samplesPerPixel", p.samplesPerPixel},
+                truthJson[name] = {{"samples_per_pixel", p.samplesPerPixel},
                                    {"bounces", p.bounces},
                                    {"seconds", img.seconds},
-                                   {"halfVsHalfPsnr", noise},
-                                   {"droppedSamples", img.droppedSamples},
-                                   {"losslessPsnr", pl},
-                                   {"losslessSsim", sl},
-                                   {"jpegQuality", sc.desc.jpegQuality},
-                                   {"jpegPsnr", pj},
-                                   {"jpegSsim", sj}};
+                                   {"half_vs_half_psnr", noise},
+                                   {"dropped_samples", img.droppedSamples},
+                                   {"lossless_psnr", pl},
+                                   {"lossless_ssim", sl},
+                                   {"jpeg_quality", sc.desc.jpegQuality},
+                                   {"jpeg_psnr", pj},
+                                   {"jpeg_ssim", sj}};
                 if (!output.empty()) {
                     writeExr(output + "_truth_" + name + ".exr", img.radiance);
                     writePng(output + "_truth_" + name + ".png", truth);
@@ -212,14 +144,14 @@ int referenceCommand(int argc, char** argv) {
             nlohmann::json j = {{"scene", sc.name},
                                 {"width", sc.desc.width},
                                 {"height", sc.desc.height},
-                                {"quality", toJson(sc.desc.quality)},
+                                {"quality", protocol::qualityToJson(sc.desc.quality)},
                                 {"errors", toJson(e)},
-                                {"aoRays", side * side},
-                                {"aoStdErrMean", ref.aoStdErrMean},
-                                {"irradianceMaxRelError", ref.irradianceMaxRelError},
+                                {"ao_rays", side * side},
+                                {"ao_std_err_mean", ref.aoStdErrMean},
+                                {"irradiance_max_rel_error", ref.irradianceMaxRelError},
                                 {"seconds", ref.seconds},
-                                {"wallSeconds", wall()},
-                                {"pathTraced", truthJson}};
+                                {"wall_seconds", wall()},
+                                {"path_traced", truthJson}};
             std::ofstream(output + "_errors.json") << j.dump(2) << "\n";
             std::printf("wrote %s_{shadow,ao,diffuse}.exr and %s_errors.json\n", output.c_str(),
                         output.c_str());

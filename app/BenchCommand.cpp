@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -30,39 +31,16 @@
 namespace bodhi::app {
 namespace {
 
-const char* kUsage = R"(usage: bodhi bench [options]
-  --sizes WxH[,WxH..]     image sizes (default 1280x720,1920x1080,3840x2160)
-  --scenes NAME[,NAME..]  'default' and/or glTF files; 'dragon_full' is the asset folder's
-                          full-resolution dragon (871k triangles) when set-up built it
-                          (default: default,dragon_full)
-  --frames N              measured frames per run (default 60; 5 more warm up first)
-  --paths baseline,fast   which paths to run (default both)
-  --out DIR               writes DIR/bench.json and DIR/bench.svg (default: bench-out)
-  --gpu N                 EGL device index (default: first hardware device, else software)
-Prints one table per scene, size and scenario, and the ratio baseline / fast.
-)";
-
-struct UsageError : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
-
-std::vector<std::string> splitList(const std::string& v) {
-    std::vector<std::string> out;
-    std::stringstream s(v);
-    std::string part;
-    while (std::getline(s, part, ','))
-        if (!part.empty()) out.push_back(part);
-    return out;
-}
-
 std::pair<int, int> parseSize(const std::string& v) {
     int w = 0, h = 0;
     char x = 0, extra = 0;
     std::istringstream s(v);
-    if (!(s >> w >> x >> h) || x != 'x' || (s >> extra) || w < 16 || h < 16 ||
-        w > protocol::kMaxImageSide || h > protocol::kMaxImageSide)
-        throw UsageError("--sizes: '" + v + "' is not WxH within 16.." +
-                         std::to_string(protocol::kMaxImageSide));
+    protocol::FrameDesc d;
+    if (!(s >> w >> x >> h) || x != 'x' || (s >> extra))
+        throw CLI::ValidationError("--sizes", "'" + v + "' is not WxH");
+    d.width = w;
+    d.height = h;
+    validateDesc(d);  // the one definition of the image-size range
     return {w, h};
 }
 
@@ -318,128 +296,125 @@ std::string chart(const std::vector<Run>& runs, const std::string& title) {
     return s.str();
 }
 
-}  // namespace
-
-int benchCommand(int argc, char** argv) {
+struct BenchArgs {
     std::vector<std::pair<int, int>> sizes = {{1280, 720}, {1920, 1080}, {3840, 2160}};
     std::vector<std::string> scenes = {"default", "dragon_full"};
     std::vector<Path> paths = {Path::Baseline, Path::Fast};
     int frames = 60;
     std::string out = "bench-out";
     render::RendererOptions opts;
-    opts.log = false;
-    try {
-        for (int i = 1; i < argc; ++i) {
-            std::string a = argv[i];
-            std::string inlineVal;
-            if (auto eq = a.find('='); a.rfind("--", 0) == 0 && eq != std::string::npos) {
-                inlineVal = a.substr(eq + 1);
-                a = a.substr(0, eq);
+};
+
+int runBench(const BenchArgs& a);
+
+}  // namespace
+
+Command addBenchCommand(CLI::App& root) {
+    auto args = std::make_shared<BenchArgs>();
+    BenchArgs& a = *args;
+    a.opts.log = false;
+    CLI::App* app = root.add_subcommand(
+        "bench", "baseline vs fast path: per-pass GPU ms, readback, encode, JSON and SVG chart");
+    app->add_option_function<std::vector<std::string>>(
+           "--sizes",
+           [&a](const std::vector<std::string>& v) {
+               a.sizes.clear();
+               for (const auto& s : v) a.sizes.push_back(parseSize(s));
+           },
+           "image sizes (default 1280x720,1920x1080,3840x2160)")
+        ->delimiter(',')
+        ->type_name("WxH[,WxH..]");
+    app->add_option("--scenes", a.scenes,
+                    "'default' and/or glTF files; 'dragon_full' is the asset folder's "
+                    "full-resolution dragon (871k triangles) when set-up built it "
+                    "(default: default,dragon_full)")
+        ->delimiter(',')
+        ->type_name("NAME[,NAME..]");
+    app->add_option("--frames", a.frames, "measured frames per run (5 more warm up first)")
+        ->check(CLI::Range(1, 100000))
+        ->capture_default_str();
+    app->add_option_function<std::vector<std::string>>(
+           "--paths",
+           [&a](const std::vector<std::string>& v) {
+               a.paths.clear();
+               for (const auto& p : v)
+                   a.paths.push_back(p == "baseline" ? Path::Baseline : Path::Fast);
+           },
+           "which paths to run (default both)")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"baseline", "fast"}))
+        ->type_name("baseline,fast");
+    app->add_option("--out", a.out, "writes DIR/bench.json and DIR/bench.svg")
+        ->capture_default_str();
+    app->add_option("--gpu", a.opts.gpuIndex,
+                    "EGL device index (default: first hardware device, else software)")
+        ->check(CLI::Range(0, 64));
+    app->footer("Prints one table per scene, size and scenario, and the ratio baseline / fast.\n" +
+                environmentHelp());
+    return {app, [args] { return runBench(*args); }};
+}
+
+namespace {
+
+int runBench(const BenchArgs& a) {
+    const auto& sizes = a.sizes;
+    const auto& scenes = a.scenes;
+    const auto& paths = a.paths;
+    const int frames = a.frames;
+    const std::string& out = a.out;
+    const render::RendererOptions& opts = a.opts;
+    if (sizes.empty() || scenes.empty() || paths.empty()) throw UsageError("nothing to run");
+    render::Renderer r(opts);
+    const auto info = r.info();
+    const std::string assets = render::resolveAssetDir(opts.assetDir);
+    std::vector<std::string> names;
+    for (const auto& s : scenes) {
+        if (s == "default") {
+            names.push_back(s);
+        } else if (s == "dragon_full") {
+            std::string p = assets + "/dragon_full.glb";
+            if (!std::filesystem::exists(p)) {
+                std::printf("bench: skipping dragon_full: %s not built (tools/setup.sh assets)\n",
+                            p.c_str());
+                continue;
             }
-            bool hasInline = !inlineVal.empty();
-            auto val = [&]() -> std::string {
-                if (hasInline) return inlineVal;
-                if (i + 1 >= argc) throw UsageError(a + " needs a value");
-                return argv[++i];
-            };
-            if (a == "--help" || a == "-h") {
-                std::fputs(kUsage, stdout);
-                return 0;
-            } else if (a == "--sizes") {
-                sizes.clear();
-                for (const auto& s : splitList(val())) sizes.push_back(parseSize(s));
-            } else if (a == "--scenes") {
-                scenes = splitList(val());
-            } else if (a == "--frames") {
-                std::string v = val();
-                char* end = nullptr;
-                long n = std::strtol(v.c_str(), &end, 10);
-                if (v.empty() || *end || n < 1 || n > 100000)
-                    throw UsageError("--frames takes 1..100000");
-                frames = int(n);
-            } else if (a == "--paths") {
-                paths.clear();
-                for (const auto& p : splitList(val())) {
-                    if (p == "baseline")
-                        paths.push_back(Path::Baseline);
-                    else if (p == "fast")
-                        paths.push_back(Path::Fast);
-                    else
-                        throw UsageError("--paths takes baseline and/or fast");
-                }
-            } else if (a == "--out") {
-                out = val();
-            } else if (a == "--gpu") {
-                std::string v = val();
-                char* end = nullptr;
-                long n = std::strtol(v.c_str(), &end, 10);
-                if (v.empty() || *end || n < 0 || n > 64) throw UsageError("--gpu takes 0..64");
-                opts.gpuIndex = int(n);
-            } else {
-                throw UsageError("unknown option '" + a + "'");
-            }
+            r.registerScene(s, p);
+            names.push_back(s);
+        } else {
+            std::string n = std::filesystem::path(s).stem().string();
+            r.registerScene(n, s);
+            names.push_back(n);
         }
-        if (sizes.empty() || scenes.empty() || paths.empty()) throw UsageError("nothing to run");
-    } catch (const UsageError& e) {
-        std::fprintf(stderr, "bodhi bench: %s\n%s", e.what(), kUsage);
-        return 2;
     }
-    try {
-        render::Renderer r(opts);
-        const auto info = r.info();
-        const std::string assets = render::resolveAssetDir(opts.assetDir);
-        std::vector<std::string> names;
-        for (const auto& s : scenes) {
-            if (s == "default") {
-                names.push_back(s);
-            } else if (s == "dragon_full") {
-                std::string p = assets + "/dragon_full.glb";
-                if (!std::filesystem::exists(p)) {
-                    std::printf(
-                        "bench: skipping dragon_full: %s not built (tools/setup.sh assets)\n",
-                        p.c_str());
-                    continue;
+    std::printf("bodhi bench on %s (%s), raster=auto is %s\n", info.glRenderer.c_str(),
+                info.glVersion.c_str(), info.rasterAuto.c_str());
+    std::vector<Run> runs;
+    for (const auto& scene : names)
+        for (auto [w, h] : sizes)
+            for (const char* scenario : {"orbit", "light"}) {
+                std::optional<Run> base, fast;
+                for (Path p : paths) {
+                    Run run = runOne(r, scene, w, h, p, scenario, frames);
+                    (p == Path::Baseline ? base : fast) = run;
+                    runs.push_back(std::move(run));
                 }
-                r.registerScene(s, p);
-                names.push_back(s);
-            } else {
-                std::string n = std::filesystem::path(s).stem().string();
-                r.registerScene(n, s);
-                names.push_back(n);
+                printRun(base ? *base : *fast, base && fast ? &*fast : nullptr);
+                std::fflush(stdout);
             }
-        }
-        std::printf("bodhi bench on %s (%s), raster=auto is %s\n", info.glRenderer.c_str(),
-                    info.glVersion.c_str(), info.rasterAuto.c_str());
-        std::vector<Run> runs;
-        for (const auto& scene : names)
-            for (auto [w, h] : sizes)
-                for (const char* scenario : {"orbit", "light"}) {
-                    std::optional<Run> base, fast;
-                    for (Path p : paths) {
-                        Run run = runOne(r, scene, w, h, p, scenario, frames);
-                        (p == Path::Baseline ? base : fast) = run;
-                        runs.push_back(std::move(run));
-                    }
-                    printRun(base ? *base : *fast, base && fast ? &*fast : nullptr);
-                    std::fflush(stdout);
-                }
-        std::filesystem::create_directories(out);
-        nlohmann::json j = {{"gl_renderer", info.glRenderer},
-                            {"gl_version", info.glVersion},
-                            {"device", info.device},
-                            {"raster_auto", info.rasterAuto},
-                            {"frames", frames},
-                            {"runs", nlohmann::json::array()}};
-        for (const auto& run : runs) j["runs"].push_back(toJson(run));
-        std::ofstream(out + "/bench.json") << j.dump(2) << "\n";
-        std::ofstream(out + "/bench.svg")
-            << chart(runs, "bodhi bench: median ms per frame on " + info.glRenderer);
-        std::printf("\nwrote %s/bench.json and %s/bench.svg\n", out.c_str(), out.c_str());
-    } catch (const std::exception& e) {
-        std::fprintf(stderr, "bodhi bench: %s\n", e.what());
-        return 1;
-    }
+    std::filesystem::create_directories(out);
+    nlohmann::json j = {{"gl_renderer", info.glRenderer},
+                        {"gl_version", info.glVersion},
+                        {"device", info.device},
+                        {"raster_auto", info.rasterAuto},
+                        {"frames", frames},
+                        {"runs", nlohmann::json::array()}};
+    for (const auto& run : runs) j["runs"].push_back(toJson(run));
+    std::ofstream(out + "/bench.json") << j.dump(2) << "\n";
+    std::ofstream(out + "/bench.svg")
+        << chart(runs, "bodhi bench: median ms per frame on " + info.glRenderer);
+    std::printf("\nwrote %s/bench.json and %s/bench.svg\n", out.c_str(), out.c_str());
     return 0;
 }
 
+}  // namespace
 }  // namespace bodhi::app

@@ -1,6 +1,7 @@
 #pragma once
+// `bodhi bench`: baseline vs fast path, per-pass GPU table, JSON and SVG chart.
+#include "app/Cli.h"
 
 namespace bodhi::app {
-/// `bodhi bench`: baseline vs fast path, per-pass GPU table, JSON and SVG chart.
-int benchCommand(int argc, char** argv);
+Command addBenchCommand(CLI::App& root);
 }  // namespace bodhi::app

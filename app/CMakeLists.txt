@@ -1,10 +1,13 @@
-# The `bodhi` binary: subcommands over the renderer and the server.
-add_executable(bodhi main.cpp RenderCommand.cpp BenchCommand.cpp)
-target_link_libraries(bodhi PRIVATE bodhi_renderer bodhi_codec bodhi_warnings)
-target_compile_definitions(bodhi PRIVATE BODHI_VERSION="${PROJECT_VERSION}")
-target_link_libraries(bodhi PRIVATE bodhi_accuracy)
-if(TARGET bodhi_server)
-  target_link_libraries(bodhi PRIVATE bodhi_server)
-  target_compile_definitions(bodhi PRIVATE BODHI_HAVE_SERVER=1)
-endif()
-target_link_libraries(bodhi PRIVATE bodhi_loadtest)
+# The `bodhi` binary: subcommands over the renderer, the server, the load tester and accuracy/.
+# Every command line is CLI11 (Debian libcli11-dev, header-only); app/Cli.h holds the shared rules.
+find_package(CLI11 REQUIRED)
+# serve and loadtest parse in a library of their own: the tests and the fake server use it too.
+add_library(bodhi_commands STATIC Cli.cpp ServeCommand.cpp)
+target_include_directories(bodhi_commands PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(bodhi_commands PUBLIC CLI11::CLI11 bodhi_protocol bodhi_server bodhi_loadtest
+  PRIVATE bodhi_warnings)
+
+add_executable(bodhi main.cpp RenderCommand.cpp BenchCommand.cpp ReferenceCommand.cpp
+  QualityCommand.cpp)
+target_link_libraries(bodhi PRIVATE bodhi_commands bodhi_renderer bodhi_codec bodhi_accuracy
+  bodhi_warnings)

@@ -1,5 +1,7 @@
 #pragma once
 // `bodhi render`: one frame (or several, for timing) from the command line to PNG/JPEG/EXR.
+#include "app/Cli.h"
+
 namespace bodhi::app {
-int renderCommand(int argc, char** argv);
+Command addRenderCommand(CLI::App& root);
 }

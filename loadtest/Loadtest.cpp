@@ -170,143 +170,81 @@ Percentiles percentiles(std::vector<float>& v) {
     return p;
 }
 
-void printUsage(std::ostream& os) {
-    os << "usage: bodhi loadtest [flags]\n"
-          "  Load-tests a bodhi server (or nginx in front of several): N WebSocket sessions\n"
-          "  orbiting the camera and/or a REST render hammer, for a fixed duration.\n"
-          "  --url U            server, http://host:port (http://127.0.0.1:8080)\n"
-          "  --allow-host H     allow this non-loopback host (repeatable); others are refused\n"
-          "  --sessions N       WebSocket sessions, 0.."
-       << kMaxSessions
-       << " (1)\n"
-          "  --rate HZ          camera inputs per second per session, <= 240 (30)\n"
-          "  --stream-fps F     ask for continuous frames at F; 0 = a frame per input (0)\n"
-          "  --socket-sessions  let each socket create its session (starts at the default\n"
-          "                     desc) instead of POST /api/v1/sessions + join + DELETE\n"
-          "  --size WxH         frame size (640x360)\n"
-          "  --desc JSON        extra FrameDesc fields, e.g. "
-          "'{\"quality\":{\"shadow_map_size\":256}}'\n"
-          "  --orbit-deg-s D    camera orbit speed (45)\n"
-          "  --rest C           REST POST /api/v1/render workers, 0.."
-       << kMaxRestConcurrency
-       << " (0)\n"
-          "  --duration S       measured seconds, <= 3600 (10)\n"
-          "  --ramp S           start sessions/workers evenly over S seconds first (0)\n"
-          "  --warmup S         unmeasured seconds after the ramp (1)\n"
-          "  --threads T        client I/O threads (2)\n"
-          "  --min-fps F        fail (exit 1) if any session's frames/s < F (REST only: req/s)\n"
-          "  --max-p99-ms MS    fail if the aggregate p99 input-to-frame latency > MS\n"
-          "  --max-errors N     fail if more than N errors\n"
-          "  --json FILE        full report as JSON (tools/plot_loadtest.py draws it as SVG)\n"
-          "  --csv FILE         one row per session / worker\n"
-          "  --quiet            no progress lines on stderr\n"
-          "  exit: 0 pass, 1 a threshold failed, 2 bad flags or refused host, 3 nothing worked\n";
-}
-
-bool parseLoadtestArgs(int argc, char** argv, Options& o, std::string& error, bool& helpAsked) {
-    helpAsked = false;
-    using Setter = std::function<bool(const std::string&)>;
-    long n = 0;
-    const std::vector<std::pair<std::string, Setter>> flags = {
-        {"--url",
-         [&](const std::string& v) {
-             o.url = v;
-             return true;
-         }},
-        {"--allow-host",
-         [&](const std::string& v) {
+std::vector<LoadtestFlag> loadtestFlags(Options& o) {
+    auto i32 = [](int& out, long lo, long hi) {
+        return [&out, lo, hi](const std::string& v) {
+            long n = 0;
+            return toInt(v, lo, hi, n) && (out = int(n), true);
+        };
+    };
+    auto real = [](double& out, double lo, double hi) {
+        return [&out, lo, hi](const std::string& v) { return toDouble(v, lo, hi, out); };
+    };
+    auto text = [](std::string& out) {
+        return [&out](const std::string& v) {
+            out = v;
+            return !v.empty();
+        };
+    };
+    const std::string sessions = "WebSocket sessions, 0.." + std::to_string(kMaxSessions) + " (1)";
+    const std::string rest =
+        "REST POST /api/v1/render workers, 0.." + std::to_string(kMaxRestConcurrency) + " (0)";
+    return {
+        {"--url", "U", "server, http://host:port (http://127.0.0.1:8080)", text(o.url)},
+        {"--allow-host", "H", "allow this non-loopback host (repeatable); others are refused",
+         [&o](const std::string& v) {
              o.allowHosts.push_back(v);
              return true;
          }},
-        {"--sessions",
-         [&](const std::string& v) {
-             return toInt(v, 0, kMaxSessions, n) && (o.sessions = int(n), true);
-         }},
-        {"--rate", [&](const std::string& v) { return toDouble(v, 0.1, kMaxInputHz, o.inputHz); }},
-        {"--stream-fps", [&](const std::string& v) { return toDouble(v, 0, 240, o.streamFps); }},
-        {"--size",
-         [&](const std::string& v) {
+        {"--sessions", "N", sessions, i32(o.sessions, 0, kMaxSessions)},
+        {"--rate", "HZ", "camera inputs per second per session, <= 240 (30)",
+         real(o.inputHz, 0.1, kMaxInputHz)},
+        {"--stream-fps", "F", "ask for continuous frames at F; 0 = a frame per input (0)",
+         real(o.streamFps, 0, 240)},
+        {"--socket-sessions", "",
+         "let each socket create its session (starts at the default desc) instead of POST "
+         "/api/v1/sessions + join + DELETE",
+         [&o](const std::string&) { return o.socketSessions = true; }},
+        {"--size", "WxH", "frame size (640x360); the server's ranges apply",
+         [&o](const std::string& v) {
              const auto x = v.find('x');
              long w = 0, h = 0;
-             if (x == std::string::npos || !toInt(v.substr(0, x), 16, 8192, w) ||
-                 !toInt(v.substr(x + 1), 16, 8192, h))
+             // Any positive size parses; checkLoadtestOptions validates it as a FrameDesc.
+             if (x == std::string::npos || !toInt(v.substr(0, x), 1, 1L << 30, w) ||
+                 !toInt(v.substr(x + 1), 1, 1L << 30, h))
                  return false;
              o.width = int(w);
              o.height = int(h);
              return true;
          }},
-        {"--desc",
-         [&](const std::string& v) {
+        {"--desc", "JSON", "extra FrameDesc fields, e.g. '{\"quality\":{\"shadow_map_size\":256}}'",
+         [&o](const std::string& v) {
              o.desc = nlohmann::json::parse(v, nullptr, false);
              return o.desc.is_object();
          }},
-        {"--orbit-deg-s",
-         [&](const std::string& v) { return toDouble(v, -3600, 3600, o.orbitDegPerS); }},
-        {"--rest",
-         [&](const std::string& v) {
-             return toInt(v, 0, kMaxRestConcurrency, n) && (o.restConcurrency = int(n), true);
-         }},
-        {"--duration",
-         [&](const std::string& v) { return toDouble(v, 0.1, kMaxDurationS, o.durationS); }},
-        {"--ramp", [&](const std::string& v) { return toDouble(v, 0, 600, o.rampS); }},
-        {"--warmup", [&](const std::string& v) { return toDouble(v, 0, 60, o.warmupS); }},
-        {"--threads",
-         [&](const std::string& v) {
-             return toInt(v, 1, kMaxThreads, n) && (o.threads = int(n), true);
-         }},
-        {"--min-fps", [&](const std::string& v) { return toDouble(v, 0, 1e6, o.minFps); }},
-        {"--max-p99-ms", [&](const std::string& v) { return toDouble(v, 0, 1e7, o.maxP99Ms); }},
-        {"--max-errors", [&](const std::string& v) { return toInt(v, 0, 1L << 40, o.maxErrors); }},
-        {"--json",
-         [&](const std::string& v) {
-             o.jsonPath = v;
-             return !v.empty();
-         }},
-        {"--csv",
-         [&](const std::string& v) {
-             o.csvPath = v;
-             return !v.empty();
-         }},
+        {"--orbit-deg-s", "D", "camera orbit speed (45)", real(o.orbitDegPerS, -3600, 3600)},
+        {"--rest", "C", rest, i32(o.restConcurrency, 0, kMaxRestConcurrency)},
+        {"--duration", "S", "measured seconds, <= 3600 (10)",
+         real(o.durationS, 0.1, kMaxDurationS)},
+        {"--ramp", "S", "start sessions/workers evenly over S seconds first (0)",
+         real(o.rampS, 0, 600)},
+        {"--warmup", "S", "unmeasured seconds after the ramp (1)", real(o.warmupS, 0, 60)},
+        {"--threads", "T", "client I/O threads (2)", i32(o.threads, 1, kMaxThreads)},
+        {"--min-fps", "F", "fail (exit 1) if any session's frames/s < F (REST only: req/s)",
+         real(o.minFps, 0, 1e6)},
+        {"--max-p99-ms", "MS", "fail if the aggregate p99 input-to-frame latency > MS",
+         real(o.maxP99Ms, 0, 1e7)},
+        {"--max-errors", "N", "fail if more than N errors",
+         [&o](const std::string& v) { return toInt(v, 0, 1L << 40, o.maxErrors); }},
+        {"--json", "FILE", "full report as JSON (tools/plot_loadtest.py draws it as SVG)",
+         text(o.jsonPath)},
+        {"--csv", "FILE", "one row per session / worker", text(o.csvPath)},
+        {"--quiet", "", "no progress lines on stderr",
+         [&o](const std::string&) { return !(o.progress = false); }},
     };
-    for (int i = 1; i < argc; ++i) {
-        std::string arg = argv[i];
-        if (arg == "--help" || arg == "-h") {
-            helpAsked = true;
-            return true;
-        }
-        if (arg == "--quiet") {
-            o.progress = false;
-            continue;
-        }
-        if (arg == "--socket-sessions") {
-            o.socketSessions = true;
-            continue;
-        }
-        std::string value;
-        bool hasValue = false;
-        if (const auto eq = arg.find('='); eq != std::string::npos) {
-            value = arg.substr(eq + 1);
-            arg = arg.substr(0, eq);
-            hasValue = true;
-        }
-        const auto it =
-            std::find_if(flags.begin(), flags.end(), [&](const auto& f) { return f.first == arg; });
-        if (it == flags.end()) {
-            error = "unknown flag '" + arg + "'";
-            return false;
-        }
-        if (!hasValue) {
-            if (i + 1 >= argc) {
-                error = arg + " needs a value";
-                return false;
-            }
-            value = argv[++i];
-        }
-        if (!it->second(value)) {
-            error = "bad value '" + value + "' for " + arg;
-            return false;
-        }
-    }
+}
+
+bool checkLoadtestOptions(const Options& o, std::string& error) {
     if (o.sessions + o.restConcurrency == 0) {
         error = "nothing to run: --sessions and --rest are both 0";
         return false;
@@ -602,19 +540,8 @@ void writeCsv(std::ostream& os, const Report& r) {
            << '\n';
 }
 
-int loadtestCommand(int argc, char** argv) {
-    Options o;
+int runLoadtest(const Options& o) {
     std::string error;
-    bool help = false;
-    if (!parseLoadtestArgs(argc, argv, o, error, help)) {
-        std::cerr << "bodhi loadtest: " << error << "\n";
-        printUsage(std::cerr);
-        return 2;
-    }
-    if (help) {
-        printUsage(std::cout);
-        return 0;
-    }
     if (!hostAllowed(o, error)) {
         std::cerr << "bodhi loadtest: " << error << "\n";
         return 2;

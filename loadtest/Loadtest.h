@@ -4,6 +4,7 @@
 // Latency is input-to-frame: the client stamps each camera message with a seq and the server
 // echoes the newest seq a frame reflects in its BODH header (protocol/PROTOCOL.md).
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <map>
 #include <string>
@@ -99,9 +100,17 @@ struct Report {
     bool nothingWorked = false;               ///< no frame and no 200 at all
 };
 
-/// Applies argv[1..] (argv[0] is "loadtest"). false with `error` on a bad flag; `helpAsked`.
-bool parseLoadtestArgs(int argc, char** argv, Options& o, std::string& error, bool& helpAsked);
-void printUsage(std::ostream& os);
+/// One flag of `bodhi loadtest` (app/LoadtestCommand.cpp makes the command line of them): its
+/// value's name ("" for a switch), its help, and the setter onto the Options (false: refused).
+struct LoadtestFlag {
+    std::string flag, metavar, help;
+    std::function<bool(const std::string&)> set;
+};
+/// The flags, setting `o` (which must outlive them).
+std::vector<LoadtestFlag> loadtestFlags(Options& o);
+/// After the flags: something to run, the size and --desc valid as the server would find them,
+/// the URL well formed. False with `error`.
+bool checkLoadtestOptions(const Options& o, std::string& error);
 /// Loopback, or a host listed in allowHosts: the only targets a run may have. Sets `error`.
 bool hostAllowed(const Options& o, std::string& error);
 
@@ -113,8 +122,8 @@ void printTable(std::ostream& os, const Report& r);
 nlohmann::json toJson(const Report& r);
 void writeCsv(std::ostream& os, const Report& r);
 
-/// `bodhi loadtest`: 0 when every asked threshold holds, 1 when one fails, 2 on bad flags or a
-/// refused host, 3 when nothing worked (no frame, no successful request).
-int loadtestCommand(int argc, char** argv);
+/// `bodhi loadtest` once its flags are parsed: 0 when every asked threshold holds, 1 when one
+/// fails, 2 on a refused host, 3 when nothing worked (no frame, no successful request).
+int runLoadtest(const Options& o);
 
 }  // namespace bodhi::loadtest

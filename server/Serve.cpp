@@ -190,23 +190,11 @@ void say(const ServerConfig& c, const std::string& text) {
 }
 }  // namespace
 
-int serveCommand(int argc, char** argv, RendererFactory factory) {
-    ServerConfig config;
-    std::string error;
-    bool help = false;
-    if (!parseServeArgs(argc, argv, config, error, help)) {
-        std::cerr << "bodhi serve: " << error << "\n";
-        printUsage(std::cerr);
-        return 2;
-    }
-    if (help) {
-        printUsage(std::cout);
-        return 0;
-    }
+int runServer(const ServerConfig& config, RendererFactory factory) {
     {
         log::Level level = log::Level::Info;
         log::Format format = log::Format::Text;
-        log::parseLevel(config.logLevel, level);  // both checked by parseServeArgs
+        log::parseLevel(config.logLevel, level);  // both checked by the options
         log::parseFormat(config.logFormat, format);
         log::configure(level, format);
     }

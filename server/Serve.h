@@ -19,10 +19,10 @@ namespace bodhi::server {
 using RendererFactory =
     std::function<std::unique_ptr<bodhi::protocol::FrameRenderer>(const ServerConfig& config)>;
 
-/// Entry point of `bodhi serve`; argv[0] is "serve". Runs until SIGINT/SIGTERM, then drains
-/// (Server::drain, --drain-seconds). Returns 0 on a clean stop, 1 if the server could not start,
-/// 2 on bad flags (usage on stderr).
-int serveCommand(int argc, char** argv, RendererFactory factory);
+/// What `bodhi serve` runs once its flags are parsed (app/ServeCommand.cpp): serves until
+/// SIGINT/SIGTERM, then drains (Server::drain, --drain-seconds). Returns 0 on a clean stop, 1 if
+/// the server could not start.
+int runServer(const ServerConfig& config, RendererFactory factory);
 
 struct ServerStats {
     std::int64_t pendingFrames = 0;  ///< frames in WebSocket mailboxes or being written

@@ -42,13 +42,7 @@ bool toDouble(std::string_view s, double lo, double hi, double& out) {
     }
 }
 
-struct Option {
-    std::string_view flag;
-    std::string_view env;
-    std::string_view help;
-    std::function<bool(ServerConfig&, std::string_view)> set;
-    bool takesValue = true;  ///< false: a switch (`--insecure-no-auth`; env "1" turns it on)
-};
+using Option = ServeOption;
 
 std::function<bool(ServerConfig&, std::string_view)> intField(int ServerConfig::*m, int lo,
                                                               int hi) {
@@ -121,7 +115,9 @@ void addSceneLimitOptions(std::vector<Option>& out) {
     }
 }
 
-const std::vector<Option>& options() {
+}  // namespace
+
+const std::vector<ServeOption>& serveOptions() {
     static const std::vector<Option> kOptions = [] {
         std::vector<Option> o = {
             {"--host", "BODHI_HOST", "address to listen on (127.0.0.1)",
@@ -255,8 +251,6 @@ const std::vector<Option>& options() {
     return kOptions;
 }
 
-}  // namespace
-
 std::string defaultWebRoot() {
     return protocol::dataPath("web", BODHI_DEFAULT_WEB_ROOT);
 }
@@ -296,55 +290,7 @@ bool isLoopbackHost(const std::string& host) {
     return host == "localhost" || host == "::1" || host == "[::1]" || host.starts_with("127.");
 }
 
-bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& error,
-                    bool& helpAsked) {
-    helpAsked = false;
-    for (const auto& o : options()) {
-        const char* v = std::getenv(std::string(o.env).c_str());
-        if (v && !o.set(config, v)) {
-            error = "bad value '" + std::string(v) + "' for " + std::string(o.env);
-            return false;
-        }
-    }
-    for (int i = 1; i < argc; ++i) {
-        std::string_view arg = argv[i];
-        if (arg == "--help" || arg == "-h") {
-            helpAsked = true;
-            return true;
-        }
-        std::string_view value;
-        bool hasValue = false;
-        if (auto eq = arg.find('='); eq != std::string_view::npos) {
-            value = arg.substr(eq + 1);
-            arg = arg.substr(0, eq);
-            hasValue = true;
-        }
-        const Option* opt = nullptr;
-        for (const auto& o : options())
-            if (o.flag == arg) opt = &o;
-        if (!opt) {
-            error = "unknown flag '" + std::string(arg) + "'";
-            return false;
-        }
-        if (!opt->takesValue) {
-            if (!opt->set(config, hasValue ? value : "1")) {
-                error = "bad value for " + std::string(arg);
-                return false;
-            }
-            continue;
-        }
-        if (!hasValue) {
-            if (i + 1 >= argc) {
-                error = std::string(arg) + " needs a value";
-                return false;
-            }
-            value = argv[++i];
-        }
-        if (!opt->set(config, value)) {
-            error = "bad value '" + std::string(value) + "' for " + std::string(arg);
-            return false;
-        }
-    }
+bool finishServeConfig(ServerConfig& config, std::string& error) {
     // Before the defaults below (and the renderer's assets) are resolved from it.
     if (!config.dataDir.empty()) protocol::setDataDir(config.dataDir);
     if (config.webRoot.empty()) config.webRoot = defaultWebRoot();
@@ -358,20 +304,6 @@ bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& er
         }
     }
     return true;
-}
-
-void printUsage(std::ostream& os) {
-    os << "usage: bodhi serve [flags]\n"
-          "  Renders for many clients over REST (/api/v1) and WebSocket (/api/v1/stream).\n"
-          "  Every flag can also be set by the environment variable shown; flags win.\n";
-    for (const auto& o : options()) {
-        std::string f(o.flag);
-        if (o.takesValue) f += " V";
-        f.resize(std::max<std::size_t>(f.size(), 20), ' ');
-        std::string e(o.env);
-        e.resize(std::max<std::size_t>(e.size(), 22), ' ');
-        os << "  " << f << e << o.help << "\n";
-    }
 }
 
 void printConfig(std::ostream& os, const ServerConfig& c) {

@@ -3,6 +3,7 @@
 // variables, overridden in turn by command-line flags. Printed at start-up.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -87,11 +88,20 @@ std::vector<std::string> loadTokens(const std::string& path);
 /// True for 127.0.0.0/8, ::1 and "localhost".
 bool isLoopbackHost(const std::string& host);
 
-/// Applies BODHI_* variables, then argv[1..] flags. argv[0] is the command name ("serve").
-/// On a bad flag or value returns false with `error` set; `helpAsked` set on --help.
-bool parseServeArgs(int argc, char** argv, ServerConfig& config, std::string& error,
-                    bool& helpAsked);
-void printUsage(std::ostream& os);
+/// One setting of `bodhi serve`: its flag, the environment variable that also sets it (flags
+/// win), its help, and the setter that checks the value (false: refused). app/ServeCommand.cpp
+/// turns the table into the command line.
+struct ServeOption {
+    std::string_view flag;
+    std::string_view env;
+    std::string_view help;
+    std::function<bool(ServerConfig&, std::string_view)> set;
+    bool takesValue = true;  ///< false: a switch (`--insecure-no-auth`; env "1" turns it on)
+};
+const std::vector<ServeOption>& serveOptions();
+/// After the options: the defaults that depend on the build (web root, quality=auto table) and
+/// the tokens read from tokenFile. False with `error` on a bad token file.
+bool finishServeConfig(ServerConfig& config, std::string& error);
 void printConfig(std::ostream& os, const ServerConfig& config);
 /// The directory compiled in as the web client's build output.
 std::string defaultWebRoot();

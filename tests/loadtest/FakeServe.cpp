@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <memory>
 
+#include "app/ServeCommand.h"
 #include "server/Serve.h"
 #include "tests/server/FakeRenderer.h"
 
@@ -16,7 +17,7 @@ int main(int argc, char** argv) {
         options.failThrows = false;
     }
     // argv[1] is "serve", as for the real binary, so scripts can swap one for the other.
-    return bodhi::server::serveCommand(
+    return bodhi::app::serveMain(
         argc - 1, argv + 1, [options](const bodhi::server::ServerConfig&) {
             return std::make_unique<bodhi::test::FakeRenderer>(options);
         });

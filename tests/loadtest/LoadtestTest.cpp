@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "app/ServeCommand.h"
 #include "loadtest/Loadtest.h"
 #include "tests/server/TestServer.h"
 
@@ -36,7 +37,7 @@ int command(std::vector<std::string> args) {
     for (auto& a : args) argv.push_back(a.data());
     testing::internal::CaptureStdout();
     testing::internal::CaptureStderr();
-    const int rc = lt::loadtestCommand(static_cast<int>(argv.size()), argv.data());
+    const int rc = app::loadtestMain(static_cast<int>(argv.size()), argv.data());
     testing::internal::GetCapturedStdout();
     testing::internal::GetCapturedStderr();
     return rc;
@@ -262,14 +263,14 @@ TEST(SessionPrefix, FlagIsChecked) {
     {
         server::ServerConfig c;
         const char* argv[] = {"serve", "--session-prefix", "gpu_3"};
-        ASSERT_TRUE(server::parseServeArgs(3, const_cast<char**>(argv), c, error, help)) << error;
+        ASSERT_TRUE(app::parseServeArgs(3, const_cast<char**>(argv), c, error, help)) << error;
         EXPECT_EQ(c.sessionPrefix, "gpu_3");
     }
     // '-' is the separator nginx splits on; '/' or '?' would break URLs.
     for (const char* bad : {"a-b", "a/b", "", "x?y", "0123456789012345678901234567890123"}) {
         server::ServerConfig c;
         const char* argv[] = {"serve", "--session-prefix", bad};
-        EXPECT_FALSE(server::parseServeArgs(3, const_cast<char**>(argv), c, error, help)) << bad;
+        EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(argv), c, error, help)) << bad;
     }
 }
 

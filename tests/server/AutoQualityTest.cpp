@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "app/ServeCommand.h"
 #include "protocol/AutoQualityTable.h"
 #include "protocol/Json.h"
 #include "tests/server/TestServer.h"
@@ -21,13 +22,13 @@ namespace {
 
 // The shape `bodhi quality` writes. The "as-default" entry comes first to show that "asked" wins.
 const char* kTable = R"([
-  {"scene": "default", "target": "as-default", "jpegQuality": 90, "resolutionScale": 1.0,
-   "quality": {"shadowMapSize": 4096, "poissonTaps": 16, "bleedReduction": 0.5,
-               "ssaoSamples": 32, "ssaoRadius": 0.35, "ssaoBlurTaps": 4}},
-  {"scene": "default", "target": "asked", "jpegQuality": 77, "resolutionScale": 1.0,
-   "metAll": true, "notes": ["ignored"],
-   "quality": {"shadowMapSize": 1024, "poissonTaps": 16, "bleedReduction": 0.1,
-               "ssaoSamples": 8, "ssaoRadius": 0.35, "ssaoBlurTaps": 4}}
+  {"scene": "default", "target": "as-default", "jpeg_quality": 90, "resolution_scale": 1.0,
+   "quality": {"shadow_map_size": 4096, "poisson_taps": 16, "bleed_reduction": 0.5,
+               "ssao_samples": 32, "ssao_radius": 0.35, "ssao_blur_taps": 4}},
+  {"scene": "default", "target": "asked", "jpeg_quality": 77, "resolution_scale": 1.0,
+   "met_all": true, "notes": ["ignored"],
+   "quality": {"shadow_map_size": 1024, "poisson_taps": 16, "bleed_reduction": 0.1,
+               "ssao_samples": 8, "ssao_radius": 0.35, "ssao_blur_taps": 4}}
 ])";
 
 fs::path writeTable(const std::string& name, const std::string& text) {
@@ -106,7 +107,7 @@ TEST(AutoQualityTable, PicksTheAskedEntryAndAppliesItsKnobs) {
 
     // A table without a default entry still refuses a scene it lacks.
     const auto onlySponza = protocol::AutoQualityTable::fromJson(
-        json::parse(R"([{"scene": "sponza", "quality": {"shadowMapSize": 512}}])"), "test");
+        json::parse(R"([{"scene": "sponza", "quality": {"shadow_map_size": 512}}])"), "test");
     protocol::FrameDesc d2 = protocol::parseFrameDesc(R"({"quality": "auto"})");
     try {
         onlySponza.apply(d2);
@@ -126,7 +127,7 @@ TEST(AutoQualityTable, BadOrMissingFilesAreNotLoadedAndSayWhy) {
     EXPECT_NO_THROW(missing.check(protocol::FrameDesc{})) << "non-auto descs need no table";
 
     for (const char* text :
-         {R"([{"scene": "default", "quality": {"shadowMapSize": 10}}])",  // out of range
+         {R"([{"scene": "default", "quality": {"shadow_map_size": 10}}])",  // out of range
           R"([{"scene": "default", "quality": {"turbo": 1}}])",           // unknown knob
           R"([{"quality": {}}])",                                         // no scene
           R"([{"scene": "default"}])",                                    // no quality
@@ -268,9 +269,9 @@ TEST(AutoQualityServe, InfoListsTheTableAndTheFlagSetsIt) {
     bool help = false;
     server::ServerConfig c;
     const char* argv[] = {"serve", "--auto-quality", "/tmp/x.json"};
-    ASSERT_TRUE(server::parseServeArgs(3, const_cast<char**>(argv), c, error, help)) << error;
+    ASSERT_TRUE(app::parseServeArgs(3, const_cast<char**>(argv), c, error, help)) << error;
     EXPECT_EQ(c.autoQualityFile, "/tmp/x.json");
     server::ServerConfig d;
-    ASSERT_TRUE(server::parseServeArgs(1, const_cast<char**>(argv), d, error, help)) << error;
+    ASSERT_TRUE(app::parseServeArgs(1, const_cast<char**>(argv), d, error, help)) << error;
     EXPECT_EQ(d.autoQualityFile, protocol::defaultAutoQualityPath());
 }

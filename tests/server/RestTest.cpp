@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "app/ServeCommand.h"
 #include "codec/ImageCodec.h"
 #include "protocol/Json.h"
 #include "server/ServerConfig.h"
@@ -337,7 +338,7 @@ TEST(ServeConfig, FlagsOverrideEnvironmentAndBadFlagsFail) {
     {
         server::ServerConfig c;
         const char* argv[] = {"serve", "--port", "9002", "--gpu=1", "--scene", "sponza"};
-        ASSERT_TRUE(server::parseServeArgs(6, const_cast<char**>(argv), c, error, help)) << error;
+        ASSERT_TRUE(app::parseServeArgs(6, const_cast<char**>(argv), c, error, help)) << error;
         EXPECT_EQ(c.port, 9002) << "flag beats environment";
         EXPECT_EQ(c.maxSessions, 3) << "environment beats default";
         EXPECT_EQ(c.gpu, 1);
@@ -350,13 +351,13 @@ TEST(ServeConfig, FlagsOverrideEnvironmentAndBadFlagsFail) {
          {std::vector<const char*>{"serve", "--bogus"}, {"serve", "--port"},
           {"serve", "--port", "70000"}, {"serve", "--max-size", "abc"}}) {
         server::ServerConfig c;
-        EXPECT_FALSE(server::parseServeArgs(static_cast<int>(argv.size()),
+        EXPECT_FALSE(app::parseServeArgs(static_cast<int>(argv.size()),
                                             const_cast<char**>(argv.data()), c, error, help));
         EXPECT_FALSE(error.empty());
     }
     const char* bad[] = {"serve", "--nope"};
     testing::internal::CaptureStderr();
-    EXPECT_EQ(server::serveCommand(2, const_cast<char**>(bad), nullptr), 2);
+    EXPECT_EQ(app::serveMain(2, const_cast<char**>(bad), nullptr), 2);
     const std::string err = testing::internal::GetCapturedStderr();
     EXPECT_NE(err.find("usage"), std::string::npos);
 }

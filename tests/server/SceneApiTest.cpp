@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "app/ServeCommand.h"
 #include "server/ServerConfig.h"
 #include "tests/server/TestServer.h"
 
@@ -48,16 +49,16 @@ TEST(SceneLimitFlags, SetTheLimitsAndAppearInTheHelpWithTheirDefaults) {
     std::string err;
     bool help = false;
     const char* argv[] = {"serve", "--max-triangles", "5", "--max-image-pixels=77", "--scenes", "/tmp"};
-    ASSERT_TRUE(server::parseServeArgs(6, const_cast<char**>(argv), c, err, help)) << err;
+    ASSERT_TRUE(app::parseServeArgs(6, const_cast<char**>(argv), c, err, help)) << err;
     EXPECT_EQ(c.sceneLimits.triangles, 5u);
     EXPECT_EQ(c.sceneLimits.imagePixels, 77u);
     EXPECT_EQ(c.sceneLimits.nodeInstances, protocol::SceneLimits{}.nodeInstances);
     EXPECT_EQ(c.scenesDir, "/tmp");
     const char* bad[] = {"serve", "--max-triangles", "-3"};
     server::ServerConfig c2;
-    EXPECT_FALSE(server::parseServeArgs(3, const_cast<char**>(bad), c2, err, help));
+    EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(bad), c2, err, help));
     std::ostringstream usage;
-    server::printUsage(usage);
+    usage << app::serveHelp();
     for (const auto& f : protocol::kSceneLimitFields)
         EXPECT_NE(usage.str().find(std::string(f.flag)), std::string::npos) << f.flag;
     EXPECT_NE(usage.str().find("BODHI_MAX_NODE_INSTANCES"), std::string::npos);

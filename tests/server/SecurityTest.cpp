@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "app/ServeCommand.h"
 #include "server/Access.h"
 #include "server/ServerConfig.h"
 #include "tests/server/TestServer.h"
@@ -240,7 +241,7 @@ TEST(Auth, TokenFilesSkipCommentsRejectWeakTokensAndAreNeverPrinted) {
     std::string error;
     bool help = false;
     const char* argv[] = {"serve"};
-    ASSERT_TRUE(server::parseServeArgs(1, const_cast<char**>(argv), c, error, help)) << error;
+    ASSERT_TRUE(app::parseServeArgs(1, const_cast<char**>(argv), c, error, help)) << error;
     ::unsetenv("BODHI_TOKEN_FILE");
     EXPECT_EQ(c.tokens.size(), 2u);
     std::ostringstream printed;

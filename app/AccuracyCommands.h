@@ -1,0 +1,11 @@
+#pragma once
+// `bodhi reference` and `bodhi quality`: flags here, the work in accuracy/ (accuracy/Commands.h).
+#include "accuracy/Reference.h"
+#include "app/Cli.h"
+
+namespace bodhi::app {
+Command addReferenceCommand(CLI::App& root);
+Command addQualityCommand(CLI::App& root);
+/// --ao-rays and --threads of the Embree reference, shared by both.
+void addReferenceOptions(CLI::App& app, accuracy::ReferenceOptions& options);
+}  // namespace bodhi::app

@@ -1,0 +1,179 @@
+#include "app/Cli.h"
+
+#include <cstdio>
+
+#include "protocol/Json.h"
+#include "protocol/Knobs.h"
+
+namespace bodhi::app {
+namespace {
+
+std::vector<std::string> split(const std::string& v, char sep) {
+    std::vector<std::string> out;
+    std::size_t pos = 0;
+    for (;;) {
+        const std::size_t c = v.find(sep, pos);
+        out.push_back(v.substr(pos, c == std::string::npos ? std::string::npos : c - pos));
+        if (c == std::string::npos) return out;
+        pos = c + 1;
+    }
+}
+
+double number(const std::string& flag, const std::string& s) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+        v = std::stod(s, &used);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    if (s.empty() || used != s.size())
+        throw CLI::ValidationError(flag, "'" + s + "' is not a number");
+    return v;
+}
+
+}  // namespace
+
+void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& help) {
+    app.add_option_function<std::string>(
+           "--size",
+           [&desc](const std::string& v) {
+               const auto parts = split(v, 'x');
+               if (parts.size() != 2)
+                   throw CLI::ValidationError("--size", "takes WxH, e.g. 320x180");
+               const double w = number("--size", parts[0]), h = number("--size", parts[1]);
+               if (w != int(w) || h != int(h))
+                   throw CLI::ValidationError("--size", "takes whole pixels, WxH");
+               desc.width = int(w);
+               desc.height = int(h);
+           },
+           help + "; each side " + protocol::describe(protocol::field::kWidth.range))
+        ->type_name("WxH");
+}
+
+CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec3& out,
+                           const std::string& help) {
+    return app
+        .add_option_function<std::string>(
+            name,
+            [name, &out](const std::string& v) {
+                const auto parts = split(v, ',');
+                if (parts.size() != 3) throw CLI::ValidationError(name, "takes x,y,z");
+                for (std::size_t i = 0; i < 3; ++i) out[i] = float(number(name, parts[i]));
+            },
+            help)
+        ->type_name("x,y,z");
+}
+
+void addQualityOptions(CLI::App& app, protocol::Quality& q, const std::vector<std::string>& flags) {
+    using Kind = protocol::QualityKnob::Kind;
+    for (const auto& k : protocol::kQualityKnobs) {
+        const std::string flag(k.flag);
+        if (!flags.empty() && std::find(flags.begin(), flags.end(), flag) == flags.end()) continue;
+        std::string help = std::string(k.description) + ": quality." + std::string(k.wire);
+        if (k.kind() == Kind::Bool) {
+            app.add_flag_callback(
+                flag, [&q, &k] { k.set(q, k.defaultValue() != 0 ? 0 : 1); },
+                help + " = " + (k.defaultValue() != 0 ? "false" : "true"));
+            continue;
+        }
+        help +=
+            " " + protocol::describeValues(k) + " (default " + protocol::describeDefault(k) + ")";
+        if (k.kind() == Kind::Enum) {
+            std::vector<std::string> names(k.names.begin(), k.names.end());
+            app.add_option_function<std::string>(
+                   flag,
+                   [&q, &k](const std::string& v) { k.set(q, protocol::enumIndex(k.names, v)); },
+                   help)
+                ->check(CLI::IsMember(names))
+                ->type_name(std::string(k.metavar));
+            continue;
+        }
+        app.add_option_function<std::string>(
+               flag,
+               [&q, &k, flag](const std::string& v) {
+                   const double x = number(flag, v);
+                   if (k.kind() == Kind::Int && x != double(int(x)))
+                       throw CLI::ValidationError(flag, "takes an integer");
+                   // The range itself is protocol::validate's (one definition, its message).
+                   k.set(q, x);
+               },
+               help)
+            ->type_name(std::string(k.metavar));
+    }
+}
+
+void addSceneLimitOptions(CLI::App& app, protocol::SceneLimits& limits) {
+    const protocol::SceneLimits defaults;
+    for (const auto& f : protocol::kSceneLimitFields) {
+        const std::string flag(f.flag);
+        app.add_option_function<std::string>(
+               flag,
+               [&limits, &f, flag](const std::string& v) {
+                   if (!protocol::setSceneLimit(limits, f, v))
+                       throw CLI::ValidationError(flag, "takes a whole number from 1 to 2^62");
+               },
+               std::string(f.help) + " (default " + std::to_string(defaults.*f.member) + ")")
+            ->type_name("N")
+            ->group("What a scene file may cost (the loader refuses past these)");
+    }
+}
+
+void validateDesc(const protocol::FrameDesc& desc) {
+    try {
+        protocol::validate(desc);
+    } catch (const protocol::ValidationError& e) {
+        std::string flag;
+        for (const auto& k : protocol::kQualityKnobs)
+            if (e.field == "quality." + std::string(k.wire))
+                flag = " (" + std::string(k.flag) + ")";
+        throw UsageError(e.field + flag + ": " + e.what());
+    }
+}
+
+std::string environmentHelp() {
+    return "Environment:\n"
+           "  BODHI_ASSETS   folder with the default scene and skies (default: the build's "
+           "asset folder)\n";
+}
+
+namespace {
+int usageError(const std::string& who, const char* what) {
+    std::fprintf(stderr, "%s: %s\nusage: %s [options] ('%s --help' lists them)\n", who.c_str(),
+                 what, who.c_str(), who.c_str());
+    return kUsageExit;
+}
+}  // namespace
+
+int runCommandLine(CLI::App& root, std::vector<Command>& commands, int argc, char** argv) {
+    auto who = [&] {
+        for (const auto& c : commands)
+            if (c.app->parsed()) return "bodhi " + c.app->get_name();
+        return std::string("bodhi");
+    };
+    try {
+        root.parse(argc, argv);
+        for (auto& c : commands)
+            if (c.app->parsed()) return c.run();
+    } catch (const CLI::CallForHelp& e) {
+        return root.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return root.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return root.exit(e);
+    } catch (const CLI::Success&) {
+        return 0;  // a flag that did its work (--list-stages)
+    } catch (const CLI::ParseError& e) {
+        return usageError(who(), e.what());
+    } catch (const UsageError& e) {
+        return usageError(who(), e.what());
+    } catch (const std::exception& e) {
+        // A set-up failure (a scene that does not load, no GPU): the command's own error.
+        std::fprintf(stderr, "%s: %s\n", who().c_str(), e.what());
+        return 1;
+    }
+    std::fputs(root.help().c_str(), stderr);
+    return kUsageExit;
+}
+
+}  // namespace bodhi::app

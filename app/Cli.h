@@ -1,0 +1,53 @@
+#pragma once
+// The command line of every `bodhi` subcommand, on CLI11: `--flag value` and `--flag=value`,
+// help from the option declarations, environment variables named in it, exit code 2 for usage
+// errors. The subcommands register themselves on the root app (app/*Command.cpp).
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "protocol/FrameDesc.h"
+#include "protocol/SceneLimits.h"
+
+namespace bodhi::app {
+
+/// Exit status of a usage error (bad flag, bad value): the same for every subcommand.
+inline constexpr int kUsageExit = 2;
+
+/// A flag whose value parsed but makes no sense (after parsing: a combination, a file suffix, a
+/// FrameDesc that protocol::validate refused). Printed with the subcommand's name; exit 2.
+struct UsageError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+/// A subcommand of the root app: `run` (set by the registering file, app/*Command.cpp) is what
+/// it does once its flags are parsed, returning the exit status.
+struct Command {
+    CLI::App* app = nullptr;
+    std::function<int()> run;
+};
+
+/// `--size WxH` onto desc.width/height (range checks are protocol::validate's).
+void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& help);
+/// `--NAME x,y,z`.
+CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec3& out,
+                           const std::string& help);
+/// One flag per protocol::kQualityKnobs entry whose flag is in `flags` (all when empty), with
+/// the knob's description, range and default in the help.
+void addQualityOptions(CLI::App& app, protocol::Quality& quality,
+                       const std::vector<std::string>& flags = {});
+/// One flag per protocol::kSceneLimitFields entry (what a scene file may cost).
+void addSceneLimitOptions(CLI::App& app, protocol::SceneLimits& limits);
+/// protocol::validate(desc), a failure rethrown as a UsageError naming the field.
+void validateDesc(const protocol::FrameDesc& desc);
+
+/// "  BODHI_ASSETS  ..." lines for a subcommand's help footer.
+std::string environmentHelp();
+
+/// Parses argv against `root` (with its subcommands) and runs the chosen one. Usage errors
+/// print "bodhi <cmd>: <what>" and the hint on stderr and return kUsageExit.
+int runCommandLine(CLI::App& root, std::vector<Command>& commands, int argc, char** argv);
+
+}  // namespace bodhi::app

@@ -1,0 +1,62 @@
+// `bodhi quality`: the flags of accuracy::runQuality.
+#include <memory>
+
+#include "accuracy/Commands.h"
+#include "accuracy/StressScenes.h"
+#include "app/AccuracyCommands.h"
+
+namespace bodhi::app {
+
+Command addQualityCommand(CLI::App& root) {
+    auto run = std::make_shared<accuracy::QualityRun>();
+    accuracy::QualityRun& q = *run;
+    q.base.width = 320;
+    q.base.height = 180;
+    CLI::App* app = root.add_subcommand(
+        "quality", "sweep the quality knobs against the reference: CSV, chart, quality=auto table");
+    std::vector<std::string> scenes(accuracy::stressSceneNames().begin(),
+                                    accuracy::stressSceneNames().end());
+    scenes.insert(scenes.begin(), "default");
+    app->add_option("--scenes", q.scenes, "scenes to sweep (default: all)")
+        ->delimiter(',')
+        ->check(CLI::IsMember(scenes))
+        ->type_name("LIST");
+    addSizeOption(*app, q.base, "frame size (default 320x180)");
+    app->add_option("--repeats", q.sweep.repeats, "renders per setting; the fastest is kept")
+        ->check(CLI::Range(1, 100))
+        ->capture_default_str();
+    addReferenceOptions(*app, q.reference);
+    const char* kTarget = "Error target quality=auto meets (accuracy/AutoQuality.h; <0: unchecked)";
+    auto target = [&](const char* flag, double& v, double hi, const char* help) {
+        app->add_option(flag, v, help)
+            ->check(CLI::Range(-1.0, hi))
+            ->capture_default_str()
+            ->group(kTarget);
+    };
+    target("--target-shadow", q.target.shadowMae, 1, "shadow MAE at most");
+    target("--target-bleed", q.target.shadowDarkButLit, 1, "dark-but-lit fraction at most");
+    target("--target-ao", q.target.aoMae, 1, "AO MAE at most");
+    target("--target-diffuse", q.target.diffuseRelMae, 10, "diffuse relative MAE at most");
+    target("--target-psnr", q.target.finalMinPsnr, 200, "final PSNR (dB) at least");
+    target("--target-ssim", q.target.finalMinSsim, 1, "final SSIM at least");
+    app->add_option("--out", q.outDir,
+                    "output folder: quality.csv, quality.json, auto_<scene>.json, "
+                    "quality_<scene>.svg/.png")
+        ->capture_default_str();
+    app->add_option_function<std::string>(
+           "--cost", [&q](const std::string& v) { q.sweep.costFromCpu = v == "cpu"; },
+           "what a setting costs: summed GPU timer queries (gpu, default), or the process CPU "
+           "time of the frame (cpu: llvmpipe on a shared machine)")
+        ->check(CLI::IsMember({"gpu", "cpu"}));
+    app->add_flag_callback(
+        "--no-plot", [&q] { q.plot = false; },
+        "skip the chart (it runs tools/plot_quality.py with python3)");
+    app->footer(environmentHelp() +
+                "  BODHI_PYTHON   the python3 that draws the chart (default /usr/bin/python3)\n");
+    return {app, [run] {
+                validateDesc(run->base);
+                return accuracy::runQuality(*run);
+            }};
+}
+
+}  // namespace bodhi::app

@@ -1,0 +1,72 @@
+// `bodhi reference`: the flags of accuracy::runReference.
+#include <memory>
+
+#include "accuracy/Commands.h"
+#include "accuracy/StressScenes.h"
+#include "app/AccuracyCommands.h"
+
+namespace bodhi::app {
+
+void addReferenceOptions(CLI::App& app, accuracy::ReferenceOptions& options) {
+    app.add_option("--ao-rays", options.aoRays, "reference AO rays per pixel, rounded to a square")
+        ->check(CLI::Range(1, 65536))
+        ->capture_default_str();
+    app.add_option("--threads", options.threads, "reference tracing threads")
+        ->check(CLI::Range(1, 256))
+        ->capture_default_str();
+    app.add_flag_callback(
+        "--progress", [] { accuracy::setProgressMode(accuracy::ProgressMode::Always); },
+        "progress counters on stderr even when it is not a terminal (on a terminal they are "
+        "always shown, redrawn in place)");
+}
+
+Command addReferenceCommand(CLI::App& root) {
+    auto run = std::make_shared<accuracy::ReferenceRun>();
+    accuracy::ReferenceRun& r = *run;
+    r.scene.name = "default";
+    r.scene.desc.width = 320;
+    r.scene.desc.height = 180;
+    r.path.bounces = 4;
+    CLI::App* app = root.add_subcommand(
+        "reference", "ray-trace the truth for shadow, SSAO and sky irradiance, score the renderer");
+    app->add_option_function<std::string>(
+        "--scene",
+        [&r](const std::string& v) {
+            r.scene.scenePath = v;
+            r.scene.name = "scene";
+        },
+        "glTF scene (default: the built-in dragon scene)");
+    std::vector<std::string> stress(accuracy::stressSceneNames().begin(),
+                                    accuracy::stressSceneNames().end());
+    app->add_option("--stress", r.stress, "a generated stress scene instead")
+        ->check(CLI::IsMember(stress));
+    addSizeOption(*app, r.scene.desc, "frame size (default 320x180)");
+    app->add_option("--sky", r.scene.desc.sky, "environment (default: the renderer's default sky)");
+    addVec3Option(*app, "--light-dir", r.scene.desc.light.direction,
+                  "direction the sun's light travels");
+    addReferenceOptions(*app, r.reference);
+    app->add_option("--spp", r.path.samplesPerPixel,
+                    "path-traced final truth: samples per pixel (0 = none)")
+        ->check(CLI::Range(0, 1 << 16))
+        ->capture_default_str();
+    app->add_option("--bounces", r.path.bounces,
+                    "path vertices of the full truth (4: 3 interreflections); the "
+                    "direct-lighting truth (1) is always traced beside it")
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
+    addQualityOptions(*app, r.scene.desc.quality,
+                      {"--shadow-map-size", "--poisson-taps", "--bleed", "--ssao-samples",
+                       "--ssao-radius", "--ssao-blur-taps", "--ssao-method"});
+    app->add_option("-o,--output", r.output,
+                    "writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of shadow and ao, "
+                    "PREFIX_truth_{direct,full}.{exr,png} (path-traced final), PREFIX_final.png "
+                    "(the renderer's) and PREFIX_errors.json")
+        ->type_name("PREFIX");
+    app->footer(environmentHelp());
+    return {app, [run] {
+                validateDesc(run->scene.desc);
+                return accuracy::runReference(*run);
+            }};
+}
+
+}  // namespace bodhi::app
