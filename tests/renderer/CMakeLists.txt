@@ -39,3 +39,9 @@ add_test(NAME cli_auto_quality_falls_back_like_the_server
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_auto_quality.py $<TARGET_FILE:bodhi>
     /usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf)
 set_tests_properties(cli_auto_quality_falls_back_like_the_server PROPERTIES TIMEOUT 240)
+
+# The documented header examples against one real frame.
+add_executable(bodhi_doc_examples_tests DocExamplesTest.cpp)
+target_compile_definitions(bodhi_doc_examples_tests PRIVATE BODHI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(bodhi_doc_examples_tests PRIVATE bodhi_renderer bodhi_warnings GTest::gtest_main)
+gtest_discover_tests(bodhi_doc_examples_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
