@@ -17,7 +17,7 @@ enum class Format { Text, Json };
 bool parseLevel(std::string_view s, Level& out);
 bool parseFormat(std::string_view s, Format& out);
 
-/// Until configured (serveCommand does) only warnings and errors are written, so servers that
+/// Until configured (runServer does) only warnings and errors are written, so servers that
 /// tests and fuzzers start in-process stay quiet.
 void configure(Level level, Format format);
 bool enabled(Level level);

@@ -51,7 +51,7 @@ struct ServerConfig {
 
     // --- Access (server/Access.h) ---
     std::string tokenFile;            ///< bearer tokens, one a line; empty: no auth (loopback only)
-    std::vector<std::string> tokens;  ///< read from tokenFile by parseServeArgs / loadTokens
+    std::vector<std::string> tokens;  ///< read from tokenFile by finishServeConfig / loadTokens
     bool insecureNoAuth = false;      ///< allow a non-loopback --host without tokens
     bool publicHealth = true;         ///< GET /api/v1/health without a token
     bool publicMetrics = false;       ///< GET /metrics without a token
