@@ -72,7 +72,7 @@ struct Run {
     std::map<std::string, std::vector<double>> passMs;  // only frames where the pass ran
     std::vector<double> gpu, readback, encode, frameToJpeg;
     std::size_t jpegBytes = 0;
-    std::string encoder;  ///< "gpu" (the renderer's compute encoder) or "cpu" (TurboJPEG)
+    std::string encoder;          ///< "gpu" (the renderer's compute encoder) or "cpu" (TurboJPEG)
     std::uint64_t triangles = 0;  // drawn in the last frame (levels of detail applied)
     int frames = 0;
 };
@@ -126,8 +126,9 @@ Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path pat
         if (!f.ok()) throw std::runtime_error(scene + ": " + f.error);
         const auto& img = f.stages.at(0);
         auto e0 = std::chrono::steady_clock::now();
-        auto jpeg = img.jpeg.empty() ? codec::encodeJpeg(img.rgba8, img.width, img.height, d.jpegQuality)
-                                     : img.jpeg;
+        auto jpeg = img.jpeg.empty()
+                        ? codec::encodeJpeg(img.rgba8, img.width, img.height, d.jpegQuality)
+                        : img.jpeg;
         auto t1 = std::chrono::steady_clock::now();
         if (i < 0) continue;
         if (run.passOrder.empty())

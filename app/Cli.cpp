@@ -176,4 +176,12 @@ int runCommandLine(CLI::App& root, std::vector<Command>& commands, int argc, cha
     return kUsageExit;
 }
 
+int runStandalone(const std::function<Command(CLI::App&)>& add, int argc, char** argv) {
+    CLI::App root("bodhi", "bodhi");
+    std::vector<Command> commands{add(root)};
+    std::vector<char*> args{const_cast<char*>("bodhi")};
+    args.insert(args.end(), argv, argv + argc);
+    return runCommandLine(root, commands, int(args.size()), args.data());
+}
+
 }  // namespace bodhi::app

@@ -50,4 +50,8 @@ std::string environmentHelp();
 /// print "bodhi <cmd>: <what>" and the hint on stderr and return kUsageExit.
 int runCommandLine(CLI::App& root, std::vector<Command>& commands, int argc, char** argv);
 
+/// A root with the one subcommand `add` registers, for a binary that is only that command
+/// (argv[0] is its name): it parses and prints exactly what `bodhi <name>` does.
+int runStandalone(const std::function<Command(CLI::App&)>& add, int argc, char** argv);
+
 }  // namespace bodhi::app

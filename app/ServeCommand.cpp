@@ -8,22 +8,6 @@ namespace {
 constexpr const char* kServeAbout =
     "run the REST + WebSocket render service (/api/v1, /api/v1/stream); every flag can also be "
     "set by the environment variable shown, flags win";
-constexpr const char* kLoadtestAbout =
-    "drive a server (or nginx in front of several) with WebSocket sessions orbiting the camera "
-    "and/or a REST render hammer, for a fixed duration; exit 0 pass, 1 a threshold failed, "
-    "2 bad flags or refused host, 3 nothing worked";
-
-// One root with one subcommand, so a standalone binary parses and prints exactly what
-// `bodhi <name>` does.
-template <class Add>
-int standalone(const char* name, int argc, char** argv, Add add) {
-    CLI::App root("bodhi", "bodhi");
-    std::vector<Command> commands{add(root)};
-    std::vector<char*> args{const_cast<char*>("bodhi")};
-    args.insert(args.end(), argv, argv + argc);
-    (void)name;
-    return runCommandLine(root, commands, int(args.size()), args.data());
-}
 
 }  // namespace
 
@@ -62,8 +46,8 @@ Command addServeCommand(CLI::App& root, server::RendererFactory factory) {
 }
 
 int serveMain(int argc, char** argv, server::RendererFactory factory) {
-    return standalone("serve", argc, argv,
-                      [&](CLI::App& root) { return addServeCommand(root, factory); });
+    return runStandalone([&](CLI::App& root) { return addServeCommand(root, factory); }, argc,
+                         argv);
 }
 
 bool parseServeArgs(int argc, char** argv, server::ServerConfig& config, std::string& error,
@@ -89,44 +73,6 @@ std::string serveHelp() {
     addServeOptions(app, config);
     app.footer(environmentHelp());
     return app.help();
-}
-
-void addLoadtestOptions(CLI::App& app, loadtest::Options& options) {
-    for (auto& f : loadtest::loadtestFlags(options)) {
-        auto set = f.set;
-        const std::string flag = f.flag;
-        if (f.metavar.empty()) {
-            app.add_flag_callback(
-                flag, [set] { set("1"); }, f.help);
-            continue;
-        }
-        app.add_option_function<std::vector<std::string>>(
-               flag,
-               [set, flag](const std::vector<std::string>& values) {
-                   for (const auto& v : values)
-                       if (!set(v)) throw CLI::ValidationError(flag, "bad value '" + v + "'");
-               },
-               f.help)
-            ->type_name(f.metavar)
-            ->multi_option_policy(flag == "--allow-host" ? CLI::MultiOptionPolicy::TakeAll
-                                                         : CLI::MultiOptionPolicy::TakeLast);
-    }
-}
-
-Command addLoadtestCommand(CLI::App& root) {
-    auto options = std::make_shared<loadtest::Options>();
-    CLI::App* app = root.add_subcommand("loadtest", kLoadtestAbout);
-    addLoadtestOptions(*app, *options);
-    return {app, [options] {
-                std::string error;
-                if (!loadtest::checkLoadtestOptions(*options, error)) throw UsageError(error);
-                return loadtest::runLoadtest(*options);
-            }};
-}
-
-int loadtestMain(int argc, char** argv) {
-    return standalone("loadtest", argc, argv,
-                      [](CLI::App& root) { return addLoadtestCommand(root); });
 }
 
 }  // namespace bodhi::app

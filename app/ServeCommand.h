@@ -1,11 +1,10 @@
 #pragma once
-// `bodhi serve` and `bodhi loadtest`: their flags (from the server's and the load tester's
-// option tables), parsed with CLI11; the work in server/ and loadtest/. A library of its own
-// (bodhi_commands) so the tests and the fake server parse exactly what `bodhi` does.
+// `bodhi serve`: its flags (from the server's option table), parsed with CLI11; the work in
+// server/. A library of its own (bodhi_commands) so the tests and the fake server parse exactly
+// what `bodhi` does.
 #include <string>
 
 #include "app/Cli.h"
-#include "loadtest/Loadtest.h"
 #include "server/Serve.h"
 #include "server/ServerConfig.h"
 
@@ -22,10 +21,5 @@ int serveMain(int argc, char** argv, server::RendererFactory factory);
 bool parseServeArgs(int argc, char** argv, server::ServerConfig& config, std::string& error,
                     bool& helpAsked);
 std::string serveHelp();
-
-void addLoadtestOptions(CLI::App& app, loadtest::Options& options);
-Command addLoadtestCommand(CLI::App& root);
-/// Standalone `loadtest` (argv[0] is "loadtest").
-int loadtestMain(int argc, char** argv);
 
 }  // namespace bodhi::app

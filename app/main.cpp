@@ -6,6 +6,7 @@
 #include "app/AccuracyCommands.h"
 #include "app/BenchCommand.h"
 #include "app/Cli.h"
+#include "app/LoadtestCommand.h"
 #include "app/RenderCommand.h"
 #include "app/ServeCommand.h"
 #include "protocol/Version.h"

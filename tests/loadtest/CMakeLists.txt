@@ -3,7 +3,7 @@
 # deploy_nginx: two bodhi_fake_serve backends behind nginx from deploy/run-local.sh (skipped when
 # nginx is not installed; tools/setup.sh installs nginx-light).
 add_executable(bodhi_loadtest_tests LoadtestTest.cpp)
-target_link_libraries(bodhi_loadtest_tests PRIVATE bodhi_commands bodhi_loadtest bodhi_server bodhi_protocol
+target_link_libraries(bodhi_loadtest_tests PRIVATE bodhi_loadtest_command bodhi_loadtest bodhi_server bodhi_protocol
   bodhi_codec PkgConfig::HTTPLIB Boost::headers Threads::Threads bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_loadtest_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "app/LoadtestCommand.h"
 #include "app/ServeCommand.h"
 #include "loadtest/Loadtest.h"
 #include "tests/server/TestServer.h"
