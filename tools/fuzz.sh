@@ -91,9 +91,9 @@ tests() {
   configure
   # Not the load tester: its client is C++20 coroutines over Boost.Asio, which clang 14 cannot
   # build against Debian 12's libstdc++ (no std::coroutine_traits for it); GCC builds it as usual.
-  cmake --build "$BUILD" -j "$JOBS" --target bodhi_unit_tests bodhi_server_tests
+  cmake --build "$BUILD" -j "$JOBS" --target bodhi_unit_tests bodhi_protocol_tests bodhi_server_tests
   # Timing tests compare frame rates: sanitizers slow everything, so they are left out here.
-  local suites='Codec|Protocol|Rest|Stream|Serve|AutoQuality|EncodePool|FrameCache|SceneApi'
+  local suites='Codec|Protocol|Knobs|Rest|Stream|Serve|AutoQuality|EncodePool|FrameCache|SceneApi'
   suites+='|SceneLimitFlags'
   suites+='|Auth|Origin|Static|Limits|Fault|Drain|SessionPrefix'
   (cd "$BUILD" && ctest --output-on-failure -j "${BODHI_TEST_JOBS:-2}" -LE timing -R "^($suites)")

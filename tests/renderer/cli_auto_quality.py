@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """quality=auto on the CLI for a scene with no table entry: as on the server
-(tests/server/AutoQualityTest.cpp, ASceneWithoutATableEntryFallsBackToTheDefaultScenesAndSaysSo),
+(tests/server/AutoQualityServeTest.cpp, ASceneWithoutATableEntryFallsBackToTheDefaultScenesAndSaysSo),
 it renders with the default scene's entry (exit 0) and says so, naming the scene."""
 import os, subprocess, sys, tempfile
 
