@@ -6,7 +6,13 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "protocol/Knobs.h"
 #include "renderer/shaders/ShadingMath.h"
+
+// The knobs arrive validated (protocol::validate, which the renderer also runs); their ranges
+// must fit the shaders' fixed arrays.
+static_assert(bodhi::protocol::knobNamed("poisson_taps").range.hi <= bodhi::gpu::kMaxPoissonTaps);
+static_assert(bodhi::protocol::knobNamed("ssao_samples").range.hi <= bodhi::gpu::kMaxSsaoSamples);
 
 namespace bodhi::render {
 namespace {
@@ -137,7 +143,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.minVariance = q.minVariance;
     u.bleedReduction = q.bleedReduction;
     u.poissonRadiusUv = q.poissonRadius / shadowMapSize;
-    u.poissonTaps = float(std::clamp(q.poissonTaps, 1, gpu::kMaxPoissonTaps));
+    u.poissonTaps = float(q.poissonTaps);
     // Linear light depth spans [R, 3R] from the light's eye (the sphere's near and far side).
     u.lightNear = R;
     u.lightInvRange = 1.0f / (2.0f * R);
@@ -146,8 +152,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     fs.shadowDepthMap = {0.5f * (lf - ln) * u.lightInvRange,
                          (0.5f * (lf + ln) - u.lightNear) * u.lightInvRange};
     u.ssaoRadius = q.ssaoRadius * sceneScale(focus.valid() ? focus : sceneBounds);
-    u.ssaoSamples = float(std::clamp(q.ssaoSamples, 1, gpu::kMaxSsaoSamples));
-    u.ssaoBlurTaps = float(std::clamp(q.ssaoBlurTaps, 0, 64));
+    u.ssaoSamples = float(q.ssaoSamples);
+    u.ssaoBlurTaps = float(q.ssaoBlurTaps);
     u.ssaoStrength = 1.0f;
     u.edgeBlur = q.edgeBlur ? 1.0f : 0.0f;
     u.parallaxOn = q.parallax ? 1.0f : 0.0f;
