@@ -7,12 +7,7 @@
 set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"
-if [ -d .gl ] && ls .gl/*.deb > /dev/null 2>&1; then
-    for f in .gl/*.deb; do dpkg -x "$f" /; done
-    ldconfig
-fi
-export __EGL_VENDOR_LIBRARY_FILENAMES=${__EGL_VENDOR_LIBRARY_FILENAMES:-/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json}
-[ -f "$__EGL_VENDOR_LIBRARY_FILENAMES" ] || unset __EGL_VENDOR_LIBRARY_FILENAMES
+source "$(dirname "$0")/gpu_env.sh"
 R=${BODHI_RUN:-dist/run.sh}
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | tee "$OUT/gpu.txt"
 run() { echo "== $*" | tee -a "$OUT/encoders.txt"; timeout 60 "$R" "$@" 2>&1 | grep -v '^\[gl\]' | tee -a "$OUT/encoders.txt"; }

@@ -12,12 +12,7 @@
 set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"
-if [ -d .gl ] && ls .gl/*.deb > /dev/null 2>&1; then
-    for f in .gl/*.deb; do dpkg -x "$f" /; done
-    ldconfig
-fi
-export __EGL_VENDOR_LIBRARY_FILENAMES=${__EGL_VENDOR_LIBRARY_FILENAMES:-/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json}
-[ -f "$__EGL_VENDOR_LIBRARY_FILENAMES" ] || unset __EGL_VENDOR_LIBRARY_FILENAMES
+source "$(dirname "$0")/gpu_env.sh"
 R=${BODHI_RUN:-dist/run.sh}
 PORT=${BODHI_PORT:-18080}
 STEPS=${BODHI_LT_STEPS:-"1 2 4 6 8 12 16 24 32 48 64"}

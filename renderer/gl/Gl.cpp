@@ -275,6 +275,8 @@ GLuint link(std::initializer_list<GLuint> shaders, std::string_view what) {
         glDeleteProgram(prog);
         throw GlError("linking " + std::string(what) + " failed:\n" + log);
     }
+    glObjectLabel(GL_PROGRAM, prog, static_cast<GLsizei>(std::min<std::size_t>(what.size(), 200)),
+                  what.data());
     return prog;
 }
 
@@ -374,6 +376,26 @@ void drawFullScreenTriangle(Program& program, const Framebuffer& fbo, const Vert
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glBindVertexArray(0);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+namespace {
+void labelObject(GLenum identifier, GLuint id, std::string_view name) {
+    if (!id) return;
+    GLint maxLength = 0;
+    glGetIntegerv(GL_MAX_LABEL_LENGTH, &maxLength);
+    const auto n = std::min<std::size_t>(name.size(), std::size_t(std::max(maxLength - 1, 0)));
+    glObjectLabel(identifier, id, static_cast<GLsizei>(n), name.data());
+}
+}  // namespace
+
+void label(const Texture& texture, std::string_view name) {
+    labelObject(GL_TEXTURE, texture.get(), name);
+}
+void label(const Buffer& buffer, std::string_view name) {
+    labelObject(GL_BUFFER, buffer.get(), name);
+}
+void label(const Framebuffer& framebuffer, std::string_view name) {
+    labelObject(GL_FRAMEBUFFER, framebuffer.get(), name);
 }
 
 ContextInfo contextInfo() {

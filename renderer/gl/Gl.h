@@ -189,6 +189,12 @@ void bindImage(int unit, const Texture& texture, GLenum access);
 void dispatch(Program& program, int groupsX, int groupsY = 1, int groupsZ = 1);
 /// As dispatch(), with the group counts read from `args` at `offset` (three uints).
 void dispatchIndirect(Program& program, const Buffer& args, std::size_t offset = 0);
+/// Debug names (KHR_debug object labels): what a driver message, a GPU capture or a profiler
+/// calls the object.
+void label(const Texture& texture, std::string_view name);
+void label(const Buffer& buffer, std::string_view name);
+void label(const Framebuffer& framebuffer, std::string_view name);
+
 /// Whether the context offers an extension (e.g. "GL_NV_shader_atomic_int64").
 bool hasExtension(std::string_view name);
 

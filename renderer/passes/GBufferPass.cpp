@@ -27,6 +27,12 @@ void GBufferPass::resize(int width, int height) {
     mFbo.attach(GL_COLOR_ATTACHMENT2, mEmissive);
     mFbo.attach(GL_DEPTH_STENCIL_ATTACHMENT, mDepth);
     mFbo.finish(3, "gbuffer");
+    gl::label(mDepth, "gbuffer.depth (raster)");
+    gl::label(mDepthR32, "gbuffer.depth (compute)");
+    gl::label(mNormals, "gbuffer.normals");
+    gl::label(mAlbedo, "gbuffer.albedo");
+    gl::label(mEmissive, "gbuffer.emissive");
+    gl::label(mFbo, "gbuffer");
 }
 
 void GBufferPass::execute(const SceneGpu& scene, const std::vector<int>& levels) {

@@ -30,6 +30,8 @@ void ScreenPass::resize(int width, int height) {
     mFbo = gl::Framebuffer::create();
     mFbo.attach(GL_COLOR_ATTACHMENT0, mOut);
     mFbo.finish(1, mName);
+    gl::label(mOut, mName);
+    gl::label(mFbo, mName);
 }
 
 void ScreenPass::execute(bool compute) {

@@ -19,6 +19,9 @@ void ShadowMomentsPass::resize(int size) {
     mFbo.attach(GL_COLOR_ATTACHMENT0, mMoments);
     mFbo.attach(GL_DEPTH_ATTACHMENT, mDepth);
     mFbo.finish(1, "shadow_moments");
+    gl::label(mMoments, "shadow_moments");
+    gl::label(mDepth, "shadow_moments.depth");
+    gl::label(mFbo, "shadow_moments");
 }
 
 void ShadowMomentsPass::execute(const SceneGpu& scene, const std::vector<int>& levels) {
