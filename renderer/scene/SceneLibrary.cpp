@@ -51,7 +51,9 @@ void SceneLibrary::add(const std::string& name, const std::string& path) {
     {
         std::lock_guard lock(mMutex);
         Item& it = mItems[name];
+        const int waiters = it.waiters;  // a get() of the old file keeps waiting for the new one
         it = Item{};
+        it.waiters = waiters;
         it.path = path;
         it.entry.name = name;
         it.entry.state = "loading";
@@ -71,13 +73,19 @@ std::shared_ptr<const Scene> SceneLibrary::get(const std::string& name) {
     auto found = mItems.find(name);
     if (found == mItems.end()) throw SceneError("unknown scene '" + name + "'");
     Item& it = found->second;
-    if (!it.scene && it.entry.state != "refused" && !it.queued) {
-        // Evicted earlier: parse again, ahead of the prefetching queue.
-        it.queued = true;
-        mQueue.push_front(name);
-        mWake.notify_all();
+    // Waits until the scene is parsed (asking for a parse whenever it is neither there nor
+    // queued: evicted earlier). While this call waits the budget does not evict the scene, so
+    // another parse finishing between the notify and this thread's wake cannot take it away.
+    ++it.waiters;
+    while (!it.scene && it.entry.state != "refused" && !mStop) {
+        if (!it.queued) {
+            it.queued = true;
+            mQueue.push_front(name);  // ahead of the prefetching queue
+            mWake.notify_all();
+        }
+        mDone.wait(lock);
     }
-    mDone.wait(lock, [&] { return it.scene || it.entry.state == "refused" || mStop; });
+    --it.waiters;
     if (!it.scene)
         throw SceneError(it.entry.error.empty() ? name + ": not loaded" : it.entry.error);
     it.lastUse = ++mClock;
@@ -103,7 +111,8 @@ void SceneLibrary::evictLocked(const std::string& keep) {
         for (auto& [name, it] : mItems) {
             if (!it.scene) continue;
             held += it.bytes;
-            if (name != keep && (!oldest || it.lastUse < oldest->lastUse)) oldest = &it;
+            if (name != keep && it.waiters == 0 && (!oldest || it.lastUse < oldest->lastUse))
+                oldest = &it;
         }
         if (held <= mBudget || !oldest) return;
         oldest->scene.reset();

@@ -54,6 +54,7 @@ private:
         std::uint64_t bytes = 0;
         std::uint64_t lastUse = 0;
         bool queued = false;
+        int waiters = 0;  ///< get() calls waiting for this scene: the budget never evicts it then
     };
     void run();
     void evictLocked(const std::string& keep);

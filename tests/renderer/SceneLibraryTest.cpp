@@ -2,7 +2,13 @@
 // thread, reports refusals by the loader's message, and re-parses what its budget evicted.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <future>
+#include <string>
+#include <vector>
 
 #include "renderer/scene/SceneLibrary.h"
 #include "tests/renderer/TestScenes.h"
@@ -64,4 +70,29 @@ TEST(SceneLibrary, WhatTheBudgetEvictsIsParsedAgainOnDemand) {
     auto again = lib.get("a");  // evicted by b: parsed again, same content
     EXPECT_EQ(again->triangleCount(), first->triangleCount());
     EXPECT_EQ(second->triangleCount(), lib.get("b")->triangleCount());
+}
+
+// A get() woken by one parse used to find its scene evicted by the next parse (the prefetch
+// racing ahead) and wait for ever: its scene is now kept while it waits, and asked for again
+// if it was evicted before. Many fresh libraries with a budget for one scene make the race
+// likely; the whole loop must finish (it hung within ~15 rounds before the fix).
+TEST(SceneLibrary, AWaitingGetIsNeverLeftWaitingWhenTheNextParseEvictsItsScene) {
+    auto dir = test::tempDir("library-race");
+    const std::vector<std::string> files = {
+        test::writeScene(dir, "a", {test::quad(1, 0.0f, {0, 0}, {1, 1})}),
+        test::writeScene(dir, "b", {test::uvSphere({0, 0, 0}, 1.0f, 8, 4)}),
+        test::writeScene(dir, "c", {test::quad(2, 0.0f, {0, 0}, {1, 1})})};
+    auto rounds = std::async(std::launch::async, [&] {
+        for (int round = 0; round < 200; ++round) {
+            scene::SceneLibrary lib({}, 1);  // room for the newest parse only
+            for (std::size_t i = 0; i < files.size(); ++i)
+                lib.add(std::string(1, char('a' + i)), files[i]);
+            for (const char* name : {"a", "b", "c", "a"}) EXPECT_TRUE(lib.get(name)) << name;
+        }
+    });
+    if (rounds.wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
+        std::fprintf(stderr, "a get() was left waiting: the library hangs\n");
+        std::abort();  // the future would block on destruction: end the test run here
+    }
+    rounds.get();
 }
