@@ -81,12 +81,10 @@ void Pipeline::resize(const FrameContext& f) {
         p->resize(f.width, f.height);
 }
 
-bool Pipeline::momentsCurrent(const FrameContext& f, const std::vector<int>& lightLevels) {
-    MomentsKey key{f.scene.generation(), f.shadowMapSize, f.setup.uniforms.lightViewProj,
-                   f.computeRaster, lightLevels};
-    const bool current = mCacheMoments && key == mMomentsKey;
-    mMomentsKey = std::move(key);
-    return current;
+Pipeline::MomentsKey Pipeline::momentsKey(const FrameContext& f,
+                                          const std::vector<int>& lightLevels) const {
+    return {f.scene.generation(), f.shadowMapSize, f.setup.uniforms.lightViewProj, f.computeRaster,
+            lightLevels};
 }
 
 void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& cameraLevels,
@@ -160,14 +158,21 @@ void Pipeline::execute(const FrameContext& f) {
     for (const PassInfo& p : kPasses) {
         if (!passes[static_cast<std::size_t>(p.id)]) continue;
         // The shadow moments depend on the scene, the light and the map size, not the camera.
-        if (p.id == PassId::ShadowMoments && momentsCurrent(f, lightLevels)) {
-            mMomentsReused = true;
-            continue;
+        const bool moments = p.id == PassId::ShadowMoments;
+        MomentsKey key;
+        if (moments) {
+            key = momentsKey(f, lightLevels);
+            if (mCacheMoments && key == mMomentsKey) {
+                mMomentsReused = true;
+                continue;
+            }
         }
         bindReads(p.reads, f.skyCube);
         f.timer.begin(std::string(p.name));
         run(p.id, f, cameraLevels, lightLevels);
         f.timer.end();
+        // Recorded only once drawn: a frame that failed mid-pass leaves the next one to redraw.
+        if (moments) mMomentsKey = std::move(key);
     }
 }
 
@@ -218,7 +223,7 @@ const gl::Texture& Pipeline::displayView(Stage s, bool compute, gl::GpuTimer& ti
             break;
     }
     // The view reads the stage at its generic input and the depth (to tell sky from surface).
-    bindReads({Resource::Depth}, mNoise);
+    gl::bindTexture(textureUnit(Resource::Depth), mGBuffer.depth());
     gl::bindTexture(gpu::kTexInput, stageBuffer(s));
     timer.begin("view");
     mView.setInt("uMode", mode);

@@ -53,8 +53,6 @@ private:
     /// Binds the resources a pass's row reads at their units.
     void bindReads(Resources reads, const gl::Texture& skyCube);
     const gl::Texture& texture(Resource r, const gl::Texture& skyCube) const;
-    /// Whether the cached shadow moments already hold this frame's (and records the key).
-    bool momentsCurrent(const FrameContext& frame, const std::vector<int>& lightLevels);
     void run(PassId pass, const FrameContext& frame, const std::vector<int>& cameraLevels,
              const std::vector<int>& lightLevels);
 
@@ -69,6 +67,7 @@ private:
         bool operator==(const MomentsKey&) const = default;
     };
     MomentsKey mMomentsKey;
+    MomentsKey momentsKey(const FrameContext& frame, const std::vector<int>& lightLevels) const;
 
     gl::Buffer mFrameUbo;
     gl::Texture mNoise;
