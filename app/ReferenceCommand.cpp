@@ -1,9 +1,12 @@
 // `bodhi reference`: the flags of accuracy::runReference.
 #include <memory>
+#include <string>
+#include <tuple>
 
 #include "accuracy/Commands.h"
 #include "accuracy/StressScenes.h"
 #include "app/AccuracyCommands.h"
+#include "protocol/Knobs.h"
 
 namespace bodhi::app {
 
@@ -22,6 +25,12 @@ void addReferenceOptions(CLI::App& app, accuracy::ReferenceOptions& options) {
 
 Command addReferenceCommand(CLI::App& root) {
     auto run = std::make_shared<accuracy::ReferenceRun>();
+    // The camera, when any of its flags is given (else the scene's framing camera).
+    struct CameraFlags {
+        protocol::Camera camera;
+        bool given = false;
+    };
+    auto cam = std::make_shared<CameraFlags>();
     accuracy::ReferenceRun& r = *run;
     r.scene.name = "default";
     r.scene.desc.width = 320;
@@ -42,8 +51,26 @@ Command addReferenceCommand(CLI::App& root) {
         ->check(CLI::IsMember(stress));
     addSizeOption(*app, r.scene.desc, "frame size (default 320x180)");
     app->add_option("--sky", r.scene.desc.sky, "environment (default: the renderer's default sky)");
+    for (auto [flag, member, help] :
+         {std::tuple{"--eye", &protocol::Camera::eye,
+                     "camera position (default: framing the model)"},
+          std::tuple{"--target", &protocol::Camera::target, "point the camera looks at"}})
+        addVec3Option(*app, flag, cam->camera.*member, help)->each([cam](const std::string&) {
+            cam->given = true;
+        });
     addVec3Option(*app, "--light-dir", r.scene.desc.light.direction,
                   "direction the sun's light travels");
+    {
+        using namespace protocol::field;
+        const auto help = [](const protocol::FieldRange& f) {
+            return std::string(f.description) + " " + protocol::describe(f.range);
+        };
+        app->add_option(std::string(kPointLightCount.flag), r.scene.desc.pointLights.count,
+                        help(kPointLightCount))
+            ->capture_default_str();
+        app->add_option(std::string(kExposure.flag), r.scene.desc.exposure, help(kExposure))
+            ->capture_default_str();
+    }
     addReferenceOptions(*app, r.reference);
     app->add_option("--spp", r.path.samplesPerPixel,
                     "path-traced final truth: samples per pixel (0 = none)")
@@ -54,16 +81,15 @@ Command addReferenceCommand(CLI::App& root) {
                     "direct-lighting truth (1) is always traced beside it")
         ->check(CLI::Range(1, 64))
         ->capture_default_str();
-    addQualityOptions(*app, r.scene.desc.quality,
-                      {"--shadow-map-size", "--poisson-taps", "--bleed", "--ssao-samples",
-                       "--ssao-radius", "--ssao-blur-taps", "--ssao-method"});
+    addQualityOptions(*app, r.scene.desc.quality);
     app->add_option("-o,--output", r.output,
                     "writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of shadow and ao, "
                     "PREFIX_truth_{direct,full}.{exr,png} (path-traced final), PREFIX_final.png "
                     "(the renderer's) and PREFIX_errors.json")
         ->type_name("PREFIX");
     app->footer(environmentHelp());
-    return {app, [run] {
+    return {app, [run, cam] {
+                if (cam->given) run->scene.desc.camera = cam->camera;
                 validateDesc(run->scene.desc);
                 return accuracy::runReference(*run);
             }};

@@ -54,6 +54,14 @@ struct PointLights {
 enum class SsaoMethod { Crytek, Gtao };
 /// Wire names, indexed by the enum: the one list they are defined in (protocol/Knobs.h uses it).
 inline constexpr std::array<std::string_view, 2> kSsaoMethodNames{"crytek", "gtao"};
+/// What the sun's orthographic shadow projection covers. `scene`: the scene's bounding sphere,
+/// the same for every camera, so an orbiting camera under a fixed light reuses the map. `view`:
+/// the part of the scene the camera can see receive shadow (its frustum clipped to the scene's
+/// box, seen from the light), snapped to steps so it changes only when the view moves enough:
+/// more texels where they are seen, for a light that moves every frame (the map is redrawn then
+/// anyway), or a close-up.
+enum class ShadowFit : std::uint8_t { Scene, View };
+inline constexpr std::array<std::string_view, 2> kShadowFitNames{"scene", "view"};
 /// The enum value named `name`, or -1.
 constexpr int enumIndex(std::span<const std::string_view> names, std::string_view name) {
     for (std::size_t i = 0; i < names.size(); ++i)
@@ -79,6 +87,7 @@ struct Quality {
     /// taps, 320x180; Crytek 0.068 at 10, 0.053 at 64; docs/accuracy.md).
     SsaoMethod ssaoMethod = SsaoMethod::Gtao;
     Raster raster = Raster::Auto;
+    ShadowFit shadowFit = ShadowFit::Scene;
     /// Off by default: at 1 px the position error is bounded but the interpolated normals of
     /// the coarser levels moved the AO and shadow guards past their bounds (0.106 / 0.050 MAE
     /// at 256x144); a default waits for its accuracy sweep against the reference.

@@ -101,7 +101,7 @@ inline constexpr std::array<const FieldRange*, 13> kFieldRanges{&field::kWidth,
 /// One quality knob. Enums are read and written by name and valued by their index.
 struct QualityKnob {
     using Member = std::variant<int Quality::*, float Quality::*, bool Quality::*,
-                                SsaoMethod Quality::*, Raster Quality::*>;
+                                SsaoMethod Quality::*, Raster Quality::*, ShadowFit Quality::*>;
     std::string_view wire;  ///< JSON key in "quality", the sweep CSV column, the knob's name
     /// Command-line flag. A bool's flag sets it to the opposite of its default (--no-parallax).
     std::string_view flag;
@@ -169,7 +169,7 @@ inline constexpr std::array<double, 5> kSweepSsaoBlur{0, 4, 9, 16, 25};
 inline constexpr std::array<double, 2> kSweepSsaoMethod{0, 1};
 }  // namespace detail
 
-inline constexpr std::array<QualityKnob, 15> kQualityKnobs{{
+inline constexpr std::array<QualityKnob, 16> kQualityKnobs{{
     {"shadow_map_size",
      "--shadow-map-size",
      "N",
@@ -284,6 +284,14 @@ inline constexpr std::array<QualityKnob, 15> kQualityKnobs{{
      {},
      "level of detail: coarsest level whose triangles average at most this many pixels; "
      "0 = full detail"},
+    {"shadow_fit",
+     "--shadow-fit",
+     "NAME",
+     &Quality::shadowFit,
+     {0, kShadowFitNames.size() - 1},
+     kShadowFitNames,
+     "what the sun's shadow map covers: the whole scene (reused while only the camera moves) "
+     "or what the view sees receive shadow (sharper; redrawn when the view moves)"},
 }};
 
 /// The knob named `wire`, at compile time (static_asserts on a knob's range).

@@ -455,6 +455,7 @@ components:
         compute_passes: {type: boolean, default: true, description: 'screen-space passes as compute shaders (false: fragment shaders)'}
         raster: {type: string, enum: [auto, compute, hardware], default: auto, description: 'who rasterises the G-buffer and the shadow map (auto: compute where the GPU has 64-bit atomics, else the raster units)'}
         lod_pixels: {type: number, minimum: 0, maximum: 64, default: 0, description: 'level of detail: coarsest level whose triangles average at most this many pixels; 0 = full detail'}
+        shadow_fit: {type: string, enum: [scene, view], default: scene, description: 'what the sun''s shadow map covers: the whole scene (reused while only the camera moves) or what the view sees receive shadow (sharper; redrawn when the view moves)'}
         # generated:quality end
     Session:
       type: object

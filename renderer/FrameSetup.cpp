@@ -97,6 +97,97 @@ float sceneScale(const scene::Bounds& focus) {
     return std::pow(10.0f, std::round(std::log10(r)));
 }
 
+ShadowFootprint fitShadowToView(const glm::mat4& lightView, float sceneRadius,
+                                const scene::Bounds& scene, glm::vec3 eye, glm::vec3 target,
+                                glm::vec3 up, float fovDeg, float aspect, float nearPlane,
+                                float farPlane, float mapSize) {
+    const ShadowFootprint whole{{0.0f, 0.0f}, 2.0f * sceneRadius};
+    const glm::vec3 fwd = glm::normalize(target - eye);
+    const glm::vec3 right = glm::normalize(glm::cross(fwd, up));
+    const glm::vec3 camUp = glm::cross(right, fwd);
+    std::array<glm::vec3, 8> box;
+    for (int i = 0; i < 8; ++i)
+        box[i] = {i & 1 ? scene.max.x : scene.min.x, i & 2 ? scene.max.y : scene.min.y,
+                  i & 4 ? scene.max.z : scene.min.z};
+    // The stretch of the view that can hold scene points: its depth range within the box.
+    float dNear = 1e30f, dFar = -1e30f;
+    for (const auto& p : box) {
+        const float d = glm::dot(p - eye, fwd);
+        dNear = std::min(dNear, d);
+        dFar = std::max(dFar, d);
+    }
+    dNear = std::max(dNear, nearPlane);
+    dFar = std::min(dFar, farPlane);
+    if (!(dFar > dNear)) return whole;
+    // The part of the box the view can see: the box clipped by the frustum's six planes (each
+    // box face clipped as a polygon, plus the frustum's corners inside the box), its vertices
+    // projected to light-space xy.
+    const float t = std::tan(glm::radians(fovDeg) * 0.5f);
+    std::array<glm::vec4, 6> planes;  // inside: dot(xyz, p) + w >= 0
+    const auto plane = [&](glm::vec3 n, glm::vec3 through) {
+        n = glm::normalize(n);
+        return glm::vec4(n, -glm::dot(n, through));
+    };
+    planes[0] = plane(fwd, eye + fwd * dNear);
+    planes[1] = plane(-fwd, eye + fwd * dFar);
+    planes[2] = plane(fwd * (t * aspect) + right, eye);
+    planes[3] = plane(fwd * (t * aspect) - right, eye);
+    planes[4] = plane(fwd * t + camUp, eye);
+    planes[5] = plane(fwd * t - camUp, eye);
+    glm::vec2 lo(1e30f), hi(-1e30f);
+    const auto add = [&](glm::vec3 p) {
+        const glm::vec2 q(lightView * glm::vec4(p, 1.0f));
+        lo = glm::min(lo, q);
+        hi = glm::max(hi, q);
+    };
+    static constexpr int kFaces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                         {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
+    std::vector<glm::vec3> poly, next;
+    for (const auto& face : kFaces) {
+        poly.assign({box[face[0]], box[face[1]], box[face[2]], box[face[3]]});
+        for (const auto& pl : planes) {
+            next.clear();
+            for (std::size_t i = 0; i < poly.size(); ++i) {
+                const glm::vec3 a = poly[i], b = poly[(i + 1) % poly.size()];
+                const float da = glm::dot(glm::vec3(pl), a) + pl.w;
+                const float db = glm::dot(glm::vec3(pl), b) + pl.w;
+                if (da >= 0.0f) next.push_back(a);
+                if ((da >= 0.0f) != (db >= 0.0f)) next.push_back(a + (b - a) * (da / (da - db)));
+            }
+            poly.swap(next);
+            if (poly.empty()) break;
+        }
+        for (const auto& p : poly) add(p);
+    }
+    const float span = glm::length(scene.max - scene.min);
+    for (float d : {dNear, dFar})
+        for (int i = 0; i < 4; ++i) {
+            const glm::vec3 p = eye + fwd * d + right * (i & 1 ? 1.0f : -1.0f) * d * t * aspect +
+                                camUp * (i & 2 ? 1.0f : -1.0f) * d * t;
+            if (glm::all(glm::greaterThanEqual(p, scene.min - 1e-6f * span)) &&
+                glm::all(glm::lessThanEqual(p, scene.max + 1e-6f * span)))
+                add(p);
+        }
+    if (!(hi.x > lo.x && hi.y > lo.y)) return whole;
+    // A margin of 2 % for the normal offset and the filter's reach at the edges.
+    const glm::vec2 pad = 0.02f * (hi - lo) + glm::vec2(1e-6f * span);
+    lo -= pad;
+    hi += pad;
+    // A square (texels stay square for the filter) whose side steps by quarter octaves below
+    // the whole scene's, centred on a texel of its own grid: the projection stays put while the
+    // view moves a little, so the map is reused and edges do not crawl.
+    const float need = std::max(hi.x - lo.x, hi.y - lo.y);
+    if (!(need < whole.side)) return whole;
+    const float steps = std::floor(-4.0f * std::log2(need / whole.side));
+    const float side = whole.side * std::exp2(-steps / 4.0f);
+    const float texel = side / std::max(mapSize, 1.0f);
+    glm::vec2 center = glm::round(0.5f * (lo + hi) / texel) * texel;
+    // Keep the square inside the scene's own footprint where it fits.
+    const float h = 0.5f * side, r = sceneRadius;
+    center = glm::clamp(center, glm::vec2(-r + h), glm::vec2(r - h));
+    return {center, side};
+}
+
 FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
                           float shadowMapSize) {
@@ -125,10 +216,19 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     float R = sceneBounds.valid() ? std::max(sceneBounds.radius(), 1e-6f) : 1.0f;
     glm::vec3 lightUp = std::abs(sunDir.y) < 0.99f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
     u.lightView = glm::lookAt(c + sunDir * (2.0f * R), c, lightUp);
+    // Depth always spans the whole sphere (casters between the light and a receiver may lie
+    // outside the view); only the footprint follows quality.shadow_fit.
     const float ln = 0.5f * R, lf = 3.5f * R;
-    glm::mat4 lightProj = glm::ortho(-R, R, -R, R, ln, lf);
+    const ShadowFootprint fp =
+        desc.quality.shadowFit == protocol::ShadowFit::View && sceneBounds.valid()
+            ? fitShadowToView(u.lightView, R, sceneBounds, eye, target, up, cam.fovDeg, aspect,
+                              cam.nearPlane, cam.farPlane, shadowMapSize)
+            : ShadowFootprint{{0.0f, 0.0f}, 2.0f * R};
+    const float h = 0.5f * fp.side;
+    glm::mat4 lightProj =
+        glm::ortho(fp.center.x - h, fp.center.x + h, fp.center.y - h, fp.center.y + h, ln, lf);
     u.lightViewProj = lightProj * u.lightView;
-    fs.lightLod = {c, shadowMapSize / (2.0f * R), true};
+    fs.lightLod = {c, shadowMapSize / fp.side, true};
     u.sunDir = glm::vec4(sunDir, 0);
     u.sunRadiance = glm::vec4(v3(desc.light.color) * desc.light.intensity, 0);
     for (int i = 0; i < 9; ++i) u.sh[i] = glm::vec4(sh[i], 0);
@@ -147,7 +247,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     // Linear light depth spans [R, 3R] from the light's eye (the sphere's near and far side).
     u.lightNear = R;
     u.lightInvRange = 1.0f / (2.0f * R);
-    u.shadowTexel = 2.0f * R / shadowMapSize;
+    u.shadowTexel = fp.side / shadowMapSize;
     // ndc z = (2 dist - (f + n)) / (f - n) along the light; linear = (dist - R) / (2R).
     fs.shadowDepthMap = {0.5f * (lf - ln) * u.lightInvRange,
                          (0.5f * (lf + ln) - u.lightNear) * u.lightInvRange};

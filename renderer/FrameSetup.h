@@ -19,7 +19,8 @@ struct FrameSetup {
     glm::vec2 shadowDepthMap{1.0f, 0.0f};
     /// How the camera and the shadow map turn scene units into pixels (level-of-detail choice).
     scene::LodView cameraLod, lightLod;
-    float lodPixels = 0.0f;  ///< quality.lod_pixels: target triangle area in pixels (0: full detail)
+    float lodPixels =
+        0.0f;  ///< quality.lod_pixels: target triangle area in pixels (0: full detail)
 };
 
 /// The camera that frames `focus` (the model) when the desc gives none.
@@ -33,6 +34,20 @@ float sceneScale(const scene::Bounds& focus);
 FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
                           float shadowMapSize);
+
+/// The sun shadow map's footprint in light-view xy (the light looks at the scene's centre).
+struct ShadowFootprint {
+    glm::vec2 center{0.0f};
+    float side = 0.0f;  ///< square, in scene units
+};
+/// The footprint of quality.shadow_fit = view: the light-space rectangle of the camera frustum
+/// (cut to the depths where the scene's box lies) and of the box, intersected; as a square whose
+/// side is the whole scene's (2 x sceneRadius) over a whole number of quarter octaves, centred on
+/// its own texel grid. The whole scene's footprint where the view sees none of it.
+ShadowFootprint fitShadowToView(const glm::mat4& lightView, float sceneRadius,
+                                const scene::Bounds& scene, glm::vec3 eye, glm::vec3 target,
+                                glm::vec3 up, float fovDeg, float aspect, float nearPlane,
+                                float farPlane, float mapSize);
 
 /// Progressive Poisson disk (best-candidate, fixed seed): every prefix of n taps is itself well
 /// spread, so the tap count can be a knob. All taps lie inside the unit disk.

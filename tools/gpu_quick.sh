@@ -18,3 +18,12 @@ step 40 "$R" render --size 1920x1080 --repeat 30 --encoder cpu
 BODHI_LT_SIZES=1920x1080 BODHI_LT_STEPS=${BODHI_LT_STEPS:-"16 32"} BODHI_LT_DURATION=5 BODHI_LT_REST=0 \
     timeout 120 bash tools/loadtest_gpu.sh "$OUT/loadtest" 2>&1 | grep -v '^\[gl\]' | tail -20
 cat "$OUT/loadtest/loadtest.md" 2>/dev/null
+# Optional: the final image against the path-traced truth at a production size, on all cores
+# (e.g. BODHI_REF_SIZE=1920x1080: ~2-3 min on 16 cores at 128 spp, direct lighting only).
+if [ -n "${BODHI_REF_SIZE:-}" ]; then
+    mkdir -p /tmp/bodhi-ref
+    step "${BODHI_REF_TIMEOUT:-240}" "$R" reference --size "$BODHI_REF_SIZE" --spp "${BODHI_REF_SPP:-128}" \
+        --bounces 1 --ao-rays 1 --threads "$(nproc)" -o /tmp/bodhi-ref/ref
+    cp /tmp/bodhi-ref/ref_final.png /tmp/bodhi-ref/ref_truth_direct.png \
+        /tmp/bodhi-ref/ref_errors.json "$OUT/" 2>/dev/null  # the EXRs stay: too large to ship
+fi

@@ -137,7 +137,7 @@ struct FrameUniforms {
     mat4 viewProj;
     mat4 invViewProj;
     mat4 invProj;
-    mat4 lightViewProj;  // world -> light clip (orthographic, fitted to the scene bounds)
+    mat4 lightViewProj;  // world -> light clip (orthographic; footprint: quality.shadow_fit)
     mat4 lightView;      // world -> light view (for linear light depth)
     vec4 eyePos;         // xyz world
     vec4 sunDir;         // xyz: unit vector towards the sun; w: unused

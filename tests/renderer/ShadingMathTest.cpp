@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "renderer/FrameSetup.h"
 #include "renderer/shaders/ShadingMath.h"
@@ -59,7 +60,8 @@ TEST(CookTorrance, FiniteAndNonNegativeOverRoughnessAndGrazingSweep) {
         for (float thetaV = 0.0f; thetaV <= 90.0f; thetaV += 7.5f)
             for (float thetaL = 0.0f; thetaL <= 90.0f; thetaL += 7.5f)
                 for (float phi : {0.0f, 90.0f, 180.0f}) {
-                    float tv = glm::radians(thetaV), tl = glm::radians(thetaL), ph = glm::radians(phi);
+                    float tv = glm::radians(thetaV), tl = glm::radians(thetaL),
+                          ph = glm::radians(phi);
                     vec3 v(std::sin(tv), 0, std::cos(tv));
                     vec3 l(std::sin(tl) * std::cos(ph), std::sin(tl) * std::sin(ph), std::cos(tl));
                     vec3 s = gpu::cookTorrance(n, v, l, rough, vec3(0.04f));
@@ -124,14 +126,83 @@ TEST(FrameSetup, LightProjectionContainsTheWholeScene) {
     protocol::FrameDesc d;
     auto fs = render::makeFrameSetup(d, b, b, {}, 4096);
     for (int i = 0; i < 8; ++i) {
-        glm::vec3 p(i & 1 ? b.max.x : b.min.x, i & 2 ? b.max.y : b.min.y, i & 4 ? b.max.z : b.min.z);
+        glm::vec3 p(i & 1 ? b.max.x : b.min.x, i & 2 ? b.max.y : b.min.y,
+                    i & 4 ? b.max.z : b.min.z);
         glm::vec4 c = fs.uniforms.lightViewProj * glm::vec4(p, 1);
         EXPECT_LE(std::abs(c.x / c.w), 1.0f);
         EXPECT_LE(std::abs(c.y / c.w), 1.0f);
-        float t = (-(fs.uniforms.lightView * glm::vec4(p, 1)).z - fs.uniforms.lightNear) * fs.uniforms.lightInvRange;
+        float t = (-(fs.uniforms.lightView * glm::vec4(p, 1)).z - fs.uniforms.lightNear) *
+                  fs.uniforms.lightInvRange;
         EXPECT_GE(t, 0.0f);
         EXPECT_LE(t, 1.0f);
     }
+}
+
+namespace {
+// Scene points the camera sees: random points of the box inside the view frustum.
+std::vector<glm::vec3> visiblePointsOfBox(const scene::Bounds& b, const render::FrameSetup& fs) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> U(0.0f, 1.0f);
+    std::vector<glm::vec3> pts;
+    for (int i = 0; i < 20000; ++i) {
+        glm::vec3 p = b.min + (b.max - b.min) * glm::vec3(U(rng), U(rng), U(rng));
+        glm::vec4 c = fs.uniforms.viewProj * glm::vec4(p, 1);
+        if (c.w > 0 && std::abs(c.x) <= c.w && std::abs(c.y) <= c.w && std::abs(c.z) <= c.w)
+            pts.push_back(p);
+    }
+    return pts;
+}
+bool inShadowMap(const render::FrameSetup& fs, glm::vec3 p) {
+    glm::vec4 c = fs.uniforms.lightViewProj * glm::vec4(p, 1);
+    return std::abs(c.x / c.w) <= 1.0f && std::abs(c.y / c.w) <= 1.0f;
+}
+protocol::FrameDesc viewFitDesc(glm::vec3 eye, glm::vec3 target) {
+    protocol::FrameDesc d;
+    d.quality.shadowFit = protocol::ShadowFit::View;
+    d.camera = protocol::Camera{};
+    d.camera->eye = {eye.x, eye.y, eye.z};
+    d.camera->target = {target.x, target.y, target.z};
+    return d;
+}
+}  // namespace
+
+TEST(FrameSetup, AViewFittedShadowMapCoversEveryPointTheCameraSeesWithMoreTexels) {
+    scene::Bounds b;
+    b.add({-6, 0, -6});
+    b.add({6, 1.2f, 6});
+    // A close-up, a wide view from above, a view from inside the box looking along the ground.
+    const std::array<std::pair<glm::vec3, glm::vec3>, 3> cams{{{{0.9f, 2.2f, 1.1f}, {0, 0.3f, 0}},
+                                                               {{0, 14, 0.1f}, {0, 0, 0}},
+                                                               {{-5, 0.5f, -5}, {5, 0.3f, 5}}}};
+    const auto whole = render::makeFrameSetup(protocol::FrameDesc{}, b, b, {}, 2048);
+    for (const auto& [eye, target] : cams) {
+        auto fs = render::makeFrameSetup(viewFitDesc(eye, target), b, b, {}, 2048);
+        auto pts = visiblePointsOfBox(b, fs);
+        ASSERT_GT(pts.size(), 100u);
+        for (const auto& p : pts)
+            ASSERT_TRUE(inShadowMap(fs, p)) << p.x << " " << p.y << " " << p.z;
+        EXPECT_LE(fs.uniforms.shadowTexel, whole.uniforms.shadowTexel);
+        EXPECT_EQ(fs.uniforms.lightNear, whole.uniforms.lightNear);  // casters: the whole depth
+        EXPECT_EQ(fs.uniforms.lightInvRange, whole.uniforms.lightInvRange);
+    }
+    // Looking down at a spot, the view sees a few units of ground: several times the density.
+    auto close = render::makeFrameSetup(viewFitDesc(cams[0].first, cams[0].second), b, b, {}, 2048);
+    EXPECT_LT(close.uniforms.shadowTexel * 3.0f, whole.uniforms.shadowTexel);
+    EXPECT_FLOAT_EQ(close.lightLod.pixelsPerUnit * close.uniforms.shadowTexel, 1.0f);
+}
+
+TEST(FrameSetup, AViewFittedShadowMapStaysPutWhileTheCameraMovesALittle) {
+    scene::Bounds b;
+    b.add({-6, 0, -6});
+    b.add({6, 1.2f, 6});
+    glm::vec3 eye(1.5f, 0.8f, 1.8f), target(0, 0.4f, 0);
+    auto a = render::makeFrameSetup(viewFitDesc(eye, target), b, b, {}, 2048);
+    auto c = render::makeFrameSetup(viewFitDesc(eye + glm::vec3(1e-4f), target), b, b, {}, 2048);
+    EXPECT_EQ(a.uniforms.lightViewProj, c.uniforms.lightViewProj);
+    // Looking away from the scene: the whole scene's footprint, never an empty one.
+    auto away = render::makeFrameSetup(viewFitDesc({0, 0.5f, 20}, {0, 0.5f, 40}), b, b, {}, 2048);
+    auto whole = render::makeFrameSetup(protocol::FrameDesc{}, b, b, {}, 2048);
+    EXPECT_EQ(away.uniforms.shadowTexel, whole.uniforms.shadowTexel);
 }
 
 TEST(FrameSetup, PointLightCountIsAParameter) {
