@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "accuracy/Evaluation.h"
+#include "renderer/scene/Environment.h"
 
 namespace bodhi::accuracy {
 namespace {
@@ -18,7 +19,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     sc.desc.width = 160;
     sc.desc.height = 90;
     ReferenceOptions ro;
-    ro.aoRays = 256;  // its noise must stay under a quarter of GTAO's ~0.027 error here
+    ro.aoRays = 1024;  // its noise (0.003) must stay under a quarter of GTAO's ~0.016 here
     ro.progress = false;
     Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
     TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality.ssaoRadius);
@@ -26,13 +27,43 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     EXPECT_LT(e.shadowMae, 0.02);
     EXPECT_LT(e.shadowLitButDark, 0.01);
     EXPECT_LT(e.shadowDarkButLit, 0.02);  // light bleeding
-    EXPECT_LT(e.aoMae, 0.05);             // GTAO (Crytek SSAO measured 0.066 here)
+    EXPECT_LT(e.aoMae, 0.025);  // GTAO 0.016 (before its control variate 0.027; Crytek 0.066)
     EXPECT_LT(e.diffuseRelMae, 0.03);
     EXPECT_GT(e.finalPsnr, 38.0);
     EXPECT_GT(e.finalSsim, 0.99);
     // The reference's own noise must stay well below what it measures.
     EXPECT_LT(ev.reference().aoStdErrMean, 0.25 * e.aoMae);
     EXPECT_LT(ev.reference().irradianceMaxRelError, 0.02);
+}
+
+// GTAO's error must not grow with the frame: the same check of the AO alone at twice the size
+// (the full evaluator's sky table would cost another 20-40 s here; the AO truth takes ~1 s).
+TEST(AccuracyRegression, GtaoMeetsTheAoBoundAtTwiceTheSize) {
+    render::RendererOptions opts;
+    opts.log = false;
+    render::Renderer renderer(opts);
+    const std::string assets = render::resolveAssetDir("");
+    protocol::FrameDesc desc;
+    desc.width = 320;
+    desc.height = 180;
+    desc.stages = evaluationStages();
+    desc.format = protocol::ImageFormat::Exr;
+    const scene::Scene cpu = scene::loadGltf(defaultScenePath(assets));
+    const auto sh = scene::projectIrradianceSH(scene::loadLatLongExr(skyPath(assets, desc.sky)));
+    const auto setup = render::makeFrameSetup(desc, cpu.bounds, scene::focusBounds(cpu), sh,
+                                              float(desc.quality.shadowMapSize));
+    const protocol::FrameImage frame = renderer.render(desc);
+    ASSERT_TRUE(frame.ok()) << frame.error;
+    const GBuffer gb = gbufferFromFrame(frame, setup.uniforms.invViewProj);
+    RayScene rays(cpu, 2);
+    ReferenceOptions ro;
+    ro.aoRays = 256;  // mean standard error 0.009: under the bound's margin
+    ro.aoRadius = desc.quality.ssaoRadius;
+    ro.progress = false;
+    const Image truth = traceAo(rays, gb, ro);
+    const double aoMae = mae(truth, stageImage(frame, protocol::Stage::Ssao, 1), gb.geometry);
+    RecordProperty("ao_mae_320x180", std::to_string(aoMae));
+    EXPECT_LT(aoMae, 0.025);  // measured 0.0136 (0.048 before the control variate)
 }
 
 }  // namespace
