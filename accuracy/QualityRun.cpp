@@ -21,10 +21,13 @@
 namespace bodhi::accuracy {
 namespace {
 
-nlohmann::json autoJson(const std::string& scene, const std::string& label, const ErrorTarget& t,
+nlohmann::json autoJson(const SceneCase& sc, const std::string& label, const ErrorTarget& t,
                         const AutoChoice& c, const SweepRow& start, const SweepRow* measured) {
-    nlohmann::json j = {{"scene", scene},
+    // width x height: the frame size measured, which quality=auto matches a frame's size to.
+    nlohmann::json j = {{"scene", sc.name},
                         {"target", label},
+                        {"width", sc.desc.width},
+                        {"height", sc.desc.height},
                         {"bounds",
                          {{"shadow_mae", t.shadowMae},
                           {"shadow_dark_but_lit", t.shadowDarkButLit},
@@ -84,71 +87,91 @@ int runQuality(const QualityRun& run) {
         }
     std::setvbuf(stdout, nullptr, _IOLBF, 0);
     const auto wall0 = std::chrono::steady_clock::now();
+    std::vector<std::pair<int, int>> sizes = run.sizes;
+    if (sizes.empty()) sizes.emplace_back(base.width, base.height);
+    // One size keeps the single-folder layout; several get a folder each for their sweep data.
+    const auto dirOf = [&](std::size_t i) {
+        return sizes.size() == 1 ? outDir
+                                 : outDir + "/" + std::to_string(sizes[i].first) + "x" +
+                                       std::to_string(sizes[i].second);
+    };
     try {
         std::filesystem::create_directories(outDir + "/scenes");
+        for (std::size_t i = 0; i < sizes.size(); ++i)
+            std::filesystem::create_directories(dirOf(i));
         std::string assetDir = render::resolveAssetDir("");
-        std::vector<SweepRow> all;
+        std::vector<std::vector<SweepRow>> all(sizes.size());
         for (const auto& name : run.scenes) {
-            SceneCase sc;
+            SceneCase sceneCase;
             if (name == "default") {
-                sc.name = "default";
-                sc.desc = base;
+                sceneCase.name = "default";
+                sceneCase.desc = base;
             } else {
                 std::string path = outDir + "/scenes/" + name + ".glb";
                 writeStressScene(name, path);
-                sc = stressSceneCase(name, path, base);
+                sceneCase = stressSceneCase(name, path, base);
             }
-            std::fprintf(stderr, "bodhi quality: scene '%s'\n", name.c_str());
             render::RendererOptions opts;
-            opts.scenePath = sc.scenePath;
+            opts.scenePath = sceneCase.scenePath;
             opts.log = false;
             render::Renderer renderer(opts);
-            ReferenceOptions r = ro;
-            r.aoRadius = sc.desc.quality.ssaoRadius;
-            Evaluator ev(renderer, sc, assetDir, r);
-            auto rows = runSweep(ev, so);
-            all.insert(all.end(), rows.begin(), rows.end());
-            const SweepRow& start = rows.front();
-            // Two targets: the one asked for, and "as good as the defaults": each term no worse
-            // than 5% over the starting quality's own error (cheaper settings that lose nothing).
-            ErrorTarget same;
-            same.shadowMae = start.errors.shadowMae * 1.05;
-            same.shadowDarkButLit = start.errors.shadowDarkButLit * 1.05 + 1e-4;
-            same.aoMae = start.errors.aoMae * 1.05;
-            same.diffuseRelMae = start.errors.diffuseRelMae * 1.05;
-            // The final image is checked as sent, after JPEG: its bounds come from the sweep's
-            // JPEG row at the starting JPEG quality.
-            TermErrors sent = start.errors;
-            for (const auto& row : rows)
-                if (row.knob == "jpeg_quality" && int(row.value) == start.jpegQuality)
-                    sent = row.errors;
-            same.finalMinPsnr = sent.finalPsnr - 0.5;
-            same.finalMinSsim = sent.finalSsim - 0.002;
             nlohmann::json choices = nlohmann::json::array();
-            for (const auto& [label, t] :
-                 {std::pair<std::string, ErrorTarget>{"asked", target},
-                  std::pair<std::string, ErrorTarget>{"as-default", same}}) {
-                SweepRow m;
-                AutoChoice c = autoQualityChecked(
-                    t, rows, sc.name,
-                    [&](const AutoChoice& ch) {
-                        return measureChoice(ev, ch, so.repeats, so.costFromCpu);
-                    },
-                    m);
-                choices.push_back(autoJson(sc.name, label, t, c, start, &m));
-                std::fprintf(stderr, "  auto (%s): %.1f ms (start %.1f ms), meets target: %s\n",
-                             label.c_str(), m.costMs, start.costMs,
-                             meets(m.errors, t) ? "yes" : "no");
+            for (std::size_t si = 0; si < sizes.size(); ++si) {
+                SceneCase sc = sceneCase;
+                sc.desc.width = sizes[si].first;
+                sc.desc.height = sizes[si].second;
+                std::fprintf(stderr, "bodhi quality: scene '%s' at %dx%d\n", name.c_str(),
+                             sc.desc.width, sc.desc.height);
+                ReferenceOptions r = ro;
+                r.aoRadius = sc.desc.quality.ssaoRadius;
+                Evaluator ev(renderer, sc, assetDir, r);
+                auto rows = runSweep(ev, so);
+                all[si].insert(all[si].end(), rows.begin(), rows.end());
+                const SweepRow& start = rows.front();
+                // Two targets: the one asked for, and "as good as the defaults": each term no worse
+                // than 5% over the starting quality's own error (cheaper settings that lose
+                // nothing).
+                ErrorTarget same;
+                same.shadowMae = start.errors.shadowMae * 1.05;
+                same.shadowDarkButLit = start.errors.shadowDarkButLit * 1.05 + 1e-4;
+                same.aoMae = start.errors.aoMae * 1.05;
+                same.diffuseRelMae = start.errors.diffuseRelMae * 1.05;
+                // The final image is checked as sent, after JPEG: its bounds come from the sweep's
+                // JPEG row at the starting JPEG quality.
+                TermErrors sent = start.errors;
+                for (const auto& row : rows)
+                    if (row.knob == "jpeg_quality" && int(row.value) == start.jpegQuality)
+                        sent = row.errors;
+                same.finalMinPsnr = sent.finalPsnr - 0.5;
+                same.finalMinSsim = sent.finalSsim - 0.002;
+                for (const auto& [label, t] :
+                     {std::pair<std::string, ErrorTarget>{"asked", target},
+                      std::pair<std::string, ErrorTarget>{"as-default", same}}) {
+                    SweepRow m;
+                    AutoChoice c = autoQualityChecked(
+                        t, rows, sc.name,
+                        [&](const AutoChoice& ch) {
+                            return measureChoice(ev, ch, so.repeats, so.costFromCpu);
+                        },
+                        m);
+                    choices.push_back(autoJson(sc, label, t, c, start, &m));
+                    std::fprintf(stderr, "  auto (%s): %.1f ms (start %.1f ms), meets target: %s\n",
+                                 label.c_str(), m.costMs, start.costMs,
+                                 meets(m.errors, t) ? "yes" : "no");
+                }
+                // After each scene and size: a long run keeps its data.
+                writeCsv(dirOf(si) + "/quality.csv", all[si]);
             }
-            std::ofstream(outDir + "/auto_" + sc.name + ".json") << choices.dump(2) << "\n";
-            writeCsv(outDir + "/quality.csv", all);  // after each scene: a long run keeps its data
+            std::ofstream(outDir + "/auto_" + name + ".json") << choices.dump(2) << "\n";
         }
-        writeJson(outDir + "/quality.json", all);
+        for (std::size_t i = 0; i < sizes.size(); ++i)
+            writeJson(dirOf(i) + "/quality.json", all[i]);
         std::printf(
-            "wrote %s/quality.csv, %s/quality.json and auto_<scene>.json (%.1f s wall)\n",
-            outDir.c_str(), outDir.c_str(),
+            "wrote quality.csv and quality.json in %s%s, and %s/auto_<scene>.json "
+            "(%.1f s wall)\n",
+            outDir.c_str(), sizes.size() == 1 ? "" : "/WxH (a folder per size)", outDir.c_str(),
             std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
-        if (run.plot) {
+        for (std::size_t i = 0; run.plot && i < sizes.size(); ++i) {
             // Debian's python3 has python3-matplotlib; a pyenv shim earlier on PATH may not.
             const char* env = std::getenv("BODHI_PYTHON");
             std::string py = env && *env                                   ? env
@@ -157,7 +180,7 @@ int runQuality(const QualityRun& run) {
             const std::string script = protocol::dataPath(
                 "plot_quality.py", std::string(BODHI_SOURCE_DIR) + "/tools/plot_quality.py");
             std::string cmd =
-                py + " '" + script + "' '" + outDir + "/quality.csv' '" + outDir + "'";
+                py + " '" + script + "' '" + dirOf(i) + "/quality.csv' '" + dirOf(i) + "'";
             if (std::system(cmd.c_str()) != 0)
                 std::fprintf(stderr,
                              "bodhi quality: the chart failed (is python3-matplotlib "

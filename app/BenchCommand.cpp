@@ -31,19 +31,6 @@
 namespace bodhi::app {
 namespace {
 
-std::pair<int, int> parseSize(const std::string& v) {
-    int w = 0, h = 0;
-    char x = 0, extra = 0;
-    std::istringstream s(v);
-    protocol::FrameDesc d;
-    if (!(s >> w >> x >> h) || x != 'x' || (s >> extra))
-        throw CLI::ValidationError("--sizes", "'" + v + "' is not WxH");
-    d.width = w;
-    d.height = h;
-    validateDesc(d);  // the one definition of the image-size range
-    return {w, h};
-}
-
 struct Stats {
     double median = 0, p95 = 0;
     std::size_t n = 0;
@@ -316,15 +303,7 @@ Command addBenchCommand(CLI::App& root) {
     a.opts.log = false;
     CLI::App* app = root.add_subcommand(
         "bench", "baseline vs fast path: per-pass GPU ms, readback, encode, JSON and SVG chart");
-    app->add_option_function<std::vector<std::string>>(
-           "--sizes",
-           [&a](const std::vector<std::string>& v) {
-               a.sizes.clear();
-               for (const auto& s : v) a.sizes.push_back(parseSize(s));
-           },
-           "image sizes (default 1280x720,1920x1080,3840x2160)")
-        ->delimiter(',')
-        ->type_name("WxH[,WxH..]");
+    addSizesOption(*app, a.sizes, "image sizes (default 1280x720,1920x1080,3840x2160)");
     app->add_option("--scenes", a.scenes,
                     "'default' and/or glTF files; 'dragon_full' is the asset folder's "
                     "full-resolution dragon (871k triangles) when set-up built it "

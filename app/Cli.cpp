@@ -51,6 +51,33 @@ void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& 
         ->type_name("WxH");
 }
 
+CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& sizes,
+                            const std::string& help) {
+    return app
+        .add_option_function<std::vector<std::string>>(
+            "--sizes",
+            [&sizes](const std::vector<std::string>& v) {
+                sizes.clear();
+                for (const auto& s : v) {
+                    const auto parts = split(s, 'x');
+                    if (parts.size() != 2)
+                        throw CLI::ValidationError("--sizes", "'" + s + "' is not WxH");
+                    const double w = number("--sizes", parts[0]);
+                    const double h = number("--sizes", parts[1]);
+                    if (w != int(w) || h != int(h))
+                        throw CLI::ValidationError("--sizes", "takes whole pixels, WxH");
+                    protocol::FrameDesc d;
+                    d.width = int(w);
+                    d.height = int(h);
+                    validateDesc(d);  // the one definition of the image-size range
+                    sizes.emplace_back(d.width, d.height);
+                }
+            },
+            help)
+        ->delimiter(',')
+        ->type_name("WxH[,WxH..]");
+}
+
 CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec3& out,
                            const std::string& help) {
     return app

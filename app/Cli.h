@@ -31,6 +31,10 @@ struct Command {
 
 /// `--size WxH` onto desc.width/height (range checks are protocol::validate's).
 void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& help);
+/// `--sizes WxH[,WxH..]` onto `sizes` (replacing what it held), each size validated as a
+/// FrameDesc's.
+CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& sizes,
+                            const std::string& help);
 /// `--NAME x,y,z`.
 CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec3& out,
                            const std::string& help);

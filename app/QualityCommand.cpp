@@ -4,14 +4,15 @@
 #include "accuracy/Commands.h"
 #include "accuracy/StressScenes.h"
 #include "app/AccuracyCommands.h"
+#include "protocol/AutoQualityTable.h"
 
 namespace bodhi::app {
 
 Command addQualityCommand(CLI::App& root) {
     auto run = std::make_shared<accuracy::QualityRun>();
     accuracy::QualityRun& q = *run;
-    q.base.width = 320;
-    q.base.height = 180;
+    q.base.width = protocol::kUnsizedEntryWidth;
+    q.base.height = protocol::kUnsizedEntryHeight;
     CLI::App* app = root.add_subcommand(
         "quality", "sweep the quality knobs against the reference: CSV, chart, quality=auto table");
     std::vector<std::string> scenes(accuracy::stressSceneNames().begin(),
@@ -22,6 +23,10 @@ Command addQualityCommand(CLI::App& root) {
         ->check(CLI::IsMember(scenes))
         ->type_name("LIST");
     addSizeOption(*app, q.base, "frame size (default 320x180)");
+    addSizesOption(*app, q.sizes,
+                   "several frame sizes, each swept against its own reference (in place of "
+                   "--size): CSV, JSON and chart per size under OUT/WxH/, one auto_<scene>.json "
+                   "with a choice per size (quality=auto takes the nearest size)");
     app->add_option("--repeats", q.sweep.repeats, "renders per setting; the fastest is kept")
         ->check(CLI::Range(1, 100))
         ->capture_default_str();

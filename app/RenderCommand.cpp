@@ -248,11 +248,11 @@ int runRender(RenderArgs& a) {
         protocol::FrameDesc probe = desc;
         if (!opts.scenePath.empty())
             probe.scene = std::filesystem::path(opts.scenePath).stem().string();
-        std::string note;
+        std::string note, measured;
         try {
             const auto table = protocol::AutoQualityTable::load(autoTable);
             if (!table.loaded()) throw std::runtime_error(table.error());
-            table.apply(probe);
+            measured = protocol::measuredSize(*table.apply(probe));  // the frame's size decides
             note = table.fallbackNote(probe.scene);
         } catch (const std::exception& e) {
             throw UsageError(std::string("--quality auto: ") + e.what());
@@ -261,8 +261,8 @@ int runRender(RenderArgs& a) {
         desc.jpegQuality = probe.jpegQuality;
         // Same rule as the server: a scene without its own entry gets the default scene's.
         if (!note.empty()) std::fprintf(stderr, "bodhi render: quality=auto: %s\n", note.c_str());
-        std::printf("quality=auto (%s, scene %s): %s\n", autoTable.c_str(), probe.scene.c_str(),
-                    protocol::describeQuality(desc).c_str());
+        std::printf("quality=auto (%s, scene %s, measured at %s): %s\n", autoTable.c_str(),
+                    probe.scene.c_str(), measured.c_str(), protocol::describeQuality(desc).c_str());
     }
     if (!sheet.empty()) {
         desc.stages.clear();

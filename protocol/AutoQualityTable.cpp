@@ -1,5 +1,6 @@
 #include "protocol/AutoQualityTable.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -62,9 +63,18 @@ AutoQualityEntry readEntry(const json& j, const std::string& what) {
     if (auto v = j.find("resolution_scale"); v != j.end())
         e.resolutionScale = floatOf(*v, what + ".resolution_scale");
     if (auto v = j.find("met_all"); v != j.end()) e.metAll = boolOf(*v, what + ".met_all");
+    const auto w = j.find("width"), h = j.find("height");
+    if ((w == j.end()) != (h == j.end()))
+        bad(what + ": width and height come together (the frame size the choice was measured at)");
+    if (w != j.end()) {
+        e.width = intOf(*w, what + ".width");
+        e.height = intOf(*h, what + ".height");
+    }
     // The same ranges as any client's desc: a table cannot smuggle in what a request may not.
     FrameDesc probe;
     probe.scene = e.scene;
+    probe.width = e.width;
+    probe.height = e.height;
     probe.quality = e.quality;
     probe.jpegQuality = e.jpegQuality;
     try {
@@ -106,19 +116,46 @@ AutoQualityTable AutoQualityTable::load(const std::string& path) {
     }
 }
 
-const AutoQualityEntry* AutoQualityTable::find(const std::string& scene) const {
-    const AutoQualityEntry* first = nullptr;
+const AutoQualityEntry* AutoQualityTable::find(const std::string& scene, int width,
+                                               int height) const {
+    // Step 2: the target, "asked" if the scene has one, else its first entry's.
+    const std::string* target = nullptr;
     for (const auto& e : mEntries) {
         if (e.scene != scene) continue;
-        if (e.target == "asked") return &e;
-        if (!first) first = &e;
+        if (!target) target = &e.target;
+        if (e.target == "asked") {
+            target = &e.target;
+            break;
+        }
     }
-    return first;
+    if (!target) return nullptr;
+    // Step 3: nearest in pixel count on a log scale; ties to the larger size, then the earlier.
+    const double want = std::log(double(std::max(width, 1)) * std::max(height, 1));
+    const AutoQualityEntry* best = nullptr;
+    double bestDistance = 0.0, bestPixels = 0.0;
+    for (const auto& e : mEntries) {
+        if (e.scene != scene || e.target != *target) continue;
+        const double pixels = double(e.width) * e.height;
+        const double distance = std::abs(std::log(pixels) - want);
+        // 1e-9: two sizes the same ratio away (640x360 and 160x90 from 320x180) are a tie.
+        if (!best || distance < bestDistance - 1e-9 ||
+            (distance < bestDistance + 1e-9 && pixels > bestPixels)) {
+            best = &e;
+            bestDistance = distance;
+            bestPixels = pixels;
+        }
+    }
+    return best;
 }
 
-const AutoQualityEntry* AutoQualityTable::entryFor(const std::string& scene) const {
-    if (const auto* e = find(scene)) return e;
-    return find("default");
+const AutoQualityEntry* AutoQualityTable::find(const std::string& scene) const {
+    return find(scene, kUnsizedEntryWidth, kUnsizedEntryHeight);
+}
+
+const AutoQualityEntry* AutoQualityTable::entryFor(const std::string& scene, int width,
+                                                   int height) const {
+    if (const auto* e = find(scene, width, height)) return e;
+    return find("default", width, height);
 }
 
 std::string AutoQualityTable::fallbackNote(const std::string& scene) const {
@@ -130,7 +167,7 @@ std::string AutoQualityTable::fallbackNote(const std::string& scene) const {
 void AutoQualityTable::check(const FrameDesc& desc) const {
     if (!desc.autoQuality) return;
     if (!loaded()) throw AutoQualityUnavailable(mError);
-    if (!entryFor(desc.scene))
+    if (!entryFor(desc.scene, desc.width, desc.height))
         throw ValidationError("quality", "no quality=auto table for scene '" +
                                              desc.scene.substr(0, 64) +
                                              "'; run bodhi quality on it");
@@ -139,7 +176,7 @@ void AutoQualityTable::check(const FrameDesc& desc) const {
 const AutoQualityEntry* AutoQualityTable::apply(FrameDesc& desc) const {
     check(desc);
     if (!desc.autoQuality) return nullptr;
-    const AutoQualityEntry* e = entryFor(desc.scene);
+    const AutoQualityEntry* e = entryFor(desc.scene, desc.width, desc.height);
     desc.quality = e->quality;
     desc.jpegQuality = e->jpegQuality;
     return e;
@@ -157,6 +194,10 @@ std::string describeQuality(const FrameDesc& d) {
         s += std::string(k.wire) + "=" + knobText(k, d.quality) + ",";
     }
     return s + "jpeg_quality=" + std::to_string(d.jpegQuality);
+}
+
+std::string measuredSize(const AutoQualityEntry& e) {
+    return std::to_string(e.width) + "x" + std::to_string(e.height);
 }
 
 }  // namespace bodhi::protocol

@@ -5,12 +5,23 @@
 // it.
 //
 // The file is an array of choices (or one choice object), each
-//   {"scene": "default", "target": "asked", "quality": {"shadow_map_size": 1024, ...},
-//    "jpeg_quality": 95, "resolution_scale": 1.0, "met_all": true, ...}
-// (other keys are ignored). Per scene the entry whose target is "asked" (the documented default
-// ErrorTarget of accuracy/AutoQuality.h) is used, else the scene's first entry. Knobs the entry
-// does not name keep FrameDesc.h's defaults. resolution_scale is reported but not applied: the
-// caller asked for a size and gets it (the shipped choices are all 1.0).
+//   {"scene": "default", "target": "asked", "width": 640, "height": 360,
+//    "quality": {"shadow_map_size": 1024, ...}, "jpeg_quality": 95, "resolution_scale": 1.0,
+//    "met_all": true, ...}
+// (other keys are ignored). width x height is the frame size the choice was measured at: the
+// screen-space passes' error and cost depend on it (the SSAO radius covers more pixels in a
+// larger frame), so `bodhi quality --sizes` measures one choice per size. The lookup rule:
+//   1. the scene's own entries, else the "default" scene's (a scene nobody swept);
+//   2. of those, the ones whose target is "asked" (the documented default ErrorTarget of
+//      accuracy/AutoQuality.h), else those of the first entry's target;
+//   3. of those, the one measured nearest the frame's size in pixel count on a log scale
+//      (|ln(w h / (W H))| least, so 960x540 goes to 640x360 or 1280x720 by ratio, not by
+//      difference); a tie goes to the larger measured size, then to the earlier entry.
+// An entry without width and height (a table from before they were written) counts as measured
+// at kUnsizedEntryWidth x kUnsizedEntryHeight, the size `bodhi quality` sweeps by default and
+// every such table was measured at; width without height (or the reverse) is refused. Knobs the
+// entry does not name keep FrameDesc.h's defaults. resolution_scale is reported but not applied:
+// the caller asked for a size and gets it (the shipped choices are all 1.0).
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -26,9 +37,15 @@ struct AutoQualityUnavailable : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
+/// `bodhi quality`'s default frame size, and the size an entry without one is read as.
+inline constexpr int kUnsizedEntryWidth = 320;
+inline constexpr int kUnsizedEntryHeight = 180;
+
 struct AutoQualityEntry {
     std::string scene;
-    std::string target;  ///< "asked", "as-default", ...
+    std::string target;              ///< "asked", "as-default", ...
+    int width = kUnsizedEntryWidth;  ///< the frame size the choice was measured at
+    int height = kUnsizedEntryHeight;
     Quality quality;
     int jpegQuality = 85;
     double resolutionScale = 1.0;
@@ -48,20 +65,24 @@ public:
     const std::string& error() const { return mError; }
     const std::string& source() const { return mSource; }
     const std::vector<AutoQualityEntry>& entries() const { return mEntries; }
-    /// The entry for exactly `scene`, or null.
+    /// The entry of exactly `scene` for a width x height frame (steps 2 and 3 of the rule
+    /// above), or null when the scene has none.
+    const AutoQualityEntry* find(const std::string& scene, int width, int height) const;
+    /// As find(), for a frame of the default size (kUnsizedEntryWidth x kUnsizedEntryHeight).
     const AutoQualityEntry* find(const std::string& scene) const;
-    /// The entry quality=auto uses for `scene`: its own, else the "default" scene's (a scene
-    /// nobody swept gets the default scene's choice; fallbackNote() says so), else null.
-    const AutoQualityEntry* entryFor(const std::string& scene) const;
+    /// The entry quality=auto uses for `scene` at width x height: its own, else the "default"
+    /// scene's (a scene nobody swept gets the default scene's choice; fallbackNote() says so),
+    /// else null.
+    const AutoQualityEntry* entryFor(const std::string& scene, int width, int height) const;
     /// "" when `scene` has its own entry; else one line saying the default scene's is used.
     std::string fallbackNote(const std::string& scene) const;
 
     /// No-op unless desc.autoQuality. Throws AutoQualityUnavailable when the table is not loaded
     /// and ValidationError (field "quality") when entryFor(desc.scene) is null.
     void check(const FrameDesc& desc) const;
-    /// check(), then replaces desc.quality and desc.jpegQuality with entryFor(desc.scene)'s
-    /// choice; desc.autoQuality stays true (idempotent). Returns the entry, or null for a
-    /// non-auto desc.
+    /// check(), then replaces desc.quality and desc.jpegQuality with the choice of
+    /// entryFor(desc.scene, desc.width, desc.height); desc.autoQuality stays true (idempotent).
+    /// Returns the entry, or null for a non-auto desc.
     const AutoQualityEntry* apply(FrameDesc& desc) const;
 
 private:
@@ -76,5 +97,8 @@ std::string defaultAutoQualityPath();
 /// The applied settings in one line for a header or a log: each swept knob (kQualityKnobs) as
 /// wire_name=value, then jpeg_quality.
 std::string describeQuality(const FrameDesc& desc);
+
+/// "WxH" of the size an entry was measured at (the X-Bodhi-Quality-Measured-Size header).
+std::string measuredSize(const AutoQualityEntry& entry);
 
 }  // namespace bodhi::protocol

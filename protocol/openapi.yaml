@@ -49,6 +49,7 @@ paths:
             X-Bodhi-Quality: {schema: {type: string, enum: [auto, request]}, description: 'auto: the knobs came from the quality=auto table'}
             X-Bodhi-Quality-Settings: {schema: {type: string}, description: 'the knobs rendered with, e.g. shadow_map_size=1024,poisson_taps=16,bleed_reduction=0.1,ssao_samples=8,ssao_radius=0.35,ssao_blur_taps=4,jpeg_quality=95'}
             X-Bodhi-Quality-Note: {schema: {type: string}, description: 'quality=auto only, when the scene has no table entry of its own: says the default scene''s was used'}
+            X-Bodhi-Quality-Measured-Size: {schema: {type: string}, description: 'quality=auto only: the frame size (WxH) the applied table entry was measured at, the nearest to this frame''s in pixel count'}
           content:
             image/jpeg: {schema: {type: string, format: binary}}
             image/png: {schema: {type: string, format: binary}}
@@ -193,6 +194,7 @@ paths:
                       loaded: {type: boolean}
                       source: {type: string}
                       scenes: {type: array, items: {type: string}}
+                      sizes: {type: object, additionalProperties: {type: array, items: {type: string}}, description: 'per scene, the frame sizes (WxH) its entries were measured at; quality=auto takes the nearest in pixel count'}
                       error: {type: string, description: why it is not loaded; empty when loaded}
                   encoder:
                     type: object

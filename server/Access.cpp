@@ -137,7 +137,8 @@ std::vector<std::pair<std::string, std::string>> Access::corsHeaders(const Reque
             {"Access-Control-Expose-Headers",
              "ETag, Location, Retry-After, X-Bodhi-Cache, X-Bodhi-Gpu-Ms, X-Bodhi-Gpu-Total-Ms, "
              "X-Bodhi-Readback-Ms, X-Bodhi-Render-Ms, X-Bodhi-Encode-Ms, X-Bodhi-Frame-Id, "
-             "X-Bodhi-Stage, X-Bodhi-Quality, X-Bodhi-Quality-Settings"}};
+             "X-Bodhi-Stage, X-Bodhi-Quality, X-Bodhi-Quality-Settings, X-Bodhi-Quality-Note, "
+             "X-Bodhi-Quality-Measured-Size"}};
 }
 
 Response Access::preflight(const Request& r) const {

@@ -1,5 +1,6 @@
 #include "server/Api.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -269,8 +270,14 @@ Response Api::info() const {
     j["scene_limits"] = sceneLimits;
     const auto& table = mService.autoQuality();
     nlohmann::json scenes = nlohmann::json::array();
-    for (const auto& e : table.entries())
+    nlohmann::json sizes = nlohmann::json::object();  // per scene, the sizes it was measured at
+    for (const auto& e : table.entries()) {
         if (table.find(e.scene) == &e) scenes.push_back(e.scene);
+        nlohmann::json& list = sizes[e.scene];
+        if (list.is_null()) list = nlohmann::json::array();
+        const std::string size = protocol::measuredSize(e);
+        if (std::find(list.begin(), list.end(), size) == list.end()) list.push_back(size);
+    }
     // Which encoder makes the frames: the GPU one for JPEG finals when the renderer has it.
     nlohmann::json counts = nlohmann::json::object();
     for (std::size_t e = 0; e < protocol::kEncoderNames.size(); ++e)
@@ -285,6 +292,7 @@ Response Api::info() const {
     j["auto_quality"] = {{"loaded", table.loaded()},
                          {"source", table.source()},
                          {"scenes", scenes},
+                         {"sizes", sizes},
                          {"error", table.loaded() ? std::string() : table.error()}};
     return jsonResponse(j);
 }
@@ -325,6 +333,11 @@ void Api::render(const Request& req, const Responder& done) {
     const std::string qualityMode = desc.autoQuality ? "auto" : "request";
     const std::string tableNote =
         desc.autoQuality ? mService.autoQuality().fallbackNote(desc.scene) : std::string();
+    // Which of the table's sizes chose the knobs (apply() above succeeded, so there is one).
+    const protocol::AutoQualityEntry* entry =
+        desc.autoQuality ? mService.autoQuality().entryFor(desc.scene, desc.width, desc.height)
+                         : nullptr;
+    const std::string measured = entry ? protocol::measuredSize(*entry) : std::string();
     const std::string settings = protocol::describeQuality(desc);
     // `done` is copied, not moved: if renderOnce throws, handle() still answers through it.
     // The render thread renders; an encode thread encodes (FrameEncoder) and answers here.
@@ -348,6 +361,8 @@ void Api::render(const Request& req, const Responder& done) {
                 {"X-Bodhi-Quality", qualityMode},
                 {"X-Bodhi-Quality-Settings", settings}};
             if (!tableNote.empty()) cached->headers.push_back({"X-Bodhi-Quality-Note", tableNote});
+            if (!measured.empty())
+                cached->headers.push_back({"X-Bodhi-Quality-Measured-Size", measured});
             mCache.put(key, cached);
             Response r;
             r.contentType = cached->contentType;

@@ -31,6 +31,17 @@ const char* kTable = R"([
                "ssao_samples": 8, "ssao_radius": 0.35, "ssao_blur_taps": 4}}
 ])";
 
+// Two sizes of one scene and target, as `bodhi quality --sizes 64x32,512x256` writes them, plus
+// an "as-default" entry that must never be taken while "asked" ones exist.
+const char* kSizedTable = R"([
+  {"scene": "default", "target": "as-default", "width": 128, "height": 64, "jpeg_quality": 99,
+   "quality": {"shadow_map_size": 4096}},
+  {"scene": "default", "target": "asked", "width": 64, "height": 32, "jpeg_quality": 70,
+   "quality": {"shadow_map_size": 512, "ssao_samples": 8}},
+  {"scene": "default", "target": "asked", "width": 512, "height": 256, "jpeg_quality": 90,
+   "quality": {"shadow_map_size": 2048, "ssao_samples": 24}}
+])";
+
 fs::path writeTable(const std::string& name, const std::string& text) {
     const fs::path p =
         fs::temp_directory_path() / ("bodhi-auto-" + std::to_string(::getpid()) + "-" + name);
@@ -118,6 +129,57 @@ TEST(AutoQualityTable, PicksTheAskedEntryAndAppliesItsKnobs) {
     }
 }
 
+TEST(AutoQualityTable, TwoSizesGetTheEntryMeasuredNearestTheirSize) {
+    const auto t = protocol::AutoQualityTable::fromJson(json::parse(kSizedTable), "test");
+    const auto& small = t.entries()[1];
+    const auto& large = t.entries()[2];
+    ASSERT_EQ(small.width, 64);
+    ASSERT_EQ(large.height, 256);
+    auto chosen = [&](int w, int h) {
+        protocol::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto"})");
+        d.width = w;
+        d.height = h;
+        return t.apply(d);
+    };
+    EXPECT_EQ(chosen(64, 32), &small);
+    EXPECT_EQ(chosen(512, 256), &large);
+    EXPECT_EQ(chosen(16, 16), &small) << "below every measured size: the smallest";
+    EXPECT_EQ(chosen(2048, 1024), &large) << "above: the largest";
+    // Nearest in pixel count on a log scale: 160x80 is 6.25x 64x32 but 1/10.2 of 512x256.
+    EXPECT_EQ(chosen(160, 80), &small);
+    EXPECT_EQ(chosen(200, 100), &large);
+    EXPECT_EQ(chosen(128, 128), &large) << "the same ratio from both: the larger size";
+    protocol::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto"})");
+    d.width = 512;
+    d.height = 256;
+    t.apply(d);
+    EXPECT_EQ(d.quality.shadowMapSize, 2048);
+    EXPECT_EQ(d.quality.ssaoSamples, 24);
+    EXPECT_EQ(d.jpegQuality, 90);
+    EXPECT_EQ(protocol::measuredSize(large), "512x256");
+    // A scene without entries takes the default scene's, by its own size too.
+    EXPECT_EQ(t.entryFor("sponza", 64, 32), &small);
+    EXPECT_EQ(t.entryFor("sponza", 512, 256), &large);
+}
+
+TEST(AutoQualityTable, AnEntryWithoutASizeCountsAsMeasuredAtTheSweepDefault) {
+    // kTable has no sizes (tables from before they were written): one entry serves every size.
+    const auto old = protocol::AutoQualityTable::fromJson(json::parse(kTable), "test");
+    const auto& asked = old.entries()[1];
+    EXPECT_EQ(asked.width, protocol::kUnsizedEntryWidth);
+    EXPECT_EQ(asked.height, protocol::kUnsizedEntryHeight);
+    EXPECT_EQ(old.entryFor("default", 1920, 1080), &asked);
+    EXPECT_EQ(old.entryFor("default", 16, 16), &asked);
+    // Mixed with a sized entry, it competes as 320x180.
+    const auto mixed = protocol::AutoQualityTable::fromJson(
+        json::parse(R"([{"scene": "default", "quality": {"shadow_map_size": 512}},
+                        {"scene": "default", "width": 1280, "height": 720,
+                         "quality": {"shadow_map_size": 2048}}])"),
+        "test");
+    EXPECT_EQ(mixed.entryFor("default", 320, 180)->quality.shadowMapSize, 512);
+    EXPECT_EQ(mixed.entryFor("default", 1280, 720)->quality.shadowMapSize, 2048);
+}
+
 TEST(AutoQualityTable, BadOrMissingFilesAreNotLoadedAndSayWhy) {
     const auto missing = protocol::AutoQualityTable::load("/nonexistent/bodhi-auto.json");
     EXPECT_FALSE(missing.loaded());
@@ -127,11 +189,14 @@ TEST(AutoQualityTable, BadOrMissingFilesAreNotLoadedAndSayWhy) {
     EXPECT_NO_THROW(missing.check(protocol::FrameDesc{})) << "non-auto descs need no table";
 
     for (const char* text :
-         {R"([{"scene": "default", "quality": {"shadow_map_size": 10}}])",  // out of range
-          R"([{"scene": "default", "quality": {"turbo": 1}}])",           // unknown knob
-          R"([{"quality": {}}])",                                         // no scene
-          R"([{"scene": "default"}])",                                    // no quality
-          R"([])", R"({"scene": )"}) {
+         {R"([{"scene": "default", "quality": {"shadow_map_size": 10}}])",      // out of range
+          R"([{"scene": "default", "quality": {"turbo": 1}}])",                 // unknown knob
+          R"([{"quality": {}}])",                                               // no scene
+          R"([{"scene": "default"}])",                                          // no quality
+          R"([{"scene": "default", "width": 640, "quality": {}}])",             // width alone
+          R"([{"scene": "default", "width": 8, "height": 8, "quality": {}}])",  // size range
+          R"([{"scene": "default", "width": "640", "height": 360, "quality": {}}])", R"([])",
+          R"({"scene": )"}) {
         const auto p = writeTable("bad.json", text);
         const auto t = protocol::AutoQualityTable::load(p.string());
         EXPECT_FALSE(t.loaded()) << text;
@@ -182,6 +247,51 @@ TEST_F(AutoQualityRest, RenderAppliesTheTableAndSaysSoInHeaders) {
     EXPECT_EQ(again->get_header_value("X-Bodhi-Cache"), "hit");
     EXPECT_EQ(again->get_header_value("ETag"), r->get_header_value("ETag"));
     EXPECT_EQ(again->get_header_value("X-Bodhi-Quality-Settings"), settings);
+}
+
+TEST(AutoQualityServe, QualitySettingsFollowTheFrameSize) {
+    const auto table = writeTable("sized.json", kSizedTable);
+    {
+        test::TestServer srv(configWith(table.string()));
+        httplib::Client cli("127.0.0.1", srv.port());
+        cli.set_read_timeout(10, 0);
+        auto render = [&](int w, int h) {
+            return cli.Post("/api/v1/render",
+                            R"({"quality": "auto", "width": )" + std::to_string(w) +
+                                R"(, "height": )" + std::to_string(h) + "}",
+                            "application/json");
+        };
+        auto small = render(64, 32);
+        ASSERT_TRUE(small);
+        ASSERT_EQ(small->status, 200) << small->body;
+        EXPECT_EQ(small->get_header_value("X-Bodhi-Quality-Settings"),
+                  "shadow_map_size=512,poisson_taps=12,bleed_reduction=0.3,ssao_samples=8,"
+                  "ssao_radius=0.35,ssao_blur_taps=16,ssao_method=gtao,jpeg_quality=70");
+        EXPECT_EQ(small->get_header_value("X-Bodhi-Quality-Measured-Size"), "64x32");
+        EXPECT_EQ(srv.probe->last().quality.shadowMapSize, 512);
+
+        auto large = render(480, 270);
+        ASSERT_TRUE(large);
+        ASSERT_EQ(large->status, 200) << large->body;
+        const std::string settings = large->get_header_value("X-Bodhi-Quality-Settings");
+        EXPECT_NE(settings.find("shadow_map_size=2048"), std::string::npos) << settings;
+        EXPECT_NE(settings.find("ssao_samples=24"), std::string::npos) << settings;
+        EXPECT_NE(settings.find("jpeg_quality=90"), std::string::npos) << settings;
+        EXPECT_EQ(large->get_header_value("X-Bodhi-Quality-Measured-Size"), "512x256");
+        EXPECT_EQ(srv.probe->last().quality.ssaoSamples, 24);
+        EXPECT_NE(large->get_header_value("ETag"), small->get_header_value("ETag"));
+
+        // A frame that asked for its knobs carries no measured size.
+        auto plain =
+            cli.Post("/api/v1/render", R"({"width": 64, "height": 32})", "application/json");
+        ASSERT_TRUE(plain);
+        EXPECT_FALSE(plain->has_header("X-Bodhi-Quality-Measured-Size"));
+
+        const json info = json::parse(cli.Get("/api/v1/info")->body);
+        EXPECT_EQ(info["auto_quality"]["sizes"]["default"],
+                  json::array({"128x64", "64x32", "512x256"}));
+    }
+    fs::remove(table);
 }
 
 TEST_F(AutoQualityRest, ASceneWithoutATableEntryFallsBackToTheDefaultScenesAndSaysSo) {
