@@ -34,7 +34,8 @@ check render-fov-range-space 2 "camera.fov_deg: must be in \(1, 170\)" -- render
 check render-size-equals 2 "width: must be an integer in \[16, 8192\]" -- render --size=8x8
 check reference-size 2 "height: must be an integer in \[16, 8192\]" -- reference --size 32x9000
 check quality-size 2 "width" -- quality --size=1x32
-check quality-sizes-range 2 "height: must be an integer in \[16, 8192\]" -- quality --sizes 320x180,64x8
+check quality-sizes-range 2 "height: must be an integer in \[16, 8192\]" \
+    -- quality --sizes 320x180,64x8
 check quality-sizes-form 2 "'640' is not WxH" -- quality --sizes 320x180,640
 check quality-sizes-help 0 "--sizes WxH\[,WxH..\]" -- quality --help
 check bench-sizes-form 2 "'1280by720' is not WxH" -- bench --sizes 1280by720
