@@ -114,8 +114,14 @@ double scoreJpeg(const Evaluator& ev, const protocol::FrameImage& frame, int qua
 std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
     const SceneCase& sc = ev.sceneCase();
     std::vector<std::pair<std::string, double>> settings{{"default", 0}};
-    for (const auto& k : knobNames())
+    for (const auto& k : knobNames()) {
+        if (!o.knobs.empty() && std::find(o.knobs.begin(), o.knobs.end(), k) == o.knobs.end())
+            continue;
+        // The EVSM exponent changes nothing under VSM: swept only from an EVSM start.
+        if (k == "evsm_exponent" && sc.desc.quality.shadowFilter != protocol::ShadowFilter::Evsm)
+            continue;
         for (double v : knobValues(k)) settings.emplace_back(k, v);
+    }
     std::vector<SweepRow> rows;
     auto t0 = std::chrono::steady_clock::now();
     for (std::size_t s = 0; s < settings.size(); ++s) {

@@ -28,6 +28,8 @@ struct SweepOptions {
     /// not (it includes readback and the CPU side of each frame, a near-constant offset).
     bool costFromCpu = false;
     bool progress = true;
+    /// The knobs to move (knobNames() entries); empty: all of them.
+    std::vector<std::string> knobs;
 };
 
 /// The values each knob takes in the sweep (the defaults are among them).

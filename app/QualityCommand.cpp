@@ -26,6 +26,12 @@ Command addQualityCommand(CLI::App& root) {
         ->check(CLI::Range(1, 100))
         ->capture_default_str();
     addReferenceOptions(*app, q.reference);
+    app->add_option("--knobs", q.sweep.knobs, "knobs to sweep (default: all)")
+        ->delimiter(',')
+        ->check(CLI::IsMember(accuracy::knobNames()))
+        ->type_name("LIST");
+    // The sweep's starting point (every scene's), e.g. --shadow-filter evsm.
+    addQualityOptions(*app, q.base.quality);
     const char* kTarget = "Error target quality=auto meets (accuracy/AutoQuality.h; <0: unchecked)";
     auto target = [&](const char* flag, double& v, double hi, const char* help) {
         app->add_option(flag, v, help)

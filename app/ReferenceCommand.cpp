@@ -54,9 +54,10 @@ Command addReferenceCommand(CLI::App& root) {
                     "direct-lighting truth (1) is always traced beside it")
         ->check(CLI::Range(1, 64))
         ->capture_default_str();
-    addQualityOptions(*app, r.scene.desc.quality,
-                      {"--shadow-map-size", "--poisson-taps", "--bleed", "--ssao-samples",
-                       "--ssao-radius", "--ssao-blur-taps", "--ssao-method"});
+    addQualityOptions(
+        *app, r.scene.desc.quality,
+        {"--shadow-map-size", "--poisson-taps", "--bleed", "--ssao-samples", "--ssao-radius",
+         "--ssao-blur-taps", "--ssao-method", "--shadow-filter", "--evsm-exponent"});
     app->add_option("-o,--output", r.output,
                     "writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of shadow and ao, "
                     "PREFIX_truth_{direct,full}.{exr,png} (path-traced final), PREFIX_final.png "

@@ -54,6 +54,10 @@ struct PointLights {
 enum class SsaoMethod { Crytek, Gtao };
 /// Wire names, indexed by the enum: the one list they are defined in (protocol/Knobs.h uses it).
 inline constexpr std::array<std::string_view, 2> kSsaoMethodNames{"crytek", "gtao"};
+/// Sun shadow filter: variance shadow maps (2 moments), or exponential VSM (4 moments, positive
+/// and negative exponential warps of the depth: far less light bleeding where occluders stack).
+enum class ShadowFilter : std::uint8_t { Vsm, Evsm };
+inline constexpr std::array<std::string_view, 2> kShadowFilterNames{"vsm", "evsm"};
 /// The enum value named `name`, or -1.
 constexpr int enumIndex(std::span<const std::string_view> names, std::string_view name) {
     for (std::size_t i = 0; i < names.size(); ++i)
@@ -68,6 +72,9 @@ struct Quality {
     float poissonRadius = 1.5f;
     float bleedReduction = 0.3f;
     float minVariance = 2e-5f;
+    ShadowFilter shadowFilter = ShadowFilter::Vsm;
+    /// EVSM's warp exponent c (both warps: exp(c x) and -exp(-c x), x = 2 depth - 1).
+    float evsmExponent = 40.0f;
     int ssaoSamples = 16;
     float ssaoRadius = 0.35f;
     int ssaoBlurTaps = 16;

@@ -101,7 +101,7 @@ inline constexpr std::array<const FieldRange*, 13> kFieldRanges{&field::kWidth,
 /// One quality knob. Enums are read and written by name and valued by their index.
 struct QualityKnob {
     using Member = std::variant<int Quality::*, float Quality::*, bool Quality::*,
-                                SsaoMethod Quality::*, Raster Quality::*>;
+                                SsaoMethod Quality::*, Raster Quality::*, ShadowFilter Quality::*>;
     std::string_view wire;  ///< JSON key in "quality", the sweep CSV column, the knob's name
     /// Command-line flag. A bool's flag sets it to the opposite of its default (--no-parallax).
     std::string_view flag;
@@ -167,9 +167,11 @@ inline constexpr std::array<double, 6> kSweepSsaoSamples{4, 8, 10, 16, 32, 64};
 inline constexpr std::array<double, 5> kSweepSsaoRadius{0.15, 0.25, 0.35, 0.5, 0.75};
 inline constexpr std::array<double, 5> kSweepSsaoBlur{0, 4, 9, 16, 25};
 inline constexpr std::array<double, 2> kSweepSsaoMethod{0, 1};
+inline constexpr std::array<double, 2> kSweepShadowFilter{0, 1};
+inline constexpr std::array<double, 5> kSweepEvsmExponent{5, 10, 20, 30, 40};
 }  // namespace detail
 
-inline constexpr std::array<QualityKnob, 15> kQualityKnobs{{
+inline constexpr std::array<QualityKnob, 17> kQualityKnobs{{
     {"shadow_map_size",
      "--shadow-map-size",
      "N",
@@ -208,6 +210,23 @@ inline constexpr std::array<QualityKnob, 15> kQualityKnobs{{
      {0, 0.01},
      {},
      "Chebyshev min-variance clamp"},
+    {"shadow_filter",
+     "--shadow-filter",
+     "NAME",
+     &Quality::shadowFilter,
+     {0, kShadowFilterNames.size() - 1},
+     kShadowFilterNames,
+     "sun shadow filter: variance (2 moments, RG32F) or exponential variance shadow maps (4 "
+     "moments, RGBA32F)",
+     detail::kSweepShadowFilter},
+    {"evsm_exponent",
+     "--evsm-exponent",
+     "X",
+     &Quality::evsmExponent,
+     {1, 42},
+     {},
+     "EVSM warp exponent (both warps); 42 is the most fp32 moments hold",
+     detail::kSweepEvsmExponent},
     {"ssao_samples",
      "--ssao-samples",
      "N",

@@ -445,6 +445,8 @@ components:
         poisson_radius: {type: number, minimum: 0, maximum: 16, default: 1.5, description: 'Poisson kernel radius in shadow-map texels'}
         bleed_reduction: {type: number, minimum: 0, maximum: 0.99, default: 0.3, description: 'linstep amount against VSM light bleeding'}
         min_variance: {type: number, minimum: 0, maximum: 0.01, default: 2e-05, description: 'Chebyshev min-variance clamp'}
+        shadow_filter: {type: string, enum: [vsm, evsm], default: vsm, description: 'sun shadow filter: variance (2 moments, RG32F) or exponential variance shadow maps (4 moments, RGBA32F)'}
+        evsm_exponent: {type: number, minimum: 1, maximum: 42, default: 40, description: 'EVSM warp exponent (both warps); 42 is the most fp32 moments hold'}
         ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 16, description: 'SSAO depth taps (GTAO: floor(n / 8) slices, at least 1)'}
         ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35, description: 'SSAO radius in view units'}
         ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16, description: 'depth-aware SSAO blur taps; 0 = no blur'}

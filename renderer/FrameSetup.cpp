@@ -13,6 +13,7 @@
 // must fit the shaders' fixed arrays.
 static_assert(bodhi::protocol::knobNamed("poisson_taps").range.hi <= bodhi::gpu::kMaxPoissonTaps);
 static_assert(bodhi::protocol::knobNamed("ssao_samples").range.hi <= bodhi::gpu::kMaxSsaoSamples);
+static_assert(bodhi::protocol::knobNamed("evsm_exponent").range.hi <= bodhi::gpu::kEvsmMaxExponent);
 
 namespace bodhi::render {
 namespace {
@@ -144,6 +145,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.bleedReduction = q.bleedReduction;
     u.poissonRadiusUv = q.poissonRadius / shadowMapSize;
     u.poissonTaps = float(q.poissonTaps);
+    u.shadowFilter = float(int(q.shadowFilter));
+    u.evsmExponent = q.evsmExponent;
     // Linear light depth spans [R, 3R] from the light's eye (the sphere's near and far side).
     u.lightNear = R;
     u.lightInvRange = 1.0f / (2.0f * R);

@@ -1,7 +1,19 @@
 #include "renderer/Pipeline.h"
 
+#include "renderer/shaders/ShadingMath.h"
+
 namespace bodhi::render {
 using protocol::Stage;
+
+namespace {
+bool fourMoments(const gpu::FrameUniforms& u) {
+    return u.shadowFilter > 0.5f;  // EVSM
+}
+// A texel no occluder covers: the moments of the far end of the light's range (fully lit).
+glm::vec4 emptyMoments(const gpu::FrameUniforms& u) {
+    return gpu::shadowMomentsFromDepth(1.0f, 0.0f, 0.0f, u.shadowFilter, u.evsmExponent);
+}
+}  // namespace
 
 Pipeline::Pipeline()
     : mFrameUbo(gl::Buffer::create(sizeof(gpu::FrameUniforms))),
@@ -74,7 +86,7 @@ void Pipeline::bindReads(Resources reads, const gl::Texture& skyCube) {
 
 void Pipeline::resize(const FrameContext& f) {
     mGBuffer.resize(f.width, f.height);
-    mMoments.resize(f.shadowMapSize);
+    mMoments.resize(f.shadowMapSize, fourMoments(f.setup.uniforms));
     mLightCull.resize(f.width, f.height);
     for (ScreenPass* p : {&mShadow, &mDiffuse, &mSpecular, &mReflection, &mComposite, &mSsaoRaw,
                           &mSsao, &mGrade, &mFinal, &mView})
@@ -83,8 +95,10 @@ void Pipeline::resize(const FrameContext& f) {
 
 Pipeline::MomentsKey Pipeline::momentsKey(const FrameContext& f,
                                           const std::vector<int>& lightLevels) const {
-    return {f.scene.generation(), f.shadowMapSize, f.setup.uniforms.lightViewProj, f.computeRaster,
-            lightLevels};
+    const gpu::FrameUniforms& u = f.setup.uniforms;
+    const float exponent = fourMoments(u) ? u.evsmExponent : 0.0f;
+    return {f.scene.generation(), f.shadowMapSize, u.shadowFilter, exponent,
+            u.lightViewProj,      f.computeRaster, lightLevels};
 }
 
 void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& cameraLevels,
@@ -102,7 +116,7 @@ void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
                 mMoments.executeCompute(f.scene, lightLevels, f.setup.uniforms.lightViewProj,
                                         f.setup.shadowDepthMap, mRaster);
             else
-                mMoments.execute(f.scene, lightLevels);
+                mMoments.execute(f.scene, lightLevels, emptyMoments(f.setup.uniforms));
             break;
         case PassId::LightCull:
             mLightCull.upload(f.setup.lights);

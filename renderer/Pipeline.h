@@ -56,11 +56,13 @@ private:
     void run(PassId pass, const FrameContext& frame, const std::vector<int>& cameraLevels,
              const std::vector<int>& lightLevels);
 
-    /// The shadow moments depend on the scene, the light and the map size, not on the camera: a
-    /// frame that changes only the camera (every orbiting client) reuses them.
+    /// The shadow moments depend on the scene, the light, the map size and the filter (its
+    /// format and formula), not on the camera: a frame that changes only the camera (every
+    /// orbiting client) reuses them.
     struct MomentsKey {
         std::uint64_t scene = 0;
         int size = 0;
+        float filter = 0, exponent = 0;  ///< exponent: EVSM's, 0 for VSM (it does not use it)
         glm::mat4 lightViewProj{0.0f};
         bool computeRaster = false;
         std::vector<int> levels;

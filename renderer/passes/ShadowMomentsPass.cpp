@@ -8,11 +8,13 @@ ShadowMomentsPass::ShadowMomentsPass()
     : mProgram(gl::Program::graphics("shadow_moments.vert", "shadow_moments.frag")),
       mProgramAlpha(gl::Program::graphics("shadow_moments.vert", "shadow_moments.frag",
                                           "#define BODHI_ALPHA_TEST\n")),
-      mResolve(gl::Program::compute("shadow_moments_resolve.comp")) {}
+      mResolve(gl::Program::compute("shadow_moments_resolve.comp")),
+      mResolve4(gl::Program::compute("shadow_moments_resolve.comp", "#define BODHI_MOMENTS4\n")) {}
 
-void ShadowMomentsPass::resize(int size) {
-    if (mMoments && mMoments.width() == size) return;
-    mMoments = gl::Texture::create2D(GL_RG32F, size, size);
+void ShadowMomentsPass::resize(int size, bool fourMoments) {
+    const GLenum format = fourMoments ? GL_RGBA32F : GL_RG32F;
+    if (mMoments && mMoments.width() == size && mMoments.format() == format) return;
+    mMoments = gl::Texture::create2D(format, size, size);
     mMoments.setFilter(GL_LINEAR, GL_LINEAR);
     mDepth = gl::Texture::create2D(GL_DEPTH_COMPONENT32F, size, size);
     mFbo = gl::Framebuffer::create();
@@ -24,9 +26,10 @@ void ShadowMomentsPass::resize(int size) {
     gl::label(mFbo, "shadow_moments");
 }
 
-void ShadowMomentsPass::execute(const SceneGpu& scene, const std::vector<int>& levels) {
+void ShadowMomentsPass::execute(const SceneGpu& scene, const std::vector<int>& levels,
+                                const glm::vec4& emptyMoments) {
     gl::beginDraw(mFbo, mMoments.width(), mMoments.height());
-    const float far[4] = {1, 1, 0, 0};  // empty texels: an occluder at the far end, fully lit
+    const float far[4] = {emptyMoments.x, emptyMoments.y, emptyMoments.z, emptyMoments.w};
     mFbo.clearColor(0, far);
     mFbo.clearDepth(1.0f);
     mProgram.use();
@@ -46,7 +49,8 @@ void ShadowMomentsPass::executeCompute(const SceneGpu& scene, const std::vector<
                      ndcToLinearDepth, false, mDepthBits);
     gl::bindStorage(gpu::kSsboVis, mDepthBits);
     gl::bindImage(gpu::kImgOut, mMoments, GL_WRITE_ONLY);
-    gl::dispatch(mResolve, (n + gpu::kGroupSize - 1) / gpu::kGroupSize,
+    gl::dispatch(mMoments.format() == GL_RGBA32F ? mResolve4 : mResolve,
+                 (n + gpu::kGroupSize - 1) / gpu::kGroupSize,
                  (n + gpu::kGroupSize - 1) / gpu::kGroupSize);
 }
 

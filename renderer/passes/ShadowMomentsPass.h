@@ -1,6 +1,7 @@
 #pragma once
-// Stage 3: variance shadow map moments in light space, RG32F (fp16 would leave a variance bias
-// of ~2e-4), at a square size that is a quality knob. Two paths write the same moments:
+// Stage 3: shadow-map moments in light space (shadowMomentsFromDepth, ShadingMath.h) at a square
+// size that is a quality knob: RG32F for VSM (fp16 would leave a variance bias of ~2e-4), RGBA32F
+// for EVSM's 4 moments (its exponential warps need fp32). Two paths write the same moments:
 //  - hardware: shadow_moments.vert/.frag through the raster units, derivatives from dFdx/dFdy;
 //  - compute: ComputeRaster writes the nearest linear light depth per texel, then
 //    shadow_moments_resolve.comp turns depth into moments, derivatives from neighbouring texels.
@@ -15,8 +16,11 @@ namespace bodhi::render {
 class ShadowMomentsPass {
 public:
     ShadowMomentsPass();
-    void resize(int size);
-    void execute(const SceneGpu& scene, const std::vector<int>& levels);
+    /// fourMoments: RGBA32F (EVSM) instead of RG32F (VSM).
+    void resize(int size, bool fourMoments);
+    /// emptyMoments: the moments of a texel nothing covers (an occluder at the far end).
+    void execute(const SceneGpu& scene, const std::vector<int>& levels,
+                 const glm::vec4& emptyMoments);
     /// lightViewProj and the linear-depth mapping as in the frame block (lightDepth.xy) and the
     /// light's orthographic near/far, from which ndc z maps to the stored linear depth.
     void executeCompute(const SceneGpu& scene, const std::vector<int>& levels,
@@ -27,7 +31,7 @@ public:
 
 private:
     gl::Program mProgram, mProgramAlpha;
-    gl::Program mResolve;
+    gl::Program mResolve, mResolve4;
     gl::Texture mMoments{}, mDepth{};
     gl::Framebuffer mFbo{};
     gl::Buffer mDepthBits{};

@@ -1,4 +1,5 @@
-// Stage 4, shadow. Reads: depth, normals, shadow moments. Writes: VSM visibility of the sun (r).
+// Stage 4, shadow. Reads: depth, normals, shadow moments. Writes: the sun's visibility (r)
+// by VSM or EVSM (u.shadowFilter, quality.shadow_filter).
 // Moments are averaged over a rotated Poisson disk first (filtering moments is what makes VSM
 // filterable), then Chebyshev's bound is taken once.
 float interleavedGradientNoise(vec2 p) { return fract(52.9829189 * fract(dot(p, vec2(0.06711056, 0.00583715)))); }
@@ -21,7 +22,8 @@ vec4 shade(ivec2 px) {
     for (int i = 0; i < taps; ++i)
         m += textureLod(tMoments, uv + rot * u.poisson[i].xy * u.poissonRadiusUv, 0.0);
     m /= float(max(taps, 1));
-    float vis = shadowVisibility(m, t, u.minVariance, u.bleedReduction);
+    float vis = shadowVisibility(m, t, u.minVariance, u.bleedReduction, u.shadowFilter,
+                                 u.evsmExponent);
     return vec4(vis, vis, vis, 1.0);
 }
 BODHI_PASS_MAIN(shade)

@@ -7,7 +7,8 @@
 in float vLightDepth;
 in vec2 vUv;
 in vec4 vColor;
-layout(location = 0) out vec2 oMoments;
+// RG32F for VSM, RGBA32F for EVSM: the attachment keeps the components it has.
+layout(location = 0) out vec4 oMoments;
 void main() {
     float d = vLightDepth;
     float dx = dFdx(d), dy = dFdy(d);  // before any discard: derivatives need the whole quad
@@ -15,5 +16,5 @@ void main() {
     if (!alphaCovers(surfaceAlpha(vUv, dFdx(vUv), dFdy(vUv), vColor), ivec2(gl_FragCoord.xy)))
         discard;
 #endif
-    oMoments = shadowMomentsFromDepth(d, dx, dy).xy;
+    oMoments = shadowMomentsFromDepth(d, dx, dy, u.shadowFilter, u.evsmExponent);
 }

@@ -1,11 +1,16 @@
-// VSM moments from the compute-rasterised light depth (ShadowMomentsPass, compute path). Reads:
-// the depth buffer (ordered linear light depth per texel). Writes: RG32F moments by the same
-// shadowMomentsFromDepth() (ShadingMath.h) shadow_moments.frag calls, (1, 1) where empty.
+// Shadow moments from the compute-rasterised light depth (ShadowMomentsPass, compute path).
+// Reads: the depth buffer (ordered linear light depth per texel). Writes: RG32F (VSM) or RGBA32F
+// (EVSM, the BODHI_MOMENTS4 build) moments by the same shadowMomentsFromDepth() (ShadingMath.h)
+// shadow_moments.frag calls, those of depth 1 (fully lit) where empty.
 // The derivatives come from the neighbouring texels, on the side whose depth is closer: across a
 // silhouette the other side belongs to another surface and would fake a huge variance.
 layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
 layout(std430, binding = kSsboVis) readonly buffer Depth { uint depthBits[]; };
+#ifdef BODHI_MOMENTS4
+layout(binding = kImgOut, rgba32f) writeonly uniform image2D oMoments;
+#else
 layout(binding = kImgOut, rg32f) writeonly uniform image2D oMoments;
+#endif
 
 float depthFromBits(uint b) {
     return uintBitsToFloat((b & 0x80000000u) != 0u ? (b & 0x7FFFFFFFu) : ~b);
@@ -35,9 +40,10 @@ void main() {
     bool valid;
     float d = texelDepth(p, size, valid);
     if (!valid) {
-        imageStore(oMoments, p, vec4(1.0, 1.0, 0.0, 0.0));
+        vec4 far = shadowMomentsFromDepth(1.0, 0.0, 0.0, u.shadowFilter, u.evsmExponent);
+        imageStore(oMoments, p, far);
         return;
     }
     float dx = slope(d, p, ivec2(1, 0), size), dy = slope(d, p, ivec2(0, 1), size);
-    imageStore(oMoments, p, shadowMomentsFromDepth(d, dx, dy));
+    imageStore(oMoments, p, shadowMomentsFromDepth(d, dx, dy, u.shadowFilter, u.evsmExponent));
 }

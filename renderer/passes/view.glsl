@@ -17,7 +17,12 @@ vec4 shade(ivec2 px) {
         if (isSky(texelFetch(tDepth, px, 0).r)) return vec4(0.0, 0.0, 0.0, 1.0);
         return vec4(s.xyz * 0.5 + 0.5, 1.0);  // already display-referred: no sRGB curve
     }
-    if (uMode == kViewMomentsMean) return vec4(vec3(s.r), 1.0);
+    if (uMode == kViewMomentsMean) {
+        // EVSM stores exp(c (2 d - 1)): shown as the depth d it encodes, as VSM's mean is.
+        float c = clamp(u.evsmExponent, 1.0, kEvsmMaxExponent);
+        float d = u.shadowFilter > 0.5 ? 0.5 * (log(max(s.r, 1e-37)) / c + 1.0) : s.r;
+        return vec4(vec3(d), 1.0);
+    }
     if (uMode == kViewScalar) c = vec3(s.r);
     else c = acesFilm(max(s.rgb, vec3(0.0)) * u.exposure);
     return vec4(linearToSrgb(c.r), linearToSrgb(c.g), linearToSrgb(c.b), 1.0);

@@ -60,22 +60,61 @@ BODHI_FN float chebyshevUpperBound(vec2 moments, float t, float minVariance, flo
     if (t <= moments.x) return 1.0f;
     float variance = max(moments.y - moments.x * moments.x, minVariance);
     float d = t - moments.x;
-    float pMax = variance / (variance + d * d);
+    // Floored at fp32's smallest normal: EVSM's warps reach e^-42, whose squares can underflow
+    // to 0/0 when the variance floor is 0.
+    float pMax = variance / max(variance + d * d, 1.2e-38f);
     return linstep(bleed, 1.0f, pMax);
 }
 
+// EVSM (Lauritzen & McCool 2008, after Annen et al.'s exponential shadow maps): the depth is
+// warped by w+ = exp(c x) and w- = -exp(-c x), x = 2 d - 1, and each warp's two moments are
+// filtered and bounded by Chebyshev; the visibility is the smaller bound. Behind a near occluder
+// the exponential makes the far occluder's moments negligible: stacked occluders stop bleeding.
+// c is clamped to kEvsmMaxExponent so that fp32 holds every sum the filter takes: a second
+// moment is at most exp(2c) = e^84, and 32 taps of it sum to e^87.5 < FLT_MAX = e^88.7.
+BODHI_CONST(float, kEvsmMaxExponent, 42.0f)
+BODHI_FN vec2 evsmWarp(float d, float exponent) {
+    float c = clamp(exponent, 0.0f, kEvsmMaxExponent);
+    float x = 2.0f * clamp(d, 0.0f, 1.0f) - 1.0f;  // outside the light's range: its end
+    return vec2(exp(c * x), -exp(-c * x));
+}
+
 // The shadow-map moments of one texel from its normalised linear light depth d and the depth's
-// screen derivatives (one function, whichever pass rasterises the depth): VSM's (d, d^2 + the
-// variance of a plane over the texel footprint, 0.25 (dx^2 + dy^2); Donnelly & Lauritzen).
-// z and w are reserved for a 4-moment filter and are 0 for VSM.
-BODHI_FN vec4 shadowMomentsFromDepth(float d, float dx, float dy) {
-    return vec4(d, d * d + 0.25f * (dx * dx + dy * dy), 0.0f, 0.0f);
+// screen derivatives (one function, whichever pass rasterises the depth). shadowFilter
+// is quality.shadow_filter's index (0 VSM, 1 EVSM). VSM: (d, d^2 + the variance of a plane over the
+// texel footprint, 0.25 (dx^2 + dy^2); Donnelly & Lauritzen), z and w 0. EVSM: (w+, E[w+^2],
+// w-, E[w-^2]), the plane's variance carried through each warp's slope 2 c w, and each second
+// moment kept at most exp(2c), the largest a warp's square takes over [0, 1].
+BODHI_FN vec4 shadowMomentsFromDepth(float d, float dx, float dy, float shadowFilter,
+                                     float exponent) {
+    float planeVariance = 0.25f * (dx * dx + dy * dy);
+    if (shadowFilter < 0.5f) return vec4(d, d * d + planeVariance, 0.0f, 0.0f);
+    float c = clamp(exponent, 0.0f, kEvsmMaxExponent);
+    vec2 w = evsmWarp(d, c);
+    // w^2 (1 + (2c)^2 var): the factor is bounded first (a silhouette's slope may be huge, even
+    // infinite), so the product stays finite before the clamp to exp(2c).
+    float spread = min(1.0f + 4.0f * c * c * min(planeVariance, 1.0f), 64.0f);
+    vec2 m2 = min(w * w * spread, vec2(exp(2.0f * c)));
+    return vec4(w.x, m2.x, w.y, m2.y);
 }
 
 // Sun visibility at normalised light depth t from filtered moments (the frame block's
-// minVariance and bleedReduction).
-BODHI_FN float shadowVisibility(vec4 moments, float t, float minVariance, float bleedReduction) {
-    return chebyshevUpperBound(vec2(moments), t, minVariance, bleedReduction);
+// minVariance and bleedReduction; shadowFilter and exponent as for shadowMomentsFromDepth).
+// EVSM carries the min-variance clamp into each warp's units through the warp's slope 2 c |w|,
+// taken at whichever of t and the filtered mean has the smaller |w|: the same depth tolerance
+// against acne as VSM's (where the two meet), and no floor of light in a deep umbra (the slope
+// at the receiver alone would leave ~0.11 of light under every occluder).
+BODHI_FN float shadowVisibility(vec4 moments, float t, float minVariance, float bleedReduction,
+                                float shadowFilter, float exponent) {
+    if (shadowFilter < 0.5f)
+        return chebyshevUpperBound(vec2(moments), t, minVariance, bleedReduction);
+    float c = clamp(exponent, 0.0f, kEvsmMaxExponent);
+    vec2 w = evsmWarp(t, c);
+    vec2 slopeAt = min(abs(w), abs(vec2(moments.x, moments.z)));
+    vec2 s = sqrt(max(minVariance, 0.0f)) * 2.0f * c * slopeAt;  // squared after scaling: finite
+    float pos = chebyshevUpperBound(vec2(moments.x, moments.y), w.x, s.x * s.x, bleedReduction);
+    float neg = chebyshevUpperBound(vec2(moments.z, moments.w), w.y, s.y * s.y, bleedReduction);
+    return min(pos, neg);
 }
 
 // Cook-Torrance with Beckmann D, Schlick F and the Cook-Torrance geometric term, guarded as

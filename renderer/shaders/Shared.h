@@ -155,6 +155,8 @@ struct FrameUniforms {
     float ssaoBlurTaps, ssaoStrength;
     float edgeBlur, parallaxOn, parallaxScale, ssaoMethod;  // 0/1, 0/1, scale, 0 crytek 1 gtao
     int pointLightCount, tilesX, tilesY, maxLightsPerTile;
+    // Shadow filter (ShadingMath.h): 0 VSM, 1 EVSM; EVSM's warp exponent; unused.
+    float shadowFilter, evsmExponent, shadowPad0, shadowPad1;
     vec4 material;        // x: the scene has emissive or occlusion (the G-buffer's third target)
     vec4 poisson[32];     // xy: Poisson disk taps in the unit disk
     vec4 ssaoKernel[64];  // xyz: hemisphere samples (z up), |s| <= 1
@@ -194,7 +196,7 @@ struct PointLight {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(FrameUniforms) == 7 * 64 + 11 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
+static_assert(sizeof(FrameUniforms) == 7 * 64 + 12 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
               "FrameUniforms must match std140");
 static_assert(sizeof(MaterialUniforms) == 16 * 16);
 static_assert(sizeof(PointLight) == 32);

@@ -33,6 +33,18 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     // The reference's own noise must stay well below what it measures.
     EXPECT_LT(ev.reference().aoStdErrMean, 0.25 * e.aoMae);
     EXPECT_LT(ev.reference().irradianceMaxRelError, 0.02);
+    // Both shadow filters meet issue 13's shadow bound, at most 0.5 % of the sun-facing pixels
+    // misclassified against the ray-traced visibility (in this test, not one of its own: ctest
+    // runs each test in its own process, and the reference is the expensive part).
+    for (auto filter : {protocol::ShadowFilter::Vsm, protocol::ShadowFilter::Evsm}) {
+        protocol::FrameDesc d = sc.desc;
+        d.quality.shadowFilter = filter;
+        const TermErrors s = ev.score(ev.render(d), d.quality.ssaoRadius);
+        const std::string name = filter == protocol::ShadowFilter::Vsm ? "vsm" : "evsm";
+        RecordProperty(name + "_shadow_mae", std::to_string(s.shadowMae));
+        EXPECT_LT(s.shadowMae, 0.005) << name;
+        EXPECT_LE(s.shadowLitButDark + s.shadowDarkButLit, 0.005) << name;
+    }
 }
 
 }  // namespace

@@ -135,20 +135,26 @@ TEST(ComputeRaster, ShadowMatchesTheHardwareShadowMap) {
     auto r = test::makeRenderer(
         dir, {test::quad(1, 0.0f, {-6, -6}, {6, 6}), test::uvSphere({0, 1.2f, 0}, 0.8f, 64, 32)});
     auto d = gbufferDesc({0, 4.0f, 6.0f}, {0, 0.5f, 0}, 96, 64);
-    auto p = renderBoth(r, d);
-    const auto& sc = test::stageOf(p.compute, Stage::Shadow);
-    const auto& sh = test::stageOf(p.hardware, Stage::Shadow);
-    std::size_t lit = 0, shadowed = 0, differ = 0, n = std::size_t(sc.rawWidth) * sc.rawHeight;
-    for (int y = 0; y < sc.rawHeight; ++y)
-        for (int x = 0; x < sc.rawWidth; ++x) {
-            bool a = test::rawAt(sc, x, y, 0) > 0.5f, b = test::rawAt(sh, x, y, 0) > 0.5f;
-            lit += a;
-            shadowed += !a;
-            differ += a != b;
-        }
-    EXPECT_GT(shadowed, n / 50) << "the sphere should cast a shadow on the floor";
-    EXPECT_GT(lit, n / 4);
-    EXPECT_LE(double(differ), 0.01 * n) << "lit/shadowed disagree on " << differ << " of " << n;
+    // Both filters: VSM's RG32F moments and EVSM's RGBA32F ones (the resolve's other build).
+    for (auto filter : {protocol::ShadowFilter::Vsm, protocol::ShadowFilter::Evsm}) {
+        SCOPED_TRACE(filter == protocol::ShadowFilter::Vsm ? "vsm" : "evsm");
+        d.quality.shadowFilter = filter;
+        auto p = renderBoth(r, d);
+        const auto& sc = test::stageOf(p.compute, Stage::Shadow);
+        const auto& sh = test::stageOf(p.hardware, Stage::Shadow);
+        std::size_t lit = 0, shadowed = 0, differ = 0;
+        const std::size_t n = std::size_t(sc.rawWidth) * sc.rawHeight;
+        for (int y = 0; y < sc.rawHeight; ++y)
+            for (int x = 0; x < sc.rawWidth; ++x) {
+                bool a = test::rawAt(sc, x, y, 0) > 0.5f, b = test::rawAt(sh, x, y, 0) > 0.5f;
+                lit += a;
+                shadowed += !a;
+                differ += a != b;
+            }
+        EXPECT_GT(shadowed, n / 50) << "the sphere should cast a shadow on the floor";
+        EXPECT_GT(lit, n / 4);
+        EXPECT_LE(double(differ), 0.01 * n) << "lit/shadowed disagree on " << differ << " of " << n;
+    }
 }
 
 TEST(ComputeRaster, MatchesTheHardwareOnMaskedBlendedSingleSidedAndMetallicMaterials) {

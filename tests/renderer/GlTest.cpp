@@ -154,6 +154,23 @@ TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) 
     ASSERT_TRUE(ran(r.render(a), "shadow_moments"));
     auto fb = r.render(b);
     EXPECT_FALSE(ran(fb, "shadow_moments")) << "a camera move must not redraw the shadow map";
+    // The filter decides the moments' format and formula, EVSM's exponent its warp. (Checked
+    // before a second renderer exists: the last one created holds the thread's GL context.)
+    auto e = b;
+    e.quality.shadowFilter = protocol::ShadowFilter::Evsm;
+    auto fe = r.render(e);
+    ASSERT_TRUE(fe.ok()) << fe.error;
+    EXPECT_TRUE(ran(fe, "shadow_moments")) << "a filter change must redraw it";
+    e.quality.evsmExponent = 20.0f;
+    EXPECT_TRUE(ran(r.render(e), "shadow_moments")) << "an EVSM exponent change must redraw it";
+    auto fv = r.render(b);
+    ASSERT_TRUE(fv.ok()) << fv.error;
+    EXPECT_TRUE(ran(fv, "shadow_moments")) << "back to VSM must redraw it";
+    auto bx = b;
+    bx.quality.evsmExponent = 30.0f;
+    auto fx = r.render(bx);
+    EXPECT_FALSE(ran(fx, "shadow_moments")) << "VSM does not read the exponent";
+    EXPECT_EQ(fx.stages[0].rgba32f, fb.stages[0].rgba32f) << "VSM after EVSM must be VSM again";
     // The reused map gives exactly what a fresh renderer computes for that frame.
     auto fresh = makeRenderer(test::tempDir("moments2"), meshes);
     auto fb2 = fresh.render(b);

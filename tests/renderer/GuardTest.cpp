@@ -29,8 +29,10 @@ struct BleedStats {
 // Ground pixels under the big lower occluder, in the strip around the small upper occluder's
 // shadow edge: truly in full shadow (the lower occluder covers them), but the filter mixes the two
 // occluder depths there, so Chebyshev's bound lets light through: light bleeding.
-BleedStats stackedOccluderBleeding(render::Renderer& r, float bleedReduction) {
+BleedStats stackedOccluderBleeding(render::Renderer& r, float bleedReduction,
+                                   protocol::ShadowFilter filter = protocol::ShadowFilter::Vsm) {
     auto d = view({4.5f, 0.2f, 0.0f}, {0, 0.1f, 0}, 240, 144);
+    d.quality.shadowFilter = filter;
     d.light.direction = {0, -1, 0};
     d.quality.shadowMapSize = 1024;
     d.quality.bleedReduction = bleedReduction;
@@ -77,6 +79,25 @@ TEST(VsmGuard, StackedOccluderBleedingStaysUnderBoundAndTheKnobReducesIt) {
     // true umbra under 0.03, at least 3x less than without it.
     EXPECT_LT(with.meanVisibility, 0.03) << "bleeding " << with.meanVisibility;
     EXPECT_LT(with.meanVisibility * 3, without.meanVisibility);
+}
+
+TEST(EvsmGuard, StackedOccludersThatBleedUnderVsmStayDarkUnderEvsm) {
+    auto dir = test::tempDir("bleed_evsm");
+    auto r = makeRenderer(dir, {test::quad(1, 2.0f, {-0.5f, -0.5f}, {0.5f, 0.5f}),
+                                test::quad(1, 0.5f, {-1.5f, -1.5f}, {1.5f, 1.5f}),
+                                test::quad(1, 0.0f, {-5, -5}, {5, 5})});
+    // Without any bleeding reduction, so that only the filter's own bound is compared.
+    auto vsm = stackedOccluderBleeding(r, 0.0f, protocol::ShadowFilter::Vsm);
+    auto evsm = stackedOccluderBleeding(r, 0.0f, protocol::ShadowFilter::Evsm);
+    std::printf("umbra pixels %d: mean visibility VSM %.4f, EVSM %.4f (no reduction)\n",
+                evsm.pixels, vsm.meanVisibility, evsm.meanVisibility);
+    ASSERT_GT(evsm.pixels, 100);
+    EXPECT_GT(vsm.meanVisibility, 0.03);  // VSM's failure, as in the guard above
+    EXPECT_LT(evsm.meanVisibility, 0.01) << "EVSM bleeding " << evsm.meanVisibility;
+    // And at the default reduction EVSM is no worse than VSM's stated bound.
+    const float reduction = protocol::Quality{}.bleedReduction;
+    auto evsmDefault = stackedOccluderBleeding(r, reduction, protocol::ShadowFilter::Evsm);
+    EXPECT_LT(evsmDefault.meanVisibility, 0.01);
 }
 
 TEST(SsaoGuard, NoHaloOnADistantWallAroundANearPlane) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <initializer_list>
+#include <limits>
 
 #include "renderer/FrameSetup.h"
 #include "renderer/shaders/ShadingMath.h"
@@ -30,6 +32,88 @@ TEST(Chebyshev, MinVarianceClampKeepsAFlatSurfaceLit) {
     vec2 m(mean, mean * mean);
     EXPECT_LT(gpu::chebyshevUpperBound(m, t, 0.0f, 0.0f), 0.01f);
     EXPECT_GT(gpu::chebyshevUpperBound(m, t, protocol::Quality{}.minVariance, 0.0f), 0.6f);
+}
+
+// The shadow filters as the GPU runs them: the moments of each texel of a filter footprint
+// (shadowMomentsFromDepth), averaged as the Poisson taps average them, then shadowVisibility.
+constexpr float kVsm = 0.0f, kEvsm = 1.0f;
+float footprintVisibility(std::initializer_list<float> texelDepths, float t, float filter,
+                          const protocol::Quality& q = {}) {
+    gpu::vec4 m(0.0f);
+    for (float d : texelDepths)
+        m += gpu::shadowMomentsFromDepth(d, 0.0f, 0.0f, filter, q.evsmExponent);
+    m /= float(texelDepths.size());
+    return gpu::shadowVisibility(m, t, q.minVariance, q.bleedReduction, filter, q.evsmExponent);
+}
+
+TEST(ShadowFilter, StackedOccludersBleedLightThroughVsmButNotEvsm) {
+    // Half the footprint sees an occluder near the light (0.1), half a second one far below it
+    // (0.8); the receiver at 0.85 is behind both: truly dark. VSM's variance spans the gap
+    // between the occluders, so Chebyshev's bound leaves light through even after the default
+    // bleeding reduction; EVSM's exponential warp makes the near occluder's moments vanish.
+    const float truth = 0.0f;
+    const float vsm = footprintVisibility({0.1f, 0.8f}, 0.85f, kVsm);
+    const float evsm = footprintVisibility({0.1f, 0.8f}, 0.85f, kEvsm);
+    EXPECT_GT(vsm - truth, 0.1f) << "VSM was expected to bleed here";
+    EXPECT_LT(evsm - truth, 0.01f);
+}
+
+TEST(ShadowFilter, EvsmLeavesNoLightInADeepUmbraWithoutBleedingReduction) {
+    // One occluder far above the receiver, no bleeding reduction: only the min-variance floor
+    // can leave light. Carried into the warp at the receiver's depth it would leave ~0.11.
+    protocol::Quality q;
+    q.bleedReduction = 0.0f;
+    EXPECT_LT(footprintVisibility({0.2f}, 0.85f, kVsm, q), 0.001f);
+    EXPECT_LT(footprintVisibility({0.2f}, 0.85f, kEvsm, q), 0.001f);
+    EXPECT_LT(footprintVisibility({0.1f, 0.8f}, 0.85f, kEvsm, q), 0.01f);
+    EXPECT_GT(footprintVisibility({0.1f, 0.8f}, 0.85f, kVsm, q), 0.3f);  // VSM's bleeding
+}
+
+TEST(ShadowFilter, BothFiltersKeepAPenumbraAndTheLitSideOfAnOccluder) {
+    // Half the footprint is an occluder at 0.3, half the receiver itself at 0.85: a penumbra of
+    // true visibility 0.5. One-sided Chebyshev gives 0.5 exactly for both filters (for EVSM in
+    // each warp, the receiver's own texels equal t), then the bleeding reduction maps it.
+    const protocol::Quality q;
+    const float expected = (0.5f - q.bleedReduction) / (1.0f - q.bleedReduction);
+    EXPECT_NEAR(footprintVisibility({0.3f, 0.85f}, 0.85f, kVsm), expected, 0.02f);
+    EXPECT_NEAR(footprintVisibility({0.3f, 0.85f}, 0.85f, kEvsm), expected, 0.02f);
+    // In front of every occluder: lit.
+    EXPECT_EQ(footprintVisibility({0.3f, 0.85f}, 0.2f, kEvsm), 1.0f);
+    // A flat receiver a rounding step behind its own moments stays lit (no acne): the
+    // min-variance clamp carried through the warp.
+    EXPECT_GT(footprintVisibility({0.5f}, 0.5f + 1e-4f, kEvsm), 0.6f);
+    EXPECT_GT(footprintVisibility({0.95f}, 0.95f + 1e-4f, kEvsm), 0.6f);
+}
+
+TEST(ShadowFilter, EvsmMomentsAndVisibilityStayFiniteAtExtremeDepthsSlopesAndExponents) {
+    // exp(c x) overflows fp32 past x c = 88.7: depths outside [0, 1], infinite slopes (a
+    // silhouette's derivative), the largest exponent, 32 maximal taps summed as shadow.glsl sums
+    // them, and t far outside the range must all give finite moments and a visibility in [0, 1].
+    const float inf = std::numeric_limits<float>::infinity();
+    const float depths[] = {-inf, -1e30f, -1.0f, 0.0f, 1e-7f, 0.5f, 1.0f, 2.0f, 1e30f, inf};
+    const float slopes[] = {0.0f, 1e-3f, 1.0f, 1e10f, 1e30f, inf};
+    const float exponents[] = {1.0f, 5.0f, 40.0f, 42.0f, 1e6f};
+    int checked = 0;
+    for (float c : exponents)
+        for (float d : depths)
+            for (float slope : slopes) {
+                gpu::vec4 m = gpu::shadowMomentsFromDepth(d, slope, -slope, kEvsm, c);
+                gpu::vec4 sum = m * 32.0f;  // 32 taps of the same texel, summed
+                for (int i = 0; i < 4; ++i) {
+                    ASSERT_TRUE(std::isfinite(m[i])) << d << " " << slope << " " << c;
+                    ASSERT_TRUE(std::isfinite(sum[i])) << d << " " << slope << " " << c;
+                }
+                for (float t : depths)
+                    for (float minVariance : {0.0f, 2e-5f, 0.01f})
+                        for (float bleed : {0.0f, 0.99f}) {
+                            float v =
+                                gpu::shadowVisibility(sum / 32.0f, t, minVariance, bleed, kEvsm, c);
+                            ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f)
+                                << "d " << d << " slope " << slope << " c " << c << " t " << t;
+                            ++checked;
+                        }
+            }
+    EXPECT_EQ(checked, 5 * 10 * 6 * 10 * 3 * 2);
 }
 
 TEST(Poisson, AllTapsInsideUnitDiskAndWellSpread) {
