@@ -26,7 +26,9 @@ Command addQualityCommand(CLI::App& root) {
         ->check(CLI::Range(1, 100))
         ->capture_default_str();
     addReferenceOptions(*app, q.reference);
-    app->add_option("--knobs", q.sweep.knobs, "knobs to sweep (default: all)")
+    app->add_option("--knobs", q.sweep.knobs,
+                    "knobs to sweep (default: all; the auto_<scene>.json of a partial sweep only "
+                    "chooses among those)")
         ->delimiter(',')
         ->check(CLI::IsMember(accuracy::knobNames()))
         ->type_name("LIST");
