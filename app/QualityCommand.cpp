@@ -31,6 +31,14 @@ Command addQualityCommand(CLI::App& root) {
         ->check(CLI::Range(1, 100))
         ->capture_default_str();
     addReferenceOptions(*app, q.reference);
+    app->add_option("--knobs", q.sweep.knobs,
+                    "knobs to sweep (default: all; the auto_<scene>.json of a partial sweep only "
+                    "chooses among those)")
+        ->delimiter(',')
+        ->check(CLI::IsMember(accuracy::knobNames()))
+        ->type_name("LIST");
+    // The sweep's starting point (every scene's), e.g. --shadow-filter evsm.
+    addQualityOptions(*app, q.base.quality);
     const char* kTarget = "Error target quality=auto meets (accuracy/AutoQuality.h; <0: unchecked)";
     auto target = [&](const char* flag, double& v, double hi, const char* help) {
         app->add_option(flag, v, help)
