@@ -125,7 +125,16 @@ void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo, out vec4 oEmi
         nw = normalize(tbn * nt);
     }
     // A back face seen (double-sided, or Bodhi's scans) shades with the normal towards the eye.
-    if (!s.front) nw = -nw;
+    // Which side is "back" is taken from the vertex normal as well as the winding: a scan's
+    // inconsistently wound triangle (1898 of the dragon's 202k) is back-facing by its winding
+    // while its vertex normals face the eye, and flipping it drew a dark pixel on the surface.
+    vec3 toEye = normalize(u.eyePos.xyz - s.world);
+    if (!s.front && dot(n, toEye) < 0.0) nw = -nw;
+    // A shading normal facing away from the eye (interpolated normals at silhouettes, normal
+    // maps at grazing angles) is bent back to just above the horizon: lit from behind it would
+    // otherwise shade as a black single pixel.
+    float nv = dot(nw, toEye);
+    if (nv < kMinShadingNdotV) nw = normalize(nw + toEye * (kMinShadingNdotV - nv));
     float rough = m.params.x, metallic = m.metal.x;
     if (m.metal.y > 0.5) {
         vec4 mr = SURFACE_TEXTURE(tMatMetalRough, kUvMetalRough, uv);

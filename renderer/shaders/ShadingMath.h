@@ -16,6 +16,8 @@ using namespace glm;
 BODHI_CONST(float, kPi, 3.14159265358979f)
 BODHI_CONST(float, kMinRoughness, 0.045f)  // Filament's floor: below it fp16 overflows the peak
 BODHI_CONST(float, kMinNdotV, 1e-5f)
+// The G-buffer bends shading normals that face away from the eye to this cosine (speckles).
+BODHI_CONST(float, kMinShadingNdotV, 0.02f)
 BODHI_CONST(float, kMinParallaxViewZ, 0.3f)  // offset limiting: |offset| <= scale / 0.3f
 
 // Linear view depth from window depth (0..1, standard GL depth range) of a perspective camera
@@ -153,11 +155,14 @@ BODHI_FN vec3 acesFilm(vec3 x) {
     return clamp((x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f), 0.0f, 1.0f);
 }
 
+// Rec. 709 luminance of linear RGB.
+BODHI_FN float luminance(vec3 c) { return dot(c, vec3(0.2126f, 0.7152f, 0.0722f)); }
+
 // The display transform of the final image (post_grade.glsl, and the path-traced truth): exposure,
 // ACES, then a mild grade (saturation 1.08, contrast 1.05 about mid-grey). Output linear 0..1.
 BODHI_FN vec3 toneMapGrade(vec3 hdr, float exposure) {
     vec3 c = acesFilm(max(hdr, vec3(0.0f)) * exposure);
-    float l = dot(c, vec3(0.2126f, 0.7152f, 0.0722f));
+    float l = luminance(c);
     c = mix(vec3(l), c, 1.08f);
     return clamp((c - 0.5f) * 1.05f + 0.5f, 0.0f, 1.0f);
 }

@@ -45,3 +45,9 @@ add_executable(bodhi_doc_examples_tests DocExamplesTest.cpp)
 target_compile_definitions(bodhi_doc_examples_tests PRIVATE BODHI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(bodhi_doc_examples_tests PRIVATE bodhi_renderer bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_doc_examples_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# Speckles (isolated outlier pixels) and shimmer (flicker over a slow camera move) of the default
+# frame (docs/accuracy.md "Speckles and shimmer").
+add_executable(bodhi_speckle_tests SpeckleTest.cpp)
+target_link_libraries(bodhi_speckle_tests PRIVATE bodhi_renderer bodhi_warnings GTest::gtest_main)
+gtest_discover_tests(bodhi_speckle_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
