@@ -52,7 +52,16 @@ struct Tri {
     bvec3 topLeft; // per edge (bc, ca, ab): ties count as inside
 };
 
-float edgeFn(vec2 a, vec2 b, vec2 p) { return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x); }
+// Evaluated from the edge's lexicographically smaller end, then signed: the two triangles sharing
+// an edge compute bit-identical values of opposite sign, so float rounding (and an FMA the driver
+// may contract) can no longer leave a pixel centre on the edge outside both (a crack that showed
+// the surface behind as a single dark pixel) or inside both.
+float edgeFn(vec2 a, vec2 b, vec2 p) {
+    bool swap = a.x > b.x || (a.x == b.x && a.y > b.y);
+    vec2 s = swap ? b : a, e = swap ? a : b;
+    float f = (e.x - s.x) * (p.y - s.y) - (e.y - s.y) * (p.x - s.x);
+    return swap ? -f : f;
+}
 
 // In y-up window space a counter-clockwise triangle's left edges run downwards and its top edge
 // is horizontal, running towards -x.
