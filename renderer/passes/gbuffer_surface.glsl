@@ -78,8 +78,8 @@ bool alphaCovers(float alpha, ivec2 px) {
 
 // Relief mapping: linear search along the view ray in tangent space, then binary refinement.
 // The ray's UV extent is bounded by parallaxRayUv() (offset limiting), so grazing views stay sane.
-vec2 reliefUv(vec2 uv, vec3 viewTs, vec2 dx, vec2 dy) {
-    vec2 ray = parallaxRayUv(viewTs, u.parallaxScale);
+vec2 reliefUv(vec2 uv, vec3 viewTs, vec2 dx, vec2 dy, float fade) {
+    vec2 ray = parallaxRayUv(viewTs, u.parallaxScale) * fade;
     const int kLinear = 16;
     float depthStep = 1.0 / float(kLinear);
     float d = 0.0;
@@ -109,9 +109,11 @@ void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo, out vec4 oEmi
     bool hasHeight = m.params.w > 0.5;
     float height = 1.0;
     if (hasHeight) {
-        if (u.parallaxOn > 0.5) {
+        vec2 texels = vec2(textureSize(tMatHeight, 0));
+        float fade = parallaxFade(max(length(dx * texels), length(dy * texels)));
+        if (u.parallaxOn > 0.5 && fade > 0.0) {
             vec3 viewTs = normalize(transpose(tbn) * (u.eyePos.xyz - s.world));
-            uv = reliefUv(uv, viewTs, dx, dy);
+            uv = reliefUv(uv, viewTs, dx, dy, fade);
         }
         height = SURFACE_TEXTURE(tMatHeight, kUvAlbedo, uv).r;
     }

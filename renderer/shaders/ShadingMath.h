@@ -120,6 +120,16 @@ BODHI_FN vec2 parallaxRayUv(vec3 viewTs, float scale) {
     return vec2(viewTs) / max(viewTs.z, kMinParallaxViewZ) * scale;
 }
 
+// Relief mapping fades out as a pixel's footprint grows past kParallaxFadeStart height-map texels
+// (along its longer axis) and is off past kParallaxFadeEnd: a ray march at one sample a pixel over a
+// height field with several features under the pixel jumps between them from pixel to pixel and
+// frame to frame (the distant ground's shimmer), and its shift is far below a pixel there anyway.
+BODHI_CONST(float, kParallaxFadeStart, 1.0f)
+BODHI_CONST(float, kParallaxFadeEnd, 4.0f)
+BODHI_FN float parallaxFade(float texelsPerPixel) {
+    return 1.0f - smoothstep(kParallaxFadeStart, kParallaxFadeEnd, texelsPerPixel);
+}
+
 // Expected occlusion of one SSAO kernel sample against an occluder at x = distance / radius: the
 // probability that a sample of ssaoKernel() (length u * (0.1 + 0.9 t^2), u and t uniform) lies
 // beyond it, P = integral over t of max(0, 1 - x / (0.1 + 0.9 t^2)), in closed form. 1 at 0, 0

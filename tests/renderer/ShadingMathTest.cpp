@@ -167,3 +167,15 @@ TEST(SpecularEncoding, KeepsADielectricsF0ExactlyAndAMetalsColourAsF0) {
     EXPECT_EQ(f0, glm::vec3(gpu::kDielectricF0));
     EXPECT_LT(gpu::encodeSpecular(0.0f, 1.0f), 1.0f);
 }
+
+TEST(ParallaxFade, IsFullUpToATexelAPixelAndOffWhereSeveralTexelsShareAPixel) {
+    EXPECT_EQ(gpu::parallaxFade(0.0f), 1.0f);
+    EXPECT_EQ(gpu::parallaxFade(gpu::kParallaxFadeStart), 1.0f);
+    EXPECT_EQ(gpu::parallaxFade(gpu::kParallaxFadeEnd), 0.0f);
+    EXPECT_EQ(gpu::parallaxFade(100.0f), 0.0f);
+    float last = 1.0f;
+    for (float t = 0.0f; t < 6.0f; t += 0.25f) {
+        EXPECT_LE(gpu::parallaxFade(t), last) << t;
+        last = gpu::parallaxFade(t);
+    }
+}

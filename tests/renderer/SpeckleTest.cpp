@@ -10,12 +10,25 @@
 // that the dark background's small differences, stretched by the sRGB curve, do not count. Before
 // the fix the default frame at 495x360 (1024 shadow map) had 81 (60 dark).
 //
-// Shimmer (the distant ground's aliasing over a camera move) has no test yet: see docs/accuracy.md.
+// Shimmer. The camera slides sideways by about a tenth of a pixel a frame. Each frame is compared
+// with the same frame rendered at twice the size and box-filtered down (4 samples a pixel, and a
+// mip level finer): e_t = frame_t - supersampled_t. A filtered frame deviates from its
+// supersampled version smoothly, so e_t barely changes between neighbouring camera positions;
+// aliasing (a relief-mapping ray march or a normal-map texel won by a different pixel each frame)
+// makes it jump. The flicker is the mean |e_t - e_{t-1}| of linear luminance on the distant
+// ground (the farthest tenth of the covered pixels, where the bricks are far below a pixel). Not
+// |frame_t - frame_{t-1}| alone: that also grows with legitimate sharpness (the supersampled frame
+// changes more than a blurrier 1x one). Before the fix 0.0144 a step (the compute rasteriser's
+// path, measured with the CLI at the same sizes: 0.0217), after 0.0057 (compute 0.0073).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <vector>
+
+#include <glm/glm.hpp>
 
 #include "renderer/Renderer.h"
 #include "renderer/shaders/ShadingMath.h"
@@ -97,7 +110,67 @@ TEST(Speckles, TheDefaultFrameHasNoIsolatedOutlierPixels) {
     auto f = renderFinal(defaultDesc(w, h));
     ASSERT_TRUE(f.ok());
     auto o = isolatedOutliers(luminanceOf(f.stages[0]), w, h);
-    // Target 0 (issue 13); 1 dark pixel remains at this size, in a brick gap beside the dragon's
-    // silhouette whose neighbours the edge blur brightened after the clamp (docs/accuracy.md).
-    EXPECT_LE(o.dark + o.bright, 1) << o.dark << " dark, " << o.bright << " bright";
+    EXPECT_EQ(o.dark, 0);
+    EXPECT_EQ(o.bright, 0);
+}
+
+TEST(Shimmer, ASlowCameraMoveBarelyChangesTheDistantGroundAgainstASupersampledRender) {
+    const int w = 320, h = 180, frames = 3;
+    const float step = 0.0015f;  // view units a frame: ~0.1 pixel on the distant ground
+    const protocol::Camera cam;  // the protocol's default view of the dragon
+    const glm::vec3 eye(cam.eye[0], cam.eye[1], cam.eye[2]);
+    const glm::vec3 target(cam.target[0], cam.target[1], cam.target[2]);
+    const glm::vec3 side = glm::normalize(glm::cross(target - eye, glm::vec3(0, 1, 0)));
+    std::vector<std::vector<float>> err;
+    std::vector<float> depth;
+    for (int i = 0; i < frames; ++i) {
+        protocol::FrameDesc d = defaultDesc(w, h);
+        d.quality.raster = protocol::Raster::Hardware;  // llvmpipe's (auto's) path; compute: CLI
+        d.camera = cam;
+        const glm::vec3 e = eye + side * (step * float(i)), t = target + side * (step * float(i));
+        d.camera->eye = {e.x, e.y, e.z};
+        d.camera->target = {t.x, t.y, t.z};
+        d.stages = {protocol::Stage::Final, protocol::Stage::Depth};
+        d.format = protocol::ImageFormat::Exr;
+        auto f1 = renderer().render(d);
+        ASSERT_TRUE(f1.ok()) << f1.error;
+        if (i == 0) depth = f1.stages[1].rgba32f;
+        auto one = luminanceOf(f1.stages[0]);
+        d.stages = {protocol::Stage::Final};
+        d.format = protocol::ImageFormat::Png;
+        d.width = 2 * w;
+        d.height = 2 * h;
+        auto f2 = renderer().render(d);
+        ASSERT_TRUE(f2.ok()) << f2.error;
+        auto big = luminanceOf(f2.stages[0]);
+        std::vector<float> e1(one.size());
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const std::size_t b = std::size_t(2 * y) * (2 * w) + 2 * x;
+                const float ss =
+                    0.25f * (big[b] + big[b + 1] + big[b + 2 * w] + big[b + 2 * w + 1]);
+                e1[std::size_t(y) * w + x] = one[std::size_t(y) * w + x] - ss;
+            }
+        err.push_back(std::move(e1));
+    }
+    // The distant ground: the farthest tenth of the covered (non-sky) pixels of the first frame.
+    std::vector<float> covered;
+    for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
+        if (depth[4 * p] < 1.0f) covered.push_back(depth[4 * p]);
+    ASSERT_GT(covered.size(), std::size_t(w) * h / 4);
+    std::vector<float> sorted = covered;
+    const std::size_t k = sorted.size() * 9 / 10;
+    std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(k), sorted.end());
+    const float farDepth = sorted[k];
+    double flicker = 0;
+    std::size_t n = 0;
+    for (std::size_t p = 0; p < std::size_t(w) * h; ++p) {
+        const float z = depth[4 * p];
+        if (!(z >= farDepth && z < 1.0f)) continue;
+        ++n;
+        for (int i = 1; i < frames; ++i) flicker += std::abs(err[i][p] - err[i - 1][p]);
+    }
+    flicker /= double(n * (frames - 1));
+    std::printf("distant ground: %zu px, mean |e_t - e_t-1| %.5f\n", n, flicker);
+    EXPECT_LT(flicker, 0.01);
 }
