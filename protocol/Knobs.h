@@ -246,7 +246,7 @@ inline constexpr std::array<QualityKnob, 15> kQualityKnobs{{
      &Quality::edgeBlur,
      {0, 1},
      {},
-     "Sobel-driven edge blur in post"},
+     "Sobel-driven edge blur and isolated-pixel clamp in post"},
     {"parallax",
      "--no-parallax",
      "",

@@ -449,7 +449,7 @@ components:
         ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35, description: 'SSAO radius in view units'}
         ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16, description: 'depth-aware SSAO blur taps; 0 = no blur'}
         ssao_method: {type: string, enum: [crytek, gtao], default: gtao, description: 'screen-space AO method'}
-        edge_blur: {type: boolean, default: true, description: 'Sobel-driven edge blur in post'}
+        edge_blur: {type: boolean, default: true, description: 'Sobel-driven edge blur and isolated-pixel clamp in post'}
         parallax: {type: boolean, default: true, description: 'relief mapping from the height map'}
         parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04, description: 'height-map depth in UV units'}
         compute_passes: {type: boolean, default: true, description: 'screen-space passes as compute shaders (false: fragment shaders)'}

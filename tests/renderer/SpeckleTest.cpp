@@ -18,8 +18,9 @@
 // makes it jump. The flicker is the mean |e_t - e_{t-1}| of linear luminance on the distant
 // ground (the farthest tenth of the covered pixels, where the bricks are far below a pixel). Not
 // |frame_t - frame_{t-1}| alone: that also grows with legitimate sharpness (the supersampled frame
-// changes more than a blurrier 1x one). Before the fix 0.0144 a step (the compute rasteriser's
-// path, measured with the CLI at the same sizes: 0.0217), after 0.0057 (compute 0.0073).
+// changes more than a blurrier 1x one). Before the fix 0.0141 a step here (the compute
+// rasteriser's path, 4 frames with the CLI and tools/speckle_count.py: 0.0217), after 0.0056
+// (compute 0.0072); the bound is 0.01.
 #include <gtest/gtest.h>
 
 #include <algorithm>
