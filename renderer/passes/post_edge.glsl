@@ -1,48 +1,83 @@
 // Post 2 of 2, final. Reads: the graded frame (tInput), depth. Writes: sRGB RGBA8, rows top-down.
 // A Sobel operator on linear depth finds silhouettes; there the colour is blended with its 3x3
-// neighbourhood (the original demo's cheap anti-aliasing). The grade pass already replaced
-// isolated outliers of its own output; a blur whose strength changes from pixel to pixel can make
-// new ones (a thin dark brick gap left unblurred beside neighbours brightened by the silhouette),
-// so the blurred pixel is clamped again into the luminance range of its 8 neighbours' blurred
-// values (a 5x5 read).
-float edgeWeight(float z[25], int c) {
-    // Sobel on the 3x3 around cell c of the 5x5 window (c not on its border).
-    float gx = (z[c - 4] + 2.0 * z[c + 1] + z[c + 6]) - (z[c - 6] + 2.0 * z[c - 1] + z[c + 4]);
-    float gy = (z[c + 4] + 2.0 * z[c + 5] + z[c + 6]) - (z[c - 6] + 2.0 * z[c - 5] + z[c - 4]);
-    return clamp(sqrt(gx * gx + gy * gy) / max(z[c], 1e-3) * 4.0, 0.0, 1.0);
+// neighbourhood (the original demo's cheap anti-aliasing).
+//
+// Isolated pixels (quality.edge_blur too): a pixel outside the luminance range of its 8
+// neighbours is replaced by the nearest of them (the darkest or the brightest; by luminance, not
+// per channel, which would build a colour darker than every neighbour). One sample a pixel cannot
+// resolve a sub-pixel feature (a sliver of the scanned mesh with an outlying normal, a normal-map
+// texel at a grazing angle); it shows as one isolated dark or bright pixel, which a supersampled
+// frame averages to almost nothing. A pixel with any neighbour like it (edges, gradients, 1-pixel
+// lines) is kept. Near silhouettes the blur's strength changes from pixel to pixel and can make
+// new isolated pixels (a thin dark brick gap left unblurred beside brightened neighbours), so
+// there the 3x3 is clamped first, blurred, and the blurred pixel clamped again into the range of
+// its neighbours' blurred values (a 5x5 read).
+
+// The 5x5 window around the pixel, private to the invocation: module scope, so that the helpers
+// index it instead of receiving a copy of an array per call.
+float gZ[25] = float[25](0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0.,
+                         0., 0., 0., 0., 0., 0., 0.);
+vec3 gCol[25];   // graded colour as read
+vec3 gWork[25];  // the inner 3x3 clamped, then blurred
+
+// The colour of `c` kept inside the luminance range of the 8 colours of gCol (or gWork) around
+// cell k of the window (k not on its border).
+vec3 clampToNeighbours(vec3 c, int k, bool work) {
+    vec3 cLo = c, cHi = c;
+    float lLo = 1e30, lHi = -1e30;
+    for (int j = -1; j <= 1; ++j)
+        for (int i = -1; i <= 1; ++i) {
+            if (i == 0 && j == 0) continue;
+            vec3 n = work ? gWork[k + j * 5 + i] : gCol[k + j * 5 + i];
+            float l = luminance(n);
+            if (l < lLo) { lLo = l; cLo = n; }
+            if (l > lHi) { lHi = l; cHi = n; }
+        }
+    float l = luminance(c);
+    return l < lLo ? cLo : (l > lHi ? cHi : c);
 }
 
-vec3 blurredAt(vec3 col[25], float z[25], int c) {
-    vec3 sum = vec3(0.0);
-    for (int j = -1; j <= 1; ++j)
-        for (int i = -1; i <= 1; ++i) sum += col[c + j * 5 + i];
-    return mix(col[c], sum / 9.0, edgeWeight(z, c) * 0.8);
+// Sobel on linear depth around cell k of the window (k not on its border).
+float edgeWeight(int k) {
+    float gx = (gZ[k - 4] + 2.0 * gZ[k + 1] + gZ[k + 6]) - (gZ[k - 6] + 2.0 * gZ[k - 1] + gZ[k + 4]);
+    float gy = (gZ[k + 4] + 2.0 * gZ[k + 5] + gZ[k + 6]) - (gZ[k - 6] + 2.0 * gZ[k - 5] + gZ[k - 4]);
+    return clamp(sqrt(gx * gx + gy * gy) / max(gZ[k], 1e-3) * 4.0, 0.0, 1.0);
 }
 
 vec4 shade(ivec2 px) {
     ivec2 size = ivec2(u.viewport.xy);
     vec3 c = texelFetch(tInput, px, 0).rgb;
     if (u.edgeBlur > 0.5) {
-        float z[25];
-        vec3 col[25];
         for (int i = 0; i < 25; ++i) {
             ivec2 q = clamp(px + ivec2(i % 5 - 2, i / 5 - 2), ivec2(0), size - 1);
-            z[i] = linearViewDepth(texelFetch(tDepth, q, 0).r);
-            col[i] = texelFetch(tInput, q, 0).rgb;
+            gZ[i] = linearViewDepth(texelFetch(tDepth, q, 0).r);
+            gCol[i] = texelFetch(tInput, q, 0).rgb;
         }
-        c = blurredAt(col, z, 12);
-        vec3 cLo = c, cHi = c;
-        float lLo = 1e30, lHi = -1e30;
-        for (int j = -1; j <= 1; ++j)
-            for (int i = -1; i <= 1; ++i) {
-                if (i == 0 && j == 0) continue;
-                vec3 n = blurredAt(col, z, 12 + j * 5 + i);
-                float l = luminance(n);
-                if (l < lLo) { lLo = l; cLo = n; }
-                if (l > lHi) { lHi = l; cHi = n; }
+        const int inner[9] = int[9](6, 7, 8, 11, 12, 13, 16, 17, 18);
+        float e[9];
+        float eMax = 0.0;
+        for (int k = 0; k < 9; ++k) {
+            e[k] = edgeWeight(inner[k]);
+            eMax = max(eMax, e[k]);
+        }
+        if (eMax == 0.0) {
+            c = clampToNeighbours(c, 12, false);  // no blur nearby: the clamp alone
+        } else {
+            // The inner 3x3 clamped, each of them blurred over its 3x3 (border cells as read),
+            // then the centre clamped into its neighbours' blurred range.
+            for (int i = 0; i < 25; ++i) gWork[i] = gCol[i];
+            for (int k = 0; k < 9; ++k) gWork[inner[k]] = clampToNeighbours(gCol[inner[k]], inner[k], false);
+            vec3 blurred[9];
+            for (int k = 0; k < 9; ++k) {
+                int n = inner[k];
+                vec3 sum = vec3(0.0);
+                for (int j = -1; j <= 1; ++j)
+                    for (int i = -1; i <= 1; ++i) sum += gWork[n + j * 5 + i];
+                blurred[k] = mix(gWork[n], sum / 9.0, e[k] * 0.8);
             }
-        float l = luminance(c);
-        c = l < lLo ? cLo : (l > lHi ? cHi : c);
+            for (int k = 0; k < 9; ++k) gWork[inner[k]] = blurred[k];
+            c = clampToNeighbours(blurred[4], 12, true);
+        }
     }
     return vec4(linearToSrgb(c.r), linearToSrgb(c.g), linearToSrgb(c.b), 1.0);
 }
