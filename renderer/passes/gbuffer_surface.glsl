@@ -78,8 +78,8 @@ bool alphaCovers(float alpha, ivec2 px) {
 
 // Relief mapping: linear search along the view ray in tangent space, then binary refinement.
 // The ray's UV extent is bounded by parallaxRayUv() (offset limiting), so grazing views stay sane.
-vec2 reliefUv(vec2 uv, vec3 viewTs, vec2 dx, vec2 dy) {
-    vec2 ray = parallaxRayUv(viewTs, u.parallaxScale);
+vec2 reliefUv(vec2 uv, vec3 viewTs, vec2 dx, vec2 dy, float fade) {
+    vec2 ray = parallaxRayUv(viewTs, u.parallaxScale) * fade;
     const int kLinear = 16;
     float depthStep = 1.0 / float(kLinear);
     float d = 0.0;
@@ -109,9 +109,11 @@ void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo, out vec4 oEmi
     bool hasHeight = m.params.w > 0.5;
     float height = 1.0;
     if (hasHeight) {
-        if (u.parallaxOn > 0.5) {
+        vec2 texels = vec2(textureSize(tMatHeight, 0));
+        float fade = parallaxFade(max(length(dx * texels), length(dy * texels)));
+        if (u.parallaxOn > 0.5 && fade > 0.0) {
             vec3 viewTs = normalize(transpose(tbn) * (u.eyePos.xyz - s.world));
-            uv = reliefUv(uv, viewTs, dx, dy);
+            uv = reliefUv(uv, viewTs, dx, dy, fade);
         }
         height = SURFACE_TEXTURE(tMatHeight, kUvAlbedo, uv).r;
     }
@@ -125,7 +127,16 @@ void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo, out vec4 oEmi
         nw = normalize(tbn * nt);
     }
     // A back face seen (double-sided, or Bodhi's scans) shades with the normal towards the eye.
-    if (!s.front) nw = -nw;
+    // Which side is "back" is taken from the vertex normal as well as the winding: a scan's
+    // inconsistently wound triangle (1898 of the dragon's 202k) is back-facing by its winding
+    // while its vertex normals face the eye, and flipping it drew a dark pixel on the surface.
+    vec3 toEye = normalize(u.eyePos.xyz - s.world);
+    if (!s.front && dot(n, toEye) < 0.0) nw = -nw;
+    // A shading normal facing away from the eye (interpolated normals at silhouettes, normal
+    // maps at grazing angles) is bent back to just above the horizon: lit from behind it would
+    // otherwise shade as a black single pixel.
+    float nv = dot(nw, toEye);
+    if (nv < kMinShadingNdotV) nw = normalize(nw + toEye * (kMinShadingNdotV - nv));
     float rough = m.params.x, metallic = m.metal.x;
     if (m.metal.y > 0.5) {
         vec4 mr = SURFACE_TEXTURE(tMatMetalRough, kUvMetalRough, uv);
