@@ -62,6 +62,7 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     const scene::Scene& cpu = mScene;
     const scene::LatLong& env = mSky;
     mSh = scene::projectIrradianceSH(env);
+    mIrradianceMap = scene::projectIrradianceMap(env);
     // The same matrices the renderer builds for this desc (shadow-map size does not enter them).
     mSetup = render::makeFrameSetup(sc.desc, cpu.bounds, scene::focusBounds(cpu), mSh,
                                     float(sc.desc.quality.shadowMapSize));
@@ -148,10 +149,10 @@ TermErrors Evaluator::score(const protocol::FrameImage& frame, float ssaoRadius)
     e.aoMae = mae(aoRef, ao, m);
     e.aoRmse = rmse(aoRef, ao, m);
     // The diffuse truth is built from this frame's own diffuse (it carries the albedo), so a
-    // scaled frame is compared at its own size: its error is then the SH error alone.
+    // scaled frame is compared at its own size: its error is then the irradiance error alone.
     Image diffuse = stageImage(frame, Stage::Diffuse, 3);
     if (diffuse.width == w && diffuse.height == h) {
-        Image truth = diffuseTruth(diffuse, mGBuffer, mSh, mReference.irradiance);
+        Image truth = diffuseTruth(diffuse, mGBuffer, mIrradianceMap, mReference.irradiance);
         num = 0, den = 0;
         for (std::size_t p = 0; p < truth.pixels(); ++p) {
             if (!m[p]) continue;

@@ -62,6 +62,8 @@ public:
     const Image& referenceFinal() const { return mReferenceFinal; }
     const SceneCase& sceneCase() const { return mCase; }
     const std::array<glm::vec3, 9>& sh() const { return mSh; }
+    /// The renderer's irradiance map of the sky (what the diffuse stage samples).
+    const scene::IrradianceMap& irradianceMap() const { return mIrradianceMap; }
     /// What the reference traced: the CPU scene, its rays, the sky, the frame's matrices/lights.
     const scene::Scene& cpuScene() const { return mScene; }
     const RayScene& rays() const { return *mRays; }
@@ -81,6 +83,7 @@ private:
     GBuffer mGBuffer;
     Reference mReference;
     std::array<glm::vec3, 9> mSh{};
+    scene::IrradianceMap mIrradianceMap;
     Image mReferenceFinal;
     mutable std::map<float, Image> mAoByRadius;
     Image mSunWeight;  ///< max(0, N.L) per pixel

@@ -171,58 +171,49 @@ float ssaoFalloff(float x) {
 }
 
 IrradianceTable::IrradianceTable(const scene::LatLong& env, int width, int height)
-    : mWidth(width), mHeight(height), mTable(std::size_t(width) * height) {
-    // Brute force on a box-filtered copy (each texel weighted by its solid angle): the cosine
-    // lobe is so smooth that this changes E by far less than the table interpolation does, and
-    // the error check below compares against the full-resolution integral anyway.
-    int factor = 1;
-    while (env.width / factor > 512) factor *= 2;
-    scene::LatLong small;
-    small.width = env.width / factor;
-    small.height = std::max(env.height / factor, 1);
-    small.texels.resize(std::size_t(small.width) * small.height);
-    for (int y = 0; y < small.height; ++y)
-        for (int x = 0; x < small.width; ++x) {
-            glm::dvec3 sum(0.0);
-            double wsum = 0.0;
-            for (int dy = 0; dy < factor; ++dy) {
-                int sy = std::min(y * factor + dy, env.height - 1);
-                double w = std::sin(kPi * (sy + 0.5) / env.height);
-                for (int dx = 0; dx < factor; ++dx) {
-                    sum +=
-                        glm::dvec3(env.texels[std::size_t(sy) * env.width + x * factor + dx]) * w;
-                    wsum += w;
-                }
-            }
-            small.texels[std::size_t(y) * small.width + x] = glm::vec3(sum / std::max(wsum, 1e-12));
-        }
-    // The slow part of a small reference (~1 min on 2 cores): it says how far it is.
-    parallelFor(height, 2, "sky irradiance table (brute force)", [&](int y) {
+    : mWidth(width), mHeight(std::max(height, 2)), mTable(std::size_t(width) * mHeight) {
+    // Brute force on a box-filtered copy: the cosine lobe is so smooth that this changes E by
+    // far less than the table interpolation does, and the error check below compares against
+    // the integral over every texel anyway. Nodes: column x at u = x / width (wrapping), row y
+    // at v = y / (height - 1), so the poles are nodes: a texel-centred grid would clamp a normal
+    // at the zenith (every flat floor) to a row beside it, off by up to 4% under a low sun.
+    const scene::IrradianceIntegrator coarse(env, 512);
+    parallelFor(mHeight, 2, "sky irradiance table (brute force)", [&](int y) {
         for (int x = 0; x < width; ++x)
-            mTable[std::size_t(y) * width + x] = scene::bruteForceIrradiance(
-                small, scene::latLongUvToDir({(x + 0.5f) / width, (y + 0.5f) / height}));
+            mTable[std::size_t(y) * width + x] =
+                coarse(scene::latLongUvToDir({float(x) / width, float(y) / float(mHeight - 1)}));
     });
+    // Checked at the six axis directions (the faces of boxes, the poles) and random normals.
+    const scene::IrradianceIntegrator full(env);
+    std::vector<glm::vec3> normals = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                      {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
     Rng rng(12345);
-    for (int i = 0; i < 48; ++i) {
+    for (int i = 0; i < 250; ++i) {
         float z = 2.0f * rng.uniform() - 1.0f, phi = 2.0f * kPi * rng.uniform();
         float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
-        glm::vec3 n(r * std::cos(phi), r * std::sin(phi), z);
-        glm::vec3 exact = scene::bruteForceIrradiance(env, n), approx = (*this)(n);
-        for (int c = 0; c < 3; ++c)
+        normals.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
+    }
+    double num = 0.0, den = 0.0;
+    for (glm::vec3 n : normals) {
+        glm::vec3 exact = full(n), approx = (*this)(n);
+        for (int c = 0; c < 3; ++c) {
+            num += std::abs(double(approx[c]) - exact[c]);
+            den += exact[c];
             if (exact[c] > 1e-6f)
                 mMaxRelError =
                     std::max(mMaxRelError, double(std::abs(approx[c] - exact[c]) / exact[c]));
+        }
     }
+    mMeanRelError = den > 0.0 ? num / den : 0.0;
 }
 
 glm::vec3 IrradianceTable::operator()(glm::vec3 n) const {
     glm::vec2 uv = scene::dirToLatLongUv(n);
-    float fx = uv.x * mWidth - 0.5f, fy = std::clamp(uv.y * mHeight - 0.5f, 0.0f, mHeight - 1.0f);
-    int x0 = int(std::floor(fx)), y0 = int(fy);
+    float fx = uv.x * mWidth, fy = std::clamp(uv.y * (mHeight - 1), 0.0f, float(mHeight - 1));
+    int x0 = int(std::floor(fx)), y0 = std::min(int(fy), mHeight - 2);
     float tx = fx - float(x0), ty = fy - float(y0);
     auto at = [&](int x, int y) {
         x = ((x % mWidth) + mWidth) % mWidth;
-        y = std::clamp(y, 0, mHeight - 1);
         return mTable[std::size_t(y) * mWidth + x];
     };
     return glm::mix(glm::mix(at(x0, y0), at(x0 + 1, y0), tx),
@@ -346,23 +337,22 @@ Reference traceReference(const RayScene& rays, const GBuffer& g, glm::vec3 sunDi
     // [0, 1] has variance <= 1/4.
     ref.aoStdErrMax = 0.5 / std::sqrt(double(std::max(o.aoRays - 1, 1)));
     ref.irradianceMaxRelError = env ? env->maxRelativeError() : 0.0;
+    ref.irradianceMeanRelError = env ? env->meanRelativeError() : 0.0;
     ref.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return ref;
 }
 
-Image diffuseTruth(const Image& gpuDiffuse, const GBuffer& g, const std::array<glm::vec3, 9>& sh,
+Image diffuseTruth(const Image& gpuDiffuse, const GBuffer& g, const scene::IrradianceMap& map,
                    const Image& irradiance) {
-    gpu::vec4 shArr[9];
-    for (int i = 0; i < 9; ++i) shArr[i] = gpu::vec4(sh[i], 0.0f);
     Image out(gpuDiffuse.width, gpuDiffuse.height, 3, 0.0f);
     for (std::size_t i = 0; i < out.pixels(); ++i) {
         if (!g.geometry[i]) continue;
-        glm::vec3 eSh = gpu::shIrradiance(shArr, g.normal[i]);
+        glm::vec3 eMap = map(g.normal[i]);
         for (int c = 0; c < 3; ++c) {
-            // Where SH irradiance rings to ~0 the albedo cannot be recovered; such pixels keep
-            // the renderer's value (they are rare and dark; counted as zero error).
+            // Where the sky is black the albedo cannot be recovered; such pixels keep the
+            // renderer's value (they are rare and dark; counted as zero error).
             float d = gpuDiffuse.data[i * gpuDiffuse.channels + c];
-            out.data[i * 3 + c] = eSh[c] > 1e-4f ? d * irradiance.data[i * 3 + c] / eSh[c] : d;
+            out.data[i * 3 + c] = eMap[c] > 1e-4f ? d * irradiance.data[i * 3 + c] / eMap[c] : d;
         }
     }
     return out;

@@ -90,20 +90,24 @@ private:
 /// limit of many samples (|s| = u * mix(0.1, 1, t^2), u and t uniform). 1 at 0, 0 at 1.
 float ssaoFalloff(float distanceOverRadius);
 
-/// Sky irradiance E(n) by brute force (scene::bruteForceIrradiance) tabulated over directions
-/// and interpolated bilinearly: the integral is smooth in n, so a table of a few thousand
-/// normals replaces millions of per-pixel integrals. maxRelativeError() states what the table
-/// costs in accuracy, measured against direct brute force at fixed random normals.
+/// Sky irradiance E(n) by brute force (scene::IrradianceIntegrator over the sky box-filtered to
+/// 512 texels across) tabulated over a width x height lat-long grid of normals whose first and
+/// last rows are the poles, and interpolated bilinearly: the integral is smooth in n, so a table
+/// of tens of thousands of normals replaces millions of per-pixel integrals. maxRelativeError()
+/// and meanRelativeError() state what the table costs in accuracy, measured against brute force
+/// over every texel at the six axis directions and 250 fixed random normals (the mean weighted
+/// by E, as the diffuse score is).
 class IrradianceTable {
 public:
-    explicit IrradianceTable(const scene::LatLong& env, int width = 128, int height = 64);
+    explicit IrradianceTable(const scene::LatLong& env, int width = 256, int height = 129);
     glm::vec3 operator()(glm::vec3 n) const;
     double maxRelativeError() const { return mMaxRelError; }
+    double meanRelativeError() const { return mMeanRelError; }
 
 private:
     int mWidth, mHeight;
     std::vector<glm::vec3> mTable;
-    double mMaxRelError = 0.0;
+    double mMaxRelError = 0.0, mMeanRelError = 0.0;
 };
 
 struct ReferenceOptions {
@@ -123,6 +127,7 @@ struct Reference {
         0.0;  ///< mean per-pixel standard error of `ao` (strata ignored: upper bound)
     double aoStdErrMax = 0.0;
     double irradianceMaxRelError = 0.0;
+    double irradianceMeanRelError = 0.0;
     double seconds = 0.0;
 };
 
@@ -134,10 +139,11 @@ Reference traceReference(const RayScene& rays, const GBuffer& gbuffer, glm::vec3
 Image traceAo(const RayScene& rays, const GBuffer& gbuffer, const ReferenceOptions& options,
               double* stdErrMean = nullptr);
 
-/// The truth for the diffuse stage: the renderer's diffuse (albedo x E_sh / pi) with E_sh
-/// replaced by the brute-force irradiance, i.e. diffuse * E_ref / E_sh per channel.
-Image diffuseTruth(const Image& gpuDiffuse, const GBuffer& gbuffer,
-                   const std::array<glm::vec3, 9>& sh, const Image& irradiance);
+/// The truth for the diffuse stage: the renderer's diffuse (albedo x E_map / pi) with E_map, its
+/// irradiance map's value (the CPU twin of the GPU lookup), replaced by the brute-force
+/// irradiance, i.e. diffuse * E_ref / E_map per channel.
+Image diffuseTruth(const Image& gpuDiffuse, const GBuffer& gbuffer, const scene::IrradianceMap& map,
+                   const Image& irradiance);
 
 /// Runs fn(i) for i in [0, count) on `threads` threads (work taken row by row from a counter);
 /// thread 0 reports `label` progress on stderr when label is non-empty (see ProgressMode).

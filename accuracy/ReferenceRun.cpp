@@ -75,15 +75,17 @@ int runReference(ReferenceRun run) {
             sc.name.c_str(), sc.desc.width, sc.desc.height, wall(), ref.seconds, ro.threads);
         std::printf(
             "  its own noise: shadow exact (one ray to a directional light); ao %d rays, "
-            "mean standard error %.4f (worst pixel <= %.4f); irradiance table max "
-            "relative error %.2e\n",
-            side * side, ref.aoStdErrMean, ref.aoStdErrMax, ref.irradianceMaxRelError);
+            "mean standard error %.4f (worst pixel <= %.4f); irradiance table relative "
+            "error mean %.2e, max %.2e\n",
+            side * side, ref.aoStdErrMean, ref.aoStdErrMax, ref.irradianceMeanRelError,
+            ref.irradianceMaxRelError);
         std::printf(
             "  shadow   MAE (N.L-weighted) %.4f, lit-but-dark %.2f%%, dark-but-lit (bleeding) "
             "%.2f%%\n",
             e.shadowMae, 100 * e.shadowLitButDark, 100 * e.shadowDarkButLit);
         std::printf("  ssao     MAE %.4f, RMSE %.4f\n", e.aoMae, e.aoRmse);
-        std::printf("  diffuse  relative MAE %.4f (SH9 against brute force)\n", e.diffuseRelMae);
+        std::printf("  diffuse  relative MAE %.4f (irradiance map against brute force)\n",
+                    e.diffuseRelMae);
         std::printf("  final    PSNR %.2f dB, SSIM %.4f (against the top-quality render)\n",
                     e.finalPsnr, e.finalSsim);
         nlohmann::json truthJson = nlohmann::json::object();
@@ -140,7 +142,7 @@ int runReference(ReferenceRun run) {
             writePng(output + "_ao.png", ref.ao);
             writeExr(output + "_diffuse.exr",
                      diffuseTruth(stageImage(frame, protocol::Stage::Diffuse, 3), ev.gbuffer(),
-                                  ev.sh(), ref.irradiance));
+                                  ev.irradianceMap(), ref.irradiance));
             nlohmann::json j = {{"scene", sc.name},
                                 {"width", sc.desc.width},
                                 {"height", sc.desc.height},
@@ -149,6 +151,7 @@ int runReference(ReferenceRun run) {
                                 {"ao_rays", side * side},
                                 {"ao_std_err_mean", ref.aoStdErrMean},
                                 {"irradiance_max_rel_error", ref.irradianceMaxRelError},
+                                {"irradiance_mean_rel_error", ref.irradianceMeanRelError},
                                 {"seconds", ref.seconds},
                                 {"wall_seconds", wall()},
                                 {"path_traced", truthJson}};

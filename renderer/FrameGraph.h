@@ -14,8 +14,8 @@
 
 namespace bodhi::render {
 
-/// What passes read and write: the ten stages' buffers, the targets between them, and the two
-/// inputs no pass writes (the sky cube and the SSAO rotation noise).
+/// What passes read and write: the ten stages' buffers, the targets between them, and the three
+/// inputs no pass writes (the sky cube, the sky's irradiance map and the SSAO rotation noise).
 enum class Resource : std::uint8_t {
     Depth,
     Normals,
@@ -33,9 +33,10 @@ enum class Resource : std::uint8_t {
     Graded,  ///< exposed, tone-mapped and graded colour before the edge blur
     Final,
     Sky,
+    Irradiance,
     Noise,
 };
-inline constexpr std::size_t kResourceCount = 17;
+inline constexpr std::size_t kResourceCount = 18;
 
 /// A set of resources (bit i: Resource i).
 class Resources {
@@ -92,6 +93,8 @@ constexpr int textureUnit(Resource r) {
             return gpu::kTexInput;
         case Resource::Sky:
             return gpu::kTexSky;
+        case Resource::Irradiance:
+            return gpu::kTexIrradiance;
         case Resource::Noise:
             return gpu::kTexNoise;
     }
@@ -168,7 +171,7 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
     {PassId::Diffuse,
      "diffuse",
      "diffuse.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Albedo},
+     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Irradiance},
      {Resource::Diffuse}},
     {PassId::Specular,
      "specular",

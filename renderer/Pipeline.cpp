@@ -21,7 +21,7 @@ Pipeline::Pipeline()
     mNoise.upload(noise.data(), GL_RG, GL_FLOAT);
 }
 
-const gl::Texture& Pipeline::texture(Resource r, const gl::Texture& skyCube) const {
+const gl::Texture& Pipeline::texture(Resource r, const FrameContext& f) const {
     switch (r) {
         case Resource::Depth:
             return mGBuffer.depth();
@@ -52,7 +52,9 @@ const gl::Texture& Pipeline::texture(Resource r, const gl::Texture& skyCube) con
         case Resource::Final:
             return mFinal.output();
         case Resource::Sky:
-            return skyCube;
+            return f.skyCube;
+        case Resource::Irradiance:
+            return f.irradianceMap;
         case Resource::Noise:
             return mNoise;
         case Resource::LightTiles:
@@ -61,14 +63,14 @@ const gl::Texture& Pipeline::texture(Resource r, const gl::Texture& skyCube) con
     return mFinal.output();
 }
 
-void Pipeline::bindReads(Resources reads, const gl::Texture& skyCube) {
+void Pipeline::bindReads(Resources reads, const FrameContext& f) {
     for (std::size_t i = 0; i < kResourceCount; ++i) {
         const auto r = static_cast<Resource>(i);
         if (!reads.has(r)) continue;
         if (r == Resource::LightTiles)
             mLightCull.bindBuffers();
         else
-            gl::bindTexture(textureUnit(r), texture(r, skyCube));
+            gl::bindTexture(textureUnit(r), texture(r, f));
     }
 }
 
@@ -167,7 +169,7 @@ void Pipeline::execute(const FrameContext& f) {
                 continue;
             }
         }
-        bindReads(p.reads, f.skyCube);
+        bindReads(p.reads, f);
         f.timer.begin(std::string(p.name));
         run(p.id, f, cameraLevels, lightLevels);
         f.timer.end();

@@ -23,6 +23,7 @@ struct FrameContext {
     const FrameSetup& setup;
     const SceneGpu& scene;
     const gl::Texture& skyCube;
+    const gl::Texture& irradianceMap;
     int width = 0, height = 0, shadowMapSize = 0;
     bool computePasses = true;   ///< screen passes as compute (else fragment) shaders
     bool computeRaster = false;  ///< the G-buffer and shadow map through the compute rasteriser
@@ -51,8 +52,8 @@ public:
 private:
     void resize(const FrameContext& frame);
     /// Binds the resources a pass's row reads at their units.
-    void bindReads(Resources reads, const gl::Texture& skyCube);
-    const gl::Texture& texture(Resource r, const gl::Texture& skyCube) const;
+    void bindReads(Resources reads, const FrameContext& frame);
+    const gl::Texture& texture(Resource r, const FrameContext& frame) const;
     void run(PassId pass, const FrameContext& frame, const std::vector<int>& cameraLevels,
              const std::vector<int>& lightLevels);
 

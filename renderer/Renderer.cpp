@@ -380,8 +380,8 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         StageSet wanted;
         for (Stage s : desc.stages) wanted.set(static_cast<std::size_t>(s));
         const bool compute = desc.quality.computePasses;
-        pipeline->execute({setup, sc, sk.cube, desc.width, desc.height, smSize, compute,
-                           useComputeRaster(desc.quality.raster), wanted, timer});
+        pipeline->execute({setup, sc, sk.cube, sk.irradiance, desc.width, desc.height, smSize,
+                           compute, useComputeRaster(desc.quality.raster), wanted, timer});
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&
                                JpegEncoder::fits(desc.width, desc.height);

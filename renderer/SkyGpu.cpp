@@ -7,6 +7,10 @@ namespace bodhi::render {
 SkyGpu uploadSky(const scene::LatLong& env, int cubeSize) {
     SkyGpu sky;
     sky.sh = scene::projectIrradianceSH(env);
+    const scene::IrradianceMap map = scene::projectIrradianceMap(env);
+    sky.irradiance = gl::Texture::create2D(GL_RGBA32F, map.width, map.height);
+    sky.irradiance.setFilter(GL_LINEAR, GL_LINEAR);
+    sky.irradiance.upload(map.texels.data(), GL_RGB, GL_FLOAT);
     auto faces = scene::latLongToCube(env, cubeSize);
     int levels = 1 + static_cast<int>(std::log2(cubeSize));
     sky.cube = gl::Texture::createCube(GL_RGBA16F, cubeSize, levels);

@@ -1,6 +1,7 @@
 #pragma once
-// The environment on the GPU: an RGBA16F cube map with mips (roughness picks the level) and the
-// SH9 irradiance coefficients projected once per environment.
+// The environment on the GPU: an RGBA16F cube map with mips (roughness picks the level), the
+// irradiance map the diffuse stage samples (scene::IrradianceMap, RGBA32F, bilinear) and the SH9
+// coefficients the point lights' sky tint uses, all made once per environment.
 #include <array>
 
 #include "renderer/gl/Gl.h"
@@ -10,6 +11,7 @@ namespace bodhi::render {
 
 struct SkyGpu {
     gl::Texture cube{};
+    gl::Texture irradiance{};
     std::array<glm::vec3, 9> sh{};
 };
 

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "renderer/shaders/ShadingMath.h"
+
 namespace bodhi::scene {
 namespace {
 constexpr float kPi = 3.14159265358979f;
@@ -134,17 +136,97 @@ std::array<glm::vec3, 9> projectIrradianceSH(const LatLong& env) {
     return sh;
 }
 
-glm::vec3 bruteForceIrradiance(const LatLong& env, glm::vec3 n) {
-    glm::dvec3 e(0);
+IrradianceIntegrator::IrradianceIntegrator(const LatLong& env, int maxWidth) {
+    const int w = maxWidth > 0 ? std::min(env.width, maxWidth) : env.width;
+    const int h = std::max(1, static_cast<int>(std::lround(double(env.height) * w / env.width)));
+    mWidth = w;
+    // Source texel (x, y) goes to coarse texel (x * w / width, y * h / height) with its radiance x
+    // solid angle; the coarse texel sits at the luminous centroid of what it holds (a sun keeps
+    // its direction, and an uneven ratio of sizes leaves no lumps).
+    std::vector<glm::dvec3> power(std::size_t(w) * h, glm::dvec3(0.0)), centroid(power);
+    std::vector<double> sinPhi(env.width), cosPhi(env.width);
+    for (int x = 0; x < env.width; ++x) {
+        const double phi = ((x + 0.5) / env.width - 0.5) * 2.0 * kPi;
+        sinPhi[x] = std::sin(phi);
+        cosPhi[x] = std::cos(phi);
+    }
     for (int y = 0; y < env.height; ++y) {
-        double dw = texelSolidAngle(env, y);
+        const double dw = texelSolidAngle(env, y), theta = kPi * (y + 0.5) / env.height;
+        const double st = std::sin(theta), ct = std::cos(theta);
+        const std::size_t row = std::size_t(std::min(y * h / env.height, h - 1)) * w;
         for (int x = 0; x < env.width; ++x) {
-            glm::vec3 d = latLongUvToDir({(x + 0.5f) / env.width, (y + 0.5f) / env.height});
-            float c = glm::dot(n, d);
-            if (c > 0) e += glm::dvec3(env.texels[std::size_t(y) * env.width + x]) * (dw * c);
+            const glm::dvec3 p = glm::dvec3(env.texels[std::size_t(y) * env.width + x]) * dw;
+            const std::size_t i = row + std::min(x * w / env.width, w - 1);
+            power[i] += p;
+            centroid[i] += (p.x + p.y + p.z) * glm::dvec3(st * sinPhi[x], ct, -st * cosPhi[x]);
         }
     }
+    for (std::size_t i = 0; i < power.size(); ++i) {
+        const double len = glm::length(centroid[i]);
+        if (!(len > 0.0)) continue;  // black texels add nothing
+        const glm::dvec3 d = centroid[i] / len;
+        mDx.push_back(float(d.x));
+        mDy.push_back(float(d.y));
+        mDz.push_back(float(d.z));
+        mR.push_back(float(power[i].x));
+        mG.push_back(float(power[i].y));
+        mB.push_back(float(power[i].z));
+    }
+    const std::size_t padded = (mDx.size() + kLanes - 1) / kLanes * kLanes;
+    for (auto* v : {&mDx, &mDy, &mDz, &mR, &mG, &mB}) v->resize(padded, 0.0f);
+}
+
+glm::vec3 IrradianceIntegrator::operator()(glm::vec3 n) const {
+    // Float partial sums in kLanes lanes over blocks of texels, the blocks summed in double:
+    // the compiler vectorises the lanes, and no float sum grows long enough to lose digits.
+    constexpr std::size_t kBlock = 128 * kLanes;
+    glm::dvec3 e(0.0);
+    for (std::size_t b = 0; b < mDx.size(); b += kBlock) {
+        float r[kLanes] = {}, g[kLanes] = {}, bl[kLanes] = {};
+        const std::size_t end = std::min(mDx.size(), b + kBlock);
+        for (std::size_t i = b; i < end; i += kLanes)
+            for (std::size_t l = 0; l < kLanes; ++l) {
+                const float c =
+                    std::max(n.x * mDx[i + l] + n.y * mDy[i + l] + n.z * mDz[i + l], 0.0f);
+                r[l] += mR[i + l] * c;
+                g[l] += mG[i + l] * c;
+                bl[l] += mB[i + l] * c;
+            }
+        for (std::size_t l = 0; l < kLanes; ++l) e += glm::dvec3(r[l], g[l], bl[l]);
+    }
     return glm::vec3(e);
+}
+
+glm::vec3 bruteForceIrradiance(const LatLong& env, glm::vec3 n) {
+    return IrradianceIntegrator(env)(n);
+}
+
+IrradianceMap projectIrradianceMap(const LatLong& env) {
+    const int cols = gpu::kIrradianceMapColumns, rows = gpu::kIrradianceMapRows;
+    const IrradianceIntegrator integrate(env, kIrradianceSourceWidth);
+    IrradianceMap map;
+    map.width = cols + 1;
+    map.height = rows;
+    map.texels.resize(std::size_t(map.width) * rows);
+    for (int y = 0; y < rows; ++y) {
+        glm::vec3* row = &map.texels[std::size_t(y) * map.width];
+        for (int x = 0; x < cols; ++x)
+            row[x] = integrate(latLongUvToDir({float(x) / cols, float(y) / (rows - 1)}));
+        row[cols] = row[0];
+    }
+    return map;
+}
+
+glm::vec3 IrradianceMap::operator()(glm::vec3 n) const {
+    const glm::vec2 uv = gpu::irradianceMapUv(n);
+    const float fx = std::clamp(uv.x * width - 0.5f, 0.0f, float(width - 1));
+    const float fy = std::clamp(uv.y * height - 0.5f, 0.0f, float(height - 1));
+    const int x0 = std::min(static_cast<int>(fx), width - 2);
+    const int y0 = std::min(static_cast<int>(fy), height - 2);
+    const float tx = fx - float(x0), ty = fy - float(y0);
+    auto at = [&](int x, int y) { return texels[std::size_t(y) * width + x]; };
+    return glm::mix(glm::mix(at(x0, y0), at(x0 + 1, y0), tx),
+                    glm::mix(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx), ty);
 }
 
 CubeFaces latLongToCube(const LatLong& env, int size) {

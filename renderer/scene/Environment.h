@@ -1,6 +1,7 @@
 #pragma once
-// HDR environment: an OpenEXR lat-long map, sanitised (negative, NaN, Inf and > fp16 texels), turned
-// into cube faces in OpenGL's face order and projected onto 9 SH coefficients. GL-free.
+// HDR environment: an OpenEXR lat-long map, sanitised (negative, NaN, Inf and > fp16 texels),
+// turned into cube faces in OpenGL's face order, convolved into an irradiance map (the diffuse
+// ambient) and projected onto 9 SH coefficients (the point lights' sky tint). GL-free.
 #include <array>
 #include <string>
 #include <vector>
@@ -31,10 +32,42 @@ LatLong loadLatLongExr(const std::string& path);
 LatLong constantLatLong(glm::vec3 radiance, int width = 64, int height = 32);
 
 /// 9 SH coefficients of radiance, each multiplied by the cosine-lobe convolution A_l, so that
-/// irradiance E(n) = sum sh[i] * Y_i(n) (see shIrradiance in ShadingMath.h).
+/// irradiance E(n) = sum sh[i] * Y_i(n) (see shIrradiance in ShadingMath.h). Band-limited: on a
+/// sky with a sharp horizon it rings (1.8-3.8% mean error on the shipped skies).
 std::array<glm::vec3, 9> projectIrradianceSH(const LatLong& env);
-/// Brute-force irradiance E(n) = integral L(w) max(0, n.w) dw over every texel (the reference).
+
+/// Brute-force irradiance E(n) = sum over texels of L max(0, n.w) dw, each texel taken at its
+/// centre direction with its exact solid angle. Built once per sky, then evaluated per normal.
+class IrradianceIntegrator {
+public:
+    /// maxWidth > 0 first box-filters the sky to at most that many texels across (radiance x
+    /// solid angle summed into each coarser texel, so no energy is lost, placed at the luminous
+    /// centroid of what it holds, so a sun keeps its direction); 0 takes every texel.
+    explicit IrradianceIntegrator(const LatLong& env, int maxWidth = 0);
+    glm::vec3 operator()(glm::vec3 n) const;
+    int width() const { return mWidth; }
+
+private:
+    int mWidth = 0;
+    // Texel direction and radiance x solid angle, one array per component (padded with zero
+    // power to a multiple of kLanes) so the sum runs in kLanes independent lanes.
+    static constexpr std::size_t kLanes = 8;
+    std::vector<float> mDx, mDy, mDz, mR, mG, mB;
+};
+/// The same integral over every texel of `env` for one normal (the definition the tests use).
 glm::vec3 bruteForceIrradiance(const LatLong& env, glm::vec3 n);
+
+/// The sky's irradiance on the grid of kIrradianceMapColumns x kIrradianceMapRows normals
+/// (Shared.h), by brute force over the sky box-filtered to kIrradianceSourceWidth texels across:
+/// what the diffuse stage samples bilinearly by normal (irradianceMapUv in ShadingMath.h).
+struct IrradianceMap {
+    int width = 0, height = 0;      // texels: columns + 1 (the seam repeated), rows
+    std::vector<glm::vec3> texels;  // row 0 = the +Y pole
+    /// Bilinear lookup at irradianceMapUv(n), as the GPU filters it (the reference's twin).
+    glm::vec3 operator()(glm::vec3 n) const;
+};
+inline constexpr int kIrradianceSourceWidth = 256;
+IrradianceMap projectIrradianceMap(const LatLong& env);
 
 struct CubeFaces {
     int size = 0;

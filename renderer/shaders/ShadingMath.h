@@ -52,6 +52,17 @@ BODHI_FN vec3 shIrradiance(vec4 sh[9], vec3 n) {
     return max(e, vec3(0.0f));
 }
 
+// Texture coordinates of normal n in the irradiance map (the grid of kIrradianceMap* in Shared.h):
+// longitude u = atan2(n.x, -n.z) / 2pi + 0.5 and polar angle v = acos(n.y) / pi, as the lat-long
+// sky, mapped so that column x's centre is u = x / columns and row y's is v = y / (rows - 1).
+// At the poles every column holds the same value; the guard keeps atan2(0, 0) out.
+BODHI_FN vec2 irradianceMapUv(vec3 n) {
+    float cols = float(kIrradianceMapColumns), rows = float(kIrradianceMapRows);
+    float u = abs(n.x) + abs(n.z) > 0.0f ? atan(n.x, -n.z) / (2.0f * kPi) + 0.5f : 0.5f;
+    float v = acos(clamp(n.y, -1.0f, 1.0f)) / kPi;
+    return vec2((u * cols + 0.5f) / (cols + 1.0f), (v * (rows - 1.0f) + 0.5f) / rows);
+}
+
 // VSM: Chebyshev's one-sided upper bound on P(depth >= t) from the moments (mean, mean^2),
 // with the min-variance clamp against acne and linstep light-bleeding reduction.
 BODHI_FN float linstep(float lo, float hi, float v) { return clamp((v - lo) / max(hi - lo, 1e-6f), 0.0f, 1.0f); }

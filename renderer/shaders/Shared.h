@@ -41,6 +41,14 @@ BODHI_CONST(int, kTexMatMetalRough, 16)
 BODHI_CONST(int, kTexMatOcclusion, 17)
 BODHI_CONST(int, kTexMatEmissive, 18)
 BODHI_CONST(int, kTexEmissive, 19)
+BODHI_CONST(int, kTexIrradiance, 20)  // the sky's irradiance map (the diffuse stage's ambient)
+
+// The sky's irradiance map (scene::IrradianceMap): E(n) at a latitude-longitude grid of normals,
+// kIrradianceMapColumns longitudes (the texture repeats the first as an extra last column, so
+// bilinear filtering never wraps) by kIrradianceMapRows latitudes from pole to pole (the first and
+// last rows lie on the poles, so normals near the zenith interpolate rather than clamp).
+BODHI_CONST(int, kIrradianceMapColumns, 64)
+BODHI_CONST(int, kIrradianceMapRows, 33)
 
 // Image, uniform and storage buffer bindings.
 BODHI_CONST(int, kImgOut, 0)
@@ -142,7 +150,7 @@ struct FrameUniforms {
     vec4 eyePos;         // xyz world
     vec4 sunDir;         // xyz: unit vector towards the sun; w: unused
     vec4 sunRadiance;    // rgb: colour * intensity (pre-exposed: linear, before exposure)
-    vec4 sh[9];          // SH9 irradiance coefficients (rgb), convolution already folded in
+    vec4 sh[9];  // SH9 irradiance (rgb, convolution folded in): only the point lights' sky tint
     vec4 viewport;       // width, height, 1/width, 1/height
     // Scalars four to a 16-byte row (std140 packs consecutive scalars, as C++ does): each row
     // is checked by a static_assert below.

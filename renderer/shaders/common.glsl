@@ -72,6 +72,7 @@ layout(binding = kTexComposite) uniform sampler2D tComposite;
 layout(binding = kTexNoise) uniform sampler2D tNoise;
 layout(binding = kTexInput) uniform sampler2D tInput;
 layout(binding = kTexEmissive) uniform sampler2D tEmissive;
+layout(binding = kTexIrradiance) uniform sampler2D tIrradiance;
 
 // The G-buffer's albedo target as shading wants it: diffuse albedo and F0 (decodeSpecular()).
 // The sampler is an argument so each pass names what it reads (tests/renderer/FrameGraphTest).
@@ -84,5 +85,8 @@ void gbufferAlbedo(sampler2D albedo, ivec2 px, out vec3 diffuse, out vec3 f0) {
 vec4 gbufferEmissive(sampler2D emissive, ivec2 px) {
     return u.material.x > 0.5 ? texelFetch(emissive, px, 0) : vec4(0.0, 0.0, 0.0, 1.0);
 }
+
+// Sky irradiance E(n) from the irradiance map (lod 0: the one level, and no derivatives needed).
+vec3 skyIrradiance(sampler2D map, vec3 n) { return textureLod(map, irradianceMapUv(n), 0.0).rgb; }
 
 vec3 skyRadiance(vec3 dir, float lod) { return textureLod(tSky, dir, lod).rgb * u.skyIntensity; }

@@ -118,6 +118,25 @@ TEST(Reference, SsaoFalloffIsTheFractionOfKernelSamplesBeyondTheHit) {
     }
 }
 
+TEST(Reference, IrradianceTableIsExactAtTheZenithUnderALowSun) {
+    // Flat floors face the zenith exactly. Under a sun 5 degrees up, E changes fast with the
+    // normal there, so a table that clamps the pole to a row beside it is off by percents.
+    scene::LatLong sky = scene::constantLatLong(glm::vec3(0.2f), 128, 64);
+    const glm::vec3 sun = glm::normalize(glm::vec3(0.0f, 0.09f, -1.0f));
+    for (int y = 0; y < sky.height; ++y)
+        for (int x = 0; x < sky.width; ++x) {
+            glm::vec3 d = scene::latLongUvToDir({(x + 0.5f) / sky.width, (y + 0.5f) / sky.height});
+            if (glm::dot(d, sun) > 0.995f)
+                sky.texels[std::size_t(y) * sky.width + x] = glm::vec3(500.0f);
+        }
+    IrradianceTable table(sky, 64, 33);
+    for (glm::vec3 n : {glm::vec3(0, 1, 0), glm::vec3(0, -1, 0)}) {
+        glm::vec3 brute = scene::bruteForceIrradiance(sky, n);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(table(n)[c], brute[c], 1e-3f * brute[c]) << n.y;
+    }
+    EXPECT_LT(table.maxRelativeError(), 0.2);  // it checks itself at the axes too
+}
+
 TEST(Reference, ShIrradianceOfAConstantSkyMatchesBruteForce) {
     const glm::vec3 radiance(0.7f, 0.5f, 0.25f);
     scene::LatLong sky = scene::constantLatLong(radiance, 128, 64);

@@ -23,16 +23,20 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
     TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality.ssaoRadius);
     RecordProperty("shadow_mae", std::to_string(e.shadowMae));
+    RecordProperty("diffuse_rel_mae", std::to_string(e.diffuseRelMae));
     EXPECT_LT(e.shadowMae, 0.02);
     EXPECT_LT(e.shadowLitButDark, 0.01);
     EXPECT_LT(e.shadowDarkButLit, 0.02);  // light bleeding
     EXPECT_LT(e.aoMae, 0.05);             // GTAO (Crytek SSAO measured 0.066 here)
-    EXPECT_LT(e.diffuseRelMae, 0.03);
+    EXPECT_LT(e.diffuseRelMae, 0.005);    // irradiance map, ~0.07% here (SH9 measured 1.7%)
     EXPECT_GT(e.finalPsnr, 38.0);
     EXPECT_GT(e.finalSsim, 0.99);
     // The reference's own noise must stay well below what it measures.
     EXPECT_LT(ev.reference().aoStdErrMean, 0.25 * e.aoMae);
-    EXPECT_LT(ev.reference().irradianceMaxRelError, 0.02);
+    // The irradiance table's own error (mean ~6e-5, max ~1e-3) must stay far under the diffuse
+    // bound it checks.
+    EXPECT_LT(ev.reference().irradianceMeanRelError, 0.001);
+    EXPECT_LT(ev.reference().irradianceMaxRelError, 0.01);
 }
 
 }  // namespace

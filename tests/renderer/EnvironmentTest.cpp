@@ -45,6 +45,75 @@ TEST(SphericalHarmonics, MatchesBruteForceIrradianceOfAGradientSky) {
     }
 }
 
+namespace {
+// A sky with a sharp horizon (what SH9 rings on): a blue-white dome, a dark ground and a small
+// sun 30 degrees up, each a step at its edge.
+scene::LatLong sharpHorizonSky() {
+    scene::LatLong env = scene::constantLatLong(glm::vec3(0), 256, 128);
+    const glm::vec3 sun = glm::normalize(glm::vec3(0.3f, 0.5f, -0.8f));
+    for (int y = 0; y < env.height; ++y)
+        for (int x = 0; x < env.width; ++x) {
+            glm::vec3 d = scene::latLongUvToDir({(x + 0.5f) / env.width, (y + 0.5f) / env.height});
+            glm::vec3 L = d.y > 0.0f ? glm::vec3(0.6f, 0.8f, 1.0f) * (0.7f + 0.3f * d.y)
+                                     : glm::vec3(0.04f, 0.035f, 0.03f);
+            if (glm::dot(d, sun) > 0.9986f) L += glm::vec3(400.0f, 380.0f, 350.0f);  // ~3 deg
+            env.texels[std::size_t(y) * env.width + x] = L;
+        }
+    return env;
+}
+
+// Mean relative error of `approx` against brute force over every texel, weighted by E (as the
+// diffuse stage's score is), at 202 normals: a spiral over the sphere and the two poles.
+template <class F>
+double relativeMae(const scene::LatLong& env, F approx) {
+    const scene::IrradianceIntegrator exact(env);
+    std::vector<glm::vec3> normals = {{0, 1, 0}, {0, -1, 0}};
+    for (int i = 0; i < 200; ++i) {
+        float z = 1.0f - 2.0f * (i + 0.5f) / 200, r = std::sqrt(1 - z * z), a = i * 2.39996f;
+        normals.emplace_back(r * std::cos(a), z, r * std::sin(a));
+    }
+    double num = 0, den = 0;
+    for (glm::vec3 n : normals) {
+        glm::vec3 a = approx(n), b = exact(n);
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_TRUE(std::isfinite(a[c])) << n.x << " " << n.y << " " << n.z;
+            num += std::abs(double(a[c]) - b[c]);
+            den += b[c];
+        }
+    }
+    return num / den;
+}
+}  // namespace
+
+TEST(IrradianceMap, IsWithinAQuarterPercentOfBruteForceOnASharpHorizonWhereSh9MissesOnePercent) {
+    const scene::LatLong env = sharpHorizonSky();
+    const scene::IrradianceMap map = scene::projectIrradianceMap(env);
+    ASSERT_EQ(map.width, gpu::kIrradianceMapColumns + 1);
+    ASSERT_EQ(map.height, gpu::kIrradianceMapRows);
+    const double mapError = relativeMae(env, map);
+    const auto sh = scene::projectIrradianceSH(env);
+    const double shError = relativeMae(env, [&](glm::vec3 n) { return shEval(sh, n); });
+    EXPECT_LT(mapError, 0.0025);
+    EXPECT_GT(shError, 0.01);  // the band limit the map replaces
+    RecordProperty("map_rel_mae", std::to_string(mapError));
+    RecordProperty("sh9_rel_mae", std::to_string(shError));
+}
+
+TEST(IrradianceMap, BoxFilteringTheSkyKeepsItsEnergy) {
+    // A constant sky integrates to pi L whatever the filter; so does the map built from it.
+    const scene::LatLong env = scene::constantLatLong(glm::vec3(2.0f, 1.0f, 0.5f), 1000, 500);
+    const scene::IrradianceMap map = scene::projectIrradianceMap(env);
+    for (glm::vec3 n :
+         {glm::vec3(0, 1, 0), glm::vec3(0, -1, 0), glm::normalize(glm::vec3(1, -2, 3))}) {
+        for (int width : {0, 256, 300}) {  // every texel, a 3.9:1 and a 3.3:1 filter
+            glm::vec3 e = scene::IrradianceIntegrator(env, width)(n);
+            EXPECT_NEAR(e.x, 3.14159265f * 2.0f, 2e-3f) << width;
+            EXPECT_NEAR(e.z, 3.14159265f * 0.5f, 5e-4f) << width;
+        }
+        EXPECT_NEAR(map(n).y, 3.14159265f, 1e-3f);
+    }
+}
+
 TEST(LatLong, DirectionRoundTrip) {
     for (glm::vec3 d : {glm::vec3(0, 1, 0.001f), glm::vec3(1, 0, 0), glm::vec3(0, 0, -1), glm::normalize(glm::vec3(-1, 0.3f, 2))}) {
         d = glm::normalize(d);

@@ -29,7 +29,8 @@ std::set<std::string> names(PassSet run) {
 }
 
 TEST(FrameGraph, RowsAreInTheirIdOrderAndEveryReadIsWrittenAboveOrIsAnInput) {
-    Resources written{Resource::Sky, Resource::Noise};  // the two inputs no pass writes
+    Resources written{Resource::Sky, Resource::Irradiance,
+                      Resource::Noise};  // the three inputs no pass writes
     for (std::size_t i = 0; i < kPassCount; ++i) {
         const PassInfo& p = kPasses[i];
         EXPECT_EQ(static_cast<std::size_t>(p.id), i) << p.name;
@@ -86,13 +87,21 @@ TEST(FrameGraph, WithDependenciesAddsTheStagesAStageIsComputedFrom) {
 // The samplers common.glsl declares, by the texture unit each is bound to.
 int unitOfSampler(const std::string& name) {
     static const std::map<std::string, int> units = {
-        {"tDepth", gpu::kTexDepth},         {"tNormals", gpu::kTexNormals},
-        {"tAlbedo", gpu::kTexAlbedo},       {"tMoments", gpu::kTexShadowMoments},
-        {"tShadow", gpu::kTexShadow},       {"tSky", gpu::kTexSky},
-        {"tSsao", gpu::kTexSsao},           {"tDiffuse", gpu::kTexDiffuse},
-        {"tSpecular", gpu::kTexSpecular},   {"tReflection", gpu::kTexReflection},
-        {"tComposite", gpu::kTexComposite}, {"tNoise", gpu::kTexNoise},
-        {"tInput", gpu::kTexInput},         {"tEmissive", gpu::kTexEmissive},
+        {"tDepth", gpu::kTexDepth},
+        {"tNormals", gpu::kTexNormals},
+        {"tAlbedo", gpu::kTexAlbedo},
+        {"tMoments", gpu::kTexShadowMoments},
+        {"tShadow", gpu::kTexShadow},
+        {"tSky", gpu::kTexSky},
+        {"tSsao", gpu::kTexSsao},
+        {"tDiffuse", gpu::kTexDiffuse},
+        {"tSpecular", gpu::kTexSpecular},
+        {"tReflection", gpu::kTexReflection},
+        {"tComposite", gpu::kTexComposite},
+        {"tNoise", gpu::kTexNoise},
+        {"tInput", gpu::kTexInput},
+        {"tEmissive", gpu::kTexEmissive},
+        {"tIrradiance", gpu::kTexIrradiance},
     };
     auto it = units.find(name);
     return it == units.end() ? -1 : it->second;
@@ -100,7 +109,7 @@ int unitOfSampler(const std::string& name) {
 
 TEST(FrameGraph, EachRowReadsExactlyTheSamplersItsShaderUses) {
     const std::regex sampler(
-        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive)\b)");
+        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive|Irradiance)\b)");
     int checked = 0;
     for (const PassInfo& p : kPasses) {
         if (p.shader.empty()) continue;

@@ -224,6 +224,51 @@ TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
     }
 }
 
+TEST(Render, IrradianceMapLookupOnTheGpuMatchesItsCpuTwin) {
+    // The accuracy reference divides the diffuse stage by the CPU twin of this lookup, so the two
+    // must agree: a sky with a sharp horizon and a bright patch, probed at directions over the
+    // sphere, both poles and either side of the map's seam (-Z... +Z through u = 0 and 1).
+    gl::EglContext ctx;
+    scene::LatLong env = scene::constantLatLong(glm::vec3(0), 128, 64);
+    for (int y = 0; y < env.height; ++y)
+        for (int x = 0; x < env.width; ++x) {
+            glm::vec3 d = scene::latLongUvToDir({(x + 0.5f) / env.width, (y + 0.5f) / env.height});
+            env.texels[std::size_t(y) * env.width + x] =
+                d.y > 0.0f ? glm::vec3(1.0f, 0.8f, 0.6f)
+                           : glm::vec3(0.05f) + 8.0f * std::max(d.x, 0.0f);
+        }
+    auto sky = render::uploadSky(env, 16);
+    const scene::IrradianceMap map = scene::projectIrradianceMap(env);
+    std::vector<glm::vec4> dirs = {
+        {0, 1, 0, 0}, {0, -1, 0, 0}, {0.001f, 0, 1, 0}, {-0.001f, 0, 1, 0}};
+    for (int i = 0; i < 60; ++i) {
+        float z = 1.0f - 2.0f * (i + 0.5f) / 60, rr = std::sqrt(1 - z * z), a = i * 2.39996f;
+        dirs.emplace_back(rr * std::cos(a), z, rr * std::sin(a), 0);
+    }
+    for (auto& d : dirs) d = glm::vec4(glm::normalize(glm::vec3(d)), 0);
+    auto buf = gl::Buffer::create(dirs.size() * 16, dirs.data());
+    auto prog = gl::Program::computeFromText("irradiance_probe", R"(
+        layout(local_size_x = 64) in;
+        layout(std430, binding = 0) buffer Dirs { vec4 d[]; };
+        void main() {
+            uint i = gl_GlobalInvocationID.x;
+            if (i < uint(d.length())) d[i].rgb = skyIrradiance(tIrradiance, d[i].xyz);
+        }
+    )");
+    prog.use();
+    glBindTextureUnit(gpu::kTexIrradiance, sky.irradiance.get());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, buf.get());
+    glDispatchCompute(GLuint((dirs.size() + 63) / 64), 1, 1);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    std::vector<glm::vec4> got(dirs.size());
+    glGetNamedBufferSubData(buf.get(), 0, GLsizeiptr(got.size() * 16), got.data());
+    for (std::size_t i = 0; i < dirs.size(); ++i) {
+        glm::vec3 want = map(glm::vec3(dirs[i]));
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(got[i][c], want[c], 2e-3f * want[c] + 1e-5f) << "direction " << i;
+    }
+}
+
 TEST(Stability, NoNanOrInfInAnyStageOverTheGuardSweep) {
     auto dir = test::tempDir("stability");
     std::filesystem::create_directories(dir / "skies");
