@@ -33,7 +33,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     EXPECT_GT(e.finalSsim, 0.99);
     // The reference's own noise must stay well below what it measures.
     EXPECT_LT(ev.reference().aoStdErrMean, 0.25 * e.aoMae);
-    // The irradiance table's own error (mean ~6e-5, max ~1e-3) must stay far under the diffuse
+    // The irradiance table's own error (mean ~5e-5, max ~3e-3 here) must stay far under the diffuse
     // bound it checks.
     EXPECT_LT(ev.reference().irradianceMeanRelError, 0.001);
     EXPECT_LT(ev.reference().irradianceMaxRelError, 0.01);
