@@ -24,16 +24,20 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
     TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality.ssaoRadius);
     RecordProperty("shadow_mae", std::to_string(e.shadowMae));
+    RecordProperty("diffuse_rel_mae", std::to_string(e.diffuseRelMae));
     EXPECT_LT(e.shadowMae, 0.02);
     EXPECT_LT(e.shadowLitButDark, 0.01);
     EXPECT_LT(e.shadowDarkButLit, 0.02);  // light bleeding
     EXPECT_LT(e.aoMae, 0.025);  // GTAO 0.016 (before its control variate 0.027; Crytek 0.066)
-    EXPECT_LT(e.diffuseRelMae, 0.03);
+    EXPECT_LT(e.diffuseRelMae, 0.005);    // irradiance map, ~0.07% here (SH9 measured 1.7%)
     EXPECT_GT(e.finalPsnr, 38.0);
     EXPECT_GT(e.finalSsim, 0.99);
     // The reference's own noise must stay well below what it measures.
     EXPECT_LT(ev.reference().aoStdErrMean, 0.25 * e.aoMae);
-    EXPECT_LT(ev.reference().irradianceMaxRelError, 0.02);
+    // The irradiance table's own error (mean ~5e-5, max ~3e-3 here) must stay far under the diffuse
+    // bound it checks.
+    EXPECT_LT(ev.reference().irradianceMeanRelError, 0.001);
+    EXPECT_LT(ev.reference().irradianceMaxRelError, 0.01);
     // Both shadow filters meet issue 13's shadow bound, at most 0.5 % of the sun-facing pixels
     // misclassified against the ray-traced visibility (in this test, not one of its own: ctest
     // runs each test in its own process, and the reference is the expensive part).
