@@ -265,8 +265,9 @@ TEST(AutoQualityServe, QualitySettingsFollowTheFrameSize) {
         ASSERT_TRUE(small);
         ASSERT_EQ(small->status, 200) << small->body;
         EXPECT_EQ(small->get_header_value("X-Bodhi-Quality-Settings"),
-                  "shadow_map_size=512,poisson_taps=12,bleed_reduction=0.3,ssao_samples=8,"
-                  "ssao_radius=0.35,ssao_blur_taps=16,ssao_method=gtao,jpeg_quality=70");
+                  "shadow_map_size=512,poisson_taps=12,bleed_reduction=0.3,shadow_filter=vsm,"
+                  "evsm_exponent=40,ssao_samples=8,ssao_radius=0.35,ssao_blur_taps=16,"
+                  "ssao_method=gtao,jpeg_quality=70");
         EXPECT_EQ(small->get_header_value("X-Bodhi-Quality-Measured-Size"), "64x32");
         EXPECT_EQ(srv.probe->last().quality.shadowMapSize, 512);
 
