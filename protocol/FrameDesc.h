@@ -89,6 +89,9 @@ struct Quality {
     bool edgeBlur = true;
     bool parallax = true;
     float parallaxScale = 0.04f;
+    /// Off by default: fading relief mapping with distance halves the distant ground's shimmer
+    /// but costs ~0.04 final SSIM against the path-traced truth (docs/accuracy.md).
+    bool parallaxFade = false;
     bool computePasses = true;
     /// GTAO by default: the only method within AO MAE 0.05 of the ray-traced truth (0.048 at 16
     /// taps, 320x180; Crytek 0.068 at 10, 0.053 at 64; docs/accuracy.md).

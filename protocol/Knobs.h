@@ -172,7 +172,7 @@ inline constexpr std::array<double, 2> kSweepShadowFilter{0, 1};
 inline constexpr std::array<double, 5> kSweepEvsmExponent{5, 10, 20, 30, 40};
 }  // namespace detail
 
-inline constexpr std::array<QualityKnob, 18> kQualityKnobs{{
+inline constexpr std::array<QualityKnob, 19> kQualityKnobs{{
     {"shadow_map_size",
      "--shadow-map-size",
      "N",
@@ -274,6 +274,14 @@ inline constexpr std::array<QualityKnob, 18> kQualityKnobs{{
      {0, 1},
      {},
      "relief mapping from the height map"},
+    {"parallax_fade",
+     "--parallax-fade",
+     "",
+     &Quality::parallaxFade,
+     {0, 1},
+     {},
+     "fade relief mapping out where a pixel covers 1-4 height-map texels or more (less shimmer "
+     "on distant ground, less relief)"},
     {"parallax_scale",
      "--parallax-scale",
      "X",

@@ -455,6 +455,7 @@ components:
         ssao_method: {type: string, enum: [crytek, gtao], default: gtao, description: 'screen-space AO method'}
         edge_blur: {type: boolean, default: true, description: 'Sobel-driven edge blur and isolated-pixel clamp in post'}
         parallax: {type: boolean, default: true, description: 'relief mapping from the height map'}
+        parallax_fade: {type: boolean, default: false, description: 'fade relief mapping out where a pixel covers 1-4 height-map texels or more (less shimmer on distant ground, less relief)'}
         parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04, description: 'height-map depth in UV units'}
         compute_passes: {type: boolean, default: true, description: 'screen-space passes as compute shaders (false: fragment shaders)'}
         raster: {type: string, enum: [auto, compute, hardware], default: auto, description: 'who rasterises the G-buffer and the shadow map (auto: compute where the GPU has 64-bit atomics, else the raster units)'}

@@ -261,6 +261,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.edgeBlur = q.edgeBlur ? 1.0f : 0.0f;
     u.parallaxOn = q.parallax ? 1.0f : 0.0f;
     u.parallaxScale = q.parallaxScale;
+    u.parallaxFadeOn = q.parallaxFade ? 1.0f : 0.0f;
     u.ssaoMethod = float(int(q.ssaoMethod));
     const auto& disk = poissonDisk();
     for (int i = 0; i < gpu::kMaxPoissonTaps; ++i) u.poisson[i] = glm::vec4(disk[i], 0, 0);

@@ -110,7 +110,11 @@ void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo, out vec4 oEmi
     float height = 1.0;
     if (hasHeight) {
         vec2 texels = vec2(textureSize(tMatHeight, 0));
-        float fade = parallaxFade(max(length(dx * texels), length(dy * texels)));
+        // quality.parallax_fade: off by default (the fade costs ~0.04 SSIM against the path-traced
+        // truth at 320x180-640x360: the truth keeps the relief at every distance).
+        float fade = u.parallaxFadeOn > 0.5
+                         ? parallaxFade(max(length(dx * texels), length(dy * texels)))
+                         : 1.0;
         if (u.parallaxOn > 0.5 && fade > 0.0) {
             vec3 viewTs = normalize(transpose(tbn) * (u.eyePos.xyz - s.world));
             uv = reliefUv(uv, viewTs, dx, dy, fade);

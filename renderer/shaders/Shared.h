@@ -158,7 +158,7 @@ struct FrameUniforms {
     float minVariance, bleedReduction;   // VSM: variance floor, light-bleeding reduction
     float poissonRadiusUv, poissonTaps;  // shadow filter radius (shadow-map uv), tap count
     float lightNear, lightInvRange;      // light-space linear depth: near, 1 / (far - near)
-    float shadowTexel, lightDepthPad;    // shadow-map texel size in light units; unused
+    float shadowTexel, parallaxFadeOn;   // shadow-map texel size in light units; quality.parallax_fade
     float ssaoRadius, ssaoSamples;       // view units (scene-scaled), sample count
     float ssaoBlurTaps, ssaoStrength;
     float edgeBlur, parallaxOn, parallaxScale, ssaoMethod;  // 0/1, 0/1, scale, 0 crytek 1 gtao
