@@ -3,6 +3,8 @@
 # both rasterisers (images kept for comparison), `bodhi bench` at 1080p and 2160p, the GPU JPEG
 # encoder against TurboJPEG, and the 1080p serving steps. tools/gpu_all.sh is the full run.
 # Usage there: tools/gpu_quick.sh OUTDIR   (expects dist/ from tools/bundle.sh and .gl/ debs)
+# BODHI_GPU_MIN=1: the shortest run (~3 min, for under 7 minutes of lease): both rasterisers'
+# 1080p frames, the bench at 1080p only with 10 frames, the GPU encoder; nothing else.
 set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"
@@ -12,6 +14,11 @@ R=dist/run.sh
 step() { echo "== $*"; timeout "$1" "${@:2}" 2>&1 | grep -v '^\[gl\]'; }
 step 40 "$R" render --size 1920x1080 --repeat 20 -o "$OUT/final_1080p.png"
 step 40 "$R" render --size 1920x1080 --repeat 20 --raster hardware -o "$OUT/final_1080p_hardware.png"
+if [ -n "${BODHI_GPU_MIN:-}" ]; then
+    step 90 "$R" bench --frames 10 --sizes 1920x1080 --out "$OUT"
+    step 30 "$R" render --size 1920x1080 --repeat 20 --encoder gpu
+    exit 0
+fi
 step 150 "$R" bench --frames "${BODHI_BENCH_FRAMES:-20}" --sizes 1920x1080,3840x2160 --out "$OUT"
 step 40 "$R" render --size 1920x1080 --repeat 30 --encoder gpu
 step 40 "$R" render --size 1920x1080 --repeat 30 --encoder cpu
