@@ -143,22 +143,27 @@ ShadowFootprint fitShadowToView(const glm::mat4& lightView, float sceneRadius,
     };
     static constexpr int kFaces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},
                                          {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
-    std::vector<glm::vec3> poly, next;
+    // A quad clipped by six planes keeps at most 4 + 6 vertices (room for rounding's duplicates):
+    // fixed arrays, no allocation in the per-frame setup.
+    std::array<glm::vec3, 16> poly, next;
     for (const auto& face : kFaces) {
-        poly.assign({box[face[0]], box[face[1]], box[face[2]], box[face[3]]});
+        std::size_t n = 4, m = 0;
+        for (int i = 0; i < 4; ++i) poly[std::size_t(i)] = box[face[i]];
         for (const auto& pl : planes) {
-            next.clear();
-            for (std::size_t i = 0; i < poly.size(); ++i) {
-                const glm::vec3 a = poly[i], b = poly[(i + 1) % poly.size()];
+            m = 0;
+            for (std::size_t i = 0; i < n; ++i) {
+                const glm::vec3 a = poly[i], b = poly[(i + 1) % n];
                 const float da = glm::dot(glm::vec3(pl), a) + pl.w;
                 const float db = glm::dot(glm::vec3(pl), b) + pl.w;
-                if (da >= 0.0f) next.push_back(a);
-                if ((da >= 0.0f) != (db >= 0.0f)) next.push_back(a + (b - a) * (da / (da - db)));
+                if (da >= 0.0f && m < next.size()) next[m++] = a;
+                if ((da >= 0.0f) != (db >= 0.0f) && m < next.size())
+                    next[m++] = a + (b - a) * (da / (da - db));
             }
-            poly.swap(next);
-            if (poly.empty()) break;
+            std::swap(poly, next);
+            n = m;
+            if (n == 0) break;
         }
-        for (const auto& p : poly) add(p);
+        for (std::size_t i = 0; i < n; ++i) add(poly[i]);
     }
     const float span = glm::length(scene.max - scene.min);
     for (float d : {dNear, dFar})
