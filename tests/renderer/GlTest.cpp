@@ -62,7 +62,8 @@ TEST(EglContext, OutOfRangeGpuIndexSaysWhatExists) {
 TEST(Render, DepthIsInRangeAndANearerObjectHasSmallerDepth) {
     auto dir = test::tempDir("depth");
     // Near quad over the left half, far wall behind everything.
-    auto r = makeRenderer(dir, {test::quad(2, -3.0f, {-5, -5}, {0, 5}), test::quad(2, -6.0f, {-20, -20}, {20, 20})});
+    auto r = makeRenderer(
+        dir, {test::quad(2, -3.0f, {-5, -5}, {0, 5}), test::quad(2, -6.0f, {-20, -20}, {20, 20})});
     auto d = test::cameraDesc({0, 0, 0}, {0, 0, -1}, 64, 64);
     d.stages = {Stage::Depth};
     auto f = r.render(d);
@@ -101,7 +102,8 @@ TEST(Render, UnitSphereCoversTheExpectedPixelCount) {
 
 TEST(Render, NormalsAreUnitLengthAndFinite) {
     auto dir = test::tempDir("normals");
-    auto r = makeRenderer(dir, {test::uvSphere({0, 0, 0}, 1.0f, 48, 24), test::quad(1, -1.0f, {-4, -4}, {4, 4})});
+    auto r = makeRenderer(
+        dir, {test::uvSphere({0, 0, 0}, 1.0f, 48, 24), test::quad(1, -1.0f, {-4, -4}, {4, 4})});
     auto d = test::cameraDesc({2.5f, 1.5f, 3.0f}, {0, 0, 0}, 96, 64);
     d.stages = {Stage::Depth, Stage::Normals};
     auto f = r.render(d);
@@ -113,7 +115,8 @@ TEST(Render, NormalsAreUnitLengthAndFinite) {
         for (int x = 0; x < 96; ++x) {
             if (test::rawAt(depth, x, y, 0) >= 1.0f) continue;
             ++geometry;
-            glm::vec3 n(test::rawAt(nrm, x, y, 0), test::rawAt(nrm, x, y, 1), test::rawAt(nrm, x, y, 2));
+            glm::vec3 n(test::rawAt(nrm, x, y, 0), test::rawAt(nrm, x, y, 1),
+                        test::rawAt(nrm, x, y, 2));
             ASSERT_TRUE(std::isfinite(n.x) && std::isfinite(n.y) && std::isfinite(n.z));
             ASSERT_NEAR(glm::length(n), 1.0f, 2e-3f) << x << "," << y;  // fp16 storage
         }
@@ -122,7 +125,8 @@ TEST(Render, NormalsAreUnitLengthAndFinite) {
 
 TEST(Render, ComputeAndFragmentVariantsAgree) {
     auto dir = test::tempDir("variants");
-    auto r = makeRenderer(dir, {test::uvSphere({0, 0.5f, 0}, 0.5f, 48, 24), test::quad(1, 0.0f, {-3, -3}, {3, 3})});
+    auto r = makeRenderer(
+        dir, {test::uvSphere({0, 0.5f, 0}, 0.5f, 48, 24), test::quad(1, 0.0f, {-3, -3}, {3, 3})});
     auto d = test::cameraDesc({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 80, 48);
     d.stages = allStages();
     d.format = protocol::ImageFormat::Png;
@@ -140,7 +144,8 @@ TEST(Render, ComputeAndFragmentVariantsAgree) {
 
 TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) {
     auto dir = test::tempDir("moments");
-    std::vector<test::TestMesh> meshes = {test::uvSphere({0, 0.5f, 0}, 0.5f, 32, 16), test::quad(1, 0.0f, {-3, -3}, {3, 3})};
+    std::vector<test::TestMesh> meshes = {test::uvSphere({0, 0.5f, 0}, 0.5f, 32, 16),
+                                          test::quad(1, 0.0f, {-3, -3}, {3, 3})};
     auto r = makeRenderer(dir, meshes);
     auto ran = [](const protocol::FrameImage& f, const std::string& pass) {
         for (const auto& p : f.passes)
@@ -186,7 +191,8 @@ TEST(Render, PointLightsThroughTiledCullingLightTheComposite) {
     // The light count is a GPU-side parameter: 0 -> 12 -> 1000 lights must add light (a culling
     // bug that drops every light, or a stale count, would leave the composite unchanged).
     auto dir = test::tempDir("lights");
-    auto r = makeRenderer(dir, {test::uvSphere({0, 0.5f, 0}, 0.5f, 32, 16), test::quad(1, 0.0f, {-3, -3}, {3, 3})});
+    auto r = makeRenderer(
+        dir, {test::uvSphere({0, 0.5f, 0}, 0.5f, 32, 16), test::quad(1, 0.0f, {-3, -3}, {3, 3})});
     auto mean = [&](int count) {
         auto d = test::cameraDesc({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 80, 48);
         d.stages = {Stage::Composite};
@@ -206,6 +212,42 @@ TEST(Render, PointLightsThroughTiledCullingLightTheComposite) {
     EXPECT_GT(many, twelve) << twelve << " " << many;
 }
 
+namespace {
+// n directions spread over the sphere (a Fibonacci spiral).
+std::vector<glm::vec4> sphereDirections(int n) {
+    std::vector<glm::vec4> dirs;
+    for (int i = 0; i < n; ++i) {
+        float z = 1.0f - 2.0f * (i + 0.5f) / n, rr = std::sqrt(1 - z * z), a = i * 2.39996f;
+        dirs.emplace_back(rr * std::cos(a), z, rr * std::sin(a), 0);
+    }
+    return dirs;
+}
+// Runs `lookup` (GLSL: an expression of the vec3 `dir`) on the GPU for each direction, with
+// `texture` bound at `unit`; returns the results in rgb.
+std::vector<glm::vec4> probeDirections(const char* name, const std::string& lookup, GLuint unit,
+                                       GLuint texture, const std::vector<glm::vec4>& dirs) {
+    auto buf = gl::Buffer::create(dirs.size() * 16, dirs.data());
+    auto prog = gl::Program::computeFromText(name, R"(
+        layout(local_size_x = 64) in;
+        layout(std430, binding = 0) buffer Dirs { vec4 d[]; };
+        void main() {
+            uint i = gl_GlobalInvocationID.x;
+            if (i >= uint(d.length())) return;
+            vec3 dir = d[i].xyz;
+            d[i].rgb = )" + lookup + R"(;
+        }
+    )");
+    prog.use();
+    glBindTextureUnit(unit, texture);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, buf.get());
+    glDispatchCompute(GLuint((dirs.size() + 63) / 64), 1, 1);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    std::vector<glm::vec4> got(dirs.size());
+    glGetNamedBufferSubData(buf.get(), 0, GLsizeiptr(got.size() * 16), got.data());
+    return got;
+}
+}  // namespace
+
 TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
     // Round trip through the GPU pins the orientation: a lat-long map whose colour encodes its own
     // direction, turned into a cube map, sampled by a shader at known directions.
@@ -217,24 +259,9 @@ TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
             env.texels[std::size_t(y) * env.width + x] = d * 0.5f + 0.5f;
         }
     auto sky = render::uploadSky(env, 64);
-    std::vector<glm::vec4> dirs;
-    for (int i = 0; i < 64; ++i) {
-        float z = 1.0f - 2.0f * (i + 0.5f) / 64, rr = std::sqrt(1 - z * z), a = i * 2.39996f;
-        dirs.emplace_back(rr * std::cos(a), z, rr * std::sin(a), 0);
-    }
-    auto buf = gl::Buffer::create(dirs.size() * 16, dirs.data());
-    auto prog = gl::Program::computeFromText("cube_probe", R"(
-        layout(local_size_x = 64) in;
-        layout(std430, binding = 0) buffer Dirs { vec4 d[]; };
-        void main() { d[gl_GlobalInvocationID.x].rgb = textureLod(tSky, d[gl_GlobalInvocationID.x].xyz, 0.0).rgb; }
-    )");
-    prog.use();
-    glBindTextureUnit(gpu::kTexSky, sky.cube.get());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, buf.get());
-    glDispatchCompute(1, 1, 1);
-    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
-    std::vector<glm::vec4> got(dirs.size());
-    glGetNamedBufferSubData(buf.get(), 0, GLsizeiptr(got.size() * 16), got.data());
+    const std::vector<glm::vec4> dirs = sphereDirections(64);
+    const auto got = probeDirections("cube_probe", "textureLod(tSky, dir, 0.0).rgb", gpu::kTexSky,
+                                     sky.cube.get(), dirs);
     for (std::size_t i = 0; i < dirs.size(); ++i) {
         glm::vec3 want = glm::vec3(dirs[i]) * 0.5f + 0.5f;
         EXPECT_LT(glm::length(glm::vec3(got[i]) - want), 0.03f) << "direction " << i;
@@ -258,27 +285,10 @@ TEST(Render, IrradianceMapLookupOnTheGpuMatchesItsCpuTwin) {
     const scene::IrradianceMap map = scene::projectIrradianceMap(env);
     std::vector<glm::vec4> dirs = {
         {0, 1, 0, 0}, {0, -1, 0, 0}, {0.001f, 0, 1, 0}, {-0.001f, 0, 1, 0}};
-    for (int i = 0; i < 60; ++i) {
-        float z = 1.0f - 2.0f * (i + 0.5f) / 60, rr = std::sqrt(1 - z * z), a = i * 2.39996f;
-        dirs.emplace_back(rr * std::cos(a), z, rr * std::sin(a), 0);
-    }
+    for (const auto& d : sphereDirections(60)) dirs.push_back(d);
     for (auto& d : dirs) d = glm::vec4(glm::normalize(glm::vec3(d)), 0);
-    auto buf = gl::Buffer::create(dirs.size() * 16, dirs.data());
-    auto prog = gl::Program::computeFromText("irradiance_probe", R"(
-        layout(local_size_x = 64) in;
-        layout(std430, binding = 0) buffer Dirs { vec4 d[]; };
-        void main() {
-            uint i = gl_GlobalInvocationID.x;
-            if (i < uint(d.length())) d[i].rgb = skyIrradiance(tIrradiance, d[i].xyz);
-        }
-    )");
-    prog.use();
-    glBindTextureUnit(gpu::kTexIrradiance, sky.irradiance.get());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, buf.get());
-    glDispatchCompute(GLuint((dirs.size() + 63) / 64), 1, 1);
-    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
-    std::vector<glm::vec4> got(dirs.size());
-    glGetNamedBufferSubData(buf.get(), 0, GLsizeiptr(got.size() * 16), got.data());
+    const auto got = probeDirections("irradiance_probe", "skyIrradiance(tIrradiance, dir)",
+                                     gpu::kTexIrradiance, sky.irradiance.get(), dirs);
     for (std::size_t i = 0; i < dirs.size(); ++i) {
         glm::vec3 want = map(glm::vec3(dirs[i]));
         for (int c = 0; c < 3; ++c)
@@ -314,8 +324,8 @@ TEST(Stability, NoNanOrInfInAnyStageOverTheGuardSweep) {
     };
     const Case cases[] = {
         {{0, 1.5f, 4}, {0.3f, -1, -0.2f}, 1.0f},
-        {{0, 0.02f, 5}, {0, -0.01f, -1}, 1.0f},      // grazing view and grazing light
-        {{0, 6, 0.01f}, {0, -1, 0}, 1000.0f},        // straight down, huge exposure
+        {{0, 0.02f, 5}, {0, -0.01f, -1}, 1.0f},  // grazing view and grazing light
+        {{0, 6, 0.01f}, {0, -1, 0}, 1000.0f},    // straight down, huge exposure
         {{3, 0.4f, 0}, {1, -0.2f, 0}, 1e-3f},
     };
     for (const auto& c : cases) {
