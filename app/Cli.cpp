@@ -78,6 +78,10 @@ CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& siz
         ->type_name("WxH[,WxH..]");
 }
 
+std::string fieldHelp(const protocol::FieldRange& f) {
+    return std::string(f.description) + " " + protocol::describe(f.range);
+}
+
 CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec3& out,
                            const std::string& help) {
     return app

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "protocol/FrameDesc.h"
+#include "protocol/Knobs.h"
 #include "protocol/SceneLimits.h"
 
 namespace bodhi::app {
@@ -35,6 +36,8 @@ void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& 
 /// FrameDesc's.
 CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& sizes,
                             const std::string& help);
+/// A FrameDesc field's flag help from its table row: "what it is [range]".
+std::string fieldHelp(const protocol::FieldRange& f);
 /// `--NAME x,y,z`.
 CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec3& out,
                            const std::string& help);

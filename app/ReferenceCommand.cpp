@@ -6,7 +6,6 @@
 #include "accuracy/Commands.h"
 #include "accuracy/StressScenes.h"
 #include "app/AccuracyCommands.h"
-#include "protocol/Knobs.h"
 
 namespace bodhi::app {
 
@@ -62,13 +61,10 @@ Command addReferenceCommand(CLI::App& root) {
                   "direction the sun's light travels");
     {
         using namespace protocol::field;
-        const auto help = [](const protocol::FieldRange& f) {
-            return std::string(f.description) + " " + protocol::describe(f.range);
-        };
         app->add_option(std::string(kPointLightCount.flag), r.scene.desc.pointLights.count,
-                        help(kPointLightCount))
+                        fieldHelp(kPointLightCount))
             ->capture_default_str();
-        app->add_option(std::string(kExposure.flag), r.scene.desc.exposure, help(kExposure))
+        app->add_option(std::string(kExposure.flag), r.scene.desc.exposure, fieldHelp(kExposure))
             ->capture_default_str();
     }
     addReferenceOptions(*app, r.reference);

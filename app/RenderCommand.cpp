@@ -150,14 +150,11 @@ Command addRenderCommand(CLI::App& root) {
     cam(addVec3Option(*app, "--eye", a.cam.eye, "camera position (default: framing the model)"));
     cam(addVec3Option(*app, "--target", a.cam.target, "point the camera looks at"));
     cam(addVec3Option(*app, "--up", a.cam.up, "camera up vector"));
-    const auto field = [](const protocol::FieldRange& f) {
-        return std::string(f.description) + " " + protocol::describe(f.range);
-    };
     const auto flag = [](const protocol::FieldRange& f) { return std::string(f.flag); };
     using namespace protocol::field;
-    cam(app->add_option(flag(kFovDeg), a.cam.fovDeg, field(kFovDeg))->type_name("DEG"));
-    cam(app->add_option(flag(kNear), a.cam.nearPlane, field(kNear))->type_name("N"));
-    cam(app->add_option(flag(kFar), a.cam.farPlane, field(kFar))->type_name("F"));
+    cam(app->add_option(flag(kFovDeg), a.cam.fovDeg, fieldHelp(kFovDeg))->type_name("DEG"));
+    cam(app->add_option(flag(kNear), a.cam.nearPlane, fieldHelp(kNear))->type_name("N"));
+    cam(app->add_option(flag(kFar), a.cam.farPlane, fieldHelp(kFar))->type_name("F"));
     app->add_option("--stage", a.stages,
                     "stages to output, or 'all' (default final); see --list-stages")
         ->delimiter(',')
@@ -167,15 +164,15 @@ Command addRenderCommand(CLI::App& root) {
                     "_<stage> is inserted before the extension");
     app->add_option("--contact-sheet", a.sheet, "all ten stages tiled 5x2 into one PNG/JPEG");
     app->add_option("--sky", a.desc.sky, "environment (an EXR in the asset folder's skies/)");
-    app->add_option(flag(kExposure), a.desc.exposure, field(kExposure))->capture_default_str();
+    app->add_option(flag(kExposure), a.desc.exposure, fieldHelp(kExposure))->capture_default_str();
     addVec3Option(*app, "--light-dir", a.desc.light.direction, "direction the sun's light travels");
-    addVec3Option(*app, flag(kLightColor), a.desc.light.color, field(kLightColor));
-    app->add_option(flag(kLightIntensity), a.desc.light.intensity, field(kLightIntensity))
+    addVec3Option(*app, flag(kLightColor), a.desc.light.color, fieldHelp(kLightColor));
+    app->add_option(flag(kLightIntensity), a.desc.light.intensity, fieldHelp(kLightIntensity))
         ->capture_default_str();
-    app->add_option(flag(kPointLightCount), a.desc.pointLights.count, field(kPointLightCount))
+    app->add_option(flag(kPointLightCount), a.desc.pointLights.count, fieldHelp(kPointLightCount))
         ->capture_default_str();
     addQualityOptions(*app, a.desc.quality);
-    app->add_option(flag(kJpegQuality), a.desc.jpegQuality, field(kJpegQuality))
+    app->add_option(flag(kJpegQuality), a.desc.jpegQuality, fieldHelp(kJpegQuality))
         ->capture_default_str();
     app->add_option_function<std::string>(
            "--encoder",
