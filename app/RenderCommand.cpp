@@ -308,7 +308,9 @@ int runRender(RenderArgs& a) {
         std::printf("  %-16s %9.3f%s\n", n.c_str(), median(samples[n]),
                     ran < std::size_t(repeat) && n[0] != '('
                         ? ("   (ran in " + std::to_string(ran) + " of " + std::to_string(repeat) +
-                           " frames: reused while the light is unchanged)")
+                           (n == "sky_visibility"
+                                ? " frames: drawn once per scene, then reused)"
+                                : " frames: reused while the light is unchanged)"))
                               .c_str()
                         : "");
     }

@@ -102,6 +102,11 @@ struct Quality {
     /// the coarser levels moved the AO and shadow guards past their bounds (0.106 / 0.050 MAE
     /// at 256x144); a default waits for its accuracy sweep against the reference.
     float lodPixels = 0.0f;
+    /// Sky occlusion (docs/accuracy.md, "Sky occlusion"): the sky's light shadowed at the scene's
+    /// scale, which screen-space AO cannot see, from one depth map per direction of the sky.
+    bool skyOcclusion = true;
+    int skyOcclusionDirections = 64;
+    int skyOcclusionSize = 512;
 };
 
 struct FrameDesc {

@@ -35,6 +35,8 @@ std::string describe(const Range& r);
 /// Positions farther than this lose all depth precision in float; rejected rather than rendered
 /// as noise.
 inline constexpr double kMaxCoordinate = 1e6;
+/// Sky occlusion's most directions (the renderer's uniform block holds this many; it checks).
+inline constexpr int kMaxSkyOcclusionDirections = 64;
 
 /// A FrameDesc field outside `quality`: its JSON path, its range, whether it is an integer.
 struct FieldRange {
@@ -172,7 +174,7 @@ inline constexpr std::array<double, 2> kSweepShadowFilter{0, 1};
 inline constexpr std::array<double, 5> kSweepEvsmExponent{5, 10, 20, 30, 40};
 }  // namespace detail
 
-inline constexpr std::array<QualityKnob, 19> kQualityKnobs{{
+inline constexpr std::array<QualityKnob, 22> kQualityKnobs{{
     {"shadow_map_size",
      "--shadow-map-size",
      "N",
@@ -320,6 +322,28 @@ inline constexpr std::array<QualityKnob, 19> kQualityKnobs{{
      kShadowFitNames,
      "what the sun's shadow map covers: the whole scene (reused while only the camera moves) "
      "or what the view sees receive shadow (sharper; redrawn when the view moves)"},
+    {"sky_occlusion",
+     "--no-sky-occlusion",
+     "",
+     &Quality::skyOcclusion,
+     {0, 1},
+     {},
+     "the sky's light (diffuse and reflected) shadowed by the scene itself, through a depth map "
+     "seen from each of sky_occlusion_directions directions"},
+    {"sky_occlusion_directions",
+     "--sky-occlusion-directions",
+     "N",
+     &Quality::skyOcclusionDirections,
+     {4, kMaxSkyOcclusionDirections},
+     {},
+     "directions the sky's light is split into for sky occlusion (one depth map each)"},
+    {"sky_occlusion_size",
+     "--sky-occlusion-size",
+     "N",
+     &Quality::skyOcclusionSize,
+     {32, 2048},
+     {},
+     "side of each sky-occlusion depth map in texels (over the scene's bounding sphere)"},
 }};
 
 /// The knob named `wire`, at compile time (static_asserts on a knob's range).

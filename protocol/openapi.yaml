@@ -36,7 +36,7 @@ paths:
           description: The image of the one asked stage
           headers:
             ETag: {schema: {type: string}, description: quoted 16-hex-digit desc hash}
-            X-Bodhi-Gpu-Ms: {schema: {type: string}, description: 'per pass in execution order (docs/pipeline.md), e.g. gbuffer=0.412,shadow_moments=0.950,shadow=0.120,diffuse=0.060,specular=0.080,reflection=0.070,light_cull=0.030,composite=0.150,ssao_raw=0.210,ssao=0.090,post_grade=0.050,final=0.060'}
+            X-Bodhi-Gpu-Ms: {schema: {type: string}, description: 'per pass in execution order (docs/pipeline.md), e.g. gbuffer=0.412,shadow_moments=0.950,sky_visibility=2.100,shadow=0.120,sky_occlusion=0.180,diffuse=0.060,specular=0.080,reflection=0.070,light_cull=0.030,composite=0.150,ssao_raw=0.210,ssao=0.090,post_grade=0.050,final=0.060'}
             X-Bodhi-Gpu-Total-Ms: {schema: {type: string}}
             X-Bodhi-Readback-Ms: {schema: {type: string}}
             X-Bodhi-Render-Ms: {schema: {type: string}}
@@ -461,6 +461,9 @@ components:
         raster: {type: string, enum: [auto, compute, hardware], default: auto, description: 'who rasterises the G-buffer and the shadow map (auto: compute where the GPU has 64-bit atomics, else the raster units)'}
         lod_pixels: {type: number, minimum: 0, maximum: 64, default: 0, description: 'level of detail: coarsest level whose triangles average at most this many pixels; 0 = full detail'}
         shadow_fit: {type: string, enum: [scene, view], default: scene, description: 'what the sun''s shadow map covers: the whole scene (reused while only the camera moves) or what the view sees receive shadow (sharper; redrawn when the view moves)'}
+        sky_occlusion: {type: boolean, default: true, description: 'the sky''s light (diffuse and reflected) shadowed by the scene itself, through a depth map seen from each of sky_occlusion_directions directions'}
+        sky_occlusion_directions: {type: integer, minimum: 4, maximum: 64, default: 64, description: 'directions the sky''s light is split into for sky occlusion (one depth map each)'}
+        sky_occlusion_size: {type: integer, minimum: 32, maximum: 2048, default: 512, description: 'side of each sky-occlusion depth map in texels (over the scene''s bounding sphere)'}
         # generated:quality end
     Session:
       type: object

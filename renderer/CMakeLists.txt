@@ -6,7 +6,8 @@ set(BODHI_SHADERS
     passes/reflection.glsl passes/light_cull.comp passes/composite.glsl passes/ssao.glsl
     passes/ssao_blur.glsl passes/post_grade.glsl passes/post_edge.glsl passes/view.glsl
     passes/gbuffer_surface.glsl passes/vertex_fetch.glsl passes/gbuffer_resolve.comp passes/vis_raster.comp passes/vis_clear.comp
-    passes/shadow_moments_resolve.comp
+    passes/shadow_moments_resolve.comp passes/sky_visibility.vert passes/sky_visibility.frag
+    passes/sky_occlusion.glsl
     jpeg/jpeg_dct.comp jpeg/jpeg_huffman.comp jpeg/jpeg_scan.comp jpeg/jpeg_gather.comp)
 
 # Scene loading and environment maths need no GL: a separate library the tests use directly.
@@ -20,7 +21,7 @@ target_link_libraries(bodhi_scene PUBLIC glm::glm bodhi_protocol Threads::Thread
 add_library(bodhi_renderer STATIC
     gl/EglContext.cpp gl/Gl.cpp gl/Readback.cpp
     SceneGpu.cpp SkyGpu.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp StageReadback.cpp
-    passes/ScreenPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/LightCullPass.cpp
+    passes/ScreenPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/SkyVisibilityPass.cpp passes/LightCullPass.cpp
     jpeg/JpegEncoder.cpp)
 bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SHADERS})
 target_include_directories(bodhi_renderer PUBLIC ${CMAKE_SOURCE_DIR})

@@ -16,6 +16,9 @@ namespace bodhi::render {
 
 /// What passes read and write: the ten stages' buffers, the targets between them, and the three
 /// inputs no pass writes (the sky cube, the sky's irradiance map and the SSAO rotation noise).
+/// SkyVisibility (depth maps from the sky's directions) and SkyOcclusion (per pixel, the share
+/// of the sky's light that reaches it) are sky occlusion's, between the G-buffer and the stages
+/// that light with the sky.
 enum class Resource : std::uint8_t {
     Depth,
     Normals,
@@ -35,8 +38,10 @@ enum class Resource : std::uint8_t {
     Sky,
     Irradiance,
     Noise,
+    SkyVisibility,
+    SkyOcclusion,
 };
-inline constexpr std::size_t kResourceCount = 18;
+inline constexpr std::size_t kResourceCount = 20;
 
 /// A set of resources (bit i: Resource i).
 class Resources {
@@ -97,6 +102,10 @@ constexpr int textureUnit(Resource r) {
             return gpu::kTexIrradiance;
         case Resource::Noise:
             return gpu::kTexNoise;
+        case Resource::SkyVisibility:
+            return gpu::kTexSkyVisibility;
+        case Resource::SkyOcclusion:
+            return gpu::kTexSkyOcclusion;
     }
     return -1;
 }
@@ -132,7 +141,9 @@ constexpr Resource stageResource(protocol::Stage s) {
 enum class PassId : std::uint8_t {
     GBuffer,
     ShadowMoments,
+    SkyVisibility,
     Shadow,
+    SkyOcclusion,
     Diffuse,
     Specular,
     Reflection,
@@ -143,7 +154,7 @@ enum class PassId : std::uint8_t {
     PostGrade,
     Final,
 };
-inline constexpr std::size_t kPassCount = 12;
+inline constexpr std::size_t kPassCount = 14;
 
 struct PassInfo {
     PassId id;
@@ -163,15 +174,22 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
      {},
      {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Emissive}},
     {PassId::ShadowMoments, "shadow_moments", "", {}, {Resource::ShadowMoments}},
+    {PassId::SkyVisibility, "sky_visibility", "", {}, {Resource::SkyVisibility}},
     {PassId::Shadow,
      "shadow",
      "shadow.glsl",
      {Resource::Depth, Resource::Normals, Resource::ShadowMoments},
      {Resource::Shadow}},
+    {PassId::SkyOcclusion,
+     "sky_occlusion",
+     "sky_occlusion.glsl",
+     {Resource::Depth, Resource::Normals, Resource::SkyVisibility},
+     {Resource::SkyOcclusion}},
     {PassId::Diffuse,
      "diffuse",
      "diffuse.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Irradiance},
+     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Irradiance,
+      Resource::SkyOcclusion},
      {Resource::Diffuse}},
     {PassId::Specular,
      "specular",
@@ -181,7 +199,7 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
     {PassId::Reflection,
      "reflection",
      "reflection.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Sky},
+     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Sky, Resource::SkyOcclusion},
      {Resource::Reflection}},
     {PassId::LightCull, "light_cull", "light_cull.comp", {Resource::Depth}, {Resource::LightTiles}},
     {PassId::Composite,

@@ -17,7 +17,9 @@ glm::vec4 emptyMoments(const gpu::FrameUniforms& u) {
 
 Pipeline::Pipeline()
     : mFrameUbo(gl::Buffer::create(sizeof(gpu::FrameUniforms))),
+      mSkyUbo(gl::Buffer::create(sizeof(gpu::SkyOcclusionUniforms))),
       mShadow(passInfo(PassId::Shadow), GL_RGBA16F),
+      mSkyOcclusion(passInfo(PassId::SkyOcclusion), GL_RGBA16F),
       mDiffuse(passInfo(PassId::Diffuse), GL_RGBA16F),
       mSpecular(passInfo(PassId::Specular), GL_RGBA16F),
       mReflection(passInfo(PassId::Reflection), GL_RGBA16F),
@@ -69,6 +71,10 @@ const gl::Texture& Pipeline::texture(Resource r, const FrameContext& f) const {
             return f.irradianceMap;
         case Resource::Noise:
             return mNoise;
+        case Resource::SkyVisibility:
+            return mSkyMaps.maps();
+        case Resource::SkyOcclusion:
+            return mSkyOcclusion.output();
         case Resource::LightTiles:
             break;  // storage buffers, bound by bindReads
     }
@@ -90,7 +96,7 @@ void Pipeline::resize(const FrameContext& f) {
     mGBuffer.resize(f.width, f.height);
     mMoments.resize(f.shadowMapSize, fourMoments(f.setup.uniforms));
     mLightCull.resize(f.width, f.height);
-    for (ScreenPass* p : {&mShadow, &mDiffuse, &mSpecular, &mReflection, &mComposite, &mSsaoRaw,
+    for (ScreenPass* p : {&mShadow, &mSkyOcclusion, &mDiffuse, &mSpecular, &mReflection, &mComposite, &mSsaoRaw,
                           &mSsao, &mGrade, &mFinal, &mView})
         p->resize(f.width, f.height);
 }
@@ -119,6 +125,12 @@ void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
                                         f.setup.shadowDepthMap, mRaster);
             else
                 mMoments.execute(f.scene, lightLevels, emptyMoments(f.setup.uniforms));
+            break;
+        case PassId::SkyVisibility:
+            mSkyMaps.execute(f.scene, int(f.skyOcclusion.params.x), f.skyOcclusionSize);
+            break;
+        case PassId::SkyOcclusion:
+            mSkyOcclusion.execute(compute);
             break;
         case PassId::LightCull:
             mLightCull.upload(f.setup.lights);
@@ -163,6 +175,8 @@ void Pipeline::execute(const FrameContext& f) {
     u.material.x = f.scene.hasEmissiveOrOcclusion() ? 1.0f : 0.0f;
     mFrameUbo.upload(&u, sizeof(u));
     gl::bindUniformBlock(gpu::kUboFrame, mFrameUbo);
+    mSkyUbo.upload(&f.skyOcclusion, sizeof(f.skyOcclusion));
+    gl::bindUniformBlock(gpu::kUboSkyOcclusion, mSkyUbo);
 
     // Levels of detail: triangles near the target area in pixels, for the camera and the map.
     const std::vector<int> cameraLevels = f.scene.lodLevels(f.setup.cameraLod, f.setup.lodPixels);
@@ -171,8 +185,22 @@ void Pipeline::execute(const FrameContext& f) {
     if (passes[static_cast<std::size_t>(PassId::GBuffer)])
         for (const auto& r : f.scene.ranges(cameraLevels)) mTrianglesDrawn += r.count;
     mMomentsReused = false;
+    mSkyMapsReused = false;
+    const bool skyOn = f.skyOcclusion.params.w > 0.5f;
     for (const PassInfo& p : kPasses) {
         if (!passes[static_cast<std::size_t>(p.id)]) continue;
+        // The sky maps depend on the scene and the directions only; off, nothing reads them.
+        const bool skyMaps = p.id == PassId::SkyVisibility;
+        SkyMapsKey skyKey;
+        if (skyMaps) {
+            if (!skyOn) continue;
+            skyKey = {f.scene.generation(), int(f.skyOcclusion.params.x), f.skyOcclusionSize,
+                      f.skyOcclusion.centreRadius};
+            if (skyKey == mSkyMapsKey) {
+                mSkyMapsReused = true;
+                continue;
+            }
+        }
         // The shadow moments depend on the scene, the light and the map size, not the camera.
         const bool moments = p.id == PassId::ShadowMoments;
         MomentsKey key;
@@ -189,6 +217,7 @@ void Pipeline::execute(const FrameContext& f) {
         f.timer.end();
         // Recorded only once drawn: a frame that failed mid-pass leaves the next one to redraw.
         if (moments) mMomentsKey = std::move(key);
+        if (skyMaps) mSkyMapsKey = skyKey;
     }
 }
 

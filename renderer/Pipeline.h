@@ -15,6 +15,7 @@
 #include "renderer/passes/LightCullPass.h"
 #include "renderer/passes/ScreenPass.h"
 #include "renderer/passes/ShadowMomentsPass.h"
+#include "renderer/passes/SkyVisibilityPass.h"
 
 namespace bodhi::render {
 
@@ -24,7 +25,9 @@ struct FrameContext {
     const SceneGpu& scene;
     const gl::Texture& skyCube;
     const gl::Texture& irradianceMap;
+    const gpu::SkyOcclusionUniforms& skyOcclusion;  ///< skyOcclusionUniforms(), FrameSetup.h
     int width = 0, height = 0, shadowMapSize = 0;
+    int skyOcclusionSize = 0;  ///< quality.sky_occlusion_size
     bool computePasses = true;   ///< screen passes as compute (else fragment) shaders
     bool computeRaster = false;  ///< the G-buffer and shadow map through the compute rasteriser
     StageSet wanted;
@@ -48,6 +51,8 @@ public:
     std::uint64_t trianglesDrawn() const { return mTrianglesDrawn; }
     /// Whether the last execute() reused the cached shadow moments.
     bool momentsReused() const { return mMomentsReused; }
+    /// Whether the last execute() reused the sky-visibility maps (false: drew them, or off).
+    bool skyMapsReused() const { return mSkyMapsReused; }
 
 private:
     void resize(const FrameContext& frame);
@@ -71,17 +76,26 @@ private:
     };
     MomentsKey mMomentsKey;
     MomentsKey momentsKey(const FrameContext& frame, const std::vector<int>& lightLevels) const;
+    /// The sky-visibility maps depend on the scene and the direction set alone.
+    struct SkyMapsKey {
+        std::uint64_t scene = 0;
+        int directions = 0, size = 0;
+        glm::vec4 centreRadius{0.0f};
+        bool operator==(const SkyMapsKey&) const = default;
+    };
+    SkyMapsKey mSkyMapsKey;
 
-    gl::Buffer mFrameUbo;
+    gl::Buffer mFrameUbo, mSkyUbo;
     gl::Texture mNoise;
     ComputeRaster mRaster;
     GBufferPass mGBuffer;
     ShadowMomentsPass mMoments;
+    SkyVisibilityPass mSkyMaps;
     LightCullPass mLightCull;
-    ScreenPass mShadow, mDiffuse, mSpecular, mReflection, mComposite, mSsaoRaw, mSsao, mGrade,
+    ScreenPass mShadow, mSkyOcclusion, mDiffuse, mSpecular, mReflection, mComposite, mSsaoRaw, mSsao, mGrade,
         mFinal;
     ScreenPass mView;  ///< the 8-bit display view of a stage (not a row: runs per stage read back)
-    bool mMomentsReused = false;
+    bool mMomentsReused = false, mSkyMapsReused = false;
     bool mCacheMoments = true;
     std::uint64_t mTrianglesDrawn = 0;
 };

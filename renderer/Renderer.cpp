@@ -380,8 +380,13 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         StageSet wanted;
         for (Stage s : desc.stages) wanted.set(static_cast<std::size_t>(s));
         const bool compute = desc.quality.computePasses;
-        pipeline->execute({setup, sc, sk.cube, sk.irradiance, desc.width, desc.height, smSize,
-                           compute, useComputeRaster(desc.quality.raster), wanted, timer});
+        const gpu::SkyOcclusionUniforms skyOcclusion = skyOcclusionUniforms(
+            desc.quality, sc.bounds(),
+            desc.quality.skyOcclusion ? sk.directionPowers(desc.quality.skyOcclusionDirections)
+                                      : std::vector<glm::vec3>{});
+        pipeline->execute({setup, sc, sk.cube, sk.irradiance, skyOcclusion, desc.width,
+                           desc.height, smSize, desc.quality.skyOcclusionSize, compute,
+                           useComputeRaster(desc.quality.raster), wanted, timer});
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&
                                JpegEncoder::fits(desc.width, desc.height);

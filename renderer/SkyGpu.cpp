@@ -17,7 +17,14 @@ SkyGpu uploadSky(const scene::LatLong& env, int cubeSize) {
     for (int f = 0; f < 6; ++f) sky.cube.uploadFace(f, faces.faces[f].data(), GL_RGBA, GL_FLOAT);
     sky.cube.generateMipmaps();
     sky.cube.setSeamless();
+    sky.coarse = std::make_shared<scene::IrradianceIntegrator>(env, kSkyPowerWidth);
     return sky;
+}
+
+const std::vector<glm::vec3>& SkyGpu::directionPowers(int n) {
+    auto it = powers.find(n);
+    if (it != powers.end()) return it->second;
+    return powers[n] = coarse->directionPowers(scene::sphereDirections(n));
 }
 
 }  // namespace bodhi::render

@@ -47,6 +47,21 @@ Texture Texture::createCube(GLenum internalFormat, int size, int levels) {
     return t;
 }
 
+Texture Texture::create2DArray(GLenum internalFormat, int width, int height, int layers) {
+    GLuint id = 0;
+    glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &id);
+    glTextureStorage3D(id, 1, internalFormat, width, height, layers);
+    Texture t;
+    t.mId = id;
+    t.mWidth = width;
+    t.mHeight = height;
+    t.mLayers = layers;
+    t.mFormat = internalFormat;
+    t.setFilter(GL_LINEAR, GL_LINEAR);
+    t.setWrap(GL_CLAMP_TO_EDGE);
+    return t;
+}
+
 void Texture::setFilter(GLenum minFilter, GLenum magFilter) {
     glTextureParameteri(mId, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(minFilter));
     glTextureParameteri(mId, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(magFilter));
@@ -75,6 +90,11 @@ void Texture::setMaxAnisotropy(float samples) {
     glTextureParameterf(mId, GL_TEXTURE_MAX_ANISOTROPY, samples);
 }
 
+void Texture::setDepthCompare() {
+    glTextureParameteri(mId, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+    glTextureParameteri(mId, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+}
+
 void Texture::setSeamless() {
     glTextureParameteri(mId, GL_TEXTURE_CUBE_MAP_SEAMLESS, GL_TRUE);
 }
@@ -89,6 +109,10 @@ Framebuffer Framebuffer::create() {
 
 void Framebuffer::attach(GLenum attachment, const Texture& tex, int level) {
     glNamedFramebufferTexture(mId, attachment, tex.get(), level);
+}
+
+void Framebuffer::attachLayer(GLenum attachment, const Texture& tex, int layer) {
+    glNamedFramebufferTextureLayer(mId, attachment, tex.get(), 0, layer);
 }
 
 void Framebuffer::finish(int colorAttachments, std::string_view what) {

@@ -88,7 +88,10 @@ public:
     using Object::Object;
     static Texture create2D(GLenum internalFormat, int width, int height, int levels = 1);
     static Texture createCube(GLenum internalFormat, int size, int levels = 1);
+    /// `layers` 2D images of one size (a sampler2DArray; drawn into a layer at a time).
+    static Texture create2DArray(GLenum internalFormat, int width, int height, int layers);
     int width() const { return mWidth; }
+    int layers() const { return mLayers; }
     int height() const { return mHeight; }
     GLenum format() const { return mFormat; }
     void setFilter(GLenum minFilter, GLenum magFilter);
@@ -102,9 +105,12 @@ public:
     void setMaxAnisotropy(float samples);
     /// Cube maps: filter across face edges.
     void setSeamless();
+    /// Depth textures: sampled through a shadow sampler, each fetch compares its reference
+    /// with the stored depth (lit where reference <= depth), the comparisons filtered.
+    void setDepthCompare();
 
 private:
-    int mWidth = 0, mHeight = 0;
+    int mWidth = 0, mHeight = 0, mLayers = 1;
     GLenum mFormat = 0;
 };
 
@@ -113,6 +119,8 @@ public:
     using Object::Object;
     static Framebuffer create();
     void attach(GLenum attachment, const Texture& tex, int level = 0);
+    /// Attaches one layer of an array texture (level 0).
+    void attachLayer(GLenum attachment, const Texture& tex, int layer);
     /// Sets draw buffers to GL_COLOR_ATTACHMENT0..n-1 and checks completeness (throws).
     void finish(int colorAttachments, std::string_view what);
     /// Which of the first n colour attachments draws write (a disabled one drops its writes).

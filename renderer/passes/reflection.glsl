@@ -1,5 +1,7 @@
-// Stage 7, reflection. Reads: depth, normals, albedo (F0 from decodeSpecular), sky cube. Writes: the sky reflected
-// about the normal, blurred by roughness (cube mip), weighted by Schlick Fresnel.
+// Stage 7, reflection. Reads: depth, normals, albedo (F0 from decodeSpecular), sky cube, the sky
+// occlusion. Writes: the sky reflected about the normal, blurred by roughness (cube mip),
+// weighted by Schlick Fresnel, times the share of the reflection lobe's sky the scene lets
+// through (sky_occlusion.glsl's alpha).
 vec4 shade(ivec2 px) {
     float depth = texelFetch(tDepth, px, 0).r;
     if (isSky(depth)) return vec4(0.0, 0.0, 0.0, 1.0);
@@ -8,7 +10,7 @@ vec4 shade(ivec2 px) {
     vec3 v = normalize(u.eyePos.xyz - world);
     vec3 r = reflect(-v, nr.xyz);
     float levels = float(textureQueryLevels(tSky));
-    vec3 env = skyRadiance(r, nr.w * (levels - 1.0));
+    vec3 env = skyRadiance(r, nr.w * (levels - 1.0)) * texelFetch(tSkyOcclusion, px, 0).a;
     vec3 diffuse, f0;
     gbufferAlbedo(tAlbedo, px, diffuse, f0);
     vec3 f = fresnelSchlick(f0, abs(dot(nr.xyz, v)));

@@ -176,6 +176,35 @@ IrradianceIntegrator::IrradianceIntegrator(const LatLong& env, int maxWidth) {
     for (auto* v : {&mDx, &mDy, &mDz, &mR, &mG, &mB}) v->resize(padded, 0.0f);
 }
 
+std::vector<glm::vec3> IrradianceIntegrator::directionPowers(const std::vector<glm::vec3>& dirs) const {
+    std::vector<glm::dvec3> sum(dirs.size(), glm::dvec3(0.0));
+    if (dirs.empty()) return {};
+    for (std::size_t i = 0; i < mDx.size(); ++i) {
+        const glm::vec3 d(mDx[i], mDy[i], mDz[i]);
+        std::size_t best = 0;
+        float bestDot = -2.0f;
+        for (std::size_t k = 0; k < dirs.size(); ++k)
+            if (const float c = glm::dot(d, dirs[k]); c > bestDot) {
+                bestDot = c;
+                best = k;
+            }
+        sum[best] += glm::dvec3(mR[i], mG[i], mB[i]);
+    }
+    return std::vector<glm::vec3>(sum.begin(), sum.end());
+}
+
+std::vector<glm::vec3> sphereDirections(int n) {
+    std::vector<glm::vec3> out;
+    out.reserve(std::size_t(std::max(n, 0)));
+    const double golden = kPi * (3.0 - std::sqrt(5.0));  // the golden angle
+    for (int i = 0; i < n; ++i) {
+        const double y = 1.0 - (i + 0.5) * 2.0 / n;  // equal-area bands from +Y to -Y
+        const double r = std::sqrt(std::max(0.0, 1.0 - y * y)), phi = golden * i;
+        out.emplace_back(float(r * std::cos(phi)), float(y), float(r * std::sin(phi)));
+    }
+    return out;
+}
+
 glm::vec3 IrradianceIntegrator::operator()(glm::vec3 n) const {
     // Float partial sums in kLanes lanes over blocks of texels, the blocks summed in double:
     // the compiler vectorises the lanes, and no float sum grows long enough to lose digits.

@@ -46,6 +46,9 @@ public:
     explicit IrradianceIntegrator(const LatLong& env, int maxWidth = 0);
     glm::vec3 operator()(glm::vec3 n) const;
     int width() const { return mWidth; }
+    /// The sky split among `dirs`: each texel's radiance x solid angle added to the direction
+    /// nearest to it (a Voronoi partition of the sphere), so the powers sum to the whole sky's.
+    std::vector<glm::vec3> directionPowers(const std::vector<glm::vec3>& dirs) const;
 
 private:
     int mWidth = 0;
@@ -68,6 +71,10 @@ struct IrradianceMap {
 };
 inline constexpr int kIrradianceSourceWidth = 256;
 IrradianceMap projectIrradianceMap(const LatLong& env);
+
+/// n unit directions spread evenly over the whole sphere (a Fibonacci spiral: each covers about
+/// 4 pi / n steradians); deterministic, so a set is named by its size alone.
+std::vector<glm::vec3> sphereDirections(int n);
 
 struct CubeFaces {
     int size = 0;

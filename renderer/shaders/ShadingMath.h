@@ -203,6 +203,26 @@ BODHI_FN float gtaoSliceVisibility(float h0, float h1, float n, float projectedN
     return projectedNormalLength * (a0 + a1);
 }
 
+// Where a world position falls in the sky-occlusion map of one direction: an orthographic view
+// from the bounding sphere's side towards the sky (`dir`), looking back through the scene. xy:
+// map uv in [0, 1] across the sphere; z: depth in [0, 1] from the sphere's sky-side tangent plane
+// (0) to the far one (1), so a point sees the sky along dir when no surface has a smaller depth.
+BODHI_FN vec3 skyMapCoord(vec3 world, vec4 centreRadius, vec3 dir, vec3 tangent, vec3 bitangent) {
+    vec3 q = (world - vec3(centreRadius)) / centreRadius.w;
+    return vec3(dot(q, tangent) * 0.5f + 0.5f, dot(q, bitangent) * 0.5f + 0.5f,
+                (1.0f - dot(q, dir)) * 0.5f);
+}
+
+// The cosine power of the reflection lobe sky occlusion weighs its directions by: a Beckmann
+// lobe of roughness m about the half vector is roughly Phong's (2 / m^2 - 2) there, a quarter of
+// it about the reflected ray; at most kMaxSkyLobe (a lobe no narrower than the directions' own
+// spacing, about 25 degrees for 64), at least 1.
+BODHI_CONST(float, kMaxSkyLobe, 24.0f)
+BODHI_FN float skyLobeExponent(float roughness) {
+    float m = max(roughness, kMinRoughness);
+    return clamp((2.0f / (m * m) - 2.0f) * 0.25f, 1.0f, kMaxSkyLobe);
+}
+
 // Smooth inverse-square falloff windowed to zero at the light's range (Karis 2013).
 BODHI_FN float pointLightFalloff(float dist, float range) {
     float x = dist / range;

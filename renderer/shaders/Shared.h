@@ -42,6 +42,10 @@ BODHI_CONST(int, kTexMatOcclusion, 17)
 BODHI_CONST(int, kTexMatEmissive, 18)
 BODHI_CONST(int, kTexEmissive, 19)
 BODHI_CONST(int, kTexIrradiance, 20)  // the sky's irradiance map (the diffuse stage's ambient)
+// Sky occlusion (renderer/passes/SkyVisibilityPass.h): the depth maps seen from each sky
+// direction (a 2D array, depth comparison on) and the per-pixel occlusion of the sky's light.
+BODHI_CONST(int, kTexSkyVisibility, 21)
+BODHI_CONST(int, kTexSkyOcclusion, 22)
 
 // The sky's irradiance map (scene::IrradianceMap): E(n) at a latitude-longitude grid of normals,
 // kIrradianceMapColumns longitudes (the texture repeats the first as an extra last column, so
@@ -65,6 +69,7 @@ BODHI_CONST(int, kSsboBigTris, 5)
 BODHI_CONST(int, kSsboTriMaterial, 6)
 BODHI_CONST(int, kSsboColors, 7)  // COLOR_0 per vertex, RGBA16 unorm (two uints)
 BODHI_CONST(int, kUboRaster, 2)
+BODHI_CONST(int, kUboSkyOcclusion, 4)  // SkyOcclusionUniforms
 // Resolve outputs (image units).
 BODHI_CONST(int, kImgDepth, 1)
 BODHI_CONST(int, kImgNormals, 2)
@@ -102,6 +107,8 @@ BODHI_CONST(int, kMaxLightsPerTile, 255)
 BODHI_CONST(int, kMaxPoissonTaps, 32)
 BODHI_CONST(int, kMaxSsaoSamples, 64)
 BODHI_CONST(int, kNoiseSize, 4)
+// Sky occlusion: at most this many directions (one depth map each).
+BODHI_CONST(int, kMaxSkyDirections, 64)
 // Compute raster: a triangle whose pixel bounding box is at most kRasterSmallMax on each side is
 // covered by one thread; larger ones go to a list that workgroups of kRasterTile² threads cover
 // tile by tile, kRasterSlices workgroups per triangle.
@@ -170,6 +177,19 @@ struct FrameUniforms {
     vec4 ssaoKernel[64];  // xyz: hemisphere samples (z up), |s| <= 1
 };
 
+// Sky occlusion: the directions the sky's light is split into, each with an orthographic depth
+// map of the scene seen from that side (skyMapCoord in ShadingMath.h) and the share of the sky's
+// power nearest to it (scene::IrradianceIntegrator::directionPowers).
+struct SkyOcclusionUniforms {
+    vec4 centreRadius;  // the bounding sphere every map covers: xyz centre, w radius
+    // x: directions in use; y: normal offset (scene units); z: depth bias (map units); w: on
+    vec4 params;
+    vec4 dir[kMaxSkyDirections];        // xyz: unit direction towards the sky
+    vec4 tangent[kMaxSkyDirections];    // xyz: the map's u axis (perpendicular to dir)
+    vec4 bitangent[kMaxSkyDirections];  // xyz: the map's v axis
+    vec4 power[kMaxSkyDirections];      // rgb: sky radiance x solid angle nearest dir
+};
+
 struct MaterialUniforms {
     vec4 baseColor;  // rgba linear base colour factor
     vec4 params;     // roughness, has albedo tex, has normal tex, has height tex
@@ -207,6 +227,7 @@ struct PointLight {
 static_assert(sizeof(FrameUniforms) == 7 * 64 + 12 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
               "FrameUniforms must match std140");
 static_assert(sizeof(MaterialUniforms) == 16 * 16);
+static_assert(sizeof(SkyOcclusionUniforms) == 2 * 16 + 4 * kMaxSkyDirections * 16);
 static_assert(sizeof(PointLight) == 32);
 static_assert(sizeof(RasterUniforms) == 2 * 64 + 3 * 16, "RasterUniforms must match std140");
 static_assert(sizeof(JpegParams) == 2 * 16 + 32 * 16, "JpegParams must match std140");

@@ -1,5 +1,6 @@
 // GLSL-only helpers prepended (after Shared.h and ShadingMath.h) to every shader.
 layout(std140, binding = kUboFrame) uniform FrameBlock { FrameUniforms u; };
+layout(std140, binding = kUboSkyOcclusion) uniform SkyOcclusionBlock { SkyOcclusionUniforms so; };
 
 // Screen passes are written once as `vec4 shade(ivec2 px)` and built either as a compute shader
 // (BODHI_COMPUTE) or as a full-screen fragment shader, so the two can be timed against each other.
@@ -73,6 +74,8 @@ layout(binding = kTexNoise) uniform sampler2D tNoise;
 layout(binding = kTexInput) uniform sampler2D tInput;
 layout(binding = kTexEmissive) uniform sampler2D tEmissive;
 layout(binding = kTexIrradiance) uniform sampler2D tIrradiance;
+layout(binding = kTexSkyVisibility) uniform sampler2DArrayShadow tSkyVisibility;
+layout(binding = kTexSkyOcclusion) uniform sampler2D tSkyOcclusion;
 
 // The G-buffer's albedo target as shading wants it: diffuse albedo and F0 (decodeSpecular()).
 // The sampler is an argument so each pass names what it reads (tests/renderer/FrameGraphTest).

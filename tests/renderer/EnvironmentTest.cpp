@@ -162,3 +162,57 @@ TEST(Exr, UnreadableFileNamesThePath) {
         EXPECT_NE(std::string(e.what()).find("/nonexistent/sky.exr"), std::string::npos);
     }
 }
+
+TEST(SkyDirections, SphereDirectionsAreUnitEvenlySpreadAndDeterministic) {
+    for (int n : {4, 16, 64}) {
+        const auto dirs = scene::sphereDirections(n);
+        ASSERT_EQ(dirs.size(), std::size_t(n));
+        glm::dvec3 mean(0.0);
+        double worstNearest = 0.0, bestNearest = 4.0;
+        for (std::size_t i = 0; i < dirs.size(); ++i) {
+            EXPECT_NEAR(glm::length(dirs[i]), 1.0f, 1e-5f);
+            mean += glm::dvec3(dirs[i]);
+            double nearest = 4.0;
+            for (std::size_t j = 0; j < dirs.size(); ++j)
+                if (j != i) nearest = std::min(nearest, double(glm::length(dirs[i] - dirs[j])));
+            worstNearest = std::max(worstNearest, nearest);
+            bestNearest = std::min(bestNearest, nearest);
+        }
+        // Balanced, and no two directions much closer than the typical spacing.
+        if (n >= 16) {
+            EXPECT_LT(glm::length(mean / double(n)), 0.05) << n;
+        }
+        EXPECT_GT(bestNearest, 0.5 * worstNearest) << n;
+        EXPECT_EQ(scene::sphereDirections(n), dirs);
+    }
+}
+
+TEST(SkyDirections, DirectionPowersSplitTheWholeSkyAndKeepABrightSourceInItsNearestDirection) {
+    // A uniform sky: every direction gets about its 4 pi / n steradians of it.
+    const scene::LatLong uniform = scene::constantLatLong(glm::vec3(1.0f), 256, 128);
+    const auto dirs = scene::sphereDirections(64);
+    const auto powers = scene::IrradianceIntegrator(uniform, 128).directionPowers(dirs);
+    ASSERT_EQ(powers.size(), dirs.size());
+    double total = 0.0;
+    for (const auto& p : powers) {
+        total += p.x;
+        EXPECT_NEAR(p.x, 4.0 * M_PI / 64.0, 0.25 * 4.0 * M_PI / 64.0);
+    }
+    EXPECT_NEAR(total, 4.0 * M_PI, 1e-3 * 4.0 * M_PI);
+    // A small bright blob centred on one of the directions: its power all lands there.
+    scene::LatLong blob = scene::constantLatLong(glm::vec3(0.0f), 256, 128);
+    const glm::vec3 sun = dirs[9];
+    for (int y = 0; y < blob.height; ++y)
+        for (int x = 0; x < blob.width; ++x) {
+            const glm::vec3 d = scene::latLongUvToDir({(x + 0.5f) / blob.width, (y + 0.5f) / blob.height});
+            if (glm::dot(d, sun) > 0.999f) blob.texels[std::size_t(y) * blob.width + x] = glm::vec3(100.0f);
+        }
+    const auto bp = scene::IrradianceIntegrator(blob, 128).directionPowers(dirs);
+    std::size_t nearest = 0;
+    for (std::size_t k = 0; k < dirs.size(); ++k)
+        if (glm::dot(dirs[k], sun) > glm::dot(dirs[nearest], sun)) nearest = k;
+    double sum = 0.0;
+    for (const auto& p : bp) sum += p.x;
+    ASSERT_GT(sum, 0.0);
+    EXPECT_GT(bp[nearest].x, 0.99 * sum);
+}

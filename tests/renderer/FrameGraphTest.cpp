@@ -70,7 +70,9 @@ TEST(FrameGraph, AStageRunsOnlyThePassesItIsComputedFrom) {
     EXPECT_EQ(names(passesFor(stages({Stage::Specular}))),
               (std::set<std::string>{"gbuffer", "shadow_moments", "shadow", "specular"}));
     EXPECT_EQ(names(passesFor(stages({Stage::Reflection}))),
-              (std::set<std::string>{"gbuffer", "reflection"}));
+              (std::set<std::string>{"gbuffer", "sky_visibility", "sky_occlusion", "reflection"}));
+    EXPECT_EQ(names(passesFor(stages({Stage::Diffuse}))),
+              (std::set<std::string>{"gbuffer", "sky_visibility", "sky_occlusion", "diffuse"}));
     // The final image reads every stage's work, directly or not: every pass runs.
     EXPECT_EQ(passesFor(stages({Stage::Final})).count(), kPassCount);
     // post_grade reads diffuse and reflection itself (not only through composite).
@@ -102,6 +104,8 @@ int unitOfSampler(const std::string& name) {
         {"tInput", gpu::kTexInput},
         {"tEmissive", gpu::kTexEmissive},
         {"tIrradiance", gpu::kTexIrradiance},
+        {"tSkyVisibility", gpu::kTexSkyVisibility},
+        {"tSkyOcclusion", gpu::kTexSkyOcclusion},
     };
     auto it = units.find(name);
     return it == units.end() ? -1 : it->second;
@@ -109,7 +113,7 @@ int unitOfSampler(const std::string& name) {
 
 TEST(FrameGraph, EachRowReadsExactlyTheSamplersItsShaderUses) {
     const std::regex sampler(
-        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive|Irradiance)\b)");
+        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive|Irradiance|SkyVisibility|SkyOcclusion)\b)");
     int checked = 0;
     for (const PassInfo& p : kPasses) {
         if (p.shader.empty()) continue;

@@ -334,3 +334,59 @@ TEST(ParallaxFade, IsFullUpToATexelAPixelAndOffWhereSeveralTexelsShareAPixel) {
         last = gpu::parallaxFade(t);
     }
 }
+
+TEST(SkyOcclusionSetup, EachDirectionsMapCoversTheBoundingSphereAlongAnOrthonormalBasis) {
+    scene::Bounds b;
+    b.add({-3, 0, -3});
+    b.add({3, 1.5f, 3});
+    protocol::Quality q;
+    q.skyOcclusionDirections = 24;
+    const std::vector<glm::vec3> powers(24, glm::vec3(1.0f));
+    const gpu::SkyOcclusionUniforms so = render::skyOcclusionUniforms(q, b, powers);
+    EXPECT_EQ(so.params.x, 24.0f);
+    EXPECT_EQ(so.params.w, 1.0f);
+    EXPECT_NEAR(so.params.y, 1.5f * 2.0f * so.centreRadius.w / float(q.skyOcclusionSize), 1e-6f);
+    const glm::vec3 c(so.centreRadius);
+    for (int k = 0; k < 24; ++k) {
+        const glm::vec3 w(so.dir[k]), t(so.tangent[k]), bt(so.bitangent[k]);
+        EXPECT_NEAR(glm::dot(w, t), 0.0f, 1e-5f);
+        EXPECT_NEAR(glm::dot(w, bt), 0.0f, 1e-5f);
+        EXPECT_NEAR(glm::dot(t, bt), 0.0f, 1e-5f);
+        EXPECT_NEAR(glm::length(t), 1.0f, 1e-5f);
+        // The sphere's sky-side pole is depth 0 at the map's centre, the other pole depth 1,
+        // and every corner of the box lands inside the map.
+        const vec3 top = gpu::skyMapCoord(c + w * so.centreRadius.w, so.centreRadius, w, t, bt);
+        const vec3 bottom = gpu::skyMapCoord(c - w * so.centreRadius.w, so.centreRadius, w, t, bt);
+        EXPECT_NEAR(top.z, 0.0f, 1e-5f);
+        EXPECT_NEAR(bottom.z, 1.0f, 1e-5f);
+        EXPECT_NEAR(top.x, 0.5f, 1e-5f);
+        EXPECT_NEAR(top.y, 0.5f, 1e-5f);
+        for (int i = 0; i < 8; ++i) {
+            const glm::vec3 p((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y,
+                              (i & 4) ? b.max.z : b.min.z);
+            const vec3 m = gpu::skyMapCoord(p, so.centreRadius, w, t, bt);
+            for (int a = 0; a < 3; ++a) {
+                EXPECT_GT(m[a], 0.0f);
+                EXPECT_LT(m[a], 1.0f);
+            }
+        }
+    }
+    // Off, or powers that do not match the directions: the pass writes 1 (nothing occluded).
+    q.skyOcclusion = false;
+    EXPECT_EQ(render::skyOcclusionUniforms(q, b, powers).params.w, 0.0f);
+    q.skyOcclusion = true;
+    EXPECT_EQ(render::skyOcclusionUniforms(q, b, {}).params.w, 0.0f);
+}
+
+TEST(SkyOcclusionSetup, TheReflectionLobeNarrowsWithRoughnessWithinItsBounds) {
+    float last = 1e9f;
+    for (float r : {0.0f, 0.05f, 0.1f, 0.2f, 0.4f, 0.7f, 1.0f}) {
+        const float p = gpu::skyLobeExponent(r);
+        EXPECT_GE(p, 1.0f);
+        EXPECT_LE(p, gpu::kMaxSkyLobe);
+        EXPECT_LE(p, last);
+        last = p;
+    }
+    EXPECT_EQ(gpu::skyLobeExponent(0.0f), gpu::kMaxSkyLobe);
+    EXPECT_EQ(gpu::skyLobeExponent(1.0f), 1.0f);
+}

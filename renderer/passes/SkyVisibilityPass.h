@@ -1,0 +1,29 @@
+#pragma once
+// Sky occlusion, part 1 (the sky_visibility row): one orthographic depth map of the scene per
+// sky direction (SkyOcclusionUniforms: the directions, the bounding sphere each map covers,
+// skyMapCoord in ShadingMath.h), layers of a DEPTH16 array read through a shadow sampler.
+// Depends on the scene and the direction set only, so it is drawn once and reused by every
+// camera, light and sky (the sky changes only the powers, which the occlusion pass weighs).
+// Part 2 is sky_occlusion.glsl, which looks every direction up per pixel.
+#include "renderer/SceneGpu.h"
+#include "renderer/gl/Gl.h"
+#include "renderer/shaders/Shared.h"
+
+namespace bodhi::render {
+
+class SkyVisibilityPass {
+public:
+    SkyVisibilityPass();
+    /// Draws `directions` maps of size x size texels; the SkyOcclusionUniforms block must be
+    /// bound (kUboSkyOcclusion).
+    void execute(const SceneGpu& scene, int directions, int size);
+    /// The maps (a 1 x 1 x 1 placeholder until first drawn, so the sampler always has one).
+    const gl::Texture& maps() const { return mMaps; }
+
+private:
+    gl::Program mProgram, mProgramAlpha;
+    gl::Texture mMaps{};
+    gl::Framebuffer mFbo{};
+};
+
+}  // namespace bodhi::render

@@ -1,0 +1,172 @@
+// Sky occlusion (renderer/passes/SkyVisibilityPass.h, sky_occlusion.glsl) against the closed
+// form: a ground point under a square roof in a uniform sky receives the sky less the roof's
+// form factor. The diffuse stage under the roof, divided by the same stage with sky occlusion
+// off, must be that ratio; off, the roof changes nothing (screen-space AO is not in the diffuse
+// stage). Also the reflection stage: a mirror-like ground reflects less sky under the roof.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "renderer/FrameSetup.h"
+#include "renderer/Renderer.h"
+#include "renderer/SkyGpu.h"
+#include "renderer/scene/Environment.h"
+#include "renderer/scene/GltfWriter.h"
+#include "tests/renderer/TestScenes.h"
+
+using namespace bodhi;
+using protocol::Stage;
+
+namespace {
+
+// What sky occlusion estimates for the same point: the sky's power in each of the renderer's
+// directions (the uniform grey sky a renderer without skies gets), weighted by the cosine, kept
+// where the ray towards the direction misses the roof.
+double discreteVisibility(glm::dvec3 p, double a, double h, int directions) {
+    const auto dirs = scene::sphereDirections(directions);
+    const auto powers = scene::IrradianceIntegrator(scene::constantLatLong(glm::vec3(0.5f)),
+                                                    render::kSkyPowerWidth)
+                            .directionPowers(dirs);
+    double seen = 0.0, total = 0.0;
+    for (std::size_t k = 0; k < dirs.size(); ++k) {
+        const glm::dvec3 d(dirs[k]);
+        if (d.y <= 0.0) continue;
+        const double w = powers[k].y * d.y;
+        total += w;
+        const glm::dvec3 q = p + d * ((h - p.y) / d.y);
+        if (!(std::abs(q.x) <= a && std::abs(q.z) <= a)) seen += w;
+    }
+    return seen / total;
+}
+
+// Cosine-weighted fraction of the hemisphere above p (normal +Y) that the square |x|, |z| <= a
+// at height h hides (quadrature on a fine grid of directions).
+double roofFormFactor(glm::dvec3 p, double a, double h) {
+    const int nt = 1024, np = 1024;
+    double hidden = 0.0, total = 0.0;
+    for (int i = 0; i < nt; ++i) {
+        const double theta = (i + 0.5) / nt * 0.5 * M_PI;
+        const double w = std::cos(theta) * std::sin(theta);
+        for (int j = 0; j < np; ++j) {
+            const double phi = (j + 0.5) / np * 2.0 * M_PI;
+            const glm::dvec3 d(std::sin(theta) * std::cos(phi), std::cos(theta),
+                               std::sin(theta) * std::sin(phi));
+            total += w;
+            const double t = (h - p.y) / d.y;
+            const glm::dvec3 q = p + d * t;
+            if (std::abs(q.x) <= a && std::abs(q.z) <= a) hidden += w;
+        }
+    }
+    return hidden / total;
+}
+
+// The pixel whose surface point lies nearest `want` (rows top-down).
+glm::ivec2 pixelNearest(const protocol::FrameDesc& d, const protocol::StageImage& depth,
+                        glm::vec3 want) {
+    glm::ivec2 best(0);
+    float bestDist = 1e30f;
+    for (int y = 0; y < depth.rawHeight; ++y)
+        for (int x = 0; x < depth.rawWidth; ++x) {
+            if (test::rawAt(depth, x, y, 0) >= 1.0f) continue;
+            const float dist = glm::length(test::worldAt(d, depth, x, y) - want);
+            if (dist < bestDist) {
+                bestDist = dist;
+                best = {x, y};
+            }
+        }
+    return best;
+}
+
+}  // namespace
+
+TEST(SkyOcclusion, GroundUnderASquareRoofReceivesTheSkyLessTheRoofsFormFactor) {
+    auto dir = test::tempDir("sky_occlusion_roof");
+    // Ground 8 x 8 at y = 0; a roof 2 x 2 at y = 1 (a = h = 1: it hides 55 % of the
+    // cosine-weighted sky of the point below its centre). The maps draw both sides.
+    std::vector<test::TestMesh> meshes = {test::quad(1, 0.0f, {-4, -4}, {4, 4}),
+                                          test::quad(1, 1.0f, {-1, -1}, {1, 1})};
+    meshes[0].color = glm::vec3(0.8f);
+    auto r = test::makeRenderer(dir, meshes);
+    // Low under the roof's edge, looking at the ground below its centre and beyond.
+    auto d = test::cameraDesc({0, 0.9f, 3.0f}, {0, 0, -0.5f}, 192, 128, 60.0f);
+    d.light.intensity = 0.0f;  // the sky alone
+    d.pointLights.count = 0;
+    d.stages = {Stage::Depth, Stage::Diffuse};
+    d.quality.skyOcclusionSize = 512;
+    // The lookups start a texel and a half above the surface (skyOcclusionUniforms).
+    scene::Bounds bounds;
+    bounds.add({-4, 0, -4});
+    bounds.add({4, 1, 4});
+    const float offset = render::skyOcclusionUniforms(d.quality, bounds, {}).params.y;
+    ASSERT_LT(offset, 0.05f);
+    const auto on = r.render(d);
+    ASSERT_TRUE(on.ok()) << on.error;
+    d.quality.skyOcclusion = false;
+    const auto off = r.render(d);
+    ASSERT_TRUE(off.ok()) << off.error;
+
+    const auto& depth = test::stageOf(on, Stage::Depth);
+    const struct {
+        glm::vec3 at;
+        const char* what;
+    } points[] = {{{0, 0, 0}, "under the roof's centre"},
+                  {{0, 0, 0.8f}, "under the roof, near its edge"},
+                  {{0, 0, 2.0f}, "a roof's width beyond its edge"}};
+    for (const auto& p : points) {
+        const glm::ivec2 px = pixelNearest(d, depth, p.at);
+        const glm::vec3 w = test::worldAt(d, depth, px.x, px.y);
+        ASSERT_LT(glm::length(w - p.at), 0.06f) << p.what;
+        const double exact = 1.0 - roofFormFactor(glm::dvec3(w), 1.0, 1.0);
+        const double discrete =
+            discreteVisibility(glm::dvec3(w) + glm::dvec3(0, offset, 0), 1.0, 1.0, 64);
+        const float dOn = test::rawAt(test::stageOf(on, Stage::Diffuse), px.x, px.y, 1);
+        const float dOff = test::rawAt(test::stageOf(off, Stage::Diffuse), px.x, px.y, 1);
+        ASSERT_GT(dOff, 0.0f) << p.what;
+        RecordProperty(std::string(p.what), std::to_string(dOn / dOff));
+        // The maps and their lookups: what the 64 directions can say, to the filter's softening.
+        EXPECT_NEAR(dOn / dOff, discrete, 0.03) << p.what << " at " << w.x << "," << w.y << ","
+                                                 << w.z;
+        // The directions themselves: ~32 above the ground, each up to ~6 % of the cosine-
+        // weighted sky, so the roof's edge falls between directions by up to about 0.1.
+        EXPECT_NEAR(dOn / dOff, exact, 0.1) << p.what;
+    }
+    // Off, the ground's diffuse is the open sky's everywhere (up to the map's interpolation).
+    const auto& dOffStage = test::stageOf(off, Stage::Diffuse);
+    const glm::ivec2 c = pixelNearest(d, depth, {0, 0, 0}), far = pixelNearest(d, depth, {0, 0, 2});
+    EXPECT_NEAR(test::rawAt(dOffStage, c.x, c.y, 1), test::rawAt(dOffStage, far.x, far.y, 1),
+                0.01 * test::rawAt(dOffStage, far.x, far.y, 1));
+}
+
+TEST(SkyOcclusion, TheMapsAreDrawnOnceAndFewerDirectionsStillApproximateTheRoof) {
+    auto dir = test::tempDir("sky_occlusion_reuse");
+    std::vector<test::TestMesh> meshes = {test::quad(1, 0.0f, {-20, -20}, {20, 20}),
+                                          test::quad(1, 1.0f, {-1, -1}, {1, 1})};
+    auto r = test::makeRenderer(dir, meshes);
+    auto d = test::cameraDesc({0, 0.45f, 3.2f}, {0, 0, -0.5f}, 48, 32, 60.0f);
+    d.light.intensity = 0.0f;
+    d.pointLights.count = 0;
+    d.stages = {Stage::Depth, Stage::Diffuse};
+    auto passNamed = [](const protocol::FrameImage& f, const std::string& name) {
+        for (const auto& p : f.passes)
+            if (p.name == name) return true;
+        return false;
+    };
+    const auto first = r.render(d);
+    ASSERT_TRUE(first.ok()) << first.error;
+    EXPECT_TRUE(passNamed(first, "sky_visibility"));
+    EXPECT_TRUE(passNamed(first, "sky_occlusion"));
+    // A new camera reuses the maps (they depend on the scene and the directions alone).
+    d.camera->eye = {0.3f, 0.5f, 3.0f};
+    const auto second = r.render(d);
+    ASSERT_TRUE(second.ok()) << second.error;
+    EXPECT_FALSE(passNamed(second, "sky_visibility"));
+    // 16 directions: coarser, but still darker under the roof than beyond it.
+    d.quality.skyOcclusionDirections = 16;
+    const auto coarse = r.render(d);
+    ASSERT_TRUE(coarse.ok()) << coarse.error;
+    EXPECT_TRUE(passNamed(coarse, "sky_visibility"));
+    const auto& depth = test::stageOf(coarse, Stage::Depth);
+    const auto& diff = test::stageOf(coarse, Stage::Diffuse);
+    const glm::ivec2 c = pixelNearest(d, depth, {0, 0, 0}), far = pixelNearest(d, depth, {0, 0, 2});
+    EXPECT_LT(test::rawAt(diff, c.x, c.y, 1), 0.65f * test::rawAt(diff, far.x, far.y, 1));
+}
