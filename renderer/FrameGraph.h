@@ -14,8 +14,9 @@
 
 namespace bodhi::render {
 
-/// What passes read and write: the ten stages' buffers, the targets between them, and the three
-/// inputs no pass writes (the sky cube, the sky's irradiance map and the SSAO rotation noise).
+/// What passes read and write: the ten stages' buffers, the targets between them, and the four
+/// inputs no pass writes (the sky cube, the sky's irradiance map, the SSAO rotation noise and
+/// the lat-long sky the background is drawn from).
 /// SkyVisibility (depth maps from the sky's directions) and SkyOcclusion (per pixel, the share
 /// of the sky's light that reaches it) are sky occlusion's, between the G-buffer and the stages
 /// that light with the sky.
@@ -40,8 +41,9 @@ enum class Resource : std::uint8_t {
     Noise,
     SkyVisibility,
     SkyOcclusion,
+    SkyBackground,  ///< the lat-long sky (an input: the background behind geometry)
 };
-inline constexpr std::size_t kResourceCount = 20;
+inline constexpr std::size_t kResourceCount = 21;
 
 /// A set of resources (bit i: Resource i).
 class Resources {
@@ -106,6 +108,8 @@ constexpr int textureUnit(Resource r) {
             return gpu::kTexSkyVisibility;
         case Resource::SkyOcclusion:
             return gpu::kTexSkyOcclusion;
+        case Resource::SkyBackground:
+            return gpu::kTexSkyBackground;
     }
     return -1;
 }
@@ -206,7 +210,8 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
      "composite",
      "composite.glsl",
      {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Emissive, Resource::Shadow,
-      Resource::Diffuse, Resource::Specular, Resource::Reflection, Resource::LightTiles},
+      Resource::Diffuse, Resource::Specular, Resource::Reflection, Resource::LightTiles,
+      Resource::SkyBackground},
      {Resource::Composite}},
     {PassId::SsaoRaw,
      "ssao_raw",

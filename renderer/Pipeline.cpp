@@ -75,6 +75,8 @@ const gl::Texture& Pipeline::texture(Resource r, const FrameContext& f) const {
             return mSkyMaps.maps();
         case Resource::SkyOcclusion:
             return mSkyOcclusion.output();
+        case Resource::SkyBackground:
+            return f.skyBackground;
         case Resource::LightTiles:
             break;  // storage buffers, bound by bindReads
     }

@@ -25,6 +25,7 @@ struct FrameContext {
     const SceneGpu& scene;
     const gl::Texture& skyCube;
     const gl::Texture& irradianceMap;
+    const gl::Texture& skyBackground;  ///< the lat-long sky (SkyGpu::background)
     const gpu::SkyOcclusionUniforms& skyOcclusion;  ///< skyOcclusionUniforms(), FrameSetup.h
     int width = 0, height = 0, shadowMapSize = 0;
     int skyOcclusionSize = 0;  ///< quality.sky_occlusion_size

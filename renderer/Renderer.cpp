@@ -384,7 +384,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
             desc.quality, sc.bounds(),
             desc.quality.skyOcclusion ? sk.directionPowers(desc.quality.skyOcclusionDirections)
                                       : std::vector<glm::vec3>{});
-        pipeline->execute({setup, sc, sk.cube, sk.irradiance, skyOcclusion, desc.width,
+        pipeline->execute({setup, sc, sk.cube, sk.irradiance, sk.background, skyOcclusion, desc.width,
                            desc.height, smSize, desc.quality.skyOcclusionSize, compute,
                            useComputeRaster(desc.quality.raster), wanted, timer});
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;

@@ -11,6 +11,10 @@ SkyGpu uploadSky(const scene::LatLong& env, int cubeSize) {
     sky.irradiance = gl::Texture::create2D(GL_RGBA32F, map.width, map.height);
     sky.irradiance.setFilter(GL_LINEAR, GL_LINEAR);
     sky.irradiance.upload(map.texels.data(), GL_RGB, GL_FLOAT);
+    sky.background = gl::Texture::create2D(GL_RGBA16F, env.width, env.height);
+    sky.background.setFilter(GL_LINEAR, GL_LINEAR);
+    sky.background.setWrap(GL_REPEAT, GL_CLAMP_TO_EDGE);
+    sky.background.upload(env.texels.data(), GL_RGB, GL_FLOAT);
     auto faces = scene::latLongToCube(env, cubeSize);
     int levels = 1 + static_cast<int>(std::log2(cubeSize));
     sky.cube = gl::Texture::createCube(GL_RGBA16F, cubeSize, levels);

@@ -1,5 +1,6 @@
 #pragma once
-// The environment on the GPU: an RGBA16F cube map with mips (roughness picks the level), the
+// The environment on the GPU: the lat-long sky itself (the background), an RGBA16F cube map
+// with mips (roughness picks the reflection's level), the
 // irradiance map the diffuse stage samples (scene::IrradianceMap, RGBA32F, bilinear) and the SH9
 // coefficients the point lights' sky tint uses, all made once per environment; and, for sky
 // occlusion, the sky's power split among a set of directions (made once per set size).
@@ -16,6 +17,8 @@ namespace bodhi::render {
 struct SkyGpu {
     gl::Texture cube{};
     gl::Texture irradiance{};
+    /// The lat-long sky at its own size, RGBA16F, u repeating and v clamped: the background.
+    gl::Texture background{};
     std::array<glm::vec3, 9> sh{};
     /// The power of the sky nearest each of scene::sphereDirections(n) (radiance x solid angle).
     const std::vector<glm::vec3>& directionPowers(int n);

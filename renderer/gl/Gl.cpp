@@ -73,6 +73,11 @@ void Texture::setWrap(GLenum wrap) {
     glTextureParameteri(mId, GL_TEXTURE_WRAP_R, static_cast<GLint>(wrap));
 }
 
+void Texture::setWrap(GLenum s, GLenum t) {
+    glTextureParameteri(mId, GL_TEXTURE_WRAP_S, static_cast<GLint>(s));
+    glTextureParameteri(mId, GL_TEXTURE_WRAP_T, static_cast<GLint>(t));
+}
+
 void Texture::upload(const void* pixels, GLenum format, GLenum type, int level) {
     const int w = std::max(1, mWidth >> level), h = std::max(1, mHeight >> level);
     glTextureSubImage2D(mId, level, 0, 0, w, h, format, type, pixels);

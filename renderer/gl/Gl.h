@@ -96,6 +96,8 @@ public:
     GLenum format() const { return mFormat; }
     void setFilter(GLenum minFilter, GLenum magFilter);
     void setWrap(GLenum wrap);
+    /// Different wraps across (s) and down (t), e.g. a lat-long map: repeat, clamp.
+    void setWrap(GLenum s, GLenum t);
     /// Replaces a whole level of a 2D texture from tightly packed `format`/`type` pixels.
     void upload(const void* pixels, GLenum format, GLenum type, int level = 0);
     /// Replaces level 0 of one face (0..5: +x -x +y -y +z -z) of a cube texture.

@@ -1,5 +1,5 @@
 // Stage 8, composite. Reads: depth, normals, albedo, emissive (when the scene has it), shadow,
-// diffuse, specular, reflection, the culled point lights. Writes: the lit HDR frame (linear,
+// diffuse, specular, reflection, the culled point lights, the lat-long sky (the background). Writes: the lit HDR frame (linear,
 // before exposure), sky where no geometry. Emitted radiance is added here, lit by nothing.
 layout(std430, binding = kSsboLights) readonly buffer Lights { PointLight lights[]; };
 layout(std430, binding = kSsboTiles) readonly buffer Tiles { uint tiles[]; };
@@ -9,7 +9,7 @@ vec4 shade(ivec2 px) {
     vec3 world = worldFromDepth(px, depth);
     if (isSky(depth)) {
         vec3 dir = normalize(world - u.eyePos.xyz);
-        return vec4(scrub(skyRadiance(dir, 0.0)), 1.0);
+        return vec4(scrub(skyBackground(tSkyBackground, dir)), 1.0);
     }
     vec4 nr = texelFetch(tNormals, px, 0);
     vec3 albedo, f0;

@@ -43,10 +43,7 @@ float texelSolidAngle(const LatLong& e, int y) {
 }  // namespace
 
 glm::vec2 dirToLatLongUv(glm::vec3 d) {
-    d = glm::normalize(d);
-    float u = std::atan2(d.x, -d.z) / (2.0f * kPi) + 0.5f;
-    float v = std::acos(std::clamp(d.y, -1.0f, 1.0f)) / kPi;
-    return {u, v};
+    return gpu::latLongUv(glm::normalize(d));
 }
 
 glm::vec3 latLongUvToDir(glm::vec2 uv) {

@@ -65,6 +65,14 @@ BODHI_FN vec2 irradianceMapUv(vec3 n) {
     return vec2((u * cols + 0.5f) / (cols + 1.0f), (v * (rows - 1.0f) + 0.5f) / rows);
 }
 
+// The lat-long sky's texture coordinates of unit direction d: u = atan2(d.x, -d.z) / 2pi + 0.5,
+// v = acos(d.y) / pi (row 0 up). scene::dirToLatLongUv is this function; the background is read
+// with it (u repeating, v clamped), as the path tracer reads the sky for a ray that leaves.
+BODHI_FN vec2 latLongUv(vec3 d) {
+    float u = abs(d.x) + abs(d.z) > 0.0f ? atan(d.x, -d.z) / (2.0f * kPi) + 0.5f : 0.5f;
+    return vec2(u, acos(clamp(d.y, -1.0f, 1.0f)) / kPi);
+}
+
 // VSM: Chebyshev's one-sided upper bound on P(depth >= t) from the moments (mean, mean^2),
 // with the min-variance clamp against acne and linstep light-bleeding reduction.
 BODHI_FN float linstep(float lo, float hi, float v) { return clamp((v - lo) / max(hi - lo, 1e-6f), 0.0f, 1.0f); }

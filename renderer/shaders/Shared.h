@@ -46,6 +46,7 @@ BODHI_CONST(int, kTexIrradiance, 20)  // the sky's irradiance map (the diffuse s
 // direction (a 2D array, depth comparison on) and the per-pixel occlusion of the sky's light.
 BODHI_CONST(int, kTexSkyVisibility, 21)
 BODHI_CONST(int, kTexSkyOcclusion, 22)
+BODHI_CONST(int, kTexSkyBackground, 23)  // the lat-long sky itself (what is seen behind geometry)
 
 // The sky's irradiance map (scene::IrradianceMap): E(n) at a latitude-longitude grid of normals,
 // kIrradianceMapColumns longitudes (the texture repeats the first as an extra last column, so

@@ -76,6 +76,7 @@ layout(binding = kTexEmissive) uniform sampler2D tEmissive;
 layout(binding = kTexIrradiance) uniform sampler2D tIrradiance;
 layout(binding = kTexSkyVisibility) uniform sampler2DArrayShadow tSkyVisibility;
 layout(binding = kTexSkyOcclusion) uniform sampler2D tSkyOcclusion;
+layout(binding = kTexSkyBackground) uniform sampler2D tSkyBackground;
 
 // The G-buffer's albedo target as shading wants it: diffuse albedo and F0 (decodeSpecular()).
 // The sampler is an argument so each pass names what it reads (tests/renderer/FrameGraphTest).
@@ -91,5 +92,11 @@ vec4 gbufferEmissive(sampler2D emissive, ivec2 px) {
 
 // Sky irradiance E(n) from the irradiance map (lod 0: the one level, and no derivatives needed).
 vec3 skyIrradiance(sampler2D map, vec3 n) { return textureLod(map, irradianceMapUv(n), 0.0).rgb; }
+
+// The sky seen behind geometry, from the lat-long map at its own resolution (one bilinear fetch,
+// as the path tracer reads it: a cube resampled from it would filter it twice).
+vec3 skyBackground(sampler2D latLong, vec3 dir) {
+    return textureLod(latLong, latLongUv(normalize(dir)), 0.0).rgb * u.skyIntensity;
+}
 
 vec3 skyRadiance(vec3 dir, float lod) { return textureLod(tSky, dir, lod).rgb * u.skyIntensity; }

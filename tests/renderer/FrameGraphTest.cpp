@@ -29,8 +29,8 @@ std::set<std::string> names(PassSet run) {
 }
 
 TEST(FrameGraph, RowsAreInTheirIdOrderAndEveryReadIsWrittenAboveOrIsAnInput) {
-    Resources written{Resource::Sky, Resource::Irradiance,
-                      Resource::Noise};  // the three inputs no pass writes
+    Resources written{Resource::Sky, Resource::Irradiance, Resource::Noise,
+                      Resource::SkyBackground};  // the four inputs no pass writes
     for (std::size_t i = 0; i < kPassCount; ++i) {
         const PassInfo& p = kPasses[i];
         EXPECT_EQ(static_cast<std::size_t>(p.id), i) << p.name;
@@ -106,6 +106,7 @@ int unitOfSampler(const std::string& name) {
         {"tIrradiance", gpu::kTexIrradiance},
         {"tSkyVisibility", gpu::kTexSkyVisibility},
         {"tSkyOcclusion", gpu::kTexSkyOcclusion},
+        {"tSkyBackground", gpu::kTexSkyBackground},
     };
     auto it = units.find(name);
     return it == units.end() ? -1 : it->second;
@@ -113,7 +114,7 @@ int unitOfSampler(const std::string& name) {
 
 TEST(FrameGraph, EachRowReadsExactlyTheSamplersItsShaderUses) {
     const std::regex sampler(
-        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive|Irradiance|SkyVisibility|SkyOcclusion)\b)");
+        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive|Irradiance|SkyVisibility|SkyOcclusion|SkyBackground)\b)");
     int checked = 0;
     for (const PassInfo& p : kPasses) {
         if (p.shader.empty()) continue;
