@@ -107,6 +107,11 @@ struct Quality {
     bool skyOcclusion = true;
     int skyOcclusionDirections = 64;
     int skyOcclusionSize = 512;
+    /// Samples a pixel along each axis: the frame is rendered at supersample x its size and
+    /// box-filtered down in the final pass (supersample² the cost). 1 by default: the frame-cost
+    /// budget; 2 is what the accuracy bound against the path-traced truth wants
+    /// (docs/accuracy.md, "Supersampling").
+    int supersample = 1;
 };
 
 struct FrameDesc {

@@ -344,6 +344,11 @@ void validate(const FrameDesc& d) {
         if (k.kind() == QualityKnob::Kind::Int || k.kind() == QualityKnob::Kind::Float)
             check(path, v, k.range, k.kind() == QualityKnob::Kind::Int);
     }
+    // Supersampling renders at supersample x the size: that size must be one a frame may have.
+    if (d.quality.supersample > 1 && (std::int64_t(d.width) * d.quality.supersample > kMaxImageSide ||
+                                      std::int64_t(d.height) * d.quality.supersample > kMaxImageSide))
+        fail("quality.supersample",
+             "width and height times supersample must be at most " + std::to_string(kMaxImageSide));
     if (static_cast<int>(d.format) > static_cast<int>(ImageFormat::Exr))
         fail("format", "must be one of jpeg, png, exr");
     check(field::kJpegQuality, d.jpegQuality);

@@ -37,6 +37,8 @@ std::string describe(const Range& r);
 inline constexpr double kMaxCoordinate = 1e6;
 /// Sky occlusion's most directions (the renderer's uniform block holds this many; it checks).
 inline constexpr int kMaxSkyOcclusionDirections = 64;
+/// quality.supersample's largest factor.
+inline constexpr int kMaxSupersample = 4;
 
 /// A FrameDesc field outside `quality`: its JSON path, its range, whether it is an integer.
 struct FieldRange {
@@ -174,7 +176,7 @@ inline constexpr std::array<double, 2> kSweepShadowFilter{0, 1};
 inline constexpr std::array<double, 5> kSweepEvsmExponent{5, 10, 20, 30, 40};
 }  // namespace detail
 
-inline constexpr std::array<QualityKnob, 22> kQualityKnobs{{
+inline constexpr std::array<QualityKnob, 23> kQualityKnobs{{
     {"shadow_map_size",
      "--shadow-map-size",
      "N",
@@ -344,6 +346,15 @@ inline constexpr std::array<QualityKnob, 22> kQualityKnobs{{
      {32, 2048},
      {},
      "side of each sky-occlusion depth map in texels (over the scene's bounding sphere)"},
+    {"supersample",
+     "--supersample",
+     "N",
+     &Quality::supersample,
+     {1, kMaxSupersample},
+     {},
+     "samples a pixel along each axis: rendered at N x the size, box-filtered down in the final "
+     "pass (N² the cost; every stage is returned at the asked size; width and height x N at "
+     "most the largest image side)"},
 }};
 
 /// The knob named `wire`, at compile time (static_asserts on a knob's range).

@@ -464,6 +464,7 @@ components:
         sky_occlusion: {type: boolean, default: true, description: 'the sky''s light (diffuse and reflected) shadowed by the scene itself, through a depth map seen from each of sky_occlusion_directions directions'}
         sky_occlusion_directions: {type: integer, minimum: 4, maximum: 64, default: 64, description: 'directions the sky''s light is split into for sky occlusion (one depth map each)'}
         sky_occlusion_size: {type: integer, minimum: 32, maximum: 2048, default: 512, description: 'side of each sky-occlusion depth map in texels (over the scene''s bounding sphere)'}
+        supersample: {type: integer, minimum: 1, maximum: 4, default: 1, description: 'samples a pixel along each axis: rendered at N x the size, box-filtered down in the final pass (N² the cost; every stage is returned at the asked size; width and height x N at most the largest image side)'}
         # generated:quality end
     Session:
       type: object

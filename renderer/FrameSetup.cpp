@@ -233,13 +233,16 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
         up = std::abs(glm::normalize(target - eye).y) < 0.99f ? glm::vec3(0, 1, 0)
                                                               : glm::vec3(0, 0, 1);
     float aspect = float(desc.width) / float(desc.height);
+    // Supersampled frames are rendered at ss x the size (the final pass filters them down).
+    const int ss = std::clamp(desc.quality.supersample, 1, protocol::kMaxSupersample);
+    const int rw = desc.width * ss, rh = desc.height * ss;
     u.view = glm::lookAt(eye, target, up);
     u.proj = glm::perspective(glm::radians(cam.fovDeg), aspect, cam.nearPlane, cam.farPlane);
     u.viewProj = u.proj * u.view;
     u.invViewProj = glm::inverse(u.viewProj);
     u.invProj = glm::inverse(u.proj);
     u.eyePos = glm::vec4(eye, 1);
-    fs.cameraLod = {eye, 0.5f * float(desc.height) / std::tan(glm::radians(cam.fovDeg) * 0.5f),
+    fs.cameraLod = {eye, 0.5f * float(rh) / std::tan(glm::radians(cam.fovDeg) * 0.5f),
                     false};
 
     // The sun: an orthographic projection fitted to the scene's bounding sphere.
@@ -266,7 +269,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.sunRadiance = glm::vec4(v3(desc.light.color) * desc.light.intensity, 0);
     for (int i = 0; i < 9; ++i) u.sh[i] = glm::vec4(sh[i], 0);
 
-    u.viewport = {float(desc.width), float(desc.height), 1.0f / desc.width, 1.0f / desc.height};
+    u.viewport = {float(rw), float(rh), 1.0f / float(rw), 1.0f / float(rh)};
+    u.supersample = float(ss);
     u.nearPlane = cam.nearPlane;
     u.farPlane = cam.farPlane;
     u.exposure = desc.exposure;

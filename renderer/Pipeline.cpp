@@ -98,9 +98,13 @@ void Pipeline::resize(const FrameContext& f) {
     mGBuffer.resize(f.width, f.height);
     mMoments.resize(f.shadowMapSize, fourMoments(f.setup.uniforms));
     mLightCull.resize(f.width, f.height);
-    for (ScreenPass* p : {&mShadow, &mSkyOcclusion, &mDiffuse, &mSpecular, &mReflection, &mComposite, &mSsaoRaw,
-                          &mSsao, &mGrade, &mFinal, &mView})
+    for (ScreenPass* p : {&mShadow, &mSkyOcclusion, &mDiffuse, &mSpecular, &mReflection,
+                          &mComposite, &mSsaoRaw, &mSsao, &mGrade})
         p->resize(f.width, f.height);
+    // The output-size passes: each of their pixels filters supersample² rendered ones.
+    const int ss = std::max(int(f.setup.uniforms.supersample), 1);
+    mFinal.resize(f.width / ss, f.height / ss);
+    mView.resize(f.width / ss, f.height / ss);
 }
 
 Pipeline::MomentsKey Pipeline::momentsKey(const FrameContext& f,

@@ -27,6 +27,8 @@ struct FrameContext {
     const gl::Texture& irradianceMap;
     const gl::Texture& skyBackground;  ///< the lat-long sky (SkyGpu::background)
     const gpu::SkyOcclusionUniforms& skyOcclusion;  ///< skyOcclusionUniforms(), FrameSetup.h
+    /// The size the frame renders at: the asked size x quality.supersample (the final and view
+    /// passes write the asked size).
     int width = 0, height = 0, shadowMapSize = 0;
     int skyOcclusionSize = 0;  ///< quality.sky_occlusion_size
     bool computePasses = true;   ///< screen passes as compute (else fragment) shaders

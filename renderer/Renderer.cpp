@@ -281,7 +281,8 @@ void Renderer::Impl::readRaw(Stage s, const FrameSetup& setup, protocol::StageIm
         img.rawHeight = raw.height();
         return;
     }
-    readRawStage(pipeline->stageBuffer(s), s, setup.camera.nearPlane, setup.camera.farPlane, img);
+    readRawStage(pipeline->stageBuffer(s), s, setup.camera.nearPlane, setup.camera.farPlane, img,
+                 int(setup.uniforms.supersample));
 }
 
 void Renderer::Impl::complete(Slot& slot) {
@@ -384,8 +385,10 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
             desc.quality, sc.bounds(),
             desc.quality.skyOcclusion ? sk.directionPowers(desc.quality.skyOcclusionDirections)
                                       : std::vector<glm::vec3>{});
-        pipeline->execute({setup, sc, sk.cube, sk.irradiance, sk.background, skyOcclusion, desc.width,
-                           desc.height, smSize, desc.quality.skyOcclusionSize, compute,
+        // Supersampled: rendered at the viewport's size (ss x the frame's), filtered down by
+        // the final and view passes, which write the frame's size.
+        pipeline->execute({setup, sc, sk.cube, sk.irradiance, sk.background, skyOcclusion,
+                           int(setup.uniforms.viewport.x), int(setup.uniforms.viewport.y), smSize, desc.quality.skyOcclusionSize, compute,
                            useComputeRaster(desc.quality.raster), wanted, timer});
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&

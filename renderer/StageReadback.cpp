@@ -19,8 +19,30 @@ void flipRows(std::vector<float>& buf, int w, int h) {
 
 }  // namespace
 
+// A k x k box filter (or the sample at the block's centre) of a top-down RGBA float image.
+std::vector<float> downsample(const std::vector<float>& in, int w, int k, int ow, int oh,
+                              bool nearest) {
+    std::vector<float> out(std::size_t(ow) * oh * 4, 0.0f);
+    for (int y = 0; y < oh; ++y)
+        for (int x = 0; x < ow; ++x) {
+            float* o = &out[(std::size_t(y) * ow + x) * 4];
+            if (nearest) {
+                const float* s = &in[(std::size_t(y * k + k / 2) * w + x * k + k / 2) * 4];
+                std::copy(s, s + 4, o);
+                continue;
+            }
+            for (int j = 0; j < k; ++j)
+                for (int i = 0; i < k; ++i) {
+                    const float* s = &in[(std::size_t(y * k + j) * w + x * k + i) * 4];
+                    for (int c = 0; c < 4; ++c) o[c] += s[c];
+                }
+            for (int c = 0; c < 4; ++c) o[c] /= float(k * k);
+        }
+    return out;
+}
+
 void readRawStage(const gl::Texture& raw, protocol::Stage stage, float n, float f,
-                  protocol::StageImage& img) {
+                  protocol::StageImage& img, int supersample) {
     const int w = raw.width(), h = raw.height();
     std::vector<float> buf(std::size_t(w) * h * 4, 0.0f);
     if (stage == protocol::Stage::Depth) {
@@ -37,6 +59,14 @@ void readRawStage(const gl::Texture& raw, protocol::Stage stage, float n, float 
         gl::readTexture(raw, GL_RGBA, GL_FLOAT, buf.data(), buf.size() * sizeof(float));
     }
     flipRows(buf, w, h);  // GL rows are bottom-up
+    const int k = supersample;
+    if (k > 1 && w == img.width * k && h == img.height * k) {
+        const bool nearest = stage == protocol::Stage::Depth || stage == protocol::Stage::Normals;
+        img.rgba32f = downsample(buf, w, k, img.width, img.height, nearest);
+        img.rawWidth = img.width;
+        img.rawHeight = img.height;
+        return;
+    }
     img.rgba32f = std::move(buf);
     img.rawWidth = w;
     img.rawHeight = h;

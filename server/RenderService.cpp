@@ -164,6 +164,13 @@ void RenderService::checkLimits(const FrameDesc& d) const {
     if (d.height > maxSide)
         throw ApiError(413, "too_large",
                        "height over this server's limit of " + std::to_string(maxSide), "height");
+    // A supersampled frame is rendered at that multiple of its size: the limit holds for it.
+    const int ss = std::max(d.quality.supersample, 1);
+    if (ss > 1 && (std::int64_t(d.width) * ss > maxSide || std::int64_t(d.height) * ss > maxSide))
+        throw ApiError(413, "too_large",
+                       "width and height x quality.supersample (the size it renders at) over this "
+                       "server's limit of " + std::to_string(maxSide),
+                       "quality.supersample");
     // Every stage is a full-size readback: bound the pixels one frame may pull off the GPU.
     const double pixels = double(d.width) * d.height * double(d.stages.size());
     if (pixels > double(maxSide) * maxSide * 2.0)

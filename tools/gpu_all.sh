@@ -11,6 +11,12 @@ timeout "${BODHI_BENCH_TIMEOUT:-240}" dist/run.sh bench --frames "${BODHI_BENCH_
 # The GPU JPEG encoder against TurboJPEG on the 1080p frame (tools/gpu_deliver.sh does more).
 timeout 60 dist/run.sh render --size 1920x1080 --repeat 30 --encoder gpu 2>&1 | grep -v '^\[gl\]' \
     | tee "$OUT/encoders.txt" | tail -6
+# What sky occlusion and supersampling cost per pass at 1080p (the first frame draws the maps).
+for extra in "--no-sky-occlusion" "" "--supersample 2"; do
+    echo "== render 1080p $extra"
+    timeout 40 dist/run.sh render --size 1920x1080 --repeat 10 $extra -o "$OUT/ss.png" 2>&1 \
+        | grep -v '^\[gl\]' | tail -24
+done | tee "$OUT/sky_ss.txt"
 BODHI_LT_STEPS=${BODHI_LT_STEPS:-"1 4 8 16 24 32 48"} BODHI_LT_DURATION=${BODHI_LT_DURATION:-6} \
     bash tools/loadtest_gpu.sh "$OUT/loadtest" 2>&1 | grep -v '^\[gl\]' | tail -40
 # The accuracy sweep with GPU timer costs (the reference is traced on the CPUs there).

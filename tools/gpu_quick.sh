@@ -14,6 +14,8 @@ R=dist/run.sh
 step() { echo "== $*"; timeout "$1" "${@:2}" 2>&1 | grep -v '^\[gl\]'; }
 step 40 "$R" render --size 1920x1080 --repeat 20 -o "$OUT/final_1080p.png"
 step 40 "$R" render --size 1920x1080 --repeat 20 --raster hardware -o "$OUT/final_1080p_hardware.png"
+step 40 "$R" render --size 1920x1080 --repeat 10 --no-sky-occlusion -o "$OUT/nosky_1080p.png"
+step 40 "$R" render --size 1920x1080 --repeat 10 --supersample 2 -o "$OUT/ss2_1080p.png"
 if [ -n "${BODHI_GPU_MIN:-}" ]; then
     step 90 "$R" bench --frames 10 --sizes 1920x1080 --out "$OUT"
     step 30 "$R" render --size 1920x1080 --repeat 20 --encoder gpu

@@ -1,4 +1,7 @@
-// Post 2 of 2, final. Reads: the graded frame (tInput), depth. Writes: sRGB RGBA8, rows top-down.
+// Post 2 of 2, final. Reads: the graded frame (tInput), depth. Writes: sRGB RGBA8, rows top-down,
+// at the asked size: with quality.supersample = k, each pixel is the mean of the k x k rendered
+// pixels under it, each through the edge blur and clamp below (a box filter of the display-
+// linear colour, before the sRGB curve).
 // A Sobel operator on linear depth finds silhouettes; there the colour is blended with its 3x3
 // neighbourhood (the original demo's cheap anti-aliasing).
 //
@@ -44,7 +47,7 @@ float edgeWeight(int k) {
     return clamp(sqrt(gx * gx + gy * gy) / max(gZ[k], 1e-3) * 4.0, 0.0, 1.0);
 }
 
-vec4 shade(ivec2 px) {
+vec3 edgeShade(ivec2 px) {
     ivec2 size = ivec2(u.viewport.xy);
     vec3 c = texelFetch(tInput, px, 0).rgb;
     if (u.edgeBlur > 0.5) {
@@ -79,6 +82,15 @@ vec4 shade(ivec2 px) {
             c = clampToNeighbours(blurred[4], 12, true);
         }
     }
+    return c;
+}
+
+vec4 shade(ivec2 px) {
+    int k = int(u.supersample + 0.5);
+    vec3 c = vec3(0.0);
+    for (int j = 0; j < k; ++j)
+        for (int i = 0; i < k; ++i) c += edgeShade(px * k + ivec2(i, j));
+    c /= float(k * k);
     return vec4(linearToSrgb(c.r), linearToSrgb(c.g), linearToSrgb(c.b), 1.0);
 }
 BODHI_PASS_MAIN(shade)

@@ -1,7 +1,8 @@
 // Display view of any stage for the 8-bit encoders. Reads: the stage buffer (tInput) or depth.
-// Writes: sRGB RGBA8, rows top-down. The mapping per stage is documented in docs/stages.md.
+// Writes: sRGB RGBA8, rows top-down, at the asked size (with quality.supersample = k, the mean of
+// the k x k rendered pixels' views). The mapping per stage is documented in docs/stages.md.
 uniform int uMode;
-vec4 shade(ivec2 px) {
+vec4 viewAt(ivec2 px) {
     vec3 c;
     if (uMode == kViewLinearDepth) {
         float d = texelFetch(tDepth, px, 0).r;
@@ -26,5 +27,12 @@ vec4 shade(ivec2 px) {
     if (uMode == kViewScalar) c = vec3(s.r);
     else c = acesFilm(max(s.rgb, vec3(0.0)) * u.exposure);
     return vec4(linearToSrgb(c.r), linearToSrgb(c.g), linearToSrgb(c.b), 1.0);
+}
+vec4 shade(ivec2 px) {
+    int k = int(u.supersample + 0.5);
+    vec4 sum = vec4(0.0);
+    for (int j = 0; j < k; ++j)
+        for (int i = 0; i < k; ++i) sum += viewAt(px * k + ivec2(i, j));
+    return sum / float(k * k);
 }
 BODHI_PASS_MAIN(shade)

@@ -171,8 +171,9 @@ struct FrameUniforms {
     float ssaoBlurTaps, ssaoStrength;
     float edgeBlur, parallaxOn, parallaxScale, ssaoMethod;  // 0/1, 0/1, scale, 0 crytek 1 gtao
     int pointLightCount, tilesX, tilesY, maxLightsPerTile;
-    // Shadow filter (ShadingMath.h): 0 VSM, 1 EVSM; EVSM's warp exponent; unused.
-    float shadowFilter, evsmExponent, shadowPad0, shadowPad1;
+    // Shadow filter (ShadingMath.h): 0 VSM, 1 EVSM; EVSM's warp exponent; quality.supersample
+    // (viewport = the output size x it: the final and view passes write the output size); unused.
+    float shadowFilter, evsmExponent, supersample, shadowPad1;
     vec4 material;        // x: the scene has emissive or occlusion (the G-buffer's third target)
     vec4 poisson[32];     // xy: Poisson disk taps in the unit disk
     vec4 ssaoKernel[64];  // xyz: hemisphere samples (z up), |s| <= 1

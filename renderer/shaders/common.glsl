@@ -4,7 +4,8 @@ layout(std140, binding = kUboSkyOcclusion) uniform SkyOcclusionBlock { SkyOcclus
 
 // Screen passes are written once as `vec4 shade(ivec2 px)` and built either as a compute shader
 // (BODHI_COMPUTE) or as a full-screen fragment shader, so the two can be timed against each other.
-// BODHI_FLIP_OUT writes rows top-down (what encoders want) so readback needs no CPU flip.
+// BODHI_FLIP_OUT writes rows top-down (what encoders want) so readback needs no CPU flip; only
+// the output-size passes (final, view) flip, so the fragment flip takes the output height.
 #ifdef BODHI_COMPUTE
 layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
 layout(binding = kImgOut, BODHI_OUT_FORMAT) uniform writeonly image2D uOut;
@@ -31,7 +32,7 @@ layout(location = 0) out vec4 oColor;
         oColor = fn(px);                                                       \
     }
 #ifdef BODHI_FLIP_OUT
-#define BODHI_FLIP_SRC px.y = int(u.viewport.y) - 1 - px.y;
+#define BODHI_FLIP_SRC px.y = int(u.viewport.y / u.supersample + 0.5) - 1 - px.y;
 #else
 #define BODHI_FLIP_SRC
 #endif

@@ -157,6 +157,25 @@ TEST(ProtocolJson, UnknownStageIsNotFoundNotInvalid) {
     }
 }
 
+TEST(ProtocolJson, SupersampledSizeMustBeAFrameSizeToo) {
+    FrameDesc d;
+    d.width = 4096;
+    d.height = 16;
+    d.quality.supersample = 2;
+    EXPECT_NO_THROW(validate(d));
+    d.width = 4097;
+    try {
+        validate(d);
+        FAIL();
+    } catch (const ValidationError& e) {
+        EXPECT_EQ(e.field, "quality.supersample");
+    }
+    d.width = 16;
+    d.height = 3000;
+    d.quality.supersample = 3;
+    EXPECT_THROW(validate(d), ValidationError);
+}
+
 TEST(ProtocolJson, ValidateCatchesNanAndInfBuiltInCode) {
     FrameDesc d;
     d.exposure = std::numeric_limits<float>::quiet_NaN();

@@ -170,3 +170,68 @@ TEST(SkyOcclusion, TheMapsAreDrawnOnceAndFewerDirectionsStillApproximateTheRoof)
     const glm::ivec2 c = pixelNearest(d, depth, {0, 0, 0}), far = pixelNearest(d, depth, {0, 0, 2});
     EXPECT_LT(test::rawAt(diff, c.x, c.y, 1), 0.65f * test::rawAt(diff, far.x, far.y, 1));
 }
+
+// quality.supersample = 2 renders at twice the size and filters down: the frame and every raw
+// stage come back at the asked size, and equal the 2x-size frame box-filtered (the same render;
+// the final pass averages before the sRGB curve, so within a couple of 8-bit levels), on both
+// screen-pass paths (the fragment one flips rows by the output height).
+TEST(Supersample, TwiceTheSizeFilteredDownIsWhatComesBackAtTheAskedSize) {
+    auto dir = test::tempDir("supersample");
+    std::vector<test::TestMesh> meshes = {test::quad(1, 0.0f, {-4, -4}, {4, 4}),
+                                          test::uvSphere({0, 0.6f, 0}, 0.5f, 48, 24)};
+    auto r = test::makeRenderer(dir, meshes);
+    auto d = test::cameraDesc({1.5f, 1.2f, 2.5f}, {0, 0.4f, 0}, 48, 32, 50.0f);
+    d.pointLights.count = 0;
+    d.stages = {Stage::Depth, Stage::Diffuse, Stage::Final};
+    auto big = d;
+    big.width *= 2;
+    big.height *= 2;
+    const auto ref = r.render(big);
+    ASSERT_TRUE(ref.ok()) << ref.error;
+    for (bool compute : {true, false}) {
+        auto s = d;
+        s.quality.supersample = 2;
+        s.quality.computePasses = compute;
+        const auto f = r.render(s);
+        ASSERT_TRUE(f.ok()) << f.error;
+        const char* path = compute ? "compute" : "fragment";
+        for (const auto& img : f.stages) {
+            EXPECT_EQ(img.width, d.width) << path;
+            EXPECT_EQ(img.height, d.height) << path;
+            EXPECT_EQ(img.rawWidth, d.width) << path;
+            EXPECT_EQ(img.rawHeight, d.height) << path;
+        }
+        const auto& fin = test::stageOf(f, Stage::Final);
+        const auto& finRef = test::stageOf(ref, Stage::Final);
+        double sum = 0.0;
+        int worst = 0;
+        for (int y = 0; y < d.height; ++y)
+            for (int x = 0; x < d.width; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    int box = 0;
+                    for (int j = 0; j < 2; ++j)
+                        for (int i = 0; i < 2; ++i)
+                            box += finRef.rgba8[((std::size_t(2 * y + j) * big.width) + 2 * x + i) * 4 + c];
+                    const int diff = std::abs(int(fin.rgba8[(std::size_t(y) * d.width + x) * 4 + c]) -
+                                              (box + 2) / 4);
+                    sum += diff;
+                    worst = std::max(worst, diff);
+                }
+        EXPECT_LT(sum / (d.width * d.height * 3), 1.0) << path;
+        EXPECT_LE(worst, 12) << path;  // averaging before or after sRGB differs most at edges
+        // Raw stages: colour box-filtered, depth the sample nearest the pixel's centre.
+        const auto& dif = test::stageOf(f, Stage::Diffuse);
+        const auto& difRef = test::stageOf(ref, Stage::Diffuse);
+        const auto& dep = test::stageOf(f, Stage::Depth);
+        const auto& depRef = test::stageOf(ref, Stage::Depth);
+        for (int y = 0; y < d.height; ++y)
+            for (int x = 0; x < d.width; ++x) {
+                float box = 0.0f;
+                for (int j = 0; j < 2; ++j)
+                    for (int i = 0; i < 2; ++i) box += test::rawAt(difRef, 2 * x + i, 2 * y + j, 1);
+                EXPECT_NEAR(test::rawAt(dif, x, y, 1), box / 4.0f, 1e-3f + 1e-3f * box) << path;
+                EXPECT_EQ(test::rawAt(dep, x, y, 0), test::rawAt(depRef, 2 * x + 1, 2 * y + 1, 0))
+                    << path;
+            }
+    }
+}

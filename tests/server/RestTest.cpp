@@ -175,6 +175,10 @@ TEST_F(Rest, OverTheLimitsIs413) {
     // Valid per protocol (<= 8192) but over this server's --max-size of 2048.
     EXPECT_EQ(errorOf(render(R"({"width": 4096, "height": 64})"), 413)["field"], "width");
     EXPECT_EQ(errorOf(render(R"({"width": 64, "height": 3000})"), 413)["field"], "height");
+    // Supersampling renders at that multiple of the size: 1200 x 2 is over 2048.
+    EXPECT_EQ(errorOf(render(R"({"width": 1200, "height": 64, "quality": {"supersample": 2}})"),
+                      413)["field"],
+              "quality.supersample");
     std::string big = R"({"scene": "default", "pad": ")" + std::string(70 * 1024, 'x') + "\"}";
     auto e = errorOf(render(big), 413);
     EXPECT_EQ(e["code"], "too_large");
