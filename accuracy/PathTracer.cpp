@@ -61,6 +61,10 @@ struct Surface {
 glm::vec3 brdfCos(const Surface& s, glm::vec3 v, glm::vec3 l, bool specular) {
     float ndl = std::clamp(glm::dot(s.normal, l), 0.0f, 1.0f);
     if (ndl <= 0.0f) return glm::vec3(0.0f);
+    // Light from below the surface itself reaches no point of it, whatever the shading normal
+    // (a normal- or relief-mapped plane tilts its normals past the geometric horizon; a ray
+    // leaving below a plane with no thickness would see the lower sky through it).
+    if (glm::dot(s.geomNormal, l) <= 0.0f) return glm::vec3(0.0f);
     glm::vec3 f = s.albedo / kPi * ndl;
     if (specular) f += gpu::cookTorrance(s.normal, v, l, s.roughness, glm::vec3(s.f0));
     return f;

@@ -20,7 +20,7 @@ target_link_libraries(bodhi_scene PUBLIC glm::glm bodhi_protocol Threads::Thread
 
 add_library(bodhi_renderer STATIC
     gl/EglContext.cpp gl/Gl.cpp gl/Readback.cpp
-    SceneGpu.cpp SkyGpu.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp StageReadback.cpp
+    SceneGpu.cpp SkyGpu.cpp EnvBrdf.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp StageReadback.cpp
     passes/ScreenPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/SkyVisibilityPass.cpp passes/LightCullPass.cpp
     jpeg/JpegEncoder.cpp)
 bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SHADERS})

@@ -14,9 +14,9 @@
 
 namespace bodhi::render {
 
-/// What passes read and write: the ten stages' buffers, the targets between them, and the four
-/// inputs no pass writes (the sky cube, the sky's irradiance map, the SSAO rotation noise and
-/// the lat-long sky the background is drawn from).
+/// What passes read and write: the ten stages' buffers, the targets between them, and the five
+/// inputs no pass writes (the sky cube, the sky's irradiance map, the SSAO rotation noise, the
+/// lat-long sky the background is drawn from and the environment BRDF table).
 /// SkyVisibility (depth maps from the sky's directions) and SkyOcclusion (per pixel, the share
 /// of the sky's light that reaches it) are sky occlusion's, between the G-buffer and the stages
 /// that light with the sky.
@@ -42,8 +42,9 @@ enum class Resource : std::uint8_t {
     SkyVisibility,
     SkyOcclusion,
     SkyBackground,  ///< the lat-long sky (an input: the background behind geometry)
+    EnvBrdf,        ///< the split-sum environment BRDF table (an input, made once)
 };
-inline constexpr std::size_t kResourceCount = 21;
+inline constexpr std::size_t kResourceCount = 22;
 
 /// A set of resources (bit i: Resource i).
 class Resources {
@@ -110,6 +111,8 @@ constexpr int textureUnit(Resource r) {
             return gpu::kTexSkyOcclusion;
         case Resource::SkyBackground:
             return gpu::kTexSkyBackground;
+        case Resource::EnvBrdf:
+            return gpu::kTexEnvBrdf;
     }
     return -1;
 }
@@ -203,7 +206,8 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
     {PassId::Reflection,
      "reflection",
      "reflection.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Sky, Resource::SkyOcclusion},
+     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Sky, Resource::SkyOcclusion,
+      Resource::EnvBrdf},
      {Resource::Reflection}},
     {PassId::LightCull, "light_cull", "light_cull.comp", {Resource::Depth}, {Resource::LightTiles}},
     {PassId::Composite,

@@ -1,5 +1,6 @@
 #include "renderer/Pipeline.h"
 
+#include "renderer/EnvBrdf.h"
 #include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::render {
@@ -33,6 +34,10 @@ Pipeline::Pipeline()
     mNoise = gl::Texture::create2D(GL_RG16F, gpu::kNoiseSize, gpu::kNoiseSize);
     mNoise.setFilter(GL_NEAREST, GL_NEAREST);
     mNoise.upload(noise.data(), GL_RG, GL_FLOAT);
+    const EnvBrdfTable brdf = envBrdfTable();
+    mEnvBrdf = gl::Texture::create2D(GL_RG32F, brdf.size, brdf.size);
+    mEnvBrdf.setFilter(GL_LINEAR, GL_LINEAR);
+    mEnvBrdf.upload(brdf.texels.data(), GL_RG, GL_FLOAT);
 }
 
 const gl::Texture& Pipeline::texture(Resource r, const FrameContext& f) const {
@@ -77,6 +82,8 @@ const gl::Texture& Pipeline::texture(Resource r, const FrameContext& f) const {
             return mSkyOcclusion.output();
         case Resource::SkyBackground:
             return f.skyBackground;
+        case Resource::EnvBrdf:
+            return mEnvBrdf;
         case Resource::LightTiles:
             break;  // storage buffers, bound by bindReads
     }

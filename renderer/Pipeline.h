@@ -89,7 +89,7 @@ private:
     SkyMapsKey mSkyMapsKey;
 
     gl::Buffer mFrameUbo, mSkyUbo;
-    gl::Texture mNoise;
+    gl::Texture mNoise, mEnvBrdf;
     ComputeRaster mRaster;
     GBufferPass mGBuffer;
     ShadowMomentsPass mMoments;

@@ -1,7 +1,8 @@
 // Stage 7, reflection. Reads: depth, normals, albedo (F0 from decodeSpecular), sky cube, the sky
-// occlusion. Writes: the sky reflected about the normal, blurred by roughness (cube mip),
-// weighted by Schlick Fresnel, times the share of the reflection lobe's sky the scene lets
-// through (sky_occlusion.glsl's alpha).
+// occlusion, the environment BRDF table. Writes: the sky's light reflected by the specular lobe
+// by the split sum: the sky about the mirror direction, blurred by roughness (cube mip), times
+// the lobe's directional albedo F0 A + B (EnvBrdf.h, the integral of the shared cookTorrance),
+// times the share of the lobe's sky the scene lets through (sky_occlusion.glsl's alpha).
 vec4 shade(ivec2 px) {
     float depth = texelFetch(tDepth, px, 0).r;
     if (isSky(depth)) return vec4(0.0, 0.0, 0.0, 1.0);
@@ -13,9 +14,7 @@ vec4 shade(ivec2 px) {
     vec3 env = skyRadiance(r, nr.w * (levels - 1.0)) * texelFetch(tSkyOcclusion, px, 0).a;
     vec3 diffuse, f0;
     gbufferAlbedo(tAlbedo, px, diffuse, f0);
-    vec3 f = fresnelSchlick(f0, abs(dot(nr.xyz, v)));
-    // Rough surfaces reflect less sharply and less strongly (a cheap split-sum stand-in).
-    f *= (1.0 - nr.w) * (1.0 - nr.w);
-    return vec4(scrub(env * f), 1.0);
+    vec2 ab = envBrdf(tEnvBrdf, abs(dot(nr.xyz, v)), nr.w);
+    return vec4(scrub(env * (f0 * ab.x + ab.y)), 1.0);
 }
 BODHI_PASS_MAIN(shade)

@@ -73,6 +73,13 @@ BODHI_FN vec2 latLongUv(vec3 d) {
     return vec2(u, acos(clamp(d.y, -1.0f, 1.0f)) / kPi);
 }
 
+// Texture coordinates of (N.V, roughness) in the environment BRDF table (EnvBrdf.h): texel
+// centres at mu, roughness = 0, 1/(size-1), ..., 1.
+BODHI_FN vec2 envBrdfUv(float mu, float roughness) {
+    float s = float(kEnvBrdfSize);
+    return (vec2(clamp(mu, 0.0f, 1.0f), clamp(roughness, 0.0f, 1.0f)) * (s - 1.0f) + 0.5f) / s;
+}
+
 // VSM: Chebyshev's one-sided upper bound on P(depth >= t) from the moments (mean, mean^2),
 // with the min-variance clamp against acne and linstep light-bleeding reduction.
 BODHI_FN float linstep(float lo, float hi, float v) { return clamp((v - lo) / max(hi - lo, 1e-6f), 0.0f, 1.0f); }

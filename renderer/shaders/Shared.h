@@ -47,6 +47,8 @@ BODHI_CONST(int, kTexIrradiance, 20)  // the sky's irradiance map (the diffuse s
 BODHI_CONST(int, kTexSkyVisibility, 21)
 BODHI_CONST(int, kTexSkyOcclusion, 22)
 BODHI_CONST(int, kTexSkyBackground, 23)  // the lat-long sky itself (what is seen behind geometry)
+BODHI_CONST(int, kTexEnvBrdf, 24)        // the split-sum environment BRDF table (EnvBrdf.h)
+BODHI_CONST(int, kEnvBrdfSize, 32)       // its texels along N.V and along roughness
 
 // The sky's irradiance map (scene::IrradianceMap): E(n) at a latitude-longitude grid of normals,
 // kIrradianceMapColumns longitudes (the texture repeats the first as an extra last column, so

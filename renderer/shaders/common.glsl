@@ -78,6 +78,7 @@ layout(binding = kTexIrradiance) uniform sampler2D tIrradiance;
 layout(binding = kTexSkyVisibility) uniform sampler2DArrayShadow tSkyVisibility;
 layout(binding = kTexSkyOcclusion) uniform sampler2D tSkyOcclusion;
 layout(binding = kTexSkyBackground) uniform sampler2D tSkyBackground;
+layout(binding = kTexEnvBrdf) uniform sampler2D tEnvBrdf;
 
 // The G-buffer's albedo target as shading wants it: diffuse albedo and F0 (decodeSpecular()).
 // The sampler is an argument so each pass names what it reads (tests/renderer/FrameGraphTest).
@@ -98,6 +99,12 @@ vec3 skyIrradiance(sampler2D map, vec3 n) { return textureLod(map, irradianceMap
 // as the path tracer reads it: a cube resampled from it would filter it twice).
 vec3 skyBackground(sampler2D latLong, vec3 dir) {
     return textureLod(latLong, latLongUv(normalize(dir)), 0.0).rgb * u.skyIntensity;
+}
+
+// The split-sum environment BRDF (A, B) at N.V = mu: the specular lobe's directional albedo is
+// F0 A + B (EnvBrdf.h).
+vec2 envBrdf(sampler2D table, float mu, float roughness) {
+    return textureLod(table, envBrdfUv(mu, roughness), 0.0).rg;
 }
 
 vec3 skyRadiance(vec3 dir, float lod) { return textureLod(tSky, dir, lod).rgb * u.skyIntensity; }

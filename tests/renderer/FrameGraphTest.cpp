@@ -30,7 +30,7 @@ std::set<std::string> names(PassSet run) {
 
 TEST(FrameGraph, RowsAreInTheirIdOrderAndEveryReadIsWrittenAboveOrIsAnInput) {
     Resources written{Resource::Sky, Resource::Irradiance, Resource::Noise,
-                      Resource::SkyBackground};  // the four inputs no pass writes
+                      Resource::SkyBackground, Resource::EnvBrdf};  // the inputs no pass writes
     for (std::size_t i = 0; i < kPassCount; ++i) {
         const PassInfo& p = kPasses[i];
         EXPECT_EQ(static_cast<std::size_t>(p.id), i) << p.name;
@@ -107,6 +107,7 @@ int unitOfSampler(const std::string& name) {
         {"tSkyVisibility", gpu::kTexSkyVisibility},
         {"tSkyOcclusion", gpu::kTexSkyOcclusion},
         {"tSkyBackground", gpu::kTexSkyBackground},
+        {"tEnvBrdf", gpu::kTexEnvBrdf},
     };
     auto it = units.find(name);
     return it == units.end() ? -1 : it->second;
@@ -114,7 +115,7 @@ int unitOfSampler(const std::string& name) {
 
 TEST(FrameGraph, EachRowReadsExactlyTheSamplersItsShaderUses) {
     const std::regex sampler(
-        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive|Irradiance|SkyVisibility|SkyOcclusion|SkyBackground)\b)");
+        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive|Irradiance|SkyVisibility|SkyOcclusion|SkyBackground|EnvBrdf)\b)");
     int checked = 0;
     for (const PassInfo& p : kPasses) {
         if (p.shader.empty()) continue;

@@ -7,6 +7,7 @@
 #include <initializer_list>
 #include <limits>
 
+#include "renderer/EnvBrdf.h"
 #include "renderer/FrameSetup.h"
 #include "renderer/shaders/ShadingMath.h"
 
@@ -389,4 +390,41 @@ TEST(SkyOcclusionSetup, TheReflectionLobeNarrowsWithRoughnessWithinItsBounds) {
     }
     EXPECT_EQ(gpu::skyLobeExponent(0.0f), gpu::kMaxSkyLobe);
     EXPECT_EQ(gpu::skyLobeExponent(1.0f), 1.0f);
+}
+
+TEST(EnvBrdf, TheSplitSumIsTheLobesDirectionalAlbedoAndTheTableHoldsIt) {
+    // Brute-force quadrature in (cos theta, phi) of the shared cookTorrance: F0 = 1 gives A + B,
+    // F0 = 0 gives B.
+    auto albedo = [](float mu, float m, float f0) {
+        const glm::vec3 n(0, 0, 1), v(std::sqrt(1 - mu * mu), 0, mu);
+        double e = 0.0;
+        const int nt = 1500, np = 600;
+        for (int i = 0; i < nt; ++i)
+            for (int j = 0; j < np; ++j) {
+                const float ct = (i + 0.5f) / nt, st = std::sqrt(1 - ct * ct);
+                const float ph = 2.0f * float(M_PI) * (j + 0.5f) / np;
+                e += gpu::cookTorrance(n, v, glm::vec3(st * std::cos(ph), st * std::sin(ph), ct), m,
+                                       glm::vec3(f0)).x;
+            }
+        return e * (1.0 / nt) * (2.0 * M_PI / np);
+    };
+    for (float mu : {0.2f, 0.5f, 0.9f})
+        for (float m : {0.2f, 0.4f, 0.8f}) {
+            const glm::vec2 ab = render::envBrdf(mu, m, 96);
+            EXPECT_NEAR(ab.x + ab.y, albedo(mu, m, 1.0f), 0.02 * albedo(mu, m, 1.0f)) << mu << " " << m;
+            EXPECT_NEAR(ab.y, albedo(mu, m, 0.0f), 0.03 * albedo(mu, m, 0.0f) + 1e-3) << mu << " " << m;
+        }
+    const render::EnvBrdfTable t = render::envBrdfTable();
+    ASSERT_EQ(t.size, gpu::kEnvBrdfSize);
+    for (const glm::vec2& ab : t.texels) {
+        EXPECT_GE(ab.x, 0.0f);
+        EXPECT_GE(ab.y, 0.0f);
+        EXPECT_LE(ab.x + ab.y, 1.02f);  // a white lobe reflects at most what arrives
+    }
+    // At texel centres the lookup is the entry; between them it interpolates.
+    const float step = 1.0f / float(t.size - 1);
+    EXPECT_EQ(t(3 * step, 7 * step), t.texels[std::size_t(7) * t.size + 3]);
+    const glm::vec2 mid = t(3.5f * step, 7 * step);
+    const glm::vec2 lo = t.texels[std::size_t(7) * t.size + 3], hi = t.texels[std::size_t(7) * t.size + 4];
+    EXPECT_NEAR(mid.x, 0.5f * (lo.x + hi.x), 1e-5f);
 }

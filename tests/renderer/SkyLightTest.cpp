@@ -1,5 +1,8 @@
-// Sky occlusion (renderer/passes/SkyVisibilityPass.h, sky_occlusion.glsl) against the closed
-// form: a ground point under a square roof in a uniform sky receives the sky less the roof's
+// The sky's light through the pipeline, against closed forms and quadratures: sky occlusion
+// (renderer/passes/SkyVisibilityPass.h, sky_occlusion.glsl), the split-sum reflection
+// (renderer/EnvBrdf.h), and supersampling (quality.supersample).
+//
+// Sky occlusion against the closed form: a ground point under a square roof in a uniform sky receives the sky less the roof's
 // form factor. The diffuse stage under the roof, divided by the same stage with sky occlusion
 // off, must be that ratio; off, the roof changes nothing (screen-space AO is not in the diffuse
 // stage). Also the reflection stage: a mirror-like ground reflects less sky under the roof.
@@ -7,7 +10,9 @@
 
 #include <cmath>
 
+#include "renderer/EnvBrdf.h"
 #include "renderer/FrameSetup.h"
+#include "renderer/shaders/ShadingMath.h"
 #include "renderer/Renderer.h"
 #include "renderer/SkyGpu.h"
 #include "renderer/scene/Environment.h"
@@ -233,5 +238,43 @@ TEST(Supersample, TwiceTheSizeFilteredDownIsWhatComesBackAtTheAskedSize) {
                 EXPECT_EQ(test::rawAt(dep, x, y, 0), test::rawAt(depRef, 2 * x + 1, 2 * y + 1, 0))
                     << path;
             }
+    }
+}
+
+// The reflection stage of an open ground in a uniform sky of radiance 1 is the specular lobe's
+// directional albedo, F0 A + B: the integral of the shared cookTorrance over the hemisphere, here
+// by brute-force quadrature in (cos theta, phi) as the path tracer's test computes it.
+TEST(Reflection, AnOpenGroundInAUniformSkyReflectsTheLobesDirectionalAlbedo) {
+    auto dir = test::tempDir("reflection_albedo");
+    for (float rough : {0.15f, 0.3f, 0.6f}) {
+        std::vector<test::TestMesh> meshes = {test::quad(1, 0.0f, {-30, -30}, {30, 30})};
+        meshes[0].roughness = rough;
+        const auto sub = dir / ("r" + std::to_string(int(rough * 100)));
+        std::filesystem::create_directories(sub);
+        auto r = test::makeRenderer(sub, meshes);
+        auto d = test::cameraDesc({0, 2.0f, 2.0f}, {0, 0, 0}, 32, 32, 10.0f);
+        d.light.intensity = 0.0f;
+        d.pointLights.count = 0;
+        d.stages = {Stage::Normals, Stage::Reflection};
+        const auto f = r.render(d);
+        ASSERT_TRUE(f.ok()) << f.error;
+        // The grey sky of a renderer without skies: radiance 0.5 everywhere.
+        const float got = test::rawAt(test::stageOf(f, Stage::Reflection), 16, 16, 1) / 0.5f;
+        const glm::vec3 n(0, 1, 0), v = glm::normalize(glm::vec3(0, 1, 1));
+        // The roughness the G-buffer holds (the normals' w), as the stage reads it.
+        const float m = test::rawAt(test::stageOf(f, Stage::Normals), 16, 16, 3);
+        ASSERT_GT(m, 0.0f);
+        double want = 0.0;
+        const int nt = 800, np = 800;
+        for (int i = 0; i < nt; ++i)
+            for (int j = 0; j < np; ++j) {
+                const float ct = (i + 0.5f) / nt, st = std::sqrt(1 - ct * ct);
+                const float ph = 2.0f * float(M_PI) * (j + 0.5f) / np;
+                const glm::vec3 l(st * std::cos(ph), ct, st * std::sin(ph));
+                want += gpu::cookTorrance(n, v, l, m, glm::vec3(gpu::kDielectricF0)).x;
+            }
+        want *= (1.0 / nt) * (2.0 * M_PI / np);
+        RecordProperty("albedo_" + std::to_string(rough), std::to_string(got));
+        EXPECT_NEAR(got, want, 0.04 * want + 0.002) << "roughness " << rough;
     }
 }

@@ -1,0 +1,60 @@
+#include "renderer/EnvBrdf.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "renderer/shaders/ShadingMath.h"
+
+namespace bodhi::render {
+
+glm::vec2 envBrdf(float mu, float roughness, int samples) {
+    const float m = std::max(roughness, gpu::kMinRoughness);
+    mu = std::clamp(mu, 1e-4f, 1.0f);
+    const glm::vec3 n(0, 0, 1), v(std::sqrt(1.0f - mu * mu), 0, mu);
+    double a = 0.0, b = 0.0;
+    for (int i = 0; i < samples; ++i)
+        for (int j = 0; j < samples; ++j) {
+            // Half vectors distributed as D(h) cos(theta_h): tan^2 theta = -m^2 ln(1 - u1).
+            const double u1 = (i + 0.5) / samples, u2 = (j + 0.5) / samples;
+            const double tan2 = -double(m) * m * std::log(1.0 - u1);
+            const double ct = 1.0 / std::sqrt(1.0 + tan2), st = std::sqrt(1.0 - ct * ct);
+            const double ph = 2.0 * M_PI * u2;
+            const glm::vec3 h(float(st * std::cos(ph)), float(st * std::sin(ph)), float(ct));
+            const float vh = glm::dot(v, h);
+            if (vh <= 0.0f) continue;
+            const glm::vec3 l = 2.0f * vh * h - v;
+            if (l.z <= 0.0f) continue;
+            // pdf of l: D cos(theta_h) / (4 v.h); cookTorrance already holds N.L.
+            const double pdf = gpu::beckmannD(float(ct), m) * ct / (4.0 * vh);
+            if (!(pdf > 0.0)) continue;
+            const double e1 = gpu::cookTorrance(n, v, l, m, glm::vec3(1.0f)).x / pdf;
+            const double e0 = gpu::cookTorrance(n, v, l, m, glm::vec3(0.0f)).x / pdf;
+            a += e1 - e0;
+            b += e0;
+        }
+    const double count = double(samples) * samples;
+    return {float(a / count), float(b / count)};
+}
+
+EnvBrdfTable envBrdfTable() {
+    EnvBrdfTable t;
+    t.size = gpu::kEnvBrdfSize;
+    t.texels.resize(std::size_t(t.size) * t.size);
+    for (int y = 0; y < t.size; ++y)
+        for (int x = 0; x < t.size; ++x)
+            t.texels[std::size_t(y) * t.size + x] =
+                envBrdf(float(x) / (t.size - 1), float(y) / (t.size - 1));
+    return t;
+}
+
+glm::vec2 EnvBrdfTable::operator()(float mu, float roughness) const {
+    const glm::vec2 uv = gpu::envBrdfUv(mu, roughness);
+    const float fx = std::clamp(uv.x * size - 0.5f, 0.0f, float(size - 1));
+    const float fy = std::clamp(uv.y * size - 0.5f, 0.0f, float(size - 1));
+    const int x0 = int(fx), y0 = int(fy), x1 = std::min(x0 + 1, size - 1), y1 = std::min(y0 + 1, size - 1);
+    const float tx = fx - x0, ty = fy - y0;
+    auto at = [&](int x, int y) { return texels[std::size_t(y) * size + x]; };
+    return glm::mix(glm::mix(at(x0, y0), at(x1, y0), tx), glm::mix(at(x0, y1), at(x1, y1), tx), ty);
+}
+
+}  // namespace bodhi::render

@@ -1,0 +1,27 @@
+#pragma once
+// The split-sum environment BRDF (Karis 2013) of the shared Cook-Torrance (ShadingMath.h): the
+// directional albedo of its specular lobe, E(mu, roughness, F0) = integral of cookTorrance(n, v,
+// l) over l, is linear in F0 (Schlick): E = F0 A + B. The reflection stage multiplies the sky
+// it reads in the mirror direction (prefiltered by roughness) by it. GL-free: the table is made
+// here once and uploaded by the pipeline; the tests check it against its own quadrature.
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace bodhi::render {
+
+/// (A, B) at mu = N.V and `roughness` (Beckmann slope, clamped to kMinRoughness), by quadrature
+/// over the Beckmann distribution of half vectors (u1 x u2 stratified samples).
+glm::vec2 envBrdf(float mu, float roughness, int samples = 64);
+
+/// (A, B) on a kEnvBrdfSize² grid: mu along x, roughness along y, both from 0 to 1 at texel
+/// centres (envBrdfUv in ShadingMath.h), rows from roughness 0 up.
+struct EnvBrdfTable {
+    int size = 0;
+    std::vector<glm::vec2> texels;
+    /// Bilinear lookup, as the GPU filters it.
+    glm::vec2 operator()(float mu, float roughness) const;
+};
+EnvBrdfTable envBrdfTable();
+
+}  // namespace bodhi::render
