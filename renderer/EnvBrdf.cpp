@@ -36,6 +36,20 @@ glm::vec2 envBrdf(float mu, float roughness, int samples) {
     return {float(a / count), float(b / count)};
 }
 
+double specularAlbedoByQuadrature(float mu, float roughness, float f0, int steps) {
+    const glm::vec3 n(0, 0, 1), v(std::sqrt(std::max(0.0f, 1.0f - mu * mu)), 0, mu);
+    const int nt = steps, np = 2 * steps;
+    double e = 0.0;
+    for (int i = 0; i < nt; ++i)
+        for (int j = 0; j < np; ++j) {
+            const float ct = (i + 0.5f) / nt, st = std::sqrt(1.0f - ct * ct);
+            const float ph = 2.0f * float(M_PI) * (j + 0.5f) / np;
+            const glm::vec3 l(st * std::cos(ph), st * std::sin(ph), ct);
+            e += gpu::cookTorrance(n, v, l, roughness, glm::vec3(f0)).x;
+        }
+    return e * (1.0 / nt) * (2.0 * M_PI / np);
+}
+
 EnvBrdfTable envBrdfTable() {
     EnvBrdfTable t;
     t.size = gpu::kEnvBrdfSize;

@@ -14,6 +14,10 @@ namespace bodhi::render {
 /// over the Beckmann distribution of half vectors (u1 x u2 stratified samples).
 glm::vec2 envBrdf(float mu, float roughness, int samples = 64);
 
+/// The same directional albedo by its definition: midpoint quadrature of cookTorrance over the
+/// hemisphere in (cos theta, phi), steps x 2 steps (slow; what the tests check against).
+double specularAlbedoByQuadrature(float mu, float roughness, float f0, int steps = 800);
+
 /// (A, B) on a kEnvBrdfSize² grid: mu along x, roughness along y, both from 0 to 1 at texel
 /// centres (envBrdfUv in ShadingMath.h), rows from roughness 0 up.
 struct EnvBrdfTable {

@@ -20,46 +20,38 @@ void Buffer::upload(const void* data, std::size_t bytes, std::size_t offset) {
     glNamedBufferSubData(mId, static_cast<GLintptr>(offset), static_cast<GLsizeiptr>(bytes), data);
 }
 
-Texture Texture::create2D(GLenum internalFormat, int width, int height, int levels) {
-    GLuint id = 0;
-    glCreateTextures(GL_TEXTURE_2D, 1, &id);
-    glTextureStorage2D(id, levels, internalFormat, width, height);
-    Texture t;
-    t.mId = id;
-    t.mWidth = width;
-    t.mHeight = height;
-    t.mFormat = internalFormat;
-    t.setFilter(levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR, GL_LINEAR);
-    t.setWrap(GL_CLAMP_TO_EDGE);
-    return t;
-}
-
-Texture Texture::createCube(GLenum internalFormat, int size, int levels) {
-    GLuint id = 0;
-    glCreateTextures(GL_TEXTURE_CUBE_MAP, 1, &id);
-    glTextureStorage2D(id, levels, internalFormat, size, size);
-    Texture t;
-    t.mId = id;
-    t.mWidth = t.mHeight = size;
-    t.mFormat = internalFormat;
-    t.setFilter(levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR, GL_LINEAR);
-    t.setWrap(GL_CLAMP_TO_EDGE);
-    return t;
-}
-
-Texture Texture::create2DArray(GLenum internalFormat, int width, int height, int layers) {
-    GLuint id = 0;
-    glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &id);
-    glTextureStorage3D(id, 1, internalFormat, width, height, layers);
+Texture Texture::make(GLuint id, GLenum internalFormat, int width, int height, int layers,
+                      int levels) {
     Texture t;
     t.mId = id;
     t.mWidth = width;
     t.mHeight = height;
     t.mLayers = layers;
     t.mFormat = internalFormat;
-    t.setFilter(GL_LINEAR, GL_LINEAR);
+    t.setFilter(levels > 1 ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR, GL_LINEAR);
     t.setWrap(GL_CLAMP_TO_EDGE);
     return t;
+}
+
+Texture Texture::create2D(GLenum internalFormat, int width, int height, int levels) {
+    GLuint id = 0;
+    glCreateTextures(GL_TEXTURE_2D, 1, &id);
+    glTextureStorage2D(id, levels, internalFormat, width, height);
+    return make(id, internalFormat, width, height, 1, levels);
+}
+
+Texture Texture::createCube(GLenum internalFormat, int size, int levels) {
+    GLuint id = 0;
+    glCreateTextures(GL_TEXTURE_CUBE_MAP, 1, &id);
+    glTextureStorage2D(id, levels, internalFormat, size, size);
+    return make(id, internalFormat, size, size, 1, levels);
+}
+
+Texture Texture::create2DArray(GLenum internalFormat, int width, int height, int layers) {
+    GLuint id = 0;
+    glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &id);
+    glTextureStorage3D(id, 1, internalFormat, width, height, layers);
+    return make(id, internalFormat, width, height, layers, 1);
 }
 
 void Texture::setFilter(GLenum minFilter, GLenum magFilter) {

@@ -112,6 +112,9 @@ public:
     void setDepthCompare();
 
 private:
+    /// The object for a texture name just given storage (filters, clamp to edge).
+    static Texture make(GLuint id, GLenum internalFormat, int width, int height, int layers,
+                        int levels);
     int mWidth = 0, mHeight = 0, mLayers = 1;
     GLenum mFormat = 0;
 };

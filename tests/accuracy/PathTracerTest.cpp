@@ -9,6 +9,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "accuracy/PathTracer.h"
+#include "renderer/EnvBrdf.h"
 #include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::accuracy {
@@ -105,18 +106,9 @@ TEST(PathTracer, SpecularLobeAddsTheDirectionalAlbedoOfTheSharedCookTorrance) {
     scene::LatLong sky = scene::constantLatLong(L);
     PathTracer pt(s, rays, sky);
     PathImage img = pt.render(camera({0, 3, 3}, {0, 0, 0}), options(64, 1, true));
-    // Directional albedo of the specular lobe at the view direction, by midpoint quadrature in
-    // (cos theta, phi), of the very function the shader runs.
-    const glm::vec3 n(0, 1, 0), v = glm::normalize(glm::vec3(0, 1, 1));
-    double spec = 0.0;
-    const int nt = 600, np = 1200;
-    for (int i = 0; i < nt; ++i)
-        for (int j = 0; j < np; ++j) {
-            float ct = (i + 0.5f) / nt, st = std::sqrt(1 - ct * ct), ph = 2 * kPi * (j + 0.5f) / np;
-            glm::vec3 l(st * std::cos(ph), ct, st * std::sin(ph));
-            spec += gpu::cookTorrance(n, v, l, roughness, glm::vec3(f0)).x;
-        }
-    spec *= (1.0 / nt) * (2 * kPi / np);
+    // Directional albedo of the specular lobe at the view direction (N.V = cos 45), by midpoint
+    // quadrature in (cos theta, phi) of the very function the shader runs.
+    const double spec = render::specularAlbedoByQuadrature(std::sqrt(0.5f), roughness, f0, 600);
     ASSERT_GT(spec, 0.02);  // big enough that a missing lobe fails the 1% check below
     expectRelNear(meanRadiance(img.radiance), glm::dvec3(1.0 + spec), 0.01);
 }

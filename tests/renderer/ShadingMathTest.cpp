@@ -393,20 +393,10 @@ TEST(SkyOcclusionSetup, TheReflectionLobeNarrowsWithRoughnessWithinItsBounds) {
 }
 
 TEST(EnvBrdf, TheSplitSumIsTheLobesDirectionalAlbedoAndTheTableHoldsIt) {
-    // Brute-force quadrature in (cos theta, phi) of the shared cookTorrance: F0 = 1 gives A + B,
-    // F0 = 0 gives B.
+    // The definition (quadrature in (cos theta, phi) of the shared cookTorrance): F0 = 1 gives
+    // A + B, F0 = 0 gives B.
     auto albedo = [](float mu, float m, float f0) {
-        const glm::vec3 n(0, 0, 1), v(std::sqrt(1 - mu * mu), 0, mu);
-        double e = 0.0;
-        const int nt = 1500, np = 600;
-        for (int i = 0; i < nt; ++i)
-            for (int j = 0; j < np; ++j) {
-                const float ct = (i + 0.5f) / nt, st = std::sqrt(1 - ct * ct);
-                const float ph = 2.0f * float(M_PI) * (j + 0.5f) / np;
-                e += gpu::cookTorrance(n, v, glm::vec3(st * std::cos(ph), st * std::sin(ph), ct), m,
-                                       glm::vec3(f0)).x;
-            }
-        return e * (1.0 / nt) * (2.0 * M_PI / np);
+        return render::specularAlbedoByQuadrature(mu, m, f0, 1000);
     };
     for (float mu : {0.2f, 0.5f, 0.9f})
         for (float m : {0.2f, 0.4f, 0.8f}) {

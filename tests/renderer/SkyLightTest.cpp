@@ -243,7 +243,7 @@ TEST(Supersample, TwiceTheSizeFilteredDownIsWhatComesBackAtTheAskedSize) {
 
 // The reflection stage of an open ground in a uniform sky of radiance 1 is the specular lobe's
 // directional albedo, F0 A + B: the integral of the shared cookTorrance over the hemisphere, here
-// by brute-force quadrature in (cos theta, phi) as the path tracer's test computes it.
+// by its definition (render::specularAlbedoByQuadrature).
 TEST(Reflection, AnOpenGroundInAUniformSkyReflectsTheLobesDirectionalAlbedo) {
     auto dir = test::tempDir("reflection_albedo");
     for (float rough : {0.15f, 0.3f, 0.6f}) {
@@ -260,20 +260,12 @@ TEST(Reflection, AnOpenGroundInAUniformSkyReflectsTheLobesDirectionalAlbedo) {
         ASSERT_TRUE(f.ok()) << f.error;
         // The grey sky of a renderer without skies: radiance 0.5 everywhere.
         const float got = test::rawAt(test::stageOf(f, Stage::Reflection), 16, 16, 1) / 0.5f;
-        const glm::vec3 n(0, 1, 0), v = glm::normalize(glm::vec3(0, 1, 1));
-        // The roughness the G-buffer holds (the normals' w), as the stage reads it.
+        // The roughness the G-buffer holds (the normals' w), as the stage reads it; the camera
+        // looks down at 45 degrees (N.V = cos 45).
         const float m = test::rawAt(test::stageOf(f, Stage::Normals), 16, 16, 3);
         ASSERT_GT(m, 0.0f);
-        double want = 0.0;
-        const int nt = 800, np = 800;
-        for (int i = 0; i < nt; ++i)
-            for (int j = 0; j < np; ++j) {
-                const float ct = (i + 0.5f) / nt, st = std::sqrt(1 - ct * ct);
-                const float ph = 2.0f * float(M_PI) * (j + 0.5f) / np;
-                const glm::vec3 l(st * std::cos(ph), ct, st * std::sin(ph));
-                want += gpu::cookTorrance(n, v, l, m, glm::vec3(gpu::kDielectricF0)).x;
-            }
-        want *= (1.0 / nt) * (2.0 * M_PI / np);
+        const double want =
+            render::specularAlbedoByQuadrature(std::sqrt(0.5f), m, gpu::kDielectricF0);
         RecordProperty("albedo_" + std::to_string(rough), std::to_string(got));
         EXPECT_NEAR(got, want, 0.04 * want + 0.002) << "roughness " << rough;
     }
