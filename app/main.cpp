@@ -21,6 +21,7 @@ std::unique_ptr<bodhi::protocol::FrameRenderer> makeRenderer(const bodhi::server
     o.scenesDir = c.scenesDir;
     o.sceneLimits = c.sceneLimits;
     o.sceneCacheBytes = c.sceneCacheBytes;
+    o.warmUp = true;  // the first session's first frame does not draw the per-scene maps
     return std::make_unique<bodhi::render::Renderer>(o);
 }
 

@@ -235,7 +235,17 @@ struct Renderer::Impl {
     }
 };
 
-Renderer::Renderer(const RendererOptions& options) : mImpl(std::make_unique<Impl>(options)) {}
+Renderer::Renderer(const RendererOptions& options) : mImpl(std::make_unique<Impl>(options)) {
+    if (!options.warmUp) return;
+    protocol::FrameDesc d;
+    d.width = 64;
+    d.height = 36;
+    const auto t0 = std::chrono::steady_clock::now();
+    const protocol::FrameImage f = render(d);
+    if (options.log)
+        std::fprintf(stderr, "bodhi: warm-up frame %s in %.0f ms\n", f.ok() ? "rendered" : f.error.c_str(),
+                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+}
 Renderer::~Renderer() = default;
 
 protocol::RendererInfo Renderer::info() const {

@@ -25,6 +25,10 @@ struct RendererOptions {
     std::string scenesDir;              ///< every .gltf/.glb here is served by its file stem
     /// Memory for parsed scenes waiting to be uploaded, and for scenes on the GPU (each).
     std::uint64_t sceneCacheBytes = 2ull << 30;
+    /// Render one small frame of the default scene at start (shaders compiled, the scene's
+    /// sky-visibility maps and the default light's shadow map drawn), so that the first frame a
+    /// client asks for does not pay for them. `bodhi serve` turns it on.
+    bool warmUp = false;
 };
 
 /// Frames a Renderer keeps in flight (each with its own readback buffers and fence).

@@ -270,3 +270,28 @@ TEST(Reflection, AnOpenGroundInAUniformSkyReflectsTheLobesDirectionalAlbedo) {
         EXPECT_NEAR(got, want, 0.04 * want + 0.002) << "roughness " << rough;
     }
 }
+
+// RendererOptions::warmUp (what `bodhi serve` uses): the per-scene maps and the default light's
+// shadow map are drawn at start, so the first frame a client asks for reuses both.
+TEST(SkyOcclusion, AWarmedUpRendererDrawsNoPerSceneMapsInItsFirstFrame) {
+    auto dir = test::tempDir("sky_occlusion_warm");
+    render::RendererOptions o;
+    o.scenePath = test::writeScene(dir, "scene", {test::quad(1, 0.0f, {-4, -4}, {4, 4}),
+                                                   test::quad(1, 1.0f, {-1, -1}, {1, 1})});
+    o.assetDir = dir.string();
+    o.log = false;
+    o.warmUp = true;
+    render::Renderer r(o);
+    protocol::FrameDesc d;  // a client's default frame, at its own size
+    d.width = 96;
+    d.height = 64;
+    const auto f = r.render(d);
+    ASSERT_TRUE(f.ok()) << f.error;
+    for (const auto& p : f.passes) {
+        EXPECT_NE(p.name, "sky_visibility");
+        EXPECT_NE(p.name, "shadow_moments");
+    }
+    bool occlusion = false;
+    for (const auto& p : f.passes) occlusion |= p.name == "sky_occlusion";
+    EXPECT_TRUE(occlusion);
+}
