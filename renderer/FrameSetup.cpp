@@ -7,7 +7,6 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "protocol/Knobs.h"
-#include "renderer/scene/Environment.h"
 #include "renderer/shaders/ShadingMath.h"
 
 // The knobs arrive validated (protocol::validate, which the renderer also runs); their ranges
@@ -197,6 +196,7 @@ ShadowFootprint fitShadowToView(const glm::mat4& lightView, float sceneRadius,
 
 gpu::SkyOcclusionUniforms skyOcclusionUniforms(const protocol::Quality& q,
                                                const scene::Bounds& sceneBounds,
+                                               const std::vector<glm::vec3>& dirs,
                                                const std::vector<glm::vec3>& powers) {
     static_assert(gpu::kMaxSkyDirections == protocol::kMaxSkyOcclusionDirections);
     gpu::SkyOcclusionUniforms so{};
@@ -206,9 +206,10 @@ gpu::SkyOcclusionUniforms skyOcclusionUniforms(const protocol::Quality& q,
     const float R = (sceneBounds.valid() ? std::max(sceneBounds.radius(), 1e-6f) : 1.0f) * 1.001f;
     const float texel = 2.0f * R / float(std::max(q.skyOcclusionSize, 1));
     so.centreRadius = glm::vec4(c, R);
+    const bool on = q.skyOcclusion && dirs.size() == std::size_t(n) && powers.size() == dirs.size();
     so.params = glm::vec4(float(n), 1.5f * texel, 1.0f / float(std::max(q.skyOcclusionSize, 1)),
-                          q.skyOcclusion && powers.size() == std::size_t(n) ? 1.0f : 0.0f);
-    const auto dirs = scene::sphereDirections(n);
+                          on ? 1.0f : 0.0f);
+    if (!on) return so;
     for (int k = 0; k < n; ++k) {
         const glm::vec3 w = dirs[std::size_t(k)];
         const glm::vec3 a = std::abs(w.y) < 0.9f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
@@ -216,7 +217,7 @@ gpu::SkyOcclusionUniforms skyOcclusionUniforms(const protocol::Quality& q,
         so.dir[k] = glm::vec4(w, 0);
         so.tangent[k] = glm::vec4(t, 0);
         so.bitangent[k] = glm::vec4(b, 0);
-        if (std::size_t(k) < powers.size()) so.power[k] = glm::vec4(powers[std::size_t(k)], 0);
+        so.power[k] = glm::vec4(powers[std::size_t(k)], 0);
     }
     return so;
 }

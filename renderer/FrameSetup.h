@@ -36,11 +36,12 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
                           float shadowMapSize);
 
 /// Sky occlusion's block for `q` (on, directions, map size) over the scene's bounding sphere:
-/// scene::sphereDirections(q.skyOcclusionDirections), each with a map basis, and `powers`, the
-/// sky's power nearest each (SkyGpu::directionPowers, as many as directions). The normal offset
-/// is a texel and a half of the map, the depth bias one texel.
+/// `dirs` (q.skyOcclusionDirections unit vectors, SkyGpu::directions) each with a map basis and
+/// `powers`, the sky's power nearest each; off where either count differs. The normal offset is
+/// a texel and a half of the map, the depth bias one texel. Allocates nothing (per frame).
 gpu::SkyOcclusionUniforms skyOcclusionUniforms(const protocol::Quality& q,
                                                const scene::Bounds& sceneBounds,
+                                               const std::vector<glm::vec3>& dirs,
                                                const std::vector<glm::vec3>& powers);
 
 /// The sun shadow map's footprint in light-view xy (the light looks at the scene's centre).

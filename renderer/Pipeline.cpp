@@ -198,7 +198,6 @@ void Pipeline::execute(const FrameContext& f) {
     if (passes[static_cast<std::size_t>(PassId::GBuffer)])
         for (const auto& r : f.scene.ranges(cameraLevels)) mTrianglesDrawn += r.count;
     mMomentsReused = false;
-    mSkyMapsReused = false;
     const bool skyOn = f.skyOcclusion.params.w > 0.5f;
     for (const PassInfo& p : kPasses) {
         if (!passes[static_cast<std::size_t>(p.id)]) continue;
@@ -209,10 +208,7 @@ void Pipeline::execute(const FrameContext& f) {
             if (!skyOn) continue;
             skyKey = {f.scene.generation(), int(f.skyOcclusion.params.x), f.skyOcclusionSize,
                       f.skyOcclusion.centreRadius};
-            if (skyKey == mSkyMapsKey) {
-                mSkyMapsReused = true;
-                continue;
-            }
+            if (skyKey == mSkyMapsKey) continue;
         }
         // The shadow moments depend on the scene, the light and the map size, not the camera.
         const bool moments = p.id == PassId::ShadowMoments;

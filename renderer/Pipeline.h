@@ -54,8 +54,6 @@ public:
     std::uint64_t trianglesDrawn() const { return mTrianglesDrawn; }
     /// Whether the last execute() reused the cached shadow moments.
     bool momentsReused() const { return mMomentsReused; }
-    /// Whether the last execute() reused the sky-visibility maps (false: drew them, or off).
-    bool skyMapsReused() const { return mSkyMapsReused; }
 
 private:
     void resize(const FrameContext& frame);
@@ -95,10 +93,10 @@ private:
     ShadowMomentsPass mMoments;
     SkyVisibilityPass mSkyMaps;
     LightCullPass mLightCull;
-    ScreenPass mShadow, mSkyOcclusion, mDiffuse, mSpecular, mReflection, mComposite, mSsaoRaw, mSsao, mGrade,
-        mFinal;
+    ScreenPass mShadow, mSkyOcclusion, mDiffuse, mSpecular, mReflection, mComposite, mSsaoRaw,
+        mSsao, mGrade, mFinal;
     ScreenPass mView;  ///< the 8-bit display view of a stage (not a row: runs per stage read back)
-    bool mMomentsReused = false, mSkyMapsReused = false;
+    bool mMomentsReused = false;
     bool mCacheMoments = true;
     std::uint64_t mTrianglesDrawn = 0;
 };

@@ -391,14 +391,16 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         StageSet wanted;
         for (Stage s : desc.stages) wanted.set(static_cast<std::size_t>(s));
         const bool compute = desc.quality.computePasses;
-        const gpu::SkyOcclusionUniforms skyOcclusion = skyOcclusionUniforms(
-            desc.quality, sc.bounds(),
-            desc.quality.skyOcclusion ? sk.directionPowers(desc.quality.skyOcclusionDirections)
-                                      : std::vector<glm::vec3>{});
+        static const SkyGpu::Directions kOff;
+        const SkyGpu::Directions& split =
+            desc.quality.skyOcclusion ? sk.directions(desc.quality.skyOcclusionDirections) : kOff;
+        const gpu::SkyOcclusionUniforms skyOcclusion =
+            skyOcclusionUniforms(desc.quality, sc.bounds(), split.dirs, split.powers);
         // Supersampled: rendered at the viewport's size (ss x the frame's), filtered down by
         // the final and view passes, which write the frame's size.
         pipeline->execute({setup, sc, sk.cube, sk.irradiance, sk.background, skyOcclusion,
-                           int(setup.uniforms.viewport.x), int(setup.uniforms.viewport.y), smSize, desc.quality.skyOcclusionSize, compute,
+                           int(setup.uniforms.viewport.x), int(setup.uniforms.viewport.y), smSize,
+                           desc.quality.skyOcclusionSize, compute,
                            useComputeRaster(desc.quality.raster), wanted, timer});
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&

@@ -21,14 +21,17 @@ SkyGpu uploadSky(const scene::LatLong& env, int cubeSize) {
     for (int f = 0; f < 6; ++f) sky.cube.uploadFace(f, faces.faces[f].data(), GL_RGBA, GL_FLOAT);
     sky.cube.generateMipmaps();
     sky.cube.setSeamless();
-    sky.coarse = std::make_shared<scene::IrradianceIntegrator>(env, kSkyPowerWidth);
+    sky.coarse = std::make_unique<scene::IrradianceIntegrator>(env, kSkyPowerWidth);
     return sky;
 }
 
-const std::vector<glm::vec3>& SkyGpu::directionPowers(int n) {
-    auto it = powers.find(n);
-    if (it != powers.end()) return it->second;
-    return powers[n] = coarse->directionPowers(scene::sphereDirections(n));
+const SkyGpu::Directions& SkyGpu::directions(int n) {
+    auto it = split.find(n);
+    if (it != split.end()) return it->second;
+    Directions d;
+    d.dirs = scene::sphereDirections(n);
+    d.powers = coarse->directionPowers(d.dirs);
+    return split[n] = std::move(d);
 }
 
 }  // namespace bodhi::render

@@ -20,12 +20,16 @@ struct SkyGpu {
     /// The lat-long sky at its own size, RGBA16F, u repeating and v clamped: the background.
     gl::Texture background{};
     std::array<glm::vec3, 9> sh{};
-    /// The power of the sky nearest each of scene::sphereDirections(n) (radiance x solid angle).
-    const std::vector<glm::vec3>& directionPowers(int n);
+    /// Sky occlusion's n directions (scene::sphereDirections(n)) and the power of the sky
+    /// nearest each (radiance x solid angle), made on first use per n.
+    struct Directions {
+        std::vector<glm::vec3> dirs, powers;
+    };
+    const Directions& directions(int n);
 
-    /// The sky box-filtered to kSkyPowerWidth texels across (what directionPowers splits).
-    std::shared_ptr<const scene::IrradianceIntegrator> coarse;
-    std::map<int, std::vector<glm::vec3>> powers;
+    /// The sky box-filtered to kSkyPowerWidth texels across (what directions() splits).
+    std::unique_ptr<const scene::IrradianceIntegrator> coarse;
+    std::map<int, Directions> split;
 };
 
 inline constexpr int kSkyCubeSize = 256;

@@ -17,8 +17,6 @@ void flipRows(std::vector<float>& buf, int w, int h) {
                          buf.begin() + std::ptrdiff_t((h - 1 - y) * row));
 }
 
-}  // namespace
-
 // A k x k box filter (or the sample at the block's centre) of a top-down RGBA float image.
 std::vector<float> downsample(const std::vector<float>& in, int w, int k, int ow, int oh,
                               bool nearest) {
@@ -40,6 +38,8 @@ std::vector<float> downsample(const std::vector<float>& in, int w, int k, int ow
         }
     return out;
 }
+
+}  // namespace
 
 void readRawStage(const gl::Texture& raw, protocol::Stage stage, float n, float f,
                   protocol::StageImage& img, int supersample) {

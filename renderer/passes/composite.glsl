@@ -1,6 +1,6 @@
 // Stage 8, composite. Reads: depth, normals, albedo, emissive (when the scene has it), shadow,
-// diffuse, specular, reflection, the culled point lights, the lat-long sky (the background). Writes: the lit HDR frame (linear,
-// before exposure), sky where no geometry. Emitted radiance is added here, lit by nothing.
+// diffuse, specular, reflection, the culled point lights, the lat-long sky (the background).
+// Writes: the lit HDR frame (linear, before exposure), sky where no geometry. Emitted radiance is added here, lit by nothing.
 layout(std430, binding = kSsboLights) readonly buffer Lights { PointLight lights[]; };
 layout(std430, binding = kSsboTiles) readonly buffer Tiles { uint tiles[]; };
 

@@ -215,14 +215,21 @@ TEST(Render, PointLightsThroughTiledCullingLightTheComposite) {
 }
 
 namespace {
-// n directions spread over the sphere (a Fibonacci spiral).
+// scene::sphereDirections(n) as the probe buffer's vec4s.
 std::vector<glm::vec4> sphereDirections(int n) {
     std::vector<glm::vec4> dirs;
-    for (int i = 0; i < n; ++i) {
-        float z = 1.0f - 2.0f * (i + 0.5f) / n, rr = std::sqrt(1 - z * z), a = i * 2.39996f;
-        dirs.emplace_back(rr * std::cos(a), z, rr * std::sin(a), 0);
-    }
+    for (const glm::vec3& d : scene::sphereDirections(n)) dirs.emplace_back(d, 0.0f);
     return dirs;
+}
+// A w x h lat-long sky whose texel holds radiance(its centre's direction).
+template <typename F>
+scene::LatLong latLongOf(int w, int h, F radiance) {
+    scene::LatLong env = scene::constantLatLong(glm::vec3(0), w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            env.texels[std::size_t(y) * w + x] =
+                radiance(scene::latLongUvToDir({(x + 0.5f) / w, (y + 0.5f) / h}));
+    return env;
 }
 // Runs `lookup` (GLSL: an expression of the vec3 `dir`) on the GPU for each direction, with
 // `texture` bound at `unit`; returns the results in rgb.
@@ -254,12 +261,7 @@ TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
     // Round trip through the GPU pins the orientation: a lat-long map whose colour encodes its own
     // direction, turned into a cube map, sampled by a shader at known directions.
     gl::EglContext ctx;
-    scene::LatLong env = scene::constantLatLong(glm::vec3(0), 256, 128);
-    for (int y = 0; y < env.height; ++y)
-        for (int x = 0; x < env.width; ++x) {
-            glm::vec3 d = scene::latLongUvToDir({(x + 0.5f) / env.width, (y + 0.5f) / env.height});
-            env.texels[std::size_t(y) * env.width + x] = d * 0.5f + 0.5f;
-        }
+    const scene::LatLong env = latLongOf(256, 128, [](glm::vec3 d) { return d * 0.5f + 0.5f; });
     auto sky = render::uploadSky(env, 64);
     const std::vector<glm::vec4> dirs = sphereDirections(64);
     const auto got = probeDirections("cube_probe", "textureLod(tSky, dir, 0.0).rgb", gpu::kTexSky,
@@ -275,14 +277,9 @@ TEST(Render, IrradianceMapLookupOnTheGpuMatchesItsCpuTwin) {
     // must agree: a sky with a sharp horizon and a bright patch, probed at directions over the
     // sphere, both poles and either side of the map's seam (-Z... +Z through u = 0 and 1).
     gl::EglContext ctx;
-    scene::LatLong env = scene::constantLatLong(glm::vec3(0), 128, 64);
-    for (int y = 0; y < env.height; ++y)
-        for (int x = 0; x < env.width; ++x) {
-            glm::vec3 d = scene::latLongUvToDir({(x + 0.5f) / env.width, (y + 0.5f) / env.height});
-            env.texels[std::size_t(y) * env.width + x] =
-                d.y > 0.0f ? glm::vec3(1.0f, 0.8f, 0.6f)
-                           : glm::vec3(0.05f) + 8.0f * std::max(d.x, 0.0f);
-        }
+    const scene::LatLong env = latLongOf(128, 64, [](glm::vec3 d) {
+        return d.y > 0.0f ? glm::vec3(1.0f, 0.8f, 0.6f) : glm::vec3(0.05f) + 8.0f * std::max(d.x, 0.0f);
+    });
     auto sky = render::uploadSky(env, 16);
     const scene::IrradianceMap map = scene::projectIrradianceMap(env);
     std::vector<glm::vec4> dirs = {

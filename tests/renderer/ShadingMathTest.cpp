@@ -9,6 +9,7 @@
 
 #include "renderer/EnvBrdf.h"
 #include "renderer/FrameSetup.h"
+#include "renderer/scene/Environment.h"
 #include "renderer/shaders/ShadingMath.h"
 
 using namespace bodhi;
@@ -343,7 +344,8 @@ TEST(SkyOcclusionSetup, EachDirectionsMapCoversTheBoundingSphereAlongAnOrthonorm
     protocol::Quality q;
     q.skyOcclusionDirections = 24;
     const std::vector<glm::vec3> powers(24, glm::vec3(1.0f));
-    const gpu::SkyOcclusionUniforms so = render::skyOcclusionUniforms(q, b, powers);
+    const std::vector<glm::vec3> dirs = scene::sphereDirections(24);
+    const gpu::SkyOcclusionUniforms so = render::skyOcclusionUniforms(q, b, dirs, powers);
     EXPECT_EQ(so.params.x, 24.0f);
     EXPECT_EQ(so.params.w, 1.0f);
     EXPECT_NEAR(so.params.y, 1.5f * 2.0f * so.centreRadius.w / float(q.skyOcclusionSize), 1e-6f);
@@ -374,9 +376,10 @@ TEST(SkyOcclusionSetup, EachDirectionsMapCoversTheBoundingSphereAlongAnOrthonorm
     }
     // Off, or powers that do not match the directions: the pass writes 1 (nothing occluded).
     q.skyOcclusion = false;
-    EXPECT_EQ(render::skyOcclusionUniforms(q, b, powers).params.w, 0.0f);
+    EXPECT_EQ(render::skyOcclusionUniforms(q, b, dirs, powers).params.w, 0.0f);
     q.skyOcclusion = true;
-    EXPECT_EQ(render::skyOcclusionUniforms(q, b, {}).params.w, 0.0f);
+    EXPECT_EQ(render::skyOcclusionUniforms(q, b, dirs, {}).params.w, 0.0f);
+    EXPECT_EQ(render::skyOcclusionUniforms(q, b, scene::sphereDirections(16), powers).params.w, 0.0f);
 }
 
 TEST(SkyOcclusionSetup, TheReflectionLobeNarrowsWithRoughnessWithinItsBounds) {

@@ -102,7 +102,7 @@ TEST(SkyOcclusion, GroundUnderASquareRoofReceivesTheSkyLessTheRoofsFormFactor) {
     scene::Bounds bounds;
     bounds.add({-4, 0, -4});
     bounds.add({4, 1, 4});
-    const float offset = render::skyOcclusionUniforms(d.quality, bounds, {}).params.y;
+    const float offset = render::skyOcclusionUniforms(d.quality, bounds, {}, {}).params.y;
     ASSERT_LT(offset, 0.05f);
     const auto on = r.render(d);
     ASSERT_TRUE(on.ok()) << on.error;
