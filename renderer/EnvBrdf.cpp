@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "renderer/scene/Environment.h"
 #include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::render {
@@ -63,12 +64,7 @@ EnvBrdfTable envBrdfTable() {
 
 glm::vec2 EnvBrdfTable::operator()(float mu, float roughness) const {
     const glm::vec2 uv = gpu::envBrdfUv(mu, roughness);
-    const float fx = std::clamp(uv.x * size - 0.5f, 0.0f, float(size - 1));
-    const float fy = std::clamp(uv.y * size - 0.5f, 0.0f, float(size - 1));
-    const int x0 = int(fx), y0 = int(fy), x1 = std::min(x0 + 1, size - 1), y1 = std::min(y0 + 1, size - 1);
-    const float tx = fx - x0, ty = fy - y0;
-    auto at = [&](int x, int y) { return texels[std::size_t(y) * size + x]; };
-    return glm::mix(glm::mix(at(x0, y0), at(x1, y0), tx), glm::mix(at(x0, y1), at(x1, y1), tx), ty);
+    return scene::bilinearClamped(texels, size, size, uv.x * size - 0.5f, uv.y * size - 0.5f);
 }
 
 }  // namespace bodhi::render

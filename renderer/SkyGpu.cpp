@@ -7,7 +7,9 @@ namespace bodhi::render {
 SkyGpu uploadSky(const scene::LatLong& env, int cubeSize) {
     SkyGpu sky;
     sky.sh = scene::projectIrradianceSH(env);
-    const scene::IrradianceMap map = scene::projectIrradianceMap(env);
+    // One box-filtered copy of the sky serves the irradiance map and sky occlusion's powers.
+    sky.coarse = std::make_unique<scene::IrradianceIntegrator>(env, scene::kIrradianceSourceWidth);
+    const scene::IrradianceMap map = scene::projectIrradianceMap(*sky.coarse);
     sky.irradiance = gl::Texture::create2D(GL_RGBA32F, map.width, map.height);
     sky.irradiance.setFilter(GL_LINEAR, GL_LINEAR);
     sky.irradiance.upload(map.texels.data(), GL_RGB, GL_FLOAT);
@@ -21,7 +23,6 @@ SkyGpu uploadSky(const scene::LatLong& env, int cubeSize) {
     for (int f = 0; f < 6; ++f) sky.cube.uploadFace(f, faces.faces[f].data(), GL_RGBA, GL_FLOAT);
     sky.cube.generateMipmaps();
     sky.cube.setSeamless();
-    sky.coarse = std::make_unique<scene::IrradianceIntegrator>(env, kSkyPowerWidth);
     return sky;
 }
 

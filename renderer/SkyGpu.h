@@ -27,13 +27,13 @@ struct SkyGpu {
     };
     const Directions& directions(int n);
 
-    /// The sky box-filtered to kSkyPowerWidth texels across (what directions() splits).
+    /// The sky box-filtered to scene::kIrradianceSourceWidth texels across (what the irradiance
+    /// map integrates and directions() splits).
     std::unique_ptr<const scene::IrradianceIntegrator> coarse;
     std::map<int, Directions> split;
 };
 
 inline constexpr int kSkyCubeSize = 256;
-inline constexpr int kSkyPowerWidth = 128;
 
 SkyGpu uploadSky(const scene::LatLong& env, int cubeSize = kSkyCubeSize);
 

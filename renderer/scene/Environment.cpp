@@ -228,8 +228,11 @@ glm::vec3 bruteForceIrradiance(const LatLong& env, glm::vec3 n) {
 }
 
 IrradianceMap projectIrradianceMap(const LatLong& env) {
+    return projectIrradianceMap(IrradianceIntegrator(env, kIrradianceSourceWidth));
+}
+
+IrradianceMap projectIrradianceMap(const IrradianceIntegrator& integrate) {
     const int cols = gpu::kIrradianceMapColumns, rows = gpu::kIrradianceMapRows;
-    const IrradianceIntegrator integrate(env, kIrradianceSourceWidth);
     IrradianceMap map;
     map.width = cols + 1;
     map.height = rows;
@@ -245,14 +248,7 @@ IrradianceMap projectIrradianceMap(const LatLong& env) {
 
 glm::vec3 IrradianceMap::operator()(glm::vec3 n) const {
     const glm::vec2 uv = gpu::irradianceMapUv(n);
-    const float fx = std::clamp(uv.x * width - 0.5f, 0.0f, float(width - 1));
-    const float fy = std::clamp(uv.y * height - 0.5f, 0.0f, float(height - 1));
-    const int x0 = std::min(static_cast<int>(fx), width - 2);
-    const int y0 = std::min(static_cast<int>(fy), height - 2);
-    const float tx = fx - float(x0), ty = fy - float(y0);
-    auto at = [&](int x, int y) { return texels[std::size_t(y) * width + x]; };
-    return glm::mix(glm::mix(at(x0, y0), at(x0 + 1, y0), tx),
-                    glm::mix(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx), ty);
+    return bilinearClamped(texels, width, height, uv.x * width - 0.5f, uv.y * height - 0.5f);
 }
 
 CubeFaces latLongToCube(const LatLong& env, int size) {

@@ -2,6 +2,7 @@
 // HDR environment: an OpenEXR lat-long map, sanitised (negative, NaN, Inf and > fp16 texels),
 // turned into cube faces in OpenGL's face order, convolved into an irradiance map (the diffuse
 // ambient) and projected onto 9 SH coefficients (the point lights' sky tint). GL-free.
+#include <algorithm>
 #include <array>
 #include <string>
 #include <vector>
@@ -71,6 +72,23 @@ struct IrradianceMap {
 };
 inline constexpr int kIrradianceSourceWidth = 256;
 IrradianceMap projectIrradianceMap(const LatLong& env);
+/// The same from an integrator already made at kIrradianceSourceWidth (the renderer keeps it
+/// for sky occlusion's direction powers: the sky is box-filtered once).
+IrradianceMap projectIrradianceMap(const IrradianceIntegrator& integrate);
+
+/// Bilinear lookup at texel coordinates (fx, fy) (texel centres at integers) of a w x h grid,
+/// clamped to its edges: the CPU twin of a GL_LINEAR, clamp-to-edge fetch.
+template <typename T>
+T bilinearClamped(const std::vector<T>& texels, int w, int h, float fx, float fy) {
+    fx = std::clamp(fx, 0.0f, float(w - 1));
+    fy = std::clamp(fy, 0.0f, float(h - 1));
+    const int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
+    const int x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
+    const float tx = fx - float(x0), ty = fy - float(y0);
+    auto at = [&](int x, int y) { return texels[std::size_t(y) * w + x]; };
+    return glm::mix(glm::mix(at(x0, y0), at(x1, y0), tx), glm::mix(at(x0, y1), at(x1, y1), tx),
+                    ty);
+}
 
 /// n unit directions spread evenly over the whole sphere (a Fibonacci spiral: each covers about
 /// 4 pi / n steradians); deterministic, so a set is named by its size alone.

@@ -30,7 +30,7 @@ namespace {
 double discreteVisibility(glm::dvec3 p, double a, double h, int directions) {
     const auto dirs = scene::sphereDirections(directions);
     const auto powers = scene::IrradianceIntegrator(scene::constantLatLong(glm::vec3(0.5f)),
-                                                    render::kSkyPowerWidth)
+                                                    scene::kIrradianceSourceWidth)
                             .directionPowers(dirs);
     double seen = 0.0, total = 0.0;
     for (std::size_t k = 0; k < dirs.size(); ++k) {
