@@ -82,6 +82,20 @@ std::string fieldHelp(const protocol::FieldRange& f) {
     return std::string(f.description) + " " + protocol::describe(f.range);
 }
 
+void addCameraOptions(CLI::App& app, protocol::Camera& camera, bool& given) {
+    const auto mark = [&given](CLI::Option* o) {
+        o->each([&given](const std::string&) { given = true; });
+    };
+    mark(addVec3Option(app, "--eye", camera.eye, "camera position (default: framing the model)"));
+    mark(addVec3Option(app, "--target", camera.target, "point the camera looks at"));
+    mark(addVec3Option(app, "--up", camera.up, "camera up vector"));
+    using namespace protocol::field;
+    const auto flag = [](const protocol::FieldRange& f) { return std::string(f.flag); };
+    mark(app.add_option(flag(kFovDeg), camera.fovDeg, fieldHelp(kFovDeg))->type_name("DEG"));
+    mark(app.add_option(flag(kNear), camera.nearPlane, fieldHelp(kNear))->type_name("N"));
+    mark(app.add_option(flag(kFar), camera.farPlane, fieldHelp(kFar))->type_name("F"));
+}
+
 CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec3& out,
                            const std::string& help) {
     return app

@@ -36,6 +36,9 @@ void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& 
 /// FrameDesc's.
 CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& sizes,
                             const std::string& help);
+/// The camera's flags (--eye, --target, --up, --fov, --near, --far) onto `camera`; `given` is
+/// set when any of them is (the caller then uses it instead of the scene's framing camera).
+void addCameraOptions(CLI::App& app, protocol::Camera& camera, bool& given);
 /// A FrameDesc field's flag help from its table row: "what it is [range]".
 std::string fieldHelp(const protocol::FieldRange& f);
 /// `--NAME x,y,z`.

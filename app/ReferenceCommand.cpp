@@ -1,7 +1,5 @@
 // `bodhi reference`: the flags of accuracy::runReference.
 #include <memory>
-#include <string>
-#include <tuple>
 
 #include "accuracy/Commands.h"
 #include "accuracy/StressScenes.h"
@@ -50,13 +48,7 @@ Command addReferenceCommand(CLI::App& root) {
         ->check(CLI::IsMember(stress));
     addSizeOption(*app, r.scene.desc, "frame size (default 320x180)");
     app->add_option("--sky", r.scene.desc.sky, "environment (default: the renderer's default sky)");
-    for (auto [flag, member, help] :
-         {std::tuple{"--eye", &protocol::Camera::eye,
-                     "camera position (default: framing the model)"},
-          std::tuple{"--target", &protocol::Camera::target, "point the camera looks at"}})
-        addVec3Option(*app, flag, cam->camera.*member, help)->each([cam](const std::string&) {
-            cam->given = true;
-        });
+    addCameraOptions(*app, cam->camera, cam->given);
     addVec3Option(*app, "--light-dir", r.scene.desc.light.direction,
                   "direction the sun's light travels");
     {

@@ -146,15 +146,9 @@ Command addRenderCommand(CLI::App& root) {
     addSizeOption(*app, a.desc,
                   "image size (default " + std::to_string(a.desc.width) + "x" +
                       std::to_string(a.desc.height) + ")");
-    auto cam = [&a](CLI::Option* o) { o->each([&a](const std::string&) { a.haveCam = true; }); };
-    cam(addVec3Option(*app, "--eye", a.cam.eye, "camera position (default: framing the model)"));
-    cam(addVec3Option(*app, "--target", a.cam.target, "point the camera looks at"));
-    cam(addVec3Option(*app, "--up", a.cam.up, "camera up vector"));
+    addCameraOptions(*app, a.cam, a.haveCam);
     const auto flag = [](const protocol::FieldRange& f) { return std::string(f.flag); };
     using namespace protocol::field;
-    cam(app->add_option(flag(kFovDeg), a.cam.fovDeg, fieldHelp(kFovDeg))->type_name("DEG"));
-    cam(app->add_option(flag(kNear), a.cam.nearPlane, fieldHelp(kNear))->type_name("N"));
-    cam(app->add_option(flag(kFar), a.cam.farPlane, fieldHelp(kFar))->type_name("F"));
     app->add_option("--stage", a.stages,
                     "stages to output, or 'all' (default final); see --list-stages")
         ->delimiter(',')
