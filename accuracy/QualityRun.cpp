@@ -71,6 +71,25 @@ SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, int repeats, bo
     return row;
 }
 
+// The second target beside the one asked for, "as good as the defaults": each term no worse than
+// 5% over the starting quality's own error (cheaper settings that lose nothing). The final image
+// is checked as sent, after JPEG: its bounds come from the sweep's JPEG row at the starting JPEG
+// quality. rows.front() is the starting quality.
+ErrorTarget asDefaultTarget(const std::vector<SweepRow>& rows) {
+    const SweepRow& start = rows.front();
+    ErrorTarget same;
+    same.shadowMae = start.errors.shadowMae * 1.05;
+    same.shadowDarkButLit = start.errors.shadowDarkButLit * 1.05 + 1e-4;
+    same.aoMae = start.errors.aoMae * 1.05;
+    same.diffuseRelMae = start.errors.diffuseRelMae * 1.05;
+    TermErrors sent = start.errors;
+    for (const auto& row : rows)
+        if (row.knob == "jpeg_quality" && int(row.value) == start.jpegQuality) sent = row.errors;
+    same.finalMinPsnr = sent.finalPsnr - 0.5;
+    same.finalMinSsim = sent.finalSsim - 0.002;
+    return same;
+}
+
 }  // namespace
 
 int runQuality(const QualityRun& run) {
@@ -128,22 +147,7 @@ int runQuality(const QualityRun& run) {
                 auto rows = runSweep(ev, so);
                 all[si].insert(all[si].end(), rows.begin(), rows.end());
                 const SweepRow& start = rows.front();
-                // Two targets: the one asked for, and "as good as the defaults": each term no worse
-                // than 5% over the starting quality's own error (cheaper settings that lose
-                // nothing).
-                ErrorTarget same;
-                same.shadowMae = start.errors.shadowMae * 1.05;
-                same.shadowDarkButLit = start.errors.shadowDarkButLit * 1.05 + 1e-4;
-                same.aoMae = start.errors.aoMae * 1.05;
-                same.diffuseRelMae = start.errors.diffuseRelMae * 1.05;
-                // The final image is checked as sent, after JPEG: its bounds come from the sweep's
-                // JPEG row at the starting JPEG quality.
-                TermErrors sent = start.errors;
-                for (const auto& row : rows)
-                    if (row.knob == "jpeg_quality" && int(row.value) == start.jpegQuality)
-                        sent = row.errors;
-                same.finalMinPsnr = sent.finalPsnr - 0.5;
-                same.finalMinSsim = sent.finalSsim - 0.002;
+                const ErrorTarget same = asDefaultTarget(rows);
                 for (const auto& [label, t] :
                      {std::pair<std::string, ErrorTarget>{"asked", target},
                       std::pair<std::string, ErrorTarget>{"as-default", same}}) {
