@@ -18,8 +18,7 @@
 
 // The 5x5 window around the pixel, private to the invocation: module scope, so that the helpers
 // index it instead of receiving a copy of an array per call.
-float gZ[25] = float[25](0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0.,
-                         0., 0., 0., 0., 0., 0., 0.);
+float gZ[25];   // linear view depth (every cell written before it is read)
 vec3 gCol[25];   // graded colour as read
 vec3 gWork[25];  // the inner 3x3 clamped, then blurred
 
