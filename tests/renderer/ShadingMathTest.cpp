@@ -352,6 +352,8 @@ TEST(SkyOcclusionSetup, EachDirectionsMapCoversTheBoundingSphereAlongAnOrthonorm
     const glm::vec3 c(so.centreRadius);
     for (int k = 0; k < 24; ++k) {
         const glm::vec3 w(so.dir[k]), t(so.tangent[k]), bt(so.bitangent[k]);
+        EXPECT_LT(glm::length(w - dirs[std::size_t(k)]), 1e-6f);  // the directions it was given
+        EXPECT_EQ(so.power[k], glm::vec4(powers[std::size_t(k)], 0.0f));
         EXPECT_NEAR(glm::dot(w, t), 0.0f, 1e-5f);
         EXPECT_NEAR(glm::dot(w, bt), 0.0f, 1e-5f);
         EXPECT_NEAR(glm::dot(t, bt), 0.0f, 1e-5f);
