@@ -36,7 +36,7 @@ paths:
           description: The image of the one asked stage
           headers:
             ETag: {schema: {type: string}, description: quoted 16-hex-digit desc hash}
-            X-Bodhi-Gpu-Ms: {schema: {type: string}, description: 'per pass in execution order (docs/pipeline.md), e.g. gbuffer=0.412,shadow_moments=0.950,sky_visibility=2.100,shadow=0.120,sky_occlusion=0.180,diffuse=0.060,specular=0.080,reflection=0.070,light_cull=0.030,composite=0.150,ssao_raw=0.210,ssao=0.090,post_grade=0.050,final=0.060'}
+            X-Bodhi-Gpu-Ms: {schema: {type: string}, description: 'per pass in execution order (docs/pipeline.md), e.g. gbuffer=0.412,shadow_moments=0.950,sky_visibility=2.100,shadow=0.120,sky_occlusion=0.180,diffuse=0.060,specular=0.080,reflection=0.070,light_cull=0.030,composite=0.150,post_grade=0.050,final=0.060'}
             X-Bodhi-Gpu-Total-Ms: {schema: {type: string}}
             X-Bodhi-Readback-Ms: {schema: {type: string}}
             X-Bodhi-Render-Ms: {schema: {type: string}}

@@ -56,6 +56,11 @@ public:
     constexpr bool has(Resource r) const { return (mBits & bit(r)) != 0; }
     constexpr void add(Resource r) { mBits |= bit(r); }
     constexpr void add(Resources o) { mBits |= o.mBits; }
+    constexpr Resources without(Resources o) const {
+        Resources r;
+        r.mBits = mBits & ~o.mBits;
+        return r;
+    }
     constexpr bool any() const { return mBits != 0; }
     constexpr bool operator==(const Resources&) const = default;
 
@@ -247,9 +252,17 @@ constexpr const PassInfo& passInfo(PassId id) {
 using StageSet = std::bitset<protocol::kStageCount>;
 using PassSet = std::bitset<kPassCount>;
 
+/// What a frame's passes leave unread. With sky occlusion on, the sky's light reaching the
+/// diffuse and reflection stages is already occluded by the scene (sky_occlusion.glsl), so
+/// post_grade does not darken it again by SSAO (the same occlusion counted twice: measured in
+/// docs/accuracy.md, "Sky occlusion and SSAO"); SSAO then runs only when its stage is asked for.
+constexpr Resources unreadWith(bool skyOcclusion) {
+    return skyOcclusion ? Resources{Resource::Ssao} : Resources{};
+}
+
 /// The passes that must run for the given stages: each stage's writer, then, walking the table
-/// backwards, the writer of everything a needed pass reads.
-constexpr PassSet passesFor(StageSet wanted) {
+/// backwards, the writer of everything a needed pass reads (less what the frame leaves unread).
+constexpr PassSet passesFor(StageSet wanted, Resources unread = {}) {
     Resources need;
     for (std::size_t s = 0; s < protocol::kStageCount; ++s)
         if (wanted[s]) need.add(stageResource(static_cast<protocol::Stage>(s)));
@@ -261,14 +274,14 @@ constexpr PassSet passesFor(StageSet wanted) {
             writesNeeded |= p.writes.has(Resource(r)) && need.has(Resource(r));
         if (!writesNeeded) continue;
         run.set(i);
-        need.add(p.reads);
+        need.add(p.reads.without(unread));
     }
     return run;
 }
 
 /// The stages whose buffers the passes for `wanted` write (wanted plus what it is computed from).
-constexpr StageSet withDependencies(StageSet wanted) {
-    const PassSet run = passesFor(wanted);
+constexpr StageSet withDependencies(StageSet wanted, Resources unread = {}) {
+    const PassSet run = passesFor(wanted, unread);
     StageSet out;
     for (std::size_t s = 0; s < protocol::kStageCount; ++s)
         for (std::size_t i = 0; i < kPassCount; ++i)

@@ -294,7 +294,6 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.ssaoRadius = q.ssaoRadius * sceneScale(focus.valid() ? focus : sceneBounds);
     u.ssaoSamples = float(q.ssaoSamples);
     u.ssaoBlurTaps = float(q.ssaoBlurTaps);
-    u.ssaoStrength = 1.0f;
     u.edgeBlur = q.edgeBlur ? 1.0f : 0.0f;
     u.parallaxOn = q.parallax ? 1.0f : 0.0f;
     u.parallaxScale = q.parallaxScale;

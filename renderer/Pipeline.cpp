@@ -180,9 +180,11 @@ void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
 }
 
 void Pipeline::execute(const FrameContext& f) {
-    const PassSet passes = passesFor(f.wanted);
+    const bool skyOn = f.skyOcclusion.params.w > 0.5f;
+    const PassSet passes = passesFor(f.wanted, unreadWith(skyOn));
     resize(f);
     gpu::FrameUniforms u = f.setup.uniforms;
+    u.ssaoStrength = skyOn ? 0.0f : 1.0f;  // the ambient's occlusion comes from one of the two
     u.tilesX = mLightCull.tilesX();
     u.tilesY = mLightCull.tilesY();
     u.material.x = f.scene.hasEmissiveOrOcclusion() ? 1.0f : 0.0f;
@@ -198,7 +200,6 @@ void Pipeline::execute(const FrameContext& f) {
     if (passes[static_cast<std::size_t>(PassId::GBuffer)])
         for (const auto& r : f.scene.ranges(cameraLevels)) mTrianglesDrawn += r.count;
     mMomentsReused = false;
-    const bool skyOn = f.skyOcclusion.params.w > 0.5f;
     for (const PassInfo& p : kPasses) {
         if (!passes[static_cast<std::size_t>(p.id)]) continue;
         // The sky maps depend on the scene and the directions only; off, nothing reads them.

@@ -80,6 +80,21 @@ TEST(FrameGraph, AStageRunsOnlyThePassesItIsComputedFrom) {
     EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Reflection));
 }
 
+TEST(FrameGraph, WithSkyOcclusionTheFinalLeavesSsaoUnreadUnlessItsStageIsAskedFor) {
+    // Sky occlusion is the ambient's occlusion: SSAO would count it twice.
+    const PassSet on = passesFor(stages({Stage::Final}), unreadWith(true));
+    EXPECT_EQ(on.count(), kPassCount - 2);
+    EXPECT_FALSE(on[static_cast<std::size_t>(PassId::SsaoRaw)]);
+    EXPECT_FALSE(on[static_cast<std::size_t>(PassId::Ssao)]);
+    EXPECT_TRUE(on[static_cast<std::size_t>(PassId::SkyOcclusion)]);
+    EXPECT_EQ(passesFor(stages({Stage::Final}), unreadWith(false)).count(), kPassCount);
+    EXPECT_EQ(passesFor(stages({Stage::Final, Stage::Ssao}), unreadWith(true)).count(), kPassCount);
+    EXPECT_FALSE(withDependencies(stages({Stage::Final}), unreadWith(true))
+                     [static_cast<std::size_t>(Stage::Ssao)]);
+    // The shader keeps its sampler, so the row keeps declaring it (the sampler test below).
+    EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Ssao));
+}
+
 TEST(FrameGraph, WithDependenciesAddsTheStagesAStageIsComputedFrom) {
     EXPECT_EQ(withDependencies(stages({Stage::Shadow})),
               stages({Stage::Depth, Stage::Normals, Stage::ShadowMoments, Stage::Shadow}));

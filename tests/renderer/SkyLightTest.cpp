@@ -295,3 +295,81 @@ TEST(SkyOcclusion, AWarmedUpRendererDrawsNoPerSceneMapsInItsFirstFrame) {
     for (const auto& p : f.passes) occlusion |= p.name == "sky_occlusion";
     EXPECT_TRUE(occlusion);
 }
+
+// With sky occlusion on, the sky's light in diffuse and reflection is already occluded by the
+// scene; SSAO darkening it again counted the same occlusion twice (docs/accuracy.md, "Sky
+// occlusion and SSAO": 1080p SSIM against the path tracer 0.925 with both, 0.937 with one). So
+// the final frame neither runs nor applies SSAO, whatever its knobs, while the ssao stage still
+// comes back when asked for; with sky occlusion off, SSAO darkens the final's crease as before.
+TEST(SkyOcclusion, TheFinalOccludesTheSkysLightOnceNotAlsoBySsao) {
+    auto dir = test::tempDir("sky_occlusion_once");
+    // A floor and a wall meeting it at z = -2: a crease SSAO darkens.
+    auto r = test::makeRenderer(dir, {test::quad(1, 0.0f, {-5, -5}, {5, 5}),
+                                      test::quad(2, -2.0f, {-5, 0}, {5, 5})});
+    auto d = test::cameraDesc({0, 1.0f, 1.5f}, {0, 0.3f, -2.0f}, 96, 72, 60.0f);
+    d.light.intensity = 0.0f;  // the sky alone: all of the floor's light is ambient
+    d.pointLights.count = 0;
+    d.stages = {Stage::Final, Stage::Depth};
+    d.format = protocol::ImageFormat::Exr;
+    auto renderWith = [&](bool sky, float radius, bool askSsao) {
+        protocol::FrameDesc e = d;
+        e.quality.skyOcclusion = sky;
+        e.quality.ssaoRadius = radius;
+        if (askSsao) e.stages.push_back(Stage::Ssao);
+        auto f = r.render(e);
+        EXPECT_TRUE(f.ok()) << f.error;
+        return f;
+    };
+    auto ran = [](const protocol::FrameImage& f, const std::string& name) {
+        for (const auto& p : f.passes)
+            if (p.name == name) return true;
+        return false;
+    };
+    // The crease's mean final luminance (the floor within 0.15 of the wall).
+    auto crease = [&](const protocol::FrameImage& f) {
+        const auto& depth = test::stageOf(f, Stage::Depth);
+        const auto& fin = test::stageOf(f, Stage::Final);
+        double sum = 0.0;
+        int n = 0;
+        for (int y = 0; y < depth.rawHeight; ++y)
+            for (int x = 0; x < depth.rawWidth; ++x) {
+                if (test::rawAt(depth, x, y, 0) >= 1.0f) continue;
+                const glm::vec3 p = test::worldAt(d, depth, x, y);
+                if (p.y > 0.05f || p.z > -1.85f) continue;
+                sum += test::rawAt(fin, x, y, 1);
+                ++n;
+            }
+        EXPECT_GT(n, 20);
+        return n > 0 ? sum / n : 0.0;
+    };
+
+    const auto on = renderWith(true, 0.5f, false);
+    EXPECT_FALSE(ran(on, "ssao_raw"));
+    EXPECT_FALSE(ran(on, "ssao"));
+    EXPECT_TRUE(ran(on, "sky_occlusion"));
+    // SSAO's knobs do not reach the final, and asking for its stage runs it without changing
+    // the final.
+    const auto wide = renderWith(true, 2.0f, true);
+    EXPECT_TRUE(ran(wide, "ssao"));
+    const auto& a = test::stageOf(on, Stage::Final).rgba32f;
+    const auto& b = test::stageOf(wide, Stage::Final).rgba32f;
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_TRUE(a == b) << "SSAO changed the final with sky occlusion on";
+    // The stage itself still sees the crease.
+    const auto& ao = test::stageOf(wide, Stage::Ssao);
+    double minAo = 1.0;
+    for (int i = 0; i < ao.rawWidth * ao.rawHeight; ++i)
+        minAo = std::min(minAo, double(ao.rgba32f[std::size_t(i) * 4]));
+    EXPECT_LT(minAo, 0.85);
+
+    // Off, SSAO is the ambient's occlusion: a wide radius darkens the crease in the final.
+    const auto offNarrow = renderWith(false, 0.01f, false);
+    const auto offWide = renderWith(false, 0.5f, false);
+    EXPECT_TRUE(ran(offWide, "ssao"));
+    const double narrow = crease(offNarrow), wideC = crease(offWide);
+    RecordProperty("crease_off_narrow", std::to_string(narrow));
+    RecordProperty("crease_off_wide", std::to_string(wideC));
+    EXPECT_LT(wideC, 0.95 * narrow);
+    // On, the crease is darkened by the sky maps instead (the wall hides half the sky).
+    EXPECT_LT(crease(on), 0.95 * narrow);
+}
