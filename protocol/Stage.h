@@ -39,7 +39,7 @@ inline constexpr std::array<std::string_view, kStageCount> kStageDescriptions = 
     "cube-map reflection of the sky weighted by Fresnel, tone mapped",
     "all lighting combined: ambient, sun, point lights, specular, reflections, sky; tone mapped",
     "screen-space ambient occlusion after the depth-aware blur; 1=open",
-    "post-processed output: SSAO applied, exposure, tone map, grading, edge blur; sRGB",
+    "post-processed output: SSAO applied (where sky occlusion is off), exposure, tone map, grading, edge blur; sRGB",
 };
 
 constexpr std::string_view stageName(Stage s) { return kStageNames[static_cast<std::size_t>(s)]; }
