@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "accuracy/PathTracer.h"
 #include "renderer/FrameSetup.h"
 
 namespace bodhi::accuracy {
@@ -94,10 +95,21 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
             mSunWeight.data[i] = std::max(0.0f, glm::dot(mGBuffer.normal[i], sun));
     mSunLit.resize(mSunWeight.pixels());
     for (std::size_t i = 0; i < mSunLit.size(); ++i) mSunLit[i] = mSunWeight.data[i] > kLitNdotL;
-    protocol::FrameDesc top = sc.desc;
-    top.quality = topQuality(sc.desc.quality);
-    step("rendering the top-quality final to score against");
-    mReferenceFinal = finalRgb(render(top));
+    if (options.finalTruthSpp > 0) {
+        step("path-tracing the direct-lighting truth to score the final against");
+        PathOptions p;
+        p.samplesPerPixel = options.finalTruthSpp;
+        p.bounces = 1;
+        p.threads = options.threads;
+        p.progress = options.progress;
+        const PathImage truth = PathTracer(cpu, *mRays, env).render(setup, p);
+        mReferenceFinal = displayImage(truth.radiance, sc.desc.exposure);
+    } else {
+        protocol::FrameDesc top = sc.desc;
+        top.quality = topQuality(sc.desc.quality);
+        step("rendering the top-quality final to score against");
+        mReferenceFinal = finalRgb(render(top));
+    }
     step("reference ready");
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // One scene against its reference: renders the G-buffer once, traces the Embree reference from
-// it, renders a top-quality frame as the reference for `final`, then scores any frame of the
+// it, renders a top-quality frame (or path-traces the direct-lighting truth, with
+// ReferenceOptions::finalTruthSpp) as the reference for `final`, then scores any frame of the
 // same scene term by term.
 #include <map>
 #include <memory>
@@ -16,7 +17,8 @@
 namespace bodhi::accuracy {
 
 /// Error of one frame, per approximated term. Shadow, ssao and diffuse are against the Embree
-/// reference over surface pixels; final is against the renderer's own top-quality frame.
+/// reference over surface pixels; final is against the renderer's own top-quality frame, or the
+/// path-traced truth (ReferenceOptions::finalTruthSpp).
 struct TermErrors {
     /// |VSM visibility - ray-traced visibility| weighted by max(0, N.L): the error in the sun's
     /// direct light relative to its mean, so micro self-shadowing at grazing sun (where N.L is

@@ -159,6 +159,11 @@ int runQuality(const QualityRun& run) {
                         },
                         m);
                     choices.push_back(autoJson(sc, label, t, c, start, &m));
+                    choices.back()["final_reference"] =
+                        r.finalTruthSpp > 0
+                            ? "path-traced direct truth, " + std::to_string(r.finalTruthSpp) +
+                                  " spp"
+                            : std::string("top-quality render");
                     std::fprintf(stderr, "  auto (%s): %.1f ms (start %.1f ms), meets target: %s\n",
                                  label.c_str(), m.costMs, start.costMs,
                                  meets(m.errors, t) ? "yes" : "no");

@@ -116,6 +116,10 @@ struct ReferenceOptions {
     int threads = 2;
     std::uint64_t seed = 7;
     bool progress = true;  ///< progress lines on stderr
+    /// What the final term is scored against: 0, the renderer's own top-quality frame (which
+    /// measures convergence, not correctness, and cannot credit supersampling); N > 0, the
+    /// path-traced direct-lighting truth (PathTracer.h) at N samples a pixel.
+    int finalTruthSpp = 0;
 };
 
 struct Reference {

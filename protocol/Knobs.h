@@ -174,6 +174,9 @@ inline constexpr std::array<double, 5> kSweepSsaoBlur{0, 4, 9, 16, 25};
 inline constexpr std::array<double, 2> kSweepSsaoMethod{0, 1};
 inline constexpr std::array<double, 2> kSweepShadowFilter{0, 1};
 inline constexpr std::array<double, 5> kSweepEvsmExponent{5, 10, 20, 30, 40};
+inline constexpr std::array<double, 4> kSweepSkyDirections{8, 16, 32, 64};
+inline constexpr std::array<double, 4> kSweepSkySize{128, 256, 512, 1024};
+inline constexpr std::array<double, 2> kSweepSupersample{1, 2};
 }  // namespace detail
 
 inline constexpr std::array<QualityKnob, 23> kQualityKnobs{{
@@ -338,14 +341,16 @@ inline constexpr std::array<QualityKnob, 23> kQualityKnobs{{
      &Quality::skyOcclusionDirections,
      {4, kMaxSkyOcclusionDirections},
      {},
-     "directions the sky's light is split into for sky occlusion (one depth map each)"},
+     "directions the sky's light is split into for sky occlusion (one depth map each)",
+     detail::kSweepSkyDirections},
     {"sky_occlusion_size",
      "--sky-occlusion-size",
      "N",
      &Quality::skyOcclusionSize,
      {32, 2048},
      {},
-     "side of each sky-occlusion depth map in texels (over the scene's bounding sphere)"},
+     "side of each sky-occlusion depth map in texels (over the scene's bounding sphere)",
+     detail::kSweepSkySize},
     {"supersample",
      "--supersample",
      "N",
@@ -354,7 +359,8 @@ inline constexpr std::array<QualityKnob, 23> kQualityKnobs{{
      {},
      "samples a pixel along each axis: rendered at N x the size, box-filtered down in the final "
      "pass (N² the cost; every stage is returned at the asked size; width and height x N at "
-     "most the largest image side)"},
+     "most the largest image side)",
+     detail::kSweepSupersample},
 }};
 
 /// The knob named `wire`, at compile time (static_asserts on a knob's range).

@@ -47,7 +47,7 @@ def main():
         xlabel = ("ms per frame, process CPU time (llvmpipe: the GPU is the CPU)" if cpu
                   else "ms per frame, GPU timer queries")
         knobs = sorted({r["knob"] for r in rs if r["knob"] != "default"})
-        colours = {k: plt.cm.tab10(i) for i, k in enumerate(knobs)}
+        colours = {k: plt.cm.tab20(i % 20) for i, k in enumerate(knobs)}
         fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
         for ax, (term, title) in zip(axes.flat, TERMS):
             pts = [(float(r["cost_ms"]), float(r[term]), r) for r in rs

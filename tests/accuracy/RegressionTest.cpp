@@ -71,6 +71,47 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     EXPECT_GT(ssim(truth, withOcclusion), ssim(truth, without));
 }
 
+// `bodhi quality --truth-spp N`: the sweep's final term against the path-traced direct truth
+// instead of the renderer's own top-quality frame. Only then can it credit what the top-quality
+// frame does not have, such as supersampling (320x180, 32 spp: SSIM 0.846 at 1, 0.945 at 2).
+TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
+    render::RendererOptions opts;
+    opts.log = false;
+    render::Renderer renderer(opts);
+    SceneCase sc;
+    sc.name = "default";
+    sc.desc.width = 128;
+    sc.desc.height = 72;
+    ReferenceOptions ro;
+    ro.aoRays = 1;  // the AO term is not what this checks
+    ro.progress = false;
+    ro.finalTruthSpp = 32;
+    Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
+    // The reference is the path tracer's display image (same seed, same frame setup).
+    PathOptions po;
+    po.samplesPerPixel = 32;
+    po.bounces = 1;
+    po.progress = false;
+    const Image truth =
+        displayImage(PathTracer(ev.cpuScene(), ev.rays(), ev.sky()).render(ev.setup(), po).radiance,
+                     sc.desc.exposure);
+    EXPECT_GT(psnr(truth, ev.referenceFinal()), 60.0);
+    // Not the top-quality render.
+    protocol::FrameDesc top = sc.desc;
+    top.quality = topQuality(sc.desc.quality);
+    EXPECT_LT(psnr(finalRgb(ev.render(top)), ev.referenceFinal()), 30.0);
+    // Scored against it, supersampling is better (against the top-quality frame, rendered once a
+    // pixel, it would score worse).
+    protocol::FrameDesc ss = sc.desc;
+    ss.quality.supersample = 2;
+    const TermErrors one = ev.score(ev.render(sc.desc), sc.desc.quality.ssaoRadius);
+    const TermErrors two = ev.score(ev.render(ss), sc.desc.quality.ssaoRadius);
+    RecordProperty("final_ssim_ss1", std::to_string(one.finalSsim));
+    RecordProperty("final_ssim_ss2", std::to_string(two.finalSsim));
+    EXPECT_GT(two.finalSsim, one.finalSsim + 0.02);
+    EXPECT_GT(two.finalPsnr, one.finalPsnr + 1.0);
+}
+
 // GTAO's error must not grow with the frame: the same check of the AO alone at twice the size
 // (the full evaluator's sky table would cost another 20-40 s here; the AO truth takes ~1 s).
 TEST(AccuracyRegression, GtaoMeetsTheAoBoundAtTwiceTheSize) {
