@@ -188,8 +188,12 @@ int runQuality(const QualityRun& run) {
                                                                            : "python3";
             const std::string script = protocol::dataPath(
                 "plot_quality.py", std::string(BODHI_SOURCE_DIR) + "/tools/plot_quality.py");
-            std::string cmd =
-                py + " '" + script + "' '" + dirOf(i) + "/quality.csv' '" + dirOf(i) + "'";
+            const std::string finalRef =
+                ro.finalTruthSpp > 0
+                    ? "path-traced direct truth (" + std::to_string(ro.finalTruthSpp) + " spp)"
+                    : std::string("top-quality frame");
+            std::string cmd = py + " '" + script + "' '" + dirOf(i) + "/quality.csv' '" +
+                              dirOf(i) + "' '" + finalRef + "'";
             if (std::system(cmd.c_str()) != 0)
                 std::fprintf(stderr,
                              "bodhi quality: the chart failed (is python3-matplotlib "

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Speed-against-accuracy chart of a `bodhi quality` sweep (matplotlib).
 
-usage: plot_quality.py quality.csv OUTDIR
+usage: plot_quality.py quality.csv OUTDIR [FINAL_REFERENCE]
+FINAL_REFERENCE names what the final term was scored against (`bodhi quality` passes it: the
+top-quality frame, or the path-traced truth with --truth-spp).
 Writes OUTDIR/quality_<scene>.svg and .png: one panel per term, milliseconds per frame on x,
 error on y, one marker colour per knob, the Pareto front (no other setting is both cheaper and
 more accurate) drawn as a step line, the starting (default) setting ringed.
@@ -20,7 +22,7 @@ TERMS = [
     ("shadow_mae", "shadow: N.L-weighted MAE vs ray-traced visibility"),
     ("ao_mae", "ssao: MAE vs ray-traced AO"),
     ("diffuse_rel_mae", "diffuse: relative MAE vs brute-force sky"),
-    ("final_dssim", "final: 1 - SSIM vs top-quality frame"),
+    ("final_dssim", "final: 1 - SSIM vs {final}"),
 ]
 
 
@@ -37,6 +39,7 @@ def pareto(points):
 
 def main():
     path, outdir = sys.argv[1], sys.argv[2]
+    final = sys.argv[3] if len(sys.argv) > 3 else "top-quality frame"
     rows = defaultdict(list)
     with open(path) as f:
         for r in csv.DictReader(f):
@@ -65,7 +68,7 @@ def main():
             fy = [pts[i][1] for i in front]
             ax.step(fx, fy, where="post", color="black", lw=1.2, alpha=0.7,
                     label="Pareto front", zorder=2)
-            ax.set_title(title, fontsize=10)
+            ax.set_title(title.format(final=final), fontsize=10)
             ax.set_xlabel(xlabel, fontsize=9)
             ax.set_ylabel("error")
             ax.grid(alpha=0.3)
