@@ -12,14 +12,23 @@
 namespace bodhi::accuracy {
 namespace {
 
-TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
+render::RendererOptions quiet() {
     render::RendererOptions opts;
     opts.log = false;
-    render::Renderer renderer(opts);
+    return opts;
+}
+
+SceneCase defaultScene(int width, int height) {
     SceneCase sc;
     sc.name = "default";
-    sc.desc.width = 160;
-    sc.desc.height = 90;
+    sc.desc.width = width;
+    sc.desc.height = height;
+    return sc;
+}
+
+TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
+    render::Renderer renderer(quiet());
+    const SceneCase sc = defaultScene(160, 90);
     ReferenceOptions ro;
     ro.aoRays = 1024;  // its noise (0.003) must stay under a quarter of GTAO's ~0.016 here
     ro.progress = false;
@@ -75,13 +84,8 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
 // instead of the renderer's own top-quality frame. Only then can it credit what the top-quality
 // frame does not have, such as supersampling (320x180, 32 spp: SSIM 0.846 at 1, 0.945 at 2).
 TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
-    render::RendererOptions opts;
-    opts.log = false;
-    render::Renderer renderer(opts);
-    SceneCase sc;
-    sc.name = "default";
-    sc.desc.width = 128;
-    sc.desc.height = 72;
+    render::Renderer renderer(quiet());
+    const SceneCase sc = defaultScene(128, 72);
     ReferenceOptions ro;
     ro.aoRays = 1;  // the AO term is not what this checks
     ro.progress = false;
@@ -115,9 +119,7 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
 // GTAO's error must not grow with the frame: the same check of the AO alone at twice the size
 // (the full evaluator's sky table would cost another 20-40 s here; the AO truth takes ~1 s).
 TEST(AccuracyRegression, GtaoMeetsTheAoBoundAtTwiceTheSize) {
-    render::RendererOptions opts;
-    opts.log = false;
-    render::Renderer renderer(opts);
+    render::Renderer renderer(quiet());
     const std::string assets = render::resolveAssetDir("");
     protocol::FrameDesc desc;
     desc.width = 320;
