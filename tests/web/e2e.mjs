@@ -324,6 +324,20 @@ async function main() {
   const offOk = await waitFor(page, () => !document.querySelector('#auto-quality').checked && window.bodhi.drawn.qualityMode === 'knobs'
     && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq, null, 20000, 'a knobs frame after a hand edit');
   check('a hand-edited knob turns auto off', offOk, `${Date.now() - t} ms`);
+  // Sky occlusion and supersample are knobs of the panel too: unchecking the one and raising the
+  // other reach the frame description, and a frame comes back at the size asked for.
+  await page.evaluate(() => {  // the Quality panel is folded: set them as the controls would
+    const box = document.querySelector('#q-sky_occlusion');
+    box.checked = false;
+    box.dispatchEvent(new Event('change', { bubbles: true }));
+    const el = document.querySelector('#q-supersample');
+    el.value = '2';
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+  });
+  const knobsOk = await waitFor(page, () => window.bodhi.state.desc.quality.sky_occlusion === false
+    && window.bodhi.state.desc.quality.supersample === 2 && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq,
+  null, 20000, 'a frame with sky occlusion off at supersample 2');
+  check('sky occlusion and supersample controls reach the frame', knobsOk);
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
 
   // Server gone: the page must say so.

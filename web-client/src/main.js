@@ -118,9 +118,12 @@ function wantedSize(adaptiveScale) {
   const { w, h } = viewCssSize();
   const dpr = window.devicePixelRatio || 1;
   let s = dpr * state.resScale * adaptiveScale;
+  // quality.supersample renders k x the size: the server bounds that, so the frame asked for is k x smaller.
+  const k = Math.max(1, Math.round(state.desc?.quality?.supersample ?? 1));
+  const maxSide = Math.max(16, Math.floor(state.maxSide / k));
   const longest = Math.max(w, h) * s;
-  if (longest > state.maxSide) s *= state.maxSide / longest;
-  const clamp = (v) => Math.max(16, Math.min(state.maxSide, Math.round(v)));
+  if (longest > maxSide) s *= maxSide / longest;
+  const clamp = (v) => Math.max(16, Math.min(maxSide, Math.round(v)));
   return { width: clamp(w * s), height: clamp(h * s) };
 }
 
@@ -488,7 +491,7 @@ function syncControls() {
   $('light-color').value = rgbToHex(d.light.color);
   $('sky').value = d.sky;
   $('q-shadow_map_size').value = String(d.quality.shadow_map_size);
-  for (const k of ['edge_blur', 'parallax', 'compute_passes']) $(`q-${k}`).checked = !!d.quality[k];
+  for (const k of ['edge_blur', 'parallax', 'compute_passes', 'sky_occlusion']) $(`q-${k}`).checked = !!d.quality[k];
   updateGizmo();
 }
 
@@ -549,7 +552,7 @@ syncers.push(
   bindRange('target-fps', () => adaptive.o.targetFps, (v) => { adaptive.o.targetFps = v; }),
 );
 for (const [k, fmt] of [['poisson_taps'], ['poisson_radius', 1], ['bleed_reduction', 2], ['ssao_samples'],
-  ['ssao_radius', 2], ['ssao_blur_taps'], ['parallax_scale', 3]]) {
+  ['ssao_radius', 2], ['ssao_blur_taps'], ['parallax_scale', 3], ['supersample']]) {
   const int = fmt === undefined;
   syncers.push(bindRange(`q-${k}`, () => state.desc.quality[k], (v) => { state.desc.quality[k] = int ? Math.round(v) : v; knobEdited(); },
     (v) => (int ? String(v) : v.toFixed(fmt))));
@@ -559,7 +562,7 @@ $('elevation').addEventListener('input', (e) => setSun(sunAngles().az, +e.target
 $('light-color').addEventListener('input', (e) => { state.desc.light.color = hexToRgb(e.target.value); lightChanged(); });
 $('sky').addEventListener('change', (e) => { state.desc.sky = e.target.value; dirty.light = true; });
 $('q-shadow_map_size').addEventListener('change', (e) => { state.desc.quality.shadow_map_size = +e.target.value; knobEdited(); });
-for (const k of ['edge_blur', 'parallax', 'compute_passes']) {
+for (const k of ['edge_blur', 'parallax', 'compute_passes', 'sky_occlusion']) {
   $(`q-${k}`).addEventListener('change', (e) => { state.desc.quality[k] = e.target.checked; knobEdited(); });
 }
 $('stage').addEventListener('change', (e) => setStage(e.target.value));
