@@ -265,7 +265,8 @@ inline constexpr std::array<QualityKnob, 23> kQualityKnobs{{
      &Quality::ssaoMethod,
      {0, kSsaoMethodNames.size() - 1},
      kSsaoMethodNames,
-     "screen-space AO method",
+     "screen-space AO method (the ssao stage; it darkens the final only where sky_occlusion is "
+     "off)",
      detail::kSweepSsaoMethod},
     {"edge_blur",
      "--no-edge-blur",

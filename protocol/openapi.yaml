@@ -452,7 +452,7 @@ components:
         ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 16, description: 'SSAO depth taps (GTAO: floor(n / 8) slices, at least 1)'}
         ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35, description: 'SSAO radius in view units'}
         ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16, description: 'depth-aware SSAO blur taps; 0 = no blur'}
-        ssao_method: {type: string, enum: [crytek, gtao], default: gtao, description: 'screen-space AO method'}
+        ssao_method: {type: string, enum: [crytek, gtao], default: gtao, description: 'screen-space AO method (the ssao stage; it darkens the final only where sky_occlusion is off)'}
         edge_blur: {type: boolean, default: true, description: 'Sobel-driven edge blur and isolated-pixel clamp in post'}
         parallax: {type: boolean, default: true, description: 'relief mapping from the height map'}
         parallax_fade: {type: boolean, default: false, description: 'fade relief mapping out where a pixel covers 1-4 height-map texels or more (less shimmer on distant ground, less relief)'}
