@@ -85,11 +85,8 @@ vec3 edgeShade(ivec2 px) {
 }
 
 vec4 shade(ivec2 px) {
-    int k = int(u.supersample + 0.5);
-    vec3 c = vec3(0.0);
-    for (int j = 0; j < k; ++j)
-        for (int i = 0; i < k; ++i) c += edgeShade(px * k + ivec2(i, j));
-    c /= float(k * k);
-    return vec4(linearToSrgb(c.r), linearToSrgb(c.g), linearToSrgb(c.b), 1.0);
+    vec3 c;
+    BODHI_SUPERSAMPLE_MEAN(edgeShade, px, c)
+    return srgbPixel(c);
 }
 BODHI_PASS_MAIN(shade)

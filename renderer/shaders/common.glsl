@@ -38,6 +38,19 @@ layout(location = 0) out vec4 oColor;
 #endif
 #endif
 
+// The output-size passes (final, view) at quality.supersample = k: `result` = the mean of the
+// vec3 fn(q) over the k x k rendered pixels q under output pixel px. Both average display-linear
+// colour and apply the sRGB curve after (srgbPixel): a box filter of light, not of code values.
+#define BODHI_SUPERSAMPLE_MEAN(fn, px, result)                                      \
+    {                                                                               \
+        int k_ = int(u.supersample + 0.5);                                          \
+        result = vec3(0.0);                                                         \
+        for (int j_ = 0; j_ < k_; ++j_)                                             \
+            for (int i_ = 0; i_ < k_; ++i_) result += fn(px * k_ + ivec2(i_, j_)); \
+        result /= float(k_ * k_);                                                   \
+    }
+vec4 srgbPixel(vec3 c) { return vec4(linearToSrgb(c.r), linearToSrgb(c.g), linearToSrgb(c.b), 1.0); }
+
 vec3 worldFromDepth(ivec2 px, float depth) {
     vec2 ndc = (vec2(px) + 0.5) * u.viewport.zw * 2.0 - 1.0;
     vec4 w = u.invViewProj * vec4(ndc, depth * 2.0 - 1.0, 1.0);
