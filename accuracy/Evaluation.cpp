@@ -41,6 +41,12 @@ std::string skyPath(const std::string& assetDir, const std::string& sky) {
            ".exr";
 }
 
+std::string finalReferenceName(const ReferenceOptions& o) {
+    return o.finalTruthSpp > 0
+               ? "path-traced direct truth (" + std::to_string(o.finalTruthSpp) + " spp)"
+               : std::string("top-quality frame");
+}
+
 Image rgb8ToImage(const std::vector<std::uint8_t>& rgba8, int width, int height) {
     Image img(width, height, 3);
     for (std::size_t p = 0; p < img.pixels(); ++p)

@@ -63,6 +63,8 @@ public:
     const GBuffer& gbuffer() const { return mGBuffer; }
     const Image& referenceFinal() const { return mReferenceFinal; }
     const SceneCase& sceneCase() const { return mCase; }
+    /// Whether the final term is scored against the path-traced truth (finalTruthSpp > 0).
+    bool finalAgainstTruth() const { return mOptions.finalTruthSpp > 0; }
     const std::array<glm::vec3, 9>& sh() const { return mSh; }
     /// The renderer's irradiance map of the sky (what the diffuse stage samples).
     const scene::IrradianceMap& irradianceMap() const { return mIrradianceMap; }
@@ -91,6 +93,9 @@ private:
     Image mSunWeight;  ///< max(0, N.L) per pixel
     Mask mSunLit;      ///< N.L > 0.1: where shadow misclassification is counted
 };
+
+/// What `options` score the final term against, in words (the sweep's JSON and chart).
+std::string finalReferenceName(const ReferenceOptions& options);
 
 /// RGB of the final stage, 0..1 (from its sRGB 8-bit display data).
 Image finalRgb(const protocol::FrameImage& frame);

@@ -159,11 +159,7 @@ int runQuality(const QualityRun& run) {
                         },
                         m);
                     choices.push_back(autoJson(sc, label, t, c, start, &m));
-                    choices.back()["final_reference"] =
-                        r.finalTruthSpp > 0
-                            ? "path-traced direct truth, " + std::to_string(r.finalTruthSpp) +
-                                  " spp"
-                            : std::string("top-quality render");
+                    choices.back()["final_reference"] = finalReferenceName(r);
                     std::fprintf(stderr, "  auto (%s): %.1f ms (start %.1f ms), meets target: %s\n",
                                  label.c_str(), m.costMs, start.costMs,
                                  meets(m.errors, t) ? "yes" : "no");
@@ -188,12 +184,8 @@ int runQuality(const QualityRun& run) {
                                                                            : "python3";
             const std::string script = protocol::dataPath(
                 "plot_quality.py", std::string(BODHI_SOURCE_DIR) + "/tools/plot_quality.py");
-            const std::string finalRef =
-                ro.finalTruthSpp > 0
-                    ? "path-traced direct truth (" + std::to_string(ro.finalTruthSpp) + " spp)"
-                    : std::string("top-quality frame");
             std::string cmd = py + " '" + script + "' '" + dirOf(i) + "/quality.csv' '" +
-                              dirOf(i) + "' '" + finalRef + "'";
+                              dirOf(i) + "' '" + finalReferenceName(ro) + "'";
             if (std::system(cmd.c_str()) != 0)
                 std::fprintf(stderr,
                              "bodhi quality: the chart failed (is python3-matplotlib "

@@ -120,6 +120,9 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         // The EVSM exponent changes nothing under VSM: swept only from an EVSM start.
         if (k == "evsm_exponent" && sc.desc.quality.shadowFilter != protocol::ShadowFilter::Evsm)
             continue;
+        // Supersampling is scored only against the path-traced truth: against the top-quality
+        // frame, rendered once a pixel, a supersampled frame can only look worse.
+        if (k == "supersample" && !ev.finalAgainstTruth()) continue;
         for (double v : knobValues(k)) settings.emplace_back(k, v);
     }
     std::vector<SweepRow> rows;

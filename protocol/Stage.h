@@ -34,9 +34,11 @@ inline constexpr std::array<std::string_view, kStageCount> kStageDescriptions = 
     "world-space normals after normal mapping; 8-bit view is 0.5*n+0.5",
     "light-space moments (mean, mean^2) of linear light depth; 8-bit view shows the mean",
     "VSM visibility of the directional light (Chebyshev bound, Poisson filtered); 1=lit",
-    "albedo x sky irradiance (ambient diffuse, from an irradiance map), exposed and tone mapped",
+    "albedo x sky irradiance (ambient diffuse, from an irradiance map) x sky occlusion, exposed and "
+    "tone mapped",
     "Cook-Torrance specular of the directional light (Beckmann, Schlick), tone mapped",
-    "cube-map reflection of the sky weighted by Fresnel, tone mapped",
+    "the sky reflected by the specular lobe (roughness-mipped cube x the lobe's directional "
+    "albedo, split sum) x sky occlusion, tone mapped",
     "all lighting combined: ambient, sun, point lights, specular, reflections, sky; tone mapped",
     "screen-space ambient occlusion after the depth-aware blur; 1=open",
     "post-processed output: SSAO applied (where sky occlusion is off), exposure, tone map, grading, edge blur; sRGB",

@@ -7,6 +7,7 @@
 #include "accuracy/Evaluation.h"
 #include "accuracy/Metrics.h"
 #include "accuracy/PathTracer.h"
+#include "accuracy/Sweep.h"
 #include "renderer/scene/Environment.h"
 
 namespace bodhi::accuracy {
@@ -61,6 +62,13 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
         EXPECT_LT(s.shadowMae, 0.005) << name;
         EXPECT_LE(s.shadowLitButDark + s.shadowDarkButLit, 0.005) << name;
     }
+    // Scored against the top-quality frame (rendered once a pixel) a supersampled frame can only
+    // look worse, so the sweep leaves supersample out here.
+    SweepOptions so;
+    so.repeats = 1;
+    so.progress = false;
+    so.knobs = {"supersample"};
+    EXPECT_EQ(runSweep(ev, so).size(), 1u);  // the starting row alone
     // Sky occlusion brings the final image closer to the path-traced direct-lighting truth (the
     // dragon's coils lose the sky they cannot see): measured 20.7 -> 21.3 dB, SSIM 0.761 ->
     // 0.773 here at 32 spp.
@@ -114,6 +122,15 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     RecordProperty("final_ssim_ss2", std::to_string(two.finalSsim));
     EXPECT_GT(two.finalSsim, one.finalSsim + 0.02);
     EXPECT_GT(two.finalPsnr, one.finalPsnr + 1.0);
+    // So the sweep moves supersample only then (against the top-quality frame it is left out:
+    // checked in DefaultSceneErrorsStayUnderThresholds).
+    SweepOptions so;
+    so.repeats = 1;
+    so.progress = false;
+    so.knobs = {"supersample"};
+    const auto rows = runSweep(ev, so);
+    ASSERT_EQ(rows.size(), 1 + knobValues("supersample").size());
+    EXPECT_EQ(rows.back().knob, "supersample");
 }
 
 // GTAO's error must not grow with the frame: the same check of the AO alone at twice the size
