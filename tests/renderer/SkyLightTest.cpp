@@ -206,45 +206,33 @@ TEST(Supersample, TwiceTheSizeFilteredDownIsWhatComesBackAtTheAskedSize) {
             EXPECT_EQ(img.rawWidth, d.width) << path;
             EXPECT_EQ(img.rawHeight, d.height) << path;
         }
-        const auto& fin = test::stageOf(f, Stage::Final);
-        const auto& finRef = test::stageOf(ref, Stage::Final);
-        double sum = 0.0;
-        int worst = 0;
-        for (int y = 0; y < d.height; ++y)
-            for (int x = 0; x < d.width; ++x)
-                for (int c = 0; c < 3; ++c) {
-                    int box = 0;
-                    for (int j = 0; j < 2; ++j)
-                        for (int i = 0; i < 2; ++i)
-                            box += finRef.rgba8[((std::size_t(2 * y + j) * big.width) + 2 * x + i) * 4 + c];
-                    const int diff = std::abs(int(fin.rgba8[(std::size_t(y) * d.width + x) * 4 + c]) -
-                                              (box + 2) / 4);
-                    sum += diff;
-                    worst = std::max(worst, diff);
-                }
-        EXPECT_LT(sum / (d.width * d.height * 3), 1.0) << path;
-        EXPECT_LE(worst, 12) << path;  // averaging before or after sRGB differs most at edges
-        // A lit stage's 8-bit view is filtered as the final is: the mean of the rendered pixels'
-        // display-linear views, then the sRGB curve (so the 2x views, decoded, box-filtered and
-        // encoded again, within rounding; averaging the encoded values differs by up to ~12).
-        const auto& view = test::stageOf(f, Stage::Diffuse);
-        const auto& viewRef = test::stageOf(ref, Stage::Diffuse);
+        // The final and a lit stage's 8-bit view are filtered alike: the mean of the rendered
+        // pixels' display-linear colour, then the sRGB curve; so the 2x frame's pixels, decoded,
+        // box-filtered and encoded again, within rounding (averaging the encoded values instead
+        // was up to 33 levels off).
         auto decode = [](std::uint8_t v) {
             const float c = float(v) / 255.0f;
             return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
         };
-        int viewWorst = 0;
-        for (int y = 0; y < d.height; ++y)
-            for (int x = 0; x < d.width; ++x)
-                for (int c = 0; c < 3; ++c) {
-                    float box = 0.0f;
-                    for (int j = 0; j < 2; ++j)
-                        for (int i = 0; i < 2; ++i)
-                            box += decode(viewRef.rgba8[((std::size_t(2 * y + j) * big.width) + 2 * x + i) * 4 + c]);
-                    const int want = int(std::lround(255.0f * gpu::linearToSrgb(box / 4.0f)));
-                    viewWorst = std::max(viewWorst, std::abs(int(view.rgba8[(std::size_t(y) * d.width + x) * 4 + c]) - want));
-                }
-        EXPECT_LE(viewWorst, 2) << path;
+        auto worstAgainstFilteredRef = [&](Stage st) {
+            const auto& got = test::stageOf(f, st).rgba8;
+            const auto& twice = test::stageOf(ref, st).rgba8;
+            int worst = 0;
+            for (int y = 0; y < d.height; ++y)
+                for (int x = 0; x < d.width; ++x)
+                    for (int c = 0; c < 3; ++c) {
+                        float box = 0.0f;
+                        for (int j = 0; j < 2; ++j)
+                            for (int i = 0; i < 2; ++i)
+                                box += decode(twice[((std::size_t(2 * y + j) * big.width) + 2 * x + i) * 4 + c]);
+                        const int want = int(std::lround(255.0f * gpu::linearToSrgb(box / 4.0f)));
+                        const int have = got[(std::size_t(y) * d.width + x) * 4 + c];
+                        worst = std::max(worst, std::abs(have - want));
+                    }
+            return worst;
+        };
+        EXPECT_LE(worstAgainstFilteredRef(Stage::Final), 2) << path;
+        EXPECT_LE(worstAgainstFilteredRef(Stage::Diffuse), 2) << path;
         // Raw stages: colour box-filtered, depth the sample nearest the pixel's centre.
         const auto& dif = test::stageOf(f, Stage::Diffuse);
         const auto& difRef = test::stageOf(ref, Stage::Diffuse);
