@@ -40,10 +40,14 @@ vec2 texDuv(int t, vec2 d) {
     return vec2(dot(m.uvTransform[2 * t].xy, d), dot(m.uvTransform[2 * t + 1].xy, d));
 }
 
-// Lookups after relief mapping: the fragment path keeps the hardware's implicit derivatives of the
-// shifted UV (as the seed did); compute has none, so it passes the surface's own derivatives.
+// Lookups after relief mapping take the derivatives of the shifted UV: the fragment path the
+// hardware's implicit ones (as the seed did), the compute resolve those of shadeSurfaceAt's
+// `lookDx`/`lookDy` (the surface's own plus the relief shift's across the pixel's 2x2 quad, as a
+// fragment shader's fine derivatives see it; see gbuffer_resolve.comp). Where the shift jumps (a
+// relief step) the lookup is wider: the same pre-filter of the step in both paths.
 #ifdef BODHI_COMPUTE_RESOLVE
-#define SURFACE_TEXTURE(tex, t, uv) textureGrad(tex, texUv(t, uv), texDuv(t, dx), texDuv(t, dy))
+#define SURFACE_TEXTURE(tex, t, uv) \
+    textureGrad(tex, texUv(t, uv), texDuv(t, lookDx), texDuv(t, lookDy))
 #else
 #define SURFACE_TEXTURE(tex, t, uv) texture(tex, texUv(t, uv))
 #endif
@@ -97,30 +101,44 @@ vec2 reliefUv(vec2 uv, vec3 viewTs, vec2 dx, vec2 dy, float fade) {
     return uv - ray * hi;
 }
 
-void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo, out vec4 oEmissive) {
+// The surface's tangent frame (columns tangent, bitangent, normal), orthonormalised.
+mat3 surfaceTbn(SurfaceIn s) {
     vec3 n = normalize(s.normal);
     vec3 t = s.tangent.xyz - n * dot(n, s.tangent.xyz);
     t = dot(t, t) > 1e-12 ? normalize(t) : vec3(1.0, 0.0, 0.0);
     vec3 b = cross(n, t) * (s.tangent.w < 0.0 ? -1.0 : 1.0);
-    mat3 tbn = mat3(t, b, n);
-    vec2 uv = s.uv * m.params2.x;
-    vec2 dx = s.duvdx * m.params2.x, dy = s.duvdy * m.params2.x;
+    return mat3(t, b, n);
+}
 
+// Whether the material's lookups are shifted by relief mapping (uniform across a draw/dispatch).
+bool surfaceHasRelief() { return m.params.w > 0.5 && u.parallaxOn > 0.5; }
+
+// The UV the material's textures are read at (before KHR_texture_transform): the surface's UV
+// times the material's uv scale, shifted by relief mapping where the material has a height map.
+vec2 surfaceUv(SurfaceIn s) {
+    vec2 uv = s.uv * m.params2.x;
+    if (!surfaceHasRelief()) return uv;
+    vec2 dx = s.duvdx * m.params2.x, dy = s.duvdy * m.params2.x;
+    vec2 texels = vec2(textureSize(tMatHeight, 0));
+    // quality.parallax_fade: off by default (the fade costs ~0.04 SSIM against the path-traced
+    // truth at 320x180-640x360: the truth keeps the relief at every distance).
+    float fade = u.parallaxFadeOn > 0.5
+                     ? parallaxFade(max(length(dx * texels), length(dy * texels)))
+                     : 1.0;
+    if (fade <= 0.0) return uv;
+    vec3 viewTs = normalize(transpose(surfaceTbn(s)) * (u.eyePos.xyz - s.world));
+    return reliefUv(uv, viewTs, dx, dy, fade);
+}
+
+// The G-buffer texels of surface `s` with its textures read at `uv` (surfaceUv(s)); `lookDx`
+// and `lookDy` are that UV's screen derivatives, used by the compute resolve's lookups.
+void shadeSurfaceAt(SurfaceIn s, vec2 uv, vec2 lookDx, vec2 lookDy, out vec4 oNormal,
+                    out vec4 oAlbedo, out vec4 oEmissive) {
+    mat3 tbn = surfaceTbn(s);
+    vec3 n = tbn[2];
     bool hasHeight = m.params.w > 0.5;
     float height = 1.0;
-    if (hasHeight) {
-        vec2 texels = vec2(textureSize(tMatHeight, 0));
-        // quality.parallax_fade: off by default (the fade costs ~0.04 SSIM against the path-traced
-        // truth at 320x180-640x360: the truth keeps the relief at every distance).
-        float fade = u.parallaxFadeOn > 0.5
-                         ? parallaxFade(max(length(dx * texels), length(dy * texels)))
-                         : 1.0;
-        if (u.parallaxOn > 0.5 && fade > 0.0) {
-            vec3 viewTs = normalize(transpose(tbn) * (u.eyePos.xyz - s.world));
-            uv = reliefUv(uv, viewTs, dx, dy, fade);
-        }
-        height = SURFACE_TEXTURE(tMatHeight, kUvAlbedo, uv).r;
-    }
+    if (hasHeight) height = SURFACE_TEXTURE(tMatHeight, kUvAlbedo, uv).r;
     vec3 base = m.baseColor.rgb;
     if (m.params.y > 0.5) base *= SURFACE_TEXTURE(tMatAlbedo, kUvAlbedo, uv).rgb;  // sRGB: linear
     if (m.alpha.z > 0.5) base *= s.color.rgb;
@@ -160,4 +178,9 @@ void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo, out vec4 oEmi
     vec3 emissive = m.emissive.rgb;
     if (m.emissive.w > 0.5) emissive *= SURFACE_TEXTURE(tMatEmissive, kUvEmissive, uv).rgb;
     oEmissive = vec4(min(emissive, vec3(kHalfMax)), occlusion);
+}
+
+void shadeSurface(SurfaceIn s, out vec4 oNormal, out vec4 oAlbedo, out vec4 oEmissive) {
+    shadeSurfaceAt(s, surfaceUv(s), s.duvdx * m.params2.x, s.duvdy * m.params2.x, oNormal,
+                   oAlbedo, oEmissive);
 }

@@ -257,12 +257,15 @@ TEST(ComputeRaster, DefaultSceneFinalImageMatchesTheHardwarePath) {
     auto flat = finalDiff(r, false);
     EXPECT_LT(flat.mean, 0.5);
     EXPECT_LT(flat.bigFraction, 0.005);
-    // With it, the hardware path samples after the relief shift with the shifted UV's implicit
-    // derivatives (quad differences that jump across relief steps), compute with the surface's
-    // analytic ones: texels of another mip on the stone, never another surface.
+    // With it, both sample after the relief shift with the shifted UV's derivatives: the
+    // hardware's implicit ones (quad differences that jump across relief steps), the compute
+    // resolve the analytic ones plus the shift's difference across the same 2x2 quad. What is left
+    // is where a quad's neighbour holds another surface (the hardware's helper pixel still
+    // extrapolates this one). Measured at 160x90: mean 0.45 levels, 0.10 % of pixels off by more
+    // than 24; with the analytic derivatives alone (before) 1.03 and 0.47 %.
     auto relief = finalDiff(r, true);
-    EXPECT_LT(relief.mean, 2.0);
-    EXPECT_LT(relief.bigFraction, 0.03);
+    EXPECT_LT(relief.mean, 0.7);
+    EXPECT_LT(relief.bigFraction, 0.0025);
 }
 
 TEST(ComputeRaster, AutoPicksTheHardwareRasterWithout64BitAtomics) {
