@@ -4,7 +4,9 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
+#include <utility>
 
 namespace bodhi::accuracy {
 namespace {
@@ -65,6 +67,255 @@ std::vector<double> blurValid(const std::vector<double>& src, int w, int h) {
     return out;
 }
 
+// ---- LDR-FLIP (Andersson et al. 2020). Every constant below is the paper's. ----
+
+using Plane = std::vector<float>;
+
+// Contrast sensitivity of one opponent channel as a sum of two Gaussians in frequency,
+// a1 exp(-b1 f^2) + a2 exp(-b2 f^2) (f in cycles per degree); its spatial filter is
+// a1 sqrt(pi / b1) exp(-pi^2 x^2 / b1) + the same of a2, b2 (x in degrees).
+struct Csf {
+    double a1, b1, a2, b2;
+};
+constexpr Csf kCsfAchromatic{1.0, 0.0047, 0.0, 1e-5};
+constexpr Csf kCsfRedGreen{1.0, 0.0053, 0.0, 1e-5};
+constexpr Csf kCsfBlueYellow{34.1, 0.04, 13.5, 0.025};
+constexpr double kCsfWidestB = 0.04;     // the widest Gaussian sets every CSF filter's radius
+constexpr double kFlipQc = 0.7;          // colour error exponent
+constexpr double kFlipPc = 0.4;          // knee of the colour error's compression ...
+constexpr double kFlipPt = 0.95;         // ... and the value it maps to
+constexpr double kFlipQf = 0.5;          // feature error exponent
+constexpr double kFeatureWidth = 0.082;  // degrees; the feature filters' sigma is half of it
+
+// Linear sRGB (D65) to XYZ and back; the white is RGB (1, 1, 1).
+constexpr double kRgbToXyz[3][3] = {{0.4124564, 0.3575761, 0.1804375},
+                                    {0.2126729, 0.7151522, 0.0721750},
+                                    {0.0193339, 0.1191920, 0.9503041}};
+
+struct Mat3 {
+    double m[3][3];
+};
+
+Mat3 inverse(const double (&a)[3][3]) {
+    Mat3 r{};
+    const double det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+                       a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+                       a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            // Cofactor of a[j][i] (the adjugate is the transposed cofactor matrix).
+            const int r0 = (j + 1) % 3, r1 = (j + 2) % 3, c0 = (i + 1) % 3, c1 = (i + 2) % 3;
+            r.m[i][j] = (a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]) / det;
+        }
+    return r;
+}
+
+const Mat3& xyzToRgb() {
+    static const Mat3 m = inverse(kRgbToXyz);
+    return m;
+}
+
+std::array<double, 3> whiteXyz() {
+    std::array<double, 3> w{};
+    for (int i = 0; i < 3; ++i) w[i] = kRgbToXyz[i][0] + kRgbToXyz[i][1] + kRgbToXyz[i][2];
+    return w;
+}
+
+double srgbToLinear(double c) {
+    c = std::clamp(c, 0.0, 1.0);
+    return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+}
+
+// Linear RGB to CIELab (D65 white) with the Hunt adjustment: chroma scales with lightness
+// (a*, b* times 0.01 L*), as colours look less saturated the darker they are.
+std::array<double, 3> huntLab(double r, double g, double b) {
+    static const auto white = whiteXyz();
+    const double rgb[3] = {r, g, b};
+    double f[3];
+    for (int i = 0; i < 3; ++i) {
+        const double t =
+            (kRgbToXyz[i][0] * rgb[0] + kRgbToXyz[i][1] * rgb[1] + kRgbToXyz[i][2] * rgb[2]) /
+            white[i];
+        constexpr double d = 6.0 / 29.0;
+        f[i] = t > d * d * d ? std::cbrt(t) : t / (3.0 * d * d) + 4.0 / 29.0;
+    }
+    const double l = 116.0 * f[1] - 16.0;
+    return {l, 0.01 * l * 500.0 * (f[0] - f[1]), 0.01 * l * 200.0 * (f[1] - f[2])};
+}
+
+// HyAB: city-block in lightness, Euclidean in chroma (large colour differences are judged so).
+double hyab(const std::array<double, 3>& p, const std::array<double, 3>& q) {
+    return std::abs(p[0] - q[0]) + std::hypot(p[1] - q[1], p[2] - q[2]);
+}
+
+// 1-D convolution along rows, edges replicated.
+Plane convolveRows(const Plane& src, int w, int h, const std::vector<float>& k) {
+    const int r = int(k.size() / 2);
+    Plane out(src.size());
+    std::vector<float> row(std::size_t(w) + 2 * r);
+    for (int y = 0; y < h; ++y) {
+        const float* s = &src[std::size_t(y) * w];
+        for (int i = 0; i < w + 2 * r; ++i) row[i] = s[std::clamp(i - r, 0, w - 1)];
+        float* o = &out[std::size_t(y) * w];
+        for (int x = 0; x < w; ++x) {
+            float acc = 0.0f;
+            for (std::size_t j = 0; j < k.size(); ++j) acc += k[j] * row[x + j];
+            o[x] = acc;
+        }
+    }
+    return out;
+}
+
+// 1-D convolution along columns, edges replicated; accumulates whole rows (cache friendly).
+Plane convolveColumns(const Plane& src, int w, int h, const std::vector<float>& k) {
+    const int r = int(k.size() / 2);
+    Plane out(src.size(), 0.0f);
+    for (int y = 0; y < h; ++y) {
+        float* o = &out[std::size_t(y) * w];
+        for (std::size_t j = 0; j < k.size(); ++j) {
+            const float* s = &src[std::size_t(std::clamp(y + int(j) - r, 0, h - 1)) * w];
+            const float kj = k[j];
+            for (int x = 0; x < w; ++x) o[x] += kj * s[x];
+        }
+    }
+    return out;
+}
+
+// Samples of exp(-pi^2 x^2 / b) at whole pixels, x in degrees.
+std::vector<double> csfGaussian(double b, int radius, double ppd) {
+    std::vector<double> g(2 * radius + 1);
+    for (int i = -radius; i <= radius; ++i) {
+        const double x = i / ppd;
+        g[i + radius] = std::exp(-std::numbers::pi * std::numbers::pi * x * x / b);
+    }
+    return g;
+}
+
+// The CSF filter of one channel. Its 2-D kernel, sum_i a_i sqrt(pi / b_i) g_i(x) g_i(y),
+// normalised to sum 1, is a weighted sum of separable Gaussians: filtered one at a time.
+Plane csfFilter(const Plane& src, int w, int h, const Csf& csf, double ppd) {
+    const int radius = int(std::ceil(
+        3.0 * std::sqrt(kCsfWidestB / (2.0 * std::numbers::pi * std::numbers::pi)) * ppd));
+    struct Term {
+        double weight;
+        std::vector<double> g;
+    };
+    std::vector<Term> terms;
+    double total = 0.0;
+    for (auto [a, b] : {std::pair{csf.a1, csf.b1}, std::pair{csf.a2, csf.b2}}) {
+        if (a == 0.0) continue;
+        Term t{a * std::sqrt(std::numbers::pi / b), csfGaussian(b, radius, ppd)};
+        double sum = 0.0;
+        for (double v : t.g) sum += v;
+        total += t.weight * sum * sum;
+        terms.push_back(std::move(t));
+    }
+    Plane out(src.size(), 0.0f);
+    for (const Term& t : terms) {
+        // Split the term's weight evenly over its two passes.
+        const double scale = std::sqrt(t.weight / total);
+        std::vector<float> k(t.g.size());
+        for (std::size_t i = 0; i < k.size(); ++i) k[i] = float(t.g[i] * scale);
+        const Plane f = convolveColumns(convolveRows(src, w, h, k), w, h, k);
+        for (std::size_t i = 0; i < out.size(); ++i) out[i] += f[i];
+    }
+    return out;
+}
+
+// Hunt-adjusted Lab of an image as the viewer sees it: sRGB -> linear -> YCxCz, each opponent
+// channel CSF-filtered, back to linear RGB clamped to [0, 1]. Also returns the unfiltered
+// luminance normalised by the white (the feature detectors' input).
+struct Perceived {
+    std::array<Plane, 3> lab;
+    Plane luminance;
+};
+
+Perceived perceive(const Image& img, double ppd) {
+    static const auto white = whiteXyz();
+    const int w = img.width, h = img.height;
+    const std::size_t n = img.pixels();
+    std::array<Plane, 3> ycxcz{Plane(n), Plane(n), Plane(n)};
+    Perceived p;
+    p.luminance.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const float* v = &img.data[i * img.channels];
+        double rgb[3];
+        for (int c = 0; c < 3; ++c) rgb[c] = srgbToLinear(v[img.channels >= 3 ? c : 0]);
+        double xyz[3];
+        for (int r = 0; r < 3; ++r)
+            xyz[r] =
+                (kRgbToXyz[r][0] * rgb[0] + kRgbToXyz[r][1] * rgb[1] + kRgbToXyz[r][2] * rgb[2]) /
+                white[r];
+        ycxcz[0][i] = float(116.0 * xyz[1] - 16.0);
+        ycxcz[1][i] = float(500.0 * (xyz[0] - xyz[1]));
+        ycxcz[2][i] = float(200.0 * (xyz[1] - xyz[2]));
+        p.luminance[i] = float(xyz[1]);
+    }
+    ycxcz[0] = csfFilter(ycxcz[0], w, h, kCsfAchromatic, ppd);
+    ycxcz[1] = csfFilter(ycxcz[1], w, h, kCsfRedGreen, ppd);
+    ycxcz[2] = csfFilter(ycxcz[2], w, h, kCsfBlueYellow, ppd);
+    const Mat3& m = xyzToRgb();
+    for (auto& c : p.lab) c.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double y = (ycxcz[0][i] + 16.0) / 116.0;
+        const double xyz[3] = {(y + ycxcz[1][i] / 500.0) * white[0], y * white[1],
+                               (y - ycxcz[2][i] / 200.0) * white[2]};
+        double rgb[3];
+        for (int r = 0; r < 3; ++r)
+            rgb[r] =
+                std::clamp(m.m[r][0] * xyz[0] + m.m[r][1] * xyz[1] + m.m[r][2] * xyz[2], 0.0, 1.0);
+        const auto lab = huntLab(rgb[0], rgb[1], rgb[2]);
+        for (int c = 0; c < 3; ++c) p.lab[c][i] = float(lab[c]);
+    }
+    return p;
+}
+
+// The feature detectors: a Gaussian (sigma = half the feature width, in pixels) and its first
+// and second derivatives, the derivatives' positive and negative lobes each normalised to +-1.
+struct FeatureKernels {
+    std::vector<float> smooth, edge, point;
+};
+
+FeatureKernels featureKernels(double ppd) {
+    const double sigma = 0.5 * kFeatureWidth * ppd;
+    const int radius = int(std::ceil(3.0 * sigma));
+    std::vector<double> g, dg, ddg;
+    for (int i = -radius; i <= radius; ++i) {
+        const double x = i, e = std::exp(-x * x / (2.0 * sigma * sigma));
+        g.push_back(e);
+        dg.push_back(-x / (sigma * sigma) * e);
+        ddg.push_back((x * x / (sigma * sigma) - 1.0) / (sigma * sigma) * e);
+    }
+    auto normalised = [](const std::vector<double>& k, bool lobes) {
+        double pos = 0.0, neg = 0.0;
+        for (double v : k) (v > 0 ? pos : neg) += v;
+        std::vector<float> out(k.size());
+        for (std::size_t i = 0; i < k.size(); ++i)
+            out[i] = float(!lobes ? k[i] / pos : k[i] > 0 ? k[i] / pos : k[i] / -neg);
+        return out;
+    };
+    return {normalised(g, false), normalised(dg, true), normalised(ddg, true)};
+}
+
+// Edge and point strength of the luminance: |(d/dx, d/dy) of the smoothed image| and the same of
+// the second derivatives. Each 2-D kernel is a derivative along one axis times the Gaussian
+// along the other, so it separates.
+std::pair<Plane, Plane> features(const Plane& lum, int w, int h, const FeatureKernels& k) {
+    const Plane rowSmooth = convolveRows(lum, w, h, k.smooth);
+    const Plane rowEdge = convolveRows(lum, w, h, k.edge);
+    const Plane rowPoint = convolveRows(lum, w, h, k.point);
+    const Plane ex = convolveColumns(rowEdge, w, h, k.smooth);
+    const Plane ey = convolveColumns(rowSmooth, w, h, k.edge);
+    const Plane px = convolveColumns(rowPoint, w, h, k.smooth);
+    const Plane py = convolveColumns(rowSmooth, w, h, k.point);
+    Plane edges(lum.size()), points(lum.size());
+    for (std::size_t i = 0; i < lum.size(); ++i) {
+        edges[i] = std::hypot(ex[i], ey[i]);
+        points[i] = std::hypot(px[i], py[i]);
+    }
+    return {edges, points};
+}
+
 }  // namespace
 
 double mae(const Image& a, const Image& b, const Mask& mask) {
@@ -111,6 +362,49 @@ double ssim(const Image& a, const Image& b, double dataRange) {
         total += sum / double(mx.size());
     }
     return total / a.channels;
+}
+
+Image flipMap(const Image& reference, const Image& test, double pixelsPerDegree) {
+    requireSameShape(reference, test);
+    if (reference.channels != 1 && reference.channels < 3)
+        throw std::invalid_argument("flip: images must be grey, RGB or RGBA");
+    if (!(pixelsPerDegree >= 1.0 && pixelsPerDegree <= 1000.0))
+        throw std::invalid_argument("flip: pixels per degree must be in [1, 1000]");
+    const int w = reference.width, h = reference.height;
+    const Perceived ref = perceive(reference, pixelsPerDegree);
+    const Perceived tst = perceive(test, pixelsPerDegree);
+    // The largest colour difference the compression is scaled by: Hunt-adjusted green vs blue.
+    const double cmax = std::pow(hyab(huntLab(0, 1, 0), huntLab(0, 0, 1)), kFlipQc);
+    const FeatureKernels kernels = featureKernels(pixelsPerDegree);
+    const auto [refEdges, refPoints] = features(ref.luminance, w, h, kernels);
+    const auto [tstEdges, tstPoints] = features(tst.luminance, w, h, kernels);
+    Image out(w, h, 1);
+    for (std::size_t i = 0; i < out.pixels(); ++i) {
+        const double d = std::pow(hyab({ref.lab[0][i], ref.lab[1][i], ref.lab[2][i]},
+                                       {tst.lab[0][i], tst.lab[1][i], tst.lab[2][i]}),
+                                  kFlipQc);
+        // Small differences are spread over [0, pt), large ones compressed into [pt, 1].
+        const double knee = kFlipPc * cmax;
+        const double colour =
+            std::min(1.0, d < knee ? d / knee * kFlipPt
+                                   : kFlipPt + (d - knee) / (cmax - knee) * (1.0 - kFlipPt));
+        // At most 1 (each strength is at most sqrt 2); min() keeps float rounding there.
+        const double feature =
+            std::min(1.0, std::pow(std::max(std::abs(refEdges[i] - tstEdges[i]),
+                                            std::abs(refPoints[i] - tstPoints[i])) /
+                                       std::numbers::sqrt2,
+                                   kFlipQf));
+        // A feature difference lifts the colour error towards 1.
+        out.data[i] = float(std::pow(colour, 1.0 - feature));
+    }
+    return out;
+}
+
+double flip(const Image& reference, const Image& test, double pixelsPerDegree) {
+    const Image map = flipMap(reference, test, pixelsPerDegree);
+    double sum = 0.0;
+    for (float v : map.data) sum += v;
+    return map.pixels() ? sum / double(map.pixels()) : 0.0;
 }
 
 ShadowCounts shadowMisclassification(const Image& truth, const Image& estimate, float threshold,

@@ -1,8 +1,10 @@
 #pragma once
-// Image error metrics for the accuracy work: MAE, RMSE, PSNR, SSIM and shadow misclassification.
+// Image error metrics for the accuracy work: MAE, RMSE, PSNR, SSIM, LDR-FLIP and shadow
+// misclassification.
 // Plain float images, no GL, so the metrics are tested against an independent implementation
 // (scikit-image, see tools/accuracy_expected.py) on fixed image pairs.
 #include <cstdint>
+#include <numbers>
 #include <vector>
 
 namespace bodhi::accuracy {
@@ -40,6 +42,23 @@ double psnr(const Image& a, const Image& b, double peak = 1.0);
 /// mean is taken over the pixels whose window lies inside the image (skimage crops the same
 /// 5-pixel border), so border handling does not enter. Images must be at least 11x11.
 double ssim(const Image& a, const Image& b, double dataRange = 1.0);
+
+/// The viewer FLIP assumes by default (the paper's): 0.7 m from a 0.7 m wide 3840-pixel display,
+/// about 67 pixels per degree of visual angle.
+inline constexpr double kFlipPixelsPerDegree = 0.7 * (3840.0 / 0.7) * std::numbers::pi / 180.0;
+
+/// LDR-FLIP after Andersson et al. 2020 ("FLIP: A Difference Evaluator for Alternating Images"),
+/// per pixel: 0 = indistinguishable, 1 = the most different. Both images hold sRGB-encoded values
+/// in [0, 1] (RGB or RGBA, alpha ignored; one channel is read as grey). The colour pipeline filters
+/// the opponent channels with the paper's contrast sensitivity functions at `pixelsPerDegree`,
+/// so detail too fine for the viewer to resolve does not count; edges and points the images do
+/// not share raise the error. Not symmetric: `reference` is the truth. pixelsPerDegree in
+/// [1, 1000], else std::invalid_argument (the filters grow with it).
+Image flipMap(const Image& reference, const Image& test,
+              double pixelsPerDegree = kFlipPixelsPerDegree);
+/// The mean of flipMap (lower is better).
+double flip(const Image& reference, const Image& test,
+            double pixelsPerDegree = kFlipPixelsPerDegree);
 
 struct ShadowCounts {
     std::size_t counted = 0;

@@ -1,7 +1,9 @@
 // Metrics against known answers and against scikit-image (tools/accuracy_expected.py).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "accuracy/Metrics.h"
 
@@ -96,6 +98,119 @@ TEST(Metrics, ShadowMisclassificationCountsBothWays) {
 TEST(Metrics, SsimRejectsImagesSmallerThanItsWindow) {
     Image a(10, 10, 1);
     EXPECT_THROW(ssim(a, a), std::invalid_argument);
+}
+
+// A fixed RGB scene with edges, gradients and colour, for the FLIP tests.
+Image flipScene(int w, int h) {
+    Image img(w, h, 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const bool square = (x / 8 + y / 8) % 2 == 0;
+            img.at(x, y, 0) = float(0.5 + 0.4 * std::sin(0.2 * x));
+            img.at(x, y, 1) = square ? 0.8f : 0.2f;
+            img.at(x, y, 2) = float(y) / float(h - 1);
+        }
+    return img;
+}
+
+// Deterministic noise in [-1, 1] per value (a hash, so the pattern is the same at every amplitude).
+float noiseAt(std::size_t i) {
+    std::uint32_t v = std::uint32_t(i) * 2654435761u;
+    v ^= v >> 15;
+    v *= 2246822519u;
+    v ^= v >> 13;
+    return float(v & 0xffffu) / 32767.5f - 1.0f;
+}
+
+TEST(Metrics, FlipOfAnImageWithItselfIsExactlyZero) {
+    const Image a = flipScene(48, 32);
+    EXPECT_EQ(flip(a, a), 0.0);
+    const Image map = flipMap(a, a);
+    for (float v : map.data) ASSERT_EQ(v, 0.0f);
+}
+
+TEST(Metrics, FlipGrowsWithTheAmplitudeOfAddedNoise) {
+    const Image a = flipScene(48, 32);
+    double previous = 0.0;
+    for (float amplitude : {0.01f, 0.03f, 0.1f, 0.3f}) {
+        Image b = a;
+        for (std::size_t i = 0; i < b.data.size(); ++i)
+            b.data[i] = std::clamp(b.data[i] + amplitude * noiseAt(i), 0.0f, 1.0f);
+        const double e = flip(a, b);
+        EXPECT_GT(e, previous) << "amplitude " << amplitude;
+        previous = e;
+    }
+}
+
+// The contrast sensitivity filters at work: a 1-pixel black and white checkerboard is, seen from
+// far enough, the grey of its mean light (sRGB 0.7354 is linear 0.5).
+TEST(Metrics, FlipSeesAOnePixelCheckerboardAsGreyAt67PixelsPerDegreeButNotAt10) {
+    Image board(48, 48, 3), grey(48, 48, 3, 0.7354f);
+    for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 48; ++x)
+            for (int c = 0; c < 3; ++c) board.at(x, y, c) = float((x + y) % 2);
+    const double far = flip(grey, board, 67.0), near = flip(grey, board, 10.0);
+    RecordProperty("flip_checkerboard_67ppd", std::to_string(far));
+    RecordProperty("flip_checkerboard_10ppd", std::to_string(near));
+    EXPECT_LT(far, 0.05);
+    EXPECT_GT(near, 0.3);
+}
+
+// The chromatic path: two flat colours of the same luminance (so the same L*, and no edges or
+// points) differ only in a* and b*.
+TEST(Metrics, FlipScoresAColourShiftOfEqualLightnessAboveZero) {
+    auto encode = [](double linear) {
+        return float(linear <= 0.0031308 ? 12.92 * linear
+                                         : 1.055 * std::pow(linear, 1.0 / 2.4) - 0.055);
+    };
+    // Linear grey 0.2 and a reddish colour of the same Y (Rec. 709 / sRGB weights).
+    const double r = 0.4, b = 0.2, g = (0.2 - 0.2126729 * r - 0.0721750 * b) / 0.7151522;
+    Image grey(32, 32, 3, encode(0.2)), shifted(32, 32, 3);
+    for (std::size_t p = 0; p < shifted.pixels(); ++p) {
+        shifted.data[p * 3 + 0] = encode(r);
+        shifted.data[p * 3 + 1] = encode(g);
+        shifted.data[p * 3 + 2] = encode(b);
+    }
+    // The premise: the encoded pair decodes to the same luminance.
+    auto decode = [](float c) {
+        return c <= 0.04045f ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+    };
+    const double yShifted = 0.2126729 * decode(shifted.data[0]) +
+                            0.7151522 * decode(shifted.data[1]) +
+                            0.0721750 * decode(shifted.data[2]);
+    ASSERT_NEAR(yShifted, decode(grey.data[0]), 1e-5);
+    const double e = flip(grey, shifted);
+    RecordProperty("flip_equal_lightness_colour_shift", std::to_string(e));
+    EXPECT_GT(e, 0.1);
+}
+
+TEST(Metrics, FlipStaysWithinZeroAndOne) {
+    const Image scene = flipScene(40, 24);
+    Image noise(40, 24, 3), black(40, 24, 3, 0.0f), white(40, 24, 3, 1.0f), green(40, 24, 3),
+        blue(40, 24, 3);
+    for (std::size_t i = 0; i < noise.data.size(); ++i) noise.data[i] = 0.5f + 0.5f * noiseAt(i);
+    for (std::size_t p = 0; p < green.pixels(); ++p) {
+        green.data[p * 3 + 1] = 1.0f;
+        blue.data[p * 3 + 2] = 1.0f;
+    }
+    const std::pair<const Image*, const Image*> pairs[] = {
+        {&black, &white}, {&white, &black}, {&green, &blue}, {&scene, &noise}, {&noise, &black}};
+    for (auto [a, b] : pairs) {
+        const Image map = flipMap(*a, *b);
+        for (float v : map.data) {
+            ASSERT_GE(v, 0.0f);
+            ASSERT_LE(v, 1.0f);
+        }
+        EXPECT_GT(flip(*a, *b), 0.5);  // all of these are obviously different
+    }
+}
+
+TEST(Metrics, FlipRejectsAViewerOutsideItsRange) {
+    const Image a = flipScene(16, 16);
+    EXPECT_THROW(flip(a, a, 0.5), std::invalid_argument);
+    EXPECT_THROW(flip(a, a, std::nan("")), std::invalid_argument);
+    EXPECT_THROW(flip(a, a, 2000.0), std::invalid_argument);
+    EXPECT_THROW(flip(a, Image(16, 16, 1)), std::invalid_argument);
 }
 
 TEST(Metrics, BilinearResizeKeepsAConstantImage) {
