@@ -143,6 +143,7 @@ void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
         img = resizeBilinear(img, mReferenceFinal.width, mReferenceFinal.height);
     e.finalPsnr = psnr(mReferenceFinal, img, 1.0);
     e.finalSsim = ssim(mReferenceFinal, img, 1.0);
+    e.finalFlip = flip(mReferenceFinal, img);
 }
 
 TermErrors Evaluator::score(const protocol::FrameImage& frame, float ssaoRadius) const {

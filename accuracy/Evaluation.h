@@ -31,6 +31,7 @@ struct TermErrors {
     double diffuseRelMae = 0;  ///< sum |diffuse - truth| / sum |truth| over RGB
     double finalPsnr = 0;      ///< dB, sRGB 8-bit RGB
     double finalSsim = 0;      ///< mean over R, G, B
+    double finalFlip = 0;      ///< mean LDR-FLIP at kFlipPixelsPerDegree; lower is better
 };
 
 struct SceneCase {

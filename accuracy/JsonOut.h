@@ -32,7 +32,8 @@ inline nlohmann::json toJson(const TermErrors& e) {
             {"ao_rmse", e.aoRmse},
             {"diffuse_rel_mae", finiteOrNull(e.diffuseRelMae)},
             {"final_psnr", finiteOrNull(e.finalPsnr)},
-            {"final_ssim", e.finalSsim}};
+            {"final_ssim", e.finalSsim},
+            {"final_flip", e.finalFlip}};
 }
 
 }  // namespace bodhi::accuracy

@@ -86,8 +86,9 @@ int runReference(ReferenceRun run) {
         std::printf("  ssao     MAE %.4f, RMSE %.4f\n", e.aoMae, e.aoRmse);
         std::printf("  diffuse  relative MAE %.4f (irradiance map against brute force)\n",
                     e.diffuseRelMae);
-        std::printf("  final    PSNR %.2f dB, SSIM %.4f (against the top-quality render)\n",
-                    e.finalPsnr, e.finalSsim);
+        std::printf(
+            "  final    PSNR %.2f dB, SSIM %.4f, FLIP %.4f (against the top-quality render)\n",
+            e.finalPsnr, e.finalSsim, e.finalFlip);
         nlohmann::json truthJson = nlohmann::json::object();
         po.threads = ro.threads;
         if (po.samplesPerPixel > 0) {
@@ -111,14 +112,20 @@ int runReference(ReferenceRun run) {
                 PathImage img = tracer.render(ev.setup(), p);
                 Image truth = displayImage(img.radiance, exposure);
                 double noise = halfPsnr(img, exposure);
+                // The lossless frame's FLIP map is written beside the truth (white = most
+                // different); its mean is the score.
+                const Image flipLossless = flipMap(truth, lossless);
+                double fl = 0.0;
+                for (float v : flipLossless.data) fl += v;
+                fl /= double(flipLossless.pixels());
                 double pl = psnr(truth, lossless), sl = ssim(truth, lossless);
-                double pj = psnr(truth, jpeg), sj = ssim(truth, jpeg);
+                double pj = psnr(truth, jpeg), sj = ssim(truth, jpeg), fj = flip(truth, jpeg);
                 std::printf(
                     "  final vs path-traced %s truth (%d spp, %d bounce%s, %.1f s, half-vs-half "
-                    "%.1f dB, %zu dropped): lossless %.2f dB / SSIM %.4f; JPEG %d %.2f dB / "
-                    "SSIM %.4f\n",
+                    "%.1f dB, %zu dropped): lossless %.2f dB / SSIM %.4f / FLIP %.4f; JPEG %d "
+                    "%.2f dB / SSIM %.4f / FLIP %.4f\n",
                     name, p.samplesPerPixel, p.bounces, p.bounces > 1 ? "s" : "", img.seconds,
-                    noise, img.droppedSamples, pl, sl, sc.desc.jpegQuality, pj, sj);
+                    noise, img.droppedSamples, pl, sl, fl, sc.desc.jpegQuality, pj, sj, fj);
                 truthJson[name] = {{"samples_per_pixel", p.samplesPerPixel},
                                    {"bounces", p.bounces},
                                    {"seconds", img.seconds},
@@ -126,12 +133,15 @@ int runReference(ReferenceRun run) {
                                    {"dropped_samples", img.droppedSamples},
                                    {"lossless_psnr", pl},
                                    {"lossless_ssim", sl},
+                                   {"lossless_flip", fl},
                                    {"jpeg_quality", sc.desc.jpegQuality},
                                    {"jpeg_psnr", pj},
-                                   {"jpeg_ssim", sj}};
+                                   {"jpeg_ssim", sj},
+                                   {"jpeg_flip", fj}};
                 if (!output.empty()) {
                     writeExr(output + "_truth_" + name + ".exr", img.radiance);
                     writePng(output + "_truth_" + name + ".png", truth);
+                    writePng(output + "_flip_" + name + ".png", flipLossless);
                 }
             }
         }

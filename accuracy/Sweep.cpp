@@ -156,10 +156,10 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
             const double eta = el / double(s + 1) * double(settings.size() - s - 1);
             std::fprintf(stderr,
                          "  sweep %s [%zu/%zu] %s=%g: %.1f ms, shadow %.4f, ao %.4f, diffuse %s, "
-                         "final %.2f dB / %.4f (%.0f s, ETA %.0f s)\n",
+                         "final %.2f dB / %.4f / FLIP %.4f (%.0f s, ETA %.0f s)\n",
                          sc.name.c_str(), s + 1, settings.size(), knob.c_str(), value, row.costMs,
                          row.errors.shadowMae, row.errors.aoMae, diffuse, row.errors.finalPsnr,
-                         row.errors.finalSsim, el, eta);
+                         row.errors.finalSsim, row.errors.finalFlip, el, eta);
         }
     }
     return rows;
@@ -168,7 +168,7 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
 namespace {
 // CSV columns: scene, knob, value, every swept setting (knobNames(), wire names; enums by name),
 // then the costs and errors.
-constexpr std::array<std::string_view, 11> kResultColumns{"gpu_ms",
+constexpr std::array<std::string_view, 12> kResultColumns{"gpu_ms",
                                                           "cpu_ms",
                                                           "cost_ms",
                                                           "shadow_mae",
@@ -178,7 +178,8 @@ constexpr std::array<std::string_view, 11> kResultColumns{"gpu_ms",
                                                           "ao_rmse",
                                                           "diffuse_rel_mae",
                                                           "final_psnr",
-                                                          "final_ssim"};
+                                                          "final_ssim",
+                                                          "final_flip"};
 
 std::string csvHeader() {
     std::string h = "scene,knob,value";
@@ -211,7 +212,7 @@ double settingValue(const std::string& knob, const std::string& cell) {
     return std::stod(cell);
 }
 
-std::array<double*, 11> resultFields(SweepRow& r) {
+std::array<double*, 12> resultFields(SweepRow& r) {
     auto& e = r.errors;
     return {&r.gpuMs,
             &r.cpuMs,
@@ -223,7 +224,8 @@ std::array<double*, 11> resultFields(SweepRow& r) {
             &e.aoRmse,
             &e.diffuseRelMae,
             &e.finalPsnr,
-            &e.finalSsim};
+            &e.finalSsim,
+            &e.finalFlip};
 }
 }  // namespace
 

@@ -73,7 +73,8 @@ Command addReferenceCommand(CLI::App& root) {
     app->add_option("-o,--output", r.output,
                     "writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of shadow and ao, "
                     "PREFIX_truth_{direct,full}.{exr,png} (path-traced final), PREFIX_final.png "
-                    "(the renderer's) and PREFIX_errors.json")
+                    "(the renderer's), PREFIX_flip_{direct,full}.png (its FLIP map against each "
+                    "truth) and PREFIX_errors.json")
         ->type_name("PREFIX");
     app->footer(environmentHelp());
     return {app, [run, cam] {

@@ -67,6 +67,7 @@ TEST(AutoQuality, LooserTargetsNeverCostMore) {
 TEST(AutoQuality, CsvRoundTripKeepsEveryField) {
     auto rows = sweep();
     rows[1].errors.diffuseRelMae = 0.0125;
+    rows[1].errors.finalFlip = 0.0625;
     rows[1].cpuMs = 12.5;
     rows[1].jpegQuality = 60;
     auto path = (std::filesystem::temp_directory_path() / "bodhi_auto_test.csv").string();
@@ -79,6 +80,7 @@ TEST(AutoQuality, CsvRoundTripKeepsEveryField) {
     EXPECT_EQ(back[1].jpegQuality, 60);
     EXPECT_NEAR(back[1].cpuMs, 12.5, 1e-3);
     EXPECT_NEAR(back[1].errors.diffuseRelMae, 0.0125, 1e-6);
+    EXPECT_NEAR(back[1].errors.finalFlip, 0.0625, 1e-6);
     EXPECT_NEAR(back[6].quality.ssaoRadius, 0.15f, 1e-6);
 }
 

@@ -4,6 +4,8 @@
 // and fail when a stage regresses by a visible amount.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "accuracy/Evaluation.h"
 #include "accuracy/Metrics.h"
 #include "accuracy/PathTracer.h"
@@ -41,7 +43,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     EXPECT_LT(e.shadowLitButDark, 0.01);
     EXPECT_LT(e.shadowDarkButLit, 0.02);  // light bleeding
     EXPECT_LT(e.aoMae, 0.025);  // GTAO 0.016 (before its control variate 0.027; Crytek 0.066)
-    EXPECT_LT(e.diffuseRelMae, 0.005);    // irradiance map, ~0.07% here (SH9 measured 1.7%)
+    EXPECT_LT(e.diffuseRelMae, 0.005);  // irradiance map, ~0.07% here (SH9 measured 1.7%)
     EXPECT_GT(e.finalPsnr, 38.0);
     EXPECT_GT(e.finalSsim, 0.99);
     // The reference's own noise must stay well below what it measures.
@@ -122,6 +124,12 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     RecordProperty("final_ssim_ss2", std::to_string(two.finalSsim));
     EXPECT_GT(two.finalSsim, one.finalSsim + 0.02);
     EXPECT_GT(two.finalPsnr, one.finalPsnr + 1.0);
+    // And by FLIP (lower is better), the third final-image score.
+    RecordProperty("final_flip_ss1", std::to_string(one.finalFlip));
+    RecordProperty("final_flip_ss2", std::to_string(two.finalFlip));
+    ASSERT_TRUE(std::isfinite(one.finalFlip) && std::isfinite(two.finalFlip));
+    EXPECT_GT(one.finalFlip, 0.0);
+    EXPECT_LT(two.finalFlip, one.finalFlip);
     // So the sweep moves supersample only then (against the top-quality frame it is left out:
     // checked in DefaultSceneErrorsStayUnderThresholds).
     SweepOptions so;
