@@ -70,8 +70,14 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     const scene::LatLong& env = mSky;
     mSh = scene::projectIrradianceSH(env);
     mIrradianceMap = scene::projectIrradianceMap(env);
+    // The truths are traced at the asked size through pixel centres (the path tracer samples
+    // the pixel's area itself), from a G-buffer rendered without supersampling: a supersampled
+    // frame's G-buffer stages come back box-filtered (averaged depths and normals) and its setup
+    // has the k-times viewport.
+    protocol::FrameDesc base = sc.desc;
+    base.quality.supersample = 1;
     // The same matrices the renderer builds for this desc (shadow-map size does not enter them).
-    mSetup = render::makeFrameSetup(sc.desc, cpu.bounds, scene::focusBounds(cpu), mSh,
+    mSetup = render::makeFrameSetup(base, cpu.bounds, scene::focusBounds(cpu), mSh,
                                     float(sc.desc.quality.shadowMapSize));
     const render::FrameSetup& setup = mSetup;
     std::fprintf(stderr, "reference '%s': %zu triangles, sky %dx%d\n", sc.name.c_str(),
@@ -86,7 +92,7 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     step("building the ray scene");
     mRays = std::make_unique<RayScene>(cpu, options.threads);
     step("rendering the G-buffer to trace from");
-    protocol::FrameImage frame = render(sc.desc);
+    protocol::FrameImage frame = render(base);
     mGBuffer = gbufferFromFrame(frame, setup.uniforms.invViewProj);
     step("tabulating the sky's irradiance");
     IrradianceTable table(env);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "accuracy/Evaluation.h"
 #include "accuracy/Metrics.h"
@@ -93,6 +94,28 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
 // `bodhi quality --truth-spp N`: the sweep's final term against the path-traced direct truth
 // instead of the renderer's own top-quality frame. Only then can it credit what the top-quality
 // frame does not have, such as supersampling (320x180, 32 spp: SSIM 0.846 at 1, 0.945 at 2).
+TEST(AccuracyRegression, ASupersampledFramesTruthsAreTracedAtTheAskedSizeThroughPixelCentres) {
+    render::Renderer renderer(quiet());
+    SceneCase one = defaultScene(64, 36);
+    SceneCase two = one;
+    two.desc.quality.supersample = 2;
+    ReferenceOptions ro;
+    ro.aoRays = 1;
+    ro.progress = false;
+    ro.finalTruthSpp = 4;
+    // Before: the supersampled setup's 128x72 viewport traced a 128x72 final truth ("images
+    // differ in size" when scored), and the shadow truth came from box-filtered depths.
+    const Evaluator a(renderer, one, render::resolveAssetDir(""), ro);
+    const Evaluator b(renderer, two, render::resolveAssetDir(""), ro);
+    EXPECT_EQ(b.referenceFinal().width, 64);
+    EXPECT_EQ(b.referenceFinal().height, 36);
+    EXPECT_EQ(mae(a.reference().shadow, b.reference().shadow), 0.0);
+    EXPECT_EQ(psnr(a.referenceFinal(), b.referenceFinal()), std::numeric_limits<double>::infinity());
+    // The supersampled frame itself is scored against them.
+    const TermErrors e = b.score(b.render(two.desc), two.desc.quality.ssaoRadius);
+    EXPECT_TRUE(std::isfinite(e.finalSsim));
+}
+
 TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     render::Renderer renderer(quiet());
     const SceneCase sc = defaultScene(128, 72);
