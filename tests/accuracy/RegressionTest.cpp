@@ -147,6 +147,15 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     RecordProperty("final_ssim_ss2", std::to_string(two.finalSsim));
     EXPECT_GT(two.finalSsim, one.finalSsim + 0.02);
     EXPECT_GT(two.finalPsnr, one.finalPsnr + 1.0);
+    // A guard on the default frame's accuracy itself, not only on its convergence (the
+    // top-quality render it is otherwise scored against moves with it). Measured here on
+    // llvmpipe: SSIM 0.734, PSNR 20.5 dB, FLIP 0.135 (the 32-spp truth at 128x72 is noisy, hence
+    // the low SSIM). Without sky occlusion the frame scores 0.722 / 19.9 dB / 0.145, without
+    // relief mapping 0.717 / 20.2 dB / 0.138: each fails at least two of the bounds.
+    RecordProperty("final_psnr_ss1", std::to_string(one.finalPsnr));
+    EXPECT_GT(one.finalSsim, 0.727);
+    EXPECT_GT(one.finalPsnr, 20.2);
+    EXPECT_LT(one.finalFlip, 0.141);
     // And by FLIP (lower is better), the third final-image score.
     RecordProperty("final_flip_ss1", std::to_string(one.finalFlip));
     RecordProperty("final_flip_ss2", std::to_string(two.finalFlip));
