@@ -47,12 +47,14 @@ void main() {
     }
     bool mine = id != kVisEmpty && triMaterial[id] == uMaterial;
 
-    SurfaceIn s;
+    // Defined for every invocation: those without a surface of this material still reach the
+    // barrier below and read s.uv / s.duvdx there.
+    SurfaceIn s = SurfaceIn(vec3(0.0), vec3(0.0, 0.0, 1.0), vec4(1.0, 0.0, 0.0, 1.0), vec2(0.0),
+                            vec2(0.0), vec2(0.0), true, vec4(1.0));
     vec2 uv = vec2(0.0);
-    vec3 p0 = vec3(0.0);
     if (mine) {
         uint i0 = idx[id * 3u], i1 = idx[id * 3u + 1u], i2 = idx[id * 3u + 2u];
-        p0 = vtx3(i0, 0u);
+        vec3 p0 = vtx3(i0, 0u);
         vec3 e1 = vtx3(i1, 0u) - p0, e2 = vtx3(i2, 0u) - p0;
         PixelAttribs a =
             pixelAttribs(id, vec2(px) + 0.5, u.viewport.xy, u.invViewProj, m.alpha.z > 0.5);
