@@ -5,6 +5,7 @@
 # Usage there: tools/gpu_quick.sh OUTDIR   (expects dist/ from tools/bundle.sh and .gl/ debs)
 # BODHI_GPU_MIN=1: the shortest run (~3 min, for under 7 minutes of lease): both rasterisers'
 # 1080p frames, the bench at 1080p only with 10 frames, the GPU encoder; nothing else.
+# BODHI_GPU_TINY=1: the four 1080p renders (per-pass GPU ms) and the GPU encoder only (~1-2 min).
 set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"
@@ -16,6 +17,10 @@ step 40 "$R" render --size 1920x1080 --repeat 20 -o "$OUT/final_1080p.png"
 step 40 "$R" render --size 1920x1080 --repeat 20 --raster hardware -o "$OUT/final_1080p_hardware.png"
 step 40 "$R" render --size 1920x1080 --repeat 10 --no-sky-occlusion -o "$OUT/nosky_1080p.png"
 step 40 "$R" render --size 1920x1080 --repeat 10 --supersample 2 -o "$OUT/ss2_1080p.png"
+if [ -n "${BODHI_GPU_TINY:-}" ]; then
+    step 30 "$R" render --size 1920x1080 --repeat 20 --encoder gpu -o "$OUT/final_1080p.jpg"
+    exit 0
+fi
 if [ -n "${BODHI_GPU_MIN:-}" ]; then
     step 90 "$R" bench --frames 10 --sizes 1920x1080 --out "$OUT"
     step 30 "$R" render --size 1920x1080 --repeat 20 --encoder gpu
