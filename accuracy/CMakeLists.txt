@@ -2,7 +2,7 @@
 # CPU-only except the sweep, which drives the GL renderer.
 add_library(bodhi_accuracy STATIC
     Metrics.cpp Reference.cpp PathTracer.cpp Evaluation.cpp Sweep.cpp AutoQuality.cpp StressScenes.cpp
-    ReferenceRun.cpp QualityRun.cpp)
+    ReferenceRun.cpp QualityRun.cpp ImageFiles.cpp CompareRun.cpp)
 target_include_directories(bodhi_accuracy PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bodhi_accuracy PRIVATE BODHI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(bodhi_accuracy

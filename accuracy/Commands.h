@@ -1,6 +1,6 @@
 #pragma once
-// What `bodhi reference` and `bodhi quality` run once app/ has parsed their flags
-// (app/ReferenceCommand.cpp, app/QualityCommand.cpp).
+// What `bodhi reference`, `bodhi quality` and `bodhi compare` run once app/ has parsed their
+// flags (app/ReferenceCommand.cpp, app/QualityCommand.cpp, app/CompareCommand.cpp).
 #include <string>
 #include <vector>
 
@@ -38,5 +38,16 @@ struct QualityRun {
 /// The knob sweep on the default and stress scenes, CSV/JSON, the chart and the quality=auto
 /// choice. Returns the exit status.
 int runQuality(const QualityRun& run);
+
+struct CompareRun {
+    std::string truth;    ///< the reference image (PNG or JPEG), e.g. `bodhi reference`'s truth
+    std::string test;     ///< the image scored against it, of the same size
+    std::string flipMap;  ///< where to write the per-pixel FLIP map as PNG; empty: none
+    double pixelsPerDegree = kFlipPixelsPerDegree;
+    bool json = false;  ///< one JSON object on stdout instead of a line of text
+};
+/// PSNR, SSIM and FLIP of one image against another (the scores `bodhi reference` gives the
+/// final image). Returns the exit status: 0, or 1 with the reason on stderr.
+int runCompare(const CompareRun& run);
 
 }  // namespace bodhi::accuracy

@@ -8,35 +8,13 @@
 
 #include "accuracy/Commands.h"
 #include "accuracy/Evaluation.h"
+#include "accuracy/ImageFiles.h"
 #include "accuracy/JsonOut.h"
 #include "accuracy/PathTracer.h"
 #include "accuracy/StressScenes.h"
 #include "codec/ImageCodec.h"
 
 namespace bodhi::accuracy {
-namespace {
-
-void writeExr(const std::string& path, const Image& img) {
-    std::vector<float> rgba(img.pixels() * 4, 1.0f);
-    for (std::size_t p = 0; p < img.pixels(); ++p)
-        for (int c = 0; c < 3; ++c)
-            rgba[p * 4 + c] = img.data[p * img.channels + (img.channels == 1 ? 0 : c)];
-    codec::writeFile(path, codec::encodeExr(rgba, img.width, img.height));
-}
-
-// An 8-bit view for looking at: scalar truth as grey, clamped to [0, 1].
-void writePng(const std::string& path, const Image& img) {
-    std::vector<std::uint8_t> rgba(img.pixels() * 4, 255);
-    for (std::size_t p = 0; p < img.pixels(); ++p)
-        for (int c = 0; c < 3; ++c) {
-            float v =
-                std::clamp(img.data[p * img.channels + (img.channels == 1 ? 0 : c)], 0.0f, 1.0f);
-            rgba[p * 4 + c] = std::uint8_t(std::lround(v * 255.0f));
-        }
-    codec::writeFile(path, codec::encodePng(rgba, img.width, img.height));
-}
-
-}  // namespace
 
 int runReference(ReferenceRun run) {
     SceneCase& sc = run.scene;

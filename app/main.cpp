@@ -35,7 +35,8 @@ int main(int argc, char** argv) {
     root.require_subcommand(0, 1);
     std::vector<Command> commands{
         addRenderCommand(root),   addBenchCommand(root),     addServeCommand(root, makeRenderer),
-        addLoadtestCommand(root), addReferenceCommand(root), addQualityCommand(root)};
+        addLoadtestCommand(root), addReferenceCommand(root), addQualityCommand(root),
+        addCompareCommand(root)};
     // `bodhi help [cmd]`: the same text as `bodhi [cmd] --help`.
     std::string topic;
     CLI::App* help = root.add_subcommand("help", "print the help of bodhi or of one command");

@@ -2,7 +2,7 @@
 # scenes with known answers (CPU only), and a regression guard of the renderer's per-term error
 # against the reference on the default scene (GL, llvmpipe here).
 add_executable(bodhi_accuracy_tests
-    MetricsTest.cpp ReferenceTest.cpp PathTracerTest.cpp AutoQualityTest.cpp)
+    MetricsTest.cpp ReferenceTest.cpp PathTracerTest.cpp AutoQualityTest.cpp CompareTest.cpp)
 target_link_libraries(bodhi_accuracy_tests PRIVATE bodhi_accuracy bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_accuracy_tests DISCOVERY_TIMEOUT 60)
 

@@ -26,7 +26,7 @@ check help-render-lists-knobs 0 "--shadow-map-size N.*\[64, 8192\]" -- help rend
 check help-equals-dash-help 0 "--ssao-method" -- render --help
 check help-unknown 2 "no command 'nope'" -- help nope
 check unknown-command 2 "usage: bodhi" -- nope
-for cmd in render bench serve loadtest reference quality; do
+for cmd in render bench serve loadtest reference quality compare; do
     check "$cmd-bad-flag" 2 "usage: bodhi $cmd" -- "$cmd" --no-such-flag
 done
 check render-fov-range-equals 2 "camera.fov_deg: must be in \(1, 170\)" -- render --fov=200
@@ -38,6 +38,9 @@ check quality-sizes-range 2 "height: must be an integer in \[16, 8192\]" \
     -- quality --sizes 320x180,64x8
 check quality-sizes-form 2 "'640' is not WxH" -- quality --sizes 320x180,640
 check quality-sizes-help 0 "--sizes WxH\[,WxH..\]" -- quality --help
+check compare-needs-two-images 2 "test is required" -- compare "$bodhi"
+check compare-ppd-range 2 "--ppd" -- compare "$bodhi" "$bodhi" --ppd 0
+check compare-not-an-image 1 "not a PNG or JPEG file" -- compare "$bodhi" "$bodhi"
 check bench-sizes-form 2 "'1280by720' is not WxH" -- bench --sizes 1280by720
 check render-knob 2 "quality.ssao_samples \(--ssao-samples\): must be an integer in \[1, 64\]" \
     -- render --ssao-samples=65
