@@ -18,10 +18,6 @@ float luminance(glm::vec3 c) {
     return glm::dot(c, glm::vec3(0.2126f, 0.7152f, 0.0722f));
 }
 
-float srgbToLinear(float c) {
-    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-}
-
 // A material image decoded once to linear floats (sRGB colour decoded before filtering, as
 // GL's sRGB textures do), sampled bilinearly with GL_REPEAT at full resolution.
 struct Texture {
@@ -32,7 +28,7 @@ struct Texture {
         for (std::size_t i = 0; i < texels.size(); ++i)
             for (int c = 0; c < 4; ++c) {
                 float v = img.rgba8[i * 4 + c] / 255.0f;
-                texels[i][c] = img.srgb && c < 3 ? srgbToLinear(v) : v;
+                texels[i][c] = img.srgb && c < 3 ? gpu::srgbToLinear(v) : v;
             }
     }
     glm::vec4 sample(glm::vec2 uv) const {

@@ -265,6 +265,10 @@ BODHI_FN vec3 toneMapGrade(vec3 hdr, float exposure) {
 BODHI_FN float linearToSrgb(float c) {
     return c <= 0.0031308f ? 12.92f * c : 1.055f * pow(c, 1.0f / 2.4f) - 0.055f;
 }
+// Its inverse: an sRGB-encoded value in [0, 1] to linear.
+BODHI_FN float srgbToLinear(float c) {
+    return c <= 0.04045f ? c / 12.92f : pow((c + 0.055f) / 1.055f, 2.4f);
+}
 
 #ifdef __cplusplus
 }  // namespace bodhi::gpu

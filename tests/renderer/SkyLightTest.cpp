@@ -2,21 +2,22 @@
 // (renderer/passes/SkyVisibilityPass.h, sky_occlusion.glsl), the split-sum reflection
 // (renderer/EnvBrdf.h), and supersampling (quality.supersample).
 //
-// Sky occlusion against the closed form: a ground point under a square roof in a uniform sky receives the sky less the roof's
-// form factor. The diffuse stage under the roof, divided by the same stage with sky occlusion
-// off, must be that ratio; off, the roof changes nothing (screen-space AO is not in the diffuse
-// stage). Also the reflection stage: a mirror-like ground reflects less sky under the roof.
+// Sky occlusion against the closed form: a ground point under a square roof in a uniform sky
+// receives the sky less the roof's form factor. The diffuse stage under the roof, divided by the
+// same stage with sky occlusion off, must be that ratio; off, the roof changes nothing
+// (screen-space AO is not in the diffuse stage). Also the reflection stage: a mirror-like ground
+// reflects less sky under the roof.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "renderer/EnvBrdf.h"
 #include "renderer/FrameSetup.h"
-#include "renderer/shaders/ShadingMath.h"
 #include "renderer/Renderer.h"
 #include "renderer/SkyGpu.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/GltfWriter.h"
+#include "renderer/shaders/ShadingMath.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
@@ -129,8 +130,8 @@ TEST(SkyOcclusion, GroundUnderASquareRoofReceivesTheSkyLessTheRoofsFormFactor) {
         ASSERT_GT(dOff, 0.0f) << p.what;
         RecordProperty(std::string(p.what), std::to_string(dOn / dOff));
         // The maps and their lookups: what the 64 directions can say, to the filter's softening.
-        EXPECT_NEAR(dOn / dOff, discrete, 0.03) << p.what << " at " << w.x << "," << w.y << ","
-                                                 << w.z;
+        EXPECT_NEAR(dOn / dOff, discrete, 0.03)
+            << p.what << " at " << w.x << "," << w.y << "," << w.z;
         // The directions themselves: ~32 above the ground, each up to ~6 % of the cosine-
         // weighted sky, so the roof's edge falls between directions by up to about 0.1.
         EXPECT_NEAR(dOn / dOff, exact, 0.1) << p.what;
@@ -210,10 +211,7 @@ TEST(Supersample, TwiceTheSizeFilteredDownIsWhatComesBackAtTheAskedSize) {
         // pixels' display-linear colour, then the sRGB curve; so the 2x frame's pixels, decoded,
         // box-filtered and encoded again, within rounding (averaging the encoded values instead
         // was up to 33 levels off).
-        auto decode = [](std::uint8_t v) {
-            const float c = float(v) / 255.0f;
-            return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-        };
+        auto decode = [](std::uint8_t v) { return gpu::srgbToLinear(float(v) / 255.0f); };
         auto worstAgainstFilteredRef = [&](Stage st) {
             const auto& got = test::stageOf(f, st).rgba8;
             const auto& twice = test::stageOf(ref, st).rgba8;
@@ -224,7 +222,9 @@ TEST(Supersample, TwiceTheSizeFilteredDownIsWhatComesBackAtTheAskedSize) {
                         float box = 0.0f;
                         for (int j = 0; j < 2; ++j)
                             for (int i = 0; i < 2; ++i)
-                                box += decode(twice[((std::size_t(2 * y + j) * big.width) + 2 * x + i) * 4 + c]);
+                                box += decode(
+                                    twice[((std::size_t(2 * y + j) * big.width) + 2 * x + i) * 4 +
+                                          c]);
                         const int want = int(std::lround(255.0f * gpu::linearToSrgb(box / 4.0f)));
                         const int have = got[(std::size_t(y) * d.width + x) * 4 + c];
                         worst = std::max(worst, std::abs(have - want));
@@ -285,8 +285,9 @@ TEST(Reflection, AnOpenGroundInAUniformSkyReflectsTheLobesDirectionalAlbedo) {
 TEST(SkyOcclusion, AWarmedUpRendererDrawsNoPerSceneMapsInItsFirstFrame) {
     auto dir = test::tempDir("sky_occlusion_warm");
     render::RendererOptions o;
-    o.scenePath = test::writeScene(dir, "scene", {test::quad(1, 0.0f, {-4, -4}, {4, 4}),
-                                                   test::quad(1, 1.0f, {-1, -1}, {1, 1})});
+    o.scenePath = test::writeScene(
+        dir, "scene",
+        {test::quad(1, 0.0f, {-4, -4}, {4, 4}), test::quad(1, 1.0f, {-1, -1}, {1, 1})});
     o.assetDir = dir.string();
     o.log = false;
     o.warmUp = true;
@@ -313,8 +314,8 @@ TEST(SkyOcclusion, AWarmedUpRendererDrawsNoPerSceneMapsInItsFirstFrame) {
 TEST(SkyOcclusion, TheFinalOccludesTheSkysLightOnceNotAlsoBySsao) {
     auto dir = test::tempDir("sky_occlusion_once");
     // A floor and a wall meeting it at z = -2: a crease SSAO darkens.
-    auto r = test::makeRenderer(dir, {test::quad(1, 0.0f, {-5, -5}, {5, 5}),
-                                      test::quad(2, -2.0f, {-5, 0}, {5, 5})});
+    auto r = test::makeRenderer(
+        dir, {test::quad(1, 0.0f, {-5, -5}, {5, 5}), test::quad(2, -2.0f, {-5, 0}, {5, 5})});
     auto d = test::cameraDesc({0, 1.0f, 1.5f}, {0, 0.3f, -2.0f}, 96, 72, 60.0f);
     d.light.intensity = 0.0f;  // the sky alone: all of the floor's light is ambient
     d.pointLights.count = 0;

@@ -59,8 +59,7 @@ protocol::FrameDesc defaultDesc(int w, int h) {
 }
 
 float srgbToLinear(std::uint8_t v) {
-    float c = float(v) / 255.0f;
-    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+    return gpu::srgbToLinear(float(v) / 255.0f);
 }
 
 // Linear luminance of the final stage, w x h.
