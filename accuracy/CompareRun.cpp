@@ -21,9 +21,7 @@ int runCompare(const CompareRun& run) {
         }
         const double p = psnr(truth, test), s = ssim(truth, test);
         const Image map = flipMap(truth, test, run.pixelsPerDegree);
-        double f = 0.0;
-        for (float v : map.data) f += v;
-        f /= double(map.pixels());
+        const double f = mean(map);
         if (!run.flipMap.empty()) writePng(run.flipMap, map);
         if (run.json) {
             nlohmann::json j{{"width", truth.width},

@@ -8,6 +8,10 @@
 #include <stdexcept>
 #include <utility>
 
+#include <glm/glm.hpp>
+
+#include "renderer/shaders/ShadingMath.h"
+
 namespace bodhi::accuracy {
 namespace {
 
@@ -87,65 +91,30 @@ constexpr double kFlipPt = 0.95;         // ... and the value it maps to
 constexpr double kFlipQf = 0.5;          // feature error exponent
 constexpr double kFeatureWidth = 0.082;  // degrees; the feature filters' sigma is half of it
 
-// Linear sRGB (D65) to XYZ and back; the white is RGB (1, 1, 1).
-constexpr double kRgbToXyz[3][3] = {{0.4124564, 0.3575761, 0.1804375},
-                                    {0.2126729, 0.7151522, 0.0721750},
-                                    {0.0193339, 0.1191920, 0.9503041}};
-
-struct Mat3 {
-    double m[3][3];
-};
-
-Mat3 inverse(const double (&a)[3][3]) {
-    Mat3 r{};
-    const double det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
-                       a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
-                       a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) {
-            // Cofactor of a[j][i] (the adjugate is the transposed cofactor matrix).
-            const int r0 = (j + 1) % 3, r1 = (j + 2) % 3, c0 = (i + 1) % 3, c1 = (i + 2) % 3;
-            r.m[i][j] = (a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]) / det;
-        }
-    return r;
-}
-
-const Mat3& xyzToRgb() {
-    static const Mat3 m = inverse(kRgbToXyz);
-    return m;
-}
-
-std::array<double, 3> whiteXyz() {
-    std::array<double, 3> w{};
-    for (int i = 0; i < 3; ++i) w[i] = kRgbToXyz[i][0] + kRgbToXyz[i][1] + kRgbToXyz[i][2];
-    return w;
-}
-
-double srgbToLinear(double c) {
-    c = std::clamp(c, 0.0, 1.0);
-    return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
-}
+// Linear sRGB (D65) to XYZ and back (written by rows; GLM is column-major); the white is
+// RGB (1, 1, 1).
+const glm::dmat3 kRgbToXyz = glm::transpose(glm::dmat3(0.4124564, 0.3575761, 0.1804375,  //
+                                                       0.2126729, 0.7151522, 0.0721750,  //
+                                                       0.0193339, 0.1191920, 0.9503041));
+const glm::dmat3 kXyzToRgb = glm::inverse(kRgbToXyz);
+const glm::dvec3 kWhiteXyz = kRgbToXyz * glm::dvec3(1.0);
 
 // Linear RGB to CIELab (D65 white) with the Hunt adjustment: chroma scales with lightness
 // (a*, b* times 0.01 L*), as colours look less saturated the darker they are.
-std::array<double, 3> huntLab(double r, double g, double b) {
-    static const auto white = whiteXyz();
-    const double rgb[3] = {r, g, b};
-    double f[3];
+glm::dvec3 huntLab(glm::dvec3 rgb) {
+    const glm::dvec3 t = kRgbToXyz * rgb / kWhiteXyz;
+    glm::dvec3 f;
     for (int i = 0; i < 3; ++i) {
-        const double t =
-            (kRgbToXyz[i][0] * rgb[0] + kRgbToXyz[i][1] * rgb[1] + kRgbToXyz[i][2] * rgb[2]) /
-            white[i];
         constexpr double d = 6.0 / 29.0;
-        f[i] = t > d * d * d ? std::cbrt(t) : t / (3.0 * d * d) + 4.0 / 29.0;
+        f[i] = t[i] > d * d * d ? std::cbrt(t[i]) : t[i] / (3.0 * d * d) + 4.0 / 29.0;
     }
-    const double l = 116.0 * f[1] - 16.0;
-    return {l, 0.01 * l * 500.0 * (f[0] - f[1]), 0.01 * l * 200.0 * (f[1] - f[2])};
+    const double l = 116.0 * f.y - 16.0;
+    return {l, 0.01 * l * 500.0 * (f.x - f.y), 0.01 * l * 200.0 * (f.y - f.z)};
 }
 
 // HyAB: city-block in lightness, Euclidean in chroma (large colour differences are judged so).
-double hyab(const std::array<double, 3>& p, const std::array<double, 3>& q) {
-    return std::abs(p[0] - q[0]) + std::hypot(p[1] - q[1], p[2] - q[2]);
+double hyab(glm::dvec3 p, glm::dvec3 q) {
+    return std::abs(p.x - q.x) + std::hypot(p.y - q.y, p.z - q.z);
 }
 
 // 1-D convolution along rows, edges replicated.
@@ -231,7 +200,6 @@ struct Perceived {
 };
 
 Perceived perceive(const Image& img, double ppd) {
-    static const auto white = whiteXyz();
     const int w = img.width, h = img.height;
     const std::size_t n = img.pixels();
     std::array<Plane, 3> ycxcz{Plane(n), Plane(n), Plane(n)};
@@ -239,32 +207,24 @@ Perceived perceive(const Image& img, double ppd) {
     p.luminance.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         const float* v = &img.data[i * img.channels];
-        double rgb[3];
-        for (int c = 0; c < 3; ++c) rgb[c] = srgbToLinear(v[img.channels >= 3 ? c : 0]);
-        double xyz[3];
-        for (int r = 0; r < 3; ++r)
-            xyz[r] =
-                (kRgbToXyz[r][0] * rgb[0] + kRgbToXyz[r][1] * rgb[1] + kRgbToXyz[r][2] * rgb[2]) /
-                white[r];
-        ycxcz[0][i] = float(116.0 * xyz[1] - 16.0);
-        ycxcz[1][i] = float(500.0 * (xyz[0] - xyz[1]));
-        ycxcz[2][i] = float(200.0 * (xyz[1] - xyz[2]));
-        p.luminance[i] = float(xyz[1]);
+        glm::dvec3 rgb;
+        for (int c = 0; c < 3; ++c)
+            rgb[c] = gpu::srgbToLinear(std::clamp(v[img.channels >= 3 ? c : 0], 0.0f, 1.0f));
+        const glm::dvec3 xyz = kRgbToXyz * rgb / kWhiteXyz;
+        ycxcz[0][i] = float(116.0 * xyz.y - 16.0);
+        ycxcz[1][i] = float(500.0 * (xyz.x - xyz.y));
+        ycxcz[2][i] = float(200.0 * (xyz.y - xyz.z));
+        p.luminance[i] = float(xyz.y);
     }
     ycxcz[0] = csfFilter(ycxcz[0], w, h, kCsfAchromatic, ppd);
     ycxcz[1] = csfFilter(ycxcz[1], w, h, kCsfRedGreen, ppd);
     ycxcz[2] = csfFilter(ycxcz[2], w, h, kCsfBlueYellow, ppd);
-    const Mat3& m = xyzToRgb();
     for (auto& c : p.lab) c.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
         const double y = (ycxcz[0][i] + 16.0) / 116.0;
-        const double xyz[3] = {(y + ycxcz[1][i] / 500.0) * white[0], y * white[1],
-                               (y - ycxcz[2][i] / 200.0) * white[2]};
-        double rgb[3];
-        for (int r = 0; r < 3; ++r)
-            rgb[r] =
-                std::clamp(m.m[r][0] * xyz[0] + m.m[r][1] * xyz[1] + m.m[r][2] * xyz[2], 0.0, 1.0);
-        const auto lab = huntLab(rgb[0], rgb[1], rgb[2]);
+        const glm::dvec3 xyz =
+            glm::dvec3(y + ycxcz[1][i] / 500.0, y, y - ycxcz[2][i] / 200.0) * kWhiteXyz;
+        const glm::dvec3 lab = huntLab(glm::clamp(kXyzToRgb * xyz, 0.0, 1.0));
         for (int c = 0; c < 3; ++c) p.lab[c][i] = float(lab[c]);
     }
     return p;
@@ -374,7 +334,7 @@ Image flipMap(const Image& reference, const Image& test, double pixelsPerDegree)
     const Perceived ref = perceive(reference, pixelsPerDegree);
     const Perceived tst = perceive(test, pixelsPerDegree);
     // The largest colour difference the compression is scaled by: Hunt-adjusted green vs blue.
-    const double cmax = std::pow(hyab(huntLab(0, 1, 0), huntLab(0, 0, 1)), kFlipQc);
+    const double cmax = std::pow(hyab(huntLab({0, 1, 0}), huntLab({0, 0, 1})), kFlipQc);
     const FeatureKernels kernels = featureKernels(pixelsPerDegree);
     const auto [refEdges, refPoints] = features(ref.luminance, w, h, kernels);
     const auto [tstEdges, tstPoints] = features(tst.luminance, w, h, kernels);
@@ -401,10 +361,13 @@ Image flipMap(const Image& reference, const Image& test, double pixelsPerDegree)
 }
 
 double flip(const Image& reference, const Image& test, double pixelsPerDegree) {
-    const Image map = flipMap(reference, test, pixelsPerDegree);
+    return mean(flipMap(reference, test, pixelsPerDegree));
+}
+
+double mean(const Image& img) {
     double sum = 0.0;
-    for (float v : map.data) sum += v;
-    return map.pixels() ? sum / double(map.pixels()) : 0.0;
+    for (float v : img.data) sum += v;
+    return img.data.empty() ? 0.0 : sum / double(img.data.size());
 }
 
 ShadowCounts shadowMisclassification(const Image& truth, const Image& estimate, float threshold,

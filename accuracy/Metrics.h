@@ -31,6 +31,8 @@ using Mask = std::vector<std::uint8_t>;
 
 /// Mean absolute error over every channel of the counted pixels.
 double mae(const Image& a, const Image& b, const Mask& mask = {});
+/// The mean of every value of every channel (0 for an empty image).
+double mean(const Image& img);
 /// Root mean square error over every channel of the counted pixels.
 double rmse(const Image& a, const Image& b, const Mask& mask = {});
 /// 10 log10(peak^2 / MSE) over every channel (as skimage's peak_signal_noise_ratio with
@@ -56,7 +58,7 @@ inline constexpr double kFlipPixelsPerDegree = 0.7 * (3840.0 / 0.7) * std::numbe
 /// [1, 1000], else std::invalid_argument (the filters grow with it).
 Image flipMap(const Image& reference, const Image& test,
               double pixelsPerDegree = kFlipPixelsPerDegree);
-/// The mean of flipMap (lower is better).
+/// The mean of flipMap (lower is better): mean(flipMap(...)).
 double flip(const Image& reference, const Image& test,
             double pixelsPerDegree = kFlipPixelsPerDegree);
 

@@ -93,9 +93,7 @@ int runReference(ReferenceRun run) {
                 // The lossless frame's FLIP map is written beside the truth (white = most
                 // different); its mean is the score.
                 const Image flipLossless = flipMap(truth, lossless);
-                double fl = 0.0;
-                for (float v : flipLossless.data) fl += v;
-                fl /= double(flipLossless.pixels());
+                const double fl = mean(flipLossless);
                 double pl = psnr(truth, lossless), sl = ssim(truth, lossless);
                 double pj = psnr(truth, jpeg), sj = ssim(truth, jpeg), fj = flip(truth, jpeg);
                 std::printf(
