@@ -31,10 +31,11 @@ Command addQualityCommand(CLI::App& root) {
         ->check(CLI::Range(1, 100))
         ->capture_default_str();
     addReferenceOptions(*app, q.reference);
-    app->add_option("--truth-spp", q.reference.finalTruthSpp,
-                    "score the final term against the path-traced direct-lighting truth at N "
-                    "samples a pixel (0: against the top-quality render, which measures "
-                    "convergence and cannot credit supersampling, so supersample is swept only with N > 0)")
+    app->add_option(
+           "--truth-spp", q.reference.finalTruthSpp,
+           "score the final term against the path-traced direct-lighting truth at N "
+           "samples a pixel (0: against the top-quality render, which measures "
+           "convergence and cannot credit supersampling, so supersample is swept only with N > 0)")
         ->check(CLI::Range(0, 65536))
         ->capture_default_str();
     app->add_option("--knobs", q.sweep.knobs,

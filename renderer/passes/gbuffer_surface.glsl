@@ -119,13 +119,14 @@ vec2 surfaceUv(SurfaceIn s) {
     vec2 uv = s.uv * m.params2.x;
     if (!surfaceHasRelief()) return uv;
     vec2 dx = s.duvdx * m.params2.x, dy = s.duvdy * m.params2.x;
-    vec2 texels = vec2(textureSize(tMatHeight, 0));
     // quality.parallax_fade: off by default (the fade costs ~0.04 SSIM against the path-traced
     // truth at 320x180-640x360: the truth keeps the relief at every distance).
-    float fade = u.parallaxFadeOn > 0.5
-                     ? parallaxFade(max(length(dx * texels), length(dy * texels)))
-                     : 1.0;
-    if (fade <= 0.0) return uv;
+    float fade = 1.0;
+    if (u.parallaxFadeOn > 0.5) {
+        vec2 texels = vec2(textureSize(tMatHeight, 0));
+        fade = parallaxFade(max(length(dx * texels), length(dy * texels)));
+        if (fade <= 0.0) return uv;
+    }
     vec3 viewTs = normalize(transpose(surfaceTbn(s)) * (u.eyePos.xyz - s.world));
     return reliefUv(uv, viewTs, dx, dy, fade);
 }

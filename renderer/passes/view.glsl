@@ -5,7 +5,9 @@
 uniform int uMode;
 // Depth, normals and the moments' mean are shown as they are (already display-referred); the
 // lit stages and scalars go through the sRGB curve.
-bool viewIsLinear() { return uMode != kViewLinearDepth && uMode != kViewNormals && uMode != kViewMomentsMean; }
+bool viewIsLinear() {
+    return uMode != kViewLinearDepth && uMode != kViewNormals && uMode != kViewMomentsMean;
+}
 vec3 viewAt(ivec2 px) {
     if (uMode == kViewLinearDepth) {
         float d = texelFetch(tDepth, px, 0).r;

@@ -91,9 +91,6 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     EXPECT_GT(ssim(truth, withOcclusion), ssim(truth, without));
 }
 
-// `bodhi quality --truth-spp N`: the sweep's final term against the path-traced direct truth
-// instead of the renderer's own top-quality frame. Only then can it credit what the top-quality
-// frame does not have, such as supersampling (320x180, 32 spp: SSIM 0.846 at 1, 0.945 at 2).
 TEST(AccuracyRegression, ASupersampledFramesTruthsAreTracedAtTheAskedSizeThroughPixelCentres) {
     render::Renderer renderer(quiet());
     SceneCase one = defaultScene(64, 36);
@@ -110,12 +107,16 @@ TEST(AccuracyRegression, ASupersampledFramesTruthsAreTracedAtTheAskedSizeThrough
     EXPECT_EQ(b.referenceFinal().width, 64);
     EXPECT_EQ(b.referenceFinal().height, 36);
     EXPECT_EQ(mae(a.reference().shadow, b.reference().shadow), 0.0);
-    EXPECT_EQ(psnr(a.referenceFinal(), b.referenceFinal()), std::numeric_limits<double>::infinity());
+    EXPECT_EQ(psnr(a.referenceFinal(), b.referenceFinal()),
+              std::numeric_limits<double>::infinity());
     // The supersampled frame itself is scored against them.
     const TermErrors e = b.score(b.render(two.desc), two.desc.quality.ssaoRadius);
     EXPECT_TRUE(std::isfinite(e.finalSsim));
 }
 
+// `bodhi quality --truth-spp N`: the sweep's final term against the path-traced direct truth
+// instead of the renderer's own top-quality frame. Only then can it credit what the top-quality
+// frame does not have, such as supersampling (320x180, 32 spp: SSIM 0.846 at 1, 0.945 at 2).
 TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     render::Renderer renderer(quiet());
     const SceneCase sc = defaultScene(128, 72);
@@ -147,6 +148,12 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     RecordProperty("final_ssim_ss2", std::to_string(two.finalSsim));
     EXPECT_GT(two.finalSsim, one.finalSsim + 0.02);
     EXPECT_GT(two.finalPsnr, one.finalPsnr + 1.0);
+    // And by FLIP (lower is better), the third final-image score.
+    RecordProperty("final_flip_ss1", std::to_string(one.finalFlip));
+    RecordProperty("final_flip_ss2", std::to_string(two.finalFlip));
+    ASSERT_TRUE(std::isfinite(one.finalFlip) && std::isfinite(two.finalFlip));
+    EXPECT_GT(one.finalFlip, 0.0);
+    EXPECT_LT(two.finalFlip, one.finalFlip);
     // A guard on the default frame's accuracy itself, not only on its convergence (the
     // top-quality render it is otherwise scored against moves with it). Measured here on
     // llvmpipe: SSIM 0.734, PSNR 20.5 dB, FLIP 0.135 (the 32-spp truth at 128x72 is noisy, hence
@@ -156,12 +163,6 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     EXPECT_GT(one.finalSsim, 0.727);
     EXPECT_GT(one.finalPsnr, 20.2);
     EXPECT_LT(one.finalFlip, 0.141);
-    // And by FLIP (lower is better), the third final-image score.
-    RecordProperty("final_flip_ss1", std::to_string(one.finalFlip));
-    RecordProperty("final_flip_ss2", std::to_string(two.finalFlip));
-    ASSERT_TRUE(std::isfinite(one.finalFlip) && std::isfinite(two.finalFlip));
-    EXPECT_GT(one.finalFlip, 0.0);
-    EXPECT_LT(two.finalFlip, one.finalFlip);
     // So the sweep moves supersample only then (against the top-quality frame it is left out:
     // checked in DefaultSceneErrorsStayUnderThresholds).
     SweepOptions so;
