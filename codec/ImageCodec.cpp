@@ -152,6 +152,12 @@ DecodedImage decodeJpeg(std::span<const std::uint8_t> bytes) {
 }
 
 DecodedImage decodePng(std::span<const std::uint8_t> bytes) {
+    // stb_image reads every format it knows from memory (PNM, BMP, TGA, PSD, HDR, ...); only PNG
+    // is meant here, and Debian's stb crashes on some PNM headers (fuzz input "P576 05266
+    // 052675"): refuse anything without the PNG signature before stb sees it.
+    constexpr std::uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+    if (bytes.size() < sizeof kSignature || !std::equal(kSignature, kSignature + 8, bytes.begin()))
+        throw CodecError("not a PNG: no PNG signature");
     int w = 0, h = 0, n = 0;
     if (bytes.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
         throw CodecError("PNG too large");

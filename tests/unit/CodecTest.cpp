@@ -10,7 +10,8 @@ TEST(Codec, ExrRoundTripOfFloatBufferIsExact) {
     const int w = 37, h = 11;
     std::vector<float> px(std::size_t(w) * h * 4);
     for (std::size_t i = 0; i < px.size(); ++i)
-        px[i] = std::ldexp(static_cast<float>(i % 97) - 40.0f, static_cast<int>(i % 23) - 11) + 1e-7f * i;
+        px[i] = std::ldexp(static_cast<float>(i % 97) - 40.0f, static_cast<int>(i % 23) - 11) +
+                1e-7f * i;
     px[5] = 65504.0f * 3.0f;  // beyond fp16: must survive because EXR stores FLOAT
     px[9] = -0.0f;
     auto bytes = encodeExr(px, w, h);
@@ -48,6 +49,15 @@ TEST(Codec, JpegDecodesToSameSizeAndCloseColour) {
     for (std::size_t i = 0; i < px.size(); i += 4)
         for (int c = 0; c < 3; ++c) err += std::abs(int(back.rgba8[i + c]) - int(px[i + c]));
     EXPECT_LT(err / (w * h * 3), 3.0);
+}
+
+TEST(Codec, ThePngDecoderRefusesOtherFormatsStbWouldRead) {
+    // A PNM header the fuzzer found: stb_image took it as PNM and crashed reading it.
+    const std::string pnm = "P576 05266 052675";
+    const std::vector<std::uint8_t> bytes(pnm.begin(), pnm.end());
+    EXPECT_THROW(decodePng(bytes), CodecError);
+    const std::vector<std::uint8_t> bmp = {'B', 'M', 0x46, 0, 0, 0, 0, 0, 0, 0, 0x36, 0, 0, 0};
+    EXPECT_THROW(decodePng(bmp), CodecError);
 }
 
 TEST(Codec, MismatchedBufferIsRejected) {
