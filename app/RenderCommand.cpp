@@ -139,7 +139,6 @@ int runRender(RenderArgs& a);
 Command addRenderCommand(CLI::App& root) {
     auto args = std::make_shared<RenderArgs>();
     RenderArgs& a = *args;
-    a.desc.jpegQuality = 90;
     CLI::App* app = root.add_subcommand("render", "render frames to PNG/JPEG/EXR");
     app->add_option("--scene", a.opts.scenePath,
                     "glTF 2.0 scene (default: the built-in dragon scene)");

@@ -47,7 +47,7 @@ struct AutoQualityEntry {
     int width = kUnsizedEntryWidth;  ///< the frame size the choice was measured at
     int height = kUnsizedEntryHeight;
     Quality quality;
-    int jpegQuality = 85;
+    int jpegQuality = kDefaultJpegQuality;
     double resolutionScale = 1.0;
     bool metAll = true;  ///< every knob found a passing value when it was chosen
 };

@@ -114,6 +114,10 @@ struct Quality {
     int supersample = 1;
 };
 
+/// The JPEG quality of a frame that asks for none: the service's, `bodhi render`'s and an auto
+/// table entry's without one.
+inline constexpr int kDefaultJpegQuality = 85;
+
 struct FrameDesc {
     int width = 1280;
     int height = 720;
@@ -130,7 +134,7 @@ struct FrameDesc {
     bool autoQuality = false;
     Quality quality;
     ImageFormat format = ImageFormat::Jpeg;
-    int jpegQuality = 85;
+    int jpegQuality = kDefaultJpegQuality;
 };
 
 inline constexpr int kMaxImageSide = 8192;
