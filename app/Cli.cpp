@@ -148,6 +148,21 @@ void addQualityOptions(CLI::App& app, protocol::Quality& q, const std::vector<st
     }
 }
 
+void addJpegChromaOption(CLI::App& app, protocol::JpegChroma& chroma) {
+    const std::vector<std::string> names(protocol::kJpegChromaNames.begin(),
+                                         protocol::kJpegChromaNames.end());
+    app.add_option_function<std::string>(
+           "--jpeg-chroma",
+           [&chroma](const std::string& v) {
+               chroma = protocol::JpegChroma(protocol::enumIndex(protocol::kJpegChromaNames, v));
+           },
+           "JPEG chroma sampling: 420 halves Cb and Cr each way, 444 keeps them whole "
+           "(jpeg_chroma; default " +
+               std::string(protocol::kJpegChromaNames[std::size_t(chroma)]) + ")")
+        ->check(CLI::IsMember(names))
+        ->type_name("420|444");
+}
+
 void addSceneLimitOptions(CLI::App& app, protocol::SceneLimits& limits) {
     const protocol::SceneLimits defaults;
     for (const auto& f : protocol::kSceneLimitFields) {

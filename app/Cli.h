@@ -48,6 +48,8 @@ CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec
 /// the knob's description, range and default in the help.
 void addQualityOptions(CLI::App& app, protocol::Quality& quality,
                        const std::vector<std::string>& flags = {});
+/// `--jpeg-chroma 420|444` (protocol::kJpegChromaNames).
+void addJpegChromaOption(CLI::App& app, protocol::JpegChroma& chroma);
 /// One flag per protocol::kSceneLimitFields entry (what a scene file may cost).
 void addSceneLimitOptions(CLI::App& app, protocol::SceneLimits& limits);
 /// protocol::validate(desc), a failure rethrown as a UsageError naming the field.

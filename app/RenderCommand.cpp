@@ -37,7 +37,8 @@ std::string extension(const std::string& path) {
     return e;
 }
 
-void writeImage(const std::string& path, const protocol::StageImage& img, int jpegQuality) {
+void writeImage(const std::string& path, const protocol::StageImage& img,
+                const protocol::Encoding& enc) {
     std::string e = extension(path);
     std::vector<std::uint8_t> bytes;
     if ((e == "jpg" || e == "jpeg") && !img.jpeg.empty())
@@ -45,7 +46,7 @@ void writeImage(const std::string& path, const protocol::StageImage& img, int jp
     else if (e == "png")
         bytes = codec::encodePng(img.rgba8, img.width, img.height);
     else if (e == "jpg" || e == "jpeg")
-        bytes = codec::encodeJpeg(img.rgba8, img.width, img.height, jpegQuality);
+        bytes = codec::encodeJpeg(img.rgba8, img.width, img.height, enc.jpegQuality, enc.jpegChroma);
     else
         bytes = codec::encodeExr(img.rgba32f, img.rawWidth, img.rawHeight);
     codec::writeFile(path, bytes);
@@ -82,15 +83,18 @@ void compareEncoders(render::Renderer& renderer, const protocol::FrameDesc& desc
         p = accuracy::psnr(reference, im);
         s = accuracy::ssim(reference, im);
     };
-    std::printf("JPEG encoders, final stage %dx%d, quality %d (median of %d):\n", src.width,
-                src.height, desc.jpegQuality, repeat);
+    std::printf("JPEG encoders, final stage %dx%d, quality %d, chroma %s (median of %d):\n",
+                src.width, src.height, desc.jpegQuality,
+                std::string(protocol::kJpegChromaNames[std::size_t(desc.jpegChroma)]).c_str(),
+                repeat);
     std::printf("  %-10s %10s %10s %10s %9s %7s\n", "encoder", "GPU ms", "CPU ms", "bytes",
                 "PSNR dB", "SSIM");
     std::vector<double> cpuMs;
     std::vector<std::uint8_t> cpuJpeg;
     for (int r = 0; r < repeat; ++r) {
         const auto t0 = std::chrono::steady_clock::now();
-        cpuJpeg = codec::encodeJpeg(src.rgba8, src.width, src.height, desc.jpegQuality);
+        cpuJpeg = codec::encodeJpeg(src.rgba8, src.width, src.height, desc.jpegQuality,
+                                    desc.jpegChroma);
         cpuMs.push_back(
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                 .count());
@@ -167,6 +171,7 @@ Command addRenderCommand(CLI::App& root) {
     addQualityOptions(*app, a.desc.quality);
     app->add_option(flag(kJpegQuality), a.desc.jpegQuality, fieldHelp(kJpegQuality))
         ->capture_default_str();
+    addJpegChromaOption(*app, a.desc.jpegChroma);
     app->add_option_function<std::string>(
            "--encoder",
            [&a](const std::string& v) {
@@ -313,7 +318,7 @@ int runRender(RenderArgs& a) {
     for (const auto& img : frame.stages) {
         if (output.empty()) break;
         std::string path = withStage(output, img.stage, frame.stages.size() > 1 && sheet.empty());
-        writeImage(path, img, desc.jpegQuality);
+        writeImage(path, img, protocol::encodingOf(desc));
         std::printf("wrote %s (%s)\n", path.c_str(),
                     std::string(protocol::stageName(img.stage)).c_str());
     }
@@ -329,7 +334,7 @@ int runRender(RenderArgs& a) {
                 std::copy_n(&frame.stages[i].rgba8[std::size_t(y) * w * 4], w * 4,
                             &all.rgba8[(std::size_t(oy + y) * all.width + ox) * 4]);
         }
-        writeImage(sheet, all, desc.jpegQuality);
+        writeImage(sheet, all, protocol::encodingOf(desc));
         std::printf(
             "wrote %s (contact sheet: depth normals shadow_moments shadow diffuse / specular "
             "reflection composite ssao final)\n",

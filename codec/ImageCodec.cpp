@@ -75,25 +75,26 @@ private:
 }  // namespace
 
 std::span<const std::uint8_t> encodeJpegView(std::span<const std::uint8_t> rgba, int width,
-                                             int height, int quality) {
+                                             int height, int quality, jpeg::Chroma chroma) {
     checkSize(rgba.size(), width, height, 4);
+    const int samp = chroma == jpeg::Chroma::Full444 ? TJSAMP_444 : TJSAMP_420;
     // TurboJPEG's own worst-case bound, so it never reallocates (TJFLAG_NOREALLOC).
     thread_local std::vector<unsigned char> buffer;
-    const unsigned long bound = tjBufSize(width, height, TJSAMP_420);
+    const unsigned long bound = tjBufSize(width, height, samp);
     if (bound == static_cast<unsigned long>(-1)) throw CodecError("JPEG size out of range");
     if (buffer.size() < bound) buffer.resize(bound);
     unsigned char* out = buffer.data();
     unsigned long size = bound;
     const int q = std::clamp(quality, 1, 100);
     if (tjCompress2(threadCompressor(), rgba.data(), width, 0, height, TJPF_RGBA, &out, &size,
-                    TJSAMP_420, q, TJFLAG_FASTDCT | TJFLAG_NOREALLOC) != 0)
+                    samp, q, TJFLAG_FASTDCT | TJFLAG_NOREALLOC) != 0)
         throw CodecError("JPEG encode failed: " + std::string(tjGetErrorStr2(threadCompressor())));
     return {buffer.data(), size};
 }
 
 std::vector<std::uint8_t> encodeJpeg(std::span<const std::uint8_t> rgba, int width, int height,
-                                     int quality) {
-    const auto view = encodeJpegView(rgba, width, height, quality);
+                                     int quality, jpeg::Chroma chroma) {
+    const auto view = encodeJpegView(rgba, width, height, quality, chroma);
     return {view.begin(), view.end()};
 }
 

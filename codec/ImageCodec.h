@@ -7,19 +7,23 @@
 #include <string>
 #include <vector>
 
+#include "codec/JpegStream.h"
+
 namespace bodhi::codec {
 
 struct CodecError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
-/// RGBA8 rows top to bottom -> baseline JPEG, 4:2:0. Thread-safe (one TurboJPEG handle a thread).
+/// RGBA8 rows top to bottom -> baseline JPEG, 4:2:0 or 4:4:4. Thread-safe (one TurboJPEG handle
+/// a thread).
 std::vector<std::uint8_t> encodeJpeg(std::span<const std::uint8_t> rgba, int width, int height,
-                                     int quality);
+                                     int quality, jpeg::Chroma chroma = jpeg::Chroma::Sub420);
 /// The same into this thread's reused buffer: the view stays valid until the thread's next
 /// encodeJpegView(). No allocation once the buffer has grown to the largest frame.
 std::span<const std::uint8_t> encodeJpegView(std::span<const std::uint8_t> rgba, int width,
-                                             int height, int quality);
+                                             int height, int quality,
+                                             jpeg::Chroma chroma = jpeg::Chroma::Sub420);
 /// RGBA8 rows top to bottom -> PNG (RGBA).
 std::vector<std::uint8_t> encodePng(std::span<const std::uint8_t> rgba, int width, int height);
 /// Linear float RGBA rows top to bottom -> OpenEXR (half channels would lose data: stored as FLOAT,

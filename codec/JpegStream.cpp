@@ -111,7 +111,7 @@ std::array<std::uint32_t, 256> huffmanCodes(const HuffmanSpec& spec) {
 }
 
 void writeHeader(std::vector<std::uint8_t>& o, int width, int height, int quality,
-                 int restartMcus) {
+                 int restartMcus, Chroma chroma) {
     o.clear();
     o.push_back(0xFF);
     o.push_back(0xD8);  // SOI
@@ -127,13 +127,18 @@ void writeHeader(std::vector<std::uint8_t>& o, int width, int height, int qualit
         const auto& q = t == 0 ? lq : cq;
         for (std::size_t k = 0; k < 64; ++k) o.push_back(static_cast<std::uint8_t>(q[kZigZag[k]]));
     }
-    // SOF0: 8-bit, 3 components; Y 2x2 on table 0, Cb and Cr 1x1 on table 1 (4:2:0).
+    // SOF0: 8-bit, 3 components; Y 2x2 (4:2:0) or 1x1 (4:4:4) on table 0, Cb and Cr 1x1 on
+    // table 1.
     marker(o, 0xC0, 8 + 3 * 3);
     o.push_back(8);
     put16(o, height);
     put16(o, width);
     o.push_back(3);
-    for (std::uint8_t c : {1, 0x22, 0, 2, 0x11, 1, 3, 0x11, 1}) o.push_back(c);
+    const std::uint8_t ySampling = chroma == Chroma::Full444 ? 0x11 : 0x22;
+    for (std::uint8_t c : {std::uint8_t(1), ySampling, std::uint8_t(0), std::uint8_t(2),
+                           std::uint8_t(0x11), std::uint8_t(1), std::uint8_t(3),
+                           std::uint8_t(0x11), std::uint8_t(1)})
+        o.push_back(c);
     // DHT: DC and AC for luma (0) and chroma (1).
     const std::pair<int, const HuffmanSpec*> tables[] = {{0x00, &dcLumaSpec()},
                                                          {0x10, &acLumaSpec()},
@@ -158,10 +163,11 @@ void writeHeader(std::vector<std::uint8_t>& o, int width, int height, int qualit
     o.push_back(0);
 }
 
-std::vector<std::uint8_t> header(int width, int height, int quality, int restartMcus) {
+std::vector<std::uint8_t> header(int width, int height, int quality, int restartMcus,
+                                 Chroma chroma) {
     std::vector<std::uint8_t> o;
     o.reserve(1024);
-    writeHeader(o, width, height, quality, restartMcus);
+    writeHeader(o, width, height, quality, restartMcus, chroma);
     return o;
 }
 

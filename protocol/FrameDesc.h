@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "codec/JpegStream.h"
 #include "protocol/Stage.h"
 
 namespace bodhi::protocol {
@@ -19,6 +20,11 @@ using Vec3 = std::array<float, 3>;
 enum class ImageFormat : std::uint8_t { Jpeg, Png, Exr };
 /// Wire names, indexed by the enum (JSON also reads "jpg").
 inline constexpr std::array<std::string_view, 3> kImageFormatNames{"jpeg", "png", "exr"};
+
+/// A JPEG's chroma sampling (`jpeg_chroma`): "420" halves Cb and Cr each way (the default, the
+/// smaller stream), "444" keeps them at full resolution. Wire names indexed by the enum.
+using JpegChroma = codec::jpeg::Chroma;
+inline constexpr std::array<std::string_view, 2> kJpegChromaNames{"420", "444"};
 
 /// Who rasterises the G-buffer and the shadow map: compute shaders (a visibility buffer; far
 /// faster on compute-class GPUs with few raster units) or the GPU's raster units. Auto takes
@@ -135,7 +141,19 @@ struct FrameDesc {
     Quality quality;
     ImageFormat format = ImageFormat::Jpeg;
     int jpegQuality = kDefaultJpegQuality;
+    JpegChroma jpegChroma = JpegChroma::Sub420;
 };
+
+/// What the encoders need of a frame: its format and, for JPEG, quality and chroma sampling
+/// (read after quality=auto has been applied: the table sets the JPEG quality).
+struct Encoding {
+    ImageFormat format = ImageFormat::Jpeg;
+    int jpegQuality = kDefaultJpegQuality;
+    JpegChroma jpegChroma = JpegChroma::Sub420;
+};
+inline Encoding encodingOf(const FrameDesc& d) {
+    return {d.format, d.jpegQuality, d.jpegChroma};
+}
 
 inline constexpr int kMaxImageSide = 8192;
 inline constexpr int kMaxPointLights = 4096;

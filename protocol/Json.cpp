@@ -181,7 +181,7 @@ void readDesc(const json& j, FrameDesc& d) {
     requireObject(j, "");
     checkKeys(j, "",
               {"width", "height", "stage", "stages", "scene", "camera", "light", "point_lights",
-               "exposure", "sky", "quality", "format", "jpeg_quality"});
+               "exposure", "sky", "quality", "format", "jpeg_quality", "jpeg_chroma"});
     if (j.contains("stage") && j.contains("stages"))
         fail("stages", "give either 'stage' or 'stages', not both");
     field(j, "", "width", [&](const json& v, const std::string& p) { d.width = readInt(v, p); });
@@ -228,6 +228,13 @@ void readDesc(const json& j, FrameDesc& d) {
           [&](const json& v, const std::string& p) { d.format = readFormat(v, p); });
     field(j, "", "jpeg_quality",
           [&](const json& v, const std::string& p) { d.jpegQuality = readInt(v, p); });
+    field(j, "", "jpeg_chroma", [&](const json& v, const std::string& p) {
+        // "444" or the number 444 (what a script writes without thinking of quotes).
+        if (v.is_number_integer() && (v.get<std::int64_t>() == 420 || v.get<std::int64_t>() == 444))
+            d.jpegChroma = v.get<std::int64_t>() == 444 ? JpegChroma::Full444 : JpegChroma::Sub420;
+        else
+            d.jpegChroma = readEnum<JpegChroma>(v, p, kJpegChromaNames);
+    });
 }
 
 // --- range checks ------------------------------------------------------------------------------
@@ -352,6 +359,8 @@ void validate(const FrameDesc& d) {
     if (static_cast<int>(d.format) > static_cast<int>(ImageFormat::Exr))
         fail("format", "must be one of jpeg, png, exr");
     check(field::kJpegQuality, d.jpegQuality);
+    if (std::size_t(d.jpegChroma) >= kJpegChromaNames.size())
+        fail("jpeg_chroma", "must be one of 420, 444");
 }
 
 nlohmann::json parseJson(std::string_view text) {
@@ -416,6 +425,7 @@ nlohmann::json toJson(const FrameDesc& d) {
     j["quality"] = d.autoQuality ? json("auto") : qualityToJson(d.quality);
     j["format"] = std::string(formatName(d.format));
     j["jpeg_quality"] = d.jpegQuality;
+    j["jpeg_chroma"] = std::string(kJpegChromaNames[std::size_t(d.jpegChroma)]);
     return j;
 }
 

@@ -54,12 +54,12 @@ struct TypeInfo {
 const TypeInfo kTypes[] = {
     {"camera", ClientMessageType::Camera, {"camera"}},
     {"light", ClientMessageType::Light, {"light", "point_lights", "exposure", "sky"}},
-    {"quality", ClientMessageType::Quality, {"quality", "jpeg_quality"}},
+    {"quality", ClientMessageType::Quality, {"quality", "jpeg_quality", "jpeg_chroma"}},
     {"stages", ClientMessageType::Stages, {"stages", "stage"}},
     {"resize", ClientMessageType::Resize, {"width", "height"}},
     {"patch", ClientMessageType::Patch,
      {"width", "height", "stage", "stages", "scene", "camera", "light", "point_lights",
-      "exposure", "sky", "quality", "format", "jpeg_quality"}},
+      "exposure", "sky", "quality", "format", "jpeg_quality", "jpeg_chroma"}},
     {"stream", ClientMessageType::Stream, {}},
     {"stats", ClientMessageType::Stats, {}},
 };

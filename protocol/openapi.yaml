@@ -437,6 +437,7 @@ components:
             - {$ref: '#/components/schemas/Quality'}
         format: {type: string, enum: [jpeg, png, exr], default: jpeg}
         jpeg_quality: {type: integer, minimum: 1, maximum: 100, default: 85}
+        jpeg_chroma: {type: string, enum: ['420', '444'], default: '420', description: 'JPEG chroma sampling: 420 halves Cb and Cr each way; 444 keeps them whole (sharper colour edges, about a fifth more bytes)'}
     Quality:
       type: object
       additionalProperties: false

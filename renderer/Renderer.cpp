@@ -64,6 +64,7 @@ struct Renderer::Impl {
         std::vector<gl::GpuTimer::Span> spans;
         std::vector<std::size_t> offsets;  ///< per stage: where in `pixels`, or kGpuJpeg
         int jpegQuality = 0;
+        protocol::JpegChroma jpegChroma = protocol::JpegChroma::Sub420;
         protocol::FrameImage image;
         FrameDone done;
         std::chrono::steady_clock::time_point submitted;
@@ -320,7 +321,8 @@ void Renderer::Impl::complete(Slot& slot) {
         protocol::StageImage& img = out.stages[i];
         if (slot.offsets[i] == kGpuJpeg) {
             std::string err;
-            if (!JpegEncoder::finish(slot.jpeg, img.width, img.height, slot.jpegQuality, img.jpeg, err))
+            if (!JpegEncoder::finish(slot.jpeg, img.width, img.height, slot.jpegQuality,
+                                     slot.jpegChroma, img.jpeg, err))
                 out.error = err;
         } else if (parallel && i + 1 < out.stages.size()) {
             try {
@@ -404,7 +406,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
                            useComputeRaster(desc.quality.raster), wanted, timer});
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&
-                               JpegEncoder::fits(desc.width, desc.height);
+                               JpegEncoder::fits(desc.width, desc.height, desc.jpegChroma);
         // Every 8-bit view has the frame's size: one buffer holds all the stages read back
         // (a GPU-encoded final takes no room in it).
         const std::size_t stageBytes = std::size_t(desc.width) * desc.height * 4;
@@ -415,9 +417,11 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
             slot->pixels = {};
             slot->pixels = gl::ReadbackBuffer::create(pixelBytes);
         }
-        if (gpuEncode && slot->jpeg.size() < JpegEncoder::outputBytes(desc.width, desc.height)) {
+        const std::size_t jpegBytes =
+            gpuEncode ? JpegEncoder::outputBytes(desc.width, desc.height, desc.jpegChroma) : 0;
+        if (slot->jpeg.size() < jpegBytes) {
             slot->jpeg = {};
-            slot->jpeg = gl::ReadbackBuffer::create(JpegEncoder::outputBytes(desc.width, desc.height));
+            slot->jpeg = gl::ReadbackBuffer::create(jpegBytes);
         }
         if (!readFbo) readFbo = gl::Framebuffer::create();
         slot->offsets.clear();
@@ -432,7 +436,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
             img.width = view.width();
             img.height = view.height();
             if (s == Stage::Final && gpuEncode) {
-                jpeg->encode(view, desc.jpegQuality, slot->jpeg, timer);
+                jpeg->encode(view, desc.jpegQuality, desc.jpegChroma, slot->jpeg, timer);
                 slot->offsets.push_back(kGpuJpeg);
             } else {
                 gl::readPixelsAsync(readFbo, view, slot->pixels, nextOffset);
@@ -446,6 +450,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         slot->fence = gl::Fence::insert();
         slot->spans = timer.detach();
         slot->jpegQuality = desc.jpegQuality;
+        slot->jpegChroma = desc.jpegChroma;
     } catch (const std::exception& e) {
         return failNow(e.what());
     }

@@ -10,7 +10,7 @@ using protocol::Encoder;
 using protocol::ImageFormat;
 
 std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImage& s,
-                                                       ImageFormat format, int jpegQuality,
+                                                       const protocol::Encoding& enc,
                                                        EncodedStage& e) {
     e.stage = s.stage;
     e.width = s.width;
@@ -22,11 +22,11 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
     if (!s.jpeg.empty()) {
         e.encoder = Encoder::GpuJpeg;
         bytes = s.jpeg;
-    } else if (format == ImageFormat::Png) {
+    } else if (enc.format == ImageFormat::Png) {
         e.encoder = Encoder::Png;
         owned = codec::encodePng(s.rgba8, s.width, s.height);
         bytes = owned;
-    } else if (format == ImageFormat::Exr) {
+    } else if (enc.format == ImageFormat::Exr) {
         e.encoder = Encoder::Exr;
         // The raw size differs from the view's only for shadow_moments (its map size).
         owned = s.rawWidth > 0 ? codec::encodeExr(s.rgba32f, s.rawWidth, s.rawHeight)
@@ -34,7 +34,7 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
         bytes = owned;
     } else {
         e.encoder = Encoder::TurboJpeg;
-        bytes = codec::encodeJpegView(s.rgba8, s.width, s.height, jpegQuality);
+        bytes = codec::encodeJpegView(s.rgba8, s.width, s.height, enc.jpegQuality, enc.jpegChroma);
     }
     e.encodeMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -43,17 +43,17 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
 }
 
 std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> FrameEncoder::messages(
-    const protocol::FrameImage& image, ImageFormat format, int jpegQuality,
+    const protocol::FrameImage& image, const protocol::Encoding& enc,
     const protocol::FrameHeader& base, std::size_t& total) {
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> out;
     out.reserve(image.stages.size());
     total = 0;
     for (const auto& st : image.stages) {
         EncodedStage e;
-        const auto bytes = encodeView(st, format, jpegQuality, e);
+        const auto bytes = encodeView(st, enc, e);
         protocol::FrameHeader h = base;
         h.stage = st.stage;
-        h.format = format;
+        h.format = enc.format;
         h.stageCount = static_cast<std::uint16_t>(image.stages.size());
         h.width = static_cast<std::uint32_t>(st.width);
         h.height = static_cast<std::uint32_t>(st.height);

@@ -27,13 +27,13 @@ class FrameEncoder {
 public:
     explicit FrameEncoder(Metrics& metrics) : mMetrics(metrics) {}
 
-    /// Encodes `stage` in `format`; `sink(bytes)` receives a view valid only during the call
+    /// Encodes `stage` as `enc` says; `sink(bytes)` receives a view valid only during the call
     /// (it points into this thread's reused buffer or into the stage). Throws codec::CodecError.
     template <class Sink>
-    EncodedStage encode(const protocol::StageImage& stage, protocol::ImageFormat format,
-                        int jpegQuality, Sink&& sink) {
+    EncodedStage encode(const protocol::StageImage& stage, const protocol::Encoding& enc,
+                        Sink&& sink) {
         EncodedStage e;
-        const auto bytes = encodeView(stage, format, jpegQuality, e);
+        const auto bytes = encodeView(stage, enc, e);
         sink(bytes);
         return e;
     }
@@ -41,13 +41,12 @@ public:
     /// One binary WebSocket message per stage of `image`: the frame header (protocol/Stream.h)
     /// from `base` (frame id, input sequence, timings) and the encoded stage.
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages(
-        const protocol::FrameImage& image, protocol::ImageFormat format, int jpegQuality,
+        const protocol::FrameImage& image, const protocol::Encoding& enc,
         const protocol::FrameHeader& base, std::size_t& bytes);
 
 private:
     std::span<const std::uint8_t> encodeView(const protocol::StageImage& stage,
-                                             protocol::ImageFormat format, int jpegQuality,
-                                             EncodedStage& e);
+                                             const protocol::Encoding& enc, EncodedStage& e);
     Metrics& mMetrics;
 };
 

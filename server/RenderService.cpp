@@ -466,8 +466,7 @@ std::shared_ptr<FrameImage> RenderService::account(FrameImage frame) {
 }
 
 void RenderService::submitJob(Job job) {
-    const protocol::ImageFormat format = job.desc.format;
-    const int quality = job.desc.jpegQuality;
+    const protocol::Encoding enc = protocol::encodingOf(job.desc);  // quality=auto already applied
     const protocol::Stage stage =
         job.desc.stages.empty() ? protocol::Stage::Final : job.desc.stages.front();
     const int w = job.desc.width, h = job.desc.height;
@@ -505,7 +504,7 @@ void RenderService::submitJob(Job job) {
                 if (!st || st->width != w || st->height != h)
                     throw ApiError(500, "render_failed", "renderer did not produce the stage");
                 try {
-                    r.encoded = mEncoder.encode(*st, format, quality, [&](auto bytes) {
+                    r.encoded = mEncoder.encode(*st, enc, [&](auto bytes) {
                         r.bytes.assign(reinterpret_cast<const char*>(bytes.data()), bytes.size());
                     });
                 } catch (const std::exception& e) {
@@ -557,7 +556,16 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
     ++s->framesRendered;
     lock.unlock();
 
-    auto onFrame = [this, id, seq, inputAt, fmt = desc.format, q = desc.jpegQuality,
+    // Checked when the desc was accepted, and the table never changes: this cannot throw, but a
+    // render thread must not die of it if it ever did. Applied first: the table sets the JPEG
+    // quality the encoders below use.
+    std::exception_ptr autoFailed;
+    try {
+        applyAutoQuality(desc);
+    } catch (...) {
+        autoFailed = std::current_exception();
+    }
+    auto onFrame = [this, id, seq, inputAt, enc = protocol::encodingOf(desc),
                     sinks](FrameImage frame) mutable {
         auto image = account(std::move(frame));
         if (!image->ok()) {
@@ -568,17 +576,13 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
             return;
         }
         if (!mPool.post(
-                EncodeLane::Session, [this, id, image, fmt, q, seq, inputAt, sinks]() mutable {
-                    encodeAndDeliver(id, std::move(image), fmt, q, seq, inputAt, std::move(sinks));
+                EncodeLane::Session, [this, id, image, enc, seq, inputAt, sinks]() mutable {
+                    encodeAndDeliver(id, std::move(image), enc, seq, inputAt, std::move(sinks));
                 }))
             sessionFrameDone(id);
     };
-    try {
-        // Checked when the desc was accepted, and the table never changes: this cannot throw,
-        // but a render thread must not die of it if it ever did.
-        applyAutoQuality(desc);
-    } catch (...) {
-        onFrame(failedFrame(std::current_exception()));
+    if (autoFailed) {
+        onFrame(failedFrame(autoFailed));
         lock.lock();
         return;
     }
@@ -605,8 +609,7 @@ void RenderService::sessionFrameDone(const std::string& sessionId) {
 
 void RenderService::encodeAndDeliver(std::string sessionId,
                                      std::shared_ptr<protocol::FrameImage> image,
-                                     protocol::ImageFormat format, int jpegQuality,
-                                     std::uint64_t inputSeq,
+                                     const protocol::Encoding& enc, std::uint64_t inputSeq,
                                      std::optional<Clock::time_point> inputAt,
                                      std::vector<std::shared_ptr<FrameSink>> sinks) {
     auto frame = std::make_shared<EncodedFrame>();
@@ -623,7 +626,7 @@ void RenderService::encodeAndDeliver(std::string sessionId,
         std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
             .count());
     try {
-        frame->messages = mEncoder.messages(*image, format, jpegQuality, base, frame->bytes);
+        frame->messages = mEncoder.messages(*image, enc, base, frame->bytes);
     } catch (const std::exception& e) {
         failure = e.what();
     }

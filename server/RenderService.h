@@ -162,7 +162,7 @@ private:
     /// Every finished frame, REST or session, passes here first (render thread).
     std::shared_ptr<protocol::FrameImage> account(protocol::FrameImage image);
     void encodeAndDeliver(std::string sessionId, std::shared_ptr<protocol::FrameImage> image,
-                          protocol::ImageFormat format, int jpegQuality, std::uint64_t inputSeq,
+                          const protocol::Encoding& enc, std::uint64_t inputSeq,
                           std::optional<Clock::time_point> inputAt,
                           std::vector<std::shared_ptr<FrameSink>> sinks);
     void sessionFrameDone(const std::string& sessionId);

@@ -10,8 +10,11 @@ namespace {
 
 namespace jpeg = codec::jpeg;
 
-int mcus(int pixels) {
-    return (pixels + 15) / 16;
+using Chroma = codec::jpeg::Chroma;
+
+int mcus(int pixels, Chroma chroma) {
+    const int side = jpeg::mcuSide(chroma);
+    return (pixels + side - 1) / side;
 }
 
 int intervalsFor(int mcuCount) {
@@ -19,7 +22,9 @@ int intervalsFor(int mcuCount) {
 }
 
 // Scratch words one interval may need: its MCUs at their worst case and the RST marker.
-constexpr int kScratchWords = (gpu::kJpegRestartMcus * jpeg::kMaxMcuBytes + 2 + 3) / 4;
+constexpr int scratchWords(Chroma chroma) {
+    return (gpu::kJpegRestartMcus * jpeg::maxMcuBytes(chroma) + 2 + 3) / 4;
+}
 
 std::vector<std::uint32_t> tableWords() {
     std::vector<std::uint32_t> w;
@@ -44,37 +49,39 @@ JpegEncoder::JpegEncoder()
     mTables = gl::Buffer::create(words.size() * 4, words.data(), 0);
 }
 
-std::size_t JpegEncoder::outputBytes(int width, int height) {
+std::size_t JpegEncoder::outputBytes(int width, int height, Chroma chroma) {
     const std::size_t intervals =
-        static_cast<std::size_t>(intervalsFor(mcus(width) * mcus(height)));
-    return (gpu::kJpegOutHeaderWords + intervals * kScratchWords) * 4;
+        static_cast<std::size_t>(intervalsFor(mcus(width, chroma) * mcus(height, chroma)));
+    return (gpu::kJpegOutHeaderWords + intervals * std::size_t(scratchWords(chroma))) * 4;
 }
 
-void JpegEncoder::resize(int width, int height) {
-    if (width == mWidth && height == mHeight) return;
+void JpegEncoder::resize(int width, int height, Chroma chroma) {
+    if (width == mWidth && height == mHeight && chroma == mChroma) return;
     mWidth = width;
     mHeight = height;
-    mMcusX = mcus(width);
-    mMcusY = mcus(height);
+    mChroma = chroma;
+    mMcusX = mcus(width, chroma);
+    mMcusY = mcus(height, chroma);
     const std::size_t mcuCount = std::size_t(mMcusX) * mMcusY;
     mIntervals = intervalsFor(static_cast<int>(mcuCount));
-    mCoef = gl::Buffer::create(mcuCount * 384 * 4, nullptr, 0);
-    mScratch = gl::Buffer::create(std::size_t(mIntervals) * kScratchWords * 4, nullptr, 0);
+    mCoef = gl::Buffer::create(mcuCount * jpeg::mcuBlocks(chroma) * 64 * 4, nullptr, 0);
+    mScratch = gl::Buffer::create(std::size_t(mIntervals) * scratchWords(chroma) * 4, nullptr, 0);
     mSizes =
         gl::Buffer::create((gpu::kJpegSizesHeaderWords + std::size_t(mIntervals)) * 4, nullptr, 0);
     mQuality = -1;
 }
 
-void JpegEncoder::encode(const gl::Texture& source, int quality, const gl::ReadbackBuffer& out,
-                         gl::GpuTimer& timer) {
+void JpegEncoder::encode(const gl::Texture& source, int quality, Chroma chroma,
+                         const gl::ReadbackBuffer& out, gl::GpuTimer& timer) {
     const int w = source.width(), h = source.height();
-    if (out.size() < outputBytes(w, h)) throw gl::GlError("JPEG output buffer too small");
-    const bool resized = w != mWidth || h != mHeight;
-    resize(w, h);
+    if (out.size() < outputBytes(w, h, chroma)) throw gl::GlError("JPEG output buffer too small");
+    const bool resized = w != mWidth || h != mHeight || chroma != mChroma;
+    resize(w, h, chroma);
     if (resized || quality != mQuality) {
         gpu::JpegParams p{};
         p.size = {w, h, mMcusX, mMcusY};
-        p.coding = {gpu::kJpegRestartMcus, mIntervals, kScratchWords, mMcusX * mMcusY};
+        p.coding = {gpu::kJpegRestartMcus, mIntervals, scratchWords(chroma), mMcusX * mMcusY};
+        p.chroma = {chroma == Chroma::Full444 ? 1 : 0, 0, 0, 0};
         const auto lq = jpeg::lumaQuant(quality), cq = jpeg::chromaQuant(quality);
         for (int i = 0; i < 128; ++i)
             p.quant[i / 4][i % 4] = 1.0f / float(i < 64 ? lq[i] : cq[i - 64]);
@@ -89,7 +96,8 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, const gl::Readb
     gl::bindStorage(gpu::kSsboJpegSizes, mSizes);
     gl::bindStorage(gpu::kSsboJpegOut, out);
     gl::bindTexture(gpu::kTexInput, source);
-    gl::dispatch(mDct, mMcusX, mMcusY);
+    // One workgroup per 16x16 pixels: one 4:2:0 MCU or 2x2 of 4:4:4's.
+    gl::dispatch(mDct, (w + 15) / 16, (h + 15) / 16);
     gl::dispatch(mHuffman, (mIntervals + gpu::kJpegHuffmanGroup - 1) / gpu::kJpegHuffmanGroup);
     gl::dispatch(mScan, 1);
     gl::dispatchIndirect(mGather, mSizes, 4);  // words 1..3 of the sizes buffer
@@ -99,7 +107,7 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, const gl::Readb
 }
 
 bool JpegEncoder::finish(const gl::ReadbackBuffer& out, int width, int height, int quality,
-                         std::vector<std::uint8_t>& jpeg, std::string& error) {
+                         Chroma chroma, std::vector<std::uint8_t>& jpeg, std::string& error) {
     std::uint32_t total = 0;
     std::memcpy(&total, out.data(), 4);
     const std::size_t dataOffset = std::size_t(gpu::kJpegOutHeaderWords) * 4;
@@ -107,7 +115,7 @@ bool JpegEncoder::finish(const gl::ReadbackBuffer& out, int width, int height, i
         error = "GPU JPEG encoder produced " + std::to_string(total) + " bytes";
         return false;
     }
-    jpeg::writeHeader(jpeg, width, height, quality, gpu::kJpegRestartMcus);
+    jpeg::writeHeader(jpeg, width, height, quality, gpu::kJpegRestartMcus, chroma);
     const std::size_t head = jpeg.size();
     jpeg.resize(head + total + 2);
     std::memcpy(jpeg.data() + head, out.data() + dataOffset, total);

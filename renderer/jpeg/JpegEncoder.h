@@ -1,5 +1,5 @@
 #pragma once
-// Baseline JPEG (4:2:0, Annex K tables scaled like libjpeg) in GL compute, so that only the
+// Baseline JPEG (4:2:0 or 4:4:4, Annex K tables scaled like libjpeg) in GL compute, so that only the
 // compressed bytes leave the GPU. Reads an RGBA8 texture whose rows run top-down (the final
 // stage); writes [byte count, 3 spare words, entropy-coded segment] into a ReadbackBuffer.
 // Four passes: jpeg_dct.comp (colour, DCT, quantise; a workgroup per MCU), jpeg_huffman.comp
@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "codec/JpegStream.h"
 #include "renderer/gl/Readback.h"
 
 namespace bodhi::render {
@@ -19,32 +20,35 @@ public:
     /// Compiles the four programs; throws gl::GlError (the caller falls back to the CPU).
     JpegEncoder();
 
+    using Chroma = codec::jpeg::Chroma;
+
     /// Bytes the output buffer needs for a width x height image: the worst case of the entropy
     /// coder, so no image overflows it.
-    static std::size_t outputBytes(int width, int height);
+    static std::size_t outputBytes(int width, int height, Chroma chroma);
     /// Images larger than this (in output bytes) go to the CPU encoder instead: the worst-case
     /// buffers would cost more host memory than the frame is worth.
     static constexpr std::size_t kMaxOutputBytes = std::size_t(160) << 20;
-    static bool fits(int width, int height) {
-        return outputBytes(width, height) <= kMaxOutputBytes;
+    static bool fits(int width, int height, Chroma chroma) {
+        return outputBytes(width, height, chroma) <= kMaxOutputBytes;
     }
 
-    /// Queues the encode of `source` (RGBA8, top-down) at `quality` into `out` (at least
-    /// outputBytes()). Nothing waits: read `out` after a fence behind this has signalled.
-    void encode(const gl::Texture& source, int quality, const gl::ReadbackBuffer& out,
-                gl::GpuTimer& timer);
+    /// Queues the encode of `source` (RGBA8, top-down) at `quality` and `chroma` into `out` (at
+    /// least outputBytes()). Nothing waits: read `out` after a fence behind this has signalled.
+    void encode(const gl::Texture& source, int quality, Chroma chroma,
+                const gl::ReadbackBuffer& out, gl::GpuTimer& timer);
 
     /// Builds the JPEG file from a finished output buffer into `jpeg` (reusing its storage).
     /// False, with `error` set, if the buffer does not hold a plausible segment.
     static bool finish(const gl::ReadbackBuffer& out, int width, int height, int quality,
-                       std::vector<std::uint8_t>& jpeg, std::string& error);
+                       Chroma chroma, std::vector<std::uint8_t>& jpeg, std::string& error);
 
 private:
-    void resize(int width, int height);
+    void resize(int width, int height, Chroma chroma);
 
     gl::Program mDct, mHuffman, mScan, mGather;
     gl::Buffer mParams, mTables, mCoef{}, mScratch{}, mSizes{};
     int mWidth = 0, mHeight = 0, mMcusX = 0, mMcusY = 0, mIntervals = 0, mQuality = -1;
+    Chroma mChroma = Chroma::Sub420;
 };
 
 }  // namespace bodhi::render

@@ -76,11 +76,14 @@ void main() {
     const int first = interval * j.coding.x;
     const int last = min(first + j.coding.x, j.coding.w);
     int predY = 0, predCb = 0, predCr = 0;
+    // 4:2:0: four luma blocks, then Cb and Cr; 4:4:4: one of each (jpeg_dct.comp's layout).
+    const int lumaBlocks = j.chroma.x != 0 ? 1 : 4;
+    const int mcuCoefs = (lumaBlocks + 2) * 64;
     for (int m = first; m < last; ++m) {
-        const int base = m * 384;
-        for (int b = 0; b < 4; ++b) putBlock(base + b * 64, 0, predY);
-        putBlock(base + 256, 2, predCb);
-        putBlock(base + 320, 2, predCr);
+        const int base = m * mcuCoefs;
+        for (int b = 0; b < lumaBlocks; ++b) putBlock(base + b * 64, 0, predY);
+        putBlock(base + lumaBlocks * 64, 2, predCb);
+        putBlock(base + lumaBlocks * 64 + 64, 2, predCr);
     }
     if (gBits > 0u) putBits(0xFFu, 8u - gBits);  // pad the interval to a byte with 1 bits
     if (interval + 1 < intervals) {

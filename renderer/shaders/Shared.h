@@ -219,6 +219,7 @@ struct RasterUniforms {
 struct JpegParams {
     ivec4 size;      // width, height, MCUs across, MCUs down
     ivec4 coding;    // MCUs per restart interval, interval count, scratch words per interval, MCUs
+    ivec4 chroma;    // x: 1 for 4:4:4 (8x8 MCUs of Y, Cb, Cr), 0 for 4:2:0 (16x16: 4 Y, Cb, Cr)
     vec4 quant[32];  // 1 / divisor in natural order: luma [0, 64) then chroma [64, 128), 4 a vec4
 };
 
@@ -234,6 +235,6 @@ static_assert(sizeof(MaterialUniforms) == 16 * 16);
 static_assert(sizeof(SkyOcclusionUniforms) == 2 * 16 + 4 * kMaxSkyDirections * 16);
 static_assert(sizeof(PointLight) == 32);
 static_assert(sizeof(RasterUniforms) == 2 * 64 + 3 * 16, "RasterUniforms must match std140");
-static_assert(sizeof(JpegParams) == 2 * 16 + 32 * 16, "JpegParams must match std140");
+static_assert(sizeof(JpegParams) == 3 * 16 + 32 * 16, "JpegParams must match std140");
 }  // namespace bodhi::gpu
 #endif

@@ -45,7 +45,7 @@ TEST(ProtocolJson, EveryFieldIsRead) {
                     "bleed_reduction": 0.5, "min_variance": 0.001, "ssao_samples": 8,
                     "ssao_radius": 1, "ssao_blur_taps": 0, "edge_blur": false,
                     "parallax": false, "parallax_scale": 0.1, "compute_passes": false},
-        "format": "png", "jpeg_quality": 60})");
+        "format": "png", "jpeg_quality": 60, "jpeg_chroma": "444"})");
     EXPECT_EQ(d.width, 320);
     EXPECT_EQ(d.height, 200);
     EXPECT_EQ(d.stages, (std::vector<Stage>{Stage::Depth, Stage::Ssao}));
@@ -64,6 +64,18 @@ TEST(ProtocolJson, EveryFieldIsRead) {
     EXPECT_FLOAT_EQ(d.quality.parallaxScale, 0.1f);
     EXPECT_EQ(d.format, ImageFormat::Png);
     EXPECT_EQ(d.jpegQuality, 60);
+    EXPECT_EQ(d.jpegChroma, JpegChroma::Full444);
+}
+
+TEST(ProtocolJson, JpegChromaIsReadAsNameOrNumberAndRoundTrips) {
+    EXPECT_EQ(parseFrameDesc("{}").jpegChroma, JpegChroma::Sub420);
+    EXPECT_EQ(parseFrameDesc(R"({"jpeg_chroma": 444})").jpegChroma, JpegChroma::Full444);
+    EXPECT_EQ(parseFrameDesc(R"({"jpeg_chroma": "420"})").jpegChroma, JpegChroma::Sub420);
+    FrameDesc d;
+    d.jpegChroma = JpegChroma::Full444;
+    EXPECT_EQ(toJson(d)["jpeg_chroma"], "444");
+    EXPECT_EQ(frameDescFromJson(toJson(d)).jpegChroma, JpegChroma::Full444);
+    EXPECT_NE(frameDescHash(d), frameDescHash(FrameDesc{}));  // another image: another ETag
 }
 
 TEST(ProtocolJson, CanonicalJsonRoundTripsExactly) {
@@ -116,6 +128,9 @@ TEST(ProtocolJson, ErrorsNameTheFieldByJsonPath) {
         {R"({"quality": {"turbo": true}})", "quality.turbo"},
         {R"({"format": "gif"})", "format"},
         {R"({"jpeg_quality": 0})", "jpeg_quality"},
+        {R"({"jpeg_chroma": "422"})", "jpeg_chroma"},
+        {R"({"jpeg_chroma": 422})", "jpeg_chroma"},
+        {R"({"jpeg_chroma": true})", "jpeg_chroma"},
         {R"({"scene": "../etc/passwd"})", "scene"},
         {R"({"scene": ""})", "scene"},
         {R"({"sky": 3})", "sky"},

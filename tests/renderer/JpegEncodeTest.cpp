@@ -20,6 +20,7 @@
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
+using codec::jpeg::Chroma;
 
 namespace {
 
@@ -93,30 +94,34 @@ protected:
         sContext = nullptr;
     }
 
-    static std::vector<std::uint8_t> encode(const Image& im, int quality) {
+    static std::vector<std::uint8_t> encode(const Image& im, int quality,
+                                            Chroma chroma = Chroma::Sub420) {
         auto tex = gl::Texture::create2D(GL_RGBA8, im.w, im.h);
         glTextureSubImage2D(tex.get(), 0, 0, 0, im.w, im.h, GL_RGBA, GL_UNSIGNED_BYTE,
                             im.rgba.data());
-        auto out = gl::ReadbackBuffer::create(render::JpegEncoder::outputBytes(im.w, im.h));
+        auto out =
+            gl::ReadbackBuffer::create(render::JpegEncoder::outputBytes(im.w, im.h, chroma));
         gl::GpuTimer timer;
-        sEncoder->encode(tex, quality, out, timer);
+        sEncoder->encode(tex, quality, chroma, out, timer);
         auto fence = gl::Fence::insert();
         EXPECT_TRUE(fence.wait(60'000'000'000ull));
         timer.collect();
         std::vector<std::uint8_t> jpeg;
         std::string error;
-        EXPECT_TRUE(render::JpegEncoder::finish(out, im.w, im.h, quality, jpeg, error)) << error;
+        EXPECT_TRUE(render::JpegEncoder::finish(out, im.w, im.h, quality, chroma, jpeg, error))
+            << error;
         return jpeg;
     }
 
     /// Decodes strictly (a warning fails) and compares with the source and with TurboJPEG.
-    static void expectAsGoodAsTurboJpeg(const Image& im, int quality, double minPsnr) {
-        const auto gpu = encode(im, quality);
+    static void expectAsGoodAsTurboJpeg(const Image& im, int quality, double minPsnr,
+                                        Chroma chroma = Chroma::Sub420) {
+        const auto gpu = encode(im, quality, chroma);
         codec::DecodedImage d;
         ASSERT_NO_THROW(d = codec::decodeJpeg(gpu)) << im.w << "x" << im.h << " q" << quality;
         ASSERT_EQ(d.width, im.w);
         ASSERT_EQ(d.height, im.h);
-        const auto cpu = codec::encodeJpeg(im.rgba, im.w, im.h, quality);
+        const auto cpu = codec::encodeJpeg(im.rgba, im.w, im.h, quality, chroma);
         const double gpuPsnr = psnr(im, d.rgba8);
         const double cpuPsnr = psnr(im, codec::decodeJpeg(cpu).rgba8);
         EXPECT_GE(gpuPsnr, cpuPsnr - kPsnrMarginDb)
@@ -125,8 +130,9 @@ protected:
         EXPECT_GE(gpuPsnr, minPsnr) << im.w << "x" << im.h << " q" << quality;
         // Restart markers and interval padding cost a few percent (most on tiny images).
         EXPECT_LE(double(gpu.size()), 1.12 * double(cpu.size()) + 64.0);
-        std::printf("%dx%d q%d: GPU %.2f dB %zu B, TurboJPEG %.2f dB %zu B\n", im.w, im.h, quality,
-                    gpuPsnr, gpu.size(), cpuPsnr, cpu.size());
+        std::printf("%dx%d q%d %s: GPU %.2f dB %zu B, TurboJPEG %.2f dB %zu B\n", im.w, im.h,
+                    quality, chroma == Chroma::Full444 ? "4:4:4" : "4:2:0", gpuPsnr, gpu.size(),
+                    cpuPsnr, cpu.size());
     }
 
     static gl::EglContext* sContext;
@@ -211,6 +217,59 @@ TEST_F(GpuJpeg, StreamHasRestartMarkersInSequenceAndStuffedBytes) {
     const int mcus = ((im.w + 15) / 16) * ((im.h + 15) / 16);
     const int intervals = (mcus + gpu::kJpegRestartMcus - 1) / gpu::kJpegRestartMcus;
     EXPECT_EQ(markers, intervals - 1);
+}
+
+// 4:4:4: 8x8 MCUs of three blocks, two by two in each 16x16 workgroup, so sizes that are not a
+// multiple of 16 leave a workgroup's right or bottom MCUs outside the image.
+TEST_F(GpuJpeg, FullChromaDecodesAsWellAsTurboJpeg) {
+    for (auto [w, h] : {std::pair{33, 17}, std::pair{8, 8}, std::pair{24, 40}, std::pair{1000, 563}})
+        expectAsGoodAsTurboJpeg(gradientWithDetail(w, h), 85, 29.0, Chroma::Full444);
+    expectAsGoodAsTurboJpeg(noise(97, 61, 7), 100, 20.0, Chroma::Full444);
+    expectAsGoodAsTurboJpeg(gradientWithDetail(71, 45), 1, 17.0, Chroma::Full444);
+}
+
+// Columns alternating red and blue, one pixel each: 4:2:0 averages them to purple, 4:4:4 keeps
+// them. Both encoders say which they wrote in the frame header (SOF0's luma sampling factors).
+TEST_F(GpuJpeg, FullChromaKeepsTheColourDetailSubsamplingAverages) {
+    Image im = flat(64, 32, 0, 0, 0);
+    for (int y = 0; y < im.h; ++y)
+        for (int x = 0; x < im.w; ++x) {
+            std::uint8_t* p = &im.rgba[(std::size_t(y) * im.w + x) * 4];
+            p[0] = x % 2 == 0 ? 220 : 20;
+            p[1] = 40;
+            p[2] = x % 2 == 0 ? 20 : 220;
+        }
+    auto lumaSampling = [](const std::vector<std::uint8_t>& jpeg) {
+        for (std::size_t i = 2; i + 11 < jpeg.size(); ++i)
+            if (jpeg[i] == 0xFF && jpeg[i + 1] == 0xC0) return int(jpeg[i + 11]);  // Y's H/V
+        return -1;
+    };
+    for (bool gpuEncoder : {true, false}) {
+        auto encodeWith = [&](Chroma c) {
+            return gpuEncoder ? encode(im, 90, c) : codec::encodeJpeg(im.rgba, im.w, im.h, 90, c);
+        };
+        const auto sub = encodeWith(Chroma::Sub420), full = encodeWith(Chroma::Full444);
+        EXPECT_EQ(lumaSampling(sub), 0x22);
+        EXPECT_EQ(lumaSampling(full), 0x11);
+        const double subPsnr = psnr(im, codec::decodeJpeg(sub).rgba8);
+        const double fullPsnr = psnr(im, codec::decodeJpeg(full).rgba8);
+        EXPECT_LT(subPsnr, 20.0) << (gpuEncoder ? "GPU" : "TurboJPEG");
+        EXPECT_GT(fullPsnr, subPsnr + 10.0) << (gpuEncoder ? "GPU" : "TurboJPEG");
+    }
+}
+
+TEST_F(GpuJpeg, FullChromaRestartIntervalsCountEightByEightMcus) {
+    const Image im = noise(100, 50, 5);  // 13 x 7 MCUs of 8x8: 23 intervals of 4
+    const auto jpeg = encode(im, 90, Chroma::Full444);
+    const auto head = codec::jpeg::header(im.w, im.h, 90, gpu::kJpegRestartMcus, Chroma::Full444);
+    ASSERT_GT(jpeg.size(), head.size());
+    ASSERT_TRUE(std::equal(head.begin(), head.end(), jpeg.begin()));
+    int markers = 0;
+    for (std::size_t i = head.size(); i + 2 < jpeg.size(); ++i)
+        if (jpeg[i] == 0xFF && jpeg[i + 1] != 0x00) ++markers, ++i;
+    const int intervals = (13 * 7 + gpu::kJpegRestartMcus - 1) / gpu::kJpegRestartMcus;
+    EXPECT_EQ(markers, intervals - 1);
+    EXPECT_NO_THROW(codec::decodeJpeg(jpeg));
 }
 
 TEST(AsyncRenderer, FramesInFlightCompleteInOrderWithGpuJpegAndStages) {

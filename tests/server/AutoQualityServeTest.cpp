@@ -336,6 +336,9 @@ TEST_F(AutoQualityRest, SessionsKeepAutoAndRenderWithTheTable) {
     ASSERT_TRUE(f);
     EXPECT_EQ(srv->probe->last().quality.shadowMapSize, 1024);
     EXPECT_EQ(srv->probe->last().jpegQuality, 77);
+    // ...and the frame is encoded (TurboJPEG here: the fake renderer offers no GPU encoder) at
+    // the table's JPEG quality, not the one the session's desc held before the table applied.
+    EXPECT_EQ(test::jpegFacts(f->payload()).lumaQuant0, codec::jpeg::lumaQuant(77)[0]);
 
     // A quality object turns auto off again; the stored desc says so.
     ws.send(R"({"type": "quality", "seq": 2, "quality": {"shadow_map_size": 256}})");

@@ -103,7 +103,8 @@ public:
                 }
             if (mGpuJpegOn && stage == protocol::Stage::Final &&
                 d.format == protocol::ImageFormat::Jpeg) {
-                s.jpeg = codec::encodeJpeg(s.rgba8, s.width, s.height, d.jpegQuality);
+                s.jpeg = codec::encodeJpeg(s.rgba8, s.width, s.height, d.jpegQuality,
+                                           d.jpegChroma);
                 s.rgba8.clear();
             }
             if (d.format == protocol::ImageFormat::Exr) {

@@ -400,6 +400,33 @@ TEST(RestEncoder, GpuJpegBytesAreServedAsTheyAreAndEveryLayerSaysSo) {
     EXPECT_NE(m.find("bodhi_encoded_total{encoder=\"turbojpeg\"} 1"), std::string::npos) << m;
 }
 
+// jpeg_chroma reaches whichever encoder makes the image: the renderer's GPU encoder for the
+// final stage, TurboJPEG for the rest and for a server without the GPU encoder.
+TEST(RestEncoder, JpegChromaReachesEveryEncoder) {
+    for (bool gpu : {true, false}) {
+        test::FakeRenderer::Options o;
+        o.gpuJpeg = gpu;
+        test::TestServer srv(test::testConfig(), o);
+        httplib::Client cli("127.0.0.1", srv.port());
+        for (const char* stage : {"final", "depth"})
+            for (const char* chroma : {"420", "444"}) {
+                const std::string body = std::string(R"({"width": 64, "height": 32, "stage": ")") +
+                                         stage + R"(", "jpeg_chroma": ")" + chroma + R"("})";
+                auto r = cli.Post("/api/v1/render", body, "application/json");
+                ASSERT_TRUE(r);
+                ASSERT_EQ(r->status, 200) << r->body;
+                const auto facts = test::jpegFacts(
+                    {reinterpret_cast<const std::uint8_t*>(r->body.data()), r->body.size()});
+                EXPECT_EQ(facts.lumaSampling, std::string(chroma) == "444" ? 0x11 : 0x22)
+                    << body << (gpu ? " (GPU encoder offered)" : "");
+            }
+        auto bad = cli.Post("/api/v1/render", R"({"jpeg_chroma": "422"})", "application/json");
+        ASSERT_TRUE(bad);
+        EXPECT_EQ(bad->status, 400);
+        EXPECT_NE(bad->body.find("jpeg_chroma"), std::string::npos) << bad->body;
+    }
+}
+
 TEST(RestEncoder, EncoderCpuKeepsTurboJpegEvenWhenTheRendererOffersTheGpu) {
     test::FakeRenderer::Options o;
     o.gpuJpeg = true;

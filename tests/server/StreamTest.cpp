@@ -65,6 +65,23 @@ TEST_F(Stream, AfterACameraMessageTheNextFrameEchoesItsSeqAndDiffers) {
     }
 }
 
+TEST_F(Stream, AQualityMessageSwitchesTheJpegChroma) {
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 48})");
+    std::optional<Message> f;
+    do f = ws.frame();
+    while (f && f->header.inputSeq < 1);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(jpegFacts(f->payload()).lumaSampling, 0x22);
+    ws.send(R"({"type": "quality", "seq": 2, "jpeg_chroma": "444"})");
+    do f = ws.frame();
+    while (f && f->header.inputSeq < 2);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(jpegFacts(f->payload()).lumaSampling, 0x11);
+    EXPECT_EQ(decode(*f).width, 64);
+}
+
 TEST_F(Stream, SeveralStagesOfOneFrameArriveTogether) {
     WsClient ws;
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
