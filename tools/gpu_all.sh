@@ -11,6 +11,8 @@ timeout "${BODHI_BENCH_TIMEOUT:-240}" dist/run.sh bench --frames "${BODHI_BENCH_
 # The GPU JPEG encoder against TurboJPEG on the 1080p frame (tools/gpu_deliver.sh does more).
 timeout 60 dist/run.sh render --size 1920x1080 --repeat 30 --encoder gpu 2>&1 | grep -v '^\[gl\]' \
     | tee "$OUT/encoders.txt" | tail -6
+timeout 60 dist/run.sh render --size 1920x1080 --repeat 30 --encoder gpu --jpeg-chroma 444 2>&1 \
+    | grep -v '^\[gl\]' | tee -a "$OUT/encoders.txt" | tail -6
 # What sky occlusion and supersampling cost per pass at 1080p (the first frame draws the maps).
 for extra in "--no-sky-occlusion" "" "--supersample 2"; do
     echo "== render 1080p $extra"
