@@ -338,6 +338,18 @@ async function main() {
     && window.bodhi.state.desc.quality.supersample === 2 && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq,
   null, 20000, 'a frame with sky occlusion off at supersample 2');
   check('sky occlusion and supersample controls reach the frame', knobsOk);
+  // Full-resolution colour: the checkbox sends jpeg_chroma and the next frame's JPEG header says
+  // 4:4:4 (SOF0's luma sampling factors 0x11 instead of 4:2:0's 0x22).
+  const sampling = () => {
+    const b = new Uint8Array(window.bodhi.shownPayloads()[0] ?? []);
+    for (let i = 2; i + 11 < b.length; i++) if (b[i] === 0xff && b[i + 1] === 0xc0) return b[i + 11];
+    return -1;
+  };
+  const before444 = await page.evaluate(sampling);
+  await page.check('#chroma444');
+  const chromaOk = await waitFor(page, `(${sampling.toString()})() === 0x11 && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq`,
+    null, 20000, 'a 4:4:4 frame');
+  check('the 4:4:4 control reaches the frames', before444 === 0x22 && chromaOk, `sampling before 0x${before444.toString(16)}`);
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
 
   // Server gone: the page must say so.

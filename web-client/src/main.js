@@ -30,6 +30,7 @@ const state = {
   // The FrameDesc fields the controls own; filled from the server's hello, re-sent on reconnect.
   desc: null,
   userJpeg: 85,
+  chroma: '420',   // jpeg_chroma: '444' keeps full-resolution colour (about a fifth more bytes)
   resScale: num('scale', 1),
   maxSide: num('max', 4096),   // cap on the longer side we ask for (tests, slow servers)
   streamFps: num('fps', 0),
@@ -46,6 +47,7 @@ const camera = new OrbitCamera();
 const adaptive = new AdaptiveQuality({ targetFps: num('target', 20) });
 adaptive.enabled = params.get('adaptive') !== '0';
 adaptive.userJpeg = urlPatch.jpeg_quality ?? 85;
+if (urlPatch.jpeg_chroma != null) state.chroma = String(urlPatch.jpeg_chroma);
 const stats = new Stats($('stats'));
 const conn = new Connection(wsUrl);
 // The desc a new session starts with (before the first hello the controls hold nothing yet).
@@ -54,12 +56,12 @@ conn.makeSession = () => {
   const d = state.desc ? { ...lightBody(), quality: state.desc.quality, camera: camera.toDesc() } : { ...urlPatch };
   const q = qualityRequest(t, { autoStill: state.autoStill, knobs: d.quality ?? {} });
   if (q.mode === 'knobs' && !d.quality) delete q.body.quality; // no knobs yet: the server's defaults
-  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(t.scale) };
+  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(t.scale), jpeg_chroma: state.chroma };
   Object.keys(dirty).forEach((k) => { dirty[k] = false; }); // all of it is in the new desc
   return { desc, fps: state.streamFps };
 };
 addEventListener('pagehide', () => conn.endSession());
-const dirty = { camera: false, light: false, quality: false, stages: false };
+const dirty = { camera: false, light: false, quality: false, stages: false, chroma: false };
 const sent = { width: 0, height: 0, qkey: '', sizeAt: 0 };
 let lastInputSend = 0;
 
@@ -70,7 +72,9 @@ const grid = $('grid');
 let gridCells = new Map(); // stage name -> {fig, canvas, ctx, cap}
 let gridCols = 1;
 const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
-window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m) }; // tests, console
+// For tests and the console; shownPayloads(): the encoded bytes of the frame on screen, by stage.
+window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m),
+  shownPayloads: () => (shown ? [...shown.group.stages.values()].map((f) => f.payload) : []) };
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
 function subscribed() { return state.grid ? state.gridStages.filter((s) => state.stageNames.includes(s)) : [state.stage]; }
@@ -263,6 +267,7 @@ function pump() {
     any = true;
   }
   if (dirty.stages) { conn.send('stages', { stages: subscribed() }); dirty.stages = false; any = true; }
+  if (dirty.chroma) { conn.send('quality', { jpeg_chroma: state.chroma }); dirty.chroma = false; any = true; }
   const size = wantedSize(t.scale);
   if ((size.width !== sent.width || size.height !== sent.height) && now - sent.sizeAt >= RESIZE_MIN_MS) {
     conn.send('resize', size);
@@ -321,6 +326,8 @@ function onHello(m) {
     if (urlPatch.exposure != null) state.desc.exposure = urlPatch.exposure;
     if (urlPatch.sky != null) state.desc.sky = urlPatch.sky;
     state.userJpeg = urlPatch.jpeg_quality ?? d.jpeg_quality ?? 85;
+    state.chroma = String(urlPatch.jpeg_chroma ?? d.jpeg_chroma ?? '420');
+    $('chroma444').checked = state.chroma === '444';
     adaptive.userJpeg = state.userJpeg;
     if (d.camera) camera.setHome(d.camera);
     camera.reset();
@@ -576,6 +583,8 @@ function knobEdited() {
 }
 $('auto-quality').checked = state.autoStill;
 $('auto-quality').addEventListener('change', (e) => { state.autoStill = e.target.checked; });
+$('chroma444').checked = state.chroma === '444';
+$('chroma444').addEventListener('change', (e) => { state.chroma = e.target.checked ? '444' : '420'; dirty.chroma = true; });
 $('adaptive').checked = adaptive.enabled;
 $('adaptive').addEventListener('change', (e) => { adaptive.enabled = e.target.checked; });
 $('res-scale').value = String(state.resScale);
