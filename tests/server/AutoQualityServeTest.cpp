@@ -331,8 +331,7 @@ TEST_F(AutoQualityRest, SessionsKeepAutoAndRenderWithTheTable) {
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream?session=" + id), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 48, "height": 32})");
     std::optional<test::Message> f;
-    do f = ws.frame();
-    while (f && f->header.inputSeq < 1);
+    f = ws.frameFor(1);
     ASSERT_TRUE(f);
     EXPECT_EQ(srv->probe->last().quality.shadowMapSize, 1024);
     EXPECT_EQ(srv->probe->last().jpegQuality, 77);
@@ -342,8 +341,7 @@ TEST_F(AutoQualityRest, SessionsKeepAutoAndRenderWithTheTable) {
 
     // A quality object turns auto off again; the stored desc says so.
     ws.send(R"({"type": "quality", "seq": 2, "quality": {"shadow_map_size": 256}})");
-    do f = ws.frame();
-    while (f && f->header.inputSeq < 2);
+    f = ws.frameFor(2);
     ASSERT_TRUE(f);
     EXPECT_FALSE(srv->probe->last().autoQuality);
     EXPECT_EQ(srv->probe->last().quality.shadowMapSize, 256);

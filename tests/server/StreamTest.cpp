@@ -31,8 +31,7 @@ TEST_F(Stream, ConnectingCreatesASessionSaysHelloAndSendsAFrame) {
 
     ws.send(R"({"type": "resize", "seq": 1, "width": 160, "height": 90})");
     std::optional<Message> f;
-    do f = ws.frame();
-    while (f && f->header.inputSeq < 1);
+    f = ws.frameFor(1);
     ASSERT_TRUE(f);
     EXPECT_EQ(f->header.version, protocol::kStreamVersion);
     EXPECT_EQ(f->header.stage, protocol::Stage::Final);
@@ -50,8 +49,7 @@ TEST_F(Stream, AfterACameraMessageTheNextFrameEchoesItsSeqAndDiffers) {
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 64})");
     std::optional<Message> before;
-    do before = ws.frame();
-    while (before && before->header.inputSeq < 1);
+    before = ws.frameFor(1);
     ASSERT_TRUE(before);
     for (std::uint64_t seq = 2; seq < 6; ++seq) {
         ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) + R"(, "camera": {"eye": [)" +
@@ -70,13 +68,11 @@ TEST_F(Stream, AQualityMessageSwitchesTheJpegChroma) {
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 48})");
     std::optional<Message> f;
-    do f = ws.frame();
-    while (f && f->header.inputSeq < 1);
+    f = ws.frameFor(1);
     ASSERT_TRUE(f);
     EXPECT_EQ(jpegFacts(f->payload()).lumaSampling, 0x22);
     ws.send(R"({"type": "quality", "seq": 2, "jpeg_chroma": "444"})");
-    do f = ws.frame();
-    while (f && f->header.inputSeq < 2);
+    f = ws.frameFor(2);
     ASSERT_TRUE(f);
     EXPECT_EQ(jpegFacts(f->payload()).lumaSampling, 0x11);
     EXPECT_EQ(decode(*f).width, 64);
@@ -88,8 +84,7 @@ TEST_F(Stream, SeveralStagesOfOneFrameArriveTogether) {
     ws.send(R"({"type": "patch", "seq": 9, "width": 48, "height": 32, "format": "png",
                 "stages": ["depth", "normals", "final"]})");
     std::optional<Message> f;
-    do f = ws.frame();
-    while (f && f->header.inputSeq < 9);
+    f = ws.frameFor(9);
     ASSERT_TRUE(f);
     std::vector<protocol::Stage> got{f->header.stage};
     for (int i = 1; i < 3; ++i) {
@@ -130,10 +125,8 @@ TEST_F(Stream, TwoSocketsOnOneSessionGetTheSameFrameEncodedOnce) {
     // Let the join frames settle, then one input must cost exactly one encode for both.
     a.send(R"({"type": "resize", "seq": 1, "width": 32, "height": 32})");
     std::optional<Message> fa, fb;
-    do fa = a.frame();
-    while (fa && fa->header.inputSeq < 1);
-    do fb = b.frame();
-    while (fb && fb->header.inputSeq < 1);
+    fa = a.frameFor(1);
+    fb = b.frameFor(1);
     ASSERT_TRUE(fa && fb);
     std::this_thread::sleep_for(100ms);
     const int encodes = encodesOf();
@@ -182,12 +175,10 @@ TEST_F(Stream, ABadMessageGetsAnErrorAndTheConnectionKeepsWorking) {
 
     ws.send(R"({"type": "camera", "seq": 11, "camera": {"eye": [1, 1, 9]}})");
     std::optional<Message> f;
-    do f = ws.frame();
-    while (f && f->header.inputSeq < 11);
+    f = ws.frameFor(11);
     ASSERT_TRUE(f) << "the connection still works";
     other.send(R"({"type": "camera", "seq": 1, "camera": {"eye": [2, 1, 9]}})");
-    do f = other.frame();
-    while (f && f->header.inputSeq < 1);
+    f = other.frameFor(1);
     ASSERT_TRUE(f) << "other sessions still work";
 
     ws.send(R"({"type": "stats"})");
@@ -283,14 +274,12 @@ TEST(StreamAsync, FramesCompletedByALaterPollReachSocketsAndRestWithTheGpuEncode
     ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 48})");
     std::optional<Message> f;
-    do f = ws.frame();
-    while (f && f->header.inputSeq < 1);
+    f = ws.frameFor(1);
     ASSERT_TRUE(f);
     for (std::uint64_t seq = 2; seq < 6; ++seq) {
         ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) + R"(, "camera": {"eye": [)" +
                 std::to_string(seq) + ", 1, 2]}}");
-        do f = ws.frame();
-        while (f && f->header.inputSeq < seq);
+        f = ws.frameFor(seq);
         ASSERT_TRUE(f) << "no frame after input " << seq;
         EXPECT_EQ(f->header.inputSeq, seq);
         EXPECT_EQ(decode(*f).width, 64);

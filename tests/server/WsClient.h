@@ -118,6 +118,14 @@ public:
         return std::nullopt;
     }
 
+    /// The first frame that reflects input `seq` or a later one (older frames are skipped).
+    std::optional<Message> frameFor(std::uint64_t seq, std::chrono::milliseconds timeout = 5000ms) {
+        std::optional<Message> f;
+        do f = frame(timeout);
+        while (f && f->header.inputSeq < seq);
+        return f;
+    }
+
     /// Next text message of `type` (binary frames on the way are skipped).
     std::optional<json> text(const std::string& type, std::chrono::milliseconds timeout = 5000ms) {
         for (auto it = texts.begin(); it != texts.end(); ++it)
