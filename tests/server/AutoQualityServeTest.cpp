@@ -330,8 +330,7 @@ TEST_F(AutoQualityRest, SessionsKeepAutoAndRenderWithTheTable) {
     test::WsClient ws;
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream?session=" + id), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 48, "height": 32})");
-    std::optional<test::Message> f;
-    f = ws.frameFor(1);
+    auto f = ws.frameFor(1);
     ASSERT_TRUE(f);
     EXPECT_EQ(srv->probe->last().quality.shadowMapSize, 1024);
     EXPECT_EQ(srv->probe->last().jpegQuality, 77);

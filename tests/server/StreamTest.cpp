@@ -30,8 +30,7 @@ TEST_F(Stream, ConnectingCreatesASessionSaysHelloAndSendsAFrame) {
     EXPECT_EQ(srv->server->stats().sessions, 1u);
 
     ws.send(R"({"type": "resize", "seq": 1, "width": 160, "height": 90})");
-    std::optional<Message> f;
-    f = ws.frameFor(1);
+    auto f = ws.frameFor(1);
     ASSERT_TRUE(f);
     EXPECT_EQ(f->header.version, protocol::kStreamVersion);
     EXPECT_EQ(f->header.stage, protocol::Stage::Final);
@@ -48,8 +47,7 @@ TEST_F(Stream, AfterACameraMessageTheNextFrameEchoesItsSeqAndDiffers) {
     WsClient ws;
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 64})");
-    std::optional<Message> before;
-    before = ws.frameFor(1);
+    auto before = ws.frameFor(1);
     ASSERT_TRUE(before);
     for (std::uint64_t seq = 2; seq < 6; ++seq) {
         ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) + R"(, "camera": {"eye": [)" +
@@ -67,8 +65,7 @@ TEST_F(Stream, AQualityMessageSwitchesTheJpegChroma) {
     WsClient ws;
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 48})");
-    std::optional<Message> f;
-    f = ws.frameFor(1);
+    auto f = ws.frameFor(1);
     ASSERT_TRUE(f);
     EXPECT_EQ(jpegFacts(f->payload()).lumaSampling, 0x22);
     ws.send(R"({"type": "quality", "seq": 2, "jpeg_chroma": "444"})");
@@ -83,8 +80,7 @@ TEST_F(Stream, SeveralStagesOfOneFrameArriveTogether) {
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
     ws.send(R"({"type": "patch", "seq": 9, "width": 48, "height": 32, "format": "png",
                 "stages": ["depth", "normals", "final"]})");
-    std::optional<Message> f;
-    f = ws.frameFor(9);
+    auto f = ws.frameFor(9);
     ASSERT_TRUE(f);
     std::vector<protocol::Stage> got{f->header.stage};
     for (int i = 1; i < 3; ++i) {
@@ -174,8 +170,7 @@ TEST_F(Stream, ABadMessageGetsAnErrorAndTheConnectionKeepsWorking) {
     EXPECT_EQ((*be)["error"]["code"], "bad_message");
 
     ws.send(R"({"type": "camera", "seq": 11, "camera": {"eye": [1, 1, 9]}})");
-    std::optional<Message> f;
-    f = ws.frameFor(11);
+    auto f = ws.frameFor(11);
     ASSERT_TRUE(f) << "the connection still works";
     other.send(R"({"type": "camera", "seq": 1, "camera": {"eye": [2, 1, 9]}})");
     f = other.frameFor(1);
@@ -273,8 +268,7 @@ TEST(StreamAsync, FramesCompletedByALaterPollReachSocketsAndRestWithTheGpuEncode
     WsClient ws;
     ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 48})");
-    std::optional<Message> f;
-    f = ws.frameFor(1);
+    auto f = ws.frameFor(1);
     ASSERT_TRUE(f);
     for (std::uint64_t seq = 2; seq < 6; ++seq) {
         ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) + R"(, "camera": {"eye": [)" +
