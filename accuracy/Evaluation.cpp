@@ -143,6 +143,45 @@ const Image& Evaluator::aoTruth(float radius) const {
     return mAoByRadius[radius] = traceAo(*mRays, mGBuffer, o);
 }
 
+const Evaluator::AreaTruth& Evaluator::areaTruth(int k, float aoRadius) const {
+    const auto key = std::make_pair(k, aoRadius);
+    if (auto it = mAreaTruths.find(key); it != mAreaTruths.end()) return it->second;
+    // The k-times frame at one sample a pixel: its pixel centres are the sub-pixel positions
+    // the supersampled frame shades (the same camera; the aspect ratio is unchanged).
+    protocol::FrameDesc big = mCase.desc;
+    big.quality.supersample = 1;
+    big.width *= k;
+    big.height *= k;
+    const render::FrameSetup setup = render::makeFrameSetup(
+        big, mScene.bounds, scene::focusBounds(mScene), mSh, float(big.quality.shadowMapSize));
+    const GBuffer gb = gbufferFromFrame(render(big), setup.uniforms.invViewProj);
+    ReferenceOptions o = mOptions;
+    o.aoRadius = aoRadius;
+    const Reference fine = traceReference(*mRays, gb, glm::vec3(setup.uniforms.sunDir), nullptr, o);
+    const int w = mGBuffer.width, h = mGBuffer.height;
+    auto boxDown = [&](const Image& src) {
+        Image out(w, h, 1, 0.0f);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                double sum = 0;
+                for (int j = 0; j < k; ++j)
+                    for (int i = 0; i < k; ++i)
+                        sum += src.data[std::size_t(y * k + j) * src.width + std::size_t(x * k + i)];
+                out.data[std::size_t(y) * w + x] = float(sum / double(k * k));
+            }
+        return out;
+    };
+    return mAreaTruths[key] = AreaTruth{boxDown(fine.shadow), boxDown(fine.ao)};
+}
+
+const Image& Evaluator::shadowTruth(const protocol::Quality& q) const {
+    return q.supersample > 1 ? areaTruth(q.supersample, q.ssaoRadius).shadow : mReference.shadow;
+}
+
+const Image& Evaluator::aoTruth(const protocol::Quality& q) const {
+    return q.supersample > 1 ? areaTruth(q.supersample, q.ssaoRadius).ao : aoTruth(q.ssaoRadius);
+}
+
 void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
     Image img = rgb;
     if (img.width != mReferenceFinal.width || img.height != mReferenceFinal.height)
@@ -152,7 +191,9 @@ void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
     e.finalFlip = flip(mReferenceFinal, img);
 }
 
-TermErrors Evaluator::score(const protocol::FrameImage& frame, float ssaoRadius) const {
+TermErrors Evaluator::score(const protocol::FrameImage& frame,
+                            const protocol::Quality& quality) const {
+    const Image& shadowRef = shadowTruth(quality);
     const int w = mGBuffer.width, h = mGBuffer.height;
     auto fullSize = [&](Image img) {
         return img.width == w && img.height == h ? img : resizeBilinear(img, w, h);
@@ -162,15 +203,15 @@ TermErrors Evaluator::score(const protocol::FrameImage& frame, float ssaoRadius)
     Image shadow = fullSize(stageImage(frame, Stage::Shadow, 1));
     double num = 0, den = 0;
     for (std::size_t p = 0; p < shadow.pixels(); ++p) {
-        num += mSunWeight.data[p] * std::abs(double(shadow.data[p]) - mReference.shadow.data[p]);
+        num += mSunWeight.data[p] * std::abs(double(shadow.data[p]) - shadowRef.data[p]);
         den += mSunWeight.data[p];
     }
     e.shadowMae = den > 0 ? num / den : 0.0;
-    ShadowCounts counts = shadowMisclassification(mReference.shadow, shadow, 0.5f, mSunLit);
+    ShadowCounts counts = shadowMisclassification(shadowRef, shadow, 0.5f, mSunLit);
     e.shadowLitButDark = counts.litButDarkFraction();
     e.shadowDarkButLit = counts.darkButLitFraction();
     Image ao = fullSize(stageImage(frame, Stage::Ssao, 1));
-    const Image& aoRef = aoTruth(ssaoRadius);
+    const Image& aoRef = aoTruth(quality);
     e.aoMae = mae(aoRef, ao, m);
     e.aoRmse = rmse(aoRef, ao, m);
     // The diffuse truth is built from this frame's own diffuse (it carries the albedo), so a

@@ -56,7 +56,14 @@ public:
 
     /// Renders `desc` (stages and format are overridden for scoring) and scores it.
     protocol::FrameImage render(protocol::FrameDesc desc) const;
-    TermErrors score(const protocol::FrameImage& frame, float ssaoRadius) const;
+    /// Scores a frame rendered with `quality`: its SSAO radius picks the AO truth, and a
+    /// supersampled frame's shadow and AO stages (box-filtered over k x k samples) are scored
+    /// against truths averaged over the same k x k sub-pixel positions (areaTruth), not through
+    /// pixel centres.
+    TermErrors score(const protocol::FrameImage& frame, const protocol::Quality& quality) const;
+    /// The shadow and AO truths a frame rendered with `quality` is scored against.
+    const Image& shadowTruth(const protocol::Quality& quality) const;
+    const Image& aoTruth(const protocol::Quality& quality) const;
     /// Scores an 8-bit final image (e.g. a decoded JPEG) of the full frame size.
     void scoreFinal(const Image& finalRgb, TermErrors& errors) const;
 
@@ -91,6 +98,12 @@ private:
     scene::IrradianceMap mIrradianceMap;
     Image mReferenceFinal;
     mutable std::map<float, Image> mAoByRadius;
+    /// Shadow and AO truths traced at k x the size and box-filtered down, by (k, AO radius).
+    struct AreaTruth {
+        Image shadow, ao;
+    };
+    const AreaTruth& areaTruth(int supersample, float aoRadius) const;
+    mutable std::map<std::pair<int, float>, AreaTruth> mAreaTruths;
     Image mSunWeight;  ///< max(0, N.L) per pixel
     Mask mSunLit;      ///< N.L > 0.1: where shadow misclassification is counted
 };

@@ -65,7 +65,7 @@ SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, int repeats, bo
     d.height = std::max(16, int(std::lround(sc.desc.height * c.resolutionScale)));
     protocol::FrameImage frame = timedRender(ev, d, repeats, row.gpuMs, row.cpuMs);
     row.costMs = costFromCpu ? row.cpuMs : row.gpuMs;
-    row.errors = ev.score(frame, c.quality.ssaoRadius);
+    row.errors = ev.score(frame, c.quality);
     // Checked as it would be sent: the final term after the chosen JPEG quality.
     row.costMs += scoreJpeg(ev, frame, c.jpegQuality, row.errors);
     return row;

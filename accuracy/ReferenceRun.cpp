@@ -45,7 +45,7 @@ int runReference(ReferenceRun run) {
         Evaluator ev(renderer, sc, assetDir, ro);
         const Reference& ref = ev.reference();
         auto frame = ev.render(sc.desc);
-        TermErrors e = ev.score(frame, sc.desc.quality.ssaoRadius);
+        TermErrors e = ev.score(frame, sc.desc.quality);
         int side = int(std::lround(std::sqrt(double(ro.aoRays))));
         std::printf(
             "reference of '%s' at %dx%d: %.1f s wall so far (ray-traced truth %.1f s of it) on "
@@ -122,10 +122,13 @@ int runReference(ReferenceRun run) {
             }
         }
         if (!output.empty()) {
-            writeExr(output + "_shadow.exr", ref.shadow);
-            writeExr(output + "_ao.exr", ref.ao);
-            writePng(output + "_shadow.png", ref.shadow);
-            writePng(output + "_ao.png", ref.ao);
+            // The truths the frame was scored against (over the pixel's area when supersampled).
+            const Image& shadowTruth = ev.shadowTruth(sc.desc.quality);
+            const Image& aoTruth = ev.aoTruth(sc.desc.quality);
+            writeExr(output + "_shadow.exr", shadowTruth);
+            writeExr(output + "_ao.exr", aoTruth);
+            writePng(output + "_shadow.png", shadowTruth);
+            writePng(output + "_ao.png", aoTruth);
             writeExr(output + "_diffuse.exr",
                      diffuseTruth(stageImage(frame, protocol::Stage::Diffuse, 3), ev.gbuffer(),
                                   ev.irradianceMap(), ref.irradiance));

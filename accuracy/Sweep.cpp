@@ -142,7 +142,7 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         d.height = std::max(16, int(std::lround(sc.desc.height * row.resolutionScale)));
         protocol::FrameImage frame = timedRender(ev, d, o.repeats, row.gpuMs, row.cpuMs);
         row.costMs = o.costFromCpu ? row.cpuMs : row.gpuMs;
-        row.errors = ev.score(frame, row.quality.ssaoRadius);
+        row.errors = ev.score(frame, row.quality);
         // JPEG is CPU work after readback: its cost is the encoder's wall time.
         if (knob == "jpeg_quality") row.costMs += scoreJpeg(ev, frame, row.jpegQuality, row.errors);
         rows.push_back(row);

@@ -37,7 +37,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     ro.aoRays = 1024;  // its noise (0.003) must stay under a quarter of GTAO's ~0.016 here
     ro.progress = false;
     Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
-    TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality.ssaoRadius);
+    TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality);
     RecordProperty("shadow_mae", std::to_string(e.shadowMae));
     RecordProperty("diffuse_rel_mae", std::to_string(e.diffuseRelMae));
     EXPECT_LT(e.shadowMae, 0.02);
@@ -59,7 +59,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     for (auto filter : {protocol::ShadowFilter::Vsm, protocol::ShadowFilter::Evsm}) {
         protocol::FrameDesc d = sc.desc;
         d.quality.shadowFilter = filter;
-        const TermErrors s = ev.score(ev.render(d), d.quality.ssaoRadius);
+        const TermErrors s = ev.score(ev.render(d), d.quality);
         const std::string name = filter == protocol::ShadowFilter::Vsm ? "vsm" : "evsm";
         RecordProperty(name + "_shadow_mae", std::to_string(s.shadowMae));
         EXPECT_LT(s.shadowMae, 0.005) << name;
@@ -110,8 +110,54 @@ TEST(AccuracyRegression, ASupersampledFramesTruthsAreTracedAtTheAskedSizeThrough
     EXPECT_EQ(psnr(a.referenceFinal(), b.referenceFinal()),
               std::numeric_limits<double>::infinity());
     // The supersampled frame itself is scored against them.
-    const TermErrors e = b.score(b.render(two.desc), two.desc.quality.ssaoRadius);
+    const TermErrors e = b.score(b.render(two.desc), two.desc.quality);
     EXPECT_TRUE(std::isfinite(e.finalSsim));
+}
+
+// At supersample k the shadow and AO stages come back box-filtered over k x k samples; scored
+// against truths traced through pixel centres they looked worse than at 1x (320x180: shadow MAE
+// 0.0080 at k = 2 against 0.0022). They are scored against truths over the same sub-pixel
+// positions, box-filtered the same way.
+TEST(AccuracyRegression, ASupersampledFramesShadowAndAoAreScoredOverThePixelsArea) {
+    render::Renderer renderer(quiet());
+    const SceneCase sc = defaultScene(128, 72);
+    ReferenceOptions ro;
+    ro.aoRays = 16;
+    ro.progress = false;
+    const Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
+    protocol::FrameDesc ss = sc.desc;
+    ss.quality.supersample = 2;
+    const protocol::FrameImage frame = ev.render(ss);
+    const TermErrors one = ev.score(ev.render(sc.desc), sc.desc.quality);
+    const TermErrors two = ev.score(frame, ss.quality);
+    EXPECT_EQ(&ev.shadowTruth(sc.desc.quality), &ev.reference().shadow);
+    // The area truth is fractional along shadow edges; the pixel-centre one is 0 or 1.
+    const Image& area = ev.shadowTruth(ss.quality);
+    ASSERT_EQ(area.width, 128);
+    ASSERT_EQ(area.height, 72);
+    int partial = 0;
+    for (float v : area.data) partial += v > 0.01f && v < 0.99f;
+    EXPECT_GT(partial, 20);
+    // The same frame against the pixel centres, N.L-weighted as the score is.
+    const Image shadow = stageImage(frame, protocol::Stage::Shadow, 1);
+    const glm::vec3 sun(ev.setup().uniforms.sunDir);
+    double centreErr = 0, areaErr = 0, weight = 0;
+    for (std::size_t p = 0; p < shadow.pixels(); ++p) {
+        if (!ev.gbuffer().geometry[p]) continue;
+        const double w = std::max(0.0f, glm::dot(ev.gbuffer().normal[p], sun));
+        centreErr += w * std::abs(shadow.data[p] - ev.reference().shadow.data[p]);
+        areaErr += w * std::abs(shadow.data[p] - area.data[p]);
+        weight += w;
+    }
+    RecordProperty("shadow_mae_ss1", std::to_string(one.shadowMae));
+    RecordProperty("shadow_mae_ss2_centres", std::to_string(centreErr / weight));
+    RecordProperty("shadow_mae_ss2_area", std::to_string(two.shadowMae));
+    RecordProperty("ao_mae_ss1", std::to_string(one.aoMae));
+    RecordProperty("ao_mae_ss2_area", std::to_string(two.aoMae));
+    EXPECT_NEAR(two.shadowMae, areaErr / weight, 1e-9);
+    EXPECT_LT(two.shadowMae, 0.7 * centreErr / weight);
+    EXPECT_LT(two.shadowMae, 2.0 * one.shadowMae);
+    EXPECT_LT(two.aoMae, one.aoMae);
 }
 
 // `bodhi quality --truth-spp N`: the sweep's final term against the path-traced direct truth
@@ -142,8 +188,8 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     // pixel, it would score worse).
     protocol::FrameDesc ss = sc.desc;
     ss.quality.supersample = 2;
-    const TermErrors one = ev.score(ev.render(sc.desc), sc.desc.quality.ssaoRadius);
-    const TermErrors two = ev.score(ev.render(ss), sc.desc.quality.ssaoRadius);
+    const TermErrors one = ev.score(ev.render(sc.desc), sc.desc.quality);
+    const TermErrors two = ev.score(ev.render(ss), ss.quality);
     RecordProperty("final_ssim_ss1", std::to_string(one.finalSsim));
     RecordProperty("final_ssim_ss2", std::to_string(two.finalSsim));
     EXPECT_GT(two.finalSsim, one.finalSsim + 0.02);
