@@ -64,10 +64,13 @@ void JpegEncoder::resize(int width, int height, Chroma chroma) {
     mMcusY = mcus(height, chroma);
     const std::size_t mcuCount = std::size_t(mMcusX) * mMcusY;
     mIntervals = intervalsFor(static_cast<int>(mcuCount));
-    mCoef = gl::Buffer::create(mcuCount * jpeg::mcuBlocks(chroma) * 64 * 4, nullptr, 0);
-    mScratch = gl::Buffer::create(std::size_t(mIntervals) * scratchWords(chroma) * 4, nullptr, 0);
-    mSizes =
-        gl::Buffer::create((gpu::kJpegSizesHeaderWords + std::size_t(mIntervals)) * 4, nullptr, 0);
+    // Grown, never shrunk: sessions that alternate sizes or chroma sampling reuse them.
+    const auto atLeast = [](gl::Buffer& b, std::size_t bytes) {
+        if (b.size() < bytes) b = gl::Buffer::create(bytes, nullptr, 0);
+    };
+    atLeast(mCoef, mcuCount * jpeg::mcuBlocks(chroma) * 64 * 4);
+    atLeast(mScratch, std::size_t(mIntervals) * scratchWords(chroma) * 4);
+    atLeast(mSizes, (gpu::kJpegSizesHeaderWords + std::size_t(mIntervals)) * 4);
     mQuality = -1;
 }
 
