@@ -30,6 +30,9 @@ step 150 "$R" bench --frames "${BODHI_BENCH_FRAMES:-20}" --sizes 1920x1080,3840x
 step 40 "$R" render --size 1920x1080 --repeat 30 --encoder gpu
 step 40 "$R" render --size 1920x1080 --repeat 30 --encoder cpu
 step 40 "$R" render --size 1920x1080 --repeat 30 --encoder gpu --jpeg-chroma 444
+# What the request that meets SSIM 0.95 after JPEG (docs/accuracy.md, Supersampling) costs.
+step 40 "$R" render --size 1920x1080 --repeat 10 --supersample 2 --jpeg-quality 95 --jpeg-chroma 444 \
+    --encoder gpu -o "$OUT/ss2_q95_444_1080p.jpg"
 BODHI_LT_SIZES=1920x1080 BODHI_LT_STEPS=${BODHI_LT_STEPS:-"16 32"} BODHI_LT_DURATION=5 BODHI_LT_REST=0 \
     timeout 120 bash tools/loadtest_gpu.sh "$OUT/loadtest" 2>&1 | grep -v '^\[gl\]' | tail -20
 cat "$OUT/loadtest/loadtest.md" 2>/dev/null
