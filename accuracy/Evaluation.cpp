@@ -92,8 +92,7 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     step("building the ray scene");
     mRays = std::make_unique<RayScene>(cpu, options.threads);
     step("rendering the G-buffer to trace from");
-    protocol::FrameImage frame = render(base);
-    mGBuffer = gbufferFromFrame(frame, setup.uniforms.invViewProj);
+    mGBuffer = renderGBuffer(base, setup);
     step("tabulating the sky's irradiance");
     IrradianceTable table(env);
     step("tracing the reference");
@@ -127,6 +126,14 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
 
 Evaluator::~Evaluator() = default;
 
+GBuffer Evaluator::renderGBuffer(protocol::FrameDesc desc, const render::FrameSetup& setup) const {
+    desc.stages = {Stage::Depth, Stage::Normals};  // all the rays start from
+    desc.format = protocol::ImageFormat::Exr;
+    const protocol::FrameImage frame = mRenderer.render(desc);
+    if (!frame.ok()) throw std::runtime_error("render failed: " + frame.error);
+    return gbufferFromFrame(frame, setup.uniforms.invViewProj);
+}
+
 protocol::FrameImage Evaluator::render(protocol::FrameDesc desc) const {
     desc.stages = evaluationStages();
     desc.format = protocol::ImageFormat::Exr;
@@ -154,24 +161,11 @@ const Evaluator::AreaTruth& Evaluator::areaTruth(int k, float aoRadius) const {
     big.height *= k;
     const render::FrameSetup setup = render::makeFrameSetup(
         big, mScene.bounds, scene::focusBounds(mScene), mSh, float(big.quality.shadowMapSize));
-    const GBuffer gb = gbufferFromFrame(render(big), setup.uniforms.invViewProj);
     ReferenceOptions o = mOptions;
     o.aoRadius = aoRadius;
-    const Reference fine = traceReference(*mRays, gb, glm::vec3(setup.uniforms.sunDir), nullptr, o);
-    const int w = mGBuffer.width, h = mGBuffer.height;
-    auto boxDown = [&](const Image& src) {
-        Image out(w, h, 1, 0.0f);
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x) {
-                double sum = 0;
-                for (int j = 0; j < k; ++j)
-                    for (int i = 0; i < k; ++i)
-                        sum += src.data[std::size_t(y * k + j) * src.width + std::size_t(x * k + i)];
-                out.data[std::size_t(y) * w + x] = float(sum / double(k * k));
-            }
-        return out;
-    };
-    return mAreaTruths[key] = AreaTruth{boxDown(fine.shadow), boxDown(fine.ao)};
+    const Reference fine = traceReference(*mRays, renderGBuffer(big, setup),
+                                          glm::vec3(setup.uniforms.sunDir), nullptr, o);
+    return mAreaTruths[key] = AreaTruth{boxFilter(fine.shadow, k), boxFilter(fine.ao, k)};
 }
 
 const Image& Evaluator::shadowTruth(const protocol::Quality& q) const {

@@ -103,6 +103,8 @@ private:
         Image shadow, ao;
     };
     const AreaTruth& areaTruth(int supersample, float aoRadius) const;
+    /// The depth and normals of `desc` (one sample a pixel) as world-space surface points.
+    GBuffer renderGBuffer(protocol::FrameDesc desc, const render::FrameSetup& setup) const;
     mutable std::map<std::pair<int, float>, AreaTruth> mAreaTruths;
     Image mSunWeight;  ///< max(0, N.L) per pixel
     Mask mSunLit;      ///< N.L > 0.1: where shadow misclassification is counted

@@ -386,6 +386,23 @@ ShadowCounts shadowMisclassification(const Image& truth, const Image& estimate, 
     return counts;
 }
 
+Image boxFilter(const Image& src, int k) {
+    if (k < 1 || src.width % k != 0 || src.height % k != 0)
+        throw std::invalid_argument("boxFilter: the size is not a multiple of k");
+    Image out(src.width / k, src.height / k, src.channels, 0.0f);
+    const double norm = 1.0 / double(k * k);
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (int c = 0; c < src.channels; ++c) {
+                double sum = 0;
+                for (int j = 0; j < k; ++j)
+                    for (int i = 0; i < k; ++i)
+                        sum += src.at(x * k + i, y * k + j, c);
+                out.data[(std::size_t(y) * out.width + x) * out.channels + c] = float(sum * norm);
+            }
+    return out;
+}
+
 Image resizeBilinear(const Image& src, int width, int height) {
     Image out(width, height, src.channels);
     float sx = float(src.width) / width, sy = float(src.height) / height;

@@ -75,6 +75,9 @@ ShadowCounts shadowMisclassification(const Image& truth, const Image& estimate,
 
 /// Bilinear resample (pixel centres aligned), used to compare a scaled render with full size.
 Image resizeBilinear(const Image& src, int width, int height);
+/// Each k x k block of `src` averaged into one pixel (what supersampling does to a frame); the
+/// size must be a multiple of k.
+Image boxFilter(const Image& src, int k);
 /// Keeps the first `channels` channels.
 Image firstChannels(const Image& src, int channels);
 /// Display luminance (Rec. 709 weights) of an RGB(A) image: a one-channel image.

@@ -213,6 +213,23 @@ TEST(Metrics, FlipRejectsAViewerOutsideItsRange) {
     EXPECT_THROW(flip(a, Image(16, 16, 1)), std::invalid_argument);
 }
 
+TEST(Metrics, BoxFilterAveragesEachBlockPerChannel) {
+    Image a(4, 2, 2);
+    for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 4; ++x) {
+            a.at(x, y, 0) = float(x + 4 * y);  // blocks {0,1,4,5} and {2,3,6,7}
+            a.at(x, y, 1) = 1.0f;
+        }
+    const Image b = boxFilter(a, 2);
+    ASSERT_EQ(b.width, 2);
+    ASSERT_EQ(b.height, 1);
+    EXPECT_FLOAT_EQ(b.at(0, 0, 0), 2.5f);
+    EXPECT_FLOAT_EQ(b.at(1, 0, 0), 4.5f);
+    EXPECT_FLOAT_EQ(b.at(1, 0, 1), 1.0f);
+    EXPECT_EQ(boxFilter(a, 1).data, a.data);
+    EXPECT_THROW(boxFilter(a, 3), std::invalid_argument);
+}
+
 TEST(Metrics, BilinearResizeKeepsAConstantImage) {
     Image a(7, 5, 3, 0.3f);
     Image r = resizeBilinear(a, 16, 9);
