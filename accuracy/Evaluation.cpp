@@ -47,13 +47,6 @@ std::string finalReferenceName(const ReferenceOptions& o) {
                : std::string("top-quality frame");
 }
 
-Image rgb8ToImage(const std::vector<std::uint8_t>& rgba8, int width, int height) {
-    Image img(width, height, 3);
-    for (std::size_t p = 0; p < img.pixels(); ++p)
-        for (int c = 0; c < 3; ++c) img.data[p * 3 + c] = rgba8[p * 4 + c] / 255.0f;
-    return img;
-}
-
 Image finalRgb(const protocol::FrameImage& frame) {
     for (const auto& s : frame.stages)
         if (s.stage == Stage::Final) return rgb8ToImage(s.rgba8, s.width, s.height);

@@ -115,6 +115,5 @@ std::string finalReferenceName(const ReferenceOptions& options);
 
 /// RGB of the final stage, 0..1 (from its sRGB 8-bit display data).
 Image finalRgb(const protocol::FrameImage& frame);
-Image rgb8ToImage(const std::vector<std::uint8_t>& rgba8, int width, int height);
 
 }  // namespace bodhi::accuracy

@@ -39,10 +39,7 @@ Image readDisplayImage(const std::string& path) {
     } catch (const codec::CodecError& e) {
         throw std::runtime_error(path + ": " + e.what());
     }
-    Image img(d.width, d.height, 3);
-    for (std::size_t p = 0; p < img.pixels(); ++p)
-        for (int c = 0; c < 3; ++c) img.data[p * 3 + c] = d.rgba8[p * 4 + c] / 255.0f;
-    return img;
+    return rgb8ToImage(d.rgba8, d.width, d.height);
 }
 
 }  // namespace bodhi::accuracy

@@ -386,6 +386,14 @@ ShadowCounts shadowMisclassification(const Image& truth, const Image& estimate, 
     return counts;
 }
 
+Image rgb8ToImage(std::span<const std::uint8_t> rgba8, int width, int height) {
+    Image img(width, height, 3);
+    if (rgba8.size() < img.pixels() * 4) throw std::invalid_argument("rgb8ToImage: too few pixels");
+    for (std::size_t p = 0; p < img.pixels(); ++p)
+        for (int c = 0; c < 3; ++c) img.data[p * 3 + c] = rgba8[p * 4 + c] / 255.0f;
+    return img;
+}
+
 Image boxFilter(const Image& src, int k) {
     if (k < 1 || src.width % k != 0 || src.height % k != 0)
         throw std::invalid_argument("boxFilter: the size is not a multiple of k");

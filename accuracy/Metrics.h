@@ -5,6 +5,7 @@
 // (scikit-image, see tools/accuracy_expected.py) on fixed image pairs.
 #include <cstdint>
 #include <numbers>
+#include <span>
 #include <vector>
 
 namespace bodhi::accuracy {
@@ -75,6 +76,8 @@ ShadowCounts shadowMisclassification(const Image& truth, const Image& estimate,
 
 /// Bilinear resample (pixel centres aligned), used to compare a scaled render with full size.
 Image resizeBilinear(const Image& src, int width, int height);
+/// RGBA8 pixels (an 8-bit display image, alpha dropped) as RGB in [0, 1].
+Image rgb8ToImage(std::span<const std::uint8_t> rgba8, int width, int height);
 /// Each k x k block of `src` averaged into one pixel (what supersampling does to a frame); the
 /// size must be a multiple of k.
 Image boxFilter(const Image& src, int k);

@@ -52,13 +52,6 @@ void writeImage(const std::string& path, const protocol::StageImage& img,
     codec::writeFile(path, bytes);
 }
 
-accuracy::Image toImage(std::span<const std::uint8_t> rgba, int w, int h) {
-    accuracy::Image im(w, h, 3);
-    for (std::size_t i = 0, n = std::size_t(w) * h; i < n; ++i)
-        for (int c = 0; c < 3; ++c) im.data[i * 3 + c] = rgba[i * 4 + c] / 255.0f;
-    return im;
-}
-
 double medianOf(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.empty() ? 0.0 : v[v.size() / 2];
@@ -76,10 +69,10 @@ void compareEncoders(render::Renderer& renderer, const protocol::FrameDesc& desc
     const protocol::FrameImage ref = renderer.render(one);
     if (!ref.ok() || ref.stages.empty()) return;
     const auto& src = ref.stages[0];
-    const auto reference = toImage(src.rgba8, src.width, src.height);
+    const auto reference = accuracy::rgb8ToImage(src.rgba8, src.width, src.height);
     auto quality = [&](const std::vector<std::uint8_t>& jpeg, double& p, double& s) {
         const auto d = codec::decodeJpeg(jpeg);
-        const auto im = toImage(d.rgba8, d.width, d.height);
+        const auto im = accuracy::rgb8ToImage(d.rgba8, d.width, d.height);
         p = accuracy::psnr(reference, im);
         s = accuracy::ssim(reference, im);
     };
