@@ -17,6 +17,7 @@
 #include "renderer/gl/Gl.h"
 #include "renderer/jpeg/JpegEncoder.h"
 #include "renderer/shaders/Shared.h"
+#include "tests/JpegFacts.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
@@ -239,18 +240,13 @@ TEST_F(GpuJpeg, FullChromaKeepsTheColourDetailSubsamplingAverages) {
             p[1] = 40;
             p[2] = x % 2 == 0 ? 20 : 220;
         }
-    auto lumaSampling = [](const std::vector<std::uint8_t>& jpeg) {
-        for (std::size_t i = 2; i + 11 < jpeg.size(); ++i)
-            if (jpeg[i] == 0xFF && jpeg[i + 1] == 0xC0) return int(jpeg[i + 11]);  // Y's H/V
-        return -1;
-    };
     for (bool gpuEncoder : {true, false}) {
         auto encodeWith = [&](Chroma c) {
             return gpuEncoder ? encode(im, 90, c) : codec::encodeJpeg(im.rgba, im.w, im.h, 90, c);
         };
         const auto sub = encodeWith(Chroma::Sub420), full = encodeWith(Chroma::Full444);
-        EXPECT_EQ(lumaSampling(sub), 0x22);
-        EXPECT_EQ(lumaSampling(full), 0x11);
+        EXPECT_EQ(test::jpegFacts(sub).lumaSampling, 0x22);
+        EXPECT_EQ(test::jpegFacts(full).lumaSampling, 0x11);
         const double subPsnr = psnr(im, codec::decodeJpeg(sub).rgba8);
         const double fullPsnr = psnr(im, codec::decodeJpeg(full).rgba8);
         EXPECT_LT(subPsnr, 20.0) << (gpuEncoder ? "GPU" : "TurboJPEG");
