@@ -184,12 +184,12 @@ DecodedImage decodeExr(std::span<const std::uint8_t> bytes) {
     const char* names[4] = {"R", "G", "B", "A"};
     Imf::FrameBuffer fb;
     const std::size_t xs = 4 * sizeof(float), ys = xs * static_cast<std::size_t>(w);
-    char* base =
-        reinterpret_cast<char*>(img.rgba32f.data()) -
-        (static_cast<std::ptrdiff_t>(dw.min.x) * xs + static_cast<std::ptrdiff_t>(dw.min.y) * ys);
+    // OpenEXR addresses a slice from the data window's origin, which may lie anywhere in int
+    // range: Slice::Make offsets the pointer itself (the fuzzer's ChangeBinInt found that a
+    // pointer moved here by -min * stride overflows, undefined behaviour).
     for (int c = 0; c < 4; ++c)
-        fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1,
-                                       c == 3 ? 1.0 : 0.0));
+        fb.insert(names[c], Imf::Slice::Make(Imf::FLOAT, img.rgba32f.data() + c, dw, xs, ys, 1, 1,
+                                             c == 3 ? 1.0 : 0.0));
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);
     return img;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 #include "renderer/shaders/ShadingMath.h"
@@ -90,7 +91,14 @@ LatLong loadLatLongExr(const std::string& path) {
             throw std::runtime_error("unsupported size " + std::to_string(env.width) + "x" +
                                      std::to_string(env.height));
         Imf::Array2D<Imf::Rgba> px(env.height, env.width);
-        file.setFrameBuffer(&px[0][0] - dw.min.x - dw.min.y * env.width, 1, env.width);
+        // OpenEXR addresses the buffer from the window's origin (anywhere within +-INT_MAX / 2):
+        // offset it in integers, as Imf::Slice::Make does, since base - origin as a pointer (or
+        // origin.y * width as an int) overflows for an origin far from 0.
+        const std::intptr_t origin = std::intptr_t(dw.min.x) + std::intptr_t(dw.min.y) * env.width;
+        file.setFrameBuffer(reinterpret_cast<Imf::Rgba*>(
+                                reinterpret_cast<std::uintptr_t>(&px[0][0]) -
+                                static_cast<std::uintptr_t>(origin) * sizeof(Imf::Rgba)),
+                            1, env.width);
         file.readPixels(dw.min.y, dw.max.y);
         env.texels.resize(std::size_t(env.width) * env.height);
         for (int y = 0; y < env.height; ++y)

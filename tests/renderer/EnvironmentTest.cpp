@@ -1,12 +1,14 @@
 // The HDR environment: SH projection against brute force, lat-long/cube conventions, sanitising.
 #include <gtest/gtest.h>
 
+#include <climits>
 #include <cmath>
 #include <limits>
 
 #include "codec/ImageCodec.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/shaders/ShadingMath.h"
+#include "tests/ExrFiles.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
@@ -152,6 +154,24 @@ TEST(Exr, NegativeNonFiniteAndHugeTexelsAreSanitisedOnLoad) {
             EXPECT_GE(t[c], 0.0f);
             EXPECT_LE(t[c], 65504.0f);
         }
+}
+
+TEST(Exr, ASkyWhoseDataWindowLiesFarFromTheOriginLoads) {
+    // The loader addressed its pixels as base - origin; with the window near OpenEXR's
+    // +-INT_MAX / 2 that product overflowed int and the pointer (the codec's fuzzer found the
+    // same in decodeExr).
+    auto dir = test::tempDir("exr-far");
+    const int w = 4096, h = 2, far = INT_MAX / 2 - 16;
+    std::vector<float> px(std::size_t(w) * h * 4);
+    for (std::size_t i = 0; i < px.size(); ++i) px[i] = static_cast<float>(i % 7);
+    for (const Imath::V2i& origin : {Imath::V2i(-far, far - 1), Imath::V2i(far - w, -far)}) {
+        codec::writeFile((dir / "far.exr").string(), test::exrAt(origin, w, h, px));
+        const auto env = scene::loadLatLongExr((dir / "far.exr").string());
+        ASSERT_EQ(env.width, w);
+        ASSERT_EQ(env.height, h);
+        for (std::size_t i = 0; i < env.texels.size(); ++i)
+            for (int c = 0; c < 3; ++c) ASSERT_EQ(env.texels[i][c], px[i * 4 + c]) << i;
+    }
 }
 
 TEST(Exr, UnreadableFileNamesThePath) {

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <climits>
 #include <cmath>
 
 #include "codec/ImageCodec.h"
+#include "tests/ExrFiles.h"
 
 using namespace bodhi::codec;
 
@@ -20,6 +22,22 @@ TEST(Codec, ExrRoundTripOfFloatBufferIsExact) {
     ASSERT_EQ(back.height, h);
     ASSERT_EQ(back.rgba32f.size(), px.size());
     for (std::size_t i = 0; i < px.size(); ++i) ASSERT_EQ(back.rgba32f[i], px[i]) << "index " << i;
+}
+
+TEST(Codec, ExrWithADataWindowFarFromTheOriginDecodes) {
+    // The fuzzer's find: the decoder moved its pointer by -origin * stride, which overflows the
+    // address space (undefined behaviour; UBSan aborts) for a wide image whose window starts far
+    // from 0. OpenEXR allows origins within +-INT_MAX / 2.
+    const int w = 8192, far = INT_MAX / 2 - 16;
+    std::vector<float> px(std::size_t(w) * 2 * 4);
+    for (std::size_t i = 0; i < px.size(); ++i) px[i] = 0.25f * static_cast<float>(i % 1000);
+    for (const Imath::V2i& origin :
+         {Imath::V2i(0, far), Imath::V2i(-far, -far), Imath::V2i(far - w, 3)}) {
+        const auto back = decodeExr(bodhi::test::exrAt(origin, w, 2, px));
+        ASSERT_EQ(back.width, w);
+        ASSERT_EQ(back.height, 2);
+        EXPECT_EQ(back.rgba32f, px) << origin.x << "," << origin.y;
+    }
 }
 
 TEST(Codec, PngRoundTripIsLossless) {
