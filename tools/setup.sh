@@ -18,7 +18,7 @@ PACKAGES=(
   libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev libmeshoptimizer-dev
   libcli11-dev
   blender-data libirrlicht-doc chromium nginx-light
-  assimp-testmodels clang clang-14 libclang-rt-14-dev
+  assimp-testmodels clang clang-14 libclang-rt-14-dev glslang-tools
   libspdlog-dev prometheus python3-yaml python3-jsonschema python3-matplotlib
   systemd curl dpkg-dev
 )

@@ -248,7 +248,7 @@ std::string expandIncludes(std::string_view body, int depth) {
     return out;
 }
 
-std::string assemble(std::string_view file, std::string_view defines, std::string_view text = {}) {
+std::string assemble(std::string_view file, std::string_view defines, std::string_view text) {
     std::string_view body = text.empty() ? shaderSource(file) : text;
     if (body.empty()) throw GlError("shader '" + std::string(file) + "' is not embedded");
     std::string src = "#version 450 core\n";
@@ -302,6 +302,10 @@ GLuint link(std::initializer_list<GLuint> shaders, std::string_view what) {
 }
 
 }  // namespace
+
+std::string assembleShader(std::string_view file, std::string_view defines) {
+    return assemble(file, defines, {});
+}
 
 Program Program::compute(std::string_view file, std::string_view defines) {
     Program p;

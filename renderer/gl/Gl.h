@@ -249,5 +249,8 @@ private:
 void installDebugLog();
 /// The embedded shader text of a file in renderer/ (generated at build time).
 std::string_view shaderSource(std::string_view fileName);
+/// The whole source the driver is given for `file` built with `defines`: the version line, the
+/// defines, the shared headers, then the file with its #includes expanded (no GL call).
+std::string assembleShader(std::string_view file, std::string_view defines);
 
 }  // namespace bodhi::gl

@@ -12,11 +12,15 @@ constexpr const char* kInt64 =
     "#extension GL_ARB_gpu_shader_int64 : require\n"
     "#extension GL_NV_shader_atomic_int64 : require\n"
     "#define BODHI_ATOMIC64\n";
+constexpr const char* kDepthOnly = "#define BODHI_DEPTH_ONLY\n";
 
-gl::Program rasterProgram(bool small, const std::string& defines) {
-    return gl::Program::compute(
-        "vis_raster.comp",
-        defines + (small ? "#define BODHI_RASTER_SMALL\n" : "#define BODHI_RASTER_BIG\n"));
+std::string rasterDefines(bool small, const char* variant) {
+    return std::string(variant) +
+           (small ? "#define BODHI_RASTER_SMALL\n" : "#define BODHI_RASTER_BIG\n");
+}
+
+gl::Program rasterProgram(bool small, const char* variant) {
+    return gl::Program::compute("vis_raster.comp", rasterDefines(small, variant));
 }
 
 int groups(std::size_t n, int size) {
@@ -42,8 +46,11 @@ ComputeRaster::ComputeRaster(bool allow64)
         }
     }
     if (!mAtomic64) mVis32 = {rasterProgram(true, ""), rasterProgram(false, "")};
-    mDepth = {rasterProgram(true, "#define BODHI_DEPTH_ONLY\n"),
-              rasterProgram(false, "#define BODHI_DEPTH_ONLY\n")};
+    mDepth = {rasterProgram(true, kDepthOnly), rasterProgram(false, kDepthOnly)};
+}
+
+std::string ComputeRaster::atomic64Source(bool small) {
+    return gl::assembleShader("vis_raster.comp", rasterDefines(small, kInt64));
 }
 
 std::size_t ComputeRaster::bytesFor(Target target, int width, int height) {

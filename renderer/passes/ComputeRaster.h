@@ -10,6 +10,7 @@
 //  - a depth buffer (shadow map), one ordered-depth uint per texel.
 // Empty entries hold kVisEmpty.
 #include <cstddef>
+#include <string>
 
 #include <glm/glm.hpp>
 
@@ -26,6 +27,9 @@ public:
     /// Compiles the programs; `allow64` false forces the portable two-pass path (tests).
     explicit ComputeRaster(bool allow64 = true);
     bool atomic64() const { return mAtomic64; }
+    /// The source of the 64-bit atomic variant (small or big pass) as the driver gets it: Mesa
+    /// llvmpipe cannot build it, so tests check it with a second compiler (glslang).
+    static std::string atomic64Source(bool small);
     static std::size_t bytesFor(Target target, int width, int height);
 
     /// Clears `buffer` and rasterises the triangles `ranges` of `scene` seen through `viewProj`
