@@ -78,18 +78,29 @@ std::span<const std::uint8_t> encodeJpegView(std::span<const std::uint8_t> rgba,
                                              int height, int quality, jpeg::Chroma chroma) {
     checkSize(rgba.size(), width, height, 4);
     const int samp = chroma == jpeg::Chroma::Full444 ? TJSAMP_444 : TJSAMP_420;
-    // TurboJPEG's own worst-case bound, so it never reallocates (TJFLAG_NOREALLOC).
-    thread_local std::vector<unsigned char> buffer;
+    // TurboJPEG's own worst-case bound, so it never reallocates (TJFLAG_NOREALLOC). The bound
+    // is far above what a frame needs (4096x4096 at 4:4:4: 100 MB for a few MB of JPEG), so the
+    // buffer is left uninitialised: pages the encoder never writes are never made resident, and
+    // an encode thread that once served a large frame keeps its address space, not its memory.
+    struct Buffer {
+        std::unique_ptr<unsigned char[]> data;
+        unsigned long size = 0;
+    };
+    thread_local Buffer buffer;
     const unsigned long bound = tjBufSize(width, height, samp);
     if (bound == static_cast<unsigned long>(-1)) throw CodecError("JPEG size out of range");
-    if (buffer.size() < bound) buffer.resize(bound);
-    unsigned char* out = buffer.data();
+    if (buffer.size < bound) {
+        buffer.data.reset();
+        buffer.data = std::make_unique_for_overwrite<unsigned char[]>(bound);
+        buffer.size = bound;
+    }
+    unsigned char* out = buffer.data.get();
     unsigned long size = bound;
     const int q = std::clamp(quality, 1, 100);
     if (tjCompress2(threadCompressor(), rgba.data(), width, 0, height, TJPF_RGBA, &out, &size,
                     samp, q, TJFLAG_FASTDCT | TJFLAG_NOREALLOC) != 0)
         throw CodecError("JPEG encode failed: " + std::string(tjGetErrorStr2(threadCompressor())));
-    return {buffer.data(), size};
+    return {buffer.data.get(), size};
 }
 
 std::vector<std::uint8_t> encodeJpeg(std::span<const std::uint8_t> rgba, int width, int height,

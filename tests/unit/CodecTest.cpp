@@ -2,6 +2,8 @@
 
 #include <climits>
 #include <cmath>
+#include <fstream>
+#include <thread>
 
 #include "codec/ImageCodec.h"
 #include "tests/ExrFiles.h"
@@ -76,6 +78,31 @@ TEST(Codec, ThePngDecoderRefusesOtherFormatsStbWouldRead) {
     EXPECT_THROW(decodePng(bytes), CodecError);
     const std::vector<std::uint8_t> bmp = {'B', 'M', 0x46, 0, 0, 0, 0, 0, 0, 0, 0x36, 0, 0, 0};
     EXPECT_THROW(decodePng(bmp), CodecError);
+}
+
+namespace {
+std::size_t residentBytes() {
+    std::ifstream statm("/proc/self/statm");
+    std::size_t pages = 0, resident = 0;
+    statm >> pages >> resident;
+    return resident * 4096;
+}
+}  // namespace
+
+TEST(Codec, AJpegEncodeMakesOnlyTheBytesItWritesResident) {
+    // TurboJPEG is given its worst-case output buffer (4096x4096 at 4:4:4: 100 MB). A buffer
+    // zero-filled on allocation stayed resident in every encode thread that once served a large
+    // frame; uninitialised, only the pages the encoder writes become memory.
+    const int side = 4096;
+    std::vector<std::uint8_t> px(std::size_t(side) * side * 4, 128);
+    std::size_t grew = 0, bytes = 0;
+    std::thread([&] {  // a fresh thread: its buffer is allocated here
+        const std::size_t before = residentBytes();
+        bytes = encodeJpegView(px, side, side, 85, jpeg::Chroma::Full444).size();
+        grew = residentBytes() - std::min(before, residentBytes());
+    }).join();
+    EXPECT_GT(bytes, 0u);
+    EXPECT_LT(grew, std::size_t(40) << 20) << "resident growth " << (grew >> 20) << " MiB";
 }
 
 TEST(Codec, MismatchedBufferIsRejected) {
