@@ -122,16 +122,19 @@ std::vector<std::uint8_t> encodePng(std::span<const std::uint8_t> rgba, int widt
     return bytes;
 }
 
-std::vector<std::uint8_t> encodeExr(std::span<const float> rgba, int width, int height) {
+std::vector<std::uint8_t> encodeExr(std::span<const float> rgba, int width, int height,
+                                    int originX, int originY) {
     checkSize(rgba.size(), width, height, 4);
-    Imf::Header header(width, height);
+    const Imath::V2i origin(originX, originY);
+    const Imath::Box2i window(origin, origin + Imath::V2i(width - 1, height - 1));
+    Imf::Header header(window, window);
     header.compression() = Imf::ZIP_COMPRESSION;
     const char* names[4] = {"R", "G", "B", "A"};
     Imf::FrameBuffer fb;
     const std::size_t xs = 4 * sizeof(float), ys = xs * static_cast<std::size_t>(width);
     for (int c = 0; c < 4; ++c) {
         header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
-        fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(rgba.data() + c), xs, ys));
+        fb.insert(names[c], Imf::Slice::Make(Imf::FLOAT, rgba.data() + c, window, xs, ys));
     }
     MemOStream os;
     {

@@ -28,7 +28,10 @@ std::span<const std::uint8_t> encodeJpegView(std::span<const std::uint8_t> rgba,
 std::vector<std::uint8_t> encodePng(std::span<const std::uint8_t> rgba, int width, int height);
 /// Linear float RGBA rows top to bottom -> OpenEXR (half channels would lose data: stored as FLOAT,
 /// ZIP compressed).
-std::vector<std::uint8_t> encodeExr(std::span<const float> rgba, int width, int height);
+/// `originX`, `originY`: where the data window starts (a crop of a larger image; OpenEXR allows
+/// +-INT_MAX / 2); readers place the pixels from there.
+std::vector<std::uint8_t> encodeExr(std::span<const float> rgba, int width, int height,
+                                    int originX = 0, int originY = 0);
 
 struct DecodedImage {
     int width = 0;

@@ -6,7 +6,7 @@ add_executable(bodhi_renderer_cpu_tests ShadingMathTest.cpp EnvironmentTest.cpp 
     FrameGraphTest.cpp ShaderVariantsTest.cpp
     SceneLibraryTest.cpp LodTest.cpp)
 target_compile_definitions(bodhi_renderer_cpu_tests PRIVATE BODHI_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-target_link_libraries(bodhi_renderer_cpu_tests PRIVATE bodhi_test_scenes bodhi_codec OpenEXR::OpenEXR nlohmann_json::nlohmann_json
+target_link_libraries(bodhi_renderer_cpu_tests PRIVATE bodhi_test_scenes bodhi_codec nlohmann_json::nlohmann_json
     bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_renderer_cpu_tests DISCOVERY_TIMEOUT 60)
 

@@ -4,11 +4,11 @@
 #include <climits>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "codec/ImageCodec.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/shaders/ShadingMath.h"
-#include "tests/ExrFiles.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
@@ -164,8 +164,8 @@ TEST(Exr, ASkyWhoseDataWindowLiesFarFromTheOriginLoads) {
     const int w = 4096, h = 2, far = INT_MAX / 2 - 16;
     std::vector<float> px(std::size_t(w) * h * 4);
     for (std::size_t i = 0; i < px.size(); ++i) px[i] = static_cast<float>(i % 7);
-    for (const Imath::V2i& origin : {Imath::V2i(-far, far - 1), Imath::V2i(far - w, -far)}) {
-        codec::writeFile((dir / "far.exr").string(), test::exrAt(origin, w, h, px));
+    for (const auto& [x, y] : {std::pair(-far, far - 1), std::pair(far - w, -far)}) {
+        codec::writeFile((dir / "far.exr").string(), codec::encodeExr(px, w, h, x, y));
         const auto env = scene::loadLatLongExr((dir / "far.exr").string());
         ASSERT_EQ(env.width, w);
         ASSERT_EQ(env.height, h);

@@ -1,3 +1,3 @@
 add_executable(bodhi_unit_tests CodecTest.cpp)
-target_link_libraries(bodhi_unit_tests PRIVATE bodhi_codec bodhi_protocol OpenEXR::OpenEXR bodhi_warnings GTest::gtest_main)
+target_link_libraries(bodhi_unit_tests PRIVATE bodhi_codec bodhi_protocol bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_unit_tests DISCOVERY_TIMEOUT 60)

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <fstream>
 #include <thread>
+#include <utility>
 
 #include "codec/ImageCodec.h"
-#include "tests/ExrFiles.h"
 
 using namespace bodhi::codec;
 
@@ -33,12 +33,11 @@ TEST(Codec, ExrWithADataWindowFarFromTheOriginDecodes) {
     const int w = 8192, far = INT_MAX / 2 - 16;
     std::vector<float> px(std::size_t(w) * 2 * 4);
     for (std::size_t i = 0; i < px.size(); ++i) px[i] = 0.25f * static_cast<float>(i % 1000);
-    for (const Imath::V2i& origin :
-         {Imath::V2i(0, far), Imath::V2i(-far, -far), Imath::V2i(far - w, 3)}) {
-        const auto back = decodeExr(bodhi::test::exrAt(origin, w, 2, px));
+    for (const auto& [x, y] : {std::pair(0, far), std::pair(-far, -far), std::pair(far - w, 3)}) {
+        const auto back = decodeExr(encodeExr(px, w, 2, x, y));
         ASSERT_EQ(back.width, w);
         ASSERT_EQ(back.height, 2);
-        EXPECT_EQ(back.rgba32f, px) << origin.x << "," << origin.y;
+        EXPECT_EQ(back.rgba32f, px) << x << "," << y;
     }
 }
 
