@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     auto& fs = fuzz::fuzzServer();
     // Small, so that the server's limits (FuzzServer: 64 px) accept it.
     static const nlohmann::json small = {{"width", 32}, {"height", 32}};
-    static const std::string id = fs.service->createSession(&small, 0.0).id;
+    static const std::string id = fs.service->createSession(&small, {}).id;
     const std::string_view text(reinterpret_cast<const char*>(data), size);
     const auto before = fs.service->session(id);
     if (!before) std::abort();
@@ -25,9 +25,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (m.hasSeq) seq = m.seq;
         using T = protocol::ClientMessageType;
         if (m.type == T::Stream)
-            fs.service->updateSession(id, nullptr, m.fps, seq);
+            fs.service->updateSession(id, nullptr, m.stream, seq);
         else if (m.type != T::Stats)
-            fs.service->updateSession(id, &m.patch, std::nullopt, seq);
+            fs.service->updateSession(id, &m.patch, {}, seq);
         return 0;
     } catch (const protocol::ValidationError&) {
     } catch (const server::ApiError&) {

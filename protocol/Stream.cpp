@@ -1,5 +1,6 @@
 #include "protocol/Stream.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -127,6 +128,27 @@ std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> in) {
     return h;
 }
 
+bool isStreamSettingKey(std::string_view key) { return key == "fps" || key == "refine_ms"; }
+
+StreamSettingsPatch parseStreamSettings(const nlohmann::json& j) {
+    const auto number = [&](const char* key, double hi) -> std::optional<double> {
+        auto it = j.find(key);
+        if (it == j.end()) return std::nullopt;
+        if (!it->is_number()) fail(key, "must be a number");
+        const double v = it->get<double>();
+        if (!std::isfinite(v) || v < 0.0 || v > hi)
+            fail(key, "must be in [0, " + std::to_string(static_cast<int>(hi)) + "]");
+        return v;
+    };
+    return {number("fps", kMaxStreamFps), number("refine_ms", kMaxRefineMs)};
+}
+
+void refine(FrameDesc& desc) {
+    desc.quality.supersample = std::max(desc.quality.supersample, 2);
+    desc.jpegQuality = std::max(desc.jpegQuality, 95);
+    desc.jpegChroma = JpegChroma::Full444;
+}
+
 ClientMessage parseClientMessage(std::string_view text) {
     const nlohmann::json j = parseJson(text);
     if (!j.is_object()) fail("", "a message must be a JSON object");
@@ -149,20 +171,16 @@ ClientMessage parseClientMessage(std::string_view text) {
             m.hasSeq = true;
             continue;
         }
-        if (key == "fps" && m.type == ClientMessageType::Stream) {
-            if (!value.is_number()) fail("fps", "must be a number");
-            const double fps = value.get<double>();
-            if (!std::isfinite(fps) || fps < 0.0 || fps > kMaxStreamFps)
-                fail("fps", "must be in [0, 240]");
-            m.fps = fps;
-            continue;
-        }
+        if (m.type == ClientMessageType::Stream && isStreamSettingKey(key)) continue;
         bool allowed = false;
         for (auto k : info->keys) allowed = allowed || k == key;
         if (!allowed) fail(key, "not allowed in a '" + typeName + "' message");
         m.patch[key] = value;
     }
-    if (m.type == ClientMessageType::Stream && !j.contains("fps")) fail("fps", "missing");
+    if (m.type == ClientMessageType::Stream) {
+        m.stream = parseStreamSettings(j);
+        if (m.stream.empty()) fail("fps", "missing: a 'stream' message sets fps or refine_ms");
+    }
     if (m.type != ClientMessageType::Stream && m.type != ClientMessageType::Stats &&
         m.patch.empty())
         fail("", "a '" + typeName + "' message changes nothing");

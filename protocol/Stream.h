@@ -48,6 +48,41 @@ std::vector<std::uint8_t> frameMessage(FrameHeader h, std::span<const std::uint8
 /// nullopt when the bytes are too short, the magic is wrong or a field is out of range.
 std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> bytes);
 
+/// How a session streams, beside its FrameDesc: set when it is created (REST), by PATCH and by
+/// the stream message.
+struct StreamSettings {
+    /// 0: render only when the desc changes; else continuously at this rate (<= kMaxStreamFps).
+    double fps = 0.0;
+    /// Still refinement, for fps 0 only: once a view has rested this long after its frame (ms),
+    /// the session sends it once more, refined (refine()); 0: off.
+    double refineMs = 0.0;
+};
+inline constexpr double kMaxStreamFps = 240.0;
+inline constexpr double kMaxRefineMs = 10000.0;
+/// What the browser client asks for: a quarter second of rest.
+inline constexpr double kClientRefineMs = 250.0;
+
+/// The stream settings an object (a REST body, a stream message) sets; an absent key is nullopt.
+struct StreamSettingsPatch {
+    std::optional<double> fps, refineMs;
+    bool empty() const { return !fps && !refineMs; }
+    void applyTo(StreamSettings& s) const {
+        if (fps) s.fps = *fps;
+        if (refineMs) s.refineMs = *refineMs;
+    }
+};
+/// Whether `key` is one of the stream settings ("fps", "refine_ms").
+bool isStreamSettingKey(std::string_view key);
+/// Reads "fps" and "refine_ms" from the object `j`; other keys are the caller's. Throws
+/// ValidationError with the key as its field for a value that is not a number in range.
+StreamSettingsPatch parseStreamSettings(const nlohmann::json& j);
+
+/// The refined frame of a resting view: supersampled 2x2 and sent as JPEG 95 with full-resolution
+/// chroma, the request that meets the SSIM bound against the path-traced truth
+/// (docs/accuracy.md, "Still refinement"); never below what the desc already asks. Applied after
+/// quality=auto.
+void refine(FrameDesc& desc);
+
 /// What a client text message asks for. Every message is a JSON object with "type" and an optional
 /// "seq" (unsigned); the remaining keys depend on the type.
 enum class ClientMessageType : std::uint8_t {
@@ -57,7 +92,7 @@ enum class ClientMessageType : std::uint8_t {
     Stages,   ///< {"stages": [...]} or {"stage": "..."}
     Resize,   ///< any of {"width", "height"}
     Patch,    ///< any FrameDesc field
-    Stream,   ///< {"fps": n}: 0 = render on change only, else continuously at n (<= 240)
+    Stream,   ///< any of {"fps", "refine_ms"}: StreamSettings
     Stats,    ///< no fields: the server answers with a stats message
 };
 
@@ -66,15 +101,13 @@ struct ClientMessage {
     std::uint64_t seq = 0;
     bool hasSeq = false;
     nlohmann::json patch = nlohmann::json::object();  ///< partial FrameDesc for applyPatch()
-    double fps = 0.0;                                 ///< Stream only
+    StreamSettingsPatch stream;                       ///< Stream only
 };
 
 /// Parses and checks the envelope (type, seq, allowed keys). The patch's own fields are checked
 /// when it is applied (applyPatch), with paths relative to the message, e.g. "camera.fov_deg".
 /// Throws ValidationError.
 ClientMessage parseClientMessage(std::string_view text);
-
-inline constexpr double kMaxStreamFps = 240.0;
 
 std::string_view clientMessageTypeName(ClientMessageType t);
 

@@ -264,6 +264,7 @@ paths:
               properties:
                 desc: {$ref: '#/components/schemas/FrameDesc'}
                 fps: {type: number, minimum: 0, maximum: 240}
+                refine_ms: {type: number, minimum: 0, maximum: 10000, description: 'still refinement, with fps 0: once the view has rested this many ms after its frame, that frame is sent once more supersampled 2x2 as JPEG 95 4:4:4; 0 (default) off'}
       responses:
         '201':
           description: created
@@ -301,6 +302,7 @@ paths:
               properties:
                 desc: {$ref: '#/components/schemas/FrameDesc'}
                 fps: {type: number, minimum: 0, maximum: 240}
+                refine_ms: {type: number, minimum: 0, maximum: 10000, description: 'still refinement, with fps 0: once the view has rested this many ms after its frame, that frame is sent once more supersampled 2x2 as JPEG 95 4:4:4; 0 (default) off'}
                 seq: {type: integer, minimum: 0}
       responses:
         '200': {description: updated, content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}}
@@ -473,7 +475,9 @@ components:
         id: {type: string}
         desc: {$ref: '#/components/schemas/FrameDesc'}
         fps: {type: number}
+        refine_ms: {type: number}
         input_seq: {type: integer}
         frames_rendered: {type: integer}
+        frames_refined: {type: integer, description: 'of frames_rendered, still refinements'}
         watchers: {type: integer}
         owned_by_socket: {type: boolean}

@@ -74,14 +74,13 @@ const nlohmann::json* bodyMember(const nlohmann::json& j, const char* key, const
     return &*it;
 }
 
-std::optional<double> bodyFps(const nlohmann::json& j) {
-    auto it = j.find("fps");
-    if (it == j.end()) return std::nullopt;
-    if (!it->is_number()) throw ApiError(400, "invalid_field", "must be a number", "fps");
-    const double fps = it->get<double>();
-    if (!(fps >= 0.0 && fps <= protocol::kMaxStreamFps))
-        throw ApiError(400, "invalid_field", "must be in [0, 240]", "fps");
-    return fps;
+/// The body's "fps" and "refine_ms" (protocol::parseStreamSettings), as 400 invalid_field.
+protocol::StreamSettingsPatch bodyStreamSettings(const nlohmann::json& j) {
+    try {
+        return protocol::parseStreamSettings(j);
+    } catch (const protocol::ValidationError& e) {
+        throw fromValidation(e);
+    }
 }
 
 bool isStateChanging(const std::string& method) {
@@ -390,10 +389,12 @@ void Api::sessions(const Request& req, const std::string& rest, const Responder&
         if (req.method != "POST") throw methodNotAllowed("GET, POST");
         const nlohmann::json body = parseBodyObject(req.body);
         for (const auto& [k, v] : body.items())
-            if (k != "desc" && k != "fps") throw ApiError(400, "invalid_field", "unknown field", k);
-        const auto fps = bodyFps(body);
-        const auto s = mService.createSession(bodyMember(body, "desc", "desc"), fps.value_or(0.0),
-                                              nullptr, req.owner);
+            if (k != "desc" && !protocol::isStreamSettingKey(k))
+                throw ApiError(400, "invalid_field", "unknown field", k);
+        protocol::StreamSettings stream;
+        bodyStreamSettings(body).applyTo(stream);
+        const auto s =
+            mService.createSession(bodyMember(body, "desc", "desc"), stream, nullptr, req.owner);
         Response r = jsonResponse(toJson(s), 201);
         r.headers.emplace_back("Location", "/api/v1/sessions/" + s.id);
         return done(std::move(r));
@@ -421,14 +422,14 @@ void Api::sessions(const Request& req, const std::string& rest, const Responder&
                 if (!v.is_number_unsigned())
                     throw ApiError(400, "invalid_field", "must be an unsigned integer", "seq");
                 seq = v.get<std::uint64_t>();
-            } else if (k != "desc" && k != "fps") {
+            } else if (k != "desc" && !protocol::isStreamSettingKey(k)) {
                 throw ApiError(400, "invalid_field", "unknown field", k);
             }
         }
-        const auto fps = bodyFps(body);
+        const auto stream = bodyStreamSettings(body);
         const nlohmann::json* patch = bodyMember(body, "desc", "desc");
         try {
-            return done(jsonResponse(toJson(mService.updateSession(id, patch, fps, seq))));
+            return done(jsonResponse(toJson(mService.updateSession(id, patch, stream, seq))));
         } catch (const protocol::ValidationError& e) {
             // Paths inside the body are under "desc".
             ApiError a = fromValidation(e);

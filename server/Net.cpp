@@ -258,9 +258,9 @@ private:
             if (m.type == T::Stats) {
                 queueText(statsText());
             } else if (m.type == T::Stream) {
-                mS.service.updateSession(mSessionId, nullptr, m.fps, seq);
+                mS.service.updateSession(mSessionId, nullptr, m.stream, seq);
             } else {
-                mS.service.updateSession(mSessionId, &m.patch, std::nullopt, seq);
+                mS.service.updateSession(mSessionId, &m.patch, {}, seq);
             }
         } catch (...) {
             ++mS.metrics.wsErrors;
@@ -280,7 +280,9 @@ private:
             j["input_seq"] = s->inputSeq;
             j["frames_rendered"] = s->framesRendered;
             j["watchers"] = s->watchers;
-            j["fps"] = s->fps;
+            j["fps"] = s->stream.fps;
+            j["refine_ms"] = s->stream.refineMs;
+            j["frames_refined"] = s->framesRefined;
         }
         return j.dump();
     }
@@ -608,7 +610,7 @@ private:
                     throw ApiError(404, "unknown_session", "no session '" + id.substr(0, 64) + "'",
                                    "session");
             } else {
-                id = mS.service.createSession(nullptr, 0.0, conn.get(), owner).id;
+                id = mS.service.createSession(nullptr, {}, conn.get(), owner).id;
                 created = true;
             }
         } catch (...) {

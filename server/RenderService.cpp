@@ -45,9 +45,11 @@ FrameImage failedFrame(std::exception_ptr e) {
 nlohmann::json toJson(const SessionInfo& s) {
     return {{"id", s.id},
             {"desc", protocol::toJson(s.desc)},
-            {"fps", s.fps},
+            {"fps", s.stream.fps},
+            {"refine_ms", s.stream.refineMs},
             {"input_seq", s.inputSeq},
             {"frames_rendered", s.framesRendered},
+            {"frames_refined", s.framesRefined},
             {"watchers", s.watchers},
             {"owned_by_socket", s.ownedBySocket}};
 }
@@ -233,7 +235,8 @@ std::string RenderService::newId() {
     return mConfig.sessionPrefix.empty() ? std::string(buf) : mConfig.sessionPrefix + "-" + buf;
 }
 
-SessionInfo RenderService::createSession(const nlohmann::json* descPatch, double fps,
+SessionInfo RenderService::createSession(const nlohmann::json* descPatch,
+                                         protocol::StreamSettings stream,
                                          const FrameSink* owner, const std::string& ownerId) {
     FrameDesc desc;
     if (descPatch) protocol::applyPatch(desc, *descPatch);
@@ -258,7 +261,7 @@ SessionInfo RenderService::createSession(const nlohmann::json* descPatch, double
     auto s = std::make_shared<Session>();
     s->id = newId();
     s->desc = std::move(desc);
-    s->fps = fps;
+    s->stream = stream;
     s->owner = owner;
     s->ownerId = ownerId;
     s->lastActive = Clock::now();
@@ -270,9 +273,10 @@ SessionInfo RenderService::snapshot(const Session& s) const {
     SessionInfo i;
     i.id = s.id;
     i.desc = s.desc;
-    i.fps = s.fps;
+    i.stream = s.stream;
     i.inputSeq = s.inputSeq;
     i.framesRendered = s.framesRendered;
+    i.framesRefined = s.framesRefined;
     for (const auto& w : s.sinks) i.watchers += w.expired() ? 0 : 1;
     i.ownedBySocket = s.owner != nullptr;
     i.ownerId = s.ownerId;
@@ -299,10 +303,8 @@ std::size_t RenderService::sessionCount() const {
 }
 
 SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::json* descPatch,
-                                         std::optional<double> fps,
+                                         const protocol::StreamSettingsPatch& stream,
                                          std::optional<std::uint64_t> seq) {
-    if (fps && !(*fps >= 0.0 && *fps <= protocol::kMaxStreamFps))
-        throw ApiError(400, "invalid_field", "must be in [0, 240]", "fps");
     std::unique_lock lock(mMutex);
     auto it = mSessions.find(id);
     if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
@@ -315,7 +317,7 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
         checkLimits(next);
     }
     s.desc = std::move(next);
-    if (fps) s.fps = *fps;
+    stream.applyTo(s.stream);
     if (seq) s.inputSeq = std::max(s.inputSeq, *seq);
     if (descPatch && !s.inputAt) s.inputAt = Clock::now();
     ++s.version;
@@ -378,8 +380,22 @@ void RenderService::wake() {
     mCv.notify_all();
 }
 
+bool RenderService::refinedFits(const FrameDesc& desc) const {
+    FrameDesc r = desc;
+    try {
+        applyAutoQuality(r);
+        protocol::refine(r);
+        checkLimits(r);
+        return true;
+    } catch (...) {
+        return false;  // e.g. twice the size over --max-size: the frame already sent stays
+    }
+}
+
 std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::time_point now,
-                                                                      Clock::time_point& wake) {
+                                                                      Clock::time_point& wake,
+                                                                      bool& refined) {
+    refined = false;
     if (mSessions.empty()) return nullptr;
     // Round robin from the session after the last one rendered, so one busy session cannot
     // starve the others.
@@ -393,8 +409,24 @@ std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::tim
             if (auto sink = w.lock(); sink && sink->wantsFrame()) room = true;
         if (room && s.encodesInFlight < kMaxEncodesPerSession) {
             const bool changed = s.version != s.renderedVersion;
-            if (changed || (s.fps > 0.0 && now >= s.nextDue)) return it->second;
-            if (s.fps > 0.0) wake = std::min(wake, s.nextDue);
+            if (changed || (s.stream.fps > 0.0 && now >= s.nextDue)) return it->second;
+            if (s.stream.fps > 0.0) wake = std::min(wake, s.nextDue);
+            // Still refinement: a view at rest since its frame gets that frame once more,
+            // refined. Only without fps: a continuous stream would pay for it every frame.
+            if (s.stream.fps == 0.0 && s.stream.refineMs > 0.0 &&
+                s.refinedVersion != s.version) {
+                const auto at = s.renderedAt + std::chrono::duration_cast<Clock::duration>(
+                                                   std::chrono::duration<double, std::milli>(
+                                                       s.stream.refineMs));
+                if (now < at) {
+                    wake = std::min(wake, at);
+                } else if (refinedFits(s.desc)) {
+                    refined = true;
+                    return it->second;
+                } else {
+                    s.refinedVersion = s.version;
+                }
+            }
         }
         ++it;
     }
@@ -426,7 +458,8 @@ void RenderService::loop() {
         if (inFlight < mRenderer->maxFramesInFlight()) {
             std::shared_ptr<Session> due;
             // Alternate between stateless jobs and sessions so neither kind starves the other.
-            if (mJobs.empty() || !mPreferJob) due = pickDueSession(now, wakeAt);
+            bool refined = false;
+            if (mJobs.empty() || !mPreferJob) due = pickDueSession(now, wakeAt, refined);
             if (!due && !mJobs.empty()) {
                 Job job = std::move(mJobs.front());
                 mJobs.pop_front();
@@ -438,7 +471,7 @@ void RenderService::loop() {
             }
             if (due) {
                 mPreferJob = true;
-                renderSession(due, lock);
+                renderSession(due, refined, lock);
                 continue;
             }
         }
@@ -534,14 +567,20 @@ void RenderService::submitJob(Job job) {
     }
 }
 
-void RenderService::renderSession(const std::shared_ptr<Session>& s,
+void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refined,
                                   std::unique_lock<std::mutex>& lock) {
     mLastSession = s->id;
-    s->renderedVersion = s->version;
     const auto now = Clock::now();
-    if (s->fps > 0.0) {
+    if (refined) {
+        s->refinedVersion = s->version;
+        ++s->framesRefined;
+    } else {
+        s->renderedVersion = s->version;
+        s->renderedAt = now;
+    }
+    if (s->stream.fps > 0.0) {
         const auto period = std::chrono::duration_cast<Clock::duration>(
-            std::chrono::duration<double>(1.0 / s->fps));
+            std::chrono::duration<double>(1.0 / s->stream.fps));
         // Keep the cadence, but never try to catch up on frames that were skipped.
         s->nextDue = std::max(s->nextDue + period, now);
     }
@@ -562,6 +601,7 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s,
     std::exception_ptr autoFailed;
     try {
         applyAutoQuality(desc);
+        if (refined) protocol::refine(desc);
     } catch (...) {
         autoFailed = std::current_exception();
     }

@@ -20,6 +20,7 @@
 
 #include "protocol/AutoQualityTable.h"
 #include "protocol/FrameRenderer.h"
+#include "protocol/Stream.h"
 #include "server/EncodePool.h"
 #include "server/FrameEncoder.h"
 #include "server/Metrics.h"
@@ -53,9 +54,10 @@ public:
 struct SessionInfo {
     std::string id;
     protocol::FrameDesc desc;
-    double fps = 0.0;
+    protocol::StreamSettings stream;
     std::uint64_t inputSeq = 0;
     std::uint64_t framesRendered = 0;
+    std::uint64_t framesRefined = 0;  ///< of framesRendered, still refinements
     std::size_t watchers = 0;
     bool ownedBySocket = false;
     std::string ownerId;  ///< Request::owner of its creator; not in the JSON
@@ -114,15 +116,17 @@ public:
 
     /// `descPatch` may be null (defaults). Throws ApiError 503 over the session limit (of all,
     /// or, with tokens configured, of `ownerId`'s).
-    SessionInfo createSession(const nlohmann::json* descPatch, double fps,
+    SessionInfo createSession(const nlohmann::json* descPatch, protocol::StreamSettings stream,
                               const FrameSink* owner = nullptr, const std::string& ownerId = {});
     std::optional<SessionInfo> session(const std::string& id) const;
     std::vector<SessionInfo> sessions() const;
     std::size_t sessionCount() const;
-    /// Latest wins: applies the patch (all or nothing), sets fps and the input sequence.
-    /// Throws ApiError 404 for an unknown id, ValidationError/ApiError for a bad patch.
+    /// Latest wins: applies the patch (all or nothing), the stream settings it names and the
+    /// input sequence. Throws ApiError 404 for an unknown id, ValidationError/ApiError for a bad
+    /// patch.
     SessionInfo updateSession(const std::string& id, const nlohmann::json* descPatch,
-                              std::optional<double> fps, std::optional<std::uint64_t> seq);
+                              const protocol::StreamSettingsPatch& stream,
+                              std::optional<std::uint64_t> seq);
     bool deleteSession(const std::string& id);
     /// Throws ApiError 404 for an unknown id. A new watcher gets a frame at once.
     void attach(const std::string& id, std::weak_ptr<FrameSink> sink);
@@ -136,14 +140,19 @@ private:
     struct Session {
         std::string id;
         protocol::FrameDesc desc;
-        double fps = 0.0;
+        protocol::StreamSettings stream;
         std::uint64_t inputSeq = 0;
         std::uint64_t version = 1;
         std::uint64_t renderedVersion = 0;
+        /// Still refinement: when `renderedVersion` was rendered, and the version last refined
+        /// (or found not to fit the server's limits refined).
+        Clock::time_point renderedAt{};
+        std::uint64_t refinedVersion = 0;
         Clock::time_point nextDue{};
         Clock::time_point lastActive{};
         int encodesInFlight = 0;
         std::uint64_t framesRendered = 0;
+        std::uint64_t framesRefined = 0;
         /// When the oldest input not yet in a rendered frame arrived (input-to-frame metric).
         std::optional<Clock::time_point> inputAt;
         std::vector<std::weak_ptr<FrameSink>> sinks;
@@ -156,8 +165,13 @@ private:
     };
 
     void loop();
-    std::shared_ptr<Session> pickDueSession(Clock::time_point now, Clock::time_point& wake);
-    void renderSession(const std::shared_ptr<Session>& s, std::unique_lock<std::mutex>& lock);
+    /// The next session to render, round robin, and whether its frame is a still refinement.
+    std::shared_ptr<Session> pickDueSession(Clock::time_point now, Clock::time_point& wake,
+                                            bool& refined);
+    /// Whether the session's desc, refined, is within the server's limits (checkLimits).
+    bool refinedFits(const protocol::FrameDesc& desc) const;
+    void renderSession(const std::shared_ptr<Session>& s, bool refined,
+                       std::unique_lock<std::mutex>& lock);
     void submitJob(Job job);
     /// Every finished frame, REST or session, passes here first (render thread).
     std::shared_ptr<protocol::FrameImage> account(protocol::FrameImage image);

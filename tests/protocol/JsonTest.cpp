@@ -316,7 +316,12 @@ TEST(ProtocolStream, ClientMessagesCheckTheirEnvelope) {
     EXPECT_TRUE(m.hasSeq);
     EXPECT_EQ(m.patch, json::parse(R"({"camera": {"fov_deg": 30}})"));
     m = parseClientMessage(R"({"type": "stream", "fps": 30})");
-    EXPECT_DOUBLE_EQ(m.fps, 30.0);
+    EXPECT_EQ(m.stream.fps, 30.0);
+    EXPECT_FALSE(m.stream.refineMs);
+    m = parseClientMessage(R"({"type": "stream", "refine_ms": 250})");
+    EXPECT_FALSE(m.stream.fps);
+    EXPECT_EQ(m.stream.refineMs, 250.0);
+    EXPECT_TRUE(m.patch.empty());
     EXPECT_EQ(parseClientMessage(R"({"type":"stats"})").type, ClientMessageType::Stats);
 
     const std::pair<const char*, const char*> bad[] = {
@@ -328,6 +333,10 @@ TEST(ProtocolStream, ClientMessagesCheckTheirEnvelope) {
         {R"({"type": "camera"})", ""},
         {R"({"type": "stream", "fps": 1000})", "fps"},
         {R"({"type": "stream"})", "fps"},
+        {R"({"type": "stream", "refine_ms": -1})", "refine_ms"},
+        {R"({"type": "stream", "refine_ms": 1e9})", "refine_ms"},
+        {R"({"type": "stream", "refine_ms": "soon"})", "refine_ms"},
+        {R"({"type": "camera", "refine_ms": 5})", "refine_ms"},
         {R"("camera")", ""},
         {R"({"type": "camera",)", ""},
     };
@@ -339,6 +348,34 @@ TEST(ProtocolStream, ClientMessagesCheckTheirEnvelope) {
             EXPECT_EQ(e.field, field) << text;
         }
     }
+}
+
+TEST(ProtocolStream, StreamSettingsPatchOnlyWhatTheyName) {
+    StreamSettings st{30.0, 0.0};
+    parseStreamSettings(json::parse(R"({"refine_ms": 100, "desc": {}})")).applyTo(st);
+    EXPECT_EQ(st.fps, 30.0);
+    EXPECT_EQ(st.refineMs, 100.0);
+    parseStreamSettings(json::parse(R"({"fps": 0})")).applyTo(st);
+    EXPECT_EQ(st.fps, 0.0);
+    EXPECT_EQ(st.refineMs, 100.0);
+    EXPECT_TRUE(parseStreamSettings(json::object()).empty());
+    EXPECT_TRUE(isStreamSettingKey("refine_ms"));
+    EXPECT_FALSE(isStreamSettingKey("desc"));
+}
+
+TEST(ProtocolStream, RefiningAStillViewSupersamplesAndRaisesTheJpegNeverLowersIt) {
+    FrameDesc d;
+    refine(d);
+    EXPECT_EQ(d.quality.supersample, 2);
+    EXPECT_EQ(d.jpegQuality, 95);
+    EXPECT_EQ(d.jpegChroma, JpegChroma::Full444);
+    FrameDesc high;
+    high.quality.supersample = 3;
+    high.jpegQuality = 98;
+    refine(high);
+    EXPECT_EQ(high.quality.supersample, 3);
+    EXPECT_EQ(high.jpegQuality, 98);
+    EXPECT_NO_THROW(validate(d));
 }
 
 // Fuzz-style: random bytes, every prefix of a valid document and random mutations of it must

@@ -236,7 +236,7 @@ TEST_F(Rest, MetricsArePrometheusText) {
 
 TEST_F(Rest, SessionsCreateReadPatchDelete) {
     auto created = cli->Post("/api/v1/sessions",
-                             R"({"desc": {"width": 320, "height": 240}, "fps": 0})",
+                             R"({"desc": {"width": 320, "height": 240}, "fps": 0, "refine_ms": 250})",
                              "application/json");
     ASSERT_TRUE(created);
     ASSERT_EQ(created->status, 201) << created->body;
@@ -244,6 +244,8 @@ TEST_F(Rest, SessionsCreateReadPatchDelete) {
     const std::string id = c["id"];
     EXPECT_EQ(created->get_header_value("Location"), "/api/v1/sessions/" + id);
     EXPECT_EQ(c["desc"]["width"], 320);
+    EXPECT_EQ(c["refine_ms"], 250.0);
+    EXPECT_EQ(c["frames_refined"], 0);
 
     auto got = cli->Get("/api/v1/sessions/" + id);
     ASSERT_TRUE(got);
@@ -266,6 +268,15 @@ TEST_F(Rest, SessionsCreateReadPatchDelete) {
     EXPECT_EQ(errorOf(cli->Patch("/api/v1/sessions/" + id, R"({"zoom": 1})", "application/json"),
                       400)["field"],
               "zoom");
+    for (const char* body : {R"({"refine_ms": -1})", R"({"refine_ms": 1e6})",
+                             R"({"refine_ms": "soon"})", R"({"fps": 500})"}) {
+        const json e = errorOf(cli->Patch("/api/v1/sessions/" + id, body, "application/json"), 400);
+        EXPECT_EQ(e["field"], json::parse(body).begin().key()) << body;
+    }
+    patched = cli->Patch("/api/v1/sessions/" + id, R"({"refine_ms": 0})", "application/json");
+    ASSERT_EQ(patched->status, 200);
+    EXPECT_EQ(json::parse(patched->body)["refine_ms"], 0.0);
+    EXPECT_EQ(json::parse(patched->body)["desc"]["camera"]["fov_deg"], 25.0);
 
     const json list = json::parse(cli->Get("/api/v1/sessions")->body);
     EXPECT_EQ(list["sessions"].size(), 1u);

@@ -75,6 +75,75 @@ TEST_F(Stream, AQualityMessageSwitchesTheJpegChroma) {
     EXPECT_EQ(decode(*f).width, 64);
 }
 
+TEST_F(Stream, AViewAtRestIsSentOnceMoreRefined) {
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    auto hello = ws.text("hello");
+    ASSERT_TRUE(hello);
+    const std::string id = (*hello)["session"];
+    ws.send(R"({"type": "resize", "width": 64, "height": 48})");
+    ws.send(R"({"type": "stream", "refine_ms": 60})");
+    for (std::uint64_t seq = 1; seq <= 2; ++seq) {
+        ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) +
+                R"(, "camera": {"eye": [)" + std::to_string(seq) + ", 1, 2]}}");
+        const auto moving = ws.frameFor(seq);
+        ASSERT_TRUE(moving);
+        EXPECT_EQ(jpegFacts(moving->payload()).lumaSampling, 0x22) << "the interactive frame";
+        EXPECT_EQ(jpegFacts(moving->payload()).lumaQuant0, 5) << "JPEG 85";
+        const auto at = std::chrono::steady_clock::now();
+        const auto still = ws.frame();
+        ASSERT_TRUE(still);
+        EXPECT_GE(std::chrono::steady_clock::now() - at, 40ms) << "after the view rested";
+        EXPECT_EQ(still->header.inputSeq, seq);
+        EXPECT_GT(still->header.frameId, moving->header.frameId);
+        EXPECT_EQ(jpegFacts(still->payload()).lumaSampling, 0x11) << "4:4:4";
+        EXPECT_EQ(jpegFacts(still->payload()).lumaQuant0, 2) << "JPEG 95";
+        EXPECT_EQ(srv->probe->last().quality.supersample, 2);
+        EXPECT_EQ(decode(*still).width, decode(*moving).width);
+    }
+    httplib::Client cli("127.0.0.1", srv->port());
+    const auto info = json::parse(cli.Get("/api/v1/sessions/" + id)->body);
+    EXPECT_EQ(info["refine_ms"], 60.0);
+    EXPECT_EQ(info["frames_refined"], 2);
+    EXPECT_FALSE(ws.frame(300ms)) << "one refinement a view, not one a period";
+}
+
+TEST_F(Stream, WithoutRefineMsOrWithAFrameRateNoFrameIsRefined) {
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 48})");
+    ASSERT_TRUE(ws.frameFor(1));
+    // A continuous stream would pay for the refinement every frame: fps wins.
+    ws.send(R"({"type": "stream", "seq": 2, "fps": 20, "refine_ms": 10})");
+    const auto end = std::chrono::steady_clock::now() + 400ms;
+    int frames = 0;
+    while (std::chrono::steady_clock::now() < end) {
+        const auto f = ws.frame();
+        ASSERT_TRUE(f);
+        EXPECT_EQ(jpegFacts(f->payload()).lumaSampling, 0x22);
+        ++frames;
+    }
+    EXPECT_GE(frames, 4);
+    EXPECT_EQ(srv->probe->last().quality.supersample, 1);
+    // Off (the default) on change only: the frame of an input, then nothing.
+    ws.send(R"({"type": "stream", "seq": 3, "fps": 0, "refine_ms": 0})");
+    ws.send(R"({"type": "camera", "seq": 4, "camera": {"eye": [3, 1, 2]}})");
+    ASSERT_TRUE(ws.frameFor(4));
+    EXPECT_FALSE(ws.frame(300ms));
+}
+
+TEST_F(Stream, ARefinementOverTheSizeLimitIsNotSent) {
+    // testConfig's limit is 2048: a 1500-pixel frame supersampled twice would be 3000.
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "stream", "refine_ms": 20})");
+    ws.send(R"({"type": "resize", "seq": 1, "width": 1500, "height": 16})");
+    const auto f = ws.frameFor(1);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->header.width, 1500u);
+    EXPECT_FALSE(ws.frame(300ms));
+}
+
 TEST_F(Stream, SeveralStagesOfOneFrameArriveTogether) {
     WsClient ws;
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
