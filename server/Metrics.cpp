@@ -174,6 +174,8 @@ std::string Metrics::prometheus(std::size_t sessions) const {
     header(o, "bodhi_build_info", "gauge", "always 1; the version of the running server");
     o << "bodhi_build_info{version=\"" << BODHI_VERSION << "\"} 1\n";
     counter("bodhi_frames_rendered_total", "frames rendered", framesRendered);
+    counter("bodhi_frames_refined_total", "of those, still refinements of a view at rest",
+            framesRefined);
     counter("bodhi_render_errors_total", "frames whose render reported an error", renderErrors);
     counter("bodhi_frames_sent_total", "WebSocket frames written to a client", framesSent);
     counter("bodhi_frames_dropped_total", "WebSocket frames replaced by a newer one unsent",

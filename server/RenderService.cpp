@@ -574,6 +574,7 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
     if (refined) {
         s->refinedVersion = s->version;
         ++s->framesRefined;
+        ++mMetrics.framesRefined;
     } else {
         s->renderedVersion = s->version;
         s->renderedAt = now;

@@ -105,6 +105,7 @@ TEST_F(Stream, AViewAtRestIsSentOnceMoreRefined) {
     const auto info = json::parse(cli.Get("/api/v1/sessions/" + id)->body);
     EXPECT_EQ(info["refine_ms"], 60.0);
     EXPECT_EQ(info["frames_refined"], 2);
+    EXPECT_NE(cli.Get("/metrics")->body.find("bodhi_frames_refined_total 2"), std::string::npos);
     EXPECT_FALSE(ws.frame(300ms)) << "one refinement a view, not one a period";
 }
 

@@ -144,9 +144,10 @@ async function main() {
   page.on('pageerror', (e) => errors.push(String(e)));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
 
-  // Small images and a small shadow map: llvmpipe renders on the CPU.
+  // Small images and a small shadow map: llvmpipe renders on the CPU. Still refinement off until
+  // its own check (a refined frame would replace the frames the checks before it look at).
   const patch = encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 512, ssao_samples: 8 } }));
-  const url = `http://127.0.0.1:${port}/?max=320&stats=1&patch=${patch}`;
+  const url = `http://127.0.0.1:${port}/?max=320&stats=1&refine=0&patch=${patch}`;
   let t = Date.now();
   await page.goto(url, { waitUntil: 'load' });
   check('page loads', (await page.title()).includes('Bodhi'), `${Date.now() - t} ms`);
@@ -350,6 +351,19 @@ async function main() {
   const chromaOk = await waitFor(page, `(${sampling.toString()})() === 0x11 && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq`,
     null, 20000, 'a 4:4:4 frame');
   check('the 4:4:4 control reaches the frames', before444 === 0x22 && chromaOk, `sampling before 0x${before444.toString(16)}`);
+  // Still refinement: with 4:2:0 asked for, turning it on brings the view at rest once more as a
+  // 4:4:4 frame of the same input (supersampled, JPEG 95), labelled so in the stats.
+  await page.uncheck('#chroma444');
+  const back420 = await waitFor(page, `(${sampling.toString()})() === 0x22 && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq`,
+    null, 20000, 'a 4:2:0 frame again');
+  const restSeq = await page.evaluate(() => window.bodhi.drawn.inputSeq);
+  await page.check('#refine-still');
+  const refineOk = await waitFor(page, `(${sampling.toString()})() === 0x11 && window.bodhi.drawn.refined`,
+    null, 20000, 'a refined frame at rest');
+  const refinedSeq = await page.evaluate(() => window.bodhi.drawn.inputSeq);
+  const label = await page.evaluate(() => window.bodhi.stats.extra['last frame']);
+  check('a view at rest is refined', back420 && refineOk && refinedSeq === restSeq && /refined/.test(label),
+    `seq ${restSeq} -> ${refinedSeq}, "${label}"`);
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
 
   // Server gone: the page must say so.

@@ -13,6 +13,7 @@ const FALLBACK_STAGES = ['depth', 'normals', 'shadow_moments', 'shadow', 'diffus
 const DEFAULT_GRID = ['depth', 'normals', 'shadow', 'diffuse', 'specular', 'composite', 'ssao', 'final'];
 const INPUT_HZ = 30;          // camera/light/quality messages per second at most
 const RESIZE_MIN_MS = 150;    // resize messages at most this often
+const REFINE_MS = 250;        // rest before the server refines the view (the stream's refine_ms)
 const ORBIT_PER_PX = 0.008;   // radians per CSS pixel of drag
 const KEY_ORBIT = (5 * Math.PI) / 180;
 
@@ -34,6 +35,8 @@ const state = {
   resScale: num('scale', 1),
   maxSide: num('max', 4096),   // cap on the longer side we ask for (tests, slow servers)
   streamFps: num('fps', 0),
+  // Still refinement: a view at rest comes once more supersampled as JPEG 95 4:4:4 (refine_ms).
+  refine: params.get('refine') !== '0',
   helloSeen: false,
   autoStill: true, // still frames ask for quality=auto; a hand-edited knob turns it off
 };
@@ -58,8 +61,12 @@ conn.makeSession = () => {
   if (q.mode === 'knobs' && !d.quality) delete q.body.quality; // no knobs yet: the server's defaults
   const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(t.scale), jpeg_chroma: state.chroma };
   Object.keys(dirty).forEach((k) => { dirty[k] = false; }); // all of it is in the new desc
-  return { desc, fps: state.streamFps };
+  return { desc, ...streamSettings() };
 };
+/** What the server's stream settings should be (the stream message and a new session's body). */
+function streamSettings() {
+  return { fps: state.streamFps, refine_ms: state.refine ? REFINE_MS : 0 };
+}
 addEventListener('pagehide', () => conn.endSession());
 const dirty = { camera: false, light: false, quality: false, stages: false, chroma: false };
 const sent = { width: 0, height: 0, qkey: '', sizeAt: 0 };
@@ -221,11 +228,14 @@ function drawGroup(group, bitmaps) {
   const now = performance.now();
   const first = group.stages.values().next().value;
   const latency = first.sentAt != null ? now - first.sentAt : null;
+  // On change only, a second frame of the same input is the server's still refinement.
+  const refined = state.refine && !state.streamFps && first.inputSeq === drawn.inputSeq && drawn.count > 0;
   const names = paint(group, bitmaps);
   Object.assign(drawn, { frameId: group.frameId, inputSeq: first.inputSeq, count: drawn.count + 1, stages: names,
-    width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single', qualityMode: qlog.modeAt(first.inputSeq) });
-  stats.extra['last frame'] = drawn.qualityMode === 'auto' ? 'quality=auto (server-chosen knobs)'
-    : drawn.qualityMode === 'knobs' ? 'explicit knobs' : '–';
+    width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single', qualityMode: qlog.modeAt(first.inputSeq),
+    refined });
+  stats.extra['last frame'] = (drawn.qualityMode === 'auto' ? 'quality=auto (server-chosen knobs)'
+    : drawn.qualityMode === 'knobs' ? 'explicit knobs' : '–') + (refined ? ', refined at rest' : '');
   stats.frame(now, group, latency);
   adaptive.frame(now, latency, first.renderMs + first.encodeMs);
   updatePending();
@@ -339,7 +349,7 @@ function onHello(m) {
   const d = m.desc ?? {};
   Object.assign(sent, { width: d.width ?? 0, height: d.height ?? 0, qkey: heldKey(d), sizeAt: performance.now() });
   qlog.reset(d.quality === 'auto' ? 'auto' : d.quality ? 'knobs' : null);
-  if (state.streamFps && !m.created) conn.sendRaw({ type: 'stream', fps: state.streamFps });
+  if (!m.created) conn.sendRaw({ type: 'stream', ...streamSettings() });
 }
 
 /** The server has no quality=auto for this scene (or no table): knobs from now on. */
@@ -592,7 +602,12 @@ $('res-scale').addEventListener('change', (e) => { state.resScale = +e.target.va
 $('stream-fps').value = String(state.streamFps);
 $('stream-fps').addEventListener('change', (e) => {
   state.streamFps = +e.target.value;
-  conn.sendRaw({ type: 'stream', fps: state.streamFps });
+  conn.sendRaw({ type: 'stream', ...streamSettings() });
+});
+$('refine-still').checked = state.refine;
+$('refine-still').addEventListener('change', (e) => {
+  state.refine = e.target.checked;
+  conn.sendRaw({ type: 'stream', ...streamSettings() });
 });
 $('save-png').addEventListener('click', () => savePng());
 $('save-exr').addEventListener('click', () => saveStage($('exr-stage').value, 'exr'));
