@@ -162,7 +162,7 @@ paths:
                       max_point_lights: {type: integer}
                       max_stream_fps: {type: number}
                       max_render_queue: {type: integer}
-                      max_render_cost: {type: number, description: 'megapixels x (shadow_map_size/1024)^2 x (point lights + 1)'}
+                      max_render_cost: {type: number, description: 'megapixels x supersample^2 x (shadow_map_size/1024)^2 x (point lights + 1)'}
                       max_connections: {type: integer}
                       max_connections_per_client: {type: integer}
                       header_timeout_s: {type: number}

@@ -195,12 +195,13 @@ void RenderService::checkLimits(const FrameDesc& d) const {
     // One request must not hold the render thread for seconds while cheap ones wait behind it.
     const double cost =
         renderCost({applied.width, applied.height, static_cast<int>(applied.stages.size()),
-                    applied.quality.shadowMapSize, applied.pointLights.count});
+                    applied.quality.shadowMapSize, applied.pointLights.count,
+                    applied.quality.supersample});
     if (cost > mConfig.maxRenderCost) {
         char buf[200];
         std::snprintf(buf, sizeof buf,
                       "render cost %.0f over this server's budget of %.0f (megapixels x "
-                      "(shadow_map_size/1024)^2 x (point lights + 1))",
+                      "supersample^2 x (shadow_map_size/1024)^2 x (point lights + 1))",
                       cost, mConfig.maxRenderCost);
         throw ApiError(413, "too_costly", buf);
     }

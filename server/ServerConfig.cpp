@@ -221,7 +221,7 @@ const std::vector<ServeOption>& serveOptions() {
              "sessions one token may hold (8)",
              intField(&ServerConfig::maxSessionsPerToken, 1, 100000)},
             {"--max-render-cost", "BODHI_MAX_RENDER_COST",
-             "per-frame budget: MP x (shadow/1024)^2 x (lights+1) (100000)",
+             "per-frame budget: MP x supersample^2 x (shadow/1024)^2 x (lights+1) (100000)",
              doubleField(&ServerConfig::maxRenderCost, 1, 1e12)},
             {"--max-bytes-in-flight", "BODHI_MAX_BYTES_IN_FLIGHT",
              "a socket's unsent + unacknowledged bytes before its frames pause (1048576)",
@@ -256,7 +256,8 @@ std::string defaultWebRoot() {
 }
 
 double renderCost(const RenderCostInputs& in) {
-    const double mp = double(in.width) * in.height * std::max(1, in.stages) / double(1 << 20);
+    const double ss = std::max(1, in.supersample);
+    const double mp = double(in.width) * in.height * std::max(1, in.stages) * ss * ss / double(1 << 20);
     const double shadow = double(in.shadowMapSize) / 1024.0;
     return mp * shadow * shadow * (std::max(0, in.pointLights) + 1.0);
 }

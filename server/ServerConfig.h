@@ -67,17 +67,18 @@ struct ServerConfig {
     double idleTimeoutS = 30.0;        ///< keep-alive connections idle longer are closed
     int maxInputRate = 120;            ///< WebSocket client messages per second per socket
     int maxSessionsPerToken = 8;       ///< when tokens are configured
-    /// Render cost budget of one frame, in megapixels (all stages) x (shadow map side / 1024)^2
-    /// x (point lights + 1): the default frame costs 183, 1080p with 1000 lights 31,700.
+    /// Render cost budget of one frame, in megapixels (all stages) x supersample^2 x (shadow map
+    /// side / 1024)^2 x (point lights + 1): the default frame costs 183, 1080p with 1000 lights
+    /// 31,700.
     double maxRenderCost = 100000.0;
     std::size_t maxBytesInFlight = 1u << 20;  ///< a socket's unsent + unacknowledged bytes
     double drainSeconds = 10.0;  ///< SIGTERM: time to finish queued work before exiting
 };
 
-/// Megapixels x (shadow side / 1024)^2 x (point lights + 1) of one frame: the unit of
-/// ServerConfig::maxRenderCost.
+/// Megapixels x supersample^2 x (shadow side / 1024)^2 x (point lights + 1) of one frame: the
+/// unit of ServerConfig::maxRenderCost. A supersampled frame shades supersample^2 the pixels.
 struct RenderCostInputs {
-    int width = 0, height = 0, stages = 1, shadowMapSize = 0, pointLights = 0;
+    int width = 0, height = 0, stages = 1, shadowMapSize = 0, pointLights = 0, supersample = 1;
 };
 double renderCost(const RenderCostInputs& in);
 

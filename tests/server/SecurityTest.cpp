@@ -450,6 +450,14 @@ TEST(Limits, OneCostlyRenderIs413WithItsCost) {
               std::string::npos)
         << r->body;
     EXPECT_EQ(srv.probe->renders, 0);
+    // Supersampling shades supersample^2 the pixels: a frame within the budget at 1 is over it
+    // at 2 (0.25 megapixels x 8^2 x 2049 = 32784, x 2^2 = 131136).
+    const std::string half = R"({"width": 512, "height": 512, "point_lights": {"count": 2048},
+                                 "quality": {"shadow_map_size": 8192)";
+    ASSERT_EQ(cli.Post("/api/v1/render", half + "}}", "application/json")->status, 200);
+    r = cli.Post("/api/v1/render", half + R"(, "supersample": 2}})", "application/json");
+    EXPECT_EQ(errorCode(r), "too_costly");
+    EXPECT_NE(r->body.find("131136"), std::string::npos) << r->body;
     // Sessions and patches are held to the same budget.
     auto s = cli.Post("/api/v1/sessions", "", "application/json");
     const std::string id = json::parse(s->body)["id"];
