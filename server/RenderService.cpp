@@ -414,9 +414,9 @@ std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::tim
             if (s.stream.fps > 0.0) wake = std::min(wake, s.nextDue);
             // Still refinement: a view at rest since its frame gets that frame once more,
             // refined. Only without fps: a continuous stream would pay for it every frame.
-            if (s.stream.fps == 0.0 && s.stream.refineMs > 0.0 &&
+            if (s.stream.fps == 0.0 && s.stream.refineMs > 0.0 && s.encodesInFlight == 0 &&
                 s.refinedVersion != s.version) {
-                const auto at = s.renderedAt + std::chrono::duration_cast<Clock::duration>(
+                const auto at = s.doneAt + std::chrono::duration_cast<Clock::duration>(
                                                    std::chrono::duration<double, std::milli>(
                                                        s.stream.refineMs));
                 if (now < at) {
@@ -578,7 +578,6 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
         ++mMetrics.framesRefined;
     } else {
         s->renderedVersion = s->version;
-        s->renderedAt = now;
     }
     if (s->stream.fps > 0.0) {
         const auto period = std::chrono::duration_cast<Clock::duration>(
@@ -643,8 +642,10 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
 void RenderService::sessionFrameDone(const std::string& sessionId) {
     {
         std::lock_guard lock(mMutex);
-        if (auto it = mSessions.find(sessionId); it != mSessions.end())
+        if (auto it = mSessions.find(sessionId); it != mSessions.end()) {
             --it->second->encodesInFlight;
+            it->second->doneAt = Clock::now();
+        }
     }
     mCv.notify_all();
 }

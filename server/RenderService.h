@@ -144,9 +144,10 @@ private:
         std::uint64_t inputSeq = 0;
         std::uint64_t version = 1;
         std::uint64_t renderedVersion = 0;
-        /// Still refinement: when `renderedVersion` was rendered, and the version last refined
-        /// (or found not to fit the server's limits refined).
-        Clock::time_point renderedAt{};
+        /// Still refinement: when the session's last frame left the encoder (delivered or
+        /// failed), and the version last refined (or found not to fit the limits refined). The
+        /// rest is counted from delivery, so a slow frame is seen before its refinement starts.
+        Clock::time_point doneAt{};
         std::uint64_t refinedVersion = 0;
         Clock::time_point nextDue{};
         Clock::time_point lastActive{};
