@@ -399,7 +399,9 @@ std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::tim
     refined = false;
     if (mSessions.empty()) return nullptr;
     // Round robin from the session after the last one rendered, so one busy session cannot
-    // starve the others.
+    // starve the others. A still refinement is background work: it goes only when no session
+    // has a new or due frame.
+    std::shared_ptr<Session> refine;
     auto start = mSessions.upper_bound(mLastSession);
     auto it = start;
     for (std::size_t n = 0; n < mSessions.size(); ++n) {
@@ -421,17 +423,18 @@ std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::tim
                                                        s.stream.refineMs));
                 if (now < at) {
                     wake = std::min(wake, at);
-                } else if (refinedFits(s.desc)) {
-                    refined = true;
-                    return it->second;
-                } else {
-                    s.refinedVersion = s.version;
+                } else if (!refine) {
+                    if (refinedFits(s.desc))
+                        refine = it->second;
+                    else
+                        s.refinedVersion = s.version;
                 }
             }
         }
         ++it;
     }
-    return nullptr;
+    refined = refine != nullptr;
+    return refine;
 }
 
 namespace {
@@ -461,6 +464,7 @@ void RenderService::loop() {
             // Alternate between stateless jobs and sessions so neither kind starves the other.
             bool refined = false;
             if (mJobs.empty() || !mPreferJob) due = pickDueSession(now, wakeAt, refined);
+            if (refined && !mJobs.empty()) due = nullptr;  // a REST render before a refinement
             if (!due && !mJobs.empty()) {
                 Job job = std::move(mJobs.front());
                 mJobs.pop_front();

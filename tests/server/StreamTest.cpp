@@ -133,6 +133,43 @@ TEST_F(Stream, WithoutRefineMsOrWithAFrameRateNoFrameIsRefined) {
     EXPECT_FALSE(ws.frame(300ms));
 }
 
+TEST(StreamRefine, ARefinementWaitsBehindARestRender) {
+    // Each render takes 200 ms. A's frame, then two REST renders queue; A's refinement falls due
+    // while the first renders. Background work: the second REST render goes before it.
+    FakeRenderer::Options slow;
+    slow.sleepMs = 200;
+    TestServer srv(testConfig(), slow);
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "patch", "seq": 1, "width": 32, "height": 32})");
+    ASSERT_TRUE(ws.frameFor(1));
+    ws.send(R"({"type": "stream", "refine_ms": 1})");
+    ASSERT_TRUE(ws.frame());  // the refinement of that view: A is settled
+    ws.send(R"({"type": "camera", "seq": 2, "camera": {"eye": [5, 1, 2]}})");
+    std::this_thread::sleep_for(50ms);  // A's frame is rendering
+    std::chrono::steady_clock::time_point restDone[2];
+    std::vector<std::thread> rest;
+    for (int i = 0; i < 2; ++i) {
+        rest.emplace_back([&, i] {
+            httplib::Client cli("127.0.0.1", srv.port());
+            cli.set_read_timeout(10);
+            auto r = cli.Post("/api/v1/render", R"({"width": 16, "height": 16})", "application/json");
+            EXPECT_TRUE(r && r->status == 200);
+            restDone[i] = std::chrono::steady_clock::now();
+        });
+        std::this_thread::sleep_for(30ms);
+    }
+    const auto moving = ws.frameFor(2);
+    ASSERT_TRUE(moving);
+    const auto refined = ws.frame(3000ms);
+    const auto refinedAt = std::chrono::steady_clock::now();
+    for (auto& t : rest) t.join();
+    ASSERT_TRUE(refined);
+    EXPECT_EQ(refined->header.inputSeq, 2u);
+    EXPECT_EQ(jpegFacts(refined->payload()).lumaSampling, 0x11);
+    EXPECT_LT(restDone[1], refinedAt) << "the second REST render waited behind the refinement";
+}
+
 TEST_F(Stream, ARefinementOverTheSizeLimitIsNotSent) {
     // testConfig's limit is 2048: a 1500-pixel frame supersampled twice would be 3000.
     WsClient ws;
