@@ -59,8 +59,6 @@ struct StreamSettings {
 };
 inline constexpr double kMaxStreamFps = 240.0;
 inline constexpr double kMaxRefineMs = 10000.0;
-/// What the browser client asks for: a quarter second of rest.
-inline constexpr double kClientRefineMs = 250.0;
 
 /// The stream settings an object (a REST body, a stream message) sets; an absent key is nullopt.
 struct StreamSettingsPatch {

@@ -277,12 +277,11 @@ private:
                             {"messages_coalesced", mCoalesced},
                             {"flight_pauses", mFlightPauses}};
         if (auto s = mS.service.session(mSessionId)) {
-            j["input_seq"] = s->inputSeq;
-            j["frames_rendered"] = s->framesRendered;
-            j["watchers"] = s->watchers;
-            j["fps"] = s->stream.fps;
-            j["refine_ms"] = s->stream.refineMs;
-            j["frames_refined"] = s->framesRefined;
+            // The session's own state as GET /api/v1/sessions/{id} shows it, less id and desc.
+            nlohmann::json state = toJson(*s);
+            state.erase("id");
+            state.erase("desc");
+            j.update(state);
         }
         return j.dump();
     }

@@ -319,9 +319,12 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
     }
     s.desc = std::move(next);
     stream.applyTo(s.stream);
+    // A new frame for a new desc, or for a newer seq (its frame echoes it). Stream settings alone
+    // change no picture: fps is kept by nextDue, a refinement by refinedVersion.
+    const bool newSeq = seq && *seq > s.inputSeq;
     if (seq) s.inputSeq = std::max(s.inputSeq, *seq);
     if (descPatch && !s.inputAt) s.inputAt = Clock::now();
-    ++s.version;
+    if (descPatch || newSeq) ++s.version;
     s.lastActive = Clock::now();
     SessionInfo info = snapshot(s);
     lock.unlock();
