@@ -18,6 +18,14 @@ protected:
     std::unique_ptr<test::TestServer> srv;
 };
 
+/// Opens a stream on a new session and returns its first frame at width x height (seq 1).
+std::optional<Message> openAt(WsClient& ws, int port, int width, int height) {
+    if (ws.connect(port, "/api/v1/stream") != 101) return std::nullopt;
+    ws.send(R"({"type": "resize", "seq": 1, "width": )" + std::to_string(width) +
+            R"(, "height": )" + std::to_string(height) + "}");
+    return ws.frameFor(1);
+}
+
 }  // namespace
 
 TEST_F(Stream, ConnectingCreatesASessionSaysHelloAndSendsAFrame) {
@@ -45,9 +53,7 @@ TEST_F(Stream, ConnectingCreatesASessionSaysHelloAndSendsAFrame) {
 
 TEST_F(Stream, AfterACameraMessageTheNextFrameEchoesItsSeqAndDiffers) {
     WsClient ws;
-    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
-    ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 64})");
-    auto before = ws.frameFor(1);
+    auto before = openAt(ws, srv->port(), 64, 64);
     ASSERT_TRUE(before);
     for (std::uint64_t seq = 2; seq < 6; ++seq) {
         ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) + R"(, "camera": {"eye": [)" +
@@ -63,9 +69,7 @@ TEST_F(Stream, AfterACameraMessageTheNextFrameEchoesItsSeqAndDiffers) {
 
 TEST_F(Stream, AQualityMessageSwitchesTheJpegChroma) {
     WsClient ws;
-    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
-    ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 48})");
-    auto f = ws.frameFor(1);
+    auto f = openAt(ws, srv->port(), 64, 48);
     ASSERT_TRUE(f);
     EXPECT_EQ(jpegFacts(f->payload()).lumaSampling, 0x22);
     ws.send(R"({"type": "quality", "seq": 2, "jpeg_chroma": "444"})");
@@ -111,9 +115,7 @@ TEST_F(Stream, AViewAtRestIsSentOnceMoreRefined) {
 
 TEST_F(Stream, WithoutRefineMsOrWithAFrameRateNoFrameIsRefined) {
     WsClient ws;
-    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
-    ws.send(R"({"type": "resize", "seq": 1, "width": 64, "height": 48})");
-    ASSERT_TRUE(ws.frameFor(1));
+    ASSERT_TRUE(openAt(ws, srv->port(), 64, 48));
     // A continuous stream would pay for the refinement every frame: fps wins.
     ws.send(R"({"type": "stream", "seq": 2, "fps": 20, "refine_ms": 10})");
     const auto end = std::chrono::steady_clock::now() + 400ms;
@@ -140,11 +142,11 @@ TEST(StreamRefine, ARefinementWaitsBehindARestRender) {
     slow.sleepMs = 200;
     TestServer srv(testConfig(), slow);
     WsClient ws;
-    ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
-    ws.send(R"({"type": "patch", "seq": 1, "width": 32, "height": 32})");
-    ASSERT_TRUE(ws.frameFor(1));
+    ASSERT_TRUE(openAt(ws, srv.port(), 32, 32));
     ws.send(R"({"type": "stream", "refine_ms": 1})");
-    ASSERT_TRUE(ws.frame());  // the refinement of that view: A is settled
+    const auto settled = ws.frame();  // the refinement of that view, at once: it has rested
+    ASSERT_TRUE(settled);
+    EXPECT_EQ(jpegFacts(settled->payload()).lumaSampling, 0x11);
     ws.send(R"({"type": "camera", "seq": 2, "camera": {"eye": [5, 1, 2]}})");
     std::this_thread::sleep_for(50ms);  // A's frame is rendering
     std::chrono::steady_clock::time_point restDone[2];
@@ -173,13 +175,29 @@ TEST(StreamRefine, ARefinementWaitsBehindARestRender) {
 TEST_F(Stream, ARefinementOverTheSizeLimitIsNotSent) {
     // testConfig's limit is 2048: a 1500-pixel frame supersampled twice would be 3000.
     WsClient ws;
-    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
-    ws.send(R"({"type": "stream", "refine_ms": 20})");
-    ws.send(R"({"type": "resize", "seq": 1, "width": 1500, "height": 16})");
-    const auto f = ws.frameFor(1);
+    const auto f = openAt(ws, srv->port(), 1500, 16);
     ASSERT_TRUE(f);
     EXPECT_EQ(f->header.width, 1500u);
+    ws.send(R"({"type": "stream", "refine_ms": 20})");
     EXPECT_FALSE(ws.frame(300ms));
+}
+
+TEST_F(Stream, StreamSettingsAloneRenderNothing) {
+    // fps and refine_ms change no picture: the last frame stays, and no GPU time goes to
+    // rendering it again (a REST PATCH of them alike).
+    WsClient ws;
+    auto hello = ws.connect(srv->port(), "/api/v1/stream") == 101 ? ws.text("hello") : std::nullopt;
+    ASSERT_TRUE(hello);
+    ws.send(R"({"type": "resize", "seq": 1, "width": 32, "height": 32})");
+    ASSERT_TRUE(ws.frameFor(1));
+    std::this_thread::sleep_for(50ms);
+    const int renders = srv->probe->renders;
+    ws.send(R"({"type": "stream", "fps": 0})");
+    httplib::Client cli("127.0.0.1", srv->port());
+    const std::string id = (*hello)["session"];
+    ASSERT_EQ(cli.Patch("/api/v1/sessions/" + id, R"({"fps": 0})", "application/json")->status, 200);
+    EXPECT_FALSE(ws.frame(300ms));
+    EXPECT_EQ(srv->probe->renders, renders);
 }
 
 TEST_F(Stream, SeveralStagesOfOneFrameArriveTogether) {
