@@ -1,5 +1,7 @@
 #include "renderer/jpeg/JpegEncoder.h"
 
+#include <algorithm>
+#include <array>
 #include <cstring>
 
 #include "codec/JpegStream.h"
@@ -17,13 +19,18 @@ int mcus(int pixels, Chroma chroma) {
     return (pixels + side - 1) / side;
 }
 
-int intervalsFor(int mcuCount) {
-    return (mcuCount + gpu::kJpegRestartMcus - 1) / gpu::kJpegRestartMcus;
+// Whole MCUs of both samplings in every interval.
+static_assert(gpu::kJpegRestartBlocks % 6 == 0 && gpu::kJpegRestartBlocks % 3 == 0);
+static_assert(gpu::kJpegBlockWords * 32 >= 11 + 11 + 63 * (16 + 10));
+
+int intervalsFor(int mcuCount, Chroma chroma) {
+    const int per = JpegEncoder::restartMcus(chroma);
+    return (mcuCount + per - 1) / per;
 }
 
 // Scratch words one interval may need: its MCUs at their worst case and the RST marker.
-constexpr int scratchWords(Chroma chroma) {
-    return (gpu::kJpegRestartMcus * jpeg::maxMcuBytes(chroma) + 2 + 3) / 4;
+int scratchWords(Chroma chroma) {
+    return (JpegEncoder::restartMcus(chroma) * jpeg::maxMcuBytes(chroma) + 2 + 3) / 4;
 }
 
 std::vector<std::uint32_t> tableWords() {
@@ -33,7 +40,10 @@ std::vector<std::uint32_t> tableWords() {
         const auto codes = jpeg::huffmanCodes(*spec);
         w.insert(w.end(), codes.begin(), codes.end());
     }
-    w.insert(w.end(), jpeg::kZigZag.begin(), jpeg::kZigZag.end());
+    // Where each natural-order coefficient goes in zig-zag order (jpeg_dct.comp writes them so).
+    std::array<std::uint32_t, 64> zigzagOf{};
+    for (std::uint32_t k = 0; k < 64; ++k) zigzagOf[jpeg::kZigZag[k]] = k;
+    w.insert(w.end(), zigzagOf.begin(), zigzagOf.end());
     return w;
 }
 
@@ -42,6 +52,7 @@ std::vector<std::uint32_t> tableWords() {
 JpegEncoder::JpegEncoder()
     : mDct(gl::Program::compute("jpeg_dct.comp")),
       mHuffman(gl::Program::compute("jpeg_huffman.comp")),
+      mPack(gl::Program::compute("jpeg_pack.comp")),
       mScan(gl::Program::compute("jpeg_scan.comp")),
       mGather(gl::Program::compute("jpeg_gather.comp")),
       mParams(gl::Buffer::create(sizeof(gpu::JpegParams))) {
@@ -49,9 +60,13 @@ JpegEncoder::JpegEncoder()
     mTables = gl::Buffer::create(words.size() * 4, words.data(), 0);
 }
 
+int JpegEncoder::restartMcus(Chroma chroma) {
+    return gpu::kJpegRestartBlocks / jpeg::mcuBlocks(chroma);
+}
+
 std::size_t JpegEncoder::outputBytes(int width, int height, Chroma chroma) {
     const std::size_t intervals =
-        static_cast<std::size_t>(intervalsFor(mcus(width, chroma) * mcus(height, chroma)));
+        static_cast<std::size_t>(intervalsFor(mcus(width, chroma) * mcus(height, chroma), chroma));
     return (gpu::kJpegOutHeaderWords + intervals * std::size_t(scratchWords(chroma))) * 4;
 }
 
@@ -63,12 +78,13 @@ void JpegEncoder::resize(int width, int height, Chroma chroma) {
     mMcusX = mcus(width, chroma);
     mMcusY = mcus(height, chroma);
     const std::size_t mcuCount = std::size_t(mMcusX) * mMcusY;
-    mIntervals = intervalsFor(static_cast<int>(mcuCount));
+    mIntervals = intervalsFor(static_cast<int>(mcuCount), chroma);
     // Grown, never shrunk: sessions that alternate sizes or chroma sampling reuse them.
     const auto atLeast = [](gl::Buffer& b, std::size_t bytes) {
         if (b.size() < bytes) b = gl::Buffer::create(bytes, nullptr, 0);
     };
     atLeast(mCoef, mcuCount * jpeg::mcuBlocks(chroma) * 64 * 4);
+    atLeast(mCodes, mcuCount * jpeg::mcuBlocks(chroma) * (gpu::kJpegBlockWords + 1) * 4);
     atLeast(mScratch, std::size_t(mIntervals) * scratchWords(chroma) * 4);
     atLeast(mSizes, (gpu::kJpegSizesHeaderWords + std::size_t(mIntervals)) * 4);
     mQuality = -1;
@@ -83,7 +99,7 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, Chroma chroma,
     if (resized || quality != mQuality) {
         gpu::JpegParams p{};
         p.size = {w, h, mMcusX, mMcusY};
-        p.coding = {gpu::kJpegRestartMcus, mIntervals, scratchWords(chroma), mMcusX * mMcusY};
+        p.coding = {restartMcus(chroma), mIntervals, scratchWords(chroma), mMcusX * mMcusY};
         p.chroma = {chroma == Chroma::Full444 ? 1 : 0, 0, 0, 0};
         const auto lq = jpeg::lumaQuant(quality), cq = jpeg::chromaQuant(quality);
         for (int i = 0; i < 128; ++i)
@@ -97,11 +113,17 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, Chroma chroma,
     gl::bindStorage(gpu::kSsboJpegTables, mTables);
     gl::bindStorage(gpu::kSsboJpegScratch, mScratch);
     gl::bindStorage(gpu::kSsboJpegSizes, mSizes);
+    gl::bindStorage(gpu::kSsboJpegCodes, mCodes);
     gl::bindStorage(gpu::kSsboJpegOut, out);
     gl::bindTexture(gpu::kTexInput, source);
     // One workgroup per 16x16 pixels: one 4:2:0 MCU or 2x2 of 4:4:4's.
     gl::dispatch(mDct, (w + 15) / 16, (h + 15) / 16);
-    gl::dispatch(mHuffman, (mIntervals + gpu::kJpegHuffmanGroup - 1) / gpu::kJpegHuffmanGroup);
+    // One invocation per block, in rows of at most 4096 groups (the group count limit).
+    const int groups = (mMcusX * mMcusY * jpeg::mcuBlocks(chroma) + gpu::kJpegHuffmanGroup - 1) /
+                       gpu::kJpegHuffmanGroup;
+    const int across = std::min(groups, 4096);
+    gl::dispatch(mHuffman, across, (groups + across - 1) / across);
+    gl::dispatch(mPack, (mIntervals + gpu::kJpegPackGroup - 1) / gpu::kJpegPackGroup);
     gl::dispatch(mScan, 1);
     gl::dispatchIndirect(mGather, mSizes, 4);  // words 1..3 of the sizes buffer
     // The CPU reads the mapped buffer once the frame's fence signals.
@@ -118,7 +140,7 @@ bool JpegEncoder::finish(const gl::ReadbackBuffer& out, int width, int height, i
         error = "GPU JPEG encoder produced " + std::to_string(total) + " bytes";
         return false;
     }
-    jpeg::writeHeader(jpeg, width, height, quality, gpu::kJpegRestartMcus, chroma);
+    jpeg::writeHeader(jpeg, width, height, quality, restartMcus(chroma), chroma);
     const std::size_t head = jpeg.size();
     jpeg.resize(head + total + 2);
     std::memcpy(jpeg.data() + head, out.data() + dataOffset, total);

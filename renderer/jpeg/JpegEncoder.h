@@ -2,10 +2,11 @@
 // Baseline JPEG (4:2:0 or 4:4:4, Annex K tables scaled like libjpeg) in GL compute, so that only the
 // compressed bytes leave the GPU. Reads an RGBA8 texture whose rows run top-down (the final
 // stage); writes [byte count, 3 spare words, entropy-coded segment] into a ReadbackBuffer.
-// Four passes: jpeg_dct.comp (colour, DCT, quantise; a workgroup per MCU), jpeg_huffman.comp
-// (an invocation per restart interval), jpeg_scan.comp (prefix sum of interval sizes) and
-// jpeg_gather.comp (intervals back to back into the host-visible buffer). The CPU then only
-// wraps the segment in the header of codec/JpegStream.h and an EOI (finish()).
+// Five passes: jpeg_dct.comp (colour, DCT, quantise; a workgroup per MCU), jpeg_huffman.comp
+// (each block's code, an invocation per block), jpeg_pack.comp (each restart interval's codes
+// joined and byte-stuffed, an invocation per interval), jpeg_scan.comp (prefix sum of interval
+// sizes) and jpeg_gather.comp (intervals back to back into the host-visible buffer). The CPU
+// then only wraps the segment in the header of codec/JpegStream.h and an EOI (finish()).
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -17,10 +18,13 @@ namespace bodhi::render {
 
 class JpegEncoder {
 public:
-    /// Compiles the four programs; throws gl::GlError (the caller falls back to the CPU).
+    /// Compiles the five programs; throws gl::GlError (the caller falls back to the CPU).
     JpegEncoder();
 
     using Chroma = codec::jpeg::Chroma;
+
+    /// MCUs per restart interval: every interval has gpu::kJpegRestartBlocks blocks.
+    static int restartMcus(Chroma chroma);
 
     /// Bytes the output buffer needs for a width x height image: the worst case of the entropy
     /// coder, so no image overflows it.
@@ -45,8 +49,8 @@ public:
 private:
     void resize(int width, int height, Chroma chroma);
 
-    gl::Program mDct, mHuffman, mScan, mGather;
-    gl::Buffer mParams, mTables, mCoef{}, mScratch{}, mSizes{};
+    gl::Program mDct, mHuffman, mPack, mScan, mGather;
+    gl::Buffer mParams, mTables, mCoef{}, mCodes{}, mScratch{}, mSizes{};
     int mWidth = 0, mHeight = 0, mMcusX = 0, mMcusY = 0, mIntervals = 0, mQuality = -1;
     Chroma mChroma = Chroma::Sub420;
 };

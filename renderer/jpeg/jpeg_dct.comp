@@ -1,5 +1,6 @@
-// JPEG pass 1 of 4. Reads: the RGBA8 image at kTexInput (rows top-down). Writes: kSsboJpegCoef,
-// the quantised coefficients of each MCU in natural order: 4:2:0, 384 per 16x16 MCU (Y00 Y01
+// JPEG pass 1 of 5. Reads: the RGBA8 image at kTexInput (rows top-down), the zig-zag table of
+// kSsboJpegTables. Writes: kSsboJpegCoef, the quantised coefficients of each MCU, each block in
+// zig-zag order (the order pass 2 codes them in): 4:2:0, 384 per 16x16 MCU (Y00 Y01
 // Y10 Y11 Cb Cr); 4:4:4 (j.chroma.x), 192 per 8x8 MCU (Y Cb Cr). One workgroup per 16x16
 // pixels (one 4:2:0 MCU, or 2x2 of 4:4:4's): JFIF colour conversion, the 2x2 chroma average
 // (4:2:0 only), separable float DCT, quantisation.
@@ -7,6 +8,11 @@ layout(local_size_x = 16, local_size_y = 16) in;
 layout(binding = kTexInput) uniform sampler2D uSrc;
 layout(std140, binding = kUboJpeg) uniform JpegBlock { JpegParams j; };
 layout(std430, binding = kSsboJpegCoef) writeonly buffer Coef { int coef[]; };
+// Huffman codes (pass 2's), then the zig-zag position of each natural-order coefficient.
+layout(std430, binding = kSsboJpegTables) readonly buffer Tables {
+    uint huff[1024];
+    uint zigzagOf[64];
+};
 
 shared float sY[256];
 shared float sCb[256];
@@ -31,7 +37,7 @@ float sampleAt(int b, int x, int y) {
 
 bool isLuma(int b) { return full444() ? b % 3 == 0 : b < 4; }
 
-// Where block b's coefficient i (natural order) goes; -1 for a 4:4:4 MCU past the image.
+// Where block b's coefficient i (zig-zag order) goes; -1 for a 4:4:4 MCU past the image.
 int coefIndex(int b, int i) {
     const ivec2 g = ivec2(gl_WorkGroupID.xy);
     if (!full444()) return (g.y * j.size.z + g.x) * 384 + b * 64 + i;
@@ -72,7 +78,7 @@ void main() {
     barrier();
     for (int idx = t; idx < n; idx += 256) {
         const int b = idx >> 6, v = (idx >> 3) & 7, u = idx & 7;
-        const int dst = coefIndex(b, v * 8 + u);
+        const int dst = coefIndex(b, int(zigzagOf[v * 8 + u]));
         if (dst < 0) continue;
         float s = 0.0;
         for (int y = 0; y < 8; ++y) s += sT[b * 64 + y * 8 + u] * sM[v * 8 + y];

@@ -1,38 +1,30 @@
-// JPEG pass 2 of 4. Reads: kSsboJpegCoef, kSsboJpegTables. Writes: kSsboJpegScratch (each
-// restart interval's entropy-coded bytes, byte-stuffed, padded with 1 bits, followed by its RST
-// marker unless it is the last) and its byte count into kSsboJpegSizes. One invocation per
-// interval: the DC predictors restart at every interval, so intervals code independently.
+// JPEG pass 2 of 5. Reads: kSsboJpegCoef (each block in zig-zag order), the Huffman codes of
+// kSsboJpegTables. Writes: kSsboJpegCodes, each block's code (DC difference, AC run/size symbols,
+// EOB) as a bit count and MSB-first words, before byte stuffing. One invocation per 8x8 block:
+// a block's DC difference needs only the previous block's quantised DC, which pass 1 wrote (the
+// predictors restart at every restart interval). Many small invocations, no shared memory: the
+// coding loop is a chain of dependent loads, and only a full GPU hides their latency.
 layout(local_size_x = kJpegHuffmanGroup) in;
 layout(std140, binding = kUboJpeg) uniform JpegBlock { JpegParams j; };
 layout(std430, binding = kSsboJpegCoef) readonly buffer Coef { int coef[]; };
-// (length << 16) | code per symbol: DC luma, AC luma, DC chroma, AC chroma; then zig-zag order.
-layout(std430, binding = kSsboJpegTables) readonly buffer Tables {
-    uint huff[1024];
-    uint zigzag[64];
-};
-layout(std430, binding = kSsboJpegScratch) writeonly buffer Scratch { uint scratch[]; };
-layout(std430, binding = kSsboJpegSizes) buffer Sizes { uint sizes[]; };
+// (length << 16) | code per symbol: DC luma, AC luma, DC chroma, AC chroma.
+layout(std430, binding = kSsboJpegTables) readonly buffer Tables { uint huff[1024]; };
+layout(std430, binding = kSsboJpegCodes) writeonly buffer Codes { uint codes[]; };
 
-uint gAcc = 0u, gBits = 0u, gWord = 0u, gBytes = 0u, gBase = 0u;
+uint gCur = 0u, gFill = 0u, gWord = 0u, gBits = 0u;
 
-void pushByte(uint b) {
-    gWord |= b << (8u * (gBytes & 3u));
-    ++gBytes;
-    if ((gBytes & 3u) == 0u) {
-        scratch[gBase + (gBytes >> 2) - 1u] = gWord;
-        gWord = 0u;
+void putBits(uint value, uint len) {  // len <= 16
+    value &= (1u << len) - 1u;
+    const uint room = 32u - gFill;
+    if (len < room) {
+        gCur |= value << (room - len);
+        gFill += len;
+    } else {
+        codes[gWord++] = gCur | (value >> (len - room));
+        gFill = len - room;
+        gCur = gFill == 0u ? 0u : value << (32u - gFill);
     }
-}
-
-void putBits(uint value, uint len) {  // len <= 16: gAcc never needs more than 23 bits
-    gAcc = (gAcc << len) | (value & ((1u << len) - 1u));
     gBits += len;
-    while (gBits >= 8u) {
-        gBits -= 8u;
-        const uint b = (gAcc >> gBits) & 0xFFu;
-        pushByte(b);
-        if (b == 0xFFu) pushByte(0u);  // byte stuffing
-    }
 }
 
 void putSymbol(int table, uint symbol) {
@@ -42,16 +34,31 @@ void putSymbol(int table, uint symbol) {
 
 uint category(int v) { return v == 0 ? 0u : uint(findMSB(abs(v)) + 1); }
 
-void putBlock(int base, int dcTable, inout int pred) {
-    const int dc = coef[base];
-    const int diff = dc - pred;
-    pred = dc;
+void main() {
+    const int block = int(gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x +
+                          gl_GlobalInvocationID.x);
+    // 4:2:0: four luma blocks, then Cb and Cr; 4:4:4: one of each (jpeg_dct.comp's layout).
+    const int lumaBlocks = j.chroma.x != 0 ? 1 : 4;
+    const int perMcu = lumaBlocks + 2;
+    if (block >= j.coding.w * perMcu) return;
+    const int mcu = block / perMcu, b = block - mcu * perMcu;
+    const bool luma = b < lumaBlocks, startsInterval = mcu % j.coding.x == 0;
+    // The DC predictor: the previous luma block (the last of the MCU before when this is an
+    // MCU's first), or the same chroma block of the MCU before; 0 at an interval's start.
+    int prev = -1;
+    if (luma && b > 0) prev = block - 1;
+    else if (!startsInterval) prev = luma ? block - perMcu + lumaBlocks - 1 : block - perMcu;
+    const int base = block * 64, dcTable = luma ? 0 : 2;
+    const uint slot = uint(block) * uint(kJpegBlockWords + 1);
+    gWord = slot + 1u;
+
+    const int diff = coef[base] - (prev >= 0 ? coef[prev * 64] : 0);
     const uint cat = category(diff);
     putSymbol(dcTable, cat);
     if (cat > 0u) putBits(uint(diff < 0 ? diff - 1 : diff), cat);
     uint run = 0u;
     for (int k = 1; k < 64; ++k) {
-        const int v = coef[base + int(zigzag[k])];
+        const int v = coef[base + k];
         if (v == 0) {
             ++run;
             continue;
@@ -66,30 +73,6 @@ void putBlock(int base, int dcTable, inout int pred) {
         run = 0u;
     }
     if (run > 0u) putSymbol(dcTable + 1, 0u);  // EOB
-}
-
-void main() {
-    const int interval = int(gl_GlobalInvocationID.x);
-    const int intervals = j.coding.y;
-    if (interval >= intervals) return;
-    gBase = uint(interval * j.coding.z);
-    const int first = interval * j.coding.x;
-    const int last = min(first + j.coding.x, j.coding.w);
-    int predY = 0, predCb = 0, predCr = 0;
-    // 4:2:0: four luma blocks, then Cb and Cr; 4:4:4: one of each (jpeg_dct.comp's layout).
-    const int lumaBlocks = j.chroma.x != 0 ? 1 : 4;
-    const int mcuCoefs = (lumaBlocks + 2) * 64;
-    for (int m = first; m < last; ++m) {
-        const int base = m * mcuCoefs;
-        for (int b = 0; b < lumaBlocks; ++b) putBlock(base + b * 64, 0, predY);
-        putBlock(base + lumaBlocks * 64, 2, predCb);
-        putBlock(base + lumaBlocks * 64 + 64, 2, predCr);
-    }
-    if (gBits > 0u) putBits(0xFFu, 8u - gBits);  // pad the interval to a byte with 1 bits
-    if (interval + 1 < intervals) {
-        pushByte(0xFFu);
-        pushByte(0xD0u + uint(interval & 7));
-    }
-    if ((gBytes & 3u) != 0u) scratch[gBase + (gBytes >> 2)] = gWord;
-    sizes[kJpegSizesHeaderWords + interval] = gBytes;
+    if (gFill > 0u) codes[gWord] = gCur;
+    codes[slot] = gBits;
 }

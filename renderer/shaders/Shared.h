@@ -87,6 +87,7 @@ BODHI_CONST(int, kSsboJpegTables, 3)
 BODHI_CONST(int, kSsboJpegScratch, 4)
 BODHI_CONST(int, kSsboJpegSizes, 5)
 BODHI_CONST(int, kSsboJpegOut, 6)
+BODHI_CONST(int, kSsboJpegCodes, 7)  // per block: its code's bit count, then its words
 BODHI_CONST(int, kUboJpeg, 3)
 
 // Vertex attribute locations.
@@ -127,13 +128,18 @@ BODHI_CONST(int, kRasterVisId, 2)      // portable pass 2: the id where the dept
 BODHI_CONST(int, kRasterDepthOnly, 3)  // shadow map: depth alone
 BODHI_CONST(uint, kVisEmpty, 0xFFFFFFFFu)
 
-// GPU JPEG: MCUs per restart interval (one Huffman invocation each: more intervals, more
-// parallelism, ~2.5 bytes of RST marker and padding each); words of the output buffer before the
-// entropy-coded bytes (word 0: their byte count); threads of the one-group prefix sum.
-BODHI_CONST(int, kJpegRestartMcus, 4)
+// GPU JPEG: 8x8 blocks per restart interval (4:2:0: 4 MCUs of 6 blocks, 4:4:4: 8 MCUs of 3); every
+// interval costs ~2.5 bytes of RST marker and padding. Then the words of one block's longest
+// code (DC 11 + 11 bits, 63 ACs of 16 + 10 bits: 1660 bits), the workgroup sizes of the block
+// coder (an invocation per block) and of the interval packer (an invocation per interval), words
+// of the output buffer before the entropy-coded bytes (word 0: their byte count) and threads of
+// the one-group prefix sum.
+BODHI_CONST(int, kJpegRestartBlocks, 24)
+BODHI_CONST(int, kJpegBlockWords, 52)
+BODHI_CONST(int, kJpegHuffmanGroup, 64)
+BODHI_CONST(int, kJpegPackGroup, 32)
 BODHI_CONST(int, kJpegOutHeaderWords, 4)
 BODHI_CONST(int, kJpegScanThreads, 256)
-BODHI_CONST(int, kJpegHuffmanGroup, 64)
 BODHI_CONST(int, kJpegGatherGroup, 256)
 // Sizes buffer layout: word 0 total bytes, words 1..3 the gather's indirect dispatch, then one
 // word per interval (its byte count from the Huffman pass, its offset after the prefix sum).

@@ -196,14 +196,14 @@ TEST_F(GpuJpeg, FlatImageDecodesToItsColour) {
 }
 
 TEST_F(GpuJpeg, StreamHasRestartMarkersInSequenceAndStuffedBytes) {
-    const Image im = noise(100, 50, 3);  // 7 x 4 MCUs: 7 intervals of 4 MCUs
+    const Image im = noise(100, 50, 3);  // 7 x 4 MCUs: 7 intervals of 4 MCUs (24 blocks)
     const auto jpeg = encode(im, 90);
     ASSERT_GE(jpeg.size(), 4u);
     EXPECT_EQ(jpeg[0], 0xFF);
     EXPECT_EQ(jpeg[1], 0xD8);
     EXPECT_EQ(jpeg[jpeg.size() - 2], 0xFF);
     EXPECT_EQ(jpeg[jpeg.size() - 1], 0xD9);
-    const auto head = codec::jpeg::header(im.w, im.h, 90, gpu::kJpegRestartMcus);
+    const auto head = codec::jpeg::header(im.w, im.h, 90, render::JpegEncoder::restartMcus(Chroma::Sub420));
     ASSERT_TRUE(std::equal(head.begin(), head.end(), jpeg.begin()));
     // In the entropy segment every 0xFF is stuffed (0x00) or a restart marker, in order.
     int next = 0, markers = 0;
@@ -216,7 +216,9 @@ TEST_F(GpuJpeg, StreamHasRestartMarkersInSequenceAndStuffedBytes) {
         ++markers;
     }
     const int mcus = ((im.w + 15) / 16) * ((im.h + 15) / 16);
-    const int intervals = (mcus + gpu::kJpegRestartMcus - 1) / gpu::kJpegRestartMcus;
+    const int per = render::JpegEncoder::restartMcus(Chroma::Sub420);
+    EXPECT_EQ(per, 4);
+    const int intervals = (mcus + per - 1) / per;
     EXPECT_EQ(markers, intervals - 1);
 }
 
@@ -255,15 +257,18 @@ TEST_F(GpuJpeg, FullChromaKeepsTheColourDetailSubsamplingAverages) {
 }
 
 TEST_F(GpuJpeg, FullChromaRestartIntervalsCountEightByEightMcus) {
-    const Image im = noise(100, 50, 5);  // 13 x 7 MCUs of 8x8: 23 intervals of 4
+    const Image im = noise(100, 50, 5);  // 13 x 7 MCUs of 8x8: 12 intervals of 8 (24 blocks)
     const auto jpeg = encode(im, 90, Chroma::Full444);
-    const auto head = codec::jpeg::header(im.w, im.h, 90, gpu::kJpegRestartMcus, Chroma::Full444);
+    const auto head = codec::jpeg::header(im.w, im.h, 90, render::JpegEncoder::restartMcus(Chroma::Full444),
+                                         Chroma::Full444);
     ASSERT_GT(jpeg.size(), head.size());
     ASSERT_TRUE(std::equal(head.begin(), head.end(), jpeg.begin()));
     int markers = 0;
     for (std::size_t i = head.size(); i + 2 < jpeg.size(); ++i)
         if (jpeg[i] == 0xFF && jpeg[i + 1] != 0x00) ++markers, ++i;
-    const int intervals = (13 * 7 + gpu::kJpegRestartMcus - 1) / gpu::kJpegRestartMcus;
+    const int per = render::JpegEncoder::restartMcus(Chroma::Full444);
+    EXPECT_EQ(per, 8);
+    const int intervals = (13 * 7 + per - 1) / per;
     EXPECT_EQ(markers, intervals - 1);
     EXPECT_NO_THROW(codec::decodeJpeg(jpeg));
 }
