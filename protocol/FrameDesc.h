@@ -113,6 +113,9 @@ struct Quality {
     bool skyOcclusion = true;
     int skyOcclusionDirections = 64;
     int skyOcclusionSize = 512;
+    /// Sky occlusion is traced at one pixel in scale x scale and upsampled by depth and normal:
+    /// it is smooth, and at 1080p on an H100 it was the dearest screen pass (0.29 ms at scale 1).
+    int skyOcclusionScale = 2;
     /// Samples a pixel along each axis: the frame is rendered at supersample x its size and
     /// box-filtered down in the final pass (supersample² the cost). 1 by default: the frame-cost
     /// budget; 2 is what the accuracy bound against the path-traced truth wants

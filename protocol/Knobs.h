@@ -176,10 +176,11 @@ inline constexpr std::array<double, 2> kSweepShadowFilter{0, 1};
 inline constexpr std::array<double, 5> kSweepEvsmExponent{5, 10, 20, 30, 40};
 inline constexpr std::array<double, 4> kSweepSkyDirections{8, 16, 32, 64};
 inline constexpr std::array<double, 4> kSweepSkySize{128, 256, 512, 1024};
+inline constexpr std::array<double, 3> kSweepSkyScale{1, 2, 4};
 inline constexpr std::array<double, 2> kSweepSupersample{1, 2};
 }  // namespace detail
 
-inline constexpr std::array<QualityKnob, 23> kQualityKnobs{{
+inline constexpr std::array<QualityKnob, 24> kQualityKnobs{{
     {"shadow_map_size",
      "--shadow-map-size",
      "N",
@@ -352,6 +353,15 @@ inline constexpr std::array<QualityKnob, 23> kQualityKnobs{{
      {},
      "side of each sky-occlusion depth map in texels (over the scene's bounding sphere)",
      detail::kSweepSkySize},
+    {"sky_occlusion_scale",
+     "--sky-occlusion-scale",
+     "N",
+     &Quality::skyOcclusionScale,
+     {1, 4},
+     {},
+     "sky occlusion is traced at one pixel in N x N and upsampled by depth and normal "
+     "(1: every pixel)",
+     detail::kSweepSkyScale},
     {"supersample",
      "--supersample",
      "N",

@@ -36,7 +36,7 @@ paths:
           description: The image of the one asked stage
           headers:
             ETag: {schema: {type: string}, description: quoted 16-hex-digit desc hash}
-            X-Bodhi-Gpu-Ms: {schema: {type: string}, description: 'per pass in execution order (docs/pipeline.md), e.g. gbuffer=0.412,shadow_moments=0.950,sky_visibility=2.100,shadow=0.120,sky_occlusion=0.180,diffuse=0.060,specular=0.080,reflection=0.070,light_cull=0.030,composite=0.150,post_grade=0.050,final=0.060'}
+            X-Bodhi-Gpu-Ms: {schema: {type: string}, description: 'per pass in execution order (docs/pipeline.md), e.g. gbuffer=0.412,shadow_moments=0.950,sky_visibility=2.100,shadow=0.120,sky_occlusion=0.075,sky_occlusion_up=0.030,diffuse=0.060,specular=0.080,reflection=0.070,light_cull=0.030,composite=0.150,post_grade=0.050,final=0.060'}
             X-Bodhi-Gpu-Total-Ms: {schema: {type: string}}
             X-Bodhi-Readback-Ms: {schema: {type: string}}
             X-Bodhi-Render-Ms: {schema: {type: string}}
@@ -467,6 +467,7 @@ components:
         sky_occlusion: {type: boolean, default: true, description: 'the sky''s light (diffuse and reflected) shadowed by the scene itself, through a depth map seen from each of sky_occlusion_directions directions'}
         sky_occlusion_directions: {type: integer, minimum: 4, maximum: 64, default: 64, description: 'directions the sky''s light is split into for sky occlusion (one depth map each)'}
         sky_occlusion_size: {type: integer, minimum: 32, maximum: 2048, default: 512, description: 'side of each sky-occlusion depth map in texels (over the scene''s bounding sphere)'}
+        sky_occlusion_scale: {type: integer, minimum: 1, maximum: 4, default: 2, description: 'sky occlusion is traced at one pixel in N x N and upsampled by depth and normal (1: every pixel)'}
         supersample: {type: integer, minimum: 1, maximum: 4, default: 1, description: 'samples a pixel along each axis: rendered at N x the size, box-filtered down in the final pass (N² the cost; every stage is returned at the asked size; width and height x N at most the largest image side)'}
         # generated:quality end
     Session:

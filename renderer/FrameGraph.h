@@ -17,9 +17,10 @@ namespace bodhi::render {
 /// What passes read and write: the ten stages' buffers, the targets between them, and the five
 /// inputs no pass writes (the sky cube, the sky's irradiance map, the SSAO rotation noise, the
 /// lat-long sky the background is drawn from and the environment BRDF table).
-/// SkyVisibility (depth maps from the sky's directions) and SkyOcclusion (per pixel, the share
-/// of the sky's light that reaches it) are sky occlusion's, between the G-buffer and the stages
-/// that light with the sky.
+/// SkyVisibility (depth maps from the sky's directions), SkyOcclusionRaw (the share of the sky's
+/// light that reaches a pixel, at one pixel in quality.sky_occlusion_scale² ) and SkyOcclusion
+/// (the same for every pixel, upsampled by depth and normal) are sky occlusion's, between the
+/// G-buffer and the stages that light with the sky.
 enum class Resource : std::uint8_t {
     Depth,
     Normals,
@@ -40,11 +41,12 @@ enum class Resource : std::uint8_t {
     Irradiance,
     Noise,
     SkyVisibility,
+    SkyOcclusionRaw,
     SkyOcclusion,
     SkyBackground,  ///< the lat-long sky (an input: the background behind geometry)
     EnvBrdf,        ///< the split-sum environment BRDF table (an input, made once)
 };
-inline constexpr std::size_t kResourceCount = 22;
+inline constexpr std::size_t kResourceCount = 23;
 
 /// A set of resources (bit i: Resource i).
 class Resources {
@@ -70,8 +72,8 @@ private:
 };
 
 /// The texture unit a resource is read from (Shared.h), or -1 for the light buffers, which the
-/// light-culling pass binds as storage. The two intermediate targets that only a pass's generic
-/// input reads (SsaoRaw, Graded) use kTexInput.
+/// light-culling pass binds as storage. The intermediate targets that only a pass's generic
+/// input reads (SsaoRaw, SkyOcclusionRaw, Graded) use kTexInput.
 constexpr int textureUnit(Resource r) {
     switch (r) {
         case Resource::Depth:
@@ -112,6 +114,8 @@ constexpr int textureUnit(Resource r) {
             return gpu::kTexNoise;
         case Resource::SkyVisibility:
             return gpu::kTexSkyVisibility;
+        case Resource::SkyOcclusionRaw:
+            return gpu::kTexInput;
         case Resource::SkyOcclusion:
             return gpu::kTexSkyOcclusion;
         case Resource::SkyBackground:
@@ -156,6 +160,7 @@ enum class PassId : std::uint8_t {
     SkyVisibility,
     Shadow,
     SkyOcclusion,
+    SkyOcclusionUp,
     Diffuse,
     Specular,
     Reflection,
@@ -166,7 +171,7 @@ enum class PassId : std::uint8_t {
     PostGrade,
     Final,
 };
-inline constexpr std::size_t kPassCount = 14;
+inline constexpr std::size_t kPassCount = 15;
 
 struct PassInfo {
     PassId id;
@@ -196,6 +201,12 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
      "sky_occlusion",
      "sky_occlusion.glsl",
      {Resource::Depth, Resource::Normals, Resource::SkyVisibility},
+     {Resource::SkyOcclusionRaw}},
+    // Skipped at sky_occlusion_scale 1, where SkyOcclusion is SkyOcclusionRaw (Pipeline).
+    {PassId::SkyOcclusionUp,
+     "sky_occlusion_up",
+     "sky_occlusion_up.glsl",
+     {Resource::Depth, Resource::Normals, Resource::SkyOcclusionRaw},
      {Resource::SkyOcclusion}},
     {PassId::Diffuse,
      "diffuse",

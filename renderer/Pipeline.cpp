@@ -1,5 +1,7 @@
 #include "renderer/Pipeline.h"
 
+#include <algorithm>
+
 #include "renderer/EnvBrdf.h"
 #include "renderer/shaders/ShadingMath.h"
 
@@ -7,6 +9,9 @@ namespace bodhi::render {
 using protocol::Stage;
 
 namespace {
+// (The desc was validated against the knob's range: only a 0 from a caller that set none is mended.)
+int skyOcclusionScale(const FrameContext& f) { return std::max(f.skyOcclusionScale, 1); }
+
 bool fourMoments(const gpu::FrameUniforms& u) {
     return u.shadowFilter > 0.5f;  // EVSM
 }
@@ -21,6 +26,7 @@ Pipeline::Pipeline()
       mSkyUbo(gl::Buffer::create(sizeof(gpu::SkyOcclusionUniforms))),
       mShadow(passInfo(PassId::Shadow), GL_RGBA16F),
       mSkyOcclusion(passInfo(PassId::SkyOcclusion), GL_RGBA16F),
+      mSkyOcclusionUp(passInfo(PassId::SkyOcclusionUp), GL_RGBA16F),
       mDiffuse(passInfo(PassId::Diffuse), GL_RGBA16F),
       mSpecular(passInfo(PassId::Specular), GL_RGBA16F),
       mReflection(passInfo(PassId::Reflection), GL_RGBA16F),
@@ -78,8 +84,10 @@ const gl::Texture& Pipeline::texture(Resource r, const FrameContext& f) const {
             return mNoise;
         case Resource::SkyVisibility:
             return mSkyMaps.maps();
-        case Resource::SkyOcclusion:
+        case Resource::SkyOcclusionRaw:
             return mSkyOcclusion.output();
+        case Resource::SkyOcclusion:
+            return skyOcclusionScale(f) > 1 ? mSkyOcclusionUp.output() : mSkyOcclusion.output();
         case Resource::SkyBackground:
             return f.skyBackground;
         case Resource::EnvBrdf:
@@ -105,9 +113,15 @@ void Pipeline::resize(const FrameContext& f) {
     mGBuffer.resize(f.width, f.height);
     mMoments.resize(f.shadowMapSize, fourMoments(f.setup.uniforms));
     mLightCull.resize(f.width, f.height);
-    for (ScreenPass* p : {&mShadow, &mSkyOcclusion, &mDiffuse, &mSpecular, &mReflection,
-                          &mComposite, &mSsaoRaw, &mSsao, &mGrade})
+    for (ScreenPass* p : {&mShadow, &mDiffuse, &mSpecular, &mReflection, &mComposite, &mSsaoRaw,
+                          &mSsao, &mGrade})
         p->resize(f.width, f.height);
+    // Sky occlusion: one traced pixel per scale x scale (the up pass fills in the rest).
+    const int s = skyOcclusionScale(f);
+    mSkyOcclusion.resize((f.width + s - 1) / s, (f.height + s - 1) / s);
+    if (s > 1) mSkyOcclusionUp.resize(f.width, f.height);
+    mSkyOcclusion.setInt("uSkyScale", s);
+    mSkyOcclusionUp.setInt("uSkyScale", s);
     // The output-size passes: each of their pixels filters supersample² rendered ones.
     const int ss = std::max(int(f.setup.uniforms.supersample), 1);
     mFinal.resize(f.width / ss, f.height / ss);
@@ -144,6 +158,9 @@ void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
             break;
         case PassId::SkyOcclusion:
             mSkyOcclusion.execute(compute);
+            break;
+        case PassId::SkyOcclusionUp:
+            mSkyOcclusionUp.execute(compute);
             break;
         case PassId::LightCull:
             mLightCull.upload(f.setup.lights);
@@ -211,6 +228,8 @@ void Pipeline::execute(const FrameContext& f) {
                       f.skyOcclusion.centreRadius};
             if (skyKey == mSkyMapsKey) continue;
         }
+        // At scale 1 the traced sky occlusion is the sky occlusion (texture()).
+        if (p.id == PassId::SkyOcclusionUp && skyOcclusionScale(f) == 1) continue;
         // The shadow moments depend on the scene, the light and the map size, not the camera.
         const bool moments = p.id == PassId::ShadowMoments;
         MomentsKey key;

@@ -30,7 +30,8 @@ struct FrameContext {
     /// The size the frame renders at: the asked size x quality.supersample (the final and view
     /// passes write the asked size).
     int width = 0, height = 0, shadowMapSize = 0;
-    int skyOcclusionSize = 0;  ///< quality.sky_occlusion_size
+    int skyOcclusionSize = 0;   ///< quality.sky_occlusion_size
+    int skyOcclusionScale = 1;  ///< quality.sky_occlusion_scale
     bool computePasses = true;   ///< screen passes as compute (else fragment) shaders
     bool computeRaster = false;  ///< the G-buffer and shadow map through the compute rasteriser
     StageSet wanted;
@@ -93,8 +94,8 @@ private:
     ShadowMomentsPass mMoments;
     SkyVisibilityPass mSkyMaps;
     LightCullPass mLightCull;
-    ScreenPass mShadow, mSkyOcclusion, mDiffuse, mSpecular, mReflection, mComposite, mSsaoRaw,
-        mSsao, mGrade, mFinal;
+    ScreenPass mShadow, mSkyOcclusion, mSkyOcclusionUp, mDiffuse, mSpecular, mReflection,
+        mComposite, mSsaoRaw, mSsao, mGrade, mFinal;
     ScreenPass mView;  ///< the 8-bit display view of a stage (not a row: runs per stage read back)
     bool mMomentsReused = false;
     bool mCacheMoments = true;

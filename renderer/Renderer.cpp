@@ -402,7 +402,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         // the final and view passes, which write the frame's size.
         pipeline->execute({setup, sc, sk.cube, sk.irradiance, sk.background, skyOcclusion,
                            int(setup.uniforms.viewport.x), int(setup.uniforms.viewport.y), smSize,
-                           desc.quality.skyOcclusionSize, compute,
+                           desc.quality.skyOcclusionSize, desc.quality.skyOcclusionScale, compute,
                            useComputeRaster(desc.quality.raster), wanted, timer});
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&

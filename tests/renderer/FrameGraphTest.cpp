@@ -70,9 +70,11 @@ TEST(FrameGraph, AStageRunsOnlyThePassesItIsComputedFrom) {
     EXPECT_EQ(names(passesFor(stages({Stage::Specular}))),
               (std::set<std::string>{"gbuffer", "shadow_moments", "shadow", "specular"}));
     EXPECT_EQ(names(passesFor(stages({Stage::Reflection}))),
-              (std::set<std::string>{"gbuffer", "sky_visibility", "sky_occlusion", "reflection"}));
+              (std::set<std::string>{"gbuffer", "sky_visibility", "sky_occlusion",
+                                     "sky_occlusion_up", "reflection"}));
     EXPECT_EQ(names(passesFor(stages({Stage::Diffuse}))),
-              (std::set<std::string>{"gbuffer", "sky_visibility", "sky_occlusion", "diffuse"}));
+              (std::set<std::string>{"gbuffer", "sky_visibility", "sky_occlusion",
+                                     "sky_occlusion_up", "diffuse"}));
     // The final image reads every stage's work, directly or not: every pass runs.
     EXPECT_EQ(passesFor(stages({Stage::Final})).count(), kPassCount);
     // post_grade reads diffuse and reflection itself (not only through composite).

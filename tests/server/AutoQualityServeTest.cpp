@@ -268,6 +268,7 @@ TEST(AutoQualityServe, QualitySettingsFollowTheFrameSize) {
                   "shadow_map_size=512,poisson_taps=12,bleed_reduction=0.3,shadow_filter=vsm,"
                   "evsm_exponent=40,ssao_samples=8,ssao_radius=0.35,ssao_blur_taps=16,"
                   "ssao_method=gtao,sky_occlusion_directions=64,sky_occlusion_size=512,"
+                  "sky_occlusion_scale=2,"
                   "supersample=1,jpeg_quality=70");
         EXPECT_EQ(small->get_header_value("X-Bodhi-Quality-Measured-Size"), "64x32");
         EXPECT_EQ(srv.probe->last().quality.shadowMapSize, 512);
