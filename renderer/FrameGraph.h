@@ -202,7 +202,8 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
      "sky_occlusion.glsl",
      {Resource::Depth, Resource::Normals, Resource::SkyVisibility},
      {Resource::SkyOcclusionRaw}},
-    // Skipped at sky_occlusion_scale 1, where SkyOcclusion is SkyOcclusionRaw (Pipeline).
+    // Skipped at sky_occlusion_scale 1 or with sky occlusion off: SkyOcclusion is then
+    // SkyOcclusionRaw (Pipeline).
     {PassId::SkyOcclusionUp,
      "sky_occlusion_up",
      "sky_occlusion_up.glsl",

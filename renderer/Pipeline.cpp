@@ -9,8 +9,13 @@ namespace bodhi::render {
 using protocol::Stage;
 
 namespace {
-// (The desc was validated against the knob's range: only a 0 from a caller that set none is mended.)
-int skyOcclusionScale(const FrameContext& f) { return std::max(f.skyOcclusionScale, 1); }
+// The scale sky occlusion is traced at: the knob's (the desc was validated against its range;
+// only a 0 from a caller that set none is mended), or 1 with sky occlusion off, where the traced
+// pass writes 1 at every pixel. At 1 the traced texture is the sky occlusion: no up pass.
+int skyOcclusionScale(const FrameContext& f) {
+    return f.skyOcclusion.params.w > 0.5f ? std::max(f.skyOcclusionScale, 1) : 1;
+}
+bool skyUpsampled(const FrameContext& f) { return skyOcclusionScale(f) > 1; }
 
 bool fourMoments(const gpu::FrameUniforms& u) {
     return u.shadowFilter > 0.5f;  // EVSM
@@ -87,7 +92,7 @@ const gl::Texture& Pipeline::texture(Resource r, const FrameContext& f) const {
         case Resource::SkyOcclusionRaw:
             return mSkyOcclusion.output();
         case Resource::SkyOcclusion:
-            return skyOcclusionScale(f) > 1 ? mSkyOcclusionUp.output() : mSkyOcclusion.output();
+            return skyUpsampled(f) ? mSkyOcclusionUp.output() : mSkyOcclusion.output();
         case Resource::SkyBackground:
             return f.skyBackground;
         case Resource::EnvBrdf:
@@ -119,7 +124,7 @@ void Pipeline::resize(const FrameContext& f) {
     // Sky occlusion: one traced pixel per scale x scale (the up pass fills in the rest).
     const int s = skyOcclusionScale(f);
     mSkyOcclusion.resize((f.width + s - 1) / s, (f.height + s - 1) / s);
-    if (s > 1) mSkyOcclusionUp.resize(f.width, f.height);
+    if (skyUpsampled(f)) mSkyOcclusionUp.resize(f.width, f.height);
     mSkyOcclusion.setInt("uSkyScale", s);
     mSkyOcclusionUp.setInt("uSkyScale", s);
     // The output-size passes: each of their pixels filters supersample² rendered ones.
@@ -228,8 +233,8 @@ void Pipeline::execute(const FrameContext& f) {
                       f.skyOcclusion.centreRadius};
             if (skyKey == mSkyMapsKey) continue;
         }
-        // At scale 1 the traced sky occlusion is the sky occlusion (texture()).
-        if (p.id == PassId::SkyOcclusionUp && skyOcclusionScale(f) == 1) continue;
+        // At scale 1 or off, the traced sky occlusion is the sky occlusion (texture()).
+        if (p.id == PassId::SkyOcclusionUp && !skyUpsampled(f)) continue;
         // The shadow moments depend on the scene, the light and the map size, not the camera.
         const bool moments = p.id == PassId::ShadowMoments;
         MomentsKey key;

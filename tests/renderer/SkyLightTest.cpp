@@ -9,7 +9,9 @@
 // reflects less sky under the roof.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "renderer/EnvBrdf.h"
 #include "renderer/FrameSetup.h"
@@ -382,4 +384,68 @@ TEST(SkyOcclusion, TheFinalOccludesTheSkysLightOnceNotAlsoBySsao) {
     EXPECT_LT(wideC, 0.95 * narrow);
     // On, the crease is darkened by the sky maps instead (the wall hides half the sky).
     EXPECT_LT(crease(on), 0.95 * narrow);
+}
+
+// quality.sky_occlusion_scale: traced at one pixel in 2x2 (the default) and rebuilt by
+// sky_occlusion_up.glsl, the diffuse stage of the default scene (the dragon's silhouettes,
+// coils and scales over relief-mapped bricks) keeps to the one traced at every pixel: the
+// share of pixels off by more than 10% of the stage's mean level, and the mean difference, are
+// small. An upsample without the depth and normal weights (bilinear across silhouettes), or one
+// that weighs by the wrong traced pixel, fails the first bound.
+TEST(SkyOcclusion, TracedAtOnePixelInFourTheDiffuseStageKeepsToTheOneTracedAtEvery) {
+    render::RendererOptions o;
+    o.log = false;
+    render::Renderer r(o);
+    protocol::FrameDesc d;
+    d.width = 320;
+    d.height = 180;
+    d.stages = {Stage::Depth, Stage::Diffuse};
+    d.format = protocol::ImageFormat::Exr;
+    d.quality.shadowMapSize = 1024;
+    auto diffuseAt = [&](int scale) {
+        d.quality.skyOcclusionScale = scale;
+        auto f = r.render(d);
+        EXPECT_TRUE(f.ok()) << f.error;
+        return f;
+    };
+    const auto full = diffuseAt(1), half = diffuseAt(2), quarter = diffuseAt(4);
+    // Differences against the full-resolution stage's mean level (dark pixels would make a
+    // per-pixel ratio meaningless).
+    auto compare = [&](const protocol::FrameImage& f) {
+        const auto& a = test::stageOf(full, Stage::Diffuse);
+        const auto& b = test::stageOf(f, Stage::Diffuse);
+        const auto& depth = test::stageOf(full, Stage::Depth);
+        auto level = [](const protocol::StageImage& s, int x, int y) {
+            return double(test::rawAt(s, x, y, 0)) + test::rawAt(s, x, y, 1) + test::rawAt(s, x, y, 2);
+        };
+        std::size_t surface = 0, off = 0;
+        double sum = 0.0, diffSum = 0.0;
+        for (int y = 0; y < a.rawHeight; ++y)
+            for (int x = 0; x < a.rawWidth; ++x)
+                if (test::rawAt(depth, x, y, 0) < 1.0f) sum += level(a, x, y), ++surface;
+        const double mean = sum / double(std::max<std::size_t>(surface, 1));
+        for (int y = 0; y < a.rawHeight; ++y)
+            for (int x = 0; x < a.rawWidth; ++x) {
+                if (test::rawAt(depth, x, y, 0) >= 1.0f) continue;
+                const double gap = std::abs(level(b, x, y) - level(a, x, y)) / mean;
+                diffSum += gap;
+                off += gap > 0.1;
+            }
+        return std::pair{double(off) / double(std::max<std::size_t>(surface, 1)),
+                         diffSum / double(std::max<std::size_t>(surface, 1))};
+    };
+    const auto [halfOff, halfMean] = compare(half);
+    const auto [quarterOff, quarterMean] = compare(quarter);
+    RecordProperty("scale2_off", std::to_string(halfOff));
+    RecordProperty("scale2_mean", std::to_string(halfMean));
+    RecordProperty("scale4_off", std::to_string(quarterOff));
+    std::printf("sky occlusion scale 2: %.4f of pixels off by > 10%% of the mean level, mean %.4f; scale 4: %.4f, %.4f\n",
+                halfOff, halfMean, quarterOff, quarterMean);
+    // Measured on llvmpipe: 0.035 / 0.018 at scale 2 and 0.085 at 4. Without the depth and
+    // normal weights 0.049 / 0.022 and 0.109; weights read at the wrong traced pixel 0.047 / 0.023.
+    EXPECT_LT(halfOff, 0.04);
+    EXPECT_LT(halfMean, 0.02);
+    EXPECT_LT(quarterOff, 0.1);
+    // It did run at the lower scale: not the same image.
+    EXPECT_GT(halfMean, 0.0);
 }
