@@ -22,8 +22,8 @@ done | tee "$OUT/sky_ss.txt"
 BODHI_LT_STEPS=${BODHI_LT_STEPS:-"1 4 8 16 24 32 48"} BODHI_LT_DURATION=${BODHI_LT_DURATION:-6} \
     bash tools/loadtest_gpu.sh "$OUT/loadtest" 2>&1 | grep -v '^\[gl\]' | tail -40
 # The accuracy sweep with GPU timer costs, the final against the path tracer (the references
-# are traced on the CPUs there).
+# are traced on the CPUs there). BODHI_QUALITY_ARGS: more flags (sizes, the error target).
 if [ -z "${BODHI_SKIP_QUALITY:-}" ]; then
     timeout "${BODHI_QUALITY_TIMEOUT:-170}" dist/run.sh quality --scenes default --size 640x360 \
-        --threads "$(nproc)" --cost gpu --truth-spp 64 --out "$OUT/quality" 2>&1 | grep -v '^\[gl\]\|^bodhi:' | tail -40
+        --threads "$(nproc)" --cost gpu --truth-spp 64 ${BODHI_QUALITY_ARGS:-} --out "$OUT/quality" 2>&1 | grep -v '^\[gl\]\|^bodhi:' | tail -40
 fi
