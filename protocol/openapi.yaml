@@ -47,7 +47,7 @@ paths:
             X-Bodhi-Stage: {schema: {type: string}}
             X-Bodhi-Cache: {schema: {type: string, enum: [hit, miss]}}
             X-Bodhi-Quality: {schema: {type: string, enum: [auto, request]}, description: 'auto: the knobs came from the quality=auto table'}
-            X-Bodhi-Quality-Settings: {schema: {type: string}, description: 'the knobs rendered with, e.g. shadow_map_size=1024,poisson_taps=16,bleed_reduction=0.1,ssao_samples=8,ssao_radius=0.35,ssao_blur_taps=4,jpeg_quality=95'}
+            X-Bodhi-Quality-Settings: {schema: {type: string}, description: 'the knobs rendered with, e.g. shadow_map_size=2048,poisson_taps=4,bleed_reduction=0.3,shadow_filter=vsm,evsm_exponent=40,ssao_samples=4,ssao_radius=0.35,ssao_blur_taps=0,ssao_method=gtao,sky_occlusion_directions=64,sky_occlusion_size=128,sky_occlusion_scale=2,supersample=1,jpeg_quality=85'}
             X-Bodhi-Quality-Note: {schema: {type: string}, description: 'quality=auto only, when the scene has no table entry of its own: says the default scene''s was used'}
             X-Bodhi-Quality-Measured-Size: {schema: {type: string}, description: 'quality=auto only: the frame size (WxH) the applied table entry was measured at, the nearest to this frame''s in pixel count'}
           content:

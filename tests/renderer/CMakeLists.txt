@@ -37,7 +37,8 @@ gtest_discover_tests(bodhi_gltf_corpus_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIM
 # quality=auto on the CLI for a scene without a table entry falls back like the server does.
 add_test(NAME cli_auto_quality_falls_back_like_the_server
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_auto_quality.py $<TARGET_FILE:bodhi>
-    /usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf)
+    /usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf
+    ${PROJECT_SOURCE_DIR}/accuracy/auto_default.json)
 set_tests_properties(cli_auto_quality_falls_back_like_the_server PROPERTIES TIMEOUT 240)
 
 # The documented header examples against one real frame.
