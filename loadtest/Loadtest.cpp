@@ -287,7 +287,7 @@ Report run(const Options& o) {
     if (dropped0 >= 0 && dropped1 >= dropped0) r.serverDroppedMetrics = dropped1 - dropped0;
     r.windowS = o.durationS;
     r.restStatus = raw.restStatus;
-    std::vector<float> ws, rest;
+    std::vector<float> ws, rest, first;
     double fpsSum = 0;
     int nSessions = 0;
     for (auto& w : raw.workers) {
@@ -306,6 +306,7 @@ Report run(const Options& o) {
             r.inputsSent += w.inputsSent;
             r.inputsEchoed += w.inputsEchoed;
             if (w.serverDropped > 0) r.serverDroppedStats += w.serverDropped;
+            if (w.firstFrameMs >= 0) first.push_back(static_cast<float>(w.firstFrameMs));
             const double f = w.fps();
             r.minSessionFps = nSessions == 0 ? f : std::min(r.minSessionFps, f);
             r.maxSessionFps = std::max(r.maxSessionFps, f);
@@ -316,6 +317,7 @@ Report run(const Options& o) {
     r.meanSessionFps = nSessions ? fpsSum / nSessions : 0.0;
     r.wsLatency = percentiles(ws);
     r.restLatency = percentiles(rest);
+    r.firstFrame = percentiles(first);
     r.workers = std::move(raw.workers);
 
     // Per-second latency for the timeline (WebSocket frames only).
@@ -415,14 +417,16 @@ void printTable(std::ostream& os, const Report& r) {
             "max %.2f, %.2f MB/s\n"
             "    input-to-frame latency ms: p50 %.1f  p95 %.1f  p99 %.1f  max %.1f  "
             "(%zu samples; %llu of %llu inputs merged into later frames)\n"
-            "    dropped by the server: %lld (session stats), %s (/metrics delta)\n",
+            "    dropped by the server: %lld (session stats), %s (/metrics delta)\n"
+            "    first frame after the socket opens, ms: p50 %.1f  max %.1f  (%zu sessions)\n",
             r.wsFrames / r.windowS, static_cast<unsigned long long>(r.wsFrames), r.minSessionFps,
             r.meanSessionFps, r.maxSessionFps, r.wsBytes / r.windowS / 1e6, r.wsLatency.p50,
             r.wsLatency.p95, r.wsLatency.p99, r.wsLatency.max, r.wsLatency.count,
             static_cast<unsigned long long>(r.inputsSent - std::min(r.inputsSent, r.inputsEchoed)),
             static_cast<unsigned long long>(r.inputsSent),
             static_cast<long long>(r.serverDroppedStats),
-            r.serverDroppedMetrics < 0 ? "n/a" : std::to_string(r.serverDroppedMetrics).c_str());
+            r.serverDroppedMetrics < 0 ? "n/a" : std::to_string(r.serverDroppedMetrics).c_str(),
+            r.firstFrame.p50, r.firstFrame.max, r.firstFrame.count);
         os << line;
     }
     if (o.restConcurrency > 0) {
@@ -466,6 +470,7 @@ nlohmann::json toJson(const Report& r) {
             j["inputs_sent"] = w.inputsSent;
             j["inputs_echoed"] = w.inputsEchoed;
             j["server_dropped"] = w.serverDropped;
+            j["first_frame_ms"] = w.firstFrameMs;
             sessions.push_back(j);
         }
     }
@@ -508,6 +513,7 @@ nlohmann::json toJson(const Report& r) {
              {{"min", r.minSessionFps}, {"mean", r.meanSessionFps}, {"max", r.maxSessionFps}}},
             {"bytes_per_s", r.wsBytes / r.windowS},
             {"latency_ms", percentilesJson(r.wsLatency)},
+            {"first_frame_ms", percentilesJson(r.firstFrame)},
             {"inputs_sent", r.inputsSent},
             {"inputs_echoed", r.inputsEchoed},
             {"server_dropped_stats", r.serverDroppedStats},

@@ -71,6 +71,8 @@ struct WorkerResult {
     std::string lastError;
     std::vector<float> latencyMs;  ///< window samples
     Percentiles latency;
+    /// WebSocket: from opening the socket (the upgrade request) to its first frame; -1 if none.
+    double firstFrameMs = -1;
     double fps() const { return windowS > 0 ? static_cast<double>(frames) / windowS : 0.0; }
 };
 
@@ -90,6 +92,7 @@ struct Report {
     std::vector<TimelinePoint> timeline;
     // Aggregates over the window.
     Percentiles wsLatency, restLatency;
+    Percentiles firstFrame;  ///< the sessions' firstFrameMs (those that got a frame)
     std::uint64_t wsFrames = 0, wsBytes = 0, restOk = 0, restBytes = 0, restBusy = 0;
     std::uint64_t errors = 0, inputsSent = 0, inputsEchoed = 0;
     std::int64_t serverDroppedStats = 0;     ///< sum of the sessions' stats replies

@@ -139,6 +139,7 @@ struct WsState {
     net::steady_timer wake;  ///< the writer's pacing timer; the reader cancels it to wake it
     bool broken = false, closing = false, readerDone = false, statsReceived = false;
     std::uint64_t lastEchoed = 0, lastFrameId = ~0ull;
+    Clock::time_point opened;  ///< when the upgrade request went out
     struct Sent {
         std::uint64_t seq = 0;
         Clock::time_point at;
@@ -179,6 +180,7 @@ net::awaitable<void> wsReader(RunCtx& run, Worker& w, std::shared_ptr<WsState> s
             if (!h) {
                 run.fail(w, "binary message without a valid BODH header");
             } else {
+                if (w.r.firstFrameMs < 0) w.r.firstFrameMs = msBetween(st->opened, now);
                 const bool newFrame = h->frameId != st->lastFrameId;
                 st->lastFrameId = h->frameId;
                 run.live.bytes += bytes.size();
@@ -295,6 +297,7 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
         st->ws.read_message_max(256u << 20);
         websocket::response_type res;
         beast::error_code ec;
+        st->opened = Clock::now();
         co_await st->ws.async_handshake(res, run.target.host + ":" + run.target.port, streamPath,
                                         net::redirect_error(use_awaitable, ec));
         if (ec) {

@@ -43,8 +43,8 @@ encoder=$(python3 -c 'import json,sys; e=json.load(open(sys.argv[1])).get("encod
 {
     echo "GPU: ${gpu:-unknown}; encoder: ${encoder:-unknown}"
     echo
-    echo "| size | sessions | every session >= 28.5 fps | min / mean session fps | aggregate fps | p50 ms | p99 ms | MB/s | server cores busy | errors |"
-    echo "|---|---|---|---|---|---|---|---|---|---|"
+    echo "| size | sessions | every session >= 28.5 fps | min / mean session fps | aggregate fps | p50 ms | p99 ms | first frame p50 / max ms | MB/s | server cores busy | errors |"
+    echo "|---|---|---|---|---|---|---|---|---|---|---|"
 } > "$OUT/loadtest.md"
 for res in ${BODHI_LT_SIZES:-1280x720 1920x1080}; do
     last=
@@ -59,9 +59,11 @@ for res in ${BODHI_LT_SIZES:-1280x720 1920x1080}; do
         python3 - "$j" "$res" "$n" "$rc" "$cores" >> "$OUT/loadtest.md" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1])); ws = r["aggregate"]["ws"]; l = ws["latency_ms"]
+ff = ws.get("first_frame_ms", {})
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {'yes' if sys.argv[4] == '0' else 'no'} | "
       f"{ws['session_fps']['min']:.1f} / {ws['session_fps']['mean']:.1f} | {ws['fps']:.0f} | "
-      f"{l['p50']:.1f} | {l['p99']:.1f} | {ws['bytes_per_s'] / 1e6:.1f} | {sys.argv[5]} | "
+      f"{l['p50']:.1f} | {l['p99']:.1f} | {ff.get('p50', 0):.0f} / {ff.get('max', 0):.0f} | "
+      f"{ws['bytes_per_s'] / 1e6:.1f} | {sys.argv[5]} | "
       f"{r['aggregate']['errors']} |")
 PY
         if [ "$rc" -ne 0 ]; then

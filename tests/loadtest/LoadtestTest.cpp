@@ -95,7 +95,13 @@ TEST(Loadtest, SessionsReportSaneFigures) {
         EXPECT_GT(w.bytes, 0u);
         EXPECT_GE(w.serverDropped, 0) << "the stats reply came";
         EXPECT_LE(w.latency.p50, w.latency.p99);
+        // From the upgrade request to the first frame: at least one 4 ms render, well under
+        // the ramp and warm-up.
+        EXPECT_GE(w.firstFrameMs, 4.0) << w.index;
+        EXPECT_LT(w.firstFrameMs, 1000.0) << w.index;
     }
+    EXPECT_EQ(r.firstFrame.count, 3u);
+    EXPECT_LE(r.firstFrame.p50, r.firstFrame.max);
     EXPECT_GE(r.timeline.size(), 2u);
     httplib::Client http("127.0.0.1", s.port());
     const auto left = http.Get("/api/v1/sessions");
@@ -105,6 +111,8 @@ TEST(Loadtest, SessionsReportSaneFigures) {
     const auto j = lt::toJson(r);
     EXPECT_EQ(j["sessions"].size(), 3u);
     EXPECT_EQ(j["aggregate"]["ws"]["frames"], r.wsFrames);
+    EXPECT_EQ(j["aggregate"]["ws"]["first_frame_ms"]["count"], 3u);
+    EXPECT_GE(j["sessions"][0]["first_frame_ms"].get<double>(), 4.0);
     EXPECT_TRUE(j["pass"].get<bool>());
 }
 
