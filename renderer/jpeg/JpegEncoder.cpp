@@ -1,6 +1,5 @@
 #include "renderer/jpeg/JpegEncoder.h"
 
-#include <algorithm>
 #include <array>
 #include <cstring>
 
@@ -29,9 +28,17 @@ int intervalsFor(int mcuCount, Chroma chroma) {
 }
 
 // Scratch words one interval may need: its MCUs at their worst case and the RST marker.
-int scratchWords(Chroma chroma) {
+constexpr int scratchWords(Chroma chroma) {
     return (JpegEncoder::restartMcus(chroma) * jpeg::maxMcuBytes(chroma) + 2 + 3) / 4;
 }
+
+// The block coder runs one invocation per block in a one-dimensional dispatch: an image that
+// fits() has few enough blocks for GL's guaranteed 65535 groups along x (both samplings have
+// the same blocks and scratch per interval).
+static_assert(scratchWords(Chroma::Sub420) == scratchWords(Chroma::Full444));
+static_assert(JpegEncoder::kMaxOutputBytes / (4 * scratchWords(Chroma::Sub420)) *
+                      gpu::kJpegRestartBlocks / gpu::kJpegHuffmanGroup <
+              65535);
 
 std::vector<std::uint32_t> tableWords() {
     std::vector<std::uint32_t> w;
@@ -58,10 +65,6 @@ JpegEncoder::JpegEncoder()
       mParams(gl::Buffer::create(sizeof(gpu::JpegParams))) {
     const auto words = tableWords();
     mTables = gl::Buffer::create(words.size() * 4, words.data(), 0);
-}
-
-int JpegEncoder::restartMcus(Chroma chroma) {
-    return gpu::kJpegRestartBlocks / jpeg::mcuBlocks(chroma);
 }
 
 std::size_t JpegEncoder::outputBytes(int width, int height, Chroma chroma) {
@@ -118,11 +121,8 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, Chroma chroma,
     gl::bindTexture(gpu::kTexInput, source);
     // One workgroup per 16x16 pixels: one 4:2:0 MCU or 2x2 of 4:4:4's.
     gl::dispatch(mDct, (w + 15) / 16, (h + 15) / 16);
-    // One invocation per block, in rows of at most 4096 groups (the group count limit).
-    const int groups = (mMcusX * mMcusY * jpeg::mcuBlocks(chroma) + gpu::kJpegHuffmanGroup - 1) /
-                       gpu::kJpegHuffmanGroup;
-    const int across = std::min(groups, 4096);
-    gl::dispatch(mHuffman, across, (groups + across - 1) / across);
+    gl::dispatch(mHuffman, (mMcusX * mMcusY * jpeg::mcuBlocks(chroma) + gpu::kJpegHuffmanGroup - 1) /
+                               gpu::kJpegHuffmanGroup);
     gl::dispatch(mPack, (mIntervals + gpu::kJpegPackGroup - 1) / gpu::kJpegPackGroup);
     gl::dispatch(mScan, 1);
     gl::dispatchIndirect(mGather, mSizes, 4);  // words 1..3 of the sizes buffer

@@ -13,6 +13,7 @@
 
 #include "codec/JpegStream.h"
 #include "renderer/gl/Readback.h"
+#include "renderer/shaders/Shared.h"
 
 namespace bodhi::render {
 
@@ -24,7 +25,9 @@ public:
     using Chroma = codec::jpeg::Chroma;
 
     /// MCUs per restart interval: every interval has gpu::kJpegRestartBlocks blocks.
-    static int restartMcus(Chroma chroma);
+    static constexpr int restartMcus(Chroma chroma) {
+        return gpu::kJpegRestartBlocks / codec::jpeg::mcuBlocks(chroma);
+    }
 
     /// Bytes the output buffer needs for a width x height image: the worst case of the entropy
     /// coder, so no image overflows it.

@@ -35,8 +35,7 @@ void putSymbol(int table, uint symbol) {
 uint category(int v) { return v == 0 ? 0u : uint(findMSB(abs(v)) + 1); }
 
 void main() {
-    const int block = int(gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x +
-                          gl_GlobalInvocationID.x);
+    const int block = int(gl_GlobalInvocationID.x);
     // 4:2:0: four luma blocks, then Cb and Cr; 4:4:4: one of each (jpeg_dct.comp's layout).
     const int lumaBlocks = j.chroma.x != 0 ? 1 : 4;
     const int perMcu = lumaBlocks + 2;
