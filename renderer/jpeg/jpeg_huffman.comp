@@ -3,7 +3,8 @@
 // EOB) as a bit count and MSB-first words, before byte stuffing. One invocation per 8x8 block:
 // a block's DC difference needs only the previous block's quantised DC, which pass 1 wrote (the
 // predictors restart at every restart interval). Many small invocations, no shared memory: the
-// coding loop is a chain of dependent loads, and only a full GPU hides their latency.
+// coding loop is a chain of dependent loads; with one invocation per interval (64 warps at
+// 1080p) the whole encoder took 0.59 ms on an H100, against 0.20 now (docs/benchmarks.md).
 layout(local_size_x = kJpegHuffmanGroup) in;
 layout(std140, binding = kUboJpeg) uniform JpegBlock { JpegParams j; };
 layout(std430, binding = kSsboJpegCoef) readonly buffer Coef { int coef[]; };
