@@ -9,9 +9,9 @@ namespace bodhi::render {
 using protocol::Stage;
 
 namespace {
-// The scale sky occlusion is traced at: the knob's (the desc was validated against its range;
-// only a 0 from a caller that set none is mended), or 1 with sky occlusion off, where the traced
-// pass writes 1 at every pixel. At 1 the traced texture is the sky occlusion: no up pass.
+// The scale sky occlusion is traced at: the knob's (validated with the desc; never below 1, it
+// divides the size), or 1 with sky occlusion off, where the traced pass writes 1 at every pixel.
+// At 1 the traced texture is the sky occlusion: no up pass.
 int skyOcclusionScale(const FrameContext& f) {
     return f.skyOcclusion.params.w > 0.5f ? std::max(f.skyOcclusionScale, 1) : 1;
 }

@@ -409,6 +409,17 @@ TEST(SkyOcclusion, TracedAtOnePixelInFourTheDiffuseStageKeepsToTheOneTracedAtEve
         return f;
     };
     const auto full = diffuseAt(1), half = diffuseAt(2), quarter = diffuseAt(4);
+    auto ran = [](const protocol::FrameImage& f, const std::string& name) {
+        for (const auto& p : f.passes)
+            if (p.name == name) return true;
+        return false;
+    };
+    // At scale 1 the traced texture is the sky occlusion: no up pass; and none with it off.
+    EXPECT_FALSE(ran(full, "sky_occlusion_up"));
+    EXPECT_TRUE(ran(half, "sky_occlusion_up"));
+    d.quality.skyOcclusion = false;
+    EXPECT_FALSE(ran(diffuseAt(2), "sky_occlusion_up"));
+    d.quality.skyOcclusion = true;
     // Differences against the full-resolution stage's mean level (dark pixels would make a
     // per-pixel ratio meaningless).
     auto compare = [&](const protocol::FrameImage& f) {
