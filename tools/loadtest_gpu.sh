@@ -9,6 +9,10 @@
 # docs/benchmarks.md, with the encoder the server used, the CPU cores it kept busy per step
 # (from /proc/<pid>/stat) and, unless BODHI_LT_REST=0, a REST hammer line (1080p, default quality).
 # BODHI_ENCODER=auto|cpu picks the server's JPEG encoder; BODHI_LT_SIZES the resolutions.
+# Each step's row also splits its latency on the server's side (means over the step, from the
+# differences of /metrics' histogram sums and counts): the frame's GPU time, submit to done on
+# the render thread, and input received to frame handed to the socket; and the GPU's median SM
+# clock over the step (nvidia-smi, read only), which tells a GPU clocked down between frames.
 set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"
@@ -36,6 +40,14 @@ for _ in $(seq 300); do
 done
 get "http://127.0.0.1:$PORT/api/v1/info" > "$OUT/info.json"
 
+# "sum count" of each histogram the latency split reads, on one line.
+server_sums() {
+    get "http://127.0.0.1:$PORT/metrics" | awk '
+        /^bodhi_frame_gpu_seconds_sum/ {g = $2} /^bodhi_frame_gpu_seconds_count/ {gc = $2}
+        /^bodhi_frame_latency_seconds_sum/ {l = $2} /^bodhi_frame_latency_seconds_count/ {lc = $2}
+        /^bodhi_input_to_frame_seconds_sum/ {i = $2} /^bodhi_input_to_frame_seconds_count/ {ic = $2}
+        END {print g + 0, gc + 0, l + 0, lc + 0, i + 0, ic + 0}'
+}
 plot() { /usr/bin/python3 tools/plot_loadtest.py "$1" > /dev/null 2>&1 || true; }
 # CPU seconds (user + system) the server process has used so far.
 cpu_s() { awk -v hz="$(getconf CLK_TCK)" '{ print ($14 + $15) / hz }' "/proc/$server/stat"; }
@@ -43,27 +55,41 @@ encoder=$(python3 -c 'import json,sys; e=json.load(open(sys.argv[1])).get("encod
 {
     echo "GPU: ${gpu:-unknown}; encoder: ${encoder:-unknown}"
     echo
-    echo "| size | sessions | every session >= 28.5 fps | min / mean session fps | aggregate fps | p50 ms | p99 ms | first frame p50 / max ms | MB/s | server cores busy | errors |"
-    echo "|---|---|---|---|---|---|---|---|---|---|---|"
+    echo "| size | sessions | every session >= 28.5 fps | min / mean session fps | aggregate fps | p50 ms | p99 ms | first frame p50 / max ms | MB/s | server cores busy | server GPU / submit-done / input-sent ms | SM MHz | errors |"
+    echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 } > "$OUT/loadtest.md"
 for res in ${BODHI_LT_SIZES:-1280x720 1920x1080}; do
     last=
     for n in $STEPS; do
         j="$OUT/lt-$res-$n.json"
-        c0=$(cpu_s); t0=$(date +%s.%N)
+        c0=$(cpu_s); t0=$(date +%s.%N); m0=$(server_sums)
+        clocks="$OUT/clocks-$res-$n.txt"
+        nvidia-smi --query-gpu=clocks.sm --format=csv,noheader,nounits -lms 200 > "$clocks" 2> /dev/null &
+        smi=$!
         "$R" loadtest --url "http://127.0.0.1:$PORT" --sessions "$n" --rate 30 --size "$res" \
             --ramp 1 --warmup 2 --duration "$DURATION" --threads 4 --min-fps 28.5 --quiet \
             --json "$j" | tee "$OUT/lt-$res-$n.txt" | tail -8
         rc=${PIPESTATUS[0]}
+        kill $smi 2> /dev/null; wait $smi 2> /dev/null
         cores=$(python3 -c 'import sys; print(f"{(float(sys.argv[2]) - float(sys.argv[1])) / (float(sys.argv[4]) - float(sys.argv[3])):.1f}")' "$c0" "$(cpu_s)" "$t0" "$(date +%s.%N)")
-        python3 - "$j" "$res" "$n" "$rc" "$cores" >> "$OUT/loadtest.md" <<'PY'
-import json, sys
+        python3 - "$j" "$res" "$n" "$rc" "$cores" "$m0" "$(server_sums)" "$clocks" >> "$OUT/loadtest.md" <<'PY'
+import json, statistics, sys
 r = json.load(open(sys.argv[1])); ws = r["aggregate"]["ws"]; l = ws["latency_ms"]
 ff = ws.get("first_frame_ms", {})
+a, b = [float(x) for x in sys.argv[6].split()], [float(x) for x in sys.argv[7].split()]
+def mean_ms(k):  # histogram k's mean over the step: difference of sums over difference of counts
+    n = b[2 * k + 1] - a[2 * k + 1]
+    return f"{(b[2 * k] - a[2 * k]) / n * 1e3:.2f}" if n > 0 else "-"
+split = " / ".join(mean_ms(k) for k in range(3))
+try:
+    mhz = [float(x) for x in open(sys.argv[8]) if x.strip().replace(".", "").isdigit()]
+    clock = f"{statistics.median(mhz):.0f}" if mhz else "-"
+except OSError:
+    clock = "-"
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {'yes' if sys.argv[4] == '0' else 'no'} | "
       f"{ws['session_fps']['min']:.1f} / {ws['session_fps']['mean']:.1f} | {ws['fps']:.0f} | "
       f"{l['p50']:.1f} | {l['p99']:.1f} | {ff.get('p50', 0):.0f} / {ff.get('max', 0):.0f} | "
-      f"{ws['bytes_per_s'] / 1e6:.1f} | {sys.argv[5]} | "
+      f"{ws['bytes_per_s'] / 1e6:.1f} | {sys.argv[5]} | {split} | {clock} | "
       f"{r['aggregate']['errors']} |")
 PY
         if [ "$rc" -ne 0 ]; then
