@@ -44,9 +44,9 @@ void writeImage(const std::string& path, const protocol::StageImage& img,
     if ((e == "jpg" || e == "jpeg") && !img.jpeg.empty())
         bytes = img.jpeg;  // the GPU's file
     else if (e == "png")
-        bytes = codec::encodePng(img.rgba8, img.width, img.height);
+        bytes = codec::encodePng(img.pixels(), img.width, img.height);
     else if (e == "jpg" || e == "jpeg")
-        bytes = codec::encodeJpeg(img.rgba8, img.width, img.height, enc.jpegQuality, enc.jpegChroma);
+        bytes = codec::encodeJpeg(img.pixels(), img.width, img.height, enc.jpegQuality, enc.jpegChroma);
     else
         bytes = codec::encodeExr(img.rgba32f, img.rawWidth, img.rawHeight);
     codec::writeFile(path, bytes);
@@ -69,7 +69,7 @@ void compareEncoders(render::Renderer& renderer, const protocol::FrameDesc& desc
     const protocol::FrameImage ref = renderer.render(one);
     if (!ref.ok() || ref.stages.empty()) return;
     const auto& src = ref.stages[0];
-    const auto reference = accuracy::rgb8ToImage(src.rgba8, src.width, src.height);
+    const auto reference = accuracy::rgb8ToImage(src.pixels(), src.width, src.height);
     auto quality = [&](const std::vector<std::uint8_t>& jpeg, double& p, double& s) {
         const auto d = codec::decodeJpeg(jpeg);
         const auto im = accuracy::rgb8ToImage(d.rgba8, d.width, d.height);
@@ -86,7 +86,7 @@ void compareEncoders(render::Renderer& renderer, const protocol::FrameDesc& desc
     std::vector<std::uint8_t> cpuJpeg;
     for (int r = 0; r < repeat; ++r) {
         const auto t0 = std::chrono::steady_clock::now();
-        cpuJpeg = codec::encodeJpeg(src.rgba8, src.width, src.height, desc.jpegQuality,
+        cpuJpeg = codec::encodeJpeg(src.pixels(), src.width, src.height, desc.jpegQuality,
                                     desc.jpegChroma);
         cpuMs.push_back(
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
@@ -260,6 +260,7 @@ int runRender(RenderArgs& a) {
     if (extension(output) == "png" || !sheet.empty()) desc.format = protocol::ImageFormat::Png;
 
     render::Renderer renderer(opts);
+    renderer.setLendPixels(true);  // as `bodhi serve` does: (render cpu) is what a server pays
     if (gpuEncoder && !renderer.setGpuJpeg(true)) {
         std::fprintf(stderr, "bodhi render: --encoder gpu: %s\n",
                      renderer.info().gpuJpegNote.c_str());
@@ -324,7 +325,7 @@ int runRender(RenderArgs& a) {
         for (std::size_t i = 0; i < frame.stages.size(); ++i) {
             int ox = int(i % cols) * w, oy = int(i / cols) * h;
             for (int y = 0; y < h; ++y)
-                std::copy_n(&frame.stages[i].rgba8[std::size_t(y) * w * 4], w * 4,
+                std::copy_n(&frame.stages[i].pixels()[std::size_t(y) * w * 4], w * 4,
                             &all.rgba8[(std::size_t(oy + y) * all.width + ox) * 4]);
         }
         writeImage(sheet, all, protocol::encodingOf(desc));

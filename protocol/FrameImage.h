@@ -3,6 +3,8 @@
 // GPU time of every pass (timer queries), so each layer above can report where time went.
 #include <array>
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -25,8 +27,12 @@ struct StageImage {
     int width = 0;
     int height = 0;
     /// Display view of the stage, sRGB-encoded RGBA8, rows top to bottom. Filled unless the
-    /// renderer encoded the stage itself (then `jpeg` holds the file).
+    /// renderer encoded the stage itself (then `jpeg` holds the file) or lent the pixels.
     std::vector<std::uint8_t> rgba8;
+    /// The same pixels, lent by the renderer instead of copied (FrameRenderer::setLendPixels):
+    /// width x height x 4 bytes of the renderer's readback memory, which it does not reuse while
+    /// this pointer or a copy of it lives. Read them through pixels().
+    std::shared_ptr<const std::uint8_t> lentRgba8;
     /// A complete JPEG file from the renderer's GPU encoder at FrameDesc::jpegQuality (only for
     /// the final stage of JPEG frames, when FrameRenderer::setGpuJpeg(true) took effect).
     std::vector<std::uint8_t> jpeg;
@@ -35,6 +41,12 @@ struct StageImage {
     std::vector<float> rgba32f;
     int rawWidth = 0;
     int rawHeight = 0;
+
+    /// The RGBA8 pixels, lent or owned (empty for a GPU-encoded stage).
+    std::span<const std::uint8_t> pixels() const {
+        if (lentRgba8) return {lentRgba8.get(), std::size_t(width) * std::size_t(height) * 4};
+        return rgba8;
+    }
 };
 
 struct PassTiming {

@@ -75,6 +75,14 @@ public:
         (void)on;
         return false;
     }
+    /// Asks for the RGBA8 stages read back to be lent (StageImage::lentRgba8, read through
+    /// StageImage::pixels()) instead of copied into StageImage::rgba8: completing a frame then
+    /// costs the render thread no copy, and the memory stays the frame's until its last holder
+    /// lets go. Returns whether it will. A renderer that has lent too much copies again.
+    virtual bool setLendPixels(bool on) {
+        (void)on;
+        return false;
+    }
 };
 
 }  // namespace bodhi::protocol

@@ -1,6 +1,7 @@
 #include "renderer/Renderer.h"
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <functional>
 #include <future>
 #include <system_error>
+#include <thread>
 
 #include "protocol/Json.h"
 #include "renderer/Pipeline.h"
@@ -56,7 +58,9 @@ struct Renderer::Impl {
     static constexpr double kWaitMs = 10'000.0;
     /// Above this many bytes of stages to copy out, complete() copies them in parallel.
     static constexpr std::size_t kParallelCopyBytes = std::size_t(16) << 20;
-    /// One frame in flight: its readback buffers stay untouched until its fence signals.
+    /// One frame in flight: its readback buffers stay untouched until its fence signals, and
+    /// while `lent` is set (its pixels lent to a FrameImage: cleared, on whichever thread, when
+    /// the frame's last holder lets go).
     struct Slot {
         gl::Fence fence;
         gl::ReadbackBuffer pixels;  ///< RGBA8 of every stage read back, back to back
@@ -69,6 +73,9 @@ struct Renderer::Impl {
         FrameDone done;
         std::chrono::steady_clock::time_point submitted;
         bool busy = false;
+        std::shared_ptr<std::atomic<bool>> lent = std::make_shared<std::atomic<bool>>(false);
+
+        bool free() const { return !busy && !lent->load(std::memory_order_acquire); }
     };
 
     RendererOptions options;
@@ -92,7 +99,10 @@ struct Renderer::Impl {
     protocol::RendererInfo info;
     std::unique_ptr<JpegEncoder> jpeg;  ///< null: its shaders did not build here
     bool gpuJpegOn = false;
-    std::array<Slot, kFramesInFlight> slots;
+    bool lendPixels = false;
+    /// kFramesInFlight at first; more are added while frames hold lent ones (at most
+    /// kMaxLentFrames more: complete() lends no more than that).
+    std::vector<std::unique_ptr<Slot>> slots;
     std::deque<Slot*> inFlight;  ///< oldest first
 
     void submit(const protocol::FrameDesc& desc, FrameDone done);
@@ -101,9 +111,32 @@ struct Renderer::Impl {
     void readRaw(Stage s, const FrameSetup& setup, protocol::StageImage& img);
 
     ~Impl() {
-        // Finish what is in flight (its callbacks still run), before the context goes.
+        // Finish what is in flight (its callbacks still run), before the context goes, and let
+        // the holders of lent pixels (encodes on other threads) finish reading them.
         while (!inFlight.empty()) poll(kWaitMs);
+        const auto giveUp = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+        while (lentFrames() > 0 && std::chrono::steady_clock::now() < giveUp)
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        if (lentFrames() > 0)
+            std::fprintf(stderr, "bodhi: renderer closing with %zu frames' pixels still lent\n",
+                         lentFrames());
     }
+
+    std::size_t lentFrames() const {
+        std::size_t n = 0;
+        for (const auto& s : slots) n += s->lent->load(std::memory_order_acquire);
+        return n;
+    }
+    std::size_t lentBytes() const {
+        std::size_t n = 0;
+        for (const auto& s : slots)
+            if (s->lent->load(std::memory_order_acquire)) n += s->pixels.size();
+        return n;
+    }
+    /// Lends the slot's stages read back to its frame instead of copying them: false when
+    /// lending is off, nothing was read back, an EXR frame needs them as floats too, or the
+    /// limits on lent frames and bytes are reached.
+    bool lend(Slot& slot);
 
 
     explicit Impl(const RendererOptions& o)
@@ -111,6 +144,7 @@ struct Renderer::Impl {
           assetDir(resolveAssetDir(o.assetDir)),
           context(o.gpuIndex),
           library(std::make_shared<scene::SceneLibrary>(o.sceneLimits, o.sceneCacheBytes)) {
+        for (std::size_t i = 0; i < kFramesInFlight; ++i) slots.push_back(std::make_unique<Slot>());
         const gl::ContextInfo ctx = gl::contextInfo();
         info.glRenderer = ctx.renderer;
         info.glVendor = ctx.vendor;
@@ -296,9 +330,32 @@ void Renderer::Impl::readRaw(Stage s, const FrameSetup& setup, protocol::StageIm
                  int(setup.uniforms.supersample));
 }
 
+bool Renderer::Impl::lend(Slot& slot) {
+    const protocol::FrameImage& out = slot.image;
+    if (!lendPixels || !out.ok()) return false;
+    bool any = false;
+    for (std::size_t i = 0; i < out.stages.size(); ++i) {
+        if (!out.stages[i].rgba32f.empty()) return false;
+        any = any || slot.offsets[i] != kGpuJpeg;
+    }
+    if (!any || lentFrames() >= kMaxLentFrames || lentBytes() + slot.pixels.size() > kMaxLentBytes)
+        return false;
+    slot.lent->store(true, std::memory_order_release);
+    // One owner for the whole buffer; each stage's pointer shares it (aliasing constructor).
+    const std::shared_ptr<const std::uint8_t> whole(
+        slot.pixels.data(),
+        [flag = slot.lent](const std::uint8_t*) { flag->store(false, std::memory_order_release); });
+    for (std::size_t i = 0; i < out.stages.size(); ++i)
+        if (slot.offsets[i] != kGpuJpeg)
+            slot.image.stages[i].lentRgba8 =
+                std::shared_ptr<const std::uint8_t>(whole, whole.get() + slot.offsets[i]);
+    return true;
+}
+
 void Renderer::Impl::complete(Slot& slot) {
     const auto t0 = std::chrono::steady_clock::now();
     protocol::FrameImage& out = slot.image;
+    const bool lent = lend(slot);
     auto copyOut = [&slot](protocol::StageImage& img, std::size_t offset) {
         const std::uint8_t* p = slot.pixels.data() + offset;
         img.rgba8.assign(p, p + std::size_t(img.width) * img.height * 4);
@@ -309,12 +366,12 @@ void Renderer::Impl::complete(Slot& slot) {
     // hold the render thread for several ms, memory bandwidth allows a few at once.
     std::size_t copyBytes = 0;
     for (std::size_t i = 0; i < out.stages.size(); ++i)
-        if (slot.offsets[i] != kGpuJpeg)
+        if (slot.offsets[i] != kGpuJpeg && !lent)
             copyBytes += std::size_t(out.stages[i].width) * out.stages[i].height * 4;
     const bool parallel = copyBytes >= kParallelCopyBytes;
     // Storage is taken here, from this thread's heap, so the copies only fill it.
     for (std::size_t i = 0; i < out.stages.size(); ++i)
-        if (slot.offsets[i] != kGpuJpeg)
+        if (slot.offsets[i] != kGpuJpeg && !lent)
             out.stages[i].rgba8.reserve(std::size_t(out.stages[i].width) * out.stages[i].height * 4);
     std::vector<std::future<void>> copies;
     for (std::size_t i = 0; i < out.stages.size(); ++i) {
@@ -324,6 +381,8 @@ void Renderer::Impl::complete(Slot& slot) {
             if (!JpegEncoder::finish(slot.jpeg, img.width, img.height, slot.jpegQuality,
                                      slot.jpegChroma, img.jpeg, err))
                 out.error = err;
+        } else if (lent) {
+            // lend() pointed it at the readback memory already
         } else if (parallel && i + 1 < out.stages.size()) {
             try {
                 copies.push_back(std::async(std::launch::async, copyOut, std::ref(img), slot.offsets[i]));
@@ -340,7 +399,7 @@ void Renderer::Impl::complete(Slot& slot) {
         out.passes.push_back({name, ms});
         out.gpuTotalMs += ms;
     }
-    if (!out.ok()) out.stages.clear();
+    if (!out.ok()) out.stages.clear();  // a lent buffer goes back with them
     out.readbackMs = msBetween(t0, t1);
     const auto t2 = std::chrono::steady_clock::now();
     out.cpuMs += msBetween(t0, t2);
@@ -381,10 +440,16 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
     };
     if (auto err = sanityError(desc); !err.empty()) return failNow(err);
     // A free slot: the ring is full only when the caller submits faster than the GPU finishes.
-    while (inFlight.size() >= slots.size()) poll(kWaitMs);
+    while (inFlight.size() >= kFramesInFlight) poll(kWaitMs);
+    // With fewer than kFramesInFlight busy and at most kMaxLentFrames lent, a free slot exists
+    // or there is room for one more.
     Slot* slot = nullptr;
     for (auto& s : slots)
-        if (!s.busy) slot = &s;
+        if (s->free()) slot = s.get();
+    if (!slot) {
+        slots.push_back(std::make_unique<Slot>());
+        slot = slots.back().get();
+    }
     try {
         SceneGpu& sc = scene(desc.scene);
         SkyGpu& sk = sky(desc.sky);
@@ -468,7 +533,13 @@ void Renderer::submit(const protocol::FrameDesc& desc, FrameDone done) {
 
 std::size_t Renderer::poll(double waitMs) { return mImpl->poll(waitMs); }
 std::size_t Renderer::framesInFlight() const { return mImpl->inFlight.size(); }
-std::size_t Renderer::maxFramesInFlight() const { return mImpl->slots.size(); }
+std::size_t Renderer::maxFramesInFlight() const { return kFramesInFlight; }
+std::size_t Renderer::framesLent() const { return mImpl->lentFrames(); }
+
+bool Renderer::setLendPixels(bool on) {
+    mImpl->lendPixels = on;
+    return on;
+}
 
 bool Renderer::setGpuJpeg(bool on) {
     mImpl->gpuJpegOn = on && mImpl->jpeg != nullptr;

@@ -33,6 +33,10 @@ struct RendererOptions {
 
 /// Frames a Renderer keeps in flight (each with its own readback buffers and fence).
 inline constexpr std::size_t kFramesInFlight = 3;
+/// With setLendPixels on: at most this many completed frames hold lent readback memory, and at
+/// most kMaxLentBytes of it; a frame completed beyond either is copied out as without lending.
+inline constexpr std::size_t kMaxLentFrames = 8;
+inline constexpr std::size_t kMaxLentBytes = std::size_t(768) << 20;
 
 /// Where the default scene and skies are: options, then $BODHI_ASSETS, then the build's folder.
 std::string resolveAssetDir(const std::string& fromOptions);
@@ -48,6 +52,9 @@ public:
     std::size_t framesInFlight() const override;
     std::size_t maxFramesInFlight() const override;
     bool setGpuJpeg(bool on) override;
+    bool setLendPixels(bool on) override;
+    /// Frames whose readback memory is lent to a FrameImage still alive (tests).
+    std::size_t framesLent() const;
     /// Makes a glTF file available as FrameDesc::scene `name` (parsed now on a worker thread,
     /// uploaded on first use).
     void registerScene(const std::string& name, const std::string& path);

@@ -24,7 +24,7 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
         bytes = s.jpeg;
     } else if (enc.format == ImageFormat::Png) {
         e.encoder = Encoder::Png;
-        owned = codec::encodePng(s.rgba8, s.width, s.height);
+        owned = codec::encodePng(s.pixels(), s.width, s.height);
         bytes = owned;
     } else if (enc.format == ImageFormat::Exr) {
         e.encoder = Encoder::Exr;
@@ -34,7 +34,7 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
         bytes = owned;
     } else {
         e.encoder = Encoder::TurboJpeg;
-        bytes = codec::encodeJpegView(s.rgba8, s.width, s.height, enc.jpegQuality, enc.jpegChroma);
+        bytes = codec::encodeJpegView(s.pixels(), s.width, s.height, enc.jpegQuality, enc.jpegChroma);
     }
     e.encodeMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -85,6 +85,8 @@ void RenderService::start() {
             mRenderer = mFactory(mConfig);
             if (!mRenderer) throw std::runtime_error("renderer factory returned null");
             mGpuJpeg = mConfig.gpuJpeg && mRenderer->setGpuJpeg(true);
+            // Stages read back reach the encoders without a copy on this thread.
+            mRenderer->setLendPixels(true);
             mInfo = mRenderer->info();
         } catch (...) {
             mRenderer.reset();

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "codec/ImageCodec.h"
@@ -335,4 +336,66 @@ TEST(AsyncRenderer, WithoutTheGpuEncoderJpegFramesComeBackAsPixels) {
     ASSERT_TRUE(f.ok()) << f.error;
     EXPECT_TRUE(f.stages[0].jpeg.empty());
     EXPECT_EQ(f.stages[0].rgba8.size(), std::size_t(40) * 24 * 4);
+}
+
+// setLendPixels: the stages read back come as the renderer's own memory instead of a copy; the
+// renderer must not write into it while a FrameImage holds it, must copy again past its limit,
+// and must take it back when the last holder (on any thread) lets go.
+TEST(AsyncRenderer, LentPixelsMatchCopiedOnesAndAreNotReusedWhileHeld) {
+    const auto dir = test::tempDir("lend");
+    auto r = test::makeRenderer(
+        dir, {test::quad(1, 0.0f, {-2, -2}, {2, 2}), test::uvSphere({0, 0.5f, 0}, 0.5f, 24, 12)});
+    protocol::FrameDesc d = test::cameraDesc({2, 1.5f, 2}, {0, 0.4f, 0}, 48, 32);
+    d.format = protocol::ImageFormat::Png;  // the final stage is read back too
+    d.stages = {protocol::Stage::Normals, protocol::Stage::Final};
+    protocol::FrameDesc other = test::cameraDesc({-2, 1.0f, 1.5f}, {0, 0.4f, 0}, 48, 32);
+    other.format = d.format;
+    other.stages = d.stages;
+    const protocol::FrameImage copied = r.render(d);
+    const protocol::FrameImage copiedOther = r.render(other);
+    ASSERT_TRUE(copied.ok() && copiedOther.ok());
+    auto bytes = [](const protocol::StageImage& s) {
+        auto p = s.pixels();
+        return std::vector<std::uint8_t>(p.begin(), p.end());
+    };
+    ASSERT_NE(bytes(copied.stages[1]), bytes(copiedOther.stages[1]));
+    EXPECT_EQ(r.framesLent(), 0u);
+
+    ASSERT_TRUE(r.setLendPixels(true));
+    const protocol::FrameImage held = r.render(d);
+    ASSERT_TRUE(held.ok()) << held.error;
+    for (std::size_t i = 0; i < held.stages.size(); ++i) {
+        EXPECT_TRUE(held.stages[i].rgba8.empty());
+        ASSERT_TRUE(held.stages[i].lentRgba8);
+        EXPECT_EQ(bytes(held.stages[i]), bytes(copied.stages[i]));
+    }
+    EXPECT_EQ(r.framesLent(), 1u);
+
+    // More frames than the limit, all held, through the asynchronous path: the first one's
+    // memory keeps its pixels, no more than kMaxLentFrames are lent, the rest are copies.
+    std::vector<protocol::FrameImage> more;
+    for (std::size_t i = 0; i < render::kMaxLentFrames + 2 * render::kFramesInFlight; ++i)
+        r.submit(other, [&](protocol::FrameImage f) { more.push_back(std::move(f)); });
+    while (r.framesInFlight() > 0) r.poll(1000.0);
+    ASSERT_EQ(more.size(), render::kMaxLentFrames + 2 * render::kFramesInFlight);
+    EXPECT_EQ(r.framesLent(), render::kMaxLentFrames);
+    std::size_t copies = 0;
+    for (const auto& f : more) {
+        ASSERT_TRUE(f.ok()) << f.error;
+        copies += !f.stages[1].rgba8.empty();
+        for (std::size_t i = 0; i < f.stages.size(); ++i)
+            EXPECT_EQ(bytes(f.stages[i]), bytes(copiedOther.stages[i]));
+    }
+    EXPECT_EQ(copies, more.size() - (render::kMaxLentFrames - 1));
+    for (std::size_t i = 0; i < held.stages.size(); ++i)
+        EXPECT_EQ(bytes(held.stages[i]), bytes(copied.stages[i])) << "overwritten while held";
+
+    // Let go of them on another thread, as an encode thread does: all taken back.
+    std::thread([frames = std::move(more)]() mutable { frames.clear(); }).join();
+    EXPECT_EQ(r.framesLent(), 1u);
+    const protocol::FrameImage again = r.render(other);
+    ASSERT_TRUE(again.stages[1].lentRgba8);
+    EXPECT_EQ(bytes(again.stages[1]), bytes(copiedOther.stages[1]));
+    for (std::size_t i = 0; i < held.stages.size(); ++i)
+        EXPECT_EQ(bytes(held.stages[i]), bytes(copied.stages[i]));
 }
