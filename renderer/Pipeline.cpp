@@ -39,7 +39,7 @@ Pipeline::Pipeline()
       mSsaoRaw(passInfo(PassId::SsaoRaw), GL_RGBA16F),
       mSsao(passInfo(PassId::Ssao), GL_RGBA16F),
       mGrade(passInfo(PassId::PostGrade), GL_RGBA16F),
-      mFinal(passInfo(PassId::Final), GL_RGBA8, true, gpu::kFinalGroup),
+      mFinal(passInfo(PassId::Final), GL_RGBA8, true),
       mView("view", "view.glsl", GL_RGBA8, true) {
     auto noise = ssaoNoise();
     mNoise = gl::Texture::create2D(GL_RG16F, gpu::kNoiseSize, gpu::kNoiseSize);
@@ -130,7 +130,6 @@ void Pipeline::resize(const FrameContext& f) {
     // The output-size passes: each of their pixels filters supersample² rendered ones.
     const int ss = std::max(int(f.setup.uniforms.supersample), 1);
     mFinal.resize(f.width / ss, f.height / ss);
-    mFinal.setGroupOutputs(gpu::kFinalGroup / ss);  // post_edge.glsl: a tile of whole pixels
     mView.resize(f.width / ss, f.height / ss);
 }
 

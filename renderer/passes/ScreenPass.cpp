@@ -4,14 +4,8 @@
 
 namespace bodhi::render {
 
-ScreenPass::ScreenPass(std::string name, std::string file, GLenum outFormat, bool flipOut,
-                       int groupSize)
-    : mName(std::move(name)),
-      mFile(std::move(file)),
-      mFormat(outFormat),
-      mFlip(flipOut),
-      mGroupSize(groupSize > 0 ? groupSize : gpu::kGroupSize),
-      mGroupOutputs(mGroupSize) {
+ScreenPass::ScreenPass(std::string name, std::string file, GLenum outFormat, bool flipOut)
+    : mName(std::move(name)), mFile(std::move(file)), mFormat(outFormat), mFlip(flipOut) {
     program(
         true);  // compile the default variant now: set-up errors surface at start, not mid-frame
 }
@@ -23,8 +17,6 @@ gl::Program& ScreenPass::program(bool compute) {
         defs += std::string("#define BODHI_OUT_FORMAT ") +
                 (mFormat == GL_RGBA8 ? "rgba8" : "rgba16f") + "\n";
         if (mFlip) defs += "#define BODHI_FLIP_OUT\n";
-        if (compute && mGroupSize != gpu::kGroupSize)
-            defs += "#define BODHI_GROUP_SIZE " + std::to_string(mGroupSize) + "\n";
         p = compute ? gl::Program::compute(mFile, defs)
                     : gl::Program::graphics("fullscreen.vert", mFile, defs);
     }
@@ -47,8 +39,8 @@ void ScreenPass::execute(bool compute) {
     for (const auto& [name, value] : mInts) p.setInt(name, value);
     if (compute) {
         gl::bindImage(gpu::kImgOut, mOut, GL_WRITE_ONLY);
-        gl::dispatch(p, (mOut.width() + mGroupOutputs - 1) / mGroupOutputs,
-                     (mOut.height() + mGroupOutputs - 1) / mGroupOutputs);
+        gl::dispatch(p, (mOut.width() + gpu::kGroupSize - 1) / gpu::kGroupSize,
+                     (mOut.height() + gpu::kGroupSize - 1) / gpu::kGroupSize);
     } else {
         if (!mVao) mVao = gl::VertexArray::create();
         gl::drawFullScreenTriangle(p, mFbo, mVao, mOut.width(), mOut.height());

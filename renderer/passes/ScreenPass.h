@@ -14,14 +14,10 @@ namespace bodhi::render {
 class ScreenPass {
 public:
     /// outFormat: GL_RGBA16F or GL_RGBA8. flipOut: write rows top-down (for readback).
-    /// groupSize: the compute variant's workgroup side (BODHI_GROUP_SIZE in the shader), for a
-    /// shader with a main of its own; 0: gpu::kGroupSize, BODHI_PASS_MAIN's.
-    ScreenPass(std::string name, std::string file, GLenum outFormat, bool flipOut = false,
-               int groupSize = 0);
+    ScreenPass(std::string name, std::string file, GLenum outFormat, bool flipOut = false);
     /// A row of the pass table: its name and shader.
-    ScreenPass(const PassInfo& row, GLenum outFormat, bool flipOut = false, int groupSize = 0)
-        : ScreenPass(std::string(row.name), std::string(row.shader), outFormat, flipOut,
-                     groupSize) {}
+    ScreenPass(const PassInfo& row, GLenum outFormat, bool flipOut = false)
+        : ScreenPass(std::string(row.name), std::string(row.shader), outFormat, flipOut) {}
     void resize(int width, int height);
     /// Runs the pass over the whole output. Inputs must already be bound at their units.
     void execute(bool compute);
@@ -29,8 +25,6 @@ public:
     const std::string& name() const { return mName; }
     /// An int uniform applied to whichever variant runs next.
     void setInt(const std::string& uniform, int value) { mInts[uniform] = value; }
-    /// Output pixels a compute workgroup covers along each side (default: its group size).
-    void setGroupOutputs(int n) { mGroupOutputs = n; }
 
 private:
     gl::Program& program(bool compute);
@@ -38,7 +32,6 @@ private:
     std::string mName, mFile;
     GLenum mFormat;
     bool mFlip;
-    int mGroupSize, mGroupOutputs;
     gl::Program mCompute{}, mFragment{};
     gl::Texture mOut{};
     gl::Framebuffer mFbo{};

@@ -106,9 +106,6 @@ BODHI_CONST(float, kDielectricF0, 0.04)
 
 // Compute tiling. Light culling works on kTileSize² pixel tiles.
 BODHI_CONST(int, kGroupSize, 8)
-// The final pass's compute variant: kFinalGroup² invocations a workgroup, one per rendered pixel
-// of its tile (post_edge.glsl).
-BODHI_CONST(int, kFinalGroup, 16)
 BODHI_CONST(int, kTileSize, 16)
 BODHI_CONST(int, kMaxLightsPerTile, 255)
 BODHI_CONST(int, kMaxPoissonTaps, 32)

@@ -7,11 +7,7 @@ layout(std140, binding = kUboSkyOcclusion) uniform SkyOcclusionBlock { SkyOcclus
 // BODHI_FLIP_OUT writes rows top-down (what encoders want) so readback needs no CPU flip; only
 // the output-size passes (final, view) flip, so the fragment flip takes the output height.
 #ifdef BODHI_COMPUTE
-// BODHI_GROUP_SIZE: a pass with a workgroup of its own (ScreenPass's groupSize).
-#ifndef BODHI_GROUP_SIZE
-#define BODHI_GROUP_SIZE kGroupSize
-#endif
-layout(local_size_x = BODHI_GROUP_SIZE, local_size_y = BODHI_GROUP_SIZE) in;
+layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
 layout(binding = kImgOut, BODHI_OUT_FORMAT) uniform writeonly image2D uOut;
 #define BODHI_PASS_MAIN(fn)                                                    \
     void main() {                                                              \

@@ -142,35 +142,6 @@ TEST(Render, ComputeAndFragmentVariantsAgree) {
             diff += std::abs(int(a.stages[s].rgba8[i]) - int(b.stages[s].rgba8[i]));
         EXPECT_LT(diff / a.stages[s].rgba8.size(), 0.5) << protocol::stageName(a.stages[s].stage);
     }
-    // The final pass's compute variant works on tiles of whole output pixels in shared memory
-    // (post_edge.glsl), the fragment one per pixel: at sizes that leave partial tiles and at
-    // supersampling factors that do not divide the tile, they still agree pixel for pixel.
-    struct Case {
-        int w, h, ss;
-    };
-    for (const Case c : {Case{75, 43, 1}, Case{37, 22, 2}, Case{25, 17, 3}, Case{19, 16, 4}}) {
-        auto e = test::cameraDesc({2, 1.5f, 2.5f}, {0, 0.3f, 0}, c.w, c.h);
-        e.stages = {Stage::Final};
-        e.format = protocol::ImageFormat::Png;
-        e.quality.supersample = c.ss;
-        const auto fc = r.render(e);
-        e.quality.computePasses = false;
-        const auto ff = r.render(e);
-        ASSERT_TRUE(fc.ok() && ff.ok()) << fc.error << ff.error;
-        const auto& pc = fc.stages[0].rgba8;
-        const auto& pf = ff.stages[0].rgba8;
-        ASSERT_EQ(pc.size(), std::size_t(c.w) * c.h * 4);
-        ASSERT_EQ(pc.size(), pf.size());
-        double diff = 0;
-        int far = 0;
-        for (std::size_t i = 0; i < pc.size(); ++i) {
-            const int px = std::abs(int(pc[i]) - int(pf[i]));
-            diff += px;
-            far += px > 8;
-        }
-        EXPECT_LT(diff / pc.size(), 0.5) << c.w << "x" << c.h << " supersample " << c.ss;
-        EXPECT_LE(far, int(pc.size() / 100)) << c.w << "x" << c.h << " supersample " << c.ss;
-    }
 }
 
 TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) {
