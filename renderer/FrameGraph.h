@@ -253,7 +253,7 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
     {PassId::Final,
      "final",
      "post_edge.glsl",
-     {Resource::Depth, Resource::Graded},
+     {Resource::Graded},
      {Resource::Final}},
 }};
 

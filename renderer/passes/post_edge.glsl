@@ -1,9 +1,11 @@
-// Post 2 of 2, final. Reads: the graded frame (tInput), depth. Writes: sRGB RGBA8, rows top-down,
+// Post 2 of 2, final. Reads: the graded frame (tInput; its alpha the edge weight post_grade.glsl
+// computed from depth). Writes: sRGB RGBA8, rows top-down,
 // at the asked size: with quality.supersample = k, each pixel is the mean of the k x k rendered
 // pixels under it, each through the edge blur and clamp below (a box filter of the display-
 // linear colour, before the sRGB curve).
-// A Sobel operator on linear depth finds silhouettes; there the colour is blended with its 3x3
-// neighbourhood (the original demo's cheap anti-aliasing).
+// A Sobel operator on linear depth finds silhouettes (post_grade writes it as the graded frame's
+// alpha); there the colour is blended with its 3x3 neighbourhood (the original demo's cheap
+// anti-aliasing). Most pixels have no edge weight anywhere in their 3x3: they read only those 9.
 //
 // Isolated pixels (quality.edge_blur too): a pixel outside the luminance range of its 8
 // neighbours is replaced by the nearest of them (the darkest or the brightest; by luminance, not
@@ -18,8 +20,7 @@
 
 // The 5x5 window around the pixel, private to the invocation: module scope, so that the helpers
 // index it instead of receiving a copy of an array per call.
-float gZ[25];   // linear view depth (every cell written before it is read)
-vec3 gCol[25];   // graded colour as read
+vec3 gCol[25];   // graded colour as read (the inner 3x3 always; the ring only near an edge)
 vec3 gWork[25];  // the inner 3x3 clamped, then blurred
 
 // The colour of `c` kept inside the luminance range of the 8 colours of gCol (or gWork) around
@@ -39,32 +40,26 @@ vec3 clampToNeighbours(vec3 c, int k, bool work) {
     return l < lLo ? cLo : (l > lHi ? cHi : c);
 }
 
-// Sobel on linear depth around cell k of the window (k not on its border).
-float edgeWeight(int k) {
-    float gx = (gZ[k - 4] + 2.0 * gZ[k + 1] + gZ[k + 6]) - (gZ[k - 6] + 2.0 * gZ[k - 1] + gZ[k + 4]);
-    float gy = (gZ[k + 4] + 2.0 * gZ[k + 5] + gZ[k + 6]) - (gZ[k - 6] + 2.0 * gZ[k - 5] + gZ[k - 4]);
-    return clamp(sqrt(gx * gx + gy * gy) / max(gZ[k], 1e-3) * 4.0, 0.0, 1.0);
-}
-
 vec3 edgeShade(ivec2 px) {
     ivec2 size = ivec2(u.viewport.xy);
     vec3 c = texelFetch(tInput, px, 0).rgb;
     if (u.edgeBlur > 0.5) {
-        for (int i = 0; i < 25; ++i) {
-            ivec2 q = clamp(px + ivec2(i % 5 - 2, i / 5 - 2), ivec2(0), size - 1);
-            gZ[i] = linearViewDepth(texelFetch(tDepth, q, 0).r);
-            gCol[i] = texelFetch(tInput, q, 0).rgb;
-        }
         const int inner[9] = int[9](6, 7, 8, 11, 12, 13, 16, 17, 18);
         float e[9];
         float eMax = 0.0;
         for (int k = 0; k < 9; ++k) {
-            e[k] = edgeWeight(inner[k]);
+            int i = inner[k];
+            vec4 g = texelFetch(tInput, clamp(px + ivec2(i % 5 - 2, i / 5 - 2), ivec2(0), size - 1), 0);
+            gCol[i] = g.rgb;
+            e[k] = g.a;
             eMax = max(eMax, e[k]);
         }
         if (eMax == 0.0) {
             c = clampToNeighbours(c, 12, false);  // no blur nearby: the clamp alone
         } else {
+            for (int i = 0; i < 25; ++i)
+                if (i % 5 == 0 || i % 5 == 4 || i < 5 || i >= 20)
+                    gCol[i] = texelFetch(tInput, clamp(px + ivec2(i % 5 - 2, i / 5 - 2), ivec2(0), size - 1), 0).rgb;
             // The inner 3x3 clamped, each of them blurred over its 3x3 (border cells as read),
             // then the centre clamped into its neighbours' blurred range.
             for (int i = 0; i < 25; ++i) gWork[i] = gCol[i];
