@@ -60,6 +60,9 @@ private:
     void resize(const FrameContext& frame);
     /// Binds the resources a pass's row reads at their units.
     void bindReads(Resources reads, const FrameContext& frame);
+    /// What a resource is on the GPU this frame (an alias, such as the sky occlusion at scale 1,
+    /// is the object it aliases): execute() orders passes by it.
+    const void* object(Resource r, const FrameContext& frame) const;
     const gl::Texture& texture(Resource r, const FrameContext& frame) const;
     void run(PassId pass, const FrameContext& frame, const std::vector<int>& cameraLevels,
              const std::vector<int>& lightLevels);

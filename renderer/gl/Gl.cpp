@@ -375,12 +375,19 @@ constexpr GLbitfield kComputeBarrier = GL_SHADER_STORAGE_BARRIER_BIT |
                                        GL_TEXTURE_UPDATE_BARRIER_BIT | GL_FRAMEBUFFER_BARRIER_BIT;
 }  // namespace
 
-void dispatch(Program& program, int groupsX, int groupsY, int groupsZ) {
+void dispatchUnordered(Program& program, int groupsX, int groupsY, int groupsZ) {
     if (groupsX <= 0 || groupsY <= 0 || groupsZ <= 0) return;
     program.use();
     glDispatchCompute(static_cast<GLuint>(groupsX), static_cast<GLuint>(groupsY),
                       static_cast<GLuint>(groupsZ));
-    glMemoryBarrier(kComputeBarrier);
+}
+
+void computeBarrier() { glMemoryBarrier(kComputeBarrier); }
+
+void dispatch(Program& program, int groupsX, int groupsY, int groupsZ) {
+    if (groupsX <= 0 || groupsY <= 0 || groupsZ <= 0) return;
+    dispatchUnordered(program, groupsX, groupsY, groupsZ);
+    computeBarrier();
 }
 
 void dispatchIndirect(Program& program, const Buffer& args, std::size_t offset) {

@@ -200,6 +200,11 @@ void bindTexture(int unit, const Texture& texture);
 void bindImage(int unit, const Texture& texture, GLenum access);
 /// Runs `program` over groups (x, y, z), then makes its writes visible to every later read.
 void dispatch(Program& program, int groupsX, int groupsY = 1, int groupsZ = 1);
+/// As dispatch(), without the barrier: the next dispatch may overlap this one. The caller puts
+/// computeBarrier() before whatever reads (or overwrites) what this one writes.
+void dispatchUnordered(Program& program, int groupsX, int groupsY = 1, int groupsZ = 1);
+/// Makes every shader write issued so far visible to every later read (dispatch()'s barrier).
+void computeBarrier();
 /// As dispatch(), with the group counts read from `args` at `offset` (three uints).
 void dispatchIndirect(Program& program, const Buffer& args, std::size_t offset = 0);
 /// Debug names (KHR_debug object labels): what a driver message, a GPU capture or a profiler

@@ -77,12 +77,16 @@ void GBufferPass::executeCompute(const SceneGpu& scene, const std::vector<int>& 
     const int gx = (w + gpu::kGroupSize - 1) / gpu::kGroupSize;
     const int gy = (h + gpu::kGroupSize - 1) / gpu::kGroupSize;
     // One dispatch per material: GL 4.5 cannot index samplers by a per-pixel value. The first
-    // also writes the empty pixels.
+    // also writes the empty pixels. They write disjoint pixels and read only the visibility
+    // buffer, so only the last waits for them all.
     const std::size_t materials = std::max<std::size_t>(scene.materialCount(), 1);
     for (std::size_t m = 0; m < materials; ++m) {
         if (m < scene.materialCount()) scene.bindMaterial(m);
         mResolve.setUint("uMaterial", static_cast<GLuint>(m));
-        gl::dispatch(mResolve, gx, gy);
+        if (m + 1 < materials)
+            gl::dispatchUnordered(mResolve, gx, gy);
+        else
+            gl::dispatch(mResolve, gx, gy);
     }
 }
 

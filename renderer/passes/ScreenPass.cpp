@@ -39,8 +39,9 @@ void ScreenPass::execute(bool compute) {
     for (const auto& [name, value] : mInts) p.setInt(name, value);
     if (compute) {
         gl::bindImage(gpu::kImgOut, mOut, GL_WRITE_ONLY);
-        gl::dispatch(p, (mOut.width() + gpu::kGroupSize - 1) / gpu::kGroupSize,
-                     (mOut.height() + gpu::kGroupSize - 1) / gpu::kGroupSize);
+        // No barrier here: the caller orders passes by what they read (Pipeline::execute).
+        gl::dispatchUnordered(p, (mOut.width() + gpu::kGroupSize - 1) / gpu::kGroupSize,
+                              (mOut.height() + gpu::kGroupSize - 1) / gpu::kGroupSize);
     } else {
         if (!mVao) mVao = gl::VertexArray::create();
         gl::drawFullScreenTriangle(p, mFbo, mVao, mOut.width(), mOut.height());

@@ -19,7 +19,8 @@ public:
     ScreenPass(const PassInfo& row, GLenum outFormat, bool flipOut = false)
         : ScreenPass(std::string(row.name), std::string(row.shader), outFormat, flipOut) {}
     void resize(int width, int height);
-    /// Runs the pass over the whole output. Inputs must already be bound at their units.
+    /// Runs the pass over the whole output. Inputs must already be bound at their units. The
+    /// compute variant issues no barrier after itself: gl::computeBarrier() before a reader.
     void execute(bool compute);
     const gl::Texture& output() const { return mOut; }
     const std::string& name() const { return mName; }
