@@ -145,6 +145,11 @@ struct FrameDesc {
     ImageFormat format = ImageFormat::Jpeg;
     int jpegQuality = kDefaultJpegQuality;
     JpegChroma jpegChroma = JpegChroma::Sub420;
+    /// Not JSON: whether the renderer times each pass (FrameImage::passes) or only the whole
+    /// frame (FrameImage::gpuTotalMs). Per-pass timer queries cost an H100 about 5 % of a
+    /// 1080p frame's throughput, so `bodhi serve` times every pass of one session frame in
+    /// --pass-timing-every and of every REST render (X-Bodhi-Gpu-Ms).
+    bool timePasses = true;
 };
 
 /// What the encoders need of a frame: its format and, for JPEG, quality and chroma sampling

@@ -396,7 +396,7 @@ void Renderer::Impl::complete(Slot& slot) {
     for (auto& c : copies) c.get();
     const auto t1 = std::chrono::steady_clock::now();
     for (auto& [name, ms] : timer.collect(slot.spans)) {
-        out.passes.push_back({name, ms});
+        if (name != gl::GpuTimer::kFrameSpan) out.passes.push_back({name, ms});
         out.gpuTotalMs += ms;
     }
     if (!out.ok()) out.stages.clear();  // a lent buffer goes back with them
@@ -465,6 +465,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
             skyOcclusionUniforms(desc.quality, sc.bounds(), split.dirs, split.powers);
         // Supersampled: rendered at the viewport's size (ss x the frame's), filtered down by
         // the final and view passes, which write the frame's size.
+        timer.beginFrame(desc.timePasses);
         pipeline->execute({setup, sc, sk.cube, sk.irradiance, sk.background, skyOcclusion,
                            int(setup.uniforms.viewport.x), int(setup.uniforms.viewport.y), smSize,
                            desc.quality.skyOcclusionSize, desc.quality.skyOcclusionScale, compute,
@@ -512,6 +513,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
             out.stages.push_back(std::move(img));
         }
         out.triangles = pipeline->trianglesDrawn();
+        timer.endFrame();
         slot->fence = gl::Fence::insert();
         slot->spans = timer.detach();
         slot->jpegQuality = desc.jpegQuality;

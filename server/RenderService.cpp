@@ -595,6 +595,7 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
         s->nextDue = std::max(s->nextDue + period, now);
     }
     FrameDesc desc = s->desc;
+    desc.timePasses = mSessionFrames++ % std::uint64_t(std::max(mConfig.passTimingEvery, 1)) == 0;
     const std::uint64_t seq = s->inputSeq;
     const auto inputAt = std::exchange(s->inputAt, std::nullopt);
     const std::string id = s->id;

@@ -156,6 +156,10 @@ const std::vector<ServeOption>& serveOptions() {
                  c.gpuJpeg = v == "auto";
                  return true;
              }},
+            {"--pass-timing-every", "BODHI_PASS_TIMING_EVERY",
+             "time every GPU pass of one session frame in N (per-pass metrics); the others "
+             "time the frame only, ~5 % more frames/s (8)",
+             intField(&ServerConfig::passTimingEvery, 1, 1000000)},
             {"--cache-frames", "BODHI_CACHE_FRAMES", "encoded REST frames kept for reuse (64)",
              intField(&ServerConfig::cacheFrames, 0, 100000)},
             {"--session-idle", "BODHI_SESSION_IDLE",
@@ -315,7 +319,8 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << c.maxBodyBytes << "\n"
        << "  io-threads " << c.ioThreads << "  encode-threads "
        << (c.encodeThreads ? std::to_string(c.encodeThreads) : std::string("auto")) << "  encoder "
-       << (c.gpuJpeg ? "auto" : "cpu") << "  cache-frames " << c.cacheFrames << "  session-idle "
+       << (c.gpuJpeg ? "auto" : "cpu") << "  pass-timing-every " << c.passTimingEvery
+       << "  cache-frames " << c.cacheFrames << "  session-idle "
        << c.sessionIdleS << "s\n"
        << "  web-root " << c.webRoot << "\n"
        << "  auto-quality " << c.autoQualityFile << "\n";

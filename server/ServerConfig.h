@@ -37,6 +37,9 @@ struct ServerConfig {
     /// JPEG encoder for the final stage: true = the renderer's GPU encoder where it has one
     /// (TurboJPEG otherwise, automatically), false = always TurboJPEG ("--encoder cpu").
     bool gpuJpeg = true;
+    /// Session frames whose every pass is timed: one in this many (FrameDesc::timePasses); the
+    /// others time the whole frame only. REST renders always time every pass.
+    int passTimingEvery = 8;
     int cacheFrames = 64;  ///< LRU of encoded REST frames
     std::size_t cacheBytes = 64u << 20;
     double sessionIdleS = 600.0;  ///< REST-created sessions nobody watches or touches expire

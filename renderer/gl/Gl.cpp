@@ -469,13 +469,28 @@ GLuint GpuTimer::take() {
 }
 
 void GpuTimer::begin(std::string name) {
+    if (mCoarse) return;
     Span s{std::move(name), take(), take()};
     glQueryCounter(s.start, GL_TIMESTAMP);
     mSpans.push_back(std::move(s));
 }
 
 void GpuTimer::end() {
+    if (mCoarse) return;
     glQueryCounter(mSpans.back().stop, GL_TIMESTAMP);
+}
+
+void GpuTimer::beginFrame(bool detailed) {
+    mCoarse = false;
+    if (detailed) return;
+    begin(kFrameSpan);
+    mCoarse = true;
+}
+
+void GpuTimer::endFrame() {
+    if (!mCoarse) return;
+    mCoarse = false;
+    end();
 }
 
 std::vector<std::pair<std::string, double>> GpuTimer::collect() {
@@ -483,6 +498,7 @@ std::vector<std::pair<std::string, double>> GpuTimer::collect() {
 }
 
 std::vector<std::pair<std::string, double>> GpuTimer::collect(std::vector<Span>& spans) {
+    if (&spans == &mSpans) mCoarse = false;  // a frame given up mid-way (Renderer's failNow)
     std::vector<std::pair<std::string, double>> out;
     for (auto& s : spans) {
         GLuint64 a = 0, b = 0;

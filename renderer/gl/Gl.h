@@ -232,6 +232,11 @@ public:
     ~GpuTimer();
     void begin(std::string name);
     void end();
+    /// Brackets a frame's GPU work. Not detailed: the begin()/end() pairs inside are not
+    /// recorded and one span named kFrameSpan covers the whole frame instead.
+    void beginFrame(bool detailed);
+    void endFrame();
+    static constexpr const char* kFrameSpan = "(frame)";
     /// (name, ms) in the order begun. Blocks until the GPU has written the queries.
     std::vector<std::pair<std::string, double>> collect();
 
@@ -246,6 +251,7 @@ public:
 
 private:
     std::vector<Span> mSpans;
+    bool mCoarse = false;  ///< inside a frame that is not detailed
     std::vector<GLuint> mFree;
     GLuint take();
 };

@@ -144,6 +144,28 @@ TEST(Render, ComputeAndFragmentVariantsAgree) {
     }
 }
 
+TEST(Render, AFrameThatDoesNotTimeItsPassesStillReportsItsGpuTime) {
+    auto dir = test::tempDir("passtimes");
+    auto r = makeRenderer(dir, {test::quad(1, 0.0f, {-2, -2}, {2, 2})});
+    auto d = test::cameraDesc({0, 1.5f, 2}, {0, 0, 0}, 48, 32);
+    d.timePasses = false;
+    const auto coarse = r.render(d);
+    ASSERT_TRUE(coarse.ok()) << coarse.error;
+    EXPECT_TRUE(coarse.passes.empty());
+    EXPECT_GT(coarse.gpuTotalMs, 0.0);
+    d.timePasses = true;  // the next frame is timed pass by pass again
+    const auto detailed = r.render(d);
+    ASSERT_TRUE(detailed.ok()) << detailed.error;
+    bool final = false;
+    double sum = 0.0;
+    for (const auto& p : detailed.passes) {
+        final = final || p.name == "final";
+        sum += p.gpuMs;
+    }
+    EXPECT_TRUE(final);
+    EXPECT_DOUBLE_EQ(sum, detailed.gpuTotalMs);
+}
+
 TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) {
     auto dir = test::tempDir("moments");
     std::vector<test::TestMesh> meshes = {test::uvSphere({0, 0.5f, 0}, 0.5f, 32, 16),

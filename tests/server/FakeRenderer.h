@@ -20,6 +20,7 @@ namespace bodhi::test {
 struct FakeRendererProbe {
     std::atomic<int> created{0};
     std::atomic<int> renders{0};
+    std::atomic<int> timedPasses{0};  ///< renders whose desc asked for every pass timed
     std::mutex mutex;
     std::set<std::thread::id> threads;  ///< every thread that created or rendered
     protocol::FrameDesc lastDesc;       ///< what the last render() was given
@@ -64,6 +65,7 @@ public:
                 mO.probe->lastDesc = d;
             }
             ++mO.probe->renders;
+            mO.probe->timedPasses += d.timePasses;
             mO.probe->note();
         }
         const auto t0 = std::chrono::steady_clock::now();

@@ -67,6 +67,33 @@ TEST_F(Stream, AfterACameraMessageTheNextFrameEchoesItsSeqAndDiffers) {
     }
 }
 
+// Per-pass timer queries cost a GPU frames (docs/benchmarks.md): session frames time their
+// passes one in --pass-timing-every, a REST render always (its X-Bodhi-Gpu-Ms header).
+TEST(StreamTiming, OneSessionFrameInNTimesItsPassesAndEveryRestRenderDoes) {
+    auto config = testConfig();
+    config.passTimingEvery = 4;
+    TestServer srv(config);
+    WsClient ws;
+    ASSERT_TRUE(openAt(ws, srv.port(), 64, 64));
+    for (std::uint64_t seq = 2; seq <= 12; ++seq) {
+        ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) + R"(, "camera": {"eye": [)" +
+                std::to_string(seq) + ", 1, 2]}}");
+        ASSERT_TRUE(ws.frameFor(seq)) << seq;
+    }
+    const int sessionRenders = srv.probe->renders;
+    ASSERT_GE(sessionRenders, 12);
+    EXPECT_EQ(srv.probe->timedPasses, (sessionRenders + 3) / 4);  // frames 0, 4, 8, ...
+    httplib::Client cli("127.0.0.1", srv.port());
+    for (int i = 0; i < 3; ++i) {
+        auto r = cli.Post("/api/v1/render", R"({"width": 32, "height": 32, "camera": {"eye": [)" +
+                                                std::to_string(i + 3) + R"(, 1, 2]}})",
+                          "application/json");
+        ASSERT_TRUE(r && r->status == 200) << (r ? r->body : "no answer");
+    }
+    EXPECT_EQ(srv.probe->renders, sessionRenders + 3);
+    EXPECT_EQ(srv.probe->timedPasses, (sessionRenders + 3) / 4 + 3);
+}
+
 TEST_F(Stream, AQualityMessageSwitchesTheJpegChroma) {
     WsClient ws;
     auto f = openAt(ws, srv->port(), 64, 48);
