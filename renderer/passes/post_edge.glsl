@@ -21,22 +21,25 @@
 // The 5x5 window around the pixel, private to the invocation: module scope, so that the helpers
 // index it instead of receiving a copy of an array per call.
 vec3 gCol[25];   // graded colour as read (the inner 3x3 always; the ring only near an edge)
+float gLum[25];  // its luminance
 vec3 gWork[25];  // the inner 3x3 clamped, then blurred
+float gWorkLum[25];  // the blurred inner 3x3's luminance
 
-// The colour of `c` kept inside the luminance range of the 8 colours of gCol (or gWork) around
-// cell k of the window (k not on its border).
-vec3 clampToNeighbours(vec3 c, int k, bool work) {
+// The colour of cell k of gCol (or gWork) kept inside the luminance range of the 8 cells around
+// it (k not on the window's border).
+vec3 clampToNeighbours(int k, bool work) {
+    vec3 c = work ? gWork[k] : gCol[k];
     vec3 cLo = c, cHi = c;
     float lLo = 1e30, lHi = -1e30;
     for (int j = -1; j <= 1; ++j)
         for (int i = -1; i <= 1; ++i) {
             if (i == 0 && j == 0) continue;
             vec3 n = work ? gWork[k + j * 5 + i] : gCol[k + j * 5 + i];
-            float l = luminance(n);
+            float l = work ? gWorkLum[k + j * 5 + i] : gLum[k + j * 5 + i];
             if (l < lLo) { lLo = l; cLo = n; }
             if (l > lHi) { lHi = l; cHi = n; }
         }
-    float l = luminance(c);
+    float l = work ? gWorkLum[k] : gLum[k];
     return l < lLo ? cLo : (l > lHi ? cHi : c);
 }
 
@@ -51,19 +54,22 @@ vec3 edgeShade(ivec2 px) {
             int i = inner[k];
             vec4 g = texelFetch(tInput, clamp(px + ivec2(i % 5 - 2, i / 5 - 2), ivec2(0), size - 1), 0);
             gCol[i] = g.rgb;
+            gLum[i] = luminance(g.rgb);
             e[k] = g.a;
             eMax = max(eMax, e[k]);
         }
         if (eMax == 0.0) {
-            c = clampToNeighbours(c, 12, false);  // no blur nearby: the clamp alone
+            c = clampToNeighbours(12, false);  // no blur nearby: the clamp alone
         } else {
             for (int i = 0; i < 25; ++i)
-                if (i % 5 == 0 || i % 5 == 4 || i < 5 || i >= 20)
+                if (i % 5 == 0 || i % 5 == 4 || i < 5 || i >= 20) {
                     gCol[i] = texelFetch(tInput, clamp(px + ivec2(i % 5 - 2, i / 5 - 2), ivec2(0), size - 1), 0).rgb;
+                    gLum[i] = luminance(gCol[i]);
+                }
             // The inner 3x3 clamped, each of them blurred over its 3x3 (border cells as read),
             // then the centre clamped into its neighbours' blurred range.
             for (int i = 0; i < 25; ++i) gWork[i] = gCol[i];
-            for (int k = 0; k < 9; ++k) gWork[inner[k]] = clampToNeighbours(gCol[inner[k]], inner[k], false);
+            for (int k = 0; k < 9; ++k) gWork[inner[k]] = clampToNeighbours(inner[k], false);
             vec3 blurred[9];
             for (int k = 0; k < 9; ++k) {
                 int n = inner[k];
@@ -72,8 +78,11 @@ vec3 edgeShade(ivec2 px) {
                     for (int i = -1; i <= 1; ++i) sum += gWork[n + j * 5 + i];
                 blurred[k] = mix(gWork[n], sum / 9.0, e[k] * 0.8);
             }
-            for (int k = 0; k < 9; ++k) gWork[inner[k]] = blurred[k];
-            c = clampToNeighbours(blurred[4], 12, true);
+            for (int k = 0; k < 9; ++k) {
+                gWork[inner[k]] = blurred[k];
+                gWorkLum[inner[k]] = luminance(blurred[k]);
+            }
+            c = clampToNeighbours(12, true);
         }
     }
     return c;
