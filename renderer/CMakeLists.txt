@@ -8,7 +8,7 @@ set(BODHI_SHADERS
     passes/gbuffer_surface.glsl passes/vertex_fetch.glsl passes/gbuffer_resolve.comp passes/vis_raster.comp passes/vis_clear.comp
     passes/shadow_moments_resolve.comp passes/sky_visibility.vert passes/sky_visibility.frag
     passes/sky_occlusion.glsl passes/sky_occlusion_up.glsl
-    jpeg/jpeg_dct.comp jpeg/jpeg_huffman.comp jpeg/jpeg_pack.comp jpeg/jpeg_scan.comp jpeg/jpeg_gather.comp)
+    jpeg/jpeg_dct.comp jpeg/jpeg_huffman.comp jpeg/jpeg_stream.glsl jpeg/jpeg_stuff.comp jpeg/jpeg_pack.comp jpeg/jpeg_scan.comp jpeg/jpeg_gather.comp)
 
 # Scene loading and environment maths need no GL: a separate library the tests use directly.
 find_package(meshoptimizer REQUIRED)

@@ -59,6 +59,7 @@ std::vector<std::uint32_t> tableWords() {
 JpegEncoder::JpegEncoder()
     : mDct(gl::Program::compute("jpeg_dct.comp")),
       mHuffman(gl::Program::compute("jpeg_huffman.comp")),
+      mStuff(gl::Program::compute("jpeg_stuff.comp")),
       mPack(gl::Program::compute("jpeg_pack.comp")),
       mScan(gl::Program::compute("jpeg_scan.comp")),
       mGather(gl::Program::compute("jpeg_gather.comp")),
@@ -88,6 +89,7 @@ void JpegEncoder::resize(int width, int height, Chroma chroma) {
     };
     atLeast(mCoef, mcuCount * jpeg::mcuBlocks(chroma) * 64 * 4);
     atLeast(mCodes, mcuCount * jpeg::mcuBlocks(chroma) * (gpu::kJpegBlockWords + 1) * 4);
+    atLeast(mStuffCounts, mcuCount * jpeg::mcuBlocks(chroma) * 4);
     atLeast(mScratch, std::size_t(mIntervals) * scratchWords(chroma) * 4);
     atLeast(mSizes, (gpu::kJpegSizesHeaderWords + std::size_t(mIntervals)) * 4);
     mQuality = -1;
@@ -117,13 +119,18 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, Chroma chroma,
     gl::bindStorage(gpu::kSsboJpegScratch, mScratch);
     gl::bindStorage(gpu::kSsboJpegSizes, mSizes);
     gl::bindStorage(gpu::kSsboJpegCodes, mCodes);
+    gl::bindStorage(gpu::kSsboJpegStuff, mStuffCounts);
     gl::bindStorage(gpu::kSsboJpegOut, out);
     gl::bindTexture(gpu::kTexInput, source);
     // One workgroup per 16x16 pixels: one 4:2:0 MCU or 2x2 of 4:4:4's.
     gl::dispatch(mDct, (w + 15) / 16, (h + 15) / 16);
-    gl::dispatch(mHuffman, (mMcusX * mMcusY * jpeg::mcuBlocks(chroma) + gpu::kJpegHuffmanGroup - 1) /
-                               gpu::kJpegHuffmanGroup);
-    gl::dispatch(mPack, (mIntervals + gpu::kJpegPackGroup - 1) / gpu::kJpegPackGroup);
+    // The block coder, the stuffing count and the packer: an invocation per block each.
+    const int blockGroups =
+        (mMcusX * mMcusY * jpeg::mcuBlocks(chroma) + gpu::kJpegHuffmanGroup - 1) /
+        gpu::kJpegHuffmanGroup;
+    gl::dispatch(mHuffman, blockGroups);
+    gl::dispatch(mStuff, blockGroups);
+    gl::dispatch(mPack, blockGroups);
     gl::dispatch(mScan, 1);
     gl::dispatchIndirect(mGather, mSizes, 4);  // words 1..3 of the sizes buffer
     // The CPU reads the mapped buffer once the frame's fence signals.

@@ -2,9 +2,10 @@
 // Baseline JPEG (4:2:0 or 4:4:4, Annex K tables scaled like libjpeg) in GL compute, so that only the
 // compressed bytes leave the GPU. Reads an RGBA8 texture whose rows run top-down (the final
 // stage); writes [byte count, 3 spare words, entropy-coded segment] into a ReadbackBuffer.
-// Five passes: jpeg_dct.comp (colour, DCT, quantise; a workgroup per MCU), jpeg_huffman.comp
-// (each block's code, an invocation per block), jpeg_pack.comp (each restart interval's codes
-// joined and byte-stuffed, an invocation per interval), jpeg_scan.comp (prefix sum of interval
+// Six passes: jpeg_dct.comp (colour, DCT, quantise; a workgroup per MCU), jpeg_huffman.comp
+// (each block's code, an invocation per block), jpeg_stuff.comp (the bytes each block owns in
+// its restart interval and how many need stuffing) and jpeg_pack.comp (each interval's codes
+// joined and byte-stuffed: both an invocation per block), jpeg_scan.comp (prefix sum of interval
 // sizes) and jpeg_gather.comp (intervals back to back into the host-visible buffer). The CPU
 // then only wraps the segment in the header of codec/JpegStream.h and an EOI (finish()).
 #include <cstdint>
@@ -19,7 +20,7 @@ namespace bodhi::render {
 
 class JpegEncoder {
 public:
-    /// Compiles the five programs; throws gl::GlError (the caller falls back to the CPU).
+    /// Compiles the six programs; throws gl::GlError (the caller falls back to the CPU).
     JpegEncoder();
 
     using Chroma = codec::jpeg::Chroma;
@@ -52,8 +53,8 @@ public:
 private:
     void resize(int width, int height, Chroma chroma);
 
-    gl::Program mDct, mHuffman, mPack, mScan, mGather;
-    gl::Buffer mParams, mTables, mCoef{}, mCodes{}, mScratch{}, mSizes{};
+    gl::Program mDct, mHuffman, mStuff, mPack, mScan, mGather;
+    gl::Buffer mParams, mTables, mCoef{}, mCodes{}, mStuffCounts{}, mScratch{}, mSizes{};
     int mWidth = 0, mHeight = 0, mMcusX = 0, mMcusY = 0, mIntervals = 0, mQuality = -1;
     Chroma mChroma = Chroma::Sub420;
 };

@@ -1,4 +1,4 @@
-// JPEG pass 1 of 5. Reads: the RGBA8 image at kTexInput (rows top-down), the zig-zag table of
+// JPEG pass 1 of 6. Reads: the RGBA8 image at kTexInput (rows top-down), the zig-zag table of
 // kSsboJpegTables. Writes: kSsboJpegCoef, the quantised coefficients of each MCU, each block in
 // zig-zag order (the order pass 2 codes them in): 4:2:0, 384 per 16x16 MCU (Y00 Y01
 // Y10 Y11 Cb Cr); 4:4:4 (j.chroma.x), 192 per 8x8 MCU (Y Cb Cr). One workgroup per 16x16

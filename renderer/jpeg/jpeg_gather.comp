@@ -1,4 +1,4 @@
-// JPEG pass 5 of 5. Reads: kSsboJpegScratch and the offsets in kSsboJpegSizes. Writes: the
+// JPEG pass 6 of 6. Reads: kSsboJpegScratch and the offsets in kSsboJpegSizes. Writes: the
 // entropy-coded segment, intervals back to back, into kSsboJpegOut after its header words (the
 // host-visible buffer: only these bytes cross the bus). One invocation per output word, each
 // finding its intervals by binary search over the offsets.

@@ -1,4 +1,4 @@
-// JPEG pass 2 of 5. Reads: kSsboJpegCoef (each block in zig-zag order), the Huffman codes of
+// JPEG pass 2 of 6. Reads: kSsboJpegCoef (each block in zig-zag order), the Huffman codes of
 // kSsboJpegTables. Writes: kSsboJpegCodes, each block's code (DC difference, AC run/size symbols,
 // EOB) as a bit count and MSB-first words, before byte stuffing. One invocation per 8x8 block:
 // a block's DC difference needs only the previous block's quantised DC, which pass 1 wrote (the

@@ -1,4 +1,4 @@
-// JPEG pass 4 of 5. Reads and writes kSsboJpegSizes: interval byte counts become exclusive
+// JPEG pass 5 of 6. Reads and writes kSsboJpegSizes: interval byte counts become exclusive
 // offsets; writes the total byte count and the gather pass's indirect dispatch there, and the
 // total into word 0 of kSsboJpegOut (what the CPU reads first). One workgroup.
 layout(local_size_x = kJpegScanThreads) in;

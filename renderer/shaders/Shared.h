@@ -82,6 +82,7 @@ BODHI_CONST(int, kImgEmissive, 4)
 // scratch, interval sizes (then offsets), the host-visible output, and its parameter block. The
 // storage bindings are shared with the compute raster (GL guarantees only 8): each pass binds
 // its buffers right before it dispatches, so neither sees the other's.
+BODHI_CONST(int, kSsboJpegStuff, 1)  // per block: (bytes it owns << 16) | how many are 0xFF
 BODHI_CONST(int, kSsboJpegCoef, 2)
 BODHI_CONST(int, kSsboJpegTables, 3)
 BODHI_CONST(int, kSsboJpegScratch, 4)
@@ -137,7 +138,6 @@ BODHI_CONST(uint, kVisEmpty, 0xFFFFFFFFu)
 BODHI_CONST(int, kJpegRestartBlocks, 24)
 BODHI_CONST(int, kJpegBlockWords, 52)
 BODHI_CONST(int, kJpegHuffmanGroup, 64)
-BODHI_CONST(int, kJpegPackGroup, 32)
 BODHI_CONST(int, kJpegOutHeaderWords, 4)
 BODHI_CONST(int, kJpegScanThreads, 256)
 BODHI_CONST(int, kJpegGatherGroup, 256)
