@@ -1,5 +1,6 @@
 #include "accuracy/Evaluation.h"
 
+#include <limits>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -133,6 +134,25 @@ protocol::FrameImage Evaluator::render(protocol::FrameDesc desc) const {
     protocol::FrameImage frame = mRenderer.render(desc);
     if (!frame.ok()) throw std::runtime_error("render failed: " + frame.error);
     return frame;
+}
+
+double Evaluator::servedGpuMs(protocol::FrameDesc desc, int repeats) const {
+    desc.stages = {Stage::Final};
+    desc.format = protocol::ImageFormat::Jpeg;
+    desc.timePasses = true;
+    mRenderer.setGpuJpeg(true);  // false where there is no GPU encoder: JPEG on the CPU, untimed
+    double best = std::numeric_limits<double>::infinity();
+    const int n = std::max(repeats, 1);
+    for (int r = 0; r < 2 * n; ++r) {
+        const protocol::FrameImage frame = mRenderer.render(desc);
+        if (!frame.ok()) {
+            mRenderer.setGpuJpeg(false);
+            throw std::runtime_error("render failed: " + frame.error);
+        }
+        if (r >= n) best = std::min(best, frame.gpuTotalMs);
+    }
+    mRenderer.setGpuJpeg(false);  // the scoring renders read every stage back
+    return best;
 }
 
 const Image& Evaluator::aoTruth(float radius) const {

@@ -56,6 +56,12 @@ public:
 
     /// Renders `desc` (stages and format are overridden for scoring) and scores it.
     protocol::FrameImage render(protocol::FrameDesc desc) const;
+    /// GPU ms of `desc` as `bodhi serve` sends it: the final stage alone as JPEG at its
+    /// jpegQuality, through the renderer's GPU encoder where it has one, every pass timed. The
+    /// fastest of `repeats` renders that follow as many unmeasured ones back to back: maps the
+    /// setting redraws are drawn by then, and the GPU's clocks, down while the CPU scored the
+    /// last setting (an idle H100 runs at a fifth of its clock), are up again.
+    double servedGpuMs(protocol::FrameDesc desc, int repeats) const;
     /// Scores a frame rendered with `quality`: its SSAO radius picks the AO truth, and a
     /// supersampled frame's shadow and AO stages (box-filtered over k x k samples) are scored
     /// against truths averaged over the same k x k sub-pixel positions (areaTruth), not through

@@ -63,11 +63,13 @@ SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, int repeats, bo
     protocol::FrameDesc d = sc.desc;
     d.width = std::max(16, int(std::lround(sc.desc.width * c.resolutionScale)));
     d.height = std::max(16, int(std::lround(sc.desc.height * c.resolutionScale)));
-    protocol::FrameImage frame = timedRender(ev, d, repeats, row.gpuMs, row.cpuMs);
+    protocol::FrameImage frame = timedRender(ev, d, repeats, costFromCpu, row.gpuMs, row.cpuMs);
     row.costMs = costFromCpu ? row.cpuMs : row.gpuMs;
     row.errors = ev.score(frame, c.quality);
-    // Checked as it would be sent: the final term after the chosen JPEG quality.
-    row.costMs += scoreJpeg(ev, frame, c.jpegQuality, row.errors);
+    // Checked as it would be sent: the final term after the chosen JPEG quality (the GPU cost
+    // has the GPU encoder's time in it already).
+    const double encodeMs = scoreJpeg(ev, frame, c.jpegQuality, row.errors);
+    if (costFromCpu) row.costMs += encodeMs;
     return row;
 }
 

@@ -77,10 +77,11 @@ std::vector<double> knobValues(const std::string& knob) {
 }
 
 protocol::FrameImage timedRender(const Evaluator& ev, const protocol::FrameDesc& d, int repeats,
-                                 double& gpuMs, double& cpuMs) {
+                                 bool costFromCpu, double& gpuMs, double& cpuMs) {
     protocol::FrameImage frame;
     gpuMs = cpuMs = std::numeric_limits<double>::infinity();
-    for (int r = 0; r < std::max(repeats, 1); ++r) {
+    // The GPU cost comes from served frames; the scoring render is then needed only once.
+    for (int r = 0; r < (costFromCpu ? std::max(repeats, 1) : 1); ++r) {
         timespec c0{}, c1{};
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
         frame = ev.render(d);
@@ -88,6 +89,7 @@ protocol::FrameImage timedRender(const Evaluator& ev, const protocol::FrameDesc&
         cpuMs = std::min(cpuMs, (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6);
         gpuMs = std::min(gpuMs, frameGpuMs(frame));
     }
+    if (!costFromCpu) gpuMs = ev.servedGpuMs(d, repeats);
     return frame;
 }
 
@@ -138,13 +140,19 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         applyKnob(knob, value, row.quality, row.jpegQuality, row.resolutionScale);
         protocol::FrameDesc d = sc.desc;
         d.quality = row.quality;
+        d.jpegQuality = row.jpegQuality;
         d.width = std::max(16, int(std::lround(sc.desc.width * row.resolutionScale)));
         d.height = std::max(16, int(std::lround(sc.desc.height * row.resolutionScale)));
-        protocol::FrameImage frame = timedRender(ev, d, o.repeats, row.gpuMs, row.cpuMs);
+        protocol::FrameImage frame =
+            timedRender(ev, d, o.repeats, o.costFromCpu, row.gpuMs, row.cpuMs);
         row.costMs = o.costFromCpu ? row.cpuMs : row.gpuMs;
         row.errors = ev.score(frame, row.quality);
-        // JPEG is CPU work after readback: its cost is the encoder's wall time.
-        if (knob == "jpeg_quality") row.costMs += scoreJpeg(ev, frame, row.jpegQuality, row.errors);
+        // The final term as sent (TurboJPEG's decode stands for both encoders). On the CPU cost
+        // the encode is the encoder's wall time; the GPU cost has the GPU encoder's in it.
+        if (knob == "jpeg_quality") {
+            const double encodeMs = scoreJpeg(ev, frame, row.jpegQuality, row.errors);
+            if (o.costFromCpu) row.costMs += encodeMs;
+        }
         rows.push_back(row);
         if (o.progress) {
             double el =

@@ -43,10 +43,11 @@ double knobValue(const std::string& knob, const protocol::Quality& q, int jpeg, 
 
 /// Encodes the frame's final stage as JPEG at `quality`, decodes it and scores the decoded image
 /// as the final term of `errors`. Returns the encoder's wall time in ms (median of 5).
-/// Renders `desc` `repeats` times; the fastest repeat's GPU and CPU ms (the minimum is the
-/// least disturbed by other load) and the last frame.
+/// The frame scored for `desc` and its cost: gpuMs is Evaluator::servedGpuMs (the frame as a
+/// server sends it, JPEG included); cpuMs the process CPU time of the scoring render, the
+/// fastest of `repeats` (the minimum is the least disturbed by other load; llvmpipe's cost).
 protocol::FrameImage timedRender(const Evaluator& evaluator, const protocol::FrameDesc& desc,
-                                 int repeats, double& gpuMs, double& cpuMs);
+                                 int repeats, bool costFromCpu, double& gpuMs, double& cpuMs);
 
 double scoreJpeg(const Evaluator& evaluator, const protocol::FrameImage& frame, int quality,
                  TermErrors& errors);

@@ -65,8 +65,9 @@ Command addQualityCommand(CLI::App& root) {
         ->capture_default_str();
     app->add_option_function<std::string>(
            "--cost", [&q](const std::string& v) { q.sweep.costFromCpu = v == "cpu"; },
-           "what a setting costs: summed GPU timer queries (gpu, default), or the process CPU "
-           "time of the frame (cpu: llvmpipe on a shared machine)")
+           "what a setting costs: the GPU ms of the frame as served (gpu, default: the final "
+           "stage as GPU JPEG, the fastest of --repeats after as many unmeasured), or the "
+           "process CPU time of the scoring render (cpu: llvmpipe on a shared machine)")
         ->check(CLI::IsMember({"gpu", "cpu"}));
     app->add_flag_callback(
         "--no-plot", [&q] { q.plot = false; },
