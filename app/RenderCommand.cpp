@@ -287,9 +287,14 @@ int runRender(RenderArgs& a) {
         std::sort(v.begin(), v.end());
         return v[v.size() / 2];
     };
-    std::printf("%dx%d, %s passes, %llu triangles drawn, median of %d frame(s):\n", desc.width,
-                desc.height, desc.quality.computePasses ? "compute" : "fragment",
-                static_cast<unsigned long long>(frame.triangles), repeat);
+    // The rasteriser this frame used (the renderer's start-up line says what auto means here).
+    const std::string raster =
+        desc.quality.raster == protocol::Raster::Auto
+            ? renderer.info().rasterAuto + " (auto)"
+            : std::string(protocol::kRasterNames[std::size_t(desc.quality.raster)]);
+    std::printf("%dx%d, %s passes, %s raster, %llu triangles drawn, median of %d frame(s):\n",
+                desc.width, desc.height, desc.quality.computePasses ? "compute" : "fragment",
+                raster.c_str(), static_cast<unsigned long long>(frame.triangles), repeat);
     std::printf("  %-16s %9s\n", "pass", "GPU ms");
     order.push_back("(total)");
     order.push_back("(readback)");    // render-thread ms copying out of mapped buffers
