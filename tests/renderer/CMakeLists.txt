@@ -50,5 +50,6 @@ gtest_discover_tests(bodhi_doc_examples_tests DISCOVERY_TIMEOUT 60 PROPERTIES TI
 # Speckles (isolated outlier pixels) and shimmer (flicker over a slow camera move) of the default
 # frame (docs/accuracy.md "Speckles and shimmer").
 add_executable(bodhi_speckle_tests SpeckleTest.cpp)
-target_link_libraries(bodhi_speckle_tests PRIVATE bodhi_renderer bodhi_warnings GTest::gtest_main)
+target_link_libraries(bodhi_speckle_tests PRIVATE bodhi_renderer bodhi_accuracy bodhi_test_scenes bodhi_warnings
+                      GTest::gtest_main)
 gtest_discover_tests(bodhi_speckle_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

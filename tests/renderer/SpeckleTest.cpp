@@ -31,8 +31,10 @@
 
 #include <glm/glm.hpp>
 
+#include "accuracy/StressScenes.h"
 #include "renderer/Renderer.h"
 #include "renderer/shaders/ShadingMath.h"
+#include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
 
@@ -112,6 +114,25 @@ TEST(Speckles, TheDefaultFrameHasNoIsolatedOutlierPixels) {
     auto o = isolatedOutliers(luminanceOf(f.stages[0]), w, h);
     EXPECT_EQ(o.dark, 0);
     EXPECT_EQ(o.bright, 0);
+}
+
+// The scenes built where the methods break (stacked slabs, thin poles, a grazing sun), each through
+// its own camera and light as `bodhi quality` sweeps them, at the same size and bound.
+TEST(Speckles, TheStressScenesHaveNoIsolatedOutlierPixels) {
+    const auto dir = test::tempDir("speckle_stress");
+    for (const auto& name : accuracy::stressSceneNames()) {
+        const std::string path = (dir / (name + ".glb")).string();
+        accuracy::writeStressScene(name, path);
+        renderer().registerScene(name, path);
+        protocol::FrameDesc d = accuracy::stressSceneCase(name, path, defaultDesc(495, 360)).desc;
+        d.scene = name;
+        auto f = renderFinal(d);
+        ASSERT_TRUE(f.ok()) << name;
+        auto o = isolatedOutliers(luminanceOf(f.stages[0]), d.width, d.height);
+        std::printf("%s: %d dark, %d bright isolated outliers\n", name.c_str(), o.dark, o.bright);
+        EXPECT_EQ(o.dark, 0) << name;
+        EXPECT_EQ(o.bright, 0) << name;
+    }
 }
 
 // With quality.parallax_fade on (off by default: it costs final SSIM against the path-traced
