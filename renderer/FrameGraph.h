@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string_view>
+#include <vector>
 
 #include "protocol/Stage.h"
 #include "renderer/shaders/Shared.h"
@@ -301,5 +302,47 @@ constexpr StageSet withDependencies(StageSet wanted, Resources unread = {}) {
                 out.set(s);
     return out;
 }
+
+/// Where a frame needs a memory barrier between its passes: before a pass that reads or
+/// overwrites what a pass wrote since the last barrier, or overwrites what one read since.
+/// Resources are compared as the GPU objects the caller says they are this frame (`objectOf`:
+/// Resource -> const void*), so an alias (the sky occlusion at scale 1 is the traced texture)
+/// counts as the object it aliases. A pass that ends with a barrier of its own only makes the
+/// next one redundant, which costs nothing with the GPU idle.
+class BarrierTracker {
+public:
+    template <class ObjectOf>
+    bool needed(const PassInfo& pass, ObjectOf objectOf) const {
+        return among(pass.reads, mWritten, objectOf) || among(pass.writes, mWritten, objectOf) ||
+               among(pass.writes, mRead, objectOf);
+    }
+    void barrier() {
+        mWritten.clear();
+        mRead.clear();
+    }
+    template <class ObjectOf>
+    void ran(const PassInfo& pass, ObjectOf objectOf) {
+        note(pass.reads, mRead, objectOf);
+        note(pass.writes, mWritten, objectOf);
+    }
+    /// Writes not yet behind a barrier (what reads the frame's results needs one for).
+    bool pending() const { return !mWritten.empty(); }
+
+private:
+    template <class ObjectOf>
+    static bool among(Resources rs, const std::vector<const void*>& set, ObjectOf objectOf) {
+        for (std::size_t i = 0; i < kResourceCount; ++i)
+            if (rs.has(Resource(i)))
+                for (const void* o : set)
+                    if (o == objectOf(Resource(i))) return true;
+        return false;
+    }
+    template <class ObjectOf>
+    static void note(Resources rs, std::vector<const void*>& set, ObjectOf objectOf) {
+        for (std::size_t i = 0; i < kResourceCount; ++i)
+            if (rs.has(Resource(i))) set.push_back(objectOf(Resource(i)));
+    }
+    std::vector<const void*> mWritten, mRead;  ///< since the last barrier
+};
 
 }  // namespace bodhi::render

@@ -103,22 +103,6 @@ const gl::Texture& Pipeline::texture(Resource r, const FrameContext& f) const {
     return mFinal.output();
 }
 
-namespace {
-// The passes run() hands to a ScreenPass, whose compute variant issues no barrier of its own;
-// the others end with one (or draw through the raster units, which GL orders itself).
-bool screenPass(PassId id) {
-    switch (id) {
-        case PassId::GBuffer:
-        case PassId::ShadowMoments:
-        case PassId::SkyVisibility:
-        case PassId::LightCull:
-            return false;
-        default:
-            return true;
-    }
-}
-}  // namespace
-
 const void* Pipeline::object(Resource r, const FrameContext& f) const {
     if (r == Resource::LightTiles) return &mLightCull;  // its storage buffers
     return &texture(r, f);
@@ -243,22 +227,11 @@ void Pipeline::execute(const FrameContext& f) {
     if (passes[static_cast<std::size_t>(PassId::GBuffer)])
         for (const auto& r : f.scene.ranges(cameraLevels)) mTrianglesDrawn += r.count;
     mMomentsReused = false;
-    // Barriers only where needed: before a pass that reads what a screen pass wrote since the
-    // last one, or overwrites what one read or wrote since. Passes that depend on nothing of
-    // each other's (shadow and sky occlusion; diffuse, specular, reflection and the light cull)
-    // then run without the GPU draining between them. The other passes end with their own.
-    std::vector<const void*> written, read;  // since the last barrier
-    auto among = [&](Resources rs, const std::vector<const void*>& set) {
-        for (std::size_t i = 0; i < kResourceCount; ++i)
-            if (rs.has(Resource(i)) &&
-                std::find(set.begin(), set.end(), object(Resource(i), f)) != set.end())
-                return true;
-        return false;
-    };
-    auto note = [&](Resources rs, std::vector<const void*>& set) {
-        for (std::size_t i = 0; i < kResourceCount; ++i)
-            if (rs.has(Resource(i))) set.push_back(object(Resource(i), f));
-    };
+    // Barriers only where a pass depends on an earlier one (BarrierTracker): passes that need
+    // nothing of each other's (shadow and sky occlusion; diffuse, specular, reflection and the
+    // light cull) run without the GPU draining between them.
+    BarrierTracker barriers;
+    const auto objectOf = [&](Resource r) { return object(r, f); };
     for (const PassInfo& p : kPasses) {
         if (!passes[static_cast<std::size_t>(p.id)]) continue;
         // The sky maps depend on the scene and the directions only; off, nothing reads them.
@@ -282,27 +255,20 @@ void Pipeline::execute(const FrameContext& f) {
                 continue;
             }
         }
-        if (among(p.reads, written) || among(p.writes, written) || among(p.writes, read)) {
+        if (barriers.needed(p, objectOf)) {
             gl::computeBarrier();
-            written.clear();
-            read.clear();
+            barriers.barrier();
         }
         bindReads(p.reads, f);
         f.timer.begin(std::string(p.name));
         run(p.id, f, cameraLevels, lightLevels);
         f.timer.end();
-        if (screenPass(p.id)) {
-            note(p.reads, read);
-            note(p.writes, written);
-        } else {
-            written.clear();  // it ended with a barrier of its own, or drew through the raster units
-            read.clear();
-        }
+        barriers.ran(p, objectOf);
         // Recorded only once drawn: a frame that failed mid-pass leaves the next one to redraw.
         if (moments) mMomentsKey = std::move(key);
         if (skyMaps) mSkyMapsKey = skyKey;
     }
-    if (!written.empty()) gl::computeBarrier();  // for the views, the encoder and readback
+    if (barriers.pending()) gl::computeBarrier();  // for the views, the encoder and readback
 }
 
 const gl::Texture& Pipeline::stageBuffer(Stage s) const {

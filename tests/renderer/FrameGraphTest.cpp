@@ -6,6 +6,7 @@
 #include <regex>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "renderer/FrameGraph.h"
 #include "renderer/gl/Gl.h"
@@ -95,6 +96,51 @@ TEST(FrameGraph, WithSkyOcclusionTheFinalLeavesSsaoUnreadUnlessItsStageIsAskedFo
                      [static_cast<std::size_t>(Stage::Ssao)]);
     // The shader keeps its sampler, so the row keeps declaring it (the sampler test below).
     EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Ssao));
+}
+
+// The passes of a served frame (final only, sky occlusion on, the moments and sky maps reused)
+// and where BarrierTracker puts barriers between them. `aliased`: sky occlusion at scale 1, where
+// the up pass does not run and the sky occlusion is the traced texture.
+std::vector<std::string> barriersOfServedFrame(bool aliased) {
+    static const char objects[kResourceCount] = {};  // one address per resource
+    const auto objectOf = [aliased](Resource r) -> const void* {
+        if (aliased && r == Resource::SkyOcclusion) r = Resource::SkyOcclusionRaw;
+        return &objects[static_cast<std::size_t>(r)];
+    };
+    const PassSet run = passesFor(stages({Stage::Final}), unreadWith(true));
+    BarrierTracker tracker;
+    std::vector<std::string> before;
+    for (const PassInfo& p : kPasses) {
+        if (!run[static_cast<std::size_t>(p.id)] || p.id == PassId::ShadowMoments ||
+            p.id == PassId::SkyVisibility || (aliased && p.id == PassId::SkyOcclusionUp))
+            continue;
+        if (tracker.needed(p, objectOf)) {
+            before.emplace_back(p.name);
+            tracker.barrier();
+        }
+        tracker.ran(p, objectOf);
+    }
+    EXPECT_TRUE(tracker.pending()) << "the final's writes need a barrier before the encoder";
+    return before;
+}
+
+TEST(FrameGraph, BarriersFallOnlyWhereAPassReadsWhatAnEarlierOneWrote) {
+    // Shadow, sky occlusion and the light cull read only the G-buffer; diffuse, specular and
+    // reflection only what the barrier before diffuse made visible.
+    EXPECT_EQ(barriersOfServedFrame(false),
+              (std::vector<std::string>{"shadow", "sky_occlusion_up", "diffuse", "composite",
+                                        "post_grade", "final"}));
+    // Through the alias, diffuse still waits for the traced sky occlusion it reads.
+    EXPECT_EQ(barriersOfServedFrame(true),
+              (std::vector<std::string>{"shadow", "diffuse", "composite", "post_grade", "final"}));
+    // Overwriting what a pass since the last barrier read needs one too (write after read).
+    static const char a = 0, b = 0;
+    const auto objectOf = [](Resource r) -> const void* { return r == Resource::Depth ? &a : &b; };
+    BarrierTracker t;
+    PassInfo reader{PassId::Shadow, "reader", "", {Resource::Depth}, {Resource::Shadow}};
+    PassInfo writer{PassId::GBuffer, "writer", "", {}, {Resource::Depth}};
+    t.ran(reader, objectOf);
+    EXPECT_TRUE(t.needed(writer, objectOf));
 }
 
 TEST(FrameGraph, WithDependenciesAddsTheStagesAStageIsComputedFrom) {
