@@ -432,6 +432,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
     protocol::FrameImage out;
     out.frameId = ++frames;
     auto failNow = [&](std::string error) {
+        timer.endFrame();  // a frame given up mid-way: its whole-frame span, if any, ends here
         timer.collect();
         out.stages.clear();
         out.error = std::move(error);

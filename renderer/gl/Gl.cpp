@@ -498,7 +498,6 @@ std::vector<std::pair<std::string, double>> GpuTimer::collect() {
 }
 
 std::vector<std::pair<std::string, double>> GpuTimer::collect(std::vector<Span>& spans) {
-    if (&spans == &mSpans) mCoarse = false;  // a frame given up mid-way (Renderer's failNow)
     std::vector<std::pair<std::string, double>> out;
     for (auto& s : spans) {
         GLuint64 a = 0, b = 0;
