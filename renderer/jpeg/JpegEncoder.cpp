@@ -37,7 +37,7 @@ constexpr int scratchWords(Chroma chroma) {
 // the same blocks and scratch per interval).
 static_assert(scratchWords(Chroma::Sub420) == scratchWords(Chroma::Full444));
 static_assert(JpegEncoder::kMaxOutputBytes / (4 * scratchWords(Chroma::Sub420)) *
-                      gpu::kJpegRestartBlocks / gpu::kJpegHuffmanGroup <
+                      gpu::kJpegRestartBlocks / gpu::kJpegBlockGroup <
               65535);
 
 std::vector<std::uint32_t> tableWords() {
@@ -126,8 +126,8 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, Chroma chroma,
     gl::dispatch(mDct, (w + 15) / 16, (h + 15) / 16);
     // The block coder, the stuffing count and the packer: an invocation per block each.
     const int blockGroups =
-        (mMcusX * mMcusY * jpeg::mcuBlocks(chroma) + gpu::kJpegHuffmanGroup - 1) /
-        gpu::kJpegHuffmanGroup;
+        (mMcusX * mMcusY * jpeg::mcuBlocks(chroma) + gpu::kJpegBlockGroup - 1) /
+        gpu::kJpegBlockGroup;
     gl::dispatch(mHuffman, blockGroups);
     gl::dispatch(mStuff, blockGroups);
     gl::dispatch(mPack, blockGroups);

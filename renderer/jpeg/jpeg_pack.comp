@@ -4,7 +4,7 @@
 // per block: the block's stuffed bytes start where the counts of the blocks before it in its
 // interval say; it writes every scratch word that starts among them (reading on into the next
 // blocks' bytes for the word's last ones), so each word has one writer.
-layout(local_size_x = kJpegHuffmanGroup) in;
+layout(local_size_x = kJpegBlockGroup) in;
 layout(std140, binding = kUboJpeg) uniform JpegBlock { JpegParams j; };
 #include "jpeg_stream.glsl"
 layout(std430, binding = kSsboJpegStuff) readonly buffer Stuff { uint stuff[]; };

@@ -2,7 +2,7 @@
 // in its restart interval's stream (jpeg_stream.glsl) and how many of them are 0xFF, which byte
 // stuffing follows with a 0x00: (owned << 16) | ffs. One invocation per block, so that the pack
 // pass can place every block's bytes without a serial walk of its interval.
-layout(local_size_x = kJpegHuffmanGroup) in;
+layout(local_size_x = kJpegBlockGroup) in;
 layout(std140, binding = kUboJpeg) uniform JpegBlock { JpegParams j; };
 #include "jpeg_stream.glsl"
 layout(std430, binding = kSsboJpegStuff) writeonly buffer Stuff { uint stuff[]; };

@@ -137,7 +137,8 @@ BODHI_CONST(uint, kVisEmpty, 0xFFFFFFFFu)
 // the one-group prefix sum.
 BODHI_CONST(int, kJpegRestartBlocks, 24)
 BODHI_CONST(int, kJpegBlockWords, 52)
-BODHI_CONST(int, kJpegHuffmanGroup, 64)
+// Workgroup of the passes that run an invocation per 8x8 block (Huffman, stuffing count, pack).
+BODHI_CONST(int, kJpegBlockGroup, 64)
 BODHI_CONST(int, kJpegOutHeaderWords, 4)
 BODHI_CONST(int, kJpegScanThreads, 256)
 BODHI_CONST(int, kJpegGatherGroup, 256)
