@@ -19,6 +19,14 @@ for extra in "--no-sky-occlusion" "" "--supersample 2"; do
     timeout 40 dist/run.sh render --size 1920x1080 --repeat 10 $extra -o "$OUT/ss.png" 2>&1 \
         | grep -v '^\[gl\]' | tail -24
 done | tee "$OUT/sky_ss.txt"
+# Every stage at 1080p three times, byte for byte: passes without a barrier between them that
+# should have one (Pipeline's BarrierTracker) would race and differ here, not on llvmpipe.
+for i in 1 2 3; do
+    timeout 30 dist/run.sh render --size 1920x1080 --stage all -o "/tmp/bodhi_det$i.png" > /dev/null 2>&1
+done
+for f in /tmp/bodhi_det1_*.png; do
+    cmp -s "$f" "${f/det1/det2}" && cmp -s "$f" "${f/det1/det3}" && echo "same ${f##*_}" || echo "DIFFERENT ${f##*_}"
+done | tee "$OUT/determinism.txt"
 BODHI_LT_STEPS=${BODHI_LT_STEPS:-"1 4 8 16 24 32 48"} BODHI_LT_DURATION=${BODHI_LT_DURATION:-6} \
     bash tools/loadtest_gpu.sh "$OUT/loadtest" 2>&1 | grep -v '^\[gl\]' | tail -40
 # The accuracy sweep with GPU timer costs, the final against the path tracer (the references
