@@ -70,8 +70,15 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     SweepOptions so;
     so.repeats = 1;
     so.progress = false;
-    so.knobs = {"supersample"};
-    EXPECT_EQ(runSweep(ev, so).size(), 1u);  // the starting row alone
+    so.knobs = {"supersample", "jpeg_quality"};
+    const auto rows = runSweep(ev, so);
+    EXPECT_EQ(rows.size(), 6u);  // the starting row and the JPEG qualities, no supersample
+    // A row's GPU cost is Evaluator::servedGpuMs: the JPEG rows' too, with the GPU encoder in it
+    // and no TurboJPEG wall time added (the CPU cost adds that).
+    for (const auto& r : rows) {
+        EXPECT_GT(r.costMs, 0.0) << r.knob << " " << r.value;
+        EXPECT_EQ(r.costMs, r.gpuMs) << r.knob << " " << r.value;
+    }
     // Sky occlusion brings the final image closer to the path-traced direct-lighting truth (the
     // dragon's coils lose the sky they cannot see): measured 20.7 -> 21.3 dB, SSIM 0.761 ->
     // 0.773 here at 32 spp.
