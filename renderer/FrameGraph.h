@@ -307,8 +307,8 @@ constexpr StageSet withDependencies(StageSet wanted, Resources unread = {}) {
 /// overwrites what a pass wrote since the last barrier, or overwrites what one read since.
 /// Resources are compared as the GPU objects the caller says they are this frame (`objectOf`:
 /// Resource -> const void*), so an alias (the sky occlusion at scale 1 is the traced texture)
-/// counts as the object it aliases. A pass that ends with a barrier of its own only makes the
-/// next one redundant, which costs nothing with the GPU idle.
+/// counts as the object it aliases. After a pass that ends with a barrier of its own (a compute
+/// pass through gl::dispatch), barrier() instead of ran(): nothing before it is pending.
 class BarrierTracker {
 public:
     template <class ObjectOf>

@@ -146,7 +146,7 @@ Pipeline::MomentsKey Pipeline::momentsKey(const FrameContext& f,
             u.lightViewProj,      f.computeRaster, lightLevels};
 }
 
-void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& cameraLevels,
+bool Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& cameraLevels,
                    const std::vector<int>& lightLevels) {
     const bool compute = f.computePasses;
     switch (pass) {
@@ -155,14 +155,14 @@ void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
                 mGBuffer.executeCompute(f.scene, cameraLevels, f.setup.uniforms.viewProj, mRaster);
             else
                 mGBuffer.execute(f.scene, cameraLevels);
-            break;
+            return f.computeRaster;  // its resolve ends with gl::dispatch's barrier
         case PassId::ShadowMoments:
             if (f.computeRaster)
                 mMoments.executeCompute(f.scene, lightLevels, f.setup.uniforms.lightViewProj,
                                         f.setup.shadowDepthMap, mRaster);
             else
                 mMoments.execute(f.scene, lightLevels, emptyMoments(f.setup.uniforms));
-            break;
+            return f.computeRaster;
         case PassId::SkyVisibility:
             mSkyMaps.execute(f.scene, int(f.skyOcclusion.params.x), f.skyOcclusionSize);
             break;
@@ -175,7 +175,7 @@ void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
         case PassId::LightCull:
             mLightCull.upload(f.setup.lights);
             mLightCull.execute();
-            break;
+            return true;
         case PassId::Shadow:
             mShadow.execute(compute);
             break;
@@ -204,6 +204,7 @@ void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
             mFinal.execute(compute);
             break;
     }
+    return false;  // screen passes and the raster units' draws: no barrier of their own
 }
 
 void Pipeline::execute(const FrameContext& f) {
@@ -261,9 +262,12 @@ void Pipeline::execute(const FrameContext& f) {
         }
         bindReads(p.reads, f);
         f.timer.begin(std::string(p.name));
-        run(p.id, f, cameraLevels, lightLevels);
+        const bool endedWithBarrier = run(p.id, f, cameraLevels, lightLevels);
         f.timer.end();
-        barriers.ran(p, objectOf);
+        if (endedWithBarrier)
+            barriers.barrier();
+        else
+            barriers.ran(p, objectOf);
         // Recorded only once drawn: a frame that failed mid-pass leaves the next one to redraw.
         if (moments) mMomentsKey = std::move(key);
         if (skyMaps) mSkyMapsKey = skyKey;

@@ -99,9 +99,11 @@ TEST(FrameGraph, WithSkyOcclusionTheFinalLeavesSsaoUnreadUnlessItsStageIsAskedFo
 }
 
 // The passes of a served frame (final only, sky occlusion on, the moments and sky maps reused)
-// and where BarrierTracker puts barriers between them. `aliased`: sky occlusion at scale 1, where
-// the up pass does not run and the sky occlusion is the traced texture.
-std::vector<std::string> barriersOfServedFrame(bool aliased) {
+// and where BarrierTracker puts barriers between them, as Pipeline::execute drives it: a pass
+// that ends with its own barrier (the compute G-buffer, the light cull) clears it. `aliased`: sky
+// occlusion at scale 1, where the up pass does not run and the sky occlusion is the traced
+// texture. `computeRaster` false: the G-buffer through the raster units, no barrier of its own.
+std::vector<std::string> barriersOfServedFrame(bool aliased, bool computeRaster) {
     static const char objects[kResourceCount] = {};  // one address per resource
     const auto objectOf = [aliased](Resource r) -> const void* {
         if (aliased && r == Resource::SkyOcclusion) r = Resource::SkyOcclusionRaw;
@@ -118,21 +120,28 @@ std::vector<std::string> barriersOfServedFrame(bool aliased) {
             before.emplace_back(p.name);
             tracker.barrier();
         }
-        tracker.ran(p, objectOf);
+        if (p.id == PassId::LightCull || (p.id == PassId::GBuffer && computeRaster))
+            tracker.barrier();
+        else
+            tracker.ran(p, objectOf);
     }
     EXPECT_TRUE(tracker.pending()) << "the final's writes need a barrier before the encoder";
     return before;
 }
 
 TEST(FrameGraph, BarriersFallOnlyWhereAPassReadsWhatAnEarlierOneWrote) {
-    // Shadow, sky occlusion and the light cull read only the G-buffer; diffuse, specular and
-    // reflection only what the barrier before diffuse made visible.
-    EXPECT_EQ(barriersOfServedFrame(false),
-              (std::vector<std::string>{"shadow", "sky_occlusion_up", "diffuse", "composite",
-                                        "post_grade", "final"}));
+    // Shadow and sky occlusion read only the G-buffer, behind its own barrier; diffuse, specular
+    // and reflection only what the barrier before diffuse made visible; the light cull's own
+    // barrier covers them all for the composite.
+    EXPECT_EQ(barriersOfServedFrame(false, true),
+              (std::vector<std::string>{"sky_occlusion_up", "diffuse", "post_grade", "final"}));
     // Through the alias, diffuse still waits for the traced sky occlusion it reads.
-    EXPECT_EQ(barriersOfServedFrame(true),
-              (std::vector<std::string>{"shadow", "diffuse", "composite", "post_grade", "final"}));
+    EXPECT_EQ(barriersOfServedFrame(true, true),
+              (std::vector<std::string>{"diffuse", "post_grade", "final"}));
+    // A G-buffer drawn by the raster units ends with no barrier: the shadow pass needs one.
+    EXPECT_EQ(barriersOfServedFrame(false, false),
+              (std::vector<std::string>{"shadow", "sky_occlusion_up", "diffuse", "post_grade",
+                                        "final"}));
     // Overwriting what a pass since the last barrier read needs one too (write after read).
     static const char a = 0, b = 0;
     const auto objectOf = [](Resource r) -> const void* { return r == Resource::Depth ? &a : &b; };
