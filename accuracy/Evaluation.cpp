@@ -1,10 +1,10 @@
 #include "accuracy/Evaluation.h"
 
-#include <limits>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "accuracy/PathTracer.h"
@@ -136,21 +136,25 @@ protocol::FrameImage Evaluator::render(protocol::FrameDesc desc) const {
     return frame;
 }
 
-double Evaluator::servedGpuMs(protocol::FrameDesc desc, int repeats) const {
+double Evaluator::servedGpuMs(protocol::FrameDesc desc, int repeats, double warmupMs) const {
     desc.stages = {Stage::Final};
     desc.format = protocol::ImageFormat::Jpeg;
     desc.timePasses = true;
     mRenderer.setGpuJpeg(true);  // false where there is no GPU encoder: JPEG on the CPU, untimed
-    double best = std::numeric_limits<double>::infinity();
     const int n = std::max(repeats, 1);
-    for (int r = 0; r < 2 * n; ++r) {
-        const protocol::FrameImage frame = mRenderer.render(desc);
+    auto renderOne = [&] {
+        protocol::FrameImage frame = mRenderer.render(desc);
         if (!frame.ok()) {
             mRenderer.setGpuJpeg(false);
             throw std::runtime_error("render failed: " + frame.error);
         }
-        if (r >= n) best = std::min(best, frame.gpuTotalMs);
-    }
+        return frame.gpuTotalMs;
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto warm = std::chrono::duration<double, std::milli>(std::max(warmupMs, 0.0));
+    for (int r = 0; r < n || std::chrono::steady_clock::now() - t0 < warm; ++r) renderOne();
+    double best = std::numeric_limits<double>::infinity();
+    for (int r = 0; r < n; ++r) best = std::min(best, renderOne());
     mRenderer.setGpuJpeg(false);  // the scoring renders read every stage back
     return best;
 }

@@ -49,7 +49,7 @@ nlohmann::json autoJson(const SceneCase& sc, const std::string& label, const Err
 }
 
 // Renders the auto choice once (JPEG and resolution scale included) to check the combination.
-SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, int repeats, bool costFromCpu) {
+SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, const SweepOptions& so) {
     SceneCase sc = ev.sceneCase();
     sc.desc.quality = c.quality;
     sc.desc.jpegQuality = c.jpegQuality;
@@ -63,13 +63,13 @@ SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, int repeats, bo
     protocol::FrameDesc d = sc.desc;
     d.width = std::max(16, int(std::lround(sc.desc.width * c.resolutionScale)));
     d.height = std::max(16, int(std::lround(sc.desc.height * c.resolutionScale)));
-    protocol::FrameImage frame = timedRender(ev, d, repeats, costFromCpu, row.gpuMs, row.cpuMs);
-    row.costMs = costFromCpu ? row.cpuMs : row.gpuMs;
+    protocol::FrameImage frame = timedRender(ev, d, so, row.gpuMs, row.cpuMs);
+    row.costMs = so.costFromCpu ? row.cpuMs : row.gpuMs;
     row.errors = ev.score(frame, c.quality);
     // Checked as it would be sent: the final term after the chosen JPEG quality (the GPU cost
     // has the GPU encoder's time in it already).
     const double encodeMs = scoreJpeg(ev, frame, c.jpegQuality, row.errors);
-    if (costFromCpu) row.costMs += encodeMs;
+    if (so.costFromCpu) row.costMs += encodeMs;
     return row;
 }
 
@@ -157,7 +157,7 @@ int runQuality(const QualityRun& run) {
                     AutoChoice c = autoQualityChecked(
                         t, rows, sc.name,
                         [&](const AutoChoice& ch) {
-                            return measureChoice(ev, ch, so.repeats, so.costFromCpu);
+                            return measureChoice(ev, ch, so);
                         },
                         m);
                     choices.push_back(autoJson(sc, label, t, c, start, &m));

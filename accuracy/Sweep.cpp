@@ -76,12 +76,12 @@ std::vector<double> knobValues(const std::string& knob) {
     throw std::invalid_argument("unknown knob " + knob);
 }
 
-protocol::FrameImage timedRender(const Evaluator& ev, const protocol::FrameDesc& d, int repeats,
-                                 bool costFromCpu, double& gpuMs, double& cpuMs) {
+protocol::FrameImage timedRender(const Evaluator& ev, const protocol::FrameDesc& d,
+                                 const SweepOptions& o, double& gpuMs, double& cpuMs) {
     protocol::FrameImage frame;
     gpuMs = cpuMs = std::numeric_limits<double>::infinity();
     // The GPU cost comes from served frames; the scoring render is then needed only once.
-    for (int r = 0; r < (costFromCpu ? std::max(repeats, 1) : 1); ++r) {
+    for (int r = 0; r < (o.costFromCpu ? std::max(o.repeats, 1) : 1); ++r) {
         timespec c0{}, c1{};
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
         frame = ev.render(d);
@@ -89,7 +89,7 @@ protocol::FrameImage timedRender(const Evaluator& ev, const protocol::FrameDesc&
         cpuMs = std::min(cpuMs, (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6);
         gpuMs = std::min(gpuMs, frameGpuMs(frame));
     }
-    if (!costFromCpu) gpuMs = ev.servedGpuMs(d, repeats);
+    if (!o.costFromCpu) gpuMs = ev.servedGpuMs(d, o.repeats, o.costWarmupMs);
     return frame;
 }
 
@@ -144,7 +144,7 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         d.width = std::max(16, int(std::lround(sc.desc.width * row.resolutionScale)));
         d.height = std::max(16, int(std::lround(sc.desc.height * row.resolutionScale)));
         protocol::FrameImage frame =
-            timedRender(ev, d, o.repeats, o.costFromCpu, row.gpuMs, row.cpuMs);
+            timedRender(ev, d, o, row.gpuMs, row.cpuMs);
         row.costMs = o.costFromCpu ? row.cpuMs : row.gpuMs;
         row.errors = ev.score(frame, row.quality);
         // The final term as sent (TurboJPEG's decode stands for both encoders). On the CPU cost

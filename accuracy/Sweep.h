@@ -27,6 +27,12 @@ struct SweepOptions {
     /// on a shared machine wall-clock timers also count other processes' load; CPU time does
     /// not (it includes readback and the CPU side of each frame, a near-constant offset).
     bool costFromCpu = false;
+    /// GPU cost only: before its measured renders each setting renders unmeasured for at least
+    /// this long (and at least `repeats` times). The scoring before it leaves the GPU idle for
+    /// seconds and an idle H100 drops to a fifth of its clock; a few unmeasured frames do not
+    /// bring it back (the first GPU sweep read 1080p frames at 3.6-4.7 ms that cost 0.97 ms
+    /// served); 500 ms of back-to-back frames did, on the H100 (docs/accuracy.md).
+    double costWarmupMs = 1000;
     bool progress = true;
     /// The knobs to move (knobNames() entries); empty: all of them.
     std::vector<std::string> knobs;
@@ -47,7 +53,7 @@ double knobValue(const std::string& knob, const protocol::Quality& q, int jpeg, 
 /// server sends it, JPEG included); cpuMs the process CPU time of the scoring render, the
 /// fastest of `repeats` (the minimum is the least disturbed by other load; llvmpipe's cost).
 protocol::FrameImage timedRender(const Evaluator& evaluator, const protocol::FrameDesc& desc,
-                                 int repeats, bool costFromCpu, double& gpuMs, double& cpuMs);
+                                 const SweepOptions& options, double& gpuMs, double& cpuMs);
 
 double scoreJpeg(const Evaluator& evaluator, const protocol::FrameImage& frame, int quality,
                  TermErrors& errors);

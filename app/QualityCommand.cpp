@@ -66,9 +66,15 @@ Command addQualityCommand(CLI::App& root) {
     app->add_option_function<std::string>(
            "--cost", [&q](const std::string& v) { q.sweep.costFromCpu = v == "cpu"; },
            "what a setting costs: the GPU ms of the frame as served (gpu, default: the final "
-           "stage as GPU JPEG, the fastest of --repeats after as many unmeasured), or the "
-           "process CPU time of the scoring render (cpu: llvmpipe on a shared machine)")
+           "stage as GPU JPEG, the fastest of --repeats after --cost-warmup-ms of unmeasured "
+           "ones), or the process CPU time of the scoring render (cpu: llvmpipe on a shared "
+           "machine)")
         ->check(CLI::IsMember({"gpu", "cpu"}));
+    app->add_option("--cost-warmup-ms", q.sweep.costWarmupMs,
+                    "GPU cost: each setting renders unmeasured this long first, so the GPU's "
+                    "clocks are up again after the scoring (at least --repeats renders)")
+        ->check(CLI::Range(0.0, 60000.0))
+        ->capture_default_str();
     app->add_flag_callback(
         "--no-plot", [&q] { q.plot = false; },
         "skip the chart (it runs tools/plot_quality.py with python3)");

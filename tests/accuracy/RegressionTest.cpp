@@ -4,6 +4,7 @@
 // and fail when a stage regresses by a visible amount.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -67,8 +68,15 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     }
     // Scored against the top-quality frame (rendered once a pixel) a supersampled frame can only
     // look worse, so the sweep leaves supersample out here.
+    // The GPU cost renders unmeasured for costWarmupMs first, so the clocks a scoring pause let
+    // fall are up again: the call lasts at least that long.
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_GT(ev.servedGpuMs(sc.desc, 1, 300), 0.0);
+    const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - t0;
+    EXPECT_GE(took.count(), 300.0);
     SweepOptions so;
     so.repeats = 1;
+    so.costWarmupMs = 0;  // llvmpipe's clock does not fall while the CPU scores
     so.progress = false;
     so.knobs = {"supersample", "jpeg_quality"};
     const auto rows = runSweep(ev, so);
@@ -220,6 +228,7 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     // checked in DefaultSceneErrorsStayUnderThresholds).
     SweepOptions so;
     so.repeats = 1;
+    so.costWarmupMs = 0;
     so.progress = false;
     so.knobs = {"supersample"};
     const auto rows = runSweep(ev, so);
