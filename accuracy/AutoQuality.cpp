@@ -20,7 +20,39 @@ double knobValueOfChoice(const std::string& knob, const AutoChoice& c) {
 void setKnob(const std::string& knob, double v, AutoChoice& c) {
     applyKnob(knob, v, c.quality, c.jpegQuality, c.resolutionScale);
 }
+
+bool sameValue(double a, double b) {
+    return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b));
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
 }  // namespace
+
+StartCost startCost(const std::vector<SweepRow>& rows, const std::string& scene) {
+    const SweepRow* base = nullptr;
+    for (const auto& r : rows)
+        if ((scene.empty() || r.scene == scene) && r.knob == "default") base = &r;
+    StartCost out;
+    if (!base) return out;
+    std::vector<double> costs;
+    for (const auto& r : rows) {
+        if (!scene.empty() && r.scene != scene) continue;
+        bool same = true;
+        for (const auto& knob : knobNames())
+            same = same && sameValue(knobValue(knob, r), knobValue(knob, *base));
+        if (same) costs.push_back(r.costMs);
+    }
+    out.rows = int(costs.size());
+    if (costs.size() < 3) return out;
+    out.medianMs = median(costs);
+    for (double& c : costs) c = std::abs(c - out.medianMs);
+    out.noiseMs = 3 * 1.4826 * median(costs);
+    return out;
+}
 
 bool meets(const TermErrors& e, const ErrorTarget& t) {
     auto under = [](double v, double bound) {
@@ -46,7 +78,9 @@ AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& a
     c.quality = base->quality;
     c.jpegQuality = base->jpegQuality;
     c.resolutionScale = base->resolutionScale;
-    c.predictedCostMs = base->costMs;
+    const StartCost sc = startCost(all, scene);
+    c.predictedCostMs = sc.rows >= 3 ? sc.medianMs : base->costMs;
+    c.costNoiseMs = sc.noiseMs;
     std::vector<std::string> knobs;
     for (const SweepRow* r : rows)
         if (r->knob != "default" && std::find(knobs.begin(), knobs.end(), r->knob) == knobs.end())
@@ -58,40 +92,53 @@ AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& a
             c.notes.push_back("ssao_radius: kept (it sets the look, not the accuracy)");
             continue;
         }
+        // The knob's own row at its starting value (the same setting as the start, timed
+        // again). Savings are taken against the median of all such rows when there are enough
+        // of them (one row may be an outlier), else against this one.
+        const SweepRow* start = nullptr;
+        for (const SweepRow* r : rows)
+            if (r->knob == knob && sameValue(r->value, knobValue(knob, *base))) start = r;
+        const double startCost = sc.rows >= 3 ? sc.medianMs : start ? start->costMs : base->costMs;
+        const bool startPasses = meets(start ? start->errors : base->errors, target);
         const SweepRow* best = nullptr;
+        bool anyPasses = false;
         for (const SweepRow* r : rows) {
             if (r->knob != knob || !meets(r->errors, target)) continue;
-            // The cost ranks first; among equal costs (timer noise on small passes) the value
-            // with the better error is kept, which for these knobs is the higher setting.
+            anyPasses = true;
+            // While the start passes, a value must save more than the noise to replace it.
+            if (startPasses && r->costMs >= startCost - c.costNoiseMs) continue;
+            // The cost ranks first; among equal costs the value with the better error is kept,
+            // which for these knobs is the higher setting.
             if (!best || r->costMs < best->costMs - 1e-9 ||
                 (std::abs(r->costMs - best->costMs) <= 1e-9 && r->value > best->value))
                 best = r;
         }
         char note[256];
-        if (!best) {
+        if (!anyPasses) {
             c.metAll = false;
             std::snprintf(note, sizeof note, "%s: no swept value meets the target; kept the start",
                           knob.c_str());
             c.notes.push_back(note);
             continue;
         }
+        if (!best) {
+            std::snprintf(note, sizeof note,
+                          "%s: kept %g (%.3f ms; no passing value saves more than the %.3f ms "
+                          "noise)",
+                          knob.c_str(), knobValue(knob, *base), startCost, c.costNoiseMs);
+            c.notes.push_back(note);
+            continue;
+        }
         double v = best->value;
         setKnob(knob, v, c);
-        // The saving is against this knob's own row at its starting value when the sweep has
-        // one (the same setting as the start, timed again): it cancels timer drift between rows.
-        double startCost = base->costMs;
-        for (const SweepRow* r : rows)
-            if (r->knob == knob &&
-                std::abs(knobValue(knob, *base) - r->value) <= 1e-6 * std::max(1.0, r->value))
-                startCost = r->costMs;
         c.predictedCostMs -= std::max(0.0, startCost - best->costMs);
-        std::snprintf(note, sizeof note, "%s = %g (%.1f ms against %.1f ms at the start value)",
+        std::snprintf(note, sizeof note, "%s = %g (%.3f ms against %.3f ms at the start value)",
                       knob.c_str(), v, best->costMs, startCost);
         c.notes.push_back(note);
     }
     // Savings are summed as if independent; resolution scale overlaps every other saving, so
     // the prediction is only a guide and is kept above the cheapest measured row.
-    double cheapest = base->costMs;
+    double cheapest = c.predictedCostMs;
     for (const SweepRow* r : rows) cheapest = std::min(cheapest, r->costMs);
     c.predictedCostMs = std::max(c.predictedCostMs, cheapest);
     return c;

@@ -5,9 +5,16 @@
 // one knob alone costs and what it does to every term. Each knob mostly drives one term (shadow
 // map size, taps and bleeding the shadow; samples, radius and blur the AO; JPEG quality and
 // resolution the final image), so the knobs are chosen independently: for each knob, among its
-// swept values whose row meets every target, take the one with the lowest cost (ties: higher
-// quality). A knob with no passing value keeps its starting value, and the choice is flagged
-// unmet. ssaoRadius is never changed: it defines the AO's look (its truth moves with it).
+// swept values whose row meets every target, take the one with the lowest cost, but only if it
+// is cheaper than the knob's starting value by more than the timer noise; otherwise the knob
+// keeps its start (a saving inside the noise is no saving, and the start is the better image).
+// The noise is read off the sweep itself: every knob's sweep renders the starting setting
+// again; the median of those costs is the start's cost every saving is taken against, and 3 x
+// their robust spread (1.4826 x the median absolute deviation) the margin. With fewer than 3
+// such rows the margin is 0 and a knob's saving is against its own row at the start value (or
+// the default row). A knob whose start misses the target takes its
+// cheapest passing value whatever it costs; one with no passing value keeps its starting value,
+// and the choice is flagged unmet. ssaoRadius is never changed: it defines the AO's look (its truth moves with it).
 // Because the chosen knobs combine, the caller should render the combination once and
 // check it (bodhi quality does and reports both).
 #include <functional>
@@ -31,12 +38,23 @@ struct ErrorTarget {
 
 bool meets(const TermErrors& e, const ErrorTarget& t);
 
+/// The start's cost and the margin of the rule above, from the rows of `scene` whose settings
+/// are all the "default" row's: their median, and 3 x 1.4826 x their median absolute deviation.
+/// Both 0 (unknown) with fewer than 3 such rows.
+struct StartCost {
+    double medianMs = 0;
+    double noiseMs = 0;
+    int rows = 0;  ///< how many rows timed the start setting
+};
+StartCost startCost(const std::vector<SweepRow>& rows, const std::string& scene = {});
+
 struct AutoChoice {
     protocol::Quality quality;
     int jpegQuality = 85;
     double resolutionScale = 1.0;
     bool metAll = true;              ///< every knob found a passing value
     double predictedCostMs = 0;      ///< the default row's cost minus each knob's saving
+    double costNoiseMs = 0;          ///< the margin a saving had to beat (the rule above)
     std::vector<std::string> notes;  ///< per knob: what was chosen and why
 };
 

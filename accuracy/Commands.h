@@ -33,6 +33,10 @@ struct QualityRun {
     SweepOptions sweep;
     ReferenceOptions reference;
     ErrorTarget target;
+    /// Not empty: no sweep; each size's rows are read from this folder of an earlier run at the
+    /// same sizes (DIR/quality.csv for one size, DIR/WxH/quality.csv for several) and only the
+    /// quality=auto choices are made and measured (a new target or rule, no re-measuring).
+    std::string fromSweep;
     bool plot = true;
 };
 /// The knob sweep on the default and stress scenes, CSV/JSON, the chart and the quality=auto

@@ -37,6 +37,7 @@ nlohmann::json autoJson(const SceneCase& sc, const std::string& label, const Err
                           {"final_min_ssim", t.finalMinSsim}}},
                         {"met_all", c.metAll},
                         {"predicted_cost_ms", c.predictedCostMs},
+                        {"cost_noise_ms", c.costNoiseMs},
                         {"start_cost_ms", start.costMs},
                         {"start_errors", toJson(start.errors)},
                         {"notes", c.notes}};
@@ -111,15 +112,27 @@ int runQuality(const QualityRun& run) {
     std::vector<std::pair<int, int>> sizes = run.sizes;
     if (sizes.empty()) sizes.emplace_back(base.width, base.height);
     // One size keeps the single-folder layout; several get a folder each for their sweep data.
-    const auto dirOf = [&](std::size_t i) {
-        return sizes.size() == 1 ? outDir
-                                 : outDir + "/" + std::to_string(sizes[i].first) + "x" +
+    const auto dirOf = [&](std::size_t i, const std::string& root) {
+        return sizes.size() == 1 ? root
+                                 : root + "/" + std::to_string(sizes[i].first) + "x" +
                                        std::to_string(sizes[i].second);
+    };
+    // An earlier run's rows of one scene at one size, in place of a sweep.
+    const auto sweptRows = [&](std::size_t i, const std::string& scene) {
+        const std::string path = dirOf(i, run.fromSweep) + "/quality.csv";
+        if (!std::filesystem::exists(path)) throw std::runtime_error("no sweep at " + path);
+        std::vector<SweepRow> rows;
+        for (auto& r : readCsv(path))
+            if (r.scene == scene) rows.push_back(std::move(r));
+        if (rows.empty() || rows.front().knob != "default")
+            throw std::runtime_error(path + " has no sweep of scene '" + scene +
+                                     "' (its first row must be the 'default' one)");
+        return rows;
     };
     try {
         std::filesystem::create_directories(outDir + "/scenes");
         for (std::size_t i = 0; i < sizes.size(); ++i)
-            std::filesystem::create_directories(dirOf(i));
+            std::filesystem::create_directories(dirOf(i, outDir));
         std::string assetDir = render::resolveAssetDir("");
         std::vector<std::vector<SweepRow>> all(sizes.size());
         for (const auto& name : run.scenes) {
@@ -146,7 +159,7 @@ int runQuality(const QualityRun& run) {
                 ReferenceOptions r = ro;
                 r.aoRadius = sc.desc.quality.ssaoRadius;
                 Evaluator ev(renderer, sc, assetDir, r);
-                auto rows = runSweep(ev, so);
+                auto rows = run.fromSweep.empty() ? runSweep(ev, so) : sweptRows(si, sc.name);
                 all[si].insert(all[si].end(), rows.begin(), rows.end());
                 const SweepRow& start = rows.front();
                 const ErrorTarget same = asDefaultTarget(rows);
@@ -162,17 +175,17 @@ int runQuality(const QualityRun& run) {
                         m);
                     choices.push_back(autoJson(sc, label, t, c, start, &m));
                     choices.back()["final_reference"] = finalReferenceName(r);
-                    std::fprintf(stderr, "  auto (%s): %.1f ms (start %.1f ms), meets target: %s\n",
+                    std::fprintf(stderr, "  auto (%s): %.3f ms (start %.3f ms), meets target: %s\n",
                                  label.c_str(), m.costMs, start.costMs,
                                  meets(m.errors, t) ? "yes" : "no");
                 }
                 // After each scene and size: a long run keeps its data.
-                writeCsv(dirOf(si) + "/quality.csv", all[si]);
+                writeCsv(dirOf(si, outDir) + "/quality.csv", all[si]);
             }
             std::ofstream(outDir + "/auto_" + name + ".json") << choices.dump(2) << "\n";
         }
         for (std::size_t i = 0; i < sizes.size(); ++i)
-            writeJson(dirOf(i) + "/quality.json", all[i]);
+            writeJson(dirOf(i, outDir) + "/quality.json", all[i]);
         std::printf(
             "wrote quality.csv and quality.json in %s%s, and %s/auto_<scene>.json "
             "(%.1f s wall)\n",
@@ -186,8 +199,8 @@ int runQuality(const QualityRun& run) {
                                                                            : "python3";
             const std::string script = protocol::dataPath(
                 "plot_quality.py", std::string(BODHI_SOURCE_DIR) + "/tools/plot_quality.py");
-            std::string cmd = py + " '" + script + "' '" + dirOf(i) + "/quality.csv' '" +
-                              dirOf(i) + "' '" + finalReferenceName(ro) + "'";
+            std::string cmd = py + " '" + script + "' '" + dirOf(i, outDir) + "/quality.csv' '" +
+                              dirOf(i, outDir) + "' '" + finalReferenceName(ro) + "'";
             if (std::system(cmd.c_str()) != 0)
                 std::fprintf(stderr,
                              "bodhi quality: the chart failed (is python3-matplotlib "

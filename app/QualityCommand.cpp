@@ -75,6 +75,12 @@ Command addQualityCommand(CLI::App& root) {
                     "clocks are up again after the scoring (at least --repeats renders)")
         ->check(CLI::Range(0.0, 60000.0))
         ->capture_default_str();
+    app->add_option("--from-sweep", q.fromSweep,
+                    "no sweep: read each size's rows from DIR, an earlier run's --out at the same "
+                    "sizes and scenes (DIR/quality.csv, or DIR/WxH/quality.csv with --sizes), and "
+                    "only choose and measure the quality=auto entries (a new target, no "
+                    "re-measuring)")
+        ->check(CLI::ExistingDirectory);
     app->add_flag_callback(
         "--no-plot", [&q] { q.plot = false; },
         "skip the chart (it runs tools/plot_quality.py with python3)");

@@ -42,9 +42,42 @@ TEST(AutoQuality, PicksTheCheapestPassingValueOfEachKnob) {
     AutoChoice c = autoQuality(t, sweep());
     EXPECT_TRUE(c.metAll);
     EXPECT_EQ(c.quality.shadowMapSize, 1024);
-    EXPECT_EQ(c.quality.ssaoSamples, 10);
+    // 10 samples pass but cost what the start does: no saving, so the start (16) stays.
+    EXPECT_EQ(c.quality.ssaoSamples, protocol::Quality{}.ssaoSamples);
     EXPECT_FLOAT_EQ(c.quality.ssaoRadius, protocol::Quality{}.ssaoRadius);  // never traded
     EXPECT_NEAR(c.predictedCostMs, 70.0, 1e-9);  // 100 - (100 - 70) saved on the shadow map
+}
+
+TEST(AutoQuality, ASavingInsideTheTimerNoiseIsNoSaving) {
+    // The start setting timed four times over (each knob's sweep renders it again): 99-102 ms,
+    // median 100.5, median absolute deviation 1, so savings against 100.5 ms must beat
+    // 3 x 1.4826 = 4.45 ms.
+    const int startMap = protocol::Quality{}.shadowMapSize;
+    const int startSamples = protocol::Quality{}.ssaoSamples;
+    std::vector<SweepRow> rows = {row("default", 0, 100, 0.01, 0.05),
+                                  row("shadow_map_size", startMap, 101, 0.01, 0.05),
+                                  row("shadow_map_size", 2048, 97, 0.02, 0.05),  // inside
+                                  row("ssao_samples", startSamples, 99, 0.01, 0.05),
+                                  row("ssao_samples", 8, 90, 0.01, 0.06),  // outside
+                                  row("ssao_radius", 0.35, 102, 0.01, 0.05),
+                                  row("ssao_radius", 0.5, 100, 0.01, 0.05)};
+    const StartCost start = startCost(rows);
+    EXPECT_EQ(start.rows, 4);
+    EXPECT_NEAR(start.medianMs, 100.5, 1e-9);
+    EXPECT_NEAR(start.noiseMs, 3 * 1.4826, 1e-9);
+    ErrorTarget t;
+    t.shadowMae = 0.05;
+    t.aoMae = 0.08;
+    AutoChoice c = autoQuality(t, rows);
+    EXPECT_NEAR(c.costNoiseMs, 3 * 1.4826, 1e-9);
+    EXPECT_EQ(c.quality.shadowMapSize, startMap);  // 4 ms is noise
+    EXPECT_EQ(c.quality.ssaoSamples, 8);           // 9 ms is not
+    EXPECT_NEAR(c.predictedCostMs, 100.5 - 10.5, 1e-9);
+    // With the start failing the target, the cheapest passing value is taken, noise or not.
+    t.shadowMae = 0.005;
+    rows[1].errors.shadowMae = 0.01;
+    rows[2].errors.shadowMae = 0.004;
+    EXPECT_EQ(autoQuality(t, rows).quality.shadowMapSize, 2048);
 }
 
 TEST(AutoQuality, FlagsAKnobWithNoPassingValue) {
