@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Speed-against-accuracy chart of a `bodhi quality` sweep (matplotlib).
 
-usage: plot_quality.py quality.csv OUTDIR [FINAL_REFERENCE]
+usage: plot_quality.py quality.csv OUTDIR [FINAL_REFERENCE [MACHINE]]
 FINAL_REFERENCE names what the final term was scored against (`bodhi quality` passes it: the
-top-quality frame, or the path-traced truth with --truth-spp).
+top-quality frame, or the path-traced truth with --truth-spp); MACHINE (e.g. the card and the
+frame size) goes into the title and the cost axis, so a chart says where its costs come from.
 Writes OUTDIR/quality_<scene>.svg and .png: one panel per term, milliseconds per frame on x,
 error on y, one marker colour per knob, the Pareto front (no other setting is both cheaper and
 more accurate) drawn as a step line, the starting (default) setting ringed.
@@ -40,6 +41,7 @@ def pareto(points):
 def main():
     path, outdir = sys.argv[1], sys.argv[2]
     final = sys.argv[3] if len(sys.argv) > 3 else "top-quality frame"
+    machine = sys.argv[4] if len(sys.argv) > 4 else ""
     rows = defaultdict(list)
     with open(path) as f:
         for r in csv.DictReader(f):
@@ -49,6 +51,8 @@ def main():
         cpu = all(r["cost_ms"] == r["cpu_ms"] for r in rs if r["knob"] not in ("jpeg_quality",))
         xlabel = ("ms per frame, process CPU time (llvmpipe: the GPU is the CPU)" if cpu
                   else "ms per frame, GPU timer queries")
+        if machine:
+            xlabel += f" ({machine.split(',')[0]})"
         knobs = sorted({r["knob"] for r in rs if r["knob"] != "default"})
         colours = {k: plt.cm.tab20(i % 20) for i, k in enumerate(knobs)}
         fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
@@ -77,8 +81,8 @@ def main():
         for h, lab in zip(handles, labels):
             seen.setdefault(lab, h)
         fig.legend(seen.values(), seen.keys(), loc="lower center", ncol=5, fontsize=9)
-        fig.suptitle(f"bodhi quality sweep, scene '{scene}'")
-        fig.tight_layout(rect=(0, 0.07, 1, 0.96))
+        fig.suptitle(f"bodhi quality sweep, scene '{scene}'" + (f", {machine}" if machine else ""))
+        fig.tight_layout(rect=(0, 0.1, 1, 0.96))
         for ext in ("svg", "png"):
             out = os.path.join(outdir, f"quality_{scene}.{ext}")
             fig.savefig(out, dpi=80)

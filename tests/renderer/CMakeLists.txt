@@ -41,6 +41,11 @@ add_test(NAME cli_auto_quality_falls_back_like_the_server
     ${PROJECT_SOURCE_DIR}/accuracy/auto_default.json)
 set_tests_properties(cli_auto_quality_falls_back_like_the_server PROPERTIES TIMEOUT 240)
 
+# bodhi quality --from-sweep chooses from an earlier run's rows, not a new sweep.
+add_test(NAME cli_quality_from_sweep_chooses_from_the_rows_it_reads
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_quality_from_sweep.py $<TARGET_FILE:bodhi>)
+set_tests_properties(cli_quality_from_sweep_chooses_from_the_rows_it_reads PROPERTIES TIMEOUT 240)
+
 # The documented header examples against one real frame.
 add_executable(bodhi_doc_examples_tests DocExamplesTest.cpp)
 target_compile_definitions(bodhi_doc_examples_tests PRIVATE BODHI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
