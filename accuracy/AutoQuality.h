@@ -12,9 +12,10 @@
 // again; the median of those costs is the start's cost every saving is taken against, and 3 x
 // their robust spread (1.4826 x the median absolute deviation) the margin. With fewer than 3
 // such rows the margin is 0 and a knob's saving is against its own row at the start value (or
-// the default row). A knob whose start misses the target takes its
-// cheapest passing value whatever it costs; one with no passing value keeps its starting value,
-// and the choice is flagged unmet. ssaoRadius is never changed: it defines the AO's look (its truth moves with it).
+// the default row). A knob whose start misses the target takes its cheapest passing value
+// whatever it costs; one with no passing value keeps its starting value, and the choice is
+// flagged unmet. ssaoRadius is never changed: it defines the AO's look (its truth moves with
+// it).
 // Because the chosen knobs combine, the caller should render the combination once and
 // check it (bodhi quality does and reports both).
 #include <functional>
@@ -53,7 +54,7 @@ struct AutoChoice {
     int jpegQuality = 85;
     double resolutionScale = 1.0;
     bool metAll = true;              ///< every knob found a passing value
-    double predictedCostMs = 0;      ///< the default row's cost minus each knob's saving
+    double predictedCostMs = 0;      ///< the start's cost (startCost) minus each knob's saving
     double costNoiseMs = 0;          ///< the margin a saving had to beat (the rule above)
     std::vector<std::string> notes;  ///< per knob: what was chosen and why
 };

@@ -169,10 +169,7 @@ int runQuality(const QualityRun& run) {
                     SweepRow m;
                     AutoChoice c = autoQualityChecked(
                         t, rows, sc.name,
-                        [&](const AutoChoice& ch) {
-                            return measureChoice(ev, ch, so);
-                        },
-                        m);
+                        [&](const AutoChoice& ch) { return measureChoice(ev, ch, so); }, m);
                     choices.push_back(autoJson(sc, label, t, c, start, &m));
                     choices.back()["final_reference"] = finalReferenceName(r);
                     std::fprintf(stderr, "  auto (%s): %.3f ms (start %.3f ms), meets target: %s\n",

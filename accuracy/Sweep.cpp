@@ -143,8 +143,7 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         d.jpegQuality = row.jpegQuality;
         d.width = std::max(16, int(std::lround(sc.desc.width * row.resolutionScale)));
         d.height = std::max(16, int(std::lround(sc.desc.height * row.resolutionScale)));
-        protocol::FrameImage frame =
-            timedRender(ev, d, o, row.gpuMs, row.cpuMs);
+        protocol::FrameImage frame = timedRender(ev, d, o, row.gpuMs, row.cpuMs);
         row.costMs = o.costFromCpu ? row.cpuMs : row.gpuMs;
         row.errors = ev.score(frame, row.quality);
         // The final term as sent (TurboJPEG's decode stands for both encoders). On the CPU cost
