@@ -7,14 +7,11 @@ import csv, json, os, subprocess, sys, tempfile
 bodhi = sys.argv[1]
 common = ["quality", "--scenes", "default", "--size", "48x27", "--ao-rays", "4",
           "--cost-warmup-ms", "0", "--progress", "--target-psnr", "-1", "--target-ssim", "-1", "--no-plot"]
-ok = True
+failures = []
 
 
 def check(cond, what):
-    global ok
-    if not cond:
-        ok = False
-        print("FAIL:", what)
+    failures.extend([] if cond else [what])
 
 
 def run(*args):
@@ -52,4 +49,6 @@ with tempfile.TemporaryDirectory() as d:
     os.makedirs(empty)
     r = run("--from-sweep", empty, "--out", os.path.join(d, "third"))
     check(r.returncode == 1 and "no sweep at" in r.stderr, f"empty folder: {r.returncode} {r.stderr[-300:]}")
-sys.exit(0 if ok else 1)
+for what in failures:
+    print("FAIL:", what)
+sys.exit(1 if failures else 0)
