@@ -19,7 +19,8 @@ for spec in 640x360:0.86 1280x720:0.89 1920x1080:0.90; do
     timeout 200 dist/run.sh quality --scenes default --size "$size" --threads "$(nproc)" \
         --cost gpu --truth-spp 64 --target-psnr -1 --target-ao 0.05 --target-bleed 0.005 \
         --target-diffuse 0.01 --target-ssim "$ssim" --no-plot --from-sweep "$sweep" \
-        --out "$OUT/auto_$size" > "$OUT/auto_$size.log" 2>&1
+        --out "$OUT/auto_$size" > "$OUT/auto_$size.log" 2>&1 ||
+        { echo "gpu_auto_table: $size failed, no table written (see $OUT/auto_$size.log)" >&2; exit 1; }
     parts+=("$OUT/auto_$size/auto_default.json")
 done
 python3 - "$OUT/auto_default.json" "${parts[@]}" <<'PY'
