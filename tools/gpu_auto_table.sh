@@ -2,7 +2,7 @@
 # Runs on the GPU machine: chooses the quality=auto table by size from the GPU sweeps kept in
 # accuracy/quality_gpu_h100_WxH.csv (no re-sweep: `bodhi quality --from-sweep`), each size with
 # its own SSIM bound (the defaults' own final SSIM after JPEG 85 at that size, rounded down; the
-# other bounds are issue 13's), then merges the entries into OUTDIR/auto_default.json, the file
+# other bounds are ErrorTarget's defaults, issue 13's), then merges the entries into OUTDIR/auto_default.json, the file
 # shipped as accuracy/auto_default.json. Usage there: tools/gpu_auto_table.sh OUTDIR
 # (expects dist/ from tools/bundle.sh and .gl/ debs; ~2 min on an H100's 16 cores).
 set -uo pipefail
@@ -17,8 +17,7 @@ for spec in 640x360:0.86 1280x720:0.89 1920x1080:0.90; do
     mkdir -p "$sweep"
     cp "accuracy/quality_gpu_h100_$size.csv" "$sweep/quality.csv"
     timeout 200 dist/run.sh quality --scenes default --size "$size" --threads "$(nproc)" \
-        --cost gpu --truth-spp 64 --target-psnr -1 --target-ao 0.05 --target-bleed 0.005 \
-        --target-diffuse 0.01 --target-ssim "$ssim" --no-plot --from-sweep "$sweep" \
+        --cost gpu --truth-spp 64 --target-ssim "$ssim" --no-plot --from-sweep "$sweep" \
         --out "$OUT/auto_$size" > "$OUT/auto_$size.log" 2>&1 ||
         { echo "gpu_auto_table: $size failed, no table written (see $OUT/auto_$size.log)" >&2; exit 1; }
     parts+=("$OUT/auto_$size/auto_default.json")
