@@ -303,12 +303,36 @@ constexpr StageSet withDependencies(StageSet wanted, Resources unread = {}) {
     return out;
 }
 
+/// How a pass's writes reach the passes after it.
+enum class PassWrites : std::uint8_t {
+    Coherent,       ///< through the raster units into a framebuffer: later commands see them
+    Incoherent,     ///< image or storage-buffer stores of a dispatch: a barrier before a reader
+    BehindBarrier,  ///< a compute pass that ends with a barrier of its own (gl::dispatch)
+};
+
+/// The one place that says it, per pass and frame: the compute G-buffer and shadow moments end
+/// with their resolve's gl::dispatch barrier, the light cull with its own; the raster-unit draws
+/// (hardware G-buffer and moments, the sky maps) write framebuffers; screen passes store images
+/// when they run as compute shaders and draw framebuffers as fragment shaders.
+constexpr PassWrites passWrites(PassId id, bool computePasses, bool computeRaster) {
+    switch (id) {
+        case PassId::GBuffer:
+        case PassId::ShadowMoments:
+            return computeRaster ? PassWrites::BehindBarrier : PassWrites::Coherent;
+        case PassId::SkyVisibility:
+            return PassWrites::Coherent;
+        case PassId::LightCull:
+            return PassWrites::BehindBarrier;
+        default:
+            return computePasses ? PassWrites::Incoherent : PassWrites::Coherent;
+    }
+}
+
 /// Where a frame needs a memory barrier between its passes: before a pass that reads or
-/// overwrites what a pass wrote since the last barrier, or overwrites what one read since.
+/// overwrites what a dispatch stored since the last barrier, or overwrites what one read since.
 /// Resources are compared as the GPU objects the caller says they are this frame (`objectOf`:
 /// Resource -> const void*), so an alias (the sky occlusion at scale 1 is the traced texture)
-/// counts as the object it aliases. After a pass that ends with a barrier of its own (a compute
-/// pass through gl::dispatch), barrier() instead of ran(): nothing before it is pending.
+/// counts as the object it aliases.
 class BarrierTracker {
 public:
     template <class ObjectOf>
@@ -320,10 +344,13 @@ public:
         mWritten.clear();
         mRead.clear();
     }
+    /// After `pass` ran: what it read, and what it wrote unless its writes need no barrier. A
+    /// pass behind its own barrier leaves nothing pending.
     template <class ObjectOf>
-    void ran(const PassInfo& pass, ObjectOf objectOf) {
+    void ran(const PassInfo& pass, PassWrites writes, ObjectOf objectOf) {
+        if (writes == PassWrites::BehindBarrier) return barrier();
         note(pass.reads, mRead, objectOf);
-        note(pass.writes, mWritten, objectOf);
+        if (writes == PassWrites::Incoherent) note(pass.writes, mWritten, objectOf);
     }
     /// Writes not yet behind a barrier (what reads the frame's results needs one for).
     bool pending() const { return !mWritten.empty(); }

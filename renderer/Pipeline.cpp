@@ -146,7 +146,7 @@ Pipeline::MomentsKey Pipeline::momentsKey(const FrameContext& f,
             u.lightViewProj,      f.computeRaster, lightLevels};
 }
 
-bool Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& cameraLevels,
+void Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& cameraLevels,
                    const std::vector<int>& lightLevels) {
     const bool compute = f.computePasses;
     switch (pass) {
@@ -155,14 +155,14 @@ bool Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
                 mGBuffer.executeCompute(f.scene, cameraLevels, f.setup.uniforms.viewProj, mRaster);
             else
                 mGBuffer.execute(f.scene, cameraLevels);
-            return f.computeRaster;  // its resolve ends with gl::dispatch's barrier
+            break;
         case PassId::ShadowMoments:
             if (f.computeRaster)
                 mMoments.executeCompute(f.scene, lightLevels, f.setup.uniforms.lightViewProj,
                                         f.setup.shadowDepthMap, mRaster);
             else
                 mMoments.execute(f.scene, lightLevels, emptyMoments(f.setup.uniforms));
-            return f.computeRaster;
+            break;
         case PassId::SkyVisibility:
             mSkyMaps.execute(f.scene, int(f.skyOcclusion.params.x), f.skyOcclusionSize);
             break;
@@ -175,7 +175,7 @@ bool Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
         case PassId::LightCull:
             mLightCull.upload(f.setup.lights);
             mLightCull.execute();
-            return true;
+            break;
         case PassId::Shadow:
             mShadow.execute(compute);
             break;
@@ -204,7 +204,6 @@ bool Pipeline::run(PassId pass, const FrameContext& f, const std::vector<int>& c
             mFinal.execute(compute);
             break;
     }
-    return false;  // screen passes and the raster units' draws: no barrier of their own
 }
 
 void Pipeline::execute(const FrameContext& f) {
@@ -262,12 +261,9 @@ void Pipeline::execute(const FrameContext& f) {
         }
         bindReads(p.reads, f);
         f.timer.begin(std::string(p.name));
-        const bool endedWithBarrier = run(p.id, f, cameraLevels, lightLevels);
+        run(p.id, f, cameraLevels, lightLevels);
         f.timer.end();
-        if (endedWithBarrier)
-            barriers.barrier();
-        else
-            barriers.ran(p, objectOf);
+        barriers.ran(p, passWrites(p.id, f.computePasses, f.computeRaster), objectOf);
         // Recorded only once drawn: a frame that failed mid-pass leaves the next one to redraw.
         if (moments) mMomentsKey = std::move(key);
         if (skyMaps) mSkyMapsKey = skyKey;
@@ -327,7 +323,7 @@ const gl::Texture& Pipeline::displayView(Stage s, bool compute, gl::GpuTimer& ti
     timer.begin("view");
     mView.setInt("uMode", mode);
     mView.execute(compute);
-    gl::computeBarrier();  // before its readback or the encoder
+    if (compute) gl::computeBarrier();  // its image stores, before readback or the encoder
     timer.end();
     return mView.output();
 }

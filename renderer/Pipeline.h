@@ -64,9 +64,8 @@ private:
     /// is the object it aliases): execute() orders passes by it.
     const void* object(Resource r, const FrameContext& frame) const;
     const gl::Texture& texture(Resource r, const FrameContext& frame) const;
-    /// Runs one pass; true when it ended with a barrier of its own (its compute dispatches'),
-    /// which BarrierTracker then need not repeat.
-    bool run(PassId pass, const FrameContext& frame, const std::vector<int>& cameraLevels,
+    /// Runs one pass (how its writes reach the next ones: passWrites in FrameGraph.h).
+    void run(PassId pass, const FrameContext& frame, const std::vector<int>& cameraLevels,
              const std::vector<int>& lightLevels);
 
     /// The shadow moments depend on the scene, the light, the map size and the filter (its

@@ -99,11 +99,16 @@ TEST(FrameGraph, WithSkyOcclusionTheFinalLeavesSsaoUnreadUnlessItsStageIsAskedFo
 }
 
 // The passes of a served frame (final only, sky occlusion on, the moments and sky maps reused)
-// and where BarrierTracker puts barriers between them, as Pipeline::execute drives it: a pass
-// that ends with its own barrier (the compute G-buffer, the light cull) clears it. `aliased`: sky
-// occlusion at scale 1, where the up pass does not run and the sky occlusion is the traced
-// texture. `computeRaster` false: the G-buffer through the raster units, no barrier of its own.
-std::vector<std::string> barriersOfServedFrame(bool aliased, bool computeRaster) {
+// and where BarrierTracker puts barriers between them, as Pipeline::execute drives it with
+// passWrites. `aliased`: sky occlusion at scale 1, where the up pass does not run and the sky
+// occlusion is the traced texture. `computeRaster` false: the G-buffer through the raster units;
+// `computePasses` false: the screen passes as fragment shaders.
+struct ServedFrameBarriers {
+    std::vector<std::string> before;  ///< the passes a barrier falls before
+    bool pendingAtEnd = false;        ///< whether the encoder and readback need one
+};
+ServedFrameBarriers barriersOfServedFrame(bool aliased, bool computeRaster,
+                                          bool computePasses = true) {
     static const char objects[kResourceCount] = {};  // one address per resource
     const auto objectOf = [aliased](Resource r) -> const void* {
         if (aliased && r == Resource::SkyOcclusion) r = Resource::SkyOcclusionRaw;
@@ -111,45 +116,51 @@ std::vector<std::string> barriersOfServedFrame(bool aliased, bool computeRaster)
     };
     const PassSet run = passesFor(stages({Stage::Final}), unreadWith(true));
     BarrierTracker tracker;
-    std::vector<std::string> before;
+    ServedFrameBarriers out;
     for (const PassInfo& p : kPasses) {
         if (!run[static_cast<std::size_t>(p.id)] || p.id == PassId::ShadowMoments ||
             p.id == PassId::SkyVisibility || (aliased && p.id == PassId::SkyOcclusionUp))
             continue;
         if (tracker.needed(p, objectOf)) {
-            before.emplace_back(p.name);
+            out.before.emplace_back(p.name);
             tracker.barrier();
         }
-        if (p.id == PassId::LightCull || (p.id == PassId::GBuffer && computeRaster))
-            tracker.barrier();
-        else
-            tracker.ran(p, objectOf);
+        tracker.ran(p, passWrites(p.id, computePasses, computeRaster), objectOf);
     }
-    EXPECT_TRUE(tracker.pending()) << "the final's writes need a barrier before the encoder";
-    return before;
+    out.pendingAtEnd = tracker.pending();
+    return out;
 }
 
 TEST(FrameGraph, BarriersFallOnlyWhereAPassReadsWhatAnEarlierOneWrote) {
+    using Names = std::vector<std::string>;
     // Shadow and sky occlusion read only the G-buffer, behind its own barrier; diffuse, specular
     // and reflection only what the barrier before diffuse made visible; the light cull's own
-    // barrier covers them all for the composite.
-    EXPECT_EQ(barriersOfServedFrame(false, true),
-              (std::vector<std::string>{"sky_occlusion_up", "diffuse", "post_grade", "final"}));
+    // barrier covers them all for the composite. The final's stores need one before the encoder.
+    const ServedFrameBarriers compute = barriersOfServedFrame(false, true);
+    EXPECT_EQ(compute.before, (Names{"sky_occlusion_up", "diffuse", "post_grade", "final"}));
+    EXPECT_TRUE(compute.pendingAtEnd);
     // Through the alias, diffuse still waits for the traced sky occlusion it reads.
-    EXPECT_EQ(barriersOfServedFrame(true, true),
-              (std::vector<std::string>{"diffuse", "post_grade", "final"}));
-    // A G-buffer drawn by the raster units ends with no barrier: the shadow pass needs one.
-    EXPECT_EQ(barriersOfServedFrame(false, false),
-              (std::vector<std::string>{"shadow", "sky_occlusion_up", "diffuse", "post_grade",
-                                        "final"}));
-    // Overwriting what a pass since the last barrier read needs one too (write after read).
+    EXPECT_EQ(barriersOfServedFrame(true, true).before, (Names{"diffuse", "post_grade", "final"}));
+    // A G-buffer drawn by the raster units is in a framebuffer the shadow pass sees unaided.
+    EXPECT_EQ(barriersOfServedFrame(false, false).before, compute.before);
+    // Fragment-shader screen passes draw framebuffers too: no barrier anywhere, none at the end.
+    for (bool computeRaster : {true, false}) {
+        const ServedFrameBarriers fragment = barriersOfServedFrame(false, computeRaster, false);
+        EXPECT_TRUE(fragment.before.empty()) << fragment.before.front();
+        EXPECT_FALSE(fragment.pendingAtEnd);
+    }
+    // Overwriting what a pass since the last barrier read needs one too (write after read),
+    // whoever wrote; a pass behind its own barrier leaves nothing to order.
     static const char a = 0, b = 0;
     const auto objectOf = [](Resource r) -> const void* { return r == Resource::Depth ? &a : &b; };
     BarrierTracker t;
     PassInfo reader{PassId::Shadow, "reader", "", {Resource::Depth}, {Resource::Shadow}};
     PassInfo writer{PassId::GBuffer, "writer", "", {}, {Resource::Depth}};
-    t.ran(reader, objectOf);
+    t.ran(reader, PassWrites::Coherent, objectOf);
     EXPECT_TRUE(t.needed(writer, objectOf));
+    t.ran(writer, PassWrites::BehindBarrier, objectOf);
+    EXPECT_FALSE(t.needed(writer, objectOf));
+    EXPECT_FALSE(t.pending());
 }
 
 TEST(FrameGraph, WithDependenciesAddsTheStagesAStageIsComputedFrom) {
