@@ -595,7 +595,10 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
         s->nextDue = std::max(s->nextDue + period, now);
     }
     FrameDesc desc = s->desc;
-    desc.timePasses = mSessionFrames++ % std::uint64_t(std::max(mConfig.passTimingEvery, 1)) == 0;
+    // Each session times one frame in N of its own, so every session's passes are sampled (a
+    // counter over all sessions served in turn would keep landing on the same one).
+    desc.timePasses =
+        s->framesRendered % std::uint64_t(std::max(mConfig.passTimingEvery, 1)) == 0;
     const std::uint64_t seq = s->inputSeq;
     const auto inputAt = std::exchange(s->inputAt, std::nullopt);
     const std::string id = s->id;

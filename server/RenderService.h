@@ -200,7 +200,6 @@ private:
     std::deque<Job> mJobs;
     std::string mLastSession;  ///< round-robin cursor
     bool mPreferJob = false;
-    std::uint64_t mSessionFrames = 0;  ///< session frames submitted: every passTimingEvery-th times its passes
     int mJobsInFlight = 0;  ///< stateless renders submitted and not yet answered
     bool mDraining = false;
     bool mStop = false;

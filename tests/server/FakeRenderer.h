@@ -24,6 +24,7 @@ struct FakeRendererProbe {
     std::mutex mutex;
     std::set<std::thread::id> threads;  ///< every thread that created or rendered
     protocol::FrameDesc lastDesc;       ///< what the last render() was given
+    std::set<int> timedWidths;          ///< widths of the renders that timed every pass
     void note() {
         std::lock_guard lock(mutex);
         threads.insert(std::this_thread::get_id());
@@ -63,6 +64,7 @@ public:
             {
                 std::lock_guard lock(mO.probe->mutex);
                 mO.probe->lastDesc = d;
+                if (d.timePasses) mO.probe->timedWidths.insert(d.width);
             }
             ++mO.probe->renders;
             mO.probe->timedPasses += d.timePasses;

@@ -94,6 +94,26 @@ TEST(StreamTiming, OneSessionFrameInNTimesItsPassesAndEveryRestRenderDoes) {
     EXPECT_EQ(srv.probe->timedPasses, (sessionRenders + 3) / 4 + 3);
 }
 
+TEST(StreamTiming, EverySessionHasItsOwnFramesTimed) {
+    // Two sessions served in turn with one frame in 2 timed: a count over all session frames
+    // would time only the first session's; each session's own count times both.
+    auto config = testConfig();
+    config.passTimingEvery = 2;
+    TestServer srv(config);
+    WsClient a, b;
+    ASSERT_TRUE(openAt(a, srv.port(), 64, 64));
+    ASSERT_TRUE(openAt(b, srv.port(), 48, 48));
+    for (std::uint64_t seq = 2; seq <= 5; ++seq)
+        for (WsClient* ws : {&a, &b}) {
+            ws->send(R"({"type": "camera", "seq": )" + std::to_string(seq) +
+                     R"(, "camera": {"eye": [)" + std::to_string(seq) + ", 1, 2]}}");
+            ASSERT_TRUE(ws->frameFor(seq)) << seq;
+        }
+    std::lock_guard lock(srv.probe->mutex);
+    EXPECT_TRUE(srv.probe->timedWidths.count(64));
+    EXPECT_TRUE(srv.probe->timedWidths.count(48));
+}
+
 TEST_F(Stream, AQualityMessageSwitchesTheJpegChroma) {
     WsClient ws;
     auto f = openAt(ws, srv->port(), 64, 48);
