@@ -17,6 +17,7 @@
 #include "accuracy/Metrics.h"
 #include "codec/ImageCodec.h"
 #include "protocol/AutoQualityTable.h"
+#include "protocol/Json.h"
 #include "protocol/Knobs.h"
 #include "renderer/Renderer.h"
 
@@ -291,7 +292,7 @@ int runRender(RenderArgs& a) {
     const std::string raster =
         desc.quality.raster == protocol::Raster::Auto
             ? renderer.info().rasterAuto + " (auto)"
-            : std::string(protocol::kRasterNames[std::size_t(desc.quality.raster)]);
+            : std::string(protocol::rasterName(desc.quality.raster));
     std::printf("%dx%d, %s passes, %s raster, %llu triangles drawn, median of %d frame(s):\n",
                 desc.width, desc.height, desc.quality.computePasses ? "compute" : "fragment",
                 raster.c_str(), static_cast<unsigned long long>(frame.triangles), repeat);

@@ -4,7 +4,7 @@
 // a block's DC difference needs only the previous block's quantised DC, which pass 1 wrote (the
 // predictors restart at every restart interval). Many small invocations, no shared memory: the
 // coding loop is a chain of dependent loads; with one invocation per interval (64 warps at
-// 1080p) the whole encoder took 0.59 ms on an H100, against 0.20 now (docs/benchmarks.md).
+// 1080p) the whole encoder took 0.59 ms on an H100, against 0.16 now (docs/benchmarks.md).
 layout(local_size_x = kJpegBlockGroup) in;
 layout(std140, binding = kUboJpeg) uniform JpegBlock { JpegParams j; };
 layout(std430, binding = kSsboJpegCoef) readonly buffer Coef { int coef[]; };

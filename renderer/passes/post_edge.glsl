@@ -1,8 +1,8 @@
 // Post 2 of 2, final. Reads: the graded frame (tInput; its alpha the edge weight post_grade.glsl
-// computed from depth). Writes: sRGB RGBA8, rows top-down,
-// at the asked size: with quality.supersample = k, each pixel is the mean of the k x k rendered
-// pixels under it, each through the edge blur and clamp below (a box filter of the display-
-// linear colour, before the sRGB curve).
+// computed from depth). Writes: sRGB RGBA8, rows top-down, at the asked size: with
+// quality.supersample = k, each pixel is the mean of the k x k rendered pixels under it, each
+// through the edge blur and clamp below (a box filter of the display-linear colour, before the
+// sRGB curve).
 // A Sobel operator on linear depth finds silhouettes (post_grade writes it as the graded frame's
 // alpha); there the colour is blended with its 3x3 neighbourhood (the original demo's cheap
 // anti-aliasing). Most pixels have no edge weight anywhere in their 3x3: they read only those 9.

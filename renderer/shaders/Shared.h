@@ -131,10 +131,9 @@ BODHI_CONST(uint, kVisEmpty, 0xFFFFFFFFu)
 
 // GPU JPEG: 8x8 blocks per restart interval (4:2:0: 4 MCUs of 6 blocks, 4:4:4: 8 MCUs of 3); every
 // interval costs ~2.5 bytes of RST marker and padding. Then the words of one block's longest
-// code (DC 11 + 11 bits, 63 ACs of 16 + 10 bits: 1660 bits), the workgroup sizes of the block
-// coder (an invocation per block) and of the interval packer (an invocation per interval), words
-// of the output buffer before the entropy-coded bytes (word 0: their byte count) and threads of
-// the one-group prefix sum.
+// code (DC 11 + 11 bits, 63 ACs of 16 + 10 bits: 1660 bits), the workgroup size of the passes
+// that run an invocation per block, words of the output buffer before the entropy-coded bytes
+// (word 0: their byte count) and threads of the one-group prefix sum.
 BODHI_CONST(int, kJpegRestartBlocks, 24)
 BODHI_CONST(int, kJpegBlockWords, 52)
 // Workgroup of the passes that run an invocation per 8x8 block (Huffman, stuffing count, pack).
@@ -143,7 +142,7 @@ BODHI_CONST(int, kJpegOutHeaderWords, 4)
 BODHI_CONST(int, kJpegScanThreads, 256)
 BODHI_CONST(int, kJpegGatherGroup, 256)
 // Sizes buffer layout: word 0 total bytes, words 1..3 the gather's indirect dispatch, then one
-// word per interval (its byte count from the Huffman pass, its offset after the prefix sum).
+// word per interval (its byte count from the pack pass, its offset after the prefix sum).
 BODHI_CONST(int, kJpegSizesHeaderWords, 4)
 
 // Stage view modes for the 8-bit display view (view.glsl).
