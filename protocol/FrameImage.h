@@ -58,6 +58,8 @@ struct FrameImage {
     std::uint64_t frameId = 0;
     std::vector<StageImage> stages;
     std::vector<PassTiming> passes;  ///< in execution order
+    /// The frame's GPU time: the sum of its passes when it timed each (FrameDesc::timePasses),
+    /// else one span over all of them (which also counts the gaps between passes: a little more).
     double gpuTotalMs = 0.0;
     std::uint64_t triangles = 0;  ///< triangles the G-buffer pass drew (levels of detail applied)
     /// Render-thread wall time spent moving finished pixels (or JPEG bytes) out of the mapped
