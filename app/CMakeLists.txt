@@ -12,6 +12,6 @@ target_link_libraries(bodhi_loadtest_command PUBLIC bodhi_commands bodhi_loadtes
   PRIVATE bodhi_warnings)
 
 add_executable(bodhi main.cpp RenderCommand.cpp BenchCommand.cpp ReferenceCommand.cpp
-  QualityCommand.cpp CompareCommand.cpp)
-target_link_libraries(bodhi PRIVATE bodhi_commands bodhi_loadtest_command bodhi_renderer bodhi_codec bodhi_accuracy
+  QualityCommand.cpp CompareCommand.cpp VideoCommand.cpp)
+target_link_libraries(bodhi PRIVATE bodhi_commands bodhi_loadtest_command bodhi_renderer bodhi_codec bodhi_video bodhi_accuracy
   bodhi_warnings)

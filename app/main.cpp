@@ -9,6 +9,7 @@
 #include "app/LoadtestCommand.h"
 #include "app/RenderCommand.h"
 #include "app/ServeCommand.h"
+#include "app/VideoCommand.h"
 #include "protocol/Version.h"
 #include "renderer/Renderer.h"
 
@@ -36,7 +37,7 @@ int main(int argc, char** argv) {
     std::vector<Command> commands{
         addRenderCommand(root),   addBenchCommand(root),     addServeCommand(root, makeRenderer),
         addLoadtestCommand(root), addReferenceCommand(root), addQualityCommand(root),
-        addCompareCommand(root)};
+        addCompareCommand(root),  addVideoCommand(root)};
     // `bodhi help [cmd]`: the same text as `bodhi [cmd] --help`.
     std::string topic;
     CLI::App* help = root.add_subcommand("help", "print the help of bodhi or of one command");

@@ -66,6 +66,32 @@ nlohmann::json percentilesJson(const Percentiles& p) {
             {"p99", p.p99},     {"max", p.max}, {"mean", p.mean}};
 }
 
+/// The value of the sample `name` (the whole series name, labels included) in Prometheus text;
+/// -1 when absent.
+double metricValue(const std::string& text, const std::string& name) {
+    std::istringstream in(text);
+    std::string line;
+    while (std::getline(in, line))
+        if (line.size() > name.size() && line.starts_with(name) && line[name.size()] == ' ') {
+            try {
+                return std::stod(line.substr(name.size() + 1));
+            } catch (const std::exception&) {
+                return -1;
+            }
+        }
+    return -1;
+}
+
+/// Sum of the H.264 encoders' series `base` (encoder label libx264 and h264_nvenc); -1 if none.
+double videoMetric(const std::string& text, const std::string& base) {
+    double sum = -1;
+    for (const char* e : {"libx264", "h264_nvenc"}) {
+        const double v = metricValue(text, base + "{encoder=\"" + e + "\"}");
+        if (v >= 0) sum = std::max(sum, 0.0) + v;
+    }
+    return sum;
+}
+
 std::int64_t droppedFromMetrics(const std::string& text) {
     // Prometheus text: "bodhi_frames_dropped_total 12" on its own line.
     std::istringstream in(text);
@@ -217,6 +243,14 @@ std::vector<LoadtestFlag> loadtestFlags(Options& o) {
              o.height = int(h);
              return true;
          }},
+        {"--format", "F",
+         "the sessions' frame format: jpeg, png or h264 (an H.264 stream: Mbit/s and the "
+         "server's encode CPU are reported) (the server's default, jpeg)",
+         [&o](const std::string& v) {
+             if (v != "jpeg" && v != "png" && v != "h264") return false;
+             o.format = v;
+             return true;
+         }},
         {"--desc", "JSON", "extra FrameDesc fields, e.g. '{\"quality\":{\"shadow_map_size\":256}}'",
          [&o](const std::string& v) {
              o.desc = nlohmann::json::parse(v, nullptr, false);
@@ -255,6 +289,7 @@ bool checkLoadtestOptions(const Options& o, std::string& error) {
         nlohmann::json patch = o.desc;
         patch["width"] = o.width;
         patch["height"] = o.height;
+        if (!o.format.empty()) patch["format"] = o.format;
         protocol::applyPatch(d, patch);
     } catch (const protocol::ValidationError& e) {
         error = "--desc: " + e.field + ": " + e.what();
@@ -279,12 +314,28 @@ Report run(const Options& o) {
     if (info.is_object())
         r.serverInfo = info.value("gl_renderer", "?") + " | " + info.value("device", "?") +
                        " | bodhi " + info.value("version", "?");
-    const auto dropped0 = droppedFromMetrics(httpGet(target, "/metrics"));
+    const std::string metrics0 = httpGet(target, "/metrics");
+    const auto dropped0 = droppedFromMetrics(metrics0);
+    const auto t0 = std::chrono::steady_clock::now();
 
     RawRun raw = runWorkers(o, target);
 
-    const auto dropped1 = droppedFromMetrics(httpGet(target, "/metrics"));
+    const std::string metrics1 = httpGet(target, "/metrics");
+    const double wallS = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto dropped1 = droppedFromMetrics(metrics1);
     if (dropped0 >= 0 && dropped1 >= dropped0) r.serverDroppedMetrics = dropped1 - dropped0;
+    // Server CPU over the whole run (ramp and warm-up too), as cores: CPU seconds / wall seconds.
+    const double cpu0 = metricValue(metrics0, "process_cpu_seconds_total"),
+                 cpu1 = metricValue(metrics1, "process_cpu_seconds_total");
+    if (cpu0 >= 0 && cpu1 >= cpu0 && wallS > 0) r.serverCpuS = (cpu1 - cpu0) / wallS;
+    const double enc0 = videoMetric(metrics0, "bodhi_encode_seconds_sum"),
+                 enc1 = videoMetric(metrics1, "bodhi_encode_seconds_sum");
+    const double units0 = videoMetric(metrics0, "bodhi_encoded_total"),
+                 units1 = videoMetric(metrics1, "bodhi_encoded_total");
+    if (enc0 >= 0 && enc1 >= enc0 && units1 >= units0) {
+        r.videoEncodeS = enc1 - enc0;
+        r.videoUnits = std::int64_t(units1 - units0);
+    }
     r.windowS = o.durationS;
     r.restStatus = raw.restStatus;
     std::vector<float> ws, rest, first;
@@ -442,6 +493,23 @@ void printTable(std::ostream& os, const Report& r) {
             r.restLatency.p95, r.restLatency.p99, r.restLatency.max, status.c_str());
         os << line;
     }
+    if (o.sessions > 0) {
+        std::snprintf(line, sizeof line, "    per session: %.2f Mbit/s mean",
+                      r.wsBytes * 8.0 / r.windowS / 1e6 / std::max(1, o.sessions));
+        os << line;
+        if (r.serverCpuS >= 0) {
+            std::snprintf(line, sizeof line, "; server CPU %.2f cores (%.3f a session, all threads)",
+                          r.serverCpuS, r.serverCpuS / std::max(1, o.sessions));
+            os << line;
+        }
+        if (r.videoUnits > 0) {
+            std::snprintf(line, sizeof line, "; H.264 encode %.2f ms a unit (%lld units)",
+                          1000.0 * r.videoEncodeS / double(r.videoUnits),
+                          static_cast<long long>(r.videoUnits));
+            os << line;
+        }
+        os << "\n";
+    }
     os << "    errors: " << r.errors << "\n";
     if (r.nothingWorked) os << "  FAIL: no frame and no successful request\n";
     for (const auto& f : r.failures) os << "  FAIL: " << f << "\n";
@@ -517,7 +585,14 @@ nlohmann::json toJson(const Report& r) {
             {"inputs_sent", r.inputsSent},
             {"inputs_echoed", r.inputsEchoed},
             {"server_dropped_stats", r.serverDroppedStats},
-            {"server_dropped_metrics", r.serverDroppedMetrics}}},
+            {"server_dropped_metrics", r.serverDroppedMetrics},
+            {"mbit_s_per_session", r.wsBytes * 8.0 / r.windowS / 1e6 / std::max(1, o.sessions)},
+            {"server_cpu_cores", r.serverCpuS},
+            {"server_cpu_cores_per_session",
+             r.serverCpuS >= 0 ? r.serverCpuS / std::max(1, o.sessions) : -1.0},
+            {"video_units", r.videoUnits},
+            {"video_encode_ms_per_unit",
+             r.videoUnits > 0 ? 1000.0 * r.videoEncodeS / double(r.videoUnits) : -1.0}}},
           {"rest",
            {{"ok", r.restOk},
             {"rps", r.restOk / r.windowS},

@@ -33,6 +33,9 @@ struct Options {
     int width = 640;
     int height = 360;
     nlohmann::json desc = nlohmann::json::object();  ///< extra FrameDesc patch for every frame
+    /// The sessions' frame format (jpeg, png or h264: an H.264 stream of the final stage);
+    /// empty: whatever --desc says, else the server's default.
+    std::string format;
     double orbitDegPerS = 45.0;
     int restConcurrency = 0;  ///< REST POST /api/v1/render loops
     double durationS = 10.0;  ///< measured window, after ramp and warm-up
@@ -100,6 +103,10 @@ struct Report {
     double minSessionFps = 0, meanSessionFps = 0, maxSessionFps = 0;
     std::map<int, std::uint64_t> restStatus;  ///< HTTP status -> count (0: transport error)
     std::vector<std::string> failures;        ///< threshold failures, empty = pass
+    /// From the server's /metrics before and after the run (-1: unreadable): its process CPU
+    /// (all threads), and the H.264 encoders' wall time and units.
+    double serverCpuS = -1, videoEncodeS = -1;
+    std::int64_t videoUnits = -1;
     bool nothingWorked = false;               ///< no frame and no 200 at all
 };
 

@@ -265,6 +265,7 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
         nlohmann::json desc = o.desc;
         desc["width"] = o.width;
         desc["height"] = o.height;
+        if (!o.format.empty()) desc["format"] = o.format;
         desc["camera"] = orbitCamera(o, w.r.index, run.since(Clock::now()));
         const std::string path = "/api/v1/sessions";
         const std::string body = nlohmann::json{{"desc", desc}}.dump();
@@ -344,6 +345,7 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
         first["type"] = "patch";
         first["width"] = o.width;
         first["height"] = o.height;
+        if (!o.format.empty()) first["format"] = o.format;
         first["camera"] = orbitCamera(o, w.r.index, run.since(Clock::now()));
         co_await send(std::move(first));
         if (o.streamFps > 0) {
@@ -442,6 +444,8 @@ net::awaitable<void> restWorker(RunCtx& run, Worker& w, Clock::time_point startA
         nlohmann::json desc = o.desc;
         desc["width"] = o.width;
         desc["height"] = o.height;
+        // REST renders one image: a video format is the sessions' alone.
+        if (!o.format.empty() && o.format != "h264") desc["format"] = o.format;
         // A new camera every request: the server's frame cache must not answer for the GPU.
         desc["camera"] = orbitCamera(o, w.r.index, run.since(Clock::now()));
         http::request<http::string_body> req{http::verb::post, "/api/v1/render", 11};

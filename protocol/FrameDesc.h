@@ -17,9 +17,13 @@ namespace bodhi::protocol {
 
 using Vec3 = std::array<float, 3>;
 
-enum class ImageFormat : std::uint8_t { Jpeg, Png, Exr };
+/// How a frame's stages are encoded. H264 is a stream format: a session's final stage becomes
+/// one H.264 access unit a frame (its other stages stay JPEG); REST renders refuse it.
+enum class ImageFormat : std::uint8_t { Jpeg, Png, Exr, H264 };
 /// Wire names, indexed by the enum (JSON also reads "jpg").
-inline constexpr std::array<std::string_view, 3> kImageFormatNames{"jpeg", "png", "exr"};
+inline constexpr std::array<std::string_view, 4> kImageFormatNames{"jpeg", "png", "exr", "h264"};
+/// Whether frames of this format form a stream (each depends on the ones before it).
+constexpr bool isVideo(ImageFormat f) { return f == ImageFormat::H264; }
 
 /// A JPEG's chroma sampling (`jpeg_chroma`): "420" halves Cb and Cr each way (the default, the
 /// smaller stream), "444" keeps them at full resolution. Wire names indexed by the enum.

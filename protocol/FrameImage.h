@@ -15,9 +15,9 @@ namespace bodhi::protocol {
 
 /// What turned a stage into the bytes a client got: the renderer's GPU JPEG encoder, or one of
 /// the server's CPU encoders.
-enum class Encoder : std::uint8_t { GpuJpeg, TurboJpeg, Png, Exr };
-inline constexpr std::array<std::string_view, 4> kEncoderNames = {"gpu_jpeg", "turbojpeg", "png",
-                                                                  "exr"};
+enum class Encoder : std::uint8_t { GpuJpeg, TurboJpeg, Png, Exr, X264, Nvenc };
+inline constexpr std::array<std::string_view, 6> kEncoderNames = {
+    "gpu_jpeg", "turbojpeg", "png", "exr", "libx264", "h264_nvenc"};
 constexpr std::string_view encoderName(Encoder e) {
     return kEncoderNames[static_cast<std::size_t>(e)];
 }
@@ -41,11 +41,23 @@ struct StageImage {
     std::vector<float> rgba32f;
     int rawWidth = 0;
     int rawHeight = 0;
+    /// The final stage of an H.264 frame as the video encoder takes it: NV12 in the layout
+    /// codec::yuv::Nv12Layout::of(width, height) gives, converted on the GPU. Owned, or lent like
+    /// lentRgba8 (then `nv12` is empty); both empty when the renderer did not convert it (the
+    /// server converts the RGBA8 pixels then).
+    std::vector<std::uint8_t> nv12;
+    std::shared_ptr<const std::uint8_t> lentNv12;
+    std::size_t nv12Bytes = 0;  ///< of lentNv12
 
     /// The RGBA8 pixels, lent or owned (empty for a GPU-encoded stage).
     std::span<const std::uint8_t> pixels() const {
         if (lentRgba8) return {lentRgba8.get(), std::size_t(width) * std::size_t(height) * 4};
         return rgba8;
+    }
+    /// The NV12 planes, lent or owned (empty when the renderer did not convert the stage).
+    std::span<const std::uint8_t> nv12Pixels() const {
+        if (lentNv12) return {lentNv12.get(), nv12Bytes};
+        return nv12;
     }
 };
 

@@ -356,8 +356,13 @@ void validate(const FrameDesc& d) {
                                       std::int64_t(d.height) * d.quality.supersample > kMaxImageSide))
         fail("quality.supersample",
              "width and height times supersample must be at most " + std::to_string(kMaxImageSide));
-    if (static_cast<int>(d.format) > static_cast<int>(ImageFormat::Exr))
-        fail("format", "must be one of jpeg, png, exr");
+    if (std::size_t(d.format) >= kImageFormatNames.size())
+        fail("format", "must be one of jpeg, png, exr, h264");
+    // 4:2:0 video has no half chroma blocks.
+    if (isVideo(d.format) && d.width % 2 != 0)
+        fail("width", "must be even for format h264");
+    if (isVideo(d.format) && d.height % 2 != 0)
+        fail("height", "must be even for format h264");
     check(field::kJpegQuality, d.jpegQuality);
     if (std::size_t(d.jpegChroma) >= kJpegChromaNames.size())
         fail("jpeg_chroma", "must be one of 420, 444");
@@ -452,7 +457,9 @@ std::string_view formatName(ImageFormat f) {
 }
 
 std::string_view formatMime(ImageFormat f) {
-    constexpr std::array<std::string_view, 3> kMime{"image/jpeg", "image/png", "image/x-exr"};
+    constexpr std::array<std::string_view, 4> kMime{"image/jpeg", "image/png", "image/x-exr",
+                                                    "video/h264"};
+    static_assert(kMime.size() == kImageFormatNames.size());
     return std::size_t(f) < kMime.size() ? kMime[std::size_t(f)] : "application/octet-stream";
 }
 

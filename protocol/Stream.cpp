@@ -63,7 +63,9 @@ const TypeInfo kTypes[] = {
       "exposure", "sky", "quality", "format", "jpeg_quality", "jpeg_chroma"}},
     {"stream", ClientMessageType::Stream, {}},
     {"stats", ClientMessageType::Stats, {}},
+    {"keyframe", ClientMessageType::Keyframe, {}},
 };
+static_assert(std::size(kTypes) == kClientMessageTypes);
 
 }  // namespace
 
@@ -86,6 +88,8 @@ std::array<std::uint8_t, kFrameHeaderSize> encodeFrameHeader(const FrameHeader& 
     w.put<float>(48, h.renderCpuMs);
     w.put<std::uint32_t>(52, h.payloadSize);
     w.put<std::uint64_t>(56, h.serverTimeUs);
+    w.put<std::uint32_t>(64, h.flags);
+    w.put<std::uint32_t>(68, h.bitrateKbps);
     return out;
 }
 
@@ -106,13 +110,12 @@ std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> in) {
     h.version = get<std::uint16_t>(in, 4);
     const auto headerSize = get<std::uint16_t>(in, 6);
     // A newer version may grow the header; it keeps these fields where they are.
-    if (headerSize < kFrameHeaderSize || headerSize > in.size()) return std::nullopt;
+    if (headerSize < kFrameHeaderSizeV1 || headerSize > in.size()) return std::nullopt;
     h.frameId = get<std::uint64_t>(in, 8);
     h.inputSeq = get<std::uint64_t>(in, 16);
     const auto stage = get<std::uint8_t>(in, 24);
     const auto format = get<std::uint8_t>(in, 25);
-    if (stage >= kStageCount || format > static_cast<std::uint8_t>(ImageFormat::Exr))
-        return std::nullopt;
+    if (stage >= kStageCount || format >= kImageFormatNames.size()) return std::nullopt;
     h.stage = static_cast<Stage>(stage);
     h.format = static_cast<ImageFormat>(format);
     h.stageCount = get<std::uint16_t>(in, 26);
@@ -124,11 +127,22 @@ std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> in) {
     h.renderCpuMs = get<float>(in, 48);
     h.payloadSize = get<std::uint32_t>(in, 52);
     h.serverTimeUs = get<std::uint64_t>(in, 56);
+    if (headerSize >= kFrameHeaderSize) {
+        h.flags = get<std::uint32_t>(in, 64);
+        h.bitrateKbps = get<std::uint32_t>(in, 68);
+    }
     if (h.payloadSize != in.size() - headerSize) return std::nullopt;
     return h;
 }
 
-bool isStreamSettingKey(std::string_view key) { return key == "fps" || key == "refine_ms"; }
+bool isStreamSettingKey(std::string_view key) {
+    return key == "fps" || key == "refine_ms" || key == "bitrate_kbps" || key == "adapt";
+}
+
+double defaultBitrateKbps(int width, int height) {
+    const double pixels = double(width) * double(height) / (1920.0 * 1080.0);
+    return std::max(kMinBitrateKbps, kDefaultBitrateKbps1080p * std::pow(pixels, 0.6));
+}
 
 StreamSettingsPatch parseStreamSettings(const nlohmann::json& j) {
     const auto number = [&](const char* key, double hi) -> std::optional<double> {
@@ -140,7 +154,17 @@ StreamSettingsPatch parseStreamSettings(const nlohmann::json& j) {
             fail(key, "must be in [0, " + std::to_string(static_cast<int>(hi)) + "]");
         return v;
     };
-    return {number("fps", kMaxStreamFps), number("refine_ms", kMaxRefineMs)};
+    StreamSettingsPatch p{number("fps", kMaxStreamFps), number("refine_ms", kMaxRefineMs),
+                          number("bitrate_kbps", kMaxBitrateKbps), std::nullopt};
+    if (p.bitrateKbps && *p.bitrateKbps != 0.0 && *p.bitrateKbps < kMinBitrateKbps)
+        fail("bitrate_kbps", "must be 0 (the default for the size) or in [" +
+                                 std::to_string(static_cast<int>(kMinBitrateKbps)) + ", " +
+                                 std::to_string(static_cast<int>(kMaxBitrateKbps)) + "]");
+    if (auto it = j.find("adapt"); it != j.end()) {
+        if (!it->is_boolean()) fail("adapt", "must be true or false");
+        p.adapt = it->get<bool>();
+    }
+    return p;
 }
 
 void refine(FrameDesc& desc) {
@@ -179,10 +203,11 @@ ClientMessage parseClientMessage(std::string_view text) {
     }
     if (m.type == ClientMessageType::Stream) {
         m.stream = parseStreamSettings(j);
-        if (m.stream.empty()) fail("fps", "missing: a 'stream' message sets fps or refine_ms");
+        if (m.stream.empty())
+            fail("fps", "missing: a 'stream' message sets fps, refine_ms, bitrate_kbps or adapt");
     }
     if (m.type != ClientMessageType::Stream && m.type != ClientMessageType::Stats &&
-        m.patch.empty())
+        m.type != ClientMessageType::Keyframe && m.patch.empty())
         fail("", "a '" + typeName + "' message changes nothing");
     return m;
 }

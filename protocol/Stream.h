@@ -16,8 +16,14 @@
 
 namespace bodhi::protocol {
 
-inline constexpr std::uint16_t kStreamVersion = 1;
-inline constexpr std::size_t kFrameHeaderSize = 64;
+inline constexpr std::uint16_t kStreamVersion = 2;
+inline constexpr std::size_t kFrameHeaderSize = 72;
+/// What version 1 sent: readers accept any header at least this long and skip what they do not
+/// know (the size is in every header).
+inline constexpr std::size_t kFrameHeaderSizeV1 = 64;
+/// FrameHeader::flags bits.
+inline constexpr std::uint32_t kFrameKey = 1u << 0;    ///< decodable alone (every image; an IDR)
+inline constexpr std::uint32_t kFrameVideo = 1u << 1;  ///< one access unit of a video stream
 inline constexpr std::array<char, 4> kFrameMagic{'B', 'O', 'D', 'H'};
 
 /// Header of every binary WebSocket message. On the wire (all little-endian):
@@ -25,6 +31,7 @@ inline constexpr std::array<char, 4> kFrameMagic{'B', 'O', 'D', 'H'};
 ///  16 u64 input seq 24 u8 stage       25 u8 format            26 u16 stage count of the frame
 ///  28 u32 width     32 u32 height     36 f32 gpu ms           40 f32 readback ms
 ///  44 f32 encode ms 48 f32 render cpu ms  52 u32 payload bytes 56 u64 server time (us, steady)
+///  64 u32 flags (kFrameKey, kFrameVideo)  68 u32 bitrate kbps (video: the encoder's target)
 struct FrameHeader {
     std::uint16_t version = kStreamVersion;
     std::uint64_t frameId = 0;
@@ -40,6 +47,8 @@ struct FrameHeader {
     float renderCpuMs = 0.0f; ///< wall time of the whole render call
     std::uint32_t payloadSize = 0;
     std::uint64_t serverTimeUs = 0;
+    std::uint32_t flags = kFrameKey;
+    std::uint32_t bitrateKbps = 0;
 };
 
 std::array<std::uint8_t, kFrameHeaderSize> encodeFrameHeader(const FrameHeader& h);
@@ -56,23 +65,44 @@ struct StreamSettings {
     /// Still refinement, for fps 0 only: once a view has rested this long after its frame (ms),
     /// the session sends it once more, refined (refine()); 0: off.
     double refineMs = 0.0;
+    /// Video (format h264): the bitrate asked for, kbit/s; 0: defaultBitrateKbps() of the size.
+    double bitrateKbps = 0.0;
+    /// Link adaptation: the server lowers the bitrate (video) or the JPEG quality and scale when
+    /// the socket drains slower than the frames come, and raises them again when it allows.
+    bool adapt = true;
 };
 inline constexpr double kMaxStreamFps = 240.0;
 inline constexpr double kMaxRefineMs = 10000.0;
+inline constexpr double kMinBitrateKbps = 100.0;
+inline constexpr double kDefaultBitrateKbps1080p = 14000.0;
+inline constexpr double kMaxBitrateKbps = 200000.0;
+/// The bitrate a video session gets unless it asks: 14 Mbit/s at 1920x1080, scaled by the pixel
+/// count to the power 0.6 (8.6 Mbit/s at 1280x720, 3.7 at 640x360, 0.9 at 192x108), at least
+/// kMinBitrateKbps. Smaller frames carry more detail a pixel, so bits do not fall as fast as
+/// pixels (docs/benchmarks.md, "Video", has the SSIM each size gets).
+double defaultBitrateKbps(int width, int height);
+/// The bitrate a session asks for: its own, or the default of its size.
+inline double askedBitrateKbps(const StreamSettings& s, int width, int height) {
+    return s.bitrateKbps > 0.0 ? s.bitrateKbps : defaultBitrateKbps(width, height);
+}
 
 /// The stream settings an object (a REST body, a stream message) sets; an absent key is nullopt.
 struct StreamSettingsPatch {
-    std::optional<double> fps, refineMs;
-    bool empty() const { return !fps && !refineMs; }
+    std::optional<double> fps, refineMs, bitrateKbps;
+    std::optional<bool> adapt;
+    bool empty() const { return !fps && !refineMs && !bitrateKbps && !adapt; }
     void applyTo(StreamSettings& s) const {
         if (fps) s.fps = *fps;
         if (refineMs) s.refineMs = *refineMs;
+        if (bitrateKbps) s.bitrateKbps = *bitrateKbps;
+        if (adapt) s.adapt = *adapt;
     }
 };
-/// Whether `key` is one of the stream settings ("fps", "refine_ms").
+/// Whether `key` is one of the stream settings ("fps", "refine_ms", "bitrate_kbps", "adapt").
 bool isStreamSettingKey(std::string_view key);
-/// Reads "fps" and "refine_ms" from the object `j`; other keys are the caller's. Throws
-/// ValidationError with the key as its field for a value that is not a number in range.
+/// Reads the stream settings from the object `j`; other keys are the caller's. Throws
+/// ValidationError with the key as its field for a value of the wrong type or out of range
+/// (bitrate_kbps: 0 for the default, else [kMinBitrateKbps, kMaxBitrateKbps]).
 StreamSettingsPatch parseStreamSettings(const nlohmann::json& j);
 
 /// The refined frame of a resting view: supersampled 2x2 and sent as JPEG 95 with full-resolution
@@ -90,9 +120,11 @@ enum class ClientMessageType : std::uint8_t {
     Stages,   ///< {"stages": [...]} or {"stage": "..."}
     Resize,   ///< any of {"width", "height"}
     Patch,    ///< any FrameDesc field
-    Stream,   ///< any of {"fps", "refine_ms"}: StreamSettings
+    Stream,   ///< any of {"fps", "refine_ms", "bitrate_kbps", "adapt"}: StreamSettings
     Stats,    ///< no fields: the server answers with a stats message
+    Keyframe, ///< no fields: the next video frame is an IDR (a decoder that lost its place)
 };
+inline constexpr std::size_t kClientMessageTypes = 9;
 
 struct ClientMessage {
     ClientMessageType type = ClientMessageType::Patch;

@@ -203,9 +203,19 @@ paths:
                       jpeg: {type: string, enum: [gpu_jpeg, turbojpeg], description: encoder of JPEG frames' final stage}
                       gpu_jpeg_available: {type: boolean}
                       gpu_jpeg_note: {type: string, description: why the GPU encoder is or is not there}
-                      last_frame: {type: string, enum: [gpu_jpeg, turbojpeg, png, exr], description: encoder of the last stage encoded}
+                      last_frame: {type: string, enum: [gpu_jpeg, turbojpeg, png, exr, libx264, h264_nvenc], description: encoder of the last stage encoded}
                       stages_encoded: {type: object, additionalProperties: {type: integer}, description: 'stage images encoded, by encoder'}
                       cpu_threads: {type: integer, description: CPU encode threads}
+                      video:
+                        type: object
+                        description: the H.264 encoder new video sessions get (NVENC is found by opening a session)
+                        properties:
+                          h264: {type: string, nullable: true, description: 'libx264 or h264_nvenc; null: no H.264 encoder here'}
+                          hardware: {type: boolean}
+                          note: {type: string}
+                          allowed_hardware: {type: boolean, description: '--video-encoder auto'}
+                          preset: {type: string, description: libx264 speed preset}
+                          threads: {type: integer, description: libx264 slice threads a stream}
   /api/v1/health:
     get:
       operationId: getHealth
@@ -265,6 +275,8 @@ paths:
                 desc: {$ref: '#/components/schemas/FrameDesc'}
                 fps: {type: number, minimum: 0, maximum: 240}
                 refine_ms: {type: number, minimum: 0, maximum: 10000, description: 'still refinement, with fps 0: once the view has rested this many ms after its frame, that frame is sent once more supersampled 2x2 as JPEG 95 4:4:4; 0 (default) off'}
+                bitrate_kbps: {type: number, minimum: 0, maximum: 200000, description: 'video (format h264): the bitrate asked for, kbit/s, 0 (default) = 14000 at 1920x1080, scaled by (pixels / 1920x1080)^0.6; else at least 100'}
+                adapt: {type: boolean, default: true, description: 'link adaptation: lower the bitrate (video) or the JPEG quality and scale while the socket drains slower than the frames come'}
       responses:
         '201':
           description: created
@@ -303,6 +315,8 @@ paths:
                 desc: {$ref: '#/components/schemas/FrameDesc'}
                 fps: {type: number, minimum: 0, maximum: 240}
                 refine_ms: {type: number, minimum: 0, maximum: 10000, description: 'still refinement, with fps 0: once the view has rested this many ms after its frame, that frame is sent once more supersampled 2x2 as JPEG 95 4:4:4; 0 (default) off'}
+                bitrate_kbps: {type: number, minimum: 0, maximum: 200000, description: 'video (format h264): the bitrate asked for, kbit/s, 0 (default) = 14000 at 1920x1080, scaled by (pixels / 1920x1080)^0.6; else at least 100'}
+                adapt: {type: boolean, default: true, description: 'link adaptation: lower the bitrate (video) or the JPEG quality and scale while the socket drains slower than the frames come'}
                 seq: {type: integer, minimum: 0}
       responses:
         '200': {description: updated, content: {application/json: {schema: {$ref: '#/components/schemas/Session'}}}}
@@ -437,7 +451,7 @@ components:
           oneOf:
             - {type: string, enum: [auto]}
             - {$ref: '#/components/schemas/Quality'}
-        format: {type: string, enum: [jpeg, png, exr], default: jpeg}
+        format: {type: string, enum: [jpeg, png, exr, h264], default: jpeg, description: 'h264: sessions only (POST /render refuses it); width and height even'}
         jpeg_quality: {type: integer, minimum: 1, maximum: 100, default: 85}
         jpeg_chroma: {type: string, enum: ['420', '444'], default: '420', description: 'JPEG chroma sampling: 420 halves Cb and Cr each way; 444 keeps them whole (sharper colour edges, about a fifth more bytes)'}
     Quality:
@@ -477,6 +491,19 @@ components:
         desc: {$ref: '#/components/schemas/FrameDesc'}
         fps: {type: number}
         refine_ms: {type: number}
+        bitrate_kbps: {type: number, description: 'video: the bitrate asked for (the default of its size when 0 was sent)'}
+        adapt: {type: boolean}
+        link:
+          type: object
+          description: what link adaptation sends at now
+          properties:
+            target_kbps: {type: number, description: '0: no limit'}
+            congested: {type: boolean}
+            jpeg_quality: {type: integer}
+            scale: {type: number}
+            video_encoder: {type: string}
+            video_units: {type: integer}
+            video_keys: {type: integer}
         input_seq: {type: integer}
         frames_rendered: {type: integer}
         frames_refined: {type: integer, description: 'of frames_rendered, still refinements'}

@@ -8,7 +8,8 @@ set(BODHI_SHADERS
     passes/gbuffer_surface.glsl passes/vertex_fetch.glsl passes/gbuffer_resolve.comp passes/vis_raster.comp passes/vis_clear.comp
     passes/shadow_moments_resolve.comp passes/sky_visibility.vert passes/sky_visibility.frag
     passes/sky_occlusion.glsl passes/sky_occlusion_up.glsl
-    jpeg/jpeg_dct.comp jpeg/jpeg_huffman.comp jpeg/jpeg_stream.glsl jpeg/jpeg_stuff.comp jpeg/jpeg_pack.comp jpeg/jpeg_scan.comp jpeg/jpeg_gather.comp)
+    jpeg/jpeg_dct.comp jpeg/jpeg_huffman.comp jpeg/jpeg_stream.glsl jpeg/jpeg_stuff.comp jpeg/jpeg_pack.comp jpeg/jpeg_scan.comp jpeg/jpeg_gather.comp
+    video/nv12.comp)
 
 # Scene loading and environment maths need no GL: a separate library the tests use directly.
 find_package(meshoptimizer REQUIRED)
@@ -22,7 +23,7 @@ add_library(bodhi_renderer STATIC
     gl/EglContext.cpp gl/Gl.cpp gl/Readback.cpp
     SceneGpu.cpp SkyGpu.cpp EnvBrdf.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp StageReadback.cpp
     passes/ScreenPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/SkyVisibilityPass.cpp passes/LightCullPass.cpp
-    jpeg/JpegEncoder.cpp)
+    jpeg/JpegEncoder.cpp video/Nv12Pass.cpp)
 bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SHADERS})
 target_include_directories(bodhi_renderer PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bodhi_renderer PRIVATE BODHI_ASSET_DIR="${BODHI_ASSET_DIR}")

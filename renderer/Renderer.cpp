@@ -20,6 +20,7 @@
 #include "renderer/StageReadback.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/jpeg/JpegEncoder.h"
+#include "renderer/video/Nv12Pass.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/SceneLibrary.h"
 
@@ -54,6 +55,8 @@ std::string sanityError(const protocol::FrameDesc& d) {
 
 struct Renderer::Impl {
     static constexpr std::size_t kGpuJpeg = ~std::size_t(0);  ///< Slot::offsets: GPU-encoded
+    static constexpr std::size_t kNv12 = kGpuJpeg - 1;        ///< Slot::offsets: in Slot::nv12
+    static constexpr bool isRgba(std::size_t offset) { return offset < kNv12; }
     /// Blocking waits (render(), a full ring) give up on a fence after this and look again.
     static constexpr double kWaitMs = 10'000.0;
     /// Above this many bytes of stages to copy out, complete() copies them in parallel.
@@ -65,6 +68,8 @@ struct Renderer::Impl {
         gl::Fence fence;
         gl::ReadbackBuffer pixels;  ///< RGBA8 of every stage read back, back to back
         gl::ReadbackBuffer jpeg;    ///< the GPU encoder's output
+        gl::ReadbackBuffer nv12;    ///< the final stage of an H.264 frame, as NV12
+        std::size_t nv12Bytes = 0;
         std::vector<gl::GpuTimer::Span> spans;
         std::vector<std::size_t> offsets;  ///< per stage: where in `pixels`, or kGpuJpeg
         int jpegQuality = 0;
@@ -98,6 +103,7 @@ struct Renderer::Impl {
     std::uint64_t frames = 0;
     protocol::RendererInfo info;
     std::unique_ptr<JpegEncoder> jpeg;  ///< null: its shaders did not build here
+    std::unique_ptr<Nv12Pass> nv12;     ///< null: its shader did not build here
     bool gpuJpegOn = false;
     bool lendPixels = false;
     /// kFramesInFlight at first; more are added while frames hold lent ones (at most
@@ -130,7 +136,7 @@ struct Renderer::Impl {
     std::size_t lentBytes() const {
         std::size_t n = 0;
         for (const auto& s : slots)
-            if (s->lent->load(std::memory_order_acquire)) n += s->pixels.size();
+            if (s->lent->load(std::memory_order_acquire)) n += s->pixels.size() + s->nv12.size();
         return n;
     }
     /// Lends the slot's stages read back to its frame instead of copying them: false when
@@ -196,6 +202,12 @@ struct Renderer::Impl {
             }
         } else {
             info.gpuJpegNote = "GPU JPEG encoder disabled";
+        }
+        try {
+            nv12 = std::make_unique<Nv12Pass>();
+        } catch (const std::exception& e) {
+            // The server converts RGBA8 on the CPU instead.
+            if (o.log) std::fprintf(stderr, "bodhi: GPU NV12 pass unavailable: %s\n", e.what());
         }
         info.rasterAuto = pipeline->rasterAtomic64() ? "compute" : "hardware";
         if (o.log)
@@ -338,17 +350,23 @@ bool Renderer::Impl::lend(Slot& slot) {
         if (!out.stages[i].rgba32f.empty()) return false;
         any = any || slot.offsets[i] != kGpuJpeg;
     }
-    if (!any || lentFrames() >= kMaxLentFrames || lentBytes() + slot.pixels.size() > kMaxLentBytes)
+    if (!any || lentFrames() >= kMaxLentFrames ||
+        lentBytes() + slot.pixels.size() + slot.nv12.size() > kMaxLentBytes)
         return false;
     slot.lent->store(true, std::memory_order_release);
     // One owner for the whole buffer; each stage's pointer shares it (aliasing constructor).
     const std::shared_ptr<const std::uint8_t> whole(
         slot.pixels.data(),
         [flag = slot.lent](const std::uint8_t*) { flag->store(false, std::memory_order_release); });
-    for (std::size_t i = 0; i < out.stages.size(); ++i)
-        if (slot.offsets[i] != kGpuJpeg)
+    for (std::size_t i = 0; i < out.stages.size(); ++i) {
+        if (slot.offsets[i] == kNv12) {
+            slot.image.stages[i].lentNv12 = std::shared_ptr<const std::uint8_t>(whole, slot.nv12.data());
+            slot.image.stages[i].nv12Bytes = slot.nv12Bytes;
+        } else if (isRgba(slot.offsets[i])) {
             slot.image.stages[i].lentRgba8 =
                 std::shared_ptr<const std::uint8_t>(whole, whole.get() + slot.offsets[i]);
+        }
+    }
     return true;
 }
 
@@ -366,12 +384,12 @@ void Renderer::Impl::complete(Slot& slot) {
     // hold the render thread for several ms, memory bandwidth allows a few at once.
     std::size_t copyBytes = 0;
     for (std::size_t i = 0; i < out.stages.size(); ++i)
-        if (slot.offsets[i] != kGpuJpeg && !lent)
+        if (isRgba(slot.offsets[i]) && !lent)
             copyBytes += std::size_t(out.stages[i].width) * out.stages[i].height * 4;
     const bool parallel = copyBytes >= kParallelCopyBytes;
     // Storage is taken here, from this thread's heap, so the copies only fill it.
     for (std::size_t i = 0; i < out.stages.size(); ++i)
-        if (slot.offsets[i] != kGpuJpeg && !lent)
+        if (isRgba(slot.offsets[i]) && !lent)
             out.stages[i].rgba8.reserve(std::size_t(out.stages[i].width) * out.stages[i].height * 4);
     std::vector<std::future<void>> copies;
     for (std::size_t i = 0; i < out.stages.size(); ++i) {
@@ -381,6 +399,8 @@ void Renderer::Impl::complete(Slot& slot) {
             if (!JpegEncoder::finish(slot.jpeg, img.width, img.height, slot.jpegQuality,
                                      slot.jpegChroma, img.jpeg, err))
                 out.error = err;
+        } else if (slot.offsets[i] == kNv12) {
+            if (!lent) img.nv12.assign(slot.nv12.data(), slot.nv12.data() + slot.nv12Bytes);
         } else if (lent) {
             // lend() pointed it at the readback memory already
         } else if (parallel && i + 1 < out.stages.size()) {
@@ -474,11 +494,13 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&
                                JpegEncoder::fits(desc.width, desc.height, desc.jpegChroma);
+        // An H.264 frame's final stage leaves the GPU as NV12 (validate() made its size even).
+        const bool gpuNv12 = nv12 && protocol::isVideo(desc.format);
         // Every 8-bit view has the frame's size: one buffer holds all the stages read back
         // (a GPU-encoded final takes no room in it).
         const std::size_t stageBytes = std::size_t(desc.width) * desc.height * 4;
         std::size_t readStages = 0;
-        for (Stage s : desc.stages) readStages += !(s == Stage::Final && gpuEncode);
+        for (Stage s : desc.stages) readStages += !(s == Stage::Final && (gpuEncode || gpuNv12));
         const std::size_t pixelBytes = stageBytes * readStages;
         if (slot->pixels.size() < pixelBytes) {
             slot->pixels = {};
@@ -489,6 +511,11 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         if (slot->jpeg.size() < jpegBytes) {
             slot->jpeg = {};
             slot->jpeg = gl::ReadbackBuffer::create(jpegBytes);
+        }
+        slot->nv12Bytes = gpuNv12 ? Nv12Pass::layout(desc.width, desc.height).bytes() : 0;
+        if (slot->nv12.size() < slot->nv12Bytes) {
+            slot->nv12 = {};
+            slot->nv12 = gl::ReadbackBuffer::create(slot->nv12Bytes);
         }
         if (!readFbo) readFbo = gl::Framebuffer::create();
         slot->offsets.clear();
@@ -505,6 +532,9 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
             if (s == Stage::Final && gpuEncode) {
                 jpeg->encode(view, desc.jpegQuality, desc.jpegChroma, slot->jpeg, timer);
                 slot->offsets.push_back(kGpuJpeg);
+            } else if (s == Stage::Final && gpuNv12) {
+                nv12->run(view, slot->nv12, timer);
+                slot->offsets.push_back(kNv12);
             } else {
                 gl::readPixelsAsync(readFbo, view, slot->pixels, nextOffset);
                 slot->offsets.push_back(nextOffset);

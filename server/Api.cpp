@@ -8,6 +8,7 @@
 #include <iterator>
 #include <sstream>
 
+#include "codec/Video.h"
 #include "protocol/AutoQualityTable.h"
 #include "protocol/Json.h"
 #include "protocol/Knobs.h"
@@ -288,6 +289,14 @@ Response Api::info() const {
                     {"last_frame", protocol::encoderName(mMetrics.lastEncoder())},
                     {"stages_encoded", counts},
                     {"cpu_threads", mPool.threads()}};
+    // The H.264 encoder a new video session gets here (found once, by opening an NVENC session).
+    const auto& video = codec::video::encoderChoice();
+    j["encoder"]["video"] = {{"h264", video.name.empty() ? nlohmann::json() : nlohmann::json(video.name)},
+                             {"hardware", video.hardware},
+                             {"note", video.note},
+                             {"allowed_hardware", mConfig.video.allowHardware},
+                             {"preset", mConfig.video.preset},
+                             {"threads", mConfig.video.threads}};
     j["auto_quality"] = {{"loaded", table.loaded()},
                          {"source", table.source()},
                          {"scenes", scenes},
@@ -302,6 +311,11 @@ void Api::render(const Request& req, const Responder& done) {
         throw ApiError(400, "invalid_field",
                        "POST /render returns one image: name one stage (a session streams several)",
                        "stages");
+    if (protocol::isVideo(desc.format))
+        throw ApiError(400, "invalid_field",
+                       "h264 is a stream format: a session streams it (POST /render returns one "
+                       "image: jpeg, png or exr)",
+                       "format");
     mService.checkLimits(desc);
     // Applied before hashing: the ETag and cache key follow the knobs the table chose.
     mService.applyAutoQuality(desc);

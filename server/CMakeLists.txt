@@ -6,12 +6,15 @@ add_library(bodhi_server STATIC
   EncodePool.cpp
   FrameEncoder.cpp
   Http.cpp
+  LinkAdapter.cpp
   Log.cpp
   Metrics.cpp
   Net.cpp
   RenderService.cpp
   Serve.cpp
-  ServerConfig.cpp)
+  ServerConfig.cpp
+  TcpInfo.cpp
+  VideoStream.cpp)
 target_include_directories(bodhi_server PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bodhi_server PRIVATE
   BODHI_VERSION="${PROJECT_VERSION}"
@@ -19,7 +22,7 @@ target_compile_definitions(bodhi_server PRIVATE
   BOOST_BEAST_USE_STD_STRING_VIEW)
 target_link_libraries(bodhi_server
   PUBLIC bodhi_protocol
-  PRIVATE bodhi_codec spdlog::spdlog Boost::headers Threads::Threads bodhi_warnings)
+  PRIVATE bodhi_codec bodhi_video spdlog::spdlog Boost::headers Threads::Threads bodhi_warnings)
 # The OpenAPI spec, served at /api/v1/openapi.yaml: embedded, so the binary serves its own.
 bodhi_embed_shaders(TARGET bodhi_server NAMESPACE bodhi::server::embedded
   SOURCES ${CMAKE_SOURCE_DIR}/protocol/openapi.yaml)

@@ -44,22 +44,38 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
 
 std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> FrameEncoder::messages(
     const protocol::FrameImage& image, const protocol::Encoding& enc,
-    const protocol::FrameHeader& base, std::size_t& total) {
+    const protocol::FrameHeader& base, std::size_t& total,
+    std::vector<protocol::ImageFormat>& formats, const VideoStream::Unit* video) {
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> out;
     out.reserve(image.stages.size());
+    formats.clear();
     total = 0;
+    // A video frame's other stages are pictures of their own: JPEG at the session's quality.
+    protocol::Encoding images = enc;
+    if (protocol::isVideo(enc.format)) images.format = ImageFormat::Jpeg;
     for (const auto& st : image.stages) {
-        EncodedStage e;
-        const auto bytes = encodeView(st, enc, e);
         protocol::FrameHeader h = base;
         h.stage = st.stage;
-        h.format = enc.format;
         h.stageCount = static_cast<std::uint16_t>(image.stages.size());
         h.width = static_cast<std::uint32_t>(st.width);
         h.height = static_cast<std::uint32_t>(st.height);
-        h.encodeMs = static_cast<float>(e.encodeMs);
-        auto msg =
-            std::make_shared<const std::vector<std::uint8_t>>(protocol::frameMessage(h, bytes));
+        std::shared_ptr<const std::vector<std::uint8_t>> msg;
+        if (video && st.stage == protocol::Stage::Final) {
+            h.format = ImageFormat::H264;
+            h.flags = protocol::kFrameVideo | (video->key ? protocol::kFrameKey : 0u);
+            h.bitrateKbps = static_cast<std::uint32_t>(video->bitrateKbps);
+            h.encodeMs = static_cast<float>(video->encodeMs);
+            mMetrics.addEncode(video->encoder, video->encodeMs, video->bytes.size());
+            msg = std::make_shared<const std::vector<std::uint8_t>>(
+                protocol::frameMessage(h, video->bytes));
+        } else {
+            EncodedStage e;
+            const auto bytes = encodeView(st, images, e);
+            h.format = images.format;
+            h.encodeMs = static_cast<float>(e.encodeMs);
+            msg = std::make_shared<const std::vector<std::uint8_t>>(protocol::frameMessage(h, bytes));
+        }
+        formats.push_back(h.format);
         total += msg->size();
         out.push_back(std::move(msg));
     }

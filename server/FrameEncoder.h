@@ -12,6 +12,7 @@
 #include "protocol/FrameImage.h"
 #include "protocol/Stream.h"
 #include "server/Metrics.h"
+#include "server/VideoStream.h"
 
 namespace bodhi::server {
 
@@ -39,10 +40,13 @@ public:
     }
 
     /// One binary WebSocket message per stage of `image`: the frame header (protocol/Stream.h)
-    /// from `base` (frame id, input sequence, timings) and the encoded stage.
+    /// from `base` (frame id, input sequence, timings) and the encoded stage. For a video frame
+    /// (enc.format h264) the final stage is `video`, coded by the session's VideoStream, and the
+    /// other stages are JPEG. `formats` receives each message's format.
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages(
         const protocol::FrameImage& image, const protocol::Encoding& enc,
-        const protocol::FrameHeader& base, std::size_t& bytes);
+        const protocol::FrameHeader& base, std::size_t& bytes,
+        std::vector<protocol::ImageFormat>& formats, const VideoStream::Unit* video = nullptr);
 
 private:
     std::span<const std::uint8_t> encodeView(const protocol::StageImage& stage,

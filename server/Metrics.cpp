@@ -152,6 +152,13 @@ void Metrics::addHttp(std::string_view route, std::string_view method, int statu
     mHttp[{std::string(route), std::string(methodLabel(method)), status}].observe(seconds);
 }
 
+void Metrics::addSent(protocol::ImageFormat format, std::size_t bytes) {
+    const auto i = static_cast<std::size_t>(format);
+    if (i >= mSentBytes.size()) return;
+    ++mSentMessages[i];
+    mSentBytes[i] += bytes;
+}
+
 std::uint64_t Metrics::encoded(protocol::Encoder e) const {
     std::lock_guard lock(mMutex);
     return mEncode[static_cast<std::size_t>(e)].count;
@@ -225,6 +232,16 @@ std::string Metrics::prometheus(std::size_t sessions) const {
     for (std::size_t i = 0; i < mEncode.size(); ++i)
         o << "bodhi_encoded_total{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
           << mEncode[i].count << '\n';
+    header(o, "bodhi_ws_sent_messages_total", "counter",
+           "WebSocket frame messages written, by format (one a stage of a frame)");
+    for (std::size_t i = 0; i < mSentMessages.size(); ++i)
+        o << "bodhi_ws_sent_messages_total{format=\"" << protocol::kImageFormatNames[i] << "\"} "
+          << mSentMessages[i].load() << '\n';
+    header(o, "bodhi_ws_sent_bytes_total", "counter",
+           "WebSocket frame bytes written, by format (headers included)");
+    for (std::size_t i = 0; i < mSentBytes.size(); ++i)
+        o << "bodhi_ws_sent_bytes_total{format=\"" << protocol::kImageFormatNames[i] << "\"} "
+          << mSentBytes[i].load() << '\n';
     header(o, "bodhi_encoded_bytes_total", "counter", "encoded bytes, by encoder");
     for (std::size_t i = 0; i < mEncoderBytes.size(); ++i)
         o << "bodhi_encoded_bytes_total{encoder=\"" << protocol::kEncoderNames[i] << "\"} "

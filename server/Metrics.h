@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "protocol/FrameDesc.h"
 #include "protocol/FrameImage.h"
 
 namespace bodhi::server {
@@ -61,6 +62,8 @@ public:
     std::atomic<std::int64_t> pendingBytes{0};   ///< their bytes: bounded by 2 frames a socket
 
     void addFrame(const protocol::FrameImage& f);
+    /// One WebSocket message of `format` written, `bytes` long (header included).
+    void addSent(protocol::ImageFormat format, std::size_t bytes);
     /// One stage image encoded by `encoder` in `ms`, `bytes` long.
     void addEncode(protocol::Encoder encoder, double ms, std::size_t bytes);
     /// From a session's input applied to the first frame rendered with it, encoded.
@@ -78,6 +81,8 @@ private:
     Histogram mReadback, mRenderCpu, mGpuTotal, mLatency, mInputToFrame;
     std::array<Histogram, protocol::kEncoderNames.size()> mEncode{};
     std::array<std::uint64_t, protocol::kEncoderNames.size()> mEncoderBytes{};
+    std::array<std::atomic<std::uint64_t>, protocol::kImageFormatNames.size()> mSentMessages{};
+    std::array<std::atomic<std::uint64_t>, protocol::kImageFormatNames.size()> mSentBytes{};
     /// (route, method, status) -> duration histogram.
     std::map<std::tuple<std::string, std::string, int>, Histogram> mHttp;
     std::atomic<protocol::Encoder> mLastEncoder{protocol::Encoder::TurboJpeg};

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <deque>
+#include <mutex>
 #include <iostream>
 #include <optional>
 
@@ -20,6 +21,7 @@
 #include "protocol/Json.h"
 #include "protocol/Stream.h"
 #include "server/Log.h"
+#include "server/TcpInfo.h"
 
 namespace bodhi::server {
 
@@ -40,6 +42,10 @@ constexpr auto kProbationTimeout = std::chrono::seconds(1);
 /// cost 200 thousand wake-ups a second.
 constexpr auto kFlightPoll = std::chrono::milliseconds(5);
 constexpr auto kFlightPollMax = std::chrono::milliseconds(200);
+/// Video access units a socket holds unsent before it gives up on them and waits for the next
+/// key frame (it asks for one): rendering stops for a full mailbox, so more than a couple
+/// means the client does not read at all.
+constexpr std::size_t kMaxQueuedVideo = 4;
 
 std::chrono::steady_clock::duration seconds(double s) {
     return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -123,6 +129,11 @@ public:
         net::post(mWs->get_executor(), [self = shared_from_this(), t = std::move(text)]() mutable {
             self->queueText(std::move(t));
         });
+    }
+
+    LinkReport link() const override {
+        std::lock_guard lock(mLinkMutex);
+        return mLinkReport;
     }
 
     void sessionEnded() override {
@@ -257,6 +268,9 @@ private:
             using T = protocol::ClientMessageType;
             if (m.type == T::Stats) {
                 queueText(statsText());
+            } else if (m.type == T::Keyframe) {
+                mS.service.requestKeyframe(mSessionId);
+                if (seq) mS.service.updateSession(mSessionId, nullptr, {}, seq);
             } else if (m.type == T::Stream) {
                 mS.service.updateSession(mSessionId, nullptr, m.stream, seq);
             } else {
@@ -275,7 +289,12 @@ private:
                             {"frames_dropped", mFramesDropped},
                             {"pending_bytes", mPendingBytes},
                             {"messages_coalesced", mCoalesced},
-                            {"flight_pauses", mFlightPauses}};
+                            {"flight_pauses", mFlightPauses},
+                            {"video_units_skipped", mVideoSkipped},
+                            {"socket",
+                             {{"drain_kbps", mLink.report().drainBytesPerS * 8.0 / 1000.0},
+                              {"queue_ms", mLink.report().queueMs},
+                              {"bytes_written", mBytesWritten}}}};
         if (auto s = mS.service.session(mSessionId)) {
             // The session's own state as GET /api/v1/sessions/{id} shows it, less id and desc.
             nlohmann::json state = toJson(*s);
@@ -304,8 +323,16 @@ private:
     void onDeliver(std::shared_ptr<const EncodedFrame> frame) {
         if (mClosed || mSessionGone) return;
         // Encoders can finish out of order: never replace a newer frame with an older one.
-        if (frame->frameId <= mLastFrameId) {
-            if (!mMailbox) {
+        // A video unit this socket cannot decode (it has not seen the key frame before it) is
+        // skipped the same way, and a key frame asked for.
+        const bool undecodable = frame->video && !frame->key && mAwaitKey;
+        if (frame->frameId <= mLastFrameId || undecodable) {
+            if (undecodable) {
+                ++mVideoSkipped;
+                if (!mKeyAsked) mS.service.requestKeyframe(mSessionId);
+                mKeyAsked = true;
+            }
+            if (mMailbox.empty()) {
                 // deliver() marked the mailbox full for this frame; it is not: let the session
                 // render again (the render thread may be waiting for exactly this).
                 mMailboxFull = false;
@@ -314,16 +341,34 @@ private:
             return;
         }
         mLastFrameId = frame->frameId;
-        if (mMailbox) {
-            // Latest wins: the unsent frame is dropped, never queued behind the new one.
+        if (frame->key) mAwaitKey = mKeyAsked = false;
+        // Latest wins: unsent pictures are dropped, never queued behind a new one. A video unit
+        // needs every unit before it, so it queues behind them instead, unless it is a key frame
+        // (nothing before it is needed) or the queue shows the client is not reading.
+        const bool keepQueue = frame->video && !frame->key && mMailbox.size() < kMaxQueuedVideo;
+        if (!keepQueue) dropMailbox();
+        if (frame->video && !frame->key && !keepQueue) {
+            mAwaitKey = true;
+            mKeyAsked = true;
+            ++mVideoSkipped;
+            mS.service.requestKeyframe(mSessionId);
+            mMailboxFull = false;
+            mS.service.wake();
+            return;
+        }
+        setPending(1, static_cast<std::int64_t>(frame->bytes));
+        mMailbox.push_back(std::move(frame));
+        mMailboxFull = true;
+        pump();
+    }
+
+    void dropMailbox() {
+        for (const auto& f : mMailbox) {
             ++mS.metrics.framesDropped;
             ++mFramesDropped;
-            setPending(-1, -static_cast<std::int64_t>(mMailbox->bytes));
+            setPending(-1, -static_cast<std::int64_t>(f->bytes));
         }
-        mMailbox = std::move(frame);
-        mMailboxFull = true;
-        setPending(1, static_cast<std::int64_t>(mMailbox->bytes));
-        pump();
+        mMailbox.clear();
     }
 
     void pump() {
@@ -345,17 +390,27 @@ private:
                 [self = shared_from_this()](beast::error_code) { self->mWriting = false; });
             return;
         }
-        if (!mCurrent && mMailbox) {
+        if (!mCurrent && !mMailbox.empty()) {
             // A client that does not read must not get more than --max-bytes-in-flight queued
             // in the kernel: look at what the socket still holds before writing the next frame.
             // The mailbox stays full meanwhile, so the session is not rendered for this socket.
+            // A session that adapts to its link keeps less there: what the link drains in
+            // LinkMonitor::kTargetQueueMs, so a frame waits in the kernel no longer than that.
             const int fd = beast::get_lowest_layer(*mWs).socket().native_handle();
-            if (kernelOutQueue(fd) > mS.config.maxBytesInFlight) {
+            const std::size_t queued = kernelOutQueue(fd);
+            mLink.sample(std::chrono::steady_clock::now(), mBytesWritten, queued,
+                         queued > 0 ? tcpDeliveryRate(fd) : std::nullopt);
+            const std::size_t limit = mMailbox.front()->adapt
+                                          ? mLink.flightLimit(mS.config.maxBytesInFlight)
+                                          : mS.config.maxBytesInFlight;
+            if (queued > limit) {
                 if (!mFlightArmed) {
                     if (mFlightWait == kFlightPoll) {  // counted once a pause, not once a poll
                         ++mFlightPauses;
                         ++mS.metrics.wsFlightPauses;
+                        mLink.stalled();
                     }
+                    publishLink();
                     mFlightArmed = true;
                     mFlightTimer->expires_after(mFlightWait);
                     mFlightWait = std::min(mFlightWait * 2, kFlightPollMax);
@@ -367,10 +422,14 @@ private:
                 return;
             }
             mFlightWait = kFlightPoll;
-            mCurrent = std::move(mMailbox);
+            publishLink();
+            mCurrent = std::move(mMailbox.front());
+            mMailbox.pop_front();
             mCurrentIndex = 0;
-            mMailboxFull = false;
-            mS.service.wake();  // there is room again: the session may render the next frame
+            if (mMailbox.empty()) {
+                mMailboxFull = false;
+                mS.service.wake();  // there is room again: the session may render the next frame
+            }
         }
         if (mCurrent && mCurrentIndex < mCurrent->messages.size()) {
             mWriting = true;
@@ -381,11 +440,19 @@ private:
         }
     }
 
+    void publishLink() {
+        std::lock_guard lock(mLinkMutex);
+        mLinkReport = mLink.report();
+    }
+
     void onWrite(bool binary, beast::error_code ec, std::size_t bytes) {
         mWriting = false;
         if (ec) return finish();
+        mBytesWritten += bytes;
         if (binary) {
             mS.metrics.bytesSent += bytes;
+            if (mCurrentIndex < mCurrent->formats.size())
+                mS.metrics.addSent(mCurrent->formats[mCurrentIndex], bytes);
             if (++mCurrentIndex >= mCurrent->messages.size()) {
                 ++mS.metrics.framesSent;
                 ++mFramesSent;
@@ -403,10 +470,10 @@ private:
         mClosed = true;
         mMailboxFull = true;  // never ask for frames again
         std::int64_t frames = 0, bytes = 0;
-        if (mMailbox) ++frames, bytes += static_cast<std::int64_t>(mMailbox->bytes);
+        for (const auto& f : mMailbox) ++frames, bytes += static_cast<std::int64_t>(f->bytes);
         if (mCurrent) ++frames, bytes += static_cast<std::int64_t>(mCurrent->bytes);
         setPending(-frames, -bytes);
-        mMailbox.reset();
+        mMailbox.clear();
         mCurrent.reset();
         mTexts.clear();
         for (auto& d : mDeferred) d.reset();
@@ -448,8 +515,7 @@ private:
     // Input rate limit (strand-only): a token bucket and one deferred message per type.
     double mTokens = 0.0;
     std::chrono::steady_clock::time_point mLastRefill;
-    static_assert(static_cast<int>(protocol::ClientMessageType::Stats) == 7, "one slot a type");
-    std::array<std::optional<Deferred>, 8> mDeferred;
+    std::array<std::optional<Deferred>, protocol::kClientMessageTypes> mDeferred;
     std::size_t mDeferredCount = 0;
     std::uint64_t mArrival = 0;
     std::uint64_t mCoalesced = 0;
@@ -461,7 +527,8 @@ private:
     // Strand-only state.
     std::deque<std::string> mTexts;
     std::string mWritingText;
-    std::shared_ptr<const EncodedFrame> mMailbox;  ///< the one-frame mailbox
+    /// The mailbox: one picture (latest wins), or the video units not yet written, in order.
+    std::deque<std::shared_ptr<const EncodedFrame>> mMailbox;
     std::shared_ptr<const EncodedFrame> mCurrent;  ///< the frame being written, stage by stage
     std::size_t mCurrentIndex = 0;
     std::uint64_t mLastFrameId = 0;
@@ -472,6 +539,14 @@ private:
     std::uint64_t mFramesSent = 0;
     std::uint64_t mFramesDropped = 0;
     std::int64_t mPendingBytes = 0;
+    /// Video: until a key frame arrives, units are undecodable here and skipped.
+    bool mAwaitKey = true;
+    bool mKeyAsked = false;
+    std::uint64_t mVideoSkipped = 0;
+    std::uint64_t mBytesWritten = 0;  ///< every byte handed to the kernel, text and binary
+    LinkMonitor mLink;
+    mutable std::mutex mLinkMutex;
+    LinkReport mLinkReport;  ///< mLink's report as of the last frame written (any thread reads)
 
     std::atomic<bool> mMailboxFull{false};  ///< read by the render thread
 };

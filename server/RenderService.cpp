@@ -20,6 +20,9 @@ namespace {
 
 // Frames of one session in flight at once (on the GPU or encoding); more would only queue.
 constexpr int kMaxEncodesPerSession = 2;
+// The frame rate that rate control plans for in a session without one (fps 0: a frame whenever
+// the view changes, which while a user drags is about the input rate).
+constexpr double kPlannedFps = 30.0;
 
 std::string errorText(const ApiError& e) {
     nlohmann::json j = nlohmann::json::parse(errorJson(e));
@@ -47,6 +50,17 @@ nlohmann::json toJson(const SessionInfo& s) {
             {"desc", protocol::toJson(s.desc)},
             {"fps", s.stream.fps},
             {"refine_ms", s.stream.refineMs},
+            {"bitrate_kbps",
+             protocol::askedBitrateKbps(s.stream, s.desc.width, s.desc.height)},
+            {"adapt", s.stream.adapt},
+            {"link",
+             {{"target_kbps", s.adapt.targetKbps},
+              {"congested", s.adapt.congested},
+              {"jpeg_quality", s.adapt.jpegQuality},
+              {"scale", s.adapt.scale},
+              {"video_encoder", s.adapt.videoEncoder},
+              {"video_units", s.adapt.videoUnits},
+              {"video_keys", s.adapt.videoKeys}}},
             {"input_seq", s.inputSeq},
             {"frames_rendered", s.framesRendered},
             {"frames_refined", s.framesRefined},
@@ -281,6 +295,15 @@ SessionInfo RenderService::snapshot(const Session& s) const {
     i.framesRendered = s.framesRendered;
     i.framesRefined = s.framesRefined;
     for (const auto& w : s.sinks) i.watchers += w.expired() ? 0 : 1;
+    i.adapt.targetKbps = s.adapt.targetBps() / 1000.0;
+    i.adapt.congested = s.adapt.congested();
+    i.adapt.jpegQuality = s.adapt.jpegQuality(s.desc.jpegQuality);
+    i.adapt.scale = s.adapt.scale();
+    if (s.video) {
+        i.adapt.videoEncoder = codec::video::encoderChoice().name;
+        i.adapt.videoUnits = s.video->units();
+        i.adapt.videoKeys = s.video->keys();
+    }
     i.ownedBySocket = s.owner != nullptr;
     i.ownerId = s.ownerId;
     return i;
@@ -319,6 +342,13 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
         protocol::applyPatch(next, *descPatch);
         checkLimits(next);
     }
+    // A socket that watched images has no picture to predict from: video starts with an IDR.
+    if (s.video && protocol::isVideo(next.format) && !protocol::isVideo(s.desc.format))
+        s.video->requestKey();
+    if (protocol::isVideo(next.format) != protocol::isVideo(s.desc.format)) {
+        s.adapt = RateAdapter{};
+        ++s.adaptEpoch;
+    }
     s.desc = std::move(next);
     stream.applyTo(s.stream);
     // A new frame for a new desc, or for a newer seq (its frame echoes it). Stream settings alone
@@ -355,8 +385,10 @@ void RenderService::attach(const std::string& id, std::weak_ptr<FrameSink> sink)
         if (it == mSessions.end())
             throw ApiError(404, "unknown_session", "no session '" + id + "'");
         it->second->sinks.push_back(std::move(sink));
-        // The newcomer has nothing on screen yet: make the session due.
+        // The newcomer has nothing on screen yet: make the session due, with a frame it can
+        // decode on its own.
         ++it->second->version;
+        if (it->second->video) it->second->video->requestKey();
         it->second->lastActive = Clock::now();
     }
     mCv.notify_all();
@@ -377,6 +409,20 @@ void RenderService::detach(const std::string& id, const FrameSink* sink) {
         ownerLeft = it->second->owner == sink;
     }
     if (ownerLeft) deleteSession(id);
+}
+
+void RenderService::requestKeyframe(const std::string& id) {
+    bool asked = false;
+    {
+        std::lock_guard lock(mMutex);
+        auto it = mSessions.find(id);
+        if (it == mSessions.end() || !it->second->video) return;
+        it->second->video->requestKey();
+        // A continuous stream sends one anyway; a session at rest renders its view again.
+        if (it->second->stream.fps == 0.0) ++it->second->version;
+        asked = true;
+    }
+    if (asked) mCv.notify_all();
 }
 
 void RenderService::wake() {
@@ -599,12 +645,33 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
     // counter over all sessions served in turn would keep landing on the same one).
     desc.timePasses =
         s->framesRendered % std::uint64_t(std::max(mConfig.passTimingEvery, 1)) == 0;
-    const std::uint64_t seq = s->inputSeq;
-    const auto inputAt = std::exchange(s->inputAt, std::nullopt);
+    FramePlan plan;
+    plan.inputSeq = s->inputSeq;
+    plan.inputAt = std::exchange(s->inputAt, std::nullopt);
+    plan.fps = s->stream.fps > 0.0 ? s->stream.fps : kPlannedFps;
+    plan.adapt = s->stream.adapt && !refined;
+    plan.adaptEpoch = s->adaptEpoch;
     const std::string id = s->id;
     std::vector<std::shared_ptr<FrameSink>> sinks;
+    std::vector<LinkReport> links;
     for (const auto& w : s->sinks)
-        if (auto sink = w.lock()) sinks.push_back(std::move(sink));
+        if (auto sink = w.lock()) {
+            links.push_back(sink->link());
+            sinks.push_back(std::move(sink));
+        }
+    const bool video = protocol::isVideo(desc.format);
+    const double askedBps =
+        video ? 1000.0 * protocol::askedBitrateKbps(s->stream, desc.width, desc.height) : 0.0;
+    if (s->stream.adapt) s->adapt.update(now, links, askedBps);
+    if (video) {
+        if (!s->video) s->video = std::make_shared<VideoStream>(mConfig.video);
+        plan.video = s->video;
+        const double bps = plan.adapt && s->adapt.targetBps() > 0.0
+                               ? std::min(askedBps, s->adapt.targetBps())
+                               : askedBps;
+        plan.bitrateKbps = std::max(int(protocol::kMinBitrateKbps), int(bps / 1000.0));
+    }
+    const RateAdapter adapted = s->adapt;
     ++s->encodesInFlight;
     ++s->framesRendered;
     lock.unlock();
@@ -619,7 +686,17 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
     } catch (...) {
         autoFailed = std::current_exception();
     }
-    auto onFrame = [this, id, seq, inputAt, enc = protocol::encodingOf(desc),
+    plan.askedJpegQuality = desc.jpegQuality;
+    if (plan.adapt && !video) {
+        // The link cannot carry the frames as asked: fewer JPEG bytes, then fewer pixels (the
+        // client scales the picture to its view; the header says the size sent).
+        desc.jpegQuality = adapted.jpegQuality(desc.jpegQuality);
+        if (adapted.scale() < 1.0) {
+            desc.width = std::max(16, int(std::lround(desc.width * adapted.scale())));
+            desc.height = std::max(16, int(std::lround(desc.height * adapted.scale())));
+        }
+    }
+    auto onFrame = [this, id, plan, enc = protocol::encodingOf(desc),
                     sinks](FrameImage frame) mutable {
         auto image = account(std::move(frame));
         if (!image->ok()) {
@@ -629,10 +706,9 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
             sessionFrameDone(id);
             return;
         }
-        if (!mPool.post(
-                EncodeLane::Session, [this, id, image, enc, seq, inputAt, sinks]() mutable {
-                    encodeAndDeliver(id, std::move(image), enc, seq, inputAt, std::move(sinks));
-                }))
+        if (!mPool.post(EncodeLane::Session, [this, id, image, enc, plan, sinks]() mutable {
+                encodeAndDeliver(id, std::move(image), enc, plan, std::move(sinks));
+            }))
             sessionFrameDone(id);
     };
     if (autoFailed) {
@@ -665,37 +741,73 @@ void RenderService::sessionFrameDone(const std::string& sessionId) {
 
 void RenderService::encodeAndDeliver(std::string sessionId,
                                      std::shared_ptr<protocol::FrameImage> image,
-                                     const protocol::Encoding& enc, std::uint64_t inputSeq,
-                                     std::optional<Clock::time_point> inputAt,
+                                     const protocol::Encoding& enc, const FramePlan& plan,
                                      std::vector<std::shared_ptr<FrameSink>> sinks) {
+    // A video stream codes its frames one at a time, in order, and hands each to the sockets
+    // before the next is coded: held from here to the delivery.
+    std::unique_lock<std::mutex> streamLock;
+    if (plan.video) streamLock = std::unique_lock(plan.video->lock());
     auto frame = std::make_shared<EncodedFrame>();
     frame->frameId = image->frameId;
-    frame->inputSeq = inputSeq;
+    frame->inputSeq = plan.inputSeq;
+    frame->adapt = plan.adapt;
     std::string failure;
     protocol::FrameHeader base;
     base.frameId = image->frameId;
-    base.inputSeq = inputSeq;
+    base.inputSeq = plan.inputSeq;
     base.gpuMs = static_cast<float>(image->gpuTotalMs);
     base.readbackMs = static_cast<float>(image->readbackMs);
     base.renderCpuMs = static_cast<float>(image->cpuMs);
     base.serverTimeUs = static_cast<std::uint64_t>(
         std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
             .count());
+    bool dropped = false;
     try {
-        frame->messages = mEncoder.messages(*image, enc, base, frame->bytes);
+        std::optional<VideoStream::Unit> unit;
+        if (plan.video) {
+            for (const auto& st : image->stages)
+                if (st.stage == protocol::Stage::Final)
+                    unit = plan.video->encode(st, image->frameId, plan.fps, plan.bitrateKbps);
+            // Overtaken by a newer frame already coded: this one is not sent at all.
+            dropped = !unit && std::any_of(image->stages.begin(), image->stages.end(),
+                                           [](const auto& st) {
+                                               return st.stage == protocol::Stage::Final;
+                                           });
+        }
+        if (!dropped) {
+            frame->messages = mEncoder.messages(*image, enc, base, frame->bytes, frame->formats,
+                                                unit ? &*unit : nullptr);
+            frame->video = unit.has_value();
+            frame->key = !unit || unit->key;
+        }
     } catch (const std::exception& e) {
         failure = e.what();
     }
     image.reset();  // the raw pixels are the big part: free them before the sockets take over
     sessionFrameDone(sessionId);
+    if (dropped) {
+        // The sockets' mailboxes were not touched: let the session render again.
+        wake();
+        return;
+    }
     if (!failure.empty()) {
         const std::string text = errorText(ApiError(500, "encode_failed", failure));
         for (auto& sink : sinks) sink->sendText(text);
         return;
     }
-    if (inputAt)
-        mMetrics.addInputToFrame(std::chrono::duration<double>(Clock::now() - *inputAt).count());
+    if (plan.inputAt)
+        mMetrics.addInputToFrame(
+            std::chrono::duration<double>(Clock::now() - *plan.inputAt).count());
+    if (plan.adapt && !plan.video) imageEncoded(sessionId, frame->bytes, plan);
     for (auto& sink : sinks) sink->deliver(frame);
+}
+
+void RenderService::imageEncoded(const std::string& sessionId, std::size_t bytes,
+                                 const FramePlan& plan) {
+    std::lock_guard lock(mMutex);
+    if (auto it = mSessions.find(sessionId);
+        it != mSessions.end() && it->second->adaptEpoch == plan.adaptEpoch)
+        it->second->adapt.imageEncoded(bytes, plan.fps, plan.askedJpegQuality);
 }
 
 void RenderService::expireIdle(Clock::time_point now) {

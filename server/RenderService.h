@@ -23,9 +23,11 @@
 #include "protocol/Stream.h"
 #include "server/EncodePool.h"
 #include "server/FrameEncoder.h"
+#include "server/LinkAdapter.h"
 #include "server/Metrics.h"
 #include "server/Serve.h"
 #include "server/ServerConfig.h"
+#include "server/VideoStream.h"
 
 namespace bodhi::server {
 
@@ -35,7 +37,13 @@ struct EncodedFrame {
     std::uint64_t frameId = 0;
     std::uint64_t inputSeq = 0;
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages;
+    std::vector<protocol::ImageFormat> formats;  ///< of each message
     std::size_t bytes = 0;
+    /// Holds a video access unit: it depends on the frames coded before it, so a socket must
+    /// send every one of them in order (or skip to the next key frame), never drop one.
+    bool video = false;
+    bool key = true;     ///< decodable alone (images always are)
+    bool adapt = false;  ///< the session adapts to its link (the socket bounds its queue by it)
 };
 
 /// What a session streams to (a WebSocket connection). All methods are called from the render or
@@ -49,6 +57,18 @@ public:
     virtual void sendText(std::string text) = 0;
     /// The session was deleted (REST DELETE, expiry, shutdown).
     virtual void sessionEnded() = 0;
+    /// What the sink last measured of its link (LinkMonitor); thread-safe.
+    virtual LinkReport link() const { return {}; }
+};
+
+/// What a session's link adaptation currently sends at (stats, GET of the session).
+struct AdaptInfo {
+    double targetKbps = 0.0;  ///< 0: no limit (images while the link keeps up)
+    bool congested = false;
+    int jpegQuality = 0;  ///< the JPEG quality sent (0: as asked)
+    double scale = 1.0;   ///< of the asked size (JPEG)
+    std::string videoEncoder;  ///< empty unless the session has streamed video
+    std::uint64_t videoUnits = 0, videoKeys = 0;
 };
 
 struct SessionInfo {
@@ -59,6 +79,7 @@ struct SessionInfo {
     std::uint64_t framesRendered = 0;
     std::uint64_t framesRefined = 0;  ///< of framesRendered, still refinements
     std::size_t watchers = 0;
+    AdaptInfo adapt;
     bool ownedBySocket = false;
     std::string ownerId;  ///< Request::owner of its creator; not in the JSON
 };
@@ -134,6 +155,8 @@ public:
     void detach(const std::string& id, const FrameSink* sink);
     /// A sink's mailbox emptied: a session waiting for room may render now.
     void wake();
+    /// The session's next video frame is an IDR (no-op for unknown ids and image sessions).
+    void requestKeyframe(const std::string& id);
 
 private:
     using Clock = std::chrono::steady_clock;
@@ -159,6 +182,23 @@ private:
         std::vector<std::weak_ptr<FrameSink>> sinks;
         const FrameSink* owner = nullptr;
         std::string ownerId;
+        /// Created with the session's first video frame; kept across format changes.
+        std::shared_ptr<VideoStream> video;
+        RateAdapter adapt;
+        /// Counts switches between video and images: each starts link adaptation afresh (a
+        /// bitrate is no JPEG budget), and frames rendered before one do not steer the new one.
+        std::uint64_t adaptEpoch = 0;
+    };
+    /// What an encode job needs of its session, taken under the lock when the frame is recorded.
+    struct FramePlan {
+        std::uint64_t inputSeq = 0;
+        std::optional<Clock::time_point> inputAt;
+        std::shared_ptr<VideoStream> video;  ///< set for video frames
+        int bitrateKbps = 0;
+        double fps = 30.0;
+        int askedJpegQuality = 0;  ///< before adaptation, after quality=auto
+        bool adapt = false;
+        std::uint64_t adaptEpoch = 0;
     };
     struct Job {
         protocol::FrameDesc desc;
@@ -177,9 +217,10 @@ private:
     /// Every finished frame, REST or session, passes here first (render thread).
     std::shared_ptr<protocol::FrameImage> account(protocol::FrameImage image);
     void encodeAndDeliver(std::string sessionId, std::shared_ptr<protocol::FrameImage> image,
-                          const protocol::Encoding& enc, std::uint64_t inputSeq,
-                          std::optional<Clock::time_point> inputAt,
+                          const protocol::Encoding& enc, const FramePlan& plan,
                           std::vector<std::shared_ptr<FrameSink>> sinks);
+    /// A JPEG session's frame of `bytes` went out: its adapter moves quality and scale.
+    void imageEncoded(const std::string& sessionId, std::size_t bytes, const FramePlan& plan);
     void sessionFrameDone(const std::string& sessionId);
     void expireIdle(Clock::time_point now);
     SessionInfo snapshot(const Session& s) const;

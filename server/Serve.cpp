@@ -15,6 +15,7 @@
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 
+#include "codec/Video.h"
 #include "protocol/AutoQualityTable.h"
 #include "server/Api.h"
 #include "server/EncodePool.h"
@@ -227,6 +228,10 @@ int runServer(const ServerConfig& config, RendererFactory factory) {
         banner << "  try: curl -o frame.jpg -d '{\"width\":640,\"height\":360}' " << server.url()
                << "/api/v1/render\n"
                << "  stream: ws://" << config.host << ":" << server.wsPort() << "/api/v1/stream\n";
+        // Which H.264 encoder video sessions get: found by opening an NVENC session, once.
+        const auto& video = codec::video::encoderChoice();
+        banner << "  video: " << (video.name.empty() ? std::string("none") : video.name) << " ("
+               << video.note << ")\n";
         say(config, banner.str());
     }
     int sig = 0;

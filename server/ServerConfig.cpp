@@ -156,6 +156,26 @@ const std::vector<ServeOption>& serveOptions() {
                  c.gpuJpeg = v == "auto";
                  return true;
              }},
+            {"--video-encoder", "BODHI_VIDEO_ENCODER",
+             "H.264 encoder: auto (NVENC where the GPU has one, else libx264) or cpu (libx264)",
+             [](ServerConfig& c, std::string_view v) {
+                 if (v != "auto" && v != "cpu") return false;
+                 c.video.allowHardware = v == "auto";
+                 return true;
+             }},
+            {"--video-preset", "BODHI_VIDEO_PRESET",
+             "libx264 speed preset: ultrafast, superfast, veryfast, faster, fast, medium (veryfast)",
+             [](ServerConfig& c, std::string_view v) {
+                 for (const char* p :
+                      {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"})
+                     if (v == p) {
+                         c.video.preset = std::string(v);
+                         return true;
+                     }
+                 return false;
+             }},
+            {"--video-threads", "BODHI_VIDEO_THREADS", "libx264 slice threads per stream (2)",
+             [](ServerConfig& c, std::string_view v) { return toInt(v, 1, 16, c.video.threads); }},
             {"--pass-timing-every", "BODHI_PASS_TIMING_EVERY",
              "time every GPU pass of one session frame in N (per-pass metrics); the others "
              "time the frame only, ~5 % more frames/s (8)",
@@ -319,7 +339,9 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << c.maxBodyBytes << "\n"
        << "  io-threads " << c.ioThreads << "  encode-threads "
        << (c.encodeThreads ? std::to_string(c.encodeThreads) : std::string("auto")) << "  encoder "
-       << (c.gpuJpeg ? "auto" : "cpu") << "  pass-timing-every " << c.passTimingEvery
+       << (c.gpuJpeg ? "auto" : "cpu") << "  video " << (c.video.allowHardware ? "auto" : "cpu")
+       << " " << c.video.preset << " x" << c.video.threads
+       << "  pass-timing-every " << c.passTimingEvery
        << "  cache-frames " << c.cacheFrames << "  session-idle "
        << c.sessionIdleS << "s\n"
        << "  web-root " << c.webRoot << "\n"

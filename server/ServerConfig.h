@@ -12,6 +12,13 @@
 
 namespace bodhi::server {
 
+/// How sessions that stream H.264 are coded (codec/Video.h).
+struct VideoSettings {
+    std::string preset = "veryfast";  ///< libx264 speed preset
+    int threads = 2;                  ///< libx264 slice threads per stream
+    bool allowHardware = true;        ///< NVENC where the GPU has a video encoder
+};
+
 struct ServerConfig {
     std::string host = "127.0.0.1";
     int port = 8080;  ///< 0 = any free port (tests)
@@ -37,6 +44,7 @@ struct ServerConfig {
     /// JPEG encoder for the final stage: true = the renderer's GPU encoder where it has one
     /// (TurboJPEG otherwise, automatically), false = always TurboJPEG ("--encoder cpu").
     bool gpuJpeg = true;
+    VideoSettings video;
     /// Session frames whose every pass is timed: one in this many (FrameDesc::timePasses); the
     /// others time the whole frame only. REST renders always time every pass.
     int passTimingEvery = 8;

@@ -16,7 +16,7 @@ PACKAGES=(
   libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
   libglm-dev libopenexr-dev libturbojpeg0-dev libstb-dev libtinygltf-dev nlohmann-json3-dev
   libcpp-httplib-dev libboost-dev libgtest-dev libbenchmark-dev libembree-dev libmeshoptimizer-dev
-  libcli11-dev
+  libcli11-dev libavcodec-dev libavutil-dev libx264-dev ffmpeg iproute2 python3-websockets
   blender-data libirrlicht-doc chromium nginx-light
   assimp-testmodels clang clang-14 libclang-rt-14-dev glslang-tools
   libspdlog-dev prometheus python3-yaml python3-jsonschema python3-matplotlib

@@ -90,6 +90,8 @@ BODHI_CONST(int, kSsboJpegSizes, 5)
 BODHI_CONST(int, kSsboJpegOut, 6)
 BODHI_CONST(int, kSsboJpegCodes, 7)  // per block: its code's bit count, then its words
 BODHI_CONST(int, kUboJpeg, 3)
+// The NV12 pass (renderer/video/): its host-visible output, bound like the JPEG encoder's.
+BODHI_CONST(int, kSsboNv12Out, 6)
 
 // Vertex attribute locations.
 BODHI_CONST(int, kAttrPosition, 0)

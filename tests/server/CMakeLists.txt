@@ -1,11 +1,11 @@
 # Server tests: protocol parsing (with a fuzz-style test), REST and WebSocket over loopback with
 # real clients (httplib::Client, a Beast WebSocket client) against a FakeRenderer. No GPU.
 set(BODHI_SERVER_TEST_LIBS
-  bodhi_commands bodhi_server bodhi_protocol bodhi_codec bodhi_jpeg_stream PkgConfig::HTTPLIB Boost::headers Threads::Threads
+  bodhi_commands bodhi_server bodhi_protocol bodhi_codec bodhi_video bodhi_accuracy bodhi_jpeg_stream PkgConfig::HTTPLIB Boost::headers Threads::Threads
   bodhi_warnings GTest::gtest_main)
 
 add_executable(bodhi_server_tests AutoQualityServeTest.cpp EncodePoolTest.cpp FrameCacheTest.cpp
-  RestTest.cpp SceneApiTest.cpp SecurityTest.cpp StreamTest.cpp)
+  LinkAdapterTest.cpp RestTest.cpp SceneApiTest.cpp SecurityTest.cpp StreamTest.cpp VideoStreamTest.cpp)
 target_link_libraries(bodhi_server_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
@@ -55,3 +55,11 @@ add_test(NAME logs_json_access_lines_without_secrets
 set_tests_properties(openapi_lint_is_clean openapi_live_answers_match_the_spec
   metrics_pass_promtool_and_feed_the_dashboard logs_json_access_lines_without_secrets
   PROPERTIES TIMEOUT 90)
+
+# A slow link, for real (tests/server/slow_link_test.py): the real renderer and a client in a
+# private network namespace whose loopback tc's token bucket limits; H.264 keeps its frame rate,
+# JPEG adapts. Needs root and unshare -n (CI has both); elsewhere it reports itself skipped (77).
+add_test(NAME server_slow_link_video_keeps_its_rate_and_jpeg_adapts
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/slow_link_test.py $<TARGET_FILE:bodhi>)
+set_tests_properties(server_slow_link_video_keeps_its_rate_and_jpeg_adapts PROPERTIES
+  TIMEOUT 150 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)

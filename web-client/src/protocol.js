@@ -1,9 +1,13 @@
 // The Bodhi stream protocol as the client sees it (protocol/PROTOCOL.md is the reference):
-// the 64-byte little-endian "BODH" header of every binary frame, and the JSON text messages.
+// the little-endian "BODH" header of every binary frame (64 bytes in version 1, 72 since: its
+// size is in every header), and the JSON text messages.
 
 export const HEADER_MIN = 64;
-export const FORMATS = ['jpeg', 'png', 'exr'];
-const MIME = { jpeg: 'image/jpeg', png: 'image/png', exr: 'image/x-exr' };
+export const FORMATS = ['jpeg', 'png', 'exr', 'h264'];
+const MIME = { jpeg: 'image/jpeg', png: 'image/png', exr: 'image/x-exr', h264: 'video/h264' };
+/** Header flag bits (version 2). */
+export const FRAME_KEY = 1;
+export const FRAME_VIDEO = 2;
 
 /** Parses the header of one binary WebSocket message; throws on a malformed one. */
 export function parseFrame(buf) {
@@ -33,6 +37,9 @@ export function parseFrame(buf) {
     renderMs: v.getFloat32(48, true),
     payloadBytes,
     serverTimeUs: Number(v.getBigUint64(56, true)),
+    // Version 1 had no flags: every frame was an image, decodable alone.
+    flags: headerSize >= 72 ? v.getUint32(64, true) : FRAME_KEY,
+    bitrateKbps: headerSize >= 72 ? v.getUint32(68, true) : 0,
     payload: new Uint8Array(buf, headerSize, Math.min(payloadBytes, buf.byteLength - headerSize)),
   };
 }

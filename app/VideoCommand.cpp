@@ -1,0 +1,276 @@
+// `bodhi video`: what H.264 costs and keeps against JPEG on the camera orbit a user makes. Renders
+// N frames of an orbit at F frames/s, each twice: lossless (the truth) and as a video frame (the
+// renderer's NV12 pass, as sessions get it). Codes the NV12 frames with each preset and bitrate,
+// decodes every unit, and scores it against the lossless frame; JPEG at each quality beside it.
+#include "app/VideoCommand.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <future>
+#include <numeric>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "accuracy/Metrics.h"
+#include "codec/ImageCodec.h"
+#include "codec/Video.h"
+#include "codec/Yuv.h"
+#include "protocol/Stream.h"
+#include "renderer/Renderer.h"
+
+namespace bodhi::app {
+namespace {
+
+struct VideoArgs {
+    protocol::FrameDesc desc;
+    int frames = 45;
+    double fps = 30.0;
+    double orbitDegPerS = 45.0;
+    std::vector<int> bitratesKbps = {0};
+    std::vector<std::string> presets = {"veryfast"};
+    std::vector<int> jpegQualities = {85, 50};
+    int threads = 2;
+    std::string json;
+    render::RendererOptions opts;
+};
+
+struct Row {
+    std::string codec, setting;
+    double mbitS = 0, keyKb = 0, frameKb = 0, ssimMean = 0, ssimMin = 0, encodeMsP50 = 0,
+           encodeMsMax = 0;
+};
+
+accuracy::Image lumaOf(std::span<const std::uint8_t> rgba, int w, int h) {
+    namespace y = codec::yuv;
+    accuracy::Image img(w, h, 1);
+    for (std::size_t i = 0; i < img.pixels(); ++i)
+        img.data[i] =
+            (y::kKr * rgba[i * 4] + y::kKg * rgba[i * 4 + 1] + y::kKb * rgba[i * 4 + 2]) / 255.0f;
+    return img;
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0;
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+/// SSIM of each decoded frame against its truth, in parallel (a 1080p SSIM is ~0.1 s a core).
+std::vector<double> ssimAll(const std::vector<accuracy::Image>& truth,
+                            const std::vector<std::vector<std::uint8_t>>& decoded, int w, int h) {
+    std::vector<double> out(truth.size());
+    const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+    std::vector<std::future<void>> jobs;
+    for (unsigned t = 0; t < threads; ++t)
+        jobs.push_back(std::async(std::launch::async, [&, t] {
+            for (std::size_t i = t; i < truth.size(); i += threads)
+                out[i] = accuracy::ssim(truth[i], lumaOf(decoded[i], w, h));
+        }));
+    for (auto& j : jobs) j.get();
+    return out;
+}
+
+void finish(Row& r, const std::vector<double>& ssim, const std::vector<double>& encodeMs,
+            std::size_t bytes, std::size_t keyBytes, int frames, double fps) {
+    r.mbitS = double(bytes) * 8.0 / (frames / fps) / 1e6;
+    r.keyKb = keyBytes / 1e3;
+    r.frameKb = double(bytes) / frames / 1e3;
+    r.ssimMean = std::accumulate(ssim.begin(), ssim.end(), 0.0) / double(ssim.size());
+    r.ssimMin = *std::min_element(ssim.begin(), ssim.end());
+    r.encodeMsP50 = median(encodeMs);
+    r.encodeMsMax = *std::max_element(encodeMs.begin(), encodeMs.end());
+}
+
+int runVideo(VideoArgs& a) {
+    protocol::FrameDesc& d = a.desc;
+    const int w = d.width, h = d.height;
+    if (!codec::yuv::fits420(w, h))
+        throw UsageError("--size: H.264 needs an even width and height");
+    render::Renderer r(a.opts);
+    const auto info = r.info();
+    const protocol::Camera base = r.framingCamera(d.scene);
+    const float dx = base.eye[0] - base.target[0], dz = base.eye[2] - base.target[2];
+    const float radius = std::sqrt(dx * dx + dz * dz), a0 = std::atan2(dz, dx);
+    const auto layout = codec::yuv::Nv12Layout::of(w, h);
+
+    std::vector<std::vector<std::uint8_t>> lossless, nv12;
+    std::vector<accuracy::Image> truth;
+    std::vector<double> nv12PassMs;
+    int worstNv12Diff = 0;
+    std::size_t nv12Differing = 0;
+    for (int i = 0; i < a.frames; ++i) {
+        const float angle =
+            a0 + float(a.orbitDegPerS * 3.14159265358979 / 180.0 * double(i) / a.fps);
+        d.camera = base;
+        d.camera->eye = {base.target[0] + radius * std::cos(angle), base.eye[1],
+                         base.target[2] + radius * std::sin(angle)};
+        d.format = protocol::ImageFormat::Png;
+        auto png = r.render(d);
+        d.format = protocol::ImageFormat::H264;
+        auto vid = r.render(d);
+        if (!png.ok() || !vid.ok()) throw std::runtime_error(png.ok() ? vid.error : png.error);
+        const auto px = png.stages.at(0).pixels();
+        lossless.emplace_back(px.begin(), px.end());
+        truth.push_back(lumaOf(lossless.back(), w, h));
+        const auto gpu = vid.stages.at(0).nv12Pixels();
+        std::vector<std::uint8_t> cpu(layout.bytes());
+        codec::yuv::rgbaToNv12(lossless.back(), layout, cpu);
+        if (gpu.size() >= layout.bytes()) {
+            for (std::size_t k = 0; k < layout.bytes(); ++k) {
+                const int diff = std::abs(int(gpu[k]) - int(cpu[k]));
+                worstNv12Diff = std::max(worstNv12Diff, diff);
+                nv12Differing += diff != 0;
+            }
+            nv12.emplace_back(gpu.begin(), gpu.begin() + std::ptrdiff_t(layout.bytes()));
+        } else {
+            nv12.push_back(std::move(cpu));  // no GPU pass here: the server converts likewise
+            worstNv12Diff = -1;
+        }
+        for (const auto& p : vid.passes)
+            if (p.name == "nv12") nv12PassMs.push_back(p.gpuMs);
+    }
+
+    std::vector<Row> rows;
+    const auto& choice = codec::video::encoderChoice();
+    for (const auto& preset : a.presets)
+        for (int kbps : a.bitratesKbps) {
+            codec::video::EncoderConfig cfg;
+            cfg.width = w;
+            cfg.height = h;
+            cfg.fps = a.fps;
+            cfg.bitrateKbps = kbps > 0 ? kbps : int(protocol::defaultBitrateKbps(w, h));
+            cfg.preset = preset;
+            cfg.threads = a.threads;
+            codec::video::Encoder enc(cfg);
+            codec::video::Decoder dec;
+            std::vector<std::vector<std::uint8_t>> decoded;
+            std::vector<double> ms;
+            std::size_t bytes = 0, keyBytes = 0;
+            for (int i = 0; i < a.frames; ++i) {
+                const auto t0 = std::chrono::steady_clock::now();
+                auto au = enc.encode(nv12[i], i == 0);
+                ms.push_back(
+                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                        .count());
+                bytes += au.bytes.size();
+                if (i == 0) keyBytes = au.bytes.size();
+                auto pic = dec.decode(au.bytes);
+                if (!pic)
+                    throw std::runtime_error("unit " + std::to_string(i) + " gave no picture");
+                decoded.push_back(std::move(pic->rgba8));
+            }
+            Row row;
+            row.codec = "h264 " + enc.name();
+            row.setting = preset + " " + std::to_string(cfg.bitrateKbps) + " kbps";
+            finish(row, ssimAll(truth, decoded, w, h), ms, bytes, keyBytes, a.frames, a.fps);
+            rows.push_back(row);
+        }
+    for (int q : a.jpegQualities) {
+        std::vector<std::vector<std::uint8_t>> decoded;
+        std::vector<double> ms;
+        std::size_t bytes = 0;
+        for (int i = 0; i < a.frames; ++i) {
+            const auto t0 = std::chrono::steady_clock::now();
+            auto jpeg = codec::encodeJpeg(lossless[i], w, h, q);
+            ms.push_back(
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                    .count());
+            bytes += jpeg.size();
+            decoded.push_back(codec::decodeJpeg(jpeg).rgba8);
+        }
+        Row row;
+        row.codec = "jpeg turbojpeg";
+        row.setting = "q" + std::to_string(q) + " 4:2:0";
+        finish(row, ssimAll(truth, decoded, w, h), ms, bytes, 0, a.frames, a.fps);
+        rows.push_back(row);
+    }
+
+    std::printf("bodhi video on %s: %dx%d, %d frames of a %g deg/s orbit at %g frames/s\n",
+                info.glRenderer.c_str(), w, h, a.frames, a.orbitDegPerS, a.fps);
+    std::printf("H.264 encoder here: %s (%s)\n", choice.name.c_str(), choice.note.c_str());
+    std::printf("NV12 pass: %s GPU ms a frame (median); GPU vs CPU conversion: %s\n",
+                nv12PassMs.empty() ? "-" : std::to_string(median(nv12PassMs)).c_str(),
+                worstNv12Diff < 0 ? "no GPU pass"
+                                  : ("max difference " + std::to_string(worstNv12Diff) + ", " +
+                                     std::to_string(nv12Differing) + " bytes differ")
+                                        .c_str());
+    std::printf("\n%-18s %-22s %9s %9s %9s %10s %9s %10s %10s\n", "codec", "setting", "Mbit/s",
+                "KB/frame", "key KB", "SSIM mean", "SSIM min", "enc ms p50", "enc ms max");
+    for (const auto& row : rows)
+        std::printf("%-18s %-22s %9.2f %9.1f %9.1f %10.4f %9.4f %10.2f %10.2f\n", row.codec.c_str(),
+                    row.setting.c_str(), row.mbitS, row.frameKb, row.keyKb, row.ssimMean,
+                    row.ssimMin, row.encodeMsP50, row.encodeMsMax);
+    std::printf("(SSIM: luma, BT.709 weights, against the lossless frame)\n");
+    if (!a.json.empty()) {
+        nlohmann::json j = {{"gl_renderer", info.glRenderer},
+                            {"width", w},
+                            {"height", h},
+                            {"frames", a.frames},
+                            {"fps", a.fps},
+                            {"orbit_deg_s", a.orbitDegPerS},
+                            {"encoder", choice.name},
+                            {"encoder_note", choice.note},
+                            {"nv12_pass_gpu_ms", median(nv12PassMs)},
+                            {"nv12_gpu_cpu_max_diff", worstNv12Diff},
+                            {"nv12_bytes_differing", nv12Differing},
+                            {"rows", nlohmann::json::array()}};
+        for (const auto& row : rows)
+            j["rows"].push_back({{"codec", row.codec},
+                                 {"setting", row.setting},
+                                 {"mbit_s", row.mbitS},
+                                 {"kb_frame", row.frameKb},
+                                 {"key_kb", row.keyKb},
+                                 {"ssim_mean", row.ssimMean},
+                                 {"ssim_min", row.ssimMin},
+                                 {"encode_ms_p50", row.encodeMsP50},
+                                 {"encode_ms_max", row.encodeMsMax}});
+        std::ofstream(a.json) << j.dump(2) << "\n";
+    }
+    return 0;
+}
+
+}  // namespace
+
+Command addVideoCommand(CLI::App& root) {
+    auto args = std::make_shared<VideoArgs>();
+    VideoArgs& a = *args;
+    a.opts.log = false;
+    a.desc.width = 1920;
+    a.desc.height = 1080;
+    CLI::App* app = root.add_subcommand(
+        "video",
+        "H.264 against JPEG on a camera orbit: Mbit/s, SSIM against the lossless frame, "
+        "encode ms, the GPU NV12 pass");
+    addSizeOption(*app, a.desc, "frame size, even (default 1920x1080)");
+    app->add_option("--frames", a.frames, "frames of the orbit")
+        ->check(CLI::Range(2, 10000))
+        ->capture_default_str();
+    app->add_option("--fps", a.fps, "frames a second the orbit is sampled and coded at")
+        ->check(CLI::Range(1.0, 240.0))
+        ->capture_default_str();
+    app->add_option("--orbit-deg-s", a.orbitDegPerS, "camera orbit speed")
+        ->check(CLI::Range(-3600.0, 3600.0))
+        ->capture_default_str();
+    app->add_option("--bitrates", a.bitratesKbps,
+                    "H.264 bitrates in kbit/s, 0 = the default of the size (0)")
+        ->delimiter(',')
+        ->check(CLI::Range(0, 200000));
+    app->add_option("--presets", a.presets, "libx264 presets (veryfast)")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"}));
+    app->add_option("--jpeg-qualities", a.jpegQualities, "JPEG rows beside them (85,50)")
+        ->delimiter(',')
+        ->check(CLI::Range(1, 100));
+    app->add_option("--threads", a.threads, "libx264 slice threads")
+        ->check(CLI::Range(1, 64))
+        ->capture_default_str();
+    app->add_option("--json", a.json, "write the table as JSON");
+    app->add_option("--gpu", a.opts.gpuIndex, "EGL device index")->check(CLI::Range(0, 64));
+    return {app, [args] { return runVideo(*args); }};
+}
+
+}  // namespace bodhi::app

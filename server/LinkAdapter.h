@@ -1,0 +1,96 @@
+#pragma once
+// Link adaptation: what a socket's kernel queue says about its link, and what a session sends
+// because of it. Pure logic (no sockets, no clock of its own), so the tests drive it with made-up
+// links; the WebSocket connection feeds LinkMonitor, the render service asks RateAdapter.
+//
+// The measurement: right before a frame is written, the bytes the kernel still holds for the
+// socket (SIOCOUTQ: unsent plus unacknowledged) are what the link has not drained of the frames
+// before. Zero there means the link keeps up. Non-zero means it was busy the whole time since the
+// previous frame was written, so the bytes it acknowledged meanwhile over that time are its
+// capacity; so is the kernel's own delivery-rate sample (TCP_INFO) when the sender was not what
+// limited it. The capacity is the largest such sample of the last kCapacityWindowMs (lost or
+// delayed acknowledgements only ever make a sample smaller), and the queue over it is the delay
+// a new frame would wait.
+#include <array>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+
+namespace bodhi::server {
+
+using LinkClock = std::chrono::steady_clock;
+
+/// One socket's link as last measured.
+struct LinkReport {
+    double drainBytesPerS = 0.0;  ///< measured capacity (0: never saturated, so unknown)
+    double queueMs = 0.0;         ///< what the kernel held at the last sample, in drain time
+    std::uint64_t stalls = 0;     ///< frames held back because the kernel held too much
+};
+
+/// Per socket, on its strand.
+class LinkMonitor {
+public:
+    /// `written`: every byte handed to the kernel so far; `queued`: what it still holds;
+    /// `deliveryRate`: the kernel's delivery-rate sample, bytes/s, if it says one (TcpInfo.h).
+    void sample(LinkClock::time_point now, std::uint64_t written, std::size_t queued,
+                std::optional<double> deliveryRate = std::nullopt);
+    void stalled() { ++mReport.stalls; }
+    const LinkReport& report() const { return mReport; }
+    /// How much the kernel may hold before the next frame waits: ~kTargetQueueMs of the measured
+    /// capacity (at least kMinFlightBytes), never above `configured`; `configured` while the link
+    /// has not been measured.
+    std::size_t flightLimit(std::size_t configured) const;
+
+    static constexpr double kTargetQueueMs = 60.0;
+    static constexpr std::size_t kMinFlightBytes = 32 * 1024;
+    static constexpr double kCapacityWindowMs = 2000.0;
+
+private:
+    void addRate(LinkClock::time_point now, double rate);
+    struct RateSample {
+        LinkClock::time_point at{};
+        double rate = 0.0;
+    };
+    std::array<RateSample, 16> mRates{};
+    std::size_t mNextRate = 0;
+    LinkReport mReport;
+    std::optional<LinkClock::time_point> mLastAt;
+    std::uint64_t mLastAcked = 0;
+};
+
+/// Per session: the bitrate (video) or JPEG quality and scale it sends at.
+class RateAdapter {
+public:
+    /// Before each frame, the reports of its sockets. `askedBps`: the video bitrate asked for
+    /// (0 for image sessions: no ceiling of their own).
+    void update(LinkClock::time_point now, std::span<const LinkReport> links, double askedBps);
+    /// The bit rate to send at: for video min(asked, what the link allows); for images 0 while
+    /// the link keeps up (no limit), else what it allows.
+    double targetBps() const { return mTargetBps; }
+    bool congested() const { return mCongested; }
+
+    /// Image sessions: a frame of `bytes` was encoded at jpegQuality() and scale(), for a stream
+    /// of `fps` frames a second; moves quality, then scale, toward the target's bytes a frame.
+    void imageEncoded(std::size_t bytes, double fps, int askedQuality);
+    int jpegQuality(int asked) const { return mQuality > 0 && mQuality < asked ? mQuality : asked; }
+    double scale() const { return mScale; }
+
+    static constexpr double kCongestedQueueMs = 30.0;
+    static constexpr int kMinJpegQuality = 30;
+    static constexpr double kMinScale = 0.5;
+
+private:
+    double mTargetBps = 0.0;
+    double mCapacityBps = 0.0;  ///< what the link carried when it was last congested
+    bool mCongested = false;
+    std::uint64_t mStallsSeen = 0;
+    LinkClock::time_point mLastDecrease{};
+    LinkClock::time_point mLastIncrease{};
+    LinkClock::time_point mCalmSince{};
+    int mQuality = 0;  ///< 0: as asked
+    double mScale = 1.0;
+};
+
+}  // namespace bodhi::server

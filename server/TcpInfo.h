@@ -1,0 +1,14 @@
+#pragma once
+// What the kernel's TCP stack knows of a socket's link (TCP_INFO), in its own file: the kernel's
+// struct tcp_info (linux/tcp.h) clashes with the C library's older one that Boost includes.
+#include <cstdint>
+#include <optional>
+
+namespace bodhi::server {
+
+/// The kernel's latest delivery-rate sample for the connection, bytes a second: what the path
+/// carried over the last round trip. nullopt when unknown, or when the sample was limited by the
+/// application having nothing to send (then it says nothing of the link's capacity).
+std::optional<double> tcpDeliveryRate(int fd);
+
+}  // namespace bodhi::server

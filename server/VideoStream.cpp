@@ -1,0 +1,55 @@
+#include "server/VideoStream.h"
+
+#include <chrono>
+
+#include "codec/ImageCodec.h"
+#include "codec/Yuv.h"
+
+namespace bodhi::server {
+
+std::optional<VideoStream::Unit> VideoStream::encode(const protocol::StageImage& stage,
+                                                     std::uint64_t frameId, double fps,
+                                                     int bitrateKbps) {
+    if (frameId <= mLastFrameId) return std::nullopt;
+    mLastFrameId = frameId;
+    const auto t0 = std::chrono::steady_clock::now();
+    bool key = mKeyRequested.exchange(false);
+    if (!mEncoder || mEncoder->width() != stage.width || mEncoder->height() != stage.height) {
+        codec::video::EncoderConfig cfg;
+        cfg.width = stage.width;
+        cfg.height = stage.height;
+        cfg.fps = fps;
+        cfg.bitrateKbps = bitrateKbps;
+        cfg.preset = mSettings.preset;
+        cfg.threads = mSettings.threads;
+        cfg.allowHardware = mSettings.allowHardware;
+        mEncoder.reset();  // one session at a time: NVENC limits how many a GPU opens
+        mEncoder = std::make_unique<codec::video::Encoder>(cfg);
+        key = true;
+    }
+    mEncoder->setBitrateKbps(bitrateKbps);
+    const auto layout = codec::yuv::Nv12Layout::of(stage.width, stage.height);
+    std::span<const std::uint8_t> nv12 = stage.nv12Pixels();
+    if (nv12.size() < layout.bytes()) {
+        const auto rgba = stage.pixels();
+        if (rgba.size() < std::size_t(stage.width) * stage.height * 4)
+            throw codec::CodecError("the final stage has no pixels to code");
+        mNv12.resize(layout.bytes());
+        codec::yuv::rgbaToNv12(rgba, layout, mNv12);
+        nv12 = mNv12;
+    }
+    auto au = mEncoder->encode(nv12, key);
+    if (au.bytes.empty()) throw codec::CodecError(mEncoder->name() + " gave no access unit");
+    Unit u;
+    u.bytes = std::move(au.bytes);
+    u.key = au.key;
+    u.bitrateKbps = mEncoder->bitrateKbps();
+    u.encoder = mEncoder->hardware() ? protocol::Encoder::Nvenc : protocol::Encoder::X264;
+    u.encodeMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ++mUnits;
+    if (u.key) ++mKeys;
+    return u;
+}
+
+}  // namespace bodhi::server

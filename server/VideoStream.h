@@ -1,0 +1,54 @@
+#pragma once
+// One session's H.264 stream: its encoder (opened at the frame's size, opened again when the size
+// changes), the order frames are coded in, and key-frame requests. Encode threads call it; the
+// caller holds lock() around encode() and the delivery of what it returns, so every watcher gets
+// the access units in coding order even when two encode threads finish close together.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "codec/Video.h"
+#include "protocol/FrameImage.h"
+#include "server/ServerConfig.h"
+
+namespace bodhi::server {
+
+class VideoStream {
+public:
+    explicit VideoStream(VideoSettings settings) : mSettings(std::move(settings)) {}
+
+    struct Unit {
+        std::vector<std::uint8_t> bytes;
+        bool key = false;
+        int bitrateKbps = 0;
+        double encodeMs = 0.0;
+        protocol::Encoder encoder = protocol::Encoder::X264;
+    };
+
+    std::mutex& lock() { return mMutex; }
+    /// Codes the final stage of frame `frameId` at `bitrateKbps` for a stream planned at `fps`.
+    /// nullopt: the frame is older than one already coded (an encode thread overtook it), so it
+    /// is dropped, never coded out of order. Throws codec::CodecError. Caller holds lock().
+    std::optional<Unit> encode(const protocol::StageImage& stage, std::uint64_t frameId, double fps,
+                               int bitrateKbps);
+    /// The next frame is an IDR (a new watcher, a client that lost its place). Any thread.
+    void requestKey() { mKeyRequested = true; }
+    /// Access units coded, and of them IDRs.
+    std::uint64_t units() const { return mUnits.load(); }
+    std::uint64_t keys() const { return mKeys.load(); }
+
+private:
+    VideoSettings mSettings;
+    std::mutex mMutex;
+    std::unique_ptr<codec::video::Encoder> mEncoder;
+    std::uint64_t mLastFrameId = 0;
+    std::vector<std::uint8_t> mNv12;  ///< the CPU conversion, when the renderer sent RGBA8
+    std::atomic<bool> mKeyRequested{false};
+    std::atomic<std::uint64_t> mUnits{0}, mKeys{0};
+};
+
+}  // namespace bodhi::server

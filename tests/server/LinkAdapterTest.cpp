@@ -1,0 +1,153 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+#include "server/LinkAdapter.h"
+
+using namespace bodhi::server;
+
+namespace {
+
+/// A socket on a link of `capacity` bytes/s, written at `fps` as WsConnection does: before each
+/// frame it samples the kernel queue, and a queue over the flight limit holds the frame back.
+struct SimLink {
+    double capacity = 0.0;
+    double queue = 0.0;
+    std::uint64_t written = 0;
+    LinkMonitor monitor;
+    RateAdapter adapter;
+    int sent = 0, held = 0;
+    double bytesSent = 0.0;
+    double worstQueueMs = 0.0;
+    LinkClock::time_point now{};
+
+    /// Runs `seconds` of frames; `frameBytes` says how big the adapter's next frame is.
+    void run(double seconds, double fps, double askedBps,
+             const std::function<double(const RateAdapter&)>& frameBytes, bool trackQueue = true) {
+        const auto dt = std::chrono::duration_cast<LinkClock::duration>(
+            std::chrono::duration<double>(1.0 / fps));
+        bool pausing = false;
+        for (int i = 0; i < int(seconds * fps); ++i) {
+            now += dt;
+            queue = std::max(0.0, queue - capacity / fps);
+            monitor.sample(now, written, std::size_t(queue));
+            const LinkReport links[] = {monitor.report()};
+            adapter.update(now, links, askedBps);
+            if (queue > double(monitor.flightLimit(std::size_t(1) << 20))) {
+                if (!pausing) monitor.stalled();
+                pausing = true;
+                ++held;
+                continue;
+            }
+            pausing = false;
+            const double bytes = frameBytes(adapter);
+            written += std::uint64_t(bytes);
+            queue += bytes;
+            bytesSent += bytes;
+            ++sent;
+            if (trackQueue) worstQueueMs = std::max(worstQueueMs, 1000.0 * queue / capacity);
+        }
+    }
+    void resetCounts() {
+        sent = held = 0;
+        bytesSent = 0.0;
+        worstQueueMs = 0.0;
+    }
+};
+
+/// A video encoder that meets its target: each frame is the target's share of a second.
+double videoFrame(const RateAdapter& a, double askedBps, double fps) {
+    const double bps = a.targetBps() > 0.0 ? std::min(askedBps, a.targetBps()) : askedBps;
+    return bps / 8.0 / fps;
+}
+
+/// JPEG frames of `full` bytes at quality 85 and scale 1: bytes ~ quality, ~ pixels.
+double jpegFrame(const RateAdapter& a, double full) {
+    const double s = a.scale();
+    return full * a.jpegQuality(85) / 85.0 * s * s;
+}
+
+}  // namespace
+
+TEST(LinkAdapter, AVideoStreamOnASlowLinkSettlesUnderItsCapacityAndKeepsItsFrameRate) {
+    SimLink link;
+    link.capacity = 4e6 / 8;  // 4 Mbit/s under an asked 12
+    const double asked = 12e6, fps = 30;
+    link.run(4, fps, asked, [&](const RateAdapter& a) { return videoFrame(a, asked, fps); });
+    link.resetCounts();
+    link.run(6, fps, asked, [&](const RateAdapter& a) { return videoFrame(a, asked, fps); });
+    const double sentBps = link.bytesSent * 8.0 / 6.0;
+    EXPECT_LE(sentBps, 4e6 * 1.02) << "more than the link carries, on average";
+    EXPECT_GE(sentBps, 4e6 * 0.7) << "far under what the link carries";
+    EXPECT_GE(link.sent, int(0.9 * 6 * fps)) << "held " << link.held;
+    EXPECT_LE(link.worstQueueMs, 150.0);
+}
+
+TEST(LinkAdapter, AVideoStreamClimbsBackToItsAskedRateWhenTheLinkAllows) {
+    SimLink link;
+    link.capacity = 3e6 / 8;
+    const double asked = 10e6, fps = 30;
+    link.run(5, fps, asked, [&](const RateAdapter& a) { return videoFrame(a, asked, fps); });
+    ASSERT_LT(link.adapter.targetBps(), 3.5e6);
+    link.capacity = 100e6 / 8;
+    link.run(20, fps, asked, [&](const RateAdapter& a) { return videoFrame(a, asked, fps); });
+    EXPECT_DOUBLE_EQ(link.adapter.targetBps(), asked);
+    EXPECT_FALSE(link.adapter.congested());
+}
+
+TEST(LinkAdapter, JpegFramesTooBigForTheLinkLoseQualityThenScaleAndKeepTheirRate) {
+    SimLink link;
+    link.capacity = 20e6 / 8;  // 20 Mbit/s; 400 KB frames at 30/s would need 96
+    const double fps = 30, full = 400e3;
+    auto frame = [&](const RateAdapter& a) {
+        const double bytes = jpegFrame(a, full);
+        const_cast<RateAdapter&>(a).imageEncoded(std::size_t(bytes), fps, 85);
+        return bytes;
+    };
+    link.run(10, fps, 0.0, frame);
+    link.resetCounts();
+    link.run(5, fps, 0.0, frame);
+    EXPECT_LT(link.adapter.jpegQuality(85), 85);
+    EXPECT_LT(link.adapter.scale(), 1.0) << "quality alone cannot reach a quarter of the bytes";
+    EXPECT_GE(link.sent, int(0.8 * 5 * fps)) << "held " << link.held;
+    EXPECT_LE(link.worstQueueMs, 200.0);
+}
+
+TEST(LinkAdapter, AFastLinkChangesNothing) {
+    SimLink link;
+    link.capacity = 1e9 / 8;
+    const double fps = 60, full = 400e3;
+    link.run(5, fps, 0.0, [&](const RateAdapter& a) {
+        const double bytes = jpegFrame(a, full);
+        const_cast<RateAdapter&>(a).imageEncoded(std::size_t(bytes), fps, 85);
+        return bytes;
+    });
+    EXPECT_EQ(link.adapter.targetBps(), 0.0);
+    EXPECT_EQ(link.adapter.jpegQuality(85), 85);
+    EXPECT_EQ(link.adapter.scale(), 1.0);
+    EXPECT_EQ(link.held, 0);
+    EXPECT_EQ(link.monitor.report().stalls, 0u);
+}
+
+TEST(LinkAdapter, TheMonitorMeasuresTheCapacityOfABusyLinkOnly) {
+    LinkMonitor m;
+    LinkClock::time_point t{};
+    std::uint64_t written = 0;
+    double queue = 0.0;
+    const double capacity = 1e6;    // bytes/s
+    for (int i = 0; i < 40; ++i) {  // 100 KB every 50 ms: twice what the link drains
+        t += std::chrono::milliseconds(50);
+        queue = std::max(0.0, queue - capacity * 0.05);
+        m.sample(t, written, std::size_t(queue));
+        written += 100000;
+        queue += 100000;
+    }
+    EXPECT_NEAR(m.report().drainBytesPerS, capacity, 0.05 * capacity);
+    EXPECT_GT(m.report().queueMs, 100.0);
+    EXPECT_EQ(m.flightLimit(1 << 20), std::size_t(capacity * LinkMonitor::kTargetQueueMs / 1000));
+    LinkMonitor idle;  // frames that always drain before the next: nothing to measure
+    for (int i = 0; i < 40; ++i) idle.sample(t += std::chrono::milliseconds(33), 5000u * i, 0);
+    EXPECT_EQ(idle.report().drainBytesPerS, 0.0);
+    EXPECT_EQ(idle.flightLimit(1 << 20), std::size_t(1) << 20);
+}
