@@ -31,27 +31,52 @@ struct VideoArgs {
     double fps = 30.0;
     double orbitDegPerS = 45.0;
     std::vector<int> bitratesKbps = {0};
-    std::vector<std::string> presets = {"veryfast"};
+    std::vector<std::string> presets = {"superfast"};
     std::vector<int> jpegQualities = {85, 50};
-    int threads = 2;
+    int threads = 4;
+    std::vector<int> crfs = {20};
     std::string json;
     render::RendererOptions opts;
 };
 
 struct Row {
     std::string codec, setting;
-    double mbitS = 0, keyKb = 0, frameKb = 0, ssimMean = 0, ssimMin = 0, encodeMsP50 = 0,
+    double mbitS = 0, keyKb = 0, frameKb = 0, ssimMean = 0, ssimMin = 0, ssimY = 0, encodeMsP50 = 0,
            encodeMsMax = 0;
 };
 
-accuracy::Image lumaOf(std::span<const std::uint8_t> rgba, int w, int h) {
-    namespace y = codec::yuv;
+/// A frame as 4:2:0 planes in [0, 1]: what video SSIM is taken on (ffmpeg's ssim filter too).
+struct Planes {
+    accuracy::Image y, cb, cr;
+};
+
+accuracy::Image plane(const std::uint8_t* p, int stride, int step, int w, int h) {
     accuracy::Image img(w, h, 1);
-    for (std::size_t i = 0; i < img.pixels(); ++i)
-        img.data[i] =
-            (y::kKr * rgba[i * 4] + y::kKg * rgba[i * 4 + 1] + y::kKb * rgba[i * 4 + 2]) / 255.0f;
+    for (int yy = 0; yy < h; ++yy)
+        for (int x = 0; x < w; ++x)
+            img.at(x, yy) = p[std::size_t(yy) * stride + std::size_t(x) * step] / 255.0f;
     return img;
 }
+
+/// The planes of an RGBA frame, converted as the server converts it (codec/Yuv.h).
+Planes planesOfRgba(std::span<const std::uint8_t> rgba, int w, int h) {
+    const auto l = codec::yuv::Nv12Layout::of(w, h);
+    std::vector<std::uint8_t> nv12(l.bytes());
+    codec::yuv::rgbaToNv12(rgba, l, nv12);
+    const std::uint8_t* c = nv12.data() + l.lumaBytes();
+    return {plane(nv12.data(), l.stride, 1, w, h), plane(c, l.stride, 2, w / 2, h / 2),
+            plane(c + 1, l.stride, 2, w / 2, h / 2)};
+}
+
+Planes planesOf(const codec::video::DecodedFrame& f) {
+    return {plane(f.y.data(), f.width, 1, f.width, f.height),
+            plane(f.cb.data(), f.width / 2, 1, f.width / 2, f.height / 2),
+            plane(f.cr.data(), f.width / 2, 1, f.width / 2, f.height / 2)};
+}
+
+struct Score {
+    double all = 0, y = 0;
+};
 
 double median(std::vector<double> v) {
     if (v.empty()) return 0;
@@ -59,28 +84,36 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-/// SSIM of each decoded frame against its truth, in parallel (a 1080p SSIM is ~0.1 s a core).
-std::vector<double> ssimAll(const std::vector<accuracy::Image>& truth,
-                            const std::vector<std::vector<std::uint8_t>>& decoded, int w, int h) {
-    std::vector<double> out(truth.size());
+/// SSIM of each decoded frame against its truth, in parallel (a 1080p SSIM is ~0.1 s a core):
+/// per plane, and over all three weighted by their pixels (4:1:1), as ffmpeg's ssim filter does.
+std::vector<Score> ssimAll(const std::vector<Planes>& truth, const std::vector<Planes>& decoded) {
+    std::vector<Score> out(truth.size());
     const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
     std::vector<std::future<void>> jobs;
     for (unsigned t = 0; t < threads; ++t)
         jobs.push_back(std::async(std::launch::async, [&, t] {
-            for (std::size_t i = t; i < truth.size(); i += threads)
-                out[i] = accuracy::ssim(truth[i], lumaOf(decoded[i], w, h));
+            for (std::size_t i = t; i < truth.size(); i += threads) {
+                const double y = accuracy::ssim(truth[i].y, decoded[i].y);
+                const double cb = accuracy::ssim(truth[i].cb, decoded[i].cb);
+                const double cr = accuracy::ssim(truth[i].cr, decoded[i].cr);
+                out[i] = {(4.0 * y + cb + cr) / 6.0, y};
+            }
         }));
     for (auto& j : jobs) j.get();
     return out;
 }
 
-void finish(Row& r, const std::vector<double>& ssim, const std::vector<double>& encodeMs,
+void finish(Row& r, const std::vector<Score>& ssim, const std::vector<double>& encodeMs,
             std::size_t bytes, std::size_t keyBytes, int frames, double fps) {
     r.mbitS = double(bytes) * 8.0 / (frames / fps) / 1e6;
     r.keyKb = keyBytes / 1e3;
     r.frameKb = double(bytes) / frames / 1e3;
-    r.ssimMean = std::accumulate(ssim.begin(), ssim.end(), 0.0) / double(ssim.size());
-    r.ssimMin = *std::min_element(ssim.begin(), ssim.end());
+    r.ssimMin = 1.0;
+    for (const auto& s : ssim) {
+        r.ssimMean += s.all / double(ssim.size());
+        r.ssimY += s.y / double(ssim.size());
+        r.ssimMin = std::min(r.ssimMin, s.all);
+    }
     r.encodeMsP50 = median(encodeMs);
     r.encodeMsMax = *std::max_element(encodeMs.begin(), encodeMs.end());
 }
@@ -98,7 +131,7 @@ int runVideo(VideoArgs& a) {
     const auto layout = codec::yuv::Nv12Layout::of(w, h);
 
     std::vector<std::vector<std::uint8_t>> lossless, nv12;
-    std::vector<accuracy::Image> truth;
+    std::vector<Planes> truth;
     std::vector<double> nv12PassMs;
     int worstNv12Diff = 0;
     std::size_t nv12Differing = 0;
@@ -115,7 +148,7 @@ int runVideo(VideoArgs& a) {
         if (!png.ok() || !vid.ok()) throw std::runtime_error(png.ok() ? vid.error : png.error);
         const auto px = png.stages.at(0).pixels();
         lossless.emplace_back(px.begin(), px.end());
-        truth.push_back(lumaOf(lossless.back(), w, h));
+        truth.push_back(planesOfRgba(lossless.back(), w, h));
         const auto gpu = vid.stages.at(0).nv12Pixels();
         std::vector<std::uint8_t> cpu(layout.bytes());
         codec::yuv::rgbaToNv12(lossless.back(), layout, cpu);
@@ -137,40 +170,43 @@ int runVideo(VideoArgs& a) {
     std::vector<Row> rows;
     const auto& choice = codec::video::encoderChoice();
     for (const auto& preset : a.presets)
-        for (int kbps : a.bitratesKbps) {
-            codec::video::EncoderConfig cfg;
-            cfg.width = w;
-            cfg.height = h;
-            cfg.fps = a.fps;
-            cfg.bitrateKbps = kbps > 0 ? kbps : int(protocol::defaultBitrateKbps(w, h));
-            cfg.preset = preset;
-            cfg.threads = a.threads;
-            codec::video::Encoder enc(cfg);
-            codec::video::Decoder dec;
-            std::vector<std::vector<std::uint8_t>> decoded;
-            std::vector<double> ms;
-            std::size_t bytes = 0, keyBytes = 0;
-            for (int i = 0; i < a.frames; ++i) {
-                const auto t0 = std::chrono::steady_clock::now();
-                auto au = enc.encode(nv12[i], i == 0);
-                ms.push_back(
-                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                        .count());
-                bytes += au.bytes.size();
-                if (i == 0) keyBytes = au.bytes.size();
-                auto pic = dec.decode(au.bytes);
-                if (!pic)
-                    throw std::runtime_error("unit " + std::to_string(i) + " gave no picture");
-                decoded.push_back(std::move(pic->rgba8));
+        for (int crf : a.crfs)
+            for (int kbps : a.bitratesKbps) {
+                codec::video::EncoderConfig cfg;
+                cfg.width = w;
+                cfg.height = h;
+                cfg.fps = a.fps;
+                cfg.bitrateKbps = kbps > 0 ? kbps : int(protocol::defaultBitrateKbps(w, h));
+                cfg.preset = preset;
+                cfg.threads = a.threads;
+                cfg.crf = crf;
+                codec::video::Encoder enc(cfg);
+                codec::video::Decoder dec;
+                std::vector<Planes> decoded;
+                std::vector<double> ms;
+                std::size_t bytes = 0, keyBytes = 0;
+                for (int i = 0; i < a.frames; ++i) {
+                    const auto t0 = std::chrono::steady_clock::now();
+                    auto au = enc.encode(nv12[i], i == 0);
+                    ms.push_back(std::chrono::duration<double, std::milli>(
+                                     std::chrono::steady_clock::now() - t0)
+                                     .count());
+                    bytes += au.bytes.size();
+                    if (i == 0) keyBytes = au.bytes.size();
+                    auto pic = dec.decode(au.bytes);
+                    if (!pic)
+                        throw std::runtime_error("unit " + std::to_string(i) + " gave no picture");
+                    decoded.push_back(planesOf(*pic));
+                }
+                Row row;
+                row.codec = "h264 " + enc.name();
+                row.setting = preset + " crf " + std::to_string(cfg.crf) +
+                              " <= " + std::to_string(cfg.bitrateKbps) + " kbps";
+                finish(row, ssimAll(truth, decoded), ms, bytes, keyBytes, a.frames, a.fps);
+                rows.push_back(row);
             }
-            Row row;
-            row.codec = "h264 " + enc.name();
-            row.setting = preset + " " + std::to_string(cfg.bitrateKbps) + " kbps";
-            finish(row, ssimAll(truth, decoded, w, h), ms, bytes, keyBytes, a.frames, a.fps);
-            rows.push_back(row);
-        }
     for (int q : a.jpegQualities) {
-        std::vector<std::vector<std::uint8_t>> decoded;
+        std::vector<Planes> decoded;
         std::vector<double> ms;
         std::size_t bytes = 0;
         for (int i = 0; i < a.frames; ++i) {
@@ -180,12 +216,12 @@ int runVideo(VideoArgs& a) {
                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                     .count());
             bytes += jpeg.size();
-            decoded.push_back(codec::decodeJpeg(jpeg).rgba8);
+            decoded.push_back(planesOfRgba(codec::decodeJpeg(jpeg).rgba8, w, h));
         }
         Row row;
         row.codec = "jpeg turbojpeg";
         row.setting = "q" + std::to_string(q) + " 4:2:0";
-        finish(row, ssimAll(truth, decoded, w, h), ms, bytes, 0, a.frames, a.fps);
+        finish(row, ssimAll(truth, decoded), ms, bytes, 0, a.frames, a.fps);
         rows.push_back(row);
     }
 
@@ -198,13 +234,15 @@ int runVideo(VideoArgs& a) {
                                   : ("max difference " + std::to_string(worstNv12Diff) + ", " +
                                      std::to_string(nv12Differing) + " bytes differ")
                                         .c_str());
-    std::printf("\n%-18s %-22s %9s %9s %9s %10s %9s %10s %10s\n", "codec", "setting", "Mbit/s",
-                "KB/frame", "key KB", "SSIM mean", "SSIM min", "enc ms p50", "enc ms max");
+    std::printf("\n%-16s %-30s %8s %9s %8s %9s %9s %8s %10s %10s\n", "codec", "setting", "Mbit/s",
+                "KB/frame", "key KB", "SSIM", "SSIM min", "SSIM Y", "enc ms p50", "enc ms max");
     for (const auto& row : rows)
-        std::printf("%-18s %-22s %9.2f %9.1f %9.1f %10.4f %9.4f %10.2f %10.2f\n", row.codec.c_str(),
-                    row.setting.c_str(), row.mbitS, row.frameKb, row.keyKb, row.ssimMean,
-                    row.ssimMin, row.encodeMsP50, row.encodeMsMax);
-    std::printf("(SSIM: luma, BT.709 weights, against the lossless frame)\n");
+        std::printf("%-16s %-30s %8.2f %9.1f %8.1f %9.4f %9.4f %8.4f %10.2f %10.2f\n",
+                    row.codec.c_str(), row.setting.c_str(), row.mbitS, row.frameKb, row.keyKb,
+                    row.ssimMean, row.ssimMin, row.ssimY, row.encodeMsP50, row.encodeMsMax);
+    std::printf(
+        "(SSIM against the lossless frame in 4:2:0 Y'CbCr, planes weighted 4:1:1 as "
+        "ffmpeg's ssim filter weights them; SSIM Y: luma alone)\n");
     if (!a.json.empty()) {
         nlohmann::json j = {{"gl_renderer", info.glRenderer},
                             {"width", w},
@@ -226,6 +264,7 @@ int runVideo(VideoArgs& a) {
                                  {"key_kb", row.keyKb},
                                  {"ssim_mean", row.ssimMean},
                                  {"ssim_min", row.ssimMin},
+                                 {"ssim_y", row.ssimY},
                                  {"encode_ms_p50", row.encodeMsP50},
                                  {"encode_ms_max", row.encodeMsMax}});
         std::ofstream(a.json) << j.dump(2) << "\n";
@@ -259,7 +298,10 @@ Command addVideoCommand(CLI::App& root) {
                     "H.264 bitrates in kbit/s, 0 = the default of the size (0)")
         ->delimiter(',')
         ->check(CLI::Range(0, 200000));
-    app->add_option("--presets", a.presets, "libx264 presets (veryfast)")
+    app->add_option("--crfs", a.crfs, "libx264 constant qualities under each bitrate cap (20)")
+        ->delimiter(',')
+        ->check(CLI::Range(10, 40));
+    app->add_option("--presets", a.presets, "libx264 presets (superfast)")
         ->delimiter(',')
         ->check(CLI::IsMember({"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"}));
     app->add_option("--jpeg-qualities", a.jpegQualities, "JPEG rows beside them (85,50)")

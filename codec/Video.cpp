@@ -45,9 +45,10 @@ using PacketPtr = std::unique_ptr<AVPacket, PacketDeleter>;
 
 /// Rate control for a stream that must never queue: the decoder's buffer holds a few frames'
 /// worth of bits, so no frame (an IDR included) is much larger than the link drains in ~130 ms.
-void setRate(AVCodecContext* c, int kbps, double fps) {
+/// libx264 codes at constant quality under that cap (bit_rate 0: CRF), NVENC at the bitrate.
+void setRate(AVCodecContext* c, int kbps, double fps, bool constantQuality) {
     const std::int64_t bps = std::int64_t(std::max(kbps, 1)) * 1000;
-    c->bit_rate = bps;
+    c->bit_rate = constantQuality ? 0 : bps;
     c->rc_max_rate = bps;
     c->rc_buffer_size = int(std::min<std::int64_t>(
         bps * 4 / std::max<std::int64_t>(1, std::llround(fps)), std::int64_t(1) << 30));
@@ -80,8 +81,8 @@ ContextPtr openEncoder(const char* name, const EncoderConfig& cfg, std::string& 
     c->color_trc = AVCOL_TRC_IEC61966_2_1;  // the frames are sRGB-encoded
     c->colorspace = AVCOL_SPC_BT709;
     c->color_range = AVCOL_RANGE_MPEG;
-    setRate(c.get(), cfg.bitrateKbps, fps);
     const bool nvenc = std::string_view(name) == "h264_nvenc";
+    setRate(c.get(), cfg.bitrateKbps, fps, !nvenc);
     if (nvenc) {
         av_opt_set(c->priv_data, "preset", "p1", 0);
         av_opt_set(c->priv_data, "tune", "ull", 0);
@@ -91,6 +92,7 @@ ContextPtr openEncoder(const char* name, const EncoderConfig& cfg, std::string& 
     } else {
         c->thread_count = std::max(cfg.threads, 0);
         av_opt_set(c->priv_data, "preset", cfg.preset.c_str(), 0);
+        av_opt_set_double(c->priv_data, "crf", double(cfg.crf), 0);
         // No look-ahead, no frame threads, slices in parallel instead: one frame in, one out.
         av_opt_set(c->priv_data, "tune", "zerolatency", 0);
     }
@@ -191,12 +193,10 @@ AccessUnit Encoder::encode(std::span<const std::uint8_t> nv12, bool key) {
 void Encoder::setBitrateKbps(int kbps) {
     if (kbps == bitrateKbps()) return;
     // libx264 and NVENC reconfigure their rate control when these change between frames.
-    setRate(mImpl->context.get(), kbps, av_q2d(mImpl->context->framerate));
+    setRate(mImpl->context.get(), kbps, av_q2d(mImpl->context->framerate), !mImpl->hardware);
 }
 
-int Encoder::bitrateKbps() const {
-    return int(mImpl->context->bit_rate / 1000);
-}
+int Encoder::bitrateKbps() const { return int(mImpl->context->rc_max_rate / 1000); }
 int Encoder::width() const {
     return mImpl->config.width;
 }
@@ -260,6 +260,14 @@ std::optional<DecodedFrame> Decoder::decode(std::span<const std::uint8_t> au) {
             m.chroma[(std::size_t(y) * cw + x) * 2 + 1] =
                 f->data[2][std::size_t(y) * f->linesize[2] + x];
         }
+    auto plane = [&](int i, int w, int h, std::vector<std::uint8_t>& dst) {
+        dst.resize(std::size_t(w) * h);
+        for (int y = 0; y < h; ++y)
+            std::copy_n(f->data[i] + std::size_t(y) * f->linesize[i], w, dst.data() + std::size_t(y) * w);
+    };
+    plane(0, f->width, f->height, out.y);
+    plane(1, cw, ch, out.cb);
+    plane(2, cw, ch, out.cr);
     out.rgba8.resize(std::size_t(f->width) * f->height * 4);
     yuv::nv12ToRgba(f->data[0], f->linesize[0], m.chroma.data(), cw * 2, f->width, f->height,
                     out.rgba8);

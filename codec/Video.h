@@ -20,11 +20,15 @@ struct EncoderConfig {
     /// The frame rate rate control plans for (frames come when they come; this only spreads
     /// the bit budget).
     double fps = 30.0;
+    /// The most the stream may take (libx264: the cap on a constant-quality stream, so a view at
+    /// rest costs next to nothing; NVENC: its constant bitrate).
     int bitrateKbps = 8000;
+    /// libx264 constant quality (CRF) under that cap: lower is better and larger.
+    int crf = 20;
     /// libx264 speed preset (ultrafast ... medium); NVENC takes its own lowest-latency preset.
-    std::string preset = "veryfast";
+    std::string preset = "superfast";
     /// libx264 slice threads per encoder (0: libx264's own choice).
-    int threads = 2;
+    int threads = 4;
     bool allowHardware = true;
 };
 
@@ -71,6 +75,8 @@ struct DecodedFrame {
     int width = 0;
     int height = 0;
     std::vector<std::uint8_t> rgba8;  ///< BT.709 limited range converted back (yuv::nv12ToRgba)
+    /// The decoded planes as they are, tightly packed: Y (width x height), Cb and Cr (half each way).
+    std::vector<std::uint8_t> y, cb, cr;
     bool key = false;
 };
 

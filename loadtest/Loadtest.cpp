@@ -251,6 +251,9 @@ std::vector<LoadtestFlag> loadtestFlags(Options& o) {
              o.format = v;
              return true;
          }},
+        {"--no-adapt", "",
+         "ask the server not to adapt the sessions to their links (send every frame as asked)",
+         [&o](const std::string&) { return !(o.adapt = false); }},
         {"--desc", "JSON", "extra FrameDesc fields, e.g. '{\"quality\":{\"shadow_map_size\":256}}'",
          [&o](const std::string& v) {
              o.desc = nlohmann::json::parse(v, nullptr, false);

@@ -36,6 +36,9 @@ struct Options {
     /// The sessions' frame format (jpeg, png or h264: an H.264 stream of the final stage);
     /// empty: whatever --desc says, else the server's default.
     std::string format;
+    /// false: the sessions ask the server not to adapt to their links ("adapt": false), so every
+    /// frame is sent as asked even when the client reads slowly.
+    bool adapt = true;
     double orbitDegPerS = 45.0;
     int restConcurrency = 0;  ///< REST POST /api/v1/render loops
     double durationS = 10.0;  ///< measured window, after ramp and warm-up

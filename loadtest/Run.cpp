@@ -268,7 +268,9 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
         if (!o.format.empty()) desc["format"] = o.format;
         desc["camera"] = orbitCamera(o, w.r.index, run.since(Clock::now()));
         const std::string path = "/api/v1/sessions";
-        const std::string body = nlohmann::json{{"desc", desc}}.dump();
+        nlohmann::json create{{"desc", desc}};
+        if (!o.adapt) create["adapt"] = false;
+        const std::string body = create.dump();
         const HttpResult res = co_await httpCall(run.target, http::verb::post, path, body);
         const auto j = nlohmann::json::parse(res.body, nullptr, false);
         if (res.status != 201 || !j.is_object() || !j.contains("id") || !j["id"].is_string()) {
@@ -348,6 +350,7 @@ net::awaitable<void> wsSessionBody(RunCtx& run, Worker& w, Clock::time_point sta
         if (!o.format.empty()) first["format"] = o.format;
         first["camera"] = orbitCamera(o, w.r.index, run.since(Clock::now()));
         co_await send(std::move(first));
+        if (!o.adapt) co_await sendText(*st, R"({"type":"stream","adapt":false})");
         if (o.streamFps > 0) {
             const std::string stream =
                 nlohmann::json{{"type", "stream"}, {"fps", o.streamFps}}.dump();

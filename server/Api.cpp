@@ -296,7 +296,8 @@ Response Api::info() const {
                              {"note", video.note},
                              {"allowed_hardware", mConfig.video.allowHardware},
                              {"preset", mConfig.video.preset},
-                             {"threads", mConfig.video.threads}};
+                             {"threads", mConfig.video.threads},
+                             {"crf", mConfig.video.crf}};
     j["auto_quality"] = {{"loaded", table.loaded()},
                          {"source", table.source()},
                          {"scenes", scenes},

@@ -56,10 +56,10 @@ void LinkMonitor::sample(LinkClock::time_point now, std::uint64_t written, std::
                           : 0.0;
 }
 
-std::size_t LinkMonitor::flightLimit(std::size_t configured) const {
+std::size_t LinkMonitor::flightLimit(std::size_t configured, std::size_t frameBytes) const {
     if (mReport.drainBytesPerS <= 0.0) return configured;
     const auto byRate = std::size_t(mReport.drainBytesPerS * kTargetQueueMs / 1000.0);
-    return std::min(configured, std::max(kMinFlightBytes, byRate));
+    return std::min(configured, std::max({kMinFlightBytes, byRate, 2 * frameBytes}));
 }
 
 void RateAdapter::update(LinkClock::time_point now, std::span<const LinkReport> links,
@@ -111,10 +111,14 @@ void RateAdapter::imageEncoded(std::size_t bytes, double fps, int askedQuality) 
         if (q > kMinJpegQuality) {
             const double over = double(bytes) / budget;
             q = std::max(kMinJpegQuality, int(std::lround(q / std::min(over, 1.6))));
-        } else {
+        } else if (mCapacityBps > 0.0 &&
+                   double(bytes) * 8.0 * std::max(fps, 1.0) > kScaleAboveCapacity * mCapacityBps &&
+                   ++mOverAtFloor >= kFramesBeforeScaling) {
             mScale = std::max(kMinScale, mScale * 0.88);
+            mOverAtFloor = 0;
         }
     } else if (budget <= 0.0 || double(bytes) < budget * 0.6) {
+        mOverAtFloor = 0;
         if (mScale < 1.0)
             mScale = std::min(1.0, mScale / 0.88);
         else

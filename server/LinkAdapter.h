@@ -39,9 +39,10 @@ public:
     void stalled() { ++mReport.stalls; }
     const LinkReport& report() const { return mReport; }
     /// How much the kernel may hold before the next frame waits: ~kTargetQueueMs of the measured
-    /// capacity (at least kMinFlightBytes), never above `configured`; `configured` while the link
-    /// has not been measured.
-    std::size_t flightLimit(std::size_t configured) const;
+    /// capacity, but at least two frames of `frameBytes` (a link that carries frames one by one
+    /// must not wait for each to drain before the next is written) and kMinFlightBytes, never
+    /// above `configured`; `configured` while the link has not been measured.
+    std::size_t flightLimit(std::size_t configured, std::size_t frameBytes = 0) const;
 
     static constexpr double kTargetQueueMs = 60.0;
     static constexpr std::size_t kMinFlightBytes = 32 * 1024;
@@ -80,6 +81,11 @@ public:
     static constexpr double kCongestedQueueMs = 30.0;
     static constexpr int kMinJpegQuality = 30;
     static constexpr double kMinScale = 0.5;
+    static constexpr int kFramesBeforeScaling = 15;
+    /// Fewer pixels only for a link this much slower than the lowest quality's frames need: a
+    /// link a little short of them (or a client that reads a little slowly) gets fewer JPEG bytes
+    /// at the asked size, which costs the GPU nothing (a new size costs it its targets).
+    static constexpr double kScaleAboveCapacity = 1.5;
 
 private:
     double mTargetBps = 0.0;
@@ -91,6 +97,8 @@ private:
     LinkClock::time_point mCalmSince{};
     int mQuality = 0;  ///< 0: as asked
     double mScale = 1.0;
+    /// Frames in a row over budget at the lowest quality and far over the link's capacity.
+    int mOverAtFloor = 0;
 };
 
 }  // namespace bodhi::server

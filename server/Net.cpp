@@ -401,7 +401,8 @@ private:
             mLink.sample(std::chrono::steady_clock::now(), mBytesWritten, queued,
                          queued > 0 ? tcpDeliveryRate(fd) : std::nullopt);
             const std::size_t limit = mMailbox.front()->adapt
-                                          ? mLink.flightLimit(mS.config.maxBytesInFlight)
+                                          ? mLink.flightLimit(mS.config.maxBytesInFlight,
+                                                              mMailbox.front()->bytes)
                                           : mS.config.maxBytesInFlight;
             if (queued > limit) {
                 if (!mFlightArmed) {

@@ -164,7 +164,7 @@ const std::vector<ServeOption>& serveOptions() {
                  return true;
              }},
             {"--video-preset", "BODHI_VIDEO_PRESET",
-             "libx264 speed preset: ultrafast, superfast, veryfast, faster, fast, medium (veryfast)",
+             "libx264 speed preset: ultrafast, superfast, veryfast, faster, fast, medium (superfast)",
              [](ServerConfig& c, std::string_view v) {
                  for (const char* p :
                       {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"})
@@ -174,8 +174,11 @@ const std::vector<ServeOption>& serveOptions() {
                      }
                  return false;
              }},
-            {"--video-threads", "BODHI_VIDEO_THREADS", "libx264 slice threads per stream (2)",
+            {"--video-threads", "BODHI_VIDEO_THREADS", "libx264 slice threads per stream (4)",
              [](ServerConfig& c, std::string_view v) { return toInt(v, 1, 16, c.video.threads); }},
+            {"--video-crf", "BODHI_VIDEO_CRF",
+             "libx264 constant quality under the session's bitrate cap, lower = better (20)",
+             [](ServerConfig& c, std::string_view v) { return toInt(v, 10, 40, c.video.crf); }},
             {"--pass-timing-every", "BODHI_PASS_TIMING_EVERY",
              "time every GPU pass of one session frame in N (per-pass metrics); the others "
              "time the frame only, ~5 % more frames/s (8)",
@@ -340,7 +343,7 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << "  io-threads " << c.ioThreads << "  encode-threads "
        << (c.encodeThreads ? std::to_string(c.encodeThreads) : std::string("auto")) << "  encoder "
        << (c.gpuJpeg ? "auto" : "cpu") << "  video " << (c.video.allowHardware ? "auto" : "cpu")
-       << " " << c.video.preset << " x" << c.video.threads
+       << " " << c.video.preset << " crf " << c.video.crf << " x" << c.video.threads
        << "  pass-timing-every " << c.passTimingEvery
        << "  cache-frames " << c.cacheFrames << "  session-idle "
        << c.sessionIdleS << "s\n"

@@ -14,8 +14,9 @@ namespace bodhi::server {
 
 /// How sessions that stream H.264 are coded (codec/Video.h).
 struct VideoSettings {
-    std::string preset = "veryfast";  ///< libx264 speed preset
-    int threads = 2;                  ///< libx264 slice threads per stream
+    std::string preset = "superfast";  ///< libx264 speed preset
+    int threads = 4;                   ///< libx264 slice threads per stream
+    int crf = 20;                      ///< libx264 constant quality under the bitrate cap
     bool allowHardware = true;        ///< NVENC where the GPU has a video encoder
 };
 

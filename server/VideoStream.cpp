@@ -22,6 +22,7 @@ std::optional<VideoStream::Unit> VideoStream::encode(const protocol::StageImage&
         cfg.bitrateKbps = bitrateKbps;
         cfg.preset = mSettings.preset;
         cfg.threads = mSettings.threads;
+        cfg.crf = mSettings.crf;
         cfg.allowHardware = mSettings.allowHardware;
         mEncoder.reset();  // one session at a time: NVENC limits how many a GPU opens
         mEncoder = std::make_unique<codec::video::Encoder>(cfg);

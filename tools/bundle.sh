@@ -11,14 +11,27 @@ mkdir -p "$OUT/lib" "$OUT/assets"
 cp "$BUILD/app/bodhi" "$OUT/"
 strip --strip-debug "$OUT/bodhi"  # debug info is most of its size; 64 MiB may travel
 [ -d web-client/dist ] && cp -r web-client/dist "$OUT/web"
-# Everything ldd resolves, minus the C runtime, the compiler runtime and the GL stack.
+# Everything ldd resolves, minus the C runtime, the compiler runtime and the GL stack (glvnd
+# and the driver's). libavcodec's own needs (libva, libX11, libxcb, libdrm: it links them for
+# decoders Bodhi does not use) come along: the GPU image has none of them.
 ldd "$BUILD/app/bodhi" | awk '/=> \//{print $3}' | while read -r lib; do
   case "$(basename "$lib")" in
     libc.so*|libm.so*|libpthread.so*|libdl.so*|librt.so*|ld-linux*|libstdc++.so*|libgcc_s.so*) ;;
-    libGL*|libEGL*|libOpenGL*|libGLX*|libGLdispatch*|libgbm*|libdrm*|libX*|libxcb*|libwayland*) ;;
+    libGL*|libEGL*|libOpenGL*|libGLX*|libGLdispatch*|libgbm*) ;;
     *) cp -L "$lib" "$OUT/lib/" ;;
   esac
 done
+# BODHI_BUNDLE_NETNS=1: tc and ip (iproute2) and unshare with their libraries, for the slow-link
+# measurement in a network namespace on an image without them (tools/gpu_video.sh).
+if [ -n "${BODHI_BUNDLE_NETNS:-}" ]; then
+  mkdir -p "$OUT/bin"
+  for tool in /usr/sbin/tc /usr/sbin/ip /usr/bin/unshare; do
+    cp -L "$tool" "$OUT/bin/"
+    ldd "$tool" | awk '/=> \//{print $3}' | while read -r lib; do
+      case "$(basename "$lib")" in libc.so*|libm.so*|libpthread.so*|libdl.so*|ld-linux*) ;; *) cp -Ln "$lib" "$OUT/lib/" ;; esac
+    done
+  done
+fi
 for extra in ${BODHI_BUNDLE_EXTRA:-}; do cp -L "$extra" "$OUT/lib/"; done
 # BODHI_BUNDLE_NGINX=1: nginx (bin/nginx) and its libraries, plus deploy/, for
 # deploy/run-local.sh on an image without nginx: BODHI_NGINX=dist/bin/nginx, LD_LIBRARY_PATH=dist/lib.

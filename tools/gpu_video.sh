@@ -14,17 +14,33 @@ source "$(dirname "$0")/gpu_env.sh"
 R=dist/run.sh
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv | tee "$OUT/gpu.txt"
 echo "== bodhi video 1080p"
-timeout 200 "$R" video --size 1920x1080 --frames 45 --bitrates 0,6000,10000,15000 \
-    --presets veryfast,superfast --jpeg-qualities 85,70,50 --threads 2 \
+timeout 200 "$R" video --size 1920x1080 --frames 45 --bitrates 0,20000 --crfs 18,20,23 \
+    --presets superfast,veryfast --jpeg-qualities 85,70,50 --threads 4 \
     --json "$OUT/video_1080p.json" 2>&1 | grep -v '^\[gl\]' | tee "$OUT/video.txt"
+# What one stream's coding costs with fewer slice threads (the CPU a session takes).
+for t in 1 2; do
+    timeout 60 "$R" video --size 1920x1080 --frames 30 --crfs 20 --presets superfast --threads $t \
+        --jpeg-qualities 85 2>&1 | grep 'libx264 ' | sed "s/^/threads $t: /" | tee -a "$OUT/video.txt"
+done
 echo "== H.264 sessions at 1080p30"
-BODHI_LT_FORMAT=h264 BODHI_LT_SIZES=1920x1080 BODHI_LT_STEPS=${BODHI_VIDEO_STEPS:-"4 8 12 16 20 24 32"} \
+BODHI_LT_FORMAT=h264 BODHI_LT_SIZES=1920x1080 BODHI_LT_STEPS=${BODHI_VIDEO_STEPS:-"1 4 8 12 16 20 24"} \
     BODHI_LT_DURATION=6 BODHI_LT_REST=0 BODHI_PORT=18081 \
     bash tools/loadtest_gpu.sh "$OUT/lt_h264" 2>&1 | grep -v '^\[gl\]' | tail -14
 echo "== JPEG sessions at 1080p30"
 BODHI_LT_SIZES=1920x1080 BODHI_LT_STEPS="32 40" BODHI_LT_DURATION=6 BODHI_LT_REST=0 BODHI_PORT=18082 \
     bash tools/loadtest_gpu.sh "$OUT/lt_jpeg" 2>&1 | grep -v '^\[gl\]' | tail -8
 echo "== one session over a 20 Mbit/s link"
+# The bundle's tc, ip and unshare where the image has none (BODHI_BUNDLE_NETNS=1 tools/bundle.sh).
+if [ -d dist/bin ]; then
+    mkdir -p /tmp/netns-bin
+    for tool in tc ip unshare; do
+        command -v "$tool" > /dev/null && continue
+        printf '#!/bin/sh\nLD_LIBRARY_PATH=%s exec %s "$@"\n' "$PWD/dist/lib" "$PWD/dist/bin/$tool" \
+            > "/tmp/netns-bin/$tool"
+        chmod +x "/tmp/netns-bin/$tool"
+    done
+    export PATH="/tmp/netns-bin:$PATH"
+fi
 if command -v unshare > /dev/null && command -v tc > /dev/null; then
     unshare -n bash -c '
         set -u

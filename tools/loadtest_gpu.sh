@@ -9,7 +9,8 @@
 # docs/benchmarks.md, with the encoder the server used, the CPU cores it kept busy per step
 # (from /proc/<pid>/stat) and, unless BODHI_LT_REST=0, a REST hammer line (1080p, default quality).
 # BODHI_ENCODER=auto|cpu picks the server's JPEG encoder; BODHI_LT_SIZES the resolutions;
-# BODHI_LT_FORMAT=h264 streams H.264 instead of JPEG (the server codes it on its CPUs here).
+# BODHI_LT_FORMAT=h264 streams H.264 instead of JPEG (the server codes it on its CPUs here);
+# BODHI_LT_EXTRA: more loadtest flags (e.g. --no-adapt).
 # Each step's row also splits its latency on the server's side (means over the step, from the
 # differences of /metrics' histogram sums and counts): the frame's GPU time, submit to done on
 # the render thread, and input received to frame handed to the socket; and the GPU's median SM
@@ -68,7 +69,7 @@ for res in ${BODHI_LT_SIZES:-1280x720 1920x1080}; do
         nvidia-smi --query-gpu=clocks.sm --format=csv,noheader,nounits -lms 200 > "$clocks" 2> /dev/null &
         smi=$!
         "$R" loadtest --url "http://127.0.0.1:$PORT" --sessions "$n" --rate 30 --size "$res" \
-            ${BODHI_LT_FORMAT:+--format "$BODHI_LT_FORMAT"} \
+            ${BODHI_LT_FORMAT:+--format "$BODHI_LT_FORMAT"} ${BODHI_LT_EXTRA:-} \
             --ramp 1 --warmup 2 --duration "$DURATION" --threads 4 --min-fps 28.5 --quiet \
             --json "$j" | tee "$OUT/lt-$res-$n.txt" | tail -8
         rc=${PIPESTATUS[0]}

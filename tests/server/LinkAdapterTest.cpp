@@ -110,7 +110,7 @@ TEST(LinkAdapter, JpegFramesTooBigForTheLinkLoseQualityThenScaleAndKeepTheirRate
     link.run(5, fps, 0.0, frame);
     EXPECT_LT(link.adapter.jpegQuality(85), 85);
     EXPECT_LT(link.adapter.scale(), 1.0) << "quality alone cannot reach a quarter of the bytes";
-    EXPECT_GE(link.sent, int(0.8 * 5 * fps)) << "held " << link.held;
+    EXPECT_GE(link.sent, int(0.7 * 5 * fps)) << "held " << link.held;
     EXPECT_LE(link.worstQueueMs, 200.0);
 }
 

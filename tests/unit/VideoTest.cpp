@@ -14,7 +14,7 @@ namespace {
 
 /// A frame with what rendered frames have: smooth gradients, hard edges, fine texture, and a
 /// shape that moves with `t` (so P-frames have real motion to code). `grain` adds per-pixel
-/// detail that moves with the pan, which costs bits at any quality.
+/// noise, new every frame, which costs bits at any quality.
 std::vector<std::uint8_t> testFrame(int w, int h, int t, int grain = 0) {
     std::vector<std::uint8_t> px(std::size_t(w) * h * 4);
     for (int y = 0; y < h; ++y)
@@ -27,8 +27,9 @@ std::vector<std::uint8_t> testFrame(int w, int h, int t, int grain = 0) {
             p[1] = disc ? 60 : std::uint8_t(std::clamp(y * 255 / h - tex / 2, 0, 255));
             p[2] = disc ? 40 : std::uint8_t(std::clamp(120 + tex, 0, 255));
             if (grain > 0) {
-                const std::uint32_t n =
-                    (std::uint32_t(u) * 73856093u) ^ (std::uint32_t(y) * 19349663u);
+                const std::uint32_t n = (std::uint32_t(x) * 73856093u) ^
+                                        (std::uint32_t(y) * 19349663u) ^
+                                        (std::uint32_t(t) * 83492791u);
                 const int g = int((n * 2654435761u) >> 27) - 16;  // [-16, 15]
                 for (int c = 0; c < 3; ++c)
                     p[c] = std::uint8_t(std::clamp(p[c] + g * grain / 16, 0, 255));
@@ -163,6 +164,7 @@ TEST(Video, ALowerBitrateBetweenFramesGivesSmallerFrames) {
     cfg.width = w;
     cfg.height = h;
     cfg.bitrateKbps = 6000;
+    cfg.crf = 16;  // a quality the high cap allows and the low one does not
     video::Encoder enc(cfg);
     auto average = [&](int from, int to) {
         std::size_t bytes = 0;
