@@ -9,6 +9,7 @@ add_subdirectory(accuracy)
 add_subdirectory(server)
 add_subdirectory(loadtest)
 add_subdirectory(web)
+add_subdirectory(clients)
 
 # Packaging and deployment files: the .deb installed into a scratch root and run from there
 # (tests/package_test.sh; packs the built tree, never rebuilds), the Kubernetes manifest against

@@ -20,6 +20,8 @@ PACKAGES=(
   blender-data libirrlicht-doc chromium nginx-light
   assimp-testmodels clang clang-14 libclang-rt-14-dev glslang-tools
   libspdlog-dev prometheus python3-yaml python3-jsonschema python3-matplotlib
+  python3-numpy python3-websockets python3-pil python3-pytest python3-pip python3-venv
+  python3-setuptools
   systemd curl dpkg-dev
 )
 

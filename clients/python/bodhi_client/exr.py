@@ -151,7 +151,8 @@ def read_exr(data) -> ExrImage:
     for required in ("channels", "compression", "dataWindow"):
         if required not in attrs:
             raise ExrError(f"header has no {required!r} attribute")
-    channels = sorted(_channels(attrs["channels"][1]), key=lambda c: c[0].encode("latin-1"))
+    # Each line holds the channels in the order the channel list names them (sorted by name).
+    channels = _channels(attrs["channels"][1])
     comp_id = attrs["compression"][1][0]
     compression = _COMPRESSIONS.get(comp_id, f"unknown ({comp_id})")
     if compression not in _LINES_PER_BLOCK:

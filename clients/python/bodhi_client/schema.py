@@ -79,7 +79,8 @@ class Knob:
                     not isinstance(value, (int, float, np.integer, np.floating)):
                 _fail(path, "must be a number")
             # The server holds these as float: the check is made on the float, as it is there.
-            v = np.float32(value) if math.isfinite(float(value)) else float(value)
+            with np.errstate(over="ignore"):  # 1e300 is no float: "must be a finite number"
+                v = np.float32(value) if math.isfinite(float(value)) else float(value)
             if not math.isfinite(float(v)):
                 _fail(path, "must be a finite number")
             r = self.range

@@ -386,6 +386,8 @@ class Session:
 
     def __getattr__(self, name):
         # id, hello, desc, frames_dropped, decode, ...
+        if name == "_async":
+            raise AttributeError(name)
         return getattr(self._async, name)
 
     def next_frame(self, timeout=None, min_seq=None) -> Frame:
