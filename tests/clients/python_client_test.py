@@ -148,8 +148,16 @@ def test_every_stage_matches_the_exr_the_server_writes_bit_for_bit(client, tmp_p
     assert r["shadow_moments"].shape == (256, 256, 2)
     assert 0.0 <= r["final"].min() and r["final"].max() <= 1.0
     # Per-pass GPU times and the frame id come from the headers.
-    assert "gbuffer" in r.gpu_ms and all(v >= 0 for v in r.gpu_ms.values())
-    assert isinstance(r.frame_id, int) and len(set(r.frame_ids.values())) >= 1
+    # Per-pass GPU times and the frame id come from each stage's headers: the final stage's
+    # frame runs every pass (but a shadow map it reuses), the depth stage's only what depth needs.
+    final_passes = r.gpu_ms["final"]
+    assert {"gbuffer", "composite", "final"} <= set(final_passes)
+    assert all(v >= 0 for v in final_passes.values())
+    assert "gbuffer" in r.gpu_ms["depth"] and len(r.gpu_ms["depth"]) < len(final_passes)
+    assert list(r.gpu_ms["final"]) == list(r.images["final"].headers["x-bodhi-gpu-ms"]
+                                            .replace("=", ",").split(",")[0::2])
+    ids = list(r.frame_id.values())
+    assert all(isinstance(i, int) for i in ids) and len(set(ids)) == len(ids)
 
 
 def test_the_exr_reader_matches_openexr_for_each_compression(client, tmp_path):

@@ -128,8 +128,10 @@ class StageImage:
 class RenderResult:
     """Every asked stage of one desc. `result["depth"]` (or `result.stages["depth"]`) is the
     stage's values as a numpy array; `result.images["depth"]` has its bytes, headers and timings.
-    `gpu_ms` and `frame_id` are those of the first stage's frame (POST /render answers one stage
-    per request, so each stage is its own frame of the same desc)."""
+    POST /render answers one stage per request, so each stage is its own frame of the same desc,
+    which runs the passes that stage needs: `gpu_ms["final"]` is the per-pass GPU time of the
+    final stage's frame (every pass), `gpu_ms["depth"]` that of the depth stage's (fewer),
+    `frame_id["final"]` its frame id."""
 
     def __init__(self, desc, images):
         self.desc = desc
@@ -143,19 +145,14 @@ class RenderResult:
     def raw(self):
         return {name: im.raw for name, im in self.images.items()}
 
-    def _first(self):
-        return next(iter(self.images.values()))
-
     @property
     def gpu_ms(self):
-        return self._first().gpu_ms
+        """{stage: {pass: ms}}, passes in execution order (X-Bodhi-Gpu-Ms)."""
+        return {name: im.gpu_ms for name, im in self.images.items()}
 
     @property
     def frame_id(self):
-        return self._first().frame_id
-
-    @property
-    def frame_ids(self):
+        """{stage: frame id} (X-Bodhi-Frame-Id)."""
         return {name: im.frame_id for name, im in self.images.items()}
 
     def __getitem__(self, stage):

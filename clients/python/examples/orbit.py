@@ -5,7 +5,8 @@
 
 The .npz holds, for view i: depth[i] (H, W) float32 linear view depth in view units, normals[i]
 (H, W, 3) float32 world normals in [-1, 1], final[i] (H, W, 3) float32 display colour in [0, 1],
-eye[i] the camera position, gpu_ms[i] the GPU time of each pass (names in `passes`), frame_id[i].
+eye[i] the camera position, gpu_ms[i] the GPU time of each pass of the final stage's frame
+(names in `passes`), frame_id[i] that frame's id.
 """
 import argparse
 import math
@@ -73,9 +74,9 @@ def main():
         normals.append(r["normals"])
         final.append(r["final"])
         eyes.append(eye)
-        passes = passes or list(r.gpu_ms)
-        times.append([r.gpu_ms.get(p, float("nan")) for p in passes])
-        ids.append(r.frame_id)
+        passes = passes or list(r.gpu_ms["final"])  # the final stage's frame runs every pass
+        times.append([r.gpu_ms["final"].get(p, float("nan")) for p in passes])
+        ids.append(r.frame_id["final"])
         progress(i + 1, a.views, started)
     np.savez_compressed(a.out, depth=np.stack(depth), normals=np.stack(normals),
                         final=np.stack(final), eye=np.array(eyes, np.float32),

@@ -70,12 +70,13 @@ if args.out:
 else:
     plt.show()
 
-# %% Per-pass GPU times of that frame (X-Bodhi-Gpu-Ms, in execution order)
-names, ms = zip(*r.gpu_ms.items())
+# %% Per-pass GPU times (X-Bodhi-Gpu-Ms, in execution order)
+# Each stage was its own frame, running the passes it needs: the final stage's runs them all.
+names, ms = zip(*r.gpu_ms["final"].items())
 fig, ax = plt.subplots(figsize=(8, 3))
 ax.barh(names[::-1], ms[::-1])
 ax.set_xlabel("GPU ms")
-ax.set_title(f"frame {r.frame_id}: {sum(ms):.2f} ms on {info['gl_renderer'][:40]}")
+ax.set_title(f"frame {r.frame_id['final']}: {sum(ms):.2f} ms on {info['gl_renderer'][:40]}")
 fig.tight_layout()
 if args.out:
     fig.savefig(os.path.join(args.out, "pass_times.png"), dpi=100)
