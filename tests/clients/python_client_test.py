@@ -275,6 +275,14 @@ def test_a_session_streams_frames_and_reflects_a_camera_change(client):
     assert sid not in [x["id"] for x in client.sessions()]  # close() ended it
 
 
+def test_a_refused_websocket_upgrade_is_the_exception_with_its_status(client, monkeypatch):
+    # A session id the server does not know: the upgrade is answered 404 as plain HTTP.
+    monkeypatch.setattr(Client, "create_session", lambda self, *a, **k: {"id": "no-such-id"})
+    with pytest.raises(BodhiError) as e:
+        client.session(size=SIZE, **SMALL)
+    assert (e.value.status, e.value.code) == (404, "unknown_session")
+
+
 def test_the_async_session_gets_exr_frames_with_real_values(client):
     async def run():
         async with client.async_session(size=SIZE, stages=["depth"], format="exr",
@@ -282,8 +290,21 @@ def test_the_async_session_gets_exr_frames_with_real_values(client):
             return await s.next_frame(timeout=30)
     f = asyncio.run(run())
     assert f.format == "exr" and f.image.dtype == np.float32 and f.image.shape == (36, 64, 4)
+    # The same desc over REST: the same floats.
     rest = client.render(camera=CAMERA, size=SIZE, stages=["depth"], desc=SMALL)
-    assert np.allclose(f.image[..., 1], rest["depth"], rtol=1e-4, atol=1e-4)
+    assert same_bits(f.image, rest.raw["depth"])
+    assert same_bits(np.ascontiguousarray(f.values()), np.ascontiguousarray(rest["depth"]))
+
+
+def test_display_formats_decode_to_the_8_bit_image_the_exr_holds_as_floats(client):
+    desc = dict(camera=CAMERA, size=SIZE, stages=["final"], desc=SMALL)
+    exr = client.render(**desc)["final"]
+    png = client.render(format="png", **desc)["final"]
+    jpeg = client.render(format="jpeg", **desc)["final"]
+    assert png.dtype == np.uint8 and png.shape[:2] == (36, 64)
+    # The final stage is sRGB 8-bit: the EXR holds it over 255, the PNG as it is.
+    assert np.array_equal(png[..., :3], np.round(exr * 255).astype(np.uint8))
+    assert jpeg.shape == (36, 64, 3) and np.abs(jpeg.astype(int) - png[..., :3]).mean() < 12
 
 
 def test_a_frame_header_is_read_by_its_own_size_and_unknown_formats_stay_bytes():

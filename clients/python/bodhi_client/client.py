@@ -36,6 +36,7 @@ ENDPOINTS = {
 # channels carry its values: depth's G is linear view depth in view units (R is device z/w),
 # normals' xyz is the world normal (A roughness), shadow and ssao are one value in R.
 # shadow_moments holds 2 moments for VSM and 4 for EVSM (the frame's quality.shadow_filter).
+# Each stage's channels are consecutive, so its values are a view of the raw buffer.
 STAGE_CHANNELS = {
     "depth": (1,),
     "normals": (0, 1, 2),
@@ -87,6 +88,16 @@ def parse_pass_times(header):
             except ValueError:
                 pass
     return out
+
+
+def stage_values(stage, rgba, shadow_filter="vsm"):
+    """The stage's own channels (STAGE_CHANNELS) of its raw (h, w, 4) float32 buffer: a view,
+    not a copy. A shadow_moments buffer of EVSM keeps all four."""
+    channels = STAGE_CHANNELS.get(stage, (0, 1, 2, 3))
+    if stage == "shadow_moments" and shadow_filter == "evsm":
+        channels = (0, 1, 2, 3)
+    lo, n = channels[0], len(channels)  # contiguous channels: a slice, so a view
+    return rgba[..., lo] if n == 1 else rgba[..., lo:lo + n]
 
 
 def decode_image(data, fmt):
@@ -365,13 +376,8 @@ class Client:
             raw = decode_image(data, fmt)
         except ExrError as e:
             raise BodhiError("bad_image", f"{stage}: {e}") from None
-        if fmt == "exr":
-            channels = STAGE_CHANNELS.get(stage, (0, 1, 2, 3))
-            if stage == "shadow_moments" and quality.get("shadow_filter") == "evsm":
-                channels = (0, 1, 2, 3)
-            values = raw[..., channels[0]] if len(channels) == 1 else raw[..., list(channels)]
-        else:
-            values = raw
+        values = stage_values(stage, raw, quality.get("shadow_filter", "vsm")) \
+            if fmt == "exr" else raw
         fid = h.get("x-bodhi-frame-id")
         return StageImage(
             stage=stage, format=fmt, data=data, raw=raw, values=values,

@@ -26,6 +26,7 @@ FORMATS = {0: "jpeg", 1: "png", 2: "exr"}
 # Upgrade refusals arrive as bare HTTP statuses (the library keeps no body): the codes they mean.
 _UPGRADE_CODES = {401: "unauthorized", 403: "forbidden", 404: "unknown_session",
                   429: "too_many_sessions", 503: "busy"}
+_UPGRADE_REFUSED = ()  # the websockets exception classes for it, set on first open()
 
 
 @dataclass
@@ -65,6 +66,16 @@ class Frame:
             from .client import decode_image
             self.image = decode_image(self.payload, self.format)
         return self.image
+
+    def values(self):
+        """For an EXR frame, the stage's own channels of the decoded image, as
+        RenderResult[stage] gives them (view depth for depth, xyz for normals, ...); for JPEG
+        and PNG the decoded image; None when the format cannot be decoded."""
+        image = self.decode()
+        if image is None or self.format != "exr":
+            return image
+        from .client import stage_values
+        return stage_values(self.stage, image)
 
 
 def parse_frame(data, stage_names=()):
@@ -130,6 +141,11 @@ class AsyncSession:
 
     async def open(self):
         import websockets
+        import websockets.exceptions
+        global _UPGRADE_REFUSED
+        _UPGRADE_REFUSED = tuple(getattr(websockets.exceptions, n) for n in
+                                 ("InvalidStatusCode", "InvalidStatus")
+                                 if hasattr(websockets.exceptions, n))
         if self._rest.validate and self.desc:
             await self._blocking(self._rest.check, self.desc)
         self._stage_names = await self._blocking(self._rest.stages)
@@ -142,12 +158,17 @@ class AsyncSession:
         try:
             self._ws = await websockets.connect(url, subprotocols=protocols, compression=None,
                                                 max_size=1 << 28, open_timeout=self.timeout)
-        except websockets.exceptions.InvalidStatusCode as e:
+        except _UPGRADE_REFUSED as e:
             await self._delete()
-            retry = e.headers.get("Retry-After") if getattr(e, "headers", None) else None
-            raise BodhiError(_UPGRADE_CODES.get(e.status_code, "upgrade_refused"),
-                             f"WebSocket upgrade refused with HTTP {e.status_code}", "",
-                             e.status_code, float(retry) if retry else None) from None
+            # websockets 10-13: InvalidStatusCode(status_code, headers); 14+: InvalidStatus
+            # with the response.
+            status = getattr(e, "status_code", None) or getattr(e.response, "status_code", 0)
+            headers = getattr(e, "headers", None) or getattr(getattr(e, "response", None),
+                                                             "headers", None) or {}
+            retry = headers.get("Retry-After")
+            raise BodhiError(_UPGRADE_CODES.get(status, "upgrade_refused"),
+                             f"WebSocket upgrade refused with HTTP {status}", "",
+                             status, float(retry) if retry else None) from None
         except (OSError, asyncio.TimeoutError, websockets.exceptions.WebSocketException) as e:
             await self._delete()
             raise BodhiError("unreachable", f"{url}: {e}") from None
@@ -167,6 +188,7 @@ class AsyncSession:
 
     async def _read(self):
         import websockets
+        import websockets.exceptions
         try:
             async for msg in self._ws:
                 if isinstance(msg, bytes):
