@@ -110,11 +110,21 @@ def test_metadata_comes_back_as_the_server_sends_it(client):
     assert client.stages()[0] == "depth" and client.stages()[-1] == "final"
     # Every stage the server has, the client knows which channels carry its values.
     assert set(client.stages()) == set(STAGE_CHANNELS)
+    # The typed schema is the server's JSON, knob by knob (no bound is kept in the client).
     schema = client.schema()
-    knob = schema.quality["shadow_map_size"]
-    assert (knob.type, knob.default, knob.range) == ("integer", 4096, Range(64, 8192))
-    assert schema.fields["camera.fov_deg"].range == Range(1, 170, True, True)
-    assert schema.quality["ssao_method"].values == ("crytek", "gtao")
+    raw = client._json("schema")
+    assert [k["name"] for k in raw["quality"]] == list(schema.quality)
+    assert [f["path"] for f in raw["fields"]] == list(schema.fields)
+    for j in raw["quality"] + raw["fields"]:
+        k = schema.quality[j["name"]] if "name" in j else schema.fields[j["path"]]
+        assert (k.type, k.default, k.description) == (j["type"], j.get("default"),
+                                                      j["description"])
+        if "range" in j:
+            r = j["range"]
+            assert k.range == Range(r["min"], r["max"], r["min_open"], r["max_open"])
+        assert k.values == (tuple(j["values"]) if "values" in j else None)
+    assert schema.quality["shadow_map_size"].type == "integer"
+    assert schema.fields["camera.fov_deg"].range.lo_open  # an open bound, (lo, hi)
 
 
 def test_every_stage_matches_the_exr_the_server_writes_bit_for_bit(client, tmp_path):
@@ -191,20 +201,41 @@ def test_a_desc_answered_before_is_reused_through_its_etag(client):
     assert moved.images["ssao"].etag != a.images["ssao"].etag
 
 
-@pytest.mark.parametrize("bad,field,bound", [
-    ({"quality": {"shadow_map_size": 10}}, "quality.shadow_map_size", "[64, 8192]"),
-    ({"quality": {"bleed_reduction": 1.5}}, "quality.bleed_reduction", "[0, 0.99]"),
-    ({"camera": dict(CAMERA, fov_deg=170)}, "camera.fov_deg", "(1, 170)"),
-    ({"camera": {"eye": [0, 0, 2e6]}}, "camera.eye[2]", "[-1e+06, 1e+06]"),
-    ({"quality": {"ssao_method": "hbao"}}, "quality.ssao_method", "crytek, gtao"),
-    ({"quality": {"ssao_sample": 4}}, "quality.ssao_sample", "unknown field"),
-    ({"width": 64.0}, "width", "must be an integer"),
-])
+def _bad(schema, case):
+    """(a desc with one bad value, its field path, what the message must name), the value and
+    the bound both taken from the server's schema."""
+    q, f = schema.quality, schema.fields
+    if case == "integer below its range":
+        r = q["shadow_map_size"].range
+        return {"quality": {"shadow_map_size": int(r.lo) - 1}}, "quality.shadow_map_size", str(r)
+    if case == "number above its range":
+        r = q["bleed_reduction"].range
+        return {"quality": {"bleed_reduction": r.hi + 0.5}}, "quality.bleed_reduction", \
+            "[%g, %g]" % (r.lo, r.hi)
+    if case == "number on an open bound":
+        r = f["camera.fov_deg"].range
+        return {"camera": dict(CAMERA, fov_deg=r.hi)}, "camera.fov_deg", "(%g, %g)" % (r.lo, r.hi)
+    if case == "a coordinate out of the box":
+        r = f["camera.eye"].range
+        return {"camera": {"eye": [0, 0, r.hi * 2]}}, "camera.eye[2]", \
+            "[%g, %g]" % (r.lo, r.hi)
+    if case == "a name not among the values":
+        return {"quality": {"ssao_method": "hbao"}}, "quality.ssao_method", \
+            ", ".join(q["ssao_method"].values)
+    if case == "an unknown knob":
+        return {"quality": {"ssao_sample": 4}}, "quality.ssao_sample", "unknown field"
+    return {"width": float(f["width"].default)}, "width", "must be an integer"
+
+
+@pytest.mark.parametrize("case", ["integer below its range", "number above its range",
+                                  "number on an open bound", "a coordinate out of the box",
+                                  "a name not among the values", "an unknown knob",
+                                  "a float for an integer"])
 def test_a_bad_knob_fails_before_the_request_with_the_servers_own_message(client, monkeypatch,
-                                                                           bad, field, bound):
+                                                                           case):
+    bad, field, bound = _bad(client.schema(), case)  # the schema is fetched here, not counted
     desc = {**SMALL, **bad} if "quality" not in bad else \
         {**SMALL, "quality": {**SMALL["quality"], **bad["quality"]}}
-    client.schema()  # fetched first: what is counted below is the render's requests
     sent = []
     real = client.request
     monkeypatch.setattr(client, "request", lambda *a, **k: sent.append(a) or real(*a, **k))
@@ -231,7 +262,7 @@ def test_server_errors_become_one_exception_with_code_field_status(server, clien
         Client(server).scenes()
     assert e.value.status == 401
     assert Client(server).health()["status"] == "ok"  # public without a token
-    with pytest.raises(BodhiError) as e:  # within the schema's 8192, over this server's 256
+    with pytest.raises(BodhiError) as e:  # within the schema's range, over this server's 256
         client.render(size=(512, 288), desc=SMALL)
     assert (e.value.status, e.value.code) == (413, "too_large")
     # A limit with Retry-After: this token's sessions (3).
@@ -263,9 +294,11 @@ def test_a_session_streams_frames_and_reflects_a_camera_change(client):
         stats = s.stats()
         assert stats["frames_sent"] >= 2 and stats["session"] == s.id
         # A knob the schema refuses never leaves; one sent anyway comes back as the exception.
+        samples = client.schema().quality["ssao_samples"]
         with pytest.raises(BodhiError) as e:
-            s.quality(ssao_samples=1000)
-        assert e.value.status is None and "[1, 64]" in e.value.message
+            s.quality(ssao_samples=int(samples.range.hi) + 1)
+        assert e.value.status is None and e.value.field == "quality.ssao_samples"
+        assert str(samples.range) in e.value.message
         bad = s.send("camera", camera={"fov_deg": 500})
         with pytest.raises(BodhiError) as e:
             s.next_frame(timeout=30)
