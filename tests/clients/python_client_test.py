@@ -155,7 +155,12 @@ def test_every_stage_matches_the_exr_the_server_writes_bit_for_bit(client, tmp_p
     n = r["normals"][r.raw["depth"][..., 0] < 1]
     assert np.all(np.abs(n) <= 1.0 + 1e-3)
     assert np.allclose(np.linalg.norm(n, axis=1), 1.0, atol=2e-2)
-    assert r["shadow_moments"].shape == (256, 256, 2)
+    assert r["shadow_moments"].shape == (256, 256, 2)  # VSM: two moments
+    evsm = client.render(camera=CAMERA, size=SIZE, stages=["shadow_moments"],
+                         quality=dict(SMALL["quality"], shadow_filter="evsm"),
+                         point_lights=SMALL["point_lights"])
+    assert evsm["shadow_moments"].shape == (256, 256, 4)  # EVSM: four
+    assert (evsm["shadow_moments"][..., 2] < 0).all()  # w- = -exp(-c x)
     assert 0.0 <= r["final"].min() and r["final"].max() <= 1.0
     # Per-pass GPU times and the frame id come from the headers.
     # Per-pass GPU times and the frame id come from each stage's headers: the final stage's
@@ -320,8 +325,13 @@ def test_the_async_session_gets_exr_frames_with_real_values(client):
     async def run():
         async with client.async_session(size=SIZE, stages=["depth"], format="exr",
                                         decode=True, camera=CAMERA, **SMALL) as s:
-            return await s.next_frame(timeout=30)
-    f = asyncio.run(run())
+            depth = await s.next_frame(timeout=30)
+            # A patch that switches the shadow filter: the frames that reflect it hold 4 moments.
+            seq = await s.patch(stages=["shadow_moments"],
+                                quality=dict(SMALL["quality"], shadow_filter="evsm"))
+            return depth, await s.next_frame(timeout=30, min_seq=seq)
+    f, moments = asyncio.run(run())
+    assert moments.stage == "shadow_moments" and moments.values().shape == (256, 256, 4)
     assert f.format == "exr" and f.image.dtype == np.float32 and f.image.shape == (36, 64, 4)
     # The same desc over REST: the same floats.
     rest = client.render(camera=CAMERA, size=SIZE, stages=["depth"], desc=SMALL)

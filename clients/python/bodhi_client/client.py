@@ -92,9 +92,9 @@ def parse_pass_times(header):
 
 def stage_values(stage, rgba, shadow_filter="vsm"):
     """The stage's own channels (STAGE_CHANNELS) of its raw (h, w, 4) float32 buffer: a view,
-    not a copy. A shadow_moments buffer of EVSM keeps all four."""
+    not a copy. A shadow_moments buffer of EVSM (or of a filter not known, None) keeps all four."""
     channels = STAGE_CHANNELS.get(stage, (0, 1, 2, 3))
-    if stage == "shadow_moments" and shadow_filter == "evsm":
+    if stage == "shadow_moments" and shadow_filter != "vsm":
         channels = (0, 1, 2, 3)
     lo, n = channels[0], len(channels)  # contiguous channels: a slice, so a view
     return rgba[..., lo] if n == 1 else rgba[..., lo:lo + n]
@@ -357,7 +357,7 @@ class Client:
             self._cache.move_to_end(key)
             im = StageImage(**{**cached.__dict__, "cache": "not_modified"})
             return im
-        im = self._stage_image(body["stage"], h, data)
+        im = self._stage_image(body, h, data)
         if self._cache_size > 0 and im.etag:
             self._cache[key] = im
             while len(self._cache) > self._cache_size:
@@ -365,7 +365,8 @@ class Client:
         return im
 
     @staticmethod
-    def _stage_image(stage, h, data):
+    def _stage_image(body, h, data):
+        stage = body["stage"]
         fmt = _MIME_FORMAT.get(h.get("content-type", "").split(";")[0].strip(), "exr")
         quality = {}
         for part in h.get("x-bodhi-quality-settings", "").split(","):
@@ -376,8 +377,11 @@ class Client:
             raw = decode_image(data, fmt)
         except ExrError as e:
             raise BodhiError("bad_image", f"{stage}: {e}") from None
-        values = stage_values(stage, raw, quality.get("shadow_filter", "vsm")) \
-            if fmt == "exr" else raw
+        # The filter rendered with (quality=auto may choose it), else the one asked for.
+        asked = body.get("quality", {})
+        shadow_filter = quality.get("shadow_filter") or (
+            None if asked == "auto" else asked.get("shadow_filter", "vsm"))
+        values = stage_values(stage, raw, shadow_filter) if fmt == "exr" else raw
         fid = h.get("x-bodhi-frame-id")
         return StageImage(
             stage=stage, format=fmt, data=data, raw=raw, values=values,

@@ -26,7 +26,13 @@ FORMATS = {0: "jpeg", 1: "png", 2: "exr"}
 # Upgrade refusals arrive as bare HTTP statuses (the library keeps no body): the codes they mean.
 _UPGRADE_CODES = {401: "unauthorized", 403: "forbidden", 404: "unknown_session",
                   429: "too_many_sessions", 503: "busy"}
-_UPGRADE_REFUSED = ()  # the websockets exception classes for it, set on first open()
+
+
+def _upgrade_refusals():
+    """What websockets raises for an upgrade answered with an HTTP status: InvalidStatusCode
+    (status_code, headers) up to version 13, InvalidStatus (response) from 14."""
+    import websockets.exceptions as x
+    return tuple(getattr(x, n) for n in ("InvalidStatusCode", "InvalidStatus") if hasattr(x, n))
 
 
 @dataclass
@@ -54,6 +60,10 @@ class Frame:
     header: bytes = field(repr=False)   # the whole header, fields this client does not know too
     payload: bytes = field(repr=False)
     image: Optional[object] = field(default=None, repr=False)
+    decode_error: Optional[str] = None  # why decoding a known format failed (payload kept)
+    # The session's quality.shadow_filter for this frame's input seq: how many moments a
+    # shadow_moments EXR holds (None: not known, all four channels are kept).
+    shadow_filter: Optional[str] = "vsm"
 
     @property
     def decodable(self):
@@ -75,7 +85,7 @@ class Frame:
         if image is None or self.format != "exr":
             return image
         from .client import stage_values
-        return stage_values(self.stage, image)
+        return stage_values(self.stage, image, self.shadow_filter)
 
 
 def parse_frame(data, stage_names=()):
@@ -97,6 +107,14 @@ def parse_frame(data, stage_names=()):
                  render_ms=render, payload_size=payload_size, server_time_us=server_us,
                  version=version, header_size=header_size, header=bytes(data[:header_size]),
                  payload=bytes(data[header_size:]))
+
+
+def _shadow_filter(quality):
+    """quality.shadow_filter of a desc's quality ("vsm" when it does not say; None for "auto",
+    whose table may choose either)."""
+    if quality == "auto":
+        return None
+    return quality.get("shadow_filter", "vsm") if isinstance(quality, dict) else "vsm"
 
 
 class AsyncSession:
@@ -128,6 +146,8 @@ class AsyncSession:
         self._stats_waiters = collections.deque()
         self._seq = 0
         self._stage_names = []
+        # (seq from which it applies, quality.shadow_filter), oldest first.
+        self._shadow_filters = [(0, _shadow_filter(self.desc.get("quality", {})))]
 
     async def __aenter__(self):
         await self.open()
@@ -142,10 +162,6 @@ class AsyncSession:
     async def open(self):
         import websockets
         import websockets.exceptions
-        global _UPGRADE_REFUSED
-        _UPGRADE_REFUSED = tuple(getattr(websockets.exceptions, n) for n in
-                                 ("InvalidStatusCode", "InvalidStatus")
-                                 if hasattr(websockets.exceptions, n))
         if self._rest.validate and self.desc:
             await self._blocking(self._rest.check, self.desc)
         self._stage_names = await self._blocking(self._rest.stages)
@@ -158,10 +174,8 @@ class AsyncSession:
         try:
             self._ws = await websockets.connect(url, subprotocols=protocols, compression=None,
                                                 max_size=1 << 28, open_timeout=self.timeout)
-        except _UPGRADE_REFUSED as e:
+        except _upgrade_refusals() as e:
             await self._delete()
-            # websockets 10-13: InvalidStatusCode(status_code, headers); 14+: InvalidStatus
-            # with the response.
             status = getattr(e, "status_code", None) or getattr(e.response, "status_code", 0)
             headers = getattr(e, "headers", None) or getattr(getattr(e, "response", None),
                                                              "headers", None) or {}
@@ -183,6 +197,9 @@ class AsyncSession:
             await self.close()
             raise
         self.hello = msg
+        quality = msg.get("desc", {}).get("quality")
+        if quality is not None:
+            self._shadow_filters = [(0, _shadow_filter(quality))]
         self._reader = asyncio.ensure_future(self._read())
         return self
 
@@ -194,12 +211,16 @@ class AsyncSession:
                 if isinstance(msg, bytes):
                     try:
                         frame = parse_frame(msg, self._stage_names)
-                        if self.decode:
-                            frame.decode()
-                    except Exception as e:  # a frame we cannot read is reported, not fatal
-                        self._push(e if isinstance(e, BodhiError)
-                                   else BodhiError("bad_frame", str(e)))
+                    except BodhiError as e:  # a message we cannot read is reported, not fatal
+                        self._push(e)
                         continue
+                    frame.shadow_filter = [f for s, f in self._shadow_filters
+                                           if s <= frame.input_seq][-1]
+                    if self.decode:
+                        try:
+                            frame.decode()
+                        except Exception as e:  # delivered all the same, with its bytes
+                            frame.decode_error = str(e)
                     self._push(frame)
                     continue
                 m = json.loads(msg)
@@ -296,7 +317,11 @@ class AsyncSession:
         patch = {k: v for k, v in fields.items() if v is not None}
         if self._rest.validate:
             await self._blocking(self._rest.check, patch)
-        return await self.send(kind, **patch)
+        seq = await self.send(kind, **patch)
+        q = patch.get("quality")
+        if q == "auto" or (isinstance(q, dict) and "shadow_filter" in q):
+            self._shadow_filters.append((seq, _shadow_filter(q)))
+        return seq
 
     async def camera(self, eye=None, target=None, up=None, fov_deg=None, near=None, far=None):
         """Moves the camera (unset parts keep their value); returns the message's seq."""
