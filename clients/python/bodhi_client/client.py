@@ -375,8 +375,10 @@ class Client:
                 quality[k] = v
         try:
             raw = decode_image(data, fmt)
-        except ExrError as e:
+        except (ExrError, OSError, ValueError) as e:  # Pillow's errors are OSErrors
             raise BodhiError("bad_image", f"{stage}: {e}") from None
+        # Shared with the ETag cache (a 304 hands the same arrays out again): read-only.
+        raw.setflags(write=False)
         # The filter rendered with (quality=auto may choose it), else the one asked for.
         asked = body.get("quality", {})
         shadow_filter = quality.get("shadow_filter") or (
