@@ -296,6 +296,11 @@ def test_a_session_streams_frames_and_reflects_a_camera_change(client):
         assert moved["final"].input_seq >= seq and moved["final"].frame_id > f.frame_id
         diff = np.abs(moved["final"].image.astype(int) - f.image.astype(int)).mean()
         assert diff > 5, diff
+        # A light message: the next frame (both its stages) reflects it, and is darker.
+        seq = s.light(exposure=0.05)
+        lit = {f.stage: f for f in s.frames(2, timeout=30)}
+        assert set(lit) == {"final", "depth"} and lit["final"].input_seq >= seq
+        assert lit["final"].image.mean() < moved["final"].image.mean() - 10
         stats = s.stats()
         assert stats["frames_sent"] >= 2 and stats["session"] == s.id
         # A knob the schema refuses never leaves; one sent anyway comes back as the exception.
