@@ -14,6 +14,7 @@ import subprocess
 import sys
 import threading
 import time
+import zlib
 
 import numpy as np
 import pytest
@@ -193,6 +194,15 @@ def test_the_exr_reader_matches_openexr_for_each_compression(client, tmp_path):
         read_exr(tmp_path / "piz.exr")
     with pytest.raises(ExrError):
         read_exr(data[:len(data) // 2])
+    # A first block that inflates far past what its lines hold is cut off there, not inflated.
+    from bodhi_client import exr
+    _, table = exr._read_attributes(data, 8)
+    (first,) = struct.unpack_from("<Q", data, table)
+    bomb = zlib.compress(b"\0" * (8 << 20))  # 8 KiB for 8 MiB, under the block's 16 KiB
+    lines = 16 * SIZE[0] * 4 * 4  # ZIP: 16 lines of 4 float channels
+    assert len(bomb) < lines
+    with pytest.raises(ExrError, match=f"holds {lines + 1} bytes, its lines need {lines}"):
+        read_exr(data[:first + 4] + struct.pack("<i", len(bomb)) + bomb)
 
 
 def test_a_desc_answered_before_is_reused_through_its_etag(client):

@@ -23,6 +23,7 @@ _LINES_PER_BLOCK = {"none": 1, "rle": 1, "zips": 1, "zip": 16}
 # Bounds so a hostile file costs a bounded amount of memory before it is refused.
 MAX_SIDE = 65536
 MAX_PIXELS = 1 << 28
+MAX_BYTES = 1 << 31  # all channels' pixels together
 
 
 class ExrError(ValueError):
@@ -168,6 +169,9 @@ def read_exr(data) -> ExrImage:
         raise ExrError("offset table runs past the end of the file")
     offsets = struct.unpack_from(f"<{blocks}Q", data, pos)
     line_bytes = sum(width * dt.itemsize for _, dt in channels)
+    if line_bytes * height > MAX_BYTES:
+        raise ExrError(f"EXR of {width}x{height} with {len(channels)} channels is over the "
+                       f"reader's {MAX_BYTES >> 20} MiB")
     planes = {name: np.empty((height, width), dt) for name, dt in channels}
     for offset in offsets:
         if offset + 8 > len(data):
@@ -188,7 +192,8 @@ def read_exr(data) -> ExrImage:
                 block = _rle_decode(block, expected)
             else:
                 try:
-                    block = zlib.decompress(block, bufsize=expected)
+                    # At most one byte more than the lines hold: a bomb stops there.
+                    block = zlib.decompressobj().decompress(block, expected + 1)
                 except zlib.error as e:
                     raise ExrError(f"block at line {y}: {e}") from None
             block = _undo_predictor_and_interleave(block)
