@@ -12,7 +12,6 @@ import re
 import struct
 import subprocess
 import sys
-import threading
 import time
 import zlib
 
