@@ -4,7 +4,7 @@
 // (playwright-core); builds web-client/dist first if it is missing. Writes docs/images/client.png
 // (BODHI_SCREENSHOT=path to write elsewhere, =0 for none). Prints one line per check and a summary.
 import { spawn, execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync, writeFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -16,10 +16,13 @@ const dist = join(webDir, 'dist');
 const bodhi = process.argv[2] ?? process.env.BODHI_BIN ?? join(root, 'build/app/bodhi');
 const chromium = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const shotPath = process.env.BODHI_SCREENSHOT ?? join(root, 'docs/images/client.png');
+// Screenshots of the states checked, kept as test artefacts.
+const artefacts = process.env.BODHI_E2E_ARTEFACTS ?? join(root, 'build/web-e2e');
 const TOTAL_MS = Number(process.env.BODHI_E2E_TIMEOUT_MS ?? 110000);
 const t0 = Date.now();
 const results = [];
 let server = null;
+let tokenServer = null; // a second server with --token-file, for the token form's checks
 let browser = null;
 let userDir = null;
 
@@ -31,8 +34,10 @@ function check(name, ok, detail = '') {
 }
 
 function killServer() {
-  if (server && server.exitCode === null && server.signalCode === null) {
-    try { server.kill('SIGKILL'); } catch { /* gone */ }
+  for (const p of [server, tokenServer]) {
+    if (p && p.exitCode === null && p.signalCode === null) {
+      try { p.kill('SIGKILL'); } catch { /* gone */ }
+    }
   }
 }
 function cleanup() {
@@ -43,9 +48,9 @@ process.on('exit', cleanup);
 for (const sig of ['SIGINT', 'SIGTERM', 'SIGHUP']) process.on(sig, () => { cleanup(); process.exit(1); });
 
 /** Starts `bodhi serve` on an ephemeral (or given) port; resolves with {proc, port}. */
-function startServer(port = 0) {
+function startServer(port = 0, extra = []) {
   return new Promise((resolveP, reject) => {
-    const proc = spawn(bodhi, ['serve', '--port', String(port), '--web-root', dist, '--session-idle', '30'],
+    const proc = spawn(bodhi, ['serve', '--port', String(port), '--web-root', dist, '--session-idle', '30', ...extra],
       { stdio: ['ignore', 'pipe', 'pipe'] });
     let out = '';
     const timer = setTimeout(() => reject(new Error(`server did not start in 30 s:\n${out}`)), 30000);
@@ -115,11 +120,16 @@ async function main() {
   }
   const { chromium: pw } = createRequire(join(webDir, 'package.json'))('playwright-core');
 
+  userDir = mkdtempSync(join(tmpdir(), 'bodhi-e2e-'));
   let port;
   ({ proc: server, port } = await startServer());
   log(`bodhi serve on port ${port} (pid ${server.pid})`);
-
-  userDir = mkdtempSync(join(tmpdir(), 'bodhi-e2e-'));
+  // The token server starts now and is used at the end, so its start-up overlaps the checks.
+  const goodToken = 'e2e-good-token-0123456789';
+  writeFileSync(join(userDir, 'tokens'), `${goodToken}\n`);
+  const tokenServerUp = startServer(0, ['--token-file', join(userDir, 'tokens')])
+    .then((r) => { tokenServer = r.proc; return r.port; });
+  tokenServerUp.catch(() => {}); // awaited (and reported) by its check
   // A fresh profile every run (playwright wants it as launchPersistentContext's argument).
   browser = await pw.launchPersistentContext(userDir, {
     executablePath: chromium,
@@ -385,6 +395,8 @@ async function main() {
   check('toast and disconnect banner are stacked', boxes.every((b) => b.shown) && !overlaps(boxes[0], boxes[1]), JSON.stringify(boxes));
   await page.setViewportSize({ width: 1280, height: 720 });
 
+  await tokenChecks(await tokenServerUp, goodToken);
+
   // And it comes back by itself when a server listens again on that port.
   if (process.env.BODHI_E2E_RECONNECT !== '0') {
     await new Promise((r) => (server.exitCode !== null || server.signalCode !== null ? r() : server.once('exit', r)));
@@ -395,6 +407,63 @@ async function main() {
       countBefore, 25000, 'reconnect and a new frame');
     check('reconnects after a restart', back, `${Date.now() - t} ms including server start`);
   }
+}
+
+/**
+ * The token form against a server with --token-file: without a token it says one is required
+ * (no browser dialog, no retry loop), a wrong one is said to be refused, the right one gets a
+ * frame; a #token= link connects without the form and leaves the address bar.
+ */
+async function tokenChecks(tport, goodToken) {
+  const base = `http://127.0.0.1:${tport}/?max=160&refine=0&patch=${encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 256, ssao_samples: 4 } }))}`;
+  const page = await browser.newPage();
+  let dialogs = 0;
+  let sessionPosts = 0;
+  page.on('dialog', (d) => { dialogs++; d.dismiss().catch(() => {}); });
+  let apiRequests = 0;
+  page.on('request', (r) => {
+    if (r.url().includes('/api/')) apiRequests++;
+    if (r.method() === 'POST' && r.url().endsWith('/api/v1/sessions')) sessionPosts++;
+  });
+  await page.goto(base, { waitUntil: 'load' });
+  const required = await waitFor(page, () => !document.querySelector('#token-form').hidden
+    && /required/i.test(document.querySelector('#token-state').textContent), null, 5000, 'the token form');
+  await page.waitForTimeout(1500); // a retry loop would post again within this
+  const postsIdle = sessionPosts;
+  const focused = await page.evaluate(() => document.activeElement?.id);
+  check('a token server shows the token form, no dialog, no retry loop', required && dialogs === 0 && postsIdle === 1
+    && focused === 'token-input', `${dialogs} dialogs, ${postsIdle} session requests in 1.5 s, focus on ${focused}`);
+  await shot(page, 'token-required');
+  const apiBefore = apiRequests;
+  await page.fill('#token-input', 'e2e-wrong-token-0123456789');
+  await page.keyboard.press('Enter');
+  const refused = await waitFor(page, () => !document.querySelector('#token-form').hidden && document.body.dataset.auth === 'refused'
+    && /refused/i.test(document.querySelector('#token-state').textContent), null, 5000, 'the refused state');
+  await page.waitForTimeout(1000);
+  await shot(page, 'token-refused');
+  // One try: the four lists (refused), no session request after them, nothing more while waiting.
+  check('a wrong token is said to be refused, and not retried', refused && dialogs === 0 && apiRequests - apiBefore <= 5,
+    `${apiRequests - apiBefore} API requests for one submit`);
+  await page.fill('#token-input', goodToken);
+  await page.click('#token-submit');
+  const framed = await waitFor(page, () => window.bodhi.drawn.count >= 1 && document.querySelector('#token-form').hidden, null, 20000, 'a frame with the token');
+  check('the right token gets a frame and is kept for the tab', framed
+    && await page.evaluate((t) => sessionStorage.getItem('bodhi.token') === t, goodToken));
+  await page.close();
+  // A link with the token in the fragment: no form; the fragment leaves the address bar.
+  const linked = await browser.newPage();
+  await linked.goto(`${base}#token=${goodToken}`, { waitUntil: 'load' });
+  const linkOk = await waitFor(linked, () => window.bodhi.drawn.count >= 1, null, 20000, 'a frame through a #token= link');
+  const addr = await linked.evaluate(() => ({ hash: location.hash, form: !document.querySelector('#token-form').hidden }));
+  check('a #token= link connects and is cleared from the address bar', linkOk && addr.hash === '' && !addr.form, JSON.stringify(addr));
+  await linked.close();
+}
+
+/** Keeps a screenshot of a checked state as a test artefact. */
+async function shot(page, name) {
+  if (artefacts === '0') return;
+  mkdirSync(artefacts, { recursive: true });
+  await page.screenshot({ path: join(artefacts, `${name}.png`) });
 }
 
 const watchdog = setTimeout(() => {

@@ -129,30 +129,42 @@ test('quality=auto: each frame reports the mode of the newest quality message it
   assert.equal(log.modeAt(12), 'auto');
 });
 
-test('auth: the token is asked on 401, kept for the tab, sent as header and subprotocol', async () => {
+test('auth: a 401 is announced once per request, never retried; the token is kept for the tab', async () => {
   const mem = new Map();
   globalThis.sessionStorage = { getItem: (k) => mem.get(k) ?? null, setItem: (k, v) => mem.set(k, v), removeItem: (k) => mem.delete(k) };
-  const { authFetch, wsProtocols, token } = await import('../../web-client/src/auth.js');
+  const { authFetch, authEvents, wsProtocols, token, setToken, takeTokenFromHash } = await import('../../web-client/src/auth.js');
   const seen = [];
   globalThis.fetch = async (url, opts) => {
     seen.push(opts.headers.Authorization ?? '');
     return { status: opts.headers.Authorization === 'Bearer good-token-0123456789' ? 200 : 401 };
   };
+  const reasons = [];
+  authEvents.addEventListener('needed', (e) => reasons.push(e.detail.reason));
   assert.deepEqual(wsProtocols(), ['bodhi']);
-  let asked = 0;
-  const r = await authFetch('/api/v1/info', {}, () => { asked++; return 'good-token-0123456789'; });
-  assert.equal(r.status, 200);
-  assert.equal(asked, 1);
+  // No token: one request, one 'required', the 401 handed back.
+  assert.equal((await authFetch('/api/v1/info')).status, 401);
+  assert.deepEqual(seen, ['']);
+  assert.deepEqual(reasons, ['required']);
+  // Given (by the form): sent at once as header and subprotocol.
+  setToken('good-token-0123456789');
+  assert.equal((await authFetch('/api/v1/info')).status, 200);
   assert.deepEqual(seen, ['', 'Bearer good-token-0123456789']);
-  assert.equal(token(), 'good-token-0123456789');
   assert.deepEqual(wsProtocols(), ['bodhi', 'bodhi.bearer.good-token-0123456789']);
-  // Once known it is sent at once, without asking again.
-  assert.equal((await authFetch('/api/v1/info', {}, () => { asked++; return ''; })).status, 200);
-  assert.equal(asked, 1);
-  // A refused token is forgotten; cancelling the prompt gives the 401 back.
-  mem.set('bodhi.token', 'stale-token-0123456789');
-  assert.equal((await authFetch('/api/v1/info', {}, () => null)).status, 401);
+  assert.deepEqual(reasons, ['required']);
+  // A refused token is forgotten and said to be refused, with one request only.
+  setToken('stale-token-0123456789');
+  assert.equal((await authFetch('/api/v1/info')).status, 401);
+  assert.equal(seen.length, 3);
   assert.equal(token(), '');
+  assert.deepEqual(reasons, ['required', 'refused']);
+  // A #token= link: read into the store, removed from the address bar, other fragments kept.
+  const replaced = [];
+  const hist = { state: null, replaceState: (st, t, url) => replaced.push(url) };
+  assert.equal(takeTokenFromHash({ hash: '#view=2&token=link-token-0123456789', pathname: '/', search: '?max=320' }, hist), true);
+  assert.equal(token(), 'link-token-0123456789');
+  assert.deepEqual(replaced, ['/?max=320#view=2']);
+  assert.equal(takeTokenFromHash({ hash: '#other', pathname: '/', search: '' }, hist), false);
+  assert.equal(replaced.length, 1);
 });
 test('chart ticks never repeat a label: decimals follow the tick step', () => {
   assert.deepEqual(tickLabels([0, 0.5, 1, 1.5, 2], 0.5, 's'), ['0.0s', '0.5s', '1.0s', '1.5s', '2.0s']);

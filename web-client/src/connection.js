@@ -1,5 +1,6 @@
 // The WebSocket to /api/v1/stream: sequence numbers on every message, send times for the
-// input-to-frame latency, and reconnect with capped exponential backoff.
+// input-to-frame latency, and reconnect with capped exponential backoff. A server that wants a
+// token (401) is not retried: the state is 'auth' until connect() is called with one.
 import { parseFrame } from './protocol.js';
 import { authFetch, authHeaders, wsProtocols } from './auth.js';
 
@@ -35,6 +36,7 @@ export class Connection extends EventTarget {
     try {
       if (id) {
         const r = await authFetch(`${this.base}/api/v1/sessions/${encodeURIComponent(id)}`, { cache: 'no-store' });
+        if (r.status === 401) { this.setState('auth'); return; }
         if (!r.ok) id = null;
       }
       if (!id) {
@@ -42,6 +44,7 @@ export class Connection extends EventTarget {
           method: 'POST', headers: { 'Content-Type': 'application/json' },
           body: JSON.stringify(this.makeSession?.() ?? {}),
         });
+        if (r.status === 401) { this.setState('auth'); return; }
         if (!r.ok) {
           const err = await r.json().catch(() => null);
           this.emit('session_error', err?.error ?? { code: `http_${r.status}` });

@@ -5,7 +5,7 @@ import { FrameAssembler } from './protocol.js';
 import { OrbitCamera } from './camera.js';
 import { AdaptiveQuality } from './adaptive.js';
 import { Stats } from './stats.js';
-import { authFetch } from './auth.js';
+import { authFetch, authEvents, setToken, takeTokenFromHash } from './auth.js';
 import { qualityDefaults, knobBounds, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
 
 const FALLBACK_STAGES = ['depth', 'normals', 'shadow_moments', 'shadow', 'diffuse', 'specular',
@@ -375,6 +375,35 @@ function updateBanner() {
 setInterval(updateBanner, 250);
 $('conn-retry').addEventListener('click', () => conn.retryNow());
 
+// ---- access token: a server with --token-file answers 401 until the form gives one ------------
+// Several requests may be refused at once (the lists at start, the session): each says why, the
+// form shows the newest reason once, and nothing is retried until the user submits.
+authEvents.addEventListener('needed', (e) => showTokenForm(e.detail.reason));
+function showTokenForm(reason) {
+  const form = $('token-form');
+  // Within one attempt a refusal stands: the requests after it went without a token.
+  if (!form.hidden && document.body.dataset.auth === 'refused') reason = 'refused';
+  document.body.dataset.auth = reason;
+  $('token-state').textContent = reason === 'refused'
+    ? 'Token refused: the server did not accept it. Enter another access token.'
+    : 'Access token required: this server asks for one.';
+  if (form.hidden) {
+    form.hidden = false;
+    $('token-input').value = '';
+    $('token-input').focus();
+  }
+}
+$('token-form').addEventListener('submit', (e) => {
+  e.preventDefault();
+  const t = $('token-input').value.trim();
+  if (!t) return;
+  setToken(t);
+  $('token-form').hidden = true;
+  document.body.dataset.auth = '';
+  // The lists were refused too: fetch them again, then (unless the token was refused) the session.
+  loadServerLists().then(() => { if ($('token-form').hidden) conn.connect(); });
+});
+
 // ---- camera input: pointer events cover mouse, touch and pen -------------------------------------
 const pointers = new Map(); // id -> {x, y}
 let pinch = null;
@@ -727,6 +756,7 @@ new ResizeObserver(() => sizeCanvases()).observe($('stage-area'));
 setInterval(() => { stats.render(); }, 250);
 setInterval(() => { stats.pollMetrics(''); conn.sendRaw({ type: 'stats' }); }, 1000);
 
+takeTokenFromHash();
 fillStageLists();
 setGrid(state.grid);
 toggleStats(params.get('stats') === '1');
