@@ -153,6 +153,8 @@ async function main() {
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  let metricsPolls = 0;
+  page.on('request', (r) => { if (new URL(r.url()).pathname === '/metrics') metricsPolls++; });
 
   // Small images and a small shadow map: llvmpipe renders on the CPU. Still refinement off until
   // its own check (a refined frame would replace the frames the checks before it look at).
@@ -206,9 +208,14 @@ async function main() {
   await page.focus('#canvas');
   await page.keyboard.press('s');
   const hiddenAfterS = await page.evaluate(() => document.querySelector('#stats').hidden);
+  const pollsBefore = metricsPolls;
+  await page.waitForTimeout(2200); // polled once a second while shown
+  const pollsHidden = metricsPolls - pollsBefore;
   await page.keyboard.press('s');
   const shownAgain = await page.evaluate(() => !document.querySelector('#stats').hidden);
   check('S toggles the stats overlay', hiddenAfterS && shownAgain);
+  check('/metrics is not polled while the stats are hidden', pollsHidden === 0 && pollsBefore > 0,
+    `${pollsBefore} polls while shown, ${pollsHidden} in 2.2 s hidden`);
   const unlabelled = await page.evaluate(() => [...document.querySelectorAll('#panel input, #panel select, #panel button')]
     .filter((el) => !(el.closest('label') || el.labels?.length || el.getAttribute('aria-label') || (el.tagName === 'BUTTON' && el.textContent.trim()))
       || el.tabIndex < 0 || el.disabled).map((el) => el.id || el.outerHTML.slice(0, 60)));
@@ -286,6 +293,13 @@ async function main() {
   check('chart legend names the passes, axis ticks are distinct',
     chart.passes.length > 0 && JSON.stringify(chart.labels) === JSON.stringify(chart.passes)
       && chart.ticks.every((t) => t.length > 0 && new Set(t).size === t.length), JSON.stringify(chart));
+  const legendValues = await page.evaluate(() => [...document.querySelectorAll('#stats .u-legend .u-series')]
+    .filter((e) => getComputedStyle(e).display !== 'none').map((e) => e.querySelector('.u-value')?.textContent ?? ''));
+  const serverRow = await page.locator('#stat-server td').textContent();
+  const encMs = /encode ([\d.]+) ms/.exec(serverRow);
+  check('the legend shows a value per pass; encode time is real or said to be on the GPU',
+    legendValues.length > 0 && legendValues.every((v) => /^[\d.]+ ms$/.test(v))
+      && (encMs ? +encMs[1] > 0 : /encode on the GPU/.test(serverRow)), `${legendValues.join(', ')}; "${serverRow}"`);
   // A little more motion so the chart and fps have something to show.
   const gbox = await page.locator('#grid').boundingBox();
   await page.mouse.move(gbox.x + gbox.width / 2, gbox.y + gbox.height / 2);
@@ -379,6 +393,8 @@ async function main() {
   // Server gone: the page must say so.
   t = Date.now();
   server.removeAllListeners('exit');
+  const downErrors = errors.length;
+  const downAttempts = await page.evaluate(() => window.bodhi.conn.attempts);
   server.kill('SIGTERM');
   const discOk = await waitFor(page, () => document.body.dataset.conn === 'disconnected'
     && getComputedStyle(document.querySelector('#conn-banner')).display !== 'none', null, 10000, 'the disconnected state');
@@ -395,18 +411,29 @@ async function main() {
   check('toast and disconnect banner are stacked', boxes.every((b) => b.shown) && !overlaps(boxes[0], boxes[1]), JSON.stringify(boxes));
   await page.setViewportSize({ width: 1280, height: 720 });
 
-  await tokenChecks(await tokenServerUp, goodToken);
-
   // And it comes back by itself when a server listens again on that port.
   if (process.env.BODHI_E2E_RECONNECT !== '0') {
     await new Promise((r) => (server.exitCode !== null || server.signalCode !== null ? r() : server.once('exit', r)));
+    // While it is down, only the backed-off reconnect attempts reach the network (one console
+    // error each): nothing is polled a second.
+    await page.waitForTimeout(Math.max(0, 4000 - (Date.now() - t)));
+    const attempts = await page.evaluate(() => window.bodhi.conn.attempts) - downAttempts;
+    const spam = errors.length - downErrors;
+    check('no console error spam while the server is down', spam <= attempts && attempts <= 4,
+      `${spam} console errors, ${attempts} reconnect attempts in ${Date.now() - t} ms`);
     t = Date.now();
     ({ proc: server } = await startServer(port));
     const countBefore = await page.evaluate(() => window.bodhi.drawn.count);
     const back = await waitFor(page, (n) => document.body.dataset.conn === 'live' && window.bodhi.drawn.count > n,
       countBefore, 25000, 'reconnect and a new frame');
     check('reconnects after a restart', back, `${Date.now() - t} ms including server start`);
+    // The new session echoes its own seqs (from 0): nothing is pending, "Rendering…" goes.
+    const cleared = await waitFor(page, () => document.querySelector('#pending').hidden, null, 1500, '"rendering…" to clear');
+    await shot(page, 'reconnected');
+    check('the notice clears after a reconnect', cleared,
+      `seq ${await page.evaluate(() => `${window.bodhi.conn.seq}, frame echoes ${window.bodhi.drawn.inputSeq}`)}`);
   }
+  await tokenChecks(await tokenServerUp, goodToken);
 }
 
 /**
@@ -430,6 +457,14 @@ async function tokenChecks(tport, goodToken) {
     && /required/i.test(document.querySelector('#token-state').textContent), null, 5000, 'the token form');
   await page.waitForTimeout(1500); // a retry loop would post again within this
   const postsIdle = sessionPosts;
+  // No contact with the server yet: the controls are disabled and show no value.
+  const blank = await page.evaluate(() => ({
+    disabled: document.querySelector('#controls').disabled,
+    values: [...document.querySelectorAll('#panel output')].map((o) => o.textContent).filter(Boolean),
+    visible: [...document.querySelectorAll('#controls input, #controls select')].filter((e) => getComputedStyle(e).visibility !== 'hidden').length,
+  }));
+  check('controls are disabled and blank before the first contact', blank.disabled && !blank.values.length && !blank.visible,
+    JSON.stringify(blank));
   const focused = await page.evaluate(() => document.activeElement?.id);
   check('a token server shows the token form, no dialog, no retry loop', required && dialogs === 0 && postsIdle === 1
     && focused === 'token-input', `${dialogs} dialogs, ${postsIdle} session requests in 1.5 s, focus on ${focused}`);

@@ -14,6 +14,8 @@ export class Connection extends EventTarget {
     this.ws = null;
     this.state = 'idle';
     this.seq = 0;
+    this.helloSeq = 0; // this.seq when the current socket's hello came: older seqs went elsewhere
+    this.attempts = 0; // connect() calls (each failed one costs the console a network error)
     this.sentAt = new Map(); // seq -> performance.now() at send
     this.bytesIn = 0;
     this.retryMs = 500;
@@ -31,6 +33,7 @@ export class Connection extends EventTarget {
    */
   async connect() {
     clearTimeout(this.timer);
+    this.attempts++;
     this.setState('connecting');
     let id = this.sessionId;
     try {
@@ -73,6 +76,7 @@ export class Connection extends EventTarget {
         try { msg = JSON.parse(ev.data); } catch { return; }
         if (msg.type === 'hello') {
           this.session = msg.session;
+          this.helloSeq = this.seq;
           this.retryMs = 500;
           this.setState('live');
         }
@@ -119,6 +123,13 @@ export class Connection extends EventTarget {
   retryNow() {
     if (this.state === 'disconnected') this.connect();
   }
+
+  /**
+   * The newest seq sent on this socket, 0 when none: what a frame of this session can echo. A
+   * session made or rejoined after a drop holds the client's whole state from before, but its
+   * frames echo only the seqs it was sent (a new one starts at 0).
+   */
+  sentSeq() { return this.seq > this.helloSeq ? this.seq : 0; }
 
   /** Sends a typed message with the next seq; returns the seq (0 when not connected). */
   send(type, body = {}) {

@@ -247,7 +247,7 @@ function updatePending() {
   const el = $('pending');
   const first = drawn.count === 0;
   const waiting = conn.state === 'live'
-    && (first || Object.values(dirty).some(Boolean) || (drawn.inputSeq ?? 0) < conn.seq);
+    && (first || Object.values(dirty).some(Boolean) || (drawn.inputSeq ?? 0) < conn.sentSeq());
   if (el.hidden === waiting) el.hidden = !waiting;
   const text = first ? 'Rendering the first frame…' : 'Rendering…';
   if (waiting && el.textContent !== text) el.textContent = text;
@@ -343,6 +343,9 @@ function onHello(m) {
     camera.reset();
     state.helloSeen = true;
     syncControls();
+    // Until now the controls held no value of the server's: disabled and blank.
+    $('controls').disabled = false;
+    document.body.dataset.contact = '1';
   }
   // The session was created (or last updated) with this client's state, so nothing needs
   // re-sending: remember what it holds; the pump sends whatever changed while we were away.
@@ -578,9 +581,10 @@ function gizmoPoint(e) {
 }
 const gz = $('gizmo');
 gz.setAttribute('tabindex', '0');
-gz.addEventListener('pointerdown', (e) => { gz.setPointerCapture(e.pointerId); gizmoPoint(e); });
+gz.addEventListener('pointerdown', (e) => { if (!state.desc) return; gz.setPointerCapture(e.pointerId); gizmoPoint(e); });
 gz.addEventListener('pointermove', (e) => { if (gz.hasPointerCapture(e.pointerId)) gizmoPoint(e); });
 gz.addEventListener('keydown', (e) => {
+  if (!state.desc) return;
   const { az, el } = sunAngles();
   const m = { ArrowLeft: [-5, 0], ArrowRight: [5, 0], ArrowUp: [0, 5], ArrowDown: [0, -5] }[e.key];
   if (!m) return;
@@ -742,6 +746,7 @@ async function loadServerLists() {
     if (info) {
       state.maxSide = Math.min(state.maxSide, info.limits?.max_image_side ?? 4096);
       $('server-info').textContent = `${info.name} ${info.version} · ${info.gl_renderer ?? ''} · scene ${info.scene}`;
+      stats.gpuJpeg = info.encoder?.jpeg === 'gpu_jpeg';
     }
   } catch { /* the stream still works with the fallbacks */ }
   fillStageLists();
@@ -754,7 +759,13 @@ new ResizeObserver(() => sizeCanvases()).observe($('stage-area'));
   matchMedia(`(resolution: ${window.devicePixelRatio}dppx)`).addEventListener('change', () => { sizeCanvases(); watchDpr(); }, { once: true });
 }());
 setInterval(() => { stats.render(); }, 250);
-setInterval(() => { stats.pollMetrics(''); conn.sendRaw({ type: 'stats' }); }, 1000);
+// /metrics only feeds the overlay's chart: polled while it is shown and the stream is live (a
+// server that is down would otherwise cost a console error a second).
+setInterval(() => {
+  if (conn.state !== 'live') return;
+  if (stats.visible()) stats.pollMetrics('');
+  conn.sendRaw({ type: 'stats' });
+}, 1000);
 
 takeTokenFromHash();
 fillStageLists();

@@ -28,6 +28,7 @@ export class Stats {
     this.plot = null;
     this.t0 = performance.now();
     this.extra = {};
+    this.gpuJpeg = false; // the server encodes JPEG finals on the GPU (GET /api/v1/info)
   }
 
   frame(now, group, latencyMs) {
@@ -41,6 +42,8 @@ export class Stats {
     }
     this.last = group.stages.values().next().value;
     this.last.frameBytes = bytes;
+    // Encode time of the frame: the sum over its stages (each stage is encoded on its own).
+    this.last.frameEncodeMs = [...group.stages.values()].reduce((s, f) => s + f.encodeMs, 0);
   }
 
   /** Frames received in the last 2 s; over the last 5 s when that holds fewer than 3 (slow renderers). */
@@ -120,9 +123,16 @@ export class Stats {
       cursor: { show: true, points: { show: false } },
       // The time series stays out of the legend (CSS): the legend names the passes only, with
       // no placeholder where a pass has no value yet.
+      // A pass's value is its newest one at or before the point shown: the idle gap the chart
+      // draws after a burst (or a pass a frame skipped) keeps the last measured ms in the legend.
       series: [{ label: 'time', value: (u, v) => (v == null ? '' : `${v.toFixed(0)} s`) }, ...names.map((n, i) => ({
         label: n, stroke: PALETTE[i % PALETTE.length], width: 1.5, spanGaps: false,
-        value: (u, v) => (v == null ? '' : `${v.toFixed(1)} ms`),
+        value: (u, v, si, idx) => {
+          const ys = u.data[si] ?? [];
+          let k = idx ?? ys.length - 1;
+          while (k >= 0 && ys[k] == null) k--;
+          return k < 0 ? '–' : `${ys[k].toFixed(1)} ms`;
+        },
       }))],
     };
     this.plot = new uPlot(opts, this.series, this.chartEl);
@@ -141,7 +151,7 @@ export class Stats {
       ['latency', `${ms(this.lastLatency)} (median ${ms(med)})`, 'stat-latency'],
       ['bytes/s', `${kb(this.bytesPerSec(now))}/s`, 'stat-bps'],
       ['frame', f ? `#${f.frameId} · ${f.width}×${f.height} · ${kb(f.frameBytes)}` : '–', 'stat-frame'],
-      ['server', f ? `gpu ${ms(f.gpuMs)} · render ${ms(f.renderMs)} · encode ${ms(f.encodeMs)}` : '–', 'stat-server'],
+      ['server', f ? `gpu ${ms(f.gpuMs)} · render ${ms(f.renderMs)} · ${this.encodeText(f)}` : '–', 'stat-server'],
       ...Object.entries(this.extra).map(([k, v]) => [k, v, `stat-${k.replace(/\W+/g, '-')}`]),
     ];
     this.text.replaceChildren(...rows.map(([k, v, id]) => {
@@ -154,6 +164,15 @@ export class Stats {
       tr.append(th, td);
       return tr;
     }));
+  }
+
+  /**
+   * The header's encode ms. A JPEG the GPU encoded took its time inside the frame's GPU ms and
+   * arrives with (nearly) none here: say where it went rather than show 0.0.
+   */
+  encodeText(f) {
+    if (this.gpuJpeg && f.format === 'jpeg' && f.frameEncodeMs < 0.05) return 'encode on the GPU (in gpu ms)';
+    return `encode ${f.frameEncodeMs.toFixed(1)} ms`;
   }
 
   /** Re-fits the chart after the overlay was shown (uPlot does not draw while hidden). */
