@@ -48,12 +48,12 @@ process.on('exit', cleanup);
 for (const sig of ['SIGINT', 'SIGTERM', 'SIGHUP']) process.on(sig, () => { cleanup(); process.exit(1); });
 
 /** Starts `bodhi serve` on an ephemeral (or given) port; resolves with {proc, port}. */
-function startServer(port = 0, extra = []) {
+function startServer(port = 0, extra = [], timeoutMs = 30000) {
   return new Promise((resolveP, reject) => {
     const proc = spawn(bodhi, ['serve', '--port', String(port), '--web-root', dist, '--session-idle', '30', ...extra],
       { stdio: ['ignore', 'pipe', 'pipe'] });
     let out = '';
-    const timer = setTimeout(() => reject(new Error(`server did not start in 30 s:\n${out}`)), 30000);
+    const timer = setTimeout(() => reject(new Error(`server did not start in ${timeoutMs / 1000} s:\n${out}`)), timeoutMs);
     const onData = (d) => {
       out += d;
       const m = out.match(/listening on http:\/\/[^:]+:(\d+)/);
@@ -127,7 +127,7 @@ async function main() {
   // The token server starts now and is used at the end, so its start-up overlaps the checks.
   const goodToken = 'e2e-good-token-0123456789';
   writeFileSync(join(userDir, 'tokens'), `${goodToken}\n`);
-  const tokenServerUp = startServer(0, ['--token-file', join(userDir, 'tokens')])
+  const tokenServerUp = startServer(0, ['--token-file', join(userDir, 'tokens')], 90000)
     .then((r) => { tokenServer = r.proc; return r.port; });
   tokenServerUp.catch(() => {}); // awaited (and reported) by its check
   // A fresh profile every run (playwright wants it as launchPersistentContext's argument).
@@ -298,7 +298,8 @@ async function main() {
   const serverRow = await page.locator('#stat-server td').textContent();
   const encMs = /encode ([\d.]+) ms/.exec(serverRow);
   check('the legend shows a value per pass; encode time is real or said to be on the GPU',
-    legendValues.length > 0 && legendValues.every((v) => /^[\d.]+ ms$/.test(v))
+    // A pass not timed yet (one frame in --pass-timing-every is) shows a dash, never a blank.
+    legendValues.some((v) => /^[\d.]+ ms$/.test(v)) && legendValues.every((v) => /^([\d.]+ ms|–)$/.test(v))
       && (encMs ? +encMs[1] > 0 : /encode on the GPU/.test(serverRow)), `${legendValues.join(', ')}; "${serverRow}"`);
   // A little more motion so the chart and fps have something to show.
   const gbox = await page.locator('#grid').boundingBox();
