@@ -176,6 +176,9 @@ std::string Metrics::prometheus(std::size_t sessions) const {
     counter("bodhi_frames_rendered_total", "frames rendered", framesRendered);
     counter("bodhi_frames_refined_total", "of those, still refinements of a view at rest",
             framesRefined);
+    counter("bodhi_refinements_dropped_total",
+            "of those, out of date when rendered (newer input came): not encoded, not sent",
+            refinementsDropped);
     counter("bodhi_render_errors_total", "frames whose render reported an error", renderErrors);
     counter("bodhi_frames_sent_total", "WebSocket frames written to a client", framesSent);
     counter("bodhi_frames_dropped_total", "WebSocket frames replaced by a newer one unsent",

@@ -40,7 +40,8 @@ std::string_view routeLabel(std::string_view path);
 class Metrics {
 public:
     std::atomic<std::uint64_t> framesRendered{0};
-    std::atomic<std::uint64_t> framesRefined{0};  ///< of framesRendered, still refinements
+    std::atomic<std::uint64_t> framesRefined{0};       ///< of framesRendered, still refinements
+    std::atomic<std::uint64_t> refinementsDropped{0};  ///< of those, out of date: not sent
     std::atomic<std::uint64_t> renderErrors{0};
     std::atomic<std::uint64_t> framesSent{0};     ///< WebSocket frames fully written
     std::atomic<std::uint64_t> framesDropped{0};  ///< replaced in a mailbox before being sent

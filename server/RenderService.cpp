@@ -20,6 +20,9 @@ namespace {
 
 // Frames of one session in flight at once (on the GPU or encoding); more would only queue.
 constexpr int kMaxEncodesPerSession = 2;
+// A still refinement renders 2x2 supersampled: about three to four frames' work on a CPU
+// renderer. It waits for a rest of at least this many of the session's last frame times.
+constexpr double kRefineRestPerFrameCost = 2.0;
 
 std::string errorText(const ApiError& e) {
     nlohmann::json j = nlohmann::json::parse(errorJson(e));
@@ -50,6 +53,7 @@ nlohmann::json toJson(const SessionInfo& s) {
             {"input_seq", s.inputSeq},
             {"frames_rendered", s.framesRendered},
             {"frames_refined", s.framesRefined},
+            {"refinements_dropped", s.refinementsDropped},
             {"watchers", s.watchers},
             {"owned_by_socket", s.ownedBySocket}};
 }
@@ -280,6 +284,7 @@ SessionInfo RenderService::snapshot(const Session& s) const {
     i.inputSeq = s.inputSeq;
     i.framesRendered = s.framesRendered;
     i.framesRefined = s.framesRefined;
+    i.refinementsDropped = s.refinementsDropped;
     for (const auto& w : s.sinks) i.watchers += w.expired() ? 0 : 1;
     i.ownedBySocket = s.owner != nullptr;
     i.ownerId = s.ownerId;
@@ -398,6 +403,22 @@ bool RenderService::refinedFits(const FrameDesc& desc) const {
     }
 }
 
+bool RenderService::keepFrame(const std::string& id, bool refined, std::uint64_t version,
+                              double costMs) {
+    std::lock_guard lock(mMutex);
+    auto it = mSessions.find(id);
+    if (it == mSessions.end()) return !refined;
+    Session& s = *it->second;
+    if (!refined) {
+        s.frameCostMs = costMs;
+        return true;
+    }
+    if (s.version == version) return true;
+    ++s.refinementsDropped;
+    ++mMetrics.refinementsDropped;
+    return false;
+}
+
 std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::time_point now,
                                                                       Clock::time_point& wake,
                                                                       bool& refined) {
@@ -421,11 +442,15 @@ std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::tim
             if (s.stream.fps > 0.0) wake = std::min(wake, s.nextDue);
             // Still refinement: a view at rest since its frame gets that frame once more,
             // refined. Only without fps: a continuous stream would pay for it every frame.
+            // Once started it cannot be taken back from the GPU, and input that comes meanwhile
+            // waits for it: the rest it needs is also kRefineRestPerFrameCost times what the
+            // session's last frame cost, so a pause between two moves does not start one.
             if (s.stream.fps == 0.0 && s.stream.refineMs > 0.0 && s.encodesInFlight == 0 &&
                 s.refinedVersion != s.version) {
+                const double restMs =
+                    std::max(s.stream.refineMs, kRefineRestPerFrameCost * s.frameCostMs);
                 const auto at = s.doneAt + std::chrono::duration_cast<Clock::duration>(
-                                                   std::chrono::duration<double, std::milli>(
-                                                       s.stream.refineMs));
+                                               std::chrono::duration<double, std::milli>(restMs));
                 if (now < at) {
                     wake = std::min(wake, at);
                 } else if (!refine) {
@@ -619,9 +644,16 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
     } catch (...) {
         autoFailed = std::current_exception();
     }
-    auto onFrame = [this, id, seq, inputAt, enc = protocol::encodingOf(desc),
-                    sinks](FrameImage frame) mutable {
+    const std::uint64_t version = s->version;
+    auto onFrame = [this, id, seq, inputAt, enc = protocol::encodingOf(desc), sinks, refined,
+                    version](FrameImage frame) mutable {
         auto image = account(std::move(frame));
+        // A still refinement is background work: once the session has newer input it shows an
+        // old view, and encoding and sending it would only hold up the input's own frame.
+        if (!keepFrame(id, refined, version, std::max(image->gpuTotalMs, image->cpuMs))) {
+            sessionFrameDone(id);
+            return;
+        }
         if (!image->ok()) {
             const std::string text =
                 errorText(ApiError(500, "render_failed", image->error.substr(0, 512)));

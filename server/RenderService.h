@@ -57,7 +57,8 @@ struct SessionInfo {
     protocol::StreamSettings stream;
     std::uint64_t inputSeq = 0;
     std::uint64_t framesRendered = 0;
-    std::uint64_t framesRefined = 0;  ///< of framesRendered, still refinements
+    std::uint64_t framesRefined = 0;       ///< of framesRendered, still refinements
+    std::uint64_t refinementsDropped = 0;  ///< of framesRefined, out of date: not sent
     std::size_t watchers = 0;
     bool ownedBySocket = false;
     std::string ownerId;  ///< Request::owner of its creator; not in the JSON
@@ -154,6 +155,8 @@ private:
         int encodesInFlight = 0;
         std::uint64_t framesRendered = 0;
         std::uint64_t framesRefined = 0;
+        std::uint64_t refinementsDropped = 0;  ///< of framesRefined, superseded before encoding
+        double frameCostMs = 0.0;  ///< the last normal frame's render cost (refinement rest)
         /// When the oldest input not yet in a rendered frame arrived (input-to-frame metric).
         std::optional<Clock::time_point> inputAt;
         std::vector<std::weak_ptr<FrameSink>> sinks;
@@ -171,6 +174,10 @@ private:
                                             bool& refined);
     /// Whether the session's desc, refined, is within the server's limits (checkLimits).
     bool refinedFits(const protocol::FrameDesc& desc) const;
+    /// A session frame was rendered (`costMs`: its GPU or render-thread time, the larger): notes
+    /// the cost of a normal frame, and says whether a still refinement of `version` is still
+    /// worth sending (false, counted as dropped, when newer input came or the session is gone).
+    bool keepFrame(const std::string& id, bool refined, std::uint64_t version, double costMs);
     void renderSession(const std::shared_ptr<Session>& s, bool refined,
                        std::unique_lock<std::mutex>& lock);
     void submitJob(Job job);

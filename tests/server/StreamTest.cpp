@@ -126,6 +126,40 @@ TEST_F(Stream, AQualityMessageSwitchesTheJpegChroma) {
     EXPECT_EQ(decode(*f).width, 64);
 }
 
+TEST(StreamRefinement, WaitsForARestOfTwiceTheFrameTimeAndIsDroppedWhenInputOvertakesIt) {
+    // Frames take 300 ms: a refinement waits 600 ms of rest (not refine_ms = 60), and one that
+    // input overtakes while it renders is never sent.
+    FakeRenderer::Options slow;
+    slow.sleepMs = 300;
+    TestServer srv(testConfig(), slow);
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
+    auto hello = ws.text("hello");
+    ASSERT_TRUE(hello);
+    const std::string id = (*hello)["session"];
+    ws.send(R"({"type": "resize", "width": 64, "height": 48})");  // refined, within the limits
+    ws.send(R"({"type": "stream", "refine_ms": 60})");
+    ws.send(R"({"type": "camera", "seq": 1, "camera": {"eye": [1, 1, 2]}})");
+    ASSERT_TRUE(ws.frameFor(1));
+    auto at = std::chrono::steady_clock::now();
+    const auto still = ws.frame();
+    ASSERT_TRUE(still);
+    EXPECT_EQ(still->header.inputSeq, 1u);
+    EXPECT_GE(std::chrono::steady_clock::now() - at, 800ms) << "600 ms of rest, then 300 to render";
+    // Input while the next refinement renders (from 600 to 900 ms after its frame).
+    ws.send(R"({"type": "camera", "seq": 2, "camera": {"eye": [2, 1, 2]}})");
+    ASSERT_TRUE(ws.frameFor(2));
+    std::this_thread::sleep_for(750ms);
+    ws.send(R"({"type": "camera", "seq": 3, "camera": {"eye": [3, 1, 2]}})");
+    const auto next = ws.frame();
+    ASSERT_TRUE(next);
+    EXPECT_EQ(next->header.inputSeq, 3u) << "the refinement of seq 2 was not sent";
+    httplib::Client cli("127.0.0.1", srv.port());
+    const auto info = json::parse(cli.Get("/api/v1/sessions/" + id)->body);
+    EXPECT_EQ(info["frames_refined"], 2);
+    EXPECT_EQ(info["refinements_dropped"], 1);
+}
+
 TEST_F(Stream, AViewAtRestIsSentOnceMoreRefined) {
     WsClient ws;
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);

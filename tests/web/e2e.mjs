@@ -389,6 +389,37 @@ async function main() {
   const label = await page.evaluate(() => window.bodhi.stats.extra['last frame']);
   check('a view at rest is refined', back420 && refineOk && refinedSeq === restSeq && /refined/.test(label),
     `seq ${restSeq} -> ${refinedSeq}, "${label}"`);
+  // Input when a refinement would be due: its frame comes in the time a normal input's does (the
+  // server lets a refinement start only after a rest of twice the frame's cost, and drops one
+  // that new input made out of date). At supersample 1 a refinement costs several frames.
+  await page.evaluate(() => {
+    const el = document.querySelector('#q-supersample');
+    el.value = '1';
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+  });
+  await waitFor(page, () => window.bodhi.state.desc.quality.supersample === 1 && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq,
+    null, 20000, 'a frame at supersample 1');
+  const keyFrame = async () => { // one arrow key on the view: ms until its frame is drawn
+    await page.focus('#canvas');
+    const t0 = Date.now();
+    await page.keyboard.press('ArrowLeft');
+    await page.waitForTimeout(80); // the pump sends within 1/30 s
+    const seq = await page.evaluate(() => window.bodhi.conn.seq);
+    const ok = await waitFor(page, (sq) => window.bodhi.drawn.inputSeq >= sq, seq, 20000, "the key's frame");
+    return ok ? Date.now() - t0 : Infinity;
+  };
+  const refinedCount = () => page.evaluate(async () => {
+    const r = await fetch(`/api/v1/sessions/${encodeURIComponent(window.bodhi.conn.sessionId)}`);
+    return (await r.json()).frames_refined;
+  });
+  const normalMs = await keyFrame();
+  const refinedBefore = await refinedCount();
+  await page.waitForTimeout(350); // past refine_ms (250 ms) after that frame
+  const duringMs = await keyFrame();
+  const refinedBetween = (await refinedCount()) - refinedBefore;
+  check('input when a refinement is due gets its frame in normal interactive time',
+    refinedBetween === 0 && duringMs <= 1.5 * normalMs + 400,
+    `normal input ${normalMs} ms, input 350 ms after its frame ${duringMs} ms, ${refinedBetween} refinements started between`);
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
 
   // Server gone: the page must say so.

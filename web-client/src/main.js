@@ -174,6 +174,13 @@ let pendingGroup = null;
 let decoding = false;
 let shown = null; // {group, bitmaps} on screen
 const assembler = new FrameAssembler((group) => {
+  // A frame of the input already on screen (a still refinement) while newer input is on its way
+  // is out of date before it is decoded: skipped, so the input's frame never waits behind it.
+  const first = group.stages.values().next().value;
+  if (drawn.count > 0 && first.inputSeq === drawn.inputSeq && first.inputSeq < conn.sentSeq()) {
+    drawn.skippedStale = (drawn.skippedStale ?? 0) + 1;
+    return;
+  }
   pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
   if (!decoding) decodeNext();
 });
