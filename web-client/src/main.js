@@ -182,10 +182,21 @@ const assembler = new FrameAssembler((group) => {
     return;
   }
   pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
-  if (!decoding) decodeNext();
+  if (!decoding) presentImageGroups();
 });
 
-async function decodeNext() {
+/**
+ * Where a binary frame message of the stream becomes pixels: each one, parsed (protocol.js
+ * parseFrame: the header, its size from the header itself, and the payload), comes here. Still
+ * images (JPEG, PNG, EXR) are grouped by frame id and drawn by presentImageGroups; a payload of
+ * another kind would branch off here to a presenter of its own.
+ */
+function onFrameMessage(f) {
+  assembler.push(f);
+}
+
+/** Decodes the newest complete image group to bitmaps and draws it; repeats while newer ones came. */
+async function presentImageGroups() {
   decoding = true;
   while (pendingGroup) {
     const group = pendingGroup;
@@ -302,7 +313,7 @@ function cameraChanged() {
 }
 
 // ---- connection ------------------------------------------------------------------------------
-conn.addEventListener('frame', (e) => assembler.push(e.detail));
+conn.addEventListener('frame', (e) => onFrameMessage(e.detail));
 conn.addEventListener('state', (e) => {
   document.body.dataset.conn = e.detail.state;
   updateBanner();
