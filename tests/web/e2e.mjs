@@ -236,7 +236,6 @@ async function main() {
   check('every control has a distinct accessible name (accessibility tree)', ctrls.length >= 20 && !nameless.length && !dupes.length,
     `${ctrls.length} controls; nameless: ${nameless.join(', ') || 'none'}; repeated: ${dupes.join(', ') || 'none'}`);
   await cdp.detach();
-
   // The stats overlay sits beside the view, never over it, wide or narrow.
   let sv = await statsAndViews(page);
   const wideOk = sv.views.length > 0 && sv.views.every((v) => !overlaps(sv.stats, v));
@@ -465,7 +464,9 @@ async function main() {
     check('the notice clears after a reconnect', cleared,
       `seq ${await page.evaluate(() => `${window.bodhi.conn.seq}, frame echoes ${window.bodhi.drawn.inputSeq}`)}`);
   }
-  await tokenChecks(await tokenServerUp, goodToken);
+  const tport = await tokenServerUp;
+  await tokenChecks(tport, goodToken);
+  await phoneChecks(tport, goodToken);
 }
 
 /**
@@ -524,6 +525,58 @@ async function tokenChecks(tport, goodToken) {
   const addr = await linked.evaluate(() => ({ hash: location.hash, form: !document.querySelector('#token-form').hidden }));
   check('a #token= link connects and is cleared from the address bar', linkOk && addr.hash === '' && !addr.form, JSON.stringify(addr));
   await linked.close();
+}
+
+/**
+ * An emulated phone (390×844 CSS px at DPR 3, touch): the ratio asked for is capped at 2, the
+ * panel starts folded, tap targets are 44 px, and the stats do not take the view's height.
+ */
+async function phoneChecks(port, goodToken) {
+  const page = await browser.newPage();
+  const cdp = await browser.newCDPSession(page);
+  await cdp.send('Emulation.setDeviceMetricsOverride', { width: 390, height: 844, deviceScaleFactor: 3, mobile: true });
+  await cdp.send('Emulation.setTouchEmulationEnabled', { enabled: true, maxTouchPoints: 5 });
+  // A quarter of the size (?scale=0.25) keeps the renders cheap; the cap shows in the ratio.
+  const patch = encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 256, ssao_samples: 4 } }));
+  await page.goto(`http://127.0.0.1:${port}/?scale=0.25&refine=0&stats=1&patch=${patch}#token=${goodToken}`, { waitUntil: 'load' });
+  const framed = await waitFor(page, () => window.bodhi.drawn.count >= 2, null, 20000, 'frames on the phone');
+  const m = await page.evaluate(() => {
+    const c = document.querySelector('#canvas').getBoundingClientRect();
+    return { dpr: devicePixelRatio, asked: window.bodhi.viewDpr(), css: [c.width, c.height],
+      frame: [window.bodhi.drawn.width, window.bodhi.drawn.height], backing: document.querySelector('#canvas').width,
+      panelHidden: document.querySelector('#panel').hidden, view: document.querySelector('#view').getBoundingClientRect().height,
+      stats: document.querySelector('#stats').getBoundingClientRect(), chart: document.querySelector('#stats .uplot')?.getBoundingClientRect().width ?? 0,
+      cut: document.querySelector('#stats').scrollWidth - document.querySelector('#stats').clientWidth };
+  });
+  check('on a DPR 3 phone the client asks for DPR 2 at most', framed && m.dpr === 3 && m.asked <= 2
+    && m.frame[0] <= Math.ceil(m.css[0] * 2 * 0.25) + 1 && m.backing <= Math.ceil(m.css[0] * 2) + 1, JSON.stringify(m));
+  // Stats shown: the view keeps most of the screen, the stats go below it (the page scrolls).
+  check('phone: the stats do not shrink the view', m.view >= 0.6 * 844 && m.stats.top >= m.view - 1 && m.chart <= m.stats.width && m.cut <= 1,
+    `view ${m.view} px high, stats at ${m.stats.top}, chart ${m.chart} of ${m.stats.width} px, ${m.cut} px cut off`);
+  // The panel starts folded; a tap on the toolbar button shows it; its targets are finger-sized.
+  const tb = await page.locator('#panel-toggle').boundingBox();
+  const touch = [{ x: tb.x + tb.width / 2, y: tb.y + tb.height / 2 }];
+  await cdp.send('Input.dispatchTouchEvent', { type: 'touchStart', touchPoints: touch });
+  await cdp.send('Input.dispatchTouchEvent', { type: 'touchEnd', touchPoints: [] });
+  await waitFor(page, () => !document.querySelector('#panel').hidden, null, 2000, 'the panel after a tap');
+  const targets = await page.evaluate(() => {
+    const small = [];
+    for (const el of document.querySelectorAll('#panel label.row, #panel button, #panel select, #toolbar button, #grid-stages label')) {
+      const r = el.getBoundingClientRect();
+      if (r.width > 0 && r.height < 44) small.push(`${el.id || el.textContent.trim().slice(0, 20)} ${r.height.toFixed(0)}px`);
+    }
+    const box = document.querySelector('#grid-on').getBoundingClientRect();
+    return { shown: !document.querySelector('#panel').hidden, small, box: [box.width, box.height] };
+  });
+  if (artefacts !== '0') { // through CDP: playwright's own screenshot would drop the emulation
+    mkdirSync(artefacts, { recursive: true });
+    const { data } = await cdp.send('Page.captureScreenshot', { format: 'png' });
+    writeFileSync(join(artefacts, 'phone.png'), Buffer.from(data, 'base64'));
+  }
+  check('phone: the panel folds, and tap targets are 44 px', m.panelHidden && targets.shown && !targets.small.length
+    && targets.box[0] >= 24, JSON.stringify(targets));
+  await cdp.detach();
+  await page.close();
 }
 
 /** Keeps a screenshot of a checked state as a test artefact. */

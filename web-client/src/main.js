@@ -16,6 +16,11 @@ const RESIZE_MIN_MS = 150;    // resize messages at most this often
 const REFINE_MS = 250;        // rest before the server refines the view (the stream's refine_ms)
 const ORBIT_PER_PX = 0.008;   // radians per CSS pixel of drag
 const KEY_ORBIT = (5 * Math.PI) / 180;
+// Pixels asked for per CSS pixel, at most: past 2 a phone's extra pixels (DPR 3: 2.25x those of
+// DPR 2) cost the renderer and the link more than they show. A still frame that costs the server
+// more than STILL_BUDGET_MS lowers it further, towards 1 (?dpr= sets the cap).
+const DPR_CAP = 2;
+const STILL_BUDGET_MS = 1000;
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -37,6 +42,7 @@ const state = {
   streamFps: num('fps', 0),
   // Still refinement: a view at rest comes once more supersampled as JPEG 95 4:4:4 (refine_ms).
   refine: params.get('refine') !== '0',
+  dprCap: num('dpr', DPR_CAP),
   helloSeen: false,
   autoStill: true, // still frames ask for quality=auto; a hand-edited knob turns it off
 };
@@ -80,7 +86,7 @@ let gridCells = new Map(); // stage name -> {fig, canvas, ctx, cap}
 let gridCols = 1;
 const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
 // For tests and the console; shownPayloads(): the encoded bytes of the frame on screen, by stage.
-window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m),
+window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m), viewDpr: () => viewDpr(),
   shownPayloads: () => (shown ? [...shown.group.stages.values()].map((f) => f.payload) : []) };
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
@@ -124,10 +130,25 @@ function viewCssSize() {
   return { w: (r.width - 4 * (gridCols + 1)) / gridCols, h: (r.height - 4 * (rows + 1)) / rows };
 }
 
-/** The image size to ask for: view × devicePixelRatio × user scale × adaptive scale, clamped. */
+/** The device pixel ratio the view is rendered for: the screen's, capped (DPR_CAP). */
+function viewDpr() {
+  return Math.min(window.devicePixelRatio || 1, Math.max(1, state.dprCap));
+}
+
+/** A still frame's server cost over the budget lowers the ratio asked for (never below 1). */
+function fitDpr(first) {
+  const cost = Math.max(first.gpuMs, first.renderMs) + first.encodeMs;
+  const dpr = viewDpr();
+  if (dpr <= 1 || !(cost > STILL_BUDGET_MS)) return;
+  // Cost goes with pixels, the square of the ratio.
+  state.dprCap = Math.max(1, Math.floor(dpr * Math.sqrt(STILL_BUDGET_MS / cost) * 4) / 4);
+  sizeCanvases();
+}
+
+/** The image size to ask for: view × capped devicePixelRatio × user scale × adaptive scale, clamped. */
 function wantedSize(adaptiveScale) {
   const { w, h } = viewCssSize();
-  const dpr = window.devicePixelRatio || 1;
+  const dpr = viewDpr();
   let s = dpr * state.resScale * adaptiveScale;
   // quality.supersample renders k x the size: the server bounds that, so the frame asked for is k x smaller.
   const k = Math.max(1, Math.round(state.desc?.quality?.supersample ?? 1));
@@ -149,7 +170,7 @@ function setBacking(c, dpr) {
 }
 
 function sizeCanvases() {
-  const dpr = window.devicePixelRatio || 1;
+  const dpr = viewDpr();
   let changed = setBacking(canvas, dpr);
   if (state.grid) {
     layoutGrid();
@@ -256,6 +277,7 @@ function drawGroup(group, bitmaps) {
     : drawn.qualityMode === 'knobs' ? 'explicit knobs' : '–') + (refined ? ', refined at rest' : '');
   stats.frame(now, group, latency);
   adaptive.frame(now, latency, first.renderMs + first.encodeMs);
+  if (!refined && drawn.count > 2 && !adaptive.interacting(now)) fitDpr(first); // the first ones compile shaders
   updatePending();
 }
 
@@ -511,6 +533,7 @@ document.addEventListener('keydown', (e) => {
   if (t instanceof HTMLElement && t.closest('input, select, textarea, button, summary, #gizmo')) return;
   const k = e.key.toLowerCase();
   if (k === 's') toggleStats();
+  else if (k === 'h') togglePanel();
   else if (k === 'g') setGrid(!state.grid);
   else if (k === 'r' || k === 'home') resetCamera();
   else if (k === 'p') savePng();
@@ -536,6 +559,18 @@ function setGrid(on) {
   sizeCanvases();
   dirty.stages = true;
 }
+/** Hides or shows the controls panel (the button, H): the view takes the room. */
+function togglePanel(force) {
+  const hide = force === undefined ? !$('panel').hidden : !force;
+  $('panel').hidden = hide;
+  document.body.dataset.panel = hide ? 'hidden' : 'shown';
+  const b = $('panel-toggle');
+  b.setAttribute('aria-expanded', String(!hide));
+  b.title = hide ? 'Show the controls (H)' : 'Hide the controls (H)';
+  sizeCanvases();
+}
+$('panel-toggle').addEventListener('click', () => togglePanel());
+
 function toggleStats(force) {
   const el = $('stats');
   el.hidden = force === undefined ? !el.hidden : !force;
@@ -789,4 +824,6 @@ takeTokenFromHash();
 fillStageLists();
 setGrid(state.grid);
 toggleStats(params.get('stats') === '1');
+// A phone's screen is the view's first: the panel starts folded away there (?panel=1 shows it).
+togglePanel(params.has('panel') ? params.get('panel') !== '0' : !matchMedia('(max-width: 700px)').matches);
 loadServerLists().then(() => conn.connect());
