@@ -146,7 +146,9 @@ async function main() {
       const el = document.getElementById('pending');
       if (!el || !window.bodhi) return;
       if (window.bodhi.drawn.count > 0) { clearInterval(poll); return; }
-      if (!el.hidden && /rendering/i.test(el.textContent) && el.getBoundingClientRect().height > 0) window.__e2e.pendingBeforeFirst = true;
+      const spin = el.querySelector('.spinner');
+      if (!el.hidden && /rendering/i.test(el.textContent) && el.getBoundingClientRect().height > 0
+        && spin && getComputedStyle(spin).animationName === 'spin') window.__e2e.pendingBeforeFirst = true;
     }, 20);
   });
   const page = browser.pages()[0] ?? await browser.newPage();
@@ -167,9 +169,11 @@ async function main() {
   const firstOk = await waitFor(page, () => window.bodhi?.drawn.count >= 1, null, 20000, 'a first frame');
   const firstMs = Date.now() - t;
   check('first frame shown', firstOk, `${firstMs} ms after navigation`);
-  check('"rendering…" shows before the first frame', await page.evaluate(() => window.__e2e.pendingBeforeFirst));
-  // Wait for the frame with our size/quality (the session starts at the server's default desc).
-  await waitFor(page, () => window.bodhi.drawn.width <= 320 && window.bodhi.drawn.width > 0, null, 15000, 'the resized frame');
+  check('"rendering…" (with a spinner) shows before the first frame', await page.evaluate(() => window.__e2e.pendingBeforeFirst));
+  // The first frame is a small one; the full size (longer side 320: ?max=320) follows by itself.
+  const fullOk = await waitFor(page, () => Math.max(window.bodhi.drawn.width, window.bodhi.drawn.height) === 320, null, 15000, 'the full-size frame');
+  const firstSize = await page.evaluate(() => window.bodhi.drawn.firstSize);
+  check('a low-resolution first frame, then the full one', fullOk && Math.max(firstSize.width, firstSize.height) < 200, JSON.stringify(firstSize));
   const before = await thumb(page, '#canvas');
   check('frame is not blank', spread(before) > 40, `value spread ${spread(before)}`);
 
@@ -236,6 +240,46 @@ async function main() {
   check('every control has a distinct accessible name (accessibility tree)', ctrls.length >= 20 && !nameless.length && !dupes.length,
     `${ctrls.length} controls; nameless: ${nameless.join(', ') || 'none'}; repeated: ${dupes.join(', ') || 'none'}`);
   await cdp.detach();
+  // Help and fullscreen by keyboard: Tab from the view reaches the toolbar; ? opens the help too.
+  await page.focus('#canvas');
+  const tabTo = async (id, max = 6) => {
+    for (let i = 0; i < max; i++) {
+      await page.keyboard.press('Tab');
+      if (await page.evaluate((x) => document.activeElement?.id === x, id)) return true;
+    }
+    return false;
+  };
+  const helpTab = await tabTo('help-open');
+  await page.keyboard.press('Enter');
+  const helpOpen = await page.evaluate(() => document.querySelector('#help').open
+    && /Pan/.test(document.querySelector('#help').textContent) && /pinch/.test(document.querySelector('#help').textContent));
+  await shot(page, 'help');
+  await page.keyboard.press('Escape');
+  const helpClosed = await page.evaluate(() => !document.querySelector('#help').open && document.activeElement?.id === 'help-open');
+  await page.focus('#canvas');
+  await page.keyboard.press('?');
+  const helpKey = await page.evaluate(() => document.querySelector('#help').open);
+  await page.keyboard.press('Escape');
+  const fsTab = await tabTo('fullscreen', 3);
+  await page.keyboard.press('Enter');
+  const fsOn = await waitFor(page, () => document.fullscreenElement?.id === 'view'
+    && document.querySelector('#fullscreen').getAttribute('aria-pressed') === 'true', null, 3000, 'fullscreen');
+  await page.keyboard.press('Enter');
+  const fsOff = await waitFor(page, () => !document.fullscreenElement, null, 3000, 'fullscreen to end');
+  check('help and fullscreen are reachable by keyboard', helpTab && helpOpen && helpClosed && helpKey && fsTab && fsOn && fsOff,
+    JSON.stringify({ helpTab, helpOpen, helpClosed, helpKey, fsTab, fsOn, fsOff }));
+  // The panel hides (H) and the view takes its room; the quality line is always on the view.
+  const wideBefore = (await page.locator('#canvas').boundingBox()).width;
+  await page.focus('#canvas');
+  await page.keyboard.press('h');
+  await page.waitForTimeout(100);
+  const wideHidden = (await page.locator('#canvas').boundingBox()).width;
+  await page.keyboard.press('h');
+  const lq = await page.locator('#link-quality').textContent();
+  check('the panel hides and shows; the connection-quality line is on the view', wideHidden > wideBefore + 200
+    && await page.evaluate(() => !document.querySelector('#panel').hidden) && /^[\d.]+ fps · (\d+|–) ms · [\d.]+ Mbit\/s$/.test(lq),
+  `view ${wideBefore} -> ${wideHidden} px wide; "${lq}"`);
+
   // The stats overlay sits beside the view, never over it, wide or narrow.
   let sv = await statsAndViews(page);
   const wideOk = sv.views.length > 0 && sv.views.every((v) => !overlaps(sv.stats, v));

@@ -60,12 +60,18 @@ if (urlPatch.jpeg_chroma != null) state.chroma = String(urlPatch.jpeg_chroma);
 const stats = new Stats($('stats'));
 const conn = new Connection(wsUrl);
 // The desc a new session starts with (before the first hello the controls hold nothing yet).
+// The page's first session starts at FIRST_SCALE of the size: a small first frame shows soon, and
+// the pump asks for the full size as soon as it is there.
+const FIRST_SCALE = 0.25;
+let firstSession = true;
 conn.makeSession = () => {
   const t = adaptive.target(performance.now());
+  const scale = firstSession && params.get('lowfirst') !== '0' ? FIRST_SCALE : t.scale;
+  firstSession = false;
   const d = state.desc ? { ...lightBody(), quality: state.desc.quality, camera: camera.toDesc() } : { ...urlPatch };
   const q = qualityRequest(t, { autoStill: state.autoStill, knobs: d.quality ?? {} });
   if (q.mode === 'knobs' && !d.quality) delete q.body.quality; // no knobs yet: the server's defaults
-  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(t.scale), jpeg_chroma: state.chroma };
+  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(scale), jpeg_chroma: state.chroma };
   Object.keys(dirty).forEach((k) => { dirty[k] = false; }); // all of it is in the new desc
   return { desc, ...streamSettings() };
 };
@@ -270,6 +276,7 @@ function drawGroup(group, bitmaps) {
   // On change only, a second frame of the same input is the server's still refinement.
   const refined = state.refine && !state.streamFps && first.inputSeq === drawn.inputSeq && drawn.count > 0;
   const names = paint(group, bitmaps);
+  if (drawn.count === 0) drawn.firstSize = { width: first.width, height: first.height };
   Object.assign(drawn, { frameId: group.frameId, inputSeq: first.inputSeq, count: drawn.count + 1, stages: names,
     width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single', qualityMode: qlog.modeAt(first.inputSeq),
     refined });
@@ -290,7 +297,8 @@ function updatePending() {
     && (first || Object.values(dirty).some(Boolean) || (drawn.inputSeq ?? 0) < conn.sentSeq());
   if (el.hidden === waiting) el.hidden = !waiting;
   const text = first ? 'Rendering the first frame…' : 'Rendering…';
-  if (waiting && el.textContent !== text) el.textContent = text;
+  const label = $('pending-text');
+  if (waiting && label.textContent !== text) label.textContent = text;
   document.body.dataset.pending = waiting ? '1' : '0';
 }
 setInterval(updatePending, 50);
@@ -534,6 +542,8 @@ document.addEventListener('keydown', (e) => {
   const k = e.key.toLowerCase();
   if (k === 's') toggleStats();
   else if (k === 'h') togglePanel();
+  else if (k === 'f') toggleFullscreen();
+  else if (e.key === '?') showHelp();
   else if (k === 'g') setGrid(!state.grid);
   else if (k === 'r' || k === 'home') resetCamera();
   else if (k === 'p') savePng();
@@ -571,6 +581,45 @@ function togglePanel(force) {
 }
 $('panel-toggle').addEventListener('click', () => togglePanel());
 
+/** Fullscreen of the view (its toolbar and notices come along), or back. */
+async function toggleFullscreen() {
+  try {
+    if (document.fullscreenElement) await document.exitFullscreen();
+    else await $('view').requestFullscreen({ navigationUI: 'hide' });
+  } catch (e) {
+    toast(`fullscreen unavailable: ${e.message}`);
+  }
+}
+$('fullscreen').addEventListener('click', () => toggleFullscreen());
+document.addEventListener('fullscreenchange', () => {
+  const on = !!document.fullscreenElement;
+  $('fullscreen').setAttribute('aria-pressed', String(on));
+  $('fullscreen').textContent = on ? 'Exit fullscreen' : 'Fullscreen';
+  sizeCanvases();
+});
+if (!document.fullscreenEnabled) $('fullscreen').hidden = true;
+
+/** The ? overlay: a modal dialog (Esc or Close shuts it, focus goes back where it was). */
+function showHelp() {
+  const d = $('help');
+  if (!d.open) d.showModal();
+}
+$('help-open').addEventListener('click', () => showHelp());
+
+/** The small always-visible line: fps, median input-to-frame latency, Mbit/s. */
+function updateLinkQuality() {
+  const now = performance.now();
+  const live = conn.state === 'live';
+  const fps = live ? stats.fps(now) : 0;
+  const lat = stats.latencyMedian();
+  const mbit = live ? (stats.bytesPerSec(now) * 8) / 1e6 : 0;
+  const text = live
+    ? `${fps.toFixed(fps < 10 ? 1 : 0)} fps · ${lat == null ? '–' : Math.round(lat)} ms · ${mbit.toFixed(mbit < 10 ? 1 : 0)} Mbit/s`
+    : conn.state === 'auth' ? 'no access' : conn.state === 'disconnected' ? 'offline' : 'connecting';
+  const el = $('link-quality');
+  if (el.textContent !== text) el.textContent = text;
+}
+setInterval(updateLinkQuality, 500);
 function toggleStats(force) {
   const el = $('stats');
   el.hidden = force === undefined ? !el.hidden : !force;
