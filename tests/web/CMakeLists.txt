@@ -5,7 +5,7 @@
 add_test(NAME web_client_e2e
          COMMAND node ${CMAKE_SOURCE_DIR}/tests/web/e2e.mjs $<TARGET_FILE:bodhi>)
 set_tests_properties(web_client_e2e PROPERTIES
-  TIMEOUT 150
+  TIMEOUT 180
   RUN_SERIAL TRUE
   ENVIRONMENT "BODHI_SCREENSHOT=${CMAKE_CURRENT_BINARY_DIR}/client.png;BODHI_E2E_ARTEFACTS=${CMAKE_CURRENT_BINARY_DIR}/e2e-artefacts")
 

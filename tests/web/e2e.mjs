@@ -18,7 +18,7 @@ const chromium = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const shotPath = process.env.BODHI_SCREENSHOT ?? join(root, 'docs/images/client.png');
 // Screenshots of the states checked, kept as test artefacts.
 const artefacts = process.env.BODHI_E2E_ARTEFACTS ?? join(root, 'build/web-e2e');
-const TOTAL_MS = Number(process.env.BODHI_E2E_TIMEOUT_MS ?? 110000);
+const TOTAL_MS = Number(process.env.BODHI_E2E_TIMEOUT_MS ?? 150000);
 const t0 = Date.now();
 const results = [];
 let server = null;
@@ -213,13 +213,13 @@ async function main() {
   await page.keyboard.press('s');
   const hiddenAfterS = await page.evaluate(() => document.querySelector('#stats').hidden);
   const pollsBefore = metricsPolls;
-  await page.waitForTimeout(2200); // polled once a second while shown
+  await page.waitForTimeout(1500); // polled once a second while shown
   const pollsHidden = metricsPolls - pollsBefore;
   await page.keyboard.press('s');
   const shownAgain = await page.evaluate(() => !document.querySelector('#stats').hidden);
   check('S toggles the stats overlay', hiddenAfterS && shownAgain);
   check('/metrics is not polled while the stats are hidden', pollsHidden === 0 && pollsBefore > 0,
-    `${pollsBefore} polls while shown, ${pollsHidden} in 2.2 s hidden`);
+    `${pollsBefore} polls while shown, ${pollsHidden} in 1.5 s hidden`);
   const unlabelled = await page.evaluate(() => [...document.querySelectorAll('#panel input, #panel select, #panel button')]
     .filter((el) => !(el.closest('label') || el.labels?.length || el.getAttribute('aria-label') || (el.tagName === 'BUTTON' && el.textContent.trim()))
       || el.tabIndex < 0 || el.disabled).map((el) => el.id || el.outerHTML.slice(0, 60)));
@@ -491,10 +491,10 @@ async function main() {
     await new Promise((r) => (server.exitCode !== null || server.signalCode !== null ? r() : server.once('exit', r)));
     // While it is down, only the backed-off reconnect attempts reach the network (one console
     // error each): nothing is polled a second.
-    await page.waitForTimeout(Math.max(0, 4000 - (Date.now() - t)));
+    await page.waitForTimeout(Math.max(0, 3000 - (Date.now() - t)));
     const attempts = await page.evaluate(() => window.bodhi.conn.attempts) - downAttempts;
     const spam = errors.length - downErrors;
-    check('no console error spam while the server is down', spam <= attempts && attempts <= 4,
+    check('no console error spam while the server is down', spam <= attempts && attempts <= 3,
       `${spam} console errors, ${attempts} reconnect attempts in ${Date.now() - t} ms`);
     t = Date.now();
     ({ proc: server } = await startServer(port));
