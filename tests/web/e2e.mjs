@@ -239,7 +239,39 @@ async function main() {
   const dupes = [...seen].filter(([, c]) => c > 1).map(([k]) => k);
   check('every control has a distinct accessible name (accessibility tree)', ctrls.length >= 20 && !nameless.length && !dupes.length,
     `${ctrls.length} controls; nameless: ${nameless.join(', ') || 'none'}; repeated: ${dupes.join(', ') || 'none'}`);
+  // Every operable control has a role and a value a screen reader can read: sliders their value
+  // (the light gizmo its azimuth and a text with both angles), checkboxes their state, pickers
+  // their choice; every <output> live region is named.
+  const valueless = ctrls.filter((n) => {
+    const r = n.role.value;
+    const prop = (k) => n.properties?.find((p) => p.name === k)?.value?.value;
+    if (r === 'slider') return n.value?.value == null || n.value.value === '';
+    if (r === 'checkbox') return prop('checked') == null;
+    if (r === 'combobox') return !n.value?.value;
+    return false;
+  }).map((n) => `${n.role.value} "${nameOf(n)}"`);
+  const gizmo = nodes.find((n) => !n.ignored && nameOf(n) === 'Light direction');
+  // Chromium's tree gives a slider's value as the number; its value text is the attribute.
+  const gizmoText = await page.evaluate(() => document.querySelector('#gizmo').getAttribute('aria-valuetext') ?? '');
+  const outputs = await page.evaluate(() => [...document.querySelectorAll('output')].filter((o) => !o.getAttribute('aria-label')).map((o) => o.id));
+  check('every operable control has a role and a value; outputs are named', !valueless.length && gizmo?.role?.value === 'slider'
+    && gizmo?.value?.value != null && /azimuth -?\d+°, elevation \d+°/.test(gizmoText) && !outputs.length,
+  `no value: ${valueless.join(', ') || 'none'}; gizmo ${gizmo?.role?.value} ${gizmo?.value?.value} "${gizmoText}"; unnamed outputs: ${outputs.join(', ') || 'none'}`);
   await cdp.detach();
+  // The canvas's focus ring is an outline (painted over the bitmap), and grid stage names keep to
+  // one line beside their box.
+  await page.focus('#canvas');
+  const ring = await page.evaluate(() => {
+    const c = getComputedStyle(document.querySelector('#canvas'));
+    return { style: c.outlineStyle, width: c.outlineWidth, offset: c.outlineOffset, visible: document.querySelector('#canvas').matches(':focus-visible') };
+  });
+  const wraps = await page.evaluate(() => [...document.querySelectorAll('#grid-stages label')].filter((l) => {
+    const box = l.querySelector('input').getBoundingClientRect();
+    return l.getBoundingClientRect().height > box.height + 8;
+  }).map((l) => l.textContent.trim()));
+  check('the view shows a focus ring; no grid stage label wraps', ring.style === 'solid' && parseFloat(ring.width) >= 2
+    && parseFloat(ring.offset) < 0 && !wraps.length, `${JSON.stringify(ring)}; wrapped: ${wraps.join(', ') || 'none'}`);
+
   // Help and fullscreen by keyboard: Tab from the view reaches the toolbar; ? opens the help too.
   await page.focus('#canvas');
   const tabTo = async (id, max = 6) => {

@@ -627,6 +627,14 @@ function toggleStats(force) {
   if (!el.hidden) stats.shown();
 }
 
+// Each slider's <output> is a live region: named after its slider, so what is announced says what
+// changed ("Exposure value: 1.25").
+for (const out of document.querySelectorAll('#panel output[for]')) {
+  const el = $(out.htmlFor.value);
+  const name = el?.labels?.[0]?.firstChild?.textContent?.trim();
+  if (name) out.setAttribute('aria-label', `${name} value`);
+}
+
 function bindRange(id, read, write, fmt = (v) => String(v)) {
   const el = $(id);
   const out = $(`${id}-out`);
@@ -674,6 +682,9 @@ function updateGizmo() {
   $('elevation').value = Math.round(el);
   $('azimuth-out').textContent = `${Math.round(az)}°`;
   $('elevation-out').textContent = `${Math.round(el)}°`;
+  // The gizmo is a two-way slider: its value is the azimuth, its text says both.
+  $('gizmo').setAttribute('aria-valuenow', String(Math.round(az)));
+  $('gizmo').setAttribute('aria-valuetext', `azimuth ${Math.round(az)}°, elevation ${Math.round(el)}°`);
 }
 function gizmoPoint(e) {
   const r = $('gizmo').getBoundingClientRect();
@@ -682,7 +693,6 @@ function gizmoPoint(e) {
   setSun((Math.atan2(x, y) * 180) / Math.PI, 90 * (1 - Math.min(1, Math.hypot(x, y) / 46)));
 }
 const gz = $('gizmo');
-gz.setAttribute('tabindex', '0');
 gz.addEventListener('pointerdown', (e) => { if (!state.desc) return; gz.setPointerCapture(e.pointerId); gizmoPoint(e); });
 gz.addEventListener('pointermove', (e) => { if (gz.hasPointerCapture(e.pointerId)) gizmoPoint(e); });
 gz.addEventListener('keydown', (e) => {
