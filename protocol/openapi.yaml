@@ -480,5 +480,6 @@ components:
         input_seq: {type: integer}
         frames_rendered: {type: integer}
         frames_refined: {type: integer, description: 'of frames_rendered, still refinements'}
+        refinements_dropped: {type: integer, description: 'of frames_refined, out of date when rendered (newer input came): not encoded, not sent'}
         watchers: {type: integer}
         owned_by_socket: {type: boolean}
