@@ -22,7 +22,8 @@ const TOTAL_MS = Number(process.env.BODHI_E2E_TIMEOUT_MS ?? 150000);
 const t0 = Date.now();
 const results = [];
 let server = null;
-let tokenServer = null; // a second server with --token-file, for the token form's checks
+const spawned = new Set(); // every server started, killed on every way out (one that never
+                           // printed its port included)
 let browser = null;
 let userDir = null;
 
@@ -34,8 +35,8 @@ function check(name, ok, detail = '') {
 }
 
 function killServer() {
-  for (const p of [server, tokenServer]) {
-    if (p && p.exitCode === null && p.signalCode === null) {
+  for (const p of spawned) {
+    if (p.exitCode === null && p.signalCode === null) {
       try { p.kill('SIGKILL'); } catch { /* gone */ }
     }
   }
@@ -52,6 +53,7 @@ function startServer(port = 0, extra = [], timeoutMs = 30000) {
   return new Promise((resolveP, reject) => {
     const proc = spawn(bodhi, ['serve', '--port', String(port), '--web-root', dist, '--session-idle', '30', ...extra],
       { stdio: ['ignore', 'pipe', 'pipe'] });
+    spawned.add(proc);
     let out = '';
     const timer = setTimeout(() => reject(new Error(`server did not start in ${timeoutMs / 1000} s:\n${out}`)), timeoutMs);
     const onData = (d) => {
@@ -128,7 +130,7 @@ async function main() {
   const goodToken = 'e2e-good-token-0123456789';
   writeFileSync(join(userDir, 'tokens'), `${goodToken}\n`);
   const tokenServerUp = startServer(0, ['--token-file', join(userDir, 'tokens')], 90000)
-    .then((r) => { tokenServer = r.proc; return r.port; });
+    .then((r) => r.port);
   tokenServerUp.catch(() => {}); // awaited (and reported) by its check
   // A fresh profile every run (playwright wants it as launchPersistentContext's argument).
   browser = await pw.launchPersistentContext(userDir, {
