@@ -4,7 +4,7 @@
 // (playwright-core); builds web-client/dist first if it is missing. Writes docs/images/client.png
 // (BODHI_SCREENSHOT=path to write elsewhere, =0 for none). Prints one line per check and a summary.
 import { spawn, execFileSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync, writeFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -16,10 +16,14 @@ const dist = join(webDir, 'dist');
 const bodhi = process.argv[2] ?? process.env.BODHI_BIN ?? join(root, 'build/app/bodhi');
 const chromium = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const shotPath = process.env.BODHI_SCREENSHOT ?? join(root, 'docs/images/client.png');
-const TOTAL_MS = Number(process.env.BODHI_E2E_TIMEOUT_MS ?? 110000);
+// Screenshots of the states checked, kept as test artefacts.
+const artefacts = process.env.BODHI_E2E_ARTEFACTS ?? join(root, 'build/web-e2e');
+const TOTAL_MS = Number(process.env.BODHI_E2E_TIMEOUT_MS ?? 150000);
 const t0 = Date.now();
 const results = [];
 let server = null;
+const spawned = new Set(); // every server started, killed on every way out (one that never
+                           // printed its port included)
 let browser = null;
 let userDir = null;
 
@@ -31,8 +35,10 @@ function check(name, ok, detail = '') {
 }
 
 function killServer() {
-  if (server && server.exitCode === null && server.signalCode === null) {
-    try { server.kill('SIGKILL'); } catch { /* gone */ }
+  for (const p of spawned) {
+    if (p.exitCode === null && p.signalCode === null) {
+      try { p.kill('SIGKILL'); } catch { /* gone */ }
+    }
   }
 }
 function cleanup() {
@@ -43,12 +49,13 @@ process.on('exit', cleanup);
 for (const sig of ['SIGINT', 'SIGTERM', 'SIGHUP']) process.on(sig, () => { cleanup(); process.exit(1); });
 
 /** Starts `bodhi serve` on an ephemeral (or given) port; resolves with {proc, port}. */
-function startServer(port = 0) {
+function startServer(port = 0, extra = [], timeoutMs = 30000) {
   return new Promise((resolveP, reject) => {
-    const proc = spawn(bodhi, ['serve', '--port', String(port), '--web-root', dist, '--session-idle', '30'],
+    const proc = spawn(bodhi, ['serve', '--port', String(port), '--web-root', dist, '--session-idle', '30', ...extra],
       { stdio: ['ignore', 'pipe', 'pipe'] });
+    spawned.add(proc);
     let out = '';
-    const timer = setTimeout(() => reject(new Error(`server did not start in 30 s:\n${out}`)), 30000);
+    const timer = setTimeout(() => reject(new Error(`server did not start in ${timeoutMs / 1000} s:\n${out}`)), timeoutMs);
     const onData = (d) => {
       out += d;
       const m = out.match(/listening on http:\/\/[^:]+:(\d+)/);
@@ -115,11 +122,16 @@ async function main() {
   }
   const { chromium: pw } = createRequire(join(webDir, 'package.json'))('playwright-core');
 
+  userDir = mkdtempSync(join(tmpdir(), 'bodhi-e2e-'));
   let port;
   ({ proc: server, port } = await startServer());
   log(`bodhi serve on port ${port} (pid ${server.pid})`);
-
-  userDir = mkdtempSync(join(tmpdir(), 'bodhi-e2e-'));
+  // The token server starts now and is used at the end, so its start-up overlaps the checks.
+  const goodToken = 'e2e-good-token-0123456789';
+  writeFileSync(join(userDir, 'tokens'), `${goodToken}\n`);
+  const tokenServerUp = startServer(0, ['--token-file', join(userDir, 'tokens')], 90000)
+    .then((r) => r.port);
+  tokenServerUp.catch(() => {}); // awaited (and reported) by its check
   // A fresh profile every run (playwright wants it as launchPersistentContext's argument).
   browser = await pw.launchPersistentContext(userDir, {
     executablePath: chromium,
@@ -136,13 +148,17 @@ async function main() {
       const el = document.getElementById('pending');
       if (!el || !window.bodhi) return;
       if (window.bodhi.drawn.count > 0) { clearInterval(poll); return; }
-      if (!el.hidden && /rendering/i.test(el.textContent) && el.getBoundingClientRect().height > 0) window.__e2e.pendingBeforeFirst = true;
+      const spin = el.querySelector('.spinner');
+      if (!el.hidden && /rendering/i.test(el.textContent) && el.getBoundingClientRect().height > 0
+        && spin && getComputedStyle(spin).animationName === 'spin') window.__e2e.pendingBeforeFirst = true;
     }, 20);
   });
   const page = browser.pages()[0] ?? await browser.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  let metricsPolls = 0;
+  page.on('request', (r) => { if (new URL(r.url()).pathname === '/metrics') metricsPolls++; });
 
   // Small images and a small shadow map: llvmpipe renders on the CPU. Still refinement off until
   // its own check (a refined frame would replace the frames the checks before it look at).
@@ -155,9 +171,11 @@ async function main() {
   const firstOk = await waitFor(page, () => window.bodhi?.drawn.count >= 1, null, 20000, 'a first frame');
   const firstMs = Date.now() - t;
   check('first frame shown', firstOk, `${firstMs} ms after navigation`);
-  check('"rendering…" shows before the first frame', await page.evaluate(() => window.__e2e.pendingBeforeFirst));
-  // Wait for the frame with our size/quality (the session starts at the server's default desc).
-  await waitFor(page, () => window.bodhi.drawn.width <= 320 && window.bodhi.drawn.width > 0, null, 15000, 'the resized frame');
+  check('"rendering…" (with a spinner) shows before the first frame', await page.evaluate(() => window.__e2e.pendingBeforeFirst));
+  // The first frame is a small one; the full size (longer side 320: ?max=320) follows by itself.
+  const fullOk = await waitFor(page, () => Math.max(window.bodhi.drawn.width, window.bodhi.drawn.height) === 320, null, 15000, 'the full-size frame');
+  const firstSize = await page.evaluate(() => window.bodhi.drawn.firstSize);
+  check('a low-resolution first frame, then the full one', fullOk && Math.max(firstSize.width, firstSize.height) < 200, JSON.stringify(firstSize));
   const before = await thumb(page, '#canvas');
   check('frame is not blank', spread(before) > 40, `value spread ${spread(before)}`);
 
@@ -196,9 +214,14 @@ async function main() {
   await page.focus('#canvas');
   await page.keyboard.press('s');
   const hiddenAfterS = await page.evaluate(() => document.querySelector('#stats').hidden);
+  const pollsBefore = metricsPolls;
+  await page.waitForTimeout(1500); // polled once a second while shown
+  const pollsHidden = metricsPolls - pollsBefore;
   await page.keyboard.press('s');
   const shownAgain = await page.evaluate(() => !document.querySelector('#stats').hidden);
   check('S toggles the stats overlay', hiddenAfterS && shownAgain);
+  check('/metrics is not polled while the stats are hidden', pollsHidden === 0 && pollsBefore > 0,
+    `${pollsBefore} polls while shown, ${pollsHidden} in 1.5 s hidden`);
   const unlabelled = await page.evaluate(() => [...document.querySelectorAll('#panel input, #panel select, #panel button')]
     .filter((el) => !(el.closest('label') || el.labels?.length || el.getAttribute('aria-label') || (el.tagName === 'BUTTON' && el.textContent.trim()))
       || el.tabIndex < 0 || el.disabled).map((el) => el.id || el.outerHTML.slice(0, 60)));
@@ -218,7 +241,78 @@ async function main() {
   const dupes = [...seen].filter(([, c]) => c > 1).map(([k]) => k);
   check('every control has a distinct accessible name (accessibility tree)', ctrls.length >= 20 && !nameless.length && !dupes.length,
     `${ctrls.length} controls; nameless: ${nameless.join(', ') || 'none'}; repeated: ${dupes.join(', ') || 'none'}`);
+  // Every operable control has a role and a value a screen reader can read: sliders their value
+  // (the light gizmo its azimuth and a text with both angles), checkboxes their state, pickers
+  // their choice; every <output> live region is named.
+  const valueless = ctrls.filter((n) => {
+    const r = n.role.value;
+    const prop = (k) => n.properties?.find((p) => p.name === k)?.value?.value;
+    if (r === 'slider') return n.value?.value == null || n.value.value === '';
+    if (r === 'checkbox') return prop('checked') == null;
+    if (r === 'combobox') return !n.value?.value;
+    return false;
+  }).map((n) => `${n.role.value} "${nameOf(n)}"`);
+  const gizmo = nodes.find((n) => !n.ignored && nameOf(n) === 'Light direction');
+  // Chromium's tree gives a slider's value as the number; its value text is the attribute.
+  const gizmoText = await page.evaluate(() => document.querySelector('#gizmo').getAttribute('aria-valuetext') ?? '');
+  const outputs = await page.evaluate(() => [...document.querySelectorAll('output')].filter((o) => !o.getAttribute('aria-label')).map((o) => o.id));
+  check('every operable control has a role and a value; outputs are named', !valueless.length && gizmo?.role?.value === 'slider'
+    && gizmo?.value?.value != null && /azimuth -?\d+°, elevation \d+°/.test(gizmoText) && !outputs.length,
+  `no value: ${valueless.join(', ') || 'none'}; gizmo ${gizmo?.role?.value} ${gizmo?.value?.value} "${gizmoText}"; unnamed outputs: ${outputs.join(', ') || 'none'}`);
   await cdp.detach();
+  // The canvas's focus ring is an outline (painted over the bitmap), and grid stage names keep to
+  // one line beside their box.
+  await page.focus('#canvas');
+  const ring = await page.evaluate(() => {
+    const c = getComputedStyle(document.querySelector('#canvas'));
+    return { style: c.outlineStyle, width: c.outlineWidth, offset: c.outlineOffset, visible: document.querySelector('#canvas').matches(':focus-visible') };
+  });
+  const wraps = await page.evaluate(() => [...document.querySelectorAll('#grid-stages label')].filter((l) => {
+    const box = l.querySelector('input').getBoundingClientRect();
+    return l.getBoundingClientRect().height > box.height + 8;
+  }).map((l) => l.textContent.trim()));
+  check('the view shows a focus ring; no grid stage label wraps', ring.style === 'solid' && parseFloat(ring.width) >= 2
+    && parseFloat(ring.offset) < 0 && !wraps.length, `${JSON.stringify(ring)}; wrapped: ${wraps.join(', ') || 'none'}`);
+
+  // Help and fullscreen by keyboard: Tab from the view reaches the toolbar; ? opens the help too.
+  await page.focus('#canvas');
+  const tabTo = async (id, max = 6) => {
+    for (let i = 0; i < max; i++) {
+      await page.keyboard.press('Tab');
+      if (await page.evaluate((x) => document.activeElement?.id === x, id)) return true;
+    }
+    return false;
+  };
+  const helpTab = await tabTo('help-open');
+  await page.keyboard.press('Enter');
+  const helpOpen = await page.evaluate(() => document.querySelector('#help').open
+    && /Pan/.test(document.querySelector('#help').textContent) && /pinch/.test(document.querySelector('#help').textContent));
+  await shot(page, 'help');
+  await page.keyboard.press('Escape');
+  const helpClosed = await page.evaluate(() => !document.querySelector('#help').open && document.activeElement?.id === 'help-open');
+  await page.focus('#canvas');
+  await page.keyboard.press('?');
+  const helpKey = await page.evaluate(() => document.querySelector('#help').open);
+  await page.keyboard.press('Escape');
+  const fsTab = await tabTo('fullscreen', 3);
+  await page.keyboard.press('Enter');
+  const fsOn = await waitFor(page, () => document.fullscreenElement?.id === 'view'
+    && document.querySelector('#fullscreen').getAttribute('aria-pressed') === 'true', null, 3000, 'fullscreen');
+  await page.keyboard.press('Enter');
+  const fsOff = await waitFor(page, () => !document.fullscreenElement, null, 3000, 'fullscreen to end');
+  check('help and fullscreen are reachable by keyboard', helpTab && helpOpen && helpClosed && helpKey && fsTab && fsOn && fsOff,
+    JSON.stringify({ helpTab, helpOpen, helpClosed, helpKey, fsTab, fsOn, fsOff }));
+  // The panel hides (H) and the view takes its room; the quality line is always on the view.
+  const wideBefore = (await page.locator('#canvas').boundingBox()).width;
+  await page.focus('#canvas');
+  await page.keyboard.press('h');
+  await page.waitForTimeout(100);
+  const wideHidden = (await page.locator('#canvas').boundingBox()).width;
+  await page.keyboard.press('h');
+  const lq = await page.locator('#link-quality').textContent();
+  check('the panel hides and shows; the connection-quality line is on the view', wideHidden > wideBefore + 200
+    && await page.evaluate(() => !document.querySelector('#panel').hidden) && /^[\d.]+ fps · (\d+|–) ms · [\d.]+ Mbit\/s$/.test(lq),
+  `view ${wideBefore} -> ${wideHidden} px wide; "${lq}"`);
 
   // The stats overlay sits beside the view, never over it, wide or narrow.
   let sv = await statsAndViews(page);
@@ -276,6 +370,14 @@ async function main() {
   check('chart legend names the passes, axis ticks are distinct',
     chart.passes.length > 0 && JSON.stringify(chart.labels) === JSON.stringify(chart.passes)
       && chart.ticks.every((t) => t.length > 0 && new Set(t).size === t.length), JSON.stringify(chart));
+  const legendValues = await page.evaluate(() => [...document.querySelectorAll('#stats .u-legend .u-series')]
+    .filter((e) => getComputedStyle(e).display !== 'none').map((e) => e.querySelector('.u-value')?.textContent ?? ''));
+  const serverRow = await page.locator('#stat-server td').textContent();
+  const encMs = /encode ([\d.]+) ms/.exec(serverRow);
+  check('the legend shows a value per pass; encode time is real or said to be on the GPU',
+    // A pass not timed yet (one frame in --pass-timing-every is) shows a dash, never a blank.
+    legendValues.some((v) => /^[\d.]+ ms$/.test(v)) && legendValues.every((v) => /^([\d.]+ ms|–)$/.test(v))
+      && (encMs ? +encMs[1] > 0 : /encode on the GPU/.test(serverRow)), `${legendValues.join(', ')}; "${serverRow}"`);
   // A little more motion so the chart and fps have something to show.
   const gbox = await page.locator('#grid').boundingBox();
   await page.mouse.move(gbox.x + gbox.width / 2, gbox.y + gbox.height / 2);
@@ -364,11 +466,44 @@ async function main() {
   const label = await page.evaluate(() => window.bodhi.stats.extra['last frame']);
   check('a view at rest is refined', back420 && refineOk && refinedSeq === restSeq && /refined/.test(label),
     `seq ${restSeq} -> ${refinedSeq}, "${label}"`);
+  // Input when a refinement would be due: its frame comes in the time a normal input's does (the
+  // server lets a refinement start only after a rest of twice the frame's cost, and drops one
+  // that new input made out of date). At supersample 1 a refinement costs several frames.
+  await page.evaluate(() => {
+    const el = document.querySelector('#q-supersample');
+    el.value = '1';
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+  });
+  await waitFor(page, () => window.bodhi.state.desc.quality.supersample === 1 && window.bodhi.drawn.inputSeq >= window.bodhi.conn.seq,
+    null, 20000, 'a frame at supersample 1');
+  const keyFrame = async () => { // one arrow key on the view: ms until its frame is drawn
+    await page.focus('#canvas');
+    const t0 = Date.now();
+    await page.keyboard.press('ArrowLeft');
+    await page.waitForTimeout(80); // the pump sends within 1/30 s
+    const seq = await page.evaluate(() => window.bodhi.conn.seq);
+    const ok = await waitFor(page, (sq) => window.bodhi.drawn.inputSeq >= sq, seq, 20000, "the key's frame");
+    return ok ? Date.now() - t0 : Infinity;
+  };
+  const refinedCount = () => page.evaluate(async () => {
+    const r = await fetch(`/api/v1/sessions/${encodeURIComponent(window.bodhi.conn.sessionId)}`);
+    return (await r.json()).frames_refined;
+  });
+  const normalMs = await keyFrame();
+  const refinedBefore = await refinedCount();
+  await page.waitForTimeout(350); // past refine_ms (250 ms) after that frame
+  const duringMs = await keyFrame();
+  const refinedBetween = (await refinedCount()) - refinedBefore;
+  check('input when a refinement is due gets its frame in normal interactive time',
+    refinedBetween === 0 && duringMs <= 1.5 * normalMs + 400,
+    `normal input ${normalMs} ms, input 350 ms after its frame ${duringMs} ms, ${refinedBetween} refinements started between`);
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
 
   // Server gone: the page must say so.
   t = Date.now();
   server.removeAllListeners('exit');
+  const downErrors = errors.length;
+  const downAttempts = await page.evaluate(() => window.bodhi.conn.attempts);
   server.kill('SIGTERM');
   const discOk = await waitFor(page, () => document.body.dataset.conn === 'disconnected'
     && getComputedStyle(document.querySelector('#conn-banner')).display !== 'none', null, 10000, 'the disconnected state');
@@ -388,13 +523,145 @@ async function main() {
   // And it comes back by itself when a server listens again on that port.
   if (process.env.BODHI_E2E_RECONNECT !== '0') {
     await new Promise((r) => (server.exitCode !== null || server.signalCode !== null ? r() : server.once('exit', r)));
+    // While it is down, only the backed-off reconnect attempts reach the network (one console
+    // error each): nothing is polled a second.
+    await page.waitForTimeout(Math.max(0, 3000 - (Date.now() - t)));
+    const attempts = await page.evaluate(() => window.bodhi.conn.attempts) - downAttempts;
+    const spam = errors.length - downErrors;
+    check('no console error spam while the server is down', spam <= attempts && attempts <= 3,
+      `${spam} console errors, ${attempts} reconnect attempts in ${Date.now() - t} ms`);
     t = Date.now();
     ({ proc: server } = await startServer(port));
     const countBefore = await page.evaluate(() => window.bodhi.drawn.count);
     const back = await waitFor(page, (n) => document.body.dataset.conn === 'live' && window.bodhi.drawn.count > n,
       countBefore, 25000, 'reconnect and a new frame');
     check('reconnects after a restart', back, `${Date.now() - t} ms including server start`);
+    // The new session echoes its own seqs (from 0): nothing is pending, "Rendering…" goes.
+    const cleared = await waitFor(page, () => document.querySelector('#pending').hidden, null, 1500, '"rendering…" to clear');
+    await shot(page, 'reconnected');
+    check('the notice clears after a reconnect', cleared,
+      `seq ${await page.evaluate(() => `${window.bodhi.conn.seq}, frame echoes ${window.bodhi.drawn.inputSeq}`)}`);
   }
+  const tport = await tokenServerUp;
+  await tokenChecks(tport, goodToken);
+  await phoneChecks(tport, goodToken);
+}
+
+/**
+ * The token form against a server with --token-file: without a token it says one is required
+ * (no browser dialog, no retry loop), a wrong one is said to be refused, the right one gets a
+ * frame; a #token= link connects without the form and leaves the address bar.
+ */
+async function tokenChecks(tport, goodToken) {
+  const base = `http://127.0.0.1:${tport}/?max=160&refine=0&patch=${encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 256, ssao_samples: 4 } }))}`;
+  const page = await browser.newPage();
+  let dialogs = 0;
+  let sessionPosts = 0;
+  page.on('dialog', (d) => { dialogs++; d.dismiss().catch(() => {}); });
+  let apiRequests = 0;
+  page.on('request', (r) => {
+    if (r.url().includes('/api/')) apiRequests++;
+    if (r.method() === 'POST' && r.url().endsWith('/api/v1/sessions')) sessionPosts++;
+  });
+  await page.goto(base, { waitUntil: 'load' });
+  const required = await waitFor(page, () => !document.querySelector('#token-form').hidden
+    && /required/i.test(document.querySelector('#token-state').textContent), null, 5000, 'the token form');
+  await page.waitForTimeout(1500); // a retry loop would post again within this
+  const postsIdle = sessionPosts;
+  // No contact with the server yet: the controls are disabled and show no value.
+  const blank = await page.evaluate(() => ({
+    disabled: document.querySelector('#controls').disabled,
+    values: [...document.querySelectorAll('#panel output')].map((o) => o.textContent).filter(Boolean),
+    visible: [...document.querySelectorAll('#controls input, #controls select')].filter((e) => getComputedStyle(e).visibility !== 'hidden').length,
+  }));
+  check('controls are disabled and blank before the first contact', blank.disabled && !blank.values.length && !blank.visible,
+    JSON.stringify(blank));
+  const focused = await page.evaluate(() => document.activeElement?.id);
+  check('a token server shows the token form, no dialog, no retry loop', required && dialogs === 0 && postsIdle === 1
+    && focused === 'token-input', `${dialogs} dialogs, ${postsIdle} session requests in 1.5 s, focus on ${focused}`);
+  await shot(page, 'token-required');
+  const apiBefore = apiRequests;
+  await page.fill('#token-input', 'e2e-wrong-token-0123456789');
+  await page.keyboard.press('Enter');
+  const refused = await waitFor(page, () => !document.querySelector('#token-form').hidden && document.body.dataset.auth === 'refused'
+    && /refused/i.test(document.querySelector('#token-state').textContent), null, 5000, 'the refused state');
+  await page.waitForTimeout(1000);
+  await shot(page, 'token-refused');
+  // One try: the four lists (refused), no session request after them, nothing more while waiting.
+  check('a wrong token is said to be refused, and not retried', refused && dialogs === 0 && apiRequests - apiBefore <= 5,
+    `${apiRequests - apiBefore} API requests for one submit`);
+  await page.fill('#token-input', goodToken);
+  await page.click('#token-submit');
+  const framed = await waitFor(page, () => window.bodhi.drawn.count >= 1 && document.querySelector('#token-form').hidden, null, 20000, 'a frame with the token');
+  check('the right token gets a frame and is kept for the tab', framed
+    && await page.evaluate((t) => sessionStorage.getItem('bodhi.token') === t, goodToken));
+  await page.close();
+  // A link with the token in the fragment: no form; the fragment leaves the address bar.
+  const linked = await browser.newPage();
+  await linked.goto(`${base}#token=${goodToken}`, { waitUntil: 'load' });
+  const linkOk = await waitFor(linked, () => window.bodhi.drawn.count >= 1, null, 20000, 'a frame through a #token= link');
+  const addr = await linked.evaluate(() => ({ hash: location.hash, form: !document.querySelector('#token-form').hidden }));
+  check('a #token= link connects and is cleared from the address bar', linkOk && addr.hash === '' && !addr.form, JSON.stringify(addr));
+  await linked.close();
+}
+
+/**
+ * An emulated phone (390×844 CSS px at DPR 3, touch): the ratio asked for is capped at 2, the
+ * panel starts folded, tap targets are 44 px, and the stats do not take the view's height.
+ */
+async function phoneChecks(port, goodToken) {
+  const page = await browser.newPage();
+  const cdp = await browser.newCDPSession(page);
+  await cdp.send('Emulation.setDeviceMetricsOverride', { width: 390, height: 844, deviceScaleFactor: 3, mobile: true });
+  await cdp.send('Emulation.setTouchEmulationEnabled', { enabled: true, maxTouchPoints: 5 });
+  // A quarter of the size (?scale=0.25) keeps the renders cheap; the cap shows in the ratio.
+  const patch = encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 256, ssao_samples: 4 } }));
+  await page.goto(`http://127.0.0.1:${port}/?scale=0.25&refine=0&stats=1&patch=${patch}#token=${goodToken}`, { waitUntil: 'load' });
+  const framed = await waitFor(page, () => window.bodhi.drawn.count >= 2, null, 20000, 'frames on the phone');
+  const m = await page.evaluate(() => {
+    const c = document.querySelector('#canvas').getBoundingClientRect();
+    return { dpr: devicePixelRatio, asked: window.bodhi.viewDpr(), css: [c.width, c.height],
+      frame: [window.bodhi.drawn.width, window.bodhi.drawn.height], backing: document.querySelector('#canvas').width,
+      panelHidden: document.querySelector('#panel').hidden, view: document.querySelector('#view').getBoundingClientRect().height,
+      stats: document.querySelector('#stats').getBoundingClientRect(), chart: document.querySelector('#stats .uplot')?.getBoundingClientRect().width ?? 0,
+      cut: document.querySelector('#stats').scrollWidth - document.querySelector('#stats').clientWidth };
+  });
+  check('on a DPR 3 phone the client asks for DPR 2 at most', framed && m.dpr === 3 && m.asked <= 2
+    && m.frame[0] <= Math.ceil(m.css[0] * 2 * 0.25) + 1 && m.backing <= Math.ceil(m.css[0] * 2) + 1, JSON.stringify(m));
+  // Stats shown: the view keeps most of the screen, the stats go below it (the page scrolls).
+  check('phone: the stats do not shrink the view', m.view >= 0.6 * 844 && m.stats.top >= m.view - 1 && m.chart <= m.stats.width && m.cut <= 1,
+    `view ${m.view} px high, stats at ${m.stats.top}, chart ${m.chart} of ${m.stats.width} px, ${m.cut} px cut off`);
+  // The panel starts folded; a tap on the toolbar button shows it; its targets are finger-sized.
+  const tb = await page.locator('#panel-toggle').boundingBox();
+  const touch = [{ x: tb.x + tb.width / 2, y: tb.y + tb.height / 2 }];
+  await cdp.send('Input.dispatchTouchEvent', { type: 'touchStart', touchPoints: touch });
+  await cdp.send('Input.dispatchTouchEvent', { type: 'touchEnd', touchPoints: [] });
+  await waitFor(page, () => !document.querySelector('#panel').hidden, null, 2000, 'the panel after a tap');
+  const targets = await page.evaluate(() => {
+    const small = [];
+    for (const el of document.querySelectorAll('#panel label.row, #panel button, #panel select, #toolbar button, #grid-stages label')) {
+      const r = el.getBoundingClientRect();
+      if (r.width > 0 && r.height < 44) small.push(`${el.id || el.textContent.trim().slice(0, 20)} ${r.height.toFixed(0)}px`);
+    }
+    const box = document.querySelector('#grid-on').getBoundingClientRect();
+    return { shown: !document.querySelector('#panel').hidden, small, box: [box.width, box.height] };
+  });
+  if (artefacts !== '0') { // through CDP: playwright's own screenshot would drop the emulation
+    mkdirSync(artefacts, { recursive: true });
+    const { data } = await cdp.send('Page.captureScreenshot', { format: 'png' });
+    writeFileSync(join(artefacts, 'phone.png'), Buffer.from(data, 'base64'));
+  }
+  check('phone: the panel folds, and tap targets are 44 px', m.panelHidden && targets.shown && !targets.small.length
+    && targets.box[0] >= 24, JSON.stringify(targets));
+  await cdp.detach();
+  await page.close();
+}
+
+/** Keeps a screenshot of a checked state as a test artefact. */
+async function shot(page, name) {
+  if (artefacts === '0') return;
+  mkdirSync(artefacts, { recursive: true });
+  await page.screenshot({ path: join(artefacts, `${name}.png`) });
 }
 
 const watchdog = setTimeout(() => {

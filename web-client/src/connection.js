@@ -1,5 +1,6 @@
 // The WebSocket to /api/v1/stream: sequence numbers on every message, send times for the
-// input-to-frame latency, and reconnect with capped exponential backoff.
+// input-to-frame latency, and reconnect with capped exponential backoff. A server that wants a
+// token (401) is not retried: the state is 'auth' until connect() is called with one.
 import { parseFrame } from './protocol.js';
 import { authFetch, authHeaders, wsProtocols } from './auth.js';
 
@@ -13,6 +14,8 @@ export class Connection extends EventTarget {
     this.ws = null;
     this.state = 'idle';
     this.seq = 0;
+    this.helloSeq = 0; // this.seq when the current socket's hello came: older seqs went elsewhere
+    this.attempts = 0; // connect() calls (each failed one costs the console a network error)
     this.sentAt = new Map(); // seq -> performance.now() at send
     this.bytesIn = 0;
     this.retryMs = 500;
@@ -30,11 +33,13 @@ export class Connection extends EventTarget {
    */
   async connect() {
     clearTimeout(this.timer);
+    this.attempts++;
     this.setState('connecting');
     let id = this.sessionId;
     try {
       if (id) {
         const r = await authFetch(`${this.base}/api/v1/sessions/${encodeURIComponent(id)}`, { cache: 'no-store' });
+        if (r.status === 401) { this.setState('auth'); return; }
         if (!r.ok) id = null;
       }
       if (!id) {
@@ -42,6 +47,7 @@ export class Connection extends EventTarget {
           method: 'POST', headers: { 'Content-Type': 'application/json' },
           body: JSON.stringify(this.makeSession?.() ?? {}),
         });
+        if (r.status === 401) { this.setState('auth'); return; }
         if (!r.ok) {
           const err = await r.json().catch(() => null);
           this.emit('session_error', err?.error ?? { code: `http_${r.status}` });
@@ -70,6 +76,7 @@ export class Connection extends EventTarget {
         try { msg = JSON.parse(ev.data); } catch { return; }
         if (msg.type === 'hello') {
           this.session = msg.session;
+          this.helloSeq = this.seq;
           this.retryMs = 500;
           this.setState('live');
         }
@@ -116,6 +123,13 @@ export class Connection extends EventTarget {
   retryNow() {
     if (this.state === 'disconnected') this.connect();
   }
+
+  /**
+   * The newest seq sent on this socket, 0 when none: what a frame of this session can echo. A
+   * session made or rejoined after a drop holds the client's whole state from before, but its
+   * frames echo only the seqs it was sent (a new one starts at 0).
+   */
+  sentSeq() { return this.seq > this.helloSeq ? this.seq : 0; }
 
   /** Sends a typed message with the next seq; returns the seq (0 when not connected). */
   send(type, body = {}) {

@@ -5,7 +5,7 @@ import { FrameAssembler } from './protocol.js';
 import { OrbitCamera } from './camera.js';
 import { AdaptiveQuality } from './adaptive.js';
 import { Stats } from './stats.js';
-import { authFetch } from './auth.js';
+import { authFetch, authEvents, setToken, takeTokenFromHash } from './auth.js';
 import { qualityDefaults, knobBounds, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
 
 const FALLBACK_STAGES = ['depth', 'normals', 'shadow_moments', 'shadow', 'diffuse', 'specular',
@@ -16,6 +16,11 @@ const RESIZE_MIN_MS = 150;    // resize messages at most this often
 const REFINE_MS = 250;        // rest before the server refines the view (the stream's refine_ms)
 const ORBIT_PER_PX = 0.008;   // radians per CSS pixel of drag
 const KEY_ORBIT = (5 * Math.PI) / 180;
+// Pixels asked for per CSS pixel, at most: past 2 a phone's extra pixels (DPR 3: 2.25x those of
+// DPR 2) cost the renderer and the link more than they show. A still frame that costs the server
+// more than STILL_BUDGET_MS lowers it further, towards 1 (?dpr= sets the cap).
+const DPR_CAP = 2;
+const STILL_BUDGET_MS = 1000;
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
@@ -37,6 +42,7 @@ const state = {
   streamFps: num('fps', 0),
   // Still refinement: a view at rest comes once more supersampled as JPEG 95 4:4:4 (refine_ms).
   refine: params.get('refine') !== '0',
+  dprCap: num('dpr', DPR_CAP),
   helloSeen: false,
   autoStill: true, // still frames ask for quality=auto; a hand-edited knob turns it off
 };
@@ -54,12 +60,18 @@ if (urlPatch.jpeg_chroma != null) state.chroma = String(urlPatch.jpeg_chroma);
 const stats = new Stats($('stats'));
 const conn = new Connection(wsUrl);
 // The desc a new session starts with (before the first hello the controls hold nothing yet).
+// The page's first session starts at FIRST_SCALE of the size: a small first frame shows soon, and
+// the pump asks for the full size as soon as it is there.
+const FIRST_SCALE = 0.25;
+let firstSession = true;
 conn.makeSession = () => {
   const t = adaptive.target(performance.now());
+  const scale = firstSession && params.get('lowfirst') !== '0' ? FIRST_SCALE : t.scale;
+  firstSession = false;
   const d = state.desc ? { ...lightBody(), quality: state.desc.quality, camera: camera.toDesc() } : { ...urlPatch };
   const q = qualityRequest(t, { autoStill: state.autoStill, knobs: d.quality ?? {} });
   if (q.mode === 'knobs' && !d.quality) delete q.body.quality; // no knobs yet: the server's defaults
-  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(t.scale), jpeg_chroma: state.chroma };
+  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(scale), jpeg_chroma: state.chroma };
   Object.keys(dirty).forEach((k) => { dirty[k] = false; }); // all of it is in the new desc
   return { desc, ...streamSettings() };
 };
@@ -80,7 +92,7 @@ let gridCells = new Map(); // stage name -> {fig, canvas, ctx, cap}
 let gridCols = 1;
 const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
 // For tests and the console; shownPayloads(): the encoded bytes of the frame on screen, by stage.
-window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m),
+window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m), viewDpr: () => viewDpr(),
   shownPayloads: () => (shown ? [...shown.group.stages.values()].map((f) => f.payload) : []) };
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
@@ -124,10 +136,25 @@ function viewCssSize() {
   return { w: (r.width - 4 * (gridCols + 1)) / gridCols, h: (r.height - 4 * (rows + 1)) / rows };
 }
 
-/** The image size to ask for: view × devicePixelRatio × user scale × adaptive scale, clamped. */
+/** The device pixel ratio the view is rendered for: the screen's, capped (DPR_CAP). */
+function viewDpr() {
+  return Math.min(window.devicePixelRatio || 1, Math.max(1, state.dprCap));
+}
+
+/** A still frame's server cost over the budget lowers the ratio asked for (never below 1). */
+function fitDpr(first) {
+  const cost = Math.max(first.gpuMs, first.renderMs) + first.encodeMs;
+  const dpr = viewDpr();
+  if (dpr <= 1 || !(cost > STILL_BUDGET_MS)) return;
+  // Cost goes with pixels, the square of the ratio.
+  state.dprCap = Math.max(1, Math.floor(dpr * Math.sqrt(STILL_BUDGET_MS / cost) * 4) / 4);
+  sizeCanvases();
+}
+
+/** The image size to ask for: view × capped devicePixelRatio × user scale × adaptive scale, clamped. */
 function wantedSize(adaptiveScale) {
   const { w, h } = viewCssSize();
-  const dpr = window.devicePixelRatio || 1;
+  const dpr = viewDpr();
   let s = dpr * state.resScale * adaptiveScale;
   // quality.supersample renders k x the size: the server bounds that, so the frame asked for is k x smaller.
   const k = Math.max(1, Math.round(state.desc?.quality?.supersample ?? 1));
@@ -149,7 +176,7 @@ function setBacking(c, dpr) {
 }
 
 function sizeCanvases() {
-  const dpr = window.devicePixelRatio || 1;
+  const dpr = viewDpr();
   let changed = setBacking(canvas, dpr);
   if (state.grid) {
     layoutGrid();
@@ -174,11 +201,29 @@ let pendingGroup = null;
 let decoding = false;
 let shown = null; // {group, bitmaps} on screen
 const assembler = new FrameAssembler((group) => {
+  // A frame of the input already on screen (a still refinement) while newer input is on its way
+  // is out of date before it is decoded: skipped, so the input's frame never waits behind it.
+  const first = group.stages.values().next().value;
+  if (drawn.count > 0 && first.inputSeq === drawn.inputSeq && first.inputSeq < conn.sentSeq()) {
+    drawn.skippedStale = (drawn.skippedStale ?? 0) + 1;
+    return;
+  }
   pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
-  if (!decoding) decodeNext();
+  if (!decoding) presentImageGroups();
 });
 
-async function decodeNext() {
+/**
+ * Where a binary frame message of the stream becomes pixels: each one, parsed (protocol.js
+ * parseFrame: the header, its size from the header itself, and the payload), comes here. Still
+ * images (JPEG, PNG, EXR) are grouped by frame id and drawn by presentImageGroups; a payload of
+ * another kind would branch off here to a presenter of its own.
+ */
+function onFrameMessage(f) {
+  assembler.push(f);
+}
+
+/** Decodes the newest complete image group to bitmaps and draws it; repeats while newer ones came. */
+async function presentImageGroups() {
   decoding = true;
   while (pendingGroup) {
     const group = pendingGroup;
@@ -231,6 +276,7 @@ function drawGroup(group, bitmaps) {
   // On change only, a second frame of the same input is the server's still refinement.
   const refined = state.refine && !state.streamFps && first.inputSeq === drawn.inputSeq && drawn.count > 0;
   const names = paint(group, bitmaps);
+  if (drawn.count === 0) drawn.firstSize = { width: first.width, height: first.height };
   Object.assign(drawn, { frameId: group.frameId, inputSeq: first.inputSeq, count: drawn.count + 1, stages: names,
     width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single', qualityMode: qlog.modeAt(first.inputSeq),
     refined });
@@ -238,6 +284,7 @@ function drawGroup(group, bitmaps) {
     : drawn.qualityMode === 'knobs' ? 'explicit knobs' : '–') + (refined ? ', refined at rest' : '');
   stats.frame(now, group, latency);
   adaptive.frame(now, latency, first.renderMs + first.encodeMs);
+  if (!refined && drawn.count > 2 && !adaptive.interacting(now)) fitDpr(first); // the first ones compile shaders
   updatePending();
 }
 
@@ -247,10 +294,11 @@ function updatePending() {
   const el = $('pending');
   const first = drawn.count === 0;
   const waiting = conn.state === 'live'
-    && (first || Object.values(dirty).some(Boolean) || (drawn.inputSeq ?? 0) < conn.seq);
+    && (first || Object.values(dirty).some(Boolean) || (drawn.inputSeq ?? 0) < conn.sentSeq());
   if (el.hidden === waiting) el.hidden = !waiting;
   const text = first ? 'Rendering the first frame…' : 'Rendering…';
-  if (waiting && el.textContent !== text) el.textContent = text;
+  const label = $('pending-text');
+  if (waiting && label.textContent !== text) label.textContent = text;
   document.body.dataset.pending = waiting ? '1' : '0';
 }
 setInterval(updatePending, 50);
@@ -295,7 +343,7 @@ function cameraChanged() {
 }
 
 // ---- connection ------------------------------------------------------------------------------
-conn.addEventListener('frame', (e) => assembler.push(e.detail));
+conn.addEventListener('frame', (e) => onFrameMessage(e.detail));
 conn.addEventListener('state', (e) => {
   document.body.dataset.conn = e.detail.state;
   updateBanner();
@@ -343,6 +391,9 @@ function onHello(m) {
     camera.reset();
     state.helloSeen = true;
     syncControls();
+    // Until now the controls held no value of the server's: disabled and blank.
+    $('controls').disabled = false;
+    document.body.dataset.contact = '1';
   }
   // The session was created (or last updated) with this client's state, so nothing needs
   // re-sending: remember what it holds; the pump sends whatever changed while we were away.
@@ -374,6 +425,35 @@ function updateBanner() {
 }
 setInterval(updateBanner, 250);
 $('conn-retry').addEventListener('click', () => conn.retryNow());
+
+// ---- access token: a server with --token-file answers 401 until the form gives one ------------
+// Several requests may be refused at once (the lists at start, the session): each says why, the
+// form shows the newest reason once, and nothing is retried until the user submits.
+authEvents.addEventListener('needed', (e) => showTokenForm(e.detail.reason));
+function showTokenForm(reason) {
+  const form = $('token-form');
+  // Within one attempt a refusal stands: the requests after it went without a token.
+  if (!form.hidden && document.body.dataset.auth === 'refused') reason = 'refused';
+  document.body.dataset.auth = reason;
+  $('token-state').textContent = reason === 'refused'
+    ? 'Token refused: the server did not accept it. Enter another access token.'
+    : 'Access token required: this server asks for one.';
+  if (form.hidden) {
+    form.hidden = false;
+    $('token-input').value = '';
+    $('token-input').focus();
+  }
+}
+$('token-form').addEventListener('submit', (e) => {
+  e.preventDefault();
+  const t = $('token-input').value.trim();
+  if (!t) return;
+  setToken(t);
+  $('token-form').hidden = true;
+  document.body.dataset.auth = '';
+  // The lists were refused too: fetch them again, then (unless the token was refused) the session.
+  loadServerLists().then(() => { if ($('token-form').hidden) conn.connect(); });
+});
 
 // ---- camera input: pointer events cover mouse, touch and pen -------------------------------------
 const pointers = new Map(); // id -> {x, y}
@@ -461,6 +541,9 @@ document.addEventListener('keydown', (e) => {
   if (t instanceof HTMLElement && t.closest('input, select, textarea, button, summary, #gizmo')) return;
   const k = e.key.toLowerCase();
   if (k === 's') toggleStats();
+  else if (k === 'h') togglePanel();
+  else if (k === 'f') toggleFullscreen();
+  else if (e.key === '?') showHelp();
   else if (k === 'g') setGrid(!state.grid);
   else if (k === 'r' || k === 'home') resetCamera();
   else if (k === 'p') savePng();
@@ -486,11 +569,70 @@ function setGrid(on) {
   sizeCanvases();
   dirty.stages = true;
 }
+/** Hides or shows the controls panel (the button, H): the view takes the room. */
+function togglePanel(force) {
+  const hide = force === undefined ? !$('panel').hidden : !force;
+  $('panel').hidden = hide;
+  document.body.dataset.panel = hide ? 'hidden' : 'shown';
+  const b = $('panel-toggle');
+  b.setAttribute('aria-expanded', String(!hide));
+  b.title = hide ? 'Show the controls (H)' : 'Hide the controls (H)';
+  sizeCanvases();
+}
+$('panel-toggle').addEventListener('click', () => togglePanel());
+
+/** Fullscreen of the view (its toolbar and notices come along), or back. */
+async function toggleFullscreen() {
+  try {
+    if (document.fullscreenElement) await document.exitFullscreen();
+    else await $('view').requestFullscreen({ navigationUI: 'hide' });
+  } catch (e) {
+    toast(`fullscreen unavailable: ${e.message}`);
+  }
+}
+$('fullscreen').addEventListener('click', () => toggleFullscreen());
+document.addEventListener('fullscreenchange', () => {
+  const on = !!document.fullscreenElement;
+  $('fullscreen').setAttribute('aria-pressed', String(on));
+  $('fullscreen').textContent = on ? 'Exit fullscreen' : 'Fullscreen';
+  sizeCanvases();
+});
+if (!document.fullscreenEnabled) $('fullscreen').hidden = true;
+
+/** The ? overlay: a modal dialog (Esc or Close shuts it, focus goes back where it was). */
+function showHelp() {
+  const d = $('help');
+  if (!d.open) d.showModal();
+}
+$('help-open').addEventListener('click', () => showHelp());
+
+/** The small always-visible line: fps, median input-to-frame latency, Mbit/s. */
+function updateLinkQuality() {
+  const now = performance.now();
+  const live = conn.state === 'live';
+  const fps = live ? stats.fps(now) : 0;
+  const lat = stats.latencyMedian();
+  const mbit = live ? (stats.bytesPerSec(now) * 8) / 1e6 : 0;
+  const text = live
+    ? `${fps.toFixed(fps < 10 ? 1 : 0)} fps · ${lat == null ? '–' : Math.round(lat)} ms · ${mbit.toFixed(mbit < 10 ? 1 : 0)} Mbit/s`
+    : conn.state === 'auth' ? 'no access' : conn.state === 'disconnected' ? 'offline' : 'connecting';
+  const el = $('link-quality');
+  if (el.textContent !== text) el.textContent = text;
+}
+setInterval(updateLinkQuality, 500);
 function toggleStats(force) {
   const el = $('stats');
   el.hidden = force === undefined ? !el.hidden : !force;
   $('stats-on').checked = !el.hidden;
   if (!el.hidden) stats.shown();
+}
+
+// Each slider's <output> is a live region: named after its slider, so what is announced says what
+// changed ("Exposure value: 1.25").
+for (const out of document.querySelectorAll('#panel output[for]')) {
+  const el = $(out.htmlFor.value);
+  const name = el?.labels?.[0]?.firstChild?.textContent?.trim();
+  if (name) out.setAttribute('aria-label', `${name} value`);
 }
 
 function bindRange(id, read, write, fmt = (v) => String(v)) {
@@ -540,6 +682,9 @@ function updateGizmo() {
   $('elevation').value = Math.round(el);
   $('azimuth-out').textContent = `${Math.round(az)}°`;
   $('elevation-out').textContent = `${Math.round(el)}°`;
+  // The gizmo is a two-way slider: its value is the azimuth, its text says both.
+  $('gizmo').setAttribute('aria-valuenow', String(Math.round(az)));
+  $('gizmo').setAttribute('aria-valuetext', `azimuth ${Math.round(az)}°, elevation ${Math.round(el)}°`);
 }
 function gizmoPoint(e) {
   const r = $('gizmo').getBoundingClientRect();
@@ -548,10 +693,10 @@ function gizmoPoint(e) {
   setSun((Math.atan2(x, y) * 180) / Math.PI, 90 * (1 - Math.min(1, Math.hypot(x, y) / 46)));
 }
 const gz = $('gizmo');
-gz.setAttribute('tabindex', '0');
-gz.addEventListener('pointerdown', (e) => { gz.setPointerCapture(e.pointerId); gizmoPoint(e); });
+gz.addEventListener('pointerdown', (e) => { if (!state.desc) return; gz.setPointerCapture(e.pointerId); gizmoPoint(e); });
 gz.addEventListener('pointermove', (e) => { if (gz.hasPointerCapture(e.pointerId)) gizmoPoint(e); });
 gz.addEventListener('keydown', (e) => {
+  if (!state.desc) return;
   const { az, el } = sunAngles();
   const m = { ArrowLeft: [-5, 0], ArrowRight: [5, 0], ArrowUp: [0, 5], ArrowDown: [0, -5] }[e.key];
   if (!m) return;
@@ -713,6 +858,7 @@ async function loadServerLists() {
     if (info) {
       state.maxSide = Math.min(state.maxSide, info.limits?.max_image_side ?? 4096);
       $('server-info').textContent = `${info.name} ${info.version} · ${info.gl_renderer ?? ''} · scene ${info.scene}`;
+      stats.gpuJpeg = info.encoder?.jpeg === 'gpu_jpeg';
     }
   } catch { /* the stream still works with the fallbacks */ }
   fillStageLists();
@@ -725,9 +871,18 @@ new ResizeObserver(() => sizeCanvases()).observe($('stage-area'));
   matchMedia(`(resolution: ${window.devicePixelRatio}dppx)`).addEventListener('change', () => { sizeCanvases(); watchDpr(); }, { once: true });
 }());
 setInterval(() => { stats.render(); }, 250);
-setInterval(() => { stats.pollMetrics(''); conn.sendRaw({ type: 'stats' }); }, 1000);
+// /metrics only feeds the overlay's chart: polled while it is shown and the stream is live (a
+// server that is down would otherwise cost a console error a second).
+setInterval(() => {
+  if (conn.state !== 'live') return;
+  if (stats.visible()) stats.pollMetrics('');
+  conn.sendRaw({ type: 'stats' });
+}, 1000);
 
+takeTokenFromHash();
 fillStageLists();
 setGrid(state.grid);
 toggleStats(params.get('stats') === '1');
+// A phone's screen is the view's first: the panel starts folded away there (?panel=1 shows it).
+togglePanel(params.has('panel') ? params.get('panel') !== '0' : !matchMedia('(max-width: 700px)').matches);
 loadServerLists().then(() => conn.connect());
