@@ -5,17 +5,24 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
+#include "accuracy/GltfBrdf.h"
 #include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::accuracy {
 namespace {
 
-constexpr float kPi = gpu::kPi;
+constexpr float kPi = gltf::kPi;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 float luminance(glm::vec3 c) {
     return glm::dot(c, glm::vec3(0.2126f, 0.7152f, 0.0722f));
+}
+
+// The sRGB transfer function's inverse (IEC 61966-2-1).
+float srgbDecode(float c) {
+    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
 }
 
 // A material image decoded once to linear floats (sRGB colour decoded before filtering, as
@@ -28,7 +35,7 @@ struct Texture {
         for (std::size_t i = 0; i < texels.size(); ++i)
             for (int c = 0; c < 4; ++c) {
                 float v = img.rgba8[i * 4 + c] / 255.0f;
-                texels[i][c] = img.srgb && c < 3 ? gpu::srgbToLinear(v) : v;
+                texels[i][c] = img.srgb && c < 3 ? srgbDecode(v) : v;
             }
     }
     glm::vec4 sample(glm::vec2 uv) const {
@@ -45,65 +52,40 @@ struct Texture {
     }
 };
 
-// What the G-buffer pass writes for a surface point, computed the same way (shadeSurface in
-// gbuffer_surface.glsl).
+// The material at a surface point, as the glTF 2.0 metallic-roughness model defines it (plus
+// Bodhi's own material extras: a uv scale, a height map that displaces and roughens).
 struct Surface {
-    glm::vec3 position, normal, geomNormal;  // geomNormal faces the incoming ray
-    glm::vec3 albedo;
-    float roughness = 0.5f, f0 = 0.04f;
+    glm::vec3 position, normal, geomNormal;  // both normals face the incoming ray
+    gltf::Material material;
+    glm::vec3 emissive{0.0f};
 };
 
-// Lambert + Cook-Torrance times N.L, the renderer's BRDF for every light.
+// The BRDF times N.L for every light.
 glm::vec3 brdfCos(const Surface& s, glm::vec3 v, glm::vec3 l, bool specular) {
-    float ndl = std::clamp(glm::dot(s.normal, l), 0.0f, 1.0f);
-    if (ndl <= 0.0f) return glm::vec3(0.0f);
     // Light from below the surface itself reaches no point of it, whatever the shading normal
-    // (a normal- or relief-mapped plane tilts its normals past the geometric horizon; a ray
-    // leaving below a plane with no thickness would see the lower sky through it).
+    // (a normal-mapped plane tilts its normals past the geometric horizon; a ray leaving below
+    // a plane with no thickness would see the lower sky through it).
     if (glm::dot(s.geomNormal, l) <= 0.0f) return glm::vec3(0.0f);
-    glm::vec3 f = s.albedo / kPi * ndl;
-    if (specular) f += gpu::cookTorrance(s.normal, v, l, s.roughness, glm::vec3(s.f0));
-    return f;
+    if (!specular) {
+        // Lambert alone, no Fresnel layer: the furnace and irradiance tests.
+        const float nl = glm::dot(s.normal, l);
+        if (nl <= 0.0f) return glm::vec3(0.0f);
+        return s.material.baseColor * (1.0f - s.material.metallic) * (nl / kPi);
+    }
+    return gltf::evaluate(s.material, s.normal, v, l);
 }
 
 float specularProbability(const Surface& s, glm::vec3 v, bool specular) {
-    if (!specular) return 0.0f;
-    float f = gpu::fresnelSchlick(glm::vec3(s.f0), std::abs(glm::dot(s.normal, v))).x;
-    return std::clamp(f / (f + luminance(s.albedo) + 1e-6f), 0.1f, 0.9f);
+    return specular ? gltf::specularWeight(s.material, s.normal, v) : 0.0f;
 }
 
-// Density (solid angle) of sampleBrdf's mixture of cosine and Beckmann-half-vector lobes.
 float brdfPdf(const Surface& s, glm::vec3 v, glm::vec3 l, float ps) {
-    float ndl = glm::dot(s.normal, l);
-    if (ndl <= 0.0f) return 0.0f;
-    float pdf = (1.0f - ps) * ndl / kPi;
-    if (ps > 0.0f) {
-        glm::vec3 h = glm::normalize(v + l);
-        float ndh = std::clamp(glm::dot(s.normal, h), 0.0f, 1.0f);
-        float vdh = glm::dot(v, h);
-        float r = std::max(s.roughness, gpu::kMinRoughness);
-        if (vdh > 0.0f) pdf += ps * gpu::beckmannD(ndh, r) * ndh / (4.0f * vdh);
-    }
-    return pdf;
+    return gltf::pdf(s.material, s.normal, v, l, ps);
 }
 
 glm::vec3 sampleBrdf(const Surface& s, glm::vec3 v, float ps, Rng& rng) {
-    glm::vec3 t, b;
-    orthonormalBasis(s.normal, t, b);
     float u0 = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform();
-    float phi = 2.0f * kPi * u2;
-    if (u0 < ps) {
-        // Beckmann: tan^2(theta_h) = -m^2 ln(1 - u), density D(h) cos(theta_h) over h.
-        float r = std::max(s.roughness, gpu::kMinRoughness);
-        float tan2 = -r * r * std::log(1.0f - u1);
-        float cosT = 1.0f / std::sqrt(1.0f + tan2),
-              sinT = std::sqrt(std::max(0.0f, 1 - cosT * cosT));
-        glm::vec3 h = t * (sinT * std::cos(phi)) + b * (sinT * std::sin(phi)) + s.normal * cosT;
-        return glm::reflect(-v, h);
-    }
-    float rr = std::sqrt(u1);
-    return t * (rr * std::cos(phi)) + b * (rr * std::sin(phi)) +
-           s.normal * std::sqrt(std::max(0.0f, 1.0f - u1));
+    return gltf::sample(s.material, s.normal, v, ps, u0, u1, u2);
 }
 
 float powerHeuristic(float a, float b) {
@@ -185,6 +167,15 @@ struct PathTracer::Impl {
 
     Impl(const scene::Scene& s, const RayScene& r, const scene::LatLong& env)
         : scene(s), rays(r), sky(env), skySampler(env) {
+        // Cut-outs and blending would need any-hit filtering; the truth refuses them rather than
+        // tracing them as opaque.
+        for (const auto& m : s.meshes) {
+            const auto& mat = s.materials[std::size_t(std::max(m.material, 0))];
+            if (mat.alphaMode != scene::AlphaMode::Opaque)
+                throw std::runtime_error("path tracer: material '" + mat.name +
+                                         "' is alpha-masked or blended, which the truth does not "
+                                         "trace");
+        }
         for (const auto& img : s.images) textures.emplace_back(img);
         triangleMaterial.assign(s.indices.size() / 3, 0);
         for (const auto& m : s.meshes)
@@ -196,7 +187,11 @@ struct PathTracer::Impl {
         return index >= 0 && index < int(textures.size()) ? &textures[index] : nullptr;
     }
 
-    // shadeSurface() on the CPU: relief UV, albedo, normal map, roughness from height.
+    // The material model at a hit: glTF 2.0 metallic-roughness (base colour factor x texture x
+    // COLOR_0, metallic and perceptual roughness factors x texture B and G, alpha = roughness^2,
+    // normal texture with its scale, emissive, KHR_texture_transform per texture) and Bodhi's
+    // extras (uv scale, height map: displacement below the surface and cavity roughness; the
+    // extras' roughness is the GGX alpha itself).
     Surface surface(const RayScene::Hit& hit, glm::vec3 dir, const gpu::FrameUniforms& u) const {
         const std::uint32_t* idx = &scene.indices[std::size_t(hit.triangle) * 3];
         const scene::Vertex &a = scene.vertices[idx[0]], &b = scene.vertices[idx[1]],
@@ -207,10 +202,14 @@ struct PathTracer::Impl {
         glm::vec3 ng = glm::cross(b.position - a.position, c.position - a.position);
         float ngLen = glm::length(ng);
         ng = ngLen > 0.0f ? ng / ngLen : -dir;
-        bool front = glm::dot(ng, dir) < 0.0f;
-        s.geomNormal = front ? ng : -ng;
+        s.geomNormal = glm::dot(ng, dir) < 0.0f ? ng : -ng;
         glm::vec3 n = glm::normalize(a.normal * w0 + b.normal * hit.u + c.normal * hit.v);
-        if (!(glm::dot(n, n) > 0.5f)) n = ng;
+        if (!(glm::dot(n, n) > 0.5f)) n = s.geomNormal;
+        // The side of the surface is the side the ray arrives on, by the geometry, not by the
+        // triangle's winding: a triangle wound against its vertex normals is still seen from
+        // the side its normals give, and a back face seen (a double-sided plane from below)
+        // shades with its normals turned to the eye.
+        const bool flip = glm::dot(n, s.geomNormal) < 0.0f;
         glm::vec4 tan4 = a.tangent * w0 + b.tangent * hit.u + c.tangent * hit.v;
         glm::vec3 t = glm::vec3(tan4) - n * glm::dot(n, glm::vec3(tan4));
         t = glm::dot(t, t) > 1e-12f ? glm::normalize(t) : glm::vec3(1, 0, 0);
@@ -223,40 +222,77 @@ struct PathTracer::Impl {
             if (u.parallaxOn > 0.5f) {
                 glm::vec3 v = -dir;
                 glm::vec3 viewTs(glm::dot(t, v), glm::dot(bt, v), glm::dot(n, v));
-                uv = reliefUv(*ht, uv, glm::normalize(viewTs), u.parallaxScale);
+                if (flip) viewTs = -viewTs;
+                uv = displacedUv(*ht, uv, glm::normalize(viewTs), u.parallaxScale);
             }
             height = ht->sample(uv).r;
         }
-        s.albedo = glm::vec3(m.baseColor);
-        if (const Texture* at = texture(m.albedoImage)) s.albedo *= glm::vec3(at->sample(uv));
-        s.albedo = glm::clamp(s.albedo, 0.0f, 1.0f);
+        auto uvOf = [&](const scene::UvTransform& tr) {
+            return tr.identity() ? uv : glm::vec2(tr.matrix() * glm::vec3(uv, 1.0f));
+        };
+        glm::vec3 base = glm::vec3(m.baseColor);
+        if (const Texture* tx = texture(m.albedoImage))
+            base *= glm::vec3(tx->sample(uvOf(m.albedoUv)));
+        if (!scene.colors.empty())
+            base *= glm::vec3(scene.colors[idx[0]] * w0 + scene.colors[idx[1]] * hit.u +
+                              scene.colors[idx[2]] * hit.v);
         glm::vec3 nw = n;
-        if (const Texture* nt = texture(m.normalImage)) {
-            glm::vec3 tn = glm::vec3(nt->sample(uv)) * 2.0f - 1.0f;
+        if (const Texture* tx = texture(m.normalImage)) {
+            glm::vec3 tn = glm::vec3(tx->sample(uvOf(m.normalUv))) * 2.0f - 1.0f;
+            tn.x *= m.normalScale;
+            tn.y *= m.normalScale;
             nw = glm::normalize(t * tn.x + bt * tn.y + n * tn.z);
         }
-        if (!front) nw = -nw;
+        if (flip) nw = -nw;
+        // A shading normal facing away from the eye (interpolated normals at a silhouette, a
+        // normal map at grazing view) is turned to just above the view horizon, the convention
+        // the renderer draws by: below it the BRDF is 0 and the pixel would be black.
+        const glm::vec3 v = -dir;
+        const float nv = glm::dot(nw, v);
+        constexpr float kMinCos = 0.02f;
+        if (nv < kMinCos) nw = glm::normalize(nw + v * (kMinCos - nv));
         s.normal = nw;
-        s.roughness = std::clamp(m.roughness + m.heightToRoughness * (1.0f - height),
-                                 gpu::kMinRoughness, 1.0f);
-        s.f0 = m.f0;
+        float rough = m.roughness, metallic = m.metallic;
+        if (const Texture* tx = texture(m.metallicRoughnessImage)) {
+            glm::vec4 mr = tx->sample(uvOf(m.metallicRoughnessUv));
+            rough *= mr.g;
+            metallic *= mr.b;
+        }
+        float alpha = m.perceptualRoughness ? rough * rough : rough;
+        alpha += m.heightToRoughness * (1.0f - height);
+        s.material.baseColor = glm::clamp(base, 0.0f, 1.0f);
+        s.material.metallic = std::clamp(metallic, 0.0f, 1.0f);
+        s.material.alpha = std::clamp(alpha, gltf::kMinAlpha, 1.0f);
+        s.material.dielectricF0 = m.f0;
+        s.emissive = m.emissive;
+        if (const Texture* tx = texture(m.emissiveImage))
+            s.emissive *= glm::vec3(tx->sample(uvOf(m.emissiveUv)));
         return s;
     }
 
-    static glm::vec2 reliefUv(const Texture& ht, glm::vec2 uv, glm::vec3 viewTs, float scale) {
-        glm::vec2 ray = gpu::parallaxRayUv(viewTs, scale);
-        const int kLinear = 16;
-        float step = 1.0f / kLinear, d = 0.0f;
-        for (int i = 0; i < kLinear; ++i) {
-            float h = 1.0f - ht.sample(uv - ray * d).r;
-            if (d >= h) break;
-            d += step;
+    // Where the view ray through uv meets the height field below the surface (height 1 at the
+    // surface, 0 at depth `scale` in uv units per unit of view depth along the ray): a march in
+    // steps of about a texel of the height map (at least 32, at most 512), then bisection.
+    // Unlike the real-time relief search it does not bound the ray's extent at grazing angles.
+    static glm::vec2 displacedUv(const Texture& ht, glm::vec2 uv, glm::vec3 viewTs, float scale) {
+        const float vz = std::max(viewTs.z, 1e-3f);
+        const glm::vec2 ray = glm::vec2(viewTs) / vz * scale;  // uv shift at full depth
+        const float texels = glm::length(ray * glm::vec2(ht.width, ht.height));
+        const int steps = std::clamp(int(std::ceil(texels)), 32, 512);
+        const float step = 1.0f / float(steps);
+        float d = 0.0f;
+        bool hitField = false;
+        for (int i = 0; i <= steps; ++i, d += step) {
+            if (d >= 1.0f - ht.sample(uv - ray * d).r) {
+                hitField = true;
+                break;
+            }
         }
-        float lo = std::max(d - step, 0.0f), hi = d;
-        for (int i = 0; i < 6; ++i) {
+        if (!hitField) return uv - ray;
+        float lo = std::max(d - step, 0.0f), hi = std::min(d, 1.0f);
+        for (int i = 0; i < 12; ++i) {
             float mid = 0.5f * (lo + hi);
-            float h = 1.0f - ht.sample(uv - ray * mid).r;
-            (mid >= h ? hi : lo) = mid;
+            (mid >= 1.0f - ht.sample(uv - ray * mid).r ? hi : lo) = mid;
         }
         return uv - ray * hi;
     }
@@ -312,6 +348,7 @@ struct PathTracer::Impl {
         for (int depth = 0; depth < o.bounces; ++depth) {
             Surface s = surface(hit, dir, u);
             glm::vec3 v = -dir;
+            radiance += beta * s.emissive;
             float ps = specularProbability(s, v, o.specular);
             radiance += beta * direct(s, v, fs, ps, o.specular, rng);
             // One BRDF sample: it carries the sky's MIS partner and, if bounces remain, the path.

@@ -1,17 +1,20 @@
 #pragma once
 // The path-traced ground truth of the final image (Embree 3). Same scene, camera, sun, point
-// lights, sky and display transform as the renderer, and the same material model evaluated with
-// the very functions the GPU runs (ShadingMath.h: Lambert + Cook-Torrance with Beckmann D, Schlick
-// F and the CT geometric term; roughness from the height map; normal and relief mapping with the
-// textures sampled bilinearly at full resolution). What differs is only the light transport:
+// lights, sky and display transform as the renderer; the material model is glTF 2.0's
+// metallic-roughness BRDF written from its specification (GltfBrdf.h), not the renderer's shading
+// functions, with the textures sampled bilinearly at full resolution and Bodhi's height maps
+// displacing the surface by a fine march of the height field. Light transport:
 //   sun          one shadow ray per sample (a directional light, as in the renderer)
 //   point lights a shadow ray to each light in range (the renderer stylises them through the
 //                sun's visibility instead)
 //   sky          importance-sampled from a 2D CDF over the lat-long EXR, combined with BRDF
 //                sampling by multiple importance sampling (power heuristic), with visibility
+//   emission     emissive surfaces add their radiance where a path meets them
 //   pixels       jittered samples over the pixel footprint (the truth is anti-aliased)
 //   bounces      1 = direct lighting only (what the renderer models); n > 1 adds n - 1 bounces
 //                of interreflection.
+// Not traced: alpha cut-outs and blending (such scenes are refused by name) and glTF occlusion
+// textures (the truth traces occlusion instead of reading it).
 #include <cstdint>
 #include <memory>
 
@@ -28,7 +31,7 @@ struct PathOptions {
     int bounces = 1;  ///< path vertices that gather light; 1 = direct lighting only
     int threads = 2;
     std::uint64_t seed = 11;
-    bool specular = true;  ///< false: Lambert only (the furnace and irradiance tests)
+    bool specular = true;  ///< false: Lambert only, no Fresnel layer (furnace, irradiance tests)
     bool progress = true;  ///< progress lines on stderr
 };
 

@@ -1,6 +1,6 @@
 // The path-traced final truth on scenes whose answer is known: furnace tests (a white Lambert
-// surface in a uniform sky returns the sky), the specular lobe's directional albedo from
-// quadrature of the shared Cook-Torrance, a peaked sky against brute-force irradiance, and the
+// surface in a uniform sky returns the sky; the glTF BRDF's furnace is in GltfBrdfTest.cpp), a
+// peaked sky against brute-force irradiance, and the
 // sky sampler's density. Tiny images and few samples: seconds on the CPU.
 #include <gtest/gtest.h>
 
@@ -9,7 +9,6 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "accuracy/PathTracer.h"
-#include "renderer/EnvBrdf.h"
 #include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::accuracy {
@@ -96,21 +95,6 @@ TEST(PathTracer, WhiteLambertGroundInAUniformSkyReturnsTheSky) {
     PathImage img = pt.render(camera({0, 3, 3}, {0, 0, 0}), options(32, 1, false));
     EXPECT_EQ(img.droppedSamples, 0u);
     expectRelNear(meanRadiance(img.radiance), glm::dvec3(L), 0.01);
-}
-
-TEST(PathTracer, SpecularLobeAddsTheDirectionalAlbedoOfTheSharedCookTorrance) {
-    const float roughness = 0.3f, f0 = 0.04f;
-    scene::Scene s = ground(roughness, f0);
-    RayScene rays(s);
-    const glm::vec3 L(1.0f);
-    scene::LatLong sky = scene::constantLatLong(L);
-    PathTracer pt(s, rays, sky);
-    PathImage img = pt.render(camera({0, 3, 3}, {0, 0, 0}), options(64, 1, true));
-    // Directional albedo of the specular lobe at the view direction (N.V = cos 45), by midpoint
-    // quadrature in (cos theta, phi) of the very function the shader runs.
-    const double spec = render::specularAlbedoByQuadrature(std::sqrt(0.5f), roughness, f0, 600);
-    ASSERT_GT(spec, 0.02);  // big enough that a missing lobe fails the 1% check below
-    expectRelNear(meanRadiance(img.radiance), glm::dvec3(1.0 + spec), 0.01);
 }
 
 TEST(PathTracer, LambertGroundUnderAPeakedSkyMatchesBruteForceIrradiance) {
