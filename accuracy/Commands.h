@@ -18,6 +18,9 @@ struct ReferenceRun {
     std::string output;  ///< file prefix; empty: print only
     ReferenceOptions reference;
     PathOptions path;
+    /// Samples per pixel at which the direct truth is also scored while it accumulates to
+    /// path.samplesPerPixel (ascending; larger ones are dropped): convergence of the truth.
+    std::vector<int> convergence;
 };
 /// Traces the Embree reference of one frame, prints each term's error at the given quality and
 /// writes the truth images. Returns the exit status (1 on a failure).

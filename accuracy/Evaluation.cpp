@@ -83,6 +83,11 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                      what);
     };
+    // The AO truth's radius is the renderer's: quality.ssao_radius in units of the scene's scale.
+    mAoScale = sc.desc.quality.ssaoRadius > 0.0f
+                   ? setup.uniforms.ssaoRadius / sc.desc.quality.ssaoRadius
+                   : 1.0f;
+    mOptions.aoRadius = sc.desc.quality.ssaoRadius * mAoScale;
     step("building the ray scene");
     mRays = std::make_unique<RayScene>(cpu, options.threads);
     step("rendering the G-buffer to trace from");
@@ -90,9 +95,28 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     step("tabulating the sky's irradiance");
     IrradianceTable table(env);
     step("tracing the reference");
-    mReference =
-        traceReference(*mRays, mGBuffer, glm::vec3(setup.uniforms.sunDir), &table, options);
-    mAoByRadius[options.aoRadius] = mReference.ao;
+    mReference = traceReference(*mRays, mGBuffer, glm::vec3(setup.uniforms.sunDir), mOptions);
+    mReference.irradiance = Image(mGBuffer.width, mGBuffer.height, 3, 0.0f);
+    for (std::size_t i = 0; i < mReference.irradiance.pixels(); ++i)
+        if (mGBuffer.geometry[i]) {
+            const glm::vec3 e = table(mGBuffer.normal[i]);
+            for (int c = 0; c < 3; ++c) mReference.irradiance.data[i * 3 + c] = e[c];
+        }
+    mReference.irradianceMaxRelError = table.maxRelativeError();
+    mReference.irradianceMeanRelError = table.meanRelativeError();
+    mAoByRadius[sc.desc.quality.ssaoRadius] = mReference.ao;
+    const SkySampler skySampler(env);
+    traceSkyLight(*mRays, mGBuffer, skySampler, mOptions, mReference);
+    {
+        step("rendering the diffuse without sky occlusion (the albedo the truth is lit with)");
+        protocol::FrameDesc open = base;
+        open.quality.skyOcclusion = false;
+        open.stages = {Stage::Diffuse};
+        open.format = protocol::ImageFormat::Exr;
+        const protocol::FrameImage f = mRenderer.render(open);
+        if (!f.ok()) throw std::runtime_error("render failed: " + f.error);
+        mDiffuseOpen = stageImage(f, Stage::Diffuse, 3);
+    }
     mSunWeight = Image(mGBuffer.width, mGBuffer.height, 1, 0.0f);
     glm::vec3 sun(setup.uniforms.sunDir);
     for (std::size_t i = 0; i < mSunWeight.pixels(); ++i)
@@ -163,7 +187,7 @@ const Image& Evaluator::aoTruth(float radius) const {
     auto it = mAoByRadius.find(radius);
     if (it != mAoByRadius.end()) return it->second;
     ReferenceOptions o = mOptions;
-    o.aoRadius = radius;
+    o.aoRadius = radius * mAoScale;
     return mAoByRadius[radius] = traceAo(*mRays, mGBuffer, o);
 }
 
@@ -179,9 +203,9 @@ const Evaluator::AreaTruth& Evaluator::areaTruth(int k, float aoRadius) const {
     const render::FrameSetup setup = render::makeFrameSetup(
         big, mScene.bounds, scene::focusBounds(mScene), mSh, float(big.quality.shadowMapSize));
     ReferenceOptions o = mOptions;
-    o.aoRadius = aoRadius;
-    const Reference fine = traceReference(*mRays, renderGBuffer(big, setup),
-                                          glm::vec3(setup.uniforms.sunDir), nullptr, o);
+    o.aoRadius = aoRadius * mAoScale;
+    const Reference fine =
+        traceReference(*mRays, renderGBuffer(big, setup), glm::vec3(setup.uniforms.sunDir), o);
     return mAreaTruths[key] = AreaTruth{boxFilter(fine.shadow, k), boxFilter(fine.ao, k)};
 }
 
@@ -191,6 +215,26 @@ const Image& Evaluator::shadowTruth(const protocol::Quality& q) const {
 
 const Image& Evaluator::aoTruth(const protocol::Quality& q) const {
     return q.supersample > 1 ? areaTruth(q.supersample, q.ssaoRadius).ao : aoTruth(q.ssaoRadius);
+}
+
+Image Evaluator::diffuseTruth() const {
+    // The albedo is the open diffuse over the renderer's unoccluded irradiance (its CPU twin,
+    // which the GPU map is; the division undoes the renderer's own multiplication, so the map
+    // does not enter the truth); the light is the traced sky past the scene.
+    Image out(mGBuffer.width, mGBuffer.height, 3, 0.0f);
+    for (std::size_t i = 0; i < out.pixels(); ++i) {
+        if (!mGBuffer.geometry[i]) continue;
+        const glm::vec3 eMap = mIrradianceMap(mGBuffer.normal[i]);
+        for (int c = 0; c < 3; ++c) {
+            const std::size_t k = i * 3 + c;
+            // Where the sky is black the albedo cannot be recovered; such pixels keep the
+            // open diffuse (rare and dark).
+            out.data[k] = eMap[c] > 1e-4f
+                              ? mDiffuseOpen.data[k] * mReference.skyLight.data[k] / eMap[c]
+                              : mDiffuseOpen.data[k];
+        }
+    }
+    return out;
 }
 
 void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
@@ -221,26 +265,61 @@ TermErrors Evaluator::score(const protocol::FrameImage& frame,
     ShadowCounts counts = shadowMisclassification(shadowRef, shadow, 0.5f, mSunLit);
     e.shadowLitButDark = counts.litButDarkFraction();
     e.shadowDarkButLit = counts.darkButLitFraction();
+    {
+        // The same classification over the truly shadowed pixels and over the penumbra band.
+        const int r = kPenumbraBandPixels;
+        std::size_t shadowed = 0, shadowedWrong = 0, band = 0, bandWrong = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const std::size_t p = std::size_t(y) * w + x;
+                if (!mSunLit[p]) continue;
+                const bool lit = shadowRef.data[p] >= 0.5f;
+                const bool wrong = (shadow.data[p] >= 0.5f) != lit;
+                if (!lit) shadowed++, shadowedWrong += wrong;
+                bool edge = false;
+                for (int dy = -r; dy <= r && !edge; ++dy)
+                    for (int dx = -r; dx <= r && !edge; ++dx) {
+                        const int xx = x + dx, yy = y + dy;
+                        if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                        const std::size_t q = std::size_t(yy) * w + xx;
+                        edge = m[q] && (shadowRef.data[q] >= 0.5f) != lit;
+                    }
+                if (edge) band++, bandWrong += wrong;
+            }
+        e.shadowOverShadowed = shadowed ? double(shadowedWrong) / shadowed : 0.0;
+        e.shadowOverPenumbra = band ? double(bandWrong) / band : 0.0;
+    }
     Image ao = fullSize(stageImage(frame, Stage::Ssao, 1));
     const Image& aoRef = aoTruth(quality);
     e.aoMae = mae(aoRef, ao, m);
     e.aoRmse = rmse(aoRef, ao, m);
-    // The diffuse truth is built from this frame's own diffuse (it carries the albedo), so a
-    // scaled frame is compared at its own size: its error is then the irradiance error alone.
+    // Diffuse and sky occlusion are scored at the reference's own size (a scaled frame's
+    // diffuse is another set of surface points).
     Image diffuse = stageImage(frame, Stage::Diffuse, 3);
     if (diffuse.width == w && diffuse.height == h) {
-        Image truth = diffuseTruth(diffuse, mGBuffer, mIrradianceMap, mReference.irradiance);
-        num = 0, den = 0;
+        const Image truth = diffuseTruth();
+        double dn = 0, dd = 0, sn = 0;
+        std::size_t sc = 0;
         for (std::size_t p = 0; p < truth.pixels(); ++p) {
             if (!m[p]) continue;
             for (int c = 0; c < 3; ++c) {
-                num += std::abs(double(diffuse.data[p * 3 + c]) - truth.data[p * 3 + c]);
-                den += std::abs(double(truth.data[p * 3 + c]));
+                const std::size_t k = p * 3 + c;
+                dn += std::abs(double(diffuse.data[k]) - truth.data[k]);
+                dd += std::abs(double(truth.data[k]));
+                // Where the open diffuse is black the frame's occlusion cannot be read.
+                if (mDiffuseOpen.data[k] > 1e-5f) {
+                    const double frameOcclusion =
+                        std::clamp(double(diffuse.data[k]) / mDiffuseOpen.data[k], 0.0, 1.0);
+                    sn += std::abs(frameOcclusion - mReference.skyVisibility.data[k]);
+                    ++sc;
+                }
             }
         }
-        e.diffuseRelMae = den > 0 ? num / den : 0.0;
+        e.diffuseRelMae = dd > 0 ? dn / dd : 0.0;
+        e.skyOcclusionMae = sc ? sn / double(sc) : 0.0;
     } else {
         e.diffuseRelMae = std::nan("");
+        e.skyOcclusionMae = std::nan("");
     }
     scoreFinal(finalRgb(frame), e);
     return e;

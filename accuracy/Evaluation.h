@@ -26,13 +26,29 @@ struct TermErrors {
     double shadowMae = 0;
     double shadowLitButDark = 0;  ///< fraction of sun-facing pixels (N.L > 0.1), threshold 0.5
     double shadowDarkButLit = 0;  ///< the same fraction, dark in truth but lit: light bleeding
-    double aoMae = 0;             ///< |SSAO (blurred) - ray-traced AO of the same radius|
+    /// Misclassified share of the sun-facing pixels that are truly shadowed (the rates above
+    /// are over every sun-facing pixel, most of them lit and easy).
+    double shadowOverShadowed = 0;
+    /// Misclassified share of the sun-facing pixels in the penumbra band: within
+    /// kPenumbraBandPixels of a pixel of the other class in the truth.
+    double shadowOverPenumbra = 0;
+    /// |SSAO (blurred) - ray-traced cosine-weighted visibility within the same radius|; the
+    /// default final does not show this stage (sky occlusion replaces it).
+    double aoMae = 0;
     double aoRmse = 0;
-    double diffuseRelMae = 0;  ///< sum |diffuse - truth| / sum |truth| over RGB
-    double finalPsnr = 0;      ///< dB, sRGB 8-bit RGB
-    double finalSsim = 0;      ///< mean over R, G, B
-    double finalFlip = 0;      ///< mean LDR-FLIP at kFlipPixelsPerDegree; lower is better
+    /// |the frame's sky occlusion - traced sky visibility| per channel: the frame's is its
+    /// diffuse over the same frame's diffuse rendered without sky occlusion.
+    double skyOcclusionMae = 0;
+    /// sum |diffuse - truth| / sum |truth| over RGB; the truth is the albedo times the traced
+    /// sky irradiance past the scene (sky visibility included) over pi.
+    double diffuseRelMae = 0;
+    double finalPsnr = 0;  ///< dB, sRGB 8-bit RGB
+    double finalSsim = 0;  ///< mean over R, G, B
+    double finalFlip = 0;  ///< mean LDR-FLIP at kFlipPixelsPerDegree; lower is better
 };
+
+/// Half-width of the penumbra band TermErrors::shadowOverPenumbra is counted over.
+inline constexpr int kPenumbraBandPixels = 2;
 
 struct SceneCase {
     std::string name;
@@ -68,6 +84,8 @@ public:
     /// against truths averaged over the same k x k sub-pixel positions (areaTruth), not through
     /// pixel centres.
     TermErrors score(const protocol::FrameImage& frame, const protocol::Quality& quality) const;
+    /// The diffuse truth of a frame of the reference's size: albedo x traced sky light / pi.
+    Image diffuseTruth() const;
     /// The shadow and AO truths a frame rendered with `quality` is scored against.
     const Image& shadowTruth(const protocol::Quality& quality) const;
     const Image& aoTruth(const protocol::Quality& quality) const;
@@ -88,6 +106,8 @@ public:
     const RayScene& rays() const { return *mRays; }
     const scene::LatLong& sky() const { return mSky; }
     const render::FrameSetup& setup() const { return mSetup; }
+    /// The AO truth's radius at the frame's quality, in world units.
+    float aoRadiusWorld() const { return mOptions.aoRadius; }
     /// AO truth at another radius (traced on first use, then cached).
     const Image& aoTruth(float radius) const;
 
@@ -113,6 +133,11 @@ private:
     /// The depth and normals of `desc` (one sample a pixel) as world-space surface points.
     GBuffer renderGBuffer(protocol::FrameDesc desc, const render::FrameSetup& setup) const;
     mutable std::map<std::pair<int, float>, AreaTruth> mAreaTruths;
+    /// The frame's diffuse with sky occlusion off (albedo x unoccluded map irradiance / pi):
+    /// the diffuse truth's albedo, and what a frame's sky occlusion is read against.
+    Image mDiffuseOpen;
+    /// World units of the renderer's AO radius per unit of quality.ssao_radius.
+    float mAoScale = 1.0f;
     Image mSunWeight;  ///< max(0, N.L) per pixel
     Mask mSunLit;      ///< N.L > 0.1: where shadow misclassification is counted
 };

@@ -1,5 +1,7 @@
 #include "accuracy/Reference.h"
 
+#include "accuracy/PathTracer.h"
+
 #include <embree3/rtcore.h>
 
 #include <algorithm>
@@ -12,8 +14,6 @@
 #include <thread>
 
 #include <unistd.h>
-
-#include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::accuracy {
 namespace {
@@ -166,60 +166,6 @@ bool RayScene::intersect(glm::vec3 origin, glm::vec3 dir, float tFar, Hit& hit) 
     return true;
 }
 
-float ssaoFalloff(float x) {
-    return gpu::ssaoKernelFalloff(x);
-}
-
-IrradianceTable::IrradianceTable(const scene::LatLong& env, int width, int height)
-    : mWidth(width), mHeight(std::max(height, 2)), mTable(std::size_t(width) * mHeight) {
-    // Brute force on a box-filtered copy: the cosine lobe is so smooth that this changes E by
-    // far less than the table interpolation does, and the error check below compares against
-    // the integral over every texel anyway. Nodes: column x at u = x / width (wrapping), row y
-    // at v = y / (height - 1), so the poles are nodes: a texel-centred grid would clamp a normal
-    // at the zenith (every flat floor) to a row beside it, off by up to 4% under a low sun.
-    const scene::IrradianceIntegrator coarse(env, 512);
-    parallelFor(mHeight, 2, "sky irradiance table (brute force)", [&](int y) {
-        for (int x = 0; x < width; ++x)
-            mTable[std::size_t(y) * width + x] =
-                coarse(scene::latLongUvToDir({float(x) / width, float(y) / float(mHeight - 1)}));
-    });
-    // Checked at the six axis directions (the faces of boxes, the poles) and random normals.
-    const scene::IrradianceIntegrator full(env);
-    std::vector<glm::vec3> normals = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
-                                      {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
-    Rng rng(12345);
-    for (int i = 0; i < 250; ++i) {
-        float z = 2.0f * rng.uniform() - 1.0f, phi = 2.0f * kPi * rng.uniform();
-        float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
-        normals.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
-    }
-    double num = 0.0, den = 0.0;
-    for (glm::vec3 n : normals) {
-        glm::vec3 exact = full(n), approx = (*this)(n);
-        for (int c = 0; c < 3; ++c) {
-            num += std::abs(double(approx[c]) - exact[c]);
-            den += exact[c];
-            if (exact[c] > 1e-6f)
-                mMaxRelError =
-                    std::max(mMaxRelError, double(std::abs(approx[c] - exact[c]) / exact[c]));
-        }
-    }
-    mMeanRelError = den > 0.0 ? num / den : 0.0;
-}
-
-glm::vec3 IrradianceTable::operator()(glm::vec3 n) const {
-    glm::vec2 uv = scene::dirToLatLongUv(n);
-    float fx = uv.x * mWidth, fy = std::clamp(uv.y * (mHeight - 1), 0.0f, float(mHeight - 1));
-    int x0 = int(std::floor(fx)), y0 = std::min(int(fy), mHeight - 2);
-    float tx = fx - float(x0), ty = fy - float(y0);
-    auto at = [&](int x, int y) {
-        x = ((x % mWidth) + mWidth) % mWidth;
-        return mTable[std::size_t(y) * mWidth + x];
-    };
-    return glm::mix(glm::mix(at(x0, y0), at(x0 + 1, y0), tx),
-                    glm::mix(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx), ty);
-}
-
 namespace {
 std::atomic<ProgressMode> gProgressMode{ProgressMode::Auto};
 }
@@ -289,8 +235,8 @@ Image traceAo(const RayScene& rays, const GBuffer& g, const ReferenceOptions& o,
                 float r = std::sqrt(u2), phi = 2.0f * kPi * u1;
                 glm::vec3 d = t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
                               nrm * std::sqrt(std::max(0.0f, 1.0f - u2));
-                float hit = rays.hitDistance(origin, d, o.aoRadius);
-                double occ = std::isfinite(hit) ? ssaoFalloff(hit / o.aoRadius) : 0.0;
+                // Visibility within the radius: a ray that meets a surface before R is blocked.
+                double occ = rays.occluded(origin, d, o.aoRadius) ? 1.0 : 0.0;
                 sum += occ;
                 sum2 += occ * occ;
             }
@@ -310,12 +256,11 @@ Image traceAo(const RayScene& rays, const GBuffer& g, const ReferenceOptions& o,
 }
 
 Reference traceReference(const RayScene& rays, const GBuffer& g, glm::vec3 sunDir,
-                         const IrradianceTable* env, const ReferenceOptions& o) {
+                         const ReferenceOptions& o) {
     auto t0 = std::chrono::steady_clock::now();
     Reference ref;
     ref.geometry = g.geometry;
     ref.shadow = Image(g.width, g.height, 1, 1.0f);
-    ref.irradiance = Image(g.width, g.height, 3, 0.0f);
     sunDir = glm::normalize(sunDir);
     parallelFor(g.height, o.threads, o.progress ? "reference shadow+sky" : "", [&](int y) {
         for (int x = 0; x < g.width; ++x) {
@@ -326,36 +271,93 @@ Reference traceReference(const RayScene& rays, const GBuffer& g, glm::vec3 sunDi
             // the pixel centre, so this term of the reference has no noise.
             bool blocked = rays.occluded(origin, sunDir, std::numeric_limits<float>::infinity());
             ref.shadow.data[i] = blocked ? 0.0f : 1.0f;
-            if (env) {
-                glm::vec3 e = (*env)(g.normal[i]);
-                for (int c = 0; c < 3; ++c) ref.irradiance.data[i * 3 + c] = e[c];
-            }
         }
     });
     ref.ao = traceAo(rays, g, o, &ref.aoStdErrMean);
     // Per-pixel worst case of the AO estimate's standard error: a Bernoulli-like variable in
     // [0, 1] has variance <= 1/4.
     ref.aoStdErrMax = 0.5 / std::sqrt(double(std::max(o.aoRays - 1, 1)));
-    ref.irradianceMaxRelError = env ? env->maxRelativeError() : 0.0;
-    ref.irradianceMeanRelError = env ? env->meanRelativeError() : 0.0;
     ref.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return ref;
 }
 
-Image diffuseTruth(const Image& gpuDiffuse, const GBuffer& g, const scene::IrradianceMap& map,
-                   const Image& irradiance) {
-    Image out(gpuDiffuse.width, gpuDiffuse.height, 3, 0.0f);
-    for (std::size_t i = 0; i < out.pixels(); ++i) {
-        if (!g.geometry[i]) continue;
-        glm::vec3 eMap = map(g.normal[i]);
-        for (int c = 0; c < 3; ++c) {
-            // Where the sky is black the albedo cannot be recovered; such pixels keep the
-            // renderer's value (they are rare and dark; counted as zero error).
-            float d = gpuDiffuse.data[i * gpuDiffuse.channels + c];
-            out.data[i * 3 + c] = eMap[c] > 1e-4f ? d * irradiance.data[i * 3 + c] / eMap[c] : d;
+void traceSkyLight(const RayScene& rays, const GBuffer& g, const SkySampler& sky,
+                   const ReferenceOptions& o, Reference& ref) {
+    ref.skyLight = Image(g.width, g.height, 3, 0.0f);
+    ref.skyOpen = Image(g.width, g.height, 3, 0.0f);
+    ref.skyVisibility = Image(g.width, g.height, 3, 1.0f);
+    std::vector<double> halfDiff(g.position.size(), 0.0);
+    // Pairs of rays (one from the sky's density, one cosine-weighted), each kind on jittered
+    // strata of the unit square; the pairs alternate between two halves whose difference
+    // measures the estimate's own noise.
+    const int pairs = std::max(2, o.skyRays / 2);
+    const int side = std::max(1, int(std::sqrt(double(pairs))));
+    parallelFor(g.height, o.threads, o.progress ? "reference sky light" : "", [&](int y) {
+        for (int x = 0; x < g.width; ++x) {
+            std::size_t i = std::size_t(y) * g.width + x;
+            if (!g.geometry[i]) continue;
+            Rng rng(o.seed * 0x2545F4914F6CDD1Dull + i);
+            const glm::vec3 nrm = g.normal[i];
+            glm::vec3 t, b;
+            orthonormalBasis(nrm, t, b);
+            const glm::vec3 origin = g.position[i] + nrm * surfaceOffset(g.viewDepth[i]);
+            glm::dvec3 lit[2] = {glm::dvec3(0.0), glm::dvec3(0.0)};
+            glm::dvec3 open[2] = {glm::dvec3(0.0), glm::dvec3(0.0)};
+            auto stratum = [&](int j, float& u1, float& u2) {
+                if (j < side * side) {
+                    u1 = (float(j % side) + rng.uniform()) / side;
+                    u2 = (float(j / side) + rng.uniform()) / side;
+                } else {
+                    u1 = rng.uniform(), u2 = rng.uniform();
+                }
+            };
+            for (int j = 0; j < pairs; ++j)
+                for (int kind = 0; kind < 2; ++kind) {
+                    float u1, u2, pSky = 0.0f;
+                    stratum(j, u1, u2);
+                    glm::vec3 d;
+                    if (kind == 0) {
+                        if (sky.black()) continue;
+                        d = sky.sample(u1, u2, pSky);
+                    } else {
+                        const float r = std::sqrt(u2), phi = 2.0f * kPi * u1;
+                        d = t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
+                            nrm * std::sqrt(std::max(0.0f, 1.0f - u2));
+                        pSky = sky.pdf(d);
+                    }
+                    const float c = glm::dot(nrm, d);
+                    if (c <= 0.0f) continue;
+                    // One density for both kinds: their mixture (each kind draws half the rays).
+                    const double p =
+                        sky.black() ? double(c) / kPi : 0.5 * pSky + 0.5 * double(c) / kPi;
+                    if (!(p > 0.0)) continue;
+                    const glm::dvec3 e = glm::dvec3(sky.radiance(d)) * (double(c) / p);
+                    const int half = j & 1;
+                    open[half] += e;
+                    if (!rays.occluded(origin, d, std::numeric_limits<float>::infinity()))
+                        lit[half] += e;
+                }
+            const double n = 2.0 * pairs;
+            double diff = 0.0;
+            for (int c = 0; c < 3; ++c) {
+                const double l = lit[0][c] + lit[1][c], op = open[0][c] + open[1][c];
+                ref.skyLight.data[i * 3 + c] = float(l / n);
+                ref.skyOpen.data[i * 3 + c] = float(op / n);
+                ref.skyVisibility.data[i * 3 + c] = op > 0.0 ? float(std::min(l / op, 1.0)) : 1.0f;
+                const double v0 = open[0][c] > 0 ? lit[0][c] / open[0][c] : 1.0;
+                const double v1 = open[1][c] > 0 ? lit[1][c] / open[1][c] : 1.0;
+                diff += std::abs(v0 - v1) / 3.0;
+            }
+            halfDiff[i] = diff;
         }
-    }
-    return out;
+    });
+    // The full estimate's standard error from its halves: sd(full) = sd(v0 - v1) / 2, and
+    // E|X| = sd sqrt(2 / pi) for a normal X.
+    double s = 0.0;
+    std::size_t c = 0;
+    for (std::size_t i = 0; i < halfDiff.size(); ++i)
+        if (g.geometry[i]) s += halfDiff[i], ++c;
+    ref.skyVisibilityStdErrMean = c ? s / c * 0.5 * std::sqrt(kPi / 2.0) : 0.0;
 }
 
 }  // namespace bodhi::accuracy

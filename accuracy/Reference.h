@@ -1,10 +1,15 @@
 #pragma once
-// The CPU reference (Embree 3): ground truth for the three approximations the renderer makes.
-//   shadow  <- binary visibility of the sun along one ray per pixel (exact for a directional light)
-//   ssao    <- cosine-weighted hemisphere rays of length R with the SSAO kernel's falloff
-//   diffuse <- SH9 irradiance replaced by brute-force integration of the sky
-// It starts from the renderer's own G-buffer (depth + normals read back as EXR) so that both
-// sides shade exactly the same surface points with the same normals.
+// The CPU reference (Embree 3): per-term ground truth, from rays alone.
+//   shadow        <- binary visibility of the sun along one ray per pixel (exact for a
+//                    directional light)
+//   ao            <- cosine-weighted visibility within the renderer's scene-scaled radius R: the
+//                    share of cosine-weighted rays that meet no surface before R
+//   sky light     <- the sky's irradiance past the scene, E = integral of L(w) V(w) cos dw,
+//                    traced (PathTracer.h, traceSkyLight), and the sky visibility E / E_open
+// The per-term truths are evaluated at the renderer's own surface points (depth + normals read
+// back as EXR), so each term's error is that term's alone; what they compute there shares no
+// function with the renderer's approximations (tests/accuracy/IndependenceTest.cpp). The final
+// image's truth (PathTracer.h) does not start from the G-buffer at all.
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -85,18 +90,13 @@ private:
     std::unique_ptr<Impl> mImpl;
 };
 
-/// Expected occlusion of one SSAO sample against an occluder at d / R along its direction: the
-/// probability that a kernel sample lies beyond the hit, for the kernel of ssaoKernel() in the
-/// limit of many samples (|s| = u * mix(0.1, 1, t^2), u and t uniform). 1 at 0, 0 at 1.
-float ssaoFalloff(float distanceOverRadius);
-
-/// Sky irradiance E(n) by brute force (scene::IrradianceIntegrator over the sky box-filtered to
-/// 512 texels across) tabulated over a width x height lat-long grid of normals whose first and
-/// last rows are the poles, and interpolated bilinearly: the integral is smooth in n, so a table
-/// of tens of thousands of normals replaces millions of per-pixel integrals. maxRelativeError()
-/// and meanRelativeError() state what the table costs in accuracy, measured against brute force
-/// over every texel at the six axis directions and 250 fixed random normals (the mean weighted
-/// by E, as the diffuse score is).
+/// Unoccluded sky irradiance E(n) by brute force (the renderer's scene::IrradianceIntegrator over
+/// the sky box-filtered to 512 texels across) tabulated over a width x height lat-long grid of
+/// normals whose first and last rows are the poles, and interpolated bilinearly: the integral is
+/// smooth in n, so a table of tens of thousands of normals replaces millions of per-pixel
+/// integrals. maxRelativeError() and meanRelativeError() state what the table costs in accuracy,
+/// measured against brute force over every texel at the six axis directions and 250 fixed random
+/// normals (the mean weighted by E, as the diffuse score is).
 class IrradianceTable {
 public:
     explicit IrradianceTable(const scene::LatLong& env, int width = 256, int height = 129);
@@ -111,8 +111,11 @@ private:
 };
 
 struct ReferenceOptions {
-    int aoRays = 256;        ///< per pixel, rounded to a square for jittered strata
-    float aoRadius = 0.35f;  ///< view units (the SSAO radius it is the truth for)
+    int aoRays = 256;  ///< per pixel, rounded to a square for jittered strata
+    /// World units: the renderer's radius, quality.ssao_radius x the scene's scale
+    /// (FrameUniforms::ssaoRadius); the Evaluator sets it from the frame's setup.
+    float aoRadius = 0.35f;
+    int skyRays = 256;  ///< per pixel, for the sky light and sky visibility truth
     int threads = 2;
     std::uint64_t seed = 7;
     bool progress = true;  ///< progress lines on stderr
@@ -123,9 +126,16 @@ struct ReferenceOptions {
 };
 
 struct Reference {
-    Image shadow;      ///< 1 = sun visible
-    Image ao;          ///< ambient visibility, 1 = open (what the ssao stage holds)
-    Image irradiance;  ///< RGB, brute-force sky irradiance at the pixel's normal
+    Image shadow;  ///< 1 = sun visible
+    Image ao;      ///< ambient visibility, 1 = open (what the ssao stage holds)
+    /// RGB, the unoccluded sky irradiance at the pixel's normal by the renderer's own brute-force
+    /// integrator (IrradianceTable): not a truth of any score, kept for comparing irradiance
+    /// methods (tools/irradiance_methods.cpp).
+    Image irradiance;
+    Image skyLight;       ///< RGB, traced sky irradiance past the scene (skyIntensity 1)
+    Image skyOpen;        ///< RGB, the same estimate with no scene in the way
+    Image skyVisibility;  ///< luminance(skyLight) / luminance(skyOpen): what sky occlusion is
+    double skyVisibilityStdErrMean = 0.0;  ///< its standard error, from two halves of the rays
     Mask geometry;
     double aoStdErrMean =
         0.0;  ///< mean per-pixel standard error of `ao` (strata ignored: upper bound)
@@ -135,19 +145,22 @@ struct Reference {
     double seconds = 0.0;
 };
 
-/// Traces the reference for every geometry pixel of `gbuffer`. `sunDir` points towards the sun.
-/// `env` may be null when only shadow and AO are wanted.
+/// Traces the shadow and AO truths for every geometry pixel of `gbuffer`. `sunDir` points
+/// towards the sun. (The sky light is traceSkyLight's; `irradiance` is filled by the caller.)
 Reference traceReference(const RayScene& rays, const GBuffer& gbuffer, glm::vec3 sunDir,
-                         const IrradianceTable* env, const ReferenceOptions& options);
+                         const ReferenceOptions& options);
 /// Only the AO (for the radius sweep, where the shadow and sky truth do not change).
 Image traceAo(const RayScene& rays, const GBuffer& gbuffer, const ReferenceOptions& options,
               double* stdErrMean = nullptr);
 
-/// The truth for the diffuse stage: the renderer's diffuse (albedo x E_map / pi) with E_map, its
-/// irradiance map's value (the CPU twin of the GPU lookup), replaced by the brute-force
-/// irradiance, i.e. diffuse * E_ref / E_map per channel.
-Image diffuseTruth(const Image& gpuDiffuse, const GBuffer& gbuffer, const scene::IrradianceMap& map,
-                   const Image& irradiance);
+class SkySampler;
+/// The sky's light at every geometry pixel of `gbuffer` from rays alone: `rays` directions a
+/// pixel, half drawn from the sky's radiance (`sky`), half cosine-weighted, combined as one
+/// mixture density; each carries L(w) cos(w) / p(w), blocked or not by the scene. Fills
+/// ref.skyLight (blocked rays count 0), ref.skyOpen (every ray counts) and ref.skyVisibility
+/// (their ratio per channel, 1 where the open sky is black).
+void traceSkyLight(const RayScene& rays, const GBuffer& gbuffer, const SkySampler& sky,
+                   const ReferenceOptions& options, Reference& ref);
 
 /// Runs fn(i) for i in [0, count) on `threads` threads (work taken row by row from a counter);
 /// thread 0 reports `label` progress on stderr when label is non-empty (see ProgressMode).

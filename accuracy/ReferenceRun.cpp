@@ -16,6 +16,85 @@
 
 namespace bodhi::accuracy {
 
+namespace {
+
+// The direct truth accumulated in chunks with their own seeds up to o.samplesPerPixel, scored
+// against the frame at each of `at` samples a pixel on the way: the final's SSIM against the
+// truth's own convergence, with the half-vs-half PSNR of the truth at each. SSIM(n) is then
+// extrapolated to n -> infinity from the last two points by SSIM(n) = a - b / n (the truth's
+// noise variance falls as 1/n and, small, lowers SSIM in proportion to it).
+PathImage convergedDirect(const PathTracer& tracer, const render::FrameSetup& setup, PathOptions o,
+                          std::vector<int> at, float exposure, const Image& lossless,
+                          const Image& jpeg, nlohmann::json& out) {
+    std::sort(at.begin(), at.end());
+    at.erase(std::unique(at.begin(), at.end()), at.end());
+    std::erase_if(at, [&](int n) { return n <= 0 || n > o.samplesPerPixel; });
+    if (at.empty() || at.back() != o.samplesPerPixel) at.push_back(o.samplesPerPixel);
+    PathImage sum;
+    int done = 0;
+    std::vector<std::pair<int, double>> ssimAt;
+    for (int n : at) {
+        PathOptions chunk = o;
+        chunk.samplesPerPixel = n - done;
+        chunk.seed = o.seed + 7919u * std::uint64_t(done + 1);
+        const PathImage part = tracer.render(setup, chunk);
+        if (done == 0) {
+            sum = part;
+        } else {
+            const float wa = float(done) / float(n), wb = float(n - done) / float(n);
+            for (std::size_t i = 0; i < sum.radiance.data.size(); ++i) {
+                sum.radiance.data[i] = wa * sum.radiance.data[i] + wb * part.radiance.data[i];
+                sum.evenHalf.data[i] = wa * sum.evenHalf.data[i] + wb * part.evenHalf.data[i];
+                sum.oddHalf.data[i] = wa * sum.oddHalf.data[i] + wb * part.oddHalf.data[i];
+            }
+            sum.seconds += part.seconds;
+            sum.droppedSamples += part.droppedSamples;
+        }
+        done = n;
+        const Image truth = displayImage(sum.radiance, exposure);
+        const double half = halfPsnr(sum, exposure), sl = ssim(truth, lossless),
+                     sj = ssim(truth, jpeg), pl = psnr(truth, lossless);
+        ssimAt.emplace_back(n, sl);
+        std::printf(
+            "  convergence: %5d spp  half-vs-half %.2f dB  final lossless SSIM %.4f "
+            "PSNR %.2f dB  JPEG SSIM %.4f  (%.1f s)\n",
+            n, half, sl, pl, sj, sum.seconds);
+        out.push_back({{"samples_per_pixel", n},
+                       {"half_vs_half_psnr", half},
+                       {"lossless_ssim", sl},
+                       {"lossless_psnr", pl},
+                       {"jpeg_ssim", sj},
+                       {"seconds", sum.seconds}});
+    }
+    // SSIM rises towards its converged value as the truth's noise falls. Three points at
+    // doubling samples fit a - b r^k (Aitken's delta-squared: r = the ratio of successive
+    // gains); two, or gains that do not shrink, a - b / n.
+    const std::size_t k = ssimAt.size();
+    if (k >= 2) {
+        const auto [n2, s2] = ssimAt[k - 2];
+        const auto [n3, s3] = ssimAt[k - 1];
+        double a = (n3 * s3 - n2 * s2) / double(n3 - n2);
+        std::string how = "a - b/n from " + std::to_string(n2) + " and " + std::to_string(n3);
+        if (k >= 3) {
+            const auto [n1, s1] = ssimAt[k - 3];
+            const double d1 = s2 - s1, d2 = s3 - s2, r = d1 != 0.0 ? d2 / d1 : 0.0;
+            if (n2 * n2 == n1 * n3 && r > 0.0 && r < 0.95) {
+                a = s3 + d2 * r / (1.0 - r);
+                how = "geometric gains from " + std::to_string(n1) + ", " + std::to_string(n2) +
+                      " and " + std::to_string(n3);
+            }
+        }
+        std::printf("  convergence: lossless SSIM extrapolated to infinite spp %.4f (%s spp)\n", a,
+                    how.c_str());
+        out.push_back({{"samples_per_pixel", nullptr},
+                       {"lossless_ssim_extrapolated", a},
+                       {"extrapolation", how}});
+    }
+    return sum;
+}
+
+}  // namespace
+
 int runReference(ReferenceRun run) {
     SceneCase& sc = run.scene;
     const std::string& output = run.output;
@@ -53,21 +132,35 @@ int runReference(ReferenceRun run) {
             sc.name.c_str(), sc.desc.width, sc.desc.height, wall(), ref.seconds, ro.threads);
         std::printf(
             "  its own noise: shadow exact (one ray to a directional light); ao %d rays, "
-            "mean standard error %.4f (worst pixel <= %.4f); irradiance table relative "
-            "error mean %.2e, max %.2e\n",
-            side * side, ref.aoStdErrMean, ref.aoStdErrMax, ref.irradianceMeanRelError,
-            ref.irradianceMaxRelError);
+            "mean standard error %.4f (worst pixel <= %.4f); sky light %d rays, visibility "
+            "standard error ~%.4f\n",
+            side * side, ref.aoStdErrMean, ref.aoStdErrMax, ro.skyRays,
+            ref.skyVisibilityStdErrMean);
         std::printf(
             "  shadow   MAE (N.L-weighted) %.4f, lit-but-dark %.2f%%, dark-but-lit (bleeding) "
             "%.2f%%\n",
             e.shadowMae, 100 * e.shadowLitButDark, 100 * e.shadowDarkButLit);
-        std::printf("  ssao     MAE %.4f, RMSE %.4f\n", e.aoMae, e.aoRmse);
-        std::printf("  diffuse  relative MAE %.4f (irradiance map against brute force)\n",
+        std::printf(
+            "  shadow   misclassified over truly shadowed pixels %.2f%%, over the penumbra band "
+            "(+-%d px) %.2f%%\n",
+            100 * e.shadowOverShadowed, kPenumbraBandPixels, 100 * e.shadowOverPenumbra);
+        std::printf("  sky occlusion MAE %.4f (against traced cosine visibility; %s)\n",
+                    e.skyOcclusionMae,
+                    sc.desc.quality.skyOcclusion ? "in this frame" : "off in this frame");
+        std::printf(
+            "  ssao     MAE %.4f, RMSE %.4f (against visibility within %.3f world units; "
+            "%s)\n",
+            e.aoMae, e.aoRmse, ev.aoRadiusWorld(),
+            sc.desc.quality.skyOcclusion
+                ? "not in this frame: the final applies SSAO only without sky occlusion"
+                : "in this frame");
+        std::printf("  diffuse  relative MAE %.4f (albedo x traced sky light past the scene)\n",
                     e.diffuseRelMae);
         std::printf(
             "  final    PSNR %.2f dB, SSIM %.4f, FLIP %.4f (against the top-quality render)\n",
             e.finalPsnr, e.finalSsim, e.finalFlip);
         nlohmann::json truthJson = nlohmann::json::object();
+        nlohmann::json convergenceJson = nlohmann::json::array();
         po.threads = ro.threads;
         if (po.samplesPerPixel > 0) {
             PathTracer tracer(ev.cpuScene(), ev.rays(), ev.sky());
@@ -87,7 +180,10 @@ int runReference(ReferenceRun run) {
                 PathOptions p = po;
                 p.bounces = pass == 0 ? 1 : bounces;
                 const char* name = pass == 0 ? "direct" : "full";
-                PathImage img = tracer.render(ev.setup(), p);
+                PathImage img = pass == 0 && !run.convergence.empty()
+                                    ? convergedDirect(tracer, ev.setup(), p, run.convergence,
+                                                      exposure, lossless, jpeg, convergenceJson)
+                                    : tracer.render(ev.setup(), p);
                 Image truth = displayImage(img.radiance, exposure);
                 double noise = halfPsnr(img, exposure);
                 // The lossless frame's FLIP map is written beside the truth (white = most
@@ -129,9 +225,8 @@ int runReference(ReferenceRun run) {
             writeExr(output + "_ao.exr", aoTruth);
             writePng(output + "_shadow.png", shadowTruth);
             writePng(output + "_ao.png", aoTruth);
-            writeExr(output + "_diffuse.exr",
-                     diffuseTruth(stageImage(frame, protocol::Stage::Diffuse, 3), ev.gbuffer(),
-                                  ev.irradianceMap(), ref.irradiance));
+            writeExr(output + "_diffuse.exr", ev.diffuseTruth());
+            writeExr(output + "_sky_visibility.exr", ref.skyVisibility);
             nlohmann::json j = {{"scene", sc.name},
                                 {"width", sc.desc.width},
                                 {"height", sc.desc.height},
@@ -139,8 +234,10 @@ int runReference(ReferenceRun run) {
                                 {"errors", toJson(e)},
                                 {"ao_rays", side * side},
                                 {"ao_std_err_mean", ref.aoStdErrMean},
-                                {"irradiance_max_rel_error", ref.irradianceMaxRelError},
-                                {"irradiance_mean_rel_error", ref.irradianceMeanRelError},
+                                {"sky_rays", ro.skyRays},
+                                {"sky_visibility_std_err_mean", ref.skyVisibilityStdErrMean},
+                                {"ao_radius_world", ev.aoRadiusWorld()},
+                                {"convergence", convergenceJson},
                                 {"seconds", ref.seconds},
                                 {"wall_seconds", wall()},
                                 {"path_traced", truthJson}};

@@ -11,6 +11,10 @@ void addReferenceOptions(CLI::App& app, accuracy::ReferenceOptions& options) {
     app.add_option("--ao-rays", options.aoRays, "reference AO rays per pixel, rounded to a square")
         ->check(CLI::Range(1, 65536))
         ->capture_default_str();
+    app.add_option("--sky-rays", options.skyRays,
+                   "reference sky-light rays per pixel (sky occlusion and diffuse truth)")
+        ->check(CLI::Range(2, 65536))
+        ->capture_default_str();
     app.add_option("--threads", options.threads, "reference tracing threads")
         ->check(CLI::Range(1, 256))
         ->capture_default_str();
@@ -64,6 +68,12 @@ Command addReferenceCommand(CLI::App& root) {
                     "path-traced final truth: samples per pixel (0 = none)")
         ->check(CLI::Range(0, 1 << 16))
         ->capture_default_str();
+    app->add_option("--convergence", r.convergence,
+                    "samples per pixel at which the direct truth is scored on its way to --spp "
+                    "(e.g. 16,64,256): the final's SSIM and the truth's half-vs-half PSNR at "
+                    "each, and the SSIM extrapolated to infinitely many samples")
+        ->delimiter(',')
+        ->check(CLI::Range(1, 1 << 16));
     app->add_option("--bounces", r.path.bounces,
                     "path vertices of the full truth (4: 3 interreflections); the "
                     "direct-lighting truth (1) is always traced beside it")

@@ -3,12 +3,15 @@
 
 #include <cmath>
 
+#include "accuracy/PathTracer.h"
 #include "accuracy/Reference.h"
 #include "renderer/FrameSetup.h"
 #include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::accuracy {
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 // A horizontal square of half-size h at height y, facing +Y.
 void addSquare(scene::Scene& s, float y, float h) {
@@ -58,64 +61,104 @@ TEST(Reference, PointUnderALargeOccluderIsFullyShadowed) {
     addSquare(s, 1.0f, 5.0f);  // the occluder, 1 unit above the ground
     RayScene rays(s);
     GBuffer g = pointsOnGround({{0, 0, 0}, {4, 0, 4}, {20, 0, 0}});
-    Reference ref =
-        traceReference(rays, g, glm::normalize(glm::vec3(0.2f, 1.0f, 0.1f)), nullptr, quiet());
+    Reference ref = traceReference(rays, g, glm::normalize(glm::vec3(0.2f, 1.0f, 0.1f)), quiet());
     EXPECT_EQ(ref.shadow.data[0], 0.0f);
     EXPECT_EQ(ref.shadow.data[1], 0.0f);
     EXPECT_EQ(ref.shadow.data[2], 1.0f);  // out in the open
 }
 
-TEST(Reference, CeilingOcclusionMatchesTheCosineWeightedIntegral) {
-    // Under an infinite ceiling at height h a direction at angle theta hits at h / cos(theta).
-    // With v = cos^2(theta) uniform for cosine-weighted rays, the expected visibility is
-    // 1 - integral_0^1 falloff(h / (R sqrt(v))) dv. A ceiling beyond R does not occlude at all.
+TEST(Reference, CeilingOcclusionIsTheCosineWeightedShareOfRaysThatReachIt) {
+    // Under an infinite ceiling at height h a direction at angle theta meets it at h / cos theta,
+    // within R when cos theta > h / R; cos^2 theta is uniform for cosine-weighted rays, so the
+    // visibility within R is (h / R)^2 exactly, and 1 for a ceiling beyond R.
     const float radius = 0.35f;
-    for (float height : {0.035f, 0.15f, 0.5f}) {
+    for (float height : {0.035f, 0.15f, 0.3f, 0.5f}) {
         scene::Scene s;
         addSquare(s, 0.0f, 50.0f);
         addSquare(s, height, 50.0f);
         RayScene rays(s);
-        Image ao = traceAo(rays, pointsOnGround({{0, 0, 0}}), quiet(256));
-        double occlusion = 0.0;
-        const int steps = 20000;
-        for (int k = 0; k < steps; ++k) {
-            double v = (k + 0.5) / steps;
-            occlusion += ssaoFalloff(float(height / (radius * std::sqrt(v))));
-        }
-        double expected = 1.0 - occlusion / steps;
-        // 256 stratified rays: the estimate's standard error is below 0.5 / 16.
-        EXPECT_NEAR(ao.data[0], expected, 0.02) << "ceiling at " << height;
+        Image ao = traceAo(rays, pointsOnGround({{0, 0, 0}}), quiet(1024));
+        const double q = std::min(1.0, double(height) / radius);
+        // 1024 stratified rays: the estimate's standard error is below 0.5 / 32.
+        EXPECT_NEAR(ao.data[0], q * q, 0.01) << "ceiling at " << height;
         if (height > radius) {
             EXPECT_EQ(ao.data[0], 1.0f);
         }
     }
 }
 
-TEST(Reference, SsaoFalloffGoesFromOneToZeroMonotonically) {
-    EXPECT_FLOAT_EQ(ssaoFalloff(0.0f), 1.0f);
-    EXPECT_FLOAT_EQ(ssaoFalloff(1.0f), 0.0f);
-    float last = 1.0f;
-    for (int i = 1; i <= 100; ++i) {
-        float f = ssaoFalloff(i / 100.0f);
-        EXPECT_LE(f, last + 1e-7f);
-        last = f;
+// A vertical wall at distance d along `axis`, facing back to the origin, h tall, 400 long.
+void addWall(scene::Scene& s, float d, float h, glm::vec3 axis = {1, 0, 0}) {
+    auto base = std::uint32_t(s.vertices.size());
+    const glm::vec3 along = glm::cross(axis, glm::vec3(0, 1, 0));
+    for (auto [a, y] : {std::pair{-200.0f, 0.0f}, {200.0f, 0.0f}, {200.0f, h}, {-200.0f, h}}) {
+        scene::Vertex v{};
+        v.position = axis * d + along * a + glm::vec3(0, y, 0);
+        v.normal = -axis;
+        s.vertices.push_back(v);
+        s.bounds.add(v.position);
+    }
+    s.indices.insert(s.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+}
+
+Reference skyLightOf(const scene::Scene& s, const GBuffer& g, const scene::LatLong& sky,
+                     int raysPerPixel) {
+    RayScene rays(s);
+    SkySampler sampler(sky);
+    ReferenceOptions o = quiet();
+    o.skyRays = raysPerPixel;
+    Reference ref;
+    traceSkyLight(rays, g, sampler, o, ref);
+    return ref;
+}
+
+TEST(Reference, SkyVisibilityBesideAWallIsItsFormFactorsComplement) {
+    // A point on the ground at distance d from an infinitely long wall of height H: the wall's
+    // form factor from the point is (1 - d / sqrt(d^2 + H^2)) / 2, so a uniform sky is seen by
+    // the rest. (H -> infinity: half the sky.)
+    const scene::LatLong sky = scene::constantLatLong(glm::vec3(1.0f, 0.5f, 0.25f));
+    for (auto [d, h] : {std::pair{0.5f, 1.0f}, {1.0f, 0.5f}, {0.2f, 50.0f}}) {
+        scene::Scene s;
+        addSquare(s, 0.0f, 100.0f);
+        addWall(s, d, h);
+        const Reference ref = skyLightOf(s, pointsOnGround({{0, 0, 0}}), sky, 4096);
+        const double want = 1.0 - 0.5 * (1.0 - d / std::sqrt(double(d) * d + double(h) * h));
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(ref.skyVisibility.data[c], want, 0.02) << "d " << d << " H " << h;
+        // The open estimate of a uniform sky is pi L exactly in expectation.
+        EXPECT_NEAR(ref.skyOpen.data[0], kPi, 0.03 * kPi);
     }
 }
 
-TEST(Reference, SsaoFalloffIsTheFractionOfKernelSamplesBeyondTheHit) {
-    // Monte Carlo over the kernel's own construction (|s| = u * (0.1 + 0.9 t^2)).
-    Rng rng(5);
-    const int n = 200000;
-    std::vector<float> lengths(n);
-    for (float& l : lengths) {
-        float u = rng.uniform(), t = rng.uniform();
-        l = u * (0.1f + 0.9f * t * t);
-    }
-    for (float x : {0.02f, 0.05f, 0.1f, 0.2f, 0.4f, 0.7f, 0.95f}) {
-        int beyond = 0;
-        for (float l : lengths) beyond += l > x;
-        EXPECT_NEAR(ssaoFalloff(x), double(beyond) / n, 0.004) << "x = " << x;
-    }
+TEST(Reference, SkyVisibilityInACornerOfTwoTallWallsIsAQuarter) {
+    const scene::LatLong sky = scene::constantLatLong(glm::vec3(1.0f));
+    scene::Scene s;
+    addSquare(s, 0.0f, 100.0f);
+    addWall(s, 0.3f, 100.0f, {1, 0, 0});
+    addWall(s, 0.3f, 100.0f, {0, 0, 1});
+    const Reference ref = skyLightOf(s, pointsOnGround({{0, 0, 0}}), sky, 4096);
+    EXPECT_NEAR(ref.skyVisibility.data[0], 0.25, 0.02);
+    EXPECT_NEAR(ref.skyLight.data[0], 0.25 * kPi, 0.03 * kPi);
+}
+
+TEST(Reference, SkyLightUnderAPeakedSkySeesTheSourceOnlyWhereTheWallDoesNotHideIt) {
+    // A small bright source low in +X: a point whose wall (x = 0.5, tall) hides it gets almost
+    // none of it, a point beyond the wall's end gets all of it.
+    scene::LatLong sky = scene::constantLatLong(glm::vec3(0.01f), 128, 64);
+    const glm::vec3 src = glm::normalize(glm::vec3(1.0f, 0.3f, 0.0f));
+    for (int y = 0; y < sky.height; ++y)
+        for (int x = 0; x < sky.width; ++x) {
+            const glm::vec3 d =
+                scene::latLongUvToDir({(x + 0.5f) / sky.width, (y + 0.5f) / sky.height});
+            if (glm::dot(d, src) > 0.995f)
+                sky.texels[std::size_t(y) * sky.width + x] = glm::vec3(500.0f);
+        }
+    scene::Scene s;
+    addSquare(s, 0.0f, 100.0f);
+    addWall(s, 0.5f, 10.0f);
+    const Reference ref = skyLightOf(s, pointsOnGround({{0, 0, 0}, {2, 0, 0}}), sky, 1024);
+    EXPECT_LT(ref.skyVisibility.data[0], 0.5);
+    EXPECT_GT(ref.skyVisibility.data[3], 0.98);
 }
 
 TEST(Reference, IrradianceTableIsExactAtTheZenithUnderALowSun) {
