@@ -2,8 +2,11 @@
 # scenes with known answers (CPU only), and a regression guard of the renderer's per-term error
 # against the reference on the default scene (GL, llvmpipe here).
 add_executable(bodhi_accuracy_tests
-    MetricsTest.cpp ReferenceTest.cpp PathTracerTest.cpp AutoQualityTest.cpp CompareTest.cpp)
+    MetricsTest.cpp ReferenceTest.cpp PathTracerTest.cpp AutoQualityTest.cpp CompareTest.cpp
+    GltfBrdfTest.cpp IndependenceTest.cpp)
 target_link_libraries(bodhi_accuracy_tests PRIVATE bodhi_accuracy bodhi_warnings GTest::gtest_main)
+# IndependenceTest reads the sources it checks.
+target_compile_definitions(bodhi_accuracy_tests PRIVATE BODHI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(bodhi_accuracy_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(bodhi_accuracy_gl_tests RegressionTest.cpp)
