@@ -432,6 +432,31 @@ Image displayImage(const Image& radiance, float exposure) {
     return out;
 }
 
+ConvergedEstimate extrapolateConverged(const std::vector<std::pair<int, double>>& at) {
+    ConvergedEstimate e;
+    const std::size_t k = at.size();
+    if (k == 0) return e;
+    e.value = at.back().second;
+    e.method = "the last point, " + std::to_string(at.back().first);
+    if (k < 2) return e;
+    const auto [n2, s2] = at[k - 2];
+    const auto [n3, s3] = at[k - 1];
+    if (n3 != n2) {
+        e.value = (double(n3) * s3 - double(n2) * s2) / double(n3 - n2);
+        e.method = "a - b/n from " + std::to_string(n2) + " and " + std::to_string(n3);
+    }
+    if (k >= 3) {
+        const auto [n1, s1] = at[k - 3];
+        const double d1 = s2 - s1, d2 = s3 - s2, r = d1 != 0.0 ? d2 / d1 : 0.0;
+        if (std::int64_t(n2) * n2 == std::int64_t(n1) * n3 && r > 0.0 && r < 0.95) {
+            e.value = s3 + d2 * r / (1.0 - r);
+            e.method = "geometric gains from " + std::to_string(n1) + ", " + std::to_string(n2) +
+                       " and " + std::to_string(n3);
+        }
+    }
+    return e;
+}
+
 double halfPsnr(const PathImage& image, float exposure) {
     return psnr(displayImage(image.evenHalf, exposure), displayImage(image.oddHalf, exposure), 1.0);
 }

@@ -17,6 +17,9 @@
 // textures (the truth traces occlusion instead of reading it).
 #include <cstdint>
 #include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "accuracy/Metrics.h"
 #include "accuracy/Reference.h"
@@ -79,6 +82,16 @@ private:
     struct Impl;
     std::unique_ptr<Impl> mImpl;
 };
+
+/// A score's value at infinitely many samples a pixel from its values at increasing counts.
+/// The truth's noise variance falls as 1/n and, small, moves the score in proportion: the last
+/// three points at doubling counts fit a - b r^k (Aitken's delta-squared, r the ratio of
+/// successive gains, used when 0 < r < 0.95); else the last two fit a - b / n.
+struct ConvergedEstimate {
+    double value = 0.0;
+    std::string method;  ///< which points and which fit, in words
+};
+ConvergedEstimate extrapolateConverged(const std::vector<std::pair<int, double>>& scoreAtSpp);
 
 /// The renderer's display transform (toneMapGrade, sRGB) of a linear HDR image, quantised to 8
 /// bits like the final stage: RGB in 0..1.

@@ -20,9 +20,8 @@ namespace {
 
 // The direct truth accumulated in chunks with their own seeds up to o.samplesPerPixel, scored
 // against the frame at each of `at` samples a pixel on the way: the final's SSIM against the
-// truth's own convergence, with the half-vs-half PSNR of the truth at each. SSIM(n) is then
-// extrapolated to n -> infinity from the last two points by SSIM(n) = a - b / n (the truth's
-// noise variance falls as 1/n and, small, lowers SSIM in proportion to it).
+// truth's own convergence, with the half-vs-half PSNR of the truth at each; SSIM(n) is then
+// extrapolated to n -> infinity (extrapolateConverged).
 PathImage convergedDirect(const PathTracer& tracer, const render::FrameSetup& setup, PathOptions o,
                           std::vector<int> at, float exposure, const Image& lossless,
                           const Image& jpeg, nlohmann::json& out) {
@@ -66,29 +65,13 @@ PathImage convergedDirect(const PathTracer& tracer, const render::FrameSetup& se
                        {"jpeg_ssim", sj},
                        {"seconds", sum.seconds}});
     }
-    // SSIM rises towards its converged value as the truth's noise falls. Three points at
-    // doubling samples fit a - b r^k (Aitken's delta-squared: r = the ratio of successive
-    // gains); two, or gains that do not shrink, a - b / n.
-    const std::size_t k = ssimAt.size();
-    if (k >= 2) {
-        const auto [n2, s2] = ssimAt[k - 2];
-        const auto [n3, s3] = ssimAt[k - 1];
-        double a = (n3 * s3 - n2 * s2) / double(n3 - n2);
-        std::string how = "a - b/n from " + std::to_string(n2) + " and " + std::to_string(n3);
-        if (k >= 3) {
-            const auto [n1, s1] = ssimAt[k - 3];
-            const double d1 = s2 - s1, d2 = s3 - s2, r = d1 != 0.0 ? d2 / d1 : 0.0;
-            if (n2 * n2 == n1 * n3 && r > 0.0 && r < 0.95) {
-                a = s3 + d2 * r / (1.0 - r);
-                how = "geometric gains from " + std::to_string(n1) + ", " + std::to_string(n2) +
-                      " and " + std::to_string(n3);
-            }
-        }
-        std::printf("  convergence: lossless SSIM extrapolated to infinite spp %.4f (%s spp)\n", a,
-                    how.c_str());
+    if (ssimAt.size() >= 2) {
+        const ConvergedEstimate c = extrapolateConverged(ssimAt);
+        std::printf("  convergence: lossless SSIM extrapolated to infinite spp %.4f (%s spp)\n",
+                    c.value, c.method.c_str());
         out.push_back({{"samples_per_pixel", nullptr},
-                       {"lossless_ssim_extrapolated", a},
-                       {"extrapolation", how}});
+                       {"lossless_ssim_extrapolated", c.value},
+                       {"extrapolation", c.method}});
     }
     return sum;
 }

@@ -165,6 +165,23 @@ TEST(PathTracer, SkySamplerDensityIntegratesToOneAndIsUnbiased) {
     EXPECT_NEAR(est / n, truth, 0.01 * truth);
 }
 
+TEST(PathTracer, ConvergedScoreIsExtrapolatedExactlyForANoiseThatFallsAsOneOverN) {
+    // SSIM(n) = 0.9 - 0.2 / n: the gains halve at each doubling, both fits are exact.
+    std::vector<std::pair<int, double>> at;
+    for (int n : {16, 32, 64}) at.emplace_back(n, 0.9 - 0.2 / n);
+    const ConvergedEstimate three = extrapolateConverged(at);
+    EXPECT_NEAR(three.value, 0.9, 1e-12);
+    EXPECT_NE(three.method.find("geometric"), std::string::npos);
+    EXPECT_NEAR(extrapolateConverged({at[1], at[2]}).value, 0.9, 1e-12);
+    // Slower convergence, gains shrinking by 0.6: the geometric fit recovers the limit.
+    at.clear();
+    for (int k = 0; k < 3; ++k) at.emplace_back(16 << k, 0.85 - 0.05 * std::pow(0.6, k));
+    EXPECT_NEAR(extrapolateConverged(at).value, 0.85, 1e-12);
+    // Counts that do not double fall back to a - b/n.
+    EXPECT_NE(extrapolateConverged({{10, 0.8}, {30, 0.85}, {40, 0.86}}).method.find("b/n"),
+              std::string::npos);
+}
+
 TEST(PathTracer, DisplayImageIsTheRenderersToneMapQuantisedToEightBits) {
     Image hdr(2, 1, 3, 0.0f);
     for (int c = 0; c < 3; ++c) hdr.data[3 + c] = 1.0f + c;

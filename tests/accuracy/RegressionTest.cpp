@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include "accuracy/Evaluation.h"
@@ -13,6 +14,7 @@
 #include "accuracy/PathTracer.h"
 #include "accuracy/Sweep.h"
 #include "renderer/scene/Environment.h"
+#include "renderer/scene/GltfWriter.h"
 
 namespace bodhi::accuracy {
 namespace {
@@ -280,6 +282,70 @@ TEST(AccuracyRegression, GtaoErrorAtTwiceTheSizeStaysBounded) {
     // Measured 0.061 (0.0136 against a truth weighted by the kernel's own falloff, which GTAO
     // also uses): above issue 13's 0.05, in a stage the default frame does not show.
     EXPECT_LT(aoMae, 0.075);
+}
+
+// A ground wound against its vertex normals (as 1,898 of the dragon's triangles are) with a box
+// on it: the truth shades it by its normals, not black, and the renderer's error against that
+// truth is what it is for the same ground wound the right way.
+TEST(AccuracyRegression, AWronglyWoundGroundIsTracedAndScoredLikeARightlyWoundOne) {
+    const auto dir = std::filesystem::temp_directory_path() / "bodhi-winding-test";
+    std::filesystem::create_directories(dir);
+    Image truths[2];
+    TermErrors errors[2];
+    for (int wrong = 0; wrong < 2; ++wrong) {
+        scene::Scene s;
+        scene::Material m;
+        m.name = "ground";
+        m.baseColor = {0.7f, 0.7f, 0.7f, 1.0f};
+        m.roughness = 0.6f;
+        s.materials.push_back(m);
+        for (glm::vec3 p : {glm::vec3(-4, 0, -4), {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) {
+            scene::Vertex v{};
+            v.position = p;
+            v.normal = {0, 1, 0};
+            s.vertices.push_back(v);
+            s.bounds.add(p);
+        }
+        s.indices = wrong ? std::vector<std::uint32_t>{0, 2, 1, 0, 3, 2}
+                          : std::vector<std::uint32_t>{0, 1, 2, 0, 2, 3};
+        s.meshes.push_back({0, 6, 0, {}});
+        scene::Material boxMat = m;
+        boxMat.name = "box";
+        const float h = 0.5f;
+        std::vector<glm::vec3> pos;
+        std::vector<std::uint32_t> idx;
+        auto quad = [&](glm::vec3 o, glm::vec3 du, glm::vec3 dv) {
+            const auto b = std::uint32_t(pos.size());
+            pos.insert(pos.end(), {o, o + du, o + du + dv, o + dv});
+            idx.insert(idx.end(), {b, b + 1, b + 2, b, b + 2, b + 3});
+        };
+        const glm::vec3 lo(-h, 0, -h), x(2 * h, 0, 0), y(0, 2 * h, 0), z(0, 0, 2 * h);
+        quad(lo, z, y), quad(lo + x, y, z), quad(lo + y, z, x), quad(lo, y, x), quad(lo + z, x, y);
+        scene::addMesh(s, "box", pos, idx, boxMat);
+        const std::string path = (dir / (wrong ? "wrong.glb" : "right.glb")).string();
+        scene::saveGltf(s, path);
+        render::RendererOptions opts = quiet();
+        opts.scenePath = path;
+        render::Renderer renderer(opts);
+        SceneCase sc = defaultScene(96, 54);
+        sc.name = "winding";
+        sc.scenePath = path;
+        ReferenceOptions ro;
+        ro.aoRays = 16;
+        ro.skyRays = 64;
+        ro.finalTruthSpp = 16;
+        ro.progress = false;
+        const Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
+        truths[wrong] = ev.referenceFinal();
+        errors[wrong] = ev.score(ev.render(sc.desc), sc.desc.quality);
+        RecordProperty(std::string(wrong ? "wrong" : "right") + "_final_psnr",
+                       std::to_string(errors[wrong].finalPsnr));
+    }
+    // The two truths are the same image up to their own noise (the previous tracer drew the
+    // wrongly wound ground black), and so is the renderer's score against them.
+    EXPECT_GT(psnr(truths[0], truths[1]), 30.0);
+    EXPECT_NEAR(errors[1].finalPsnr, errors[0].finalPsnr, 1.0);
+    EXPECT_NEAR(errors[1].diffuseRelMae, errors[0].diffuseRelMae, 0.02);
 }
 
 }  // namespace
