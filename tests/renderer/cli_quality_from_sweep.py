@@ -5,8 +5,11 @@ decide the choice, the rows written back are DIR's, and a folder with no sweep i
 import csv, json, os, subprocess, sys, tempfile
 
 bodhi = sys.argv[1]
+# Every error target open: this checks where the rows come from, not which ones meet a bound
+# (against the ray-only AO and sky-light truths no setting meets the default AO and diffuse ones).
 common = ["quality", "--scenes", "default", "--size", "48x27", "--ao-rays", "4",
-          "--cost-warmup-ms", "0", "--progress", "--target-psnr", "-1", "--target-ssim", "-1", "--no-plot"]
+          "--cost-warmup-ms", "0", "--progress", "--target-psnr", "-1", "--target-ssim", "-1",
+          "--target-ao", "1", "--target-diffuse", "10", "--no-plot"]
 failures = []
 
 
