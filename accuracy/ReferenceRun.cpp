@@ -225,8 +225,8 @@ int runReference(ReferenceRun run) {
                                 {"wall_seconds", wall()},
                                 {"path_traced", truthJson}};
             std::ofstream(output + "_errors.json") << j.dump(2) << "\n";
-            std::printf("wrote %s_{shadow,ao,diffuse}.exr and %s_errors.json\n", output.c_str(),
-                        output.c_str());
+            std::printf("wrote %s_{shadow,ao,diffuse,sky_visibility}.exr and %s_errors.json\n",
+                        output.c_str(), output.c_str());
         }
         std::printf("done in %.1f s wall\n", wall());
     } catch (const std::exception& ex) {

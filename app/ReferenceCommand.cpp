@@ -81,7 +81,8 @@ Command addReferenceCommand(CLI::App& root) {
         ->capture_default_str();
     addQualityOptions(*app, r.scene.desc.quality);
     app->add_option("-o,--output", r.output,
-                    "writes PREFIX_{shadow,ao,diffuse}.exr (truth), PNG views of shadow and ao, "
+                    "writes PREFIX_{shadow,ao,diffuse,sky_visibility}.exr (truth), PNG views of "
+                    "shadow and ao, "
                     "PREFIX_truth_{direct,full}.{exr,png} (path-traced final), PREFIX_final.png "
                     "(the renderer's), PREFIX_flip_{direct,full}.png (its FLIP map against each "
                     "truth) and PREFIX_errors.json")
