@@ -1,6 +1,6 @@
 // The path-traced final truth on scenes whose answer is known: furnace tests (a white Lambert
-// surface in a uniform sky returns the sky), the specular lobe's directional albedo from
-// quadrature of the shared Cook-Torrance, a peaked sky against brute-force irradiance, and the
+// surface in a uniform sky returns the sky; the glTF BRDF's furnace is in GltfBrdfTest.cpp), a
+// peaked sky against brute-force irradiance, and the
 // sky sampler's density. Tiny images and few samples: seconds on the CPU.
 #include <gtest/gtest.h>
 
@@ -9,7 +9,6 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "accuracy/PathTracer.h"
-#include "renderer/EnvBrdf.h"
 #include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::accuracy {
@@ -98,21 +97,6 @@ TEST(PathTracer, WhiteLambertGroundInAUniformSkyReturnsTheSky) {
     expectRelNear(meanRadiance(img.radiance), glm::dvec3(L), 0.01);
 }
 
-TEST(PathTracer, SpecularLobeAddsTheDirectionalAlbedoOfTheSharedCookTorrance) {
-    const float roughness = 0.3f, f0 = 0.04f;
-    scene::Scene s = ground(roughness, f0);
-    RayScene rays(s);
-    const glm::vec3 L(1.0f);
-    scene::LatLong sky = scene::constantLatLong(L);
-    PathTracer pt(s, rays, sky);
-    PathImage img = pt.render(camera({0, 3, 3}, {0, 0, 0}), options(64, 1, true));
-    // Directional albedo of the specular lobe at the view direction (N.V = cos 45), by midpoint
-    // quadrature in (cos theta, phi) of the very function the shader runs.
-    const double spec = render::specularAlbedoByQuadrature(std::sqrt(0.5f), roughness, f0, 600);
-    ASSERT_GT(spec, 0.02);  // big enough that a missing lobe fails the 1% check below
-    expectRelNear(meanRadiance(img.radiance), glm::dvec3(1.0 + spec), 0.01);
-}
-
 TEST(PathTracer, LambertGroundUnderAPeakedSkyMatchesBruteForceIrradiance) {
     scene::Scene s = ground();
     RayScene rays(s);
@@ -179,6 +163,23 @@ TEST(PathTracer, SkySamplerDensityIntegratesToOneAndIsUnbiased) {
         est += sampler.radiance(d).x / pdf;
     }
     EXPECT_NEAR(est / n, truth, 0.01 * truth);
+}
+
+TEST(PathTracer, ConvergedScoreIsExtrapolatedExactlyForANoiseThatFallsAsOneOverN) {
+    // SSIM(n) = 0.9 - 0.2 / n: the gains halve at each doubling, both fits are exact.
+    std::vector<std::pair<int, double>> at;
+    for (int n : {16, 32, 64}) at.emplace_back(n, 0.9 - 0.2 / n);
+    const ConvergedEstimate three = extrapolateConverged(at);
+    EXPECT_NEAR(three.value, 0.9, 1e-12);
+    EXPECT_NE(three.method.find("geometric"), std::string::npos);
+    EXPECT_NEAR(extrapolateConverged({at[1], at[2]}).value, 0.9, 1e-12);
+    // Slower convergence, gains shrinking by 0.6: the geometric fit recovers the limit.
+    at.clear();
+    for (int k = 0; k < 3; ++k) at.emplace_back(16 << k, 0.85 - 0.05 * std::pow(0.6, k));
+    EXPECT_NEAR(extrapolateConverged(at).value, 0.85, 1e-12);
+    // Counts that do not double fall back to a - b/n.
+    EXPECT_NE(extrapolateConverged({{10, 0.8}, {30, 0.85}, {40, 0.86}}).method.find("b/n"),
+              std::string::npos);
 }
 
 TEST(PathTracer, DisplayImageIsTheRenderersToneMapQuantisedToEightBits) {
