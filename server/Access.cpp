@@ -93,9 +93,9 @@ void Access::checkHost(const Request& r) const {
     const std::string_view host = r.header("host");
     if (host.empty()) return;  // HTTP/1.0 tools; a browser always sends one
     const std::string name = hostName(host);
-    if (name == "localhost" || name == "[::1]" || name.starts_with("127.") ||
-        name == lower(mConfig.host))
-        return;
+    // A page that rebinds its own name to 127.0.0.1 sends that name: only loopback literals,
+    // localhost and the operator's names pass.
+    if (isLoopbackHost(name)) return;
     for (const auto& h : mConfig.allowHosts)
         if (name == lower(h)) return;
     throw ApiError(403, "forbidden_host",

@@ -6,6 +6,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "protocol/SceneLimits.h"
@@ -89,8 +90,9 @@ double renderCost(const RenderCostInputs& in);
 /// white space trimmed. Throws std::runtime_error (without the token text) on a missing file,
 /// no tokens, or a token shorter than 16 characters or outside [A-Za-z0-9._~+-].
 std::vector<std::string> loadTokens(const std::string& path);
-/// True for 127.0.0.0/8, ::1 and "localhost".
-bool isLoopbackHost(const std::string& host);
+/// True for "localhost" and for an IP literal in 127.0.0.0/8 or ::1 ("[::1]" too); a name
+/// that merely begins with "127." is not one.
+bool isLoopbackHost(std::string_view host);
 
 /// One setting of `bodhi serve`: its flag, the environment variable that also sets it (flags
 /// win), its help, and the setter that checks the value (false: refused). app/ServeCommand.cpp

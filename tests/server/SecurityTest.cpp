@@ -355,6 +355,29 @@ TEST(Origin, OnLoopbackOnlyLocalHostNamesAreAccepted) {
 
 TEST(Static, ASiblingFolderWithTheRootsNamePrefixIsOutside) {
     const fs::path base =
+TEST(Origin, HostNamesThatOnlyBeginLikeALoopbackAddressAreRefused) {
+    TestServer srv(testConfig());
+    const std::string port = std::to_string(srv.port());
+    auto get = [&](const std::string& host) {
+        return statusOf(rawHttp(srv.port(), "GET /api/v1/info HTTP/1.1\r\nHost: " + host +
+                                                "\r\nConnection: close\r\n\r\n"));
+    };
+    // A page at 127.attacker.example rebound to 127.0.0.1 sends its own name.
+    EXPECT_EQ(get("127.attacker.example:" + port), 403);
+    EXPECT_EQ(get("127.0.0.1.attacker.example"), 403);
+    EXPECT_EQ(get("127.1"), 403) << "only dotted quads are literals";
+    EXPECT_EQ(get("[::1.evil]:" + port), 403);
+    EXPECT_EQ(get("127.0.0.2:" + port), 200);
+    EXPECT_EQ(get("[::1]:" + port), 200);
+    EXPECT_EQ(get("LocalHost:" + port), 200);
+    auto [status, body] = rawUpgrade(srv.port(), "/api/v1/stream", {{"Host", "127.x.evil"}});
+    EXPECT_EQ(status, 403);
+    EXPECT_TRUE(server::isLoopbackHost("127.255.0.1"));
+    EXPECT_TRUE(server::isLoopbackHost("::1"));
+    EXPECT_FALSE(server::isLoopbackHost("127.evil.example"));
+    EXPECT_FALSE(server::isLoopbackHost("128.0.0.1"));
+}
+
         fs::temp_directory_path() / ("bodhi-static-" + std::to_string(::getpid()));
     fs::create_directories(base / "web");
     fs::create_directories(base / "web-evil");
