@@ -703,10 +703,11 @@ private:
     std::string mMethod, mPath, mRoute;
 };
 
-/// Over every limit, reserve included: answered without waiting, so it costs one accept. A
-/// health check's request is usually in the socket by the time it is accepted (it waited in the
-/// backlog): that one is still answered.
-void refuse(tcp::socket& socket, bool healthy) {
+/// Over every limit, reserve included, or accepted while the listener closes: answered without
+/// waiting, so it costs one accept. A health check's request is usually in the socket by the
+/// time it is accepted (it waited in the backlog): that one is still answered, with the
+/// server's state; anything else gets 503 with `refusal`.
+void refuse(tcp::socket& socket, bool healthy, const ApiError& refusal) {
     beast::error_code ec;
     socket.non_blocking(true, ec);
     std::array<char, 64> peek{};
@@ -720,13 +721,13 @@ void refuse(tcp::socket& socket, bool healthy) {
               "Content-Length: " +
               std::to_string(body.size()) + "\r\n\r\n" + body;
     } else {
-        const std::string body =
-            errorJson(ApiError(503, "too_many_connections", "connection limit reached", {}, 1));
+        const std::string body = errorJson(refusal);
         res =
             "HTTP/1.1 503 Service Unavailable\r\nServer: bodhi\r\n"
-            "Content-Type: application/json\r\nRetry-After: 1\r\n"
-            "Connection: close\r\nContent-Length: " +
-            std::to_string(body.size()) + "\r\n\r\n" + body;
+            "Content-Type: application/json\r\nRetry-After: " +
+            std::to_string(refusal.retryAfterS) +
+            "\r\nConnection: close\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" +
+            body;
     }
     socket.write_some(net::buffer(res), ec);  // a fresh socket's send buffer is empty
     socket.shutdown(tcp::socket::shutdown_both, ec);
@@ -763,9 +764,25 @@ void ConnectionTracker::release(const std::string& address, Admission a) {
     if (it != mPerClient.end() && --it->second <= 0) mPerClient.erase(it);
 }
 
+namespace {
+/// --host as an address: an IP literal ("[::1]" too) or localhost, which binds 127.0.0.1.
+net::ip::address listenAddress(const std::string& host) {
+    if (host == "localhost") return net::ip::address_v4::loopback();
+    std::string literal = host;
+    if (literal.size() > 2 && literal.front() == '[' && literal.back() == ']')
+        literal = literal.substr(1, literal.size() - 2);
+    beast::error_code ec;
+    const auto a = net::ip::make_address(literal, ec);
+    if (ec)
+        throw std::runtime_error("--host '" + host +
+                                 "' is neither an IP address nor localhost: " + ec.message());
+    return a;
+}
+}  // namespace
+
 Listener::Listener(net::io_context& ioc, const std::string& host, int port, NetServices& s)
     : mIoc(ioc), mAcceptor(net::make_strand(ioc)), mBackoff(ioc), mServices(s) {
-    const tcp::endpoint ep(net::ip::make_address(host), static_cast<unsigned short>(port));
+    const tcp::endpoint ep(listenAddress(host), static_cast<unsigned short>(port));
     mAcceptor.open(ep.protocol());
     mAcceptor.set_option(net::socket_base::reuse_address(true));
     mAcceptor.bind(ep);
@@ -780,6 +797,16 @@ void Listener::run() {
 void Listener::close() {
     net::post(mAcceptor.get_executor(), [self = shared_from_this()] {
         beast::error_code ec;
+        // Connections already in the backlog would be reset by the close: answer them first
+        // (health with its state, anything else 503 shutting_down).
+        self->mAcceptor.non_blocking(true, ec);
+        for (int i = 0; i < 4096 && !ec; ++i) {
+            tcp::socket socket(self->mIoc);
+            self->mAcceptor.accept(socket, ec);
+            if (!ec)
+                refuse(socket, false,
+                       ApiError(503, "shutting_down", "the server is shutting down", {}, 5));
+        }
         self->mAcceptor.close(ec);
         self->mBackoff.cancel();
     });
@@ -805,7 +832,8 @@ void Listener::accept() {
         const auto admission = s.connections.admit(address);
         if (admission == ConnectionTracker::Admission::Refused) {
             ++s.metrics.connectionsRefused;
-            refuse(socket, s.service.running() && !s.service.draining());
+            refuse(socket, s.service.running() && !s.service.draining(),
+                   ApiError(503, "too_many_connections", "connection limit reached", {}, 1));
             return self->accept();
         }
         auto slot = std::make_shared<ConnectionSlot>(s.connections, address, admission, s.metrics);

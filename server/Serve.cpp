@@ -115,10 +115,10 @@ bool waitUntil(std::chrono::steady_clock::time_point deadline, F done) {
 bool Server::drain(double seconds) {
     Impl& m = *mImpl;
     if (!m.started || m.stopped) return true;
-    // Health turns 503 and new work is refused first, then the port closes: a load balancer
-    // polling health sees the server leave before connections are refused.
+    // Health turns 503 and new work is refused (503 shutting_down) while the port stays open
+    // for the whole drain: a load balancer polling health sees `draining` before connections
+    // are refused. The port closes in stop(), answering what waits in its backlog.
     m.service.beginDrain();
-    for (auto& l : m.listeners) l->close();
     const auto deadline = std::chrono::steady_clock::now() +
                           std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                               std::chrono::duration<double>(seconds));

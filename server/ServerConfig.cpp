@@ -48,6 +48,16 @@ bool toDouble(std::string_view s, double lo, double hi, double& out) {
 
 using Option = ServeOption;
 
+/// What the listener can bind without a resolver: an IP literal ("[::1]" too) or localhost.
+bool isListenHost(std::string_view host) {
+    if (host == "localhost") return true;
+    std::string h(host);
+    if (h.size() > 2 && h.front() == '[' && h.back() == ']') h = h.substr(1, h.size() - 2);
+    in_addr v4{};
+    in6_addr v6{};
+    return ::inet_pton(AF_INET, h.c_str(), &v4) == 1 || ::inet_pton(AF_INET6, h.c_str(), &v6) == 1;
+}
+
 std::function<bool(ServerConfig&, std::string_view)> intField(int ServerConfig::*m, int lo,
                                                               int hi) {
     return [=](ServerConfig& c, std::string_view v) { return toInt(v, lo, hi, c.*m); };
@@ -124,8 +134,12 @@ void addSceneLimitOptions(std::vector<Option>& out) {
 const std::vector<ServeOption>& serveOptions() {
     static const std::vector<Option> kOptions = [] {
         std::vector<Option> o = {
-            {"--host", "BODHI_HOST", "address to listen on (127.0.0.1)",
-             stringField(&ServerConfig::host)},
+            {"--host", "BODHI_HOST", "address to listen on: an IP address or localhost (127.0.0.1)",
+             [](ServerConfig& c, std::string_view v) {
+                 if (!isListenHost(v)) return false;
+                 c.host = std::string(v);
+                 return true;
+             }},
             {"--port", "BODHI_PORT", "HTTP + WebSocket port, 0 = any (8080)",
              intField(&ServerConfig::port, 0, 65535)},
             {"--ws-port", "BODHI_WS_PORT", "extra WebSocket port; 0 = same as --port (0)",

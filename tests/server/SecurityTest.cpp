@@ -618,6 +618,51 @@ TEST(Drain, QueuedRendersAreAllAnsweredAndHealthTurns503First) {
     EXPECT_EQ(srv.probe->renders, 10);
 }
 
+TEST(Drain, NewConnectionsDuringTheDrainSeeHealth503AndWorkRefused) {
+    FakeRenderer::Options o;
+    o.sleepMs = 200;
+    TestServer srv(testConfig(), o);
+    auto slow = std::async(std::launch::async, [&] {
+        httplib::Client c("127.0.0.1", srv.port());
+        c.set_read_timeout(20, 0);
+        auto r = c.Post("/api/v1/render", R"({"width": 16, "height": 16})", "application/json");
+        return r ? r->status : 0;
+    });
+    while (srv.probe->renders < 1) std::this_thread::sleep_for(1ms);
+    auto drained = std::async(std::launch::async, [&] { return srv.server->drain(10.0); });
+    std::this_thread::sleep_for(20ms);
+    // A prober that opens a new connection for every check, as load balancers do.
+    const std::string health = rawHttp(
+        srv.port(), "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+    EXPECT_EQ(statusOf(health), 503) << health;
+    EXPECT_NE(health.find("draining"), std::string::npos) << health;
+    httplib::Client late("127.0.0.1", srv.port());
+    auto render = late.Post("/api/v1/render", R"({"width": 16, "height": 16})", "application/json");
+    ASSERT_TRUE(render);
+    EXPECT_EQ(render->status, 503);
+    EXPECT_EQ(errorCode(render), "shutting_down");
+    EXPECT_TRUE(drained.get());
+    EXPECT_EQ(slow.get(), 200);
+}
+
+TEST(Listen, LocalhostIsAHostToListenOnAndOtherNamesAreRefusedUpFront) {
+    auto c = testConfig();
+    c.host = "localhost";
+    TestServer srv(c);
+    httplib::Client cli("127.0.0.1", srv.port());
+    auto r = cli.Get("/api/v1/health");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
+    std::string error;
+    bool help = false;
+    server::ServerConfig parsed;
+    const char* name[] = {"serve", "--host", "bodhi.example"};
+    EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(name), parsed, error, help));
+    EXPECT_NE(error.find("--host"), std::string::npos) << error;
+    const char* v6[] = {"serve", "--host", "::1"};
+    EXPECT_TRUE(app::parseServeArgs(3, const_cast<char**>(v6), parsed, error, help)) << error;
+}
+
 TEST(Drain, PastTheDeadlineWhatIsLeftIsAnswered503) {
     FakeRenderer::Options o;
     o.sleepMs = 150;

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """SIGTERM drain of a real `serve` process (bodhi_fake_serve: the real serveCommand, signal
 handling and sockets, with FakeRenderer): 10 REST renders queued, SIGTERM, and all 10 must be
-answered 200; health turns 503 on a kept-alive connection; new connections are refused; the
-process exits 0. Then a drain deadline too short for the queue: every request is still
+answered 200; health turns 503 on a kept-alive connection and on new ones; probes on new
+connections across the drain and the exit are answered or refused, never reset; the process
+exits 0. Then a drain deadline too short for the queue: every request is still
 answered (200 or 503), none is dropped.
   drain_test.py path/to/bodhi_fake_serve"""
 import http.client
@@ -83,17 +84,53 @@ check("health turns 503 while draining", r.status == 503, f"{r.status} {body[:80
 try:
     c = http.client.HTTPConnection("127.0.0.1", port, timeout=2)
     c.request("GET", "/api/v1/health")
-    refused = False
-    c.getresponse().read()
-except (ConnectionRefusedError, ConnectionResetError, http.client.RemoteDisconnected):
-    refused = True
-check("new connections are refused while draining", refused)
+    r = c.getresponse()
+    fresh = (r.status, r.read())
+except OSError as e:
+    fresh = repr(e)
+check("a new connection's health check sees 503 draining",
+      isinstance(fresh, tuple) and fresh[0] == 503 and b"draining" in fresh[1], str(fresh))
 for t in threads:
     t.join()
 check("all 10 queued renders answered 200", results == [200] * 10, str(results))
 check("exits 0", proc.wait(timeout=20) == 0)
 
-# 2. The deadline comes first: what is left is answered 503, nothing is dropped.
+# 2. Probes on new connections across SIGTERM and the exit: each is answered or refused at
+# connect, none is reset after the server accepted it.
+proc, port = start(sleep_ms=150, drain_s=1)
+outcomes = {"answered": 0, "refused": 0, "reset": []}
+stop_probing = threading.Event()
+
+
+def prober():
+    while not stop_probing.is_set():
+        try:
+            c = http.client.HTTPConnection("127.0.0.1", port, timeout=5)
+            c.request("GET", "/api/v1/health")
+            c.getresponse().read()
+            outcomes["answered"] += 1
+        except ConnectionRefusedError:
+            outcomes["refused"] += 1
+            if proc.poll() is not None:
+                return
+        except OSError as e:
+            outcomes["reset"].append(repr(e))
+
+
+probers = [threading.Thread(target=prober) for _ in range(4)]
+for t in probers:
+    t.start()
+threads, results = queue_renders(port, 4, 150)
+proc.send_signal(signal.SIGTERM)
+proc.wait(timeout=20)
+time.sleep(0.2)
+stop_probing.set()
+for t in probers + threads:
+    t.join()
+check("probes across the drain are answered or refused, never reset",
+      not outcomes["reset"] and outcomes["answered"] > 0, str(outcomes)[:300])
+
+# 3. The deadline comes first: what is left is answered 503, nothing is dropped.
 proc, port = start(sleep_ms=300, drain_s=0.5)
 threads, results = queue_renders(port, 10, 300)
 proc.send_signal(signal.SIGTERM)
