@@ -489,7 +489,11 @@ public:
     }
 
 private:
-    bool onProbation() const { return mSlot->admission == ConnectionTracker::Admission::Probation; }
+    /// Over a limit (probation or the monitoring reserve): one request, health or metrics only.
+    bool onProbation() const {
+        return mSlot->admission == ConnectionTracker::Admission::Probation ||
+               mSlot->admission == ConnectionTracker::Admission::Monitor;
+    }
 
     void read() {
         mParser.emplace();
@@ -555,8 +559,9 @@ private:
         const std::string query =
             qpos == std::string_view::npos ? std::string() : std::string(target.substr(qpos + 1));
 
-        if (onProbation() && !(req.method() == http::verb::get && path == "/api/v1/health")) {
-            // Over a connection limit only health checks are answered (see ConnectionTracker).
+        if (onProbation() && !(req.method() == http::verb::get &&
+                               (path == "/api/v1/health" || path == "/metrics"))) {
+            // Over a connection limit only health and metrics are answered (ConnectionTracker).
             ++mS.metrics.connectionsRefused;
             return fail(ApiError(503, "too_many_connections",
                                  "connection limit reached (--max-connections, "
@@ -734,7 +739,92 @@ void refuse(tcp::socket& socket, bool healthy, const ApiError& refusal) {
     socket.close(ec);
 }
 
+/// Whether a connection's first bytes ask for what is answered over every limit.
+bool asksForMonitoring(std::string_view first) {
+    return first.starts_with("GET /api/v1/health ") || first.starts_with("GET /api/v1/health?") ||
+           first.starts_with("GET /metrics ") || first.starts_with("GET /metrics?");
+}
+
+/// A connection over every limit whose first bytes are in (peeked, so they stay in the socket):
+/// a health or metrics request takes a monitoring slot and is answered by the API, anything
+/// else is refused. False, with the socket untouched, while nothing has arrived and the call
+/// is not `final`.
+bool answerOverLimit(tcp::socket& socket, NetServices& s, const std::string& address, bool final) {
+    beast::error_code ec;
+    std::array<char, 32> peek{};
+    socket.non_blocking(true, ec);
+    const std::size_t n = socket.receive(net::buffer(peek), tcp::socket::message_peek, ec);
+    if (n == 0 && !final && (ec == net::error::would_block || ec == net::error::try_again))
+        return false;
+    if (asksForMonitoring(std::string_view(peek.data(), n)) &&
+        s.connections.admitMonitor() == ConnectionTracker::Admission::Monitor) {
+        socket.non_blocking(false, ec);
+        auto slot = std::make_shared<ConnectionSlot>(
+            s.connections, address, ConnectionTracker::Admission::Monitor, s.metrics);
+        std::make_shared<HttpConnection>(std::move(socket), s, std::move(slot))->run();
+        return true;
+    }
+    ++s.metrics.connectionsRefused;
+    refuse(socket, s.service.running() && !s.service.draining(),
+           ApiError(503, "too_many_connections", "connection limit reached", {}, 1));
+    return true;
+}
+
+/// A connection over every limit that has sent nothing yet, waiting up to kRefusalWaitMs for
+/// its first bytes (answerOverLimit then decides).
+class RefusalWait : public std::enable_shared_from_this<RefusalWait> {
+public:
+    RefusalWait(tcp::socket&& socket, NetServices& s, std::string address)
+        : mSocket(std::move(socket)),
+          mTimer(mSocket.get_executor()),
+          mS(s),
+          mAddress(std::move(address)) {}
+    ~RefusalWait() { mS.connections.endRefusalWait(); }
+
+    void start() {
+        mTimer.expires_after(std::chrono::milliseconds(kRefusalWaitMs));
+        mTimer.async_wait([self = shared_from_this()](beast::error_code ec) {
+            if (!ec) self->decide();
+        });
+        mSocket.async_wait(tcp::socket::wait_read,
+                           [self = shared_from_this()](beast::error_code) { self->decide(); });
+    }
+
+private:
+    void decide() {
+        if (mDecided) return;
+        mDecided = true;
+        mTimer.cancel();
+        answerOverLimit(mSocket, mS, mAddress, true);
+    }
+
+    tcp::socket mSocket;
+    net::steady_timer mTimer;
+    NetServices& mS;
+    std::string mAddress;
+    bool mDecided = false;
+};
+
 }  // namespace
+
+ConnectionTracker::Admission ConnectionTracker::admitMonitor() {
+    std::lock_guard lock(mMutex);
+    if (mMonitor >= mConfig.monitorConnections) return Admission::Refused;
+    ++mMonitor;
+    return Admission::Monitor;
+}
+
+bool ConnectionTracker::beginRefusalWait() {
+    std::lock_guard lock(mMutex);
+    if (mRefusalWaits >= mConfig.refusalWaits) return false;
+    ++mRefusalWaits;
+    return true;
+}
+
+void ConnectionTracker::endRefusalWait() {
+    std::lock_guard lock(mMutex);
+    --mRefusalWaits;
+}
 
 ConnectionTracker::Admission ConnectionTracker::admit(const std::string& address) {
     std::lock_guard lock(mMutex);
@@ -745,7 +835,7 @@ ConnectionTracker::Admission ConnectionTracker::admit(const std::string& address
         return Admission::Regular;
     }
     if (mine == 0) mPerClient.erase(address);
-    if (mProbation < kProbationSlots) {
+    if (mProbation < mConfig.probationConnections) {
         ++mProbation;
         return Admission::Probation;
     }
@@ -756,6 +846,10 @@ void ConnectionTracker::release(const std::string& address, Admission a) {
     std::lock_guard lock(mMutex);
     if (a == Admission::Probation) {
         --mProbation;
+        return;
+    }
+    if (a == Admission::Monitor) {
+        --mMonitor;
         return;
     }
     if (a != Admission::Regular) return;
@@ -831,9 +925,14 @@ void Listener::accept() {
         const std::string address = addrEc ? std::string("?") : remote.address().to_string();
         const auto admission = s.connections.admit(address);
         if (admission == ConnectionTracker::Admission::Refused) {
-            ++s.metrics.connectionsRefused;
-            refuse(socket, s.service.running() && !s.service.draining(),
-                   ApiError(503, "too_many_connections", "connection limit reached", {}, 1));
+            // What has already sent its request is decided now; only a silent connection
+            // waits, so a flood that sends at once does not fill the waits.
+            if (!answerOverLimit(socket, s, address, false)) {
+                if (s.connections.beginRefusalWait())
+                    std::make_shared<RefusalWait>(std::move(socket), s, address)->start();
+                else
+                    answerOverLimit(socket, s, address, true);
+            }
             return self->accept();
         }
         auto slot = std::make_shared<ConnectionSlot>(s.connections, address, admission, s.metrics);

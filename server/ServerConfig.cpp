@@ -363,9 +363,11 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
     os << "  origins: same origin";
     for (const auto& o : c.allowOrigins) os << ", " << o;
     os << "\n  limits: connections " << c.maxConnections << " (" << c.maxConnectionsPerClient
-       << " per client)  input " << c.maxInputRate << "/s  sessions/token " << c.maxSessionsPerToken
-       << "  render cost " << c.maxRenderCost << "  bytes in flight " << c.maxBytesInFlight
-       << "  drain " << c.drainSeconds << "s\n";
+       << " per client, " << c.probationConnections << " more for health checks, "
+       << c.refusalWaits << " refusal waits, " << c.monitorConnections << " for monitoring)  input "
+       << c.maxInputRate << "/s  sessions/token " << c.maxSessionsPerToken << "  render cost "
+       << c.maxRenderCost << "  bytes in flight " << c.maxBytesInFlight << "  drain "
+       << c.drainSeconds << "s\n";
 }
 
 }  // namespace bodhi::server

@@ -67,10 +67,16 @@ struct ServerConfig {
     // --- Limits: each defined here once; /api/v1/info and PROTOCOL.md report them ---
     int maxConnections = 2048;         ///< open TCP connections (HTTP + WebSocket), all clients
     int maxConnectionsPerClient = 64;  ///< per client address
-    double headerTimeoutS = 10.0;      ///< a request's headers must arrive within this
-    double idleTimeoutS = 30.0;        ///< keep-alive connections idle longer are closed
-    int maxInputRate = 120;            ///< WebSocket client messages per second per socket
-    int maxSessionsPerToken = 8;       ///< when tokens are configured
+    /// Connections over a limit that may still send one health check (server/Net.h).
+    int probationConnections = 1024;
+    /// Connections over every limit waiting (kRefusalWaitMs) for their first bytes, at once.
+    int refusalWaits = 256;
+    /// Of those, ones asking for health or metrics that are answered by the API as usual.
+    int monitorConnections = 16;
+    double headerTimeoutS = 10.0;  ///< a request's headers must arrive within this
+    double idleTimeoutS = 30.0;    ///< keep-alive connections idle longer are closed
+    int maxInputRate = 120;        ///< WebSocket client messages per second per socket
+    int maxSessionsPerToken = 8;   ///< when tokens are configured
     /// Render cost budget of one frame, in megapixels (all stages) x supersample^2 x (shadow map
     /// side / 1024)^2 x (point lights + 1): the default frame costs 183, 1080p with 1000 lights
     /// 31,700.
@@ -85,6 +91,9 @@ struct RenderCostInputs {
     int width = 0, height = 0, stages = 1, shadowMapSize = 0, pointLights = 0, supersample = 1;
 };
 double renderCost(const RenderCostInputs& in);
+
+/// How long a connection over every limit may wait for its first bytes (server/Net.h).
+inline constexpr int kRefusalWaitMs = 250;
 
 /// Reads bearer tokens: one a line, blank lines and lines starting with '#' skipped, surrounding
 /// white space trimmed. Throws std::runtime_error (without the token text) on a missing file,

@@ -11,7 +11,8 @@ target_compile_definitions(bodhi_server_tests PRIVATE BOOST_BEAST_USE_STD_STRING
 gtest_discover_tests(bodhi_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
 # Frame-rate comparisons: run alone (RUN_SERIAL) so a parallel ctest cannot skew them.
-add_executable(bodhi_server_timing_tests BackPressureTest.cpp FairnessTest.cpp)
+add_executable(bodhi_server_timing_tests BackPressureTest.cpp FairnessTest.cpp
+  ConnectionFloodTest.cpp)
 target_link_libraries(bodhi_server_timing_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_timing_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_timing_tests DISCOVERY_TIMEOUT 60
