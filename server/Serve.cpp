@@ -54,6 +54,7 @@ struct Server::Impl {
     bool stopped = false;
     int port = 0;
     int wsPort = 0;
+    std::uint64_t descriptorLimit = 0;  ///< RLIMIT_NOFILE's soft limit at start()
 };
 
 Server::Server(ServerConfig config, RendererFactory factory)
@@ -78,6 +79,13 @@ void Server::start() {
         throw std::runtime_error("refusing to listen on " + m.config.host +
                                  " without --token-file (no authentication); give tokens, bind "
                                  "127.0.0.1, or pass --insecure-no-auth");
+    // Every connection holds a descriptor: limits the process cannot honour would leave health
+    // checks waiting in the backlog once accept() fails with EMFILE.
+    if (rlimit rl{}; getrlimit(RLIMIT_NOFILE, &rl) == 0) {
+        m.descriptorLimit = rl.rlim_cur;
+        const std::string fitted = fitToDescriptors(m.config, rl.rlim_cur);
+        if (!fitted.empty()) log::warn("serve", {{"message", fitted}});
+    }
     m.service.start();  // throws what the factory threw
     try {
         auto main = std::make_shared<Listener>(m.ioc, m.config.host, m.config.port, m.services);
@@ -150,6 +158,9 @@ void Server::stop() {
 
 int Server::port() const {
     return mImpl->port;
+}
+std::uint64_t Server::descriptorLimit() const {
+    return mImpl->descriptorLimit;
 }
 int Server::wsPort() const {
     return mImpl->wsPort;
@@ -224,6 +235,8 @@ int runServer(const ServerConfig& config, RendererFactory factory) {
         std::ostringstream banner;
         banner << "bodhi serve: listening on " << server.url() << "\n";
         printConfig(banner, server.config());
+        banner << "  descriptors: " << server.descriptorLimit()
+               << " (RLIMIT_NOFILE, soft limit raised to the hard one)\n";
         banner << "  try: curl -o frame.jpg -d '{\"width\":640,\"height\":360}' " << server.url()
                << "/api/v1/render\n"
                << "  stream: ws://" << config.host << ":" << server.wsPort() << "/api/v1/stream\n";

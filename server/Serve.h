@@ -55,6 +55,8 @@ public:
     int port() const;    ///< the bound HTTP (and, by default, WebSocket) port
     int wsPort() const;  ///< equals port() unless ServerConfig::wsPort asked for another
     std::string url() const;  ///< e.g. "http://127.0.0.1:8080"
+    /// RLIMIT_NOFILE's soft limit when start() fitted the connection limits to it.
+    std::uint64_t descriptorLimit() const;
     ServerStats stats() const;
     std::thread::id renderThreadId() const;
     const ServerConfig& config() const;

@@ -321,6 +321,40 @@ bool isLoopbackHost(std::string_view host) {
     return ::inet_pton(AF_INET6, h.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
 }
 
+std::string fitToDescriptors(ServerConfig& c, std::uint64_t descriptorLimit) {
+    auto u = [](int v) { return static_cast<std::uint64_t>(v); };
+    const std::uint64_t needed = u(c.maxConnections) + u(c.probationConnections) +
+                                 u(c.refusalWaits) + u(c.monitorConnections) + 1 +
+                                 kDescriptorReserve;
+    if (descriptorLimit >= needed) return {};
+    const std::int64_t room = std::max<std::int64_t>(
+        4, static_cast<std::int64_t>(descriptorLimit) - kDescriptorReserve - 1);
+    auto share = [&](int wanted, std::int64_t part) {
+        return static_cast<int>(std::clamp<std::int64_t>(part, 1, std::max(wanted, 1)));
+    };
+    const int probation = share(c.probationConnections, room / 8);
+    const int waits = share(c.refusalWaits, room / 8);
+    const int monitor = share(c.monitorConnections, room / 16);
+    const int regular = share(c.maxConnections, room - probation - waits - monitor);
+    std::string line =
+        "descriptor limit " + std::to_string(descriptorLimit) + " (RLIMIT_NOFILE) < " +
+        std::to_string(needed) + " needed: connections " + std::to_string(c.maxConnections) +
+        " -> " + std::to_string(regular) + ", over-limit health checks " +
+        std::to_string(c.probationConnections) + " -> " + std::to_string(probation) +
+        ", refusal waits " + std::to_string(c.refusalWaits) + " -> " + std::to_string(waits) +
+        ", monitoring " + std::to_string(c.monitorConnections) + " -> " + std::to_string(monitor);
+    c.maxConnections = regular;
+    c.probationConnections = probation;
+    c.refusalWaits = waits;
+    c.monitorConnections = monitor;
+    if (c.maxConnectionsPerClient > regular) {
+        line += ", per client " + std::to_string(c.maxConnectionsPerClient) + " -> " +
+                std::to_string(regular);
+        c.maxConnectionsPerClient = regular;
+    }
+    return line + " (raise `ulimit -n` for more)";
+}
+
 bool finishServeConfig(ServerConfig& config, std::string& error) {
     // Before the defaults below (and the renderer's assets) are resolved from it.
     if (!config.dataDir.empty()) protocol::setDataDir(config.dataDir);

@@ -95,6 +95,17 @@ double renderCost(const RenderCostInputs& in);
 /// How long a connection over every limit may wait for its first bytes (server/Net.h).
 inline constexpr int kRefusalWaitMs = 250;
 
+/// Descriptors kept for everything but connections: the log, the listeners, epoll and event
+/// fds, the GPU driver, scene files being read, the encoder threads' pipes.
+inline constexpr int kDescriptorReserve = 64;
+/// Fits the connection limits to a process's descriptor limit (RLIMIT_NOFILE): every connection
+/// holds one descriptor (regular, probation, refusal wait and monitoring slot alike), and one
+/// more is needed to accept and refuse. When they do not all fit, probation and the refusal
+/// waits keep an eighth of what is left each, monitoring a sixteenth, regular connections the
+/// rest (at least one each). Returns the start-up line that says what was fitted, or "" when
+/// nothing changed.
+std::string fitToDescriptors(ServerConfig& config, std::uint64_t descriptorLimit);
+
 /// Reads bearer tokens: one a line, blank lines and lines starting with '#' skipped, surrounding
 /// white space trimmed. Throws std::runtime_error (without the token text) on a missing file,
 /// no tokens, or a token shorter than 16 characters or outside [A-Za-z0-9._~+-].

@@ -4,7 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <httplib.h>
+#include <netinet/in.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -444,6 +448,94 @@ TEST(Limits, IdleConnectionsCannotStopHealthChecks) {
         cli.Post("/api/v1/render", R"({"width": 16, "height": 16})", "application/json")->status,
         200)
         << "the slots come back when the idle connections go";
+}
+
+TEST(Limits, ConnectionLimitsFitTheDescriptorLimit) {
+    server::ServerConfig c;
+    EXPECT_EQ(server::fitToDescriptors(c, 1u << 20), "") << "the defaults fit a large limit";
+    EXPECT_EQ(c.maxConnections, 2048);
+    const std::string line = server::fitToDescriptors(c, 1024);
+    EXPECT_NE(line.find("1024"), std::string::npos) << line;
+    EXPECT_LE(c.maxConnections + c.probationConnections + c.refusalWaits + c.monitorConnections +
+                  1 + server::kDescriptorReserve,
+              1024);
+    EXPECT_GE(c.probationConnections, 1);
+    EXPECT_LE(c.maxConnectionsPerClient, c.maxConnections);
+    server::ServerConfig tiny;
+    server::fitToDescriptors(tiny, 10);
+    EXPECT_GE(tiny.maxConnections, 1);
+    EXPECT_GE(tiny.probationConnections, 1);
+}
+
+// Under a low `ulimit -n` the default limits would exhaust the descriptors: accept() fails with
+// EMFILE and a health check waits in the backlog. A second process (its own descriptor table)
+// holds 400 idle connections against a server limited to 256 descriptors.
+TEST(Limits, HealthIsAnsweredWhenIdleConnectionsWouldExhaustTheDescriptors) {
+    rlimit saved{};
+    ASSERT_EQ(::getrlimit(RLIMIT_NOFILE, &saved), 0);
+    if (saved.rlim_max < 512) GTEST_SKIP() << "hard descriptor limit below 512";
+    int portPipe[2], readyPipe[2];
+    ASSERT_EQ(::pipe(portPipe), 0);
+    ASSERT_EQ(::pipe(readyPipe), 0);
+    // Forked before any server thread exists; the child uses system calls only.
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+        ::close(portPipe[1]);
+        ::close(readyPipe[0]);
+        rlimit more = saved;
+        more.rlim_cur = std::min<rlim_t>(saved.rlim_max, 1024);
+        ::setrlimit(RLIMIT_NOFILE, &more);
+        int port = 0;
+        if (::read(portPipe[0], &port, sizeof port) != sizeof port) ::_exit(1);
+        sockaddr_in addr{};
+        addr.sin_family = AF_INET;
+        addr.sin_port = htons(static_cast<std::uint16_t>(port));
+        addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        for (int i = 0; i < 400; ++i) {
+            const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+            if (fd < 0) break;
+            ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+        }
+        char b = 1;
+        (void)!::write(readyPipe[1], &b, 1);
+        (void)!::read(portPipe[0], &b, 1);  // until the parent closes the pipe
+        ::_exit(0);
+    }
+    ::close(portPipe[0]);
+    ::close(readyPipe[1]);
+    rlimit low = saved;
+    low.rlim_cur = 256;
+    ASSERT_EQ(::setrlimit(RLIMIT_NOFILE, &low), 0);
+    bool answered = false;
+    int status = 0;
+    {
+        auto c = testConfig();
+        c.maxConnectionsPerClient = 1000;  // one address for all, as behind a proxy
+        TestServer srv(c);
+        const auto& fitted = srv.server->config();
+        EXPECT_LE(fitted.maxConnections + fitted.probationConnections + fitted.refusalWaits +
+                      fitted.monitorConnections + server::kDescriptorReserve,
+                  256);
+        const int port = srv.port();
+        EXPECT_EQ(::write(portPipe[1], &port, sizeof port), static_cast<ssize_t>(sizeof port));
+        char b = 0;
+        EXPECT_EQ(::read(readyPipe[0], &b, 1), 1);
+        // The probation connections' second passes; then a health check finds a slot.
+        std::this_thread::sleep_for(1500ms);
+        const std::string raw = rawHttp(port,
+                                        "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                                        "Connection: close\r\n\r\n",
+                                        3s);
+        status = statusOf(raw);
+        answered = !raw.empty();
+        ::close(portPipe[1]);
+        ::waitpid(child, nullptr, 0);
+    }
+    ::close(readyPipe[0]);
+    ::setrlimit(RLIMIT_NOFILE, &saved);
+    EXPECT_TRUE(answered);
+    EXPECT_EQ(status, 200);
 }
 
 TEST(Limits, SlowHeaderConnectionsAreClosedAfterTheHeaderTimeout) {
