@@ -60,6 +60,7 @@ paths:
         '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/Error'}
         '413': {description: 'too_large (size, body) or too_costly (render cost over --max-render-cost; the message gives the figure)', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+        '422': {description: 'scene_refused: the scene''s file was refused by the loader (the message says why)', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '431': {description: header_too_large, content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '500': {description: 'render_failed / encode_failed (this request only), or internal', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '503': {$ref: '#/components/responses/Busy'}
@@ -276,6 +277,7 @@ paths:
         '500': {$ref: '#/components/responses/Internal'}
         '404': {$ref: '#/components/responses/Error'}
         '413': {$ref: '#/components/responses/Error'}
+        '422': {$ref: '#/components/responses/Error'}
         '429': {$ref: '#/components/responses/Busy'}
         '503': {$ref: '#/components/responses/Busy'}
   /api/v1/sessions/{id}:
@@ -312,6 +314,7 @@ paths:
         '500': {$ref: '#/components/responses/Internal'}
         '404': {$ref: '#/components/responses/Error'}
         '413': {$ref: '#/components/responses/Error'}
+        '422': {$ref: '#/components/responses/Error'}
     delete:
       operationId: deleteSession
       summary: End a session

@@ -205,8 +205,11 @@ void Api::route(Request& req, const Responder& done) {
     if (rest == "/scenes") {
         const auto& i = mService.info();
         nlohmann::json details = nlohmann::json::array();
+        std::vector<std::string> names = i.scenes;
+        if (i.sceneList) names.clear();
         if (i.sceneList)
             for (const auto& e : i.sceneList()) {
+                names.push_back(e.name);
                 nlohmann::json d = {{"name", e.name}, {"state", e.state}};
                 if (e.state == "ready")
                     d.update({{"triangles", e.triangles},
@@ -215,7 +218,10 @@ void Api::route(Request& req, const Responder& done) {
                 if (!e.error.empty()) d["error"] = e.error;
                 details.push_back(d);
             }
-        return done(jsonResponse({{"scenes", i.scenes},
+        // "default" is always served, whether or not the renderer's list names it.
+        if (std::find(names.begin(), names.end(), "default") == names.end())
+            names.insert(names.begin(), "default");
+        return done(jsonResponse({{"scenes", names},
                                   {"skies", i.skies},
                                   {"loaded", mConfig.scene},
                                   {"details", details}}));

@@ -21,9 +21,12 @@ namespace {
 // Frames of one session in flight at once (on the GPU or encoding); more would only queue.
 constexpr int kMaxEncodesPerSession = 2;
 
-std::string errorText(const ApiError& e) {
+/// A session frame's failure as a WebSocket text: with the input seq that frame would have
+/// echoed, as validation errors carry the seq of their message.
+std::string errorText(const ApiError& e, std::uint64_t seq) {
     nlohmann::json j = nlohmann::json::parse(errorJson(e));
     j["type"] = "error";
+    j["seq"] = seq;
     return j.dump();
 }
 
@@ -183,8 +186,20 @@ void RenderService::checkLimits(const FrameDesc& d) const {
         return n == "default" || names.empty() ||
                std::find(names.begin(), names.end(), n) != names.end();
     };
-    if (!known(mInfo.scenes, d.scene))
+    if (mInfo.sceneList && d.scene != "default") {
+        // The library follows its folder: what it lists now, not what it held at start-up.
+        const auto entries = mInfo.sceneList();
+        const auto e =
+            std::find_if(entries.begin(), entries.end(),
+                         [&](const protocol::SceneEntry& x) { return x.name == d.scene; });
+        if (e == entries.end())
+            throw ApiError(404, "unknown_scene", "unknown scene '" + d.scene + "'", "scene");
+        if (e->state == "refused")
+            throw ApiError(422, "scene_refused", "scene '" + d.scene + "' was refused: " + e->error,
+                           "scene");
+    } else if (!known(mInfo.scenes, d.scene)) {
         throw ApiError(404, "unknown_scene", "unknown scene '" + d.scene + "'", "scene");
+    }
     if (!known(mInfo.skies, d.sky))
         throw ApiError(404, "unknown_sky", "unknown sky '" + d.sky + "'", "sky");
     FrameDesc applied = d;
@@ -624,7 +639,7 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
         auto image = account(std::move(frame));
         if (!image->ok()) {
             const std::string text =
-                errorText(ApiError(500, "render_failed", image->error.substr(0, 512)));
+                errorText(ApiError(500, "render_failed", image->error.substr(0, 512)), seq);
             for (auto& sink : sinks) sink->sendText(text);
             sessionFrameDone(id);
             return;
@@ -689,7 +704,7 @@ void RenderService::encodeAndDeliver(std::string sessionId,
     image.reset();  // the raw pixels are the big part: free them before the sockets take over
     sessionFrameDone(sessionId);
     if (!failure.empty()) {
-        const std::string text = errorText(ApiError(500, "encode_failed", failure));
+        const std::string text = errorText(ApiError(500, "encode_failed", failure), inputSeq);
         for (auto& sink : sinks) sink->sendText(text);
         return;
     }

@@ -1132,9 +1132,35 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
             if (mirrored)
                 for (std::size_t i = 0; i + 2 < idx.size(); i += 3)
                     std::swap(idx[i + 1], idx[i + 2]);
-            if (needNormals) generateNormals(verts, idx);
+            std::vector<glm::vec4> col = d.col;
+            if (d.nrm.empty()) {
+                // glTF 2.0 §3.7.2.1: without NORMAL a client must use flat normals. Each
+                // triangle gets its own three vertices (at most 3 per counted triangle).
+                std::vector<Vertex> flat;
+                std::vector<glm::vec4> flatCol;
+                flat.reserve(idx.size());
+                for (std::size_t i = 0; i + 2 < idx.size(); i += 3) {
+                    const glm::vec3 a = verts[idx[i]].position, b = verts[idx[i + 1]].position,
+                                    c = verts[idx[i + 2]].position;
+                    const glm::vec3 fn = glm::cross(b - a, c - a);
+                    const float len = glm::length(fn);
+                    const glm::vec3 nrm =
+                        len > 1e-30f && std::isfinite(len) ? fn / len : glm::vec3(0, 1, 0);
+                    for (int k = 0; k < 3; ++k) {
+                        flat.push_back(verts[idx[i + k]]);
+                        flat.back().normal = nrm;
+                        if (!col.empty()) flatCol.push_back(col[idx[i + k]]);
+                    }
+                }
+                verts = std::move(flat);
+                col = std::move(flatCol);
+                idx.resize(verts.size());
+                for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<std::uint32_t>(i);
+            } else if (needNormals) {
+                generateNormals(verts, idx);  // repairs the unusable ones
+            }
             if (needTangents) generateTangents(verts, idx);
-            if (!d.col.empty() && !anyColor) {
+            if (!col.empty() && !anyColor) {
                 anyColor = true;
                 scene.colors.assign(scene.vertices.size(), glm::vec4(1.0f));
             }
@@ -1146,10 +1172,10 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
             for (const auto& v : verts) scene.bounds.add(v.position);
             scene.vertices.insert(scene.vertices.end(), verts.begin(), verts.end());
             if (anyColor) {
-                if (d.col.empty())
+                if (col.empty())
                     scene.colors.resize(scene.vertices.size(), glm::vec4(1.0f));
                 else
-                    scene.colors.insert(scene.colors.end(), d.col.begin(), d.col.end());
+                    scene.colors.insert(scene.colors.end(), col.begin(), col.end());
             }
             for (std::uint32_t i : idx) scene.indices.push_back(base + i);
             if (mesh.indexCount) scene.meshes.push_back(mesh);

@@ -119,6 +119,42 @@ TEST(SceneLoader, BadNormalsAreRepairedNotPropagated) {
     }
 }
 
+TEST(SceneLoader, WithoutNormalsEachTriangleIsFlatShaded) {
+    // A quad folded along its diagonal, the two triangles sharing two vertices, no NORMAL: the
+    // glTF specification asks for flat normals, so the shared vertices must not average them.
+    auto dir = test::tempDir("gltf");
+    const float pos[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 1};
+    const uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+    std::vector<unsigned char> b(sizeof pos + sizeof idx);
+    std::memcpy(b.data(), pos, sizeof pos);
+    std::memcpy(b.data() + sizeof pos, idx, sizeof idx);
+    json j = gltfFor(Tri{});
+    j["meshes"][0]["primitives"][0]["attributes"] = {{"POSITION", 0}};
+    j["buffers"][0] = {{"byteLength", b.size()},
+                       {"uri", "data:application/octet-stream;base64," + test::base64(b)}};
+    j["bufferViews"] = {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", sizeof pos}},
+                        {{"buffer", 0}, {"byteOffset", sizeof pos}, {"byteLength", sizeof idx}}};
+    j["accessors"] = {
+        {{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", 4},
+         {"type", "VEC3"},
+         {"min", {0, 0, 0}},
+         {"max", {1, 1, 1}}},
+        {{"bufferView", 1}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}};
+    j["meshes"][0]["primitives"][0]["indices"] = 1;
+    auto s = scene::loadGltf(write(dir, "nonormals.gltf", j.dump()));
+    ASSERT_EQ(s.triangleCount(), 2u);
+    const glm::vec3 faceA(0, 0, 1), faceB = glm::normalize(glm::vec3(1, -1, 1));
+    for (std::size_t t = 0; t < 2; ++t)
+        for (int k = 0; k < 3; ++k) {
+            const glm::vec3 n = s.vertices[s.indices[3 * t + k]].normal;
+            const glm::vec3 face = t == 0 ? faceA : faceB;
+            EXPECT_NEAR(glm::dot(n, face), 1.0f, 1e-5f)
+                << "triangle " << t << " vertex " << k << ": " << n.x << " " << n.y << " " << n.z;
+        }
+}
+
 TEST(SceneLoader, UriOutsideTheSceneFolderIsRefused) {
     auto dir = test::tempDir("gltf");
     std::filesystem::create_directories(dir / "scene");

@@ -87,3 +87,35 @@ TEST(SceneApi, InfoReportsTheSceneLimitsAndScenesListsTheLibrary) {
     EXPECT_EQ(scenes["details"][1]["error"], "broken.gltf: no");
     EXPECT_FALSE(scenes["details"][1].contains("triangles"));
 }
+
+TEST(SceneApi, APatchNamingARefusedSceneIsRefusedAndAnUnknownOneIs404) {
+    server::Server s(test::testConfig(), [](const server::ServerConfig& c) {
+        return std::make_unique<ListingRenderer>(c.sceneLimits);
+    });
+    s.start();
+    httplib::Client cli("127.0.0.1", s.port());
+    auto created = cli.Post("/api/v1/sessions", "{}", "application/json");
+    ASSERT_TRUE(created);
+    ASSERT_EQ(created->status, 201) << created->body;
+    const std::string id = json::parse(created->body)["id"];
+    auto refused =
+        cli.Patch("/api/v1/sessions/" + id, R"({"desc": {"scene": "broken"}})", "application/json");
+    ASSERT_TRUE(refused);
+    EXPECT_EQ(refused->status, 422) << refused->body;
+    const json err = json::parse(refused->body)["error"];
+    EXPECT_EQ(err["code"], "scene_refused");
+    EXPECT_EQ(err["field"], "scene");
+    EXPECT_NE(err["message"].get<std::string>().find("broken.gltf: no"), std::string::npos);
+    auto ghost =
+        cli.Patch("/api/v1/sessions/" + id, R"({"desc": {"scene": "ghost"}})", "application/json");
+    ASSERT_TRUE(ghost);
+    EXPECT_EQ(ghost->status, 404);
+    auto ok =
+        cli.Patch("/api/v1/sessions/" + id, R"({"desc": {"scene": "engine"}})", "application/json");
+    ASSERT_TRUE(ok);
+    EXPECT_EQ(ok->status, 200) << ok->body;
+    auto render = cli.Post("/api/v1/render", R"({"width": 16, "height": 16, "scene": "broken"})",
+                           "application/json");
+    ASSERT_TRUE(render);
+    EXPECT_EQ(render->status, 422);
+}

@@ -355,10 +355,6 @@ TEST(Origin, OnLoopbackOnlyLocalHostNamesAreAccepted) {
     EXPECT_EQ(json::parse(body)["error"]["code"], "forbidden_host");
 }
 
-// --- 3. static files --------------------------------------------------------------------------
-
-TEST(Static, ASiblingFolderWithTheRootsNamePrefixIsOutside) {
-    const fs::path base =
 TEST(Origin, HostNamesThatOnlyBeginLikeALoopbackAddressAreRefused) {
     TestServer srv(testConfig());
     const std::string port = std::to_string(srv.port());
@@ -382,6 +378,10 @@ TEST(Origin, HostNamesThatOnlyBeginLikeALoopbackAddressAreRefused) {
     EXPECT_FALSE(server::isLoopbackHost("128.0.0.1"));
 }
 
+// --- 3. static files --------------------------------------------------------------------------
+
+TEST(Static, ASiblingFolderWithTheRootsNamePrefixIsOutside) {
+    const fs::path base =
         fs::temp_directory_path() / ("bodhi-static-" + std::to_string(::getpid()));
     fs::create_directories(base / "web");
     fs::create_directories(base / "web-evil");
@@ -666,10 +666,11 @@ TEST(Fault, AFailingRenderEndsOnlyItsOwnRequestWith500) {
             EXPECT_NE(r->body.find("forced GL error"), std::string::npos);
         }
         // A session that hits it gets an error message and keeps streaming afterwards.
-        ws.send(R"({"type": "light", "exposure": 13})");
+        ws.send(R"({"type": "light", "seq": 41, "exposure": 13})");
         auto err = ws.text("error", 3s);
         ASSERT_TRUE(err);
         EXPECT_EQ((*err)["error"]["code"], "render_failed");
+        EXPECT_EQ(err->value("seq", 0), 41) << "the frame's seq, as validation errors carry";
         ws.send(R"({"type": "light", "exposure": 2})");
         EXPECT_TRUE(ws.frame());
         httplib::Client c("127.0.0.1", srv.port());
