@@ -1,6 +1,7 @@
 #include "app/ServeCommand.h"
 
 #include <memory>
+#include <stdexcept>
 
 namespace bodhi::app {
 namespace {
@@ -19,8 +20,13 @@ void addServeOptions(CLI::App& app, server::ServerConfig& config) {
             opt = app.add_option_function<std::string>(
                 flag,
                 [&config, &o, flag](const std::string& v) {
-                    if (!o.set(config, v))
-                        throw CLI::ValidationError(flag, "bad value '" + v + "'");
+                    bool ok = false;
+                    try {
+                        ok = o.set(config, v);
+                    } catch (const std::invalid_argument& e) {
+                        throw CLI::ValidationError(flag, "bad value '" + v + "': " + e.what());
+                    }
+                    if (!ok) throw CLI::ValidationError(flag, "bad value '" + v + "'");
                 },
                 std::string(o.help));
             opt->type_name("V");

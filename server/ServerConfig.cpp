@@ -11,6 +11,7 @@
 #include <deque>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <vector>
@@ -58,16 +59,31 @@ bool isListenHost(std::string_view host) {
     return ::inet_pton(AF_INET, h.c_str(), &v4) == 1 || ::inet_pton(AF_INET6, h.c_str(), &v6) == 1;
 }
 
+/// A refused value's reason, for the message (ServeOption::set).
+[[noreturn]] void refuseValue(const std::string& why) {
+    throw std::invalid_argument(why);
+}
+
+template <class T>
+[[noreturn]] void outOfRange(T lo, T hi) {
+    std::ostringstream os;
+    os << "must be a number from " << lo << " to " << hi;
+    refuseValue(os.str());
+}
+
 std::function<bool(ServerConfig&, std::string_view)> intField(int ServerConfig::*m, int lo,
                                                               int hi) {
-    return [=](ServerConfig& c, std::string_view v) { return toInt(v, lo, hi, c.*m); };
+    return [=](ServerConfig& c, std::string_view v) {
+        if (!toInt(v, lo, hi, c.*m)) outOfRange(lo, hi);
+        return true;
+    };
 }
 
 std::function<bool(ServerConfig&, std::string_view)> sizeField(std::size_t ServerConfig::*m, int lo,
                                                                int hi) {
     return [=](ServerConfig& c, std::string_view v) {
         int i = 0;
-        if (!toInt(v, lo, hi, i)) return false;
+        if (!toInt(v, lo, hi, i)) outOfRange(lo, hi);
         c.*m = static_cast<std::size_t>(i);
         return true;
     };
@@ -83,7 +99,10 @@ std::function<bool(ServerConfig&, std::string_view)> stringField(std::string Ser
 
 std::function<bool(ServerConfig&, std::string_view)> doubleField(double ServerConfig::*m, double lo,
                                                                  double hi) {
-    return [=](ServerConfig& c, std::string_view v) { return toDouble(v, lo, hi, c.*m); };
+    return [=](ServerConfig& c, std::string_view v) {
+        if (!toDouble(v, lo, hi, c.*m)) outOfRange(lo, hi);
+        return true;
+    };
 }
 
 std::function<bool(ServerConfig&, std::string_view)> boolField(bool ServerConfig::*m) {
@@ -202,7 +221,11 @@ const std::vector<ServeOption>& serveOptions() {
              [](ServerConfig& c, std::string_view v) {
                  std::uint64_t x = 0;
                  auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
-                 if (ec != std::errc() || p != v.data() + v.size() || x < (1u << 20)) return false;
+                 if (ec != std::errc() || p != v.data() + v.size())
+                     refuseValue("must be a number of bytes");
+                 if (x < kMinSceneCacheBytes)
+                     refuseValue("must be at least " + std::to_string(kMinSceneCacheBytes) +
+                                 " (1 MiB)");
                  c.sceneCacheBytes = x;
                  return true;
              }},
@@ -397,11 +420,10 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
     os << "  origins: same origin";
     for (const auto& o : c.allowOrigins) os << ", " << o;
     os << "\n  limits: connections " << c.maxConnections << " (" << c.maxConnectionsPerClient
-       << " per client, " << c.probationConnections << " more for health checks, "
-       << c.refusalWaits << " refusal waits, " << c.monitorConnections << " for monitoring)  input "
-       << c.maxInputRate << "/s  sessions/token " << c.maxSessionsPerToken << "  render cost "
-       << c.maxRenderCost << "  bytes in flight " << c.maxBytesInFlight << "  drain "
-       << c.drainSeconds << "s\n";
+       << " per client, " << c.probationConnections << " more for health checks, " << c.refusalWaits
+       << " refusal waits, " << c.monitorConnections << " for monitoring)  input " << c.maxInputRate
+       << "/s  sessions/token " << c.maxSessionsPerToken << "  render cost " << c.maxRenderCost
+       << "  bytes in flight " << c.maxBytesInFlight << "  drain " << c.drainSeconds << "s\n";
 }
 
 }  // namespace bodhi::server

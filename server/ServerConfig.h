@@ -13,6 +13,9 @@
 
 namespace bodhi::server {
 
+/// The smallest --scene-cache-bytes: one small scene must fit.
+inline constexpr std::uint64_t kMinSceneCacheBytes = 1ull << 20;
+
 struct ServerConfig {
     std::string host = "127.0.0.1";
     int port = 8080;  ///< 0 = any free port (tests)
@@ -21,7 +24,7 @@ struct ServerConfig {
     std::string scene = "default";
     std::string scenesDir;              ///< every .gltf/.glb here is served by its file stem
     protocol::SceneLimits sceneLimits;  ///< what a scene file may cost (--max-triangles ...)
-    std::uint64_t sceneCacheBytes = 2ull << 30;
+    std::uint64_t sceneCacheBytes = 2ull << 30;  ///< at least kMinSceneCacheBytes
     int maxSessions = 16;
     int maxSize = 4096;  ///< largest width or height a client may ask for (413 beyond)
     std::size_t maxBodyBytes = 64 * 1024;  ///< HTTP request body and WebSocket message limit
@@ -94,7 +97,6 @@ double renderCost(const RenderCostInputs& in);
 
 /// How long a connection over every limit may wait for its first bytes (server/Net.h).
 inline constexpr int kRefusalWaitMs = 250;
-
 /// Descriptors kept for everything but connections: the log, the listeners, epoll and event
 /// fds, the GPU driver, scene files being read, the encoder threads' pipes.
 inline constexpr int kDescriptorReserve = 64;
@@ -121,6 +123,7 @@ struct ServeOption {
     std::string_view flag;
     std::string_view env;
     std::string_view help;
+    /// False, or std::invalid_argument with the reason ("must be at least ..."): refused.
     std::function<bool(ServerConfig&, std::string_view)> set;
     bool takesValue = true;  ///< false: a switch (`--insecure-no-auth`; env "1" turns it on)
 };

@@ -651,6 +651,12 @@ bool isTriangles(int mode) {
 }
 
 // Triangles a primitive makes from `n` indices (or vertices) in `mode`.
+/// a + b, or the largest value where that would wrap (a wrapped sum could pass a limit).
+std::uint64_t saturatingAdd(std::uint64_t a, std::uint64_t b) {
+    std::uint64_t sum = 0;
+    return __builtin_add_overflow(a, b, &sum) ? ~std::uint64_t(0) : sum;
+}
+
 std::uint64_t trianglesOf(int mode, std::uint64_t n) {
     if (mode == 5 || mode == 6) return n >= 3 ? n - 2 : 0;
     return n / 3;
@@ -876,6 +882,28 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
         std::uint64_t triangles = 0, vertices = 0;
     };
     std::vector<std::optional<Cost>> meshCost(model.meshes.size());
+    // A count its bufferView cannot hold is a malformed file, not a big one: say so before the
+    // counts reach the limits (whose message would ask for a limit no value satisfies).
+    auto countFits = [&](int index) {
+        const auto& acc = model.accessors[index];
+        if (acc.bufferView < 0 || acc.bufferView >= int(model.bufferViews.size())) return;
+        const int comps = tinygltf::GetNumComponentsInType(acc.type);
+        const int componentBytes = tinygltf::GetComponentSizeInBytes(acc.componentType);
+        if (comps <= 0 || componentBytes <= 0) return;  // refused with its reason when decoded
+        const auto& bv = model.bufferViews[acc.bufferView];
+        const std::uint64_t elem = std::uint64_t(comps) * std::uint64_t(componentBytes);
+        const std::uint64_t stride = bv.byteStride ? bv.byteStride : elem;
+        const std::uint64_t offset = acc.byteOffset;
+        const std::uint64_t fits = bv.byteLength >= offset + elem && offset + elem >= offset
+                                       ? (bv.byteLength - offset - elem) / stride + 1
+                                       : 0;
+        if (acc.count > fits)
+            fail(path, "accessors[" + std::to_string(index) + "]: " + std::to_string(acc.count) +
+                           " elements of " + std::to_string(elem) + " bytes, stride " +
+                           std::to_string(stride) + ", from offset " + std::to_string(offset) +
+                           " read past the end of bufferViews[" + std::to_string(acc.bufferView) +
+                           "] (" + std::to_string(bv.byteLength) + " bytes)");
+    };
     auto costOfMesh = [&](int meshIndex) -> Cost {
         auto& cached = meshCost[meshIndex];
         if (cached) return *cached;
@@ -891,11 +919,14 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
             for (int a : {pos->second, prim.indices})
                 if (a != -1 && (a < 0 || a >= int(model.accessors.size())))
                     fail(path, el + ": accessor " + std::to_string(a) + " does not exist");
+            for (int a : {pos->second, prim.indices})
+                if (a >= 0) countFits(a);
             const std::uint64_t vertices = model.accessors[pos->second].count;
             const std::uint64_t counted =
                 prim.indices >= 0 ? model.accessors[prim.indices].count : vertices;
-            t.triangles += trianglesOf(prim.mode == -1 ? 4 : prim.mode, counted);
-            t.vertices += vertices;
+            t.triangles =
+                saturatingAdd(t.triangles, trianglesOf(prim.mode == -1 ? 4 : prim.mode, counted));
+            t.vertices = saturatingAdd(t.vertices, vertices);
         }
         return *(cached = t);
     };
@@ -921,8 +952,8 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
                 fail(path, el + ": mesh " + std::to_string(node.mesh) + " does not exist");
             if (node.mesh >= 0) {
                 const Cost c = costOfMesh(node.mesh);
-                triangles += c.triangles;
-                vertices += c.vertices;
+                triangles = saturatingAdd(triangles, c.triangles);
+                vertices = saturatingAdd(vertices, c.vertices);
                 if (triangles > limits.triangles)
                     overLimit(path, "instancing " + el + " brings the triangles to", triangles,
                               limits.triangles, &protocol::SceneLimits::triangles);

@@ -155,6 +155,19 @@ TEST(SceneLoader, WithoutNormalsEachTriangleIsFlatShaded) {
         }
 }
 
+TEST(SceneLoader, ACountItsBufferCannotHoldIsMalformedNotOverALimit) {
+    // 2^62 vertices in a 36-byte view: no --max-triangles could admit it, so the error must
+    // name the accessor, not ask for a higher limit.
+    auto dir = test::tempDir("gltf");
+    json j = gltfFor(Tri{});
+    j["accessors"][0]["count"] = std::uint64_t(1) << 62;
+    const std::string path = write(dir, "wrap.gltf", j.dump());
+    const std::string err = loadError(path);
+    EXPECT_NE(err.find("accessors[0]"), std::string::npos) << err;
+    EXPECT_NE(err.find("read past the end"), std::string::npos) << err;
+    EXPECT_EQ(err.find("over the limit"), std::string::npos) << err;
+}
+
 TEST(SceneLoader, UriOutsideTheSceneFolderIsRefused) {
     auto dir = test::tempDir("gltf");
     std::filesystem::create_directories(dir / "scene");

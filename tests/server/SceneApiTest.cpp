@@ -119,3 +119,15 @@ TEST(SceneApi, APatchNamingARefusedSceneIsRefusedAndAnUnknownOneIs404) {
     ASSERT_TRUE(render);
     EXPECT_EQ(render->status, 422);
 }
+
+TEST(SceneLimitFlags, ASceneCacheBelowTheMinimumSaysWhatTheMinimumIs) {
+    server::ServerConfig c;
+    std::string err;
+    bool help = false;
+    const char* argv[] = {"serve", "--scene-cache-bytes", "1000000"};
+    EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(argv), c, err, help));
+    EXPECT_NE(err.find("1048576"), std::string::npos) << err;
+    const char* range[] = {"serve", "--max-sessions", "0"};
+    EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(range), c, err, help));
+    EXPECT_NE(err.find("from 1 to"), std::string::npos) << err;
+}
