@@ -1,5 +1,7 @@
 #include "protocol/Json.h"
 
+#include <algorithm>
+
 #include "protocol/Knobs.h"
 
 #include <cmath>
@@ -279,14 +281,16 @@ double length2(const Vec3& v) {
     return double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2];
 }
 
+bool nameChar(char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-' || c == '.';
+}
+
 void nameOk(const std::string& path, const std::string& s) {
     // Names reach file lookups in the renderer: keep them to a safe alphabet, no path separators.
     if (s.empty() || s.size() > 128) fail(path, "must be 1 to 128 characters");
-    for (char c : s) {
-        const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-                        (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.';
-        if (!ok) fail(path, "may contain only letters, digits, '_', '-' and '.'");
-    }
+    for (char c : s)
+        if (!nameChar(c)) fail(path, "may contain only letters, digits, '_', '-' and '.'");
     if (s.find("..") != std::string::npos) fail(path, "may not contain '..'");
 }
 
@@ -301,6 +305,11 @@ std::uint64_t fnv1a(std::string_view s) {
 }
 
 }  // namespace
+
+bool isValidName(std::string_view name) {
+    return !name.empty() && name.size() <= 128 && std::all_of(name.begin(), name.end(), nameChar) &&
+           name.find("..") == std::string_view::npos;
+}
 
 void validate(const FrameDesc& d) {
     check(field::kWidth, d.width);

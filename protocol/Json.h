@@ -30,6 +30,10 @@ struct ValidationError : std::runtime_error {
 /// naming the first offending field by its JSON path.
 void validate(const FrameDesc& desc);
 
+/// Whether `name` may name a scene or a sky: 1 to 128 letters, digits, '_', '-' and '.', no "..".
+/// A scene file whose stem is not one is not served (it could not be asked for).
+bool isValidName(std::string_view name);
+
 /// Parses text as JSON; malformed text throws ValidationError with an empty field.
 nlohmann::json parseJson(std::string_view text);
 

@@ -14,8 +14,8 @@
 #include <thread>
 
 #include "protocol/Json.h"
-#include "renderer/Pipeline.h"
 #include "protocol/Paths.h"
+#include "renderer/Pipeline.h"
 #include "renderer/SkyGpu.h"
 #include "renderer/StageReadback.h"
 #include "renderer/gl/EglContext.h"
@@ -88,6 +88,7 @@ struct Renderer::Impl {
     struct Uploaded {
         std::unique_ptr<SceneGpu> gpu;
         std::uint64_t bytes = 0, lastUse = 0;
+        std::uint64_t generation = 0;  ///< the library's, when uploaded: a changed file differs
     };
     std::map<std::string, Uploaded> scenes;
     std::uint64_t useClock = 0;
@@ -161,11 +162,9 @@ struct Renderer::Impl {
         library->add("default", o.scenePath.empty() ? assetDir + "/default.glb" : o.scenePath);
         if (!o.scenesDir.empty()) {
             std::vector<std::string> skipped;
-            for (const auto& [name, path] : scene::scenesInFolder(o.scenesDir, &skipped))
-                if (name != "default") library->add(name, path);
+            library->watch(o.scenesDir, &skipped);
             for (const auto& s : skipped)
-                std::fprintf(stderr, "bodhi: %s not served: another file has the same name\n",
-                             s.c_str());
+                std::fprintf(stderr, "bodhi: not served: %s\n", s.c_str());
         }
         info.sceneLimits = o.sceneLimits;
         std::weak_ptr<scene::SceneLibrary> weak = library;
@@ -215,14 +214,18 @@ struct Renderer::Impl {
     }
 
     SceneGpu& scene(const std::string& name) {
+        const std::uint64_t generation = library->generation(name);
         auto it = scenes.find(name);
-        if (it != scenes.end()) {
+        if (it != scenes.end() && it->second.generation == generation) {
             it->second.lastUse = ++useClock;
             return *it->second.gpu;
         }
+        // Its file changed (or it is gone): the library parses it again.
+        if (it != scenes.end()) scenes.erase(it);
         // Waits only if the worker has not finished parsing it yet.
         auto cpu = library->get(name);
         Uploaded up;
+        up.generation = generation;
         up.gpu = std::make_unique<SceneGpu>(*cpu, options.maxAnisotropy);
         up.bytes = scene::sceneBytes(*cpu);
         up.lastUse = ++useClock;

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <future>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "renderer/scene/SceneLibrary.h"
@@ -95,4 +96,70 @@ TEST(SceneLibrary, AWaitingGetIsNeverLeftWaitingWhenTheNextParseEvictsItsScene) 
         std::abort();  // the future would block on destruction: end the test run here
     }
     rounds.get();
+}
+
+namespace {
+/// Polls list() until `ok` holds for the entry named `name` (nullptr: not listed), up to 10 s.
+template <class F>
+bool eventually(const scene::SceneLibrary& lib, const std::string& name, F ok) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (std::chrono::steady_clock::now() < end) {
+        const protocol::SceneEntry* found = nullptr;
+        const auto entries = lib.list();
+        for (const auto& e : entries)
+            if (e.name == name) found = &e;
+        if (ok(found)) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+}
+}  // namespace
+
+TEST(SceneLibrary, FollowsItsFolderAddedFixedReplacedAndRemovedFiles) {
+    auto dir = test::tempDir("library-watch");
+    auto outside = test::tempDir("library-outside");
+    const auto big = test::writeScene(dir, "big", {test::uvSphere({0, 0, 0}, 1.0f, 64, 32)});
+    const auto a = test::writeScene(dir, "a", {test::quad(1, 0.0f, {0, 0}, {1, 1})});
+    test::writeScene(dir, "my model", {test::quad(1, 0.0f, {0, 0}, {1, 1})});
+    const auto away = test::writeScene(outside, "away", {test::quad(1, 0.0f, {0, 0}, {1, 1})});
+    std::filesystem::create_symlink(away, dir / "link.gltf");
+    const auto drawn = scene::loadGltf(big).triangleCount();
+    scene::SceneLibrary lib({}, 1ull << 30);
+    std::vector<std::string> skipped;
+    lib.watch(dir.string(), &skipped);
+    std::string why;
+    for (const auto& s : skipped) why += s + "\n";
+    EXPECT_NE(why.find("my model.gltf"), std::string::npos) << why;
+    EXPECT_NE(why.find("link.gltf: a symbolic link that leads outside"), std::string::npos) << why;
+    EXPECT_EQ(why.find(dir.string()), std::string::npos) << "no server paths: " << why;
+    // Listed triangles are the drawn ones, not the levels of detail built beside them.
+    EXPECT_GT(lib.get("big")->triangleCount(), drawn) << "the sphere should have LODs";
+    ASSERT_TRUE(eventually(lib, "big", [&](auto* e) { return e && e->state == "ready"; }));
+    EXPECT_TRUE(eventually(lib, "big", [&](auto* e) { return e && e->triangles == drawn; }));
+    EXPECT_TRUE(eventually(lib, "link", [](auto* e) { return !e; }));
+
+    // A new broken file appears refused, without the folder in its message; fixed, it loads.
+    std::ofstream(dir / "late.gltf") << "{ not json";
+    ASSERT_TRUE(eventually(lib, "late", [](auto* e) { return e && e->state == "refused"; }));
+    for (const auto& e : lib.list())
+        if (e.name == "late") {
+            EXPECT_NE(e.error.find("late.gltf"), std::string::npos) << e.error;
+            EXPECT_EQ(e.error.find(dir.string()), std::string::npos) << e.error;
+        }
+    test::writeScene(dir, "late", {test::quad(1, 0.0f, {0, 0}, {1, 1})});
+    EXPECT_TRUE(eventually(lib, "late", [](auto* e) { return e && e->state == "ready"; }));
+
+    // A replaced file is served with its new content.
+    const auto before = lib.generation("a");
+    EXPECT_EQ(lib.get("a")->triangleCount(), 2u);
+    test::writeScene(dir, "a", {test::uvSphere({0, 0, 0}, 1.0f, 8, 4)});
+    EXPECT_TRUE(
+        eventually(lib, "a", [](auto* e) { return e && e->state == "ready" && e->triangles > 2; }));
+    EXPECT_NE(lib.generation("a"), before);
+    EXPECT_GT(lib.get("a")->triangleCount(), 2u);
+
+    // A removed one goes.
+    std::filesystem::remove(a);
+    EXPECT_TRUE(eventually(lib, "a", [](auto* e) { return !e; }));
+    EXPECT_EQ(lib.generation("a"), 0u);
 }
