@@ -289,7 +289,8 @@ struct PathTracer::Impl {
             glm::vec3 o = offsetOrigin(s, l);
             float reach = glm::length(glm::vec3(L.positionRadius) - o) * 0.9999f;
             if (!rays.occluded(o, l, reach))
-                sum += f * glm::vec3(L.color) * gpu::pointLightFalloff(dist, L.positionRadius.w);
+                sum += f * glm::vec3(L.color) *
+                       gpu::pointLightFalloff(dist / L.color.w, L.positionRadius.w / L.color.w);
         }
         float pdfL;
         glm::vec3 l = skySampler.sample(rng.uniform(), rng.uniform(), pdfL);

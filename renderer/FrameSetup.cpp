@@ -92,6 +92,10 @@ std::vector<glm::vec2> ssaoNoise() {
     return n;
 }
 
+float pointLightUnit(float focusRadius) {
+    return std::max(focusRadius, 1e-6f) / kPointLightUnitRadius;
+}
+
 float sceneScale(const scene::Bounds& focus) {
     if (!focus.valid()) return 1.0f;
     const float r = std::max(focus.radius(), 1e-6f);
@@ -312,6 +316,10 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     int n = std::clamp(desc.pointLights.count, 0, protocol::kMaxPointLights);
     glm::vec3 fc = focus.valid() ? focus.center() : c;
     float fr = focus.valid() ? std::max(focus.radius(), 1e-6f) : R;
+    // Placement, range and falloff all scale with the model (continuously: a range rounded to a
+    // power of ten and a ring at 1.3 radii would drift apart by up to 10x), so a model of any
+    // size is lit as the default one is at the knobs' values.
+    const float unit = pointLightUnit(fr);
     glm::vec3 ax = glm::normalize(glm::cross(sunDir, lightUp));
     glm::vec3 ay = glm::cross(ax, sunDir);
     gpu::vec4 shArr[9];
@@ -330,9 +338,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
         glm::vec3 p = fc + sunDir * (0.5f * fr) + (ax * std::cos(a) + ay * std::sin(a)) * r;
         glm::vec3 tint = gpu::shIrradiance(shArr, glm::normalize(p - fc)) / norm;
         gpu::PointLight L;
-        L.positionRadius =
-            glm::vec4(p, desc.pointLights.radius * sceneScale(focus.valid() ? focus : sceneBounds));
-        L.color = glm::vec4(glm::min(tint, glm::vec3(4.0f)) * desc.pointLights.intensity, 1);
+        L.positionRadius = glm::vec4(p, desc.pointLights.radius * unit);
+        L.color = glm::vec4(glm::min(tint, glm::vec3(4.0f)) * desc.pointLights.intensity, unit);
         fs.lights.push_back(L);
     }
     u.pointLightCount = n;

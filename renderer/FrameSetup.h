@@ -31,6 +31,14 @@ protocol::Camera framingCamera(const scene::Bounds& focus);
 /// model get the same look as the default scene. Steps by decades so the default is untouched.
 float sceneScale(const scene::Bounds& focus);
 
+/// The focus radius of the default scene (its model, the ground excluded): the model size for
+/// which the point-light knobs (point_lights.radius, .intensity) are given.
+inline constexpr float kPointLightUnitRadius = 1.172789f;
+/// The length unit of a scene's point lights: its focus radius over kPointLightUnitRadius. Each
+/// light's range is point_lights.radius in it and its falloff is evaluated in it
+/// (PointLight::color.w), so the lights follow the model continuously, unlike sceneScale().
+float pointLightUnit(float focusRadius);
+
 FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
                           float shadowMapSize);

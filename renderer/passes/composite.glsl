@@ -32,7 +32,9 @@ vec4 shade(ivec2 px) {
         float dist = length(d);
         if (dist >= L.positionRadius.w) continue;
         vec3 l = d / max(dist, 1e-4);
-        vec3 radiance = L.color.rgb * pointLightFalloff(dist, L.positionRadius.w) * lightVis;
+        vec3 radiance = L.color.rgb *
+                        pointLightFalloff(dist / L.color.w, L.positionRadius.w / L.color.w) *
+                        lightVis;
         float ndl = clamp(dot(n, l), 0.0, 1.0);
         c += (albedo / kPi * ndl + cookTorrance(n, v, l, nr.w, f0)) * radiance;
     }

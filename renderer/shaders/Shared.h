@@ -231,7 +231,9 @@ struct JpegParams {
 
 struct PointLight {
     vec4 positionRadius;  // xyz world, w range
-    vec4 color;           // rgb radiant intensity (already tinted by the environment)
+    vec4 color;           // rgb radiant intensity (already tinted by the environment), w the
+                          // scene's light unit: the falloff takes distances in it
+                          // (pointLightUnit, renderer/FrameSetup.h)
 };
 
 #ifdef __cplusplus

@@ -272,3 +272,50 @@ TEST(Material, NormalTextureScaleZeroGivesTheGeometricNormal) {
     EXPECT_NEAR(test::rawAt(n, 32 + 11, 16, 0), 0.0f, 0.01f) << "scale 0: no tilt";
     EXPECT_NEAR(test::rawAt(n, 32 + 11, 16, 2), 1.0f, 0.01f);
 }
+
+namespace {
+// The point lights' share of the composite (with them less without) of `scene`, framed by the
+// default camera, which follows the model.
+double pointLightShare(render::Renderer& r, const std::string& scene) {
+    protocol::FrameDesc d;
+    d.scene = scene;
+    d.width = 48;
+    d.height = 48;
+    d.format = protocol::ImageFormat::Exr;
+    d.stages = {Stage::Composite};
+    d.quality.shadowMapSize = 512;
+    d.pointLights.count = 12;
+    auto sum = [](const protocol::FrameImage& f) {
+        const auto& s = test::stageOf(f, Stage::Composite);
+        double total = 0.0;
+        for (int y = 0; y < s.height; ++y)
+            for (int x = 0; x < s.width; ++x) total += gpu::luminance(rgbAt(s, x, y));
+        return total / (s.width * s.height);
+    };
+    const auto lit = r.render(d);
+    EXPECT_TRUE(lit.ok()) << lit.error;
+    d.pointLights.count = 0;
+    const auto unlit = r.render(d);
+    EXPECT_TRUE(unlit.ok()) << unlit.error;
+    return lit.ok() && unlit.ok() ? sum(lit) - sum(unlit) : 0.0;
+}
+}  // namespace
+
+TEST(PointLights, AModelOfAnySizeIsLitByThemAsAtUnitSize) {
+    // One sphere at several scales, one renderer: at 0.3 the old lights left bright patches with
+    // stepped edges, at 0.05 they blew the model out to white.
+    auto dir = test::tempDir("point_light_scale");
+    auto r = test::makeRenderer(dir, {test::uvSphere({0, 0, 0}, 1.0f, 32, 16)});
+    const float scales[] = {0.3f, 0.05f, 20.0f};
+    for (float scale : scales) {
+        const std::string name = "s" + std::to_string(int(scale * 100));
+        r.registerScene(name,
+                        test::writeScene(dir, name, {test::uvSphere({0, 0, 0}, scale, 32, 16)}));
+    }
+    const double unit = pointLightShare(r, "default");
+    ASSERT_GT(unit, 0.01) << "the lights should reach the unit sphere";
+    for (float scale : scales) {
+        const double share = pointLightShare(r, "s" + std::to_string(int(scale * 100)));
+        EXPECT_NEAR(share / unit, 1.0, 0.1) << "scale " << scale << ": " << share << " vs " << unit;
+    }
+}
