@@ -20,6 +20,30 @@ gl::Texture uploadImage(const scene::Image& img, float maxAnisotropy) {
     return t;
 }
 
+/// The GL sampler object of a glTF sampler; anisotropy only where the chain is filtered.
+gl::Sampler makeSampler(const scene::Sampler& smp, float maxAnisotropy) {
+    using W = scene::Sampler::Wrap;
+    using F = scene::Sampler::Filter;
+    auto wrap = [](W w) {
+        return w == W::ClampToEdge      ? GL_CLAMP_TO_EDGE
+               : w == W::MirroredRepeat ? GL_MIRRORED_REPEAT
+                                        : GL_REPEAT;
+    };
+    GLenum min = smp.min == F::Nearest ? GL_NEAREST : GL_LINEAR;
+    if (smp.mipmaps) {
+        const bool nearestMip = smp.mip == F::Nearest;
+        min = smp.min == F::Nearest
+                  ? (nearestMip ? GL_NEAREST_MIPMAP_NEAREST : GL_NEAREST_MIPMAP_LINEAR)
+                  : (nearestMip ? GL_LINEAR_MIPMAP_NEAREST : GL_LINEAR_MIPMAP_LINEAR);
+    }
+    auto s = gl::Sampler::create();
+    s.setWrap(wrap(smp.wrapS), wrap(smp.wrapT));
+    s.setFilter(min, smp.mag == F::Nearest ? GL_NEAREST : GL_LINEAR);
+    const bool filtered = smp.mipmaps && smp.min == F::Linear && smp.mag == F::Linear;
+    s.setMaxAnisotropy(filtered ? maxAnisotropy : 1.0f);
+    return s;
+}
+
 gl::Texture solid(std::uint8_t r, std::uint8_t g, std::uint8_t b) {
     scene::Image img{1, 1, {r, g, b, 255}, false};
     return uploadImage(img, 1.0f);
@@ -86,6 +110,15 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
     auto view = [&](int image, std::size_t fallback) {
         return image >= 0 ? std::size_t(image) : fallback;
     };
+    // One sampler object per distinct glTF sampler; the 1x1 defaults read with the first.
+    auto samplerOf = [&](const scene::Sampler& smp) {
+        auto it = std::find(mSamplerKeys.begin(), mSamplerKeys.end(), smp);
+        if (it != mSamplerKeys.end()) return std::size_t(it - mSamplerKeys.begin());
+        mSamplerKeys.push_back(smp);
+        mSamplers.push_back(makeSampler(smp, maxAnisotropy));
+        return mSamplers.size() - 1;
+    };
+    samplerOf(scene::Sampler{});
     auto uvRows = [](const scene::UvTransform& t, glm::vec4* rows) {
         const glm::mat3 a = t.matrix();  // column-major: a[col][row]
         rows[0] = {a[0][0], a[1][0], a[2][0], 0.0f};
@@ -118,6 +151,13 @@ SceneGpu::SceneGpu(const scene::Scene& s, float maxAnisotropy)
         g.metalRough = view(m.metallicRoughnessImage, white);
         g.occlusion = view(m.occlusionImage, white);
         g.emissive = view(m.emissiveImage, white);
+        g.albedoSampler = m.albedoImage >= 0 ? samplerOf(m.albedoSampler) : 0;
+        g.normalSampler = m.normalImage >= 0 ? samplerOf(m.normalSampler) : 0;
+        g.heightSampler = m.heightImage >= 0 ? samplerOf(m.heightSampler) : 0;
+        g.metalRoughSampler =
+            m.metallicRoughnessImage >= 0 ? samplerOf(m.metallicRoughnessSampler) : 0;
+        g.occlusionSampler = m.occlusionImage >= 0 ? samplerOf(m.occlusionSampler) : 0;
+        g.emissiveSampler = m.emissiveImage >= 0 ? samplerOf(m.emissiveSampler) : 0;
         g.singleSided = !m.doubleSided;
         g.alphaTested = mode != gpu::kAlphaOpaque;
         mAlphaTested = mAlphaTested || g.alphaTested;
@@ -135,6 +175,12 @@ void SceneGpu::bindMaterial(std::size_t i) const {
     gl::bindTexture(gpu::kTexMatMetalRough, mTextures[m.metalRough]);
     gl::bindTexture(gpu::kTexMatOcclusion, mTextures[m.occlusion]);
     gl::bindTexture(gpu::kTexMatEmissive, mTextures[m.emissive]);
+    gl::bindSampler(gpu::kTexMatAlbedo, mSamplers[m.albedoSampler]);
+    gl::bindSampler(gpu::kTexMatNormal, mSamplers[m.normalSampler]);
+    gl::bindSampler(gpu::kTexMatHeight, mSamplers[m.heightSampler]);
+    gl::bindSampler(gpu::kTexMatMetalRough, mSamplers[m.metalRoughSampler]);
+    gl::bindSampler(gpu::kTexMatOcclusion, mSamplers[m.occlusionSampler]);
+    gl::bindSampler(gpu::kTexMatEmissive, mSamplers[m.emissiveSampler]);
 }
 
 std::vector<int> SceneGpu::lodLevels(const scene::LodView& view, float targetPixels) const {

@@ -64,12 +64,17 @@ private:
         gl::Buffer ubo{};
         // Indices into mTextures (the scene's images, then the 1x1 defaults).
         std::size_t albedo = 0, normal = 0, height = 0, metalRough = 0, occlusion = 0, emissive = 0;
+        // Indices into mSamplers, one per texture above (glTF samplers[]).
+        std::size_t albedoSampler = 0, normalSampler = 0, heightSampler = 0, metalRoughSampler = 0,
+                    occlusionSampler = 0, emissiveSampler = 0;
         bool singleSided = false, alphaTested = false;
     };
     gl::VertexArray mVao{};
     gl::Buffer mVbo{}, mIbo{}, mTriMaterial{}, mColors{};
     bool mEmissiveOrOcclusion = false, mAlphaTested = false;
     std::vector<gl::Texture> mTextures;
+    std::vector<scene::Sampler> mSamplerKeys;  ///< what each of mSamplers does
+    std::vector<gl::Sampler> mSamplers;
     std::vector<MaterialGpu> mMaterials;
     std::vector<scene::Mesh> mMeshes;
     scene::Bounds mBounds, mFocus;

@@ -362,6 +362,32 @@ void bindTexture(int unit, const Texture& texture) {
     glBindTextureUnit(static_cast<GLuint>(unit), texture.get());
 }
 
+void bindSampler(int unit, const Sampler& sampler) {
+    glBindSampler(static_cast<GLuint>(unit), sampler.get());
+}
+
+Sampler Sampler::create() {
+    GLuint id = 0;
+    glCreateSamplers(1, &id);
+    Sampler smp;
+    smp.mId = id;
+    return smp;
+}
+
+void Sampler::setFilter(GLenum minFilter, GLenum magFilter) {
+    glSamplerParameteri(mId, GL_TEXTURE_MIN_FILTER, static_cast<GLint>(minFilter));
+    glSamplerParameteri(mId, GL_TEXTURE_MAG_FILTER, static_cast<GLint>(magFilter));
+}
+
+void Sampler::setWrap(GLenum s, GLenum t) {
+    glSamplerParameteri(mId, GL_TEXTURE_WRAP_S, static_cast<GLint>(s));
+    glSamplerParameteri(mId, GL_TEXTURE_WRAP_T, static_cast<GLint>(t));
+}
+
+void Sampler::setMaxAnisotropy(float samples) {
+    glSamplerParameterf(mId, GL_TEXTURE_MAX_ANISOTROPY, samples);
+}
+
 void bindImage(int unit, const Texture& texture, GLenum access) {
     glBindImageTexture(static_cast<GLuint>(unit), texture.get(), 0, GL_FALSE, 0, access,
                        texture.format());

@@ -56,6 +56,9 @@ inline void deleteBuffer(GLuint id) {
 inline void deleteTexture(GLuint id) {
     glDeleteTextures(1, &id);
 }
+inline void deleteSampler(GLuint id) {
+    glDeleteSamplers(1, &id);
+}
 inline void deleteFramebuffer(GLuint id) {
     glDeleteFramebuffers(1, &id);
 }
@@ -117,6 +120,17 @@ private:
                         int levels);
     int mWidth = 0, mHeight = 0, mLayers = 1;
     GLenum mFormat = 0;
+};
+
+/// Sampling state apart from a texture: bound to a unit (bindSampler), it replaces the
+/// bound texture's own wrap, filter and anisotropy there.
+class Sampler : public Object<detail::deleteSampler> {
+public:
+    using Object::Object;
+    static Sampler create();
+    void setFilter(GLenum minFilter, GLenum magFilter);
+    void setWrap(GLenum s, GLenum t);
+    void setMaxAnisotropy(float samples);
 };
 
 class Framebuffer : public Object<detail::deleteFramebuffer> {
@@ -196,6 +210,7 @@ private:
 void bindStorage(int binding, const Buffer& buffer);
 void bindUniformBlock(int binding, const Buffer& buffer);
 void bindTexture(int unit, const Texture& texture);
+void bindSampler(int unit, const Sampler& sampler);
 /// Binds level 0 of `texture` as image `unit` (format: the texture's own).
 void bindImage(int unit, const Texture& texture, GLenum access);
 /// Runs `program` over groups (x, y, z), then makes its writes visible to every later read.

@@ -691,6 +691,78 @@ int textureImage(const tinygltf::Model& m, int texture, const std::string& path,
     return src;
 }
 
+/// The sampler of texture `texture` (the default for none): glTF's numeric GL enums, any
+/// other value refused.
+Sampler textureSampler(const tinygltf::Model& m, int texture, const std::string& path) {
+    Sampler out;
+    if (texture < 0) return out;
+    const int index = m.textures[texture].sampler;
+    if (index < 0) return out;
+    const std::string el = "samplers[" + std::to_string(index) + "]";
+    if (index >= int(m.samplers.size()))
+        fail(path, el + " (named by textures[" + std::to_string(texture) + "]) does not exist");
+    const tinygltf::Sampler& smp = m.samplers[index];
+    auto wrap = [&](int v, const char* field) {
+        switch (v) {
+            case TINYGLTF_TEXTURE_WRAP_REPEAT:
+                return Sampler::Wrap::Repeat;
+            case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE:
+                return Sampler::Wrap::ClampToEdge;
+            case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT:
+                return Sampler::Wrap::MirroredRepeat;
+        }
+        fail(path, el + "." + field + " " + std::to_string(v) +
+                       " is not 10497 (REPEAT), 33071 (CLAMP_TO_EDGE) or 33648 (MIRRORED_REPEAT)");
+    };
+    out.wrapS = wrap(smp.wrapS, "wrapS");
+    out.wrapT = wrap(smp.wrapT, "wrapT");
+    using F = Sampler::Filter;
+    switch (smp.magFilter) {
+        case -1:
+            break;  // undefined: the default
+        case TINYGLTF_TEXTURE_FILTER_NEAREST:
+            out.mag = F::Nearest;
+            break;
+        case TINYGLTF_TEXTURE_FILTER_LINEAR:
+            out.mag = F::Linear;
+            break;
+        default:
+            fail(path, el + ".magFilter " + std::to_string(smp.magFilter) +
+                           " is not 9728 (NEAREST) or 9729 (LINEAR)");
+    }
+    auto minify = [&](F min, bool mipmaps, F mip) {
+        out.min = min;
+        out.mipmaps = mipmaps;
+        out.mip = mip;
+    };
+    switch (smp.minFilter) {
+        case -1:
+            break;
+        case TINYGLTF_TEXTURE_FILTER_NEAREST:
+            minify(F::Nearest, false, F::Nearest);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_LINEAR:
+            minify(F::Linear, false, F::Nearest);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_NEAREST:
+            minify(F::Nearest, true, F::Nearest);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_NEAREST:
+            minify(F::Linear, true, F::Nearest);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_LINEAR:
+            minify(F::Nearest, true, F::Linear);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR:
+            minify(F::Linear, true, F::Linear);
+            break;
+        default:
+            fail(path, el + ".minFilter " + std::to_string(smp.minFilter) +
+                           " is not a glTF minification filter (9728, 9729, 9984-9987)");
+    }
+    return out;
+}
+
 double num(const tinygltf::Value& v, double fallback) {
     return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
 }
@@ -818,22 +890,28 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
         out.albedoImage =
             textureImage(model, pbr.baseColorTexture.index, path, el + ".baseColorTexture");
         out.albedoUv = uvTransform(pbr.baseColorTexture.extensions, pbr.baseColorTexture.texCoord);
+        out.albedoSampler = textureSampler(model, pbr.baseColorTexture.index, path);
         out.metallicRoughnessImage = textureImage(model, pbr.metallicRoughnessTexture.index, path,
                                                   el + ".metallicRoughnessTexture");
         out.metallicRoughnessUv = uvTransform(pbr.metallicRoughnessTexture.extensions,
                                               pbr.metallicRoughnessTexture.texCoord);
+        out.metallicRoughnessSampler =
+            textureSampler(model, pbr.metallicRoughnessTexture.index, path);
         out.normalImage = textureImage(model, mat.normalTexture.index, path, el + ".normalTexture");
         out.normalUv = uvTransform(mat.normalTexture.extensions, mat.normalTexture.texCoord);
+        out.normalSampler = textureSampler(model, mat.normalTexture.index, path);
         out.normalScale =
             std::isfinite(mat.normalTexture.scale) ? float(mat.normalTexture.scale) : 1.0f;
         out.occlusionImage =
             textureImage(model, mat.occlusionTexture.index, path, el + ".occlusionTexture");
         out.occlusionUv =
             uvTransform(mat.occlusionTexture.extensions, mat.occlusionTexture.texCoord);
+        out.occlusionSampler = textureSampler(model, mat.occlusionTexture.index, path);
         out.occlusionStrength = clamp01(mat.occlusionTexture.strength, 1.0);
         out.emissiveImage =
             textureImage(model, mat.emissiveTexture.index, path, el + ".emissiveTexture");
         out.emissiveUv = uvTransform(mat.emissiveTexture.extensions, mat.emissiveTexture.texCoord);
+        out.emissiveSampler = textureSampler(model, mat.emissiveTexture.index, path);
         float strength = 1.0f;
         if (auto e = mat.extensions.find("KHR_materials_emissive_strength");
             e != mat.extensions.end() && e->second.Has("emissiveStrength"))
@@ -855,10 +933,11 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
         out.doubleSided = mat.doubleSided;
         if (out.albedoImage >= 0) scene.images[out.albedoImage].srgb = true;
         if (out.emissiveImage >= 0) scene.images[out.emissiveImage].srgb = true;
-        if (mat.extras.Has("bodhi_height_texture"))
-            out.heightImage =
-                textureImage(model, mat.extras.Get("bodhi_height_texture").GetNumberAsInt(), path,
-                             el + ".extras.bodhi_height_texture");
+        if (mat.extras.Has("bodhi_height_texture")) {
+            const int tex = mat.extras.Get("bodhi_height_texture").GetNumberAsInt();
+            out.heightImage = textureImage(model, tex, path, el + ".extras.bodhi_height_texture");
+            out.heightSampler = textureSampler(model, tex, path);
+        }
         if (mat.extras.Has("bodhi_uv_scale"))
             out.uvScale = static_cast<float>(num(mat.extras.Get("bodhi_uv_scale"), 1.0));
         if (mat.extras.Has("bodhi_height_to_roughness"))

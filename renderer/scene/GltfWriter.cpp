@@ -2,6 +2,9 @@
 
 #include <tiny_gltf.h>
 
+#include <map>
+#include <utility>
+
 #include <stb/stb_image_write.h>
 
 namespace bodhi::scene {
@@ -37,7 +40,39 @@ int addAccessor(tinygltf::Model& m, const std::vector<T>& data, int compType, in
     return int(m.accessors.size() - 1);
 }
 
-int addTexture(tinygltf::Model& m, const Image& img) {
+/// The glTF sampler of `smp`, added to the model's samplers unless an equal one is there.
+int addSampler(tinygltf::Model& m, const Sampler& smp) {
+    auto wrap = [](Sampler::Wrap w) {
+        return w == Sampler::Wrap::ClampToEdge      ? TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE
+               : w == Sampler::Wrap::MirroredRepeat ? TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT
+                                                    : TINYGLTF_TEXTURE_WRAP_REPEAT;
+    };
+    using F = Sampler::Filter;
+    tinygltf::Sampler g;
+    g.wrapS = wrap(smp.wrapS);
+    g.wrapT = wrap(smp.wrapT);
+    g.magFilter =
+        smp.mag == F::Nearest ? TINYGLTF_TEXTURE_FILTER_NEAREST : TINYGLTF_TEXTURE_FILTER_LINEAR;
+    if (!smp.mipmaps)
+        g.minFilter = smp.min == F::Nearest ? TINYGLTF_TEXTURE_FILTER_NEAREST
+                                            : TINYGLTF_TEXTURE_FILTER_LINEAR;
+    else if (smp.min == F::Nearest)
+        g.minFilter = smp.mip == F::Nearest ? TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_NEAREST
+                                            : TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_LINEAR;
+    else
+        g.minFilter = smp.mip == F::Nearest ? TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_NEAREST
+                                            : TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+    for (std::size_t i = 0; i < m.samplers.size(); ++i) {
+        const auto& o = m.samplers[i];
+        if (o.wrapS == g.wrapS && o.wrapT == g.wrapT && o.minFilter == g.minFilter &&
+            o.magFilter == g.magFilter)
+            return int(i);
+    }
+    m.samplers.push_back(g);
+    return int(m.samplers.size() - 1);
+}
+
+int addTexture(tinygltf::Model& m, const Image& img, int sampler) {
     std::vector<unsigned char> png;
     auto sink = [](void* ctx, void* data, int size) {
         auto* v = static_cast<std::vector<unsigned char>*>(ctx);
@@ -50,7 +85,7 @@ int addTexture(tinygltf::Model& m, const Image& img) {
     m.images.push_back(gi);
     tinygltf::Texture t;
     t.source = int(m.images.size() - 1);
-    t.sampler = 0;
+    t.sampler = sampler;
     m.textures.push_back(t);
     return int(m.textures.size() - 1);
 }
@@ -64,21 +99,19 @@ void saveGltf(const Scene& scene, const std::string& path) {
     m.buffers.resize(1);
     m.scenes.resize(1);
     m.defaultScene = 0;
-    tinygltf::Sampler smp;
-    smp.wrapS = smp.wrapT = TINYGLTF_TEXTURE_WRAP_REPEAT;
-    smp.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
-    smp.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
-    m.samplers.push_back(smp);
-    std::vector<int> texOf(scene.images.size(), -1);
-    auto texture = [&](int image) {
+    // One glTF texture per (image, sampler) pair.
+    std::map<std::pair<int, int>, int> texOf;
+    auto texture = [&](int image, const Sampler& smp) {
         if (image < 0) return -1;
-        if (texOf[image] < 0) texOf[image] = addTexture(m, scene.images[image]);
-        return texOf[image];
+        const int sampler = addSampler(m, smp);
+        auto [it, added] = texOf.try_emplace({image, sampler}, -1);
+        if (added) it->second = addTexture(m, scene.images[image], sampler);
+        return it->second;
     };
     bool usesTransform = false;
     // A texture reference with its KHR_texture_transform (written only when not the identity).
-    auto textureInfo = [&](auto& info, int image, const UvTransform& t) {
-        info.index = texture(image);
+    auto textureInfo = [&](auto& info, int image, const UvTransform& t, const Sampler& smp) {
+        info.index = texture(image, smp);
         info.texCoord = t.texCoord;
         if (info.index < 0 || t.identity()) return;
         usesTransform = true;
@@ -98,14 +131,14 @@ void saveGltf(const Scene& scene, const std::string& path) {
         pbr.baseColorFactor = {mat.baseColor.r, mat.baseColor.g, mat.baseColor.b, mat.baseColor.a};
         pbr.metallicFactor = mat.metallic;
         pbr.roughnessFactor = mat.roughness;
-        textureInfo(pbr.baseColorTexture, mat.albedoImage, mat.albedoUv);
+        textureInfo(pbr.baseColorTexture, mat.albedoImage, mat.albedoUv, mat.albedoSampler);
         textureInfo(pbr.metallicRoughnessTexture, mat.metallicRoughnessImage,
-                    mat.metallicRoughnessUv);
-        textureInfo(gm.normalTexture, mat.normalImage, mat.normalUv);
+                    mat.metallicRoughnessUv, mat.metallicRoughnessSampler);
+        textureInfo(gm.normalTexture, mat.normalImage, mat.normalUv, mat.normalSampler);
         gm.normalTexture.scale = mat.normalScale;
-        textureInfo(gm.occlusionTexture, mat.occlusionImage, mat.occlusionUv);
+        textureInfo(gm.occlusionTexture, mat.occlusionImage, mat.occlusionUv, mat.occlusionSampler);
         gm.occlusionTexture.strength = mat.occlusionStrength;
-        textureInfo(gm.emissiveTexture, mat.emissiveImage, mat.emissiveUv);
+        textureInfo(gm.emissiveTexture, mat.emissiveImage, mat.emissiveUv, mat.emissiveSampler);
         gm.emissiveFactor = {mat.emissive.r, mat.emissive.g, mat.emissive.b};
         gm.alphaMode = mat.alphaMode == AlphaMode::Mask    ? "MASK"
                        : mat.alphaMode == AlphaMode::Blend ? "BLEND"
@@ -119,7 +152,8 @@ void saveGltf(const Scene& scene, const std::string& path) {
                 {"bodhi_uv_scale", tinygltf::Value(double(mat.uvScale))},
                 {"bodhi_height_to_roughness", tinygltf::Value(double(mat.heightToRoughness))}};
             if (mat.heightImage >= 0)
-                extras["bodhi_height_texture"] = tinygltf::Value(texture(mat.heightImage));
+                extras["bodhi_height_texture"] =
+                    tinygltf::Value(texture(mat.heightImage, mat.heightSampler));
             gm.extras = tinygltf::Value(extras);
         }
         m.materials.push_back(gm);

@@ -45,6 +45,19 @@ struct UvTransform {
     }
 };
 
+/// How a texture reference reads its image: glTF `samplers[]` (wrap S/T, filters). The default
+/// is what a sampler-less glTF texture gets: repeat, trilinear (anisotropic where enabled).
+struct Sampler {
+    enum class Wrap { Repeat, ClampToEdge, MirroredRepeat };
+    enum class Filter { Nearest, Linear };
+    Wrap wrapS = Wrap::Repeat, wrapT = Wrap::Repeat;
+    Filter mag = Filter::Linear;
+    Filter min = Filter::Linear;       // within a mip level
+    bool mipmaps = true;               // minification reads the mip chain
+    Filter mip = Filter::Linear;       // between mip levels (when mipmaps)
+    bool operator==(const Sampler&) const = default;
+};
+
 enum class AlphaMode { Opaque, Mask, Blend };
 
 /// glTF 2.0 metallic-roughness parameters, plus Bodhi's height-map roughness (extras).
@@ -62,6 +75,9 @@ struct Material {
     int metallicRoughnessImage = -1;  // glTF: roughness in G, metallic in B (linear)
     int occlusionImage = -1;          // glTF: occlusion in R (linear)
     int emissiveImage = -1;           // sRGB
+    // The sampler each of those texture references reads with.
+    Sampler albedoSampler, normalSampler, heightSampler, metallicRoughnessSampler,
+        occlusionSampler, emissiveSampler;
     float normalScale = 1.0f;
     float occlusionStrength = 1.0f;
     glm::vec3 emissive{0.0f};  // emissiveFactor (x KHR_materials_emissive_strength)

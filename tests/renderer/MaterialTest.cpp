@@ -252,6 +252,63 @@ TEST(Material, VertexColourAndTextureTransformReachTheAlbedo) {
     }
 }
 
+TEST(Material, SamplerWrapModesAndFiltersReachTheAlbedo) {
+    auto dir = test::tempDir("mat_sampler");
+    scene::Scene s;
+    // Three quads side by side, each reading a red|green texture over u in [0, 2] (transform
+    // scale 2): past u = 1, REPEAT shows red then green, CLAMP_TO_EDGE green throughout,
+    // MIRRORED_REPEAT green then red.
+    const int image = addImage(s, 8, 2, [](int x, int) {
+        return x < 4 ? glm::u8vec4(255, 0, 0, 255) : glm::u8vec4(0, 255, 0, 255);
+    });
+    using W = scene::Sampler::Wrap;
+    const W wraps[] = {W::Repeat, W::ClampToEdge, W::MirroredRepeat};
+    const float x0[] = {-3.0f, -0.9f, 1.2f}, width = 1.8f;
+    for (int i = 0; i < 3; ++i) {
+        auto m = gltfMaterial({1, 1, 1, 1}, 0, 1);
+        m.albedoImage = image;
+        m.albedoUv.scale = {2.0f, 1.0f};
+        m.albedoSampler.wrapS = wraps[i];
+        m.albedoSampler.mag = scene::Sampler::Filter::Nearest;
+        m.albedoSampler.mipmaps = false;
+        addQuad(s, {x0[i], -0.5f, 0}, {width, 0, 0}, {0, 1, 0}, m);
+    }
+    auto r = rendererFor(dir, s);  // writes dir/scene.gltf
+    const scene::Scene loaded = scene::loadGltf((dir / "scene.gltf").string());
+    ASSERT_GE(loaded.materials.size(), 3u);
+    EXPECT_EQ(loaded.materials[1].albedoSampler.wrapS, W::ClampToEdge);
+    EXPECT_EQ(loaded.materials[2].albedoSampler.wrapS, W::MirroredRepeat);
+    EXPECT_EQ(loaded.materials[0].albedoSampler.mag, scene::Sampler::Filter::Nearest);
+    EXPECT_FALSE(loaded.materials[0].albedoSampler.mipmaps);
+    auto d = frontView(96, 32);
+    d.stages = {Stage::Diffuse};
+    // Half the view's width at the quads' depth is 3 tan(20 deg) x aspect 3.
+    const float pxPerUnit = 48.0f / (3.0f * std::tan(glm::radians(20.0f)) * 3.0f);
+    auto column = [&](int quad, float along) {
+        return int(std::lround(48.0f + (x0[quad] + along * width) * pxPerUnit));
+    };
+    for (Raster path : kBothPaths) {
+        d.quality.raster = path;
+        auto f = r.render(d);
+        ASSERT_TRUE(f.ok()) << f.error;
+        const auto& diffuse = test::stageOf(f, Stage::Diffuse);
+        auto red = [&](int quad, float along) {
+            const glm::vec3 c = rgbAt(diffuse, column(quad, along), 16);
+            return c.r > 5.0f * c.g ? 1 : c.g > 5.0f * c.r ? 0 : -1;
+        };
+        // u = 2 x along: 1.25 and 1.75 lie past the texture's edge.
+        EXPECT_EQ(red(0, 0.1f), 1) << name(path) << ": inside [0, 1] all three agree";
+        EXPECT_EQ(red(1, 0.1f), 1) << name(path);
+        EXPECT_EQ(red(2, 0.1f), 1) << name(path);
+        EXPECT_EQ(red(0, 0.625f), 1) << name(path) << ": REPEAT";
+        EXPECT_EQ(red(0, 0.875f), 0) << name(path) << ": REPEAT";
+        EXPECT_EQ(red(1, 0.625f), 0) << name(path) << ": CLAMP_TO_EDGE";
+        EXPECT_EQ(red(1, 0.875f), 0) << name(path) << ": CLAMP_TO_EDGE";
+        EXPECT_EQ(red(2, 0.625f), 0) << name(path) << ": MIRRORED_REPEAT";
+        EXPECT_EQ(red(2, 0.875f), 1) << name(path) << ": MIRRORED_REPEAT";
+    }
+}
+
 TEST(Material, NormalTextureScaleZeroGivesTheGeometricNormal) {
     auto dir = test::tempDir("mat_nscale");
     scene::Scene s;
