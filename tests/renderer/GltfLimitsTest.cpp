@@ -318,11 +318,12 @@ TEST(GltfLimits, SparseAccessorsReplaceTheirBaseValues) {
                                        {"values", {{"bufferView", vv}}}};
     g.mesh(pos, g.indices({0, 1, 2, 2, 1, 3}));
     auto s = scene::loadGltf(g.write(dir, "sparse.gltf"));
-    ASSERT_EQ(s.vertices.size(), 4u);
-    EXPECT_EQ(s.vertices[0].position, glm::vec3(0, 0, 0));
-    EXPECT_EQ(s.vertices[1].position, glm::vec3(5, 0, 0));
-    EXPECT_EQ(s.vertices[2].position, glm::vec3(0, 1, 0));
-    EXPECT_EQ(s.vertices[3].position, glm::vec3(5, 5, 0));
+    // Read through the indices: without NORMAL each triangle has its own (flat) vertices.
+    const glm::vec3 base[4] = {{0, 0, 0}, {5, 0, 0}, {0, 1, 0}, {5, 5, 0}};
+    const int corner[6] = {0, 1, 2, 2, 1, 3};
+    ASSERT_EQ(s.indices.size(), 6u);
+    for (int k = 0; k < 6; ++k)
+        EXPECT_EQ(s.vertices[s.indices[k]].position, base[corner[k]]) << "corner " << k;
 
     // Without a bufferView the base is zeros; an index past the count is refused.
     Gltf z;
