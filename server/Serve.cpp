@@ -55,6 +55,7 @@ struct Server::Impl {
     bool stopped = false;
     int port = 0;
     int wsPort = 0;
+    std::uint64_t descriptorLimit = 0;  ///< RLIMIT_NOFILE's soft limit at start()
 };
 
 Server::Server(ServerConfig config, RendererFactory factory)
@@ -79,6 +80,13 @@ void Server::start() {
         throw std::runtime_error("refusing to listen on " + m.config.host +
                                  " without --token-file (no authentication); give tokens, bind "
                                  "127.0.0.1, or pass --insecure-no-auth");
+    // Every connection holds a descriptor: limits the process cannot honour would leave health
+    // checks waiting in the backlog once accept() fails with EMFILE.
+    if (rlimit rl{}; getrlimit(RLIMIT_NOFILE, &rl) == 0) {
+        m.descriptorLimit = rl.rlim_cur;
+        const std::string fitted = fitToDescriptors(m.config, rl.rlim_cur);
+        if (!fitted.empty()) log::warn("serve", {{"message", fitted}});
+    }
     m.service.start();  // throws what the factory threw
     try {
         auto main = std::make_shared<Listener>(m.ioc, m.config.host, m.config.port, m.services);
@@ -116,10 +124,10 @@ bool waitUntil(std::chrono::steady_clock::time_point deadline, F done) {
 bool Server::drain(double seconds) {
     Impl& m = *mImpl;
     if (!m.started || m.stopped) return true;
-    // Health turns 503 and new work is refused first, then the port closes: a load balancer
-    // polling health sees the server leave before connections are refused.
+    // Health turns 503 and new work is refused (503 shutting_down) while the port stays open
+    // for the whole drain: a load balancer polling health sees `draining` before connections
+    // are refused. The port closes in stop(), answering what waits in its backlog.
     m.service.beginDrain();
-    for (auto& l : m.listeners) l->close();
     const auto deadline = std::chrono::steady_clock::now() +
                           std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                               std::chrono::duration<double>(seconds));
@@ -151,6 +159,9 @@ void Server::stop() {
 
 int Server::port() const {
     return mImpl->port;
+}
+std::uint64_t Server::descriptorLimit() const {
+    return mImpl->descriptorLimit;
 }
 int Server::wsPort() const {
     return mImpl->wsPort;
@@ -225,6 +236,8 @@ int runServer(const ServerConfig& config, RendererFactory factory) {
         std::ostringstream banner;
         banner << "bodhi serve: listening on " << server.url() << "\n";
         printConfig(banner, server.config());
+        banner << "  descriptors: " << server.descriptorLimit()
+               << " (RLIMIT_NOFILE, soft limit raised to the hard one)\n";
         banner << "  try: curl -o frame.jpg -d '{\"width\":640,\"height\":360}' " << server.url()
                << "/api/v1/render\n"
                << "  stream: ws://" << config.host << ":" << server.wsPort() << "/api/v1/stream\n";

@@ -1,5 +1,9 @@
 #include "server/ServerConfig.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -7,6 +11,7 @@
 #include <deque>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <vector>
@@ -44,16 +49,41 @@ bool toDouble(std::string_view s, double lo, double hi, double& out) {
 
 using Option = ServeOption;
 
+/// What the listener can bind without a resolver: an IP literal ("[::1]" too) or localhost.
+bool isListenHost(std::string_view host) {
+    if (host == "localhost") return true;
+    std::string h(host);
+    if (h.size() > 2 && h.front() == '[' && h.back() == ']') h = h.substr(1, h.size() - 2);
+    in_addr v4{};
+    in6_addr v6{};
+    return ::inet_pton(AF_INET, h.c_str(), &v4) == 1 || ::inet_pton(AF_INET6, h.c_str(), &v6) == 1;
+}
+
+/// A refused value's reason, for the message (ServeOption::set).
+[[noreturn]] void refuseValue(const std::string& why) {
+    throw std::invalid_argument(why);
+}
+
+template <class T>
+[[noreturn]] void outOfRange(T lo, T hi) {
+    std::ostringstream os;
+    os << "must be a number from " << lo << " to " << hi;
+    refuseValue(os.str());
+}
+
 std::function<bool(ServerConfig&, std::string_view)> intField(int ServerConfig::*m, int lo,
                                                               int hi) {
-    return [=](ServerConfig& c, std::string_view v) { return toInt(v, lo, hi, c.*m); };
+    return [=](ServerConfig& c, std::string_view v) {
+        if (!toInt(v, lo, hi, c.*m)) outOfRange(lo, hi);
+        return true;
+    };
 }
 
 std::function<bool(ServerConfig&, std::string_view)> sizeField(std::size_t ServerConfig::*m, int lo,
                                                                int hi) {
     return [=](ServerConfig& c, std::string_view v) {
         int i = 0;
-        if (!toInt(v, lo, hi, i)) return false;
+        if (!toInt(v, lo, hi, i)) outOfRange(lo, hi);
         c.*m = static_cast<std::size_t>(i);
         return true;
     };
@@ -69,7 +99,10 @@ std::function<bool(ServerConfig&, std::string_view)> stringField(std::string Ser
 
 std::function<bool(ServerConfig&, std::string_view)> doubleField(double ServerConfig::*m, double lo,
                                                                  double hi) {
-    return [=](ServerConfig& c, std::string_view v) { return toDouble(v, lo, hi, c.*m); };
+    return [=](ServerConfig& c, std::string_view v) {
+        if (!toDouble(v, lo, hi, c.*m)) outOfRange(lo, hi);
+        return true;
+    };
 }
 
 std::function<bool(ServerConfig&, std::string_view)> boolField(bool ServerConfig::*m) {
@@ -120,8 +153,12 @@ void addSceneLimitOptions(std::vector<Option>& out) {
 const std::vector<ServeOption>& serveOptions() {
     static const std::vector<Option> kOptions = [] {
         std::vector<Option> o = {
-            {"--host", "BODHI_HOST", "address to listen on (127.0.0.1)",
-             stringField(&ServerConfig::host)},
+            {"--host", "BODHI_HOST", "address to listen on: an IP address or localhost (127.0.0.1)",
+             [](ServerConfig& c, std::string_view v) {
+                 if (!isListenHost(v)) return false;
+                 c.host = std::string(v);
+                 return true;
+             }},
             {"--port", "BODHI_PORT", "HTTP + WebSocket port, 0 = any (8080)",
              intField(&ServerConfig::port, 0, 65535)},
             {"--ws-port", "BODHI_WS_PORT", "extra WebSocket port; 0 = same as --port (0)",
@@ -207,7 +244,11 @@ const std::vector<ServeOption>& serveOptions() {
              [](ServerConfig& c, std::string_view v) {
                  std::uint64_t x = 0;
                  auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
-                 if (ec != std::errc() || p != v.data() + v.size() || x < (1u << 20)) return false;
+                 if (ec != std::errc() || p != v.data() + v.size())
+                     refuseValue("must be a number of bytes");
+                 if (x < kMinSceneCacheBytes)
+                     refuseValue("must be at least " + std::to_string(kMinSceneCacheBytes) +
+                                 " (1 MiB)");
                  c.sceneCacheBytes = x;
                  return true;
              }},
@@ -314,8 +355,50 @@ std::vector<std::string> loadTokens(const std::string& path) {
     return out;
 }
 
-bool isLoopbackHost(const std::string& host) {
-    return host == "localhost" || host == "::1" || host == "[::1]" || host.starts_with("127.");
+bool isLoopbackHost(std::string_view host) {
+    std::string h(host);
+    for (auto& c : h) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (h == "localhost") return true;
+    // Only a literal counts: "127.attacker.example" begins like one and resolves anywhere.
+    in_addr v4{};
+    if (::inet_pton(AF_INET, h.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
+    if (h.size() > 2 && h.front() == '[' && h.back() == ']') h = h.substr(1, h.size() - 2);
+    in6_addr v6{};
+    return ::inet_pton(AF_INET6, h.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
+}
+
+std::string fitToDescriptors(ServerConfig& c, std::uint64_t descriptorLimit) {
+    auto u = [](int v) { return static_cast<std::uint64_t>(v); };
+    const std::uint64_t needed = u(c.maxConnections) + u(c.probationConnections) +
+                                 u(c.refusalWaits) + u(c.monitorConnections) + 1 +
+                                 kDescriptorReserve;
+    if (descriptorLimit >= needed) return {};
+    const std::int64_t room = std::max<std::int64_t>(
+        4, static_cast<std::int64_t>(descriptorLimit) - kDescriptorReserve - 1);
+    auto share = [&](int wanted, std::int64_t part) {
+        return static_cast<int>(std::clamp<std::int64_t>(part, 1, std::max(wanted, 1)));
+    };
+    const int probation = share(c.probationConnections, room / 8);
+    const int waits = share(c.refusalWaits, room / 8);
+    const int monitor = share(c.monitorConnections, room / 16);
+    const int regular = share(c.maxConnections, room - probation - waits - monitor);
+    std::string line =
+        "descriptor limit " + std::to_string(descriptorLimit) + " (RLIMIT_NOFILE) < " +
+        std::to_string(needed) + " needed: connections " + std::to_string(c.maxConnections) +
+        " -> " + std::to_string(regular) + ", over-limit health checks " +
+        std::to_string(c.probationConnections) + " -> " + std::to_string(probation) +
+        ", refusal waits " + std::to_string(c.refusalWaits) + " -> " + std::to_string(waits) +
+        ", monitoring " + std::to_string(c.monitorConnections) + " -> " + std::to_string(monitor);
+    c.maxConnections = regular;
+    c.probationConnections = probation;
+    c.refusalWaits = waits;
+    c.monitorConnections = monitor;
+    if (c.maxConnectionsPerClient > regular) {
+        line += ", per client " + std::to_string(c.maxConnectionsPerClient) + " -> " +
+                std::to_string(regular);
+        c.maxConnectionsPerClient = regular;
+    }
+    return line + " (raise `ulimit -n` for more)";
 }
 
 bool finishServeConfig(ServerConfig& config, std::string& error) {
@@ -362,9 +445,10 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
     os << "  origins: same origin";
     for (const auto& o : c.allowOrigins) os << ", " << o;
     os << "\n  limits: connections " << c.maxConnections << " (" << c.maxConnectionsPerClient
-       << " per client)  input " << c.maxInputRate << "/s  sessions/token " << c.maxSessionsPerToken
-       << "  render cost " << c.maxRenderCost << "  bytes in flight " << c.maxBytesInFlight
-       << "  drain " << c.drainSeconds << "s\n";
+       << " per client, " << c.probationConnections << " more for health checks, " << c.refusalWaits
+       << " refusal waits, " << c.monitorConnections << " for monitoring)  input " << c.maxInputRate
+       << "/s  sessions/token " << c.maxSessionsPerToken << "  render cost " << c.maxRenderCost
+       << "  bytes in flight " << c.maxBytesInFlight << "  drain " << c.drainSeconds << "s\n";
 }
 
 }  // namespace bodhi::server

@@ -6,6 +6,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "protocol/SceneLimits.h"
@@ -17,8 +18,11 @@ struct VideoSettings {
     std::string preset = "superfast";  ///< libx264 speed preset
     int threads = 4;                   ///< libx264 slice threads per stream
     int crf = 20;                      ///< libx264 constant quality under the bitrate cap
-    bool allowHardware = true;        ///< NVENC where the GPU has a video encoder
+    bool allowHardware = true;         ///< NVENC where the GPU has a video encoder
 };
+
+/// The smallest --scene-cache-bytes: one small scene must fit.
+inline constexpr std::uint64_t kMinSceneCacheBytes = 1ull << 20;
 
 struct ServerConfig {
     std::string host = "127.0.0.1";
@@ -28,7 +32,7 @@ struct ServerConfig {
     std::string scene = "default";
     std::string scenesDir;              ///< every .gltf/.glb here is served by its file stem
     protocol::SceneLimits sceneLimits;  ///< what a scene file may cost (--max-triangles ...)
-    std::uint64_t sceneCacheBytes = 2ull << 30;
+    std::uint64_t sceneCacheBytes = 2ull << 30;  ///< at least kMinSceneCacheBytes
     int maxSessions = 16;
     int maxSize = 4096;  ///< largest width or height a client may ask for (413 beyond)
     std::size_t maxBodyBytes = 64 * 1024;  ///< HTTP request body and WebSocket message limit
@@ -75,10 +79,16 @@ struct ServerConfig {
     // --- Limits: each defined here once; /api/v1/info and PROTOCOL.md report them ---
     int maxConnections = 2048;         ///< open TCP connections (HTTP + WebSocket), all clients
     int maxConnectionsPerClient = 64;  ///< per client address
-    double headerTimeoutS = 10.0;      ///< a request's headers must arrive within this
-    double idleTimeoutS = 30.0;        ///< keep-alive connections idle longer are closed
-    int maxInputRate = 120;            ///< WebSocket client messages per second per socket
-    int maxSessionsPerToken = 8;       ///< when tokens are configured
+    /// Connections over a limit that may still send one health check (server/Net.h).
+    int probationConnections = 1024;
+    /// Connections over every limit waiting (kRefusalWaitMs) for their first bytes, at once.
+    int refusalWaits = 256;
+    /// Of those, ones asking for health or metrics that are answered by the API as usual.
+    int monitorConnections = 16;
+    double headerTimeoutS = 10.0;  ///< a request's headers must arrive within this
+    double idleTimeoutS = 30.0;    ///< keep-alive connections idle longer are closed
+    int maxInputRate = 120;        ///< WebSocket client messages per second per socket
+    int maxSessionsPerToken = 8;   ///< when tokens are configured
     /// Render cost budget of one frame, in megapixels (all stages) x supersample^2 x (shadow map
     /// side / 1024)^2 x (point lights + 1): the default frame costs 183, 1080p with 1000 lights
     /// 31,700.
@@ -94,12 +104,26 @@ struct RenderCostInputs {
 };
 double renderCost(const RenderCostInputs& in);
 
+/// How long a connection over every limit may wait for its first bytes (server/Net.h).
+inline constexpr int kRefusalWaitMs = 250;
+/// Descriptors kept for everything but connections: the log, the listeners, epoll and event
+/// fds, the GPU driver, scene files being read, the encoder threads' pipes.
+inline constexpr int kDescriptorReserve = 64;
+/// Fits the connection limits to a process's descriptor limit (RLIMIT_NOFILE): every connection
+/// holds one descriptor (regular, probation, refusal wait and monitoring slot alike), and one
+/// more is needed to accept and refuse. When they do not all fit, probation and the refusal
+/// waits keep an eighth of what is left each, monitoring a sixteenth, regular connections the
+/// rest (at least one each). Returns the start-up line that says what was fitted, or "" when
+/// nothing changed.
+std::string fitToDescriptors(ServerConfig& config, std::uint64_t descriptorLimit);
+
 /// Reads bearer tokens: one a line, blank lines and lines starting with '#' skipped, surrounding
 /// white space trimmed. Throws std::runtime_error (without the token text) on a missing file,
 /// no tokens, or a token shorter than 16 characters or outside [A-Za-z0-9._~+-].
 std::vector<std::string> loadTokens(const std::string& path);
-/// True for 127.0.0.0/8, ::1 and "localhost".
-bool isLoopbackHost(const std::string& host);
+/// True for "localhost" and for an IP literal in 127.0.0.0/8 or ::1 ("[::1]" too); a name
+/// that merely begins with "127." is not one.
+bool isLoopbackHost(std::string_view host);
 
 /// One setting of `bodhi serve`: its flag, the environment variable that also sets it (flags
 /// win), its help, and the setter that checks the value (false: refused). app/ServeCommand.cpp
@@ -108,6 +132,7 @@ struct ServeOption {
     std::string_view flag;
     std::string_view env;
     std::string_view help;
+    /// False, or std::invalid_argument with the reason ("must be at least ..."): refused.
     std::function<bool(ServerConfig&, std::string_view)> set;
     bool takesValue = true;  ///< false: a switch (`--insecure-no-auth`; env "1" turns it on)
 };

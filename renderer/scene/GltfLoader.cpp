@@ -651,6 +651,12 @@ bool isTriangles(int mode) {
 }
 
 // Triangles a primitive makes from `n` indices (or vertices) in `mode`.
+/// a + b, or the largest value where that would wrap (a wrapped sum could pass a limit).
+std::uint64_t saturatingAdd(std::uint64_t a, std::uint64_t b) {
+    std::uint64_t sum = 0;
+    return __builtin_add_overflow(a, b, &sum) ? ~std::uint64_t(0) : sum;
+}
+
 std::uint64_t trianglesOf(int mode, std::uint64_t n) {
     if (mode == 5 || mode == 6) return n >= 3 ? n - 2 : 0;
     return n / 3;
@@ -683,6 +689,78 @@ int textureImage(const tinygltf::Model& m, int texture, const std::string& path,
         fail(path, "textures[" + std::to_string(texture) + "]: image " + std::to_string(src) +
                        " does not exist");
     return src;
+}
+
+/// The sampler of texture `texture` (the default for none): glTF's numeric GL enums, any
+/// other value refused.
+Sampler textureSampler(const tinygltf::Model& m, int texture, const std::string& path) {
+    Sampler out;
+    if (texture < 0) return out;
+    const int index = m.textures[texture].sampler;
+    if (index < 0) return out;
+    const std::string el = "samplers[" + std::to_string(index) + "]";
+    if (index >= int(m.samplers.size()))
+        fail(path, el + " (named by textures[" + std::to_string(texture) + "]) does not exist");
+    const tinygltf::Sampler& smp = m.samplers[index];
+    auto wrap = [&](int v, const char* field) {
+        switch (v) {
+            case TINYGLTF_TEXTURE_WRAP_REPEAT:
+                return Sampler::Wrap::Repeat;
+            case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE:
+                return Sampler::Wrap::ClampToEdge;
+            case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT:
+                return Sampler::Wrap::MirroredRepeat;
+        }
+        fail(path, el + "." + field + " " + std::to_string(v) +
+                       " is not 10497 (REPEAT), 33071 (CLAMP_TO_EDGE) or 33648 (MIRRORED_REPEAT)");
+    };
+    out.wrapS = wrap(smp.wrapS, "wrapS");
+    out.wrapT = wrap(smp.wrapT, "wrapT");
+    using F = Sampler::Filter;
+    switch (smp.magFilter) {
+        case -1:
+            break;  // undefined: the default
+        case TINYGLTF_TEXTURE_FILTER_NEAREST:
+            out.mag = F::Nearest;
+            break;
+        case TINYGLTF_TEXTURE_FILTER_LINEAR:
+            out.mag = F::Linear;
+            break;
+        default:
+            fail(path, el + ".magFilter " + std::to_string(smp.magFilter) +
+                           " is not 9728 (NEAREST) or 9729 (LINEAR)");
+    }
+    auto minify = [&](F min, bool mipmaps, F mip) {
+        out.min = min;
+        out.mipmaps = mipmaps;
+        out.mip = mip;
+    };
+    switch (smp.minFilter) {
+        case -1:
+            break;
+        case TINYGLTF_TEXTURE_FILTER_NEAREST:
+            minify(F::Nearest, false, F::Nearest);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_LINEAR:
+            minify(F::Linear, false, F::Nearest);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_NEAREST:
+            minify(F::Nearest, true, F::Nearest);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_NEAREST:
+            minify(F::Linear, true, F::Nearest);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_LINEAR:
+            minify(F::Nearest, true, F::Linear);
+            break;
+        case TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR:
+            minify(F::Linear, true, F::Linear);
+            break;
+        default:
+            fail(path, el + ".minFilter " + std::to_string(smp.minFilter) +
+                           " is not a glTF minification filter (9728, 9729, 9984-9987)");
+    }
+    return out;
 }
 
 double num(const tinygltf::Value& v, double fallback) {
@@ -812,22 +890,28 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
         out.albedoImage =
             textureImage(model, pbr.baseColorTexture.index, path, el + ".baseColorTexture");
         out.albedoUv = uvTransform(pbr.baseColorTexture.extensions, pbr.baseColorTexture.texCoord);
+        out.albedoSampler = textureSampler(model, pbr.baseColorTexture.index, path);
         out.metallicRoughnessImage = textureImage(model, pbr.metallicRoughnessTexture.index, path,
                                                   el + ".metallicRoughnessTexture");
         out.metallicRoughnessUv = uvTransform(pbr.metallicRoughnessTexture.extensions,
                                               pbr.metallicRoughnessTexture.texCoord);
+        out.metallicRoughnessSampler =
+            textureSampler(model, pbr.metallicRoughnessTexture.index, path);
         out.normalImage = textureImage(model, mat.normalTexture.index, path, el + ".normalTexture");
         out.normalUv = uvTransform(mat.normalTexture.extensions, mat.normalTexture.texCoord);
+        out.normalSampler = textureSampler(model, mat.normalTexture.index, path);
         out.normalScale =
             std::isfinite(mat.normalTexture.scale) ? float(mat.normalTexture.scale) : 1.0f;
         out.occlusionImage =
             textureImage(model, mat.occlusionTexture.index, path, el + ".occlusionTexture");
         out.occlusionUv =
             uvTransform(mat.occlusionTexture.extensions, mat.occlusionTexture.texCoord);
+        out.occlusionSampler = textureSampler(model, mat.occlusionTexture.index, path);
         out.occlusionStrength = clamp01(mat.occlusionTexture.strength, 1.0);
         out.emissiveImage =
             textureImage(model, mat.emissiveTexture.index, path, el + ".emissiveTexture");
         out.emissiveUv = uvTransform(mat.emissiveTexture.extensions, mat.emissiveTexture.texCoord);
+        out.emissiveSampler = textureSampler(model, mat.emissiveTexture.index, path);
         float strength = 1.0f;
         if (auto e = mat.extensions.find("KHR_materials_emissive_strength");
             e != mat.extensions.end() && e->second.Has("emissiveStrength"))
@@ -849,10 +933,11 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
         out.doubleSided = mat.doubleSided;
         if (out.albedoImage >= 0) scene.images[out.albedoImage].srgb = true;
         if (out.emissiveImage >= 0) scene.images[out.emissiveImage].srgb = true;
-        if (mat.extras.Has("bodhi_height_texture"))
-            out.heightImage =
-                textureImage(model, mat.extras.Get("bodhi_height_texture").GetNumberAsInt(), path,
-                             el + ".extras.bodhi_height_texture");
+        if (mat.extras.Has("bodhi_height_texture")) {
+            const int tex = mat.extras.Get("bodhi_height_texture").GetNumberAsInt();
+            out.heightImage = textureImage(model, tex, path, el + ".extras.bodhi_height_texture");
+            out.heightSampler = textureSampler(model, tex, path);
+        }
         if (mat.extras.Has("bodhi_uv_scale"))
             out.uvScale = static_cast<float>(num(mat.extras.Get("bodhi_uv_scale"), 1.0));
         if (mat.extras.Has("bodhi_height_to_roughness"))
@@ -876,6 +961,28 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
         std::uint64_t triangles = 0, vertices = 0;
     };
     std::vector<std::optional<Cost>> meshCost(model.meshes.size());
+    // A count its bufferView cannot hold is a malformed file, not a big one: say so before the
+    // counts reach the limits (whose message would ask for a limit no value satisfies).
+    auto countFits = [&](int index) {
+        const auto& acc = model.accessors[index];
+        if (acc.bufferView < 0 || acc.bufferView >= int(model.bufferViews.size())) return;
+        const int comps = tinygltf::GetNumComponentsInType(acc.type);
+        const int componentBytes = tinygltf::GetComponentSizeInBytes(acc.componentType);
+        if (comps <= 0 || componentBytes <= 0) return;  // refused with its reason when decoded
+        const auto& bv = model.bufferViews[acc.bufferView];
+        const std::uint64_t elem = std::uint64_t(comps) * std::uint64_t(componentBytes);
+        const std::uint64_t stride = bv.byteStride ? bv.byteStride : elem;
+        const std::uint64_t offset = acc.byteOffset;
+        const std::uint64_t fits = bv.byteLength >= offset + elem && offset + elem >= offset
+                                       ? (bv.byteLength - offset - elem) / stride + 1
+                                       : 0;
+        if (acc.count > fits)
+            fail(path, "accessors[" + std::to_string(index) + "]: " + std::to_string(acc.count) +
+                           " elements of " + std::to_string(elem) + " bytes, stride " +
+                           std::to_string(stride) + ", from offset " + std::to_string(offset) +
+                           " read past the end of bufferViews[" + std::to_string(acc.bufferView) +
+                           "] (" + std::to_string(bv.byteLength) + " bytes)");
+    };
     auto costOfMesh = [&](int meshIndex) -> Cost {
         auto& cached = meshCost[meshIndex];
         if (cached) return *cached;
@@ -891,11 +998,14 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
             for (int a : {pos->second, prim.indices})
                 if (a != -1 && (a < 0 || a >= int(model.accessors.size())))
                     fail(path, el + ": accessor " + std::to_string(a) + " does not exist");
+            for (int a : {pos->second, prim.indices})
+                if (a >= 0) countFits(a);
             const std::uint64_t vertices = model.accessors[pos->second].count;
             const std::uint64_t counted =
                 prim.indices >= 0 ? model.accessors[prim.indices].count : vertices;
-            t.triangles += trianglesOf(prim.mode == -1 ? 4 : prim.mode, counted);
-            t.vertices += vertices;
+            t.triangles =
+                saturatingAdd(t.triangles, trianglesOf(prim.mode == -1 ? 4 : prim.mode, counted));
+            t.vertices = saturatingAdd(t.vertices, vertices);
         }
         return *(cached = t);
     };
@@ -921,8 +1031,8 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
                 fail(path, el + ": mesh " + std::to_string(node.mesh) + " does not exist");
             if (node.mesh >= 0) {
                 const Cost c = costOfMesh(node.mesh);
-                triangles += c.triangles;
-                vertices += c.vertices;
+                triangles = saturatingAdd(triangles, c.triangles);
+                vertices = saturatingAdd(vertices, c.vertices);
                 if (triangles > limits.triangles)
                     overLimit(path, "instancing " + el + " brings the triangles to", triangles,
                               limits.triangles, &protocol::SceneLimits::triangles);
@@ -1132,9 +1242,35 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
             if (mirrored)
                 for (std::size_t i = 0; i + 2 < idx.size(); i += 3)
                     std::swap(idx[i + 1], idx[i + 2]);
-            if (needNormals) generateNormals(verts, idx);
+            std::vector<glm::vec4> col = d.col;
+            if (d.nrm.empty()) {
+                // glTF 2.0 §3.7.2.1: without NORMAL a client must use flat normals. Each
+                // triangle gets its own three vertices (at most 3 per counted triangle).
+                std::vector<Vertex> flat;
+                std::vector<glm::vec4> flatCol;
+                flat.reserve(idx.size());
+                for (std::size_t i = 0; i + 2 < idx.size(); i += 3) {
+                    const glm::vec3 a = verts[idx[i]].position, b = verts[idx[i + 1]].position,
+                                    c = verts[idx[i + 2]].position;
+                    const glm::vec3 fn = glm::cross(b - a, c - a);
+                    const float len = glm::length(fn);
+                    const glm::vec3 nrm =
+                        len > 1e-30f && std::isfinite(len) ? fn / len : glm::vec3(0, 1, 0);
+                    for (int k = 0; k < 3; ++k) {
+                        flat.push_back(verts[idx[i + k]]);
+                        flat.back().normal = nrm;
+                        if (!col.empty()) flatCol.push_back(col[idx[i + k]]);
+                    }
+                }
+                verts = std::move(flat);
+                col = std::move(flatCol);
+                idx.resize(verts.size());
+                for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<std::uint32_t>(i);
+            } else if (needNormals) {
+                generateNormals(verts, idx);  // repairs the unusable ones
+            }
             if (needTangents) generateTangents(verts, idx);
-            if (!d.col.empty() && !anyColor) {
+            if (!col.empty() && !anyColor) {
                 anyColor = true;
                 scene.colors.assign(scene.vertices.size(), glm::vec4(1.0f));
             }
@@ -1146,10 +1282,10 @@ Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
             for (const auto& v : verts) scene.bounds.add(v.position);
             scene.vertices.insert(scene.vertices.end(), verts.begin(), verts.end());
             if (anyColor) {
-                if (d.col.empty())
+                if (col.empty())
                     scene.colors.resize(scene.vertices.size(), glm::vec4(1.0f));
                 else
-                    scene.colors.insert(scene.colors.end(), d.col.begin(), d.col.end());
+                    scene.colors.insert(scene.colors.end(), col.begin(), col.end());
             }
             for (std::uint32_t i : idx) scene.indices.push_back(base + i);
             if (mesh.indexCount) scene.meshes.push_back(mesh);
