@@ -24,10 +24,12 @@ std::string avError(int err) {
 }
 
 void quietLibav() {
-    // libavcodec and libx264 log through av_log at "info" (CPU flags, settings) for every
-    // encoder opened: one line a session is noise. Errors still reach stderr.
+    // libavcodec and libx264 log through av_log to stderr (CPU flags and settings for every
+    // encoder opened; NVENC's probe failing on a GPU without an encoder): raw lines that would
+    // break the server's JSON log. Every failure comes back as an error code, which the callers
+    // report with its av_strerror text, so av_log is silenced.
     static std::once_flag once;
-    std::call_once(once, [] { av_log_set_level(AV_LOG_ERROR); });
+    std::call_once(once, [] { av_log_set_level(AV_LOG_QUIET); });
 }
 
 struct ContextDeleter {

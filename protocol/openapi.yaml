@@ -68,6 +68,20 @@ paths:
         "quality": "auto" renders with the knobs and JPEG quality `bodhi quality` chose for the
         scene (the server's --auto-quality table); 400 (field quality) when the table has no entry
         for the scene, 503 auto_quality_unavailable when no table is loaded.
+  /api/v1/schema:
+    get:
+      operationId: getSchema
+      summary: The FrameDesc fields and quality knobs as JSON (names, types, ranges, defaults)
+      description: Generated from the knob table (protocol/Knobs.h), the same one the server validates with.
+      responses:
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '403': {$ref: '#/components/responses/Forbidden'}
+        '500': {$ref: '#/components/responses/Internal'}
+        '200':
+          description: the schema
+          content:
+            application/json:
+              schema: {type: object}
   /api/v1/stages:
     get:
       operationId: listStages
@@ -217,6 +231,7 @@ paths:
                           allowed_hardware: {type: boolean, description: '--video-encoder auto'}
                           preset: {type: string, description: libx264 speed preset}
                           threads: {type: integer, description: libx264 slice threads a stream}
+                          crf: {type: integer, description: libx264 constant quality under the session's bitrate cap}
   /api/v1/health:
     get:
       operationId: getHealth

@@ -269,8 +269,7 @@ private:
             if (m.type == T::Stats) {
                 queueText(statsText());
             } else if (m.type == T::Keyframe) {
-                mS.service.requestKeyframe(mSessionId);
-                if (seq) mS.service.updateSession(mSessionId, nullptr, {}, seq);
+                mS.service.requestKeyframe(mSessionId, seq);
             } else if (m.type == T::Stream) {
                 mS.service.updateSession(mSessionId, nullptr, m.stream, seq);
             } else {

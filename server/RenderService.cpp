@@ -431,18 +431,22 @@ void RenderService::detach(const std::string& id, const FrameSink* sink) {
     if (ownerLeft) deleteSession(id);
 }
 
-void RenderService::requestKeyframe(const std::string& id) {
-    bool asked = false;
+void RenderService::requestKeyframe(const std::string& id, std::optional<std::uint64_t> seq) {
     {
         std::lock_guard lock(mMutex);
         auto it = mSessions.find(id);
-        if (it == mSessions.end() || !it->second->video) return;
-        it->second->video->requestKey();
+        if (it == mSessions.end()) return;
+        Session& s = *it->second;
+        // The request is set before the session is made due, under the lock: the frame that
+        // answers it cannot be rendered and coded before the request is there.
+        if (s.video) s.video->requestKey();
+        const bool newSeq = seq && *seq > s.inputSeq;
+        if (seq) s.inputSeq = std::max(s.inputSeq, *seq);
         // A continuous stream sends one anyway; a session at rest renders its view again.
-        if (it->second->stream.fps == 0.0) ++it->second->version;
-        asked = true;
+        if ((s.video && s.stream.fps == 0.0) || newSeq) ++s.version;
+        s.lastActive = Clock::now();
     }
-    if (asked) mCv.notify_all();
+    mCv.notify_all();
 }
 
 void RenderService::wake() {
@@ -748,7 +752,7 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
         }
         if (!image->ok()) {
             const std::string text =
-                errorText(ApiError(500, "render_failed", image->error.substr(0, 512)), seq);
+                errorText(ApiError(500, "render_failed", image->error.substr(0, 512)), plan.inputSeq);
             for (auto& sink : sinks) sink->sendText(text);
             sessionFrameDone(id);
             return;
@@ -838,7 +842,7 @@ void RenderService::encodeAndDeliver(std::string sessionId,
         return;
     }
     if (!failure.empty()) {
-        const std::string text = errorText(ApiError(500, "encode_failed", failure), inputSeq);
+        const std::string text = errorText(ApiError(500, "encode_failed", failure), plan.inputSeq);
         for (auto& sink : sinks) sink->sendText(text);
         return;
     }

@@ -156,8 +156,9 @@ public:
     void detach(const std::string& id, const FrameSink* sink);
     /// A sink's mailbox emptied: a session waiting for room may render now.
     void wake();
-    /// The session's next video frame is an IDR (no-op for unknown ids and image sessions).
-    void requestKeyframe(const std::string& id);
+    /// The session's next video frame is an IDR (no-op for unknown ids and image sessions), and
+    /// it is rendered again: `seq`, if given, is the input its frame echoes (a keyframe message's).
+    void requestKeyframe(const std::string& id, std::optional<std::uint64_t> seq = std::nullopt);
 
 private:
     using Clock = std::chrono::steady_clock;

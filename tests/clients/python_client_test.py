@@ -415,7 +415,5 @@ def test_every_path_the_client_calls_is_in_the_openapi_document(client):
         spec = yaml.safe_load(f)["paths"]
     missing = {path for method, path in ENDPOINTS.values()
                if method.lower() not in spec.get(path, {})}
-    # GET /api/v1/schema is served (server/Api.cpp) but protocol/openapi.yaml does not list it
-    # yet. Once it does, this set must be emptied: the assertion fails on either change.
-    assert missing == {"/api/v1/schema"}
+    assert missing == set()
     assert client.info()["ws_path"] == ENDPOINTS["stream"][1]

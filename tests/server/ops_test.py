@@ -189,8 +189,8 @@ def run_openapi(fake):
         call("POST", "/api/v1/render", dict(small, exposure=7), expect=500)
         call("POST", "/api/v1/render", small, {"Origin": "http://evil.example"}, expect=403)
         call("GET", "/api/v1/render", expect=405)
-        for p in ("/api/v1/stages", "/api/v1/scenes", "/api/v1/info", "/api/v1/health",
-                  "/metrics", "/api/v1/openapi.yaml"):
+        for p in ("/api/v1/stages", "/api/v1/schema", "/api/v1/scenes", "/api/v1/info",
+                  "/api/v1/health", "/metrics", "/api/v1/openapi.yaml"):
             call("GET", p, expect=200)
         call("GET", "/api/v1/info", headers={"Host": "evil.example"}, expect=403)
         call("DELETE", "/api/v1/info", expect=405)

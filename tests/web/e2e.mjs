@@ -163,7 +163,9 @@ async function main() {
   // Small images and a small shadow map: llvmpipe renders on the CPU. Still refinement off until
   // its own check (a refined frame would replace the frames the checks before it look at).
   const patch = encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 512, ssao_samples: 8 } }));
-  const url = `http://127.0.0.1:${port}/?max=320&stats=1&refine=0&patch=${patch}`;
+  // JPEG frames here (?video=0): several checks read the JPEG bytes on screen; videoChecks()
+  // looks at the H.264 stream the client asks for by default.
+  const url = `http://127.0.0.1:${port}/?max=320&stats=1&refine=0&video=0&patch=${patch}`;
   let t = Date.now();
   await page.goto(url, { waitUntil: 'load' });
   check('page loads', (await page.title()).includes('Bodhi'), `${Date.now() - t} ms`);
@@ -498,6 +500,7 @@ async function main() {
     refinedBetween === 0 && duringMs <= 1.5 * normalMs + 400,
     `normal input ${normalMs} ms, input 350 ms after its frame ${duringMs} ms, ${refinedBetween} refinements started between`);
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
+  await videoChecks(port);
 
   // Server gone: the page must say so.
   t = Date.now();
@@ -524,11 +527,12 @@ async function main() {
   if (process.env.BODHI_E2E_RECONNECT !== '0') {
     await new Promise((r) => (server.exitCode !== null || server.signalCode !== null ? r() : server.once('exit', r)));
     // While it is down, only the backed-off reconnect attempts reach the network (one console
-    // error each): nothing is polled a second.
+    // error each, plus at most one request that was on its way when the server went): nothing
+    // is polled a second.
     await page.waitForTimeout(Math.max(0, 3000 - (Date.now() - t)));
     const attempts = await page.evaluate(() => window.bodhi.conn.attempts) - downAttempts;
     const spam = errors.length - downErrors;
-    check('no console error spam while the server is down', spam <= attempts && attempts <= 3,
+    check('no console error spam while the server is down', spam <= attempts + 1 && attempts <= 3,
       `${spam} console errors, ${attempts} reconnect attempts in ${Date.now() - t} ms`);
     t = Date.now();
     ({ proc: server } = await startServer(port));
@@ -552,6 +556,38 @@ async function main() {
  * (no browser dialog, no retry loop), a wrong one is said to be refused, the right one gets a
  * frame; a #token= link connects without the form and leaves the address bar.
  */
+/** The default stream: H.264 decoded by WebCodecs, named in the stats, following a drag. */
+async function videoChecks(port) {
+  const page = await browser.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  const patch = encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 512, ssao_samples: 8 } }));
+  await page.goto(`http://127.0.0.1:${port}/?max=320&stats=1&refine=0&patch=${patch}`, { waitUntil: 'load' });
+  const on = await waitFor(page, () => /^H\.264/.test(window.bodhi?.stats.extra.codec ?? '')
+    && window.bodhi.drawn.count >= 2 && Math.max(window.bodhi.drawn.width, window.bodhi.drawn.height) === 320,
+  null, 30000, 'an H.264 frame on screen');
+  const before = await thumb(page, '#canvas');
+  const named = await page.evaluate(() => /H\.264/.test(document.querySelector('#stats')?.textContent ?? ''));
+  check('video: the client decodes the H.264 stream and the overlay names the codec', on && named && spread(before) > 40,
+    `${await page.evaluate(() => window.bodhi.stats.extra.codec)}, value spread ${spread(before)}`);
+  const box = await page.locator('#canvas').boundingBox();
+  const seq0 = await page.evaluate(() => window.bodhi.conn.seq);
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  for (let i = 1; i <= 10; i++) {
+    await page.mouse.move(box.x + box.width / 2 + i * 15, box.y + box.height / 2);
+    await page.waitForTimeout(60);
+  }
+  await page.mouse.up();
+  await page.waitForTimeout(100);
+  const seq1 = await page.evaluate(() => window.bodhi.conn.seq);
+  const moved = await waitFor(page, (s) => window.bodhi.drawn.inputSeq >= s, seq1, 20000, 'the drag\'s video frame');
+  const after = await thumb(page, '#canvas');
+  check('video: a drag changes the decoded picture', seq1 > seq0 && moved && meanAbsDiff(before, after) > 8 && !errors.length,
+    `mean abs diff ${meanAbsDiff(before, after).toFixed(1)}/255${errors.length ? `; ${errors[0]}` : ''}`);
+  await page.close();
+}
+
 async function tokenChecks(tport, goodToken) {
   const base = `http://127.0.0.1:${tport}/?max=160&refine=0&patch=${encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 256, ssao_samples: 4 } }))}`;
   const page = await browser.newPage();

@@ -2,6 +2,7 @@
 import './app.css';
 import { Connection } from './connection.js';
 import { FrameAssembler } from './protocol.js';
+import { VideoStream, videoSupported } from './video.js';
 import { OrbitCamera } from './camera.js';
 import { AdaptiveQuality } from './adaptive.js';
 import { Stats } from './stats.js';
@@ -29,6 +30,8 @@ const wsUrl = params.get('ws') ?? `${location.protocol === 'https:' ? 'wss' : 'w
 
 // ---- state -----------------------------------------------------------------------------------
 const state = {
+  // H.264 through WebCodecs when this browser decodes it (checked at start; ?video=0: never).
+  video: false,
   stageNames: FALLBACK_STAGES,
   stage: params.get('stage') ?? 'final',
   grid: params.get('grid') === '1',
@@ -71,7 +74,8 @@ conn.makeSession = () => {
   const d = state.desc ? { ...lightBody(), quality: state.desc.quality, camera: camera.toDesc() } : { ...urlPatch };
   const q = qualityRequest(t, { autoStill: state.autoStill, knobs: d.quality ?? {} });
   if (q.mode === 'knobs' && !d.quality) delete q.body.quality; // no knobs yet: the server's defaults
-  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(scale), jpeg_chroma: state.chroma };
+  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(scale), jpeg_chroma: state.chroma,
+    format: state.video ? 'h264' : 'jpeg' };
   Object.keys(dirty).forEach((k) => { dirty[k] = false; }); // all of it is in the new desc
   return { desc, ...streamSettings() };
 };
@@ -80,7 +84,7 @@ function streamSettings() {
   return { fps: state.streamFps, refine_ms: state.refine ? REFINE_MS : 0 };
 }
 addEventListener('pagehide', () => conn.endSession());
-const dirty = { camera: false, light: false, quality: false, stages: false, chroma: false };
+const dirty = { camera: false, light: false, quality: false, stages: false, chroma: false, format: false };
 const sent = { width: 0, height: 0, qkey: '', sizeAt: 0 };
 let lastInputSend = 0;
 
@@ -161,7 +165,8 @@ function wantedSize(adaptiveScale) {
   const maxSide = Math.max(16, Math.floor(state.maxSide / k));
   const longest = Math.max(w, h) * s;
   if (longest > maxSide) s *= maxSide / longest;
-  const clamp = (v) => Math.max(16, Math.min(maxSide, Math.round(v)));
+  // Even sides: H.264's 4:2:0 has no half blocks (and a JPEG does not mind).
+  const clamp = (v) => 2 * Math.round(Math.max(16, Math.min(maxSide, v)) / 2);
   return { width: clamp(w * s), height: clamp(h * s) };
 }
 
@@ -200,17 +205,35 @@ function drawFit(c, g, bmp) {
 let pendingGroup = null;
 let decoding = false;
 let shown = null; // {group, bitmaps} on screen
+/** A group that will not be drawn: its video pictures (decoding anyway) are let go when done. */
+function releaseGroup(group) {
+  for (const f of group.stages.values()) f.decoded?.then((b) => b?.close());
+}
 const assembler = new FrameAssembler((group) => {
   // A frame of the input already on screen (a still refinement) while newer input is on its way
   // is out of date before it is decoded: skipped, so the input's frame never waits behind it.
   const first = group.stages.values().next().value;
   if (drawn.count > 0 && first.inputSeq === drawn.inputSeq && first.inputSeq < conn.sentSeq()) {
     drawn.skippedStale = (drawn.skippedStale ?? 0) + 1;
+    releaseGroup(group);
     return;
   }
+  if (pendingGroup) releaseGroup(pendingGroup);
   pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
   if (!decoding) presentImageGroups();
 });
+
+// ---- video: H.264 units go to one WebCodecs decoder, every one of them, in order -------------
+const video = new VideoStream({
+  askKeyframe: () => conn.sendRaw({ type: 'keyframe' }),
+  onError: (m) => { videoStats.errors++; console.warn(m); },
+});
+const videoStats = { bytes: [], errors: 0 };
+/** The stream's Mbit/s over the last second, from the units' payload sizes. */
+function videoMbps(now) {
+  while (videoStats.bytes.length && now - videoStats.bytes[0][0] > 1000) videoStats.bytes.shift();
+  return videoStats.bytes.reduce((n, [, b]) => n + b, 0) * 8 / 1e6;
+}
 
 /**
  * Where a binary frame message of the stream becomes pixels: each one, parsed (protocol.js
@@ -219,6 +242,15 @@ const assembler = new FrameAssembler((group) => {
  * another kind would branch off here to a presenter of its own.
  */
 function onFrameMessage(f) {
+  if (f.format === 'h264') {
+    // Decoded now, whether or not it is drawn: the next unit is coded against this one.
+    f.decoded = video.decode(f);
+    videoStats.bytes.push([performance.now(), f.payloadBytes]);
+    stats.extra.codec = `H.264 ${video.codec ?? ''}, ${videoMbps(performance.now()).toFixed(1)} Mbit/s `
+      + `(cap ${(f.bitrateKbps / 1000).toFixed(1)}), decode ${video.decodeMs.toFixed(1)} ms`;
+  } else if (f.stageIndex === stageIndex('final')) {
+    stats.extra.codec = f.format.toUpperCase();
+  }
   assembler.push(f);
 }
 
@@ -231,9 +263,14 @@ async function presentImageGroups() {
     let bitmaps;
     try {
       bitmaps = await Promise.all([...group.stages.values()].map(async (f) =>
-        [f, await createImageBitmap(new Blob([f.payload], { type: f.mime }))]));
+        [f, f.decoded ? await f.decoded : await createImageBitmap(new Blob([f.payload], { type: f.mime }))]));
     } catch (e) {
       toast(`decode failed: ${e.message}`);
+      continue;
+    }
+    if (bitmaps.some(([, b]) => !b)) {
+      // A video unit with no picture (the decoder waits for a key frame it has asked for).
+      for (const [, b] of bitmaps) b?.close();
       continue;
     }
     if (group.frameId > drawn.frameId) {
@@ -326,6 +363,7 @@ function pump() {
   }
   if (dirty.stages) { conn.send('stages', { stages: subscribed() }); dirty.stages = false; any = true; }
   if (dirty.chroma) { conn.send('quality', { jpeg_chroma: state.chroma }); dirty.chroma = false; any = true; }
+  if (dirty.format) { conn.send('patch', { format: state.video ? 'h264' : 'jpeg' }); dirty.format = false; any = true; }
   const size = wantedSize(t.scale);
   if ((size.width !== sent.width || size.height !== sent.height) && now - sent.sizeAt >= RESIZE_MIN_MS) {
     conn.send('resize', size);
@@ -349,6 +387,7 @@ conn.addEventListener('state', (e) => {
   updateBanner();
 });
 conn.addEventListener('closed', () => {
+  video.close(); // a new socket starts its stream with a key frame
   assembler.reset();
   pendingGroup = null;
   drawn.frameId = -1; // a restarted server counts frame ids from the start again
@@ -748,6 +787,19 @@ $('stream-fps').value = String(state.streamFps);
 $('stream-fps').addEventListener('change', (e) => {
   state.streamFps = +e.target.value;
   conn.sendRaw({ type: 'stream', ...streamSettings() });
+});
+$('video').addEventListener('change', (e) => {
+  state.video = e.target.checked;
+  dirty.format = true;
+});
+videoSupported().then((ok) => {
+  $('video').disabled = !ok;
+  $('video-note').textContent = ok ? '' : 'this browser has no H.264 decoder (WebCodecs): JPEG frames';
+  if (ok && params.get('video') !== '0') {
+    state.video = true;
+    $('video').checked = true;
+    dirty.format = true;
+  }
 });
 $('refine-still').checked = state.refine;
 $('refine-still').addEventListener('change', (e) => {
