@@ -1,7 +1,7 @@
 # Server tests: protocol parsing (with a fuzz-style test), REST and WebSocket over loopback with
 # real clients (httplib::Client, a Beast WebSocket client) against a FakeRenderer. No GPU.
 set(BODHI_SERVER_TEST_LIBS
-  bodhi_commands bodhi_server bodhi_protocol bodhi_codec bodhi_video bodhi_accuracy bodhi_jpeg_stream PkgConfig::HTTPLIB Boost::headers Threads::Threads
+  bodhi_commands bodhi_server bodhi_protocol bodhi_codec bodhi_video bodhi_jpeg_stream PkgConfig::HTTPLIB Boost::headers Threads::Threads
   bodhi_warnings GTest::gtest_main)
 
 add_executable(bodhi_server_tests AutoQualityServeTest.cpp EncodePoolTest.cpp FrameCacheTest.cpp

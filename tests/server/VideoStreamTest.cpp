@@ -2,7 +2,8 @@
 
 #include <httplib.h>
 
-#include "accuracy/Metrics.h"
+#include <cmath>
+
 #include "codec/Video.h"
 #include "tests/server/TestServer.h"
 #include "tests/server/WsClient.h"
@@ -12,13 +13,18 @@ using namespace bodhi::test;
 
 namespace {
 
-accuracy::Image luma(const std::vector<std::uint8_t>& rgba, int w, int h) {
-    accuracy::Image img(w, h, 1);
-    for (std::size_t i = 0; i < img.pixels(); ++i)
-        img.data[i] =
-            (0.2126f * rgba[i * 4] + 0.7152f * rgba[i * 4 + 1] + 0.0722f * rgba[i * 4 + 2]) /
-            255.0f;
-    return img;
+/// PSNR of the RGB channels, dB (the SSIM round trip is tests/unit/VideoTest.cpp's; this
+/// executable also builds under the sanitizers, without the accuracy library).
+double psnr(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
+    double se = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+        if (i % 4 == 3) continue;
+        const double d = double(a[i]) - double(b[i]);
+        se += d * d;
+        ++n;
+    }
+    return n == 0 || se == 0 ? 99.0 : 10.0 * std::log10(255.0 * 255.0 / (se / double(n)));
 }
 
 /// What the fake renderer draws for the session's desc, as the stream's truth.
@@ -71,7 +77,7 @@ TEST_F(Video, AnH264SessionStartsWithAKeyFrameAndEveryUnitDecodesToItsFrame) {
         auto p = dec.decode(payloadOf(*f));
         ASSERT_TRUE(p) << "unit " << seq << " did not decode";
         const auto truth = truthOf(R"({"width":96,"height":64,"format":"h264",)" + camera + "}");
-        EXPECT_GE(accuracy::ssim(luma(truth, 96, 64), luma(p->rgba8, 96, 64)), 0.95) << seq;
+        EXPECT_GE(psnr(truth, p->rgba8), 32.0) << seq;
     }
 }
 
