@@ -39,7 +39,8 @@ struct AccessUnit {
 };
 
 /// Which encoder a new stream gets here, found once per process by opening a small NVENC session
-/// (a name in libavcodec says nothing about the GPU: H100 and H200 have no encoder engine).
+/// (a codec name in libavcodec says nothing about the GPU: a compute GPU with the driver's
+/// encode library but no encoder engine fails that open).
 struct EncoderChoice {
     std::string name;       ///< "h264_nvenc" or "libx264"; empty: no H.264 encoder at all
     bool hardware = false;  ///< NVENC

@@ -279,8 +279,8 @@ TEST(AccuracyRegression, GtaoErrorAtTwiceTheSizeStaysBounded) {
     const Image truth = traceAo(rays, gb, ro);
     const double aoMae = mae(truth, stageImage(frame, protocol::Stage::Ssao, 1), gb.geometry);
     RecordProperty("ao_mae_320x180", std::to_string(aoMae));
-    // Measured 0.061 (0.0136 against a truth weighted by the kernel's own falloff, which GTAO
-    // also uses): above issue 13's 0.05, in a stage the default frame does not show.
+    // GTAO against ray visibility without its own falloff: about 0.06 at this size, above the
+    // 0.05 AO target (docs/accuracy.md), in a stage the default frame does not show.
     EXPECT_LT(aoMae, 0.075);
 }
 
@@ -341,8 +341,8 @@ TEST(AccuracyRegression, AWronglyWoundGroundIsTracedAndScoredLikeARightlyWoundOn
         RecordProperty(std::string(wrong ? "wrong" : "right") + "_final_psnr",
                        std::to_string(errors[wrong].finalPsnr));
     }
-    // The two truths are the same image up to their own noise (the previous tracer drew the
-    // wrongly wound ground black), and so is the renderer's score against them.
+    // The two truths are the same image up to their own noise (a tracer that faced normals by
+    // winding would draw the wrongly wound ground black), and so is the renderer's score.
     EXPECT_GT(psnr(truths[0], truths[1]), 30.0);
     EXPECT_NEAR(errors[1].finalPsnr, errors[0].finalPsnr, 1.0);
     EXPECT_NEAR(errors[1].diffuseRelMae, errors[0].diffuseRelMae, 0.02);

@@ -359,8 +359,9 @@ double pointLightShare(render::Renderer& r, const std::string& scene) {
 }  // namespace
 
 TEST(PointLights, AModelOfAnySizeIsLitByThemAsAtUnitSize) {
-    // One sphere at several scales, one renderer: at 0.3 the old lights left bright patches with
-    // stepped edges, at 0.05 they blew the model out to white.
+    // One sphere at several scales, one renderer: lights placed and fading at unit-scale
+    // distances give a small model stepped bright patches (at 0.3) or blow it out to white
+    // (at 0.05); lights that follow the model's size light every scale alike.
     auto dir = test::tempDir("point_light_scale");
     auto r = test::makeRenderer(dir, {test::uvSphere({0, 0, 0}, 1.0f, 32, 16)});
     const float scales[] = {0.3f, 0.05f, 20.0f};

@@ -2,8 +2,8 @@
 // connections, four threads churn connections that each send a request at once, and a prober
 // opens a new connection for every check and sends its request 20 ms after the handshake (as a
 // health checker on a loaded host may). At least 50 of the 60 checks must be answered 200. The
-// same run with the refusal waits and the monitoring reserve switched off (what the server did
-// before, for these probes) is printed beside it, so the figures in docs/security.md can be
+// same run with the refusal waits and the monitoring reserve switched off (connections over the
+// limit refused at once) is printed beside it, so the figures in docs/security.md can be
 // reproduced.
 //
 // Timing-sensitive: in bodhi_server_timing_tests, run serially by ctest. About 7 s.
@@ -137,7 +137,7 @@ server::ServerConfig floodConfig() {
 
 TEST(ConnectionFlood, HealthAndMetricsAnswer200WhileIdleAndChurningConnectionsHoldEverySlot) {
     auto before = floodConfig();
-    before.refusalWaits = 0;  // refused at once from what has arrived, as before
+    before.refusalWaits = 0;  // refused at once from what has arrived
     before.monitorConnections = 0;
     const FloodResult a = flood(before);
     const FloodResult b = flood(floodConfig());
@@ -146,8 +146,8 @@ TEST(ConnectionFlood, HealthAndMetricsAnswer200WhileIdleAndChurningConnectionsHo
     std::printf("with them:             health %d/%d, metrics %d/%d, %.0f flood connections/s\n",
                 b.healthOk, b.probes, b.metricsOk, b.probes, b.floodConnections / b.seconds);
     EXPECT_GT(b.floodConnections, 100u) << "the flood should have run";
-    // Without the waits 0 to 6 of 60 get through. With them 55 to 60 here (the rare misses
-    // are 503s whose cause is not found, docs/security.md): at least 50 keeps the test apart
-    // from the old behaviour without failing on those.
+    // Without the waits few of 60 get through; with them nearly all do (the rare misses are
+    // 503s whose cause is not found, docs/security.md). At least 50 tells the two apart
+    // without failing on those misses.
     EXPECT_GE(b.healthOk + b.metricsOk, 50) << b.others;
 }
