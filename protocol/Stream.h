@@ -79,7 +79,7 @@ inline constexpr double kMaxBitrateKbps = 200000.0;
 /// The bitrate a video session gets unless it asks: 14 Mbit/s at 1920x1080, scaled by the pixel
 /// count to the power 0.6 (8.6 Mbit/s at 1280x720, 3.7 at 640x360, 0.9 at 192x108), at least
 /// kMinBitrateKbps. Smaller frames carry more detail a pixel, so bits do not fall as fast as
-/// pixels (docs/benchmarks.md, "Video", has the SSIM each size gets).
+/// pixels (docs/benchmarks.md, "Video", has what 1080p gets).
 double defaultBitrateKbps(int width, int height);
 /// The bitrate a session asks for: its own, or the default of its size.
 inline double askedBitrateKbps(const StreamSettings& s, int width, int height) {

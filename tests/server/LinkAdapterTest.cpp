@@ -24,7 +24,7 @@ struct SimLink {
 
     /// Runs `seconds` of frames; `frameBytes` says how big the adapter's next frame is.
     void run(double seconds, double fps, double askedBps,
-             const std::function<double(const RateAdapter&)>& frameBytes, bool trackQueue = true) {
+             const std::function<double(RateAdapter&)>& frameBytes, bool trackQueue = true) {
         const auto dt = std::chrono::duration_cast<LinkClock::duration>(
             std::chrono::duration<double>(1.0 / fps));
         bool pausing = false;
@@ -62,10 +62,15 @@ double videoFrame(const RateAdapter& a, double askedBps, double fps) {
     return bps / 8.0 / fps;
 }
 
-/// JPEG frames of `full` bytes at quality 85 and scale 1: bytes ~ quality, ~ pixels.
-double jpegFrame(const RateAdapter& a, double full) {
-    const double s = a.scale();
-    return full * a.jpegQuality(85) / 85.0 * s * s;
+/// A JPEG session whose frames are `full` bytes at quality 85 and scale 1 (bytes ~ quality,
+/// ~ pixels): each frame is sized by the adapter and reported back to it, as the server does.
+std::function<double(RateAdapter&)> jpegSession(double full, double fps) {
+    return [=](RateAdapter& a) {
+        const double s = a.scale();
+        const double bytes = full * a.jpegQuality(85) / 85.0 * s * s;
+        a.imageEncoded(std::size_t(bytes), fps, 85);
+        return bytes;
+    };
 }
 
 }  // namespace
@@ -74,9 +79,9 @@ TEST(LinkAdapter, AVideoStreamOnASlowLinkSettlesUnderItsCapacityAndKeepsItsFrame
     SimLink link;
     link.capacity = 4e6 / 8;  // 4 Mbit/s under an asked 12
     const double asked = 12e6, fps = 30;
-    link.run(4, fps, asked, [&](const RateAdapter& a) { return videoFrame(a, asked, fps); });
+    link.run(4, fps, asked, [&](RateAdapter& a) { return videoFrame(a, asked, fps); });
     link.resetCounts();
-    link.run(6, fps, asked, [&](const RateAdapter& a) { return videoFrame(a, asked, fps); });
+    link.run(6, fps, asked, [&](RateAdapter& a) { return videoFrame(a, asked, fps); });
     const double sentBps = link.bytesSent * 8.0 / 6.0;
     EXPECT_LE(sentBps, 4e6 * 1.02) << "more than the link carries, on average";
     EXPECT_GE(sentBps, 4e6 * 0.7) << "far under what the link carries";
@@ -88,10 +93,10 @@ TEST(LinkAdapter, AVideoStreamClimbsBackToItsAskedRateWhenTheLinkAllows) {
     SimLink link;
     link.capacity = 3e6 / 8;
     const double asked = 10e6, fps = 30;
-    link.run(5, fps, asked, [&](const RateAdapter& a) { return videoFrame(a, asked, fps); });
+    link.run(5, fps, asked, [&](RateAdapter& a) { return videoFrame(a, asked, fps); });
     ASSERT_LT(link.adapter.targetBps(), 3.5e6);
     link.capacity = 100e6 / 8;
-    link.run(20, fps, asked, [&](const RateAdapter& a) { return videoFrame(a, asked, fps); });
+    link.run(20, fps, asked, [&](RateAdapter& a) { return videoFrame(a, asked, fps); });
     EXPECT_DOUBLE_EQ(link.adapter.targetBps(), asked);
     EXPECT_FALSE(link.adapter.congested());
 }
@@ -100,11 +105,7 @@ TEST(LinkAdapter, JpegFramesTooBigForTheLinkLoseQualityThenScaleAndKeepTheirRate
     SimLink link;
     link.capacity = 20e6 / 8;  // 20 Mbit/s; 400 KB frames at 30/s would need 96
     const double fps = 30, full = 400e3;
-    auto frame = [&](const RateAdapter& a) {
-        const double bytes = jpegFrame(a, full);
-        const_cast<RateAdapter&>(a).imageEncoded(std::size_t(bytes), fps, 85);
-        return bytes;
-    };
+    const auto frame = jpegSession(full, fps);
     link.run(10, fps, 0.0, frame);
     link.resetCounts();
     link.run(5, fps, 0.0, frame);
@@ -118,11 +119,7 @@ TEST(LinkAdapter, AFastLinkChangesNothing) {
     SimLink link;
     link.capacity = 1e9 / 8;
     const double fps = 60, full = 400e3;
-    link.run(5, fps, 0.0, [&](const RateAdapter& a) {
-        const double bytes = jpegFrame(a, full);
-        const_cast<RateAdapter&>(a).imageEncoded(std::size_t(bytes), fps, 85);
-        return bytes;
-    });
+    link.run(5, fps, 0.0, jpegSession(full, fps));
     EXPECT_EQ(link.adapter.targetBps(), 0.0);
     EXPECT_EQ(link.adapter.jpegQuality(85), 85);
     EXPECT_EQ(link.adapter.scale(), 1.0);

@@ -193,14 +193,25 @@ TEST(Video, OddSizesAreRefusedByName) {
     }
 }
 
-TEST(Video, CorruptDataIsAnErrorNotACrash) {
+TEST(Video, CorruptDataIsAnErrorAndTheNextKeyFrameDecodesAgain) {
     video::Decoder dec;
     std::vector<std::uint8_t> junk(4000);
     for (std::size_t i = 0; i < junk.size(); ++i) junk[i] = std::uint8_t(i * 2654435761u >> 13);
     junk[0] = junk[1] = 0, junk[2] = 1, junk[3] = 0x65;  // claims to be an IDR slice
+    bool refused = false;
     try {
-        (void)dec.decode(junk);
+        refused = !dec.decode(junk).has_value();
     } catch (const CodecError&) {
+        refused = true;
     }
-    SUCCEED();
+    EXPECT_TRUE(refused) << "junk gave a picture";
+    // What a client does after a decode error: ask for a key frame, and go on from it.
+    video::EncoderConfig cfg;
+    cfg.width = 96;
+    cfg.height = 64;
+    video::Encoder enc(cfg);
+    const auto idr = enc.encode(nv12Of(testFrame(96, 64, 0), 96, 64), true);
+    const auto pic = dec.decode(idr.bytes);
+    ASSERT_TRUE(pic.has_value());
+    EXPECT_EQ(pic->width, 96);
 }
