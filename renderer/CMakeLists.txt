@@ -1,15 +1,9 @@
 # renderer: EGL + OpenGL 4.5 deferred pipeline. Never links HTTP.
-set(BODHI_SHADERS
-    shaders/Shared.h shaders/ShadingMath.h shaders/common.glsl
-    passes/gbuffer.vert passes/gbuffer.frag passes/shadow_moments.vert passes/shadow_moments.frag
-    passes/fullscreen.vert passes/shadow.glsl passes/diffuse.glsl passes/specular.glsl
-    passes/reflection.glsl passes/light_cull.comp passes/composite.glsl passes/ssao.glsl
-    passes/ssao_blur.glsl passes/post_grade.glsl passes/post_edge.glsl passes/view.glsl
-    passes/gbuffer_surface.glsl passes/vertex_fetch.glsl passes/gbuffer_resolve.comp passes/vis_raster.comp passes/vis_clear.comp
-    passes/shadow_moments_resolve.comp passes/sky_visibility.vert passes/sky_visibility.frag
-    passes/sky_occlusion.glsl passes/sky_occlusion_up.glsl
-    jpeg/jpeg_dct.comp jpeg/jpeg_huffman.comp jpeg/jpeg_stream.glsl jpeg/jpeg_stuff.comp jpeg/jpeg_pack.comp jpeg/jpeg_scan.comp jpeg/jpeg_gather.comp
-    video/nv12.comp)
+# Every shader beside its pass is embedded: a new pass's shader needs no line here.
+file(GLOB BODHI_SHADERS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
+    shaders/Shared.h shaders/ShadingMath.h shaders/*.glsl
+    passes/*.glsl passes/*.vert passes/*.frag passes/*.comp
+    jpeg/*.glsl jpeg/*.comp video/*.comp)
 
 # Scene loading and environment maths need no GL: a separate library the tests use directly.
 find_package(meshoptimizer REQUIRED)
@@ -22,7 +16,7 @@ target_link_libraries(bodhi_scene PUBLIC glm::glm bodhi_protocol Threads::Thread
 add_library(bodhi_renderer STATIC
     gl/EglContext.cpp gl/Gl.cpp gl/Readback.cpp
     SceneGpu.cpp SkyGpu.cpp EnvBrdf.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp StageReadback.cpp
-    passes/ScreenPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/SkyVisibilityPass.cpp passes/LightCullPass.cpp
+    passes/ScreenPass.cpp passes/ViewPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/SkyVisibilityPass.cpp passes/LightCullPass.cpp
     jpeg/JpegEncoder.cpp video/Nv12Pass.cpp)
 bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SHADERS})
 target_include_directories(bodhi_renderer PUBLIC ${CMAKE_SOURCE_DIR})

@@ -1,12 +1,19 @@
 #pragma once
-// The frame as a table: every pass, in the order it runs, with what it reads, what it writes and
-// the shader it runs. The passes a request needs and the textures each one binds are derived from
-// this table alone (Pipeline), and a test checks each row against the samplers its shader really
-// uses, so a pass cannot read something it does not declare. GL-free: unit-tested without a GPU.
+// The frame as two tables. kResources says what every buffer is: its texture unit, who allocates
+// it, its format and the size it takes. kPasses says, one row per pass in the order they run,
+// everything about a pass: what it reads and writes, how its writes reach the passes after it,
+// when it may be skipped or its writes reused, and the object that records it. Pipeline drives
+// allocation, binding, barriers, skipping and execution from these rows alone, and tests check
+// each row against the samplers its shader really uses, so a pass cannot read something it does
+// not declare. GL-free: unit-tested without a GPU.
+//
+// A new screen pass is one row here (its shader's `shade()` body named in it, its one write a
+// pooled resource), its shader file, and a test.
 #include <array>
+#include <bit>
 #include <bitset>
 #include <cstdint>
-#include <optional>
+#include <memory>
 #include <string_view>
 #include <vector>
 
@@ -15,28 +22,22 @@
 
 namespace bodhi::render {
 
-/// What passes read and write: the ten stages' buffers, the targets between them, and the five
-/// inputs no pass writes (the sky cube, the sky's irradiance map, the SSAO rotation noise, the
-/// lat-long sky the background is drawn from and the environment BRDF table).
-/// SkyVisibility (depth maps from the sky's directions), SkyOcclusionRaw (the share of the sky's
-/// light that reaches a pixel, at one pixel in quality.sky_occlusion_scale² ) and SkyOcclusion
-/// (the same for every pixel, upsampled by depth and normal) are sky occlusion's, between the
-/// G-buffer and the stages that light with the sky.
+/// What passes read and write. Named in kResources below, in this order.
 enum class Resource : std::uint8_t {
     Depth,
     Normals,
-    Albedo,  ///< G-buffer rgb base colour, a metallic and F0 (encodeSpecular): no stage of its own
-    Emissive,  ///< G-buffer rgb emission, a material occlusion (written for scenes that have them)
+    Albedo,
+    Emissive,
     ShadowMoments,
     Shadow,
     Diffuse,
     Specular,
     Reflection,
-    LightTiles,  ///< the point lights and each tile's list (storage buffers)
+    LightTiles,
     Composite,
-    SsaoRaw,  ///< occlusion before the depth-aware blur
+    SsaoRaw,
     Ssao,
-    Graded,  ///< exposed, tone-mapped and graded colour before the edge blur
+    Graded,
     Final,
     Sky,
     Irradiance,
@@ -44,10 +45,134 @@ enum class Resource : std::uint8_t {
     SkyVisibility,
     SkyOcclusionRaw,
     SkyOcclusion,
-    SkyBackground,  ///< the lat-long sky (an input: the background behind geometry)
-    EnvBrdf,        ///< the split-sum environment BRDF table (an input, made once)
+    SkyBackground,
+    EnvBrdf,
+    View,
+    Shown,
+    JpegStream,
+    Nv12,
 };
-inline constexpr std::size_t kResourceCount = 23;
+inline constexpr std::size_t kResourceCount = 27;
+
+/// Who makes a resource.
+enum class Storage : std::uint8_t {
+    Input,   ///< the frame's environment (sky, irradiance, background) or made once (noise, BRDF)
+    Pass,    ///< the pass that writes it allocates it (format below: what it allocates)
+    Pooled,  ///< the pipeline allocates it, of `format` at `extent`, and hands it to its writer
+    Output,  ///< a readback buffer the caller supplies (encoded streams)
+};
+
+/// Texel formats, named GL-free (gl::internalFormat maps them).
+enum class Format : std::uint8_t {
+    Rgba16f,
+    Rgba8,
+    Rg16f,
+    Rg32f,
+    Rgba32f,
+    /// Per path: D24S8 through the raster units, R32F through the compute rasteriser.
+    DepthOfRaster,
+    /// Per filter: RG32F for VSM (fp16 would bias the variance), RGBA32F for EVSM's 4 moments.
+    MomentsOfFilter,
+    Depth16Array,  ///< one layer per sky direction, read through a shadow sampler
+    Cube,          ///< the sky's cube map (fp16)
+    Buffer,        ///< storage buffers
+    Bytes,         ///< an encoded stream in a readback buffer
+};
+
+/// The size a resource takes.
+enum class Extent : std::uint8_t {
+    Render,     ///< the size the frame renders at (the asked size x quality.supersample)
+    Output,     ///< the asked size
+    SkyTraced,  ///< Render over quality.sky_occlusion_scale (rounded up)
+    ShadowMap,  ///< quality.shadow_map_size squared
+    SkyMap,     ///< quality.sky_occlusion_size squared, quality.sky_occlusion_directions layers
+    Tiles,      ///< one entry per 16 x 16 tile of Render
+    Fixed,      ///< made once at its own size
+};
+
+struct ResourceInfo {
+    Resource id;
+    std::string_view name;
+    int unit;  ///< the texture unit it is read from (Shared.h); -1: not a sampled texture
+    Storage storage;
+    Format format;
+    Extent extent;
+    bool topDown = false;  ///< rows stored top-down (what is read back), else bottom-up as GL
+};
+
+// One row per resource, in enum order. The G-buffer (depth, normals, albedo, emissive) is 20
+// bytes a pixel, and emissive is written only for scenes that have emission or occlusion. The
+// intermediate targets that only a pass's generic input reads (SsaoRaw, SkyOcclusionRaw,
+// Graded, Final) are read at kTexInput.
+inline constexpr std::array<ResourceInfo, kResourceCount> kResources = {{
+    {Resource::Depth, "depth", gpu::kTexDepth, Storage::Pass, Format::DepthOfRaster,
+     Extent::Render},
+    // rgb: world normal after normal and relief mapping; w: roughness
+    {Resource::Normals, "normals", gpu::kTexNormals, Storage::Pass, Format::Rgba16f,
+     Extent::Render},
+    // rgb: base colour; a: metallic and F0 in one value (encodeSpecular)
+    {Resource::Albedo, "albedo", gpu::kTexAlbedo, Storage::Pass, Format::Rgba16f,
+     Extent::Render},
+    // rgb: emitted radiance; a: material occlusion
+    {Resource::Emissive, "emissive", gpu::kTexEmissive, Storage::Pass, Format::Rgba16f,
+     Extent::Render},
+    {Resource::ShadowMoments, "shadow_moments", gpu::kTexShadowMoments, Storage::Pass,
+     Format::MomentsOfFilter, Extent::ShadowMap},
+    {Resource::Shadow, "shadow", gpu::kTexShadow, Storage::Pooled, Format::Rgba16f,
+     Extent::Render},
+    {Resource::Diffuse, "diffuse", gpu::kTexDiffuse, Storage::Pooled, Format::Rgba16f,
+     Extent::Render},
+    {Resource::Specular, "specular", gpu::kTexSpecular, Storage::Pooled, Format::Rgba16f,
+     Extent::Render},
+    {Resource::Reflection, "reflection", gpu::kTexReflection, Storage::Pooled, Format::Rgba16f,
+     Extent::Render},
+    // the point lights and each tile's list (storage buffers kSsboLights, kSsboTiles)
+    {Resource::LightTiles, "light_tiles", -1, Storage::Pass, Format::Buffer, Extent::Tiles},
+    {Resource::Composite, "composite", gpu::kTexComposite, Storage::Pooled, Format::Rgba16f,
+     Extent::Render},
+    // occlusion before the depth-aware blur
+    {Resource::SsaoRaw, "ssao_raw", gpu::kTexInput, Storage::Pooled, Format::Rgba16f,
+     Extent::Render},
+    {Resource::Ssao, "ssao", gpu::kTexSsao, Storage::Pooled, Format::Rgba16f, Extent::Render},
+    // exposed, tone-mapped and graded colour before the edge blur
+    {Resource::Graded, "graded", gpu::kTexInput, Storage::Pooled, Format::Rgba16f,
+     Extent::Render},
+    // the frame as served: 8-bit, rows top-down
+    {Resource::Final, "final", gpu::kTexInput, Storage::Pooled, Format::Rgba8, Extent::Output,
+     true},
+    {Resource::Sky, "sky", gpu::kTexSky, Storage::Input, Format::Cube, Extent::Fixed},
+    {Resource::Irradiance, "irradiance", gpu::kTexIrradiance, Storage::Input, Format::Rgba32f,
+     Extent::Fixed},
+    // the SSAO rotation noise
+    {Resource::Noise, "noise", gpu::kTexNoise, Storage::Input, Format::Rg16f, Extent::Fixed},
+    // depth maps of the scene from the sky's directions
+    {Resource::SkyVisibility, "sky_visibility", gpu::kTexSkyVisibility, Storage::Pass,
+     Format::Depth16Array, Extent::SkyMap},
+    // the share of the sky's light that reaches a pixel, at one pixel in scale²
+    {Resource::SkyOcclusionRaw, "sky_occlusion_raw", gpu::kTexInput, Storage::Pooled,
+     Format::Rgba16f, Extent::SkyTraced},
+    // the same for every pixel, upsampled by depth and normal
+    {Resource::SkyOcclusion, "sky_occlusion", gpu::kTexSkyOcclusion, Storage::Pooled,
+     Format::Rgba16f, Extent::Render},
+    // the lat-long sky: the background behind geometry
+    {Resource::SkyBackground, "sky_background", gpu::kTexSkyBackground, Storage::Input,
+     Format::Rgba16f, Extent::Fixed},
+    // the split-sum environment BRDF table (EnvBrdf.h)
+    {Resource::EnvBrdf, "env_brdf", gpu::kTexEnvBrdf, Storage::Input, Format::Rg32f,
+     Extent::Fixed},
+    // the 8-bit display view of a stage read back (rows top-down)
+    {Resource::View, "view", gpu::kTexInput, Storage::Pooled, Format::Rgba8, Extent::Output, true},
+    // what an output row is given: the stage a view shows, the view an encoder codes
+    {Resource::Shown, "shown", gpu::kTexInput, Storage::Input, Format::Rgba8, Extent::Output},
+    {Resource::JpegStream, "jpeg_stream", -1, Storage::Output, Format::Bytes, Extent::Output},
+    {Resource::Nv12, "nv12", -1, Storage::Output, Format::Bytes, Extent::Output},
+}};
+
+constexpr const ResourceInfo& resourceInfo(Resource r) {
+    return kResources[static_cast<std::size_t>(r)];
+}
+/// The texture unit a resource is read from, or -1 for buffers.
+constexpr int textureUnit(Resource r) { return resourceInfo(r).unit; }
 
 /// A set of resources (bit i: Resource i).
 class Resources {
@@ -64,94 +189,23 @@ public:
         r.mBits = mBits & ~o.mBits;
         return r;
     }
+    constexpr bool intersects(Resources o) const { return (mBits & o.mBits) != 0; }
     constexpr bool any() const { return mBits != 0; }
+    constexpr int count() const { return std::popcount(mBits); }
+    /// The lowest resource in the set (the set must not be empty).
+    constexpr Resource first() const { return Resource(std::countr_zero(mBits)); }
     constexpr bool operator==(const Resources&) const = default;
 
 private:
     static constexpr std::uint32_t bit(Resource r) { return 1u << static_cast<unsigned>(r); }
     std::uint32_t mBits = 0;
 };
+static_assert(kResourceCount <= 32);
 
-/// The texture unit a resource is read from (Shared.h), or -1 for the light buffers, which the
-/// light-culling pass binds as storage. The intermediate targets that only a pass's generic
-/// input reads (SsaoRaw, SkyOcclusionRaw, Graded) use kTexInput.
-constexpr int textureUnit(Resource r) {
-    switch (r) {
-        case Resource::Depth:
-            return gpu::kTexDepth;
-        case Resource::Normals:
-            return gpu::kTexNormals;
-        case Resource::Albedo:
-            return gpu::kTexAlbedo;
-        case Resource::Emissive:
-            return gpu::kTexEmissive;
-        case Resource::ShadowMoments:
-            return gpu::kTexShadowMoments;
-        case Resource::Shadow:
-            return gpu::kTexShadow;
-        case Resource::Diffuse:
-            return gpu::kTexDiffuse;
-        case Resource::Specular:
-            return gpu::kTexSpecular;
-        case Resource::Reflection:
-            return gpu::kTexReflection;
-        case Resource::LightTiles:
-            return -1;
-        case Resource::Composite:
-            return gpu::kTexComposite;
-        case Resource::SsaoRaw:
-            return gpu::kTexInput;
-        case Resource::Ssao:
-            return gpu::kTexSsao;
-        case Resource::Graded:
-            return gpu::kTexInput;
-        case Resource::Final:
-            return gpu::kTexInput;
-        case Resource::Sky:
-            return gpu::kTexSky;
-        case Resource::Irradiance:
-            return gpu::kTexIrradiance;
-        case Resource::Noise:
-            return gpu::kTexNoise;
-        case Resource::SkyVisibility:
-            return gpu::kTexSkyVisibility;
-        case Resource::SkyOcclusionRaw:
-            return gpu::kTexInput;
-        case Resource::SkyOcclusion:
-            return gpu::kTexSkyOcclusion;
-        case Resource::SkyBackground:
-            return gpu::kTexSkyBackground;
-        case Resource::EnvBrdf:
-            return gpu::kTexEnvBrdf;
-    }
-    return -1;
-}
-
-/// The resource that holds a stage's buffer.
+/// The resource that holds a stage's buffer: the one named after it.
 constexpr Resource stageResource(protocol::Stage s) {
-    using protocol::Stage;
-    switch (s) {
-        case Stage::Depth:
-            return Resource::Depth;
-        case Stage::Normals:
-            return Resource::Normals;
-        case Stage::ShadowMoments:
-            return Resource::ShadowMoments;
-        case Stage::Shadow:
-            return Resource::Shadow;
-        case Stage::Diffuse:
-            return Resource::Diffuse;
-        case Stage::Specular:
-            return Resource::Specular;
-        case Stage::Reflection:
-            return Resource::Reflection;
-        case Stage::Composite:
-            return Resource::Composite;
-        case Stage::Ssao:
-            return Resource::Ssao;
-        case Stage::Final:
-            return Resource::Final;
-    }
+    for (const ResourceInfo& r : kResources)
+        if (r.name == protocol::stageName(s)) return r.id;
     return Resource::Final;
 }
 
@@ -171,91 +225,198 @@ enum class PassId : std::uint8_t {
     Ssao,
     PostGrade,
     Final,
+    View,
+    Jpeg,
+    Nv12,
 };
-inline constexpr std::size_t kPassCount = 15;
+inline constexpr std::size_t kPassCount = 18;
+
+/// What a frame's rows need to know to decide what runs and how its writes are ordered.
+struct FrameFacts {
+    bool computePasses = true;   ///< screen passes as compute (else fragment) shaders
+    bool computeRaster = false;  ///< the G-buffer and shadow map through the compute rasteriser
+    bool skyOcclusion = true;    ///< quality.sky_occlusion
+    int skyOcclusionScale = 1;   ///< the scale it is traced at (1 when off)
+};
+
+/// How a pass's writes reach the passes after it.
+enum class PassWrites : std::uint8_t {
+    Coherent,       ///< through the raster units into a framebuffer: later commands see them
+    Incoherent,     ///< image or storage-buffer stores of a dispatch: a barrier before a reader
+    BehindBarrier,  ///< a compute pass that ends with a barrier of its own (gl::dispatch)
+};
+
+/// How a row's pass writes, per frame.
+enum class WriteKind : std::uint8_t {
+    Screen,       ///< image stores as a compute shader, a framebuffer as a fragment shader
+    RasterPath,   ///< a framebuffer through the raster units, or the compute rasteriser's
+                  ///< resolve, which ends with its own barrier
+    Framebuffer,  ///< always through the raster units
+    OwnBarrier,   ///< dispatches that end with a barrier of their own
+};
+
+/// When a frame runs a row.
+enum class Phase : std::uint8_t {
+    Frame,   ///< in the frame, if the asked stages need what it writes
+    Output,  ///< per stage read back, after the frame (the view and the encoders)
+};
+
+/// When a row needing to run this frame may still be left out.
+enum class Skip : std::uint8_t {
+    Never,
+    SkyOcclusionOff,  ///< nothing reads its writes with sky occlusion off
+    SkyNotUpsampled,  ///< sky occlusion traced at every pixel: the traced texture is the result
+};
+
+/// Which pass class records a row (Pipeline makes one per row).
+enum class Recorder : std::uint8_t {
+    Screen,  ///< a ScreenPass of `shader`: `vec4 shade(ivec2)` into its one pooled write
+    GBuffer,
+    ShadowMoments,
+    SkyVisibility,
+    LightCull,
+    View,
+    Jpeg,
+    Nv12,
+};
 
 struct PassInfo {
-    PassId id;
+    PassId id = PassId::GBuffer;
     /// The pass's name in timings, headers and metrics: the stage's name where it writes one.
-    std::string_view name;
+    std::string_view name = {};
     /// The GLSL file it runs (screen passes: the `shade()` body; empty: several programs).
-    std::string_view shader;
-    Resources reads;
-    Resources writes;
+    std::string_view shader = {};
+    Resources reads = {};
+    Resources writes = {};
+    Recorder recorder = Recorder::Screen;
+    WriteKind writeKind = WriteKind::Screen;
+    Phase phase = Phase::Frame;
+    Skip skip = Skip::Never;
+    /// Skipped, its one write is this resource instead (an alias); itself: no alias.
+    Resource skippedAlias = Resource::Final;
+    bool hasSkippedAlias = false;
+    /// Its writes depend on less than the camera (the pass says on what): a frame whose
+    /// inputs to it are unchanged reuses them instead of running it.
+    bool reusable = false;
 };
 
 // One row per pass, in the order they run. A pass's reads are written by rows above it.
 inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
-    {PassId::GBuffer,
-     "gbuffer",
-     "",
-     {},
-     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Emissive}},
-    {PassId::ShadowMoments, "shadow_moments", "", {}, {Resource::ShadowMoments}},
-    {PassId::SkyVisibility, "sky_visibility", "", {}, {Resource::SkyVisibility}},
-    {PassId::Shadow,
-     "shadow",
-     "shadow.glsl",
-     {Resource::Depth, Resource::Normals, Resource::ShadowMoments},
-     {Resource::Shadow}},
-    {PassId::SkyOcclusion,
-     "sky_occlusion",
-     "sky_occlusion.glsl",
-     {Resource::Depth, Resource::Normals, Resource::SkyVisibility},
-     {Resource::SkyOcclusionRaw}},
-    // Skipped at sky_occlusion_scale 1 or with sky occlusion off: SkyOcclusion is then
-    // SkyOcclusionRaw (Pipeline).
-    {PassId::SkyOcclusionUp,
-     "sky_occlusion_up",
-     "sky_occlusion_up.glsl",
-     {Resource::Depth, Resource::Normals, Resource::SkyOcclusionRaw},
-     {Resource::SkyOcclusion}},
-    {PassId::Diffuse,
-     "diffuse",
-     "diffuse.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Irradiance,
-      Resource::SkyOcclusion},
-     {Resource::Diffuse}},
-    {PassId::Specular,
-     "specular",
-     "specular.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Shadow},
-     {Resource::Specular}},
-    {PassId::Reflection,
-     "reflection",
-     "reflection.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Sky, Resource::SkyOcclusion,
-      Resource::EnvBrdf},
-     {Resource::Reflection}},
-    {PassId::LightCull, "light_cull", "light_cull.comp", {Resource::Depth}, {Resource::LightTiles}},
-    {PassId::Composite,
-     "composite",
-     "composite.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Emissive, Resource::Shadow,
-      Resource::Diffuse, Resource::Specular, Resource::Reflection, Resource::LightTiles,
-      Resource::SkyBackground},
-     {Resource::Composite}},
-    {PassId::SsaoRaw,
-     "ssao_raw",
-     "ssao.glsl",
-     {Resource::Depth, Resource::Normals, Resource::Noise},
-     {Resource::SsaoRaw}},
-    {PassId::Ssao,
-     "ssao",
-     "ssao_blur.glsl",
-     {Resource::Depth, Resource::SsaoRaw},
-     {Resource::Ssao}},
-    {PassId::PostGrade,
-     "post_grade",
-     "post_grade.glsl",
-     {Resource::Depth, Resource::Emissive, Resource::Composite, Resource::Diffuse,
-      Resource::Reflection, Resource::Ssao},
-     {Resource::Graded}},
-    {PassId::Final,
-     "final",
-     "post_edge.glsl",
-     {Resource::Graded},
-     {Resource::Final}},
+    {.id = PassId::GBuffer,
+     .name = "gbuffer",
+     .writes = {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Emissive},
+     .recorder = Recorder::GBuffer,
+     .writeKind = WriteKind::RasterPath},
+    // Depends on the scene, the light, the map size and the filter, not on the camera.
+    {.id = PassId::ShadowMoments,
+     .name = "shadow_moments",
+     .writes = {Resource::ShadowMoments},
+     .recorder = Recorder::ShadowMoments,
+     .writeKind = WriteKind::RasterPath,
+     .reusable = true},
+    // Depends on the scene and the direction set alone.
+    {.id = PassId::SkyVisibility,
+     .name = "sky_visibility",
+     .writes = {Resource::SkyVisibility},
+     .recorder = Recorder::SkyVisibility,
+     .writeKind = WriteKind::Framebuffer,
+     .skip = Skip::SkyOcclusionOff,
+     .reusable = true},
+    {.id = PassId::Shadow,
+     .name = "shadow",
+     .shader = "shadow.glsl",
+     .reads = {Resource::Depth, Resource::Normals, Resource::ShadowMoments},
+     .writes = {Resource::Shadow}},
+    {.id = PassId::SkyOcclusion,
+     .name = "sky_occlusion",
+     .shader = "sky_occlusion.glsl",
+     .reads = {Resource::Depth, Resource::Normals, Resource::SkyVisibility},
+     .writes = {Resource::SkyOcclusionRaw}},
+    {.id = PassId::SkyOcclusionUp,
+     .name = "sky_occlusion_up",
+     .shader = "sky_occlusion_up.glsl",
+     .reads = {Resource::Depth, Resource::Normals, Resource::SkyOcclusionRaw},
+     .writes = {Resource::SkyOcclusion},
+     .skip = Skip::SkyNotUpsampled,
+     .skippedAlias = Resource::SkyOcclusionRaw,
+     .hasSkippedAlias = true},
+    {.id = PassId::Diffuse,
+     .name = "diffuse",
+     .shader = "diffuse.glsl",
+     .reads = {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Irradiance,
+               Resource::SkyOcclusion},
+     .writes = {Resource::Diffuse}},
+    {.id = PassId::Specular,
+     .name = "specular",
+     .shader = "specular.glsl",
+     .reads = {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Shadow},
+     .writes = {Resource::Specular}},
+    {.id = PassId::Reflection,
+     .name = "reflection",
+     .shader = "reflection.glsl",
+     .reads = {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Sky,
+               Resource::SkyOcclusion, Resource::EnvBrdf},
+     .writes = {Resource::Reflection}},
+    {.id = PassId::LightCull,
+     .name = "light_cull",
+     .shader = "light_cull.comp",
+     .reads = {Resource::Depth},
+     .writes = {Resource::LightTiles},
+     .recorder = Recorder::LightCull,
+     .writeKind = WriteKind::OwnBarrier},
+    {.id = PassId::Composite,
+     .name = "composite",
+     .shader = "composite.glsl",
+     .reads = {Resource::Depth, Resource::Normals, Resource::Albedo, Resource::Emissive,
+               Resource::Shadow, Resource::Diffuse, Resource::Specular, Resource::Reflection,
+               Resource::LightTiles, Resource::SkyBackground},
+     .writes = {Resource::Composite}},
+    {.id = PassId::SsaoRaw,
+     .name = "ssao_raw",
+     .shader = "ssao.glsl",
+     .reads = {Resource::Depth, Resource::Normals, Resource::Noise},
+     .writes = {Resource::SsaoRaw}},
+    {.id = PassId::Ssao,
+     .name = "ssao",
+     .shader = "ssao_blur.glsl",
+     .reads = {Resource::Depth, Resource::SsaoRaw},
+     .writes = {Resource::Ssao}},
+    {.id = PassId::PostGrade,
+     .name = "post_grade",
+     .shader = "post_grade.glsl",
+     .reads = {Resource::Depth, Resource::Emissive, Resource::Composite, Resource::Diffuse,
+               Resource::Reflection, Resource::Ssao},
+     .writes = {Resource::Graded}},
+    {.id = PassId::Final,
+     .name = "final",
+     .shader = "post_edge.glsl",
+     .reads = {Resource::Graded},
+     .writes = {Resource::Final}},
+    // The 8-bit, top-down display view of a stage other than the final (the stage's buffer is
+    // what it is shown; the depth tells sky from surface).
+    {.id = PassId::View,
+     .name = "view",
+     .shader = "view.glsl",
+     .reads = {Resource::Depth, Resource::Shown},
+     .writes = {Resource::View},
+     .recorder = Recorder::View,
+     .phase = Phase::Output},
+    // The GPU JPEG encoder's dispatches (renderer/jpeg), each behind its own barrier.
+    {.id = PassId::Jpeg,
+     .name = "jpeg",
+     .reads = {Resource::Shown},
+     .writes = {Resource::JpegStream},
+     .recorder = Recorder::Jpeg,
+     .writeKind = WriteKind::OwnBarrier,
+     .phase = Phase::Output},
+    {.id = PassId::Nv12,
+     .name = "nv12",
+     .shader = "nv12.comp",
+     .reads = {Resource::Shown},
+     .writes = {Resource::Nv12},
+     .recorder = Recorder::Nv12,
+     .writeKind = WriteKind::OwnBarrier,
+     .phase = Phase::Output},
 }};
 
 constexpr const PassInfo& passInfo(PassId id) {
@@ -265,6 +426,34 @@ constexpr const PassInfo& passInfo(PassId id) {
 using StageSet = std::bitset<protocol::kStageCount>;
 using PassSet = std::bitset<kPassCount>;
 
+/// Whether a row that the frame needs is left out this frame (its Skip rule).
+constexpr bool skipped(const PassInfo& p, const FrameFacts& f) {
+    switch (p.skip) {
+        case Skip::Never:
+            return false;
+        case Skip::SkyOcclusionOff:
+            return !f.skyOcclusion;
+        case Skip::SkyNotUpsampled:
+            return f.skyOcclusionScale <= 1;
+    }
+    return false;
+}
+
+/// How a row's writes reach the passes after it this frame.
+constexpr PassWrites passWrites(const PassInfo& p, const FrameFacts& f) {
+    switch (p.writeKind) {
+        case WriteKind::Screen:
+            return f.computePasses ? PassWrites::Incoherent : PassWrites::Coherent;
+        case WriteKind::RasterPath:
+            return f.computeRaster ? PassWrites::BehindBarrier : PassWrites::Coherent;
+        case WriteKind::Framebuffer:
+            return PassWrites::Coherent;
+        case WriteKind::OwnBarrier:
+            return PassWrites::BehindBarrier;
+    }
+    return PassWrites::Incoherent;
+}
+
 /// What a frame's passes leave unread. With sky occlusion on, the sky's light reaching the
 /// diffuse and reflection stages is already occluded by the scene (sky_occlusion.glsl), so
 /// post_grade does not darken it again by SSAO (the same occlusion counted twice: measured in
@@ -273,8 +462,9 @@ constexpr Resources unreadWith(bool skyOcclusion) {
     return skyOcclusion ? Resources{Resource::Ssao} : Resources{};
 }
 
-/// The passes that must run for the given stages: each stage's writer, then, walking the table
-/// backwards, the writer of everything a needed pass reads (less what the frame leaves unread).
+/// The frame rows that must run for the given stages: each stage's writer, then, walking the
+/// table backwards, the writer of everything a needed pass reads (less what the frame leaves
+/// unread). Output rows run per stage read back, not here.
 constexpr PassSet passesFor(StageSet wanted, Resources unread = {}) {
     Resources need;
     for (std::size_t s = 0; s < protocol::kStageCount; ++s)
@@ -282,10 +472,7 @@ constexpr PassSet passesFor(StageSet wanted, Resources unread = {}) {
     PassSet run;
     for (std::size_t i = kPassCount; i-- > 0;) {
         const PassInfo& p = kPasses[i];
-        bool writesNeeded = false;
-        for (std::size_t r = 0; r < kResourceCount; ++r)
-            writesNeeded |= p.writes.has(Resource(r)) && need.has(Resource(r));
-        if (!writesNeeded) continue;
+        if (p.phase != Phase::Frame || !p.writes.intersects(need)) continue;
         run.set(i);
         need.add(p.reads.without(unread));
     }
@@ -301,31 +488,6 @@ constexpr StageSet withDependencies(StageSet wanted, Resources unread = {}) {
             if (run[i] && kPasses[i].writes.has(stageResource(static_cast<protocol::Stage>(s))))
                 out.set(s);
     return out;
-}
-
-/// How a pass's writes reach the passes after it.
-enum class PassWrites : std::uint8_t {
-    Coherent,       ///< through the raster units into a framebuffer: later commands see them
-    Incoherent,     ///< image or storage-buffer stores of a dispatch: a barrier before a reader
-    BehindBarrier,  ///< a compute pass that ends with a barrier of its own (gl::dispatch)
-};
-
-/// The one place that says it, per pass and frame: the compute G-buffer and shadow moments end
-/// with their resolve's gl::dispatch barrier, the light cull with its own; the raster-unit draws
-/// (hardware G-buffer and moments, the sky maps) write framebuffers; screen passes store images
-/// when they run as compute shaders and draw framebuffers as fragment shaders.
-constexpr PassWrites passWrites(PassId id, bool computePasses, bool computeRaster) {
-    switch (id) {
-        case PassId::GBuffer:
-        case PassId::ShadowMoments:
-            return computeRaster ? PassWrites::BehindBarrier : PassWrites::Coherent;
-        case PassId::SkyVisibility:
-            return PassWrites::Coherent;
-        case PassId::LightCull:
-            return PassWrites::BehindBarrier;
-        default:
-            return computePasses ? PassWrites::Incoherent : PassWrites::Coherent;
-    }
 }
 
 /// Where a frame needs a memory barrier between its passes: before a pass that reads or

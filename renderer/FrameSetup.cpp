@@ -213,6 +213,8 @@ gpu::SkyOcclusionUniforms skyOcclusionUniforms(const protocol::Quality& q,
     const bool on = q.skyOcclusion && dirs.size() == std::size_t(n) && powers.size() == dirs.size();
     so.params = glm::vec4(float(n), 1.5f * texel, 1.0f / float(std::max(q.skyOcclusionSize, 1)),
                           on ? 1.0f : 0.0f);
+    // Never below 1: it divides the size.
+    so.grid = glm::vec4(on ? float(std::max(q.skyOcclusionScale, 1)) : 1.0f, 0, 0, 0);
     if (!on) return so;
     for (int k = 0; k < n; ++k) {
         const glm::vec3 w = dirs[std::size_t(k)];

@@ -1,108 +1,72 @@
 #pragma once
-// The frame: runs the rows of the pass table (FrameGraph.h) that the asked stages need, in order,
-// binding to each pass exactly what its row says it reads.
+// The frame, driven by the pass table (FrameGraph.h): one pass object per row, the pooled
+// targets its resource rows declare, each row's reads bound at their units, barriers where a row
+// reads or overwrites what an earlier one stored, skips and reuse as the rows say, every row
+// timed under its name. Nothing here knows a particular pass beyond making its object.
+#include <array>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "protocol/Stage.h"
 #include "renderer/FrameGraph.h"
-#include "renderer/FrameSetup.h"
-#include "renderer/SceneGpu.h"
+#include "renderer/PassContext.h"
 #include "renderer/gl/Gl.h"
 #include "renderer/passes/ComputeRaster.h"
-#include "renderer/passes/GBufferPass.h"
-#include "renderer/passes/LightCullPass.h"
-#include "renderer/passes/ScreenPass.h"
-#include "renderer/passes/ShadowMomentsPass.h"
-#include "renderer/passes/SkyVisibilityPass.h"
 
 namespace bodhi::render {
 
-/// Everything one frame's passes need.
-struct FrameContext {
-    const FrameSetup& setup;
-    const SceneGpu& scene;
-    const gl::Texture& skyCube;
-    const gl::Texture& irradianceMap;
-    const gl::Texture& skyBackground;  ///< the lat-long sky (SkyGpu::background)
-    const gpu::SkyOcclusionUniforms& skyOcclusion;  ///< skyOcclusionUniforms(), FrameSetup.h
-    /// The size the frame renders at: the asked size x quality.supersample (the final and view
-    /// passes write the asked size).
-    int width = 0, height = 0, shadowMapSize = 0;
-    int skyOcclusionSize = 0;   ///< quality.sky_occlusion_size
-    int skyOcclusionScale = 1;  ///< quality.sky_occlusion_scale
-    bool computePasses = true;   ///< screen passes as compute (else fragment) shaders
-    bool computeRaster = false;  ///< the G-buffer and shadow map through the compute rasteriser
-    StageSet wanted;
-    gl::GpuTimer& timer;
-};
-
 class Pipeline {
 public:
-    Pipeline();
+    /// gpuJpeg: build the GPU JPEG encoder's row (a shader that fails to build leaves the row
+    /// unavailable instead: frames then come back as RGBA8).
+    explicit Pipeline(bool gpuJpeg = true);
+    ~Pipeline();
     /// Renders the stages in `frame.wanted` (and what they are computed from).
     void execute(const FrameContext& frame);
-    /// Off: shadow moments are redrawn every frame (benchmarks of the seed's cost).
-    void setMomentsCache(bool on) { mCacheMoments = on; }
-    /// The 8-bit, top-down display view of a stage (runs the view pass unless it is `final`).
-    const gl::Texture& displayView(protocol::Stage stage, bool computePasses, gl::GpuTimer& timer);
-    /// The raw buffer behind a stage (depth: the D24S8 texture).
+    /// Runs an output row (view, jpeg, nv12) for one stage of the frame execute() last rendered;
+    /// returns what it wrote when that is a texture (the view), else null.
+    const gl::Texture* output(PassId row, const FrameContext& frame, OutputRequest request);
+    /// The 8-bit, top-down display view of a stage (runs the view row unless it is `final`).
+    const gl::Texture& displayView(const FrameContext& frame, protocol::Stage stage);
+    /// The raw buffer behind a stage (depth: the pass's depth texture).
     const gl::Texture& stageBuffer(protocol::Stage stage) const;
+    /// Whether a row's pass could be built here (output rows may be missing), and why not.
+    bool available(PassId row) const { return mPasses[index(row)] != nullptr; }
+    const std::string& unavailableReason(PassId row) const { return mMissing[index(row)]; }
+    /// Off: a reusable row runs every frame (benchmarks of what reuse saves).
+    void setReuse(PassId row, bool on) { mNoReuse.set(index(row), !on); }
+    /// Whether the last execute() reused a row's writes of an earlier frame.
+    bool reused(PassId row) const { return mReused[index(row)]; }
     /// Whether the compute raster runs its one-pass 64-bit-atomic path on this GPU.
     bool rasterAtomic64() const { return mRaster.atomic64(); }
     /// Triangles the last execute()'s G-buffer drew.
     std::uint64_t trianglesDrawn() const { return mTrianglesDrawn; }
-    /// Whether the last execute() reused the cached shadow moments.
-    bool momentsReused() const { return mMomentsReused; }
 
 private:
-    void resize(const FrameContext& frame);
-    /// Binds the resources a pass's row reads at their units.
-    void bindReads(Resources reads, const FrameContext& frame);
-    /// What a resource is on the GPU this frame (an alias, such as the sky occlusion at scale 1,
-    /// is the object it aliases): execute() orders passes by it.
-    const void* object(Resource r, const FrameContext& frame) const;
+    static constexpr std::size_t index(PassId id) { return static_cast<std::size_t>(id); }
+    PassContext context(const FrameContext& frame);
+    /// What a resource is on the GPU this frame (an alias is what it aliases).
     const gl::Texture& texture(Resource r, const FrameContext& frame) const;
-    /// Runs one pass (how its writes reach the next ones: passWrites in FrameGraph.h).
-    void run(PassId pass, const FrameContext& frame, const std::vector<int>& cameraLevels,
-             const std::vector<int>& lightLevels);
+    const void* object(Resource r, const FrameContext& frame) const;
+    /// Sizes a row's pooled write for this frame (allocated on first use, kept while the size
+    /// holds).
+    const PooledTarget* pooledWrite(const PassInfo& row, const PassContext& ctx);
+    /// Binds, orders, times and records one row.
+    void run(const PassInfo& row, PassContext ctx, BarrierTracker& barriers);
 
-    /// The shadow moments depend on the scene, the light, the map size and the filter (its
-    /// format and formula), not on the camera: a frame that changes only the camera (every
-    /// orbiting client) reuses them.
-    struct MomentsKey {
-        std::uint64_t scene = 0;
-        int size = 0;
-        float filter = 0, exponent = 0;  ///< exponent: EVSM's, 0 for VSM (it does not use it)
-        glm::mat4 lightViewProj{0.0f};
-        bool computeRaster = false;
-        std::vector<int> levels;
-        bool operator==(const MomentsKey&) const = default;
-    };
-    MomentsKey mMomentsKey;
-    MomentsKey momentsKey(const FrameContext& frame, const std::vector<int>& lightLevels) const;
-    /// The sky-visibility maps depend on the scene and the direction set alone.
-    struct SkyMapsKey {
-        std::uint64_t scene = 0;
-        int directions = 0, size = 0;
-        glm::vec4 centreRadius{0.0f};
-        bool operator==(const SkyMapsKey&) const = default;
-    };
-    SkyMapsKey mSkyMapsKey;
-
+    ComputeRaster mRaster;
     gl::Buffer mFrameUbo, mSkyUbo;
     gl::Texture mNoise, mEnvBrdf;
-    ComputeRaster mRaster;
-    GBufferPass mGBuffer;
-    ShadowMomentsPass mMoments;
-    SkyVisibilityPass mSkyMaps;
-    LightCullPass mLightCull;
-    ScreenPass mShadow, mSkyOcclusion, mSkyOcclusionUp, mDiffuse, mSpecular, mReflection,
-        mComposite, mSsaoRaw, mSsao, mGrade, mFinal;
-    ScreenPass mView;  ///< the 8-bit display view of a stage (not a row: runs per stage read back)
-    bool mMomentsReused = false;
-    bool mCacheMoments = true;
+    std::array<std::unique_ptr<RecordedPass>, kPassCount> mPasses;
+    std::array<std::string, kPassCount> mMissing;
+    std::array<PooledTarget, kResourceCount> mPool;
+    std::array<Resource, kResourceCount> mAlias{};  ///< this frame: what each resource is
+    const gl::Texture* mShown = nullptr;            ///< Resource::Shown, while an output row runs
+    /// What execute() derived for the frame, which its output rows share.
+    FrameFacts mFacts;
+    int mWidth = 0, mHeight = 0, mOutputWidth = 0, mOutputHeight = 0;
+    std::vector<int> mCameraLevels, mLightLevels;
+    PassSet mNoReuse, mReused;
     std::uint64_t mTrianglesDrawn = 0;
 };
 

@@ -103,8 +103,6 @@ struct Renderer::Impl {
     gl::Framebuffer readFbo{};
     std::uint64_t frames = 0;
     protocol::RendererInfo info;
-    std::unique_ptr<JpegEncoder> jpeg;  ///< null: its shaders did not build here
-    std::unique_ptr<Nv12Pass> nv12;     ///< null: its shader did not build here
     bool gpuJpegOn = false;
     bool lendPixels = false;
     /// kFramesInFlight at first; more are added while frames hold lent ones (at most
@@ -188,26 +186,22 @@ struct Renderer::Impl {
             skyPaths["default"] = skyPaths.begin()->second;
         for (const auto& e : library->list()) info.scenes.push_back(e.name);
         for (const auto& [name, path] : skyPaths) info.skies.push_back(name);
-        pipeline = std::make_unique<Pipeline>();
-        if (o.gpuJpeg) {
-            try {
-                jpeg = std::make_unique<JpegEncoder>();
-                info.gpuJpeg = true;
-                info.gpuJpegNote = "GL compute JPEG encoder ready";
-            } catch (const std::exception& e) {
-                // The CPU encoder takes over: a driver without the encoder is still a renderer.
-                info.gpuJpegNote = std::string("GPU JPEG encoder unavailable: ") + e.what();
-                if (o.log) std::fprintf(stderr, "bodhi: %s\n", info.gpuJpegNote.c_str());
-            }
-        } else {
+        pipeline = std::make_unique<Pipeline>(o.gpuJpeg);
+        // A missing encoder row leaves its work to the CPU: a driver without it is still a
+        // renderer (the server encodes JPEG and converts to NV12 itself).
+        info.gpuJpeg = pipeline->available(PassId::Jpeg);
+        if (info.gpuJpeg)
+            info.gpuJpegNote = "GL compute JPEG encoder ready";
+        else if (!o.gpuJpeg)
             info.gpuJpegNote = "GPU JPEG encoder disabled";
-        }
-        try {
-            nv12 = std::make_unique<Nv12Pass>();
-        } catch (const std::exception& e) {
-            // The server converts RGBA8 on the CPU instead.
-            if (o.log) std::fprintf(stderr, "bodhi: GPU NV12 pass unavailable: %s\n", e.what());
-        }
+        else
+            info.gpuJpegNote =
+                "GPU JPEG encoder unavailable: " + pipeline->unavailableReason(PassId::Jpeg);
+        if (o.log && o.gpuJpeg && !info.gpuJpeg)
+            std::fprintf(stderr, "bodhi: %s\n", info.gpuJpegNote.c_str());
+        if (o.log && !pipeline->available(PassId::Nv12))
+            std::fprintf(stderr, "bodhi: GPU NV12 pass unavailable: %s\n",
+                         pipeline->unavailableReason(PassId::Nv12).c_str());
         info.rasterAuto = pipeline->rasterAtomic64() ? "compute" : "hardware";
         if (o.log)
             std::fprintf(stderr, "bodhi: raster=auto is %s here (%s)\n", info.rasterAuto.c_str(),
@@ -321,7 +315,7 @@ protocol::Camera Renderer::framingCamera(const std::string& scene) {
 }
 
 void Renderer::setShadowCache(bool on) {
-    mImpl->pipeline->setMomentsCache(on);
+    mImpl->pipeline->setReuse(PassId::ShadowMoments, on);
 }
 
 namespace {
@@ -481,7 +475,6 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         FrameSetup setup = makeFrameSetup(desc, sc.bounds(), sc.focusBounds(), sk.sh, float(smSize));
         StageSet wanted;
         for (Stage s : desc.stages) wanted.set(static_cast<std::size_t>(s));
-        const bool compute = desc.quality.computePasses;
         static const SkyGpu::Directions kOff;
         const SkyGpu::Directions& split =
             desc.quality.skyOcclusion ? sk.directions(desc.quality.skyOcclusionDirections) : kOff;
@@ -490,15 +483,20 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         // Supersampled: rendered at the viewport's size (ss x the frame's), filtered down by
         // the final and view passes, which write the frame's size.
         timer.beginFrame(desc.timePasses);
-        pipeline->execute({setup, sc, sk.cube, sk.irradiance, sk.background, skyOcclusion,
-                           int(setup.uniforms.viewport.x), int(setup.uniforms.viewport.y), smSize,
-                           desc.quality.skyOcclusionSize, desc.quality.skyOcclusionScale, compute,
-                           useComputeRaster(desc.quality.raster), wanted, timer});
+        const FrameContext frame{.setup = setup,
+                                 .scene = sc,
+                                 .sky = sk,
+                                 .skyOcclusion = skyOcclusion,
+                                 .quality = desc.quality,
+                                 .computeRaster = useComputeRaster(desc.quality.raster),
+                                 .wanted = wanted,
+                                 .timer = timer};
+        pipeline->execute(frame);
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
-        const bool gpuEncode = gpuJpegOn && jpeg && desc.format == protocol::ImageFormat::Jpeg &&
+        const bool gpuEncode = gpuJpegOn && desc.format == protocol::ImageFormat::Jpeg &&
                                JpegEncoder::fits(desc.width, desc.height, desc.jpegChroma);
         // An H.264 frame's final stage leaves the GPU as NV12 (validate() made its size even).
-        const bool gpuNv12 = nv12 && protocol::isVideo(desc.format);
+        const bool gpuNv12 = pipeline->available(PassId::Nv12) && protocol::isVideo(desc.format);
         // Every 8-bit view has the frame's size: one buffer holds all the stages read back
         // (a GPU-encoded final takes no room in it).
         const std::size_t stageBytes = std::size_t(desc.width) * desc.height * 4;
@@ -529,14 +527,19 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
             img.stage = s;
             // One view target serves every non-final stage: each view runs right before its
             // copy is queued, and GL keeps the two in order.
-            const gl::Texture& view = pipeline->displayView(s, compute, timer);
+            const gl::Texture& view = pipeline->displayView(frame, s);
             img.width = view.width();
             img.height = view.height();
             if (s == Stage::Final && gpuEncode) {
-                jpeg->encode(view, desc.jpegQuality, desc.jpegChroma, slot->jpeg, timer);
+                pipeline->output(PassId::Jpeg, frame,
+                                 {.stage = s,
+                                  .source = &view,
+                                  .out = &slot->jpeg,
+                                  .jpegQuality = desc.jpegQuality,
+                                  .jpegChroma = desc.jpegChroma});
                 slot->offsets.push_back(kGpuJpeg);
             } else if (s == Stage::Final && gpuNv12) {
-                nv12->run(view, slot->nv12, timer);
+                pipeline->output(PassId::Nv12, frame, {.stage = s, .source = &view, .out = &slot->nv12});
                 slot->offsets.push_back(kNv12);
             } else {
                 gl::readPixelsAsync(readFbo, view, slot->pixels, nextOffset);
@@ -578,7 +581,7 @@ bool Renderer::setLendPixels(bool on) {
 }
 
 bool Renderer::setGpuJpeg(bool on) {
-    mImpl->gpuJpegOn = on && mImpl->jpeg != nullptr;
+    mImpl->gpuJpegOn = on && mImpl->pipeline->available(PassId::Jpeg);
     return mImpl->gpuJpegOn;
 }
 

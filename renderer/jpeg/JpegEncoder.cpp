@@ -96,7 +96,7 @@ void JpegEncoder::resize(int width, int height, Chroma chroma) {
 }
 
 void JpegEncoder::encode(const gl::Texture& source, int quality, Chroma chroma,
-                         const gl::ReadbackBuffer& out, gl::GpuTimer& timer) {
+                         const gl::ReadbackBuffer& out) {
     const int w = source.width(), h = source.height();
     if (out.size() < outputBytes(w, h, chroma)) throw gl::GlError("JPEG output buffer too small");
     const bool resized = w != mWidth || h != mHeight || chroma != mChroma;
@@ -112,7 +112,6 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, Chroma chroma,
         mParams.upload(&p, sizeof p);
         mQuality = quality;
     }
-    timer.begin("jpeg");
     gl::bindUniformBlock(gpu::kUboJpeg, mParams);
     gl::bindStorage(gpu::kSsboJpegCoef, mCoef);
     gl::bindStorage(gpu::kSsboJpegTables, mTables);
@@ -135,7 +134,6 @@ void JpegEncoder::encode(const gl::Texture& source, int quality, Chroma chroma,
     gl::dispatchIndirect(mGather, mSizes, 4);  // words 1..3 of the sizes buffer
     // The CPU reads the mapped buffer once the frame's fence signals.
     gl::barrierForMappedReads();
-    timer.end();
 }
 
 bool JpegEncoder::finish(const gl::ReadbackBuffer& out, int width, int height, int quality,

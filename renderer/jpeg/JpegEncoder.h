@@ -43,7 +43,7 @@ public:
     /// Queues the encode of `source` (RGBA8, top-down) at `quality` and `chroma` into `out` (at
     /// least outputBytes()). Nothing waits: read `out` after a fence behind this has signalled.
     void encode(const gl::Texture& source, int quality, Chroma chroma,
-                const gl::ReadbackBuffer& out, gl::GpuTimer& timer);
+                const gl::ReadbackBuffer& out);
 
     /// Builds the JPEG file from a finished output buffer into `jpeg` (reusing its storage).
     /// False, with `error` set, if the buffer does not hold a plausible segment.

@@ -5,7 +5,6 @@
 // pixels (one 4:2:0 MCU, or 2x2 of 4:4:4's): JFIF colour conversion, the 2x2 chroma average
 // (4:2:0 only), separable float DCT, quantisation.
 layout(local_size_x = 16, local_size_y = 16) in;
-layout(binding = kTexInput) uniform sampler2D uSrc;
 layout(std140, binding = kUboJpeg) uniform JpegBlock { JpegParams j; };
 layout(std430, binding = kSsboJpegCoef) writeonly buffer Coef { int coef[]; };
 // Huffman codes (pass 2's), then the zig-zag position of each natural-order coefficient.
@@ -52,7 +51,7 @@ void main() {
     const ivec2 l = ivec2(gl_LocalInvocationID.xy);
     // Past the right or bottom edge, repeat the last column/row (as libjpeg pads).
     const ivec2 p = min(ivec2(gl_WorkGroupID.xy) * 16 + l, j.size.xy - 1);
-    const vec3 rgb = texelFetch(uSrc, p, 0).rgb * 255.0;
+    const vec3 rgb = texelFetch(tInput, p, 0).rgb * 255.0;
     sY[t] = dot(rgb, vec3(0.299, 0.587, 0.114)) - 128.0;
     sCb[t] = dot(rgb, vec3(-0.168736, -0.331264, 0.5));  // level shift cancels the +128
     sCr[t] = dot(rgb, vec3(0.5, -0.418688, -0.081312));

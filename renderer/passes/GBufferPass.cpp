@@ -35,6 +35,29 @@ void GBufferPass::resize(int width, int height) {
     gl::label(mFbo, "gbuffer");
 }
 
+void GBufferPass::record(const PassContext& ctx) {
+    if (ctx.facts.computeRaster)
+        executeCompute(ctx.frame.scene, ctx.cameraLevels, ctx.frame.setup.uniforms.viewProj,
+                       ctx.raster);
+    else
+        execute(ctx.frame.scene, ctx.cameraLevels);
+}
+
+const gl::Texture* GBufferPass::target(Resource r) const {
+    switch (r) {
+        case Resource::Depth:
+            return &depth();
+        case Resource::Normals:
+            return &mNormals;
+        case Resource::Albedo:
+            return &mAlbedo;
+        case Resource::Emissive:
+            return &mEmissive;
+        default:
+            return nullptr;
+    }
+}
+
 void GBufferPass::execute(const SceneGpu& scene, const std::vector<int>& levels) {
     mComputeLast = false;
     gl::beginDraw(mFbo, mDepth.width(), mDepth.height());

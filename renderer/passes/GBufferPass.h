@@ -12,15 +12,20 @@
 //    pixel's attributes from its triangle, one dispatch per material.
 #include <glm/glm.hpp>
 
+#include "renderer/PassContext.h"
 #include "renderer/SceneGpu.h"
 #include "renderer/gl/Gl.h"
 #include "renderer/passes/ComputeRaster.h"
 
 namespace bodhi::render {
 
-class GBufferPass {
+class GBufferPass final : public RecordedPass {
 public:
     GBufferPass();
+    void resize(const PassContext& ctx) override { resize(ctx.width, ctx.height); }
+    /// The compute rasteriser's path or the raster units', as the frame says.
+    void record(const PassContext& ctx) override;
+    const gl::Texture* target(Resource r) const override;
     void resize(int width, int height);
     /// `levels`: the level of detail of each mesh (SceneGpu::lodLevels).
     void execute(const SceneGpu& scene, const std::vector<int>& levels);

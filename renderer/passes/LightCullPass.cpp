@@ -5,8 +5,7 @@ namespace bodhi::render {
 LightCullPass::LightCullPass() : mProgram(gl::Program::compute("light_cull.comp")) {}
 
 void LightCullPass::resize(int width, int height) {
-    int tx = (width + gpu::kTileSize - 1) / gpu::kTileSize;
-    int ty = (height + gpu::kTileSize - 1) / gpu::kTileSize;
+    const int tx = tiles(width), ty = tiles(height);
     if (tx == mTilesX && ty == mTilesY && mTiles) return;
     mTilesX = tx;
     mTilesY = ty;
@@ -23,6 +22,11 @@ void LightCullPass::upload(const std::vector<gpu::PointLight>& lights) {
 void LightCullPass::bindBuffers() const {
     gl::bindStorage(gpu::kSsboLights, mLights);
     gl::bindStorage(gpu::kSsboTiles, mTiles);
+}
+
+void LightCullPass::record(const PassContext& ctx) {
+    upload(ctx.frame.setup.lights);
+    execute();
 }
 
 void LightCullPass::execute() {

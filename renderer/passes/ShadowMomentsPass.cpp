@@ -1,8 +1,39 @@
 #include "renderer/passes/ShadowMomentsPass.h"
 
+#include "renderer/shaders/ShadingMath.h"
 #include "renderer/shaders/Shared.h"
 
 namespace bodhi::render {
+
+namespace {
+bool fourMoments(const gpu::FrameUniforms& u) {
+    return u.shadowFilter > 0.5f;  // EVSM
+}
+}  // namespace
+
+void ShadowMomentsPass::resize(const PassContext& ctx) {
+    resize(ctx.frame.quality.shadowMapSize, fourMoments(ctx.frame.setup.uniforms));
+}
+
+ShadowMomentsPass::Key ShadowMomentsPass::key(const PassContext& ctx) {
+    const gpu::FrameUniforms& u = ctx.frame.setup.uniforms;
+    const float exponent = fourMoments(u) ? u.evsmExponent : 0.0f;
+    return {ctx.frame.scene.generation(), ctx.frame.quality.shadowMapSize, u.shadowFilter,
+            exponent, u.lightViewProj, ctx.facts.computeRaster, ctx.lightLevels};
+}
+
+void ShadowMomentsPass::record(const PassContext& ctx) {
+    const FrameSetup& s = ctx.frame.setup;
+    if (ctx.facts.computeRaster) {
+        executeCompute(ctx.frame.scene, ctx.lightLevels, s.uniforms.lightViewProj,
+                       s.shadowDepthMap, ctx.raster);
+    } else {
+        // A texel no occluder covers: the moments of the far end of the light's range (lit).
+        const gpu::FrameUniforms& u = s.uniforms;
+        execute(ctx.frame.scene, ctx.lightLevels,
+                gpu::shadowMomentsFromDepth(1.0f, 0.0f, 0.0f, u.shadowFilter, u.evsmExponent));
+    }
+}
 
 ShadowMomentsPass::ShadowMomentsPass()
     : mProgram(gl::Program::graphics("shadow_moments.vert", "shadow_moments.frag")),

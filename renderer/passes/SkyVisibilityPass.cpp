@@ -20,6 +20,17 @@ SkyVisibilityPass::SkyVisibilityPass()
     gl::label(mFbo, "sky_visibility");
 }
 
+SkyVisibilityPass::Key SkyVisibilityPass::key(const PassContext& ctx) {
+    const gpu::SkyOcclusionUniforms& so = ctx.frame.skyOcclusion;
+    return {ctx.frame.scene.generation(), int(so.params.x), ctx.frame.quality.skyOcclusionSize,
+            so.centreRadius};
+}
+
+void SkyVisibilityPass::record(const PassContext& ctx) {
+    execute(ctx.frame.scene, int(ctx.frame.skyOcclusion.params.x),
+            ctx.frame.quality.skyOcclusionSize);
+}
+
 void SkyVisibilityPass::execute(const SceneGpu& scene, int directions, int size) {
     if (mMaps.width() != size || mMaps.layers() != directions) mMaps = depthArray(size, directions);
     for (int k = 0; k < directions; ++k) {

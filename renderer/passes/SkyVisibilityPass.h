@@ -5,15 +5,23 @@
 // Depends on the scene and the direction set only, so it is drawn once and reused by every
 // camera, light and sky (the sky changes only the powers, which the occlusion pass weighs).
 // Part 2 is sky_occlusion.glsl, which looks every direction up per pixel.
+#include "renderer/PassContext.h"
 #include "renderer/SceneGpu.h"
 #include "renderer/gl/Gl.h"
 #include "renderer/shaders/Shared.h"
 
 namespace bodhi::render {
 
-class SkyVisibilityPass {
+class SkyVisibilityPass final : public RecordedPass {
 public:
     SkyVisibilityPass();
+    /// The maps depend on the scene and the direction set alone.
+    bool current(const PassContext& ctx) const override { return key(ctx) == mKey; }
+    void record(const PassContext& ctx) override;
+    void recorded(const PassContext& ctx) override { mKey = key(ctx); }
+    const gl::Texture* target(Resource r) const override {
+        return r == Resource::SkyVisibility ? &mMaps : nullptr;
+    }
     /// Draws `directions` maps of size x size texels; the SkyOcclusionUniforms block must be
     /// bound (kUboSkyOcclusion).
     void execute(const SceneGpu& scene, int directions, int size);
@@ -21,6 +29,14 @@ public:
     const gl::Texture& maps() const { return mMaps; }
 
 private:
+    struct Key {
+        std::uint64_t scene = 0;
+        int directions = 0, size = 0;
+        glm::vec4 centreRadius{0.0f};
+        bool operator==(const Key&) const = default;
+    };
+    static Key key(const PassContext& ctx);
+    Key mKey;
     gl::Program mProgram, mProgramAlpha;
     gl::Texture mMaps{};
     gl::Framebuffer mFbo{};

@@ -1,6 +1,6 @@
 // Sky occlusion, part 2. Reads: depth, normals, the sky-visibility maps (SkyVisibilityPass).
-// Runs at one pixel in uSkyScale x uSkyScale (quality.sky_occlusion_scale): output pixel h traces
-// rendered pixel h * uSkyScale; sky_occlusion_up.glsl fills in the others.
+// Runs at one pixel in skyTraceScale() x skyTraceScale() (quality.sky_occlusion_scale): output
+// pixel h traces rendered pixel h * skyTraceScale(); sky_occlusion_up.glsl fills in the others.
 // Writes: rgb, the share of the sky's irradiance that reaches the pixel past the scene itself
 // (per channel: the sky is bluer above than at the horizon); a, the share of the sky seen in
 // the reflection lobe. Each sky direction k carries power P_k, the sky nearest to it; the pixel
@@ -9,10 +9,9 @@
 //   specular = sum |P_k| max(0, r.w_k)^p V_k / sum |P_k| max(0, r.w_k)^p   (n.w_k > 0 only)
 // The diffuse and reflection stages multiply their sky terms by these ratios, so the unoccluded
 // sky keeps its exact irradiance map and cube; only the occlusion is discretised.
-uniform int uSkyScale;
 
 vec4 shade(ivec2 traced) {
-    ivec2 px = min(traced * uSkyScale, ivec2(u.viewport.xy) - 1);
+    ivec2 px = min(traced * skyTraceScale(), ivec2(u.viewport.xy) - 1);
     float depth = texelFetch(tDepth, px, 0).r;
     if (isSky(depth) || so.params.w < 0.5) return vec4(1.0);
     vec4 nr = texelFetch(tNormals, px, 0);

@@ -1,11 +1,10 @@
 // Sky occlusion, part 3 (quality.sky_occlusion_scale > 1). Reads: depth, normals, the traced sky
-// occlusion (tInput: pixel h holds rendered pixel h * uSkyScale). Writes: the sky occlusion of
+// occlusion (tInput: pixel h holds rendered pixel h * skyTraceScale()). Writes: the sky occlusion of
 // every rendered pixel, from the four traced pixels around it: bilinear weights, times how well
 // each traced pixel lies on this pixel's surface (its distance from the pixel's tangent plane,
 // against 1% of the view depth) and faces its way (normals). A pixel that none of the four
 // resembles (a thin part between them) takes the one nearest its plane. Sky occlusion varies
 // slowly across a surface, so most of its error is at silhouettes, which the weights keep.
-uniform int uSkyScale;
 
 vec4 shade(ivec2 px) {
     float depth = texelFetch(tDepth, px, 0).r;
@@ -15,7 +14,7 @@ vec4 shade(ivec2 px) {
     float tolerance = max(0.01 * linearViewDepth(depth), 1e-4);
     ivec2 traced = textureSize(tInput, 0);
     ivec2 last = ivec2(u.viewport.xy) - 1;
-    vec2 f = vec2(px) / float(uSkyScale);
+    vec2 f = vec2(px) / float(skyTraceScale());
     ivec2 i0 = ivec2(floor(f));
     vec2 b = f - vec2(i0);
     vec4 sum = vec4(0.0);
@@ -24,7 +23,7 @@ vec4 shade(ivec2 px) {
     for (int j = 0; j <= 1; ++j)
         for (int i = 0; i <= 1; ++i) {
             ivec2 h = min(i0 + ivec2(i, j), traced - 1);
-            ivec2 q = min(h * uSkyScale, last);
+            ivec2 q = min(h * skyTraceScale(), last);
             float dq = texelFetch(tDepth, q, 0).r;
             if (isSky(dq)) continue;
             vec4 v = texelFetch(tInput, h, 0);

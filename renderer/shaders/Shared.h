@@ -196,6 +196,8 @@ struct SkyOcclusionUniforms {
     vec4 centreRadius;  // the bounding sphere every map covers: xyz centre, w radius
     // x: directions in use; y: normal offset (scene units); z: depth bias (map units); w: on
     vec4 params;
+    // x: the scale it is traced at (one traced pixel per x * x rendered; 1 when off)
+    vec4 grid;
     vec4 dir[kMaxSkyDirections];        // xyz: unit direction towards the sky
     vec4 tangent[kMaxSkyDirections];    // xyz: the map's u axis (perpendicular to dir)
     vec4 bitangent[kMaxSkyDirections];  // xyz: the map's v axis
@@ -242,7 +244,7 @@ struct PointLight {
 static_assert(sizeof(FrameUniforms) == 7 * 64 + 12 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
               "FrameUniforms must match std140");
 static_assert(sizeof(MaterialUniforms) == 16 * 16);
-static_assert(sizeof(SkyOcclusionUniforms) == 2 * 16 + 4 * kMaxSkyDirections * 16);
+static_assert(sizeof(SkyOcclusionUniforms) == 3 * 16 + 4 * kMaxSkyDirections * 16);
 static_assert(sizeof(PointLight) == 32);
 static_assert(sizeof(RasterUniforms) == 2 * 64 + 3 * 16, "RasterUniforms must match std140");
 static_assert(sizeof(JpegParams) == 3 * 16 + 32 * 16, "JpegParams must match std140");

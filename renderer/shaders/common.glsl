@@ -1,6 +1,8 @@
 // GLSL-only helpers prepended (after Shared.h and ShadingMath.h) to every shader.
 layout(std140, binding = kUboFrame) uniform FrameBlock { FrameUniforms u; };
 layout(std140, binding = kUboSkyOcclusion) uniform SkyOcclusionBlock { SkyOcclusionUniforms so; };
+// Sky occlusion is traced at one pixel in skyTraceScale() x skyTraceScale() rendered ones.
+int skyTraceScale() { return int(so.grid.x); }
 
 // Screen passes are written once as `vec4 shade(ivec2 px)` and built either as a compute shader
 // (BODHI_COMPUTE) or as a full-screen fragment shader, so the two can be timed against each other.

@@ -22,12 +22,11 @@ std::string yuvDefines() {
 
 Nv12Pass::Nv12Pass() : mProgram(gl::Program::compute("nv12.comp", yuvDefines())) {}
 
-void Nv12Pass::run(const gl::Texture& source, const gl::ReadbackBuffer& out, gl::GpuTimer& timer) {
+void Nv12Pass::run(const gl::Texture& source, const gl::ReadbackBuffer& out) {
     const int w = source.width(), h = source.height();
     const auto l = layout(w, h);
     if (!codec::yuv::fits420(w, h)) throw gl::GlError("NV12 needs an even width and height");
     if (out.size() < l.bytes()) throw gl::GlError("NV12 output buffer too small");
-    timer.begin("nv12");
     mProgram.use();
     mProgram.setInt("uWidth", w);
     mProgram.setInt("uHeight", h);
@@ -36,7 +35,6 @@ void Nv12Pass::run(const gl::Texture& source, const gl::ReadbackBuffer& out, gl:
     gl::bindTexture(gpu::kTexInput, source);
     gl::dispatch(mProgram, (l.stride / 4 + 7) / 8, (h / 2 + 7) / 8);
     gl::barrierForMappedReads();
-    timer.end();
 }
 
 }  // namespace bodhi::render

@@ -17,7 +17,7 @@ public:
     }
     /// Queues the conversion of `source` (even width and height) into `out` (at least
     /// layout().bytes()). Read `out` after a fence behind this has signalled.
-    void run(const gl::Texture& source, const gl::ReadbackBuffer& out, gl::GpuTimer& timer);
+    void run(const gl::Texture& source, const gl::ReadbackBuffer& out);
 
 private:
     gl::Program mProgram;

@@ -5,7 +5,6 @@
 // luma words and one word of two Cb/Cr pairs. BT.709 limited range; the YUV_* constants come
 // from codec/Yuv.h (Nv12Pass.cpp defines them), so the CPU converter and this agree.
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(binding = kTexInput) uniform sampler2D uSrc;
 layout(std430, binding = kSsboNv12Out) writeonly buffer Nv12 { uint words[]; };
 uniform int uWidth;
 uniform int uHeight;
@@ -21,7 +20,7 @@ void main() {
     vec3 px[2][4];
     for (int r = 0; r < 2; ++r)
         for (int c = 0; c < 4; ++c)
-            px[r][c] = texelFetch(uSrc, ivec2(min(g.x * 4 + c, uWidth - 1), g.y * 2 + r), 0).rgb;
+            px[r][c] = texelFetch(tInput, ivec2(min(g.x * 4 + c, uWidth - 1), g.y * 2 + r), 0).rgb;
     for (int r = 0; r < 2; ++r) {
         uint word = 0u;
         for (int c = 0; c < 4; ++c)

@@ -2,7 +2,10 @@
 // reads, and each row's reads are exactly the samplers its shader uses.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <regex>
 #include <set>
 #include <string>
@@ -29,9 +32,17 @@ std::set<std::string> names(PassSet run) {
     return out;
 }
 
+// The frame rows (not the view and encoders, which run per stage read back).
+std::size_t frameRows() {
+    std::size_t n = 0;
+    for (const PassInfo& p : kPasses) n += p.phase == Phase::Frame;
+    return n;
+}
+
 TEST(FrameGraph, RowsAreInTheirIdOrderAndEveryReadIsWrittenAboveOrIsAnInput) {
-    Resources written{Resource::Sky, Resource::Irradiance, Resource::Noise,
-                      Resource::SkyBackground, Resource::EnvBrdf};  // the inputs no pass writes
+    Resources written;
+    for (const ResourceInfo& r : kResources)
+        if (r.storage == Storage::Input) written.add(r.id);
     for (std::size_t i = 0; i < kPassCount; ++i) {
         const PassInfo& p = kPasses[i];
         EXPECT_EQ(static_cast<std::size_t>(p.id), i) << p.name;
@@ -76,8 +87,9 @@ TEST(FrameGraph, AStageRunsOnlyThePassesItIsComputedFrom) {
     EXPECT_EQ(names(passesFor(stages({Stage::Diffuse}))),
               (std::set<std::string>{"gbuffer", "sky_visibility", "sky_occlusion",
                                      "sky_occlusion_up", "diffuse"}));
-    // The final image reads every stage's work, directly or not: every pass runs.
-    EXPECT_EQ(passesFor(stages({Stage::Final})).count(), kPassCount);
+    // The final image reads every stage's work, directly or not: every frame row runs.
+    EXPECT_EQ(passesFor(stages({Stage::Final})).count(), frameRows());
+    EXPECT_EQ(frameRows(), 15u);
     // post_grade reads diffuse and reflection itself (not only through composite).
     EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Diffuse));
     EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Reflection));
@@ -86,12 +98,13 @@ TEST(FrameGraph, AStageRunsOnlyThePassesItIsComputedFrom) {
 TEST(FrameGraph, WithSkyOcclusionTheFinalLeavesSsaoUnreadUnlessItsStageIsAskedFor) {
     // Sky occlusion is the ambient's occlusion: SSAO would count it twice.
     const PassSet on = passesFor(stages({Stage::Final}), unreadWith(true));
-    EXPECT_EQ(on.count(), kPassCount - 2);
+    EXPECT_EQ(on.count(), frameRows() - 2);
     EXPECT_FALSE(on[static_cast<std::size_t>(PassId::SsaoRaw)]);
     EXPECT_FALSE(on[static_cast<std::size_t>(PassId::Ssao)]);
     EXPECT_TRUE(on[static_cast<std::size_t>(PassId::SkyOcclusion)]);
-    EXPECT_EQ(passesFor(stages({Stage::Final}), unreadWith(false)).count(), kPassCount);
-    EXPECT_EQ(passesFor(stages({Stage::Final, Stage::Ssao}), unreadWith(true)).count(), kPassCount);
+    EXPECT_EQ(passesFor(stages({Stage::Final}), unreadWith(false)).count(), frameRows());
+    EXPECT_EQ(passesFor(stages({Stage::Final, Stage::Ssao}), unreadWith(true)).count(),
+              frameRows());
     EXPECT_FALSE(withDependencies(stages({Stage::Final}), unreadWith(true))
                      [static_cast<std::size_t>(Stage::Ssao)]);
     // The shader keeps its sampler, so the row keeps declaring it (the sampler test below).
@@ -115,17 +128,19 @@ ServedFrameBarriers barriersOfServedFrame(bool aliased, bool computeRaster,
         return &objects[static_cast<std::size_t>(r)];
     };
     const PassSet run = passesFor(stages({Stage::Final}), unreadWith(true));
+    const FrameFacts facts{.computePasses = computePasses,
+                           .computeRaster = computeRaster,
+                           .skyOcclusion = true,
+                           .skyOcclusionScale = aliased ? 1 : 2};
     BarrierTracker tracker;
     ServedFrameBarriers out;
     for (const PassInfo& p : kPasses) {
-        if (!run[static_cast<std::size_t>(p.id)] || p.id == PassId::ShadowMoments ||
-            p.id == PassId::SkyVisibility || (aliased && p.id == PassId::SkyOcclusionUp))
-            continue;
+        if (!run[static_cast<std::size_t>(p.id)] || p.reusable || skipped(p, facts)) continue;
         if (tracker.needed(p, objectOf)) {
             out.before.emplace_back(p.name);
             tracker.barrier();
         }
-        tracker.ran(p, passWrites(p.id, computePasses, computeRaster), objectOf);
+        tracker.ran(p, passWrites(p, facts), objectOf);
     }
     out.pendingAtEnd = tracker.pending();
     return out;
@@ -154,8 +169,11 @@ TEST(FrameGraph, BarriersFallOnlyWhereAPassReadsWhatAnEarlierOneWrote) {
     static const char a = 0, b = 0;
     const auto objectOf = [](Resource r) -> const void* { return r == Resource::Depth ? &a : &b; };
     BarrierTracker t;
-    PassInfo reader{PassId::Shadow, "reader", "", {Resource::Depth}, {Resource::Shadow}};
-    PassInfo writer{PassId::GBuffer, "writer", "", {}, {Resource::Depth}};
+    const PassInfo reader{.id = PassId::Shadow,
+                          .name = "reader",
+                          .reads = {Resource::Depth},
+                          .writes = {Resource::Shadow}};
+    const PassInfo writer{.id = PassId::GBuffer, .name = "writer", .writes = {Resource::Depth}};
     t.ran(reader, PassWrites::Coherent, objectOf);
     EXPECT_TRUE(t.needed(writer, objectOf));
     t.ran(writer, PassWrites::BehindBarrier, objectOf);
@@ -214,6 +232,141 @@ TEST(FrameGraph, EachRowReadsExactlyTheSamplersItsShaderUses) {
         ++checked;
     }
     EXPECT_GE(checked, 10);
+}
+
+TEST(FrameGraph, ResourceRowsAreInEnumOrderWithDistinctNames) {
+    std::set<std::string_view> seen;
+    for (std::size_t i = 0; i < kResourceCount; ++i) {
+        EXPECT_EQ(static_cast<std::size_t>(kResources[i].id), i) << kResources[i].name;
+        EXPECT_TRUE(seen.insert(kResources[i].name).second) << kResources[i].name;
+    }
+    // Each stage's buffer is the resource of its name.
+    for (std::size_t s = 0; s < protocol::kStageCount; ++s) {
+        const auto stage = static_cast<Stage>(s);
+        EXPECT_EQ(resourceInfo(stageResource(stage)).name, protocol::stageName(stage));
+    }
+}
+
+TEST(FrameGraph, EveryResourceButTheInputsHasExactlyOneWriterAndOutputsOnlyOutputRows) {
+    for (const ResourceInfo& r : kResources) {
+        int writers = 0;
+        for (const PassInfo& p : kPasses) {
+            if (!p.writes.has(r.id)) continue;
+            ++writers;
+            if (r.storage == Storage::Output) {
+                EXPECT_EQ(p.phase, Phase::Output) << r.name;
+            }
+        }
+        EXPECT_EQ(writers, r.storage == Storage::Input ? 0 : 1) << r.name;
+        // A sampled resource has a unit; buffers and streams are not sampled.
+        const bool sampled = r.format != Format::Buffer && r.format != Format::Bytes;
+        EXPECT_EQ(r.unit >= 0, sampled) << r.name;
+    }
+}
+
+TEST(FrameGraph, AScreenRowNamesItsShaderAndWritesOnePooledTarget) {
+    int screens = 0;
+    for (const PassInfo& p : kPasses) {
+        const bool pooled =
+            p.writes.count() == 1 && resourceInfo(p.writes.first()).storage == Storage::Pooled;
+        if (p.recorder == Recorder::Screen || p.recorder == Recorder::View) {
+            ++screens;
+            EXPECT_FALSE(p.shader.empty()) << p.name;
+            EXPECT_TRUE(pooled) << p.name;
+            const Format f = resourceInfo(p.writes.first()).format;
+            EXPECT_TRUE(f == Format::Rgba16f || f == Format::Rgba8) << p.name;
+            EXPECT_EQ(p.writeKind, WriteKind::Screen) << p.name;
+        } else {
+            // The other recorders allocate what they write themselves, or write a stream.
+            EXPECT_FALSE(pooled) << p.name;
+        }
+        // A skip that aliases names a resource the row reads (what its write is instead).
+        if (p.hasSkippedAlias) {
+            EXPECT_TRUE(p.reads.has(p.skippedAlias)) << p.name;
+        }
+    }
+    EXPECT_EQ(screens, 12);
+}
+
+TEST(FrameGraph, SkipRulesFollowTheFrame) {
+    const FrameFacts off{.skyOcclusion = false, .skyOcclusionScale = 1};
+    const FrameFacts traced{.skyOcclusion = true, .skyOcclusionScale = 1};
+    const FrameFacts halved{.skyOcclusion = true, .skyOcclusionScale = 2};
+    EXPECT_TRUE(skipped(passInfo(PassId::SkyVisibility), off));
+    EXPECT_FALSE(skipped(passInfo(PassId::SkyVisibility), traced));
+    EXPECT_TRUE(skipped(passInfo(PassId::SkyOcclusionUp), traced));
+    EXPECT_FALSE(skipped(passInfo(PassId::SkyOcclusionUp), halved));
+    for (const PassInfo& p : kPasses)
+        if (p.skip == Skip::Never) {
+            EXPECT_FALSE(skipped(p, off)) << p.name;
+        }
+}
+
+std::string joined(Resources rs) {
+    std::string out;
+    for (const ResourceInfo& r : kResources)
+        if (rs.has(r.id)) out += (out.empty() ? "" : ", ") + std::string(r.name);
+    return out.empty() ? "-" : out;
+}
+
+// The pass table as docs/pipeline.md shows it, made from kPasses and kResources.
+std::string passTableMarkdown() {
+    static constexpr std::array<std::string_view, 4> writeKinds = {
+        "screen (stores: barrier before readers; fragment: none)",
+        "raster units, or the compute raster's own barrier", "raster units", "own barrier"};
+    static constexpr std::array<std::string_view, 3> skips = {
+        "", "skipped with sky occlusion off", "skipped at sky_occlusion_scale 1 (its write is "
+                                              "sky_occlusion_raw)"};
+    std::ostringstream md;
+    md << "| # | pass | shader | reads | writes | ordering | when |\n"
+       << "|---|---|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < kPassCount; ++i) {
+        const PassInfo& p = kPasses[i];
+        std::string when = p.phase == Phase::Output ? "per stage read back" : "as stages need";
+        if (p.skip != Skip::Never) when += "; " + std::string(skips[std::size_t(p.skip)]);
+        if (p.reusable) when += "; reused while its inputs hold";
+        md << "| " << i + 1 << " | `" << p.name << "` | "
+           << (p.shader.empty() ? "(several programs)" : "`" + std::string(p.shader) + "`") << " | "
+           << joined(p.reads) << " | " << joined(p.writes) << " | "
+           << writeKinds[std::size_t(p.writeKind)] << " | " << when << " |\n";
+    }
+    static constexpr std::array<std::string_view, 4> storages = {"input", "its pass", "pooled",
+                                                                 "caller's buffer"};
+    static constexpr std::array<std::string_view, 11> formats = {
+        "RGBA16F", "RGBA8", "RG16F", "RG32F", "RGBA32F", "D24S8 (raster) / R32F (compute)",
+        "RG32F (VSM) / RGBA32F (EVSM)", "DEPTH16 array", "RGBA16F cube", "storage buffers",
+        "bytes"};
+    static constexpr std::array<std::string_view, 7> extents = {
+        "render size", "asked size", "render size / sky_occlusion_scale", "shadow_map_size²",
+        "sky_occlusion_size², a layer per direction", "a list per 16x16 tile", "its own"};
+    md << "\n| resource | made by | format | size |\n|---|---|---|---|\n";
+    for (const ResourceInfo& r : kResources)
+        md << "| `" << r.name << "` | " << storages[std::size_t(r.storage)] << " | "
+           << formats[std::size_t(r.format)] << (r.topDown ? ", rows top-down" : "") << " | "
+           << extents[std::size_t(r.extent)] << " |\n";
+    return md.str();
+}
+
+// docs/pipeline.md shows the table between two markers; BODHI_UPDATE_DOCS=1 rewrites it.
+TEST(FrameGraph, PipelineDocShowsThePassTableAsItIs) {
+    const std::string path = BODHI_TEST_DATA_DIR "/../../../docs/pipeline.md";
+    std::ifstream in(path);
+    ASSERT_TRUE(in) << path;
+    std::stringstream buf;
+    buf << in.rdbuf();
+    std::string doc = buf.str();
+    const std::string begin = "<!-- pass-table:begin -->\n", end = "<!-- pass-table:end -->";
+    const auto b = doc.find(begin), e = doc.find(end);
+    ASSERT_NE(b, std::string::npos);
+    ASSERT_NE(e, std::string::npos);
+    const std::string shown = doc.substr(b + begin.size(), e - b - begin.size());
+    const std::string table = passTableMarkdown();
+    if (shown != table && std::getenv("BODHI_UPDATE_DOCS")) {
+        doc.replace(b + begin.size(), e - b - begin.size(), table);
+        std::ofstream(path) << doc;
+        return;
+    }
+    EXPECT_EQ(shown, table) << "run this test with BODHI_UPDATE_DOCS=1 to rewrite the table";
 }
 
 }  // namespace

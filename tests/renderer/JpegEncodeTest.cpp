@@ -103,11 +103,9 @@ protected:
                             im.rgba.data());
         auto out =
             gl::ReadbackBuffer::create(render::JpegEncoder::outputBytes(im.w, im.h, chroma));
-        gl::GpuTimer timer;
-        sEncoder->encode(tex, quality, chroma, out, timer);
+        sEncoder->encode(tex, quality, chroma, out);
         auto fence = gl::Fence::insert();
         EXPECT_TRUE(fence.wait(60'000'000'000ull));
-        timer.collect();
         std::vector<std::uint8_t> jpeg;
         std::string error;
         EXPECT_TRUE(render::JpegEncoder::finish(out, im.w, im.h, quality, chroma, jpeg, error))
