@@ -21,6 +21,11 @@ struct ReferenceRun {
     /// Samples per pixel at which the direct truth is also scored while it accumulates to
     /// path.samplesPerPixel (ascending; larger ones are dropped): convergence of the truth.
     std::vector<int> convergence;
+    /// Not 0: the scored frame is the last of this many temporal frames (quality.temporal taa,
+    /// one history) along a camera orbit about the view's target at orbitDegPerS and 30 frames
+    /// a second, ending at the scored view.
+    int temporalFrames = 0;
+    double orbitDegPerS = 45.0;
 };
 /// Traces the Embree reference of one frame, prints each term's error at the given quality and
 /// writes the truth images. Returns the exit status (1 on a failure).

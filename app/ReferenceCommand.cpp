@@ -79,6 +79,16 @@ Command addReferenceCommand(CLI::App& root) {
                     "direct-lighting truth (1) is always traced beside it")
         ->check(CLI::Range(1, 64))
         ->capture_default_str();
+    app->add_option("--temporal-frames", r.temporalFrames,
+                    "score the last of N temporal frames (quality.temporal taa, one history) "
+                    "rendered along a camera orbit that ends at the view (0: one frame as asked)")
+        ->check(CLI::Range(0, 10000))
+        ->capture_default_str();
+    app->add_option("--orbit-deg-s", r.orbitDegPerS,
+                    "the orbit's speed for --temporal-frames, degrees a second at 30 frames a "
+                    "second")
+        ->check(CLI::Range(0.0, 3600.0))
+        ->capture_default_str();
     addQualityOptions(*app, r.scene.desc.quality);
     app->add_option("-o,--output", r.output,
                     "writes PREFIX_{shadow,ao,diffuse,sky_visibility}.exr (truth), PNG views of "

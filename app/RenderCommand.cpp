@@ -270,6 +270,9 @@ int runRender(RenderArgs& a) {
     protocol::FrameImage frame;
     std::map<std::string, std::vector<double>> samples;
     std::vector<std::string> order;
+    // Temporal frames accumulate into one history: --repeat N at rest converges a still over N
+    // jittered frames (the last is written).
+    if (desc.quality.temporal == protocol::Temporal::Taa) desc.historyId = 1;
     for (int r = 0; r < repeat; ++r) {
         frame = renderer.render(desc);
         if (!frame.ok()) {

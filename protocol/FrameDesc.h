@@ -75,6 +75,9 @@ inline constexpr std::array<std::string_view, 2> kShadowFitNames{"scene", "view"
 /// Sun shadow filter: variance shadow maps (2 moments), or exponential VSM (4 moments, positive
 /// and negative exponential warps of the depth: far less light bleeding where occluders stack).
 enum class ShadowFilter : std::uint8_t { Vsm, Evsm };
+/// How a frame uses earlier frames: not at all, or temporal accumulation (a session's history).
+enum class Temporal : std::uint8_t { Off, Taa };
+inline constexpr std::array<std::string_view, 2> kTemporalNames{"off", "taa"};
 inline constexpr std::array<std::string_view, 2> kShadowFilterNames{"vsm", "evsm"};
 /// The enum value named `name`, or -1.
 constexpr int enumIndex(std::span<const std::string_view> names, std::string_view name) {
@@ -125,6 +128,13 @@ struct Quality {
     /// budget; 2 is what the accuracy bound against the path-traced truth wants
     /// (docs/accuracy.md, "Supersampling").
     int supersample = 1;
+    /// Temporal accumulation: each frame is jittered by a sub-pixel offset and resolved against
+    /// the session's history (reprojected, rejected where wrong, clipped to the neighbourhood).
+    /// Needs a history: a frame without one (a REST render) is the first frame of a history.
+    Temporal temporal = Temporal::Off;
+    /// With temporal accumulation: every pass before the resolve runs at this fraction of the
+    /// asked size, and the resolve writes the asked size (temporal upscaling).
+    float renderScale = 1.0f;
 };
 
 /// The JPEG quality of a frame that asks for none: the service's, `bodhi render`'s and an auto
@@ -154,6 +164,11 @@ struct FrameDesc {
     /// 1080p frame's throughput, so `bodhi serve` times every pass of one session frame in
     /// --pass-timing-every and of every REST render (X-Bodhi-Gpu-Ms).
     bool timePasses = true;
+    /// The history a temporal frame accumulates into (0: none). Not on the wire: the server
+    /// gives each session its own.
+    std::uint64_t historyId = 0;
+    /// Drop the history before this frame (a camera cut: nothing of the last view holds).
+    bool historyReset = false;
 };
 
 /// What the encoders need of a frame: its format and, for JPEG, quality and chroma sampling

@@ -83,6 +83,11 @@ public:
         (void)on;
         return false;
     }
+    /// Frees the history FrameDesc::historyId `id` accumulates (a session closed or went
+    /// idle); the next frame with that id starts a new one.
+    virtual void dropHistory(std::uint64_t id) { (void)id; }
+    /// GPU memory the temporal histories hold now, in bytes.
+    virtual std::uint64_t historyBytes() const { return 0; }
 };
 
 }  // namespace bodhi::protocol

@@ -361,6 +361,13 @@ void validate(const FrameDesc& d) {
             check(path, v, k.range, k.kind() == QualityKnob::Kind::Int);
     }
     // Supersampling renders at supersample x the size: that size must be one a frame may have.
+    // Temporal upscaling resolves into the asked size from the history; supersampling is
+    // what accumulation replaces.
+    if (d.quality.renderScale < 1.0f && d.quality.temporal != Temporal::Taa)
+        fail("quality.render_scale", "below 1 needs quality.temporal = taa");
+    if (d.quality.temporal == Temporal::Taa && d.quality.supersample > 1)
+        fail("quality.supersample", "must be 1 with quality.temporal = taa (accumulation "
+                                    "replaces supersampling)");
     if (d.quality.supersample > 1 && (std::int64_t(d.width) * d.quality.supersample > kMaxImageSide ||
                                       std::int64_t(d.height) * d.quality.supersample > kMaxImageSide))
         fail("quality.supersample",

@@ -106,7 +106,7 @@ inline constexpr std::array<const FieldRange*, 13> kFieldRanges{&field::kWidth,
 struct QualityKnob {
     using Member = std::variant<int Quality::*, float Quality::*, bool Quality::*,
                                 SsaoMethod Quality::*, Raster Quality::*, ShadowFit Quality::*,
-                                ShadowFilter Quality::*>;
+                                ShadowFilter Quality::*, Temporal Quality::*>;
     std::string_view wire;  ///< JSON key in "quality", the sweep CSV column, the knob's name
     /// Command-line flag. A bool's flag sets it to the opposite of its default (--no-parallax).
     std::string_view flag;
@@ -178,9 +178,11 @@ inline constexpr std::array<double, 4> kSweepSkyDirections{8, 16, 32, 64};
 inline constexpr std::array<double, 4> kSweepSkySize{128, 256, 512, 1024};
 inline constexpr std::array<double, 3> kSweepSkyScale{1, 2, 4};
 inline constexpr std::array<double, 2> kSweepSupersample{1, 2};
+inline constexpr std::array<double, 2> kSweepTemporal{0, 1};
+inline constexpr std::array<double, 3> kSweepRenderScale{0.5, 0.67, 1};
 }  // namespace detail
 
-inline constexpr std::array<QualityKnob, 24> kQualityKnobs{{
+inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
     {"shadow_map_size",
      "--shadow-map-size",
      "N",
@@ -372,6 +374,24 @@ inline constexpr std::array<QualityKnob, 24> kQualityKnobs{{
      "pass (N² the cost; every stage is returned at the asked size; width and height x N at "
      "most the largest image side)",
      detail::kSweepSupersample},
+    {"temporal",
+     "--temporal",
+     "NAME",
+     &Quality::temporal,
+     {0, kTemporalNames.size() - 1},
+     kTemporalNames,
+     "temporal accumulation: sub-pixel jitter resolved against the session's reprojected "
+     "history (taa; a frame without history starts one)",
+     detail::kSweepTemporal},
+    {"render_scale",
+     "--render-scale",
+     "X",
+     &Quality::renderScale,
+     {0.5, 1},
+     {},
+     "with temporal taa: the passes before the resolve run at this fraction of the size and "
+     "the resolve writes the asked size (temporal upscaling)",
+     detail::kSweepRenderScale},
 }};
 
 /// The knob named `wire`, at compile time (static_asserts on a knob's range).

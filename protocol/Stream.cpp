@@ -64,6 +64,7 @@ const TypeInfo kTypes[] = {
     {"stream", ClientMessageType::Stream, {}},
     {"stats", ClientMessageType::Stats, {}},
     {"keyframe", ClientMessageType::Keyframe, {}},
+    {"cut", ClientMessageType::Cut, {"camera"}},
 };
 static_assert(std::size(kTypes) == kClientMessageTypes);
 
@@ -168,7 +169,9 @@ StreamSettingsPatch parseStreamSettings(const nlohmann::json& j) {
 }
 
 void refine(FrameDesc& desc) {
-    desc.quality.supersample = std::max(desc.quality.supersample, 2);
+    // A temporal frame at rest converges in its history instead; supersampling would drop it.
+    if (desc.quality.temporal != Temporal::Taa)
+        desc.quality.supersample = std::max(desc.quality.supersample, 2);
     desc.jpegQuality = std::max(desc.jpegQuality, 95);
     desc.jpegChroma = JpegChroma::Full444;
 }
@@ -207,7 +210,8 @@ ClientMessage parseClientMessage(std::string_view text) {
             fail("fps", "missing: a 'stream' message sets fps, refine_ms, bitrate_kbps or adapt");
     }
     if (m.type != ClientMessageType::Stream && m.type != ClientMessageType::Stats &&
-        m.type != ClientMessageType::Keyframe && m.patch.empty())
+        m.type != ClientMessageType::Keyframe && m.type != ClientMessageType::Cut &&
+        m.patch.empty())
         fail("", "a '" + typeName + "' message changes nothing");
     return m;
 }

@@ -105,7 +105,8 @@ bool isStreamSettingKey(std::string_view key);
 /// (bitrate_kbps: 0 for the default, else [kMinBitrateKbps, kMaxBitrateKbps]).
 StreamSettingsPatch parseStreamSettings(const nlohmann::json& j);
 
-/// The refined frame of a resting view: supersampled 2x2 and sent as JPEG 95 with full-resolution
+/// The refined frame of a resting view: supersampled 2x2 (unless temporal accumulation already
+/// converges it) and sent as JPEG 95 with full-resolution
 /// chroma, the request that meets the SSIM bound against the path-traced truth
 /// (docs/accuracy.md, "Still refinement"); never below what the desc already asks. Applied after
 /// quality=auto.
@@ -123,8 +124,9 @@ enum class ClientMessageType : std::uint8_t {
     Stream,   ///< any of {"fps", "refine_ms", "bitrate_kbps", "adapt"}: StreamSettings
     Stats,    ///< no fields: the server answers with a stats message
     Keyframe, ///< no fields: the next video frame is an IDR (a decoder that lost its place)
+    Cut,      ///< optionally {"camera"}: the view jumped; temporal history is dropped
 };
-inline constexpr std::size_t kClientMessageTypes = 9;
+inline constexpr std::size_t kClientMessageTypes = 10;
 
 struct ClientMessage {
     ClientMessageType type = ClientMessageType::Patch;

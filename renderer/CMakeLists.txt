@@ -16,7 +16,7 @@ target_link_libraries(bodhi_scene PUBLIC glm::glm bodhi_protocol Threads::Thread
 add_library(bodhi_renderer STATIC
     gl/EglContext.cpp gl/Gl.cpp gl/Readback.cpp
     SceneGpu.cpp SkyGpu.cpp EnvBrdf.cpp FrameSetup.cpp Pipeline.cpp Renderer.cpp StageReadback.cpp
-    passes/ScreenPass.cpp passes/ViewPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/SkyVisibilityPass.cpp passes/LightCullPass.cpp
+    passes/ScreenPass.cpp passes/ViewPass.cpp passes/TemporalPass.cpp passes/ComputeRaster.cpp passes/GBufferPass.cpp passes/ShadowMomentsPass.cpp passes/SkyVisibilityPass.cpp passes/LightCullPass.cpp
     jpeg/JpegEncoder.cpp video/Nv12Pass.cpp)
 bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SHADERS})
 target_include_directories(bodhi_renderer PUBLIC ${CMAKE_SOURCE_DIR})

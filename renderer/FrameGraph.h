@@ -51,13 +51,20 @@ enum class Resource : std::uint8_t {
     Shown,
     JpegStream,
     Nv12,
+    History,
+    HistoryDepth,
+    Resolved,
+    ResolvedDepth,
 };
-inline constexpr std::size_t kResourceCount = 27;
+inline constexpr std::size_t kResourceCount = 31;
 
 /// Who makes a resource.
 enum class Storage : std::uint8_t {
-    Input,   ///< the frame's environment (sky, irradiance, background) or made once (noise, BRDF)
-    Pass,    ///< the pass that writes it allocates it (format below: what it allocates)
+    Input,  ///< the frame's environment (sky, irradiance, background) or made once (noise, BRDF)
+    Pass,   ///< the pass that writes it allocates it (format below: what it allocates)
+    /// a session's, kept between its frames (the temporal history; the pass that uses it makes
+    /// it, the renderer keeps it per FrameDesc::historyId)
+    Session,
     Pooled,  ///< the pipeline allocates it, of `format` at `extent`, and hands it to its writer
     Output,  ///< a readback buffer the caller supplies (encoded streams)
 };
@@ -69,6 +76,7 @@ enum class Format : std::uint8_t {
     Rg16f,
     Rg32f,
     Rgba32f,
+    R16f,
     /// Per path: D24S8 through the raster units, R32F through the compute rasteriser.
     DepthOfRaster,
     /// Per filter: RG32F for VSM (fp16 would bias the variance), RGBA32F for EVSM's 4 moments.
@@ -111,15 +119,13 @@ inline constexpr std::array<ResourceInfo, kResourceCount> kResources = {{
     {Resource::Normals, "normals", gpu::kTexNormals, Storage::Pass, Format::Rgba16f,
      Extent::Render},
     // rgb: base colour; a: metallic and F0 in one value (encodeSpecular)
-    {Resource::Albedo, "albedo", gpu::kTexAlbedo, Storage::Pass, Format::Rgba16f,
-     Extent::Render},
+    {Resource::Albedo, "albedo", gpu::kTexAlbedo, Storage::Pass, Format::Rgba16f, Extent::Render},
     // rgb: emitted radiance; a: material occlusion
     {Resource::Emissive, "emissive", gpu::kTexEmissive, Storage::Pass, Format::Rgba16f,
      Extent::Render},
     {Resource::ShadowMoments, "shadow_moments", gpu::kTexShadowMoments, Storage::Pass,
      Format::MomentsOfFilter, Extent::ShadowMap},
-    {Resource::Shadow, "shadow", gpu::kTexShadow, Storage::Pooled, Format::Rgba16f,
-     Extent::Render},
+    {Resource::Shadow, "shadow", gpu::kTexShadow, Storage::Pooled, Format::Rgba16f, Extent::Render},
     {Resource::Diffuse, "diffuse", gpu::kTexDiffuse, Storage::Pooled, Format::Rgba16f,
      Extent::Render},
     {Resource::Specular, "specular", gpu::kTexSpecular, Storage::Pooled, Format::Rgba16f,
@@ -135,8 +141,7 @@ inline constexpr std::array<ResourceInfo, kResourceCount> kResources = {{
      Extent::Render},
     {Resource::Ssao, "ssao", gpu::kTexSsao, Storage::Pooled, Format::Rgba16f, Extent::Render},
     // exposed, tone-mapped and graded colour before the edge blur
-    {Resource::Graded, "graded", gpu::kTexInput, Storage::Pooled, Format::Rgba16f,
-     Extent::Render},
+    {Resource::Graded, "graded", gpu::kTexInput, Storage::Pooled, Format::Rgba16f, Extent::Render},
     // the frame as served: 8-bit, rows top-down
     {Resource::Final, "final", gpu::kTexInput, Storage::Pooled, Format::Rgba8, Extent::Output,
      true},
@@ -158,21 +163,33 @@ inline constexpr std::array<ResourceInfo, kResourceCount> kResources = {{
     {Resource::SkyBackground, "sky_background", gpu::kTexSkyBackground, Storage::Input,
      Format::Rgba16f, Extent::Fixed},
     // the split-sum environment BRDF table (EnvBrdf.h)
-    {Resource::EnvBrdf, "env_brdf", gpu::kTexEnvBrdf, Storage::Input, Format::Rg32f,
-     Extent::Fixed},
+    {Resource::EnvBrdf, "env_brdf", gpu::kTexEnvBrdf, Storage::Input, Format::Rg32f, Extent::Fixed},
     // the 8-bit display view of a stage read back (rows top-down)
     {Resource::View, "view", gpu::kTexInput, Storage::Pooled, Format::Rgba8, Extent::Output, true},
     // what an output row is given: the stage a view shows, the view an encoder codes
     {Resource::Shown, "shown", gpu::kTexInput, Storage::Input, Format::Rgba8, Extent::Output},
     {Resource::JpegStream, "jpeg_stream", -1, Storage::Output, Format::Bytes, Extent::Output},
     {Resource::Nv12, "nv12", -1, Storage::Output, Format::Bytes, Extent::Output},
+    // the resolved colour of the session's last frame (rgb graded; a: samples accumulated) and
+    // its pixels' linear view depth, read by the next frame's resolve
+    {Resource::History, "history", gpu::kTexHistory, Storage::Session, Format::Rgba16f,
+     Extent::Output},
+    {Resource::HistoryDepth, "history_depth", gpu::kTexHistoryDepth, Storage::Session, Format::R16f,
+     Extent::Output},
+    // this frame's: the next frame's history
+    {Resource::Resolved, "resolved", gpu::kTexInput, Storage::Session, Format::Rgba16f,
+     Extent::Output},
+    {Resource::ResolvedDepth, "resolved_depth", gpu::kTexHistoryDepth, Storage::Session,
+     Format::R16f, Extent::Output},
 }};
 
 constexpr const ResourceInfo& resourceInfo(Resource r) {
     return kResources[static_cast<std::size_t>(r)];
 }
 /// The texture unit a resource is read from, or -1 for buffers.
-constexpr int textureUnit(Resource r) { return resourceInfo(r).unit; }
+constexpr int textureUnit(Resource r) {
+    return resourceInfo(r).unit;
+}
 
 /// A set of resources (bit i: Resource i).
 class Resources {
@@ -224,12 +241,13 @@ enum class PassId : std::uint8_t {
     SsaoRaw,
     Ssao,
     PostGrade,
+    Temporal,
     Final,
     View,
     Jpeg,
     Nv12,
 };
-inline constexpr std::size_t kPassCount = 18;
+inline constexpr std::size_t kPassCount = 19;
 
 /// What a frame's rows need to know to decide what runs and how its writes are ordered.
 struct FrameFacts {
@@ -237,6 +255,7 @@ struct FrameFacts {
     bool computeRaster = false;  ///< the G-buffer and shadow map through the compute rasteriser
     bool skyOcclusion = true;    ///< quality.sky_occlusion
     int skyOcclusionScale = 1;   ///< the scale it is traced at (1 when off)
+    bool temporal = false;       ///< quality.temporal = taa
 };
 
 /// How a pass's writes reach the passes after it.
@@ -253,6 +272,7 @@ enum class WriteKind : std::uint8_t {
                   ///< resolve, which ends with its own barrier
     Framebuffer,  ///< always through the raster units
     OwnBarrier,   ///< dispatches that end with a barrier of their own
+    Stores,       ///< a compute shader's image stores (a barrier before a reader)
 };
 
 /// When a frame runs a row.
@@ -266,6 +286,7 @@ enum class Skip : std::uint8_t {
     Never,
     SkyOcclusionOff,  ///< nothing reads its writes with sky occlusion off
     SkyNotUpsampled,  ///< sky occlusion traced at every pixel: the traced texture is the result
+    TemporalOff,      ///< no temporal accumulation: the graded frame is the resolved one
 };
 
 /// Which pass class records a row (Pipeline makes one per row).
@@ -278,6 +299,7 @@ enum class Recorder : std::uint8_t {
     View,
     Jpeg,
     Nv12,
+    Temporal,
 };
 
 struct PassInfo {
@@ -387,10 +409,23 @@ inline constexpr std::array<PassInfo, kPassCount> kPasses = {{
      .reads = {Resource::Depth, Resource::Emissive, Resource::Composite, Resource::Diffuse,
                Resource::Reflection, Resource::Ssao},
      .writes = {Resource::Graded}},
+    // Resolves the jittered graded frame against the session's history: reprojected from
+    // depth and both frames' view-projections, rejected where disoccluded or invalid, clipped to
+    // the current neighbourhood; writes the asked size (upscaling from render_scale).
+    {.id = PassId::Temporal,
+     .name = "temporal",
+     .shader = "temporal.comp",
+     .reads = {Resource::Depth, Resource::Graded, Resource::History, Resource::HistoryDepth},
+     .writes = {Resource::Resolved, Resource::ResolvedDepth},
+     .recorder = Recorder::Temporal,
+     .writeKind = WriteKind::Stores,
+     .skip = Skip::TemporalOff,
+     .skippedAlias = Resource::Graded,
+     .hasSkippedAlias = true},
     {.id = PassId::Final,
      .name = "final",
      .shader = "post_edge.glsl",
-     .reads = {Resource::Graded},
+     .reads = {Resource::Resolved},
      .writes = {Resource::Final}},
     // The 8-bit, top-down display view of a stage other than the final (the stage's buffer is
     // what it is shown; the depth tells sky from surface).
@@ -435,6 +470,8 @@ constexpr bool skipped(const PassInfo& p, const FrameFacts& f) {
             return !f.skyOcclusion;
         case Skip::SkyNotUpsampled:
             return f.skyOcclusionScale <= 1;
+        case Skip::TemporalOff:
+            return !f.temporal;
     }
     return false;
 }
@@ -450,6 +487,8 @@ constexpr PassWrites passWrites(const PassInfo& p, const FrameFacts& f) {
             return PassWrites::Coherent;
         case WriteKind::OwnBarrier:
             return PassWrites::BehindBarrier;
+        case WriteKind::Stores:
+            return PassWrites::Incoherent;
     }
     return PassWrites::Incoherent;
 }

@@ -228,9 +228,22 @@ gpu::SkyOcclusionUniforms skyOcclusionUniforms(const protocol::Quality& q,
     return so;
 }
 
+glm::vec2 temporalJitter(std::uint64_t index, int phases) {
+    const auto halton = [](std::uint64_t i, std::uint64_t base) {
+        float f = 1.0f, r = 0.0f;
+        for (; i > 0; i /= base) {
+            f /= float(base);
+            r += f * float(i % base);
+        }
+        return r;
+    };
+    const std::uint64_t i = index % std::uint64_t(std::max(phases, 1)) + 1;
+    return {halton(i, 2) - 0.5f, halton(i, 3) - 0.5f};
+}
+
 FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
-                          float shadowMapSize) {
+                          float shadowMapSize, glm::vec2 jitter) {
     FrameSetup fs;
     fs.camera = desc.camera ? *desc.camera : framingCamera(focus);
     gpu::FrameUniforms& u = fs.uniforms;
@@ -240,17 +253,31 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
         up = std::abs(glm::normalize(target - eye).y) < 0.99f ? glm::vec3(0, 1, 0)
                                                               : glm::vec3(0, 0, 1);
     float aspect = float(desc.width) / float(desc.height);
-    // Supersampled frames are rendered at ss x the size (the final pass filters them down).
+    // Supersampled frames are rendered at ss x the size (the final pass filters them down);
+    // temporally upscaled ones at render_scale x the size (the resolve writes the asked size).
     const int ss = std::clamp(desc.quality.supersample, 1, protocol::kMaxSupersample);
-    const int rw = desc.width * ss, rh = desc.height * ss;
+    const bool temporal = desc.quality.temporal == protocol::Temporal::Taa;
+    constexpr protocol::Range kScale = protocol::knobNamed("render_scale").range;
+    const float scale = temporal ? std::clamp(desc.quality.renderScale, float(kScale.lo),
+                                              float(kScale.hi))
+                                 : 1.0f;
+    const int rw = std::max(1, int(std::lround(desc.width * ss * scale)));
+    const int rh = std::max(1, int(std::lround(desc.height * ss * scale)));
+    fs.outputWidth = desc.width;
+    fs.outputHeight = desc.height;
     u.view = glm::lookAt(eye, target, up);
     u.proj = glm::perspective(glm::radians(cam.fovDeg), aspect, cam.nearPlane, cam.farPlane);
+    fs.viewProjUnjittered = u.proj * u.view;
+    // The sub-pixel jitter moves every rasterised sample by `jitter` render pixels: a shift of
+    // clip x/y by 2 jitter / size, times w (the projection's third column).
+    fs.jitter = temporal ? jitter : glm::vec2(0.0f);
+    u.proj[2][0] += 2.0f * fs.jitter.x / float(rw);
+    u.proj[2][1] += 2.0f * fs.jitter.y / float(rh);
     u.viewProj = u.proj * u.view;
     u.invViewProj = glm::inverse(u.viewProj);
     u.invProj = glm::inverse(u.proj);
     u.eyePos = glm::vec4(eye, 1);
-    fs.cameraLod = {eye, 0.5f * float(rh) / std::tan(glm::radians(cam.fovDeg) * 0.5f),
-                    false};
+    fs.cameraLod = {eye, 0.5f * float(rh) / std::tan(glm::radians(cam.fovDeg) * 0.5f), false};
 
     // The sun: an orthographic projection fitted to the scene's bounding sphere.
     glm::vec3 travel = v3(desc.light.direction);
@@ -278,6 +305,9 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
 
     u.viewport = {float(rw), float(rh), 1.0f / float(rw), 1.0f / float(rh)};
     u.supersample = float(ss);
+    u.renderScale = float(rw) / float(desc.width * ss);
+    u.outputSize = {float(desc.width), float(desc.height), 1.0f / float(desc.width),
+                    1.0f / float(desc.height)};
     u.nearPlane = cam.nearPlane;
     u.farPlane = cam.farPlane;
     u.exposure = desc.exposure;
@@ -300,7 +330,8 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     u.ssaoRadius = q.ssaoRadius * sceneScale(focus.valid() ? focus : sceneBounds);
     u.ssaoSamples = float(q.ssaoSamples);
     u.ssaoBlurTaps = float(q.ssaoBlurTaps);
-    u.edgeBlur = q.edgeBlur ? 1.0f : 0.0f;
+    // Temporal accumulation anti-aliases: the edge blur would only soften what it resolved.
+    u.edgeBlur = q.edgeBlur && !temporal ? 1.0f : 0.0f;
     u.parallaxOn = q.parallax ? 1.0f : 0.0f;
     u.parallaxScale = q.parallaxScale;
     u.parallaxFadeOn = q.parallaxFade ? 1.0f : 0.0f;

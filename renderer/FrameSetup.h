@@ -21,7 +21,16 @@ struct FrameSetup {
     scene::LodView cameraLod, lightLod;
     float lodPixels =
         0.0f;  ///< quality.lod_pixels: target triangle area in pixels (0: full detail)
+    int outputWidth = 0, outputHeight = 0;  ///< the asked size (the viewport is the render size)
+    /// The sub-pixel offset of every sample in render pixels (temporal frames; else 0), and the
+    /// view-projection without it (uniforms.viewProj has it).
+    glm::vec2 jitter{0.0f};
+    glm::mat4 viewProjUnjittered{1.0f};
 };
+
+/// The sub-pixel jitter of temporal frame `index`: the Halton (2, 3) point of index % phases + 1,
+/// centred, in render pixels ([-0.5, 0.5) each axis).
+glm::vec2 temporalJitter(std::uint64_t index, int phases = 8);
 
 /// The camera that frames `focus` (the model) when the desc gives none.
 protocol::Camera framingCamera(const scene::Bounds& focus);
@@ -41,7 +50,7 @@ float pointLightUnit(float focusRadius);
 
 FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
-                          float shadowMapSize);
+                          float shadowMapSize, glm::vec2 jitter = glm::vec2(0.0f));
 
 /// Sky occlusion's block for `q` (on, directions, map size) over the scene's bounding sphere:
 /// `dirs` (q.skyOcclusionDirections unit vectors, SkyGpu::directions) each with a map basis and

@@ -15,6 +15,7 @@
 namespace bodhi::render {
 
 class ComputeRaster;
+struct TemporalHistory;
 
 /// Everything one frame's passes need, by name (Renderer fills it).
 struct FrameContext {
@@ -26,12 +27,21 @@ struct FrameContext {
     bool computeRaster = false;  ///< the G-buffer and shadow map through the compute rasteriser
     StageSet wanted;
     gl::GpuTimer& timer;
+    /// The history a temporal frame resolves against and into (null: quality.temporal off).
+    TemporalHistory* history = nullptr;
+    /// Drop the history first (FrameDesc::historyReset).
+    bool historyReset = false;
+    /// What the frame's lighting is (the sun, the point lights, the exposure, the sky): a
+    /// history made under other lighting is clipped harder.
+    std::string lighting;
+    /// What the frame must share with the history's to use it (scene, sky, render scale).
+    std::string historyKey;
 };
 
 /// What an output row (the view, the encoders) is asked to do for one stage read back.
 struct OutputRequest {
     protocol::Stage stage = protocol::Stage::Final;
-    const gl::Texture* source = nullptr;  ///< the encoders: the 8-bit view they encode
+    const gl::Texture* source = nullptr;      ///< the encoders: the 8-bit view they encode
     const gl::ReadbackBuffer* out = nullptr;  ///< the encoders: where the stream goes
     int jpegQuality = protocol::kDefaultJpegQuality;
     protocol::JpegChroma jpegChroma = protocol::JpegChroma::Sub420;

@@ -9,6 +9,7 @@
 #include "renderer/passes/ScreenPass.h"
 #include "renderer/passes/ShadowMomentsPass.h"
 #include "renderer/passes/SkyVisibilityPass.h"
+#include "renderer/passes/TemporalPass.h"
 #include "renderer/passes/ViewPass.h"
 #include "renderer/video/Nv12Pass.h"
 
@@ -59,6 +60,8 @@ std::unique_ptr<RecordedPass> makePass(const PassInfo& row) {
             return std::make_unique<JpegRow>();
         case Recorder::Nv12:
             return std::make_unique<Nv12Row>();
+        case Recorder::Temporal:
+            return std::make_unique<TemporalPass>();
     }
     return nullptr;
 }
@@ -74,10 +77,13 @@ GLenum glFormat(Format f) {
     }
 }
 
-/// The row that writes a resource (every non-input resource has one; the table test checks).
+/// The row whose pass holds a resource: its writer, or for a session's history (written by an
+/// earlier frame) the row that reads it.
 constexpr std::size_t writerOf(Resource r) {
     for (std::size_t i = 0; i < kPassCount; ++i)
         if (kPasses[i].writes.has(r)) return i;
+    for (std::size_t i = 0; i < kPassCount; ++i)
+        if (kPasses[i].reads.has(r)) return i;
     return kPassCount;
 }
 
@@ -150,6 +156,7 @@ const gl::Texture& Pipeline::texture(Resource asked, const FrameContext& f) cons
             }
             break;
         case Storage::Pass:
+        case Storage::Session:
             if (const auto* t = mPasses[writerOf(r)]->target(r)) return *t;
             break;
         case Storage::Pooled:
@@ -222,14 +229,14 @@ void Pipeline::execute(const FrameContext& f) {
     mFacts = {.computePasses = q.computePasses,
               .computeRaster = f.computeRaster,
               .skyOcclusion = skyOn,
-              .skyOcclusionScale = std::max(int(f.skyOcclusion.grid.x), 1)};
-    // Supersampled, the passes render at the viewport's size (ss x the asked size) and the
-    // output-size rows filter it down.
+              .skyOcclusionScale = std::max(int(f.skyOcclusion.grid.x), 1),
+              .temporal = q.temporal == protocol::Temporal::Taa};
+    // The passes render at the viewport's size (supersampled: ss x the asked size; temporally
+    // upscaled: render_scale x it) and the output-size rows write the asked size.
     mWidth = int(f.setup.uniforms.viewport.x);
     mHeight = int(f.setup.uniforms.viewport.y);
-    const int ss = std::max(int(f.setup.uniforms.supersample), 1);
-    mOutputWidth = mWidth / ss;
-    mOutputHeight = mHeight / ss;
+    mOutputWidth = f.setup.outputWidth;
+    mOutputHeight = f.setup.outputHeight;
     // Levels of detail: triangles near the target area in pixels, for the camera and the map.
     mCameraLevels = f.scene.lodLevels(f.setup.cameraLod, f.setup.lodPixels);
     mLightLevels = f.scene.lodLevels(f.setup.lightLod, f.setup.lodPixels);

@@ -20,9 +20,10 @@
 #include "renderer/StageReadback.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/jpeg/JpegEncoder.h"
-#include "renderer/video/Nv12Pass.h"
+#include "renderer/passes/TemporalPass.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/SceneLibrary.h"
+#include "renderer/video/Nv12Pass.h"
 
 #ifndef BODHI_ASSET_DIR
 #define BODHI_ASSET_DIR ""
@@ -109,6 +110,14 @@ struct Renderer::Impl {
     /// kMaxLentFrames more: complete() lends no more than that).
     std::vector<std::unique_ptr<Slot>> slots;
     std::deque<Slot*> inFlight;  ///< oldest first
+    /// Temporal histories by FrameDesc::historyId, and the one a frame without an id uses
+    /// (reset every frame: such a frame is the first of a history).
+    std::map<std::uint64_t, TemporalHistory> histories;
+    TemporalHistory stillHistory;
+
+    /// The history a temporal frame uses (null: not temporal); drops idle ones and, past
+    /// kMaxHistories, the least recently used.
+    TemporalHistory* historyFor(const protocol::FrameDesc& desc);
 
     void submit(const protocol::FrameDesc& desc, FrameDone done);
     std::size_t poll(double waitMs);
@@ -142,7 +151,6 @@ struct Renderer::Impl {
     /// lending is off, nothing was read back, an EXR frame needs them as floats too, or the
     /// limits on lent frames and bytes are reached.
     bool lend(Slot& slot);
-
 
     explicit Impl(const RendererOptions& o)
         : options(o),
@@ -287,8 +295,10 @@ Renderer::Renderer(const RendererOptions& options) : mImpl(std::make_unique<Impl
     const auto t0 = std::chrono::steady_clock::now();
     const protocol::FrameImage f = render(d);
     if (options.log)
-        std::fprintf(stderr, "bodhi: warm-up frame %s in %.0f ms\n", f.ok() ? "rendered" : f.error.c_str(),
-                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        std::fprintf(
+            stderr, "bodhi: warm-up frame %s in %.0f ms\n", f.ok() ? "rendered" : f.error.c_str(),
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count());
 }
 Renderer::~Renderer() = default;
 
@@ -339,6 +349,41 @@ void Renderer::Impl::readRaw(Stage s, const FrameSetup& setup, protocol::StageIm
                  int(setup.uniforms.supersample));
 }
 
+TemporalHistory* Renderer::Impl::historyFor(const protocol::FrameDesc& desc) {
+    const auto now = std::chrono::steady_clock::now();
+    const auto idle = std::chrono::duration<double>(kHistoryIdleSeconds);
+    for (auto it = histories.begin(); it != histories.end();)
+        it = now - it->second.lastUse > idle ? histories.erase(it) : std::next(it);
+    if (desc.quality.temporal != protocol::Temporal::Taa) return nullptr;
+    if (desc.historyId == 0) return &stillHistory;
+    if (!histories.count(desc.historyId) && histories.size() >= kMaxHistories) {
+        auto oldest = histories.begin();
+        for (auto it = histories.begin(); it != histories.end(); ++it)
+            if (it->second.lastUse < oldest->second.lastUse) oldest = it;
+        histories.erase(oldest);
+    }
+    TemporalHistory& h = histories[desc.historyId];
+    h.lastUse = now;
+    return &h;
+}
+
+namespace {
+// What a history's frames must share, and what their lighting was (TemporalPass).
+std::string historyKey(const protocol::FrameDesc& d, std::uint64_t sceneGeneration) {
+    return d.scene + '\n' + d.sky + '\n' + std::to_string(sceneGeneration) + '\n' +
+           std::to_string(d.quality.renderScale);
+}
+std::string lightingKey(const protocol::FrameDesc& d) {
+    std::string k;
+    for (float v :
+         {d.light.direction[0], d.light.direction[1], d.light.direction[2], d.light.color[0],
+          d.light.color[1], d.light.color[2], d.light.intensity, float(d.pointLights.count),
+          d.pointLights.intensity, d.pointLights.radius, d.exposure})
+        k += std::to_string(v) + ',';
+    return k;
+}
+}  // namespace
+
 bool Renderer::Impl::lend(Slot& slot) {
     const protocol::FrameImage& out = slot.image;
     if (!lendPixels || !out.ok()) return false;
@@ -357,7 +402,8 @@ bool Renderer::Impl::lend(Slot& slot) {
         [flag = slot.lent](const std::uint8_t*) { flag->store(false, std::memory_order_release); });
     for (std::size_t i = 0; i < out.stages.size(); ++i) {
         if (slot.offsets[i] == kNv12) {
-            slot.image.stages[i].lentNv12 = std::shared_ptr<const std::uint8_t>(whole, slot.nv12.data());
+            slot.image.stages[i].lentNv12 =
+                std::shared_ptr<const std::uint8_t>(whole, slot.nv12.data());
             slot.image.stages[i].nv12Bytes = slot.nv12Bytes;
         } else if (isRgba(slot.offsets[i])) {
             slot.image.stages[i].lentRgba8 =
@@ -375,7 +421,8 @@ void Renderer::Impl::complete(Slot& slot) {
         const std::uint8_t* p = slot.pixels.data() + offset;
         img.rgba8.assign(p, p + std::size_t(img.width) * img.height * 4);
         if (img.stage == Stage::Final && !img.rgba32f.empty())
-            for (std::size_t k = 0; k < img.rgba8.size(); ++k) img.rgba32f[k] = img.rgba8[k] / 255.0f;
+            for (std::size_t k = 0; k < img.rgba8.size(); ++k)
+                img.rgba32f[k] = img.rgba8[k] / 255.0f;
     };
     // Many large stages (all ten at 1080p: 83 MB) copy in parallel: one core's memcpy would
     // hold the render thread for several ms, memory bandwidth allows a few at once.
@@ -387,7 +434,8 @@ void Renderer::Impl::complete(Slot& slot) {
     // Storage is taken here, from this thread's heap, so the copies only fill it.
     for (std::size_t i = 0; i < out.stages.size(); ++i)
         if (isRgba(slot.offsets[i]) && !lent)
-            out.stages[i].rgba8.reserve(std::size_t(out.stages[i].width) * out.stages[i].height * 4);
+            out.stages[i].rgba8.reserve(std::size_t(out.stages[i].width) * out.stages[i].height *
+                                        4);
     std::vector<std::future<void>> copies;
     for (std::size_t i = 0; i < out.stages.size(); ++i) {
         protocol::StageImage& img = out.stages[i];
@@ -402,7 +450,8 @@ void Renderer::Impl::complete(Slot& slot) {
             // lend() pointed it at the readback memory already
         } else if (parallel && i + 1 < out.stages.size()) {
             try {
-                copies.push_back(std::async(std::launch::async, copyOut, std::ref(img), slot.offsets[i]));
+                copies.push_back(
+                    std::async(std::launch::async, copyOut, std::ref(img), slot.offsets[i]));
             } catch (const std::system_error&) {
                 copyOut(img, slot.offsets[i]);  // no thread to be had: copy here
             }
@@ -472,7 +521,12 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         SceneGpu& sc = scene(desc.scene);
         SkyGpu& sk = sky(desc.sky);
         const int smSize = desc.quality.shadowMapSize;
-        FrameSetup setup = makeFrameSetup(desc, sc.bounds(), sc.focusBounds(), sk.sh, float(smSize));
+        TemporalHistory* history = historyFor(desc);
+        // A frame without a history of its own is not jittered: it is one frame, centred.
+        const glm::vec2 jitter =
+            history && desc.historyId ? temporalJitter(history->frames) : glm::vec2(0.0f);
+        FrameSetup setup =
+            makeFrameSetup(desc, sc.bounds(), sc.focusBounds(), sk.sh, float(smSize), jitter);
         StageSet wanted;
         for (Stage s : desc.stages) wanted.set(static_cast<std::size_t>(s));
         static const SkyGpu::Directions kOff;
@@ -483,14 +537,19 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         // Supersampled: rendered at the viewport's size (ss x the frame's), filtered down by
         // the final and view passes, which write the frame's size.
         timer.beginFrame(desc.timePasses);
-        const FrameContext frame{.setup = setup,
-                                 .scene = sc,
-                                 .sky = sk,
-                                 .skyOcclusion = skyOcclusion,
-                                 .quality = desc.quality,
-                                 .computeRaster = useComputeRaster(desc.quality.raster),
-                                 .wanted = wanted,
-                                 .timer = timer};
+        const FrameContext frame{
+            .setup = setup,
+            .scene = sc,
+            .sky = sk,
+            .skyOcclusion = skyOcclusion,
+            .quality = desc.quality,
+            .computeRaster = useComputeRaster(desc.quality.raster),
+            .wanted = wanted,
+            .timer = timer,
+            .history = history,
+            .historyReset = desc.historyReset || desc.historyId == 0,
+            .lighting = history ? lightingKey(desc) : std::string(),
+            .historyKey = history ? historyKey(desc, sc.generation()) : std::string()};
         pipeline->execute(frame);
         const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
         const bool gpuEncode = gpuJpegOn && desc.format == protocol::ImageFormat::Jpeg &&
@@ -539,7 +598,8 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
                                   .jpegChroma = desc.jpegChroma});
                 slot->offsets.push_back(kGpuJpeg);
             } else if (s == Stage::Final && gpuNv12) {
-                pipeline->output(PassId::Nv12, frame, {.stage = s, .source = &view, .out = &slot->nv12});
+                pipeline->output(PassId::Nv12, frame,
+                                 {.stage = s, .source = &view, .out = &slot->nv12});
                 slot->offsets.push_back(kNv12);
             } else {
                 gl::readPixelsAsync(readFbo, view, slot->pixels, nextOffset);
@@ -570,14 +630,32 @@ void Renderer::submit(const protocol::FrameDesc& desc, FrameDone done) {
     mImpl->submit(desc, std::move(done));
 }
 
-std::size_t Renderer::poll(double waitMs) { return mImpl->poll(waitMs); }
-std::size_t Renderer::framesInFlight() const { return mImpl->inFlight.size(); }
-std::size_t Renderer::maxFramesInFlight() const { return kFramesInFlight; }
-std::size_t Renderer::framesLent() const { return mImpl->lentFrames(); }
+std::size_t Renderer::poll(double waitMs) {
+    return mImpl->poll(waitMs);
+}
+std::size_t Renderer::framesInFlight() const {
+    return mImpl->inFlight.size();
+}
+std::size_t Renderer::maxFramesInFlight() const {
+    return kFramesInFlight;
+}
+std::size_t Renderer::framesLent() const {
+    return mImpl->lentFrames();
+}
 
 bool Renderer::setLendPixels(bool on) {
     mImpl->lendPixels = on;
     return on;
+}
+
+void Renderer::dropHistory(std::uint64_t id) {
+    mImpl->histories.erase(id);
+}
+
+std::uint64_t Renderer::historyBytes() const {
+    std::uint64_t n = mImpl->stillHistory.bytes();
+    for (const auto& [id, h] : mImpl->histories) n += h.bytes();
+    return n;
 }
 
 bool Renderer::setGpuJpeg(bool on) {

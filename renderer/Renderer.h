@@ -53,6 +53,12 @@ public:
     std::size_t maxFramesInFlight() const override;
     bool setGpuJpeg(bool on) override;
     bool setLendPixels(bool on) override;
+    void dropHistory(std::uint64_t id) override;
+    std::uint64_t historyBytes() const override;
+    /// Histories kept at most (the least recently used goes first), and how long an unused one
+    /// is kept.
+    static constexpr std::size_t kMaxHistories = 256;
+    static constexpr double kHistoryIdleSeconds = 30.0;
     /// Frames whose readback memory is lent to a FrameImage still alive (tests).
     std::size_t framesLent() const;
     /// Makes a glTF file available as FrameDesc::scene `name` (parsed now on a worker thread,

@@ -270,6 +270,8 @@ private:
                 queueText(statsText());
             } else if (m.type == T::Keyframe) {
                 mS.service.requestKeyframe(mSessionId, seq);
+            } else if (m.type == T::Cut) {
+                mS.service.updateSession(mSessionId, &m.patch, {}, seq, true);
             } else if (m.type == T::Stream) {
                 mS.service.updateSession(mSessionId, nullptr, m.stream, seq);
             } else {

@@ -301,6 +301,7 @@ SessionInfo RenderService::createSession(const nlohmann::json* descPatch,
     s->owner = owner;
     s->ownerId = ownerId;
     s->lastActive = Clock::now();
+    s->historyId = mNextHistoryId++;
     mSessions[s->id] = s;
     return snapshot(*s);
 }
@@ -350,7 +351,7 @@ std::size_t RenderService::sessionCount() const {
 
 SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::json* descPatch,
                                          const protocol::StreamSettingsPatch& stream,
-                                         std::optional<std::uint64_t> seq) {
+                                         std::optional<std::uint64_t> seq, bool cut) {
     std::unique_lock lock(mMutex);
     auto it = mSessions.find(id);
     if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
@@ -370,13 +371,14 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
         ++s.adaptEpoch;
     }
     s.desc = std::move(next);
+    if (cut) s.cut = true;
     stream.applyTo(s.stream);
     // A new frame for a new desc, or for a newer seq (its frame echoes it). Stream settings alone
     // change no picture: fps is kept by nextDue, a refinement by refinedVersion.
     const bool newSeq = seq && *seq > s.inputSeq;
     if (seq) s.inputSeq = std::max(s.inputSeq, *seq);
     if (descPatch && !s.inputAt) s.inputAt = Clock::now();
-    if (descPatch || newSeq) ++s.version;
+    if (descPatch || newSeq || cut) ++s.version;
     s.lastActive = Clock::now();
     SessionInfo info = snapshot(s);
     lock.unlock();
@@ -392,6 +394,7 @@ bool RenderService::deleteSession(const std::string& id) {
         if (it == mSessions.end()) return false;
         for (auto& w : it->second->sinks)
             if (auto sink = w.lock()) ended.push_back(std::move(sink));
+        mDroppedHistories.push_back(it->second->historyId);
         mSessions.erase(it);
     }
     for (auto& sink : ended) sink->sessionEnded();
@@ -552,6 +555,7 @@ void RenderService::loop() {
             expireIdle(now);
             nextExpiry = now + std::chrono::seconds(1);
         }
+        for (std::uint64_t id : std::exchange(mDroppedHistories, {})) mRenderer->dropHistory(id);
         auto wakeAt = nextExpiry;
         const std::size_t inFlight = mRenderer->framesInFlight();
         if (inFlight < mRenderer->maxFramesInFlight()) {
@@ -685,6 +689,8 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
         s->nextDue = std::max(s->nextDue + period, now);
     }
     FrameDesc desc = s->desc;
+    desc.historyId = s->historyId;
+    desc.historyReset = std::exchange(s->cut, false);
     // Each session times one frame in N of its own, so every session's passes are sampled (a
     // counter over all sessions served in turn would keep landing on the same one).
     desc.timePasses =
@@ -869,9 +875,10 @@ void RenderService::expireIdle(Clock::time_point now) {
         Session& s = *it->second;
         const bool watched =
             std::any_of(s.sinks.begin(), s.sinks.end(), [](const auto& w) { return !w.expired(); });
-        if (!watched && now - s.lastActive > idle)
+        if (!watched && now - s.lastActive > idle) {
+            mDroppedHistories.push_back(s.historyId);
             it = mSessions.erase(it);
-        else
+        } else
             ++it;
     }
 }

@@ -146,9 +146,11 @@ public:
     /// Latest wins: applies the patch (all or nothing), the stream settings it names and the
     /// input sequence. Throws ApiError 404 for an unknown id, ValidationError/ApiError for a bad
     /// patch.
+    /// `cut`: the view jumped (a cut message): the session's next frame starts a new temporal
+    /// history.
     SessionInfo updateSession(const std::string& id, const nlohmann::json* descPatch,
                               const protocol::StreamSettingsPatch& stream,
-                              std::optional<std::uint64_t> seq);
+                              std::optional<std::uint64_t> seq, bool cut = false);
     bool deleteSession(const std::string& id);
     /// Throws ApiError 404 for an unknown id. A new watcher gets a frame at once.
     void attach(const std::string& id, std::weak_ptr<FrameSink> sink);
@@ -186,6 +188,10 @@ private:
         std::vector<std::weak_ptr<FrameSink>> sinks;
         const FrameSink* owner = nullptr;
         std::string ownerId;
+        /// Its temporal history in the renderer (FrameDesc::historyId), and whether the next
+        /// frame drops it (a cut).
+        std::uint64_t historyId = 0;
+        bool cut = false;
         /// Created with the session's first video frame; kept across format changes.
         std::shared_ptr<VideoStream> video;
         RateAdapter adapt;
@@ -209,6 +215,10 @@ private:
         RenderDone done;
     };
 
+    /// Histories of deleted or expired sessions, freed by the render thread (which alone may
+    /// call the renderer).
+    std::vector<std::uint64_t> mDroppedHistories;
+    std::uint64_t mNextHistoryId = 1;
     void loop();
     /// The next session to render, round robin, and whether its frame is a still refinement.
     std::shared_ptr<Session> pickDueSession(Clock::time_point now, Clock::time_point& wake,

@@ -18,15 +18,20 @@ void ShadowMomentsPass::resize(const PassContext& ctx) {
 ShadowMomentsPass::Key ShadowMomentsPass::key(const PassContext& ctx) {
     const gpu::FrameUniforms& u = ctx.frame.setup.uniforms;
     const float exponent = fourMoments(u) ? u.evsmExponent : 0.0f;
-    return {ctx.frame.scene.generation(), ctx.frame.quality.shadowMapSize, u.shadowFilter,
-            exponent, u.lightViewProj, ctx.facts.computeRaster, ctx.lightLevels};
+    return {ctx.frame.scene.generation(),
+            ctx.frame.quality.shadowMapSize,
+            u.shadowFilter,
+            exponent,
+            u.lightViewProj,
+            ctx.facts.computeRaster,
+            ctx.lightLevels};
 }
 
 void ShadowMomentsPass::record(const PassContext& ctx) {
     const FrameSetup& s = ctx.frame.setup;
     if (ctx.facts.computeRaster) {
-        executeCompute(ctx.frame.scene, ctx.lightLevels, s.uniforms.lightViewProj,
-                       s.shadowDepthMap, ctx.raster);
+        executeCompute(ctx.frame.scene, ctx.lightLevels, s.uniforms.lightViewProj, s.shadowDepthMap,
+                       ctx.raster);
     } else {
         // A texel no occluder covers: the moments of the far end of the light's range (lit).
         const gpu::FrameUniforms& u = s.uniforms;

@@ -1,6 +1,7 @@
 // Display view of any stage for the 8-bit encoders. Reads: the stage buffer (tInput) or depth.
 // Writes: sRGB RGBA8, rows top-down, at the asked size (with quality.supersample = k, the mean of
-// the k x k rendered pixels' display-linear views, encoded after). The mapping per stage is
+// the k x k rendered pixels' display-linear views, encoded after; below it with render_scale, the
+// rendered pixel under each output pixel). The mapping per stage is
 // documented in docs/stages.md.
 uniform int uMode;
 // Depth, normals and the moments' mean are shown as they are (already display-referred); the
@@ -32,7 +33,12 @@ vec3 viewAt(ivec2 px) {
 }
 vec4 shade(ivec2 px) {
     vec3 c;
-    BODHI_SUPERSAMPLE_MEAN(viewAt, px, c)
+    // Temporally upscaled frames render below the asked size: each output pixel shows the
+    // rendered pixel under its centre.
+    if (u.renderScale < 1.0)
+        c = viewAt(ivec2((vec2(px) + 0.5) * u.viewport.xy * u.outputSize.zw));
+    else
+        BODHI_SUPERSAMPLE_MEAN(viewAt, px, c)
     return viewIsLinear() ? srgbPixel(c) : vec4(c, 1.0);
 }
 BODHI_PASS_MAIN(shade)

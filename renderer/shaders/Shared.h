@@ -49,6 +49,10 @@ BODHI_CONST(int, kTexSkyOcclusion, 22)
 BODHI_CONST(int, kTexSkyBackground, 23)  // the lat-long sky itself (what is seen behind geometry)
 BODHI_CONST(int, kTexEnvBrdf, 24)        // the split-sum environment BRDF table (EnvBrdf.h)
 BODHI_CONST(int, kEnvBrdfSize, 32)       // its texels along N.V and along roughness
+// Temporal accumulation (renderer/passes/TemporalPass.h): the session's history of the resolved
+// colour (rgb graded, a: samples accumulated) and of each pixel's linear view depth.
+BODHI_CONST(int, kTexHistory, 25)
+BODHI_CONST(int, kTexHistoryDepth, 26)
 
 // The sky's irradiance map (scene::IrradianceMap): E(n) at a latitude-longitude grid of normals,
 // kIrradianceMapColumns longitudes (the texture repeats the first as an extra last column, so
@@ -73,6 +77,8 @@ BODHI_CONST(int, kSsboTriMaterial, 6)
 BODHI_CONST(int, kSsboColors, 7)  // COLOR_0 per vertex, RGBA16 unorm (two uints)
 BODHI_CONST(int, kUboRaster, 2)
 BODHI_CONST(int, kUboSkyOcclusion, 4)  // SkyOcclusionUniforms
+BODHI_CONST(int, kUboTemporal, 5)      // TemporalUniforms
+BODHI_CONST(int, kImgOutDepth, 5)      // the temporal resolve's second output
 // Resolve outputs (image units).
 BODHI_CONST(int, kImgDepth, 1)
 BODHI_CONST(int, kImgNormals, 2)
@@ -169,7 +175,8 @@ struct FrameUniforms {
     vec4 sunDir;         // xyz: unit vector towards the sun; w: unused
     vec4 sunRadiance;    // rgb: colour * intensity (pre-exposed: linear, before exposure)
     vec4 sh[9];  // SH9 irradiance (rgb, convolution folded in): only the point lights' sky tint
-    vec4 viewport;       // width, height, 1/width, 1/height
+    vec4 viewport;       // width, height, 1/width, 1/height (the render size)
+    vec4 outputSize;     // the asked size: width, height, 1/width, 1/height
     // Scalars four to a 16-byte row (std140 packs consecutive scalars, as C++ does): each row
     // is checked by a static_assert below.
     float nearPlane, farPlane, exposure, skyIntensity;  // camera clip planes; exposure; sky gain
@@ -181,9 +188,10 @@ struct FrameUniforms {
     float ssaoBlurTaps, ssaoStrength;
     float edgeBlur, parallaxOn, parallaxScale, ssaoMethod;  // 0/1, 0/1, scale, 0 crytek 1 gtao
     int pointLightCount, tilesX, tilesY, maxLightsPerTile;
-    // Shadow filter (ShadingMath.h): 0 VSM, 1 EVSM; EVSM's warp exponent; quality.supersample
+    // Shadow filter (ShadingMath.h): 0 VSM, 1 EVSM; EVSM's warp exponent; quality.supersample;
+    // the render size over the asked size along each axis for temporal upscaling (else 1)
     // (viewport = the output size x it: the final and view passes write the output size); unused.
-    float shadowFilter, evsmExponent, supersample, shadowPad1;
+    float shadowFilter, evsmExponent, supersample, renderScale;
     vec4 material;        // x: the scene has emissive or occlusion (the G-buffer's third target)
     vec4 poisson[32];     // xy: Poisson disk taps in the unit disk
     vec4 ssaoKernel[64];  // xyz: hemisphere samples (z up), |s| <= 1
@@ -225,6 +233,20 @@ struct RasterUniforms {
     vec4 depthMap;  // stored depth = ndc z * x + y (window depth, or linear light depth)
 };
 
+// std140 block of the temporal resolve (TemporalPass). The jittered matrices are the frame
+// block's; these are the frame's unjittered ones and the previous frame's.
+struct TemporalUniforms {
+    mat4 viewProj;      // this frame, unjittered
+    mat4 prevViewProj;  // the frame the history was resolved for, unjittered
+    // xy: this frame's sample offset in render pixels; z: history valid (0/1); w: most samples
+    // a pixel moving two output pixels a frame keeps
+    vec4 jitter;
+    vec4 size;          // xy: the asked (output) size; zw: the render size
+    // x: most samples a pixel's history counts; y: clip box half-width in standard deviations;
+    // z: most samples it counts in a frame whose lighting changed; w: lighting changed (0/1)
+    vec4 params;
+};
+
 // std140 parameter block of the JPEG passes.
 struct JpegParams {
     ivec4 size;      // width, height, MCUs across, MCUs down
@@ -241,12 +263,13 @@ struct PointLight {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(FrameUniforms) == 7 * 64 + 12 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
+static_assert(sizeof(FrameUniforms) == 7 * 64 + 13 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
               "FrameUniforms must match std140");
 static_assert(sizeof(MaterialUniforms) == 16 * 16);
 static_assert(sizeof(SkyOcclusionUniforms) == 3 * 16 + 4 * kMaxSkyDirections * 16);
 static_assert(sizeof(PointLight) == 32);
 static_assert(sizeof(RasterUniforms) == 2 * 64 + 3 * 16, "RasterUniforms must match std140");
 static_assert(sizeof(JpegParams) == 3 * 16 + 32 * 16, "JpegParams must match std140");
+static_assert(sizeof(TemporalUniforms) == 2 * 64 + 3 * 16, "TemporalUniforms must match std140");
 }  // namespace bodhi::gpu
 #endif

@@ -34,7 +34,7 @@ layout(location = 0) out vec4 oColor;
         oColor = fn(px);                                                       \
     }
 #ifdef BODHI_FLIP_OUT
-#define BODHI_FLIP_SRC px.y = int(u.viewport.y / u.supersample + 0.5) - 1 - px.y;
+#define BODHI_FLIP_SRC px.y = int(u.outputSize.y + 0.5) - 1 - px.y;
 #else
 #define BODHI_FLIP_SRC
 #endif

@@ -11,7 +11,7 @@ target_link_libraries(bodhi_renderer_cpu_tests PRIVATE bodhi_test_scenes bodhi_c
 gtest_discover_tests(bodhi_renderer_cpu_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(bodhi_renderer_gl_tests GlTest.cpp GuardTest.cpp ComputeRasterTest.cpp JpegEncodeTest.cpp
-    MaterialTest.cpp SkyLightTest.cpp)
+    MaterialTest.cpp SkyLightTest.cpp TemporalTest.cpp)
 target_link_libraries(bodhi_renderer_gl_tests PRIVATE bodhi_test_scenes bodhi_codec bodhi_jpeg_stream OpenGL::OpenGL bodhi_warnings
     GTest::gtest_main)
 gtest_discover_tests(bodhi_renderer_gl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

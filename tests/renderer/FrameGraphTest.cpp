@@ -5,9 +5,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
-#include <sstream>
 #include <regex>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -40,7 +40,7 @@ std::size_t frameRows() {
 }
 
 TEST(FrameGraph, RowsAreInTheirIdOrderAndEveryReadIsWrittenAboveOrIsAnInput) {
-    Resources written;
+    Resources written{Resource::History, Resource::HistoryDepth};  // by the frame before
     for (const ResourceInfo& r : kResources)
         if (r.storage == Storage::Input) written.add(r.id);
     for (std::size_t i = 0; i < kPassCount; ++i) {
@@ -89,7 +89,7 @@ TEST(FrameGraph, AStageRunsOnlyThePassesItIsComputedFrom) {
                                      "sky_occlusion_up", "diffuse"}));
     // The final image reads every stage's work, directly or not: every frame row runs.
     EXPECT_EQ(passesFor(stages({Stage::Final})).count(), frameRows());
-    EXPECT_EQ(frameRows(), 15u);
+    EXPECT_EQ(frameRows(), 16u);
     // post_grade reads diffuse and reflection itself (not only through composite).
     EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Diffuse));
     EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Reflection));
@@ -105,8 +105,8 @@ TEST(FrameGraph, WithSkyOcclusionTheFinalLeavesSsaoUnreadUnlessItsStageIsAskedFo
     EXPECT_EQ(passesFor(stages({Stage::Final}), unreadWith(false)).count(), frameRows());
     EXPECT_EQ(passesFor(stages({Stage::Final, Stage::Ssao}), unreadWith(true)).count(),
               frameRows());
-    EXPECT_FALSE(withDependencies(stages({Stage::Final}), unreadWith(true))
-                     [static_cast<std::size_t>(Stage::Ssao)]);
+    EXPECT_FALSE(withDependencies(stages({Stage::Final}),
+                                  unreadWith(true))[static_cast<std::size_t>(Stage::Ssao)]);
     // The shader keeps its sampler, so the row keeps declaring it (the sampler test below).
     EXPECT_TRUE(passInfo(PassId::PostGrade).reads.has(Resource::Ssao));
 }
@@ -125,6 +125,7 @@ ServedFrameBarriers barriersOfServedFrame(bool aliased, bool computeRaster,
     static const char objects[kResourceCount] = {};  // one address per resource
     const auto objectOf = [aliased](Resource r) -> const void* {
         if (aliased && r == Resource::SkyOcclusion) r = Resource::SkyOcclusionRaw;
+        if (r == Resource::Resolved) r = Resource::Graded;  // temporal off
         return &objects[static_cast<std::size_t>(r)];
     };
     const PassSet run = passesFor(stages({Stage::Final}), unreadWith(true));
@@ -209,6 +210,8 @@ int unitOfSampler(const std::string& name) {
         {"tSkyOcclusion", gpu::kTexSkyOcclusion},
         {"tSkyBackground", gpu::kTexSkyBackground},
         {"tEnvBrdf", gpu::kTexEnvBrdf},
+        {"tHistory", gpu::kTexHistory},
+        {"tHistoryDepth", gpu::kTexHistoryDepth},
     };
     auto it = units.find(name);
     return it == units.end() ? -1 : it->second;
@@ -216,7 +219,7 @@ int unitOfSampler(const std::string& name) {
 
 TEST(FrameGraph, EachRowReadsExactlyTheSamplersItsShaderUses) {
     const std::regex sampler(
-        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive|Irradiance|SkyVisibility|SkyOcclusion|SkyBackground|EnvBrdf)\b)");
+        R"(\bt(Depth|Normals|Albedo|Moments|Shadow|Sky|Ssao|Diffuse|Specular|Reflection|Composite|Noise|Input|Emissive|Irradiance|SkyVisibility|SkyOcclusion|SkyBackground|EnvBrdf|History|HistoryDepth)\b)");
     int checked = 0;
     for (const PassInfo& p : kPasses) {
         if (p.shader.empty()) continue;
@@ -257,7 +260,9 @@ TEST(FrameGraph, EveryResourceButTheInputsHasExactlyOneWriterAndOutputsOnlyOutpu
                 EXPECT_EQ(p.phase, Phase::Output) << r.name;
             }
         }
-        EXPECT_EQ(writers, r.storage == Storage::Input ? 0 : 1) << r.name;
+        // A session's history is written by the frame before (as this frame's resolve).
+        const bool history = r.id == Resource::History || r.id == Resource::HistoryDepth;
+        EXPECT_EQ(writers, r.storage == Storage::Input || history ? 0 : 1) << r.name;
         // A sampled resource has a unit; buffers and streams are not sampled.
         const bool sampled = r.format != Format::Buffer && r.format != Format::Bytes;
         EXPECT_EQ(r.unit >= 0, sampled) << r.name;
@@ -311,12 +316,14 @@ std::string joined(Resources rs) {
 
 // The pass table as docs/pipeline.md shows it, made from kPasses and kResources.
 std::string passTableMarkdown() {
-    static constexpr std::array<std::string_view, 4> writeKinds = {
+    static constexpr std::array<std::string_view, 5> writeKinds = {
         "screen (stores: barrier before readers; fragment: none)",
-        "raster units, or the compute raster's own barrier", "raster units", "own barrier"};
-    static constexpr std::array<std::string_view, 3> skips = {
-        "", "skipped with sky occlusion off", "skipped at sky_occlusion_scale 1 (its write is "
-                                              "sky_occlusion_raw)"};
+        "raster units, or the compute raster's own barrier", "raster units", "own barrier",
+        "image stores: barrier before readers"};
+    static constexpr std::array<std::string_view, 4> skips = {
+        "", "skipped with sky occlusion off",
+        "skipped at sky_occlusion_scale 1 (its write is sky_occlusion_raw)",
+        "skipped with temporal off (resolved is graded)"};
     std::ostringstream md;
     md << "| # | pass | shader | reads | writes | ordering | when |\n"
        << "|---|---|---|---|---|---|---|\n";
@@ -330,15 +337,28 @@ std::string passTableMarkdown() {
            << joined(p.reads) << " | " << joined(p.writes) << " | "
            << writeKinds[std::size_t(p.writeKind)] << " | " << when << " |\n";
     }
-    static constexpr std::array<std::string_view, 4> storages = {"input", "its pass", "pooled",
-                                                                 "caller's buffer"};
-    static constexpr std::array<std::string_view, 11> formats = {
-        "RGBA16F", "RGBA8", "RG16F", "RG32F", "RGBA32F", "D24S8 (raster) / R32F (compute)",
-        "RG32F (VSM) / RGBA32F (EVSM)", "DEPTH16 array", "RGBA16F cube", "storage buffers",
-        "bytes"};
+    static constexpr std::array<std::string_view, 5> storages = {
+        "input", "its pass", "the session (kept between frames)", "pooled", "caller's buffer"};
+    static constexpr std::array<std::string_view, 12> formats = {"RGBA16F",
+                                                                 "RGBA8",
+                                                                 "RG16F",
+                                                                 "RG32F",
+                                                                 "RGBA32F",
+                                                                 "R16F",
+                                                                 "D24S8 (raster) / R32F (compute)",
+                                                                 "RG32F (VSM) / RGBA32F (EVSM)",
+                                                                 "DEPTH16 array",
+                                                                 "RGBA16F cube",
+                                                                 "storage buffers",
+                                                                 "bytes"};
     static constexpr std::array<std::string_view, 7> extents = {
-        "render size", "asked size", "render size / sky_occlusion_scale", "shadow_map_size²",
-        "sky_occlusion_size², a layer per direction", "a list per 16x16 tile", "its own"};
+        "render size",
+        "asked size",
+        "render size / sky_occlusion_scale",
+        "shadow_map_size²",
+        "sky_occlusion_size², a layer per direction",
+        "a list per 16x16 tile",
+        "its own"};
     md << "\n| resource | made by | format | size |\n|---|---|---|---|\n";
     for (const ResourceInfo& r : kResources)
         md << "| `" << r.name << "` | " << storages[std::size_t(r.storage)] << " | "
