@@ -13,7 +13,9 @@ set(BODHI_SHADERS
 
 # Scene loading and environment maths need no GL: a separate library the tests use directly.
 find_package(meshoptimizer REQUIRED)
-add_library(bodhi_scene STATIC scene/GltfLoader.cpp scene/GltfWriter.cpp scene/Environment.cpp scene/Focus.cpp
+add_library(bodhi_scene STATIC scene/GltfLoader.cpp scene/VertexAttributes.cpp
+    scene/gltf/Preflight.cpp scene/gltf/Sandbox.cpp scene/gltf/Accessors.cpp scene/gltf/Materials.cpp
+    scene/gltf/Primitives.cpp scene/gltf/NodeTree.cpp scene/gltf/Placement.cpp scene/GltfWriter.cpp scene/Environment.cpp scene/Focus.cpp
     scene/SceneLibrary.cpp scene/Lod.cpp)
 target_include_directories(bodhi_scene PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(bodhi_scene PUBLIC glm::glm bodhi_protocol Threads::Threads PRIVATE bodhi_warnings TinyGLTF::TinyGLTF

@@ -3,10 +3,12 @@ add_library(bodhi_test_scenes STATIC TestScenes.cpp)
 target_link_libraries(bodhi_test_scenes PUBLIC bodhi_renderer GTest::gtest PRIVATE bodhi_warnings)
 
 add_executable(bodhi_renderer_cpu_tests ShadingMathTest.cpp EnvironmentTest.cpp SceneLoaderTest.cpp GltfLimitsTest.cpp
+    GltfPartsTest.cpp
     FrameGraphTest.cpp ShaderVariantsTest.cpp
     SceneLibraryTest.cpp LodTest.cpp)
 target_compile_definitions(bodhi_renderer_cpu_tests PRIVATE BODHI_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 target_link_libraries(bodhi_renderer_cpu_tests PRIVATE bodhi_test_scenes bodhi_codec nlohmann_json::nlohmann_json
+    TinyGLTF::TinyGLTF
     bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_renderer_cpu_tests DISCOVERY_TIMEOUT 60)
 
