@@ -127,18 +127,53 @@ TEST(Knobs, ValidateRejectsEachFieldJustOutsideItsRange) {
     }
 }
 
-TEST(Knobs, TheSchemaEndpointCarriesEveryKnobWithItsDefault) {
-    const auto s = schemaJson();
-    ASSERT_EQ(s["quality"].size(), kQualityKnobs.size());
-    const auto defaults = qualityToJson(Quality{});
+// The schema endpoint read as a client reads it (names, types, ranges, values, defaults), checked
+// against what the request parser and validator do with frames built from it: the advertised
+// bounds are accepted, one step past them is refused naming the knob, every advertised enum value
+// is accepted and no other, and a frame that omits the knob gets the advertised default.
+TEST(Knobs, TheSchemaEndpointAdvertisesWhatRequestsAreHeldTo) {
+    const auto s = nlohmann::json::parse(schemaJson().dump());
+    const auto omitted = toJson(parseFrameDesc("{}"))["quality"];
+    auto verdict = [](const std::string& name, const nlohmann::json& v) -> std::string {
+        try {
+            validate(frameDescFromJson({{"quality", {{name, v}}}}));
+            return "";
+        } catch (const ValidationError& e) {
+            return e.field;
+        }
+    };
+    int numeric = 0, enums = 0;
     for (const auto& k : s["quality"]) {
-        const std::string name = k["name"];
-        EXPECT_EQ(k["default"], defaults[name]) << name;
-        if (k["type"] == "integer" || k["type"] == "number") {
-            EXPECT_TRUE(k["range"].contains("max")) << name;
+        const std::string name = k["name"], type = k["type"];
+        const std::string path = "quality." + name;
+        EXPECT_EQ(k["default"], omitted[name]) << name;
+        if (type == "integer" || type == "number") {
+            ++numeric;
+            const auto& r = k["range"];
+            const double step = type == "integer" ? 1 : 1e-3;
+            ASSERT_TRUE(r.contains("max")) << name;
+            const double hi = r["max"], lo = r["min"];
+            const bool hiOpen = r.value("max_open", false), loOpen = r.value("min_open", false);
+            auto value = [&](double v) {
+                return type == "integer" ? nlohmann::json(std::int64_t(v)) : nlohmann::json(v);
+            };
+            EXPECT_EQ(verdict(name, value(hiOpen ? hi - step : hi)), "") << name << " at its max";
+            EXPECT_EQ(verdict(name, value(hiOpen ? hi : hi + step)), path) << name << " past max";
+            {
+                EXPECT_EQ(verdict(name, value(loOpen ? lo + step : lo)), "") << name << " at min";
+                EXPECT_EQ(verdict(name, value(loOpen ? lo : lo - step)), path) << name;
+            }
+        } else if (k.contains("values")) {
+            ++enums;
+            for (const auto& v : k["values"]) EXPECT_EQ(verdict(name, v), "") << name << " " << v;
+            EXPECT_NE(verdict(name, "no_such_value"), "") << name;
+        } else {
+            EXPECT_EQ(type, "boolean") << name;
+            EXPECT_EQ(verdict(name, !k["default"].get<bool>()), "") << name;
         }
     }
-    EXPECT_EQ(s["fields"].size(), kFieldRanges.size());
+    EXPECT_GE(numeric, 3);
+    EXPECT_GE(enums, 3);
 }
 
 TEST(Knobs, ProtocolMdFieldTableIsTheGeneratedOne) {

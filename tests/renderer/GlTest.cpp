@@ -144,26 +144,45 @@ TEST(Render, ComputeAndFragmentVariantsAgree) {
     }
 }
 
-TEST(Render, AFrameThatDoesNotTimeItsPassesStillReportsItsGpuTime) {
+// The frame's GPU total against an independent clock: a timestamp span the test records itself
+// around the whole render() call, on the same context. Timed pass by pass or as one span, the
+// total is GPU time spent inside that frame (never more than the span around it) and most of it:
+// the span adds only the GPU's idle time while the CPU submits and reads back, which on llvmpipe
+// (timestamps taken as the commands execute) is about 1 % and on a discrete GPU at this small size
+// should stay well under the 40 % allowed. A total that counted a pass twice, added the frame
+// span to the passes, or kept only some passes (the last one alone is about 45 % here) fails.
+TEST(Render, TheFrameGpuTotalLiesWithinATimerSpanAroundTheWholeFrame) {
     auto dir = test::tempDir("passtimes");
-    auto r = makeRenderer(dir, {test::quad(1, 0.0f, {-2, -2}, {2, 2})});
-    auto d = test::cameraDesc({0, 1.5f, 2}, {0, 0, 0}, 48, 32);
-    d.timePasses = false;
-    const auto coarse = r.render(d);
-    ASSERT_TRUE(coarse.ok()) << coarse.error;
-    EXPECT_TRUE(coarse.passes.empty());
-    EXPECT_GT(coarse.gpuTotalMs, 0.0);
-    d.timePasses = true;  // the next frame is timed pass by pass again
-    const auto detailed = r.render(d);
-    ASSERT_TRUE(detailed.ok()) << detailed.error;
-    bool final = false;
-    double sum = 0.0;
-    for (const auto& p : detailed.passes) {
-        final = final || p.name == "final";
-        sum += p.gpuMs;
+    auto r = makeRenderer(
+        dir, {test::uvSphere({0, 0.5f, 0}, 0.5f, 48, 24), test::quad(1, 0.0f, {-2, -2}, {2, 2})});
+    auto d = test::cameraDesc({0, 1.5f, 2}, {0, 0, 0}, 160, 96);
+    gl::GpuTimer outer;
+    auto timed = [&](bool detailed) {
+        d.timePasses = detailed;
+        outer.begin("around");
+        auto f = r.render(d);
+        outer.end();
+        const double around = outer.collect().back().second;
+        outer.detach();
+        return std::pair{f, around};
+    };
+    timed(true);  // warm-up: programs, scene upload, sky maps
+    for (bool detailed : {true, false, true}) {
+        const auto [f, around] = timed(detailed);
+        ASSERT_TRUE(f.ok()) << f.error;
+        EXPECT_EQ(f.passes.empty(), !detailed);
+        EXPECT_GT(f.gpuTotalMs, 0.0);
+        EXPECT_LE(f.gpuTotalMs, around * 1.01 + 0.05) << "detailed " << detailed;
+        EXPECT_GE(f.gpuTotalMs, around * 0.6) << "detailed " << detailed;
+        bool final = false;
+        for (const auto& p : f.passes) {
+            final = final || p.name == "final";
+            EXPECT_LE(p.gpuMs, f.gpuTotalMs) << p.name;
+        }
+        EXPECT_EQ(final, detailed);
+        std::printf("detailed %d: total %.3f ms, span around the frame %.3f ms\n", int(detailed),
+                    f.gpuTotalMs, around);
     }
-    EXPECT_TRUE(final);
-    EXPECT_DOUBLE_EQ(sum, detailed.gpuTotalMs);
 }
 
 TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) {
@@ -300,7 +319,8 @@ TEST(Render, IrradianceMapLookupOnTheGpuMatchesItsCpuTwin) {
     // sphere, both poles and either side of the map's seam (-Z... +Z through u = 0 and 1).
     gl::EglContext ctx;
     const scene::LatLong env = latLongOf(128, 64, [](glm::vec3 d) {
-        return d.y > 0.0f ? glm::vec3(1.0f, 0.8f, 0.6f) : glm::vec3(0.05f) + 8.0f * std::max(d.x, 0.0f);
+        return d.y > 0.0f ? glm::vec3(1.0f, 0.8f, 0.6f)
+                          : glm::vec3(0.05f) + 8.0f * std::max(d.x, 0.0f);
     });
     auto sky = render::uploadSky(env, 16);
     const scene::IrradianceMap map = scene::projectIrradianceMap(env);
@@ -328,13 +348,14 @@ TEST(Render, TheBackgroundIsTheLatLongSkyReadAsThePathTracerReadsIt) {
     std::uniform_real_distribution<float> uni(0.0f, 4.0f);
     for (auto& t : env.texels) t = glm::vec3(uni(rng), uni(rng), uni(rng));
     auto sky = render::uploadSky(env, 16);
-    std::vector<glm::vec4> dirs = {{0, 1, 0, 0},        {0, -1, 0, 0},     {0.001f, 0.2f, 1, 0},
-                                   {-0.001f, 0.2f, 1, 0}, {0.01f, -0.5f, 1, 0}, {-0.01f, -0.5f, 1, 0}};
+    std::vector<glm::vec4> dirs = {{0, 1, 0, 0},         {0, -1, 0, 0},
+                                   {0.001f, 0.2f, 1, 0}, {-0.001f, 0.2f, 1, 0},
+                                   {0.01f, -0.5f, 1, 0}, {-0.01f, -0.5f, 1, 0}};
     for (const auto& d : sphereDirections(200)) dirs.push_back(d);
     for (auto& d : dirs) d = glm::vec4(glm::normalize(glm::vec3(d)), 0);
-    const auto got = probeDirections("background_probe",
-                                     "textureLod(tSkyBackground, latLongUv(normalize(dir)), 0.0).rgb",
-                                     gpu::kTexSkyBackground, sky.background.get(), dirs);
+    const auto got = probeDirections(
+        "background_probe", "textureLod(tSkyBackground, latLongUv(normalize(dir)), 0.0).rgb",
+        gpu::kTexSkyBackground, sky.background.get(), dirs);
     for (std::size_t i = 0; i < dirs.size(); ++i) {
         const glm::vec3 want = env.sample(glm::vec3(dirs[i]));
         for (int c = 0; c < 3; ++c)

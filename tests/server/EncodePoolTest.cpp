@@ -1,9 +1,12 @@
-// EncodePool: jobs run on its threads, REST and session lanes take turns, post() after stop()
-// refuses (returns false, runs nothing), a throwing job leaves its thread alive.
+// EncodePool: jobs run on its threads, as many at once as it has threads; REST and session lanes
+// take turns; post() after stop() refuses (returns false, runs nothing); a throwing job leaves its
+// thread alive.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <future>
 #include <memory>
 #include <mutex>
@@ -39,7 +42,6 @@ TEST(EncodePool, RunsJobsOnItsOwnThreads) {
     auto f = ran.get_future();
     ASSERT_EQ(f.wait_for(5s), std::future_status::ready);
     EXPECT_NE(f.get(), std::this_thread::get_id());
-    EXPECT_EQ(pool.threads(), 2);
 }
 
 TEST(EncodePool, LanesTakeTurnsSoABurstOfRestDoesNotStarveSessions) {
@@ -102,8 +104,61 @@ TEST(EncodePool, AThrowingJobIsCountedAndTheThreadLives) {
     EXPECT_EQ(pool.jobsThrown(), 1u);
 }
 
-TEST(EncodePool, DefaultThreadsLeaveRoomForTheRenderAndNetworkThreads) {
+namespace {
+
+// Jobs that each hold until released: how many run at once is what the pool really runs in
+// parallel, observed, not its thread count.
+int concurrentJobs(EncodePool& pool, int jobs) {
+    std::mutex m;
+    std::condition_variable cv;
+    int running = 0, peak = 0, done = 0;
+    bool release = false;
+    for (int i = 0; i < jobs; ++i)
+        EXPECT_TRUE(pool.post(i % 2 ? EncodeLane::Rest : EncodeLane::Session, [&] {
+            std::unique_lock lock(m);
+            peak = std::max(peak, ++running);
+            cv.notify_all();
+            cv.wait(lock, [&] { return release; });
+            --running;
+            ++done;
+            cv.notify_all();
+        }));
+    std::unique_lock lock(m);
+    // Wait until no more jobs start: each start is given 200 ms to follow the last one.
+    int seen = -1;
+    while (seen != running) {
+        seen = running;
+        cv.wait_for(lock, 200ms, [&] { return running != seen; });
+    }
+    const int atOnce = peak;
+    release = true;
+    cv.notify_all();
+    EXPECT_TRUE(cv.wait_for(lock, 5s, [&] { return done == jobs; }));
+    return atOnce;
+}
+
+}  // namespace
+
+TEST(EncodePool, APoolOfNThreadsRunsNJobsAtOnceAndQueuesTheRest) {
+    for (int n : {1, 3}) {
+        EncodePool pool(n);
+        EXPECT_EQ(concurrentJobs(pool, 2 * n + 1), n) << n << " threads";
+    }
+}
+
+// The default leaves one hardware thread to the render thread and one to each network thread,
+// and takes every other one; past the machine's size it still encodes on one thread.
+TEST(EncodePool, DefaultThreadsFillTheHardwareLeftByTheRenderAndNetworkThreads) {
     const int hw = static_cast<int>(std::thread::hardware_concurrency());
-    EXPECT_EQ(defaultEncodeThreads(2), std::max(1, hw - 3));
-    EXPECT_EQ(defaultEncodeThreads(1000), 1);
+    for (int io = 0; io <= hw + 1; ++io) {
+        const int n = defaultEncodeThreads(io);
+        EXPECT_GE(n, 1) << io;
+        if (n > 1) {
+            EXPECT_EQ(1 + io + n, hw) << io << " network threads";
+        } else {
+            EXPECT_GE(1 + io + 1, hw) << io << " network threads: a thread left idle";
+        }
+    }
+    EncodePool pool(defaultEncodeThreads(0));
+    EXPECT_EQ(concurrentJobs(pool, hw + 1), std::max(1, hw - 1));
 }
