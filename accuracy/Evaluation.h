@@ -76,8 +76,8 @@ public:
     /// jpegQuality, through the renderer's GPU encoder where it has one, every pass timed. The
     /// fastest of `repeats` renders that follow unmeasured ones back to back, at least `repeats`
     /// of them and for at least `warmupMs` of wall time: maps the setting redraws are drawn by
-    /// then, and the GPU's clocks, down while the CPU scored the last setting (an idle H100 runs
-    /// at a fifth of its clock), are up again.
+    /// then, and the GPU's clocks, down while the CPU scored the last setting (an idle data-centre
+    /// GPU can drop to a fifth of its clock), are up again.
     double servedGpuMs(protocol::FrameDesc desc, int repeats, double warmupMs) const;
     /// Scores a frame rendered with `quality`: its SSAO radius picks the AO truth, and a
     /// supersampled frame's shadow and AO stages (box-filtered over k x k samples) are scored

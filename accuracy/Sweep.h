@@ -29,9 +29,9 @@ struct SweepOptions {
     bool costFromCpu = false;
     /// GPU cost only: before its measured renders each setting renders unmeasured for at least
     /// this long (and at least `repeats` times). The scoring before it leaves the GPU idle for
-    /// seconds and an idle H100 drops to a fifth of its clock; a few unmeasured frames do not
-    /// bring it back (the first GPU sweep read 1080p frames at 3.6-4.7 ms that cost 0.97 ms
-    /// served); 500 ms of back-to-back frames did, on the H100 (docs/accuracy.md).
+    /// seconds and an idle data-centre GPU can drop to a fifth of its clock; a few unmeasured
+    /// frames do not bring it back, half a second of back-to-back frames does (measurements:
+    /// docs/accuracy.md).
     double costWarmupMs = 1000;
     bool progress = true;
     /// The knobs to move (knobNames() entries); empty: all of them.

@@ -118,7 +118,7 @@ struct Quality {
     int skyOcclusionDirections = 64;
     int skyOcclusionSize = 512;
     /// Sky occlusion is traced at one pixel in scale x scale and upsampled by depth and normal:
-    /// it is smooth, and at 1080p on an H100 it was the dearest screen pass (0.29 ms at scale 1).
+    /// it is smooth, and at scale 1 it is the dearest screen pass at 1080p (docs/benchmarks.md).
     int skyOcclusionScale = 2;
     /// Samples a pixel along each axis: the frame is rendered at supersample x its size and
     /// box-filtered down in the final pass (supersample² the cost). 1 by default: the frame-cost
@@ -150,9 +150,9 @@ struct FrameDesc {
     int jpegQuality = kDefaultJpegQuality;
     JpegChroma jpegChroma = JpegChroma::Sub420;
     /// Not JSON: whether the renderer times each pass (FrameImage::passes) or only the whole
-    /// frame (FrameImage::gpuTotalMs). Per-pass timer queries cost an H100 about 5 % of a
-    /// 1080p frame's throughput, so `bodhi serve` times every pass of one session frame in
-    /// --pass-timing-every and of every REST render (X-Bodhi-Gpu-Ms).
+    /// frame (FrameImage::gpuTotalMs). Per-pass timer queries cost a few per cent of a 1080p
+    /// frame's throughput (docs/benchmarks.md), so `bodhi serve` times every pass of one session
+    /// frame in --pass-timing-every and of every REST render (X-Bodhi-Gpu-Ms).
     bool timePasses = true;
 };
 

@@ -20,8 +20,8 @@
 
 namespace bodhi::server {
 
-/// Upper bounds (seconds) of every duration histogram: 0.1 ms to 30 s, ×2-2.5 apart, so both an
-/// H100's sub-millisecond passes and llvmpipe's seconds-long frames land inside the range.
+/// Upper bounds (seconds) of every duration histogram: 0.1 ms to 30 s, ×2-2.5 apart, so both a
+/// data-centre GPU's sub-millisecond passes and llvmpipe's seconds-long frames land inside.
 inline constexpr std::array<double, 17> kDurationBuckets = {
     0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
     0.1,    0.25,    0.5,    1.0,   2.5,    5.0,   10.0, 30.0};

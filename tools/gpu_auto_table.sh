@@ -2,9 +2,9 @@
 # Runs on the GPU machine: chooses the quality=auto table by size from the GPU sweeps kept in
 # accuracy/quality_gpu_h100_WxH.csv (no re-sweep: `bodhi quality --from-sweep`), each size with
 # its own SSIM bound (the defaults' own final SSIM after JPEG 85 at that size, rounded down; the
-# other bounds are ErrorTarget's defaults, issue 13's), then merges the entries into OUTDIR/auto_default.json, the file
-# shipped as accuracy/auto_default.json. Usage there: tools/gpu_auto_table.sh OUTDIR
-# (expects dist/ from tools/bundle.sh and .gl/ debs; ~2 min on an H100's 16 cores).
+# other bounds are ErrorTarget's defaults), then merges the entries into OUTDIR/auto_default.json,
+# the file shipped as accuracy/auto_default.json. Usage there: tools/gpu_auto_table.sh OUTDIR
+# (expects dist/ from tools/bundle.sh and .gl/ debs; a few minutes on 16 cores).
 set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Issue 12 on the GPU machine, in one call (< 4 minutes): the GPU JPEG encoder against TurboJPEG
-# on the real 1080p frame (ms, bytes, PSNR/SSIM against the RGBA8 frame), the ten stages'
-# render-thread cost at 1080p (submit + completion; readback no longer blocks), then serving steps
+# The encoder and serving measurements on the GPU machine, in one call (< 4 minutes): the GPU JPEG
+# encoder against TurboJPEG on the real 1080p frame (ms, bytes, PSNR/SSIM against the RGBA8
+# frame), the ten stages' render-thread cost at 1080p (submit + completion), then serving steps
 # at 720p30 and 1080p30 up to 48 sessions with the GPU encoder and a REST hammer.
 #   tools/gpu_deliver.sh OUTDIR     (expects dist/ from tools/bundle.sh and .gl/, like gpu_all.sh)
 set -uo pipefail

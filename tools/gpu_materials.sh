@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# GPU cost of the glTF material model (issue 14): per-pass GPU ms at 1080p through both
+# GPU cost of the glTF material model: per-pass GPU ms at 1080p through both
 # rasterisers, for the default scene (no emissive/occlusion: its G-buffer stays 20 bytes a pixel,
-# so gbuffer/composite/post_grade should match the numbers before the change) and, when given,
+# so gbuffer/composite/post_grade cost what they cost without the material model) and, when given,
 # a glTF scene with masked/metallic/emissive materials (e.g. ClearCoatTest.gltf from
 # assimp-testmodels copied next to dist/).
 # Usage on the GPU machine: tools/gpu_materials.sh OUTDIR [SCENE.gltf|.glb]

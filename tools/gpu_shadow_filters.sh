@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# GPU cost of the shadow filters (issue 13 item 3): per-pass GPU ms of VSM and EVSM at 1080p
+# GPU cost of the shadow filters: per-pass GPU ms of VSM and EVSM at 1080p
 # through both rasterisers (the shadow_moments and shadow passes are the ones that differ), then
 # the accuracy sweep of both filters with timer-query costs and the chart of docs/accuracy.md
 # ("EVSM beside VSM").

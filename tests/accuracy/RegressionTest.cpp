@@ -71,9 +71,9 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     // ~3e-3 here).
     EXPECT_LT(ev.reference().irradianceMeanRelError, 0.001);
     EXPECT_LT(ev.reference().irradianceMaxRelError, 0.01);
-    // Both shadow filters meet issue 13's shadow bound, at most 0.5 % of the sun-facing pixels
-    // misclassified against the ray-traced visibility (in this test, not one of its own: ctest
-    // runs each test in its own process, and the reference is the expensive part).
+    // Both shadow filters meet the shadow bound of docs/accuracy.md, at most 0.5 % of the
+    // sun-facing pixels misclassified against the ray-traced visibility (in this test, not one of
+    // its own: ctest runs each test in its own process, and the reference is the expensive part).
     for (auto filter : {protocol::ShadowFilter::Vsm, protocol::ShadowFilter::Evsm}) {
         protocol::FrameDesc d = sc.desc;
         d.quality.shadowFilter = filter;

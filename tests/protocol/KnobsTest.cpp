@@ -226,7 +226,7 @@ TEST(Knobs, OpenApiFieldRangesMatchTheTable) {
     if (changed) std::ofstream(file, std::ios::binary) << out;
 }
 
-// The target of issue 16: each range appears in one definition. A line elsewhere that names a
+// Each range appears in one definition. A line elsewhere that names a
 // field (in any spelling) and states a range for it is a stray copy that can drift.
 TEST(Knobs, NoOtherFileStatesARangeOfAKnobOrField) {
     std::vector<std::pair<std::string, std::string>> tokens;  // squashed token, what

@@ -446,8 +446,8 @@ TEST(GltfLimits, TextureTransformFollowsTheExtensionsMatrix) {
     EXPECT_TRUE(scene::UvTransform{}.identity());
 }
 
-// Found by fuzz_gltf under ASan: a GLB whose image bufferView claims more bytes than the BIN chunk
-// holds made the PNG decoder (inside tinygltf's image callback) read past the buffer.
+// A GLB whose image bufferView claims more bytes than the BIN chunk holds would make the PNG
+// decoder (inside tinygltf's image callback) read past the buffer (a fuzz_gltf input, under ASan).
 TEST(GltfLimits, AnImageBufferViewPastTheBinChunkIsRefusedBeforeDecoding) {
     const std::string path = std::string(BODHI_TEST_DATA_DIR) + "/fuzz_image_view_past_bin.glb";
     expectRefused(path, {"images[0]", "past the end of buffers[0]"});

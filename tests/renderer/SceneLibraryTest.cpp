@@ -73,10 +73,10 @@ TEST(SceneLibrary, WhatTheBudgetEvictsIsParsedAgainOnDemand) {
     EXPECT_EQ(second->triangleCount(), lib.get("b")->triangleCount());
 }
 
-// A get() woken by one parse used to find its scene evicted by the next parse (the prefetch
-// racing ahead) and wait for ever: its scene is now kept while it waits, and asked for again
-// if it was evicted before. Many fresh libraries with a budget for one scene make the race
-// likely; the whole loop must finish (it hung within ~15 rounds before the fix).
+// A get() woken by one parse must not find its scene evicted by the next parse (the prefetch
+// racing ahead) and wait for ever: its scene is kept while it waits, and asked for again if it
+// was evicted before. Many fresh libraries with a budget for one scene make the race likely; the
+// whole loop must finish.
 TEST(SceneLibrary, AWaitingGetIsNeverLeftWaitingWhenTheNextParseEvictsItsScene) {
     auto dir = test::tempDir("library-race");
     const std::vector<std::string> files = {

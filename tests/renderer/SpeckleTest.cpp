@@ -1,4 +1,4 @@
-// Speckles and shimmer of the default frame (issue 13, docs/accuracy.md "Speckles and shimmer").
+// Speckles and shimmer of the default frame (docs/accuracy.md "Speckles and shimmer").
 //
 // Isolated outliers. A pixel is an isolated outlier when its linear luminance lies outside the
 // range of all 8 of its neighbours by more than kOutlierMargin (0.1, a tenth of white): darker than
@@ -7,8 +7,7 @@
 // the pixel) never count, and a 1-pixel line (whose neighbours along the line match it) does not
 // either; what remains is a feature of one sample that no neighbour shares, which at one sample a
 // pixel is aliasing (a supersampled frame averages it away). Linear rather than sRGB luminance, so
-// that the dark background's small differences, stretched by the sRGB curve, do not count. Before
-// the fix the default frame at 495x360 (1024 shadow map) had 81 (60 dark).
+// that the dark background's small differences, stretched by the sRGB curve, do not count.
 //
 // Shimmer. The camera slides sideways by about a tenth of a pixel a frame. Each frame is compared
 // with the same frame rendered at twice the size and box-filtered down (4 samples a pixel, and a
@@ -18,9 +17,7 @@
 // makes it jump. The flicker is the mean |e_t - e_{t-1}| of linear luminance on the distant
 // ground (the farthest tenth of the covered pixels, where the bricks are far below a pixel). Not
 // |frame_t - frame_{t-1}| alone: that also grows with legitimate sharpness (the supersampled frame
-// changes more than a blurrier 1x one). Before the fix 0.0141 a step here (the compute
-// rasteriser's path, 4 frames with the CLI and tools/speckle_count.py: 0.0217), after 0.0056
-// (compute 0.0072); the bound is 0.01.
+// changes more than a blurrier 1x one). The bound is 0.01 (measured values: docs/accuracy.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Issue 15's isolation target: a flood or a non-reader on one socket changes another session's
+// Isolation between sessions: a flood or a non-reader on one socket changes another session's
 // frame rate by < 5 %. A victim session streams at a fixed rate; the frames delivered to it in
 // equal windows with the disturbance on (B) and off (A) are compared. Windows come in pairs, in
 // ABBA order (a load drifting over the run biases neither side), each pair gives a ratio B/A,

@@ -1,4 +1,4 @@
-// Issue 15, "safe to expose": tokens and session ownership, Origin/Host checks and CORS, static
+// "Safe to expose": tokens and session ownership, Origin/Host checks and CORS, static
 // file containment, connection/input/cost limits, faults and graceful drain. Each test is what a
 // hostile client would try, against the in-process server with FakeRenderer.
 #include <gtest/gtest.h>

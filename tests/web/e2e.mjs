@@ -512,7 +512,7 @@ async function main() {
     && getComputedStyle(document.querySelector('#conn-banner')).display !== 'none', null, 10000, 'the disconnected state');
   const banner = await page.locator('#conn-text').textContent();
   check('server stop shows the disconnected state', discOk && /disconnected/i.test(banner), `${Date.now() - t} ms: "${banner}"`);
-  // A toast while the banner is up (narrow, where they used to collide): stacked, not overlapped.
+  // A toast while the banner is up (narrow, where they could collide): stacked, not overlapped.
   await page.setViewportSize({ width: 600, height: 900 });
   await page.evaluate(() => window.bodhi.toast('session ended by the server'));
   const boxes = await page.evaluate(() => ['#conn-banner', '#toast'].map((s) => {
