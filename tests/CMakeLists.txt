@@ -22,6 +22,7 @@ add_test(NAME kubernetes_manifest_matches_its_schema
 set_tests_properties(kubernetes_manifest_matches_its_schema PROPERTIES TIMEOUT 30)
 
 # The layering rules (tests/layers_check.sh): raw GL only in renderer/gl/, no GL in the server,
-# protocol or load tester, no HTTP in the renderer or protocol.
+# protocol or load tester, no HTTP in the renderer or protocol; no issue numbers in source comments,
+# no function over 80 lines but the listed ones.
 add_test(NAME layers_gl_calls_stay_in_renderer_gl COMMAND bash ${CMAKE_SOURCE_DIR}/tests/layers_check.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(layers_gl_calls_stay_in_renderer_gl PROPERTIES TIMEOUT 30)

@@ -2,7 +2,11 @@
 # The layering rules the style guide states, checked on the source tree:
 #  - raw OpenGL calls (gl[A-Z]...() in C++) only in renderer/gl/;
 #  - the server, the protocol and the load tester never include GL or EGL;
-#  - the renderer and the protocol never include HTTP (Boost.Beast / httplib).
+#  - the renderer and the protocol never include HTTP (Boost.Beast / httplib);
+#  - source comments cite no issue numbers (a hash or the word "issue" before a number):
+#    history goes in commit messages;
+#  - no C++ function outside the tests is longer than 80 lines (tests/function_lengths.py counts
+#    braces), except the known ones listed below, each with the reason it is still long.
 # Prints every breach and exits 1 if there is one.
 set -uo pipefail
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
@@ -18,5 +22,49 @@ report "GL/EGL included outside the renderer" \
 report "HTTP included by the renderer or the protocol" \
     "$(grep -rnE '#include [<"](boost/beast|httplib)' --include='*.cpp' --include='*.h' \
         renderer protocol 2>/dev/null)"
+report "issue numbers in source comments" \
+    "$(grep -rnE --include='*.cpp' --include='*.h' --include='*.glsl' --include='*.comp' \
+        --include='*.vert' --include='*.frag' --include='*.js' --include='*.mjs' --include='*.py' \
+        --include='*.sh' --include='CMakeLists.txt' --include='*.cmake' \
+        '(//|/\*|^\s*\*|#).*(\b[Ii]ssues? #?[0-9]+\b|[ (]#[0-9]{1,4}([^0-9A-Za-z]|$))' \
+        renderer app server protocol accuracy loadtest codec tools tests fuzz web-client/src \
+        CMakeLists.txt 2>/dev/null)"
+
+# Functions over the bound today, as "file name": each should shrink off this list.
+known_long=(
+    "accuracy/Evaluation.cpp Evaluator::Evaluator"   # builds the reference scene, sky and truths in order
+    "accuracy/QualityRun.cpp runQuality"             # the quality sweep's set-up, loop and report
+    "accuracy/ReferenceRun.cpp runReference"         # the path-traced reference's set-up, trace and output
+    "app/QualityCommand.cpp addQualityCommand"       # CLI11 declarations, one per flag
+    "app/RenderCommand.cpp runRender"                # desc, scene, render and the output formats in one
+    "app/VideoCommand.cpp runVideo"                  # orbit, encoder, muxing and stats in one loop
+    "loadtest/Loadtest.cpp loadtestFlags"            # CLI11 declarations, one per flag
+    "loadtest/Loadtest.cpp run"                      # the run's phases (warm-up, steps, drain) in one
+    "loadtest/Loadtest.cpp printTable"               # one column after another of the result table
+    "loadtest/Loadtest.cpp toJson"                   # one field after another of the report
+    "loadtest/Run.cpp wsSessionBody"                 # a session's connect, stream and stats loop
+    "loadtest/Run.cpp restWorker"                    # the REST hammer's request loop
+    "loadtest/Run.cpp runWorkers"                    # the workers' start, pacing and join
+    "renderer/FrameSetup.cpp fitShadowToView"        # the light-space fit, step by step
+    "renderer/FrameSetup.cpp makeFrameSetup"         # every per-frame uniform, in block order
+    "renderer/Renderer.cpp Renderer::Impl::submit"   # the frame's submission path, pass table apart
+    "renderer/SceneGpu.cpp SceneGpu::SceneGpu"       # uploads each scene buffer and texture in turn
+    "renderer/scene/GltfWriter.cpp saveGltf"         # writes the glTF document field by field
+    "server/Api.cpp Api::render"                     # a REST render from parse to reply
+    "server/Api.cpp Api::route"                      # the route table
+    "server/Metrics.cpp Metrics::prometheus"         # one metric family after another
+    "server/RenderService.cpp RenderService::renderSession"  # the session frame path
+    "server/ServerConfig.cpp serveOptions"           # CLI11 declarations, one per flag
+    "tools/irradiance_methods.cpp main"              # a one-off comparison tool's sequence
+    "tools/make_default_scene.cpp main"              # the default scene's construction, in order
+)
+long=$(find renderer app server protocol accuracy loadtest codec tools -name '*.cpp' -o -name '*.h' \
+        2>/dev/null | sort | xargs python3 tests/function_lengths.py 80)
+for k in "${known_long[@]}"; do
+    long=$(printf '%s\n' "$long" | grep -vE "^${k%% *}:[0-9]+: ${k#* } \(" || true)
+done
+report "functions over 80 lines (split them, or list them in tests/layers_check.sh with a reason)" \
+    "$long"
+
 [ "$bad" = 0 ] && echo "layers: clean"
 exit "$bad"
