@@ -303,11 +303,11 @@ Command addBenchCommand(CLI::App& root) {
     a.opts.log = false;
     CLI::App* app = root.add_subcommand(
         "bench", "baseline vs fast path: per-pass GPU ms, readback, encode, JSON and SVG chart");
-    addSizesOption(*app, a.sizes, "image sizes (default 1280x720,1920x1080,3840x2160)");
+    addSizesOption(*app, a.sizes, "image sizes");
     app->add_option("--scenes", a.scenes,
                     "'default' and/or glTF files; 'dragon_full' is the asset folder's "
-                    "full-resolution dragon (871k triangles) when set-up built it "
-                    "(default: default,dragon_full)")
+                    "full-resolution dragon (871k triangles) when set-up built it")
+        ->default_str(joined(a.scenes))
         ->delimiter(',')
         ->type_name("NAME[,NAME..]");
     app->add_option("--frames", a.frames, "measured frames per run (5 more warm up first)")
@@ -320,7 +320,12 @@ Command addBenchCommand(CLI::App& root) {
                for (const auto& p : v)
                    a.paths.push_back(p == "baseline" ? Path::Baseline : Path::Fast);
            },
-           "which paths to run (default both)")
+           "which paths to run")
+        ->default_str([&a] {
+            std::vector<std::string> names;
+            for (auto p : a.paths) names.emplace_back(p == Path::Baseline ? "baseline" : "fast");
+            return joined(names);
+        }())
         ->delimiter(',')
         ->check(CLI::IsMember({"baseline", "fast"}))
         ->type_name("baseline,fast");

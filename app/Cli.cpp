@@ -48,7 +48,8 @@ void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& 
                desc.height = int(h);
            },
            help + "; each side " + protocol::describe(protocol::field::kWidth.range))
-        ->type_name("WxH");
+        ->type_name("WxH")
+        ->default_str(std::to_string(desc.width) + "x" + std::to_string(desc.height));
 }
 
 CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& sizes,
@@ -75,7 +76,13 @@ CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& siz
             },
             help)
         ->delimiter(',')
-        ->type_name("WxH[,WxH..]");
+        ->type_name("WxH[,WxH..]")
+        ->default_str([&sizes] {
+            std::string s;
+            for (const auto& [w, h] : sizes)
+                s += (s.empty() ? "" : ",") + std::to_string(w) + "x" + std::to_string(h);
+            return s;
+        }());
 }
 
 std::string fieldHelp(const protocol::FieldRange& f) {

@@ -3,6 +3,7 @@
 // help from the option declarations, environment variables named in it, exit code 2 for usage
 // errors. The subcommands register themselves on the root app (app/*Command.cpp).
 #include <functional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -32,6 +33,13 @@ struct Command {
 
 /// `--size WxH` onto desc.width/height (range checks are protocol::validate's).
 void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& help);
+/// A list default as --help shows it: the items joined by commas ("85,50").
+template <class T>
+std::string joined(const std::vector<T>& items) {
+    std::ostringstream os;
+    for (std::size_t i = 0; i < items.size(); ++i) os << (i ? "," : "") << items[i];
+    return os.str();
+}
 /// `--sizes WxH[,WxH..]` onto `sizes` (replacing what it held), each size validated as a
 /// FrameDesc's.
 CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& sizes,

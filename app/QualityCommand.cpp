@@ -22,7 +22,7 @@ Command addQualityCommand(CLI::App& root) {
         ->delimiter(',')
         ->check(CLI::IsMember(scenes))
         ->type_name("LIST");
-    addSizeOption(*app, q.base, "frame size (default 320x180)");
+    addSizeOption(*app, q.base, "frame size");
     addSizesOption(*app, q.sizes,
                    "several frame sizes, each swept against its own reference (in place of "
                    "--size): CSV, JSON and chart per size under OUT/WxH/, one auto_<scene>.json "

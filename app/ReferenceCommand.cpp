@@ -50,7 +50,7 @@ Command addReferenceCommand(CLI::App& root) {
                                     accuracy::stressSceneNames().end());
     app->add_option("--stress", r.stress, "a generated stress scene instead")
         ->check(CLI::IsMember(stress));
-    addSizeOption(*app, r.scene.desc, "frame size (default 320x180)");
+    addSizeOption(*app, r.scene.desc, "frame size");
     app->add_option("--sky", r.scene.desc.sky, "environment (default: the renderer's default sky)");
     addCameraOptions(*app, cam->camera, cam->given);
     addVec3Option(*app, "--light-dir", r.scene.desc.light.direction,

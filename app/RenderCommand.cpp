@@ -140,14 +140,17 @@ Command addRenderCommand(CLI::App& root) {
     CLI::App* app = root.add_subcommand("render", "render frames to PNG/JPEG/EXR");
     app->add_option("--scene", a.opts.scenePath,
                     "glTF 2.0 scene (default: the built-in dragon scene)");
-    addSizeOption(*app, a.desc,
-                  "image size (default " + std::to_string(a.desc.width) + "x" +
-                      std::to_string(a.desc.height) + ")");
+    addSizeOption(*app, a.desc, "image size");
     addCameraOptions(*app, a.cam, a.haveCam);
     const auto flag = [](const protocol::FieldRange& f) { return std::string(f.flag); };
     using namespace protocol::field;
     app->add_option("--stage", a.stages,
-                    "stages to output, or 'all' (default final); see --list-stages")
+                    "stages to output, or 'all'; see --list-stages")
+        ->default_str([&a] {
+            std::vector<std::string> names;
+            for (auto s : a.desc.stages) names.emplace_back(protocol::stageName(s));
+            return joined(names);
+        }())
         ->delimiter(',')
         ->type_name("NAME[,NAME..]");
     app->add_option("-o,--output", a.output,
@@ -173,8 +176,9 @@ Command addRenderCommand(CLI::App& root) {
                a.encoderAsked = true;
            },
            "JPEG encoder of the final stage: the GL compute encoder (only the JPEG bytes are "
-           "read back) or TurboJPEG on the CPU (default cpu); also prints both encoders' ms, "
+           "read back) or TurboJPEG on the CPU; also prints both encoders' ms, "
            "bytes, PSNR and SSIM against the RGBA8 frame")
+        ->default_str(a.gpuEncoder ? "gpu" : "cpu")
         ->check(CLI::IsMember({"gpu", "cpu"}));
     app->add_option_function<std::string>(
            "--quality", [&a](const std::string&) { a.autoQuality = true; },

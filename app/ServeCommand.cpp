@@ -13,6 +13,7 @@ constexpr const char* kServeAbout =
 }  // namespace
 
 void addServeOptions(CLI::App& app, server::ServerConfig& config) {
+    const server::ServerConfig defaults;
     for (const auto& o : server::serveOptions()) {
         const std::string flag(o.flag);
         CLI::Option* opt = nullptr;
@@ -30,6 +31,9 @@ void addServeOptions(CLI::App& app, server::ServerConfig& config) {
                 },
                 std::string(o.help));
             opt->type_name("V");
+            // The default, from ServerConfig's initialisers: help text never restates it.
+            if (o.set.show && !o.set.show(defaults).empty())
+                opt->default_str(o.set.show(defaults));
         } else {
             opt = app.add_flag_function(
                 flag, [&config, &o](std::int64_t n) { o.set(config, n > 0 ? "1" : "0"); },

@@ -284,7 +284,7 @@ Command addVideoCommand(CLI::App& root) {
         "video",
         "H.264 against JPEG on a camera orbit: Mbit/s, SSIM against the lossless frame, "
         "encode ms, the GPU NV12 pass");
-    addSizeOption(*app, a.desc, "frame size, even (default 1920x1080)");
+    addSizeOption(*app, a.desc, "frame size, even");
     app->add_option("--frames", a.frames, "frames of the orbit")
         ->check(CLI::Range(2, 10000))
         ->capture_default_str();
@@ -295,16 +295,20 @@ Command addVideoCommand(CLI::App& root) {
         ->check(CLI::Range(-3600.0, 3600.0))
         ->capture_default_str();
     app->add_option("--bitrates", a.bitratesKbps,
-                    "H.264 bitrates in kbit/s, 0 = the default of the size (0)")
+                    "H.264 bitrates in kbit/s, 0 = the default of the size")
+        ->default_str(joined(a.bitratesKbps))
         ->delimiter(',')
         ->check(CLI::Range(0, 200000));
-    app->add_option("--crfs", a.crfs, "libx264 constant qualities under each bitrate cap (20)")
+    app->add_option("--crfs", a.crfs, "libx264 constant qualities under each bitrate cap")
+        ->default_str(joined(a.crfs))
         ->delimiter(',')
         ->check(CLI::Range(10, 40));
-    app->add_option("--presets", a.presets, "libx264 presets (superfast)")
+    app->add_option("--presets", a.presets, "libx264 presets")
+        ->default_str(joined(a.presets))
         ->delimiter(',')
         ->check(CLI::IsMember({"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"}));
-    app->add_option("--jpeg-qualities", a.jpegQualities, "JPEG rows beside them (85,50)")
+    app->add_option("--jpeg-qualities", a.jpegQualities, "JPEG rows beside them")
+        ->default_str(joined(a.jpegQualities))
         ->delimiter(',')
         ->check(CLI::Range(1, 100));
     app->add_option("--threads", a.threads, "libx264 slice threads")

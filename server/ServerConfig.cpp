@@ -71,47 +71,62 @@ template <class T>
     refuseValue(os.str());
 }
 
-std::function<bool(ServerConfig&, std::string_view)> intField(int ServerConfig::*m, int lo,
-                                                              int hi) {
-    return [=](ServerConfig& c, std::string_view v) {
-        if (!toInt(v, lo, hi, c.*m)) outOfRange(lo, hi);
-        return true;
-    };
+// How --help shows a default: numbers as a person would type them (10, 0.5, 1e+12).
+template <class T>
+std::string shown(T v) {
+    std::ostringstream os;
+    os << v;
+    return os.str();
 }
 
-std::function<bool(ServerConfig&, std::string_view)> sizeField(std::size_t ServerConfig::*m, int lo,
-                                                               int hi) {
-    return [=](ServerConfig& c, std::string_view v) {
-        int i = 0;
-        if (!toInt(v, lo, hi, i)) outOfRange(lo, hi);
-        c.*m = static_cast<std::size_t>(i);
-        return true;
-    };
+template <class T>
+ServeSetter::Show showMember(T ServerConfig::*m) {
+    return [m](const ServerConfig& c) { return shown(c.*m); };
 }
 
-std::function<bool(ServerConfig&, std::string_view)> stringField(std::string ServerConfig::*m) {
-    return [=](ServerConfig& c, std::string_view v) {
-        if (v.empty()) return false;
-        c.*m = std::string(v);
-        return true;
-    };
+ServeSetter intField(int ServerConfig::*m, int lo, int hi) {
+    return {[=](ServerConfig& c, std::string_view v) {
+                if (!toInt(v, lo, hi, c.*m)) outOfRange(lo, hi);
+                return true;
+            },
+            showMember(m)};
 }
 
-std::function<bool(ServerConfig&, std::string_view)> doubleField(double ServerConfig::*m, double lo,
-                                                                 double hi) {
-    return [=](ServerConfig& c, std::string_view v) {
-        if (!toDouble(v, lo, hi, c.*m)) outOfRange(lo, hi);
-        return true;
-    };
+ServeSetter sizeField(std::size_t ServerConfig::*m, int lo, int hi) {
+    return {[=](ServerConfig& c, std::string_view v) {
+                int i = 0;
+                if (!toInt(v, lo, hi, i)) outOfRange(lo, hi);
+                c.*m = static_cast<std::size_t>(i);
+                return true;
+            },
+            showMember(m)};
 }
 
-std::function<bool(ServerConfig&, std::string_view)> boolField(bool ServerConfig::*m) {
-    return [=](ServerConfig& c, std::string_view v) {
-        const bool on = v == "1" || v == "true" || v == "yes";
-        const bool off = v == "0" || v == "false" || v == "no";
-        if (on || off) c.*m = on;
-        return on || off;
-    };
+ServeSetter stringField(std::string ServerConfig::*m) {
+    return {[=](ServerConfig& c, std::string_view v) {
+                if (v.empty()) return false;
+                c.*m = std::string(v);
+                return true;
+            },
+            showMember(m)};
+}
+
+ServeSetter doubleField(double ServerConfig::*m, double lo, double hi) {
+    return {[=](ServerConfig& c, std::string_view v) {
+                if (!toDouble(v, lo, hi, c.*m)) outOfRange(lo, hi);
+                return true;
+            },
+            showMember(m)};
+}
+
+ServeSetter boolField(bool ServerConfig::*m) {
+    return {[=](ServerConfig& c, std::string_view v) {
+                const bool on = v == "1" || v == "true" || v == "yes";
+                const bool off = v == "0" || v == "false" || v == "no";
+                if (on || off) c.*m = on;
+                return on || off;
+            },
+            [m](const ServerConfig& c) { return std::string(c.*m ? "1" : "0"); }};
 }
 
 /// Comma-separated; repeating the flag adds more.
@@ -134,17 +149,18 @@ std::function<bool(ServerConfig&, std::string_view)> listField(
 // --max-triangles etc.: one flag per protocol::kSceneLimitFields entry, env BODHI_MAX_TRIANGLES.
 void addSceneLimitOptions(std::vector<Option>& out) {
     static std::deque<std::string> text;  // the string_views below point here
-    const protocol::SceneLimits defaults;
     for (const auto& f : protocol::kSceneLimitFields) {
         std::string env = "BODHI_" + std::string(f.flag.substr(2));
         for (char& c : env) c = c == '-' ? '_' : static_cast<char>(std::toupper(c));
         text.push_back(env);
         std::string_view envView = text.back();
-        text.push_back(std::string(f.help) + " (" + std::to_string(defaults.*f.member) + ")");
-        std::string_view helpView = text.back();
-        out.push_back({f.flag, envView, helpView, [&f](ServerConfig& c, std::string_view v) {
-                           return protocol::setSceneLimit(c.sceneLimits, f, v);
-                       }});
+        out.push_back({f.flag,
+                       envView,
+                       f.help,
+                       {[&f](ServerConfig& c, std::string_view v) {
+                            return protocol::setSceneLimit(c.sceneLimits, f, v);
+                        },
+                        [&f](const ServerConfig& c) { return shown(c.sceneLimits.*f.member); }}});
     }
 }
 
@@ -153,25 +169,27 @@ void addSceneLimitOptions(std::vector<Option>& out) {
 const std::vector<ServeOption>& serveOptions() {
     static const std::vector<Option> kOptions = [] {
         std::vector<Option> o = {
-            {"--host", "BODHI_HOST", "address to listen on: an IP address or localhost (127.0.0.1)",
-             [](ServerConfig& c, std::string_view v) {
-                 if (!isListenHost(v)) return false;
-                 c.host = std::string(v);
-                 return true;
-             }},
-            {"--port", "BODHI_PORT", "HTTP + WebSocket port, 0 = any (8080)",
+            {"--host",
+             "BODHI_HOST",
+             "address to listen on: an IP address or localhost",
+             {[](ServerConfig& c, std::string_view v) {
+                  if (!isListenHost(v)) return false;
+                  c.host = std::string(v);
+                  return true;
+              },
+              [](const ServerConfig& c) { return shown(c.host); }}},
+            {"--port", "BODHI_PORT", "HTTP + WebSocket port, 0 = any",
              intField(&ServerConfig::port, 0, 65535)},
-            {"--ws-port", "BODHI_WS_PORT", "extra WebSocket port; 0 = same as --port (0)",
+            {"--ws-port", "BODHI_WS_PORT", "extra WebSocket port; 0 = same as --port",
              intField(&ServerConfig::wsPort, 0, 65535)},
-            {"--gpu", "BODHI_GPU", "EGL device index (-1: first hardware device, else software)",
+            {"--gpu", "BODHI_GPU", "EGL device index; -1 = first hardware device, else software",
              intField(&ServerConfig::gpu, -1, 1024)},
-            {"--scene", "BODHI_SCENE", "scene to load (default)",
-             stringField(&ServerConfig::scene)},
-            {"--max-sessions", "BODHI_MAX_SESSIONS", "concurrent sessions (16)",
+            {"--scene", "BODHI_SCENE", "scene to load", stringField(&ServerConfig::scene)},
+            {"--max-sessions", "BODHI_MAX_SESSIONS", "concurrent sessions",
              intField(&ServerConfig::maxSessions, 1, 100000)},
-            {"--max-size", "BODHI_MAX_SIZE", "largest image side a client may ask for (4096)",
+            {"--max-size", "BODHI_MAX_SIZE", "largest image side a client may ask for",
              intField(&ServerConfig::maxSize, 16, 8192)},
-            {"--max-body", "BODHI_MAX_BODY", "request body / WebSocket message bytes (65536)",
+            {"--max-body", "BODHI_MAX_BODY", "request body / WebSocket message bytes",
              sizeField(&ServerConfig::maxBodyBytes, 1024, 64 << 20)},
             {"--data-dir", "BODHI_DATA_DIR",
              "data folder: assets/, web/, auto_default.json (<exe>/../share/bodhi if there)",
@@ -181,52 +199,67 @@ const std::vector<ServeOption>& serveOptions() {
             {"--auto-quality", "BODHI_AUTO_QUALITY",
              "quality=auto table (compiled-in accuracy/auto_default.json)",
              stringField(&ServerConfig::autoQualityFile)},
-            {"--io-threads", "BODHI_IO_THREADS", "network threads (2)",
+            {"--io-threads", "BODHI_IO_THREADS", "network threads",
              intField(&ServerConfig::ioThreads, 1, 64)},
             {"--encode-threads", "BODHI_ENCODE_THREADS",
-             "CPU image encoder threads, 0 = hardware threads less render and I/O (0)",
+             "CPU image encoder threads, 0 = hardware threads less render and I/O",
              intField(&ServerConfig::encodeThreads, 0, 256)},
-            {"--encoder", "BODHI_ENCODER",
+            {"--encoder",
+             "BODHI_ENCODER",
              "JPEG encoder: auto (GPU if the renderer has one) or cpu",
-             [](ServerConfig& c, std::string_view v) {
-                 if (v != "auto" && v != "cpu") return false;
-                 c.gpuJpeg = v == "auto";
-                 return true;
-             }},
-            {"--video-encoder", "BODHI_VIDEO_ENCODER",
+             {[](ServerConfig& c, std::string_view v) {
+                  if (v != "auto" && v != "cpu") return false;
+                  c.gpuJpeg = v == "auto";
+                  return true;
+              },
+              [](const ServerConfig& c) { return std::string(c.gpuJpeg ? "auto" : "cpu"); }}},
+            {"--video-encoder",
+             "BODHI_VIDEO_ENCODER",
              "H.264 encoder: auto (NVENC where the GPU has one, else libx264) or cpu (libx264)",
-             [](ServerConfig& c, std::string_view v) {
-                 if (v != "auto" && v != "cpu") return false;
-                 c.video.allowHardware = v == "auto";
-                 return true;
-             }},
-            {"--video-preset", "BODHI_VIDEO_PRESET",
-             "libx264 speed preset: ultrafast, superfast, veryfast, faster, fast, medium (superfast)",
-             [](ServerConfig& c, std::string_view v) {
-                 for (const char* p :
-                      {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"})
-                     if (v == p) {
-                         c.video.preset = std::string(v);
-                         return true;
-                     }
-                 return false;
-             }},
-            {"--video-threads", "BODHI_VIDEO_THREADS", "libx264 slice threads per stream (4)",
-             [](ServerConfig& c, std::string_view v) { return toInt(v, 1, 16, c.video.threads); }},
-            {"--video-crf", "BODHI_VIDEO_CRF",
-             "libx264 constant quality under the session's bitrate cap, lower = better (20)",
-             [](ServerConfig& c, std::string_view v) { return toInt(v, 10, 40, c.video.crf); }},
+             {[](ServerConfig& c, std::string_view v) {
+                  if (v != "auto" && v != "cpu") return false;
+                  c.video.allowHardware = v == "auto";
+                  return true;
+              },
+              [](const ServerConfig& c) {
+                  return std::string(c.video.allowHardware ? "auto" : "cpu");
+              }}},
+            {"--video-preset",
+             "BODHI_VIDEO_PRESET",
+             "libx264 speed preset: ultrafast, superfast, veryfast, faster, fast, medium",
+             {[](ServerConfig& c, std::string_view v) {
+                  for (const char* p :
+                       {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"})
+                      if (v == p) {
+                          c.video.preset = std::string(v);
+                          return true;
+                      }
+                  return false;
+              },
+              [](const ServerConfig& c) { return c.video.preset; }}},
+            {"--video-threads",
+             "BODHI_VIDEO_THREADS",
+             "libx264 slice threads per stream",
+             {[](ServerConfig& c, std::string_view v) { return toInt(v, 1, 16, c.video.threads); },
+              [](const ServerConfig& c) { return shown(c.video.threads); }}},
+            {"--video-crf",
+             "BODHI_VIDEO_CRF",
+             "libx264 constant quality under the session's bitrate cap, lower = better",
+             {[](ServerConfig& c, std::string_view v) { return toInt(v, 10, 40, c.video.crf); },
+              [](const ServerConfig& c) { return shown(c.video.crf); }}},
             {"--pass-timing-every", "BODHI_PASS_TIMING_EVERY",
              "time every GPU pass of one session frame in N (per-pass metrics); the others "
-             "time the frame only, ~5 % more frames/s (8)",
+             "time the frame only, ~5 % more frames/s",
              intField(&ServerConfig::passTimingEvery, 1, 1000000)},
-            {"--cache-frames", "BODHI_CACHE_FRAMES", "encoded REST frames kept for reuse (64)",
+            {"--cache-frames", "BODHI_CACHE_FRAMES", "encoded REST frames kept for reuse",
              intField(&ServerConfig::cacheFrames, 0, 100000)},
-            {"--session-idle", "BODHI_SESSION_IDLE",
-             "seconds before an unwatched session expires (600)",
-             [](ServerConfig& c, std::string_view v) {
-                 return toDouble(v, 1.0, 1e7, c.sessionIdleS);
-             }},
+            {"--session-idle",
+             "BODHI_SESSION_IDLE",
+             "seconds before an unwatched session expires",
+             {[](ServerConfig& c, std::string_view v) {
+                  return toDouble(v, 1.0, 1e7, c.sessionIdleS);
+              },
+              [](const ServerConfig& c) { return shown(c.sessionIdleS); }}},
             {"--session-prefix", "BODHI_SESSION_PREFIX",
              "backend tag for session ids, <tag>-<hex> (none)",
              [](ServerConfig& c, std::string_view v) {
@@ -239,19 +272,21 @@ const std::vector<ServeOption>& serveOptions() {
              }},
             {"--scenes", "BODHI_SCENES", "folder whose .gltf/.glb files are served by name (none)",
              stringField(&ServerConfig::scenesDir)},
-            {"--scene-cache-bytes", "BODHI_SCENE_CACHE_BYTES",
-             "memory for parsed scenes, and for scenes on the GPU (2147483648)",
-             [](ServerConfig& c, std::string_view v) {
-                 std::uint64_t x = 0;
-                 auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
-                 if (ec != std::errc() || p != v.data() + v.size())
-                     refuseValue("must be a number of bytes");
-                 if (x < kMinSceneCacheBytes)
-                     refuseValue("must be at least " + std::to_string(kMinSceneCacheBytes) +
-                                 " (1 MiB)");
-                 c.sceneCacheBytes = x;
-                 return true;
-             }},
+            {"--scene-cache-bytes",
+             "BODHI_SCENE_CACHE_BYTES",
+             "memory for parsed scenes, and for scenes on the GPU",
+             {[](ServerConfig& c, std::string_view v) {
+                  std::uint64_t x = 0;
+                  auto [p, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+                  if (ec != std::errc() || p != v.data() + v.size())
+                      refuseValue("must be a number of bytes");
+                  if (x < kMinSceneCacheBytes)
+                      refuseValue("must be at least " + std::to_string(kMinSceneCacheBytes) +
+                                  " (1 MiB)");
+                  c.sceneCacheBytes = x;
+                  return true;
+              },
+              [](const ServerConfig& c) { return shown(c.sceneCacheBytes); }}},
             {"--token-file", "BODHI_TOKEN_FILE",
              "bearer tokens, one a line; none: no auth, loopback only",
              stringField(&ServerConfig::tokenFile)},
@@ -262,9 +297,9 @@ const std::vector<ServeOption>& serveOptions() {
                  return true;
              },
              false},
-            {"--public-health", "BODHI_PUBLIC_HEALTH", "/api/v1/health without a token, 0|1 (1)",
+            {"--public-health", "BODHI_PUBLIC_HEALTH", "/api/v1/health without a token, 0|1",
              boolField(&ServerConfig::publicHealth)},
-            {"--public-metrics", "BODHI_PUBLIC_METRICS", "/metrics without a token, 0|1 (0)",
+            {"--public-metrics", "BODHI_PUBLIC_METRICS", "/metrics without a token, 0|1",
              boolField(&ServerConfig::publicMetrics)},
             {"--allow-origin", "BODHI_ALLOW_ORIGIN",
              "extra allowed Origins, comma-separated, * = any (same origin only)",
@@ -272,45 +307,47 @@ const std::vector<ServeOption>& serveOptions() {
             {"--allow-host", "BODHI_ALLOW_HOST",
              "extra Host names accepted on loopback, comma-separated (none)",
              listField(&ServerConfig::allowHosts)},
-            {"--max-connections", "BODHI_MAX_CONNECTIONS", "open connections, all clients (2048)",
+            {"--max-connections", "BODHI_MAX_CONNECTIONS", "open connections, all clients",
              intField(&ServerConfig::maxConnections, 1, 1000000)},
             {"--max-connections-per-client", "BODHI_MAX_CONNECTIONS_PER_CLIENT",
-             "open connections per client address (64)",
+             "open connections per client address",
              intField(&ServerConfig::maxConnectionsPerClient, 1, 1000000)},
-            {"--header-timeout", "BODHI_HEADER_TIMEOUT", "seconds for a request's headers (10)",
+            {"--header-timeout", "BODHI_HEADER_TIMEOUT", "seconds for a request's headers",
              doubleField(&ServerConfig::headerTimeoutS, 0.1, 3600)},
-            {"--idle-timeout", "BODHI_IDLE_TIMEOUT",
-             "seconds a keep-alive connection may idle (30)",
+            {"--idle-timeout", "BODHI_IDLE_TIMEOUT", "seconds a keep-alive connection may idle",
              doubleField(&ServerConfig::idleTimeoutS, 0.1, 3600)},
-            {"--max-input-rate", "BODHI_MAX_INPUT_RATE",
-             "WebSocket messages per second per socket (120)",
+            {"--max-input-rate", "BODHI_MAX_INPUT_RATE", "WebSocket messages per second per socket",
              intField(&ServerConfig::maxInputRate, 1, 100000)},
             {"--max-sessions-per-token", "BODHI_MAX_SESSIONS_PER_TOKEN",
-             "sessions one token may hold (8)",
+             "sessions one token may hold",
              intField(&ServerConfig::maxSessionsPerToken, 1, 100000)},
             {"--max-render-cost", "BODHI_MAX_RENDER_COST",
-             "per-frame budget: MP x supersample^2 x (shadow/1024)^2 x (lights+1) (100000)",
+             "per-frame budget: MP x supersample^2 x (shadow/1024)^2 x (lights+1)",
              doubleField(&ServerConfig::maxRenderCost, 1, 1e12)},
             {"--max-bytes-in-flight", "BODHI_MAX_BYTES_IN_FLIGHT",
-             "a socket's unsent + unacknowledged bytes before its frames pause (1048576)",
+             "a socket's unsent + unacknowledged bytes before its frames pause",
              sizeField(&ServerConfig::maxBytesInFlight, 16 * 1024, 1 << 30)},
-            {"--log-level", "BODHI_LOG_LEVEL",
-             "debug|info|warn|error|off; info logs every request and WebSocket session (info)",
-             [](ServerConfig& c, std::string_view v) {
-                 log::Level l;
-                 if (!log::parseLevel(v, l)) return false;
-                 c.logLevel = std::string(v);
-                 return true;
-             }},
-            {"--log-format", "BODHI_LOG_FORMAT", "log lines as text or json (text)",
-             [](ServerConfig& c, std::string_view v) {
-                 log::Format f;
-                 if (!log::parseFormat(v, f)) return false;
-                 c.logFormat = std::string(v);
-                 return true;
-             }},
-            {"--drain-seconds", "BODHI_DRAIN_SECONDS",
-             "SIGTERM: seconds to finish queued work (10)",
+            {"--log-level",
+             "BODHI_LOG_LEVEL",
+             "debug|info|warn|error|off; info logs every request and WebSocket session",
+             {[](ServerConfig& c, std::string_view v) {
+                  log::Level l;
+                  if (!log::parseLevel(v, l)) return false;
+                  c.logLevel = std::string(v);
+                  return true;
+              },
+              [](const ServerConfig& c) { return c.logLevel; }}},
+            {"--log-format",
+             "BODHI_LOG_FORMAT",
+             "log lines as text or json",
+             {[](ServerConfig& c, std::string_view v) {
+                  log::Format f;
+                  if (!log::parseFormat(v, f)) return false;
+                  c.logFormat = std::string(v);
+                  return true;
+              },
+              [](const ServerConfig& c) { return c.logFormat; }}},
+            {"--drain-seconds", "BODHI_DRAIN_SECONDS", "SIGTERM: seconds to finish queued work",
              doubleField(&ServerConfig::drainSeconds, 0, 3600)},
         };
         addSceneLimitOptions(o);

@@ -7,6 +7,7 @@
 #include <ostream>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "protocol/SceneLimits.h"
@@ -125,15 +126,27 @@ std::vector<std::string> loadTokens(const std::string& path);
 /// that merely begins with "127." is not one.
 bool isLoopbackHost(std::string_view host);
 
+/// The setter of a ServeOption: false, or std::invalid_argument with the reason ("must be at
+/// least ..."): refused. `show`, where set, writes the setting of a config as the flag would take
+/// it ("" for none), so --help shows the default from ServerConfig{} rather than a copy of it.
+struct ServeSetter : std::function<bool(ServerConfig&, std::string_view)> {
+    using Set = std::function<bool(ServerConfig&, std::string_view)>;
+    using Show = std::function<std::string(const ServerConfig&)>;
+    template <class F>
+    requires(!std::is_same_v<std::decay_t<F>, ServeSetter>) ServeSetter(F set)
+        : Set(std::move(set)) {}
+    ServeSetter(Set set, Show s) : Set(std::move(set)), show(std::move(s)) {}
+    Show show;
+};
+
 /// One setting of `bodhi serve`: its flag, the environment variable that also sets it (flags
-/// win), its help, and the setter that checks the value (false: refused). app/ServeCommand.cpp
-/// turns the table into the command line.
+/// win), its help, and the setter that checks the value. app/ServeCommand.cpp turns the table
+/// into the command line.
 struct ServeOption {
     std::string_view flag;
     std::string_view env;
     std::string_view help;
-    /// False, or std::invalid_argument with the reason ("must be at least ..."): refused.
-    std::function<bool(ServerConfig&, std::string_view)> set;
+    ServeSetter set;
     bool takesValue = true;  ///< false: a switch (`--insecure-no-auth`; env "1" turns it on)
 };
 const std::vector<ServeOption>& serveOptions();

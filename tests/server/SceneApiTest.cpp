@@ -62,7 +62,13 @@ TEST(SceneLimitFlags, SetTheLimitsAndAppearInTheHelpWithTheirDefaults) {
     for (const auto& f : protocol::kSceneLimitFields)
         EXPECT_NE(usage.str().find(std::string(f.flag)), std::string::npos) << f.flag;
     EXPECT_NE(usage.str().find("BODHI_MAX_NODE_INSTANCES"), std::string::npos);
-    EXPECT_NE(usage.str().find("(100000)"), std::string::npos) << "the default, from SceneLimits";
+    const std::string shown =
+        "--max-node-instances V=" + std::to_string(protocol::SceneLimits{}.nodeInstances);
+    EXPECT_NE(usage.str().find(shown), std::string::npos) << "the default, from SceneLimits";
+    // Every serve flag with a value shows its default from ServerConfig{}, not from its help.
+    EXPECT_NE(usage.str().find("--port V=" + std::to_string(server::ServerConfig{}.port)),
+              std::string::npos);
+    EXPECT_EQ(usage.str().find("(8080)"), std::string::npos);
 }
 
 TEST(SceneApi, InfoReportsTheSceneLimitsAndScenesListsTheLibrary) {
