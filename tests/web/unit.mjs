@@ -6,6 +6,10 @@ import { parseFrame, FrameAssembler, parsePassMetrics } from '../../web-client/s
 import { OrbitCamera } from '../../web-client/src/camera.js';
 import { tickLabels, decimalsFor } from '../../web-client/src/chartfmt.js';
 import { AdaptiveQuality } from '../../web-client/src/adaptive.js';
+import { stageNamesFrom, subscribedStages } from '../../web-client/src/stages.js';
+import { gridColumns, imageCssSize, cappedDpr, dprCapAfter, wantedSize } from '../../web-client/src/sizing.js';
+import { saveRequest } from '../../web-client/src/save.js';
+import { sunAngles, sunDirection, rgbToHex, hexToRgb } from '../../web-client/src/sun.js';
 import { qualityRequest, heldKey, isAutoError, QualityModeLog, qualityDefaults, knobBounds } from '../../web-client/src/quality.js';
 
 function frame({ id = 7, seq = 3, stage = 9, count = 1, w = 320, h = 180, payload = [1, 2, 3] } = {}) {
@@ -191,4 +195,47 @@ test('quality defaults and slider bounds come from the server schema, not a copy
   assert.deepEqual(b.shadow_map_size, { min: 64, max: 8192 });
   assert.equal(b.ssao_radius.min, 0.01, 'an open lower bound starts one step above it');
   assert.equal(b.edge_blur, undefined);
+});
+
+test('the stage list is the server\'s, in index order, and the grid keeps to it', () => {
+  const names = stageNamesFrom({ stages: [{ index: 1, name: 'normals' }, { index: 0, name: 'depth' }] });
+  assert.deepEqual(names, ['depth', 'normals']);
+  assert.deepEqual(stageNamesFrom(null), []);
+  const view = { grid: true, stage: 'final', gridStages: ['depth', 'ssao'], stageNames: names };
+  assert.deepEqual(subscribedStages(view), ['depth']);
+  assert.deepEqual(subscribedStages({ ...view, stageNames: [] }), ['depth', 'ssao']);
+  assert.deepEqual(subscribedStages({ ...view, grid: false }), ['final']);
+});
+
+test('the size asked for: view x capped DPR x scales, even sides, the longest side over supersample', () => {
+  assert.equal(cappedDpr(3, 2), 2);
+  assert.equal(cappedDpr(undefined, 2), 1);
+  const base = { css: { w: 800, h: 450 }, dpr: 2, resScale: 1, adaptiveScale: 0.5, maxSide: 4096 };
+  assert.deepEqual(wantedSize(base), { width: 800, height: 450 });
+  // supersample 2 halves what may be asked for: 1000 / 2 = 500 on the longer side.
+  assert.deepEqual(wantedSize({ ...base, adaptiveScale: 1, maxSide: 1000, supersample: 2 }), { width: 500, height: 282 });
+  assert.deepEqual(wantedSize({ ...base, css: { w: 3, h: 5 } }), { width: 16, height: 16 });
+  assert.equal(gridColumns(8, 1600, 900), 3);
+  assert.equal(gridColumns(1, 100, 100), 1);
+  assert.deepEqual(imageCssSize({ width: 100, height: 60 }, false, 4, 2), { w: 100, h: 60 });
+  assert.deepEqual(imageCssSize({ width: 112, height: 64 }, true, 4, 2), { w: 50, h: 26 });
+  // A still frame of 4000 ms at DPR 2 against a 1000 ms budget: half the ratio (a quarter the pixels).
+  assert.equal(dprCapAfter({ gpuMs: 3000, renderMs: 100, encodeMs: 1000 }, 2, 1000), 1);
+  assert.equal(dprCapAfter({ gpuMs: 10, renderMs: 10, encodeMs: 10 }, 2, 1000), null);
+});
+
+test('the sun gizmo round-trips a direction through azimuth and elevation', () => {
+  const d = sunDirection(30, 45);
+  const { az, el } = sunAngles(d);
+  assert.ok(Math.abs(az - 30) < 0.01 && Math.abs(el - 45) < 0.01, `${az} ${el}`);
+  assert.equal(sunDirection(0, 200)[1], -1); // elevation clamped to 90: straight down
+  assert.equal(rgbToHex([1, 0.5, 0]), '#ff8000');
+  assert.deepEqual(hexToRgb('#ff8000'), [1, 0.502, 0]);
+});
+
+test('a saved stage asks for that one stage at the given size, from the session\'s desc', () => {
+  const desc = { stage: 'depth', stages: ['final', 'ssao'], exposure: 1.5, width: 64, height: 36 };
+  assert.deepEqual(saveRequest(desc, 'ssao', 'exr', { width: 1280, height: 720 }),
+    { stages: ['ssao'], exposure: 1.5, format: 'exr', width: 1280, height: 720 });
+  assert.equal(desc.stage, 'depth'); // the session's desc is not changed
 });

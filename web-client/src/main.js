@@ -7,10 +7,13 @@ import { OrbitCamera } from './camera.js';
 import { AdaptiveQuality } from './adaptive.js';
 import { Stats } from './stats.js';
 import { authFetch, authEvents, setToken, takeTokenFromHash } from './auth.js';
+import { stageNamesFrom, subscribedStages } from './stages.js';
+import { gridColumns, imageCssSize, cappedDpr, dprCapAfter, wantedSize as sizeFor } from './sizing.js';
+import { createToast, saveStage as saveStageOf } from './save.js';
+import { sunAngles as anglesOf, sunDirection, rgbToHex, hexToRgb } from './sun.js';
 import { qualityDefaults, knobBounds, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
 
-const FALLBACK_STAGES = ['depth', 'normals', 'shadow_moments', 'shadow', 'diffuse', 'specular',
-  'reflection', 'composite', 'ssao', 'final'];
+// The grid's default choice of stages (a view preference; the stage list is the server's).
 const DEFAULT_GRID = ['depth', 'normals', 'shadow', 'diffuse', 'specular', 'composite', 'ssao', 'final'];
 const INPUT_HZ = 30;          // camera/light/quality messages per second at most
 const RESIZE_MIN_MS = 150;    // resize messages at most this often
@@ -32,7 +35,7 @@ const wsUrl = params.get('ws') ?? `${location.protocol === 'https:' ? 'wss' : 'w
 const state = {
   // H.264 through WebCodecs when this browser decodes it (checked at start; ?video=0: never).
   video: false,
-  stageNames: FALLBACK_STAGES,
+  stageNames: [], // from /api/v1/stages (stages.js)
   stage: params.get('stage') ?? 'final',
   grid: params.get('grid') === '1',
   gridStages: params.get('gridstages')?.split(',') ?? DEFAULT_GRID,
@@ -62,6 +65,7 @@ adaptive.userJpeg = urlPatch.jpeg_quality ?? 85;
 if (urlPatch.jpeg_chroma != null) state.chroma = String(urlPatch.jpeg_chroma);
 const stats = new Stats($('stats'));
 const conn = new Connection(wsUrl);
+const toast = createToast($('toast'));
 // The desc a new session starts with (before the first hello the controls hold nothing yet).
 // The page's first session starts at FIRST_SCALE of the size: a small first frame shows soon, and
 // the pump asks for the full size as soon as it is there.
@@ -100,20 +104,12 @@ window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) =
   shownPayloads: () => (shown ? [...shown.group.stages.values()].map((f) => f.payload) : []) };
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
-function subscribed() { return state.grid ? state.gridStages.filter((s) => state.stageNames.includes(s)) : [state.stage]; }
+function subscribed() { return subscribedStages(state); }
 
 function layoutGrid() {
   const names = subscribed();
   const r = $('stage-area').getBoundingClientRect();
-  let best = 1;
-  let bestArea = 0;
-  for (let c = 1; c <= names.length; c++) {
-    const rows = Math.ceil(names.length / c);
-    const w = r.width / c;
-    const h = r.height / rows;
-    const fit = Math.min(w, h * (16 / 9));
-    if (fit > bestArea) { bestArea = fit; best = c; }
-  }
+  const best = gridColumns(names.length, r.width, r.height);
   gridCols = best;
   grid.style.gridTemplateColumns = `repeat(${best}, 1fr)`;
   if ([...gridCells.keys()].join() !== names.join()) {
@@ -133,41 +129,26 @@ function layoutGrid() {
 
 /** The CSS-pixel size of one rendered image (the view, or one grid cell). */
 function viewCssSize() {
-  const r = $('stage-area').getBoundingClientRect();
-  if (!state.grid) return { w: r.width, h: r.height };
-  const n = subscribed().length;
-  const rows = Math.ceil(n / gridCols);
-  return { w: (r.width - 4 * (gridCols + 1)) / gridCols, h: (r.height - 4 * (rows + 1)) / rows };
+  return imageCssSize($('stage-area').getBoundingClientRect(), state.grid, subscribed().length, gridCols);
 }
 
 /** The device pixel ratio the view is rendered for: the screen's, capped (DPR_CAP). */
 function viewDpr() {
-  return Math.min(window.devicePixelRatio || 1, Math.max(1, state.dprCap));
+  return cappedDpr(window.devicePixelRatio, state.dprCap);
 }
 
 /** A still frame's server cost over the budget lowers the ratio asked for (never below 1). */
 function fitDpr(first) {
-  const cost = Math.max(first.gpuMs, first.renderMs) + first.encodeMs;
-  const dpr = viewDpr();
-  if (dpr <= 1 || !(cost > STILL_BUDGET_MS)) return;
-  // Cost goes with pixels, the square of the ratio.
-  state.dprCap = Math.max(1, Math.floor(dpr * Math.sqrt(STILL_BUDGET_MS / cost) * 4) / 4);
+  const cap = dprCapAfter(first, viewDpr(), STILL_BUDGET_MS);
+  if (cap == null) return;
+  state.dprCap = cap;
   sizeCanvases();
 }
 
 /** The image size to ask for: view × capped devicePixelRatio × user scale × adaptive scale, clamped. */
 function wantedSize(adaptiveScale) {
-  const { w, h } = viewCssSize();
-  const dpr = viewDpr();
-  let s = dpr * state.resScale * adaptiveScale;
-  // quality.supersample renders k x the size: the server bounds that, so the frame asked for is k x smaller.
-  const k = Math.max(1, Math.round(state.desc?.quality?.supersample ?? 1));
-  const maxSide = Math.max(16, Math.floor(state.maxSide / k));
-  const longest = Math.max(w, h) * s;
-  if (longest > maxSide) s *= maxSide / longest;
-  // Even sides: H.264's 4:2:0 has no half blocks (and a JPEG does not mind).
-  const clamp = (v) => 2 * Math.round(Math.max(16, Math.min(maxSide, v)) / 2);
-  return { width: clamp(w * s), height: clamp(h * s) };
+  return sizeFor({ css: viewCssSize(), dpr: viewDpr(), resScale: state.resScale, adaptiveScale,
+    maxSide: state.maxSide, supersample: state.desc?.quality?.supersample });
 }
 
 function setBacking(c, dpr) {
@@ -694,15 +675,10 @@ function syncControls() {
 }
 
 function sunAngles() {
-  const [x, y, z] = state.desc.light.direction.map((v) => -v);
-  const l = Math.hypot(x, y, z) || 1;
-  return { az: (Math.atan2(x, z) * 180) / Math.PI, el: (Math.asin(y / l) * 180) / Math.PI };
+  return anglesOf(state.desc.light.direction);
 }
 function setSun(az, el) {
-  const a = (az * Math.PI) / 180;
-  const e = (Math.max(1, Math.min(90, el)) * Math.PI) / 180;
-  const r = (v) => Math.round(v * 1e4) / 1e4;
-  state.desc.light.direction = [r(-Math.cos(e) * Math.sin(a)), r(-Math.sin(e)), r(-Math.cos(e) * Math.cos(a))];
+  state.desc.light.direction = sunDirection(az, el);
   lightChanged();
   updateGizmo();
 }
@@ -809,14 +785,6 @@ $('refine-still').addEventListener('change', (e) => {
 $('save-png').addEventListener('click', () => savePng());
 $('save-exr').addEventListener('click', () => saveStage($('exr-stage').value, 'exr'));
 
-function rgbToHex(c) {
-  const h = (v) => Math.round(Math.max(0, Math.min(1, v)) * 255).toString(16).padStart(2, '0');
-  return `#${h(c[0])}${h(c[1])}${h(c[2])}`;
-}
-function hexToRgb(s) {
-  return [1, 3, 5].map((i) => Math.round((parseInt(s.slice(i, i + 2), 16) / 255) * 1000) / 1000);
-}
-
 function fillStageLists() {
   const opts = (sel) => sel.replaceChildren(...state.stageNames.map((n, i) => {
     const o = document.createElement('option');
@@ -847,49 +815,18 @@ function fillStageLists() {
   fs.querySelector('legend').textContent = 'Grid stages';
 }
 
-// ---- save (REST: POST /api/v1/render with the session's current desc) -------------------------
-async function saveStage(stage, format) {
-  if (!conn.session) { toast('not connected'); return; }
-  toast(`rendering ${stage} as ${format.toUpperCase()}…`, 60000);
-  try {
-    const r = await authFetch(`/api/v1/sessions/${encodeURIComponent(conn.session)}`);
-    if (!r.ok) throw new Error(`session: HTTP ${r.status}`);
-    const { desc } = await r.json();
-    delete desc.stage;
-    const g = state.grid;
-    state.grid = false;
-    const full = wantedSize(1); // full quality: the single view's size, not the adaptive one
-    state.grid = g;
-    const body = { ...desc, stages: [stage], format, ...full };
-    const res = await authFetch('/api/v1/render', { method: 'POST', body: JSON.stringify(body),
-      headers: { 'Content-Type': 'application/json' } });
-    if (!res.ok) {
-      const err = await res.json().catch(() => ({}));
-      throw new Error(err.error?.message ?? `HTTP ${res.status}`);
-    }
-    const blob = await res.blob();
-    const a = document.createElement('a');
-    a.href = URL.createObjectURL(blob);
-    a.download = `bodhi-${stage}-${res.headers.get('X-Bodhi-Frame-Id') ?? ''}.${format}`;
-    document.body.append(a);
-    a.click();
-    a.remove();
-    setTimeout(() => URL.revokeObjectURL(a.href), 10000);
-    toast(`saved ${a.download} (${full.width}×${full.height}, ${(blob.size / 1024).toFixed(0)} kB)`);
-  } catch (e) {
-    toast(`save failed: ${e.message}`);
-  }
+// ---- save (save.js: REST render of the session's desc at full size) ---------------------------
+/** The single view's size at full quality (not the adaptive one), for a saved stage. */
+function fullSize() {
+  const g = state.grid;
+  state.grid = false;
+  const full = wantedSize(1);
+  state.grid = g;
+  return full;
 }
+const saver = { conn, state, fullSize, toast, fetch: authFetch };
+function saveStage(stage, format) { return saveStageOf(saver, stage, format); }
 function savePng() { saveStage(state.grid ? 'final' : state.stage, 'png'); }
-
-let toastTimer = 0;
-function toast(msg, ms = 4000) {
-  const t = $('toast');
-  t.textContent = msg;
-  t.classList.add('show');
-  clearTimeout(toastTimer);
-  toastTimer = setTimeout(() => t.classList.remove('show'), ms);
-}
 
 // ---- start -----------------------------------------------------------------------------------
 async function loadServerLists() {
@@ -904,7 +841,7 @@ async function loadServerLists() {
         if (el?.type === 'range') Object.assign(el, { min: String(b.min), max: String(b.max) });
       }
     }
-    if (st?.stages?.length) state.stageNames = [...st.stages].sort((a, b) => a.index - b.index).map((s) => s.name);
+    if (st) state.stageNames = stageNamesFrom(st);
     const skies = sc?.skies ?? ['default'];
     $('sky').replaceChildren(...skies.map((s) => Object.assign(document.createElement('option'), { value: s, textContent: s })));
     if (info) {
@@ -912,7 +849,7 @@ async function loadServerLists() {
       $('server-info').textContent = `${info.name} ${info.version} · ${info.gl_renderer ?? ''} · scene ${info.scene}`;
       stats.gpuJpeg = info.encoder?.jpeg === 'gpu_jpeg';
     }
-  } catch { /* the stream still works with the fallbacks */ }
+  } catch { /* the stream still works: stages by index, the default sky */ }
   fillStageLists();
   if (state.desc) syncControls();
 }
