@@ -144,8 +144,7 @@ Command addRenderCommand(CLI::App& root) {
     addCameraOptions(*app, a.cam, a.haveCam);
     const auto flag = [](const protocol::FieldRange& f) { return std::string(f.flag); };
     using namespace protocol::field;
-    app->add_option("--stage", a.stages,
-                    "stages to output, or 'all'; see --list-stages")
+    app->add_option("--stage", a.stages, "stages to output, or 'all'; see --list-stages")
         ->default_str([&a] {
             std::vector<std::string> names;
             for (auto s : a.desc.stages) names.emplace_back(protocol::stageName(s));

@@ -32,8 +32,7 @@ void addServeOptions(CLI::App& app, server::ServerConfig& config) {
                 std::string(o.help));
             opt->type_name("V");
             // The default, from ServerConfig's initialisers: help text never restates it.
-            if (o.set.show && !o.set.show(defaults).empty())
-                opt->default_str(o.set.show(defaults));
+            if (o.set.show && !o.set.show(defaults).empty()) opt->default_str(o.set.show(defaults));
         } else {
             opt = app.add_flag_function(
                 flag, [&config, &o](std::int64_t n) { o.set(config, n > 0 ? "1" : "0"); },

@@ -56,6 +56,17 @@ let urlPatch = {};
 try { urlPatch = params.has('patch') ? JSON.parse(params.get('patch')) : {}; } catch { /* ignored */ }
 // Knobs given in ?patch= are a choice too: they win over auto unless ?auto=1 says otherwise.
 state.autoStill = params.has('auto') ? params.get('auto') !== '0' : !(urlPatch.quality && typeof urlPatch.quality === 'object');
+// The view's own mutable state, in one place (the desc-facing state is `state` above).
+const view = {
+  gridCells: new Map(), // stage name -> {fig, canvas, ctx, cap}
+  gridCols: 1,
+  pendingGroup: null,   // the newest complete frame not drawn yet
+  decoding: false,      // presentImageGroups is running
+  shown: null,          // {group, bitmaps} on screen
+  lastInputSend: 0,     // when the pump last sent input
+  firstSession: true,   // the page's first session starts small (FIRST_SCALE)
+  pinch: null,          // the two-finger gesture under way
+};
 const qlog = new QualityModeLog();
 
 const camera = new OrbitCamera();
@@ -70,11 +81,10 @@ const toast = createToast($('toast'));
 // The page's first session starts at FIRST_SCALE of the size: a small first frame shows soon, and
 // the pump asks for the full size as soon as it is there.
 const FIRST_SCALE = 0.25;
-let firstSession = true;
 conn.makeSession = () => {
   const t = adaptive.target(performance.now());
-  const scale = firstSession && params.get('lowfirst') !== '0' ? FIRST_SCALE : t.scale;
-  firstSession = false;
+  const scale = view.firstSession && params.get('lowfirst') !== '0' ? FIRST_SCALE : t.scale;
+  view.firstSession = false;
   const d = state.desc ? { ...lightBody(), quality: state.desc.quality, camera: camera.toDesc() } : { ...urlPatch };
   const q = qualityRequest(t, { autoStill: state.autoStill, knobs: d.quality ?? {} });
   if (q.mode === 'knobs' && !d.quality) delete q.body.quality; // no knobs yet: the server's defaults
@@ -90,18 +100,15 @@ function streamSettings() {
 addEventListener('pagehide', () => conn.endSession());
 const dirty = { camera: false, light: false, quality: false, stages: false, chroma: false, format: false };
 const sent = { width: 0, height: 0, qkey: '', sizeAt: 0 };
-let lastInputSend = 0;
 
 // ---- views -----------------------------------------------------------------------------------
 const canvas = $('canvas');
 const ctx = canvas.getContext('2d');
 const grid = $('grid');
-let gridCells = new Map(); // stage name -> {fig, canvas, ctx, cap}
-let gridCols = 1;
 const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
 // For tests and the console; shownPayloads(): the encoded bytes of the frame on screen, by stage.
 window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m), viewDpr: () => viewDpr(),
-  shownPayloads: () => (shown ? [...shown.group.stages.values()].map((f) => f.payload) : []) };
+  shownPayloads: () => (view.shown ? [...view.shown.group.stages.values()].map((f) => f.payload) : []) };
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
 function subscribed() { return subscribedStages(state); }
@@ -110,10 +117,10 @@ function layoutGrid() {
   const names = subscribed();
   const r = $('stage-area').getBoundingClientRect();
   const best = gridColumns(names.length, r.width, r.height);
-  gridCols = best;
+  view.gridCols = best;
   grid.style.gridTemplateColumns = `repeat(${best}, 1fr)`;
-  if ([...gridCells.keys()].join() !== names.join()) {
-    gridCells = new Map();
+  if ([...view.gridCells.keys()].join() !== names.join()) {
+    view.gridCells = new Map();
     grid.replaceChildren(...names.map((name) => {
       const fig = document.createElement('figure');
       fig.dataset.stage = name;
@@ -121,7 +128,7 @@ function layoutGrid() {
       const cap = document.createElement('figcaption');
       cap.textContent = name;
       fig.append(c, cap);
-      gridCells.set(name, { fig, canvas: c, ctx: c.getContext('2d'), cap });
+      view.gridCells.set(name, { fig, canvas: c, ctx: c.getContext('2d'), cap });
       return fig;
     }));
   }
@@ -129,7 +136,7 @@ function layoutGrid() {
 
 /** The CSS-pixel size of one rendered image (the view, or one grid cell). */
 function viewCssSize() {
-  return imageCssSize($('stage-area').getBoundingClientRect(), state.grid, subscribed().length, gridCols);
+  return imageCssSize($('stage-area').getBoundingClientRect(), state.grid, subscribed().length, view.gridCols);
 }
 
 /** The device pixel ratio the view is rendered for: the screen's, capped (DPR_CAP). */
@@ -166,10 +173,10 @@ function sizeCanvases() {
   let changed = setBacking(canvas, dpr);
   if (state.grid) {
     layoutGrid();
-    for (const cell of gridCells.values()) changed = setBacking(cell.canvas, dpr) || changed;
+    for (const cell of view.gridCells.values()) changed = setBacking(cell.canvas, dpr) || changed;
   }
   // Until the frame of the new size arrives, show the last one stretched to fit.
-  if (changed && shown) paint(shown.group, shown.bitmaps);
+  if (changed && view.shown) paint(view.shown.group, view.shown.bitmaps);
 }
 
 function drawFit(c, g, bmp) {
@@ -183,9 +190,6 @@ function drawFit(c, g, bmp) {
 }
 
 // ---- frames: assemble all stages of one frame id, decode off the main thread, draw together ---
-let pendingGroup = null;
-let decoding = false;
-let shown = null; // {group, bitmaps} on screen
 /** A group that will not be drawn: its video pictures (decoding anyway) are let go when done. */
 function releaseGroup(group) {
   for (const f of group.stages.values()) f.decoded?.then((b) => b?.close());
@@ -199,9 +203,9 @@ const assembler = new FrameAssembler((group) => {
     releaseGroup(group);
     return;
   }
-  if (pendingGroup) releaseGroup(pendingGroup);
-  pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
-  if (!decoding) presentImageGroups();
+  if (view.pendingGroup) releaseGroup(view.pendingGroup);
+  view.pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
+  if (!view.decoding) presentImageGroups();
 });
 
 // ---- video: H.264 units go to one WebCodecs decoder, every one of them, in order -------------
@@ -237,10 +241,10 @@ function onFrameMessage(f) {
 
 /** Decodes the newest complete image group to bitmaps and draws it; repeats while newer ones came. */
 async function presentImageGroups() {
-  decoding = true;
-  while (pendingGroup) {
-    const group = pendingGroup;
-    pendingGroup = null;
+  view.decoding = true;
+  while (view.pendingGroup) {
+    const group = view.pendingGroup;
+    view.pendingGroup = null;
     let bitmaps;
     try {
       bitmaps = await Promise.all([...group.stages.values()].map(async (f) =>
@@ -256,13 +260,13 @@ async function presentImageGroups() {
     }
     if (group.frameId > drawn.frameId) {
       drawGroup(group, bitmaps);
-      if (shown) for (const [, b] of shown.bitmaps) b.close();
-      shown = { group, bitmaps }; // kept to repaint after a resize
+      if (view.shown) for (const [, b] of view.shown.bitmaps) b.close();
+      view.shown = { group, bitmaps }; // kept to repaint after a resize
     } else {
       for (const [, b] of bitmaps) b.close();
     }
   }
-  decoding = false;
+  view.decoding = false;
 }
 
 /** Draws a decoded frame: every subscribed stage into its grid cell, or the picked stage. */
@@ -272,7 +276,7 @@ function paint(group, bitmaps) {
   for (const [f, bmp] of bitmaps) {
     const name = state.stageNames[f.stageIndex] ?? `stage ${f.stageIndex}`;
     names.push(name);
-    const cell = gridCells.get(name);
+    const cell = view.gridCells.get(name);
     if (state.grid && cell) {
       drawFit(cell.canvas, cell.ctx, bmp);
       cell.fig.dataset.frameId = String(group.frameId);
@@ -330,7 +334,7 @@ function lightBody() {
 function pump() {
   if (conn.state !== 'live' || !state.desc) return;
   const now = performance.now();
-  if (now - lastInputSend < 1000 / INPUT_HZ) return;
+  if (now - view.lastInputSend < 1000 / INPUT_HZ) return;
   const t = adaptive.target(now);
   let any = false;
   if (dirty.camera) { conn.send('camera', { camera: camera.toDesc() }); dirty.camera = false; any = true; }
@@ -351,7 +355,7 @@ function pump() {
     Object.assign(sent, size, { sizeAt: now });
     any = true;
   }
-  if (any) lastInputSend = now;
+  if (any) view.lastInputSend = now;
   stats.extra.quality = `${t.still ? 'still' : 'drag'} · scale ${(t.scale * 100).toFixed(0)}% · ${q.mode === 'auto' ? 'quality=auto' : `jpeg ${t.jpeg}`}`;
 }
 setInterval(pump, 1000 / INPUT_HZ / 2);
@@ -370,7 +374,7 @@ conn.addEventListener('state', (e) => {
 conn.addEventListener('closed', () => {
   video.close(); // a new socket starts its stream with a key frame
   assembler.reset();
-  pendingGroup = null;
+  view.pendingGroup = null;
   drawn.frameId = -1; // a restarted server counts frame ids from the start again
 });
 conn.addEventListener('message', (e) => {
@@ -477,7 +481,6 @@ $('token-form').addEventListener('submit', (e) => {
 
 // ---- camera input: pointer events cover mouse, touch and pen -------------------------------------
 const pointers = new Map(); // id -> {x, y}
-let pinch = null;
 
 function onPointerDown(e) {
   if (e.button !== undefined && e.button > 2) return;
@@ -485,7 +488,7 @@ function onPointerDown(e) {
   pointers.set(e.pointerId, { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.button === 1 || e.shiftKey });
   adaptive.held = true;
   adaptive.input(performance.now());
-  pinch = null;
+  view.pinch = null;
   canvas.focus({ preventScroll: true });
 }
 function onPointerMove(e) {
@@ -505,17 +508,17 @@ function onPointerMove(e) {
     const [a, b] = [...pointers.values()];
     const dist = Math.hypot(a.x - b.x, a.y - b.y);
     const mid = { x: (a.x + b.x) / 2, y: (a.y + b.y) / 2 };
-    if (pinch) {
-      camera.zoom(pinch.dist / Math.max(1, dist));
-      camera.pan((mid.x - pinch.mid.x) / h, (mid.y - pinch.mid.y) / h);
+    if (view.pinch) {
+      camera.zoom(view.pinch.dist / Math.max(1, dist));
+      camera.pan((mid.x - view.pinch.mid.x) / h, (mid.y - view.pinch.mid.y) / h);
     }
-    pinch = { dist, mid };
+    view.pinch = { dist, mid };
   }
   cameraChanged();
 }
 function onPointerUp(e) {
   pointers.delete(e.pointerId);
-  pinch = null;
+  view.pinch = null;
   adaptive.held = pointers.size > 0;
   adaptive.input(performance.now());
 }

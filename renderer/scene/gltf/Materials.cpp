@@ -231,7 +231,6 @@ Material loadMaterial(const tinygltf::Model& model, std::size_t i, const std::st
     return out;
 }
 
-
 }  // namespace bodhi::scene::gltf
 
 namespace bodhi::scene {
