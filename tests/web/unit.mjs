@@ -9,6 +9,7 @@ import { AdaptiveQuality } from '../../web-client/src/adaptive.js';
 import { stageNamesFrom, subscribedStages } from '../../web-client/src/stages.js';
 import { gridColumns, imageCssSize, cappedDpr, dprCapAfter, wantedSize } from '../../web-client/src/sizing.js';
 import { saveRequest } from '../../web-client/src/save.js';
+import { CameraGestures, ORBIT_PER_PX } from '../../web-client/src/input.js';
 import { sunAngles, sunDirection, rgbToHex, hexToRgb } from '../../web-client/src/sun.js';
 import { qualityRequest, heldKey, isAutoError, QualityModeLog, qualityDefaults, knobBounds } from '../../web-client/src/quality.js';
 
@@ -238,4 +239,35 @@ test('a saved stage asks for that one stage at the given size, from the session\
   assert.deepEqual(saveRequest(desc, 'ssao', 'exr', { width: 1280, height: 720 }),
     { stages: ['ssao'], exposure: 1.5, format: 'exr', width: 1280, height: 720 });
   assert.equal(desc.stage, 'depth'); // the session's desc is not changed
+});
+
+test('camera gestures: a drag orbits, a right drag pans, two pointers pinch-zoom, keys step', () => {
+  const calls = [];
+  const camera = { orbit: (a, b) => calls.push(['orbit', a, b]), pan: (a, b) => calls.push(['pan', a, b]),
+    zoom: (f) => calls.push(['zoom', f]) };
+  const adaptive = { held: false, input: () => {} };
+  let changes = 0;
+  const g = new CameraGestures({ camera, adaptive, onChange: () => { changes++; } });
+  assert.equal(g.down({ id: 1, x: 0, y: 0, button: 3 }, 0), false); // back/forward buttons are not ours
+  g.down({ id: 1, x: 0, y: 0, button: 0 }, 0);
+  assert.equal(adaptive.held, true);
+  g.move({ id: 1, x: 10, y: 5 }, 100);
+  assert.deepEqual(calls.pop(), ['orbit', -10 * ORBIT_PER_PX, 5 * ORBIT_PER_PX]);
+  g.up(1, 1);
+  assert.equal(adaptive.held, false);
+  g.down({ id: 2, x: 0, y: 0, button: 2 }, 2);
+  g.move({ id: 2, x: 50, y: 0 }, 100);
+  assert.deepEqual(calls.pop(), ['pan', 0.5, 0]);
+  g.up(2, 3);
+  // Two fingers 100 px apart move to 200 px: the view zooms in by half.
+  g.down({ id: 3, x: 0, y: 0, button: 0 }, 4);
+  g.down({ id: 4, x: 100, y: 0, button: 0 }, 4);
+  g.move({ id: 4, x: 100, y: 0 }, 100); // sets the pinch
+  calls.length = 0;
+  g.move({ id: 4, x: 200, y: 0 }, 100);
+  assert.deepEqual(calls[0], ['zoom', 0.5]);
+  assert.equal(g.key('Enter', false), false);
+  assert.equal(g.key('ArrowUp', true), true);
+  assert.deepEqual(calls.pop(), ['pan', 0, -0.05]);
+  assert.ok(changes >= 5);
 });

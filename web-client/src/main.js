@@ -10,6 +10,7 @@ import { authFetch, authEvents, setToken, takeTokenFromHash } from './auth.js';
 import { stageNamesFrom, subscribedStages } from './stages.js';
 import { gridColumns, imageCssSize, cappedDpr, dprCapAfter, wantedSize as sizeFor } from './sizing.js';
 import { createToast, saveStage as saveStageOf } from './save.js';
+import { CameraGestures } from './input.js';
 import { sunAngles as anglesOf, sunDirection, rgbToHex, hexToRgb } from './sun.js';
 import { qualityDefaults, knobBounds, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
 
@@ -18,8 +19,6 @@ const DEFAULT_GRID = ['depth', 'normals', 'shadow', 'diffuse', 'specular', 'comp
 const INPUT_HZ = 30;          // camera/light/quality messages per second at most
 const RESIZE_MIN_MS = 150;    // resize messages at most this often
 const REFINE_MS = 250;        // rest before the server refines the view (the stream's refine_ms)
-const ORBIT_PER_PX = 0.008;   // radians per CSS pixel of drag
-const KEY_ORBIT = (5 * Math.PI) / 180;
 // Pixels asked for per CSS pixel, at most: past 2 a phone's extra pixels (DPR 3: 2.25x those of
 // DPR 2) cost the renderer and the link more than they show. A still frame that costs the server
 // more than STILL_BUDGET_MS lowers it further, towards 1 (?dpr= sets the cap).
@@ -65,7 +64,6 @@ const view = {
   shown: null,          // {group, bitmaps} on screen
   lastInputSend: 0,     // when the pump last sent input
   firstSession: true,   // the page's first session starts small (FIRST_SCALE)
-  pinch: null,          // the two-finger gesture under way
 };
 const qlog = new QualityModeLog();
 
@@ -479,78 +477,22 @@ $('token-form').addEventListener('submit', (e) => {
   loadServerLists().then(() => { if ($('token-form').hidden) conn.connect(); });
 });
 
-// ---- camera input: pointer events cover mouse, touch and pen -------------------------------------
-const pointers = new Map(); // id -> {x, y}
-
-function onPointerDown(e) {
-  if (e.button !== undefined && e.button > 2) return;
-  e.currentTarget.setPointerCapture(e.pointerId);
-  pointers.set(e.pointerId, { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.button === 1 || e.shiftKey });
-  adaptive.held = true;
-  adaptive.input(performance.now());
-  view.pinch = null;
-  canvas.focus({ preventScroll: true });
-}
-function onPointerMove(e) {
-  const p = pointers.get(e.pointerId);
-  if (!p) return;
-  const dx = e.clientX - p.x;
-  const dy = e.clientY - p.y;
-  const h = e.currentTarget.getBoundingClientRect().height || 1;
-  if (pointers.size === 1) {
-    if (p.pan || e.shiftKey) camera.pan(dx / h, dy / h);
-    else camera.orbit(-dx * ORBIT_PER_PX, dy * ORBIT_PER_PX);
-  }
-  p.x = e.clientX;
-  p.y = e.clientY;
-  if (pointers.size === 2) {
-    // Two fingers: pinch zooms, the midpoint pans.
-    const [a, b] = [...pointers.values()];
-    const dist = Math.hypot(a.x - b.x, a.y - b.y);
-    const mid = { x: (a.x + b.x) / 2, y: (a.y + b.y) / 2 };
-    if (view.pinch) {
-      camera.zoom(view.pinch.dist / Math.max(1, dist));
-      camera.pan((mid.x - view.pinch.mid.x) / h, (mid.y - view.pinch.mid.y) / h);
-    }
-    view.pinch = { dist, mid };
-  }
-  cameraChanged();
-}
-function onPointerUp(e) {
-  pointers.delete(e.pointerId);
-  view.pinch = null;
-  adaptive.held = pointers.size > 0;
-  adaptive.input(performance.now());
-}
-function onWheel(e) {
-  e.preventDefault();
-  const dy = e.deltaMode === 1 ? e.deltaY * 16 : e.deltaY;
-  camera.zoom(Math.exp(dy * 0.001));
-  cameraChanged();
-}
+// ---- camera input (input.js): pointer events cover mouse, touch and pen ------------------------
+const gestures = new CameraGestures({ camera, adaptive, onChange: () => cameraChanged() });
+const pointerOf = (e) => ({ id: e.pointerId, x: e.clientX, y: e.clientY, button: e.button, shiftKey: e.shiftKey });
 for (const el of [canvas, grid]) {
-  el.addEventListener('pointerdown', onPointerDown);
-  el.addEventListener('pointermove', onPointerMove);
-  el.addEventListener('pointerup', onPointerUp);
-  el.addEventListener('pointercancel', onPointerUp);
-  el.addEventListener('wheel', onWheel, { passive: false });
+  el.addEventListener('pointerdown', (e) => {
+    if (!gestures.down(pointerOf(e), performance.now())) return;
+    e.currentTarget.setPointerCapture(e.pointerId);
+    canvas.focus({ preventScroll: true });
+  });
+  el.addEventListener('pointermove', (e) => gestures.move(pointerOf(e), e.currentTarget.getBoundingClientRect().height));
+  el.addEventListener('pointerup', (e) => gestures.up(e.pointerId, performance.now()));
+  el.addEventListener('pointercancel', (e) => gestures.up(e.pointerId, performance.now()));
+  el.addEventListener('wheel', (e) => { e.preventDefault(); gestures.wheel(e.deltaY, e.deltaMode); }, { passive: false });
   el.addEventListener('contextmenu', (e) => e.preventDefault());
 }
-
-canvas.addEventListener('keydown', (e) => {
-  const k = e.key;
-  const pan = e.shiftKey;
-  const step = 0.05;
-  if (k === 'ArrowLeft') pan ? camera.pan(-step, 0) : camera.orbit(KEY_ORBIT, 0);
-  else if (k === 'ArrowRight') pan ? camera.pan(step, 0) : camera.orbit(-KEY_ORBIT, 0);
-  else if (k === 'ArrowUp') pan ? camera.pan(0, -step) : camera.orbit(0, KEY_ORBIT);
-  else if (k === 'ArrowDown') pan ? camera.pan(0, step) : camera.orbit(0, -KEY_ORBIT);
-  else if (k === '+' || k === '=' || k === 'PageUp') camera.zoom(1 / 1.1);
-  else if (k === '-' || k === '_' || k === 'PageDown') camera.zoom(1.1);
-  else return;
-  e.preventDefault();
-  cameraChanged();
-});
+canvas.addEventListener('keydown', (e) => { if (gestures.key(e.key, e.shiftKey)) e.preventDefault(); });
 
 function resetCamera() {
   camera.reset();
