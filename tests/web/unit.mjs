@@ -10,6 +10,7 @@ import { stageNamesFrom, subscribedStages } from '../../web-client/src/stages.js
 import { gridColumns, imageCssSize, cappedDpr, dprCapAfter, wantedSize } from '../../web-client/src/sizing.js';
 import { saveRequest } from '../../web-client/src/save.js';
 import { CameraGestures, ORBIT_PER_PX } from '../../web-client/src/input.js';
+import { FramePresenter } from '../../web-client/src/frames.js';
 import { sunAngles, sunDirection, rgbToHex, hexToRgb } from '../../web-client/src/sun.js';
 import { qualityRequest, heldKey, isAutoError, QualityModeLog, qualityDefaults, knobBounds } from '../../web-client/src/quality.js';
 
@@ -270,4 +271,35 @@ test('camera gestures: a drag orbits, a right drag pans, two pointers pinch-zoom
   assert.equal(g.key('ArrowUp', true), true);
   assert.deepEqual(calls.pop(), ['pan', 0, -0.05]);
   assert.ok(changes >= 5);
+});
+
+test('frame presentation: latest wins while decoding, stale and older frames are not drawn, bitmaps closed', async () => {
+  const closed = [];
+  const bitmap = (id) => ({ id, close: () => closed.push(id) });
+  const group = (frameId, inputSeq = frameId) => ({ frameId, stages: new Map([[0, { frameId, inputSeq }]]) });
+  let release;
+  const gate = new Promise((r) => { release = r; });
+  const drawnIds = [];
+  let onScreen = -1;
+  const p = new FramePresenter({
+    decode: async (f) => { if (f.frameId === 1) await gate; return bitmap(f.frameId); },
+    isStale: (g) => g.frameId === 99,
+    isNewer: (g) => g.frameId > onScreen,
+    draw: (g) => { drawnIds.push(g.frameId); onScreen = g.frameId; },
+    onError: () => assert.fail('no decode fails here'),
+  });
+  p.push(group(1)); // decoding, held at the gate
+  p.push(group(2)); // waits
+  p.push(group(3)); // replaces 2: latest wins
+  p.push(group(99)); // stale: dropped before decoding
+  release();
+  while (p.decoding) await new Promise((r) => setTimeout(r, 1));
+  assert.deepEqual(drawnIds, [1, 3]);
+  assert.deepEqual(closed, [1]); // frame 1's bitmap closed when 3 replaced it on screen
+  assert.equal(p.shown.group.frameId, 3);
+  onScreen = 10;
+  p.push(group(4)); // older than the screen: decoded, not drawn, closed
+  while (p.decoding) await new Promise((r) => setTimeout(r, 1));
+  assert.deepEqual(drawnIds, [1, 3]);
+  assert.deepEqual(closed, [1, 4]);
 });

@@ -11,6 +11,7 @@ import { stageNamesFrom, subscribedStages } from './stages.js';
 import { gridColumns, imageCssSize, cappedDpr, dprCapAfter, wantedSize as sizeFor } from './sizing.js';
 import { createToast, saveStage as saveStageOf } from './save.js';
 import { CameraGestures } from './input.js';
+import { FramePresenter } from './frames.js';
 import { sunAngles as anglesOf, sunDirection, rgbToHex, hexToRgb } from './sun.js';
 import { qualityDefaults, knobBounds, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
 
@@ -59,9 +60,6 @@ state.autoStill = params.has('auto') ? params.get('auto') !== '0' : !(urlPatch.q
 const view = {
   gridCells: new Map(), // stage name -> {fig, canvas, ctx, cap}
   gridCols: 1,
-  pendingGroup: null,   // the newest complete frame not drawn yet
-  decoding: false,      // presentImageGroups is running
-  shown: null,          // {group, bitmaps} on screen
   lastInputSend: 0,     // when the pump last sent input
   firstSession: true,   // the page's first session starts small (FIRST_SCALE)
 };
@@ -106,7 +104,7 @@ const grid = $('grid');
 const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
 // For tests and the console; shownPayloads(): the encoded bytes of the frame on screen, by stage.
 window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m), viewDpr: () => viewDpr(),
-  shownPayloads: () => (view.shown ? [...view.shown.group.stages.values()].map((f) => f.payload) : []) };
+  shownPayloads: () => (presenter.shown ? [...presenter.shown.group.stages.values()].map((f) => f.payload) : []) };
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
 function subscribed() { return subscribedStages(state); }
@@ -174,7 +172,7 @@ function sizeCanvases() {
     for (const cell of view.gridCells.values()) changed = setBacking(cell.canvas, dpr) || changed;
   }
   // Until the frame of the new size arrives, show the last one stretched to fit.
-  if (changed && view.shown) paint(view.shown.group, view.shown.bitmaps);
+  if (changed && presenter.shown) paint(presenter.shown.group, presenter.shown.bitmaps);
 }
 
 function drawFit(c, g, bmp) {
@@ -188,23 +186,21 @@ function drawFit(c, g, bmp) {
 }
 
 // ---- frames: assemble all stages of one frame id, decode off the main thread, draw together ---
-/** A group that will not be drawn: its video pictures (decoding anyway) are let go when done. */
-function releaseGroup(group) {
-  for (const f of group.stages.values()) f.decoded?.then((b) => b?.close());
-}
-const assembler = new FrameAssembler((group) => {
+const presenter = new FramePresenter({
+  decode: (f) => f.decoded ?? createImageBitmap(new Blob([f.payload], { type: f.mime })),
   // A frame of the input already on screen (a still refinement) while newer input is on its way
   // is out of date before it is decoded: skipped, so the input's frame never waits behind it.
-  const first = group.stages.values().next().value;
-  if (drawn.count > 0 && first.inputSeq === drawn.inputSeq && first.inputSeq < conn.sentSeq()) {
-    drawn.skippedStale = (drawn.skippedStale ?? 0) + 1;
-    releaseGroup(group);
-    return;
-  }
-  if (view.pendingGroup) releaseGroup(view.pendingGroup);
-  view.pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
-  if (!view.decoding) presentImageGroups();
+  isStale: (group) => {
+    const first = group.stages.values().next().value;
+    const stale = drawn.count > 0 && first.inputSeq === drawn.inputSeq && first.inputSeq < conn.sentSeq();
+    if (stale) drawn.skippedStale = (drawn.skippedStale ?? 0) + 1;
+    return stale;
+  },
+  isNewer: (group) => group.frameId > drawn.frameId,
+  draw: (group, bitmaps) => drawGroup(group, bitmaps),
+  onError: (e) => toast(`decode failed: ${e.message}`),
 });
+const assembler = new FrameAssembler((group) => presenter.push(group));
 
 // ---- video: H.264 units go to one WebCodecs decoder, every one of them, in order -------------
 const video = new VideoStream({
@@ -221,7 +217,7 @@ function videoMbps(now) {
 /**
  * Where a binary frame message of the stream becomes pixels: each one, parsed (protocol.js
  * parseFrame: the header, its size from the header itself, and the payload), comes here. Still
- * images (JPEG, PNG, EXR) are grouped by frame id and drawn by presentImageGroups; a payload of
+ * images (JPEG, PNG, EXR) are grouped by frame id and drawn by the presenter (frames.js); a payload of
  * another kind would branch off here to a presenter of its own.
  */
 function onFrameMessage(f) {
@@ -235,36 +231,6 @@ function onFrameMessage(f) {
     stats.extra.codec = f.format.toUpperCase();
   }
   assembler.push(f);
-}
-
-/** Decodes the newest complete image group to bitmaps and draws it; repeats while newer ones came. */
-async function presentImageGroups() {
-  view.decoding = true;
-  while (view.pendingGroup) {
-    const group = view.pendingGroup;
-    view.pendingGroup = null;
-    let bitmaps;
-    try {
-      bitmaps = await Promise.all([...group.stages.values()].map(async (f) =>
-        [f, f.decoded ? await f.decoded : await createImageBitmap(new Blob([f.payload], { type: f.mime }))]));
-    } catch (e) {
-      toast(`decode failed: ${e.message}`);
-      continue;
-    }
-    if (bitmaps.some(([, b]) => !b)) {
-      // A video unit with no picture (the decoder waits for a key frame it has asked for).
-      for (const [, b] of bitmaps) b?.close();
-      continue;
-    }
-    if (group.frameId > drawn.frameId) {
-      drawGroup(group, bitmaps);
-      if (view.shown) for (const [, b] of view.shown.bitmaps) b.close();
-      view.shown = { group, bitmaps }; // kept to repaint after a resize
-    } else {
-      for (const [, b] of bitmaps) b.close();
-    }
-  }
-  view.decoding = false;
 }
 
 /** Draws a decoded frame: every subscribed stage into its grid cell, or the picked stage. */
@@ -372,7 +338,7 @@ conn.addEventListener('state', (e) => {
 conn.addEventListener('closed', () => {
   video.close(); // a new socket starts its stream with a key frame
   assembler.reset();
-  view.pendingGroup = null;
+  presenter.reset();
   drawn.frameId = -1; // a restarted server counts frame ids from the start again
 });
 conn.addEventListener('message', (e) => {
