@@ -6,6 +6,12 @@ import { parseFrame, FrameAssembler, parsePassMetrics } from '../../web-client/s
 import { OrbitCamera } from '../../web-client/src/camera.js';
 import { tickLabels, decimalsFor } from '../../web-client/src/chartfmt.js';
 import { AdaptiveQuality } from '../../web-client/src/adaptive.js';
+import { stageNamesFrom, subscribedStages } from '../../web-client/src/stages.js';
+import { gridColumns, imageCssSize, cappedDpr, dprCapAfter, wantedSize } from '../../web-client/src/sizing.js';
+import { saveRequest } from '../../web-client/src/save.js';
+import { CameraGestures, ORBIT_PER_PX } from '../../web-client/src/input.js';
+import { FramePresenter } from '../../web-client/src/frames.js';
+import { sunAngles, sunDirection, rgbToHex, hexToRgb } from '../../web-client/src/sun.js';
 import { qualityRequest, heldKey, isAutoError, QualityModeLog, qualityDefaults, knobBounds } from '../../web-client/src/quality.js';
 
 function frame({ id = 7, seq = 3, stage = 9, count = 1, w = 320, h = 180, payload = [1, 2, 3] } = {}) {
@@ -191,4 +197,109 @@ test('quality defaults and slider bounds come from the server schema, not a copy
   assert.deepEqual(b.shadow_map_size, { min: 64, max: 8192 });
   assert.equal(b.ssao_radius.min, 0.01, 'an open lower bound starts one step above it');
   assert.equal(b.edge_blur, undefined);
+});
+
+test('the stage list is the server\'s, in index order, and the grid keeps to it', () => {
+  const names = stageNamesFrom({ stages: [{ index: 1, name: 'normals' }, { index: 0, name: 'depth' }] });
+  assert.deepEqual(names, ['depth', 'normals']);
+  assert.deepEqual(stageNamesFrom(null), []);
+  const view = { grid: true, stage: 'final', gridStages: ['depth', 'ssao'], stageNames: names };
+  assert.deepEqual(subscribedStages(view), ['depth']);
+  assert.deepEqual(subscribedStages({ ...view, stageNames: [] }), ['depth', 'ssao']);
+  assert.deepEqual(subscribedStages({ ...view, grid: false }), ['final']);
+});
+
+test('the size asked for: view x capped DPR x scales, even sides, the longest side over supersample', () => {
+  assert.equal(cappedDpr(3, 2), 2);
+  assert.equal(cappedDpr(undefined, 2), 1);
+  const base = { css: { w: 800, h: 450 }, dpr: 2, resScale: 1, adaptiveScale: 0.5, maxSide: 4096 };
+  assert.deepEqual(wantedSize(base), { width: 800, height: 450 });
+  // supersample 2 halves what may be asked for: 1000 / 2 = 500 on the longer side.
+  assert.deepEqual(wantedSize({ ...base, adaptiveScale: 1, maxSide: 1000, supersample: 2 }), { width: 500, height: 282 });
+  assert.deepEqual(wantedSize({ ...base, css: { w: 3, h: 5 } }), { width: 16, height: 16 });
+  assert.equal(gridColumns(8, 1600, 900), 3);
+  assert.equal(gridColumns(1, 100, 100), 1);
+  assert.deepEqual(imageCssSize({ width: 100, height: 60 }, false, 4, 2), { w: 100, h: 60 });
+  assert.deepEqual(imageCssSize({ width: 112, height: 64 }, true, 4, 2), { w: 50, h: 26 });
+  // A still frame of 4000 ms at DPR 2 against a 1000 ms budget: half the ratio (a quarter the pixels).
+  assert.equal(dprCapAfter({ gpuMs: 3000, renderMs: 100, encodeMs: 1000 }, 2, 1000), 1);
+  assert.equal(dprCapAfter({ gpuMs: 10, renderMs: 10, encodeMs: 10 }, 2, 1000), null);
+});
+
+test('the sun gizmo round-trips a direction through azimuth and elevation', () => {
+  const d = sunDirection(30, 45);
+  const { az, el } = sunAngles(d);
+  assert.ok(Math.abs(az - 30) < 0.01 && Math.abs(el - 45) < 0.01, `${az} ${el}`);
+  assert.equal(sunDirection(0, 200)[1], -1); // elevation clamped to 90: straight down
+  assert.equal(rgbToHex([1, 0.5, 0]), '#ff8000');
+  assert.deepEqual(hexToRgb('#ff8000'), [1, 0.502, 0]);
+});
+
+test('a saved stage asks for that one stage at the given size, from the session\'s desc', () => {
+  const desc = { stage: 'depth', stages: ['final', 'ssao'], exposure: 1.5, width: 64, height: 36 };
+  assert.deepEqual(saveRequest(desc, 'ssao', 'exr', { width: 1280, height: 720 }),
+    { stages: ['ssao'], exposure: 1.5, format: 'exr', width: 1280, height: 720 });
+  assert.equal(desc.stage, 'depth'); // the session's desc is not changed
+});
+
+test('camera gestures: a drag orbits, a right drag pans, two pointers pinch-zoom, keys step', () => {
+  const calls = [];
+  const camera = { orbit: (a, b) => calls.push(['orbit', a, b]), pan: (a, b) => calls.push(['pan', a, b]),
+    zoom: (f) => calls.push(['zoom', f]) };
+  const adaptive = { held: false, input: () => {} };
+  let changes = 0;
+  const g = new CameraGestures({ camera, adaptive, onChange: () => { changes++; } });
+  assert.equal(g.down({ id: 1, x: 0, y: 0, button: 3 }, 0), false); // back/forward buttons are not ours
+  g.down({ id: 1, x: 0, y: 0, button: 0 }, 0);
+  assert.equal(adaptive.held, true);
+  g.move({ id: 1, x: 10, y: 5 }, 100);
+  assert.deepEqual(calls.pop(), ['orbit', -10 * ORBIT_PER_PX, 5 * ORBIT_PER_PX]);
+  g.up(1, 1);
+  assert.equal(adaptive.held, false);
+  g.down({ id: 2, x: 0, y: 0, button: 2 }, 2);
+  g.move({ id: 2, x: 50, y: 0 }, 100);
+  assert.deepEqual(calls.pop(), ['pan', 0.5, 0]);
+  g.up(2, 3);
+  // Two fingers 100 px apart move to 200 px: the view zooms in by half.
+  g.down({ id: 3, x: 0, y: 0, button: 0 }, 4);
+  g.down({ id: 4, x: 100, y: 0, button: 0 }, 4);
+  g.move({ id: 4, x: 100, y: 0 }, 100); // sets the pinch
+  calls.length = 0;
+  g.move({ id: 4, x: 200, y: 0 }, 100);
+  assert.deepEqual(calls[0], ['zoom', 0.5]);
+  assert.equal(g.key('Enter', false), false);
+  assert.equal(g.key('ArrowUp', true), true);
+  assert.deepEqual(calls.pop(), ['pan', 0, -0.05]);
+  assert.ok(changes >= 5);
+});
+
+test('frame presentation: latest wins while decoding, stale and older frames are not drawn, bitmaps closed', async () => {
+  const closed = [];
+  const bitmap = (id) => ({ id, close: () => closed.push(id) });
+  const group = (frameId, inputSeq = frameId) => ({ frameId, stages: new Map([[0, { frameId, inputSeq }]]) });
+  let release;
+  const gate = new Promise((r) => { release = r; });
+  const drawnIds = [];
+  let onScreen = -1;
+  const p = new FramePresenter({
+    decode: async (f) => { if (f.frameId === 1) await gate; return bitmap(f.frameId); },
+    isStale: (g) => g.frameId === 99,
+    isNewer: (g) => g.frameId > onScreen,
+    draw: (g) => { drawnIds.push(g.frameId); onScreen = g.frameId; },
+    onError: () => assert.fail('no decode fails here'),
+  });
+  p.push(group(1)); // decoding, held at the gate
+  p.push(group(2)); // waits
+  p.push(group(3)); // replaces 2: latest wins
+  p.push(group(99)); // stale: dropped before decoding
+  release();
+  while (p.decoding) await new Promise((r) => setTimeout(r, 1));
+  assert.deepEqual(drawnIds, [1, 3]);
+  assert.deepEqual(closed, [1]); // frame 1's bitmap closed when 3 replaced it on screen
+  assert.equal(p.shown.group.frameId, 3);
+  onScreen = 10;
+  p.push(group(4)); // older than the screen: decoded, not drawn, closed
+  while (p.decoding) await new Promise((r) => setTimeout(r, 1));
+  assert.deepEqual(drawnIds, [1, 3]);
+  assert.deepEqual(closed, [1, 4]);
 });

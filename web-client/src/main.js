@@ -7,16 +7,19 @@ import { OrbitCamera } from './camera.js';
 import { AdaptiveQuality } from './adaptive.js';
 import { Stats } from './stats.js';
 import { authFetch, authEvents, setToken, takeTokenFromHash } from './auth.js';
+import { stageNamesFrom, subscribedStages } from './stages.js';
+import { gridColumns, imageCssSize, cappedDpr, dprCapAfter, wantedSize as sizeFor } from './sizing.js';
+import { createToast, saveStage as saveStageOf } from './save.js';
+import { CameraGestures } from './input.js';
+import { FramePresenter } from './frames.js';
+import { sunAngles as anglesOf, sunDirection, rgbToHex, hexToRgb } from './sun.js';
 import { qualityDefaults, knobBounds, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
 
-const FALLBACK_STAGES = ['depth', 'normals', 'shadow_moments', 'shadow', 'diffuse', 'specular',
-  'reflection', 'composite', 'ssao', 'final'];
+// The grid's default choice of stages (a view preference; the stage list is the server's).
 const DEFAULT_GRID = ['depth', 'normals', 'shadow', 'diffuse', 'specular', 'composite', 'ssao', 'final'];
 const INPUT_HZ = 30;          // camera/light/quality messages per second at most
 const RESIZE_MIN_MS = 150;    // resize messages at most this often
 const REFINE_MS = 250;        // rest before the server refines the view (the stream's refine_ms)
-const ORBIT_PER_PX = 0.008;   // radians per CSS pixel of drag
-const KEY_ORBIT = (5 * Math.PI) / 180;
 // Pixels asked for per CSS pixel, at most: past 2 a phone's extra pixels (DPR 3: 2.25x those of
 // DPR 2) cost the renderer and the link more than they show. A still frame that costs the server
 // more than STILL_BUDGET_MS lowers it further, towards 1 (?dpr= sets the cap).
@@ -32,7 +35,7 @@ const wsUrl = params.get('ws') ?? `${location.protocol === 'https:' ? 'wss' : 'w
 const state = {
   // H.264 through WebCodecs when this browser decodes it (checked at start; ?video=0: never).
   video: false,
-  stageNames: FALLBACK_STAGES,
+  stageNames: [], // from /api/v1/stages (stages.js)
   stage: params.get('stage') ?? 'final',
   grid: params.get('grid') === '1',
   gridStages: params.get('gridstages')?.split(',') ?? DEFAULT_GRID,
@@ -53,6 +56,13 @@ let urlPatch = {};
 try { urlPatch = params.has('patch') ? JSON.parse(params.get('patch')) : {}; } catch { /* ignored */ }
 // Knobs given in ?patch= are a choice too: they win over auto unless ?auto=1 says otherwise.
 state.autoStill = params.has('auto') ? params.get('auto') !== '0' : !(urlPatch.quality && typeof urlPatch.quality === 'object');
+// The view's own mutable state, in one place (the desc-facing state is `state` above).
+const view = {
+  gridCells: new Map(), // stage name -> {fig, canvas, ctx, cap}
+  gridCols: 1,
+  lastInputSend: 0,     // when the pump last sent input
+  firstSession: true,   // the page's first session starts small (FIRST_SCALE)
+};
 const qlog = new QualityModeLog();
 
 const camera = new OrbitCamera();
@@ -62,15 +72,15 @@ adaptive.userJpeg = urlPatch.jpeg_quality ?? 85;
 if (urlPatch.jpeg_chroma != null) state.chroma = String(urlPatch.jpeg_chroma);
 const stats = new Stats($('stats'));
 const conn = new Connection(wsUrl);
+const toast = createToast($('toast'));
 // The desc a new session starts with (before the first hello the controls hold nothing yet).
 // The page's first session starts at FIRST_SCALE of the size: a small first frame shows soon, and
 // the pump asks for the full size as soon as it is there.
 const FIRST_SCALE = 0.25;
-let firstSession = true;
 conn.makeSession = () => {
   const t = adaptive.target(performance.now());
-  const scale = firstSession && params.get('lowfirst') !== '0' ? FIRST_SCALE : t.scale;
-  firstSession = false;
+  const scale = view.firstSession && params.get('lowfirst') !== '0' ? FIRST_SCALE : t.scale;
+  view.firstSession = false;
   const d = state.desc ? { ...lightBody(), quality: state.desc.quality, camera: camera.toDesc() } : { ...urlPatch };
   const q = qualityRequest(t, { autoStill: state.autoStill, knobs: d.quality ?? {} });
   if (q.mode === 'knobs' && !d.quality) delete q.body.quality; // no knobs yet: the server's defaults
@@ -86,38 +96,27 @@ function streamSettings() {
 addEventListener('pagehide', () => conn.endSession());
 const dirty = { camera: false, light: false, quality: false, stages: false, chroma: false, format: false };
 const sent = { width: 0, height: 0, qkey: '', sizeAt: 0 };
-let lastInputSend = 0;
 
 // ---- views -----------------------------------------------------------------------------------
 const canvas = $('canvas');
 const ctx = canvas.getContext('2d');
 const grid = $('grid');
-let gridCells = new Map(); // stage name -> {fig, canvas, ctx, cap}
-let gridCols = 1;
 const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
 // For tests and the console; shownPayloads(): the encoded bytes of the frame on screen, by stage.
 window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m), viewDpr: () => viewDpr(),
-  shownPayloads: () => (shown ? [...shown.group.stages.values()].map((f) => f.payload) : []) };
+  shownPayloads: () => (presenter.shown ? [...presenter.shown.group.stages.values()].map((f) => f.payload) : []) };
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
-function subscribed() { return state.grid ? state.gridStages.filter((s) => state.stageNames.includes(s)) : [state.stage]; }
+function subscribed() { return subscribedStages(state); }
 
 function layoutGrid() {
   const names = subscribed();
   const r = $('stage-area').getBoundingClientRect();
-  let best = 1;
-  let bestArea = 0;
-  for (let c = 1; c <= names.length; c++) {
-    const rows = Math.ceil(names.length / c);
-    const w = r.width / c;
-    const h = r.height / rows;
-    const fit = Math.min(w, h * (16 / 9));
-    if (fit > bestArea) { bestArea = fit; best = c; }
-  }
-  gridCols = best;
+  const best = gridColumns(names.length, r.width, r.height);
+  view.gridCols = best;
   grid.style.gridTemplateColumns = `repeat(${best}, 1fr)`;
-  if ([...gridCells.keys()].join() !== names.join()) {
-    gridCells = new Map();
+  if ([...view.gridCells.keys()].join() !== names.join()) {
+    view.gridCells = new Map();
     grid.replaceChildren(...names.map((name) => {
       const fig = document.createElement('figure');
       fig.dataset.stage = name;
@@ -125,7 +124,7 @@ function layoutGrid() {
       const cap = document.createElement('figcaption');
       cap.textContent = name;
       fig.append(c, cap);
-      gridCells.set(name, { fig, canvas: c, ctx: c.getContext('2d'), cap });
+      view.gridCells.set(name, { fig, canvas: c, ctx: c.getContext('2d'), cap });
       return fig;
     }));
   }
@@ -133,41 +132,26 @@ function layoutGrid() {
 
 /** The CSS-pixel size of one rendered image (the view, or one grid cell). */
 function viewCssSize() {
-  const r = $('stage-area').getBoundingClientRect();
-  if (!state.grid) return { w: r.width, h: r.height };
-  const n = subscribed().length;
-  const rows = Math.ceil(n / gridCols);
-  return { w: (r.width - 4 * (gridCols + 1)) / gridCols, h: (r.height - 4 * (rows + 1)) / rows };
+  return imageCssSize($('stage-area').getBoundingClientRect(), state.grid, subscribed().length, view.gridCols);
 }
 
 /** The device pixel ratio the view is rendered for: the screen's, capped (DPR_CAP). */
 function viewDpr() {
-  return Math.min(window.devicePixelRatio || 1, Math.max(1, state.dprCap));
+  return cappedDpr(window.devicePixelRatio, state.dprCap);
 }
 
 /** A still frame's server cost over the budget lowers the ratio asked for (never below 1). */
 function fitDpr(first) {
-  const cost = Math.max(first.gpuMs, first.renderMs) + first.encodeMs;
-  const dpr = viewDpr();
-  if (dpr <= 1 || !(cost > STILL_BUDGET_MS)) return;
-  // Cost goes with pixels, the square of the ratio.
-  state.dprCap = Math.max(1, Math.floor(dpr * Math.sqrt(STILL_BUDGET_MS / cost) * 4) / 4);
+  const cap = dprCapAfter(first, viewDpr(), STILL_BUDGET_MS);
+  if (cap == null) return;
+  state.dprCap = cap;
   sizeCanvases();
 }
 
 /** The image size to ask for: view × capped devicePixelRatio × user scale × adaptive scale, clamped. */
 function wantedSize(adaptiveScale) {
-  const { w, h } = viewCssSize();
-  const dpr = viewDpr();
-  let s = dpr * state.resScale * adaptiveScale;
-  // quality.supersample renders k x the size: the server bounds that, so the frame asked for is k x smaller.
-  const k = Math.max(1, Math.round(state.desc?.quality?.supersample ?? 1));
-  const maxSide = Math.max(16, Math.floor(state.maxSide / k));
-  const longest = Math.max(w, h) * s;
-  if (longest > maxSide) s *= maxSide / longest;
-  // Even sides: H.264's 4:2:0 has no half blocks (and a JPEG does not mind).
-  const clamp = (v) => 2 * Math.round(Math.max(16, Math.min(maxSide, v)) / 2);
-  return { width: clamp(w * s), height: clamp(h * s) };
+  return sizeFor({ css: viewCssSize(), dpr: viewDpr(), resScale: state.resScale, adaptiveScale,
+    maxSide: state.maxSide, supersample: state.desc?.quality?.supersample });
 }
 
 function setBacking(c, dpr) {
@@ -185,10 +169,10 @@ function sizeCanvases() {
   let changed = setBacking(canvas, dpr);
   if (state.grid) {
     layoutGrid();
-    for (const cell of gridCells.values()) changed = setBacking(cell.canvas, dpr) || changed;
+    for (const cell of view.gridCells.values()) changed = setBacking(cell.canvas, dpr) || changed;
   }
   // Until the frame of the new size arrives, show the last one stretched to fit.
-  if (changed && shown) paint(shown.group, shown.bitmaps);
+  if (changed && presenter.shown) paint(presenter.shown.group, presenter.shown.bitmaps);
 }
 
 function drawFit(c, g, bmp) {
@@ -202,26 +186,21 @@ function drawFit(c, g, bmp) {
 }
 
 // ---- frames: assemble all stages of one frame id, decode off the main thread, draw together ---
-let pendingGroup = null;
-let decoding = false;
-let shown = null; // {group, bitmaps} on screen
-/** A group that will not be drawn: its video pictures (decoding anyway) are let go when done. */
-function releaseGroup(group) {
-  for (const f of group.stages.values()) f.decoded?.then((b) => b?.close());
-}
-const assembler = new FrameAssembler((group) => {
+const presenter = new FramePresenter({
+  decode: (f) => f.decoded ?? createImageBitmap(new Blob([f.payload], { type: f.mime })),
   // A frame of the input already on screen (a still refinement) while newer input is on its way
   // is out of date before it is decoded: skipped, so the input's frame never waits behind it.
-  const first = group.stages.values().next().value;
-  if (drawn.count > 0 && first.inputSeq === drawn.inputSeq && first.inputSeq < conn.sentSeq()) {
-    drawn.skippedStale = (drawn.skippedStale ?? 0) + 1;
-    releaseGroup(group);
-    return;
-  }
-  if (pendingGroup) releaseGroup(pendingGroup);
-  pendingGroup = group; // latest wins: a slow decode skips frames, never queues them
-  if (!decoding) presentImageGroups();
+  isStale: (group) => {
+    const first = group.stages.values().next().value;
+    const stale = drawn.count > 0 && first.inputSeq === drawn.inputSeq && first.inputSeq < conn.sentSeq();
+    if (stale) drawn.skippedStale = (drawn.skippedStale ?? 0) + 1;
+    return stale;
+  },
+  isNewer: (group) => group.frameId > drawn.frameId,
+  draw: (group, bitmaps) => drawGroup(group, bitmaps),
+  onError: (e) => toast(`decode failed: ${e.message}`),
 });
+const assembler = new FrameAssembler((group) => presenter.push(group));
 
 // ---- video: H.264 units go to one WebCodecs decoder, every one of them, in order -------------
 const video = new VideoStream({
@@ -238,7 +217,7 @@ function videoMbps(now) {
 /**
  * Where a binary frame message of the stream becomes pixels: each one, parsed (protocol.js
  * parseFrame: the header, its size from the header itself, and the payload), comes here. Still
- * images (JPEG, PNG, EXR) are grouped by frame id and drawn by presentImageGroups; a payload of
+ * images (JPEG, PNG, EXR) are grouped by frame id and drawn by the presenter (frames.js); a payload of
  * another kind would branch off here to a presenter of its own.
  */
 function onFrameMessage(f) {
@@ -254,36 +233,6 @@ function onFrameMessage(f) {
   assembler.push(f);
 }
 
-/** Decodes the newest complete image group to bitmaps and draws it; repeats while newer ones came. */
-async function presentImageGroups() {
-  decoding = true;
-  while (pendingGroup) {
-    const group = pendingGroup;
-    pendingGroup = null;
-    let bitmaps;
-    try {
-      bitmaps = await Promise.all([...group.stages.values()].map(async (f) =>
-        [f, f.decoded ? await f.decoded : await createImageBitmap(new Blob([f.payload], { type: f.mime }))]));
-    } catch (e) {
-      toast(`decode failed: ${e.message}`);
-      continue;
-    }
-    if (bitmaps.some(([, b]) => !b)) {
-      // A video unit with no picture (the decoder waits for a key frame it has asked for).
-      for (const [, b] of bitmaps) b?.close();
-      continue;
-    }
-    if (group.frameId > drawn.frameId) {
-      drawGroup(group, bitmaps);
-      if (shown) for (const [, b] of shown.bitmaps) b.close();
-      shown = { group, bitmaps }; // kept to repaint after a resize
-    } else {
-      for (const [, b] of bitmaps) b.close();
-    }
-  }
-  decoding = false;
-}
-
 /** Draws a decoded frame: every subscribed stage into its grid cell, or the picked stage. */
 function paint(group, bitmaps) {
   const names = [];
@@ -291,7 +240,7 @@ function paint(group, bitmaps) {
   for (const [f, bmp] of bitmaps) {
     const name = state.stageNames[f.stageIndex] ?? `stage ${f.stageIndex}`;
     names.push(name);
-    const cell = gridCells.get(name);
+    const cell = view.gridCells.get(name);
     if (state.grid && cell) {
       drawFit(cell.canvas, cell.ctx, bmp);
       cell.fig.dataset.frameId = String(group.frameId);
@@ -349,7 +298,7 @@ function lightBody() {
 function pump() {
   if (conn.state !== 'live' || !state.desc) return;
   const now = performance.now();
-  if (now - lastInputSend < 1000 / INPUT_HZ) return;
+  if (now - view.lastInputSend < 1000 / INPUT_HZ) return;
   const t = adaptive.target(now);
   let any = false;
   if (dirty.camera) { conn.send('camera', { camera: camera.toDesc() }); dirty.camera = false; any = true; }
@@ -370,7 +319,7 @@ function pump() {
     Object.assign(sent, size, { sizeAt: now });
     any = true;
   }
-  if (any) lastInputSend = now;
+  if (any) view.lastInputSend = now;
   stats.extra.quality = `${t.still ? 'still' : 'drag'} · scale ${(t.scale * 100).toFixed(0)}% · ${q.mode === 'auto' ? 'quality=auto' : `jpeg ${t.jpeg}`}`;
 }
 setInterval(pump, 1000 / INPUT_HZ / 2);
@@ -389,7 +338,7 @@ conn.addEventListener('state', (e) => {
 conn.addEventListener('closed', () => {
   video.close(); // a new socket starts its stream with a key frame
   assembler.reset();
-  pendingGroup = null;
+  presenter.reset();
   drawn.frameId = -1; // a restarted server counts frame ids from the start again
 });
 conn.addEventListener('message', (e) => {
@@ -494,79 +443,22 @@ $('token-form').addEventListener('submit', (e) => {
   loadServerLists().then(() => { if ($('token-form').hidden) conn.connect(); });
 });
 
-// ---- camera input: pointer events cover mouse, touch and pen -------------------------------------
-const pointers = new Map(); // id -> {x, y}
-let pinch = null;
-
-function onPointerDown(e) {
-  if (e.button !== undefined && e.button > 2) return;
-  e.currentTarget.setPointerCapture(e.pointerId);
-  pointers.set(e.pointerId, { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.button === 1 || e.shiftKey });
-  adaptive.held = true;
-  adaptive.input(performance.now());
-  pinch = null;
-  canvas.focus({ preventScroll: true });
-}
-function onPointerMove(e) {
-  const p = pointers.get(e.pointerId);
-  if (!p) return;
-  const dx = e.clientX - p.x;
-  const dy = e.clientY - p.y;
-  const h = e.currentTarget.getBoundingClientRect().height || 1;
-  if (pointers.size === 1) {
-    if (p.pan || e.shiftKey) camera.pan(dx / h, dy / h);
-    else camera.orbit(-dx * ORBIT_PER_PX, dy * ORBIT_PER_PX);
-  }
-  p.x = e.clientX;
-  p.y = e.clientY;
-  if (pointers.size === 2) {
-    // Two fingers: pinch zooms, the midpoint pans.
-    const [a, b] = [...pointers.values()];
-    const dist = Math.hypot(a.x - b.x, a.y - b.y);
-    const mid = { x: (a.x + b.x) / 2, y: (a.y + b.y) / 2 };
-    if (pinch) {
-      camera.zoom(pinch.dist / Math.max(1, dist));
-      camera.pan((mid.x - pinch.mid.x) / h, (mid.y - pinch.mid.y) / h);
-    }
-    pinch = { dist, mid };
-  }
-  cameraChanged();
-}
-function onPointerUp(e) {
-  pointers.delete(e.pointerId);
-  pinch = null;
-  adaptive.held = pointers.size > 0;
-  adaptive.input(performance.now());
-}
-function onWheel(e) {
-  e.preventDefault();
-  const dy = e.deltaMode === 1 ? e.deltaY * 16 : e.deltaY;
-  camera.zoom(Math.exp(dy * 0.001));
-  cameraChanged();
-}
+// ---- camera input (input.js): pointer events cover mouse, touch and pen ------------------------
+const gestures = new CameraGestures({ camera, adaptive, onChange: () => cameraChanged() });
+const pointerOf = (e) => ({ id: e.pointerId, x: e.clientX, y: e.clientY, button: e.button, shiftKey: e.shiftKey });
 for (const el of [canvas, grid]) {
-  el.addEventListener('pointerdown', onPointerDown);
-  el.addEventListener('pointermove', onPointerMove);
-  el.addEventListener('pointerup', onPointerUp);
-  el.addEventListener('pointercancel', onPointerUp);
-  el.addEventListener('wheel', onWheel, { passive: false });
+  el.addEventListener('pointerdown', (e) => {
+    if (!gestures.down(pointerOf(e), performance.now())) return;
+    e.currentTarget.setPointerCapture(e.pointerId);
+    canvas.focus({ preventScroll: true });
+  });
+  el.addEventListener('pointermove', (e) => gestures.move(pointerOf(e), e.currentTarget.getBoundingClientRect().height));
+  el.addEventListener('pointerup', (e) => gestures.up(e.pointerId, performance.now()));
+  el.addEventListener('pointercancel', (e) => gestures.up(e.pointerId, performance.now()));
+  el.addEventListener('wheel', (e) => { e.preventDefault(); gestures.wheel(e.deltaY, e.deltaMode); }, { passive: false });
   el.addEventListener('contextmenu', (e) => e.preventDefault());
 }
-
-canvas.addEventListener('keydown', (e) => {
-  const k = e.key;
-  const pan = e.shiftKey;
-  const step = 0.05;
-  if (k === 'ArrowLeft') pan ? camera.pan(-step, 0) : camera.orbit(KEY_ORBIT, 0);
-  else if (k === 'ArrowRight') pan ? camera.pan(step, 0) : camera.orbit(-KEY_ORBIT, 0);
-  else if (k === 'ArrowUp') pan ? camera.pan(0, -step) : camera.orbit(0, KEY_ORBIT);
-  else if (k === 'ArrowDown') pan ? camera.pan(0, step) : camera.orbit(0, -KEY_ORBIT);
-  else if (k === '+' || k === '=' || k === 'PageUp') camera.zoom(1 / 1.1);
-  else if (k === '-' || k === '_' || k === 'PageDown') camera.zoom(1.1);
-  else return;
-  e.preventDefault();
-  cameraChanged();
-});
+canvas.addEventListener('keydown', (e) => { if (gestures.key(e.key, e.shiftKey)) e.preventDefault(); });
 
 function resetCamera() {
   camera.reset();
@@ -694,15 +586,10 @@ function syncControls() {
 }
 
 function sunAngles() {
-  const [x, y, z] = state.desc.light.direction.map((v) => -v);
-  const l = Math.hypot(x, y, z) || 1;
-  return { az: (Math.atan2(x, z) * 180) / Math.PI, el: (Math.asin(y / l) * 180) / Math.PI };
+  return anglesOf(state.desc.light.direction);
 }
 function setSun(az, el) {
-  const a = (az * Math.PI) / 180;
-  const e = (Math.max(1, Math.min(90, el)) * Math.PI) / 180;
-  const r = (v) => Math.round(v * 1e4) / 1e4;
-  state.desc.light.direction = [r(-Math.cos(e) * Math.sin(a)), r(-Math.sin(e)), r(-Math.cos(e) * Math.cos(a))];
+  state.desc.light.direction = sunDirection(az, el);
   lightChanged();
   updateGizmo();
 }
@@ -809,14 +696,6 @@ $('refine-still').addEventListener('change', (e) => {
 $('save-png').addEventListener('click', () => savePng());
 $('save-exr').addEventListener('click', () => saveStage($('exr-stage').value, 'exr'));
 
-function rgbToHex(c) {
-  const h = (v) => Math.round(Math.max(0, Math.min(1, v)) * 255).toString(16).padStart(2, '0');
-  return `#${h(c[0])}${h(c[1])}${h(c[2])}`;
-}
-function hexToRgb(s) {
-  return [1, 3, 5].map((i) => Math.round((parseInt(s.slice(i, i + 2), 16) / 255) * 1000) / 1000);
-}
-
 function fillStageLists() {
   const opts = (sel) => sel.replaceChildren(...state.stageNames.map((n, i) => {
     const o = document.createElement('option');
@@ -847,49 +726,18 @@ function fillStageLists() {
   fs.querySelector('legend').textContent = 'Grid stages';
 }
 
-// ---- save (REST: POST /api/v1/render with the session's current desc) -------------------------
-async function saveStage(stage, format) {
-  if (!conn.session) { toast('not connected'); return; }
-  toast(`rendering ${stage} as ${format.toUpperCase()}…`, 60000);
-  try {
-    const r = await authFetch(`/api/v1/sessions/${encodeURIComponent(conn.session)}`);
-    if (!r.ok) throw new Error(`session: HTTP ${r.status}`);
-    const { desc } = await r.json();
-    delete desc.stage;
-    const g = state.grid;
-    state.grid = false;
-    const full = wantedSize(1); // full quality: the single view's size, not the adaptive one
-    state.grid = g;
-    const body = { ...desc, stages: [stage], format, ...full };
-    const res = await authFetch('/api/v1/render', { method: 'POST', body: JSON.stringify(body),
-      headers: { 'Content-Type': 'application/json' } });
-    if (!res.ok) {
-      const err = await res.json().catch(() => ({}));
-      throw new Error(err.error?.message ?? `HTTP ${res.status}`);
-    }
-    const blob = await res.blob();
-    const a = document.createElement('a');
-    a.href = URL.createObjectURL(blob);
-    a.download = `bodhi-${stage}-${res.headers.get('X-Bodhi-Frame-Id') ?? ''}.${format}`;
-    document.body.append(a);
-    a.click();
-    a.remove();
-    setTimeout(() => URL.revokeObjectURL(a.href), 10000);
-    toast(`saved ${a.download} (${full.width}×${full.height}, ${(blob.size / 1024).toFixed(0)} kB)`);
-  } catch (e) {
-    toast(`save failed: ${e.message}`);
-  }
+// ---- save (save.js: REST render of the session's desc at full size) ---------------------------
+/** The single view's size at full quality (not the adaptive one), for a saved stage. */
+function fullSize() {
+  const g = state.grid;
+  state.grid = false;
+  const full = wantedSize(1);
+  state.grid = g;
+  return full;
 }
+const saver = { conn, state, fullSize, toast, fetch: authFetch };
+function saveStage(stage, format) { return saveStageOf(saver, stage, format); }
 function savePng() { saveStage(state.grid ? 'final' : state.stage, 'png'); }
-
-let toastTimer = 0;
-function toast(msg, ms = 4000) {
-  const t = $('toast');
-  t.textContent = msg;
-  t.classList.add('show');
-  clearTimeout(toastTimer);
-  toastTimer = setTimeout(() => t.classList.remove('show'), ms);
-}
 
 // ---- start -----------------------------------------------------------------------------------
 async function loadServerLists() {
@@ -904,7 +752,7 @@ async function loadServerLists() {
         if (el?.type === 'range') Object.assign(el, { min: String(b.min), max: String(b.max) });
       }
     }
-    if (st?.stages?.length) state.stageNames = [...st.stages].sort((a, b) => a.index - b.index).map((s) => s.name);
+    if (st) state.stageNames = stageNamesFrom(st);
     const skies = sc?.skies ?? ['default'];
     $('sky').replaceChildren(...skies.map((s) => Object.assign(document.createElement('option'), { value: s, textContent: s })));
     if (info) {
@@ -912,7 +760,7 @@ async function loadServerLists() {
       $('server-info').textContent = `${info.name} ${info.version} · ${info.gl_renderer ?? ''} · scene ${info.scene}`;
       stats.gpuJpeg = info.encoder?.jpeg === 'gpu_jpeg';
     }
-  } catch { /* the stream still works with the fallbacks */ }
+  } catch { /* the stream still works: stages by index, the default sky */ }
   fillStageLists();
   if (state.desc) syncControls();
 }
