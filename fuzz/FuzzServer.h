@@ -25,7 +25,7 @@ struct FuzzServer {
         config.webRoot = root.string();
         config.maxSize = 64;  // renders stay cheap
         config.maxSessions = 4;
-        config.maxRenderCost = 50;
+        config.maxRenderMs = 200;
         config.tokens = {kFuzzToken};
         config.allowOrigins = {"https://ok.example"};
         config.autoQualityFile = "/nonexistent";

@@ -41,6 +41,7 @@ paths:
             X-Bodhi-Readback-Ms: {schema: {type: string}}
             X-Bodhi-Render-Ms: {schema: {type: string}}
             X-Bodhi-Encode-Ms: {schema: {type: string}}
+            X-Bodhi-Predicted-Ms: {schema: {type: string}, description: 'what the cost model predicted this render and its encode would take on this device, before it ran (--max-render-ms)'}
             X-Bodhi-Encoder: {schema: {type: string, enum: [gpu_jpeg, turbojpeg, png, exr]}, description: 'what encoded this image'}
             X-Bodhi-Frame-Latency-Ms: {schema: {type: string}, description: 'submit to frame back on the CPU (GPU work and transfer)'}
             X-Bodhi-Frame-Id: {schema: {type: string}}
@@ -59,7 +60,7 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
         '404': {$ref: '#/components/responses/Error'}
-        '413': {description: 'too_large (size, body) or too_costly (render cost over --max-render-cost; the message gives the figure)', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
+        '413': {description: 'too_large (size, body) or too_costly (predicted milliseconds over --max-render-ms; the message gives the prediction and the budget)', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '422': {description: 'scene_refused: the scene''s file was refused by the loader (the message says why)', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '431': {description: header_too_large, content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
         '500': {description: 'render_failed / encode_failed (this request only), or internal', content: {application/json: {schema: {$ref: '#/components/schemas/Error'}}}}
@@ -177,7 +178,7 @@ paths:
                       max_point_lights: {type: integer}
                       max_stream_fps: {type: number}
                       max_render_queue: {type: integer}
-                      max_render_cost: {type: number, description: 'megapixels x supersample^2 x (shadow_map_size/1024)^2 x (point lights + 1)'}
+                      max_render_ms: {type: number, description: 'milliseconds one frame may take on this device, render and encode, as the cost model predicts it (--max-render-ms)'}
                       max_connections: {type: integer}
                       max_connections_per_client: {type: integer}
                       header_timeout_s: {type: number}

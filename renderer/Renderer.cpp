@@ -505,21 +505,19 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         std::size_t readStages = 0;
         for (Stage s : desc.stages) readStages += !(s == Stage::Final && (gpuEncode || gpuNv12));
         const std::size_t pixelBytes = stageBytes * readStages;
-        if (slot->pixels.size() < pixelBytes) {
-            slot->pixels = {};
-            slot->pixels = gl::ReadbackBuffer::create(pixelBytes);
-        }
+        // A buffer grows to the frame, and shrinks again once the frames are far smaller: after
+        // one 4096² frame a stream of small ones must not keep its 64 MiB per slot.
+        const auto fit = [](gl::ReadbackBuffer& b, std::size_t bytes) {
+            if (b.size() >= bytes && b.size() <= 4 * bytes + (1u << 20)) return;
+            b = {};
+            if (bytes > 0) b = gl::ReadbackBuffer::create(bytes);
+        };
+        fit(slot->pixels, pixelBytes);
         const std::size_t jpegBytes =
             gpuEncode ? JpegEncoder::outputBytes(desc.width, desc.height, desc.jpegChroma) : 0;
-        if (slot->jpeg.size() < jpegBytes) {
-            slot->jpeg = {};
-            slot->jpeg = gl::ReadbackBuffer::create(jpegBytes);
-        }
+        fit(slot->jpeg, jpegBytes);
         slot->nv12Bytes = gpuNv12 ? Nv12Pass::layout(desc.width, desc.height).bytes() : 0;
-        if (slot->nv12.size() < slot->nv12Bytes) {
-            slot->nv12 = {};
-            slot->nv12 = gl::ReadbackBuffer::create(slot->nv12Bytes);
-        }
+        fit(slot->nv12, slot->nv12Bytes);
         if (!readFbo) readFbo = gl::Framebuffer::create();
         slot->offsets.clear();
         std::size_t nextOffset = 0;

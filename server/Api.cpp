@@ -255,7 +255,7 @@ Response Api::info() const {
           {"max_point_lights", protocol::kMaxPointLights},
           {"max_stream_fps", protocol::kMaxStreamFps},
           {"max_render_queue", mConfig.maxRenderQueue},
-          {"max_render_cost", mConfig.maxRenderCost},
+          {"max_render_ms", mConfig.maxRenderMs},
           {"max_connections", mConfig.maxConnections},
           {"max_connections_per_client", mConfig.maxConnectionsPerClient},
           {"header_timeout_s", mConfig.headerTimeoutS},
@@ -359,9 +359,10 @@ void Api::render(const Request& req, const Responder& done) {
                          : nullptr;
     const std::string measured = entry ? protocol::measuredSize(*entry) : std::string();
     const std::string settings = protocol::describeQuality(desc);
+    const double predictedMs = mService.predictCost(desc).totalMs();
     // `done` is copied, not moved: if renderOnce throws, handle() still answers through it.
     // The render thread renders; an encode thread encodes (FrameEncoder) and answers here.
-    mService.renderOnce(std::move(desc), [=, this](RenderResult result) {
+    mService.renderOnce(std::move(desc), req.clientGone, [=, this](RenderResult result) {
         try {
             if (result.error) std::rethrow_exception(result.error);
             const protocol::FrameImage& image = *result.image;
@@ -375,6 +376,7 @@ void Api::render(const Request& req, const Responder& done) {
                 {"X-Bodhi-Render-Ms", ms(image.cpuMs)},
                 {"X-Bodhi-Frame-Latency-Ms", ms(image.latencyMs)},
                 {"X-Bodhi-Encode-Ms", ms(result.encoded.encodeMs)},
+                {"X-Bodhi-Predicted-Ms", ms(predictedMs)},
                 {"X-Bodhi-Encoder", std::string(protocol::encoderName(result.encoded.encoder))},
                 {"X-Bodhi-Frame-Id", std::to_string(image.frameId)},
                 {"X-Bodhi-Stage", std::string(protocol::stageName(stage))},

@@ -10,6 +10,7 @@ add_library(bodhi_server STATIC
   Log.cpp
   Metrics.cpp
   Net.cpp
+  RenderCost.cpp
   RenderService.cpp
   Serve.cpp
   ServerConfig.cpp

@@ -39,6 +39,7 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
     e.encodeMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     mMetrics.addEncode(e.encoder, e.encodeMs, bytes.size());
+    if (mCost) mCost->observeEncode(e.encoder, double(s.width) * s.height, e.encodeMs);
     return bytes;
 }
 
@@ -66,6 +67,8 @@ std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> FrameEncoder::mess
             h.bitrateKbps = static_cast<std::uint32_t>(video->bitrateKbps);
             h.encodeMs = static_cast<float>(video->encodeMs);
             mMetrics.addEncode(video->encoder, video->encodeMs, video->bytes.size());
+            if (mCost)
+                mCost->observeEncode(video->encoder, double(st.width) * st.height, video->encodeMs);
             msg = std::make_shared<const std::vector<std::uint8_t>>(
                 protocol::frameMessage(h, video->bytes));
         } else {

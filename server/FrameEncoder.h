@@ -12,6 +12,7 @@
 #include "protocol/FrameImage.h"
 #include "protocol/Stream.h"
 #include "server/Metrics.h"
+#include "server/RenderCost.h"
 #include "server/VideoStream.h"
 
 namespace bodhi::server {
@@ -26,7 +27,9 @@ struct EncodedStage {
 
 class FrameEncoder {
 public:
-    explicit FrameEncoder(Metrics& metrics) : mMetrics(metrics) {}
+    /// `cost`, when given, learns each encoder's time per pixel from every stage encoded.
+    explicit FrameEncoder(Metrics& metrics, RenderCostModel* cost = nullptr)
+        : mMetrics(metrics), mCost(cost) {}
 
     /// Encodes `stage` as `enc` says; `sink(bytes)` receives a view valid only during the call
     /// (it points into this thread's reused buffer or into the stage). Throws codec::CodecError.
@@ -52,6 +55,7 @@ private:
     std::span<const std::uint8_t> encodeView(const protocol::StageImage& stage,
                                              const protocol::Encoding& enc, EncodedStage& e);
     Metrics& mMetrics;
+    RenderCostModel* mCost;
 };
 
 }  // namespace bodhi::server

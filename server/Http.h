@@ -24,6 +24,9 @@ struct Request {
     /// Set by the server after authentication (Access::authenticate): the owner id sessions
     /// are filed under. "" without auth.
     std::string owner;
+    /// Set by the transport: whether the client has closed its connection (callable from any
+    /// thread while the request is unanswered). Empty: never known to be gone.
+    std::function<bool()> clientGone;
 
     /// Empty when absent.
     std::string_view header(std::string_view lowerName) const;

@@ -187,6 +187,9 @@ std::string Metrics::prometheus(std::size_t sessions) const {
             "of those, out of date when rendered (newer input came): not encoded, not sent",
             refinementsDropped);
     counter("bodhi_render_errors_total", "frames whose render reported an error", renderErrors);
+    counter("bodhi_renders_abandoned_total",
+            "queued REST renders dropped unrendered: their client closed the connection",
+            rendersAbandoned);
     counter("bodhi_frames_sent_total", "WebSocket frames written to a client", framesSent);
     counter("bodhi_frames_dropped_total", "WebSocket frames replaced by a newer one unsent",
             framesDropped);
@@ -202,6 +205,8 @@ std::string Metrics::prometheus(std::size_t sessions) const {
             wsCoalesced);
     counter("bodhi_ws_flight_pauses_total",
             "times a socket's next frame waited for its bytes in flight to drain", wsFlightPauses);
+    counter("bodhi_ws_read_pauses_total",
+            "times a socket stopped reading until its input read allowance refilled", wsReadPauses);
     counter("bodhi_connections_refused_total", "connections answered 503 over a limit",
             connectionsRefused);
     gauge("bodhi_connections", "open TCP connections", connections);

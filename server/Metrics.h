@@ -44,9 +44,10 @@ public:
     std::atomic<std::uint64_t> framesRefined{0};       ///< of framesRendered, still refinements
     std::atomic<std::uint64_t> refinementsDropped{0};  ///< of those, out of date: not sent
     std::atomic<std::uint64_t> renderErrors{0};
-    std::atomic<std::uint64_t> framesSent{0};     ///< WebSocket frames fully written
-    std::atomic<std::uint64_t> framesDropped{0};  ///< replaced in a mailbox before being sent
-    std::atomic<std::uint64_t> bytesSent{0};      ///< image bytes over REST and WebSocket
+    std::atomic<std::uint64_t> rendersAbandoned{0};  ///< queued REST renders whose client left
+    std::atomic<std::uint64_t> framesSent{0};        ///< WebSocket frames fully written
+    std::atomic<std::uint64_t> framesDropped{0};     ///< replaced in a mailbox before being sent
+    std::atomic<std::uint64_t> bytesSent{0};         ///< image bytes over REST and WebSocket
     std::atomic<std::uint64_t> httpRequests{0};
     std::atomic<std::uint64_t> httpErrors{0};
     std::atomic<std::uint64_t> cacheHits{0};
@@ -55,6 +56,7 @@ public:
     std::atomic<std::uint64_t> wsErrors{0};
     std::atomic<std::uint64_t> wsCoalesced{0};     ///< over --max-input-rate: replaced unapplied
     std::atomic<std::uint64_t> wsFlightPauses{0};  ///< frames held back by --max-bytes-in-flight
+    std::atomic<std::uint64_t> wsReadPauses{0};    ///< reads held back: input allowance spent
     std::atomic<std::uint64_t> connectionsRefused{0};  ///< over a connection limit
     std::atomic<std::int64_t> connections{0};          ///< open TCP connections, all kinds
     std::atomic<std::int64_t> httpInFlight{0};  ///< requests read whose answer is not written

@@ -2,13 +2,15 @@
 
 #include <linux/sockios.h>
 #include <sys/ioctl.h>
+#include <sys/socket.h>
 
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <deque>
-#include <mutex>
 #include <iostream>
+#include <mutex>
 #include <optional>
 
 #include <boost/asio/dispatch.hpp>
@@ -94,6 +96,7 @@ public:
                std::shared_ptr<ConnectionSlot> slot) {
         mWs.emplace(std::move(stream));
         mRateTimer.emplace(mWs->get_executor());
+        mReadTimer.emplace(mWs->get_executor());
         mFlightTimer.emplace(mWs->get_executor());
         mSlot = std::move(slot);
         mSessionId = std::move(sessionId);
@@ -101,6 +104,8 @@ public:
         mOpened = std::chrono::steady_clock::now();
         mTokens = mS.config.maxInputRate;
         mLastRefill = std::chrono::steady_clock::now();
+        mReadTokens = readRate();
+        mLastReadRefill = mLastRefill;
         beast::get_lowest_layer(*mWs).expires_never();  // the websocket keeps its own timeouts
         mWs->set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
         mWs->read_message_max(mS.config.maxBodyBytes);
@@ -176,6 +181,7 @@ private:
         if (ec) return finish();  // closed, reset, or over read_message_max (Beast sends 1009)
         ++mS.metrics.wsMessagesIn;
         ++mMessagesIn;
+        const std::size_t bytes = mReadBuf.size();
         if (!mWs->got_text()) {
             ++mS.metrics.wsErrors;
             queueText(errorText(ApiError(400, "bad_message", "binary messages are not accepted"),
@@ -184,7 +190,26 @@ private:
             onMessage(beast::buffers_to_string(mReadBuf.data()));
         }
         mReadBuf.consume(mReadBuf.size());
-        read();
+        refillRead();
+        mReadTokens -= std::max<double>(1.0, double(bytes) / double(kInputReadUnitBytes));
+        if (mReadTokens >= 1.0) return read();
+        // The read allowance is spent: no read until it refills, so the client's bytes wait in
+        // the kernel and TCP pushes back on it (ServerConfig.h, kInputReadFactor).
+        ++mS.metrics.wsReadPauses;
+        ++mReadPauses;
+        mReadTimer->expires_after(seconds((1.0 - mReadTokens) / readRate()));
+        mReadTimer->async_wait([self = shared_from_this()](beast::error_code e) {
+            if (!e && !self->mClosed) self->read();
+        });
+    }
+
+    double readRate() const { return double(mS.config.maxInputRate) * kInputReadFactor; }
+
+    void refillRead() {
+        const auto now = std::chrono::steady_clock::now();
+        const double dt = std::chrono::duration<double>(now - mLastReadRefill).count();
+        mLastReadRefill = now;
+        mReadTokens = std::min(readRate(), mReadTokens + dt * readRate());
     }
 
     void onMessage(const std::string& text) {
@@ -289,6 +314,7 @@ private:
                             {"pending_bytes", mPendingBytes},
                             {"messages_coalesced", mCoalesced},
                             {"flight_pauses", mFlightPauses},
+                            {"read_pauses", mReadPauses},
                             {"video_units_skipped", mVideoSkipped},
                             {"socket",
                              {{"drain_kbps", mLink.report().drainBytesPerS * 8.0 / 1000.0},
@@ -479,6 +505,7 @@ private:
         for (auto& d : mDeferred) d.reset();
         mDeferredCount = 0;
         if (mRateTimer) mRateTimer->cancel();
+        if (mReadTimer) mReadTimer->cancel();
         if (mFlightTimer) mFlightTimer->cancel();
         --mS.metrics.wsConnections;
         // One access-log line per WebSocket session, when it ends.
@@ -492,7 +519,8 @@ private:
              {"messages_in", mMessagesIn},
              {"frames_sent", mFramesSent},
              {"frames_dropped", mFramesDropped},
-             {"messages_coalesced", mCoalesced}});
+             {"messages_coalesced", mCoalesced},
+             {"read_pauses", mReadPauses}});
         mS.service.detach(mSessionId, this);
     }
 
@@ -504,6 +532,7 @@ private:
     NetServices& mS;
     std::optional<websocket::stream<beast::tcp_stream>> mWs;
     std::optional<net::steady_timer> mRateTimer;
+    std::optional<net::steady_timer> mReadTimer;  ///< resumes reading once the allowance refills
     std::optional<net::steady_timer> mFlightTimer;
     std::shared_ptr<ConnectionSlot> mSlot;
     beast::flat_buffer mReadBuf;
@@ -520,6 +549,10 @@ private:
     std::uint64_t mArrival = 0;
     std::uint64_t mCoalesced = 0;
     bool mRateArmed = false;
+    // Read allowance (strand-only): kInputReadFactor x the input rate, a bucket of its own.
+    double mReadTokens = 0.0;
+    std::chrono::steady_clock::time_point mLastReadRefill;
+    std::uint64_t mReadPauses = 0;
     bool mFlightArmed = false;
     std::chrono::milliseconds mFlightWait = kFlightPoll;
     std::uint64_t mFlightPauses = 0;
@@ -647,6 +680,10 @@ private:
 
         Request r = toRequest(req, std::move(path), query);
         r.body = std::move(req.body());
+        r.clientGone = [weak = weak_from_this()] {
+            auto self = weak.lock();
+            return !self || self->peerClosed();
+        };
         const bool keepAlive = req.keep_alive() && !onProbation();
         const unsigned version = req.version();
         const bool head = req.method() == http::verb::head;
@@ -660,6 +697,16 @@ private:
                           self->writeResponse(std::move(res), keepAlive, version, head);
                       });
         });
+    }
+
+    /// Whether the client closed (or reset) its side while its request waits for an answer:
+    /// a non-blocking peek, which nothing else reads meanwhile (the next request is read only
+    /// after this one's answer). As nginx does, a client that sent its request and then shut
+    /// down its sending half counts as gone (HTTP/1.1 clients do not half-close).
+    bool peerClosed() {
+        char c;
+        const ssize_t n = ::recv(mStream.socket().native_handle(), &c, 1, MSG_PEEK | MSG_DONTWAIT);
+        return n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR);
     }
 
     void upgrade(http::request<http::string_body> req, std::string path, const std::string& query) {

@@ -1,6 +1,8 @@
 #include "server/RenderService.h"
 
+#include <malloc.h>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <future>
 #include <random>
@@ -81,7 +83,7 @@ RenderService::RenderService(const ServerConfig& config, RendererFactory factory
       mFactory(std::move(factory)),
       mMetrics(metrics),
       mPool(pool),
-      mEncoder(metrics),
+      mEncoder(metrics, &mCost),
       mAutoQuality(protocol::AutoQualityTable::load(config.autoQualityFile.empty()
                                                         ? protocol::defaultAutoQualityPath()
                                                         : config.autoQualityFile)) {
@@ -228,16 +230,14 @@ void RenderService::checkLimits(const FrameDesc& d) const {
         throw ApiError(503, "auto_quality_unavailable", e.what(), "quality");
     }
     // One request must not hold the render thread for seconds while cheap ones wait behind it.
-    const double cost =
-        renderCost({applied.width, applied.height, static_cast<int>(applied.stages.size()),
-                    applied.quality.shadowMapSize, applied.pointLights.count,
-                    applied.quality.supersample});
-    if (cost > mConfig.maxRenderCost) {
-        char buf[200];
+    const CostPrediction cost = mCost.predict(applied);
+    if (cost.totalMs() > mConfig.maxRenderMs) {
+        char buf[240];
         std::snprintf(buf, sizeof buf,
-                      "render cost %.0f over this server's budget of %.0f (megapixels x "
-                      "supersample^2 x (shadow_map_size/1024)^2 x (point lights + 1))",
-                      cost, mConfig.maxRenderCost);
+                      "predicted %.0f ms on this device (render %.0f, encode %.0f; dearest: %s), "
+                      "over this server's budget of %.0f ms (--max-render-ms)",
+                      cost.totalMs(), cost.renderMs, cost.encodeMs, cost.dearest.c_str(),
+                      mConfig.maxRenderMs);
         throw ApiError(413, "too_costly", buf);
     }
 }
@@ -250,14 +250,17 @@ void RenderService::applyAutoQuality(FrameDesc& desc) const {
     }
 }
 
-void RenderService::renderOnce(FrameDesc desc, RenderDone done) {
+void RenderService::renderOnce(FrameDesc desc, std::function<bool()> clientGone,
+                               RenderDone done) {
+    const double predictedMs = mCost.predict(desc).totalMs();
     {
         std::lock_guard lock(mMutex);
         if (mStop || !mRunning) throw ApiError(503, "unavailable", "renderer not running", {}, 1);
         if (mDraining) throw ApiError(503, "shutting_down", "the server is shutting down", {}, 5);
         if (mJobs.size() >= static_cast<std::size_t>(mConfig.maxRenderQueue))
             throw ApiError(503, "busy", "render queue full", {}, 1);
-        mJobs.push_back({std::move(desc), std::move(done)});
+        mJobs.push_back(
+            {std::move(desc), std::move(done), std::move(clientGone), predictedMs, Clock::now()});
     }
     mCv.notify_all();
 }
@@ -472,7 +475,7 @@ bool RenderService::keepFrame(const std::string& id, bool refined, std::uint64_t
                               double costMs) {
     std::lock_guard lock(mMutex);
     auto it = mSessions.find(id);
-    if (it == mSessions.end()) return !refined;
+    if (it == mSessions.end()) return false;  // deleted meanwhile: nobody to encode it for
     Session& s = *it->second;
     if (!refined) {
         s.frameCostMs = costMs;
@@ -561,12 +564,14 @@ void RenderService::loop() {
             if (mJobs.empty() || !mPreferJob) due = pickDueSession(now, wakeAt, refined);
             if (refined && !mJobs.empty()) due = nullptr;  // a REST render before a refinement
             if (!due && !mJobs.empty()) {
-                Job job = std::move(mJobs.front());
-                mJobs.pop_front();
+                Job job;
+                const bool picked = pickJob(now, job, lock);
                 mPreferJob = false;
-                lock.unlock();
-                submitJob(std::move(job));
-                lock.lock();
+                if (picked) {
+                    lock.unlock();
+                    submitJob(std::move(job));
+                    lock.lock();
+                }
                 continue;
             }
             if (due) {
@@ -581,6 +586,12 @@ void RenderService::loop() {
             lock.lock();
             continue;
         }
+        if (trimDue(now, wakeAt)) {
+            lock.unlock();
+            ::malloc_trim(0);
+            lock.lock();
+            continue;
+        }
         mCv.wait_until(lock, wakeAt);
     }
     lock.unlock();
@@ -589,12 +600,81 @@ void RenderService::loop() {
     lock.lock();
 }
 
-std::shared_ptr<FrameImage> RenderService::account(FrameImage frame) {
+bool RenderService::pickJob(Clock::time_point now, Job& out, std::unique_lock<std::mutex>& lock) {
+    // Jobs whose client hung up are answered (nobody reads it) and never rendered. The probe
+    // is a non-blocking peek at the socket, as nginx tests a client for 499.
+    std::vector<Job> gone;
+    for (auto it = mJobs.begin(); it != mJobs.end();) {
+        if (it->clientGone && it->clientGone()) {
+            gone.push_back(std::move(*it));
+            it = mJobs.erase(it);
+        } else {
+            ++it;
+        }
+    }
+    // Cheapest first, less the time waited: a job predicted at T ms goes ahead of every job
+    // that arrives cheaper once it has waited about T ms, so none starves.
+    auto best = mJobs.end();
+    double bestKey = 0.0;
+    for (auto it = mJobs.begin(); it != mJobs.end(); ++it) {
+        const double key =
+            it->predictedMs - std::chrono::duration<double, std::milli>(now - it->queuedAt).count();
+        if (best == mJobs.end() || key < bestKey) best = it, bestKey = key;
+    }
+    const bool picked = best != mJobs.end();
+    if (picked) {
+        out = std::move(*best);
+        mJobs.erase(best);
+    }
+    if (!gone.empty()) {
+        mMetrics.rendersAbandoned += gone.size();
+        ++mJobsInFlight;  // answered outside the lock: a drain must still wait for them
+        lock.unlock();
+        for (auto& job : gone) {
+            RenderResult r;
+            r.error = std::make_exception_ptr(
+                ApiError(499, "client_gone", "the client closed its connection before rendering"));
+            try {
+                job.done(std::move(r));
+            } catch (...) {
+            }
+        }
+        lock.lock();
+        --mJobsInFlight;
+    }
+    return picked;
+}
+
+bool RenderService::trimDue(Clock::time_point now, Clock::time_point& wake) {
+    if (mTrim.largestPixels < kTrimPixels) return false;
+    // Back at frames a quarter the size or smaller for as many frames as the renderer has
+    // readback slots (each shrinks when next used), or nothing rendered for a while.
+    const auto at = mTrim.lastFrameAt + kTrimIdle;
+    if (mTrim.smallerSince < kTrimAfterFrames && now < at) {
+        wake = std::min(wake, at);
+        return false;
+    }
+    mTrim = {};
+    return true;
+}
+
+std::shared_ptr<FrameImage> RenderService::account(const FrameDesc& desc, FrameImage frame) {
     auto image = std::make_shared<FrameImage>(std::move(frame));
     image->frameId = mNextFrameId++;  // only the render thread touches the counter
     ++mMetrics.framesRendered;
     if (!image->ok()) ++mMetrics.renderErrors;
     mMetrics.addFrame(*image);
+    mCost.observe(desc, *image);
+    const double pixels = double(desc.width) * desc.height *
+                          std::pow(std::max(desc.quality.supersample, 1), 2) *
+                          std::max<double>(1, double(desc.stages.size()));
+    if (pixels >= mTrim.largestPixels) {
+        mTrim.largestPixels = pixels;
+        mTrim.smallerSince = 0;
+    } else if (4.0 * pixels <= mTrim.largestPixels) {
+        ++mTrim.smallerSince;
+    }
+    mTrim.lastFrameAt = Clock::now();
     return image;
 }
 
@@ -623,9 +703,9 @@ void RenderService::submitJob(Job job) {
     // The renderer calls this once; `fired` keeps a submit() that throws after taking the frame
     // from answering it twice.
     auto fired = std::make_shared<bool>(false);
-    auto onFrame = [=, this](FrameImage frame) {
+    auto onFrame = [=, this, desc = job.desc](FrameImage frame) {
         if (std::exchange(*fired, true)) return;
-        auto image = account(std::move(frame));
+        auto image = account(desc, std::move(frame));
         // Encoding runs on the pool: the render thread goes straight back to the GPU.
         const bool queued = mPool.post(EncodeLane::Rest, [=, this] {
             RenderResult r;
@@ -741,9 +821,9 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
             desc.height = std::max(16, int(std::lround(desc.height * adapted.scale())));
         }
     }
-    auto onFrame = [this, id, plan, enc = protocol::encodingOf(desc), sinks, refined,
+    auto onFrame = [this, id, plan, desc, enc = protocol::encodingOf(desc), sinks, refined,
                     version](FrameImage frame) mutable {
-        auto image = account(std::move(frame));
+        auto image = account(desc, std::move(frame));
         // A still refinement is background work: once the session has newer input it shows an
         // old view, and encoding and sending it would only hold up the input's own frame.
         if (!keepFrame(id, refined, version, std::max(image->gpuTotalMs, image->cpuMs))) {

@@ -25,6 +25,7 @@
 #include "server/FrameEncoder.h"
 #include "server/LinkAdapter.h"
 #include "server/Metrics.h"
+#include "server/RenderCost.h"
 #include "server/Serve.h"
 #include "server/ServerConfig.h"
 #include "server/VideoStream.h"
@@ -125,8 +126,16 @@ public:
     /// Queues a stateless render of the desc's one stage; `done` runs on an encode thread (or,
     /// when the server is stopping, wherever the frame was dropped). Throws ApiError 503 when
     /// the queue is full or the server is draining. A job still queued at stop() gets a result
-    /// whose error is a 503: every accepted render is answered.
-    void renderOnce(protocol::FrameDesc desc, RenderDone done);
+    /// whose error is a 503: every accepted render is answered. `clientGone`, if given, says
+    /// whether the client went away: such a job is answered 499 `client_gone` instead of being
+    /// rendered. Queued jobs run cheapest first by predicted cost, less the time each has
+    /// waited (RenderService.cpp, pickJob), so a small render does not wait behind a large one
+    /// and a large one waits at most about its own predicted time for cheaper ones.
+    void renderOnce(protocol::FrameDesc desc, std::function<bool()> clientGone, RenderDone done);
+    /// What `desc` (quality=auto applied) is predicted to cost on this device.
+    CostPrediction predictCost(const protocol::FrameDesc& desc) const {
+        return mCost.predict(desc);
+    }
     /// Whether JPEG frames' final stage is encoded by the renderer's GPU encoder.
     bool gpuJpeg() const { return mGpuJpeg; }
 
@@ -207,6 +216,9 @@ private:
     struct Job {
         protocol::FrameDesc desc;
         RenderDone done;
+        std::function<bool()> clientGone;
+        double predictedMs = 0.0;
+        Clock::time_point queuedAt{};
     };
 
     void loop();
@@ -222,8 +234,13 @@ private:
     void renderSession(const std::shared_ptr<Session>& s, bool refined,
                        std::unique_lock<std::mutex>& lock);
     void submitJob(Job job);
-    /// Every finished frame, REST or session, passes here first (render thread).
-    std::shared_ptr<protocol::FrameImage> account(protocol::FrameImage image);
+    /// Takes the queued job to render next (mJobs not empty, under the lock); answers and drops
+    /// the ones whose client went away. False when none is left.
+    bool pickJob(Clock::time_point now, Job& out, std::unique_lock<std::mutex>& lock);
+    /// Every finished frame, REST or session, passes here first (render thread): counted, and
+    /// learnt by the cost model for the desc it rendered.
+    std::shared_ptr<protocol::FrameImage> account(const protocol::FrameDesc& desc,
+                                                  protocol::FrameImage image);
     void encodeAndDeliver(std::string sessionId, std::shared_ptr<protocol::FrameImage> image,
                           const protocol::Encoding& enc, const FramePlan& plan,
                           std::vector<std::shared_ptr<FrameSink>> sinks);
@@ -231,6 +248,12 @@ private:
     void imageEncoded(const std::string& sessionId, std::size_t bytes, const FramePlan& plan);
     void sessionFrameDone(const std::string& sessionId);
     void expireIdle(Clock::time_point now);
+    /// Whether the idle render thread should hand the allocator's free memory back to the
+    /// system now (malloc_trim): after a frame of kTrimPixels or more, once kTrimAfterFrames
+    /// frames a quarter its size or smaller followed it, or kTrimIdle passed without a frame. A
+    /// CPU renderer frees a large frame's targets and readback buffers as smaller frames follow,
+    /// but glibc keeps the pages; `wake` is moved to when it will be due.
+    bool trimDue(Clock::time_point now, Clock::time_point& wake);
     SessionInfo snapshot(const Session& s) const;
     std::string newId();
 
@@ -238,10 +261,21 @@ private:
     RendererFactory mFactory;
     Metrics& mMetrics;
     EncodePool& mPool;
+    RenderCostModel mCost;  ///< before mEncoder, which learns encode times into it
     FrameEncoder mEncoder;
     protocol::RendererInfo mInfo;
     bool mGpuJpeg = false;
     const protocol::AutoQualityTable mAutoQuality;  ///< immutable: read from any thread
+
+    static constexpr double kTrimPixels = 1 << 18;
+    static constexpr auto kTrimIdle = std::chrono::seconds(2);
+    static constexpr int kTrimAfterFrames = 3;
+    struct TrimState {
+        double largestPixels = 0.0;  ///< rendered (all stages, supersampled) since the last trim
+        int smallerSince = 0;        ///< frames a quarter of that or smaller since it
+        Clock::time_point lastFrameAt{};
+    };
+    TrimState mTrim;  ///< render thread only
 
     mutable std::mutex mMutex;
     std::condition_variable mCv;

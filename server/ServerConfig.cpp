@@ -201,7 +201,8 @@ const std::vector<ServeOption>& serveOptions() {
                  return true;
              }},
             {"--video-preset", "BODHI_VIDEO_PRESET",
-             "libx264 speed preset: ultrafast, superfast, veryfast, faster, fast, medium (superfast)",
+             "libx264 speed preset: ultrafast, superfast, veryfast, faster, fast, medium "
+             "(superfast)",
              [](ServerConfig& c, std::string_view v) {
                  for (const char* p :
                       {"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"})
@@ -288,9 +289,10 @@ const std::vector<ServeOption>& serveOptions() {
             {"--max-sessions-per-token", "BODHI_MAX_SESSIONS_PER_TOKEN",
              "sessions one token may hold (8)",
              intField(&ServerConfig::maxSessionsPerToken, 1, 100000)},
-            {"--max-render-cost", "BODHI_MAX_RENDER_COST",
-             "per-frame budget: MP x supersample^2 x (shadow/1024)^2 x (lights+1) (100000)",
-             doubleField(&ServerConfig::maxRenderCost, 1, 1e12)},
+            {"--max-render-ms", "BODHI_MAX_RENDER_MS",
+             "milliseconds one frame may take here, render and encode, as predicted from the "
+             "frames measured (30000)",
+             doubleField(&ServerConfig::maxRenderMs, 1, 1e7)},
             {"--max-bytes-in-flight", "BODHI_MAX_BYTES_IN_FLIGHT",
              "a socket's unsent + unacknowledged bytes before its frames pause (1048576)",
              sizeField(&ServerConfig::maxBytesInFlight, 16 * 1024, 1 << 30)},
@@ -321,13 +323,6 @@ const std::vector<ServeOption>& serveOptions() {
 
 std::string defaultWebRoot() {
     return protocol::dataPath("web", BODHI_DEFAULT_WEB_ROOT);
-}
-
-double renderCost(const RenderCostInputs& in) {
-    const double ss = std::max(1, in.supersample);
-    const double mp = double(in.width) * in.height * std::max(1, in.stages) * ss * ss / double(1 << 20);
-    const double shadow = double(in.shadowMapSize) / 1024.0;
-    return mp * shadow * shadow * (std::max(0, in.pointLights) + 1.0);
 }
 
 std::vector<std::string> loadTokens(const std::string& path) {
@@ -447,7 +442,7 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
     os << "\n  limits: connections " << c.maxConnections << " (" << c.maxConnectionsPerClient
        << " per client, " << c.probationConnections << " more for health checks, " << c.refusalWaits
        << " refusal waits, " << c.monitorConnections << " for monitoring)  input " << c.maxInputRate
-       << "/s  sessions/token " << c.maxSessionsPerToken << "  render cost " << c.maxRenderCost
+       << "/s  sessions/token " << c.maxSessionsPerToken << "  render ms " << c.maxRenderMs
        << "  bytes in flight " << c.maxBytesInFlight << "  drain " << c.drainSeconds << "s\n";
 }
 

@@ -87,22 +87,27 @@ struct ServerConfig {
     int monitorConnections = 16;
     double headerTimeoutS = 10.0;  ///< a request's headers must arrive within this
     double idleTimeoutS = 30.0;    ///< keep-alive connections idle longer are closed
-    int maxInputRate = 120;        ///< WebSocket client messages per second per socket
-    int maxSessionsPerToken = 8;   ///< when tokens are configured
-    /// Render cost budget of one frame, in megapixels (all stages) x supersample^2 x (shadow map
-    /// side / 1024)^2 x (point lights + 1): the default frame costs 183, 1080p with 1000 lights
-    /// 31,700.
-    double maxRenderCost = 100000.0;
+    /// WebSocket client messages applied per second per socket (more are coalesced); a socket
+    /// reads kInputReadFactor times this at most, then stops reading until its allowance refills.
+    int maxInputRate = 120;
+    int maxSessionsPerToken = 8;  ///< when tokens are configured
+    /// Milliseconds one frame may take on this device, render and encode, as the cost model
+    /// predicts it (server/RenderCost.h): a REST render, session or patch predicted over it is
+    /// refused (413 too_costly, the prediction and the budget in the message).
+    double maxRenderMs = 30000.0;
     std::size_t maxBytesInFlight = 1u << 20;  ///< a socket's unsent + unacknowledged bytes
     double drainSeconds = 10.0;  ///< SIGTERM: time to finish queued work before exiting
 };
 
-/// Megapixels x supersample^2 x (shadow side / 1024)^2 x (point lights + 1) of one frame: the
-/// unit of ServerConfig::maxRenderCost. A supersampled frame shades supersample^2 the pixels.
-struct RenderCostInputs {
-    int width = 0, height = 0, stages = 1, shadowMapSize = 0, pointLights = 0, supersample = 1;
-};
-double renderCost(const RenderCostInputs& in);
+/// A WebSocket reads at most this many times --max-input-rate messages a second (a burst of one
+/// second's worth), a message costing one unit per kInputReadUnitBytes (at least one). Once the
+/// allowance is spent the socket issues no read until it refills: the kernel's receive buffer
+/// fills, TCP's window closes and the sender blocks, so a flood costs the I/O threads what this
+/// many messages cost, not what the client sends. Within it, messages over --max-input-rate are
+/// coalesced (the newest of each type wins), so a client a little over the rate loses no
+/// latency to the pause.
+inline constexpr int kInputReadFactor = 8;
+inline constexpr std::size_t kInputReadUnitBytes = 4096;
 
 /// How long a connection over every limit may wait for its first bytes (server/Net.h).
 inline constexpr int kRefusalWaitMs = 250;

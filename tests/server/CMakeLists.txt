@@ -12,7 +12,7 @@ gtest_discover_tests(bodhi_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 
 
 # Frame-rate comparisons: run alone (RUN_SERIAL) so a parallel ctest cannot skew them.
 add_executable(bodhi_server_timing_tests BackPressureTest.cpp FairnessTest.cpp
-  ConnectionFloodTest.cpp)
+  ConnectionFloodTest.cpp RenderQueueTest.cpp)
 target_link_libraries(bodhi_server_timing_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_timing_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_timing_tests DISCOVERY_TIMEOUT 60
@@ -22,6 +22,13 @@ gtest_discover_tests(bodhi_server_timing_tests DISCOVERY_TIMEOUT 60
 add_test(NAME server_sigterm_drain
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/drain_test.py $<TARGET_FILE:bodhi_fake_serve>)
 set_tests_properties(server_sigterm_drain PROPERTIES TIMEOUT 60)
+
+# Render time and memory on the real renderer (llvmpipe in CI): --max-render-ms refuses a frame
+# predicted over it (2048x2048 with a 64x64 shadow map), the prediction follows what
+# frames took, and RSS returns after a 640x640 frame. ~15 s.
+add_test(NAME server_render_budget_and_memory
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/render_budget_test.py $<TARGET_FILE:bodhi>)
+set_tests_properties(server_render_budget_and_memory PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 
 # The short soak (tools/soak.py; the 10-minute one is in docs/security.md): 64 clients mixing
 # streams, REST renders, joins, resizes and abrupt disconnects; errors, leaked fds, sessions left.

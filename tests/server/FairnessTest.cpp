@@ -63,8 +63,14 @@ std::string clientTextFrame(const std::string& payload) {
 // server sends, so its own session keeps rendering as fast as the server lets it.
 class Flooder {
 public:
-    explicit Flooder(int port) {
+    /// `unpaced`: as fast as the socket takes them (the issue's 67,000 to 129,000 a second), with
+    /// a small send buffer so a server that stops reading blocks it soon.
+    explicit Flooder(int port, bool unpaced = false) : mUnpaced(unpaced) {
         mFd = ::socket(AF_INET, SOCK_STREAM, 0);
+        if (unpaced) {
+            const int sndbuf = 16384;
+            ::setsockopt(mFd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
+        }
         sockaddr_in a{};
         a.sin_family = AF_INET;
         a.sin_port = htons(static_cast<std::uint16_t>(port));
@@ -95,20 +101,27 @@ public:
                     if (!sendAll(mBatch)) break;
                     mSent += kBatch;
                 }
-                std::this_thread::sleep_for(5ms);  // kBatch per 5 ms: 40,000 messages a second
+                // kBatch per 5 ms: 40,000 messages a second
+                if (!mUnpaced || !mFlooding) std::this_thread::sleep_for(5ms);
             }
         });
     }
     ~Flooder() {
         mStop = true;
-        if (mWriter.joinable()) mWriter.join();
+        // A reset, not a close: what the server has not read yet is dropped with the socket, and
+        // a writer blocked on a full send buffer returns.
+        const linger reset{1, 0};
+        ::setsockopt(mFd, SOL_SOCKET, SO_LINGER, &reset, sizeof reset);
         ::shutdown(mFd, SHUT_RDWR);
+        if (mWriter.joinable()) mWriter.join();
         if (mReader.joinable()) mReader.join();
         ::close(mFd);
     }
     bool upgraded() const { return mUpgraded; }
     void flood(bool on) { mFlooding = on; }
     std::uint64_t sent() const { return mSent; }
+    /// One text message (not while flooding: the writer thread owns the socket then).
+    void send(const std::string& text) { sendAll(clientTextFrame(text)); }
 
 private:
     static constexpr int kBatch = 200;
@@ -121,6 +134,7 @@ private:
         return true;
     }
     int mFd = -1;
+    bool mUnpaced = false;
     bool mUpgraded = false;
     std::string mBatch;
     std::atomic<bool> mStop{false}, mFlooding{false};
@@ -211,10 +225,11 @@ TEST(Fairness, AnInputFloodOnOneSocketChangesAnotherSessionsFrameRateByUnderFive
     RecordProperty("median_ratio", std::to_string(median));
     RecordProperty("windows_a_b", r.windows);
     RecordProperty("flood_sent", static_cast<int>(flooder.sent()));
-    // The disturbance was real: tens of thousands of messages a second, most coalesced, and the
+    // The disturbance was real: tens of thousands of messages sent until TCP held the sender,
+    // the server read its allowance of them (8 x the input rate), most coalesced, and the
     // flooder's session took render-thread time beside the victim's ~50 a second.
-    EXPECT_GT(flooder.sent(), 100000u);
-    EXPECT_GT(metric(srv.port(), "bodhi_ws_messages_coalesced_total"), 50000u);
+    EXPECT_GT(flooder.sent(), 20000u);
+    EXPECT_GT(metric(srv.port(), "bodhi_ws_messages_coalesced_total"), 3000u);
     EXPECT_GT(rendered, static_cast<std::uint64_t>(2 * kVictimFps * kPairs * 2 * 1.05));
     EXPECT_GE(median, 0.95) << "A/B frames per window:" << r.windows;
     EXPECT_LE(median, 1.05) << "A/B frames per window:" << r.windows;
@@ -247,4 +262,67 @@ TEST(Fairness, ANonReaderOnOneSocketChangesAnotherSessionsFrameRateByUnderFivePe
     EXPECT_GT(metric(srv.port(), "bodhi_ws_flight_pauses_total"), 0u) << "the non-readers stalled";
     EXPECT_GE(median, 0.95) << "A/B frames per window:" << r.windows;
     EXPECT_LE(median, 1.05) << "A/B frames per window:" << r.windows;
+}
+
+// A flooder against a busy well-behaved session, on a render thread that, like llvmpipe, needs
+// the same cores as the I/O threads (FakeRenderer spins 4 ms of CPU a frame): a victim that wants
+// the whole render thread (240 fps) shares it with either disturber. In A windows a second
+// session streams at 240 fps and reads its frames; in B windows a fresh socket sends camera
+// messages as fast as its socket takes them (and reads its frames), and is reset at the window's
+// end. The victim's frames in B over A, median of ABBA pairs, must be at least 0.85: the flood
+// costs the victim no more than the busy session does (both take the render thread's other
+// half). And the server read no more of the flood than its read allowance: the rest waited in
+// the kernel, and TCP held the sender.
+TEST(Fairness, AnUnpacedInputFloodCostsTheOthersNoMoreThanABusySession) {
+    FakeRenderer::Options o;
+    o.spinCpuMs = 4;
+    TestServer srv(testConfig(), o);
+    WsClient victim;
+    ASSERT_EQ(victim.connect(srv.port(), "/api/v1/stream"), 101);
+    victim.send(R"({"type": "resize", "width": 32, "height": 32})");
+    victim.send(R"({"type": "stream", "fps": 240})");
+    ASSERT_TRUE(victim.frame());
+    Flooder busy(srv.port());
+    ASSERT_TRUE(busy.upgraded());
+    std::unique_ptr<Flooder> flooder;
+    std::uint64_t readBefore = 0, floodRead = 0, floodSent = 0;
+    auto floodStart = std::chrono::steady_clock::now();
+    double floodSeconds = 0.0;
+    int floods = 0;
+    Ratios r = measure(
+        victim,
+        [&] {
+            busy.send(R"({"type": "stream", "fps": 0})");
+            readBefore = metric(srv.port(), "bodhi_ws_messages_total");
+            floodStart = std::chrono::steady_clock::now();
+            flooder = std::make_unique<Flooder>(srv.port(), true);
+            if (!flooder->upgraded()) return;
+            ++floods;
+            flooder->flood(true);
+        },
+        [&] {
+            if (flooder) {
+                flooder->flood(false);
+                floodSent += flooder->sent();
+                flooder.reset();
+                floodSeconds +=
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - floodStart)
+                        .count();
+                floodRead += metric(srv.port(), "bodhi_ws_messages_total") - readBefore;
+            }
+            busy.send(R"({"type": "stream", "fps": 240})");
+        });
+    const double median = r.median();
+    RecordProperty("median_ratio", std::to_string(median));
+    RecordProperty("windows_a_b", r.windows);
+    RecordProperty("flood_sent", static_cast<int>(floodSent));
+    RecordProperty("flood_read", static_cast<int>(floodRead));
+    EXPECT_EQ(floods, kPairs);
+    // Each flooding socket starts with one second's burst, then reads at the allowance; the
+    // slack covers the busy socket's and the victim's few messages.
+    const double readRate = double(srv.server->config().maxInputRate) * server::kInputReadFactor;
+    EXPECT_LE(double(floodRead), readRate * (floodSeconds + floods) + 100)
+        << floodRead << " of " << floodSent << " messages read in " << floodSeconds << " s";
+    EXPECT_GT(floodSent, floodRead) << "the flooders sent more than was read";
+    EXPECT_GE(median, 0.85) << "busy/flood victim frames per window:" << r.windows;
 }

@@ -11,6 +11,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <time.h>
+
 #include "codec/ImageCodec.h"
 #include "protocol/FrameRenderer.h"
 #include "protocol/Json.h"
@@ -39,6 +41,12 @@ class FakeRenderer : public protocol::FrameRenderer {
 public:
     struct Options {
         int sleepMs = 0;
+        /// Busy work until the render thread has used this much CPU time, as a CPU renderer
+        /// (llvmpipe) does: its wall time grows with whatever else runs on the cores.
+        double spinCpuMs = 0.0;
+        /// A render that costs this many ms per megapixel rendered (slept), reported as one
+        /// timed "gbuffer" pass, so the server's cost model has a device to learn.
+        double msPerMegapixel = 0.0;
         bool noise = false;  ///< incompressible pixels: big JPEGs for back-pressure tests
         /// Offers a "GPU" JPEG encoder: once setGpuJpeg(true), JPEG frames' final stage comes as
         /// StageImage::jpeg (TurboJPEG here) with no RGBA8, as the real renderer's does.
@@ -78,7 +86,15 @@ public:
             return failed;
         }
         if (mO.sleepMs > 0) std::this_thread::sleep_for(std::chrono::milliseconds(mO.sleepMs));
+        if (mO.spinCpuMs > 0.0) spinCpu(mO.spinCpuMs);
         protocol::FrameImage img;
+        if (mO.msPerMegapixel > 0.0) {
+            const double ss = std::max(d.quality.supersample, 1);
+            const double ms = mO.msPerMegapixel * d.width * d.height * ss * ss / 1e6;
+            std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(ms));
+            img.passes.push_back({"gbuffer", ms});
+            img.gpuTotalMs = ms;
+        }
         const std::uint64_t h = protocol::frameDescHash(d);
         for (auto stage : d.stages) {
             protocol::StageImage s;
@@ -117,6 +133,7 @@ public:
                     s.rgba32f[i] = s.rgba8[i] / 255.0f * 4.0f;  // HDR: beyond 1
             }
             img.stages.push_back(std::move(s));
+            if (mO.msPerMegapixel > 0.0) continue;  // its one pass is above
             img.passes.push_back(
                 {std::string(protocol::stageName(stage)), 0.1 * (static_cast<int>(stage) + 1)});
             img.gpuTotalMs += 0.1 * (static_cast<int>(stage) + 1);
@@ -125,6 +142,18 @@ public:
         img.cpuMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                         .count();
         return img;
+    }
+
+    static double threadCpuMs() {
+        timespec t{};
+        ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+        return t.tv_sec * 1e3 + t.tv_nsec / 1e6;
+    }
+    static void spinCpu(double ms) {
+        const double end = threadCpuMs() + ms;
+        volatile std::uint64_t x = 1;
+        while (threadCpuMs() < end)
+            for (int i = 0; i < 1000; ++i) x = x * 6364136223846793005ull + 1;
     }
 
     void submit(const protocol::FrameDesc& d, FrameDone done) override {

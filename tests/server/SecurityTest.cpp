@@ -550,9 +550,18 @@ TEST(Limits, SlowHeaderConnectionsAreClosedAfterTheHeaderTimeout) {
     EXPECT_GE(took, 250ms);
 }
 
-TEST(Limits, OneCostlyRenderIs413WithItsCost) {
-    TestServer srv;
+// The cost model predicts milliseconds from the desc (server/RenderCost.h); over
+// --max-render-ms is 413 with the prediction and the budget in the message, before any render.
+TEST(Limits, ARenderPredictedOverMaxRenderMsIs413WithThePredictionAndTheBudget) {
+    auto c = testConfig();
+    c.maxRenderMs = 2000;
+    TestServer srv(c);
     httplib::Client cli("127.0.0.1", srv.port());
+    auto predictedOf = [](const httplib::Result& r) {
+        const std::string m = json::parse(r->body)["error"]["message"];
+        const auto at = m.find("predicted ");
+        return at == std::string::npos ? -1.0 : std::stod(m.substr(at + 10));
+    };
     auto r = cli.Post("/api/v1/render",
                       R"({"width": 1024, "height": 1024, "quality": {"shadow_map_size": 8192},
                           "point_lights": {"count": 4096}})",
@@ -560,21 +569,33 @@ TEST(Limits, OneCostlyRenderIs413WithItsCost) {
     ASSERT_TRUE(r);
     EXPECT_EQ(r->status, 413);
     EXPECT_EQ(errorCode(r), "too_costly");
-    // 1 megapixel x 8^2 x 4097 = 262208
-    EXPECT_NE(json::parse(r->body)["error"]["message"].get<std::string>().find("262208"),
-              std::string::npos)
-        << r->body;
+    EXPECT_NE(r->body.find("budget of 2000 ms (--max-render-ms)"), std::string::npos) << r->body;
+    EXPECT_GT(predictedOf(r), 2000.0) << r->body;
     EXPECT_EQ(srv.probe->renders, 0);
-    // Supersampling shades supersample^2 the pixels: a frame within the budget at 1 is over it
-    // at 2 (0.25 megapixels x 8^2 x 2049 = 32784, x 2^2 = 131136).
-    const std::string half = R"({"width": 512, "height": 512, "point_lights": {"count": 2048},
-                                 "quality": {"shadow_map_size": 8192)";
-    ASSERT_EQ(cli.Post("/api/v1/render", half + "}}", "application/json")->status, 200);
-    r = cli.Post("/api/v1/render", half + R"(, "supersample": 2}})", "application/json");
+    // Supersampling renders supersample^2 the pixels: a frame within the budget at 1 is over it
+    // at 2, and its prediction grows about fourfold.
+    const std::string cheap = R"({"width": 256, "height": 256, "point_lights": {"count": 0},
+                                  "quality": {"shadow_map_size": 64, "sky_occlusion": false)";
+    auto ok = cli.Post("/api/v1/render", cheap + "}}", "application/json");
+    ASSERT_EQ(ok->status, 200);
+    const double at1 = std::stod(ok->get_header_value("X-Bodhi-Predicted-Ms"));
+    r = cli.Post("/api/v1/render", cheap + R"(, "supersample": 4}})", "application/json");
     EXPECT_EQ(errorCode(r), "too_costly");
-    EXPECT_NE(r->body.find("131136"), std::string::npos) << r->body;
-    // Sessions and patches are held to the same budget.
-    auto s = cli.Post("/api/v1/sessions", "", "application/json");
+    EXPECT_GT(predictedOf(r), 4 * at1) << r->body;
+    // The shadow map and sky occlusion count, whatever the size: a 64x64 frame with an 8192
+    // map and 64 sky directions at 2048 texels is over too.
+    r = cli.Post("/api/v1/render",
+                 R"({"width": 64, "height": 64, "quality": {"shadow_map_size": 8192,
+                     "sky_occlusion_directions": 64, "sky_occlusion_size": 2048}})",
+                 "application/json");
+    EXPECT_EQ(errorCode(r), "too_costly") << r->body;
+    // Sessions and patches are held to the same budget, over REST and the WebSocket.
+    EXPECT_EQ(cli.Post("/api/v1/sessions", R"({"desc": {"point_lights": {"count": 4096}}})",
+                       "application/json")
+                  ->status,
+              413);
+    auto s = cli.Post("/api/v1/sessions", R"({"desc": )" + cheap + "}}}", "application/json");
+    ASSERT_EQ(s->status, 201) << s->body;
     const std::string id = json::parse(s->body)["id"];
     EXPECT_EQ(cli.Patch("/api/v1/sessions/" + id,
                         R"({"desc": {"width": 1024, "height": 1024, "point_lights": {"count": 4096},
@@ -582,8 +603,18 @@ TEST(Limits, OneCostlyRenderIs413WithItsCost) {
                         "application/json")
                   ->status,
               413);
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream?session=" + id), 101);
+    ws.send(R"({"type": "patch", "seq": 7, "width": 1024, "height": 1024,
+                "point_lights": {"count": 4096}})");
+    const auto err = ws.text("error", 3s);
+    ASSERT_TRUE(err);
+    EXPECT_EQ((*err)["error"]["code"], "too_costly") << err->dump();
+    EXPECT_EQ((*err)["seq"], 7);
+    EXPECT_NE((*err)["error"]["message"].get<std::string>().find("budget of 2000 ms"),
+              std::string::npos);
     const json info = json::parse(cli.Get("/api/v1/info")->body);
-    EXPECT_EQ(info["limits"]["max_render_cost"], 100000.0);
+    EXPECT_EQ(info["limits"]["max_render_ms"], 2000.0);
     for (const char* k :
          {"max_connections", "max_connections_per_client", "max_input_rate",
           "max_sessions_per_token", "max_bytes_in_flight", "drain_seconds", "header_timeout_s"})
@@ -613,8 +644,11 @@ TEST(Limits, AnInputFloodIsCoalescedAndItsLastMessageStillWins) {
     ws.send(R"({"type": "stats"})");
     auto stats = ws.text("stats", 3s);
     ASSERT_TRUE(stats);
-    // At most one second's burst of 20 went straight through; the rest were coalesced.
-    EXPECT_GE((*stats)["messages_coalesced"].get<int>(), kFlood - 2 * 20) << stats->dump();
+    // One second's burst of 20 went straight through, and 20 a second more while the socket's
+    // read allowance (8 x the rate) let the rest in; the others were coalesced.
+    const double readSeconds = kFlood / (20.0 * server::kInputReadFactor);
+    EXPECT_GE((*stats)["messages_coalesced"].get<int>(), kFlood - 20 * (2 + readSeconds))
+        << stats->dump();
     httplib::Client cli("127.0.0.1", srv.port());
     const std::string metrics = cli.Get("/metrics")->body;
     EXPECT_NE(metrics.find("bodhi_ws_messages_coalesced_total"), std::string::npos);
