@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """A victim session's frame rate on a real `bodhi serve` with nothing beside it, with a busy
 well-behaved stream beside it (64x64 at 240 fps, reading), and with a flooder beside it (40,000
-camera messages a second, reading its frames). Windows in the order none, busy, flood and then
+camera messages a second, or --unpaced as fast as the socket takes them, reading its frames). Windows in the order none, busy, flood and then
 reversed, --reps times; prints the victim's fps per window and the medians of flood/none and
 busy/none. The CI test of the < 5 % bound is tests/server/FairnessTest.cpp (FakeRenderer); this
 is the same question asked of the real renderer (docs/security.md#fairness).
@@ -29,6 +29,8 @@ ap.add_argument("--fps", type=float, default=10, help="the victim's stream rate"
 ap.add_argument("--reps", type=int, default=5)
 ap.add_argument("--window", type=float, default=3.0, help="seconds counted per window")
 ap.add_argument("--json", help="write the figures here")
+ap.add_argument("--unpaced", action="store_true",
+                help="flood as fast as the socket takes it, not 40,000 a second")
 args = ap.parse_args()
 
 SMALL = {"quality": {"shadow_map_size": 256, "ssao_samples": 4, "lod_pixels": 16},
@@ -107,18 +109,41 @@ victim.sendall(frame({"type": "patch", "width": 32, "height": 32, **SMALL}) +
 busy = connect()
 Reader(busy)
 busy.sendall(frame({"type": "patch", "width": 64, "height": 64, **SMALL}))
-flood = connect()
-Reader(flood)
-flood.sendall(frame({"type": "patch", "width": 64, "height": 64, **SMALL}))
 batch = b"".join(frame({"type": "camera", "camera": {"fov_deg": 20 + i % 90}}) for i in range(200))
 mode = "none"
+sent = 0
 
 
 def flooder():
+    """Each flood window gets a fresh socket (a small send buffer: a server that stops reading
+    blocks it soon), reset when the window ends, so nothing it sent is still read after it."""
+    global sent
     while True:
-        if mode == "flood":
-            flood.sendall(batch)
-        time.sleep(0.005)  # 200 messages per 5 ms
+        if mode != "flood":
+            time.sleep(0.005)
+            continue
+        s = socket.socket()
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 16384)
+        s.connect(("127.0.0.1", port))
+        key = base64.b64encode(os.urandom(16)).decode()
+        s.sendall((f"GET /api/v1/stream HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\n"
+                   f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
+                   "Sec-WebSocket-Version: 13\r\n\r\n").encode())
+        head = b""
+        while b"\r\n\r\n" not in head:
+            head += s.recv(1)
+        Reader(s)
+        s.sendall(frame({"type": "patch", "width": 64, "height": 64, **SMALL}))
+        try:
+            while mode == "flood":
+                s.sendall(batch)
+                sent += 200
+                if not args.unpaced:
+                    time.sleep(0.005)  # 200 messages per 5 ms
+        except OSError:
+            pass
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+        s.close()
 
 
 threading.Thread(target=flooder, daemon=True).start()
@@ -130,12 +155,15 @@ for rep in range(args.reps):
         mode = m
         time.sleep(1.0)  # settle
         t0 = time.monotonic()
+        sent0 = sent
         time.sleep(args.window)
+        if m == "flood":
+            fps.setdefault("flood_sent_per_s", []).append((sent - sent0) / args.window)
         fps[m].append(sum(1 for t in victim_frames.times if t0 <= t < t0 + args.window) / args.window)
 mode = "none"
 srv.terminate()
 srv.wait(timeout=30)
-report = {"victim_fps_asked": args.fps, "victim_fps": fps,
+report = {"victim_fps_asked": args.fps, "unpaced": args.unpaced, "victim_fps": fps,
           "median_fps": {m: statistics.median(v) for m, v in fps.items()},
           "flood_over_none": statistics.median(f / n for f, n in zip(fps["flood"], fps["none"]) if n),
           "busy_over_none": statistics.median(b / n for b, n in zip(fps["busy"], fps["none"]) if n)}
