@@ -1,6 +1,7 @@
 #include "server/RenderService.h"
 
 #include <malloc.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

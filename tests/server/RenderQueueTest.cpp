@@ -1,7 +1,8 @@
 // The REST render queue: cheapest first by predicted cost, with no starvation, and renders
 // whose client hung up dropped before they run. FakeRenderer sleeps a fixed time per megapixel
 // and reports it as a timed pass, so the server's cost model has a device to learn; the sizes
-// make the order visible in a few hundred milliseconds.
+// make the order visible in a few hundred milliseconds. A socket's frame still rendering when the
+// socket closes is not encoded.
 //
 // Timing-sensitive: in bodhi_server_timing_tests, run serially by ctest.
 #include <gtest/gtest.h>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "tests/server/TestServer.h"
+#include "tests/server/WsClient.h"
 
 using namespace bodhi;
 using namespace bodhi::test;
@@ -156,4 +158,30 @@ TEST(RenderQueue, ARenderWhoseClientHungUpIsDroppedBeforeItRuns) {
     EXPECT_EQ(metric(srv.port(), "bodhi_renders_abandoned_total"), 3u);
     // Alone it takes ~130 ms after the first; behind the abandoned three ~520 ms.
     EXPECT_LT(a.ms, f.ms + 350) << "first " << f.ms << " ms, after " << a.ms << " ms";
+}
+
+// A socket's session ends with the socket. A frame the render thread was working on when it
+// closed (300 ms here) is not encoded: there is nobody left to send it to.
+TEST(RenderQueue, AFrameOfASessionClosedWhileItRendersIsNotEncoded) {
+    FakeRenderer::Options o;
+    o.sleepMs = 300;
+    TestServer srv(testConfig(), o);
+    const std::string encodedMetric = R"(bodhi_encoded_total{encoder="turbojpeg"})";
+    std::uint64_t encodedBefore = 0;
+    int rendersBefore = 0;
+    {
+        WsClient ws;
+        ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
+        ws.send(R"({"type": "resize", "width": 64, "height": 64})");
+        ASSERT_TRUE(ws.frameFor(0, 5s));
+        std::this_thread::sleep_for(700ms);  // every frame asked so far is done and sent
+        encodedBefore = metric(srv.port(), encodedMetric);
+        rendersBefore = srv.probe->renders;
+        ws.send(R"({"type": "camera", "seq": 1, "camera": {"fov_deg": 30}})");
+        std::this_thread::sleep_for(100ms);  // its frame is rendering
+    }  // the socket closes without a close frame
+    std::this_thread::sleep_for(600ms);
+    EXPECT_EQ(srv.probe->renders - rendersBefore, 1) << "the frame was rendering";
+    EXPECT_EQ(metric(srv.port(), encodedMetric), encodedBefore) << "and then encoded anyway";
+    EXPECT_EQ(srv.server->stats().sessions, 0u);
 }
