@@ -109,6 +109,34 @@ std::int64_t droppedFromMetrics(const std::string& text) {
 
 }  // namespace
 
+PathSplit pathSplit(const std::vector<WorkerResult>& workers) {
+    PathSplit s;
+    std::array<std::vector<float>, protocol::kPathMarks> stage;
+    std::vector<float> server, client, unaccounted;
+    double serverSum = 0, clientSum = 0;
+    for (const auto& w : workers)
+        for (const auto& p : w.paths) {
+            if (p.stageMs.back() < 0) continue;  // its write time never came (the last frame)
+            float total = 0;
+            for (std::size_t i = 0; i < p.stageMs.size(); ++i) {
+                stage[i].push_back(p.stageMs[i]);
+                total += p.stageMs[i];
+            }
+            server.push_back(total);
+            client.push_back(p.clientMs);
+            unaccounted.push_back(p.clientMs - total);
+            serverSum += total;
+            clientSum += p.clientMs;
+        }
+    s.frames = server.size();
+    for (std::size_t i = 0; i < stage.size(); ++i) s.stage[i] = percentiles(stage[i]);
+    s.server = percentiles(server);
+    s.client = percentiles(client);
+    s.unaccounted = percentiles(unaccounted);
+    s.coverage = clientSum > 0 ? serverSum / clientSum : 0.0;
+    return s;
+}
+
 Target parseUrl(const std::string& url) {
     constexpr std::string_view kScheme = "http://";
     if (!url.starts_with(kScheme)) throw std::invalid_argument("--url must start with http://");
@@ -225,6 +253,11 @@ std::vector<LoadtestFlag> loadtestFlags(Options& o) {
         {"--sessions", "N", sessions, i32(o.sessions, 0, kMaxSessions)},
         {"--rate", "HZ", "camera inputs per second per session, <= 240 (30)",
          real(o.inputHz, 0.1, kMaxInputHz)},
+        {"--input-hz", "HZ", "the same as --rate", real(o.inputHz, 0.1, kMaxInputHz)},
+        {"--open-loop", "",
+         "measure every input, as a user dragging feels it: input N's latency is the first "
+         "frame echoing a seq >= N (default: only the inputs a frame echoes)",
+         [&o](const std::string&) { return o.openLoop = true; }},
         {"--stream-fps", "F", "ask for continuous frames at F; 0 = a frame per input (0)",
          real(o.streamFps, 0, 240)},
         {"--socket-sessions", "",
@@ -373,6 +406,7 @@ Report run(const Options& o) {
     r.restLatency = percentiles(rest);
     r.firstFrame = percentiles(first);
     r.workers = std::move(raw.workers);
+    r.split = pathSplit(r.workers);
 
     // Per-second latency for the timeline (WebSocket frames only).
     std::map<int, std::vector<float>> perSecond;
@@ -426,9 +460,9 @@ void printTable(std::ostream& os, const Report& r) {
     os << "bodhi loadtest  " << o.url << "  "
        << (r.serverInfo.empty() ? "(no /api/v1/info)" : r.serverInfo) << "\n";
     std::snprintf(line, sizeof line,
-                  "  %d sessions %dx%d, inputs %.4g/s%s, REST workers %d, window %.4g s "
+                  "  %d sessions %dx%d, inputs %.4g/s%s%s, REST workers %d, window %.4g s "
                   "(ramp %.4g s, warm-up %.4g s)\n",
-                  o.sessions, o.width, o.height, o.inputHz,
+                  o.sessions, o.width, o.height, o.inputHz, o.openLoop ? " open loop" : "",
                   o.streamFps > 0 ? (", stream " + fmt("%g", o.streamFps) + " fps").c_str() : "",
                   o.restConcurrency, r.windowS, o.rampS, o.warmupS);
     os << line;
@@ -513,6 +547,23 @@ void printTable(std::ostream& os, const Report& r) {
         }
         os << "\n";
     }
+    if (r.split.frames > 0) {
+        const auto& sp = r.split;
+        os << "    server split of " << sp.frames
+           << " frames (from their headers: input read -> last byte in the kernel), ms p50/p99:\n"
+              "     ";
+        for (std::size_t i = 0; i < sp.stage.size(); ++i) {
+            std::snprintf(line, sizeof line, " %s %.2f/%.2f", protocol::kPathMarkNames[i].data(),
+                          sp.stage[i].p50, sp.stage[i].p99);
+            os << line;
+        }
+        std::snprintf(line, sizeof line,
+                      "\n      server %.2f/%.2f  client %.2f/%.2f  client - server %.2f/%.2f;"
+                      " the server's spans are %.1f%% of the client's latency\n",
+                      sp.server.p50, sp.server.p99, sp.client.p50, sp.client.p99,
+                      sp.unaccounted.p50, sp.unaccounted.p99, 100.0 * sp.coverage);
+        os << line;
+    }
     os << "    errors: " << r.errors << "\n";
     if (r.nothingWorked) os << "  FAIL: no frame and no successful request\n";
     for (const auto& f : r.failures) os << "  FAIL: " << f << "\n";
@@ -555,6 +606,14 @@ nlohmann::json toJson(const Report& r) {
                             {"errors", p.errors},
                             {"p50_ms", p.p50},
                             {"p99_ms", p.p99}});
+    nlohmann::json split = {{"frames", r.split.frames},
+                            {"server_ms", percentilesJson(r.split.server)},
+                            {"client_ms", percentilesJson(r.split.client)},
+                            {"unaccounted_ms", percentilesJson(r.split.unaccounted)},
+                            {"coverage", r.split.coverage}};
+    for (std::size_t i = 0; i < r.split.stage.size(); ++i)
+        split["stages_ms"][std::string(protocol::kPathMarkNames[i])] =
+            percentilesJson(r.split.stage[i]);
     nlohmann::json status = nlohmann::json::object();
     for (const auto& [s, n] : r.restStatus) status[s == 0 ? "transport" : std::to_string(s)] = n;
     return {
@@ -562,6 +621,7 @@ nlohmann::json toJson(const Report& r) {
          {{"url", o.url},
           {"sessions", o.sessions},
           {"rate_hz", o.inputHz},
+          {"open_loop", o.openLoop},
           {"stream_fps", o.streamFps},
           {"socket_sessions", o.socketSessions},
           {"width", o.width},
@@ -584,6 +644,7 @@ nlohmann::json toJson(const Report& r) {
              {{"min", r.minSessionFps}, {"mean", r.meanSessionFps}, {"max", r.maxSessionFps}}},
             {"bytes_per_s", r.wsBytes / r.windowS},
             {"latency_ms", percentilesJson(r.wsLatency)},
+            {"server_split", split},
             {"first_frame_ms", percentilesJson(r.firstFrame)},
             {"inputs_sent", r.inputsSent},
             {"inputs_echoed", r.inputsEchoed},

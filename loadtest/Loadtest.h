@@ -3,12 +3,15 @@
 // render hammer at a set concurrency, against one server or a load balancer in front of several.
 // Latency is input-to-frame: the client stamps each camera message with a seq and the server
 // echoes the newest seq a frame reflects in its BODH header (protocol/PROTOCOL.md).
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
 #include <map>
 #include <string>
 #include <vector>
+
+#include "protocol/Stream.h"
 
 #include <nlohmann/json.hpp>
 
@@ -26,7 +29,11 @@ struct Options {
     std::vector<std::string> allowHosts;  ///< hosts besides loopback the run may target
     int sessions = 1;                     ///< WebSocket sessions
     double inputHz = 30.0;                ///< camera messages per second per session
-    double streamFps = 0.0;               ///< 0: render on change (each input); else continuous
+    /// Inputs on a timer, as a user dragging sends them, each one measured: the latency of
+    /// input N is the first frame echoing a seq >= N (a merged input waits for the frame that
+    /// answers a later one, as the user does). Off: only the inputs a frame echoes are sampled.
+    bool openLoop = false;
+    double streamFps = 0.0;  ///< 0: render on change (each input); else continuous
     /// false: POST /api/v1/sessions with the desc, join it, DELETE it at the end. true: let the
     /// socket create its session (it starts at the default desc; ends with the socket).
     bool socketSessions = false;
@@ -60,6 +67,14 @@ struct Percentiles {
 /// Nearest-rank percentiles (so p50 <= p95 <= p99 <= max always holds). Sorts `v`.
 Percentiles percentiles(std::vector<float>& v);
 
+/// One frame's input as the client saw it and as the server's header split it.
+struct PathSample {
+    float clientMs = 0;  ///< the echoed input's send to the frame's arrival
+    /// Server spans up to each PathMark from the one before (the first from the socket read), ms;
+    /// Written's comes with the next frame's header (-1 until then).
+    std::array<float, protocol::kPathMarks> stageMs{};
+};
+
 /// One WebSocket session or one REST worker. Figures count the measured window only.
 struct WorkerResult {
     bool rest = false;
@@ -77,9 +92,21 @@ struct WorkerResult {
     std::string lastError;
     std::vector<float> latencyMs;  ///< window samples
     Percentiles latency;
+    /// Frames that echo an input the server followed (header version 3), in the window.
+    std::vector<PathSample> paths;
     /// WebSocket: from opening the socket (the upgrade request) to its first frame; -1 if none.
     double firstFrameMs = -1;
     double fps() const { return windowS > 0 ? static_cast<double>(frames) / windowS : 0.0; }
+};
+
+/// The server's split over a run's frames (PathSample), each span as percentiles.
+struct PathSplit {
+    std::size_t frames = 0;  ///< samples with every span known
+    std::array<Percentiles, protocol::kPathMarks> stage;
+    Percentiles server;       ///< read to last byte in the kernel
+    Percentiles client;       ///< the same frames' client latency
+    Percentiles unaccounted;  ///< client minus server: network both ways, client reads
+    double coverage = 0;      ///< sum of server over sum of client spans
 };
 
 struct TimelinePoint {
@@ -99,6 +126,7 @@ struct Report {
     // Aggregates over the window.
     Percentiles wsLatency, restLatency;
     Percentiles firstFrame;  ///< the sessions' firstFrameMs (those that got a frame)
+    PathSplit split;         ///< from the frame headers (servers that send version 3)
     std::uint64_t wsFrames = 0, wsBytes = 0, restOk = 0, restBytes = 0, restBusy = 0;
     std::uint64_t errors = 0, inputsSent = 0, inputsEchoed = 0;
     std::int64_t serverDroppedStats = 0;     ///< sum of the sessions' stats replies
@@ -112,6 +140,9 @@ struct Report {
     std::int64_t videoUnits = -1;
     bool nothingWorked = false;               ///< no frame and no 200 at all
 };
+
+/// The split over every worker's PathSamples whose spans are all known.
+PathSplit pathSplit(const std::vector<WorkerResult>& workers);
 
 /// One flag of `bodhi loadtest` (app/LoadtestCommand.cpp makes the command line of them): its
 /// value's name ("" for a switch), its help, and the setter onto the Options (false: refused).

@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -53,7 +54,9 @@ struct Live {
 struct Worker {
     WorkerResult r;
     std::vector<std::pair<float, float>> samples;  ///< (seconds since t0, latency ms), all run
-    std::map<int, std::uint64_t> status;           ///< REST only
+    /// The last frame's path sample (an index into r.paths): the next header says its write.
+    std::optional<std::size_t> lastPath;
+    std::map<int, std::uint64_t> status;  ///< REST only
 };
 
 struct RunCtx {
@@ -189,14 +192,38 @@ net::awaitable<void> wsReader(RunCtx& run, Worker& w, std::shared_ptr<WsState> s
                     w.r.bytes += bytes.size();
                     if (newFrame) ++w.r.frames;
                 }
-                // Latency of an input = arrival of the first frame that reflects it. Inputs the
-                // server merged into a later frame have no frame of their own: not sampled.
+                if (newFrame) {
+                    // The previous frame's write time comes in this one's header.
+                    if (w.lastPath && h->prevWriteUs > 0)
+                        w.r.paths[*w.lastPath].stageMs.back() = float(h->prevWriteUs / 1000.0);
+                    w.lastPath.reset();
+                }
+                // Latency of an input = arrival of the first frame that reflects it. Open loop:
+                // every input up to the echoed one is answered by this frame. Otherwise inputs
+                // the server merged into a later frame have no frame of their own: not sampled.
                 if (h->inputSeq > st->lastEchoed) {
+                    const std::uint64_t from = run.o.openLoop ? st->lastEchoed + 1 : h->inputSeq;
                     st->lastEchoed = h->inputSeq;
-                    const auto& s = st->sent[h->inputSeq % st->sent.size()];
-                    if (s.seq == h->inputSeq) {
+                    for (std::uint64_t q = from; q <= h->inputSeq; ++q) {
+                        const auto& s = st->sent[q % st->sent.size()];
+                        if (s.seq != q) continue;
                         run.sample(w, now, msBetween(s.at, now));
-                        if (run.inWindow(s.at)) ++w.r.inputsEchoed;
+                        if (q == h->inputSeq && run.inWindow(s.at)) ++w.r.inputsEchoed;
+                    }
+                    const auto& s = st->sent[h->inputSeq % st->sent.size()];
+                    if (s.seq == h->inputSeq && run.inWindow(s.at) &&
+                        h->pathUs[0] != protocol::kNoPath && w.r.paths.size() < kMaxSamples) {
+                        PathSample p;
+                        p.clientMs = float(msBetween(s.at, now));
+                        std::uint32_t prev = 0;
+                        for (std::size_t i = 0; i < protocol::kHeaderPathMarks; ++i) {
+                            p.stageMs[i] =
+                                float((h->pathUs[i] - std::min(prev, h->pathUs[i])) / 1000.0);
+                            prev = std::max(prev, h->pathUs[i]);
+                        }
+                        p.stageMs.back() = -1;
+                        w.r.paths.push_back(p);
+                        w.lastPath = w.r.paths.size() - 1;
                     }
                 }
             }

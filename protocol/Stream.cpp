@@ -90,6 +90,9 @@ std::array<std::uint8_t, kFrameHeaderSize> encodeFrameHeader(const FrameHeader& 
     w.put<std::uint64_t>(56, h.serverTimeUs);
     w.put<std::uint32_t>(64, h.flags);
     w.put<std::uint32_t>(68, h.bitrateKbps);
+    for (std::size_t i = 0; i < kHeaderPathMarks; ++i)
+        w.put<std::uint32_t>(kPathOffset + 4 * i, h.pathUs[i]);
+    w.put<std::uint32_t>(kPrevWriteOffset, h.prevWriteUs);
     return out;
 }
 
@@ -104,7 +107,7 @@ std::vector<std::uint8_t> frameMessage(FrameHeader h, std::span<const std::uint8
 }
 
 std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> in) {
-    if (in.size() < kFrameHeaderSize) return std::nullopt;
+    if (in.size() < kFrameHeaderSizeV1) return std::nullopt;  // headers of older versions too
     if (std::memcmp(in.data(), kFrameMagic.data(), 4) != 0) return std::nullopt;
     FrameHeader h;
     h.version = get<std::uint16_t>(in, 4);
@@ -127,9 +130,14 @@ std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> in) {
     h.renderCpuMs = get<float>(in, 48);
     h.payloadSize = get<std::uint32_t>(in, 52);
     h.serverTimeUs = get<std::uint64_t>(in, 56);
-    if (headerSize >= kFrameHeaderSize) {
+    if (headerSize >= kFrameHeaderSizeV2) {
         h.flags = get<std::uint32_t>(in, 64);
         h.bitrateKbps = get<std::uint32_t>(in, 68);
+    }
+    if (headerSize >= kFrameHeaderSize) {
+        for (std::size_t i = 0; i < kHeaderPathMarks; ++i)
+            h.pathUs[i] = get<std::uint32_t>(in, kPathOffset + 4 * i);
+        h.prevWriteUs = get<std::uint32_t>(in, kPrevWriteOffset);
     }
     if (h.payloadSize != in.size() - headerSize) return std::nullopt;
     return h;

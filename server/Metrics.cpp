@@ -147,6 +147,16 @@ void Metrics::addInputToFrame(double seconds) {
     mInputToFrame.observe(seconds);
 }
 
+void Metrics::addInputPath(const std::array<double, protocol::kPathMarks>& stageSeconds) {
+    double total = 0.0;
+    std::lock_guard lock(mMutex);
+    for (std::size_t i = 0; i < stageSeconds.size(); ++i) {
+        mInputStage[i].observe(stageSeconds[i]);
+        total += stageSeconds[i];
+    }
+    mInputToSocket.observe(total);
+}
+
 void Metrics::addHttp(std::string_view route, std::string_view method, int status, double seconds) {
     std::lock_guard lock(mMutex);
     mHttp[{std::string(route), std::string(methodLabel(method)), status}].observe(seconds);
@@ -227,6 +237,17 @@ std::string Metrics::prometheus(std::size_t sessions) const {
     histogram("bodhi_input_to_frame_seconds",
               "time from a session input applied to the first frame with it encoded, ready to send",
               mInputToFrame);
+    histogram("bodhi_input_to_socket_seconds",
+              "time from a WebSocket input read off its socket to the last byte of the first "
+              "frame echoing it handed to the kernel",
+              mInputToSocket);
+    header(o, "bodhi_input_stage_seconds", "histogram",
+           "of bodhi_input_to_socket_seconds, the span ending at each stage, from the one before "
+           "(applied: from the read)");
+    for (std::size_t i = 0; i < mInputStage.size(); ++i)
+        writeHistogram(o, "bodhi_input_stage_seconds",
+                       "stage=\"" + std::string(protocol::kPathMarkNames[i]) + "\"",
+                       mInputStage[i]);
     header(o, "bodhi_encode_seconds", "histogram", "time to encode one stage image, by encoder");
     for (std::size_t i = 0; i < mEncode.size(); ++i)
         writeHistogram(o, "bodhi_encode_seconds",

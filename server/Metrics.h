@@ -17,6 +17,7 @@
 
 #include "protocol/FrameDesc.h"
 #include "protocol/FrameImage.h"
+#include "protocol/Stream.h"
 
 namespace bodhi::server {
 
@@ -69,6 +70,9 @@ public:
     void addEncode(protocol::Encoder encoder, double ms, std::size_t bytes);
     /// From a session's input applied to the first frame rendered with it, encoded.
     void addInputToFrame(double seconds);
+    /// One input's way from its socket read to its frame's last byte in the kernel: the span up
+    /// to each protocol::PathMark from the one before (the first from the read), seconds.
+    void addInputPath(const std::array<double, protocol::kPathMarks>& stageSeconds);
     /// One HTTP answer written: `route` from routeLabel(), `seconds` from request read to written.
     void addHttp(std::string_view route, std::string_view method, int status, double seconds);
     /// Encoder of the most recent stage encoded, and how many stages each encoder made.
@@ -79,7 +83,8 @@ public:
 private:
     mutable std::mutex mMutex;
     std::map<std::string, Histogram> mPassGpu;
-    Histogram mReadback, mRenderCpu, mGpuTotal, mLatency, mInputToFrame;
+    Histogram mReadback, mRenderCpu, mGpuTotal, mLatency, mInputToFrame, mInputToSocket;
+    std::array<Histogram, protocol::kPathMarks> mInputStage{};
     std::array<Histogram, protocol::kEncoderNames.size()> mEncode{};
     std::array<std::uint64_t, protocol::kEncoderNames.size()> mEncoderBytes{};
     std::array<std::atomic<std::uint64_t>, protocol::kImageFormatNames.size()> mSentMessages{};

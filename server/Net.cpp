@@ -7,8 +7,8 @@
 #include <atomic>
 #include <cmath>
 #include <deque>
-#include <mutex>
 #include <iostream>
+#include <mutex>
 #include <optional>
 
 #include <boost/asio/dispatch.hpp>
@@ -173,6 +173,7 @@ private:
     }
 
     void onRead(beast::error_code ec, std::size_t) {
+        const auto readAt = std::chrono::steady_clock::now();  // where an input's path starts
         if (ec) return finish();  // closed, reset, or over read_message_max (Beast sends 1009)
         ++mS.metrics.wsMessagesIn;
         ++mMessagesIn;
@@ -181,13 +182,13 @@ private:
             queueText(errorText(ApiError(400, "bad_message", "binary messages are not accepted"),
                                 std::nullopt));
         } else {
-            onMessage(beast::buffers_to_string(mReadBuf.data()));
+            onMessage(beast::buffers_to_string(mReadBuf.data()), readAt);
         }
         mReadBuf.consume(mReadBuf.size());
         read();
     }
 
-    void onMessage(const std::string& text) {
+    void onMessage(const std::string& text, std::chrono::steady_clock::time_point readAt) {
         protocol::ClientMessage m;
         try {
             m = protocol::parseClientMessage(text);
@@ -199,7 +200,7 @@ private:
         refill();
         if (mTokens >= 1.0 && mDeferredCount == 0) {
             mTokens -= 1.0;
-            apply(m);
+            apply(m, readAt);
             return;
         }
         // Over the rate: keep only the newest message of each type, applied as tokens come back
@@ -211,7 +212,7 @@ private:
         } else {
             ++mDeferredCount;
         }
-        slot = Deferred{std::move(m), ++mArrival};
+        slot = Deferred{std::move(m), ++mArrival, readAt};
         armRateTimer();
     }
 
@@ -253,15 +254,16 @@ private:
                     (pick == mDeferred.size() || mDeferred[i]->arrival < mDeferred[pick]->arrival))
                     pick = i;
             protocol::ClientMessage m = std::move(mDeferred[pick]->message);
+            const auto readAt = mDeferred[pick]->readAt;
             mDeferred[pick].reset();
             --mDeferredCount;
             mTokens -= 1.0;
-            apply(m);
+            apply(m, readAt);
         }
         if (mDeferredCount > 0) armRateTimer();
     }
 
-    void apply(const protocol::ClientMessage& m) {
+    void apply(const protocol::ClientMessage& m, std::chrono::steady_clock::time_point readAt) {
         std::optional<std::uint64_t> seq;
         try {
             if (m.hasSeq) seq = m.seq;
@@ -271,9 +273,9 @@ private:
             } else if (m.type == T::Keyframe) {
                 mS.service.requestKeyframe(mSessionId, seq);
             } else if (m.type == T::Stream) {
-                mS.service.updateSession(mSessionId, nullptr, m.stream, seq);
+                mS.service.updateSession(mSessionId, nullptr, m.stream, seq, readAt);
             } else {
-                mS.service.updateSession(mSessionId, &m.patch, {}, seq);
+                mS.service.updateSession(mSessionId, &m.patch, {}, seq, readAt);
             }
         } catch (...) {
             ++mS.metrics.wsErrors;
@@ -357,6 +359,7 @@ private:
         }
         setPending(1, static_cast<std::int64_t>(frame->bytes));
         mMailbox.push_back(std::move(frame));
+        mQueuedAt.push_back(std::chrono::steady_clock::now());
         mMailboxFull = true;
         pump();
     }
@@ -368,6 +371,7 @@ private:
             setPending(-1, -static_cast<std::int64_t>(f->bytes));
         }
         mMailbox.clear();
+        mQueuedAt.clear();
     }
 
     void pump() {
@@ -425,6 +429,9 @@ private:
             publishLink();
             mCurrent = std::move(mMailbox.front());
             mMailbox.pop_front();
+            mCurrentQueuedAt = mQueuedAt.front();
+            mQueuedAt.pop_front();
+            mCurrentStarted = std::chrono::steady_clock::now();
             mCurrentIndex = 0;
             if (mMailbox.empty()) {
                 mMailboxFull = false;
@@ -434,10 +441,64 @@ private:
         if (mCurrent && mCurrentIndex < mCurrent->messages.size()) {
             mWriting = true;
             mWs->binary(true);
+            // The header goes from this socket's copy: the encoded message is shared by every
+            // socket of the session, the input path's last marks are this socket's own.
+            const auto& msg = *mCurrent->messages[mCurrentIndex];
+            const std::size_t n = std::min(msg.size(), protocol::kFrameHeaderSize);
+            std::copy_n(msg.begin(), n, mHeader.begin());
+            if (n == protocol::kFrameHeaderSize) patchHeader();
+            const std::array<net::const_buffer, 2> bufs{
+                net::buffer(mHeader.data(), n), net::buffer(msg.data() + n, msg.size() - n)};
             mWs->async_write(
-                net::buffer(*mCurrent->messages[mCurrentIndex]),
-                beast::bind_front_handler(&WsConnection::onWrite, shared_from_this(), true));
+                bufs, beast::bind_front_handler(&WsConnection::onWrite, shared_from_this(), true));
         }
+    }
+
+    /// The input path (protocol::PathMark up to WriteStart, us after the read) and the previous
+    /// frame's write time into mHeader.
+    void patchHeader() {
+        auto put = [&](std::size_t offset, std::uint32_t v) {
+            for (std::size_t i = 0; i < 4; ++i)
+                mHeader[offset + i] = static_cast<std::uint8_t>(v >> (8 * i));
+        };
+        auto us = [](std::chrono::steady_clock::duration d) {
+            const auto v = std::chrono::duration_cast<std::chrono::microseconds>(d).count();
+            return static_cast<std::uint32_t>(
+                std::clamp<std::int64_t>(v, 0, protocol::kNoPath - 1));
+        };
+        if (const auto& p = mCurrent->path) {
+            using protocol::PathMark;
+            for (std::size_t i = 0; i < protocol::kHeaderPathMarks; ++i) {
+                const auto m = static_cast<PathMark>(i);
+                const auto at = m == PathMark::Queued       ? mCurrentQueuedAt
+                                : m == PathMark::WriteStart ? mCurrentStarted
+                                                            : (*p)[m];
+                put(protocol::kPathOffset + 4 * i, us(at - p->read));
+            }
+        }
+        put(protocol::kPrevWriteOffset, mPrevWriteUs);
+    }
+
+    /// The last byte of mCurrent is in the kernel: its input's path is complete.
+    void frameWritten() {
+        const auto now = std::chrono::steady_clock::now();
+        mPrevWriteUs = static_cast<std::uint32_t>(
+            std::chrono::duration_cast<std::chrono::microseconds>(now - mCurrentStarted).count());
+        const auto& p = mCurrent->path;
+        if (!p) return;
+        using protocol::PathMark;
+        std::array<double, protocol::kPathMarks> spans{};
+        auto prev = p->read;
+        for (std::size_t i = 0; i < protocol::kPathMarks; ++i) {
+            const auto m = static_cast<PathMark>(i);
+            const auto at = m == PathMark::Queued       ? mCurrentQueuedAt
+                            : m == PathMark::WriteStart ? mCurrentStarted
+                            : m == PathMark::Written    ? now
+                                                        : (*p)[m];
+            spans[i] = std::max(0.0, std::chrono::duration<double>(at - prev).count());
+            prev = std::max(prev, at);
+        }
+        mS.metrics.addInputPath(spans);
     }
 
     void publishLink() {
@@ -454,6 +515,7 @@ private:
             if (mCurrentIndex < mCurrent->formats.size())
                 mS.metrics.addSent(mCurrent->formats[mCurrentIndex], bytes);
             if (++mCurrentIndex >= mCurrent->messages.size()) {
+                frameWritten();
                 ++mS.metrics.framesSent;
                 ++mFramesSent;
                 setPending(-1, -static_cast<std::int64_t>(mCurrent->bytes));
@@ -474,6 +536,7 @@ private:
         if (mCurrent) ++frames, bytes += static_cast<std::int64_t>(mCurrent->bytes);
         setPending(-frames, -bytes);
         mMailbox.clear();
+        mQueuedAt.clear();
         mCurrent.reset();
         mTexts.clear();
         for (auto& d : mDeferred) d.reset();
@@ -499,6 +562,7 @@ private:
     struct Deferred {
         protocol::ClientMessage message;
         std::uint64_t arrival = 0;
+        std::chrono::steady_clock::time_point readAt;
     };
 
     NetServices& mS;
@@ -530,6 +594,11 @@ private:
     /// The mailbox: one picture (latest wins), or the video units not yet written, in order.
     std::deque<std::shared_ptr<const EncodedFrame>> mMailbox;
     std::shared_ptr<const EncodedFrame> mCurrent;  ///< the frame being written, stage by stage
+    /// When each mailbox frame arrived on this strand (PathMark::Queued), in mailbox order.
+    std::deque<std::chrono::steady_clock::time_point> mQueuedAt;
+    std::chrono::steady_clock::time_point mCurrentQueuedAt, mCurrentStarted;
+    std::array<std::uint8_t, protocol::kFrameHeaderSize> mHeader{};  ///< mCurrent's, patched
+    std::uint32_t mPrevWriteUs = 0;  ///< the last frame's WriteStart to Written
     std::size_t mCurrentIndex = 0;
     std::uint64_t mLastFrameId = 0;
     bool mWriting = false;

@@ -350,7 +350,8 @@ std::size_t RenderService::sessionCount() const {
 
 SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::json* descPatch,
                                          const protocol::StreamSettingsPatch& stream,
-                                         std::optional<std::uint64_t> seq) {
+                                         std::optional<std::uint64_t> seq,
+                                         std::optional<Clock::time_point> readAt) {
     std::unique_lock lock(mMutex);
     auto it = mSessions.find(id);
     if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
@@ -376,6 +377,15 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
     const bool newSeq = seq && *seq > s.inputSeq;
     if (seq) s.inputSeq = std::max(s.inputSeq, *seq);
     if (descPatch && !s.inputAt) s.inputAt = Clock::now();
+    if (newSeq) {
+        // The frame that echoes this seq carries its path; one without a socket read has none.
+        s.path.reset();
+        if (readAt) {
+            s.path.emplace();
+            s.path->read = *readAt;
+            (*s.path)[protocol::PathMark::Applied] = Clock::now();
+        }
+    }
     if (descPatch || newSeq) ++s.version;
     s.lastActive = Clock::now();
     SessionInfo info = snapshot(s);
@@ -692,6 +702,8 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
     FramePlan plan;
     plan.inputSeq = s->inputSeq;
     plan.inputAt = std::exchange(s->inputAt, std::nullopt);
+    // Only the first frame that echoes an input follows its path (later ones echo it again).
+    plan.path = std::exchange(s->path, std::nullopt);
     plan.fps = s->stream.fps > 0.0 ? s->stream.fps : kPlannedFps;
     plan.adapt = s->stream.adapt && !refined;
     plan.adaptEpoch = s->adaptEpoch;
@@ -741,8 +753,10 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
             desc.height = std::max(16, int(std::lround(desc.height * adapted.scale())));
         }
     }
+    if (plan.path) (*plan.path)[protocol::PathMark::Submitted] = Clock::now();
     auto onFrame = [this, id, plan, enc = protocol::encodingOf(desc), sinks, refined,
                     version](FrameImage frame) mutable {
+        if (plan.path) (*plan.path)[protocol::PathMark::GpuDone] = Clock::now();
         auto image = account(std::move(frame));
         // A still refinement is background work: once the session has newer input it shows an
         // old view, and encoding and sending it would only hold up the input's own frame.
@@ -802,6 +816,7 @@ void RenderService::encodeAndDeliver(std::string sessionId,
     frame->frameId = image->frameId;
     frame->inputSeq = plan.inputSeq;
     frame->adapt = plan.adapt;
+    frame->path = plan.path;
     std::string failure;
     protocol::FrameHeader base;
     base.frameId = image->frameId;
@@ -834,6 +849,7 @@ void RenderService::encodeAndDeliver(std::string sessionId,
     } catch (const std::exception& e) {
         failure = e.what();
     }
+    if (frame->path) (*frame->path)[protocol::PathMark::Encoded] = Clock::now();
     image.reset();  // the raw pixels are the big part: free them before the sockets take over
     sessionFrameDone(sessionId);
     if (dropped) {

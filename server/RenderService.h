@@ -2,6 +2,7 @@
 // The one render thread and the sessions it serves. Latest wins: a session holds only its newest
 // FrameDesc and is rendered when that changed (or at its target fps), and only while one of its
 // sockets has room in its one-frame mailbox, so a slow client costs no GPU time and queues nothing.
+#include <array>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -31,6 +32,20 @@
 
 namespace bodhi::server {
 
+/// The way of the input a frame echoes: when it was read off its socket, and when its frame
+/// reached each protocol::PathMark up to Encoded (the socket stamps the rest). Spans between
+/// marks go to /metrics and into the frame header (protocol/Stream.h).
+struct InputPath {
+    std::chrono::steady_clock::time_point read;
+    std::array<std::chrono::steady_clock::time_point, protocol::kPathMarks> at{};
+    std::chrono::steady_clock::time_point& operator[](protocol::PathMark m) {
+        return at[static_cast<std::size_t>(m)];
+    }
+    std::chrono::steady_clock::time_point operator[](protocol::PathMark m) const {
+        return at[static_cast<std::size_t>(m)];
+    }
+};
+
 /// One rendered frame, encoded once and shared by every socket that watches its session: one
 /// binary WebSocket message (frame header + image) per subscribed stage.
 struct EncodedFrame {
@@ -44,6 +59,8 @@ struct EncodedFrame {
     bool video = false;
     bool key = true;     ///< decodable alone (images always are)
     bool adapt = false;  ///< the session adapts to its link (the socket bounds its queue by it)
+    /// Set when the frame is the first to echo an input read off a socket.
+    std::optional<InputPath> path;
 };
 
 /// What a session streams to (a WebSocket connection). All methods are called from the render or
@@ -145,10 +162,11 @@ public:
     std::size_t sessionCount() const;
     /// Latest wins: applies the patch (all or nothing), the stream settings it names and the
     /// input sequence. Throws ApiError 404 for an unknown id, ValidationError/ApiError for a bad
-    /// patch.
+    /// patch. `readAt`: when a socket read the message (its frame's InputPath starts there).
     SessionInfo updateSession(const std::string& id, const nlohmann::json* descPatch,
                               const protocol::StreamSettingsPatch& stream,
-                              std::optional<std::uint64_t> seq);
+                              std::optional<std::uint64_t> seq,
+                              std::optional<std::chrono::steady_clock::time_point> readAt = {});
     bool deleteSession(const std::string& id);
     /// Throws ApiError 404 for an unknown id. A new watcher gets a frame at once.
     void attach(const std::string& id, std::weak_ptr<FrameSink> sink);
@@ -183,6 +201,8 @@ private:
         double frameCostMs = 0.0;  ///< the last normal frame's render cost (refinement rest)
         /// When the oldest input not yet in a rendered frame arrived (input-to-frame metric).
         std::optional<Clock::time_point> inputAt;
+        /// The newest input read off a socket, until a frame takes it (read and applied).
+        std::optional<InputPath> path;
         std::vector<std::weak_ptr<FrameSink>> sinks;
         const FrameSink* owner = nullptr;
         std::string ownerId;
@@ -197,6 +217,7 @@ private:
     struct FramePlan {
         std::uint64_t inputSeq = 0;
         std::optional<Clock::time_point> inputAt;
+        std::optional<InputPath> path;       ///< marked up to Submitted on the render thread
         std::shared_ptr<VideoStream> video;  ///< set for video frames
         int bitrateKbps = 0;
         double fps = 30.0;

@@ -286,7 +286,11 @@ TEST(ProtocolStream, FrameHeaderRoundTripsLittleEndian) {
     h.renderCpuMs = 2.0f;
     h.payloadSize = 5;
     h.serverTimeUs = 99;
+    h.pathUs = {10, 20, 300, 4000, 50000, 600000};
+    h.prevWriteUs = 777;
     auto bytes = encodeFrameHeader(h);
+    EXPECT_EQ(bytes[6] | (bytes[7] << 8), int(kFrameHeaderSize));
+    EXPECT_EQ(bytes[kPathOffset], 10) << "the input path follows the bitrate";
     EXPECT_EQ(std::string(bytes.begin(), bytes.begin() + 4), "BODH");
     EXPECT_EQ(bytes[8], 0x08) << "little-endian frame id";
     EXPECT_EQ(bytes[15], 0x01);
@@ -303,6 +307,18 @@ TEST(ProtocolStream, FrameHeaderRoundTripsLittleEndian) {
     EXPECT_EQ(back->height, 360u);
     EXPECT_FLOAT_EQ(back->encodeMs, 3.0f);
     EXPECT_EQ(back->serverTimeUs, 99u);
+    EXPECT_EQ(back->pathUs, h.pathUs);
+    EXPECT_EQ(back->prevWriteUs, 777u);
+
+    // A version 2 header (72 bytes) still reads, with no input path.
+    std::vector<std::uint8_t> v2(bytes.begin(), bytes.begin() + kFrameHeaderSizeV2);
+    v2[6] = static_cast<std::uint8_t>(kFrameHeaderSizeV2);
+    v2.resize(v2.size() + 5, 0xAB);
+    auto old = decodeFrameHeader(v2);
+    ASSERT_TRUE(old);
+    EXPECT_EQ(old->frameId, h.frameId);
+    EXPECT_EQ(old->pathUs[0], kNoPath);
+    EXPECT_EQ(old->prevWriteUs, 0u);
 
     EXPECT_FALSE(decodeFrameHeader(std::span(msg).first(40))) << "truncated";
     msg[0] = 'X';

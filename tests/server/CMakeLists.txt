@@ -5,7 +5,7 @@ set(BODHI_SERVER_TEST_LIBS
   bodhi_warnings GTest::gtest_main)
 
 add_executable(bodhi_server_tests AutoQualityServeTest.cpp EncodePoolTest.cpp FrameCacheTest.cpp
-  LinkAdapterTest.cpp RestTest.cpp SceneApiTest.cpp SecurityTest.cpp StreamTest.cpp VideoStreamTest.cpp)
+  FramePathTest.cpp LinkAdapterTest.cpp TcpSegments.cpp RestTest.cpp SceneApiTest.cpp SecurityTest.cpp StreamTest.cpp VideoStreamTest.cpp)
 target_link_libraries(bodhi_server_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)

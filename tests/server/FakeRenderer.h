@@ -1,15 +1,18 @@
 #pragma once
 // A FrameRenderer for server tests: no GPU, deterministic pixels that depend on the whole desc
 // (so a camera change changes the image), optional noise (large JPEGs) and a simulated cost.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <set>
 #include <stdexcept>
 #include <thread>
+#include <tuple>
 
 #include "codec/ImageCodec.h"
 #include "protocol/FrameRenderer.h"
@@ -43,6 +46,11 @@ public:
         /// Offers a "GPU" JPEG encoder: once setGpuJpeg(true), JPEG frames' final stage comes as
         /// StageImage::jpeg (TurboJPEG here) with no RGBA8, as the real renderer's does.
         bool gpuJpeg = false;
+        /// With gpuJpeg on and > 0: the "GPU" JPEG of a final stage is a ready-made one of
+        /// about this many KB (a noise band on a smooth picture, encoded once per size and then
+        /// reused), so a test streams frames the size of the GPU renderer's real ones without
+        /// paying TurboJPEG for each (the picture is the same every frame).
+        int jpegKb = 0;
         /// Like the GL renderer: submit() renders but keeps the frame "in flight" (up to 3),
         /// and a later poll() completes it, so the server's submit/poll path is exercised.
         bool async = false;
@@ -86,11 +94,13 @@ public:
             s.width = d.width;
             s.height = d.height;
             const std::size_t n = std::size_t(d.width) * d.height;
-            s.rgba8.resize(n * 4);
+            const bool sized = mGpuJpegOn && mO.jpegKb > 0 && stage == protocol::Stage::Final &&
+                               d.format == protocol::ImageFormat::Jpeg;
+            s.rgba8.resize(sized ? 0 : n * 4);
             std::uint64_t rng = h ^ (static_cast<std::uint64_t>(stage) * 0x9e3779b97f4a7c15ull);
             // Base colour from the desc hash and the stage: smooth, so JPEG keeps it.
             const auto base = static_cast<std::uint8_t>((h >> (8 * static_cast<int>(stage) % 56)));
-            for (int y = 0; y < d.height; ++y)
+            for (int y = 0; y < (sized ? 0 : d.height); ++y)
                 for (int x = 0; x < d.width; ++x) {
                     std::uint8_t* p = &s.rgba8[(std::size_t(y) * d.width + x) * 4];
                     if (mO.noise) {
@@ -105,10 +115,13 @@ public:
                     }
                     p[3] = 255;
                 }
-            if (mGpuJpegOn && stage == protocol::Stage::Final &&
+            if (mGpuJpegOn && mO.jpegKb > 0 && stage == protocol::Stage::Final &&
                 d.format == protocol::ImageFormat::Jpeg) {
-                s.jpeg = codec::encodeJpeg(s.rgba8, s.width, s.height, d.jpegQuality,
-                                           d.jpegChroma);
+                s.jpeg = sizedJpeg(d.width, d.height, d.jpegQuality);
+                s.rgba8.clear();
+            } else if (mGpuJpegOn && stage == protocol::Stage::Final &&
+                       d.format == protocol::ImageFormat::Jpeg) {
+                s.jpeg = codec::encodeJpeg(s.rgba8, s.width, s.height, d.jpegQuality, d.jpegChroma);
                 s.rgba8.clear();
             }
             if (d.format == protocol::ImageFormat::Exr) {
@@ -163,7 +176,38 @@ public:
     }
 
 private:
+    /// A JPEG of w x h of about mO.jpegKb KB: smooth rows with a band of noise rows, the band's
+    /// height found from the sizes of an all-smooth and an all-noise encode (bytes grow about
+    /// linearly with the noisy rows). Cached per size and quality.
+    std::vector<std::uint8_t> sizedJpeg(int w, int h, int quality) {
+        const auto key = std::make_tuple(w, h, quality);
+        if (auto it = mSized.find(key); it != mSized.end()) return it->second;
+        auto picture = [&](int noiseRows) {
+            std::vector<std::uint8_t> px(std::size_t(w) * h * 4);
+            std::uint64_t rng = 0x2545f4914f6cdd1dull;
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    std::uint8_t* p = &px[(std::size_t(y) * w + x) * 4];
+                    rng = rng * 6364136223846793005ull + 1442695040888963407ull;
+                    const bool noisy = y < noiseRows;
+                    p[0] = noisy ? std::uint8_t(rng >> 56) : std::uint8_t(x * 255 / w);
+                    p[1] = noisy ? std::uint8_t(rng >> 48) : std::uint8_t(y * 255 / h);
+                    p[2] = noisy ? std::uint8_t(rng >> 40) : 96;
+                    p[3] = 255;
+                }
+            return codec::encodeJpeg(px, w, h, quality);
+        };
+        const double target = mO.jpegKb * 1000.0;
+        const double smooth = double(picture(0).size()), noisy = double(picture(h).size());
+        const int rows =
+            noisy <= smooth
+                ? h
+                : std::clamp(int(std::lround(h * (target - smooth) / (noisy - smooth))), 0, h);
+        return mSized[key] = picture(rows);
+    }
+
     static constexpr std::size_t kInFlight = 3;
+    std::map<std::tuple<int, int, int>, std::vector<std::uint8_t>> mSized;
     Options mO;
     bool mGpuJpegOn = false;
     std::deque<std::pair<protocol::FrameImage, FrameDone>> mPending;

@@ -338,7 +338,10 @@ TEST_F(Stream, TwoSocketsOnOneSessionGetTheSameFrameEncodedOnce) {
     ASSERT_TRUE(fa && fb);
     EXPECT_EQ(fa->header.inputSeq, 2u);
     EXPECT_EQ(fa->header.frameId, fb->header.frameId);
-    EXPECT_EQ(fa->data, fb->data);
+    // The same bytes but for the input path's last marks, which are each socket's own.
+    EXPECT_EQ(fa->data.substr(0, protocol::kPathOffset), fb->data.substr(0, protocol::kPathOffset));
+    EXPECT_EQ(fa->data.substr(protocol::kFrameHeaderSize),
+              fb->data.substr(protocol::kFrameHeaderSize));
     EXPECT_EQ(encodesOf(), encodes + 1);
 }
 

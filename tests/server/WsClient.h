@@ -61,6 +61,8 @@ public:
         return static_cast<int>(res.result_int());
     }
     const std::string& handshakeBody() const { return mHandshakeBody; }
+    /// The TCP socket (TCP_INFO for tests of how frames arrive).
+    int nativeSocket() { return beast::get_lowest_layer(mWs).socket().native_handle(); }
     /// The Sec-WebSocket-Protocol the server answered with.
     const std::string& subprotocol() const { return mSubprotocol; }
     /// Sent with the upgrade request (set before connect()).
