@@ -104,6 +104,13 @@ public:
         beast::get_lowest_layer(*mWs).expires_never();  // the websocket keeps its own timeouts
         mWs->set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
         mWs->read_message_max(mS.config.maxBodyBytes);
+        // A frame goes to the kernel as one WebSocket frame in as few writes as the send buffer
+        // allows. Beast's default splits a message into 4 KB frames, each its own write: a
+        // 400 KB JPEG became 100 syscalls, 100 handler round trips on this strand and, with
+        // TCP_NODELAY, up to 100 segments of 4 KB. The congestion window counts segments: a
+        // frame of small ones needs many windows of acknowledgements to leave instead of one,
+        // and waits on each acknowledgement the client delays (its delayed-ACK timer is 40 ms).
+        mWs->auto_fragment(false);
         mWs->set_option(websocket::stream_base::decorator(
             [subprotocol = std::move(subprotocol)](websocket::response_type& res) {
                 res.set(http::field::server, "bodhi");
