@@ -385,6 +385,23 @@ def test_a_frame_header_is_read_by_its_own_size_and_unknown_formats_stay_bytes()
         assert e.value.code == "bad_frame"
 
 
+def test_a_version_3_header_gives_the_input_path():
+    payload = b"jpeg"
+    head = struct.pack("<4sHHQQBBHIIffffIQII", b"BODH", 3, 100, 41, 7, 9, 0, 1, 64, 36, 1.5,
+                       0.25, 0.5, 2.0, len(payload), 123456, 1, 0)
+    path = struct.pack("<6II", 20, 40, 4000, 4100, 4150, 4160, 900)
+    f = parse_frame(head + path + payload, [])
+    assert f.input_path_us == {"applied": 20, "submitted": 40, "gpu_done": 4000,
+                               "encoded": 4100, "queued": 4150, "write_start": 4160}
+    assert f.prev_write_us == 900 and f.payload == payload
+    none = struct.pack("<6II", *([0xFFFFFFFF] * 6), 0)
+    assert parse_frame(head + none + payload, []).input_path_us is None
+    old = struct.pack("<4sHHQQBBHIIffffIQII", b"BODH", 2, 72, 41, 7, 9, 0, 1, 64, 36, 1.5,
+                      0.25, 0.5, 2.0, len(payload), 123456, 1, 0)
+    f = parse_frame(old + payload, [])
+    assert f.input_path_us is None and f.prev_write_us == 0 and f.payload == payload
+
+
 def test_the_examples_run_at_a_small_size(server, tmp_path):
     token = tmp_path / "token"
     token.write_text(TOKEN + "\n")

@@ -1,6 +1,6 @@
 // The Bodhi stream protocol as the client sees it (protocol/PROTOCOL.md is the reference):
-// the little-endian "BODH" header of every binary frame (64 bytes in version 1, 72 since: its
-// size is in every header), and the JSON text messages.
+// the little-endian "BODH" header of every binary frame (64 bytes in version 1, 72 in version 2,
+// 100 since: its size is in every header), and the JSON text messages.
 
 export const HEADER_MIN = 64;
 export const FORMATS = ['jpeg', 'png', 'exr', 'h264'];
@@ -8,6 +8,17 @@ const MIME = { jpeg: 'image/jpeg', png: 'image/png', exr: 'image/x-exr', h264: '
 /** Header flag bits (version 2). */
 export const FRAME_KEY = 1;
 export const FRAME_VIDEO = 2;
+/** Version 3: the marks of the echoed input's way through the server, at 72 (u32 µs each). */
+export const PATH_MARKS = ['applied', 'submitted', 'gpuDone', 'encoded', 'queued', 'writeStart'];
+const PATH_OFFSET = 72;
+const NO_PATH = 0xffffffff;
+
+/** µs after the echoed input's socket read for each of PATH_MARKS; null without one. */
+function inputPath(v, headerSize) {
+  if (headerSize < PATH_OFFSET + 4 * PATH_MARKS.length + 4) return null;
+  if (v.getUint32(PATH_OFFSET, true) === NO_PATH) return null;
+  return Object.fromEntries(PATH_MARKS.map((m, i) => [m, v.getUint32(PATH_OFFSET + 4 * i, true)]));
+}
 
 /** Parses the header of one binary WebSocket message; throws on a malformed one. */
 export function parseFrame(buf) {
@@ -40,6 +51,9 @@ export function parseFrame(buf) {
     // Version 1 had no flags: every frame was an image, decodable alone.
     flags: headerSize >= 72 ? v.getUint32(64, true) : FRAME_KEY,
     bitrateKbps: headerSize >= 72 ? v.getUint32(68, true) : 0,
+    inputPathUs: inputPath(v, headerSize),
+    // The previous frame on this socket: µs from its first byte handed to the socket to its last.
+    prevWriteUs: headerSize >= 100 ? v.getUint32(96, true) : 0,
     payload: new Uint8Array(buf, headerSize, Math.min(payloadBytes, buf.byteLength - headerSize)),
   };
 }
