@@ -15,6 +15,14 @@
 # differences of /metrics' histogram sums and counts): the frame's GPU time, submit to done on
 # the render thread, and input received to frame handed to the socket; and the GPU's median SM
 # clock over the step (nvidia-smi, read only), which tells a GPU clocked down between frames.
+# Jitter: a step fails when its client p99 exceeds 2 x its p50 + 5 ms (a stall now and then that
+# the mean hides); the script exits 1 if any passing capacity step or open-loop step does.
+# Open loop: then the steps of BODHI_LT_OPEN ("SESSIONS SIZE HZ" separated by ";"), each with
+# inputs on a timer (`--open-loop`, every input measured to the first frame echoing it), with the
+# server's split of the same frames from their headers (read -> last byte in the kernel) and how
+# much of the client's latency it accounts for. Durations, sizes and steps all have env overrides
+# (BODHI_LT_DURATION, BODHI_LT_SIZES, BODHI_LT_STEPS, BODHI_LT_OPEN, BODHI_LT_REST=0), so a CPU
+# machine can try the script at a tiny size with BODHI_RUN=build/app/bodhi.
 set -uo pipefail
 OUT=${1:-out}
 mkdir -p "$OUT"
@@ -22,6 +30,14 @@ source "$(dirname "$0")/gpu_env.sh"
 R=${BODHI_RUN:-dist/run.sh}
 PORT=${BODHI_PORT:-18080}
 STEPS=${BODHI_LT_STEPS:-"1 2 4 6 8 12 16 24 32 48 64"}
+OPEN=${BODHI_LT_OPEN-"1 1920x1080 30;1 1920x1080 60;1 1280x720 30;1 1280x720 60;4 1920x1080 30;32 1920x1080 30"}
+jitter_failed=0
+# "ok" when the report's client p99 <= 2 x p50 + 5 ms, else "FAIL p99 X > 2 x p50 + 5 = Y".
+jitter() {
+    python3 -c 'import json, sys
+l = json.load(open(sys.argv[1]))["aggregate"]["ws"]["latency_ms"]; bound = 2 * l["p50"] + 5
+print("ok" if l["count"] and l["p99"] <= bound else "FAIL p99 %.1f > 2 x p50 + 5 = %.1f" % (l["p99"], bound))' "$1" 2>/dev/null || echo "FAIL (no report)"
+}
 DURATION=${BODHI_LT_DURATION:-10}
 gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | head -1)
 
@@ -57,8 +73,8 @@ encoder=$(python3 -c 'import json,sys; e=json.load(open(sys.argv[1])).get("encod
 {
     echo "GPU: ${gpu:-unknown}; encoder: ${encoder:-unknown}"
     echo
-    echo "| size | sessions | every session >= 28.5 fps | min / mean session fps | aggregate fps | p50 ms | p99 ms | first frame p50 / max ms | MB/s | server cores busy | server GPU / submit-done / input-sent ms | SM MHz | errors |"
-    echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    echo "| size | sessions | every session >= 28.5 fps | min / mean session fps | aggregate fps | p50 ms | p99 ms | p99 <= 2 p50 + 5 | first frame p50 / max ms | MB/s | server cores busy | server GPU / submit-done / input-sent ms | SM MHz | errors |"
+    echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 } > "$OUT/loadtest.md"
 for res in ${BODHI_LT_SIZES:-1280x720 1920x1080}; do
     last=
@@ -75,7 +91,10 @@ for res in ${BODHI_LT_SIZES:-1280x720 1920x1080}; do
         rc=${PIPESTATUS[0]}
         kill $smi 2> /dev/null; wait $smi 2> /dev/null
         cores=$(python3 -c 'import sys; print(f"{(float(sys.argv[2]) - float(sys.argv[1])) / (float(sys.argv[4]) - float(sys.argv[3])):.1f}")' "$c0" "$(cpu_s)" "$t0" "$(date +%s.%N)")
-        python3 - "$j" "$res" "$n" "$rc" "$cores" "$m0" "$(server_sums)" "$clocks" >> "$OUT/loadtest.md" <<'PY'
+        jit=$(jitter "$j")
+        # Past capacity latency grows anyway: only a step that kept its frame rate is held to it.
+        [ "$rc" -eq 0 ] && [ "$jit" != ok ] && { jitter_failed=1; echo "  jitter: $jit"; }
+        python3 - "$j" "$res" "$n" "$rc" "$cores" "$m0" "$(server_sums)" "$clocks" "$jit" >> "$OUT/loadtest.md" <<'PY'
 import json, statistics, sys
 r = json.load(open(sys.argv[1])); ws = r["aggregate"]["ws"]; l = ws["latency_ms"]
 ff = ws.get("first_frame_ms", {})
@@ -91,7 +110,7 @@ except OSError:
     clock = "-"
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {'yes' if sys.argv[4] == '0' else 'no'} | "
       f"{ws['session_fps']['min']:.1f} / {ws['session_fps']['mean']:.1f} | {ws['fps']:.0f} | "
-      f"{l['p50']:.1f} | {l['p99']:.1f} | {ff.get('p50', 0):.0f} / {ff.get('max', 0):.0f} | "
+      f"{l['p50']:.1f} | {l['p99']:.1f} | {sys.argv[9]} | {ff.get('p50', 0):.0f} / {ff.get('max', 0):.0f} | "
       f"{ws['bytes_per_s'] / 1e6:.1f} | {sys.argv[5]} | {split} | {clock} | "
       f"{r['aggregate']['errors']} |")
 PY
@@ -103,6 +122,39 @@ PY
         last=$j
     done
 done
+# Open loop: inputs on a timer, every input measured, beside the server's split of its frames.
+if [ -n "$OPEN" ]; then
+    {
+        echo
+        echo "Open loop (inputs on a timer; latency of input N = first frame echoing a seq >= N):"
+        echo
+        echo "| sessions | size | inputs/s | client p50 / p95 / p99 ms | p99 <= 2 p50 + 5 | server read->kernel p50 / p99 ms | server stages p50 ms (applied / submitted / gpu_done / encoded / queued / write_start / written) | client - server p50 / p99 ms | server share of client latency | errors |"
+        echo "|---|---|---|---|---|---|---|---|---|---|"
+    } >> "$OUT/loadtest.md"
+    IFS=';' read -ra open_steps <<< "$OPEN"
+    for step in "${open_steps[@]}"; do
+        read -r n res hz <<< "$step"
+        j="$OUT/open-$res-$n-$hz.json"
+        "$R" loadtest --url "http://127.0.0.1:$PORT" --sessions "$n" --open-loop --input-hz "$hz" \
+            --size "$res" ${BODHI_LT_FORMAT:+--format "$BODHI_LT_FORMAT"} ${BODHI_LT_EXTRA:-} \
+            --ramp 1 --warmup 2 --duration "$DURATION" --threads 4 --quiet \
+            --json "$j" | tee "$OUT/open-$res-$n-$hz.txt" | tail -6
+        jit=$(jitter "$j")
+        [ "$jit" != ok ] && { jitter_failed=1; echo "  jitter: $jit"; }
+        python3 - "$j" "$n" "$res" "$hz" "$jit" >> "$OUT/loadtest.md" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1])); ws = r["aggregate"]["ws"]; l = ws["latency_ms"]
+sp = ws.get("server_split", {}); st = sp.get("stages_ms", {})
+marks = ["applied", "submitted", "gpu_done", "encoded", "queued", "write_start", "written"]
+stages = " / ".join(f"{st[m]['p50']:.2f}" if m in st else "-" for m in marks)
+srv, unacc = sp.get("server_ms", {}), sp.get("unaccounted_ms", {})
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {sys.argv[4]} | {l['p50']:.1f} / {l['p95']:.1f} / {l['p99']:.1f} | "
+      f"{sys.argv[5]} | {srv.get('p50', 0):.2f} / {srv.get('p99', 0):.2f} | {stages} | "
+      f"{unacc.get('p50', 0):.2f} / {unacc.get('p99', 0):.2f} | {100 * sp.get('coverage', 0):.0f}% "
+      f"({sp.get('frames', 0)} frames) | {r['aggregate']['errors']} |")
+PY
+    done
+fi
 # REST throughput of the same server: 1080p, default quality, a new camera per request.
 if [ "${BODHI_LT_REST:-32}" != 0 ]; then
     c0=$(cpu_s); t0=$(date +%s.%N)
@@ -118,6 +170,10 @@ print(f"\nREST hammer, {sys.argv[3]}, default quality: {r['rps']:.0f} frames/s, 
       f"server cores busy {sys.argv[2]}")
 PY
 fi
-get "http://127.0.0.1:$PORT/metrics" | grep '^bodhi_encoded_total\|^bodhi_encode_seconds\|^bodhi_frame_latency_seconds\|^bodhi_input_to_frame' > "$OUT/metrics_encoders.txt"
+get "http://127.0.0.1:$PORT/metrics" | grep '^bodhi_encoded_total\|^bodhi_encode_seconds\|^bodhi_frame_latency_seconds\|^bodhi_input_to_frame\|^bodhi_input_to_socket\|^bodhi_input_stage' > "$OUT/metrics_encoders.txt"
 cat "$OUT/metrics_encoders.txt" >> "$OUT/loadtest.md"
 cat "$OUT/loadtest.md"
+if [ "$jitter_failed" -ne 0 ]; then
+    echo "loadtest_gpu: a step's client p99 exceeded 2 x its p50 + 5 ms (see the tables)" >&2
+    exit 1
+fi
