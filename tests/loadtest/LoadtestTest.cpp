@@ -67,6 +67,30 @@ TEST(Loadtest, PercentilesAreNearestRankAndOrdered) {
     EXPECT_EQ(lt::percentiles(none).count, 0u);
 }
 
+// Renders slower than the inputs come: the server merges inputs, and only the open-loop reading
+// gives the merged ones (and the wait they had) a sample.
+TEST(Loadtest, OpenLoopMeasuresEveryInputAndSplitsItOnTheServer) {
+    FakeRenderer::Options f;
+    f.sleepMs = 30;
+    TestServer s(testConfig(), f);
+    auto o = quick(s.port());
+    o.inputHz = 60;
+    o.durationS = 1.5;
+    const auto closed = lt::run(o);
+    o.openLoop = true;
+    const auto open = lt::run(o);
+    ASSERT_EQ(open.errors, 0u);
+    ASSERT_GT(open.inputsSent, 40u);
+    EXPECT_LT(closed.wsLatency.count, closed.inputsSent * 3 / 4) << "merged inputs: no sample";
+    EXPECT_GE(open.wsLatency.count + 3, open.inputsSent) << "every input measured";
+    EXPECT_GT(open.wsLatency.p50, closed.wsLatency.p50) << "the merged ones waited longer";
+    ASSERT_GT(open.split.frames, 10u);
+    EXPECT_GE(open.split.stage[std::size_t(protocol::PathMark::GpuDone)].p50, 25.0)
+        << "the render's 30 ms is in its stage";
+    EXPECT_GT(open.split.coverage, 0.5);
+    EXPECT_LT(open.split.coverage, 1.05) << "the server's spans fit inside the client's";
+}
+
 TEST(Loadtest, SessionsReportSaneFigures) {
     TestServer s(testConfig(), slowish());
     auto o = quick(s.port());
