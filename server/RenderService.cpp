@@ -452,6 +452,7 @@ void RenderService::requestKeyframe(const std::string& id, std::optional<std::ui
         if (s.video) s.video->requestKey();
         const bool newSeq = seq && *seq > s.inputSeq;
         if (seq) s.inputSeq = std::max(s.inputSeq, *seq);
+        if (newSeq) s.path.reset();  // the frame echoes this seq, not the older input's path
         // A continuous stream sends one anyway; a session at rest renders its view again.
         if ((s.video && s.stream.fps == 0.0) || newSeq) ++s.version;
         s.lastActive = Clock::now();
