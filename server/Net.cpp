@@ -109,6 +109,13 @@ public:
         beast::get_lowest_layer(*mWs).expires_never();  // the websocket keeps its own timeouts
         mWs->set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
         mWs->read_message_max(mS.config.maxBodyBytes);
+        // A frame goes to the kernel as one WebSocket frame in as few writes as the send buffer
+        // allows. Beast's default splits a message into 4 KB frames, each its own write: a
+        // 400 KB JPEG became 100 syscalls, 100 handler round trips on this strand and, with
+        // TCP_NODELAY, up to 100 segments of 4 KB. The congestion window counts segments: a
+        // frame of small ones needs many windows of acknowledgements to leave instead of one,
+        // and waits on each acknowledgement the client delays (its delayed-ACK timer is 40 ms).
+        mWs->auto_fragment(false);
         mWs->set_option(websocket::stream_base::decorator(
             [subprotocol = std::move(subprotocol)](websocket::response_type& res) {
                 res.set(http::field::server, "bodhi");
@@ -178,6 +185,7 @@ private:
     }
 
     void onRead(beast::error_code ec, std::size_t) {
+        const auto readAt = std::chrono::steady_clock::now();  // where an input's path starts
         if (ec) return finish();  // closed, reset, or over read_message_max (Beast sends 1009)
         ++mS.metrics.wsMessagesIn;
         ++mMessagesIn;
@@ -187,7 +195,7 @@ private:
             queueText(errorText(ApiError(400, "bad_message", "binary messages are not accepted"),
                                 std::nullopt));
         } else {
-            onMessage(beast::buffers_to_string(mReadBuf.data()));
+            onMessage(beast::buffers_to_string(mReadBuf.data()), readAt);
         }
         mReadBuf.consume(mReadBuf.size());
         refillRead();
@@ -212,7 +220,7 @@ private:
         mReadTokens = std::min(readRate(), mReadTokens + dt * readRate());
     }
 
-    void onMessage(const std::string& text) {
+    void onMessage(const std::string& text, std::chrono::steady_clock::time_point readAt) {
         protocol::ClientMessage m;
         try {
             m = protocol::parseClientMessage(text);
@@ -224,7 +232,7 @@ private:
         refill();
         if (mTokens >= 1.0 && mDeferredCount == 0) {
             mTokens -= 1.0;
-            apply(m);
+            apply(m, readAt);
             return;
         }
         // Over the rate: keep only the newest message of each type, applied as tokens come back
@@ -236,7 +244,7 @@ private:
         } else {
             ++mDeferredCount;
         }
-        slot = Deferred{std::move(m), ++mArrival};
+        slot = Deferred{std::move(m), ++mArrival, readAt};
         armRateTimer();
     }
 
@@ -278,15 +286,16 @@ private:
                     (pick == mDeferred.size() || mDeferred[i]->arrival < mDeferred[pick]->arrival))
                     pick = i;
             protocol::ClientMessage m = std::move(mDeferred[pick]->message);
+            const auto readAt = mDeferred[pick]->readAt;
             mDeferred[pick].reset();
             --mDeferredCount;
             mTokens -= 1.0;
-            apply(m);
+            apply(m, readAt);
         }
         if (mDeferredCount > 0) armRateTimer();
     }
 
-    void apply(const protocol::ClientMessage& m) {
+    void apply(const protocol::ClientMessage& m, std::chrono::steady_clock::time_point readAt) {
         std::optional<std::uint64_t> seq;
         try {
             if (m.hasSeq) seq = m.seq;
@@ -296,11 +305,11 @@ private:
             } else if (m.type == T::Keyframe) {
                 mS.service.requestKeyframe(mSessionId, seq);
             } else if (m.type == T::Cut) {
-                mS.service.updateSession(mSessionId, &m.patch, {}, seq, true);
+                mS.service.updateSession(mSessionId, &m.patch, {}, seq, readAt, true);
             } else if (m.type == T::Stream) {
-                mS.service.updateSession(mSessionId, nullptr, m.stream, seq);
+                mS.service.updateSession(mSessionId, nullptr, m.stream, seq, readAt);
             } else {
-                mS.service.updateSession(mSessionId, &m.patch, {}, seq);
+                mS.service.updateSession(mSessionId, &m.patch, {}, seq, readAt);
             }
         } catch (...) {
             ++mS.metrics.wsErrors;
@@ -385,6 +394,7 @@ private:
         }
         setPending(1, static_cast<std::int64_t>(frame->bytes));
         mMailbox.push_back(std::move(frame));
+        mQueuedAt.push_back(std::chrono::steady_clock::now());
         mMailboxFull = true;
         pump();
     }
@@ -396,6 +406,7 @@ private:
             setPending(-1, -static_cast<std::int64_t>(f->bytes));
         }
         mMailbox.clear();
+        mQueuedAt.clear();
     }
 
     void pump() {
@@ -453,6 +464,9 @@ private:
             publishLink();
             mCurrent = std::move(mMailbox.front());
             mMailbox.pop_front();
+            mCurrentQueuedAt = mQueuedAt.front();
+            mQueuedAt.pop_front();
+            mCurrentStarted = std::chrono::steady_clock::now();
             mCurrentIndex = 0;
             if (mMailbox.empty()) {
                 mMailboxFull = false;
@@ -462,10 +476,64 @@ private:
         if (mCurrent && mCurrentIndex < mCurrent->messages.size()) {
             mWriting = true;
             mWs->binary(true);
+            // The header goes from this socket's copy: the encoded message is shared by every
+            // socket of the session, the input path's last marks are this socket's own.
+            const auto& msg = *mCurrent->messages[mCurrentIndex];
+            const std::size_t n = std::min(msg.size(), protocol::kFrameHeaderSize);
+            std::copy_n(msg.begin(), n, mHeader.begin());
+            if (n == protocol::kFrameHeaderSize) patchHeader();
+            const std::array<net::const_buffer, 2> bufs{
+                net::buffer(mHeader.data(), n), net::buffer(msg.data() + n, msg.size() - n)};
             mWs->async_write(
-                net::buffer(*mCurrent->messages[mCurrentIndex]),
-                beast::bind_front_handler(&WsConnection::onWrite, shared_from_this(), true));
+                bufs, beast::bind_front_handler(&WsConnection::onWrite, shared_from_this(), true));
         }
+    }
+
+    /// The input path (protocol::PathMark up to WriteStart, us after the read) and the previous
+    /// frame's write time into mHeader.
+    void patchHeader() {
+        auto put = [&](std::size_t offset, std::uint32_t v) {
+            for (std::size_t i = 0; i < 4; ++i)
+                mHeader[offset + i] = static_cast<std::uint8_t>(v >> (8 * i));
+        };
+        auto us = [](std::chrono::steady_clock::duration d) {
+            const auto v = std::chrono::duration_cast<std::chrono::microseconds>(d).count();
+            return static_cast<std::uint32_t>(
+                std::clamp<std::int64_t>(v, 0, protocol::kNoPath - 1));
+        };
+        if (const auto& p = mCurrent->path) {
+            using protocol::PathMark;
+            for (std::size_t i = 0; i < protocol::kHeaderPathMarks; ++i) {
+                const auto m = static_cast<PathMark>(i);
+                const auto at = m == PathMark::Queued       ? mCurrentQueuedAt
+                                : m == PathMark::WriteStart ? mCurrentStarted
+                                                            : (*p)[m];
+                put(protocol::kPathOffset + 4 * i, us(at - p->read));
+            }
+        }
+        put(protocol::kPrevWriteOffset, mPrevWriteUs);
+    }
+
+    /// The last byte of mCurrent is in the kernel: its input's path is complete.
+    void frameWritten() {
+        const auto now = std::chrono::steady_clock::now();
+        mPrevWriteUs = static_cast<std::uint32_t>(
+            std::chrono::duration_cast<std::chrono::microseconds>(now - mCurrentStarted).count());
+        const auto& p = mCurrent->path;
+        if (!p) return;
+        using protocol::PathMark;
+        std::array<double, protocol::kPathMarks> spans{};
+        auto prev = p->read;
+        for (std::size_t i = 0; i < protocol::kPathMarks; ++i) {
+            const auto m = static_cast<PathMark>(i);
+            const auto at = m == PathMark::Queued       ? mCurrentQueuedAt
+                            : m == PathMark::WriteStart ? mCurrentStarted
+                            : m == PathMark::Written    ? now
+                                                        : (*p)[m];
+            spans[i] = std::max(0.0, std::chrono::duration<double>(at - prev).count());
+            prev = std::max(prev, at);
+        }
+        mS.metrics.addInputPath(spans);
     }
 
     void publishLink() {
@@ -482,6 +550,7 @@ private:
             if (mCurrentIndex < mCurrent->formats.size())
                 mS.metrics.addSent(mCurrent->formats[mCurrentIndex], bytes);
             if (++mCurrentIndex >= mCurrent->messages.size()) {
+                frameWritten();
                 ++mS.metrics.framesSent;
                 ++mFramesSent;
                 setPending(-1, -static_cast<std::int64_t>(mCurrent->bytes));
@@ -502,6 +571,7 @@ private:
         if (mCurrent) ++frames, bytes += static_cast<std::int64_t>(mCurrent->bytes);
         setPending(-frames, -bytes);
         mMailbox.clear();
+        mQueuedAt.clear();
         mCurrent.reset();
         mTexts.clear();
         for (auto& d : mDeferred) d.reset();
@@ -529,6 +599,7 @@ private:
     struct Deferred {
         protocol::ClientMessage message;
         std::uint64_t arrival = 0;
+        std::chrono::steady_clock::time_point readAt;
     };
 
     NetServices& mS;
@@ -565,6 +636,11 @@ private:
     /// The mailbox: one picture (latest wins), or the video units not yet written, in order.
     std::deque<std::shared_ptr<const EncodedFrame>> mMailbox;
     std::shared_ptr<const EncodedFrame> mCurrent;  ///< the frame being written, stage by stage
+    /// When each mailbox frame arrived on this strand (PathMark::Queued), in mailbox order.
+    std::deque<std::chrono::steady_clock::time_point> mQueuedAt;
+    std::chrono::steady_clock::time_point mCurrentQueuedAt, mCurrentStarted;
+    std::array<std::uint8_t, protocol::kFrameHeaderSize> mHeader{};  ///< mCurrent's, patched
+    std::uint32_t mPrevWriteUs = 0;  ///< the last frame's WriteStart to Written
     std::size_t mCurrentIndex = 0;
     std::uint64_t mLastFrameId = 0;
     bool mWriting = false;
