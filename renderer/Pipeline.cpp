@@ -66,7 +66,7 @@ std::unique_ptr<RecordedPass> makePass(const PassInfo& row) {
     return nullptr;
 }
 
-GLenum glFormat(Format f) {
+GLenum pooledFormat(Format f) {
     switch (f) {
         case Format::Rgba16f:
             return GL_RGBA16F;
@@ -187,7 +187,7 @@ const PooledTarget* Pipeline::pooledWrite(const PassInfo& row, const PassContext
     }
     PooledTarget& t = mPool[static_cast<std::size_t>(info.id)];
     if (!t.texture || t.texture.width() != w || t.texture.height() != h) {
-        t.texture = gl::Texture::create2D(glFormat(info.format), w, h);
+        t.texture = gl::Texture::create2D(pooledFormat(info.format), w, h);
         t.texture.setFilter(GL_LINEAR, GL_LINEAR);
         t.fbo = gl::Framebuffer::create();
         t.fbo.attach(GL_COLOR_ATTACHMENT0, t.texture);

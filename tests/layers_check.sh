@@ -45,6 +45,7 @@ known_long=(
     "loadtest/Run.cpp wsSessionBody"                 # a session's connect, stream and stats loop
     "loadtest/Run.cpp restWorker"                    # the REST hammer's request loop
     "loadtest/Run.cpp runWorkers"                    # the workers' start, pacing and join
+    "loadtest/Run.cpp wsReader"                      # a session's frame reader: header fields, latency marks and the server split
     "renderer/FrameSetup.cpp fitShadowToView"        # the light-space fit, step by step
     "renderer/FrameSetup.cpp makeFrameSetup"         # every per-frame uniform, in block order
     "renderer/Renderer.cpp Renderer::Impl::submit"   # the frame's submission path, pass table apart
