@@ -133,7 +133,7 @@ struct Quality {
     /// Needs a history: a frame without one (a REST render) is the first frame of a history.
     Temporal temporal = Temporal::Off;
     /// With temporal accumulation: every pass before the resolve runs at this fraction of the
-    /// asked size, and the resolve writes the asked size (temporal upscaling).
+    /// asked size, and the resolve writes the asked size (temporal upscaling). Ignored without.
     float renderScale = 1.0f;
 };
 

@@ -361,10 +361,8 @@ void validate(const FrameDesc& d) {
             check(path, v, k.range, k.kind() == QualityKnob::Kind::Int);
     }
     // Supersampling renders at supersample x the size: that size must be one a frame may have.
-    // Temporal upscaling resolves into the asked size from the history; supersampling is
-    // what accumulation replaces.
-    if (d.quality.renderScale < 1.0f && d.quality.temporal != Temporal::Taa)
-        fail("quality.render_scale", "below 1 needs quality.temporal = taa");
+    // Supersampling is what accumulation replaces. (render_scale applies only with taa: without
+    // it a frame renders at the asked size.)
     if (d.quality.temporal == Temporal::Taa && d.quality.supersample > 1)
         fail("quality.supersample", "must be 1 with quality.temporal = taa (accumulation "
                                     "replaces supersampling)");

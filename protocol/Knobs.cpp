@@ -194,15 +194,21 @@ std::string qualityOpenApiYaml(std::string_view indent) {
             case QualityKnob::Kind::Bool:
                 s += "type: boolean";
                 break;
-            case QualityKnob::Kind::Enum:
-                s += "type: string, enum: [" + list(k.names, ", ") + "]";
+            case QualityKnob::Kind::Enum: {
+                // Quoted: YAML 1.1 reads a bare off, on, yes or no as a boolean.
+                std::string names;
+                for (auto n : k.names) names += (names.empty() ? "'" : ", '") + std::string(n) + "'";
+                s += "type: string, enum: [" + names + "]";
                 break;
+            }
             default:
                 s += openApiBounds(typeName(k), k.range);
         }
         std::string d;  // YAML single quotes: ' is written twice
         for (char c : k.description) d += c == '\'' ? std::string("''") : std::string(1, c);
-        s += ", default: " + describeDefault(k) + ", description: '" + d + "'}\n";
+        const std::string def = describeDefault(k);
+        s += ", default: " + (k.kind() == QualityKnob::Kind::Enum ? "'" + def + "'" : def) +
+             ", description: '" + d + "'}\n";
     }
     return s;
 }

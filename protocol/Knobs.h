@@ -178,8 +178,6 @@ inline constexpr std::array<double, 4> kSweepSkyDirections{8, 16, 32, 64};
 inline constexpr std::array<double, 4> kSweepSkySize{128, 256, 512, 1024};
 inline constexpr std::array<double, 3> kSweepSkyScale{1, 2, 4};
 inline constexpr std::array<double, 2> kSweepSupersample{1, 2};
-inline constexpr std::array<double, 2> kSweepTemporal{0, 1};
-inline constexpr std::array<double, 3> kSweepRenderScale{0.5, 0.67, 1};
 }  // namespace detail
 
 inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
@@ -381,8 +379,7 @@ inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
      {0, kTemporalNames.size() - 1},
      kTemporalNames,
      "temporal accumulation: sub-pixel jitter resolved against the session's reprojected "
-     "history (taa; a frame without history starts one)",
-     detail::kSweepTemporal},
+     "history (taa; a frame without history starts one)"},
     {"render_scale",
      "--render-scale",
      "X",
@@ -390,8 +387,7 @@ inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
      {0.5, 1},
      {},
      "with temporal taa: the passes before the resolve run at this fraction of the size and "
-     "the resolve writes the asked size (temporal upscaling)",
-     detail::kSweepRenderScale},
+     "the resolve writes the asked size (temporal upscaling; ignored without taa)"},
 }};
 
 /// The knob named `wire`, at compile time (static_asserts on a knob's range).

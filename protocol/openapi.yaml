@@ -483,27 +483,27 @@ components:
         poisson_radius: {type: number, minimum: 0, maximum: 16, default: 1.5, description: 'Poisson kernel radius in shadow-map texels'}
         bleed_reduction: {type: number, minimum: 0, maximum: 0.99, default: 0.3, description: 'linstep amount against VSM light bleeding'}
         min_variance: {type: number, minimum: 0, maximum: 0.01, default: 2e-05, description: 'Chebyshev min-variance clamp'}
-        shadow_filter: {type: string, enum: [vsm, evsm], default: vsm, description: 'sun shadow filter: variance (2 moments, RG32F) or exponential variance shadow maps (4 moments, RGBA32F)'}
+        shadow_filter: {type: string, enum: ['vsm', 'evsm'], default: 'vsm', description: 'sun shadow filter: variance (2 moments, RG32F) or exponential variance shadow maps (4 moments, RGBA32F)'}
         evsm_exponent: {type: number, minimum: 1, maximum: 42, default: 40, description: 'EVSM warp exponent (both warps); 42 is the most fp32 moments hold'}
         ssao_samples: {type: integer, minimum: 1, maximum: 64, default: 16, description: 'SSAO depth taps (GTAO: floor(n / 8) slices, at least 1)'}
         ssao_radius: {type: number, exclusiveMinimum: true, minimum: 0, maximum: 10, default: 0.35, description: 'SSAO radius in view units'}
         ssao_blur_taps: {type: integer, minimum: 0, maximum: 64, default: 16, description: 'depth-aware SSAO blur taps; 0 = no blur'}
-        ssao_method: {type: string, enum: [crytek, gtao], default: gtao, description: 'screen-space AO method (the ssao stage; it darkens the final only where sky_occlusion is off)'}
+        ssao_method: {type: string, enum: ['crytek', 'gtao'], default: 'gtao', description: 'screen-space AO method (the ssao stage; it darkens the final only where sky_occlusion is off)'}
         edge_blur: {type: boolean, default: true, description: 'Sobel-driven edge blur and isolated-pixel clamp in post'}
         parallax: {type: boolean, default: true, description: 'relief mapping from the height map'}
         parallax_fade: {type: boolean, default: false, description: 'fade relief mapping out where a pixel covers 1-4 height-map texels or more (less shimmer on distant ground, less relief)'}
         parallax_scale: {type: number, minimum: 0, maximum: 0.2, default: 0.04, description: 'height-map depth in UV units'}
         compute_passes: {type: boolean, default: true, description: 'screen-space passes as compute shaders (false: fragment shaders)'}
-        raster: {type: string, enum: [auto, compute, hardware], default: auto, description: 'who rasterises the G-buffer and the shadow map (auto: compute where the GPU has 64-bit atomics, else the raster units)'}
+        raster: {type: string, enum: ['auto', 'compute', 'hardware'], default: 'auto', description: 'who rasterises the G-buffer and the shadow map (auto: compute where the GPU has 64-bit atomics, else the raster units)'}
         lod_pixels: {type: number, minimum: 0, maximum: 64, default: 0, description: 'level of detail: coarsest level whose triangles average at most this many pixels; 0 = full detail'}
-        shadow_fit: {type: string, enum: [scene, view], default: scene, description: 'what the sun''s shadow map covers: the whole scene (reused while only the camera moves) or what the view sees receive shadow (sharper; redrawn when the view moves)'}
+        shadow_fit: {type: string, enum: ['scene', 'view'], default: 'scene', description: 'what the sun''s shadow map covers: the whole scene (reused while only the camera moves) or what the view sees receive shadow (sharper; redrawn when the view moves)'}
         sky_occlusion: {type: boolean, default: true, description: 'the sky''s light (diffuse and reflected) shadowed by the scene itself, through a depth map seen from each of sky_occlusion_directions directions'}
         sky_occlusion_directions: {type: integer, minimum: 4, maximum: 64, default: 64, description: 'directions the sky''s light is split into for sky occlusion (one depth map each)'}
         sky_occlusion_size: {type: integer, minimum: 32, maximum: 2048, default: 512, description: 'side of each sky-occlusion depth map in texels (over the scene''s bounding sphere)'}
         sky_occlusion_scale: {type: integer, minimum: 1, maximum: 4, default: 2, description: 'sky occlusion is traced at one pixel in N x N and upsampled by depth and normal (1: every pixel)'}
         supersample: {type: integer, minimum: 1, maximum: 4, default: 1, description: 'samples a pixel along each axis: rendered at N x the size, box-filtered down in the final pass (N² the cost; every stage is returned at the asked size; width and height x N at most the largest image side)'}
-        temporal: {type: string, enum: [off, taa], default: off, description: 'temporal accumulation: sub-pixel jitter resolved against the session''s reprojected history (taa; a frame without history starts one)'}
-        render_scale: {type: number, minimum: 0.5, maximum: 1, default: 1, description: 'with temporal taa: the passes before the resolve run at this fraction of the size and the resolve writes the asked size (temporal upscaling)'}
+        temporal: {type: string, enum: ['off', 'taa'], default: 'off', description: 'temporal accumulation: sub-pixel jitter resolved against the session''s reprojected history (taa; a frame without history starts one)'}
+        render_scale: {type: number, minimum: 0.5, maximum: 1, default: 1, description: 'with temporal taa: the passes before the resolve run at this fraction of the size and the resolve writes the asked size (temporal upscaling; ignored without taa)'}
         # generated:quality end
     Session:
       type: object

@@ -9,7 +9,9 @@
 // measured on llvmpipe (2 cores, the slowest device the server runs on), so a server that has
 // measured nothing yet over-predicts rather than under. Each measured pass gives a ratio of its
 // time to the prior's; a row's scale is the median of its last kSamples ratios (one slow frame
-// moves nothing), and while it has fewer than kMinSamples it is never below 1. A pass the table
+// moves nothing), and a row measured not even once keeps its prior (kMinSamples: the renderer's
+// warm-up frame is one measurement, after which a fast GPU's first large frame is predicted
+// from it, not from llvmpipe's priors, which would refuse it). A pass the table
 // does not know is learnt per shaded pixel under its own name, from its first measurement on.
 //
 // Passes that the renderer skips when their inputs did not change (the shadow moments and the
@@ -38,7 +40,7 @@ struct CostPrediction {
 class RenderCostModel {
 public:
     static constexpr std::size_t kSamples = 15;
-    static constexpr std::size_t kMinSamples = 3;
+    static constexpr std::size_t kMinSamples = 1;
 
     /// Thread-safe. `desc` has quality=auto applied (or is not auto).
     CostPrediction predict(const protocol::FrameDesc& desc) const;

@@ -95,7 +95,7 @@ struct ServerConfig {
     /// Milliseconds one frame may take on this device, render and encode, as the cost model
     /// predicts it (server/RenderCost.h): a REST render, session or patch predicted over it is
     /// refused (413 too_costly, the prediction and the budget in the message).
-    double maxRenderMs = 30000.0;
+    double maxRenderMs = 60000.0;
     std::size_t maxBytesInFlight = 1u << 20;  ///< a socket's unsent + unacknowledged bytes
     double drainSeconds = 10.0;  ///< SIGTERM: time to finish queued work before exiting
 };

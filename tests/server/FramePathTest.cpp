@@ -40,7 +40,7 @@ TEST(FramePath, ARealSizeFrameLeavesInFullSizeSegments) {
     ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 1920, "height": 1080})");
     auto first = ws.frameFor(1, 10000ms);
-    ASSERT_TRUE(first);
+    ASSERT_TRUE(first) << (ws.texts.empty() ? std::string("no text") : ws.texts.back().dump());
     ASSERT_GT(first->header.payloadSize, 300'000u) << "frames of the real size";
     constexpr std::uint64_t kInputs = 12;
     for (std::uint64_t seq = 2; seq < 2 + kInputs; ++seq) {

@@ -67,16 +67,14 @@ TEST(RenderCost, AMeasuredPassReplacesItsPriorByTheMedianOfItsLastFrames) {
     EXPECT_GT(m.predict(small(512)).renderMs, at80 + 2 * 80.0);
 }
 
-TEST(RenderCost, FewerThanThreeMeasurementsNeverLowerThePrior) {
+TEST(RenderCost, ARowNotYetMeasuredKeepsItsPriorAndOneMeasurementCalibratesIt) {
     RenderCostModel m;
     const protocol::FrameDesc d = small(256);
-    m.observe(d, frame({{"gbuffer", 0.01}}));
-    // (From here the frame's shadow moments count as reused: each prediction below has them.)
     const double prior = m.predict(d).renderMs;
-    m.observe(d, frame({{"gbuffer", 0.01}}));
     EXPECT_DOUBLE_EQ(m.scale("gbuffer"), 1.0);
-    EXPECT_DOUBLE_EQ(m.predict(d).renderMs, prior);
+    // One fast frame (a GPU's warm-up frame) is enough to predict the next from it.
     m.observe(d, frame({{"gbuffer", 0.01}}));
+    EXPECT_LT(m.scale("gbuffer"), 1.0);
     EXPECT_LT(m.predict(d).renderMs, prior);
 }
 
