@@ -25,7 +25,9 @@ struct FuzzServer {
         config.webRoot = root.string();
         config.maxSize = 64;  // renders stay cheap
         config.maxSessions = 4;
-        config.maxRenderMs = 200;
+        // The fake renderer costs nothing, but the cost model predicts from llvmpipe priors (the
+        // first frame draws 64 sky maps): a tight budget would refuse the harness its session.
+        config.maxRenderMs = 1e6;
         config.tokens = {kFuzzToken};
         config.allowOrigins = {"https://ok.example"};
         config.autoQualityFile = "/nonexistent";

@@ -47,7 +47,7 @@ public:
     static constexpr float kMaxSamplesLightChanged = 2.0f;
     /// Most samples a pixel moving two output pixels a frame or more keeps: each frame resamples
     /// its history, which blurs it a little more.
-    static constexpr float kMaxSamplesMoving = 2.0f;
+    static constexpr float kMaxSamplesMoving = 0.5f;
     /// The clip box's half-width in standard deviations of the current 3x3.
     static constexpr float kClipSigma = 1.25f;
     /// Swaps in last frame's resolve, sizes the targets and decides whether the history holds.
