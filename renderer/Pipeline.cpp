@@ -260,7 +260,6 @@ void Pipeline::execute(const FrameContext& f) {
     mTrianglesDrawn = 0;
     if (passes[index(PassId::GBuffer)])
         for (const auto& r : f.scene.ranges(mCameraLevels)) mTrianglesDrawn += r.count;
-    mReused.reset();
     // Barriers only where a pass depends on an earlier one (BarrierTracker): passes that need
     // nothing of each other's (shadow and sky occlusion; diffuse, specular, reflection and the
     // light cull) run without the GPU draining between them.
@@ -268,10 +267,7 @@ void Pipeline::execute(const FrameContext& f) {
     const PassContext ctx = context(f);
     for (const PassInfo& p : kPasses) {
         if (!passes[index(p.id)] || skipped(p, mFacts)) continue;
-        if (p.reusable && !mNoReuse[index(p.id)] && mPasses[index(p.id)]->current(ctx)) {
-            mReused.set(index(p.id));
-            continue;
-        }
+        if (p.reusable && !mNoReuse[index(p.id)] && mPasses[index(p.id)]->current(ctx)) continue;
         run(p, ctx, barriers);
     }
     if (barriers.pending()) gl::computeBarrier();  // for the views, the encoder and readback

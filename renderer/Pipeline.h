@@ -35,8 +35,6 @@ public:
     const std::string& unavailableReason(PassId row) const { return mMissing[index(row)]; }
     /// Off: a reusable row runs every frame (benchmarks of what reuse saves).
     void setReuse(PassId row, bool on) { mNoReuse.set(index(row), !on); }
-    /// Whether the last execute() reused a row's writes of an earlier frame.
-    bool reused(PassId row) const { return mReused[index(row)]; }
     /// Whether the compute raster runs its one-pass 64-bit-atomic path on this GPU.
     bool rasterAtomic64() const { return mRaster.atomic64(); }
     /// Triangles the last execute()'s G-buffer drew.
@@ -66,7 +64,7 @@ private:
     FrameFacts mFacts;
     int mWidth = 0, mHeight = 0, mOutputWidth = 0, mOutputHeight = 0;
     std::vector<int> mCameraLevels, mLightLevels;
-    PassSet mNoReuse, mReused;
+    PassSet mNoReuse;
     std::uint64_t mTrianglesDrawn = 0;
 };
 

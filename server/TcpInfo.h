@@ -11,4 +11,11 @@ namespace bodhi::server {
 /// application having nothing to send (then it says nothing of the link's capacity).
 std::optional<double> tcpDeliveryRate(int fd);
 
+/// What the kernel counted on the socket's receiving side; nullopt when it does not say.
+struct TcpReceived {
+    std::uint64_t bytes = 0;         ///< tcpi_bytes_received
+    std::uint32_t dataSegments = 0;  ///< tcpi_data_segs_in
+};
+std::optional<TcpReceived> tcpReceived(int fd);
+
 }  // namespace bodhi::server

@@ -8,7 +8,7 @@
 #include <string>
 #include <thread>
 
-#include "tests/server/TcpSegments.h"
+#include "server/TcpInfo.h"
 #include "tests/server/TestServer.h"
 #include "tests/server/WsClient.h"
 
@@ -48,7 +48,7 @@ TEST(FramePath, ARealSizeFrameLeavesInFullSizeSegments) {
         ASSERT_TRUE(ws.frameFor(seq)) << "no frame for input " << seq;
         std::this_thread::sleep_for(10ms);
     }
-    const auto got = tcpReceived(ws.nativeSocket());
+    const auto got = server::tcpReceived(ws.nativeSocket());
     if (!got) GTEST_SKIP() << "the kernel's TCP_INFO has no segment counts";
     ASSERT_GT(got->dataSegments, 0u);
     const double bytesPerSegment = double(got->bytes) / got->dataSegments;
