@@ -45,9 +45,11 @@ public:
     /// a frame whose lighting changed (the sun, the point lights, the exposure or the sky).
     static constexpr float kMaxSamples = 16.0f;
     static constexpr float kMaxSamplesLightChanged = 2.0f;
-    /// Most samples a pixel moving two output pixels a frame or more keeps: each frame resamples
-    /// its history, which blurs it a little more.
+    /// Most samples a pixel moving kMovingPixels output pixels a frame or more keeps (between
+    /// rest and that speed, fewer the faster): each frame resamples its history, which blurs it
+    /// a little more.
     static constexpr float kMaxSamplesMoving = 0.5f;
+    static constexpr float kMovingPixels = 2.0f;
     /// The clip box's half-width in standard deviations of the current 3x3.
     static constexpr float kClipSigma = 1.25f;
     /// Swaps in last frame's resolve, sizes the targets and decides whether the history holds.

@@ -125,9 +125,9 @@ void main() {
         samples = isnan(samples) || isinf(samples) ? 0.0 : clamp(samples, 0.0, t.params.x);
         if (t.params.w > 0.5) samples = min(samples, t.params.z);
         // Each frame a moving pixel's history is resampled, which blurs it a little more: the
-        // faster it moves, the fewer frames it keeps (t.jitter.w at two output pixels a frame).
+        // faster it moves, the fewer frames it keeps (t.motion.x at t.motion.y output pixels).
         float moved = length(motion * t.size.xy);
-        samples = min(samples, mix(t.params.x, t.jitter.w, clamp(moved * 0.5, 0.0, 1.0)));
+        samples = min(samples, mix(t.params.x, t.motion.x, clamp(moved / t.motion.y, 0.0, 1.0)));
         vec3 mean = m1 / 9.0;
         vec3 sigma = sqrt(max(m2 / 9.0 - mean * mean, vec3(0.0)));
         vec3 h = rgbToYcocg(historyCatmullRom(prevUv));

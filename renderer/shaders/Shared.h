@@ -238,13 +238,14 @@ struct RasterUniforms {
 struct TemporalUniforms {
     mat4 viewProj;      // this frame, unjittered
     mat4 prevViewProj;  // the frame the history was resolved for, unjittered
-    // xy: this frame's sample offset in render pixels; z: history valid (0/1); w: most samples
-    // a pixel moving two output pixels a frame keeps
-    vec4 jitter;
+    vec4 jitter;        // xy: this frame's sample offset in render pixels; z: history valid (0/1)
     vec4 size;          // xy: the asked (output) size; zw: the render size
     // x: most samples a pixel's history counts; y: clip box half-width in standard deviations;
     // z: most samples it counts in a frame whose lighting changed; w: lighting changed (0/1)
     vec4 params;
+    // x: most samples a pixel moving y or more output pixels a frame keeps (fewer as it moves
+    // faster, down to x at y)
+    vec4 motion;
 };
 
 // std140 parameter block of the JPEG passes.
@@ -270,6 +271,6 @@ static_assert(sizeof(SkyOcclusionUniforms) == 3 * 16 + 4 * kMaxSkyDirections * 1
 static_assert(sizeof(PointLight) == 32);
 static_assert(sizeof(RasterUniforms) == 2 * 64 + 3 * 16, "RasterUniforms must match std140");
 static_assert(sizeof(JpegParams) == 3 * 16 + 32 * 16, "JpegParams must match std140");
-static_assert(sizeof(TemporalUniforms) == 2 * 64 + 3 * 16, "TemporalUniforms must match std140");
+static_assert(sizeof(TemporalUniforms) == 2 * 64 + 4 * 16, "TemporalUniforms must match std140");
 }  // namespace bodhi::gpu
 #endif
