@@ -11,18 +11,16 @@ OUT=${1:-${OUT:-out}}
 mkdir -p "$OUT"
 source "$(dirname "$0")/gpu_env.sh"
 nvidia-smi --query-gpu=name,driver_version --format=csv,noheader > "$OUT/gpu.txt" 2>/dev/null
-run_bin() {  # run_bin BINARY ARGS...: a binary of dist/ with the bundle's libraries and assets
-    local bin=$1
-    shift
-    LD_LIBRARY_PATH="$PWD/dist/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" \
-        BODHI_ASSETS="${BODHI_ASSETS:-$PWD/dist/assets}" "dist/$bin" "$@"
-}
+# A binary of dist/ runs with the bundle's libraries and assets (exported: `timeout` runs
+# programs, not shell functions).
+export LD_LIBRARY_PATH="$PWD/dist/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+export BODHI_ASSETS="${BODHI_ASSETS:-$PWD/dist/assets}"
 {
     for round in 1 2; do
         for bin in bodhi_old bodhi; do
             [ -x "dist/$bin" ] || continue
             echo "== $bin round $round"
-            timeout 60 run_bin "$bin" render --size 1920x1080 --repeat 40 --encoder gpu \
+            timeout 60 "dist/$bin" render --size 1920x1080 --repeat 40 --encoder gpu \
                 -o /tmp/cost.jpg 2>&1 | grep -v '^\[gl\]' | tail -22
         done
     done
@@ -30,7 +28,7 @@ run_bin() {  # run_bin BINARY ARGS...: a binary of dist/ with the bundle's libra
 {
     for extra in "" "--render-scale 0.67"; do
         echo "== temporal taa $extra"
-        timeout 60 run_bin bodhi render --size 1920x1080 --repeat 40 --encoder gpu --temporal taa \
+        timeout 60 dist/bodhi render --size 1920x1080 --repeat 40 --encoder gpu --temporal taa \
             $extra -o /tmp/taa.jpg 2>&1 | grep -v '^\[gl\]' | tail -24
     done
 } | tee "$OUT/taa_cost.txt"
@@ -38,8 +36,8 @@ ref() {  # ref LABEL ARGS...: one reference run, its summary lines into accuracy
     local label=$1
     shift
     echo "== $label: $*"
-    timeout "${BODHI_REF_TIMEOUT:-150}" run_bin bodhi reference --size 1920x1080 --spp \
-        "${BODHI_TRUTH_SPP:-64}" --bounces 1 --ao-rays 1 --sky-rays 1 --threads "$(nproc)" \
+    timeout "${BODHI_REF_TIMEOUT:-150}" dist/bodhi reference --size 1920x1080 --spp \
+        "${BODHI_TRUTH_SPP:-64}" --bounces 1 --ao-rays 1 --sky-rays 2 --threads "$(nproc)" \
         -o "/tmp/ref_$label" "$@" 2>&1 | grep -v '^\[gl\]' | grep -i 'ssim\|temporal\|final\|wall'
     case $label in one | orbit30) cp "/tmp/ref_${label}_final.png" "$OUT/final_$label.png" ;; esac
 }
