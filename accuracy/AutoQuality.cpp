@@ -92,6 +92,11 @@ AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& a
             c.notes.push_back("ssao_radius: kept (it sets the look, not the accuracy)");
             continue;
         }
+        if (knob == "temporal" || knob == "render_scale") {
+            // Their rows are scored after a history, which a REST frame never has.
+            c.notes.push_back(knob + ": kept (scored with a history a REST frame does not have)");
+            continue;
+        }
         // The knob's own row at its starting value (the same setting as the start, timed
         // again). Savings are taken against the median of all such rows when there are enough
         // of them (one row may be an outlier), else against this one.

@@ -152,6 +152,42 @@ GBuffer Evaluator::renderGBuffer(protocol::FrameDesc desc, const render::FrameSe
     return gbufferFromFrame(frame, setup.uniforms.invViewProj);
 }
 
+namespace {
+// The camera `c` turned by `deg` about the vertical through its target.
+protocol::Camera orbited(protocol::Camera c, double deg) {
+    const double a = deg * 3.14159265358979323846 / 180.0;
+    const double dx = c.eye[0] - c.target[0], dz = c.eye[2] - c.target[2];
+    c.eye[0] = float(c.target[0] + dx * std::cos(a) - dz * std::sin(a));
+    c.eye[2] = float(c.target[2] + dx * std::sin(a) + dz * std::cos(a));
+    return c;
+}
+}  // namespace
+
+void runUpTemporalHistory(render::Renderer& renderer, protocol::FrameDesc& desc, int frames,
+                          double degPerS) {
+    const protocol::Camera end = desc.camera ? *desc.camera : renderer.framingCamera(desc.scene);
+    desc.quality.temporal = protocol::Temporal::Taa;
+    desc.quality.supersample = 1;
+    // One history, started afresh by the first frame (so one run-up never continues another's).
+    desc.historyId = 1;
+    desc.camera = end;
+    desc.historyReset = frames <= 1;
+    protocol::FrameDesc d = desc;
+    d.stages = {protocol::Stage::Final};
+    d.format = protocol::ImageFormat::Png;
+    const double step = degPerS / 30.0;
+    for (int i = 0; i + 1 < frames; ++i) {
+        d.camera = orbited(end, -step * double(frames - 1 - i));
+        d.historyReset = i == 0;
+        const protocol::FrameImage f = renderer.render(d);
+        if (!f.ok()) throw std::runtime_error("temporal frame failed: " + f.error);
+    }
+}
+
+void Evaluator::runUpTemporalHistory(protocol::FrameDesc& desc, int frames, double degPerS) const {
+    accuracy::runUpTemporalHistory(mRenderer, desc, frames, degPerS);
+}
+
 protocol::FrameImage Evaluator::render(protocol::FrameDesc desc) const {
     desc.stages = evaluationStages();
     desc.format = protocol::ImageFormat::Exr;

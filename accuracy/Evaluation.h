@@ -64,6 +64,13 @@ protocol::Quality topQuality(const protocol::Quality& base);
 std::string defaultScenePath(const std::string& assetDir);
 std::string skyPath(const std::string& assetDir, const std::string& sky);
 
+/// Makes `desc` the last of `frames` temporal frames (quality.temporal taa, supersample 1, one
+/// new history) and renders the frames before it into that history, along a camera orbit of
+/// `degPerS` degrees a second at 30 frames a second that ends at desc's view (0: at rest). The
+/// history a session's frame has after `frames` frames; desc is then rendered by the caller.
+void runUpTemporalHistory(render::Renderer& renderer, protocol::FrameDesc& desc, int frames,
+                          double degPerS);
+
 class Evaluator {
 public:
     Evaluator(render::Renderer& renderer, const SceneCase& sceneCase, const std::string& assetDir,
@@ -72,6 +79,8 @@ public:
 
     /// Renders `desc` (stages and format are overridden for scoring) and scores it.
     protocol::FrameImage render(protocol::FrameDesc desc) const;
+    /// runUpTemporalHistory on this evaluator's renderer.
+    void runUpTemporalHistory(protocol::FrameDesc& desc, int frames, double degPerS) const;
     /// GPU ms of `desc` as `bodhi serve` sends it: the final stage alone as JPEG at its
     /// jpegQuality, through the renderer's GPU encoder where it has one, every pass timed. The
     /// fastest of `repeats` renders that follow unmeasured ones back to back, at least `repeats`

@@ -79,41 +79,6 @@ PathImage convergedDirect(const PathTracer& tracer, const render::FrameSetup& se
 
 }  // namespace
 
-namespace {
-
-// The camera `c` turned by `deg` about the vertical through its target.
-protocol::Camera orbited(protocol::Camera c, double deg) {
-    const double a = deg * 3.14159265358979323846 / 180.0;
-    const double dx = c.eye[0] - c.target[0], dz = c.eye[2] - c.target[2];
-    c.eye[0] = float(c.target[0] + dx * std::cos(a) - dz * std::sin(a));
-    c.eye[2] = float(c.target[2] + dx * std::sin(a) + dz * std::cos(a));
-    return c;
-}
-
-// Renders all but the last of run.temporalFrames temporal frames along the orbit that ends at
-// desc's view, into one history, and makes desc that last frame.
-void runUpTemporalHistory(render::Renderer& renderer, protocol::FrameDesc& desc,
-                          const ReferenceRun& run) {
-    const protocol::Camera end = desc.camera ? *desc.camera : renderer.framingCamera(desc.scene);
-    desc.quality.temporal = protocol::Temporal::Taa;
-    desc.quality.supersample = 1;
-    desc.historyId = 1;
-    desc.camera = end;
-    protocol::FrameDesc d = desc;
-    d.stages = {protocol::Stage::Final};
-    d.format = protocol::ImageFormat::Png;
-    const double step = run.orbitDegPerS / 30.0;
-    for (int i = 0; i + 1 < run.temporalFrames; ++i) {
-        d.camera = orbited(end, -step * double(run.temporalFrames - 1 - i));
-        const protocol::FrameImage f = renderer.render(d);
-        if (!f.ok()) throw std::runtime_error("temporal frame failed: " + f.error);
-    }
-    std::printf("temporal: %d frames along an orbit of %.1f deg/s at 30 frames/s end at the view\n",
-                run.temporalFrames, run.orbitDegPerS);
-}
-
-}  // namespace
-
 int runReference(ReferenceRun run) {
     SceneCase& sc = run.scene;
     const std::string& output = run.output;
@@ -142,7 +107,13 @@ int runReference(ReferenceRun run) {
         render::Renderer renderer(opts);
         Evaluator ev(renderer, sc, assetDir, ro);
         const Reference& ref = ev.reference();
-        if (run.temporalFrames > 0) runUpTemporalHistory(renderer, sc.desc, run);
+        if (run.temporalFrames > 0) {
+            runUpTemporalHistory(renderer, sc.desc, run.temporalFrames, run.orbitDegPerS);
+            std::printf(
+                "temporal: %d frames along an orbit of %.1f deg/s at 30 frames/s end at the "
+                "view\n",
+                run.temporalFrames, run.orbitDegPerS);
+        }
         auto frame = ev.render(sc.desc);
         TermErrors e = ev.score(frame, sc.desc.quality);
         int side = int(std::lround(std::sqrt(double(ro.aoRays))));

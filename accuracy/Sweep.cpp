@@ -138,12 +138,22 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         row.quality = sc.desc.quality;
         row.jpegQuality = sc.desc.jpegQuality;
         applyKnob(knob, value, row.quality, row.jpegQuality, row.resolutionScale);
+        // The render scale applies only with temporal accumulation, which needs supersample 1.
+        if (knob == "render_scale") row.quality.temporal = protocol::Temporal::Taa;
+        const bool temporal = row.quality.temporal == protocol::Temporal::Taa;
+        if (temporal) row.quality.supersample = 1;
         protocol::FrameDesc d = sc.desc;
         d.quality = row.quality;
         d.jpegQuality = row.jpegQuality;
         d.width = std::max(16, int(std::lround(sc.desc.width * row.resolutionScale)));
         d.height = std::max(16, int(std::lround(sc.desc.height * row.resolutionScale)));
         protocol::FrameImage frame = timedRender(ev, d, o, row.gpuMs, row.cpuMs);
+        // A temporal frame is scored with the history a session's frame has: a run-up of
+        // frames into a fresh history, then the scored one.
+        if (temporal) {
+            ev.runUpTemporalHistory(d, o.temporalFrames, o.orbitDegPerS);
+            frame = ev.render(d);
+        }
         row.costMs = o.costFromCpu ? row.cpuMs : row.gpuMs;
         row.errors = ev.score(frame, row.quality);
         // The final term as sent (TurboJPEG's decode stands for both encoders). On the CPU cost
@@ -251,31 +261,71 @@ void writeCsv(const std::string& path, const std::vector<SweepRow>& rows) {
     }
 }
 
+namespace {
+std::vector<std::string> csvCells(const std::string& line) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+    return f;
+}
+
+// What each column of a CSV header holds: a setting (a knobNames() entry) or a result. Columns
+// are found by name, so a CSV from before a knob was swept still reads (that knob keeps its
+// default); a column this build does not know makes it not a bodhi quality CSV.
+struct CsvLayout {
+    std::vector<std::string> settings;  ///< per column from the fourth: a knob, or "" for results
+    std::array<int, kResultColumns.size()> result{};  ///< each result's column
+};
+
+CsvLayout csvLayout(const std::string& header, const std::string& path) {
+    const std::vector<std::string> cols = csvCells(header);
+    const auto bad = [&] { return std::runtime_error(path + ": not a bodhi quality CSV"); };
+    if (cols.size() < 3 || cols[0] != "scene" || cols[1] != "knob" || cols[2] != "value")
+        throw bad();
+    CsvLayout l;
+    l.result.fill(-1);
+    const auto& knobs = knobNames();
+    for (std::size_t c = 3; c < cols.size(); ++c) {
+        const auto r = std::find(kResultColumns.begin(), kResultColumns.end(), cols[c]);
+        if (r != kResultColumns.end()) {
+            l.result[std::size_t(r - kResultColumns.begin())] = int(c);
+            l.settings.emplace_back();
+        } else if (std::find(knobs.begin(), knobs.end(), cols[c]) != knobs.end()) {
+            l.settings.push_back(cols[c]);
+        } else {
+            throw bad();
+        }
+    }
+    for (int c : l.result)
+        if (c < 0) throw bad();
+    return l;
+}
+}  // namespace
+
 std::vector<SweepRow> readCsv(const std::string& path) {
     std::ifstream in(path);
     if (!in) throw std::runtime_error("cannot read " + path);
     std::string line;
     std::getline(in, line);
-    if (line != csvHeader()) throw std::runtime_error(path + ": not a bodhi quality CSV");
-    const auto& knobs = knobNames();
+    const CsvLayout layout = csvLayout(line, path);
     std::vector<SweepRow> rows;
     while (std::getline(in, line)) {
         if (line.empty()) continue;
-        std::vector<std::string> f;
-        std::stringstream ss(line);
-        for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
-        if (f.size() != 3 + knobs.size() + kResultColumns.size())
+        const std::vector<std::string> f = csvCells(line);
+        if (f.size() != 3 + layout.settings.size())
             throw std::runtime_error(path + ": bad row '" + line + "'");
         SweepRow r;
         r.scene = f[0];
         r.knob = f[1];
         try {
             r.value = std::stod(f[2]);
-            std::size_t c = 3;
-            for (const auto& k : knobs)
-                applyKnob(k, settingValue(k, f[c++]), r.quality, r.jpegQuality, r.resolutionScale);
+            for (std::size_t c = 0; c < layout.settings.size(); ++c)
+                if (const std::string& k = layout.settings[c]; !k.empty())
+                    applyKnob(k, settingValue(k, f[3 + c]), r.quality, r.jpegQuality,
+                              r.resolutionScale);
+            std::size_t i = 0;
             for (double* v : resultFields(r)) {
-                const std::string& cell = f[c++];
+                const std::string& cell = f[std::size_t(layout.result[i++])];
                 *v = cell.empty() || cell == "nan" ? std::nan("") : std::stod(cell);
             }
         } catch (const std::invalid_argument&) {

@@ -36,6 +36,11 @@ struct SweepOptions {
     bool progress = true;
     /// The knobs to move (knobNames() entries); empty: all of them.
     std::vector<std::string> knobs;
+    /// A temporal row (temporal taa, or a render_scale row, which is one) is scored on the last
+    /// of this many frames in one history, run up along a camera orbit of orbitDegPerS degrees
+    /// a second at 30 frames a second that ends at the scene's view (0: at rest).
+    int temporalFrames = 16;
+    double orbitDegPerS = 0;
 };
 
 /// The values each knob takes in the sweep (the defaults are among them).

@@ -155,6 +155,14 @@ void addQualityOptions(CLI::App& app, protocol::Quality& q, const std::vector<st
     }
 }
 
+void addOrbitOption(CLI::App& app, double& degPerS) {
+    app.add_option("--orbit-deg-s", degPerS,
+                   "the speed of the camera orbit the temporal frames run along, ending at the "
+                   "view: degrees a second at 30 frames a second (0: at rest)")
+        ->check(CLI::Range(0.0, 3600.0))
+        ->capture_default_str();
+}
+
 void addJpegChromaOption(CLI::App& app, protocol::JpegChroma& chroma) {
     const std::vector<std::string> names(protocol::kJpegChromaNames.begin(),
                                          protocol::kJpegChromaNames.end());

@@ -58,6 +58,9 @@ void addQualityOptions(CLI::App& app, protocol::Quality& quality,
                        const std::vector<std::string>& flags = {});
 /// `--jpeg-chroma 420|444` (protocol::kJpegChromaNames).
 void addJpegChromaOption(CLI::App& app, protocol::JpegChroma& chroma);
+/// --orbit-deg-s: the speed of the camera orbit a temporal history is run up along (degrees a
+/// second at 30 frames a second; 0: at rest), for `bodhi reference` and `bodhi quality`.
+void addOrbitOption(CLI::App& app, double& degPerS);
 /// One flag per protocol::kSceneLimitFields entry (what a scene file may cost).
 void addSceneLimitOptions(CLI::App& app, protocol::SceneLimits& limits);
 /// protocol::validate(desc), a failure rethrown as a UsageError naming the field.

@@ -31,6 +31,12 @@ Command addQualityCommand(CLI::App& root) {
         ->check(CLI::Range(1, 100))
         ->capture_default_str();
     addReferenceOptions(*app, q.reference);
+    app->add_option("--temporal-frames", q.sweep.temporalFrames,
+                    "a temporal row (temporal taa, render_scale) is scored on the last of N "
+                    "frames in one history, run up along --orbit-deg-s")
+        ->check(CLI::Range(1, 10000))
+        ->capture_default_str();
+    addOrbitOption(*app, q.sweep.orbitDegPerS);
     app->add_option(
            "--truth-spp", q.reference.finalTruthSpp,
            "score the final term against the path-traced direct-lighting truth at N "

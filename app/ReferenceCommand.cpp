@@ -84,11 +84,7 @@ Command addReferenceCommand(CLI::App& root) {
                     "rendered along a camera orbit that ends at the view (0: one frame as asked)")
         ->check(CLI::Range(0, 10000))
         ->capture_default_str();
-    app->add_option("--orbit-deg-s", r.orbitDegPerS,
-                    "the orbit's speed for --temporal-frames, degrees a second at 30 frames a "
-                    "second")
-        ->check(CLI::Range(0.0, 3600.0))
-        ->capture_default_str();
+    addOrbitOption(*app, r.orbitDegPerS);
     addQualityOptions(*app, r.scene.desc.quality);
     app->add_option("-o,--output", r.output,
                     "writes PREFIX_{shadow,ao,diffuse,sky_visibility}.exr (truth), PNG views of "

@@ -178,6 +178,8 @@ inline constexpr std::array<double, 4> kSweepSkyDirections{8, 16, 32, 64};
 inline constexpr std::array<double, 4> kSweepSkySize{128, 256, 512, 1024};
 inline constexpr std::array<double, 3> kSweepSkyScale{1, 2, 4};
 inline constexpr std::array<double, 2> kSweepSupersample{1, 2};
+inline constexpr std::array<double, 2> kSweepTemporal{0, 1};
+inline constexpr std::array<double, 4> kSweepRenderScale{0.5, 0.67, 0.75, 1.0};
 }  // namespace detail
 
 inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
@@ -379,7 +381,8 @@ inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
      {0, kTemporalNames.size() - 1},
      kTemporalNames,
      "temporal accumulation: sub-pixel jitter resolved against the session's reprojected "
-     "history (taa; a frame without history starts one)"},
+     "history (taa; a frame without history starts one)",
+     detail::kSweepTemporal},
     {"render_scale",
      "--render-scale",
      "X",
@@ -387,7 +390,8 @@ inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
      {0.5, 1},
      {},
      "with temporal taa: the passes before the resolve run at this fraction of the size and "
-     "the resolve writes the asked size (temporal upscaling; ignored without taa)"},
+     "the resolve writes the asked size (temporal upscaling; ignored without taa)",
+     detail::kSweepRenderScale},
 }};
 
 /// The knob named `wire`, at compile time (static_asserts on a knob's range).
