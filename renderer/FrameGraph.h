@@ -214,10 +214,10 @@ public:
     constexpr bool operator==(const Resources&) const = default;
 
 private:
-    static constexpr std::uint32_t bit(Resource r) { return 1u << static_cast<unsigned>(r); }
-    std::uint32_t mBits = 0;
+    static constexpr std::uint64_t bit(Resource r) { return std::uint64_t{1} << static_cast<unsigned>(r); }
+    std::uint64_t mBits = 0;
 };
-static_assert(kResourceCount <= 32);
+static_assert(kResourceCount <= 64);
 
 /// The resource that holds a stage's buffer: the one named after it.
 constexpr Resource stageResource(protocol::Stage s) {

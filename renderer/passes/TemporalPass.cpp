@@ -70,7 +70,8 @@ void TemporalPass::record(const PassContext& ctx) {
     t.jitter = {s.jitter.x, s.jitter.y, h.valid ? 1.0f : 0.0f, 0.0f};
     t.size = {float(ctx.outputWidth), float(ctx.outputHeight), float(ctx.width), float(ctx.height)};
     t.params = {kMaxSamples, kClipSigma, kMaxSamplesLightChanged, mLightingChanged ? 1.0f : 0.0f};
-    t.motion = {kMaxSamplesMoving, kMovingPixels, 0.0f, 0.0f};
+    t.motion = {kMaxSamplesMoving, kMovingPixels, kReconstructionSharpness,
+                kReconstructionSharpnessAlone};
     mUbo.upload(&t, sizeof t);
     gl::bindUniformBlock(gpu::kUboTemporal, mUbo);
     const int write = 1 - h.read;

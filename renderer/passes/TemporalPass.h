@@ -50,6 +50,14 @@ public:
     /// a little more.
     static constexpr float kMaxSamplesMoving = 0.5f;
     static constexpr float kMovingPixels = 2.0f;
+    /// The current frame's reconstruction of a pixel weighs each render sample by
+    /// exp(-k d^2), d its distance in output pixels. Into a history, k = 6 (a Gaussian of 0.29
+    /// pixels' standard deviation, the spread of a pixel's own box): what the accumulated mean
+    /// converges to is as sharp as the pixel, where the Blackman-Harris fit (k = 2.29) blurs it
+    /// by about a pixel. Without history that fit is used: one jittered sample alone sits up to
+    /// half a pixel off the pixel's centre, and its neighbours' weight puts it back.
+    static constexpr float kReconstructionSharpness = 6.0f;
+    static constexpr float kReconstructionSharpnessAlone = 2.29f;
     /// The clip box's half-width in standard deviations of the current 3x3.
     static constexpr float kClipSigma = 1.25f;
     /// Swaps in last frame's resolve, sizes the targets and decides whether the history holds.

@@ -77,11 +77,14 @@ void main() {
     ivec2 q0 = ivec2(floor(centre - t.jitter.xy));
     float outPerRender = t.size.x / renderSize.x;
 
-    // The 3x3 render samples around it: a Gaussian reconstruction of this pixel (weights by
-    // distance in output pixels, ~Blackman-Harris), their moments for the clip box, and the
-    // closest depth (so a silhouette reprojects with the surface in front).
-    vec3 sum = vec3(0.0), m1 = vec3(0.0), m2 = vec3(0.0);
-    float wSum = 0.0, wMax = 0.0, closest = 2.0;
+    // The 3x3 render samples around it: two Gaussian reconstructions of this pixel (weights by
+    // distance d in output pixels), their moments for the clip box, and the closest depth (so a
+    // silhouette reprojects with the surface in front). The sharp one, exp(-t.motion.z d^2),
+    // feeds a history, whose mean over the jitter phases then has the pixel's own footprint;
+    // the wide one, exp(-t.motion.w d^2), stands alone where there is little history (a single
+    // jittered sample would sit up to half a pixel off the pixel's centre).
+    vec3 sum = vec3(0.0), sumWide = vec3(0.0), m1 = vec3(0.0), m2 = vec3(0.0);
+    float wSum = 0.0, wMax = 0.0, wSumWide = 0.0, wMaxWide = 0.0, closest = 2.0;
     ivec2 closestAt = q0;
     ivec2 last = ivec2(renderSize) - 1;
     for (int j = -1; j <= 1; ++j)
@@ -92,10 +95,13 @@ void main() {
             m1 += y;
             m2 += y * y;
             vec2 d = (vec2(q) + 0.5 + t.jitter.xy - centre) * outPerRender;
-            float w = exp(-2.29 * dot(d, d));
+            float w = exp(-t.motion.z * dot(d, d)), wide = exp(-t.motion.w * dot(d, d));
             sum += c * w;
             wSum += w;
             wMax = max(wMax, w);
+            sumWide += c * wide;
+            wSumWide += wide;
+            wMaxWide = max(wMaxWide, wide);
             float z = texelFetch(tDepth, q, 0).r;
             if (z < closest) {
                 closest = z;
@@ -103,6 +109,7 @@ void main() {
             }
         }
     vec3 current = sum / max(wSum, 1e-6);
+    vec3 currentWide = sumWide / max(wSumWide, 1e-6);
 
     // Where that surface was in the previous frame: its world position from this frame's
     // jittered sample, projected by the previous (and this) frame's unjittered matrices.
@@ -133,6 +140,10 @@ void main() {
         vec3 h = rgbToYcocg(historyCatmullRom(prevUv));
         history = ycocgToRgb(clipToBox(h, mean - t.params.y * sigma, mean + t.params.y * sigma));
     }
+    // From no history to one sample's worth, the wide reconstruction gives way to the sharp one.
+    float sharp = clamp(samples, 0.0, 1.0);
+    current = mix(currentWide, current, sharp);
+    wMax = mix(wMaxWide, wMax, sharp);
     // A running mean in which each frame counts by how near its sample fell to this pixel.
     float alpha = samples > 0.0 ? wMax / (samples + wMax) : 1.0;
     vec3 resolved = finite(mix(history, current, alpha));

@@ -244,7 +244,8 @@ struct TemporalUniforms {
     // z: most samples it counts in a frame whose lighting changed; w: lighting changed (0/1)
     vec4 params;
     // x: most samples a pixel moving y or more output pixels a frame keeps (fewer as it moves
-    // faster, down to x at y)
+    // faster, down to x at y); z, w: the current frame's reconstruction weight exp(-k d^2) of a
+    // sample d output pixels away, k = z into a history and w without one
     vec4 motion;
 };
 
