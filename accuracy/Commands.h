@@ -57,6 +57,7 @@ struct CompareRun {
     std::string flipMap;  ///< where to write the per-pixel FLIP map as PNG; empty: none
     double pixelsPerDegree = kFlipPixelsPerDegree;
     bool json = false;  ///< one JSON object on stdout instead of a line of text
+    int jpegQuality = 0;  ///< > 0: `test` is scored as it decodes after JPEG at this quality
 };
 /// PSNR, SSIM and FLIP of one image against another (the scores `bodhi reference` gives the
 /// final image). Returns the exit status: 0, or 1 with the reason on stderr.

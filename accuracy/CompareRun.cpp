@@ -11,7 +11,7 @@ namespace bodhi::accuracy {
 int runCompare(const CompareRun& run) {
     try {
         const Image truth = readDisplayImage(run.truth);
-        const Image test = readDisplayImage(run.test);
+        const Image test = readDisplayImage(run.test, run.jpegQuality);
         if (truth.width != test.width || truth.height != test.height) {
             std::fprintf(stderr,
                          "bodhi compare: the images differ in size: %s is %dx%d, %s %dx%d\n",
@@ -29,7 +29,9 @@ int runCompare(const CompareRun& run) {
                              {"psnr", finiteOrNull(p)},
                              {"ssim", s},
                              {"flip", f},
-                             {"pixels_per_degree", run.pixelsPerDegree}};
+                             {"pixels_per_degree", run.pixelsPerDegree},
+                             {"jpeg_quality", run.jpegQuality > 0 ? nlohmann::json(run.jpegQuality)
+                                                                  : nlohmann::json(nullptr)}};
             std::printf("%s\n", j.dump().c_str());
         } else {
             std::printf("%dx%d: PSNR %.2f dB, SSIM %.4f, FLIP %.4f (at %.1f pixels per degree)\n",

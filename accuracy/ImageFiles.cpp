@@ -27,7 +27,7 @@ void writePng(const std::string& path, const Image& img) {
     codec::writeFile(path, codec::encodePng(rgba, img.width, img.height));
 }
 
-Image readDisplayImage(const std::string& path) {
+Image readDisplayImage(const std::string& path, int jpegQuality) {
     const std::vector<std::uint8_t> bytes = codec::readFile(path);
     const bool png = bytes.size() >= 8 && bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N' &&
                      bytes[3] == 'G';
@@ -36,6 +36,8 @@ Image readDisplayImage(const std::string& path) {
     codec::DecodedImage d;
     try {
         d = png ? codec::decodePng(bytes) : codec::decodeJpeg(bytes);
+        if (jpegQuality > 0)
+            d = codec::decodeJpeg(codec::encodeJpeg(d.rgba8, d.width, d.height, jpegQuality));
     } catch (const codec::CodecError& e) {
         throw std::runtime_error(path + ": " + e.what());
     }

@@ -13,6 +13,8 @@ void writeExr(const std::string& path, const Image& img);
 void writePng(const std::string& path, const Image& img);
 /// A PNG or JPEG file (told by its first bytes, not its name) as RGB in [0, 1], alpha dropped.
 /// Throws std::runtime_error naming the file when it is neither or does not decode.
-Image readDisplayImage(const std::string& path);
+/// jpegQuality > 0: the image as a frame at that JPEG quality (libjpeg-turbo, 4:2:0) decodes, the
+/// way a session sends it.
+Image readDisplayImage(const std::string& path, int jpegQuality = 0);
 
 }  // namespace bodhi::accuracy

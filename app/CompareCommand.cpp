@@ -25,6 +25,10 @@ Command addCompareCommand(CLI::App& root) {
                     "wide 3840-pixel monitor)")
         ->check(CLI::Range(1.0, 1000.0))
         ->capture_default_str();
+    app->add_option("--jpeg", c.jpegQuality,
+                    "score the test image as it decodes after JPEG at this quality (libjpeg-turbo, "
+                    "4:2:0), as a session would send it")
+        ->check(CLI::Range(1, 100));
     app->add_flag("--json", c.json, "one JSON object on stdout (psnr null for identical images)");
     return {app, [run] { return accuracy::runCompare(*run); }};
 }

@@ -114,6 +114,22 @@ TEST(Compare, ScoresADifferentImageAsTheMetricsDoAndWritesItsFlipMap) {
     EXPECT_EQ(map.height, 32);
 }
 
+TEST(Compare, ScoresTheTestImageAsItDecodesAfterJpegWhenAsked) {
+    const std::string a = writePngFile("jpeg-truth.png", 48, 32, 0);
+    CompareRun run = pairOf(a, a, true);
+    run.jpegQuality = 50;
+    int rc = -1;
+    const nlohmann::json j = compareJson(run, rc);
+    ASSERT_EQ(rc, 0);
+    // The same file against itself, but through JPEG 50: the codec's own loss, exactly.
+    const std::vector<std::uint8_t> rgba = pattern(48, 32, 0);
+    const codec::DecodedImage d = codec::decodeJpeg(codec::encodeJpeg(rgba, 48, 32, 50));
+    const Image jpeg = rgb8ToImage(d.rgba8, d.width, d.height);
+    EXPECT_DOUBLE_EQ(j.at("ssim").get<double>(), ssim(readDisplayImage(a), jpeg));
+    EXPECT_LT(j.at("ssim").get<double>(), 1.0);
+    EXPECT_EQ(j.at("jpeg_quality").get<int>(), 50);
+}
+
 TEST(Compare, RefusesImagesOfDifferentSizes) {
     const CompareRun run =
         pairOf(writePngFile("big.png", 48, 32, 0), writePngFile("small.png", 32, 32, 0), false);
