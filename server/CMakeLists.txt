@@ -3,19 +3,27 @@
 add_library(bodhi_server STATIC
   Access.cpp
   Api.cpp
+  ConnectionTracker.cpp
   EncodePool.cpp
   FrameEncoder.cpp
+  FrameStamp.cpp
   Http.cpp
+  HttpConnection.cpp
+  InputLimiter.cpp
   LinkAdapter.cpp
+  Listener.cpp
   Log.cpp
   Metrics.cpp
-  Net.cpp
+  Refusal.cpp
   RenderCost.cpp
   RenderService.cpp
   Serve.cpp
   ServerConfig.cpp
+  SocketHelpers.cpp
   TcpInfo.cpp
-  VideoStream.cpp)
+  VideoStream.cpp
+  WriteQueue.cpp
+  WsConnection.cpp)
 target_include_directories(bodhi_server PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bodhi_server PRIVATE
   BODHI_VERSION="${PROJECT_VERSION}"

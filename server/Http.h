@@ -1,6 +1,6 @@
 #pragma once
 // Transport-neutral HTTP request/response and the one error type of the API. The Beast layer
-// (Net.cpp) converts to and from these; the REST routes (Api.cpp) never see Beast.
+// (HttpConnection.cpp) converts to and from these; the REST routes (Api.cpp) never see Beast.
 #include <functional>
 #include <map>
 #include <stdexcept>

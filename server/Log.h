@@ -2,7 +2,7 @@
 // The server's log: spdlog underneath (levels, one thread-safe sink, UTC timestamps), one line per
 // event. Text lines read "event key=value ..."; --log-format json writes one JSON object per line
 // ({"ts","level","event",...fields}) for a log shipper. Field values are never secrets: callers
-// pass no tokens and no Authorization header (Net.cpp's access log records neither).
+// pass no tokens and no Authorization header (HttpConnection.cpp's access log records neither).
 #include <string>
 #include <string_view>
 

@@ -21,7 +21,7 @@
 #include "server/EncodePool.h"
 #include "server/Log.h"
 #include "server/Metrics.h"
-#include "server/Net.h"
+#include "server/Listener.h"
 #include "server/RenderService.h"
 
 namespace bodhi::server {

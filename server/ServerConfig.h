@@ -80,7 +80,7 @@ struct ServerConfig {
     // --- Limits: each defined here once; /api/v1/info and PROTOCOL.md report them ---
     int maxConnections = 2048;         ///< open TCP connections (HTTP + WebSocket), all clients
     int maxConnectionsPerClient = 64;  ///< per client address
-    /// Connections over a limit that may still send one health check (server/Net.h).
+    /// Connections over a limit that may still send one health check (ConnectionTracker.h).
     int probationConnections = 1024;
     /// Connections over every limit waiting (kRefusalWaitMs) for their first bytes, at once.
     int refusalWaits = 256;
@@ -110,7 +110,7 @@ struct ServerConfig {
 inline constexpr int kInputReadFactor = 8;
 inline constexpr std::size_t kInputReadUnitBytes = 4096;
 
-/// How long a connection over every limit may wait for its first bytes (server/Net.h).
+/// How long a connection over every limit may wait for its first bytes (ConnectionTracker.h).
 inline constexpr int kRefusalWaitMs = 250;
 /// Descriptors kept for everything but connections: the log, the listeners, epoll and event
 /// fds, the GPU driver, scene files being read, the encoder threads' pipes.

@@ -143,7 +143,7 @@ TEST(Loadtest, SessionsReportSaneFigures) {
 TEST(Loadtest, InputToFrameLatencyIsNotOneInputPeriod) {
     // With Nagle on the server's sockets a frame's tail waited for the client's next input (or
     // its 40 ms delayed ACK) to carry an ACK: p50 was one input period (33 ms at 30 Hz) even
-    // for a 0 ms render. TCP_NODELAY on accepted sockets (server/Net.cpp) removes that.
+    // for a 0 ms render. TCP_NODELAY on accepted sockets (server/Listener.cpp) removes that.
     TestServer s;
     auto o = quick(s.port());
     o.inputHz = 30;
