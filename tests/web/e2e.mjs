@@ -159,6 +159,11 @@ async function main() {
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
   let metricsPolls = 0;
   page.on('request', (r) => { if (new URL(r.url()).pathname === '/metrics') metricsPolls++; });
+  // Every text message the page sends on its stream, parsed (the cut check reads their types).
+  const wsSent = [];
+  page.on('websocket', (ws) => ws.on('framesent', ({ payload }) => {
+    if (typeof payload === 'string') try { wsSent.push(JSON.parse(payload)); } catch { /* not JSON */ }
+  }));
 
   // Small images and a small shadow map: llvmpipe renders on the CPU. Still refinement off until
   // its own check (a refined frame would replace the frames the checks before it look at).
@@ -211,6 +216,22 @@ async function main() {
   check('drag changes the image', dragFrame && diff > 8, `mean abs diff ${diff.toFixed(1)}/255, ${dragMs} ms`);
   const fps = parseFloat(fpsText);
   check('stats show non-zero fps', fps > 0, `fps "${fpsText}", latency "${await page.locator('#stat-latency td').textContent()}"`);
+
+  // The drag moved the view: camera messages, never a cut. Reset camera jumps it: one cut, with
+  // the scene's camera, so temporal accumulation starts its history afresh; its frame follows.
+  const dragTypes = wsSent.map((m) => m.type);
+  const sentBeforeReset = wsSent.length;
+  await page.click('#reset-camera');
+  const cutSent = await waitFor(page, () => window.bodhi.conn.seq > 0 && !window.bodhi.sender.pending(), null, 2000, 'the reset to be sent');
+  await page.waitForTimeout(100);
+  const resetMsgs = wsSent.slice(sentBeforeReset);
+  const cut = resetMsgs.find((m) => m.type === 'cut');
+  const home = await page.evaluate(() => window.bodhi.camera.toDesc());
+  const cutFrame = cut ? await waitFor(page, (seq) => window.bodhi.drawn.inputSeq >= seq, cut.seq, 15000, 'the frame of the cut') : false;
+  check('a drag sends camera messages, a camera reset one cut', cutSent && dragTypes.includes('camera') && !dragTypes.includes('cut')
+    && resetMsgs.filter((m) => m.type === 'cut').length === 1 && !resetMsgs.some((m) => m.type === 'camera')
+    && JSON.stringify(cut.camera) === JSON.stringify(home) && cutFrame,
+  `drag: ${[...new Set(dragTypes)].join(', ')}; reset: ${resetMsgs.map((m) => m.type).join(', ')}`);
 
   // Stats overlay toggles with S; every control has a label and can take keyboard focus.
   await page.focus('#canvas');

@@ -1,5 +1,6 @@
 // Unit tests of the web client's pure modules (no browser): frame header parsing, frame assembly,
-// /metrics parsing, the orbit camera, the adaptive-quality rule and quality=auto for still frames.   node tests/web/unit.mjs
+// /metrics parsing, the orbit camera, the adaptive-quality rule and quality=auto for still frames,
+// the client state from the URL and what the input sender puts on the stream.   node tests/web/unit.mjs
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { parseFrame, FrameAssembler, parsePassMetrics } from '../../web-client/src/protocol.js';
@@ -13,6 +14,9 @@ import { CameraGestures, ORBIT_PER_PX } from '../../web-client/src/input.js';
 import { FramePresenter } from '../../web-client/src/frames.js';
 import { sunAngles, sunDirection, rgbToHex, hexToRgb } from '../../web-client/src/sun.js';
 import { qualityRequest, heldKey, isAutoError, QualityModeLog, qualityDefaults, knobBounds } from '../../web-client/src/quality.js';
+import { createClientState, controlsFromHello, DEFAULT_GRID } from '../../web-client/src/clientState.js';
+import { InputSender, INPUT_HZ, FIRST_SCALE } from '../../web-client/src/sender.js';
+import { RateMeter } from '../../web-client/src/ratemeter.js';
 
 function frame({ id = 7, seq = 3, stage = 9, count = 1, w = 320, h = 180, payload = [1, 2, 3] } = {}) {
   const buf = new ArrayBuffer(64 + payload.length);
@@ -319,4 +323,117 @@ test('frame presentation: latest wins while decoding, stale and older frames are
   while (p.decoding) await new Promise((r) => setTimeout(r, 1));
   assert.deepEqual(drawnIds, [1, 3]);
   assert.deepEqual(closed, [1, 4]);
+});
+
+test('the client state comes from the URL: defaults, numbers, and ?patch= knobs turning auto off', () => {
+  const { state: d, urlPatch: none } = createClientState(new URLSearchParams(''));
+  assert.deepEqual(none, {});
+  assert.equal(d.stage, 'final'); assert.equal(d.grid, false); assert.deepEqual(d.gridStages, DEFAULT_GRID);
+  assert.equal(d.autoStill, true); assert.equal(d.chroma, '420'); assert.equal(d.maxSide, 4096); assert.equal(d.desc, null);
+  const q = new URLSearchParams({ max: '320', scale: 'x', grid: '1', gridstages: 'depth,ssao',
+    patch: JSON.stringify({ quality: { ssao_samples: 8 }, jpeg_chroma: 444 }) });
+  const { state: s, urlPatch } = createClientState(q);
+  assert.equal(s.maxSide, 320); assert.equal(s.resScale, 1); // not a number: the default
+  assert.equal(s.grid, true); assert.deepEqual(s.gridStages, ['depth', 'ssao']);
+  assert.equal(s.autoStill, false); assert.equal(s.chroma, '444'); assert.equal(urlPatch.quality.ssao_samples, 8);
+  q.set('auto', '1');
+  assert.equal(createClientState(q).state.autoStill, true);
+  // A ?patch= that is not a JSON object is ignored, not a crash later.
+  for (const bad of ['{', 'null', '[1]', '7']) assert.deepEqual(createClientState(new URLSearchParams({ patch: bad })).urlPatch, {});
+});
+
+test('the controls start from the hello desc with ?patch= over it and the schema defaults for missing knobs', () => {
+  const d = { light: { direction: [0, -1, 0], color: [1, 1, 1], intensity: 2 }, exposure: 1.5, jpeg_quality: 70, jpeg_chroma: '444' };
+  const c = controlsFromHello(d, { light: { intensity: 5 }, sky: 'sunset' }, { ssao_samples: 16 });
+  assert.deepEqual(c.desc.light, { direction: [0, -1, 0], color: [1, 1, 1], intensity: 5 });
+  assert.equal(c.desc.exposure, 1.5); assert.equal(c.desc.sky, 'sunset');
+  assert.deepEqual(c.desc.quality, { ssao_samples: 16 });
+  assert.equal(c.desc.point_lights.count, 12); // the client's default when the server sent none
+  assert.equal(c.userJpeg, 70); assert.equal(c.chroma, '444');
+});
+
+/** An InputSender on a fake live connection that records every message; `t` steps the clock. */
+function senderRig() {
+  const sent = [];
+  const raw = [];
+  const conn = { state: 'live', send: (type, body) => { sent.push({ type, ...body }); return sent.length; }, sendRaw: (o) => raw.push(o) };
+  const { state } = createClientState(new URLSearchParams('refine=0'));
+  state.desc = { light: { intensity: 3 }, point_lights: { count: 1 }, exposure: 1, sky: 'default', quality: { ssao_samples: 8 } };
+  state.autoStill = false;
+  const camera = new OrbitCamera();
+  const adaptive = new AdaptiveQuality({ targetFps: 20 });
+  adaptive.enabled = false; // the size and JPEG quality stay put: only the marks decide
+  const sender = new InputSender({ conn, state, camera, adaptive, qlog: new QualityModeLog(),
+    wantedSize: () => ({ width: 320, height: 180 }), subscribed: () => ['final'] });
+  sender.helloReceived({ width: 320, height: 180, quality: state.desc.quality, jpeg_quality: 85 }, true, 0);
+  let now = 1000;
+  const step = (ms = 1000 / INPUT_HZ + 5) => { now += ms; sender.pump(now); };
+  return { sent, raw, conn, state, camera, sender, step, now: () => now };
+}
+
+test('input: a drag is sent as camera messages, a reset of the view as one cut with the camera', () => {
+  const { sent, camera, sender, step, now } = senderRig();
+  step();
+  assert.deepEqual(sent, [], 'a session that holds everything is sent nothing');
+  for (let i = 0; i < 5; i++) { camera.orbit(0.05, 0); sender.cameraMoved(now()); step(); }
+  assert.deepEqual(sent.map((m) => m.type), ['camera', 'camera', 'camera', 'camera', 'camera']);
+  assert.deepEqual(sent.at(-1).camera, camera.toDesc());
+  sent.length = 0;
+  camera.reset();
+  sender.cameraJumped(now());
+  step();
+  assert.deepEqual(sent.map((m) => m.type), ['cut']);
+  assert.deepEqual(sent[0].camera, camera.toDesc());
+  // A move marked in the same period as the jump goes with the cut, not as a camera of its own.
+  sent.length = 0;
+  camera.orbit(0.1, 0); sender.cameraMoved(now());
+  camera.reset(); sender.cameraJumped(now());
+  step();
+  assert.deepEqual(sent.map((m) => m.type), ['cut']);
+  step();
+  assert.deepEqual(sent.map((m) => m.type), ['cut'], 'sent once');
+});
+
+test('input: at most INPUT_HZ sends a second, changes coalesced, nothing while not live', () => {
+  const { sent, conn, state, camera, sender, step, now } = senderRig();
+  camera.orbit(0.1, 0); sender.cameraMoved(now());
+  step();
+  camera.orbit(0.1, 0); sender.cameraMoved(now());
+  step(5); // too soon: kept
+  assert.equal(sent.length, 1);
+  step();
+  assert.equal(sent.length, 2);
+  state.desc.exposure = 2; sender.lightMoved(now());
+  sender.mark('stages');
+  step();
+  assert.deepEqual(sent.slice(2).map((m) => m.type), ['light', 'stages']);
+  assert.equal(sent[2].exposure, 2);
+  conn.state = 'disconnected';
+  sender.cameraJumped(now());
+  step();
+  assert.equal(sent.length, 4);
+  assert.ok(sender.pending(), 'the cut waits for the connection');
+});
+
+test('input: a new session carries every change (small at first) and a joined one gets the stream settings', () => {
+  const { sent, raw, state, camera, sender } = senderRig();
+  camera.orbit(0.2, 0); sender.cameraJumped(0); sender.mark('quality');
+  const body = sender.makeSession(0, {});
+  assert.equal(sender.pending(), false, 'nothing left to send: all of it is in the body');
+  assert.deepEqual(body.desc.camera, camera.toDesc());
+  assert.deepEqual(body.desc.quality, state.desc.quality);
+  assert.deepEqual(body.desc.stages, ['final']);
+  assert.equal(body.refine_ms, 0);
+  assert.ok(FIRST_SCALE < 1);
+  sender.helloReceived({ width: 80, height: 46 }, false, 0);
+  assert.deepEqual(raw, [{ type: 'stream', fps: 0, refine_ms: 0 }]);
+  assert.equal(sent.length, 0);
+});
+
+test('the video rate counts the bytes of the last second', () => {
+  const m = new RateMeter();
+  m.add(0, 125000); m.add(500, 125000);
+  assert.equal(m.mbps(900), 2);
+  assert.equal(m.mbps(1200), 1); // the first sample left the window
+  assert.equal(m.mbps(5000), 0);
 });

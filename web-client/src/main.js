@@ -7,183 +7,47 @@ import { OrbitCamera } from './camera.js';
 import { AdaptiveQuality } from './adaptive.js';
 import { Stats } from './stats.js';
 import { authFetch, authEvents, setToken, takeTokenFromHash } from './auth.js';
-import { stageNamesFrom, subscribedStages } from './stages.js';
-import { gridColumns, imageCssSize, cappedDpr, dprCapAfter, wantedSize as sizeFor } from './sizing.js';
+import { stageNamesFrom } from './stages.js';
 import { createToast, saveStage as saveStageOf } from './save.js';
 import { CameraGestures } from './input.js';
 import { FramePresenter } from './frames.js';
 import { sunAngles as anglesOf, sunDirection, rgbToHex, hexToRgb } from './sun.js';
-import { qualityDefaults, knobBounds, qualityRequest, heldKey, isAutoError, QualityModeLog } from './quality.js';
-
-// The grid's default choice of stages (a view preference; the stage list is the server's).
-const DEFAULT_GRID = ['depth', 'normals', 'shadow', 'diffuse', 'specular', 'composite', 'ssao', 'final'];
-const INPUT_HZ = 30;          // camera/light/quality messages per second at most
-const RESIZE_MIN_MS = 150;    // resize messages at most this often
-const REFINE_MS = 250;        // rest before the server refines the view (the stream's refine_ms)
-// Pixels asked for per CSS pixel, at most: past 2 a phone's extra pixels (DPR 3: 2.25x those of
-// DPR 2) cost the renderer and the link more than they show. A still frame that costs the server
-// more than STILL_BUDGET_MS lowers it further, towards 1 (?dpr= sets the cap).
-const DPR_CAP = 2;
-const STILL_BUDGET_MS = 1000;
+import { qualityDefaults, knobBounds, isAutoError, QualityModeLog } from './quality.js';
+import { createClientState, controlsFromHello, numParam } from './clientState.js';
+import { InputSender, INPUT_HZ } from './sender.js';
+import { StageView } from './view.js';
+import { RateMeter } from './ratemeter.js';
 
 const $ = (id) => document.getElementById(id);
 const params = new URLSearchParams(location.search);
-const num = (k, d) => (params.has(k) && Number.isFinite(+params.get(k)) ? +params.get(k) : d);
 const wsUrl = params.get('ws') ?? `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/api/v1/stream`;
 
-// ---- state -----------------------------------------------------------------------------------
-const state = {
-  // H.264 through WebCodecs when this browser decodes it (checked at start; ?video=0: never).
-  video: false,
-  stageNames: [], // from /api/v1/stages (stages.js)
-  stage: params.get('stage') ?? 'final',
-  grid: params.get('grid') === '1',
-  gridStages: params.get('gridstages')?.split(',') ?? DEFAULT_GRID,
-  // The FrameDesc fields the controls own; filled from the server's hello, re-sent on reconnect.
-  desc: null,
-  userJpeg: 85,
-  chroma: '420',   // jpeg_chroma: '444' keeps full-resolution colour (about a fifth more bytes)
-  resScale: num('scale', 1),
-  maxSide: num('max', 4096),   // cap on the longer side we ask for (tests, slow servers)
-  streamFps: num('fps', 0),
-  // Still refinement: a view at rest comes once more supersampled as JPEG 95 4:4:4 (refine_ms).
-  refine: params.get('refine') !== '0',
-  dprCap: num('dpr', DPR_CAP),
-  helloSeen: false,
-  autoStill: true, // still frames ask for quality=auto; a hand-edited knob turns it off
-};
-let urlPatch = {};
-try { urlPatch = params.has('patch') ? JSON.parse(params.get('patch')) : {}; } catch { /* ignored */ }
-// Knobs given in ?patch= are a choice too: they win over auto unless ?auto=1 says otherwise.
-state.autoStill = params.has('auto') ? params.get('auto') !== '0' : !(urlPatch.quality && typeof urlPatch.quality === 'object');
-// The view's own mutable state, in one place (the desc-facing state is `state` above).
-const view = {
-  gridCells: new Map(), // stage name -> {fig, canvas, ctx, cap}
-  gridCols: 1,
-  lastInputSend: 0,     // when the pump last sent input
-  firstSession: true,   // the page's first session starts small (FIRST_SCALE)
-};
+// ---- the parts, each owning its own state; what they share is passed to them -----------------
+const { state, urlPatch } = createClientState(params);
 const qlog = new QualityModeLog();
-
 const camera = new OrbitCamera();
-const adaptive = new AdaptiveQuality({ targetFps: num('target', 20) });
+const adaptive = new AdaptiveQuality({ targetFps: numParam(params, 'target', 20) });
 adaptive.enabled = params.get('adaptive') !== '0';
 adaptive.userJpeg = urlPatch.jpeg_quality ?? 85;
-if (urlPatch.jpeg_chroma != null) state.chroma = String(urlPatch.jpeg_chroma);
 const stats = new Stats($('stats'));
 const conn = new Connection(wsUrl);
 const toast = createToast($('toast'));
-// The desc a new session starts with (before the first hello the controls hold nothing yet).
-// The page's first session starts at FIRST_SCALE of the size: a small first frame shows soon, and
-// the pump asks for the full size as soon as it is there.
-const FIRST_SCALE = 0.25;
-conn.makeSession = () => {
-  const t = adaptive.target(performance.now());
-  const scale = view.firstSession && params.get('lowfirst') !== '0' ? FIRST_SCALE : t.scale;
-  view.firstSession = false;
-  const d = state.desc ? { ...lightBody(), quality: state.desc.quality, camera: camera.toDesc() } : { ...urlPatch };
-  const q = qualityRequest(t, { autoStill: state.autoStill, knobs: d.quality ?? {} });
-  if (q.mode === 'knobs' && !d.quality) delete q.body.quality; // no knobs yet: the server's defaults
-  const desc = { ...d, stages: subscribed(), ...q.body, ...wantedSize(scale), jpeg_chroma: state.chroma,
-    format: state.video ? 'h264' : 'jpeg' };
-  Object.keys(dirty).forEach((k) => { dirty[k] = false; }); // all of it is in the new desc
-  return { desc, ...streamSettings() };
-};
-/** What the server's stream settings should be (the stream message and a new session's body). */
-function streamSettings() {
-  return { fps: state.streamFps, refine_ms: state.refine ? REFINE_MS : 0 };
-}
-addEventListener('pagehide', () => conn.endSession());
-const dirty = { camera: false, light: false, quality: false, stages: false, chroma: false, format: false };
-const sent = { width: 0, height: 0, qkey: '', sizeAt: 0 };
-
-// ---- views -----------------------------------------------------------------------------------
 const canvas = $('canvas');
-const ctx = canvas.getContext('2d');
 const grid = $('grid');
-const drawn = { frameId: -1, count: 0, stages: [], width: 0, height: 0, latency: null };
+const view = new StageView({ state, canvas, grid, area: $('stage-area'), label: $('stage-label'),
+  lastShown: () => presenter.shown });
+const sender = new InputSender({ conn, state, camera, adaptive, qlog, wantedSize: (s) => view.wantedSize(s),
+  subscribed: () => view.subscribed(), lowFirst: params.get('lowfirst') !== '0' });
+// The desc a new session starts with (before the first hello the controls hold nothing yet).
+conn.makeSession = () => sender.makeSession(performance.now(), urlPatch);
+addEventListener('pagehide', () => conn.endSession());
+const { drawn } = view;
 // For tests and the console; shownPayloads(): the encoded bytes of the frame on screen, by stage.
-window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, toast: (m) => toast(m), viewDpr: () => viewDpr(),
+window.bodhi = { state, drawn, conn, stats, adaptive, camera, qlog, sender, toast: (m) => toast(m), viewDpr: () => view.dpr(),
   shownPayloads: () => (presenter.shown ? [...presenter.shown.group.stages.values()].map((f) => f.payload) : []) };
 
 function stageIndex(name) { return state.stageNames.indexOf(name); }
-function subscribed() { return subscribedStages(state); }
-
-function layoutGrid() {
-  const names = subscribed();
-  const r = $('stage-area').getBoundingClientRect();
-  const best = gridColumns(names.length, r.width, r.height);
-  view.gridCols = best;
-  grid.style.gridTemplateColumns = `repeat(${best}, 1fr)`;
-  if ([...view.gridCells.keys()].join() !== names.join()) {
-    view.gridCells = new Map();
-    grid.replaceChildren(...names.map((name) => {
-      const fig = document.createElement('figure');
-      fig.dataset.stage = name;
-      const c = document.createElement('canvas');
-      const cap = document.createElement('figcaption');
-      cap.textContent = name;
-      fig.append(c, cap);
-      view.gridCells.set(name, { fig, canvas: c, ctx: c.getContext('2d'), cap });
-      return fig;
-    }));
-  }
-}
-
-/** The CSS-pixel size of one rendered image (the view, or one grid cell). */
-function viewCssSize() {
-  return imageCssSize($('stage-area').getBoundingClientRect(), state.grid, subscribed().length, view.gridCols);
-}
-
-/** The device pixel ratio the view is rendered for: the screen's, capped (DPR_CAP). */
-function viewDpr() {
-  return cappedDpr(window.devicePixelRatio, state.dprCap);
-}
-
-/** A still frame's server cost over the budget lowers the ratio asked for (never below 1). */
-function fitDpr(first) {
-  const cap = dprCapAfter(first, viewDpr(), STILL_BUDGET_MS);
-  if (cap == null) return;
-  state.dprCap = cap;
-  sizeCanvases();
-}
-
-/** The image size to ask for: view × capped devicePixelRatio × user scale × adaptive scale, clamped. */
-function wantedSize(adaptiveScale) {
-  return sizeFor({ css: viewCssSize(), dpr: viewDpr(), resScale: state.resScale, adaptiveScale,
-    maxSide: state.maxSide, supersample: state.desc?.quality?.supersample });
-}
-
-function setBacking(c, dpr) {
-  const r = c.getBoundingClientRect();
-  const w = Math.max(1, Math.round(r.width * dpr));
-  const h = Math.max(1, Math.round(r.height * dpr));
-  if (c.width === w && c.height === h) return false; // assigning clears the canvas: only on change
-  c.width = w;
-  c.height = h;
-  return true;
-}
-
-function sizeCanvases() {
-  const dpr = viewDpr();
-  let changed = setBacking(canvas, dpr);
-  if (state.grid) {
-    layoutGrid();
-    for (const cell of view.gridCells.values()) changed = setBacking(cell.canvas, dpr) || changed;
-  }
-  // Until the frame of the new size arrives, show the last one stretched to fit.
-  if (changed && presenter.shown) paint(presenter.shown.group, presenter.shown.bitmaps);
-}
-
-function drawFit(c, g, bmp) {
-  const s = Math.min(c.width / bmp.width, c.height / bmp.height);
-  const w = bmp.width * s;
-  const h = bmp.height * s;
-  g.fillStyle = '#000';
-  g.fillRect(0, 0, c.width, c.height);
-  g.imageSmoothingQuality = 'high';
-  g.drawImage(bmp, (c.width - w) / 2, (c.height - h) / 2, w, h);
-}
+function sizeCanvases() { view.sizeCanvases(); }
 
 // ---- frames: assemble all stages of one frame id, decode off the main thread, draw together ---
 const presenter = new FramePresenter({
@@ -197,7 +61,7 @@ const presenter = new FramePresenter({
     return stale;
   },
   isNewer: (group) => group.frameId > drawn.frameId,
-  draw: (group, bitmaps) => drawGroup(group, bitmaps),
+  draw: (group, bitmaps) => frameShown(group, bitmaps),
   onError: (e) => toast(`decode failed: ${e.message}`),
 });
 const assembler = new FrameAssembler((group) => presenter.push(group));
@@ -205,14 +69,9 @@ const assembler = new FrameAssembler((group) => presenter.push(group));
 // ---- video: H.264 units go to one WebCodecs decoder, every one of them, in order -------------
 const video = new VideoStream({
   askKeyframe: () => conn.sendRaw({ type: 'keyframe' }),
-  onError: (m) => { videoStats.errors++; console.warn(m); },
+  onError: (m) => console.warn(m),
 });
-const videoStats = { bytes: [], errors: 0 };
-/** The stream's Mbit/s over the last second, from the units' payload sizes. */
-function videoMbps(now) {
-  while (videoStats.bytes.length && now - videoStats.bytes[0][0] > 1000) videoStats.bytes.shift();
-  return videoStats.bytes.reduce((n, [, b]) => n + b, 0) * 8 / 1e6;
-}
+const videoRate = new RateMeter();
 
 /**
  * Where a binary frame message of the stream becomes pixels: each one, parsed (protocol.js
@@ -224,8 +83,8 @@ function onFrameMessage(f) {
   if (f.format === 'h264') {
     // Decoded now, whether or not it is drawn: the next unit is coded against this one.
     f.decoded = video.decode(f);
-    videoStats.bytes.push([performance.now(), f.payloadBytes]);
-    stats.extra.codec = `H.264 ${video.codec ?? ''}, ${videoMbps(performance.now()).toFixed(1)} Mbit/s `
+    videoRate.add(performance.now(), f.payloadBytes);
+    stats.extra.codec = `H.264 ${video.codec ?? ''}, ${videoRate.mbps(performance.now()).toFixed(1)} Mbit/s `
       + `(cap ${(f.bitrateKbps / 1000).toFixed(1)}), decode ${video.decodeMs.toFixed(1)} ms`;
   } else if (f.stageIndex === stageIndex('final')) {
     stats.extra.codec = f.format.toUpperCase();
@@ -233,44 +92,15 @@ function onFrameMessage(f) {
   assembler.push(f);
 }
 
-/** Draws a decoded frame: every subscribed stage into its grid cell, or the picked stage. */
-function paint(group, bitmaps) {
-  const names = [];
-  const single = bitmaps.find(([f]) => state.stageNames[f.stageIndex] === state.stage) ?? bitmaps[bitmaps.length - 1];
-  for (const [f, bmp] of bitmaps) {
-    const name = state.stageNames[f.stageIndex] ?? `stage ${f.stageIndex}`;
-    names.push(name);
-    const cell = view.gridCells.get(name);
-    if (state.grid && cell) {
-      drawFit(cell.canvas, cell.ctx, bmp);
-      cell.fig.dataset.frameId = String(group.frameId);
-      cell.cap.textContent = `${name} · #${group.frameId}`;
-    } else if (!state.grid && f === single[0]) {
-      drawFit(canvas, ctx, bmp);
-      canvas.dataset.stage = name;
-      canvas.dataset.frameId = String(group.frameId);
-      $('stage-label').textContent = `${name} · ${f.width}×${f.height} · #${group.frameId}`;
-    }
-  }
-  return names;
-}
-
-function drawGroup(group, bitmaps) {
+/** A frame is on screen: the stats, the adaptive rule and the pixel ratio hear of it. */
+function frameShown(group, bitmaps) {
   const now = performance.now();
-  const first = group.stages.values().next().value;
-  const latency = first.sentAt != null ? now - first.sentAt : null;
-  // On change only, a second frame of the same input is the server's still refinement.
-  const refined = state.refine && !state.streamFps && first.inputSeq === drawn.inputSeq && drawn.count > 0;
-  const names = paint(group, bitmaps);
-  if (drawn.count === 0) drawn.firstSize = { width: first.width, height: first.height };
-  Object.assign(drawn, { frameId: group.frameId, inputSeq: first.inputSeq, count: drawn.count + 1, stages: names,
-    width: first.width, height: first.height, latency, mode: state.grid ? 'grid' : 'single', qualityMode: qlog.modeAt(first.inputSeq),
-    refined });
+  const { first, latency, refined } = view.show(group, bitmaps, now, (seq) => qlog.modeAt(seq));
   stats.extra['last frame'] = (drawn.qualityMode === 'auto' ? 'quality=auto (server-chosen knobs)'
     : drawn.qualityMode === 'knobs' ? 'explicit knobs' : '–') + (refined ? ', refined at rest' : '');
   stats.frame(now, group, latency);
   adaptive.frame(now, latency, first.renderMs + first.encodeMs);
-  if (!refined && drawn.count > 2 && !adaptive.interacting(now)) fitDpr(first); // the first ones compile shaders
+  if (!refined && drawn.count > 2 && !adaptive.interacting(now)) view.fitDpr(first); // the first ones compile shaders
   updatePending();
 }
 
@@ -280,7 +110,7 @@ function updatePending() {
   const el = $('pending');
   const first = drawn.count === 0;
   const waiting = conn.state === 'live'
-    && (first || Object.values(dirty).some(Boolean) || (drawn.inputSeq ?? 0) < conn.sentSeq());
+    && (first || sender.pending() || (drawn.inputSeq ?? 0) < conn.sentSeq());
   if (el.hidden === waiting) el.hidden = !waiting;
   const text = first ? 'Rendering the first frame…' : 'Rendering…';
   const label = $('pending-text');
@@ -289,45 +119,14 @@ function updatePending() {
 }
 setInterval(updatePending, 50);
 
-// ---- sending: bounded rate, everything coalesced (the server merges too: latest wins) -----------
-function lightBody() {
-  const d = state.desc;
-  return { light: d.light, point_lights: d.point_lights, exposure: d.exposure, sky: d.sky };
-}
-
+// ---- sending (sender.js): bounded rate, everything coalesced ----------------------------------
 function pump() {
-  if (conn.state !== 'live' || !state.desc) return;
-  const now = performance.now();
-  if (now - view.lastInputSend < 1000 / INPUT_HZ) return;
-  const t = adaptive.target(now);
-  let any = false;
-  if (dirty.camera) { conn.send('camera', { camera: camera.toDesc() }); dirty.camera = false; any = true; }
-  if (dirty.light) { conn.send('light', lightBody()); dirty.light = false; any = true; }
-  const q = qualityRequest(t, { autoStill: state.autoStill, knobs: state.desc.quality });
-  if (dirty.quality || q.key !== sent.qkey) {
-    qlog.sent(conn.send('quality', q.body), q.mode);
-    sent.qkey = q.key;
-    dirty.quality = false;
-    any = true;
-  }
-  if (dirty.stages) { conn.send('stages', { stages: subscribed() }); dirty.stages = false; any = true; }
-  if (dirty.chroma) { conn.send('quality', { jpeg_chroma: state.chroma }); dirty.chroma = false; any = true; }
-  if (dirty.format) { conn.send('patch', { format: state.video ? 'h264' : 'jpeg' }); dirty.format = false; any = true; }
-  const size = wantedSize(t.scale);
-  if ((size.width !== sent.width || size.height !== sent.height) && now - sent.sizeAt >= RESIZE_MIN_MS) {
-    conn.send('resize', size);
-    Object.assign(sent, size, { sizeAt: now });
-    any = true;
-  }
-  if (any) view.lastInputSend = now;
-  stats.extra.quality = `${t.still ? 'still' : 'drag'} · scale ${(t.scale * 100).toFixed(0)}% · ${q.mode === 'auto' ? 'quality=auto' : `jpeg ${t.jpeg}`}`;
+  const r = sender.pump(performance.now());
+  if (!r) return;
+  const { t, mode } = r;
+  stats.extra.quality = `${t.still ? 'still' : 'drag'} · scale ${(t.scale * 100).toFixed(0)}% · ${mode === 'auto' ? 'quality=auto' : `jpeg ${t.jpeg}`}`;
 }
 setInterval(pump, 1000 / INPUT_HZ / 2);
-
-function cameraChanged() {
-  dirty.camera = true;
-  adaptive.input(performance.now());
-}
 
 // ---- connection ------------------------------------------------------------------------------
 conn.addEventListener('frame', (e) => onFrameMessage(e.detail));
@@ -350,29 +149,11 @@ conn.addEventListener('message', (e) => {
   else if (m.type === 'session_ended') toast('session ended by the server');
 });
 
-function merge(a, b) {
-  for (const [k, v] of Object.entries(b ?? {})) {
-    if (v === undefined) continue;
-    if (v && typeof v === 'object' && !Array.isArray(v) && a[k] && typeof a[k] === 'object') merge(a[k], v);
-    else a[k] = v;
-  }
-  return a;
-}
-
 function onHello(m) {
+  const d = m.desc ?? {};
   if (!state.helloSeen) {
-    const d = m.desc ?? {};
-    state.desc = merge({
-      light: d.light ?? { direction: [-0.45, -0.8, -0.4], color: [1, 0.95, 0.88], intensity: 3 },
-      point_lights: d.point_lights ?? { count: 12, intensity: 1.5, radius: 1.6 },
-      exposure: d.exposure ?? 1,
-      sky: d.sky ?? 'default',
-      quality: d.quality && typeof d.quality === 'object' ? d.quality : qualityDefaults(state.schema),
-    }, { light: urlPatch.light, point_lights: urlPatch.point_lights, quality: urlPatch.quality });
-    if (urlPatch.exposure != null) state.desc.exposure = urlPatch.exposure;
-    if (urlPatch.sky != null) state.desc.sky = urlPatch.sky;
-    state.userJpeg = urlPatch.jpeg_quality ?? d.jpeg_quality ?? 85;
-    state.chroma = String(urlPatch.jpeg_chroma ?? d.jpeg_chroma ?? '420');
+    const c = controlsFromHello(d, urlPatch, qualityDefaults(state.schema));
+    Object.assign(state, { desc: c.desc, userJpeg: c.userJpeg, chroma: c.chroma });
     $('chroma444').checked = state.chroma === '444';
     adaptive.userJpeg = state.userJpeg;
     if (d.camera) camera.setHome(d.camera);
@@ -383,12 +164,7 @@ function onHello(m) {
     $('controls').disabled = false;
     document.body.dataset.contact = '1';
   }
-  // The session was created (or last updated) with this client's state, so nothing needs
-  // re-sending: remember what it holds; the pump sends whatever changed while we were away.
-  const d = m.desc ?? {};
-  Object.assign(sent, { width: d.width ?? 0, height: d.height ?? 0, qkey: heldKey(d), sizeAt: performance.now() });
-  qlog.reset(d.quality === 'auto' ? 'auto' : d.quality ? 'knobs' : null);
-  if (!m.created) conn.sendRaw({ type: 'stream', ...streamSettings() });
+  sender.helloReceived(d, m.created, performance.now());
 }
 
 /** The server has no quality=auto for this scene (or no table): knobs from now on. */
@@ -444,7 +220,7 @@ $('token-form').addEventListener('submit', (e) => {
 });
 
 // ---- camera input (input.js): pointer events cover mouse, touch and pen ------------------------
-const gestures = new CameraGestures({ camera, adaptive, onChange: () => cameraChanged() });
+const gestures = new CameraGestures({ camera, adaptive, onChange: () => sender.cameraMoved(performance.now()) });
 const pointerOf = (e) => ({ id: e.pointerId, x: e.clientX, y: e.clientY, button: e.button, shiftKey: e.shiftKey });
 for (const el of [canvas, grid]) {
   el.addEventListener('pointerdown', (e) => {
@@ -460,9 +236,10 @@ for (const el of [canvas, grid]) {
 }
 canvas.addEventListener('keydown', (e) => { if (gestures.key(e.key, e.shiftKey)) e.preventDefault(); });
 
+/** Back to the scene's view: a jump, not a move (sent as `cut`: no temporal history carried over). */
 function resetCamera() {
   camera.reset();
-  cameraChanged();
+  sender.cameraJumped(performance.now());
 }
 
 // Global shortcuts (not while typing in a form control).
@@ -490,7 +267,7 @@ function setStage(name) {
   state.stage = name;
   $('stage').value = name;
   if (state.grid) setGrid(false);
-  dirty.stages = true;
+  sender.mark('stages');
 }
 function setGrid(on) {
   state.grid = on;
@@ -498,7 +275,7 @@ function setGrid(on) {
   document.body.dataset.mode = on ? 'grid' : 'single';
   grid.hidden = !on;
   sizeCanvases();
-  dirty.stages = true;
+  sender.mark('stages');
 }
 /** Hides or shows the controls panel (the button, H): the view takes the room. */
 function togglePanel(force) {
@@ -593,10 +370,8 @@ function setSun(az, el) {
   lightChanged();
   updateGizmo();
 }
-/** Light sliders and the gizmo are drags too: adaptive quality treats them like camera input. */
 function lightChanged() {
-  dirty.light = true;
-  adaptive.input(performance.now());
+  sender.lightMoved(performance.now());
 }
 function updateGizmo() {
   const { az, el } = sunAngles();
@@ -648,7 +423,7 @@ for (const [k, fmt] of [['poisson_taps'], ['poisson_radius', 1], ['bleed_reducti
 $('azimuth').addEventListener('input', (e) => setSun(+e.target.value, sunAngles().el));
 $('elevation').addEventListener('input', (e) => setSun(sunAngles().az, +e.target.value));
 $('light-color').addEventListener('input', (e) => { state.desc.light.color = hexToRgb(e.target.value); lightChanged(); });
-$('sky').addEventListener('change', (e) => { state.desc.sky = e.target.value; dirty.light = true; });
+$('sky').addEventListener('change', (e) => { state.desc.sky = e.target.value; sender.mark('light'); });
 $('q-shadow_map_size').addEventListener('change', (e) => { state.desc.quality.shadow_map_size = +e.target.value; knobEdited(); });
 for (const k of ['edge_blur', 'parallax', 'compute_passes', 'sky_occlusion']) {
   $(`q-${k}`).addEventListener('change', (e) => { state.desc.quality[k] = e.target.checked; knobEdited(); });
@@ -659,13 +434,13 @@ $('stats-on').addEventListener('change', (e) => toggleStats(e.target.checked));
 $('reset-camera').addEventListener('click', resetCamera);
 /** A knob edited by hand: the user's choice wins over quality=auto. */
 function knobEdited() {
-  dirty.quality = true;
+  sender.mark('quality');
   if (state.autoStill) setAutoStill(false);
 }
 $('auto-quality').checked = state.autoStill;
 $('auto-quality').addEventListener('change', (e) => { state.autoStill = e.target.checked; });
 $('chroma444').checked = state.chroma === '444';
-$('chroma444').addEventListener('change', (e) => { state.chroma = e.target.checked ? '444' : '420'; dirty.chroma = true; });
+$('chroma444').addEventListener('change', (e) => { state.chroma = e.target.checked ? '444' : '420'; sender.mark('chroma'); });
 $('adaptive').checked = adaptive.enabled;
 $('adaptive').addEventListener('change', (e) => { adaptive.enabled = e.target.checked; });
 $('res-scale').value = String(state.resScale);
@@ -673,11 +448,11 @@ $('res-scale').addEventListener('change', (e) => { state.resScale = +e.target.va
 $('stream-fps').value = String(state.streamFps);
 $('stream-fps').addEventListener('change', (e) => {
   state.streamFps = +e.target.value;
-  conn.sendRaw({ type: 'stream', ...streamSettings() });
+  sender.sendStreamSettings();
 });
 $('video').addEventListener('change', (e) => {
   state.video = e.target.checked;
-  dirty.format = true;
+  sender.mark('format');
 });
 videoSupported().then((ok) => {
   $('video').disabled = !ok;
@@ -685,13 +460,13 @@ videoSupported().then((ok) => {
   if (ok && params.get('video') !== '0') {
     state.video = true;
     $('video').checked = true;
-    dirty.format = true;
+    sender.mark('format');
   }
 });
 $('refine-still').checked = state.refine;
 $('refine-still').addEventListener('change', (e) => {
   state.refine = e.target.checked;
-  conn.sendRaw({ type: 'stream', ...streamSettings() });
+  sender.sendStreamSettings();
 });
 $('save-png').addEventListener('click', () => savePng());
 $('save-exr').addEventListener('click', () => saveStage($('exr-stage').value, 'exr'));
@@ -718,7 +493,7 @@ function fillStageLists() {
       state.gridStages = [...fs.querySelectorAll('input:checked')].map((x) => x.value);
       if (!state.gridStages.length) { c.checked = true; state.gridStages = [n]; }
       sizeCanvases();
-      dirty.stages = true;
+      sender.mark('stages');
     });
     l.append(c, ` ${n}`);
     return l;
@@ -727,15 +502,7 @@ function fillStageLists() {
 }
 
 // ---- save (save.js: REST render of the session's desc at full size) ---------------------------
-/** The single view's size at full quality (not the adaptive one), for a saved stage. */
-function fullSize() {
-  const g = state.grid;
-  state.grid = false;
-  const full = wantedSize(1);
-  state.grid = g;
-  return full;
-}
-const saver = { conn, state, fullSize, toast, fetch: authFetch };
+const saver = { conn, state, fullSize: () => view.fullSize(), toast, fetch: authFetch };
 function saveStage(stage, format) { return saveStageOf(saver, stage, format); }
 function savePng() { saveStage(state.grid ? 'final' : state.stage, 'png'); }
 
