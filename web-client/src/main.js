@@ -11,11 +11,11 @@ import { stageNamesFrom } from './stages.js';
 import { createToast, saveStage as saveStageOf } from './save.js';
 import { CameraGestures } from './input.js';
 import { FramePresenter } from './frames.js';
-import { sunAngles as anglesOf, sunDirection, rgbToHex, hexToRgb } from './sun.js';
 import { qualityDefaults, knobBounds, isAutoError, QualityModeLog } from './quality.js';
 import { createClientState, controlsFromHello, numParam } from './clientState.js';
 import { InputSender, INPUT_HZ } from './sender.js';
 import { StageView } from './view.js';
+import { bindDescControls } from './descControls.js';
 import { RateMeter } from './ratemeter.js';
 
 const $ = (id) => document.getElementById(id);
@@ -335,108 +335,15 @@ function toggleStats(force) {
   if (!el.hidden) stats.shown();
 }
 
-// Each slider's <output> is a live region: named after its slider, so what is announced says what
-// changed ("Exposure value: 1.25").
-for (const out of document.querySelectorAll('#panel output[for]')) {
-  const el = $(out.htmlFor.value);
-  const name = el?.labels?.[0]?.firstChild?.textContent?.trim();
-  if (name) out.setAttribute('aria-label', `${name} value`);
-}
+// ---- the desc's controls (descControls.js): light, sun gizmo, quality knobs --------------------
+// A knob edited by hand: the user's choice wins over quality=auto.
+const syncControls = bindDescControls({ $, state, sender, adaptive,
+  onKnobEdited: () => { if (state.autoStill) setAutoStill(false); } });
 
-function bindRange(id, read, write, fmt = (v) => String(v)) {
-  const el = $(id);
-  const out = $(`${id}-out`);
-  const show = () => { if (out) out.textContent = fmt(+el.value); };
-  el.addEventListener('input', () => { write(+el.value); show(); });
-  return () => { el.value = read(); show(); };
-}
-
-const syncers = [];
-function syncControls() {
-  const d = state.desc;
-  for (const s of syncers) s();
-  $('light-color').value = rgbToHex(d.light.color);
-  $('sky').value = d.sky;
-  $('q-shadow_map_size').value = String(d.quality.shadow_map_size);
-  for (const k of ['edge_blur', 'parallax', 'compute_passes', 'sky_occlusion']) $(`q-${k}`).checked = !!d.quality[k];
-  updateGizmo();
-}
-
-function sunAngles() {
-  return anglesOf(state.desc.light.direction);
-}
-function setSun(az, el) {
-  state.desc.light.direction = sunDirection(az, el);
-  lightChanged();
-  updateGizmo();
-}
-function lightChanged() {
-  sender.lightMoved(performance.now());
-}
-function updateGizmo() {
-  const { az, el } = sunAngles();
-  const rad = 46 * (1 - el / 90);
-  const a = (az * Math.PI) / 180;
-  $('gizmo-sun').setAttribute('cx', (Math.sin(a) * rad).toFixed(1));
-  $('gizmo-sun').setAttribute('cy', (Math.cos(a) * rad).toFixed(1));
-  $('azimuth').value = Math.round(az);
-  $('elevation').value = Math.round(el);
-  $('azimuth-out').textContent = `${Math.round(az)}°`;
-  $('elevation-out').textContent = `${Math.round(el)}°`;
-  // The gizmo is a two-way slider: its value is the azimuth, its text says both.
-  $('gizmo').setAttribute('aria-valuenow', String(Math.round(az)));
-  $('gizmo').setAttribute('aria-valuetext', `azimuth ${Math.round(az)}°, elevation ${Math.round(el)}°`);
-}
-function gizmoPoint(e) {
-  const r = $('gizmo').getBoundingClientRect();
-  const x = ((e.clientX - r.left) / r.width) * 100 - 50;
-  const y = ((e.clientY - r.top) / r.height) * 100 - 50;
-  setSun((Math.atan2(x, y) * 180) / Math.PI, 90 * (1 - Math.min(1, Math.hypot(x, y) / 46)));
-}
-const gz = $('gizmo');
-gz.addEventListener('pointerdown', (e) => { if (!state.desc) return; gz.setPointerCapture(e.pointerId); gizmoPoint(e); });
-gz.addEventListener('pointermove', (e) => { if (gz.hasPointerCapture(e.pointerId)) gizmoPoint(e); });
-gz.addEventListener('keydown', (e) => {
-  if (!state.desc) return;
-  const { az, el } = sunAngles();
-  const m = { ArrowLeft: [-5, 0], ArrowRight: [5, 0], ArrowUp: [0, 5], ArrowDown: [0, -5] }[e.key];
-  if (!m) return;
-  e.preventDefault();
-  setSun(az + m[0], el + m[1]);
-});
-
-syncers.push(
-  () => updateGizmo(),
-  bindRange('light-intensity', () => state.desc.light.intensity, (v) => { state.desc.light.intensity = v; lightChanged(); }, (v) => v.toFixed(1)),
-  bindRange('pl-count', () => state.desc.point_lights.count, (v) => { state.desc.point_lights.count = v; lightChanged(); }),
-  bindRange('pl-intensity', () => state.desc.point_lights.intensity, (v) => { state.desc.point_lights.intensity = v; lightChanged(); }, (v) => v.toFixed(1)),
-  bindRange('exposure', () => state.desc.exposure, (v) => { state.desc.exposure = v; lightChanged(); }, (v) => v.toFixed(2)),
-  bindRange('jpeg', () => state.userJpeg, (v) => { state.userJpeg = v; adaptive.userJpeg = v; }),
-  bindRange('target-fps', () => adaptive.o.targetFps, (v) => { adaptive.o.targetFps = v; }),
-);
-for (const [k, fmt] of [['poisson_taps'], ['poisson_radius', 1], ['bleed_reduction', 2], ['ssao_samples'],
-  ['ssao_radius', 2], ['ssao_blur_taps'], ['parallax_scale', 3], ['supersample']]) {
-  const int = fmt === undefined;
-  syncers.push(bindRange(`q-${k}`, () => state.desc.quality[k], (v) => { state.desc.quality[k] = int ? Math.round(v) : v; knobEdited(); },
-    (v) => (int ? String(v) : v.toFixed(fmt))));
-}
-$('azimuth').addEventListener('input', (e) => setSun(+e.target.value, sunAngles().el));
-$('elevation').addEventListener('input', (e) => setSun(sunAngles().az, +e.target.value));
-$('light-color').addEventListener('input', (e) => { state.desc.light.color = hexToRgb(e.target.value); lightChanged(); });
-$('sky').addEventListener('change', (e) => { state.desc.sky = e.target.value; sender.mark('light'); });
-$('q-shadow_map_size').addEventListener('change', (e) => { state.desc.quality.shadow_map_size = +e.target.value; knobEdited(); });
-for (const k of ['edge_blur', 'parallax', 'compute_passes', 'sky_occlusion']) {
-  $(`q-${k}`).addEventListener('change', (e) => { state.desc.quality[k] = e.target.checked; knobEdited(); });
-}
 $('stage').addEventListener('change', (e) => setStage(e.target.value));
 $('grid-on').addEventListener('change', (e) => setGrid(e.target.checked));
 $('stats-on').addEventListener('change', (e) => toggleStats(e.target.checked));
 $('reset-camera').addEventListener('click', resetCamera);
-/** A knob edited by hand: the user's choice wins over quality=auto. */
-function knobEdited() {
-  sender.mark('quality');
-  if (state.autoStill) setAutoStill(false);
-}
 $('auto-quality').checked = state.autoStill;
 $('auto-quality').addEventListener('change', (e) => { state.autoStill = e.target.checked; });
 $('chroma444').checked = state.chroma === '444';
