@@ -6,8 +6,8 @@ set(BODHI_SERVER_TEST_LIBS
 
 add_executable(bodhi_server_tests AutoQualityServeTest.cpp ConnectionLimitsTest.cpp EncodePoolTest.cpp
   FrameCacheTest.cpp FramePathTest.cpp InputLimiterTest.cpp LinkAdapterTest.cpp RenderCostTest.cpp
-  RestTest.cpp SceneApiTest.cpp SecurityTest.cpp StreamTest.cpp VideoStreamTest.cpp
-  WriteQueueTest.cpp)
+  RestTest.cpp SceneApiTest.cpp SecurityTest.cpp SocketHelpersTest.cpp StreamTest.cpp
+  VideoStreamTest.cpp WriteQueueTest.cpp)
 target_link_libraries(bodhi_server_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 gtest_discover_tests(bodhi_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
