@@ -13,12 +13,13 @@ using Admission = ConnectionTracker::Admission;
 
 namespace {
 
+/// Small limits, so each reserve is reached in a few admissions: 3 in all, 2 a client, a
+/// reserve of 1 for probation and for monitoring, 2 refusal waits.
 ServerConfig smallLimits() {
     ServerConfig c;
     c.maxConnections = 3;
     c.maxConnectionsPerClient = 2;
-    c.probationConnections = 1;
-    c.monitorConnections = 1;
+    c.probationConnections = c.monitorConnections = 1;
     c.refusalWaits = 2;
     return c;
 }
