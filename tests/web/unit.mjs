@@ -17,6 +17,7 @@ import { qualityRequest, heldKey, isAutoError, QualityModeLog, qualityDefaults, 
 import { createClientState, controlsFromHello, DEFAULT_GRID } from '../../web-client/src/clientState.js';
 import { InputSender, INPUT_HZ, FIRST_SCALE } from '../../web-client/src/sender.js';
 import { RateMeter } from '../../web-client/src/ratemeter.js';
+import { StageView } from '../../web-client/src/view.js';
 
 function frame({ id = 7, seq = 3, stage = 9, count = 1, w = 320, h = 180, payload = [1, 2, 3] } = {}) {
   const buf = new ArrayBuffer(64 + payload.length);
@@ -436,4 +437,34 @@ test('the video rate counts the bytes of the last second', () => {
   assert.equal(m.mbps(900), 2);
   assert.equal(m.mbps(1200), 1); // the first sample left the window
   assert.equal(m.mbps(5000), 0);
+});
+
+test('the view draws the picked stage, records what is on screen, and knows a refinement', () => {
+  const calls = [];
+  const fakeCanvas = (w, h) => ({ width: w, height: h, dataset: {}, getBoundingClientRect: () => ({ width: w, height: h }),
+    getContext: () => ({ fillRect: () => {}, drawImage: (bmp, x, y, dw, dh) => calls.push({ bmp: bmp.name, x, y, dw, dh }) }) });
+  const { state } = createClientState(new URLSearchParams(''));
+  state.stageNames = ['depth', 'final'];
+  const label = { textContent: '' };
+  const view = new StageView({ state, canvas: fakeCanvas(400, 200), grid: {}, area: fakeCanvas(400, 200), label,
+    lastShown: () => null, dpr: () => 1 });
+  const group = (frameId, inputSeq) => {
+    const stages = new Map([[0, { stageIndex: 0, inputSeq, width: 200, height: 200, sentAt: 10 }],
+      [1, { stageIndex: 1, inputSeq, width: 200, height: 200, sentAt: 10 }]]);
+    return { frameId, stages, bitmaps: [...stages.values()].map((f) => [f, { name: `s${f.stageIndex}#${frameId}`, width: 200, height: 200 }]) };
+  };
+  const g1 = group(5, 3);
+  const r1 = view.show(g1, g1.bitmaps, 60, () => 'knobs');
+  // Only the picked stage ('final'), letterboxed: a square image centred in a 400x200 view.
+  assert.deepEqual(calls, [{ bmp: 's1#5', x: 100, y: 0, dw: 200, dh: 200 }]);
+  assert.equal(view.canvas.dataset.stage, 'final');
+  assert.equal(r1.latency, 50); assert.equal(r1.refined, false);
+  assert.deepEqual({ ...view.drawn, firstSize: undefined }, { frameId: 5, inputSeq: 3, count: 1, stages: ['depth', 'final'],
+    width: 200, height: 200, latency: 50, mode: 'single', qualityMode: 'knobs', refined: false, firstSize: undefined });
+  const g2 = group(6, 3); // the same input again: the server's still refinement
+  assert.equal(view.show(g2, g2.bitmaps, 70, () => 'knobs').refined, true);
+  state.refine = false;
+  const g3 = group(7, 3);
+  assert.equal(view.show(g3, g3.bitmaps, 80, () => 'knobs').refined, false, 'no refinement asked for');
+  assert.match(label.textContent, /final · 200×200 · #7/);
 });
