@@ -12,7 +12,6 @@
 #include "protocol/AutoQualityTable.h"
 #include "protocol/Json.h"
 #include "protocol/Knobs.h"
-#include "protocol/PassTimes.h"
 #include "protocol/Stream.h"
 #include "protocol/Version.h"
 
@@ -25,12 +24,6 @@ using protocol::FrameDesc;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string ms(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3f", v);
-    return buf;
-}
 
 /// True when an If-None-Match header names `etag` (or is "*"). Weak validators compare equal:
 /// the image for a desc hash is the same bytes or an equivalent re-render.
@@ -323,9 +316,9 @@ void Api::render(const Request& req, const Responder& done) {
                        "h264 is a stream format: a session streams it (POST /render returns one "
                        "image: jpeg, png or exr)",
                        "format");
-    mService.checkLimits(desc);
-    // Applied before hashing: the ETag and cache key follow the knobs the table chose.
-    mService.applyAutoQuality(desc);
+    // quality=auto is applied here, before hashing: the ETag and cache key follow the knobs
+    // the table chose.
+    desc = mService.admit(desc);
     const std::uint64_t key = protocol::frameDescHash(desc);
     const std::string etag = "\"" + protocol::frameDescHashHex(desc) + "\"";
 
@@ -348,43 +341,32 @@ void Api::render(const Request& req, const Responder& done) {
         r.headers.emplace_back("X-Bodhi-Cache", "hit");
         return done(std::move(r));
     }
-    const protocol::Stage stage = desc.stages.front();
     const protocol::ImageFormat format = desc.format;
-    const std::string qualityMode = desc.autoQuality ? "auto" : "request";
-    const std::string tableNote =
+    FrameMeta meta;
+    meta.stage = desc.stages.front();
+    meta.qualityMode = desc.autoQuality ? "auto" : "request";
+    meta.qualityNote =
         desc.autoQuality ? mService.autoQuality().fallbackNote(desc.scene) : std::string();
     // Which of the table's sizes chose the knobs (apply() above succeeded, so there is one).
     const protocol::AutoQualityEntry* entry =
         desc.autoQuality ? mService.autoQuality().entryFor(desc.scene, desc.width, desc.height)
                          : nullptr;
-    const std::string measured = entry ? protocol::measuredSize(*entry) : std::string();
-    const std::string settings = protocol::describeQuality(desc);
-    const double predictedMs = mService.predictCost(desc).totalMs();
+    meta.qualityMeasured = entry ? protocol::measuredSize(*entry) : std::string();
+    meta.qualitySettings = protocol::describeQuality(desc);
+    meta.predictedMs = mService.predictCost(desc).totalMs();
     // `done` is copied, not moved: if renderOnce throws, handle() still answers through it.
     // The render thread renders; an encode thread encodes (FrameEncoder) and answers here.
     mService.renderOnce(std::move(desc), req.clientGone, [=, this](RenderResult result) {
         try {
             if (result.error) std::rethrow_exception(result.error);
-            const protocol::FrameImage& image = *result.image;
+            FrameMeta m = meta;
+            m.setFrame(*result.image);
+            m.encodeMs = result.encoded.encodeMs;
+            m.encoder = result.encoded.encoder;
             auto cached = std::make_shared<CachedFrame>();
             cached->contentType = std::string(protocol::formatMime(format));
             cached->body = std::move(result.bytes);
-            cached->headers = {
-                {"X-Bodhi-Gpu-Ms", protocol::passTimesHeader(image)},
-                {"X-Bodhi-Gpu-Total-Ms", ms(image.gpuTotalMs)},
-                {"X-Bodhi-Readback-Ms", ms(image.readbackMs)},
-                {"X-Bodhi-Render-Ms", ms(image.cpuMs)},
-                {"X-Bodhi-Frame-Latency-Ms", ms(image.latencyMs)},
-                {"X-Bodhi-Encode-Ms", ms(result.encoded.encodeMs)},
-                {"X-Bodhi-Predicted-Ms", ms(predictedMs)},
-                {"X-Bodhi-Encoder", std::string(protocol::encoderName(result.encoded.encoder))},
-                {"X-Bodhi-Frame-Id", std::to_string(image.frameId)},
-                {"X-Bodhi-Stage", std::string(protocol::stageName(stage))},
-                {"X-Bodhi-Quality", qualityMode},
-                {"X-Bodhi-Quality-Settings", settings}};
-            if (!tableNote.empty()) cached->headers.push_back({"X-Bodhi-Quality-Note", tableNote});
-            if (!measured.empty())
-                cached->headers.push_back({"X-Bodhi-Quality-Measured-Size", measured});
+            cached->headers = restHeaders(m);
             mCache.put(key, cached);
             Response r;
             r.contentType = cached->contentType;

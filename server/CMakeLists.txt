@@ -5,6 +5,8 @@ add_library(bodhi_server STATIC
   Api.cpp
   EncodePool.cpp
   FrameEncoder.cpp
+  FrameLimits.cpp
+  FrameMeta.cpp
   Http.cpp
   LinkAdapter.cpp
   Log.cpp

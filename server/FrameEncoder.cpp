@@ -38,15 +38,14 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
     }
     e.encodeMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    mMetrics.addEncode(e.encoder, e.encodeMs, bytes.size());
-    if (mCost) mCost->observeEncode(e.encoder, double(s.width) * s.height, e.encodeMs);
+    count(e.encoder, double(s.width) * s.height, e.encodeMs, bytes.size());
     return bytes;
 }
 
 std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> FrameEncoder::messages(
-    const protocol::FrameImage& image, const protocol::Encoding& enc,
-    const protocol::FrameHeader& base, std::size_t& total,
-    std::vector<protocol::ImageFormat>& formats, const VideoStream::Unit* video) {
+    const protocol::FrameImage& image, const protocol::Encoding& enc, const FrameMeta& base,
+    std::size_t& total, std::vector<protocol::ImageFormat>& formats,
+    const VideoStream::Unit* video) {
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> out;
     out.reserve(image.stages.size());
     formats.clear();
@@ -55,34 +54,41 @@ std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> FrameEncoder::mess
     protocol::Encoding images = enc;
     if (protocol::isVideo(enc.format)) images.format = ImageFormat::Jpeg;
     for (const auto& st : image.stages) {
-        protocol::FrameHeader h = base;
-        h.stage = st.stage;
-        h.stageCount = static_cast<std::uint16_t>(image.stages.size());
-        h.width = static_cast<std::uint32_t>(st.width);
-        h.height = static_cast<std::uint32_t>(st.height);
+        FrameMeta m = base;
+        m.stage = st.stage;
+        m.stageCount = static_cast<std::uint16_t>(image.stages.size());
+        m.width = static_cast<std::uint32_t>(st.width);
+        m.height = static_cast<std::uint32_t>(st.height);
         std::shared_ptr<const std::vector<std::uint8_t>> msg;
         if (video && st.stage == protocol::Stage::Final) {
-            h.format = ImageFormat::H264;
-            h.flags = protocol::kFrameVideo | (video->key ? protocol::kFrameKey : 0u);
-            h.bitrateKbps = static_cast<std::uint32_t>(video->bitrateKbps);
-            h.encodeMs = static_cast<float>(video->encodeMs);
-            mMetrics.addEncode(video->encoder, video->encodeMs, video->bytes.size());
-            if (mCost)
-                mCost->observeEncode(video->encoder, double(st.width) * st.height, video->encodeMs);
+            m.format = ImageFormat::H264;
+            m.video = true;
+            m.key = video->key;
+            m.bitrateKbps = static_cast<std::uint32_t>(video->bitrateKbps);
+            m.encodeMs = video->encodeMs;
+            m.encoder = video->encoder;
+            count(m.encoder, double(st.width) * st.height, video->encodeMs, video->bytes.size());
             msg = std::make_shared<const std::vector<std::uint8_t>>(
-                protocol::frameMessage(h, video->bytes));
+                protocol::frameMessage(frameHeader(m), video->bytes));
         } else {
             EncodedStage e;
             const auto bytes = encodeView(st, images, e);
-            h.format = images.format;
-            h.encodeMs = static_cast<float>(e.encodeMs);
-            msg = std::make_shared<const std::vector<std::uint8_t>>(protocol::frameMessage(h, bytes));
+            m.format = images.format;
+            m.encodeMs = e.encodeMs;
+            m.encoder = e.encoder;
+            msg = std::make_shared<const std::vector<std::uint8_t>>(
+                protocol::frameMessage(frameHeader(m), bytes));
         }
-        formats.push_back(h.format);
+        formats.push_back(m.format);
         total += msg->size();
         out.push_back(std::move(msg));
     }
     return out;
+}
+
+void FrameEncoder::count(protocol::Encoder encoder, double pixels, double ms, std::size_t bytes) {
+    if (mMetrics) mMetrics->addEncode(encoder, ms, bytes);
+    if (mCost) mCost->observeEncode(encoder, pixels, ms);
 }
 
 }  // namespace bodhi::server

@@ -11,6 +11,7 @@
 #include "protocol/FrameDesc.h"
 #include "protocol/FrameImage.h"
 #include "protocol/Stream.h"
+#include "server/FrameMeta.h"
 #include "server/Metrics.h"
 #include "server/RenderCost.h"
 #include "server/VideoStream.h"
@@ -27,8 +28,9 @@ struct EncodedStage {
 
 class FrameEncoder {
 public:
-    /// `cost`, when given, learns each encoder's time per pixel from every stage encoded.
-    explicit FrameEncoder(Metrics& metrics, RenderCostModel* cost = nullptr)
+    /// `metrics`, when given, counts every stage encoded; `cost` learns each encoder's time per
+    /// pixel from them.
+    explicit FrameEncoder(Metrics* metrics = nullptr, RenderCostModel* cost = nullptr)
         : mMetrics(metrics), mCost(cost) {}
 
     /// Encodes `stage` as `enc` says; `sink(bytes)` receives a view valid only during the call
@@ -42,19 +44,20 @@ public:
         return e;
     }
 
-    /// One binary WebSocket message per stage of `image`: the frame header (protocol/Stream.h)
-    /// from `base` (frame id, input sequence, timings) and the encoded stage. For a video frame
+    /// One binary WebSocket message per stage of `image`: the frame header (frameHeader) of
+    /// `base` (the frame's and the request's facts) with the stage's, and the encoded stage. For a video frame
     /// (enc.format h264) the final stage is `video`, coded by the session's VideoStream, and the
     /// other stages are JPEG. `formats` receives each message's format.
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages(
         const protocol::FrameImage& image, const protocol::Encoding& enc,
-        const protocol::FrameHeader& base, std::size_t& bytes,
+        const FrameMeta& base, std::size_t& bytes,
         std::vector<protocol::ImageFormat>& formats, const VideoStream::Unit* video = nullptr);
 
 private:
     std::span<const std::uint8_t> encodeView(const protocol::StageImage& stage,
                                              const protocol::Encoding& enc, EncodedStage& e);
-    Metrics& mMetrics;
+    void count(protocol::Encoder encoder, double pixels, double ms, std::size_t bytes);
+    Metrics* mMetrics;
     RenderCostModel* mCost;
 };
 

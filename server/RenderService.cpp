@@ -84,7 +84,7 @@ RenderService::RenderService(const ServerConfig& config, RendererFactory factory
       mFactory(std::move(factory)),
       mMetrics(metrics),
       mPool(pool),
-      mEncoder(metrics, &mCost),
+      mEncoder(&metrics, &mCost),
       mAutoQuality(protocol::AutoQualityTable::load(config.autoQualityFile.empty()
                                                         ? protocol::defaultAutoQualityPath()
                                                         : config.autoQualityFile)) {
@@ -184,71 +184,8 @@ bool RenderService::running() const {
     return mRunning && !mStop;
 }
 
-void RenderService::checkLimits(const FrameDesc& d) const {
-    const int maxSide = std::min(mConfig.maxSize, mInfo.maxImageSide);
-    if (d.width > maxSide)
-        throw ApiError(413, "too_large",
-                       "width over this server's limit of " + std::to_string(maxSide), "width");
-    if (d.height > maxSide)
-        throw ApiError(413, "too_large",
-                       "height over this server's limit of " + std::to_string(maxSide), "height");
-    // A supersampled frame is rendered at that multiple of its size: the limit holds for it.
-    const int ss = std::max(d.quality.supersample, 1);
-    if (ss > 1 && (std::int64_t(d.width) * ss > maxSide || std::int64_t(d.height) * ss > maxSide))
-        throw ApiError(413, "too_large",
-                       "width and height x quality.supersample (the size it renders at) over this "
-                       "server's limit of " + std::to_string(maxSide),
-                       "quality.supersample");
-    // Every stage is a full-size readback: bound the pixels one frame may pull off the GPU.
-    const double pixels = double(d.width) * d.height * double(d.stages.size());
-    if (pixels > double(maxSide) * maxSide * 2.0)
-        throw ApiError(413, "too_large", "too many stages at this size", "stages");
-    auto known = [](const std::vector<std::string>& names, const std::string& n) {
-        return n == "default" || names.empty() ||
-               std::find(names.begin(), names.end(), n) != names.end();
-    };
-    if (mInfo.sceneList && d.scene != "default") {
-        // The library follows its folder: what it lists now, not what it held at start-up.
-        const auto entries = mInfo.sceneList();
-        const auto e =
-            std::find_if(entries.begin(), entries.end(),
-                         [&](const protocol::SceneEntry& x) { return x.name == d.scene; });
-        if (e == entries.end())
-            throw ApiError(404, "unknown_scene", "unknown scene '" + d.scene + "'", "scene");
-        if (e->state == "refused")
-            throw ApiError(422, "scene_refused", "scene '" + d.scene + "' was refused: " + e->error,
-                           "scene");
-    } else if (!known(mInfo.scenes, d.scene)) {
-        throw ApiError(404, "unknown_scene", "unknown scene '" + d.scene + "'", "scene");
-    }
-    if (!known(mInfo.skies, d.sky))
-        throw ApiError(404, "unknown_sky", "unknown sky '" + d.sky + "'", "sky");
-    FrameDesc applied = d;
-    try {
-        mAutoQuality.check(d);
-        mAutoQuality.apply(applied);
-    } catch (const protocol::AutoQualityUnavailable& e) {
-        throw ApiError(503, "auto_quality_unavailable", e.what(), "quality");
-    }
-    // One request must not hold the render thread for seconds while cheap ones wait behind it.
-    const CostPrediction cost = mCost.predict(applied);
-    if (cost.totalMs() > mConfig.maxRenderMs) {
-        char buf[240];
-        std::snprintf(buf, sizeof buf,
-                      "predicted %.0f ms on this device (render %.0f, encode %.0f; dearest: %s), "
-                      "over this server's budget of %.0f ms (--max-render-ms)",
-                      cost.totalMs(), cost.renderMs, cost.encodeMs, cost.dearest.c_str(),
-                      mConfig.maxRenderMs);
-        throw ApiError(413, "too_costly", buf);
-    }
-}
-
-void RenderService::applyAutoQuality(FrameDesc& desc) const {
-    try {
-        mAutoQuality.apply(desc);
-    } catch (const protocol::AutoQualityUnavailable& e) {
-        throw ApiError(503, "auto_quality_unavailable", e.what(), "quality");
-    }
+FrameDesc RenderService::admit(const FrameDesc& desc) const {
+    return FrameLimits{mConfig, mInfo, mAutoQuality, mCost}.admit(desc);
 }
 
 void RenderService::renderOnce(FrameDesc desc, std::function<bool()> clientGone,
@@ -280,7 +217,7 @@ SessionInfo RenderService::createSession(const nlohmann::json* descPatch,
                                          const FrameSink* owner, const std::string& ownerId) {
     FrameDesc desc;
     if (descPatch) protocol::applyPatch(desc, *descPatch);
-    checkLimits(desc);
+    FrameDesc applied = admit(desc);
     std::lock_guard lock(mMutex);
     if (mDraining) throw ApiError(503, "shutting_down", "the server is shutting down", {}, 5);
     if (mSessions.size() >= static_cast<std::size_t>(mConfig.maxSessions))
@@ -301,6 +238,7 @@ SessionInfo RenderService::createSession(const nlohmann::json* descPatch,
     auto s = std::make_shared<Session>();
     s->id = newId();
     s->desc = std::move(desc);
+    s->applied = std::move(applied);
     s->stream = stream;
     s->owner = owner;
     s->ownerId = ownerId;
@@ -362,11 +300,12 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
     if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
     Session& s = *it->second;
     FrameDesc next = s.desc;
+    FrameDesc applied = s.applied;
     if (descPatch) {
         // Validation is pure CPU work on a small document: fine under the lock, and it keeps
         // two concurrent patches from both starting from the same old desc.
         protocol::applyPatch(next, *descPatch);
-        checkLimits(next);
+        applied = admit(next);
     }
     // A socket that watched images has no picture to predict from: video starts with an IDR.
     if (s.video && protocol::isVideo(next.format) && !protocol::isVideo(s.desc.format))
@@ -376,6 +315,7 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
         ++s.adaptEpoch;
     }
     s.desc = std::move(next);
+    s.applied = std::move(applied);
     if (cut) s.cut = true;
     stream.applyTo(s.stream);
     // A new frame for a new desc, or for a newer seq (its frame echoes it). Stream settings alone
@@ -477,9 +417,8 @@ void RenderService::wake() {
 bool RenderService::refinedFits(const FrameDesc& desc) const {
     FrameDesc r = desc;
     try {
-        applyAutoQuality(r);
         protocol::refine(r);
-        checkLimits(r);
+        admit(r);
         return true;
     } catch (...) {
         return false;  // e.g. twice the size over --max-size: the frame already sent stays
@@ -537,7 +476,7 @@ std::shared_ptr<RenderService::Session> RenderService::pickDueSession(Clock::tim
                 if (now < at) {
                     wake = std::min(wake, at);
                 } else if (!refine) {
-                    if (refinedFits(s.desc))
+                    if (refinedFits(s.applied))
                         refine = it->second;
                     else
                         s.refinedVersion = s.version;
@@ -780,7 +719,8 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
         // Keep the cadence, but never try to catch up on frames that were skipped.
         s->nextDue = std::max(s->nextDue + period, now);
     }
-    FrameDesc desc = s->desc;
+    FrameDesc desc = s->applied;
+    if (refined) protocol::refine(desc);
     desc.historyId = s->historyId;
     desc.historyReset = std::exchange(s->cut, false);
     // Each session times one frame in N of its own, so every session's passes are sampled (a
@@ -821,16 +761,6 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
     ++s->framesRendered;
     lock.unlock();
 
-    // Checked when the desc was accepted, and the table never changes: this cannot throw, but a
-    // render thread must not die of it if it ever did. Applied first: the table sets the JPEG
-    // quality the encoders below use.
-    std::exception_ptr autoFailed;
-    try {
-        applyAutoQuality(desc);
-        if (refined) protocol::refine(desc);
-    } catch (...) {
-        autoFailed = std::current_exception();
-    }
     plan.askedJpegQuality = desc.jpegQuality;
     if (plan.adapt && !video) {
         // The link cannot carry the frames as asked: fewer JPEG bytes, then fewer pixels (the
@@ -864,11 +794,6 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
             }))
             sessionFrameDone(id);
     };
-    if (autoFailed) {
-        onFrame(failedFrame(autoFailed));
-        lock.lock();
-        return;
-    }
     // As for stateless jobs: a throwing submit() fails this frame only, and exactly once.
     auto fired = std::make_shared<bool>(false);
     try {
@@ -906,12 +831,9 @@ void RenderService::encodeAndDeliver(std::string sessionId,
     frame->adapt = plan.adapt;
     frame->path = plan.path;
     std::string failure;
-    protocol::FrameHeader base;
-    base.frameId = image->frameId;
+    FrameMeta base;
+    base.setFrame(*image);
     base.inputSeq = plan.inputSeq;
-    base.gpuMs = static_cast<float>(image->gpuTotalMs);
-    base.readbackMs = static_cast<float>(image->readbackMs);
-    base.renderCpuMs = static_cast<float>(image->cpuMs);
     base.serverTimeUs = static_cast<std::uint64_t>(
         std::chrono::duration_cast<std::chrono::microseconds>(Clock::now().time_since_epoch())
             .count());

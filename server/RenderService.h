@@ -24,6 +24,7 @@
 #include "protocol/Stream.h"
 #include "server/EncodePool.h"
 #include "server/FrameEncoder.h"
+#include "server/FrameLimits.h"
 #include "server/LinkAdapter.h"
 #include "server/Metrics.h"
 #include "server/RenderCost.h"
@@ -130,15 +131,11 @@ public:
     bool running() const;
     std::thread::id renderThreadId() const { return mThread.get_id(); }
 
-    /// Limits the server adds to protocol::validate(): image size (413), scene and sky names
-    /// the renderer knows (404), and for quality=auto a table entry for the scene (400) and a
-    /// loaded table (503). Throws ApiError or ValidationError.
-    void checkLimits(const protocol::FrameDesc& desc) const;
+    /// The desc as it renders: checked against the server's limits and with quality=auto
+    /// applied (FrameLimits). Throws ApiError or ValidationError.
+    protocol::FrameDesc admit(const protocol::FrameDesc& desc) const;
     /// The quality=auto table (ServerConfig::autoQualityFile), loaded once at construction.
     const protocol::AutoQualityTable& autoQuality() const { return mAutoQuality; }
-    /// Applies quality=auto to `desc` (no-op for other descs); throws as checkLimits does.
-    /// Sessions keep "quality": "auto" and are applied at each render, so a GET shows "auto".
-    void applyAutoQuality(protocol::FrameDesc& desc) const;
 
     /// Queues a stateless render of the desc's one stage; `done` runs on an encode thread (or,
     /// when the server is stopping, wherever the frame was dropped). Throws ApiError 503 when
@@ -148,6 +145,7 @@ public:
     /// rendered. Queued jobs run cheapest first by predicted cost, less the time each has
     /// waited (RenderService.cpp, pickJob), so a small render does not wait behind a large one
     /// and a large one waits at most about its own predicted time for cheaper ones.
+    /// `desc` is admitted already (admit()).
     void renderOnce(protocol::FrameDesc desc, std::function<bool()> clientGone, RenderDone done);
     /// What `desc` (quality=auto applied) is predicted to cost on this device.
     CostPrediction predictCost(const protocol::FrameDesc& desc) const {
@@ -194,7 +192,8 @@ private:
     using Clock = std::chrono::steady_clock;
     struct Session {
         std::string id;
-        protocol::FrameDesc desc;
+        protocol::FrameDesc desc;     ///< as asked (a GET shows "quality": "auto")
+        protocol::FrameDesc applied;  ///< as it renders: admit() of desc
         protocol::StreamSettings stream;
         std::uint64_t inputSeq = 0;
         std::uint64_t version = 1;
@@ -257,7 +256,7 @@ private:
     /// The next session to render, round robin, and whether its frame is a still refinement.
     std::shared_ptr<Session> pickDueSession(Clock::time_point now, Clock::time_point& wake,
                                             bool& refined);
-    /// Whether the session's desc, refined, is within the server's limits (checkLimits).
+    /// Whether the session's desc, refined, is within the server's limits (admit).
     bool refinedFits(const protocol::FrameDesc& desc) const;
     /// A session frame was rendered (`costMs`: its GPU or render-thread time, the larger): notes
     /// the cost of a normal frame, and says whether a still refinement of `version` is still
