@@ -5,6 +5,7 @@ add_library(bodhi_server STATIC
   Api.cpp
   EncodePool.cpp
   FrameEncoder.cpp
+  FrameJob.cpp
   FrameLimits.cpp
   FrameMeta.cpp
   Http.cpp

@@ -39,19 +39,6 @@ std::string errorText(const ApiError& e, std::uint64_t seq) {
     return j.dump();
 }
 
-/// What a renderer that threw instead of reporting in FrameImage.error is answered with.
-FrameImage failedFrame(std::exception_ptr e) {
-    FrameImage failed;
-    try {
-        std::rethrow_exception(e);
-    } catch (const std::exception& ex) {
-        failed.error = ex.what();
-    } catch (...) {
-        failed.error = "renderer threw";
-    }
-    return failed;
-}
-
 }  // namespace
 
 nlohmann::json toJson(const SessionInfo& s) {
@@ -85,6 +72,8 @@ RenderService::RenderService(const ServerConfig& config, RendererFactory factory
       mMetrics(metrics),
       mPool(pool),
       mEncoder(&metrics, &mCost),
+      mRestHooks(hooks(EncodeLane::Rest)),
+      mSessionHooks(hooks(EncodeLane::Session)),
       mAutoQuality(protocol::AutoQualityTable::load(config.autoQualityFile.empty()
                                                         ? protocol::defaultAutoQualityPath()
                                                         : config.autoQualityFile)) {
@@ -633,6 +622,15 @@ std::shared_ptr<FrameImage> RenderService::account(const FrameDesc& desc, FrameI
     return image;
 }
 
+FrameJobHooks RenderService::hooks(EncodeLane lane) {
+    return {[this](const FrameDesc& desc, FrameImage frame) {
+                return account(desc, std::move(frame));
+            },
+            [this, lane](std::function<void()> encode) {
+                return mPool.post(lane, std::move(encode));
+            }};
+}
+
 void RenderService::submitJob(Job job) {
     const protocol::Encoding enc = protocol::encodingOf(job.desc);  // quality=auto already applied
     const protocol::Stage stage =
@@ -655,57 +653,42 @@ void RenderService::submitJob(Job job) {
         }
         mCv.notify_all();
     };
-    // The renderer calls this once; `fired` keeps a submit() that throws after taking the frame
-    // from answering it twice.
-    auto fired = std::make_shared<bool>(false);
-    auto onFrame = [=, this, desc = job.desc](FrameImage frame) {
-        if (std::exchange(*fired, true)) return;
-        auto image = account(desc, std::move(frame));
-        // Encoding runs on the pool: the render thread goes straight back to the GPU.
-        const bool queued = mPool.post(EncodeLane::Rest, [=, this] {
-            RenderResult r;
+    FrameJob frame;
+    frame.desc = std::move(job.desc);
+    frame.encode = [this, finish, enc, stage, w, h](std::shared_ptr<FrameImage> image) {
+        RenderResult r;
+        try {
+            const protocol::StageImage* st = nullptr;
+            for (const auto& s : image->stages)
+                if (s.stage == stage) st = &s;
+            if (!st || st->width != w || st->height != h)
+                throw ApiError(500, "render_failed", "renderer did not produce the stage");
             try {
-                if (!image->ok()) throw ApiError(500, "render_failed", image->error.substr(0, 512));
-                const protocol::StageImage* st = nullptr;
-                for (const auto& s : image->stages)
-                    if (s.stage == stage) st = &s;
-                if (!st || st->width != w || st->height != h)
-                    throw ApiError(500, "render_failed", "renderer did not produce the stage");
-                try {
-                    r.encoded = mEncoder.encode(*st, enc, [&](auto bytes) {
-                        r.bytes.assign(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-                    });
-                } catch (const std::exception& e) {
-                    throw ApiError(500, "encode_failed", e.what());
-                }
-                image->stages.clear();  // the pixels are the big part: free them now
-            } catch (...) {
-                r.error = std::current_exception();
+                r.encoded = mEncoder.encode(*st, enc, [&](auto bytes) {
+                    r.bytes.assign(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+                });
+            } catch (const std::exception& e) {
+                throw ApiError(500, "encode_failed", e.what());
             }
-            r.image = image;
-            finish(std::move(r));
-        });
-        if (!queued) {
-            RenderResult r;
-            r.image = image;
-            r.error =
-                std::make_exception_ptr(ApiError(503, "unavailable", "server stopping", {}, 1));
-            finish(std::move(r));
+            image->stages.clear();  // the pixels are the big part: free them now
+        } catch (...) {
+            r.error = std::current_exception();
         }
+        r.image = std::move(image);
+        finish(std::move(r));
     };
-    try {
-        mRenderer->submit(job.desc, onFrame);
-    } catch (...) {
-        // submit() reports in FrameImage.error; a throw (a lost context) must still fail only
-        // this request, with a 500, and leave the render thread serving the others.
-        onFrame(failedFrame(std::current_exception()));
-    }
+    frame.fail = [finish](std::shared_ptr<FrameImage> image, const ApiError& e) {
+        RenderResult r;
+        r.image = std::move(image);
+        r.error = std::make_exception_ptr(e);
+        finish(std::move(r));
+    };
+    runFrameJob(*mRenderer, std::move(frame), mRestHooks);
 }
 
 void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refined,
                                   std::unique_lock<std::mutex>& lock) {
     mLastSession = s->id;
-    const auto now = Clock::now();
     if (refined) {
         s->refinedVersion = s->version;
         ++s->framesRefined;
@@ -713,97 +696,94 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
     } else {
         s->renderedVersion = s->version;
     }
-    if (s->stream.fps > 0.0) {
+    FrameDesc desc;
+    auto plan = std::make_shared<FramePlan>();
+    std::vector<std::shared_ptr<FrameSink>> sinks = planFrame(*s, refined, desc, *plan);
+    const std::string id = s->id;
+    const std::uint64_t version = s->version;
+    lock.unlock();
+
+    FrameJob job;
+    job.desc = std::move(desc);
+    job.keep = [this, id, plan, refined, version](const FrameImage& image) {
+        if (plan->path) (*plan->path)[protocol::PathMark::GpuDone] = Clock::now();
+        // A still refinement is background work: once the session has newer input it shows an
+        // old view, and encoding and sending it would only hold up the input's own frame.
+        if (keepFrame(id, refined, version, std::max(image.gpuTotalMs, image.cpuMs))) return true;
+        sessionFrameDone(id);
+        return false;
+    };
+    job.encode = [this, id, plan, enc = protocol::encodingOf(job.desc),
+                  sinks](std::shared_ptr<FrameImage> image) {
+        encodeAndDeliver(id, std::move(image), enc, *plan, sinks);
+    };
+    job.fail = [this, id, seq = plan->inputSeq, sinks](std::shared_ptr<FrameImage>,
+                                                       const ApiError& e) {
+        const std::string text = errorText(e, seq);
+        for (auto& sink : sinks) sink->sendText(text);
+        sessionFrameDone(id);
+    };
+    if (plan->path) (*plan->path)[protocol::PathMark::Submitted] = Clock::now();
+    runFrameJob(*mRenderer, std::move(job), mSessionHooks);
+    lock.lock();
+}
+
+std::vector<std::shared_ptr<FrameSink>> RenderService::planFrame(Session& s, bool refined,
+                                                                 FrameDesc& desc,
+                                                                 FramePlan& plan) {
+    const auto now = Clock::now();
+    if (s.stream.fps > 0.0) {
         const auto period = std::chrono::duration_cast<Clock::duration>(
-            std::chrono::duration<double>(1.0 / s->stream.fps));
+            std::chrono::duration<double>(1.0 / s.stream.fps));
         // Keep the cadence, but never try to catch up on frames that were skipped.
-        s->nextDue = std::max(s->nextDue + period, now);
+        s.nextDue = std::max(s.nextDue + period, now);
     }
-    FrameDesc desc = s->applied;
+    desc = s.applied;
     if (refined) protocol::refine(desc);
-    desc.historyId = s->historyId;
-    desc.historyReset = std::exchange(s->cut, false);
+    desc.historyId = s.historyId;
+    desc.historyReset = std::exchange(s.cut, false);
     // Each session times one frame in N of its own, so every session's passes are sampled (a
     // counter over all sessions served in turn would keep landing on the same one).
-    desc.timePasses =
-        s->framesRendered % std::uint64_t(std::max(mConfig.passTimingEvery, 1)) == 0;
-    FramePlan plan;
-    plan.inputSeq = s->inputSeq;
-    plan.inputAt = std::exchange(s->inputAt, std::nullopt);
+    desc.timePasses = s.framesRendered % std::uint64_t(std::max(mConfig.passTimingEvery, 1)) == 0;
+    plan.inputSeq = s.inputSeq;
+    plan.inputAt = std::exchange(s.inputAt, std::nullopt);
     // Only the first frame that echoes an input follows its path (later ones echo it again).
-    plan.path = std::exchange(s->path, std::nullopt);
-    plan.fps = s->stream.fps > 0.0 ? s->stream.fps : kPlannedFps;
-    plan.adapt = s->stream.adapt && !refined;
-    plan.adaptEpoch = s->adaptEpoch;
-    const std::string id = s->id;
+    plan.path = std::exchange(s.path, std::nullopt);
+    plan.fps = s.stream.fps > 0.0 ? s.stream.fps : kPlannedFps;
+    plan.adapt = s.stream.adapt && !refined;
+    plan.adaptEpoch = s.adaptEpoch;
     std::vector<std::shared_ptr<FrameSink>> sinks;
     std::vector<LinkReport> links;
-    for (const auto& w : s->sinks)
+    for (const auto& w : s.sinks)
         if (auto sink = w.lock()) {
             links.push_back(sink->link());
             sinks.push_back(std::move(sink));
         }
     const bool video = protocol::isVideo(desc.format);
     const double askedBps =
-        video ? 1000.0 * protocol::askedBitrateKbps(s->stream, desc.width, desc.height) : 0.0;
-    if (s->stream.adapt) s->adapt.update(now, links, askedBps);
+        video ? 1000.0 * protocol::askedBitrateKbps(s.stream, desc.width, desc.height) : 0.0;
+    if (s.stream.adapt) s.adapt.update(now, links, askedBps);
     if (video) {
-        if (!s->video) s->video = std::make_shared<VideoStream>(mConfig.video);
-        plan.video = s->video;
-        const double bps = plan.adapt && s->adapt.targetBps() > 0.0
-                               ? std::min(askedBps, s->adapt.targetBps())
+        if (!s.video) s.video = std::make_shared<VideoStream>(mConfig.video);
+        plan.video = s.video;
+        const double bps = plan.adapt && s.adapt.targetBps() > 0.0
+                               ? std::min(askedBps, s.adapt.targetBps())
                                : askedBps;
         plan.bitrateKbps = std::max(int(protocol::kMinBitrateKbps), int(bps / 1000.0));
     }
-    const RateAdapter adapted = s->adapt;
-    const std::uint64_t version = s->version;
-    ++s->encodesInFlight;
-    ++s->framesRendered;
-    lock.unlock();
-
     plan.askedJpegQuality = desc.jpegQuality;
     if (plan.adapt && !video) {
         // The link cannot carry the frames as asked: fewer JPEG bytes, then fewer pixels (the
         // client scales the picture to its view; the header says the size sent).
-        desc.jpegQuality = adapted.jpegQuality(desc.jpegQuality);
-        if (adapted.scale() < 1.0) {
-            desc.width = std::max(16, int(std::lround(desc.width * adapted.scale())));
-            desc.height = std::max(16, int(std::lround(desc.height * adapted.scale())));
+        desc.jpegQuality = s.adapt.jpegQuality(desc.jpegQuality);
+        if (s.adapt.scale() < 1.0) {
+            desc.width = std::max(16, int(std::lround(desc.width * s.adapt.scale())));
+            desc.height = std::max(16, int(std::lround(desc.height * s.adapt.scale())));
         }
     }
-    if (plan.path) (*plan.path)[protocol::PathMark::Submitted] = Clock::now();
-    auto onFrame = [this, id, plan, desc, enc = protocol::encodingOf(desc), sinks, refined,
-                    version](FrameImage frame) mutable {
-        if (plan.path) (*plan.path)[protocol::PathMark::GpuDone] = Clock::now();
-        auto image = account(desc, std::move(frame));
-        // A still refinement is background work: once the session has newer input it shows an
-        // old view, and encoding and sending it would only hold up the input's own frame.
-        if (!keepFrame(id, refined, version, std::max(image->gpuTotalMs, image->cpuMs))) {
-            sessionFrameDone(id);
-            return;
-        }
-        if (!image->ok()) {
-            const std::string text =
-                errorText(ApiError(500, "render_failed", image->error.substr(0, 512)), plan.inputSeq);
-            for (auto& sink : sinks) sink->sendText(text);
-            sessionFrameDone(id);
-            return;
-        }
-        if (!mPool.post(EncodeLane::Session, [this, id, image, enc, plan, sinks]() mutable {
-                encodeAndDeliver(id, std::move(image), enc, plan, std::move(sinks));
-            }))
-            sessionFrameDone(id);
-    };
-    // As for stateless jobs: a throwing submit() fails this frame only, and exactly once.
-    auto fired = std::make_shared<bool>(false);
-    try {
-        mRenderer->submit(desc, [fired, onFrame](FrameImage frame) mutable {
-            if (!std::exchange(*fired, true)) onFrame(std::move(frame));
-        });
-    } catch (...) {
-        if (!std::exchange(*fired, true)) onFrame(failedFrame(std::current_exception()));
-    }
-    lock.lock();
+    ++s.encodesInFlight;
+    ++s.framesRendered;
+    return sinks;
 }
 
 void RenderService::sessionFrameDone(const std::string& sessionId) {

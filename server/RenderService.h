@@ -24,6 +24,7 @@
 #include "protocol/Stream.h"
 #include "server/EncodePool.h"
 #include "server/FrameEncoder.h"
+#include "server/FrameJob.h"
 #include "server/FrameLimits.h"
 #include "server/LinkAdapter.h"
 #include "server/Metrics.h"
@@ -138,7 +139,8 @@ public:
     const protocol::AutoQualityTable& autoQuality() const { return mAutoQuality; }
 
     /// Queues a stateless render of the desc's one stage; `done` runs on an encode thread (or,
-    /// when the server is stopping, wherever the frame was dropped). Throws ApiError 503 when
+    /// for a failed render, on the render thread; when the server is stopping, wherever the
+    /// frame was dropped). Throws ApiError 503 when
     /// the queue is full or the server is draining. A job still queued at stop() gets a result
     /// whose error is a 503: every accepted render is answered. `clientGone`, if given, says
     /// whether the client went away: such a job is answered 499 `client_gone` instead of being
@@ -262,9 +264,16 @@ private:
     /// the cost of a normal frame, and says whether a still refinement of `version` is still
     /// worth sending (false, counted as dropped, when newer input came or the session is gone).
     bool keepFrame(const std::string& id, bool refined, std::uint64_t version, double costMs);
+    /// Both submit one FrameJob (server/FrameJob.h), on the render thread.
     void renderSession(const std::shared_ptr<Session>& s, bool refined,
                        std::unique_lock<std::mutex>& lock);
     void submitJob(Job job);
+    /// Takes what the session's next frame needs under the lock: the desc it renders (refined,
+    /// adapted to its link), its plan, and the sinks to deliver to.
+    std::vector<std::shared_ptr<FrameSink>> planFrame(Session& s, bool refined,
+                                                      protocol::FrameDesc& desc, FramePlan& plan);
+    /// What a lane's frames pass through: account() on the render thread, then the pool.
+    FrameJobHooks hooks(EncodeLane lane);
     /// Takes the queued job to render next (mJobs not empty, under the lock); answers and drops
     /// the ones whose client went away. False when none is left.
     bool pickJob(Clock::time_point now, Job& out, std::unique_lock<std::mutex>& lock);
@@ -294,6 +303,7 @@ private:
     EncodePool& mPool;
     RenderCostModel mCost;  ///< before mEncoder, which learns encode times into it
     FrameEncoder mEncoder;
+    FrameJobHooks mRestHooks, mSessionHooks;
     protocol::RendererInfo mInfo;
     bool mGpuJpeg = false;
     const protocol::AutoQualityTable mAutoQuality;  ///< immutable: read from any thread

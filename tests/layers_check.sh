@@ -51,10 +51,8 @@ known_long=(
     "renderer/Renderer.cpp Renderer::Impl::submit"   # the frame's submission path, pass table apart
     "renderer/SceneGpu.cpp SceneGpu::SceneGpu"       # uploads each scene buffer and texture in turn
     "renderer/scene/GltfWriter.cpp saveGltf"         # writes the glTF document field by field
-    "server/Api.cpp Api::render"                     # a REST render from parse to reply
     "server/Api.cpp Api::route"                      # the route table
     "server/Metrics.cpp Metrics::prometheus"         # one metric family after another
-    "server/RenderService.cpp RenderService::renderSession"  # the session frame path
     "server/ServerConfig.cpp serveOptions"           # CLI11 declarations, one per flag
     "tools/irradiance_methods.cpp main"              # a one-off comparison tool's sequence
     "tools/make_default_scene.cpp main"              # the default scene's construction, in order
