@@ -25,8 +25,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "codec/ImageCodec.h"
 #include "renderer/Renderer.h"
+#include "server/FrameEncoder.h"
+#include "server/FrameJob.h"
 
 namespace bodhi::app {
 namespace {
@@ -80,6 +81,38 @@ protocol::Vec3 sweepLight(const protocol::Vec3& base, int i) {
     return {base[0] * ca - base[2] * sa, base[1], base[0] * sa + base[2] * ca};
 }
 
+struct EncodedFrame {
+    protocol::FrameImage frame;
+    std::size_t bytes = 0;  ///< of the first stage's file
+    std::chrono::steady_clock::time_point encodeStart, encodeEnd;
+    std::string error;
+};
+
+/// One frame through the server's frame job: rendered, then its first stage encoded as the
+/// server encodes it (the GPU's JPEG as it is, else TurboJPEG on this thread).
+EncodedFrame renderEncoded(render::Renderer& r, const protocol::FrameDesc& d) {
+    EncodedFrame out;
+    server::FrameJob job;
+    job.desc = d;
+    job.encode = [&](std::shared_ptr<protocol::FrameImage> image) {
+        out.encodeStart = std::chrono::steady_clock::now();
+        try {
+            if (image->stages.empty()) throw std::runtime_error("no stage rendered");
+            server::FrameEncoder().encode(image->stages.front(), protocol::encodingOf(d),
+                                          [&](auto bytes) { out.bytes = bytes.size(); });
+        } catch (const std::exception& e) {
+            out.error = e.what();
+        }
+        out.encodeEnd = std::chrono::steady_clock::now();
+        out.frame = std::move(*image);
+    };
+    job.fail = [&](std::shared_ptr<protocol::FrameImage>, const server::ApiError& e) {
+        out.error = e.what();
+    };
+    server::runFrameJobNow(r, std::move(job));
+    return out;
+}
+
 Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path path,
            const std::string& scenario, int frames) {
     Run run;
@@ -109,14 +142,10 @@ Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path pat
         d.camera = orbit(base, std::max(i, 0), frames);
         if (scenario == "light") d.light.direction = sweepLight(light0, i + kWarm);
         auto t0 = std::chrono::steady_clock::now();
-        auto f = r.render(d);
-        if (!f.ok()) throw std::runtime_error(scene + ": " + f.error);
-        const auto& img = f.stages.at(0);
-        auto e0 = std::chrono::steady_clock::now();
-        auto jpeg = img.jpeg.empty()
-                        ? codec::encodeJpeg(img.rgba8, img.width, img.height, d.jpegQuality)
-                        : img.jpeg;
-        auto t1 = std::chrono::steady_clock::now();
+        const EncodedFrame e = renderEncoded(r, d);
+        if (!e.error.empty()) throw std::runtime_error(scene + ": " + e.error);
+        const protocol::FrameImage& f = e.frame;
+        const auto e0 = e.encodeStart, t1 = e.encodeEnd;
         if (i < 0) continue;
         if (run.passOrder.empty())
             for (const auto& p : f.passes) run.passOrder.push_back(p.name);
@@ -130,7 +159,7 @@ Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path pat
         run.readback.push_back(f.readbackMs);
         run.encode.push_back(std::chrono::duration<double, std::milli>(t1 - e0).count());
         run.frameToJpeg.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-        run.jpegBytes = jpeg.size();
+        run.jpegBytes = e.bytes;
         run.triangles = f.triangles;
     }
     return run;

@@ -20,6 +20,8 @@
 #include "protocol/Json.h"
 #include "protocol/Knobs.h"
 #include "renderer/Renderer.h"
+#include "server/FrameEncoder.h"
+#include "server/FrameJob.h"
 
 namespace bodhi::app {
 namespace {
@@ -38,20 +40,44 @@ std::string extension(const std::string& path) {
     return e;
 }
 
-void writeImage(const std::string& path, const protocol::StageImage& img,
-                const protocol::Encoding& enc) {
-    std::string e = extension(path);
-    std::vector<std::uint8_t> bytes;
-    if ((e == "jpg" || e == "jpeg") && !img.jpeg.empty())
-        bytes = img.jpeg;  // the GPU's file
-    else if (e == "png")
-        bytes = codec::encodePng(img.pixels(), img.width, img.height);
-    else if (e == "jpg" || e == "jpeg")
-        bytes = codec::encodeJpeg(img.pixels(), img.width, img.height, enc.jpegQuality, enc.jpegChroma);
-    else
-        bytes = codec::encodeExr(img.rgba32f, img.rawWidth, img.rawHeight);
-    codec::writeFile(path, bytes);
+/// The file format a path's extension names (checked by the caller: png, jpg/jpeg or exr).
+protocol::ImageFormat formatOf(const std::string& path) {
+    const std::string e = extension(path);
+    return e == "png"   ? protocol::ImageFormat::Png
+           : e == "exr" ? protocol::ImageFormat::Exr
+                        : protocol::ImageFormat::Jpeg;
 }
+
+/// `img` as the file `path` names, through the server's encoder (the GPU's JPEG as it is).
+std::vector<std::uint8_t> encodeFile(const std::string& path, const protocol::StageImage& img,
+                                     protocol::Encoding enc) {
+    enc.format = formatOf(path);
+    std::vector<std::uint8_t> out;
+    server::FrameEncoder().encode(img, enc, [&](std::span<const std::uint8_t> bytes) {
+        out.assign(bytes.begin(), bytes.end());
+    });
+    return out;
+}
+
+struct OutputFile {
+    std::string path, what;
+    std::vector<std::uint8_t> bytes;
+};
+
+/// GPU ms per pass over --repeat frames, in the first frame's pass order, with the frame totals.
+struct PassSamples {
+    std::vector<std::string> order;
+    std::map<std::string, std::vector<double>> ms;
+    void add(const protocol::FrameImage& f, bool first) {
+        if (first)
+            for (const auto& p : f.passes) order.push_back(p.name);
+        for (const auto& p : f.passes) ms[p.name].push_back(p.gpuMs);
+        ms["(total)"].push_back(f.gpuTotalMs);
+        ms["(readback)"].push_back(f.readbackMs);
+        ms["(render cpu)"].push_back(f.cpuMs);
+        ms["(latency)"].push_back(f.latencyMs);
+    }
+};
 
 double medianOf(std::vector<double> v) {
     std::sort(v.begin(), v.end());
@@ -207,27 +233,50 @@ Command addRenderCommand(CLI::App& root) {
 
 namespace {
 
-int runRender(RenderArgs& a) {
-    protocol::FrameDesc& desc = a.desc;
-    render::RendererOptions& opts = a.opts;
-    const std::string &output = a.output, &sheet = a.sheet, &autoTable = a.autoTable;
-    const int repeat = a.repeat;
-    const bool gpuEncoder = a.gpuEncoder, encoderAsked = a.encoderAsked;
-    desc.autoQuality = a.autoQuality;
-    if (!a.stages.empty()) {
-        desc.stages.clear();
-        for (const auto& n : a.stages) {
-            if (n == "all") {
-                desc.stages.clear();
-                for (std::size_t s = 0; s < protocol::kStageCount; ++s)
-                    desc.stages.push_back(Stage(s));
-                break;
-            }
-            auto s = protocol::stageFromName(n);
-            if (!s) throw UsageError("unknown stage '" + n + "' (see --list-stages)");
-            desc.stages.push_back(*s);
+std::vector<Stage> stagesNamed(const std::vector<std::string>& names) {
+    std::vector<Stage> out;
+    for (const auto& n : names) {
+        if (n == "all") {
+            out.clear();
+            for (std::size_t s = 0; s < protocol::kStageCount; ++s) out.push_back(Stage(s));
+            break;
         }
+        auto s = protocol::stageFromName(n);
+        if (!s) throw UsageError("unknown stage '" + n + "' (see --list-stages)");
+        out.push_back(*s);
     }
+    return out;
+}
+
+/// --quality auto: the table's knobs for the scene (a --scene file by its stem) and size.
+void applyAutoQuality(RenderArgs& a) {
+    protocol::FrameDesc& desc = a.desc;
+    protocol::FrameDesc probe = desc;
+    if (!a.opts.scenePath.empty())
+        probe.scene = std::filesystem::path(a.opts.scenePath).stem().string();
+    std::string note, measured;
+    try {
+        const auto table = protocol::AutoQualityTable::load(a.autoTable);
+        if (!table.loaded()) throw std::runtime_error(table.error());
+        measured = protocol::measuredSize(*table.apply(probe));  // the frame's size decides
+        note = table.fallbackNote(probe.scene);
+    } catch (const std::exception& e) {
+        throw UsageError(std::string("--quality auto: ") + e.what());
+    }
+    desc.quality = probe.quality;
+    desc.jpegQuality = probe.jpegQuality;
+    // Same rule as the server: a scene without its own entry gets the default scene's.
+    if (!note.empty()) std::fprintf(stderr, "bodhi render: quality=auto: %s\n", note.c_str());
+    std::printf("quality=auto (%s, scene %s, measured at %s): %s\n", a.autoTable.c_str(),
+                probe.scene.c_str(), measured.c_str(), protocol::describeQuality(desc).c_str());
+}
+
+/// The desc the flags describe, checked.
+void prepareDesc(RenderArgs& a) {
+    protocol::FrameDesc& desc = a.desc;
+    const std::string &output = a.output, &sheet = a.sheet;
+    desc.autoQuality = a.autoQuality;
+    if (!a.stages.empty()) desc.stages = stagesNamed(a.stages);
     if (!output.empty() && extension(output) != "png" && extension(output) != "jpg" &&
         extension(output) != "jpeg" && extension(output) != "exr")
         throw UsageError("-o must end in .png, .jpg or .exr");
@@ -235,116 +284,130 @@ int runRender(RenderArgs& a) {
         throw UsageError("--contact-sheet writes PNG or JPEG");
     if (a.haveCam) desc.camera = a.cam;
     validateDesc(desc);
-    if (desc.autoQuality) {
-        // The table is keyed by scene name; a --scene file is looked up by its stem.
-        protocol::FrameDesc probe = desc;
-        if (!opts.scenePath.empty())
-            probe.scene = std::filesystem::path(opts.scenePath).stem().string();
-        std::string note, measured;
-        try {
-            const auto table = protocol::AutoQualityTable::load(autoTable);
-            if (!table.loaded()) throw std::runtime_error(table.error());
-            measured = protocol::measuredSize(*table.apply(probe));  // the frame's size decides
-            note = table.fallbackNote(probe.scene);
-        } catch (const std::exception& e) {
-            throw UsageError(std::string("--quality auto: ") + e.what());
-        }
-        desc.quality = probe.quality;
-        desc.jpegQuality = probe.jpegQuality;
-        // Same rule as the server: a scene without its own entry gets the default scene's.
-        if (!note.empty()) std::fprintf(stderr, "bodhi render: quality=auto: %s\n", note.c_str());
-        std::printf("quality=auto (%s, scene %s, measured at %s): %s\n", autoTable.c_str(),
-                    probe.scene.c_str(), measured.c_str(), protocol::describeQuality(desc).c_str());
-    }
+    if (desc.autoQuality) applyAutoQuality(a);
     if (!sheet.empty()) {
         desc.stages.clear();
         for (std::size_t s = 0; s < protocol::kStageCount; ++s) desc.stages.push_back(Stage(s));
     }
     if (extension(output) == "exr") desc.format = protocol::ImageFormat::Exr;
     if (extension(output) == "png" || !sheet.empty()) desc.format = protocol::ImageFormat::Png;
+}
 
-    render::Renderer renderer(opts);
-    renderer.setLendPixels(true);  // as `bodhi serve` does: (render cpu) is what a server pays
-    if (gpuEncoder && !renderer.setGpuJpeg(true)) {
-        std::fprintf(stderr, "bodhi render: --encoder gpu: %s\n",
-                     renderer.info().gpuJpegNote.c_str());
-        return 1;
+/// Each stage of `frame` tiled 5x2 into one picture.
+protocol::StageImage contactSheet(const protocol::FrameImage& frame, int w, int h) {
+    const int cols = 5, rows = 2;
+    protocol::StageImage all;
+    all.width = w * cols;
+    all.height = h * rows;
+    all.rgba8.assign(std::size_t(all.width) * all.height * 4, 0);
+    for (std::size_t i = 0; i < frame.stages.size(); ++i) {
+        int ox = int(i % cols) * w, oy = int(i / cols) * h;
+        for (int y = 0; y < h; ++y)
+            std::copy_n(&frame.stages[i].pixels()[std::size_t(y) * w * 4], w * 4,
+                        &all.rgba8[(std::size_t(oy + y) * all.width + ox) * 4]);
     }
-    protocol::FrameImage frame;
-    std::map<std::string, std::vector<double>> samples;
-    std::vector<std::string> order;
-    // Temporal frames accumulate into one history: --repeat N at rest converges a still over N
-    // jittered frames (the last is written).
-    if (desc.quality.temporal == protocol::Temporal::Taa) desc.historyId = 1;
-    for (int r = 0; r < repeat; ++r) {
-        frame = renderer.render(desc);
-        if (!frame.ok()) {
-            std::fprintf(stderr, "bodhi render: %s\n", frame.error.c_str());
-            return 1;
-        }
-        if (r == 0)
-            for (auto& p : frame.passes) order.push_back(p.name);
-        for (auto& p : frame.passes) samples[p.name].push_back(p.gpuMs);
-        samples["(total)"].push_back(frame.gpuTotalMs);
-        samples["(readback)"].push_back(frame.readbackMs);
-        samples["(render cpu)"].push_back(frame.cpuMs);
-        samples["(latency)"].push_back(frame.latencyMs);
+    return all;
+}
+
+/// The files -o and --contact-sheet name, encoded from `frame` (not yet written).
+std::vector<OutputFile> encodeOutputs(const RenderArgs& a, const protocol::FrameImage& frame) {
+    std::vector<OutputFile> files;
+    const protocol::Encoding enc = protocol::encodingOf(a.desc);
+    for (const auto& img : frame.stages) {
+        if (a.output.empty()) break;
+        std::string path =
+            withStage(a.output, img.stage, frame.stages.size() > 1 && a.sheet.empty());
+        files.push_back({path, "(" + std::string(protocol::stageName(img.stage)) + ")",
+                         encodeFile(path, img, enc)});
     }
+    if (!a.sheet.empty())
+        files.push_back(
+            {a.sheet,
+             "(contact sheet: depth normals shadow_moments shadow diffuse / specular "
+             "reflection composite ssao final)",
+             encodeFile(a.sheet, contactSheet(frame, a.desc.width, a.desc.height), enc)});
+    return files;
+}
+
+void printPasses(const render::Renderer& renderer, const protocol::FrameDesc& desc,
+                 const protocol::FrameImage& frame, const PassSamples& samples, int repeat) {
     auto median = [](std::vector<double> v) {
         std::sort(v.begin(), v.end());
         return v[v.size() / 2];
     };
     // The rasteriser this frame used (the renderer's start-up line says what auto means here).
-    const std::string raster =
-        desc.quality.raster == protocol::Raster::Auto
-            ? renderer.info().rasterAuto + " (auto)"
-            : std::string(protocol::rasterName(desc.quality.raster));
+    const std::string raster = desc.quality.raster == protocol::Raster::Auto
+                                   ? renderer.info().rasterAuto + " (auto)"
+                                   : std::string(protocol::rasterName(desc.quality.raster));
     std::printf("%dx%d, %s passes, %s raster, %llu triangles drawn, median of %d frame(s):\n",
                 desc.width, desc.height, desc.quality.computePasses ? "compute" : "fragment",
                 raster.c_str(), static_cast<unsigned long long>(frame.triangles), repeat);
     std::printf("  %-16s %9s\n", "pass", "GPU ms");
+    std::vector<std::string> order = samples.order;
     order.push_back("(total)");
     order.push_back("(readback)");    // render-thread ms copying out of mapped buffers
     order.push_back("(render cpu)");  // render-thread ms: recording + completing the frame
     order.push_back("(latency)");     // wall ms from submit until the frame is back
     for (auto& n : order) {
-        std::size_t ran = samples[n].size();
-        std::printf("  %-16s %9.3f%s\n", n.c_str(), median(samples[n]),
-                    ran < std::size_t(repeat) && n[0] != '('
-                        ? ("   (ran in " + std::to_string(ran) + " of " + std::to_string(repeat) +
-                           (n == "sky_visibility"
-                                ? " frames: drawn once per scene, then reused)"
-                                : " frames: reused while the light is unchanged)"))
-                              .c_str()
-                        : "");
-    }
-    if (encoderAsked && desc.format == protocol::ImageFormat::Jpeg &&
-        std::find(desc.stages.begin(), desc.stages.end(), Stage::Final) != desc.stages.end())
-        compareEncoders(renderer, desc, gpuEncoder ? &frame : nullptr, repeat);
-    for (const auto& img : frame.stages) {
-        if (output.empty()) break;
-        std::string path = withStage(output, img.stage, frame.stages.size() > 1 && sheet.empty());
-        writeImage(path, img, protocol::encodingOf(desc));
-        std::printf("wrote %s (%s)\n", path.c_str(),
-                    std::string(protocol::stageName(img.stage)).c_str());
-    }
-    if (!sheet.empty()) {
-        const int cols = 5, rows = 2, w = desc.width, h = desc.height;
-        protocol::StageImage all;
-        all.width = w * cols;
-        all.height = h * rows;
-        all.rgba8.assign(std::size_t(all.width) * all.height * 4, 0);
-        for (std::size_t i = 0; i < frame.stages.size(); ++i) {
-            int ox = int(i % cols) * w, oy = int(i / cols) * h;
-            for (int y = 0; y < h; ++y)
-                std::copy_n(&frame.stages[i].pixels()[std::size_t(y) * w * 4], w * 4,
-                            &all.rgba8[(std::size_t(oy + y) * all.width + ox) * 4]);
-        }
-        writeImage(sheet, all, protocol::encodingOf(desc));
+        const auto& v = samples.ms.at(n);
+        std::size_t ran = v.size();
         std::printf(
-            "wrote %s (contact sheet: depth normals shadow_moments shadow diffuse / specular "
-            "reflection composite ssao final)\n",
-            sheet.c_str());
+            "  %-16s %9.3f%s\n", n.c_str(), median(v),
+            ran < std::size_t(repeat) && n[0] != '('
+                ? ("   (ran in " + std::to_string(ran) + " of " + std::to_string(repeat) +
+                   (n == "sky_visibility" ? " frames: drawn once per scene, then reused)"
+                                          : " frames: reused while the light is unchanged)"))
+                      .c_str()
+                : "");
+    }
+}
+
+int runRender(RenderArgs& a) {
+    prepareDesc(a);
+    protocol::FrameDesc& desc = a.desc;
+    render::Renderer renderer(a.opts);
+    renderer.setLendPixels(true);  // as `bodhi serve` does: (render cpu) is what a server pays
+    if (a.gpuEncoder && !renderer.setGpuJpeg(true)) {
+        std::fprintf(stderr, "bodhi render: --encoder gpu: %s\n",
+                     renderer.info().gpuJpegNote.c_str());
+        return 1;
+    }
+    protocol::FrameImage frame;
+    PassSamples samples;
+    std::vector<OutputFile> files;
+    // Temporal frames accumulate into one history: --repeat N at rest converges a still over N
+    // jittered frames (the last is written).
+    if (desc.quality.temporal == protocol::Temporal::Taa) desc.historyId = 1;
+    for (int r = 0; r < a.repeat; ++r) {
+        // The server's frame job: rendered, then the last frame's outputs encoded.
+        std::string error;
+        server::FrameJob job;
+        job.desc = desc;
+        job.encode = [&](std::shared_ptr<protocol::FrameImage> image) {
+            try {
+                if (r + 1 == a.repeat) files = encodeOutputs(a, *image);
+            } catch (const std::exception& e) {
+                error = e.what();
+            }
+            frame = std::move(*image);
+        };
+        job.fail = [&](std::shared_ptr<protocol::FrameImage>, const server::ApiError& e) {
+            error = e.what();
+        };
+        server::runFrameJobNow(renderer, std::move(job));
+        if (!error.empty()) {
+            std::fprintf(stderr, "bodhi render: %s\n", error.c_str());
+            return 1;
+        }
+        samples.add(frame, r == 0);
+    }
+    printPasses(renderer, desc, frame, samples, a.repeat);
+    if (a.encoderAsked && desc.format == protocol::ImageFormat::Jpeg &&
+        std::find(desc.stages.begin(), desc.stages.end(), Stage::Final) != desc.stages.end())
+        compareEncoders(renderer, desc, a.gpuEncoder ? &frame : nullptr, a.repeat);
+    for (const auto& f : files) {
+        codec::writeFile(f.path, f.bytes);
+        std::printf("wrote %s %s\n", f.path.c_str(), f.what.c_str());
     }
     return 0;
 }

@@ -36,7 +36,6 @@ known_long=(
     "accuracy/QualityRun.cpp runQuality"             # the quality sweep's set-up, loop and report
     "accuracy/ReferenceRun.cpp runReference"         # the path-traced reference's set-up, trace and output
     "app/QualityCommand.cpp addQualityCommand"       # CLI11 declarations, one per flag
-    "app/RenderCommand.cpp runRender"                # desc, scene, render and the output formats in one
     "app/VideoCommand.cpp runVideo"                  # orbit, encoder, muxing and stats in one loop
     "loadtest/Loadtest.cpp loadtestFlags"            # CLI11 declarations, one per flag
     "loadtest/Loadtest.cpp run"                      # the run's phases (warm-up, steps, drain) in one
