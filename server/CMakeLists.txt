@@ -9,8 +9,10 @@ add_library(bodhi_server STATIC
   FrameLimits.cpp
   FrameMeta.cpp
   Http.cpp
+  JobQueue.cpp
   LinkAdapter.cpp
   Log.cpp
+  MemoryTrim.cpp
   Metrics.cpp
   Net.cpp
   RenderCost.cpp

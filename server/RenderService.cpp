@@ -134,22 +134,15 @@ void RenderService::stop() {
     }
     mCv.notify_all();
     if (mThread.joinable()) mThread.join();
-    std::deque<Job> dropped;
+    std::vector<Job> dropped;
     {
         std::lock_guard lock(mMutex);
-        dropped.swap(mJobs);
+        dropped = mJobs.takeAll();
         mRunning = false;
     }
     // Every accepted render gets an answer: still queued means "not rendered" (503).
-    for (auto& job : dropped) {
-        RenderResult r;
-        r.error = std::make_exception_ptr(
-            ApiError(503, "shutting_down", "the server stopped before rendering this", {}, 5));
-        try {
-            job.done(std::move(r));
-        } catch (...) {
-        }
-    }
+    answerAll(dropped, std::make_exception_ptr(ApiError(
+                           503, "shutting_down", "the server stopped before rendering this", {}, 5)));
     for (auto& sink : ended) sink->sessionEnded();
 }
 
@@ -186,7 +179,7 @@ void RenderService::renderOnce(FrameDesc desc, std::function<bool()> clientGone,
         if (mDraining) throw ApiError(503, "shutting_down", "the server is shutting down", {}, 5);
         if (mJobs.size() >= static_cast<std::size_t>(mConfig.maxRenderQueue))
             throw ApiError(503, "busy", "render queue full", {}, 1);
-        mJobs.push_back(
+        mJobs.push(
             {std::move(desc), std::move(done), std::move(clientGone), predictedMs, Clock::now()});
     }
     mCv.notify_all();
@@ -530,7 +523,7 @@ void RenderService::loop() {
             lock.lock();
             continue;
         }
-        if (trimDue(now, wakeAt)) {
+        if (mTrim.due(now, wakeAt)) {
             lock.unlock();
             ::malloc_trim(0);
             lock.lock();
@@ -547,58 +540,19 @@ void RenderService::loop() {
 bool RenderService::pickJob(Clock::time_point now, Job& out, std::unique_lock<std::mutex>& lock) {
     // Jobs whose client hung up are answered (nobody reads it) and never rendered. The probe
     // is a non-blocking peek at the socket, as nginx tests a client for 499.
-    std::vector<Job> gone;
-    for (auto it = mJobs.begin(); it != mJobs.end();) {
-        if (it->clientGone && it->clientGone()) {
-            gone.push_back(std::move(*it));
-            it = mJobs.erase(it);
-        } else {
-            ++it;
-        }
-    }
-    // Cheapest first, less the time waited: a job predicted at T ms goes ahead of every job
-    // that arrives cheaper once it has waited about T ms, so none starves.
-    auto best = mJobs.end();
-    double bestKey = 0.0;
-    for (auto it = mJobs.begin(); it != mJobs.end(); ++it) {
-        const double key =
-            it->predictedMs - std::chrono::duration<double, std::milli>(now - it->queuedAt).count();
-        if (best == mJobs.end() || key < bestKey) best = it, bestKey = key;
-    }
-    const bool picked = best != mJobs.end();
-    if (picked) {
-        out = std::move(*best);
-        mJobs.erase(best);
-    }
+    std::vector<Job> gone = mJobs.takeGone();
+    std::optional<Job> next = mJobs.takeNext(now);
     if (!gone.empty()) {
         mMetrics.rendersAbandoned += gone.size();
         ++mJobsInFlight;  // answered outside the lock: a drain must still wait for them
         lock.unlock();
-        for (auto& job : gone) {
-            RenderResult r;
-            r.error = std::make_exception_ptr(
-                ApiError(499, "client_gone", "the client closed its connection before rendering"));
-            try {
-                job.done(std::move(r));
-            } catch (...) {
-            }
-        }
+        answerAll(gone, std::make_exception_ptr(ApiError(
+                            499, "client_gone", "the client closed its connection before rendering")));
         lock.lock();
         --mJobsInFlight;
     }
-    return picked;
-}
-
-bool RenderService::trimDue(Clock::time_point now, Clock::time_point& wake) {
-    if (mTrim.largestPixels < kTrimPixels) return false;
-    // Back at frames a quarter the size or smaller for as many frames as the renderer has
-    // readback slots (each shrinks when next used), or nothing rendered for a while.
-    const auto at = mTrim.lastFrameAt + kTrimIdle;
-    if (mTrim.smallerSince < kTrimAfterFrames && now < at) {
-        wake = std::min(wake, at);
-        return false;
-    }
-    mTrim = {};
+    if (!next) return false;
+    out = std::move(*next);
     return true;
 }
 
@@ -609,16 +563,7 @@ std::shared_ptr<FrameImage> RenderService::account(const FrameDesc& desc, FrameI
     if (!image->ok()) ++mMetrics.renderErrors;
     mMetrics.addFrame(*image);
     mCost.observe(desc, *image);
-    const double pixels = double(desc.width) * desc.height *
-                          std::pow(std::max(desc.quality.supersample, 1), 2) *
-                          std::max<double>(1, double(desc.stages.size()));
-    if (pixels >= mTrim.largestPixels) {
-        mTrim.largestPixels = pixels;
-        mTrim.smallerSince = 0;
-    } else if (4.0 * pixels <= mTrim.largestPixels) {
-        ++mTrim.smallerSince;
-    }
-    mTrim.lastFrameAt = Clock::now();
+    mTrim.frameRendered(MemoryTrim::pixelsOf(desc), Clock::now());
     return image;
 }
 

@@ -26,7 +26,9 @@
 #include "server/FrameEncoder.h"
 #include "server/FrameJob.h"
 #include "server/FrameLimits.h"
+#include "server/JobQueue.h"
 #include "server/LinkAdapter.h"
+#include "server/MemoryTrim.h"
 #include "server/Metrics.h"
 #include "server/RenderCost.h"
 #include "server/Serve.h"
@@ -105,15 +107,6 @@ struct SessionInfo {
     std::string ownerId;  ///< Request::owner of its creator; not in the JSON
 };
 nlohmann::json toJson(const SessionInfo& s);
-
-/// What a stateless (REST) render hands back, on an encode thread.
-struct RenderResult {
-    /// Timings, passes and frame id; its pixels are already released.
-    std::shared_ptr<const protocol::FrameImage> image;
-    EncodedStage encoded;      ///< the desc's one stage
-    std::string bytes;         ///< its encoded file
-    std::exception_ptr error;  ///< set (an ApiError) when the render or the encode failed
-};
 
 class RenderService {
 public:
@@ -242,13 +235,7 @@ private:
         bool adapt = false;
         std::uint64_t adaptEpoch = 0;
     };
-    struct Job {
-        protocol::FrameDesc desc;
-        RenderDone done;
-        std::function<bool()> clientGone;
-        double predictedMs = 0.0;
-        Clock::time_point queuedAt{};
-    };
+    using Job = RenderJob;
 
     /// Histories of deleted or expired sessions, freed by the render thread (which alone may
     /// call the renderer).
@@ -288,12 +275,6 @@ private:
     void imageEncoded(const std::string& sessionId, std::size_t bytes, const FramePlan& plan);
     void sessionFrameDone(const std::string& sessionId);
     void expireIdle(Clock::time_point now);
-    /// Whether the idle render thread should hand the allocator's free memory back to the
-    /// system now (malloc_trim): after a frame of kTrimPixels or more, once kTrimAfterFrames
-    /// frames a quarter its size or smaller followed it, or kTrimIdle passed without a frame. A
-    /// CPU renderer frees a large frame's targets and readback buffers as smaller frames follow,
-    /// but glibc keeps the pages; `wake` is moved to when it will be due.
-    bool trimDue(Clock::time_point now, Clock::time_point& wake);
     SessionInfo snapshot(const Session& s) const;
     std::string newId();
 
@@ -308,20 +289,12 @@ private:
     bool mGpuJpeg = false;
     const protocol::AutoQualityTable mAutoQuality;  ///< immutable: read from any thread
 
-    static constexpr double kTrimPixels = 1 << 18;
-    static constexpr auto kTrimIdle = std::chrono::seconds(2);
-    static constexpr int kTrimAfterFrames = 3;
-    struct TrimState {
-        double largestPixels = 0.0;  ///< rendered (all stages, supersampled) since the last trim
-        int smallerSince = 0;        ///< frames a quarter of that or smaller since it
-        Clock::time_point lastFrameAt{};
-    };
-    TrimState mTrim;  ///< render thread only
+    MemoryTrim mTrim;  ///< render thread only
 
     mutable std::mutex mMutex;
     std::condition_variable mCv;
     std::map<std::string, std::shared_ptr<Session>> mSessions;
-    std::deque<Job> mJobs;
+    JobQueue mJobs;
     std::string mLastSession;  ///< round-robin cursor
     bool mPreferJob = false;
     int mJobsInFlight = 0;  ///< stateless renders submitted and not yet answered
