@@ -17,8 +17,11 @@ add_library(bodhi_server STATIC
   Net.cpp
   RenderCost.cpp
   RenderService.cpp
+  RenderServiceFrames.cpp
+  RenderServiceSessions.cpp
   Serve.cpp
   ServerConfig.cpp
+  Session.cpp
   TcpInfo.cpp
   VideoStream.cpp)
 target_include_directories(bodhi_server PUBLIC ${CMAKE_SOURCE_DIR})

@@ -4,7 +4,7 @@ set(BODHI_SERVER_TEST_LIBS
   bodhi_commands bodhi_server bodhi_protocol bodhi_codec bodhi_video bodhi_jpeg_stream PkgConfig::HTTPLIB Boost::headers Threads::Threads
   bodhi_warnings GTest::gtest_main)
 
-add_executable(bodhi_server_tests AutoQualityServeTest.cpp EncodePoolTest.cpp FrameCacheTest.cpp FrameJobTest.cpp FrameLimitsTest.cpp JobQueueTest.cpp
+add_executable(bodhi_server_tests AutoQualityServeTest.cpp EncodePoolTest.cpp FrameCacheTest.cpp FrameJobTest.cpp FrameLimitsTest.cpp JobQueueTest.cpp SessionSchedulerTest.cpp
   FrameMetaTest.cpp FramePathTest.cpp LinkAdapterTest.cpp RenderCostTest.cpp RestTest.cpp SceneApiTest.cpp
   SecurityTest.cpp StreamTest.cpp VideoStreamTest.cpp)
 target_link_libraries(bodhi_server_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
