@@ -61,16 +61,15 @@ public:
     /// The quality=auto table (ServerConfig::autoQualityFile), loaded once at construction.
     const protocol::AutoQualityTable& autoQuality() const { return mAutoQuality; }
 
-    /// Queues a stateless render of the desc's one stage; `done` runs on an encode thread (or,
-    /// for a failed render, on the render thread; when the server is stopping, wherever the
-    /// frame was dropped). Throws ApiError 503 when
-    /// the queue is full or the server is draining. A job still queued at stop() gets a result
-    /// whose error is a 503: every accepted render is answered. `clientGone`, if given, says
-    /// whether the client went away: such a job is answered 499 `client_gone` instead of being
+    /// Queues a stateless render of the desc's one stage (`desc` admitted already, admit());
+    /// `done` runs on an encode thread (or, for a failed render, on the render thread; when the
+    /// server is stopping, wherever the frame was dropped). Throws ApiError 503 when the queue
+    /// is full or the server is draining. A job still queued at stop() gets a result whose
+    /// error is a 503: every accepted render is answered. `clientGone`, if given, says whether
+    /// the client went away: such a job is answered 499 `client_gone` instead of being
     /// rendered. Queued jobs run cheapest first by predicted cost, less the time each has
-    /// waited (RenderService.cpp, pickJob), so a small render does not wait behind a large one
-    /// and a large one waits at most about its own predicted time for cheaper ones.
-    /// `desc` is admitted already (admit()).
+    /// waited (JobQueue.h), so a small render does not wait behind a large one and a large one
+    /// waits at most about its own predicted time for cheaper ones.
     void renderOnce(protocol::FrameDesc desc, std::function<bool()> clientGone, RenderDone done);
     /// What `desc` (quality=auto applied) is predicted to cost on this device.
     CostPrediction predictCost(const protocol::FrameDesc& desc) const {
