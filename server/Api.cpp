@@ -343,16 +343,7 @@ void Api::render(const Request& req, const Responder& done) {
     }
     const protocol::ImageFormat format = desc.format;
     FrameMeta meta;
-    meta.stage = desc.stages.front();
-    meta.qualityMode = desc.autoQuality ? "auto" : "request";
-    meta.qualityNote =
-        desc.autoQuality ? mService.autoQuality().fallbackNote(desc.scene) : std::string();
-    // Which of the table's sizes chose the knobs (apply() above succeeded, so there is one).
-    const protocol::AutoQualityEntry* entry =
-        desc.autoQuality ? mService.autoQuality().entryFor(desc.scene, desc.width, desc.height)
-                         : nullptr;
-    meta.qualityMeasured = entry ? protocol::measuredSize(*entry) : std::string();
-    meta.qualitySettings = protocol::describeQuality(desc);
+    meta.setRequest(desc, mService.autoQuality());
     meta.predictedMs = mService.predictCost(desc).totalMs();
     // `done` is copied, not moved: if renderOnce throws, handle() still answers through it.
     // The render thread renders; an encode thread encodes (FrameEncoder) and answers here.

@@ -25,6 +25,18 @@ void FrameMeta::setFrame(const protocol::FrameImage& image) {
     passTimes = protocol::passTimesHeader(image);
 }
 
+void FrameMeta::setRequest(const protocol::FrameDesc& desc,
+                           const protocol::AutoQualityTable& table) {
+    stage = desc.stages.empty() ? protocol::Stage::Final : desc.stages.front();
+    qualityMode = desc.autoQuality ? "auto" : "request";
+    qualitySettings = protocol::describeQuality(desc);
+    if (!desc.autoQuality) return;
+    qualityNote = table.fallbackNote(desc.scene);
+    // Which of the table's sizes chose the knobs (the desc was admitted, so there is one).
+    if (const auto* entry = table.entryFor(desc.scene, desc.width, desc.height))
+        qualityMeasured = protocol::measuredSize(*entry);
+}
+
 std::vector<std::pair<std::string, std::string>> restHeaders(const FrameMeta& m) {
     std::vector<std::pair<std::string, std::string>> h;
     h.emplace_back("X-Bodhi-Gpu-Ms", m.passTimes);

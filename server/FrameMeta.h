@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "protocol/AutoQualityTable.h"
 #include "protocol/FrameDesc.h"
 #include "protocol/FrameImage.h"
 #include "protocol/Stream.h"
@@ -47,6 +48,9 @@ struct FrameMeta {
     /// Sets the frame facts from `image` (id, timings, passes); the stage's and the request's
     /// are the caller's.
     void setFrame(const protocol::FrameImage& image);
+    /// Sets the request facts of an admitted REST desc: its (first) stage and, for
+    /// quality=auto, what `table` chose.
+    void setRequest(const protocol::FrameDesc& desc, const protocol::AutoQualityTable& table);
 };
 
 /// A timing both serialisations carry: its REST header and its field of the frame header.

@@ -6,6 +6,9 @@
 #include <map>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
+#include "protocol/AutoQualityTable.h"
 #include "protocol/Stream.h"
 #include "server/FrameMeta.h"
 
@@ -111,6 +114,31 @@ TEST(FrameMeta, RestOnlyFactsAreHeadersAndOptionalOnesAppearOnlyWhenSet) {
     rest = headerMap(m);
     EXPECT_EQ(rest["X-Bodhi-Quality-Note"], "uses default's entry");
     EXPECT_EQ(rest["X-Bodhi-Quality-Measured-Size"], "64x32");
+}
+
+TEST(FrameMeta, ARequestSaysWhetherQualityAutoChoseItsKnobsAndFromWhichSize) {
+    const auto table = protocol::AutoQualityTable::fromJson(
+        nlohmann::json::parse(R"([{"scene": "default", "width": 64, "height": 32,
+                                   "quality": {"shadow_map_size": 512}}])"),
+        "test");
+    protocol::FrameDesc d;
+    d.width = 64;
+    d.height = 32;
+    d.stages = {protocol::Stage::Depth};
+    FrameMeta plain;
+    plain.setRequest(d, table);
+    EXPECT_EQ(plain.stage, protocol::Stage::Depth);
+    EXPECT_EQ(plain.qualityMode, "request");
+    EXPECT_EQ(plain.qualitySettings, protocol::describeQuality(d));
+    EXPECT_TRUE(plain.qualityMeasured.empty());
+    d.autoQuality = true;
+    table.apply(d);
+    FrameMeta automatic;
+    automatic.setRequest(d, table);
+    EXPECT_EQ(automatic.qualityMode, "auto");
+    EXPECT_NE(automatic.qualitySettings.find("shadow_map_size=512"), std::string::npos);
+    EXPECT_EQ(automatic.qualityMeasured, "64x32");
+    EXPECT_TRUE(automatic.qualityNote.empty());  // the scene has its own entry
 }
 
 }  // namespace
