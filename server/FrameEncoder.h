@@ -45,13 +45,13 @@ public:
     }
 
     /// One binary WebSocket message per stage of `image`: the frame header (frameHeader) of
-    /// `base` (the frame's and the request's facts) with the stage's, and the encoded stage. For a video frame
-    /// (enc.format h264) the final stage is `video`, coded by the session's VideoStream, and the
-    /// other stages are JPEG. `formats` receives each message's format.
+    /// `base` (the frame's and the request's facts) with the stage's, and the encoded stage. For a
+    /// video frame (enc.format h264) the final stage is `video`, coded by the session's
+    /// VideoStream, and the other stages are JPEG. `formats` receives each message's format.
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages(
-        const protocol::FrameImage& image, const protocol::Encoding& enc,
-        const FrameMeta& base, std::size_t& bytes,
-        std::vector<protocol::ImageFormat>& formats, const VideoStream::Unit* video = nullptr);
+        const protocol::FrameImage& image, const protocol::Encoding& enc, const FrameMeta& base,
+        std::size_t& bytes, std::vector<protocol::ImageFormat>& formats,
+        const VideoStream::Unit* video = nullptr);
 
 private:
     std::span<const std::uint8_t> encodeView(const protocol::StageImage& stage,
