@@ -6,19 +6,27 @@ add_library(bodhi_server STATIC
   ConnectionTracker.cpp
   EncodePool.cpp
   FrameEncoder.cpp
+  FrameJob.cpp
+  FrameLimits.cpp
+  FrameMeta.cpp
   FrameStamp.cpp
   Http.cpp
   HttpConnection.cpp
   InputLimiter.cpp
+  JobQueue.cpp
   LinkAdapter.cpp
   Listener.cpp
   Log.cpp
+  MemoryTrim.cpp
   Metrics.cpp
   Refusal.cpp
   RenderCost.cpp
   RenderService.cpp
+  RenderServiceFrames.cpp
+  RenderServiceSessions.cpp
   Serve.cpp
   ServerConfig.cpp
+  Session.cpp
   SocketHelpers.cpp
   TcpInfo.cpp
   VideoStream.cpp

@@ -24,94 +24,19 @@
 #include "protocol/Stream.h"
 #include "server/EncodePool.h"
 #include "server/FrameEncoder.h"
+#include "server/FrameJob.h"
+#include "server/FrameLimits.h"
+#include "server/JobQueue.h"
 #include "server/LinkAdapter.h"
+#include "server/MemoryTrim.h"
 #include "server/Metrics.h"
 #include "server/RenderCost.h"
 #include "server/Serve.h"
 #include "server/ServerConfig.h"
+#include "server/Session.h"
 #include "server/VideoStream.h"
 
 namespace bodhi::server {
-
-/// The way of the input a frame echoes: when it was read off its socket, and when its frame
-/// reached each protocol::PathMark up to Encoded (the socket stamps the rest). Spans between
-/// marks go to /metrics and into the frame header (protocol/Stream.h).
-struct InputPath {
-    std::chrono::steady_clock::time_point read;
-    std::array<std::chrono::steady_clock::time_point, protocol::kPathMarks> at{};
-    std::chrono::steady_clock::time_point& operator[](protocol::PathMark m) {
-        return at[static_cast<std::size_t>(m)];
-    }
-    std::chrono::steady_clock::time_point operator[](protocol::PathMark m) const {
-        return at[static_cast<std::size_t>(m)];
-    }
-};
-
-/// One rendered frame, encoded once and shared by every socket that watches its session: one
-/// binary WebSocket message (frame header + image) per subscribed stage.
-struct EncodedFrame {
-    std::uint64_t frameId = 0;
-    std::uint64_t inputSeq = 0;
-    std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages;
-    std::vector<protocol::ImageFormat> formats;  ///< of each message
-    std::size_t bytes = 0;
-    /// Holds a video access unit: it depends on the frames coded before it, so a socket must
-    /// send every one of them in order (or skip to the next key frame), never drop one.
-    bool video = false;
-    bool key = true;     ///< decodable alone (images always are)
-    bool adapt = false;  ///< the session adapts to its link (the socket bounds its queue by it)
-    /// Set when the frame is the first to echo an input read off a socket.
-    std::optional<InputPath> path;
-};
-
-/// What a session streams to (a WebSocket connection). All methods are called from the render or
-/// encoder threads and must be thread-safe and non-blocking.
-class FrameSink {
-public:
-    virtual ~FrameSink() = default;
-    /// True while the sink's mailbox is empty: rendering for a full mailbox would be wasted.
-    virtual bool wantsFrame() const = 0;
-    virtual void deliver(std::shared_ptr<const EncodedFrame> frame) = 0;
-    virtual void sendText(std::string text) = 0;
-    /// The session was deleted (REST DELETE, expiry, shutdown).
-    virtual void sessionEnded() = 0;
-    /// What the sink last measured of its link (LinkMonitor); thread-safe.
-    virtual LinkReport link() const { return {}; }
-};
-
-/// What a session's link adaptation currently sends at (stats, GET of the session).
-struct AdaptInfo {
-    double targetKbps = 0.0;  ///< 0: no limit (images while the link keeps up)
-    bool congested = false;
-    int jpegQuality = 0;  ///< the JPEG quality sent (0: as asked)
-    double scale = 1.0;   ///< of the asked size (JPEG)
-    std::string videoEncoder;  ///< empty unless the session has streamed video
-    std::uint64_t videoUnits = 0, videoKeys = 0;
-};
-
-struct SessionInfo {
-    std::string id;
-    protocol::FrameDesc desc;
-    protocol::StreamSettings stream;
-    std::uint64_t inputSeq = 0;
-    std::uint64_t framesRendered = 0;
-    std::uint64_t framesRefined = 0;       ///< of framesRendered, still refinements
-    std::uint64_t refinementsDropped = 0;  ///< of framesRefined, out of date: not sent
-    std::size_t watchers = 0;
-    AdaptInfo adapt;
-    bool ownedBySocket = false;
-    std::string ownerId;  ///< Request::owner of its creator; not in the JSON
-};
-nlohmann::json toJson(const SessionInfo& s);
-
-/// What a stateless (REST) render hands back, on an encode thread.
-struct RenderResult {
-    /// Timings, passes and frame id; its pixels are already released.
-    std::shared_ptr<const protocol::FrameImage> image;
-    EncodedStage encoded;      ///< the desc's one stage
-    std::string bytes;         ///< its encoded file
-    std::exception_ptr error;  ///< set (an ApiError) when the render or the encode failed
-};
 
 class RenderService {
 public:
@@ -130,24 +55,21 @@ public:
     bool running() const;
     std::thread::id renderThreadId() const { return mThread.get_id(); }
 
-    /// Limits the server adds to protocol::validate(): image size (413), scene and sky names
-    /// the renderer knows (404), and for quality=auto a table entry for the scene (400) and a
-    /// loaded table (503). Throws ApiError or ValidationError.
-    void checkLimits(const protocol::FrameDesc& desc) const;
+    /// The desc as it renders: checked against the server's limits and with quality=auto
+    /// applied (FrameLimits). Throws ApiError or ValidationError.
+    protocol::FrameDesc admit(const protocol::FrameDesc& desc) const;
     /// The quality=auto table (ServerConfig::autoQualityFile), loaded once at construction.
     const protocol::AutoQualityTable& autoQuality() const { return mAutoQuality; }
-    /// Applies quality=auto to `desc` (no-op for other descs); throws as checkLimits does.
-    /// Sessions keep "quality": "auto" and are applied at each render, so a GET shows "auto".
-    void applyAutoQuality(protocol::FrameDesc& desc) const;
 
-    /// Queues a stateless render of the desc's one stage; `done` runs on an encode thread (or,
-    /// when the server is stopping, wherever the frame was dropped). Throws ApiError 503 when
-    /// the queue is full or the server is draining. A job still queued at stop() gets a result
-    /// whose error is a 503: every accepted render is answered. `clientGone`, if given, says
-    /// whether the client went away: such a job is answered 499 `client_gone` instead of being
+    /// Queues a stateless render of the desc's one stage (`desc` admitted already, admit());
+    /// `done` runs on an encode thread (or, for a failed render, on the render thread; when the
+    /// server is stopping, wherever the frame was dropped). Throws ApiError 503 when the queue
+    /// is full or the server is draining. A job still queued at stop() gets a result whose
+    /// error is a 503: every accepted render is answered. `clientGone`, if given, says whether
+    /// the client went away: such a job is answered 499 `client_gone` instead of being
     /// rendered. Queued jobs run cheapest first by predicted cost, less the time each has
-    /// waited (RenderService.cpp, pickJob), so a small render does not wait behind a large one
-    /// and a large one waits at most about its own predicted time for cheaper ones.
+    /// waited (JobQueue.h), so a small render does not wait behind a large one and a large one
+    /// waits at most about its own predicted time for cheaper ones.
     void renderOnce(protocol::FrameDesc desc, std::function<bool()> clientGone, RenderDone done);
     /// What `desc` (quality=auto applied) is predicted to cost on this device.
     CostPrediction predictCost(const protocol::FrameDesc& desc) const {
@@ -192,43 +114,6 @@ public:
 
 private:
     using Clock = std::chrono::steady_clock;
-    struct Session {
-        std::string id;
-        protocol::FrameDesc desc;
-        protocol::StreamSettings stream;
-        std::uint64_t inputSeq = 0;
-        std::uint64_t version = 1;
-        std::uint64_t renderedVersion = 0;
-        /// Still refinement: when the session's last frame left the encoder (delivered or
-        /// failed), and the version last refined (or found not to fit the limits refined). The
-        /// rest is counted from delivery, so a slow frame is seen before its refinement starts.
-        Clock::time_point doneAt{};
-        std::uint64_t refinedVersion = 0;
-        Clock::time_point nextDue{};
-        Clock::time_point lastActive{};
-        int encodesInFlight = 0;
-        std::uint64_t framesRendered = 0;
-        std::uint64_t framesRefined = 0;
-        std::uint64_t refinementsDropped = 0;  ///< of framesRefined, superseded before encoding
-        double frameCostMs = 0.0;  ///< the last normal frame's render cost (refinement rest)
-        /// When the oldest input not yet in a rendered frame arrived (input-to-frame metric).
-        std::optional<Clock::time_point> inputAt;
-        /// The newest input read off a socket, until a frame takes it (read and applied).
-        std::optional<InputPath> path;
-        std::vector<std::weak_ptr<FrameSink>> sinks;
-        const FrameSink* owner = nullptr;
-        std::string ownerId;
-        /// Its temporal history in the renderer (FrameDesc::historyId), and whether the next
-        /// frame drops it (a cut).
-        std::uint64_t historyId = 0;
-        bool cut = false;
-        /// Created with the session's first video frame; kept across format changes.
-        std::shared_ptr<VideoStream> video;
-        RateAdapter adapt;
-        /// Counts switches between video and images: each starts link adaptation afresh (a
-        /// bitrate is no JPEG budget), and frames rendered before one do not steer the new one.
-        std::uint64_t adaptEpoch = 0;
-    };
     /// What an encode job needs of its session, taken under the lock when the frame is recorded.
     struct FramePlan {
         std::uint64_t inputSeq = 0;
@@ -241,31 +126,29 @@ private:
         bool adapt = false;
         std::uint64_t adaptEpoch = 0;
     };
-    struct Job {
-        protocol::FrameDesc desc;
-        RenderDone done;
-        std::function<bool()> clientGone;
-        double predictedMs = 0.0;
-        Clock::time_point queuedAt{};
-    };
+    using Job = RenderJob;
 
     /// Histories of deleted or expired sessions, freed by the render thread (which alone may
     /// call the renderer).
     std::vector<std::uint64_t> mDroppedHistories;
     std::uint64_t mNextHistoryId = 1;
     void loop();
-    /// The next session to render, round robin, and whether its frame is a still refinement.
-    std::shared_ptr<Session> pickDueSession(Clock::time_point now, Clock::time_point& wake,
-                                            bool& refined);
-    /// Whether the session's desc, refined, is within the server's limits (checkLimits).
+    /// Whether the session's desc, refined, is within the server's limits (admit).
     bool refinedFits(const protocol::FrameDesc& desc) const;
     /// A session frame was rendered (`costMs`: its GPU or render-thread time, the larger): notes
     /// the cost of a normal frame, and says whether a still refinement of `version` is still
     /// worth sending (false, counted as dropped, when newer input came or the session is gone).
     bool keepFrame(const std::string& id, bool refined, std::uint64_t version, double costMs);
+    /// Both submit one FrameJob (server/FrameJob.h), on the render thread.
     void renderSession(const std::shared_ptr<Session>& s, bool refined,
                        std::unique_lock<std::mutex>& lock);
     void submitJob(Job job);
+    /// Takes what the session's next frame needs under the lock: the desc it renders (refined,
+    /// adapted to its link), its plan, and the sinks to deliver to.
+    std::vector<std::shared_ptr<FrameSink>> planFrame(Session& s, bool refined,
+                                                      protocol::FrameDesc& desc, FramePlan& plan);
+    /// What a lane's frames pass through: account() on the render thread, then the pool.
+    FrameJobHooks hooks(EncodeLane lane);
     /// Takes the queued job to render next (mJobs not empty, under the lock); answers and drops
     /// the ones whose client went away. False when none is left.
     bool pickJob(Clock::time_point now, Job& out, std::unique_lock<std::mutex>& lock);
@@ -280,13 +163,6 @@ private:
     void imageEncoded(const std::string& sessionId, std::size_t bytes, const FramePlan& plan);
     void sessionFrameDone(const std::string& sessionId);
     void expireIdle(Clock::time_point now);
-    /// Whether the idle render thread should hand the allocator's free memory back to the
-    /// system now (malloc_trim): after a frame of kTrimPixels or more, once kTrimAfterFrames
-    /// frames a quarter its size or smaller followed it, or kTrimIdle passed without a frame. A
-    /// CPU renderer frees a large frame's targets and readback buffers as smaller frames follow,
-    /// but glibc keeps the pages; `wake` is moved to when it will be due.
-    bool trimDue(Clock::time_point now, Clock::time_point& wake);
-    SessionInfo snapshot(const Session& s) const;
     std::string newId();
 
     const ServerConfig& mConfig;
@@ -295,24 +171,17 @@ private:
     EncodePool& mPool;
     RenderCostModel mCost;  ///< before mEncoder, which learns encode times into it
     FrameEncoder mEncoder;
+    FrameJobHooks mRestHooks, mSessionHooks;
     protocol::RendererInfo mInfo;
     bool mGpuJpeg = false;
     const protocol::AutoQualityTable mAutoQuality;  ///< immutable: read from any thread
 
-    static constexpr double kTrimPixels = 1 << 18;
-    static constexpr auto kTrimIdle = std::chrono::seconds(2);
-    static constexpr int kTrimAfterFrames = 3;
-    struct TrimState {
-        double largestPixels = 0.0;  ///< rendered (all stages, supersampled) since the last trim
-        int smallerSince = 0;        ///< frames a quarter of that or smaller since it
-        Clock::time_point lastFrameAt{};
-    };
-    TrimState mTrim;  ///< render thread only
+    MemoryTrim mTrim;  ///< render thread only
 
     mutable std::mutex mMutex;
     std::condition_variable mCv;
-    std::map<std::string, std::shared_ptr<Session>> mSessions;
-    std::deque<Job> mJobs;
+    SessionMap mSessions;
+    JobQueue mJobs;
     std::string mLastSession;  ///< round-robin cursor
     bool mPreferJob = false;
     int mJobsInFlight = 0;  ///< stateless renders submitted and not yet answered
