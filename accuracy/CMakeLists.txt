@@ -1,7 +1,7 @@
 # accuracy: the Embree reference, image metrics, the quality sweep and quality=auto.
 # CPU-only except the sweep, which drives the GL renderer.
 add_library(bodhi_accuracy STATIC
-    Metrics.cpp Reference.cpp IrradianceTable.cpp GltfBrdf.cpp PathTracer.cpp Evaluation.cpp Sweep.cpp AutoQuality.cpp StressScenes.cpp
+    Metrics.cpp Reference.cpp IrradianceTable.cpp GltfBrdf.cpp PathTracer.cpp Relief.cpp Evaluation.cpp Sweep.cpp AutoQuality.cpp StressScenes.cpp
     ReferenceRun.cpp QualityRun.cpp ImageFiles.cpp CompareRun.cpp)
 target_include_directories(bodhi_accuracy PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bodhi_accuracy PRIVATE BODHI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

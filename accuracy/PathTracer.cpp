@@ -5,9 +5,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 
 #include "accuracy/GltfBrdf.h"
+#include "accuracy/MaterialTexture.h"
+#include "accuracy/Relief.h"
 #include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::accuracy {
@@ -20,37 +23,7 @@ float luminance(glm::vec3 c) {
     return glm::dot(c, glm::vec3(0.2126f, 0.7152f, 0.0722f));
 }
 
-// The sRGB transfer function's inverse (IEC 61966-2-1).
-float srgbDecode(float c) {
-    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-}
-
-// A material image decoded once to linear floats (sRGB colour decoded before filtering, as
-// GL's sRGB textures do), sampled bilinearly with GL_REPEAT at full resolution.
-struct Texture {
-    int width = 0, height = 0;
-    std::vector<glm::vec4> texels;
-    explicit Texture(const scene::Image& img) : width(img.width), height(img.height) {
-        texels.resize(std::size_t(width) * height);
-        for (std::size_t i = 0; i < texels.size(); ++i)
-            for (int c = 0; c < 4; ++c) {
-                float v = img.rgba8[i * 4 + c] / 255.0f;
-                texels[i][c] = img.srgb && c < 3 ? srgbDecode(v) : v;
-            }
-    }
-    glm::vec4 sample(glm::vec2 uv) const {
-        float fx = uv.x * width - 0.5f, fy = uv.y * height - 0.5f;
-        float x0f = std::floor(fx), y0f = std::floor(fy);
-        float tx = fx - x0f, ty = fy - y0f;
-        auto wrap = [](long v, int n) { return int(((v % n) + n) % n); };
-        long x0 = long(x0f), y0 = long(y0f);
-        auto at = [&](long x, long y) {
-            return texels[std::size_t(wrap(y, height)) * width + wrap(x, width)];
-        };
-        return glm::mix(glm::mix(at(x0, y0), at(x0 + 1, y0), tx),
-                        glm::mix(at(x0, y0 + 1), at(x0 + 1, y0 + 1), tx), ty);
-    }
-};
+using Texture = MaterialTexture;
 
 // The material at a surface point, as the glTF 2.0 metallic-roughness model defines it (plus
 // Bodhi's own material extras: a uv scale, a height map that displaces and roughens).
@@ -157,16 +130,55 @@ glm::vec3 SkySampler::sample(float u1, float u2, float& pdfOut) const {
     return dir;
 }
 
-struct PathTracer::Impl {
+// The triangles a render traces: the scene's own, or the scene with its height fields displaced
+// (Relief.h). Materials and images are always the scene's.
+struct Geometry {
     const scene::Scene& scene;
     const RayScene& rays;
+    std::vector<int> triangleMaterial;
+    const std::vector<std::uint8_t>* displaced;  // per triangle, 1 = a displaced micro-triangle
+
+    Geometry(const scene::Scene& s, const RayScene& r, const std::vector<std::uint8_t>* d)
+        : scene(s), rays(r), displaced(d) {
+        triangleMaterial.assign(s.indices.size() / 3, 0);
+        for (const auto& m : s.meshes)
+            for (std::uint32_t t = m.firstIndex / 3; t < (m.firstIndex + m.indexCount) / 3; ++t)
+                triangleMaterial[t] = m.material;
+    }
+    bool isDisplaced(std::uint32_t triangle) const {
+        return displaced && (*displaced)[triangle] != 0;
+    }
+};
+
+// The scene with its height fields as geometry, for one depth.
+struct DisplacedScene {
+    float depthUv;
+    ReliefScene mesh;
+    RayScene rays;
+    Geometry geometry;
+    DisplacedScene(const scene::Scene& s, float depth, int threads)
+        : depthUv(depth),
+          mesh(displaceHeightFields(s, depth)),
+          rays(mesh.scene, threads),
+          geometry(mesh.scene, rays, &mesh.displaced) {}
+};
+
+struct PathTracer::Impl {
+    const scene::Scene& scene;
     const scene::LatLong& sky;
+    Geometry flat;
     SkySampler skySampler;
     std::vector<Texture> textures;
-    std::vector<int> triangleMaterial;
+    const bool heightFields;
+    mutable std::mutex reliefMutex;
+    mutable std::shared_ptr<const DisplacedScene> relief;  // the last depth asked for
 
     Impl(const scene::Scene& s, const RayScene& r, const scene::LatLong& env)
-        : scene(s), rays(r), sky(env), skySampler(env) {
+        : scene(s),
+          sky(env),
+          flat(s, r, nullptr),
+          skySampler(env),
+          heightFields(hasHeightFields(s)) {
         // Cut-outs and blending would need any-hit filtering; the truth refuses them rather than
         // tracing them as opaque.
         for (const auto& m : s.meshes) {
@@ -177,10 +189,20 @@ struct PathTracer::Impl {
                                          "trace");
         }
         for (const auto& img : s.images) textures.emplace_back(img);
-        triangleMaterial.assign(s.indices.size() / 3, 0);
-        for (const auto& m : s.meshes)
-            for (std::uint32_t t = m.firstIndex / 3; t < (m.firstIndex + m.indexCount) / 3; ++t)
-                triangleMaterial[t] = m.material;
+    }
+
+    // The displaced scene a frame traces, or null for the flat one: with relief mapping on, the
+    // height fields are geometry (the truth of what the renderer's relief mapping draws); off,
+    // the renderer draws them flat and so does the truth. A render holds what it traces.
+    std::shared_ptr<const DisplacedScene> displacedFor(const gpu::FrameUniforms& u,
+                                                       int threads) const {
+        if (!heightFields || !(u.parallaxOn > 0.5f) || !(u.parallaxScale > 0.0f)) return nullptr;
+        std::lock_guard lock(reliefMutex);
+        if (!relief || relief->depthUv != u.parallaxScale) {
+            relief.reset();  // at most one micro-mesh held here
+            relief = std::make_shared<const DisplacedScene>(scene, u.parallaxScale, threads);
+        }
+        return relief;
     }
 
     const Texture* texture(int index) const {
@@ -190,12 +212,12 @@ struct PathTracer::Impl {
     // The material model at a hit: glTF 2.0 metallic-roughness (base colour factor x texture x
     // COLOR_0, metallic and perceptual roughness factors x texture B and G, alpha = roughness^2,
     // normal texture with its scale, emissive, KHR_texture_transform per texture) and Bodhi's
-    // extras (uv scale, height map: displacement below the surface and cavity roughness; the
-    // extras' roughness is the GGX alpha itself).
-    Surface surface(const RayScene::Hit& hit, glm::vec3 dir, const gpu::FrameUniforms& u) const {
-        const std::uint32_t* idx = &scene.indices[std::size_t(hit.triangle) * 3];
-        const scene::Vertex &a = scene.vertices[idx[0]], &b = scene.vertices[idx[1]],
-                            &c = scene.vertices[idx[2]];
+    // extras (uv scale, height map: cavity roughness, and with relief mapping on the displaced
+    // surface itself, Relief.h; the extras' roughness is the GGX alpha itself).
+    Surface surface(const Geometry& g, const RayScene::Hit& hit, glm::vec3 dir) const {
+        const std::uint32_t* idx = &g.scene.indices[std::size_t(hit.triangle) * 3];
+        const scene::Vertex &a = g.scene.vertices[idx[0]], &b = g.scene.vertices[idx[1]],
+                            &c = g.scene.vertices[idx[2]];
         float w0 = 1.0f - hit.u - hit.v;
         Surface s;
         s.position = a.position * w0 + b.position * hit.u + c.position * hit.v;
@@ -214,30 +236,28 @@ struct PathTracer::Impl {
         glm::vec3 t = glm::vec3(tan4) - n * glm::dot(n, glm::vec3(tan4));
         t = glm::dot(t, t) > 1e-12f ? glm::normalize(t) : glm::vec3(1, 0, 0);
         glm::vec3 bt = glm::cross(n, t) * (tan4.w < 0.0f ? -1.0f : 1.0f);
-        const int mi = triangleMaterial[hit.triangle];
+        const int mi = g.triangleMaterial[hit.triangle];
         const scene::Material& m = scene.materials[std::size_t(std::max(mi, 0))];
         glm::vec2 uv = (a.uv * w0 + b.uv * hit.u + c.uv * hit.v) * m.uvScale;
+        // On a displaced micro-triangle uv is the point's own on the undisplaced surface, and
+        // its normal the displaced surface's.
+        const bool displaced = g.isDisplaced(hit.triangle);
         float height = 1.0f;
-        if (const Texture* ht = texture(m.heightImage)) {
-            if (u.parallaxOn > 0.5f) {
-                glm::vec3 v = -dir;
-                glm::vec3 viewTs(glm::dot(t, v), glm::dot(bt, v), glm::dot(n, v));
-                if (flip) viewTs = -viewTs;
-                uv = displacedUv(*ht, uv, glm::normalize(viewTs), u.parallaxScale);
-            }
-            height = ht->sample(uv).r;
-        }
+        if (const Texture* ht = texture(m.heightImage)) height = ht->sample(uv).r;
         auto uvOf = [&](const scene::UvTransform& tr) {
             return tr.identity() ? uv : glm::vec2(tr.matrix() * glm::vec3(uv, 1.0f));
         };
         glm::vec3 base = glm::vec3(m.baseColor);
         if (const Texture* tx = texture(m.albedoImage))
             base *= glm::vec3(tx->sample(uvOf(m.albedoUv)));
-        if (!scene.colors.empty())
-            base *= glm::vec3(scene.colors[idx[0]] * w0 + scene.colors[idx[1]] * hit.u +
-                              scene.colors[idx[2]] * hit.v);
+        if (!g.scene.colors.empty())
+            base *= glm::vec3(g.scene.colors[idx[0]] * w0 + g.scene.colors[idx[1]] * hit.u +
+                              g.scene.colors[idx[2]] * hit.v);
         glm::vec3 nw = n;
-        if (const Texture* tx = texture(m.normalImage)) {
+        // Where the height field is geometry its slopes are in the normal already; Bodhi's
+        // normal maps are derived from the same height map (tools/make_default_scene.cpp), so
+        // the normal texture would count them twice.
+        if (const Texture* tx = displaced ? nullptr : texture(m.normalImage)) {
             glm::vec3 tn = glm::vec3(tx->sample(uvOf(m.normalUv))) * 2.0f - 1.0f;
             tn.x *= m.normalScale;
             tn.y *= m.normalScale;
@@ -270,33 +290,6 @@ struct PathTracer::Impl {
         return s;
     }
 
-    // Where the view ray through uv meets the height field below the surface (height 1 at the
-    // surface, 0 at depth `scale` in uv units per unit of view depth along the ray): a march in
-    // steps of about a texel of the height map (at least 32, at most 512), then bisection.
-    // Unlike the real-time relief search it does not bound the ray's extent at grazing angles.
-    static glm::vec2 displacedUv(const Texture& ht, glm::vec2 uv, glm::vec3 viewTs, float scale) {
-        const float vz = std::max(viewTs.z, 1e-3f);
-        const glm::vec2 ray = glm::vec2(viewTs) / vz * scale;  // uv shift at full depth
-        const float texels = glm::length(ray * glm::vec2(ht.width, ht.height));
-        const int steps = std::clamp(int(std::ceil(texels)), 32, 512);
-        const float step = 1.0f / float(steps);
-        float d = 0.0f;
-        bool hitField = false;
-        for (int i = 0; i <= steps; ++i, d += step) {
-            if (d >= 1.0f - ht.sample(uv - ray * d).r) {
-                hitField = true;
-                break;
-            }
-        }
-        if (!hitField) return uv - ray;
-        float lo = std::max(d - step, 0.0f), hi = std::min(d, 1.0f);
-        for (int i = 0; i < 12; ++i) {
-            float mid = 0.5f * (lo + hi);
-            (mid >= 1.0f - ht.sample(uv - ray * mid).r ? hi : lo) = mid;
-        }
-        return uv - ray * hi;
-    }
-
     // Offsets along the geometric normal to the side the new ray leaves from, scaled with the
     // distance from the origin (float spacing grows with magnitude).
     static glm::vec3 offsetOrigin(const Surface& s, glm::vec3 dir) {
@@ -305,8 +298,9 @@ struct PathTracer::Impl {
     }
 
     // Sun, point lights and one sky sample (MIS-weighted against BRDF sampling).
-    glm::vec3 direct(const Surface& s, glm::vec3 v, const render::FrameSetup& fs, float ps,
-                     bool specular, Rng& rng) const {
+    glm::vec3 direct(const Geometry& g, const Surface& s, glm::vec3 v, const render::FrameSetup& fs,
+                     float ps, bool specular, Rng& rng) const {
+        const RayScene& rays = g.rays;
         const auto& u = fs.uniforms;
         glm::vec3 sum(0.0f);
         glm::vec3 sunDir(u.sunDir), sunRad(u.sunRadiance);
@@ -340,18 +334,19 @@ struct PathTracer::Impl {
         return sum;
     }
 
-    glm::vec3 tracePath(glm::vec3 origin, glm::vec3 dir, const render::FrameSetup& fs,
-                        const PathOptions& o, Rng& rng) const {
+    glm::vec3 tracePath(const Geometry& g, glm::vec3 origin, glm::vec3 dir,
+                        const render::FrameSetup& fs, const PathOptions& o, Rng& rng) const {
         const auto& u = fs.uniforms;
+        const RayScene& rays = g.rays;
         RayScene::Hit hit;
         if (!rays.intersect(origin, dir, kInf, hit)) return sky.sample(dir) * u.skyIntensity;
         glm::vec3 radiance(0.0f), beta(1.0f);
         for (int depth = 0; depth < o.bounces; ++depth) {
-            Surface s = surface(hit, dir, u);
+            Surface s = surface(g, hit, dir);
             glm::vec3 v = -dir;
             radiance += beta * s.emissive;
             float ps = specularProbability(s, v, o.specular);
-            radiance += beta * direct(s, v, fs, ps, o.specular, rng);
+            radiance += beta * direct(g, s, v, fs, ps, o.specular, rng);
             // One BRDF sample: it carries the sky's MIS partner and, if bounces remain, the path.
             glm::vec3 l = sampleBrdf(s, v, ps, rng);
             float pdf = brdfPdf(s, v, l, ps);
@@ -385,6 +380,9 @@ PathImage PathTracer::render(const render::FrameSetup& fs, const PathOptions& o)
     out.evenHalf = Image(w, h, 3, 0.0f);
     out.oddHalf = Image(w, h, 3, 0.0f);
     const int spp = std::max(o.samplesPerPixel, 1);
+    const std::shared_ptr<const DisplacedScene> displaced = mImpl->displacedFor(u, o.threads);
+    const Geometry& g = displaced ? displaced->geometry : mImpl->flat;
+    if (displaced) out.relief = displaced->mesh.stats;
     std::atomic<std::size_t> dropped{0};
     parallelFor(h, o.threads, o.progress ? "path tracing" : "", [&](int y) {
         for (int x = 0; x < w; ++x) {
@@ -399,7 +397,7 @@ PathImage PathTracer::render(const render::FrameSetup& fs, const PathOptions& o)
                 glm::vec4 nearP = u.invViewProj * glm::vec4(ndc, -1.0f, 1.0f);
                 glm::vec4 farP = u.invViewProj * glm::vec4(ndc, 1.0f, 1.0f);
                 glm::vec3 a = glm::vec3(nearP) / nearP.w, b = glm::vec3(farP) / farP.w;
-                glm::vec3 c = mImpl->tracePath(a, glm::normalize(b - a), fs, o, rng);
+                glm::vec3 c = mImpl->tracePath(g, a, glm::normalize(b - a), fs, o, rng);
                 if (!finite(c)) {
                     dropped.fetch_add(1);
                     continue;

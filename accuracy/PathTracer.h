@@ -2,8 +2,10 @@
 // The path-traced ground truth of the final image (Embree 3). Same scene, camera, sun, point
 // lights, sky and display transform as the renderer; the material model is glTF 2.0's
 // metallic-roughness BRDF written from its specification (GltfBrdf.h), not the renderer's shading
-// functions, with the textures sampled bilinearly at full resolution and Bodhi's height maps
-// displacing the surface by a fine march of the height field. Light transport:
+// functions, with the textures sampled bilinearly at full resolution. Where the frame has relief
+// mapping on, Bodhi's height maps are traced as displaced geometry (Relief.h): the surface
+// relief mapping approximates, with its silhouettes and the shadows it casts on itself. Light
+// transport:
 //   sun          one shadow ray per sample (a directional light, as in the renderer)
 //   point lights a shadow ray to each light in range (the renderer stylises them through the
 //                sun's visibility instead)
@@ -23,6 +25,7 @@
 
 #include "accuracy/Metrics.h"
 #include "accuracy/Reference.h"
+#include "accuracy/Relief.h"
 #include "renderer/FrameSetup.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/Scene.h"
@@ -45,6 +48,7 @@ struct PathImage {
     Image evenHalf, oddHalf;
     double seconds = 0.0;
     std::size_t droppedSamples = 0;  ///< non-finite samples discarded (should be 0)
+    ReliefStats relief;              ///< the height fields traced as geometry (Relief.h)
 };
 
 /// Importance sampling of a lat-long sky: a 2D piecewise-constant CDF over texels weighted by
@@ -75,7 +79,8 @@ public:
     PathTracer(const PathTracer&) = delete;
     PathTracer& operator=(const PathTracer&) = delete;
 
-    /// Renders the frame `setup` describes (viewport, camera, sun, point lights, parallax).
+    /// Renders the frame `setup` describes (viewport, camera, sun, point lights, and relief
+    /// mapping's depth: the height fields are displaced, once per depth, on first use).
     PathImage render(const render::FrameSetup& setup, const PathOptions& options) const;
 
 private:

@@ -206,6 +206,13 @@ int runReference(ReferenceRun run) {
                                     : tracer.render(ev.setup(), p);
                 Image truth = displayImage(img.radiance, exposure);
                 double noise = halfPsnr(img, exposure);
+                if (pass == 0 && img.relief.meshes > 0)
+                    std::printf(
+                        "  relief   traced as geometry: %zu height-mapped mesh%s displaced into "
+                        "%zu triangles, %.2f height-map texels a micro-edge%s\n",
+                        img.relief.meshes, img.relief.meshes > 1 ? "es" : "", img.relief.triangles,
+                        img.relief.texelsPerSegment,
+                        img.relief.clamped ? " (coarsened to the budget)" : "");
                 // The lossless frame's FLIP map is written beside the truth (white = most
                 // different); its mean is the score.
                 const Image flipLossless = flipMap(truth, lossless);

@@ -3,7 +3,7 @@
 # against the reference on the default scene (GL, llvmpipe here).
 add_executable(bodhi_accuracy_tests
     MetricsTest.cpp ReferenceTest.cpp PathTracerTest.cpp AutoQualityTest.cpp CompareTest.cpp
-    GltfBrdfTest.cpp IndependenceTest.cpp)
+    GltfBrdfTest.cpp IndependenceTest.cpp ReliefTest.cpp)
 target_link_libraries(bodhi_accuracy_tests PRIVATE bodhi_accuracy bodhi_warnings GTest::gtest_main)
 # IndependenceTest reads the sources it checks.
 target_compile_definitions(bodhi_accuracy_tests PRIVATE BODHI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,10 +1,12 @@
 // Every truth a headline figure is scored against shares no code with the approximation it
 // scores: this lists the renderer's shading functions (every BODHI_FN and BODHI_CONST of
-// renderer/shaders/ShadingMath.h, the CPU twins of its sky integrals in
+// renderer/shaders/ShadingMath.h, the G-buffer's material and relief-mapping functions of
+// renderer/passes/gbuffer_surface.glsl, the CPU twins of its sky integrals in
 // renderer/scene/Environment.h and renderer/EnvBrdf.h) and fails if the truth's code (the path
-// tracer, the per-term reference, the glTF BRDF, and every accuracy/ header they include) names
-// one. Allowed by name are the definitions both sides must share for the images to be comparable
-// at all, each with its reason below; none of them approximates light transport.
+// tracer, the per-term reference, the glTF BRDF, the displaced height fields, and every accuracy/
+// header they include) names one. Allowed by name are the definitions both sides must share for the
+// images to be comparable at all, each with its reason below; none of them approximates light
+// transport.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -57,6 +59,11 @@ std::set<std::string> rendererShadingNames() {
     for (const auto& re : {fn, constant})
         for (std::sregex_iterator it(shading.begin(), shading.end(), re), end; it != end; ++it)
             names.insert((*it)[1]);
+    // The G-buffer's material functions (relief mapping among them), GLSL only.
+    const std::string surface = codeOnly(readFile("renderer/passes/gbuffer_surface.glsl"));
+    const std::regex glslFn(R"((?:^|\n)\s*(?:vec[234]|float|bool|mat3|void)\s+(\w+)\s*\()");
+    for (std::sregex_iterator it(surface.begin(), surface.end(), glslFn), end; it != end; ++it)
+        names.insert((*it)[1]);
     // Functions and types declared at namespace scope in the CPU twins of the sky integrals.
     const std::regex decl(R"((?:^|\n)(?:[\w:<>,\s]+?)\s(\w+)\s*\([^;{]*\)\s*;)"),
         type(R"((?:class|struct)\s+(\w+))");
@@ -89,7 +96,7 @@ const std::map<std::string, std::string> kAllowed = {
 // The truth's files and every accuracy/ header they include, transitively.
 std::vector<std::string> truthFiles() {
     std::vector<std::string> todo = {"accuracy/PathTracer.cpp", "accuracy/Reference.cpp",
-                                     "accuracy/GltfBrdf.cpp"};
+                                     "accuracy/GltfBrdf.cpp", "accuracy/Relief.cpp"};
     std::set<std::string> seen;
     const std::regex inc(R"(#include\s+"(accuracy/[\w/]+\.h)\")");
     for (std::size_t i = 0; i < todo.size(); ++i) {
@@ -116,12 +123,30 @@ TEST(TruthIndependence, TheListOfRendererShadingFunctionsIsComplete) {
     const std::set<std::string> names = rendererShadingNames();
     // The ones whose use would make a truth a copy of its approximation; the list must find
     // them, or the scan below checks nothing.
-    for (const char* n :
-         {"cookTorrance", "beckmannD", "fresnelSchlick", "cookTorranceG", "parallaxRayUv",
-          "ssaoKernelFalloff", "gtaoSliceVisibility", "skyLobeExponent", "shIrradiance",
-          "irradianceMapUv", "decodeSpecular", "kMinRoughness", "kMinShadingNdotV",
-          "IrradianceIntegrator", "IrradianceMap", "projectIrradianceMap", "bruteForceIrradiance",
-          "specularAlbedoByQuadrature", "envBrdf"})
+    for (const char* n : {"cookTorrance",
+                          "beckmannD",
+                          "fresnelSchlick",
+                          "cookTorranceG",
+                          "parallaxRayUv",
+                          "kMinParallaxViewZ",
+                          "parallaxFade",
+                          "kParallaxFadeStart",
+                          "reliefUv",
+                          "surfaceUv",
+                          "ssaoKernelFalloff",
+                          "gtaoSliceVisibility",
+                          "skyLobeExponent",
+                          "shIrradiance",
+                          "irradianceMapUv",
+                          "decodeSpecular",
+                          "kMinRoughness",
+                          "kMinShadingNdotV",
+                          "IrradianceIntegrator",
+                          "IrradianceMap",
+                          "projectIrradianceMap",
+                          "bruteForceIrradiance",
+                          "specularAlbedoByQuadrature",
+                          "envBrdf"})
         EXPECT_TRUE(names.count(n)) << n << " not found in the renderer's headers";
     std::string all;
     for (const auto& n : names) all += n + " ";
@@ -138,7 +163,7 @@ TEST(TruthIndependence, TheScanFindsARendererFunctionInTruthCode) {
 TEST(TruthIndependence, NoTruthCallsTheRenderersShadingFunctions) {
     const std::set<std::string> names = rendererShadingNames();
     const std::vector<std::string> files = truthFiles();
-    EXPECT_GE(files.size(), 5u);  // the three sources and at least their own headers
+    EXPECT_GE(files.size(), 7u);  // the four sources and at least their own headers
     std::vector<std::string> uses;
     for (const std::string& f : files)
         for (auto& u : sharedUses(f, codeOnly(readFile(f)), names)) uses.push_back(u);
