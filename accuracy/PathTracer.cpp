@@ -159,7 +159,7 @@ struct DisplacedScene {
     DisplacedScene(const scene::Scene& s, float depth, int threads)
         : depthUv(depth),
           mesh(displaceHeightFields(s, depth)),
-          rays(mesh.scene, threads),
+          rays(mesh.scene, threads, BvhBuild::Fast),
           geometry(mesh.scene, rays, &mesh.displaced) {}
 };
 

@@ -94,12 +94,14 @@ struct RayScene::Impl {
     }
 };
 
-RayScene::RayScene(const scene::Scene& s, int threads) : mImpl(std::make_unique<Impl>()) {
+RayScene::RayScene(const scene::Scene& s, int threads, BvhBuild build)
+    : mImpl(std::make_unique<Impl>()) {
     std::string config = "threads=" + std::to_string(std::max(threads, 1));
     mImpl->device = rtcNewDevice(config.c_str());
     if (!mImpl->device) throw std::runtime_error("reference: rtcNewDevice failed");
     mImpl->scene = rtcNewScene(mImpl->device);
-    rtcSetSceneBuildQuality(mImpl->scene, RTC_BUILD_QUALITY_HIGH);
+    rtcSetSceneBuildQuality(
+        mImpl->scene, build == BvhBuild::Fast ? RTC_BUILD_QUALITY_MEDIUM : RTC_BUILD_QUALITY_HIGH);
     for (const auto& v : s.vertices) mImpl->vertices.emplace_back(v.position, 0.0f);
     RTCGeometry geom = rtcNewGeometry(mImpl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
     rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,

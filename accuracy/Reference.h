@@ -67,10 +67,14 @@ GBuffer gbufferFromFrame(const protocol::FrameImage& frame, const glm::mat4& inv
 /// One channel of a stage's raw float data (rows top to bottom), or all of RGB (channels = 3).
 Image stageImage(const protocol::FrameImage& frame, protocol::Stage stage, int channels = 1);
 
+/// How Embree builds its tree: High (spatial splits) traces fastest; Fast builds in less than
+/// half the time, for a scene of millions of triangles traced once (displaced height fields).
+enum class BvhBuild { High, Fast };
+
 /// Embree device + scene over the same world-space triangles the renderer draws.
 class RayScene {
 public:
-    explicit RayScene(const scene::Scene& scene, int threads = 2);
+    explicit RayScene(const scene::Scene& scene, int threads = 2, BvhBuild build = BvhBuild::High);
     ~RayScene();
     RayScene(const RayScene&) = delete;
     RayScene& operator=(const RayScene&) = delete;

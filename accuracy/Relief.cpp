@@ -28,7 +28,7 @@ struct MeshPlan {
     const MaterialTexture* height = nullptr;
     float uvScale = 1.0f;
     float depth = 0.0f;   // world units at h = 0
-    double needed = 0.0;  // segments a triangle edge needs for one texel a micro-edge
+    double needed = 0.0;  // segments a triangle edge needs for kReliefSegmentsPerTexel
     int segments = 0;     // chosen; 0 = not displaced (no uv area)
     std::size_t triangles = 0;
 };
@@ -78,9 +78,9 @@ ReliefScene displaceHeightFields(const scene::Scene& s, float depthUv, std::size
             uvArea += areaTexels / (double(texels.x) * texels.y);
             const double longest =
                 std::max({glm::length(tb - ta), glm::length(tc - tb), glm::length(ta - tc)});
-            // Micro-edges of about a texel: the grid's n from the area, and from the longest edge
-            // for slivers.
-            p.needed = std::max({p.needed, std::sqrt(2.0 * areaTexels), longest / std::sqrt(2.0)});
+            // The grid's n from the area, and from the longest edge for slivers.
+            p.needed = std::max({p.needed, std::sqrt(2.0 * areaTexels) * kReliefSegmentsPerTexel,
+                                 longest / std::sqrt(2.0) * kReliefSegmentsPerTexel});
             ++p.triangles;
         }
         if (!(uvArea > 0.0) || !(worldArea > 0.0) || p.triangles == 0) continue;
@@ -180,7 +180,8 @@ ReliefScene displaceHeightFields(const scene::Scene& s, float depthUv, std::size
         out.displaced.resize(out.scene.indices.size() / 3, 1);
         ++out.stats.meshes;
         out.stats.triangles += micro.indexCount / 3;
-        out.stats.texelsPerSegment = std::max(out.stats.texelsPerSegment, p.needed / n);
+        out.stats.texelsPerSegment =
+            std::max(out.stats.texelsPerSegment, p.needed / kReliefSegmentsPerTexel / n);
         if (n < std::ceil(p.needed * (1.0 - 1e-6))) out.stats.clamped = true;
     }
     return out;

@@ -11,14 +11,17 @@
 // of its world area over its uv area (a uniform mapping: the default scene's ground, 1.5).
 //
 // The mesh. Each triangle of a height-mapped mesh is split into an n x n grid of micro-triangles
-// (n per mesh, from its densest triangle: about one height-map texel a micro-edge), each vertex
-// moved along the interpolated vertex normal by its depth, with the displaced surface's normal
-// (from the height map's gradient) as its normal. The height is the bilinear height-map sample,
-// so between vertices the surface is its piecewise-linear interpolant. Vertices a mesh shares
+// (n per mesh, from its densest triangle: two micro-edges a height-map texel), each vertex moved
+// along the interpolated vertex normal by its depth, with the displaced surface's normal (from
+// the height map's gradient) as its normal. The height is the bilinear height-map sample; with
+// vertices at texel centres and edges, the piecewise-linear surface between them follows the
+// bilinear one (exactly along the texel rows of an axis-aligned mapping), so a step in the map is
+// a wall one texel wide, as the renderer's bilinear lookups see it (at one micro-edge a texel it
+// would be two texels wide, and a slope that shadows less). Vertices a mesh shares
 // come out at the same point from every triangle (the same weights in the same sums), so the
 // micro-mesh has no cracks where the mesh had none; at uv seams it may. A scene that would need
 // more than kMaxReliefTriangles is coarsened (stats say by how much), never refused, so the cost
-// is bounded: about 100 bytes a micro-triangle with Embree's tree.
+// is bounded (about 100 bytes a micro-triangle with Embree's tree).
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -27,8 +30,12 @@
 
 namespace bodhi::accuracy {
 
-/// At most this many micro-triangles in all (the default scene's ground at one texel a
-/// micro-edge needs 2 x 1024^2).
+/// Micro-edges a height-map texel.
+inline constexpr int kReliefSegmentsPerTexel = 2;
+/// At most this many micro-triangles in all: the default scene's ground, 1024 texels a side,
+/// would need 2 x 2048^2 and gets 2 x 1448^2 (0.71 texels a micro-edge; at 0.5 the default
+/// frame's score moves by less than the 64-spp truth's noise, docs/accuracy.md), built in about
+/// 5 s on 2 cores and 1.2 GB.
 inline constexpr std::size_t kMaxReliefTriangles = std::size_t(1) << 22;
 /// At most this many segments along a triangle's edge.
 inline constexpr int kMaxReliefSegments = 4096;
@@ -36,7 +43,8 @@ inline constexpr int kMaxReliefSegments = 4096;
 struct ReliefStats {
     std::size_t meshes = 0;     ///< height-mapped meshes displaced
     std::size_t triangles = 0;  ///< micro-triangles they became
-    /// The coarsest micro-edge in height-map texels: about 1, more where the budget coarsened.
+    /// The coarsest micro-edge in height-map texels: about 1 / kReliefSegmentsPerTexel, more
+    /// where the budget coarsened.
     double texelsPerSegment = 0.0;
     bool clamped = false;  ///< the budget (or kMaxReliefSegments) coarsened a mesh
 };

@@ -9,6 +9,6 @@ target_link_libraries(bodhi_accuracy_tests PRIVATE bodhi_accuracy bodhi_warnings
 target_compile_definitions(bodhi_accuracy_tests PRIVATE BODHI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(bodhi_accuracy_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(bodhi_accuracy_gl_tests RegressionTest.cpp)
+add_executable(bodhi_accuracy_gl_tests RegressionTest.cpp ReliefRegressionTest.cpp)
 target_link_libraries(bodhi_accuracy_gl_tests PRIVATE bodhi_accuracy bodhi_warnings GTest::gtest_main)
 gtest_discover_tests(bodhi_accuracy_gl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 90)

@@ -58,14 +58,13 @@ scene::Scene stepPlane() {
 
 constexpr float kDepthUv = 0.1f;           // quality.parallax_scale
 constexpr float kDepth = kDepthUv * 2.0f;  // world units: L = 2
-// The micro-mesh's vertices sample the bilinear height at texel corners, so the step's wall
-// ramps over the two texels around x = 0: x within this of 0.
-constexpr float kRamp = 2.0f / 64.0f + 1e-3f;
+// Between texel centres the step's bilinear height ramps over one texel: x within this of 0.
+constexpr float kRamp = 2.0f / 64.0f * 0.5f + 1e-3f;
 
 TEST(ReliefTruth, AStepIsTracedAtItsTwoLevelsAndItsWallStopsARay) {
     const ReliefScene relief = displaceHeightFields(stepPlane(), kDepthUv);
     EXPECT_EQ(relief.stats.meshes, 1u);
-    EXPECT_EQ(relief.stats.triangles, 2u * 64 * 64);  // one texel a micro-edge
+    EXPECT_EQ(relief.stats.triangles, 2u * 128 * 128);  // two micro-edges a texel
     EXPECT_FALSE(relief.stats.clamped);
     RayScene rays(relief.scene);
     const glm::vec3 down(0, -1, 0);
@@ -81,7 +80,7 @@ TEST(ReliefTruth, AStepIsTracedAtItsTwoLevelsAndItsWallStopsARay) {
     // The wall shadows the floor within kDepth of it from a sun at 45 degrees over the top.
     const glm::vec3 sun = glm::normalize(glm::vec3(-1, 1, 0));
     EXPECT_TRUE(rays.occluded({0.1f, -kDepth + 1e-4f, 0}, sun, 10));
-    EXPECT_TRUE(rays.occluded({0.15f, -kDepth + 1e-4f, 0.5f}, sun, 10));
+    EXPECT_TRUE(rays.occluded({0.18f, -kDepth + 1e-4f, 0.5f}, sun, 10));
     EXPECT_FALSE(rays.occluded({0.25f, -kDepth + 1e-4f, 0}, sun, 10));
     EXPECT_FALSE(rays.occluded({-0.5f, 1e-4f, 0}, sun, 10));
 }
@@ -204,7 +203,7 @@ TEST(ReliefTruth, ThePathTracedStepShadowsItsFloorWhereTheAnalyticShadowFalls) {
             EXPECT_GT(flat.radiance.data[i * 3 + 1], 0.05f) << x;
             const float pixel = 0.4f / w;
             // Left out: the wall's ramp, and the shadow's edge, which the ramp moves by up to
-            // its width.
+            // half its width.
             if ((wx > kDepth - kRamp - pixel && wx < kDepth + pixel) || wx < kRamp + pixel)
                 continue;
             ++checked;
