@@ -105,8 +105,8 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
         EXPECT_EQ(r.costMs, r.gpuMs) << r.knob << " " << r.value;
     }
     // Sky occlusion brings the final image closer to the path-traced direct-lighting truth (the
-    // dragon's coils lose the sky they cannot see): measured 20.7 -> 21.3 dB, SSIM 0.761 ->
-    // 0.773 here at 32 spp.
+    // dragon's coils lose the sky they cannot see): measured 18.56 -> 18.97 dB here at 32 spp
+    // against the truth with the ground's height field displaced.
     PathTracer tracer(ev.cpuScene(), ev.rays(), ev.sky());
     PathOptions po;
     po.samplesPerPixel = 32;
@@ -234,13 +234,13 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     EXPECT_LT(two.finalFlip, one.finalFlip);
     // A guard on the default frame's accuracy itself, not only on its convergence (the
     // top-quality render it is otherwise scored against moves with it). Measured here on
-    // llvmpipe against the glTF-BRDF truth: SSIM 0.728, PSNR 19.85 dB, FLIP 0.153 (the 32-spp truth
-    // at 128x72 is noisy, hence the low SSIM).
+    // llvmpipe against the glTF-BRDF truth with the ground's height field displaced: SSIM 0.707,
+    // PSNR 18.90 dB, FLIP 0.164 (the 32-spp truth at 128x72 is noisy, hence the low SSIM).
     RecordProperty("final_psnr_ss1", std::to_string(one.finalPsnr));
     RecordProperty("final_ssim_ss1", std::to_string(one.finalSsim));
-    EXPECT_GT(one.finalSsim, 0.72);
-    EXPECT_GT(one.finalPsnr, 19.5);
-    EXPECT_LT(one.finalFlip, 0.16);
+    EXPECT_GT(one.finalSsim, 0.70);
+    EXPECT_GT(one.finalPsnr, 18.5);
+    EXPECT_LT(one.finalFlip, 0.17);
     // So the sweep moves supersample only then (against the top-quality frame it is left out:
     // checked in DefaultSceneErrorsStayUnderThresholds).
     SweepOptions so;
