@@ -40,21 +40,10 @@ T blend(const T& a, const T& b, const T& c, float wa, float wb, float wc) {
     return (a * wa + b * wb) + c * wc;
 }
 
-}  // namespace
-
-bool hasHeightFields(const scene::Scene& s) {
-    for (const auto& mesh : s.meshes)
-        if (heightMaterial(s, mesh)) return true;
-    return false;
-}
-
-ReliefScene displaceHeightFields(const scene::Scene& s, float depthUv, std::size_t maxTriangles) {
-    ReliefScene out;
-    out.scene.name = s.name;
-    out.scene.materials = s.materials;
-    out.scene.bounds = s.bounds;
-    const bool colors = !s.colors.empty();
-    std::map<int, MaterialTexture> heights;  // decoded once per image
+// How each height-mapped mesh of `s` is displaced, within `maxTriangles` in all; `heights` holds
+// the decoded height maps the plans point to.
+std::vector<MeshPlan> planMeshes(const scene::Scene& s, float depthUv, std::size_t maxTriangles,
+                                 std::map<int, MaterialTexture>& heights) {
     std::vector<MeshPlan> plans;
     std::size_t total = 0;
     for (const auto& mesh : s.meshes) {
@@ -96,6 +85,86 @@ ReliefScene displaceHeightFields(const scene::Scene& s, float depthUv, std::size
         const double f = std::sqrt(double(maxTriangles) / double(total));
         for (auto& p : plans) p.segments = std::max(1, int(std::floor(p.segments * f)));
     }
+    return plans;
+}
+
+// Triangle `first` (its first index) of plan p's mesh as an n x n grid of displaced
+// micro-triangles, appended to out.
+void appendMicroTriangles(const scene::Scene& s, const MeshPlan& p, std::uint32_t first,
+                          ReliefScene& out) {
+    const int n = p.segments;
+    const MaterialTexture& ht = *p.height;
+    const glm::vec2 texel(1.0f / float(ht.width), 1.0f / float(ht.height));
+    const bool colors = !s.colors.empty();
+    const std::uint32_t ia = s.indices[first], ib = s.indices[first + 1], ic = s.indices[first + 2];
+    const scene::Vertex &a = s.vertices[ia], &b = s.vertices[ib], &c = s.vertices[ic];
+    // dP/du and dP/dv of the triangle (uv after the material's uv scale).
+    const glm::vec2 d1 = (b.uv - a.uv) * p.uvScale, d2 = (c.uv - a.uv) * p.uvScale;
+    const glm::vec3 e1 = b.position - a.position, e2 = c.position - a.position;
+    const float det = cross2(d1, d2);
+    const bool mapped = std::abs(det) > 1e-12f;
+    const glm::vec3 tu = mapped ? (e1 * d2.y - e2 * d1.y) / det : glm::vec3(0.0f);
+    const glm::vec3 tv = mapped ? (e2 * d1.x - e1 * d2.x) / det : glm::vec3(0.0f);
+    const auto base = std::uint32_t(out.scene.vertices.size());
+    // Vertex (j, k) of the grid: weights ((n - j - k), j, k) / n of a, b, c.
+    for (int j = 0; j <= n; ++j)
+        for (int k = 0; k + j <= n; ++k) {
+            const float wa = float(n - j - k) / float(n), wb = float(j) / float(n),
+                        wc = float(k) / float(n);
+            scene::Vertex v{};
+            v.uv = blend(a.uv, b.uv, c.uv, wa, wb, wc);
+            v.tangent = blend(a.tangent, b.tangent, c.tangent, wa, wb, wc);
+            glm::vec3 nrm = blend(a.normal, b.normal, c.normal, wa, wb, wc);
+            const float len = glm::length(nrm);
+            nrm = len > 0.0f ? nrm / len : glm::vec3(0.0f);
+            const glm::vec2 uv = v.uv * p.uvScale;
+            const float h = ht.sample(uv).r;
+            v.position = blend(a.position, b.position, c.position, wa, wb, wc) -
+                         nrm * (p.depth * (1.0f - h));
+            // The displaced surface S = P - N depth (1 - h): dS/du = dP/du + N depth dh/du
+            // (the height's gradient by central differences a texel apart).
+            const float hu = (ht.sample(uv + glm::vec2(texel.x, 0)).r -
+                              ht.sample(uv - glm::vec2(texel.x, 0)).r) /
+                             (2.0f * texel.x);
+            const float hv = (ht.sample(uv + glm::vec2(0, texel.y)).r -
+                              ht.sample(uv - glm::vec2(0, texel.y)).r) /
+                             (2.0f * texel.y);
+            glm::vec3 sn = glm::cross(tu + nrm * (p.depth * hu), tv + nrm * (p.depth * hv));
+            if (glm::dot(sn, nrm) < 0.0f) sn = -sn;
+            const float snLen = glm::length(sn);
+            v.normal = mapped && snLen > 0.0f ? sn / snLen : nrm;
+            out.scene.vertices.push_back(v);
+            if (colors)
+                out.scene.colors.push_back(
+                    blend(s.colors[ia], s.colors[ib], s.colors[ic], wa, wb, wc));
+        }
+    // Row j holds n + 1 - j vertices.
+    auto at = [&](int j, int k) { return base + std::uint32_t(j * (n + 1) - j * (j - 1) / 2 + k); };
+    for (int j = 0; j < n; ++j)
+        for (int k = 0; k + j < n; ++k) {
+            out.scene.indices.insert(out.scene.indices.end(),
+                                     {at(j, k), at(j + 1, k), at(j, k + 1)});
+            if (j + k + 2 <= n)
+                out.scene.indices.insert(out.scene.indices.end(),
+                                         {at(j + 1, k), at(j + 1, k + 1), at(j, k + 1)});
+        }
+}
+
+}  // namespace
+
+bool hasHeightFields(const scene::Scene& s) {
+    for (const auto& mesh : s.meshes)
+        if (heightMaterial(s, mesh)) return true;
+    return false;
+}
+
+ReliefScene displaceHeightFields(const scene::Scene& s, float depthUv, std::size_t maxTriangles) {
+    ReliefScene out;
+    out.scene.name = s.name;
+    out.scene.materials = s.materials;
+    out.scene.bounds = s.bounds;
+    std::map<int, MaterialTexture> heights;  // decoded once per image
+    const std::vector<MeshPlan> plans = planMeshes(s, depthUv, maxTriangles, heights);
     auto planOf = [&](const scene::Mesh* mesh) -> const MeshPlan* {
         for (const auto& p : plans)
             if (p.mesh == mesh) return &p;
@@ -113,68 +182,22 @@ ReliefScene displaceHeightFields(const scene::Scene& s, float depthUv, std::size
         out.scene.meshes.push_back(kept);
     }
     out.displaced.assign(out.scene.indices.size() / 3, 0);
+    std::size_t microTriangles = 0, microVertices = 0;  // reserved: no doubling at millions
+    for (const auto& p : plans) {
+        const std::size_t n = std::size_t(p.segments);
+        microTriangles += n * n * p.triangles;
+        microVertices += (n + 1) * (n + 2) / 2 * p.triangles;
+    }
+    out.scene.indices.reserve(out.scene.indices.size() + 3 * microTriangles);
+    out.scene.vertices.reserve(out.scene.vertices.size() + microVertices);
+    if (!out.scene.colors.empty())
+        out.scene.colors.reserve(out.scene.colors.size() + microVertices);
     for (const auto& p : plans) {
         const int n = p.segments;
-        const MaterialTexture& ht = *p.height;
-        const glm::vec2 texel(1.0f / float(ht.width), 1.0f / float(ht.height));
         scene::Mesh micro{std::uint32_t(out.scene.indices.size()), 0, p.mesh->material, {}};
         for (std::uint32_t i = p.mesh->firstIndex; i + 2 < p.mesh->firstIndex + p.mesh->indexCount;
-             i += 3) {
-            const std::uint32_t ia = s.indices[i], ib = s.indices[i + 1], ic = s.indices[i + 2];
-            const scene::Vertex &a = s.vertices[ia], &b = s.vertices[ib], &c = s.vertices[ic];
-            // dP/du and dP/dv of the triangle (uv after the material's uv scale).
-            const glm::vec2 d1 = (b.uv - a.uv) * p.uvScale, d2 = (c.uv - a.uv) * p.uvScale;
-            const glm::vec3 e1 = b.position - a.position, e2 = c.position - a.position;
-            const float det = cross2(d1, d2);
-            const bool mapped = std::abs(det) > 1e-12f;
-            const glm::vec3 tu = mapped ? (e1 * d2.y - e2 * d1.y) / det : glm::vec3(0.0f);
-            const glm::vec3 tv = mapped ? (e2 * d1.x - e1 * d2.x) / det : glm::vec3(0.0f);
-            const auto base = std::uint32_t(out.scene.vertices.size());
-            // Vertex (j, k) of the grid: weights ((n - j - k), j, k) / n of a, b, c.
-            for (int j = 0; j <= n; ++j)
-                for (int k = 0; k + j <= n; ++k) {
-                    const float wa = float(n - j - k) / float(n), wb = float(j) / float(n),
-                                wc = float(k) / float(n);
-                    scene::Vertex v{};
-                    v.uv = blend(a.uv, b.uv, c.uv, wa, wb, wc);
-                    v.tangent = blend(a.tangent, b.tangent, c.tangent, wa, wb, wc);
-                    glm::vec3 nrm = blend(a.normal, b.normal, c.normal, wa, wb, wc);
-                    const float len = glm::length(nrm);
-                    nrm = len > 0.0f ? nrm / len : glm::vec3(0.0f);
-                    const glm::vec2 uv = v.uv * p.uvScale;
-                    const float h = ht.sample(uv).r;
-                    v.position = blend(a.position, b.position, c.position, wa, wb, wc) -
-                                 nrm * (p.depth * (1.0f - h));
-                    // The displaced surface S = P - N depth (1 - h): dS/du = dP/du + N depth dh/du
-                    // (the height's gradient by central differences a texel apart).
-                    const float hu = (ht.sample(uv + glm::vec2(texel.x, 0)).r -
-                                      ht.sample(uv - glm::vec2(texel.x, 0)).r) /
-                                     (2.0f * texel.x);
-                    const float hv = (ht.sample(uv + glm::vec2(0, texel.y)).r -
-                                      ht.sample(uv - glm::vec2(0, texel.y)).r) /
-                                     (2.0f * texel.y);
-                    glm::vec3 sn = glm::cross(tu + nrm * (p.depth * hu), tv + nrm * (p.depth * hv));
-                    if (glm::dot(sn, nrm) < 0.0f) sn = -sn;
-                    const float snLen = glm::length(sn);
-                    v.normal = mapped && snLen > 0.0f ? sn / snLen : nrm;
-                    out.scene.vertices.push_back(v);
-                    if (colors)
-                        out.scene.colors.push_back(
-                            blend(s.colors[ia], s.colors[ib], s.colors[ic], wa, wb, wc));
-                }
-            // Row j holds n + 1 - j vertices.
-            auto at = [&](int j, int k) {
-                return base + std::uint32_t(j * (n + 1) - j * (j - 1) / 2 + k);
-            };
-            for (int j = 0; j < n; ++j)
-                for (int k = 0; k + j < n; ++k) {
-                    out.scene.indices.insert(out.scene.indices.end(),
-                                             {at(j, k), at(j + 1, k), at(j, k + 1)});
-                    if (j + k + 2 <= n)
-                        out.scene.indices.insert(out.scene.indices.end(),
-                                                 {at(j + 1, k), at(j + 1, k + 1), at(j, k + 1)});
-                }
-        }
+             i += 3)
+            appendMicroTriangles(s, p, i, out);
         micro.indexCount = std::uint32_t(out.scene.indices.size()) - micro.firstIndex;
         out.scene.meshes.push_back(micro);
         out.displaced.resize(out.scene.indices.size() / 3, 1);
