@@ -16,6 +16,7 @@
 #include "accuracy/Relief.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/GltfWriter.h"
+#include "tests/accuracy/HeightPlane.h"
 
 namespace bodhi::accuracy {
 namespace {
@@ -29,17 +30,7 @@ constexpr float kLitNdotL = 0.1f;  // sun-facing, as the shadow score counts it
 // height, at the slope the displacement gives them), so what the frame misses is relief
 // mapping's own error, not a normal map's.
 scene::Scene tiledPlane() {
-    scene::Scene s;
-    for (glm::vec2 c : {glm::vec2(-2, -2), {-2, 2}, {2, 2}, {2, -2}}) {
-        scene::Vertex v{};
-        v.position = {c.x, 0.0f, c.y};
-        v.normal = {0, 1, 0};
-        v.uv = (c + 2.0f) * 0.25f;
-        v.tangent = {1, 0, 0, -1};  // the bitangent cross(n, t) x -1 is +z, where v grows
-        s.vertices.push_back(v);
-        s.bounds.add(v.position);
-    }
-    s.indices = {0, 1, 2, 0, 2, 3};
+    scene::Scene s = test::uvPlane(2.0f);
     const int n = 64;
     scene::Image height{n, n, {}, false}, albedo{n, n, {}, true}, normal{n, n, {}, false};
     auto block = [&](int i, int j) {
@@ -122,11 +113,8 @@ TEST(ReliefAgainstDisplacement, TheRenderersErrorHeadOnAndAtAGrazingViewWithItsK
         protocol::FrameDesc off = desc;
         off.quality.parallax = false;
         const protocol::FrameImage flatFrame = renderer.render(off);
-        PathOptions po;
-        po.samplesPerPixel = 32;
-        po.bounces = 1;
-        po.progress = false;
-        const PathImage traced = tracer.render(setup, po);
+        const PathImage traced =
+            tracer.render(setup, {.samplesPerPixel = 32, .bounces = 1, .progress = false});
         EXPECT_EQ(traced.relief.meshes, 1u);
         const Image truth = displayImage(traced.radiance, desc.exposure);
         const Image image = finalRgb(frame);

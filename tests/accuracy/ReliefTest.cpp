@@ -10,6 +10,7 @@
 
 #include "accuracy/PathTracer.h"
 #include "accuracy/Relief.h"
+#include "tests/accuracy/HeightPlane.h"
 
 namespace bodhi::accuracy {
 namespace {
@@ -21,17 +22,7 @@ constexpr float kPi = 3.14159265358979f;
 // centre).
 template <class H>
 scene::Scene heightPlane(int size, H h, float uvScale = 1.0f) {
-    scene::Scene s;
-    for (glm::vec2 c : {glm::vec2(-1, -1), {-1, 1}, {1, 1}, {1, -1}}) {
-        scene::Vertex v{};
-        v.position = {c.x, 0.0f, c.y};
-        v.normal = {0, 1, 0};
-        v.uv = (c + 1.0f) * 0.5f;
-        v.tangent = {1, 0, 0, 1};
-        s.vertices.push_back(v);
-        s.bounds.add(v.position);
-    }
-    s.indices = {0, 1, 2, 0, 2, 3};
+    scene::Scene s = test::uvPlane(1.0f);
     scene::Image img;
     img.width = img.height = size;
     for (int j = 0; j < size; ++j)
@@ -184,10 +175,7 @@ TEST(ReliefTruth, ThePathTracedStepShadowsItsFloorWhereTheAnalyticShadowFalls) {
     u.skyIntensity = 1.0f;
     u.parallaxOn = 1.0f;
     u.parallaxScale = kDepthUv;
-    PathOptions o;
-    o.samplesPerPixel = 4;
-    o.bounces = 1;
-    o.progress = false;
+    const PathOptions o{.samplesPerPixel = 4, .bounces = 1, .progress = false};
     const PathImage img = tracer.render(fs, o);
     EXPECT_EQ(img.relief.meshes, 1u);
     u.parallaxOn = 0.0f;
