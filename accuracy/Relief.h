@@ -34,8 +34,8 @@ namespace bodhi::accuracy {
 inline constexpr int kReliefSegmentsPerTexel = 2;
 /// At most this many micro-triangles in all: the default scene's ground, 1024 texels a side,
 /// would need 2 x 2048^2 and gets 2 x 1448^2 (0.71 texels a micro-edge; at 0.5 the default
-/// frame's score moves by less than the 64-spp truth's noise, docs/accuracy.md), built in about
-/// 5 s on 2 cores and 1.2 GB.
+/// frame's score moves by 0.0013 SSIM, docs/accuracy.md), tessellated and built in about 5 s on 2
+/// cores (`bodhi reference` then peaks near 1.2 GB).
 inline constexpr std::size_t kMaxReliefTriangles = std::size_t(1) << 22;
 /// At most this many segments along a triangle's edge.
 inline constexpr int kMaxReliefSegments = 4096;
