@@ -47,9 +47,11 @@ public:
     static constexpr float kMaxSamplesLightChanged = 2.0f;
     /// Most samples a pixel moving kMovingPixels output pixels a frame or more keeps (between
     /// rest and that speed, fewer the faster): each frame resamples its history, which blurs it
-    /// a little more.
+    /// a little more, and a history many frames deep is resampled as many times. Measured
+    /// against the path-traced truth (docs/accuracy.md), half a sample from half a pixel a frame
+    /// beats both a deeper moving history and none.
     static constexpr float kMaxSamplesMoving = 0.5f;
-    static constexpr float kMovingPixels = 2.0f;
+    static constexpr float kMovingPixels = 0.5f;
     /// The current frame's reconstruction of a pixel weighs each render sample by
     /// exp(-k d^2), d its distance in output pixels. Into a history, k = 6 (a Gaussian of 0.29
     /// pixels' standard deviation, the spread of a pixel's own box): what the accumulated mean

@@ -119,8 +119,8 @@ TEST(Temporal, TheFirstFrameAfterACutIsNoWorseThanAFrameWithoutHistory) {
     renderer().dropHistory(103);
 }
 
-// Moving, the history holds less (disocclusion behind the model, resampling blur): the bound is
-// that it never makes the frame worse than one without it by more than the ghosting margin.
+// Moving, the history holds less (disocclusion behind the model, resampling blur); what it keeps
+// still makes the moving frame better than one without history.
 TEST(Temporal, WhileOrbitingTheDisoccludedAndMovingFrameIsNoWorseThanWithoutHistory) {
     // 45 degrees a second at 30 frames a second.
     constexpr float kStep = 1.5f;
@@ -133,7 +133,7 @@ TEST(Temporal, WhileOrbitingTheDisoccludedAndMovingFrameIsNoWorseThanWithoutHist
         }
     }
     std::printf("orbit: plain %.5f, temporal %.5f (frames 12-15)\n", plain / 4, taa / 4);
-    EXPECT_LE(taa, 1.05 * plain);
+    EXPECT_LT(taa, 0.95 * plain);
     renderer().dropHistory(104);
 }
 
