@@ -7,10 +7,21 @@
 #include <optional>
 #include <stdexcept>
 
+#include "protocol/Knobs.h"
+
 namespace bodhi::accuracy {
 namespace {
 double knobValue(const std::string& knob, const SweepRow& r) {
     return accuracy::knobValue(knob, r.quality, r.jpegQuality, r.resolutionScale);
+}
+
+// Why quality=auto never changes `knob`, or null when it may.
+const char* keptBecause(const std::string& knob) {
+    // The radius defines what the AO looks like (its truth changes with it): not traded for speed.
+    if (knob == "ssao_radius") return "it sets the look, not the accuracy";
+    const protocol::QualityKnob* k = protocol::findKnob(knob);
+    if (k && k->needsHistory) return "scored with a history a REST frame does not have";
+    return nullptr;
 }
 
 double knobValueOfChoice(const std::string& knob, const AutoChoice& c) {
@@ -86,15 +97,8 @@ AutoChoice autoQuality(const ErrorTarget& target, const std::vector<SweepRow>& a
         if (r->knob != "default" && std::find(knobs.begin(), knobs.end(), r->knob) == knobs.end())
             knobs.push_back(r->knob);
     for (const auto& knob : knobs) {
-        if (knob == "ssao_radius") {
-            // The radius defines what the AO looks like (its truth changes with it), so auto
-            // does not trade it for speed.
-            c.notes.push_back("ssao_radius: kept (it sets the look, not the accuracy)");
-            continue;
-        }
-        if (knob == "temporal" || knob == "render_scale") {
-            // Their rows are scored after a history, which a REST frame never has.
-            c.notes.push_back(knob + ": kept (scored with a history a REST frame does not have)");
+        if (const char* why = keptBecause(knob)) {
+            c.notes.push_back(knob + ": kept (" + why + ")");
             continue;
         }
         // The knob's own row at its starting value (the same setting as the start, timed

@@ -187,10 +187,11 @@ std::string defaultAutoQualityPath() {
 }
 
 std::string describeQuality(const FrameDesc& d) {
-    // The knobs quality=auto chooses (those `bodhi quality` sweeps), then the JPEG quality.
+    // The knobs quality=auto chooses (those `bodhi quality` sweeps without a history), then the
+    // JPEG quality.
     std::string s;
     for (const auto& k : kQualityKnobs) {
-        if (k.sweep.empty()) continue;
+        if (k.sweep.empty() || k.needsHistory) continue;
         s += std::string(k.wire) + "=" + knobText(k, d.quality) + ",";
     }
     return s + "jpeg_quality=" + std::to_string(d.jpegQuality);

@@ -116,6 +116,9 @@ struct QualityKnob {
     std::span<const std::string_view> names{};  ///< enum knobs: the names, by index
     std::string_view description;
     std::span<const double> sweep{};  ///< values `bodhi quality` sweeps (empty: not swept)
+    /// Swept, but scored after a history of frames (temporal accumulation), which a REST frame
+    /// never has: quality=auto does not choose it.
+    bool needsHistory = false;
 
     enum class Kind : std::uint8_t { Int, Float, Bool, Enum };
     constexpr Kind kind() const {
@@ -382,7 +385,8 @@ inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
      kTemporalNames,
      "temporal accumulation: sub-pixel jitter resolved against the session's reprojected "
      "history (taa; a frame without history starts one)",
-     detail::kSweepTemporal},
+     detail::kSweepTemporal,
+     true},
     {"render_scale",
      "--render-scale",
      "X",
@@ -391,7 +395,8 @@ inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
      {},
      "with temporal taa: the passes before the resolve run at this fraction of the size and "
      "the resolve writes the asked size (temporal upscaling; ignored without taa)",
-     detail::kSweepRenderScale},
+     detail::kSweepRenderScale,
+     true},
 }};
 
 /// The knob named `wire`, at compile time (static_asserts on a knob's range).
