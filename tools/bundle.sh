@@ -43,7 +43,8 @@ if [ -n "${BODHI_BUNDLE_NGINX:-}" ]; then
   cp -r deploy "$OUT/deploy"
 fi
 strip --strip-unneeded "$OUT"/lib/*.so* 2>/dev/null || true
-cp -r "${BODHI_ASSETS:-build-assets}/." "$OUT/assets/"
+# -L: an asset folder of links (a subset of build-assets) travels as the files themselves.
+cp -rL "${BODHI_ASSETS:-build-assets}/." "$OUT/assets/"
 cat > "$OUT/run.sh" <<'RUN'
 #!/usr/bin/env bash
 here=$(cd "$(dirname "$0")" && pwd)
