@@ -1,8 +1,11 @@
 // quality=auto's rule on a hand-made sweep, and the CSV round trip it can be fed from.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "accuracy/AutoQuality.h"
 
@@ -95,6 +98,63 @@ TEST(AutoQuality, LooserTargetsNeverCostMore) {
     loose.aoMae = tight.aoMae = 0.3;
     EXPECT_LE(autoQuality(loose, sweep()).predictedCostMs,
               autoQuality(tight, sweep()).predictedCostMs);
+}
+
+TEST(AutoQuality, NeverChoosesAKnobScoredAfterAHistory) {
+    // A render_scale row that is cheaper and better than every other: scored after a history,
+    // which a REST frame (what quality=auto also serves) never has, so it is kept.
+    ErrorTarget t;
+    t.shadowMae = 0.05;
+    t.aoMae = 0.08;
+    std::vector<SweepRow> rows = sweep();
+    SweepRow scaled = row("render_scale", 0.5, 20, 0.001, 0.001);
+    scaled.quality.temporal = protocol::Temporal::Taa;
+    scaled.quality.renderScale = 0.5f;
+    rows.push_back(scaled);
+    const AutoChoice c = autoQuality(t, rows);
+    EXPECT_EQ(c.quality.temporal, protocol::Temporal::Off);
+    EXPECT_FLOAT_EQ(c.quality.renderScale, 1.0f);
+    EXPECT_EQ(c.quality.shadowMapSize, 1024);  // the other knobs are still chosen
+}
+
+TEST(AutoQuality, ACsvWrittenBeforeAKnobWasSweptStillReads) {
+    // The columns are found by name: drop the temporal and render_scale columns from a CSV and
+    // the rows read back with those knobs at their defaults; an unknown column is refused.
+    auto path = (std::filesystem::temp_directory_path() / "bodhi_auto_old.csv").string();
+    writeCsv(path, sweep());
+    std::vector<std::vector<std::string>> table;
+    {
+        std::ifstream in(path);
+        for (std::string line; std::getline(in, line);) {
+            std::vector<std::string> cells;
+            std::stringstream ss(line);
+            for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+            table.push_back(cells);
+        }
+    }
+    std::vector<std::size_t> drop;
+    for (std::size_t c = 0; c < table[0].size(); ++c)
+        if (table[0][c] == "temporal" || table[0][c] == "render_scale") drop.push_back(c);
+    ASSERT_EQ(drop.size(), 2u);
+    const auto write = [&](const std::string& extraHeader) {
+        std::ofstream out(path);
+        for (std::size_t r = 0; r < table.size(); ++r) {
+            std::string line;
+            for (std::size_t c = 0; c < table[r].size(); ++c)
+                if (std::find(drop.begin(), drop.end(), c) == drop.end())
+                    line += (line.empty() ? "" : ",") + table[r][c];
+            if (!extraHeader.empty()) line += "," + (r == 0 ? extraHeader : std::string("1"));
+            out << line << "\n";
+        }
+    };
+    write("");
+    const auto back = readCsv(path);
+    ASSERT_EQ(back.size(), sweep().size());
+    EXPECT_EQ(back[2].quality.shadowMapSize, 1024);
+    EXPECT_EQ(back[2].quality.temporal, protocol::Temporal::Off);
+    write("not_a_knob");
+    EXPECT_THROW(readCsv(path), std::runtime_error);
+    std::remove(path.c_str());
 }
 
 TEST(AutoQuality, CsvRoundTripKeepsEveryField) {
