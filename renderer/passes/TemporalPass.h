@@ -56,8 +56,9 @@ public:
     /// exp(-k d^2), d its distance in output pixels. Into a history, k = 6 (a Gaussian of 0.29
     /// pixels' standard deviation, the spread of a pixel's own box): what the accumulated mean
     /// converges to is as sharp as the pixel, where the Blackman-Harris fit (k = 2.29) blurs it
-    /// by about a pixel. Without history that fit is used: one jittered sample alone sits up to
-    /// half a pixel off the pixel's centre, and its neighbours' weight puts it back.
+    /// by about a pixel. Without history that fit is used (mixed towards the sharp one up to half
+    /// a sample of history): one jittered sample alone sits up to half a pixel off the pixel's
+    /// centre, and its neighbours' weight puts it back.
     static constexpr float kReconstructionSharpness = 6.0f;
     static constexpr float kReconstructionSharpnessAlone = 2.29f;
     /// The clip box's half-width in standard deviations of the current 3x3.

@@ -140,8 +140,9 @@ void main() {
         vec3 h = rgbToYcocg(historyCatmullRom(prevUv));
         history = ycocgToRgb(clipToBox(h, mean - t.params.y * sigma, mean + t.params.y * sigma));
     }
-    // From no history to one sample's worth, the wide reconstruction gives way to the sharp one.
-    float sharp = clamp(samples, 0.0, 1.0);
+    // From no history to half a sample's worth (what a moving pixel keeps), the wide
+    // reconstruction gives way to the sharp one.
+    float sharp = clamp(samples * 2.0, 0.0, 1.0);
     current = mix(currentWide, current, sharp);
     wMax = mix(wMaxWide, wMax, sharp);
     // A running mean in which each frame counts by how near its sample fell to this pixel.

@@ -121,7 +121,7 @@ TEST(Temporal, TheFirstFrameAfterACutIsNoWorseThanAFrameWithoutHistory) {
 
 // Moving, the history holds less (disocclusion behind the model, resampling blur); what it keeps
 // still makes the moving frame better than one without history.
-TEST(Temporal, WhileOrbitingTheDisoccludedAndMovingFrameIsNoWorseThanWithoutHistory) {
+TEST(Temporal, WhileOrbitingTheDisoccludedAndMovingFrameIsBetterThanWithoutHistory) {
     // 45 degrees a second at 30 frames a second.
     constexpr float kStep = 1.5f;
     double taa = 0, plain = 0;
