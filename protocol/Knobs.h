@@ -301,7 +301,7 @@ inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
      {},
      "height-map depth in UV units"},
     {"compute_passes",
-     "--fragment",
+     "--no-compute-passes",
      "",
      &Quality::computePasses,
      {0, 1},
@@ -400,6 +400,28 @@ consteval const QualityKnob& knobNamed(std::string_view wire) {
         if (k.wire == wire) return k;
     throw "no such quality knob";
 }
+
+/// A bool knob's flag is its wire name with dashes, behind "--no-" where the default is on
+/// (`parallax` -> --no-parallax, `parallax_fade` -> --parallax-fade), so a flag says what it sets.
+constexpr bool boolFlagNamesItsKnob(const QualityKnob& k) {
+    const auto* member = std::get_if<bool Quality::*>(&k.member);
+    if (!member) return true;
+    std::string_view flag = k.flag;
+    const std::string_view prefix = Quality{}.*(*member) ? "--no-" : "--";
+    if (flag.substr(0, prefix.size()) != prefix) return false;
+    flag.remove_prefix(prefix.size());
+    if (flag.size() != k.wire.size()) return false;
+    for (std::size_t i = 0; i < flag.size(); ++i)
+        if (flag[i] != (k.wire[i] == '_' ? '-' : k.wire[i])) return false;
+    return true;
+}
+static_assert(
+    [] {
+        for (const auto& k : kQualityKnobs)
+            if (!boolFlagNamesItsKnob(k)) return false;
+        return true;
+    }(),
+    "a bool knob's flag must be --<wire> (default off) or --no-<wire> (default on)");
 
 /// The knob whose wire name (or flag) is `s`, or null.
 const QualityKnob* findKnob(std::string_view wire);

@@ -6,7 +6,9 @@
 #  - source comments cite no issue numbers (a hash or the word "issue" before a number):
 #    history goes in commit messages;
 #  - no C++ function outside the tests is longer than 80 lines (tests/function_lengths.py counts
-#    braces), except the known ones listed below, each with the reason it is still long.
+#    braces), except the known ones listed below, each with the reason it is still long;
+#  - names retired because they misled (a flag, a folder) do not come back; the dated run logs
+#    under docs/bench/ keep them as they were run.
 # Prints every breach and exits 1 if there is one.
 set -uo pipefail
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
@@ -29,6 +31,15 @@ report "issue numbers in source comments" \
         '(//|/\*|^\s*\*|#).*(\b[Ii]ssues? #?[0-9]+\b|[ (]#[0-9]{1,4}([^0-9A-Za-z]|$))' \
         renderer app server protocol accuracy loadtest codec tools tests fuzz web-client/src \
         CMakeLists.txt 2>/dev/null)"
+
+# retired PATTERN NOW: a breach for every use of PATTERN (an ERE) outside docs/bench/.
+retired() {
+    report "retired name '$1' (now $2)" \
+        "$(grep -rnIE --exclude-dir=bench --exclude-dir=node_modules --exclude=layers_check.sh -- "$1" \
+            README.md docs renderer app server protocol accuracy loadtest codec tools tests fuzz \
+            clients web-client/src web-client/README.md cmake CMakeLists.txt .ci 2>/dev/null)"
+}
+retired '--fragment\b' '--no-compute-passes'
 
 # Functions over the bound today, as "file name": each should shrink off this list.
 known_long=(

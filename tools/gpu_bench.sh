@@ -11,10 +11,10 @@ R=dist/run.sh
 run() { echo "== $*" | tee -a "$OUT/bench.txt"; "$R" "$@" 2>&1 | tee -a "$OUT/bench.txt"; }
 run render --size 1920x1080 --repeat 30 -o "$OUT/final_1080p.png"
 run render --size 1920x1080 --repeat 30 --raster hardware -o "$OUT/final_1080p_hardware.png"
-run render --size 1920x1080 --repeat 30 --fragment
+run render --size 1920x1080 --repeat 30 --no-compute-passes
 run render --size 1920x1080 --repeat 30 --point-lights 0
 run render --size 1920x1080 --repeat 30 --point-lights 1000
-run render --size 1920x1080 --repeat 30 --point-lights 1000 --fragment
+run render --size 1920x1080 --repeat 30 --point-lights 1000 --no-compute-passes
 run render --size 1920x1080 --repeat 10 --stage all -o "$OUT/stages_1080p.jpg"
 run render --size 640x360 --contact-sheet "$OUT/sheet.png"
 ${BODHI_GPU_EXTRA:-true}
