@@ -1,7 +1,7 @@
 # Tests: one executable per area, all registered with ctest. GL tests run on whatever EGL device
 # the machine has (llvmpipe here and in CI) at small sizes.
 include(GoogleTest)
-add_subdirectory(unit)
+add_subdirectory(codec)
 add_subdirectory(protocol)
 add_subdirectory(app)
 add_subdirectory(renderer)

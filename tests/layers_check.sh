@@ -40,6 +40,7 @@ retired() {
             clients web-client/src web-client/README.md cmake CMakeLists.txt .ci 2>/dev/null)"
 }
 retired '--fragment\b' '--no-compute-passes'
+retired 'tests/unit/|bodhi_unit_tests' 'tests/codec/, bodhi_codec_tests'
 
 # Functions over the bound today, as "file name": each should shrink off this list.
 known_long=(

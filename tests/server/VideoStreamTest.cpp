@@ -13,7 +13,7 @@ using namespace bodhi::test;
 
 namespace {
 
-/// PSNR of the RGB channels, dB (the SSIM round trip is tests/unit/VideoTest.cpp's; this
+/// PSNR of the RGB channels, dB (the SSIM round trip is tests/codec/VideoTest.cpp's; this
 /// executable also builds under the sanitizers, without the accuracy library).
 double psnr(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
     double se = 0;
