@@ -10,7 +10,7 @@
 
 #include <glm/glm.hpp>
 
-#include "renderer/shaders/ShadingMath.h"
+#include "renderer/gpu/ShadingMath.h"
 
 namespace bodhi::accuracy {
 namespace {

@@ -11,7 +11,7 @@
 #include "accuracy/GltfBrdf.h"
 #include "accuracy/MaterialTexture.h"
 #include "accuracy/Relief.h"
-#include "renderer/shaders/ShadingMath.h"
+#include "renderer/gpu/ShadingMath.h"
 
 namespace bodhi::accuracy {
 namespace {

@@ -1,7 +1,7 @@
 # renderer: EGL + OpenGL 4.5 deferred pipeline. Never links HTTP.
 # Every shader beside its pass is embedded: a new pass's shader needs no line here.
 file(GLOB BODHI_SHADERS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
-    shaders/Shared.h shaders/ShadingMath.h shaders/*.glsl
+    gpu/Shared.h gpu/ShadingMath.h gpu/*.glsl
     passes/*.glsl passes/*.vert passes/*.frag passes/*.comp
     jpeg/*.glsl jpeg/*.comp video/*.comp)
 

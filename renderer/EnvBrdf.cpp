@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "renderer/gpu/ShadingMath.h"
 #include "renderer/scene/Environment.h"
-#include "renderer/shaders/ShadingMath.h"
 
 namespace bodhi::render {
 

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "protocol/Stage.h"
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 

@@ -7,7 +7,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "protocol/Knobs.h"
-#include "renderer/shaders/ShadingMath.h"
+#include "renderer/gpu/ShadingMath.h"
 
 // The knobs arrive validated (protocol::validate, which the renderer also runs); their ranges
 // must fit the shaders' fixed arrays.

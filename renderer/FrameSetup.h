@@ -5,9 +5,9 @@
 #include <vector>
 
 #include "protocol/FrameDesc.h"
+#include "renderer/gpu/Shared.h"
 #include "renderer/scene/Lod.h"
 #include "renderer/scene/Scene.h"
-#include "renderer/shaders/Shared.h"
 
 namespace bodhi::render {
 

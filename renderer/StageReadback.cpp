@@ -3,7 +3,7 @@
 #include <algorithm>
 
 #include "renderer/gl/Readback.h"
-#include "renderer/shaders/ShadingMath.h"
+#include "renderer/gpu/ShadingMath.h"
 
 namespace bodhi::render {
 

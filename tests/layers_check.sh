@@ -41,6 +41,7 @@ retired() {
 }
 retired '--fragment\b' '--no-compute-passes'
 retired 'tests/unit/|bodhi_unit_tests' 'tests/codec/, bodhi_codec_tests'
+retired 'renderer/shaders\b' 'renderer/gpu/'
 
 # Functions over the bound today, as "file name": each should shrink off this list.
 known_long=(

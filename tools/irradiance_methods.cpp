@@ -19,7 +19,7 @@
 
 #include "accuracy/Evaluation.h"
 #include "accuracy/StressScenes.h"
-#include "renderer/shaders/ShadingMath.h"
+#include "renderer/gpu/ShadingMath.h"
 
 using namespace bodhi;
 using accuracy::Image;

@@ -4,7 +4,7 @@
 #include <cstring>
 
 #include "codec/JpegStream.h"
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 namespace {

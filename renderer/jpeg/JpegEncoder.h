@@ -14,7 +14,7 @@
 
 #include "codec/JpegStream.h"
 #include "renderer/gl/Readback.h"
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 

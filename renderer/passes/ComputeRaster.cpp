@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 namespace {

@@ -16,7 +16,7 @@
 
 #include "renderer/SceneGpu.h"
 #include "renderer/gl/Gl.h"
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 

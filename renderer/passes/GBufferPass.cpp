@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 

@@ -5,7 +5,7 @@
 
 #include "renderer/PassContext.h"
 #include "renderer/gl/Gl.h"
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 

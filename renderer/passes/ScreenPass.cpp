@@ -1,6 +1,6 @@
 #include "renderer/passes/ScreenPass.h"
 
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 

@@ -1,7 +1,7 @@
 #include "renderer/passes/ShadowMomentsPass.h"
 
-#include "renderer/shaders/ShadingMath.h"
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/ShadingMath.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 

@@ -8,7 +8,7 @@
 #include "renderer/PassContext.h"
 #include "renderer/SceneGpu.h"
 #include "renderer/gl/Gl.h"
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 

@@ -1,6 +1,6 @@
 #include "renderer/passes/ViewPass.h"
 
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
 using protocol::Stage;

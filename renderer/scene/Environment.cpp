@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <stdexcept>
 
-#include "renderer/shaders/ShadingMath.h"
+#include "renderer/gpu/ShadingMath.h"
 
 namespace bodhi::scene {
 namespace {

@@ -1,6 +1,6 @@
 // Every truth a headline figure is scored against shares no code with the approximation it
 // scores: this lists the renderer's shading functions (every BODHI_FN and BODHI_CONST of
-// renderer/shaders/ShadingMath.h, the G-buffer's material and relief-mapping functions of
+// renderer/gpu/ShadingMath.h, the G-buffer's material and relief-mapping functions of
 // renderer/passes/gbuffer_surface.glsl, the CPU twins of its sky integrals in
 // renderer/scene/Environment.h and renderer/EnvBrdf.h) and fails if the truth's code (the path
 // tracer, the per-term reference, the glTF BRDF, the displaced height fields, and every accuracy/
@@ -53,7 +53,7 @@ std::string codeOnly(const std::string& s) {
 // The renderer's approximations, by name.
 std::set<std::string> rendererShadingNames() {
     std::set<std::string> names;
-    const std::string shading = codeOnly(readFile("renderer/shaders/ShadingMath.h"));
+    const std::string shading = codeOnly(readFile("renderer/gpu/ShadingMath.h"));
     const std::regex fn(R"(BODHI_FN\s+[\w:]+\s+(\w+)\s*\()"),
         constant(R"(BODHI_CONST\(\s*\w+\s*,\s*(\w+))");
     for (const auto& re : {fn, constant})

@@ -9,7 +9,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "accuracy/PathTracer.h"
-#include "renderer/shaders/ShadingMath.h"
+#include "renderer/gpu/ShadingMath.h"
 
 namespace bodhi::accuracy {
 namespace {

@@ -6,7 +6,7 @@
 #include "accuracy/PathTracer.h"
 #include "accuracy/Reference.h"
 #include "renderer/FrameSetup.h"
-#include "renderer/shaders/ShadingMath.h"
+#include "renderer/gpu/ShadingMath.h"
 
 namespace bodhi::accuracy {
 namespace {

@@ -7,8 +7,8 @@
 #include <utility>
 
 #include "codec/ImageCodec.h"
+#include "renderer/gpu/ShadingMath.h"
 #include "renderer/scene/Environment.h"
-#include "renderer/shaders/ShadingMath.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;

@@ -11,7 +11,7 @@
 #include "renderer/SkyGpu.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/Gl.h"
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;

@@ -16,8 +16,8 @@
 #include "codec/JpegStream.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/Gl.h"
+#include "renderer/gpu/Shared.h"
 #include "renderer/jpeg/JpegEncoder.h"
-#include "renderer/shaders/Shared.h"
 #include "tests/JpegFacts.h"
 #include "tests/renderer/TestScenes.h"
 

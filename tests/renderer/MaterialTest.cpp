@@ -7,8 +7,8 @@
 #include <cmath>
 
 #include "renderer/Renderer.h"
+#include "renderer/gpu/ShadingMath.h"
 #include "renderer/scene/GltfWriter.h"
-#include "renderer/shaders/ShadingMath.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;

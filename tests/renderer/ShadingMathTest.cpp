@@ -1,4 +1,4 @@
-// CPU checks of the shading maths the GPU runs (renderer/shaders/ShadingMath.h is compiled both as
+// CPU checks of the shading maths the GPU runs (renderer/gpu/ShadingMath.h is compiled both as
 // GLSL and as this C++), and of the sample kernels uploaded with every frame.
 #include <gtest/gtest.h>
 
@@ -9,8 +9,8 @@
 
 #include "renderer/EnvBrdf.h"
 #include "renderer/FrameSetup.h"
+#include "renderer/gpu/ShadingMath.h"
 #include "renderer/scene/Environment.h"
-#include "renderer/shaders/ShadingMath.h"
 
 using namespace bodhi;
 using gpu::vec2;

@@ -17,9 +17,9 @@
 #include "renderer/FrameSetup.h"
 #include "renderer/Renderer.h"
 #include "renderer/SkyGpu.h"
+#include "renderer/gpu/ShadingMath.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/GltfWriter.h"
-#include "renderer/shaders/ShadingMath.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;

@@ -30,7 +30,7 @@
 
 #include "accuracy/StressScenes.h"
 #include "renderer/Renderer.h"
-#include "renderer/shaders/ShadingMath.h"
+#include "renderer/gpu/ShadingMath.h"
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;

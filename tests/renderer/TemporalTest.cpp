@@ -13,7 +13,7 @@
 
 #include "renderer/Renderer.h"
 #include "renderer/gl/Gl.h"
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 
 using namespace bodhi;
 

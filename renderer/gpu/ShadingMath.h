@@ -3,7 +3,7 @@
 #ifdef __cplusplus
 #pragma once
 #include <glm/glm.hpp>
-#include "renderer/shaders/Shared.h"
+#include "renderer/gpu/Shared.h"
 namespace bodhi::gpu {
 using namespace glm;
 #define BODHI_FN inline
