@@ -133,7 +133,7 @@ int runQuality(const QualityRun& run) {
         std::filesystem::create_directories(outDir + "/scenes");
         for (std::size_t i = 0; i < sizes.size(); ++i)
             std::filesystem::create_directories(dirOf(i, outDir));
-        std::string assetDir = render::resolveAssetDir("");
+        std::string assetDir = render::resolveAssetDir("", protocol::dataDir());
         std::vector<std::vector<SweepRow>> all(sizes.size());
         for (const auto& name : run.scenes) {
             SceneCase sceneCase;
@@ -194,8 +194,9 @@ int runQuality(const QualityRun& run) {
             std::string py = env && *env                                   ? env
                              : std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3"
                                                                            : "python3";
-            const std::string script = protocol::dataPath(
-                "plot_quality.py", std::string(BODHI_SOURCE_DIR) + "/tools/plot_quality.py");
+            const std::string script =
+                protocol::dataPath(protocol::dataDir(), "plot_quality.py",
+                                   std::string(BODHI_SOURCE_DIR) + "/tools/plot_quality.py");
             std::string cmd = py + " '" + script + "' '" + dirOf(i, outDir) + "/quality.csv' '" +
                               dirOf(i, outDir) + "' '" + finalReferenceName(ro) + "'";
             if (std::system(cmd.c_str()) != 0)

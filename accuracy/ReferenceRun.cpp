@@ -14,6 +14,7 @@
 #include "accuracy/PathTracer.h"
 #include "accuracy/StressScenes.h"
 #include "codec/ImageCodec.h"
+#include "protocol/Paths.h"
 
 namespace bodhi::accuracy {
 
@@ -92,7 +93,7 @@ int runReference(ReferenceRun run) {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     };
     try {
-        std::string assetDir = render::resolveAssetDir("");
+        std::string assetDir = render::resolveAssetDir("", protocol::dataDir());
         if (!stress.empty()) {
             std::string dir = std::filesystem::temp_directory_path() / "bodhi-stress";
             std::filesystem::create_directories(dir);

@@ -25,6 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "protocol/Paths.h"
 #include "renderer/Renderer.h"
 #include "server/FrameEncoder.h"
 #include "server/FrameJob.h"
@@ -380,7 +381,8 @@ int runBench(const BenchArgs& a) {
     if (sizes.empty() || scenes.empty() || paths.empty()) throw UsageError("nothing to run");
     render::Renderer r(opts);
     const auto info = r.info();
-    const std::string assets = render::resolveAssetDir(opts.assetDir);
+    const std::string assets =
+        render::resolveAssetDir(opts.assetDir, protocol::dataDir(opts.dataDir));
     std::vector<std::string> names;
     for (const auto& s : scenes) {
         if (s == "default") {

@@ -19,6 +19,7 @@
 #include "protocol/AutoQualityTable.h"
 #include "protocol/Json.h"
 #include "protocol/Knobs.h"
+#include "protocol/Paths.h"
 #include "renderer/Renderer.h"
 #include "server/FrameEncoder.h"
 #include "server/FrameJob.h"
@@ -148,7 +149,7 @@ void compareEncoders(render::Renderer& renderer, const protocol::FrameDesc& desc
 struct RenderArgs {
     protocol::FrameDesc desc;
     render::RendererOptions opts;
-    std::string output, sheet, autoTable = protocol::defaultAutoQualityPath();
+    std::string output, sheet, autoTable = protocol::defaultAutoQualityPath(protocol::dataDir());
     int repeat = 1;
     bool gpuEncoder = false, encoderAsked = false, autoQuality = false;
     protocol::Camera cam;

@@ -22,6 +22,7 @@ std::unique_ptr<bodhi::protocol::FrameRenderer> makeRenderer(const bodhi::server
     o.scenesDir = c.scenesDir;
     o.sceneLimits = c.sceneLimits;
     o.sceneCacheBytes = c.sceneCacheBytes;
+    o.dataDir = c.dataDir;  // the assets come from the folder the web root and table came from
     o.warmUp = true;  // the first session's first frame does not draw the per-scene maps
     return std::make_unique<bodhi::render::Renderer>(o);
 }

@@ -182,8 +182,8 @@ const AutoQualityEntry* AutoQualityTable::apply(FrameDesc& desc) const {
     return e;
 }
 
-std::string defaultAutoQualityPath() {
-    return dataPath("auto_default.json", BODHI_DEFAULT_AUTO_QUALITY);
+std::string defaultAutoQualityPath(std::string_view dataDir) {
+    return dataPath(dataDir, "auto_default.json", BODHI_DEFAULT_AUTO_QUALITY);
 }
 
 std::string describeQuality(const FrameDesc& d) {

@@ -24,6 +24,7 @@
 // the caller asked for a size and gets it (the shipped choices are all 1.0).
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -91,8 +92,9 @@ private:
     std::vector<AutoQualityEntry> mEntries;
 };
 
-/// The compiled-in table: ${CMAKE_SOURCE_DIR}/accuracy/auto_default.json.
-std::string defaultAutoQualityPath();
+/// The default table: `dataDir`/auto_default.json for a data folder (protocol::dataDir), else the
+/// compiled-in ${CMAKE_SOURCE_DIR}/accuracy/auto_default.json.
+std::string defaultAutoQualityPath(std::string_view dataDir);
 
 /// The applied settings in one line for a header or a log: each swept knob (kQualityKnobs) as
 /// wire_name=value, then jpeg_quality.

@@ -2,15 +2,11 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <mutex>
 
 namespace bodhi::protocol {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::mutex gMutex;
-std::string gOverride;
 
 /// <prefix>/share/bodhi for /proc/self/exe = <prefix>/bin/<name>, if that folder exists.
 std::string installedDir() {
@@ -23,25 +19,18 @@ std::string installedDir() {
 
 }  // namespace
 
-std::string dataDir() {
-    {
-        std::lock_guard lock(gMutex);
-        if (!gOverride.empty()) return gOverride;
-    }
+std::string dataDir(std::string_view chosen) {
+    if (!chosen.empty()) return std::string(chosen);
     if (const char* env = std::getenv("BODHI_DATA_DIR"); env && *env) return env;
+    // Where the executable is does not change while it runs: looked up once.
     static const std::string installed = installedDir();
     return installed;
 }
 
-void setDataDir(std::string dir) {
-    std::lock_guard lock(gMutex);
-    gOverride = std::move(dir);
-}
-
-std::string dataPath(std::string_view relative, std::string_view buildTreePath) {
-    const std::string dir = dataDir();
-    if (dir.empty()) return std::string(buildTreePath);
-    return (fs::path(dir) / relative).string();
+std::string dataPath(std::string_view dataDir, std::string_view relative,
+                     std::string_view buildTreePath) {
+    if (dataDir.empty()) return std::string(buildTreePath);
+    return (fs::path(dataDir) / relative).string();
 }
 
 }  // namespace bodhi::protocol

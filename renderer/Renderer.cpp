@@ -33,10 +33,10 @@ namespace bodhi::render {
 namespace fs = std::filesystem;
 using protocol::Stage;
 
-std::string resolveAssetDir(const std::string& fromOptions) {
+std::string resolveAssetDir(const std::string& fromOptions, std::string_view dataDir) {
     if (!fromOptions.empty()) return fromOptions;
     if (const char* env = std::getenv("BODHI_ASSETS"); env && *env) return env;
-    return protocol::dataPath("assets", BODHI_ASSET_DIR);
+    return protocol::dataPath(dataDir, "assets", BODHI_ASSET_DIR);
 }
 
 namespace {
@@ -154,7 +154,7 @@ struct Renderer::Impl {
 
     explicit Impl(const RendererOptions& o)
         : options(o),
-          assetDir(resolveAssetDir(o.assetDir)),
+          assetDir(resolveAssetDir(o.assetDir, protocol::dataDir(o.dataDir))),
           context(o.gpuIndex),
           library(std::make_shared<scene::SceneLibrary>(o.sceneLimits, o.sceneCacheBytes)) {
         for (std::size_t i = 0; i < kFramesInFlight; ++i) slots.push_back(std::make_unique<Slot>());

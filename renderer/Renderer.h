@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "protocol/FrameRenderer.h"
 
@@ -12,7 +13,11 @@ namespace bodhi::render {
 struct RendererOptions {
     int gpuIndex = -1;      ///< EGL device index; -1: first hardware device, else software
     std::string scenePath;  ///< glTF served as scene "default"; empty: the built default scene
-    std::string assetDir;   ///< empty: $BODHI_ASSETS, else the build's asset folder
+    std::string assetDir;   ///< empty: resolveAssetDir's order
+    /// The data folder a command chose (serve's --data-dir; protocol::dataDir resolves it, "" =
+    /// none chosen): its assets/ is where the scene and skies are unless assetDir or
+    /// $BODHI_ASSETS says otherwise.
+    std::string dataDir;
     std::string defaultSky = "forest";
     bool log = true;  ///< print GL/EGL information at start
     /// Anisotropic filtering limit of material textures (1 = off). Tests comparing raster paths
@@ -38,8 +43,9 @@ inline constexpr std::size_t kFramesInFlight = 3;
 inline constexpr std::size_t kMaxLentFrames = 8;
 inline constexpr std::size_t kMaxLentBytes = std::size_t(768) << 20;
 
-/// Where the default scene and skies are: options, then $BODHI_ASSETS, then the build's folder.
-std::string resolveAssetDir(const std::string& fromOptions);
+/// Where the default scene and skies are: `fromOptions`, then $BODHI_ASSETS, then `dataDir`/assets
+/// for a data folder (protocol::dataDir), then the build's folder.
+std::string resolveAssetDir(const std::string& fromOptions, std::string_view dataDir);
 
 class Renderer final : public protocol::FrameRenderer {
 public:

@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "protocol/Paths.h"
 #include "server/Http.h"
 
 namespace bodhi::server {
@@ -28,9 +29,10 @@ RenderService::RenderService(const ServerConfig& config, RendererFactory factory
       mEncoder(&metrics, &mCost),
       mRestHooks(hooks(EncodeLane::Rest)),
       mSessionHooks(hooks(EncodeLane::Session)),
-      mAutoQuality(protocol::AutoQualityTable::load(config.autoQualityFile.empty()
-                                                        ? protocol::defaultAutoQualityPath()
-                                                        : config.autoQualityFile)) {
+      mAutoQuality(protocol::AutoQualityTable::load(
+          config.autoQualityFile.empty()
+              ? protocol::defaultAutoQualityPath(protocol::dataDir(config.dataDir))
+              : config.autoQualityFile)) {
     if (!mAutoQuality.loaded())
         std::fprintf(stderr, "bodhi serve: quality=auto disabled: %s\n",
                      mAutoQuality.error().c_str());

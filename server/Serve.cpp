@@ -17,11 +17,12 @@
 
 #include "codec/Video.h"
 #include "protocol/AutoQualityTable.h"
+#include "protocol/Paths.h"
 #include "server/Api.h"
 #include "server/EncodePool.h"
+#include "server/Listener.h"
 #include "server/Log.h"
 #include "server/Metrics.h"
-#include "server/Listener.h"
 #include "server/RenderService.h"
 
 namespace bodhi::server {
@@ -60,9 +61,10 @@ struct Server::Impl {
 
 Server::Server(ServerConfig config, RendererFactory factory)
     : mImpl(std::make_unique<Impl>(std::move(config), std::move(factory))) {
-    if (mImpl->config.webRoot.empty()) mImpl->config.webRoot = defaultWebRoot();
+    const std::string data = protocol::dataDir(mImpl->config.dataDir);
+    if (mImpl->config.webRoot.empty()) mImpl->config.webRoot = defaultWebRoot(data);
     if (mImpl->config.autoQualityFile.empty())
-        mImpl->config.autoQualityFile = protocol::defaultAutoQualityPath();
+        mImpl->config.autoQualityFile = protocol::defaultAutoQualityPath(data);
 }
 
 Server::~Server() {

@@ -357,8 +357,8 @@ const std::vector<ServeOption>& serveOptions() {
     return kOptions;
 }
 
-std::string defaultWebRoot() {
-    return protocol::dataPath("web", BODHI_DEFAULT_WEB_ROOT);
+std::string defaultWebRoot(std::string_view dataDir) {
+    return protocol::dataPath(dataDir, "web", BODHI_DEFAULT_WEB_ROOT);
 }
 
 std::vector<std::string> loadTokens(const std::string& path) {
@@ -433,10 +433,11 @@ std::string fitToDescriptors(ServerConfig& c, std::uint64_t descriptorLimit) {
 }
 
 bool finishServeConfig(ServerConfig& config, std::string& error) {
-    // Before the defaults below (and the renderer's assets) are resolved from it.
-    if (!config.dataDir.empty()) protocol::setDataDir(config.dataDir);
-    if (config.webRoot.empty()) config.webRoot = defaultWebRoot();
-    if (config.autoQualityFile.empty()) config.autoQualityFile = protocol::defaultAutoQualityPath();
+    // The renderer's assets come from the same folder (RendererOptions::dataDir).
+    const std::string data = protocol::dataDir(config.dataDir);
+    if (config.webRoot.empty()) config.webRoot = defaultWebRoot(data);
+    if (config.autoQualityFile.empty())
+        config.autoQualityFile = protocol::defaultAutoQualityPath(data);
     if (!config.tokenFile.empty()) {
         try {
             config.tokens = loadTokens(config.tokenFile);

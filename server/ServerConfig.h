@@ -38,7 +38,8 @@ struct ServerConfig {
     int maxSize = 4096;  ///< largest width or height a client may ask for (413 beyond)
     std::size_t maxBodyBytes = 64 * 1024;  ///< HTTP request body and WebSocket message limit
     /// Data folder (protocol/Paths.h): where the defaults of the next two and the assets come
-    /// from; empty = <exe>/../share/bodhi when installed, else the build-tree paths.
+    /// from; empty = $BODHI_DATA_DIR, else <exe>/../share/bodhi when installed, else the
+    /// build-tree paths. protocol::dataDir(dataDir) is the folder they are read from.
     std::string dataDir;
     std::string webRoot;  ///< static web-client files; empty = <data>/web
     /// quality=auto table (`bodhi quality`'s auto_<scene>.json); empty = the compiled-in
@@ -159,7 +160,8 @@ const std::vector<ServeOption>& serveOptions();
 /// the tokens read from tokenFile. False with `error` on a bad token file.
 bool finishServeConfig(ServerConfig& config, std::string& error);
 void printConfig(std::ostream& os, const ServerConfig& config);
-/// The directory compiled in as the web client's build output.
-std::string defaultWebRoot();
+/// The web client's files: `dataDir`/web for a data folder (protocol::dataDir), else the
+/// directory compiled in as the web client's build output.
+std::string defaultWebRoot(std::string_view dataDir);
 
 }  // namespace bodhi::server

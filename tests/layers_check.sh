@@ -42,6 +42,7 @@ retired() {
 retired '--fragment\b' '--no-compute-passes'
 retired 'tests/unit/|bodhi_unit_tests' 'tests/codec/, bodhi_codec_tests'
 retired 'renderer/shaders\b' 'renderer/gpu/'
+retired 'setDataDir' 'protocol::dataDir(chosen), passed to each user'
 
 # Functions over the bound today, as "file name": each should shrink off this list.
 known_long=(

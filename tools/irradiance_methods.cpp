@@ -19,6 +19,7 @@
 
 #include "accuracy/Evaluation.h"
 #include "accuracy/StressScenes.h"
+#include "protocol/Paths.h"
 #include "renderer/gpu/ShadingMath.h"
 
 using namespace bodhi;
@@ -146,7 +147,7 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
-    const std::string assetDir = render::resolveAssetDir("");
+    const std::string assetDir = render::resolveAssetDir("", protocol::dataDir());
     std::printf("scene,sky,method,diffuse_rel_mae,build_seconds\n");
     for (const std::string& sceneName : scenes) {
         accuracy::SceneCase sc;

@@ -13,6 +13,7 @@
 #include "accuracy/Metrics.h"
 #include "accuracy/PathTracer.h"
 #include "accuracy/Sweep.h"
+#include "protocol/Paths.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/GltfWriter.h"
 
@@ -40,7 +41,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     ro.aoRays = 1024;  // its noise (0.003) must stay under a quarter of GTAO's error here
     ro.skyRays = 1024;
     ro.progress = false;
-    Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
+    Evaluator ev(renderer, sc, render::resolveAssetDir("", protocol::dataDir()), ro);
     TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality);
     RecordProperty("shadow_mae", std::to_string(e.shadowMae));
     RecordProperty("shadow_over_shadowed", std::to_string(e.shadowOverShadowed));
@@ -134,8 +135,8 @@ TEST(AccuracyRegression, ASupersampledFramesTruthsAreTracedAtTheAskedSizeThrough
     ro.finalTruthSpp = 4;
     // Before: the supersampled setup's 128x72 viewport traced a 128x72 final truth ("images
     // differ in size" when scored), and the shadow truth came from box-filtered depths.
-    const Evaluator a(renderer, one, render::resolveAssetDir(""), ro);
-    const Evaluator b(renderer, two, render::resolveAssetDir(""), ro);
+    const Evaluator a(renderer, one, render::resolveAssetDir("", protocol::dataDir()), ro);
+    const Evaluator b(renderer, two, render::resolveAssetDir("", protocol::dataDir()), ro);
     EXPECT_EQ(b.referenceFinal().width, 64);
     EXPECT_EQ(b.referenceFinal().height, 36);
     EXPECT_EQ(mae(a.reference().shadow, b.reference().shadow), 0.0);
@@ -156,7 +157,7 @@ TEST(AccuracyRegression, ASupersampledFramesShadowAndAoAreScoredOverThePixelsAre
     ReferenceOptions ro;
     ro.aoRays = 16;
     ro.progress = false;
-    const Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
+    const Evaluator ev(renderer, sc, render::resolveAssetDir("", protocol::dataDir()), ro);
     protocol::FrameDesc ss = sc.desc;
     ss.quality.supersample = 2;
     const protocol::FrameImage frame = ev.render(ss);
@@ -202,7 +203,7 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     ro.aoRays = 1;  // the AO term is not what this checks
     ro.progress = false;
     ro.finalTruthSpp = 32;
-    Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
+    Evaluator ev(renderer, sc, render::resolveAssetDir("", protocol::dataDir()), ro);
     // The reference is the path tracer's display image (same seed, same frame setup).
     PathOptions po;
     po.samplesPerPixel = 32;
@@ -258,7 +259,7 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
 // The truth is cosine-weighted visibility within the renderer's scene-scaled radius.
 TEST(AccuracyRegression, GtaoErrorAtTwiceTheSizeStaysBounded) {
     render::Renderer renderer(quiet());
-    const std::string assets = render::resolveAssetDir("");
+    const std::string assets = render::resolveAssetDir("", protocol::dataDir());
     protocol::FrameDesc desc;
     desc.width = 320;
     desc.height = 180;
@@ -335,7 +336,7 @@ TEST(AccuracyRegression, AWronglyWoundGroundIsTracedAndScoredLikeARightlyWoundOn
         ro.skyRays = 64;
         ro.finalTruthSpp = 16;
         ro.progress = false;
-        const Evaluator ev(renderer, sc, render::resolveAssetDir(""), ro);
+        const Evaluator ev(renderer, sc, render::resolveAssetDir("", protocol::dataDir()), ro);
         truths[wrong] = ev.referenceFinal();
         errors[wrong] = ev.score(ev.render(sc.desc), sc.desc.quality);
         RecordProperty(std::string(wrong ? "wrong" : "right") + "_final_psnr",

@@ -14,6 +14,7 @@
 #include "accuracy/Metrics.h"
 #include "accuracy/PathTracer.h"
 #include "accuracy/Relief.h"
+#include "protocol/Paths.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/GltfWriter.h"
 #include "tests/accuracy/HeightPlane.h"
@@ -86,7 +87,7 @@ TEST(ReliefAgainstDisplacement, TheRenderersErrorHeadOnAndAtAGrazingViewWithItsK
     opts.log = false;
     opts.scenePath = path;
     render::Renderer renderer(opts);
-    const std::string assets = render::resolveAssetDir("");
+    const std::string assets = render::resolveAssetDir("", protocol::dataDir());
     const scene::Scene cpu = scene::loadGltf(path);
     const scene::LatLong sky = scene::loadLatLongExr(skyPath(assets, "default"));
     const auto sh = scene::projectIrradianceSH(sky);

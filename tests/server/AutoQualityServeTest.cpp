@@ -11,6 +11,7 @@
 #include "app/ServeCommand.h"
 #include "protocol/AutoQualityTable.h"
 #include "protocol/Json.h"
+#include "protocol/Paths.h"
 #include "tests/server/TestServer.h"
 #include "tests/server/WsClient.h"
 
@@ -207,7 +208,8 @@ TEST(AutoQualityTable, BadOrMissingFilesAreNotLoadedAndSayWhy) {
 
 TEST(AutoQualityTable, TheCompiledInDefaultTableCoversTheDefaultScene) {
     // accuracy/auto_default.json as `bodhi quality` wrote it: its values may change on a rerun.
-    const auto t = protocol::AutoQualityTable::load(protocol::defaultAutoQualityPath());
+    const auto t =
+        protocol::AutoQualityTable::load(protocol::defaultAutoQualityPath(protocol::dataDir()));
     ASSERT_TRUE(t.loaded()) << t.error();
     const auto* e = t.find("default");
     ASSERT_TRUE(e);
@@ -386,5 +388,5 @@ TEST(AutoQualityServe, InfoListsTheTableAndTheFlagSetsIt) {
     EXPECT_EQ(c.autoQualityFile, "/tmp/x.json");
     server::ServerConfig d;
     ASSERT_TRUE(app::parseServeArgs(1, const_cast<char**>(argv), d, error, help)) << error;
-    EXPECT_EQ(d.autoQualityFile, protocol::defaultAutoQualityPath());
+    EXPECT_EQ(d.autoQualityFile, protocol::defaultAutoQualityPath(protocol::dataDir()));
 }

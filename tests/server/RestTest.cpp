@@ -8,7 +8,9 @@
 
 #include "app/ServeCommand.h"
 #include "codec/ImageCodec.h"
+#include "protocol/AutoQualityTable.h"
 #include "protocol/Json.h"
+#include "protocol/Paths.h"
 #include "server/ServerConfig.h"
 #include "tests/server/TestServer.h"
 
@@ -358,7 +360,7 @@ TEST(ServeConfig, FlagsOverrideEnvironmentAndBadFlagsFail) {
         EXPECT_EQ(c.maxSessions, 3) << "environment beats default";
         EXPECT_EQ(c.gpu, 1);
         EXPECT_EQ(c.scene, "sponza");
-        EXPECT_EQ(c.webRoot, server::defaultWebRoot());
+        EXPECT_EQ(c.webRoot, server::defaultWebRoot(protocol::dataDir()));
     }
     ::unsetenv("BODHI_PORT");
     ::unsetenv("BODHI_MAX_SESSIONS");
@@ -375,6 +377,23 @@ TEST(ServeConfig, FlagsOverrideEnvironmentAndBadFlagsFail) {
     EXPECT_EQ(app::serveMain(2, const_cast<char**>(bad), nullptr), 2);
     const std::string err = testing::internal::GetCapturedStderr();
     EXPECT_NE(err.find("usage"), std::string::npos);
+}
+
+TEST(ServeConfig, ADataDirMovesOnlyItsOwnConfigsDefaults) {
+    // --data-dir puts the web root and the quality=auto table under it, for that config alone: a
+    // config parsed after it without the flag keeps the defaults.
+    std::string error;
+    bool help = false;
+    const char* argv[] = {"serve", "--data-dir", "/opt/bodhi-data"};
+    server::ServerConfig chosen;
+    ASSERT_TRUE(app::parseServeArgs(3, const_cast<char**>(argv), chosen, error, help)) << error;
+    EXPECT_EQ(chosen.webRoot, "/opt/bodhi-data/web");
+    EXPECT_EQ(chosen.autoQualityFile, "/opt/bodhi-data/auto_default.json");
+    server::ServerConfig plain;
+    ASSERT_TRUE(app::parseServeArgs(1, const_cast<char**>(argv), plain, error, help)) << error;
+    EXPECT_NE(plain.webRoot, chosen.webRoot);
+    EXPECT_EQ(plain.webRoot, server::defaultWebRoot(protocol::dataDir()));
+    EXPECT_EQ(plain.autoQualityFile, protocol::defaultAutoQualityPath(protocol::dataDir()));
 }
 
 TEST(ServeStart, AFactoryThatThrowsFailsStart) {
