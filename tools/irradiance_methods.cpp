@@ -19,7 +19,8 @@
 
 #include "accuracy/Evaluation.h"
 #include "accuracy/StressScenes.h"
-#include "renderer/shaders/ShadingMath.h"
+#include "protocol/Paths.h"
+#include "renderer/gpu/ShadingMath.h"
 
 using namespace bodhi;
 using accuracy::Image;
@@ -146,7 +147,7 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
-    const std::string assetDir = render::resolveAssetDir("");
+    const std::string assetDir = render::resolveAssetDir("", protocol::dataDir());
     std::printf("scene,sky,method,diffuse_rel_mae,build_seconds\n");
     for (const std::string& sceneName : scenes) {
         accuracy::SceneCase sc;
