@@ -113,6 +113,17 @@ double scoreJpeg(const Evaluator& ev, const protocol::FrameImage& frame, int qua
     return median(enc);
 }
 
+namespace {
+// Every term but the final's as not applicable (NaN: an empty CSV cell, no chart point).
+void keepFinalOnly(TermErrors& e) {
+    const double na = std::numeric_limits<double>::quiet_NaN();
+    for (double* t : {&e.shadowMae, &e.shadowLitButDark, &e.shadowDarkButLit, &e.shadowOverShadowed,
+                      &e.shadowOverPenumbra, &e.aoMae, &e.aoRmse, &e.skyOcclusionMae,
+                      &e.diffuseRelMae})
+        *t = na;
+}
+}  // namespace
+
 std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
     const SceneCase& sc = ev.sceneCase();
     std::vector<std::pair<std::string, double>> settings{{"default", 0}};
@@ -154,8 +165,11 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
             ev.runUpTemporalHistory(d, o.temporalFrames, o.orbitDegPerS);
             frame = ev.render(d);
         }
-        row.costMs = o.costFromCpu ? row.cpuMs : row.gpuMs;
         row.errors = ev.score(frame, row.quality);
+        // A jittered frame's G-buffer stages sit up to half a pixel off the pixel centres their
+        // truths are traced through: of a temporal row only the resolved final compares.
+        if (temporal) keepFinalOnly(row.errors);
+        row.costMs = o.costFromCpu ? row.cpuMs : row.gpuMs;
         // The final term as sent (TurboJPEG's decode stands for both encoders). On the CPU cost
         // the encode is the encoder's wall time; the GPU cost has the GPU encoder's in it.
         if (knob == "jpeg_quality") {
@@ -166,8 +180,9 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         if (o.progress) {
             double el =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            // A scaled frame has no diffuse score (its truth is full-size): said, not "nan".
-            char diffuse[32] = "n/a (scaled)";
+            // A scaled frame has no diffuse score (its truth is full-size), a temporal frame only
+            // a final one: said, not "nan".
+            char diffuse[32] = "n/a";
             if (std::isfinite(row.errors.diffuseRelMae))
                 std::snprintf(diffuse, sizeof diffuse, "%.4f", row.errors.diffuseRelMae);
             const double eta = el / double(s + 1) * double(settings.size() - s - 1);
