@@ -154,10 +154,13 @@ int runReference(ReferenceRun run) {
         nlohmann::json truthJson = nlohmann::json::object();
         nlohmann::json convergenceJson = nlohmann::json::array();
         po.threads = ro.threads;
+        // The scored final is written with or without a path-traced truth (with --spp 0 it is
+        // what `bodhi compare` scores against a truth traced once).
+        const Image lossless = finalRgb(frame);
+        if (!output.empty()) writePng(output + "_final.png", lossless);
         if (po.samplesPerPixel > 0) {
             PathTracer tracer(ev.cpuScene(), ev.rays(), ev.sky());
             const float exposure = sc.desc.exposure;
-            Image lossless = finalRgb(frame);
             Image jpeg = [&] {
                 const protocol::StageImage* fin = nullptr;
                 for (const auto& st : frame.stages)
@@ -166,7 +169,6 @@ int runReference(ReferenceRun run) {
                     codec::encodeJpeg(fin->rgba8, fin->width, fin->height, sc.desc.jpegQuality));
                 return rgb8ToImage(d.rgba8, d.width, d.height);
             }();
-            if (!output.empty()) writePng(output + "_final.png", lossless);
             const int bounces = po.bounces;
             for (int pass = 0; pass < (bounces > 1 ? 2 : 1); ++pass) {
                 PathOptions p = po;

@@ -80,14 +80,16 @@ protocol::FrameImage timedRender(const Evaluator& ev, const protocol::FrameDesc&
                                  const SweepOptions& o, double& gpuMs, double& cpuMs) {
     protocol::FrameImage frame;
     gpuMs = cpuMs = std::numeric_limits<double>::infinity();
-    // The GPU cost comes from served frames; the scoring render is then needed only once.
+    // The GPU cost comes from served frames; the scoring render is then needed only once. The
+    // first render is the one scored (a temporal desc's history grows with each).
     for (int r = 0; r < (o.costFromCpu ? std::max(o.repeats, 1) : 1); ++r) {
         timespec c0{}, c1{};
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
-        frame = ev.render(d);
+        protocol::FrameImage f = ev.render(d);
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
         cpuMs = std::min(cpuMs, (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6);
-        gpuMs = std::min(gpuMs, frameGpuMs(frame));
+        gpuMs = std::min(gpuMs, frameGpuMs(f));
+        if (r == 0) frame = std::move(f);
     }
     if (!o.costFromCpu) gpuMs = ev.servedGpuMs(d, o.repeats, o.costWarmupMs);
     return frame;
@@ -158,13 +160,10 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         d.jpegQuality = row.jpegQuality;
         d.width = std::max(16, int(std::lround(sc.desc.width * row.resolutionScale)));
         d.height = std::max(16, int(std::lround(sc.desc.height * row.resolutionScale)));
-        protocol::FrameImage frame = timedRender(ev, d, o, row.gpuMs, row.cpuMs);
         // A temporal frame is scored with the history a session's frame has: a run-up of
-        // frames into a fresh history, then the scored one.
-        if (temporal) {
-            ev.runUpTemporalHistory(d, o.temporalFrames, o.orbitDegPerS);
-            frame = ev.render(d);
-        }
+        // frames into a fresh history, then the scored (first timed) one.
+        if (temporal) ev.runUpTemporalHistory(d, o.temporalFrames, o.orbitDegPerS);
+        protocol::FrameImage frame = timedRender(ev, d, o, row.gpuMs, row.cpuMs);
         row.errors = ev.score(frame, row.quality);
         // A jittered frame's G-buffer stages sit up to half a pixel off the pixel centres their
         // truths are traced through: of a temporal row only the resolved final compares.

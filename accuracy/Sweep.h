@@ -52,14 +52,15 @@ void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpe
 /// The value of `knob` in these settings (the inverse of applyKnob).
 double knobValue(const std::string& knob, const protocol::Quality& q, int jpeg, double scale);
 
-/// Encodes the frame's final stage as JPEG at `quality`, decodes it and scores the decoded image
-/// as the final term of `errors`. Returns the encoder's wall time in ms (median of 5).
-/// The frame scored for `desc` and its cost: gpuMs is Evaluator::servedGpuMs (the frame as a
-/// server sends it, JPEG included); cpuMs the process CPU time of the scoring render, the
-/// fastest of `repeats` (the minimum is the least disturbed by other load; llvmpipe's cost).
+/// The frame scored for `desc` (the first render) and its cost: gpuMs is
+/// Evaluator::servedGpuMs (the frame as a server sends it, JPEG included); cpuMs the process CPU
+/// time of the scoring render, the fastest of `repeats` (the minimum is the least disturbed by
+/// other load; llvmpipe's cost).
 protocol::FrameImage timedRender(const Evaluator& evaluator, const protocol::FrameDesc& desc,
                                  const SweepOptions& options, double& gpuMs, double& cpuMs);
 
+/// Encodes the frame's final stage as JPEG at `quality`, decodes it and scores the decoded image
+/// as the final term of `errors`. Returns the encoder's wall time in ms (median of 5).
 double scoreJpeg(const Evaluator& evaluator, const protocol::FrameImage& frame, int quality,
                  TermErrors& errors);
 

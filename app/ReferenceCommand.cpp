@@ -65,7 +65,7 @@ Command addReferenceCommand(CLI::App& root) {
     }
     addReferenceOptions(*app, r.reference);
     app->add_option("--spp", r.path.samplesPerPixel,
-                    "path-traced final truth: samples per pixel (0 = none)")
+                    "path-traced final truth: samples per pixel (0 = none: the final is still scored against the top-quality render and written to PREFIX_final.png)")
         ->check(CLI::Range(0, 1 << 16))
         ->capture_default_str();
     app->add_option("--convergence", r.convergence,

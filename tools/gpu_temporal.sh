@@ -2,7 +2,7 @@
 # Temporal accumulation's accuracy and cost at 1080p in one lease on the GPU machine. Usage
 # there: tools/gpu_temporal.sh [OUTDIR] (expects dist/ from tools/bundle.sh, its assets copied,
 # not linked). One path-traced direct truth is traced once; each case then renders its frames
-# with `bodhi reference --spp 1` (no second trace) and `bodhi compare` scores its final against
+# with `bodhi reference --spp 0` (no second trace) and `bodhi compare` scores its final against
 # the truth's PNG, lossless and after JPEG 85 (about 20 s a case on an H200). Then the frame's
 # cost without history, with taa, and with taa upscaled from 0.67.
 # Writes OUTDIR/truth.txt, accuracy.txt (a line a case), cost.txt, gpu.txt and one final PNG.
@@ -26,7 +26,7 @@ score() {  # score LABEL ARGS...: the final after ARGS against the truth
     local label=$1
     shift
     [ "$(left)" -gt 40 ] || { echo "$label: skipped (out of time)"; return; }
-    timeout 90 dist/bodhi reference --size $SIZE --spp 1 --bounces 1 --ao-rays 1 --sky-rays 2 \
+    timeout 90 dist/bodhi reference --size $SIZE --spp 0 --ao-rays 1 --sky-rays 2 \
         --threads "$(nproc)" -o "/tmp/bodhi_$label" "$@" > "/tmp/bodhi_$label.log" 2>&1
     local lossless jpeg
     lossless=$(timeout 30 dist/bodhi compare --json "$TRUTH" "/tmp/bodhi_${label}_final.png" 2>&1)
