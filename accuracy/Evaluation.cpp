@@ -163,9 +163,8 @@ protocol::Camera orbited(protocol::Camera c, double deg) {
 }
 }  // namespace
 
-void runUpTemporalHistory(render::Renderer& renderer, protocol::FrameDesc& desc, int frames,
-                          double degPerS) {
-    const protocol::Camera end = desc.camera ? *desc.camera : renderer.framingCamera(desc.scene);
+void Evaluator::runUpTemporalHistory(protocol::FrameDesc& desc, int frames, double degPerS) const {
+    const protocol::Camera end = desc.camera ? *desc.camera : mRenderer.framingCamera(desc.scene);
     desc.quality.temporal = protocol::Temporal::Taa;
     desc.quality.supersample = 1;
     // One history, started afresh by the first frame (so one run-up never continues another's).
@@ -179,13 +178,9 @@ void runUpTemporalHistory(render::Renderer& renderer, protocol::FrameDesc& desc,
     for (int i = 0; i + 1 < frames; ++i) {
         d.camera = orbited(end, -step * double(frames - 1 - i));
         d.historyReset = i == 0;
-        const protocol::FrameImage f = renderer.render(d);
+        const protocol::FrameImage f = mRenderer.render(d);
         if (!f.ok()) throw std::runtime_error("temporal frame failed: " + f.error);
     }
-}
-
-void Evaluator::runUpTemporalHistory(protocol::FrameDesc& desc, int frames, double degPerS) const {
-    accuracy::runUpTemporalHistory(mRenderer, desc, frames, degPerS);
 }
 
 protocol::FrameImage Evaluator::render(protocol::FrameDesc desc) const {

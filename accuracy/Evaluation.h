@@ -64,13 +64,6 @@ protocol::Quality topQuality(const protocol::Quality& base);
 std::string defaultScenePath(const std::string& assetDir);
 std::string skyPath(const std::string& assetDir, const std::string& sky);
 
-/// Makes `desc` the last of `frames` temporal frames (quality.temporal taa, supersample 1, one
-/// new history) and renders the frames before it into that history, along a camera orbit of
-/// `degPerS` degrees a second at 30 frames a second that ends at desc's view (0: at rest). The
-/// history a session's frame has after `frames` frames; desc is then rendered by the caller.
-void runUpTemporalHistory(render::Renderer& renderer, protocol::FrameDesc& desc, int frames,
-                          double degPerS);
-
 class Evaluator {
 public:
     Evaluator(render::Renderer& renderer, const SceneCase& sceneCase, const std::string& assetDir,
@@ -79,7 +72,10 @@ public:
 
     /// Renders `desc` (stages and format are overridden for scoring) and scores it.
     protocol::FrameImage render(protocol::FrameDesc desc) const;
-    /// runUpTemporalHistory on this evaluator's renderer.
+    /// Makes `desc` the last of `frames` temporal frames (quality.temporal taa, supersample 1,
+    /// one new history) and renders the frames before it into that history, along a camera
+    /// orbit of `degPerS` degrees a second at 30 frames a second that ends at desc's view (0: at
+    /// rest): the history a session's frame has after `frames` frames. The caller renders desc.
     void runUpTemporalHistory(protocol::FrameDesc& desc, int frames, double degPerS) const;
     /// GPU ms of `desc` as `bodhi serve` sends it: the final stage alone as JPEG at its
     /// jpegQuality, through the renderer's GPU encoder where it has one, every pass timed. The

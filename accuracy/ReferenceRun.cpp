@@ -109,7 +109,7 @@ int runReference(ReferenceRun run) {
         Evaluator ev(renderer, sc, assetDir, ro);
         const Reference& ref = ev.reference();
         if (run.temporalFrames > 0) {
-            runUpTemporalHistory(renderer, sc.desc, run.temporalFrames, run.orbitDegPerS);
+            ev.runUpTemporalHistory(sc.desc, run.temporalFrames, run.orbitDegPerS);
             std::printf(
                 "temporal: %d frames along an orbit of %.1f deg/s at 30 frames/s end at the "
                 "view\n",
