@@ -248,10 +248,21 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     so.repeats = 1;
     so.costWarmupMs = 0;
     so.progress = false;
-    so.knobs = {"supersample"};
+    so.knobs = {"supersample", "temporal"};
+    so.temporalFrames = 4;
     const auto rows = runSweep(ev, so);
-    ASSERT_EQ(rows.size(), 1 + knobValues("supersample").size());
-    EXPECT_EQ(rows.back().knob, "supersample");
+    ASSERT_EQ(rows.size(), 1 + knobValues("supersample").size() + knobValues("temporal").size());
+    int temporalRows = 0;
+    for (const auto& r : rows) {
+        EXPECT_TRUE(std::isfinite(r.errors.finalSsim)) << r.knob << " " << r.value;
+        // A temporal row's jittered G-buffer stages are not scored against truths traced through
+        // the pixel centres: only its final is (empty cells, not inflated errors).
+        const bool temporal = r.quality.temporal == protocol::Temporal::Taa;
+        temporalRows += temporal;
+        EXPECT_EQ(std::isnan(r.errors.shadowMae), temporal) << r.knob << " " << r.value;
+        EXPECT_EQ(std::isnan(r.errors.skyOcclusionMae), temporal) << r.knob << " " << r.value;
+    }
+    EXPECT_EQ(temporalRows, 1);
 }
 
 // GTAO's error must not grow with the frame: the same check of the AO alone at twice the size
