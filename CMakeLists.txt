@@ -50,6 +50,7 @@ find_package(spdlog REQUIRED)
 
 include(cmake/EmbedShaders.cmake)
 
+add_subdirectory(core)
 add_subdirectory(protocol)
 add_subdirectory(codec)
 add_subdirectory(renderer)

@@ -7,7 +7,7 @@
 #include <optional>
 #include <stdexcept>
 
-#include "protocol/Knobs.h"
+#include "core/Knobs.h"
 
 namespace bodhi::accuracy {
 namespace {
@@ -19,7 +19,7 @@ double knobValue(const std::string& knob, const SweepRow& r) {
 const char* keptBecause(const std::string& knob) {
     // The radius defines what the AO looks like (its truth changes with it): not traded for speed.
     if (knob == "ssao_radius") return "it sets the look, not the accuracy";
-    const protocol::QualityKnob* k = protocol::findKnob(knob);
+    const core::QualityKnob* k = core::findKnob(knob);
     if (k && k->needsHistory) return "scored with a history a REST frame does not have";
     return nullptr;
 }

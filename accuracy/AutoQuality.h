@@ -52,7 +52,7 @@ struct StartCost {
 StartCost startCost(const std::vector<SweepRow>& rows, const std::string& scene = {});
 
 struct AutoChoice {
-    protocol::Quality quality;
+    core::Quality quality;
     int jpegQuality = 85;
     double resolutionScale = 1.0;
     bool metAll = true;              ///< every knob found a passing value

@@ -32,7 +32,7 @@ struct ReferenceRun {
 int runReference(ReferenceRun run);
 
 struct QualityRun {
-    protocol::FrameDesc base;  ///< size and starting quality of every scene
+    core::FrameDesc base;  ///< size and starting quality of every scene
     /// Frame sizes to sweep, each with its own reference; empty: base's size alone. Each size's
     /// quality=auto choice is an entry of auto_<scene>.json carrying that width and height.
     std::vector<std::pair<int, int>> sizes;

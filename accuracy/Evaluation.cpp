@@ -11,7 +11,7 @@
 #include "renderer/FrameSetup.h"
 
 namespace bodhi::accuracy {
-using protocol::Stage;
+using core::Stage;
 namespace {
 // Misclassification is counted where the sun visibly lights the surface: below this N.L its
 // direct light is under a tenth of full and a wrong lit/dark call does not show (and at the
@@ -23,8 +23,8 @@ std::vector<Stage> evaluationStages() {
     return {Stage::Depth, Stage::Normals, Stage::Shadow, Stage::Diffuse, Stage::Ssao, Stage::Final};
 }
 
-protocol::Quality topQuality(const protocol::Quality& base) {
-    protocol::Quality q = base;
+core::Quality topQuality(const core::Quality& base) {
+    core::Quality q = base;
     q.shadowMapSize = 4096;
     q.poissonTaps = 32;
     q.ssaoSamples = 64;
@@ -48,7 +48,7 @@ std::string finalReferenceName(const ReferenceOptions& o) {
                : std::string("top-quality frame");
 }
 
-Image finalRgb(const protocol::FrameImage& frame) {
+Image finalRgb(const core::FrameImage& frame) {
     for (const auto& s : frame.stages)
         if (s.stage == Stage::Final) return rgb8ToImage(s.rgba8, s.width, s.height);
     throw std::runtime_error("frame has no final stage");
@@ -68,7 +68,7 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     // the pixel's area itself), from a G-buffer rendered without supersampling: a supersampled
     // frame's G-buffer stages come back box-filtered (averaged depths and normals) and its setup
     // has the k-times viewport.
-    protocol::FrameDesc base = sc.desc;
+    core::FrameDesc base = sc.desc;
     base.quality.supersample = 1;
     // The same matrices the renderer builds for this desc (shadow-map size does not enter them).
     mSetup = render::makeFrameSetup(base, cpu.bounds, scene::focusBounds(cpu), mSh,
@@ -109,11 +109,11 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     traceSkyLight(*mRays, mGBuffer, skySampler, mOptions, mReference);
     {
         step("rendering the diffuse without sky occlusion (the albedo the truth is lit with)");
-        protocol::FrameDesc open = base;
+        core::FrameDesc open = base;
         open.quality.skyOcclusion = false;
         open.stages = {Stage::Diffuse};
-        open.format = protocol::ImageFormat::Exr;
-        const protocol::FrameImage f = mRenderer.render(open);
+        open.format = core::ImageFormat::Exr;
+        const core::FrameImage f = mRenderer.render(open);
         if (!f.ok()) throw std::runtime_error("render failed: " + f.error);
         mDiffuseOpen = stageImage(f, Stage::Diffuse, 3);
     }
@@ -134,7 +134,7 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
         const PathImage truth = PathTracer(cpu, *mRays, env).render(setup, p);
         mReferenceFinal = displayImage(truth.radiance, sc.desc.exposure);
     } else {
-        protocol::FrameDesc top = sc.desc;
+        core::FrameDesc top = sc.desc;
         top.quality = topQuality(sc.desc.quality);
         step("rendering the top-quality final to score against");
         mReferenceFinal = finalRgb(render(top));
@@ -144,17 +144,17 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
 
 Evaluator::~Evaluator() = default;
 
-GBuffer Evaluator::renderGBuffer(protocol::FrameDesc desc, const render::FrameSetup& setup) const {
+GBuffer Evaluator::renderGBuffer(core::FrameDesc desc, const render::FrameSetup& setup) const {
     desc.stages = {Stage::Depth, Stage::Normals};  // all the rays start from
-    desc.format = protocol::ImageFormat::Exr;
-    const protocol::FrameImage frame = mRenderer.render(desc);
+    desc.format = core::ImageFormat::Exr;
+    const core::FrameImage frame = mRenderer.render(desc);
     if (!frame.ok()) throw std::runtime_error("render failed: " + frame.error);
     return gbufferFromFrame(frame, setup.uniforms.invViewProj);
 }
 
 namespace {
 // The camera `c` turned by `deg` about the vertical through its target.
-protocol::Camera orbited(protocol::Camera c, double deg) {
+core::Camera orbited(core::Camera c, double deg) {
     const double a = deg * 3.14159265358979323846 / 180.0;
     const double dx = c.eye[0] - c.target[0], dz = c.eye[2] - c.target[2];
     c.eye[0] = float(c.target[0] + dx * std::cos(a) - dz * std::sin(a));
@@ -163,42 +163,42 @@ protocol::Camera orbited(protocol::Camera c, double deg) {
 }
 }  // namespace
 
-void Evaluator::runUpTemporalHistory(protocol::FrameDesc& desc, int frames, double degPerS) const {
-    const protocol::Camera end = desc.camera ? *desc.camera : mRenderer.framingCamera(desc.scene);
-    desc.quality.temporal = protocol::Temporal::Taa;
+void Evaluator::runUpTemporalHistory(core::FrameDesc& desc, int frames, double degPerS) const {
+    const core::Camera end = desc.camera ? *desc.camera : mRenderer.framingCamera(desc.scene);
+    desc.quality.temporal = core::Temporal::Taa;
     desc.quality.supersample = 1;
     // One history, started afresh by the first frame (so one run-up never continues another's).
     desc.historyId = 1;
     desc.camera = end;
     desc.historyReset = frames <= 1;
-    protocol::FrameDesc d = desc;
-    d.stages = {protocol::Stage::Final};
-    d.format = protocol::ImageFormat::Png;
+    core::FrameDesc d = desc;
+    d.stages = {core::Stage::Final};
+    d.format = core::ImageFormat::Png;
     const double step = degPerS / 30.0;
     for (int i = 0; i + 1 < frames; ++i) {
         d.camera = orbited(end, -step * double(frames - 1 - i));
         d.historyReset = i == 0;
-        const protocol::FrameImage f = mRenderer.render(d);
+        const core::FrameImage f = mRenderer.render(d);
         if (!f.ok()) throw std::runtime_error("temporal frame failed: " + f.error);
     }
 }
 
-protocol::FrameImage Evaluator::render(protocol::FrameDesc desc) const {
+core::FrameImage Evaluator::render(core::FrameDesc desc) const {
     desc.stages = evaluationStages();
-    desc.format = protocol::ImageFormat::Exr;
-    protocol::FrameImage frame = mRenderer.render(desc);
+    desc.format = core::ImageFormat::Exr;
+    core::FrameImage frame = mRenderer.render(desc);
     if (!frame.ok()) throw std::runtime_error("render failed: " + frame.error);
     return frame;
 }
 
-double Evaluator::servedGpuMs(protocol::FrameDesc desc, int repeats, double warmupMs) const {
+double Evaluator::servedGpuMs(core::FrameDesc desc, int repeats, double warmupMs) const {
     desc.stages = {Stage::Final};
-    desc.format = protocol::ImageFormat::Jpeg;
+    desc.format = core::ImageFormat::Jpeg;
     desc.timePasses = true;
     mRenderer.setGpuJpeg(true);  // false where there is no GPU encoder: JPEG on the CPU, untimed
     const int n = std::max(repeats, 1);
     auto renderOne = [&] {
-        protocol::FrameImage frame = mRenderer.render(desc);
+        core::FrameImage frame = mRenderer.render(desc);
         if (!frame.ok()) {
             mRenderer.setGpuJpeg(false);
             throw std::runtime_error("render failed: " + frame.error);
@@ -227,7 +227,7 @@ const Evaluator::AreaTruth& Evaluator::areaTruth(int k, float aoRadius) const {
     if (auto it = mAreaTruths.find(key); it != mAreaTruths.end()) return it->second;
     // The k-times frame at one sample a pixel: its pixel centres are the sub-pixel positions
     // the supersampled frame shades (the same camera; the aspect ratio is unchanged).
-    protocol::FrameDesc big = mCase.desc;
+    core::FrameDesc big = mCase.desc;
     big.quality.supersample = 1;
     big.width *= k;
     big.height *= k;
@@ -240,11 +240,11 @@ const Evaluator::AreaTruth& Evaluator::areaTruth(int k, float aoRadius) const {
     return mAreaTruths[key] = AreaTruth{boxFilter(fine.shadow, k), boxFilter(fine.ao, k)};
 }
 
-const Image& Evaluator::shadowTruth(const protocol::Quality& q) const {
+const Image& Evaluator::shadowTruth(const core::Quality& q) const {
     return q.supersample > 1 ? areaTruth(q.supersample, q.ssaoRadius).shadow : mReference.shadow;
 }
 
-const Image& Evaluator::aoTruth(const protocol::Quality& q) const {
+const Image& Evaluator::aoTruth(const core::Quality& q) const {
     return q.supersample > 1 ? areaTruth(q.supersample, q.ssaoRadius).ao : aoTruth(q.ssaoRadius);
 }
 
@@ -277,8 +277,8 @@ void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
     e.finalFlip = flip(mReferenceFinal, img);
 }
 
-TermErrors Evaluator::score(const protocol::FrameImage& frame,
-                            const protocol::Quality& quality) const {
+TermErrors Evaluator::score(const core::FrameImage& frame,
+                            const core::Quality& quality) const {
     const Image& shadowRef = shadowTruth(quality);
     const int w = mGBuffer.width, h = mGBuffer.height;
     auto fullSize = [&](Image img) {

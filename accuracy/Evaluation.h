@@ -8,7 +8,7 @@
 #include <string>
 
 #include "accuracy/Reference.h"
-#include "protocol/FrameDesc.h"
+#include "core/FrameDesc.h"
 #include "renderer/FrameSetup.h"
 #include "renderer/Renderer.h"
 #include "renderer/scene/Environment.h"
@@ -53,13 +53,13 @@ inline constexpr int kPenumbraBandPixels = 2;
 struct SceneCase {
     std::string name;
     std::string scenePath;     ///< glTF; empty = the renderer's default scene
-    protocol::FrameDesc desc;  ///< size, camera, light; quality is the sweep's starting point
+    core::FrameDesc desc;  ///< size, camera, light; quality is the sweep's starting point
 };
 
 /// The stages every scored frame needs (all from one render).
-std::vector<protocol::Stage> evaluationStages();
+std::vector<core::Stage> evaluationStages();
 /// The quality the `final` reference is rendered at: every cost knob at its top value.
-protocol::Quality topQuality(const protocol::Quality& base);
+core::Quality topQuality(const core::Quality& base);
 /// The asset paths the renderer resolves for "default" scene and sky.
 std::string defaultScenePath(const std::string& assetDir);
 std::string skyPath(const std::string& assetDir, const std::string& sky);
@@ -71,29 +71,29 @@ public:
     ~Evaluator();
 
     /// Renders `desc` (stages and format are overridden for scoring) and scores it.
-    protocol::FrameImage render(protocol::FrameDesc desc) const;
+    core::FrameImage render(core::FrameDesc desc) const;
     /// Makes `desc` the last of `frames` temporal frames (quality.temporal taa, supersample 1,
     /// one new history) and renders the frames before it into that history, along a camera
     /// orbit of `degPerS` degrees a second at 30 frames a second that ends at desc's view (0: at
     /// rest): the history a session's frame has after `frames` frames. The caller renders desc.
-    void runUpTemporalHistory(protocol::FrameDesc& desc, int frames, double degPerS) const;
+    void runUpTemporalHistory(core::FrameDesc& desc, int frames, double degPerS) const;
     /// GPU ms of `desc` as `bodhi serve` sends it: the final stage alone as JPEG at its
     /// jpegQuality, through the renderer's GPU encoder where it has one, every pass timed. The
     /// fastest of `repeats` renders that follow unmeasured ones back to back, at least `repeats`
     /// of them and for at least `warmupMs` of wall time: maps the setting redraws are drawn by
     /// then, and the GPU's clocks, down while the CPU scored the last setting (an idle data-centre
     /// GPU can drop to a fifth of its clock), are up again.
-    double servedGpuMs(protocol::FrameDesc desc, int repeats, double warmupMs) const;
+    double servedGpuMs(core::FrameDesc desc, int repeats, double warmupMs) const;
     /// Scores a frame rendered with `quality`: its SSAO radius picks the AO truth, and a
     /// supersampled frame's shadow and AO stages (box-filtered over k x k samples) are scored
     /// against truths averaged over the same k x k sub-pixel positions (areaTruth), not through
     /// pixel centres.
-    TermErrors score(const protocol::FrameImage& frame, const protocol::Quality& quality) const;
+    TermErrors score(const core::FrameImage& frame, const core::Quality& quality) const;
     /// The diffuse truth of a frame of the reference's size: albedo x traced sky light / pi.
     Image diffuseTruth() const;
     /// The shadow and AO truths a frame rendered with `quality` is scored against.
-    const Image& shadowTruth(const protocol::Quality& quality) const;
-    const Image& aoTruth(const protocol::Quality& quality) const;
+    const Image& shadowTruth(const core::Quality& quality) const;
+    const Image& aoTruth(const core::Quality& quality) const;
     /// Scores an 8-bit final image (e.g. a decoded JPEG) of the full frame size.
     void scoreFinal(const Image& finalRgb, TermErrors& errors) const;
 
@@ -136,7 +136,7 @@ private:
     };
     const AreaTruth& areaTruth(int supersample, float aoRadius) const;
     /// The depth and normals of `desc` (one sample a pixel) as world-space surface points.
-    GBuffer renderGBuffer(protocol::FrameDesc desc, const render::FrameSetup& setup) const;
+    GBuffer renderGBuffer(core::FrameDesc desc, const render::FrameSetup& setup) const;
     mutable std::map<std::pair<int, float>, AreaTruth> mAreaTruths;
     /// The frame's diffuse with sky occlusion off (albedo x unoccluded map irradiance / pi):
     /// the diffuse truth's albedo, and what a frame's sky occlusion is read against.
@@ -151,6 +151,6 @@ private:
 std::string finalReferenceName(const ReferenceOptions& options);
 
 /// RGB of the final stage, 0..1 (from its sRGB 8-bit display data).
-Image finalRgb(const protocol::FrameImage& frame);
+Image finalRgb(const core::FrameImage& frame);
 
 }  // namespace bodhi::accuracy

@@ -16,7 +16,7 @@ inline nlohmann::json finiteOrNull(double v) {
 
 /// The settings of a sweep row or an auto choice, merged into `j`: the knobs, the JPEG quality
 /// and the resolution scale under their wire names.
-inline nlohmann::json withSettings(nlohmann::json j, const protocol::Quality& q, int jpegQuality,
+inline nlohmann::json withSettings(nlohmann::json j, const core::Quality& q, int jpegQuality,
                                    double resolutionScale) {
     j["quality"] = protocol::qualityToJson(q);
     j["jpeg_quality"] = jpegQuality;

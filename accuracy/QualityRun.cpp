@@ -12,7 +12,7 @@
 #include "accuracy/JsonOut.h"
 #include "accuracy/StressScenes.h"
 #include "accuracy/Sweep.h"
-#include "protocol/Paths.h"
+#include "core/Paths.h"
 
 #ifndef BODHI_SOURCE_DIR
 #define BODHI_SOURCE_DIR "."
@@ -61,10 +61,10 @@ SweepRow measureChoice(const Evaluator& ev, const AutoChoice& c, const SweepOpti
     row.quality = c.quality;
     row.jpegQuality = c.jpegQuality;
     row.resolutionScale = c.resolutionScale;
-    protocol::FrameDesc d = sc.desc;
+    core::FrameDesc d = sc.desc;
     d.width = std::max(16, int(std::lround(sc.desc.width * c.resolutionScale)));
     d.height = std::max(16, int(std::lround(sc.desc.height * c.resolutionScale)));
-    protocol::FrameImage frame = timedRender(ev, d, so, row.gpuMs, row.cpuMs);
+    core::FrameImage frame = timedRender(ev, d, so, row.gpuMs, row.cpuMs);
     row.costMs = so.costFromCpu ? row.cpuMs : row.gpuMs;
     row.errors = ev.score(frame, c.quality);
     // Checked as it would be sent: the final term after the chosen JPEG quality (the GPU cost
@@ -96,7 +96,7 @@ ErrorTarget asDefaultTarget(const std::vector<SweepRow>& rows) {
 }  // namespace
 
 int runQuality(const QualityRun& run) {
-    const protocol::FrameDesc& base = run.base;
+    const core::FrameDesc& base = run.base;
     const std::string& outDir = run.outDir;
     const SweepOptions& so = run.sweep;
     const ReferenceOptions& ro = run.reference;
@@ -133,7 +133,7 @@ int runQuality(const QualityRun& run) {
         std::filesystem::create_directories(outDir + "/scenes");
         for (std::size_t i = 0; i < sizes.size(); ++i)
             std::filesystem::create_directories(dirOf(i, outDir));
-        std::string assetDir = render::resolveAssetDir("", protocol::dataDir());
+        std::string assetDir = render::resolveAssetDir("", core::dataDir());
         std::vector<std::vector<SweepRow>> all(sizes.size());
         for (const auto& name : run.scenes) {
             SceneCase sceneCase;
@@ -195,7 +195,7 @@ int runQuality(const QualityRun& run) {
                              : std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3"
                                                                            : "python3";
             const std::string script =
-                protocol::dataPath(protocol::dataDir(), "plot_quality.py",
+                core::dataPath(core::dataDir(), "plot_quality.py",
                                    std::string(BODHI_SOURCE_DIR) + "/tools/plot_quality.py");
             std::string cmd = py + " '" + script + "' '" + dirOf(i, outDir) + "/quality.csv' '" +
                               dirOf(i, outDir) + "' '" + finalReferenceName(ro) + "'";

@@ -30,12 +30,12 @@ float surfaceOffset(float viewDepth) {
 
 }  // namespace
 
-GBuffer gbufferFromFrame(const protocol::FrameImage& frame, const glm::mat4& invViewProj) {
-    const protocol::StageImage* depth = nullptr;
-    const protocol::StageImage* normals = nullptr;
+GBuffer gbufferFromFrame(const core::FrameImage& frame, const glm::mat4& invViewProj) {
+    const core::StageImage* depth = nullptr;
+    const core::StageImage* normals = nullptr;
     for (const auto& s : frame.stages) {
-        if (s.stage == protocol::Stage::Depth) depth = &s;
-        if (s.stage == protocol::Stage::Normals) normals = &s;
+        if (s.stage == core::Stage::Depth) depth = &s;
+        if (s.stage == core::Stage::Normals) normals = &s;
     }
     if (!depth || !normals || depth->rgba32f.empty() || normals->rgba32f.empty())
         throw std::runtime_error("reference: the frame lacks EXR depth and normals stages");
@@ -69,18 +69,18 @@ GBuffer gbufferFromFrame(const protocol::FrameImage& frame, const glm::mat4& inv
     return g;
 }
 
-Image stageImage(const protocol::FrameImage& frame, protocol::Stage stage, int channels) {
+Image stageImage(const core::FrameImage& frame, core::Stage stage, int channels) {
     for (const auto& s : frame.stages) {
         if (s.stage != stage) continue;
         if (s.rgba32f.empty())
-            throw std::runtime_error("stage '" + std::string(protocol::stageName(stage)) +
+            throw std::runtime_error("stage '" + std::string(core::stageName(stage)) +
                                      "' has no float data (render with ImageFormat::Exr)");
         Image img(s.rawWidth, s.rawHeight, channels);
         for (std::size_t p = 0; p < img.pixels(); ++p)
             for (int c = 0; c < channels; ++c) img.data[p * channels + c] = s.rgba32f[p * 4 + c];
         return img;
     }
-    throw std::runtime_error("stage '" + std::string(protocol::stageName(stage)) +
+    throw std::runtime_error("stage '" + std::string(core::stageName(stage)) +
                              "' not in frame");
 }
 

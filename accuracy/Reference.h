@@ -20,7 +20,7 @@
 #include <glm/glm.hpp>
 
 #include "accuracy/Metrics.h"
-#include "protocol/FrameImage.h"
+#include "core/FrameImage.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/Scene.h"
 
@@ -62,10 +62,10 @@ struct GBuffer {
 
 /// The depth and normals stages of `frame` (rendered with ImageFormat::Exr) turned back into
 /// world positions with the frame's inverse view-projection. Throws if a stage is missing.
-GBuffer gbufferFromFrame(const protocol::FrameImage& frame, const glm::mat4& invViewProj);
+GBuffer gbufferFromFrame(const core::FrameImage& frame, const glm::mat4& invViewProj);
 
 /// One channel of a stage's raw float data (rows top to bottom), or all of RGB (channels = 3).
-Image stageImage(const protocol::FrameImage& frame, protocol::Stage stage, int channels = 1);
+Image stageImage(const core::FrameImage& frame, core::Stage stage, int channels = 1);
 
 /// How Embree builds its tree: High (spatial splits) traces fastest; Fast builds in less than
 /// half the time, for a scene of millions of triangles traced once (displaced height fields).

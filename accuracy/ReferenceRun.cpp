@@ -14,7 +14,7 @@
 #include "accuracy/PathTracer.h"
 #include "accuracy/StressScenes.h"
 #include "codec/ImageCodec.h"
-#include "protocol/Paths.h"
+#include "core/Paths.h"
 
 namespace bodhi::accuracy {
 
@@ -93,7 +93,7 @@ int runReference(ReferenceRun run) {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     };
     try {
-        std::string assetDir = render::resolveAssetDir("", protocol::dataDir());
+        std::string assetDir = render::resolveAssetDir("", core::dataDir());
         if (!stress.empty()) {
             std::string dir = std::filesystem::temp_directory_path() / "bodhi-stress";
             std::filesystem::create_directories(dir);
@@ -162,9 +162,9 @@ int runReference(ReferenceRun run) {
             PathTracer tracer(ev.cpuScene(), ev.rays(), ev.sky());
             const float exposure = sc.desc.exposure;
             Image jpeg = [&] {
-                const protocol::StageImage* fin = nullptr;
+                const core::StageImage* fin = nullptr;
                 for (const auto& st : frame.stages)
-                    if (st.stage == protocol::Stage::Final) fin = &st;
+                    if (st.stage == core::Stage::Final) fin = &st;
                 auto d = codec::decodeJpeg(
                     codec::encodeJpeg(fin->rgba8, fin->width, fin->height, sc.desc.jpegQuality));
                 return rgb8ToImage(d.rgba8, d.width, d.height);

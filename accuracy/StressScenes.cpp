@@ -106,7 +106,7 @@ void writeStressScene(const std::string& name, const std::string& path) {
 }
 
 SceneCase stressSceneCase(const std::string& name, const std::string& path,
-                          const protocol::FrameDesc& base) {
+                          const core::FrameDesc& base) {
     SceneCase c;
     c.name = name;
     c.scenePath = path;

@@ -18,6 +18,6 @@ void writeStressScene(const std::string& name, const std::string& path);
 
 /// The scene case to sweep: the scene file plus its light (the grazing sun for "grazing").
 SceneCase stressSceneCase(const std::string& name, const std::string& path,
-                          const protocol::FrameDesc& base);
+                          const core::FrameDesc& base);
 
 }  // namespace bodhi::accuracy

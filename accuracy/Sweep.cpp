@@ -13,8 +13,8 @@
 
 #include "accuracy/JsonOut.h"
 #include "codec/ImageCodec.h"
+#include "core/Knobs.h"
 #include "protocol/Json.h"
-#include "protocol/Knobs.h"
 
 namespace bodhi::accuracy {
 namespace {
@@ -24,7 +24,7 @@ double median(std::vector<double> v) {
     return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
-double frameGpuMs(const protocol::FrameImage& f) {
+double frameGpuMs(const core::FrameImage& f) {
     double ms = 0;
     for (const auto& p : f.passes)
         if (p.name != "view") ms += p.gpuMs;  // the 8-bit display views exist only for readback
@@ -33,13 +33,13 @@ double frameGpuMs(const protocol::FrameImage& f) {
 
 }  // namespace
 
-// The swept knobs: those of protocol::kQualityKnobs with sweep values, then the two that are
+// The swept knobs: those of core::kQualityKnobs with sweep values, then the two that are
 // not quality knobs.
 constexpr std::array<double, 5> kJpegSweep{40, 60, 75, 85, 95};
 constexpr std::array<double, 3> kScaleSweep{0.5, 0.75, 1.0};
 
-void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpeg, double& scale) {
-    if (const auto* k = protocol::findKnob(knob); k && !k->sweep.empty())
+void applyKnob(const std::string& knob, double v, core::Quality& q, int& jpeg, double& scale) {
+    if (const auto* k = core::findKnob(knob); k && !k->sweep.empty())
         k->set(q, v);
     else if (knob == "jpeg_quality")
         jpeg = int(v);
@@ -49,8 +49,8 @@ void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpe
         throw std::invalid_argument("unknown knob " + knob);
 }
 
-double knobValue(const std::string& knob, const protocol::Quality& q, int jpeg, double scale) {
-    if (const auto* k = protocol::findKnob(knob)) return k->get(q);
+double knobValue(const std::string& knob, const core::Quality& q, int jpeg, double scale) {
+    if (const auto* k = core::findKnob(knob)) return k->get(q);
     if (knob == "jpeg_quality") return jpeg;
     if (knob == "resolution_scale") return scale;
     return 0.0;
@@ -59,7 +59,7 @@ double knobValue(const std::string& knob, const protocol::Quality& q, int jpeg, 
 const std::vector<std::string>& knobNames() {
     static const std::vector<std::string> names = [] {
         std::vector<std::string> n;
-        for (const auto& k : protocol::kQualityKnobs)
+        for (const auto& k : core::kQualityKnobs)
             if (!k.sweep.empty()) n.emplace_back(k.wire);
         n.emplace_back("jpeg_quality");
         n.emplace_back("resolution_scale");
@@ -69,23 +69,23 @@ const std::vector<std::string>& knobNames() {
 }
 
 std::vector<double> knobValues(const std::string& knob) {
-    if (const auto* k = protocol::findKnob(knob); k && !k->sweep.empty())
+    if (const auto* k = core::findKnob(knob); k && !k->sweep.empty())
         return {k->sweep.begin(), k->sweep.end()};
     if (knob == "jpeg_quality") return {kJpegSweep.begin(), kJpegSweep.end()};
     if (knob == "resolution_scale") return {kScaleSweep.begin(), kScaleSweep.end()};
     throw std::invalid_argument("unknown knob " + knob);
 }
 
-protocol::FrameImage timedRender(const Evaluator& ev, const protocol::FrameDesc& d,
+core::FrameImage timedRender(const Evaluator& ev, const core::FrameDesc& d,
                                  const SweepOptions& o, double& gpuMs, double& cpuMs) {
-    protocol::FrameImage frame;
+    core::FrameImage frame;
     gpuMs = cpuMs = std::numeric_limits<double>::infinity();
     // The GPU cost comes from served frames; the scoring render is then needed only once. The
     // first render is the one scored (a temporal desc's history grows with each).
     for (int r = 0; r < (o.costFromCpu ? std::max(o.repeats, 1) : 1); ++r) {
         timespec c0{}, c1{};
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c0);
-        protocol::FrameImage f = ev.render(d);
+        core::FrameImage f = ev.render(d);
         clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &c1);
         cpuMs = std::min(cpuMs, (c1.tv_sec - c0.tv_sec) * 1e3 + (c1.tv_nsec - c0.tv_nsec) * 1e-6);
         gpuMs = std::min(gpuMs, frameGpuMs(f));
@@ -95,11 +95,11 @@ protocol::FrameImage timedRender(const Evaluator& ev, const protocol::FrameDesc&
     return frame;
 }
 
-double scoreJpeg(const Evaluator& ev, const protocol::FrameImage& frame, int quality,
+double scoreJpeg(const Evaluator& ev, const core::FrameImage& frame, int quality,
                  TermErrors& errors) {
-    const protocol::StageImage* fin = nullptr;
+    const core::StageImage* fin = nullptr;
     for (const auto& st : frame.stages)
-        if (st.stage == protocol::Stage::Final) fin = &st;
+        if (st.stage == core::Stage::Final) fin = &st;
     if (!fin) throw std::runtime_error("scoreJpeg: the frame has no final stage");
     std::vector<double> enc;
     std::vector<std::uint8_t> bytes;
@@ -133,7 +133,7 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         if (!o.knobs.empty() && std::find(o.knobs.begin(), o.knobs.end(), k) == o.knobs.end())
             continue;
         // The EVSM exponent changes nothing under VSM: swept only from an EVSM start.
-        if (k == "evsm_exponent" && sc.desc.quality.shadowFilter != protocol::ShadowFilter::Evsm)
+        if (k == "evsm_exponent" && sc.desc.quality.shadowFilter != core::ShadowFilter::Evsm)
             continue;
         // Supersampling is scored only against the path-traced truth: against the top-quality
         // frame, rendered once a pixel, a supersampled frame can only look worse.
@@ -152,10 +152,10 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         row.jpegQuality = sc.desc.jpegQuality;
         applyKnob(knob, value, row.quality, row.jpegQuality, row.resolutionScale);
         // The render scale applies only with temporal accumulation, which needs supersample 1.
-        if (knob == "render_scale") row.quality.temporal = protocol::Temporal::Taa;
-        const bool temporal = row.quality.temporal == protocol::Temporal::Taa;
+        if (knob == "render_scale") row.quality.temporal = core::Temporal::Taa;
+        const bool temporal = row.quality.temporal == core::Temporal::Taa;
         if (temporal) row.quality.supersample = 1;
-        protocol::FrameDesc d = sc.desc;
+        core::FrameDesc d = sc.desc;
         d.quality = row.quality;
         d.jpegQuality = row.jpegQuality;
         d.width = std::max(16, int(std::lround(sc.desc.width * row.resolutionScale)));
@@ -163,7 +163,7 @@ std::vector<SweepRow> runSweep(const Evaluator& ev, const SweepOptions& o) {
         // A temporal frame is scored with the history a session's frame has: a run-up of
         // frames into a fresh history, then the scored (first timed) one.
         if (temporal) ev.runUpTemporalHistory(d, o.temporalFrames, o.orbitDegPerS);
-        protocol::FrameImage frame = timedRender(ev, d, o, row.gpuMs, row.cpuMs);
+        core::FrameImage frame = timedRender(ev, d, o, row.gpuMs, row.cpuMs);
         row.errors = ev.score(frame, row.quality);
         // A jittered frame's G-buffer stages sit up to half a pixel off the pixel centres their
         // truths are traced through: of a temporal row only the resolved final compares.
@@ -227,16 +227,16 @@ std::string fmt(const char* f, double v) {
 
 // A setting's cell: enums by name, numbers %g.
 std::string settingCell(const std::string& knob, const SweepRow& r) {
-    const auto* k = protocol::findKnob(knob);
-    if (k && k->kind() == protocol::QualityKnob::Kind::Enum)
+    const auto* k = core::findKnob(knob);
+    if (k && k->kind() == core::QualityKnob::Kind::Enum)
         return std::string(k->name(int(k->get(r.quality))));
     return fmt("%g", knobValue(knob, r.quality, r.jpegQuality, r.resolutionScale));
 }
 
 double settingValue(const std::string& knob, const std::string& cell) {
-    const auto* k = protocol::findKnob(knob);
-    if (k && k->kind() == protocol::QualityKnob::Kind::Enum) {
-        int i = protocol::enumIndex(k->names, cell);
+    const auto* k = core::findKnob(knob);
+    if (k && k->kind() == core::QualityKnob::Kind::Enum) {
+        int i = core::enumIndex(k->names, cell);
         if (i < 0) throw std::invalid_argument(cell);
         return i;
     }

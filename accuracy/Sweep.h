@@ -12,7 +12,7 @@ struct SweepRow {
     std::string scene;
     std::string knob;  ///< "default", "shadow_map_size", ..., "jpeg_quality", "resolution_scale"
     double value = 0;
-    protocol::Quality quality;
+    core::Quality quality;
     int jpegQuality = 85;
     double resolutionScale = 1.0;
     double gpuMs = 0;   ///< summed pass times of the frame (display-view passes excluded)
@@ -48,20 +48,20 @@ std::vector<double> knobValues(const std::string& knob);
 const std::vector<std::string>& knobNames();
 /// Sets knob `knob` (a knobNames() entry, or "default" for none) to v; enum knobs take their
 /// index. The one place a knob name maps onto the settings.
-void applyKnob(const std::string& knob, double v, protocol::Quality& q, int& jpeg, double& scale);
+void applyKnob(const std::string& knob, double v, core::Quality& q, int& jpeg, double& scale);
 /// The value of `knob` in these settings (the inverse of applyKnob).
-double knobValue(const std::string& knob, const protocol::Quality& q, int jpeg, double scale);
+double knobValue(const std::string& knob, const core::Quality& q, int jpeg, double scale);
 
 /// The frame scored for `desc` (the first render) and its cost: gpuMs is
 /// Evaluator::servedGpuMs (the frame as a server sends it, JPEG included); cpuMs the process CPU
 /// time of the scoring render, the fastest of `repeats` (the minimum is the least disturbed by
 /// other load; llvmpipe's cost).
-protocol::FrameImage timedRender(const Evaluator& evaluator, const protocol::FrameDesc& desc,
+core::FrameImage timedRender(const Evaluator& evaluator, const core::FrameDesc& desc,
                                  const SweepOptions& options, double& gpuMs, double& cpuMs);
 
 /// Encodes the frame's final stage as JPEG at `quality`, decodes it and scores the decoded image
 /// as the final term of `errors`. Returns the encoder's wall time in ms (median of 5).
-double scoreJpeg(const Evaluator& evaluator, const protocol::FrameImage& frame, int quality,
+double scoreJpeg(const Evaluator& evaluator, const core::FrameImage& frame, int quality,
                  TermErrors& errors);
 
 std::vector<SweepRow> runSweep(const Evaluator& evaluator, const SweepOptions& options);

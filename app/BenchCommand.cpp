@@ -25,7 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "protocol/Paths.h"
+#include "core/Paths.h"
 #include "renderer/Renderer.h"
 #include "server/FrameEncoder.h"
 #include "server/FrameJob.h"
@@ -67,8 +67,8 @@ struct Run {
 };
 
 // The camera on a circle around the framing camera's target, at its distance and height.
-protocol::Camera orbit(const protocol::Camera& base, int i, int n) {
-    protocol::Camera c = base;
+core::Camera orbit(const core::Camera& base, int i, int n) {
+    core::Camera c = base;
     float dx = base.eye[0] - base.target[0], dz = base.eye[2] - base.target[2];
     float r = std::sqrt(dx * dx + dz * dz), a0 = std::atan2(dz, dx);
     float a = a0 + 6.2831853f * float(i) / float(std::max(n, 1)) * 0.25f;  // a quarter turn
@@ -76,14 +76,14 @@ protocol::Camera orbit(const protocol::Camera& base, int i, int n) {
     return c;
 }
 
-protocol::Vec3 sweepLight(const protocol::Vec3& base, int i) {
+core::Vec3 sweepLight(const core::Vec3& base, int i) {
     float a = 0.05f * float(i + 1);  // a new direction every frame
     float ca = std::cos(a), sa = std::sin(a);
     return {base[0] * ca - base[2] * sa, base[1], base[0] * sa + base[2] * ca};
 }
 
 struct EncodedFrame {
-    protocol::FrameImage frame;
+    core::FrameImage frame;
     std::size_t bytes = 0;  ///< of the first stage's file
     std::chrono::steady_clock::time_point encodeStart, encodeEnd;
     std::string error;
@@ -91,15 +91,15 @@ struct EncodedFrame {
 
 /// One frame through the server's frame job: rendered, then its first stage encoded as the
 /// server encodes it (the GPU's JPEG as it is, else TurboJPEG on this thread).
-EncodedFrame renderEncoded(render::Renderer& r, const protocol::FrameDesc& d) {
+EncodedFrame renderEncoded(render::Renderer& r, const core::FrameDesc& d) {
     EncodedFrame out;
     server::FrameJob job;
     job.desc = d;
-    job.encode = [&](std::shared_ptr<protocol::FrameImage> image) {
+    job.encode = [&](std::shared_ptr<core::FrameImage> image) {
         out.encodeStart = std::chrono::steady_clock::now();
         try {
             if (image->stages.empty()) throw std::runtime_error("no stage rendered");
-            server::FrameEncoder().encode(image->stages.front(), protocol::encodingOf(d),
+            server::FrameEncoder().encode(image->stages.front(), core::encodingOf(d),
                                           [&](auto bytes) { out.bytes = bytes.size(); });
         } catch (const std::exception& e) {
             out.error = e.what();
@@ -107,7 +107,7 @@ EncodedFrame renderEncoded(render::Renderer& r, const protocol::FrameDesc& d) {
         out.encodeEnd = std::chrono::steady_clock::now();
         out.frame = std::move(*image);
     };
-    job.fail = [&](std::shared_ptr<protocol::FrameImage>, const server::ApiError& e) {
+    job.fail = [&](std::shared_ptr<core::FrameImage>, const server::ApiError& e) {
         out.error = e.what();
     };
     server::runFrameJobNow(r, std::move(job));
@@ -123,12 +123,12 @@ Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path pat
     run.height = h;
     run.path = path;
     run.frames = frames;
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.scene = scene;
     d.width = w;
     d.height = h;
     if (path == Path::Baseline) {
-        d.quality.raster = protocol::Raster::Hardware;
+        d.quality.raster = core::Raster::Hardware;
         d.quality.computePasses = false;
     }
     r.setShadowCache(path == Path::Fast);
@@ -136,8 +136,8 @@ Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path pat
     // only joins the intervals); the baseline encodes on one core, as the seed did.
     const bool gpuJpeg = r.setGpuJpeg(path == Path::Fast) && path == Path::Fast;
     run.encoder = gpuJpeg ? "gpu" : "cpu";
-    const protocol::Camera base = r.framingCamera(scene);
-    const protocol::Vec3 light0 = d.light.direction;
+    const core::Camera base = r.framingCamera(scene);
+    const core::Vec3 light0 = d.light.direction;
     constexpr int kWarm = 5;
     for (int i = -kWarm; i < frames; ++i) {
         d.camera = orbit(base, std::max(i, 0), frames);
@@ -145,7 +145,7 @@ Run runOne(render::Renderer& r, const std::string& scene, int w, int h, Path pat
         auto t0 = std::chrono::steady_clock::now();
         const EncodedFrame e = renderEncoded(r, d);
         if (!e.error.empty()) throw std::runtime_error(scene + ": " + e.error);
-        const protocol::FrameImage& f = e.frame;
+        const core::FrameImage& f = e.frame;
         const auto e0 = e.encodeStart, t1 = e.encodeEnd;
         if (i < 0) continue;
         if (run.passOrder.empty())
@@ -382,7 +382,7 @@ int runBench(const BenchArgs& a) {
     render::Renderer r(opts);
     const auto info = r.info();
     const std::string assets =
-        render::resolveAssetDir(opts.assetDir, protocol::dataDir(opts.dataDir));
+        render::resolveAssetDir(opts.assetDir, core::dataDir(opts.dataDir));
     std::vector<std::string> names;
     for (const auto& s : scenes) {
         if (s == "default") {

@@ -2,8 +2,8 @@
 
 #include <cstdio>
 
-#include "protocol/Json.h"
-#include "protocol/Knobs.h"
+#include "core/Knobs.h"
+#include "core/Validate.h"
 
 namespace bodhi::app {
 namespace {
@@ -34,7 +34,7 @@ double number(const std::string& flag, const std::string& s) {
 
 }  // namespace
 
-void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& help) {
+void addSizeOption(CLI::App& app, core::FrameDesc& desc, const std::string& help) {
     app.add_option_function<std::string>(
            "--size",
            [&desc](const std::string& v) {
@@ -47,7 +47,7 @@ void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& 
                desc.width = int(w);
                desc.height = int(h);
            },
-           help + "; each side " + protocol::describe(protocol::field::kWidth.range))
+           help + "; each side " + core::describe(core::field::kWidth.range))
         ->type_name("WxH")
         ->default_str(std::to_string(desc.width) + "x" + std::to_string(desc.height));
 }
@@ -67,7 +67,7 @@ CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& siz
                     const double h = number("--sizes", parts[1]);
                     if (w != int(w) || h != int(h))
                         throw CLI::ValidationError("--sizes", "takes whole pixels, WxH");
-                    protocol::FrameDesc d;
+                    core::FrameDesc d;
                     d.width = int(w);
                     d.height = int(h);
                     validateDesc(d);  // the one definition of the image-size range
@@ -85,25 +85,25 @@ CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& siz
         }());
 }
 
-std::string fieldHelp(const protocol::FieldRange& f) {
-    return std::string(f.description) + " " + protocol::describe(f.range);
+std::string fieldHelp(const core::FieldRange& f) {
+    return std::string(f.description) + " " + core::describe(f.range);
 }
 
-void addCameraOptions(CLI::App& app, protocol::Camera& camera, bool& given) {
+void addCameraOptions(CLI::App& app, core::Camera& camera, bool& given) {
     const auto mark = [&given](CLI::Option* o) {
         o->each([&given](const std::string&) { given = true; });
     };
     mark(addVec3Option(app, "--eye", camera.eye, "camera position (default: framing the model)"));
     mark(addVec3Option(app, "--target", camera.target, "point the camera looks at"));
     mark(addVec3Option(app, "--up", camera.up, "camera up vector"));
-    using namespace protocol::field;
-    const auto flag = [](const protocol::FieldRange& f) { return std::string(f.flag); };
+    using namespace core::field;
+    const auto flag = [](const core::FieldRange& f) { return std::string(f.flag); };
     mark(app.add_option(flag(kFovDeg), camera.fovDeg, fieldHelp(kFovDeg))->type_name("DEG"));
     mark(app.add_option(flag(kNear), camera.nearPlane, fieldHelp(kNear))->type_name("N"));
     mark(app.add_option(flag(kFar), camera.farPlane, fieldHelp(kFar))->type_name("F"));
 }
 
-CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec3& out,
+CLI::Option* addVec3Option(CLI::App& app, const std::string& name, core::Vec3& out,
                            const std::string& help) {
     return app
         .add_option_function<std::string>(
@@ -117,9 +117,9 @@ CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec
         ->type_name("x,y,z");
 }
 
-void addQualityOptions(CLI::App& app, protocol::Quality& q, const std::vector<std::string>& flags) {
-    using Kind = protocol::QualityKnob::Kind;
-    for (const auto& k : protocol::kQualityKnobs) {
+void addQualityOptions(CLI::App& app, core::Quality& q, const std::vector<std::string>& flags) {
+    using Kind = core::QualityKnob::Kind;
+    for (const auto& k : core::kQualityKnobs) {
         const std::string flag(k.flag);
         if (!flags.empty() && std::find(flags.begin(), flags.end(), flag) == flags.end()) continue;
         std::string help = std::string(k.description) + ": quality." + std::string(k.wire);
@@ -130,12 +130,12 @@ void addQualityOptions(CLI::App& app, protocol::Quality& q, const std::vector<st
             continue;
         }
         help +=
-            " " + protocol::describeValues(k) + " (default " + protocol::describeDefault(k) + ")";
+            " " + core::describeValues(k) + " (default " + core::describeDefault(k) + ")";
         if (k.kind() == Kind::Enum) {
             std::vector<std::string> names(k.names.begin(), k.names.end());
             app.add_option_function<std::string>(
                    flag,
-                   [&q, &k](const std::string& v) { k.set(q, protocol::enumIndex(k.names, v)); },
+                   [&q, &k](const std::string& v) { k.set(q, core::enumIndex(k.names, v)); },
                    help)
                 ->check(CLI::IsMember(names))
                 ->type_name(std::string(k.metavar));
@@ -147,7 +147,7 @@ void addQualityOptions(CLI::App& app, protocol::Quality& q, const std::vector<st
                    const double x = number(flag, v);
                    if (k.kind() == Kind::Int && x != double(int(x)))
                        throw CLI::ValidationError(flag, "takes an integer");
-                   // The range itself is protocol::validate's (one definition, its message).
+                   // The range itself is core::validate's (one definition, its message).
                    k.set(q, x);
                },
                help)
@@ -163,29 +163,29 @@ void addOrbitOption(CLI::App& app, double& degPerS) {
         ->capture_default_str();
 }
 
-void addJpegChromaOption(CLI::App& app, protocol::JpegChroma& chroma) {
-    const std::vector<std::string> names(protocol::kJpegChromaNames.begin(),
-                                         protocol::kJpegChromaNames.end());
+void addJpegChromaOption(CLI::App& app, core::JpegChroma& chroma) {
+    const std::vector<std::string> names(core::kJpegChromaNames.begin(),
+                                         core::kJpegChromaNames.end());
     app.add_option_function<std::string>(
            "--jpeg-chroma",
            [&chroma](const std::string& v) {
-               chroma = protocol::JpegChroma(protocol::enumIndex(protocol::kJpegChromaNames, v));
+               chroma = core::JpegChroma(core::enumIndex(core::kJpegChromaNames, v));
            },
            "JPEG chroma sampling: 420 halves Cb and Cr each way, 444 keeps them whole "
            "(jpeg_chroma; default " +
-               std::string(protocol::kJpegChromaNames[std::size_t(chroma)]) + ")")
+               std::string(core::kJpegChromaNames[std::size_t(chroma)]) + ")")
         ->check(CLI::IsMember(names))
         ->type_name("420|444");
 }
 
-void addSceneLimitOptions(CLI::App& app, protocol::SceneLimits& limits) {
-    const protocol::SceneLimits defaults;
-    for (const auto& f : protocol::kSceneLimitFields) {
+void addSceneLimitOptions(CLI::App& app, core::SceneLimits& limits) {
+    const core::SceneLimits defaults;
+    for (const auto& f : core::kSceneLimitFields) {
         const std::string flag(f.flag);
         app.add_option_function<std::string>(
                flag,
                [&limits, &f, flag](const std::string& v) {
-                   if (!protocol::setSceneLimit(limits, f, v))
+                   if (!core::setSceneLimit(limits, f, v))
                        throw CLI::ValidationError(flag, "takes a whole number from 1 to 2^62");
                },
                std::string(f.help) + " (default " + std::to_string(defaults.*f.member) + ")")
@@ -194,12 +194,12 @@ void addSceneLimitOptions(CLI::App& app, protocol::SceneLimits& limits) {
     }
 }
 
-void validateDesc(const protocol::FrameDesc& desc) {
+void validateDesc(const core::FrameDesc& desc) {
     try {
-        protocol::validate(desc);
-    } catch (const protocol::ValidationError& e) {
+        core::validate(desc);
+    } catch (const core::ValidationError& e) {
         std::string flag;
-        for (const auto& k : protocol::kQualityKnobs)
+        for (const auto& k : core::kQualityKnobs)
             if (e.field == "quality." + std::string(k.wire))
                 flag = " (" + std::string(k.flag) + ")";
         throw UsageError(e.field + flag + ": " + e.what());

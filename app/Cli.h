@@ -9,9 +9,9 @@
 
 #include <CLI/CLI.hpp>
 
-#include "protocol/FrameDesc.h"
-#include "protocol/Knobs.h"
-#include "protocol/SceneLimits.h"
+#include "core/FrameDesc.h"
+#include "core/Knobs.h"
+#include "core/SceneLimits.h"
 
 namespace bodhi::app {
 
@@ -19,7 +19,7 @@ namespace bodhi::app {
 inline constexpr int kUsageExit = 2;
 
 /// A flag whose value parsed but makes no sense (after parsing: a combination, a file suffix, a
-/// FrameDesc that protocol::validate refused). Printed with the subcommand's name; exit 2.
+/// FrameDesc that core::validate refused). Printed with the subcommand's name; exit 2.
 struct UsageError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
@@ -31,8 +31,8 @@ struct Command {
     std::function<int()> run;
 };
 
-/// `--size WxH` onto desc.width/height (range checks are protocol::validate's).
-void addSizeOption(CLI::App& app, protocol::FrameDesc& desc, const std::string& help);
+/// `--size WxH` onto desc.width/height (range checks are core::validate's).
+void addSizeOption(CLI::App& app, core::FrameDesc& desc, const std::string& help);
 /// A list default as --help shows it: the items joined by commas ("85,50").
 template <class T>
 std::string joined(const std::vector<T>& items) {
@@ -46,25 +46,25 @@ CLI::Option* addSizesOption(CLI::App& app, std::vector<std::pair<int, int>>& siz
                             const std::string& help);
 /// The camera's flags (--eye, --target, --up, --fov, --near, --far) onto `camera`; `given` is
 /// set when any of them is (the caller then uses it instead of the scene's framing camera).
-void addCameraOptions(CLI::App& app, protocol::Camera& camera, bool& given);
+void addCameraOptions(CLI::App& app, core::Camera& camera, bool& given);
 /// A FrameDesc field's flag help from its table row: "what it is [range]".
-std::string fieldHelp(const protocol::FieldRange& f);
+std::string fieldHelp(const core::FieldRange& f);
 /// `--NAME x,y,z`.
-CLI::Option* addVec3Option(CLI::App& app, const std::string& name, protocol::Vec3& out,
+CLI::Option* addVec3Option(CLI::App& app, const std::string& name, core::Vec3& out,
                            const std::string& help);
-/// One flag per protocol::kQualityKnobs entry whose flag is in `flags` (all when empty), with
+/// One flag per core::kQualityKnobs entry whose flag is in `flags` (all when empty), with
 /// the knob's description, range and default in the help.
-void addQualityOptions(CLI::App& app, protocol::Quality& quality,
+void addQualityOptions(CLI::App& app, core::Quality& quality,
                        const std::vector<std::string>& flags = {});
-/// `--jpeg-chroma 420|444` (protocol::kJpegChromaNames).
-void addJpegChromaOption(CLI::App& app, protocol::JpegChroma& chroma);
+/// `--jpeg-chroma 420|444` (core::kJpegChromaNames).
+void addJpegChromaOption(CLI::App& app, core::JpegChroma& chroma);
 /// --orbit-deg-s: the speed of the camera orbit a temporal history is run up along (degrees a
 /// second at 30 frames a second; 0: at rest), for `bodhi reference` and `bodhi quality`.
 void addOrbitOption(CLI::App& app, double& degPerS);
-/// One flag per protocol::kSceneLimitFields entry (what a scene file may cost).
-void addSceneLimitOptions(CLI::App& app, protocol::SceneLimits& limits);
-/// protocol::validate(desc), a failure rethrown as a UsageError naming the field.
-void validateDesc(const protocol::FrameDesc& desc);
+/// One flag per core::kSceneLimitFields entry (what a scene file may cost).
+void addSceneLimitOptions(CLI::App& app, core::SceneLimits& limits);
+/// core::validate(desc), a failure rethrown as a UsageError naming the field.
+void validateDesc(const core::FrameDesc& desc);
 
 /// "  BODHI_ASSETS  ..." lines for a subcommand's help footer.
 std::string environmentHelp();

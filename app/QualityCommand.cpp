@@ -4,15 +4,15 @@
 #include "accuracy/Commands.h"
 #include "accuracy/StressScenes.h"
 #include "app/AccuracyCommands.h"
-#include "protocol/AutoQualityTable.h"
+#include "core/AutoQualityTable.h"
 
 namespace bodhi::app {
 
 Command addQualityCommand(CLI::App& root) {
     auto run = std::make_shared<accuracy::QualityRun>();
     accuracy::QualityRun& q = *run;
-    q.base.width = protocol::kUnsizedEntryWidth;
-    q.base.height = protocol::kUnsizedEntryHeight;
+    q.base.width = core::kUnsizedEntryWidth;
+    q.base.height = core::kUnsizedEntryHeight;
     CLI::App* app = root.add_subcommand(
         "quality", "sweep the quality knobs against the reference: CSV, chart, quality=auto table");
     std::vector<std::string> scenes(accuracy::stressSceneNames().begin(),

@@ -28,7 +28,7 @@ Command addReferenceCommand(CLI::App& root) {
     auto run = std::make_shared<accuracy::ReferenceRun>();
     // The camera, when any of its flags is given (else the scene's framing camera).
     struct CameraFlags {
-        protocol::Camera camera;
+        core::Camera camera;
         bool given = false;
     };
     auto cam = std::make_shared<CameraFlags>();
@@ -56,7 +56,7 @@ Command addReferenceCommand(CLI::App& root) {
     addVec3Option(*app, "--light-dir", r.scene.desc.light.direction,
                   "direction the sun's light travels");
     {
-        using namespace protocol::field;
+        using namespace core::field;
         app->add_option(std::string(kPointLightCount.flag), r.scene.desc.pointLights.count,
                         fieldHelp(kPointLightCount))
             ->capture_default_str();

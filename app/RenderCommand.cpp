@@ -16,22 +16,22 @@
 
 #include "accuracy/Metrics.h"
 #include "codec/ImageCodec.h"
-#include "protocol/AutoQualityTable.h"
+#include "core/Knobs.h"
+#include "core/Paths.h"
+#include "protocol/AutoQualityJson.h"
 #include "protocol/Json.h"
-#include "protocol/Knobs.h"
-#include "protocol/Paths.h"
 #include "renderer/Renderer.h"
 #include "server/FrameEncoder.h"
 #include "server/FrameJob.h"
 
 namespace bodhi::app {
 namespace {
-using protocol::Stage;
+using core::Stage;
 
 std::string withStage(const std::string& path, Stage s, bool several) {
     if (!several) return path;
     auto dot = path.rfind('.');
-    return path.substr(0, dot) + "_" + std::string(protocol::stageName(s)) + path.substr(dot);
+    return path.substr(0, dot) + "_" + std::string(core::stageName(s)) + path.substr(dot);
 }
 
 std::string extension(const std::string& path) {
@@ -42,16 +42,16 @@ std::string extension(const std::string& path) {
 }
 
 /// The file format a path's extension names (checked by the caller: png, jpg/jpeg or exr).
-protocol::ImageFormat formatOf(const std::string& path) {
+core::ImageFormat formatOf(const std::string& path) {
     const std::string e = extension(path);
-    return e == "png"   ? protocol::ImageFormat::Png
-           : e == "exr" ? protocol::ImageFormat::Exr
-                        : protocol::ImageFormat::Jpeg;
+    return e == "png"   ? core::ImageFormat::Png
+           : e == "exr" ? core::ImageFormat::Exr
+                        : core::ImageFormat::Jpeg;
 }
 
 /// `img` as the file `path` names, through the server's encoder (the GPU's JPEG as it is).
-std::vector<std::uint8_t> encodeFile(const std::string& path, const protocol::StageImage& img,
-                                     protocol::Encoding enc) {
+std::vector<std::uint8_t> encodeFile(const std::string& path, const core::StageImage& img,
+                                     core::Encoding enc) {
     enc.format = formatOf(path);
     std::vector<std::uint8_t> out;
     server::FrameEncoder().encode(img, enc, [&](std::span<const std::uint8_t> bytes) {
@@ -69,7 +69,7 @@ struct OutputFile {
 struct PassSamples {
     std::vector<std::string> order;
     std::map<std::string, std::vector<double>> ms;
-    void add(const protocol::FrameImage& f, bool first) {
+    void add(const core::FrameImage& f, bool first) {
         if (first)
             for (const auto& p : f.passes) order.push_back(p.name);
         for (const auto& p : f.passes) ms[p.name].push_back(p.gpuMs);
@@ -88,13 +88,13 @@ double medianOf(std::vector<double> v) {
 /// The final stage through both JPEG encoders against its RGBA8 (read back with the GPU encoder
 /// off): milliseconds, bytes, PSNR and SSIM. `gpuFrame`: the last frame rendered with the GPU
 /// encoder (its "jpeg" pass time and readback are in it), null when it was off.
-void compareEncoders(render::Renderer& renderer, const protocol::FrameDesc& desc,
-                     const protocol::FrameImage* gpuFrame, int repeat) {
-    protocol::FrameDesc one = desc;
+void compareEncoders(render::Renderer& renderer, const core::FrameDesc& desc,
+                     const core::FrameImage* gpuFrame, int repeat) {
+    core::FrameDesc one = desc;
     one.stages = {Stage::Final};
     const bool gpuOn = gpuFrame != nullptr;
     renderer.setGpuJpeg(false);
-    const protocol::FrameImage ref = renderer.render(one);
+    const core::FrameImage ref = renderer.render(one);
     if (!ref.ok() || ref.stages.empty()) return;
     const auto& src = ref.stages[0];
     const auto reference = accuracy::rgb8ToImage(src.pixels(), src.width, src.height);
@@ -106,7 +106,7 @@ void compareEncoders(render::Renderer& renderer, const protocol::FrameDesc& desc
     };
     std::printf("JPEG encoders, final stage %dx%d, quality %d, chroma %s (median of %d):\n",
                 src.width, src.height, desc.jpegQuality,
-                std::string(protocol::kJpegChromaNames[std::size_t(desc.jpegChroma)]).c_str(),
+                std::string(core::kJpegChromaNames[std::size_t(desc.jpegChroma)]).c_str(),
                 repeat);
     std::printf("  %-10s %10s %10s %10s %9s %7s\n", "encoder", "GPU ms", "CPU ms", "bytes",
                 "PSNR dB", "SSIM");
@@ -147,12 +147,12 @@ void compareEncoders(render::Renderer& renderer, const protocol::FrameDesc& desc
 }
 
 struct RenderArgs {
-    protocol::FrameDesc desc;
+    core::FrameDesc desc;
     render::RendererOptions opts;
-    std::string output, sheet, autoTable = protocol::defaultAutoQualityPath(protocol::dataDir());
+    std::string output, sheet, autoTable = core::defaultAutoQualityPath(core::dataDir());
     int repeat = 1;
     bool gpuEncoder = false, encoderAsked = false, autoQuality = false;
-    protocol::Camera cam;
+    core::Camera cam;
     bool haveCam = false;
     std::vector<std::string> stages;
 };
@@ -169,12 +169,12 @@ Command addRenderCommand(CLI::App& root) {
                     "glTF 2.0 scene (default: the built-in dragon scene)");
     addSizeOption(*app, a.desc, "image size");
     addCameraOptions(*app, a.cam, a.haveCam);
-    const auto flag = [](const protocol::FieldRange& f) { return std::string(f.flag); };
-    using namespace protocol::field;
+    const auto flag = [](const core::FieldRange& f) { return std::string(f.flag); };
+    using namespace core::field;
     app->add_option("--stage", a.stages, "stages to output, or 'all'; see --list-stages")
         ->default_str([&a] {
             std::vector<std::string> names;
-            for (auto s : a.desc.stages) names.emplace_back(protocol::stageName(s));
+            for (auto s : a.desc.stages) names.emplace_back(core::stageName(s));
             return joined(names);
         }())
         ->delimiter(',')
@@ -221,9 +221,9 @@ Command addRenderCommand(CLI::App& root) {
     app->add_flag_callback(
         "--list-stages",
         [] {
-            for (std::size_t s = 0; s < protocol::kStageCount; ++s)
-                std::printf("%-15s %s\n", std::string(protocol::kStageNames[s]).c_str(),
-                            std::string(protocol::kStageDescriptions[s]).c_str());
+            for (std::size_t s = 0; s < core::kStageCount; ++s)
+                std::printf("%-15s %s\n", std::string(core::kStageNames[s]).c_str(),
+                            std::string(core::kStageDescriptions[s]).c_str());
             throw CLI::Success();
         },
         "print the stage names and what each shows");
@@ -239,10 +239,10 @@ std::vector<Stage> stagesNamed(const std::vector<std::string>& names) {
     for (const auto& n : names) {
         if (n == "all") {
             out.clear();
-            for (std::size_t s = 0; s < protocol::kStageCount; ++s) out.push_back(Stage(s));
+            for (std::size_t s = 0; s < core::kStageCount; ++s) out.push_back(Stage(s));
             break;
         }
-        auto s = protocol::stageFromName(n);
+        auto s = core::stageFromName(n);
         if (!s) throw UsageError("unknown stage '" + n + "' (see --list-stages)");
         out.push_back(*s);
     }
@@ -251,15 +251,15 @@ std::vector<Stage> stagesNamed(const std::vector<std::string>& names) {
 
 /// --quality auto: the table's knobs for the scene (a --scene file by its stem) and size.
 void applyAutoQuality(RenderArgs& a) {
-    protocol::FrameDesc& desc = a.desc;
-    protocol::FrameDesc probe = desc;
+    core::FrameDesc& desc = a.desc;
+    core::FrameDesc probe = desc;
     if (!a.opts.scenePath.empty())
         probe.scene = std::filesystem::path(a.opts.scenePath).stem().string();
     std::string note, measured;
     try {
-        const auto table = protocol::AutoQualityTable::load(a.autoTable);
+        const auto table = protocol::loadAutoQualityTable(a.autoTable);
         if (!table.loaded()) throw std::runtime_error(table.error());
-        measured = protocol::measuredSize(*table.apply(probe));  // the frame's size decides
+        measured = core::measuredSize(*table.apply(probe));  // the frame's size decides
         note = table.fallbackNote(probe.scene);
     } catch (const std::exception& e) {
         throw UsageError(std::string("--quality auto: ") + e.what());
@@ -269,12 +269,12 @@ void applyAutoQuality(RenderArgs& a) {
     // Same rule as the server: a scene without its own entry gets the default scene's.
     if (!note.empty()) std::fprintf(stderr, "bodhi render: quality=auto: %s\n", note.c_str());
     std::printf("quality=auto (%s, scene %s, measured at %s): %s\n", a.autoTable.c_str(),
-                probe.scene.c_str(), measured.c_str(), protocol::describeQuality(desc).c_str());
+                probe.scene.c_str(), measured.c_str(), core::describeQuality(desc).c_str());
 }
 
 /// The desc the flags describe, checked.
 void prepareDesc(RenderArgs& a) {
-    protocol::FrameDesc& desc = a.desc;
+    core::FrameDesc& desc = a.desc;
     const std::string &output = a.output, &sheet = a.sheet;
     desc.autoQuality = a.autoQuality;
     if (!a.stages.empty()) desc.stages = stagesNamed(a.stages);
@@ -288,16 +288,16 @@ void prepareDesc(RenderArgs& a) {
     if (desc.autoQuality) applyAutoQuality(a);
     if (!sheet.empty()) {
         desc.stages.clear();
-        for (std::size_t s = 0; s < protocol::kStageCount; ++s) desc.stages.push_back(Stage(s));
+        for (std::size_t s = 0; s < core::kStageCount; ++s) desc.stages.push_back(Stage(s));
     }
-    if (extension(output) == "exr") desc.format = protocol::ImageFormat::Exr;
-    if (extension(output) == "png" || !sheet.empty()) desc.format = protocol::ImageFormat::Png;
+    if (extension(output) == "exr") desc.format = core::ImageFormat::Exr;
+    if (extension(output) == "png" || !sheet.empty()) desc.format = core::ImageFormat::Png;
 }
 
 /// Each stage of `frame` tiled 5x2 into one picture.
-protocol::StageImage contactSheet(const protocol::FrameImage& frame, int w, int h) {
+core::StageImage contactSheet(const core::FrameImage& frame, int w, int h) {
     const int cols = 5, rows = 2;
-    protocol::StageImage all;
+    core::StageImage all;
     all.width = w * cols;
     all.height = h * rows;
     all.rgba8.assign(std::size_t(all.width) * all.height * 4, 0);
@@ -311,14 +311,14 @@ protocol::StageImage contactSheet(const protocol::FrameImage& frame, int w, int 
 }
 
 /// The files -o and --contact-sheet name, encoded from `frame` (not yet written).
-std::vector<OutputFile> encodeOutputs(const RenderArgs& a, const protocol::FrameImage& frame) {
+std::vector<OutputFile> encodeOutputs(const RenderArgs& a, const core::FrameImage& frame) {
     std::vector<OutputFile> files;
-    const protocol::Encoding enc = protocol::encodingOf(a.desc);
+    const core::Encoding enc = core::encodingOf(a.desc);
     for (const auto& img : frame.stages) {
         if (a.output.empty()) break;
         std::string path =
             withStage(a.output, img.stage, frame.stages.size() > 1 && a.sheet.empty());
-        files.push_back({path, "(" + std::string(protocol::stageName(img.stage)) + ")",
+        files.push_back({path, "(" + std::string(core::stageName(img.stage)) + ")",
                          encodeFile(path, img, enc)});
     }
     if (!a.sheet.empty())
@@ -330,14 +330,14 @@ std::vector<OutputFile> encodeOutputs(const RenderArgs& a, const protocol::Frame
     return files;
 }
 
-void printPasses(const render::Renderer& renderer, const protocol::FrameDesc& desc,
-                 const protocol::FrameImage& frame, const PassSamples& samples, int repeat) {
+void printPasses(const render::Renderer& renderer, const core::FrameDesc& desc,
+                 const core::FrameImage& frame, const PassSamples& samples, int repeat) {
     auto median = [](std::vector<double> v) {
         std::sort(v.begin(), v.end());
         return v[v.size() / 2];
     };
     // The rasteriser this frame used (the renderer's start-up line says what auto means here).
-    const std::string raster = desc.quality.raster == protocol::Raster::Auto
+    const std::string raster = desc.quality.raster == core::Raster::Auto
                                    ? renderer.info().rasterAuto + " (auto)"
                                    : std::string(protocol::rasterName(desc.quality.raster));
     std::printf("%dx%d, %s passes, %s raster, %llu triangles drawn, median of %d frame(s):\n",
@@ -365,7 +365,7 @@ void printPasses(const render::Renderer& renderer, const protocol::FrameDesc& de
 
 int runRender(RenderArgs& a) {
     prepareDesc(a);
-    protocol::FrameDesc& desc = a.desc;
+    core::FrameDesc& desc = a.desc;
     render::Renderer renderer(a.opts);
     renderer.setLendPixels(true);  // as `bodhi serve` does: (render cpu) is what a server pays
     if (a.gpuEncoder && !renderer.setGpuJpeg(true)) {
@@ -373,18 +373,18 @@ int runRender(RenderArgs& a) {
                      renderer.info().gpuJpegNote.c_str());
         return 1;
     }
-    protocol::FrameImage frame;
+    core::FrameImage frame;
     PassSamples samples;
     std::vector<OutputFile> files;
     // Temporal frames accumulate into one history: --repeat N at rest converges a still over N
     // jittered frames (the last is written).
-    if (desc.quality.temporal == protocol::Temporal::Taa) desc.historyId = 1;
+    if (desc.quality.temporal == core::Temporal::Taa) desc.historyId = 1;
     for (int r = 0; r < a.repeat; ++r) {
         // The server's frame job: rendered, then the last frame's outputs encoded.
         std::string error;
         server::FrameJob job;
         job.desc = desc;
-        job.encode = [&](std::shared_ptr<protocol::FrameImage> image) {
+        job.encode = [&](std::shared_ptr<core::FrameImage> image) {
             try {
                 if (r + 1 == a.repeat) files = encodeOutputs(a, *image);
             } catch (const std::exception& e) {
@@ -392,7 +392,7 @@ int runRender(RenderArgs& a) {
             }
             frame = std::move(*image);
         };
-        job.fail = [&](std::shared_ptr<protocol::FrameImage>, const server::ApiError& e) {
+        job.fail = [&](std::shared_ptr<core::FrameImage>, const server::ApiError& e) {
             error = e.what();
         };
         server::runFrameJobNow(renderer, std::move(job));
@@ -403,7 +403,7 @@ int runRender(RenderArgs& a) {
         samples.add(frame, r == 0);
     }
     printPasses(renderer, desc, frame, samples, a.repeat);
-    if (a.encoderAsked && desc.format == protocol::ImageFormat::Jpeg &&
+    if (a.encoderAsked && desc.format == core::ImageFormat::Jpeg &&
         std::find(desc.stages.begin(), desc.stages.end(), Stage::Final) != desc.stages.end())
         compareEncoders(renderer, desc, a.gpuEncoder ? &frame : nullptr, a.repeat);
     for (const auto& f : files) {

@@ -26,7 +26,7 @@ namespace bodhi::app {
 namespace {
 
 struct VideoArgs {
-    protocol::FrameDesc desc;
+    core::FrameDesc desc;
     int frames = 45;
     double fps = 30.0;
     double orbitDegPerS = 45.0;
@@ -119,13 +119,13 @@ void finish(Row& r, const std::vector<Score>& ssim, const std::vector<double>& e
 }
 
 int runVideo(VideoArgs& a) {
-    protocol::FrameDesc& d = a.desc;
+    core::FrameDesc& d = a.desc;
     const int w = d.width, h = d.height;
     if (!codec::yuv::fits420(w, h))
         throw UsageError("--size: H.264 needs an even width and height");
     render::Renderer r(a.opts);
     const auto info = r.info();
-    const protocol::Camera base = r.framingCamera(d.scene);
+    const core::Camera base = r.framingCamera(d.scene);
     const float dx = base.eye[0] - base.target[0], dz = base.eye[2] - base.target[2];
     const float radius = std::sqrt(dx * dx + dz * dz), a0 = std::atan2(dz, dx);
     const auto layout = codec::yuv::Nv12Layout::of(w, h);
@@ -141,9 +141,9 @@ int runVideo(VideoArgs& a) {
         d.camera = base;
         d.camera->eye = {base.target[0] + radius * std::cos(angle), base.eye[1],
                          base.target[2] + radius * std::sin(angle)};
-        d.format = protocol::ImageFormat::Png;
+        d.format = core::ImageFormat::Png;
         auto png = r.render(d);
-        d.format = protocol::ImageFormat::H264;
+        d.format = core::ImageFormat::H264;
         auto vid = r.render(d);
         if (!png.ok() || !vid.ok()) throw std::runtime_error(png.ok() ? vid.error : png.error);
         const auto px = png.stages.at(0).pixels();

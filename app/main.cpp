@@ -10,12 +10,12 @@
 #include "app/RenderCommand.h"
 #include "app/ServeCommand.h"
 #include "app/VideoCommand.h"
-#include "protocol/Version.h"
+#include "core/Version.h"
 #include "renderer/Renderer.h"
 
 namespace {
 
-std::unique_ptr<bodhi::protocol::FrameRenderer> makeRenderer(const bodhi::server::ServerConfig& c) {
+std::unique_ptr<bodhi::core::FrameRenderer> makeRenderer(const bodhi::server::ServerConfig& c) {
     bodhi::render::RendererOptions o;
     o.gpuIndex = c.gpu;
     o.scenePath = c.scene == "default" ? std::string() : c.scene;  // "default": the built scene

@@ -1,4 +1,4 @@
-# install() and the .deb (CPack). Layout under the prefix (protocol/Paths.h finds it from the
+# install() and the .deb (CPack). Layout under the prefix (core/Paths.h finds it from the
 # executable, <prefix>/bin/bodhi -> <prefix>/share/bodhi):
 #   bin/bodhi
 #   share/bodhi/assets/default.glb, assets/skies/*.exr   the default scene (BODHI_ASSET_DIR)

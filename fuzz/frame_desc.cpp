@@ -7,6 +7,7 @@
 #include "protocol/Json.h"
 #include "protocol/Stream.h"
 
+using namespace bodhi::core;
 using namespace bodhi::protocol;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

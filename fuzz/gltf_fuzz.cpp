@@ -34,7 +34,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     } else {
         return 0;
     }
-    bodhi::protocol::SceneLimits limits;
+    bodhi::core::SceneLimits limits;
     limits.fileBytes = 1 << 20;
     limits.triangles = 100000;
     limits.nodeInstances = 10000;

@@ -29,7 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         else if (m.type != T::Stats)
             fs.service->updateSession(id, &m.patch, {}, seq);
         return 0;
-    } catch (const protocol::ValidationError&) {
+    } catch (const core::ValidationError&) {
     } catch (const server::ApiError&) {
     }
     const auto after = fs.service->session(id);

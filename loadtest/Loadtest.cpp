@@ -321,13 +321,13 @@ bool checkLoadtestOptions(const Options& o, std::string& error) {
     }
     // The same checks the server makes, so a typo fails here rather than as N error replies.
     try {
-        protocol::FrameDesc d;
+        core::FrameDesc d;
         nlohmann::json patch = o.desc;
         patch["width"] = o.width;
         patch["height"] = o.height;
         if (!o.format.empty()) patch["format"] = o.format;
         protocol::applyPatch(d, patch);
-    } catch (const protocol::ValidationError& e) {
+    } catch (const core::ValidationError& e) {
         error = "--desc: " + e.field + ": " + e.what();
         return false;
     }

@@ -5,11 +5,11 @@
 #include <cstdio>
 #include <string>
 
-#include "protocol/FrameImage.h"
+#include "core/FrameImage.h"
 
 namespace bodhi::protocol {
 
-inline std::string passTimesHeader(const FrameImage& f) {
+inline std::string passTimesHeader(const core::FrameImage& f) {
     std::string s;
     for (const auto& p : f.passes) {
         char ms[32];

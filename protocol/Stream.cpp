@@ -9,6 +9,7 @@
 #include "protocol/Json.h"
 
 namespace bodhi::protocol {
+using namespace core;
 namespace {
 
 // Explicit byte-by-byte little-endian writes: the layout is the documented one whatever the host.

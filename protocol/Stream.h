@@ -12,7 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "protocol/FrameDesc.h"
+#include "core/FrameDesc.h"
 
 namespace bodhi::protocol {
 
@@ -69,8 +69,8 @@ struct FrameHeader {
     std::uint16_t version = kStreamVersion;
     std::uint64_t frameId = 0;
     std::uint64_t inputSeq = 0;  ///< the newest client message sequence this frame reflects
-    Stage stage = Stage::Final;
-    ImageFormat format = ImageFormat::Jpeg;
+    core::Stage stage = core::Stage::Final;
+    core::ImageFormat format = core::ImageFormat::Jpeg;
     std::uint16_t stageCount = 1;  ///< how many stage messages share this frame id
     std::uint32_t width = 0;
     std::uint32_t height = 0;
@@ -147,7 +147,7 @@ StreamSettingsPatch parseStreamSettings(const nlohmann::json& j);
 /// chroma, the request that meets the SSIM bound against the path-traced truth
 /// (docs/accuracy.md, "Still refinement"); never below what the desc already asks. Applied after
 /// quality=auto.
-void refine(FrameDesc& desc);
+void refine(core::FrameDesc& desc);
 
 /// What a client text message asks for. Every message is a JSON object with "type" and an optional
 /// "seq" (unsigned); the remaining keys depend on the type.

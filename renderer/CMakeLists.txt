@@ -12,7 +12,7 @@ add_library(bodhi_scene STATIC scene/GltfLoader.cpp scene/VertexAttributes.cpp
     scene/gltf/Primitives.cpp scene/gltf/NodeTree.cpp scene/gltf/Placement.cpp scene/GltfWriter.cpp scene/Environment.cpp scene/Focus.cpp
     scene/SceneLibrary.cpp scene/Lod.cpp)
 target_include_directories(bodhi_scene PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(bodhi_scene PUBLIC glm::glm bodhi_protocol Threads::Threads PRIVATE bodhi_warnings TinyGLTF::TinyGLTF
+target_link_libraries(bodhi_scene PUBLIC glm::glm bodhi_core Threads::Threads PRIVATE bodhi_warnings TinyGLTF::TinyGLTF
     OpenEXR::OpenEXR stb meshoptimizer::meshoptimizer)
 
 add_library(bodhi_renderer STATIC
@@ -23,5 +23,5 @@ add_library(bodhi_renderer STATIC
 bodhi_embed_shaders(TARGET bodhi_renderer NAMESPACE bodhi::gl SOURCES ${BODHI_SHADERS})
 target_include_directories(bodhi_renderer PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(bodhi_renderer PRIVATE BODHI_ASSET_DIR="${BODHI_ASSET_DIR}")
-target_link_libraries(bodhi_renderer PUBLIC bodhi_protocol bodhi_scene glm::glm
+target_link_libraries(bodhi_renderer PUBLIC bodhi_core bodhi_scene glm::glm
     PRIVATE bodhi_warnings bodhi_jpeg_stream Threads::Threads OpenGL::OpenGL OpenGL::EGL)

@@ -17,7 +17,7 @@
 #include <string_view>
 #include <vector>
 
-#include "protocol/Stage.h"
+#include "core/Stage.h"
 #include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
@@ -220,9 +220,9 @@ private:
 static_assert(kResourceCount <= 64);
 
 /// The resource that holds a stage's buffer: the one named after it.
-constexpr Resource stageResource(protocol::Stage s) {
+constexpr Resource stageResource(core::Stage s) {
     for (const ResourceInfo& r : kResources)
-        if (r.name == protocol::stageName(s)) return r.id;
+        if (r.name == core::stageName(s)) return r.id;
     return Resource::Final;
 }
 
@@ -458,7 +458,7 @@ constexpr const PassInfo& passInfo(PassId id) {
     return kPasses[static_cast<std::size_t>(id)];
 }
 
-using StageSet = std::bitset<protocol::kStageCount>;
+using StageSet = std::bitset<core::kStageCount>;
 using PassSet = std::bitset<kPassCount>;
 
 /// Whether a row that the frame needs is left out this frame (its Skip rule).
@@ -506,8 +506,8 @@ constexpr Resources unreadWith(bool skyOcclusion) {
 /// unread). Output rows run per stage read back, not here.
 constexpr PassSet passesFor(StageSet wanted, Resources unread = {}) {
     Resources need;
-    for (std::size_t s = 0; s < protocol::kStageCount; ++s)
-        if (wanted[s]) need.add(stageResource(static_cast<protocol::Stage>(s)));
+    for (std::size_t s = 0; s < core::kStageCount; ++s)
+        if (wanted[s]) need.add(stageResource(static_cast<core::Stage>(s)));
     PassSet run;
     for (std::size_t i = kPassCount; i-- > 0;) {
         const PassInfo& p = kPasses[i];
@@ -522,9 +522,9 @@ constexpr PassSet passesFor(StageSet wanted, Resources unread = {}) {
 constexpr StageSet withDependencies(StageSet wanted, Resources unread = {}) {
     const PassSet run = passesFor(wanted, unread);
     StageSet out;
-    for (std::size_t s = 0; s < protocol::kStageCount; ++s)
+    for (std::size_t s = 0; s < core::kStageCount; ++s)
         for (std::size_t i = 0; i < kPassCount; ++i)
-            if (run[i] && kPasses[i].writes.has(stageResource(static_cast<protocol::Stage>(s))))
+            if (run[i] && kPasses[i].writes.has(stageResource(static_cast<core::Stage>(s))))
                 out.set(s);
     return out;
 }

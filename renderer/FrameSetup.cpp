@@ -6,24 +6,24 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "protocol/Knobs.h"
+#include "core/Knobs.h"
 #include "renderer/gpu/ShadingMath.h"
 
-// The knobs arrive validated (protocol::validate, which the renderer also runs); their ranges
+// The knobs arrive validated (core::validate, which the renderer also runs); their ranges
 // must fit the shaders' fixed arrays.
-static_assert(bodhi::protocol::knobNamed("poisson_taps").range.hi <= bodhi::gpu::kMaxPoissonTaps);
-static_assert(bodhi::protocol::knobNamed("ssao_samples").range.hi <= bodhi::gpu::kMaxSsaoSamples);
-static_assert(bodhi::protocol::knobNamed("evsm_exponent").range.hi <= bodhi::gpu::kEvsmMaxExponent);
+static_assert(bodhi::core::knobNamed("poisson_taps").range.hi <= bodhi::gpu::kMaxPoissonTaps);
+static_assert(bodhi::core::knobNamed("ssao_samples").range.hi <= bodhi::gpu::kMaxSsaoSamples);
+static_assert(bodhi::core::knobNamed("evsm_exponent").range.hi <= bodhi::gpu::kEvsmMaxExponent);
 
 namespace bodhi::render {
 namespace {
-glm::vec3 v3(const protocol::Vec3& a) {
+glm::vec3 v3(const core::Vec3& a) {
     return {a[0], a[1], a[2]};
 }
 }  // namespace
 
-protocol::Camera framingCamera(const scene::Bounds& focus) {
-    protocol::Camera cam;
+core::Camera framingCamera(const scene::Bounds& focus) {
+    core::Camera cam;
     glm::vec3 c = focus.valid() ? focus.center() : glm::vec3(0);
     float r = focus.valid() ? std::max(focus.radius(), 1e-6f) : 1.0f;
     float fov = glm::radians(cam.fovDeg);
@@ -198,11 +198,11 @@ ShadowFootprint fitShadowToView(const glm::mat4& lightView, float sceneRadius,
     return {center, side};
 }
 
-gpu::SkyOcclusionUniforms skyOcclusionUniforms(const protocol::Quality& q,
+gpu::SkyOcclusionUniforms skyOcclusionUniforms(const core::Quality& q,
                                                const scene::Bounds& sceneBounds,
                                                const std::vector<glm::vec3>& dirs,
                                                const std::vector<glm::vec3>& powers) {
-    static_assert(gpu::kMaxSkyDirections == protocol::kMaxSkyOcclusionDirections);
+    static_assert(gpu::kMaxSkyDirections == core::kMaxSkyOcclusionDirections);
     gpu::SkyOcclusionUniforms so{};
     const int n = std::clamp(q.skyOcclusionDirections, 1, gpu::kMaxSkyDirections);
     const glm::vec3 c = sceneBounds.valid() ? sceneBounds.center() : glm::vec3(0);
@@ -241,7 +241,7 @@ glm::vec2 temporalJitter(std::uint64_t index, int phases) {
     return {halton(i, 2) - 0.5f, halton(i, 3) - 0.5f};
 }
 
-FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
+FrameSetup makeFrameSetup(const core::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
                           float shadowMapSize, glm::vec2 jitter) {
     FrameSetup fs;
@@ -255,9 +255,9 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     float aspect = float(desc.width) / float(desc.height);
     // Supersampled frames are rendered at ss x the size (the final pass filters them down);
     // temporally upscaled ones at render_scale x the size (the resolve writes the asked size).
-    const int ss = std::clamp(desc.quality.supersample, 1, protocol::kMaxSupersample);
-    const bool temporal = desc.quality.temporal == protocol::Temporal::Taa;
-    constexpr protocol::Range kScale = protocol::knobNamed("render_scale").range;
+    const int ss = std::clamp(desc.quality.supersample, 1, core::kMaxSupersample);
+    const bool temporal = desc.quality.temporal == core::Temporal::Taa;
+    constexpr core::Range kScale = core::knobNamed("render_scale").range;
     const float scale = temporal ? std::clamp(desc.quality.renderScale, float(kScale.lo),
                                               float(kScale.hi))
                                  : 1.0f;
@@ -290,7 +290,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     // outside the view); only the footprint follows quality.shadow_fit.
     const float ln = 0.5f * R, lf = 3.5f * R;
     const ShadowFootprint fp =
-        desc.quality.shadowFit == protocol::ShadowFit::View && sceneBounds.valid()
+        desc.quality.shadowFit == core::ShadowFit::View && sceneBounds.valid()
             ? fitShadowToView(u.lightView, R, sceneBounds, eye, target, up, cam.fovDeg, aspect,
                               cam.nearPlane, cam.farPlane, shadowMapSize)
             : ShadowFootprint{{0.0f, 0.0f}, 2.0f * R};
@@ -346,7 +346,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
     // Point lights: a ring around the sun's axis through the model (as in the original demo),
     // or a sunflower disk when there are many. Each colour is tinted by the environment: the SH
     // irradiance in the light's direction, normalised by the irradiance from straight up.
-    int n = std::clamp(desc.pointLights.count, 0, protocol::kMaxPointLights);
+    int n = std::clamp(desc.pointLights.count, 0, core::kMaxPointLights);
     glm::vec3 fc = focus.valid() ? focus.center() : c;
     float fr = focus.valid() ? std::max(focus.radius(), 1e-6f) : R;
     // Placement, range and falloff all scale with the model (continuously: a range rounded to a

@@ -4,7 +4,7 @@
 #include <array>
 #include <vector>
 
-#include "protocol/FrameDesc.h"
+#include "core/FrameDesc.h"
 #include "renderer/gpu/Shared.h"
 #include "renderer/scene/Lod.h"
 #include "renderer/scene/Scene.h"
@@ -14,7 +14,7 @@ namespace bodhi::render {
 struct FrameSetup {
     gpu::FrameUniforms uniforms{};
     std::vector<gpu::PointLight> lights;
-    protocol::Camera camera;  ///< the camera actually used (the desc's or the framing one)
+    core::Camera camera;  ///< the camera actually used (the desc's or the framing one)
     /// Maps the light's ndc z to the linear light depth the moments store: z * x + y.
     glm::vec2 shadowDepthMap{1.0f, 0.0f};
     /// How the camera and the shadow map turn scene units into pixels (level-of-detail choice).
@@ -33,7 +33,7 @@ struct FrameSetup {
 glm::vec2 temporalJitter(std::uint64_t index, int phases = 8);
 
 /// The camera that frames `focus` (the model) when the desc gives none.
-protocol::Camera framingCamera(const scene::Bounds& focus);
+core::Camera framingCamera(const scene::Bounds& focus);
 
 /// The power of ten nearest the focus radius (1 for a model about a unit in size): lengths the
 /// quality knobs give in view units (SSAO radius) are scaled by it, so a 1 mm model and a 1 km
@@ -48,7 +48,7 @@ inline constexpr float kPointLightUnitRadius = 1.172789f;
 /// (PointLight::color.w), so the lights follow the model continuously, unlike sceneScale().
 float pointLightUnit(float focusRadius);
 
-FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& sceneBounds,
+FrameSetup makeFrameSetup(const core::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
                           float shadowMapSize, glm::vec2 jitter = glm::vec2(0.0f));
 
@@ -56,7 +56,7 @@ FrameSetup makeFrameSetup(const protocol::FrameDesc& desc, const scene::Bounds& 
 /// `dirs` (q.skyOcclusionDirections unit vectors, SkyGpu::directions) each with a map basis and
 /// `powers`, the sky's power nearest each; off where either count differs. The normal offset is
 /// a texel and a half of the map, the depth bias one texel. Allocates nothing (per frame).
-gpu::SkyOcclusionUniforms skyOcclusionUniforms(const protocol::Quality& q,
+gpu::SkyOcclusionUniforms skyOcclusionUniforms(const core::Quality& q,
                                                const scene::Bounds& sceneBounds,
                                                const std::vector<glm::vec3>& dirs,
                                                const std::vector<glm::vec3>& powers);

@@ -4,7 +4,7 @@
 // it by barriers and times it; the pass only records its own draws or dispatches.
 #include <vector>
 
-#include "protocol/FrameDesc.h"
+#include "core/FrameDesc.h"
 #include "renderer/FrameGraph.h"
 #include "renderer/FrameSetup.h"
 #include "renderer/SceneGpu.h"
@@ -23,7 +23,7 @@ struct FrameContext {
     const SceneGpu& scene;
     const SkyGpu& sky;
     const gpu::SkyOcclusionUniforms& skyOcclusion;  ///< skyOcclusionUniforms(), FrameSetup.h
-    const protocol::Quality& quality;
+    const core::Quality& quality;
     bool computeRaster = false;  ///< the G-buffer and shadow map through the compute rasteriser
     StageSet wanted;
     gl::GpuTimer& timer;
@@ -40,11 +40,11 @@ struct FrameContext {
 
 /// What an output row (the view, the encoders) is asked to do for one stage read back.
 struct OutputRequest {
-    protocol::Stage stage = protocol::Stage::Final;
+    core::Stage stage = core::Stage::Final;
     const gl::Texture* source = nullptr;      ///< the encoders: the 8-bit view they encode
     const gl::ReadbackBuffer* out = nullptr;  ///< the encoders: where the stream goes
-    int jpegQuality = protocol::kDefaultJpegQuality;
-    protocol::JpegChroma jpegChroma = protocol::JpegChroma::Sub420;
+    int jpegQuality = core::kDefaultJpegQuality;
+    core::JpegChroma jpegChroma = core::JpegChroma::Sub420;
 };
 
 /// A pooled target: a texture the pipeline allocated from its resource row, with a framebuffer

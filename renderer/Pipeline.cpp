@@ -14,7 +14,7 @@
 #include "renderer/video/Nv12Pass.h"
 
 namespace bodhi::render {
-using protocol::Stage;
+using core::Stage;
 
 namespace {
 
@@ -224,13 +224,13 @@ void Pipeline::run(const PassInfo& row, PassContext ctx, BarrierTracker& barrier
 }
 
 void Pipeline::execute(const FrameContext& f) {
-    const protocol::Quality& q = f.quality;
+    const core::Quality& q = f.quality;
     const bool skyOn = f.skyOcclusion.params.w > 0.5f;
     mFacts = {.computePasses = q.computePasses,
               .computeRaster = f.computeRaster,
               .skyOcclusion = skyOn,
               .skyOcclusionScale = std::max(int(f.skyOcclusion.grid.x), 1),
-              .temporal = q.temporal == protocol::Temporal::Taa};
+              .temporal = q.temporal == core::Temporal::Taa};
     // The passes render at the viewport's size (supersampled: ss x the asked size; temporally
     // upscaled: render_scale x it) and the output-size rows write the asked size.
     mWidth = int(f.setup.uniforms.viewport.x);

@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "protocol/Stage.h"
+#include "core/Stage.h"
 #include "renderer/FrameGraph.h"
 #include "renderer/PassContext.h"
 #include "renderer/gl/Gl.h"
@@ -27,9 +27,9 @@ public:
     /// returns what it wrote when that is a texture (the view), else null.
     const gl::Texture* output(PassId row, const FrameContext& frame, OutputRequest request);
     /// The 8-bit, top-down display view of a stage (runs the view row unless it is `final`).
-    const gl::Texture& displayView(const FrameContext& frame, protocol::Stage stage);
+    const gl::Texture& displayView(const FrameContext& frame, core::Stage stage);
     /// The raw buffer behind a stage (depth: the pass's depth texture).
-    const gl::Texture& stageBuffer(protocol::Stage stage) const;
+    const gl::Texture& stageBuffer(core::Stage stage) const;
     /// Whether a row's pass could be built here (output rows may be missing), and why not.
     bool available(PassId row) const { return mPasses[index(row)] != nullptr; }
     const std::string& unavailableReason(PassId row) const { return mMissing[index(row)]; }

@@ -13,8 +13,8 @@
 #include <system_error>
 #include <thread>
 
-#include "protocol/Json.h"
-#include "protocol/Paths.h"
+#include "core/Paths.h"
+#include "core/Validate.h"
 #include "renderer/Pipeline.h"
 #include "renderer/SkyGpu.h"
 #include "renderer/StageReadback.h"
@@ -31,22 +31,22 @@
 
 namespace bodhi::render {
 namespace fs = std::filesystem;
-using protocol::Stage;
+using core::Stage;
 
 std::string resolveAssetDir(const std::string& fromOptions, std::string_view dataDir) {
     if (!fromOptions.empty()) return fromOptions;
     if (const char* env = std::getenv("BODHI_ASSETS"); env && *env) return env;
-    return protocol::dataPath(dataDir, "assets", BODHI_ASSET_DIR);
+    return core::dataPath(dataDir, "assets", BODHI_ASSET_DIR);
 }
 
 namespace {
 
 // Defence in depth: every entry point validates, and so does the renderer, through the same
-// protocol::validate (protocol/Knobs.h holds the ranges), without throwing on the frame path.
-std::string sanityError(const protocol::FrameDesc& d) {
+// core::validate (core/Knobs.h holds the ranges), without throwing on the frame path.
+std::string sanityError(const core::FrameDesc& d) {
     try {
-        protocol::validate(d);
-    } catch (const protocol::ValidationError& e) {
+        core::validate(d);
+    } catch (const core::ValidationError& e) {
         return e.field + ": " + e.what();
     }
     return {};
@@ -74,8 +74,8 @@ struct Renderer::Impl {
         std::vector<gl::GpuTimer::Span> spans;
         std::vector<std::size_t> offsets;  ///< per stage: where in `pixels`, or kGpuJpeg
         int jpegQuality = 0;
-        protocol::JpegChroma jpegChroma = protocol::JpegChroma::Sub420;
-        protocol::FrameImage image;
+        core::JpegChroma jpegChroma = core::JpegChroma::Sub420;
+        core::FrameImage image;
         FrameDone done;
         std::chrono::steady_clock::time_point submitted;
         bool busy = false;
@@ -103,7 +103,7 @@ struct Renderer::Impl {
     gl::GpuTimer timer;
     gl::Framebuffer readFbo{};
     std::uint64_t frames = 0;
-    protocol::RendererInfo info;
+    core::RendererInfo info;
     bool gpuJpegOn = false;
     bool lendPixels = false;
     /// kFramesInFlight at first; more are added while frames hold lent ones (at most
@@ -117,12 +117,12 @@ struct Renderer::Impl {
 
     /// The history a temporal frame uses (null: not temporal); drops idle ones and, past
     /// kMaxHistories, the least recently used.
-    TemporalHistory* historyFor(const protocol::FrameDesc& desc);
+    TemporalHistory* historyFor(const core::FrameDesc& desc);
 
-    void submit(const protocol::FrameDesc& desc, FrameDone done);
+    void submit(const core::FrameDesc& desc, FrameDone done);
     std::size_t poll(double waitMs);
     void complete(Slot& slot);
-    void readRaw(Stage s, const FrameSetup& setup, protocol::StageImage& img);
+    void readRaw(Stage s, const FrameSetup& setup, core::StageImage& img);
 
     ~Impl() {
         // Finish what is in flight (its callbacks still run), before the context goes, and let
@@ -154,7 +154,7 @@ struct Renderer::Impl {
 
     explicit Impl(const RendererOptions& o)
         : options(o),
-          assetDir(resolveAssetDir(o.assetDir, protocol::dataDir(o.dataDir))),
+          assetDir(resolveAssetDir(o.assetDir, core::dataDir(o.dataDir))),
           context(o.gpuIndex),
           library(std::make_shared<scene::SceneLibrary>(o.sceneLimits, o.sceneCacheBytes)) {
         for (std::size_t i = 0; i < kFramesInFlight; ++i) slots.push_back(std::make_unique<Slot>());
@@ -182,7 +182,7 @@ struct Renderer::Impl {
         std::weak_ptr<scene::SceneLibrary> weak = library;
         info.sceneList = [weak] {
             auto lib = weak.lock();
-            return lib ? lib->list() : std::vector<protocol::SceneEntry>{};
+            return lib ? lib->list() : std::vector<core::SceneEntry>{};
         };
         std::error_code ec;
         for (const auto& e : fs::directory_iterator(assetDir + "/skies", ec))
@@ -222,9 +222,9 @@ struct Renderer::Impl {
         sky("default");
     }
 
-    bool useComputeRaster(protocol::Raster r) const {
-        return r == protocol::Raster::Compute ||
-               (r == protocol::Raster::Auto && pipeline->rasterAtomic64());
+    bool useComputeRaster(core::Raster r) const {
+        return r == core::Raster::Compute ||
+               (r == core::Raster::Auto && pipeline->rasterAtomic64());
     }
 
     SceneGpu& scene(const std::string& name) {
@@ -289,11 +289,11 @@ struct Renderer::Impl {
 
 Renderer::Renderer(const RendererOptions& options) : mImpl(std::make_unique<Impl>(options)) {
     if (!options.warmUp) return;
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = 64;
     d.height = 36;
     const auto t0 = std::chrono::steady_clock::now();
-    const protocol::FrameImage f = render(d);
+    const core::FrameImage f = render(d);
     if (options.log)
         std::fprintf(
             stderr, "bodhi: warm-up frame %s in %.0f ms\n", f.ok() ? "rendered" : f.error.c_str(),
@@ -302,7 +302,7 @@ Renderer::Renderer(const RendererOptions& options) : mImpl(std::make_unique<Impl
 }
 Renderer::~Renderer() = default;
 
-protocol::RendererInfo Renderer::info() const {
+core::RendererInfo Renderer::info() const {
     return mImpl->info;
 }
 
@@ -320,7 +320,7 @@ void Renderer::registerSky(const std::string& name, const std::string& path) {
     for (const auto& [n, p] : mImpl->skyPaths) mImpl->info.skies.push_back(n);
 }
 
-protocol::Camera Renderer::framingCamera(const std::string& scene) {
+core::Camera Renderer::framingCamera(const std::string& scene) {
     return render::framingCamera(mImpl->scene(scene).focusBounds());
 }
 
@@ -336,7 +336,7 @@ double msBetween(std::chrono::steady_clock::time_point a, std::chrono::steady_cl
 
 }  // namespace
 
-void Renderer::Impl::readRaw(Stage s, const FrameSetup& setup, protocol::StageImage& img) {
+void Renderer::Impl::readRaw(Stage s, const FrameSetup& setup, core::StageImage& img) {
     if (s == Stage::Final) {
         // Filled from the 8-bit view once it is back (complete()).
         const gl::Texture& raw = pipeline->stageBuffer(s);
@@ -349,12 +349,12 @@ void Renderer::Impl::readRaw(Stage s, const FrameSetup& setup, protocol::StageIm
                  int(setup.uniforms.supersample));
 }
 
-TemporalHistory* Renderer::Impl::historyFor(const protocol::FrameDesc& desc) {
+TemporalHistory* Renderer::Impl::historyFor(const core::FrameDesc& desc) {
     const auto now = std::chrono::steady_clock::now();
     const auto idle = std::chrono::duration<double>(kHistoryIdleSeconds);
     for (auto it = histories.begin(); it != histories.end();)
         it = now - it->second.lastUse > idle ? histories.erase(it) : std::next(it);
-    if (desc.quality.temporal != protocol::Temporal::Taa) return nullptr;
+    if (desc.quality.temporal != core::Temporal::Taa) return nullptr;
     if (desc.historyId == 0) return &stillHistory;
     if (!histories.count(desc.historyId) && histories.size() >= kMaxHistories) {
         auto oldest = histories.begin();
@@ -369,11 +369,11 @@ TemporalHistory* Renderer::Impl::historyFor(const protocol::FrameDesc& desc) {
 
 namespace {
 // What a history's frames must share, and what their lighting was (TemporalPass).
-std::string historyKey(const protocol::FrameDesc& d, std::uint64_t sceneGeneration) {
+std::string historyKey(const core::FrameDesc& d, std::uint64_t sceneGeneration) {
     return d.scene + '\n' + d.sky + '\n' + std::to_string(sceneGeneration) + '\n' +
            std::to_string(d.quality.renderScale);
 }
-std::string lightingKey(const protocol::FrameDesc& d) {
+std::string lightingKey(const core::FrameDesc& d) {
     std::string k;
     for (float v :
          {d.light.direction[0], d.light.direction[1], d.light.direction[2], d.light.color[0],
@@ -385,7 +385,7 @@ std::string lightingKey(const protocol::FrameDesc& d) {
 }  // namespace
 
 bool Renderer::Impl::lend(Slot& slot) {
-    const protocol::FrameImage& out = slot.image;
+    const core::FrameImage& out = slot.image;
     if (!lendPixels || !out.ok()) return false;
     bool any = false;
     for (std::size_t i = 0; i < out.stages.size(); ++i) {
@@ -415,9 +415,9 @@ bool Renderer::Impl::lend(Slot& slot) {
 
 void Renderer::Impl::complete(Slot& slot) {
     const auto t0 = std::chrono::steady_clock::now();
-    protocol::FrameImage& out = slot.image;
+    core::FrameImage& out = slot.image;
     const bool lent = lend(slot);
-    auto copyOut = [&slot](protocol::StageImage& img, std::size_t offset) {
+    auto copyOut = [&slot](core::StageImage& img, std::size_t offset) {
         const std::uint8_t* p = slot.pixels.data() + offset;
         img.rgba8.assign(p, p + std::size_t(img.width) * img.height * 4);
         if (img.stage == Stage::Final && !img.rgba32f.empty())
@@ -438,7 +438,7 @@ void Renderer::Impl::complete(Slot& slot) {
                                         4);
     std::vector<std::future<void>> copies;
     for (std::size_t i = 0; i < out.stages.size(); ++i) {
-        protocol::StageImage& img = out.stages[i];
+        core::StageImage& img = out.stages[i];
         if (slot.offsets[i] == kGpuJpeg) {
             std::string err;
             if (!JpegEncoder::finish(slot.jpeg, img.width, img.height, slot.jpegQuality,
@@ -474,7 +474,7 @@ void Renderer::Impl::complete(Slot& slot) {
     slot.busy = false;
     auto done = std::move(slot.done);
     slot.done = nullptr;
-    protocol::FrameImage image = std::move(slot.image);
+    core::FrameImage image = std::move(slot.image);
     slot.image = {};
     if (done) done(std::move(image));
 }
@@ -493,9 +493,9 @@ std::size_t Renderer::Impl::poll(double waitMs) {
     return n;
 }
 
-void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
+void Renderer::Impl::submit(const core::FrameDesc& desc, FrameDone done) {
     const auto t0 = std::chrono::steady_clock::now();
-    protocol::FrameImage out;
+    core::FrameImage out;
     out.frameId = ++frames;
     auto failNow = [&](std::string error) {
         timer.endFrame();  // a frame given up mid-way: its whole-frame span, if any, ends here
@@ -551,11 +551,11 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
             .lighting = history ? lightingKey(desc) : std::string(),
             .historyKey = history ? historyKey(desc, sc.generation()) : std::string()};
         pipeline->execute(frame);
-        const bool wantFloat = desc.format == protocol::ImageFormat::Exr;
-        const bool gpuEncode = gpuJpegOn && desc.format == protocol::ImageFormat::Jpeg &&
+        const bool wantFloat = desc.format == core::ImageFormat::Exr;
+        const bool gpuEncode = gpuJpegOn && desc.format == core::ImageFormat::Jpeg &&
                                JpegEncoder::fits(desc.width, desc.height, desc.jpegChroma);
         // An H.264 frame's final stage leaves the GPU as NV12 (validate() made its size even).
-        const bool gpuNv12 = pipeline->available(PassId::Nv12) && protocol::isVideo(desc.format);
+        const bool gpuNv12 = pipeline->available(PassId::Nv12) && core::isVideo(desc.format);
         // Every 8-bit view has the frame's size: one buffer holds all the stages read back
         // (a GPU-encoded final takes no room in it).
         const std::size_t stageBytes = std::size_t(desc.width) * desc.height * 4;
@@ -580,7 +580,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
         std::size_t nextOffset = 0;
         for (std::size_t i = 0; i < desc.stages.size(); ++i) {
             const Stage s = desc.stages[i];
-            protocol::StageImage img;
+            core::StageImage img;
             img.stage = s;
             // One view target serves every non-final stage: each view runs right before its
             // copy is queued, and GL keeps the two in order.
@@ -624,7 +624,7 @@ void Renderer::Impl::submit(const protocol::FrameDesc& desc, FrameDone done) {
     inFlight.push_back(slot);
 }
 
-void Renderer::submit(const protocol::FrameDesc& desc, FrameDone done) {
+void Renderer::submit(const core::FrameDesc& desc, FrameDone done) {
     mImpl->submit(desc, std::move(done));
 }
 
@@ -661,10 +661,10 @@ bool Renderer::setGpuJpeg(bool on) {
     return mImpl->gpuJpegOn;
 }
 
-protocol::FrameImage Renderer::render(const protocol::FrameDesc& desc) {
-    protocol::FrameImage result;
+core::FrameImage Renderer::render(const core::FrameDesc& desc) {
+    core::FrameImage result;
     bool finished = false;
-    submit(desc, [&](protocol::FrameImage img) {
+    submit(desc, [&](core::FrameImage img) {
         result = std::move(img);
         finished = true;
     });

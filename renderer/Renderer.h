@@ -1,12 +1,12 @@
 #pragma once
-// The GL renderer behind protocol::FrameRenderer: owns the EGL context, the loaded scenes and
+// The GL renderer behind core::FrameRenderer: owns the EGL context, the loaded scenes and
 // skies, and the pipeline. Construct, use and destroy it on one thread (the render thread).
 #include <map>
 #include <memory>
 #include <string>
 #include <string_view>
 
-#include "protocol/FrameRenderer.h"
+#include "core/FrameRenderer.h"
 
 namespace bodhi::render {
 
@@ -14,7 +14,7 @@ struct RendererOptions {
     int gpuIndex = -1;      ///< EGL device index; -1: first hardware device, else software
     std::string scenePath;  ///< glTF served as scene "default"; empty: the built default scene
     std::string assetDir;   ///< empty: resolveAssetDir's order
-    /// The data folder a command chose (serve's --data-dir; protocol::dataDir resolves it, "" =
+    /// The data folder a command chose (serve's --data-dir; core::dataDir resolves it, "" =
     /// none chosen): its assets/ is where the scene and skies are unless assetDir or
     /// $BODHI_ASSETS says otherwise.
     std::string dataDir;
@@ -26,7 +26,7 @@ struct RendererOptions {
     /// Build the GPU JPEG encoder (setGpuJpeg still decides per renderer whether it is used).
     /// A shader that fails to compile only disables it: frames then come back as RGBA8.
     bool gpuJpeg = true;
-    protocol::SceneLimits sceneLimits;  ///< what each scene file may cost
+    core::SceneLimits sceneLimits;  ///< what each scene file may cost
     std::string scenesDir;              ///< every .gltf/.glb here is served by its file stem
     /// Memory for parsed scenes waiting to be uploaded, and for scenes on the GPU (each).
     std::uint64_t sceneCacheBytes = 2ull << 30;
@@ -44,16 +44,16 @@ inline constexpr std::size_t kMaxLentFrames = 8;
 inline constexpr std::size_t kMaxLentBytes = std::size_t(768) << 20;
 
 /// Where the default scene and skies are: `fromOptions`, then $BODHI_ASSETS, then `dataDir`/assets
-/// for a data folder (protocol::dataDir), then the build's folder.
+/// for a data folder (core::dataDir), then the build's folder.
 std::string resolveAssetDir(const std::string& fromOptions, std::string_view dataDir);
 
-class Renderer final : public protocol::FrameRenderer {
+class Renderer final : public core::FrameRenderer {
 public:
     explicit Renderer(const RendererOptions& options);
     ~Renderer() override;
-    protocol::FrameImage render(const protocol::FrameDesc& desc) override;
-    protocol::RendererInfo info() const override;
-    void submit(const protocol::FrameDesc& desc, FrameDone done) override;
+    core::FrameImage render(const core::FrameDesc& desc) override;
+    core::RendererInfo info() const override;
+    void submit(const core::FrameDesc& desc, FrameDone done) override;
     std::size_t poll(double waitMs = 0.0) override;
     std::size_t framesInFlight() const override;
     std::size_t maxFramesInFlight() const override;
@@ -73,7 +73,7 @@ public:
     /// Makes an EXR lat-long file available as FrameDesc::sky `name` (loaded on first use).
     void registerSky(const std::string& name, const std::string& path);
     /// The camera a desc without one gets for `scene` (loads the scene; throws SceneError).
-    protocol::Camera framingCamera(const std::string& scene);
+    core::Camera framingCamera(const std::string& scene);
     /// Whether shadow moments are reused while scene, light and map size hold (default on);
     /// off, every frame pays for them, as the seed did (benchmarks).
     void setShadowCache(bool on);

@@ -41,11 +41,11 @@ std::vector<float> downsample(const std::vector<float>& in, int w, int k, int ow
 
 }  // namespace
 
-void readRawStage(const gl::Texture& raw, protocol::Stage stage, float n, float f,
-                  protocol::StageImage& img, int supersample) {
+void readRawStage(const gl::Texture& raw, core::Stage stage, float n, float f,
+                  core::StageImage& img, int supersample) {
     const int w = raw.width(), h = raw.height();
     std::vector<float> buf(std::size_t(w) * h * 4, 0.0f);
-    if (stage == protocol::Stage::Depth) {
+    if (stage == core::Stage::Depth) {
         std::vector<float> d(std::size_t(w) * h);
         // D24S8 on the hardware path, R32F on the compute path.
         const GLenum fmt = raw.format() == GL_R32F ? GL_RED : GL_DEPTH_COMPONENT;
@@ -61,7 +61,7 @@ void readRawStage(const gl::Texture& raw, protocol::Stage stage, float n, float 
     flipRows(buf, w, h);  // GL rows are bottom-up
     const int k = supersample;
     if (k > 1 && w == img.width * k && h == img.height * k) {
-        const bool nearest = stage == protocol::Stage::Depth || stage == protocol::Stage::Normals;
+        const bool nearest = stage == core::Stage::Depth || stage == core::Stage::Normals;
         img.rgba32f = downsample(buf, w, k, img.width, img.height, nearest);
         img.rawWidth = img.width;
         img.rawHeight = img.height;

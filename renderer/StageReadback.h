@@ -1,6 +1,6 @@
 #pragma once
 // The raw floats of a stage for EXR output (inspection, not streaming: read synchronously).
-#include "protocol/FrameImage.h"
+#include "core/FrameImage.h"
 #include "renderer/gl/Gl.h"
 
 namespace bodhi::render {
@@ -11,7 +11,7 @@ namespace bodhi::render {
 /// (img.width, img.height) comes back at the image's size: colour stages box-filtered, depth and
 /// normals the sample nearest each pixel's centre (an average across a silhouette is no depth,
 /// and of normals no unit vector).
-void readRawStage(const gl::Texture& raw, protocol::Stage stage, float nearPlane, float farPlane,
-                  protocol::StageImage& img, int supersample = 1);
+void readRawStage(const gl::Texture& raw, core::Stage stage, float nearPlane, float farPlane,
+                  core::StageImage& img, int supersample = 1);
 
 }  // namespace bodhi::render

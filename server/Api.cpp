@@ -9,18 +9,19 @@
 #include <sstream>
 
 #include "codec/Video.h"
-#include "protocol/AutoQualityTable.h"
+#include "core/AutoQualityTable.h"
+#include "core/Knobs.h"
+#include "core/Version.h"
 #include "protocol/Json.h"
-#include "protocol/Knobs.h"
+#include "protocol/Schema.h"
 #include "protocol/Stream.h"
-#include "protocol/Version.h"
 
 namespace bodhi::server {
 namespace embedded {
 std::string_view shaderSource(std::string_view fileName);  // cmake/EmbedShaders.cmake
 }
 
-using protocol::FrameDesc;
+using core::FrameDesc;
 namespace fs = std::filesystem;
 
 namespace {
@@ -72,7 +73,7 @@ const nlohmann::json* bodyMember(const nlohmann::json& j, const char* key, const
 protocol::StreamSettingsPatch bodyStreamSettings(const nlohmann::json& j) {
     try {
         return protocol::parseStreamSettings(j);
-    } catch (const protocol::ValidationError& e) {
+    } catch (const core::ValidationError& e) {
         throw fromValidation(e);
     }
 }
@@ -186,14 +187,14 @@ void Api::route(Request& req, const Responder& done) {
         r.body = std::string(embedded::shaderSource("openapi.yaml"));
         return done(std::move(r));
     }
-    // The knobs and ranges from their one definition (protocol/Knobs.h): clients keep no copy.
+    // The knobs and ranges from their one definition (core/Knobs.h): clients keep no copy.
     if (rest == "/schema") return done(jsonResponse(protocol::schemaJson()));
     if (rest == "/stages") {
         nlohmann::json arr = nlohmann::json::array();
-        for (std::size_t i = 0; i < protocol::kStageCount; ++i)
+        for (std::size_t i = 0; i < core::kStageCount; ++i)
             arr.push_back({{"index", i},
-                           {"name", protocol::kStageNames[i]},
-                           {"description", protocol::kStageDescriptions[i]}});
+                           {"name", core::kStageNames[i]},
+                           {"description", core::kStageDescriptions[i]}});
         return done(jsonResponse({{"stages", arr}}));
     }
     if (rest == "/scenes") {
@@ -245,7 +246,7 @@ Response Api::info() const {
          {{"max_image_side", std::min(mConfig.maxSize, i.maxImageSide)},
           {"max_sessions", mConfig.maxSessions},
           {"max_body_bytes", mConfig.maxBodyBytes},
-          {"max_point_lights", protocol::kMaxPointLights},
+          {"max_point_lights", core::kMaxPointLights},
           {"max_stream_fps", protocol::kMaxStreamFps},
           {"max_render_queue", mConfig.maxRenderQueue},
           {"max_render_ms", mConfig.maxRenderMs},
@@ -264,7 +265,7 @@ Response Api::info() const {
           {"ws_bearer_prefix", std::string(kWsBearerPrefix)}}},
     };
     nlohmann::json sceneLimits = nlohmann::json::object();
-    for (const auto& f : protocol::kSceneLimitFields)
+    for (const auto& f : core::kSceneLimitFields)
         sceneLimits[std::string(f.key)] = i.sceneLimits.*f.member;
     j["scene_limits"] = sceneLimits;
     const auto& table = mService.autoQuality();
@@ -274,18 +275,18 @@ Response Api::info() const {
         if (table.find(e.scene) == &e) scenes.push_back(e.scene);
         nlohmann::json& list = sizes[e.scene];
         if (list.is_null()) list = nlohmann::json::array();
-        const std::string size = protocol::measuredSize(e);
+        const std::string size = core::measuredSize(e);
         if (std::find(list.begin(), list.end(), size) == list.end()) list.push_back(size);
     }
     // Which encoder makes the frames: the GPU one for JPEG finals when the renderer has it.
     nlohmann::json counts = nlohmann::json::object();
-    for (std::size_t e = 0; e < protocol::kEncoderNames.size(); ++e)
-        counts[std::string(protocol::kEncoderNames[e])] =
-            mMetrics.encoded(static_cast<protocol::Encoder>(e));
+    for (std::size_t e = 0; e < core::kEncoderNames.size(); ++e)
+        counts[std::string(core::kEncoderNames[e])] =
+            mMetrics.encoded(static_cast<core::Encoder>(e));
     j["encoder"] = {{"jpeg", mService.gpuJpeg() ? "gpu_jpeg" : "turbojpeg"},
                     {"gpu_jpeg_available", i.gpuJpeg},
                     {"gpu_jpeg_note", i.gpuJpegNote},
-                    {"last_frame", protocol::encoderName(mMetrics.lastEncoder())},
+                    {"last_frame", core::encoderName(mMetrics.lastEncoder())},
                     {"stages_encoded", counts},
                     {"cpu_threads", mPool.threads()}};
     // The H.264 encoder a new video session gets here (found once, by opening an NVENC session).
@@ -311,7 +312,7 @@ void Api::render(const Request& req, const Responder& done) {
         throw ApiError(400, "invalid_field",
                        "POST /render returns one image: name one stage (a session streams several)",
                        "stages");
-    if (protocol::isVideo(desc.format))
+    if (core::isVideo(desc.format))
         throw ApiError(400, "invalid_field",
                        "h264 is a stream format: a session streams it (POST /render returns one "
                        "image: jpeg, png or exr)",
@@ -341,7 +342,7 @@ void Api::render(const Request& req, const Responder& done) {
         r.headers.emplace_back("X-Bodhi-Cache", "hit");
         return done(std::move(r));
     }
-    const protocol::ImageFormat format = desc.format;
+    const core::ImageFormat format = desc.format;
     FrameMeta meta;
     meta.setRequest(desc, mService.autoQuality());
     meta.predictedMs = mService.predictCost(desc).totalMs();
@@ -426,7 +427,7 @@ void Api::sessions(const Request& req, const std::string& rest, const Responder&
         const nlohmann::json* patch = bodyMember(body, "desc", "desc");
         try {
             return done(jsonResponse(toJson(mService.updateSession(id, patch, stream, seq))));
-        } catch (const protocol::ValidationError& e) {
+        } catch (const core::ValidationError& e) {
             // Paths inside the body are under "desc".
             ApiError a = fromValidation(e);
             a.field = a.field.empty() ? "desc" : "desc." + a.field;

@@ -6,11 +6,11 @@
 
 namespace bodhi::server {
 
-using protocol::Encoder;
-using protocol::ImageFormat;
+using core::Encoder;
+using core::ImageFormat;
 
-std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImage& s,
-                                                       const protocol::Encoding& enc,
+std::span<const std::uint8_t> FrameEncoder::encodeView(const core::StageImage& s,
+                                                       const core::Encoding& enc,
                                                        EncodedStage& e) {
     e.stage = s.stage;
     e.width = s.width;
@@ -43,16 +43,16 @@ std::span<const std::uint8_t> FrameEncoder::encodeView(const protocol::StageImag
 }
 
 std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> FrameEncoder::messages(
-    const protocol::FrameImage& image, const protocol::Encoding& enc, const FrameMeta& base,
-    std::size_t& total, std::vector<protocol::ImageFormat>& formats,
+    const core::FrameImage& image, const core::Encoding& enc, const FrameMeta& base,
+    std::size_t& total, std::vector<core::ImageFormat>& formats,
     const VideoStream::Unit* video) {
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> out;
     out.reserve(image.stages.size());
     formats.clear();
     total = 0;
     // A video frame's other stages are pictures of their own: JPEG at the session's quality.
-    protocol::Encoding images = enc;
-    if (protocol::isVideo(enc.format)) images.format = ImageFormat::Jpeg;
+    core::Encoding images = enc;
+    if (core::isVideo(enc.format)) images.format = ImageFormat::Jpeg;
     for (const auto& st : image.stages) {
         FrameMeta m = base;
         m.stage = st.stage;
@@ -60,7 +60,7 @@ std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> FrameEncoder::mess
         m.width = static_cast<std::uint32_t>(st.width);
         m.height = static_cast<std::uint32_t>(st.height);
         std::shared_ptr<const std::vector<std::uint8_t>> msg;
-        if (video && st.stage == protocol::Stage::Final) {
+        if (video && st.stage == core::Stage::Final) {
             m.format = ImageFormat::H264;
             m.video = true;
             m.key = video->key;
@@ -86,7 +86,7 @@ std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> FrameEncoder::mess
     return out;
 }
 
-void FrameEncoder::count(protocol::Encoder encoder, double pixels, double ms, std::size_t bytes) {
+void FrameEncoder::count(core::Encoder encoder, double pixels, double ms, std::size_t bytes) {
     if (mMetrics) mMetrics->addEncode(encoder, ms, bytes);
     if (mCost) mCost->observeEncode(encoder, pixels, ms);
 }

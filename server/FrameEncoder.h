@@ -8,8 +8,8 @@
 #include <span>
 #include <vector>
 
-#include "protocol/FrameDesc.h"
-#include "protocol/FrameImage.h"
+#include "core/FrameDesc.h"
+#include "core/FrameImage.h"
 #include "protocol/Stream.h"
 #include "server/FrameMeta.h"
 #include "server/Metrics.h"
@@ -19,8 +19,8 @@
 namespace bodhi::server {
 
 struct EncodedStage {
-    protocol::Stage stage = protocol::Stage::Final;
-    protocol::Encoder encoder = protocol::Encoder::TurboJpeg;
+    core::Stage stage = core::Stage::Final;
+    core::Encoder encoder = core::Encoder::TurboJpeg;
     int width = 0;
     int height = 0;
     double encodeMs = 0.0;
@@ -36,7 +36,7 @@ public:
     /// Encodes `stage` as `enc` says; `sink(bytes)` receives a view valid only during the call
     /// (it points into this thread's reused buffer or into the stage). Throws codec::CodecError.
     template <class Sink>
-    EncodedStage encode(const protocol::StageImage& stage, const protocol::Encoding& enc,
+    EncodedStage encode(const core::StageImage& stage, const core::Encoding& enc,
                         Sink&& sink) {
         EncodedStage e;
         const auto bytes = encodeView(stage, enc, e);
@@ -49,14 +49,14 @@ public:
     /// video frame (enc.format h264) the final stage is `video`, coded by the session's
     /// VideoStream, and the other stages are JPEG. `formats` receives each message's format.
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages(
-        const protocol::FrameImage& image, const protocol::Encoding& enc, const FrameMeta& base,
-        std::size_t& bytes, std::vector<protocol::ImageFormat>& formats,
+        const core::FrameImage& image, const core::Encoding& enc, const FrameMeta& base,
+        std::size_t& bytes, std::vector<core::ImageFormat>& formats,
         const VideoStream::Unit* video = nullptr);
 
 private:
-    std::span<const std::uint8_t> encodeView(const protocol::StageImage& stage,
-                                             const protocol::Encoding& enc, EncodedStage& e);
-    void count(protocol::Encoder encoder, double pixels, double ms, std::size_t bytes);
+    std::span<const std::uint8_t> encodeView(const core::StageImage& stage,
+                                             const core::Encoding& enc, EncodedStage& e);
+    void count(core::Encoder encoder, double pixels, double ms, std::size_t bytes);
     Metrics* mMetrics;
     RenderCostModel* mCost;
 };

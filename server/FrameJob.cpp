@@ -5,7 +5,7 @@
 
 namespace bodhi::server {
 
-using protocol::FrameImage;
+using core::FrameImage;
 
 FrameImage failedFrame(std::exception_ptr e) {
     FrameImage failed;
@@ -19,7 +19,7 @@ FrameImage failedFrame(std::exception_ptr e) {
     return failed;
 }
 
-void runFrameJob(protocol::FrameRenderer& renderer, FrameJob job, const FrameJobHooks& hooks) {
+void runFrameJob(core::FrameRenderer& renderer, FrameJob job, const FrameJobHooks& hooks) {
     auto shared = std::make_shared<FrameJob>(std::move(job));
     // The renderer calls this once; `fired` keeps a submit() that throws after taking the frame
     // from answering it twice.
@@ -49,7 +49,7 @@ void runFrameJob(protocol::FrameRenderer& renderer, FrameJob job, const FrameJob
     }
 }
 
-void runFrameJobNow(protocol::FrameRenderer& renderer, FrameJob job) {
+void runFrameJobNow(core::FrameRenderer& renderer, FrameJob job) {
     auto answered = std::make_shared<bool>(false);
     auto encode = std::move(job.encode);
     auto fail = std::move(job.fail);

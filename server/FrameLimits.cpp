@@ -10,7 +10,7 @@
 
 namespace bodhi::server {
 
-using protocol::FrameDesc;
+using core::FrameDesc;
 
 FrameDesc FrameLimits::admit(const FrameDesc& d) const {
     checkSize(d);
@@ -19,7 +19,7 @@ FrameDesc FrameLimits::admit(const FrameDesc& d) const {
     try {
         autoQuality.check(d);
         autoQuality.apply(applied);
-    } catch (const protocol::AutoQualityUnavailable& e) {
+    } catch (const core::AutoQualityUnavailable& e) {
         throw ApiError(503, "auto_quality_unavailable", e.what(), "quality");
     }
     checkCost(applied);
@@ -58,7 +58,7 @@ void FrameLimits::checkNames(const FrameDesc& d) const {
         const auto entries = renderer.sceneList();
         const auto e =
             std::find_if(entries.begin(), entries.end(),
-                         [&](const protocol::SceneEntry& x) { return x.name == d.scene; });
+                         [&](const core::SceneEntry& x) { return x.name == d.scene; });
         if (e == entries.end())
             throw ApiError(404, "unknown_scene", "unknown scene '" + d.scene + "'", "scene");
         if (e->state == "refused")

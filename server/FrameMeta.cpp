@@ -16,7 +16,7 @@ std::string ms(double v) {
 
 }  // namespace
 
-void FrameMeta::setFrame(const protocol::FrameImage& image) {
+void FrameMeta::setFrame(const core::FrameImage& image) {
     frameId = image.frameId;
     gpuMs = image.gpuTotalMs;
     readbackMs = image.readbackMs;
@@ -25,16 +25,16 @@ void FrameMeta::setFrame(const protocol::FrameImage& image) {
     passTimes = protocol::passTimesHeader(image);
 }
 
-void FrameMeta::setRequest(const protocol::FrameDesc& desc,
-                           const protocol::AutoQualityTable& table) {
-    stage = desc.stages.empty() ? protocol::Stage::Final : desc.stages.front();
+void FrameMeta::setRequest(const core::FrameDesc& desc,
+                           const core::AutoQualityTable& table) {
+    stage = desc.stages.empty() ? core::Stage::Final : desc.stages.front();
     qualityMode = desc.autoQuality ? "auto" : "request";
-    qualitySettings = protocol::describeQuality(desc);
+    qualitySettings = core::describeQuality(desc);
     if (!desc.autoQuality) return;
     qualityNote = table.fallbackNote(desc.scene);
     // Which of the table's sizes chose the knobs (the desc was admitted, so there is one).
     if (const auto* entry = table.entryFor(desc.scene, desc.width, desc.height))
-        qualityMeasured = protocol::measuredSize(*entry);
+        qualityMeasured = core::measuredSize(*entry);
 }
 
 std::vector<std::pair<std::string, std::string>> restHeaders(const FrameMeta& m) {
@@ -43,9 +43,9 @@ std::vector<std::pair<std::string, std::string>> restHeaders(const FrameMeta& m)
     for (const auto& t : kSharedTimings) h.emplace_back(std::string(t.header), ms(m.*t.meta));
     h.emplace_back("X-Bodhi-Frame-Latency-Ms", ms(m.latencyMs));
     h.emplace_back("X-Bodhi-Predicted-Ms", ms(m.predictedMs));
-    h.emplace_back("X-Bodhi-Encoder", std::string(protocol::encoderName(m.encoder)));
+    h.emplace_back("X-Bodhi-Encoder", std::string(core::encoderName(m.encoder)));
     h.emplace_back("X-Bodhi-Frame-Id", std::to_string(m.frameId));
-    h.emplace_back("X-Bodhi-Stage", std::string(protocol::stageName(m.stage)));
+    h.emplace_back("X-Bodhi-Stage", std::string(core::stageName(m.stage)));
     h.emplace_back("X-Bodhi-Quality", m.qualityMode);
     h.emplace_back("X-Bodhi-Quality-Settings", m.qualitySettings);
     if (!m.qualityNote.empty()) h.emplace_back("X-Bodhi-Quality-Note", m.qualityNote);

@@ -10,9 +10,9 @@
 #include <utility>
 #include <vector>
 
-#include "protocol/AutoQualityTable.h"
-#include "protocol/FrameDesc.h"
-#include "protocol/FrameImage.h"
+#include "core/AutoQualityTable.h"
+#include "core/FrameDesc.h"
+#include "core/FrameImage.h"
 #include "protocol/Stream.h"
 
 namespace bodhi::server {
@@ -24,21 +24,21 @@ struct FrameMeta {
     double readbackMs = 0.0;   ///< GPU -> CPU pixel transfer
     double renderCpuMs = 0.0;  ///< wall time of the render call on the render thread
     // Of the stage, both serialisations.
-    protocol::Stage stage = protocol::Stage::Final;
+    core::Stage stage = core::Stage::Final;
     double encodeMs = 0.0;
 
     // REST only (the stream's clients read the passes from the stats message).
     std::string passTimes;  ///< protocol::passTimesHeader
     double latencyMs = 0.0;
     double predictedMs = 0.0;
-    protocol::Encoder encoder = protocol::Encoder::TurboJpeg;
+    core::Encoder encoder = core::Encoder::TurboJpeg;
     /// quality=auto: "auto" or "request", the knobs applied, the table's fallback note and the
     /// size whose entry chose them (both empty when not auto or not needed).
     std::string qualityMode = "request", qualitySettings, qualityNote, qualityMeasured;
 
     // Stream only (a REST answer has them as Content-Type and in the image itself).
     std::uint64_t inputSeq = 0;
-    protocol::ImageFormat format = protocol::ImageFormat::Jpeg;
+    core::ImageFormat format = core::ImageFormat::Jpeg;
     std::uint16_t stageCount = 1;
     std::uint32_t width = 0, height = 0;
     std::uint64_t serverTimeUs = 0;
@@ -47,10 +47,10 @@ struct FrameMeta {
 
     /// Sets the frame facts from `image` (id, timings, passes); the stage's and the request's
     /// are the caller's.
-    void setFrame(const protocol::FrameImage& image);
+    void setFrame(const core::FrameImage& image);
     /// Sets the request facts of an admitted REST desc: its (first) stage and, for
     /// quality=auto, what `table` chose.
-    void setRequest(const protocol::FrameDesc& desc, const protocol::AutoQualityTable& table);
+    void setRequest(const core::FrameDesc& desc, const core::AutoQualityTable& table);
 };
 
 /// A timing both serialisations carry: its REST header and its field of the frame header.

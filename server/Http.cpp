@@ -2,7 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "protocol/Json.h"
+#include "core/Validate.h"
 
 namespace bodhi::server {
 
@@ -12,8 +12,8 @@ std::string_view Request::header(std::string_view lowerName) const {
     return {};
 }
 
-ApiError fromValidation(const protocol::ValidationError& e) {
-    if (e.kind == protocol::ValidationError::Kind::UnknownStage)
+ApiError fromValidation(const core::ValidationError& e) {
+    if (e.kind == core::ValidationError::Kind::UnknownStage)
         return ApiError(404, "unknown_stage", e.what(), e.field);
     return ApiError(400, e.field.empty() ? "bad_request" : "invalid_field", e.what(), e.field);
 }
@@ -23,7 +23,7 @@ ApiError toApiError(std::exception_ptr p) {
         std::rethrow_exception(p);
     } catch (const ApiError& e) {
         return e;
-    } catch (const protocol::ValidationError& e) {
+    } catch (const core::ValidationError& e) {
         return fromValidation(e);
     } catch (const std::bad_alloc&) {
         return ApiError(503, "out_of_memory", "out of memory", {}, 1);

@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-namespace bodhi::protocol {
+namespace bodhi::core {
 struct ValidationError;
 }
 
@@ -58,7 +58,7 @@ struct ApiError : std::runtime_error {
 };
 
 // The one place errors are formatted: {"error":{"code","message","field"}}.
-ApiError fromValidation(const protocol::ValidationError& e);
+ApiError fromValidation(const core::ValidationError& e);
 /// Maps any exception (ApiError, ValidationError, other) to an ApiError; unknown ones become 500.
 ApiError toApiError(std::exception_ptr e);
 std::string errorJson(const ApiError& e);

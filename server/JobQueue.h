@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "protocol/FrameDesc.h"
-#include "protocol/FrameImage.h"
+#include "core/FrameDesc.h"
+#include "core/FrameImage.h"
 #include "server/FrameEncoder.h"
 
 namespace bodhi::server {
@@ -22,7 +22,7 @@ namespace bodhi::server {
 /// What a stateless (REST) render hands back, on an encode thread.
 struct RenderResult {
     /// Timings, passes and frame id; its pixels are already released.
-    std::shared_ptr<const protocol::FrameImage> image;
+    std::shared_ptr<const core::FrameImage> image;
     EncodedStage encoded;      ///< the desc's one stage
     std::string bytes;         ///< its encoded file
     std::exception_ptr error;  ///< set (an ApiError) when the render or the encode failed
@@ -30,7 +30,7 @@ struct RenderResult {
 
 struct RenderJob {
     using Clock = std::chrono::steady_clock;
-    protocol::FrameDesc desc;
+    core::FrameDesc desc;
     std::function<void(RenderResult)> done;
     std::function<bool()> clientGone;  ///< null: never asked
     double predictedMs = 0.0;

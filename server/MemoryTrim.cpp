@@ -4,7 +4,7 @@
 
 namespace bodhi::server {
 
-double MemoryTrim::pixelsOf(const protocol::FrameDesc& desc) {
+double MemoryTrim::pixelsOf(const core::FrameDesc& desc) {
     return double(desc.width) * desc.height * std::pow(std::max(desc.quality.supersample, 1), 2) *
            std::max<double>(1, double(desc.stages.size()));
 }

@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <chrono>
 
-#include "protocol/FrameDesc.h"
+#include "core/FrameDesc.h"
 
 namespace bodhi::server {
 
@@ -19,7 +19,7 @@ public:
     static constexpr int kTrimAfterFrames = 3;
 
     /// Pixels a frame of `desc` renders: every stage, supersampled.
-    static double pixelsOf(const protocol::FrameDesc& desc);
+    static double pixelsOf(const core::FrameDesc& desc);
     void frameRendered(double pixels, Clock::time_point at);
     /// Whether a trim is due now (and, if so, starts counting afresh); else `wake` is moved to
     /// when it will be, if it will be.

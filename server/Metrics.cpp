@@ -125,7 +125,7 @@ std::string_view routeLabel(std::string_view path) {
     return "static";
 }
 
-void Metrics::addFrame(const protocol::FrameImage& f) {
+void Metrics::addFrame(const core::FrameImage& f) {
     std::lock_guard lock(mMutex);
     for (const auto& p : f.passes) mPassGpu[p.name].observe(p.gpuMs / 1000.0);
     mReadback.observe(f.readbackMs / 1000.0);
@@ -134,7 +134,7 @@ void Metrics::addFrame(const protocol::FrameImage& f) {
     mLatency.observe(f.latencyMs / 1000.0);
 }
 
-void Metrics::addEncode(protocol::Encoder encoder, double ms, std::size_t bytes) {
+void Metrics::addEncode(core::Encoder encoder, double ms, std::size_t bytes) {
     const auto i = static_cast<std::size_t>(encoder);
     mLastEncoder = encoder;
     std::lock_guard lock(mMutex);
@@ -162,14 +162,14 @@ void Metrics::addHttp(std::string_view route, std::string_view method, int statu
     mHttp[{std::string(route), std::string(methodLabel(method)), status}].observe(seconds);
 }
 
-void Metrics::addSent(protocol::ImageFormat format, std::size_t bytes) {
+void Metrics::addSent(core::ImageFormat format, std::size_t bytes) {
     const auto i = static_cast<std::size_t>(format);
     if (i >= mSentBytes.size()) return;
     ++mSentMessages[i];
     mSentBytes[i] += bytes;
 }
 
-std::uint64_t Metrics::encoded(protocol::Encoder e) const {
+std::uint64_t Metrics::encoded(core::Encoder e) const {
     std::lock_guard lock(mMutex);
     return mEncode[static_cast<std::size_t>(e)].count;
 }
@@ -256,24 +256,24 @@ std::string Metrics::prometheus(std::size_t sessions) const {
     header(o, "bodhi_encode_seconds", "histogram", "time to encode one stage image, by encoder");
     for (std::size_t i = 0; i < mEncode.size(); ++i)
         writeHistogram(o, "bodhi_encode_seconds",
-                       "encoder=\"" + std::string(protocol::kEncoderNames[i]) + "\"", mEncode[i]);
+                       "encoder=\"" + std::string(core::kEncoderNames[i]) + "\"", mEncode[i]);
     header(o, "bodhi_encoded_total", "counter", "stage images encoded, by encoder");
     for (std::size_t i = 0; i < mEncode.size(); ++i)
-        o << "bodhi_encoded_total{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
+        o << "bodhi_encoded_total{encoder=\"" << core::kEncoderNames[i] << "\"} "
           << mEncode[i].count << '\n';
     header(o, "bodhi_ws_sent_messages_total", "counter",
            "WebSocket frame messages written, by format (one a stage of a frame)");
     for (std::size_t i = 0; i < mSentMessages.size(); ++i)
-        o << "bodhi_ws_sent_messages_total{format=\"" << protocol::kImageFormatNames[i] << "\"} "
+        o << "bodhi_ws_sent_messages_total{format=\"" << core::kImageFormatNames[i] << "\"} "
           << mSentMessages[i].load() << '\n';
     header(o, "bodhi_ws_sent_bytes_total", "counter",
            "WebSocket frame bytes written, by format (headers included)");
     for (std::size_t i = 0; i < mSentBytes.size(); ++i)
-        o << "bodhi_ws_sent_bytes_total{format=\"" << protocol::kImageFormatNames[i] << "\"} "
+        o << "bodhi_ws_sent_bytes_total{format=\"" << core::kImageFormatNames[i] << "\"} "
           << mSentBytes[i].load() << '\n';
     header(o, "bodhi_encoded_bytes_total", "counter", "encoded bytes, by encoder");
     for (std::size_t i = 0; i < mEncoderBytes.size(); ++i)
-        o << "bodhi_encoded_bytes_total{encoder=\"" << protocol::kEncoderNames[i] << "\"} "
+        o << "bodhi_encoded_bytes_total{encoder=\"" << core::kEncoderNames[i] << "\"} "
           << mEncoderBytes[i] << '\n';
     header(o, "bodhi_http_request_duration_seconds", "histogram",
            "time from an HTTP request read to its answer written, by route, method and status");

@@ -15,8 +15,8 @@
 #include <utility>
 #include <vector>
 
-#include "protocol/FrameDesc.h"
-#include "protocol/FrameImage.h"
+#include "core/FrameDesc.h"
+#include "core/FrameImage.h"
 #include "protocol/Stream.h"
 
 namespace bodhi::server {
@@ -65,11 +65,11 @@ public:
     std::atomic<std::int64_t> pendingFrames{0};  ///< frames in mailboxes or being written
     std::atomic<std::int64_t> pendingBytes{0};   ///< their bytes: bounded by 2 frames a socket
 
-    void addFrame(const protocol::FrameImage& f);
+    void addFrame(const core::FrameImage& f);
     /// One WebSocket message of `format` written, `bytes` long (header included).
-    void addSent(protocol::ImageFormat format, std::size_t bytes);
+    void addSent(core::ImageFormat format, std::size_t bytes);
     /// One stage image encoded by `encoder` in `ms`, `bytes` long.
-    void addEncode(protocol::Encoder encoder, double ms, std::size_t bytes);
+    void addEncode(core::Encoder encoder, double ms, std::size_t bytes);
     /// From a session's input applied to the first frame rendered with it, encoded.
     void addInputToFrame(double seconds);
     /// One input's way from its socket read to its frame's last byte in the kernel: the span up
@@ -78,8 +78,8 @@ public:
     /// One HTTP answer written: `route` from routeLabel(), `seconds` from request read to written.
     void addHttp(std::string_view route, std::string_view method, int status, double seconds);
     /// Encoder of the most recent stage encoded, and how many stages each encoder made.
-    protocol::Encoder lastEncoder() const { return mLastEncoder.load(); }
-    std::uint64_t encoded(protocol::Encoder e) const;
+    core::Encoder lastEncoder() const { return mLastEncoder.load(); }
+    std::uint64_t encoded(core::Encoder e) const;
     std::string prometheus(std::size_t sessions) const;
 
 private:
@@ -87,13 +87,13 @@ private:
     std::map<std::string, Histogram> mPassGpu;
     Histogram mReadback, mRenderCpu, mGpuTotal, mLatency, mInputToFrame, mInputToSocket;
     std::array<Histogram, protocol::kPathMarks> mInputStage{};
-    std::array<Histogram, protocol::kEncoderNames.size()> mEncode{};
-    std::array<std::uint64_t, protocol::kEncoderNames.size()> mEncoderBytes{};
-    std::array<std::atomic<std::uint64_t>, protocol::kImageFormatNames.size()> mSentMessages{};
-    std::array<std::atomic<std::uint64_t>, protocol::kImageFormatNames.size()> mSentBytes{};
+    std::array<Histogram, core::kEncoderNames.size()> mEncode{};
+    std::array<std::uint64_t, core::kEncoderNames.size()> mEncoderBytes{};
+    std::array<std::atomic<std::uint64_t>, core::kImageFormatNames.size()> mSentMessages{};
+    std::array<std::atomic<std::uint64_t>, core::kImageFormatNames.size()> mSentBytes{};
     /// (route, method, status) -> duration histogram.
     std::map<std::tuple<std::string, std::string, int>, Histogram> mHttp;
-    std::atomic<protocol::Encoder> mLastEncoder{protocol::Encoder::TurboJpeg};
+    std::atomic<core::Encoder> mLastEncoder{core::Encoder::TurboJpeg};
 };
 
 }  // namespace bodhi::server

@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "protocol/Stage.h"
+#include "core/Stage.h"
 
 namespace bodhi::server {
 
-using protocol::FrameDesc;
+using core::FrameDesc;
 
 namespace {
 
@@ -33,12 +33,12 @@ Work workOf(const FrameDesc& d, bool momentsReused, bool skyMapsReused) {
     w.shaded = w.out * ss * ss;
     w.stages = std::max<double>(1, double(d.stages.size()));
     w.views = double(std::count_if(d.stages.begin(), d.stages.end(),
-                                   [](protocol::Stage s) { return s != protocol::Stage::Final; }));
+                                   [](core::Stage s) { return s != core::Stage::Final; }));
     w.lights = std::max(d.pointLights.count, 0);
     const double side = d.quality.shadowMapSize;
     if (!momentsReused)
         w.shadowTexels = side * side / 1e6 *
-                         (d.quality.shadowFilter == protocol::ShadowFilter::Evsm ? 2.0 : 1.0);
+                         (d.quality.shadowFilter == core::ShadowFilter::Evsm ? 2.0 : 1.0);
     if (d.quality.skyOcclusion) {
         const double dirs = d.quality.skyOcclusionDirections;
         const double size = d.quality.skyOcclusionSize;
@@ -68,10 +68,10 @@ struct RowSpec {
     double (*units)(const Work&, const FrameDesc&);
 };
 
-double encodedStages(const FrameDesc& d, protocol::ImageFormat f) {
+double encodedStages(const FrameDesc& d, core::ImageFormat f) {
     if (d.format == f) return std::max<double>(1, double(d.stages.size()));
     // A video frame's other stages are JPEG.
-    if (f == protocol::ImageFormat::Jpeg && protocol::isVideo(d.format))
+    if (f == core::ImageFormat::Jpeg && core::isVideo(d.format))
         return std::max<double>(0, double(d.stages.size()) - 1);
     return 0;
 }
@@ -95,15 +95,15 @@ constexpr RowSpec kRenderRows[] = {
     {"post_grade",         5,  400, [](const Work& w, const FrameDesc&) { return w.shaded; }},
     {"final",             10, 3500, [](const Work& w, const FrameDesc&) { return w.shaded; }},
     {"view",               5,  500, [](const Work& w, const FrameDesc&) { return w.out * w.views; }},
-    {"jpeg",              10,  750, [](const Work& w, const FrameDesc& d) { return d.format == protocol::ImageFormat::Jpeg ? w.out : 0.0; }},
-    {"nv12",               5,  500, [](const Work& w, const FrameDesc& d) { return protocol::isVideo(d.format) ? w.out : 0.0; }},
+    {"jpeg",              10,  750, [](const Work& w, const FrameDesc& d) { return d.format == core::ImageFormat::Jpeg ? w.out : 0.0; }},
+    {"nv12",               5,  500, [](const Work& w, const FrameDesc& d) { return core::isVideo(d.format) ? w.out : 0.0; }},
     {"readback",           1,    5, [](const Work& w, const FrameDesc&) { return w.out * w.stages; }},
 };
 constexpr RowSpec kEncodeRows[] = {
-    {"turbojpeg",          1,   20, [](const Work& w, const FrameDesc& d) { return w.out * encodedStages(d, protocol::ImageFormat::Jpeg); }},
-    {"png",                2,  500, [](const Work& w, const FrameDesc& d) { return w.out * encodedStages(d, protocol::ImageFormat::Png); }},
-    {"exr",                2,  500, [](const Work& w, const FrameDesc& d) { return w.out * encodedStages(d, protocol::ImageFormat::Exr); }},
-    {"libx264",            2,   50, [](const Work& w, const FrameDesc& d) { return protocol::isVideo(d.format) ? w.out : 0.0; }},
+    {"turbojpeg",          1,   20, [](const Work& w, const FrameDesc& d) { return w.out * encodedStages(d, core::ImageFormat::Jpeg); }},
+    {"png",                2,  500, [](const Work& w, const FrameDesc& d) { return w.out * encodedStages(d, core::ImageFormat::Png); }},
+    {"exr",                2,  500, [](const Work& w, const FrameDesc& d) { return w.out * encodedStages(d, core::ImageFormat::Exr); }},
+    {"libx264",            2,   50, [](const Work& w, const FrameDesc& d) { return core::isVideo(d.format) ? w.out : 0.0; }},
 };
 // clang-format on
 /// A pass the table does not name: priced like a screen pass, per pixel rendered.
@@ -126,7 +126,7 @@ double priorMs(const RowSpec& r, double units) {
 /// the desc tells): a frame whose key matches the last frame's reuses them.
 std::string momentsKeyOf(const FrameDesc& d) {
     const auto& q = d.quality;
-    if (q.shadowFit != protocol::ShadowFit::Scene) return {};  // follows the camera
+    if (q.shadowFit != core::ShadowFit::Scene) return {};  // follows the camera
     char buf[160];
     std::snprintf(buf, sizeof buf, "%d %d %g %g %g %g %d %g", q.shadowMapSize, int(q.shadowFilter),
                   q.evsmExponent, d.light.direction[0], d.light.direction[1], d.light.direction[2],
@@ -190,7 +190,7 @@ double RenderCostModel::predictLocked(const FrameDesc& desc, std::string& deares
     return renderMs;
 }
 
-void RenderCostModel::observe(const FrameDesc& desc, const protocol::FrameImage& image) {
+void RenderCostModel::observe(const FrameDesc& desc, const core::FrameImage& image) {
     if (!image.ok()) return;
     // Priced as drawn: the cached passes' rows learn only from frames that ran them.
     const Work w = workOf(desc, false, false);
@@ -213,8 +213,8 @@ void RenderCostModel::observe(const FrameDesc& desc, const protocol::FrameImage&
     }
 }
 
-void RenderCostModel::observeEncode(protocol::Encoder encoder, double pixels, double ms) {
-    const RowSpec* spec = findSpec(protocol::encoderName(encoder));
+void RenderCostModel::observeEncode(core::Encoder encoder, double pixels, double ms) {
+    const RowSpec* spec = findSpec(core::encoderName(encoder));
     if (!spec || pixels <= 0.0) return;  // the GPU's JPEG is the "jpeg" pass
     const double prior = priorMs(*spec, pixels / 1e6);
     std::lock_guard lock(mMutex);

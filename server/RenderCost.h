@@ -25,8 +25,8 @@
 #include <string_view>
 #include <vector>
 
-#include "protocol/FrameDesc.h"
-#include "protocol/FrameImage.h"
+#include "core/FrameDesc.h"
+#include "core/FrameImage.h"
 
 namespace bodhi::server {
 
@@ -43,11 +43,11 @@ public:
     static constexpr std::size_t kMinSamples = 1;
 
     /// Thread-safe. `desc` has quality=auto applied (or is not auto).
-    CostPrediction predict(const protocol::FrameDesc& desc) const;
+    CostPrediction predict(const core::FrameDesc& desc) const;
     /// A frame the renderer finished for `desc` (render thread): its passes and readback.
-    void observe(const protocol::FrameDesc& desc, const protocol::FrameImage& image);
+    void observe(const core::FrameDesc& desc, const core::FrameImage& image);
     /// One stage of `pixels` encoded by `encoder` in `ms` (encode threads).
-    void observeEncode(protocol::Encoder encoder, double pixels, double ms);
+    void observeEncode(core::Encoder encoder, double pixels, double ms);
 
     /// The row's learnt scale over its prior (1 before any measurement), for tests and /metrics.
     double scale(std::string_view row) const;
@@ -59,7 +59,7 @@ private:
         double scale() const;
         void add(double ratio);
     };
-    double predictLocked(const protocol::FrameDesc& desc, std::string& dearest,
+    double predictLocked(const core::FrameDesc& desc, std::string& dearest,
                          double& encodeMs) const;
 
     mutable std::mutex mMutex;

@@ -12,13 +12,14 @@
 #include <stdexcept>
 #include <utility>
 
-#include "protocol/Paths.h"
+#include "core/Paths.h"
+#include "protocol/AutoQualityJson.h"
 #include "server/Http.h"
 
 namespace bodhi::server {
 
-using protocol::FrameDesc;
-using protocol::FrameImage;
+using core::FrameDesc;
+using core::FrameImage;
 
 RenderService::RenderService(const ServerConfig& config, RendererFactory factory, Metrics& metrics,
                              EncodePool& pool)
@@ -29,9 +30,9 @@ RenderService::RenderService(const ServerConfig& config, RendererFactory factory
       mEncoder(&metrics, &mCost),
       mRestHooks(hooks(EncodeLane::Rest)),
       mSessionHooks(hooks(EncodeLane::Session)),
-      mAutoQuality(protocol::AutoQualityTable::load(
+      mAutoQuality(protocol::loadAutoQualityTable(
           config.autoQualityFile.empty()
-              ? protocol::defaultAutoQualityPath(protocol::dataDir(config.dataDir))
+              ? core::defaultAutoQualityPath(core::dataDir(config.dataDir))
               : config.autoQualityFile)) {
     if (!mAutoQuality.loaded())
         std::fprintf(stderr, "bodhi serve: quality=auto disabled: %s\n",

@@ -19,8 +19,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "protocol/AutoQualityTable.h"
-#include "protocol/FrameRenderer.h"
+#include "core/AutoQualityTable.h"
+#include "core/FrameRenderer.h"
 #include "protocol/Stream.h"
 #include "server/EncodePool.h"
 #include "server/FrameEncoder.h"
@@ -51,15 +51,15 @@ public:
     /// Starts the render thread, which calls the factory; rethrows what the factory threw.
     void start();
     void stop();
-    const protocol::RendererInfo& info() const { return mInfo; }
+    const core::RendererInfo& info() const { return mInfo; }
     bool running() const;
     std::thread::id renderThreadId() const { return mThread.get_id(); }
 
     /// The desc as it renders: checked against the server's limits and with quality=auto
     /// applied (FrameLimits). Throws ApiError or ValidationError.
-    protocol::FrameDesc admit(const protocol::FrameDesc& desc) const;
+    core::FrameDesc admit(const core::FrameDesc& desc) const;
     /// The quality=auto table (ServerConfig::autoQualityFile), loaded once at construction.
-    const protocol::AutoQualityTable& autoQuality() const { return mAutoQuality; }
+    const core::AutoQualityTable& autoQuality() const { return mAutoQuality; }
 
     /// Queues a stateless render of the desc's one stage (`desc` admitted already, admit());
     /// `done` runs on an encode thread (or, for a failed render, on the render thread; when the
@@ -70,9 +70,9 @@ public:
     /// rendered. Queued jobs run cheapest first by predicted cost, less the time each has
     /// waited (JobQueue.h), so a small render does not wait behind a large one and a large one
     /// waits at most about its own predicted time for cheaper ones.
-    void renderOnce(protocol::FrameDesc desc, std::function<bool()> clientGone, RenderDone done);
+    void renderOnce(core::FrameDesc desc, std::function<bool()> clientGone, RenderDone done);
     /// What `desc` (quality=auto applied) is predicted to cost on this device.
-    CostPrediction predictCost(const protocol::FrameDesc& desc) const {
+    CostPrediction predictCost(const core::FrameDesc& desc) const {
         return mCost.predict(desc);
     }
     /// Whether JPEG frames' final stage is encoded by the renderer's GPU encoder.
@@ -134,7 +134,7 @@ private:
     std::uint64_t mNextHistoryId = 1;
     void loop();
     /// Whether the session's desc, refined, is within the server's limits (admit).
-    bool refinedFits(const protocol::FrameDesc& desc) const;
+    bool refinedFits(const core::FrameDesc& desc) const;
     /// A session frame was rendered (`costMs`: its GPU or render-thread time, the larger): notes
     /// the cost of a normal frame, and says whether a still refinement of `version` is still
     /// worth sending (false, counted as dropped, when newer input came or the session is gone).
@@ -146,7 +146,7 @@ private:
     /// Takes what the session's next frame needs under the lock: the desc it renders (refined,
     /// adapted to its link), its plan, and the sinks to deliver to.
     std::vector<std::shared_ptr<FrameSink>> planFrame(Session& s, bool refined,
-                                                      protocol::FrameDesc& desc, FramePlan& plan);
+                                                      core::FrameDesc& desc, FramePlan& plan);
     /// What a lane's frames pass through: account() on the render thread, then the pool.
     FrameJobHooks hooks(EncodeLane lane);
     /// Takes the queued job to render next (mJobs not empty, under the lock); answers and drops
@@ -154,10 +154,10 @@ private:
     bool pickJob(Clock::time_point now, Job& out, std::unique_lock<std::mutex>& lock);
     /// Every finished frame, REST or session, passes here first (render thread): counted, and
     /// learnt by the cost model for the desc it rendered.
-    std::shared_ptr<protocol::FrameImage> account(const protocol::FrameDesc& desc,
-                                                  protocol::FrameImage image);
-    void encodeAndDeliver(std::string sessionId, std::shared_ptr<protocol::FrameImage> image,
-                          const protocol::Encoding& enc, const FramePlan& plan,
+    std::shared_ptr<core::FrameImage> account(const core::FrameDesc& desc,
+                                                  core::FrameImage image);
+    void encodeAndDeliver(std::string sessionId, std::shared_ptr<core::FrameImage> image,
+                          const core::Encoding& enc, const FramePlan& plan,
                           std::vector<std::shared_ptr<FrameSink>> sinks);
     /// A JPEG session's frame of `bytes` went out: its adapter moves quality and scale.
     void imageEncoded(const std::string& sessionId, std::size_t bytes, const FramePlan& plan);
@@ -172,9 +172,9 @@ private:
     RenderCostModel mCost;  ///< before mEncoder, which learns encode times into it
     FrameEncoder mEncoder;
     FrameJobHooks mRestHooks, mSessionHooks;
-    protocol::RendererInfo mInfo;
+    core::RendererInfo mInfo;
     bool mGpuJpeg = false;
-    const protocol::AutoQualityTable mAutoQuality;  ///< immutable: read from any thread
+    const core::AutoQualityTable mAutoQuality;  ///< immutable: read from any thread
 
     MemoryTrim mTrim;  ///< render thread only
 
@@ -191,7 +191,7 @@ private:
     std::uint64_t mNextFrameId = 1;
     std::uint64_t mIdCounter = 0;
     std::uint64_t mIdSalt = 0;
-    std::unique_ptr<protocol::FrameRenderer> mRenderer;  ///< owned and used by mThread only
+    std::unique_ptr<core::FrameRenderer> mRenderer;  ///< owned and used by mThread only
     std::thread mThread;
 };
 

@@ -10,8 +10,8 @@
 
 namespace bodhi::server {
 
-using protocol::FrameDesc;
-using protocol::FrameImage;
+using core::FrameDesc;
+using core::FrameImage;
 
 namespace {
 
@@ -75,9 +75,9 @@ FrameJobHooks RenderService::hooks(EncodeLane lane) {
 }
 
 void RenderService::submitJob(Job job) {
-    const protocol::Encoding enc = protocol::encodingOf(job.desc);  // quality=auto already applied
-    const protocol::Stage stage =
-        job.desc.stages.empty() ? protocol::Stage::Final : job.desc.stages.front();
+    const core::Encoding enc = core::encodingOf(job.desc);  // quality=auto already applied
+    const core::Stage stage =
+        job.desc.stages.empty() ? core::Stage::Final : job.desc.stages.front();
     const int w = job.desc.width, h = job.desc.height;
     // Counted until answered, so a drain waits for the response and not just the render.
     {
@@ -101,7 +101,7 @@ void RenderService::submitJob(Job job) {
     frame.encode = [this, finish, enc, stage, w, h](std::shared_ptr<FrameImage> image) {
         RenderResult r;
         try {
-            const protocol::StageImage* st = nullptr;
+            const core::StageImage* st = nullptr;
             for (const auto& s : image->stages)
                 if (s.stage == stage) st = &s;
             if (!st || st->width != w || st->height != h)
@@ -156,7 +156,7 @@ void RenderService::renderSession(const std::shared_ptr<Session>& s, bool refine
         sessionFrameDone(id);
         return false;
     };
-    job.encode = [this, id, plan, enc = protocol::encodingOf(job.desc),
+    job.encode = [this, id, plan, enc = core::encodingOf(job.desc),
                   sinks](std::shared_ptr<FrameImage> image) {
         encodeAndDeliver(id, std::move(image), enc, *plan, sinks);
     };
@@ -201,7 +201,7 @@ std::vector<std::shared_ptr<FrameSink>> RenderService::planFrame(Session& s, boo
             links.push_back(sink->link());
             sinks.push_back(std::move(sink));
         }
-    const bool video = protocol::isVideo(desc.format);
+    const bool video = core::isVideo(desc.format);
     const double askedBps =
         video ? 1000.0 * protocol::askedBitrateKbps(s.stream, desc.width, desc.height) : 0.0;
     if (s.stream.adapt) s.adapt.update(now, links, askedBps);
@@ -240,8 +240,8 @@ void RenderService::sessionFrameDone(const std::string& sessionId) {
 }
 
 void RenderService::encodeAndDeliver(std::string sessionId,
-                                     std::shared_ptr<protocol::FrameImage> image,
-                                     const protocol::Encoding& enc, const FramePlan& plan,
+                                     std::shared_ptr<core::FrameImage> image,
+                                     const core::Encoding& enc, const FramePlan& plan,
                                      std::vector<std::shared_ptr<FrameSink>> sinks) {
     // A video stream codes its frames one at a time, in order, and hands each to the sockets
     // before the next is coded: held from here to the delivery.
@@ -264,12 +264,12 @@ void RenderService::encodeAndDeliver(std::string sessionId,
         std::optional<VideoStream::Unit> unit;
         if (plan.video) {
             for (const auto& st : image->stages)
-                if (st.stage == protocol::Stage::Final)
+                if (st.stage == core::Stage::Final)
                     unit = plan.video->encode(st, image->frameId, plan.fps, plan.bitrateKbps);
             // Overtaken by a newer frame already coded: this one is not sent at all.
             dropped = !unit &&
                       std::any_of(image->stages.begin(), image->stages.end(), [](const auto& st) {
-                          return st.stage == protocol::Stage::Final;
+                          return st.stage == core::Stage::Final;
                       });
         }
         if (!dropped) {

@@ -10,7 +10,7 @@
 
 namespace bodhi::server {
 
-using protocol::FrameDesc;
+using core::FrameDesc;
 
 std::string RenderService::newId() {
     // Unguessable enough that one client cannot stumble onto another's session by counting.
@@ -93,9 +93,9 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
         applied = admit(next);
     }
     // A socket that watched images has no picture to predict from: video starts with an IDR.
-    if (s.video && protocol::isVideo(next.format) && !protocol::isVideo(s.desc.format))
+    if (s.video && core::isVideo(next.format) && !core::isVideo(s.desc.format))
         s.video->requestKey();
-    if (protocol::isVideo(next.format) != protocol::isVideo(s.desc.format)) {
+    if (core::isVideo(next.format) != core::isVideo(s.desc.format)) {
         s.adapt = RateAdapter{};
         ++s.adaptEpoch;
     }

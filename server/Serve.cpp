@@ -16,8 +16,8 @@
 #include <boost/asio/io_context.hpp>
 
 #include "codec/Video.h"
-#include "protocol/AutoQualityTable.h"
-#include "protocol/Paths.h"
+#include "core/AutoQualityTable.h"
+#include "core/Paths.h"
 #include "server/Api.h"
 #include "server/EncodePool.h"
 #include "server/Listener.h"
@@ -61,10 +61,10 @@ struct Server::Impl {
 
 Server::Server(ServerConfig config, RendererFactory factory)
     : mImpl(std::make_unique<Impl>(std::move(config), std::move(factory))) {
-    const std::string data = protocol::dataDir(mImpl->config.dataDir);
+    const std::string data = core::dataDir(mImpl->config.dataDir);
     if (mImpl->config.webRoot.empty()) mImpl->config.webRoot = defaultWebRoot(data);
     if (mImpl->config.autoQualityFile.empty())
-        mImpl->config.autoQualityFile = protocol::defaultAutoQualityPath(data);
+        mImpl->config.autoQualityFile = core::defaultAutoQualityPath(data);
 }
 
 Server::~Server() {

@@ -8,7 +8,7 @@
 #include <string>
 #include <thread>
 
-#include "protocol/FrameRenderer.h"
+#include "core/FrameRenderer.h"
 #include "server/ServerConfig.h"
 
 namespace bodhi::server {
@@ -17,7 +17,7 @@ namespace bodhi::server {
 /// once, on the render thread, which then owns it (and its GL context) and is the only thread
 /// that calls render(). May throw: start() rethrows.
 using RendererFactory =
-    std::function<std::unique_ptr<bodhi::protocol::FrameRenderer>(const ServerConfig& config)>;
+    std::function<std::unique_ptr<bodhi::core::FrameRenderer>(const ServerConfig& config)>;
 
 /// What `bodhi serve` runs once its flags are parsed (app/ServeCommand.cpp): serves until
 /// SIGINT/SIGTERM, then drains (Server::drain, --drain-seconds). Returns 0 on a clean stop, 1 if

@@ -16,8 +16,8 @@
 #include <string_view>
 #include <vector>
 
-#include "protocol/AutoQualityTable.h"
-#include "protocol/Paths.h"
+#include "core/AutoQualityTable.h"
+#include "core/Paths.h"
 #include "server/Log.h"
 
 #ifndef BODHI_DEFAULT_WEB_ROOT
@@ -146,10 +146,10 @@ std::function<bool(ServerConfig&, std::string_view)> listField(
     };
 }
 
-// --max-triangles etc.: one flag per protocol::kSceneLimitFields entry, env BODHI_MAX_TRIANGLES.
+// --max-triangles etc.: one flag per core::kSceneLimitFields entry, env BODHI_MAX_TRIANGLES.
 void addSceneLimitOptions(std::vector<Option>& out) {
     static std::deque<std::string> text;  // the string_views below point here
-    for (const auto& f : protocol::kSceneLimitFields) {
+    for (const auto& f : core::kSceneLimitFields) {
         std::string env = "BODHI_" + std::string(f.flag.substr(2));
         for (char& c : env) c = c == '-' ? '_' : static_cast<char>(std::toupper(c));
         text.push_back(env);
@@ -158,7 +158,7 @@ void addSceneLimitOptions(std::vector<Option>& out) {
                        envView,
                        f.help,
                        {[&f](ServerConfig& c, std::string_view v) {
-                            return protocol::setSceneLimit(c.sceneLimits, f, v);
+                            return core::setSceneLimit(c.sceneLimits, f, v);
                         },
                         [&f](const ServerConfig& c) { return shown(c.sceneLimits.*f.member); }}});
     }
@@ -358,7 +358,7 @@ const std::vector<ServeOption>& serveOptions() {
 }
 
 std::string defaultWebRoot(std::string_view dataDir) {
-    return protocol::dataPath(dataDir, "web", BODHI_DEFAULT_WEB_ROOT);
+    return core::dataPath(dataDir, "web", BODHI_DEFAULT_WEB_ROOT);
 }
 
 std::vector<std::string> loadTokens(const std::string& path) {
@@ -434,10 +434,10 @@ std::string fitToDescriptors(ServerConfig& c, std::uint64_t descriptorLimit) {
 
 bool finishServeConfig(ServerConfig& config, std::string& error) {
     // The renderer's assets come from the same folder (RendererOptions::dataDir).
-    const std::string data = protocol::dataDir(config.dataDir);
+    const std::string data = core::dataDir(config.dataDir);
     if (config.webRoot.empty()) config.webRoot = defaultWebRoot(data);
     if (config.autoQualityFile.empty())
-        config.autoQualityFile = protocol::defaultAutoQualityPath(data);
+        config.autoQualityFile = core::defaultAutoQualityPath(data);
     if (!config.tokenFile.empty()) {
         try {
             config.tokens = loadTokens(config.tokenFile);

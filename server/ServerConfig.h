@@ -10,7 +10,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "protocol/SceneLimits.h"
+#include "core/SceneLimits.h"
 
 namespace bodhi::server {
 
@@ -32,14 +32,14 @@ struct ServerConfig {
     int gpu = -1;     ///< EGL device index for the renderer; -1: first hardware, else software
     std::string scene = "default";
     std::string scenesDir;              ///< every .gltf/.glb here is served by its file stem
-    protocol::SceneLimits sceneLimits;  ///< what a scene file may cost (--max-triangles ...)
+    core::SceneLimits sceneLimits;  ///< what a scene file may cost (--max-triangles ...)
     std::uint64_t sceneCacheBytes = 2ull << 30;  ///< at least kMinSceneCacheBytes
     int maxSessions = 16;
     int maxSize = 4096;  ///< largest width or height a client may ask for (413 beyond)
     std::size_t maxBodyBytes = 64 * 1024;  ///< HTTP request body and WebSocket message limit
-    /// Data folder (protocol/Paths.h): where the defaults of the next two and the assets come
+    /// Data folder (core/Paths.h): where the defaults of the next two and the assets come
     /// from; empty = $BODHI_DATA_DIR, else <exe>/../share/bodhi when installed, else the
-    /// build-tree paths. protocol::dataDir(dataDir) is the folder they are read from.
+    /// build-tree paths. core::dataDir(dataDir) is the folder they are read from.
     std::string dataDir;
     std::string webRoot;  ///< static web-client files; empty = <data>/web
     /// quality=auto table (`bodhi quality`'s auto_<scene>.json); empty = the compiled-in
@@ -160,7 +160,7 @@ const std::vector<ServeOption>& serveOptions();
 /// the tokens read from tokenFile. False with `error` on a bad token file.
 bool finishServeConfig(ServerConfig& config, std::string& error);
 void printConfig(std::ostream& os, const ServerConfig& config);
-/// The web client's files: `dataDir`/web for a data folder (protocol::dataDir), else the
+/// The web client's files: `dataDir`/web for a data folder (core::dataDir), else the
 /// directory compiled in as the web client's build output.
 std::string defaultWebRoot(std::string_view dataDir);
 

@@ -86,7 +86,7 @@ SessionInfo snapshot(const Session& s) {
 
 DueSession pickDueSession(SessionMap& sessions, const std::string& last, Clock::time_point now,
                           Clock::time_point& wake,
-                          const std::function<bool(const protocol::FrameDesc&)>& refinedFits) {
+                          const std::function<bool(const core::FrameDesc&)>& refinedFits) {
     std::shared_ptr<Session> refine;
     auto it = sessions.upper_bound(last);
     for (std::size_t n = 0; n < sessions.size(); ++n, ++it) {

@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "protocol/FrameDesc.h"
+#include "core/FrameDesc.h"
 #include "protocol/Stream.h"
 #include "server/LinkAdapter.h"
 #include "server/VideoStream.h"
@@ -42,7 +42,7 @@ struct EncodedFrame {
     std::uint64_t frameId = 0;
     std::uint64_t inputSeq = 0;
     std::vector<std::shared_ptr<const std::vector<std::uint8_t>>> messages;
-    std::vector<protocol::ImageFormat> formats;  ///< of each message
+    std::vector<core::ImageFormat> formats;  ///< of each message
     std::size_t bytes = 0;
     /// Holds a video access unit: it depends on the frames coded before it, so a socket must
     /// send every one of them in order (or skip to the next key frame), never drop one.
@@ -80,7 +80,7 @@ struct AdaptInfo {
 
 struct SessionInfo {
     std::string id;
-    protocol::FrameDesc desc;
+    core::FrameDesc desc;
     protocol::StreamSettings stream;
     std::uint64_t inputSeq = 0;
     std::uint64_t framesRendered = 0;
@@ -97,8 +97,8 @@ nlohmann::json toJson(const SessionInfo& s);
 struct Session {
     using Clock = std::chrono::steady_clock;
     std::string id;
-    protocol::FrameDesc desc;     ///< as asked (a GET shows "quality": "auto")
-    protocol::FrameDesc applied;  ///< as it renders: admit() of desc
+    core::FrameDesc desc;     ///< as asked (a GET shows "quality": "auto")
+    core::FrameDesc applied;  ///< as it renders: admit() of desc
     protocol::StreamSettings stream;
     std::uint64_t inputSeq = 0;
     std::uint64_t version = 1;
@@ -156,6 +156,6 @@ struct DueSession {
 /// moved to the soonest time a session will be due.
 DueSession pickDueSession(SessionMap& sessions, const std::string& last,
                           Session::Clock::time_point now, Session::Clock::time_point& wake,
-                          const std::function<bool(const protocol::FrameDesc&)>& refinedFits);
+                          const std::function<bool(const core::FrameDesc&)>& refinedFits);
 
 }  // namespace bodhi::server

@@ -7,7 +7,7 @@
 
 namespace bodhi::server {
 
-std::optional<VideoStream::Unit> VideoStream::encode(const protocol::StageImage& stage,
+std::optional<VideoStream::Unit> VideoStream::encode(const core::StageImage& stage,
                                                      std::uint64_t frameId, double fps,
                                                      int bitrateKbps) {
     if (frameId <= mLastFrameId) return std::nullopt;
@@ -45,7 +45,7 @@ std::optional<VideoStream::Unit> VideoStream::encode(const protocol::StageImage&
     u.bytes = std::move(au.bytes);
     u.key = au.key;
     u.bitrateKbps = mEncoder->bitrateKbps();
-    u.encoder = mEncoder->hardware() ? protocol::Encoder::Nvenc : protocol::Encoder::X264;
+    u.encoder = mEncoder->hardware() ? core::Encoder::Nvenc : core::Encoder::X264;
     u.encodeMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ++mUnits;

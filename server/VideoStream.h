@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "codec/Video.h"
-#include "protocol/FrameImage.h"
+#include "core/FrameImage.h"
 #include "server/ServerConfig.h"
 
 namespace bodhi::server {
@@ -26,14 +26,14 @@ public:
         bool key = false;
         int bitrateKbps = 0;
         double encodeMs = 0.0;
-        protocol::Encoder encoder = protocol::Encoder::X264;
+        core::Encoder encoder = core::Encoder::X264;
     };
 
     std::mutex& lock() { return mMutex; }
     /// Codes the final stage of frame `frameId` at `bitrateKbps` for a stream planned at `fps`.
     /// nullopt: the frame is older than one already coded (an encode thread overtook it), so it
     /// is dropped, never coded out of order. Throws codec::CodecError. Caller holds lock().
-    std::optional<Unit> encode(const protocol::StageImage& stage, std::uint64_t frameId, double fps,
+    std::optional<Unit> encode(const core::StageImage& stage, std::uint64_t frameId, double fps,
                                int bitrateKbps);
     /// The next frame is an IDR (a new watcher, a client that lost its place). Any thread.
     void requestKey() { mKeyRequested = true; }

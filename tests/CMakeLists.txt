@@ -2,6 +2,7 @@
 # the machine has (llvmpipe here and in CI) at small sizes.
 include(GoogleTest)
 add_subdirectory(codec)
+add_subdirectory(core)
 add_subdirectory(protocol)
 add_subdirectory(app)
 add_subdirectory(renderer)
@@ -22,7 +23,7 @@ add_test(NAME kubernetes_manifest_matches_its_schema
 set_tests_properties(kubernetes_manifest_matches_its_schema PROPERTIES TIMEOUT 30)
 
 # The layering rules (tests/layers_check.sh): raw GL only in renderer/gl/, no GL in the server,
-# protocol or load tester, no HTTP in the renderer or protocol; no issue numbers in source comments,
-# no function over 80 lines but the listed ones.
+# core, protocol or load tester, no HTTP in the renderer, core or protocol, no JSON in the core; no
+# issue numbers in source comments, no function over 80 lines but the listed ones.
 add_test(NAME layers_gl_calls_stay_in_renderer_gl COMMAND bash ${CMAKE_SOURCE_DIR}/tests/layers_check.sh ${CMAKE_SOURCE_DIR})
 set_tests_properties(layers_gl_calls_stay_in_renderer_gl PROPERTIES TIMEOUT 30)

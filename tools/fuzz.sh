@@ -6,8 +6,9 @@
 #                                  `seconds` (20) each, starting from fuzz/corpus/<name>/ (glTF:
 #                                  plus the assimp test models when installed); crashes land in
 #                                  build-fuzz/crashes/<name>/ and fail the run
-#   tools/fuzz.sh tests            build the codec + protocol + server tests under the sanitizers and
-#                                  run them through ctest (not the GL tests: see docs/security.md)
+#   tools/fuzz.sh tests            build the codec, core, protocol and server tests under the
+#                                  sanitizers and run them through ctest (not the GL tests: see
+#                                  docs/security.md)
 #   tools/fuzz.sh all [seconds]    both (what .ci/run does)
 # Needs clang (clang-14) and libclang-rt-14-dev (Debian; tools/setup.sh installs them); exits 77
 # (ctest: skipped) where either is missing.
@@ -91,10 +92,11 @@ tests() {
   configure
   # Not the load tester: its client is C++20 coroutines over Boost.Asio, which clang 14 cannot
   # build against Debian 12's libstdc++ (no std::coroutine_traits for it); GCC builds it as usual.
-  cmake --build "$BUILD" -j "$JOBS" --target bodhi_codec_tests bodhi_protocol_tests bodhi_server_tests
+  cmake --build "$BUILD" -j "$JOBS" --target bodhi_codec_tests bodhi_core_tests bodhi_protocol_tests \
+    bodhi_server_tests
   # Timing tests compare frame rates: sanitizers slow everything, so they are left out here.
   local suites='Codec|Protocol|Knobs|Rest|Stream|Serve|AutoQuality|EncodePool|FrameCache|SceneApi'
-  suites+='|SceneLimitFlags'
+  suites+='|SceneLimitFlags|Validate'
   suites+='|Auth|Origin|Static|Limits|Fault|Drain|SessionPrefix'
   (cd "$BUILD" && ctest --output-on-failure -j "${BODHI_TEST_JOBS:-2}" -LE timing -R "^($suites)")
 }

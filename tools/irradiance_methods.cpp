@@ -19,7 +19,7 @@
 
 #include "accuracy/Evaluation.h"
 #include "accuracy/StressScenes.h"
-#include "protocol/Paths.h"
+#include "core/Paths.h"
 #include "renderer/gpu/ShadingMath.h"
 
 using namespace bodhi;
@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
-    const std::string assetDir = render::resolveAssetDir("", protocol::dataDir());
+    const std::string assetDir = render::resolveAssetDir("", core::dataDir());
     std::printf("scene,sky,method,diffuse_rel_mae,build_seconds\n");
     for (const std::string& sceneName : scenes) {
         accuracy::SceneCase sc;
@@ -209,7 +209,7 @@ int main(int argc, char** argv) {
             const scene::IrradianceMap& map = ev.irradianceMap();
             t = seconds([&] { (void)scene::projectIrradianceMap(env); });
             methods.push_back({"map (CPU twin)", [&map](glm::vec3 n) { return map(n); }, t});
-            const Image diffuse = accuracy::stageImage(frame, protocol::Stage::Diffuse, 3);
+            const Image diffuse = accuracy::stageImage(frame, core::Stage::Diffuse, 3);
             const accuracy::GBuffer& g = ev.gbuffer();
             const Image& eRef = ev.reference().irradiance;
             for (const Method& m : methods) {

@@ -14,7 +14,7 @@ for raster in compute hardware; do
     for size in 990x720 1920x1080; do
         timeout 60 "$R" render --size "$size" --raster "$raster" -o "$OUT/final_${raster}_${size}.png"
     done
-    # The camera of protocol::Camera (eye 2.2,1.3,2.6, target 0,0.45,0) slid along
+    # The camera of core::Camera (eye 2.2,1.3,2.6, target 0,0.45,0) slid along
     # normalize(cross(target - eye, up)) = (0.7634, 0, -0.6459).
     for i in 0 1 2 3; do
         d=$(awk -v i="$i" 'BEGIN { print 0.0015 * i }')

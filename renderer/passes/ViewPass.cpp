@@ -3,7 +3,7 @@
 #include "renderer/gpu/Shared.h"
 
 namespace bodhi::render {
-using protocol::Stage;
+using core::Stage;
 
 namespace {
 int viewMode(Stage s) {

@@ -40,13 +40,13 @@ struct Checked {
     bool quantized = false;  // KHR_mesh_quantization is used
 };
 
-Checked readChecked(const std::string& path, const protocol::SceneLimits& limits) {
+Checked readChecked(const std::string& path, const core::SceneLimits& limits) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) fail(path, "no such file");
     const std::uint64_t fileBytes = fs::file_size(path, ec);
     if (fileBytes > limits.fileBytes)
         overLimit(path, "the file is", fileBytes, limits.fileBytes,
-                  &protocol::SceneLimits::fileBytes);
+                  &core::SceneLimits::fileBytes);
     Checked c;
     c.root = fs::weakly_canonical(fs::absolute(path)).parent_path();
     c.binary = fs::path(path).extension() == ".glb";
@@ -70,7 +70,7 @@ Checked readChecked(const std::string& path, const protocol::SceneLimits& limits
     }
     if (fileBytes + external > limits.fileBytes)
         overLimit(path, "the file and the buffers and images it names are", fileBytes + external,
-                  limits.fileBytes, &protocol::SceneLimits::fileBytes);
+                  limits.fileBytes, &core::SceneLimits::fileBytes);
     if (j.contains("extensionsUsed"))
         for (const auto& e : j["extensionsUsed"])
             if (e == "KHR_mesh_quantization") c.quantized = true;
@@ -79,7 +79,7 @@ Checked readChecked(const std::string& path, const protocol::SceneLimits& limits
 
 }  // namespace
 
-Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits) {
+Scene loadGltf(const std::string& path, const core::SceneLimits& limits) {
     Checked checked = readChecked(path, limits);
     const tinygltf::Model model =
         gltf::parseSandboxed(path, checked.bytes, checked.binary, checked.root, limits);

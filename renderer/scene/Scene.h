@@ -10,7 +10,7 @@
 
 #include <glm/glm.hpp>
 
-#include "protocol/SceneLimits.h"
+#include "core/SceneLimits.h"
 
 namespace bodhi::scene {
 
@@ -150,7 +150,7 @@ struct Scene {
 /// cycles, missing files, URIs outside the scene's folder, and every SceneLimits bound (image
 /// sizes are read from headers before decoding). Triangle strips and fans become lists; sparse
 /// accessors are applied; missing normals/tangents are generated and bad ones repaired.
-Scene loadGltf(const std::string& path, const protocol::SceneLimits& limits = {});
+Scene loadGltf(const std::string& path, const core::SceneLimits& limits = {});
 
 /// The bounds the default camera frames: every drawn instance, except a backdrop (a flat mesh
 /// whose footprint holds all the others, i.e. a ground plane).

@@ -2,7 +2,7 @@
 
 #include "renderer/scene/Lod.h"
 
-#include "protocol/Json.h"
+#include "core/Validate.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -49,7 +49,7 @@ std::map<std::string, std::string> scenesInFolder(const std::string& dir,
     for (const auto& f : files) {
         const std::string name = f.stem().string();
         const std::string file = f.filename().string();
-        if (!protocol::isValidName(name)) {
+        if (!core::isValidName(name)) {
             if (skipped)
                 skipped->push_back(file + ": '" + name +
                                    "' is not a scene name (1 to 128 letters, digits, '_', '-', "
@@ -90,7 +90,7 @@ SceneLibrary::FileStamp SceneLibrary::stampOf(const std::string& path) {
     return s;
 }
 
-SceneLibrary::SceneLibrary(protocol::SceneLimits limits, std::uint64_t budgetBytes)
+SceneLibrary::SceneLibrary(core::SceneLimits limits, std::uint64_t budgetBytes)
     : mLimits(limits), mBudget(budgetBytes), mWorker([this] { run(); }) {}
 
 SceneLibrary::~SceneLibrary() {
@@ -228,10 +228,10 @@ void SceneLibrary::release(const std::string& name) {
     if (auto it = mItems.find(name); it != mItems.end()) it->second.scene.reset();
 }
 
-std::vector<protocol::SceneEntry> SceneLibrary::list() const {
+std::vector<core::SceneEntry> SceneLibrary::list() const {
     std::lock_guard lock(mMutex);
     pokeLocked();
-    std::vector<protocol::SceneEntry> out;
+    std::vector<core::SceneEntry> out;
     for (const auto& [name, it] : mItems) out.push_back(it.entry);
     return out;
 }

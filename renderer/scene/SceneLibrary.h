@@ -13,8 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include "protocol/FrameRenderer.h"
-#include "protocol/SceneLimits.h"
+#include "core/FrameRenderer.h"
+#include "core/SceneLimits.h"
 #include "renderer/scene/Scene.h"
 
 namespace bodhi::scene {
@@ -24,7 +24,7 @@ std::uint64_t sceneBytes(const Scene& scene);
 
 /// The .gltf/.glb files of `dir` by name (file stem), sorted. Not served, each reported in
 /// `skipped` as "<file>: <why>": a stem seen twice (the first wins, .glb before .gltf), a stem
-/// that is not a valid scene name (protocol::isValidName: it could not be asked for), and a
+/// that is not a valid scene name (core::isValidName: it could not be asked for), and a
 /// symbolic link that leads outside `dir`.
 std::map<std::string, std::string> scenesInFolder(const std::string& dir,
                                                   std::vector<std::string>* skipped);
@@ -35,7 +35,7 @@ inline constexpr double kSceneRecheckSeconds = 1.0;
 
 class SceneLibrary {
 public:
-    SceneLibrary(protocol::SceneLimits limits, std::uint64_t budgetBytes);
+    SceneLibrary(core::SceneLimits limits, std::uint64_t budgetBytes);
     ~SceneLibrary();  ///< stops the worker (a parse in progress finishes first)
     SceneLibrary(const SceneLibrary&) = delete;
     SceneLibrary& operator=(const SceneLibrary&) = delete;
@@ -54,11 +54,11 @@ public:
     void release(const std::string& name);
     /// Every scene, by name: state, triangles, bounds or the refusal. Any thread. Starts a look
     /// at the files when the last one is kSceneRecheckSeconds old.
-    std::vector<protocol::SceneEntry> list() const;
+    std::vector<core::SceneEntry> list() const;
     /// Changes whenever `name` is (re)registered, e.g. because its file changed: what a cache
     /// of its upload compares. 0 for an unknown name. Starts a look at the files like list().
     std::uint64_t generation(const std::string& name) const;
-    const protocol::SceneLimits& limits() const { return mLimits; }
+    const core::SceneLimits& limits() const { return mLimits; }
     std::uint64_t budgetBytes() const { return mBudget; }
 
 private:
@@ -76,7 +76,7 @@ private:
         std::uint64_t generation = 0;  // bumped by every add()
         bool fromFolder = false;       // watched: goes when its file goes
         std::shared_ptr<const Scene> scene;  // null when not parsed or evicted
-        protocol::SceneEntry entry;
+        core::SceneEntry entry;
         std::uint64_t bytes = 0;
         std::uint64_t lastUse = 0;
         bool queued = false;
@@ -90,7 +90,7 @@ private:
     /// On the worker, mutex released around the file system: applies what changed.
     void recheck(std::unique_lock<std::mutex>& lock);
 
-    const protocol::SceneLimits mLimits;
+    const core::SceneLimits mLimits;
     const std::uint64_t mBudget;
     mutable std::mutex mMutex;
     mutable std::condition_variable mWake, mDone;

@@ -46,8 +46,8 @@ TEST(AutoQuality, PicksTheCheapestPassingValueOfEachKnob) {
     EXPECT_TRUE(c.metAll);
     EXPECT_EQ(c.quality.shadowMapSize, 1024);
     // 10 samples pass but cost what the start does: no saving, so the start (16) stays.
-    EXPECT_EQ(c.quality.ssaoSamples, protocol::Quality{}.ssaoSamples);
-    EXPECT_FLOAT_EQ(c.quality.ssaoRadius, protocol::Quality{}.ssaoRadius);  // never traded
+    EXPECT_EQ(c.quality.ssaoSamples, core::Quality{}.ssaoSamples);
+    EXPECT_FLOAT_EQ(c.quality.ssaoRadius, core::Quality{}.ssaoRadius);  // never traded
     EXPECT_NEAR(c.predictedCostMs, 70.0, 1e-9);  // 100 - (100 - 70) saved on the shadow map
 }
 
@@ -55,8 +55,8 @@ TEST(AutoQuality, ASavingInsideTheTimerNoiseIsNoSaving) {
     // The start setting timed four times over (each knob's sweep renders it again): 99-102 ms,
     // median 100.5, median absolute deviation 1, so savings against 100.5 ms must beat
     // 3 x 1.4826 = 4.45 ms.
-    const int startMap = protocol::Quality{}.shadowMapSize;
-    const int startSamples = protocol::Quality{}.ssaoSamples;
+    const int startMap = core::Quality{}.shadowMapSize;
+    const int startSamples = core::Quality{}.ssaoSamples;
     std::vector<SweepRow> rows = {row("default", 0, 100, 0.01, 0.05),
                                   row("shadow_map_size", startMap, 101, 0.01, 0.05),
                                   row("shadow_map_size", 2048, 97, 0.02, 0.05),  // inside
@@ -88,7 +88,7 @@ TEST(AutoQuality, FlagsAKnobWithNoPassingValue) {
     t.shadowMae = 0.001;  // nothing reaches it
     AutoChoice c = autoQuality(t, sweep());
     EXPECT_FALSE(c.metAll);
-    EXPECT_EQ(c.quality.shadowMapSize, protocol::Quality{}.shadowMapSize);  // kept the start
+    EXPECT_EQ(c.quality.shadowMapSize, core::Quality{}.shadowMapSize);  // kept the start
 }
 
 TEST(AutoQuality, LooserTargetsNeverCostMore) {
@@ -108,11 +108,11 @@ TEST(AutoQuality, NeverChoosesAKnobScoredAfterAHistory) {
     t.aoMae = 0.08;
     std::vector<SweepRow> rows = sweep();
     SweepRow scaled = row("render_scale", 0.5, 20, 0.001, 0.001);
-    scaled.quality.temporal = protocol::Temporal::Taa;
+    scaled.quality.temporal = core::Temporal::Taa;
     scaled.quality.renderScale = 0.5f;
     rows.push_back(scaled);
     const AutoChoice c = autoQuality(t, rows);
-    EXPECT_EQ(c.quality.temporal, protocol::Temporal::Off);
+    EXPECT_EQ(c.quality.temporal, core::Temporal::Off);
     EXPECT_FLOAT_EQ(c.quality.renderScale, 1.0f);
     EXPECT_EQ(c.quality.shadowMapSize, 1024);  // the other knobs are still chosen
 }
@@ -151,7 +151,7 @@ TEST(AutoQuality, ACsvWrittenBeforeAKnobWasSweptStillReads) {
     const auto back = readCsv(path);
     ASSERT_EQ(back.size(), sweep().size());
     EXPECT_EQ(back[2].quality.shadowMapSize, 1024);
-    EXPECT_EQ(back[2].quality.temporal, protocol::Temporal::Off);
+    EXPECT_EQ(back[2].quality.temporal, core::Temporal::Off);
     write("not_a_knob");
     EXPECT_THROW(readCsv(path), std::runtime_error);
     std::remove(path.c_str());
@@ -203,7 +203,7 @@ TEST(AutoQuality, CheckedChoiceRevertsTheWorstKnobWhenTheCombinationMisses) {
         },
         measured);
     EXPECT_EQ(calls, 2);
-    EXPECT_EQ(c.quality.shadowMapSize, protocol::Quality{}.shadowMapSize);
+    EXPECT_EQ(c.quality.shadowMapSize, core::Quality{}.shadowMapSize);
     EXPECT_TRUE(meets(measured.errors, t));
 }
 

@@ -202,7 +202,7 @@ TEST(Reference, ShIrradianceOfAConstantSkyMatchesBruteForce) {
 TEST(Reference, GBufferReconstructionRecoversWorldPositions) {
     // Project known points with the renderer's own matrices, write them as a depth stage, and
     // check gbufferFromFrame inverts it (including the top-down row flip).
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = 16;
     d.height = 16;
     scene::Bounds b;
@@ -211,10 +211,10 @@ TEST(Reference, GBufferReconstructionRecoversWorldPositions) {
     std::array<glm::vec3, 9> sh{};
     auto setup = render::makeFrameSetup(d, b, b, sh, 1024.0f);
     const auto& u = setup.uniforms;
-    protocol::FrameImage frame;
-    protocol::StageImage depth, normals;
-    depth.stage = protocol::Stage::Depth;
-    normals.stage = protocol::Stage::Normals;
+    core::FrameImage frame;
+    core::StageImage depth, normals;
+    depth.stage = core::Stage::Depth;
+    normals.stage = core::Stage::Normals;
     for (auto* s : {&depth, &normals}) {
         s->rawWidth = s->width = 16;
         s->rawHeight = s->height = 16;

@@ -13,7 +13,7 @@
 #include "accuracy/Metrics.h"
 #include "accuracy/PathTracer.h"
 #include "accuracy/Sweep.h"
-#include "protocol/Paths.h"
+#include "core/Paths.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/GltfWriter.h"
 
@@ -41,7 +41,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     ro.aoRays = 1024;  // its noise (0.003) must stay under a quarter of GTAO's error here
     ro.skyRays = 1024;
     ro.progress = false;
-    Evaluator ev(renderer, sc, render::resolveAssetDir("", protocol::dataDir()), ro);
+    Evaluator ev(renderer, sc, render::resolveAssetDir("", core::dataDir()), ro);
     TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality);
     RecordProperty("shadow_mae", std::to_string(e.shadowMae));
     RecordProperty("shadow_over_shadowed", std::to_string(e.shadowOverShadowed));
@@ -75,11 +75,11 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     // Both shadow filters meet the shadow bound of docs/accuracy.md, at most 0.5 % of the
     // sun-facing pixels misclassified against the ray-traced visibility (in this test, not one of
     // its own: ctest runs each test in its own process, and the reference is the expensive part).
-    for (auto filter : {protocol::ShadowFilter::Vsm, protocol::ShadowFilter::Evsm}) {
-        protocol::FrameDesc d = sc.desc;
+    for (auto filter : {core::ShadowFilter::Vsm, core::ShadowFilter::Evsm}) {
+        core::FrameDesc d = sc.desc;
         d.quality.shadowFilter = filter;
         const TermErrors s = ev.score(ev.render(d), d.quality);
-        const std::string name = filter == protocol::ShadowFilter::Vsm ? "vsm" : "evsm";
+        const std::string name = filter == core::ShadowFilter::Vsm ? "vsm" : "evsm";
         RecordProperty(name + "_shadow_mae", std::to_string(s.shadowMae));
         EXPECT_LT(s.shadowMae, 0.005) << name;
         EXPECT_LE(s.shadowLitButDark + s.shadowDarkButLit, 0.005) << name;
@@ -114,7 +114,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     po.bounces = 1;
     po.progress = false;
     const Image truth = displayImage(tracer.render(ev.setup(), po).radiance, sc.desc.exposure);
-    protocol::FrameDesc off = sc.desc;
+    core::FrameDesc off = sc.desc;
     off.quality.skyOcclusion = false;
     const Image withOcclusion = finalRgb(ev.render(sc.desc)), without = finalRgb(ev.render(off));
     const double psnrOn = psnr(truth, withOcclusion), psnrOff = psnr(truth, without);
@@ -135,8 +135,8 @@ TEST(AccuracyRegression, ASupersampledFramesTruthsAreTracedAtTheAskedSizeThrough
     ro.finalTruthSpp = 4;
     // Before: the supersampled setup's 128x72 viewport traced a 128x72 final truth ("images
     // differ in size" when scored), and the shadow truth came from box-filtered depths.
-    const Evaluator a(renderer, one, render::resolveAssetDir("", protocol::dataDir()), ro);
-    const Evaluator b(renderer, two, render::resolveAssetDir("", protocol::dataDir()), ro);
+    const Evaluator a(renderer, one, render::resolveAssetDir("", core::dataDir()), ro);
+    const Evaluator b(renderer, two, render::resolveAssetDir("", core::dataDir()), ro);
     EXPECT_EQ(b.referenceFinal().width, 64);
     EXPECT_EQ(b.referenceFinal().height, 36);
     EXPECT_EQ(mae(a.reference().shadow, b.reference().shadow), 0.0);
@@ -157,10 +157,10 @@ TEST(AccuracyRegression, ASupersampledFramesShadowAndAoAreScoredOverThePixelsAre
     ReferenceOptions ro;
     ro.aoRays = 16;
     ro.progress = false;
-    const Evaluator ev(renderer, sc, render::resolveAssetDir("", protocol::dataDir()), ro);
-    protocol::FrameDesc ss = sc.desc;
+    const Evaluator ev(renderer, sc, render::resolveAssetDir("", core::dataDir()), ro);
+    core::FrameDesc ss = sc.desc;
     ss.quality.supersample = 2;
-    const protocol::FrameImage frame = ev.render(ss);
+    const core::FrameImage frame = ev.render(ss);
     const TermErrors one = ev.score(ev.render(sc.desc), sc.desc.quality);
     const TermErrors two = ev.score(frame, ss.quality);
     EXPECT_EQ(&ev.shadowTruth(sc.desc.quality), &ev.reference().shadow);
@@ -172,7 +172,7 @@ TEST(AccuracyRegression, ASupersampledFramesShadowAndAoAreScoredOverThePixelsAre
     for (float v : area.data) partial += v > 0.01f && v < 0.99f;
     EXPECT_GT(partial, 20);
     // The same frame against the pixel centres, N.L-weighted as the score is.
-    const Image shadow = stageImage(frame, protocol::Stage::Shadow, 1);
+    const Image shadow = stageImage(frame, core::Stage::Shadow, 1);
     const glm::vec3 sun(ev.setup().uniforms.sunDir);
     double centreErr = 0, areaErr = 0, weight = 0;
     for (std::size_t p = 0; p < shadow.pixels(); ++p) {
@@ -203,7 +203,7 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
     ro.aoRays = 1;  // the AO term is not what this checks
     ro.progress = false;
     ro.finalTruthSpp = 32;
-    Evaluator ev(renderer, sc, render::resolveAssetDir("", protocol::dataDir()), ro);
+    Evaluator ev(renderer, sc, render::resolveAssetDir("", core::dataDir()), ro);
     // The reference is the path tracer's display image (same seed, same frame setup).
     PathOptions po;
     po.samplesPerPixel = 32;
@@ -214,12 +214,12 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
                      sc.desc.exposure);
     EXPECT_GT(psnr(truth, ev.referenceFinal()), 60.0);
     // Not the top-quality render.
-    protocol::FrameDesc top = sc.desc;
+    core::FrameDesc top = sc.desc;
     top.quality = topQuality(sc.desc.quality);
     EXPECT_LT(psnr(finalRgb(ev.render(top)), ev.referenceFinal()), 30.0);
     // Scored against it, supersampling is better (against the top-quality frame, rendered once a
     // pixel, it would score worse).
-    protocol::FrameDesc ss = sc.desc;
+    core::FrameDesc ss = sc.desc;
     ss.quality.supersample = 2;
     const TermErrors one = ev.score(ev.render(sc.desc), sc.desc.quality);
     const TermErrors two = ev.score(ev.render(ss), ss.quality);
@@ -259,17 +259,17 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
 // The truth is cosine-weighted visibility within the renderer's scene-scaled radius.
 TEST(AccuracyRegression, GtaoErrorAtTwiceTheSizeStaysBounded) {
     render::Renderer renderer(quiet());
-    const std::string assets = render::resolveAssetDir("", protocol::dataDir());
-    protocol::FrameDesc desc;
+    const std::string assets = render::resolveAssetDir("", core::dataDir());
+    core::FrameDesc desc;
     desc.width = 320;
     desc.height = 180;
     desc.stages = evaluationStages();
-    desc.format = protocol::ImageFormat::Exr;
+    desc.format = core::ImageFormat::Exr;
     const scene::Scene cpu = scene::loadGltf(defaultScenePath(assets));
     const auto sh = scene::projectIrradianceSH(scene::loadLatLongExr(skyPath(assets, desc.sky)));
     const auto setup = render::makeFrameSetup(desc, cpu.bounds, scene::focusBounds(cpu), sh,
                                               float(desc.quality.shadowMapSize));
-    const protocol::FrameImage frame = renderer.render(desc);
+    const core::FrameImage frame = renderer.render(desc);
     ASSERT_TRUE(frame.ok()) << frame.error;
     const GBuffer gb = gbufferFromFrame(frame, setup.uniforms.invViewProj);
     RayScene rays(cpu, 2);
@@ -278,7 +278,7 @@ TEST(AccuracyRegression, GtaoErrorAtTwiceTheSizeStaysBounded) {
     ro.aoRadius = setup.uniforms.ssaoRadius;
     ro.progress = false;
     const Image truth = traceAo(rays, gb, ro);
-    const double aoMae = mae(truth, stageImage(frame, protocol::Stage::Ssao, 1), gb.geometry);
+    const double aoMae = mae(truth, stageImage(frame, core::Stage::Ssao, 1), gb.geometry);
     RecordProperty("ao_mae_320x180", std::to_string(aoMae));
     // GTAO against ray visibility without its own falloff: about 0.06 at this size, above the
     // 0.05 AO target (docs/accuracy.md), in a stage the default frame does not show.
@@ -336,7 +336,7 @@ TEST(AccuracyRegression, AWronglyWoundGroundIsTracedAndScoredLikeARightlyWoundOn
         ro.skyRays = 64;
         ro.finalTruthSpp = 16;
         ro.progress = false;
-        const Evaluator ev(renderer, sc, render::resolveAssetDir("", protocol::dataDir()), ro);
+        const Evaluator ev(renderer, sc, render::resolveAssetDir("", core::dataDir()), ro);
         truths[wrong] = ev.referenceFinal();
         errors[wrong] = ev.score(ev.render(sc.desc), sc.desc.quality);
         RecordProperty(std::string(wrong ? "wrong" : "right") + "_final_psnr",

@@ -14,7 +14,7 @@
 #include "accuracy/Metrics.h"
 #include "accuracy/PathTracer.h"
 #include "accuracy/Relief.h"
-#include "protocol/Paths.h"
+#include "core/Paths.h"
 #include "renderer/scene/Environment.h"
 #include "renderer/scene/GltfWriter.h"
 #include "tests/accuracy/HeightPlane.h"
@@ -22,7 +22,7 @@
 namespace bodhi::accuracy {
 namespace {
 
-constexpr float kDepthUv = protocol::Quality{}.parallaxScale;
+constexpr float kDepthUv = core::Quality{}.parallaxScale;
 constexpr float kLitNdotL = 0.1f;  // sun-facing, as the shadow score counts it
 
 // 4 x 4 world units at y = 0, uv 0..1 tiled twice (L = 2 world units a uv unit); a 64-texel
@@ -87,41 +87,41 @@ TEST(ReliefAgainstDisplacement, TheRenderersErrorHeadOnAndAtAGrazingViewWithItsK
     opts.log = false;
     opts.scenePath = path;
     render::Renderer renderer(opts);
-    const std::string assets = render::resolveAssetDir("", protocol::dataDir());
+    const std::string assets = render::resolveAssetDir("", core::dataDir());
     const scene::Scene cpu = scene::loadGltf(path);
     const scene::LatLong sky = scene::loadLatLongExr(skyPath(assets, "default"));
     const auto sh = scene::projectIrradianceSH(sky);
     const RayScene flatRays(cpu);
     const PathTracer tracer(cpu, flatRays, sky);
 
-    protocol::FrameDesc desc;
+    core::FrameDesc desc;
     desc.width = 160;
     desc.height = 90;
     desc.pointLights.count = 0;
     desc.light.direction = {-0.55f, -0.77f, -0.32f};  // the sun about 50 degrees up
-    desc.stages = {protocol::Stage::Depth, protocol::Stage::Normals, protocol::Stage::Shadow,
-                   protocol::Stage::Final};
-    desc.format = protocol::ImageFormat::Exr;
+    desc.stages = {core::Stage::Depth, core::Stage::Normals, core::Stage::Shadow,
+                   core::Stage::Final};
+    desc.format = core::ImageFormat::Exr;
     const ReliefScene relief = displaceHeightFields(cpu, desc.quality.parallaxScale);
     const RayScene reliefRays(relief.scene);
 
-    auto measure = [&](protocol::Camera cam, const char* label) {
+    auto measure = [&](core::Camera cam, const char* label) {
         desc.camera = cam;
         const auto setup = render::makeFrameSetup(desc, cpu.bounds, scene::focusBounds(cpu), sh,
                                                   float(desc.quality.shadowMapSize));
-        const protocol::FrameImage frame = renderer.render(desc);
+        const core::FrameImage frame = renderer.render(desc);
         EXPECT_TRUE(frame.ok()) << frame.error;
-        protocol::FrameDesc off = desc;
+        core::FrameDesc off = desc;
         off.quality.parallax = false;
-        const protocol::FrameImage flatFrame = renderer.render(off);
+        const core::FrameImage flatFrame = renderer.render(off);
         const PathImage traced =
             tracer.render(setup, {.samplesPerPixel = 32, .bounces = 1, .progress = false});
         EXPECT_EQ(traced.relief.meshes, 1u);
         const Image truth = displayImage(traced.radiance, desc.exposure);
         const Image image = finalRgb(frame);
-        const Image depth = stageImage(frame, protocol::Stage::Depth, 1);
-        const Image shadow = stageImage(frame, protocol::Stage::Shadow, 1);
-        const Image normals = stageImage(frame, protocol::Stage::Normals, 3);
+        const Image depth = stageImage(frame, core::Stage::Depth, 1);
+        const Image shadow = stageImage(frame, core::Stage::Shadow, 1);
+        const Image normals = stageImage(frame, core::Stage::Normals, 3);
         const glm::vec3 sun(setup.uniforms.sunDir);
         ViewErrors e;
         Mask ground(truth.pixels(), 0);
@@ -170,11 +170,11 @@ TEST(ReliefAgainstDisplacement, TheRenderersErrorHeadOnAndAtAGrazingViewWithItsK
         e.selfShadowMissed = shadowed ? double(missed) / shadowed : 0.0;
         return e;
     };
-    protocol::Camera headOn;
+    core::Camera headOn;
     headOn.eye = {0.0f, 2.5f, 0.0f};
     headOn.target = {0.0f, 0.0f, 0.0f};
     headOn.up = {0.0f, 0.0f, -1.0f};
-    protocol::Camera grazing;
+    core::Camera grazing;
     grazing.eye = {0.0f, 0.35f, 2.6f};  // about 6 degrees over the ground at the target
     grazing.target = {0.0f, 0.0f, -0.5f};
     grazing.fovDeg = 30.0f;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The command line of every subcommand: one library (CLI11), --flag=value and --flag value,
 # --version from CMake's project(VERSION), `bodhi help [cmd]`, exit 2 for usage errors, the knob
-# flags with their ranges from protocol/Knobs.h, environment variables named in the help.
+# flags with their ranges from core/Knobs.h, environment variables named in the help.
 # No frame is rendered: every case fails before the renderer starts.
 set -u
 bodhi=$1

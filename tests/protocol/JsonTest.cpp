@@ -7,6 +7,7 @@
 #include "protocol/Json.h"
 #include "protocol/Stream.h"
 
+using namespace bodhi::core;
 using namespace bodhi::protocol;
 using nlohmann::json;
 
@@ -170,44 +171,6 @@ TEST(ProtocolJson, UnknownStageIsNotFoundNotInvalid) {
     } catch (const ValidationError& e) {
         EXPECT_EQ(e.kind, ValidationError::Kind::Invalid);
     }
-}
-
-TEST(ProtocolJson, SupersampledSizeMustBeAFrameSizeToo) {
-    FrameDesc d;
-    d.width = 4096;
-    d.height = 16;
-    d.quality.supersample = 2;
-    EXPECT_NO_THROW(validate(d));
-    d.width = 4097;
-    try {
-        validate(d);
-        FAIL();
-    } catch (const ValidationError& e) {
-        EXPECT_EQ(e.field, "quality.supersample");
-    }
-    d.width = 16;
-    d.height = 3000;
-    d.quality.supersample = 3;
-    EXPECT_THROW(validate(d), ValidationError);
-}
-
-TEST(ProtocolJson, ValidateCatchesNanAndInfBuiltInCode) {
-    FrameDesc d;
-    d.exposure = std::numeric_limits<float>::quiet_NaN();
-    EXPECT_THROW(validate(d), ValidationError);
-    d = FrameDesc{};
-    d.camera = Camera{};
-    d.camera->eye[2] = std::numeric_limits<float>::infinity();
-    try {
-        validate(d);
-        FAIL();
-    } catch (const ValidationError& e) {
-        EXPECT_EQ(e.field, "camera.eye[2]");
-    }
-    d = FrameDesc{};
-    d.quality.minVariance = -std::numeric_limits<float>::infinity();
-    EXPECT_THROW(validate(d), ValidationError);
-    EXPECT_NO_THROW(validate(FrameDesc{}));
 }
 
 TEST(ProtocolJson, PatchMergesObjectsAndIsAllOrNothing) {

@@ -23,16 +23,16 @@
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
-using protocol::Raster;
-using protocol::Stage;
+using core::Raster;
+using core::Stage;
 
 namespace {
 
 struct Pair {
-    protocol::FrameImage compute, hardware;
+    core::FrameImage compute, hardware;
 };
 
-Pair renderBoth(render::Renderer& r, protocol::FrameDesc d) {
+Pair renderBoth(render::Renderer& r, core::FrameDesc d) {
     Pair p;
     d.quality.raster = Raster::Compute;
     p.compute = r.render(d);
@@ -90,7 +90,7 @@ void expectSameGBuffer(const Pair& p, const char* what) {
         << what << " (max normal diff " << g.maxNormal << ")";
 }
 
-protocol::FrameDesc gbufferDesc(glm::vec3 eye, glm::vec3 target, int w, int h) {
+core::FrameDesc gbufferDesc(glm::vec3 eye, glm::vec3 target, int w, int h) {
     auto d = test::cameraDesc(eye, target, w, h);
     d.stages = {Stage::Depth, Stage::Normals, Stage::Shadow};
     return d;
@@ -136,8 +136,8 @@ TEST(ComputeRaster, ShadowMatchesTheHardwareShadowMap) {
         dir, {test::quad(1, 0.0f, {-6, -6}, {6, 6}), test::uvSphere({0, 1.2f, 0}, 0.8f, 64, 32)});
     auto d = gbufferDesc({0, 4.0f, 6.0f}, {0, 0.5f, 0}, 96, 64);
     // Both filters: VSM's RG32F moments and EVSM's RGBA32F ones (the resolve's other build).
-    for (auto filter : {protocol::ShadowFilter::Vsm, protocol::ShadowFilter::Evsm}) {
-        SCOPED_TRACE(filter == protocol::ShadowFilter::Vsm ? "vsm" : "evsm");
+    for (auto filter : {core::ShadowFilter::Vsm, core::ShadowFilter::Evsm}) {
+        SCOPED_TRACE(filter == core::ShadowFilter::Vsm ? "vsm" : "evsm");
         d.quality.shadowFilter = filter;
         auto p = renderBoth(r, d);
         const auto& sc = test::stageOf(p.compute, Stage::Shadow);
@@ -219,12 +219,12 @@ struct ImageDiff {
 };
 
 ImageDiff finalDiff(render::Renderer& r, bool parallax) {
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = 160;
     d.height = 90;
     d.quality.shadowMapSize = 512;
     d.quality.parallax = parallax;
-    d.format = protocol::ImageFormat::Png;
+    d.format = core::ImageFormat::Png;
     auto p = renderBoth(r, d);
     const auto& a = p.compute.stages.at(0).rgba8;
     const auto& b = p.hardware.stages.at(0).rgba8;

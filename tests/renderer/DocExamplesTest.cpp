@@ -34,7 +34,7 @@ TEST(DocExamples, GpuMsHeaderExamplesNameTheRealPassesInOrder) {
     render::RendererOptions o;
     o.log = false;
     render::Renderer r(o);
-    protocol::FrameDesc d;  // the REST example: the final stage only, a small size
+    core::FrameDesc d;  // the REST example: the final stage only, a small size
     d.width = 64;
     d.height = 36;
     const auto frame = r.render(d);

@@ -17,7 +17,7 @@
 namespace bodhi::render {
 namespace {
 
-using protocol::Stage;
+using core::Stage;
 
 StageSet stages(std::initializer_list<Stage> list) {
     StageSet s;
@@ -56,20 +56,20 @@ TEST(FrameGraph, RowsAreInTheirIdOrderAndEveryReadIsWrittenAboveOrIsAnInput) {
 }
 
 TEST(FrameGraph, EachStageIsWrittenByExactlyOnePassNamedAfterItWhereItWritesOneStage) {
-    for (std::size_t s = 0; s < protocol::kStageCount; ++s) {
+    for (std::size_t s = 0; s < core::kStageCount; ++s) {
         const Stage stage = static_cast<Stage>(s);
         int writers = 0;
         for (const PassInfo& p : kPasses) {
             if (!p.writes.has(stageResource(stage))) continue;
             ++writers;
             int stagesWritten = 0;
-            for (std::size_t t = 0; t < protocol::kStageCount; ++t)
+            for (std::size_t t = 0; t < core::kStageCount; ++t)
                 stagesWritten += p.writes.has(stageResource(static_cast<Stage>(t)));
             if (stagesWritten == 1) {
-                EXPECT_EQ(p.name, protocol::stageName(stage));
+                EXPECT_EQ(p.name, core::stageName(stage));
             }
         }
-        EXPECT_EQ(writers, 1) << protocol::stageName(stage);
+        EXPECT_EQ(writers, 1) << core::stageName(stage);
     }
 }
 
@@ -244,9 +244,9 @@ TEST(FrameGraph, ResourceRowsAreInEnumOrderWithDistinctNames) {
         EXPECT_TRUE(seen.insert(kResources[i].name).second) << kResources[i].name;
     }
     // Each stage's buffer is the resource of its name.
-    for (std::size_t s = 0; s < protocol::kStageCount; ++s) {
+    for (std::size_t s = 0; s < core::kStageCount; ++s) {
         const auto stage = static_cast<Stage>(s);
-        EXPECT_EQ(resourceInfo(stageResource(stage)).name, protocol::stageName(stage));
+        EXPECT_EQ(resourceInfo(stageResource(stage)).name, core::stageName(stage));
     }
 }
 

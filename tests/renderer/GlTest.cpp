@@ -15,25 +15,25 @@
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
-using protocol::Stage;
+using core::Stage;
 
 namespace {
 
 using test::makeRenderer;
 
-void expectAllFinite(const protocol::FrameImage& f, const std::string& what) {
+void expectAllFinite(const core::FrameImage& f, const std::string& what) {
     ASSERT_TRUE(f.ok()) << f.error;
     for (const auto& s : f.stages) {
         ASSERT_FALSE(s.rgba32f.empty());
         std::size_t bad = 0;
         for (float v : s.rgba32f) bad += !std::isfinite(v);
-        EXPECT_EQ(bad, 0u) << what << ": stage " << protocol::stageName(s.stage);
+        EXPECT_EQ(bad, 0u) << what << ": stage " << core::stageName(s.stage);
     }
 }
 
 std::vector<Stage> allStages() {
     std::vector<Stage> v;
-    for (std::size_t i = 0; i < protocol::kStageCount; ++i) v.push_back(Stage(i));
+    for (std::size_t i = 0; i < core::kStageCount; ++i) v.push_back(Stage(i));
     return v;
 }
 
@@ -131,7 +131,7 @@ TEST(Render, ComputeAndFragmentVariantsAgree) {
         dir, {test::uvSphere({0, 0.5f, 0}, 0.5f, 48, 24), test::quad(1, 0.0f, {-3, -3}, {3, 3})});
     auto d = test::cameraDesc({2, 1.5f, 2.5f}, {0, 0.3f, 0}, 80, 48);
     d.stages = allStages();
-    d.format = protocol::ImageFormat::Png;
+    d.format = core::ImageFormat::Png;
     auto a = r.render(d);
     d.quality.computePasses = false;
     auto b = r.render(d);
@@ -140,7 +140,7 @@ TEST(Render, ComputeAndFragmentVariantsAgree) {
         double diff = 0;
         for (std::size_t i = 0; i < a.stages[s].rgba8.size(); ++i)
             diff += std::abs(int(a.stages[s].rgba8[i]) - int(b.stages[s].rgba8[i]));
-        EXPECT_LT(diff / a.stages[s].rgba8.size(), 0.5) << protocol::stageName(a.stages[s].stage);
+        EXPECT_LT(diff / a.stages[s].rgba8.size(), 0.5) << core::stageName(a.stages[s].stage);
     }
 }
 
@@ -190,7 +190,7 @@ TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) 
     std::vector<test::TestMesh> meshes = {test::uvSphere({0, 0.5f, 0}, 0.5f, 32, 16),
                                           test::quad(1, 0.0f, {-3, -3}, {3, 3})};
     auto r = makeRenderer(dir, meshes);
-    auto ran = [](const protocol::FrameImage& f, const std::string& pass) {
+    auto ran = [](const core::FrameImage& f, const std::string& pass) {
         for (const auto& p : f.passes)
             if (p.name == pass) return true;
         return false;
@@ -205,7 +205,7 @@ TEST(Render, ShadowMomentsAreReusedAcrossCameraMovesAndRedoneWhenTheLightMoves) 
     // The filter decides the moments' format and formula, EVSM's exponent its warp. (Checked
     // before a second renderer exists: the last one created holds the thread's GL context.)
     auto e = b;
-    e.quality.shadowFilter = protocol::ShadowFilter::Evsm;
+    e.quality.shadowFilter = core::ShadowFilter::Evsm;
     auto fe = r.render(e);
     ASSERT_TRUE(fe.ok()) << fe.error;
     EXPECT_TRUE(ran(fe, "shadow_moments")) << "a filter change must redraw it";

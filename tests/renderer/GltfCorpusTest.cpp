@@ -110,20 +110,20 @@ TEST(GltfCorpus, EveryAssimpModelRendersOrIsRefusedWithItsExpectedMessage) {
     for (std::size_t i = 0; i < toRender.size(); ++i)
         renderer.registerScene("corpus" + std::to_string(i), toRender[i].second);
     for (std::size_t i = 0; i < toRender.size(); ++i) {
-        protocol::FrameDesc d;
+        core::FrameDesc d;
         d.width = 64;
         d.height = 48;
         d.scene = "corpus" + std::to_string(i);
-        d.stages = {protocol::Stage::Composite, protocol::Stage::Final};  // HDR floats, then 8-bit
-        d.format = protocol::ImageFormat::Exr;
+        d.stages = {core::Stage::Composite, core::Stage::Final};  // HDR floats, then 8-bit
+        d.format = core::ImageFormat::Exr;
         d.quality.shadowMapSize = 256;
         d.pointLights.count = 0;
         auto f = renderer.render(d);
         ASSERT_TRUE(f.ok()) << toRender[i].first << ": " << f.error;
         bool finite = true;
-        for (float v : test::stageOf(f, protocol::Stage::Composite).rgba32f)
+        for (float v : test::stageOf(f, core::Stage::Composite).rgba32f)
             finite &= std::isfinite(v);
-        const auto& s = test::stageOf(f, protocol::Stage::Final);
+        const auto& s = test::stageOf(f, core::Stage::Final);
         float lo = 1e30f, hi = -1e30f;
         for (std::size_t k = 0; k < s.rgba32f.size(); ++k)
             if (k % 4 < 3) lo = std::min(lo, s.rgba32f[k]), hi = std::max(hi, s.rgba32f[k]);

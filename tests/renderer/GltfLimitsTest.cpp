@@ -70,7 +70,7 @@ Gltf oneTriangle() {
     return g;
 }
 
-std::string loadError(const std::string& path, const protocol::SceneLimits& limits = {}) {
+std::string loadError(const std::string& path, const core::SceneLimits& limits = {}) {
     try {
         scene::loadGltf(path, limits);
         return "";
@@ -81,7 +81,7 @@ std::string loadError(const std::string& path, const protocol::SceneLimits& limi
 
 // The refusal is one line, names the file and contains every fragment.
 void expectRefused(const std::string& path, std::initializer_list<std::string> fragments,
-                   const protocol::SceneLimits& limits = {}) {
+                   const core::SceneLimits& limits = {}) {
     std::string err = loadError(path, limits);
     ASSERT_FALSE(err.empty()) << "expected " << path << " to be refused";
     EXPECT_EQ(err.find('\n'), std::string::npos) << err;
@@ -118,7 +118,7 @@ TEST(GltfLimits, AnAccessorWhoseSizeArithmeticWrapsIsRefusedNotRead) {
     g.j["bufferViews"][0]["byteStride"] = 16;
     g.j["accessors"][0]["count"] = 1ull << 60;
     g.j["accessors"][0]["byteOffset"] = 16;
-    protocol::SceneLimits huge;
+    core::SceneLimits huge;
     huge.triangles = 1ull << 62;
     huge.nodeInstances = 1ull << 62;
     expectRefused(g.write(dir, "wrap.gltf"), {"accessors[0]", "past the end of bufferViews[0]"},
@@ -157,7 +157,7 @@ TEST(GltfLimits, TheNodeInstanceLimitIsAFlagNotAConstant) {
         g.j["nodes"].push_back({{"mesh", 0}, {"translation", {i * 2.0, 0, 0}}});
     }
     auto path = g.write(dir, "wide.gltf");
-    protocol::SceneLimits small;
+    core::SceneLimits small;
     small.nodeInstances = 10;
     expectRefused(path, {"nodes[", "instance 11", "over the limit of 10", "--max-node-instances"},
                   small);
@@ -173,7 +173,7 @@ TEST(GltfLimits, TrianglesAreCountedAcrossInstancesBeforeDecoding) {
                     {{"mesh", 0}, {"translation", {2, 0, 0}}},
                     {{"mesh", 0}, {"translation", {4, 0, 0}}}};
     auto path = g.write(dir, "three.gltf");
-    protocol::SceneLimits l;
+    core::SceneLimits l;
     l.triangles = 2;
     expectRefused(path, {"nodes[3]", "triangles to 3", "--max-triangles"}, l);
     l.triangles = 3;
@@ -197,7 +197,7 @@ TEST(GltfLimits, AllImagesTogetherHaveAPixelBudget) {
     auto png = test::base64({bytes.begin(), bytes.end()});
     g.j["images"] = {{{"uri", "data:image/png;base64," + png}},
                      {{"uri", "data:image/png;base64," + png}}};
-    protocol::SceneLimits l;
+    core::SceneLimits l;
     l.texturePixels = 15000;
     expectRefused(g.write(dir, "twopng.gltf"),
                   {"images[1]", "20000 pixels", "--max-texture-pixels"}, l);
@@ -208,7 +208,7 @@ TEST(GltfLimits, AllImagesTogetherHaveAPixelBudget) {
 TEST(GltfLimits, AFileOverTheByteLimitIsRefusedBeforeParsing) {
     auto dir = test::tempDir("gltf-limits");
     auto path = oneTriangle().write(dir, "bytes.gltf");
-    protocol::SceneLimits l;
+    core::SceneLimits l;
     l.fileBytes = 100;
     expectRefused(path, {"over the limit of 100", "--max-scene-bytes"}, l);
 }

@@ -251,7 +251,7 @@ TEST(GltfNodeTree, TheInstanceBudgetIsSpentBeforeTheTreeExpands) {
     tinygltf::Model m;
     m.nodes.resize(3);
     m.nodes[0].children = {1, 1, 1};  // one node instanced three times
-    bodhi::protocol::SceneLimits limits;
+    bodhi::core::SceneLimits limits;
     limits.nodeInstances = 3;
     EXPECT_EQ(refusal([&] { gltf::expandNodes(m, "f.gltf", limits); }),
               "f.gltf: expanding the node tree reaches nodes[1] as instance 4, over the limit of 3 "

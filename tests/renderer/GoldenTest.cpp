@@ -22,17 +22,17 @@ TEST_P(Golden, DefaultSceneStageMatchesGolden) {
         o.log = false;
         return new render::Renderer(o);
     }();
-    auto stage = protocol::Stage(GetParam());
-    protocol::FrameDesc d;
+    auto stage = core::Stage(GetParam());
+    core::FrameDesc d;
     d.width = 256;
     d.height = 144;
     d.stages = {stage};
-    d.format = protocol::ImageFormat::Png;
+    d.format = core::ImageFormat::Png;
     d.quality.shadowMapSize = 1024;  // llvmpipe: keep the test fast; the method is the same
     auto f = renderer->render(d);
     ASSERT_TRUE(f.ok()) << f.error;
     const auto& img = f.stages[0];
-    std::string path = std::string(BODHI_GOLDEN_DIR) + "/" + std::string(protocol::stageName(stage)) + ".png";
+    std::string path = std::string(BODHI_GOLDEN_DIR) + "/" + std::string(core::stageName(stage)) + ".png";
     if (std::getenv("BODHI_BLESS")) {
         codec::writeFile(path, codec::encodePng(img.rgba8, img.width, img.height));
         GTEST_SKIP() << "blessed " << path;
@@ -56,9 +56,9 @@ TEST_P(Golden, DefaultSceneStageMatchesGolden) {
         big += m > 8;
     }
     std::size_t pixels = img.rgba8.size() / 4;
-    EXPECT_LT(sum / (pixels * 3), 0.5) << protocol::stageName(stage);
-    EXPECT_LT(double(big) / pixels, 0.005) << protocol::stageName(stage);
+    EXPECT_LT(sum / (pixels * 3), 0.5) << core::stageName(stage);
+    EXPECT_LT(double(big) / pixels, 0.005) << core::stageName(stage);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllStages, Golden, ::testing::Range(0, int(protocol::kStageCount)),
-                         [](const auto& p) { return std::string(protocol::kStageNames[p.param]); });
+INSTANTIATE_TEST_SUITE_P(AllStages, Golden, ::testing::Range(0, int(core::kStageCount)),
+                         [](const auto& p) { return std::string(core::kStageNames[p.param]); });

@@ -9,13 +9,13 @@
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
-using protocol::Stage;
+using core::Stage;
 
 namespace {
 
 using test::makeRenderer;
 
-protocol::FrameDesc view(glm::vec3 eye, glm::vec3 target, int w, int h) {
+core::FrameDesc view(glm::vec3 eye, glm::vec3 target, int w, int h) {
     auto d = test::cameraDesc(eye, target, w, h);
     d.pointLights.count = 0;  // the guards study the sun's shadow and the AO alone
     return d;
@@ -30,7 +30,7 @@ struct BleedStats {
 // shadow edge: truly in full shadow (the lower occluder covers them), but the filter mixes the two
 // occluder depths there, so Chebyshev's bound lets light through: light bleeding.
 BleedStats stackedOccluderBleeding(render::Renderer& r, float bleedReduction,
-                                   protocol::ShadowFilter filter = protocol::ShadowFilter::Vsm) {
+                                   core::ShadowFilter filter = core::ShadowFilter::Vsm) {
     auto d = view({4.5f, 0.2f, 0.0f}, {0, 0.1f, 0}, 240, 144);
     d.quality.shadowFilter = filter;
     d.light.direction = {0, -1, 0};
@@ -69,9 +69,9 @@ TEST(VsmGuard, StackedOccluderBleedingStaysUnderBoundAndTheKnobReducesIt) {
                                 test::quad(1, 0.5f, {-1.5f, -1.5f}, {1.5f, 1.5f}),
                                 test::quad(1, 0.0f, {-5, -5}, {5, 5})});
     auto without = stackedOccluderBleeding(r, 0.0f);
-    auto with = stackedOccluderBleeding(r, protocol::Quality{}.bleedReduction);
+    auto with = stackedOccluderBleeding(r, core::Quality{}.bleedReduction);
     std::printf("umbra pixels %d: mean visibility %.4f without reduction, %.4f with %.2f\n", with.pixels,
-                without.meanVisibility, with.meanVisibility, protocol::Quality{}.bleedReduction);
+                without.meanVisibility, with.meanVisibility, core::Quality{}.bleedReduction);
     ASSERT_GT(with.pixels, 100);
     // The method's known failure is real here (visible bleeding without the reduction)...
     EXPECT_GT(without.meanVisibility, 0.03);
@@ -87,16 +87,16 @@ TEST(EvsmGuard, StackedOccludersThatBleedUnderVsmStayDarkUnderEvsm) {
                                 test::quad(1, 0.5f, {-1.5f, -1.5f}, {1.5f, 1.5f}),
                                 test::quad(1, 0.0f, {-5, -5}, {5, 5})});
     // Without any bleeding reduction, so that only the filter's own bound is compared.
-    auto vsm = stackedOccluderBleeding(r, 0.0f, protocol::ShadowFilter::Vsm);
-    auto evsm = stackedOccluderBleeding(r, 0.0f, protocol::ShadowFilter::Evsm);
+    auto vsm = stackedOccluderBleeding(r, 0.0f, core::ShadowFilter::Vsm);
+    auto evsm = stackedOccluderBleeding(r, 0.0f, core::ShadowFilter::Evsm);
     std::printf("umbra pixels %d: mean visibility VSM %.4f, EVSM %.4f (no reduction)\n",
                 evsm.pixels, vsm.meanVisibility, evsm.meanVisibility);
     ASSERT_GT(evsm.pixels, 100);
     EXPECT_GT(vsm.meanVisibility, 0.03);  // VSM's failure, as in the guard above
     EXPECT_LT(evsm.meanVisibility, 0.01) << "EVSM bleeding " << evsm.meanVisibility;
     // And at the default reduction EVSM is no worse than VSM's stated bound.
-    const float reduction = protocol::Quality{}.bleedReduction;
-    auto evsmDefault = stackedOccluderBleeding(r, reduction, protocol::ShadowFilter::Evsm);
+    const float reduction = core::Quality{}.bleedReduction;
+    auto evsmDefault = stackedOccluderBleeding(r, reduction, core::ShadowFilter::Evsm);
     EXPECT_LT(evsmDefault.meanVisibility, 0.01);
 }
 

@@ -277,17 +277,17 @@ TEST(AsyncRenderer, FramesInFlightCompleteInOrderWithGpuJpegAndStages) {
     auto r = test::makeRenderer(
         dir, {test::quad(1, 0.0f, {-2, -2}, {2, 2}), test::uvSphere({0, 0.5f, 0}, 0.5f, 24, 12)});
     ASSERT_TRUE(r.info().gpuJpeg) << r.info().gpuJpegNote;
-    protocol::FrameDesc d = test::cameraDesc({2, 1.5f, 2}, {0, 0.4f, 0}, 72, 40);
-    d.format = protocol::ImageFormat::Jpeg;
-    d.stages = {protocol::Stage::Normals, protocol::Stage::Final};
-    const protocol::FrameImage cpu = r.render(d);  // GPU JPEG off: RGBA8 of every stage
+    core::FrameDesc d = test::cameraDesc({2, 1.5f, 2}, {0, 0.4f, 0}, 72, 40);
+    d.format = core::ImageFormat::Jpeg;
+    d.stages = {core::Stage::Normals, core::Stage::Final};
+    const core::FrameImage cpu = r.render(d);  // GPU JPEG off: RGBA8 of every stage
     ASSERT_TRUE(cpu.ok()) << cpu.error;
     ASSERT_TRUE(r.setGpuJpeg(true));
 
     std::vector<std::uint64_t> order;
-    std::vector<protocol::FrameImage> got;
+    std::vector<core::FrameImage> got;
     for (int i = 0; i < 5; ++i)
-        r.submit(d, [&](protocol::FrameImage f) {
+        r.submit(d, [&](core::FrameImage f) {
             order.push_back(f.frameId);
             got.push_back(std::move(f));
         });
@@ -297,23 +297,23 @@ TEST(AsyncRenderer, FramesInFlightCompleteInOrderWithGpuJpegAndStages) {
     EXPECT_TRUE(std::is_sorted(order.begin(), order.end()));
     for (const auto& f : got) {
         ASSERT_TRUE(f.ok()) << f.error;
-        const auto& fin = test::stageOf(f, protocol::Stage::Final);
+        const auto& fin = test::stageOf(f, core::Stage::Final);
         EXPECT_TRUE(fin.rgba8.empty());  // only the JPEG bytes came back
         const auto dec = codec::decodeJpeg(fin.jpeg);
         Image src{cpu.stages[1].width, cpu.stages[1].height,
-                  test::stageOf(cpu, protocol::Stage::Final).rgba8};
+                  test::stageOf(cpu, core::Stage::Final).rgba8};
         EXPECT_GE(psnr(src, dec.rgba8), 30.0);
-        EXPECT_EQ(test::stageOf(f, protocol::Stage::Normals).rgba8,
-                  test::stageOf(cpu, protocol::Stage::Normals).rgba8);
+        EXPECT_EQ(test::stageOf(f, core::Stage::Normals).rgba8,
+                  test::stageOf(cpu, core::Stage::Normals).rgba8);
         bool timed = false;
         for (const auto& p : f.passes) timed = timed || p.name == "jpeg";
         EXPECT_TRUE(timed);
     }
     // A PNG frame is not the GPU encoder's: its final stage comes back as pixels.
-    d.format = protocol::ImageFormat::Png;
+    d.format = core::ImageFormat::Png;
     const auto png = r.render(d);
-    EXPECT_EQ(test::stageOf(png, protocol::Stage::Final).rgba8,
-              test::stageOf(cpu, protocol::Stage::Final).rgba8);
+    EXPECT_EQ(test::stageOf(png, core::Stage::Final).rgba8,
+              test::stageOf(cpu, core::Stage::Final).rgba8);
 }
 
 TEST(AsyncRenderer, WithoutTheGpuEncoderJpegFramesComeBackAsPixels) {
@@ -327,9 +327,9 @@ TEST(AsyncRenderer, WithoutTheGpuEncoderJpegFramesComeBackAsPixels) {
     EXPECT_FALSE(r.info().gpuJpeg);
     EXPECT_FALSE(r.info().gpuJpegNote.empty());
     EXPECT_FALSE(r.setGpuJpeg(true));
-    protocol::FrameDesc d = test::cameraDesc({2, 1.5f, 2}, {0, 0, 0}, 40, 24);
-    d.format = protocol::ImageFormat::Jpeg;
-    d.stages = {protocol::Stage::Final};
+    core::FrameDesc d = test::cameraDesc({2, 1.5f, 2}, {0, 0, 0}, 40, 24);
+    d.format = core::ImageFormat::Jpeg;
+    d.stages = {core::Stage::Final};
     const auto f = r.render(d);
     ASSERT_TRUE(f.ok()) << f.error;
     EXPECT_TRUE(f.stages[0].jpeg.empty());
@@ -343,16 +343,16 @@ TEST(AsyncRenderer, LentPixelsMatchCopiedOnesAndAreNotReusedWhileHeld) {
     const auto dir = test::tempDir("lend");
     auto r = test::makeRenderer(
         dir, {test::quad(1, 0.0f, {-2, -2}, {2, 2}), test::uvSphere({0, 0.5f, 0}, 0.5f, 24, 12)});
-    protocol::FrameDesc d = test::cameraDesc({2, 1.5f, 2}, {0, 0.4f, 0}, 48, 32);
-    d.format = protocol::ImageFormat::Png;  // the final stage is read back too
-    d.stages = {protocol::Stage::Normals, protocol::Stage::Final};
-    protocol::FrameDesc other = test::cameraDesc({-2, 1.0f, 1.5f}, {0, 0.4f, 0}, 48, 32);
+    core::FrameDesc d = test::cameraDesc({2, 1.5f, 2}, {0, 0.4f, 0}, 48, 32);
+    d.format = core::ImageFormat::Png;  // the final stage is read back too
+    d.stages = {core::Stage::Normals, core::Stage::Final};
+    core::FrameDesc other = test::cameraDesc({-2, 1.0f, 1.5f}, {0, 0.4f, 0}, 48, 32);
     other.format = d.format;
     other.stages = d.stages;
-    const protocol::FrameImage copied = r.render(d);
-    const protocol::FrameImage copiedOther = r.render(other);
+    const core::FrameImage copied = r.render(d);
+    const core::FrameImage copiedOther = r.render(other);
     ASSERT_TRUE(copied.ok() && copiedOther.ok());
-    auto bytes = [](const protocol::StageImage& s) {
+    auto bytes = [](const core::StageImage& s) {
         auto p = s.pixels();
         return std::vector<std::uint8_t>(p.begin(), p.end());
     };
@@ -360,7 +360,7 @@ TEST(AsyncRenderer, LentPixelsMatchCopiedOnesAndAreNotReusedWhileHeld) {
     EXPECT_EQ(r.framesLent(), 0u);
 
     ASSERT_TRUE(r.setLendPixels(true));
-    const protocol::FrameImage held = r.render(d);
+    const core::FrameImage held = r.render(d);
     ASSERT_TRUE(held.ok()) << held.error;
     for (std::size_t i = 0; i < held.stages.size(); ++i) {
         EXPECT_TRUE(held.stages[i].rgba8.empty());
@@ -371,9 +371,9 @@ TEST(AsyncRenderer, LentPixelsMatchCopiedOnesAndAreNotReusedWhileHeld) {
 
     // More frames than the limit, all held, through the asynchronous path: the first one's
     // memory keeps its pixels, no more than kMaxLentFrames are lent, the rest are copies.
-    std::vector<protocol::FrameImage> more;
+    std::vector<core::FrameImage> more;
     for (std::size_t i = 0; i < render::kMaxLentFrames + 2 * render::kFramesInFlight; ++i)
-        r.submit(other, [&](protocol::FrameImage f) { more.push_back(std::move(f)); });
+        r.submit(other, [&](core::FrameImage f) { more.push_back(std::move(f)); });
     while (r.framesInFlight() > 0) r.poll(1000.0);
     ASSERT_EQ(more.size(), render::kMaxLentFrames + 2 * render::kFramesInFlight);
     EXPECT_EQ(r.framesLent(), render::kMaxLentFrames);
@@ -391,7 +391,7 @@ TEST(AsyncRenderer, LentPixelsMatchCopiedOnesAndAreNotReusedWhileHeld) {
     // Let go of them on another thread, as an encode thread does: all taken back.
     std::thread([frames = std::move(more)]() mutable { frames.clear(); }).join();
     EXPECT_EQ(r.framesLent(), 1u);
-    const protocol::FrameImage again = r.render(other);
+    const core::FrameImage again = r.render(other);
     ASSERT_TRUE(again.stages[1].lentRgba8);
     EXPECT_EQ(bytes(again.stages[1]), bytes(copiedOther.stages[1]));
     for (std::size_t i = 0; i < held.stages.size(); ++i)

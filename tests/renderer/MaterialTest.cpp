@@ -12,8 +12,8 @@
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
-using protocol::Raster;
-using protocol::Stage;
+using core::Raster;
+using core::Stage;
 
 namespace {
 
@@ -22,13 +22,13 @@ using test::addQuad;
 using test::gltfMaterial;
 using test::rendererFor;
 
-protocol::FrameDesc frontView(int w, int h) {
+core::FrameDesc frontView(int w, int h) {
     auto d = test::cameraDesc({0, 0, 3.0f}, {0, 0, 0}, w, h);
     d.pointLights.count = 0;
     return d;
 }
 
-glm::vec3 rgbAt(const protocol::StageImage& s, int x, int y) {
+glm::vec3 rgbAt(const core::StageImage& s, int x, int y) {
     return {test::rawAt(s, x, y, 0), test::rawAt(s, x, y, 1), test::rawAt(s, x, y, 2)};
 }
 
@@ -334,15 +334,15 @@ namespace {
 // The point lights' share of the composite (with them less without) of `scene`, framed by the
 // default camera, which follows the model.
 double pointLightShare(render::Renderer& r, const std::string& scene) {
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.scene = scene;
     d.width = 48;
     d.height = 48;
-    d.format = protocol::ImageFormat::Exr;
+    d.format = core::ImageFormat::Exr;
     d.stages = {Stage::Composite};
     d.quality.shadowMapSize = 512;
     d.pointLights.count = 12;
-    auto sum = [](const protocol::FrameImage& f) {
+    auto sum = [](const core::FrameImage& f) {
         const auto& s = test::stageOf(f, Stage::Composite);
         double total = 0.0;
         for (int y = 0; y < s.height; ++y)

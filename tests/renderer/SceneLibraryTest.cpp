@@ -38,7 +38,7 @@ TEST(SceneLibrary, ListsTrianglesAndBoundsAndRefusalsOfAFolder) {
         EXPECT_NE(std::string(e.what()).find("not a loadable glTF"), std::string::npos) << e.what();
     }
     EXPECT_THROW(lib.get("nothing"), scene::SceneError);
-    std::map<std::string, protocol::SceneEntry> byName;
+    std::map<std::string, core::SceneEntry> byName;
     for (const auto& e : lib.list()) byName[e.name] = e;
     EXPECT_EQ(byName["quad"].state, "ready");
     EXPECT_EQ(byName["quad"].triangles, 2u);
@@ -104,7 +104,7 @@ template <class F>
 bool eventually(const scene::SceneLibrary& lib, const std::string& name, F ok) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
     while (std::chrono::steady_clock::now() < end) {
-        const protocol::SceneEntry* found = nullptr;
+        const core::SceneEntry* found = nullptr;
         const auto entries = lib.list();
         for (const auto& e : entries)
             if (e.name == name) found = &e;

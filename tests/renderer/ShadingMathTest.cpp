@@ -34,14 +34,14 @@ TEST(Chebyshev, MinVarianceClampKeepsAFlatSurfaceLit) {
     float mean = 0.5f, t = 0.5f + 1e-4f;
     vec2 m(mean, mean * mean);
     EXPECT_LT(gpu::chebyshevUpperBound(m, t, 0.0f, 0.0f), 0.01f);
-    EXPECT_GT(gpu::chebyshevUpperBound(m, t, protocol::Quality{}.minVariance, 0.0f), 0.6f);
+    EXPECT_GT(gpu::chebyshevUpperBound(m, t, core::Quality{}.minVariance, 0.0f), 0.6f);
 }
 
 // The shadow filters as the GPU runs them: the moments of each texel of a filter footprint
 // (shadowMomentsFromDepth), averaged as the Poisson taps average them, then shadowVisibility.
 constexpr float kVsm = 0.0f, kEvsm = 1.0f;
 float footprintVisibility(std::initializer_list<float> texelDepths, float t, float filter,
-                          const protocol::Quality& q = {}) {
+                          const core::Quality& q = {}) {
     gpu::vec4 m(0.0f);
     for (float d : texelDepths)
         m += gpu::shadowMomentsFromDepth(d, 0.0f, 0.0f, filter, q.evsmExponent);
@@ -64,7 +64,7 @@ TEST(ShadowFilter, StackedOccludersBleedLightThroughVsmButNotEvsm) {
 TEST(ShadowFilter, EvsmLeavesNoLightInADeepUmbraWithoutBleedingReduction) {
     // One occluder far above the receiver, no bleeding reduction: only the min-variance floor
     // can leave light. Carried into the warp at the receiver's depth it would leave ~0.11.
-    protocol::Quality q;
+    core::Quality q;
     q.bleedReduction = 0.0f;
     EXPECT_LT(footprintVisibility({0.2f}, 0.85f, kVsm, q), 0.001f);
     EXPECT_LT(footprintVisibility({0.2f}, 0.85f, kEvsm, q), 0.001f);
@@ -76,7 +76,7 @@ TEST(ShadowFilter, BothFiltersKeepAPenumbraAndTheLitSideOfAnOccluder) {
     // Half the footprint is an occluder at 0.3, half the receiver itself at 0.85: a penumbra of
     // true visibility 0.5. One-sided Chebyshev gives 0.5 exactly for both filters (for EVSM in
     // each warp, the receiver's own texels equal t), then the bleeding reduction maps it.
-    const protocol::Quality q;
+    const core::Quality q;
     const float expected = (0.5f - q.bleedReduction) / (1.0f - q.bleedReduction);
     EXPECT_NEAR(footprintVisibility({0.3f, 0.85f}, 0.85f, kVsm), expected, 0.02f);
     EXPECT_NEAR(footprintVisibility({0.3f, 0.85f}, 0.85f, kEvsm), expected, 0.02f);
@@ -185,7 +185,7 @@ TEST(Beckmann, NormalisedOverTheHemisphere) {
 }
 
 TEST(Parallax, OffsetStaysBoundedUpTo89Degrees) {
-    const float scale = protocol::Quality{}.parallaxScale;
+    const float scale = core::Quality{}.parallaxScale;
     float bound = scale / gpu::kMinParallaxViewZ;
     for (float deg = 0; deg <= 89.0f; deg += 1.0f) {
         float t = glm::radians(deg);
@@ -209,7 +209,7 @@ TEST(FrameSetup, LightProjectionContainsTheWholeScene) {
     scene::Bounds b;
     b.add({-3, 0, -3});
     b.add({3, 1.2f, 3});
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     auto fs = render::makeFrameSetup(d, b, b, {}, 4096);
     for (int i = 0; i < 8; ++i) {
         glm::vec3 p(i & 1 ? b.max.x : b.min.x, i & 2 ? b.max.y : b.min.y,
@@ -242,10 +242,10 @@ bool inShadowMap(const render::FrameSetup& fs, glm::vec3 p) {
     glm::vec4 c = fs.uniforms.lightViewProj * glm::vec4(p, 1);
     return std::abs(c.x / c.w) <= 1.0f && std::abs(c.y / c.w) <= 1.0f;
 }
-protocol::FrameDesc viewFitDesc(glm::vec3 eye, glm::vec3 target) {
-    protocol::FrameDesc d;
-    d.quality.shadowFit = protocol::ShadowFit::View;
-    d.camera = protocol::Camera{};
+core::FrameDesc viewFitDesc(glm::vec3 eye, glm::vec3 target) {
+    core::FrameDesc d;
+    d.quality.shadowFit = core::ShadowFit::View;
+    d.camera = core::Camera{};
     d.camera->eye = {eye.x, eye.y, eye.z};
     d.camera->target = {target.x, target.y, target.z};
     return d;
@@ -260,7 +260,7 @@ TEST(FrameSetup, AViewFittedShadowMapCoversEveryPointTheCameraSeesWithMoreTexels
     const std::array<std::pair<glm::vec3, glm::vec3>, 3> cams{{{{0.9f, 2.2f, 1.1f}, {0, 0.3f, 0}},
                                                                {{0, 14, 0.1f}, {0, 0, 0}},
                                                                {{-5, 0.5f, -5}, {5, 0.3f, 5}}}};
-    const auto whole = render::makeFrameSetup(protocol::FrameDesc{}, b, b, {}, 2048);
+    const auto whole = render::makeFrameSetup(core::FrameDesc{}, b, b, {}, 2048);
     for (const auto& [eye, target] : cams) {
         auto fs = render::makeFrameSetup(viewFitDesc(eye, target), b, b, {}, 2048);
         auto pts = visiblePointsOfBox(b, fs);
@@ -287,7 +287,7 @@ TEST(FrameSetup, AViewFittedShadowMapStaysPutWhileTheCameraMovesALittle) {
     EXPECT_EQ(a.uniforms.lightViewProj, c.uniforms.lightViewProj);
     // Looking away from the scene: the whole scene's footprint, never an empty one.
     auto away = render::makeFrameSetup(viewFitDesc({0, 0.5f, 20}, {0, 0.5f, 40}), b, b, {}, 2048);
-    auto whole = render::makeFrameSetup(protocol::FrameDesc{}, b, b, {}, 2048);
+    auto whole = render::makeFrameSetup(core::FrameDesc{}, b, b, {}, 2048);
     EXPECT_EQ(away.uniforms.shadowTexel, whole.uniforms.shadowTexel);
 }
 
@@ -295,7 +295,7 @@ TEST(FrameSetup, PointLightCountIsAParameter) {
     scene::Bounds b;
     b.add({-1, 0, -1});
     b.add({1, 1, 1});
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     for (int n : {0, 12, 1000}) {
         d.pointLights.count = n;
         auto fs = render::makeFrameSetup(d, b, b, {}, 1024);
@@ -341,7 +341,7 @@ TEST(SkyOcclusionSetup, EachDirectionsMapCoversTheBoundingSphereAlongAnOrthonorm
     scene::Bounds b;
     b.add({-3, 0, -3});
     b.add({3, 1.5f, 3});
-    protocol::Quality q;
+    core::Quality q;
     q.skyOcclusionDirections = 24;
     const std::vector<glm::vec3> powers(24, glm::vec3(1.0f));
     const std::vector<glm::vec3> dirs = scene::sphereDirections(24);

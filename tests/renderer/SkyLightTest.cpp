@@ -23,7 +23,7 @@
 #include "tests/renderer/TestScenes.h"
 
 using namespace bodhi;
-using protocol::Stage;
+using core::Stage;
 
 namespace {
 
@@ -69,7 +69,7 @@ double roofFormFactor(glm::dvec3 p, double a, double h) {
 }
 
 // The pixel whose surface point lies nearest `want` (rows top-down).
-glm::ivec2 pixelNearest(const protocol::FrameDesc& d, const protocol::StageImage& depth,
+glm::ivec2 pixelNearest(const core::FrameDesc& d, const core::StageImage& depth,
                         glm::vec3 want) {
     glm::ivec2 best(0);
     float bestDist = 1e30f;
@@ -154,7 +154,7 @@ TEST(SkyOcclusion, TheMapsAreDrawnOnceAndFewerDirectionsStillApproximateTheRoof)
     d.light.intensity = 0.0f;
     d.pointLights.count = 0;
     d.stages = {Stage::Depth, Stage::Diffuse};
-    auto passNamed = [](const protocol::FrameImage& f, const std::string& name) {
+    auto passNamed = [](const core::FrameImage& f, const std::string& name) {
         for (const auto& p : f.passes)
             if (p.name == name) return true;
         return false;
@@ -294,7 +294,7 @@ TEST(SkyOcclusion, AWarmedUpRendererDrawsNoPerSceneMapsInItsFirstFrame) {
     o.log = false;
     o.warmUp = true;
     render::Renderer r(o);
-    protocol::FrameDesc d;  // a client's default frame, at its own size
+    core::FrameDesc d;  // a client's default frame, at its own size
     d.width = 96;
     d.height = 64;
     const auto f = r.render(d);
@@ -322,9 +322,9 @@ TEST(SkyOcclusion, TheFinalOccludesTheSkysLightOnceNotAlsoBySsao) {
     d.light.intensity = 0.0f;  // the sky alone: all of the floor's light is ambient
     d.pointLights.count = 0;
     d.stages = {Stage::Final, Stage::Depth};
-    d.format = protocol::ImageFormat::Exr;
+    d.format = core::ImageFormat::Exr;
     auto renderWith = [&](bool sky, float radius, bool askSsao) {
-        protocol::FrameDesc e = d;
+        core::FrameDesc e = d;
         e.quality.skyOcclusion = sky;
         e.quality.ssaoRadius = radius;
         if (askSsao) e.stages.push_back(Stage::Ssao);
@@ -332,13 +332,13 @@ TEST(SkyOcclusion, TheFinalOccludesTheSkysLightOnceNotAlsoBySsao) {
         EXPECT_TRUE(f.ok()) << f.error;
         return f;
     };
-    auto ran = [](const protocol::FrameImage& f, const std::string& name) {
+    auto ran = [](const core::FrameImage& f, const std::string& name) {
         for (const auto& p : f.passes)
             if (p.name == name) return true;
         return false;
     };
     // The crease's mean final luminance (the floor within 0.15 of the wall).
-    auto crease = [&](const protocol::FrameImage& f) {
+    auto crease = [&](const core::FrameImage& f) {
         const auto& depth = test::stageOf(f, Stage::Depth);
         const auto& fin = test::stageOf(f, Stage::Final);
         double sum = 0.0;
@@ -396,11 +396,11 @@ TEST(SkyOcclusion, TracedAtOnePixelInFourTheDiffuseStageKeepsToTheOneTracedAtEve
     render::RendererOptions o;
     o.log = false;
     render::Renderer r(o);
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = 320;
     d.height = 180;
     d.stages = {Stage::Depth, Stage::Diffuse};
-    d.format = protocol::ImageFormat::Exr;
+    d.format = core::ImageFormat::Exr;
     d.quality.shadowMapSize = 1024;
     auto diffuseAt = [&](int scale) {
         d.quality.skyOcclusionScale = scale;
@@ -409,7 +409,7 @@ TEST(SkyOcclusion, TracedAtOnePixelInFourTheDiffuseStageKeepsToTheOneTracedAtEve
         return f;
     };
     const auto full = diffuseAt(1), half = diffuseAt(2), quarter = diffuseAt(4);
-    auto ran = [](const protocol::FrameImage& f, const std::string& name) {
+    auto ran = [](const core::FrameImage& f, const std::string& name) {
         for (const auto& p : f.passes)
             if (p.name == name) return true;
         return false;
@@ -422,11 +422,11 @@ TEST(SkyOcclusion, TracedAtOnePixelInFourTheDiffuseStageKeepsToTheOneTracedAtEve
     d.quality.skyOcclusion = true;
     // Differences against the full-resolution stage's mean level (dark pixels would make a
     // per-pixel ratio meaningless).
-    auto compare = [&](const protocol::FrameImage& f) {
+    auto compare = [&](const core::FrameImage& f) {
         const auto& a = test::stageOf(full, Stage::Diffuse);
         const auto& b = test::stageOf(f, Stage::Diffuse);
         const auto& depth = test::stageOf(full, Stage::Depth);
-        auto level = [](const protocol::StageImage& s, int x, int y) {
+        auto level = [](const core::StageImage& s, int x, int y) {
             return double(test::rawAt(s, x, y, 0)) + test::rawAt(s, x, y, 1) + test::rawAt(s, x, y, 2);
         };
         std::size_t surface = 0, off = 0;

@@ -48,11 +48,11 @@ render::Renderer& renderer() {
     return *r;
 }
 
-protocol::FrameDesc defaultDesc(int w, int h) {
-    protocol::FrameDesc d;
+core::FrameDesc defaultDesc(int w, int h) {
+    core::FrameDesc d;
     d.width = w;
     d.height = h;
-    d.format = protocol::ImageFormat::Png;
+    d.format = core::ImageFormat::Png;
     d.quality.shadowMapSize = 1024;  // llvmpipe: keep the test fast; the method is the same
     return d;
 }
@@ -62,7 +62,7 @@ float srgbToLinear(std::uint8_t v) {
 }
 
 // Linear luminance of the final stage, w x h.
-std::vector<float> luminanceOf(const protocol::StageImage& s) {
+std::vector<float> luminanceOf(const core::StageImage& s) {
     std::vector<float> l(std::size_t(s.width) * s.height);
     for (std::size_t i = 0; i < l.size(); ++i) {
         const std::uint8_t* p = &s.rgba8[4 * i];
@@ -95,8 +95,8 @@ Outliers isolatedOutliers(const std::vector<float>& l, int w, int h) {
     return o;
 }
 
-protocol::FrameImage renderFinal(protocol::FrameDesc d) {
-    d.stages = {protocol::Stage::Final};
+core::FrameImage renderFinal(core::FrameDesc d) {
+    d.stages = {core::Stage::Final};
     auto f = renderer().render(d);
     EXPECT_TRUE(f.ok()) << f.error;
     return f;
@@ -121,7 +121,7 @@ TEST(Speckles, TheStressScenesHaveNoIsolatedOutlierPixels) {
         const std::string path = (dir / (name + ".glb")).string();
         accuracy::writeStressScene(name, path);
         renderer().registerScene(name, path);
-        protocol::FrameDesc d = accuracy::stressSceneCase(name, path, defaultDesc(495, 360)).desc;
+        core::FrameDesc d = accuracy::stressSceneCase(name, path, defaultDesc(495, 360)).desc;
         d.scene = name;
         auto f = renderFinal(d);
         ASSERT_TRUE(f.ok()) << name;
@@ -137,28 +137,28 @@ TEST(Speckles, TheStressScenesHaveNoIsolatedOutlierPixels) {
 TEST(Shimmer, WithTheParallaxFadeASlowCameraMoveBarelyChangesTheDistantGround) {
     const int w = 320, h = 180, frames = 3;
     const float step = 0.0015f;  // view units a frame: ~0.1 pixel on the distant ground
-    const protocol::Camera cam;  // the protocol's default view of the dragon
+    const core::Camera cam;  // FrameDesc's default view of the dragon
     const glm::vec3 eye(cam.eye[0], cam.eye[1], cam.eye[2]);
     const glm::vec3 target(cam.target[0], cam.target[1], cam.target[2]);
     const glm::vec3 side = glm::normalize(glm::cross(target - eye, glm::vec3(0, 1, 0)));
     std::vector<std::vector<float>> err;
     std::vector<float> depth;
     for (int i = 0; i < frames; ++i) {
-        protocol::FrameDesc d = defaultDesc(w, h);
-        d.quality.raster = protocol::Raster::Hardware;  // llvmpipe's (auto's) path; compute: CLI
+        core::FrameDesc d = defaultDesc(w, h);
+        d.quality.raster = core::Raster::Hardware;  // llvmpipe's (auto's) path; compute: CLI
         d.quality.parallaxFade = true;
         d.camera = cam;
         const glm::vec3 e = eye + side * (step * float(i)), t = target + side * (step * float(i));
         d.camera->eye = {e.x, e.y, e.z};
         d.camera->target = {t.x, t.y, t.z};
-        d.stages = {protocol::Stage::Final, protocol::Stage::Depth};
-        d.format = protocol::ImageFormat::Exr;
+        d.stages = {core::Stage::Final, core::Stage::Depth};
+        d.format = core::ImageFormat::Exr;
         auto f1 = renderer().render(d);
         ASSERT_TRUE(f1.ok()) << f1.error;
         if (i == 0) depth = f1.stages[1].rgba32f;
         auto one = luminanceOf(f1.stages[0]);
-        d.stages = {protocol::Stage::Final};
-        d.format = protocol::ImageFormat::Png;
+        d.stages = {core::Stage::Final};
+        d.format = core::ImageFormat::Png;
         d.width = 2 * w;
         d.height = 2 * h;
         auto f2 = renderer().render(d);

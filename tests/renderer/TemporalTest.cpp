@@ -31,14 +31,14 @@ render::Renderer& renderer() {
 }
 
 // The default scene orbited: `deg` around the model from the default camera.
-protocol::FrameDesc orbitDesc(float deg) {
-    protocol::FrameDesc d;
+core::FrameDesc orbitDesc(float deg) {
+    core::FrameDesc d;
     d.width = kW;
     d.height = kH;
-    d.format = protocol::ImageFormat::Png;
+    d.format = core::ImageFormat::Png;
     d.quality.shadowMapSize = 1024;  // llvmpipe: keep the test fast; the method is the same
     d.quality.skyOcclusionDirections = 16;
-    protocol::Camera cam;
+    core::Camera cam;
     const glm::vec3 target(cam.target[0], cam.target[1], cam.target[2]);
     const glm::vec3 eye(cam.eye[0], cam.eye[1], cam.eye[2]);
     const glm::mat4 rot = glm::rotate(glm::mat4(1.0f), glm::radians(deg), glm::vec3(0, 1, 0));
@@ -48,16 +48,16 @@ protocol::FrameDesc orbitDesc(float deg) {
     return d;
 }
 
-protocol::FrameDesc temporalDesc(float deg, std::uint64_t history) {
-    protocol::FrameDesc d = orbitDesc(deg);
-    d.quality.temporal = protocol::Temporal::Taa;
+core::FrameDesc temporalDesc(float deg, std::uint64_t history) {
+    core::FrameDesc d = orbitDesc(deg);
+    d.quality.temporal = core::Temporal::Taa;
     d.historyId = history;
     return d;
 }
 
-std::vector<float> luminance(const protocol::FrameImage& f) {
+std::vector<float> luminance(const core::FrameImage& f) {
     EXPECT_TRUE(f.ok()) << f.error;
-    const protocol::StageImage& s = f.stages.at(0);
+    const core::StageImage& s = f.stages.at(0);
     const std::uint8_t* p = s.pixels().data();
     std::vector<float> out(std::size_t(s.width) * s.height);
     for (std::size_t i = 0; i < out.size(); ++i)
@@ -66,8 +66,8 @@ std::vector<float> luminance(const protocol::FrameImage& f) {
 }
 
 // The view without history, supersampled 4x4.
-std::vector<float> truth(protocol::FrameDesc d) {
-    d.quality.temporal = protocol::Temporal::Off;
+std::vector<float> truth(core::FrameDesc d) {
+    d.quality.temporal = core::Temporal::Off;
     d.quality.renderScale = 1.0f;
     d.historyId = 0;
     d.quality.supersample = 4;
@@ -104,7 +104,7 @@ TEST(Temporal, AtRestTheHistoryConvergesTowardsTheSupersampledFrameAndDoesNotFli
 TEST(Temporal, TheFirstFrameAfterACutIsNoWorseThanAFrameWithoutHistory) {
     for (int i = 0; i < 12; ++i) renderer().render(temporalDesc(0, 102));
     // Told: a cut message resets the history.
-    protocol::FrameDesc cut = temporalDesc(120, 102);
+    core::FrameDesc cut = temporalDesc(120, 102);
     cut.historyReset = true;
     const double told = error(luminance(renderer().render(cut)), truth(orbitDesc(120)));
     // Not told: a jump of 120 degrees is seen as a cut.
@@ -141,11 +141,11 @@ TEST(Temporal, ASunThatMovesEveryFrameLeavesNoShadowTrailWorseThanNoHistory) {
     double taa = 0, plain = 0;
     for (int i = 0; i < 12; ++i) {
         const float a = glm::radians(30.0f + 3.0f * float(i));
-        protocol::FrameDesc d = temporalDesc(0, 105);
+        core::FrameDesc d = temporalDesc(0, 105);
         d.light.direction = {std::cos(a) * 0.6f, -0.72f, std::sin(a) * 0.6f};
         const auto f = luminance(renderer().render(d));
         if (i >= 8) {
-            protocol::FrameDesc p = orbitDesc(0);
+            core::FrameDesc p = orbitDesc(0);
             p.light = d.light;
             taa += error(f, truth(p));
             plain += error(luminance(renderer().render(p)), truth(p));
@@ -157,9 +157,9 @@ TEST(Temporal, ASunThatMovesEveryFrameLeavesNoShadowTrailWorseThanNoHistory) {
 }
 
 TEST(Temporal, UpscaledFromTwoThirdsTheFrameHasTheAskedSizeAndNearlyTheNativeError) {
-    protocol::FrameDesc d = temporalDesc(0, 106);
+    core::FrameDesc d = temporalDesc(0, 106);
     d.quality.renderScale = 0.67f;
-    protocol::FrameImage last;
+    core::FrameImage last;
     for (int i = 0; i < 16; ++i) last = renderer().render(d);
     ASSERT_TRUE(last.ok()) << last.error;
     EXPECT_EQ(last.stages[0].width, kW);
@@ -169,7 +169,7 @@ TEST(Temporal, UpscaledFromTwoThirdsTheFrameHasTheAskedSizeAndNearlyTheNativeErr
     std::printf("render_scale 0.67 after 16: %.5f, native without history %.5f\n", up, plain);
     EXPECT_LT(up, 1.1 * plain);
     // An intermediate stage comes at the asked size too.
-    d.stages = {protocol::Stage::Normals};
+    d.stages = {core::Stage::Normals};
     const auto normals = renderer().render(d);
     ASSERT_TRUE(normals.ok()) << normals.error;
     EXPECT_EQ(normals.stages[0].width, kW);

@@ -111,18 +111,18 @@ render::Renderer rendererFor(const std::filesystem::path& dir, const scene::Scen
     return render::Renderer(o);
 }
 
-protocol::FrameDesc cameraDesc(glm::vec3 eye, glm::vec3 target, int width, int height, float fovDeg) {
-    protocol::FrameDesc d;
+core::FrameDesc cameraDesc(glm::vec3 eye, glm::vec3 target, int width, int height, float fovDeg) {
+    core::FrameDesc d;
     d.width = width;
     d.height = height;
-    protocol::Camera c;
+    core::Camera c;
     c.eye = {eye.x, eye.y, eye.z};
     c.target = {target.x, target.y, target.z};
     c.fovDeg = fovDeg;
     c.nearPlane = 0.05f;
     c.farPlane = 60.0f;
     d.camera = c;
-    d.format = protocol::ImageFormat::Exr;
+    d.format = core::ImageFormat::Exr;
     d.quality.shadowMapSize = 512;
     return d;
 }
@@ -156,13 +156,13 @@ std::filesystem::path tempDir(const std::string& tag) {
     return p;
 }
 
-const protocol::StageImage& stageOf(const protocol::FrameImage& f, protocol::Stage s) {
+const core::StageImage& stageOf(const core::FrameImage& f, core::Stage s) {
     for (const auto& i : f.stages)
         if (i.stage == s) return i;
     throw std::runtime_error("stage not in frame");
 }
 
-glm::vec3 worldAt(const protocol::FrameDesc& desc, const protocol::StageImage& depth, int x, int y) {
+glm::vec3 worldAt(const core::FrameDesc& desc, const core::StageImage& depth, int x, int y) {
     scene::Bounds b;
     b.add(glm::vec3(-1));
     b.add(glm::vec3(1));

@@ -6,8 +6,8 @@
 
 #include <glm/glm.hpp>
 
-#include "protocol/FrameDesc.h"
-#include "protocol/FrameImage.h"
+#include "core/FrameDesc.h"
+#include "core/FrameImage.h"
 #include "renderer/Renderer.h"
 #include "renderer/scene/Scene.h"
 
@@ -57,7 +57,7 @@ render::Renderer rendererFor(const std::filesystem::path& dir, const scene::Scen
 
 /// A desc looking from `eye` at `target` (near 0.05, far 60), raw float output (EXR) and a
 /// 512² shadow map so llvmpipe stays quick; tests change what they study.
-protocol::FrameDesc cameraDesc(glm::vec3 eye, glm::vec3 target, int width, int height, float fovDeg = 40.0f);
+core::FrameDesc cameraDesc(glm::vec3 eye, glm::vec3 target, int width, int height, float fovDeg = 40.0f);
 
 /// Standard base64 (for data: URIs in hand-made glTF files).
 std::string base64(const std::vector<unsigned char>& bytes);
@@ -66,12 +66,12 @@ std::string base64(const std::vector<unsigned char>& bytes);
 std::filesystem::path tempDir(const std::string& tag);
 
 /// Raw float stage data (rows top-down) at pixel (x, y), channel c.
-inline float rawAt(const protocol::StageImage& s, int x, int y, int c) {
+inline float rawAt(const core::StageImage& s, int x, int y, int c) {
     return s.rgba32f[(std::size_t(y) * s.rawWidth + x) * 4 + c];
 }
-const protocol::StageImage& stageOf(const protocol::FrameImage& f, protocol::Stage s);
+const core::StageImage& stageOf(const core::FrameImage& f, core::Stage s);
 
 /// World position of pixel (x, y) (rows top-down) from the depth stage's z/w and the desc's camera.
-glm::vec3 worldAt(const protocol::FrameDesc& desc, const protocol::StageImage& depth, int x, int y);
+glm::vec3 worldAt(const core::FrameDesc& desc, const core::StageImage& depth, int x, int y);
 
 }  // namespace bodhi::test

@@ -1,4 +1,4 @@
-// quality=auto: the table (protocol/AutoQualityTable.h) and its use through REST and the stream,
+// quality=auto: the table (core/AutoQualityTable.h) and its use through REST and the stream,
 // against a FakeRenderer that records the desc it was given.
 #include <gtest/gtest.h>
 
@@ -9,9 +9,9 @@
 #include <fstream>
 
 #include "app/ServeCommand.h"
-#include "protocol/AutoQualityTable.h"
+#include "core/Paths.h"
+#include "protocol/AutoQualityJson.h"
 #include "protocol/Json.h"
-#include "protocol/Paths.h"
 #include "tests/server/TestServer.h"
 #include "tests/server/WsClient.h"
 
@@ -85,7 +85,7 @@ protected:
 }  // namespace
 
 TEST(AutoQualityTable, PicksTheAskedEntryAndAppliesItsKnobs) {
-    const auto t = protocol::AutoQualityTable::fromJson(json::parse(kTable), "test");
+    const auto t = protocol::autoQualityTableFromJson(json::parse(kTable), "test");
     ASSERT_TRUE(t.loaded());
     ASSERT_EQ(t.entries().size(), 2u);
     const auto* e = t.find("default");
@@ -93,24 +93,24 @@ TEST(AutoQualityTable, PicksTheAskedEntryAndAppliesItsKnobs) {
     EXPECT_EQ(e->target, "asked");
     EXPECT_EQ(t.find("sponza"), nullptr);
 
-    protocol::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto", "width": 64})");
+    core::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto", "width": 64})");
     EXPECT_EQ(t.apply(d), e);
     EXPECT_TRUE(d.autoQuality);
     EXPECT_EQ(d.quality.shadowMapSize, 1024);
     EXPECT_EQ(d.quality.ssaoSamples, 8);
     EXPECT_EQ(d.quality.ssaoBlurTaps, 4);
     EXPECT_FLOAT_EQ(d.quality.bleedReduction, 0.1f);
-    EXPECT_EQ(d.quality.poissonRadius, protocol::Quality{}.poissonRadius) << "unnamed knob";
+    EXPECT_EQ(d.quality.poissonRadius, core::Quality{}.poissonRadius) << "unnamed knob";
     EXPECT_EQ(d.jpegQuality, 77);
     EXPECT_EQ(d.width, 64) << "only quality and jpeg_quality change";
 
-    protocol::FrameDesc plain;
+    core::FrameDesc plain;
     plain.quality.shadowMapSize = 512;
     EXPECT_EQ(t.apply(plain), nullptr);
     EXPECT_EQ(plain.quality.shadowMapSize, 512) << "a non-auto desc is left alone";
 
     // A scene without its own entry gets the default scene's, and the note says so.
-    protocol::FrameDesc other = protocol::parseFrameDesc(R"({"quality": "auto"})");
+    core::FrameDesc other = protocol::parseFrameDesc(R"({"quality": "auto"})");
     other.scene = "sponza";
     EXPECT_EQ(t.apply(other), e);
     EXPECT_EQ(other.quality.shadowMapSize, 1024);
@@ -118,26 +118,26 @@ TEST(AutoQualityTable, PicksTheAskedEntryAndAppliesItsKnobs) {
     EXPECT_EQ(t.fallbackNote("default"), "");
 
     // A table without a default entry still refuses a scene it lacks.
-    const auto onlySponza = protocol::AutoQualityTable::fromJson(
+    const auto onlySponza = protocol::autoQualityTableFromJson(
         json::parse(R"([{"scene": "sponza", "quality": {"shadow_map_size": 512}}])"), "test");
-    protocol::FrameDesc d2 = protocol::parseFrameDesc(R"({"quality": "auto"})");
+    core::FrameDesc d2 = protocol::parseFrameDesc(R"({"quality": "auto"})");
     try {
         onlySponza.apply(d2);
         FAIL();
-    } catch (const protocol::ValidationError& v) {
+    } catch (const core::ValidationError& v) {
         EXPECT_EQ(v.field, "quality");
         EXPECT_NE(std::string(v.what()).find("bodhi quality"), std::string::npos) << v.what();
     }
 }
 
 TEST(AutoQualityTable, TwoSizesGetTheEntryMeasuredNearestTheirSize) {
-    const auto t = protocol::AutoQualityTable::fromJson(json::parse(kSizedTable), "test");
+    const auto t = protocol::autoQualityTableFromJson(json::parse(kSizedTable), "test");
     const auto& small = t.entries()[1];
     const auto& large = t.entries()[2];
     ASSERT_EQ(small.width, 64);
     ASSERT_EQ(large.height, 256);
     auto chosen = [&](int w, int h) {
-        protocol::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto"})");
+        core::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto"})");
         d.width = w;
         d.height = h;
         return t.apply(d);
@@ -150,14 +150,14 @@ TEST(AutoQualityTable, TwoSizesGetTheEntryMeasuredNearestTheirSize) {
     EXPECT_EQ(chosen(160, 80), &small);
     EXPECT_EQ(chosen(200, 100), &large);
     EXPECT_EQ(chosen(128, 128), &large) << "the same ratio from both: the larger size";
-    protocol::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto"})");
+    core::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto"})");
     d.width = 512;
     d.height = 256;
     t.apply(d);
     EXPECT_EQ(d.quality.shadowMapSize, 2048);
     EXPECT_EQ(d.quality.ssaoSamples, 24);
     EXPECT_EQ(d.jpegQuality, 90);
-    EXPECT_EQ(protocol::measuredSize(large), "512x256");
+    EXPECT_EQ(core::measuredSize(large), "512x256");
     // A scene without entries takes the default scene's, by its own size too.
     EXPECT_EQ(t.entryFor("sponza", 64, 32), &small);
     EXPECT_EQ(t.entryFor("sponza", 512, 256), &large);
@@ -165,14 +165,14 @@ TEST(AutoQualityTable, TwoSizesGetTheEntryMeasuredNearestTheirSize) {
 
 TEST(AutoQualityTable, AnEntryWithoutASizeCountsAsMeasuredAtTheSweepDefault) {
     // kTable has no sizes (tables from before they were written): one entry serves every size.
-    const auto old = protocol::AutoQualityTable::fromJson(json::parse(kTable), "test");
+    const auto old = protocol::autoQualityTableFromJson(json::parse(kTable), "test");
     const auto& asked = old.entries()[1];
-    EXPECT_EQ(asked.width, protocol::kUnsizedEntryWidth);
-    EXPECT_EQ(asked.height, protocol::kUnsizedEntryHeight);
+    EXPECT_EQ(asked.width, core::kUnsizedEntryWidth);
+    EXPECT_EQ(asked.height, core::kUnsizedEntryHeight);
     EXPECT_EQ(old.entryFor("default", 1920, 1080), &asked);
     EXPECT_EQ(old.entryFor("default", 16, 16), &asked);
     // Mixed with a sized entry, it competes as 320x180.
-    const auto mixed = protocol::AutoQualityTable::fromJson(
+    const auto mixed = protocol::autoQualityTableFromJson(
         json::parse(R"([{"scene": "default", "quality": {"shadow_map_size": 512}},
                         {"scene": "default", "width": 1280, "height": 720,
                          "quality": {"shadow_map_size": 2048}}])"),
@@ -182,12 +182,12 @@ TEST(AutoQualityTable, AnEntryWithoutASizeCountsAsMeasuredAtTheSweepDefault) {
 }
 
 TEST(AutoQualityTable, BadOrMissingFilesAreNotLoadedAndSayWhy) {
-    const auto missing = protocol::AutoQualityTable::load("/nonexistent/bodhi-auto.json");
+    const auto missing = protocol::loadAutoQualityTable("/nonexistent/bodhi-auto.json");
     EXPECT_FALSE(missing.loaded());
     EXPECT_NE(missing.error().find("/nonexistent/bodhi-auto.json"), std::string::npos);
-    protocol::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto"})");
-    EXPECT_THROW(missing.check(d), protocol::AutoQualityUnavailable);
-    EXPECT_NO_THROW(missing.check(protocol::FrameDesc{})) << "non-auto descs need no table";
+    core::FrameDesc d = protocol::parseFrameDesc(R"({"quality": "auto"})");
+    EXPECT_THROW(missing.check(d), core::AutoQualityUnavailable);
+    EXPECT_NO_THROW(missing.check(core::FrameDesc{})) << "non-auto descs need no table";
 
     for (const char* text :
          {R"([{"scene": "default", "quality": {"shadow_map_size": 10}}])",      // out of range
@@ -199,7 +199,7 @@ TEST(AutoQualityTable, BadOrMissingFilesAreNotLoadedAndSayWhy) {
           R"([{"scene": "default", "width": "640", "height": 360, "quality": {}}])", R"([])",
           R"({"scene": )"}) {
         const auto p = writeTable("bad.json", text);
-        const auto t = protocol::AutoQualityTable::load(p.string());
+        const auto t = protocol::loadAutoQualityTable(p.string());
         EXPECT_FALSE(t.loaded()) << text;
         EXPECT_FALSE(t.error().empty()) << text;
         fs::remove(p);
@@ -209,7 +209,7 @@ TEST(AutoQualityTable, BadOrMissingFilesAreNotLoadedAndSayWhy) {
 TEST(AutoQualityTable, TheCompiledInDefaultTableCoversTheDefaultScene) {
     // accuracy/auto_default.json as `bodhi quality` wrote it: its values may change on a rerun.
     const auto t =
-        protocol::AutoQualityTable::load(protocol::defaultAutoQualityPath(protocol::dataDir()));
+        protocol::loadAutoQualityTable(core::defaultAutoQualityPath(core::dataDir()));
     ASSERT_TRUE(t.loaded()) << t.error();
     const auto* e = t.find("default");
     ASSERT_TRUE(e);
@@ -226,7 +226,7 @@ TEST_F(AutoQualityRest, RenderAppliesTheTableAndSaysSoInHeaders) {
     EXPECT_NE(settings.find("ssao_samples=8"), std::string::npos) << settings;
     EXPECT_NE(settings.find("jpeg_quality=77"), std::string::npos) << settings;
 
-    const protocol::FrameDesc got = srv->probe->last();
+    const core::FrameDesc got = srv->probe->last();
     EXPECT_TRUE(got.autoQuality);
     EXPECT_EQ(got.quality.shadowMapSize, 1024);
     EXPECT_EQ(got.quality.poissonTaps, 16);
@@ -388,5 +388,5 @@ TEST(AutoQualityServe, InfoListsTheTableAndTheFlagSetsIt) {
     EXPECT_EQ(c.autoQualityFile, "/tmp/x.json");
     server::ServerConfig d;
     ASSERT_TRUE(app::parseServeArgs(1, const_cast<char**>(argv), d, error, help)) << error;
-    EXPECT_EQ(d.autoQualityFile, protocol::defaultAutoQualityPath(protocol::dataDir()));
+    EXPECT_EQ(d.autoQualityFile, core::defaultAutoQualityPath(core::dataDir()));
 }

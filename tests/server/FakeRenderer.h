@@ -17,7 +17,7 @@
 #include <time.h>
 
 #include "codec/ImageCodec.h"
-#include "protocol/FrameRenderer.h"
+#include "core/FrameRenderer.h"
 #include "protocol/Json.h"
 
 namespace bodhi::test {
@@ -28,19 +28,19 @@ struct FakeRendererProbe {
     std::atomic<int> timedPasses{0};  ///< renders whose desc asked for every pass timed
     std::mutex mutex;
     std::set<std::thread::id> threads;  ///< every thread that created or rendered
-    protocol::FrameDesc lastDesc;       ///< what the last render() was given
+    core::FrameDesc lastDesc;       ///< what the last render() was given
     std::set<int> timedWidths;          ///< widths of the renders that timed every pass
     void note() {
         std::lock_guard lock(mutex);
         threads.insert(std::this_thread::get_id());
     }
-    protocol::FrameDesc last() {
+    core::FrameDesc last() {
         std::lock_guard lock(mutex);
         return lastDesc;
     }
 };
 
-class FakeRenderer : public protocol::FrameRenderer {
+class FakeRenderer : public core::FrameRenderer {
 public:
     struct Options {
         int sleepMs = 0;
@@ -75,7 +75,7 @@ public:
         }
     }
 
-    protocol::FrameImage render(const protocol::FrameDesc& d) override {
+    core::FrameImage render(const core::FrameDesc& d) override {
         if (mO.probe) {
             {
                 std::lock_guard lock(mO.probe->mutex);
@@ -89,13 +89,13 @@ public:
         const auto t0 = std::chrono::steady_clock::now();
         if (d.exposure == mO.failExposure) {
             if (mO.failThrows) throw std::runtime_error("forced GL error: context lost");
-            protocol::FrameImage failed;
+            core::FrameImage failed;
             failed.error = "forced GL error: GL_OUT_OF_MEMORY";
             return failed;
         }
         if (mO.sleepMs > 0) std::this_thread::sleep_for(std::chrono::milliseconds(mO.sleepMs));
         if (mO.spinCpuMs > 0.0) spinCpu(mO.spinCpuMs);
-        protocol::FrameImage img;
+        core::FrameImage img;
         if (mO.msPerMegapixel > 0.0) {
             const double ss = std::max(d.quality.supersample, 1);
             const double ms = mO.msPerMegapixel * d.width * d.height * ss * ss / 1e6;
@@ -105,13 +105,13 @@ public:
         }
         const std::uint64_t h = protocol::frameDescHash(d);
         for (auto stage : d.stages) {
-            protocol::StageImage s;
+            core::StageImage s;
             s.stage = stage;
             s.width = d.width;
             s.height = d.height;
             const std::size_t n = std::size_t(d.width) * d.height;
-            const bool sized = mGpuJpegOn && mO.jpegKb > 0 && stage == protocol::Stage::Final &&
-                               d.format == protocol::ImageFormat::Jpeg;
+            const bool sized = mGpuJpegOn && mO.jpegKb > 0 && stage == core::Stage::Final &&
+                               d.format == core::ImageFormat::Jpeg;
             s.rgba8.resize(sized ? 0 : n * 4);
             std::uint64_t rng = h ^ (static_cast<std::uint64_t>(stage) * 0x9e3779b97f4a7c15ull);
             // Base colour from the desc hash and the stage: smooth, so JPEG keeps it.
@@ -131,16 +131,16 @@ public:
                     }
                     p[3] = 255;
                 }
-            if (mGpuJpegOn && mO.jpegKb > 0 && stage == protocol::Stage::Final &&
-                d.format == protocol::ImageFormat::Jpeg) {
+            if (mGpuJpegOn && mO.jpegKb > 0 && stage == core::Stage::Final &&
+                d.format == core::ImageFormat::Jpeg) {
                 s.jpeg = sizedJpeg(d.width, d.height, d.jpegQuality);
                 s.rgba8.clear();
-            } else if (mGpuJpegOn && stage == protocol::Stage::Final &&
-                       d.format == protocol::ImageFormat::Jpeg) {
+            } else if (mGpuJpegOn && stage == core::Stage::Final &&
+                       d.format == core::ImageFormat::Jpeg) {
                 s.jpeg = codec::encodeJpeg(s.rgba8, s.width, s.height, d.jpegQuality, d.jpegChroma);
                 s.rgba8.clear();
             }
-            if (d.format == protocol::ImageFormat::Exr) {
+            if (d.format == core::ImageFormat::Exr) {
                 s.rgba32f.resize(n * 4);
                 for (std::size_t i = 0; i < s.rgba32f.size(); ++i)
                     s.rgba32f[i] = s.rgba8[i] / 255.0f * 4.0f;  // HDR: beyond 1
@@ -148,7 +148,7 @@ public:
             img.stages.push_back(std::move(s));
             if (mO.msPerMegapixel > 0.0) continue;  // its one pass is above
             img.passes.push_back(
-                {std::string(protocol::stageName(stage)), 0.1 * (static_cast<int>(stage) + 1)});
+                {std::string(core::stageName(stage)), 0.1 * (static_cast<int>(stage) + 1)});
             img.gpuTotalMs += 0.1 * (static_cast<int>(stage) + 1);
         }
         img.readbackMs = 0.05;
@@ -169,7 +169,7 @@ public:
             for (int i = 0; i < 1000; ++i) x = x * 6364136223846793005ull + 1;
     }
 
-    void submit(const protocol::FrameDesc& d, FrameDone done) override {
+    void submit(const core::FrameDesc& d, FrameDone done) override {
         if (!mO.async) return done(render(d));
         if (mPending.size() >= kInFlight) poll(0.0);  // the ring is full: the oldest completes
         mPending.push_back({render(d), std::move(done)});
@@ -192,8 +192,8 @@ public:
         return mGpuJpegOn;
     }
 
-    protocol::RendererInfo info() const override {
-        protocol::RendererInfo i;
+    core::RendererInfo info() const override {
+        core::RendererInfo i;
         i.glRenderer = "fake";
         i.glVendor = "bodhi tests";
         i.glVersion = "none";
@@ -239,7 +239,7 @@ private:
     std::map<std::tuple<int, int, int>, std::vector<std::uint8_t>> mSized;
     Options mO;
     bool mGpuJpegOn = false;
-    std::deque<std::pair<protocol::FrameImage, FrameDone>> mPending;
+    std::deque<std::pair<core::FrameImage, FrameDone>> mPending;
 };
 
 }  // namespace bodhi::test

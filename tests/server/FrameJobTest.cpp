@@ -12,18 +12,18 @@
 namespace bodhi::server {
 namespace {
 
-using protocol::FrameDesc;
-using protocol::FrameImage;
+using core::FrameDesc;
+using core::FrameImage;
 
 /// Renders a frame of one stage, or fails as its script says.
-class ScriptedRenderer : public protocol::FrameRenderer {
+class ScriptedRenderer : public core::FrameRenderer {
 public:
     enum class Mode { Ok, Error, Throw, AnswerThenThrow };
     Mode mode = Mode::Ok;
     FrameImage render(const FrameDesc& desc) override {
         FrameImage f;
         if (mode == Mode::Error) f.error = "out of memory";
-        protocol::StageImage s;
+        core::StageImage s;
         s.width = desc.width;
         s.height = desc.height;
         f.stages.push_back(s);
@@ -34,7 +34,7 @@ public:
         done(render(desc));
         if (mode == Mode::AnswerThenThrow) throw std::runtime_error("context lost after");
     }
-    protocol::RendererInfo info() const override { return {}; }
+    core::RendererInfo info() const override { return {}; }
 };
 
 struct Outcome {

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "protocol/AutoQualityJson.h"
 #include "protocol/Json.h"
 #include "server/FrameLimits.h"
 #include "server/Http.h"
@@ -15,8 +16,8 @@ namespace {
 
 struct Fixture {
     ServerConfig config;
-    protocol::RendererInfo info;
-    protocol::AutoQualityTable table = protocol::AutoQualityTable::fromJson(
+    core::RendererInfo info;
+    core::AutoQualityTable table = protocol::autoQualityTableFromJson(
         nlohmann::json::parse(
             R"([{"scene": "default", "quality": {"shadow_map_size": 512}, "jpeg_quality": 77}])"),
         "test");
@@ -29,7 +30,7 @@ struct Fixture {
     FrameLimits limits() const { return {config, info, table, cost}; }
 };
 
-int statusOf(const FrameLimits& l, const protocol::FrameDesc& d, std::string* code = nullptr) {
+int statusOf(const FrameLimits& l, const core::FrameDesc& d, std::string* code = nullptr) {
     try {
         l.admit(d);
         return 200;
@@ -41,7 +42,7 @@ int statusOf(const FrameLimits& l, const protocol::FrameDesc& d, std::string* co
 
 TEST(FrameLimits, RefusesSizesOverTheServerAndTheRenderersSide) {
     Fixture f;
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = 256;
     d.height = 128;
     EXPECT_EQ(statusOf(f.limits(), d), 200);
@@ -57,7 +58,7 @@ TEST(FrameLimits, RefusesSizesOverTheServerAndTheRenderersSide) {
 
 TEST(FrameLimits, RefusesScenesAndSkiesTheRendererDoesNotKnow) {
     Fixture f;
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = d.height = 64;
     d.scene = "hall";
     EXPECT_EQ(statusOf(f.limits(), d), 200);
@@ -73,25 +74,25 @@ TEST(FrameLimits, RefusesScenesAndSkiesTheRendererDoesNotKnow) {
 
 TEST(FrameLimits, AppliesQualityAutoOnceAndLeavesOtherDescsAlone) {
     Fixture f;
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = d.height = 64;
-    const protocol::FrameDesc plain = f.limits().admit(d);
+    const core::FrameDesc plain = f.limits().admit(d);
     EXPECT_EQ(plain.jpegQuality, d.jpegQuality);
     EXPECT_EQ(plain.quality.shadowMapSize, d.quality.shadowMapSize);
     d.autoQuality = true;
-    const protocol::FrameDesc applied = f.limits().admit(d);
+    const core::FrameDesc applied = f.limits().admit(d);
     EXPECT_TRUE(applied.autoQuality);
     EXPECT_EQ(applied.quality.shadowMapSize, 512);
     EXPECT_EQ(applied.jpegQuality, 77);
     // Admitting an admitted desc changes nothing (a session's refinement is admitted again).
-    const protocol::FrameDesc again = f.limits().admit(applied);
+    const core::FrameDesc again = f.limits().admit(applied);
     EXPECT_EQ(protocol::frameDescHash(again), protocol::frameDescHash(applied));
 }
 
 TEST(FrameLimits, QualityAutoWithoutATableIsUnavailable) {
     Fixture f;
-    f.table = protocol::AutoQualityTable{};
-    protocol::FrameDesc d;
+    f.table = core::AutoQualityTable{};
+    core::FrameDesc d;
     d.width = d.height = 64;
     d.autoQuality = true;
     std::string code;
@@ -102,7 +103,7 @@ TEST(FrameLimits, QualityAutoWithoutATableIsUnavailable) {
 TEST(FrameLimits, RefusesAFramePredictedOverTheRenderBudget) {
     Fixture f;
     f.config.maxRenderMs = 0.001;
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = d.height = 64;
     std::string code;
     EXPECT_EQ(statusOf(f.limits(), d, &code), 413);

@@ -8,7 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "protocol/AutoQualityTable.h"
+#include "protocol/AutoQualityJson.h"
 #include "protocol/Stream.h"
 #include "server/FrameMeta.h"
 
@@ -33,7 +33,7 @@ protocol::FrameHeader onTheWire(const FrameMeta& m) {
 FrameMeta sample() {
     FrameMeta m;
     m.frameId = 4242;
-    m.stage = protocol::Stage::Ssao;
+    m.stage = core::Stage::Ssao;
     m.gpuMs = 1.25;
     m.readbackMs = 2.5;
     m.renderCpuMs = 3.75;
@@ -56,7 +56,7 @@ TEST(FrameMeta, RestHeadersAndFrameHeaderCarryTheSameFacts) {
     const protocol::FrameHeader h = onTheWire(m);
     EXPECT_EQ(rest["X-Bodhi-Frame-Id"], std::to_string(h.frameId));
     EXPECT_EQ(h.frameId, m.frameId);
-    EXPECT_EQ(rest["X-Bodhi-Stage"], protocol::stageName(h.stage));
+    EXPECT_EQ(rest["X-Bodhi-Stage"], core::stageName(h.stage));
     EXPECT_EQ(h.stage, m.stage);
     for (const auto& t : kSharedTimings) {
         SCOPED_TRACE(std::string(t.header));
@@ -90,11 +90,11 @@ TEST(FrameMeta, ImageFramesAreKeysAndVideoUnitsSayWhatTheyAre) {
     EXPECT_EQ(onTheWire(m).flags, protocol::kFrameKey);
     m.video = true;
     m.key = false;
-    m.format = protocol::ImageFormat::H264;
+    m.format = core::ImageFormat::H264;
     m.bitrateKbps = 3000;
     const auto h = onTheWire(m);
     EXPECT_EQ(h.flags, protocol::kFrameVideo);
-    EXPECT_EQ(h.format, protocol::ImageFormat::H264);
+    EXPECT_EQ(h.format, core::ImageFormat::H264);
     EXPECT_EQ(h.bitrateKbps, 3000u);
 }
 
@@ -117,19 +117,19 @@ TEST(FrameMeta, RestOnlyFactsAreHeadersAndOptionalOnesAppearOnlyWhenSet) {
 }
 
 TEST(FrameMeta, ARequestSaysWhetherQualityAutoChoseItsKnobsAndFromWhichSize) {
-    const auto table = protocol::AutoQualityTable::fromJson(
+    const auto table = protocol::autoQualityTableFromJson(
         nlohmann::json::parse(R"([{"scene": "default", "width": 64, "height": 32,
                                    "quality": {"shadow_map_size": 512}}])"),
         "test");
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = 64;
     d.height = 32;
-    d.stages = {protocol::Stage::Depth};
+    d.stages = {core::Stage::Depth};
     FrameMeta plain;
     plain.setRequest(d, table);
-    EXPECT_EQ(plain.stage, protocol::Stage::Depth);
+    EXPECT_EQ(plain.stage, core::Stage::Depth);
     EXPECT_EQ(plain.qualityMode, "request");
-    EXPECT_EQ(plain.qualitySettings, protocol::describeQuality(d));
+    EXPECT_EQ(plain.qualitySettings, core::describeQuality(d));
     EXPECT_TRUE(plain.qualityMeasured.empty());
     d.autoQuality = true;
     table.apply(d);

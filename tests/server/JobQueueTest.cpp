@@ -103,11 +103,11 @@ TEST(MemoryTrim, ALargeFrameTrimsAfterTheIdleTimeAndSaysWhen) {
 }
 
 TEST(MemoryTrim, PixelsCountEveryStageSupersampled) {
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     d.width = 10;
     d.height = 10;
     d.quality.supersample = 2;
-    d.stages = {protocol::Stage::Final, protocol::Stage::Depth};
+    d.stages = {core::Stage::Final, core::Stage::Depth};
     EXPECT_DOUBLE_EQ(MemoryTrim::pixelsOf(d), 10.0 * 10 * 4 * 2);
 }
 

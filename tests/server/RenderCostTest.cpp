@@ -9,8 +9,8 @@ using server::RenderCostModel;
 
 namespace {
 
-protocol::FrameDesc small(int side) {
-    protocol::FrameDesc d;
+core::FrameDesc small(int side) {
+    core::FrameDesc d;
     d.width = d.height = side;
     d.pointLights.count = 0;
     d.quality.shadowMapSize = 64;
@@ -18,8 +18,8 @@ protocol::FrameDesc small(int side) {
     return d;
 }
 
-protocol::FrameImage frame(std::initializer_list<std::pair<const char*, double>> passes) {
-    protocol::FrameImage f;
+core::FrameImage frame(std::initializer_list<std::pair<const char*, double>> passes) {
+    core::FrameImage f;
     for (const auto& [name, ms] : passes) {
         f.passes.push_back({name, ms});
         f.gpuTotalMs += ms;
@@ -31,11 +31,11 @@ protocol::FrameImage frame(std::initializer_list<std::pair<const char*, double>>
 
 TEST(RenderCost, BeforeAnyFrameThePriorGrowsWithEveryKnobThatCosts) {
     RenderCostModel m;
-    const protocol::FrameDesc d = small(256);
+    const core::FrameDesc d = small(256);
     const double base = m.predict(d).totalMs();
     EXPECT_GT(base, 0.0);
     auto more = [&](auto change) {
-        protocol::FrameDesc e = d;
+        core::FrameDesc e = d;
         change(e);
         return m.predict(e).totalMs();
     };
@@ -46,14 +46,14 @@ TEST(RenderCost, BeforeAnyFrameThePriorGrowsWithEveryKnobThatCosts) {
     EXPECT_GT(more([](auto& e) { e.quality.ssaoSamples = 64; }), base);
     EXPECT_GT(more([](auto& e) { e.pointLights.count = 300; }), 2 * base);
     // EXR skips the GPU's JPEG pass, but its encoder costs more than TurboJPEG.
-    protocol::FrameDesc exr = d;
-    exr.format = protocol::ImageFormat::Exr;
+    core::FrameDesc exr = d;
+    exr.format = core::ImageFormat::Exr;
     EXPECT_GT(m.predict(exr).encodeMs, 2 * m.predict(d).encodeMs);
 }
 
 TEST(RenderCost, AMeasuredPassReplacesItsPriorByTheMedianOfItsLastFrames) {
     RenderCostModel m;
-    const protocol::FrameDesc d = small(256);
+    const core::FrameDesc d = small(256);
     for (int i = 0; i < 5; ++i) m.observe(d, frame({{"gbuffer", 40.0}}));
     const double at40 = m.predict(d).renderMs;
     for (int i = 0; i < 15; ++i) m.observe(d, frame({{"gbuffer", 80.0}}));
@@ -69,7 +69,7 @@ TEST(RenderCost, AMeasuredPassReplacesItsPriorByTheMedianOfItsLastFrames) {
 
 TEST(RenderCost, ARowNotYetMeasuredKeepsItsPriorAndOneMeasurementCalibratesIt) {
     RenderCostModel m;
-    const protocol::FrameDesc d = small(256);
+    const core::FrameDesc d = small(256);
     const double prior = m.predict(d).renderMs;
     EXPECT_DOUBLE_EQ(m.scale("gbuffer"), 1.0);
     // One fast frame (a GPU's warm-up frame) is enough to predict the next from it.
@@ -80,7 +80,7 @@ TEST(RenderCost, ARowNotYetMeasuredKeepsItsPriorAndOneMeasurementCalibratesIt) {
 
 TEST(RenderCost, APassTheTableDoesNotKnowIsCountedFromItsFirstMeasurement) {
     RenderCostModel without, with;
-    const protocol::FrameDesc d = small(256);
+    const core::FrameDesc d = small(256);
     for (int i = 0; i < 3; ++i) {
         without.observe(d, frame({{"gbuffer", 10.0}}));
         with.observe(d, frame({{"gbuffer", 10.0}, {"temporal_aa", 7.0}}));
@@ -93,7 +93,7 @@ TEST(RenderCost, APassTheTableDoesNotKnowIsCountedFromItsFirstMeasurement) {
 
 TEST(RenderCost, ReusedShadowMomentsAreNotCountedUntilTheLightMoves) {
     RenderCostModel m;
-    protocol::FrameDesc d = small(256);
+    core::FrameDesc d = small(256);
     d.quality.shadowMapSize = 4096;
     const double fresh = m.predict(d).renderMs;
     m.observe(d, frame({{"gbuffer", 10.0}}));

@@ -8,9 +8,9 @@
 
 #include "app/ServeCommand.h"
 #include "codec/ImageCodec.h"
-#include "protocol/AutoQualityTable.h"
+#include "core/AutoQualityTable.h"
+#include "core/Paths.h"
 #include "protocol/Json.h"
-#include "protocol/Paths.h"
 #include "server/ServerConfig.h"
 #include "tests/server/TestServer.h"
 
@@ -94,7 +94,7 @@ TEST_F(Rest, RenderReturnsPngAndExr) {
 
 TEST_F(Rest, EveryStageRendersByName) {
     std::set<std::string> distinct;
-    for (auto name : protocol::kStageNames) {
+    for (auto name : core::kStageNames) {
         const std::string body = R"({"width": 32, "height": 16, "format": "png", "stage": ")" +
                                  std::string(name) + "\"}";
         auto r = render(body);
@@ -105,7 +105,7 @@ TEST_F(Rest, EveryStageRendersByName) {
         EXPECT_EQ(img.width, 32);
         distinct.insert(std::string(img.rgba8.begin(), img.rgba8.end()));
     }
-    EXPECT_EQ(distinct.size(), protocol::kStageCount) << "each stage is its own image";
+    EXPECT_EQ(distinct.size(), core::kStageCount) << "each stage is its own image";
 }
 
 TEST_F(Rest, ImageHeadersCarryPerPassGpuTimes) {
@@ -198,7 +198,7 @@ TEST_F(Rest, DiscoveryEndpoints) {
     auto stages = cli->Get("/api/v1/stages");
     ASSERT_TRUE(stages);
     const json s = json::parse(stages->body);
-    ASSERT_EQ(s["stages"].size(), protocol::kStageCount);
+    ASSERT_EQ(s["stages"].size(), core::kStageCount);
     EXPECT_EQ(s["stages"][9]["name"], "final");
 
     const json scenes = json::parse(cli->Get("/api/v1/scenes")->body);
@@ -360,7 +360,7 @@ TEST(ServeConfig, FlagsOverrideEnvironmentAndBadFlagsFail) {
         EXPECT_EQ(c.maxSessions, 3) << "environment beats default";
         EXPECT_EQ(c.gpu, 1);
         EXPECT_EQ(c.scene, "sponza");
-        EXPECT_EQ(c.webRoot, server::defaultWebRoot(protocol::dataDir()));
+        EXPECT_EQ(c.webRoot, server::defaultWebRoot(core::dataDir()));
     }
     ::unsetenv("BODHI_PORT");
     ::unsetenv("BODHI_MAX_SESSIONS");
@@ -392,14 +392,14 @@ TEST(ServeConfig, ADataDirMovesOnlyItsOwnConfigsDefaults) {
     server::ServerConfig plain;
     ASSERT_TRUE(app::parseServeArgs(1, const_cast<char**>(argv), plain, error, help)) << error;
     EXPECT_NE(plain.webRoot, chosen.webRoot);
-    EXPECT_EQ(plain.webRoot, server::defaultWebRoot(protocol::dataDir()));
-    EXPECT_EQ(plain.autoQualityFile, protocol::defaultAutoQualityPath(protocol::dataDir()));
+    EXPECT_EQ(plain.webRoot, server::defaultWebRoot(core::dataDir()));
+    EXPECT_EQ(plain.autoQualityFile, core::defaultAutoQualityPath(core::dataDir()));
 }
 
 TEST(ServeStart, AFactoryThatThrowsFailsStart) {
     auto cfg = test::testConfig();
     server::Server s(cfg,
-                     [](const server::ServerConfig&) -> std::unique_ptr<protocol::FrameRenderer> {
+                     [](const server::ServerConfig&) -> std::unique_ptr<core::FrameRenderer> {
                          throw std::runtime_error("no EGL device");
                      });
     EXPECT_THROW(s.start(), std::runtime_error);

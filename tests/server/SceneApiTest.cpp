@@ -17,29 +17,29 @@ using nlohmann::json;
 namespace {
 
 // Reports the limits it was created with and a fixed scene list.
-class ListingRenderer final : public protocol::FrameRenderer {
+class ListingRenderer final : public core::FrameRenderer {
 public:
-    explicit ListingRenderer(protocol::SceneLimits l) : mLimits(l) {}
-    protocol::FrameImage render(const protocol::FrameDesc&) override {
-        protocol::FrameImage f;
+    explicit ListingRenderer(core::SceneLimits l) : mLimits(l) {}
+    core::FrameImage render(const core::FrameDesc&) override {
+        core::FrameImage f;
         f.error = "not drawing";
         return f;
     }
-    protocol::RendererInfo info() const override {
-        protocol::RendererInfo i;
+    core::RendererInfo info() const override {
+        core::RendererInfo i;
         i.scenes = {"default", "engine", "broken"};
         i.skies = {"default"};
         i.sceneLimits = mLimits;
         i.sceneList = [] {
-            protocol::SceneEntry ready{"engine", "ready", 42, {-1, 0, -2}, {1, 3, 2}, 1000, ""};
-            protocol::SceneEntry refused{"broken", "refused", 0, {}, {}, 0, "broken.gltf: no"};
-            return std::vector<protocol::SceneEntry>{ready, refused};
+            core::SceneEntry ready{"engine", "ready", 42, {-1, 0, -2}, {1, 3, 2}, 1000, ""};
+            core::SceneEntry refused{"broken", "refused", 0, {}, {}, 0, "broken.gltf: no"};
+            return std::vector<core::SceneEntry>{ready, refused};
         };
         return i;
     }
 
 private:
-    protocol::SceneLimits mLimits;
+    core::SceneLimits mLimits;
 };
 
 }  // namespace
@@ -52,18 +52,18 @@ TEST(SceneLimitFlags, SetTheLimitsAndAppearInTheHelpWithTheirDefaults) {
     ASSERT_TRUE(app::parseServeArgs(6, const_cast<char**>(argv), c, err, help)) << err;
     EXPECT_EQ(c.sceneLimits.triangles, 5u);
     EXPECT_EQ(c.sceneLimits.imagePixels, 77u);
-    EXPECT_EQ(c.sceneLimits.nodeInstances, protocol::SceneLimits{}.nodeInstances);
+    EXPECT_EQ(c.sceneLimits.nodeInstances, core::SceneLimits{}.nodeInstances);
     EXPECT_EQ(c.scenesDir, "/tmp");
     const char* bad[] = {"serve", "--max-triangles", "-3"};
     server::ServerConfig c2;
     EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(bad), c2, err, help));
     std::ostringstream usage;
     usage << app::serveHelp();
-    for (const auto& f : protocol::kSceneLimitFields)
+    for (const auto& f : core::kSceneLimitFields)
         EXPECT_NE(usage.str().find(std::string(f.flag)), std::string::npos) << f.flag;
     EXPECT_NE(usage.str().find("BODHI_MAX_NODE_INSTANCES"), std::string::npos);
     const std::string shown =
-        "--max-node-instances V=" + std::to_string(protocol::SceneLimits{}.nodeInstances);
+        "--max-node-instances V=" + std::to_string(core::SceneLimits{}.nodeInstances);
     EXPECT_NE(usage.str().find(shown), std::string::npos) << "the default, from SceneLimits";
     // Every serve flag with a value shows its default from ServerConfig{}, not from its help.
     EXPECT_NE(usage.str().find("--port V=" + std::to_string(server::ServerConfig{}.port)),
@@ -81,8 +81,8 @@ TEST(SceneApi, InfoReportsTheSceneLimitsAndScenesListsTheLibrary) {
     httplib::Client cli("127.0.0.1", s.port());
     const json info = json::parse(cli.Get("/api/v1/info")->body);
     EXPECT_EQ(info["scene_limits"]["max_triangles"], 123);
-    EXPECT_EQ(info["scene_limits"]["max_node_instances"], protocol::SceneLimits{}.nodeInstances);
-    EXPECT_EQ(info["scene_limits"].size(), protocol::kSceneLimitFields.size());
+    EXPECT_EQ(info["scene_limits"]["max_node_instances"], core::SceneLimits{}.nodeInstances);
+    EXPECT_EQ(info["scene_limits"].size(), core::kSceneLimitFields.size());
     const json scenes = json::parse(cli.Get("/api/v1/scenes")->body);
     EXPECT_EQ(scenes["scenes"], json({"default", "engine", "broken"}));
     ASSERT_EQ(scenes["details"].size(), 2u);

@@ -38,7 +38,7 @@ struct Sessions {
     }
 };
 
-const auto kFits = [](const protocol::FrameDesc&) { return true; };
+const auto kFits = [](const core::FrameDesc&) { return true; };
 
 std::string picked(Sessions& s, const std::string& last, Clock::time_point now,
                    Clock::time_point& wake, bool* refined = nullptr) {
@@ -108,7 +108,7 @@ TEST(SessionScheduler, ARefinementOverTheLimitsIsMarkedDoneAndNotRendered) {
     a.doneAt = now - milliseconds(50);
     auto wake = now + std::chrono::hours(1);
     const DueSession d =
-        pickDueSession(s.map, "", now, wake, [](const protocol::FrameDesc&) { return false; });
+        pickDueSession(s.map, "", now, wake, [](const core::FrameDesc&) { return false; });
     EXPECT_EQ(d.session, nullptr);
     EXPECT_EQ(a.refinedVersion, a.version);
     EXPECT_EQ(picked(s, "", now, wake), "none");  // not tried again

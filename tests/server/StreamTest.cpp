@@ -41,8 +41,8 @@ TEST_F(Stream, ConnectingCreatesASessionSaysHelloAndSendsAFrame) {
     auto f = ws.frameFor(1);
     ASSERT_TRUE(f);
     EXPECT_EQ(f->header.version, protocol::kStreamVersion);
-    EXPECT_EQ(f->header.stage, protocol::Stage::Final);
-    EXPECT_EQ(f->header.format, protocol::ImageFormat::Jpeg);
+    EXPECT_EQ(f->header.stage, core::Stage::Final);
+    EXPECT_EQ(f->header.format, core::ImageFormat::Jpeg);
     EXPECT_EQ(f->header.width, 160u);
     EXPECT_EQ(f->header.height, 90u);
     EXPECT_EQ(f->header.payloadSize, f->data.size() - protocol::kFrameHeaderSize);
@@ -288,18 +288,18 @@ TEST_F(Stream, SeveralStagesOfOneFrameArriveTogether) {
                 "stages": ["depth", "normals", "final"]})");
     auto f = ws.frameFor(9);
     ASSERT_TRUE(f);
-    std::vector<protocol::Stage> got{f->header.stage};
+    std::vector<core::Stage> got{f->header.stage};
     for (int i = 1; i < 3; ++i) {
         auto g = ws.frame();
         ASSERT_TRUE(g);
         EXPECT_EQ(g->header.frameId, f->header.frameId);
         EXPECT_EQ(g->header.stageCount, 3);
-        EXPECT_EQ(g->header.format, protocol::ImageFormat::Png);
+        EXPECT_EQ(g->header.format, core::ImageFormat::Png);
         EXPECT_EQ(codec::decodePng(g->payload()).width, 48);
         got.push_back(g->header.stage);
     }
-    EXPECT_EQ(got, (std::vector<protocol::Stage>{protocol::Stage::Depth, protocol::Stage::Normals,
-                                                 protocol::Stage::Final}));
+    EXPECT_EQ(got, (std::vector<core::Stage>{core::Stage::Depth, core::Stage::Normals,
+                                                 core::Stage::Final}));
 }
 
 TEST_F(Stream, TwoSocketsOnOneSessionGetTheSameFrameEncodedOnce) {

@@ -29,7 +29,7 @@ double psnr(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>&
 
 /// What the fake renderer draws for the session's desc, as the stream's truth.
 std::vector<std::uint8_t> truthOf(const std::string& descPatch) {
-    protocol::FrameDesc d;
+    core::FrameDesc d;
     protocol::applyPatch(d, json::parse(descPatch));
     FakeRenderer r({});
     return r.render(d).stages.front().rgba8;
@@ -57,7 +57,7 @@ TEST_F(Video, AnH264SessionStartsWithAKeyFrameAndEveryUnitDecodesToItsFrame) {
     WsClient ws;
     auto first = open(ws);
     ASSERT_TRUE(first);
-    EXPECT_EQ(first->header.format, protocol::ImageFormat::H264);
+    EXPECT_EQ(first->header.format, core::ImageFormat::H264);
     EXPECT_TRUE(first->header.flags & protocol::kFrameVideo);
     EXPECT_TRUE(first->header.flags & protocol::kFrameKey);
     EXPECT_TRUE(codec::video::containsIdr(payloadOf(*first)));
@@ -121,10 +121,10 @@ TEST_F(Video, OtherStagesOfAVideoFrameStayJpeg) {
     auto b = ws.frame();
     ASSERT_TRUE(a && b);
     for (const auto* m : {&*a, &*b}) {
-        if (m->header.stage == protocol::Stage::Final) {
-            EXPECT_EQ(m->header.format, protocol::ImageFormat::H264);
+        if (m->header.stage == core::Stage::Final) {
+            EXPECT_EQ(m->header.format, core::ImageFormat::H264);
         } else {
-            EXPECT_EQ(m->header.format, protocol::ImageFormat::Jpeg);
+            EXPECT_EQ(m->header.format, core::ImageFormat::Jpeg);
             EXPECT_EQ(decode(*m).width, 96);
         }
     }

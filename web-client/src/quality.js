@@ -1,7 +1,7 @@
 // quality=auto for still frames: which quality the client asks for, and which one a frame used.
 // Pure logic (no DOM) so the rule is easy to read and to test; README.md documents it.
 
-/** The server's default knobs from GET /api/v1/schema (protocol/Knobs.h defines them; the
+/** The server's default knobs from GET /api/v1/schema (core/Knobs.h defines them; the
  * client keeps no copy): what the controls show while a session is on "auto" (its desc then says
  * only "auto", not the knobs the server applies). {} without a schema. */
 export function qualityDefaults(schema) {

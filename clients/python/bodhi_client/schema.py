@@ -1,7 +1,7 @@
 """The desc's knobs and ranges as the server describes them (`GET /api/v1/schema`), checked in the
 client before a request is sent, with the server's own bounds and wording.
 
-The server keeps one table of every knob and range (protocol/Knobs.h) and serves it; this module
+The server keeps one table of every knob and range (core/Knobs.h) and serves it; this module
 keeps no copy of a bound or default, only how the desc's JSON is laid out.
 """
 from __future__ import annotations

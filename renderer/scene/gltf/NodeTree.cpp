@@ -23,7 +23,7 @@ struct Cost {
 class Expansion {
 public:
     Expansion(const tinygltf::Model& model, const std::string& path,
-              const protocol::SceneLimits& limits)
+              const core::SceneLimits& limits)
         : mModel(model),
           mPath(path),
           mLimits(limits),
@@ -39,7 +39,7 @@ private:
 
     const tinygltf::Model& mModel;
     const std::string& mPath;
-    const protocol::SceneLimits& mLimits;
+    const core::SceneLimits& mLimits;
     std::vector<std::optional<Cost>> mMeshCost;
     std::vector<char> mOnPath;
     std::vector<Instance> mInstances;
@@ -82,11 +82,11 @@ void Expansion::count(const std::string& el, int mesh) {
     mVertices = saturatingAdd(mVertices, c.vertices);
     if (mTriangles > mLimits.triangles)
         overLimit(mPath, "instancing " + el + " brings the triangles to", mTriangles,
-                  mLimits.triangles, &protocol::SceneLimits::triangles);
+                  mLimits.triangles, &core::SceneLimits::triangles);
     // Vertices are instanced too; more than three per allowed triangle is no real model.
     if (mVertices > 3 * mLimits.triangles)
         overLimit(mPath, "instancing " + el + " brings the vertices to", mVertices,
-                  3 * mLimits.triangles, &protocol::SceneLimits::triangles);
+                  3 * mLimits.triangles, &core::SceneLimits::triangles);
 }
 
 void Expansion::visit(int nodeIndex, const glm::dmat4& parent, int depth, const std::string& from) {
@@ -98,7 +98,7 @@ void Expansion::visit(int nodeIndex, const glm::dmat4& parent, int depth, const 
     if (mInstances.size() + 1 > mLimits.nodeInstances)
         overLimit(mPath, "expanding the node tree reaches " + el + " as instance",
                   mInstances.size() + 1, mLimits.nodeInstances,
-                  &protocol::SceneLimits::nodeInstances);
+                  &core::SceneLimits::nodeInstances);
     const auto& node = mModel.nodes[nodeIndex];
     glm::dmat4 world = parent * nodeMatrix(node);
     mInstances.push_back({nodeIndex, world});
@@ -129,7 +129,7 @@ glm::dmat4 nodeMatrix(const tinygltf::Node& n) {
 }
 
 std::vector<Instance> expandNodes(const tinygltf::Model& model, const std::string& path,
-                                  const protocol::SceneLimits& limits) {
+                                  const core::SceneLimits& limits) {
     Expansion tree(model, path, limits);
     int sceneIndex = model.defaultScene >= 0 ? model.defaultScene : 0;
     if (!model.scenes.empty()) {

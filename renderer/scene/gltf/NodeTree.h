@@ -10,7 +10,7 @@
 #include <tiny_gltf.h>
 #include <glm/glm.hpp>
 
-#include "protocol/SceneLimits.h"
+#include "core/SceneLimits.h"
 
 namespace bodhi::scene::gltf {
 
@@ -28,6 +28,6 @@ glm::dmat4 nodeMatrix(const tinygltf::Node& n);
 /// The instances the model's default scene draws (scene 0 without a default; without scenes, the
 /// roots: nodes nobody parents), in visiting order.
 std::vector<Instance> expandNodes(const tinygltf::Model& model, const std::string& path,
-                                  const protocol::SceneLimits& limits);
+                                  const core::SceneLimits& limits);
 
 }  // namespace bodhi::scene::gltf

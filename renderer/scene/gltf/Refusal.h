@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <string>
 
-#include "protocol/SceneLimits.h"
+#include "core/SceneLimits.h"
 #include "renderer/scene/Scene.h"
 
 namespace bodhi::scene::gltf {
@@ -14,15 +14,15 @@ namespace bodhi::scene::gltf {
 }
 
 /// The command-line flag that raises a SceneLimits member ("" for none).
-inline std::string limitFlag(std::uint64_t protocol::SceneLimits::*member) {
-    for (const auto& f : protocol::kSceneLimitFields)
+inline std::string limitFlag(std::uint64_t core::SceneLimits::*member) {
+    for (const auto& f : core::kSceneLimitFields)
         if (f.member == member) return std::string(f.flag);
     return {};
 }
 
 [[noreturn]] inline void overLimit(const std::string& path, const std::string& what,
                                    std::uint64_t value, std::uint64_t limit,
-                                   std::uint64_t protocol::SceneLimits::*member) {
+                                   std::uint64_t core::SceneLimits::*member) {
     fail(path, what + " " + std::to_string(value) + ", over the limit of " + std::to_string(limit) +
                    " (raise it with " + limitFlag(member) + ")");
 }

@@ -14,7 +14,7 @@ namespace {
 
 struct LoadContext {
     fs::path root;
-    protocol::SceneLimits limits;
+    core::SceneLimits limits;
     std::string path;
     std::string refusal;  // first refusal raised inside a tinygltf callback
     std::uint64_t pixels = 0;
@@ -61,12 +61,12 @@ bool loadImage(tinygltf::Image* image, const int index, std::string* err, std::s
         return refuse(el + " is " + std::to_string(w) + "x" + std::to_string(h) + " = " +
                       std::to_string(px) + " pixels, over the limit of " +
                       std::to_string(c->limits.imagePixels) + " (raise it with " +
-                      limitFlag(&protocol::SceneLimits::imagePixels) + ")");
+                      limitFlag(&core::SceneLimits::imagePixels) + ")");
     c->pixels += px;
     if (c->pixels > c->limits.texturePixels)
         return refuse(el + " brings the images to " + std::to_string(c->pixels) +
                       " pixels, over the limit of " + std::to_string(c->limits.texturePixels) +
-                      " (raise it with " + limitFlag(&protocol::SceneLimits::texturePixels) + ")");
+                      " (raise it with " + limitFlag(&core::SceneLimits::texturePixels) + ")");
     int dw = 0, dh = 0, dc = 0;
     stbi_uc* p = stbi_load_from_memory(bytes, size, &dw, &dh, &dc, 4);
     if (!p) return refuse(el + " does not decode: " + std::string(stbi_failure_reason()));
@@ -83,7 +83,7 @@ bool loadImage(tinygltf::Image* image, const int index, std::string* err, std::s
 }  // namespace
 
 tinygltf::Model parseSandboxed(const std::string& path, const std::vector<char>& bytes, bool binary,
-                               const fs::path& root, const protocol::SceneLimits& limits) {
+                               const fs::path& root, const core::SceneLimits& limits) {
     LoadContext ctx{root, limits, path, {}, 0};
     tinygltf::TinyGLTF loader;
     loader.SetFsCallbacks({sandboxExists, sandboxExpand, sandboxRead, sandboxWrite, &ctx});

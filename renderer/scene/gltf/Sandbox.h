@@ -8,7 +8,7 @@
 
 #include <tiny_gltf.h>
 
-#include "protocol/SceneLimits.h"
+#include "core/SceneLimits.h"
 
 namespace bodhi::scene::gltf {
 
@@ -16,6 +16,6 @@ namespace bodhi::scene::gltf {
 /// `root`. Throws SceneError with the first refusal or tinygltf's error, on one line.
 tinygltf::Model parseSandboxed(const std::string& path, const std::vector<char>& bytes, bool binary,
                                const std::filesystem::path& root,
-                               const protocol::SceneLimits& limits);
+                               const core::SceneLimits& limits);
 
 }  // namespace bodhi::scene::gltf

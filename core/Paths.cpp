@@ -1,9 +1,9 @@
-#include "protocol/Paths.h"
+#include "core/Paths.h"
 
 #include <cstdlib>
 #include <filesystem>
 
-namespace bodhi::protocol {
+namespace bodhi::core {
 namespace fs = std::filesystem;
 
 namespace {
@@ -33,4 +33,4 @@ std::string dataPath(std::string_view dataDir, std::string_view relative,
     return (fs::path(dataDir) / relative).string();
 }
 
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core

@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "protocol/FrameDesc.h"
-#include "protocol/FrameImage.h"
-#include "protocol/SceneLimits.h"
+#include "core/FrameDesc.h"
+#include "core/FrameImage.h"
+#include "core/SceneLimits.h"
 
-namespace bodhi::protocol {
+namespace bodhi::core {
 
 /// One servable scene as GET /api/v1/scenes lists it.
 struct SceneEntry {
@@ -90,4 +90,4 @@ public:
     virtual std::uint64_t historyBytes() const { return 0; }
 };
 
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core

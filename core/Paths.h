@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-namespace bodhi::protocol {
+namespace bodhi::core {
 
 /// The data folder: `chosen` (serve's --data-dir) if not empty, else $BODHI_DATA_DIR if set,
 /// else <exe>/../share/bodhi if it exists, else "" (a build tree).
@@ -18,4 +18,4 @@ std::string dataDir(std::string_view chosen = {});
 std::string dataPath(std::string_view dataDir, std::string_view relative,
                      std::string_view buildTreePath);
 
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core

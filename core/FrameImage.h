@@ -9,9 +9,9 @@
 #include <string_view>
 #include <vector>
 
-#include "protocol/Stage.h"
+#include "core/Stage.h"
 
-namespace bodhi::protocol {
+namespace bodhi::core {
 
 /// What turned a stage into the bytes a client got: the renderer's GPU JPEG encoder, or one of
 /// the server's CPU encoders.
@@ -86,4 +86,4 @@ struct FrameImage {
     bool ok() const { return error.empty(); }
 };
 
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core

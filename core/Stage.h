@@ -6,7 +6,7 @@
 #include <optional>
 #include <string_view>
 
-namespace bodhi::protocol {
+namespace bodhi::core {
 
 enum class Stage : std::uint8_t {
     Depth = 0,
@@ -52,4 +52,4 @@ constexpr std::optional<Stage> stageFromName(std::string_view name) {
     return std::nullopt;
 }
 
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core

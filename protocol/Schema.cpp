@@ -1,24 +1,13 @@
-#include "protocol/Knobs.h"
+#include "protocol/Schema.h"
 
-#include <cstdio>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 namespace bodhi::protocol {
+using namespace core;
 namespace {
-
-std::string num(double v) {
-    char buf[32];
-    // Whole numbers in full (1000000, not 1e+06); the rest shortest.
-    std::snprintf(buf, sizeof buf, v == double(long(v)) ? "%.0f" : "%g", v);
-    return buf;
-}
-
-std::string list(std::span<const std::string_view> names, std::string_view sep) {
-    std::string s;
-    for (auto n : names) s += (s.empty() ? "" : std::string(sep)) + std::string(n);
-    return s;
-}
 
 const char* typeName(const QualityKnob& k) {
     switch (k.kind()) {
@@ -38,9 +27,9 @@ const char* typeName(const QualityKnob& k) {
 std::string openApiBounds(const char* type, const Range& r) {
     std::string s = std::string("type: ") + type;
     if (r.loOpen) s += ", exclusiveMinimum: true";
-    s += ", minimum: " + num(r.lo);
+    s += ", minimum: " + numberText(r.lo);
     if (r.hiOpen) s += ", exclusiveMaximum: true";
-    s += ", maximum: " + num(r.hi);
+    s += ", maximum: " + numberText(r.hi);
     return s;
 }
 
@@ -70,29 +59,7 @@ bool hasScalarDefault(const FieldRange& f) {
     return &f != &field::kCoordinate && &f != &field::kLightColor;
 }
 
-// Float knobs hold floats: print the float's shortest form (2e-05, not 1.99999994e-05).
-std::string defaultText(double v) {
-    return num(double(float(v)));
-}
-
 }  // namespace
-
-std::string describe(const Range& r) {
-    return std::string(r.loOpen ? "(" : "[") + num(r.lo) + ", " + num(r.hi) +
-           (r.hiOpen ? ")" : "]");
-}
-
-const QualityKnob* findKnob(std::string_view wire) {
-    for (const auto& k : kQualityKnobs)
-        if (k.wire == wire) return &k;
-    return nullptr;
-}
-
-const QualityKnob* findKnobByFlag(std::string_view flag) {
-    for (const auto& k : kQualityKnobs)
-        if (k.flag == flag) return &k;
-    return nullptr;
-}
 
 nlohmann::json knobToJson(const QualityKnob& k, const Quality& q) {
     const double v = k.get(q);
@@ -107,33 +74,6 @@ nlohmann::json knobToJson(const QualityKnob& k, const Quality& q) {
             return std::string(k.name(int(v)));
     }
     return nullptr;
-}
-
-std::string describeValues(const QualityKnob& k) {
-    switch (k.kind()) {
-        case QualityKnob::Kind::Bool:
-            return "true, false";
-        case QualityKnob::Kind::Enum:
-            return list(k.names, ", ");
-        default:
-            return describe(k.range);
-    }
-}
-
-std::string describeDefault(const QualityKnob& k) {
-    return knobText(k, Quality{});
-}
-
-std::string knobText(const QualityKnob& k, const Quality& q) {
-    const double v = k.get(q);
-    switch (k.kind()) {
-        case QualityKnob::Kind::Bool:
-            return v != 0 ? "true" : "false";
-        case QualityKnob::Kind::Enum:
-            return std::string(k.name(int(v)));
-        default:
-            return defaultText(v);
-    }
 }
 
 nlohmann::json schemaJson() {
@@ -172,7 +112,7 @@ std::string fieldTableMarkdown() {
         std::string path(f->path);
         if (f == &field::kCoordinate) path = "camera.eye`, `camera.target`, `camera.up";
         s += "| `" + path + "` | " + (f->integer ? "integer" : "number") + " | " +
-             (hasScalarDefault(*f) ? defaultText(fieldDefault(*f)) : "") + " | " +
+             (hasScalarDefault(*f) ? floatText(fieldDefault(*f)) : "") + " | " +
              describe(f->range) + " | " +
              (f->flag.empty() ? "" : "`" + std::string(f->flag) + "`") + " | " +
              std::string(f->description) + " |\n";
@@ -197,7 +137,8 @@ std::string qualityOpenApiYaml(std::string_view indent) {
             case QualityKnob::Kind::Enum: {
                 // Quoted: YAML 1.1 reads a bare off, on, yes or no as a boolean.
                 std::string names;
-                for (auto n : k.names) names += (names.empty() ? "'" : ", '") + std::string(n) + "'";
+                for (auto n : k.names)
+                    names += (names.empty() ? "'" : ", '") + std::string(n) + "'";
                 s += "type: string, enum: [" + names + "]";
                 break;
             }
@@ -215,7 +156,7 @@ std::string qualityOpenApiYaml(std::string_view indent) {
 
 std::string openApiProperty(const FieldRange& f) {
     std::string s = "{" + openApiBounds(f.integer ? "integer" : "number", f.range);
-    if (hasScalarDefault(f)) s += ", default: " + defaultText(fieldDefault(f));
+    if (hasScalarDefault(f)) s += ", default: " + floatText(fieldDefault(f));
     return s + "}";
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // FrameDesc: everything one frame depends on. It flows protocol -> server -> renderer unchanged.
 // Plain data; the member initialisers are the defaults. The valid ranges, wire names and flags
-// are in protocol/Knobs.h, and protocol::validate (Json.h) checks them.
+// are in core/Knobs.h, and core::validate (Validate.h) checks them.
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "codec/JpegStream.h"
-#include "protocol/Stage.h"
+#include "core/Stage.h"
 
-namespace bodhi::protocol {
+namespace bodhi::core {
 
 using Vec3 = std::array<float, 3>;
 
@@ -62,7 +62,7 @@ struct PointLights {
 
 /// Screen-space AO method (docs/accuracy.md compares both against ray-traced AO).
 enum class SsaoMethod { Crytek, Gtao };
-/// Wire names, indexed by the enum: the one list they are defined in (protocol/Knobs.h uses it).
+/// Wire names, indexed by the enum: the one list they are defined in (core/Knobs.h uses it).
 inline constexpr std::array<std::string_view, 2> kSsaoMethodNames{"crytek", "gtao"};
 /// What the sun's orthographic shadow projection covers. `scene`: the scene's bounding sphere,
 /// the same for every camera, so an orbiting camera under a fixed light reuses the map. `view`:
@@ -86,7 +86,7 @@ constexpr int enumIndex(std::span<const std::string_view> names, std::string_vie
     return -1;
 }
 
-/// The knobs: what each means and its range are in kQualityKnobs (protocol/Knobs.h).
+/// The knobs: what each means and its range are in kQualityKnobs (core/Knobs.h).
 struct Quality {
     int shadowMapSize = 4096;
     int poissonTaps = 12;
@@ -153,7 +153,7 @@ struct FrameDesc {
     std::string sky = "default";  ///< environment name (GET /api/v1/scenes lists them)
     /// quality=auto (JSON `"quality": "auto"`): `quality` and `jpegQuality` are replaced, right
     /// before rendering, by the settings `bodhi quality` chose for this scene
-    /// (protocol/AutoQualityTable.h). While unapplied, `quality` holds the defaults.
+    /// (core/AutoQualityTable.h). While unapplied, `quality` holds the defaults.
     bool autoQuality = false;
     Quality quality;
     ImageFormat format = ImageFormat::Jpeg;
@@ -185,4 +185,4 @@ inline Encoding encodingOf(const FrameDesc& d) {
 inline constexpr int kMaxImageSide = 8192;
 inline constexpr int kMaxPointLights = 4096;
 
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core

@@ -7,7 +7,7 @@
 #include <string>
 #include <string_view>
 
-namespace bodhi::protocol {
+namespace bodhi::core {
 
 struct SceneLimits {
     std::uint64_t fileBytes = 256ull << 20;  ///< the file plus every buffer and image it reads
@@ -50,4 +50,4 @@ bool setSceneLimit(SceneLimits& limits, const SceneLimitField& field, std::strin
 /// "  --max-triangles N   triangles after instancing (10000000)\n" for each field.
 std::string sceneLimitsHelp();
 
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core

@@ -1,8 +1,8 @@
-#include "protocol/SceneLimits.h"
+#include "core/SceneLimits.h"
 
 #include <charconv>
 
-namespace bodhi::protocol {
+namespace bodhi::core {
 
 bool setSceneLimit(SceneLimits& limits, const SceneLimitField& field, std::string_view value) {
     std::uint64_t v = 0;
@@ -24,4 +24,4 @@ std::string sceneLimitsHelp() {
     return out;
 }
 
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core

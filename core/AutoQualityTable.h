@@ -1,37 +1,28 @@
 #pragma once
-// quality=auto at serving time: the settings `bodhi quality` chose per scene, loaded from its
-// auto_<scene>.json (accuracy/auto_default.json is the default scene's) and applied to a
-// FrameDesc that asks for "quality": "auto". No GL, no HTTP: the server and `bodhi render` share
-// it.
+// quality=auto at serving time: the settings `bodhi quality` chose per scene (its
+// auto_<scene>.json, read by protocol/AutoQualityJson.h; accuracy/auto_default.json is the default
+// scene's), and the rule that picks one for a FrameDesc that asks for "quality": "auto". No GL, no
+// HTTP: the server and `bodhi render` share it.
 //
-// The file is an array of choices (or one choice object), each
-//   {"scene": "default", "target": "asked", "width": 640, "height": 360,
-//    "quality": {"shadow_map_size": 1024, ...}, "jpeg_quality": 95, "resolution_scale": 1.0,
-//    "met_all": true, ...}
-// (other keys are ignored). width x height is the frame size the choice was measured at: the
-// screen-space passes' error and cost depend on it (the SSAO radius covers more pixels in a
-// larger frame), so `bodhi quality --sizes` measures one choice per size. The lookup rule:
+// Each entry is a choice measured at a frame size (width x height): the screen-space passes'
+// error and cost depend on it (the SSAO radius covers more pixels in a larger frame), so
+// `bodhi quality --sizes` measures one choice per size. The lookup rule:
 //   1. the scene's own entries, else the "default" scene's (a scene nobody swept);
 //   2. of those, the ones whose target is "asked" (the documented default ErrorTarget of
 //      accuracy/AutoQuality.h), else those of the first entry's target;
 //   3. of those, the one measured nearest the frame's size in pixel count on a log scale
 //      (|ln(w h / (W H))| least, so 960x540 goes to 640x360 or 1280x720 by ratio, not by
 //      difference); a tie goes to the larger measured size, then to the earlier entry.
-// An entry without width and height (a table from before they were written) counts as measured
-// at kUnsizedEntryWidth x kUnsizedEntryHeight, the size `bodhi quality` sweeps by default and
-// every such table was measured at; width without height (or the reverse) is refused. Knobs the
-// entry does not name keep FrameDesc.h's defaults. resolution_scale is reported but not applied:
-// the caller asked for a size and gets it (the shipped choices are all 1.0).
+// Knobs an entry does not name keep FrameDesc.h's defaults. resolution_scale is reported but not
+// applied: the caller asked for a size and gets it (the shipped choices are all 1.0).
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include <nlohmann/json.hpp>
+#include "core/FrameDesc.h"
 
-#include "protocol/FrameDesc.h"
-
-namespace bodhi::protocol {
+namespace bodhi::core {
 
 /// The table could not be loaded, so no quality=auto request can be served (HTTP 503).
 struct AutoQualityUnavailable : std::runtime_error {
@@ -56,11 +47,11 @@ struct AutoQualityEntry {
 class AutoQualityTable {
 public:
     AutoQualityTable() = default;  ///< not loaded: every auto request is unavailable
-
-    /// Reads `path`. Never throws: a missing or bad file gives a table whose error() says why.
-    static AutoQualityTable load(const std::string& path);
-    /// Parses the document; throws std::runtime_error on a bad one.
-    static AutoQualityTable fromJson(const nlohmann::json& doc, std::string source);
+    /// A loaded table of `entries` (at least one), read from `source`.
+    AutoQualityTable(std::vector<AutoQualityEntry> entries, std::string source);
+    /// A table `source` that could not be loaded: every auto request is unavailable, error() says
+    /// why.
+    static AutoQualityTable unavailable(std::string source, std::string error);
 
     bool loaded() const { return mError.empty(); }
     const std::string& error() const { return mError; }
@@ -92,7 +83,7 @@ private:
     std::vector<AutoQualityEntry> mEntries;
 };
 
-/// The default table: `dataDir`/auto_default.json for a data folder (protocol::dataDir), else the
+/// The default table: `dataDir`/auto_default.json for a data folder (core::dataDir), else the
 /// compiled-in ${CMAKE_SOURCE_DIR}/accuracy/auto_default.json.
 std::string defaultAutoQualityPath(std::string_view dataDir);
 
@@ -103,4 +94,4 @@ std::string describeQuality(const FrameDesc& desc);
 /// "WxH" of the size an entry was measured at (the X-Bodhi-Quality-Measured-Size header).
 std::string measuredSize(const AutoQualityEntry& entry);
 
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core

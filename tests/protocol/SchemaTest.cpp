@@ -1,5 +1,5 @@
-// The knob table (protocol/Knobs.h) drives JSON, validation, the schema endpoint and the docs;
-// nothing else in the tree keeps its own copy of a range.
+// The knob table (core/Knobs.h) drives JSON, the schema endpoint and the docs (validation is
+// tests/core/ValidateTest.cpp); nothing else in the tree keeps its own copy of a range.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -9,9 +9,11 @@
 #include <set>
 #include <sstream>
 
+#include "core/Knobs.h"
 #include "protocol/Json.h"
-#include "protocol/Knobs.h"
+#include "protocol/Schema.h"
 
+using namespace bodhi::core;
 using namespace bodhi::protocol;
 namespace fs = std::filesystem;
 
@@ -79,52 +81,6 @@ TEST(Knobs, EveryKnobRoundTripsThroughJsonUnderItsWireName) {
         EXPECT_NE(k.get(back), k.defaultValue()) << k.wire;
     }
     EXPECT_EQ(qualityToJson(Quality{}).size(), kQualityKnobs.size());
-}
-
-TEST(Knobs, ValidateRejectsEachKnobJustOutsideItsRangeByItsPath) {
-    for (const auto& k : kQualityKnobs) {
-        if (k.kind() == QualityKnob::Kind::Bool) continue;
-        FrameDesc d;
-        const double step = k.kind() == QualityKnob::Kind::Float ? 1e-3 : 1;
-        k.set(d.quality, k.range.hi + step);
-        try {
-            validate(d);
-            ADD_FAILURE() << k.wire << " above its range was accepted";
-        } catch (const ValidationError& e) {
-            EXPECT_EQ(e.field, "quality." + std::string(k.wire));
-        }
-        k.set(d.quality, k.range.hi);
-        if (!k.range.hiOpen) {
-            EXPECT_NO_THROW(validate(d)) << k.wire << " at its maximum";
-        }
-    }
-}
-
-TEST(Knobs, ValidateRejectsEachFieldJustOutsideItsRange) {
-    struct Case {
-        const FieldRange& f;
-        void (*set)(FrameDesc&, double);
-    };
-    const Case cases[] = {
-        {field::kWidth, [](FrameDesc& d, double v) { d.width = int(v); }},
-        {field::kFovDeg,
-         [](FrameDesc& d, double v) { d.camera = Camera{}, d.camera->fovDeg = float(v); }},
-        {field::kExposure, [](FrameDesc& d, double v) { d.exposure = float(v); }},
-        {field::kJpegQuality, [](FrameDesc& d, double v) { d.jpegQuality = int(v); }},
-        {field::kPointLightCount, [](FrameDesc& d, double v) { d.pointLights.count = int(v); }},
-    };
-    for (const auto& c : cases) {
-        FrameDesc d;
-        c.set(d, c.f.range.hi + (c.f.range.hiOpen ? 0 : 1));
-        try {
-            validate(d);
-            ADD_FAILURE() << c.f.path << " past its maximum was accepted";
-        } catch (const ValidationError& e) {
-            EXPECT_EQ(e.field, c.f.path);
-            EXPECT_NE(std::string(e.what()).find(describe(c.f.range)), std::string::npos)
-                << e.what();
-        }
-    }
 }
 
 // The schema endpoint read as a client reads it (names, types, ranges, values, defaults), checked
@@ -247,9 +203,9 @@ TEST(Knobs, NoOtherFileStatesARangeOfAKnobOrField) {
     const std::regex rangeShape("(?:[\\[(]\\s*" + n + "\\s*,\\s*" + n + "\\s*[\\])]|" + n +
                                 "\\s*\\.\\.\\s*" + n + "|" + n + "\\s*,\\s*" + n +
                                 "\\s*\\)|minimum:\\s*" + n + ".*maximum:)");
-    const std::vector<std::string> roots = {"protocol", "app",      "accuracy", "server",
-                                            "renderer", "loadtest", "codec",    "web-client/src",
-                                            "tools",    "docs",     "deploy"};
+    const std::vector<std::string> roots = {"core",     "protocol", "app",   "accuracy",
+                                            "server",   "renderer", "loadtest", "codec",
+                                            "web-client/src", "tools", "docs",  "deploy"};
     const std::vector<std::string> exts = {".cpp", ".h",  ".js",   ".html", ".md",   ".yaml",
                                            ".sh",  ".py", ".glsl", ".comp", ".frag", ".vert"};
     // openapi.yaml's field lines are copies that OpenApiFieldRangesMatchTheTable checks.
@@ -262,7 +218,7 @@ TEST(Knobs, NoOtherFileStatesARangeOfAKnobOrField) {
     std::vector<std::string> strays;
     auto scan = [&](const fs::path& p) {
         const std::string rel = fs::relative(p, kSource).string();
-        if (rel == "protocol/Knobs.h") return;  // the definition
+        if (rel == "core/Knobs.h") return;  // the definition
         std::istringstream in(slurp(p));
         bool generated = false;
         int lineNo = 0;
@@ -311,5 +267,5 @@ TEST(Knobs, NoOtherFileStatesARangeOfAKnobOrField) {
     scan(kSource / "README.md");
     std::string all;
     for (const auto& s : strays) all += "\n  " + s;
-    EXPECT_TRUE(strays.empty()) << "ranges stated outside protocol/Knobs.h:" << all;
+    EXPECT_TRUE(strays.empty()) << "ranges stated outside core/Knobs.h:" << all;
 }

@@ -2,11 +2,11 @@
 // The one definition of what a FrameDesc may hold: the quality knobs (member, wire name, CLI
 // flag, range, description, sweep values) and the ranges of every other field. Defaults are the
 // member initialisers of FrameDesc.h, read here through Quality{} / FrameDesc{}. Everything else
-// derives from these tables: JSON read/write/validate (Json.cpp), the quality=auto table
-// (AutoQualityTable.cpp), the `bodhi` flags and their --help (app/), the sweep CSV (accuracy/),
-// GET /api/v1/schema (the web client's defaults and ranges), the field table in
-// protocol/PROTOCOL.md and the schema in protocol/openapi.yaml (tests/protocol/KnobsTest.cpp
-// checks both, BODHI_BLESS=1 rewrites them).
+// derives from these tables: validation (Validate.cpp), the quality=auto table
+// (AutoQualityTable.cpp), JSON read/write (protocol/Json.cpp), GET /api/v1/schema, the field
+// table in protocol/PROTOCOL.md and the schema in protocol/openapi.yaml (protocol/Schema.h;
+// tests/protocol/SchemaTest.cpp checks both docs, BODHI_BLESS=1 rewrites them), the `bodhi` flags
+// and their --help (app/), the sweep CSV (accuracy/) and the web client's defaults and ranges.
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -15,11 +15,9 @@
 #include <string_view>
 #include <variant>
 
-#include <nlohmann/json_fwd.hpp>
+#include "core/FrameDesc.h"
 
-#include "protocol/FrameDesc.h"
-
-namespace bodhi::protocol {
+namespace bodhi::core {
 
 /// Valid values: [lo, hi], with either end open.
 struct Range {
@@ -432,8 +430,6 @@ static_assert(
 const QualityKnob* findKnob(std::string_view wire);
 const QualityKnob* findKnobByFlag(std::string_view flag);
 
-/// The knob's value as its wire form (number, bool or enum name).
-nlohmann::json knobToJson(const QualityKnob& k, const Quality& q);
 /// "[64, 8192]" for numbers, "crytek, gtao" for enums, "true, false" for bools.
 std::string describeValues(const QualityKnob& k);
 /// The knob's value as text: "4096", "0.35", "gtao", "true".
@@ -441,15 +437,10 @@ std::string knobText(const QualityKnob& k, const Quality& q);
 /// knobText of the default.
 std::string describeDefault(const QualityKnob& k);
 
-/// GET /api/v1/schema: every knob (name, type, default, min/max or values, description) and
-/// every field range, so clients take them from the server instead of keeping a copy.
-nlohmann::json schemaJson();
+/// A bound or a default as the docs write it: whole numbers in full (1000000, not 1e+06), the
+/// rest shortest ("%g").
+std::string numberText(double v);
+/// numberText of `v` read as a float (float knobs hold floats: 2e-05, not 1.99999994e-05).
+std::string floatText(double v);
 
-/// The markdown table of the fields and knobs in PROTOCOL.md, and the quality schema in
-/// openapi.yaml, both generated from the tables above.
-std::string fieldTableMarkdown();
-std::string qualityOpenApiYaml(std::string_view indent);
-/// A field's OpenAPI property: "{type: number, exclusiveMinimum: true, minimum: 0, ...}".
-std::string openApiProperty(const FieldRange& f);
-
-}  // namespace bodhi::protocol
+}  // namespace bodhi::core
