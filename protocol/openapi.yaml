@@ -73,7 +73,7 @@ paths:
     get:
       operationId: getSchema
       summary: The FrameDesc fields and quality knobs as JSON (names, types, ranges, defaults)
-      description: Generated from the knob table (protocol/Knobs.h), the same one the server validates with.
+      description: Generated from the knob table (core/Knobs.h), the same one the server validates with.
       responses:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '403': {$ref: '#/components/responses/Forbidden'}
@@ -477,7 +477,7 @@ components:
       type: object
       additionalProperties: false
       properties:
-        # generated:quality begin (protocol/Knobs.h; tests/protocol/KnobsTest.cpp, BODHI_BLESS=1)
+        # generated:quality begin (core/Knobs.h; tests/protocol/SchemaTest.cpp, BODHI_BLESS=1)
         shadow_map_size: {type: integer, minimum: 64, maximum: 8192, default: 4096, description: 'VSM resolution (square)'}
         poisson_taps: {type: integer, minimum: 1, maximum: 32, default: 12, description: 'Poisson filter taps on the VSM'}
         poisson_radius: {type: number, minimum: 0, maximum: 16, default: 1.5, description: 'Poisson kernel radius in shadow-map texels'}
