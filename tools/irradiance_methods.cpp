@@ -172,7 +172,7 @@ int main(int argc, char** argv) {
             ro.progress = false;
             accuracy::Evaluator ev(renderer, sc, assetDir, ro);
             const auto frame = ev.render(sc.desc);
-            const accuracy::TermErrors gpu = ev.score(frame, sc.desc.quality.ssaoRadius);
+            const accuracy::TermErrors gpu = ev.score(frame, sc.desc.quality);
             std::printf("%s,%s,map (GPU, shipped),%.5f,\n", sceneName.c_str(), sky.c_str(),
                         gpu.diffuseRelMae);
             const scene::LatLong& env = ev.sky();

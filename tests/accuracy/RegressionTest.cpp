@@ -257,7 +257,7 @@ TEST(AccuracyRegression, TheFinalTermCanBeScoredAgainstThePathTracedTruth) {
         EXPECT_TRUE(std::isfinite(r.errors.finalSsim)) << r.knob << " " << r.value;
         // A temporal row's jittered G-buffer stages are not scored against truths traced through
         // the pixel centres: only its final is (empty cells, not inflated errors).
-        const bool temporal = r.quality.temporal == protocol::Temporal::Taa;
+        const bool temporal = r.quality.temporal == core::Temporal::Taa;
         temporalRows += temporal;
         EXPECT_EQ(std::isnan(r.errors.shadowMae), temporal) << r.knob << " " << r.value;
         EXPECT_EQ(std::isnan(r.errors.skyOcclusionMae), temporal) << r.knob << " " << r.value;
