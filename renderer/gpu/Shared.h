@@ -240,13 +240,17 @@ struct TemporalUniforms {
     mat4 prevViewProj;  // the frame the history was resolved for, unjittered
     vec4 jitter;        // xy: this frame's sample offset in render pixels; z: history valid (0/1)
     vec4 size;          // xy: the asked (output) size; zw: the render size
-    // x: most samples a pixel's history counts; y: clip box half-width in standard deviations;
-    // z: most samples it counts in a frame whose lighting changed; w: lighting changed (0/1)
+    // x: most samples a pixel's history counts; y: most samples it counts in a frame whose
+    // lighting changed; z: lighting changed (0/1); w: unused
     vec4 params;
     // x: most samples a pixel moving y or more output pixels a frame keeps (fewer as it moves
     // faster, down to x at y); z, w: the current frame's reconstruction weight exp(-k d^2) of a
     // sample d output pixels away, k = z into a history and w without one
     vec4 motion;
+    // The clip box's half-width in standard deviations of the current 3x3: x at rest, y for a
+    // pixel moving motion.y output pixels a frame or more (between them, narrower the faster);
+    // zw: unused
+    vec4 clip;
 };
 
 // std140 parameter block of the JPEG passes.
@@ -272,6 +276,6 @@ static_assert(sizeof(SkyOcclusionUniforms) == 3 * 16 + 4 * kMaxSkyDirections * 1
 static_assert(sizeof(PointLight) == 32);
 static_assert(sizeof(RasterUniforms) == 2 * 64 + 3 * 16, "RasterUniforms must match std140");
 static_assert(sizeof(JpegParams) == 3 * 16 + 32 * 16, "JpegParams must match std140");
-static_assert(sizeof(TemporalUniforms) == 2 * 64 + 4 * 16, "TemporalUniforms must match std140");
+static_assert(sizeof(TemporalUniforms) == 2 * 64 + 5 * 16, "TemporalUniforms must match std140");
 }  // namespace bodhi::gpu
 #endif

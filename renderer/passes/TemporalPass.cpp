@@ -69,9 +69,10 @@ void TemporalPass::record(const PassContext& ctx) {
     t.prevViewProj = h.prevViewProj;
     t.jitter = {s.jitter.x, s.jitter.y, h.valid ? 1.0f : 0.0f, 0.0f};
     t.size = {float(ctx.outputWidth), float(ctx.outputHeight), float(ctx.width), float(ctx.height)};
-    t.params = {kMaxSamples, kClipSigma, kMaxSamplesLightChanged, mLightingChanged ? 1.0f : 0.0f};
+    t.params = {kMaxSamples, kMaxSamplesLightChanged, mLightingChanged ? 1.0f : 0.0f, 0.0f};
     t.motion = {kMaxSamplesMoving, kMovingPixels, kReconstructionSharpness,
                 kReconstructionSharpnessAlone};
+    t.clip = {kClipSigmaAtRest, kClipSigma, 0.0f, 0.0f};
     mUbo.upload(&t, sizeof t);
     gl::bindUniformBlock(gpu::kUboTemporal, mUbo);
     const int write = 1 - h.read;

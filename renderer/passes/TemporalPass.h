@@ -61,8 +61,13 @@ public:
     /// centre, and its neighbours' weight puts it back.
     static constexpr float kReconstructionSharpness = 6.0f;
     static constexpr float kReconstructionSharpnessAlone = 2.29f;
-    /// The clip box's half-width in standard deviations of the current 3x3.
+    /// The clip box's half-width in standard deviations of the current 3x3, for a pixel moving
+    /// kMovingPixels a frame or more and at rest (between them, narrower the faster). At rest
+    /// the 3x3 of one jittered frame spreads less than the fine detail its history converged to
+    /// (the ground's relief), and a narrow box clips that history back towards one frame; the
+    /// wider box at rest was measured against the path-traced truth (docs/accuracy.md).
     static constexpr float kClipSigma = 1.25f;
+    static constexpr float kClipSigmaAtRest = 2.5f;
     /// Swaps in last frame's resolve, sizes the targets and decides whether the history holds.
     void resize(const PassContext& ctx) override;
     void record(const PassContext& ctx) override;

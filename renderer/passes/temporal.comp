@@ -130,15 +130,19 @@ void main() {
     if (usable) {
         samples = textureLod(tHistory, prevUv, 0.0).a;
         samples = isnan(samples) || isinf(samples) ? 0.0 : clamp(samples, 0.0, t.params.x);
-        if (t.params.w > 0.5) samples = min(samples, t.params.z);
+        if (t.params.z > 0.5) samples = min(samples, t.params.y);
         // Each frame a moving pixel's history is resampled, which blurs it a little more: the
         // faster it moves, the fewer frames it keeps (t.motion.x at t.motion.y output pixels).
-        float moved = length(motion * t.size.xy);
-        samples = min(samples, mix(t.params.x, t.motion.x, clamp(moved / t.motion.y, 0.0, 1.0)));
+        float moving = clamp(length(motion * t.size.xy) / t.motion.y, 0.0, 1.0);
+        samples = min(samples, mix(t.params.x, t.motion.x, moving));
+        // A pixel at rest has its history where it was: its box is wider, so the jittered
+        // samples of fine detail (which spread the 3x3 less than the detail itself does) do not
+        // clip a converged mean back towards one frame's.
+        float gamma = mix(t.clip.x, t.clip.y, moving);
         vec3 mean = m1 / 9.0;
         vec3 sigma = sqrt(max(m2 / 9.0 - mean * mean, vec3(0.0)));
         vec3 h = rgbToYcocg(historyCatmullRom(prevUv));
-        history = ycocgToRgb(clipToBox(h, mean - t.params.y * sigma, mean + t.params.y * sigma));
+        history = ycocgToRgb(clipToBox(h, mean - gamma * sigma, mean + gamma * sigma));
     }
     // From no history to half a sample's worth (what a moving pixel keeps), the wide
     // reconstruction gives way to the sharp one.
