@@ -4,7 +4,8 @@
 # not linked). One path-traced direct truth is traced once; each case then renders its frames
 # with `bodhi reference --spp 0` (no second trace) and `bodhi compare` scores its final against
 # the truth's PNG, lossless and after JPEG 85 (about 20 s a case on an H200). Then the frame's
-# cost without history, with taa, and with taa upscaled from 0.67.
+# cost without history, with taa, and with taa upscaled from 0.67. Beside the cases, the frame
+# supersampled 2x2 without history: where the history at rest should get to.
 # Writes OUTDIR/truth.txt, accuracy.txt (a line a case), cost.txt, gpu.txt and one final PNG.
 # BODHI_TRUTH_SPP (64), BODHI_GPU_SECONDS (560: no case starts later than this).
 set -uo pipefail
@@ -35,6 +36,7 @@ score() {  # score LABEL ARGS...: the final after ARGS against the truth
 }
 {
     score one
+    score ss2 --supersample 2  # what a history at rest could approach: the frame supersampled
     score rest16 --temporal-frames 16 --orbit-deg-s 0
     score orbit5 --temporal-frames 30 --orbit-deg-s 5
     score orbit15 --temporal-frames 30 --orbit-deg-s 15
