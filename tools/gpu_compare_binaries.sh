@@ -24,11 +24,14 @@ for round in $(seq "${BODHI_CMP_ROUNDS:-3}"); do
 done
 python3 - "$OUT/compare.txt" <<'PY' | tee -a "$OUT/compare.txt"
 import statistics, sys
-rows = [line.split() for line in open(sys.argv[1]) if len(line.split()) == 4]
-med = {w: [statistics.median(float(r[k]) for r in rows if r[0] == w) for k in (2, 3)]
-       for w in ("old", "new")}
+# A render that failed or timed out printed no total (0): it is reported, not averaged in.
+rows = [r for r in (line.split() for line in open(sys.argv[1])) if len(r) == 4]
+ok = {w: [r for r in rows if r[0] == w and float(r[2]) > 0] for w in ("old", "new")}
+if not ok["old"] or not ok["new"]:
+    sys.exit(f"no ratio: renders that printed a total: old {len(ok['old'])}, new {len(ok['new'])}")
+med = {w: [statistics.median(float(r[k]) for r in ok[w]) for k in (2, 3)] for w in ok}
 for w in ("old", "new"):
-    print(f"{w}: GPU total {med[w][0]:.3f} ms, latency {med[w][1]:.3f} ms (median of rounds)")
-if med["old"][0] > 0:
-    print(f"new / old: GPU {med['new'][0] / med['old'][0]:.3f}, latency {med['new'][1] / med['old'][1]:.3f}")
+    print(f"{w}: GPU total {med[w][0]:.3f} ms, latency {med[w][1]:.3f} ms "
+          f"(median of {len(ok[w])} of {sum(r[0] == w for r in rows)} rounds)")
+print(f"new / old: GPU {med['new'][0] / med['old'][0]:.3f}, latency {med['new'][1] / med['old'][1]:.3f}")
 PY

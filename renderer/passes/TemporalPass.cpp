@@ -72,7 +72,7 @@ void TemporalPass::record(const PassContext& ctx) {
     t.params = {kMaxSamples, kMaxSamplesLightChanged, mLightingChanged ? 1.0f : 0.0f, 0.0f};
     t.motion = {kMaxSamplesMoving, kMovingPixels, kReconstructionSharpness,
                 kReconstructionSharpnessAlone};
-    t.clip = {kClipSigmaAtRest, kClipSigma, 0.0f, 0.0f};
+    t.clip = {kClipSigmaAtRest, kClipSigmaMoving, 0.0f, 0.0f};
     mUbo.upload(&t, sizeof t);
     gl::bindUniformBlock(gpu::kUboTemporal, mUbo);
     const int write = 1 - h.read;

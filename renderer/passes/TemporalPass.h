@@ -66,7 +66,7 @@ public:
     /// the 3x3 of one jittered frame spreads less than the fine detail its history converged to
     /// (the ground's relief), and a narrow box clips that history back towards one frame; the
     /// wider box at rest was measured against the path-traced truth (docs/accuracy.md).
-    static constexpr float kClipSigma = 1.25f;
+    static constexpr float kClipSigmaMoving = 1.25f;
     static constexpr float kClipSigmaAtRest = 2.5f;
     /// Swaps in last frame's resolve, sizes the targets and decides whether the history holds.
     void resize(const PassContext& ctx) override;
