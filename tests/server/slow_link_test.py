@@ -218,8 +218,8 @@ def main():
     except ImportError:
         return skip("python3-websockets is not installed")
     env = dict(os.environ, BODHI_IN_NETNS="1")
-    # Each attempt is a fresh namespace and server. About one run in four on the 2-core machine
-    # has the throttled H.264 session stall for seconds (an open finding of the link adaptation);
+    # Each attempt is a fresh namespace and server. Two of six runs on the 2-core machine, alone,
+    # had the throttled H.264 session stall for seconds (an open finding of the link adaptation);
     # a failure is printed, then tried once more, and two in a row fail the test.
     rc = 1
     for attempt in range(1, max(args.attempts, 1) + 1):
