@@ -517,8 +517,13 @@ async function main() {
   await page.waitForTimeout(350); // past refine_ms (250 ms) after that frame
   const duringMs = await keyFrame();
   const refinedBetween = (await refinedCount()) - refinedBefore;
+  // The rest before a refinement is max(refine_ms, 2 x the frame's cost). Only a frame slow enough
+  // that twice its cost outlasts the 350 ms wait (its input's latency of 450 ms or more holds
+  // that cost) must have started none; a quicker one may have refined meanwhile, and its input
+  // then waits for that refinement, which the timing bound still has to cover.
+  const restOutlastsWait = normalMs >= 450;
   check('input when a refinement is due gets its frame in normal interactive time',
-    refinedBetween === 0 && duringMs <= 1.5 * normalMs + 400,
+    (!restOutlastsWait || refinedBetween === 0) && duringMs <= 1.5 * normalMs + 400,
     `normal input ${normalMs} ms, input 350 ms after its frame ${duringMs} ms, ${refinedBetween} refinements started between`);
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
   await videoChecks(port);
@@ -588,9 +593,12 @@ async function videoChecks(port) {
     && window.bodhi.drawn.count >= 2 && Math.max(window.bodhi.drawn.width, window.bodhi.drawn.height) === 320,
   null, 30000, 'an H.264 frame on screen');
   const before = await thumb(page, '#canvas');
-  const named = await page.evaluate(() => /H\.264/.test(document.querySelector('#stats')?.textContent ?? ''));
+  // The overlay's text is redrawn on its own tick, a moment after the frame that set the codec.
+  const named = on && await waitFor(page, () => /H\.264/.test(document.querySelector('#stats')?.textContent ?? ''),
+    null, 3000, 'the overlay to name the codec');
   check('video: the client decodes the H.264 stream and the overlay names the codec', on && named && spread(before) > 40,
-    `${await page.evaluate(() => window.bodhi.stats.extra.codec)}, value spread ${spread(before)}`);
+    `${await page.evaluate(() => `${window.bodhi.stats.extra.codec}; ${window.bodhi.drawn.count} drawn, `
+      + `${window.bodhi.drawn.width}x${window.bodhi.drawn.height}`)}, value spread ${spread(before)}`);
   const box = await page.locator('#canvas').boundingBox();
   const seq0 = await page.evaluate(() => window.bodhi.conn.seq);
   await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
