@@ -243,7 +243,7 @@ glm::vec2 temporalJitter(std::uint64_t index, int phases) {
 
 FrameSetup makeFrameSetup(const core::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
-                          float shadowMapSize, glm::vec2 jitter) {
+                          float shadowMapSize, std::optional<glm::vec2> jitter) {
     FrameSetup fs;
     fs.camera = desc.camera ? *desc.camera : framingCamera(focus);
     gpu::FrameUniforms& u = fs.uniforms;
@@ -270,7 +270,9 @@ FrameSetup makeFrameSetup(const core::FrameDesc& desc, const scene::Bounds& scen
     fs.viewProjUnjittered = u.proj * u.view;
     // The sub-pixel jitter moves every rasterised sample by `jitter` render pixels: a shift of
     // clip x/y by 2 jitter / size, times w (the projection's third column).
-    fs.jitter = temporal ? jitter : glm::vec2(0.0f);
+    const bool accumulated = temporal && jitter.has_value();
+    fs.jitter = accumulated ? *jitter : glm::vec2(0.0f);
+    u.material.y = accumulated ? kAccumulatedTextureLodBias + std::log2(scale) : 0.0f;
     u.proj[2][0] += 2.0f * fs.jitter.x / float(rw);
     u.proj[2][1] += 2.0f * fs.jitter.y / float(rh);
     u.viewProj = u.proj * u.view;

@@ -2,6 +2,7 @@
 // FrameDesc + scene + environment -> the per-frame uniform block and point lights. GL-free, so the
 // camera, light fitting and sample kernels are unit-tested without a GPU.
 #include <array>
+#include <optional>
 #include <vector>
 
 #include "core/FrameDesc.h"
@@ -48,9 +49,20 @@ inline constexpr float kPointLightUnitRadius = 1.172789f;
 /// (PointLight::color.w), so the lights follow the model continuously, unlike sceneScale().
 float pointLightUnit(float focusRadius);
 
+/// How much sharper (in mip levels, log2) than its own pixels an accumulated temporal frame reads
+/// the material textures: each frame's sample is jittered inside its pixel, so the history
+/// integrates texture detail finer than one pixel, as supersampling does; a lookup at the pixel's
+/// own mip level would average away (the normal map above all: normals averaged before shading)
+/// what the history could have resolved. An upscaled frame adds log2(render_scale), the detail of
+/// the output's pixels. -2 reads the level a 4x4 supersampled frame does; measured against the
+/// path-traced truth (docs/bench/2026-12-24-accuracy-texture-lod-bias.md).
+inline constexpr float kAccumulatedTextureLodBias = -2.0f;
+
+/// `jitter`: the frame's sample offset when it joins a temporal history (temporalJitter), nullopt
+/// for a frame of its own (not jittered, textures at their own level).
 FrameSetup makeFrameSetup(const core::FrameDesc& desc, const scene::Bounds& sceneBounds,
                           const scene::Bounds& focus, const std::array<glm::vec3, 9>& sh,
-                          float shadowMapSize, glm::vec2 jitter = glm::vec2(0.0f));
+                          float shadowMapSize, std::optional<glm::vec2> jitter = std::nullopt);
 
 /// Sky occlusion's block for `q` (on, directions, map size) over the scene's bounding sphere:
 /// `dirs` (q.skyOcclusionDirections unit vectors, SkyGpu::directions) each with a map basis and

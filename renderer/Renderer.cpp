@@ -523,8 +523,9 @@ void Renderer::Impl::submit(const core::FrameDesc& desc, FrameDone done) {
         const int smSize = desc.quality.shadowMapSize;
         TemporalHistory* history = historyFor(desc);
         // A frame without a history of its own is not jittered: it is one frame, centred.
-        const glm::vec2 jitter =
-            history && desc.historyId ? temporalJitter(history->frames) : glm::vec2(0.0f);
+        const std::optional<glm::vec2> jitter =
+            history && desc.historyId ? std::optional(temporalJitter(history->frames))
+                                      : std::nullopt;
         FrameSetup setup =
             makeFrameSetup(desc, sc.bounds(), sc.focusBounds(), sk.sh, float(smSize), jitter);
         StageSet wanted;

@@ -192,7 +192,9 @@ struct FrameUniforms {
     // the render size over the asked size along each axis for temporal upscaling (else 1)
     // (viewport = the output size x it: the final and view passes write the output size); unused.
     float shadowFilter, evsmExponent, supersample, renderScale;
-    vec4 material;        // x: the scene has emissive or occlusion (the G-buffer's third target)
+    // x: the scene has emissive or occlusion (the G-buffer's third target); y: the material
+    // textures' LOD bias, log2 (kAccumulatedTextureLodBias on accumulated temporal frames, else 0)
+    vec4 material;
     vec4 poisson[32];     // xy: Poisson disk taps in the unit disk
     vec4 ssaoKernel[64];  // xyz: hemisphere samples (z up), |s| <= 1
 };

@@ -4,6 +4,7 @@
 // Built twice: BODHI_ALPHA_TEST (alpha-tested materials) discards what alphaCovers() rejects; the
 // opaque build has no discard, which keeps early depth testing and the implicit derivatives the
 // relief-mapped lookups had before (llvmpipe's change once a shader can discard).
+#define BODHI_GBUFFER_FRAGMENT
 #include "gbuffer_surface.glsl"
 
 in vec3 vWorld;

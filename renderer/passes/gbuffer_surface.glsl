@@ -45,9 +45,17 @@ vec2 texDuv(int t, vec2 d) {
 // `lookDx`/`lookDy` (the surface's own plus the relief shift's across the pixel's 2x2 quad, as a
 // fragment shader's fine derivatives see it; see gbuffer_resolve.comp). Where the shift jumps (a
 // relief step) the lookup is wider: the same pre-filter of the step in both paths.
-#ifdef BODHI_COMPUTE_RESOLVE
+// Both read u.material.y levels sharper (the frame's texture LOD bias: FrameUniforms::material):
+// the fragment path as texture()'s bias, the compute one by scaling its gradients. Stages that
+// include this file for the alpha test alone (shadow maps, the visibility raster) never shade.
+#if defined(BODHI_COMPUTE_RESOLVE)
+#define SURFACE_TEXTURE(tex, t, uv)                                             \
+    textureGrad(tex, texUv(t, uv), texDuv(t, lookDx) * exp2(u.material.y), \
+                texDuv(t, lookDy) * exp2(u.material.y))
+#elif defined(BODHI_GBUFFER_FRAGMENT)
+// Without a bias the plain lookup: Mesa's llvmpipe filters a biased one differently even at 0.
 #define SURFACE_TEXTURE(tex, t, uv) \
-    textureGrad(tex, texUv(t, uv), texDuv(t, lookDx), texDuv(t, lookDy))
+    (u.material.y != 0.0 ? texture(tex, texUv(t, uv), u.material.y) : texture(tex, texUv(t, uv)))
 #else
 #define SURFACE_TEXTURE(tex, t, uv) texture(tex, texUv(t, uv))
 #endif

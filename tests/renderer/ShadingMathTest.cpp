@@ -205,6 +205,24 @@ TEST(PointLight, FalloffReachesZeroAtRange) {
     EXPECT_TRUE(std::isfinite(gpu::pointLightFalloff(0.0f, 2.0f)));
 }
 
+// Only a frame that joins a history reads its textures sharper: by kAccumulatedTextureLodBias,
+// plus log2(render_scale) when upscaled; a temporal frame of its own and a plain one at their level.
+TEST(FrameSetup, TheTextureLodBiasIsAnAccumulatedFramesAlone) {
+    scene::Bounds b;
+    b.add({-1, 0, -1});
+    b.add({1, 1, 1});
+    core::FrameDesc d;
+    EXPECT_EQ(render::makeFrameSetup(d, b, b, {}, 1024, glm::vec2(0.25f)).uniforms.material.y, 0.0f);
+    d.quality.temporal = core::Temporal::Taa;
+    EXPECT_EQ(render::makeFrameSetup(d, b, b, {}, 1024).uniforms.material.y, 0.0f);
+    const auto joined = render::makeFrameSetup(d, b, b, {}, 1024, glm::vec2(0.25f, -0.1f));
+    EXPECT_FLOAT_EQ(joined.uniforms.material.y, render::kAccumulatedTextureLodBias);
+    EXPECT_FLOAT_EQ(joined.jitter.x, 0.25f);
+    d.quality.renderScale = 0.5f;
+    EXPECT_FLOAT_EQ(render::makeFrameSetup(d, b, b, {}, 1024, glm::vec2(0.0f)).uniforms.material.y,
+                    render::kAccumulatedTextureLodBias - 1.0f);
+}
+
 TEST(FrameSetup, LightProjectionContainsTheWholeScene) {
     scene::Bounds b;
     b.add({-3, 0, -3});

@@ -176,6 +176,44 @@ TEST(Temporal, UpscaledFromTwoThirdsTheFrameHasTheAskedSizeAndNearlyTheNativeErr
     renderer().dropHistory(106);
 }
 
+// Mean |difference| of neighbouring pixels' RGB (0..1): how much fine detail a stage holds.
+double detail(const core::FrameImage& f) {
+    EXPECT_TRUE(f.ok()) << f.error;
+    const core::StageImage& s = f.stages.at(0);
+    const std::uint8_t* p = s.pixels().data();
+    double sum = 0;
+    std::size_t n = 0;
+    for (int y = 0; y + 1 < s.height; ++y)
+        for (int x = 0; x + 1 < s.width; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const int i = 4 * (y * s.width + x) + c;
+                sum += std::abs(p[i] - p[i + 4]) + std::abs(p[i] - p[i + 4 * s.width]);
+                n += 2;
+            }
+    return sum / double(n) / 255.0;
+}
+
+// A frame that joins a history reads the material textures sharper than its own pixels (the
+// history integrates the detail its jittered samples see): its G-buffer normals carry more of
+// the normal map than a frame of its own at the same view, which reads them at its pixels' level.
+TEST(Temporal, AnAccumulatedFrameReadsTheMaterialTexturesSharperThanItsPixels) {
+    core::FrameDesc plain = orbitDesc(0);
+    plain.stages = {core::Stage::Normals};
+    core::FrameDesc alone = temporalDesc(0, 0);  // temporal, but no history: not jittered
+    alone.stages = plain.stages;
+    core::FrameDesc joined = temporalDesc(0, 107);
+    joined.stages = plain.stages;
+    const double p = detail(renderer().render(plain));
+    const double a = detail(renderer().render(alone));
+    renderer().render(joined);
+    const double j = detail(renderer().render(joined));
+    std::printf("normals detail: plain %.5f, temporal without history %.5f, accumulated %.5f\n", p,
+                a, j);
+    EXPECT_NEAR(a, p, 0.02 * p);
+    EXPECT_GT(j, 1.08 * p);
+    renderer().dropHistory(107);
+}
+
 TEST(Temporal, HistoriesHoldTheirMemoryUntilDropped) {
     const std::uint64_t before = renderer().historyBytes();
     renderer().render(temporalDesc(0, 107));
