@@ -26,11 +26,13 @@ constexpr double kBelowCapacity = 0.95;
 }  // namespace
 
 void LinkMonitor::addRate(LinkClock::time_point now, double rate) {
-    mRates[mNextRate] = {now, rate};
-    mNextRate = (mNextRate + 1) % mRates.size();
+    const auto slot = std::int64_t(ms(now.time_since_epoch()) / kCapacitySlotMs);
+    RateSlot& s = mRates[std::size_t(slot) % mRates.size()];
+    if (s.slot != slot) s = {slot, 0.0};
+    s.rate = std::max(s.rate, rate);
     double best = 0.0;
     for (const auto& r : mRates)
-        if (r.rate > 0.0 && ms(now - r.at) <= kCapacityWindowMs) best = std::max(best, r.rate);
+        if (r.slot > slot - std::int64_t(mRates.size())) best = std::max(best, r.rate);
     mReport.drainBytesPerS = best;
 }
 

@@ -10,7 +10,12 @@
 // capacity; so is the kernel's own delivery-rate sample (TCP_INFO) when the sender was not what
 // limited it. The capacity is the largest such sample of the last kCapacityWindowMs (lost or
 // delayed acknowledgements only ever make a sample smaller), and the queue over it is the delay
-// a new frame would wait.
+// a new frame would wait. A queue is no proof of a busy link: on a link with delay the last
+// frame's bytes wait for their acknowledgement however idle it is, and the bytes acknowledged
+// meanwhile are then the session's own rate, smaller than the capacity. So the maximum is kept
+// per slot of time (not over the last few samples, which such a stream replaces within a
+// fraction of a second), over a window as long as the adapter's cycle of holding below the
+// capacity and probing past it, in which the link is saturated again and measured.
 #include <array>
 #include <chrono>
 #include <cstddef>
@@ -46,16 +51,17 @@ public:
 
     static constexpr double kTargetQueueMs = 60.0;
     static constexpr std::size_t kMinFlightBytes = 32 * 1024;
-    static constexpr double kCapacityWindowMs = 2000.0;
+    static constexpr double kCapacityWindowMs = 10000.0;
+    static constexpr double kCapacitySlotMs = 500.0;
 
 private:
     void addRate(LinkClock::time_point now, double rate);
-    struct RateSample {
-        LinkClock::time_point at{};
+    /// The largest rate sampled in each kCapacitySlotMs of the window (slot index = time / slot).
+    struct RateSlot {
+        std::int64_t slot = -1;
         double rate = 0.0;
     };
-    std::array<RateSample, 16> mRates{};
-    std::size_t mNextRate = 0;
+    std::array<RateSlot, std::size_t(kCapacityWindowMs / kCapacitySlotMs)> mRates{};
     LinkReport mReport;
     std::optional<LinkClock::time_point> mLastAt;
     std::uint64_t mLastAcked = 0;

@@ -148,3 +148,38 @@ TEST(LinkAdapter, TheMonitorMeasuresTheCapacityOfABusyLinkOnly) {
     EXPECT_EQ(idle.report().drainBytesPerS, 0.0);
     EXPECT_EQ(idle.flightLimit(1 << 20), std::size_t(1) << 20);
 }
+
+// A queue is no proof of a busy link: on a link with delay the last frames' bytes wait for their
+// acknowledgement however idle it is, and what is acknowledged meanwhile is the session's own
+// rate. Seconds of such samples at 30 frames a second must not replace the capacity the link
+// showed when it was saturated; only once the window has passed with none higher does it fall.
+TEST(LinkAdapter, ALinkWithDelayKeepsTheCapacityItShowedSaturated) {
+    LinkMonitor m;
+    LinkClock::time_point t{};
+    std::uint64_t written = 0;
+    double queue = 0.0;
+    const double capacity = 80000.0;  // bytes/s
+    for (int i = 0; i < 30; ++i) {    // saturated: 5 KB frames at 30 fps, 1.9x the capacity
+        t += std::chrono::milliseconds(33);
+        queue = std::max(0.0, queue - capacity * 0.033);
+        m.sample(t, written, std::size_t(queue));
+        written += 5000;
+        queue += 5000;
+    }
+    ASSERT_NEAR(m.report().drainBytesPerS, capacity, 0.1 * capacity);
+    t += std::chrono::seconds(1);  // the queue drains
+    m.sample(t, written, 0);
+    // Then 1 KB frames (a quarter of the capacity) on a link whose acknowledgements come 100 ms
+    // late: three frames always wait in the kernel.
+    auto slowStream = [&](double seconds) {
+        for (int i = 0; i < int(seconds * 30); ++i) {
+            t += std::chrono::milliseconds(33);
+            written += 1000;
+            m.sample(t, written, 3000);
+        }
+    };
+    slowStream(5.0);
+    EXPECT_NEAR(m.report().drainBytesPerS, capacity, 0.1 * capacity);
+    slowStream(11.0);
+    EXPECT_LT(m.report().drainBytesPerS, 0.5 * capacity);
+}
