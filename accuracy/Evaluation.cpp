@@ -20,7 +20,8 @@ constexpr float kLitNdotL = 0.1f;
 }  // namespace
 
 std::vector<Stage> evaluationStages() {
-    return {Stage::Depth, Stage::Normals, Stage::Shadow, Stage::Diffuse, Stage::Ssao, Stage::Final};
+    return {Stage::Depth,    Stage::Normals,    Stage::Shadow, Stage::Diffuse,
+            Stage::Specular, Stage::Reflection, Stage::Ssao,   Stage::Final};
 }
 
 core::Quality topQuality(const core::Quality& base) {
@@ -46,6 +47,20 @@ std::string finalReferenceName(const ReferenceOptions& o) {
     return o.finalTruthSpp > 0
                ? "path-traced direct truth (" + std::to_string(o.finalTruthSpp) + " spp)"
                : std::string("top-quality frame");
+}
+
+double relativeMae(const Image& frame, const Image& truth, const Mask& scored) {
+    double num = 0, den = 0;
+    const int ch = truth.channels;
+    for (std::size_t p = 0; p < truth.pixels(); ++p) {
+        if (!scored[p]) continue;
+        for (int c = 0; c < ch; ++c) {
+            const std::size_t k = p * ch + c;
+            num += std::abs(double(frame.data[k]) - truth.data[k]);
+            den += std::abs(double(truth.data[k]));
+        }
+    }
+    return den > 0 ? num / den : std::nan("");
 }
 
 Image finalRgb(const core::FrameImage& frame) {
@@ -107,6 +122,24 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     mAoByRadius[sc.desc.quality.ssaoRadius] = mReference.ao;
     const SkySampler skySampler(env);
     traceSkyLight(*mRays, mGBuffer, skySampler, mOptions, mReference);
+    step("tracing the specular and reflection truths");
+    mTracer = std::make_unique<PathTracer>(cpu, *mRays, env);
+    {
+        TermOptions to;
+        to.skyRays = options.skyRays;
+        to.threads = options.threads;
+        mTerms = mTracer->terms(setup, to);
+        Mask scored = mTerms.hit;
+        for (std::size_t i = 0; i < scored.size(); ++i) scored[i] &= mGBuffer.geometry[i];
+        double diff = 0, sum = 0;
+        for (std::size_t k = 0; k < mTerms.reflection.data.size(); ++k)
+            if (scored[k / 3]) {
+                diff +=
+                    std::abs(double(mTerms.reflectionEven.data[k]) - mTerms.reflectionOdd.data[k]);
+                sum += std::abs(double(mTerms.reflection.data[k]));
+            }
+        mReflectionNoise = sum > 0 ? 0.5 * diff / sum : 0.0;
+    }
     {
         step("rendering the diffuse without sky occlusion (the albedo the truth is lit with)");
         core::FrameDesc open = base;
@@ -131,7 +164,7 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
         p.bounces = 1;
         p.threads = options.threads;
         p.progress = options.progress;
-        const PathImage truth = PathTracer(cpu, *mRays, env).render(setup, p);
+        const PathImage truth = mTracer->render(setup, p);
         mReferenceFinal = displayImage(truth.radiance, sc.desc.exposure);
     } else {
         core::FrameDesc top = sc.desc;
@@ -277,8 +310,7 @@ void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
     e.finalFlip = flip(mReferenceFinal, img);
 }
 
-TermErrors Evaluator::score(const core::FrameImage& frame,
-                            const core::Quality& quality) const {
+TermErrors Evaluator::score(const core::FrameImage& frame, const core::Quality& quality) const {
     const Image& shadowRef = shadowTruth(quality);
     const int w = mGBuffer.width, h = mGBuffer.height;
     auto fullSize = [&](Image img) {
@@ -351,6 +383,19 @@ TermErrors Evaluator::score(const core::FrameImage& frame,
     } else {
         e.diffuseRelMae = std::nan("");
         e.skyOcclusionMae = std::nan("");
+    }
+    // Specular and reflection against the tracer's own first hits, over the pixels where both
+    // see the scene, at the reference's size.
+    Image specular = stageImage(frame, Stage::Specular, 3);
+    Image reflection = stageImage(frame, Stage::Reflection, 3);
+    if (specular.width == w && specular.height == h) {
+        Mask scored = mTerms.hit;
+        for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= m[p];
+        e.specularRelMae = relativeMae(specular, mTerms.specular, scored);
+        e.reflectionRelMae = relativeMae(reflection, mTerms.reflection, scored);
+    } else {
+        e.specularRelMae = std::nan("");
+        e.reflectionRelMae = std::nan("");
     }
     scoreFinal(finalRgb(frame), e);
     return e;

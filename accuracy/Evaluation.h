@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "accuracy/PathTracer.h"
 #include "accuracy/Reference.h"
 #include "core/FrameDesc.h"
 #include "renderer/FrameSetup.h"
@@ -42,18 +43,29 @@ struct TermErrors {
     /// sum |diffuse - truth| / sum |truth| over RGB; the truth is the albedo times the traced
     /// sky irradiance past the scene (sky visibility included) over pi.
     double diffuseRelMae = 0;
+    /// sum |specular - truth| / sum |truth| over RGB of the pixels where both the frame and the
+    /// truth's centre ray see the scene; the truth is the sun's radiance x traced visibility x
+    /// the specular part of the glTF BRDF (TermTruths::specular).
+    double specularRelMae = 0;
+    /// The same for the reflection stage against the sky's radiance x traced visibility over the
+    /// glTF BRDF's specular part (TermTruths::reflection).
+    double reflectionRelMae = 0;
     double finalPsnr = 0;  ///< dB, sRGB 8-bit RGB
     double finalSsim = 0;  ///< mean over R, G, B
     double finalFlip = 0;  ///< mean LDR-FLIP at kFlipPixelsPerDegree; lower is better
 };
+
+/// sum |frame - truth| / sum |truth| over the RGB of pixels where `scored` is set: a term's
+/// relative mean absolute error.
+double relativeMae(const Image& frame, const Image& truth, const Mask& scored);
 
 /// Half-width of the penumbra band TermErrors::shadowOverPenumbra is counted over.
 inline constexpr int kPenumbraBandPixels = 2;
 
 struct SceneCase {
     std::string name;
-    std::string scenePath;     ///< glTF; empty = the renderer's default scene
-    core::FrameDesc desc;  ///< size, camera, light; quality is the sweep's starting point
+    std::string scenePath;  ///< glTF; empty = the renderer's default scene
+    core::FrameDesc desc;   ///< size, camera, light; quality is the sweep's starting point
 };
 
 /// The stages every scored frame needs (all from one render).
@@ -110,6 +122,13 @@ public:
     const scene::Scene& cpuScene() const { return mScene; }
     const RayScene& rays() const { return *mRays; }
     const scene::LatLong& sky() const { return mSky; }
+    /// The path tracer of the same scene (its displaced height fields kept between renders).
+    const PathTracer& tracer() const { return *mTracer; }
+    /// The specular and reflection truths of the frame, traced once.
+    const TermTruths& termTruths() const { return mTerms; }
+    /// The reflection truth's own noise relative to its mean: sum |even - odd| / 2 over
+    /// sum |truth|, the expected |truth - converged| of the full estimate, over the scored pixels.
+    double reflectionTruthNoise() const { return mReflectionNoise; }
     const render::FrameSetup& setup() const { return mSetup; }
     /// The AO truth's radius at the frame's quality, in world units.
     float aoRadiusWorld() const { return mOptions.aoRadius; }
@@ -124,6 +143,9 @@ private:
     scene::LatLong mSky;
     render::FrameSetup mSetup;
     std::unique_ptr<RayScene> mRays;
+    std::unique_ptr<PathTracer> mTracer;
+    TermTruths mTerms;
+    double mReflectionNoise = 0;
     GBuffer mGBuffer;
     Reference mReference;
     std::array<glm::vec3, 9> mSh{};

@@ -34,6 +34,8 @@ inline nlohmann::json toJson(const TermErrors& e) {
             {"ao_rmse", e.aoRmse},
             {"sky_occlusion_mae", finiteOrNull(e.skyOcclusionMae)},
             {"diffuse_rel_mae", finiteOrNull(e.diffuseRelMae)},
+            {"specular_rel_mae", finiteOrNull(e.specularRelMae)},
+            {"reflection_rel_mae", finiteOrNull(e.reflectionRelMae)},
             {"final_psnr", finiteOrNull(e.finalPsnr)},
             {"final_ssim", e.finalSsim},
             {"final_flip", e.finalFlip}};

@@ -334,6 +334,47 @@ struct PathTracer::Impl {
         return sum;
     }
 
+    // The specular part of the BRDF times N.L (brdfCos's horizon rule, without the diffuse).
+    static glm::vec3 specularCos(const Surface& s, glm::vec3 v, glm::vec3 l) {
+        if (glm::dot(s.geomNormal, l) <= 0.0f) return glm::vec3(0.0f);
+        glm::vec3 d, sp;
+        gltf::evaluateParts(s.material, s.normal, v, l, d, sp);
+        return sp;
+    }
+
+    // The sky reflected by the specular lobe at `s`, from `pairs` pairs of one GGX lobe sample and
+    // one sky sample (power heuristic); the even and odd pairs' means are returned apart.
+    void reflection(const Geometry& g, const Surface& s, glm::vec3 v, float skyIntensity, int pairs,
+                    Rng& rng, glm::dvec3 half[2]) const {
+        half[0] = half[1] = glm::dvec3(0.0);
+        if (skySampler.black()) return;
+        const RayScene& rays = g.rays;
+        for (int k = 0; k < pairs; ++k) {
+            glm::vec3 c(0.0f);
+            const glm::vec3 lb =
+                gltf::sample(s.material, s.normal, v, 1.0f, 0.0f, rng.uniform(), rng.uniform());
+            const float pb = gltf::pdf(s.material, s.normal, v, lb, 1.0f);
+            if (pb > 0.0f) {
+                const glm::vec3 f = specularCos(s, v, lb);
+                if (luminance(f) > 0.0f && !rays.occluded(offsetOrigin(s, lb), lb, kInf))
+                    c +=
+                        f * skySampler.radiance(lb) * (powerHeuristic(pb, skySampler.pdf(lb)) / pb);
+            }
+            float ps;
+            const glm::vec3 ls = skySampler.sample(rng.uniform(), rng.uniform(), ps);
+            if (ps > 0.0f) {
+                const glm::vec3 f = specularCos(s, v, ls);
+                if (luminance(f) > 0.0f && !rays.occluded(offsetOrigin(s, ls), ls, kInf))
+                    c += f * skySampler.radiance(ls) *
+                         (powerHeuristic(ps, gltf::pdf(s.material, s.normal, v, ls, 1.0f)) / ps);
+            }
+            if (finite(c)) half[k & 1] += glm::dvec3(c * skyIntensity);
+        }
+        const int even = (pairs + 1) / 2, odd = pairs / 2;
+        half[0] /= double(even);
+        half[1] = odd > 0 ? half[1] / double(odd) : half[0];
+    }
+
     glm::vec3 tracePath(const Geometry& g, glm::vec3 origin, glm::vec3 dir,
                         const render::FrameSetup& fs, const PathOptions& o, Rng& rng) const {
         const auto& u = fs.uniforms;
@@ -416,6 +457,59 @@ PathImage PathTracer::render(const render::FrameSetup& fs, const PathOptions& o)
         }
     });
     out.droppedSamples = dropped.load();
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+}
+
+TermTruths PathTracer::terms(const render::FrameSetup& fs, const TermOptions& o) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto& u = fs.uniforms;
+    const int w = int(u.viewport.x), h = int(u.viewport.y);
+    TermTruths out;
+    out.specular = Image(w, h, 3, 0.0f);
+    out.reflection = Image(w, h, 3, 0.0f);
+    out.reflectionEven = Image(w, h, 3, 0.0f);
+    out.reflectionOdd = Image(w, h, 3, 0.0f);
+    out.hit.assign(std::size_t(w) * h, 0);
+    const std::shared_ptr<const DisplacedScene> displaced = mImpl->displacedFor(u, o.threads);
+    const Geometry& g = displaced ? displaced->geometry : mImpl->flat;
+    const int pairs = std::max(2, o.skyRays / 2);
+    const glm::vec3 sunDir(u.sunDir), sunRad(u.sunRadiance);
+    parallelFor(h, o.threads, "", [&](int y) {
+        for (int x = 0; x < w; ++x) {
+            const std::size_t i = std::size_t(y) * w + x;
+            Rng rng(o.seed * 0x9E3779B97F4A7C15ull + i * 0x100000001B3ull + 1);
+            const int glRow = h - 1 - y;  // FrameImage rows are top-down, NDC y bottom-up
+            const glm::vec2 ndc((x + 0.5f) / w * 2.0f - 1.0f, (glRow + 0.5f) / h * 2.0f - 1.0f);
+            const glm::vec4 nearP = u.invViewProj * glm::vec4(ndc, -1.0f, 1.0f);
+            const glm::vec4 farP = u.invViewProj * glm::vec4(ndc, 1.0f, 1.0f);
+            const glm::vec3 a = glm::vec3(nearP) / nearP.w, b = glm::vec3(farP) / farP.w;
+            const glm::vec3 dir = glm::normalize(b - a);
+            RayScene::Hit hit;
+            if (!g.rays.intersect(a, dir, kInf, hit)) continue;
+            out.hit[i] = 1;
+            const Surface s = mImpl->surface(g, hit, dir);
+            const glm::vec3 v = -dir;
+            glm::vec3 spec(0.0f);
+            if (luminance(sunRad) > 0.0f) {
+                const glm::vec3 f = Impl::specularCos(s, v, sunDir);
+                if (luminance(f) > 0.0f &&
+                    !g.rays.occluded(Impl::offsetOrigin(s, sunDir), sunDir, kInf))
+                    spec = glm::min(f * sunRad, glm::vec3(gpu::kHalfMax));
+            }
+            glm::dvec3 half[2];
+            mImpl->reflection(g, s, v, u.skyIntensity, pairs, rng, half);
+            const int even = (pairs + 1) / 2;
+            const glm::dvec3 all =
+                (half[0] * double(even) + half[1] * double(pairs - even)) / double(pairs);
+            for (int c = 0; c < 3; ++c) {
+                out.specular.data[i * 3 + c] = spec[c];
+                out.reflection.data[i * 3 + c] = float(all[c]);
+                out.reflectionEven.data[i * 3 + c] = float(half[0][c]);
+                out.reflectionOdd.data[i * 3 + c] = float(half[1][c]);
+            }
+        }
+    });
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }

@@ -71,6 +71,27 @@ private:
     double mTotal = 0.0;
 };
 
+/// Per-term truths at each pixel's first hit, traced through the pixel's centre with the tracer's
+/// own geometry and glTF BRDF: what the renderer's `specular` and `reflection` stages hold, in the
+/// same units (linear radiance before exposure, no material occlusion texture).
+struct TermOptions {
+    int skyRays = 256;  ///< shadow rays a pixel for the reflection truth (half lobe, half sky)
+    int threads = 2;
+    std::uint64_t seed = 13;
+};
+
+struct TermTruths {
+    /// The sun's radiance x its traced visibility x the specular part of the glTF BRDF x N.L.
+    Image specular;
+    /// The sky's radiance x its traced visibility integrated over the specular part of the glTF
+    /// BRDF x N.L: GGX lobe samples and sky samples combined by multiple importance sampling.
+    Image reflection;
+    /// The reflection estimate from the even and the odd sample pairs apart (its own noise).
+    Image reflectionEven, reflectionOdd;
+    Mask hit;  ///< the pixel's centre ray meets the scene
+    double seconds = 0.0;
+};
+
 class PathTracer {
 public:
     /// `rays` must trace the same `scene`; both and `sky` must outlive the tracer.
@@ -82,6 +103,9 @@ public:
     /// Renders the frame `setup` describes (viewport, camera, sun, point lights, and relief
     /// mapping's depth: the height fields are displaced, once per depth, on first use).
     PathImage render(const render::FrameSetup& setup, const PathOptions& options) const;
+    /// The specular and reflection truths of the frame `setup` describes (relief mapping's height
+    /// fields displaced as render() does).
+    TermTruths terms(const render::FrameSetup& setup, const TermOptions& options) const;
 
 private:
     struct Impl;

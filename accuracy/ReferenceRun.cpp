@@ -149,6 +149,14 @@ int runReference(ReferenceRun run) {
         std::printf("  diffuse  relative MAE %.4f (albedo x traced sky light past the scene)\n",
                     e.diffuseRelMae);
         std::printf(
+            "  specular relative MAE %.4f (the sun's radiance x traced visibility x the glTF "
+            "BRDF's specular lobe, at the tracer's own first hits)\n",
+            e.specularRelMae);
+        std::printf(
+            "  reflection relative MAE %.4f (the sky x traced visibility over the glTF BRDF's "
+            "specular lobe, %d rays; the truth's own noise %.4f)\n",
+            e.reflectionRelMae, ro.skyRays, ev.reflectionTruthNoise());
+        std::printf(
             "  final    PSNR %.2f dB, SSIM %.4f, FLIP %.4f (against the top-quality render)\n",
             e.finalPsnr, e.finalSsim, e.finalFlip);
         nlohmann::json truthJson = nlohmann::json::object();
@@ -159,7 +167,7 @@ int runReference(ReferenceRun run) {
         const Image lossless = finalRgb(frame);
         if (!output.empty()) writePng(output + "_final.png", lossless);
         if (po.samplesPerPixel > 0) {
-            PathTracer tracer(ev.cpuScene(), ev.rays(), ev.sky());
+            const PathTracer& tracer = ev.tracer();
             const float exposure = sc.desc.exposure;
             Image jpeg = [&] {
                 const core::StageImage* fin = nullptr;
@@ -228,6 +236,8 @@ int runReference(ReferenceRun run) {
             writePng(output + "_ao.png", aoTruth);
             writeExr(output + "_diffuse.exr", ev.diffuseTruth());
             writeExr(output + "_sky_visibility.exr", ref.skyVisibility);
+            writeExr(output + "_specular.exr", ev.termTruths().specular);
+            writeExr(output + "_reflection.exr", ev.termTruths().reflection);
             nlohmann::json j = {{"scene", sc.name},
                                 {"width", sc.desc.width},
                                 {"height", sc.desc.height},
@@ -237,14 +247,18 @@ int runReference(ReferenceRun run) {
                                 {"ao_std_err_mean", ref.aoStdErrMean},
                                 {"sky_rays", ro.skyRays},
                                 {"sky_visibility_std_err_mean", ref.skyVisibilityStdErrMean},
+                                {"reflection_truth_noise", ev.reflectionTruthNoise()},
+                                {"specular_truth_seconds", ev.termTruths().seconds},
                                 {"ao_radius_world", ev.aoRadiusWorld()},
                                 {"convergence", convergenceJson},
                                 {"seconds", ref.seconds},
                                 {"wall_seconds", wall()},
                                 {"path_traced", truthJson}};
             std::ofstream(output + "_errors.json") << j.dump(2) << "\n";
-            std::printf("wrote %s_{shadow,ao,diffuse,sky_visibility}.exr and %s_errors.json\n",
-                        output.c_str(), output.c_str());
+            std::printf(
+                "wrote %s_{shadow,ao,diffuse,sky_visibility,specular,reflection}.exr and "
+                "%s_errors.json\n",
+                output.c_str(), output.c_str());
         }
         std::printf("done in %.1f s wall\n", wall());
     } catch (const std::exception& ex) {

@@ -8,6 +8,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "accuracy/GltfBrdf.h"
 #include "accuracy/PathTracer.h"
 #include "renderer/gpu/ShadingMath.h"
 
@@ -133,6 +134,141 @@ TEST(PathTracer, WhiteLambertGrooveReturnsTheSkyOnlyWithInterreflection) {
     double full = meanRadiance(pt.render(fs, options(16, 16, false)).radiance).y;
     EXPECT_LT(direct, 0.85);       // the groove hides part of the sky from direct lighting
     EXPECT_NEAR(full, 1.0, 0.02);  // white and lossless: every path ends in the sky
+}
+
+// A plane of one material: alpha is the GGX alpha itself (Bodhi's roughness convention).
+scene::Scene plane(glm::vec3 base, float metallic, float alpha) {
+    scene::Scene s;
+    addQuad(s, {-50, 0, -50}, {-50, 0, 50}, {50, 0, 50}, {50, 0, -50});
+    scene::Material m;
+    m.baseColor = glm::vec4(base, 1.0f);
+    m.metallic = metallic;
+    m.roughness = alpha;
+    m.f0 = 0.04f;
+    s.materials.push_back(m);
+    s.meshes.push_back({0, std::uint32_t(s.indices.size()), 0, {}});
+    return s;
+}
+
+// The view direction of pixel (x, y)'s centre ray (rows top-down, as FrameImage's).
+glm::vec3 centreRay(const render::FrameSetup& fs, int x, int y) {
+    const auto& u = fs.uniforms;
+    const int w = int(u.viewport.x), h = int(u.viewport.y);
+    const glm::vec2 ndc((x + 0.5f) / w * 2.0f - 1.0f, (h - 1 - y + 0.5f) / h * 2.0f - 1.0f);
+    const glm::vec4 a = u.invViewProj * glm::vec4(ndc, -1.0f, 1.0f);
+    const glm::vec4 b = u.invViewProj * glm::vec4(ndc, 1.0f, 1.0f);
+    return glm::normalize(glm::vec3(b) / b.w - glm::vec3(a) / a.w);
+}
+
+// The glTF specification's specular lobe times N.L for normal (0, 1, 0), written out here in
+// its Smith-G1 form: F D G1(L) G1(V) / (4 N.L N.V) x N.L.
+glm::dvec3 gltfSpecular(glm::dvec3 base, double metallic, double alpha, glm::dvec3 v,
+                        glm::dvec3 l) {
+    const glm::dvec3 n(0, 1, 0), h = glm::normalize(v + l);
+    const double nl = glm::dot(n, l), nv = glm::dot(n, v), nh = glm::dot(n, h), vh = glm::dot(v, h),
+                 a2 = alpha * alpha;
+    const double d = a2 / (kPi * std::pow(nh * nh * (a2 - 1) + 1, 2));
+    auto g1 = [&](double c) { return 2 * c / (c + std::sqrt(a2 + (1 - a2) * c * c)); };
+    const double vis = g1(nl) * g1(nv) / (4 * nl * nv);
+    const glm::dvec3 f0 = glm::mix(glm::dvec3(0.04), base, metallic);
+    return (f0 + (1.0 - f0) * std::pow(1 - vh, 5)) * (d * vis * nl);
+}
+
+TEST(PathTracerTerms, SpecularTruthOfAPlaneUnderTheSunIsTheGltfSpecularLobe) {
+    const glm::vec3 sunRadiance(3.0f, 2.0f, 1.0f);
+    const glm::vec3 sunDir = glm::normalize(glm::vec3(0.0f, 1.0f, -1.2f));
+    scene::LatLong sky = scene::constantLatLong(glm::vec3(0.0f));
+    struct Case {
+        glm::vec3 base;
+        float metallic, alpha;
+    };
+    for (const Case c :
+         {Case{{0.8f, 0.5f, 0.2f}, 0.0f, 0.3f}, Case{{0.9f, 0.6f, 0.3f}, 1.0f, 0.15f},
+          Case{{1.0f, 1.0f, 1.0f}, 0.5f, 0.6f}}) {
+        scene::Scene s = plane(c.base, c.metallic, c.alpha);
+        RayScene rays(s);
+        PathTracer pt(s, rays, sky);
+        render::FrameSetup fs = camera({0, 2, 5}, {0, 0, 0});
+        fs.uniforms.sunDir = glm::vec4(sunDir, 0);
+        fs.uniforms.sunRadiance = glm::vec4(sunRadiance, 0);
+        TermOptions o;
+        o.skyRays = 4;
+        const TermTruths t = pt.terms(fs, o);
+        for (int y = 0; y < 12; ++y)
+            for (int x = 0; x < 12; ++x) {
+                const std::size_t i = std::size_t(y) * 12 + x;
+                ASSERT_TRUE(t.hit[i]);
+                const glm::dvec3 want =
+                    gltfSpecular(c.base, c.metallic, c.alpha, -glm::dvec3(centreRay(fs, x, y)),
+                                 glm::dvec3(sunDir)) *
+                    glm::dvec3(sunRadiance);
+                for (int ch = 0; ch < 3; ++ch)
+                    EXPECT_NEAR(t.specular.data[i * 3 + ch], want[ch], 2e-3 * want[ch] + 1e-6)
+                        << "metallic " << c.metallic << " alpha " << c.alpha << " pixel " << x
+                        << "," << y << " channel " << ch;
+                // A black sky reflects nothing.
+                EXPECT_EQ(t.reflection.data[i * 3], 0.0f);
+            }
+    }
+}
+
+TEST(PathTracerTerms, ReflectionTruthInAUniformSkyIsTheLobesDirectionalAlbedo) {
+    const glm::vec3 L(0.5f, 1.0f, 2.0f);
+    scene::LatLong sky = scene::constantLatLong(L);
+    struct Case {
+        glm::vec3 base;
+        float metallic, alpha;
+    };
+    // A white metal (its lobe's albedo is the GGX single-scattering albedo, 1 for a mirror), a
+    // coloured metal and a black dielectric (the Fresnel-weighted lobe alone, no diffuse).
+    for (const Case c : {Case{{1, 1, 1}, 1.0f, 0.02f}, Case{{1, 1, 1}, 1.0f, 0.5f},
+                         Case{{0.9f, 0.6f, 0.3f}, 1.0f, 0.25f}, Case{{0, 0, 0}, 0.0f, 0.3f}}) {
+        scene::Scene s = plane(c.base, c.metallic, c.alpha);
+        RayScene rays(s);
+        PathTracer pt(s, rays, sky);
+        const render::FrameSetup fs = camera({0, 2, 5}, {0, 0, 0});
+        TermOptions o;
+        o.skyRays = 256;
+        const TermTruths t = pt.terms(fs, o);
+        gltf::Material m;
+        m.baseColor = c.base;
+        m.metallic = c.metallic;
+        m.alpha = c.alpha;
+        glm::dvec3 got(0.0), want(0.0);
+        for (int y = 0; y < 12; ++y)
+            for (int x = 0; x < 12; ++x) {
+                const std::size_t i = std::size_t(y) * 12 + x;
+                const float nv = -centreRay(fs, x, y).y;
+                want += glm::dvec3(gltf::directionalAlbedo(m, nv, 128, 64) * L);
+                for (int ch = 0; ch < 3; ++ch) got[ch] += t.reflection.data[i * 3 + ch];
+                EXPECT_EQ(t.specular.data[i * 3], 0.0f);  // no sun
+            }
+        got /= 144.0, want /= 144.0;
+        expectRelNear(got, want, 0.01);
+        if (c.alpha < 0.05f && c.metallic == 1.0f) expectRelNear(got, glm::dvec3(L), 0.01);
+    }
+}
+
+TEST(PathTracerTerms, UnderARoofTheSunAndTheSkyAreNotReflected) {
+    // The plane of the test above under a roof at y = 1 (facing down) that covers the view: the
+    // sun's specular is shadowed and a near-mirror reflects the roof, not the sky.
+    scene::Scene open = plane({1, 1, 1}, 1.0f, 0.05f), roofed = open;
+    addQuad(roofed, {-50, 1, -50}, {50, 1, -50}, {50, 1, 50}, {-50, 1, 50});
+    roofed.meshes.back().indexCount = std::uint32_t(roofed.indices.size());
+    scene::LatLong sky = scene::constantLatLong(glm::vec3(1.0f));
+    render::FrameSetup fs = camera({0, 0.5f, 5}, {0, 0, 0});
+    fs.uniforms.sunDir = glm::vec4(glm::normalize(glm::vec3(0, 1, -1.2f)), 0);
+    fs.uniforms.sunRadiance = glm::vec4(2.0f);
+    auto mean = [](const Image& img) { return meanRadiance(img).y; };
+    TermOptions o;
+    o.skyRays = 64;
+    RayScene openRays(open), roofRays(roofed);
+    const TermTruths a = PathTracer(open, openRays, sky).terms(fs, o);
+    const TermTruths b = PathTracer(roofed, roofRays, sky).terms(fs, o);
+    EXPECT_GT(mean(a.specular), 0.0);
+    EXPECT_EQ(mean(b.specular), 0.0);
+    EXPECT_GT(mean(a.reflection), 0.5);
+    EXPECT_LT(mean(b.reflection), 0.02 * mean(a.reflection));
 }
 
 TEST(PathTracer, SkySamplerDensityIntegratesToOneAndIsUnbiased) {
