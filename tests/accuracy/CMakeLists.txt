@@ -10,5 +10,7 @@ target_compile_definitions(bodhi_accuracy_tests PRIVATE BODHI_SOURCE_DIR="${CMAK
 gtest_discover_tests(bodhi_accuracy_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(bodhi_accuracy_gl_tests RegressionTest.cpp ReliefRegressionTest.cpp)
-target_link_libraries(bodhi_accuracy_gl_tests PRIVATE bodhi_accuracy bodhi_warnings GTest::gtest_main)
+# RegressionTest reads the JSON `bodhi reference` writes.
+target_link_libraries(bodhi_accuracy_gl_tests
+    PRIVATE bodhi_accuracy bodhi_warnings GTest::gtest_main nlohmann_json::nlohmann_json)
 gtest_discover_tests(bodhi_accuracy_gl_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 90)

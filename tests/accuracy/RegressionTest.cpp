@@ -9,6 +9,11 @@
 #include <filesystem>
 #include <limits>
 
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "accuracy/Commands.h"
 #include "accuracy/Evaluation.h"
 #include "accuracy/Metrics.h"
 #include "accuracy/PathTracer.h"
@@ -49,6 +54,8 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     RecordProperty("ao_mae", std::to_string(e.aoMae));
     RecordProperty("sky_occlusion_mae", std::to_string(e.skyOcclusionMae));
     RecordProperty("diffuse_rel_mae", std::to_string(e.diffuseRelMae));
+    RecordProperty("specular_rel_mae", std::to_string(e.specularRelMae));
+    RecordProperty("reflection_rel_mae", std::to_string(e.reflectionRelMae));
     EXPECT_LT(e.shadowMae, 0.02);
     EXPECT_LT(e.shadowLitButDark, 0.01);
     EXPECT_LT(e.shadowDarkButLit, 0.02);  // light bleeding
@@ -68,6 +75,7 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     // The reference's own noise must stay well below what it measures.
     EXPECT_LT(ev.reference().aoStdErrMean, 0.25 * e.aoMae);
     EXPECT_LT(ev.reference().skyVisibilityStdErrMean, 0.25 * e.skyOcclusionMae);
+    EXPECT_LT(ev.reflectionTruthNoise(), 0.25 * e.reflectionRelMae);
     // The unoccluded irradiance table (kept for comparing irradiance methods, mean ~5e-5, max
     // ~3e-3 here).
     EXPECT_LT(ev.reference().irradianceMeanRelError, 0.001);
@@ -122,6 +130,38 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     RecordProperty("final_psnr_vs_path_traced_sky_occlusion_off", std::to_string(psnrOff));
     EXPECT_GT(psnrOn, psnrOff + 0.3);
     EXPECT_GT(ssim(truth, withOcclusion), ssim(truth, without));
+}
+
+TEST(AccuracyRegression, TheReferenceRunWritesTheSpecularAndReflectionErrors) {
+    ReferenceRun run;
+    run.scene = defaultScene(96, 54);
+    const auto dir = std::filesystem::temp_directory_path() / "bodhi-reference-terms-test";
+    std::filesystem::create_directories(dir);
+    run.output = (dir / "default").string();
+    run.reference.aoRays = 16;
+    run.reference.skyRays = 64;
+    run.reference.progress = false;
+    run.path.samplesPerPixel = 0;
+    ASSERT_EQ(runReference(run), 0);
+    std::ifstream in(run.output + "_errors.json");
+    ASSERT_TRUE(in.good());
+    const nlohmann::json j = nlohmann::json::parse(in);
+    const auto& e = j.at("errors");
+    for (const char* key : {"specular_rel_mae", "reflection_rel_mae"}) {
+        ASSERT_TRUE(e.contains(key) && e.at(key).is_number()) << key;
+        const double v = e.at(key).get<double>();
+        RecordProperty(key, std::to_string(v));
+        // Finite and plausible: above the truth's noise, below "nothing alike" (2 would be a
+        // frame twice the truth everywhere).
+        EXPECT_GT(v, 0.05) << key;
+        EXPECT_LT(v, 1.5) << key;
+    }
+    const double noise = j.at("reflection_truth_noise").get<double>();
+    EXPECT_GT(noise, 0.0);
+    EXPECT_LT(noise, e.at("reflection_rel_mae").get<double>());
+    for (const char* file : {"_specular.exr", "_reflection.exr"})
+        EXPECT_TRUE(std::filesystem::exists(run.output + file)) << file;
+    std::filesystem::remove_all(dir);
 }
 
 TEST(AccuracyRegression, ASupersampledFramesTruthsAreTracedAtTheAskedSizeThroughPixelCentres) {
