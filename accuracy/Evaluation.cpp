@@ -63,6 +63,18 @@ double relativeMae(const Image& frame, const Image& truth, const Mask& scored) {
     return den > 0 ? num / den : std::nan("");
 }
 
+double meanRatio(const Image& frame, const Image& truth, const Mask& scored) {
+    double a = 0, b = 0;
+    const int ch = truth.channels;
+    for (std::size_t p = 0; p < truth.pixels(); ++p)
+        if (scored[p])
+            for (int c = 0; c < ch; ++c) {
+                a += frame.data[p * ch + c];
+                b += truth.data[p * ch + c];
+            }
+    return b > 0 ? a / b : std::nan("");
+}
+
 Image finalRgb(const core::FrameImage& frame) {
     for (const auto& s : frame.stages)
         if (s.stage == Stage::Final) return rgb8ToImage(s.rgba8, s.width, s.height);
@@ -301,6 +313,33 @@ Image Evaluator::diffuseTruth() const {
     return out;
 }
 
+double Evaluator::pointLightsRelMae(const core::FrameDesc& desc, double& ratio) const {
+    ratio = std::nan("");
+    const int w = mGBuffer.width, h = mGBuffer.height;
+    const core::PointLights& a = desc.pointLights;
+    const core::PointLights& b = mCase.desc.pointLights;
+    if (desc.width != w || desc.height != h || a.count != b.count || a.intensity != b.intensity ||
+        a.radius != b.radius)
+        return std::nan("");
+    auto composite = [&](int lights) {
+        core::FrameDesc d = desc;
+        d.pointLights.count = lights;
+        d.stages = {Stage::Composite};
+        d.format = core::ImageFormat::Exr;
+        const core::FrameImage f = mRenderer.render(d);
+        if (!f.ok()) throw std::runtime_error("render failed: " + f.error);
+        return stageImage(f, Stage::Composite, 3);
+    };
+    Image lit = composite(desc.pointLights.count);
+    const Image dark = composite(0);
+    if (lit.width != w || lit.height != h) return std::nan("");
+    for (std::size_t k = 0; k < lit.data.size(); ++k) lit.data[k] -= dark.data[k];
+    Mask scored = mTerms.hit;
+    for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= mGBuffer.geometry[p];
+    ratio = meanRatio(lit, mTerms.pointLights, scored);
+    return relativeMae(lit, mTerms.pointLights, scored);
+}
+
 void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
     Image img = rgb;
     if (img.width != mReferenceFinal.width || img.height != mReferenceFinal.height)
@@ -393,9 +432,13 @@ TermErrors Evaluator::score(const core::FrameImage& frame, const core::Quality& 
         for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= m[p];
         e.specularRelMae = relativeMae(specular, mTerms.specular, scored);
         e.reflectionRelMae = relativeMae(reflection, mTerms.reflection, scored);
+        e.specularMeanRatio = meanRatio(specular, mTerms.specular, scored);
+        e.reflectionMeanRatio = meanRatio(reflection, mTerms.reflection, scored);
     } else {
         e.specularRelMae = std::nan("");
         e.reflectionRelMae = std::nan("");
+        e.specularMeanRatio = std::nan("");
+        e.reflectionMeanRatio = std::nan("");
     }
     scoreFinal(finalRgb(frame), e);
     return e;

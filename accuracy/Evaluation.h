@@ -50,6 +50,10 @@ struct TermErrors {
     /// The same for the reflection stage against the sky's radiance x traced visibility over the
     /// glTF BRDF's specular part (TermTruths::reflection).
     double reflectionRelMae = 0;
+    /// sum frame / sum truth over the same pixels and channels: each term's bias, apart from
+    /// the per-pixel scatter its relative MAE adds to it.
+    double specularMeanRatio = 0;
+    double reflectionMeanRatio = 0;
     double finalPsnr = 0;  ///< dB, sRGB 8-bit RGB
     double finalSsim = 0;  ///< mean over R, G, B
     double finalFlip = 0;  ///< mean LDR-FLIP at kFlipPixelsPerDegree; lower is better
@@ -58,6 +62,8 @@ struct TermErrors {
 /// sum |frame - truth| / sum |truth| over the RGB of pixels where `scored` is set: a term's
 /// relative mean absolute error.
 double relativeMae(const Image& frame, const Image& truth, const Mask& scored);
+/// sum frame / sum truth over the RGB of pixels where `scored` is set.
+double meanRatio(const Image& frame, const Image& truth, const Mask& scored);
 
 /// Half-width of the penumbra band TermErrors::shadowOverPenumbra is counted over.
 inline constexpr int kPenumbraBandPixels = 2;
@@ -106,6 +112,12 @@ public:
     /// The shadow and AO truths a frame rendered with `quality` is scored against.
     const Image& shadowTruth(const core::Quality& quality) const;
     const Image& aoTruth(const core::Quality& quality) const;
+    /// The point lights' relative MAE (as specularRelMae) of `desc` rendered as asked: the
+    /// frame's point-light light is its composite less the composite of the same desc without
+    /// point lights (two renders; the lights have no stage of their own), against
+    /// TermTruths::pointLights. NaN where the desc differs from the reference's in its lights or
+    /// size. `meanRatio` gets sum frame / sum truth.
+    double pointLightsRelMae(const core::FrameDesc& desc, double& meanRatio) const;
     /// Scores an 8-bit final image (e.g. a decoded JPEG) of the full frame size.
     void scoreFinal(const Image& finalRgb, TermErrors& errors) const;
 

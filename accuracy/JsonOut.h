@@ -36,6 +36,8 @@ inline nlohmann::json toJson(const TermErrors& e) {
             {"diffuse_rel_mae", finiteOrNull(e.diffuseRelMae)},
             {"specular_rel_mae", finiteOrNull(e.specularRelMae)},
             {"reflection_rel_mae", finiteOrNull(e.reflectionRelMae)},
+            {"specular_mean_ratio", finiteOrNull(e.specularMeanRatio)},
+            {"reflection_mean_ratio", finiteOrNull(e.reflectionMeanRatio)},
             {"final_psnr", finiteOrNull(e.finalPsnr)},
             {"final_ssim", e.finalSsim},
             {"final_flip", e.finalFlip}};

@@ -297,6 +297,26 @@ struct PathTracer::Impl {
         return s.position + s.geomNormal * (glm::dot(dir, s.geomNormal) >= 0.0f ? eps : -eps);
     }
 
+    // The point lights in range, each with a shadow ray to its position.
+    glm::vec3 pointLights(const Geometry& g, const Surface& s, glm::vec3 v,
+                          const render::FrameSetup& fs, bool specular) const {
+        glm::vec3 sum(0.0f);
+        for (const auto& L : fs.lights) {
+            glm::vec3 d = glm::vec3(L.positionRadius) - s.position;
+            float dist = glm::length(d);
+            if (dist >= L.positionRadius.w || dist <= 0.0f) continue;
+            glm::vec3 l = d / dist;
+            glm::vec3 f = brdfCos(s, v, l, specular);
+            if (luminance(f) <= 0.0f) continue;
+            glm::vec3 o = offsetOrigin(s, l);
+            float reach = glm::length(glm::vec3(L.positionRadius) - o) * 0.9999f;
+            if (!g.rays.occluded(o, l, reach))
+                sum += f * glm::vec3(L.color) *
+                       gpu::pointLightFalloff(dist / L.color.w, L.positionRadius.w / L.color.w);
+        }
+        return sum;
+    }
+
     // Sun, point lights and one sky sample (MIS-weighted against BRDF sampling).
     glm::vec3 direct(const Geometry& g, const Surface& s, glm::vec3 v, const render::FrameSetup& fs,
                      float ps, bool specular, Rng& rng) const {
@@ -309,19 +329,7 @@ struct PathTracer::Impl {
             if (luminance(f) > 0.0f && !rays.occluded(offsetOrigin(s, sunDir), sunDir, kInf))
                 sum += f * sunRad;
         }
-        for (const auto& L : fs.lights) {
-            glm::vec3 d = glm::vec3(L.positionRadius) - s.position;
-            float dist = glm::length(d);
-            if (dist >= L.positionRadius.w || dist <= 0.0f) continue;
-            glm::vec3 l = d / dist;
-            glm::vec3 f = brdfCos(s, v, l, specular);
-            if (luminance(f) <= 0.0f) continue;
-            glm::vec3 o = offsetOrigin(s, l);
-            float reach = glm::length(glm::vec3(L.positionRadius) - o) * 0.9999f;
-            if (!rays.occluded(o, l, reach))
-                sum += f * glm::vec3(L.color) *
-                       gpu::pointLightFalloff(dist / L.color.w, L.positionRadius.w / L.color.w);
-        }
+        sum += pointLights(g, s, v, fs, specular);
         float pdfL;
         glm::vec3 l = skySampler.sample(rng.uniform(), rng.uniform(), pdfL);
         if (pdfL > 0.0f) {
@@ -470,6 +478,7 @@ TermTruths PathTracer::terms(const render::FrameSetup& fs, const TermOptions& o)
     out.reflection = Image(w, h, 3, 0.0f);
     out.reflectionEven = Image(w, h, 3, 0.0f);
     out.reflectionOdd = Image(w, h, 3, 0.0f);
+    out.pointLights = Image(w, h, 3, 0.0f);
     out.hit.assign(std::size_t(w) * h, 0);
     const std::shared_ptr<const DisplacedScene> displaced = mImpl->displacedFor(u, o.threads);
     const Geometry& g = displaced ? displaced->geometry : mImpl->flat;
@@ -497,6 +506,8 @@ TermTruths PathTracer::terms(const render::FrameSetup& fs, const TermOptions& o)
                     !g.rays.occluded(Impl::offsetOrigin(s, sunDir), sunDir, kInf))
                     spec = glm::min(f * sunRad, glm::vec3(gpu::kHalfMax));
             }
+            const glm::vec3 lights =
+                glm::min(mImpl->pointLights(g, s, v, fs, true), glm::vec3(gpu::kHalfMax));
             glm::dvec3 half[2];
             mImpl->reflection(g, s, v, u.skyIntensity, pairs, rng, half);
             const int even = (pairs + 1) / 2;
@@ -504,6 +515,7 @@ TermTruths PathTracer::terms(const render::FrameSetup& fs, const TermOptions& o)
                 (half[0] * double(even) + half[1] * double(pairs - even)) / double(pairs);
             for (int c = 0; c < 3; ++c) {
                 out.specular.data[i * 3 + c] = spec[c];
+                out.pointLights.data[i * 3 + c] = lights[c];
                 out.reflection.data[i * 3 + c] = float(all[c]);
                 out.reflectionEven.data[i * 3 + c] = float(half[0][c]);
                 out.reflectionOdd.data[i * 3 + c] = float(half[1][c]);

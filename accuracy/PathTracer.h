@@ -72,8 +72,9 @@ private:
 };
 
 /// Per-term truths at each pixel's first hit, traced through the pixel's centre with the tracer's
-/// own geometry and glTF BRDF: what the renderer's `specular` and `reflection` stages hold, in the
-/// same units (linear radiance before exposure, no material occlusion texture).
+/// own geometry and glTF BRDF: what the renderer's `specular` and `reflection` stages and its
+/// point lights hold, in the same units (linear radiance before exposure, no material occlusion
+/// texture).
 struct TermOptions {
     int skyRays = 256;  ///< shadow rays a pixel for the reflection truth (half lobe, half sky)
     int threads = 2;
@@ -88,6 +89,9 @@ struct TermTruths {
     Image reflection;
     /// The reflection estimate from the even and the odd sample pairs apart (its own noise).
     Image reflectionEven, reflectionOdd;
+    /// The point lights in range: each light's radiance x the whole glTF BRDF x N.L x a traced
+    /// shadow ray to the light (the renderer shadows them through the sun's visibility instead).
+    Image pointLights;
     Mask hit;  ///< the pixel's centre ray meets the scene
     double seconds = 0.0;
 };

@@ -117,6 +117,11 @@ int runReference(ReferenceRun run) {
         }
         auto frame = ev.render(sc.desc);
         TermErrors e = ev.score(frame, sc.desc.quality);
+        // The point lights need renders of their own (with and without them), so only a frame
+        // without a temporal history in it is scored for them.
+        double pointLightsRatio = std::nan("");
+        const double pointLightsMae =
+            run.temporalFrames > 0 ? std::nan("") : ev.pointLightsRelMae(sc.desc, pointLightsRatio);
         int side = int(std::lround(std::sqrt(double(ro.aoRays))));
         std::printf(
             "reference of '%s' at %dx%d: %.1f s wall so far (ray-traced truth %.1f s of it) on "
@@ -149,13 +154,18 @@ int runReference(ReferenceRun run) {
         std::printf("  diffuse  relative MAE %.4f (albedo x traced sky light past the scene)\n",
                     e.diffuseRelMae);
         std::printf(
-            "  specular relative MAE %.4f (the sun's radiance x traced visibility x the glTF "
-            "BRDF's specular lobe, at the tracer's own first hits)\n",
-            e.specularRelMae);
+            "  specular relative MAE %.4f, frame/truth %.3f (the sun's radiance x traced "
+            "visibility x the glTF BRDF's specular lobe, at the tracer's own first hits)\n",
+            e.specularRelMae, e.specularMeanRatio);
         std::printf(
-            "  reflection relative MAE %.4f (the sky x traced visibility over the glTF BRDF's "
-            "specular lobe, %d rays; the truth's own noise %.4f)\n",
-            e.reflectionRelMae, ro.skyRays, ev.reflectionTruthNoise());
+            "  reflection relative MAE %.4f, frame/truth %.3f (the sky x traced visibility over "
+            "the glTF BRDF's specular lobe, %d rays; the truth's own noise %.4f)\n",
+            e.reflectionRelMae, e.reflectionMeanRatio, ro.skyRays, ev.reflectionTruthNoise());
+        std::printf(
+            "  point lights relative MAE %.4f, frame/truth %.3f (composite less the composite "
+            "without them, against a traced shadow ray to each light; the frame shadows them "
+            "through the sun's visibility)\n",
+            pointLightsMae, pointLightsRatio);
         std::printf(
             "  final    PSNR %.2f dB, SSIM %.4f, FLIP %.4f (against the top-quality render)\n",
             e.finalPsnr, e.finalSsim, e.finalFlip);
@@ -242,7 +252,14 @@ int runReference(ReferenceRun run) {
                                 {"width", sc.desc.width},
                                 {"height", sc.desc.height},
                                 {"quality", protocol::qualityToJson(sc.desc.quality)},
-                                {"errors", toJson(e)},
+                                {"errors",
+                                 [&] {
+                                     nlohmann::json errors = toJson(e);
+                                     errors["point_lights_rel_mae"] = finiteOrNull(pointLightsMae);
+                                     errors["point_lights_mean_ratio"] =
+                                         finiteOrNull(pointLightsRatio);
+                                     return errors;
+                                 }()},
                                 {"ao_rays", side * side},
                                 {"ao_std_err_mean", ref.aoStdErrMean},
                                 {"sky_rays", ro.skyRays},

@@ -271,6 +271,47 @@ TEST(PathTracerTerms, UnderARoofTheSunAndTheSkyAreNotReflected) {
     EXPECT_LT(mean(b.reflection), 0.02 * mean(a.reflection));
 }
 
+TEST(PathTracerTerms, PointLightTruthIsTheBrdfTimesTheLightsFalloffAndIsShadowed) {
+    // One light 1.5 above the plane (its range 4, unit 1): the truth is the whole glTF BRDF x
+    // N.L x the light's colour x its falloff at each pixel's point; a roof between them hides it.
+    scene::Scene open = plane({0.8f, 0.5f, 0.2f}, 0.0f, 0.3f), roofed = open;
+    addQuad(roofed, {-50, 1, -50}, {50, 1, -50}, {50, 1, 50}, {-50, 1, 50});
+    roofed.meshes.back().indexCount = std::uint32_t(roofed.indices.size());
+    scene::LatLong sky = scene::constantLatLong(glm::vec3(0.0f));
+    render::FrameSetup fs = camera({0, 0.5f, 5}, {0, 0, 0});
+    gpu::PointLight light{};
+    light.positionRadius = {0.3f, 1.5f, 0.2f, 4.0f};
+    light.color = {2.0f, 1.0f, 0.5f, 1.0f};
+    fs.lights.push_back(light);
+    TermOptions o;
+    o.skyRays = 2;
+    RayScene openRays(open), roofRays(roofed);
+    const TermTruths a = PathTracer(open, openRays, sky).terms(fs, o);
+    const TermTruths b = PathTracer(roofed, roofRays, sky).terms(fs, o);
+    gltf::Material m;
+    m.baseColor = {0.8f, 0.5f, 0.2f};
+    m.alpha = 0.3f;
+    const glm::vec3 eye(0, 0.5f, 5), lightPos(light.positionRadius);
+    for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 12; ++x) {
+            const std::size_t i = std::size_t(y) * 12 + x;
+            ASSERT_TRUE(a.hit[i]);
+            const glm::vec3 dir = centreRay(fs, x, y);
+            const glm::vec3 p = eye + dir * (-eye.y / dir.y);
+            const float dist = glm::length(lightPos - p);
+            const glm::vec3 want =
+                dist < 4.0f ? gltf::evaluate(m, {0, 1, 0}, -dir, (lightPos - p) / dist) *
+                                  glm::vec3(light.color) * gpu::pointLightFalloff(dist, 4.0f)
+                            : glm::vec3(0.0f);
+            for (int ch = 0; ch < 3; ++ch) {
+                EXPECT_NEAR(a.pointLights.data[i * 3 + ch], want[ch], 2e-3 * want[ch] + 1e-6)
+                    << x << "," << y;
+                EXPECT_EQ(b.pointLights.data[i * 3 + ch], 0.0f) << x << "," << y;
+            }
+        }
+    EXPECT_GT(meanRadiance(a.pointLights).x, 0.0);
+}
+
 TEST(PathTracer, SkySamplerDensityIntegratesToOneAndIsUnbiased) {
     scene::LatLong sky;
     sky.width = 64;

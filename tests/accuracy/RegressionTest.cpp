@@ -147,7 +147,7 @@ TEST(AccuracyRegression, TheReferenceRunWritesTheSpecularAndReflectionErrors) {
     ASSERT_TRUE(in.good());
     const nlohmann::json j = nlohmann::json::parse(in);
     const auto& e = j.at("errors");
-    for (const char* key : {"specular_rel_mae", "reflection_rel_mae"}) {
+    for (const char* key : {"specular_rel_mae", "reflection_rel_mae", "point_lights_rel_mae"}) {
         ASSERT_TRUE(e.contains(key) && e.at(key).is_number()) << key;
         const double v = e.at(key).get<double>();
         RecordProperty(key, std::to_string(v));
@@ -155,6 +155,12 @@ TEST(AccuracyRegression, TheReferenceRunWritesTheSpecularAndReflectionErrors) {
         // frame twice the truth everywhere).
         EXPECT_GT(v, 0.05) << key;
         EXPECT_LT(v, 1.5) << key;
+    }
+    for (const char* key :
+         {"specular_mean_ratio", "reflection_mean_ratio", "point_lights_mean_ratio"}) {
+        ASSERT_TRUE(e.contains(key) && e.at(key).is_number()) << key;
+        EXPECT_GT(e.at(key).get<double>(), 0.2) << key;
+        EXPECT_LT(e.at(key).get<double>(), 5.0) << key;
     }
     const double noise = j.at("reflection_truth_noise").get<double>();
     EXPECT_GT(noise, 0.0);
