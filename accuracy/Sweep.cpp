@@ -119,9 +119,10 @@ namespace {
 // Every term but the final's as not applicable (NaN: an empty CSV cell, no chart point).
 void keepFinalOnly(TermErrors& e) {
     const double na = std::numeric_limits<double>::quiet_NaN();
-    for (double* t : {&e.shadowMae, &e.shadowLitButDark, &e.shadowDarkButLit, &e.shadowOverShadowed,
-                      &e.shadowOverPenumbra, &e.aoMae, &e.aoRmse, &e.skyOcclusionMae,
-                      &e.diffuseRelMae})
+    for (double* t :
+         {&e.shadowMae, &e.shadowLitButDark, &e.shadowDarkButLit, &e.shadowOverShadowed,
+          &e.shadowOverPenumbra, &e.aoMae, &e.aoRmse, &e.skyOcclusionMae, &e.diffuseRelMae,
+          &e.specularRelMae, &e.reflectionRelMae, &e.specularMeanRatio, &e.reflectionMeanRatio})
         *t = na;
 }
 }  // namespace
