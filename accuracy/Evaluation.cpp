@@ -134,9 +134,17 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     mAoByRadius[sc.desc.quality.ssaoRadius] = mReference.ao;
     const SkySampler skySampler(env);
     traceSkyLight(*mRays, mGBuffer, skySampler, mOptions, mReference);
-    step("tracing the specular and reflection truths");
-    mTracer = std::make_unique<PathTracer>(cpu, *mRays, env);
-    {
+    step("tracing the specular, reflection and point-light truths");
+    try {
+        mTracer = std::make_unique<PathTracer>(cpu, *mRays, env);
+    } catch (const std::runtime_error& refused) {
+        // A scene the path tracer refuses (alpha cut-outs) keeps its other truths; these
+        // three figures are then NaN.
+        mTracerRefusal = refused.what();
+        std::fprintf(stderr, "  %s: specular, reflection and point lights not scored\n",
+                     refused.what());
+    }
+    if (mTracer) {
         TermOptions to;
         to.skyRays = options.skyRays;
         to.threads = options.threads;
@@ -171,6 +179,7 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     for (std::size_t i = 0; i < mSunLit.size(); ++i) mSunLit[i] = mSunWeight.data[i] > kLitNdotL;
     if (options.finalTruthSpp > 0) {
         step("path-tracing the direct-lighting truth to score the final against");
+        if (!mTracer) throw std::runtime_error(mTracerRefusal);
         PathOptions p;
         p.samplesPerPixel = options.finalTruthSpp;
         p.bounces = 1;
@@ -188,6 +197,11 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
 }
 
 Evaluator::~Evaluator() = default;
+
+const PathTracer& Evaluator::tracer() const {
+    if (!mTracer) throw std::runtime_error(mTracerRefusal);
+    return *mTracer;
+}
 
 GBuffer Evaluator::renderGBuffer(core::FrameDesc desc, const render::FrameSetup& setup) const {
     desc.stages = {Stage::Depth, Stage::Normals};  // all the rays start from
@@ -318,8 +332,8 @@ double Evaluator::pointLightsRelMae(const core::FrameDesc& desc, double& ratio) 
     const int w = mGBuffer.width, h = mGBuffer.height;
     const core::PointLights& a = desc.pointLights;
     const core::PointLights& b = mCase.desc.pointLights;
-    if (desc.width != w || desc.height != h || a.count != b.count || a.intensity != b.intensity ||
-        a.radius != b.radius)
+    if (!mTracer || desc.width != w || desc.height != h || a.count != b.count ||
+        a.intensity != b.intensity || a.radius != b.radius)
         return std::nan("");
     auto composite = [&](int lights) {
         core::FrameDesc d = desc;
@@ -427,7 +441,7 @@ TermErrors Evaluator::score(const core::FrameImage& frame, const core::Quality& 
     // see the scene, at the reference's size.
     Image specular = stageImage(frame, Stage::Specular, 3);
     Image reflection = stageImage(frame, Stage::Reflection, 3);
-    if (specular.width == w && specular.height == h) {
+    if (mTracer && specular.width == w && specular.height == h) {
         Mask scored = mTerms.hit;
         for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= m[p];
         e.specularRelMae = relativeMae(specular, mTerms.specular, scored);

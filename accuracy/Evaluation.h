@@ -18,7 +18,8 @@
 namespace bodhi::accuracy {
 
 /// Error of one frame, per approximated term. Shadow, ssao and diffuse are against the Embree
-/// reference over surface pixels; final is against the renderer's own top-quality frame, or the
+/// reference over surface pixels; specular and reflection against the path tracer's per-term
+/// truths (TermTruths); final is against the renderer's own top-quality frame, or the
 /// path-traced truth (ReferenceOptions::finalTruthSpp).
 struct TermErrors {
     /// |VSM visibility - ray-traced visibility| weighted by max(0, N.L): the error in the sun's
@@ -134,9 +135,11 @@ public:
     const scene::Scene& cpuScene() const { return mScene; }
     const RayScene& rays() const { return *mRays; }
     const scene::LatLong& sky() const { return mSky; }
-    /// The path tracer of the same scene (its displaced height fields kept between renders).
-    const PathTracer& tracer() const { return *mTracer; }
-    /// The specular and reflection truths of the frame, traced once.
+    /// The path tracer of the same scene (its displaced height fields kept between renders);
+    /// throws the tracer's refusal where it refuses the scene (alpha cut-outs).
+    const PathTracer& tracer() const;
+    /// The specular, reflection and point-light truths of the frame, traced once (empty where
+    /// the tracer refuses the scene).
     const TermTruths& termTruths() const { return mTerms; }
     /// The reflection truth's own noise relative to its mean: sum |even - odd| / 2 over
     /// sum |truth|, the expected |truth - converged| of the full estimate, over the scored pixels.
@@ -155,7 +158,8 @@ private:
     scene::LatLong mSky;
     render::FrameSetup mSetup;
     std::unique_ptr<RayScene> mRays;
-    std::unique_ptr<PathTracer> mTracer;
+    std::unique_ptr<PathTracer> mTracer;  ///< null where it refuses the scene
+    std::string mTracerRefusal;
     TermTruths mTerms;
     double mReflectionNoise = 0;
     GBuffer mGBuffer;

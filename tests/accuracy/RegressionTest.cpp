@@ -404,6 +404,57 @@ TEST(AccuracyRegression, AWronglyWoundGroundIsTracedAndScoredLikeARightlyWoundOn
     EXPECT_GT(psnr(truths[0], truths[1]), 30.0);
     EXPECT_NEAR(errors[1].finalPsnr, errors[0].finalPsnr, 1.0);
     EXPECT_NEAR(errors[1].diffuseRelMae, errors[0].diffuseRelMae, 0.02);
+    // The specular and reflection truths face the ground by the geometry too.
+    EXPECT_NEAR(errors[1].specularRelMae, errors[0].specularRelMae, 0.02);
+    EXPECT_NEAR(errors[1].specularMeanRatio, errors[0].specularMeanRatio, 0.02);
+    EXPECT_NEAR(errors[1].reflectionMeanRatio, errors[0].reflectionMeanRatio, 0.05);
+}
+
+// The path tracer refuses alpha cut-outs by name; the Evaluator keeps the truths that do not
+// need it and leaves the specular, reflection and point-light figures not applicable.
+TEST(AccuracyRegression, ASceneThePathTracerRefusesIsScoredWithoutItsTerms) {
+    const auto dir = std::filesystem::temp_directory_path() / "bodhi-refused-test";
+    std::filesystem::create_directories(dir);
+    scene::Scene s;
+    scene::Material m;
+    m.name = "cut-out ground";
+    m.alphaMode = scene::AlphaMode::Mask;
+    s.materials.push_back(m);
+    for (glm::vec3 p : {glm::vec3(-4, 0, -4), {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) {
+        scene::Vertex v{};
+        v.position = p;
+        v.normal = {0, 1, 0};
+        s.vertices.push_back(v);
+        s.bounds.add(p);
+    }
+    s.indices = {0, 1, 2, 0, 2, 3};
+    s.meshes.push_back({0, 6, 0, {}});
+    const std::string path = (dir / "cutout.glb").string();
+    scene::saveGltf(s, path);
+    render::RendererOptions opts = quiet();
+    opts.scenePath = path;
+    render::Renderer renderer(opts);
+    SceneCase sc = defaultScene(64, 36);
+    sc.scenePath = path;
+    ReferenceOptions ro;
+    ro.aoRays = 16;
+    ro.skyRays = 16;
+    ro.progress = false;
+    const Evaluator ev(renderer, sc, render::resolveAssetDir("", core::dataDir()), ro);
+    const TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality);
+    EXPECT_TRUE(std::isfinite(e.diffuseRelMae));
+    EXPECT_TRUE(std::isnan(e.specularRelMae));
+    EXPECT_TRUE(std::isnan(e.reflectionRelMae));
+    double ratio = 0;
+    EXPECT_TRUE(std::isnan(ev.pointLightsRelMae(sc.desc, ratio)));
+    try {
+        ev.tracer();
+        ADD_FAILURE() << "the tracer of a refused scene";
+    } catch (const std::runtime_error& refused) {
+        EXPECT_NE(std::string(refused.what()).find("cut-out ground"), std::string::npos)
+            << refused.what();
+    }
+    std::filesystem::remove_all(dir);
 }
 
 }  // namespace
