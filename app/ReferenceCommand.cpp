@@ -11,8 +11,9 @@ void addReferenceOptions(CLI::App& app, accuracy::ReferenceOptions& options) {
     app.add_option("--ao-rays", options.aoRays, "reference AO rays per pixel, rounded to a square")
         ->check(CLI::Range(1, 65536))
         ->capture_default_str();
-    app.add_option("--sky-rays", options.skyRays,
-                   "reference sky-light rays per pixel (sky occlusion and diffuse truth)")
+    app.add_option(
+           "--sky-rays", options.skyRays,
+           "reference sky-light rays per pixel (sky occlusion, diffuse and reflection truths)")
         ->check(CLI::Range(2, 65536))
         ->capture_default_str();
     app.add_option("--threads", options.threads, "reference tracing threads")
@@ -38,7 +39,9 @@ Command addReferenceCommand(CLI::App& root) {
     r.scene.desc.height = 180;
     r.path.bounces = 4;
     CLI::App* app = root.add_subcommand(
-        "reference", "ray-trace the truth for shadow, SSAO and sky irradiance, score the renderer");
+        "reference",
+        "ray-trace the truth of each term (shadow, sky occlusion, SSAO, diffuse, specular, "
+        "reflection, point lights) and of the final, score the renderer");
     app->add_option_function<std::string>(
         "--scene",
         [&r](const std::string& v) {
@@ -87,7 +90,8 @@ Command addReferenceCommand(CLI::App& root) {
     addOrbitOption(*app, r.orbitDegPerS);
     addQualityOptions(*app, r.scene.desc.quality);
     app->add_option("-o,--output", r.output,
-                    "writes PREFIX_{shadow,ao,diffuse,sky_visibility}.exr (truth), PNG views of "
+                    "writes PREFIX_{shadow,ao,diffuse,sky_visibility,specular,reflection}.exr "
+                    "(truth), PNG views of "
                     "shadow and ao, "
                     "PREFIX_truth_{direct,full}.{exr,png} (path-traced final), PREFIX_final.png "
                     "(the renderer's), PREFIX_flip_{direct,full}.png (its FLIP map against each "
