@@ -150,7 +150,10 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
         to.threads = options.threads;
         mTerms = mTracer->terms(setup, to);
         Mask scored = mTerms.hit;
-        for (std::size_t i = 0; i < scored.size(); ++i) scored[i] &= mGBuffer.geometry[i];
+        for (std::size_t i = 0; i < scored.size(); ++i) {
+            scored[i] &= mGBuffer.geometry[i];
+            mTermPixels += scored[i];
+        }
         double diff = 0, sum = 0;
         for (std::size_t k = 0; k < mTerms.reflection.data.size(); ++k)
             if (scored[k / 3]) {

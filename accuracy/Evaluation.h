@@ -144,6 +144,8 @@ public:
     /// The reflection truth's own noise relative to its mean: sum |even - odd| / 2 over
     /// sum |truth|, the expected |truth - converged| of the full estimate, over the scored pixels.
     double reflectionTruthNoise() const { return mReflectionNoise; }
+    /// How many pixels the specular, reflection and point-light figures are over.
+    std::size_t termTruthPixels() const { return mTermPixels; }
     const render::FrameSetup& setup() const { return mSetup; }
     /// The AO truth's radius at the frame's quality, in world units.
     float aoRadiusWorld() const { return mOptions.aoRadius; }
@@ -162,6 +164,7 @@ private:
     std::string mTracerRefusal;
     TermTruths mTerms;
     double mReflectionNoise = 0;
+    std::size_t mTermPixels = 0;
     GBuffer mGBuffer;
     Reference mReference;
     std::array<glm::vec3, 9> mSh{};

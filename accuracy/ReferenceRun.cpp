@@ -265,6 +265,11 @@ int runReference(ReferenceRun run) {
                                 {"sky_rays", ro.skyRays},
                                 {"sky_visibility_std_err_mean", ref.skyVisibilityStdErrMean},
                                 {"reflection_truth_noise", ev.reflectionTruthNoise()},
+                                {"term_truth_pixels", ev.termTruthPixels()},
+                                {"term_truth_pixels_are",
+                                 "specular, reflection and point_lights figures: the pixels "
+                                 "where both the frame's G-buffer and the truth's centre ray "
+                                 "see the scene"},
                                 {"specular_truth_seconds", ev.termTruths().seconds},
                                 {"ao_radius_world", ev.aoRadiusWorld()},
                                 {"convergence", convergenceJson},

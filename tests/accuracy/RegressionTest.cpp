@@ -173,6 +173,10 @@ TEST(AccuracyRegression, TheReferenceRunWritesTheSpecularAndReflectionErrors) {
         EXPECT_GT(e.at(key).get<double>(), 0.2) << key;
         EXPECT_LT(e.at(key).get<double>(), 5.0) << key;
     }
+    // The figures are over the pixels that see the scene: most of the frame, not the sky's.
+    const auto pixels = j.at("term_truth_pixels").get<std::size_t>();
+    EXPECT_GT(pixels, 96u * 54u / 2);
+    EXPECT_LT(pixels, 96u * 54u);
     const double noise = j.at("reflection_truth_noise").get<double>();
     EXPECT_GT(noise, 0.0);
     EXPECT_LT(noise, e.at("reflection_rel_mae").get<double>());
