@@ -20,7 +20,8 @@ constexpr float kLitNdotL = 0.1f;
 }  // namespace
 
 std::vector<Stage> evaluationStages() {
-    return {Stage::Depth, Stage::Normals, Stage::Shadow, Stage::Diffuse, Stage::Ssao, Stage::Final};
+    return {Stage::Depth,    Stage::Normals,    Stage::Shadow, Stage::Diffuse,
+            Stage::Specular, Stage::Reflection, Stage::Ssao,   Stage::Final};
 }
 
 core::Quality topQuality(const core::Quality& base) {
@@ -46,6 +47,32 @@ std::string finalReferenceName(const ReferenceOptions& o) {
     return o.finalTruthSpp > 0
                ? "path-traced direct truth (" + std::to_string(o.finalTruthSpp) + " spp)"
                : std::string("top-quality frame");
+}
+
+double relativeMae(const Image& frame, const Image& truth, const Mask& scored) {
+    double num = 0, den = 0;
+    const int ch = truth.channels;
+    for (std::size_t p = 0; p < truth.pixels(); ++p) {
+        if (!scored[p]) continue;
+        for (int c = 0; c < ch; ++c) {
+            const std::size_t k = p * ch + c;
+            num += std::abs(double(frame.data[k]) - truth.data[k]);
+            den += std::abs(double(truth.data[k]));
+        }
+    }
+    return den > 0 ? num / den : std::nan("");
+}
+
+double meanRatio(const Image& frame, const Image& truth, const Mask& scored) {
+    double a = 0, b = 0;
+    const int ch = truth.channels;
+    for (std::size_t p = 0; p < truth.pixels(); ++p)
+        if (scored[p])
+            for (int c = 0; c < ch; ++c) {
+                a += frame.data[p * ch + c];
+                b += truth.data[p * ch + c];
+            }
+    return b > 0 ? a / b : std::nan("");
 }
 
 Image finalRgb(const core::FrameImage& frame) {
@@ -107,6 +134,35 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     mAoByRadius[sc.desc.quality.ssaoRadius] = mReference.ao;
     const SkySampler skySampler(env);
     traceSkyLight(*mRays, mGBuffer, skySampler, mOptions, mReference);
+    step("tracing the specular, reflection and point-light truths");
+    try {
+        mTracer = std::make_unique<PathTracer>(cpu, *mRays, env);
+    } catch (const std::runtime_error& refused) {
+        // A scene the path tracer refuses (alpha cut-outs) keeps its other truths; these
+        // three figures are then NaN.
+        mTracerRefusal = refused.what();
+        std::fprintf(stderr, "  %s: specular, reflection and point lights not scored\n",
+                     refused.what());
+    }
+    if (mTracer) {
+        TermOptions to;
+        to.skyRays = options.skyRays;
+        to.threads = options.threads;
+        mTerms = mTracer->terms(setup, to);
+        Mask scored = mTerms.hit;
+        for (std::size_t i = 0; i < scored.size(); ++i) {
+            scored[i] &= mGBuffer.geometry[i];
+            mTermPixels += scored[i];
+        }
+        double diff = 0, sum = 0;
+        for (std::size_t k = 0; k < mTerms.reflection.data.size(); ++k)
+            if (scored[k / 3]) {
+                diff +=
+                    std::abs(double(mTerms.reflectionEven.data[k]) - mTerms.reflectionOdd.data[k]);
+                sum += std::abs(double(mTerms.reflection.data[k]));
+            }
+        mReflectionNoise = sum > 0 ? 0.5 * diff / sum : 0.0;
+    }
     {
         step("rendering the diffuse without sky occlusion (the albedo the truth is lit with)");
         core::FrameDesc open = base;
@@ -126,12 +182,13 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     for (std::size_t i = 0; i < mSunLit.size(); ++i) mSunLit[i] = mSunWeight.data[i] > kLitNdotL;
     if (options.finalTruthSpp > 0) {
         step("path-tracing the direct-lighting truth to score the final against");
+        if (!mTracer) throw std::runtime_error(mTracerRefusal);
         PathOptions p;
         p.samplesPerPixel = options.finalTruthSpp;
         p.bounces = 1;
         p.threads = options.threads;
         p.progress = options.progress;
-        const PathImage truth = PathTracer(cpu, *mRays, env).render(setup, p);
+        const PathImage truth = mTracer->render(setup, p);
         mReferenceFinal = displayImage(truth.radiance, sc.desc.exposure);
     } else {
         core::FrameDesc top = sc.desc;
@@ -143,6 +200,11 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
 }
 
 Evaluator::~Evaluator() = default;
+
+const PathTracer& Evaluator::tracer() const {
+    if (!mTracer) throw std::runtime_error(mTracerRefusal);
+    return *mTracer;
+}
 
 GBuffer Evaluator::renderGBuffer(core::FrameDesc desc, const render::FrameSetup& setup) const {
     desc.stages = {Stage::Depth, Stage::Normals};  // all the rays start from
@@ -268,6 +330,33 @@ Image Evaluator::diffuseTruth() const {
     return out;
 }
 
+double Evaluator::pointLightsRelMae(const core::FrameDesc& desc, double& ratio) const {
+    ratio = std::nan("");
+    const int w = mGBuffer.width, h = mGBuffer.height;
+    const core::PointLights& a = desc.pointLights;
+    const core::PointLights& b = mCase.desc.pointLights;
+    if (!mTracer || desc.width != w || desc.height != h || a.count != b.count ||
+        a.intensity != b.intensity || a.radius != b.radius)
+        return std::nan("");
+    auto composite = [&](int lights) {
+        core::FrameDesc d = desc;
+        d.pointLights.count = lights;
+        d.stages = {Stage::Composite};
+        d.format = core::ImageFormat::Exr;
+        const core::FrameImage f = mRenderer.render(d);
+        if (!f.ok()) throw std::runtime_error("render failed: " + f.error);
+        return stageImage(f, Stage::Composite, 3);
+    };
+    Image lit = composite(desc.pointLights.count);
+    const Image dark = composite(0);
+    if (lit.width != w || lit.height != h) return std::nan("");
+    for (std::size_t k = 0; k < lit.data.size(); ++k) lit.data[k] -= dark.data[k];
+    Mask scored = mTerms.hit;
+    for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= mGBuffer.geometry[p];
+    ratio = meanRatio(lit, mTerms.pointLights, scored);
+    return relativeMae(lit, mTerms.pointLights, scored);
+}
+
 void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
     Image img = rgb;
     if (img.width != mReferenceFinal.width || img.height != mReferenceFinal.height)
@@ -277,8 +366,7 @@ void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
     e.finalFlip = flip(mReferenceFinal, img);
 }
 
-TermErrors Evaluator::score(const core::FrameImage& frame,
-                            const core::Quality& quality) const {
+TermErrors Evaluator::score(const core::FrameImage& frame, const core::Quality& quality) const {
     const Image& shadowRef = shadowTruth(quality);
     const int w = mGBuffer.width, h = mGBuffer.height;
     auto fullSize = [&](Image img) {
@@ -351,6 +439,23 @@ TermErrors Evaluator::score(const core::FrameImage& frame,
     } else {
         e.diffuseRelMae = std::nan("");
         e.skyOcclusionMae = std::nan("");
+    }
+    // Specular and reflection against the tracer's own first hits, over the pixels where both
+    // see the scene, at the reference's size.
+    Image specular = stageImage(frame, Stage::Specular, 3);
+    Image reflection = stageImage(frame, Stage::Reflection, 3);
+    if (mTracer && specular.width == w && specular.height == h) {
+        Mask scored = mTerms.hit;
+        for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= m[p];
+        e.specularRelMae = relativeMae(specular, mTerms.specular, scored);
+        e.reflectionRelMae = relativeMae(reflection, mTerms.reflection, scored);
+        e.specularMeanRatio = meanRatio(specular, mTerms.specular, scored);
+        e.reflectionMeanRatio = meanRatio(reflection, mTerms.reflection, scored);
+    } else {
+        e.specularRelMae = std::nan("");
+        e.reflectionRelMae = std::nan("");
+        e.specularMeanRatio = std::nan("");
+        e.reflectionMeanRatio = std::nan("");
     }
     scoreFinal(finalRgb(frame), e);
     return e;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "accuracy/PathTracer.h"
 #include "accuracy/Reference.h"
 #include "core/FrameDesc.h"
 #include "renderer/FrameSetup.h"
@@ -17,7 +18,8 @@
 namespace bodhi::accuracy {
 
 /// Error of one frame, per approximated term. Shadow, ssao and diffuse are against the Embree
-/// reference over surface pixels; final is against the renderer's own top-quality frame, or the
+/// reference over surface pixels; specular and reflection against the path tracer's per-term
+/// truths (TermTruths); final is against the renderer's own top-quality frame, or the
 /// path-traced truth (ReferenceOptions::finalTruthSpp).
 struct TermErrors {
     /// |VSM visibility - ray-traced visibility| weighted by max(0, N.L): the error in the sun's
@@ -42,18 +44,35 @@ struct TermErrors {
     /// sum |diffuse - truth| / sum |truth| over RGB; the truth is the albedo times the traced
     /// sky irradiance past the scene (sky visibility included) over pi.
     double diffuseRelMae = 0;
+    /// sum |specular - truth| / sum |truth| over RGB of the pixels where both the frame and the
+    /// truth's centre ray see the scene; the truth is the sun's radiance x traced visibility x
+    /// the specular part of the glTF BRDF (TermTruths::specular).
+    double specularRelMae = 0;
+    /// The same for the reflection stage against the sky's radiance x traced visibility over the
+    /// glTF BRDF's specular part (TermTruths::reflection).
+    double reflectionRelMae = 0;
+    /// sum frame / sum truth over the same pixels and channels: each term's bias, apart from
+    /// the per-pixel scatter its relative MAE adds to it.
+    double specularMeanRatio = 0;
+    double reflectionMeanRatio = 0;
     double finalPsnr = 0;  ///< dB, sRGB 8-bit RGB
     double finalSsim = 0;  ///< mean over R, G, B
     double finalFlip = 0;  ///< mean LDR-FLIP at kFlipPixelsPerDegree; lower is better
 };
+
+/// sum |frame - truth| / sum |truth| over the RGB of pixels where `scored` is set: a term's
+/// relative mean absolute error.
+double relativeMae(const Image& frame, const Image& truth, const Mask& scored);
+/// sum frame / sum truth over the RGB of pixels where `scored` is set.
+double meanRatio(const Image& frame, const Image& truth, const Mask& scored);
 
 /// Half-width of the penumbra band TermErrors::shadowOverPenumbra is counted over.
 inline constexpr int kPenumbraBandPixels = 2;
 
 struct SceneCase {
     std::string name;
-    std::string scenePath;     ///< glTF; empty = the renderer's default scene
-    core::FrameDesc desc;  ///< size, camera, light; quality is the sweep's starting point
+    std::string scenePath;  ///< glTF; empty = the renderer's default scene
+    core::FrameDesc desc;   ///< size, camera, light; quality is the sweep's starting point
 };
 
 /// The stages every scored frame needs (all from one render).
@@ -94,6 +113,12 @@ public:
     /// The shadow and AO truths a frame rendered with `quality` is scored against.
     const Image& shadowTruth(const core::Quality& quality) const;
     const Image& aoTruth(const core::Quality& quality) const;
+    /// The point lights' relative MAE (as specularRelMae) of `desc` rendered as asked: the
+    /// frame's point-light light is its composite less the composite of the same desc without
+    /// point lights (two renders; the lights have no stage of their own), against
+    /// TermTruths::pointLights. NaN where the desc differs from the reference's in its lights or
+    /// size. `meanRatio` gets sum frame / sum truth.
+    double pointLightsRelMae(const core::FrameDesc& desc, double& meanRatio) const;
     /// Scores an 8-bit final image (e.g. a decoded JPEG) of the full frame size.
     void scoreFinal(const Image& finalRgb, TermErrors& errors) const;
 
@@ -110,6 +135,17 @@ public:
     const scene::Scene& cpuScene() const { return mScene; }
     const RayScene& rays() const { return *mRays; }
     const scene::LatLong& sky() const { return mSky; }
+    /// The path tracer of the same scene (its displaced height fields kept between renders);
+    /// throws the tracer's refusal where it refuses the scene (alpha cut-outs).
+    const PathTracer& tracer() const;
+    /// The specular, reflection and point-light truths of the frame, traced once (empty where
+    /// the tracer refuses the scene).
+    const TermTruths& termTruths() const { return mTerms; }
+    /// The reflection truth's own noise relative to its mean: sum |even - odd| / 2 over
+    /// sum |truth|, the expected |truth - converged| of the full estimate, over the scored pixels.
+    double reflectionTruthNoise() const { return mReflectionNoise; }
+    /// How many pixels the specular, reflection and point-light figures are over.
+    std::size_t termTruthPixels() const { return mTermPixels; }
     const render::FrameSetup& setup() const { return mSetup; }
     /// The AO truth's radius at the frame's quality, in world units.
     float aoRadiusWorld() const { return mOptions.aoRadius; }
@@ -124,6 +160,11 @@ private:
     scene::LatLong mSky;
     render::FrameSetup mSetup;
     std::unique_ptr<RayScene> mRays;
+    std::unique_ptr<PathTracer> mTracer;  ///< null where it refuses the scene
+    std::string mTracerRefusal;
+    TermTruths mTerms;
+    double mReflectionNoise = 0;
+    std::size_t mTermPixels = 0;
     GBuffer mGBuffer;
     Reference mReference;
     std::array<glm::vec3, 9> mSh{};

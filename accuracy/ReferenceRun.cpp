@@ -117,6 +117,11 @@ int runReference(ReferenceRun run) {
         }
         auto frame = ev.render(sc.desc);
         TermErrors e = ev.score(frame, sc.desc.quality);
+        // The point lights need renders of their own (with and without them), so only a frame
+        // without a temporal history in it is scored for them.
+        double pointLightsRatio = std::nan("");
+        const double pointLightsMae =
+            run.temporalFrames > 0 ? std::nan("") : ev.pointLightsRelMae(sc.desc, pointLightsRatio);
         int side = int(std::lround(std::sqrt(double(ro.aoRays))));
         std::printf(
             "reference of '%s' at %dx%d: %.1f s wall so far (ray-traced truth %.1f s of it) on "
@@ -149,6 +154,19 @@ int runReference(ReferenceRun run) {
         std::printf("  diffuse  relative MAE %.4f (albedo x traced sky light past the scene)\n",
                     e.diffuseRelMae);
         std::printf(
+            "  specular relative MAE %.4f, frame/truth %.3f (the sun's radiance x traced "
+            "visibility x the glTF BRDF's specular lobe, at the tracer's own first hits)\n",
+            e.specularRelMae, e.specularMeanRatio);
+        std::printf(
+            "  reflection relative MAE %.4f, frame/truth %.3f (the sky x traced visibility over "
+            "the glTF BRDF's specular lobe, %d rays; the truth's own noise %.4f)\n",
+            e.reflectionRelMae, e.reflectionMeanRatio, ro.skyRays, ev.reflectionTruthNoise());
+        std::printf(
+            "  point lights relative MAE %.4f, frame/truth %.3f (composite less the composite "
+            "without them, against a traced shadow ray to each light; the frame shadows them "
+            "through the sun's visibility)\n",
+            pointLightsMae, pointLightsRatio);
+        std::printf(
             "  final    PSNR %.2f dB, SSIM %.4f, FLIP %.4f (against the top-quality render)\n",
             e.finalPsnr, e.finalSsim, e.finalFlip);
         nlohmann::json truthJson = nlohmann::json::object();
@@ -159,7 +177,7 @@ int runReference(ReferenceRun run) {
         const Image lossless = finalRgb(frame);
         if (!output.empty()) writePng(output + "_final.png", lossless);
         if (po.samplesPerPixel > 0) {
-            PathTracer tracer(ev.cpuScene(), ev.rays(), ev.sky());
+            const PathTracer& tracer = ev.tracer();
             const float exposure = sc.desc.exposure;
             Image jpeg = [&] {
                 const core::StageImage* fin = nullptr;
@@ -228,23 +246,41 @@ int runReference(ReferenceRun run) {
             writePng(output + "_ao.png", aoTruth);
             writeExr(output + "_diffuse.exr", ev.diffuseTruth());
             writeExr(output + "_sky_visibility.exr", ref.skyVisibility);
+            writeExr(output + "_specular.exr", ev.termTruths().specular);
+            writeExr(output + "_reflection.exr", ev.termTruths().reflection);
             nlohmann::json j = {{"scene", sc.name},
                                 {"width", sc.desc.width},
                                 {"height", sc.desc.height},
                                 {"quality", protocol::qualityToJson(sc.desc.quality)},
-                                {"errors", toJson(e)},
+                                {"errors",
+                                 [&] {
+                                     nlohmann::json errors = toJson(e);
+                                     errors["point_lights_rel_mae"] = finiteOrNull(pointLightsMae);
+                                     errors["point_lights_mean_ratio"] =
+                                         finiteOrNull(pointLightsRatio);
+                                     return errors;
+                                 }()},
                                 {"ao_rays", side * side},
                                 {"ao_std_err_mean", ref.aoStdErrMean},
                                 {"sky_rays", ro.skyRays},
                                 {"sky_visibility_std_err_mean", ref.skyVisibilityStdErrMean},
+                                {"reflection_truth_noise", ev.reflectionTruthNoise()},
+                                {"term_truth_pixels", ev.termTruthPixels()},
+                                {"term_truth_pixels_are",
+                                 "specular, reflection and point_lights figures: the pixels "
+                                 "where both the frame's G-buffer and the truth's centre ray "
+                                 "see the scene"},
+                                {"specular_truth_seconds", ev.termTruths().seconds},
                                 {"ao_radius_world", ev.aoRadiusWorld()},
                                 {"convergence", convergenceJson},
                                 {"seconds", ref.seconds},
                                 {"wall_seconds", wall()},
                                 {"path_traced", truthJson}};
             std::ofstream(output + "_errors.json") << j.dump(2) << "\n";
-            std::printf("wrote %s_{shadow,ao,diffuse,sky_visibility}.exr and %s_errors.json\n",
-                        output.c_str(), output.c_str());
+            std::printf(
+                "wrote %s_{shadow,ao,diffuse,sky_visibility,specular,reflection}.exr and "
+                "%s_errors.json\n",
+                output.c_str(), output.c_str());
         }
         std::printf("done in %.1f s wall\n", wall());
     } catch (const std::exception& ex) {

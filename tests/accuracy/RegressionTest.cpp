@@ -9,6 +9,11 @@
 #include <filesystem>
 #include <limits>
 
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "accuracy/Commands.h"
 #include "accuracy/Evaluation.h"
 #include "accuracy/Metrics.h"
 #include "accuracy/PathTracer.h"
@@ -49,6 +54,8 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     RecordProperty("ao_mae", std::to_string(e.aoMae));
     RecordProperty("sky_occlusion_mae", std::to_string(e.skyOcclusionMae));
     RecordProperty("diffuse_rel_mae", std::to_string(e.diffuseRelMae));
+    RecordProperty("specular_rel_mae", std::to_string(e.specularRelMae));
+    RecordProperty("reflection_rel_mae", std::to_string(e.reflectionRelMae));
     EXPECT_LT(e.shadowMae, 0.02);
     EXPECT_LT(e.shadowLitButDark, 0.01);
     EXPECT_LT(e.shadowDarkButLit, 0.02);  // light bleeding
@@ -68,6 +75,18 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     // The reference's own noise must stay well below what it measures.
     EXPECT_LT(ev.reference().aoStdErrMean, 0.25 * e.aoMae);
     EXPECT_LT(ev.reference().skyVisibilityStdErrMean, 0.25 * e.skyOcclusionMae);
+    EXPECT_LT(ev.reflectionTruthNoise(), 0.25 * e.reflectionRelMae);
+    // The sun's lobe and the sky's against the glTF BRDF's: far apart per pixel (Beckmann and the
+    // split sum against GGX, 0.87 and 0.88 here) and brighter on average (1.53x, 1.31x), but a
+    // black stage would score 1.0 and a doubled one a ratio near 3.
+    RecordProperty("specular_mean_ratio", std::to_string(e.specularMeanRatio));
+    RecordProperty("reflection_mean_ratio", std::to_string(e.reflectionMeanRatio));
+    EXPECT_LT(e.specularRelMae, 0.95);
+    EXPECT_LT(e.reflectionRelMae, 0.95);
+    EXPECT_GT(e.specularMeanRatio, 0.5);
+    EXPECT_LT(e.specularMeanRatio, 2.0);
+    EXPECT_GT(e.reflectionMeanRatio, 0.5);
+    EXPECT_LT(e.reflectionMeanRatio, 2.0);
     // The unoccluded irradiance table (kept for comparing irradiance methods, mean ~5e-5, max
     // ~3e-3 here).
     EXPECT_LT(ev.reference().irradianceMeanRelError, 0.001);
@@ -122,6 +141,48 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     RecordProperty("final_psnr_vs_path_traced_sky_occlusion_off", std::to_string(psnrOff));
     EXPECT_GT(psnrOn, psnrOff + 0.3);
     EXPECT_GT(ssim(truth, withOcclusion), ssim(truth, without));
+}
+
+TEST(AccuracyRegression, TheReferenceRunWritesTheSpecularAndReflectionErrors) {
+    ReferenceRun run;
+    run.scene = defaultScene(96, 54);
+    const auto dir = std::filesystem::temp_directory_path() / "bodhi-reference-terms-test";
+    std::filesystem::create_directories(dir);
+    run.output = (dir / "default").string();
+    run.reference.aoRays = 16;
+    run.reference.skyRays = 64;
+    run.reference.progress = false;
+    run.path.samplesPerPixel = 0;
+    ASSERT_EQ(runReference(run), 0);
+    std::ifstream in(run.output + "_errors.json");
+    ASSERT_TRUE(in.good());
+    const nlohmann::json j = nlohmann::json::parse(in);
+    const auto& e = j.at("errors");
+    for (const char* key : {"specular_rel_mae", "reflection_rel_mae", "point_lights_rel_mae"}) {
+        ASSERT_TRUE(e.contains(key) && e.at(key).is_number()) << key;
+        const double v = e.at(key).get<double>();
+        RecordProperty(key, std::to_string(v));
+        // Finite and plausible: above the truth's noise, below "nothing alike" (2 would be a
+        // frame twice the truth everywhere).
+        EXPECT_GT(v, 0.05) << key;
+        EXPECT_LT(v, 1.5) << key;
+    }
+    for (const char* key :
+         {"specular_mean_ratio", "reflection_mean_ratio", "point_lights_mean_ratio"}) {
+        ASSERT_TRUE(e.contains(key) && e.at(key).is_number()) << key;
+        EXPECT_GT(e.at(key).get<double>(), 0.2) << key;
+        EXPECT_LT(e.at(key).get<double>(), 5.0) << key;
+    }
+    // The figures are over the pixels that see the scene: most of the frame, not the sky's.
+    const auto pixels = j.at("term_truth_pixels").get<std::size_t>();
+    EXPECT_GT(pixels, 96u * 54u / 2);
+    EXPECT_LT(pixels, 96u * 54u);
+    const double noise = j.at("reflection_truth_noise").get<double>();
+    EXPECT_GT(noise, 0.0);
+    EXPECT_LT(noise, e.at("reflection_rel_mae").get<double>());
+    for (const char* file : {"_specular.exr", "_reflection.exr"})
+        EXPECT_TRUE(std::filesystem::exists(run.output + file)) << file;
+    std::filesystem::remove_all(dir);
 }
 
 TEST(AccuracyRegression, ASupersampledFramesTruthsAreTracedAtTheAskedSizeThroughPixelCentres) {
@@ -358,6 +419,57 @@ TEST(AccuracyRegression, AWronglyWoundGroundIsTracedAndScoredLikeARightlyWoundOn
     EXPECT_GT(psnr(truths[0], truths[1]), 30.0);
     EXPECT_NEAR(errors[1].finalPsnr, errors[0].finalPsnr, 1.0);
     EXPECT_NEAR(errors[1].diffuseRelMae, errors[0].diffuseRelMae, 0.02);
+    // The specular and reflection truths face the ground by the geometry too.
+    EXPECT_NEAR(errors[1].specularRelMae, errors[0].specularRelMae, 0.02);
+    EXPECT_NEAR(errors[1].specularMeanRatio, errors[0].specularMeanRatio, 0.02);
+    EXPECT_NEAR(errors[1].reflectionMeanRatio, errors[0].reflectionMeanRatio, 0.05);
+}
+
+// The path tracer refuses alpha cut-outs by name; the Evaluator keeps the truths that do not
+// need it and leaves the specular, reflection and point-light figures not applicable.
+TEST(AccuracyRegression, ASceneThePathTracerRefusesIsScoredWithoutItsTerms) {
+    const auto dir = std::filesystem::temp_directory_path() / "bodhi-refused-test";
+    std::filesystem::create_directories(dir);
+    scene::Scene s;
+    scene::Material m;
+    m.name = "cut-out ground";
+    m.alphaMode = scene::AlphaMode::Mask;
+    s.materials.push_back(m);
+    for (glm::vec3 p : {glm::vec3(-4, 0, -4), {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) {
+        scene::Vertex v{};
+        v.position = p;
+        v.normal = {0, 1, 0};
+        s.vertices.push_back(v);
+        s.bounds.add(p);
+    }
+    s.indices = {0, 1, 2, 0, 2, 3};
+    s.meshes.push_back({0, 6, 0, {}});
+    const std::string path = (dir / "cutout.glb").string();
+    scene::saveGltf(s, path);
+    render::RendererOptions opts = quiet();
+    opts.scenePath = path;
+    render::Renderer renderer(opts);
+    SceneCase sc = defaultScene(64, 36);
+    sc.scenePath = path;
+    ReferenceOptions ro;
+    ro.aoRays = 16;
+    ro.skyRays = 16;
+    ro.progress = false;
+    const Evaluator ev(renderer, sc, render::resolveAssetDir("", core::dataDir()), ro);
+    const TermErrors e = ev.score(ev.render(sc.desc), sc.desc.quality);
+    EXPECT_TRUE(std::isfinite(e.diffuseRelMae));
+    EXPECT_TRUE(std::isnan(e.specularRelMae));
+    EXPECT_TRUE(std::isnan(e.reflectionRelMae));
+    double ratio = 0;
+    EXPECT_TRUE(std::isnan(ev.pointLightsRelMae(sc.desc, ratio)));
+    try {
+        ev.tracer();
+        ADD_FAILURE() << "the tracer of a refused scene";
+    } catch (const std::runtime_error& refused) {
+        EXPECT_NE(std::string(refused.what()).find("cut-out ground"), std::string::npos)
+            << refused.what();
+    }
+    std::filesystem::remove_all(dir);
 }
 
 }  // namespace
