@@ -37,9 +37,13 @@ void LinkMonitor::addRate(LinkClock::time_point now, double rate) {
 }
 
 void LinkMonitor::sample(LinkClock::time_point now, std::uint64_t written, std::size_t queued,
-                         std::optional<double> deliveryRate) {
+                         std::optional<double> deliveryRate, std::optional<TcpPath> path) {
     const std::uint64_t acked = written >= queued ? written - queued : 0;
-    if (mLastAt && queued > 0) {
+    const double rttGrowthMs = path ? std::max(0.0, path->srttMs - path->minRttMs) : 0.0;
+    if (path) mMinRttMs = path->minRttMs;
+    const bool busy = path ? path->notSentBytes > 0 || rttGrowthMs >= kBusyRttGrowthMs
+                           : queued > 0;
+    if (mLastAt && queued > 0 && busy) {
         // Busy the whole interval (the bytes written before its start are not all gone): what
         // left the queue meanwhile is what the link carries.
         const double dt = ms(now - *mLastAt) / 1000.0;
@@ -52,15 +56,19 @@ void LinkMonitor::sample(LinkClock::time_point now, std::uint64_t written, std::
         mLastAt = now;
         mLastAcked = acked;
     }
+    const double waiting = path ? double(std::min<std::uint64_t>(path->notSentBytes, queued))
+                                : double(queued);
     mReport.queueMs = queued == 0 ? 0.0
-                      : mReport.drainBytesPerS > 0.0
-                          ? 1000.0 * double(queued) / mReport.drainBytesPerS
-                          : 0.0;
+                      : (mReport.drainBytesPerS > 0.0
+                             ? 1000.0 * waiting / mReport.drainBytesPerS
+                             : 0.0) +
+                            rttGrowthMs;
 }
 
 std::size_t LinkMonitor::flightLimit(std::size_t configured, std::size_t frameBytes) const {
     if (mReport.drainBytesPerS <= 0.0) return configured;
-    const auto byRate = std::size_t(mReport.drainBytesPerS * kTargetQueueMs / 1000.0);
+    const auto byRate =
+        std::size_t(mReport.drainBytesPerS * (kTargetQueueMs + mMinRttMs) / 1000.0);
     return std::min(configured, std::max({kMinFlightBytes, byRate, 2 * frameBytes}));
 }
 

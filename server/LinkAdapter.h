@@ -16,12 +16,20 @@
 // per slot of time (not over the last few samples, which such a stream replaces within a
 // fraction of a second), over a window as long as the adapter's cycle of holding below the
 // capacity and probing past it, in which the link is saturated again and measured.
+//
+// Where the kernel says the path's round trip (TcpPath), the bytes in flight are not taken for a
+// queue at all: a path with delay holds a round trip's worth of them however idle it is. The
+// queue is then what the round trip has grown by over its smallest (the bottleneck's queue) plus
+// what the socket holds unsent, in drain time; the link is busy, and its acknowledgements a
+// capacity sample, only while one of the two is there.
 #include <array>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <span>
+
+#include "server/TcpInfo.h"
 
 namespace bodhi::server {
 
@@ -38,21 +46,26 @@ struct LinkReport {
 class LinkMonitor {
 public:
     /// `written`: every byte handed to the kernel so far; `queued`: what it still holds;
-    /// `deliveryRate`: the kernel's delivery-rate sample, bytes/s, if it says one (TcpInfo.h).
+    /// `deliveryRate`: the kernel's delivery-rate sample, bytes/s, if it says one; `path`: its
+    /// round trip and unsent bytes, if it says them (TcpInfo.h).
     void sample(LinkClock::time_point now, std::uint64_t written, std::size_t queued,
-                std::optional<double> deliveryRate = std::nullopt);
+                std::optional<double> deliveryRate = std::nullopt,
+                std::optional<TcpPath> path = std::nullopt);
     void stalled() { ++mReport.stalls; }
     const LinkReport& report() const { return mReport; }
     /// How much the kernel may hold before the next frame waits: ~kTargetQueueMs of the measured
-    /// capacity, but at least two frames of `frameBytes` (a link that carries frames one by one
-    /// must not wait for each to drain before the next is written) and kMinFlightBytes, never
-    /// above `configured`; `configured` while the link has not been measured.
+    /// capacity (plus the path's smallest round trip of it: bytes in flight are no queue), but at
+    /// least two frames of `frameBytes` (a link that carries frames one by one must not wait for
+    /// each to drain before the next is written) and kMinFlightBytes, never above `configured`;
+    /// `configured` while the link has not been measured.
     std::size_t flightLimit(std::size_t configured, std::size_t frameBytes = 0) const;
 
     static constexpr double kTargetQueueMs = 60.0;
     static constexpr std::size_t kMinFlightBytes = 32 * 1024;
     static constexpr double kCapacityWindowMs = 10000.0;
     static constexpr double kCapacitySlotMs = 500.0;
+    /// A round trip this much over its smallest is a queue at the bottleneck, not jitter.
+    static constexpr double kBusyRttGrowthMs = 5.0;
 
 private:
     void addRate(LinkClock::time_point now, double rate);
@@ -64,6 +77,7 @@ private:
     std::array<RateSlot, std::size_t(kCapacityWindowMs / kCapacitySlotMs)> mRates{};
     LinkReport mReport;
     std::optional<LinkClock::time_point> mLastAt;
+    double mMinRttMs = 0.0;  ///< the path's smallest round trip, when the kernel said it
     std::uint64_t mLastAcked = 0;
 };
 

@@ -29,6 +29,17 @@ std::optional<double> tcpDeliveryRate(int fd) {
     return double(info.tcpi_delivery_rate);
 }
 
+std::optional<TcpPath> tcpPath(int fd) {
+    const auto got = tcpInfo(fd);
+    if (!got || !BODHI_TCP_HAS(got->second, tcpi_min_rtt) ||
+        !BODHI_TCP_HAS(got->second, tcpi_notsent_bytes))
+        return std::nullopt;
+    const tcp_info& info = got->first;
+    if (info.tcpi_rtt == 0 || info.tcpi_min_rtt == 0 || info.tcpi_min_rtt == ~0u)
+        return std::nullopt;  // no round trip measured yet
+    return TcpPath{info.tcpi_rtt / 1000.0, info.tcpi_min_rtt / 1000.0, info.tcpi_notsent_bytes};
+}
+
 std::optional<TcpReceived> tcpReceived(int fd) {
     const auto got = tcpInfo(fd);
     if (!got || !BODHI_TCP_HAS(got->second, tcpi_data_segs_in)) return std::nullopt;

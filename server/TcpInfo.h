@@ -11,6 +11,16 @@ namespace bodhi::server {
 /// application having nothing to send (then it says nothing of the link's capacity).
 std::optional<double> tcpDeliveryRate(int fd);
 
+/// The path's round trip as the kernel's TCP stack measured it: the smoothed RTT and the smallest
+/// seen (the path without any queue), and the bytes the socket holds that it has not yet sent
+/// (the congestion window is full). nullopt when the kernel does not say.
+struct TcpPath {
+    double srttMs = 0.0;
+    double minRttMs = 0.0;
+    std::uint64_t notSentBytes = 0;
+};
+std::optional<TcpPath> tcpPath(int fd);
+
 /// What the kernel counted on the socket's receiving side; nullopt when it does not say.
 struct TcpReceived {
     std::uint64_t bytes = 0;         ///< tcpi_bytes_received

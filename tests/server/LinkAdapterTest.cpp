@@ -183,3 +183,58 @@ TEST(LinkAdapter, ALinkWithDelayKeepsTheCapacityItShowedSaturated) {
     slowStream(11.0);
     EXPECT_LT(m.report().drainBytesPerS, 0.5 * capacity);
 }
+
+namespace {
+
+/// A path with `minRttMs` of delay and a bottleneck of `capacity` bytes/s, as the kernel reports
+/// it (TcpPath): a round trip's worth of bytes is always in flight, the bottleneck's queue grows
+/// the round trip, the congestion window never fills (nothing unsent).
+struct DelayPath {
+    double capacity = 0.0, minRttMs = 0.0;
+    double bottleneck = 0.0;  // bytes queued at the bottleneck
+    std::uint64_t written = 0;
+    LinkMonitor monitor;
+    RateAdapter adapter;
+    int congestedFrames = 0;
+    LinkClock::time_point now{};
+
+    void run(int frames, double fps, double askedBps) {
+        for (int i = 0; i < frames; ++i) {
+            now += std::chrono::microseconds(std::int64_t(1e6 / fps));
+            bottleneck = std::max(0.0, bottleneck - capacity / fps);
+            const double inFlight = bottleneck + capacity * minRttMs / 1000.0;
+            const TcpPath path{minRttMs + 1000.0 * bottleneck / capacity, minRttMs, 0};
+            monitor.sample(now, written, std::size_t(std::min(inFlight, double(written))),
+                           std::nullopt, path);
+            const LinkReport links[] = {monitor.report()};
+            adapter.update(now, links, askedBps);
+            congestedFrames += adapter.congested();
+            const double bytes = videoFrame(adapter, askedBps, fps);
+            written += std::uint64_t(bytes);
+            bottleneck += bytes;
+        }
+    }
+};
+
+}  // namespace
+
+// Bytes in flight on a path with delay are no queue: a 10 Mbit/s stream on a 100 Mbit/s path
+// with a 60 ms round trip keeps its rate (read as a queue, a round trip's worth of them was 60 ms
+// of "delay" and the session was throttled towards nothing). The same delay in front of a
+// bottleneck slower than the stream still reads as congestion, and the rate settles under it.
+TEST(LinkAdapter, APathWithDelayIsCongestedOnlyWhenItsRoundTripGrows) {
+    DelayPath fast;
+    fast.capacity = 100e6 / 8;
+    fast.minRttMs = 60.0;
+    fast.run(300, 30.0, 10e6);
+    EXPECT_EQ(fast.congestedFrames, 0);
+    EXPECT_EQ(fast.adapter.targetBps(), 10e6);
+    DelayPath slow;
+    slow.capacity = 4e6 / 8;
+    slow.minRttMs = 60.0;
+    slow.run(300, 30.0, 10e6);
+    EXPECT_GT(slow.congestedFrames, 0);
+    EXPECT_NEAR(slow.monitor.report().drainBytesPerS, slow.capacity, 0.15 * slow.capacity);
+    EXPECT_LT(slow.adapter.targetBps(), 4e6);
+    EXPECT_GT(slow.adapter.targetBps(), 2e6);
+}
