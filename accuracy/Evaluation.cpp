@@ -440,13 +440,20 @@ TermErrors Evaluator::score(const core::FrameImage& frame, const core::Quality& 
         e.diffuseRelMae = std::nan("");
         e.skyOcclusionMae = std::nan("");
     }
-    // Specular and reflection against the tracer's own first hits, over the pixels where both
-    // see the scene, at the reference's size.
+    scoreSpecularAndReflection(frame, e);
+    scoreFinal(finalRgb(frame), e);
+    return e;
+}
+
+// Specular and reflection against the tracer's own first hits, over the pixels where both see
+// the scene, at the reference's size.
+void Evaluator::scoreSpecularAndReflection(const core::FrameImage& frame, TermErrors& e) const {
+    const int w = mGBuffer.width, h = mGBuffer.height;
     Image specular = stageImage(frame, Stage::Specular, 3);
     Image reflection = stageImage(frame, Stage::Reflection, 3);
     if (mTracer && specular.width == w && specular.height == h) {
         Mask scored = mTerms.hit;
-        for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= m[p];
+        for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= mGBuffer.geometry[p];
         e.specularRelMae = relativeMae(specular, mTerms.specular, scored);
         e.reflectionRelMae = relativeMae(reflection, mTerms.reflection, scored);
         e.specularMeanRatio = meanRatio(specular, mTerms.specular, scored);
@@ -457,8 +464,6 @@ TermErrors Evaluator::score(const core::FrameImage& frame, const core::Quality& 
         e.specularMeanRatio = std::nan("");
         e.reflectionMeanRatio = std::nan("");
     }
-    scoreFinal(finalRgb(frame), e);
-    return e;
 }
 
 }  // namespace bodhi::accuracy

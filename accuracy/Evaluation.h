@@ -121,6 +121,8 @@ public:
     double pointLightsRelMae(const core::FrameDesc& desc, double& meanRatio) const;
     /// Scores an 8-bit final image (e.g. a decoded JPEG) of the full frame size.
     void scoreFinal(const Image& finalRgb, TermErrors& errors) const;
+    /// The specular and reflection stages against the tracer's truths (NaN where not scored).
+    void scoreSpecularAndReflection(const core::FrameImage& frame, TermErrors& errors) const;
 
     const Reference& reference() const { return mReference; }
     const GBuffer& gbuffer() const { return mGBuffer; }

@@ -474,11 +474,12 @@ TermTruths PathTracer::terms(const render::FrameSetup& fs, const TermOptions& o)
     const auto& u = fs.uniforms;
     const int w = int(u.viewport.x), h = int(u.viewport.y);
     TermTruths out;
-    out.specular = Image(w, h, 3, 0.0f);
-    out.reflection = Image(w, h, 3, 0.0f);
-    out.reflectionEven = Image(w, h, 3, 0.0f);
-    out.reflectionOdd = Image(w, h, 3, 0.0f);
-    out.pointLights = Image(w, h, 3, 0.0f);
+    const auto black = [&] { return Image(w, h, 3, 0.0f); };
+    out.specular = black();
+    out.reflection = black();
+    out.reflectionEven = black();
+    out.reflectionOdd = black();
+    out.pointLights = black();
     out.hit.assign(std::size_t(w) * h, 0);
     const std::shared_ptr<const DisplacedScene> displaced = mImpl->displacedFor(u, o.threads);
     const Geometry& g = displaced ? displaced->geometry : mImpl->flat;
