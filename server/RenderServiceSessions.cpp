@@ -52,6 +52,10 @@ SessionInfo RenderService::createSession(const nlohmann::json* descPatch,
     s->owner = owner;
     s->ownerId = ownerId;
     s->lastActive = Clock::now();
+    if (owner)
+        s->holdUntil = s->lastActive + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double, std::milli>(
+                                               kFirstMessageWaitMs));
     s->historyId = mNextHistoryId++;
     mSessions[s->id] = s;
     return snapshot(*s);
@@ -84,6 +88,7 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
     auto it = mSessions.find(id);
     if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
     Session& s = *it->second;
+    s.holdUntil = {};  // the client has spoken: no more waiting for it
     FrameDesc next = s.desc;
     FrameDesc applied = s.applied;
     if (descPatch) {

@@ -93,6 +93,10 @@ DueSession pickDueSession(SessionMap& sessions, const std::string& last, Clock::
         if (it == sessions.end()) it = sessions.begin();
         Session& s = *it->second;
         if (!hasRoom(s)) continue;
+        if (now < s.holdUntil) {
+            wake = std::min(wake, s.holdUntil);
+            continue;
+        }
         const bool changed = s.version != s.renderedVersion;
         if (changed || (s.stream.fps > 0.0 && now >= s.nextDue)) return {it->second, false};
         if (s.stream.fps > 0.0) wake = std::min(wake, s.nextDue);

@@ -109,6 +109,9 @@ struct Session {
     Clock::time_point doneAt{};
     std::uint64_t refinedVersion = 0;
     Clock::time_point nextDue{};
+    /// A session its socket just created renders nothing before its client's first message or
+    /// this time (kFirstMessageWaitMs), whichever comes first (RenderService::createSession).
+    Clock::time_point holdUntil{};
     Clock::time_point lastActive{};
     int encodesInFlight = 0;
     std::uint64_t framesRendered = 0;
@@ -144,6 +147,11 @@ inline constexpr int kMaxEncodesPerSession = 2;
 /// A still refinement renders 2x2 supersampled: about three to four frames' work on a CPU
 /// renderer. It waits for a rest of at least this many of the session's last frame times.
 inline constexpr double kRefineRestPerFrameCost = 2.0;
+/// How long a session its socket just created waits for the client's first message before it
+/// renders its default desc: a client that says what it wants right away (a size, a format) is
+/// not sent a frame of the default first, which on a slow link costs seconds (1280x720 JPEG).
+/// Longer than a round trip on the internet paths a user streams over.
+inline constexpr double kFirstMessageWaitMs = 250.0;
 
 struct DueSession {
     std::shared_ptr<Session> session;  ///< null: none is due

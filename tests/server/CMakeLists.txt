@@ -71,9 +71,8 @@ set_tests_properties(openapi_lint_is_clean openapi_live_answers_match_the_spec
 # private network namespace whose loopback tc's token bucket limits; H.264 keeps its frame rate,
 # JPEG adapts. Needs root and unshare -n (CI has both); elsewhere it reports itself skipped (77).
 # A failed run is tried again in a fresh namespace, up to three attempts (slow_link_test.py
-# --attempts): four of 13 runs on the 2-core machine, each alone, had the throttled H.264 session
-# stall for seconds (2.0-3.0 of 6.4-7.0 frames/s, input-to-frame p95 5.1-5.4 s, never reported
-# congested). The stall is an open finding of the link adaptation, not a tolerated result.
+# --attempts): on the busy 2-core machine the Python client itself reads slowly enough that the
+# unthrottled JPEG session adapts too, and then there is nothing left to compare.
 add_test(NAME server_slow_link_video_keeps_its_rate_and_jpeg_adapts
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/slow_link_test.py $<TARGET_FILE:bodhi>)
 set_tests_properties(server_slow_link_video_keeps_its_rate_and_jpeg_adapts PROPERTIES

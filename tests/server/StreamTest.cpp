@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "tests/server/TestServer.h"
+#include "server/Session.h"
 #include "tests/server/WsClient.h"
 
 using namespace bodhi;
@@ -49,6 +50,29 @@ TEST_F(Stream, ConnectingCreatesASessionSaysHelloAndSendsAFrame) {
     const auto img = decode(*f);
     EXPECT_EQ(img.width, 160);
     EXPECT_EQ(img.height, 90);
+}
+
+// A client that says what it wants as it connects is not sent a frame of the default desc first
+// (on a slow link a default 1080p frame costs seconds before the asked one can follow); one
+// that says nothing gets the default after the server has waited kFirstMessageWaitMs for it.
+TEST_F(Stream, AClientThatSaysItsSizeAtOnceGetsNoDefaultFrameFirst) {
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "resize", "seq": 1, "width": 48, "height": 32})");
+    auto first = ws.frame();
+    ASSERT_TRUE(first);
+    EXPECT_EQ(first->header.inputSeq, 1u);
+    EXPECT_EQ(first->header.width, 48u);
+
+    WsClient quiet;
+    const auto t0 = std::chrono::steady_clock::now();
+    ASSERT_EQ(quiet.connect(srv->port(), "/api/v1/stream"), 101);
+    auto fallback = quiet.frame();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_TRUE(fallback);
+    EXPECT_EQ(fallback->header.inputSeq, 0u);
+    EXPECT_GE(ms, 0.8 * server::kFirstMessageWaitMs);
 }
 
 TEST_F(Stream, AfterACameraMessageTheNextFrameEchoesItsSeqAndDiffers) {
