@@ -44,8 +44,8 @@ void LinkMonitor::sample(LinkClock::time_point now, std::uint64_t written, std::
     const bool busy = path ? path->notSentBytes > 0 || rttGrowthMs >= kBusyRttGrowthMs
                            : queued > 0;
     if (mLastAt && queued > 0 && busy) {
-        // Busy the whole interval (the bytes written before its start are not all gone): what
-        // left the queue meanwhile is what the link carries.
+        // Busy (a queue at the bottleneck or bytes unsent; where the kernel says no round trip,
+        // any byte it still holds): what left the queue meanwhile is what the link carries.
         const double dt = ms(now - *mLastAt) / 1000.0;
         if (dt >= 0.02 && acked > mLastAcked) addRate(now, double(acked - mLastAcked) / dt);
         // The kernel's sample counts only while there is a queue: on an idle link it is the
