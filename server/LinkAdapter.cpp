@@ -37,12 +37,11 @@ void LinkMonitor::addRate(LinkClock::time_point now, double rate) {
 }
 
 void LinkMonitor::sample(LinkClock::time_point now, std::uint64_t written, std::size_t queued,
-                         std::optional<double> deliveryRate, std::optional<TcpPath> path) {
+                         std::optional<TcpPath> path) {
     const std::uint64_t acked = written >= queued ? written - queued : 0;
     const double rttGrowthMs = path ? std::max(0.0, path->srttMs - path->minRttMs) : 0.0;
     if (path) mMinRttMs = path->minRttMs;
-    const bool busy = path ? path->notSentBytes > 0 || rttGrowthMs >= kBusyRttGrowthMs
-                           : queued > 0;
+    const bool busy = path ? path->notSentBytes > 0 || rttGrowthMs >= kBusyRttGrowthMs : queued > 0;
     if (mLastAt && queued > 0 && busy) {
         // Busy (a queue at the bottleneck or bytes unsent; where the kernel says no round trip,
         // any byte it still holds): what left the queue meanwhile is what the link carries.
@@ -50,25 +49,26 @@ void LinkMonitor::sample(LinkClock::time_point now, std::uint64_t written, std::
         if (dt >= 0.02 && acked > mLastAcked) addRate(now, double(acked - mLastAcked) / dt);
         // The kernel's sample counts only while there is a queue: on an idle link it is the
         // application's rate, whatever its flag says.
-        if (deliveryRate && *deliveryRate > 0.0) addRate(now, *deliveryRate);
+        if (path && path->deliveryRate && *path->deliveryRate > 0.0)
+            addRate(now, *path->deliveryRate);
     }
     if (!mLastAt || ms(now - *mLastAt) >= 20.0 || queued == 0) {
         mLastAt = now;
         mLastAcked = acked;
     }
-    const double waiting = path ? double(std::min<std::uint64_t>(path->notSentBytes, queued))
-                                : double(queued);
-    mReport.queueMs = queued == 0 ? 0.0
-                      : (mReport.drainBytesPerS > 0.0
-                             ? 1000.0 * waiting / mReport.drainBytesPerS
-                             : 0.0) +
-                            rttGrowthMs;
+    // The delay a new frame would wait: the bottleneck's queue, plus what the socket holds
+    // unsent (without the kernel's path, everything it holds) at the capacity.
+    mReport.queueMs = 0.0;
+    if (queued == 0) return;
+    const double waiting =
+        path ? double(std::min<std::uint64_t>(path->notSentBytes, queued)) : double(queued);
+    if (mReport.drainBytesPerS > 0.0) mReport.queueMs = 1000.0 * waiting / mReport.drainBytesPerS;
+    mReport.queueMs += rttGrowthMs;
 }
 
 std::size_t LinkMonitor::flightLimit(std::size_t configured, std::size_t frameBytes) const {
     if (mReport.drainBytesPerS <= 0.0) return configured;
-    const auto byRate =
-        std::size_t(mReport.drainBytesPerS * (kTargetQueueMs + mMinRttMs) / 1000.0);
+    const auto byRate = std::size_t(mReport.drainBytesPerS * (kTargetQueueMs + mMinRttMs) / 1000.0);
     return std::min(configured, std::max({kMinFlightBytes, byRate, 2 * frameBytes}));
 }
 

@@ -45,11 +45,9 @@ struct LinkReport {
 /// Per socket, on its strand.
 class LinkMonitor {
 public:
-    /// `written`: every byte handed to the kernel so far; `queued`: what it still holds;
-    /// `deliveryRate`: the kernel's delivery-rate sample, bytes/s, if it says one; `path`: its
-    /// round trip and unsent bytes, if it says them (TcpInfo.h).
+    /// `written`: every byte handed to the kernel so far; `queued`: what it still holds; `path`:
+    /// its round trip, unsent bytes and delivery-rate sample, if it says them (TcpInfo.h).
     void sample(LinkClock::time_point now, std::uint64_t written, std::size_t queued,
-                std::optional<double> deliveryRate = std::nullopt,
                 std::optional<TcpPath> path = std::nullopt);
     void stalled() { ++mReport.stalls; }
     const LinkReport& report() const { return mReport; }

@@ -21,14 +21,6 @@ std::optional<std::pair<tcp_info, socklen_t>> tcpInfo(int fd) {
 #define BODHI_TCP_HAS(len, field) ((len) >= offsetof(tcp_info, field) + sizeof(tcp_info::field))
 }  // namespace
 
-std::optional<double> tcpDeliveryRate(int fd) {
-    const auto got = tcpInfo(fd);
-    if (!got || !BODHI_TCP_HAS(got->second, tcpi_delivery_rate)) return std::nullopt;
-    const tcp_info& info = got->first;
-    if (info.tcpi_delivery_rate_app_limited || info.tcpi_delivery_rate == 0) return std::nullopt;
-    return double(info.tcpi_delivery_rate);
-}
-
 std::optional<TcpPath> tcpPath(int fd) {
     const auto got = tcpInfo(fd);
     if (!got || !BODHI_TCP_HAS(got->second, tcpi_min_rtt) ||
@@ -37,7 +29,11 @@ std::optional<TcpPath> tcpPath(int fd) {
     const tcp_info& info = got->first;
     if (info.tcpi_rtt == 0 || info.tcpi_min_rtt == 0 || info.tcpi_min_rtt == ~0u)
         return std::nullopt;  // no round trip measured yet
-    return TcpPath{info.tcpi_rtt / 1000.0, info.tcpi_min_rtt / 1000.0, info.tcpi_notsent_bytes};
+    TcpPath path{info.tcpi_rtt / 1000.0, info.tcpi_min_rtt / 1000.0, info.tcpi_notsent_bytes, {}};
+    if (BODHI_TCP_HAS(got->second, tcpi_delivery_rate) && !info.tcpi_delivery_rate_app_limited &&
+        info.tcpi_delivery_rate != 0)
+        path.deliveryRate = double(info.tcpi_delivery_rate);
+    return path;
 }
 
 std::optional<TcpReceived> tcpReceived(int fd) {

@@ -6,18 +6,17 @@
 
 namespace bodhi::server {
 
-/// The kernel's latest delivery-rate sample for the connection, bytes a second: what the path
-/// carried over the last round trip. nullopt when unknown, or when the sample was limited by the
-/// application having nothing to send (then it says nothing of the link's capacity).
-std::optional<double> tcpDeliveryRate(int fd);
-
-/// The path's round trip as the kernel's TCP stack measured it: the smoothed RTT and the smallest
-/// seen (the path without any queue), and the bytes the socket holds that it has not yet sent
-/// (the congestion window is full). nullopt when the kernel does not say.
+/// The path as the kernel's TCP stack measured it, from one TCP_INFO read: the smoothed round
+/// trip and the smallest seen (the path without any queue), the bytes the socket holds that it
+/// has not yet sent (the congestion window is full), and the latest delivery-rate sample in
+/// bytes a second (what the path carried over the last round trip; nullopt when the application
+/// having nothing to send limited it, which says nothing of the link's capacity). nullopt when
+/// the kernel does not say the round trip.
 struct TcpPath {
     double srttMs = 0.0;
     double minRttMs = 0.0;
     std::uint64_t notSentBytes = 0;
+    std::optional<double> deliveryRate;
 };
 std::optional<TcpPath> tcpPath(int fd);
 

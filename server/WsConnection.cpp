@@ -306,7 +306,6 @@ bool WsConnection::overFlightLimit() {
     const int fd = beast::get_lowest_layer(*mWs).socket().native_handle();
     const std::size_t queued = kernelOutQueue(fd);
     mLink.sample(Clock::now(), mBytesWritten, queued,
-                 queued > 0 ? tcpDeliveryRate(fd) : std::nullopt,
                  queued > 0 ? tcpPath(fd) : std::nullopt);
     const std::size_t limit =
         mQueue.front().adapt ? mLink.flightLimit(mS.config.maxBytesInFlight, mQueue.front().bytes)

@@ -73,6 +73,20 @@ std::function<double(RateAdapter&)> jpegSession(double full, double fps) {
     };
 }
 
+/// Writes `frames` frames of `bytes` every `periodMs` to a link of `capacity` bytes/s with no
+/// delay (what the kernel holds is the link's queue), sampling before each as WsConnection does.
+void saturate(LinkMonitor& m, LinkClock::time_point& t, std::uint64_t& written, double capacity,
+              double bytes, int periodMs, int frames) {
+    double queue = 0.0;
+    for (int i = 0; i < frames; ++i) {
+        t += std::chrono::milliseconds(periodMs);
+        queue = std::max(0.0, queue - capacity * periodMs / 1000.0);
+        m.sample(t, written, std::size_t(queue));
+        written += std::uint64_t(bytes);
+        queue += bytes;
+    }
+}
+
 }  // namespace
 
 TEST(LinkAdapter, AVideoStreamOnASlowLinkSettlesUnderItsCapacityAndKeepsItsFrameRate) {
@@ -131,15 +145,8 @@ TEST(LinkAdapter, TheMonitorMeasuresTheCapacityOfABusyLinkOnly) {
     LinkMonitor m;
     LinkClock::time_point t{};
     std::uint64_t written = 0;
-    double queue = 0.0;
-    const double capacity = 1e6;    // bytes/s
-    for (int i = 0; i < 40; ++i) {  // 100 KB every 50 ms: twice what the link drains
-        t += std::chrono::milliseconds(50);
-        queue = std::max(0.0, queue - capacity * 0.05);
-        m.sample(t, written, std::size_t(queue));
-        written += 100000;
-        queue += 100000;
-    }
+    const double capacity = 1e6;                        // bytes/s
+    saturate(m, t, written, capacity, 100000, 50, 40);  // twice what the link drains
     EXPECT_NEAR(m.report().drainBytesPerS, capacity, 0.05 * capacity);
     EXPECT_GT(m.report().queueMs, 100.0);
     EXPECT_EQ(m.flightLimit(1 << 20), std::size_t(capacity * LinkMonitor::kTargetQueueMs / 1000));
@@ -157,15 +164,8 @@ TEST(LinkAdapter, ALinkWithDelayKeepsTheCapacityItShowedSaturated) {
     LinkMonitor m;
     LinkClock::time_point t{};
     std::uint64_t written = 0;
-    double queue = 0.0;
-    const double capacity = 80000.0;  // bytes/s
-    for (int i = 0; i < 30; ++i) {    // saturated: 5 KB frames at 30 fps, 1.9x the capacity
-        t += std::chrono::milliseconds(33);
-        queue = std::max(0.0, queue - capacity * 0.033);
-        m.sample(t, written, std::size_t(queue));
-        written += 5000;
-        queue += 5000;
-    }
+    const double capacity = 80000.0;                  // bytes/s
+    saturate(m, t, written, capacity, 5000, 33, 30);  // 5 KB at 30 fps: 1.9x the capacity
     ASSERT_NEAR(m.report().drainBytesPerS, capacity, 0.1 * capacity);
     t += std::chrono::seconds(1);  // the queue drains
     m.sample(t, written, 0);
@@ -203,9 +203,8 @@ struct DelayPath {
             now += std::chrono::microseconds(std::int64_t(1e6 / fps));
             bottleneck = std::max(0.0, bottleneck - capacity / fps);
             const double inFlight = bottleneck + capacity * minRttMs / 1000.0;
-            const TcpPath path{minRttMs + 1000.0 * bottleneck / capacity, minRttMs, 0};
-            monitor.sample(now, written, std::size_t(std::min(inFlight, double(written))),
-                           std::nullopt, path);
+            const TcpPath path{minRttMs + 1000.0 * bottleneck / capacity, minRttMs, 0, {}};
+            monitor.sample(now, written, std::size_t(std::min(inFlight, double(written))), path);
             const LinkReport links[] = {monitor.report()};
             adapter.update(now, links, askedBps);
             congestedFrames += adapter.congested();
