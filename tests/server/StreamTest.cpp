@@ -59,10 +59,17 @@ TEST_F(Stream, AClientThatSaysItsSizeAtOnceGetsNoDefaultFrameFirst) {
     WsClient ws;
     ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
     ws.send(R"({"type": "resize", "seq": 1, "width": 48, "height": 32})");
+    const auto hello = ws.text("hello");  // sent before any frame
+    ASSERT_TRUE(hello);
     auto first = ws.frame();
     ASSERT_TRUE(first);
     EXPECT_EQ(first->header.inputSeq, 1u);
     EXPECT_EQ(first->header.width, 48u);
+    // Not merely replaced in the socket's mailbox on a fast link: never rendered.
+    httplib::Client cli("127.0.0.1", srv->port());
+    const auto session = cli.Get("/api/v1/sessions/" + (*hello)["session"].get<std::string>());
+    ASSERT_TRUE(session && session->status == 200);
+    EXPECT_EQ(json::parse(session->body)["frames_rendered"], 1);
 
     WsClient quiet;
     const auto t0 = std::chrono::steady_clock::now();
