@@ -135,43 +135,12 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
     const SkySampler skySampler(env);
     traceSkyLight(*mRays, mGBuffer, skySampler, mOptions, mReference);
     step("tracing the specular, reflection and point-light truths");
-    try {
-        mTracer = std::make_unique<PathTracer>(cpu, *mRays, env);
-    } catch (const std::runtime_error& refused) {
-        // A scene the path tracer refuses (alpha cut-outs) keeps its other truths; these
-        // three figures are then NaN.
-        mTracerRefusal = refused.what();
-        std::fprintf(stderr, "  %s: specular, reflection and point lights not scored\n",
-                     refused.what());
-    }
-    if (mTracer) {
-        TermOptions to;
-        to.skyRays = options.skyRays;
-        to.threads = options.threads;
-        mTerms = mTracer->terms(setup, to);
-        Mask scored = mTerms.hit;
-        for (std::size_t i = 0; i < scored.size(); ++i) {
-            scored[i] &= mGBuffer.geometry[i];
-            mTermPixels += scored[i];
-        }
-        double diff = 0, sum = 0;
-        for (std::size_t k = 0; k < mTerms.reflection.data.size(); ++k)
-            if (scored[k / 3]) {
-                diff +=
-                    std::abs(double(mTerms.reflectionEven.data[k]) - mTerms.reflectionOdd.data[k]);
-                sum += std::abs(double(mTerms.reflection.data[k]));
-            }
-        mReflectionNoise = sum > 0 ? 0.5 * diff / sum : 0.0;
-    }
+    traceTermTruths(cpu, env, options);
     {
         step("rendering the diffuse without sky occlusion (the albedo the truth is lit with)");
         core::FrameDesc open = base;
         open.quality.skyOcclusion = false;
-        open.stages = {Stage::Diffuse};
-        open.format = core::ImageFormat::Exr;
-        const core::FrameImage f = mRenderer.render(open);
-        if (!f.ok()) throw std::runtime_error("render failed: " + f.error);
-        mDiffuseOpen = stageImage(f, Stage::Diffuse, 3);
+        mDiffuseOpen = renderStage(open, Stage::Diffuse, 3);
     }
     mSunWeight = Image(mGBuffer.width, mGBuffer.height, 1, 0.0f);
     glm::vec3 sun(setup.uniforms.sunDir);
@@ -200,6 +169,45 @@ Evaluator::Evaluator(render::Renderer& renderer, const SceneCase& sc, const std:
 }
 
 Evaluator::~Evaluator() = default;
+
+void Evaluator::traceTermTruths(const scene::Scene& cpu, const scene::LatLong& env,
+                                const ReferenceOptions& options) {
+    try {
+        mTracer = std::make_unique<PathTracer>(cpu, *mRays, env);
+    } catch (const std::runtime_error& refused) {
+        // A scene the path tracer refuses (alpha cut-outs) keeps its other truths; these
+        // three figures are then NaN.
+        mTracerRefusal = refused.what();
+        std::fprintf(stderr, "  %s: specular, reflection and point lights not scored\n",
+                     refused.what());
+        return;
+    }
+    TermOptions to;
+    to.skyRays = options.skyRays;
+    to.threads = options.threads;
+    mTerms = mTracer->terms(mSetup, to);
+    mTermScored = mTerms.hit;
+    for (std::size_t i = 0; i < mTermScored.size(); ++i) mTermScored[i] &= mGBuffer.geometry[i];
+    double diff = 0, sum = 0;
+    for (std::size_t k = 0; k < mTerms.reflection.data.size(); ++k)
+        if (mTermScored[k / 3]) {
+            diff += std::abs(double(mTerms.reflectionEven.data[k]) - mTerms.reflectionOdd.data[k]);
+            sum += std::abs(double(mTerms.reflection.data[k]));
+        }
+    mReflectionNoise = sum > 0 ? 0.5 * diff / sum : 0.0;
+}
+
+std::size_t Evaluator::termTruthPixels() const {
+    return std::size_t(std::count(mTermScored.begin(), mTermScored.end(), 1));
+}
+
+Image Evaluator::renderStage(core::FrameDesc desc, Stage stage, int channels) const {
+    desc.stages = {stage};
+    desc.format = core::ImageFormat::Exr;
+    const core::FrameImage f = mRenderer.render(desc);
+    if (!f.ok()) throw std::runtime_error("render failed: " + f.error);
+    return stageImage(f, stage, channels);
+}
 
 const PathTracer& Evaluator::tracer() const {
     if (!mTracer) throw std::runtime_error(mTracerRefusal);
@@ -330,31 +338,21 @@ Image Evaluator::diffuseTruth() const {
     return out;
 }
 
-double Evaluator::pointLightsRelMae(const core::FrameDesc& desc, double& ratio) const {
-    ratio = std::nan("");
+void Evaluator::scorePointLights(const core::FrameDesc& desc, TermErrors& e) const {
     const int w = mGBuffer.width, h = mGBuffer.height;
     const core::PointLights& a = desc.pointLights;
     const core::PointLights& b = mCase.desc.pointLights;
     if (!mTracer || desc.width != w || desc.height != h || a.count != b.count ||
         a.intensity != b.intensity || a.radius != b.radius)
-        return std::nan("");
-    auto composite = [&](int lights) {
-        core::FrameDesc d = desc;
-        d.pointLights.count = lights;
-        d.stages = {Stage::Composite};
-        d.format = core::ImageFormat::Exr;
-        const core::FrameImage f = mRenderer.render(d);
-        if (!f.ok()) throw std::runtime_error("render failed: " + f.error);
-        return stageImage(f, Stage::Composite, 3);
-    };
-    Image lit = composite(desc.pointLights.count);
-    const Image dark = composite(0);
-    if (lit.width != w || lit.height != h) return std::nan("");
-    for (std::size_t k = 0; k < lit.data.size(); ++k) lit.data[k] -= dark.data[k];
-    Mask scored = mTerms.hit;
-    for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= mGBuffer.geometry[p];
-    ratio = meanRatio(lit, mTerms.pointLights, scored);
-    return relativeMae(lit, mTerms.pointLights, scored);
+        return;
+    Image lit = renderStage(desc, Stage::Composite, 3);
+    core::FrameDesc dark = desc;
+    dark.pointLights.count = 0;
+    const Image unlit = renderStage(dark, Stage::Composite, 3);
+    if (lit.width != w || lit.height != h) return;
+    for (std::size_t k = 0; k < lit.data.size(); ++k) lit.data[k] -= unlit.data[k];
+    e.pointLightsMeanRatio = meanRatio(lit, mTerms.pointLights, mTermScored);
+    e.pointLightsRelMae = relativeMae(lit, mTerms.pointLights, mTermScored);
 }
 
 void Evaluator::scoreFinal(const Image& rgb, TermErrors& e) const {
@@ -452,12 +450,10 @@ void Evaluator::scoreSpecularAndReflection(const core::FrameImage& frame, TermEr
     Image specular = stageImage(frame, Stage::Specular, 3);
     Image reflection = stageImage(frame, Stage::Reflection, 3);
     if (mTracer && specular.width == w && specular.height == h) {
-        Mask scored = mTerms.hit;
-        for (std::size_t p = 0; p < scored.size(); ++p) scored[p] &= mGBuffer.geometry[p];
-        e.specularRelMae = relativeMae(specular, mTerms.specular, scored);
-        e.reflectionRelMae = relativeMae(reflection, mTerms.reflection, scored);
-        e.specularMeanRatio = meanRatio(specular, mTerms.specular, scored);
-        e.reflectionMeanRatio = meanRatio(reflection, mTerms.reflection, scored);
+        e.specularRelMae = relativeMae(specular, mTerms.specular, mTermScored);
+        e.reflectionRelMae = relativeMae(reflection, mTerms.reflection, mTermScored);
+        e.specularMeanRatio = meanRatio(specular, mTerms.specular, mTermScored);
+        e.reflectionMeanRatio = meanRatio(reflection, mTerms.reflection, mTermScored);
     } else {
         e.specularRelMae = std::nan("");
         e.reflectionRelMae = std::nan("");

@@ -3,6 +3,7 @@
 // it, renders a top-quality frame (or path-traces the direct-lighting truth, with
 // ReferenceOptions::finalTruthSpp) as the reference for `final`, then scores any frame of the
 // same scene term by term.
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -55,6 +56,10 @@ struct TermErrors {
     /// the per-pixel scatter its relative MAE adds to it.
     double specularMeanRatio = 0;
     double reflectionMeanRatio = 0;
+    /// The point lights' relative MAE and mean ratio (as specular's), where
+    /// Evaluator::scorePointLights was asked for them (two renders of their own); else NaN.
+    double pointLightsRelMae = std::numeric_limits<double>::quiet_NaN();
+    double pointLightsMeanRatio = std::numeric_limits<double>::quiet_NaN();
     double finalPsnr = 0;  ///< dB, sRGB 8-bit RGB
     double finalSsim = 0;  ///< mean over R, G, B
     double finalFlip = 0;  ///< mean LDR-FLIP at kFlipPixelsPerDegree; lower is better
@@ -113,12 +118,12 @@ public:
     /// The shadow and AO truths a frame rendered with `quality` is scored against.
     const Image& shadowTruth(const core::Quality& quality) const;
     const Image& aoTruth(const core::Quality& quality) const;
-    /// The point lights' relative MAE (as specularRelMae) of `desc` rendered as asked: the
-    /// frame's point-light light is its composite less the composite of the same desc without
+    /// The point lights' relative MAE and mean ratio (as specular's) of `desc` rendered as asked:
+    /// the frame's point-light light is its composite less the composite of the same desc without
     /// point lights (two renders; the lights have no stage of their own), against
-    /// TermTruths::pointLights. NaN where the desc differs from the reference's in its lights or
-    /// size. `meanRatio` gets sum frame / sum truth.
-    double pointLightsRelMae(const core::FrameDesc& desc, double& meanRatio) const;
+    /// TermTruths::pointLights. Left NaN where the desc differs from the reference's in its
+    /// lights or size, or the tracer refuses the scene.
+    void scorePointLights(const core::FrameDesc& desc, TermErrors& errors) const;
     /// Scores an 8-bit final image (e.g. a decoded JPEG) of the full frame size.
     void scoreFinal(const Image& finalRgb, TermErrors& errors) const;
     /// The specular and reflection stages against the tracer's truths (NaN where not scored).
@@ -147,7 +152,7 @@ public:
     /// sum |truth|, the expected |truth - converged| of the full estimate, over the scored pixels.
     double reflectionTruthNoise() const { return mReflectionNoise; }
     /// How many pixels the specular, reflection and point-light figures are over.
-    std::size_t termTruthPixels() const { return mTermPixels; }
+    std::size_t termTruthPixels() const;
     const render::FrameSetup& setup() const { return mSetup; }
     /// The AO truth's radius at the frame's quality, in world units.
     float aoRadiusWorld() const { return mOptions.aoRadius; }
@@ -155,6 +160,11 @@ public:
     const Image& aoTruth(float radius) const;
 
 private:
+    /// One stage of `desc` rendered as float data (EXR), `channels` wide.
+    Image renderStage(core::FrameDesc desc, core::Stage stage, int channels) const;
+    /// The specular, reflection and point-light truths and the pixels they score.
+    void traceTermTruths(const scene::Scene& cpu, const scene::LatLong& env,
+                         const ReferenceOptions& options);
     render::Renderer& mRenderer;
     SceneCase mCase;
     ReferenceOptions mOptions;
@@ -165,8 +175,9 @@ private:
     std::unique_ptr<PathTracer> mTracer;  ///< null where it refuses the scene
     std::string mTracerRefusal;
     TermTruths mTerms;
+    /// The pixels the term truths score: the truth's centre ray and the G-buffer both hit.
+    Mask mTermScored;
     double mReflectionNoise = 0;
-    std::size_t mTermPixels = 0;
     GBuffer mGBuffer;
     Reference mReference;
     std::array<glm::vec3, 9> mSh{};

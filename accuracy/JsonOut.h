@@ -38,6 +38,8 @@ inline nlohmann::json toJson(const TermErrors& e) {
             {"reflection_rel_mae", finiteOrNull(e.reflectionRelMae)},
             {"specular_mean_ratio", finiteOrNull(e.specularMeanRatio)},
             {"reflection_mean_ratio", finiteOrNull(e.reflectionMeanRatio)},
+            {"point_lights_rel_mae", finiteOrNull(e.pointLightsRelMae)},
+            {"point_lights_mean_ratio", finiteOrNull(e.pointLightsMeanRatio)},
             {"final_psnr", finiteOrNull(e.finalPsnr)},
             {"final_ssim", e.finalSsim},
             {"final_flip", e.finalFlip}};

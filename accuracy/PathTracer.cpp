@@ -163,6 +163,20 @@ struct DisplacedScene {
           geometry(mesh.scene, rays, &mesh.displaced) {}
 };
 
+namespace {
+// The camera ray through film point (px, py) of a w x h frame, in pixels from its bottom-left
+// as NDC has it (FrameImage rows run top-down: row y is h - 1 - y here): origin on the near
+// plane, unit direction.
+std::pair<glm::vec3, glm::vec3> cameraRay(const gpu::FrameUniforms& u, float px, float py, int w,
+                                          int h) {
+    const glm::vec2 ndc(px / w * 2.0f - 1.0f, py / h * 2.0f - 1.0f);
+    const glm::vec4 nearP = u.invViewProj * glm::vec4(ndc, -1.0f, 1.0f);
+    const glm::vec4 farP = u.invViewProj * glm::vec4(ndc, 1.0f, 1.0f);
+    const glm::vec3 a = glm::vec3(nearP) / nearP.w, b = glm::vec3(farP) / farP.w;
+    return {a, glm::normalize(b - a)};
+}
+}  // namespace
+
 struct PathTracer::Impl {
     const scene::Scene& scene;
     const scene::LatLong& sky;
@@ -351,11 +365,12 @@ struct PathTracer::Impl {
     }
 
     // The sky reflected by the specular lobe at `s`, from `pairs` pairs of one GGX lobe sample and
-    // one sky sample (power heuristic); the even and odd pairs' means are returned apart.
-    void reflection(const Geometry& g, const Surface& s, glm::vec3 v, float skyIntensity, int pairs,
-                    Rng& rng, glm::dvec3 half[2]) const {
+    // one sky sample (power heuristic): the mean of all pairs, and in `half` the even and odd
+    // pairs' means apart.
+    glm::dvec3 reflection(const Geometry& g, const Surface& s, glm::vec3 v, float skyIntensity,
+                          int pairs, Rng& rng, glm::dvec3 half[2]) const {
         half[0] = half[1] = glm::dvec3(0.0);
-        if (skySampler.black()) return;
+        if (skySampler.black()) return glm::dvec3(0.0);
         const RayScene& rays = g.rays;
         for (int k = 0; k < pairs; ++k) {
             glm::vec3 c(0.0f);
@@ -378,9 +393,11 @@ struct PathTracer::Impl {
             }
             if (finite(c)) half[k & 1] += glm::dvec3(c * skyIntensity);
         }
+        const glm::dvec3 all = (half[0] + half[1]) / double(pairs);
         const int even = (pairs + 1) / 2, odd = pairs / 2;
         half[0] /= double(even);
         half[1] = odd > 0 ? half[1] / double(odd) : half[0];
+        return all;
     }
 
     glm::vec3 tracePath(const Geometry& g, glm::vec3 origin, glm::vec3 dir,
@@ -439,14 +456,11 @@ PathImage PathTracer::render(const render::FrameSetup& fs, const PathOptions& o)
             Rng rng(o.seed * 0x9E3779B97F4A7C15ull + i * 0x100000001B3ull + 1);
             glm::dvec3 sum[2] = {glm::dvec3(0.0), glm::dvec3(0.0)};
             int count[2] = {0, 0};
-            const int glRow = h - 1 - y;  // FrameImage rows are top-down, NDC y bottom-up
+            const int glRow = h - 1 - y;
             for (int k = 0; k < spp; ++k) {
-                glm::vec2 ndc((x + rng.uniform()) / w * 2.0f - 1.0f,
-                              (glRow + rng.uniform()) / h * 2.0f - 1.0f);
-                glm::vec4 nearP = u.invViewProj * glm::vec4(ndc, -1.0f, 1.0f);
-                glm::vec4 farP = u.invViewProj * glm::vec4(ndc, 1.0f, 1.0f);
-                glm::vec3 a = glm::vec3(nearP) / nearP.w, b = glm::vec3(farP) / farP.w;
-                glm::vec3 c = mImpl->tracePath(g, a, glm::normalize(b - a), fs, o, rng);
+                const float jy = rng.uniform(), jx = rng.uniform();
+                const auto [a, dir] = cameraRay(u, x + jx, glRow + jy, w, h);
+                glm::vec3 c = mImpl->tracePath(g, a, dir, fs, o, rng);
                 if (!finite(c)) {
                     dropped.fetch_add(1);
                     continue;
@@ -489,12 +503,7 @@ TermTruths PathTracer::terms(const render::FrameSetup& fs, const TermOptions& o)
         for (int x = 0; x < w; ++x) {
             const std::size_t i = std::size_t(y) * w + x;
             Rng rng(o.seed * 0x9E3779B97F4A7C15ull + i * 0x100000001B3ull + 1);
-            const int glRow = h - 1 - y;  // FrameImage rows are top-down, NDC y bottom-up
-            const glm::vec2 ndc((x + 0.5f) / w * 2.0f - 1.0f, (glRow + 0.5f) / h * 2.0f - 1.0f);
-            const glm::vec4 nearP = u.invViewProj * glm::vec4(ndc, -1.0f, 1.0f);
-            const glm::vec4 farP = u.invViewProj * glm::vec4(ndc, 1.0f, 1.0f);
-            const glm::vec3 a = glm::vec3(nearP) / nearP.w, b = glm::vec3(farP) / farP.w;
-            const glm::vec3 dir = glm::normalize(b - a);
+            const auto [a, dir] = cameraRay(u, x + 0.5f, h - 1 - y + 0.5f, w, h);
             RayScene::Hit hit;
             if (!g.rays.intersect(a, dir, kInf, hit)) continue;
             out.hit[i] = 1;
@@ -510,10 +519,7 @@ TermTruths PathTracer::terms(const render::FrameSetup& fs, const TermOptions& o)
             const glm::vec3 lights =
                 glm::min(mImpl->pointLights(g, s, v, fs, true), glm::vec3(gpu::kHalfMax));
             glm::dvec3 half[2];
-            mImpl->reflection(g, s, v, u.skyIntensity, pairs, rng, half);
-            const int even = (pairs + 1) / 2;
-            const glm::dvec3 all =
-                (half[0] * double(even) + half[1] * double(pairs - even)) / double(pairs);
+            const glm::dvec3 all = mImpl->reflection(g, s, v, u.skyIntensity, pairs, rng, half);
             for (int c = 0; c < 3; ++c) {
                 out.specular.data[i * 3 + c] = spec[c];
                 out.pointLights.data[i * 3 + c] = lights[c];

@@ -119,9 +119,7 @@ int runReference(ReferenceRun run) {
         TermErrors e = ev.score(frame, sc.desc.quality);
         // The point lights need renders of their own (with and without them), so only a frame
         // without a temporal history in it is scored for them.
-        double pointLightsRatio = std::nan("");
-        const double pointLightsMae =
-            run.temporalFrames > 0 ? std::nan("") : ev.pointLightsRelMae(sc.desc, pointLightsRatio);
+        if (run.temporalFrames == 0) ev.scorePointLights(sc.desc, e);
         int side = int(std::lround(std::sqrt(double(ro.aoRays))));
         std::printf(
             "reference of '%s' at %dx%d: %.1f s wall so far (ray-traced truth %.1f s of it) on "
@@ -165,7 +163,7 @@ int runReference(ReferenceRun run) {
             "  point lights relative MAE %.4f, frame/truth %.3f (composite less the composite "
             "without them, against a traced shadow ray to each light; the frame shadows them "
             "through the sun's visibility)\n",
-            pointLightsMae, pointLightsRatio);
+            e.pointLightsRelMae, e.pointLightsMeanRatio);
         std::printf(
             "  final    PSNR %.2f dB, SSIM %.4f, FLIP %.4f (against the top-quality render)\n",
             e.finalPsnr, e.finalSsim, e.finalFlip);
@@ -252,14 +250,7 @@ int runReference(ReferenceRun run) {
                                 {"width", sc.desc.width},
                                 {"height", sc.desc.height},
                                 {"quality", protocol::qualityToJson(sc.desc.quality)},
-                                {"errors",
-                                 [&] {
-                                     nlohmann::json errors = toJson(e);
-                                     errors["point_lights_rel_mae"] = finiteOrNull(pointLightsMae);
-                                     errors["point_lights_mean_ratio"] =
-                                         finiteOrNull(pointLightsRatio);
-                                     return errors;
-                                 }()},
+                                {"errors", toJson(e)},
                                 {"ao_rays", side * side},
                                 {"ao_std_err_mean", ref.aoStdErrMean},
                                 {"sky_rays", ro.skyRays},
@@ -270,7 +261,7 @@ int runReference(ReferenceRun run) {
                                  "specular, reflection and point_lights figures: the pixels "
                                  "where both the frame's G-buffer and the truth's centre ray "
                                  "see the scene"},
-                                {"specular_truth_seconds", ev.termTruths().seconds},
+                                {"term_truths_seconds", ev.termTruths().seconds},
                                 {"ao_radius_world", ev.aoRadiusWorld()},
                                 {"convergence", convergenceJson},
                                 {"seconds", ref.seconds},

@@ -76,8 +76,8 @@ std::vector<double> knobValues(const std::string& knob) {
     throw std::invalid_argument("unknown knob " + knob);
 }
 
-core::FrameImage timedRender(const Evaluator& ev, const core::FrameDesc& d,
-                                 const SweepOptions& o, double& gpuMs, double& cpuMs) {
+core::FrameImage timedRender(const Evaluator& ev, const core::FrameDesc& d, const SweepOptions& o,
+                             double& gpuMs, double& cpuMs) {
     core::FrameImage frame;
     gpuMs = cpuMs = std::numeric_limits<double>::infinity();
     // The GPU cost comes from served frames; the scoring render is then needed only once. The
@@ -122,7 +122,8 @@ void keepFinalOnly(TermErrors& e) {
     for (double* t :
          {&e.shadowMae, &e.shadowLitButDark, &e.shadowDarkButLit, &e.shadowOverShadowed,
           &e.shadowOverPenumbra, &e.aoMae, &e.aoRmse, &e.skyOcclusionMae, &e.diffuseRelMae,
-          &e.specularRelMae, &e.reflectionRelMae, &e.specularMeanRatio, &e.reflectionMeanRatio})
+          &e.specularRelMae, &e.reflectionRelMae, &e.specularMeanRatio, &e.reflectionMeanRatio,
+          &e.pointLightsRelMae, &e.pointLightsMeanRatio})
         *t = na;
 }
 }  // namespace

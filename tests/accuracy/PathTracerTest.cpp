@@ -150,6 +150,13 @@ scene::Scene plane(glm::vec3 base, float metallic, float alpha) {
     return s;
 }
 
+// `open` (plane()) under a roof of its material at y = 1, facing down, covering the view.
+scene::Scene underARoof(scene::Scene open) {
+    addQuad(open, {-50, 1, -50}, {50, 1, -50}, {50, 1, 50}, {-50, 1, 50});
+    open.meshes.back().indexCount = std::uint32_t(open.indices.size());
+    return open;
+}
+
 // The view direction of pixel (x, y)'s centre ray (rows top-down, as FrameImage's).
 glm::vec3 centreRay(const render::FrameSetup& fs, int x, int y) {
     const auto& u = fs.uniforms;
@@ -252,9 +259,7 @@ TEST(PathTracerTerms, ReflectionTruthInAUniformSkyIsTheLobesDirectionalAlbedo) {
 TEST(PathTracerTerms, UnderARoofTheSunAndTheSkyAreNotReflected) {
     // The plane of the test above under a roof at y = 1 (facing down) that covers the view: the
     // sun's specular is shadowed and a near-mirror reflects the roof, not the sky.
-    scene::Scene open = plane({1, 1, 1}, 1.0f, 0.05f), roofed = open;
-    addQuad(roofed, {-50, 1, -50}, {50, 1, -50}, {50, 1, 50}, {-50, 1, 50});
-    roofed.meshes.back().indexCount = std::uint32_t(roofed.indices.size());
+    const scene::Scene open = plane({1, 1, 1}, 1.0f, 0.05f), roofed = underARoof(open);
     scene::LatLong sky = scene::constantLatLong(glm::vec3(1.0f));
     render::FrameSetup fs = camera({0, 0.5f, 5}, {0, 0, 0});
     fs.uniforms.sunDir = glm::vec4(glm::normalize(glm::vec3(0, 1, -1.2f)), 0);
@@ -274,9 +279,7 @@ TEST(PathTracerTerms, UnderARoofTheSunAndTheSkyAreNotReflected) {
 TEST(PathTracerTerms, PointLightTruthIsTheBrdfTimesTheLightsFalloffAndIsShadowed) {
     // One light 1.5 above the plane (its range 4, unit 1): the truth is the whole glTF BRDF x
     // N.L x the light's colour x its falloff at each pixel's point; a roof between them hides it.
-    scene::Scene open = plane({0.8f, 0.5f, 0.2f}, 0.0f, 0.3f), roofed = open;
-    addQuad(roofed, {-50, 1, -50}, {50, 1, -50}, {50, 1, 50}, {-50, 1, 50});
-    roofed.meshes.back().indexCount = std::uint32_t(roofed.indices.size());
+    const scene::Scene open = plane({0.8f, 0.5f, 0.2f}, 0.0f, 0.3f), roofed = underARoof(open);
     scene::LatLong sky = scene::constantLatLong(glm::vec3(0.0f));
     render::FrameSetup fs = camera({0, 0.5f, 5}, {0, 0, 0});
     gpu::PointLight light{};

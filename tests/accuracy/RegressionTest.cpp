@@ -357,6 +357,24 @@ TEST(AccuracyRegression, GtaoErrorAtTwiceTheSizeStaysBounded) {
     EXPECT_LT(aoMae, 0.075);
 }
 
+// A ground of 8 x 8 at y = 0 in material `m`, its vertex normals up, wound counter-clockwise
+// seen from above or (`wronglyWound`) against its normals.
+scene::Scene groundScene(const scene::Material& m, bool wronglyWound) {
+    scene::Scene s;
+    s.materials.push_back(m);
+    for (glm::vec3 p : {glm::vec3(-4, 0, -4), {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) {
+        scene::Vertex v{};
+        v.position = p;
+        v.normal = {0, 1, 0};
+        s.vertices.push_back(v);
+        s.bounds.add(p);
+    }
+    s.indices = wronglyWound ? std::vector<std::uint32_t>{0, 2, 1, 0, 3, 2}
+                             : std::vector<std::uint32_t>{0, 1, 2, 0, 2, 3};
+    s.meshes.push_back({0, 6, 0, {}});
+    return s;
+}
+
 // A ground wound against its vertex normals (as 1,898 of the dragon's triangles are) with a box
 // on it: the truth shades it by its normals, not black, and the renderer's error against that
 // truth is what it is for the same ground wound the right way.
@@ -366,22 +384,11 @@ TEST(AccuracyRegression, AWronglyWoundGroundIsTracedAndScoredLikeARightlyWoundOn
     Image truths[2];
     TermErrors errors[2];
     for (int wrong = 0; wrong < 2; ++wrong) {
-        scene::Scene s;
         scene::Material m;
         m.name = "ground";
         m.baseColor = {0.7f, 0.7f, 0.7f, 1.0f};
         m.roughness = 0.6f;
-        s.materials.push_back(m);
-        for (glm::vec3 p : {glm::vec3(-4, 0, -4), {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) {
-            scene::Vertex v{};
-            v.position = p;
-            v.normal = {0, 1, 0};
-            s.vertices.push_back(v);
-            s.bounds.add(p);
-        }
-        s.indices = wrong ? std::vector<std::uint32_t>{0, 2, 1, 0, 3, 2}
-                          : std::vector<std::uint32_t>{0, 1, 2, 0, 2, 3};
-        s.meshes.push_back({0, 6, 0, {}});
+        scene::Scene s = groundScene(m, wrong);
         scene::Material boxMat = m;
         boxMat.name = "box";
         const float h = 0.5f;
@@ -430,20 +437,10 @@ TEST(AccuracyRegression, AWronglyWoundGroundIsTracedAndScoredLikeARightlyWoundOn
 TEST(AccuracyRegression, ASceneThePathTracerRefusesIsScoredWithoutItsTerms) {
     const auto dir = std::filesystem::temp_directory_path() / "bodhi-refused-test";
     std::filesystem::create_directories(dir);
-    scene::Scene s;
     scene::Material m;
     m.name = "cut-out ground";
     m.alphaMode = scene::AlphaMode::Mask;
-    s.materials.push_back(m);
-    for (glm::vec3 p : {glm::vec3(-4, 0, -4), {-4, 0, 4}, {4, 0, 4}, {4, 0, -4}}) {
-        scene::Vertex v{};
-        v.position = p;
-        v.normal = {0, 1, 0};
-        s.vertices.push_back(v);
-        s.bounds.add(p);
-    }
-    s.indices = {0, 1, 2, 0, 2, 3};
-    s.meshes.push_back({0, 6, 0, {}});
+    const scene::Scene s = groundScene(m, false);
     const std::string path = (dir / "cutout.glb").string();
     scene::saveGltf(s, path);
     render::RendererOptions opts = quiet();
@@ -460,8 +457,9 @@ TEST(AccuracyRegression, ASceneThePathTracerRefusesIsScoredWithoutItsTerms) {
     EXPECT_TRUE(std::isfinite(e.diffuseRelMae));
     EXPECT_TRUE(std::isnan(e.specularRelMae));
     EXPECT_TRUE(std::isnan(e.reflectionRelMae));
-    double ratio = 0;
-    EXPECT_TRUE(std::isnan(ev.pointLightsRelMae(sc.desc, ratio)));
+    TermErrors lights;
+    ev.scorePointLights(sc.desc, lights);
+    EXPECT_TRUE(std::isnan(lights.pointLightsRelMae));
     try {
         ev.tracer();
         ADD_FAILURE() << "the tracer of a refused scene";
