@@ -36,9 +36,9 @@ inline constexpr std::array<std::string_view, kStageCount> kStageDescriptions = 
     "VSM visibility of the directional light (Chebyshev bound, Poisson filtered); 1=lit",
     "albedo x sky irradiance (ambient diffuse, from an irradiance map) x sky occlusion, exposed and "
     "tone mapped",
-    "Cook-Torrance specular of the directional light (Beckmann, Schlick), tone mapped",
-    "the sky reflected by the specular lobe (roughness-mipped cube x the lobe's directional "
-    "albedo, split sum) x sky occlusion, tone mapped",
+    "Cook-Torrance specular of the directional light (GGX, Smith, Schlick), tone mapped",
+    "the sky reflected by the specular lobe (the sky prefiltered over GGX lobes x the lobe's "
+    "directional albedo, split sum) x sky occlusion, tone mapped",
     "all lighting combined: ambient, sun, point lights, specular, reflections, sky; tone mapped",
     "screen-space ambient occlusion after the depth-aware blur; 1=open",
     "post-processed output: SSAO applied (where sky occlusion is off), exposure, tone map, grading, edge blur; sRGB",

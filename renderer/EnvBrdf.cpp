@@ -15,18 +15,16 @@ glm::vec2 envBrdf(float mu, float roughness, int samples) {
     double a = 0.0, b = 0.0;
     for (int i = 0; i < samples; ++i)
         for (int j = 0; j < samples; ++j) {
-            // Half vectors distributed as D(h) cos(theta_h): tan^2 theta = -m^2 ln(1 - u1).
-            const double u1 = (i + 0.5) / samples, u2 = (j + 0.5) / samples;
-            const double tan2 = -double(m) * m * std::log(1.0 - u1);
-            const double ct = 1.0 / std::sqrt(1.0 + tan2), st = std::sqrt(1.0 - ct * ct);
-            const double ph = 2.0 * M_PI * u2;
-            const glm::vec3 h(float(st * std::cos(ph)), float(st * std::sin(ph)), float(ct));
+            // Half vectors distributed as D(h) cos(theta_h), u1 x u2 stratified.
+            const glm::vec2 u((i + 0.5f) / samples, (j + 0.5f) / samples);
+            const glm::vec3 h = gpu::ggxHalfVector(u, m);
+            const double ct = h.z;
             const float vh = glm::dot(v, h);
             if (vh <= 0.0f) continue;
             const glm::vec3 l = 2.0f * vh * h - v;
             if (l.z <= 0.0f) continue;
             // pdf of l: D cos(theta_h) / (4 v.h); cookTorrance already holds N.L.
-            const double pdf = gpu::beckmannD(float(ct), m) * ct / (4.0 * vh);
+            const double pdf = gpu::ggxD(float(ct), m) * ct / (4.0 * vh);
             if (!(pdf > 0.0)) continue;
             const double e1 = gpu::cookTorrance(n, v, l, m, glm::vec3(1.0f)).x / pdf;
             const double e0 = gpu::cookTorrance(n, v, l, m, glm::vec3(0.0f)).x / pdf;

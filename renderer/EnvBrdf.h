@@ -10,8 +10,8 @@
 
 namespace bodhi::render {
 
-/// (A, B) at mu = N.V and `roughness` (Beckmann slope, clamped to kMinRoughness), by quadrature
-/// over the Beckmann distribution of half vectors (u1 x u2 stratified samples).
+/// (A, B) at mu = N.V and `roughness` (GGX alpha, clamped to kMinRoughness), by quadrature
+/// over the GGX distribution of half vectors (u1 x u2 stratified samples).
 glm::vec2 envBrdf(float mu, float roughness, int samples = 64);
 
 /// The same directional albedo by its definition: midpoint quadrature of cookTorrance over the

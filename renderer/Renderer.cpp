@@ -99,6 +99,7 @@ struct Renderer::Impl {
     std::map<std::string, Uploaded> scenes;
     std::uint64_t useClock = 0;
     std::map<std::string, SkyGpu> skies;
+    gl::Program skyPrefilter;  // sky_prefilter.comp, compiled with the first sky
     std::map<std::string, std::string> skyPaths;
     gl::GpuTimer timer;
     gl::Framebuffer readFbo{};
@@ -274,7 +275,8 @@ struct Renderer::Impl {
         if (p == skyPaths.end()) {
             if (skyPaths.empty() && name == "default") {
                 // No sky installed: a uniform grey environment keeps the renderer usable.
-                return skies[name] = uploadSky(scene::constantLatLong(glm::vec3(0.5f)));
+                return skies[name] =
+                           uploadSky(scene::constantLatLong(glm::vec3(0.5f)), prefilterProgram());
             }
             throw scene::SceneError("unknown sky '" + name + "'");
         }
@@ -283,7 +285,12 @@ struct Renderer::Impl {
             std::fprintf(stderr,
                          "bodhi: sky '%s': %d texels clamped (negative, non-finite or > fp16)\n",
                          name.c_str(), env.clampedTexels);
-        return skies[name] = uploadSky(env);
+        return skies[name] = uploadSky(env, prefilterProgram());
+    }
+
+    gl::Program& prefilterProgram() {
+        if (!skyPrefilter) skyPrefilter = gl::Program::compute("sky_prefilter.comp");
+        return skyPrefilter;
     }
 };
 

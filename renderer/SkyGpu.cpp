@@ -1,10 +1,39 @@
 #include "renderer/SkyGpu.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include "renderer/gpu/ShadingMath.h"
 
 namespace bodhi::render {
 
-SkyGpu uploadSky(const scene::LatLong& env, int cubeSize) {
+gl::Texture prefilterSpecularCube(const scene::LatLong& env, gl::Program& prefilter,
+                                  int cubeSize) {
+    // The source: the sky in a cube with box-filtered mips, which the lobe's samples read.
+    const auto faces = scene::latLongToCube(env, cubeSize);
+    const int sourceLevels = 1 + static_cast<int>(std::log2(cubeSize));
+    gl::Texture source = gl::Texture::createCube(GL_RGBA16F, cubeSize, sourceLevels);
+    for (int f = 0; f < 6; ++f) source.uploadFace(f, faces.faces[f].data(), GL_RGBA, GL_FLOAT);
+    source.generateMipmaps();
+    source.setFilter(GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR);
+    source.setSeamless();
+    const int levels = std::min(gpu::kSpecularCubeLevels, sourceLevels);
+    gl::Texture cube = gl::Texture::createCube(GL_RGBA16F, cubeSize, levels);
+    cube.setFilter(GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR);
+    cube.setSeamless();
+    gl::bindTexture(gpu::kTexSky, source);
+    prefilter.setInt("uSourceSize", cubeSize);
+    constexpr int kGroup = 8;  // sky_prefilter.comp's local size
+    for (int level = 0; level < levels; ++level) {
+        const int size = std::max(1, cubeSize >> level);
+        gl::bindImageLayers(0, cube, level, GL_WRITE_ONLY);
+        prefilter.setInt("uLevel", level);
+        gl::dispatch(prefilter, (size + kGroup - 1) / kGroup, (size + kGroup - 1) / kGroup, 6);
+    }
+    return cube;
+}
+
+SkyGpu uploadSky(const scene::LatLong& env, gl::Program& prefilter, int cubeSize) {
     SkyGpu sky;
     sky.sh = scene::projectIrradianceSH(env);
     // One box-filtered copy of the sky serves the irradiance map and sky occlusion's powers.
@@ -17,12 +46,7 @@ SkyGpu uploadSky(const scene::LatLong& env, int cubeSize) {
     sky.background.setFilter(GL_LINEAR, GL_LINEAR);
     sky.background.setWrap(GL_REPEAT, GL_CLAMP_TO_EDGE);
     sky.background.upload(env.texels.data(), GL_RGB, GL_FLOAT);
-    auto faces = scene::latLongToCube(env, cubeSize);
-    int levels = 1 + static_cast<int>(std::log2(cubeSize));
-    sky.cube = gl::Texture::createCube(GL_RGBA16F, cubeSize, levels);
-    for (int f = 0; f < 6; ++f) sky.cube.uploadFace(f, faces.faces[f].data(), GL_RGBA, GL_FLOAT);
-    sky.cube.generateMipmaps();
-    sky.cube.setSeamless();
+    sky.cube = prefilterSpecularCube(env, prefilter, cubeSize);
     return sky;
 }
 

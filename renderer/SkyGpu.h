@@ -1,6 +1,7 @@
 #pragma once
 // The environment on the GPU: the lat-long sky itself (the background), an RGBA16F cube map
-// with mips (roughness picks the reflection's level), the
+// whose mips hold the sky over GGX lobes of growing alpha (the reflection's level, picked by
+// roughness: specularCubeLod in ShadingMath.h), the
 // irradiance map the diffuse stage samples (scene::IrradianceMap, RGBA32F, bilinear) and the SH9
 // coefficients the point lights' sky tint uses, all made once per environment; and, for sky
 // occlusion, the sky's power split among a set of directions (made once per set size).
@@ -35,6 +36,12 @@ struct SkyGpu {
 
 inline constexpr int kSkyCubeSize = 256;
 
-SkyGpu uploadSky(const scene::LatLong& env, int cubeSize = kSkyCubeSize);
+/// The reflection's cube of `env`: gpu::kSpecularCubeLevels levels, level k the sky over the GGX
+/// lobe of alpha gpu::specularCubeAlpha(k) (`prefilter`: sky_prefilter.comp). Binds the source to
+/// gpu::kTexSky while it runs.
+gl::Texture prefilterSpecularCube(const scene::LatLong& env, gl::Program& prefilter,
+                                  int cubeSize = kSkyCubeSize);
+
+SkyGpu uploadSky(const scene::LatLong& env, gl::Program& prefilter, int cubeSize = kSkyCubeSize);
 
 }  // namespace bodhi::render

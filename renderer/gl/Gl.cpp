@@ -393,6 +393,11 @@ void bindImage(int unit, const Texture& texture, GLenum access) {
                        texture.format());
 }
 
+void bindImageLayers(int unit, const Texture& texture, int level, GLenum access) {
+    glBindImageTexture(static_cast<GLuint>(unit), texture.get(), level, GL_TRUE, 0, access,
+                       texture.format());
+}
+
 namespace {
 // Compute results feed storage reads, texture fetches, images and indirect dispatches alike.
 constexpr GLbitfield kComputeBarrier = GL_SHADER_STORAGE_BARRIER_BIT |

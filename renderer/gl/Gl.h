@@ -213,6 +213,8 @@ void bindTexture(int unit, const Texture& texture);
 void bindSampler(int unit, const Sampler& sampler);
 /// Binds level 0 of `texture` as image `unit` (format: the texture's own).
 void bindImage(int unit, const Texture& texture, GLenum access);
+/// Binds every layer (a cube's six faces) of `level` of `texture` as image `unit`.
+void bindImageLayers(int unit, const Texture& texture, int level, GLenum access);
 /// Runs `program` over groups (x, y, z), then makes its writes visible to every later read.
 void dispatch(Program& program, int groupsX, int groupsY = 1, int groupsZ = 1);
 /// As dispatch(), without the barrier: the next dispatch may overlap this one. The caller puts

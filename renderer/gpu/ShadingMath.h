@@ -145,13 +145,15 @@ BODHI_FN float shadowVisibility(vec4 moments, float t, float minVariance, float 
     return min(pos, neg);
 }
 
-// Cook-Torrance with Beckmann D, Schlick F and the Cook-Torrance geometric term, guarded as
-// Guards (as Filament uses them): clamped dots, N.V = |n.v| + 1e-5f, roughness >= 0.045f, result <= fp16 max.
-BODHI_FN float beckmannD(float NdotH, float roughness) {
-    float m2 = roughness * roughness;
-    float c2 = max(NdotH * NdotH, 1e-4f);  // 0/0 at N.H = 0 avoided: exp term underflows to 0
-    float tan2 = (1.0f - c2) / c2;
-    return exp(-tan2 / m2) / (kPi * m2 * c2 * c2);
+// The specular lobe of glTF 2.0's metallic-roughness BRDF (its specification, appendix B): a
+// microfacet BRDF with the Trowbridge-Reitz (GGX) distribution, the separable Smith masking of
+// that distribution and Schlick's Fresnel. The G-buffer's roughness is the GGX alpha: glTF's
+// perceptual roughness squared, Bodhi's own materials' roughness as it is.
+// Guards (as Filament uses them): clamped dots, N.V = |n.v| + 1e-5f, alpha >= 0.045f, result <= fp16 max.
+BODHI_FN float ggxD(float NdotH, float alpha) {
+    float a2 = alpha * alpha;
+    float d = NdotH * NdotH * (a2 - 1.0f) + 1.0f;  // >= a2 > 0: finite at the peak
+    return a2 / (kPi * d * d);
 }
 
 BODHI_FN vec3 fresnelSchlick(vec3 f0, float VdotH) {
@@ -159,24 +161,55 @@ BODHI_FN vec3 fresnelSchlick(vec3 f0, float VdotH) {
     return f0 + (vec3(1.0f) - f0) * f;
 }
 
-BODHI_FN float cookTorranceG(float NdotH, float NdotV, float NdotL, float VdotH) {
-    float k = 2.0f * NdotH / max(VdotH, 1e-4f);
-    return min(1.0f, min(k * NdotV, k * NdotL));
+// G1(l) G1(v) / (4 N.L N.V) with G1(x) = 2 x / (x + sqrt(a2 + (1 - a2) x^2)): the two 2 x
+// cancel the denominator, so it stays finite where either cosine is 0.
+BODHI_FN float smithGgxVisibility(float NdotL, float NdotV, float alpha) {
+    float a2 = alpha * alpha;
+    float gl = NdotL + sqrt(a2 + (1.0f - a2) * NdotL * NdotL);
+    float gv = NdotV + sqrt(a2 + (1.0f - a2) * NdotV * NdotV);
+    return 1.0f / (gl * gv);
+}
+
+// A GGX half vector about +Z distributed as D(h) (n.h), from u in [0, 1)^2: cos^2 theta_h =
+// (1 - u.x) / (1 + (alpha^2 - 1) u.x), phi = 2 pi u.y.
+BODHI_FN vec3 ggxHalfVector(vec2 u, float alpha) {
+    float a2 = alpha * alpha;
+    float cos2 = (1.0f - u.x) / (1.0f + (a2 - 1.0f) * u.x);
+    float c = sqrt(cos2), s = sqrt(max(0.0f, 1.0f - cos2));
+    float phi = 2.0f * kPi * u.y;
+    return vec3(s * cos(phi), s * sin(phi), c);
 }
 
 // Returns the specular BRDF times N.L (the cosine is folded in so callers multiply by radiance).
 BODHI_FN vec3 cookTorrance(vec3 n, vec3 v, vec3 l, float roughness, vec3 f0) {
-    float r = max(roughness, kMinRoughness);
+    float a = max(roughness, kMinRoughness);
     vec3 h = normalize(v + l);
     float NdotL = clamp(dot(n, l), 0.0f, 1.0f);
     float NdotV = abs(dot(n, v)) + kMinNdotV;
     float NdotH = clamp(dot(n, h), 0.0f, 1.0f);
     float VdotH = clamp(dot(v, h), 0.0f, 1.0f);
-    float D = beckmannD(NdotH, r);
-    float G = cookTorranceG(NdotH, NdotV, NdotL, VdotH);
+    float D = ggxD(NdotH, a);
+    float V = smithGgxVisibility(NdotL, NdotV, a);
     vec3 F = fresnelSchlick(f0, VdotH);
-    vec3 spec = F * (D * G / (4.0f * NdotV));  // the 1/N.L cancels against the folded-in N.L
-    return min(spec, vec3(kHalfMax));
+    return min(F * (D * V * NdotL), vec3(kHalfMax));
+}
+
+// An orthonormal basis (t, b, n) about unit n without a branch that flips (Duff et al. 2017).
+BODHI_FN void basisAbout(vec3 n, BODHI_OUT(vec3) t, BODHI_OUT(vec3) b) {
+    float sgn = n.z >= 0.0f ? 1.0f : -1.0f;
+    float a = -1.0f / (sgn + n.z);
+    float c = n.x * n.y * a;
+    t = vec3(1.0f + sgn * n.x * n.x * a, sgn * c, -sgn * n.x);
+    b = vec3(c, sgn + n.y * n.y * a, -n.y);
+}
+
+// The reflection's sky cube: level k of kSpecularCubeLevels holds the sky over the GGX lobe of
+// alpha k / (kSpecularCubeLevels - 1) (sky_prefilter.comp), so a pixel of alpha a reads level
+// a (levels - 1), between two lobes' levels where it falls between them.
+BODHI_CONST(int, kSpecularCubeLevels, 6)
+BODHI_FN float specularCubeAlpha(float level) { return level / float(kSpecularCubeLevels - 1); }
+BODHI_FN float specularCubeLod(float alpha) {
+    return clamp(alpha, 0.0f, 1.0f) * float(kSpecularCubeLevels - 1);
 }
 
 // Parallax offset limiting: the UV step h * V.xy / V.z diverges as V.z -> 0 (grazing). Dividing by
@@ -228,8 +261,8 @@ BODHI_FN vec3 skyMapCoord(vec3 world, vec4 centreRadius, vec3 dir, vec3 tangent,
                 (1.0f - dot(q, dir)) * 0.5f);
 }
 
-// The cosine power of the reflection lobe sky occlusion weighs its directions by: a Beckmann
-// lobe of roughness m about the half vector is roughly Phong's (2 / m^2 - 2) there, a quarter of
+// The cosine power of the reflection lobe sky occlusion weighs its directions by: a GGX lobe of
+// alpha m about the half vector is roughly Phong's (2 / m^2 - 2) there, a quarter of
 // it about the reflected ray; at most kMaxSkyLobe (a lobe no narrower than the directions' own
 // spacing, about 25 degrees for 64), at least 1.
 BODHI_CONST(float, kMaxSkyLobe, 24.0f)

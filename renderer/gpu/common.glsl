@@ -122,4 +122,7 @@ vec2 envBrdf(sampler2D table, float mu, float roughness) {
     return textureLod(table, envBrdfUv(mu, roughness), 0.0).rg;
 }
 
-vec3 skyRadiance(vec3 dir, float lod) { return textureLod(tSky, dir, lod).rgb * u.skyIntensity; }
+// The sky over the GGX lobe of `alpha` about `dir` (the prefiltered cube, sky_prefilter.comp).
+vec3 skyOverLobe(samplerCube cube, vec3 dir, float alpha) {
+    return textureLod(cube, dir, specularCubeLod(alpha)).rgb * u.skyIntensity;
+}

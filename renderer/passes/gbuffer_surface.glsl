@@ -174,8 +174,8 @@ void shadeSurfaceAt(SurfaceIn s, vec2 uv, vec2 lookDx, vec2 lookDy, out vec4 oNo
         rough *= mr.g;
         metallic *= mr.b;
     }
-    // glTF's roughness is perceptual (GGX alpha = r^2, close to Beckmann's slope); Bodhi's own
-    // materials give the slope itself.
+    // glTF's roughness is perceptual (the GGX alpha is its square); Bodhi's own materials give
+    // the alpha itself.
     if (m.alpha.w > 0.5) rough *= rough;
     // Roughness from the height/cavity map: crevices (low height) are rougher.
     rough = clamp(rough + m.params2.y * (1.0 - height), kMinRoughness, 1.0);

@@ -1,6 +1,7 @@
 // Stage 7, reflection. Reads: depth, normals, albedo (F0 from decodeSpecular), sky cube, the sky
 // occlusion, the environment BRDF table. Writes: the sky's light reflected by the specular lobe
-// by the split sum: the sky about the mirror direction, blurred by roughness (cube mip), times
+// by the split sum: the sky about the mirror direction over the GGX lobe of the pixel's roughness
+// (the prefiltered cube's levels, sky_prefilter.comp), times
 // the lobe's directional albedo F0 A + B (EnvBrdf.h, the integral of the shared cookTorrance),
 // times the share of the lobe's sky the scene lets through (sky_occlusion.glsl's alpha).
 vec4 shade(ivec2 px) {
@@ -10,8 +11,7 @@ vec4 shade(ivec2 px) {
     vec3 world = worldFromDepth(px, depth);
     vec3 v = normalize(u.eyePos.xyz - world);
     vec3 r = reflect(-v, nr.xyz);
-    float levels = float(textureQueryLevels(tSky));
-    vec3 env = skyRadiance(r, nr.w * (levels - 1.0)) * texelFetch(tSkyOcclusion, px, 0).a;
+    vec3 env = skyOverLobe(tSky, r, nr.w) * texelFetch(tSkyOcclusion, px, 0).a;
     vec3 diffuse, f0;
     gbufferAlbedo(tAlbedo, px, diffuse, f0);
     vec2 ab = envBrdf(tEnvBrdf, abs(dot(nr.xyz, v)), nr.w);

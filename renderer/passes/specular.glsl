@@ -1,5 +1,5 @@
 // Stage 6, specular. Reads: depth, normals (w = roughness), albedo (F0 from decodeSpecular), shadow. Writes: the
-// sun's Cook-Torrance specular radiance (Beckmann, Schlick, CT geometry), shadowed.
+// sun's Cook-Torrance specular radiance (glTF's GGX, separable Smith, Schlick), shadowed.
 vec4 shade(ivec2 px) {
     float depth = texelFetch(tDepth, px, 0).r;
     if (isSky(depth)) return vec4(0.0, 0.0, 0.0, 1.0);

@@ -145,7 +145,7 @@ void saveGltf(const Scene& scene, const std::string& path) {
                                                            : "OPAQUE";
         gm.alphaCutoff = mat.alphaCutoff;
         gm.doubleSided = mat.doubleSided;
-        // Bodhi's own materials (roughness as the Beckmann slope, height map) carry extras; a
+        // Bodhi's own materials (roughness as the GGX alpha itself, height map) carry extras; a
         // plain glTF material (perceptual roughness) has none, so it loads back as one.
         if (!mat.perceptualRoughness) {
             tinygltf::Value::Object extras{

@@ -84,8 +84,8 @@ struct Material {
     AlphaMode alphaMode = AlphaMode::Opaque;
     float alphaCutoff = 0.5f;
     bool doubleSided = true;  // Bodhi's own scenes draw both faces; glTF files say what they want
-    /// glTF's perceptual roughness (the shader squares it into the Beckmann slope); false for
-    /// Bodhi's own materials (bodhi_* extras), whose roughness is the slope itself.
+    /// glTF's perceptual roughness (the shader squares it into the GGX alpha); false for Bodhi's
+    /// own materials (bodhi_* extras), whose roughness is the alpha itself.
     bool perceptualRoughness = false;
     UvTransform albedoUv, normalUv, metallicRoughnessUv, occlusionUv, emissiveUv;
 };

@@ -124,9 +124,9 @@ TEST(TruthIndependence, TheListOfRendererShadingFunctionsIsComplete) {
     // The ones whose use would make a truth a copy of its approximation; the list must find
     // them, or the scan below checks nothing.
     for (const char* n : {"cookTorrance",
-                          "beckmannD",
+                          "ggxD",
                           "fresnelSchlick",
-                          "cookTorranceG",
+                          "smithGgxVisibility",
                           "parallaxRayUv",
                           "kMinParallaxViewZ",
                           "parallaxFade",

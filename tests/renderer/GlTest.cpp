@@ -2,6 +2,7 @@
 // Each test renders scenes it builds itself and asserts on the raw float buffers (EXR path).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <random>
 
 #include <cmath>
@@ -11,6 +12,7 @@
 #include "renderer/SkyGpu.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/Gl.h"
+#include "renderer/gpu/ShadingMath.h"
 #include "renderer/gpu/Shared.h"
 #include "tests/renderer/TestScenes.h"
 
@@ -302,8 +304,9 @@ TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
     // Round trip through the GPU pins the orientation: a lat-long map whose colour encodes its own
     // direction, turned into a cube map, sampled by a shader at known directions.
     gl::EglContext ctx;
+    auto prefilter = gl::Program::compute("sky_prefilter.comp");
     const scene::LatLong env = latLongOf(256, 128, [](glm::vec3 d) { return d * 0.5f + 0.5f; });
-    auto sky = render::uploadSky(env, 64);
+    auto sky = render::uploadSky(env, prefilter, 64);
     const std::vector<glm::vec4> dirs = sphereDirections(64);
     const auto got = probeDirections("cube_probe", "textureLod(tSky, dir, 0.0).rgb", gpu::kTexSky,
                                      sky.cube.get(), dirs);
@@ -313,16 +316,80 @@ TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
     }
 }
 
+namespace {
+// The sky over the GGX lobe of alpha about r with N = V = r, weighted by N.L, by brute force over
+// every texel of the lat-long map (what sky_prefilter.comp estimates by importance sampling).
+glm::vec3 skyOverLobe(const scene::LatLong& env, glm::vec3 r, float alpha) {
+    glm::dvec3 sum(0.0);
+    double weight = 0.0;
+    for (int y = 0; y < env.height; ++y)
+        for (int x = 0; x < env.width; ++x) {
+            const glm::vec3 l = scene::latLongUvToDir({(x + 0.5f) / env.width, (y + 0.5f) / env.height});
+            const float nl = glm::dot(r, l);
+            if (nl <= 0.0f) continue;
+            const double solidAngle = std::sin(M_PI * (y + 0.5) / env.height);
+            const double w = gpu::ggxD(glm::dot(r, glm::normalize(r + l)), alpha) * nl * solidAngle;
+            sum += glm::dvec3(env.texels[std::size_t(y) * env.width + x]) * w;
+            weight += w;
+        }
+    return glm::vec3(sum / weight);
+}
+}  // namespace
+
+TEST(Render, EachLevelOfTheReflectionCubeIsTheSkyOverItsGgxLobe) {
+    // A sky with a disc 67 times as bright as the rest, 14 degrees across, and a horizon
+    // gradient: each level of the cube, probed over the sphere, against the brute-force integral
+    // over that level's lobe. The filtered importance sampling's blur lets a little of the disc
+    // into directions that face away from it (the worst errors, at the narrowest lobe); a plain
+    // box-filtered mip chain keeps the disc far too sharp (errors of several times).
+    gl::EglContext ctx;
+    auto prefilter = gl::Program::compute("sky_prefilter.comp");
+    const glm::vec3 sun = glm::normalize(glm::vec3(0.3f, 0.5f, -0.8f));
+    const scene::LatLong env = latLongOf(256, 128, [&](glm::vec3 d) {
+        const float disc = glm::dot(d, sun) > 0.97f ? 20.0f : 0.0f;
+        return glm::vec3(0.2f + 0.3f * std::max(d.y, 0.0f), 0.3f, 0.4f - 0.2f * d.x) + disc;
+    });
+    const auto t0 = std::chrono::steady_clock::now();
+    auto sky = render::uploadSky(env, prefilter);
+    glFinish();
+    const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - t0;
+    RecordProperty("upload_ms", std::to_string(took.count()));
+    std::vector<glm::vec4> dirs = {glm::vec4(sun, 0)};
+    for (const auto& d : sphereDirections(40)) dirs.push_back(d);
+    for (auto& d : dirs) d = glm::vec4(glm::normalize(glm::vec3(d)), 0);
+    for (int level = 1; level < gpu::kSpecularCubeLevels; ++level) {
+        const float alpha = gpu::specularCubeAlpha(float(level));
+        const auto got = probeDirections(
+            "prefilter_probe", "textureLod(tSky, dir, " + std::to_string(level) + ".0).rgb",
+            gpu::kTexSky, sky.cube.get(), dirs);
+        double worst = 0.0, mean = 0.0;
+        for (std::size_t i = 0; i < dirs.size(); ++i) {
+            const glm::vec3 want = skyOverLobe(env, glm::vec3(dirs[i]), alpha);
+            for (int c = 0; c < 3; ++c) {
+                const double e = std::abs(double(got[i][c]) - want[c]) / want[c];
+                worst = std::max(worst, e);
+                mean += e / (3.0 * dirs.size());
+            }
+        }
+        const std::string l = std::to_string(level);
+        RecordProperty("worst_rel_error_level_" + l, std::to_string(worst));
+        RecordProperty("mean_rel_error_level_" + l, std::to_string(mean));
+        EXPECT_LT(worst, 0.12) << "level " << level;
+        EXPECT_LT(mean, 0.03) << "level " << level;
+    }
+}
+
 TEST(Render, IrradianceMapLookupOnTheGpuMatchesItsCpuTwin) {
     // The accuracy reference divides the diffuse stage by the CPU twin of this lookup, so the two
     // must agree: a sky with a sharp horizon and a bright patch, probed at directions over the
     // sphere, both poles and either side of the map's seam (-Z... +Z through u = 0 and 1).
     gl::EglContext ctx;
+    auto prefilter = gl::Program::compute("sky_prefilter.comp");
     const scene::LatLong env = latLongOf(128, 64, [](glm::vec3 d) {
         return d.y > 0.0f ? glm::vec3(1.0f, 0.8f, 0.6f)
                           : glm::vec3(0.05f) + 8.0f * std::max(d.x, 0.0f);
     });
-    auto sky = render::uploadSky(env, 16);
+    auto sky = render::uploadSky(env, prefilter, 16);
     const scene::IrradianceMap map = scene::projectIrradianceMap(env);
     std::vector<glm::vec4> dirs = {
         {0, 1, 0, 0}, {0, -1, 0, 0}, {0.001f, 0, 1, 0}, {-0.001f, 0, 1, 0}};
@@ -347,7 +414,8 @@ TEST(Render, TheBackgroundIsTheLatLongSkyReadAsThePathTracerReadsIt) {
     std::mt19937 rng(7);
     std::uniform_real_distribution<float> uni(0.0f, 4.0f);
     for (auto& t : env.texels) t = glm::vec3(uni(rng), uni(rng), uni(rng));
-    auto sky = render::uploadSky(env, 16);
+    auto prefilter = gl::Program::compute("sky_prefilter.comp");
+    auto sky = render::uploadSky(env, prefilter, 16);
     std::vector<glm::vec4> dirs = {{0, 1, 0, 0},         {0, -1, 0, 0},
                                    {0.001f, 0.2f, 1, 0}, {-0.001f, 0.2f, 1, 0},
                                    {0.01f, -0.5f, 1, 0}, {-0.01f, -0.5f, 1, 0}};

@@ -170,15 +170,15 @@ TEST(CookTorrance, MirrorPeakIsClampedToHalfMaxNotInfinite) {
     EXPECT_LE(s.x, gpu::kHalfMax);
 }
 
-TEST(Beckmann, NormalisedOverTheHemisphere) {
-    // integral of D(h) (n.h) dw_h = 1 for a normalised NDF.
-    for (float m : {0.2f, 0.5f}) {
+TEST(Ggx, NormalisedOverTheHemisphere) {
+    // integral of D(h) (n.h) dw_h = 1 for a normalised NDF; GGX's long tail needs the fine steps.
+    for (float m : {0.1f, 0.2f, 0.5f, 1.0f}) {
         double sum = 0;
-        const int N = 2000;
+        const int N = 20000;
         for (int i = 0; i < N; ++i) {
             double th = (i + 0.5) / N * 1.5707963;
             double c = std::cos(th);
-            sum += gpu::beckmannD(float(c), m) * c * std::sin(th) * (1.5707963 / N) * 6.2831853;
+            sum += gpu::ggxD(float(c), m) * c * std::sin(th) * (1.5707963 / N) * 6.2831853;
         }
         EXPECT_NEAR(sum, 1.0, 0.01) << m;
     }
