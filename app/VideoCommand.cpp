@@ -19,6 +19,7 @@
 #include "codec/ImageCodec.h"
 #include "codec/Video.h"
 #include "codec/Yuv.h"
+#include "protocol/Json.h"
 #include "protocol/Stream.h"
 #include "renderer/Renderer.h"
 
@@ -118,6 +119,15 @@ void finish(Row& r, const std::vector<Score>& ssim, const std::vector<double>& e
     r.encodeMsMax = *std::max_element(encodeMs.begin(), encodeMs.end());
 }
 
+/// The quality knobs that differ from the defaults, as the protocol writes them.
+nlohmann::json knobsNotDefault(const core::Quality& q) {
+    const nlohmann::json all = protocol::qualityToJson(q), defaults = protocol::qualityToJson({});
+    nlohmann::json changed = nlohmann::json::object();
+    for (const auto& [key, value] : all.items())
+        if (!defaults.contains(key) || defaults[key] != value) changed[key] = value;
+    return changed;
+}
+
 int runVideo(VideoArgs& a) {
     core::FrameDesc& d = a.desc;
     const int w = d.width, h = d.height;
@@ -129,6 +139,8 @@ int runVideo(VideoArgs& a) {
     const float dx = base.eye[0] - base.target[0], dz = base.eye[2] - base.target[2];
     const float radius = std::sqrt(dx * dx + dz * dz), a0 = std::atan2(dz, dx);
     const auto layout = codec::yuv::Nv12Layout::of(w, h);
+    const bool temporal = d.quality.temporal != core::Temporal::Off;
+    constexpr std::uint64_t kLosslessHistory = 1, kVideoHistory = 2;
 
     std::vector<std::vector<std::uint8_t>> lossless, nv12;
     std::vector<Planes> truth;
@@ -141,9 +153,14 @@ int runVideo(VideoArgs& a) {
         d.camera = base;
         d.camera->eye = {base.target[0] + radius * std::cos(angle), base.eye[1],
                          base.target[2] + radius * std::sin(angle)};
+        // With temporal accumulation the lossless and the video frames keep a history each:
+        // the same cameras and jitter sequence, so the two stay the same frame.
+        d.historyReset = i == 0;
         d.format = core::ImageFormat::Png;
+        d.historyId = temporal ? kLosslessHistory : 0;
         auto png = r.render(d);
         d.format = core::ImageFormat::H264;
+        d.historyId = temporal ? kVideoHistory : 0;
         auto vid = r.render(d);
         if (!png.ok() || !vid.ok()) throw std::runtime_error(png.ok() ? vid.error : png.error);
         const auto px = png.stages.at(0).pixels();
@@ -225,8 +242,9 @@ int runVideo(VideoArgs& a) {
         rows.push_back(row);
     }
 
-    std::printf("bodhi video on %s: %dx%d, %d frames of a %g deg/s orbit at %g frames/s\n",
-                info.glRenderer.c_str(), w, h, a.frames, a.orbitDegPerS, a.fps);
+    std::printf("bodhi video on %s: %dx%d, %d frames of a %g deg/s orbit at %g frames/s, knobs %s\n",
+                info.glRenderer.c_str(), w, h, a.frames, a.orbitDegPerS, a.fps,
+                knobsNotDefault(d.quality).dump().c_str());
     std::printf("H.264 encoder here: %s (%s)\n", choice.name.c_str(), choice.note.c_str());
     std::printf("NV12 pass: %s GPU ms a frame (median); GPU vs CPU conversion: %s\n",
                 nv12PassMs.empty() ? "-" : std::to_string(median(nv12PassMs)).c_str(),
@@ -250,6 +268,7 @@ int runVideo(VideoArgs& a) {
                             {"frames", a.frames},
                             {"fps", a.fps},
                             {"orbit_deg_s", a.orbitDegPerS},
+                            {"quality", protocol::qualityToJson(d.quality)},
                             {"encoder", choice.name},
                             {"encoder_note", choice.note},
                             {"nv12_pass_gpu_ms", median(nv12PassMs)},
@@ -316,6 +335,7 @@ Command addVideoCommand(CLI::App& root) {
         ->capture_default_str();
     app->add_option("--json", a.json, "write the table as JSON");
     app->add_option("--gpu", a.opts.gpuIndex, "EGL device index")->check(CLI::Range(0, 64));
+    addQualityOptions(*app, a.desc.quality);
     return {app, [args] { return runVideo(*args); }};
 }
 
