@@ -76,17 +76,17 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     EXPECT_LT(ev.reference().aoStdErrMean, 0.25 * e.aoMae);
     EXPECT_LT(ev.reference().skyVisibilityStdErrMean, 0.25 * e.skyOcclusionMae);
     EXPECT_LT(ev.reflectionTruthNoise(), 0.25 * e.reflectionRelMae);
-    // The sun's lobe and the sky's against the glTF BRDF's: far apart per pixel (Beckmann and the
-    // split sum against GGX, 0.87 and 0.88 here) and brighter on average (1.53x, 1.31x), but a
-    // black stage would score 1.0 and a doubled one a ratio near 3.
+    // The sun's lobe and the sky's against the glTF BRDF's (0.37 and 0.36 per pixel here, 1.22x
+    // and 0.87x on average: relief and the split sum's round lobe). A Beckmann lobe and a box-
+    // filtered sky scored 0.87 and 0.88 (1.53x, 1.31x); a black stage would score 1.0.
     RecordProperty("specular_mean_ratio", std::to_string(e.specularMeanRatio));
     RecordProperty("reflection_mean_ratio", std::to_string(e.reflectionMeanRatio));
-    EXPECT_LT(e.specularRelMae, 0.95);
-    EXPECT_LT(e.reflectionRelMae, 0.95);
-    EXPECT_GT(e.specularMeanRatio, 0.5);
-    EXPECT_LT(e.specularMeanRatio, 2.0);
-    EXPECT_GT(e.reflectionMeanRatio, 0.5);
-    EXPECT_LT(e.reflectionMeanRatio, 2.0);
+    EXPECT_LT(e.specularRelMae, 0.5);
+    EXPECT_LT(e.reflectionRelMae, 0.5);
+    EXPECT_GT(e.specularMeanRatio, 0.75);
+    EXPECT_LT(e.specularMeanRatio, 1.4);
+    EXPECT_GT(e.reflectionMeanRatio, 0.75);
+    EXPECT_LT(e.reflectionMeanRatio, 1.25);
     // The unoccluded irradiance table (kept for comparing irradiance methods, mean ~5e-5, max
     // ~3e-3 here).
     EXPECT_LT(ev.reference().irradianceMeanRelError, 0.001);
