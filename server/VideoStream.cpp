@@ -1,25 +1,46 @@
 #include "server/VideoStream.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 
 #include "codec/ImageCodec.h"
 #include "codec/Yuv.h"
 
 namespace bodhi::server {
 
+void FrameRateMeter::frame(std::chrono::steady_clock::time_point at) {
+    if (mLast) {
+        const double gap = std::clamp(std::chrono::duration<double>(at - *mLast).count(), 0.0,
+                                      kIdleGapS);
+        mMeanIntervalS = mMeanIntervalS > 0.0 ? mMeanIntervalS + kWeight * (gap - mMeanIntervalS)
+                                              : gap;
+    }
+    mLast = at;
+}
+
+double FrameRateMeter::fps(double planned) const {
+    if (mMeanIntervalS <= 0.0) return planned;
+    return std::min(planned, 1.0 / mMeanIntervalS);
+}
+
 std::optional<VideoStream::Unit> VideoStream::encode(const core::StageImage& stage,
                                                      std::uint64_t frameId, double fps,
-                                                     int bitrateKbps) {
+                                                     int bitrateKbps,
+                                                     std::chrono::steady_clock::time_point at) {
     if (frameId <= mLastFrameId) return std::nullopt;
     mLastFrameId = frameId;
     const auto t0 = std::chrono::steady_clock::now();
+    mRate.frame(at);
+    const double scale = std::min(fps / mRate.fps(fps), kMaxRateScale);
+    const int codedKbps = int(std::lround(bitrateKbps * scale));
     bool key = mKeyRequested.exchange(false);
     if (!mEncoder || mEncoder->width() != stage.width || mEncoder->height() != stage.height) {
         codec::video::EncoderConfig cfg;
         cfg.width = stage.width;
         cfg.height = stage.height;
         cfg.fps = fps;
-        cfg.bitrateKbps = bitrateKbps;
+        cfg.bitrateKbps = codedKbps;
         cfg.preset = mSettings.preset;
         cfg.threads = mSettings.threads;
         cfg.crf = mSettings.crf;
@@ -28,7 +49,7 @@ std::optional<VideoStream::Unit> VideoStream::encode(const core::StageImage& sta
         mEncoder = std::make_unique<codec::video::Encoder>(cfg);
         key = true;
     }
-    mEncoder->setBitrateKbps(bitrateKbps);
+    mEncoder->setBitrateKbps(codedKbps);
     const auto layout = codec::yuv::Nv12Layout::of(stage.width, stage.height);
     std::span<const std::uint8_t> nv12 = stage.nv12Pixels();
     if (nv12.size() < layout.bytes()) {
@@ -44,7 +65,7 @@ std::optional<VideoStream::Unit> VideoStream::encode(const core::StageImage& sta
     Unit u;
     u.bytes = std::move(au.bytes);
     u.key = au.key;
-    u.bitrateKbps = mEncoder->bitrateKbps();
+    u.bitrateKbps = bitrateKbps;
     u.encoder = mEncoder->hardware() ? core::Encoder::Nvenc : core::Encoder::X264;
     u.encodeMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -4,6 +4,7 @@
 // caller holds lock() around encode() and the delivery of what it returns, so every watcher gets
 // the access units in coding order even when two encode threads finish close together.
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -16,6 +17,22 @@
 #include "server/ServerConfig.h"
 
 namespace bodhi::server {
+
+/// The rate frames reach a stream's encoder at: a running mean of the intervals between them,
+/// each counted as at most kIdleGapS (a pause in the user's input is not a slow stream).
+class FrameRateMeter {
+public:
+    void frame(std::chrono::steady_clock::time_point at);
+    /// Frames a second, at most `planned` (and `planned` until two frames were seen).
+    double fps(double planned) const;
+
+    static constexpr double kIdleGapS = 0.5;
+    static constexpr double kWeight = 1.0 / 8.0;  ///< of each new interval in the mean
+
+private:
+    std::optional<std::chrono::steady_clock::time_point> mLast;
+    double mMeanIntervalS = 0.0;
+};
 
 class VideoStream {
 public:
@@ -30,11 +47,17 @@ public:
     };
 
     std::mutex& lock() { return mMutex; }
-    /// Codes the final stage of frame `frameId` at `bitrateKbps` for a stream planned at `fps`.
-    /// nullopt: the frame is older than one already coded (an encode thread overtook it), so it
-    /// is dropped, never coded out of order. Throws codec::CodecError. Caller holds lock().
+    /// Codes the final stage of frame `frameId` (rendered `at`) at `bitrateKbps` for a stream
+    /// planned at `fps`. The encoder's rate control is told the planned rate; where frames come
+    /// slower (a renderer that cannot keep up, inputs that come slower), the bitrate it is given
+    /// is scaled by planned / measured rate, so each frame may take the bytes the stream's
+    /// bitrate affords it at the rate frames really come. nullopt: the frame is older than one
+    /// already coded (an encode thread overtook it), so it is dropped, never coded out of order.
+    /// Throws codec::CodecError. Caller holds lock().
     std::optional<Unit> encode(const core::StageImage& stage, std::uint64_t frameId, double fps,
-                               int bitrateKbps);
+                               int bitrateKbps,
+                               std::chrono::steady_clock::time_point at =
+                                   std::chrono::steady_clock::now());
     /// The next frame is an IDR (a new watcher, a client that lost its place). Any thread.
     void requestKey() { mKeyRequested = true; }
     /// Access units coded, and of them IDRs.
@@ -46,7 +69,11 @@ private:
     std::mutex mMutex;
     std::unique_ptr<codec::video::Encoder> mEncoder;
     std::uint64_t mLastFrameId = 0;
+    FrameRateMeter mRate;
     std::vector<std::uint8_t> mNv12;  ///< the CPU conversion, when the renderer sent RGBA8
+    /// The most the encoder's bitrate is scaled up by for a slow stream: a frame never takes
+    /// more than this many planned frames' bytes, however rarely frames come.
+    static constexpr double kMaxRateScale = 8.0;
     std::atomic<bool> mKeyRequested{false};
     std::atomic<std::uint64_t> mUnits{0}, mKeys{0};
 };

@@ -2,9 +2,11 @@
 
 #include <httplib.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "codec/Video.h"
+#include "server/VideoStream.h"
 #include "tests/server/TestServer.h"
 #include "tests/server/WsClient.h"
 
@@ -167,4 +169,53 @@ TEST_F(Video, InfoNamesTheEncoderAndMetricsCountVideoBytes) {
     ASSERT_NE(at, std::string::npos);
     EXPECT_GT(std::stoull(metrics->body.substr(at + key.size())), 0u);
     EXPECT_NE(metrics->body.find("bodhi_encoded_total{encoder=\"libx264\"}"), std::string::npos);
+}
+
+TEST(FrameRateMeter, MeasuresTheRateFramesComeAtAndTakesAPauseForNoSlowStream) {
+    using namespace std::chrono;
+    server::FrameRateMeter m;
+    EXPECT_EQ(m.fps(30.0), 30.0) << "planned until two frames were seen";
+    steady_clock::time_point t{};
+    for (int i = 0; i < 40; ++i, t += milliseconds(166)) m.frame(t);
+    EXPECT_NEAR(m.fps(30.0), 6.0, 0.1);
+    // Bursts at 30 a second with pauses of 3 s between them: a stream at 30 that pauses.
+    server::FrameRateMeter bursts;
+    for (int burst = 0; burst < 4; ++burst) {
+        for (int i = 0; i < 30; ++i, t += milliseconds(33)) bursts.frame(t);
+        t += seconds(3);
+    }
+    EXPECT_GT(bursts.fps(30.0), 20.0);
+    EXPECT_LE(bursts.fps(30.0), 30.0);
+    // Never above the planned rate, however fast frames come.
+    server::FrameRateMeter fast;
+    for (int i = 0; i < 20; ++i, t += milliseconds(5)) fast.frame(t);
+    EXPECT_EQ(fast.fps(30.0), 30.0);
+}
+
+// A stream planned at 30 frames a second whose frames come at 6 (a renderer that cannot keep
+// up): each frame may take a sixth of a second of the bitrate, so the stream carries about its
+// bitrate. Coded at the planned rate's per-frame budget it carried a fifth of it.
+TEST(VideoStreamRate, AStreamWhoseFramesComeSlowerThanPlannedStillCarriesItsBitrate) {
+    using namespace std::chrono;
+    server::VideoStream stream({"superfast", 1, 20, false});
+    const int w = 320, h = 192, kbps = 400, frames = 36;
+    core::StageImage img;
+    img.width = w;
+    img.height = h;
+    img.rgba8.resize(std::size_t(w) * h * 4);
+    std::uint32_t rng = 12345;
+    steady_clock::time_point t{};
+    std::size_t bytes = 0;
+    for (int f = 1; f <= frames; ++f, t += milliseconds(166)) {
+        for (auto& b : img.rgba8) b = std::uint8_t((rng = rng * 1664525u + 1013904223u) >> 24);
+        auto unit = stream.encode(img, std::uint64_t(f), 30.0, kbps, t);
+        ASSERT_TRUE(unit);
+        EXPECT_EQ(unit->bitrateKbps, kbps) << "the stream's bitrate, not the encoder's scaled one";
+        if (f > 6) bytes += unit->bytes.size();  // past the IDR and the meter's first frames
+    }
+    const double seconds = (frames - 6) * 0.166;
+    const double carriedKbps = double(bytes) * 8.0 / 1000.0 / seconds;
+    RecordProperty("carried_kbps", std::to_string(carriedKbps));
+    EXPECT_GE(carriedKbps, 0.6 * kbps);
+    EXPECT_LE(carriedKbps, 1.3 * kbps);
 }

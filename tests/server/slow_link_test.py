@@ -4,8 +4,8 @@ network namespace whose loopback is rate-limited by a token bucket (tc tbf), as 
 
 One H.264 session and one JPEG session are measured without the limit, then on a link too slow
 for the JPEG frames as asked (its rate is set from what the JPEG session sent unthrottled). Passes
-when the video session keeps >= 0.8 of its unthrottled frame rate with a bounded input-to-frame
-p95, and the JPEG session adapts (lower quality or scale) and keeps >= 0.6 of its rate.
+when the video session keeps >= 0.8 of its unthrottled frame rate and >= 0.6 of its bitrate (the
+link carries at least 1.6x it) with a bounded input-to-frame p95, and the JPEG session adapts (lower quality or scale) and keeps >= 0.6 of its rate.
 
 Needs root and permission for `unshare -n` (CI runs as root); elsewhere it says why and exits 77,
 which ctest reports as skipped.
@@ -181,6 +181,11 @@ def inside(args):
     bound = max(2.0 * (free["h264"]["p95_ms"] or 0), (free["h264"]["p95_ms"] or 0) + 250.0)
     if slow["h264"]["p95_ms"] is None or slow["h264"]["p95_ms"] > bound:
         failures.append(f"h264 input->frame p95 {slow['h264']['p95_ms']} ms over {bound:.0f}")
+    # The link carries at least 1.6x the unthrottled video stream: adapting to it must not starve the
+    # frames (the encoder's budget a frame follows the rate frames really come at, not 30/s).
+    if slow["h264"]["mbit_s"] < 0.6 * free["h264"]["mbit_s"]:
+        failures.append(f"h264 sent {slow['h264']['mbit_s']:.2f} of {free['h264']['mbit_s']:.2f}"
+                        " Mbit/s through a link that carries at least 1.6x it")
     if not (free["h264"]["first_key"] and slow["h264"]["first_key"]):
         failures.append("a video stream did not start with a key frame")
     if slow["jpeg"]["fps"] < 0.6 * free["jpeg"]["fps"]:
