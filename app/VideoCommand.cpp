@@ -128,25 +128,45 @@ nlohmann::json knobsNotDefault(const core::Quality& q) {
     return changed;
 }
 
-int runVideo(VideoArgs& a) {
-    core::FrameDesc& d = a.desc;
-    const int w = d.width, h = d.height;
-    if (!codec::yuv::fits420(w, h))
-        throw UsageError("--size: H.264 needs an even width and height");
-    render::Renderer r(a.opts);
-    const auto info = r.info();
-    const core::Camera base = r.framingCamera(d.scene);
-    const float dx = base.eye[0] - base.target[0], dz = base.eye[2] - base.target[2];
-    const float radius = std::sqrt(dx * dx + dz * dz), a0 = std::atan2(dz, dx);
-    const auto layout = codec::yuv::Nv12Layout::of(w, h);
-    const bool temporal = d.quality.temporal != core::Temporal::Off;
-    constexpr std::uint64_t kLosslessHistory = 1, kVideoHistory = 2;
-
+/// The orbit's frames, each rendered lossless (the truth) and as the video frame sessions code.
+struct Orbit {
     std::vector<std::vector<std::uint8_t>> lossless, nv12;
     std::vector<Planes> truth;
     std::vector<double> nv12PassMs;
-    int worstNv12Diff = 0;
+    int worstNv12Diff = 0;  ///< GPU against CPU conversion; -1: the renderer has no GPU pass
     std::size_t nv12Differing = 0;
+};
+
+/// The NV12 frame `vid` carries, checked against the CPU conversion of `rgba` into `o`.
+void addNv12(Orbit& o, const core::FrameImage& vid, const std::vector<std::uint8_t>& rgba,
+             const codec::yuv::Nv12Layout& layout) {
+    const auto gpu = vid.stages.at(0).nv12Pixels();
+    std::vector<std::uint8_t> cpu(layout.bytes());
+    codec::yuv::rgbaToNv12(rgba, layout, cpu);
+    if (gpu.size() >= layout.bytes()) {
+        for (std::size_t k = 0; k < layout.bytes(); ++k) {
+            const int diff = std::abs(int(gpu[k]) - int(cpu[k]));
+            o.worstNv12Diff = std::max(o.worstNv12Diff, diff);
+            o.nv12Differing += diff != 0;
+        }
+        o.nv12.emplace_back(gpu.begin(), gpu.begin() + std::ptrdiff_t(layout.bytes()));
+    } else {
+        o.nv12.push_back(std::move(cpu));  // no GPU pass here: the server converts likewise
+        o.worstNv12Diff = -1;
+    }
+    for (const auto& p : vid.passes)
+        if (p.name == "nv12") o.nv12PassMs.push_back(p.gpuMs);
+}
+
+Orbit renderOrbit(VideoArgs& a, render::Renderer& r) {
+    core::FrameDesc& d = a.desc;
+    const core::Camera base = r.framingCamera(d.scene);
+    const float dx = base.eye[0] - base.target[0], dz = base.eye[2] - base.target[2];
+    const float radius = std::sqrt(dx * dx + dz * dz), a0 = std::atan2(dz, dx);
+    const auto layout = codec::yuv::Nv12Layout::of(d.width, d.height);
+    const bool temporal = d.quality.temporal != core::Temporal::Off;
+    constexpr std::uint64_t kLosslessHistory = 1, kVideoHistory = 2;
+    Orbit o;
     for (int i = 0; i < a.frames; ++i) {
         const float angle =
             a0 + float(a.orbitDegPerS * 3.14159265358979 / 180.0 * double(i) / a.fps);
@@ -164,94 +184,84 @@ int runVideo(VideoArgs& a) {
         auto vid = r.render(d);
         if (!png.ok() || !vid.ok()) throw std::runtime_error(png.ok() ? vid.error : png.error);
         const auto px = png.stages.at(0).pixels();
-        lossless.emplace_back(px.begin(), px.end());
-        truth.push_back(planesOfRgba(lossless.back(), w, h));
-        const auto gpu = vid.stages.at(0).nv12Pixels();
-        std::vector<std::uint8_t> cpu(layout.bytes());
-        codec::yuv::rgbaToNv12(lossless.back(), layout, cpu);
-        if (gpu.size() >= layout.bytes()) {
-            for (std::size_t k = 0; k < layout.bytes(); ++k) {
-                const int diff = std::abs(int(gpu[k]) - int(cpu[k]));
-                worstNv12Diff = std::max(worstNv12Diff, diff);
-                nv12Differing += diff != 0;
-            }
-            nv12.emplace_back(gpu.begin(), gpu.begin() + std::ptrdiff_t(layout.bytes()));
-        } else {
-            nv12.push_back(std::move(cpu));  // no GPU pass here: the server converts likewise
-            worstNv12Diff = -1;
-        }
-        for (const auto& p : vid.passes)
-            if (p.name == "nv12") nv12PassMs.push_back(p.gpuMs);
+        o.lossless.emplace_back(px.begin(), px.end());
+        o.truth.push_back(planesOfRgba(o.lossless.back(), d.width, d.height));
+        addNv12(o, vid, o.lossless.back(), layout);
     }
+    return o;
+}
 
-    std::vector<Row> rows;
+/// The orbit coded with one libx264 preset, CRF and bitrate cap, decoded and scored.
+Row h264Row(const VideoArgs& a, const Orbit& o, const std::string& preset, int crf, int kbps) {
+    const int w = a.desc.width, h = a.desc.height;
+    codec::video::EncoderConfig cfg;
+    cfg.width = w;
+    cfg.height = h;
+    cfg.fps = a.fps;
+    cfg.bitrateKbps = kbps > 0 ? kbps : int(protocol::defaultBitrateKbps(w, h));
+    cfg.preset = preset;
+    cfg.threads = a.threads;
+    cfg.crf = crf;
+    codec::video::Encoder enc(cfg);
+    codec::video::Decoder dec;
+    std::vector<Planes> decoded;
+    std::vector<double> ms;
+    std::size_t bytes = 0, keyBytes = 0;
+    for (int i = 0; i < a.frames; ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        auto au = enc.encode(o.nv12[i], i == 0);
+        ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count());
+        bytes += au.bytes.size();
+        if (i == 0) keyBytes = au.bytes.size();
+        auto pic = dec.decode(au.bytes);
+        if (!pic) throw std::runtime_error("unit " + std::to_string(i) + " gave no picture");
+        decoded.push_back(planesOf(*pic));
+    }
+    Row row;
+    row.codec = "h264 " + enc.name();
+    row.setting = preset + " crf " + std::to_string(cfg.crf) + " <= " +
+                  std::to_string(cfg.bitrateKbps) + " kbps";
+    finish(row, ssimAll(o.truth, decoded), ms, bytes, keyBytes, a.frames, a.fps);
+    return row;
+}
+
+/// The lossless frames as JPEG at quality `q`, decoded and scored.
+Row jpegRow(const VideoArgs& a, const Orbit& o, int q) {
+    const int w = a.desc.width, h = a.desc.height;
+    std::vector<Planes> decoded;
+    std::vector<double> ms;
+    std::size_t bytes = 0;
+    for (int i = 0; i < a.frames; ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        auto jpeg = codec::encodeJpeg(o.lossless[i], w, h, q);
+        ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count());
+        bytes += jpeg.size();
+        decoded.push_back(planesOfRgba(codec::decodeJpeg(jpeg).rgba8, w, h));
+    }
+    Row row;
+    row.codec = "jpeg turbojpeg";
+    row.setting = "q" + std::to_string(q) + " 4:2:0";
+    finish(row, ssimAll(o.truth, decoded), ms, bytes, 0, a.frames, a.fps);
+    return row;
+}
+
+void printTable(const VideoArgs& a, const std::string& glRenderer, const Orbit& o,
+                const std::vector<Row>& rows) {
     const auto& choice = codec::video::encoderChoice();
-    for (const auto& preset : a.presets)
-        for (int crf : a.crfs)
-            for (int kbps : a.bitratesKbps) {
-                codec::video::EncoderConfig cfg;
-                cfg.width = w;
-                cfg.height = h;
-                cfg.fps = a.fps;
-                cfg.bitrateKbps = kbps > 0 ? kbps : int(protocol::defaultBitrateKbps(w, h));
-                cfg.preset = preset;
-                cfg.threads = a.threads;
-                cfg.crf = crf;
-                codec::video::Encoder enc(cfg);
-                codec::video::Decoder dec;
-                std::vector<Planes> decoded;
-                std::vector<double> ms;
-                std::size_t bytes = 0, keyBytes = 0;
-                for (int i = 0; i < a.frames; ++i) {
-                    const auto t0 = std::chrono::steady_clock::now();
-                    auto au = enc.encode(nv12[i], i == 0);
-                    ms.push_back(std::chrono::duration<double, std::milli>(
-                                     std::chrono::steady_clock::now() - t0)
-                                     .count());
-                    bytes += au.bytes.size();
-                    if (i == 0) keyBytes = au.bytes.size();
-                    auto pic = dec.decode(au.bytes);
-                    if (!pic)
-                        throw std::runtime_error("unit " + std::to_string(i) + " gave no picture");
-                    decoded.push_back(planesOf(*pic));
-                }
-                Row row;
-                row.codec = "h264 " + enc.name();
-                row.setting = preset + " crf " + std::to_string(cfg.crf) +
-                              " <= " + std::to_string(cfg.bitrateKbps) + " kbps";
-                finish(row, ssimAll(truth, decoded), ms, bytes, keyBytes, a.frames, a.fps);
-                rows.push_back(row);
-            }
-    for (int q : a.jpegQualities) {
-        std::vector<Planes> decoded;
-        std::vector<double> ms;
-        std::size_t bytes = 0;
-        for (int i = 0; i < a.frames; ++i) {
-            const auto t0 = std::chrono::steady_clock::now();
-            auto jpeg = codec::encodeJpeg(lossless[i], w, h, q);
-            ms.push_back(
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                    .count());
-            bytes += jpeg.size();
-            decoded.push_back(planesOfRgba(codec::decodeJpeg(jpeg).rgba8, w, h));
-        }
-        Row row;
-        row.codec = "jpeg turbojpeg";
-        row.setting = "q" + std::to_string(q) + " 4:2:0";
-        finish(row, ssimAll(truth, decoded), ms, bytes, 0, a.frames, a.fps);
-        rows.push_back(row);
-    }
-
     std::printf("bodhi video on %s: %dx%d, %d frames of a %g deg/s orbit at %g frames/s, knobs %s\n",
-                info.glRenderer.c_str(), w, h, a.frames, a.orbitDegPerS, a.fps,
-                knobsNotDefault(d.quality).dump().c_str());
+                glRenderer.c_str(), a.desc.width, a.desc.height, a.frames, a.orbitDegPerS, a.fps,
+                knobsNotDefault(a.desc.quality).dump().c_str());
     std::printf("H.264 encoder here: %s (%s)\n", choice.name.c_str(), choice.note.c_str());
     std::printf("NV12 pass: %s GPU ms a frame (median); GPU vs CPU conversion: %s\n",
-                nv12PassMs.empty() ? "-" : std::to_string(median(nv12PassMs)).c_str(),
-                worstNv12Diff < 0 ? "no GPU pass"
-                                  : ("max difference " + std::to_string(worstNv12Diff) + ", " +
-                                     std::to_string(nv12Differing) + " bytes differ")
-                                        .c_str());
+                o.nv12PassMs.empty() ? "-" : std::to_string(median(o.nv12PassMs)).c_str(),
+                o.worstNv12Diff < 0 ? "no GPU pass"
+                                    : ("max difference " + std::to_string(o.worstNv12Diff) +
+                                       ", " + std::to_string(o.nv12Differing) + " bytes differ")
+                                          .c_str());
     std::printf("\n%-16s %-30s %8s %9s %8s %9s %9s %8s %10s %10s\n", "codec", "setting", "Mbit/s",
                 "KB/frame", "key KB", "SSIM", "SSIM min", "SSIM Y", "enc ms p50", "enc ms max");
     for (const auto& row : rows)
@@ -261,33 +271,51 @@ int runVideo(VideoArgs& a) {
     std::printf(
         "(SSIM against the lossless frame in 4:2:0 Y'CbCr, planes weighted 4:1:1 as "
         "ffmpeg's ssim filter weights them; SSIM Y: luma alone)\n");
-    if (!a.json.empty()) {
-        nlohmann::json j = {{"gl_renderer", info.glRenderer},
-                            {"width", w},
-                            {"height", h},
-                            {"frames", a.frames},
-                            {"fps", a.fps},
-                            {"orbit_deg_s", a.orbitDegPerS},
-                            {"quality", protocol::qualityToJson(d.quality)},
-                            {"encoder", choice.name},
-                            {"encoder_note", choice.note},
-                            {"nv12_pass_gpu_ms", median(nv12PassMs)},
-                            {"nv12_gpu_cpu_max_diff", worstNv12Diff},
-                            {"nv12_bytes_differing", nv12Differing},
-                            {"rows", nlohmann::json::array()}};
-        for (const auto& row : rows)
-            j["rows"].push_back({{"codec", row.codec},
-                                 {"setting", row.setting},
-                                 {"mbit_s", row.mbitS},
-                                 {"kb_frame", row.frameKb},
-                                 {"key_kb", row.keyKb},
-                                 {"ssim_mean", row.ssimMean},
-                                 {"ssim_min", row.ssimMin},
-                                 {"ssim_y", row.ssimY},
-                                 {"encode_ms_p50", row.encodeMsP50},
-                                 {"encode_ms_max", row.encodeMsMax}});
-        std::ofstream(a.json) << j.dump(2) << "\n";
-    }
+}
+
+void writeJson(const VideoArgs& a, const std::string& glRenderer, const Orbit& o,
+               const std::vector<Row>& rows) {
+    const auto& choice = codec::video::encoderChoice();
+    nlohmann::json j = {{"gl_renderer", glRenderer},
+                        {"width", a.desc.width},
+                        {"height", a.desc.height},
+                        {"frames", a.frames},
+                        {"fps", a.fps},
+                        {"orbit_deg_s", a.orbitDegPerS},
+                        {"quality", protocol::qualityToJson(a.desc.quality)},
+                        {"encoder", choice.name},
+                        {"encoder_note", choice.note},
+                        {"nv12_pass_gpu_ms", median(o.nv12PassMs)},
+                        {"nv12_gpu_cpu_max_diff", o.worstNv12Diff},
+                        {"nv12_bytes_differing", o.nv12Differing},
+                        {"rows", nlohmann::json::array()}};
+    for (const auto& row : rows)
+        j["rows"].push_back({{"codec", row.codec},
+                             {"setting", row.setting},
+                             {"mbit_s", row.mbitS},
+                             {"kb_frame", row.frameKb},
+                             {"key_kb", row.keyKb},
+                             {"ssim_mean", row.ssimMean},
+                             {"ssim_min", row.ssimMin},
+                             {"ssim_y", row.ssimY},
+                             {"encode_ms_p50", row.encodeMsP50},
+                             {"encode_ms_max", row.encodeMsMax}});
+    std::ofstream(a.json) << j.dump(2) << "\n";
+}
+
+int runVideo(VideoArgs& a) {
+    if (!codec::yuv::fits420(a.desc.width, a.desc.height))
+        throw UsageError("--size: H.264 needs an even width and height");
+    render::Renderer r(a.opts);
+    const std::string glRenderer = r.info().glRenderer;
+    const Orbit o = renderOrbit(a, r);
+    std::vector<Row> rows;
+    for (const auto& preset : a.presets)
+        for (int crf : a.crfs)
+            for (int kbps : a.bitratesKbps) rows.push_back(h264Row(a, o, preset, crf, kbps));
+    for (int q : a.jpegQualities) rows.push_back(jpegRow(a, o, q));
+    printTable(a, glRenderer, o, rows);
+    if (!a.json.empty()) writeJson(a, glRenderer, o, rows);
     return 0;
 }
 
