@@ -9,6 +9,8 @@ namespace bodhi::render {
 
 gl::Texture prefilterSpecularCube(const scene::LatLong& env, gl::Program& prefilter,
                                   int cubeSize) {
+    // Every level has at least one texel a face.
+    cubeSize = std::max(cubeSize, 1 << (gpu::kSpecularCubeLevels - 1));
     // The source: the sky in a cube with box-filtered mips, which the lobe's samples read.
     const auto faces = scene::latLongToCube(env, cubeSize);
     const int sourceLevels = 1 + static_cast<int>(std::log2(cubeSize));
@@ -17,18 +19,15 @@ gl::Texture prefilterSpecularCube(const scene::LatLong& env, gl::Program& prefil
     source.generateMipmaps();
     source.setFilter(GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR);
     source.setSeamless();
-    const int levels = std::min(gpu::kSpecularCubeLevels, sourceLevels);
-    gl::Texture cube = gl::Texture::createCube(GL_RGBA16F, cubeSize, levels);
+    gl::Texture cube = gl::Texture::createCube(GL_RGBA16F, cubeSize, gpu::kSpecularCubeLevels);
     cube.setFilter(GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR);
     cube.setSeamless();
     gl::bindTexture(gpu::kTexSky, source);
-    prefilter.setInt("uSourceSize", cubeSize);
-    constexpr int kGroup = 8;  // sky_prefilter.comp's local size
-    for (int level = 0; level < levels; ++level) {
-        const int size = std::max(1, cubeSize >> level);
+    for (int level = 0; level < gpu::kSpecularCubeLevels; ++level) {
+        const int groups = ((cubeSize >> level) + gpu::kGroupSize - 1) / gpu::kGroupSize;
         gl::bindImageLayers(0, cube, level, GL_WRITE_ONLY);
         prefilter.setInt("uLevel", level);
-        gl::dispatch(prefilter, (size + kGroup - 1) / kGroup, (size + kGroup - 1) / kGroup, 6);
+        gl::dispatch(prefilter, groups, groups, 6);
     }
     return cube;
 }

@@ -37,7 +37,8 @@ struct SkyGpu {
 inline constexpr int kSkyCubeSize = 256;
 
 /// The reflection's cube of `env`: gpu::kSpecularCubeLevels levels, level k the sky over the GGX
-/// lobe of alpha gpu::specularCubeAlpha(k) (`prefilter`: sky_prefilter.comp). Binds the source to
+/// lobe of alpha gpu::specularCubeAlpha(k) (`prefilter`: sky_prefilter.comp), `cubeSize` texels
+/// across (raised to 2^(levels - 1), so that every level has a texel). Binds the source to
 /// gpu::kTexSky while it runs.
 gl::Texture prefilterSpecularCube(const scene::LatLong& env, gl::Program& prefilter,
                                   int cubeSize = kSkyCubeSize);

@@ -194,6 +194,19 @@ BODHI_FN vec3 cookTorrance(vec3 n, vec3 v, vec3 l, float roughness, vec3 f0) {
     return min(F * (D * V * NdotL), vec3(kHalfMax));
 }
 
+// The unit direction through point st (in [0, 1]^2, t = 0 the first row) of cube face `face`
+// (0..5 = +X, -X, +Y, -Y, +Z, -Z), OpenGL's cube-map convention (its specification, table 8.19).
+BODHI_FN vec3 cubeFaceDirection(int face, vec2 st) {
+    float a = 2.0f * st.x - 1.0f, b = 2.0f * st.y - 1.0f;
+    vec3 d = vec3(-a, -b, -1.0f);
+    if (face == 0) d = vec3(1.0f, -b, -a);
+    if (face == 1) d = vec3(-1.0f, -b, a);
+    if (face == 2) d = vec3(a, 1.0f, b);
+    if (face == 3) d = vec3(a, -1.0f, -b);
+    if (face == 4) d = vec3(a, -b, 1.0f);
+    return normalize(d);
+}
+
 // An orthonormal basis (t, b, n) about unit n without a branch that flips (Duff et al. 2017).
 BODHI_FN void basisAbout(vec3 n, BODHI_OUT(vec3) t, BODHI_OUT(vec3) b) {
     float sgn = n.z >= 0.0f ? 1.0f : -1.0f;

@@ -4,34 +4,19 @@
 // N = V = R (the split sum's assumption, Karis 2013), weighted by N.L; level 0 is the sky itself.
 // Each sample reads the source mip whose texels are as large as the solid angle it stands for
 // (filtered importance sampling, Krivanek & Colbert 2008), so a few hundred samples leave no speckle.
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
 layout(binding = 0, rgba16f) writeonly uniform imageCube oCube;
 uniform int uLevel;
-uniform int uSourceSize;  // the source cube's level-0 face size
 
 // Samples at level 1; each level doubles them (its wider lobe reaches more of the sky, and its
 // texels are a quarter as many).
 const uint kPrefilterSamples = 128u;
 
-// The direction through texel centre st of `face`, OpenGL's cube convention (as
-// scene::cubeFaceDir).
-vec3 faceDirection(int face, vec2 st) {
-    vec2 c = st * 2.0 - 1.0;
-    vec3 d;
-    if (face == 0) d = vec3(1.0, -c.y, -c.x);
-    else if (face == 1) d = vec3(-1.0, -c.y, c.x);
-    else if (face == 2) d = vec3(c.x, 1.0, c.y);
-    else if (face == 3) d = vec3(c.x, -1.0, -c.y);
-    else if (face == 4) d = vec3(c.x, -c.y, 1.0);
-    else d = vec3(-c.x, -c.y, -1.0);
-    return normalize(d);
-}
-
 void main() {
     ivec3 id = ivec3(gl_GlobalInvocationID);
     int size = imageSize(oCube).x;
     if (id.x >= size || id.y >= size) return;
-    vec3 n = faceDirection(id.z, (vec2(id.xy) + 0.5) / float(size));
+    vec3 n = cubeFaceDirection(id.z, (vec2(id.xy) + 0.5) / float(size));
     if (uLevel == 0) {
         imageStore(oCube, id, vec4(textureLod(tSky, n, 0.0).rgb, 1.0));
         return;
@@ -39,7 +24,8 @@ void main() {
     float alpha = specularCubeAlpha(float(uLevel));
     vec3 t, b;
     basisAbout(n, t, b);
-    float texelSolidAngle = 4.0 * kPi / (6.0 * float(uSourceSize * uSourceSize));
+    int sourceSize = textureSize(tSky, 0).x;
+    float texelSolidAngle = 4.0 * kPi / (6.0 * float(sourceSize * sourceSize));
     vec3 sum = vec3(0.0);
     float weight = 0.0;
     uint samples = kPrefilterSamples << uint(uLevel - 1);

@@ -53,17 +53,7 @@ glm::vec3 latLongUvToDir(glm::vec2 uv) {
 }
 
 glm::vec3 cubeFaceDir(int face, float s, float t) {
-    float a = 2.0f * s - 1.0f, b = 2.0f * t - 1.0f;
-    glm::vec3 d;
-    switch (face) {
-        case 0: d = {1, -b, -a}; break;
-        case 1: d = {-1, -b, a}; break;
-        case 2: d = {a, 1, b}; break;
-        case 3: d = {a, -1, -b}; break;
-        case 4: d = {a, -b, 1}; break;
-        default: d = {-a, -b, -1}; break;
-    }
-    return glm::normalize(d);
+    return gpu::cubeFaceDirection(face, {s, t});
 }
 
 glm::vec3 LatLong::sample(glm::vec3 dir) const {

@@ -10,6 +10,7 @@
 
 #include "accuracy/GltfBrdf.h"
 #include "accuracy/PathTracer.h"
+#include "renderer/gpu/ShadingMath.h"
 
 namespace bodhi::accuracy {
 namespace {
@@ -132,6 +133,41 @@ scene::Material material(glm::vec3 base, float metallic, float perceptualRoughne
     m.perceptualRoughness = true;
     m.f0 = 0.04f;
     return m;
+}
+
+// The renderer claims glTF's specular lobe (renderer/gpu/ShadingMath.h, cookTorrance); the truth
+// writes the same model from the specification apart (accuracy/GltfBrdf.cpp). Evaluated at the
+// same directions, dielectric and metal, from a narrow lobe to alpha 1, they agree: the frame's
+// specular error is then its approximations' (the split sum, relief, sky occlusion), not another
+// model. A Beckmann lobe with Cook-Torrance's geometric term differs from it by 0.05-2.6x.
+TEST(GltfBrdf, TheRenderersSpecularLobeIsTheSpecificationsOne) {
+    const glm::vec3 n(0, 0, 1);
+    int checked = 0;
+    for (float alpha : {0.05f, 0.1f, 0.3f, 0.6f, 1.0f})
+        for (float metallic : {0.0f, 1.0f})
+            for (float thetaV = 0.0f; thetaV <= 85.0f; thetaV += 17.0f)
+                for (float thetaL = 5.0f; thetaL <= 85.0f; thetaL += 16.0f)
+                    for (float phi : {0.0f, 60.0f, 180.0f}) {
+                        const float tv = glm::radians(thetaV), tl = glm::radians(thetaL),
+                                    ph = glm::radians(phi);
+                        const glm::vec3 v(std::sin(tv), 0, std::cos(tv));
+                        const glm::vec3 l(std::sin(tl) * std::cos(ph), std::sin(tl) * std::sin(ph),
+                                          std::cos(tl));
+                        gltf::Material m;
+                        m.baseColor = glm::vec3(0.9f, 0.6f, 0.3f);
+                        m.metallic = metallic;
+                        m.alpha = alpha;
+                        glm::vec3 diffuse, spec;
+                        gltf::evaluateParts(m, n, v, l, diffuse, spec);
+                        const glm::vec3 f0 = metallic > 0.0f ? m.baseColor : glm::vec3(m.dielectricF0);
+                        const glm::vec3 got = gpu::cookTorrance(n, v, l, alpha, f0);
+                        for (int c = 0; c < 3; ++c)
+                            ASSERT_NEAR(got[c], spec[c], 2e-3 * spec[c] + 1e-6)
+                                << "alpha " << alpha << " metallic " << metallic << " view "
+                                << thetaV << " light " << thetaL << " phi " << phi;
+                        ++checked;
+                    }
+    EXPECT_GT(checked, 500);
 }
 
 TEST(PathTracerBrdf, FurnaceMatchesTheQuadratureOfTheGltfBrdfForMetalAndDielectric) {

@@ -77,8 +77,8 @@ TEST(AccuracyRegression, DefaultSceneErrorsStayUnderThresholds) {
     EXPECT_LT(ev.reference().skyVisibilityStdErrMean, 0.25 * e.skyOcclusionMae);
     EXPECT_LT(ev.reflectionTruthNoise(), 0.25 * e.reflectionRelMae);
     // The sun's lobe and the sky's against the glTF BRDF's (0.37 and 0.36 per pixel here, 1.22x
-    // and 0.87x on average: relief and the split sum's round lobe). A Beckmann lobe and a box-
-    // filtered sky scored 0.87 and 0.88 (1.53x, 1.31x); a black stage would score 1.0.
+    // and 0.87x on average: relief and the split sum's round lobe); a black stage would score
+    // 1.0, a lobe of another model (Beckmann) or an unfiltered sky about 0.9.
     RecordProperty("specular_mean_ratio", std::to_string(e.specularMeanRatio));
     RecordProperty("reflection_mean_ratio", std::to_string(e.reflectionMeanRatio));
     EXPECT_LT(e.specularRelMae, 0.5);

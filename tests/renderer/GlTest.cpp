@@ -319,7 +319,7 @@ TEST(Render, CubeMapSamplesMatchTheLatLongMapInEveryDirection) {
 namespace {
 // The sky over the GGX lobe of alpha about r with N = V = r, weighted by N.L, by brute force over
 // every texel of the lat-long map (what sky_prefilter.comp estimates by importance sampling).
-glm::vec3 skyOverLobe(const scene::LatLong& env, glm::vec3 r, float alpha) {
+glm::vec3 bruteForceSkyOverLobe(const scene::LatLong& env, glm::vec3 r, float alpha) {
     glm::dvec3 sum(0.0);
     double weight = 0.0;
     for (int y = 0; y < env.height; ++y)
@@ -364,7 +364,7 @@ TEST(Render, EachLevelOfTheReflectionCubeIsTheSkyOverItsGgxLobe) {
             gpu::kTexSky, sky.cube.get(), dirs);
         double worst = 0.0, mean = 0.0;
         for (std::size_t i = 0; i < dirs.size(); ++i) {
-            const glm::vec3 want = skyOverLobe(env, glm::vec3(dirs[i]), alpha);
+            const glm::vec3 want = bruteForceSkyOverLobe(env, glm::vec3(dirs[i]), alpha);
             for (int c = 0; c < 3; ++c) {
                 const double e = std::abs(double(got[i][c]) - want[c]) / want[c];
                 worst = std::max(worst, e);
