@@ -135,6 +135,11 @@ struct Quality {
     /// With temporal accumulation: every pass before the resolve runs at this fraction of the
     /// asked size, and the resolve writes the asked size (temporal upscaling). Ignored without.
     float renderScale = 1.0f;
+    /// With temporal accumulation: how much the resolved frame is sharpened in the final pass
+    /// (0 off). The resolve resamples each frame's jittered samples onto the output pixels,
+    /// which softens a moving view; the sharpening is bounded by the pixel's neighbours, so it
+    /// steepens edges without overshooting them.
+    float temporalSharpen = 0.0f;
 };
 
 /// The JPEG quality of a frame that asks for none: the service's, `bodhi render`'s and an auto

@@ -183,7 +183,7 @@ inline constexpr std::array<double, 2> kSweepTemporal{0, 1};
 inline constexpr std::array<double, 4> kSweepRenderScale{0.5, 0.67, 0.75, 1.0};
 }  // namespace detail
 
-inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
+inline constexpr std::array<QualityKnob, 27> kQualityKnobs{{
     {"shadow_map_size",
      "--shadow-map-size",
      "N",
@@ -395,6 +395,14 @@ inline constexpr std::array<QualityKnob, 26> kQualityKnobs{{
      "the resolve writes the asked size (temporal upscaling; ignored without taa)",
      detail::kSweepRenderScale,
      true},
+    {"temporal_sharpen",
+     "--temporal-sharpen",
+     "X",
+     &Quality::temporalSharpen,
+     {0, 1},
+     {},
+     "with temporal taa: sharpening of the resolved frame (an unsharp mask kept within the "
+     "range of the pixel's 4 neighbours; 0 off; ignored without taa)"},
 }};
 
 /// The knob named `wire`, at compile time (static_asserts on a knob's range).

@@ -334,6 +334,9 @@ FrameSetup makeFrameSetup(const core::FrameDesc& desc, const scene::Bounds& scen
     u.ssaoBlurTaps = float(q.ssaoBlurTaps);
     // Temporal accumulation anti-aliases: the edge blur would only soften what it resolved.
     u.edgeBlur = q.edgeBlur && !temporal ? 1.0f : 0.0f;
+    constexpr core::Range kSharpen = core::knobNamed("temporal_sharpen").range;
+    u.post.x = temporal ? std::clamp(q.temporalSharpen, float(kSharpen.lo), float(kSharpen.hi))
+                        : 0.0f;
     u.parallaxOn = q.parallax ? 1.0f : 0.0f;
     u.parallaxScale = q.parallaxScale;
     u.parallaxFadeOn = q.parallaxFade ? 1.0f : 0.0f;

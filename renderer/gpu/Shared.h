@@ -195,6 +195,9 @@ struct FrameUniforms {
     // x: the scene has emissive or occlusion (the G-buffer's third target); y: the material
     // textures' LOD bias, log2 (kAccumulatedTextureLodBias on accumulated temporal frames, else 0)
     vec4 material;
+    // x: the final pass's sharpening of the resolved frame (quality.temporal_sharpen with
+    // temporal accumulation, else 0); yzw: unused.
+    vec4 post;
     vec4 poisson[32];     // xy: Poisson disk taps in the unit disk
     vec4 ssaoKernel[64];  // xyz: hemisphere samples (z up), |s| <= 1
 };
@@ -271,7 +274,7 @@ struct PointLight {
 };
 
 #ifdef __cplusplus
-static_assert(sizeof(FrameUniforms) == 7 * 64 + 13 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
+static_assert(sizeof(FrameUniforms) == 7 * 64 + 14 * 16 + 9 * 16 + 32 * 16 + 64 * 16,
               "FrameUniforms must match std140");
 static_assert(sizeof(MaterialUniforms) == 16 * 16);
 static_assert(sizeof(SkyOcclusionUniforms) == 3 * 16 + 4 * kMaxSkyDirections * 16);

@@ -43,6 +43,20 @@ vec3 clampToNeighbours(int k, bool work) {
     return l < lLo ? cLo : (l > lHi ? cHi : c);
 }
 
+// The resolved frame of temporal accumulation sharpened by u.post.x: the resolve resamples
+// jittered samples onto the output pixels, which softens a moving view. An unsharp mask over the
+// 4 neighbours, kept per channel within the range of the pixel and those neighbours, so an edge
+// gets steeper but never overshoots (no halo, no ringing) and flat regions are untouched.
+vec3 sharpened(ivec2 px, vec3 c, ivec2 size) {
+    vec3 e = texelFetch(tInput, min(px + ivec2(1, 0), size - 1), 0).rgb;
+    vec3 w = texelFetch(tInput, max(px - ivec2(1, 0), ivec2(0)), 0).rgb;
+    vec3 n = texelFetch(tInput, min(px + ivec2(0, 1), size - 1), 0).rgb;
+    vec3 s = texelFetch(tInput, max(px - ivec2(0, 1), ivec2(0)), 0).rgb;
+    vec3 lo = min(c, min(min(e, w), min(n, s)));
+    vec3 hi = max(c, max(max(e, w), max(n, s)));
+    return clamp(c + u.post.x * (c - 0.25 * (e + w + n + s)), lo, hi);
+}
+
 vec3 edgeShade(ivec2 px) {
     ivec2 size = ivec2(u.viewport.xy);
     vec3 c = texelFetch(tInput, px, 0).rgb;
@@ -85,6 +99,7 @@ vec3 edgeShade(ivec2 px) {
             c = clampToNeighbours(12, true);
         }
     }
+    if (u.post.x > 0.0) c = sharpened(px, c, size);
     return c;
 }
 

@@ -4,6 +4,7 @@
 // truth is the GPU benchmark's). Errors are mean |luminance| differences of the 8-bit frames.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -212,6 +213,60 @@ TEST(Temporal, AnAccumulatedFrameReadsTheMaterialTexturesSharperThanItsPixels) {
     EXPECT_NEAR(a, p, 0.02 * p);
     EXPECT_GT(j, 1.08 * p);
     renderer().dropHistory(107);
+}
+
+bool samePixels(const core::FrameImage& a, const core::FrameImage& b) {
+    const auto pa = a.stages.at(0).pixels(), pb = b.stages.at(0).pixels();
+    return std::equal(pa.begin(), pa.end(), pb.begin(), pb.end());
+}
+
+// quality.temporal_sharpen: the final pass sharpens the resolved frame, which the history never
+// sees (a history sharpened on every frame would not change what it holds), within the range of
+// each pixel and its 4 neighbours (no halo past an edge) and only with temporal accumulation.
+TEST(Temporal, TheSharpenedFrameStaysWithinItsNeighboursAndLeavesTheHistoryAlone) {
+    auto desc = [](int i, float sharpen, std::uint64_t id) {
+        core::FrameDesc d = temporalDesc(1.5f * float(i), id);  // orbiting, 45 deg/s at 30/s
+        d.quality.temporalSharpen = sharpen;
+        return d;
+    };
+    core::FrameImage soft, sharp, softAfterSharp;
+    for (int i = 0; i < 8; ++i) {
+        soft = renderer().render(desc(i, 0.0f, 108));
+        softAfterSharp = renderer().render(desc(i, i < 7 ? 1.0f : 0.0f, 109));
+        sharp = renderer().render(desc(i, 1.0f, 110));
+    }
+    ASSERT_TRUE(soft.ok() && sharp.ok() && softAfterSharp.ok());
+    EXPECT_TRUE(samePixels(softAfterSharp, soft)) << "the sharpening reached the history";
+    const core::StageImage& a = soft.stages[0];
+    const std::uint8_t* s = a.pixels().data();
+    const std::uint8_t* t = sharp.stages[0].pixels().data();
+    int outside = 0, changed = 0;
+    for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x)
+            for (int c = 0; c < 3; ++c) {
+                auto at = [&](int px, int py) {
+                    px = std::clamp(px, 0, a.width - 1);
+                    py = std::clamp(py, 0, a.height - 1);
+                    return int(s[4 * (py * a.width + px) + c]);
+                };
+                const int v = at(x, y);
+                const int lo = std::min({v, at(x - 1, y), at(x + 1, y), at(x, y - 1), at(x, y + 1)});
+                const int hi = std::max({v, at(x - 1, y), at(x + 1, y), at(x, y - 1), at(x, y + 1)});
+                const int w = t[4 * (y * a.width + x) + c];
+                outside += w < lo - 1 || w > hi + 1;  // one code: the 8-bit rounding
+                changed += w != v;
+            }
+    const double dSoft = detail(soft), dSharp = detail(sharp);
+    std::printf("sharpening 1: %d channel values changed, %d outside their neighbours; detail "
+                "%.5f -> %.5f\n", changed, outside, dSoft, dSharp);
+    EXPECT_EQ(outside, 0);
+    EXPECT_GT(changed, kW * kH / 4);
+    EXPECT_GT(dSharp, 1.05 * dSoft);
+    // Without temporal accumulation the knob changes nothing.
+    core::FrameDesc plain = orbitDesc(0), plainSharp = orbitDesc(0);
+    plainSharp.quality.temporalSharpen = 1.0f;
+    EXPECT_TRUE(samePixels(renderer().render(plainSharp), renderer().render(plain)));
+    for (std::uint64_t id : {108, 109, 110}) renderer().dropHistory(id);
 }
 
 TEST(Temporal, HistoriesHoldTheirMemoryUntilDropped) {
