@@ -33,6 +33,7 @@ struct VideoArgs {
     double orbitDegPerS = 45.0;
     std::vector<int> bitratesKbps = {0};
     std::vector<std::string> presets = {"superfast"};
+    std::vector<std::string> x264Params = {""};  ///< each set (x264's key=value:key=value) a row
     std::vector<int> jpegQualities = {85, 50};
     int threads = 4;
     std::vector<int> crfs = {20};
@@ -191,17 +192,26 @@ Orbit renderOrbit(VideoArgs& a, render::Renderer& r) {
     return o;
 }
 
-/// The orbit coded with one libx264 preset, CRF and bitrate cap, decoded and scored.
-Row h264Row(const VideoArgs& a, const Orbit& o, const std::string& preset, int crf, int kbps) {
+/// One libx264 setting of the table.
+struct H264Setting {
+    std::string preset;
+    std::string params;  ///< x264 options after the preset ("" none)
+    int crf = 20;
+    int kbps = 0;  ///< the cap; 0: the size's default
+};
+
+/// The orbit coded with one libx264 setting, decoded and scored.
+Row h264Row(const VideoArgs& a, const Orbit& o, const H264Setting& s) {
     const int w = a.desc.width, h = a.desc.height;
     codec::video::EncoderConfig cfg;
     cfg.width = w;
     cfg.height = h;
     cfg.fps = a.fps;
-    cfg.bitrateKbps = kbps > 0 ? kbps : int(protocol::defaultBitrateKbps(w, h));
-    cfg.preset = preset;
+    cfg.bitrateKbps = s.kbps > 0 ? s.kbps : int(protocol::defaultBitrateKbps(w, h));
+    cfg.preset = s.preset;
+    cfg.x264Params = s.params;
     cfg.threads = a.threads;
-    cfg.crf = crf;
+    cfg.crf = s.crf;
     codec::video::Encoder enc(cfg);
     codec::video::Decoder dec;
     std::vector<Planes> decoded;
@@ -221,8 +231,8 @@ Row h264Row(const VideoArgs& a, const Orbit& o, const std::string& preset, int c
     }
     Row row;
     row.codec = "h264 " + enc.name();
-    row.setting = preset + " crf " + std::to_string(cfg.crf) + " <= " +
-                  std::to_string(cfg.bitrateKbps) + " kbps";
+    row.setting = s.preset + (s.params.empty() ? "" : " " + s.params) + " crf " +
+                  std::to_string(cfg.crf) + " <= " + std::to_string(cfg.bitrateKbps) + " kbps";
     finish(row, ssimAll(o.truth, decoded), ms, bytes, keyBytes, a.frames, a.fps);
     return row;
 }
@@ -306,13 +316,20 @@ void writeJson(const VideoArgs& a, const std::string& glRenderer, const Orbit& o
 int runVideo(VideoArgs& a) {
     if (!codec::yuv::fits420(a.desc.width, a.desc.height))
         throw UsageError("--size: H.264 needs an even width and height");
+    for (const auto& preset : a.presets)
+        for (const auto& params : a.x264Params)
+            if (auto e = codec::video::x264OptionsError(preset, params == "-" ? "" : params);
+                !e.empty())
+                throw UsageError("--x264-params '" + params + "' with " + preset + ": " + e);
     render::Renderer r(a.opts);
     const std::string glRenderer = r.info().glRenderer;
     const Orbit o = renderOrbit(a, r);
     std::vector<Row> rows;
     for (const auto& preset : a.presets)
-        for (int crf : a.crfs)
-            for (int kbps : a.bitratesKbps) rows.push_back(h264Row(a, o, preset, crf, kbps));
+        for (const auto& params : a.x264Params)
+            for (int crf : a.crfs)
+                for (int kbps : a.bitratesKbps)
+                    rows.push_back(h264Row(a, o, {preset, params == "-" ? "" : params, crf, kbps}));
     for (int q : a.jpegQualities) rows.push_back(jpegRow(a, o, q));
     printTable(a, glRenderer, o, rows);
     if (!a.json.empty()) writeJson(a, glRenderer, o, rows);
@@ -354,6 +371,10 @@ Command addVideoCommand(CLI::App& root) {
         ->default_str(joined(a.presets))
         ->delimiter(',')
         ->check(CLI::IsMember({"ultrafast", "superfast", "veryfast", "faster", "fast", "medium"}));
+    app->add_option("--x264-params", a.x264Params,
+                    "libx264 options after each preset, x264's key=value:key=value; several "
+                    "sets separated by ';', '-' for the preset alone")
+        ->delimiter(';');
     app->add_option("--jpeg-qualities", a.jpegQualities, "JPEG rows beside them")
         ->default_str(joined(a.jpegQualities))
         ->delimiter(',')

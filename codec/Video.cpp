@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <mutex>
+#include <string_view>
 
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -97,6 +100,8 @@ ContextPtr openEncoder(const char* name, const EncoderConfig& cfg, std::string& 
         av_opt_set_double(c->priv_data, "crf", double(cfg.crf), 0);
         // No look-ahead, no frame threads, slices in parallel instead: one frame in, one out.
         av_opt_set(c->priv_data, "tune", "zerolatency", 0);
+        if (!cfg.x264Params.empty())
+            av_opt_set(c->priv_data, "x264-params", cfg.x264Params.c_str(), 0);
     }
     av_opt_set_int(c->priv_data, "forced-idr", 1, 0);
     if (int err = avcodec_open2(c.get(), codec, nullptr); err < 0) {
@@ -132,6 +137,49 @@ const EncoderChoice& encoderChoice() {
     }();
     return choice;
 }
+
+namespace {
+
+// libavcodec opens libx264 with an option x264 does not know, only logging a warning that
+// names it: the probe below listens for those lines.
+std::mutex gProbeLogMutex;
+std::string* gProbeLog = nullptr;
+
+void probeLogLine(void*, int level, const char* fmt, va_list args) {
+    if (level > AV_LOG_WARNING || !gProbeLog) return;
+    char line[512];
+    std::vsnprintf(line, sizeof line, fmt, args);
+    std::string_view text(line);
+    while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.remove_suffix(1);
+    if (text.find("option") == std::string_view::npos) return;
+    if (!gProbeLog->empty()) *gProbeLog += "; ";
+    *gProbeLog += text;
+}
+
+}  // namespace
+
+std::string x264OptionsError(const std::string& preset, const std::string& params) {
+    EncoderConfig probe;
+    probe.width = 64;
+    probe.height = 64;
+    probe.preset = preset;
+    probe.x264Params = params;
+    probe.threads = 1;
+    quietLibav();
+    std::lock_guard lock(gProbeLogMutex);
+    std::string logged, error;
+    gProbeLog = &logged;
+    av_log_set_callback(probeLogLine);
+    av_log_set_level(AV_LOG_WARNING);
+    const bool opened = openEncoder("libx264", probe, error) != nullptr;
+    av_log_set_level(AV_LOG_QUIET);
+    av_log_set_callback(av_log_default_callback);
+    gProbeLog = nullptr;
+    if (!logged.empty()) return logged;
+    if (!opened) return error.empty() ? "libx264 did not open" : error;
+    return "";
+}
+
 
 struct Encoder::Impl {
     EncoderConfig config;

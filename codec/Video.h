@@ -27,6 +27,9 @@ struct EncoderConfig {
     int crf = 20;
     /// libx264 speed preset (ultrafast ... medium); NVENC takes its own lowest-latency preset.
     std::string preset = "superfast";
+    /// More libx264 options after the preset, as x264's --x264-params takes them
+    /// ("key=value:key=value"; empty: the preset's own). NVENC ignores them.
+    std::string x264Params;
     /// libx264 slice threads per encoder (0: libx264's own choice).
     int threads = 4;
     bool allowHardware = true;
@@ -47,6 +50,10 @@ struct EncoderChoice {
     std::string note;       ///< why (e.g. the error NVENC gave)
 };
 const EncoderChoice& encoderChoice();
+
+/// Why libx264 would not open with `preset` and these options ("" when it would): a small
+/// encoder opened once, so that a bad option is refused where it is given, not at a stream.
+std::string x264OptionsError(const std::string& preset, const std::string& params);
 
 class Encoder {
 public:

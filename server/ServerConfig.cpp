@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "codec/Video.h"
 #include "core/AutoQualityTable.h"
 #include "core/Paths.h"
 #include "server/Log.h"
@@ -237,6 +238,17 @@ const std::vector<ServeOption>& serveOptions() {
                   return false;
               },
               [](const ServerConfig& c) { return c.video.preset; }}},
+            {"--video-x264-params",
+             "BODHI_VIDEO_X264_PARAMS",
+             "libx264 options after the preset, as x264's key=value:key=value (e.g. cabac=0: "
+             "about 15 % less CPU a frame, a little less quality at the bitrate)",
+             {[](ServerConfig& c, std::string_view v) {
+                  if (!codec::video::x264OptionsError(c.video.preset, std::string(v)).empty())
+                      return false;
+                  c.video.x264Params = std::string(v);
+                  return true;
+              },
+              [](const ServerConfig& c) { return c.video.x264Params; }}},
             {"--video-threads",
              "BODHI_VIDEO_THREADS",
              "libx264 slice threads per stream",

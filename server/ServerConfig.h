@@ -20,6 +20,8 @@ struct VideoSettings {
     int threads = 4;                   ///< libx264 slice threads per stream
     int crf = 20;                      ///< libx264 constant quality under the bitrate cap
     bool allowHardware = true;         ///< NVENC where the GPU has a video encoder
+    /// libx264 options after the preset, x264's "key=value:key=value" ("": the preset's own)
+    std::string x264Params;
 };
 
 /// The smallest --scene-cache-bytes: one small scene must fit.

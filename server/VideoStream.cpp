@@ -42,6 +42,7 @@ std::optional<VideoStream::Unit> VideoStream::encode(const core::StageImage& sta
         cfg.fps = fps;
         cfg.bitrateKbps = codedKbps;
         cfg.preset = mSettings.preset;
+        cfg.x264Params = mSettings.x264Params;
         cfg.threads = mSettings.threads;
         cfg.crf = mSettings.crf;
         cfg.allowHardware = mSettings.allowHardware;

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <numeric>
+#include <optional>
+#include <string>
 
 #include "accuracy/Metrics.h"
 #include "codec/ImageCodec.h"
@@ -214,4 +216,38 @@ TEST(Video, CorruptDataIsAnErrorAndTheNextKeyFrameDecodesAgain) {
     const auto pic = dec.decode(idr.bytes);
     ASSERT_TRUE(pic.has_value());
     EXPECT_EQ(pic->width, 96);
+}
+
+// The picture parameter set's entropy_coding_mode_flag (CABAC 1, CAVLC 0) in an access unit:
+// x264's PPS has pic_parameter_set_id 0 and seq_parameter_set_id 0, each ue(v) "1", so the
+// flag is the third bit of the PPS's first byte after its NAL header.
+std::optional<bool> ppsCabac(const std::vector<std::uint8_t>& au) {
+    for (std::size_t i = 0; i + 4 < au.size(); ++i)
+        if (au[i] == 0 && au[i + 1] == 0 && au[i + 2] == 1 && (au[i + 3] & 0x1f) == 8) {
+            const std::uint8_t b = au[i + 4];
+            if ((b & 0xc0) != 0xc0) return std::nullopt;  // ids other than 0: not parsed here
+            return (b & 0x20) != 0;
+        }
+    return std::nullopt;
+}
+
+TEST(Video, X264OptionsAreCheckedWhereGivenAndReachTheStream) {
+    EXPECT_EQ(video::x264OptionsError("superfast", ""), "");
+    EXPECT_EQ(video::x264OptionsError("superfast", "cabac=0:aq-mode=0"), "");
+    EXPECT_NE(video::x264OptionsError("superfast", "nosuch=1").find("nosuch"), std::string::npos);
+    EXPECT_NE(video::x264OptionsError("superfast", "ref=many"), "");
+    const int w = 160, h = 96;
+    for (const char* params : {"", "cabac=0"}) {
+        video::EncoderConfig cfg;
+        cfg.width = w;
+        cfg.height = h;
+        cfg.x264Params = params;
+        video::Encoder enc(cfg);
+        video::Decoder dec;
+        const auto au = enc.encode(nv12Of(testFrame(w, h, 0), w, h), true);
+        EXPECT_EQ(ppsCabac(au.bytes), std::optional<bool>(*params == '\0')) << params;
+        EXPECT_TRUE(dec.decode(au.bytes).has_value()) << params;
+        const auto next = enc.encode(nv12Of(testFrame(w, h, 1), w, h), false);
+        EXPECT_TRUE(dec.decode(next.bytes).has_value()) << params;
+    }
 }

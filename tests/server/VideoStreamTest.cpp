@@ -197,7 +197,7 @@ TEST(FrameRateMeter, MeasuresTheRateFramesComeAtAndTakesAPauseForNoSlowStream) {
 // bitrate. Coded at the planned rate's per-frame budget it carried a fifth of it.
 TEST(VideoStreamRate, AStreamWhoseFramesComeSlowerThanPlannedStillCarriesItsBitrate) {
     using namespace std::chrono;
-    server::VideoStream stream({"superfast", 1, 20, false});
+    server::VideoStream stream({"superfast", 1, 20, false, ""});
     const int w = 320, h = 192, kbps = 400, frames = 36;
     core::StageImage img;
     img.width = w;
