@@ -470,7 +470,8 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << "  io-threads " << c.ioThreads << "  encode-threads "
        << (c.encodeThreads ? std::to_string(c.encodeThreads) : std::string("auto")) << "  encoder "
        << (c.gpuJpeg ? "auto" : "cpu") << "  video " << (c.video.allowHardware ? "auto" : "cpu")
-       << " " << c.video.preset << " crf " << c.video.crf << " x" << c.video.threads
+       << " " << c.video.preset << (c.video.x264Params.empty() ? "" : " " + c.video.x264Params)
+       << " crf " << c.video.crf << " x" << c.video.threads
        << "  pass-timing-every " << c.passTimingEvery
        << "  cache-frames " << c.cacheFrames << "  session-idle "
        << c.sessionIdleS << "s\n"
