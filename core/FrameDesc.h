@@ -138,7 +138,8 @@ struct Quality {
     /// With temporal accumulation: how much the resolved frame is sharpened in the final pass
     /// (0 off). The resolve resamples each frame's jittered samples onto the output pixels,
     /// which softens a moving view; the sharpening is bounded by the pixel's neighbours, so it
-    /// steepens edges without overshooting them.
+    /// steepens edges without overshooting them. Off by default: against the converged
+    /// path-traced truth at 1080p it lowers SSIM, at rest and moving (docs/accuracy.md).
     float temporalSharpen = 0.0f;
 };
 
