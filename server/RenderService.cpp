@@ -179,7 +179,8 @@ void RenderService::loop() {
             if (mJobs.empty() || !mPreferJob) {
                 auto [session, refinement] =
                     pickDueSession(mSessions, mLastSession, now, wakeAt,
-                                   [this](const FrameDesc& d) { return refinedFits(d); });
+                                   [this](const FrameDesc& d) { return refinedFits(d); },
+                                   framesInFlightAllowed(mPool.queued(), mPool.threads()));
                 due = std::move(session);
                 refined = refinement;
             }

@@ -11,8 +11,8 @@ namespace {
 
 using Clock = Session::Clock;
 
-bool hasRoom(const Session& s) {
-    if (s.encodesInFlight >= kMaxEncodesPerSession) return false;
+bool hasRoom(const Session& s, int maxInFlight) {
+    if (s.encodesInFlight >= std::min(maxInFlight, kMaxEncodesPerSession)) return false;
     for (const auto& w : s.sinks)
         if (auto sink = w.lock(); sink && sink->wantsFrame()) return true;
     return false;
@@ -86,13 +86,14 @@ SessionInfo snapshot(const Session& s) {
 
 DueSession pickDueSession(SessionMap& sessions, const std::string& last, Clock::time_point now,
                           Clock::time_point& wake,
-                          const std::function<bool(const core::FrameDesc&)>& refinedFits) {
+                          const std::function<bool(const core::FrameDesc&)>& refinedFits,
+                          int maxInFlight) {
     std::shared_ptr<Session> refine;
     auto it = sessions.upper_bound(last);
     for (std::size_t n = 0; n < sessions.size(); ++n, ++it) {
         if (it == sessions.end()) it = sessions.begin();
         Session& s = *it->second;
-        if (!hasRoom(s)) continue;
+        if (!hasRoom(s, maxInFlight)) continue;
         if (now < s.holdUntil) {
             wake = std::min(wake, s.holdUntil);
             continue;

@@ -3,6 +3,7 @@
 // stream and link adaptation), what it shows of itself (SessionInfo), what it streams to
 // (FrameSink), and which session is rendered next (pickDueSession). Sessions are guarded by
 // RenderService's lock: nothing here locks.
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -158,12 +159,22 @@ struct DueSession {
     bool refined = false;              ///< its frame is a still refinement
 };
 /// The next session to render, round robin from the one after `last`, so one busy session
-/// cannot starve the others; only one with a sink that wants a frame and room for another
-/// encode. A still refinement is background work: it goes only when no session has a new or
-/// due frame, and only if `refinedFits(desc)` (else the session is marked refined). `wake` is
-/// moved to the soonest time a session will be due.
+/// cannot starve the others; only one with a sink that wants a frame and fewer than
+/// `maxInFlight` frames in flight (at most kMaxEncodesPerSession). A still refinement is
+/// background work: it goes only when no session has a new or due frame, and only if
+/// `refinedFits(desc)` (else the session is marked refined). `wake` is moved to the soonest
+/// time a session will be due.
 DueSession pickDueSession(SessionMap& sessions, const std::string& last,
                           Session::Clock::time_point now, Session::Clock::time_point& wake,
-                          const std::function<bool(const core::FrameDesc&)>& refinedFits);
+                          const std::function<bool(const core::FrameDesc&)>& refinedFits,
+                          int maxInFlight = kMaxEncodesPerSession);
+/// Frames a session may have in flight while `encodesWaiting` encode jobs wait for one of
+/// `encodeThreads` threads: kMaxEncodesPerSession while fewer wait than there are threads (the
+/// next frame renders while this one encodes), one once every thread has a job waiting behind
+/// the one it runs (a second frame would wait a whole encode, and its input with it: when the
+/// encoders cannot keep up, latency stays one frame's render and encode, not two).
+constexpr int framesInFlightAllowed(std::size_t encodesWaiting, int encodeThreads) {
+    return encodesWaiting >= std::size_t(std::max(encodeThreads, 1)) ? 1 : kMaxEncodesPerSession;
+}
 
 }  // namespace bodhi::server

@@ -114,5 +114,27 @@ TEST(SessionScheduler, ARefinementOverTheLimitsIsMarkedDoneAndNotRendered) {
     EXPECT_EQ(picked(s, "", now, wake), "none");  // not tried again
 }
 
+// Once every encode thread has a job waiting, a session with a frame in flight waits too: a
+// second frame would only queue behind them (and its input with it).
+TEST(SessionScheduler, OnceEveryEncodeThreadHasAJobWaitingASessionHasOneFrameInFlight) {
+    EXPECT_EQ(framesInFlightAllowed(0, 4), kMaxEncodesPerSession);
+    EXPECT_EQ(framesInFlightAllowed(3, 4), kMaxEncodesPerSession);
+    EXPECT_EQ(framesInFlightAllowed(4, 4), 1);
+    EXPECT_EQ(framesInFlightAllowed(1, 0), 1);
+    Sessions s;
+    Session& a = s.add("a");
+    ++a.version;
+    a.encodesInFlight = 1;
+    const auto now = Clock::now();
+    auto wake = now + std::chrono::hours(1);
+    EXPECT_EQ(pickDueSession(s.map, "", now, wake, kFits, framesInFlightAllowed(0, 2)).session.get(),
+              s.map["a"].get());
+    EXPECT_EQ(pickDueSession(s.map, "", now, wake, kFits, framesInFlightAllowed(2, 2)).session,
+              nullptr);
+    a.encodesInFlight = 0;
+    EXPECT_EQ(pickDueSession(s.map, "", now, wake, kFits, framesInFlightAllowed(2, 2)).session.get(),
+              s.map["a"].get());
+}
+
 }  // namespace
 }  // namespace bodhi::server
