@@ -272,11 +272,15 @@ void printTable(const VideoArgs& a, const std::string& glRenderer, const Orbit& 
                                     : ("max difference " + std::to_string(o.worstNv12Diff) +
                                        ", " + std::to_string(o.nv12Differing) + " bytes differ")
                                           .c_str());
-    std::printf("\n%-16s %-30s %8s %9s %8s %9s %9s %8s %10s %10s\n", "codec", "setting", "Mbit/s",
-                "KB/frame", "key KB", "SSIM", "SSIM min", "SSIM Y", "enc ms p50", "enc ms max");
+    int settingWidth = 30;  // wide enough for the longest setting (x264 options make them long)
+    for (const auto& row : rows) settingWidth = std::max(settingWidth, int(row.setting.size()));
+    std::printf("\n%-16s %-*s %8s %9s %8s %9s %9s %8s %10s %10s\n", "codec", settingWidth,
+                "setting", "Mbit/s", "KB/frame", "key KB", "SSIM", "SSIM min", "SSIM Y",
+                "enc ms p50", "enc ms max");
     for (const auto& row : rows)
-        std::printf("%-16s %-30s %8.2f %9.1f %8.1f %9.4f %9.4f %8.4f %10.2f %10.2f\n",
-                    row.codec.c_str(), row.setting.c_str(), row.mbitS, row.frameKb, row.keyKb,
+        std::printf("%-16s %-*s %8.2f %9.1f %8.1f %9.4f %9.4f %8.4f %10.2f %10.2f\n",
+                    row.codec.c_str(), settingWidth, row.setting.c_str(), row.mbitS, row.frameKb,
+                    row.keyKb,
                     row.ssimMean, row.ssimMin, row.ssimY, row.encodeMsP50, row.encodeMsMax);
     std::printf(
         "(SSIM against the lossless frame in 4:2:0 Y'CbCr, planes weighted 4:1:1 as "
@@ -316,10 +320,11 @@ void writeJson(const VideoArgs& a, const std::string& glRenderer, const Orbit& o
 int runVideo(VideoArgs& a) {
     if (!codec::yuv::fits420(a.desc.width, a.desc.height))
         throw UsageError("--size: H.264 needs an even width and height");
+    for (auto& params : a.x264Params)
+        if (params == "-") params.clear();  // the preset alone
     for (const auto& preset : a.presets)
         for (const auto& params : a.x264Params)
-            if (auto e = codec::video::x264OptionsError(preset, params == "-" ? "" : params);
-                !e.empty())
+            if (auto e = codec::video::x264OptionsError(preset, params); !e.empty())
                 throw UsageError("--x264-params '" + params + "' with " + preset + ": " + e);
     render::Renderer r(a.opts);
     const std::string glRenderer = r.info().glRenderer;
@@ -329,7 +334,7 @@ int runVideo(VideoArgs& a) {
         for (const auto& params : a.x264Params)
             for (int crf : a.crfs)
                 for (int kbps : a.bitratesKbps)
-                    rows.push_back(h264Row(a, o, {preset, params == "-" ? "" : params, crf, kbps}));
+                    rows.push_back(h264Row(a, o, {preset, params, crf, kbps}));
     for (int q : a.jpegQualities) rows.push_back(jpegRow(a, o, q));
     printTable(a, glRenderer, o, rows);
     if (!a.json.empty()) writeJson(a, glRenderer, o, rows);

@@ -240,11 +240,9 @@ const std::vector<ServeOption>& serveOptions() {
               [](const ServerConfig& c) { return c.video.preset; }}},
             {"--video-x264-params",
              "BODHI_VIDEO_X264_PARAMS",
-             "libx264 options after the preset, as x264's key=value:key=value (e.g. cabac=0: "
-             "about 15 % less CPU a frame, a little less quality at the bitrate)",
+             "libx264 options after the preset, as x264's key=value:key=value, checked at "
+             "start-up (e.g. cabac=0: less CPU a frame, a few % more bits at the quality)",
              {[](ServerConfig& c, std::string_view v) {
-                  if (!codec::video::x264OptionsError(c.video.preset, std::string(v)).empty())
-                      return false;
                   c.video.x264Params = std::string(v);
                   return true;
               },
@@ -450,6 +448,16 @@ bool finishServeConfig(ServerConfig& config, std::string& error) {
     if (config.webRoot.empty()) config.webRoot = defaultWebRoot(data);
     if (config.autoQualityFile.empty())
         config.autoQualityFile = core::defaultAutoQualityPath(data);
+    // Checked here, with the preset whichever flag came first: libx264 takes an option it
+    // does not know with only a warning, which no stream would report.
+    if (!config.video.x264Params.empty()) {
+        const std::string why =
+            codec::video::x264OptionsError(config.video.preset, config.video.x264Params);
+        if (!why.empty()) {
+            error = "--video-x264-params '" + config.video.x264Params + "': " + why;
+            return false;
+        }
+    }
     if (!config.tokenFile.empty()) {
         try {
             config.tokens = loadTokens(config.tokenFile);

@@ -379,6 +379,22 @@ TEST(ServeConfig, FlagsOverrideEnvironmentAndBadFlagsFail) {
     EXPECT_NE(err.find("usage"), std::string::npos);
 }
 
+// libx264 options are checked once every flag is read, with the preset given after them too,
+// and a bad one is refused at start-up by its name (libx264 itself would only warn).
+TEST(ServeConfig, X264OptionsAreCheckedAtStartUpWithTheFinalPreset) {
+    std::string error;
+    bool help = false;
+    server::ServerConfig good;
+    const char* ok[] = {"serve", "--video-x264-params", "cabac=0", "--video-preset", "ultrafast"};
+    ASSERT_TRUE(app::parseServeArgs(5, const_cast<char**>(ok), good, error, help)) << error;
+    EXPECT_EQ(good.video.x264Params, "cabac=0");
+    EXPECT_EQ(good.video.preset, "ultrafast");
+    server::ServerConfig bad;
+    const char* no[] = {"serve", "--video-x264-params", "nosuch=1"};
+    EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(no), bad, error, help));
+    EXPECT_NE(error.find("nosuch"), std::string::npos) << error;
+}
+
 TEST(ServeConfig, ADataDirMovesOnlyItsOwnConfigsDefaults) {
     // --data-dir puts the web root and the quality=auto table under it, for that config alone: a
     // config parsed after it without the flag keeps the defaults.
