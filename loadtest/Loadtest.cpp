@@ -300,6 +300,10 @@ std::vector<LoadtestFlag> loadtestFlags(Options& o) {
          real(o.rampS, 0, 600)},
         {"--warmup", "S", "unmeasured seconds after the ramp (1)", real(o.warmupS, 0, 60)},
         {"--threads", "T", "client I/O threads (2)", i32(o.threads, 1, kMaxThreads)},
+        {"--spin", "",
+         "the client's I/O threads poll instead of sleeping, so their own wake-up is not in "
+         "the latency they measure (each keeps a core busy)",
+         [&o](const std::string&) { return o.spin = true; }},
         {"--min-fps", "F", "fail (exit 1) if any session's frames/s < F (REST only: req/s)",
          real(o.minFps, 0, 1e6)},
         {"--max-p99-ms", "MS", "fail if the aggregate p99 input-to-frame latency > MS",
@@ -462,7 +466,9 @@ void printTable(std::ostream& os, const Report& r) {
     std::snprintf(line, sizeof line,
                   "  %d sessions %dx%d, inputs %.4g/s%s%s, REST workers %d, window %.4g s "
                   "(ramp %.4g s, warm-up %.4g s)\n",
-                  o.sessions, o.width, o.height, o.inputHz, o.openLoop ? " open loop" : "",
+                  o.sessions, o.width, o.height, o.inputHz,
+                  o.openLoop ? (o.spin ? " open loop, client spinning" : " open loop")
+                             : (o.spin ? ", client spinning" : ""),
                   o.streamFps > 0 ? (", stream " + fmt("%g", o.streamFps) + " fps").c_str() : "",
                   o.restConcurrency, r.windowS, o.rampS, o.warmupS);
     os << line;
@@ -550,7 +556,8 @@ void printTable(std::ostream& os, const Report& r) {
     if (r.split.frames > 0) {
         const auto& sp = r.split;
         os << "    server split of " << sp.frames
-           << " frames (from their headers: input read -> last byte in the kernel), ms p50/p99:\n"
+           << " frames (from their headers: input in the server's kernel -> last byte in its kernel),"
+              " ms p50/p99:\n"
               "     ";
         for (std::size_t i = 0; i < sp.stage.size(); ++i) {
             std::snprintf(line, sizeof line, " %s %.2f/%.2f", protocol::kPathMarkNames[i].data(),
@@ -622,6 +629,7 @@ nlohmann::json toJson(const Report& r) {
           {"sessions", o.sessions},
           {"rate_hz", o.inputHz},
           {"open_loop", o.openLoop},
+          {"spin", o.spin},
           {"stream_fps", o.streamFps},
           {"socket_sessions", o.socketSessions},
           {"width", o.width},

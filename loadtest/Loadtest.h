@@ -52,6 +52,9 @@ struct Options {
     double rampS = 0.0;       ///< sessions and REST workers start evenly spread over this
     double warmupS = 1.0;     ///< after the ramp, before measuring (first frames, shader caches)
     int threads = 2;          ///< client I/O threads
+    /// The client's I/O threads poll instead of sleeping in the kernel, so the time a thread
+    /// takes to wake up for a frame is not in the latency it measures (a core each).
+    bool spin = false;
     double minFps = -1.0;     ///< < 0: unchecked. Each session's fps (REST-only: aggregate req/s)
     double maxP99Ms = -1.0;   ///< < 0: unchecked. Aggregate p99 of sessions and of REST
     long maxErrors = -1;      ///< < 0: unchecked
@@ -70,7 +73,8 @@ Percentiles percentiles(std::vector<float>& v);
 /// One frame's input as the client saw it and as the server's header split it.
 struct PathSample {
     float clientMs = 0;  ///< the echoed input's send to the frame's arrival
-    /// Server spans up to each PathMark from the one before (the first from the socket read), ms;
+    /// Server spans up to each PathMark from the one before (the first from the input's receipt
+    /// in the server's kernel), ms;
     /// Written's comes with the next frame's header (-1 until then).
     std::array<float, protocol::kPathMarks> stageMs{};
 };

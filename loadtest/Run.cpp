@@ -573,8 +573,12 @@ RawRun runWorkers(const Options& o, const Target& target) {
     std::atomic<int> finished{0};
     std::vector<std::thread> threads;
     for (auto& c : contexts)
-        threads.emplace_back([&finished, ioc = c.get()] {
-            ioc->run();
+        threads.emplace_back([&finished, ioc = c.get(), spin = o.spin] {
+            if (spin) {
+                while (!ioc->stopped()) ioc->poll();
+            } else {
+                ioc->run();
+            }
             ++finished;
         });
 

@@ -140,6 +140,12 @@ std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> in) {
         for (std::size_t i = 0; i < kHeaderPathMarks; ++i)
             h.pathUs[i] = get<std::uint32_t>(in, kPathOffset + 4 * i);
         h.prevWriteUs = get<std::uint32_t>(in, kPrevWriteOffset);
+    } else if (headerSize >= kFrameHeaderSizeV3) {
+        // Six marks from Applied, timed from the read.
+        for (std::size_t i = 1; i < kHeaderPathMarks; ++i)
+            h.pathUs[i] = get<std::uint32_t>(in, kPathOffset + 4 * (i - 1));
+        if (h.pathUs[1] != kNoPath) h.pathUs[0] = 0;
+        h.prevWriteUs = get<std::uint32_t>(in, kPathOffset + 4 * (kHeaderPathMarks - 1));
     }
     if (h.payloadSize != in.size() - headerSize) return std::nullopt;
     return h;

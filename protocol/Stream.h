@@ -16,25 +16,29 @@
 
 namespace bodhi::protocol {
 
-inline constexpr std::uint16_t kStreamVersion = 3;
-inline constexpr std::size_t kFrameHeaderSize = 100;
+inline constexpr std::uint16_t kStreamVersion = 4;
+inline constexpr std::size_t kFrameHeaderSize = 104;
 /// What version 1 sent: readers accept any header at least this long and skip what they do not
 /// know (the size is in every header).
 inline constexpr std::size_t kFrameHeaderSizeV1 = 64;
 /// What version 2 sent: up to the bitrate, no input path.
 inline constexpr std::size_t kFrameHeaderSizeV2 = 72;
+/// What version 3 sent: the input path timed from the socket read, without a Read mark.
+inline constexpr std::size_t kFrameHeaderSizeV3 = 100;
 /// FrameHeader::flags bits.
 inline constexpr std::uint32_t kFrameKey = 1u << 0;    ///< decodable alone (every image; an IDR)
 inline constexpr std::uint32_t kFrameVideo = 1u << 1;  ///< one access unit of a video stream
 inline constexpr std::array<char, 4> kFrameMagic{'B', 'O', 'D', 'H'};
 
-/// The marks of an input's way through the server, in order, after its socket read: the desc
+/// The marks of an input's way through the server, in order, after the kernel received its
+/// bytes (where the kernel gives no receive time, after its read): its socket read, the desc
 /// changed, the frame with it submitted to the renderer, back from the GPU (pixels on the CPU),
 /// encoded, in the socket's mailbox, its first byte handed to the socket, its last byte handed
 /// to the kernel. /metrics has the span up to each mark from the one before
 /// (bodhi_input_stage_seconds{stage=NAME}) and the whole (bodhi_input_to_socket_seconds); the
 /// frame header has the marks up to WriteStart (the last is not known when the header is sent).
 enum class PathMark : std::uint8_t {
+    Read,
     Applied,
     Submitted,
     GpuDone,
@@ -43,28 +47,29 @@ enum class PathMark : std::uint8_t {
     WriteStart,
     Written,
 };
-inline constexpr std::size_t kPathMarks = 7;
+inline constexpr std::size_t kPathMarks = 8;
 inline constexpr std::array<std::string_view, kPathMarks> kPathMarkNames = {
-    "applied", "submitted", "gpu_done", "encoded", "queued", "write_start", "written"};
+    "read", "applied", "submitted", "gpu_done", "encoded", "queued", "write_start", "written"};
 /// Marks in the header: all but Written.
 inline constexpr std::size_t kHeaderPathMarks = kPathMarks - 1;
 /// FrameHeader::pathUs of a frame that answers no input read off a socket (a frame of a
 /// continuous stream with no new input, a still refinement, a REST PATCH).
 inline constexpr std::uint32_t kNoPath = 0xffffffffu;
-/// Byte offsets of the version 3 fields.
+/// Byte offsets of the version 4 fields (version 3 had no Read mark: its six marks at 72, the
+/// previous write at 96).
 inline constexpr std::size_t kPathOffset = 72;
 inline constexpr std::size_t kPrevWriteOffset = kPathOffset + 4 * kHeaderPathMarks;
 static_assert(kPrevWriteOffset + 4 == kFrameHeaderSize);
 
 /// Header of every binary WebSocket message. On the wire (all little-endian):
-///   0 magic "BODH"   4 u16 version (3) 6 u16 header size (100) 8 u64 frame id
+///   0 magic "BODH"   4 u16 version (4) 6 u16 header size (104) 8 u64 frame id
 ///  16 u64 input seq 24 u8 stage       25 u8 format            26 u16 stage count of the frame
 ///  28 u32 width     32 u32 height     36 f32 gpu ms           40 f32 readback ms
 ///  44 f32 encode ms 48 f32 render cpu ms  52 u32 payload bytes 56 u64 server time (us, steady)
 ///  64 u32 flags (kFrameKey, kFrameVideo)  68 u32 bitrate kbps (video: the encoder's target)
-///  72 u32[6] input path: us from the echoed input's socket read to each PathMark up to
-///     WriteStart (kNoPath: no input read for this frame)
-///  96 u32 us the previous frame this socket sent took from WriteStart to Written (0: none)
+///  72 u32[7] input path: us from the kernel's receipt of the echoed input to each PathMark up
+///     to WriteStart (kNoPath: no input read for this frame)
+/// 100 u32 us the previous frame this socket sent took from WriteStart to Written (0: none)
 struct FrameHeader {
     std::uint16_t version = kStreamVersion;
     std::uint64_t frameId = 0;
@@ -82,8 +87,9 @@ struct FrameHeader {
     std::uint64_t serverTimeUs = 0;
     std::uint32_t flags = kFrameKey;
     std::uint32_t bitrateKbps = 0;
-    /// Per PathMark up to WriteStart: us after the echoed input was read (kNoPath: none read).
-    std::array<std::uint32_t, kHeaderPathMarks> pathUs{kNoPath, kNoPath, kNoPath,
+    /// Per PathMark up to WriteStart: us after the echoed input reached the kernel (kNoPath:
+    /// none read). A version 3 header had no Read mark: its path starts at the read (Read 0).
+    std::array<std::uint32_t, kHeaderPathMarks> pathUs{kNoPath, kNoPath, kNoPath, kNoPath,
                                                        kNoPath, kNoPath, kNoPath};
     std::uint32_t prevWriteUs = 0;
 };

@@ -28,6 +28,7 @@ add_library(bodhi_server STATIC
   ServerConfig.cpp
   Session.cpp
   SocketHelpers.cpp
+  StampedStream.cpp
   TcpInfo.cpp
   VideoStream.cpp
   WriteQueue.cpp

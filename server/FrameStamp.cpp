@@ -22,7 +22,7 @@ void stampHeader(FrameHeaderBytes& header, const std::optional<InputPath>& path,
             const auto at = m == PathMark::Queued       ? marks.queued
                             : m == PathMark::WriteStart ? marks.writeStart
                                                         : (*path)[m];
-            put(protocol::kPathOffset + 4 * i, us(at - path->read));
+            put(protocol::kPathOffset + 4 * i, us(at - path->arrived));
         }
     }
     put(protocol::kPrevWriteOffset, prevWriteUs);
@@ -31,7 +31,7 @@ void stampHeader(FrameHeaderBytes& header, const std::optional<InputPath>& path,
 std::array<double, protocol::kPathMarks> pathSpans(const InputPath& path, const SocketMarks& marks,
                                                    std::chrono::steady_clock::time_point written) {
     std::array<double, protocol::kPathMarks> spans{};
-    auto prev = path.read;
+    auto prev = path.arrived;
     for (std::size_t i = 0; i < protocol::kPathMarks; ++i) {
         const auto m = static_cast<PathMark>(i);
         const auto at = m == PathMark::Queued       ? marks.queued

@@ -21,12 +21,12 @@ struct SocketMarks {
 
 using FrameHeaderBytes = std::array<std::uint8_t, protocol::kFrameHeaderSize>;
 
-/// Writes the input path (us after `path->read` for each PathMark up to WriteStart, clamped
+/// Writes the input path (us after `path->arrived` for each PathMark up to WriteStart, clamped
 /// below kNoPath; left as encoded when `path` is empty) and `prevWriteUs` into `header`.
 void stampHeader(FrameHeaderBytes& header, const std::optional<InputPath>& path,
                  const SocketMarks& marks, std::uint32_t prevWriteUs);
 
-/// Seconds from each mark to the next (the first from the socket read), `written` the last
+/// Seconds from each mark to the next (the first from the kernel's receipt), `written` the last
 /// byte's hand-over to the kernel; never negative, a mark earlier than one before it counts 0.
 std::array<double, protocol::kPathMarks> pathSpans(const InputPath& path, const SocketMarks& marks,
                                                    std::chrono::steady_clock::time_point written);

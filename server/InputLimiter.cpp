@@ -28,14 +28,14 @@ bool InputLimiter::admit(Clock::time_point now) {
     return true;
 }
 
-bool InputLimiter::defer(protocol::ClientMessage m, Clock::time_point readAt) {
+bool InputLimiter::defer(protocol::ClientMessage m, InputArrival arrival) {
     auto& slot = mDeferred[static_cast<std::size_t>(m.type)];
     const bool replaced = slot.has_value();
     if (replaced)
         ++mCoalesced;
     else
         ++mDeferredCount;
-    slot = Deferred{std::move(m), ++mArrival, readAt};
+    slot = Deferred{std::move(m), ++mArrival, arrival};
     return replaced;
 }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "protocol/Stream.h"
+#include "server/Session.h"
 
 namespace bodhi::server {
 
@@ -23,7 +24,7 @@ public:
     struct Deferred {
         protocol::ClientMessage message;
         std::uint64_t arrival = 0;
-        Clock::time_point readAt;
+        InputArrival when;  ///< its arrival in the kernel and its read
     };
 
     /// `messagesPerS` messages a second, a burst of one second's worth; reads of
@@ -34,7 +35,7 @@ public:
     /// token). False when tokens are out or older messages wait: it is then deferred().
     bool admit(Clock::time_point now);
     /// Keeps `m` as its type's deferred message. True when it replaced an older one (coalesced).
-    bool defer(protocol::ClientMessage m, Clock::time_point readAt);
+    bool defer(protocol::ClientMessage m, InputArrival arrival);
     /// The deferred messages whose tokens are there at `now`, oldest first (each took a token).
     std::vector<Deferred> takeDue(Clock::time_point now);
     bool hasDeferred() const { return mDeferredCount > 0; }

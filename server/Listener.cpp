@@ -6,6 +6,7 @@
 
 #include "server/HttpConnection.h"
 #include "server/Refusal.h"
+#include "server/StampedStream.h"
 
 namespace bodhi::server {
 
@@ -33,6 +34,7 @@ Listener::Listener(net::io_context& ioc, const std::string& host, int port, NetS
     mAcceptor.set_option(net::socket_base::reuse_address(true));
     mAcceptor.bind(ep);
     mAcceptor.listen(net::socket_base::max_listen_connections);
+    enableReceiveTimestamps(mAcceptor.native_handle());  // where each input's path starts
     mPort = mAcceptor.local_endpoint().port();
 }
 

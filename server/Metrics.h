@@ -72,8 +72,8 @@ public:
     void addEncode(core::Encoder encoder, double ms, std::size_t bytes);
     /// From a session's input applied to the first frame rendered with it, encoded.
     void addInputToFrame(double seconds);
-    /// One input's way from its socket read to its frame's last byte in the kernel: the span up
-    /// to each protocol::PathMark from the one before (the first from the read), seconds.
+    /// One input's way from its receipt in the kernel to its frame's last byte in the kernel: the
+    /// span up to each protocol::PathMark from the one before (the first from the receipt), s.
     void addInputPath(const std::array<double, protocol::kPathMarks>& stageSeconds);
     /// One HTTP answer written: `route` from routeLabel(), `seconds` from request read to written.
     void addHttp(std::string_view route, std::string_view method, int status, double seconds);

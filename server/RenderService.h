@@ -93,13 +93,14 @@ public:
     std::size_t sessionCount() const;
     /// Latest wins: applies the patch (all or nothing), the stream settings it names and the
     /// input sequence. Throws ApiError 404 for an unknown id, ValidationError/ApiError for a bad
-    /// patch. `readAt`: when a socket read the message (its frame's InputPath starts there).
+    /// patch. `arrival`: when the message reached the kernel and when a socket read it (its
+    /// frame's InputPath starts there).
     /// `cut`: the view jumped (a cut message): the session's next frame starts a new temporal
     /// history.
     SessionInfo updateSession(const std::string& id, const nlohmann::json* descPatch,
                               const protocol::StreamSettingsPatch& stream,
                               std::optional<std::uint64_t> seq,
-                              std::optional<std::chrono::steady_clock::time_point> readAt = {},
+                              std::optional<InputArrival> arrival = {},
                               bool cut = false);
     bool deleteSession(const std::string& id);
     /// Throws ApiError 404 for an unknown id. A new watcher gets a frame at once.

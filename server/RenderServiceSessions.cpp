@@ -83,7 +83,7 @@ std::size_t RenderService::sessionCount() const {
 SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::json* descPatch,
                                          const protocol::StreamSettingsPatch& stream,
                                          std::optional<std::uint64_t> seq,
-                                         std::optional<Clock::time_point> readAt, bool cut) {
+                                         std::optional<InputArrival> arrival, bool cut) {
     std::unique_lock lock(mMutex);
     auto it = mSessions.find(id);
     if (it == mSessions.end()) throw ApiError(404, "unknown_session", "no session '" + id + "'");
@@ -116,9 +116,10 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
     if (newSeq) {
         // The frame that echoes this seq carries its path; one without a socket read has none.
         s.path.reset();
-        if (readAt) {
+        if (arrival) {
             s.path.emplace();
-            s.path->read = *readAt;
+            s.path->arrived = std::min(arrival->arrived, arrival->read);
+            (*s.path)[protocol::PathMark::Read] = arrival->read;
             (*s.path)[protocol::PathMark::Applied] = Clock::now();
         }
     }

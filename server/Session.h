@@ -23,11 +23,17 @@
 
 namespace bodhi::server {
 
-/// The way of the input a frame echoes: when it was read off its socket, and when its frame
-/// reached each protocol::PathMark up to Encoded (the socket stamps the rest). Spans between
-/// marks go to /metrics and into the frame header (protocol/Stream.h).
+/// When an input came in: the kernel's receipt of its bytes (the read itself where the kernel
+/// gives no time) and its socket read.
+struct InputArrival {
+    std::chrono::steady_clock::time_point arrived, read;
+};
+
+/// The way of the input a frame echoes: when it reached the server's kernel, and when it and
+/// then its frame reached each protocol::PathMark up to Encoded (the socket stamps the rest).
+/// Spans between marks go to /metrics and into the frame header (protocol/Stream.h).
 struct InputPath {
-    std::chrono::steady_clock::time_point read;
+    std::chrono::steady_clock::time_point arrived;
     std::array<std::chrono::steady_clock::time_point, protocol::kPathMarks> at{};
     std::chrono::steady_clock::time_point& operator[](protocol::PathMark m) {
         return at[static_cast<std::size_t>(m)];

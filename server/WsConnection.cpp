@@ -131,8 +131,11 @@ void WsConnection::read() {
 }
 
 void WsConnection::onRead(beast::error_code ec, std::size_t) {
-    const auto readAt = Clock::now();  // where an input's path starts
-    if (ec) return finish();           // closed, reset, or over read_message_max (Beast sends 1009)
+    // An input's path starts when the kernel received its last bytes (the read that completed
+    // the message brought them, or an earlier one whose bytes Beast kept).
+    const auto readAt = Clock::now();
+    const InputArrival arrival{mWs->next_layer().lastArrival().value_or(readAt), readAt};
+    if (ec) return finish();  // closed, reset, or over read_message_max (Beast sends 1009)
     ++mS.metrics.wsMessagesIn;
     ++mMessagesIn;
     const std::size_t bytes = mReadBuf.size();
@@ -141,7 +144,7 @@ void WsConnection::onRead(beast::error_code ec, std::size_t) {
         queueText(errorText(ApiError(400, "bad_message", "binary messages are not accepted"),
                             std::nullopt));
     } else {
-        onMessage(beast::buffers_to_string(mReadBuf.data()), readAt);
+        onMessage(beast::buffers_to_string(mReadBuf.data()), arrival);
     }
     mReadBuf.consume(mReadBuf.size());
     const auto pause = mInput.chargeRead(bytes, Clock::now());
@@ -155,7 +158,7 @@ void WsConnection::onRead(beast::error_code ec, std::size_t) {
     });
 }
 
-void WsConnection::onMessage(const std::string& text, Clock::time_point readAt) {
+void WsConnection::onMessage(const std::string& text, InputArrival arrival) {
     protocol::ClientMessage m;
     try {
         m = protocol::parseClientMessage(text);
@@ -164,10 +167,10 @@ void WsConnection::onMessage(const std::string& text, Clock::time_point readAt) 
         queueText(errorText(toApiError(std::current_exception()), seqOf(text)));
         return;
     }
-    if (mInput.admit(Clock::now())) return apply(m, readAt);
+    if (mInput.admit(Clock::now())) return apply(m, arrival);
     // Over the rate: keep only the newest message of each type, applied as tokens come back
     // (latest wins, as it does for the session itself). The replaced ones are counted.
-    if (mInput.defer(std::move(m), readAt)) ++mS.metrics.wsCoalesced;
+    if (mInput.defer(std::move(m), arrival)) ++mS.metrics.wsCoalesced;
     armRateTimer();
 }
 
@@ -183,11 +186,11 @@ void WsConnection::armRateTimer() {
 
 void WsConnection::applyDeferred() {
     if (mClosed) return;
-    for (const auto& d : mInput.takeDue(Clock::now())) apply(d.message, d.readAt);
+    for (const auto& d : mInput.takeDue(Clock::now())) apply(d.message, d.when);
     if (mInput.hasDeferred()) armRateTimer();
 }
 
-void WsConnection::apply(const protocol::ClientMessage& m, Clock::time_point readAt) {
+void WsConnection::apply(const protocol::ClientMessage& m, InputArrival arrival) {
     std::optional<std::uint64_t> seq;
     try {
         if (m.hasSeq) seq = m.seq;
@@ -197,11 +200,11 @@ void WsConnection::apply(const protocol::ClientMessage& m, Clock::time_point rea
         } else if (m.type == T::Keyframe) {
             mS.service.requestKeyframe(mSessionId, seq);
         } else if (m.type == T::Cut) {
-            mS.service.updateSession(mSessionId, &m.patch, {}, seq, readAt, true);
+            mS.service.updateSession(mSessionId, &m.patch, {}, seq, arrival, true);
         } else if (m.type == T::Stream) {
-            mS.service.updateSession(mSessionId, nullptr, m.stream, seq, readAt);
+            mS.service.updateSession(mSessionId, nullptr, m.stream, seq, arrival);
         } else {
-            mS.service.updateSession(mSessionId, &m.patch, {}, seq, readAt);
+            mS.service.updateSession(mSessionId, &m.patch, {}, seq, arrival);
         }
     } catch (...) {
         ++mS.metrics.wsErrors;

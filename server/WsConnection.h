@@ -24,6 +24,7 @@
 #include "server/InputLimiter.h"
 #include "server/LinkAdapter.h"
 #include "server/NetServices.h"
+#include "server/StampedStream.h"
 #include "server/WriteQueue.h"
 
 namespace bodhi::server {
@@ -54,10 +55,10 @@ private:
     void onAccept(boost::beast::error_code ec);
     void read();
     void onRead(boost::beast::error_code ec, std::size_t);
-    void onMessage(const std::string& text, Clock::time_point readAt);
+    void onMessage(const std::string& text, InputArrival arrival);
     void armRateTimer();
     void applyDeferred();
-    void apply(const protocol::ClientMessage& m, Clock::time_point readAt);
+    void apply(const protocol::ClientMessage& m, InputArrival arrival);
     std::string statsText() const;
     void queueText(std::string t);
     void setPending(std::int64_t frames, std::int64_t bytes);
@@ -76,7 +77,7 @@ private:
     void logEnd() const;
 
     NetServices& mS;
-    std::optional<boost::beast::websocket::stream<boost::beast::tcp_stream>> mWs;
+    std::optional<boost::beast::websocket::stream<StampedStream>> mWs;
     std::optional<boost::asio::steady_timer> mRateTimer;
     std::optional<boost::asio::steady_timer> mReadTimer;  ///< resumes reading once allowed
     std::optional<boost::asio::steady_timer> mFlightTimer;

@@ -19,8 +19,10 @@
 # the mean hides); the script exits 1 if any passing capacity step or open-loop step does.
 # Open loop: then the steps of BODHI_LT_OPEN ("SESSIONS SIZE HZ" separated by ";"), each with
 # inputs on a timer (`--open-loop`, every input measured to the first frame echoing it), with the
-# server's split of the same frames from their headers (read -> last byte in the kernel) and how
-# much of the client's latency it accounts for. Durations, sizes and steps all have env overrides
+# server's split of the same frames from their headers (the input's receipt in the server's
+# kernel -> the frame's last byte in it) and how much of the client's latency it accounts for;
+# BODHI_LT_SPIN=1 has the client's threads poll (`--spin`), so their own wake-up is not in it.
+# Durations, sizes and steps all have env overrides
 # (BODHI_LT_DURATION, BODHI_LT_SIZES, BODHI_LT_STEPS, BODHI_LT_OPEN, BODHI_LT_REST=0), so a CPU
 # machine can try the script at a tiny size with BODHI_RUN=build/app/bodhi.
 set -uo pipefail
@@ -128,7 +130,7 @@ if [ -n "$OPEN" ]; then
         echo
         echo "Open loop (inputs on a timer; latency of input N = first frame echoing a seq >= N):"
         echo
-        echo "| sessions | size | inputs/s | client p50 / p95 / p99 ms | p99 <= 2 p50 + 5 | server read->kernel p50 / p99 ms | server stages p50 ms (applied / submitted / gpu_done / encoded / queued / write_start / written) | client - server p50 / p99 ms | server share of client latency | errors |"
+        echo "| sessions | size | inputs/s | client p50 / p95 / p99 ms | p99 <= 2 p50 + 5 | server kernel->kernel p50 / p99 ms | server stages p50 ms (read / applied / submitted / gpu_done / encoded / queued / write_start / written) | client - server p50 / p99 ms | server share of client latency | errors |"
         echo "|---|---|---|---|---|---|---|---|---|---|"
     } >> "$OUT/loadtest.md"
     IFS=';' read -ra open_steps <<< "$OPEN"
@@ -137,7 +139,7 @@ if [ -n "$OPEN" ]; then
         j="$OUT/open-$res-$n-$hz.json"
         "$R" loadtest --url "http://127.0.0.1:$PORT" --sessions "$n" --open-loop --input-hz "$hz" \
             --size "$res" ${BODHI_LT_FORMAT:+--format "$BODHI_LT_FORMAT"} ${BODHI_LT_EXTRA:-} \
-            --ramp 1 --warmup 2 --duration "$DURATION" --threads 4 --quiet \
+            --ramp 1 --warmup 2 --duration "$DURATION" --threads 4 ${BODHI_LT_SPIN:+--spin} --quiet \
             --json "$j" | tee "$OUT/open-$res-$n-$hz.txt" | tail -6
         jit=$(jitter "$j")
         [ "$jit" != ok ] && { jitter_failed=1; echo "  jitter: $jit"; }
@@ -145,7 +147,7 @@ if [ -n "$OPEN" ]; then
 import json, sys
 r = json.load(open(sys.argv[1])); ws = r["aggregate"]["ws"]; l = ws["latency_ms"]
 sp = ws.get("server_split", {}); st = sp.get("stages_ms", {})
-marks = ["applied", "submitted", "gpu_done", "encoded", "queued", "write_start", "written"]
+marks = ["read", "applied", "submitted", "gpu_done", "encoded", "queued", "write_start", "written"]
 stages = " / ".join(f"{st[m]['p50']:.2f}" if m in st else "-" for m in marks)
 srv, unacc = sp.get("server_ms", {}), sp.get("unaccounted_ms", {})
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {sys.argv[4]} | {l['p50']:.1f} / {l['p95']:.1f} / {l['p99']:.1f} | "

@@ -385,17 +385,25 @@ def test_a_frame_header_is_read_by_its_own_size_and_unknown_formats_stay_bytes()
         assert e.value.code == "bad_frame"
 
 
-def test_a_version_3_header_gives_the_input_path():
+def test_a_version_4_header_gives_the_input_path_and_a_version_3_one_too():
     payload = b"jpeg"
-    head = struct.pack("<4sHHQQBBHIIffffIQII", b"BODH", 3, 100, 41, 7, 9, 0, 1, 64, 36, 1.5,
+    head = struct.pack("<4sHHQQBBHIIffffIQII", b"BODH", 4, 104, 41, 7, 9, 0, 1, 64, 36, 1.5,
                        0.25, 0.5, 2.0, len(payload), 123456, 1, 0)
-    path = struct.pack("<6II", 20, 40, 4000, 4100, 4150, 4160, 900)
+    path = struct.pack("<7II", 15, 20, 40, 4000, 4100, 4150, 4160, 900)
     f = parse_frame(head + path + payload, [])
-    assert f.input_path_us == {"applied": 20, "submitted": 40, "gpu_done": 4000,
+    assert f.input_path_us == {"read": 15, "applied": 20, "submitted": 40, "gpu_done": 4000,
                                "encoded": 4100, "queued": 4150, "write_start": 4160}
     assert f.prev_write_us == 900 and f.payload == payload
-    none = struct.pack("<6II", *([0xFFFFFFFF] * 6), 0)
+    none = struct.pack("<7II", *([0xFFFFFFFF] * 7), 0)
     assert parse_frame(head + none + payload, []).input_path_us is None
+    v3 = struct.pack("<4sHHQQBBHIIffffIQII", b"BODH", 3, 100, 41, 7, 9, 0, 1, 64, 36, 1.5,
+                     0.25, 0.5, 2.0, len(payload), 123456, 1, 0)
+    f = parse_frame(v3 + struct.pack("<6II", 20, 40, 4000, 4100, 4150, 4160, 900) + payload, [])
+    assert f.input_path_us == {"read": 0, "applied": 20, "submitted": 40, "gpu_done": 4000,
+                               "encoded": 4100, "queued": 4150, "write_start": 4160}
+    assert f.prev_write_us == 900 and f.payload == payload
+    none3 = struct.pack("<6II", *([0xFFFFFFFF] * 6), 0)
+    assert parse_frame(v3 + none3 + payload, []).input_path_us is None
     old = struct.pack("<4sHHQQBBHIIffffIQII", b"BODH", 2, 72, 41, 7, 9, 0, 1, 64, 36, 1.5,
                       0.25, 0.5, 2.0, len(payload), 123456, 1, 0)
     f = parse_frame(old + payload, [])

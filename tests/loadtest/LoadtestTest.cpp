@@ -5,6 +5,9 @@
 
 #include <httplib.h>
 
+#include <sys/resource.h>
+
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -89,6 +92,40 @@ TEST(Loadtest, OpenLoopMeasuresEveryInputAndSplitsItOnTheServer) {
         << "the render's 30 ms is in its stage";
     EXPECT_GT(open.split.coverage, 0.5);
     EXPECT_LT(open.split.coverage, 1.05) << "the server's spans fit inside the client's";
+}
+
+namespace {
+double processCpuSeconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+}  // namespace
+
+// --spin: the client's I/O thread polls instead of sleeping (a core busy the whole run) and
+// measures as it does otherwise.
+TEST(Loadtest, ASpinningClientKeepsItsThreadBusyAndMeasuresEveryInput) {
+    FakeRenderer::Options f;
+    f.sleepMs = 10;
+    TestServer s(testConfig(), f);
+    auto o = quick(s.port());
+    o.openLoop = true;
+    o.spin = true;
+    o.threads = 1;
+    o.inputHz = 30;
+    o.durationS = 1.0;
+    const double cpu0 = processCpuSeconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = lt::run(o);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double cpu = processCpuSeconds() - cpu0;
+    ASSERT_EQ(r.errors, 0u);
+    ASSERT_GT(r.inputsSent, 20u);
+    EXPECT_GE(r.wsLatency.count + 3, r.inputsSent) << "every input measured";
+    EXPECT_GT(r.split.frames, 10u);
+    EXPECT_GE(cpu, 0.6 * wall) << "the client thread spun (" << cpu << " s CPU in " << wall
+                               << " s)";
 }
 
 TEST(Loadtest, SessionsReportSaneFigures) {

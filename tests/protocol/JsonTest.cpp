@@ -249,11 +249,11 @@ TEST(ProtocolStream, FrameHeaderRoundTripsLittleEndian) {
     h.renderCpuMs = 2.0f;
     h.payloadSize = 5;
     h.serverTimeUs = 99;
-    h.pathUs = {10, 20, 300, 4000, 50000, 600000};
+    h.pathUs = {5, 10, 20, 300, 4000, 50000, 600000};
     h.prevWriteUs = 777;
     auto bytes = encodeFrameHeader(h);
     EXPECT_EQ(bytes[6] | (bytes[7] << 8), int(kFrameHeaderSize));
-    EXPECT_EQ(bytes[kPathOffset], 10) << "the input path follows the bitrate";
+    EXPECT_EQ(bytes[kPathOffset], 5) << "the input path follows the bitrate";
     EXPECT_EQ(std::string(bytes.begin(), bytes.begin() + 4), "BODH");
     EXPECT_EQ(bytes[8], 0x08) << "little-endian frame id";
     EXPECT_EQ(bytes[15], 0x01);
@@ -272,6 +272,22 @@ TEST(ProtocolStream, FrameHeaderRoundTripsLittleEndian) {
     EXPECT_EQ(back->serverTimeUs, 99u);
     EXPECT_EQ(back->pathUs, h.pathUs);
     EXPECT_EQ(back->prevWriteUs, 777u);
+
+    // A version 3 header (100 bytes: six marks from Applied, timed from the read) still reads.
+    std::vector<std::uint8_t> v3(bytes.begin(), bytes.begin() + kFrameHeaderSizeV3);
+    v3[4] = 3;
+    v3[6] = static_cast<std::uint8_t>(kFrameHeaderSizeV3);
+    for (std::size_t i = 0; i + 1 < kHeaderPathMarks; ++i)
+        for (std::size_t b = 0; b < 4; ++b)
+            v3[kPathOffset + 4 * i + b] = static_cast<std::uint8_t>(h.pathUs[i + 1] >> (8 * b));
+    for (std::size_t b = 0; b < 4; ++b)
+        v3[kFrameHeaderSizeV3 - 4 + b] = static_cast<std::uint8_t>(h.prevWriteUs >> (8 * b));
+    v3.resize(v3.size() + 5, 0xAB);
+    auto three = decodeFrameHeader(v3);
+    ASSERT_TRUE(three);
+    EXPECT_EQ(three->pathUs[0], 0u) << "version 3's path starts at the read";
+    for (std::size_t i = 1; i < kHeaderPathMarks; ++i) EXPECT_EQ(three->pathUs[i], h.pathUs[i]);
+    EXPECT_EQ(three->prevWriteUs, 777u);
 
     // A version 2 header (72 bytes) still reads, with no input path.
     std::vector<std::uint8_t> v2(bytes.begin(), bytes.begin() + kFrameHeaderSizeV2);

@@ -7,7 +7,8 @@ set(BODHI_SERVER_TEST_LIBS
 add_executable(bodhi_server_tests AutoQualityServeTest.cpp ConnectionLimitsTest.cpp EncodePoolTest.cpp
   FrameCacheTest.cpp FrameJobTest.cpp FrameLimitsTest.cpp FrameMetaTest.cpp FramePathTest.cpp
   InputLimiterTest.cpp JobQueueTest.cpp LinkAdapterTest.cpp RenderCostTest.cpp RestTest.cpp
-  SceneApiTest.cpp SecurityTest.cpp SessionSchedulerTest.cpp SocketHelpersTest.cpp StreamTest.cpp
+  SceneApiTest.cpp SecurityTest.cpp SessionSchedulerTest.cpp SocketHelpersTest.cpp StampedStreamTest.cpp
+  StreamTest.cpp
   VideoStreamTest.cpp WriteQueueTest.cpp)
 target_link_libraries(bodhi_server_tests PRIVATE ${BODHI_SERVER_TEST_LIBS})
 target_compile_definitions(bodhi_server_tests PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)

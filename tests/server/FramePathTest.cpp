@@ -8,6 +8,9 @@
 #include <string>
 #include <thread>
 
+#include <boost/asio/write.hpp>
+
+#include "server/StampedStream.h"
 #include "server/TcpInfo.h"
 #include "tests/server/TestServer.h"
 #include "tests/server/WsClient.h"
@@ -27,6 +30,26 @@ FakeRenderer::Options realSizeFrames() {
 void sendCamera(WsClient& ws, std::uint64_t seq) {
     ws.send(R"({"type": "camera", "seq": )" + std::to_string(seq) + R"(, "camera": {"eye": [)" +
             std::to_string(1.0 + 0.01 * double(seq)) + ", 1, 2]}}");
+}
+
+/// Whether this kernel stamps what a TCP socket receives (a StampedStream over loopback; the
+/// kernel starts stamping a moment after the first socket asks).
+bool kernelStampsTcp() {
+    boost::asio::io_context io;
+    boost::asio::ip::tcp::acceptor acceptor(io, {boost::asio::ip::address_v4::loopback(), 0});
+    server::enableReceiveTimestamps(acceptor.native_handle());
+    boost::asio::ip::tcp::socket client(io);
+    client.connect(acceptor.local_endpoint());
+    server::StampedStream s(boost::beast::tcp_stream(acceptor.accept()));
+    for (int i = 0; i < 20 && !s.lastArrival(); ++i) {
+        boost::asio::write(client, boost::asio::buffer(std::string("x")));
+        char c = 0;
+        io.restart();
+        s.async_read_some(boost::asio::buffer(&c, 1), [](boost::beast::error_code, std::size_t) {});
+        io.run();
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return s.lastArrival().has_value();
 }
 
 }  // namespace
@@ -94,4 +117,28 @@ TEST(FramePath, HeadersAndMetricsSplitTheWayOfEachInput) {
     const auto at = m.find("bodhi_input_to_socket_seconds_count ");
     ASSERT_NE(at, std::string::npos);
     EXPECT_GE(std::stoul(m.substr(at + 36)), kInputs) << "one sample per input a frame echoed";
+}
+
+// An input the server's kernel held while the server did not read (its read allowance spent by a
+// flood) is late through no fault of the network: its path starts at the kernel's receipt, so
+// the wait shows in its `read` span instead of before the path begins.
+TEST(FramePath, AnInputsPathStartsWhenTheKernelReceivedItNotWhenItWasRead) {
+    auto c = testConfig();
+    c.maxInputRate = 20;  // reads 8 x 20 messages a second once the first second's 160 are in
+    TestServer srv(c);
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type": "resize", "seq": 1, "width": 32, "height": 18})");
+    ASSERT_TRUE(ws.frameFor(1));
+    constexpr std::uint64_t kFlood = 320;
+    for (std::uint64_t seq = 2; seq <= kFlood; ++seq) sendCamera(ws, seq);
+    auto f = ws.frameFor(kFlood, 10000ms);
+    ASSERT_TRUE(f);
+    ASSERT_EQ(f->header.inputSeq, kFlood);
+    const auto readUs = f->header.pathUs[std::size_t(protocol::PathMark::Read)];
+    ASSERT_NE(readUs, protocol::kNoPath);
+    if (!kernelStampsTcp()) GTEST_SKIP() << "this kernel gives no receive timestamps on TCP";
+    // About 160 messages waited behind the first second's: 160 / 160 a second.
+    EXPECT_GE(readUs, 400'000u) << "the last input waited in the kernel until the server read it";
+    EXPECT_LT(readUs, 5'000'000u);
 }

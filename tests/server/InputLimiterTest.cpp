@@ -39,9 +39,9 @@ TEST(InputLimiter, OverTheRateOnlyTheNewestOfEachTypeIsKeptAndAppliedOldestFirst
     EXPECT_TRUE(l.admit(t0));
     EXPECT_TRUE(l.admit(t0));
     EXPECT_FALSE(l.admit(t0));
-    EXPECT_FALSE(l.defer(message(ClientMessageType::Camera, 3), t0));
-    EXPECT_FALSE(l.defer(message(ClientMessageType::Light, 4), t0));
-    EXPECT_TRUE(l.defer(message(ClientMessageType::Camera, 5), t0));  // replaces seq 3
+    EXPECT_FALSE(l.defer(message(ClientMessageType::Camera, 3), {t0, t0}));
+    EXPECT_FALSE(l.defer(message(ClientMessageType::Light, 4), {t0, t0}));
+    EXPECT_TRUE(l.defer(message(ClientMessageType::Camera, 5), {t0, t0}));  // replaces seq 3
     EXPECT_EQ(l.coalesced(), 1u);
     // While messages wait, a new one waits behind them even with a token back.
     EXPECT_FALSE(l.admit(t0 + 500ms));
@@ -57,12 +57,12 @@ TEST(InputLimiter, OverTheRateOnlyTheNewestOfEachTypeIsKeptAndAppliedOldestFirst
 TEST(InputLimiter, TokensDueAreTakenOneByOne) {
     InputLimiter l(1, kInputReadFactor, t0);
     EXPECT_TRUE(l.admit(t0));
-    l.defer(message(ClientMessageType::Camera, 1), t0);
-    l.defer(message(ClientMessageType::Light, 2), t0);
+    l.defer(message(ClientMessageType::Camera, 1), {t0, t0});
+    l.defer(message(ClientMessageType::Light, 2), {t0, t0});
     EXPECT_EQ(l.takeDue(t0 + 1s).size(), 1u);  // one token back: one message
     EXPECT_TRUE(l.hasDeferred());
     EXPECT_EQ(l.takeDue(t0 + 2s).size(), 1u);
-    l.defer(message(ClientMessageType::Camera, 3), t0);
+    l.defer(message(ClientMessageType::Camera, 3), {t0, t0});
     l.clear();
     EXPECT_FALSE(l.hasDeferred());
     EXPECT_TRUE(l.takeDue(t0 + 10s).empty());

@@ -98,9 +98,10 @@ TEST(WriteQueue, TextsAreBoundedAndClearEmptiesBoth) {
     EXPECT_FALSE(q.popText().has_value());
 }
 
-TEST(FrameStamp, TheHeaderGetsTheMarksInMicrosecondsAfterTheReadAndThePreviousWrite) {
+TEST(FrameStamp, TheHeaderGetsTheMarksInMicrosecondsAfterTheArrivalAndThePreviousWrite) {
     InputPath p;
-    p.read = t0;
+    p.arrived = t0;
+    p[PathMark::Read] = t0 + 500us;
     p[PathMark::Applied] = t0 + 1ms;
     p[PathMark::Submitted] = t0 + 2ms;
     p[PathMark::GpuDone] = t0 + 10ms;
@@ -109,7 +110,7 @@ TEST(FrameStamp, TheHeaderGetsTheMarksInMicrosecondsAfterTheReadAndThePreviousWr
     FrameHeaderBytes h{};
     h.fill(0xee);
     stampHeader(h, p, marks, 4321);
-    const std::uint32_t want[] = {1000, 2000, 10000, 12000, 13000, 15000};
+    const std::uint32_t want[] = {500, 1000, 2000, 10000, 12000, 13000, 15000};
     for (std::size_t i = 0; i < bodhi::protocol::kHeaderPathMarks; ++i)
         EXPECT_EQ(u32At(h, bodhi::protocol::kPathOffset + 4 * i), want[i]) << i;
     EXPECT_EQ(u32At(h, bodhi::protocol::kPrevWriteOffset), 4321u);
@@ -125,13 +126,14 @@ TEST(FrameStamp, TheHeaderGetsTheMarksInMicrosecondsAfterTheReadAndThePreviousWr
 
 TEST(FrameStamp, PathSpansRunMarkToMarkAndAnEarlierMarkCountsZero) {
     InputPath p;
-    p.read = t0;
+    p.arrived = t0;
+    p[PathMark::Read] = t0 + 1ms;
     p[PathMark::Applied] = t0 + 1ms;
     p[PathMark::Submitted] = t0 + 3ms;
     p[PathMark::GpuDone] = t0 + 2ms;  // before Submitted: 0, and the next span starts at 3 ms
     p[PathMark::Encoded] = t0 + 6ms;
     const auto s = pathSpans(p, SocketMarks{t0 + 7ms, t0 + 9ms}, t0 + 13ms);
-    const double want[] = {0.001, 0.002, 0.0, 0.003, 0.001, 0.002, 0.004};
+    const double want[] = {0.001, 0.0, 0.002, 0.0, 0.003, 0.001, 0.002, 0.004};
     for (std::size_t i = 0; i < bodhi::protocol::kPathMarks; ++i)
         EXPECT_NEAR(s[i], want[i], 1e-9) << i;
 }

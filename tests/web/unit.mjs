@@ -39,6 +39,20 @@ test('header fields decode little-endian', () => {
   assert.equal(f.width, 320); assert.equal(f.height, 180); assert.equal(f.gpuMs, 12.5);
   assert.equal(f.mime, 'image/jpeg'); assert.deepEqual([...f.payload], [1, 2, 3]);
 });
+test('a version 4 header gives the input path and the previous write', () => {
+  const payload = [9, 8];
+  const buf = new ArrayBuffer(104 + payload.length);
+  new Uint8Array(buf).set(new Uint8Array(frame({ payload: [] })).subarray(0, 64));
+  const v = new DataView(buf);
+  v.setUint16(4, 4, true); v.setUint16(6, 104, true); v.setUint32(52, payload.length, true);
+  [15, 20, 40, 4000, 4100, 4150, 4160].forEach((us, i) => v.setUint32(72 + 4 * i, us, true));
+  v.setUint32(100, 900, true);
+  new Uint8Array(buf, 104).set(payload);
+  const f = parseFrame(buf);
+  assert.deepEqual(f.inputPathUs, { read: 15, applied: 20, submitted: 40, gpuDone: 4000,
+    encoded: 4100, queued: 4150, writeStart: 4160 });
+  assert.equal(f.prevWriteUs, 900); assert.deepEqual([...f.payload], payload);
+});
 test('a version 3 header gives the input path and the previous write', () => {
   const payload = [9, 8];
   const buf = new ArrayBuffer(100 + payload.length);
@@ -49,8 +63,8 @@ test('a version 3 header gives the input path and the previous write', () => {
   v.setUint32(96, 900, true);
   new Uint8Array(buf, 100).set(payload);
   const f = parseFrame(buf);
-  assert.deepEqual(f.inputPathUs, { applied: 20, submitted: 40, gpuDone: 4000, encoded: 4100,
-    queued: 4150, writeStart: 4160 });
+  assert.deepEqual(f.inputPathUs, { read: 0, applied: 20, submitted: 40, gpuDone: 4000,
+    encoded: 4100, queued: 4150, writeStart: 4160 });
   assert.equal(f.prevWriteUs, 900); assert.deepEqual([...f.payload], payload);
   for (let i = 0; i < 6; ++i) v.setUint32(72 + 4 * i, 0xffffffff, true);
   assert.equal(parseFrame(buf).inputPathUs, null, 'a frame that answers no socket input');

@@ -1,6 +1,6 @@
 // The Bodhi stream protocol as the client sees it (protocol/PROTOCOL.md is the reference):
 // the little-endian "BODH" header of every binary frame (64 bytes in version 1, 72 in version 2,
-// 100 since: its size is in every header), and the JSON text messages.
+// 100 in version 3, 104 since: its size is in every header), and the JSON text messages.
 
 export const HEADER_MIN = 64;
 export const FORMATS = ['jpeg', 'png', 'exr', 'h264'];
@@ -8,16 +8,27 @@ const MIME = { jpeg: 'image/jpeg', png: 'image/png', exr: 'image/x-exr', h264: '
 /** Header flag bits (version 2). */
 export const FRAME_KEY = 1;
 export const FRAME_VIDEO = 2;
-/** Version 3: the marks of the echoed input's way through the server, at 72 (u32 µs each). */
-export const PATH_MARKS = ['applied', 'submitted', 'gpuDone', 'encoded', 'queued', 'writeStart'];
+/** Version 4: the marks of the echoed input's way through the server, at 72 (u32 µs each);
+ *  version 3 had all but `read`, timed from the read. */
+export const PATH_MARKS = ['read', 'applied', 'submitted', 'gpuDone', 'encoded', 'queued', 'writeStart'];
 const PATH_OFFSET = 72;
 const NO_PATH = 0xffffffff;
+const V4_SIZE = PATH_OFFSET + 4 * PATH_MARKS.length + 4;
+const V3_SIZE = V4_SIZE - 4;
 
-/** µs after the echoed input's socket read for each of PATH_MARKS; null without one. */
+/** µs after the echoed input reached the server for each of PATH_MARKS; null without one. */
 function inputPath(v, headerSize) {
-  if (headerSize < PATH_OFFSET + 4 * PATH_MARKS.length + 4) return null;
+  if (headerSize < V3_SIZE) return null;
   if (v.getUint32(PATH_OFFSET, true) === NO_PATH) return null;
-  return Object.fromEntries(PATH_MARKS.map((m, i) => [m, v.getUint32(PATH_OFFSET + 4 * i, true)]));
+  const marks = headerSize >= V4_SIZE ? PATH_MARKS : PATH_MARKS.slice(1);
+  const path = Object.fromEntries(marks.map((m, i) => [m, v.getUint32(PATH_OFFSET + 4 * i, true)]));
+  return { read: 0, ...path };
+}
+
+/** µs the previous frame on this socket took from its first byte to its last; 0 without. */
+function prevWrite(v, headerSize) {
+  if (headerSize >= V4_SIZE) return v.getUint32(V4_SIZE - 4, true);
+  return headerSize >= V3_SIZE ? v.getUint32(V3_SIZE - 4, true) : 0;
 }
 
 /** Parses the header of one binary WebSocket message; throws on a malformed one. */
@@ -53,7 +64,7 @@ export function parseFrame(buf) {
     bitrateKbps: headerSize >= 72 ? v.getUint32(68, true) : 0,
     inputPathUs: inputPath(v, headerSize),
     // The previous frame on this socket: µs from its first byte handed to the socket to its last.
-    prevWriteUs: headerSize >= 100 ? v.getUint32(96, true) : 0,
+    prevWriteUs: prevWrite(v, headerSize),
     payload: new Uint8Array(buf, headerSize, Math.min(payloadBytes, buf.byteLength - headerSize)),
   };
 }

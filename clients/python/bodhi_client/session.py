@@ -22,11 +22,13 @@ from .errors import BodhiError
 _HEADER = struct.Struct("<4sHHQQBBHIIffffIQ")
 HEADER_MIN_SIZE = _HEADER.size  # 64
 FRAME_MAGIC = b"BODH"
-# Version 3 appends, at 72, the input path: u32 us from the echoed input's socket read to each
-# of these marks (0xffffffff: the frame answers no input read off a socket), then at 96 the u32
-# us the previous frame on this socket took from its first byte to its last in the kernel.
-PATH_MARKS = ("applied", "submitted", "gpu_done", "encoded", "queued", "write_start")
-_PATH = struct.Struct("<6II")
+# Version 4 has, at 72, the input path: u32 us from the echoed input's receipt in the server's
+# kernel to each of these marks (0xffffffff: the frame answers no input read off a socket),
+# then at 100 the u32 us the previous frame on this socket took from its first byte to its last
+# in the kernel. Version 3 had the same from "applied" on, timed from the read, in 100 bytes.
+PATH_MARKS = ("read", "applied", "submitted", "gpu_done", "encoded", "queued", "write_start")
+_PATH = struct.Struct("<7II")
+_PATH_V3 = struct.Struct("<6II")
 _PATH_OFFSET = 72
 _NO_PATH = 0xFFFFFFFF
 FORMATS = {0: "jpeg", 1: "png", 2: "exr"}
@@ -71,7 +73,7 @@ class Frame:
     # The session's quality.shadow_filter for this frame's input seq: how many moments a
     # shadow_moments EXR holds (None: not known, all four channels are kept).
     shadow_filter: Optional[str] = "vsm"
-    # Version 3: mark name (PATH_MARKS) -> us after the echoed input was read off the socket;
+    # Version 3 on: mark name (PATH_MARKS) -> us after the echoed input reached the server;
     # None when the header has no path or the frame answers no input read off a socket.
     input_path_us: Optional[dict] = None
     prev_write_us: int = 0
@@ -115,8 +117,13 @@ def parse_frame(data, stage_names=()):
     path, prev_write = None, 0
     if header_size >= _PATH_OFFSET + _PATH.size:
         *marks, prev_write = _PATH.unpack_from(data, _PATH_OFFSET)
-        if marks[0] != _NO_PATH:
-            path = dict(zip(PATH_MARKS, marks))
+    elif header_size >= _PATH_OFFSET + _PATH_V3.size:
+        *marks, prev_write = _PATH_V3.unpack_from(data, _PATH_OFFSET)
+        marks = [0 if marks[0] != _NO_PATH else _NO_PATH] + marks
+    else:
+        marks = [_NO_PATH]
+    if marks[0] != _NO_PATH:
+        path = dict(zip(PATH_MARKS, marks))
     return Frame(input_path_us=path, prev_write_us=prev_write,stage=name, stage_index=stage, format=FORMATS.get(fmt, f"format{fmt}"),
                  format_code=fmt, frame_id=frame_id, input_seq=seq, stage_count=count,
                  width=width, height=height, gpu_ms=gpu, readback_ms=readback, encode_ms=encode,
