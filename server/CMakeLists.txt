@@ -5,6 +5,7 @@ add_library(bodhi_server STATIC
   Api.cpp
   ConnectionTracker.cpp
   EncodePool.cpp
+  EncoderLoad.cpp
   FrameEncoder.cpp
   FrameJob.cpp
   FrameLimits.cpp

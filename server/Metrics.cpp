@@ -219,6 +219,12 @@ std::string Metrics::prometheus(std::size_t sessions) const {
             "times a socket stopped reading until its input read allowance refilled", wsReadPauses);
     counter("bodhi_connections_refused_total", "connections answered 503 over a limit",
             connectionsRefused);
+    counter("bodhi_video_economy_switches_total",
+            "video streams re-opened with or without --video-economy-params (at an IDR)",
+            videoEconomySwitches);
+    gauge("bodhi_video_encoders_behind",
+          "1 while the encode threads are behind (video streams code --video-economy-params)",
+          videoEncodersBehind);
     gauge("bodhi_connections", "open TCP connections", connections);
     gauge("bodhi_sessions", "live sessions", static_cast<std::int64_t>(sessions));
     gauge("bodhi_ws_connections", "open WebSocket connections", wsConnections);

@@ -59,6 +59,9 @@ public:
     std::atomic<std::uint64_t> wsFlightPauses{0};  ///< frames held back by --max-bytes-in-flight
     std::atomic<std::uint64_t> wsReadPauses{0};    ///< reads held back: input allowance spent
     std::atomic<std::uint64_t> connectionsRefused{0};  ///< over a connection limit
+    /// Video streams that changed to or from their economy settings (EncoderLoad).
+    std::atomic<std::uint64_t> videoEconomySwitches{0};
+    std::atomic<std::int64_t> videoEncodersBehind{0};  ///< 1 while the encode threads are behind
     std::atomic<std::int64_t> connections{0};          ///< open TCP connections, all kinds
     std::atomic<std::int64_t> httpInFlight{0};  ///< requests read whose answer is not written
     std::atomic<std::int64_t> wsConnections{0};

@@ -171,6 +171,8 @@ void RenderService::loop() {
         }
         for (std::uint64_t id : std::exchange(mDroppedHistories, {})) mRenderer->dropHistory(id);
         auto wakeAt = nextExpiry;
+        mEncoderLoad.sample(mPool.queued(), mPool.threads(), now);
+        mMetrics.videoEncodersBehind = mEncoderLoad.behind() ? 1 : 0;
         const std::size_t inFlight = mRenderer->framesInFlight();
         if (inFlight < mRenderer->maxFramesInFlight()) {
             std::shared_ptr<Session> due;

@@ -23,6 +23,7 @@
 #include "core/FrameRenderer.h"
 #include "protocol/Stream.h"
 #include "server/EncodePool.h"
+#include "server/EncoderLoad.h"
 #include "server/FrameEncoder.h"
 #include "server/FrameJob.h"
 #include "server/FrameLimits.h"
@@ -170,6 +171,8 @@ private:
     RendererFactory mFactory;
     Metrics& mMetrics;
     EncodePool& mPool;
+    /// Whether the encode threads are behind (sampled by the loop): video streams economise.
+    EncoderLoad mEncoderLoad;
     RenderCostModel mCost;  ///< before mEncoder, which learns encode times into it
     FrameEncoder mEncoder;
     FrameJobHooks mRestHooks, mSessionHooks;

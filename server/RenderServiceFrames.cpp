@@ -206,7 +206,7 @@ std::vector<std::shared_ptr<FrameSink>> RenderService::planFrame(Session& s, boo
         video ? 1000.0 * protocol::askedBitrateKbps(s.stream, desc.width, desc.height) : 0.0;
     if (s.stream.adapt) s.adapt.update(now, links, askedBps);
     if (video) {
-        if (!s.video) s.video = std::make_shared<VideoStream>(mConfig.video);
+        if (!s.video) s.video = std::make_shared<VideoStream>(mConfig.video, &mEncoderLoad);
         plan.video = s.video;
         const double bps = plan.adapt && s.adapt.targetBps() > 0.0
                                ? std::min(askedBps, s.adapt.targetBps())
@@ -266,6 +266,7 @@ void RenderService::encodeAndDeliver(std::string sessionId,
             for (const auto& st : image->stages)
                 if (st.stage == core::Stage::Final)
                     unit = plan.video->encode(st, image->frameId, plan.fps, plan.bitrateKbps);
+            if (unit && unit->switched) ++mMetrics.videoEconomySwitches;
             // Overtaken by a newer frame already coded: this one is not sent at all.
             dropped = !unit &&
                       std::any_of(image->stages.begin(), image->stages.end(), [](const auto& st) {

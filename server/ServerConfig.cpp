@@ -247,6 +247,19 @@ const std::vector<ServeOption>& serveOptions() {
                   return true;
               },
               [](const ServerConfig& c) { return c.video.x264Params; }}},
+            {"--video-economy-params",
+             "BODHI_VIDEO_ECONOMY_PARAMS",
+             "libx264 options a stream switches to while the encode threads cannot keep up "
+             "(after --video-x264-params; each stream re-opens at an IDR, one at a time) and "
+             "back from once they catch up; none: never",
+             {[](ServerConfig& c, std::string_view v) {
+                  c.video.economyParams = v == "none" ? std::string() : std::string(v);
+                  return true;
+              },
+              [](const ServerConfig& c) {
+                  return c.video.economyParams.empty() ? std::string("none")
+                                                       : c.video.economyParams;
+              }}},
             {"--video-threads",
              "BODHI_VIDEO_THREADS",
              "libx264 slice threads per stream",
@@ -458,6 +471,14 @@ bool finishServeConfig(ServerConfig& config, std::string& error) {
             return false;
         }
     }
+    if (!config.video.economyParams.empty()) {
+        const std::string why =
+            codec::video::x264OptionsError(config.video.preset, x264ParamsBehind(config.video));
+        if (!why.empty()) {
+            error = "--video-economy-params '" + config.video.economyParams + "': " + why;
+            return false;
+        }
+    }
     if (!config.tokenFile.empty()) {
         try {
             config.tokens = loadTokens(config.tokenFile);
@@ -467,6 +488,11 @@ bool finishServeConfig(ServerConfig& config, std::string& error) {
         }
     }
     return true;
+}
+
+std::string x264ParamsBehind(const VideoSettings& v) {
+    if (v.x264Params.empty() || v.economyParams.empty()) return v.x264Params + v.economyParams;
+    return v.x264Params + ":" + v.economyParams;
 }
 
 void printConfig(std::ostream& os, const ServerConfig& c) {
@@ -479,7 +505,8 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << (c.encodeThreads ? std::to_string(c.encodeThreads) : std::string("auto")) << "  encoder "
        << (c.gpuJpeg ? "auto" : "cpu") << "  video " << (c.video.allowHardware ? "auto" : "cpu")
        << " " << c.video.preset << (c.video.x264Params.empty() ? "" : " " + c.video.x264Params)
-       << " crf " << c.video.crf << " x" << c.video.threads
+       << " crf " << c.video.crf << " x" << c.video.threads << " behind: "
+       << (c.video.economyParams.empty() ? std::string("as ever") : c.video.economyParams)
        << "  pass-timing-every " << c.passTimingEvery
        << "  cache-frames " << c.cacheFrames << "  session-idle "
        << c.sessionIdleS << "s\n"

@@ -22,7 +22,15 @@ struct VideoSettings {
     bool allowHardware = true;         ///< NVENC where the GPU has a video encoder
     /// libx264 options after the preset, x264's "key=value:key=value" ("": the preset's own)
     std::string x264Params;
+    /// More libx264 options a stream codes with while the encode threads cannot keep up
+    /// (EncoderLoad), after x264Params; "" never. CAVLC without the 8x8 transform: 17 % less
+    /// CPU a frame for 0.002 SSIM at the same bitrate (docs/benchmarks.md).
+    std::string economyParams = "cabac=0:8x8dct=0";
 };
+
+/// x264Params with economyParams after them: what a stream codes with while the encoders are
+/// behind.
+std::string x264ParamsBehind(const VideoSettings& v);
 
 /// The smallest --scene-cache-bytes: one small scene must fit.
 inline constexpr std::uint64_t kMinSceneCacheBytes = 1ull << 20;

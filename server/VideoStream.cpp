@@ -24,6 +24,22 @@ double FrameRateMeter::fps(double planned) const {
     return std::min(planned, 1.0 / mMeanIntervalS);
 }
 
+bool VideoStream::needsEncoder(const core::StageImage& stage,
+                               std::chrono::steady_clock::time_point now, bool& switched) {
+    // A hardware encoder codes at no CPU cost: it never economises.
+    const bool want = mLoad && !mSettings.economyParams.empty() && mLoad->behind() &&
+                      !(mEncoder && mEncoder->hardware());
+    if (!mEncoder || mEncoder->width() != stage.width || mEncoder->height() != stage.height) {
+        switched = mEncoder && want != mEconomy;
+        mEconomy = want;  // a new encoder anyway: it takes the settings of the moment
+        return true;
+    }
+    if (want == mEconomy || !mLoad->claimSwitch(now)) return false;
+    mEconomy = want;
+    switched = true;
+    return true;
+}
+
 std::optional<VideoStream::Unit> VideoStream::encode(const core::StageImage& stage,
                                                      std::uint64_t frameId, double fps,
                                                      int bitrateKbps,
@@ -35,14 +51,15 @@ std::optional<VideoStream::Unit> VideoStream::encode(const core::StageImage& sta
     const double scale = std::min(fps / mRate.fps(fps), kMaxRateScale);
     const int codedKbps = int(std::lround(bitrateKbps * scale));
     bool key = mKeyRequested.exchange(false);
-    if (!mEncoder || mEncoder->width() != stage.width || mEncoder->height() != stage.height) {
+    bool switched = false;
+    if (needsEncoder(stage, at, switched)) {
         codec::video::EncoderConfig cfg;
         cfg.width = stage.width;
         cfg.height = stage.height;
         cfg.fps = fps;
         cfg.bitrateKbps = codedKbps;
         cfg.preset = mSettings.preset;
-        cfg.x264Params = mSettings.x264Params;
+        cfg.x264Params = mEconomy ? x264ParamsBehind(mSettings) : mSettings.x264Params;
         cfg.threads = mSettings.threads;
         cfg.crf = mSettings.crf;
         cfg.allowHardware = mSettings.allowHardware;
@@ -68,6 +85,8 @@ std::optional<VideoStream::Unit> VideoStream::encode(const core::StageImage& sta
     u.key = au.key;
     u.bitrateKbps = bitrateKbps;
     u.encoder = mEncoder->hardware() ? core::Encoder::Nvenc : core::Encoder::X264;
+    u.economy = mEconomy && !mEncoder->hardware();
+    u.switched = switched;
     u.encodeMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ++mUnits;

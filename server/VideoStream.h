@@ -1,6 +1,7 @@
 #pragma once
 // One session's H.264 stream: its encoder (opened at the frame's size, opened again when the size
-// changes), the order frames are coded in, and key-frame requests. Encode threads call it; the
+// changes, and when the encode threads fall behind or catch up: VideoSettings::economyParams
+// while they are behind, EncoderLoad), the order frames are coded in, and key-frame requests. Encode threads call it; the
 // caller holds lock() around encode() and the delivery of what it returns, so every watcher gets
 // the access units in coding order even when two encode threads finish close together.
 #include <atomic>
@@ -14,6 +15,7 @@
 
 #include "codec/Video.h"
 #include "core/FrameImage.h"
+#include "server/EncoderLoad.h"
 #include "server/ServerConfig.h"
 
 namespace bodhi::server {
@@ -36,7 +38,9 @@ private:
 
 class VideoStream {
 public:
-    explicit VideoStream(VideoSettings settings) : mSettings(std::move(settings)) {}
+    /// `load`: the encoders' load the stream follows (nullptr: always its full settings).
+    explicit VideoStream(VideoSettings settings, EncoderLoad* load = nullptr)
+        : mSettings(std::move(settings)), mLoad(load) {}
 
     struct Unit {
         std::vector<std::uint8_t> bytes;
@@ -44,6 +48,8 @@ public:
         int bitrateKbps = 0;
         double encodeMs = 0.0;
         core::Encoder encoder = core::Encoder::X264;
+        bool economy = false;   ///< coded with the economy settings
+        bool switched = false;  ///< the first unit after the stream changed settings
     };
 
     std::mutex& lock() { return mMutex; }
@@ -63,9 +69,17 @@ public:
     /// Access units coded, and of them IDRs.
     std::uint64_t units() const { return mUnits.load(); }
     std::uint64_t keys() const { return mKeys.load(); }
+    /// Whether the stream codes its economy settings now.
+    bool economy() const { return mEconomy.load(); }
 
 private:
+    /// Whether the next unit needs a new encoder, and with which settings (mEconomy set).
+    bool needsEncoder(const core::StageImage& stage, std::chrono::steady_clock::time_point now,
+                      bool& switched);
+
     VideoSettings mSettings;
+    EncoderLoad* mLoad = nullptr;
+    std::atomic<bool> mEconomy{false};
     std::mutex mMutex;
     std::unique_ptr<codec::video::Encoder> mEncoder;
     std::uint64_t mLastFrameId = 0;

@@ -172,7 +172,7 @@ print(f"\nREST hammer, {sys.argv[3]}, default quality: {r['rps']:.0f} frames/s, 
       f"server cores busy {sys.argv[2]}")
 PY
 fi
-get "http://127.0.0.1:$PORT/metrics" | grep '^bodhi_encoded_total\|^bodhi_encode_seconds\|^bodhi_frame_latency_seconds\|^bodhi_input_to_frame\|^bodhi_input_to_socket\|^bodhi_input_stage' > "$OUT/metrics_encoders.txt"
+get "http://127.0.0.1:$PORT/metrics" | grep '^bodhi_encoded_total\|^bodhi_encode_seconds\|^bodhi_frame_latency_seconds\|^bodhi_input_to_frame\|^bodhi_input_to_socket\|^bodhi_input_stage\|^bodhi_video_' > "$OUT/metrics_encoders.txt"
 cat "$OUT/metrics_encoders.txt" >> "$OUT/loadtest.md"
 cat "$OUT/loadtest.md"
 if [ "$jitter_failed" -ne 0 ]; then

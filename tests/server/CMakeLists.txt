@@ -5,6 +5,7 @@ set(BODHI_SERVER_TEST_LIBS
   bodhi_warnings GTest::gtest_main)
 
 add_executable(bodhi_server_tests AutoQualityServeTest.cpp ConnectionLimitsTest.cpp EncodePoolTest.cpp
+  EncoderLoadTest.cpp
   FrameCacheTest.cpp FrameJobTest.cpp FrameLimitsTest.cpp FrameMetaTest.cpp FramePathTest.cpp
   InputLimiterTest.cpp JobQueueTest.cpp LinkAdapterTest.cpp RenderCostTest.cpp RestTest.cpp
   SceneApiTest.cpp SecurityTest.cpp SessionSchedulerTest.cpp SocketHelpersTest.cpp StampedStreamTest.cpp

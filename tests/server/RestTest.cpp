@@ -395,6 +395,24 @@ TEST(ServeConfig, X264OptionsAreCheckedAtStartUpWithTheFinalPreset) {
     EXPECT_NE(error.find("nosuch"), std::string::npos) << error;
 }
 
+TEST(ServeConfig, TheEconomyOptionsAreCheckedAfterTheStreamsOwnAndNoneTurnsThemOff) {
+    std::string error;
+    bool help = false;
+    server::ServerConfig plain;
+    const char* none[] = {"serve", "--video-economy-params", "none"};
+    ASSERT_TRUE(app::parseServeArgs(3, const_cast<char**>(none), plain, error, help)) << error;
+    EXPECT_EQ(plain.video.economyParams, "");
+    server::ServerConfig both;
+    const char* ok[] = {"serve", "--video-x264-params", "aq-mode=0", "--video-economy-params",
+                        "cabac=0"};
+    ASSERT_TRUE(app::parseServeArgs(5, const_cast<char**>(ok), both, error, help)) << error;
+    EXPECT_EQ(server::x264ParamsBehind(both.video), "aq-mode=0:cabac=0");
+    server::ServerConfig bad;
+    const char* no[] = {"serve", "--video-economy-params", "cabac=maybe"};
+    EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(no), bad, error, help));
+    EXPECT_NE(error.find("--video-economy-params"), std::string::npos) << error;
+}
+
 TEST(ServeConfig, ADataDirMovesOnlyItsOwnConfigsDefaults) {
     // --data-dir puts the web root and the quality=auto table under it, for that config alone: a
     // config parsed after it without the flag keeps the defaults.

@@ -3,7 +3,10 @@
 #include <httplib.h>
 
 #include <chrono>
+#include <atomic>
 #include <cmath>
+#include <thread>
+#include <vector>
 
 #include "codec/Video.h"
 #include "server/VideoStream.h"
@@ -218,4 +221,55 @@ TEST(VideoStreamRate, AStreamWhoseFramesComeSlowerThanPlannedStillCarriesItsBitr
     RecordProperty("carried_kbps", std::to_string(carriedKbps));
     EXPECT_GE(carriedKbps, 0.6 * kbps);
     EXPECT_LE(carriedKbps, 1.3 * kbps);
+}
+
+namespace {
+std::uint64_t metricValue(httplib::Client& cli, const std::string& name) {
+    auto m = cli.Get("/metrics");
+    if (!m) return 0;
+    const auto at = m->body.find("\n" + name + " ");
+    return at == std::string::npos ? 0 : std::stoull(m->body.substr(at + name.size() + 2));
+}
+}  // namespace
+
+// The render loop tells the streams when the encode threads fall behind: a flood of REST PNG
+// renders on one encode thread makes a watched H.264 stream re-open with its economy settings
+// (bodhi_video_economy_switches_total), and once the flood ends it re-opens with its own.
+TEST(VideoEconomy, AStreamEconomisesWhileTheEncodeThreadsAreBehindAndNotAfter) {
+    auto c = testConfig();
+    c.encodeThreads = 1;
+    TestServer srv(c);
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv.port(), "/api/v1/stream"), 101);
+    ws.send(R"({"type":"patch","seq":1,"width":96,"height":64,"format":"h264"})");
+    ASSERT_TRUE(ws.frameFor(1));
+    ws.send(R"({"type":"stream","fps":30})");
+    httplib::Client cli("127.0.0.1", srv.port());
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> flood;
+    for (int i = 0; i < 6; ++i)
+        flood.emplace_back([&, i] {
+            httplib::Client rest("127.0.0.1", srv.port());
+            rest.set_read_timeout(10, 0);
+            for (int k = 0; !stop; ++k)
+                rest.Post("/api/v1/render",
+                          R"({"width": 1024, "height": 1024, "format": "png", "camera": {"fov_deg": )" +
+                              std::to_string(30 + (i * 7 + k) % 40) + "}}",
+                          "application/json");
+        });
+    const auto end = std::chrono::steady_clock::now() + 8s;
+    std::uint64_t switches = 0;
+    while (switches < 1 && std::chrono::steady_clock::now() < end) {
+        ws.frame(200ms);
+        switches = metricValue(cli, "bodhi_video_economy_switches_total");
+    }
+    stop = true;
+    for (auto& t : flood) t.join();
+    ASSERT_GE(switches, 1u) << "the stream never economised";
+    while (switches < 2 && std::chrono::steady_clock::now() < end + 4s) {
+        ws.frame(200ms);
+        switches = metricValue(cli, "bodhi_video_economy_switches_total");
+    }
+    EXPECT_GE(switches, 2u) << "and back once the encoders caught up";
+    EXPECT_EQ(metricValue(cli, "bodhi_video_encoders_behind"), 0u);
 }
