@@ -40,6 +40,11 @@ std::size_t EncodePool::queued() const {
     return mLanes[0].size() + mLanes[1].size();
 }
 
+std::size_t EncodePool::busyOrQueued() const {
+    std::lock_guard lock(mMutex);
+    return mRunning + mLanes[0].size() + mLanes[1].size();
+}
+
 std::uint64_t EncodePool::jobsThrown() const {
     std::lock_guard lock(mMutex);
     return mThrown;
@@ -58,6 +63,7 @@ void EncodePool::run() {
             job = std::move(mLanes[lane].front());
             mLanes[lane].pop_front();
             mNextLane = 1 - lane;
+            ++mRunning;
         }
         try {
             job();
@@ -66,6 +72,8 @@ void EncodePool::run() {
             ++mThrown;
         }
         job = nullptr;  // captures (connections, frames) released before the next wait
+        std::lock_guard lock(mMutex);
+        --mRunning;
     }
 }
 

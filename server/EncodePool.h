@@ -30,6 +30,8 @@ public:
     /// Finishes the running jobs, drops the queued ones, joins. Idempotent.
     void stop();
     std::size_t queued() const;
+    /// Jobs running and waiting.
+    std::size_t busyOrQueued() const;
     int threads() const { return static_cast<int>(mThreads.size()); }
     std::uint64_t jobsThrown() const;
 
@@ -40,6 +42,7 @@ private:
     std::array<std::deque<std::function<void()>>, 2> mLanes;
     std::size_t mNextLane = 0;  ///< the lane served first when both have work
     std::uint64_t mThrown = 0;
+    std::size_t mRunning = 0;
     std::vector<std::thread> mThreads;
     bool mStop = false;
 };

@@ -5,9 +5,9 @@
 
 namespace bodhi::server {
 
-void EncoderLoad::sample(std::size_t waiting, int threads, Clock::time_point now) {
+void EncoderLoad::sample(std::size_t jobs, int threads, Clock::time_point now) {
     std::lock_guard lock(mMutex);
-    const double perThread = double(waiting) / double(std::max(threads, 1));
+    const double perThread = double(jobs) / double(std::max(threads, 1));
     if (mLastSample) {
         const double dt = std::max(0.0, std::chrono::duration<double>(now - *mLastSample).count());
         mMean += (perThread - mMean) * (1.0 - std::exp(-dt / kMeanS));
@@ -37,7 +37,7 @@ bool EncoderLoad::claimSwitch(Clock::time_point now) {
     return true;
 }
 
-double EncoderLoad::meanWaitingPerThread() const {
+double EncoderLoad::meanJobsPerThread() const {
     std::lock_guard lock(mMutex);
     return mMean;
 }

@@ -171,7 +171,7 @@ void RenderService::loop() {
         }
         for (std::uint64_t id : std::exchange(mDroppedHistories, {})) mRenderer->dropHistory(id);
         auto wakeAt = nextExpiry;
-        mEncoderLoad.sample(mPool.queued(), mPool.threads(), now);
+        mEncoderLoad.sample(mPool.busyOrQueued(), mPool.threads(), now);
         mMetrics.videoEncodersBehind = mEncoderLoad.behind() ? 1 : 0;
         const std::size_t inFlight = mRenderer->framesInFlight();
         if (inFlight < mRenderer->maxFramesInFlight()) {

@@ -1,5 +1,5 @@
-// EncoderLoad: when the encode threads count as behind (a mean of a job waiting for every
-// thread), when as caught up (under half that), no change within its dwell of the last, and
+// EncoderLoad: when the encode threads count as behind (every thread busy all the time), when
+// as caught up (under 0.8 of them), no change within its dwell of the last, and
 // streams switching one at a time; VideoStream: a stream re-opens with the economy settings at
 // an IDR while the encoders are behind and with its own once they catch up.
 #include <gtest/gtest.h>
@@ -16,38 +16,40 @@ using bodhi::server::EncoderLoad;
 namespace {
 const EncoderLoad::Clock::time_point t0{};
 
-/// Samples `waiting` jobs for 4 threads every 10 ms from `from` for `for_`; the time after.
-EncoderLoad::Clock::time_point hold(EncoderLoad& l, std::size_t waiting,
+/// Samples `jobs` running or waiting for 10 threads every 10 ms from `from` for `for_`; the
+/// time after.
+EncoderLoad::Clock::time_point hold(EncoderLoad& l, std::size_t jobs,
                                     EncoderLoad::Clock::time_point from,
                                     EncoderLoad::Clock::duration for_) {
     auto t = from;
-    for (; t < from + for_; t += 10ms) l.sample(waiting, 4, t);
+    for (; t < from + for_; t += 10ms) l.sample(jobs, 10, t);
     return t;
 }
 }  // namespace
 
-TEST(EncoderLoad, BehindOnlyWhileEveryThreadHasAJobWaitingAndNoFlapping) {
+TEST(EncoderLoad, BehindOnlyWhileEveryThreadIsBusyAndNoFlapping) {
     EncoderLoad l;
-    auto t = hold(l, 3, t0, 3s);  // 3 waiting for 4 threads: busy, not behind
+    auto t = hold(l, 9, t0, 3s);  // 9 of 10 threads busy: not behind
     EXPECT_FALSE(l.behind());
-    EXPECT_NEAR(l.meanWaitingPerThread(), 0.75, 0.01);
-    t = hold(l, 2, t, 100ms);
-    t = hold(l, 8, t, 30ms);  // two a thread for a moment: not yet a backlog
+    EXPECT_NEAR(l.meanJobsPerThread(), 0.9, 0.01);
+    t = hold(l, 14, t, 30ms);  // a moment with jobs waiting is not a backlog
     EXPECT_FALSE(l.behind());
-    t = hold(l, 8, t, 1s);  // two a thread for a second
+    t = hold(l, 11, t, 1s);  // every thread busy, one waiting, for a second
     EXPECT_TRUE(l.behind());
     const auto behindAt = t;
-    t = hold(l, 0, t, 1s);  // drained, but within the dwell of the change
+    t = hold(l, 2, t, 1s);  // drained, but within the dwell of the change
     EXPECT_TRUE(l.behind());
-    EXPECT_LT(l.meanWaitingPerThread(), EncoderLoad::kCaughtUpAt);
-    t = hold(l, 0, t, 1500ms);
+    EXPECT_LT(l.meanJobsPerThread(), EncoderLoad::kCaughtUpAt);
+    t = hold(l, 2, t, 1500ms);
     EXPECT_FALSE(l.behind()) << "caught up once the dwell since " << (t - behindAt).count();
     EXPECT_EQ(l.changes(), 2u);
     // Between the two thresholds the state stays as it is.
-    t = hold(l, 8, t, 3s);
+    t = hold(l, 11, t, 3s);
     ASSERT_TRUE(l.behind());
-    t = hold(l, 3, t, 4s);  // 0.75 a thread: above kCaughtUpAt
+    t = hold(l, 9, t, 4s);  // 0.9 a thread: above kCaughtUpAt
     EXPECT_TRUE(l.behind());
+    hold(l, 7, t, 4s);
+    EXPECT_FALSE(l.behind());
 }
 
 TEST(EncoderLoad, StreamsSwitchOneAtATime) {
@@ -81,7 +83,7 @@ TEST(EncoderLoad, AStreamCodesCavlcAtAnIdrWhileTheEncodersAreBehindAndCabacAfter
     EXPECT_FALSE(u.economy);
     EXPECT_FALSE(next().key) << "no new encoder while the load is as it was";
 
-    hold(l, 8, t, 1s);
+    t = hold(l, 11, t, 2s);
     ASSERT_TRUE(l.behind());
     u = next();
     EXPECT_TRUE(u.key && u.switched && u.economy) << "re-opened at an IDR";
@@ -89,9 +91,8 @@ TEST(EncoderLoad, AStreamCodesCavlcAtAnIdrWhileTheEncodersAreBehindAndCabacAfter
     EXPECT_FALSE(next().key);
     EXPECT_TRUE(stream.economy());
 
-    hold(l, 0, t, 3s);
+    t = hold(l, 0, t, 3s);
     ASSERT_FALSE(l.behind());
-    t += 3s;
     u = next();
     EXPECT_TRUE(u.key && u.switched && !u.economy);
     EXPECT_EQ(bodhi::test::ppsCabac(u.bytes), std::optional<bool>(true)) << "CABAC again";
