@@ -1,11 +1,13 @@
 // EncoderLoad: when the encode threads count as behind (every thread busy all the time), when
 // as caught up (under 0.8 of them), no change within its dwell of the last, and
 // streams switching one at a time; VideoStream: a stream re-opens with the economy settings at
-// an IDR while the encoders are behind and with its own once they catch up.
+// an IDR while the encoders are behind and with its own once they catch up, and one decoder
+// follows it across both switches.
 #include <gtest/gtest.h>
 
 #include <chrono>
 
+#include "codec/Video.h"
 #include "server/EncoderLoad.h"
 #include "server/VideoStream.h"
 #include "tests/codec/H264Bits.h"
@@ -70,11 +72,14 @@ TEST(EncoderLoad, AStreamCodesCavlcAtAnIdrWhileTheEncodersAreBehindAndCabacAfter
     img.rgba8.assign(std::size_t(img.width) * img.height * 4, 90);
     std::uint64_t id = 0;
     auto t = t0;
+    // One decoder for the whole stream, as a client keeps it: the switches are in-band.
+    bodhi::codec::video::Decoder dec;
     auto next = [&] {
         for (auto& b : img.rgba8) b = std::uint8_t(b + 7);
         t += 33ms;
         auto u = stream.encode(img, ++id, 30.0, 800, t);
         EXPECT_TRUE(u);
+        EXPECT_TRUE(dec.decode(u->bytes).has_value()) << "unit " << id;
         return *u;
     };
     auto u = next();
