@@ -376,6 +376,9 @@ Report run(const Options& o) {
         r.videoEncodeS = enc1 - enc0;
         r.videoUnits = std::int64_t(units1 - units0);
     }
+    const double sw0 = metricValue(metrics0, "bodhi_video_economy_switches_total"),
+                 sw1 = metricValue(metrics1, "bodhi_video_economy_switches_total");
+    if (sw0 >= 0 && sw1 >= sw0) r.videoEconomySwitches = std::int64_t(sw1 - sw0);
     r.windowS = o.durationS;
     r.restStatus = raw.restStatus;
     std::vector<float> ws, rest, first;
@@ -550,6 +553,8 @@ void printTable(std::ostream& os, const Report& r) {
                           1000.0 * r.videoEncodeS / double(r.videoUnits),
                           static_cast<long long>(r.videoUnits));
             os << line;
+            if (r.videoEconomySwitches >= 0)
+                os << ", " << r.videoEconomySwitches << " economy switches";
         }
         os << "\n";
     }
@@ -664,7 +669,8 @@ nlohmann::json toJson(const Report& r) {
              r.serverCpuS >= 0 ? r.serverCpuS / std::max(1, o.sessions) : -1.0},
             {"video_units", r.videoUnits},
             {"video_encode_ms_per_unit",
-             r.videoUnits > 0 ? 1000.0 * r.videoEncodeS / double(r.videoUnits) : -1.0}}},
+             r.videoUnits > 0 ? 1000.0 * r.videoEncodeS / double(r.videoUnits) : -1.0},
+            {"video_economy_switches", r.videoEconomySwitches}}},
           {"rest",
            {{"ok", r.restOk},
             {"rps", r.restOk / r.windowS},

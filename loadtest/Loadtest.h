@@ -139,9 +139,10 @@ struct Report {
     std::map<int, std::uint64_t> restStatus;  ///< HTTP status -> count (0: transport error)
     std::vector<std::string> failures;        ///< threshold failures, empty = pass
     /// From the server's /metrics before and after the run (-1: unreadable): its process CPU
-    /// (all threads), and the H.264 encoders' wall time and units.
+    /// (all threads), the H.264 encoders' wall time and units, and how many streams switched
+    /// to or from their economy settings (the encode threads behind).
     double serverCpuS = -1, videoEncodeS = -1;
-    std::int64_t videoUnits = -1;
+    std::int64_t videoUnits = -1, videoEconomySwitches = -1;
     bool nothingWorked = false;               ///< no frame and no 200 at all
 };
 

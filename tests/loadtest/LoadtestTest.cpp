@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -126,6 +127,23 @@ TEST(Loadtest, ASpinningClientKeepsItsThreadBusyAndMeasuresEveryInput) {
     EXPECT_GT(r.split.frames, 10u);
     EXPECT_GE(cpu, 0.6 * wall) << "the client thread spun (" << cpu << " s CPU in " << wall
                                << " s)";
+}
+
+// An H.264 run reads the server's encoder figures from /metrics: units, their encode time, and
+// the streams' economy switches (none: one small stream never keeps the encoders busy).
+TEST(Loadtest, AnH264RunReportsTheServersEncodeCostAndEconomySwitches) {
+    TestServer s;
+    auto o = quick(s.port());
+    o.format = "h264";
+    o.durationS = 1.0;
+    const auto r = lt::run(o);
+    ASSERT_EQ(r.errors, 0u);
+    EXPECT_GT(r.videoUnits, 10);
+    EXPECT_GT(r.videoEncodeS, 0.0);
+    EXPECT_EQ(r.videoEconomySwitches, 0) << "read from /metrics (-1: not found)";
+    std::ostringstream table;
+    lt::printTable(table, r);
+    EXPECT_NE(table.str().find("0 economy switches"), std::string::npos) << table.str();
 }
 
 TEST(Loadtest, SessionsReportSaneFigures) {
