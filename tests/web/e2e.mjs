@@ -589,8 +589,10 @@ async function videoChecks(port) {
   page.on('pageerror', (e) => errors.push(String(e)));
   const patch = encodeURIComponent(JSON.stringify({ quality: { shadow_map_size: 512, ssao_samples: 8 } }));
   await page.goto(`http://127.0.0.1:${port}/?max=320&stats=1&refine=0&patch=${patch}`, { waitUntil: 'load' });
+  // One frame at the page's size is enough: the first one is at it already when the client's
+  // size reached the server before its first render (a loaded machine), else the second is.
   const on = await waitFor(page, () => /^H\.264/.test(window.bodhi?.stats.extra.codec ?? '')
-    && window.bodhi.drawn.count >= 2 && Math.max(window.bodhi.drawn.width, window.bodhi.drawn.height) === 320,
+    && window.bodhi.drawn.count >= 1 && Math.max(window.bodhi.drawn.width, window.bodhi.drawn.height) === 320,
   null, 30000, 'an H.264 frame on screen');
   const before = await thumb(page, '#canvas');
   // The overlay's text is redrawn on its own tick, a moment after the frame that set the codec.
