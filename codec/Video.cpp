@@ -180,7 +180,6 @@ std::string x264OptionsError(const std::string& preset, const std::string& param
     return "";
 }
 
-
 struct Encoder::Impl {
     EncoderConfig config;
     ContextPtr context;

@@ -13,8 +13,8 @@ void EncoderLoad::sample(std::size_t jobs, int threads, Clock::time_point now) {
         mMean += (perThread - mMean) * (1.0 - std::exp(-dt / kMeanS));
     }
     mLastSample = now;
-    const bool dwelt = !mLastChange ||
-                       std::chrono::duration<double>(now - *mLastChange).count() >= kDwellS;
+    const bool dwelt =
+        !mLastChange || std::chrono::duration<double>(now - *mLastChange).count() >= kDwellS;
     const bool next = mBehind ? mMean >= kCaughtUpAt : mMean >= kBehindAt;
     if (next != mBehind && dwelt) {
         mBehind = next;
@@ -30,8 +30,7 @@ bool EncoderLoad::behind() const {
 
 bool EncoderLoad::claimSwitch(Clock::time_point now) {
     std::lock_guard lock(mMutex);
-    if (mLastSwitch &&
-        std::chrono::duration<double>(now - *mLastSwitch).count() < kSwitchSpacingS)
+    if (mLastSwitch && std::chrono::duration<double>(now - *mLastSwitch).count() < kSwitchSpacingS)
         return false;
     mLastSwitch = now;
     return true;

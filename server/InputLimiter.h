@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "protocol/Stream.h"
-#include "server/Session.h"
+#include "server/InputArrival.h"
 
 namespace bodhi::server {
 

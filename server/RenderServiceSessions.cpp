@@ -118,7 +118,7 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
         s.path.reset();
         if (arrival) {
             s.path.emplace();
-            s.path->arrived = std::min(arrival->arrived, arrival->read);
+            s.path->arrived = arrival->arrived;
             (*s.path)[protocol::PathMark::Read] = arrival->read;
             (*s.path)[protocol::PathMark::Applied] = Clock::now();
         }

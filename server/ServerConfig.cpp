@@ -505,8 +505,8 @@ void printConfig(std::ostream& os, const ServerConfig& c) {
        << (c.encodeThreads ? std::to_string(c.encodeThreads) : std::string("auto")) << "  encoder "
        << (c.gpuJpeg ? "auto" : "cpu") << "  video " << (c.video.allowHardware ? "auto" : "cpu")
        << " " << c.video.preset << (c.video.x264Params.empty() ? "" : " " + c.video.x264Params)
-       << " crf " << c.video.crf << " x" << c.video.threads << " behind: "
-       << (c.video.economyParams.empty() ? std::string("as ever") : c.video.economyParams)
+       << " crf " << c.video.crf << " x" << c.video.threads << " economy "
+       << (c.video.economyParams.empty() ? std::string("none") : c.video.economyParams)
        << "  pass-timing-every " << c.passTimingEvery
        << "  cache-frames " << c.cacheFrames << "  session-idle "
        << c.sessionIdleS << "s\n"

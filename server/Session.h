@@ -18,16 +18,11 @@
 
 #include "core/FrameDesc.h"
 #include "protocol/Stream.h"
+#include "server/InputArrival.h"
 #include "server/LinkAdapter.h"
 #include "server/VideoStream.h"
 
 namespace bodhi::server {
-
-/// When an input came in: the kernel's receipt of its bytes (the read itself where the kernel
-/// gives no time) and its socket read.
-struct InputArrival {
-    std::chrono::steady_clock::time_point arrived, read;
-};
 
 /// The way of the input a frame echoes: when it reached the server's kernel, and when it and
 /// then its frame reached each protocol::PathMark up to Encoded (the socket stamps the rest).

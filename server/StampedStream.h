@@ -57,7 +57,8 @@ public:
 
     template <class MutableBuffers, class ReadHandler>
     auto async_read_some(const MutableBuffers& buffers, ReadHandler&& handler) {
-        return boost::asio::async_initiate<ReadHandler, void(boost::beast::error_code, std::size_t)>(
+        return boost::asio::async_initiate<ReadHandler,
+                                           void(boost::beast::error_code, std::size_t)>(
             [this](auto h, const MutableBuffers& b) { startRead(b, std::move(h)); }, handler,
             buffers);
     }
@@ -68,10 +69,12 @@ public:
     }
 
 private:
+    /// One try at the bytes, then a wait for the socket to be readable and another. `inHandler`:
+    /// called from the wait's completion, already on the handler's executor, so the handler runs
+    /// at once; from the initiation it must be posted.
     template <class MutableBuffers, class Handler>
-    void startRead(const MutableBuffers& buffers, Handler handler) {
+    void startRead(const MutableBuffers& buffers, Handler handler, bool inHandler = false) {
         auto ex = boost::asio::get_associated_executor(handler, get_executor());
-        // Try at once (data is often there already); otherwise wait until the socket is readable.
         iovec iov[stamped_detail::kMaxIov];
         std::size_t n = 0, total = 0;
         for (auto it = boost::asio::buffer_sequence_begin(buffers);
@@ -81,41 +84,40 @@ private:
             iov[n++] = {b.data(), b.size()};
             total += b.size();
         }
-        if (total == 0 || !mNext.socket().is_open()) {
-            const auto ec = total == 0 ? boost::beast::error_code{}
-                                       : boost::beast::error_code(boost::asio::error::bad_descriptor);
-            return boost::asio::post(ex, [h = std::move(handler), ec]() mutable { h(ec, 0); });
-        }
-        const long got = stamped_detail::recvStamped(mNext.socket().native_handle(), iov, n,
-                                                     mArrivalScratch);
-        if (got != -EAGAIN && got != -EWOULDBLOCK) return finishRead(ex, std::move(handler), got);
-        mNext.socket().async_wait(
-            boost::asio::socket_base::wait_read,
-            boost::asio::bind_executor(
-                ex, [this, buffers, h = std::move(handler)](boost::beast::error_code ec) mutable {
-                    if (ec) return h(ec, 0);
-                    startRead(buffers, std::move(h));
-                }));
-    }
-
-    template <class Executor, class Handler>
-    void finishRead(const Executor& ex, Handler handler, long got) {
         boost::beast::error_code ec;
         std::size_t bytes = 0;
-        if (got > 0) {
-            bytes = static_cast<std::size_t>(got);
-            if (mArrivalScratch) mLastArrival = mArrivalScratch;
-        } else if (got == 0) {
-            ec = boost::asio::error::eof;
-        } else {
-            ec = boost::beast::error_code(static_cast<int>(-got), boost::system::system_category());
+        if (total > 0 && !mNext.socket().is_open()) {
+            ec = boost::asio::error::bad_descriptor;
+        } else if (total > 0) {
+            std::optional<Clock::time_point> arrived;
+            const long got =
+                stamped_detail::recvStamped(mNext.socket().native_handle(), iov, n, arrived);
+            if (got == -EAGAIN || got == -EWOULDBLOCK) {
+                mNext.socket().async_wait(
+                    boost::asio::socket_base::wait_read,
+                    boost::asio::bind_executor(ex, [this, buffers, h = std::move(handler)](
+                                                       boost::beast::error_code e) mutable {
+                        if (e) return h(e, 0);
+                        startRead(buffers, std::move(h), true);
+                    }));
+                return;
+            }
+            if (got > 0) {
+                bytes = static_cast<std::size_t>(got);
+                if (arrived) mLastArrival = arrived;
+            } else if (got == 0) {
+                ec = boost::asio::error::eof;
+            } else {
+                ec = boost::beast::error_code(static_cast<int>(-got),
+                                              boost::system::system_category());
+            }
         }
+        if (inHandler) return handler(ec, bytes);
         boost::asio::post(ex, [h = std::move(handler), ec, bytes]() mutable { h(ec, bytes); });
     }
 
     next_layer_type mNext;
     std::optional<Clock::time_point> mLastArrival;
-    std::optional<Clock::time_point> mArrivalScratch;
 };
 
 // Beast's websocket closes its next layer through these (found by argument-dependent lookup).

@@ -1,9 +1,10 @@
 #pragma once
 // One session's H.264 stream: its encoder (opened at the frame's size, opened again when the size
 // changes, and when the encode threads fall behind or catch up: VideoSettings::economyParams
-// while they are behind, EncoderLoad), the order frames are coded in, and key-frame requests. Encode threads call it; the
-// caller holds lock() around encode() and the delivery of what it returns, so every watcher gets
-// the access units in coding order even when two encode threads finish close together.
+// while they are behind, EncoderLoad), the order frames are coded in, and key-frame requests.
+// Encode threads call it; the caller holds lock() around encode() and the delivery of what it
+// returns, so every watcher gets the access units in coding order even when two encode threads
+// finish close together.
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -69,8 +70,6 @@ public:
     /// Access units coded, and of them IDRs.
     std::uint64_t units() const { return mUnits.load(); }
     std::uint64_t keys() const { return mKeys.load(); }
-    /// Whether the stream codes its economy settings now.
-    bool economy() const { return mEconomy.load(); }
 
 private:
     /// Whether the next unit needs a new encoder, and with which settings (mEconomy set).
@@ -79,7 +78,7 @@ private:
 
     VideoSettings mSettings;
     EncoderLoad* mLoad = nullptr;
-    std::atomic<bool> mEconomy{false};
+    bool mEconomy = false;  ///< the encoder codes the economy settings (under lock())
     std::mutex mMutex;
     std::unique_ptr<codec::video::Encoder> mEncoder;
     std::uint64_t mLastFrameId = 0;

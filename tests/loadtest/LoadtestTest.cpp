@@ -105,28 +105,34 @@ double processCpuSeconds() {
 }  // namespace
 
 // --spin: the client's I/O thread polls instead of sleeping (a core busy the whole run) and
-// measures as it does otherwise.
+// measures as it does otherwise. Its CPU is compared with the same run sleeping, in one test, so
+// a loaded machine lowers both.
 TEST(Loadtest, ASpinningClientKeepsItsThreadBusyAndMeasuresEveryInput) {
     FakeRenderer::Options f;
     f.sleepMs = 10;
     TestServer s(testConfig(), f);
     auto o = quick(s.port());
     o.openLoop = true;
-    o.spin = true;
     o.threads = 1;
     o.inputHz = 30;
     o.durationS = 1.0;
-    const double cpu0 = processCpuSeconds();
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto r = lt::run(o);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double cpu = processCpuSeconds() - cpu0;
-    ASSERT_EQ(r.errors, 0u);
-    ASSERT_GT(r.inputsSent, 20u);
-    EXPECT_GE(r.wsLatency.count + 3, r.inputsSent) << "every input measured";
-    EXPECT_GT(r.split.frames, 10u);
-    EXPECT_GE(cpu, 0.6 * wall) << "the client thread spun (" << cpu << " s CPU in " << wall
-                               << " s)";
+    auto cpuShare = [&](bool spin, lt::Report& r) {
+        o.spin = spin;
+        const double cpu0 = processCpuSeconds();
+        const auto t0 = std::chrono::steady_clock::now();
+        r = lt::run(o);
+        const double wall =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return (processCpuSeconds() - cpu0) / wall;
+    };
+    lt::Report sleeping, spinning;
+    const double asleep = cpuShare(false, sleeping), spun = cpuShare(true, spinning);
+    ASSERT_EQ(spinning.errors, 0u);
+    ASSERT_GT(spinning.inputsSent, 20u);
+    EXPECT_GE(spinning.wsLatency.count + 3, spinning.inputsSent) << "every input measured";
+    EXPECT_GT(spinning.split.frames, 10u);
+    EXPECT_GT(spun, asleep + 0.3) << "the client thread spun: " << spun << " of a core against "
+                                  << asleep << " sleeping";
 }
 
 // An H.264 run reads the server's encoder figures from /metrics: units, their encode time, and

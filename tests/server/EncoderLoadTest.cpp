@@ -93,8 +93,8 @@ TEST(EncoderLoad, AStreamCodesCavlcAtAnIdrWhileTheEncodersAreBehindAndCabacAfter
     u = next();
     EXPECT_TRUE(u.key && u.switched && u.economy) << "re-opened at an IDR";
     EXPECT_EQ(bodhi::test::ppsCabac(u.bytes), std::optional<bool>(false)) << "CAVLC";
-    EXPECT_FALSE(next().key);
-    EXPECT_TRUE(stream.economy());
+    u = next();
+    EXPECT_TRUE(!u.key && u.economy) << "and stays so";
 
     t = hold(l, 0, t, 3s);
     ASSERT_FALSE(l.behind());

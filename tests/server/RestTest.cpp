@@ -52,6 +52,14 @@ protected:
     std::unique_ptr<httplib::Client> cli;
 };
 
+/// `bodhi serve` with `flags`, parsed into `c`.
+bool parseServe(std::vector<const char*> flags, server::ServerConfig& c, std::string& error) {
+    flags.insert(flags.begin(), "serve");
+    bool help = false;
+    return app::parseServeArgs(static_cast<int>(flags.size()), const_cast<char**>(flags.data()),
+                               c, error, help);
+}
+
 }  // namespace
 
 TEST_F(Rest, RenderReturnsADecodableJpegOfTheAskedSize) {
@@ -383,33 +391,29 @@ TEST(ServeConfig, FlagsOverrideEnvironmentAndBadFlagsFail) {
 // and a bad one is refused at start-up by its name (libx264 itself would only warn).
 TEST(ServeConfig, X264OptionsAreCheckedAtStartUpWithTheFinalPreset) {
     std::string error;
-    bool help = false;
     server::ServerConfig good;
-    const char* ok[] = {"serve", "--video-x264-params", "cabac=0", "--video-preset", "ultrafast"};
-    ASSERT_TRUE(app::parseServeArgs(5, const_cast<char**>(ok), good, error, help)) << error;
+    ASSERT_TRUE(parseServe({"--video-x264-params", "cabac=0", "--video-preset", "ultrafast"}, good,
+                           error))
+        << error;
     EXPECT_EQ(good.video.x264Params, "cabac=0");
     EXPECT_EQ(good.video.preset, "ultrafast");
     server::ServerConfig bad;
-    const char* no[] = {"serve", "--video-x264-params", "nosuch=1"};
-    EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(no), bad, error, help));
+    EXPECT_FALSE(parseServe({"--video-x264-params", "nosuch=1"}, bad, error));
     EXPECT_NE(error.find("nosuch"), std::string::npos) << error;
 }
 
 TEST(ServeConfig, TheEconomyOptionsAreCheckedAfterTheStreamsOwnAndNoneTurnsThemOff) {
     std::string error;
-    bool help = false;
     server::ServerConfig plain;
-    const char* none[] = {"serve", "--video-economy-params", "none"};
-    ASSERT_TRUE(app::parseServeArgs(3, const_cast<char**>(none), plain, error, help)) << error;
+    ASSERT_TRUE(parseServe({"--video-economy-params", "none"}, plain, error)) << error;
     EXPECT_EQ(plain.video.economyParams, "");
     server::ServerConfig both;
-    const char* ok[] = {"serve", "--video-x264-params", "aq-mode=0", "--video-economy-params",
-                        "cabac=0"};
-    ASSERT_TRUE(app::parseServeArgs(5, const_cast<char**>(ok), both, error, help)) << error;
+    ASSERT_TRUE(parseServe(
+        {"--video-x264-params", "aq-mode=0", "--video-economy-params", "cabac=0"}, both, error))
+        << error;
     EXPECT_EQ(server::x264ParamsBehind(both.video), "aq-mode=0:cabac=0");
     server::ServerConfig bad;
-    const char* no[] = {"serve", "--video-economy-params", "cabac=maybe"};
-    EXPECT_FALSE(app::parseServeArgs(3, const_cast<char**>(no), bad, error, help));
+    EXPECT_FALSE(parseServe({"--video-economy-params", "cabac=maybe"}, bad, error));
     EXPECT_NE(error.find("--video-economy-params"), std::string::npos) << error;
 }
 

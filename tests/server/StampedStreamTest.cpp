@@ -31,9 +31,8 @@ TEST(StampedStream, AReadKnowsWhenTheKernelReceivedItsBytesNotWhenItRan) {
     boost::beast::error_code ec;
     auto readOnce = [&] {
         io.restart();
-        server.async_read_some(net::buffer(buf), [&](boost::beast::error_code e, std::size_t n) {
-            ec = e, got = n;
-        });
+        server.async_read_some(net::buffer(buf),
+                               [&](boost::beast::error_code e, std::size_t n) { ec = e, got = n; });
         io.run();
     };
     // The kernel starts stamping a moment after the first socket asks: the first bytes may

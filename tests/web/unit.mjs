@@ -39,35 +39,32 @@ test('header fields decode little-endian', () => {
   assert.equal(f.width, 320); assert.equal(f.height, 180); assert.equal(f.gpuMs, 12.5);
   assert.equal(f.mime, 'image/jpeg'); assert.deepEqual([...f.payload], [1, 2, 3]);
 });
-test('a version 4 header gives the input path and the previous write', () => {
-  const payload = [9, 8];
-  const buf = new ArrayBuffer(104 + payload.length);
+/** A header of `version` with `marks` (µs each) at 72 and the previous write after them. */
+function pathFrame(version, marks, prevWriteUs, payload = [9, 8]) {
+  const size = 72 + 4 * marks.length + 4;
+  const buf = new ArrayBuffer(size + payload.length);
   new Uint8Array(buf).set(new Uint8Array(frame({ payload: [] })).subarray(0, 64));
   const v = new DataView(buf);
-  v.setUint16(4, 4, true); v.setUint16(6, 104, true); v.setUint32(52, payload.length, true);
-  [15, 20, 40, 4000, 4100, 4150, 4160].forEach((us, i) => v.setUint32(72 + 4 * i, us, true));
-  v.setUint32(100, 900, true);
-  new Uint8Array(buf, 104).set(payload);
-  const f = parseFrame(buf);
-  assert.deepEqual(f.inputPathUs, { read: 15, applied: 20, submitted: 40, gpuDone: 4000,
-    encoded: 4100, queued: 4150, writeStart: 4160 });
-  assert.equal(f.prevWriteUs, 900); assert.deepEqual([...f.payload], payload);
+  v.setUint16(4, version, true); v.setUint16(6, size, true); v.setUint32(52, payload.length, true);
+  marks.forEach((us, i) => v.setUint32(72 + 4 * i, us, true));
+  v.setUint32(size - 4, prevWriteUs, true);
+  new Uint8Array(buf, size).set(payload);
+  return buf;
+}
+const laterMarks = { applied: 20, submitted: 40, gpuDone: 4000, encoded: 4100, queued: 4150, writeStart: 4160 };
+
+test('a version 4 header gives the input path and the previous write', () => {
+  const f = parseFrame(pathFrame(4, [15, ...Object.values(laterMarks)], 900));
+  assert.deepEqual(f.inputPathUs, { read: 15, ...laterMarks });
+  assert.equal(f.prevWriteUs, 900); assert.deepEqual([...f.payload], [9, 8]);
 });
 test('a version 3 header gives the input path and the previous write', () => {
-  const payload = [9, 8];
-  const buf = new ArrayBuffer(100 + payload.length);
-  new Uint8Array(buf).set(new Uint8Array(frame({ payload: [] })).subarray(0, 64));
-  const v = new DataView(buf);
-  v.setUint16(4, 3, true); v.setUint16(6, 100, true); v.setUint32(52, payload.length, true);
-  [20, 40, 4000, 4100, 4150, 4160].forEach((us, i) => v.setUint32(72 + 4 * i, us, true));
-  v.setUint32(96, 900, true);
-  new Uint8Array(buf, 100).set(payload);
-  const f = parseFrame(buf);
-  assert.deepEqual(f.inputPathUs, { read: 0, applied: 20, submitted: 40, gpuDone: 4000,
-    encoded: 4100, queued: 4150, writeStart: 4160 });
-  assert.equal(f.prevWriteUs, 900); assert.deepEqual([...f.payload], payload);
-  for (let i = 0; i < 6; ++i) v.setUint32(72 + 4 * i, 0xffffffff, true);
-  assert.equal(parseFrame(buf).inputPathUs, null, 'a frame that answers no socket input');
+  const f = parseFrame(pathFrame(3, Object.values(laterMarks), 900));
+  assert.deepEqual(f.inputPathUs, { read: 0, ...laterMarks }, 'timed from the read');
+  assert.equal(f.prevWriteUs, 900); assert.deepEqual([...f.payload], [9, 8]);
+  assert.equal(parseFrame(pathFrame(3, Array(6).fill(0xffffffff), 0)).inputPathUs, null,
+    'a frame that answers no socket input');
+  assert.equal(parseFrame(pathFrame(4, Array(7).fill(0xffffffff), 0)).inputPathUs, null);
   assert.equal(parseFrame(frame()).inputPathUs, null, 'version 1: no path');
 });
 test('bad magic and short frames are refused', () => {
