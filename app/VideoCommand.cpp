@@ -2,6 +2,8 @@
 // N frames of an orbit at F frames/s, each twice: lossless (the truth) and as a video frame (the
 // renderer's NV12 pass, as sessions get it). Codes the NV12 frames with each preset and bitrate,
 // decodes every unit, and scores it against the lossless frame; JPEG at each quality beside it.
+// Given a truth of the view (`--truth`, e.g. `bodhi reference`'s path-traced PNG), the orbit ends
+// at that view and the last frame of each row, as the viewer would see it, is scored against it.
 #include "app/VideoCommand.h"
 
 #include <algorithm>
@@ -11,10 +13,13 @@
 #include <fstream>
 #include <future>
 #include <numeric>
+#include <optional>
+#include <span>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
+#include "accuracy/ImageFiles.h"
 #include "accuracy/Metrics.h"
 #include "codec/ImageCodec.h"
 #include "codec/Video.h"
@@ -38,6 +43,7 @@ struct VideoArgs {
     int threads = 4;
     std::vector<int> crfs = {20};
     std::string json;
+    std::string truth;  ///< a truth of the view the orbit ends at (PNG or JPEG); "" none
     render::RendererOptions opts;
 };
 
@@ -45,6 +51,7 @@ struct Row {
     std::string codec, setting;
     double mbitS = 0, keyKb = 0, frameKb = 0, ssimMean = 0, ssimMin = 0, ssimY = 0, encodeMsP50 = 0,
            encodeMsMax = 0;
+    double ssimTruth = -1;  ///< the last frame decoded, RGB, against the truth; -1 without one
 };
 
 /// A frame as 4:2:0 planes in [0, 1]: what video SSIM is taken on (ffmpeg's ssim filter too).
@@ -132,11 +139,19 @@ nlohmann::json knobsNotDefault(const core::Quality& q) {
 /// The orbit's frames, each rendered lossless (the truth) and as the video frame sessions code.
 struct Orbit {
     std::vector<std::vector<std::uint8_t>> lossless, nv12;
-    std::vector<Planes> truth;
+    std::vector<Planes> planes;  ///< the lossless frames' 4:2:0 planes, what rows are scored on
     std::vector<double> nv12PassMs;
     int worstNv12Diff = 0;  ///< GPU against CPU conversion; -1: the renderer has no GPU pass
     std::size_t nv12Differing = 0;
+    std::optional<accuracy::Image> truth;  ///< the view the orbit ends at, when one was given
+    double losslessTruth = -1;             ///< the last lossless frame against it
 };
+
+/// SSIM of the last frame of a row (RGBA8, as the viewer gets it) against the truth, RGB as
+/// `bodhi compare` scores it; -1 without a truth.
+double truthScore(const Orbit& o, std::span<const std::uint8_t> rgba, int w, int h) {
+    return o.truth ? accuracy::ssim(*o.truth, accuracy::rgb8ToImage(rgba, w, h)) : -1;
+}
 
 /// The NV12 frame `vid` carries, checked against the CPU conversion of `rgba` into `o`.
 void addNv12(Orbit& o, const core::FrameImage& vid, const std::vector<std::uint8_t>& rgba,
@@ -168,9 +183,18 @@ Orbit renderOrbit(VideoArgs& a, render::Renderer& r) {
     const bool temporal = d.quality.temporal != core::Temporal::Off;
     constexpr std::uint64_t kLosslessHistory = 1, kVideoHistory = 2;
     Orbit o;
+    if (!a.truth.empty()) {
+        o.truth = accuracy::readDisplayImage(a.truth);
+        if (o.truth->width != d.width || o.truth->height != d.height)
+            throw UsageError("--truth: " + a.truth + " is " + std::to_string(o.truth->width) +
+                             "x" + std::to_string(o.truth->height) + ", the orbit " +
+                             std::to_string(d.width) + "x" + std::to_string(d.height));
+    }
+    // With a truth the orbit ends at its view (the framing camera), else it starts there.
+    const int endFrame = o.truth ? a.frames - 1 : 0;
     for (int i = 0; i < a.frames; ++i) {
-        const float angle =
-            a0 + float(a.orbitDegPerS * 3.14159265358979 / 180.0 * double(i) / a.fps);
+        const float angle = a0 + float(a.orbitDegPerS * 3.14159265358979 / 180.0 *
+                                       double(i - endFrame) / a.fps);
         d.camera = base;
         d.camera->eye = {base.target[0] + radius * std::cos(angle), base.eye[1],
                          base.target[2] + radius * std::sin(angle)};
@@ -186,9 +210,10 @@ Orbit renderOrbit(VideoArgs& a, render::Renderer& r) {
         if (!png.ok() || !vid.ok()) throw std::runtime_error(png.ok() ? vid.error : png.error);
         const auto px = png.stages.at(0).pixels();
         o.lossless.emplace_back(px.begin(), px.end());
-        o.truth.push_back(planesOfRgba(o.lossless.back(), d.width, d.height));
+        o.planes.push_back(planesOfRgba(o.lossless.back(), d.width, d.height));
         addNv12(o, vid, o.lossless.back(), layout);
     }
+    o.losslessTruth = truthScore(o, o.lossless.back(), d.width, d.height);
     return o;
 }
 
@@ -217,6 +242,7 @@ Row h264Row(const VideoArgs& a, const Orbit& o, const H264Setting& s) {
     std::vector<Planes> decoded;
     std::vector<double> ms;
     std::size_t bytes = 0, keyBytes = 0;
+    std::vector<std::uint8_t> last;  // the last frame decoded, RGBA
     for (int i = 0; i < a.frames; ++i) {
         const auto t0 = std::chrono::steady_clock::now();
         auto au = enc.encode(o.nv12[i], i == 0);
@@ -228,12 +254,14 @@ Row h264Row(const VideoArgs& a, const Orbit& o, const H264Setting& s) {
         auto pic = dec.decode(au.bytes);
         if (!pic) throw std::runtime_error("unit " + std::to_string(i) + " gave no picture");
         decoded.push_back(planesOf(*pic));
+        if (i + 1 == a.frames) last = std::move(pic->rgba8);
     }
     Row row;
     row.codec = "h264 " + enc.name();
     row.setting = s.preset + (s.params.empty() ? "" : " " + s.params) + " crf " +
                   std::to_string(cfg.crf) + " <= " + std::to_string(cfg.bitrateKbps) + " kbps";
-    finish(row, ssimAll(o.truth, decoded), ms, bytes, keyBytes, a.frames, a.fps);
+    finish(row, ssimAll(o.planes, decoded), ms, bytes, keyBytes, a.frames, a.fps);
+    row.ssimTruth = truthScore(o, last, w, h);
     return row;
 }
 
@@ -243,6 +271,7 @@ Row jpegRow(const VideoArgs& a, const Orbit& o, int q) {
     std::vector<Planes> decoded;
     std::vector<double> ms;
     std::size_t bytes = 0;
+    std::vector<std::uint8_t> last;  // the last frame decoded, RGBA
     for (int i = 0; i < a.frames; ++i) {
         const auto t0 = std::chrono::steady_clock::now();
         auto jpeg = codec::encodeJpeg(o.lossless[i], w, h, q);
@@ -250,12 +279,15 @@ Row jpegRow(const VideoArgs& a, const Orbit& o, int q) {
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                 .count());
         bytes += jpeg.size();
-        decoded.push_back(planesOfRgba(codec::decodeJpeg(jpeg).rgba8, w, h));
+        auto rgba = codec::decodeJpeg(jpeg).rgba8;
+        decoded.push_back(planesOfRgba(rgba, w, h));
+        if (i + 1 == a.frames) last = std::move(rgba);
     }
     Row row;
     row.codec = "jpeg turbojpeg";
     row.setting = "q" + std::to_string(q) + " 4:2:0";
-    finish(row, ssimAll(o.truth, decoded), ms, bytes, 0, a.frames, a.fps);
+    finish(row, ssimAll(o.planes, decoded), ms, bytes, 0, a.frames, a.fps);
+    row.ssimTruth = truthScore(o, last, w, h);
     return row;
 }
 
@@ -272,19 +304,27 @@ void printTable(const VideoArgs& a, const std::string& glRenderer, const Orbit& 
                                     : ("max difference " + std::to_string(o.worstNv12Diff) +
                                        ", " + std::to_string(o.nv12Differing) + " bytes differ")
                                           .c_str());
+    if (o.truth)
+        std::printf("the orbit ends at the view of the truth %s: the last lossless frame scores "
+                    "SSIM %.4f against it (RGB)\n",
+                    a.truth.c_str(), o.losslessTruth);
     int settingWidth = 30;  // wide enough for the longest setting (x264 options make them long)
     for (const auto& row : rows) settingWidth = std::max(settingWidth, int(row.setting.size()));
-    std::printf("\n%-16s %-*s %8s %9s %8s %9s %9s %8s %10s %10s\n", "codec", settingWidth,
+    std::printf("\n%-16s %-*s %8s %9s %8s %9s %9s %8s %10s %10s%s\n", "codec", settingWidth,
                 "setting", "Mbit/s", "KB/frame", "key KB", "SSIM", "SSIM min", "SSIM Y",
-                "enc ms p50", "enc ms max");
-    for (const auto& row : rows)
-        std::printf("%-16s %-*s %8.2f %9.1f %8.1f %9.4f %9.4f %8.4f %10.2f %10.2f\n",
+                "enc ms p50", "enc ms max", o.truth ? " SSIM truth" : "");
+    for (const auto& row : rows) {
+        std::printf("%-16s %-*s %8.2f %9.1f %8.1f %9.4f %9.4f %8.4f %10.2f %10.2f",
                     row.codec.c_str(), settingWidth, row.setting.c_str(), row.mbitS, row.frameKb,
-                    row.keyKb,
-                    row.ssimMean, row.ssimMin, row.ssimY, row.encodeMsP50, row.encodeMsMax);
+                    row.keyKb, row.ssimMean, row.ssimMin, row.ssimY, row.encodeMsP50,
+                    row.encodeMsMax);
+        if (o.truth) std::printf(" %10.4f", row.ssimTruth);
+        std::printf("\n");
+    }
     std::printf(
         "(SSIM against the lossless frame in 4:2:0 Y'CbCr, planes weighted 4:1:1 as "
-        "ffmpeg's ssim filter weights them; SSIM Y: luma alone)\n");
+        "ffmpeg's ssim filter weights them; SSIM Y: luma alone%s)\n",
+        o.truth ? "; SSIM truth: the last frame decoded against the truth, RGB" : "");
 }
 
 void writeJson(const VideoArgs& a, const std::string& glRenderer, const Orbit& o,
@@ -303,7 +343,11 @@ void writeJson(const VideoArgs& a, const std::string& glRenderer, const Orbit& o
                         {"nv12_gpu_cpu_max_diff", o.worstNv12Diff},
                         {"nv12_bytes_differing", o.nv12Differing},
                         {"rows", nlohmann::json::array()}};
-    for (const auto& row : rows)
+    if (o.truth) {
+        j["truth"] = a.truth;
+        j["lossless_ssim_truth"] = o.losslessTruth;
+    }
+    for (const auto& row : rows) {
         j["rows"].push_back({{"codec", row.codec},
                              {"setting", row.setting},
                              {"mbit_s", row.mbitS},
@@ -314,6 +358,8 @@ void writeJson(const VideoArgs& a, const std::string& glRenderer, const Orbit& o
                              {"ssim_y", row.ssimY},
                              {"encode_ms_p50", row.encodeMsP50},
                              {"encode_ms_max", row.encodeMsMax}});
+        if (o.truth) j["rows"].back()["ssim_truth"] = row.ssimTruth;
+    }
     std::ofstream(a.json) << j.dump(2) << "\n";
 }
 
@@ -388,6 +434,11 @@ Command addVideoCommand(CLI::App& root) {
         ->check(CLI::Range(1, 64))
         ->capture_default_str();
     app->add_option("--json", a.json, "write the table as JSON");
+    app->add_option("--truth", a.truth,
+                    "a truth of the framing view at the orbit's size (PNG or JPEG, e.g. bodhi "
+                    "reference's): the orbit ends there and each row's last frame is scored "
+                    "against it")
+        ->check(CLI::ExistingFile);
     app->add_option("--gpu", a.opts.gpuIndex, "EGL device index")->check(CLI::Range(0, 64));
     addQualityOptions(*app, a.desc.quality);
     return {app, [args] { return runVideo(*args); }};

@@ -3,7 +3,9 @@
 within SSIM 0.95 of its lossless frame, in fewer bytes than JPEG 85, and the renderer's GPU NV12
 pass converts as the CPU converter does (within one code). With temporal accumulation on, the
 lossless and the video frames come from histories of their own that stay in step: the same frame
-(the NV12 check again), and the knob is in the report."""
+(the NV12 check again), and the knob is in the report. Given a truth of the framing view, the
+orbit ends at it: the renderer's own frame of that view as the truth scores its last lossless
+frame 1, each coded row's last frame less; a truth of another size is refused."""
 import json
 import subprocess
 import sys
@@ -34,4 +36,16 @@ assert t["quality"]["temporal"] == "taa", t["quality"]
 assert 0 <= t["nv12_gpu_cpu_max_diff"] <= 1, t["nv12_gpu_cpu_max_diff"]
 h264_taa = [row for row in t["rows"] if row["codec"].startswith("h264")]
 assert h264_taa and h264_taa[0]["ssim_min"] >= 0.95, h264_taa
-print("2 passed, 0 failed")
+with tempfile.TemporaryDirectory() as d:
+    truth = f"{d}/truth.png"
+    subprocess.run([bodhi, "render", "--size", "192x108", "-o", truth], check=True, timeout=120,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    v = video("--truth", truth)
+    assert v["truth"] == truth and v["lossless_ssim_truth"] > 0.999, v.get("lossless_ssim_truth")
+    for row in v["rows"]:
+        assert 0.8 < row["ssim_truth"] < 0.9999, row
+    # A truth of another size than the orbit's is refused, and the message names its size.
+    p = subprocess.run([bodhi, "video", "--size", "192x110", "--frames", "10", "--truth", truth],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode != 0 and "192x108" in p.stderr, (p.returncode, p.stderr)
+print("3 passed, 0 failed")
