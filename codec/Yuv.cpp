@@ -48,12 +48,34 @@ void rgbaToNv12(std::span<const std::uint8_t> rgba, const Nv12Layout& l,
 
 void nv12ToRgba(const std::uint8_t* luma, int lumaStride, const std::uint8_t* chroma,
                 int chromaStride, int width, int height, std::span<std::uint8_t> rgba) {
-    for (int y = 0; y < height; ++y)
+    const int cw = width / 2, ch = height / 2;
+    // Chroma sample (i, j) sits at the centre of its 2x2 block (rgbaToNv12 averages the block), so
+    // pixel x reads chroma at x / 2 - 0.25: between its own block and the nearer neighbour.
+    auto weights = [](int p, int n, int& lo, int& hi, float& t) {
+        const float c = 0.5f * float(p) - 0.25f;
+        lo = std::clamp(int(std::floor(c)), 0, n - 1);
+        hi = std::min(lo + 1, n - 1);
+        t = std::clamp(c - float(lo), 0.0f, 1.0f);
+    };
+    for (int y = 0; y < height; ++y) {
+        int y0, y1;
+        float ty;
+        weights(y, ch, y0, y1, ty);
         for (int x = 0; x < width; ++x) {
+            int x0, x1;
+            float tx;
+            weights(x, cw, x0, x1, tx);
+            auto at = [&](int cx, int cy, int k) {
+                return float(chroma[std::size_t(cy) * chromaStride + std::size_t(cx) * 2 + k]);
+            };
+            auto sample = [&](int k) {
+                const float top = at(x0, y0, k) + tx * (at(x1, y0, k) - at(x0, y0, k));
+                const float bottom = at(x0, y1, k) + tx * (at(x1, y1, k) - at(x0, y1, k));
+                return top + ty * (bottom - top);
+            };
             const float yy = (luma[std::size_t(y) * lumaStride + x] - kLumaOffset) / kLumaScale;
-            const std::uint8_t* c = chroma + std::size_t(y / 2) * chromaStride + (x / 2) * 2;
-            const float cb = (c[0] - kChromaOffset) / kChromaScale;
-            const float cr = (c[1] - kChromaOffset) / kChromaScale;
+            const float cb = (sample(0) - kChromaOffset) / kChromaScale;
+            const float cr = (sample(1) - kChromaOffset) / kChromaScale;
             const float r = yy + 2.0f * (1.0f - kKr) * cr;
             const float b = yy + 2.0f * (1.0f - kKb) * cb;
             const float g = (yy - kKr * r - kKb * b) / kKg;
@@ -63,6 +85,7 @@ void nv12ToRgba(const std::uint8_t* luma, int lumaStride, const std::uint8_t* ch
             o[2] = clamp8(b * 255.0f);
             o[3] = 255;
         }
+    }
 }
 
 }  // namespace bodhi::codec::yuv

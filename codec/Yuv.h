@@ -43,7 +43,8 @@ void rgbaToNv12(std::span<const std::uint8_t> rgba, const Nv12Layout& layout,
                 std::span<std::uint8_t> out);
 
 /// The inverse, for tests and measurements: NV12 planes (separate pointers and strides, as
-/// decoders hand them out) -> RGBA8 with alpha 255, chroma taken from the pixel's block.
+/// decoders hand them out) -> RGBA8 with alpha 255, chroma upsampled bilinearly from the block
+/// centres rgbaToNv12 puts it at (as a display upsamples it, not repeated per block).
 void nv12ToRgba(const std::uint8_t* luma, int lumaStride, const std::uint8_t* chroma,
                 int chromaStride, int width, int height, std::span<std::uint8_t> rgba);
 

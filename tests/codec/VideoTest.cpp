@@ -93,24 +93,33 @@ TEST(Yuv, RowsArePaddedToWholeWordsWithTheirLastPixel) {
     EXPECT_NE(nv12[5], nv12[0]);
 }
 
-TEST(Yuv, RoundTripKeepsSmoothImagesWithinRounding) {
-    const int w = 64, h = 32;
-    auto rgba = testFrame(w, h, 0);
-    // Chroma is shared by 2x2 blocks: compare a frame whose blocks are flat.
+TEST(Yuv, RoundTripUpsamplesChromaBetweenBlockCentres) {
+    // Colour ramps of 8 and 4 codes a pixel: the 2x2 blocks' chroma, upsampled bilinearly between
+    // their centres, comes back within rounding away from the edges (where there is no
+    // neighbour to interpolate towards). Chroma repeated over each block misses by 6 codes.
+    const int w = 32, h = 64;
+    std::vector<std::uint8_t> rgba(std::size_t(w) * h * 4);
     for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            for (int c = 0; c < 4; ++c)
-                rgba[(std::size_t(y) * w + x) * 4 + c] =
-                    rgba[(std::size_t(y & ~1) * w + (x & ~1)) * 4 + c];
+        for (int x = 0; x < w; ++x) {
+            std::uint8_t* p = &rgba[(std::size_t(y) * w + x) * 4];
+            p[0] = std::uint8_t(x * 8);
+            p[1] = std::uint8_t(y * 4);
+            p[2] = std::uint8_t(200 - x * 4);
+            p[3] = 255;
+        }
     const auto layout = yuv::Nv12Layout::of(w, h);
     const auto nv12 = nv12Of(rgba, w, h);
     std::vector<std::uint8_t> back(rgba.size());
     yuv::nv12ToRgba(nv12.data(), layout.stride, nv12.data() + layout.lumaBytes(), layout.stride, w,
                     h, back);
     int worst = 0;
-    for (std::size_t i = 0; i < rgba.size(); ++i)
-        worst = std::max(worst, std::abs(rgba[i] - back[i]));
-    EXPECT_LE(worst, 3);  // 8-bit limited range quantises to ~1.16 codes per level
+    for (int y = 1; y + 1 < h; ++y)
+        for (int x = 1; x + 1 < w; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const std::size_t i = (std::size_t(y) * w + x) * 4 + c;
+                worst = std::max(worst, std::abs(rgba[i] - back[i]));
+            }
+    EXPECT_LE(worst, 2);  // 8-bit limited range quantises to ~1.16 codes per level
 }
 
 TEST(Video, EncoderChoiceNamesAnEncoderAndWhy) {
