@@ -180,8 +180,14 @@ Orbit renderOrbit(VideoArgs& a, render::Renderer& r) {
     const float dx = base.eye[0] - base.target[0], dz = base.eye[2] - base.target[2];
     const float radius = std::sqrt(dx * dx + dz * dz), a0 = std::atan2(dz, dx);
     const auto layout = codec::yuv::Nv12Layout::of(d.width, d.height);
-    const bool temporal = d.quality.temporal != core::Temporal::Off;
     constexpr std::uint64_t kLosslessHistory = 1, kVideoHistory = 2;
+    // The accumulation a session's video frames get (quality.temporal auto resolved as for
+    // them), asked for explicitly so that the lossless frames get it too.
+    core::FrameDesc asVideo = d;
+    asVideo.format = core::ImageFormat::H264;
+    asVideo.historyId = kVideoHistory;
+    d.quality.temporal = core::temporalOf(asVideo);
+    const bool temporal = d.quality.temporal == core::Temporal::Taa;
     Orbit o;
     if (!a.truth.empty()) {
         o.truth = accuracy::readDisplayImage(a.truth);

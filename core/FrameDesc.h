@@ -75,9 +75,10 @@ inline constexpr std::array<std::string_view, 2> kShadowFitNames{"scene", "view"
 /// Sun shadow filter: variance shadow maps (2 moments), or exponential VSM (4 moments, positive
 /// and negative exponential warps of the depth: far less light bleeding where occluders stack).
 enum class ShadowFilter : std::uint8_t { Vsm, Evsm };
-/// How a frame uses earlier frames: not at all, or temporal accumulation (a session's history).
-enum class Temporal : std::uint8_t { Off, Taa };
-inline constexpr std::array<std::string_view, 2> kTemporalNames{"off", "taa"};
+/// How a frame uses earlier frames: not at all, temporal accumulation (a session's history), or
+/// auto: accumulation for a frame coded as video in a session, none for any other (temporalOf).
+enum class Temporal : std::uint8_t { Off, Taa, Auto };
+inline constexpr std::array<std::string_view, 3> kTemporalNames{"off", "taa", "auto"};
 inline constexpr std::array<std::string_view, 2> kShadowFilterNames{"vsm", "evsm"};
 /// The enum value named `name`, or -1.
 constexpr int enumIndex(std::span<const std::string_view> names, std::string_view name) {
@@ -131,7 +132,12 @@ struct Quality {
     /// Temporal accumulation: each frame is jittered by a sub-pixel offset and resolved against
     /// the session's history (reprojected, rejected where wrong, clipped to the neighbourhood).
     /// Needs a history: a frame without one (a REST render) is the first frame of a history.
-    Temporal temporal = Temporal::Off;
+    /// Auto (the default) accumulates only a session's video frames (temporalOf): a video
+    /// stream's P-frames carry what changes between frames, and the shimmer of frames not
+    /// accumulated is change the viewer does not want. The accumulated stream is smaller and,
+    /// decoded, closer to the path-traced truth; a still image or a JPEG frame is closer
+    /// without (docs/accuracy.md, "What the viewer sees").
+    Temporal temporal = Temporal::Auto;
     /// With temporal accumulation: every pass before the resolve runs at this fraction of the
     /// asked size, and the resolve writes the asked size (temporal upscaling). Ignored without.
     float renderScale = 1.0f;
@@ -176,6 +182,16 @@ struct FrameDesc {
     /// Drop the history before this frame (a camera cut: nothing of the last view holds).
     bool historyReset = false;
 };
+
+/// The accumulation a frame gets, off or taa: auto is taa for a frame coded as video (H.264)
+/// with a history (a session's) and not supersampled (supersampling replaces accumulation), off
+/// for any other.
+constexpr Temporal temporalOf(const FrameDesc& d) {
+    if (d.quality.temporal != Temporal::Auto) return d.quality.temporal;
+    return isVideo(d.format) && d.historyId != 0 && d.quality.supersample <= 1
+               ? Temporal::Taa
+               : Temporal::Off;
+}
 
 /// What the encoders need of a frame: its format and, for JPEG, quality and chroma sampling
 /// (read after quality=auto has been applied: the table sets the JPEG quality).

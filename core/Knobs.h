@@ -382,7 +382,8 @@ inline constexpr std::array<QualityKnob, 27> kQualityKnobs{{
      {0, kTemporalNames.size() - 1},
      kTemporalNames,
      "temporal accumulation: sub-pixel jitter resolved against the session's reprojected "
-     "history (taa; a frame without history starts one)",
+     "history (taa; a frame without history starts one); auto: taa for a session's video "
+     "frames, off for any other",
      detail::kSweepTemporal,
      true},
     {"render_scale",

@@ -185,7 +185,7 @@ StreamSettingsPatch parseStreamSettings(const nlohmann::json& j) {
 
 void refine(FrameDesc& desc) {
     // A temporal frame at rest converges in its history instead; supersampling would drop it.
-    if (desc.quality.temporal != Temporal::Taa)
+    if (temporalOf(desc) != Temporal::Taa)
         desc.quality.supersample = std::max(desc.quality.supersample, 2);
     desc.jpegQuality = std::max(desc.jpegQuality, 95);
     desc.jpegChroma = JpegChroma::Full444;

@@ -502,7 +502,7 @@ components:
         sky_occlusion_size: {type: integer, minimum: 32, maximum: 2048, default: 512, description: 'side of each sky-occlusion depth map in texels (over the scene''s bounding sphere)'}
         sky_occlusion_scale: {type: integer, minimum: 1, maximum: 4, default: 2, description: 'sky occlusion is traced at one pixel in N x N and upsampled by depth and normal (1: every pixel)'}
         supersample: {type: integer, minimum: 1, maximum: 4, default: 1, description: 'samples a pixel along each axis: rendered at N x the size, box-filtered down in the final pass (N² the cost; every stage is returned at the asked size; width and height x N at most the largest image side)'}
-        temporal: {type: string, enum: ['off', 'taa'], default: 'off', description: 'temporal accumulation: sub-pixel jitter resolved against the session''s reprojected history (taa; a frame without history starts one)'}
+        temporal: {type: string, enum: ['off', 'taa', 'auto'], default: 'auto', description: 'temporal accumulation: sub-pixel jitter resolved against the session''s reprojected history (taa; a frame without history starts one); auto: taa for a session''s video frames, off for any other'}
         render_scale: {type: number, minimum: 0.5, maximum: 1, default: 1, description: 'with temporal taa: the passes before the resolve run at this fraction of the size and the resolve writes the asked size (temporal upscaling; ignored without taa)'}
         temporal_sharpen: {type: number, minimum: 0, maximum: 1, default: 0, description: 'with temporal taa: sharpening of the resolved frame (an unsharp mask kept within the range of the pixel''s 4 neighbours; 0 off; ignored without taa)'}
         # generated:quality end

@@ -633,7 +633,11 @@ void Renderer::Impl::submit(const core::FrameDesc& desc, FrameDone done) {
 }
 
 void Renderer::submit(const core::FrameDesc& desc, FrameDone done) {
-    mImpl->submit(desc, std::move(done));
+    // Every pass sees the accumulation the frame gets (off or taa), never auto.
+    if (desc.quality.temporal != core::Temporal::Auto) return mImpl->submit(desc, std::move(done));
+    core::FrameDesc resolved = desc;
+    resolved.quality.temporal = core::temporalOf(desc);
+    mImpl->submit(resolved, std::move(done));
 }
 
 std::size_t Renderer::poll(double waitMs) {

@@ -112,7 +112,7 @@ TEST(AutoQuality, NeverChoosesAKnobScoredAfterAHistory) {
     scaled.quality.renderScale = 0.5f;
     rows.push_back(scaled);
     const AutoChoice c = autoQuality(t, rows);
-    EXPECT_EQ(c.quality.temporal, core::Temporal::Off);
+    EXPECT_EQ(c.quality.temporal, core::Quality{}.temporal);  // the default, not the row's taa
     EXPECT_FLOAT_EQ(c.quality.renderScale, 1.0f);
     EXPECT_EQ(c.quality.shadowMapSize, 1024);  // the other knobs are still chosen
 }
@@ -151,7 +151,7 @@ TEST(AutoQuality, ACsvWrittenBeforeAKnobWasSweptStillReads) {
     const auto back = readCsv(path);
     ASSERT_EQ(back.size(), sweep().size());
     EXPECT_EQ(back[2].quality.shadowMapSize, 1024);
-    EXPECT_EQ(back[2].quality.temporal, core::Temporal::Off);
+    EXPECT_EQ(back[2].quality.temporal, core::Quality{}.temporal);
     write("not_a_knob");
     EXPECT_THROW(readCsv(path), std::runtime_error);
     std::remove(path.c_str());

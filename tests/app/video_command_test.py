@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """`bodhi video` on real frames (llvmpipe here): every H.264 unit of a rendered orbit decodes to
 within SSIM 0.95 of its lossless frame, in fewer bytes than JPEG 85, and the renderer's GPU NV12
-pass converts as the CPU converter does (within one code). With temporal accumulation on, the
-lossless and the video frames come from histories of their own that stay in step: the same frame
-(the NV12 check again), and the knob is in the report. Given a truth of the framing view, the
+pass converts as the CPU converter does (within one code). By default (quality.temporal auto) a
+session's video frames accumulate, and so do the orbit's: the lossless and the video frames come
+from histories of their own that stay in step (the NV12 check again), and the report says taa;
+--temporal off is honoured. Given a truth of the framing view, the
 orbit ends at it: the renderer's own frame of that view as the truth scores its last lossless
 frame 1, each coded row's last frame less; a truth of another size is refused."""
 import json
@@ -23,6 +24,8 @@ def video(*extra):
 
 
 r = video()
+# quality.temporal is auto by default, which accumulates a session's video frames: so does this.
+assert r["quality"]["temporal"] == "taa", r["quality"]
 h264 = [row for row in r["rows"] if row["codec"].startswith("h264")]
 jpeg = [row for row in r["rows"] if row["codec"].startswith("jpeg")]
 assert h264 and jpeg, r["rows"]
@@ -31,16 +34,16 @@ assert h264[0]["mbit_s"] < jpeg[0]["mbit_s"], (h264[0], jpeg[0])
 assert h264[0]["key_kb"] > h264[0]["kb_frame"] * 0.5, "the first unit is an IDR, the largest"
 assert 0 <= r["nv12_gpu_cpu_max_diff"] <= 1, r["nv12_gpu_cpu_max_diff"]
 
-t = video("--temporal", "taa")
-assert t["quality"]["temporal"] == "taa", t["quality"]
+t = video("--temporal", "off")
+assert t["quality"]["temporal"] == "off", t["quality"]
 assert 0 <= t["nv12_gpu_cpu_max_diff"] <= 1, t["nv12_gpu_cpu_max_diff"]
-h264_taa = [row for row in t["rows"] if row["codec"].startswith("h264")]
-assert h264_taa and h264_taa[0]["ssim_min"] >= 0.95, h264_taa
+h264_off = [row for row in t["rows"] if row["codec"].startswith("h264")]
+assert h264_off and h264_off[0]["ssim_min"] >= 0.95, h264_off
 with tempfile.TemporaryDirectory() as d:
     truth = f"{d}/truth.png"
     subprocess.run([bodhi, "render", "--size", "192x108", "-o", truth], check=True, timeout=120,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    v = video("--truth", truth)
+    v = video("--truth", truth, "--temporal", "off")  # the render's frame is not accumulated
     assert v["truth"] == truth and v["lossless_ssim_truth"] > 0.999, v.get("lossless_ssim_truth")
     for row in v["rows"]:
         assert 0.8 < row["ssim_truth"] < 0.9999, row

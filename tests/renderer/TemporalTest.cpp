@@ -86,6 +86,29 @@ double plainError(float deg) {
     return error(luminance(renderer().render(orbitDesc(deg))), truth(orbitDesc(deg)));
 }
 
+TEST(Temporal, AutoAccumulatesASessionsVideoFramesAndNoOthers) {
+    // quality.temporal auto (the default) runs the temporal pass for an H.264 frame with a
+    // history, and for nothing else: a frame of another format, one without a history (a REST
+    // render), or a supersampled one.
+    const auto accumulated = [](core::ImageFormat format, std::uint64_t history, int ss) {
+        core::FrameDesc d = orbitDesc(0);
+        EXPECT_EQ(d.quality.temporal, core::Temporal::Auto);
+        d.format = format;
+        d.historyId = history;
+        d.historyReset = true;
+        d.quality.supersample = ss;
+        const core::FrameImage f = renderer().render(d);
+        EXPECT_TRUE(f.ok()) << f.error;
+        return std::any_of(f.passes.begin(), f.passes.end(),
+                           [](const auto& p) { return p.name == "temporal"; });
+    };
+    EXPECT_TRUE(accumulated(core::ImageFormat::H264, 41, 1));
+    EXPECT_FALSE(accumulated(core::ImageFormat::Jpeg, 42, 1));
+    EXPECT_FALSE(accumulated(core::ImageFormat::Png, 43, 1));
+    EXPECT_FALSE(accumulated(core::ImageFormat::H264, 0, 1));
+    EXPECT_FALSE(accumulated(core::ImageFormat::H264, 44, 2));
+}
+
 TEST(Temporal, AtRestTheHistoryConvergesTowardsTheSupersampledFrameAndDoesNotFlicker) {
     const std::vector<float> t = truth(orbitDesc(0));
     std::vector<std::vector<float>> frames;
