@@ -102,7 +102,9 @@ DueSession pickDueSession(SessionMap& sessions, const std::string& last, Clock::
         if (changed || (s.stream.fps > 0.0 && now >= s.nextDue)) return {it->second, false};
         if (s.stream.fps > 0.0) wake = std::min(wake, s.nextDue);
         if (!refinementDue(s, now, wake) || refine) continue;
-        if (refinedFits(s.applied))
+        core::FrameDesc asRendered = s.applied;
+        asRendered.historyId = s.historyId;  // quality.temporal auto depends on it
+        if (refinedFits(asRendered))
             refine = it->second;
         else
             s.refinedVersion = s.version;  // e.g. twice the size over --max-size: not refined

@@ -373,6 +373,21 @@ TEST(ProtocolStream, RefiningAStillViewSupersamplesAndRaisesTheJpegNeverLowersIt
     EXPECT_NO_THROW(validate(d));
 }
 
+TEST(ProtocolStream, RefiningAVideoSessionsViewLeavesItToItsHistoryNotSupersampling) {
+    // quality.temporal auto accumulates a session's H.264 frames, whose history converges at
+    // rest: refining such a frame does not supersample it (which would turn accumulation off).
+    FrameDesc video;
+    video.format = ImageFormat::H264;
+    video.historyId = 7;
+    refine(video);
+    EXPECT_EQ(video.quality.supersample, 1);
+    EXPECT_EQ(temporalOf(video), Temporal::Taa);
+    FrameDesc noHistory = video;  // as a desc is before the session's history is set
+    noHistory.historyId = 0;
+    refine(noHistory);
+    EXPECT_EQ(noHistory.quality.supersample, 2);
+}
+
 // Fuzz-style: random bytes, every prefix of a valid document and random mutations of it must
 // either parse or throw ValidationError, nothing else, and never crash.
 TEST(ProtocolFuzz, HostileJsonOnlyEverThrowsValidationError) {
