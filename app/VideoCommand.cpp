@@ -182,11 +182,11 @@ Orbit renderOrbit(VideoArgs& a, render::Renderer& r) {
     const auto layout = codec::yuv::Nv12Layout::of(d.width, d.height);
     constexpr std::uint64_t kLosslessHistory = 1, kVideoHistory = 2;
     // The accumulation a session's video frames get (quality.temporal auto resolved as for
-    // them), asked for explicitly so that the lossless frames get it too.
-    core::FrameDesc asVideo = d;
-    asVideo.format = core::ImageFormat::H264;
-    asVideo.historyId = kVideoHistory;
-    d.quality.temporal = core::temporalOf(asVideo);
+    // them), asked for explicitly so that the lossless frames get it too. The loop sets the
+    // format and history of each render.
+    d.format = core::ImageFormat::H264;
+    d.historyId = kVideoHistory;
+    d.quality.temporal = core::temporalOf(d);
     const bool temporal = d.quality.temporal == core::Temporal::Taa;
     Orbit o;
     if (!a.truth.empty()) {

@@ -135,8 +135,9 @@ struct Quality {
     /// Auto (the default) accumulates only a session's video frames (temporalOf): a video
     /// stream's P-frames carry what changes between frames, and the shimmer of frames not
     /// accumulated is change the viewer does not want. The accumulated stream is smaller and,
-    /// decoded, closer to the path-traced truth; a still image or a JPEG frame is closer
-    /// without (docs/accuracy.md, "What the viewer sees").
+    /// decoded, closer to the path-traced truth, moving and at rest. A JPEG frame is coded
+    /// alone: moving it gains nothing, and at rest still refinement serves it (docs/accuracy.md,
+    /// "What the viewer sees").
     Temporal temporal = Temporal::Auto;
     /// With temporal accumulation: every pass before the resolve runs at this fraction of the
     /// asked size, and the resolve writes the asked size (temporal upscaling). Ignored without.

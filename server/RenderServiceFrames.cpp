@@ -181,7 +181,6 @@ std::vector<std::shared_ptr<FrameSink>> RenderService::planFrame(Session& s, boo
         s.nextDue = std::max(s.nextDue + period, now);
     }
     desc = s.applied;
-    desc.historyId = s.historyId;  // before refine: whether the frame accumulates depends on it
     if (refined) protocol::refine(desc);
     desc.historyReset = std::exchange(s.cut, false);
     // Each session times one frame in N of its own, so every session's passes are sampled (a

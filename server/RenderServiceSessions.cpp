@@ -48,6 +48,7 @@ SessionInfo RenderService::createSession(const nlohmann::json* descPatch,
     s->id = newId();
     s->desc = std::move(desc);
     s->applied = std::move(applied);
+    s->applied.historyId = mNextHistoryId++;
     s->stream = stream;
     s->owner = owner;
     s->ownerId = ownerId;
@@ -56,7 +57,6 @@ SessionInfo RenderService::createSession(const nlohmann::json* descPatch,
         s->holdUntil = s->lastActive + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double, std::milli>(
                                                kFirstMessageWaitMs));
-    s->historyId = mNextHistoryId++;
     mSessions[s->id] = s;
     return snapshot(*s);
 }
@@ -96,6 +96,7 @@ SessionInfo RenderService::updateSession(const std::string& id, const nlohmann::
         // two concurrent patches from both starting from the same old desc.
         protocol::applyPatch(next, *descPatch);
         applied = admit(next);
+        applied.historyId = s.applied.historyId;
     }
     // A socket that watched images has no picture to predict from: video starts with an IDR.
     if (s.video && core::isVideo(next.format) && !core::isVideo(s.desc.format))
@@ -139,7 +140,7 @@ bool RenderService::deleteSession(const std::string& id) {
         if (it == mSessions.end()) return false;
         for (auto& w : it->second->sinks)
             if (auto sink = w.lock()) ended.push_back(std::move(sink));
-        mDroppedHistories.push_back(it->second->historyId);
+        mDroppedHistories.push_back(it->second->applied.historyId);
         mSessions.erase(it);
     }
     for (auto& sink : ended) sink->sessionEnded();
@@ -207,7 +208,7 @@ void RenderService::expireIdle(Clock::time_point now) {
         const bool watched =
             std::any_of(s.sinks.begin(), s.sinks.end(), [](const auto& w) { return !w.expired(); });
         if (!watched && now - s.lastActive > idle) {
-            mDroppedHistories.push_back(s.historyId);
+            mDroppedHistories.push_back(s.applied.historyId);
             it = mSessions.erase(it);
         } else
             ++it;

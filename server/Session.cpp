@@ -102,9 +102,7 @@ DueSession pickDueSession(SessionMap& sessions, const std::string& last, Clock::
         if (changed || (s.stream.fps > 0.0 && now >= s.nextDue)) return {it->second, false};
         if (s.stream.fps > 0.0) wake = std::min(wake, s.nextDue);
         if (!refinementDue(s, now, wake) || refine) continue;
-        core::FrameDesc asRendered = s.applied;
-        asRendered.historyId = s.historyId;  // quality.temporal auto depends on it
-        if (refinedFits(asRendered))
+        if (refinedFits(s.applied))
             refine = it->second;
         else
             s.refinedVersion = s.version;  // e.g. twice the size over --max-size: not refined

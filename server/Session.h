@@ -100,7 +100,9 @@ struct Session {
     using Clock = std::chrono::steady_clock;
     std::string id;
     core::FrameDesc desc;     ///< as asked (a GET shows "quality": "auto")
-    core::FrameDesc applied;  ///< as it renders: admit() of desc
+    /// As it renders: admit() of desc, with the session's temporal history in the renderer
+    /// (historyId, never 0), which quality.temporal auto and still refinement depend on.
+    core::FrameDesc applied;
     protocol::StreamSettings stream;
     std::uint64_t inputSeq = 0;
     std::uint64_t version = 1;
@@ -127,9 +129,7 @@ struct Session {
     std::vector<std::weak_ptr<FrameSink>> sinks;
     const FrameSink* owner = nullptr;
     std::string ownerId;
-    /// Its temporal history in the renderer (FrameDesc::historyId), and whether the next
-    /// frame drops it (a cut).
-    std::uint64_t historyId = 0;
+    /// Whether the next frame drops its temporal history (a cut).
     bool cut = false;
     /// Created with the session's first video frame; kept across format changes.
     std::shared_ptr<VideoStream> video;

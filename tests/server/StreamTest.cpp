@@ -225,6 +225,26 @@ TEST_F(Stream, AViewAtRestIsSentOnceMoreRefined) {
     EXPECT_FALSE(ws.frame(300ms)) << "one refinement a view, not one a period";
 }
 
+TEST_F(Stream, AVideoSessionsViewAtRestIsRefinedInItsHistoryNotSupersampled) {
+    // quality.temporal auto accumulates a session's H.264 frames: the refinement of a resting
+    // view reaches the renderer with the session's history, so it converges there and is not
+    // supersampled (which would turn accumulation off).
+    WsClient ws;
+    ASSERT_EQ(ws.connect(srv->port(), "/api/v1/stream"), 101);
+    ASSERT_TRUE(ws.text("hello"));
+    ws.send(R"({"type": "patch", "seq": 1, "width": 64, "height": 48, "format": "h264"})");
+    ws.send(R"({"type": "stream", "refine_ms": 60})");
+    const auto moving = ws.frameFor(1);
+    ASSERT_TRUE(moving);
+    const auto still = ws.frame();
+    ASSERT_TRUE(still);
+    EXPECT_GT(still->header.frameId, moving->header.frameId);
+    const core::FrameDesc d = srv->probe->last();
+    EXPECT_NE(d.historyId, 0u);
+    EXPECT_EQ(d.quality.supersample, 1);
+    EXPECT_EQ(core::temporalOf(d), core::Temporal::Taa);
+}
+
 TEST_F(Stream, WithoutRefineMsOrWithAFrameRateNoFrameIsRefined) {
     WsClient ws;
     ASSERT_TRUE(openAt(ws, srv->port(), 64, 48));
