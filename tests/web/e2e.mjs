@@ -517,13 +517,12 @@ async function main() {
   await page.waitForTimeout(350); // past refine_ms (250 ms) after that frame
   const duringMs = await keyFrame();
   const refinedBetween = (await refinedCount()) - refinedBefore;
-  // The rest before a refinement is max(refine_ms, 2 x the frame's cost). Only a frame slow enough
-  // that twice its cost outlasts the 350 ms wait (its input's latency of 450 ms or more holds
-  // that cost) must have started none; a quicker one may have refined meanwhile, and its input
-  // then waits for that refinement, which the timing bound still has to cover.
-  const restOutlastsWait = normalMs >= 450;
+  // A refinement may have started in the wait (the rest before one is max(refine_ms, 2 x the
+  // frame's render cost), and an input's latency here does not tell that cost: on a loaded
+  // machine it is mostly not rendering); its input then waits for it, which the timing bound has
+  // to cover. The rest rule itself is StreamRefinement's (tests/server/StreamTest.cpp).
   check('input when a refinement is due gets its frame in normal interactive time',
-    (!restOutlastsWait || refinedBetween === 0) && duringMs <= 1.5 * normalMs + 400,
+    duringMs <= 1.5 * normalMs + 400,
     `normal input ${normalMs} ms, input 350 ms after its frame ${duringMs} ms, ${refinedBetween} refinements started between`);
   check('no script errors', errors.length === 0, errors.slice(0, 3).join(' | '));
   await videoChecks(port);
